@@ -1,0 +1,81 @@
+"""The one validation module: the same value is accepted or refused the same way everywhere."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sensgrip.errors import DesignError, InputError
+from sensgrip.validation import (
+    as_positive_array,
+    as_signal,
+    require_choice,
+    require_integer,
+    require_number,
+    require_point,
+    require_positive,
+)
+
+
+@pytest.mark.parametrize("value", [2, 2.5, np.int64(2), np.float32(0.5), np.float64(3.0)])
+def test_numpy_scalars_are_numbers(value: object) -> None:
+    """np.int64(2) and friends are numbers (the drift issue 6 names: one module rejected them)."""
+    assert require_positive("Owner", "k", value, "N/m") == pytest.approx(float(value))  # exact conversion
+
+
+@pytest.mark.parametrize("value", [True, np.bool_(True), "1", None, 1 + 0j, math.nan, math.inf, 0, -1])
+def test_non_numbers_and_non_positive_are_refused(value: object) -> None:
+    with pytest.raises(InputError, match=r"^Owner: k must be a positive finite number \[N/m\], got "):
+        require_positive("Owner", "k", value, "N/m")
+
+
+def test_error_class_is_the_callers() -> None:
+    with pytest.raises(DesignError, match="hinge H1: length must be a finite number > 0 \\[m\\]"):
+        require_number("hinge H1", "length", -1.0, "m", low=0.0, low_inclusive=False, error=DesignError)
+
+
+def test_bounds_and_reason_in_message() -> None:
+    assert require_number("P", "tilt", 1.0, "rad", low=-math.pi, high=math.pi) == 1.0
+    with pytest.raises(InputError, match=r"tilt must be a finite number >= -3.14159 and <= 3.14159 \[rad\] \(a turn\), got 4"):
+        require_number("P", "tilt", 4, "rad", low=-math.pi, high=math.pi, why="a turn")
+
+
+def test_integer_rules() -> None:
+    assert require_integer("P", "n", np.int64(3), low=1) == 3
+    for bad in (2.0, True, "3", 0):
+        with pytest.raises(InputError, match=r"P: n must be an integer >= 1, got "):
+            require_integer("P", "n", bad, low=1)
+
+
+def test_choice_lists_the_options() -> None:
+    assert require_choice("P", "mode", "current", ("voltage", "current")) == "current"
+    with pytest.raises(InputError, match=r"mode must be one of 'current', 'voltage', got 'amps'"):
+        require_choice("P", "mode", "amps", ("voltage", "current"))
+    with pytest.raises(InputError, match="must be one of"):
+        require_choice("P", "mode", ["unhashable"], ("voltage",))
+
+
+def test_point() -> None:
+    assert require_point("H", "at", (1, np.float64(2.0))) == (1.0, 2.0)
+    for bad in ((1.0,), (1.0, math.nan), "ab", 3.0):
+        with pytest.raises(InputError, match=r"H: at must be two finite coordinates \[m\]"):
+            require_point("H", "at", bad)
+
+
+def test_signal_names_first_bad_sample() -> None:
+    with pytest.raises(InputError, match=r"f: x holds nan at sample 2 \(1 non-finite sample\(s\) in all\)"):
+        as_signal("f", "x", [0.0, 1.0, math.nan], "m")
+    with pytest.raises(InputError, match="must be 1-D"):
+        as_signal("f", "x", np.zeros((2, 2)), "m")
+    with pytest.raises(InputError, match="needs at least 3 samples, got 2"):
+        as_signal("f", "x", [0.0, 1.0], "m", min_samples=3)
+    out = as_signal("f", "x", np.arange(3, dtype=np.int32), "m")
+    assert out.dtype == np.float64
+
+
+def test_positive_array_any_shape() -> None:
+    assert as_positive_array("", "E", [[1.0, 2.0]], "Pa").shape == (1, 2)
+    with pytest.raises(InputError, match=r"^E must be positive and finite \[Pa\]"):
+        as_positive_array("", "E", [1.0, 0.0], "Pa")
