@@ -50,7 +50,8 @@ stiffness_nm_per_rad = 0.02
 direction = [1.0, 0.0]
 stroke_mm = 10.0
 [[contacts]]
-name = "proximal"
+name = "pad"
+role = "proximal"
 body = "lever"
 from = "H1"
 to = "A"

@@ -21,6 +21,7 @@ from sensgrip.design.model import (
     Hinge,
     Material,
     Phalanx,
+    PhalanxRole,
     Slider,
 )
 from sensgrip.errors import DesignError, UnknownPresetError
@@ -215,16 +216,6 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         raise sl.fail("direction", f"expected [dx, dy] (two numbers), got {direction!r}")
     slider = Slider(direction=(float(direction[0]), float(direction[1])), stroke=sl.number("stroke_mm") * MM)
 
-    contacts = []
-    for i, entry in enumerate(_array(top, "contacts")):
-        c = TomlReader(origin, entry, f"contacts[{i}]")
-        c.only({"name", "body", "from", "to"})
-        body = c.text("body")
-        for key in ("from", "to"):
-            if c.text(key) not in bodies.get(body, ()):
-                raise c.fail(key, f"point {c.text(key)!r} is not carried by body {body!r}")
-        contacts.append(ContactSegment(name=c.text("name"), body=body, start=point(c, "from"), end=point(c, "to")))
-
     ph = TomlReader(origin, _table(top, "phalanges"), "phalanges")
     ph.only({"proximal", "distal"})
     phal = {}
@@ -232,6 +223,21 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         p = TomlReader(origin, _table(ph, key), f"phalanges.{key}")
         p.only({"body", "from", "to"})
         phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
+
+    contacts = []
+    for i, entry in enumerate(_array(top, "contacts")):
+        c = TomlReader(origin, entry, f"contacts[{i}]")
+        c.only({"name", "body", "from", "to", "role"})
+        body = c.text("body")
+        for key in ("from", "to"):
+            if c.text(key) not in bodies.get(body, ()):
+                raise c.fail(key, f"point {c.text(key)!r} is not carried by body {body!r}")
+        role = _contact_role(c, body, phal)
+        try:
+            contacts.append(ContactSegment(name=c.text("name"), body=body, start=point(c, "from"),
+                                           end=point(c, "to"), role=role))
+        except DesignError as exc:
+            raise DesignError(f"{origin}: contacts[{i}]: {exc}") from None
 
     sources = raw.get("sources", {})
     if not isinstance(sources, dict):
@@ -285,6 +291,25 @@ def _check_lengths(origin: str, checks: Any, points: dict[str, tuple[float, floa
                 f"{origin}: checks.lengths_mm.{name}: |{a}{b}| = {actual / MM:.3f} mm but the design declares "
                 f"{expected / MM:.3f} mm (tolerance {tol / MM:.3f} mm)"
             )
+
+
+def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) -> PhalanxRole:
+    """The declared ``role`` of a contact; if absent, the one phalanx of ``[phalanges]`` on its body.
+
+    A file may omit ``role`` when the body identifies the phalanx; when both phalanges share
+    the body (a one-link finger) or neither is on it, the role must be written.
+    """
+    if "role" in reader.table:
+        role = reader.text("role")
+        if role not in phalanges:
+            raise reader.fail("role", f"expected one of {sorted(phalanges)} (the keys of [phalanges]), got {role!r}")
+        return PhalanxRole(role)
+    on_body = [key for key, ph in phalanges.items() if ph.body == body]
+    if len(on_body) != 1:
+        raise reader.fail("role", f"missing: body {body!r} carries {len(on_body)} of the [phalanges] "
+                                  f"({on_body or 'none'}), so the contact must declare role = \"proximal\" or "
+                                  "\"distal\"")
+    return PhalanxRole(on_body[0])
 
 
 def _table(reader: TomlReader, key: str) -> dict[str, Any]:

@@ -5,13 +5,18 @@ act as torsion springs) plus the shared slider; the second finger is its mirror 
 centre line ``y = 0``.  All values are SI (m, rad, N m/rad, Pa); files hold millimetres and
 convert in :mod:`sensgrip.design.loader`.
 
-Frame (as in ``linkage-reconstruction.md``): x normal to the palm, pointing from the palm
-towards the object; y lateral, centre line ``y = 0``; the described finger is the right one
-(``y > 0``); positions are the as-built pose (slider at ``X = 0``).
+Frame (``docs/linkage-topology.md``): x normal to the palm, pointing from the palm towards the
+object; y lateral, centre line ``y = 0``; the described finger is the right one (``y > 0``);
+positions are the as-built pose (slider at ``X = 0``).
+
+Roles.  The solver never reads a body, hinge or contact *name*: which phalanx a contact surface
+belongs to is its declared :class:`PhalanxRole` (``role`` in the file), and the phalanx axes
+that define the reported angles are the ``[phalanges]`` section.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, field
 
@@ -20,6 +25,21 @@ from sensgrip.errors import DesignError
 #: names of the two bodies every design has; they carry no angle coordinate
 GROUND = "ground"
 SLIDER = "slider"
+
+
+class PhalanxRole(enum.StrEnum):
+    """The phalanx a contact surface belongs to, one per key of the ``[phalanges]`` section.
+
+    The gripping pose (thesis Fig. 1) is defined by roles: half contact is the proximal
+    phalanx on the object, full contact both.  A StrEnum, so ``role == "proximal"`` holds.
+    """
+
+    PROXIMAL = "proximal"
+    DISTAL = "distal"
+
+
+#: the phalanx roles in the order of the per-phalanx result axes (proximal 0, distal 1)
+PHALANX_ROLES: tuple[PhalanxRole, ...] = (PhalanxRole.PROXIMAL, PhalanxRole.DISTAL)
 
 
 def require_positive(owner: str, name: str, value: float, unit: str) -> None:
@@ -161,20 +181,29 @@ class ContactSegment:
     Parameters
     ----------
     name : str
-        ``"proximal"`` or ``"distal"`` for the thesis gripper.
+        A label for messages and results (any text: the solver keys on ``role``).
     body : str
         Body that carries the surface.
     start, end : tuple of float
         As-built end points [m].
+    role : PhalanxRole or str
+        The phalanx the surface belongs to (``"proximal"`` or ``"distal"``); its body must be
+        the body of that phalanx in :attr:`GripperDesign.proximal` / ``distal``.
     """
 
     name: str
     body: str
     start: tuple[float, float]
     end: tuple[float, float]
+    role: PhalanxRole
 
     def __post_init__(self) -> None:
         owner = f"contact {self.name!r}"
+        try:
+            object.__setattr__(self, "role", PhalanxRole(self.role))
+        except ValueError:
+            raise DesignError(f"{owner}: role must be one of {[r.value for r in PhalanxRole]}, "
+                              f"got {self.role!r}") from None
         _require_point(owner, "start", self.start)
         _require_point(owner, "end", self.end)
         if math.dist(self.start, self.end) <= 0:
@@ -257,9 +286,18 @@ class GripperDesign:
         for label, ph in (("proximal", self.proximal), ("distal", self.distal)):
             if ph.body not in self.bodies:
                 raise DesignError(f"{owner}: {label} phalanx body {ph.body!r} is not a body of the design")
+        for c in self.contacts:
+            if c.body != self.phalanx(c.role).body:
+                raise DesignError(
+                    f"{owner}: contact {c.name!r} has role {c.role.value!r} but lies on body {c.body!r}, while the "
+                    f"{c.role.value} phalanx of [phalanges] is body {self.phalanx(c.role).body!r}")
         if not any(SLIDER in h.bodies for h in self.hinges):
             raise DesignError(f"{owner}: no hinge connects to the slider, so the linkage cannot be driven")
         require_positive(owner, "palm_half_width", self.palm_half_width, "m")
+
+    def phalanx(self, role: PhalanxRole | str) -> Phalanx:
+        """The phalanx axis of ``role`` (``[phalanges]`` of the design file)."""
+        return self.proximal if PhalanxRole(role) is PhalanxRole.PROXIMAL else self.distal
 
     def hinge(self, name: str) -> Hinge:
         """Return the hinge called ``name``."""

@@ -1,10 +1,12 @@
 """Contact between the phalanges and a disk-shaped object.
 
-Two laws, selected by :class:`Disk`:
+A contact law is one class implementing :class:`ContactLaw` (gap -> normal force and its
+slope, and whether it is a unilateral constraint instead).  Two ship, selected by :class:`Disk`:
 
-* rigid unilateral contact (``stiffness=None``): the gap ``g >= 0``, the normal force
-  ``f >= 0`` and ``f g = 0`` (complementarity; the solver runs an active set);
-* the penalty law of thesis Appendix A eq 21 (finite object stiffness ``k``, a quadratic
+* :class:`RigidContact`, rigid unilateral contact (``stiffness=None``): the gap ``g >= 0``,
+  the normal force ``f >= 0`` and ``f g = 0`` (complementarity; the solver runs an active set
+  and the force is a Lagrange multiplier);
+* :class:`PenaltyContact`, the penalty law of thesis Appendix A eq 21 (finite object stiffness ``k``, a quadratic
   transition between penetration ``a`` and ``b``), for compliant produce:
 
       F_n = 0                          x_n < a
@@ -20,6 +22,11 @@ Two laws, selected by :class:`Disk`:
 The gap of a straight contact segment to the disk is the signed distance of the disk centre
 from the segment's line, minus the radius, where the projection falls on the segment, and the
 distance to the nearer end point otherwise.
+
+Sign conventions (``docs/extending-mechanics.md``): the gap ``g`` is positive when open and
+negative when the segment penetrates; the normal force ``F_n >= 0`` is the magnitude of the
+push of the object on the phalanx, along the outward normal of the object; a force law's slope
+is ``dF_n/dg <= 0`` (the force grows as the gap closes).
 """
 
 from __future__ import annotations
@@ -27,10 +34,11 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from sensgrip.errors import InputError
+from sensgrip.errors import InputError, SolverError
 from sensgrip.units import MM, UM
 
 
@@ -59,6 +67,79 @@ class Pose(enum.IntEnum):
 DEFAULT_TRANSITION = 1.0 * UM
 
 
+@runtime_checkable
+class ContactLaw(Protocol):
+    """The normal contact law of an object: what the solver needs to know about it.
+
+    Attributes
+    ----------
+    unilateral : bool
+        True: a hard unilateral constraint ``g >= 0`` (the solver adds one Lagrange multiplier
+        per contact, the normal force, and runs an active set with touch / lift-off events;
+        :meth:`normal_force` is never called).  False: the force is a function of the gap,
+        entering the energy; no extra unknowns, no events.
+    """
+
+    unilateral: ClassVar[bool]
+
+    def normal_force(self, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normal force ``F_n(g) >= 0`` [N] and its slope ``dF_n/dg`` [N/m] at gaps ``g`` [m].
+
+        Must be continuous with a continuous slope (Newton needs a C1 force, a C2 energy) and
+        zero for open gaps the solver may start from.
+        """
+        ...
+
+    def describe(self) -> str:
+        """A few words for messages and titles."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class RigidContact:
+    """Rigid, frictionless unilateral contact: ``g >= 0``, ``F_n >= 0``, ``F_n g = 0``."""
+
+    unilateral: ClassVar[bool] = True
+
+    def normal_force(self, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise SolverError("a rigid contact's normal force is a Lagrange multiplier of the solver, "
+                          "not a function of the gap")
+
+    def describe(self) -> str:
+        return "rigid"
+
+
+@dataclass(frozen=True, slots=True)
+class PenaltyContact:
+    """Compliant object, Appendix A eq 21: :func:`penalty_force` of the penetration ``-g``.
+
+    Parameters
+    ----------
+    stiffness : float
+        Object contact stiffness k [N/m].
+    transition : float
+        Quadratic transition depth b - a [m].
+    """
+
+    stiffness: float
+    transition: float = DEFAULT_TRANSITION
+
+    unilateral: ClassVar[bool] = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.stiffness) and self.stiffness > 0):
+            raise InputError(f"object stiffness must be positive [N/m] or None for a rigid object, got {self.stiffness!r}")
+        if not (math.isfinite(self.transition) and self.transition > 0):
+            raise InputError(f"penalty transition depth must be positive [m], got {self.transition!r}")
+
+    def normal_force(self, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        force, _, slope = penalty_force(-gap, self.stiffness, self.transition)
+        return force, -slope  # dF/dg = -dF/d(penetration)
+
+    def describe(self) -> str:
+        return f"k = {self.stiffness:.4g} N/m"
+
+
 @dataclass(frozen=True, slots=True)
 class Disk:
     """A disk-shaped object fixed to the ground.
@@ -74,24 +155,35 @@ class Disk:
         Object contact stiffness k of eq 21 [N/m]; None for a rigid object.
     transition : float
         Transition depth b - a of eq 21 [m] (penalty law only).
+    law : ContactLaw or None
+        Another contact law (leave ``stiffness`` None); None: :class:`RigidContact` or, with a
+        ``stiffness``, :class:`PenaltyContact` (eq 21).  Set on construction: after it,
+        ``disk.law`` is always the law in force.
     """
 
     diameter: float
     center: tuple[float, float] | None = None
     stiffness: float | None = None
     transition: float = DEFAULT_TRANSITION
+    law: ContactLaw | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.diameter) and self.diameter > 0):
             raise InputError(f"disk diameter must be a positive number [m], got {self.diameter!r}")
         if self.diameter > 1.0:
             raise InputError(f"disk diameter {self.diameter!r} m is over a metre: was it given in mm? (use SI metres)")
-        if self.stiffness is not None and not (math.isfinite(self.stiffness) and self.stiffness > 0):
-            raise InputError(f"object stiffness must be positive [N/m] or None for a rigid object, got {self.stiffness!r}")
         if not (math.isfinite(self.transition) and self.transition > 0):
             raise InputError(f"penalty transition depth must be positive [m], got {self.transition!r}")
         if self.center is not None and (len(self.center) != 2 or not all(math.isfinite(c) for c in self.center)):
             raise InputError(f"disk center must be two finite coordinates [m], got {self.center!r}")
+        if self.law is None:
+            law: ContactLaw = RigidContact() if self.stiffness is None else PenaltyContact(self.stiffness, self.transition)
+            object.__setattr__(self, "law", law)
+        elif self.stiffness is not None:
+            raise InputError(f"give either a contact law or an eq 21 stiffness, not both (law {self.law!r}, "
+                             f"stiffness {self.stiffness!r})")
+        elif not isinstance(self.law, ContactLaw):
+            raise InputError(f"law must implement sensgrip.mechanics.contact.ContactLaw, got {self.law!r}")
 
     @property
     def radius(self) -> float:
@@ -105,11 +197,11 @@ class Disk:
 
     @property
     def rigid(self) -> bool:
-        return self.stiffness is None
+        """Whether the contact is a unilateral constraint (a rigid object)."""
+        return self.law.unilateral
 
     def describe(self) -> str:
-        law = "rigid" if self.rigid else f"k = {self.stiffness:.4g} N/m"
-        return f"{self.diameter / MM:.2f} mm disk ({law})"
+        return f"{self.diameter / MM:.2f} mm disk ({self.law.describe()})"
 
 
 def penalty_force(penetration: np.ndarray, stiffness: float, transition: float,
@@ -196,6 +288,6 @@ def distal_contact_flexion(diameter: float | np.ndarray, palm_half_width: float,
     """Relative flexion theta_d at which the distal phalanx meets the disk, proximal in contact.
 
     The distal phalanx is the second tangent from H5, whose tangent length is L1 - L0, so
-    ``theta_d = pi - 2 atan(d / (2 (L1 - L0)))`` (linkage-reconstruction.md).
+    ``theta_d = pi - 2 atan(d / (2 (L1 - L0)))`` (``docs/linkage-topology.md``).
     """
     return np.pi - 2.0 * np.arctan(np.asarray(diameter) / (2.0 * (proximal_length - palm_half_width)))

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sensgrip.design.model import GROUND, SLIDER, GripperDesign
+from sensgrip.design.model import GROUND, PHALANX_ROLES, SLIDER, GripperDesign, PhalanxRole
 from sensgrip.errors import DesignError
 
 FINGERS = ("r", "l")  #: finger suffixes: right (as described) and left (mirrored)
@@ -61,9 +61,10 @@ class VectorExprs:
 
 @dataclass(frozen=True)
 class ContactSpec:
-    """A compiled contact segment: start/end tracked points, its body, finger and object side."""
+    """A compiled contact segment: start/end tracked points, its body, finger, role and object side."""
 
     name: str
+    role: PhalanxRole  # the phalanx it belongs to (design file); the solver never reads ``name``
     finger: str
     body: int
     start_expr: int  # index into Mechanism.points
@@ -105,6 +106,7 @@ class Mechanism:
     fingers: tuple[str, ...]  # finger names held (("r", "l") or ("r",) for a symmetric model)
     dof_per_finger: int  # degrees of freedom of one finger at a fixed slider position
     contact_finger: np.ndarray  # (nc,) finger index of each contact
+    contact_role: np.ndarray  # (nc,) index into PHALANX_ROLES of each contact (proximal 0, distal 1)
     theta_p0: float  # as-built absolute angle of the proximal axis [rad]
     theta_d0: float  # as-built relative flexion theta_p - distal axis angle [rad]
 
@@ -138,6 +140,12 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
                       left: GripperDesign | None = None) -> Mechanism:
     """Build the :class:`Mechanism` of ``design`` with the given fingers.
 
+    The steps, each a helper below: the hinges of every finger (:func:`_finger_hinges`), a
+    spanning forest rooted at ground and slider (:func:`_spanning_forest`), the loop closures
+    at the cut joints (:func:`_loop_closures`), the tracked points, the spring matrix
+    (:func:`_spring_matrix`), the contact segments (:func:`_compile_contacts`) and the
+    as-built phalanx angles (:func:`_phalanx_angles`).
+
     Parameters
     ----------
     design : GripperDesign
@@ -157,28 +165,114 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     """
     if not fingers or any(f not in FINGERS for f in fingers) or len(set(fingers)) != len(fingers):
         raise DesignError(f"fingers must be distinct names from {FINGERS}, got {fingers!r}")
-    body_local = list(design.bodies)
     per_finger = {"r": design, "l": left if left is not None else design}
-    if left is not None and (list(left.bodies) != body_local or [h.name for h in left.hinges] != [h.name for h in design.hinges]
-                             or [c.name for c in left.contacts] != [c.name for c in design.contacts]):
+    if left is not None and (list(left.bodies) != list(design.bodies)
+                             or [h.name for h in left.hinges] != [h.name for h in design.hinges]
+                             or [(c.name, c.role) for c in left.contacts] != [(c.name, c.role) for c in design.contacts]):
         raise DesignError(f"left-finger design {left.name!r} must have the bodies, hinges and contacts of {design.name!r}")
-    names = [f"{b}.{f}" for f in fingers for b in body_local]
+    names = [f"{b}.{f}" for f in fingers for b in design.bodies]
     index = {n: i for i, n in enumerate(names)}
     nb = len(names)
     finger_of_body = np.array([fingers.index(n.rsplit(".", 1)[1]) for n in names])
 
-    def node(body: str, finger: str) -> str:
-        return body if body in (GROUND, SLIDER) else f"{body}.{finger}"
+    hinges = _finger_hinges(per_finger, fingers)
+    parent, tree_edges = _spanning_forest(design, hinges, names)
 
-    # Hinges of both fingers.
-    hinges = []  # (name, node_a, node_b, position, stiffness)
+    def chain(body: str, point: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        """base, xcoef, S (nb, 2) placing ``point`` (as-built) of ``body``."""
+        s = np.zeros((nb, 2))
+        if body in (GROUND, SLIDER):
+            return point.copy(), 1.0 if body == SLIDER else 0.0, s
+        cur, p = body, point
+        while cur not in (GROUND, SLIDER):
+            par, joint = parent[cur]
+            s[index[cur]] += p - joint
+            cur, p = par, joint
+        return p.copy(), 1.0 if cur == SLIDER else 0.0, s
+
+    constraints, c_finger = _loop_closures(hinges, tree_edges, chain, fingers)
+    n_cut = constraints.n
+    nf = len(fingers)
+    dof_per_finger = (nb - 2 * n_cut) // nf
+    if dof_per_finger < 0:
+        raise DesignError(
+            f"design {design.name!r}: each finger has {nb // nf} bodies and {n_cut // nf} closed loops, so its "
+            f"loops over-constrain it ({dof_per_finger} degrees of freedom at a fixed slider position): the "
+            "linkage cannot move at all"
+        )
+
+    # Tracked points: every point of every body, both fingers.
+    p_names, p_base, p_x, p_s = [], [], [], []
     for f in fingers:
-        for h in per_finger[f].hinges:
-            hinges.append((f"{h.name}.{f}", node(h.bodies[0], f), node(h.bodies[1], f), _mirror(h.position, f),
-                           h.stiffness))
+        for body, pts in design.bodies.items():
+            for pname in pts:
+                base, xc, s = chain(f"{body}.{f}", _mirror(per_finger[f].points[pname], f))
+                p_names.append(f"{pname}@{body}.{f}")
+                p_base.append(base)
+                p_x.append(xc)
+                p_s.append(s)
+    points = VectorExprs(np.array(p_base), np.array(p_x), np.stack(p_s, axis=1))
+    k_mat, hb, hk = _spring_matrix(hinges, index, nb)
+    contacts = _compile_contacts(per_finger, fingers, points, p_names, index)
+    starts = [c.start_expr for c in contacts]
+    contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
+    subset, onehot = _contact_subsets(contacts, nb)
+    body_pos = np.array([c.body_pos for c in contacts], int)
+    theta_p0, theta_d0 = _phalanx_angles(design)
+    return Mechanism(
+        design=design,
+        body_names=tuple(names),
+        finger_of_body=finger_of_body,
+        spring_matrix=k_mat,
+        hinge_names=tuple(h[0] for h in hinges),
+        hinge_bodies=hb,
+        hinge_stiffness=hk,
+        constraints=constraints,
+        constraint_finger=np.array(c_finger),
+        points=points,
+        contact_starts=contact_starts,
+        contact_subset=subset,
+        contact_onehot=onehot,
+        contact_body_pos=body_pos,
+        contact_body=np.array([c.body for c in contacts], int),
+        contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
+        contact_side=np.array([c.side for c in contacts]),
+        contact_length=np.array([c.length for c in contacts]),
+        contact_masks=_contact_masks(subset, body_pos),
+        point_names=tuple(p_names),
+        contacts=tuple(contacts),
+        slider_direction=np.asarray(design.slider.direction, dtype=float),
+        proximal_body=tuple(index[f"{design.proximal.body}.{f}"] for f in fingers),
+        distal_body=tuple(index[f"{design.distal.body}.{f}"] for f in fingers),
+        fingers=tuple(fingers),
+        dof_per_finger=dof_per_finger,
+        contact_finger=np.array([fingers.index(c.finger) for c in contacts], int),
+        contact_role=np.array([PHALANX_ROLES.index(c.role) for c in contacts], int),
+        theta_p0=theta_p0,
+        theta_d0=theta_d0,
+    )
 
-    # Spanning forest by breadth-first search from the roots; parent joint per body.
-    parent: dict[str, tuple[str, np.ndarray]] = {}  # body -> (parent node, joint position)
+
+#: a compiled hinge: (name "<hinge>.<finger>", node a, node b, as-built position [m], stiffness [N m/rad])
+_HingeRow = tuple[str, str, str, np.ndarray, float]
+
+
+def _node(body: str, finger: str) -> str:
+    """Graph node of a body of a finger; ground and slider are shared by the fingers."""
+    return body if body in (GROUND, SLIDER) else f"{body}.{finger}"
+
+
+def _finger_hinges(per_finger: dict[str, GripperDesign], fingers: tuple[str, ...]) -> list[_HingeRow]:
+    """The hinges of every finger, the left one mirrored about y = 0."""
+    return [(f"{h.name}.{f}", _node(h.bodies[0], f), _node(h.bodies[1], f), _mirror(h.position, f), h.stiffness)
+            for f in fingers for h in per_finger[f].hinges]
+
+
+def _spanning_forest(design: GripperDesign, hinges: list[_HingeRow],
+                     names: list[str]) -> tuple[dict[str, tuple[str, np.ndarray]], set[int]]:
+    """Breadth-first spanning forest from ground and slider: each body's parent node and joint
+    position, and the indices of the tree hinges (the others are cut joints)."""
+    parent: dict[str, tuple[str, np.ndarray]] = {}
     tree_edges: set[int] = set()
     queue = deque([GROUND, SLIDER])
     seen = {GROUND, SLIDER}
@@ -197,20 +291,12 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     missing = sorted(set(names) - seen)
     if missing:
         raise DesignError(f"design {design.name!r}: bodies {missing} are connected to neither ground nor slider")
+    return parent, tree_edges
 
-    def chain(body: str, point: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-        """base, xcoef, S (nb, 2) placing ``point`` (as-built) of ``body``."""
-        s = np.zeros((nb, 2))
-        if body in (GROUND, SLIDER):
-            return point.copy(), 1.0 if body == SLIDER else 0.0, s
-        cur, p = body, point
-        while cur not in (GROUND, SLIDER):
-            par, joint = parent[cur]
-            s[index[cur]] += p - joint
-            cur, p = par, joint
-        return p.copy(), 1.0 if cur == SLIDER else 0.0, s
 
-    # Loop closures at cut joints.
+def _loop_closures(hinges: list[_HingeRow], tree_edges: set[int], chain, fingers: tuple[str, ...]
+                   ) -> tuple[VectorExprs, list[int]]:
+    """One closure ``p_a(H) - p_b(H) = 0`` per cut joint H, and the finger of each."""
     c_base, c_x, c_s, c_finger = [], [], [], []
     for i, (hname, a, b, pos, _) in enumerate(hinges):
         if i in tree_edges:
@@ -221,30 +307,13 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         c_x.append(xa - xb)
         c_s.append(sa - sb)
         c_finger.append(fingers.index(hname.rsplit(".", 1)[1]))
-    n_cut = len(c_base)
-    nf = len(fingers)
-    dof_per_finger = (nb - 2 * n_cut) // nf
-    if dof_per_finger < 0:
-        raise DesignError(
-            f"design {design.name!r}: each finger has {nb // nf} bodies and {n_cut // nf} closed loops, so its "
-            f"loops over-constrain it ({dof_per_finger} degrees of freedom at a fixed slider position): the "
-            "linkage cannot move at all"
-        )
-    constraints = VectorExprs(np.array(c_base), np.array(c_x), np.stack(c_s, axis=1))
+    return VectorExprs(np.array(c_base), np.array(c_x), np.stack(c_s, axis=1)), c_finger
 
-    # Tracked points: every point of every body, both fingers.
-    p_names, p_base, p_x, p_s = [], [], [], []
-    for f in fingers:
-        for body, pts in design.bodies.items():
-            for pname in pts:
-                base, xc, s = chain(f"{body}.{f}", _mirror(per_finger[f].points[pname], f))
-                p_names.append(f"{pname}@{body}.{f}")
-                p_base.append(base)
-                p_x.append(xc)
-                p_s.append(s)
-    points = VectorExprs(np.array(p_base), np.array(p_x), np.stack(p_s, axis=1))
 
-    # Springs.
+def _spring_matrix(hinges: list[_HingeRow], index: dict[str, int], nb: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """K of ``0.5 delta^T K delta`` (hinge h stores ``0.5 k_h (delta_b - delta_a)^2``), the hinge
+    body pairs (-1 for ground or slider) and stiffnesses."""
     nh = len(hinges)
     k_mat = np.zeros((nb, nb))
     hb = np.full((nh, 2), -1)
@@ -257,8 +326,13 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
             for q, sq in ((ia, 1.0), (ib, -1.0)):
                 if p >= 0 and q >= 0:
                     k_mat[p, q] += k * sp * sq
+    return k_mat, hb, hk
 
-    # Contacts: object side = the side facing the centre line in the as-built pose.
+
+def _compile_contacts(per_finger: dict[str, GripperDesign], fingers: tuple[str, ...], points: VectorExprs,
+                      p_names: list[str], index: dict[str, int]) -> list[ContactSpec]:
+    """Contact segments of every finger in declared order; the object side is the side facing
+    the centre line in the as-built pose."""
     contacts = []
     for f in fingers:
         fd = per_finger[f]
@@ -274,53 +348,41 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
             body_i = index[f"{c.body}.{f}"]
             involved = np.union1d(np.flatnonzero(np.any(points.s[:, e_idx] != 0, axis=1)), [body_i]).astype(int)
             contacts.append(ContactSpec(
-                name=c.name, finger=f, body=body_i, start_expr=e_idx, bodies=involved,
+                name=c.name, role=c.role, finger=f, body=body_i, start_expr=e_idx, bodies=involved,
                 body_pos=int(np.flatnonzero(involved == body_i)[0]),
                 length=float(np.linalg.norm(end - start)), e0=e0, side=side))
-    starts = [c.start_expr for c in contacts]
-    contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
+    return contacts
+
+
+def _contact_subsets(contacts: list[ContactSpec], nb: int) -> tuple[np.ndarray, np.ndarray]:
+    """The bodies each gap depends on, padded with body 0 (nc, S), and their one-hot scatter map."""
     width = max(c.bodies.size for c in contacts) if contacts else 1
     subset = np.zeros((len(contacts), width), int)
     onehot = np.zeros((len(contacts), width, nb))
     for j, c in enumerate(contacts):
         subset[j, :c.bodies.size] = c.bodies
         onehot[j, np.arange(c.bodies.size), c.bodies] = 1.0
+    return subset, onehot
 
+
+def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:
+    """As-built theta_p (angle of the proximal axis from +x) and theta_d (theta_p minus the
+    angle of the distal axis) of ``[phalanges]`` [rad]."""
     ax_p = np.subtract(design.proximal.end, design.proximal.start)
     ax_d = np.subtract(design.distal.end, design.distal.start)
     theta_p0 = float(np.arctan2(ax_p[1], ax_p[0]))
-    theta_d0 = theta_p0 - float(np.arctan2(ax_d[1], ax_d[0]))
-    return Mechanism(
-        design=design,
-        body_names=tuple(names),
-        finger_of_body=finger_of_body,
-        spring_matrix=k_mat,
-        hinge_names=tuple(h[0] for h in hinges),
-        hinge_bodies=hb,
-        hinge_stiffness=hk,
-        constraints=constraints,
-        constraint_finger=np.array(c_finger),
-        points=points,
-        contact_starts=contact_starts,
-        contact_subset=subset,
-        contact_onehot=onehot,
-        contact_body_pos=np.array([c.body_pos for c in contacts], int),
-        contact_body=np.array([c.body for c in contacts], int),
-        contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
-        contact_side=np.array([c.side for c in contacts]),
-        contact_length=np.array([c.length for c in contacts]),
-        contact_masks=_contact_masks(subset, np.array([c.body_pos for c in contacts], int)),
-        point_names=tuple(p_names),
-        contacts=tuple(contacts),
-        slider_direction=np.asarray(design.slider.direction, dtype=float),
-        proximal_body=tuple(index[f"{design.proximal.body}.{f}"] for f in fingers),
-        distal_body=tuple(index[f"{design.distal.body}.{f}"] for f in fingers),
-        fingers=tuple(fingers),
-        dof_per_finger=dof_per_finger,
-        contact_finger=np.array([fingers.index(c.finger) for c in contacts], int),
-        theta_p0=theta_p0,
-        theta_d0=theta_d0,
-    )
+    return theta_p0, theta_p0 - float(np.arctan2(ax_d[1], ax_d[0]))
+
+
+def finger_angles(mech: Mechanism, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """theta_p and theta_d per modelled finger (N, nf) [rad]; the left finger's in its mirrored
+    frame, so a symmetric grasp gives equal angles (``docs/linkage-topology.md``, "Angles")."""
+    sign = np.array([1.0 if f == "r" else -1.0 for f in mech.fingers])
+    dp = delta[:, list(mech.proximal_body)] * sign
+    dd = delta[:, list(mech.distal_body)] * sign
+    theta_p = mech.theta_p0 + dp
+    theta_d = mech.theta_d0 + dp - dd
+    return theta_p, theta_d
 
 
 def _contact_masks(subset: np.ndarray, body_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -5,8 +5,9 @@ At slider position X the mechanism minimises its energy
     U(delta) = 0.5 delta^T K delta  (+ penalty contact energy)
 
 subject to loop closure ``c(delta, X) = 0`` and, for a rigid object, the active contact
-constraints ``g_j(delta) = 0``.  With the Lagrangian ``L = U + lam^T c - nu^T g`` the unknowns
-``y = (delta, lam, nu)`` solve
+constraints ``g_j(delta) = 0`` (how a contact enters is decided by its
+:class:`~sensgrip.mechanics.contact.ContactLaw`, in :meth:`Solver.assemble` only).  With the
+Lagrangian ``L = U + lam^T c - nu^T g`` the unknowns ``y = (delta, lam, nu)`` solve
 
     r_delta = grad U + J^T lam - G^T nu = 0,   c = 0,   g_active = 0,   nu_inactive = 0.
 
@@ -26,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sensgrip.errors import ConvergenceError
-from sensgrip.mechanics.contact import Disk, penalty_force
+from sensgrip.errors import ConvergenceError, SolverError
+from sensgrip.mechanics.contact import ContactLaw, Disk
 from sensgrip.mechanics.linkage import Mechanism, evaluate
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
@@ -41,6 +42,11 @@ TOL_ANGLE = 1e-5
 FORCE_STEP_LIMIT = 1e-3
 #: force step [N] below which the event solve (X unknown) stops
 TOL_FORCE = 1e-5
+#: slider step [m] below which the event solve stops (1 nm: far below any grid spacing, and
+#: with quadratic convergence the next step would be at round-off)
+TOL_EVENT_X = 1e-9
+#: floor of the angle-step norm in the damping ratio [rad]; only avoids a division by zero
+TINY_STEP = 1e-300
 #: largest angle update per Newton iteration [rad]; bigger steps are scaled down (damping).
 MAX_STEP = 0.2
 MAX_ITER = 40
@@ -199,26 +205,45 @@ class Equilibrium:
 
 
 class Solver:
-    """Batched equilibrium solver for one mechanism and one object (or none)."""
+    """Batched equilibrium solver for one mechanism and one object (or none).
+
+    The object's :class:`~sensgrip.mechanics.contact.ContactLaw` decides how contacts enter
+    the KKT system, in one place (:meth:`assemble`): a unilateral law adds one multiplier per
+    contact (``n_multipliers = nc``) held by an active set; a force law adds its force and
+    slope to the energy gradient and Hessian (``n_multipliers = 0``).  Arrays of contact
+    forces ``nu`` and active flags passed in are (N, nc); a force law ignores them.
+    """
 
     def __init__(self, mech: Mechanism, disk: Disk | None) -> None:
         self.mech = mech
         self.disk = disk
+        self.law: ContactLaw | None = None if disk is None else disk.law
         self.nb = mech.n_bodies
         self.m = mech.n_constraints
         self.nc = len(mech.contacts) if disk is not None else 0
-        self.rigid = disk is not None and disk.rigid
-        self.n = self.nb + self.m + (self.nc if self.rigid else 0)
+        #: contact multipliers among the unknowns: nc for a unilateral law, else 0
+        self.n_multipliers = self.nc if self.law is not None and self.law.unilateral else 0
+        self.n = self.nb + self.m + self.n_multipliers
         cx = mech.constraints.xcoef[:, None] * mech.slider_direction[None, :]
         self.c_x = cx.reshape(-1)  # (m,)  d c / d X
+
+    @property
+    def rigid(self) -> bool:
+        """Whether the contacts are unilateral constraints (events, active set, locking)."""
+        return self.n_multipliers > 0
+
+    def multipliers(self, nu: np.ndarray) -> np.ndarray:
+        """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
+        return np.asarray(nu)[..., :self.n_multipliers]
 
     # -- assembly -------------------------------------------------------------------------
     def assemble(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray,
                  active: np.ndarray, need_contacts: bool = False) -> tuple[np.ndarray, np.ndarray, dict]:
         """Residual (N, n) and Jacobian (N, n, n) of the KKT system, plus evaluated extras.
 
-        With a rigid object and no closed contact, the contacts do not enter the equations
-        (their rows say nu = 0) and are not evaluated unless ``need_contacts``.
+        ``nu`` and ``active`` hold the multiplier columns only (see :meth:`multipliers`).  With
+        a unilateral law and no closed contact, the contacts do not enter the equations (their
+        rows say nu = 0) and are not evaluated unless ``need_contacts``.
         """
         mech, nb, m = self.mech, self.nb, self.m
         n_rows = delta.shape[0]
@@ -240,35 +265,48 @@ class Solver:
         hess = np.broadcast_to(mech.spring_matrix, (n_rows, nb, nb)).copy()
         hess[:, np.arange(nb), np.arange(nb)] += hdiag
         extras: dict = {}
-        if self.rigid and not need_contacts and not np.any(active):
-            k0 = nb + m
-            idx = np.arange(self.nc)
-            jac[:, k0 + idx, k0 + idx] = 1.0
-            res[:, k0:k0 + self.nc] = nu
-        elif self.disk is not None:
-            pts, prx, pry = evaluate(mech.contact_starts, cos, sin, x, u)
-            cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
-                               need_hess=bool(np.any(active)) if self.rigid else None)
-            extras["contact"] = cs
-            if self.rigid:
-                k0 = nb + m
-                grad -= np.einsum("njk,nj->nk", cs.grad, nu)
-                hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
-                jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
-                act = active[:, :, None]
-                jac[:, k0:k0 + self.nc, :nb] = np.where(act, cs.grad, 0.0)
-                idx = np.arange(self.nc)
-                jac[:, k0 + idx, k0 + idx] = np.where(active, 0.0, 1.0)
-                res[:, k0:k0 + self.nc] = np.where(active, cs.gap, nu)
+        if self.disk is not None:
+            if self.n_multipliers and not need_contacts and not np.any(active):
+                self._open_constraint_rows(res, jac, nu)
             else:
-                force, _, slope = penalty_force(-cs.gap, self.disk.stiffness, self.disk.transition)
-                extras["penalty_force"] = force
-                grad -= np.einsum("njk,nj->nk", cs.grad, force)
-                hess += np.einsum("nj,njk,njl->nkl", slope, cs.grad, cs.grad)
-                hess -= np.einsum("njkl,nj->nkl", cs.hess, force)
+                pts, prx, pry = evaluate(mech.contact_starts, cos, sin, x, u)
+                cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
+                                   need_hess=bool(np.any(active)) if self.n_multipliers else None)
+                extras["contact"] = cs
+                if self.n_multipliers:
+                    self._constraint_rows(cs, nu, active, res, jac, grad, hess)
+                else:
+                    extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
         jac[:, :nb, :nb] = hess
         return res, jac, extras
+
+    def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
+        """Unilateral law, every contact open: the multiplier rows say nu = 0."""
+        k0 = self.nb + self.m
+        idx = np.arange(self.nc)
+        jac[:, k0 + idx, k0 + idx] = 1.0
+        res[:, k0:k0 + self.nc] = nu
+
+    def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
+                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray) -> None:
+        """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows."""
+        nb, k0 = self.nb, self.nb + self.m
+        grad -= np.einsum("njk,nj->nk", cs.grad, nu)
+        hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
+        jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
+        jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
+        idx = np.arange(self.nc)
+        jac[:, k0 + idx, k0 + idx] = np.where(active, 0.0, 1.0)
+        res[:, k0:k0 + self.nc] = np.where(active, cs.gap, nu)
+
+    def _force_law_terms(self, cs: ContactState, grad: np.ndarray, hess: np.ndarray) -> np.ndarray:
+        """Force law: the contact energy's gradient -G^T F(g) and Hessian -dF/dg G^T G - F g''."""
+        force, slope = self.law.normal_force(cs.gap)
+        grad -= np.einsum("njk,nj->nk", cs.grad, force)
+        hess -= np.einsum("nj,njk,njl->nkl", slope, cs.grad, cs.grad)
+        hess -= np.einsum("njkl,nj->nkl", cs.hess, force)
+        return force
 
     # -- Newton ---------------------------------------------------------------------------
     def solve(self, x: np.ndarray, delta0: np.ndarray, lam0: np.ndarray | None = None,
@@ -278,26 +316,27 @@ class Solver:
 
         Newton's method on the KKT system, damped only by a cap on the angle update
         (:data:`MAX_STEP`).  A row has converged when its angle update is below
-        :data:`TOL_ANGLE` and its actuator force moved by less than :data:`TOL_FORCE`; the
-        final assembly then yields the tangent dy/dX (and one more Newton correction) from
+        :data:`TOL_ANGLE` and its actuator force moved by less than :data:`FORCE_STEP_LIMIT`;
+        the final assembly then yields the tangent dy/dX (and one more Newton correction) from
         the same factorisation.
 
         Parameters
         ----------
         x : (N,) slider positions [m]
         delta0 : (N, nb) initial body rotations [rad]
-        lam0, nu0 : initial multipliers (zeros if None)
-        active : (N, nc) bool, rigid contacts held closed
+        lam0 : (N, m) initial loop multipliers [N] (zeros if None)
+        nu0 : (N, nc) initial contact forces [N] (zeros if None; a force law ignores them)
+        active : (N, nc) bool, unilateral contacts held closed (a force law ignores it)
         raise_on_failure : bool
             Raise :class:`ConvergenceError` if any row fails; else report it in the mask.
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
+        nm = self.n_multipliers
         delta = np.array(delta0, dtype=float, copy=True)
         lam = np.zeros((n_rows, self.m)) if lam0 is None else np.array(lam0, dtype=float, copy=True)
-        nc_u = self.nc if self.rigid else 0
-        nu = np.zeros((n_rows, nc_u)) if (nu0 is None or not self.rigid) else np.array(nu0, dtype=float, copy=True)
-        act = np.zeros((n_rows, nc_u), bool) if (active is None or not self.rigid) else np.asarray(active, bool)
+        nu = np.zeros((n_rows, nm)) if nu0 is None else np.array(self.multipliers(nu0), dtype=float, copy=True)
+        act = np.zeros((n_rows, nm), bool) if active is None else np.asarray(self.multipliers(active), bool)
         converged = np.zeros(n_rows, bool)
         it = 0
         for it in range(1, MAX_ITER + 1):
@@ -306,7 +345,7 @@ class Solver:
             bad = ~np.all(np.isfinite(step), axis=1)
             step[bad] = 0.0
             big = np.max(np.abs(step[:, :self.nb]), axis=1)
-            scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, 1e-300), 1.0)
+            scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
             step *= scale[:, None]
             self._apply(step, delta, lam, nu)
             d_force = np.abs(step[:, self.nb:self.nb + self.m] @ self.c_x)
@@ -334,14 +373,14 @@ class Solver:
 
     def at_rest(self) -> Equilibrium:
         """The as-built pose at X = 0 (zero rotations and forces) with its tangent."""
-        nc_u = self.nc if self.rigid else 0
-        return self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nc_u)),
-                            np.zeros((1, nc_u), bool), 0)
+        nm = self.n_multipliers
+        return self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
+                            np.zeros((1, nm), bool), 0)
 
     def refresh(self, eq: Equilibrium, active: np.ndarray) -> Equilibrium:
         """Re-evaluate a converged state with another active set (new tangent, same point)."""
-        nu = eq.nu.copy() if self.rigid else np.zeros((eq.x.shape[0], 0))
-        act = np.broadcast_to(active, nu.shape) if self.rigid else np.zeros(nu.shape, bool)
+        nu = self.multipliers(eq.nu).copy()
+        act = np.broadcast_to(self.multipliers(active), nu.shape)
         return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)
 
     def _finish(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
@@ -375,22 +414,22 @@ class Solver:
         spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, u)
         cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
         d_gap = np.einsum("njk,nk->nj", cs.grad, d_delta)
-        if self.rigid:
+        if self.n_multipliers:
             nu_out = nu.copy()
             d_nu = tang[:, self.nb + self.m:]
         else:
-            nu_out, _, slope = penalty_force(-cs.gap, self.disk.stiffness, self.disk.transition)
-            d_nu = -slope * d_gap
+            nu_out, slope = self.law.normal_force(cs.gap)
+            d_nu = slope * d_gap
         return Equilibrium(x, delta, lam, nu_out, force, stiffness, d_delta, d_nu, cs.gap, d_gap, cs.point,
                            pts, iterations)
 
     def solve_event(self, guess: Equilibrium, active: np.ndarray, j: int) -> tuple[Equilibrium, bool]:
         """Locate a contact event: the equilibrium where contact ``j`` switches, X unknown.
 
-        For an open contact the extra equation is ``g_j = 0`` (it just touches, with zero
-        force); for a closed one it is ``nu_j = 0`` (it is about to lift off).  The slider
-        position becomes an unknown (column ``dr/dX``: ``c_X`` in the loop rows), so one
-        Newton solve of size n + 1 finds the event to machine precision.
+        Unilateral law only.  For an open contact the extra equation is ``g_j = 0`` (it just
+        touches, with zero force); for a closed one it is ``nu_j = 0`` (it is about to lift
+        off).  The slider position becomes an unknown (column ``dr/dX``: ``c_X`` in the loop
+        rows), so one Newton solve of size n + 1 finds the event to machine precision.
 
         Parameters
         ----------
@@ -406,11 +445,13 @@ class Solver:
         Equilibrium, bool
             The event state (without tangent: see :meth:`refresh`) and whether Newton converged.
         """
+        if not self.n_multipliers:
+            raise SolverError("contact events exist only for a unilateral contact law (a rigid object)")
         nb, m, n = self.nb, self.m, self.n
         x = guess.x.copy()
         delta, lam = guess.delta.copy(), guess.lam.copy()
-        nu = guess.nu.copy() if self.rigid else np.zeros((1, 0))
-        act = active[None] if self.rigid else np.zeros((1, 0), bool)
+        nu = guess.nu.copy()
+        act = active[None]
         ok = False
         for _ in range(MAX_ITER):
             res, jac, extras = self.assemble(x, delta, lam, nu, act, need_contacts=True)
@@ -434,7 +475,8 @@ class Solver:
                 step *= MAX_STEP / big_angle
             self._apply(step[:, :n], delta, lam, nu)
             x = x + step[:, n]
-            if big_angle < TOL_ANGLE and abs(step[0, n]) < 1e-9 and abs(step[0, nb:nb + m] @ self.c_x) < TOL_FORCE:
+            if (big_angle < TOL_ANGLE and abs(step[0, n]) < TOL_EVENT_X
+                    and abs(step[0, nb:nb + m] @ self.c_x) < TOL_FORCE):
                 ok = True
                 break
         # no tangent here: the caller re-evaluates with the active set of the new branch

@@ -1,0 +1,138 @@
+"""Following one branch of equilibria (a fixed set of closed contacts) along the slider.
+
+:func:`solve_from` solves a batch of slider positions warm-started from a known state;
+rows whose batch Newton fails, or lands on another branch, are followed by
+:func:`follow_branch`, single-configuration continuation with step halving.  Contact
+multipliers and active flags are passed as (nc,) / (N, nc) arrays; the solver keeps only the
+columns its contact law needs (:meth:`~sensgrip.mechanics.solver.Solver.multipliers`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sensgrip.errors import LinkageClosureError
+from sensgrip.mechanics.solver import Equilibrium, Solver
+from sensgrip.units import MM
+
+#: stride of the coarse pass of a long batch (see solve_from)
+COARSE = 8
+#: largest distance [rad] of a batch row's rotations from the tangent prediction of the
+#: previous row for it to count as the same branch.  The two circle-intersection branches of
+#: a loop are a large fraction of a radian apart, a branch's tangent prediction over one grid
+#: step is off by ~1e-4 rad: 0.05 rad separates them with margin on both sides.
+BRANCH_TOL = 0.05
+#: the same test in continuation, widened in proportion to the step [rad/m]: a long first
+#: step (the whole interval) may curve away from its tangent by more than BRANCH_TOL
+BRANCH_TOL_PER_M = 10.0
+#: step halvings of the continuation before it declares the branch lost
+MAX_HALVINGS = 30
+
+
+def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray) -> Equilibrium:
+    """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
+
+    Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
+    ``cur``, then all rows from the cubic Hermite interpolation of those solutions and their
+    tangents, which is accurate enough for Newton to converge in about one iteration.
+    """
+    if xs.size > 2 * COARSE:
+        idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
+        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]))
+        nodes = Equilibrium.concat([cur, coarse])
+        guess = _hermite_guess(nodes, xs)
+        return _solve_rows(solver, nodes, xs, active, *guess, fallback_from=cur)
+    return _solve_rows(solver, cur, xs, active, *_linear_guess(cur, xs))
+
+
+def _linear_guess(cur: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tangent predictor from ``cur``; multipliers held."""
+    dx = xs - cur.x[0]
+    delta0 = cur.delta + dx[:, None] * cur.d_delta
+    lam0 = np.broadcast_to(cur.lam, (xs.size, cur.lam.shape[1]))
+    nu0 = np.broadcast_to(cur.nu, (xs.size, cur.nu.shape[1]))
+    return delta0, lam0, nu0
+
+
+def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic Hermite interpolation of the rotations (values and tangents at the nodes),
+    linear interpolation of the multipliers, at ``xs``."""
+    xn = nodes.x
+    k = np.clip(np.searchsorted(xn, xs, side="right") - 1, 0, xn.size - 2)
+    h = (xn[k + 1] - xn[k])[:, None]
+    t = (xs[:, None] - xn[k][:, None]) / h
+    h00 = 2 * t**3 - 3 * t**2 + 1
+    h10 = t**3 - 2 * t**2 + t
+    h01 = -2 * t**3 + 3 * t**2
+    h11 = t**3 - t**2
+    d = nodes.delta
+    dd = nodes.d_delta
+    delta0 = h00 * d[k] + h10 * h * dd[k] + h01 * d[k + 1] + h11 * h * dd[k + 1]
+    lam0 = (1 - t) * nodes.lam[k] + t * nodes.lam[k + 1]
+    nu0 = (1 - t) * nodes.nu[k] + t * nodes.nu[k + 1]
+    return delta0, lam0, nu0
+
+
+def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
+                lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess; rows that fail are followed by continuation."""
+    act = np.broadcast_to(active, (xs.size, active.size))
+    eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False)
+    if np.all(ok):
+        return eq
+    # Continuation: walk row by row from the last good point with halving steps.
+    good = []
+    prev = fallback_from if fallback_from is not None else cur.take(0)
+    for r in range(xs.size):
+        if ok[r] and on_branch(prev, eq.take(r)):
+            prev = eq.take(r)
+        else:
+            prev = follow_branch(solver, prev.x[0], xs[r], prev.delta[0], prev.lam[0], prev.nu[0], active,
+                                 start_eq=prev)
+        good.append(prev)
+    return Equilibrium.concat(good)
+
+
+def on_branch(a: Equilibrium, b: Equilibrium) -> bool:
+    """Did the batch row ``b`` land on the branch of ``a`` (not on another solution)?"""
+    pred = a.delta[0] + (b.x[0] - a.x[0]) * a.d_delta[0]
+    return bool(np.max(np.abs(pred - b.delta[0])) < BRANCH_TOL)
+
+
+def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray, lam: np.ndarray,
+                  nu: np.ndarray, active: np.ndarray, start_eq: Equilibrium | None = None,
+                  max_halvings: int = MAX_HALVINGS) -> Equilibrium:
+    """Single-configuration path following from ``x_from`` to ``x_to`` with step halving.
+
+    Raises
+    ------
+    LinkageClosureError
+        No equilibrium at ``x_from``, or the branch cannot be followed (a toggle or singular
+        position): the message names the slider position.
+    """
+    act = active[None]
+    if start_eq is None:
+        start_eq, ok = solver.solve(np.array([x_from]), delta[None], lam[None], nu[None], act,
+                                    raise_on_failure=False)
+        if not ok[0]:
+            raise LinkageClosureError(
+                f"design {solver.mech.design.name!r}: no equilibrium at X = {x_from / MM:.6g} mm; the linkage "
+                "loops cannot close there")
+    cur = start_eq
+    step = x_to - x_from
+    halvings = 0
+    while cur.x[0] != x_to:
+        target = x_to if abs(x_to - cur.x[0]) <= abs(step) else cur.x[0] + step
+        pred = cur.delta + (target - cur.x[0]) * cur.d_delta
+        eq, ok = solver.solve(np.array([target]), pred, cur.lam, cur.nu, act, raise_on_failure=False)
+        if ok[0] and np.max(np.abs(eq.delta - pred)) < BRANCH_TOL + BRANCH_TOL_PER_M * abs(target - cur.x[0]):
+            cur = eq
+            continue
+        step *= 0.5
+        halvings += 1
+        if halvings > max_halvings:
+            raise LinkageClosureError(
+                f"design {solver.mech.design.name!r}: the linkage cannot follow the slider beyond "
+                f"X = {cur.x[0] / MM:.6g} mm (no equilibrium on the branch: a loop reaches a toggle or singular "
+                "position there)")
+    return cur

@@ -1,0 +1,129 @@
+"""Contact events of a unilateral (rigid) contact law: detection, exact location, locking.
+
+Between two grid rows on one branch, an open contact whose gap turns negative touches and a
+closed contact whose multiplier turns negative lifts off.  :func:`locate_event` finds the
+first such event by Newton on the slider position (the solver's
+:meth:`~sensgrip.mechanics.solver.Solver.solve_event`) and returns the state there with the new
+active set; :func:`is_locked` tells when a finger has no motion left.  A force law has no
+events (its forces follow from the gaps), so every function here is a no-op for it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sensgrip.errors import ConvergenceError
+from sensgrip.mechanics.linkage import Mechanism, finger_angles
+from sensgrip.mechanics.result import ALL_CONTACTS, ContactEvent, EventKind
+from sensgrip.mechanics.solver import Equilibrium, Solver
+from sensgrip.units import MM
+
+#: contact gap below which a rigid contact counts as touching [m]
+GAP_TOL = 1e-12
+#: normal force below which a closed rigid contact counts as lifting off [N]
+FORCE_TOL = 1e-9
+#: at a located event, other contacts within these of their own switch point switch with it
+#: (the two fingers of a symmetric gripper touch at the same X): a gap [m] and a force [N].
+#: Looser than GAP_TOL / FORCE_TOL because the event solve converges in X, not in the other
+#: contacts' values, yet far below anything a grid step moves (~1e-6 m, ~1e-3 N).
+SWITCH_GAP_TOL = 1e-10
+SWITCH_FORCE_TOL = 1e-7
+#: slack [m] on the interval (a.x, b.x] an event solve must land in: round-off of X
+EVENT_X_SLACK = 1e-12
+
+
+def first_violation(solver: Solver, eq: Equilibrium, active: np.ndarray) -> int | None:
+    """First row of ``eq`` where an open contact penetrates or a closed one pulls; None if none."""
+    if not solver.n_multipliers:
+        return None
+    bad = (~active[None] & (eq.gap < -GAP_TOL)) | (active[None] & (eq.nu < -FORCE_TOL))
+    rows = np.flatnonzero(np.any(bad, axis=1))
+    return int(rows[0]) if rows.size else None
+
+
+def predicted_event(solver: Solver, cur: Equilibrium, active: np.ndarray) -> float | None:
+    """First zero of the linearly extrapolated gaps (open) and forces (closed) beyond cur [m]."""
+    if not solver.n_multipliers:
+        return None
+    val = np.where(active, cur.nu[0], cur.gap[0])
+    dval = np.where(active, cur.d_nu[0], cur.d_gap[0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dx = np.where(dval < 0, -val / dval, np.inf)
+    dx = dx[dx > 0]
+    return float(cur.x[0] + dx.min()) if dx.size and np.isfinite(dx.min()) else None
+
+
+def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
+                 active: np.ndarray) -> tuple[Equilibrium, np.ndarray, list[ContactEvent]]:
+    """Find the first contact event in (a.x, b.x] and return the state there with the new set.
+
+    Raises
+    ------
+    ConvergenceError
+        No candidate's event solve converges inside the interval (the message names it).
+    """
+    mech = solver.mech
+    tol = np.where(active, FORCE_TOL, GAP_TOL)
+    va = np.where(active, a.nu[0], a.gap[0])
+    vb = np.where(active, b.nu[0], b.gap[0])
+    cand = np.flatnonzero(vb < -tol)
+    # earliest crossing by linear interpolation between the two rows
+    frac = np.clip(va[cand] / np.where(va[cand] - vb[cand] > 0, va[cand] - vb[cand], 1.0), 0.0, 1.0)
+    order = np.argsort(frac)
+    eq, ok, j = None, False, -1
+    for idx in order:  # the earliest candidate whose event solve converges inside the interval
+        j = int(cand[idx])
+        xe = a.x[0] + frac[idx] * (b.x[0] - a.x[0])
+        guess = dataclasses.replace(a, x=np.array([xe]), delta=a.delta + (xe - a.x[0]) * a.d_delta, iterations=0)
+        eq, ok = solver.solve_event(guess, active, j)
+        if ok and a.x[0] - EVENT_X_SLACK <= eq.x[0] <= b.x[0] + EVENT_X_SLACK:
+            break
+        ok = False
+    if not ok or eq is None:
+        c = mech.contacts[j]
+        raise ConvergenceError(
+            f"could not locate the contact event between X = {a.x[0] / MM:.6g} and {b.x[0] / MM:.6g} mm "
+            f"({c.role.value} phalanx, contact {c.name!r}, finger {c.finger})")
+    # all contacts at their event here switch together (the two fingers of a symmetric gripper)
+    v = np.where(active, eq.nu[0], eq.gap[0])
+    switch = (np.abs(v) <= np.where(active, SWITCH_FORCE_TOL, SWITCH_GAP_TOL)) & (vb < 0)
+    switch[j] = True
+    new_active = active.copy()
+    new_active[switch] = ~active[switch]
+    tp, td = finger_angles(mech, eq.delta)
+    events = []
+    for jj in np.flatnonzero(switch):
+        c = mech.contacts[jj]
+        f = mech.fingers.index(c.finger)
+        events.append(ContactEvent(x=float(eq.x[0]), force=float(eq.force[0]), finger=c.finger, contact=c.role,
+                                   kind=EventKind.TOUCH if not active[jj] else EventKind.LIFT_OFF,
+                                   theta_p=float(tp[0, f]), theta_d=float(td[0, f]), segment=c.name))
+    if is_locked(mech, new_active):
+        return eq, new_active, events
+    # Same point, new branch: a touching contact closes with zero force and a lifting one
+    # opens at zero force, so only the tangent changes.
+    eq0 = dataclasses.replace(eq, nu=np.where(new_active, eq.nu[0], 0.0)[None])
+    return solver.refresh(eq0, new_active), new_active, events
+
+
+def is_locked(mech: Mechanism, active: np.ndarray) -> bool:
+    """A finger with more closed contacts than degrees of freedom at fixed X locks the slider."""
+    if active.size == 0:
+        return False
+    return bool(np.any(locked_fingers(mech, active)))
+
+
+def locked_fingers(mech: Mechanism, active: np.ndarray) -> np.ndarray:
+    """(nf,) bool: the modelled fingers whose closed contacts outnumber their freedoms."""
+    per_finger = np.bincount(mech.contact_finger[active], minlength=len(mech.fingers))
+    return per_finger > mech.dof_per_finger
+
+
+def lock_events(mech: Mechanism, eq: Equilibrium, active: np.ndarray) -> list[ContactEvent]:
+    """One lock event per locked finger at state ``eq``."""
+    tp, td = finger_angles(mech, eq.delta)
+    return [ContactEvent(x=float(eq.x[0]), force=float(eq.force[0]), finger=mech.fingers[f], contact=ALL_CONTACTS,
+                         kind=EventKind.LOCK, theta_p=float(tp[0, f]), theta_d=float(td[0, f]))
+            for f in np.flatnonzero(locked_fingers(mech, active))]

@@ -1,0 +1,110 @@
+"""Force control after a rigid lock: the contact forces of a frozen grasp as the force rises.
+
+Once a finger's closed contacts leave it no motion (:func:`~sensgrip.mechanics.events.is_locked`)
+the slider cannot move; the rows beyond continue at the lock position under force control.
+The pose is frozen, so each finger's statics is linear in the actuator force (the rigid-object
+limit of a grasp, eq 16).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensgrip.mechanics.events import FORCE_TOL, locked_fingers
+from sensgrip.mechanics.linkage import finger_angles
+from sensgrip.mechanics.result import ContactEvent, EventKind
+from sensgrip.mechanics.solver import Equilibrium, Solver
+
+
+@dataclass(frozen=True, slots=True)
+class LockedRows:
+    """The force-controlled rows after a lock.
+
+    Attributes
+    ----------
+    eq : Equilibrium
+        The (one-row) state at the lock; the pose of every locked row.
+    forces : (K,) actuator forces of the rows [N]
+    nu : (K, nc) contact forces [N]
+    lam : (K, m) loop multipliers [N]
+    events : list of ContactEvent
+        A lift-off where a closed contact's force reaches zero (the rows end there).
+    """
+
+    eq: Equilibrium
+    forces: np.ndarray
+    nu: np.ndarray
+    lam: np.ndarray
+    events: list[ContactEvent]
+
+
+def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: np.ndarray) -> LockedRows:
+    """Contact forces in a locked rigid grasp for actuator forces ``forces`` [N].
+
+    The pose is frozen, so each finger's statics is linear: its bodies' torque balance plus
+    its share of the slider force fix its loop and contact multipliers.  The extra force
+    beyond the lock is shared equally by the locked fingers (statically indeterminate for
+    rigid fingers on one rigid slider; exact for a symmetric gripper), the other fingers keep
+    the force they carried at the lock.
+    """
+    mech = solver.mech
+    nb, m = solver.nb, solver.m
+    res, jac, extras = solver.assemble(eq.x, eq.delta, eq.lam, eq.nu, active[None])
+    cs = extras["contact"]
+    spring_torque = eq.delta[0] @ mech.spring_matrix.T  # (nb,)
+    jmat = jac[0, nb:nb + m, :nb]  # (m, nb)
+    cfinger = np.repeat(mech.constraint_finger, 2)
+    contact_finger = mech.contact_finger
+    nf = len(mech.fingers)
+    lam0 = eq.lam[0]
+    share0 = np.array([lam0[cfinger == f] @ solver.c_x[cfinger == f] for f in range(nf)])
+    locked_f = list(np.flatnonzero(locked_fingers(mech, active)))
+    # a symmetric one-finger model stands for `multiplicity` fingers sharing the force
+    n_sharing = len(locked_f) * mech.multiplicity
+    nu_out = np.zeros((forces.size, len(mech.contacts)))
+    lam_out = np.tile(lam0, (forces.size, 1))
+    for f in range(nf):
+        bodies = np.flatnonzero(mech.finger_of_body == f)
+        crow = np.flatnonzero(cfinger == f)
+        ccol = np.flatnonzero((contact_finger == f) & active)
+        if f in locked_f:
+            share = share0[f] + (forces - eq.force[0]) / n_sharing
+        else:
+            share = np.full(forces.size, share0[f])
+        # unknowns: lam (crow), nu (ccol); equations: torque balance of bodies, force share
+        a = np.zeros((bodies.size + 1, crow.size + ccol.size))
+        a[:bodies.size, :crow.size] = jmat[np.ix_(crow, bodies)].T
+        a[:bodies.size, crow.size:] = -cs.grad[0][np.ix_(ccol, bodies)].T
+        a[bodies.size, :crow.size] = solver.c_x[crow]
+        rhs = np.zeros((forces.size, bodies.size + 1))
+        rhs[:, :bodies.size] = -spring_torque[bodies]
+        rhs[:, bodies.size] = share
+        sol, *_ = np.linalg.lstsq(a, rhs.T, rcond=None)
+        lam_out[:, crow] = sol[:crow.size].T
+        nu_out[:, ccol] = sol[crow.size:].T
+    # The statics are affine in the force: if a closed contact's force falls to zero, the rigid
+    # grasp is not admissible beyond that force (the phalanx would have to pull on the object).
+    # The segment ends exactly there with a lift-off event instead of a clamped force.
+    events: list[ContactEvent] = []
+    negative = np.any(nu_out[:, active] < -FORCE_TOL, axis=1)
+    if np.any(negative):
+        k = int(np.argmax(negative))
+        prev_f, prev_nu = (eq.force[0], eq.nu[0]) if k == 0 else (forces[k - 1], nu_out[k - 1])
+        d_nu = (nu_out[k] - prev_nu) / (forces[k] - prev_f)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_zero = np.where(active & (d_nu < 0), prev_f - prev_nu / d_nu, np.inf)
+        j = int(np.argmin(f_zero))
+        f_star = float(f_zero[j])
+        forces = np.concatenate([forces[:k], [f_star]])
+        nu_out = np.concatenate([nu_out[:k], (prev_nu + (f_star - prev_f) * d_nu)[None]])
+        nu_out[-1, j] = 0.0
+        lam_out = lam_out[:k + 1]
+        tp, td = finger_angles(mech, eq.delta)
+        c = mech.contacts[j]
+        f = mech.contact_finger[j]
+        events.append(ContactEvent(x=float(eq.x[0]), force=f_star, finger=mech.fingers[f], contact=c.role,
+                                   kind=EventKind.LIFT_OFF, theta_p=float(tp[0, f]), theta_d=float(td[0, f]),
+                                   segment=c.name))
+    return LockedRows(eq=eq, forces=forces, nu=nu_out, lam=lam_out, events=events)
