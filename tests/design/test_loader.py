@@ -42,7 +42,12 @@ def _write(tmp_path, text: str, name: str = "design.toml"):
 # ------------------------------------------------------------------------------------ design presets
 
 def test_presets_are_listed_without_the_stage():
-    assert list_presets() == ["nylon", "steel"]
+    """Every listed preset loads as a design; the stage preset is not a design and is refused."""
+    names = list_presets()
+    assert {"nylon", "steel"} <= set(names) and "stage" not in names
+    assert [load_design(name).name for name in names] == names
+    with pytest.raises(UnknownPresetError, match="unknown design 'stage'"):
+        load_design("stage")
     assert list_stage_presets() == ["stage"]
 
 
@@ -139,6 +144,45 @@ def test_length_check_failure(tmp_path, nylon_text):
                  'L1 = { between = ["H1", "H5"], value = 61.0 }')
     with pytest.raises(DesignError, match=r"checks\.lengths_mm\.L1: \|H1H5\| = 60\.200 mm but the design declares "
                                           r"61\.000 mm"):
+        load_design(_write(tmp_path, text))
+
+
+# ------------------------------------------------------------------------------------ contact roles
+
+def test_presets_declare_contact_roles():
+    """The shipped presets declare one proximal and one distal contact, each on its phalanx's body."""
+    for name in list_presets():
+        design = load_design(name)
+        assert [c.role for c in design.contacts] == ["proximal", "distal"]
+        assert all(c.body == design.phalanx(c.role).body for c in design.contacts)
+
+
+def test_contact_role_defaults_to_the_phalanx_on_its_body(tmp_path, nylon_text):
+    """Without ``role`` the contact takes the one [phalanges] entry on its body."""
+    text = _edit(nylon_text, 'name = "distal"\nrole = "distal"\n', 'name = "tip"\n')
+    design = load_design(_write(tmp_path, text))
+    assert [(c.name, c.role) for c in design.contacts] == [("proximal", "proximal"), ("tip", "distal")]
+
+
+def test_contact_role_must_be_a_phalanx(tmp_path, nylon_text):
+    text = _edit(nylon_text, 'role = "distal"', 'role = "medial"')
+    with pytest.raises(DesignError, match=r"contacts\[1\]\.role: expected one of \['distal', 'proximal'\].*'medial'"):
+        load_design(_write(tmp_path, text))
+
+
+def test_contact_role_must_match_its_body(tmp_path, nylon_text):
+    text = _edit(nylon_text, 'role = "distal"', 'role = "proximal"')
+    with pytest.raises(DesignError, match=r"contact 'distal' has role 'proximal' but lies on body 'distal'"):
+        load_design(_write(tmp_path, text))
+
+
+def test_contact_role_needed_when_both_phalanges_share_a_body(tmp_path, nylon_text):
+    """A one-link finger (both phalanges on one body) must say which phalanx a contact is."""
+    text = _edit(nylon_text, 'distal = { body = "distal", from = "H5", to = "tip" }',
+                 'distal = { body = "proximal", from = "H1", to = "H5" }')
+    text = _edit(text, 'role = "proximal"\n', '')
+    with pytest.raises(DesignError, match=r"contacts\[0\]\.role: missing: body 'proximal' carries 2 of the "
+                                          r"\[phalanges\]"):
         load_design(_write(tmp_path, text))
 
 
