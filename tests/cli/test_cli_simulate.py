@@ -31,7 +31,13 @@ def test_simulate_writes_si_columns_and_figures(tmp_path, capsys):
     x = np.array([float(r["x_act_m"]) for r in rows])
     assert np.all(np.diff(x) >= 0) and x.max() <= 8e-3  # SI metres, never millimetres
     assert float(rows[-1]["f_act_n"]) == pytest.approx(4.0)  # the default --f-max-n
-    assert plot.stat().st_size > 10_000 and draw.stat().st_size > 10_000
+    # the PNGs are the sweep figure (7 x 8.5 in) and the linkage drawing (6.5 x 6 in) at 120 dpi
+    import matplotlib.image as mpimg
+
+    for path, shape in ((plot, (1020, 840)), (draw, (720, 780))):
+        img = mpimg.imread(path)
+        assert img.shape[:2] == shape
+        assert (img[..., :3] < 0.5).mean() > 0.005  # lines and text drawn, not a blank canvas
     assert "proximal phalanx touches" in capsys.readouterr().out
 
 

@@ -71,6 +71,28 @@ def test_stiffness_is_derivative_of_force(model):
     np.testing.assert_allclose(r0.stiffness, fd, rtol=1e-4)
 
 
+@pytest.mark.parametrize("disk", [Disk(92 * MM), Disk(92 * MM, stiffness=1e5), Disk(92 * MM, stiffness=1e4)],
+                         ids=["rigid", "penalty-1e5", "penalty-1e4"])
+@pytest.mark.parametrize("symmetric", [True, False], ids=["one-finger", "two-finger"])
+def test_stiffness_in_contact_is_derivative_of_force(model, disk, symmetric):
+    """In half contact the implicit-differentiation stiffness (KKT tangent with the contact
+    rows, or with the penalty slope) equals dF/dX by central differences of the swept force.
+
+    h = 1 um around X = 3, 4, 5, 5.8 mm (between the 2.26 mm proximal and 5.88 mm distal onsets
+    of the 92 mm disk).  Tolerance 1e-6 relative: the O(h^2) truncation measures 2-3e-8 here,
+    the force residual of Newton (~1e-14 N) contributes 1e-11; a tangent that missed the
+    contact rows would be off by the factor 2-3 between half and no contact.
+    """
+    h = 1e-6
+    at = np.array([3.0, 4.0, 5.0, 5.8]) * MM
+    x = np.sort(np.concatenate([np.linspace(0, 2 * MM, 21), at - h, at, at + h]))
+    r = model.sweep(x, disk, symmetric=symmetric)
+    i = np.searchsorted(r.x, at)
+    assert np.all(r.pose[i] == Pose.HALF_CONTACT) and not r.force_controlled.any()
+    fd = (r.force[i + 1] - r.force[i - 1]) / (2 * h)
+    np.testing.assert_allclose(r.stiffness[i], fd, rtol=1e-6)
+
+
 def test_force_is_derivative_of_energy(model):
     """F = dU/dX: the spring energy 0.5 delta^T K delta, differentiated numerically, gives the force.
 

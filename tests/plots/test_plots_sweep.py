@@ -1,4 +1,8 @@
-"""Figures return their handles, draw what the sweep holds, and never call plt.show()."""
+"""Figures draw what the sweep holds, return typed handles, and never call plt.show().
+
+The assertions read the data back from the artists: a figure that plotted the wrong array,
+the wrong finger or phalanx, or the wrong units fails them.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,9 @@ import pytest  # noqa: E402
 from sensgrip.design.loader import load_design  # noqa: E402
 from sensgrip.mechanics.contact import Disk  # noqa: E402
 from sensgrip.mechanics.sweep import GripperModel  # noqa: E402
-from sensgrip.plots.sweep import draw_linkage, plot_sweep  # noqa: E402
+from sensgrip.plots.sweep import LinkageFigure, SweepFigure, draw_linkage, plot_sweep  # noqa: E402
+
+MM = 1e-3
 
 
 @pytest.fixture(scope="module")
@@ -21,20 +27,72 @@ def result():
     return GripperModel(load_design("nylon")).sweep(np.linspace(0, 8e-3, 81), Disk(0.092), f_max=4.0)
 
 
-def test_plot_sweep_handles(result, monkeypatch):
+@pytest.fixture()
+def no_show(monkeypatch):
     monkeypatch.setattr(plt, "show", lambda *a, **k: pytest.fail("library code must not call plt.show()"))
+
+
+def test_plot_sweep_lines_hold_the_sweep_arrays(result, no_show):
+    """Each line's data equal the sweep arrays: X in mm, forces in N, stiffness in N/m over the
+    moving rows, the right finger's proximal then distal contact force (exact copies: atol 0)."""
     h = plot_sweep(result)
-    x, y = h["force"].get_data()
-    np.testing.assert_allclose(x, result.x * 1e3)  # axes in mm, data SI
-    np.testing.assert_allclose(y, result.force)
-    labels = {t.get_text() for t in h["axes"][0].get_legend().get_texts()}
-    assert {"no contact", "half contact", "full contact"} <= labels  # all three poses shaded
-    plt.close(h["figure"])
+    assert isinstance(h, SweepFigure)
+    x, y = h.force.get_data()
+    np.testing.assert_array_equal(x, result.x / MM)
+    np.testing.assert_array_equal(y, result.force)
+    moving = ~result.force_controlled
+    assert result.force_controlled.any()  # the fixture has locked rows, which the stiffness line must skip
+    x, y = h.stiffness.get_data()
+    np.testing.assert_array_equal(x, result.x[moving] / MM)
+    np.testing.assert_array_equal(y, result.stiffness[moving])
+    assert len(h.contact) == len(h.contact_x) == 2
+    for k, (line_f, line_x) in enumerate(zip(h.contact, h.contact_x)):
+        np.testing.assert_array_equal(line_f.get_xdata(), result.force)
+        np.testing.assert_array_equal(line_f.get_ydata(), result.contact_force[:, 0, k])
+        np.testing.assert_array_equal(line_x.get_ydata(), result.contact_force[:, 0, k])
+    assert h.contact[0].get_label().startswith("proximal") and h.contact[1].get_label().startswith("distal")
+    plt.close(h.figure)
 
 
-def test_draw_linkage_on_given_axes(result):
+def test_plot_sweep_shades_each_pose_run_and_marks_events(result, no_show):
+    """One band per run of equal pose on each of the two X axes, each covering its run's X
+    range; one dotted line per right-finger event on each."""
+    h = plot_sweep(result)
+    runs = 1 + int(np.count_nonzero(np.diff(result.pose)))
+    assert len(h.poses) == 2 * runs == 6  # no -> half -> full contact
+    band = h.poses[0]  # no contact: from X = 0 to the last grid row before the proximal onset
+    x_before = result.x[result.x < result.onsets("proximal")[0]][-1] / MM
+    assert band.get_x() == pytest.approx(0.0) and band.get_x() + band.get_width() == pytest.approx(x_before)
+    right_events = [e.x / MM for e in result.events if e.finger == "r"]
+    assert sorted(line.get_xdata()[0] for line in h.events) == pytest.approx(sorted(right_events * 2))
+    labels = {t.get_text() for t in h.axes[0].get_legend().get_texts()}
+    assert {"no contact", "half contact", "full contact"} <= labels
+    plt.close(h.figure)
+
+
+def test_plot_sweep_on_given_axes_and_dict_access(result):
+    """Given axes are drawn on (not new ones); the old dict keys still answer."""
+    fig, axes = plt.subplots(3, 1)
+    h = plot_sweep(result, ax=axes)
+    assert h.figure is fig and h.axes == tuple(axes)
+    assert h["force"] is h.force and h["figure"] is fig
+    with pytest.raises(KeyError):
+        h["nonsense"]
+    plt.close(fig)
+
+
+def test_draw_linkage_draws_the_points_of_each_body(result):
+    """The last row's right-finger body polylines pass through the swept points (mm), and the
+    disk is drawn at its centre and radius."""
     fig, ax = plt.subplots()
     h = draw_linkage(result, rows=(0, -1), ax=ax)
-    assert h["axes"] is ax and h["disk"] is not None
-    assert h["disk"].get_radius() == pytest.approx(46.0)  # mm on the drawing
+    assert isinstance(h, LinkageFigure) and h.axes is ax
+    design = result.design
+    per_row = 2 * len(design.bodies) + sum("slider" in hg.bodies for hg in design.hinges)
+    last = h.lines[per_row:per_row + len(design.bodies)]  # row -1, right finger, bodies in design order
+    for line, (body, pts) in zip(last, design.bodies.items()):
+        expected = np.array([result.point(f"{p}@{body}.r")[-1] for p in pts]) / MM
+        np.testing.assert_allclose(np.column_stack(line.get_data())[:len(pts)], expected, rtol=0, atol=1e-12)
+    assert h.disk.get_radius() == pytest.approx(46.0)  # mm on the drawing
+    np.testing.assert_allclose(h.disk.center, result.disk.centre_xy / MM)
     plt.close(fig)

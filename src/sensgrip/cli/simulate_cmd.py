@@ -10,10 +10,13 @@ import numpy as np
 
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
-from sensgrip.mechanics.contact import Disk
+from sensgrip.mechanics.contact import Disk, Pose
 from sensgrip.mechanics.report import describe_events, format_sweep_csv, link_intrusions, sweep_summary
-from sensgrip.mechanics.sweep import GripperModel
+from sensgrip.mechanics.sweep import EventKind, GripperModel
 from sensgrip.units import MM
+
+#: resolution of the --plot and --draw PNG files [dots per inch]
+FIGURE_DPI = 120
 
 
 @click.command()
@@ -67,18 +70,18 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
         if result.force_controlled.any():
             click.echo(f"  rigid object: X is locked at {result.x[-1] / MM:.4f} mm; the last "
                        f"{int(result.force_controlled.sum())} rows raise the force to {result.force[-1]:.4g} N")
-            if any(e.kind == "lift_off" and e.x == result.x[-1] for e in result.events):
+            if any(e.x == result.x[-1] for e in result.events_of(EventKind.LIFT_OFF)):
                 click.echo(f"  the sweep ends at F = {result.force[-1]:.4g} N: a phalanx's contact force reaches zero "
                            "there, so the rigid grasp cannot hold more force (the phalanx lifts off)")
         elif disk is not None and result.x.size < steps:
-            lock = next((e for e in result.events if e.kind == "lock"), None)
+            lock = next(iter(result.events_of(EventKind.LOCK)), None)
             if lock is not None:
                 click.echo(f"  rigid object: the grasp locks at X = {lock.x / MM:.4f} mm with F = {lock.force:.4g} N, "
                            f"above --f-max-n {f_max_n:g} N; the sweep ends there (raise --f-max-n to continue in force)")
         for body, x_first, depth in link_intrusions(result):
             click.echo(f"  warning: link {body} passes through the disk (by up to {depth / MM:.3g} mm, first at "
                        f"X = {x_first / MM:.4g} mm): only the phalanx surfaces are modelled as touching it", err=True)
-        if disk is not None and not np.any(result.pose > 0):
+        if disk is not None and not np.any(result.pose > Pose.NO_CONTACT):
             click.echo(f"  note: the disk is not touched for X <= {x_max_mm:g} mm (too small for this stroke)")
     if plot is not None or draw is not None:
         import matplotlib
@@ -89,10 +92,10 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
         from sensgrip.plots.sweep import draw_linkage, plot_sweep
 
         if plot is not None:
-            h = plot_sweep(result)
-            h["figure"].savefig(plot, dpi=120)
-            plt.close(h["figure"])
+            fig = plot_sweep(result).figure
+            fig.savefig(plot, dpi=FIGURE_DPI)
+            plt.close(fig)
         if draw is not None:
-            h = draw_linkage(result)
-            h["figure"].savefig(draw, dpi=120)
-            plt.close(h["figure"])
+            fig = draw_linkage(result).figure
+            fig.savefig(draw, dpi=FIGURE_DPI)
+            plt.close(fig)

@@ -1,18 +1,22 @@
 """Figures of a quasi-static sweep: force and drive stiffness with the poses shaded (the look
 of thesis Fig. 14), and a drawing of the linkage and the object.
 
-Every function takes an optional ``ax`` and returns the matplotlib handles; none calls
-``plt.show()``.  Axes are in display units (mm, N, N/m); the data stay SI.
+Every function takes an optional ``ax`` and returns a typed handle of the artists it drew
+(:class:`SweepFigure`, :class:`LinkageFigure`); none calls ``plt.show()``.  Axes are in
+display units (mm, N, N/m); the data stay SI.  The handles also answer ``h["figure"]`` and the
+other keys of the dicts earlier versions returned.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sensgrip.mechanics.contact import Pose
-from sensgrip.mechanics.sweep import SweepResult
+from sensgrip.mechanics.result import PHALANX_AXIS, EventKind, SweepResult
 from sensgrip.units import MM
 
 #: pose -> (label, colour) of the shaded bands
@@ -21,11 +25,77 @@ POSE_STYLE = {
     Pose.HALF_CONTACT: ("half contact", "#fdf0d5"),
     Pose.FULL_CONTACT: ("full contact", "#e3f4e1"),
 }
+#: phalanx role -> line colour of its contact force
+PHALANX_COLOUR = {PHALANX_AXIS[0]: "tab:orange", PHALANX_AXIS[1]: "tab:green"}
+
+
+class _Handle:
+    """Mapping-style access ``h["figure"]`` to the attributes, for callers of the dict API."""
+
+    __slots__ = ()
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self.__dataclass_fields__:  # type: ignore[attr-defined]
+            raise KeyError(key)
+        return getattr(self, key)
+
+
+@dataclass(frozen=True, slots=True)
+class SweepFigure(_Handle):
+    """Artists of :func:`plot_sweep`.
+
+    Attributes
+    ----------
+    figure : Figure
+    axes : tuple of three Axes
+        Force-vs-X, stiffness-vs-X, contact-force-vs-actuator-force.
+    force : Line2D
+        Actuator force against X [mm, N].
+    stiffness : Line2D
+        Drive stiffness against X over the moving rows [mm, N/m].
+    contact : tuple of Line2D
+        Right finger's phalanx contact forces against the actuator force, one per phalanx
+        role in ``PHALANX_AXIS`` order [N, N].
+    contact_x : tuple of Line2D
+        The same forces against X on the force axes (empty without contact force) [mm, N].
+    poses : tuple of Patch
+        Shaded pose bands of the first two axes.
+    events : tuple of Line2D
+        Vertical lines at the right finger's events, on the first two axes.
+    """
+
+    figure: Any
+    axes: tuple[Any, Any, Any]
+    force: Any
+    stiffness: Any
+    contact: tuple[Any, ...]
+    contact_x: tuple[Any, ...]
+    poses: tuple[Any, ...]
+    events: tuple[Any, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class LinkageFigure(_Handle):
+    """Artists of :func:`draw_linkage`.
+
+    Attributes
+    ----------
+    figure : Figure
+    axes : Axes
+    lines : tuple of Line2D
+        Bodies (per row, finger and body, in that order), slider bars and the palm [mm].
+    disk : Circle or None
+    """
+
+    figure: Any
+    axes: Any
+    lines: tuple[Any, ...]
+    disk: Any
 
 
 def shade_poses(ax: Any, x_mm: np.ndarray, pose: np.ndarray) -> list[Any]:
     """Shade the X ranges of each pose on ``ax``; returns the patches."""
-    patches = []
+    patches: list[Any] = []
     if x_mm.size == 0:
         return patches
     edges = np.flatnonzero(np.diff(pose) != 0) + 1
@@ -44,22 +114,26 @@ def shade_poses(ax: Any, x_mm: np.ndarray, pose: np.ndarray) -> list[Any]:
     return patches
 
 
-def plot_sweep(result: SweepResult, axes: Any = None) -> dict[str, Any]:
+def plot_sweep(result: SweepResult, ax: Sequence[Any] | None = None, *, axes: Sequence[Any] | None = None
+               ) -> SweepFigure:
     """Actuator force and drive stiffness against slider position, poses shaded (Fig. 14), and
     the contact forces against the actuator force (Fig. 16), where a locked rigid grasp shows.
 
     Parameters
     ----------
     result : SweepResult
-    axes : sequence of three Axes or None
+    ax : sequence of three Axes or None
         Force-vs-X, stiffness-vs-X and contact-force-vs-actuator-force axes; new ones if None.
+    axes : sequence of three Axes or None
+        Old name of ``ax``.
 
     Returns
     -------
-    dict
-        ``figure``, ``axes`` and the line handles ``force``, ``stiffness``, ``contact``.
+    SweepFigure
     """
-    if axes is None:
+    if ax is None:
+        ax = axes
+    if ax is None:
         import matplotlib.pyplot as plt
 
         fig = plt.figure(figsize=(7.0, 8.5), constrained_layout=True)
@@ -68,25 +142,24 @@ def plot_sweep(result: SweepResult, axes: Any = None) -> dict[str, Any]:
         ax_k = fig.add_subplot(grid[1], sharex=ax_f)
         ax_c = fig.add_subplot(grid[2])
     else:
-        ax_f, ax_k, ax_c = axes
+        ax_f, ax_k, ax_c = ax
         fig = ax_f.figure
     moving = ~result.force_controlled
     x_mm = result.x / MM
-    for ax in (ax_f, ax_k):
-        shade_poses(ax, x_mm, result.pose)
+    poses = [patch for a in (ax_f, ax_k) for patch in shade_poses(a, x_mm, result.pose)]
     (h_f,) = ax_f.plot(x_mm, result.force, color="k", lw=1.5, label="actuator force")
+    contact_x = []
     if np.any(result.contact_force):
-        ax_f.plot(x_mm, result.contact_force[:, 0, 0], color="tab:orange", lw=1.2, label="proximal contact (right)")
-        ax_f.plot(x_mm, result.contact_force[:, 0, 1], color="tab:green", lw=1.2, label="distal contact (right)")
+        for role in PHALANX_AXIS:
+            contact_x.extend(ax_f.plot(x_mm, result.phalanx_force(role, "r"), color=PHALANX_COLOUR[role], lw=1.2,
+                                       label=f"{role.value} contact (right)"))
     ax_f.set_ylabel("force [N]")
     k = np.where(np.isfinite(result.stiffness), result.stiffness, np.nan)
     (h_k,) = ax_k.plot(x_mm[moving], k[moving], color="tab:blue", lw=1.5, label="drive stiffness dF/dX")
     ax_k.set_ylabel("drive stiffness [N/m]")
     ax_k.set_xlabel("slider position X [mm]")
-    for ev in result.events:
-        if ev.finger == "r":
-            for ax in (ax_f, ax_k):
-                ax.axvline(ev.x / MM, color="0.4", lw=0.7, ls=":")
+    event_lines = [a.axvline(ev.x / MM, color="0.4", lw=0.7, ls=":")
+                   for ev in result.events_of(finger="r") for a in (ax_f, ax_k)]
     disk = "no object" if result.disk is None else result.disk.describe()
     ax_f.set_title(f"{result.design.name}: {disk}")
     ax_f.legend(loc="upper left", fontsize=8)
@@ -95,17 +168,18 @@ def plot_sweep(result: SweepResult, axes: Any = None) -> dict[str, Any]:
         ax_f.annotate("locked: force rises at fixed X", xy=(x_mm[-1], result.force[-1]), fontsize=8,
                       ha="right", va="bottom")
     contact = []
-    for ph, (name, colour) in enumerate((("proximal", "tab:orange"), ("distal", "tab:green"))):
-        contact.extend(ax_c.plot(result.force, result.contact_force[:, 0, ph], color=colour, lw=1.5,
-                                 label=f"{name} (right finger)"))
+    for role in PHALANX_AXIS:
+        contact.extend(ax_c.plot(result.force, result.phalanx_force(role, "r"), color=PHALANX_COLOUR[role], lw=1.5,
+                                 label=f"{role.value} (right finger)"))
     ax_c.set_xlabel("actuator force [N]")
     ax_c.set_ylabel("contact force [N]")
     ax_c.legend(loc="upper left", fontsize=8)
     ax_c.grid(True, lw=0.3)
-    return {"figure": fig, "axes": (ax_f, ax_k, ax_c), "force": h_f, "stiffness": h_k, "contact": contact}
+    return SweepFigure(figure=fig, axes=(ax_f, ax_k, ax_c), force=h_f, stiffness=h_k, contact=tuple(contact),
+                       contact_x=tuple(contact_x), poses=tuple(poses), events=tuple(event_lines))
 
 
-def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any = None) -> dict[str, Any]:
+def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any = None) -> LinkageFigure:
     """Draw both fingers' links, hinges, the palm and the object at sweep ``rows``.
 
     Parameters
@@ -117,8 +191,7 @@ def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any =
 
     Returns
     -------
-    dict
-        ``figure``, ``axes``, ``lines`` (list), ``disk`` (patch or None).
+    LinkageFigure
     """
     import matplotlib.patches as mpatches
 
@@ -134,16 +207,16 @@ def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any =
     colours = ("0.65", "tab:blue")
     for n, row in enumerate(rows):
         style = {"color": colours[min(n, 1)] if len(rows) > 1 else "tab:blue", "lw": 1.2 if n < len(rows) - 1 else 2.0}
-        for finger in ("r", "l"):
+        for finger in result.FINGER_AXIS:
             for body, pts in design.bodies.items():
                 xy = np.array([result.points[row, names.index(f"{p}@{body}.{finger}")] for p in pts]) / MM
                 if len(pts) > 2:
                     xy = np.vstack([xy, xy[:1]])
                 lines.extend(ax.plot(xy[:, 0], xy[:, 1], "-o", ms=3, **style))
-            # the slider: join the input links' slider hinges across the centre line
-        h7 = [h for h in design.hinges if "slider" in h.bodies]
-        for h in h7:
-            pr = result.points[row, names.index(f"{h.name}@{h.bodies[0] if h.bodies[1] == 'slider' else h.bodies[1]}.r")] / MM
+        # the slider: join the input links' slider hinges across the centre line
+        for h in (h for h in design.hinges if "slider" in h.bodies):
+            body = h.bodies[0] if h.bodies[1] == "slider" else h.bodies[1]
+            pr = result.points[row, names.index(f"{h.name}@{body}.r")] / MM
             lines.extend(ax.plot([pr[0], pr[0]], [pr[1], -pr[1]], color=style["color"], lw=3, alpha=0.6))
     l0 = design.palm_half_width / MM
     lines.extend(ax.plot([0, 0], [-l0 * 1.3, l0 * 1.3], color="k", lw=3))  # palm
@@ -158,4 +231,4 @@ def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any =
     labels = ", ".join(f"X = {result.x[r] / MM:.2f} mm" for r in rows)
     ax.set_title(f"{design.name}: linkage at {labels}")
     ax.grid(True, lw=0.3)
-    return {"figure": fig, "axes": ax, "lines": lines, "disk": patch}
+    return LinkageFigure(figure=fig, axes=ax, lines=tuple(lines), disk=patch)
