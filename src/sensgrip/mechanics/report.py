@@ -8,8 +8,11 @@ from typing import Any
 import numpy as np
 
 from sensgrip.mechanics.contact import Pose
-from sensgrip.mechanics.sweep import SweepResult
+from sensgrip.mechanics.result import ALL_CONTACTS, EventKind, SweepResult
 from sensgrip.units import MM
+
+#: how describe_events words each kind of event
+EVENT_VERBS = {EventKind.TOUCH: "touches", EventKind.LIFT_OFF: "lifts off", EventKind.LOCK: "locks the slider"}
 
 #: the sweep CSV columns, in order: (name, getter)
 SWEEP_COLUMNS: tuple[str, ...] = (
@@ -71,7 +74,7 @@ def sweep_summary(result: SweepResult) -> dict[str, Any]:
             "stiffness_n_per_m": disk.stiffness, "rigid": disk.rigid},
         "rows": int(result.n),
         "x_range_m": [float(result.x[0]), float(result.x[-1])],
-        "events": [{"x_m": e.x, "force_n": e.force, "finger": e.finger, "contact": e.contact, "kind": e.kind,
+        "events": [{"x_m": e.x, "force_n": e.force, "finger": e.finger, "contact": str(e.contact), "kind": str(e.kind),
                     "theta_p_rad": e.theta_p, "theta_d_rad": e.theta_d} for e in result.events],
         "final": {"f_act_n": float(result.force[-1]), "pose": Pose(int(result.pose[-1])).label,
                   "f_proximal_n": float(result.contact_force[-1, 0, 0]),
@@ -85,8 +88,8 @@ def describe_events(result: SweepResult) -> list[str]:
     for e in result.events:
         if e.finger != "r":
             continue
-        what = {"touch": "touches", "lift_off": "lifts off", "lock": "locks the slider"}[e.kind]
-        part = "gripper" if e.contact == "all" else f"{e.contact} phalanx"
+        what = EVENT_VERBS[e.kind]
+        part = "gripper" if e.contact == ALL_CONTACTS else f"{e.contact} phalanx"
         lines.append(f"X = {e.x / MM:8.4f} mm  F = {e.force:7.4f} N  {part} {what} "
                      f"(theta_p = {e.theta_p:.5f} rad, theta_d = {e.theta_d:.5f} rad)")
     return lines
