@@ -1,6 +1,6 @@
 """Reconstruct the lost linkage geometry of the Nylon gripper (thesis Fig. 2) by a committed fit.
 
-What is known (Tables 1-4, linkage-reconstruction.md): H1, H5, the distal tip, all link lengths
+What is known (Tables 1-4, docs/linkage-topology.md): H1, H5, the distal tip, all link lengths
 (A, B, C, E), the hinge stiffnesses and the topology.  What is lost: the crank pivot H2, the
 slider hinge H7, the angle of lever C on the distal phalanx, the angle between the crank's
 arms and the input-arm length I.  With |H6 H7| = E fixed this leaves six parameters

@@ -236,7 +236,7 @@ def test_largest_disk_is_eq17_at_the_as_built_angle(model, nylon):
 
 
 def test_locked_grasp_ends_where_a_phalanx_lifts_off():
-    """Family R2 of linkage-reconstruction.md loses its proximal contact force as the actuator
+    """Family R2 of docs/linkage-topology.md loses its proximal contact force as the actuator
     force grows (pivot statics give -0.37 N at 4 N on 92 mm).  The rigid-grasp rows must stop at
     the force where that contact force reaches zero, with a lift-off event, instead of reporting
     a clamped (or negative) force."""
@@ -260,7 +260,7 @@ def test_locked_grasp_ends_where_a_phalanx_lifts_off():
 
 
 def test_links_through_the_disk_are_reported(model):
-    """Family P of linkage-reconstruction.md runs the coupler B about 8 mm through the disk; the
+    """Family P of docs/linkage-topology.md runs the coupler B about 8 mm through the disk; the
     fitted preset keeps every link clear (the fit requires it)."""
     import tomllib
     from importlib import resources

@@ -12,7 +12,7 @@ same kinetostatic model (:class:`sensgrip.mechanics.sweep.GripperModel`).
     the hinge thickness").  All hinge stiffnesses are scaled by the factor
     (:func:`scale_hinge_stiffness`, ``dataclasses.replace`` on the hinges).  A common factor
     scales the drive stiffness and leaves the free closing path and the contact onsets
-    unchanged (linkage-reconstruction.md), as the thesis observed ("the moment of half contact
+    unchanged (docs/linkage-topology.md), as the thesis observed ("the moment of half contact
     and full contact agree with the simulation").
 
 (b) Broad transition region I, ``finger_onset_spread = 0.78 mm`` plus ``disk_stiffness``
