@@ -203,9 +203,9 @@ class SweepResult:
             object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
         if n > 1 and np.any(np.diff(self.x) < 0):
             raise InputError("SweepResult: x must not decrease along the rows")
-        bad_pose = set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose}
-        if bad_pose:
-            raise InputError(f"SweepResult: finger_pose holds codes {sorted(bad_pose)} that are no Pose")
+        if self.finger_pose.min() < min(Pose) or self.finger_pose.max() > max(Pose):  # codes are 0, 1, 2
+            bad_pose = sorted(set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose})
+            raise InputError(f"SweepResult: finger_pose holds codes {bad_pose} that are no Pose")
         if not all(isinstance(e, ContactEvent) for e in self.events):
             raise InputError("SweepResult: events must be ContactEvent instances")
         object.__setattr__(self, "events", tuple(self.events))
