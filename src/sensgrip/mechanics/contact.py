@@ -65,6 +65,9 @@ class Pose(enum.IntEnum):
 #: default quadratic transition depth b - a of the penalty law [m]; small against the
 #: penetrations of interest, large enough to keep Newton's quadratic convergence (assumed).
 DEFAULT_TRANSITION = 1.0 * UM
+#: largest accepted disk diameter [m]: ten times the thesis's gripper; a larger number is a
+#: diameter given in millimetres, which the message says
+MAX_DIAMETER = 1.0
 
 
 @runtime_checkable
@@ -170,7 +173,7 @@ class Disk:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.diameter) and self.diameter > 0):
             raise InputError(f"disk diameter must be a positive number [m], got {self.diameter!r}")
-        if self.diameter > 1.0:
+        if self.diameter > MAX_DIAMETER:
             raise InputError(f"disk diameter {self.diameter!r} m is over a metre: was it given in mm? (use SI metres)")
         if not (math.isfinite(self.transition) and self.transition > 0):
             raise InputError(f"penalty transition depth must be positive [m], got {self.transition!r}")

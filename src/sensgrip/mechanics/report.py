@@ -14,7 +14,7 @@ from sensgrip.units import MM
 #: how describe_events words each kind of event
 EVENT_VERBS = {EventKind.TOUCH: "touches", EventKind.LIFT_OFF: "lifts off", EventKind.LOCK: "locks the slider"}
 
-#: the sweep CSV columns, in order: (name, getter)
+#: the sweep CSV columns, in order (SI units in the suffixes; see sweep_table)
 SWEEP_COLUMNS: tuple[str, ...] = (
     "x_act_m", "f_act_n", "k_drive_n_per_m", "theta_p_rad", "theta_d_rad", "pose", "f_proximal_n", "f_distal_n",
     "theta_p_left_rad", "theta_d_left_rad", "pose_left", "f_proximal_left_n", "f_distal_left_n", "force_controlled",

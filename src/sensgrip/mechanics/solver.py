@@ -30,6 +30,7 @@ import numpy as np
 from sensgrip.errors import ConvergenceError, SolverError
 from sensgrip.mechanics.contact import ContactLaw, Disk
 from sensgrip.mechanics.linkage import Mechanism, evaluate
+from sensgrip.units import MM
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
 #: below FORCE_STEP_LIMIT.  The final assembly then applies one more Newton correction, so with
@@ -49,6 +50,9 @@ TOL_EVENT_X = 1e-9
 TINY_STEP = 1e-300
 #: largest angle update per Newton iteration [rad]; bigger steps are scaled down (damping).
 MAX_STEP = 0.2
+#: Newton iterations before a row counts as failed (then the sweep falls back to continuation);
+#: rows converge in a few iterations (even a cold start from the as-built pose at X = 4 mm
+#: takes 4), so 40 leaves ample room for steps damped by MAX_STEP
 MAX_ITER = 40
 
 
@@ -361,7 +365,7 @@ class Solver:
             bad_x = x[~ok]
             raise ConvergenceError(
                 f"equilibrium did not converge in {MAX_ITER} Newton iterations at {bad_x.size} slider position(s), "
-                f"first at X = {bad_x[0] * 1e3:.6g} mm; the linkage may be near a singular (toggle) position there"
+                f"first at X = {bad_x[0] / MM:.6g} mm; the linkage may be near a singular (toggle) position there"
             )
         return eq, ok
 

@@ -34,6 +34,9 @@ if TYPE_CHECKING:  # the sweep imports nothing from here; the annotation only
 #: eq 18: theta_p = EQ18_SLOPE * X_act + EQ18_INTERCEPT, the thesis's linear fit
 EQ18_SLOPE = -0.0221e3  # [rad/m]  (-0.0221 rad/mm)
 EQ18_INTERCEPT = 0.391  # [rad]
+#: smallest |e_E . u| [1] for which the input link transmits the slider force: below it the
+#: link is perpendicular to the slider to round-off and its tension T_E = -F_f / (e_E . u) blows up
+MIN_TRANSMISSION = 1e-9
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -100,7 +103,7 @@ def pivot_contact_forces(h: dict[str, np.ndarray], p_prox: np.ndarray, n_prox: n
     e_b = _unit(h["H4"] - h["H3"], "coupler H3-H4")
     f = np.asarray(f_finger, dtype=float)
     along = np.einsum("...i,i->...", e_e, u)
-    if np.any(np.abs(along) < 1e-9):
+    if np.any(np.abs(along) < MIN_TRANSMISSION):
         raise InputError("the input link is perpendicular to the slider: it cannot transmit the actuator force")
     t_e = -f / along
     t_b = _cross(h["H6"] - h["H2"], t_e[..., None] * e_e) / _cross(h["H3"] - h["H2"], e_b)
