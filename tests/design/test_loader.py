@@ -48,7 +48,9 @@ def test_presets_are_listed_without_the_stage():
     assert [load_design(name).name for name in names] == names
     with pytest.raises(UnknownPresetError, match="unknown design 'stage'"):
         load_design("stage")
-    assert list_stage_presets() == ["stage"]
+    stages = list_stage_presets()
+    assert "stage" in stages and not set(stages) & set(names)
+    assert all(isinstance(load_stage(name), FlexureStage) for name in stages)
 
 
 @pytest.mark.parametrize(("name", "e_gpa", "yield_mpa", "t_mm"), [("nylon", 1.5013, 45.0, 0.75),

@@ -19,6 +19,10 @@ number of configurations: this is what makes a 401-step sweep cost milliseconds.
 Springs.  Hinge h between bodies a and b stores ``0.5 k_h (delta_b - delta_a)^2`` (stress-free
 as built); the energy is ``0.5 delta^T K delta`` with a constant matrix K.
 
+Joints.  Every hinge is a revolute pin with a linear torsion spring; where another joint type
+would go (data, chains, closures, energy) is in ``docs/extending-mechanics.md``.  Nothing here
+reads a body, hinge or contact name: contacts keep their declared order and role.
+
 Mirroring.  The design describes the right finger; the mechanism holds both fingers, the left
 one mirrored about ``y = 0``.  Bodies are named ``<body>.<finger>`` with finger ``r`` or ``l``.
 """

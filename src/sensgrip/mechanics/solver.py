@@ -231,11 +231,6 @@ class Solver:
         cx = mech.constraints.xcoef[:, None] * mech.slider_direction[None, :]
         self.c_x = cx.reshape(-1)  # (m,)  d c / d X
 
-    @property
-    def rigid(self) -> bool:
-        """Whether the contacts are unilateral constraints (events, active set, locking)."""
-        return self.n_multipliers > 0
-
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
         """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
         return np.asarray(nu)[..., :self.n_multipliers]
