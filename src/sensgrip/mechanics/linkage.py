@@ -40,7 +40,7 @@ from sensgrip.errors import DesignError
 FINGERS = ("r", "l")  #: finger suffixes: right (as described) and left (mirrored)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class VectorExprs:
     """A stack of tracked 2-vectors ``v_e = base_e + X xcoef_e u + sum_k R(delta_k) S[k, e]``.
 
@@ -63,7 +63,7 @@ class VectorExprs:
         return self.base.shape[0]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ContactSpec:
     """A compiled contact segment: start/end tracked points, its body, finger, role and object side."""
 
@@ -79,7 +79,7 @@ class ContactSpec:
     side: float  # +1/-1: object side is sign * rot(-90 deg) of the direction
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Mechanism:
     """Both fingers of a design, compiled for batched evaluation (see module docstring)."""
 

@@ -56,7 +56,7 @@ MAX_STEP = 0.2
 MAX_ITER = 40
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ContactState:
     """Contact quantities of a batch: gaps [m], their gradients, and closest points [m]."""
 
@@ -154,7 +154,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     return ContactState(gap, grad, hess, point)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Equilibrium:
     """Converged equilibria of a batch (axis 0) at fixed contact active set.
 
