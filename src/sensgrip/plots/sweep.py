@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from sensgrip.mechanics.contact import Pose
-from sensgrip.mechanics.result import PHALANX_AXIS, EventKind, SweepResult
+from sensgrip.mechanics.result import PHALANX_AXIS, SweepResult
 from sensgrip.units import MM
 
 #: pose -> (label, colour) of the shaded bands
