@@ -74,3 +74,15 @@ def test_contact_event_validates_its_labels():
         ContactEvent(0.0, 0.0, "x", "proximal", "touch", 0.0, 0.0)
     with pytest.raises(InputError, match="a lock event"):
         ContactEvent(0.0, 0.0, "r", ALL_CONTACTS, "touch", 0.0, 0.0)
+
+
+def test_queries_refuse_names_that_are_not_roles(result):
+    """Asking for a segment name where a role is expected is an error, not an empty answer
+    (the silent "no contact" of a name-keyed lookup)."""
+    with pytest.raises(InputError, match=r"contact must be a phalanx role .*got 'pad'"):
+        result.onsets("pad")
+    with pytest.raises(InputError, match="kind must be one of"):
+        result.events_of(kind="slip")
+    with pytest.raises(InputError, match="finger must be one of"):
+        result.phalanx_force("proximal", finger="left")
+    assert result.events_of(contact="all", finger="r")[0].kind == "lock"

@@ -220,12 +220,28 @@ class SweepResult:
         return self.points[:, self.point_names.index(name)]
 
     def onsets(self, contact: PhalanxRole | str, finger: str = "r") -> list[float]:
-        """Slider positions where the ``contact`` phalanx (a role) of ``finger`` touches [m]."""
-        return [e.x for e in self.events if e.contact == contact and e.finger == finger and e.kind == EventKind.TOUCH]
+        """Slider positions where the ``contact`` phalanx (a role) of ``finger`` touches [m].
+
+        Raises
+        ------
+        InputError
+            ``contact`` is not a phalanx role (a segment name such as ``"pad"`` is not: events
+            carry it in ``segment``), or ``finger`` is not ``"r"`` / ``"l"``.
+        """
+        return [e.x for e in self.events_of(EventKind.TOUCH, finger, _role(contact))]
 
     def events_of(self, kind: EventKind | str | None = None, finger: str | None = None,
                   contact: PhalanxRole | str | None = None) -> tuple[ContactEvent, ...]:
-        """The events matching every given filter (None: any)."""
+        """The events matching every given filter (None: any); ``contact`` is a role or ``"all"``."""
+        if kind is not None:
+            try:
+                kind = EventKind(kind)
+            except ValueError:
+                raise InputError(f"kind must be one of {[k.value for k in EventKind]}, got {kind!r}") from None
+        if finger is not None:
+            self.finger_index(finger)
+        if contact is not None and contact != ALL_CONTACTS:
+            contact = _role(contact)
         return tuple(e for e in self.events if (kind is None or e.kind == kind) and (finger is None or e.finger == finger)
                      and (contact is None or e.contact == contact))
 
@@ -237,11 +253,7 @@ class SweepResult:
 
     def phalanx_force(self, role: PhalanxRole | str, finger: str = "r") -> np.ndarray:
         """Normal force (N,) on the ``role`` phalanx of ``finger`` [N]."""
-        try:
-            k = PHALANX_AXIS.index(PhalanxRole(role))
-        except ValueError:
-            raise InputError(f"role must be one of {[r.value for r in PHALANX_AXIS]}, got {role!r}") from None
-        return self.contact_force[:, self.finger_index(finger), k]
+        return self.contact_force[:, self.finger_index(finger), PHALANX_AXIS.index(_role(role))]
 
     def contact_index(self, name: str) -> int:
         """Position of the contact segment called ``name`` on the contact axis."""
@@ -249,6 +261,15 @@ class SweepResult:
             if c.name == name:
                 return c.index
         raise InputError(f"no contact segment {name!r}; contacts: {[c.name for c in self.contacts]}")
+
+
+def _role(role: PhalanxRole | str) -> PhalanxRole:
+    """``role`` as a :class:`PhalanxRole`, or an InputError naming the roles."""
+    try:
+        return PhalanxRole(role)
+    except ValueError:
+        raise InputError(f"contact must be a phalanx role {[r.value for r in PHALANX_AXIS]}, got {role!r} "
+                         "(segment names are in ContactEvent.segment and SweepResult.contacts)") from None
 
 
 # -- assembling the result ---------------------------------------------------------------------
