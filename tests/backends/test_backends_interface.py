@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from sensgrip import backends
-from sensgrip.backends.base import Backend, CommandProfile
+from sensgrip.backends.base import Backend
+from sensgrip.commands import CommandProfile
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.errors import InputError, UnknownPresetError
 from sensgrip.experiments import Grasp, run
@@ -73,14 +74,16 @@ def test_run_refuses_a_non_backend() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"mode": "torque"}, r"mode must be one of \['current', 'voltage'\], got 'torque'"),
+        ({"mode": "torque"}, r"CommandProfile: mode must be one of 'current', 'voltage', got 'torque'"),
         ({"rate_hz": 0.0}, r"rate_hz must be a positive finite number \[Hz\], got 0.0"),
-        ({"command": np.array([0.1])}, r"command must be 1-D with at least 2 samples"),
+        ({"command": np.array([0.1])}, r"command needs at least 2 samples, got 1"),
         ({"command": np.array([0.1, math.nan])}, r"command holds nan at sample 1"),
-        ({"disk_diameter": 92.0, "gripper_coupled": True}, r"disk_diameter must be a positive number of metres"),
+        ({"disk_diameter": 92.0, "gripper_coupled": True}, r"disk_diameter must be a finite number > 0 and <= 1 \[m\] \(a diameter in metres"),
         ({"disk_diameter": 0.092}, r"a disk needs the gripper coupled"),
-        ({"tilt": 4.0}, r"tilt must lie in \[-pi, pi\]"),
-        ({"repetition": -1}, r"repetition must be a non-negative integer"),
+        ({"tilt": 4.0}, r"tilt must be a finite number >= -3.14159 and <= 3.14159 \[rad\], got 4.0"),
+        ({"repetition": -1}, r"repetition must be an integer >= 0, got -1"),
+        ({"command": np.zeros((3, 2))}, r"command must be 1-D \(one value per sample\) \[A\]"),
+        ({"gripper_coupled": 1}, r"gripper_coupled must be True or False, got 1"),
     ],
 )
 def test_profile_validation(kwargs, message) -> None:

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from sensgrip.backends.base import CommandProfile
+from sensgrip.commands import CommandProfile
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.vcm import (

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from sensgrip.backends.base import CommandProfile, ProgressCallback
+from sensgrip.commands import CommandProfile, ProgressCallback
 from sensgrip.design.loader import load_design
 from sensgrip.design.model import GripperDesign
 from sensgrip.design.stage import load_stage

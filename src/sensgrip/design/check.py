@@ -1,7 +1,7 @@
 """Static design check of a gripper and its flexure stage, against the thesis tables.
 
 Pure functions compute frozen result types; rendering (text table, JSON) lives in
-:mod:`sensgrip.cli.design_cmd`.  Every formula comes from :mod:`sensgrip.mechanics.flexures`.
+:mod:`sensgrip.cli.design_cmd`.  Every formula comes from :mod:`sensgrip.flexures`.
 
 What is checked
 ---------------
@@ -29,7 +29,7 @@ from sensgrip.design.loader import load_design
 from sensgrip.design.model import CrossFlexure, GripperDesign, Hinge, Material
 from sensgrip.design.stage import FlexureStage, ParallelGuide, load_stage
 from sensgrip.errors import InputError
-from sensgrip.mechanics.flexures import (
+from sensgrip.flexures import (
     cross_flexure_bending_stress,
     cross_flexure_stiffness,
     guide_length_for_shortening,
@@ -479,7 +479,7 @@ def check_guide(guide: ParallelGuide) -> GuideCheck:
     """Check the parallel guide: eqs 2-3 stiffness vs the measured one, eq 1 shortening vs the allowance.
 
     The leaf stress at the stroke uses the clamped-guided beam stress of
-    :func:`~sensgrip.mechanics.flexures.wire_bending_stress`, ``3 E d delta / l^2``: it depends on
+    :func:`~sensgrip.flexures.wire_bending_stress`, ``3 E d delta / l^2``: it depends on
     the cross-section only through its depth d (``M (d/2) / I`` with ``M = 6 E I delta / l^2``), so
     with d = t it is the stress of a guide leaf in parallel bending.
 

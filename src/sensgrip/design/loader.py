@@ -24,7 +24,7 @@ from sensgrip.design.model import (
     Slider,
 )
 from sensgrip.errors import DesignError, UnknownPresetError
-from sensgrip.mechanics.flexures import cross_flexure_stiffness
+from sensgrip.flexures import cross_flexure_stiffness
 from sensgrip.units import GPA, MM, MPA
 
 _TOP_KEYS = {"name", "description", "material", "points", "bodies", "hinge_defaults", "hinges", "slider",

@@ -19,11 +19,11 @@ The stage is a 1-DOF mass-spring-damper (thesis 5.5.5, Fig. 21) driven by the VC
   hung weight opposes a positive current as in eq 12 (F_act = m g).  ``hung_mass`` is added to
   both the inertia and the gravity load.  The stage's own weight sags it by ``m g / K = 2.75 mm``
   when vertical; the thesis zeroed X in that state (X0 = 0, 5.5.5), see :func:`stage_rest_position`.
-* guide shortening, eq 1, via :func:`sensgrip.mechanics.flexures.parallel_guide_shortening`;
+* guide shortening, eq 1, via :func:`sensgrip.flexures.parallel_guide_shortening`;
   leaf length 60 mm as in design/data/stage.toml, above the 56.25 mm minimum eq 1 allows for the +-7.5 mm stroke and the 0.6 mm
   shortening limit (5.5.1): the thesis does not state the built length.
 * wire flexure (5.5.3, Table 7): axial stiffness eq 8 and buckling load eq 9 via
-  :mod:`sensgrip.mechanics.flexures` with E = 195 GPa, d = 0.5 mm, l = 20 mm:
+  :mod:`sensgrip.flexures` with E = 195 GPa, d = 0.5 mm, l = 20 mm:
   1.914e6 N/m = 1914 N/mm (Table 7 prints "1914.4 N/m": the unit is wrong, the number is
   N/mm) and 59.05 N.  The wire only carries tension reliably; past the buckling load it
   buckles and, modelled as an Euler column in its post-buckling plateau, pushes no harder than
@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike
 
 from sensgrip.devices._checks import require_finite, require_non_negative, require_positive
 from sensgrip.errors import InputError
-from sensgrip.mechanics.flexures import (
+from sensgrip.flexures import (
     guide_length_for_shortening,
     parallel_guide_shortening,
     wire_axial_stiffness,

@@ -1,7 +1,7 @@
 """The thesis's experiments as data: frozen, self-validating protocols and the profiles they imply.
 
 A protocol holds only what the experimenter chooses (currents, weights, disk, durations, rates);
-:meth:`profiles` turns it into the :class:`~sensgrip.backends.base.CommandProfile` s a backend
+:meth:`profiles` turns it into the :class:`~sensgrip.commands.CommandProfile` s a backend
 executes, and :func:`sensgrip.experiments.runner.run` assembles the result.  Defaults cite the
 thesis.
 
@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from sensgrip.backends.base import CommandProfile
+from sensgrip.commands import CommandProfile
 from sensgrip.errors import InputError
 from sensgrip.units import GRAM, MM
 

@@ -1,6 +1,6 @@
 """One runner for every protocol on any backend: ``run(protocol, backend) -> Log``.
 
-The runner executes each :class:`~sensgrip.backends.base.CommandProfile` the protocol implies on
+The runner executes each :class:`~sensgrip.commands.CommandProfile` the protocol implies on
 the backend and assembles one Log; how the pieces are assembled is looked up per protocol type
 in :data:`ASSEMBLERS` (no string dispatch):
 
@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from sensgrip.backends.base import Backend, CommandProfile, ProgressCallback
+from sensgrip.backends.base import Backend
+from sensgrip.commands import CommandProfile, ProgressCallback
 from sensgrip.errors import InputError, LogFormatError
 from sensgrip.experiments.protocols import (
     Calibration,

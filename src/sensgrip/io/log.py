@@ -19,7 +19,6 @@ mistakes.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Iterable, Mapping
@@ -29,6 +28,7 @@ from types import MappingProxyType
 import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError, ProtectedChannelError
+from sensgrip.metadata import normalise_metadata
 
 #: name of the time axis; its unit is always seconds
 TIME = "t_s"
@@ -81,18 +81,6 @@ _SUFFIXES_LONGEST_FIRST = tuple(sorted(UNIT_SUFFIXES, key=len, reverse=True))
 # Channel names go verbatim into CSV headers and MATLAB variable names, so keep them to
 # identifiers: a letter first, then lower/upper letters, digits and underscores.
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-
-# Well-known metadata keys and the JSON types they must have; anything else is free-form.
-_METADATA_TYPES: Mapping[str, tuple[type, ...]] = MappingProxyType(
-    {
-        "design": (str, dict),
-        "disk": (str, dict),
-        "protocol": (str, dict),
-        "seed": (int, type(None)),
-        "versions": (dict,),
-    }
-)
-
 
 def unit_from_name(name: str) -> str:
     """Return the unit a channel name implies by its suffix.
@@ -171,54 +159,6 @@ def _as_float_vector(name: str, values: object) -> np.ndarray:
     out = np.array(raw, dtype=np.float64, copy=True)
     out.setflags(write=False)
     return out
-
-
-def _json_default(value: object) -> object:
-    # numpy scalars (a seed drawn from an rng, a float from a computation) are JSON numbers
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON-serialisable")
-
-
-def normalise_metadata(metadata: Mapping[str, object]) -> dict[str, object]:
-    """Return ``metadata`` as plain JSON values (what a file round trip gives back).
-
-    Parameters
-    ----------
-    metadata : Mapping[str, object]
-        Keys are strings; values are JSON-able (str, int, float, bool, None, lists, dicts;
-        numpy scalars are accepted and become Python numbers).
-
-    Raises
-    ------
-    LogFormatError
-        If a key is not a string, a value is not JSON-able or not finite, or a well-known key
-        (``design``, ``disk``, ``protocol``, ``seed``, ``versions``) has the wrong type.
-    """
-    if not isinstance(metadata, Mapping):
-        raise LogFormatError(f"metadata must be a mapping, got {type(metadata).__name__}")
-    for key, value in metadata.items():
-        if not isinstance(key, str):
-            raise LogFormatError(f"metadata keys must be strings, got {key!r}")
-        try:
-            json.dumps(value, allow_nan=False, default=_json_default)
-        except (TypeError, ValueError) as exc:
-            raise LogFormatError(f"metadata[{key!r}] = {value!r} is not a finite JSON value: {exc}") from exc
-    # one JSON round trip: tuples become lists, numpy scalars numbers, so what a Log holds is
-    # exactly what every reader returns for it
-    plain = json.loads(json.dumps(dict(metadata), allow_nan=False, default=_json_default))
-    for key, types in _METADATA_TYPES.items():
-        if key in plain:
-            value = plain[key]
-            # bool is an int subclass, but a boolean seed is a mistake
-            if not isinstance(value, types) or (key == "seed" and isinstance(value, bool)):
-                expected = " or ".join("null" if t is type(None) else t.__name__ for t in types)
-                raise LogFormatError(f"metadata[{key!r}] must be {expected}, got {value!r}")
-    versions = plain.get("versions", {})
-    for package, ver in versions.items():
-        if not isinstance(ver, str):
-            raise LogFormatError(f"metadata['versions'][{package!r}] must be a version string, got {ver!r}")
-    return plain
 
 
 @dataclass(frozen=True, slots=True, eq=False, repr=False)

@@ -1,8 +1,7 @@
-"""sensgrip.mechanics: flexure formulas, linkage kinematics, quasi-static solver, contact, statics.
+"""sensgrip.mechanics: linkage kinematics, quasi-static solver, contact, statics.
 
 Explicit re-exports of the public API; see the modules for the physics:
 
-* :mod:`~sensgrip.mechanics.flexures` - closed-form flexure formulas (ch. 5 eqs 1-3, 8-9; ch. 6 eqs 14-15);
 * :mod:`~sensgrip.mechanics.linkage` - compile a design into a batched mechanism;
 * :mod:`~sensgrip.mechanics.solver` - KKT Newton solver, actuator force and drive stiffness;
 * :mod:`~sensgrip.mechanics.contact` - disk objects, rigid and penalty contact (Appendix A), eq 17;

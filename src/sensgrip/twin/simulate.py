@@ -74,7 +74,7 @@ from typing import Any
 import numpy as np
 import scipy
 
-from sensgrip.backends.base import CommandProfile, ProgressCallback
+from sensgrip.commands import CommandProfile, ProgressCallback
 from sensgrip.design.model import GripperDesign
 from sensgrip.design.stage import FlexureStage, load_stage
 from sensgrip.devices.amplifier import (

@@ -1,4 +1,4 @@
-"""Flexure formulas (sensgrip.mechanics.flexures) against hand calculations and the thesis tables.
+"""Flexure formulas (sensgrip.flexures) against hand calculations and the thesis tables.
 
 Hand calculations are written out in mm / N / MPa in the docstrings and converted once.
 Thesis values: Table 3 (seven Nylon hinges), Table 9 (one Nylon and one steel hinge),
@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sensgrip.errors import InputError
-from sensgrip.mechanics.flexures import (
+from sensgrip.flexures import (
     cross_flexure_bending_stress,
     cross_flexure_stiffness,
     guide_length_for_shortening,
