@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import sensgrip.estimation as estimation
-from sensgrip.estimation import calibration, stiffness
+from sensgrip.estimation import calibration, frf, stiffness
 
 
 def test_package_reexports_every_public_name_once() -> None:
-    modules = (calibration, stiffness)
+    modules = (calibration, frf, stiffness)
     expected = [name for module in modules for name in module.__all__]
     assert sorted(estimation.__all__) == sorted(expected)
     assert len(set(estimation.__all__)) == len(estimation.__all__)

@@ -164,7 +164,7 @@ def step(voltage_v: float, duration_s: float, rate_hz: float | None, **common: A
 @click.option("--output", "output_channel", default="x_act_m", show_default=True, help="Output channel.")
 def frf(log_path: Path, as_json: bool, input_channel: str, output_channel: str) -> None:
     """Eigenfrequency and damping ratio of the stage from a chirp log (H1 FRF + second-order fit)."""
-    from sensgrip.experiments.frf import identify_stage
+    from sensgrip.estimation.frf import identify_stage
     from sensgrip.io.formats import read_log
 
     fit = identify_stage(read_log(log_path), input_channel, output_channel)

@@ -6,7 +6,9 @@ sample or one window at a time, a 1 kHz loop:
 * :mod:`~sensgrip.estimation.calibration` - actuator-force model eq 19 and its least-squares
   calibration eq 20 (thesis 5.5.5 eqs 12-13, Experiment 1);
 * :mod:`~sensgrip.estimation.stiffness` - finite-interval drive stiffness eqs 1 / 21 (Figs. 10,
-  24), clamping / releasing branches, stiffness bandwidth (Fig. 13).
+  24), clamping / releasing branches, stiffness bandwidth (Fig. 13);
+* :mod:`~sensgrip.estimation.frf` - stage frequency response of a chirp log and its
+  second-order fit (5.5.5, Fig. 22).
 """
 
 from __future__ import annotations
@@ -23,6 +25,13 @@ from sensgrip.estimation.calibration import (
     fit_calibration,
     fit_calibration_from_log,
     hung_weight_force,
+)
+from sensgrip.estimation.frf import (
+    FrequencyResponse,
+    SecondOrderFit,
+    estimate_frf,
+    fit_second_order,
+    identify_stage,
 )
 from sensgrip.estimation.stiffness import (
     LEVEL_RTOL,
@@ -50,6 +59,12 @@ __all__ = [
     "fit_calibration",
     "fit_calibration_from_log",
     "hung_weight_force",
+    # frf
+    "FrequencyResponse",
+    "SecondOrderFit",
+    "estimate_frf",
+    "fit_second_order",
+    "identify_stage",
     # stiffness
     "Branch",
     "BranchDirection",

@@ -1,18 +1,12 @@
-"""sensgrip.experiments: the thesis's experiments as data, one runner, and the stage FRF.
+"""sensgrip.experiments: the thesis's experiments as data and one runner.
 
 ``run(Grasp(diameter=0.092))`` runs Experiment 2 on the digital twin and returns a
-:class:`~sensgrip.io.Log`; pass ``backend=`` to run it elsewhere.
+:class:`~sensgrip.io.Log`; pass ``backend=`` to run it elsewhere.  The stage FRF of a chirp log
+is an estimator and lives in :mod:`sensgrip.estimation.frf`.
 """
 
 from __future__ import annotations
 
-from sensgrip.experiments.frf import (
-    FrequencyResponse,
-    SecondOrderFit,
-    estimate_frf,
-    fit_second_order,
-    identify_stage,
-)
 from sensgrip.experiments.protocols import (
     PROTOCOLS,
     TABLE_8_CURRENTS,
@@ -37,15 +31,10 @@ __all__ = [
     "TABLE_8_CURRENTS",
     "Calibration",
     "Chirp",
-    "FrequencyResponse",
     "Grasp",
     "Protocol",
     "Repeatability",
-    "SecondOrderFit",
     "VoltageStep",
-    "estimate_frf",
-    "fit_second_order",
-    "identify_stage",
     "run",
     "settled_rows",
     "split_runs",

@@ -24,6 +24,7 @@ import numpy as np
 
 from sensgrip.errors import ConvergenceError, InputError
 from sensgrip.io.log import Log
+from sensgrip.validation import require_integer
 
 __all__ = ["FrequencyResponse", "SecondOrderFit", "estimate_frf", "fit_second_order", "identify_stage"]
 
@@ -158,8 +159,7 @@ def estimate_frf(log: Log, input_channel: str = "i_vcm_a", output_channel: str =
     n = u.size
     if nperseg is None:
         nperseg = 2 ** math.floor(math.log2(max(n // 2, 8)))
-    if isinstance(nperseg, bool) or not isinstance(nperseg, int) or not 8 <= nperseg <= n:
-        raise InputError(f"estimate_frf: nperseg must be an integer in [8, {n}], got {nperseg!r}")
+    nperseg = require_integer("estimate_frf", "nperseg", nperseg, low=8, high=n)
     if float(np.ptp(u)) == 0.0:
         raise InputError(f"estimate_frf: input channel {input_channel!r} is constant; it excites nothing")
     kw = {"fs": fs, "window": "hann", "nperseg": nperseg, "noverlap": nperseg // 2, "detrend": "constant"}

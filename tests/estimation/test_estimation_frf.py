@@ -7,13 +7,8 @@ import pytest
 from scipy.signal import lsim
 
 from sensgrip.errors import InputError, ProtectedChannelError
-from sensgrip.experiments import (
-    Chirp,
-    estimate_frf,
-    fit_second_order,
-    identify_stage,
-    run,
-)
+from sensgrip.estimation.frf import estimate_frf, fit_second_order, identify_stage
+from sensgrip.experiments import Chirp, run
 from sensgrip.io.log import Log
 
 
