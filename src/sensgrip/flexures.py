@@ -2,7 +2,7 @@
 
 Sources are the thesis equations cited per function ("ch. 5" = Mechatronic design,
 "ch. 6" = Mechanical design).  Where the thesis's own tables disagree with these formulas the
-formula is right; :mod:`sensgrip.design.check` reports the discrepancy.
+formula is right; :mod:`sensgrip.report.design_check` reports the discrepancy.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """``sensgrip design``: inspect and check gripper designs.
 
 ``sensgrip design check [--design nylon|steel|FILE] [--stage stage|FILE] [--json]`` prints the
-static design check of :mod:`sensgrip.design.check` as aligned tables or as one JSON object.
+static design check of :mod:`sensgrip.report.design_check` as aligned tables or as one JSON object.
 A hinge that fails its stress check is reported (FAIL), not an error: the exit code stays 0.
 Unknown presets and malformed files raise :mod:`sensgrip.errors` exceptions, which
 :func:`sensgrip.cli.main.main` turns into a one-line message and exit code 2.
@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import click
 
-from sensgrip.design.check import (
+from sensgrip.report.design_check import (
     DesignCheck,
     GuideCheck,
     HingeCheck,

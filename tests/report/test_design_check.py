@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sensgrip.design.check import (
+from sensgrip.report.design_check import (
     AGREEMENT_RTOL,
     HINGE_ROTATION,
     TABLE9,
@@ -21,7 +21,7 @@ from sensgrip.design.check import (
     reproduce_table9,
     run_design_check,
 )
-from sensgrip.design.check import _table9_notes  # the note builder, checked directly
+from sensgrip.report.design_check import _table9_notes  # the note builder, checked directly
 from sensgrip.design.loader import load_design
 from sensgrip.design.model import Hinge, Material
 from sensgrip.design.stage import load_stage

@@ -1,0 +1,1 @@
+"""sensgrip.report: checks and reports computed from the lower layers, and their rendering."""
