@@ -10,8 +10,8 @@ import pytest
 
 from sensgrip import backends
 from sensgrip.backends.base import Backend
-from sensgrip.commands import CommandProfile
 from sensgrip.backends.twin import TwinBackend
+from sensgrip.commands import CommandProfile
 from sensgrip.errors import InputError, UnknownPresetError
 from sensgrip.experiments import Grasp, run
 from sensgrip.io.log import Log

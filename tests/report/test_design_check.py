@@ -1,4 +1,4 @@
-"""Static design check (sensgrip.design.check): the numbers, the pass/fail verdicts and the notes."""
+"""Static design check (sensgrip.report.design_check): the numbers, the pass/fail verdicts and the notes."""
 
 from __future__ import annotations
 
@@ -9,6 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sensgrip.design.loader import load_design
+from sensgrip.design.model import Hinge, Material
+from sensgrip.design.stage import load_stage
+from sensgrip.errors import InputError
 from sensgrip.report.design_check import (
     AGREEMENT_RTOL,
     HINGE_ROTATION,
@@ -21,11 +25,7 @@ from sensgrip.report.design_check import (
     reproduce_table9,
     run_design_check,
 )
-from sensgrip.report.design_check import _table9_notes  # the note builder, checked directly
-from sensgrip.design.loader import load_design
-from sensgrip.design.model import Hinge, Material
-from sensgrip.design.stage import load_stage
-from sensgrip.errors import InputError
+from sensgrip.report.design_notes import table9_notes  # the note builder, checked directly
 from sensgrip.units import DEG, MM, MPA, N_PER_MM
 
 
@@ -106,7 +106,7 @@ def test_check_hinge_direct_stiffness_has_no_stress(nylon):
 
 
 def test_check_hinge_rejects_non_finite_rotation(nylon):
-    with pytest.raises(InputError, match=r"rotation must be finite \[rad\], got nan"):
+    with pytest.raises(InputError, match=r"check_hinge: rotation must be a finite number \[rad\], got nan"):
         check_hinge(nylon.hinges[0], nylon.material, math.nan)
 
 
@@ -148,7 +148,7 @@ def test_table9_needs_one_material_per_column(nylon):
         reproduce_table9((nylon.material,))
 
 
-def test_table9_notes(nylon_check):
+def testtable9_notes(nylon_check):
     notes = _notes(nylon_check, "Table 9")
     assert len(notes) == 1  # only the steel stress; the Nylon column agrees
     assert "78.54" in notes[0] and "785.4" in notes[0] and "10x too low" in notes[0]
@@ -163,7 +163,7 @@ def test_no_yield_note_when_the_quoted_strength_is_plausible(nylon, steel):
     plausible = dataclasses.replace(TABLE9[1], quoted_yield_strength=250 * MPA)
     rows = reproduce_table9((nylon.material, steel.material), (TABLE9[0], plausible))
     assert rows[1].published.quoted_yield_strength == 250 * MPA
-    assert not [n for n in _table9_notes(rows) if n.quantity.startswith("yield strength")]
+    assert not [n for n in table9_notes(rows) if n.quantity.startswith("yield strength")]
 
 
 # ------------------------------------------------------------------------------------ wire, Table 7
@@ -249,8 +249,10 @@ def test_notes_carry_published_and_correct_values(nylon_check):
 
 def test_relative_error():
     assert relative_error(1.1, 1.0) == pytest.approx(0.1, rel=1e-12)
-    with pytest.raises(InputError, match=r"reference must be finite and non-zero, got 0\.0"):
+    with pytest.raises(InputError, match=r"relative_error: reference must be non-zero \(it divides\), got 0\.0"):
         relative_error(1.0, 0.0)
+    with pytest.raises(InputError, match=r"relative_error: reference must be a finite number, got nan"):
+        relative_error(1.0, math.nan)
 
 
 def test_material_strength_drives_the_verdict(nylon, stage):

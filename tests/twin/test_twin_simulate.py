@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from sensgrip.commands import CommandProfile
 from sensgrip.backends.twin import TwinBackend
+from sensgrip.commands import CommandProfile
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.vcm import (
     force_constant,

@@ -1,7 +1,8 @@
-"""sensgrip.design: frozen design parameter types, the TOML loader, presets and the design check.
+"""sensgrip.design: frozen design parameter types, the TOML loader and the presets.
 
 A design is data: ``load_design("nylon")`` reads ``data/nylon.toml`` (millimetres, every
-number with its source) into a validated, SI :class:`GripperDesign`.
+number with its source) into a validated, SI :class:`GripperDesign`.  The static design check
+of a design against the thesis tables is :mod:`sensgrip.report.design_check`.
 """
 
 from __future__ import annotations
