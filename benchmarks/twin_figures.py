@@ -17,7 +17,7 @@ run for several seeds and reported as the median with the range over seeds.
 Figures (thesis sources)
 ------------------------
 1. Stage eigenfrequency and damping from the chirp FRF (5.5.5, Fig. 22: 9.5 Hz), with
-   :func:`sensgrip.experiments.identify_stage`.
+   :func:`sensgrip.estimation.frf.identify_stage`.
 2. Voltage step 10.7 V (5.5.2, Figs. 7-8): the current peak against E / R = 10.7 / 10.22 =
    1.047 A (the thesis prints 1.04 A, truncated; we compare with the unrounded value), and
    the thermal settling: temperature rise and current after 1000-3000 s, the thermal time
@@ -76,6 +76,7 @@ from sensgrip.estimation.calibration import (
     estimate_actuator_force,
     fit_calibration_from_log,
 )
+from sensgrip.estimation.frf import identify_stage
 from sensgrip.estimation.stiffness import (
     BranchDirection,
     drive_stiffness,
@@ -89,7 +90,6 @@ from sensgrip.experiments import (
     Grasp,
     Repeatability,
     VoltageStep,
-    identify_stage,
     run,
     split_runs,
 )
