@@ -148,9 +148,9 @@ def test_parallel_guide_stiffness_back_calculated_width_gives_measured_k():
     assert parallel_guide_stiffness(E_STEEL, i, 60 * MM) == pytest.approx(0.6162 * N_PER_MM, rel=1e-9)  # b is exact
 
 
-@pytest.mark.parametrize("bad", [0, -2, 2.0, "2"])
+@pytest.mark.parametrize("bad", [0, -2, 2.0, "2", True])
 def test_parallel_guide_stiffness_rejects_bad_leaf_count(bad):
-    with pytest.raises(InputError, match=r"n_leaves must be a positive integer"):
+    with pytest.raises(InputError, match=r"parallel_guide_stiffness: n_leaves must be an integer >= 1, got "):
         parallel_guide_stiffness(E_STEEL, 2e-14, 60 * MM, n_leaves=bad)
 
 

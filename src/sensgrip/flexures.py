@@ -8,19 +8,11 @@ formula is right; :mod:`sensgrip.report.design_check` reports the discrepancy.
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.errors import InputError
-
-
-def _positive(name: str, value: ArrayLike, unit: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InputError(f"{name} must be positive and finite [{unit}], got {value!r}")
-    return arr
+from sensgrip.validation import as_finite_array, as_positive_array, require_integer
 
 
 def _scalar_or_array(x: np.ndarray) -> float | np.ndarray:
@@ -49,10 +41,10 @@ def cross_flexure_stiffness(youngs_modulus: ArrayLike, height: ArrayLike, thickn
     float
         Rotational stiffness [N m/rad].
     """
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    h = _positive("height", height, "m")
-    t = _positive("thickness", thickness, "m")
-    length_ = _positive("length", length, "m")
+    e = as_positive_array("cross_flexure_stiffness", "youngs_modulus", youngs_modulus, "Pa")
+    h = as_positive_array("cross_flexure_stiffness", "height", height, "m")
+    t = as_positive_array("cross_flexure_stiffness", "thickness", thickness, "m")
+    length_ = as_positive_array("cross_flexure_stiffness", "length", length, "m")
     return _scalar_or_array(e * h * t**3 / (12.0 * length_))
 
 
@@ -78,12 +70,10 @@ def cross_flexure_bending_stress(rotation: ArrayLike, youngs_modulus: ArrayLike,
     float
         Bending stress [Pa].
     """
-    psi = np.abs(np.asarray(rotation, dtype=float))
-    if not np.all(np.isfinite(psi)):
-        raise InputError(f"rotation must be finite [rad], got {rotation!r}")
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    t = _positive("thickness", thickness, "m")
-    length_ = _positive("length", length, "m")
+    psi = np.abs(as_finite_array("cross_flexure_bending_stress", "rotation", rotation, "rad"))
+    e = as_positive_array("cross_flexure_bending_stress", "youngs_modulus", youngs_modulus, "Pa")
+    t = as_positive_array("cross_flexure_bending_stress", "thickness", thickness, "m")
+    length_ = as_positive_array("cross_flexure_bending_stress", "length", length, "m")
     return _scalar_or_array(psi * e * t / (2.0 * length_))
 
 
@@ -104,8 +94,8 @@ def leaf_second_moment(width: ArrayLike, thickness: ArrayLike) -> float | np.nda
     float
         Second moment of area [m^4].
     """
-    b = _positive("width", width, "m")
-    t = _positive("thickness", thickness, "m")
+    b = as_positive_array("leaf_second_moment", "width", width, "m")
+    t = as_positive_array("leaf_second_moment", "thickness", thickness, "m")
     return _scalar_or_array(b * t**3 / 12.0)
 
 
@@ -131,11 +121,10 @@ def parallel_guide_stiffness(youngs_modulus: ArrayLike, second_moment: ArrayLike
     float
         Stiffness [N/m].
     """
-    if isinstance(n_leaves, bool) or not isinstance(n_leaves, numbers.Integral) or n_leaves < 1:
-        raise InputError(f"n_leaves must be a positive integer, got {n_leaves!r}")
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    i = _positive("second_moment", second_moment, "m^4")
-    length_ = _positive("length", length, "m")
+    n_leaves = require_integer("parallel_guide_stiffness", "n_leaves", n_leaves, low=1)
+    e = as_positive_array("parallel_guide_stiffness", "youngs_modulus", youngs_modulus, "Pa")
+    i = as_positive_array("parallel_guide_stiffness", "second_moment", second_moment, "m^4")
+    length_ = as_positive_array("parallel_guide_stiffness", "length", length, "m")
     return _scalar_or_array(n_leaves * 12.0 * e * i / length_**3)
 
 
@@ -156,10 +145,8 @@ def parallel_guide_shortening(displacement: ArrayLike, length: ArrayLike) -> flo
     float or array
         Shortening dy [m], <= 0.
     """
-    dx = np.asarray(displacement, dtype=float)
-    if not np.all(np.isfinite(dx)):
-        raise InputError(f"displacement must be finite [m], got {displacement!r}")
-    length_ = _positive("length", length, "m")
+    dx = as_finite_array("parallel_guide_shortening", "displacement", displacement, "m")
+    length_ = as_positive_array("parallel_guide_shortening", "length", length, "m")
     return _scalar_or_array(-0.6 * dx**2 / length_)
 
 
@@ -180,8 +167,8 @@ def guide_length_for_shortening(displacement: float, max_shortening: float) -> f
     float
         Minimal leaf length [m].
     """
-    dx = float(_positive("displacement", displacement, "m"))
-    dy = float(_positive("max_shortening", max_shortening, "m"))
+    dx = float(as_positive_array("guide_length_for_shortening", "displacement", displacement, "m"))
+    dy = float(as_positive_array("guide_length_for_shortening", "max_shortening", max_shortening, "m"))
     return 0.6 * dx**2 / dy
 
 
@@ -204,15 +191,15 @@ def wire_axial_stiffness(youngs_modulus: ArrayLike, diameter: ArrayLike, length:
     float
         Axial stiffness [N/m].
     """
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    d = _positive("diameter", diameter, "m")
-    length_ = _positive("length", length, "m")
+    e = as_positive_array("wire_axial_stiffness", "youngs_modulus", youngs_modulus, "Pa")
+    d = as_positive_array("wire_axial_stiffness", "diameter", diameter, "m")
+    length_ = as_positive_array("wire_axial_stiffness", "length", length, "m")
     return _scalar_or_array(e * (math.pi / 4.0) * d**2 / length_)
 
 
 def wire_second_moment(diameter: ArrayLike) -> float | np.ndarray:
     """Second moment of area of a round wire, ``I = pi d^4 / 64`` [m^4]."""
-    d = _positive("diameter", diameter, "m")
+    d = as_positive_array("wire_second_moment", "diameter", diameter, "m")
     return _scalar_or_array(math.pi * d**4 / 64.0)
 
 
@@ -235,8 +222,8 @@ def wire_buckling_load(youngs_modulus: ArrayLike, diameter: ArrayLike, length: A
     float
         Buckling load [N].
     """
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    length_ = _positive("length", length, "m")
+    e = as_positive_array("wire_buckling_load", "youngs_modulus", youngs_modulus, "Pa")
+    length_ = as_positive_array("wire_buckling_load", "length", length, "m")
     return _scalar_or_array(4.0 * math.pi**2 * e * wire_second_moment(diameter) / length_**2)
 
 
@@ -264,10 +251,8 @@ def wire_bending_stress(youngs_modulus: ArrayLike, diameter: ArrayLike, length: 
     float
         Bending stress [Pa].
     """
-    e = _positive("youngs_modulus", youngs_modulus, "Pa")
-    d = _positive("diameter", diameter, "m")
-    length_ = _positive("length", length, "m")
-    delta = np.abs(np.asarray(lateral_offset, dtype=float))
-    if not np.all(np.isfinite(delta)):
-        raise InputError(f"lateral_offset must be finite [m], got {lateral_offset!r}")
+    e = as_positive_array("wire_bending_stress", "youngs_modulus", youngs_modulus, "Pa")
+    d = as_positive_array("wire_bending_stress", "diameter", diameter, "m")
+    length_ = as_positive_array("wire_bending_stress", "length", length, "m")
+    delta = np.abs(as_finite_array("wire_bending_stress", "lateral_offset", lateral_offset, "m"))
     return _scalar_or_array(3.0 * e * d * delta / length_**2)

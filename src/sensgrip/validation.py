@@ -32,6 +32,7 @@ import numpy as np
 from sensgrip.errors import InputError
 
 __all__ = [
+    "as_finite_array",
     "as_positive_array",
     "as_signal",
     "is_real",
@@ -247,6 +248,29 @@ def as_positive_array(owner: str, name: str, values: Any, unit: str, *,
     arr = _as_real_array(owner, name, values, unit, error)
     if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise error(f"{_prefix(owner, name)} must be positive and finite{_unit(unit)}, got {values!r}")
+    return arr
+
+
+def as_finite_array(owner: str, name: str, values: Any, unit: str, *,
+                    error: type[InputError] = InputError) -> np.ndarray:
+    """Return ``values`` (a scalar or an array of any shape) as float64; raise unless all are finite.
+
+    Unlike :func:`as_signal` the shape is free (formulas broadcast); like it, bools, strings and
+    complex values are refused rather than converted.
+    """
+    arr = _as_real_array(owner, name, values, unit, error)
+    if arr.ndim == 0 or arr.size == 0:
+        if arr.size == 0 or not np.isfinite(arr):
+            raise error(f"{_prefix(owner, name)} must be finite{_unit(unit)}, got {values!r}")
+        return arr
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        k = int(bad[0])
+        where = f"sample {k}" if arr.ndim == 1 else f"index {tuple(int(j) for j in np.unravel_index(k, arr.shape))}"
+        raise error(
+            f"{_prefix(owner, name)} holds {float(arr.flat[k])!r} at {where} ({bad.size} non-finite value(s) in all); "
+            f"every value must be finite{_unit(unit)}"
+        )
     return arr
 
 

@@ -65,7 +65,7 @@ def test_repeatability_defaults_and_time_layout() -> None:
     assert [p.repetition for p in profiles] == list(range(14))
     for a, b in itertools.pairwise(profiles):
         assert b.t0 > a.t0 + a.duration  # strictly after: one concatenated time axis
-    with pytest.raises(InputError, match=r"repetitions must be an integer in \[1, 1000\]"):
+    with pytest.raises(InputError, match=r"Repeatability: repetitions must be an integer >= 1 and <= 1000"):
         Repeatability(repetitions=0)
 
 

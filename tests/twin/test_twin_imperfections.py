@@ -48,8 +48,9 @@ def test_none_switches_everything_off() -> None:
     [
         ({"hinge_stiffness_scale": 0.0}, r"hinge_stiffness_scale must be a positive finite number \[-\], got 0.0"),
         ({"disk_stiffness": -1.0}, r"disk_stiffness must be a positive finite number \[N/m\], got -1.0"),
-        ({"creep_fraction": 0.95}, r"creep_fraction must be a non-negative finite number not above 0.9"),
-        ({"finger_onset_spread": float("nan")}, r"finger_onset_spread must be a non-negative"),
+        ({"creep_fraction": 0.95}, r"creep_fraction must be a finite number >= 0 and <= 0.9 \[-\] \(a relaxed"),
+        ({"finger_onset_spread": float("nan")}, r"finger_onset_spread must be a finite number >= 0 and <= 0.005 \[m\]"),
+        ({"creep_time_constant": True}, r"creep_time_constant must be a positive finite number \[s\], got True"),
     ],
 )
 def test_imperfections_validate(kwargs, message) -> None:
@@ -91,7 +92,7 @@ def test_rotate_finger_is_rigid() -> None:
                                                                         abs=1e-15)
     assert rot.points["H1"] == pytest.approx(NYLON.points["H1"], abs=1e-15)
     assert rotate_finger(NYLON, 0.0) is NYLON
-    with pytest.raises(InputError, match=r"angle must be a finite small angle"):
+    with pytest.raises(InputError, match=r"rotate_finger: angle must be a finite number > -0.2 and < 0.2 \[rad\]"):
         rotate_finger(NYLON, 1.0)
 
 

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 
+from sensgrip import validation
 from sensgrip.errors import DesignError
 
 #: names of the two bodies every design has; they carry no angle coordinate
@@ -22,15 +24,13 @@ GROUND = "ground"
 SLIDER = "slider"
 
 
-def require_positive(owner: str, name: str, value: float, unit: str) -> None:
-    """Raise :class:`DesignError` unless ``value`` is a positive finite number (not a bool)."""
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise DesignError(f"{owner}: {name} must be a positive finite number [{unit}], got {value!r}")
-
-
-def _require_point(owner: str, name: str, value: tuple[float, float]) -> None:
-    if len(value) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value):
-        raise DesignError(f"{owner}: {name} must be two finite coordinates [m], got {value!r}")
+# Design parameters are checked by the one validation module (sensgrip.validation); a bad value
+# in a design is a DesignError (the file or parameter is wrong), hence the bound error type.
+#: raise :class:`DesignError` unless a value is a positive finite real number (numpy scalars
+#: accepted, bools refused); returns it as a float
+require_positive = partial(validation.require_positive, error=DesignError)
+#: raise :class:`DesignError` unless a value is a pair of finite real coordinates [m]
+_require_point = partial(validation.require_point, unit="m", error=DesignError)
 
 
 @dataclass(frozen=True, slots=True)

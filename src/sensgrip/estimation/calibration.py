@@ -97,15 +97,17 @@ from numpy.typing import ArrayLike
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
-from sensgrip.estimation._checks import (
+from sensgrip.io.log import Log
+from sensgrip.units import G0, MM, N_PER_MM
+from sensgrip.validation import (
+    as_finite_array,
     as_signal,
     readonly,
+    require_bool,
     require_finite,
     require_non_negative,
     require_same_length,
 )
-from sensgrip.io.log import Log
-from sensgrip.units import G0, MM, N_PER_MM
 
 __all__ = [
     "ActuatorForceParams",
@@ -308,20 +310,13 @@ def estimate_actuator_force(params: ActuatorForceParams, current: ArrayLike, pos
         if not (math.isfinite(current) and math.isfinite(position)):
             raise InputError(f"{owner}: current and position must be finite, got {current!r} A, {position!r} m")
     else:
-        current = np.asarray(current, dtype=float)
-        position = np.asarray(position, dtype=float)
+        current = as_finite_array(owner, "current", current, "A")
+        position = as_finite_array(owner, "position", position, "m")
         if current.shape != position.shape:
             raise InputError(
                 f"{owner}: current has shape {current.shape} but position has shape {position.shape}; "
                 "give one position per current sample"
             )
-        for name, arr, unit in (("current", current, "A"), ("position", position, "m")):
-            bad = np.flatnonzero(~np.isfinite(arr.ravel()))
-            if bad.size:
-                raise InputError(
-                    f"{owner}: {name} holds {float(arr.ravel()[bad[0]])!r} at sample {int(bad[0])}; "
-                    f"every sample must be finite [{unit}]"
-                )
     kf = force_constant(position, params.a, params.b, params.c)
     force = kf * current - params.k * (position - params.x0) + params.offset
     if isinstance(force, np.ndarray) and force.ndim == 0:
@@ -555,8 +550,7 @@ def fit_calibration(current: ArrayLike, position: ArrayLike, force: ArrayLike, x
     f = as_signal(owner, "force", force, "N")
     require_same_length(owner, current=i, position=x, force=f)
     x0 = require_finite(owner, "x0", x0, "m")
-    if not isinstance(fit_offset, (bool, np.bool_)):
-        raise InputError(f"{owner}: fit_offset must be True or False, got {fit_offset!r}")
+    fit_offset = require_bool(owner, "fit_offset", fit_offset)
     names = (*PARAMETER_NAMES, OFFSET_NAME) if fit_offset else PARAMETER_NAMES
     n, p = i.size, len(names)
     if n <= p:

@@ -89,10 +89,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
-from sensgrip.estimation._checks import (
+from sensgrip.validation import (
     as_signal,
     readonly,
     readonly_index,
+    require_integer,
     require_non_negative,
     require_positive,
     require_same_length,
@@ -149,10 +150,7 @@ class Branch:
 
     def __post_init__(self) -> None:
         for name in ("start", "stop"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise InputError(f"Branch: {name} must be an integer sample index, got {value!r}")
-            object.__setattr__(self, name, int(value))
+            object.__setattr__(self, name, require_integer("Branch", name, getattr(self, name)))
         if self.start < 0 or self.stop < self.start + 2:
             raise InputError(
                 f"Branch: need 0 <= start and stop >= start + 2 (two samples at least), got start={self.start}, "

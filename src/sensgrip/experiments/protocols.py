@@ -29,6 +29,7 @@ import numpy as np
 from sensgrip.commands import CommandProfile
 from sensgrip.errors import InputError
 from sensgrip.units import GRAM, MM
+from sensgrip.validation import require_integer, require_number
 
 __all__ = [
     "PROTOCOLS",
@@ -43,23 +44,6 @@ __all__ = [
 
 #: current steps of Table 8 (5.5.5) [A]
 TABLE_8_CURRENTS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4)
-
-
-def _number(owner: str, name: str, value: Any, unit: str, *, low: float | None = None, high: float | None = None,
-            strict_low: bool = True) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if ok and low is not None:
-        ok = value > low if strict_low else value >= low
-    if ok and high is not None:
-        ok = value <= high
-    if not ok:
-        rng = []
-        if low is not None:
-            rng.append(f"{'>' if strict_low else '>='} {low:g}")
-        if high is not None:
-            rng.append(f"<= {high:g}")
-        cond = f" {' and '.join(rng)}" if rng else ""
-        raise InputError(f"{owner}: {name} must be a finite number{cond} [{unit}], got {value!r}")
 
 
 def _samples(duration: float, rate_hz: float) -> int:
@@ -124,14 +108,14 @@ class Calibration:
             if not isinstance(values, tuple) or not values:
                 raise InputError(f"{owner}: {name} must be a non-empty tuple, got {values!r}")
         for k, c in enumerate(self.currents):
-            _number(owner, f"currents[{k}]", c, "A", low=-1.45, high=1.45, strict_low=False)
+            require_number(owner, f"currents[{k}]", c, "A", low=-1.45, high=1.45)
         for k, m in enumerate(self.masses):
-            _number(owner, f"masses[{k}]", m, "kg", low=0.0, high=1.0, strict_low=False)
+            require_number(owner, f"masses[{k}]", m, "kg", low=0.0, high=1.0)
         if len(set(self.masses)) != len(self.masses):
             raise InputError(f"{owner}: masses must be distinct, got {self.masses!r}")
-        _number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0)
-        _number(owner, "dwell", self.dwell, "s", low=0.0)
-        _number(owner, "average", self.average, "s", low=0.0, high=self.dwell)
+        require_number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0, low_inclusive=False)
+        require_number(owner, "dwell", self.dwell, "s", low=0.0, low_inclusive=False)
+        require_number(owner, "average", self.average, "s", low=0.0, high=self.dwell, low_inclusive=False)
         if self.average * self.rate_hz < 1.0:
             raise InputError(f"{owner}: average = {self.average!r} s holds no sample at {self.rate_hz!r} Hz")
 
@@ -190,12 +174,12 @@ class Grasp:
 
     def __post_init__(self) -> None:
         owner = "Grasp"
-        _number(owner, "diameter", self.diameter, "m", low=0.0, high=0.5)
-        _number(owner, "bias", self.bias, "A", low=-1.45, high=1.45, strict_low=False)
-        _number(owner, "amplitude", self.amplitude, "A", low=0.0, high=1.45, strict_low=False)
-        _number(owner, "angular_frequency", self.angular_frequency, "rad/s", low=0.0)
-        _number(owner, "periods", self.periods, "-", low=0.0)
-        _number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0)
+        require_number(owner, "diameter", self.diameter, "m", low=0.0, high=0.5, low_inclusive=False)
+        require_number(owner, "bias", self.bias, "A", low=-1.45, high=1.45)
+        require_number(owner, "amplitude", self.amplitude, "A", low=0.0, high=1.45)
+        require_number(owner, "angular_frequency", self.angular_frequency, "rad/s", low=0.0, low_inclusive=False)
+        require_number(owner, "periods", self.periods, "-", low=0.0, low_inclusive=False)
+        require_number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0, low_inclusive=False)
 
     @property
     def period(self) -> float:
@@ -256,9 +240,8 @@ class Repeatability:
         owner = "Repeatability"
         if not isinstance(self.grasp, Grasp):
             raise InputError(f"{owner}: grasp must be a Grasp protocol, got {self.grasp!r}")
-        if isinstance(self.repetitions, bool) or not isinstance(self.repetitions, int) or not 1 <= self.repetitions <= 1000:
-            raise InputError(f"{owner}: repetitions must be an integer in [1, 1000], got {self.repetitions!r}")
-        _number(owner, "pause", self.pause, "s", low=0.0)
+        require_integer(owner, "repetitions", self.repetitions, low=1, high=1000)
+        require_number(owner, "pause", self.pause, "s", low=0.0, low_inclusive=False)
 
     @property
     def run_span(self) -> float:
@@ -306,12 +289,13 @@ class Chirp:
 
     def __post_init__(self) -> None:
         owner = "Chirp"
-        _number(owner, "bias", self.bias, "A", low=-1.45, high=1.45, strict_low=False)
-        _number(owner, "amplitude", self.amplitude, "A", low=0.0, high=1.45)
-        _number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0)
-        _number(owner, "f_start", self.f_start, "Hz", low=0.0)
-        _number(owner, "f_stop", self.f_stop, "Hz", low=self.f_start, high=0.5 * self.rate_hz)
-        _number(owner, "duration", self.duration, "s", low=0.0)
+        require_number(owner, "bias", self.bias, "A", low=-1.45, high=1.45)
+        require_number(owner, "amplitude", self.amplitude, "A", low=0.0, high=1.45, low_inclusive=False)
+        require_number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0, low_inclusive=False)
+        require_number(owner, "f_start", self.f_start, "Hz", low=0.0, low_inclusive=False)
+        require_number(owner, "f_stop", self.f_stop, "Hz", low=self.f_start, high=0.5 * self.rate_hz,
+                       low_inclusive=False)
+        require_number(owner, "duration", self.duration, "s", low=0.0, low_inclusive=False)
 
     def command(self) -> np.ndarray:
         """Desired current per sample [A]."""
@@ -363,10 +347,10 @@ class VoltageStep:
 
     def __post_init__(self) -> None:
         owner = "VoltageStep"
-        _number(owner, "voltage", self.voltage, "V", low=-40.88, high=40.88)
-        _number(owner, "duration", self.duration, "s", low=0.0)
-        _number(owner, "pre", self.pre, "s", low=0.0, strict_low=False)
-        _number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0)
+        require_number(owner, "voltage", self.voltage, "V", low=-40.88, high=40.88, low_inclusive=False)
+        require_number(owner, "duration", self.duration, "s", low=0.0, low_inclusive=False)
+        require_number(owner, "pre", self.pre, "s", low=0.0)
+        require_number(owner, "rate_hz", self.rate_hz, "Hz", low=0.0, low_inclusive=False)
 
     def command(self) -> np.ndarray:
         """Terminal voltage per sample [V]."""

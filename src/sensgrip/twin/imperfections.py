@@ -74,7 +74,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -83,6 +82,12 @@ from sensgrip.errors import ConvergenceError, InputError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel
 from sensgrip.units import MM
+from sensgrip.validation import (
+    require_non_negative,
+    require_number,
+    require_positive,
+    require_rng,
+)
 
 __all__ = [
     "Imperfections",
@@ -95,15 +100,9 @@ __all__ = [
     "scale_hinge_stiffness",
 ]
 
-
-def _require(owner: str, name: str, value: Any, unit: str, *, positive: bool = False,
-             upper: float | None = None) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > 0 if positive else value >= 0) and (upper is None or value <= upper)
-    if not ok:
-        what = "a positive" if positive else "a non-negative"
-        bound = f" not above {upper!r}" if upper is not None else ""
-        raise InputError(f"{owner}: {name} must be {what} finite number{bound} [{unit}], got {value!r}")
+#: largest finger rotation rotate_finger accepts, exclusive [rad] (11.5 deg): the 0.78 mm onset
+#: spread of Table 5 needs 0.016 rad (92 mm disk); a larger value is most likely degrees for radians
+_MAX_FINGER_ROTATION = 0.2
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,15 +145,20 @@ class Imperfections:
 
     def __post_init__(self) -> None:
         owner = "Imperfections"
-        _require(owner, "hinge_stiffness_scale", self.hinge_stiffness_scale, "-", positive=True)
-        _require(owner, "finger_onset_spread", self.finger_onset_spread, "m", upper=5.0 * MM)
-        _require(owner, "spread_reference_diameter", self.spread_reference_diameter, "m", positive=True, upper=1.0)
-        _require(owner, "disk_stiffness", self.disk_stiffness, "N/m", positive=True)
-        _require(owner, "disk_transition", self.disk_transition, "m", positive=True)
-        _require(owner, "creep_fraction", self.creep_fraction, "-", upper=0.9)
-        _require(owner, "creep_time_constant", self.creep_time_constant, "s", positive=True)
-        _require(owner, "creep_blocked_fraction", self.creep_blocked_fraction, "-", upper=1.0)
-        _require(owner, "disk_diameter_tolerance", self.disk_diameter_tolerance, "m", upper=5.0 * MM)
+        # values are checked, not converted: to_dict() stores them in log metadata as given
+        require_positive(owner, "hinge_stiffness_scale", self.hinge_stiffness_scale, "-")
+        require_number(owner, "finger_onset_spread", self.finger_onset_spread, "m", low=0.0, high=5.0 * MM,
+                       why="a spread of millimetres at most: Table 5 measures 0.78 mm")
+        require_number(owner, "spread_reference_diameter", self.spread_reference_diameter, "m", low=0.0,
+                       low_inclusive=False, high=1.0, why="a diameter in metres")
+        require_positive(owner, "disk_stiffness", self.disk_stiffness, "N/m")
+        require_positive(owner, "disk_transition", self.disk_transition, "m")
+        require_number(owner, "creep_fraction", self.creep_fraction, "-", low=0.0, high=0.9,
+                       why="a relaxed fraction near 1 leaves no elastic hinge")
+        require_positive(owner, "creep_time_constant", self.creep_time_constant, "s")
+        require_number(owner, "creep_blocked_fraction", self.creep_blocked_fraction, "-", low=0.0, high=1.0)
+        require_number(owner, "disk_diameter_tolerance", self.disk_diameter_tolerance, "m", low=0.0,
+                       high=5.0 * MM, why="a print tolerance of millimetres at most")
 
     @classmethod
     def none(cls, disk_stiffness: float = 1.0e6) -> Imperfections:
@@ -198,7 +202,7 @@ def scale_hinge_stiffness(design: GripperDesign, scale: float) -> GripperDesign:
     GripperDesign
         A new design (``dataclasses.replace`` on every hinge); ``design`` itself if scale is 1.
     """
-    _require("scale_hinge_stiffness", "scale", scale, "-", positive=True)
+    require_positive("scale_hinge_stiffness", "scale", scale, "-")
     if scale == 1.0:
         return design
     hinges = tuple(dataclasses.replace(h, stiffness=h.stiffness * scale) for h in design.hinges)
@@ -230,8 +234,8 @@ def rotate_finger(design: GripperDesign, angle: float, about: str = "H1") -> Gri
     GripperDesign
         The rotated design (``design`` itself for a zero angle).
     """
-    if not (isinstance(angle, (int, float)) and math.isfinite(angle) and abs(angle) < 0.2):
-        raise InputError(f"rotate_finger: angle must be a finite small angle |angle| < 0.2 [rad], got {angle!r}")
+    require_number("rotate_finger", "angle", angle, "rad", low=-_MAX_FINGER_ROTATION, high=_MAX_FINGER_ROTATION,
+                   low_inclusive=False, high_inclusive=False, why="a small rotation of the finger about a hinge")
     if angle == 0.0:
         return design
     cx, cy = design.hinge(about).position
@@ -305,7 +309,7 @@ def finger_rotation_for_onset_delay(design: GripperDesign, diameter: float, dela
     ConvergenceError
         If the secant iteration does not reach ``tol``.
     """
-    _require("finger_rotation_for_onset_delay", "delay", delay, "m")
+    require_non_negative("finger_rotation_for_onset_delay", "delay", delay, "m")
     if delay == 0.0:
         return 0.0
     x_ref = proximal_onset(design, diameter)
@@ -339,9 +343,8 @@ def finger_rotation_for_onset_delay(design: GripperDesign, diameter: float, dela
 
 def draw_disk_diameter_error(tolerance: float, rng: np.random.Generator) -> float:
     """Effective diameter error of one printed disk, uniform in ``[-tolerance, tolerance]`` [m]."""
-    _require("draw_disk_diameter_error", "tolerance", tolerance, "m")
-    if not isinstance(rng, np.random.Generator):
-        raise InputError(f"draw_disk_diameter_error: rng must be a numpy.random.Generator, got {rng!r}")
+    require_non_negative("draw_disk_diameter_error", "tolerance", tolerance, "m")
+    require_rng("draw_disk_diameter_error", rng)
     u = float(rng.uniform(-1.0, 1.0))  # always drawn, so the stream does not depend on the size
     return tolerance * u
 
