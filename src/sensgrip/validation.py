@@ -34,6 +34,7 @@ from sensgrip.errors import InputError
 __all__ = [
     "as_finite_array",
     "as_positive_array",
+    "as_real_array",
     "as_signal",
     "is_real",
     "readonly",
@@ -201,7 +202,14 @@ def require_rng(owner: str, rng: Any) -> np.random.Generator:
     return rng
 
 
-def _as_real_array(owner: str, name: str, values: Any, unit: str, error: type[InputError]) -> np.ndarray:
+def as_real_array(owner: str, name: str, values: Any, unit: str, *,
+                  error: type[InputError] = InputError) -> np.ndarray:
+    """Return ``values`` as a float64 array of any shape; raise on bools, strings or complex values.
+
+    No check of shape or finiteness (callers with richer context, e.g. a log naming the time of
+    a NaN sample, check those themselves); :func:`as_signal`, :func:`as_finite_array` and
+    :func:`as_positive_array` build on it.  Integer arrays are converted, nothing is rounded.
+    """
     raw = np.asarray(values)
     if np.iscomplexobj(raw):
         raise error(f"{_prefix(owner, name)} holds complex values; expected real numbers{_unit(unit)}")
@@ -227,7 +235,7 @@ def as_signal(owner: str, name: str, values: Any, unit: str, *, min_samples: int
     error : type
         Error class raised.
     """
-    arr = _as_real_array(owner, name, values, unit, error)
+    arr = as_real_array(owner, name, values, unit, error=error)
     if arr.ndim != 1:
         raise error(f"{_prefix(owner, name)} must be 1-D (one value per sample){_unit(unit)}, got shape {arr.shape}")
     bad = np.flatnonzero(~np.isfinite(arr))
@@ -245,7 +253,7 @@ def as_signal(owner: str, name: str, values: Any, unit: str, *, min_samples: int
 def as_positive_array(owner: str, name: str, values: Any, unit: str, *,
                       error: type[InputError] = InputError) -> np.ndarray:
     """Return ``values`` (a scalar or an array of any shape) as float64; raise unless all > 0 and finite."""
-    arr = _as_real_array(owner, name, values, unit, error)
+    arr = as_real_array(owner, name, values, unit, error=error)
     if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise error(f"{_prefix(owner, name)} must be positive and finite{_unit(unit)}, got {values!r}")
     return arr
@@ -258,7 +266,7 @@ def as_finite_array(owner: str, name: str, values: Any, unit: str, *,
     Unlike :func:`as_signal` the shape is free (formulas broadcast); like it, bools, strings and
     complex values are refused rather than converted.
     """
-    arr = _as_real_array(owner, name, values, unit, error)
+    arr = as_real_array(owner, name, values, unit, error=error)
     if arr.ndim == 0 or arr.size == 0:
         if arr.size == 0 or not np.isfinite(arr):
             raise error(f"{_prefix(owner, name)} must be finite{_unit(unit)}, got {values!r}")

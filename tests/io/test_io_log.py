@@ -155,7 +155,7 @@ def test_time_as_channel_rejected() -> None:
 
 
 def test_non_numeric_channel() -> None:
-    with pytest.raises(LogFormatError, match=r"'x_act_m' must hold numbers, got dtype bool"):
+    with pytest.raises(LogFormatError, match=r"channel 'x_act_m' must hold numbers \[m\], got dtype bool"):
         Log(np.arange(3.0), {"x_act_m": np.array([True, False, True])})
 
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError, ProtectedChannelError
 from sensgrip.metadata import normalise_metadata
+from sensgrip.validation import as_real_array, is_real, readonly, require_finite
 
 #: name of the time axis; its unit is always seconds
 TIME = "t_s"
@@ -146,19 +147,13 @@ def first_non_increasing(time: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if bad.size else None
 
 
-def _as_float_vector(name: str, values: object) -> np.ndarray:
+def _as_float_vector(name: str, values: object, unit: str) -> np.ndarray:
     """Return a read-only float64 1-D copy of ``values`` or raise naming the channel."""
-    raw = np.asarray(values)
-    if np.iscomplexobj(raw):
-        raise LogFormatError(f"channel {name!r} holds complex values; sensgrip channels are real")
-    if raw.dtype == np.bool_ or raw.dtype.kind not in "iuf":
-        raise LogFormatError(f"channel {name!r} must hold numbers, got dtype {raw.dtype}")
-    if raw.ndim != 1:
-        raise LogFormatError(f"channel {name!r} must be 1-D (time on axis 0), got shape {raw.shape}")
-    # copy=True: the caller's array must not alias a frozen Log
-    out = np.array(raw, dtype=np.float64, copy=True)
-    out.setflags(write=False)
-    return out
+    arr = as_real_array("", f"channel {name!r}", values, unit, error=LogFormatError)
+    if arr.ndim != 1:
+        raise LogFormatError(f"channel {name!r} must be 1-D (time on axis 0), got shape {arr.shape}")
+    # copy: the caller's array must not alias a frozen Log
+    return readonly(arr)
 
 
 @dataclass(frozen=True, slots=True, eq=False, repr=False)
@@ -199,7 +194,7 @@ class Log:
     metadata: Mapping[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        time = _as_float_vector(TIME, self.time)
+        time = _as_float_vector(TIME, self.time, "s")
         if time.size < 2:
             raise LogFormatError(f"time {TIME!r} needs at least 2 samples, got {time.size}")
         k = first_non_finite(time)
@@ -218,8 +213,8 @@ class Log:
         for name, values in self.channels.items():
             if name == TIME:
                 raise LogFormatError(f"{TIME!r} is the time axis, pass it as time=, not as a channel")
-            unit_from_name(name)  # validates the name before it is used in messages
-            arr = _as_float_vector(name, values)
+            unit = unit_from_name(name)  # validates the name before it is used in messages
+            arr = _as_float_vector(name, values, unit)
             if arr.size != time.size:
                 raise LogFormatError(
                     f"channel {name!r} has {arr.size} samples but time {TIME!r} has {time.size}"
@@ -400,14 +395,19 @@ class Log:
         t0 : float
             Start time, inclusive [s].
         t1 : float, optional
-            End time, exclusive [s]; ``None`` keeps everything from ``t0`` on.
+            End time, exclusive [s]; ``None`` (or ``inf``) keeps everything from ``t0`` on.
 
         Raises
         ------
+        InputError
+            If ``t0`` is not a finite number or ``t1`` neither finite, ``inf`` nor None.
         LogFormatError
             If fewer than 2 samples fall inside the interval.
         """
-        end = math.inf if t1 is None else t1
+        t0 = require_finite("Log.slice", "t0", t0, "s")
+        # +inf is "to the end" like None (callers compute open bounds); NaN, -inf and bools are refused
+        open_end = t1 is None or (is_real(t1) and t1 == math.inf)
+        end = math.inf if open_end else require_finite("Log.slice", "t1", t1, "s")
         keep = (self.time >= t0) & (self.time < end)
         count = int(np.count_nonzero(keep))
         if count < 2:
