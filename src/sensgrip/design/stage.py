@@ -23,6 +23,7 @@ from sensgrip.design.loader import read_toml_source
 from sensgrip.design.model import Material, require_positive
 from sensgrip.errors import DesignError
 from sensgrip.units import GPA, MM, MPA, N_PER_MM
+from sensgrip.validation import require_integer
 
 __all__ = [
     "FlexureStage",
@@ -84,8 +85,7 @@ class ParallelGuide:
 
     def __post_init__(self) -> None:
         owner = "parallel guide"
-        if isinstance(self.n_leaves, bool) or not isinstance(self.n_leaves, int) or self.n_leaves < 1:
-            raise DesignError(f"{owner}: n_leaves must be a positive integer, got {self.n_leaves!r}")
+        require_integer(owner, "n_leaves", self.n_leaves, low=1, error=DesignError)
         for name, unit in (("length", "m"), ("width", "m"), ("thickness", "m"), ("stroke", "m"),
                            ("max_shortening", "m"), ("coil_magnet_gap", "m"), ("measured_stiffness", "N/m")):
             require_positive(owner, name, getattr(self, name), unit)
