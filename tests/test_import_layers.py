@@ -218,8 +218,8 @@ def _check_snippet(tmp_path: Path, relpath: str, code: str) -> list[Fault]:
         ("errors.py", "from sensgrip.units import MM\n", 1, "different packages at one level"),
         ("twin/x.py", "import sensgrip\n", 1, "package root"),
         ("twin/x.py", "from sensgrip import Log\n", 1, "package root"),
-        ("twin/x.py", "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from sensgrip.backends import Backend\n",
-         4, "upward"),
+        ("twin/x.py", "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n"
+                      "    from sensgrip.backends import Backend\n", 4, "upward"),
         ("nowhere/x.py", "x = 1\n", 1, "no layer"),
     ],
 )
@@ -266,7 +266,8 @@ def test_import_sensgrip_has_no_side_effects(tmp_path: Path) -> None:
     probe = (
         "import sys, json\n"
         "import sensgrip\n"
-        f"bad = sorted(m for m in sys.modules if any(m == f or m.startswith(f + '.') for f in {FORBIDDEN_ON_IMPORT!r}))\n"
+        f"forbidden = {FORBIDDEN_ON_IMPORT!r}\n"
+        "bad = sorted(m for m in sys.modules if any(m == f or m.startswith(f + '.') for f in forbidden))\n"
         "print(json.dumps(bad))\n"
     )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path,
