@@ -1,6 +1,6 @@
 """Imports run one way: every sensgrip module imports its own package and lower layers only.
 
-The layering (docs/architecture.md) is the table ``LAYERS`` below.  A module of package P at
+The layering (README, "Repository") is the table ``LAYERS`` below.  A module of package P at
 level L may import
 
 * modules of P itself (any level - a package is one unit), and

@@ -6,7 +6,7 @@ current mode, an amplifier command voltage in voltage mode), at which rate, and 
 up (gripper coupled or not, which disk, stage tilt, hung weight).  A backend
 (:mod:`sensgrip.backends`) executes a profile and returns a log; the digital twin
 (:mod:`sensgrip.twin`) simulates one.  The type sits below both so that neither imports the
-other (docs/architecture.md); :mod:`sensgrip.backends.base` re-exports it with the
+other (the layering: README, "Repository"); :mod:`sensgrip.backends.base` re-exports it with the
 :class:`~sensgrip.backends.base.Backend` protocol.
 
 Sample k holds the state at ``t_k = t0 + k / rate_hz`` and the command the target applies from
@@ -46,7 +46,7 @@ MODES: Mapping[str, str] = MappingProxyType({"current": "A", "voltage": "V"})
 ProgressCallback = Callable[[int], None]
 
 #: largest disk diameter a profile accepts [m]: a plausibility bound that catches millimetres
-#: passed as metres (the gripper itself grasps about 70-100 mm, ``graspable_diameters``)
+#: passed as metres (the nylon gripper grasps disks of about 80-97 mm: mechanics.sweep.graspable_diameters)
 MAX_DISK_DIAMETER = 1.0
 
 
