@@ -9,7 +9,9 @@ import pytest
 
 from sensgrip.errors import DesignError, InputError
 from sensgrip.validation import (
+    as_finite_array,
     as_positive_array,
+    as_real_array,
     as_signal,
     require_choice,
     require_integer,
@@ -79,3 +81,31 @@ def test_positive_array_any_shape() -> None:
     assert as_positive_array("", "E", [[1.0, 2.0]], "Pa").shape == (1, 2)
     with pytest.raises(InputError, match=r"^E must be positive and finite \[Pa\]"):
         as_positive_array("", "E", [1.0, 0.0], "Pa")
+
+
+def test_finite_array_any_shape_names_the_first_bad_element() -> None:
+    """Formulas that broadcast take any shape; the message points at the first NaN/inf."""
+    assert as_finite_array("f", "x", [[1.0, -2.0]], "m").shape == (1, 2)  # negative is fine
+    assert as_finite_array("f", "x", np.int64(3), "m") == 3.0
+    with pytest.raises(InputError, match=r"^f: x must be finite \[m\], got nan$"):
+        as_finite_array("f", "x", math.nan, "m")
+    with pytest.raises(InputError, match=r"^f: x holds inf at sample 2 \(1 non-finite value\(s\) in all\)"):
+        as_finite_array("f", "x", [0.0, 1.0, math.inf], "m")
+    with pytest.raises(InputError, match=r"^f: x holds nan at index \(1, 0\) \(2 non-finite"):
+        as_finite_array("f", "x", [[0.0, 1.0], [math.nan, math.nan]], "m")
+    with pytest.raises(InputError, match=r"^f: x must be finite \[m\], got \[\]$"):
+        as_finite_array("f", "x", [], "m")
+
+
+@pytest.mark.parametrize("value", [True, [True, False], "1", ["1", "2"], [1 + 2j], None])
+def test_real_array_refuses_bools_strings_complex_and_objects(value: object) -> None:
+    """np.asarray(value, dtype=float) would turn True and '1' into 1.0; the shared check refuses them."""
+    with pytest.raises(DesignError, match=r"^f: x (must hold numbers \[m\], got dtype|holds complex values)"):
+        as_real_array("f", "x", value, "m", error=DesignError)
+
+
+def test_real_array_keeps_shape_and_non_finite_values() -> None:
+    """No shape or finiteness rule: the caller (e.g. Log, which names the time of a NaN) adds them."""
+    out = as_real_array("f", "x", np.array([[1, 2], [3, 4]], dtype=np.int32), "m")
+    assert out.dtype == np.float64 and out.shape == (2, 2)
+    assert np.isnan(as_real_array("f", "x", [math.nan], "m")[0])
