@@ -19,7 +19,6 @@ mistakes.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Iterable, Mapping
@@ -29,6 +28,8 @@ from types import MappingProxyType
 import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError, ProtectedChannelError
+from sensgrip.metadata import normalise_metadata
+from sensgrip.validation import as_real_array, is_real, readonly, require_finite
 
 #: name of the time axis; its unit is always seconds
 TIME = "t_s"
@@ -81,18 +82,6 @@ _SUFFIXES_LONGEST_FIRST = tuple(sorted(UNIT_SUFFIXES, key=len, reverse=True))
 # Channel names go verbatim into CSV headers and MATLAB variable names, so keep them to
 # identifiers: a letter first, then lower/upper letters, digits and underscores.
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-
-# Well-known metadata keys and the JSON types they must have; anything else is free-form.
-_METADATA_TYPES: Mapping[str, tuple[type, ...]] = MappingProxyType(
-    {
-        "design": (str, dict),
-        "disk": (str, dict),
-        "protocol": (str, dict),
-        "seed": (int, type(None)),
-        "versions": (dict,),
-    }
-)
-
 
 def unit_from_name(name: str) -> str:
     """Return the unit a channel name implies by its suffix.
@@ -158,67 +147,13 @@ def first_non_increasing(time: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if bad.size else None
 
 
-def _as_float_vector(name: str, values: object) -> np.ndarray:
+def _as_float_vector(name: str, values: object, unit: str) -> np.ndarray:
     """Return a read-only float64 1-D copy of ``values`` or raise naming the channel."""
-    raw = np.asarray(values)
-    if np.iscomplexobj(raw):
-        raise LogFormatError(f"channel {name!r} holds complex values; sensgrip channels are real")
-    if raw.dtype == np.bool_ or raw.dtype.kind not in "iuf":
-        raise LogFormatError(f"channel {name!r} must hold numbers, got dtype {raw.dtype}")
-    if raw.ndim != 1:
-        raise LogFormatError(f"channel {name!r} must be 1-D (time on axis 0), got shape {raw.shape}")
-    # copy=True: the caller's array must not alias a frozen Log
-    out = np.array(raw, dtype=np.float64, copy=True)
-    out.setflags(write=False)
-    return out
-
-
-def _json_default(value: object) -> object:
-    # numpy scalars (a seed drawn from an rng, a float from a computation) are JSON numbers
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON-serialisable")
-
-
-def normalise_metadata(metadata: Mapping[str, object]) -> dict[str, object]:
-    """Return ``metadata`` as plain JSON values (what a file round trip gives back).
-
-    Parameters
-    ----------
-    metadata : Mapping[str, object]
-        Keys are strings; values are JSON-able (str, int, float, bool, None, lists, dicts;
-        numpy scalars are accepted and become Python numbers).
-
-    Raises
-    ------
-    LogFormatError
-        If a key is not a string, a value is not JSON-able or not finite, or a well-known key
-        (``design``, ``disk``, ``protocol``, ``seed``, ``versions``) has the wrong type.
-    """
-    if not isinstance(metadata, Mapping):
-        raise LogFormatError(f"metadata must be a mapping, got {type(metadata).__name__}")
-    for key, value in metadata.items():
-        if not isinstance(key, str):
-            raise LogFormatError(f"metadata keys must be strings, got {key!r}")
-        try:
-            json.dumps(value, allow_nan=False, default=_json_default)
-        except (TypeError, ValueError) as exc:
-            raise LogFormatError(f"metadata[{key!r}] = {value!r} is not a finite JSON value: {exc}") from exc
-    # one JSON round trip: tuples become lists, numpy scalars numbers, so what a Log holds is
-    # exactly what every reader returns for it
-    plain = json.loads(json.dumps(dict(metadata), allow_nan=False, default=_json_default))
-    for key, types in _METADATA_TYPES.items():
-        if key in plain:
-            value = plain[key]
-            # bool is an int subclass, but a boolean seed is a mistake
-            if not isinstance(value, types) or (key == "seed" and isinstance(value, bool)):
-                expected = " or ".join("null" if t is type(None) else t.__name__ for t in types)
-                raise LogFormatError(f"metadata[{key!r}] must be {expected}, got {value!r}")
-    versions = plain.get("versions", {})
-    for package, ver in versions.items():
-        if not isinstance(ver, str):
-            raise LogFormatError(f"metadata['versions'][{package!r}] must be a version string, got {ver!r}")
-    return plain
+    arr = as_real_array("", f"channel {name!r}", values, unit, error=LogFormatError)
+    if arr.ndim != 1:
+        raise LogFormatError(f"channel {name!r} must be 1-D (time on axis 0), got shape {arr.shape}")
+    # copy: the caller's array must not alias a frozen Log
+    return readonly(arr)
 
 
 @dataclass(frozen=True, slots=True, eq=False, repr=False)
@@ -259,7 +194,7 @@ class Log:
     metadata: Mapping[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        time = _as_float_vector(TIME, self.time)
+        time = _as_float_vector(TIME, self.time, "s")
         if time.size < 2:
             raise LogFormatError(f"time {TIME!r} needs at least 2 samples, got {time.size}")
         k = first_non_finite(time)
@@ -278,8 +213,8 @@ class Log:
         for name, values in self.channels.items():
             if name == TIME:
                 raise LogFormatError(f"{TIME!r} is the time axis, pass it as time=, not as a channel")
-            unit_from_name(name)  # validates the name before it is used in messages
-            arr = _as_float_vector(name, values)
+            unit = unit_from_name(name)  # validates the name before it is used in messages
+            arr = _as_float_vector(name, values, unit)
             if arr.size != time.size:
                 raise LogFormatError(
                     f"channel {name!r} has {arr.size} samples but time {TIME!r} has {time.size}"
@@ -460,14 +395,19 @@ class Log:
         t0 : float
             Start time, inclusive [s].
         t1 : float, optional
-            End time, exclusive [s]; ``None`` keeps everything from ``t0`` on.
+            End time, exclusive [s]; ``None`` (or ``inf``) keeps everything from ``t0`` on.
 
         Raises
         ------
+        InputError
+            If ``t0`` is not a finite number or ``t1`` neither finite, ``inf`` nor None.
         LogFormatError
             If fewer than 2 samples fall inside the interval.
         """
-        end = math.inf if t1 is None else t1
+        t0 = require_finite("Log.slice", "t0", t0, "s")
+        # +inf is "to the end" like None (callers compute open bounds); NaN, -inf and bools are refused
+        open_end = t1 is None or (is_real(t1) and t1 == math.inf)
+        end = math.inf if open_end else require_finite("Log.slice", "t1", t1, "s")
         keep = (self.time >= t0) & (self.time < end)
         count = int(np.count_nonzero(keep))
         if count < 2:
