@@ -50,3 +50,7 @@ class StrokeError(InputError):
 
 class ObjectSizeError(InputError):
     """An object is too large or too small for the gripper."""
+
+
+class MissingDependencyError(SensgripError, ImportError):
+    """An optional dependency (a ``sensgrip[...]`` extra) is needed but not installed."""

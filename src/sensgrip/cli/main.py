@@ -22,6 +22,7 @@ _COMMANDS: dict[str, str] = {
     "simulate": "sensgrip.cli.simulate_cmd:simulate",
     "twin": "sensgrip.cli.twin_cmd:twin",
     "frf": "sensgrip.cli.twin_cmd:frf",
+    "crosscheck": "sensgrip.cli.crosscheck_cmd:crosscheck",
 }
 
 

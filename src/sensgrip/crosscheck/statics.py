@@ -116,6 +116,7 @@ class MujocoStatics:
         #: degrees of freedom of one finger at a fixed slider position
         self.dof_per_finger = (self.free.size - self.n_closure) // 2
         self._jacp = np.zeros((3, m.nv))
+        self._hess: np.ndarray | None = None  # last Lagrangian Hessian (reused by the chord Newton)
 
     # -- MuJoCo evaluations --------------------------------------------------------------------
 
@@ -188,6 +189,8 @@ class MujocoStatics:
         nu = np.where(active, nu, 0.0)
         free, na = self.free, int(active.sum())
         nf, nl = free.size, self.n_closure
+        fresh = self._hess is None
+        last = np.inf
         for it in range(MAX_ITER):
             spring, c, cj, g, gj = self.evaluate(q)
             grad = -spring + cj.T @ lam - gj.T @ nu
@@ -195,14 +198,16 @@ class MujocoStatics:
             if (np.max(np.abs(grad[free]), initial=0.0) < TOL_TORQUE
                     and np.max(np.abs(np.concatenate([c, g[active]])), initial=0.0) < TOL_LENGTH):
                 return MjState(x=x, qpos=q, lam=lam, nu=nu, gap=g, force=float(grad[self.slide]), iterations=it)
-            hess = np.empty((nf, nf))
-            for col, i in enumerate(free):
-                qp, qm = q.copy(), q.copy()
-                qp[i] += HESS_STEP
-                qm[i] -= HESS_STEP
-                hess[:, col] = (self._lagrangian_gradient(qp, lam, nu)[free]
-                                - self._lagrangian_gradient(qm, lam, nu)[free]) / (2 * HESS_STEP)
-            hess = 0.5 * (hess + hess.T)
+            size = float(np.max(np.abs(res)))
+            # Chord Newton: the Lagrangian Hessian of an earlier, nearby point is reused while
+            # the residual keeps falling fast; it is rebuilt (2 nf MuJoCo calls) when it does not.
+            if self._hess is None or (not fresh and size > 1e-2 * last):
+                self._hess = self._hessian(q, lam, nu)
+                fresh = True
+            else:
+                fresh = False
+            last = size
+            hess = self._hess
             ga = gj[active][:, free]
             kkt = np.zeros((nf + nl + na, nf + nl + na))
             kkt[:nf, :nf] = hess
@@ -223,6 +228,18 @@ class MujocoStatics:
             nu[active] += scale * step[nf + nl:]
         raise ConvergenceError(f"MuJoCo statics of {self.design.name!r}: Newton did not converge at X = {x / MM:.6g} mm "
                                f"in {MAX_ITER} iterations (residual {np.max(np.abs(res)):.3g})")
+
+    def _hessian(self, q: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """Hessian of the Lagrangian in the free joints, central differences of MuJoCo's gradient."""
+        free = self.free
+        hess = np.empty((free.size, free.size))
+        for col, i in enumerate(free):
+            qp, qm = q.copy(), q.copy()
+            qp[i] += HESS_STEP
+            qm[i] -= HESS_STEP
+            hess[:, col] = (self._lagrangian_gradient(qp, lam, nu)[free]
+                            - self._lagrangian_gradient(qm, lam, nu)[free]) / (2 * HESS_STEP)
+        return 0.5 * (hess + hess.T)
 
     def at_rest(self) -> MjState:
         """The as-built pose: stress-free, every loop closed, the equilibrium at X = 0."""
@@ -385,8 +402,13 @@ def _locate(solver: MujocoStatics, a: MjState, b: MjState, active: np.ndarray,
 
 
 def _stiffness(solver: MujocoStatics, s: MjState, active: np.ndarray) -> float:
-    """Central difference dF/dX on the contact branch of ``s`` [N/m]."""
+    """dF/dX on the contact branch of ``s`` [N/m]: central differences at h and 2h, Richardson-combined.
+
+    ``(4 D(h) - D(2h)) / 3`` cancels the h^2 truncation term of the central difference D, leaving
+    O(h^4) and the rounding of the force (~1e-13 N / h).
+    """
     h = STIFFNESS_STEP
-    up = solver.solve(s.x + h, s.qpos, s.lam, s.nu, active)
-    down = solver.solve(s.x - h, s.qpos, s.lam, s.nu, active)
-    return (up.force - down.force) / (2 * h)
+    f = {k: solver.solve(s.x + k * h, s.qpos, s.lam, s.nu, active).force for k in (-2, -1, 1, 2)}
+    d1 = (f[1] - f[-1]) / (2 * h)
+    d2 = (f[2] - f[-2]) / (4 * h)
+    return (4 * d1 - d2) / 3

@@ -1,0 +1,42 @@
+"""``sensgrip crosscheck``: sensgrip's sweep against MuJoCo's statics of the same design."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import click
+
+from sensgrip.crosscheck.compare import DEFAULT_STEPS, crosscheck as run_crosscheck, format_agreement
+from sensgrip.design.loader import load_design
+from sensgrip.errors import InputError
+from sensgrip.units import MM, UM
+
+
+@click.command()
+@click.option("--design", "design_name", default="nylon", show_default=True,
+              help="Preset (nylon, steel) or a design .toml file.")
+@click.option("--diameter-mm", type=float, default=92.0, show_default=True,
+              help="Diameter of the centred rigid disk [mm].")
+@click.option("--x-max-mm", type=float, default=None, help="Last slider position [mm]; default: the stroke.")
+@click.option("--steps", type=int, default=DEFAULT_STEPS, show_default=True,
+              help="Slider positions from 0 to --x-max-mm.")
+@click.option("--json", "as_json", is_flag=True, help="Print the agreement figures as JSON (SI units).")
+def crosscheck(design_name: str, diameter_mm: float, x_max_mm: float | None, steps: int, as_json: bool) -> None:
+    """Compare force, drive stiffness, contact onsets and contact forces with MuJoCo (needs sensgrip[mujoco])."""
+    if not (math.isfinite(diameter_mm) and diameter_mm > 0):
+        raise InputError(f"--diameter-mm must be a positive number of millimetres, got {diameter_mm}")
+    if x_max_mm is not None and not (math.isfinite(x_max_mm) and x_max_mm > 0):
+        raise InputError(f"--x-max-mm must be a positive number of millimetres, got {x_max_mm}")
+    result = run_crosscheck(load_design(design_name), diameter_mm * MM,
+                            x_max=None if x_max_mm is None else x_max_mm * MM, steps=steps)
+    if as_json:
+        click.echo(json.dumps(result.as_dict(), indent=2))
+        return
+    for line in format_agreement([result]):
+        click.echo(line)
+    for o in result.onsets:
+        click.echo(f"  {o.kind:<8} {o.contact:<9} finger {o.finger}: sensgrip X = {o.x_sensgrip / MM:.9f} mm, "
+                   f"MuJoCo X = {o.x_mujoco / MM:.9f} mm (|dX| = {o.difference / UM:.3g} um)")
+    click.echo(f"  MuJoCo {result.mujoco_version} statics {result.mujoco_seconds:.3g} s, sensgrip sweep "
+               f"{result.sensgrip_seconds:.3g} s; rows up to X = {result.x_end / MM:.4f} mm")

@@ -1,0 +1,98 @@
+"""MuJoCo as an independent check of sensgrip's mechanics (optional extra ``sensgrip[mujoco]``).
+
+The MJCF tests and the missing-MuJoCo test run everywhere; the engine tests skip with a reason
+when MuJoCo is not installed.  The designs are the two committed test designs (tests/data):
+nylon with unevenly changed hinge stiffnesses and a four-bar-driven finger that is not the
+thesis's linkage.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sensgrip.cli.main import main
+from sensgrip.crosscheck import build_mjcf
+from sensgrip.design.loader import load_design
+from sensgrip.errors import DesignError, MissingDependencyError
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+UNEVEN = DATA / "nylon_uneven_hinges.toml"
+FOURBAR = DATA / "fourbar_finger.toml"
+
+
+def test_mjcf_has_both_fingers_and_one_closure_per_cut_hinge():
+    """Nylon: 5 bodies and 7 hinges a finger, so 2 loops a finger; both fingers -> 4 connects and
+    4 tendon springs, 10 tree hinges, and one capsule-disk pair per segment and finger."""
+    design = load_design("nylon")
+    m = build_mjcf(design, (0.046, 0.0), 0.046)
+    assert len(m.cut_hinges) == 4 and m.xml.count("<connect ") == 4 and m.xml.count("<fixed ") == 4
+    assert len(m.hinge_joints) == 10
+    assert m.xml.count("<pair ") == 4 and m.xml.count('type="capsule"') == 4
+    assert {c.finger for c in m.contacts} == {"r", "l"}
+
+
+def test_mjcf_refuses_a_disk_without_radius():
+    with pytest.raises(DesignError, match="disk_center and disk_radius go together"):
+        build_mjcf(load_design("nylon"), (0.046, 0.0), None)
+
+
+def test_cli_without_mujoco_says_how_to_get_it(monkeypatch, capsys):
+    """A None entry in sys.modules makes ``import mujoco`` fail as if it were not installed."""
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    assert main(["crosscheck", "--diameter-mm", "92"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "pip install 'sensgrip[mujoco]'" in err
+    from sensgrip.crosscheck import require_mujoco
+    with pytest.raises(MissingDependencyError, match=r"sensgrip\[mujoco\]"):
+        require_mujoco()
+
+
+def test_mujoco_springs_are_the_hinge_energy():
+    """MuJoCo's potential energy (joint + tendon springs) at a random pose equals
+    sum_h 0.5 k_h (relative rotation of the hinge's two bodies)^2, with the body rotations read
+    from MuJoCo's own body frames: checks the tree hinges and the cut-hinge tendons.  Both sides
+    are sums of a few float64 terms: 1e-12 relative."""
+    mujoco = pytest.importorskip("mujoco", reason="MuJoCo is optional: pip install 'sensgrip[mujoco]'")
+    design = load_design(UNEVEN)
+    m = build_mjcf(design)
+    model = mujoco.MjModel.from_xml_string(m.xml)
+    model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+    data = mujoco.MjData(model)
+    data.qpos[:] = np.random.default_rng(8).normal(0.0, 0.1, model.nq)
+    mujoco.mj_forward(model, data)
+
+    def angle(body: str) -> float:
+        """Rotation about z of a body from MuJoCo's body quaternion [rad] (ground: 0)."""
+        if body == "ground":
+            return 0.0
+        w, _, _, z = data.xquat[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)]
+        return 2.0 * np.arctan2(z, w)
+
+    expected = 0.0
+    for finger in ("r", "l"):
+        for h in design.hinges:
+            a, b = (b if b in ("ground", "slider") else f"{b}_{finger}" for b in h.bodies)
+            rel = np.angle(np.exp(1j * (angle(b) - angle(a))))
+            expected += 0.5 * h.stiffness * rel**2
+    assert data.energy[0] == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("path, diameter, x_max", [(UNEVEN, 0.092, 6.5e-3), (FOURBAR, 0.045, 8e-3)])
+def test_mujoco_statics_agree_with_the_sweep(path, diameter, x_max):
+    """Force, contact forces, onsets and stiffness agree far inside the issue's figures (1e-5 N,
+    0.1 um): both sides solve the same rigid statics to Newton precision (~1e-12 N measured,
+    benchmarks/crosscheck.py); the stiffness is a Richardson-combined difference of MuJoCo's
+    force (~1e-6 N/m measured), so 1e-4 N/m."""
+    pytest.importorskip("mujoco", reason="MuJoCo is optional: pip install 'sensgrip[mujoco]'")
+    from sensgrip.crosscheck.compare import crosscheck
+
+    r = crosscheck(load_design(path), diameter, x_max=x_max, steps=27)
+    assert r.events_agree and {o.kind for o in r.onsets} == {"touch", "lock"}
+    assert r.force_diff < 1e-9
+    assert r.contact_force_diff < 1e-9
+    assert r.onset_diff < 1e-10
+    assert r.stiffness_diff < 1e-4
