@@ -96,3 +96,28 @@ def test_mujoco_statics_agree_with_the_sweep(path, diameter, x_max):
     assert r.contact_force_diff < 1e-9
     assert r.onset_diff < 1e-10
     assert r.stiffness_diff < 1e-4
+
+
+def test_relaxed_dynamics_force_bias_scales_with_dt_squared():
+    """MuJoCo's soft loop closures bias the rested actuator force by ~dt^2 (constraint time
+    constant 2 dt): free closing of nylon to X = 5 mm, settled to 1e-10 (far below the bias of
+    ~1e-7 N).  Halving dt must divide the error by about 4 (measured 4.00; 3.5 to 4.5 allows
+    the higher-order rest), and the Richardson pair must remove nearly all of it (measured
+    1e-5 of the fine run's error; asserted below 5 %)."""
+    pytest.importorskip("mujoco", reason="MuJoCo is optional: pip install 'sensgrip[mujoco]'")
+    from sensgrip.crosscheck.relax import extrapolate_dt2, relax_sweep
+    from sensgrip.mechanics import GripperModel
+
+    design = load_design("nylon")
+    x = np.array([0.0, 2.5e-3, 5e-3])
+    fine = relax_sweep(design, x, timestep=2e-4, settle_velocity=1e-10, settle_force=1e-10)
+    coarse = relax_sweep(design, x, timestep=4e-4, settle_velocity=1e-10, settle_force=1e-10)
+    model = GripperModel(design)
+
+    def error(run):
+        return abs(run.force[-1] - model.sweep(run.x).force[-1])
+
+    e_fine, e_coarse, e_ext = error(fine), error(coarse), error(extrapolate_dt2(fine, coarse))
+    assert 3.5 < e_coarse / e_fine < 4.5
+    assert e_ext < 0.05 * e_fine
+    assert e_fine < 1e-5  # the issue's force figure, reached by MuJoCo's own dynamics too

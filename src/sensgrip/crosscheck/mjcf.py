@@ -139,7 +139,7 @@ def _f(v: float) -> str:
 def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = None,
                disk_radius: float | None = None, *, contact_margin: float = 1.0,
                contact_gap: float | None = None, servo_kp: float = 0.0, joint_damping: float = 0.0,
-               timestep: float = 1e-3, solref: tuple[float, float] = (0.02, 1.0),
+               slide_damping: float = 0.0, timestep: float = 1e-3, solref: tuple[float, float] = (0.02, 1.0),
                solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)) -> MjcfModel:
     """Write ``design`` (both fingers) and an optional disk as an MJCF model.
 
@@ -161,8 +161,9 @@ def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = 
     servo_kp : float
         Gain of the slider's position actuator [N/m] (0: the actuator is inert).
     joint_damping : float
-        Viscous damping of every hinge [N m s/rad] and of the slide joint [N s/m], for
-        dynamic relaxation.
+        Viscous damping of every hinge [N m s/rad], for dynamic relaxation.
+    slide_damping : float
+        Viscous damping of the slide joint [N s/m], for dynamic relaxation.
     timestep : float
         Integration step [s] (dynamics only).
     solref, solimp : tuple of float
@@ -178,9 +179,10 @@ def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = 
         A body is connected to neither ground nor slider.
     """
     owner = f"MJCF of design {design.name!r}"
-    require_positive(owner, "contact_margin", contact_margin, "m")
+    require_non_negative(owner, "contact_margin", contact_margin, "m")
     require_non_negative(owner, "servo_kp", servo_kp, "N/m")
     require_non_negative(owner, "joint_damping", joint_damping, "N m s/rad")
+    require_non_negative(owner, "slide_damping", slide_damping, "N s/m")
     require_positive(owner, "timestep", timestep, "s")
     if (disk_center is None) != (disk_radius is None):
         raise DesignError(f"{owner}: disk_center and disk_radius go together, got {disk_center!r}, {disk_radius!r}")
@@ -259,7 +261,7 @@ def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = 
             lines.append(f'{pad}<body name="{child}" pos="0 0 0">')
             if child == SLIDER:
                 lines.append(f'{pad}  <joint name="slide" type="slide" axis="{_f(ux)} {_f(uy)} 0" '
-                             f'damping="{_f(joint_damping)}"/>')
+                             f'damping="{_f(slide_damping)}"/>')
                 lines.append(f'{pad}  <inertial pos="0 0 0" mass="{_f(LINK_MASS)}" diaginertia="{_f(LINK_INERTIA)} '
                              f'{_f(LINK_INERTIA)} {_f(LINK_INERTIA)}"/>')
             else:
