@@ -20,8 +20,10 @@ over a ladder of time steps dt and settling tolerances, single runs and Richards
 (dt, 2 dt).  Its error is the largest |F_MuJoCo(X) - F_sensgrip(X)| over the set-points, with X
 read from MuJoCo's slide joint.  For 1e-4 N and 1e-5 N the cheapest MuJoCo configuration
 reaching it is timed against sensgrip's warm sweep of the same set-points (model compiled,
-solver cached; median of repeated runs), and the ratio printed.  Wall times come from one process
-on a shared machine: read the ratios, not the absolute times.
+solver cached; median of repeated runs), and the ratio printed.  The errors are deterministic,
+wall times are not: the ladder picks the configuration by its mj_step count, then that run is
+repeated (median of 3) next to a fresh median of sensgrip's sweep.  Wall times come from one
+process on a shared machine: read the ratios, not the absolute times.
 """
 
 from __future__ import annotations
@@ -74,6 +76,17 @@ def relax_errors(model: GripperModel, disk: Disk, run: RelaxSweep) -> tuple[floa
     return float(np.max(np.abs(run.force - ref.force))), float(np.max(np.abs(run.contact_force - cf)))
 
 
+def sensgrip_time(model: GripperModel, x: np.ndarray, disk: Disk, runs: int = 20) -> float:
+    """Median wall time of sensgrip's warm sweep of ``x`` [s] (the first call compiles the solver)."""
+    model.sweep(x, disk)
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        model.sweep(x, disk)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
     design = load_design(name)
     disk = Disk(d_mm * MM)
@@ -82,22 +95,16 @@ def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
     x = np.linspace(0.0, 0.99 * lock, n_points)  # up to just before the rigid lock
     centre = (disk.radius, 0.0)
 
-    model.sweep(x, disk)  # warm-up: compiles the solver for this disk
-    times = []
-    for _ in range(20):
-        t0 = time.perf_counter()
-        model.sweep(x, disk)
-        times.append(time.perf_counter() - t0)
-    t_sensgrip = statistics.median(times)
+    t_sensgrip = sensgrip_time(model, x, disk)
 
     lines = [f"{design.name}, {d_mm:g} mm disk, {n_points} set-points 0-{x[-1] / MM:.3f} mm (99 % of the lock "
-             f"X): sensgrip warm sweep median {t_sensgrip * 1e3:.2f} ms over {len(times)} runs",
+             f"X): sensgrip warm sweep median {t_sensgrip * 1e3:.2f} ms over 20 runs",
              f"  {'MuJoCo run':<42} {'steps':>8} {'time [s]':>9} {'max|dF| [N]':>12} {'max|dFc| [N]':>12}"]
     runs: dict[tuple[float, float], RelaxSweep] = {}
-    rows: list[tuple[str, float, float]] = []  # label, seconds, force error
+    rows: list[tuple[str, int, float, tuple]] = []  # label, mj_step calls, force error, (dt, settle, pair)
     for settle in SETTLE:
         for dt in TIMESTEPS:
-            label = f"dt {dt:.0e} s, settle {settle:.0e}"
+            label = f"dt {dt:.1e} s, settle {settle:.0e}"
             try:
                 run = relax_sweep(design, x, centre, disk.radius, timestep=dt, settle_velocity=settle,
                                   settle_force=settle)
@@ -106,23 +113,32 @@ def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
                 continue
             runs[(dt, settle)] = run
             ef, ec = relax_errors(model, disk, run)
-            rows.append((label, run.seconds, ef))
+            rows.append((label, run.steps, ef, (dt, settle, False)))
             lines.append(f"  {label:<42} {run.steps:8d} {run.seconds:9.3f} {ef:12.2e} {ec:12.2e}")
         for dt in TIMESTEPS:
             if (dt, settle) in runs and (2 * dt, settle) in runs:
                 ext = extrapolate_dt2(runs[(dt, settle)], runs[(2 * dt, settle)])
                 ef, ec = relax_errors(model, disk, ext)
-                label = f"Richardson dt {dt:.0e}+{2 * dt:.0e}, settle {settle:.0e}"
-                rows.append((label, ext.seconds, ef))
+                label = f"Richardson dt {dt:.1e}+{2 * dt:.1e}, settle {settle:.0e}"
+                rows.append((label, ext.steps, ef, (dt, settle, True)))
                 lines.append(f"  {label:<42} {ext.steps:8d} {ext.seconds:9.3f} {ef:12.2e} {ec:12.2e}")
     for target in MATCHED:
         ok = [r for r in rows if r[2] <= target]
         if not ok:
             lines.append(f"  at {target:.0e} N: no MuJoCo configuration of the ladder reaches it")
             continue
-        label, seconds, err = min(ok, key=lambda r: r[1])
-        lines.append(f"  at {target:.0e} N: cheapest MuJoCo run {label} ({err:.1e} N) takes {seconds:.3f} s = "
-                     f"{seconds / t_sensgrip:.0f}x sensgrip's warm sweep")
+        label, steps, err, (dt, settle, pair) = min(ok, key=lambda r: r[1])
+        seconds = []
+        for _ in range(3):
+            run = relax_sweep(design, x, centre, disk.radius, timestep=dt, settle_velocity=settle, settle_force=settle)
+            if pair:
+                run = extrapolate_dt2(run, relax_sweep(design, x, centre, disk.radius, timestep=2 * dt,
+                                                       settle_velocity=settle, settle_force=settle))
+            seconds.append(run.seconds)
+        t_mj = statistics.median(seconds)
+        t_sg = sensgrip_time(model, x, disk)
+        lines.append(f"  at {target:.0e} N: cheapest MuJoCo run {label} ({err:.1e} N, {steps} steps) takes "
+                     f"{t_mj:.3f} s (median of 3) against sensgrip's {t_sg * 1e3:.2f} ms: {t_mj / t_sg:.0f}x")
     return lines
 
 

@@ -8,6 +8,7 @@ thesis's linkage.
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -49,6 +50,21 @@ def test_cli_without_mujoco_says_how_to_get_it(monkeypatch, capsys):
     from sensgrip.crosscheck import require_mujoco
     with pytest.raises(MissingDependencyError, match=r"sensgrip\[mujoco\]"):
         require_mujoco()
+
+
+def test_cli_prints_the_agreement_as_json(capsys):
+    """The JSON carries the issue's four figures in SI units."""
+    pytest.importorskip("mujoco", reason="MuJoCo is optional: pip install 'sensgrip[mujoco]'")
+    assert main(["crosscheck", "--design", str(FOURBAR), "--diameter-mm", "45", "--steps", "21", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["events_agree"] is True
+    assert out["max_force_diff_n"] < 1e-9 and out["max_contact_force_diff_n"] < 1e-9  # Newton precision
+    assert out["max_onset_diff_m"] < 1e-10 and out["max_stiffness_diff_n_per_m"] < 1e-4
+
+
+def test_cli_refuses_a_bad_diameter(capsys):
+    assert main(["crosscheck", "--diameter-mm", "-3"]) == 2
+    assert "--diameter-mm must be a positive number" in capsys.readouterr().err
 
 
 def test_mujoco_springs_are_the_hinge_energy():
@@ -94,6 +110,7 @@ def test_mujoco_statics_agree_with_the_sweep(path, diameter, x_max):
     assert r.events_agree and {o.kind for o in r.onsets} == {"touch", "lock"}
     assert r.force_diff < 1e-9
     assert r.contact_force_diff < 1e-9
+    assert r.locked_rows > 0 and r.locked_contact_force_diff < 1e-9
     assert r.onset_diff < 1e-10
     assert r.stiffness_diff < 1e-4
 

@@ -38,5 +38,8 @@ def crosscheck(design_name: str, diameter_mm: float, x_max_mm: float | None, ste
     for o in result.onsets:
         click.echo(f"  {o.kind:<8} {o.contact:<9} finger {o.finger}: sensgrip X = {o.x_sensgrip / MM:.9f} mm, "
                    f"MuJoCo X = {o.x_mujoco / MM:.9f} mm (|dX| = {o.difference / UM:.3g} um)")
+    if result.locked_rows:
+        click.echo(f"  locked grasp: {result.locked_rows} rows with the actuator force raised to twice the lock force, "
+                   f"contact forces within {result.locked_contact_force_diff:.2e} N")
     click.echo(f"  MuJoCo {result.mujoco_version} statics {result.mujoco_seconds:.3g} s, sensgrip sweep "
                f"{result.sensgrip_seconds:.3g} s; rows up to X = {result.x_end / MM:.4f} mm")

@@ -10,7 +10,10 @@ locks, sensgrip's without ``f_max``):
   stiffness is finite);
 * contact events: the slider position of every touch and lift-off, per finger and segment,
   and whether the two sequences name the same events;
-* contact forces [N]: per finger and segment, every row.
+* contact forces [N]: per finger and segment, every row; and in the locked grasp, where the
+  slider no longer moves and the actuator force rises from the lock force to twice that
+  (sensgrip's force-controlled rows with ``f_max``), against MuJoCo's linear statics at its
+  own lock pose (:func:`~sensgrip.crosscheck.statics.locked_contact_forces`).
 
 Contact law.  The comparison uses sensgrip's rigid contact on both sides (gap >= 0, force >= 0,
 complementarity) evaluated with MuJoCo's sphere-capsule distance; MuJoCo's own soft contact
@@ -86,6 +89,10 @@ class CrosscheckResult:
         max |K_mujoco - K_sensgrip| [N/m] over rows with finite stiffness.
     contact_force_diff : float
         max |contact force difference| over rows, fingers and segments [N].
+    locked_rows : int
+        Rows of the locked grasp compared (0 if the grasp does not lock on the grid).
+    locked_contact_force_diff : float
+        max |contact force difference| over those rows [N].
     onsets : tuple of OnsetComparison
     force_max : float
         Largest actuator force compared [N], for scale.
@@ -101,6 +108,8 @@ class CrosscheckResult:
     force_diff: float
     stiffness_diff: float
     contact_force_diff: float
+    locked_rows: int
+    locked_contact_force_diff: float
     onsets: tuple[OnsetComparison, ...]
     force_max: float
     mujoco_seconds: float
@@ -123,7 +132,8 @@ class CrosscheckResult:
             "design": self.design, "diameter_m": self.diameter, "rows": self.rows, "x_end_m": self.x_end,
             "max_force_diff_n": self.force_diff, "max_stiffness_diff_n_per_m": self.stiffness_diff,
             "max_onset_diff_m": self.onset_diff if math.isfinite(self.onset_diff) else None,
-            "max_contact_force_diff_n": self.contact_force_diff, "events_agree": self.events_agree,
+            "max_contact_force_diff_n": self.contact_force_diff, "locked_rows": self.locked_rows,
+            "max_locked_contact_force_diff_n": self.locked_contact_force_diff, "events_agree": self.events_agree,
             "force_max_n": self.force_max, "mujoco_seconds": self.mujoco_seconds,
             "sensgrip_seconds": self.sensgrip_seconds, "mujoco_version": self.mujoco_version,
             "onsets": [{"finger": o.finger, "contact": o.contact, "kind": o.kind,
@@ -167,15 +177,16 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
         Bad grid or a disk the gripper cannot grasp (sensgrip's checks).
     """
     mujoco = require_mujoco()
-    from sensgrip.crosscheck.statics import MujocoStatics, sweep_statics  # needs mujoco
+    from sensgrip.crosscheck.statics import MujocoStatics, locked_contact_forces, sweep_statics  # needs mujoco
 
     steps = require_integer("crosscheck", "steps", steps, low=2)
     x_max = design.slider.stroke if x_max is None else require_positive("crosscheck", "x_max", x_max, "m")
     disk = Disk(diameter)
     x = np.linspace(0.0, x_max, steps)
 
+    model = GripperModel(design)
     t0 = time.perf_counter()
-    ref = GripperModel(design).sweep(x, disk)
+    ref = model.sweep(x, disk)
     t1 = time.perf_counter()
     centre = tuple(float(c) for c in disk.centre_xy)
     solver = MujocoStatics(design, centre, disk.radius)
@@ -194,6 +205,17 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
         contact_diff = max(contact_diff, float(np.max(np.abs(mj.contact_force[:n, k] - ref_cf))))
 
     # Pair the events: the i-th (finger, segment, kind) event of one engine with the other's i-th.
+    locked_rows, locked_diff = 0, 0.0
+    lock = next((e for e in ref.events if e.kind == "lock"), None)
+    if lock is not None and mj.lock is not None:
+        held = model.sweep(x, disk, f_max=2.0 * lock.force)
+        rows = held.force_controlled
+        nu = locked_contact_forces(solver, mj.lock, mj.lock_active, held.force[rows])
+        for k, cg in enumerate(solver.mjcf.contacts):
+            ref_cf = held.contact_force[rows, 0 if cg.finger == "r" else 1, phalanx_slot(design, cg.index)]
+            locked_diff = max(locked_diff, float(np.max(np.abs(nu[:, k] - ref_cf), initial=0.0)))
+        locked_rows = int(rows.sum())
+
     names = [c.name for c in design.contacts]
     found: dict[tuple[str, str, str, int], list[float]] = {}
     for side, events in ((0, [(e.finger, e.contact, e.kind, e.x) for e in ref.events]),
@@ -209,7 +231,8 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
                    for k, v in sorted(found.items(), key=lambda kv: (float(np.nanmin(kv[1])), kv[0][2] == "lock", kv[0])))
     return CrosscheckResult(
         design=design.name, diameter=float(diameter), rows=int(n), x_end=float(ref.x[n - 1]), force_diff=force_diff,
-        stiffness_diff=stiffness_diff, contact_force_diff=contact_diff, onsets=onsets,
+        stiffness_diff=stiffness_diff, contact_force_diff=contact_diff, locked_rows=locked_rows,
+        locked_contact_force_diff=locked_diff, onsets=onsets,
         force_max=float(np.max(np.abs(ref.force[:n]))), mujoco_seconds=t2 - t1, sensgrip_seconds=t1 - t0,
         mujoco_version=str(mujoco.__version__))
 
@@ -217,11 +240,11 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
 def format_agreement(results: list[CrosscheckResult]) -> list[str]:
     """The agreement table, one line per design (units in the header)."""
     head = (f"{'design':<16} {'d [mm]':>7} {'rows':>5} {'max|F| [N]':>10} {'max|dF| [N]':>11} "
-            f"{'max|dK| [N/m]':>13} {'onsets [um]':>11} {'max|dFc| [N]':>12} {'events':>7}")
+            f"{'max|dK| [N/m]':>13} {'onsets [um]':>11} {'max|dFc| [N]':>12} {'locked dFc [N]':>14} {'events':>7}")
     lines = [head]
     for r in results:
         onset = f"{r.onset_diff / UM:11.3g}" if math.isfinite(r.onset_diff) else f"{'differ':>11}"
         lines.append(f"{r.design:<16} {r.diameter / MM:7.2f} {r.rows:5d} {r.force_max:10.4g} {r.force_diff:11.2e} "
-                     f"{r.stiffness_diff:13.2e} {onset} {r.contact_force_diff:12.2e} "
+                     f"{r.stiffness_diff:13.2e} {onset} {r.contact_force_diff:12.2e} {r.locked_contact_force_diff:14.2e} "
                      f"{'same' if r.events_agree else 'DIFFER':>7}")
     return lines

@@ -286,6 +286,10 @@ class MjSweep:
     gap : ndarray (N, n_contacts)
         Contact distances [m].
     events : tuple of MjEvent
+    lock : MjState or None
+        The state where the grasp locked (None if it did not).
+    lock_active : ndarray of bool or None
+        Closed contacts at the lock.
     """
 
     x: np.ndarray
@@ -294,6 +298,8 @@ class MjSweep:
     contact_force: np.ndarray
     gap: np.ndarray
     events: tuple[MjEvent, ...]
+    lock: MjState | None = None
+    lock_active: np.ndarray | None = None
 
 
 #: slider step of the drive-stiffness central difference [m]: truncation ~ h^2 K''/6 is
@@ -320,6 +326,7 @@ def sweep_statics(solver: MujocoStatics, x: np.ndarray) -> MjSweep:
     older: MjState | None = None
     rows: list[tuple[MjState, np.ndarray]] = []
     events: list[MjEvent] = []
+    lock: MjState | None = None
     i = 0
     while i < x.size:
         target = float(x[i])
@@ -343,12 +350,41 @@ def sweep_statics(solver: MujocoStatics, x: np.ndarray) -> MjSweep:
         if np.any(per_finger > solver.dof_per_finger):
             for f in np.flatnonzero(per_finger > solver.dof_per_finger):
                 events.append(MjEvent(x=event_state.x, finger="rl"[f], contact=-1, kind="lock"))
+            lock = event_state
             break
     states = [r[0] for r in rows]
     stiffness = np.array([_stiffness(solver, s, a) for s, a in rows])
     return MjSweep(x=np.array([s.x for s in states]), force=np.array([s.force for s in states]),
                    stiffness=stiffness, contact_force=np.array([s.nu for s in states]).reshape(len(states), -1),
-                   gap=np.array([s.gap for s in states]).reshape(len(states), -1), events=tuple(events))
+                   gap=np.array([s.gap for s in states]).reshape(len(states), -1), events=tuple(events),
+                   lock=lock, lock_active=active.copy() if lock is not None else None)
+
+
+def locked_contact_forces(solver: MujocoStatics, state: MjState, active: np.ndarray,
+                          forces: np.ndarray) -> np.ndarray:
+    """Normal contact forces of a locked rigid grasp held at actuator forces ``forces`` [N].
+
+    At the lock the pose is frozen (rigid object, rigid links), so MuJoCo's statics at
+    ``state.qpos`` are linear in the multipliers: the free joints' balance
+    ``-qfrc_spring + J^T lam - G_active^T nu = 0`` and the slide joint's
+    ``-qfrc_spring[slide] + (J^T lam - G^T nu)[slide] = F``.  Two locked fingers on one slider
+    are statically indeterminate (how they split the force); the minimum-norm solution is the
+    mirror-symmetric split, which is sensgrip's rule (extra force shared equally) for a
+    symmetric gripper.
+
+    Returns
+    -------
+    ndarray (n_forces, n_contacts)
+        Normal forces [N]; negative entries mean the grasp cannot hold that force (lift-off).
+    """
+    spring, _, cj, _, gj = solver.evaluate(state.qpos)
+    a = np.concatenate([cj.T, -gj[active].T], axis=1)  # (nv, n_closure + n_active)
+    rhs = np.tile(spring, (forces.size, 1))
+    rhs[:, solver.slide] += forces
+    sol = np.linalg.lstsq(a, rhs.T, rcond=None)[0].T
+    nu = np.zeros((forces.size, solver.n_contacts))
+    nu[:, active] = sol[:, solver.n_closure:]
+    return nu
 
 
 def _predict(prev: MjState, older: MjState | None, target: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
