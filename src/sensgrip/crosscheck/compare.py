@@ -38,6 +38,9 @@ from sensgrip.validation import require_integer, require_positive
 
 #: default slider grid: the thesis's 401 steps
 DEFAULT_STEPS = 401
+#: largest grid accepted: MuJoCo's statics cost a few ms a row (benchmarks/crosscheck.py), so
+#: this bounds a run to about a minute
+MAX_STEPS = 20001
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,7 +182,7 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
     mujoco = require_mujoco()
     from sensgrip.crosscheck.statics import MujocoStatics, locked_contact_forces, sweep_statics  # needs mujoco
 
-    steps = require_integer("crosscheck", "steps", steps, low=2)
+    steps = require_integer("crosscheck", "steps", steps, low=2, high=MAX_STEPS)
     x_max = design.slider.stroke if x_max is None else require_positive("crosscheck", "x_max", x_max, "m")
     disk = Disk(diameter)
     x = np.linspace(0.0, x_max, steps)

@@ -29,21 +29,24 @@ position X is read from ``qpos``, never from a control).  Nothing of sensgrip's 
 used: its kinematics (a spanning forest rooted at ground *and* slider), its gap formula and
 its derivatives are all replaced by MuJoCo's.
 
-mujoco is imported here at module level; import this module only through
-:func:`sensgrip.crosscheck.require_mujoco` paths (the package's ``__init__`` is lazy).
+Importing this module imports MuJoCo (through :func:`~sensgrip.crosscheck.runtime.require_mujoco`,
+so a missing MuJoCo raises :class:`~sensgrip.errors.MissingDependencyError` with the install
+command); the package's ``__init__`` does not import it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from sensgrip.crosscheck.mjcf import MjcfModel, build_mjcf
+from sensgrip.crosscheck.runtime import require_mujoco
 from sensgrip.design.model import GripperDesign
 from sensgrip.errors import ConvergenceError
 from sensgrip.units import MM
+
+mujoco = require_mujoco()
 
 #: Newton stops when the KKT residual is below these: torque [N m], closure and gap [m]
 TOL_TORQUE = 1e-14
