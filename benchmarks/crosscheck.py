@@ -20,17 +20,17 @@ over a ladder of time steps dt and settling tolerances, single runs and Richards
 (dt, 2 dt).  Its error is the largest |F_MuJoCo(X) - F_sensgrip(X)| over the set-points, with X
 read from MuJoCo's slide joint.  For 1e-4 N and 1e-5 N the cheapest MuJoCo configuration
 reaching it is timed against sensgrip's warm sweep of the same set-points (model compiled,
-solver cached; median of repeated runs), and the ratio printed.  The errors are deterministic,
-wall times are not: the ladder picks the configuration by its mj_step count, then that run is
-repeated (median of 3) next to a fresh median of sensgrip's sweep.  Wall times come from one
-process on a shared machine: read the ratios, not the absolute times.
+solver cached), and the ratio printed.  The errors are deterministic, wall times are not: the
+ladder picks the configuration by its mj_step count, then that run is repeated 3 times,
+interleaved with 10 runs of sensgrip's sweep after each, and the ratio uses the fastest of each
+(the run least disturbed by other load on a shared machine).  Read the ratios, not the absolute
+times.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import time
 from pathlib import Path
 
@@ -77,14 +77,14 @@ def relax_errors(model: GripperModel, disk: Disk, run: RelaxSweep) -> tuple[floa
 
 
 def sensgrip_time(model: GripperModel, x: np.ndarray, disk: Disk, runs: int = 20) -> float:
-    """Median wall time of sensgrip's warm sweep of ``x`` [s] (the first call compiles the solver)."""
+    """Fastest wall time of ``runs`` warm sweeps of ``x`` [s] (the first call compiles the solver)."""
     model.sweep(x, disk)
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
         model.sweep(x, disk)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return min(times)
 
 
 def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
@@ -98,7 +98,7 @@ def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
     t_sensgrip = sensgrip_time(model, x, disk)
 
     lines = [f"{design.name}, {d_mm:g} mm disk, {n_points} set-points 0-{x[-1] / MM:.3f} mm (99 % of the lock "
-             f"X): sensgrip warm sweep median {t_sensgrip * 1e3:.2f} ms over 20 runs",
+             f"X): sensgrip warm sweep {t_sensgrip * 1e3:.2f} ms (fastest of 20)",
              f"  {'MuJoCo run':<42} {'steps':>8} {'time [s]':>9} {'max|dF| [N]':>12} {'max|dFc| [N]':>12}"]
     runs: dict[tuple[float, float], RelaxSweep] = {}
     rows: list[tuple[str, int, float, tuple]] = []  # label, mj_step calls, force error, (dt, settle, pair)
@@ -128,17 +128,16 @@ def matched_accuracy(name: str, d_mm: float, n_points: int) -> list[str]:
             lines.append(f"  at {target:.0e} N: no MuJoCo configuration of the ladder reaches it")
             continue
         label, steps, err, (dt, settle, pair) = min(ok, key=lambda r: r[1])
-        seconds = []
+        t_mj, t_sg = math.inf, math.inf
         for _ in range(3):
             run = relax_sweep(design, x, centre, disk.radius, timestep=dt, settle_velocity=settle, settle_force=settle)
             if pair:
                 run = extrapolate_dt2(run, relax_sweep(design, x, centre, disk.radius, timestep=2 * dt,
                                                        settle_velocity=settle, settle_force=settle))
-            seconds.append(run.seconds)
-        t_mj = statistics.median(seconds)
-        t_sg = sensgrip_time(model, x, disk)
+            t_mj = min(t_mj, run.seconds)
+            t_sg = min(t_sg, sensgrip_time(model, x, disk, runs=10))
         lines.append(f"  at {target:.0e} N: cheapest MuJoCo run {label} ({err:.1e} N, {steps} steps) takes "
-                     f"{t_mj:.3f} s (median of 3) against sensgrip's {t_sg * 1e3:.2f} ms: {t_mj / t_sg:.0f}x")
+                     f"{t_mj:.3f} s against sensgrip's {t_sg * 1e3:.2f} ms (fastest of 3 / 30): {t_mj / t_sg:.0f}x")
     return lines
 
 
