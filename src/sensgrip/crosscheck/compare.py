@@ -212,7 +212,7 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
     lock = next((e for e in ref.events if e.kind == "lock"), None)
     if lock is not None and mj.lock is not None:
         held = model.sweep(x, disk, f_max=2.0 * lock.force)
-        rows = held.force_controlled
+        rows = ~np.isfinite(held.stiffness)  # the force-controlled rows after the lock (K = inf)
         nu = locked_contact_forces(solver, mj.lock, mj.lock_active, held.force[rows])
         for k, cg in enumerate(solver.mjcf.contacts):
             ref_cf = held.contact_force[rows, 0 if cg.finger == "r" else 1, phalanx_slot(design, cg.index)]
@@ -221,7 +221,7 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
 
     names = [c.name for c in design.contacts]
     found: dict[tuple[str, str, str, int], list[float]] = {}
-    for side, events in ((0, [(e.finger, e.contact, e.kind, e.x) for e in ref.events]),
+    for side, events in ((0, [(e.finger, _label(e.contact), e.kind, e.x) for e in ref.events]),
                          (1, [(e.finger, "all" if e.contact < 0 else names[e.contact], e.kind, e.x)
                               for e in mj.events])):
         counts: dict[tuple[str, str, str], int] = {}
@@ -238,6 +238,11 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
         locked_contact_force_diff=locked_diff, onsets=onsets,
         force_max=float(np.max(np.abs(ref.force[:n]))), mujoco_seconds=t2 - t1, sensgrip_seconds=t1 - t0,
         mujoco_version=str(mujoco.__version__))
+
+
+def _label(contact: object) -> str:
+    """A sensgrip event's contact as text: its name, or the lower-case name of a role enum."""
+    return contact if isinstance(contact, str) else str(getattr(contact, "name", contact)).lower()
 
 
 def format_agreement(results: list[CrosscheckResult]) -> list[str]:
