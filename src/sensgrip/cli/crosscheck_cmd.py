@@ -7,7 +7,8 @@ import math
 
 import click
 
-from sensgrip.crosscheck.compare import DEFAULT_STEPS, crosscheck as run_crosscheck, format_agreement
+from sensgrip.crosscheck.compare import DEFAULT_STEPS, format_agreement
+from sensgrip.crosscheck.compare import crosscheck as run_crosscheck
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
 from sensgrip.units import MM, UM

@@ -231,7 +231,8 @@ def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = 
             counts[key] = i + 1
             found.setdefault((*key, i), [math.nan, math.nan])[side] = float(xe)
     onsets = tuple(OnsetComparison(finger=k[0], contact=k[1], kind=k[2], x_sensgrip=v[0], x_mujoco=v[1])
-                   for k, v in sorted(found.items(), key=lambda kv: (float(np.nanmin(kv[1])), kv[0][2] == "lock", kv[0])))
+                   for k, v in sorted(found.items(),
+                                      key=lambda kv: (float(np.nanmin(kv[1])), kv[0][2] == "lock", kv[0])))
     return CrosscheckResult(
         design=design.name, diameter=float(diameter), rows=int(n), x_end=float(ref.x[n - 1]), force_diff=force_diff,
         stiffness_diff=stiffness_diff, contact_force_diff=contact_diff, locked_rows=locked_rows,
@@ -253,6 +254,7 @@ def format_agreement(results: list[CrosscheckResult]) -> list[str]:
     for r in results:
         onset = f"{r.onset_diff / UM:11.3g}" if math.isfinite(r.onset_diff) else f"{'differ':>11}"
         lines.append(f"{r.design:<16} {r.diameter / MM:7.2f} {r.rows:5d} {r.force_max:10.4g} {r.force_diff:11.2e} "
-                     f"{r.stiffness_diff:13.2e} {onset} {r.contact_force_diff:12.2e} {r.locked_contact_force_diff:14.2e} "
+                     f"{r.stiffness_diff:13.2e} {onset} {r.contact_force_diff:12.2e} "
+                     f"{r.locked_contact_force_diff:14.2e} "
                      f"{'same' if r.events_agree else 'DIFFER':>7}")
     return lines

@@ -35,7 +35,6 @@ The model
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -279,12 +278,13 @@ def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = 
     emit("world", 0)
     lines.append("  </worldbody>")
 
+    cut_index = [i for i in range(len(hinges)) if i not in in_tree]
     cut = [CutHinge(name=hinges[i][0], body_a=hinges[i][1], body_b=hinges[i][2], stiffness=hinges[i][4])
-           for i in range(len(hinges)) if i not in in_tree]
+           for i in cut_index]
     sr = f'solref="{_f(solref[0])} {_f(solref[1])}" solimp="{" ".join(_f(v) for v in solimp)}"'
     if cut:
         lines.append("  <equality>")
-        for ch, i in zip(cut, [i for i in range(len(hinges)) if i not in in_tree]):
+        for ch, i in zip(cut, cut_index, strict=True):
             a, b = (ch.body_a, ch.body_b) if ch.body_a != "world" else (ch.body_b, ch.body_a)
             px, py = hinges[i][3]
             second = "" if b == "world" else f' body2="{b}"'

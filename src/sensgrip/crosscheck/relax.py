@@ -6,8 +6,9 @@ with MuJoCo's soft loop closures and soft frictionless contact, no gravity, visc
 every joint, and the slider driven by a position servo.  For each slider target the servo's
 set-point moves there and ``mj_step`` runs until every joint velocity is below
 ``settle_velocity`` and every generalised force imbalance ``|M qacc|`` below ``settle_force``
-(a velocity test alone stops on the swing of a stiff mode); the actuator force is then read from ``actuator_force`` and the slider
-position from the slide joint's ``qpos`` (never from the control: the servo lags by F / kp).
+(a velocity test alone stops on the swing of a stiff mode); the actuator force is then read
+from ``actuator_force`` and the slider position from the slide joint's ``qpos`` (never from
+the control: the servo lags by F / kp).
 
 Errors, and what sets them
 --------------------------
@@ -123,8 +124,8 @@ def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple
     if x_targets.ndim != 1 or x_targets.size == 0 or not np.all(np.isfinite(x_targets)):
         raise InputError(f"{owner}: x_targets must be a non-empty 1-D array of finite slider positions [m]")
     mjcf = build_mjcf(design, disk_center, disk_radius, contact_margin=0.0, contact_gap=0.0, servo_kp=SERVO_KP,
-                      joint_damping=DAMPING, slide_damping=SLIDE_DAMPING, timestep=timestep, solref=(TIMECONST_STEPS * timestep, 1.0),
-                      solimp=SOLIMP)
+                      joint_damping=DAMPING, slide_damping=SLIDE_DAMPING, timestep=timestep,
+                      solref=(TIMECONST_STEPS * timestep, 1.0), solimp=SOLIMP)
     model = mujoco.MjModel.from_xml_string(mjcf.xml)
     data = mujoco.MjData(model)
     slide = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, mjcf.slide_joint)]
@@ -148,7 +149,8 @@ def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple
                     break
         else:
             raise ConvergenceError(f"MuJoCo relaxation of {design.name!r}: set-point X = {target / MM:.6g} mm did not "
-                                   f"settle (velocity {settle_velocity:.3g}, force {settle_force:.3g}) in {max_steps} steps of {timestep:.3g} s")
+                                   f"settle (velocity {settle_velocity:.3g}, force {settle_force:.3g}) in "
+                                   f"{max_steps} steps of {timestep:.3g} s")
         steps += k
         xs.append(float(data.qpos[slide]))
         fs.append(float(data.actuator_force[act]))

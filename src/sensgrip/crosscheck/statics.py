@@ -229,8 +229,8 @@ class MujocoStatics:
             lam = lam + scale * step[nf:nf + nl]
             nu = nu.copy()
             nu[active] += scale * step[nf + nl:]
-        raise ConvergenceError(f"MuJoCo statics of {self.design.name!r}: Newton did not converge at X = {x / MM:.6g} mm "
-                               f"in {MAX_ITER} iterations (residual {np.max(np.abs(res)):.3g})")
+        raise ConvergenceError(f"MuJoCo statics of {self.design.name!r}: Newton did not converge at "
+                               f"X = {x / MM:.6g} mm in {MAX_ITER} iterations (residual {np.max(np.abs(res)):.3g})")
 
     def _hessian(self, q: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """Hessian of the Lagrangian in the free joints, central differences of MuJoCo's gradient."""
