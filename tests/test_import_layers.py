@@ -51,6 +51,7 @@ LAYERS: dict[str, int] = {
     # 4: the twin and the estimators
     "twin": 4,
     "estimation": 4,
+    "crosscheck": 4,
     # 5: where experiments run
     "backends": 5,
     # 6: protocols and the runner

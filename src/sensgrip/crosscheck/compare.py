@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.crosscheck.runtime import require_mujoco
-from sensgrip.design.model import GripperDesign
+from sensgrip.design.model import PHALANX_ROLES, GripperDesign
 from sensgrip.errors import InputError
 from sensgrip.mechanics import Disk, GripperModel
 from sensgrip.units import MM, UM
@@ -148,10 +148,10 @@ class CrosscheckResult:
 def phalanx_slot(design: GripperDesign, index: int) -> int:
     """Column of contact segment ``index`` in a sweep's ``contact_force[:, finger, :]``.
 
-    sensgrip's result holds (proximal, distal): the segment on the design's proximal phalanx
-    body goes first, any other second.
+    sensgrip's result holds one column per phalanx role in :data:`PHALANX_ROLES` order
+    (proximal, distal); a segment goes to the column of its declared role.
     """
-    return 0 if design.contacts[index].body == design.proximal.body else 1
+    return PHALANX_ROLES.index(design.contacts[index].role)
 
 
 def crosscheck(design: GripperDesign, diameter: float, *, x_max: float | None = None,
