@@ -32,6 +32,7 @@ import numpy as np
 from sensgrip.errors import InputError
 
 __all__ = [
+    "as_finite",
     "as_positive_array",
     "as_signal",
     "is_real",
@@ -270,3 +271,31 @@ def readonly_index(arr: Any) -> np.ndarray:
     out = np.array(arr, dtype=np.int64, copy=True)
     out.setflags(write=False)
     return out
+
+
+def as_finite(owner: str, name: str, values: Any, unit: str, *,
+              error: type[InputError] = InputError) -> float | np.ndarray:
+    """Return a real scalar as a float and anything else as a float64 array (any shape); raise on NaN/inf.
+
+    The entry check of the device functions that take a scalar or an array: a scalar stays a
+    Python float (scalar callers keep scalar results), an array-like becomes float64.
+
+    Parameters
+    ----------
+    owner, name : str
+        Function and argument, for the message.
+    values : float or array_like
+        The value(s) [unit].
+    unit : str
+        Unit, for the message.
+    error : type
+        Error class raised.
+    """
+    if is_real(values):
+        return require_finite(owner, name, values, unit, error=error)
+    arr = _as_real_array(owner, name, values, unit, error)
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
+        raise error(f"{_prefix(owner, name)} must be finite{_unit(unit)}, got {float(arr.ravel()[bad])!r} "
+                    f"at flat index {bad}")
+    return arr

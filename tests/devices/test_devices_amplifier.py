@@ -170,9 +170,10 @@ def test_current_mode_voltage_is_limited_to_the_rail() -> None:
 
 
 def test_current_mode_step_errors() -> None:
-    with pytest.raises(InputError, match=r"current_mode_step: dt must be >= 0 \[s\], got -1.0"):
+    with pytest.raises(InputError, match=r"current_mode_step: dt must be a non-negative finite number \[s\], got -1.0"):
         current_mode_step(1.0, 0.0, 0.0, 10.22, -1.0, A, V)
-    with pytest.raises(InputError, match=r"current_mode_step: resistance must be positive \[ohm\], got -5.0"):
+    with pytest.raises(InputError, match=r"current_mode_step: resistance must be a positive finite number \[ohm\], "
+                                         r"got -5.0"):
         current_mode_step(1.0, 0.0, 0.0, -5.0, 1e-3, A, V)
 
 
@@ -201,7 +202,7 @@ def test_amplifier_instance_wires_the_ripple() -> None:
         ({"gain_ripple_rms": -0.002}, r"gain_ripple_rms must be a non-negative finite number \[A/V\], got -0.002"),
         ({"low_gain_voltage": 12.0}, r"low_gain_voltage must be below command_limit=10.0 \[V\], got 12.0"),
         ({"current_bandwidth": float("inf")}, r"current_bandwidth must be a positive finite number \[Hz\], got inf"),
-        ({"gain_ripple_harmonics": 0}, r"gain_ripple_harmonics must be an integer in \[1, 64\] \[-\], got 0"),
+        ({"gain_ripple_harmonics": 0}, r"gain_ripple_harmonics must be an integer >= 1 and <= 64, got 0"),
     ],
 )
 def test_amplifier_params_validation(changes, match) -> None:

@@ -71,26 +71,53 @@ def test_shunt_needs_a_generator_for_noise() -> None:
         shunt_measurement(1.0, ShuntSensorParams())
 
 
-def test_registry_selects_by_name() -> None:
-    assert set(CURRENT_SENSORS) == {"perfect", "shunt"}
-    assert isinstance(make_current_sensor("perfect"), PerfectCurrentSource)
-    shunt = make_current_sensor("shunt", params=QUIET)
+@pytest.mark.parametrize("name", sorted(CURRENT_SENSORS))
+def test_every_registered_sensor_builds_and_measures(name: str) -> None:
+    """Each registry entry builds with its defaults and reads a current of the right size:
+    commanded 0.8 A, actual 0.79 A -> within 1 % of one of them (shunt: 0.2 % gain, 1 mA offset, 0.5 mA noise)."""
+    sensor = make_current_sensor(name)
+    assert isinstance(sensor, CurrentSensor)
+    reading = sensor.measure(0.8, 0.79, np.random.default_rng(0))
+    assert isinstance(reading, float)
+    assert min(abs(reading - 0.8), abs(reading - 0.79)) < 0.01 * 0.8
+
+
+def test_registry_passes_the_parameters() -> None:
+    shunt = make_current_sensor("shunt", QUIET)
     assert isinstance(shunt, ShuntCurrentSensor) and shunt.params is QUIET
-    for name in CURRENT_SENSORS:
-        assert isinstance(make_current_sensor(name), CurrentSensor)
+    assert shunt.measure(0.0, 0.5) == shunt_measurement(0.5, QUIET)  # the given parameters, not the defaults
+    assert make_current_sensor("perfect").measure(0.3, 0.0) == 0.3
 
 
-def test_registry_unknown_name() -> None:
-    with pytest.raises(InputError, match=r"name must be one of \['perfect', 'shunt'\], got 'hall'"):
+def test_registry_errors() -> None:
+    with pytest.raises(InputError, match=r"make_current_sensor: name must be one of 'perfect', 'shunt', got 'hall'"):
         make_current_sensor("hall")
+    with pytest.raises(InputError, match=r"params of the 'perfect' sensor must be None \(it has no parameters\), "
+                                         r"got ShuntSensorParams"):
+        make_current_sensor("perfect", QUIET)
+    with pytest.raises(InputError, match=r"params of the 'shunt' sensor must be a ShuntSensorParams or None, got 3"):
+        make_current_sensor("shunt", 3)
+
+
+def test_numpy_integers_are_accepted_like_python_ints() -> None:
+    """One validation module: np.int64(12) bits is 12 bits, np.float64 currents are currents."""
+    assert ShuntSensorParams(adc_bits=np.int64(12)).lsb == ShuntSensorParams(adc_bits=12).lsb
+    assert shunt_measurement(np.float64(0.5), QUIET) == shunt_measurement(0.5, QUIET)
+    assert shunt_measurement(np.int64(1), QUIET) == shunt_measurement(1.0, QUIET)
+
+
+def test_shunt_rejects_non_finite_currents() -> None:
+    with pytest.raises(InputError, match=r"shunt_measurement: actual must be finite \[A\], got nan at flat index 1"):
+        shunt_measurement(np.array([0.1, np.nan]), QUIET)
 
 
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
         ({"noise_rms": -1e-3}, r"ShuntSensorParams: noise_rms must be a non-negative finite number \[A\], got -0.001"),
-        ({"adc_bits": 16.0}, r"adc_bits must be an integer in \[0, 32\] \[bit\], got 16.0"),
-        ({"adc_bits": True}, r"adc_bits must be an integer in \[0, 32\] \[bit\], got True"),
+        ({"adc_bits": 16.0}, r"ShuntSensorParams: adc_bits must be an integer >= 0 and <= 32, got 16.0"),
+        ({"adc_bits": True}, r"adc_bits must be an integer >= 0 and <= 32, got True"),
+        ({"adc_bits": 33}, r"adc_bits must be an integer >= 0 and <= 32, got 33"),
         ({"gain_error": -1.5}, r"gain_error must be above -1 \[-\], got -1.5"),
         ({"full_scale": 0.0}, r"full_scale must be a positive finite number \[A\], got 0.0"),
         ({"offset": float("nan")}, r"offset must be a finite number \[A\], got nan"),

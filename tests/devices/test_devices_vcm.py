@@ -133,9 +133,10 @@ def test_coil_current_step_composes(voltage: float, current: float, velocity: fl
 
 
 def test_coil_current_step_rejects_negative_dt() -> None:
-    with pytest.raises(InputError, match=r"dt must be >= 0 \[s\], got -0.001"):
+    with pytest.raises(InputError, match=r"coil_current_step: dt must be a non-negative finite number \[s\], got -0.001"):
         coil_current_step(1.0, 0.0, 0.0, 10.22, -1e-3, P)
-    with pytest.raises(InputError, match=r"resistance must be positive \[ohm\], got 0.0"):
+    with pytest.raises(InputError, match=r"coil_current_step: resistance must be a positive finite number \[ohm\], "
+                                         r"got 0.0"):
         coil_current_step(1.0, 0.0, 0.0, 0.0, 1e-3, P)
 
 

@@ -1,7 +1,10 @@
 """sensgrip.devices: models of the mechatronic stage's devices (thesis ch. 5, Appendix B).
 
 One module per device, physics in pure functions, parameters in frozen dataclasses whose
-defaults cite the thesis:
+defaults cite the thesis.  Each formula is written once, in a ``*_unchecked`` kernel (plain
+arithmetic, no validation); the public functions validate and call it, and the twin's
+integration loop (:mod:`sensgrip.twin`) calls the kernels directly, so both return the same
+floats.  Variants are chosen through registries: :data:`CURRENT_SENSORS` and :data:`DRIVE_MODES`.
 
 * :mod:`~sensgrip.devices.vcm` - AVM 30-15 voice coil motor (force, electrical, thermal);
 * :mod:`~sensgrip.devices.amplifier` - TA105 linear drive (current and voltage mode);
@@ -13,16 +16,22 @@ defaults cite the thesis:
 from __future__ import annotations
 
 from sensgrip.devices.amplifier import (
+    DRIVE_MODES,
     Amplifier,
     AmplifierParams,
+    DriveStep,
     GainRipple,
     command_for_current,
     current_mode_gain,
     current_mode_setpoint,
     current_mode_step,
+    current_mode_step_unchecked,
     current_mode_voltage,
+    current_mode_voltage_unchecked,
     draw_gain_ripple,
+    make_drive_step,
     voltage_mode_output,
+    voltage_mode_step_unchecked,
 )
 from sensgrip.devices.current_sensor import (
     CURRENT_SENSORS,
@@ -47,6 +56,7 @@ from sensgrip.devices.stage import (
     guide_shortening,
     stage_acceleration,
     stage_eigenfrequency,
+    stage_net_force_unchecked,
     stage_rest_position,
     wire_force,
     wire_is_buckled,
@@ -55,14 +65,23 @@ from sensgrip.devices.vcm import (
     VcmParams,
     coil_current_derivative,
     coil_current_step,
+    coil_current_step_unchecked,
     coil_resistance,
+    coil_resistance_unchecked,
     coil_temperature_derivative,
     coil_temperature_step,
+    coil_temperature_step_unchecked,
     force_constant,
+    force_constant_slope,
+    force_constant_slope_unchecked,
+    force_constant_unchecked,
     joule_power,
+    step_joule_power,
+    step_joule_power_unchecked,
     steady_state_temperature_rise,
     steady_state_temperature_rise_at_current,
     steady_state_temperature_rise_at_voltage,
+    thermal_decay,
     thermal_time_constant,
     vcm_force,
 )
@@ -71,13 +90,22 @@ __all__ = [
     # vcm
     "VcmParams",
     "force_constant",
+    "force_constant_slope",
     "vcm_force",
     "coil_resistance",
     "joule_power",
+    "step_joule_power",
     "coil_current_derivative",
     "coil_current_step",
     "coil_temperature_derivative",
     "coil_temperature_step",
+    "thermal_decay",
+    "force_constant_unchecked",
+    "force_constant_slope_unchecked",
+    "coil_resistance_unchecked",
+    "coil_current_step_unchecked",
+    "step_joule_power_unchecked",
+    "coil_temperature_step_unchecked",
     "thermal_time_constant",
     "steady_state_temperature_rise",
     "steady_state_temperature_rise_at_voltage",
@@ -93,6 +121,12 @@ __all__ = [
     "current_mode_voltage",
     "current_mode_step",
     "voltage_mode_output",
+    "DRIVE_MODES",
+    "DriveStep",
+    "make_drive_step",
+    "current_mode_voltage_unchecked",
+    "current_mode_step_unchecked",
+    "voltage_mode_step_unchecked",
     # current sensor
     "CurrentSensor",
     "ShuntSensorParams",
@@ -112,6 +146,7 @@ __all__ = [
     "BucklingWarning",
     "StageParams",
     "stage_acceleration",
+    "stage_net_force_unchecked",
     "stage_eigenfrequency",
     "stage_rest_position",
     "guide_shortening",

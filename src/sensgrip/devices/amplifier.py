@@ -55,14 +55,23 @@ Thesis Appendix B (TA105 linear drive, Fig. 37 lost), 5.5.5 (1450 mA limit), 5.5
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices._checks import require_finite, require_non_negative, require_positive, require_rng
-from sensgrip.devices.vcm import VcmParams
+from sensgrip.devices.vcm import VcmParams, coil_current_step_unchecked
 from sensgrip.errors import InputError
+from sensgrip.validation import (
+    require_choice,
+    require_finite,
+    require_integer,
+    require_non_negative,
+    require_positive,
+    require_rng,
+)
 
 __all__ = [
     "AmplifierParams",
@@ -75,6 +84,13 @@ __all__ = [
     "current_mode_voltage",
     "current_mode_step",
     "voltage_mode_output",
+    "DRIVE_MODES",
+    "DriveStep",
+    "make_drive_step",
+    # unchecked kernels (integration loops)
+    "current_mode_voltage_unchecked",
+    "current_mode_step_unchecked",
+    "voltage_mode_step_unchecked",
 ]
 
 FloatOrArray = float | np.ndarray
@@ -135,9 +151,7 @@ class AmplifierParams:
         ):
             require_positive(owner, name, getattr(self, name), unit)
         require_non_negative(owner, "gain_ripple_rms", self.gain_ripple_rms, "A/V")
-        k = self.gain_ripple_harmonics
-        if not (isinstance(k, int) and not isinstance(k, bool) and 1 <= k <= 64):
-            raise InputError(f"{owner}: gain_ripple_harmonics must be an integer in [1, 64] [-], got {k!r}")
+        require_integer(owner, "gain_ripple_harmonics", self.gain_ripple_harmonics, low=1, high=64)
         if self.low_gain_voltage >= self.command_limit:
             raise InputError(
                 f"{owner}: low_gain_voltage must be below command_limit={self.command_limit!r} [V], "
@@ -345,6 +359,17 @@ def command_for_current(i_desired: ArrayLike, params: AmplifierParams) -> FloatO
     return v
 
 
+def current_mode_voltage_unchecked(loop_rate: float, inductance: float, back_emf_constant: float, rail: float,
+                                   i_set: float, current: float, velocity: float, resistance: float) -> float:
+    """Current-loop output voltage (see :func:`current_mode_voltage`) without validation [V].
+
+    Constants first (``w`` [rad/s], L [H], K_b [V/(m/s)], rail [V]), state last, so that an
+    integrator binds the constants once with :func:`functools.partial`.
+    """
+    u = resistance * current + back_emf_constant * velocity + inductance * loop_rate * (i_set - current)
+    return rail if u > rail else (-rail if u < -rail else u)
+
+
 def current_mode_voltage(i_set: float, current: float, velocity: float, resistance: float,
                          params: AmplifierParams, vcm: VcmParams) -> float:
     """Output voltage of the current loop: ``clip(R I + K_b v + L w (I_set - I), +-supply)`` [V].
@@ -370,54 +395,22 @@ def current_mode_voltage(i_set: float, current: float, velocity: float, resistan
         Terminal voltage applied to the coil [V]; feed it to
         :func:`sensgrip.devices.vcm.coil_current_derivative`.
     """
-    u = (resistance * current + vcm.back_emf_constant * velocity
-         + vcm.inductance * params.current_loop_rate * (i_set - current))
-    rail = params.supply_voltage
-    return rail if u > rail else (-rail if u < -rail else u)
+    owner = "current_mode_voltage"
+    return current_mode_voltage_unchecked(
+        params.current_loop_rate, vcm.inductance, vcm.back_emf_constant, params.supply_voltage,
+        require_finite(owner, "i_set", i_set, "A"), require_finite(owner, "current", current, "A"),
+        require_finite(owner, "velocity", velocity, "m/s"), require_positive(owner, "resistance", resistance, "ohm"))
 
 
-def current_mode_step(i_set: float, current: float, velocity: float, resistance: float, dt: float,
-                      params: AmplifierParams, vcm: VcmParams) -> tuple[float, float]:
-    """Advance the coil current of a current-mode drive by ``dt`` (exact, piecewise-analytic).
+def current_mode_step_unchecked(w: float, ind: float, back_emf_constant: float, rail: float, dt: float,
+                                i_set: float, current: float, velocity: float, resistance: float) -> tuple[float, float]:
+    """Current-mode step (see :func:`current_mode_step`) without validation: (current [A], mean voltage [V]).
 
-    With ``I_set``, v and R held over the step, the coil follows either the closed loop
-    ``dI/dt = w (I_set - I)`` or, while the needed voltage exceeds the rail, eq 5 at the rail
-    voltage.  Both are linear first-order ODEs; the step is split where the regime switches, so
-    the result is exact and stable for any ``dt`` (the 2 kHz loop is far too stiff for explicit
-    Euler at 1 kHz).
-
-    Parameters
-    ----------
-    i_set : float
-        Current set-point [A].
-    current : float
-        Coil current at the start of the step [A].
-    velocity : float
-        Coil velocity [m/s].
-    resistance : float
-        Coil resistance R(dT) [ohm].
-    dt : float
-        Step length [s], >= 0.
-    params : AmplifierParams
-        Amplifier parameters.
-    vcm : VcmParams
-        Supplies L and K_b.
-
-    Returns
-    -------
-    current : float
-        Coil current at the end of the step [A].
-    voltage : float
-        Mean terminal voltage over the step [V] (for logging and power bookkeeping).
+    Constants first - loop rate ``w`` [rad/s], inductance [H], K_b [V/(m/s)], rail [V], step
+    ``dt`` [s] - then the state, so that an integrator binds the constants once with
+    :func:`functools.partial` (:func:`make_drive_step`).
     """
-    if not dt >= 0.0:
-        raise InputError(f"current_mode_step: dt must be >= 0 [s], got {dt!r}")
-    if not resistance > 0.0:
-        raise InputError(f"current_mode_step: resistance must be positive [ohm], got {resistance!r}")
-    w = params.current_loop_rate
-    ind = vcm.inductance
-    emf = vcm.back_emf_constant * velocity
-    rail = params.supply_voltage
+    emf = back_emf_constant * velocity
     slope = resistance - ind * w  # du/dI of the needed voltage u(I) = slope I + emf + L w I_set
     offset = emf + ind * w * i_set
     i = current
@@ -462,8 +455,51 @@ def current_mode_step(i_set: float, current: float, velocity: float, resistance:
             if h == t_hit:
                 v_rail = 0.0
         remaining -= h
-    mean_voltage = flux / dt if dt > 0.0 else current_mode_voltage(i_set, current, velocity, resistance, params, vcm)
+    mean_voltage = flux / dt if dt > 0.0 else current_mode_voltage_unchecked(w, ind, back_emf_constant, rail, i_set,
+                                                                             current, velocity, resistance)
     return i, mean_voltage
+
+
+def current_mode_step(i_set: float, current: float, velocity: float, resistance: float, dt: float,
+                      params: AmplifierParams, vcm: VcmParams) -> tuple[float, float]:
+    """Advance the coil current of a current-mode drive by ``dt`` (exact, piecewise-analytic).
+
+    With ``I_set``, v and R held over the step, the coil follows either the closed loop
+    ``dI/dt = w (I_set - I)`` or, while the needed voltage exceeds the rail, eq 5 at the rail
+    voltage.  Both are linear first-order ODEs; the step is split where the regime switches, so
+    the result is exact and stable for any ``dt`` (the 2 kHz loop is far too stiff for explicit
+    Euler at 1 kHz).
+
+    Parameters
+    ----------
+    i_set : float
+        Current set-point [A].
+    current : float
+        Coil current at the start of the step [A].
+    velocity : float
+        Coil velocity [m/s].
+    resistance : float
+        Coil resistance R(dT) [ohm].
+    dt : float
+        Step length [s], >= 0.
+    params : AmplifierParams
+        Amplifier parameters.
+    vcm : VcmParams
+        Supplies L and K_b.
+
+    Returns
+    -------
+    current : float
+        Coil current at the end of the step [A].
+    voltage : float
+        Mean terminal voltage over the step [V] (for logging and power bookkeeping).
+    """
+    owner = "current_mode_step"
+    return current_mode_step_unchecked(
+        params.current_loop_rate, vcm.inductance, vcm.back_emf_constant, params.supply_voltage,
+        require_non_negative(owner, "dt", dt, "s"), require_finite(owner, "i_set", i_set, "A"),
+        require_finite(owner, "current", current, "A"), require_finite(owner, "velocity", velocity, "m/s"),
+        require_positive(owner, "resistance", resistance, "ohm"))
 
 
 def voltage_mode_output(v_cmd: ArrayLike, params: AmplifierParams) -> FloatOrArray:
@@ -489,6 +525,66 @@ def voltage_mode_output(v_cmd: ArrayLike, params: AmplifierParams) -> FloatOrArr
     if isinstance(u, float):
         return rail if u > rail else (-rail if u < -rail else u)
     return np.clip(u, -rail, rail)
+
+
+def voltage_mode_step_unchecked(back_emf_constant: float, inductance: float, dt: float, voltage: float,
+                                current: float, velocity: float, resistance: float) -> tuple[float, float]:
+    """Voltage-mode step without validation: the coil follows eq 5 at the held output ``voltage``.
+
+    Returns (current after ``dt`` [A], terminal voltage [V]); same argument order convention as
+    :func:`current_mode_step_unchecked`.
+    """
+    return coil_current_step_unchecked(voltage, current, velocity, resistance, dt, back_emf_constant,
+                                       inductance), voltage
+
+
+#: one step of the drive and coil with the constants bound: (command, current, velocity,
+#: resistance) -> (current after the step [A], mean terminal voltage [V]).  The command is the
+#: current set-point [A] in current mode and the output voltage [V] in voltage mode.
+DriveStep = Callable[[float, float, float, float], tuple[float, float]]
+
+
+def _current_mode_drive(params: AmplifierParams, vcm: VcmParams, dt: float) -> DriveStep:
+    return partial(current_mode_step_unchecked, params.current_loop_rate, vcm.inductance, vcm.back_emf_constant,
+                   params.supply_voltage, dt)
+
+
+def _voltage_mode_drive(params: AmplifierParams, vcm: VcmParams, dt: float) -> DriveStep:
+    return partial(voltage_mode_step_unchecked, vcm.back_emf_constant, vcm.inductance, dt)
+
+
+#: registry of drive modes: mode -> builder of its :data:`DriveStep` (current mode: the 2 kHz
+#: current loop with the rail, :func:`current_mode_step`; voltage mode: eq 5 at the output voltage)
+DRIVE_MODES: dict[str, Callable[[AmplifierParams, VcmParams, float], DriveStep]] = {
+    "current": _current_mode_drive,
+    "voltage": _voltage_mode_drive,
+}
+
+
+def make_drive_step(mode: str, params: AmplifierParams, vcm: VcmParams, dt: float) -> DriveStep:
+    """The unchecked step of one drive mode with its constants bound (for integration loops).
+
+    Parameters
+    ----------
+    mode : str
+        A key of :data:`DRIVE_MODES` (``"current"`` or ``"voltage"``).
+    params : AmplifierParams
+        Amplifier parameters.
+    vcm : VcmParams
+        Supplies L and K_b.
+    dt : float
+        Step length [s], >= 0.
+
+    Returns
+    -------
+    DriveStep
+        ``step(command, current, velocity, resistance) -> (current, mean voltage)``; it does not
+        validate its arguments (the resistance must be positive), so it returns the same floats
+        as :func:`current_mode_step` / :func:`sensgrip.devices.vcm.coil_current_step` at the cost
+        of plain arithmetic.
+    """
+    require_choice("make_drive_step", "mode", mode, DRIVE_MODES)
+    return DRIVE_MODES[mode](params, vcm, require_non_negative("make_drive_step", "dt", dt, "s"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -520,3 +616,15 @@ class Amplifier:
              vcm: VcmParams) -> tuple[float, float]:
         """Coil current and mean voltage after ``dt`` in current mode, see :func:`current_mode_step`."""
         return current_mode_step(self.setpoint(v_cmd), current, velocity, resistance, dt, self.params, vcm)
+
+    def output_voltage(self, v_cmd: ArrayLike) -> FloatOrArray:
+        """Voltage-mode output for a command voltage [V], see :func:`voltage_mode_output`."""
+        return voltage_mode_output(v_cmd, self.params)
+
+    def drive_step(self, mode: str, vcm: VcmParams, dt: float) -> DriveStep:
+        """The unchecked step of ``mode`` for an integration loop, see :func:`make_drive_step`.
+
+        The set-point (current mode) or output voltage (voltage mode) it takes is
+        :meth:`setpoint` / :meth:`output_voltage` of the command, computed once per run.
+        """
+        return make_drive_step(mode, self.params, vcm, dt)

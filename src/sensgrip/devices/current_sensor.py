@@ -19,14 +19,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices._checks import require_finite, require_non_negative, require_positive, require_rng
 from sensgrip.errors import InputError
 from sensgrip.units import MA
+from sensgrip.validation import (
+    as_finite,
+    require_choice,
+    require_finite,
+    require_integer,
+    require_non_negative,
+    require_positive,
+    require_rng,
+)
 
 __all__ = [
     "CurrentSensor",
@@ -82,8 +90,7 @@ class ShuntSensorParams:
         if not self.gain_error > -1.0:
             raise InputError(f"{owner}: gain_error must be above -1 [-], got {self.gain_error!r}")
         require_non_negative(owner, "noise_rms", self.noise_rms, "A")
-        if not (isinstance(self.adc_bits, int) and not isinstance(self.adc_bits, bool) and 0 <= self.adc_bits <= 32):
-            raise InputError(f"{owner}: adc_bits must be an integer in [0, 32] [bit], got {self.adc_bits!r}")
+        require_integer(owner, "adc_bits", self.adc_bits, low=0, high=32)
         require_positive(owner, "full_scale", self.full_scale, "A")
 
     @property
@@ -113,8 +120,8 @@ def shunt_measurement(actual: ArrayLike, params: ShuntSensorParams,
     float or array
         Measured current [A].
     """
-    scalar = isinstance(actual, float)
-    reading: FloatOrArray = actual if scalar else np.asarray(actual, dtype=float)
+    reading = as_finite("shunt_measurement", "actual", actual, "A")
+    scalar = isinstance(reading, float)
     reading = (1.0 + params.gain_error) * reading + params.offset
     if params.noise_rms > 0.0:
         require_rng("shunt_measurement", rng)
@@ -136,6 +143,9 @@ def shunt_measurement(actual: ArrayLike, params: ShuntSensorParams,
 class PerfectCurrentSource:
     """The thesis's assumption (II.F): the reading is the commanded current, without error."""
 
+    #: parameter-set type :func:`make_current_sensor` accepts (None: the sensor has no parameters)
+    params_type: ClassVar[type | None] = None
+
     def measure(self, commanded: ArrayLike, actual: ArrayLike,
                 rng: np.random.Generator | None = None) -> FloatOrArray:
         """Return ``commanded`` [A]; ``actual`` and ``rng`` are ignored.
@@ -154,7 +164,7 @@ class PerfectCurrentSource:
         float or array
             The commanded current [A].
         """
-        return commanded if isinstance(commanded, float) else np.asarray(commanded, dtype=float)
+        return as_finite("PerfectCurrentSource.measure", "commanded", commanded, "A")
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,6 +178,12 @@ class ShuntCurrentSensor:
     """
 
     params: ShuntSensorParams = field(default_factory=ShuntSensorParams)
+    #: parameter-set type :func:`make_current_sensor` accepts
+    params_type: ClassVar[type | None] = ShuntSensorParams
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.params, ShuntSensorParams):
+            raise InputError(f"ShuntCurrentSensor: params must be a ShuntSensorParams, got {self.params!r}")
 
     def measure(self, commanded: ArrayLike, actual: ArrayLike,
                 rng: np.random.Generator | None = None) -> FloatOrArray:
@@ -175,22 +191,23 @@ class ShuntCurrentSensor:
         return shunt_measurement(actual, self.params, rng)
 
 
-#: registry of current sensors by name; values are the sensor classes
+#: registry of current sensors by name; values are the sensor classes (the twin's ``current_sensor``)
 CURRENT_SENSORS: dict[str, type] = {
     "perfect": PerfectCurrentSource,
     "shunt": ShuntCurrentSensor,
 }
 
 
-def make_current_sensor(name: str, **kwargs: Any) -> CurrentSensor:
+def make_current_sensor(name: str, params: Any = None) -> CurrentSensor:
     """Build the current sensor registered under ``name`` (see :data:`CURRENT_SENSORS`).
 
     Parameters
     ----------
     name : str
         Registry key, ``"perfect"`` or ``"shunt"``.
-    **kwargs
-        Passed to the sensor class (e.g. ``params=ShuntSensorParams(...)``).
+    params : parameter set or None
+        The sensor's parameters (its class's ``params_type``, e.g. :class:`ShuntSensorParams`
+        for ``"shunt"``); None for its defaults.  A sensor without parameters accepts only None.
 
     Returns
     -------
@@ -200,12 +217,13 @@ def make_current_sensor(name: str, **kwargs: Any) -> CurrentSensor:
     Raises
     ------
     InputError
-        If ``name`` is not registered.
+        If ``name`` is not registered or ``params`` is not the sensor's parameter type.
     """
-    try:
-        cls = CURRENT_SENSORS[name]
-    except (KeyError, TypeError):
-        raise InputError(
-            f"make_current_sensor: name must be one of {sorted(CURRENT_SENSORS)}, got {name!r}"
-        ) from None
-    return cls(**kwargs)
+    require_choice("make_current_sensor", "name", name, CURRENT_SENSORS)
+    cls = CURRENT_SENSORS[name]
+    if params is None:
+        return cls()
+    if cls.params_type is None or not isinstance(params, cls.params_type):
+        expected = "None (it has no parameters)" if cls.params_type is None else f"a {cls.params_type.__name__} or None"
+        raise InputError(f"make_current_sensor: params of the {name!r} sensor must be {expected}, got {params!r}")
+    return cls(params)

@@ -62,9 +62,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices._checks import require_finite, require_non_negative, require_positive, require_rng
 from sensgrip.errors import InputError
 from sensgrip.units import MM, UM
+from sensgrip.validation import as_finite, require_finite, require_non_negative, require_positive, require_rng
 
 __all__ = [
     "EncoderParams",
@@ -252,8 +252,11 @@ def measure_position(x_true: ArrayLike, current: ArrayLike, params: EncoderParam
     float or array
         Reading [m], a multiple of ``resolution`` when quantisation is on.
     """
-    scalar = isinstance(x_true, float) and isinstance(current, float)
-    x = x_true if scalar else np.asarray(x_true, dtype=float)
+    x = as_finite("measure_position", "x_true", x_true, "m")
+    current = as_finite("measure_position", "current", current, "A")
+    scalar = isinstance(x, float) and isinstance(current, float)
+    if not scalar:
+        x = np.asarray(x, dtype=float)  # a scalar position with an array of currents broadcasts
     reading = x
     if run_state is not None:
         reading = (1.0 + run_state.scale_error) * reading + run_state.offset

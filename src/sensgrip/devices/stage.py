@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices._checks import require_finite, require_non_negative, require_positive
 from sensgrip.errors import InputError
 from sensgrip.mechanics.flexures import (
     guide_length_for_shortening,
@@ -48,11 +47,13 @@ from sensgrip.mechanics.flexures import (
     wire_buckling_load,
 )
 from sensgrip.units import G0, GPA, MM, N_PER_MM
+from sensgrip.validation import as_finite, require_finite, require_non_negative, require_positive
 
 __all__ = [
     "BucklingWarning",
     "StageParams",
     "stage_acceleration",
+    "stage_net_force_unchecked",
     "stage_eigenfrequency",
     "stage_rest_position",
     "guide_shortening",
@@ -168,6 +169,17 @@ class StageParams:
                                                                   self.wire_length)))
 
 
+def stage_net_force_unchecked(x: FloatOrArray, v: FloatOrArray, f_vcm: FloatOrArray, f_load: FloatOrArray,
+                              stiffness: float, rest_position: float, damping: float,
+                              gravity_force: float) -> FloatOrArray:
+    """Net force on the stage ``F_vcm - K (x - x0) - c v - F_load - m_t g sin(tilt)`` [N], without validation.
+
+    The one place the stage's force balance (5.5.5) is written: :func:`stage_acceleration`
+    divides it by the moving mass, the twin's integrator uses it as the force at the start of a step.
+    """
+    return f_vcm - stiffness * (x - rest_position) - damping * v - f_load - gravity_force
+
+
 def stage_acceleration(x: ArrayLike, v: ArrayLike, f_vcm: ArrayLike, f_load: ArrayLike,
                        params: StageParams) -> FloatOrArray:
     """Acceleration of the stage: ``(F_vcm - K (x - x0) - c v - F_load - m_t g sin(tilt)) / m_t``.
@@ -190,10 +202,13 @@ def stage_acceleration(x: ArrayLike, v: ArrayLike, f_vcm: ArrayLike, f_load: Arr
     float or array
         Acceleration [m/s^2].
     """
-    if not all(isinstance(q, float) for q in (x, v, f_vcm, f_load)):
-        x, v, f_vcm, f_load = (np.asarray(q, dtype=float) for q in (x, v, f_vcm, f_load))
-    spring = params.stiffness * (x - params.rest_position)
-    return (f_vcm - spring - params.damping * v - f_load - params.gravity_force) / params.total_mass
+    owner = "stage_acceleration"
+    x = as_finite(owner, "x", x, "m")
+    v = as_finite(owner, "v", v, "m/s")
+    f_vcm = as_finite(owner, "f_vcm", f_vcm, "N")
+    f_load = as_finite(owner, "f_load", f_load, "N")
+    return stage_net_force_unchecked(x, v, f_vcm, f_load, params.stiffness, params.rest_position, params.damping,
+                                     params.gravity_force) / params.total_mass
 
 
 def stage_eigenfrequency(params: StageParams, extra_stiffness: float = 0.0) -> float:

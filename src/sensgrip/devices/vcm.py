@@ -5,8 +5,9 @@ Physics lives in pure functions (SI in and out); :class:`VcmParams` only holds t
 Model
 -----
 * force, eqs 4 / 19: ``F = K_f(X) I`` with the position-dependent force constant
-  ``K_f(X) = a X^2 + b X + c`` fitted in 5.5.5 (eq 12).  :func:`force_constant` is the only place
-  this polynomial is written; the calibration estimator imports it.
+  ``K_f(X) = a X^2 + b X + c`` fitted in 5.5.5 (eq 12).  :func:`force_constant_unchecked` is the
+  only place this polynomial is written (its slope in :func:`force_constant_slope_unchecked`);
+  :func:`force_constant`, the calibration estimator and the twin all evaluate it through it.
 * electrical, eq 5: ``E = R I + K_b dx/dt + L dI/dt``.
 * resistance, eq 6: ``R(dT) = R0 (1 + alpha dT)``.
 * thermal, eq 7: ``P = dT / R_T + C_T d(dT)/dt`` with the Joule losses ``P = R(dT) I^2``.
@@ -14,6 +15,14 @@ Model
 The electrical time constant ``L / R0 = 0.257 ms`` is shorter than the 1 ms step of the
 real-time loop, so explicit Euler on eq 5 is unstable at 1 kHz; :func:`coil_current_step` and
 :func:`coil_temperature_step` advance eqs 5 and 7 exactly for inputs held constant over a step.
+
+Checked functions and unchecked kernels
+---------------------------------------
+Each formula is written once, in a ``*_unchecked`` kernel: plain float (or numpy) arithmetic
+without validation, fast enough for the twin's integration loop, which calls the kernels
+directly with numbers it has validated once per run.  The public functions validate their
+arguments (:mod:`sensgrip.validation`) and call the same kernel, so a public function and the
+loop return the same float for the same inputs.
 
 References
 ----------
@@ -41,20 +50,30 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices._checks import require_finite, require_non_negative, require_positive
 from sensgrip.errors import InputError
 from sensgrip.units import GRAM, MH, MM
+from sensgrip.validation import as_finite, require_finite, require_non_negative, require_positive
 
 __all__ = [
     "VcmParams",
     "force_constant",
+    "force_constant_slope",
     "vcm_force",
     "coil_resistance",
     "joule_power",
+    "step_joule_power",
     "coil_current_derivative",
     "coil_current_step",
     "coil_temperature_derivative",
     "coil_temperature_step",
+    "thermal_decay",
+    # unchecked kernels (integration loops)
+    "force_constant_unchecked",
+    "force_constant_slope_unchecked",
+    "coil_resistance_unchecked",
+    "coil_current_step_unchecked",
+    "step_joule_power_unchecked",
+    "coil_temperature_step_unchecked",
     "thermal_time_constant",
     "steady_state_temperature_rise",
     "steady_state_temperature_rise_at_voltage",
@@ -150,10 +169,10 @@ class VcmParams:
             )
         # K_f must stay positive over the stroke, or the force would reverse inside the motor.
         half = 0.5 * self.stroke
-        kf_min = min(force_constant(x, self.kf_a, self.kf_b, self.kf_c) for x in (-half, 0.0, half))
+        kf_min = min(force_constant_unchecked(x, self.kf_a, self.kf_b, self.kf_c) for x in (-half, 0.0, half))
         vertex = -self.kf_b / (2.0 * self.kf_a) if self.kf_a != 0.0 else None
         if vertex is not None and -half < vertex < half:
-            kf_min = min(kf_min, force_constant(vertex, self.kf_a, self.kf_b, self.kf_c))
+            kf_min = min(kf_min, force_constant_unchecked(vertex, self.kf_a, self.kf_b, self.kf_c))
         if kf_min <= 0.0:
             raise InputError(
                 f"{owner}: force constant K_f(X) = kf_a X^2 + kf_b X + kf_c must stay positive over the "
@@ -168,6 +187,19 @@ class VcmParams:
 
 
 # --- force --------------------------------------------------------------------------------------
+
+
+def force_constant_unchecked(x: FloatOrArray, a: float, b: float, c: float) -> FloatOrArray:
+    """``K_f(X) = a X^2 + b X + c`` [N/A] without validation (eq 12): the one place it is written.
+
+    ``x`` is a float or a float array [m]; ``a, b, c`` as in :func:`force_constant`.
+    """
+    return (a * x + b) * x + c
+
+
+def force_constant_slope_unchecked(x: FloatOrArray, a: float, b: float) -> FloatOrArray:
+    """``dK_f/dX = 2 a X + b`` [N/(A m)] without validation (derivative of eq 12)."""
+    return 2.0 * a * x + b
 
 
 def force_constant(x: ArrayLike, a: float, b: float, c: float) -> FloatOrArray:
@@ -191,9 +223,33 @@ def force_constant(x: ArrayLike, a: float, b: float, c: float) -> FloatOrArray:
     float or array
         K_f [N/A].
     """
-    if not isinstance(x, float):
-        x = np.asarray(x, dtype=float)
-    return (a * x + b) * x + c
+    owner = "force_constant"
+    x = as_finite(owner, "x", x, "m")
+    return force_constant_unchecked(x, require_finite(owner, "a", a, "N/(A m^2)"),
+                                    require_finite(owner, "b", b, "N/(A m)"), require_finite(owner, "c", c, "N/A"))
+
+
+def force_constant_slope(x: ArrayLike, a: float, b: float) -> FloatOrArray:
+    """Gradient of the force constant ``dK_f/dX = 2 a X + b`` (eq 12) [N/(A m)].
+
+    The position stiffness of the motor is ``-dK_f/dX I``; the twin's integrator uses it in the
+    tangent stiffness of the stage.
+
+    Parameters
+    ----------
+    x : float or array
+        Coil position [m].
+    a, b : float
+        Quadratic [N/(A m^2)] and linear [N/(A m)] coefficients of :func:`force_constant`.
+
+    Returns
+    -------
+    float or array
+        dK_f/dX [N/(A m)].
+    """
+    owner = "force_constant_slope"
+    return force_constant_slope_unchecked(as_finite(owner, "x", x, "m"), require_finite(owner, "a", a, "N/(A m^2)"),
+                                          require_finite(owner, "b", b, "N/(A m)"))
 
 
 def vcm_force(x: ArrayLike, current: ArrayLike, params: VcmParams) -> FloatOrArray:
@@ -213,12 +269,16 @@ def vcm_force(x: ArrayLike, current: ArrayLike, params: VcmParams) -> FloatOrArr
     float or array
         Force on the coil along +x [N].
     """
-    if not isinstance(current, float):
-        current = np.asarray(current, dtype=float)
+    current = as_finite("vcm_force", "current", current, "A")
     return force_constant(x, params.kf_a, params.kf_b, params.kf_c) * current
 
 
 # --- electrical ---------------------------------------------------------------------------------
+
+
+def coil_resistance_unchecked(delta_t: FloatOrArray, r0: float, alpha: float) -> FloatOrArray:
+    """``R = R0 (1 + alpha dT)`` [ohm] without validation (eq 6)."""
+    return r0 * (1.0 + alpha * delta_t)
 
 
 def coil_resistance(delta_t: ArrayLike, r0: float, alpha: float) -> FloatOrArray:
@@ -244,19 +304,19 @@ def coil_resistance(delta_t: ArrayLike, r0: float, alpha: float) -> FloatOrArray
         If ``r0`` is not positive, ``alpha`` is negative, or the result is not positive (a
         temperature drop below ``-1/alpha``).
     """
-    if not (r0 > 0.0 and math.isfinite(r0)):
-        raise InputError(f"coil_resistance: r0 must be a positive finite number [ohm], got {r0!r}")
-    if not (alpha >= 0.0 and math.isfinite(alpha)):
-        raise InputError(f"coil_resistance: alpha must be a non-negative finite number [1/K], got {alpha!r}")
+    owner = "coil_resistance"
+    r0 = require_positive(owner, "r0", r0, "ohm")
+    alpha = require_non_negative(owner, "alpha", alpha, "1/K")
+    delta_t = as_finite(owner, "delta_t", delta_t, "K")
     if isinstance(delta_t, float):
-        r = r0 * (1.0 + alpha * delta_t)
+        r = coil_resistance_unchecked(delta_t, r0, alpha)
         if not r > 0.0:
             raise InputError(
                 f"coil_resistance: delta_t must be above -1/alpha = {-1.0 / alpha!r} K, got {delta_t!r}"
             )
         return r
-    dt_arr = np.asarray(delta_t, dtype=float)
-    r = r0 * (1.0 + alpha * dt_arr)
+    dt_arr = delta_t
+    r = coil_resistance_unchecked(dt_arr, r0, alpha)
     if not np.all(r > 0.0):
         raise InputError(
             f"coil_resistance: delta_t must be above -1/alpha = {-1.0 / alpha!r} K everywhere, "
@@ -280,10 +340,38 @@ def joule_power(current: ArrayLike, resistance: ArrayLike) -> FloatOrArray:
     float or array
         Dissipated power [W].
     """
-    if isinstance(current, float) and isinstance(resistance, float):
-        return resistance * current * current
-    i = np.asarray(current, dtype=float)
-    return np.asarray(resistance, dtype=float) * i * i
+    i = as_finite("joule_power", "current", current, "A")
+    return as_finite("joule_power", "resistance", resistance, "ohm") * i * i
+
+
+def step_joule_power_unchecked(current_start: float, current_end: float, resistance: float) -> float:
+    """Mean Joule power over a step, ``R (I_0^2 + I_1^2) / 2`` [W], without validation."""
+    return resistance * 0.5 * (current_start * current_start + current_end * current_end)
+
+
+def step_joule_power(current_start: float, current_end: float, resistance: float) -> float:
+    """Joule power ``R I^2`` averaged over a step in which I goes from ``I_0`` to ``I_1`` (trapezoidal rule) [W].
+
+    The heat input the twin holds over one step of :func:`coil_temperature_step`; exact for a
+    current linear in time up to ``R (I_1 - I_0)^2 / 6``, which the sub-ms steps of the twin keep
+    far below the coil's watts.
+
+    Parameters
+    ----------
+    current_start, current_end : float
+        Coil current at the start and the end of the step [A].
+    resistance : float
+        Coil resistance over the step [ohm].
+
+    Returns
+    -------
+    float
+        Mean dissipated power [W].
+    """
+    owner = "step_joule_power"
+    return step_joule_power_unchecked(require_finite(owner, "current_start", current_start, "A"),
+                                      require_finite(owner, "current_end", current_end, "A"),
+                                      require_positive(owner, "resistance", resistance, "ohm"))
 
 
 def coil_current_derivative(voltage: ArrayLike, current: ArrayLike, velocity: ArrayLike,
@@ -308,11 +396,19 @@ def coil_current_derivative(voltage: ArrayLike, current: ArrayLike, velocity: Ar
     float or array
         dI/dt [A/s].
     """
-    if not all(isinstance(v, float) for v in (voltage, current, velocity, resistance)):
-        voltage, current, velocity, resistance = (
-            np.asarray(v, dtype=float) for v in (voltage, current, velocity, resistance)
-        )
+    owner = "coil_current_derivative"
+    voltage = as_finite(owner, "voltage", voltage, "V")
+    current = as_finite(owner, "current", current, "A")
+    velocity = as_finite(owner, "velocity", velocity, "m/s")
+    resistance = as_finite(owner, "resistance", resistance, "ohm")
     return (voltage - resistance * current - params.back_emf_constant * velocity) / params.inductance
+
+
+def coil_current_step_unchecked(voltage: float, current: float, velocity: float, resistance: float, dt: float,
+                                back_emf_constant: float, inductance: float) -> float:
+    """Exact step of eq 5 with E, v and R held (see :func:`coil_current_step`), without validation [A]."""
+    i_inf = (voltage - back_emf_constant * velocity) / resistance
+    return i_inf + (current - i_inf) * math.exp(-resistance * dt / inductance)
 
 
 def coil_current_step(voltage: float, current: float, velocity: float, resistance: float,
@@ -342,12 +438,11 @@ def coil_current_step(voltage: float, current: float, velocity: float, resistanc
     float
         Coil current at the end of the step [A].
     """
-    if not dt >= 0.0:
-        raise InputError(f"coil_current_step: dt must be >= 0 [s], got {dt!r}")
-    if not resistance > 0.0:
-        raise InputError(f"coil_current_step: resistance must be positive [ohm], got {resistance!r}")
-    i_inf = (voltage - params.back_emf_constant * velocity) / resistance
-    return i_inf + (current - i_inf) * math.exp(-resistance * dt / params.inductance)
+    owner = "coil_current_step"
+    return coil_current_step_unchecked(
+        require_finite(owner, "voltage", voltage, "V"), require_finite(owner, "current", current, "A"),
+        require_finite(owner, "velocity", velocity, "m/s"), require_positive(owner, "resistance", resistance, "ohm"),
+        require_non_negative(owner, "dt", dt, "s"), params.back_emf_constant, params.inductance)
 
 
 # --- thermal ------------------------------------------------------------------------------------
@@ -370,10 +465,20 @@ def coil_temperature_derivative(delta_t: ArrayLike, power: ArrayLike, params: Vc
     float or array
         d(dT)/dt [K/s].
     """
-    if not (isinstance(delta_t, float) and isinstance(power, float)):
-        delta_t = np.asarray(delta_t, dtype=float)
-        power = np.asarray(power, dtype=float)
+    delta_t = as_finite("coil_temperature_derivative", "delta_t", delta_t, "K")
+    power = as_finite("coil_temperature_derivative", "power", power, "W")
     return (power - delta_t / params.thermal_resistance) / params.thermal_capacitance
+
+
+def thermal_decay(dt: float, params: VcmParams) -> float:
+    """Decay factor ``exp(-dt / (R_T C_T))`` of eq 7 over a step of ``dt`` [s] (dimensionless)."""
+    return math.exp(-dt / (params.thermal_resistance * params.thermal_capacitance))
+
+
+def coil_temperature_step_unchecked(delta_t: float, power: float, thermal_resistance: float, decay: float) -> float:
+    """Exact step of eq 7 with P held, ``decay`` from :func:`thermal_decay`, without validation [K]."""
+    target = power * thermal_resistance
+    return target + (delta_t - target) * decay
 
 
 def coil_temperature_step(delta_t: float, power: float, dt: float, params: VcmParams) -> float:
@@ -397,10 +502,11 @@ def coil_temperature_step(delta_t: float, power: float, dt: float, params: VcmPa
     float
         Temperature rise at the end of the step [K].
     """
-    if not dt >= 0.0:
-        raise InputError(f"coil_temperature_step: dt must be >= 0 [s], got {dt!r}")
-    target = power * params.thermal_resistance
-    return target + (delta_t - target) * math.exp(-dt / (params.thermal_resistance * params.thermal_capacitance))
+    owner = "coil_temperature_step"
+    dt = require_non_negative(owner, "dt", dt, "s")
+    return coil_temperature_step_unchecked(require_finite(owner, "delta_t", delta_t, "K"),
+                                           require_finite(owner, "power", power, "W"),
+                                           params.thermal_resistance, thermal_decay(dt, params))
 
 
 def thermal_time_constant(params: VcmParams) -> float:
@@ -423,9 +529,7 @@ def steady_state_temperature_rise(power: ArrayLike, params: VcmParams) -> FloatO
     float or array
         Temperature rise [K].
     """
-    if not isinstance(power, float):
-        power = np.asarray(power, dtype=float)
-    return power * params.thermal_resistance
+    return as_finite("steady_state_temperature_rise", "power", power, "W") * params.thermal_resistance
 
 
 def steady_state_temperature_rise_at_voltage(voltage: float, params: VcmParams) -> float:

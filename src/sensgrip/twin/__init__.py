@@ -2,7 +2,10 @@
 
 * :mod:`~sensgrip.twin.imperfections` - how the built gripper departs from its model;
 * :mod:`~sensgrip.twin.gripper_load` - the gripper's quasi-static load, tabulated per run;
-* :mod:`~sensgrip.twin.simulate` - the fixed-step time integration and the sensors.
+* :mod:`~sensgrip.twin.simulate` - a run's set-up and its log;
+* :mod:`~sensgrip.twin.integrate` - the fixed-step loop, composed of the devices' kernels;
+* :mod:`~sensgrip.twin.sensors` - the sensors read from the true signals;
+* :mod:`~sensgrip.twin.metadata` - what a log records about its run.
 
 Run experiments through :func:`sensgrip.experiments.run` with the
 :class:`sensgrip.backends.twin.TwinBackend`; the functions here are the layer below.
@@ -26,7 +29,6 @@ from sensgrip.twin.imperfections import (
     scale_hinge_stiffness,
 )
 from sensgrip.twin.simulate import (
-    CURRENT_SENSOR_NAMES,
     STREAMS,
     TWIN_VOLTAGE_GAIN,
     Fingers,
@@ -40,7 +42,6 @@ from sensgrip.twin.simulate import (
 )
 
 __all__ = [
-    "CURRENT_SENSOR_NAMES",
     "DEFAULT_TABLE_STEP",
     "STREAMS",
     "TWIN_VOLTAGE_GAIN",

@@ -16,10 +16,13 @@ Integration scheme (fixed step; ``n_sub`` equal substeps per sample)
 ------------------------------------------------------------------
 * Coil current: exact exponential step with voltage, velocity and resistance held over the
   substep (:func:`sensgrip.devices.amplifier.current_mode_step` in current mode - the 2 kHz
-  current loop piecewise-analytically, rail included - or the solution of eq 5 at the amplifier
-  voltage in voltage mode).  The electrical time constant L/R = 0.257 ms is shorter than the
+  current loop piecewise-analytically, rail included - or
+  :func:`sensgrip.devices.vcm.coil_current_step`, eq 5 at the amplifier voltage, in voltage
+  mode; the drive mode is chosen through :data:`sensgrip.devices.amplifier.DRIVE_MODES`).  The electrical time constant L/R = 0.257 ms is shorter than the
   1 ms sample, so explicit Euler would be unstable; the exact step is stable for any step.
-* Coil temperature: exact exponential step of eq 7 with the substep's mean Joule power.
+* Coil temperature: exact exponential step of eq 7 with the substep's mean Joule power
+  (:func:`~sensgrip.devices.vcm.coil_temperature_step` of
+  :func:`~sensgrip.devices.vcm.step_joule_power`).
 * Stage: linearised trapezoidal rule (Newmark average acceleration, implicit midpoint for the
   linearised system): the velocity increment solves
   ``(m + c h/2 + K_t h^2/4) dv = h (F_0 + dF_i/2) - K_t h^2 v_0/2`` with the local tangent
@@ -43,13 +46,21 @@ same log byte for byte, and a new repetition changes only the per-run draws (enc
 noise, sensor noise), not the hardware (amplifier gain scatter, disk shape; each nominal disk
 diameter is its own disk with its own shape error).  Sensors do not
 feed back (the rig is open loop), so they are applied to the recorded true signals after the
-loop, vectorised.
+loop, vectorised (:mod:`sensgrip.twin.sensors`; the current sensor is chosen by name through
+:data:`sensgrip.devices.current_sensor.CURRENT_SENSORS`).
+
+Modules: this one sets a run up (commands, disk, fingers, stage set-up, initial equilibrium)
+and assembles the log; :mod:`sensgrip.twin.integrate` holds the loop, a composition of the
+devices' unchecked kernels (:mod:`sensgrip.devices`), so the loop and the public device
+functions compute the same floats; :mod:`sensgrip.twin.sensors` reads the sensors and
+:mod:`sensgrip.twin.metadata` writes the metadata.
 
 Sampling: sample k holds the state at ``t_k`` and the command applied over ``[t_k, t_k+1)``
 (zero-order hold).  The loop is scalar float math on locals and Python lists (no numpy per
 step): about 2.5 us per substep here, so one Experiment-2 period (21,000 samples at 1 kHz)
-integrates in about 0.05 s; tabulating the load (0.1 s) and solving the finger rotation
-(0.07 s) dominate, and both are cached by :class:`~sensgrip.backends.twin.TwinBackend`.
+integrates in about 0.05 s (benchmarks/twin_loop_speed.py); tabulating the load (0.1 s) and
+solving the finger rotation (0.07 s) dominate, and both are cached by
+:class:`~sensgrip.backends.twin.TwinBackend`.
 The contact has no damping (as in Appendix A: "the damping coefficient of the wall is
 neglected"), so a contact onset rings at the coupled frequency for about a second.  The wire's
 buckling (59 N, 5.5.3) is far from any force the gripper pushes back with; a run that would
@@ -68,32 +79,19 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 import numpy as np
-import scipy
 
 from sensgrip.backends.base import CommandProfile, ProgressCallback
 from sensgrip.design.model import GripperDesign
 from sensgrip.design.stage import FlexureStage, load_stage
-from sensgrip.devices.amplifier import (
-    AmplifierParams,
-    command_for_current,
-    current_mode_setpoint,
-    current_mode_step,
-    draw_gain_ripple,
-    voltage_mode_output,
-)
-from sensgrip.devices.current_sensor import ShuntSensorParams, shunt_measurement
-from sensgrip.devices.encoder import (
-    EncoderParams,
-    draw_encoder_run_state,
-    measure_position,
-)
-from sensgrip.devices.stage import STAGE_EIGENFREQUENCY, BucklingWarning, StageParams
+from sensgrip.devices.amplifier import Amplifier, AmplifierParams, command_for_current
+from sensgrip.devices.current_sensor import CURRENT_SENSORS, CurrentSensor, make_current_sensor
+from sensgrip.devices.encoder import EncoderParams
+from sensgrip.devices.stage import STAGE_EIGENFREQUENCY, BucklingWarning, StageParams, stage_rest_position
 from sensgrip.devices.vcm import VcmParams
-from sensgrip.errors import InputError, StrokeError
+from sensgrip.errors import InputError
 from sensgrip.io.log import Log
 from sensgrip.mechanics.contact import Disk
 from sensgrip.twin.gripper_load import (
@@ -108,10 +106,12 @@ from sensgrip.twin.imperfections import (
     rotate_finger,
     scale_hinge_stiffness,
 )
-from sensgrip.units import MM
+from sensgrip.twin.integrate import integrate, static_equilibrium, substeps_per_sample
+from sensgrip.twin.metadata import run_metadata
+from sensgrip.twin.sensors import SensorStreams, read_sensors
+from sensgrip.validation import require_choice, require_integer, require_number
 
 __all__ = [
-    "CURRENT_SENSOR_NAMES",
     "STREAMS",
     "TWIN_VOLTAGE_GAIN",
     "Fingers",
@@ -127,16 +127,9 @@ __all__ = [
 #: purpose -> spawn key of its random stream (never renumber: logs would change)
 STREAMS = {"amplifier": 1, "disk": 2, "encoder_run": 3, "encoder_noise": 4, "current_noise": 5}
 
-#: current measurements the twin offers: the thesis's 'perfect source' (the reading is the
-#: commanded current) and a shunt in series with the coil (sensgrip.devices.current_sensor)
-CURRENT_SENSOR_NAMES = ("perfect", "shunt")
-
 #: voltage-mode gain of the twin's drive [V/V].  Assumed: the thesis never used voltage mode, and
 #: the devices default of 1 V/V cannot reach the 10.7 V step of 5.5.2 from the +-10 V command range
 TWIN_VOLTAGE_GAIN = 2.0
-
-#: samples between two progress callbacks
-PROGRESS_EVERY = 500
 
 
 def stage_params_from_design(stage: FlexureStage, eigenfrequency: float = STAGE_EIGENFREQUENCY) -> StageParams:
@@ -181,15 +174,23 @@ class TwinConfig:
     encoder : EncoderParams
         Encoder reading model.
     current_sensor : str
-        One of :data:`CURRENT_SENSOR_NAMES`.
-    shunt : ShuntSensorParams
-        Shunt parameters (used when ``current_sensor == "shunt"``).
+        Name of the current sensor in :data:`sensgrip.devices.current_sensor.CURRENT_SENSORS`
+        (``"perfect"``: the thesis's 'perfect source', the reading is the commanded current;
+        ``"shunt"``: a shunt in series with the coil).
+    current_sensor_params : parameter set or None
+        Parameters of that sensor (e.g. a ``ShuntSensorParams`` for ``"shunt"``); None for its
+        defaults (see :func:`~sensgrip.devices.current_sensor.make_current_sensor`).
     ambient_temperature_c : float
         Ambient and initial coil temperature [degC].
     table_step : float
         Grid step of the gripper load table [m].
     max_omega_h : float
         Largest ``omega h`` per substep [-] (see the module notes).
+
+    Attributes
+    ----------
+    sensor : CurrentSensor
+        The current sensor built from ``current_sensor`` and ``current_sensor_params`` (derived).
     """
 
     design: GripperDesign
@@ -199,24 +200,20 @@ class TwinConfig:
     amplifier: AmplifierParams = field(default_factory=lambda: AmplifierParams(voltage_gain=TWIN_VOLTAGE_GAIN))
     encoder: EncoderParams = field(default_factory=EncoderParams)
     current_sensor: str = "perfect"
-    shunt: ShuntSensorParams = field(default_factory=ShuntSensorParams)
+    current_sensor_params: Any = None
     ambient_temperature_c: float = 20.0  # [degC] assumed lab temperature
     table_step: float = DEFAULT_TABLE_STEP
     max_omega_h: float = 0.5
+    sensor: CurrentSensor = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        owner = "TwinConfig"
         if not isinstance(self.design, GripperDesign):
             raise InputError(f"TwinConfig: design must be a GripperDesign (load_design(...)), got {self.design!r}")
-        if self.current_sensor not in CURRENT_SENSOR_NAMES:
-            raise InputError(
-                f"TwinConfig: current_sensor must be one of {list(CURRENT_SENSOR_NAMES)}, got {self.current_sensor!r}"
-            )
-        if not (isinstance(self.ambient_temperature_c, (int, float)) and -50 <= self.ambient_temperature_c <= 100):
-            raise InputError(
-                f"TwinConfig: ambient_temperature_c must lie in [-50, 100] [degC], got {self.ambient_temperature_c!r}"
-            )
-        if not (isinstance(self.max_omega_h, (int, float)) and 0 < self.max_omega_h <= 2.0):
-            raise InputError(f"TwinConfig: max_omega_h must lie in (0, 2] [-], got {self.max_omega_h!r}")
+        require_choice(owner, "current_sensor", self.current_sensor, CURRENT_SENSORS)
+        object.__setattr__(self, "sensor", make_current_sensor(self.current_sensor, self.current_sensor_params))
+        require_number(owner, "ambient_temperature_c", self.ambient_temperature_c, "degC", low=-50.0, high=100.0)
+        require_number(owner, "max_omega_h", self.max_omega_h, "-", low=0.0, high=2.0, low_inclusive=False)
         if self.stage.tilt != 0.0 or self.stage.hung_mass != 0.0:
             raise InputError(
                 "TwinConfig: stage must be horizontal and unloaded (tilt = 0, hung_mass = 0); the profile sets "
@@ -270,21 +267,53 @@ def twin_disk(profile: CommandProfile, config: TwinConfig, entropy: int) -> Disk
     return Disk(profile.disk_diameter + error, stiffness=imp.disk_stiffness, transition=imp.disk_transition)
 
 
-def _versions() -> dict[str, str]:
-    try:
-        own = version("sensgrip")
-    except PackageNotFoundError:  # pragma: no cover - source tree
-        own = "0+unknown"
-    return {"sensgrip": own, "numpy": np.__version__, "scipy": scipy.__version__}
-
-
 def seed_entropy(seed: int | None) -> int:
     """The root entropy of a run: ``seed`` itself, or fresh entropy for None (recorded in the log)."""
     if seed is None:
         return int(np.random.SeedSequence().entropy)  # fresh, but recorded: the run stays reproducible
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"simulate: seed must be a non-negative integer or None, got {seed!r}")
-    return int(seed)
+    return require_integer("simulate", "seed", seed, low=0)
+
+
+# -- drive modes: what the real-time target writes and where the coil starts --------------------
+
+@dataclass(frozen=True, slots=True)
+class _DriveCommands:
+    """The commands of one run in one drive mode (see :data:`_MODE_COMMANDS`)."""
+
+    v_cmd: np.ndarray  # voltage the target writes to the drive input, per sample [V]
+    i_cmd: np.ndarray  # the log's commanded-current channel [A]
+    drive_input: np.ndarray  # what the drive regulates to: set-point [A] or output voltage [V]
+    commands_current: bool  # whether the drive is commanded a current (what a 'perfect source' reads)
+    i0: float  # coil current at rest under the first command [A]
+    u0: float  # terminal voltage at rest under the first command [V]
+    current_bound: float  # largest coil current the drive can deliver [A]
+    back_emf_explicit: bool  # whether the back-EMF coupling is left to the coil (bounds the substep)
+
+
+def _current_mode_commands(command: np.ndarray, amplifier: Amplifier, vcm: VcmParams) -> _DriveCommands:
+    amp = amplifier.params
+    v_cmd = np.asarray(command_for_current(command, amp), dtype=float)
+    i_set = np.asarray(amplifier.setpoint(v_cmd), dtype=float)
+    i_stall = amp.supply_voltage / vcm.resistance  # the rail caps the cold stalled coil's current
+    i0 = float(np.clip(i_set[0], -i_stall, i_stall))
+    # at rest the cold stalled coil needs R0 I (no back-EMF, the loop has settled)
+    return _DriveCommands(v_cmd, np.array(command, dtype=float), i_set, True, i0, vcm.resistance * i0,
+                          amp.current_limit, False)
+
+
+def _voltage_mode_commands(command: np.ndarray, amplifier: Amplifier, vcm: VcmParams) -> _DriveCommands:
+    amp = amplifier.params
+    # the target writes E / voltage_gain to the drive input, as it writes I / 150 mA/V in current mode
+    v_cmd = np.array(command, dtype=float) / amp.voltage_gain
+    u_hold = np.asarray(amplifier.output_voltage(v_cmd), dtype=float)
+    i_cmd = u_hold / vcm.resistance  # Ohm's-law current of the cold stalled coil (no current command)
+    u0 = float(u_hold[0])
+    return _DriveCommands(v_cmd, i_cmd, u_hold, False, u0 / vcm.resistance, u0,
+                          max(amp.current_limit, amp.supply_voltage / vcm.resistance), True)
+
+
+#: profile mode -> builder of its commands (the drive step itself: devices.amplifier.DRIVE_MODES)
+_MODE_COMMANDS = {"current": _current_mode_commands, "voltage": _voltage_mode_commands}
 
 
 def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 0,
@@ -328,12 +357,12 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         raise InputError(f"simulate: profile must be a CommandProfile, got {type(profile).__name__}")
     entropy = seed_entropy(seed)
     rep = profile.repetition
-    vcm, amp, imp = config.vcm, config.amplifier, config.imperfections
+    vcm, imp = config.vcm, config.imperfections
     n = profile.n_samples
     h_sample = 1.0 / profile.rate_hz
 
     # -- hardware drawn once per seed (not per repetition) -------------------------------------
-    ripple = draw_gain_ripple(amp, stream(entropy, "amplifier"))
+    amplifier = Amplifier.from_rng(stream(entropy, "amplifier"), config.amplifier)
     disk = twin_disk(profile, config, entropy)
 
     # -- gripper ---------------------------------------------------------------------------------
@@ -349,61 +378,29 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
 
     # -- stage in the experiment's set-up; encoder zero at the unloaded rest ---------------------
     base = config.stage
-    sag = base.mass * base.gravity * math.sin(profile.tilt) / base.stiffness
+    # the guide's rest moves by the stage's own-weight sag, so that the unloaded stage rests at the zero
+    sag = base.rest_position - stage_rest_position(dataclasses.replace(base, tilt=profile.tilt))
     stage = dataclasses.replace(base, tilt=profile.tilt, hung_mass=profile.hung_mass,
                                 rest_position=base.rest_position + sag)
 
-    # -- commands --------------------------------------------------------------------------------
-    cmd = profile.command
-    if profile.mode == "current":
-        v_cmd = np.asarray(command_for_current(cmd, amp), dtype=float)
-        i_set = np.asarray(current_mode_setpoint(v_cmd, amp, ripple), dtype=float)
-        i_cmd = np.array(cmd, dtype=float)
-        u_hold = None
-    else:
-        # the target writes E / voltage_gain to the drive input, as it writes I / 150 mA/V in current mode
-        v_cmd = np.array(cmd, dtype=float) / amp.voltage_gain
-        u_hold = np.asarray(voltage_mode_output(v_cmd, amp), dtype=float)
-        i_set = None
-        i_cmd = u_hold / vcm.resistance  # Ohm's-law current of the cold stalled coil (no current command)
-
-    # -- substeps --------------------------------------------------------------------------------
-    m_t = stage.total_mass
-    kw = stage.wire_stiffness
-    k_grip_max = 0.0
-    if load is not None:
-        s_max = float(np.max(load.slope))
-        k_grip_max = max(s_max, 0.0) * kw / (max(s_max, 0.0) + kw)
-    i_max = max(amp.current_limit, amp.supply_voltage / vcm.resistance) if profile.mode == "voltage" else amp.current_limit
-    half = 0.5 * vcm.stroke
-    dkf_max = abs(2.0 * vcm.kf_a * 2.0 * half) + abs(vcm.kf_b)
-    omega_max = math.sqrt((stage.stiffness + k_grip_max + dkf_max * i_max) / m_t)
-    kf_top = abs(vcm.kf_a) * (2.0 * half) ** 2 + abs(vcm.kf_b) * 2.0 * half + vcm.kf_c
-    c_emf = kf_top * vcm.back_emf_constant / vcm.resistance if profile.mode == "voltage" else 0.0
-    n_sub = max(1, math.ceil(omega_max * h_sample / config.max_omega_h), math.ceil(c_emf * h_sample / (0.5 * m_t)))
+    # -- commands and substeps -------------------------------------------------------------------
+    commands = _MODE_COMMANDS[profile.mode](profile.command, amplifier, vcm)
+    n_sub = substeps_per_sample(h_sample, stage, vcm, load, commands.current_bound, commands.back_emf_explicit,
+                                config.max_omega_h)
     h = h_sample / n_sub
 
-    # -- initial static equilibrium --------------------------------------------------------------
-    if profile.mode == "current":
-        i0 = float(np.clip(i_set[0], -amp.supply_voltage / vcm.resistance, amp.supply_voltage / vcm.resistance))
-    else:
-        i0 = float(u_hold[0]) / vcm.resistance
-    x0, xg0 = _static_equilibrium(i0, stage, vcm, load)
-
-    state = _integrate(profile, config, stage, load, i_set, u_hold, n_sub, h, x0, xg0, i0, progress)
+    # -- initial static equilibrium, then the loop ------------------------------------------------
+    x0, xg0 = static_equilibrium(commands.i0, stage, vcm, load)
+    state = integrate(commands.drive_input, amplifier.drive_step(profile.mode, vcm, h), vcm, stage, load, imp,
+                      n_sub, h, x0, xg0, commands.i0, commands.u0, progress)
 
     # -- sensors (open loop: applied to the recorded truth) ---------------------------------------
     x_true, i_true = state["x"], state["i"]
-    run_state = draw_encoder_run_state(config.encoder, stream(entropy, "encoder_run", rep))
-    x_read = np.asarray(measure_position(x_true, i_true, config.encoder, stream(entropy, "encoder_noise", rep),
-                                         run_state), dtype=float)
-    noise_rng = stream(entropy, "current_noise", rep)
-    if config.current_sensor == "shunt":
-        i_meas = np.asarray(shunt_measurement(i_true, config.shunt, noise_rng), dtype=float)
-    elif profile.mode == "current":
-        i_meas = i_cmd.copy()  # 'perfect source' (II.F): the reading is the commanded current
-    else:
-        i_meas = i_true.copy()  # voltage mode has no commanded current: an exact ammeter (5.5.2 used a multimeter)
+    # voltage mode commands no current: a 'perfect source' there is an exact ammeter (5.5.2 used a multimeter)
+    i_commanded = commands.i_cmd if commands.commands_current else i_true
+    streams = SensorStreams(stream(entropy, "encoder_run", rep), stream(entropy, "encoder_noise", rep),
+                            stream(entropy, "current_noise", rep))
+    x_read, i_meas = read_sensors(x_true, i_true, i_commanded, config.encoder, config.sensor, streams)
 
     # -- ground truth -----------------------------------------------------------------------------
     weight = profile.hung_mass * stage.gravity * math.sin(profile.tilt)
@@ -421,8 +418,8 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         cf = np.zeros((n, 2, 2))
         pose = np.zeros(n)
     channels = {
-        "i_cmd_a": i_cmd,
-        "v_cmd_v": v_cmd,
+        "i_cmd_a": commands.i_cmd,
+        "v_cmd_v": commands.v_cmd,
         "i_vcm_a": i_meas,
         "x_act_m": x_read,
         "load_mass_kg": np.full(n, profile.hung_mass),
@@ -439,221 +436,5 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         "true_v_coil_v": state["u_coil"],
         "true_creep_m": state["s"],
     }
-    metadata = _metadata(profile, config, entropy, disk, fingers, load, n_sub, h)
+    metadata = run_metadata(profile, config, entropy, disk, fingers, load, n_sub, h)
     return Log(profile.time, channels, {}, metadata)
-
-
-def _bisect(func: Any, lo: float, hi: float) -> float:
-    """Root of a monotonic ``func`` bracketed by [lo, hi], to the last bit (scipy.optimize is not
-    imported for this: it would double the start-up time of a short CLI run)."""
-    f_lo = func(lo)
-    if f_lo == 0.0:
-        return lo
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mid in (lo, hi):
-            break
-        f_mid = func(mid)
-        if f_mid == 0.0:
-            return mid
-        if (f_mid > 0.0) == (f_lo > 0.0):
-            lo, f_lo = mid, f_mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def _static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
-                        load: GripperLoad | None) -> tuple[float, float]:
-    """Stage and slider positions at rest under coil current ``i0`` (no creep)."""
-    kw = stage.wire_stiffness
-
-    def slider(x: float) -> float:
-        if load is None:
-            return x
-        # x_g - x + F(x_g) / k_w is increasing in x_g (k_w >> |dF/dX|): bracket inside the table
-        lo, hi = load.x_min, load.x_max
-        g = lambda xg: xg - x + load.locate(xg)[0] / kw
-        if g(lo) > 0 or g(hi) < 0:
-            raise StrokeError(
-                f"the stage position X = {x / MM:.4g} mm puts the gripper slider outside its tabulated stroke "
-                f"[{lo / MM:.4g}, {hi / MM:.4g}] mm"
-            )
-        return _bisect(g, lo, hi)
-
-    def residual(x: float) -> float:
-        kf = (vcm.kf_a * x + vcm.kf_b) * x + vcm.kf_c
-        f_load = load.locate(slider(x))[0] if load is not None else 0.0
-        return kf * i0 - stage.stiffness * (x - stage.rest_position) - f_load - stage.gravity_force
-
-    if load is not None:
-        margin = 1e-9 * (load.x_max - load.x_min)  # keeps the slider strictly inside the table
-        lo = load.x_min + load.locate(load.x_min)[0] / kw + margin
-        hi = load.x_max + load.locate(load.x_max)[0] / kw - margin
-    else:
-        lo, hi = -5.0 * vcm.stroke, 5.0 * vcm.stroke
-    r_lo, r_hi = residual(lo), residual(hi)
-    if not (r_lo >= 0 >= r_hi):
-        raise StrokeError(
-            f"no static equilibrium of the stage under {i0:.4g} A within [{lo / MM:.4g}, {hi / MM:.4g}] mm "
-            "(the first command drives the stage beyond its stroke)"
-        )
-    x = _bisect(residual, lo, hi)
-    return x, slider(x)
-
-
-def _integrate(profile: CommandProfile, config: TwinConfig, stage: StageParams, load: GripperLoad | None,
-               i_set: np.ndarray | None, u_hold: np.ndarray | None, n_sub: int, h: float,
-               x: float, xg: float, i: float, progress: ProgressCallback | None) -> dict[str, np.ndarray]:
-    """The fixed-step loop (module notes).  Scalar float math only; tables are Python lists."""
-    vcm, amp, imp = config.vcm, config.amplifier, config.imperfections
-    n = profile.n_samples
-    current_mode = profile.mode == "current"
-    cmd_list = (i_set if current_mode else u_hold).tolist()
-    # constants as locals (attribute lookups cost more than the arithmetic)
-    ka, kb, kc = vcm.kf_a, vcm.kf_b, vcm.kf_c
-    k_emf = vcm.back_emf_constant
-    r0, alpha = vcm.resistance, vcm.temperature_coefficient
-    ind = vcm.inductance
-    rt = vcm.thermal_resistance
-    dec_t = math.exp(-h / (rt * vcm.thermal_capacitance))
-    k_guide, x_rest, damp, f_grav = stage.stiffness, stage.rest_position, stage.damping, stage.gravity_force
-    m_t = stage.total_mass
-    kw = stage.wire_stiffness
-    coupled = load is not None
-    if coupled:
-        grid0, inv_step = load.x_min, 1.0 / load.step
-        gx = load.x.tolist()
-        gf = load.force.tolist()
-        gk = load.slope.tolist()
-        n_seg = len(gk)
-        on_p, on_d = load.onset_proximal, load.onset_distal
-    beta = imp.creep_fraction
-    dec_c = math.exp(-h / imp.creep_time_constant)
-    blocked = imp.creep_blocked_fraction
-    creep = coupled and beta > 0.0
-
-    out_x = np.empty(n)
-    out_v = np.empty(n)
-    out_i = np.empty(n)
-    out_t = np.empty(n)
-    out_xg = np.empty(n)
-    out_u = np.empty(n)
-    out_s = np.empty(n)
-    out_uc = np.empty(n)
-
-    v = 0.0
-    temp = 0.0
-    s = 0.0
-    w = 1.0
-    ue = xg
-    # load at the slider
-    fg = kg = 0.0
-    if coupled:
-        load.check_range(ue)
-        j = min(int((ue - grid0) * inv_step), n_seg - 1)
-        kg = gk[j]
-        fg = gf[j] + kg * (ue - gx[j])
-    u_coil = r0 * i if current_mode else cmd_list[0]
-    done = 0
-    for k in range(n):
-        out_x[k] = x
-        out_v[k] = v
-        out_i[k] = i
-        out_t[k] = temp
-        out_xg[k] = xg
-        out_u[k] = ue
-        out_s[k] = s
-        out_uc[k] = u_coil
-        if k == n - 1:
-            break
-        command = cmd_list[k]
-        for _ in range(n_sub):
-            r = r0 * (1.0 + alpha * temp)
-            # coil current (exact for the substep)
-            if current_mode:
-                i1, u_coil = current_mode_step(command, i, v, r, h, amp, vcm)
-            else:
-                i_inf = (command - k_emf * v) / r
-                i1 = i_inf + (i - i_inf) * math.exp(-r * h / ind)
-                u_coil = command
-            # coil temperature (exact for the substep's mean power)
-            p_target = r * 0.5 * (i * i + i1 * i1) * rt
-            temp = p_target + (temp - p_target) * dec_t
-            # stage: linearised trapezoidal step with the local tangent stiffness
-            kf = (ka * x + kb) * x + kc
-            dkf = 2.0 * ka * x + kb
-            k_series = kg * kw / (kg + kw) if coupled else 0.0
-            f0 = kf * i - k_guide * (x - x_rest) - damp * v - fg - f_grav
-            k_t = k_guide + k_series - dkf * i1
-            dv = (h * (f0 + 0.5 * kf * (i1 - i)) - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
-            x_new = x + h * (v + 0.5 * dv)
-            v += dv
-            i = i1
-            if coupled:
-                # gripper slider behind the wire: series predictor, then x_g = x - F / k_w
-                xg_pred = xg + (x_new - x) * kw / (kw + kg)
-                ue = xg_pred - s * w
-                t_grid = (ue - grid0) * inv_step
-                if t_grid < 0.0 or t_grid >= n_seg:
-                    load.check_range(ue)  # raises unless ue is the last grid point
-                    t_grid = n_seg - 1
-                j = int(t_grid)
-                kg = gk[j]
-                fg = gf[j] + kg * (ue - gx[j])
-                xg = x_new - fg / kw
-                if creep:
-                    target = beta * xg
-                    s = target + (s - target) * dec_c
-                    w = 1.0 if ue <= on_p else (blocked if ue >= on_d else
-                                                1.0 + (blocked - 1.0) * (ue - on_p) / (on_d - on_p))
-            x = x_new
-        done += 1
-        if progress is not None and done >= PROGRESS_EVERY:
-            progress(done)
-            done = 0
-    if progress is not None:
-        progress(done + 1)  # the last sample
-    return {"x": out_x, "v": out_v, "i": out_i, "temp": out_t, "xg": out_xg, "u": out_u, "s": out_s,
-            "u_coil": out_uc}
-
-
-def _metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk: Disk | None,
-              fingers: Fingers | None, load: GripperLoad | None, n_sub: int, h: float) -> dict[str, Any]:
-    design = config.design
-    design_meta: dict[str, Any] = {"name": design.name, "gripper_coupled": profile.gripper_coupled}
-    if fingers is not None:
-        design_meta["hinge_stiffness_scale"] = config.imperfections.hinge_stiffness_scale
-        design_meta["left_finger_rotation_rad"] = fingers.left_rotation
-    if "geometry" in design.sources:
-        design_meta["geometry_source"] = design.sources["geometry"]
-    if disk is None:
-        disk_meta: Any = "none"
-    else:
-        disk_meta = {"diameter_m": profile.disk_diameter, "effective_diameter_m": disk.diameter,
-                     "stiffness_n_per_m": disk.stiffness, "transition_m": disk.transition}
-    protocol = dict(profile.description)
-    protocol.setdefault("name", profile.name)
-    protocol["profile"] = {"mode": profile.mode, "rate_hz": profile.rate_hz, "t0_s": profile.t0,
-                           "n_samples": profile.n_samples, "repetition": profile.repetition,
-                           "tilt_rad": profile.tilt, "hung_mass_kg": profile.hung_mass}
-    twin: dict[str, Any] = {
-        "integrator": "exact exponential coil current/temperature + linearised trapezoidal stage",
-        "substeps_per_sample": n_sub, "substep_s": h, "current_sensor": config.current_sensor,
-        "ambient_temperature_c": config.ambient_temperature_c,
-        "stage": {"stiffness_n_per_m": config.stage.stiffness, "mass_kg": config.stage.mass,
-                  "damping_ratio": config.stage.damping_ratio, "wire_stiffness_n_per_m": config.stage.wire_stiffness},
-    }
-    if load is not None:
-        twin["load_table"] = {"step_m": load.step, "x_min_m": load.x_min, "x_max_m": load.x_max,
-                              "onset_proximal_m": load.onset_proximal if math.isfinite(load.onset_proximal) else None,
-                              "onset_distal_m": load.onset_distal if math.isfinite(load.onset_distal) else None}
-    return {
-        "design": design_meta,
-        "disk": disk_meta,
-        "protocol": protocol,
-        "seed": entropy,
-        "imperfections": config.imperfections.to_dict(),
-        "twin": twin,
-        "versions": _versions(),
-    }

@@ -1,0 +1,310 @@
+"""The twin's fixed-step integration loop: stage, coil, drive, gripper load and creep.
+
+The plant and the integration scheme are specified in :mod:`sensgrip.twin.simulate` (module
+notes); this module holds the loop that carries them out, the static equilibrium it starts
+from and the choice of the substep.
+
+The loop is a composition of the device models: every formula it evaluates is the unchecked
+kernel of a device function (:mod:`sensgrip.devices`) or of an imperfection
+(:mod:`sensgrip.twin.imperfections`), bound to a local name and called with plain floats::
+
+    R(T)            coil_resistance_unchecked        (eq 6)      -> coil_resistance
+    I, u per step   DriveStep of the drive mode      (App. B, 5) -> current_mode_step / coil_current_step
+    P over a step   step_joule_power_unchecked       (eq 7)      -> step_joule_power
+    T per step      coil_temperature_step_unchecked  (eq 7)      -> coil_temperature_step
+    K_f(x), dK_f/dx force_constant(_slope)_unchecked (eq 12)     -> force_constant, vcm_force
+    net stage force stage_net_force_unchecked        (5.5.5)     -> stage_acceleration
+    creep           creep_step, creep_weight         (imperfections (c))
+
+so a public device function called with the loop's state returns the loop's next state to the
+last bit (tests/twin/test_twin_composition.py pins this sample by sample).  What is the twin's
+own is the integrator: the linearised trapezoidal stage step, the massless slider behind the
+wire and the lookup in the gripper load table.  Tables and constants are Python floats and
+lists held in locals, because attribute and numpy-scalar access would cost more than the
+arithmetic (benchmarks/twin_loop_speed.py measures the loop).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from sensgrip.devices.amplifier import DriveStep
+from sensgrip.devices.stage import StageParams, stage_net_force_unchecked
+from sensgrip.devices.vcm import (
+    VcmParams,
+    coil_resistance_unchecked,
+    coil_temperature_step_unchecked,
+    force_constant_slope_unchecked,
+    force_constant_unchecked,
+    step_joule_power_unchecked,
+    thermal_decay,
+)
+from sensgrip.errors import StrokeError
+from sensgrip.twin.gripper_load import GripperLoad
+from sensgrip.twin.imperfections import Imperfections, creep_step, creep_weight
+from sensgrip.units import MM
+
+__all__ = ["PROGRESS_EVERY", "STATE_NAMES", "integrate", "static_equilibrium", "substeps_per_sample"]
+
+#: samples between two progress callbacks
+PROGRESS_EVERY = 500
+
+#: the state arrays :func:`integrate` returns, one value per sample: stage position x [m] and
+#: velocity v [m/s], coil current i [A], coil temperature rise temp [K], gripper slider xg [m],
+#: position on the load table u [m], creep offset s [m], mean terminal voltage u_coil [V]
+STATE_NAMES = ("x", "v", "i", "temp", "xg", "u", "s", "u_coil")
+
+
+def substeps_per_sample(h_sample: float, stage: StageParams, vcm: VcmParams, load: GripperLoad | None,
+                        current_bound: float, back_emf_explicit: bool, max_omega_h: float) -> int:
+    """Substeps per sample so that ``omega_max h <= max_omega_h`` and the back-EMF stays small.
+
+    Parameters
+    ----------
+    h_sample : float
+        Sample period [s].
+    stage : StageParams
+        Stage in the experiment's set-up.
+    vcm : VcmParams
+        Motor (force-constant bounds over twice the stroke).
+    load : GripperLoad or None
+        Gripper load table (its stiffest segment); None for the bare stage.
+    current_bound : float
+        Largest coil current the drive can deliver [A].
+    back_emf_explicit : bool
+        Whether the drive leaves the back-EMF coupling to the coil (voltage mode): then
+        ``c_e h / m <= 0.5`` with ``c_e = K_f K_b / R`` bounds the substep too.
+    max_omega_h : float
+        Largest ``omega h`` per substep [-].
+
+    Returns
+    -------
+    int
+        Number of substeps, >= 1.
+    """
+    m_t = stage.total_mass
+    kw = stage.wire_stiffness
+    k_grip_max = 0.0
+    if load is not None:
+        s_max = float(np.max(load.slope))
+        k_grip_max = max(s_max, 0.0) * kw / (max(s_max, 0.0) + kw)
+    # |K_f| and |dK_f/dx| over |x| <= 2 x stroke by the triangle inequality on the eq 12 polynomial
+    reach = vcm.stroke
+    dkf_max = force_constant_slope_unchecked(reach, abs(vcm.kf_a), abs(vcm.kf_b))
+    omega_max = math.sqrt((stage.stiffness + k_grip_max + dkf_max * current_bound) / m_t)
+    kf_top = force_constant_unchecked(reach, abs(vcm.kf_a), abs(vcm.kf_b), vcm.kf_c)
+    c_emf = kf_top * vcm.back_emf_constant / vcm.resistance if back_emf_explicit else 0.0
+    return max(1, math.ceil(omega_max * h_sample / max_omega_h), math.ceil(c_emf * h_sample / (0.5 * m_t)))
+
+
+def _bisect(func: Any, lo: float, hi: float) -> float:
+    """Root of a monotonic ``func`` bracketed by [lo, hi], to the last bit (scipy.optimize is not
+    imported for this: it would double the start-up time of a short CLI run)."""
+    f_lo = func(lo)
+    if f_lo == 0.0:
+        return lo
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        f_mid = func(mid)
+        if f_mid == 0.0:
+            return mid
+        if (f_mid > 0.0) == (f_lo > 0.0):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
+                       load: GripperLoad | None) -> tuple[float, float]:
+    """Stage and slider positions at rest under coil current ``i0`` (no creep).
+
+    Solves ``K_f(x) i0 - K (x - x0) - F_grip(x_g) - m_t g sin(tilt) = 0`` with the slider behind
+    the wire, ``x_g = x - F_grip(x_g) / k_w``.
+
+    Returns
+    -------
+    x, x_g : float
+        Stage and slider positions [m].
+
+    Raises
+    ------
+    StrokeError
+        If no equilibrium lies within the stroke (or the slider leaves the load table).
+    """
+    kw = stage.wire_stiffness
+
+    def slider(x: float) -> float:
+        if load is None:
+            return x
+        # x_g - x + F(x_g) / k_w is increasing in x_g (k_w >> |dF/dX|): bracket inside the table
+        lo, hi = load.x_min, load.x_max
+        g = lambda xg: xg - x + load.locate(xg)[0] / kw
+        if g(lo) > 0 or g(hi) < 0:
+            raise StrokeError(
+                f"the stage position X = {x / MM:.4g} mm puts the gripper slider outside its tabulated stroke "
+                f"[{lo / MM:.4g}, {hi / MM:.4g}] mm"
+            )
+        return _bisect(g, lo, hi)
+
+    def residual(x: float) -> float:
+        f_vcm = force_constant_unchecked(x, vcm.kf_a, vcm.kf_b, vcm.kf_c) * i0
+        f_load = load.locate(slider(x))[0] if load is not None else 0.0
+        return stage_net_force_unchecked(x, 0.0, f_vcm, f_load, stage.stiffness, stage.rest_position,
+                                         stage.damping, stage.gravity_force)
+
+    if load is not None:
+        margin = 1e-9 * (load.x_max - load.x_min)  # keeps the slider strictly inside the table
+        lo = load.x_min + load.locate(load.x_min)[0] / kw + margin
+        hi = load.x_max + load.locate(load.x_max)[0] / kw - margin
+    else:
+        lo, hi = -5.0 * vcm.stroke, 5.0 * vcm.stroke
+    r_lo, r_hi = residual(lo), residual(hi)
+    if not (r_lo >= 0 >= r_hi):
+        raise StrokeError(
+            f"no static equilibrium of the stage under {i0:.4g} A within [{lo / MM:.4g}, {hi / MM:.4g}] mm "
+            "(the first command drives the stage beyond its stroke)"
+        )
+    x = _bisect(residual, lo, hi)
+    return x, slider(x)
+
+
+def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage: StageParams,
+              load: GripperLoad | None, imperfections: Imperfections, n_sub: int, h: float,
+              x: float, xg: float, i: float, u_coil: float,
+              progress: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+    """Run the fixed-step loop from a state at rest (module notes of :mod:`sensgrip.twin.simulate`).
+
+    Parameters
+    ----------
+    commands : sequence of float
+        Drive input per sample, held over the sample (zero-order hold): the current set-point [A]
+        in current mode, the output voltage [V] in voltage mode; its length is the number of samples.
+    drive : DriveStep
+        Step of the drive mode (:func:`sensgrip.devices.amplifier.make_drive_step` with ``h``).
+    vcm : VcmParams
+        Motor.
+    stage : StageParams
+        Stage in the experiment's set-up (tilt, hung mass, rest position).
+    load : GripperLoad or None
+        Gripper load table; None for the bare stage.
+    imperfections : Imperfections
+        Supplies the creep parameters.
+    n_sub : int
+        Substeps per sample.
+    h : float
+        Substep [s].
+    x, xg, i, u_coil : float
+        Initial stage position [m], slider position [m], coil current [A] and terminal voltage
+        [V]; the stage is at rest, the coil cold, no creep.
+    progress : callable or None
+        Called with the number of samples completed since the last call.
+
+    Returns
+    -------
+    dict
+        One float64 array per name of :data:`STATE_NAMES`, sample k holding the state at ``t_k``.
+    """
+    n = len(commands)
+    cmd_list = commands.tolist() if isinstance(commands, np.ndarray) else list(commands)
+    # device kernels and constants as locals (global and attribute lookups cost more than the arithmetic)
+    resistance_of = coil_resistance_unchecked
+    step_power = step_joule_power_unchecked
+    heat = coil_temperature_step_unchecked
+    kf_of = force_constant_unchecked
+    dkf_of = force_constant_slope_unchecked
+    net_force = stage_net_force_unchecked
+    ka, kb, kc = vcm.kf_a, vcm.kf_b, vcm.kf_c
+    r0, alpha = vcm.resistance, vcm.temperature_coefficient
+    rt = vcm.thermal_resistance
+    dec_t = thermal_decay(h, vcm)
+    k_guide, x_rest, damp, f_grav = stage.stiffness, stage.rest_position, stage.damping, stage.gravity_force
+    m_t = stage.total_mass
+    kw = stage.wire_stiffness
+    coupled = load is not None
+    if coupled:
+        grid0, inv_step = load.x_min, 1.0 / load.step
+        gx = load.x.tolist()
+        gf = load.force.tolist()
+        gk = load.slope.tolist()
+        n_seg = len(gk)
+        on_p, on_d = load.onset_proximal, load.onset_distal
+    beta = imperfections.creep_fraction
+    dec_c = math.exp(-h / imperfections.creep_time_constant)
+    blocked = imperfections.creep_blocked_fraction
+    creep = coupled and beta > 0.0
+
+    out = {name: np.empty(n) for name in STATE_NAMES}
+    out_x, out_v, out_i, out_t = out["x"], out["v"], out["i"], out["temp"]
+    out_xg, out_u, out_s, out_uc = out["xg"], out["u"], out["s"], out["u_coil"]
+
+    v = 0.0
+    temp = 0.0
+    s = 0.0
+    w = 1.0
+    ue = xg
+    # load at the slider
+    fg = kg = k_series = 0.0
+    if coupled:
+        load.check_range(ue)
+        j = min(int((ue - grid0) * inv_step), n_seg - 1)
+        kg = gk[j]
+        fg = gf[j] + kg * (ue - gx[j])
+        k_series = kg * kw / (kg + kw)  # gripper through the wire, as the stage feels it
+    done = 0
+    for k in range(n):
+        out_x[k] = x
+        out_v[k] = v
+        out_i[k] = i
+        out_t[k] = temp
+        out_xg[k] = xg
+        out_u[k] = ue
+        out_s[k] = s
+        out_uc[k] = u_coil
+        if k == n - 1:
+            break
+        command = cmd_list[k]
+        for _ in range(n_sub):
+            r = resistance_of(temp, r0, alpha)
+            # coil current and terminal voltage (exact for the substep)
+            i1, u_coil = drive(command, i, v, r)
+            # coil temperature (exact for the substep's mean power)
+            temp = heat(temp, step_power(i, i1, r), rt, dec_t)
+            # stage: linearised trapezoidal step with the local tangent stiffness
+            kf = kf_of(x, ka, kb, kc)
+            f0 = net_force(x, v, kf * i, fg, k_guide, x_rest, damp, f_grav)
+            k_t = k_guide + k_series - dkf_of(x, ka, kb) * i1
+            dv = (h * (f0 + 0.5 * kf * (i1 - i)) - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
+            x_new = x + h * (v + 0.5 * dv)
+            v += dv
+            i = i1
+            if coupled:
+                # gripper slider behind the wire: series predictor, then x_g = x - F / k_w
+                xg_pred = xg + (x_new - x) * kw / (kw + kg)
+                ue = xg_pred - s * w
+                t_grid = (ue - grid0) * inv_step
+                if t_grid < 0.0 or t_grid >= n_seg:
+                    load.check_range(ue)  # raises unless ue is the last grid point
+                    t_grid = n_seg - 1
+                j = int(t_grid)
+                kg = gk[j]
+                fg = gf[j] + kg * (ue - gx[j])
+                k_series = kg * kw / (kg + kw)
+                xg = x_new - fg / kw
+                if creep:
+                    s = creep_step(s, xg, beta, dec_c)
+                    w = creep_weight(ue, on_p, on_d, blocked)
+            x = x_new
+        done += 1
+        if progress is not None and done >= PROGRESS_EVERY:
+            progress(done)
+            done = 0
+    if progress is not None:
+        progress(done + 1)  # the last sample
+    return out

@@ -1,0 +1,78 @@
+"""Metadata of a twin log: what was run, on which twin, with which seed and software.
+
+Kept apart from the loop and the set-up (:mod:`sensgrip.twin.simulate`) because it is
+bookkeeping, not physics; :func:`run_metadata` returns plain JSON data for
+:class:`~sensgrip.io.Log`.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy
+
+from sensgrip.mechanics.contact import Disk
+from sensgrip.twin.gripper_load import GripperLoad
+
+if TYPE_CHECKING:  # annotations only: simulate imports this module
+    from sensgrip.backends.base import CommandProfile
+    from sensgrip.twin.simulate import Fingers, TwinConfig
+
+__all__ = ["run_metadata"]
+
+
+def _versions() -> dict[str, str]:
+    try:
+        own = version("sensgrip")
+    except PackageNotFoundError:  # pragma: no cover - source tree
+        own = "0+unknown"
+    return {"sensgrip": own, "numpy": np.__version__, "scipy": scipy.__version__}
+
+
+def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk: Disk | None,
+                 fingers: Fingers | None, load: GripperLoad | None, n_sub: int, h: float) -> dict[str, Any]:
+    """The metadata of a twin log: design, disk, protocol, seed, imperfections, integrator, versions.
+
+    Everything needed to re-run the log (the seed entropy, the profile's set-up) and to read it
+    (the twin's stage and load-table parameters); plain JSON data.
+    """
+    design = config.design
+    design_meta: dict[str, Any] = {"name": design.name, "gripper_coupled": profile.gripper_coupled}
+    if fingers is not None:
+        design_meta["hinge_stiffness_scale"] = config.imperfections.hinge_stiffness_scale
+        design_meta["left_finger_rotation_rad"] = fingers.left_rotation
+    if "geometry" in design.sources:
+        design_meta["geometry_source"] = design.sources["geometry"]
+    if disk is None:
+        disk_meta: Any = "none"
+    else:
+        disk_meta = {"diameter_m": profile.disk_diameter, "effective_diameter_m": disk.diameter,
+                     "stiffness_n_per_m": disk.stiffness, "transition_m": disk.transition}
+    protocol = dict(profile.description)
+    protocol.setdefault("name", profile.name)
+    protocol["profile"] = {"mode": profile.mode, "rate_hz": profile.rate_hz, "t0_s": profile.t0,
+                           "n_samples": profile.n_samples, "repetition": profile.repetition,
+                           "tilt_rad": profile.tilt, "hung_mass_kg": profile.hung_mass}
+    twin: dict[str, Any] = {
+        "integrator": "exact exponential coil current/temperature + linearised trapezoidal stage",
+        "substeps_per_sample": n_sub, "substep_s": h, "current_sensor": config.current_sensor,
+        "ambient_temperature_c": config.ambient_temperature_c,
+        "stage": {"stiffness_n_per_m": config.stage.stiffness, "mass_kg": config.stage.mass,
+                  "damping_ratio": config.stage.damping_ratio, "wire_stiffness_n_per_m": config.stage.wire_stiffness},
+    }
+    if load is not None:
+        twin["load_table"] = {"step_m": load.step, "x_min_m": load.x_min, "x_max_m": load.x_max,
+                              "onset_proximal_m": load.onset_proximal if math.isfinite(load.onset_proximal) else None,
+                              "onset_distal_m": load.onset_distal if math.isfinite(load.onset_distal) else None}
+    return {
+        "design": design_meta,
+        "disk": disk_meta,
+        "protocol": protocol,
+        "seed": entropy,
+        "imperfections": config.imperfections.to_dict(),
+        "twin": twin,
+        "versions": _versions(),
+    }
