@@ -70,6 +70,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.backends.twin import TwinBackend
+from sensgrip.devices.vcm import force_constant
 from sensgrip.estimation.calibration import (
     THESIS_ACTUATOR_FORCE,
     ActuatorForceParams,
@@ -254,7 +255,7 @@ def _eq12_root(current: float) -> float:
     lo, hi = 0.0, 0.05
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if ((p.a * mid + p.b) * mid + p.c) * current - p.k * mid > 0.0:
+        if force_constant(mid, p.a, p.b, p.c) * current - p.k * mid > 0.0:
             lo = mid
         else:
             hi = mid
