@@ -24,14 +24,15 @@ UM = 1e-6
 DEFAULT = EncoderParams()
 
 
-def test_defaults() -> None:
-    """1 um resolution (II.D); noise 0.2 um, periodic 2.0 / 7.0 um/A on the 2nd / 4th harmonic of
-    0.5 mm (Fig. 13) and repeat sigma 10 um (III.A), all tuned by benchmarks/twin_figures.py."""
-    assert DEFAULT.resolution == pytest.approx(1e-6, rel=1e-15)
-    assert DEFAULT.noise_rms == pytest.approx(0.2e-6, rel=1e-15)
-    assert DEFAULT.periodic_amplitudes == pytest.approx((0.0, 2.0e-6, 0.0, 7.0e-6), rel=1e-15)
-    assert DEFAULT.repeat_offset_std == pytest.approx(10e-6, rel=1e-15)
-    assert DEFAULT.periodic_period == pytest.approx(0.5e-3, rel=1e-15)
+def test_default_coil_field_error_stays_at_the_accuracy_of_5_6() -> None:
+    """Module notes: at the 1.45 A limit the periodic error is at most 1.45 A x 9 um/A = 13 um, the
+    order of the "accuracy of 10 um" of 5.6, and it reaches most of that bound (the two harmonics
+    align within the period): max over a 1 um grid of one 0.5 mm period between 60 % and 100 %."""
+    x = np.arange(0.0, 0.5e-3, 1e-6)
+    worst = float(np.max(np.abs(periodic_error(x, 1.45, DEFAULT))))
+    bound = 1.45 * sum(DEFAULT.periodic_amplitudes)
+    assert bound == pytest.approx(13.05e-6, rel=1e-12)  # 1.45 x (2 + 7) um
+    assert 0.6 * bound < worst <= bound
 
 
 def test_quantisation_step_is_one_micrometre() -> None:

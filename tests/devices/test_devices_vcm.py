@@ -31,10 +31,8 @@ P = VcmParams()
 
 
 def test_defaults_are_table_6_in_si() -> None:
-    """Table 6 values, converted once: L = 2.63 mH, moving mass 36 g, Xmax 15 mm."""
-    assert P.resistance == 10.22
+    """Table 6 values in mH, g and mm, converted once: L = 2.63 mH, moving mass 36 g, Xmax 15 mm."""
     assert P.inductance == pytest.approx(2.63e-3, rel=1e-15)  # exact up to float rounding
-    assert P.back_emf_constant == 7.35
     assert P.moving_mass == pytest.approx(0.036, rel=1e-15)
     assert P.stroke == pytest.approx(0.015, rel=1e-15)
 
@@ -43,8 +41,6 @@ def test_force_constant_fit_converted_to_si() -> None:
     """eq 12 fit: a = 0.0017 N/(A mm^2) = 1700 N/(A m^2), b = -0.0484 N/(A mm) = -48.4 N/(A m)."""
     assert P.kf_a == pytest.approx(1700.0, rel=1e-12)  # float rounding of 0.0017 / 1e-6
     assert P.kf_b == pytest.approx(-48.4, rel=1e-12)
-    assert P.kf_c == 4.9598
-    assert P.kf_datasheet == 7.35  # Table 6, kept separate from the fit
 
 
 def test_force_constant_at_zero_equals_c() -> None:

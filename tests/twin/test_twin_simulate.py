@@ -18,7 +18,7 @@ from sensgrip.devices.vcm import (
     force_constant,
     steady_state_temperature_rise_at_voltage,
 )
-from sensgrip.errors import ProtectedChannelError, StrokeError
+from sensgrip.errors import InputError, ProtectedChannelError, StrokeError
 from sensgrip.io import read_log, write_log
 from sensgrip.mechanics.contact import Disk
 from sensgrip.twin.gripper_load import tabulate_gripper_load
@@ -125,7 +125,8 @@ def test_log_contract(backend) -> None:
     assert meta["seed"] == 2 and meta["design"]["name"] == "nylon"
     assert set(meta["versions"]) == {"sensgrip", "numpy", "scipy"}
     assert meta["protocol"]["profile"]["rate_hz"] == 200.0
-    assert meta["imperfections"]["hinge_stiffness_scale"] == 1.2
+    assert meta["imperfections"] == backend.config.imperfections.to_dict()  # the run's, not a default
+    assert meta["twin"]["current_sensor"] == "perfect"
     assert abs(meta["disk"]["effective_diameter_m"] - 92 * MM) <= 0.1 * MM  # imperfection (d)
     # perfect source (II.F): the reading is the command; v_cmd = I / 150 mA/V (App. B)
     np.testing.assert_array_equal(log.channel("i_vcm_a"), log.channel("i_cmd_a"))
@@ -229,3 +230,29 @@ def test_a_time_offset_changes_only_the_time_axis(t0) -> None:
 
 
 _SHARED = TwinBackend()
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"current_sensor": "hall"}, r"TwinConfig: current_sensor must be one of 'perfect', 'shunt', got 'hall'"),
+        ({"current_sensor_params": 0.5}, r"make_current_sensor: params of the 'perfect' sensor must be None"),
+        ({"ambient_temperature_c": 120.0}, r"TwinConfig: ambient_temperature_c must be a finite number >= -50 and "
+                                           r"<= 100 \[degC\], got 120.0"),
+        ({"max_omega_h": 0.0}, r"TwinConfig: max_omega_h must be a finite number > 0 and <= 2 \[-\], got 0.0"),
+        ({"ambient_temperature_c": True}, r"ambient_temperature_c must be a finite number .* got True"),
+    ],
+)
+def test_twin_config_validation(backend, changes, match) -> None:
+    with pytest.raises(InputError, match=match):
+        dataclasses.replace(backend.config, **changes)
+
+
+def test_seed_is_any_non_negative_integer(backend) -> None:
+    """np.int64 seeds are seeds (one validation behaviour); negative or float seeds are refused."""
+    profile = CommandProfile("test", "current", RATE, _hold([(0.2, 0.1)]))
+    assert backend.execute(profile, seed=np.int64(3)) == backend.execute(profile, seed=3)
+    with pytest.raises(InputError, match=r"simulate: seed must be an integer >= 0, got -1"):
+        backend.execute(profile, seed=-1)
+    with pytest.raises(InputError, match=r"simulate: seed must be an integer >= 0, got 1.0"):
+        backend.execute(profile, seed=1.0)
