@@ -126,7 +126,8 @@ def test_numpy_scalars_are_numbers_everywhere() -> None:
     [
         (lambda: force_constant(np.array([0.0, np.nan]), P.kf_a, P.kf_b, P.kf_c),
          r"force_constant: x must be finite \[m\], got nan at flat index 1"),
-        (lambda: force_constant(0.0, P.kf_a, True, P.kf_c), r"force_constant: b must be a finite number \[N/\(A m\)\], got True"),
+        (lambda: force_constant(0.0, P.kf_a, True, P.kf_c),
+         r"force_constant: b must be a finite number \[N/\(A m\)\], got True"),
         (lambda: vcm_force(0.0, "1", P), r"vcm_force: current must hold numbers \[A\], got dtype <U1"),
         (lambda: coil_current_step(float("nan"), 0.0, 0.0, 10.22, 1e-3, P),
          r"coil_current_step: voltage must be a finite number \[V\], got nan"),

@@ -129,7 +129,8 @@ def test_coil_current_step_composes(voltage: float, current: float, velocity: fl
 
 
 def test_coil_current_step_rejects_negative_dt() -> None:
-    with pytest.raises(InputError, match=r"coil_current_step: dt must be a non-negative finite number \[s\], got -0.001"):
+    with pytest.raises(InputError, match=r"coil_current_step: dt must be a non-negative finite number \[s\], "
+                                         r"got -0.001"):
         coil_current_step(1.0, 0.0, 0.0, 10.22, -1e-3, P)
     with pytest.raises(InputError, match=r"coil_current_step: resistance must be a positive finite number \[ohm\], "
                                          r"got 0.0"):

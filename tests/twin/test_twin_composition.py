@@ -138,7 +138,8 @@ def test_coil_temperature_is_the_thermal_step(grasp_run) -> None:
     expected = []
     for k in range(len(i) - 1):
         r = coil_resistance(float(temp[k]), vcm.resistance, vcm.temperature_coefficient)
-        expected.append(coil_temperature_step(float(temp[k]), step_joule_power(float(i[k]), float(i[k + 1]), r), h, vcm))
+        power = step_joule_power(float(i[k]), float(i[k + 1]), r)
+        expected.append(coil_temperature_step(float(temp[k]), power, h, vcm))
     assert temp[-1] > 0.01  # the coil warms measurably over the ramp
     _close(temp[1:], np.array(expected), scale=max(float(temp.max()), 1.0))
 
@@ -158,7 +159,8 @@ def test_stage_step_is_the_trapezoid_of_the_device_forces(grasp_run) -> None:
         f_vcm = vcm_force(float(x[k]), float(i[k]), vcm)
         f0 = m * stage_acceleration(float(x[k]), float(v[k]), f_vcm, f_grip, stage)
         kf = force_constant(float(x[k]), vcm.kf_a, vcm.kf_b, vcm.kf_c)
-        k_t = stage.stiffness + k_grip * kw / (k_grip + kw) - force_constant_slope(float(x[k]), vcm.kf_a, vcm.kf_b) * i[k + 1]
+        dkf = force_constant_slope(float(x[k]), vcm.kf_a, vcm.kf_b)
+        k_t = stage.stiffness + k_grip * kw / (k_grip + kw) - dkf * i[k + 1]
         dv = (h * (f0 + 0.5 * kf * (i[k + 1] - i[k])) - 0.5 * k_t * h * h * v[k]) / (
             m + 0.5 * stage.damping * h + 0.25 * k_t * h * h)
         f_max = abs(f_vcm) + stage.stiffness * abs(x[k] - stage.rest_position) + abs(f_grip) + abs(stage.gravity_force)

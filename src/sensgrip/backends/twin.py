@@ -48,7 +48,7 @@ class TwinBackend:
         ``"perfect"`` (the thesis's assumption) or ``"shunt"``.
     **config
         Further :class:`~sensgrip.twin.simulate.TwinConfig` fields (``vcm``, ``amplifier``,
-        ``encoder``, ``shunt``, ``ambient_temperature_c``, ``table_step``, ``max_omega_h``).
+        ``encoder``, ``current_sensor_params``, ``ambient_temperature_c``, ``table_step``, ``max_omega_h``).
     """
 
     def __init__(self, design: str | Path | GripperDesign = "nylon", imperfections: Imperfections | None = None,

@@ -402,8 +402,8 @@ def current_mode_voltage(i_set: float, current: float, velocity: float, resistan
         require_finite(owner, "velocity", velocity, "m/s"), require_positive(owner, "resistance", resistance, "ohm"))
 
 
-def current_mode_step_unchecked(w: float, ind: float, back_emf_constant: float, rail: float, dt: float,
-                                i_set: float, current: float, velocity: float, resistance: float) -> tuple[float, float]:
+def current_mode_step_unchecked(w: float, ind: float, back_emf_constant: float, rail: float, dt: float, i_set: float,
+                                current: float, velocity: float, resistance: float) -> tuple[float, float]:
     """Current-mode step (see :func:`current_mode_step`) without validation: (current [A], mean voltage [V]).
 
     Constants first - loop rate ``w`` [rad/s], inductance [H], K_b [V/(m/s)], rail [V], step
