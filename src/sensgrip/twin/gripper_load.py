@@ -6,7 +6,7 @@ alone.  :func:`tabulate_gripper_load` asks the kinetostatic model
 (:class:`sensgrip.mechanics.sweep.GripperModel`, nothing is re-derived here) for that function
 on a fine uniform grid of slider positions X, once per run; the time integration then looks it
 up with one multiplication, an index and a linear interpolation (inlined on Python lists in
-:mod:`sensgrip.twin.simulate`; :meth:`GripperLoad.locate` is the same lookup for one position).
+:mod:`sensgrip.twin.integrate`; :meth:`GripperLoad.locate` is the same lookup for one position).
 
 Between grid points the load is linear: the force is continuous and the local stiffness used by
 the integrator is the slope of the segment, so the two are always consistent (a cubic through
