@@ -57,7 +57,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -402,13 +401,13 @@ def current_mode_voltage(i_set: float, current: float, velocity: float, resistan
         require_finite(owner, "velocity", velocity, "m/s"), require_positive(owner, "resistance", resistance, "ohm"))
 
 
-def current_mode_step_unchecked(w: float, ind: float, back_emf_constant: float, rail: float, dt: float, i_set: float,
-                                current: float, velocity: float, resistance: float) -> tuple[float, float]:
+def current_mode_step_unchecked(i_set: float, current: float, velocity: float, resistance: float, dt: float,
+                                w: float, ind: float, back_emf_constant: float, rail: float) -> tuple[float, float]:
     """Current-mode step (see :func:`current_mode_step`) without validation: (current [A], mean voltage [V]).
 
-    Constants first - loop rate ``w`` [rad/s], inductance [H], K_b [V/(m/s)], rail [V], step
-    ``dt`` [s] - then the state, so that an integrator binds the constants once with
-    :func:`functools.partial` (:func:`make_drive_step`).
+    The drive-kernel signature (:class:`DriveStep`): the command and the coil's state, the step
+    ``dt`` [s], then the drive's constants - loop rate ``w`` [rad/s], inductance ``ind`` [H], K_b
+    [V/(m/s)], rail [V].
     """
     emf = back_emf_constant * velocity
     slope = resistance - ind * w  # du/dI of the needed voltage u(I) = slope I + emf + L w I_set
@@ -496,10 +495,10 @@ def current_mode_step(i_set: float, current: float, velocity: float, resistance:
     """
     owner = "current_mode_step"
     return current_mode_step_unchecked(
-        params.current_loop_rate, vcm.inductance, vcm.back_emf_constant, params.supply_voltage,
-        require_non_negative(owner, "dt", dt, "s"), require_finite(owner, "i_set", i_set, "A"),
-        require_finite(owner, "current", current, "A"), require_finite(owner, "velocity", velocity, "m/s"),
-        require_positive(owner, "resistance", resistance, "ohm"))
+        require_finite(owner, "i_set", i_set, "A"), require_finite(owner, "current", current, "A"),
+        require_finite(owner, "velocity", velocity, "m/s"), require_positive(owner, "resistance", resistance, "ohm"),
+        require_non_negative(owner, "dt", dt, "s"), params.current_loop_rate, vcm.inductance, vcm.back_emf_constant,
+        params.supply_voltage)
 
 
 def voltage_mode_output(v_cmd: ArrayLike, params: AmplifierParams) -> FloatOrArray:
@@ -527,37 +526,61 @@ def voltage_mode_output(v_cmd: ArrayLike, params: AmplifierParams) -> FloatOrArr
     return np.clip(u, -rail, rail)
 
 
-def voltage_mode_step_unchecked(back_emf_constant: float, inductance: float, dt: float, voltage: float,
-                                current: float, velocity: float, resistance: float) -> tuple[float, float]:
+def voltage_mode_step_unchecked(voltage: float, current: float, velocity: float, resistance: float, dt: float,
+                                w: float, ind: float, back_emf_constant: float, rail: float) -> tuple[float, float]:
     """Voltage-mode step without validation: the coil follows eq 5 at the held output ``voltage``.
 
-    Returns (current after ``dt`` [A], terminal voltage [V]); same argument order convention as
-    :func:`current_mode_step_unchecked`.
+    Returns (current after ``dt`` [A], terminal voltage [V]).  Same signature as
+    :func:`current_mode_step_unchecked`, so that a loop calls either mode the same way; a voltage
+    drive has no current loop (``w`` unused) and its output is already within the rail
+    (:func:`voltage_mode_output`; ``rail`` unused).
     """
-    return coil_current_step_unchecked(voltage, current, velocity, resistance, dt, back_emf_constant,
-                                       inductance), voltage
+    return coil_current_step_unchecked(voltage, current, velocity, resistance, dt, back_emf_constant, ind), voltage
 
 
-#: one step of the drive and coil with the constants bound: (command, current, velocity,
-#: resistance) -> (current after the step [A], mean terminal voltage [V]).  The command is the
-#: current set-point [A] in current mode and the output voltage [V] in voltage mode.
-DriveStep = Callable[[float, float, float, float], tuple[float, float]]
+@dataclass(frozen=True, slots=True)
+class DriveStep:
+    """One step of the drive and coil of one mode, its constants bound (see :func:`make_drive_step`).
+
+    ``step(command, current, velocity, resistance) -> (current after the step [A], mean terminal
+    voltage [V])``; the command is the current set-point [A] in current mode and the output
+    voltage [V] in voltage mode.  An integration loop may instead call ``kernel`` with
+    ``(command, current, velocity, resistance, dt, loop_rate, inductance, back_emf_constant,
+    rail)`` from locals: the same floats without the cost of this object's call.
+
+    Parameters
+    ----------
+    kernel : callable
+        The mode's unchecked kernel (:func:`current_mode_step_unchecked`, :func:`voltage_mode_step_unchecked`).
+    dt : float
+        Step length [s].
+    loop_rate : float
+        Angular bandwidth of the current loop [rad/s].
+    inductance : float
+        Coil inductance [H].
+    back_emf_constant : float
+        K_b [V/(m/s)].
+    rail : float
+        Largest output voltage magnitude [V].
+    """
+
+    kernel: Callable[..., tuple[float, float]]
+    dt: float
+    loop_rate: float
+    inductance: float
+    back_emf_constant: float
+    rail: float
+
+    def __call__(self, command: float, current: float, velocity: float, resistance: float) -> tuple[float, float]:
+        return self.kernel(command, current, velocity, resistance, self.dt, self.loop_rate, self.inductance,
+                           self.back_emf_constant, self.rail)
 
 
-def _current_mode_drive(params: AmplifierParams, vcm: VcmParams, dt: float) -> DriveStep:
-    return partial(current_mode_step_unchecked, params.current_loop_rate, vcm.inductance, vcm.back_emf_constant,
-                   params.supply_voltage, dt)
-
-
-def _voltage_mode_drive(params: AmplifierParams, vcm: VcmParams, dt: float) -> DriveStep:
-    return partial(voltage_mode_step_unchecked, vcm.back_emf_constant, vcm.inductance, dt)
-
-
-#: registry of drive modes: mode -> builder of its :data:`DriveStep` (current mode: the 2 kHz
-#: current loop with the rail, :func:`current_mode_step`; voltage mode: eq 5 at the output voltage)
-DRIVE_MODES: dict[str, Callable[[AmplifierParams, VcmParams, float], DriveStep]] = {
-    "current": _current_mode_drive,
-    "voltage": _voltage_mode_drive,
+#: registry of drive modes: mode -> its unchecked step kernel (current mode: the 2 kHz current
+#: loop with the rail, :func:`current_mode_step`; voltage mode: eq 5 at the output voltage)
+DRIVE_MODES: dict[str, Callable[..., tuple[float, float]]] = {
+    "current": current_mode_step_unchecked,
+    "voltage": voltage_mode_step_unchecked,
 }
 
 
@@ -584,7 +607,8 @@ def make_drive_step(mode: str, params: AmplifierParams, vcm: VcmParams, dt: floa
         of plain arithmetic.
     """
     require_choice("make_drive_step", "mode", mode, DRIVE_MODES)
-    return DRIVE_MODES[mode](params, vcm, require_non_negative("make_drive_step", "dt", dt, "s"))
+    return DriveStep(DRIVE_MODES[mode], require_non_negative("make_drive_step", "dt", dt, "s"),
+                     params.current_loop_rate, vcm.inductance, vcm.back_emf_constant, params.supply_voltage)
 
 
 @dataclass(frozen=True, slots=True)

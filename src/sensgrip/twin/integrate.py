@@ -27,6 +27,7 @@ arithmetic (benchmarks/twin_loop_speed.py measures the loop).
 from __future__ import annotations
 
 import math
+from array import array
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -43,7 +44,7 @@ from sensgrip.devices.vcm import (
     step_joule_power_unchecked,
     thermal_decay,
 )
-from sensgrip.errors import StrokeError
+from sensgrip.errors import InputError, StrokeError
 from sensgrip.twin.gripper_load import GripperLoad
 from sensgrip.twin.imperfections import Imperfections, creep_step, creep_weight
 from sensgrip.units import MM
@@ -211,6 +212,8 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
     dict
         One float64 array per name of :data:`STATE_NAMES`, sample k holding the state at ``t_k``.
     """
+    if drive.dt != h:
+        raise InputError(f"integrate: the drive step is bound to dt = {drive.dt!r} s, the loop steps h = {h!r} s")
     n = len(commands)
     cmd_list = commands.tolist() if isinstance(commands, np.ndarray) else list(commands)
     # device kernels and constants as locals (global and attribute lookups cost more than the arithmetic)
@@ -220,6 +223,9 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
     kf_of = force_constant_unchecked
     dkf_of = force_constant_slope_unchecked
     net_force = stage_net_force_unchecked
+    # the drive's kernel called with its constants from locals (a bound call costs twice as much)
+    drive_kernel = drive.kernel
+    d_h, d_w, d_ind, d_emf, d_rail = drive.dt, drive.loop_rate, drive.inductance, drive.back_emf_constant, drive.rail
     ka, kb, kc = vcm.kf_a, vcm.kf_b, vcm.kf_c
     r0, alpha = vcm.resistance, vcm.temperature_coefficient
     rt = vcm.thermal_resistance
@@ -240,7 +246,9 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
     blocked = imperfections.creep_blocked_fraction
     creep = coupled and beta > 0.0
 
-    out = {name: np.empty(n) for name in STATE_NAMES}
+    # samples go to C double arrays: their item assignment is cheaper than a numpy array's, and
+    # numpy views them without a copy at the end
+    out = {name: array("d", bytes(8 * n)) for name in STATE_NAMES}
     out_x, out_v, out_i, out_t = out["x"], out["v"], out["i"], out["temp"]
     out_xg, out_u, out_s, out_uc = out["xg"], out["u"], out["s"], out["u_coil"]
 
@@ -258,6 +266,7 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
         fg = gf[j] + kg * (ue - gx[j])
         k_series = kg * kw / (kg + kw)  # gripper through the wire, as the stage feels it
     done = 0
+    substeps = range(n_sub)
     for k in range(n):
         out_x[k] = x
         out_v[k] = v
@@ -270,10 +279,10 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
         if k == n - 1:
             break
         command = cmd_list[k]
-        for _ in range(n_sub):
+        for _ in substeps:
             r = resistance_of(temp, r0, alpha)
             # coil current and terminal voltage (exact for the substep)
-            i1, u_coil = drive(command, i, v, r)
+            i1, u_coil = drive_kernel(command, i, v, r, d_h, d_w, d_ind, d_emf, d_rail)
             # coil temperature (exact for the substep's mean power)
             temp = heat(temp, step_power(i, i1, r), rt, dec_t)
             # stage: linearised trapezoidal step with the local tangent stiffness
@@ -307,4 +316,4 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
             done = 0
     if progress is not None:
         progress(done + 1)  # the last sample
-    return out
+    return {name: np.frombuffer(values, dtype=float) for name, values in out.items()}
