@@ -308,19 +308,17 @@ def coil_resistance(delta_t: ArrayLike, r0: float, alpha: float) -> FloatOrArray
     r0 = require_positive(owner, "r0", r0, "ohm")
     alpha = require_non_negative(owner, "alpha", alpha, "1/K")
     delta_t = as_finite(owner, "delta_t", delta_t, "K")
-    if isinstance(delta_t, float):
-        r = coil_resistance_unchecked(delta_t, r0, alpha)
+    r = coil_resistance_unchecked(delta_t, r0, alpha)
+    if isinstance(r, float):
         if not r > 0.0:
             raise InputError(
                 f"coil_resistance: delta_t must be above -1/alpha = {-1.0 / alpha!r} K, got {delta_t!r}"
             )
         return r
-    dt_arr = delta_t
-    r = coil_resistance_unchecked(dt_arr, r0, alpha)
     if not np.all(r > 0.0):
         raise InputError(
             f"coil_resistance: delta_t must be above -1/alpha = {-1.0 / alpha!r} K everywhere, "
-            f"got minimum {float(np.min(dt_arr))!r}"
+            f"got minimum {float(np.min(delta_t))!r}"
         )
     return r if r.ndim else float(r)
 
