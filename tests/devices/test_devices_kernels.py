@@ -18,11 +18,22 @@ from hypothesis import strategies as st
 from sensgrip.devices.amplifier import (
     Amplifier,
     AmplifierParams,
+    command_for_current,
+    current_mode_setpoint,
     current_mode_step,
     current_mode_voltage,
     make_drive_step,
+    voltage_mode_output,
 )
-from sensgrip.devices.stage import StageParams, stage_acceleration, stage_net_force_unchecked
+from sensgrip.devices.current_sensor import ShuntSensorParams, shunt_measurement
+from sensgrip.devices.encoder import EncoderParams, measure_position, quantise
+from sensgrip.devices.stage import (
+    StageParams,
+    guide_shortening,
+    stage_acceleration,
+    stage_net_force_unchecked,
+    wire_force,
+)
 from sensgrip.devices.vcm import (
     VcmParams,
     coil_current_step,
@@ -143,3 +154,26 @@ def test_numpy_scalars_are_numbers_everywhere() -> None:
 def test_checked_functions_refuse_bad_numbers(call, match) -> None:
     with pytest.raises(InputError, match=match):
         call()
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda x: current_mode_setpoint(x, A),
+        lambda x: command_for_current(0.1 * x, A),
+        lambda x: voltage_mode_output(x, A),
+        lambda x: coil_resistance(x, 10.22, 0.00393),
+        lambda x: joule_power(x, 10.22),
+        lambda x: vcm_force(1e-3 * x, x, P),
+        lambda x: stage_acceleration(1e-3 * x, 0.0, x, 0.0, S),
+        lambda x: wire_force(1e-6 * x, 0.0, S),
+        lambda x: guide_shortening(1e-3 * x, S),
+        lambda x: quantise(1e-6 * x + 0.3e-6, 1e-6),
+        lambda x: measure_position(1e-3 * x, x, EncoderParams.ideal()),
+        lambda x: shunt_measurement(x, ShuntSensorParams(noise_rms=0.0)),
+    ],
+)
+def test_numpy_and_python_scalars_give_the_same_value(call) -> None:
+    """np.int64(2), np.float64(2.0), 2 and 2.0 are the same number to every device function."""
+    values = [call(v) for v in (2.0, 2, np.int64(2), np.float64(2.0), np.int32(2))]
+    assert all(float(v) == float(values[0]) for v in values)
