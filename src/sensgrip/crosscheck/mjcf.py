@@ -35,11 +35,11 @@ The model
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 from sensgrip.design.model import GROUND, SLIDER, GripperDesign
 from sensgrip.errors import DesignError
+from sensgrip.mechanics.linkage import breadth_first_tree
 from sensgrip.validation import require_non_negative, require_positive
 
 #: finger suffixes: right (as described) and left (mirrored about y = 0)
@@ -201,24 +201,14 @@ def build_mjcf(design: GripperDesign, disk_center: tuple[float, float] | None = 
     hinges = [(f"{h.name}_{f}", node(h.bodies[0], f), node(h.bodies[1], f), _mirror(h.position, f), h.stiffness)
               for f in FINGERS for h in design.hinges]
     # Spanning tree by breadth-first search from the world; the slider hangs from the world.
+    tree = breadth_first_tree([(a, b) for _, a, b, _, _ in hinges], ("world", SLIDER))
+    parent: dict[str, tuple[str, int]] = {SLIDER: ("world", -1), **tree}
     children: dict[str, list[tuple[str, int]]] = {"world": [(SLIDER, -1)]}
-    parent: dict[str, tuple[str, int]] = {SLIDER: ("world", -1)}
-    seen, queue, in_tree = {"world", SLIDER}, deque(["world", SLIDER]), set()
-    while queue:
-        cur = queue.popleft()
-        for i, (_, a, b, _, _) in enumerate(hinges):
-            if cur not in (a, b):
-                continue
-            other = b if a == cur else a
-            if other in seen:
-                continue
-            seen.add(other)
-            in_tree.add(i)
-            parent[other] = (cur, i)
-            children.setdefault(cur, []).append((other, i))
-            queue.append(other)
+    for body, (cur, i) in tree.items():
+        children.setdefault(cur, []).append((body, i))
+    in_tree = {i for _, i in tree.values()}
     bodies = [f"{b}_{f}" for f in FINGERS for b in design.bodies]
-    missing = sorted(set(bodies) - seen)
+    missing = sorted(set(bodies) - set(tree))
     if missing:
         raise DesignError(f"{owner}: bodies {missing} are connected to neither ground nor slider")
 

@@ -30,6 +30,7 @@ one mirrored about ``y = 0``.  Bodies are named ``<body>.<finger>`` with finger 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -272,30 +273,51 @@ def _finger_hinges(per_finger: dict[str, GripperDesign], fingers: tuple[str, ...
             for f in fingers for h in per_finger[f].hinges]
 
 
-def _spanning_forest(design: GripperDesign, hinges: list[_HingeRow],
-                     names: list[str]) -> tuple[dict[str, tuple[str, np.ndarray]], set[int]]:
-    """Breadth-first spanning forest from ground and slider: each body's parent node and joint
-    position, and the indices of the tree hinges (the others are cut joints)."""
-    parent: dict[str, tuple[str, np.ndarray]] = {}
-    tree_edges: set[int] = set()
-    queue = deque([GROUND, SLIDER])
-    seen = {GROUND, SLIDER}
+def breadth_first_tree(edges: Sequence[tuple[str, str]],
+                       roots: Sequence[str]) -> dict[str, tuple[str, int]]:
+    """Breadth-first spanning tree of an undirected multigraph.
+
+    Parameters
+    ----------
+    edges : sequence of (str, str)
+        The edges (hinges) as pairs of node names; an edge's index is its position here.
+    roots : sequence of str
+        Nodes the search starts from (they are not keys of the result).
+
+    Returns
+    -------
+    dict
+        Each reached node's ``(parent node, index of the edge to it)``, in the order the search
+        reached them; the edges not used are the cut joints.  Nodes missing from the result are
+        not connected to any root.
+    """
+    tree: dict[str, tuple[str, int]] = {}
+    queue = deque(roots)
+    seen = set(roots)
     while queue:
         cur = queue.popleft()
-        for i, (_, a, b, pos, _) in enumerate(hinges):
+        for i, (a, b) in enumerate(edges):
             if cur not in (a, b):
                 continue
             other = b if a == cur else a
             if other in seen:
                 continue
             seen.add(other)
-            parent[other] = (cur, pos)
-            tree_edges.add(i)
+            tree[other] = (cur, i)
             queue.append(other)
-    missing = sorted(set(names) - seen)
+    return tree
+
+
+def _spanning_forest(design: GripperDesign, hinges: list[_HingeRow],
+                     names: list[str]) -> tuple[dict[str, tuple[str, np.ndarray]], set[int]]:
+    """Breadth-first spanning forest from ground and slider: each body's parent node and joint
+    position, and the indices of the tree hinges (the others are cut joints)."""
+    tree = breadth_first_tree([(a, b) for _, a, b, _, _ in hinges], (GROUND, SLIDER))
+    missing = sorted(set(names) - set(tree))
     if missing:
         raise DesignError(f"design {design.name!r}: bodies {missing} are connected to neither ground nor slider")
-    return parent, tree_edges
+    parent = {body: (cur, hinges[i][3]) for body, (cur, i) in tree.items()}
+    return parent, {i for _, i in tree.values()}
 
 
 def _loop_closures(hinges: list[_HingeRow], tree_edges: set[int], chain, fingers: tuple[str, ...]
