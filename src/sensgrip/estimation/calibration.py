@@ -87,15 +87,11 @@ Thesis notes
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from sensgrip.devices.stage import STAGE_STIFFNESS
-from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
 from sensgrip.estimation._checks import (
     as_signal,
@@ -104,8 +100,18 @@ from sensgrip.estimation._checks import (
     require_non_negative,
     require_same_length,
 )
+# the model itself lives in force.py; re-exported here so existing imports keep working
+from sensgrip.estimation.force import (
+    OFFSET_NAME,
+    PARAMETER_NAMES,
+    PARAMETER_UNITS,
+    THESIS_ACTUATOR_FORCE,
+    ActuatorForceParams,
+    calibration_design_matrix,
+    estimate_actuator_force,
+)
 from sensgrip.io.log import Log
-from sensgrip.units import G0, MM, N_PER_MM
+from sensgrip.units import G0
 
 __all__ = [
     "ActuatorForceParams",
@@ -123,14 +129,6 @@ __all__ = [
 
 FloatOrArray = float | np.ndarray
 
-#: names of the eq 19 parameters in the order of eq 20's columns (and of the covariance)
-PARAMETER_NAMES: tuple[str, ...] = ("a", "b", "c", "k")
-#: name of the optional constant-offset parameter, appended last when fitted
-OFFSET_NAME = "offset"
-#: units of the parameters, for messages and reports
-PARAMETER_UNITS: Mapping[str, str] = MappingProxyType({
-    "a": "N/(A m^2)", "b": "N/(A m)", "c": "N/A", "k": "N/m", OFFSET_NAME: "N",
-})
 #: normalised condition number above which eq 20 counts as rank deficient.  At 1e10 a parameter's
 #: standard error exceeds 1e10 times the force noise (relative to its column scale): the data
 #: do not determine it, and returning a number would hide that.
@@ -138,96 +136,6 @@ RANK_CONDITION_LIMIT = 1e10
 
 # null-space component above which a parameter counts as involved in a rank deficiency
 _NULL_COMPONENT = 0.05
-
-
-@dataclass(frozen=True, slots=True)
-class ActuatorForceParams:
-    """Parameters of the actuator-force model, eq 19, in SI.
-
-    ``F_act = (a X^2 + b X + c) I - k (X - x0) + offset``.
-
-    Parameters
-    ----------
-    a : float
-        Quadratic coefficient of K_f(X) [N/(A m^2)].
-    b : float
-        Linear coefficient of K_f(X) [N/(A m)].
-    c : float
-        Force constant at X = 0 [N/A].
-    k : float
-        Guide stiffness K [N/m].
-    x0 : float
-        Position at which the guide exerts no net force in the orientation of use [m] (see the
-        module notes "Moving mass").
-    offset : float
-        Constant force d [N]; 0 in the thesis model, fitted with ``fit_offset=True``.
-
-    Raises
-    ------
-    InputError
-        If any parameter is not a finite number.
-    """
-
-    a: float  # [N/(A m^2)]
-    b: float  # [N/(A m)]
-    c: float  # [N/A]
-    k: float  # [N/m]
-    x0: float = 0.0  # [m]
-    offset: float = 0.0  # [N]
-
-    def __post_init__(self) -> None:
-        for name, unit in (("a", "N/(A m^2)"), ("b", "N/(A m)"), ("c", "N/A"), ("k", "N/m"),
-                           ("x0", "m"), ("offset", "N")):
-            object.__setattr__(self, name, require_finite("ActuatorForceParams", name, getattr(self, name), unit))
-
-    @classmethod
-    def from_thesis_units(cls, a: float, b: float, c: float, k: float, x0_mm: float = 0.0,
-                          offset: float = 0.0) -> ActuatorForceParams:
-        """Build from the units of thesis 5.5.5 (X in mm, F in N, I in A).
-
-        Parameters
-        ----------
-        a : float
-            [N/(A mm^2)], e.g. 0.0017.
-        b : float
-            [N/(A mm)], e.g. -0.0484.
-        c : float
-            [N/A], e.g. 4.9598.
-        k : float
-            [N/mm], e.g. 0.6162.
-        x0_mm : float
-            [mm].
-        offset : float
-            [N].
-        """
-        return cls(a=a / MM**2, b=b / MM, c=c, k=k * N_PER_MM, x0=x0_mm * MM, offset=offset)
-
-    def to_thesis_units(self) -> dict[str, float]:
-        """Return ``{"a": N/(A mm^2), "b": N/(A mm), "c": N/A, "k": N/mm, "x0_mm": mm, "offset": N}``."""
-        return {"a": self.a * MM**2, "b": self.b * MM, "c": self.c, "k": self.k / N_PER_MM,
-                "x0_mm": self.x0 / MM, "offset": self.offset}
-
-    @property
-    def equivalent_x0(self) -> float:
-        """The X0 that gives the same forces with ``offset = 0``: ``x0 + offset / k`` [m].
-
-        Raises
-        ------
-        InputError
-            If ``k`` is 0 (an offset cannot then be expressed as a shift of X0).
-        """
-        if self.k == 0.0:
-            raise InputError(
-                f"ActuatorForceParams.equivalent_x0: k is 0 N/m, so offset = {self.offset!r} N cannot be "
-                "expressed as a shift of x0"
-            )
-        return self.x0 + self.offset / self.k
-
-
-#: eq 19 with the published 5.5.5 fit (a = 0.0017 N/(A mm^2), b = -0.0484 N/(A mm), c = 4.9598 N/A,
-#: K = 0.6162 N/mm, X0 = 0), converted to SI where sensgrip defines them once:
-#: :data:`sensgrip.devices.vcm.KF_A`/``KF_B``/``KF_C`` and :data:`sensgrip.devices.stage.STAGE_STIFFNESS`.
-THESIS_ACTUATOR_FORCE = ActuatorForceParams(a=KF_A, b=KF_B, c=KF_C, k=STAGE_STIFFNESS, x0=0.0)
 
 
 def hung_weight_force(load_mass: ArrayLike, *, gravity: float = G0, tilt: float = math.pi / 2) -> FloatOrArray:
@@ -270,103 +178,6 @@ def hung_weight_force(load_mass: ArrayLike, *, gravity: float = G0, tilt: float 
         k = int(negative[0])
         raise InputError(f"{owner}: load_mass must be >= 0 [kg], got {float(arr[k])!r} at sample {k}")
     return arr * factor
-
-
-def estimate_actuator_force(params: ActuatorForceParams, current: ArrayLike, position: ArrayLike) -> FloatOrArray:
-    """Actuator force from coil current and slider position, eq 19 [N].
-
-    ``F_act = K_f(X) I - k (X - x0) + offset`` with ``K_f`` from
-    :func:`sensgrip.devices.vcm.force_constant`.  Pure and stateless: one sample (floats) or a
-    whole log (arrays) per call.
-
-    Parameters
-    ----------
-    params : ActuatorForceParams
-        Calibrated parameters (e.g. :attr:`CalibrationResult.params` or
-        :data:`THESIS_ACTUATOR_FORCE`).
-    current : float or array
-        Coil current I [A].
-    position : float or array
-        Slider position X, same shape as ``current`` [m].
-
-    Returns
-    -------
-    float or array
-        Force delivered to the load along +x [N] (float for float inputs).
-
-    Raises
-    ------
-    InputError
-        If ``params`` is not :class:`ActuatorForceParams`, the shapes differ, or an input is not
-        finite.
-    """
-    owner = "estimate_actuator_force"
-    if not isinstance(params, ActuatorForceParams):
-        raise InputError(f"{owner}: params must be ActuatorForceParams, got {type(params).__name__}")
-    if isinstance(current, float) and isinstance(position, float):
-        # scalar fast path for a 1 kHz loop
-        if not (math.isfinite(current) and math.isfinite(position)):
-            raise InputError(f"{owner}: current and position must be finite, got {current!r} A, {position!r} m")
-    else:
-        current = np.asarray(current, dtype=float)
-        position = np.asarray(position, dtype=float)
-        if current.shape != position.shape:
-            raise InputError(
-                f"{owner}: current has shape {current.shape} but position has shape {position.shape}; "
-                "give one position per current sample"
-            )
-        for name, arr, unit in (("current", current, "A"), ("position", position, "m")):
-            bad = np.flatnonzero(~np.isfinite(arr.ravel()))
-            if bad.size:
-                raise InputError(
-                    f"{owner}: {name} holds {float(arr.ravel()[bad[0]])!r} at sample {int(bad[0])}; "
-                    f"every sample must be finite [{unit}]"
-                )
-    kf = force_constant(position, params.a, params.b, params.c)
-    force = kf * current - params.k * (position - params.x0) + params.offset
-    if isinstance(force, np.ndarray) and force.ndim == 0:
-        return float(force)
-    return force
-
-
-def calibration_design_matrix(current: ArrayLike, position: ArrayLike, x0: float = 0.0,
-                              fit_offset: bool = False) -> np.ndarray:
-    """Design matrix of eq 20: rows ``[X^2 I, X I, I, X0 - X]`` (and ``1`` with ``fit_offset``).
-
-    The first three columns are ``dK_f/d(a, b, c) * I``, built with
-    :func:`sensgrip.devices.vcm.force_constant` so the polynomial stays written once.
-
-    Parameters
-    ----------
-    current : array
-        Coil current I, 1-D [A].
-    position : array
-        Slider position X, same length [m].
-    x0 : float
-        Guide rest position X0 [m].
-    fit_offset : bool
-        Append a column of ones for the constant offset d.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (n, 4) or (n, 5); columns in the units [A m^2, A m, A, m, 1] so that the
-        parameters come out in [N/(A m^2), N/(A m), N/A, N/m, N].
-    """
-    owner = "calibration_design_matrix"
-    i = as_signal(owner, "current", current, "A")
-    x = as_signal(owner, "position", position, "m")
-    require_same_length(owner, current=i, position=x)
-    x0 = require_finite(owner, "x0", x0, "m")
-    columns = [
-        force_constant(x, 1.0, 0.0, 0.0) * i,  # dF/da = X^2 I
-        force_constant(x, 0.0, 1.0, 0.0) * i,  # dF/db = X I
-        force_constant(x, 0.0, 0.0, 1.0) * i,  # dF/dc = I
-        x0 - x,                                # dF/dK = X0 - X
-    ]
-    if fit_offset:
-        columns.append(np.ones_like(x))        # dF/dd = 1
-    return np.column_stack(columns)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

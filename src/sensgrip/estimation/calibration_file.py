@@ -1,0 +1,352 @@
+"""A stage's actuator-force calibration: fitted from an Experiment 1 log, kept in a TOML file.
+
+:func:`calibrate_log` checks that an Experiment 1 log can calibrate eq 19 at all (at least two
+hung loads, enough current steps per load, a current that changes) and fits eq 20 with
+:func:`sensgrip.estimation.calibration.fit_calibration_from_log`.  :func:`write_calibration`
+writes the result as TOML (SI units throughout, the stage it belongs to, the log it came from
+with a SHA-256 of its bytes, the parameters with their covariance, the residual band), whole or
+not at all; :func:`read_calibration` reads it back and refuses, in one line, a file with a
+missing or malformed field or one that belongs to another stage.
+
+File layout (every number SI; the unit is in the key or the comment)::
+
+    kind = "sensgrip actuator-force calibration"
+    format_version = 1
+    stage = "stage"
+    current_channel = "i_vcm_a"
+    n_samples = 24
+    residual_std_n = 0.018
+    residual_band_n = 0.040
+    current_rel_uncertainty = 0.0133
+
+    [source]
+    path = "cal.npz"
+    sha256 = "..."
+
+    [params]
+    a = 3468.4         # N/(A m^2)
+    b = -52.75         # N/(A m)
+    c = 4.927          # N/A
+    k = 625.5          # N/m
+    x0_m = 0.0
+    offset_n = 0.0
+
+    [covariance]
+    names = ["a", "b", "c", "k"]
+    matrix = [[...], ...]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sensgrip.errors import InputError, LogFormatError
+from sensgrip.estimation.calibration import fit_calibration_from_log
+from sensgrip.estimation.force import (
+    COMMANDED_CURRENT_REL_UNCERTAINTY,
+    OFFSET_NAME,
+    PARAMETER_NAMES,
+    ActuatorForceParams,
+    ForceCalibration,
+)
+from sensgrip.io.log import Log
+from sensgrip.validation import require_number
+
+__all__ = [
+    "CALIBRATION_KIND",
+    "MIN_CALIBRATION_ROWS",
+    "MIN_STEPS_PER_LOAD",
+    "CalibrationFileError",
+    "calibrate_log",
+    "file_sha256",
+    "read_calibration",
+    "write_calibration",
+]
+
+#: value of the ``kind`` key that marks a calibration file
+CALIBRATION_KIND = "sensgrip actuator-force calibration"
+FORMAT_VERSION = 1
+#: distinct current steps needed per load: K_f(X) is quadratic, so three positions per load
+MIN_STEPS_PER_LOAD = 3
+#: fewest calibration rows: twice the four eq 19 parameters, so the residual variance has >= 4 dof
+MIN_CALIBRATION_ROWS = 8
+# currents closer than this count as one step [A] (0.1 mA: far below the 0.1 A steps of Table 8,
+# above the 61 uA LSB of the shunt ADC, so a measured current's noise does not create steps)
+_STEP_TOL = 1.0e-4
+# masses closer than this count as one load [kg] (0.1 g)
+_LOAD_TOL = 1.0e-4
+
+
+class CalibrationFileError(InputError):
+    """A calibration file is missing a field, malformed, or belongs to another stage."""
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, 64 hex digits."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _levels(values: np.ndarray, tol: float) -> np.ndarray:
+    """Distinct levels of ``values``, values closer than ``tol`` merged."""
+    v = np.sort(values)
+    if v.size == 0:
+        return v
+    return v[np.r_[True, np.diff(v) > tol]]
+
+
+def _current_channel(log: Log) -> str:
+    names = log.measured_names
+    for name in ("i_vcm_a", "i_cmd_a"):
+        if name in names:
+            return name
+    raise LogFormatError(
+        f"the log has no current channel: need i_vcm_a (measured) or i_cmd_a (commanded); it holds "
+        f"{', '.join(names) or 'no measured channel'}"
+    )
+
+
+def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
+                  current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
+                  fit_offset: bool = False) -> ForceCalibration:
+    """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
+
+    Parameters
+    ----------
+    log : Log
+        Experiment 1 log, one row per settled (load, current) step as ``sensgrip twin calibration``
+        writes it (raw samples are accepted, but every sample then counts as a row and the
+        standard errors shrink with the number of samples per step; see
+        :mod:`sensgrip.estimation.calibration`).
+    stage : str
+        Name of the stage the calibration belongs to.
+    source_path, source_sha256 : str
+        Where the log came from and the hash of its bytes, recorded in the file.
+    current_rel_uncertainty : float
+        rho of :mod:`sensgrip.estimation.force` [-]; default the App. B gain scatter of a
+        commanded current.
+    fit_offset : bool
+        Also fit a constant offset (see :func:`~sensgrip.estimation.calibration.fit_calibration`).
+
+    Raises
+    ------
+    LogFormatError
+        If a needed channel is missing (the message lists what the log holds).
+    InputError
+        On degenerate data: one load only (thesis Table 8), fewer than
+        :data:`MIN_STEPS_PER_LOAD` current steps on a load, fewer than
+        :data:`MIN_CALIBRATION_ROWS` rows, a current that never changes.
+    """
+    owner = "calibrate_log"
+    if not isinstance(log, Log):
+        raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
+    current_name = _current_channel(log)
+    log.require("x_act_m", "load_mass_kg")
+    rho = require_number(owner, "current_rel_uncertainty", current_rel_uncertainty, "-", low=0.0, high=1.0)
+    current = log.channel(current_name)
+    mass = log.channel("load_mass_kg")
+    if log.n_samples < MIN_CALIBRATION_ROWS:
+        raise InputError(
+            f"{owner}: too few steps: {log.n_samples} row(s); eq 19 needs at least {MIN_CALIBRATION_ROWS} settled "
+            "(load, current) steps (Experiment 1: 8 currents x 3 loads)"
+        )
+    steps = _levels(current, _STEP_TOL)
+    if steps.size == 1:
+        raise InputError(
+            f"{owner}: the current never changes ({float(steps[0]):.6g} A in every row): eq 19 cannot separate "
+            "the force constant from the guide stiffness; step the current (Experiment 1: 0.1 to 1.4 A)"
+        )
+    loads = _levels(mass, _LOAD_TOL)
+    if loads.size < 2:
+        raise InputError(
+            f"{owner}: one load only ({float(loads[0]) * 1e3:.6g} g in every row, like thesis Table 8): a single "
+            "prescribed force does not calibrate eq 19; hang at least two weights (Experiment 1: 0, 50, 100 g)"
+        )
+    for m in loads:
+        n_steps = _levels(current[np.abs(mass - m) <= _LOAD_TOL], _STEP_TOL).size
+        if n_steps < MIN_STEPS_PER_LOAD:
+            raise InputError(
+                f"{owner}: too few steps: the {float(m) * 1e3:.6g} g load has {n_steps} current step(s), at least "
+                f"{MIN_STEPS_PER_LOAD} are needed (K_f(X) is quadratic in X)"
+            )
+    fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=fit_offset)
+    return ForceCalibration(
+        params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
+        residual_std=fit.residual_std, residual_band=fit.max_abs_residual, current_rel_uncertainty=rho,
+        n_samples=fit.n_samples, stage=stage, source_path=source_path, source_sha256=source_sha256,
+        current_channel=current_name,
+    )
+
+
+# -- TOML ----------------------------------------------------------------------------------------
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _toml_float(v: float) -> str:
+    text = repr(float(v))
+    return text if any(ch in text for ch in ".en") else text + ".0"
+
+
+def format_calibration(cal: ForceCalibration) -> str:
+    """The TOML text of a calibration (see the module notes for the layout)."""
+    p = cal.params
+    rows = ",\n    ".join("[" + ", ".join(_toml_float(v) for v in row) + "]" for row in cal.covariance)
+    names = ", ".join(_toml_str(n) for n in cal.parameter_names)
+    return "\n".join([
+        "# actuator-force calibration, eq 19: F = (a X^2 + b X + c) I - k (X - x0) + offset; SI units",
+        f"kind = {_toml_str(CALIBRATION_KIND)}",
+        f"format_version = {FORMAT_VERSION}",
+        f"stage = {_toml_str(cal.stage)}",
+        f"current_channel = {_toml_str(cal.current_channel)}",
+        f"n_samples = {cal.n_samples}",
+        f"residual_std_n = {_toml_float(cal.residual_std)}",
+        f"residual_band_n = {_toml_float(cal.residual_band)}  # max |F - F^| over the calibration rows",
+        f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
+        "",
+        "[source]",
+        f"path = {_toml_str(cal.source_path)}",
+        f"sha256 = {_toml_str(cal.source_sha256)}",
+        "",
+        "[params]",
+        f"a = {_toml_float(p.a)}  # N/(A m^2)",
+        f"b = {_toml_float(p.b)}  # N/(A m)",
+        f"c = {_toml_float(p.c)}  # N/A",
+        f"k = {_toml_float(p.k)}  # N/m",
+        f"x0_m = {_toml_float(p.x0)}",
+        f"offset_n = {_toml_float(p.offset)}",
+        "",
+        "[covariance]",
+        f"names = [{names}]",
+        f"matrix = [\n    {rows},\n]",
+        "",
+    ])
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (temp file in the same folder, then os.replace)."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent if str(target.parent) else ".", prefix=f".{target.name}.",
+                               suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_calibration(path: str | Path, calibration: ForceCalibration) -> None:
+    """Write a calibration as TOML, atomically (module notes)."""
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"write_calibration: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    write_text_atomic(path, format_calibration(calibration))
+
+
+def _get(raw: dict[str, Any], key: str, kind: type | tuple[type, ...], where: str) -> Any:
+    node: Any = raw
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise CalibrationFileError(f"calibration file {where}: missing field '{key}'")
+        node = node[part]
+    if isinstance(node, bool) or not isinstance(node, kind):
+        names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+        raise CalibrationFileError(f"calibration file {where}: field '{key}' must be a {names}, got {node!r}")
+    return node
+
+
+def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | None = None) -> ForceCalibration:
+    """Parse the TOML text of a calibration; see :func:`read_calibration`."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CalibrationFileError(f"calibration file {source}: not valid TOML ({exc})") from None
+    kind = raw.get("kind")
+    if kind != CALIBRATION_KIND:
+        raise CalibrationFileError(
+            f"calibration file {source}: kind is {kind!r}, expected {CALIBRATION_KIND!r} (is this a calibration "
+            "written by `sensgrip calibrate`?)"
+        )
+    version = _get(raw, "format_version", int, source)
+    if version != FORMAT_VERSION:
+        raise CalibrationFileError(f"calibration file {source}: format_version {version} is not supported "
+                                   f"(this sensgrip reads {FORMAT_VERSION})")
+    file_stage = _get(raw, "stage", str, source)
+    if stage is not None and file_stage != stage:
+        raise CalibrationFileError(
+            f"calibration file {source} belongs to stage {file_stage!r}, not to stage {stage!r}; calibrate this "
+            "stage with `sensgrip calibrate`"
+        )
+    num = (int, float)
+    values = {n: float(_get(raw, f"params.{n}", num, source)) for n in PARAMETER_NAMES}
+    x0 = float(_get(raw, "params.x0_m", num, source))
+    offset = float(_get(raw, "params.offset_n", num, source))
+    names = tuple(_get(raw, "covariance.names", list, source))
+    matrix = _get(raw, "covariance.matrix", list, source)
+    try:
+        cov = np.array(matrix, dtype=float)
+    except (TypeError, ValueError):
+        raise CalibrationFileError(f"calibration file {source}: covariance.matrix must be a square table of "
+                                   "numbers") from None
+    for name in ("residual_std_n", "residual_band_n", "current_rel_uncertainty"):
+        value = float(_get(raw, name, num, source))
+        if not (math.isfinite(value) and value >= 0.0):
+            raise CalibrationFileError(f"calibration file {source}: {name} must be a finite number >= 0, got {value!r}")
+    if names not in (PARAMETER_NAMES, (*PARAMETER_NAMES, OFFSET_NAME)):
+        raise CalibrationFileError(f"calibration file {source}: covariance.names must be {list(PARAMETER_NAMES)} "
+                                   f"(+ {OFFSET_NAME!r}), got {list(names)}")
+    try:
+        return ForceCalibration(
+            params=ActuatorForceParams(**values, x0=x0, offset=offset),
+            parameter_names=names,
+            covariance=cov,
+            residual_std=float(raw["residual_std_n"]),
+            residual_band=float(raw["residual_band_n"]),
+            current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
+            n_samples=_get(raw, "n_samples", int, source),
+            stage=file_stage,
+            source_path=_get(raw, "source.path", str, source),
+            source_sha256=_get(raw, "source.sha256", str, source),
+            current_channel=_get(raw, "current_channel", str, source),
+        )
+    except CalibrationFileError:
+        raise
+    except InputError as exc:
+        raise CalibrationFileError(f"calibration file {source}: {exc}") from None
+
+
+def read_calibration(path: str | Path, *, stage: str | None = None) -> ForceCalibration:
+    """Read and validate a calibration file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file written by :func:`write_calibration`.
+    stage : str, optional
+        The stage the caller works with; a file of another stage is refused.
+
+    Raises
+    ------
+    CalibrationFileError
+        One line naming the file and the missing or malformed field, or the stage mismatch.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise CalibrationFileError(f"calibration file {p}: cannot read it ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise CalibrationFileError(f"calibration file {p}: not a UTF-8 text (TOML) file") from None
+    return parse_calibration(text, source=str(p), stage=stage)

@@ -1,0 +1,405 @@
+"""Actuator-force model eq 19 and its uncertainty (paper II.E, thesis 5.5.5).
+
+``F_act = (a X^2 + b X + c) I - K (X - X0)  [+ d]`` from the coil current I and the slider
+position X.  This module holds the model and its evaluation; the least-squares fit of eq 20 that
+produces the parameters lives in :mod:`sensgrip.estimation.calibration`, the calibration file in
+:mod:`sensgrip.estimation.calibration_file`.
+
+Uncertainty of the force estimate (:func:`estimate_force_with_uncertainty`)
+-------------------------------------------------------------------------
+Per sample, three independent parts add in variance::
+
+    sigma_F^2 = g^T C g  +  s^2  +  (rho K_f(X) I)^2
+
+* ``g^T C g``: the parameter covariance C of the eq 20 fit propagated through the row
+  ``g = [X^2 I, X I, I, X0 - X (, 1)]`` (eq 19 is linear in the parameters, so this is exact);
+  it grows where the log leaves the (I, X) region the calibration covered.
+* ``s^2``: the residual variance of the fit (the scatter eq 19 leaves at the calibration points).
+* ``(rho K_f I)^2``: a relative uncertainty ``rho`` of the current reading.  On the thesis rig the
+  reading is the *commanded* current ('perfect source', II.F); the drive's static gain scatters
+  by about 2 mA/V on 150 mA/V (thesis App. B: ``rho = 2/150 = 1.3 %``), and that error is
+  systematic per amplifier and current, so the residual scatter at the calibration points does not
+  show it at other (I, X) pairs.  ``rho`` is stored in the calibration file; 0 switches it off.
+
+The errors of neighbouring samples are strongly correlated (the amplifier's gain pattern and the
+encoder's periodic error repeat with current and position), so the band is a per-sample band,
+not a bound on an average over samples.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from sensgrip.devices.stage import STAGE_STIFFNESS
+from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
+from sensgrip.errors import InputError
+from sensgrip.validation import as_signal, readonly, require_finite, require_same_length
+from sensgrip.units import MM, N_PER_MM
+
+FloatOrArray = float | np.ndarray
+
+#: names of the eq 19 parameters in the order of eq 20's columns (and of the covariance)
+PARAMETER_NAMES: tuple[str, ...] = ("a", "b", "c", "k")
+#: name of the optional constant-offset parameter, appended last when fitted
+OFFSET_NAME = "offset"
+#: units of the parameters, for messages and reports
+PARAMETER_UNITS: Mapping[str, str] = MappingProxyType({
+    "a": "N/(A m^2)", "b": "N/(A m)", "c": "N/A", "k": "N/m", OFFSET_NAME: "N",
+})
+
+@dataclass(frozen=True, slots=True)
+class ActuatorForceParams:
+    """Parameters of the actuator-force model, eq 19, in SI.
+
+    ``F_act = (a X^2 + b X + c) I - k (X - x0) + offset``.
+
+    Parameters
+    ----------
+    a : float
+        Quadratic coefficient of K_f(X) [N/(A m^2)].
+    b : float
+        Linear coefficient of K_f(X) [N/(A m)].
+    c : float
+        Force constant at X = 0 [N/A].
+    k : float
+        Guide stiffness K [N/m].
+    x0 : float
+        Position at which the guide exerts no net force in the orientation of use [m] (see the
+        module notes "Moving mass").
+    offset : float
+        Constant force d [N]; 0 in the thesis model, fitted with ``fit_offset=True``.
+
+    Raises
+    ------
+    InputError
+        If any parameter is not a finite number.
+    """
+
+    a: float  # [N/(A m^2)]
+    b: float  # [N/(A m)]
+    c: float  # [N/A]
+    k: float  # [N/m]
+    x0: float = 0.0  # [m]
+    offset: float = 0.0  # [N]
+
+    def __post_init__(self) -> None:
+        for name, unit in (("a", "N/(A m^2)"), ("b", "N/(A m)"), ("c", "N/A"), ("k", "N/m"),
+                           ("x0", "m"), ("offset", "N")):
+            object.__setattr__(self, name, require_finite("ActuatorForceParams", name, getattr(self, name), unit))
+
+    @classmethod
+    def from_thesis_units(cls, a: float, b: float, c: float, k: float, x0_mm: float = 0.0,
+                          offset: float = 0.0) -> ActuatorForceParams:
+        """Build from the units of thesis 5.5.5 (X in mm, F in N, I in A).
+
+        Parameters
+        ----------
+        a : float
+            [N/(A mm^2)], e.g. 0.0017.
+        b : float
+            [N/(A mm)], e.g. -0.0484.
+        c : float
+            [N/A], e.g. 4.9598.
+        k : float
+            [N/mm], e.g. 0.6162.
+        x0_mm : float
+            [mm].
+        offset : float
+            [N].
+        """
+        return cls(a=a / MM**2, b=b / MM, c=c, k=k * N_PER_MM, x0=x0_mm * MM, offset=offset)
+
+    def to_thesis_units(self) -> dict[str, float]:
+        """Return ``{"a": N/(A mm^2), "b": N/(A mm), "c": N/A, "k": N/mm, "x0_mm": mm, "offset": N}``."""
+        return {"a": self.a * MM**2, "b": self.b * MM, "c": self.c, "k": self.k / N_PER_MM,
+                "x0_mm": self.x0 / MM, "offset": self.offset}
+
+    @property
+    def equivalent_x0(self) -> float:
+        """The X0 that gives the same forces with ``offset = 0``: ``x0 + offset / k`` [m].
+
+        Raises
+        ------
+        InputError
+            If ``k`` is 0 (an offset cannot then be expressed as a shift of X0).
+        """
+        if self.k == 0.0:
+            raise InputError(
+                f"ActuatorForceParams.equivalent_x0: k is 0 N/m, so offset = {self.offset!r} N cannot be "
+                "expressed as a shift of x0"
+            )
+        return self.x0 + self.offset / self.k
+
+
+#: eq 19 with the published 5.5.5 fit (a = 0.0017 N/(A mm^2), b = -0.0484 N/(A mm), c = 4.9598 N/A,
+#: K = 0.6162 N/mm, X0 = 0), converted to SI where sensgrip defines them once:
+#: :data:`sensgrip.devices.vcm.KF_A`/``KF_B``/``KF_C`` and :data:`sensgrip.devices.stage.STAGE_STIFFNESS`.
+THESIS_ACTUATOR_FORCE = ActuatorForceParams(a=KF_A, b=KF_B, c=KF_C, k=STAGE_STIFFNESS, x0=0.0)
+
+
+def estimate_actuator_force(params: ActuatorForceParams, current: ArrayLike, position: ArrayLike) -> FloatOrArray:
+    """Actuator force from coil current and slider position, eq 19 [N].
+
+    ``F_act = K_f(X) I - k (X - x0) + offset`` with ``K_f`` from
+    :func:`sensgrip.devices.vcm.force_constant`.  Pure and stateless: one sample (floats) or a
+    whole log (arrays) per call.
+
+    Parameters
+    ----------
+    params : ActuatorForceParams
+        Calibrated parameters (e.g. :attr:`CalibrationResult.params` or
+        :data:`THESIS_ACTUATOR_FORCE`).
+    current : float or array
+        Coil current I [A].
+    position : float or array
+        Slider position X, same shape as ``current`` [m].
+
+    Returns
+    -------
+    float or array
+        Force delivered to the load along +x [N] (float for float inputs).
+
+    Raises
+    ------
+    InputError
+        If ``params`` is not :class:`ActuatorForceParams`, the shapes differ, or an input is not
+        finite.
+    """
+    owner = "estimate_actuator_force"
+    if not isinstance(params, ActuatorForceParams):
+        raise InputError(f"{owner}: params must be ActuatorForceParams, got {type(params).__name__}")
+    if isinstance(current, float) and isinstance(position, float):
+        # scalar fast path for a 1 kHz loop
+        if not (math.isfinite(current) and math.isfinite(position)):
+            raise InputError(f"{owner}: current and position must be finite, got {current!r} A, {position!r} m")
+    else:
+        current = np.asarray(current, dtype=float)
+        position = np.asarray(position, dtype=float)
+        if current.shape != position.shape:
+            raise InputError(
+                f"{owner}: current has shape {current.shape} but position has shape {position.shape}; "
+                "give one position per current sample"
+            )
+        for name, arr, unit in (("current", current, "A"), ("position", position, "m")):
+            bad = np.flatnonzero(~np.isfinite(arr.ravel()))
+            if bad.size:
+                raise InputError(
+                    f"{owner}: {name} holds {float(arr.ravel()[bad[0]])!r} at sample {int(bad[0])}; "
+                    f"every sample must be finite [{unit}]"
+                )
+    kf = force_constant(position, params.a, params.b, params.c)
+    force = kf * current - params.k * (position - params.x0) + params.offset
+    if isinstance(force, np.ndarray) and force.ndim == 0:
+        return float(force)
+    return force
+
+
+def calibration_design_matrix(current: ArrayLike, position: ArrayLike, x0: float = 0.0,
+                              fit_offset: bool = False) -> np.ndarray:
+    """Design matrix of eq 20: rows ``[X^2 I, X I, I, X0 - X]`` (and ``1`` with ``fit_offset``).
+
+    The first three columns are ``dK_f/d(a, b, c) * I``, built with
+    :func:`sensgrip.devices.vcm.force_constant` so the polynomial stays written once.
+
+    Parameters
+    ----------
+    current : array
+        Coil current I, 1-D [A].
+    position : array
+        Slider position X, same length [m].
+    x0 : float
+        Guide rest position X0 [m].
+    fit_offset : bool
+        Append a column of ones for the constant offset d.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, 4) or (n, 5); columns in the units [A m^2, A m, A, m, 1] so that the
+        parameters come out in [N/(A m^2), N/(A m), N/A, N/m, N].
+    """
+    owner = "calibration_design_matrix"
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    require_same_length(owner, current=i, position=x)
+    x0 = require_finite(owner, "x0", x0, "m")
+    columns = [
+        force_constant(x, 1.0, 0.0, 0.0) * i,  # dF/da = X^2 I
+        force_constant(x, 0.0, 1.0, 0.0) * i,  # dF/db = X I
+        force_constant(x, 0.0, 0.0, 1.0) * i,  # dF/dc = I
+        x0 - x,                                # dF/dK = X0 - X
+    ]
+    if fit_offset:
+        columns.append(np.ones_like(x))        # dF/dd = 1
+    return np.column_stack(columns)
+
+
+
+
+#: relative uncertainty of a commanded-current reading [-]: the TA105's static gain scatters by
+#: about 2 mA/V around 150 mA/V (thesis App. B), so 2 / 150.  Used when the calibration reads the
+#: commanded current ('perfect source', II.F); see the module notes.
+COMMANDED_CURRENT_REL_UNCERTAINTY = 2.0 / 150.0
+#: two-sided 95 % quantile of the standard normal, for the stated coverage band [-]
+Z_95 = 1.959963984540054
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ForceCalibration:
+    """A stage's actuator-force calibration: what a calibration file holds.
+
+    Parameters
+    ----------
+    params : ActuatorForceParams
+        Fitted eq 19 parameters [SI].
+    parameter_names : tuple of str
+        Fitted parameters in the order of ``covariance``: ``("a", "b", "c", "k")`` (+ ``"offset"``).
+    covariance : numpy.ndarray
+        Parameter covariance, shape (p, p) [products of the parameter units].
+    residual_std : float
+        Residual standard deviation of the fit, ``sqrt(RSS / (n - p))`` [N].
+    residual_band : float
+        Largest absolute residual of the fit, the thesis's "+-0.08 N" number [N].
+    current_rel_uncertainty : float
+        Relative uncertainty rho of the current reading, >= 0 [-] (module notes).
+    n_samples : int
+        Calibration rows (settled steps) used, > p.
+    stage : str
+        Name of the stage the calibration belongs to.
+    source_path : str
+        The log it was fitted on (as given).
+    source_sha256 : str
+        SHA-256 of that log file's bytes (64 hex digits), or "" when fitted in memory.
+    current_channel : str
+        Current channel the fit read (``i_vcm_a`` or ``i_cmd_a``).
+
+    Raises
+    ------
+    InputError
+        On a wrong type, shape or a negative/non-finite number.
+    """
+
+    params: ActuatorForceParams
+    parameter_names: tuple[str, ...]
+    covariance: np.ndarray
+    residual_std: float
+    residual_band: float
+    current_rel_uncertainty: float
+    n_samples: int
+    stage: str = "stage"
+    source_path: str = ""
+    source_sha256: str = ""
+    current_channel: str = "i_vcm_a"
+
+    def __post_init__(self) -> None:
+        owner = "ForceCalibration"
+        if not isinstance(self.params, ActuatorForceParams):
+            raise InputError(f"{owner}: params must be ActuatorForceParams, got {type(self.params).__name__}")
+        names = tuple(self.parameter_names)
+        if names not in (PARAMETER_NAMES, (*PARAMETER_NAMES, OFFSET_NAME)):
+            raise InputError(f"{owner}: parameter_names must be {PARAMETER_NAMES} (+ {OFFSET_NAME!r}), got {names}")
+        cov = readonly(self.covariance)
+        p = len(names)
+        if cov.shape != (p, p) or not np.all(np.isfinite(cov)):
+            raise InputError(f"{owner}: covariance must be a finite {p} x {p} matrix for {names}, got shape {cov.shape}")
+        if np.any(np.diag(cov) < 0.0):
+            raise InputError(f"{owner}: covariance has a negative variance on its diagonal: {np.diag(cov)!r}")
+        object.__setattr__(self, "parameter_names", names)
+        object.__setattr__(self, "covariance", cov)
+        for name in ("residual_std", "residual_band", "current_rel_uncertainty"):
+            value = getattr(self, name)
+            unit = "-" if name == "current_rel_uncertainty" else "N"
+            value = require_finite(owner, name, value, unit)
+            if value < 0.0:
+                raise InputError(f"{owner}: {name} must be >= 0 [{unit}], got {value!r}")
+            object.__setattr__(self, name, value)
+        if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, (int, np.integer)) or self.n_samples <= p:
+            raise InputError(f"{owner}: n_samples must be an integer > {p} (the parameters), got {self.n_samples!r}")
+        object.__setattr__(self, "n_samples", int(self.n_samples))
+        for name in ("stage", "source_path", "source_sha256", "current_channel"):
+            if not isinstance(getattr(self, name), str):
+                raise InputError(f"{owner}: {name} must be a string, got {getattr(self, name)!r}")
+        if not self.stage:
+            raise InputError(f"{owner}: stage must name the stage the calibration belongs to, got ''")
+
+    @property
+    def standard_errors(self) -> np.ndarray:
+        """Square roots of the covariance diagonal, in the order of :attr:`parameter_names`."""
+        return np.sqrt(np.diag(self.covariance))
+
+    @property
+    def fit_offset(self) -> bool:
+        """Whether the constant offset d was fitted."""
+        return OFFSET_NAME in self.parameter_names
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ForceEstimate:
+    """Eq 19 force per sample with its 1-sigma uncertainty.
+
+    Parameters
+    ----------
+    force : numpy.ndarray
+        Estimated actuator force F^ [N], shape (n,).
+    sigma : numpy.ndarray
+        1-sigma uncertainty per sample [N], same shape (module notes).
+    """
+
+    force: np.ndarray
+    sigma: np.ndarray
+
+    def __post_init__(self) -> None:
+        f, s = readonly(self.force), readonly(self.sigma)
+        if f.ndim != 1 or f.shape != s.shape:
+            raise InputError(f"ForceEstimate: force and sigma must be 1-D of equal length, got {f.shape} and {s.shape}")
+        object.__setattr__(self, "force", f)
+        object.__setattr__(self, "sigma", s)
+
+    def band(self, z: float = Z_95) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper band ``force -+ z sigma`` [N] (default: the 95 % band)."""
+        return self.force - z * self.sigma, self.force + z * self.sigma
+
+
+def estimate_force_with_uncertainty(calibration: ForceCalibration, current: ArrayLike,
+                                    position: ArrayLike) -> ForceEstimate:
+    """Eq 19 force and its 1-sigma uncertainty per sample (module notes, "Uncertainty").
+
+    Pure and stateless, so a monitor may call it on one window at a time.
+
+    Parameters
+    ----------
+    calibration : ForceCalibration
+        The stage's calibration (e.g. from :func:`sensgrip.estimation.read_calibration`).
+    current : array
+        Coil current I per sample [A].
+    position : array
+        Slider position X per sample [m].
+
+    Returns
+    -------
+    ForceEstimate
+
+    Raises
+    ------
+    InputError
+        On a wrong calibration type, unequal lengths or non-finite samples.
+    """
+    owner = "estimate_force_with_uncertainty"
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    require_same_length(owner, current=i, position=x)
+    p = calibration.params
+    kf_i = force_constant(x, p.a, p.b, p.c) * i
+    force = kf_i - p.k * (x - p.x0) + p.offset
+    g = calibration_design_matrix(i, x, p.x0, calibration.fit_offset)
+    var_params = np.einsum("ij,jk,ik->i", g, calibration.covariance, g)
+    var = np.maximum(var_params, 0.0) + calibration.residual_std**2 + (calibration.current_rel_uncertainty * kf_i) ** 2
+    return ForceEstimate(force=force, sigma=np.sqrt(var))
