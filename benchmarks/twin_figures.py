@@ -76,6 +76,7 @@ from sensgrip.estimation.calibration import (
     estimate_actuator_force,
     fit_calibration_from_log,
 )
+from sensgrip.estimation.pose import detect_contact
 from sensgrip.estimation.stiffness import (
     BranchDirection,
     drive_stiffness,
@@ -163,24 +164,6 @@ def measured_force(log: Log, params: ActuatorForceParams = THESIS_ACTUATOR_FORCE
 def clamping_branches(log: Log) -> list[slice]:
     """Clamping branches of the commanded sine (clean, so no hysteresis is needed)."""
     return [b.slice for b in split_branches(log.channel("i_cmd_a"), 0.0) if b.direction == BranchDirection.CLAMPING]
-
-
-def detect_contact(force: np.ndarray, position: np.ndarray, interval: float = CONTACT_INTERVAL,
-                   threshold: float = CONTACT_THRESHOLD, hold: float = CONTACT_HOLD) -> float | None:
-    """Slider position where the drive stiffness of a clamping branch first crosses ``threshold`` [m].
-
-    Eq 21 on ``interval`` (the thesis's 0.2 mm); the crossing must hold over ``hold`` of travel so
-    that a single noisy estimate does not count.  Returns X at the estimate's own sample (the
-    interval centre), or None when the branch never crosses.
-    """
-    res = drive_stiffness(force, position, interval, direction=BranchDirection.CLAMPING)
-    above = res.k > threshold
-    envelope = np.maximum.accumulate(res.x)
-    for j in np.flatnonzero(above & ~np.r_[False, above[:-1]]):
-        end = int(np.searchsorted(envelope, res.x[j] + hold, side="left"))
-        if end < res.k.size and np.all(above[j:end]):
-            return float(res.x[j])
-    return None
 
 
 # -- 1. FRF --------------------------------------------------------------------------------------

@@ -1,0 +1,676 @@
+"""Gripping pose from F^ and X: no / half / full contact, transition regions and contact onsets (III.D-E).
+
+Both methods work on one **path** at a time: all samples of the clamping branches (X
+increasing), or all samples of the releasing branches (X decreasing), pooled and read as a
+function of X.  The two paths are kept apart because they differ by hysteresis (III.H).  Along a
+path the pose can only change in the order no -> half -> full contact with increasing X (the
+fingers close monotonically with the slider), so the pose of a sample follows from where its X
+lies relative to the path's onsets.  That is how both methods avoid the two traps of a level
+test applied sample by sample:
+
+* the half-contact stiffness of a small disk falls below 400 N/m deep in half contact (the
+  fingers' own stiffness softens as they close): a latched onset never "leaves" half contact;
+* the free gripper stiffens as it opens (its stiffness rises towards the open end, above
+  400 N/m on some logs, e.g. X = -2.15 mm on a 90 mm disk, seed 107): a contact is a *rise* of the
+  stiffness with increasing X after a stretch below the level (threshold method), or a
+  breakpoint where the slope of F^(X) *increases* (breakpoint method); stiffening towards the
+  open end is a slope that increases with *decreasing* X, which neither counts.
+
+Methods
+-------
+``"threshold"`` (thesis III.E): eq 21 on ``interval`` (0.2 mm); half contact where the stiffness
+rises through :data:`CONTACT_THRESHOLD` (400 N/m) and stays above it for :data:`CONTACT_HOLD` of
+travel, after having been below it; full contact likewise through
+:data:`FULL_CONTACT_THRESHOLD`.  The onset uncertainty is that of a crossing somewhere inside
+the interval, ``interval / sqrt(12)``.  The thesis gives no rule for transition regions, so
+this method reports none.
+
+``"breakpoint"`` (no stiffness level to set): F^ is binned on a displacement-uniform grid
+(:data:`BIN_STEP`) and modelled as a continuous piecewise function, a quadratic (the gripper's
+smoothly changing stiffness within a pose) plus hinges ``delta (X - X_b)+`` at breakpoints X_b.
+Breakpoints are placed by least squares with greedy binary segmentation (each split the best
+hinge of its segment, all candidate positions evaluated at once from prefix sums), and their
+number is chosen by the Bayesian information criterion.  Only breakpoints where the slope
+increases with X (``delta > 0``) are contacts.  Each breakpoint is then refined and given its
+uncertainty by the profile likelihood of its hinge position between its neighbours: the 1-sigma
+interval is where the residual sum of squares exceeds its minimum by one residual variance,
+the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the residuals
+(the errors of neighbouring bins are correlated: encoder periodic error, amplifier gain pattern).
+
+Naming the breakpoints: the first contact breakpoint is the proximal contact of the first
+finger (half-contact onset, start of transition region I).  A breakpoint after which the
+stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the stiffness before the
+first contact) is the distal contact: in full contact the linkage is blocked and only the wire,
+disk and hinge stiffness remain (the twin: ~10 kN/m against ~0.2 kN/m free and <= 1.1 kN/m in half
+contact on 86-94 mm disks).  Transition region I runs from the first to the next contact
+breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
+first distal breakpoint to the next one, when the data reach it.
+
+Streaming: every function takes the samples of one path as arrays and keeps no state, so a
+monitor can call it on the window gathered so far.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from sensgrip.errors import InputError
+from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
+from sensgrip.mechanics.contact import Pose
+from sensgrip.validation import as_signal, readonly, readonly_index, require_choice, require_positive, \
+    require_same_length
+
+__all__ = [
+    "BIN_STEP",
+    "BRANCH_HYSTERESIS",
+    "CONTACT_HOLD",
+    "CONTACT_THRESHOLD",
+    "FULL_CONTACT_RATIO",
+    "FULL_CONTACT_THRESHOLD",
+    "METHODS",
+    "ContactOnset",
+    "Path",
+    "Pose",
+    "PoseResult",
+    "TransitionRegion",
+    "detect_contact",
+    "detect_contact_onsets",
+    "label_paths",
+    "path_breakpoints",
+]
+
+#: thesis III.E / II.G2 contact level ("400 Nm/rad" in the text; N/m by its use) [N/m]
+CONTACT_THRESHOLD = 400.0
+#: full-contact level of the threshold method [N/m]; the thesis gives none: assumed, between the
+#: twin's half-contact (<= 1.1 kN/m) and full-contact (~10 kN/m) stiffness on 86-94 mm disks
+FULL_CONTACT_THRESHOLD = 2000.0
+#: a crossing counts once the stiffness stays above the level for this much travel [m]
+#: (as benchmarks/twin_figures.py used it, so one noisy estimate does not count)
+CONTACT_HOLD = 0.05e-3
+#: full contact: stiffness after the breakpoint over the free gripper's, [-] (module notes)
+FULL_CONTACT_RATIO = 10.0
+#: grid step of the breakpoint method [m]: 5 um, a fifth of the 0.02 mm onset target
+BIN_STEP = 5.0e-6
+#: reversal of X that confirms a turning point when paths are split on the position [m]: above the
+#: encoder's periodic error at full current (13 um, sensgrip.devices.encoder) and its 1 um count
+BRANCH_HYSTERESIS = 50.0e-6
+#: most breakpoints per path: 4 contacts (2 fingers x 2 phalanges) plus 2 for shape
+MAX_BREAKPOINTS = 6
+#: fewest bins on each side of a breakpoint [-]: 0.05 mm at BIN_STEP
+MIN_SEGMENT_BINS = 10
+#: pose-detection methods
+METHODS = ("breakpoint", "threshold")
+
+
+class Path(enum.StrEnum):
+    """Direction of travel: clamping (X increasing) or releasing (X decreasing)."""
+
+    CLAMPING = "clamping"
+    RELEASING = "releasing"
+
+    @classmethod
+    def from_direction(cls, direction: BranchDirection) -> Path:
+        return cls.CLAMPING if direction == BranchDirection.CLAMPING else cls.RELEASING
+
+
+@dataclass(frozen=True, slots=True)
+class ContactOnset:
+    """One contact onset on one path.
+
+    Parameters
+    ----------
+    pose : Pose
+        Pose entered with increasing X: HALF_CONTACT (first proximal touch) or FULL_CONTACT
+        (first distal touch).
+    path : Path
+    x : float
+        Slider position of the onset [m].
+    t : float
+        Time of the path's first sample at or beyond ``x`` [s].
+    uncertainty : float
+        1-sigma uncertainty of ``x`` [m].
+    index : int
+        Sample nearest the onset (that first sample).
+    method : str
+        ``"threshold"`` or ``"breakpoint"``.
+    """
+
+    pose: Pose
+    path: Path
+    x: float
+    t: float
+    uncertainty: float
+    index: int
+    method: str
+
+    def __post_init__(self) -> None:
+        if self.pose not in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
+            raise InputError(f"ContactOnset: pose must be HALF_CONTACT or FULL_CONTACT, got {self.pose!r}")
+        if not isinstance(self.path, Path):
+            raise InputError(f"ContactOnset: path must be a Path, got {self.path!r}")
+        for name in ("x", "t", "uncertainty"):
+            if not math.isfinite(getattr(self, name)):
+                raise InputError(f"ContactOnset: {name} must be finite, got {getattr(self, name)!r}")
+        if self.uncertainty < 0.0:
+            raise InputError(f"ContactOnset: uncertainty must be >= 0 [m], got {self.uncertainty!r}")
+
+
+class TransitionRegion(NamedTuple):
+    """A transition region (Table 5) as a displacement interval of one path.
+
+    ``pose`` is the pose entered: HALF_CONTACT for region I (first to last proximal touch),
+    FULL_CONTACT for region II (first to last distal touch); ``x_start <= x_end`` [m].
+    """
+
+    pose: Pose
+    path: Path
+    x_start: float
+    x_end: float
+
+    @property
+    def width(self) -> float:
+        """``x_end - x_start`` [m] (Table 5's Delta X_act)."""
+        return self.x_end - self.x_start
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PoseResult:
+    """Poses of a log.
+
+    Parameters
+    ----------
+    onsets : tuple of ContactOnset
+        Detected onsets, clamping path first, in increasing X.
+    pose : numpy.ndarray
+        Pose code per sample (:class:`Pose` values), int64.
+    path : numpy.ndarray
+        Path per sample: +1 clamping, -1 releasing, int64.
+    transition_regions : tuple of TransitionRegion
+    method : str
+    """
+
+    onsets: tuple[ContactOnset, ...]
+    pose: np.ndarray
+    path: np.ndarray
+    transition_regions: tuple[TransitionRegion, ...]
+    method: str
+
+    def __post_init__(self) -> None:
+        pose, path = readonly_index(self.pose), readonly_index(self.path)
+        if pose.shape != path.shape or pose.ndim != 1:
+            raise InputError(f"PoseResult: pose and path must be 1-D of one length, got {pose.shape}, {path.shape}")
+        object.__setattr__(self, "pose", pose)
+        object.__setattr__(self, "path", path)
+        object.__setattr__(self, "onsets", tuple(self.onsets))
+        object.__setattr__(self, "transition_regions", tuple(self.transition_regions))
+
+    def onset(self, pose: Pose, path: Path) -> ContactOnset | None:
+        """The onset of ``pose`` on ``path``, or None when it was not detected."""
+        for o in self.onsets:
+            if o.pose == pose and o.path == path:
+                return o
+        return None
+
+    @property
+    def contact_detected(self) -> bool:
+        """Whether any onset was detected."""
+        return bool(self.onsets)
+
+
+# -- paths ---------------------------------------------------------------------------------------
+
+def label_paths(position: ArrayLike, *, signal: ArrayLike | None = None, hysteresis: float | None = None) -> np.ndarray:
+    """Path per sample (+1 clamping, -1 releasing) from the turning points of a signal.
+
+    Parameters
+    ----------
+    position : array
+        Slider position X [m].
+    signal : array, optional
+        Signal whose turning points split the paths, e.g. a clean commanded current [A]; default
+        the position itself.
+    hysteresis : float, optional
+        Reversal confirming a turning point [unit of the signal]; default
+        :data:`BRANCH_HYSTERESIS` for the position, 0 for another signal.
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 codes; a turning sample belongs to the branch that ends there.
+    """
+    x = as_signal("label_paths", "position", position, "m", min_samples=2)
+    sig = x if signal is None else as_signal("label_paths", "signal", signal, "-", min_samples=2)
+    require_same_length("label_paths", position=x, signal=sig)
+    h = (BRANCH_HYSTERESIS if signal is None else 0.0) if hysteresis is None else hysteresis
+    codes = np.zeros(x.size, dtype=np.int64)
+    for br in split_branches(sig, h):
+        # the direction of X on the branch (the signal may be a current, whose sign convention is +x)
+        codes[br.start:br.stop] = int(br.direction)
+    return codes
+
+
+# -- threshold method ----------------------------------------------------------------------------
+
+def _rising_crossing(x: np.ndarray, k: np.ndarray, level: float, hold: float, start_x: float) -> int | None:
+    """Index (into x-sorted arrays) of the first rise through ``level`` after a stretch below it, held for ``hold``."""
+    above = k > level
+    below_seen = np.maximum.accumulate(~above)  # a sample below the level has been seen
+    rises = np.flatnonzero(above[1:] & ~above[:-1]) + 1
+    for j in rises:
+        if x[j] < start_x or not below_seen[j - 1]:
+            continue
+        end = int(np.searchsorted(x, x[j] + hold, side="left"))
+        if end < k.size and np.all(above[j:end]):
+            return int(j)
+    return None
+
+
+def detect_contact(force: ArrayLike, position: ArrayLike, interval: float = 0.2e-3, *,
+                   threshold: float = CONTACT_THRESHOLD, hold: float = CONTACT_HOLD,
+                   direction: BranchDirection = BranchDirection.CLAMPING) -> float | None:
+    """Slider position where eq 21 on one branch first rises through ``threshold`` (thesis III.E) [m].
+
+    Eq 21 on ``interval``; the rise must follow a stretch below the level (so the stiffening of
+    the free gripper towards the open end does not count) and hold over ``hold`` of travel.
+    Returns X at the estimate's own sample, or None when the branch never rises through it.
+    """
+    res = drive_stiffness(force, position, interval, direction=direction)
+    order = np.argsort(res.x, kind="stable")
+    j = _rising_crossing(res.x[order], res.k[order], threshold, hold, -math.inf)
+    return None if j is None else float(res.x[order][j])
+
+
+def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float
+                    ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+    order = np.argsort(x, kind="stable")
+    xs, fs = x[order], f[order]
+    # eq 21 on the X-sorted path (its endpoints are first passages of X, so sorting is its own branch)
+    res = drive_stiffness(fs, xs, interval, direction=BranchDirection.CLAMPING)
+    xk, kk = res.x, res.k
+    sigma = interval / math.sqrt(12.0)
+    found: list[tuple[Pose, float, float]] = []
+    # the open end of the path (turning point, slow travel) holds no contact: skip one interval of it
+    j = _rising_crossing(xk, kk, CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
+    if j is not None:
+        found.append((Pose.HALF_CONTACT, float(xk[j]), sigma))
+        j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xk[j]))
+        if j2 is not None:
+            found.append((Pose.FULL_CONTACT, float(xk[j2]), sigma))
+    return found, []
+
+
+# -- breakpoint method ---------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class _Bins:
+    u: np.ndarray  # bin mean position, scaled to [0, 1]
+    y: np.ndarray  # bin mean force [N]
+    w: np.ndarray  # samples per bin
+    x0: float  # origin [m]
+    scale: float  # [m] per unit of u
+
+
+def _bin_path(f: np.ndarray, x: np.ndarray, step: float) -> _Bins:
+    x0 = float(np.min(x))
+    idx = np.floor((x - x0) / step).astype(np.int64)
+    n = int(idx.max()) + 1
+    w = np.bincount(idx, minlength=n).astype(float)
+    sx = np.bincount(idx, weights=x - x0, minlength=n)
+    sf = np.bincount(idx, weights=f, minlength=n)
+    keep = w > 0
+    scale = max(float(np.max(x) - x0), step)
+    return _Bins(u=sx[keep] / w[keep] / scale, y=sf[keep] / w[keep], w=w[keep], x0=x0, scale=scale)
+
+
+#: polynomial degree of the smooth part of the local hinge model [-]: within +-window a straight
+#: line plus the hinge describes F^ (the pose's stiffness changes little over 0.2 mm)
+POLY_DEGREE = 1
+#: a slope increase counts as a contact candidate above this many robust standard deviations of
+#: the slope-increase scan along the path [-] (a significance level, not a stiffness level)
+SIGNIFICANCE_Z = 6.0
+
+
+def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
+
+    Returns (candidate bin indices, RSS per candidate, delta per candidate, RSS of the polynomial
+    alone).  All normal-equation entries come from suffix sums, so the cost is O(n) plus one
+    batched solve of (d + 2) x (d + 2) systems.
+    """
+    d = POLY_DEGREE
+    q = d + 1
+    us, ys, ws = u[lo:hi], y[lo:hi], w[lo:hi]
+    pw = [ws * us**k for k in range(2 * d + 1)]
+    tw = [ws * ys * us**k for k in range(q)]
+    tot = np.array([p.sum() for p in pw])
+    ttot = np.array([t.sum() for t in tw])
+    yy = float(np.sum(ws * ys * ys))
+    base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
+    try:
+        beta0 = np.linalg.solve(base, ttot)
+        rss0 = yy - float(beta0 @ ttot)
+    except np.linalg.LinAlgError:
+        rss0 = yy
+    cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
+    if cand.size == 0:
+        return cand + lo, np.full(0, np.inf), np.zeros(0), rss0
+    suffix = [np.cumsum(p[::-1])[::-1][cand] for p in pw[:q + 1]]
+    tsuf = [np.cumsum(t[::-1])[::-1][cand] for t in tw[:2]]
+    c = us[cand]
+    m = np.empty((cand.size, q + 1, q + 1))
+    m[:, :q, :q] = base
+    for k in range(q):  # sum w (u - c)+ u^k over the bins beyond c
+        m[:, q, k] = m[:, k, q] = suffix[k + 1] - c * suffix[k]
+    m[:, q, q] = suffix[2] - 2.0 * c * suffix[1] + c * c * suffix[0]
+    rhs = np.empty((cand.size, q + 1))
+    rhs[:, :q] = ttot
+    rhs[:, q] = tsuf[1] - c * tsuf[0]
+    rss = np.full(cand.size, np.inf)
+    delta = np.zeros(cand.size)
+    ok = suffix[0] > 0
+    try:
+        beta = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return cand + lo, rss, delta, rss0
+    rss[ok] = yy - np.einsum("ij,ij->i", beta, rhs[ok])
+    delta[ok] = beta[:, q]
+    return cand + lo, rss, delta, rss0
+
+
+def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients (polynomial..., delta) and weighted residuals of the hinge at c on bins lo..hi-1."""
+    us, ys, ws = b.u[lo:hi], b.y[lo:hi], b.w[lo:hi]
+    a = np.column_stack([us**k for k in range(POLY_DEGREE + 1)] + [np.maximum(us - c, 0.0)])
+    sw = np.sqrt(ws)
+    beta, *_ = np.linalg.lstsq(a * sw[:, None], ys * sw, rcond=None)
+    return beta, (ys - a @ beta) * sw
+
+
+def _segment_rss(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int) -> float:
+    return _hinge_profile(u, y, w, lo, hi)[3]
+
+
+def _prefix(v: np.ndarray) -> np.ndarray:
+    return np.r_[0.0, np.cumsum(v)]
+
+
+def _kink_scan(b: _Bins, half_bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Slope increase at every bin from two one-sided straight lines over ``half_bins`` each.
+
+    Returns (delta [N per unit u], slope on the left, slope on the right), one per bin; the
+    windows are clipped at the ends of the path, and a side with fewer than
+    :data:`MIN_SEGMENT_BINS` bins gives delta = 0.  All sums come from prefix sums: O(n).
+    """
+    n = b.u.size
+    sums = [_prefix(b.w), _prefix(b.w * b.u), _prefix(b.w * b.u**2), _prefix(b.w * b.y), _prefix(b.w * b.u * b.y)]
+    idx = np.arange(n)
+
+    def slope(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s0, s1, s2, t0, t1 = (q[hi] - q[lo] for q in sums)
+        sxx = s2 - s1 * s1 / np.where(s0 > 0, s0, 1.0)
+        sxy = t1 - s1 * t0 / np.where(s0 > 0, s0, 1.0)
+        ok = (hi - lo >= MIN_SEGMENT_BINS) & (sxx > 0)
+        return np.where(ok, sxy / np.where(ok, sxx, 1.0), 0.0), ok
+
+    left, ok_l = slope(np.maximum(idx - half_bins, 0), idx)
+    right, ok_r = slope(idx, np.minimum(idx + half_bins, n))
+    # the open side must hold a whole window: a contact is seen coming from the open gripper, and
+    # the turning point at the open end of a path (slow travel, stage dynamics) is no contact; the
+    # closed side may be short, because in full contact the slider hardly moves any more
+    ok = ok_l & ok_r & (idx >= half_bins)
+    return np.where(ok, right - left, 0.0), left, right
+
+
+def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
+    """Bins of significant slope increases: local maxima of delta above SIGNIFICANCE_Z robust sigmas."""
+    nz = delta[delta != 0.0]
+    if nz.size < 3:
+        return []
+    noise = 1.4826 * float(np.median(np.abs(nz - np.median(nz))))
+    if noise <= 0.0:
+        noise = float(np.std(nz)) or 1.0
+    level = SIGNIFICANCE_Z * noise
+    out: list[int] = []
+    order = np.argsort(-delta)
+    taken = np.zeros(delta.size, dtype=bool)
+    for j in order:
+        if delta[j] <= level:
+            break
+        if taken[j]:
+            continue
+        out.append(int(j))
+        taken[max(j - half_bins, 0):j + half_bins + 1] = True
+        if len(out) >= MAX_BREAKPOINTS:
+            break
+    return sorted(out)
+
+
+def _lag1(r: np.ndarray) -> float:
+    if r.size < 3:
+        return 0.0
+    d = r - r.mean()
+    den = float(d @ d)
+    return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
+
+
+def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
+    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
+    cand, prof, delta, _ = _hinge_profile(b.u, b.y, b.w, lo, hi)
+    j = int(np.argmin(prof))
+    rss_min = float(prof[j])
+    n_bins = hi - lo
+    dof = max(n_bins - (POLY_DEGREE + 3), 1)
+    # residuals of the best hinge, for the correlation correction of the variance
+    c = b.u[cand[j]]
+    beta, r = _hinge_fit(b, lo, hi, float(c))
+    rho = _lag1(r)
+    var = rss_min / dof * (1.0 + rho) / (1.0 - rho)
+    inside = np.flatnonzero(prof - rss_min <= var)
+    u_lo, u_hi = b.u[cand[inside[0]]], b.u[cand[inside[-1]]]
+    # the grid resolution is a floor on the uncertainty
+    sigma_u = max(0.5 * (u_hi - u_lo), BIN_STEP / b.scale / math.sqrt(12.0))
+    slope_before = sum(k * beta[k] * c ** (k - 1) for k in range(1, POLY_DEGREE + 1))
+    slope_after = slope_before + beta[-1]
+    return float(c), float(sigma_u), float(beta[-1]), float(slope_before), float(slope_after)
+
+
+def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0.2e-3, step: float = BIN_STEP
+                     ) -> tuple[list[tuple[float, float, float, float]], float]:
+    """Contact breakpoints of F^(X) on one path (module notes) and the free gripper's stiffness.
+
+    Returns ``([(x [m], 1-sigma [m], stiffness before, after [N/m]), ...], k_free [N/m])``, the
+    breakpoints sorted by X; k_free is the median open-side slope before the first candidate
+    (NaN when none can be formed).  ``window`` is the travel on each side over which the slopes
+    are compared [m].
+    """
+    owner = "path_breakpoints"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    window = require_positive(owner, "window", window, "m")
+    b = _bin_path(f, x, require_positive(owner, "step", step, "m"))
+    if b.u.size < 4 * MIN_SEGMENT_BINS:
+        return [], math.nan
+    half_bins = max(int(round(window / step)), 2 * MIN_SEGMENT_BINS)
+    delta, left, _ = _kink_scan(b, half_bins)
+    cands = _candidates(delta, half_bins)
+    # free-gripper stiffness: median of the open-side slopes before the first candidate
+    first = cands[0] if cands else b.u.size
+    open_side = left[half_bins:first]
+    k_free = float(np.median(open_side)) / b.scale if open_side.size else math.nan
+    out = []
+    for c in cands:
+        lo, hi = max(c - half_bins, 0), min(c + half_bins, b.u.size)
+        if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+            continue
+        u, su, _, k0, k1 = _refine(b, lo, hi)
+        if k1 > k0:
+            out.append((b.x0 + u * b.scale, su * b.scale, k0 / b.scale, k1 / b.scale))
+    return out, k_free
+
+
+def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float
+                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+    contacts, k_free = path_breakpoints(f, x, window=window)
+    if not contacts:
+        return [], []
+    first = contacts[0]
+    if not math.isfinite(k_free) or k_free <= 0.0:
+        k_free = max(first[2], 1e-9)
+    found = [(Pose.HALF_CONTACT, first[0], first[1])]
+    regions: list[TransitionRegion] = []
+    full = next((bp for bp in contacts[1:] if bp[3] > FULL_CONTACT_RATIO * k_free), None)
+    half_rest = [bp for bp in contacts[1:] if full is None or bp[0] < full[0]]
+    if half_rest:
+        regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0]))
+    if full is not None:
+        found.append((Pose.FULL_CONTACT, full[0], full[1]))
+        after = [bp for bp in contacts if bp[0] > full[0]]
+        if after:
+            regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
+    return found, regions
+
+
+def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
+    """The sample at which the path passes the onset: first reaching X >= xo (clamping), or first
+    falling below xo after having been at or above it (releasing, the contact is left)."""
+    at = xs >= xo
+    if code > 0:
+        hits = np.flatnonzero(at)
+    else:
+        hits = np.flatnonzero(~at[1:] & at[:-1]) + 1
+    if hits.size:
+        return int(sel[hits[0]])
+    return int(sel[np.argmin(np.abs(xs - xo))])
+
+
+def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
+    """Contiguous runs (start, stop, code) of equal path codes."""
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    starts = np.r_[0, cut]
+    stops = np.r_[cut, codes.size]
+    return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _branches(codes: np.ndarray, x: np.ndarray, gap: float) -> list[tuple[np.ndarray, int, float | None]]:
+    """Sample indices and code of each monotonic branch.
+
+    A log of whole periods of a periodic command starts and ends part-way along the same path,
+    at the same position: the last and the first run are then one branch, split by the log's
+    ends, and are joined (last run first) when their ends lie within ``gap`` of each other.  The
+    join (the "seam", its X returned third, else None) is no contact but can look like one: the
+    two parts differ by whatever drifted over the log (hinge creep, coil temperature), so no
+    onset is searched within ``gap`` of it.
+    """
+    runs = _runs(codes)
+    out: list[tuple[np.ndarray, int, float | None]] = [(np.arange(a, b), code, None) for a, b, code in runs]
+    if len(runs) >= 3 and runs[0][2] == runs[-1][2]:
+        (a0, _, code), (_, b1, _) = runs[0], runs[-1]
+        if abs(float(x[b1 - 1]) - float(x[a0])) <= gap:
+            joined = np.r_[out[-1][0], out[0][0]]
+            out = [(joined, code, 0.5 * (float(x[b1 - 1]) + float(x[a0]))), *out[1:-1]]
+    return out
+
+
+def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
+    """Inverse-variance mean of (x, sigma) pairs; the sigma is not below the spread's standard error."""
+    x = np.array([v for v, _ in values])
+    s = np.array([max(e, 1e-12) for _, e in values])
+    w = 1.0 / s**2
+    mean = float(np.sum(w * x) / np.sum(w))
+    sigma = math.sqrt(1.0 / float(np.sum(w)))
+    if x.size > 1:
+        sigma = max(sigma, float(np.std(x, ddof=1)) / math.sqrt(x.size))
+    return mean, sigma
+
+
+def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
+                          interval: float = 0.2e-3, path: ArrayLike | None = None) -> PoseResult:
+    """Pose per sample, contact onsets and transition regions of a log (module notes).
+
+    Each monotonic branch (a contiguous run of one path) that starts from the open end of the
+    log (its smallest X within ``interval`` of the log's) is searched on its own; branches that
+    start part-way (e.g. a log beginning at the bias current, already in contact) cannot show the
+    first contact and are only classified.  The onsets of a path are the inverse-variance means
+    over its searched branches, and every sample of the path is classified by them.
+
+    Parameters
+    ----------
+    t : array
+        Time per sample [s].
+    force : array
+        Actuator force estimate F^ per sample [N].
+    position : array
+        Slider position X per sample [m].
+    method : str
+        ``"breakpoint"`` (default, no stiffness level) or ``"threshold"`` (thesis, 400 N/m).
+    interval : float
+        Eq 21 interval of the threshold method, and the slope window on each side of a
+        breakpoint [m] (thesis 0.2 mm).
+    path : array, optional
+        Path per sample (+1 clamping, -1 releasing), e.g. from :func:`label_paths` on a clean
+        commanded current; default :func:`label_paths` on the position.
+
+    Returns
+    -------
+    PoseResult
+        No onset (and every sample NO_CONTACT) when no contact is detected.
+    """
+    owner = "detect_contact_onsets"
+    tt = as_signal(owner, "t", t, "s", min_samples=2)
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, t=tt, force=f, position=x)
+    method = require_choice(owner, "method", method, METHODS)
+    interval = require_positive(owner, "interval", interval, "m")
+    codes = label_paths(x) if path is None else np.asarray(path)
+    if codes.shape != x.shape or not np.all(np.isin(codes, (-1, 1))):
+        raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
+    codes = codes.astype(np.int64)
+    x_open = float(np.min(x))
+    per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
+    ends: dict[tuple[int, Pose], list[float]] = {}
+    for idx, code, seam in _branches(codes, x, interval):
+        xs, fs = x[idx], f[idx]
+        if idx.size < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
+            continue
+        p = Path.CLAMPING if code > 0 else Path.RELEASING
+        if method == "threshold":
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval)
+        else:
+            found, regs = _breakpoint_path(fs, xs, p, interval)
+        if seam is not None and any(abs(xo - seam) < interval for _, xo, _ in found):
+            # a contact found at the seam cannot be told from the drift across it (see _branches)
+            cut = min(xo for _, xo, _ in found if abs(xo - seam) < interval)
+            found = [item for item in found if item[1] < cut]
+            regs = [rg for rg in regs if rg.x_end < cut]
+        for pz, xo, sig in found:
+            per_path[code].setdefault(pz, []).append((xo, sig))
+        for rg in regs:
+            ends.setdefault((code, rg.pose), []).append(rg.x_end)
+    pose = np.zeros(x.size, dtype=np.int64)
+    onsets: list[ContactOnset] = []
+    regions: list[TransitionRegion] = []
+    for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
+        sel = np.flatnonzero(codes == code)
+        xs = x[sel]
+        for pz in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
+            values = per_path[code].get(pz)
+            if not values:
+                continue
+            xo, sig = _combine(values)
+            pose[sel[xs >= xo]] = int(pz)
+            k = _onset_sample(sel, xs, xo, code)
+            onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
+                                       method=method))
+            if (code, pz) in ends:
+                regions.append(TransitionRegion(pz, p, xo, max(xo, float(np.mean(ends[(code, pz)])))))
+    return PoseResult(onsets=tuple(onsets), pose=pose, path=codes, transition_regions=tuple(regions),
+                      method=method)
