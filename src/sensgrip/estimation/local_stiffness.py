@@ -36,17 +36,17 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection
-from sensgrip.validation import as_signal, readonly, require_positive, require_same_length
+from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
-__all__ = ["GRID_STEPS_PER_INTERVAL", "LocalStiffnessResult", "local_drive_stiffness"]
+__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "LocalStiffnessResult", "local_drive_stiffness"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
 GRID_STEPS_PER_INTERVAL = 40
 # fraction of a window half's bins that must hold samples
 _MIN_HALF_COVERAGE = 0.25
-import os
-_KERNEL = os.environ.get("K", "epa")
+#: window weights: Epanechnikov (smooth edges, default) or uniform
+KERNELS = ("epanechnikov", "uniform")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -103,7 +103,7 @@ def _bin(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndar
 
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
                           direction: BranchDirection | None = None,
-                          grid_step: float | None = None) -> LocalStiffnessResult:
+                          grid_step: float | None = None, kernel: str = "epanechnikov") -> LocalStiffnessResult:
     """Drive stiffness of one monotonic branch by kernel-weighted local linear regression (module notes).
 
     Parameters
@@ -118,6 +118,8 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         Clamping or releasing; inferred from the sign of X_end - X_start when omitted.
     grid_step : float, optional
         Grid step [m]; default ``interval / GRID_STEPS_PER_INTERVAL``.
+    kernel : str
+        ``"epanechnikov"`` (default) or ``"uniform"`` window weights.
 
     Returns
     -------
@@ -134,6 +136,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     x = as_signal(owner, "position", position, "m", min_samples=2)
     require_same_length(owner, force=f, position=x)
     interval = require_positive(owner, "interval", interval, "m")
+    kernel = require_choice(owner, "kernel", kernel, KERNELS)
     step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
                                                                                           grid_step, "m")
     if step > interval / 4.0:
@@ -150,7 +153,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     w, sx, sf, origin = _bin(x, f, step)
     half = int(round(0.5 * interval / step))
     offsets = np.arange(-half, half + 1, dtype=float)
-    kern = np.ones_like(offsets) if _KERNEL == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2  # Epanechnikov on the bin offsets, > 0 across the support
+    kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2 on the bin offsets, > 0 across the support
     # local coordinate: x relative to the grid point, so the sums stay well conditioned
     centres = (np.arange(w.size) + 0.5) * step
     mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)

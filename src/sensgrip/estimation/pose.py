@@ -401,7 +401,7 @@ def _prefix(v: np.ndarray) -> np.ndarray:
     return np.r_[0.0, np.cumsum(v)]
 
 
-def _kink_scan(b: _Bins, half_bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _kink_scan(b: _Bins, half_bins: int, short_closed_side: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Slope increase at every bin from two one-sided straight lines over ``half_bins`` each.
 
     Returns (delta [N per unit u], slope on the left, slope on the right), one per bin; the
@@ -425,6 +425,8 @@ def _kink_scan(b: _Bins, half_bins: int) -> tuple[np.ndarray, np.ndarray, np.nda
     # the turning point at the open end of a path (slow travel, stage dynamics) is no contact; the
     # closed side may be short, because in full contact the slider hardly moves any more
     ok = ok_l & ok_r & (idx >= half_bins)
+    if not short_closed_side:  # the path was cut by the end of the log, not stopped by a contact
+        ok &= idx <= n - half_bins
     return np.where(ok, right - left, 0.0), left, right
 
 
@@ -481,14 +483,16 @@ def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, flo
     return float(c), float(sigma_u), float(beta[-1]), float(slope_before), float(slope_after)
 
 
-def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0.2e-3, step: float = BIN_STEP
-                     ) -> tuple[list[tuple[float, float, float, float]], float]:
+def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0.2e-3, step: float = BIN_STEP,
+                     short_closed_side: bool = True) -> tuple[list[tuple[float, float, float, float]], float]:
     """Contact breakpoints of F^(X) on one path (module notes) and the free gripper's stiffness.
 
     Returns ``([(x [m], 1-sigma [m], stiffness before, after [N/m]), ...], k_free [N/m])``, the
     breakpoints sorted by X; k_free is the median open-side slope before the first candidate
     (NaN when none can be formed).  ``window`` is the travel on each side over which the slopes
-    are compared [m].
+    are compared [m].  ``short_closed_side`` lets a breakpoint sit closer than ``window`` to the
+    closed end of the path (a full contact stops the slider); pass False when the path was cut
+    by the end of the log instead.
     """
     owner = "path_breakpoints"
     f = as_signal(owner, "force", force, "N", min_samples=2)
@@ -499,7 +503,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     if b.u.size < 4 * MIN_SEGMENT_BINS:
         return [], math.nan
     half_bins = max(int(round(window / step)), 2 * MIN_SEGMENT_BINS)
-    delta, left, _ = _kink_scan(b, half_bins)
+    delta, left, _ = _kink_scan(b, half_bins, short_closed_side)
     cands = _candidates(delta, half_bins)
     # free-gripper stiffness: median of the open-side slopes before the first candidate
     first = cands[0] if cands else b.u.size
@@ -516,9 +520,9 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     return out, k_free
 
 
-def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float
+def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool
                      ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
-    contacts, k_free = path_breakpoints(f, x, window=window)
+    contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
     if not contacts:
         return [], []
     first = contacts[0]
@@ -559,26 +563,6 @@ def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
 
 
-def _branches(codes: np.ndarray, x: np.ndarray, gap: float) -> list[tuple[np.ndarray, int, float | None]]:
-    """Sample indices and code of each monotonic branch.
-
-    A log of whole periods of a periodic command starts and ends part-way along the same path,
-    at the same position: the last and the first run are then one branch, split by the log's
-    ends, and are joined (last run first) when their ends lie within ``gap`` of each other.  The
-    join (the "seam", its X returned third, else None) is no contact but can look like one: the
-    two parts differ by whatever drifted over the log (hinge creep, coil temperature), so no
-    onset is searched within ``gap`` of it.
-    """
-    runs = _runs(codes)
-    out: list[tuple[np.ndarray, int, float | None]] = [(np.arange(a, b), code, None) for a, b, code in runs]
-    if len(runs) >= 3 and runs[0][2] == runs[-1][2]:
-        (a0, _, code), (_, b1, _) = runs[0], runs[-1]
-        if abs(float(x[b1 - 1]) - float(x[a0])) <= gap:
-            joined = np.r_[out[-1][0], out[0][0]]
-            out = [(joined, code, 0.5 * (float(x[b1 - 1]) + float(x[a0]))), *out[1:-1]]
-    return out
-
-
 def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
     """Inverse-variance mean of (x, sigma) pairs; the sigma is not below the spread's standard error."""
     x = np.array([v for v, _ in values])
@@ -597,8 +581,11 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
 
     Each monotonic branch (a contiguous run of one path) that starts from the open end of the
     log (its smallest X within ``interval`` of the log's) is searched on its own; branches that
-    start part-way (e.g. a log beginning at the bias current, already in contact) cannot show the
-    first contact and are only classified.  The onsets of a path are the inverse-variance means
+    start part-way cannot show the first contact and are only classified.  (A log of one period
+    of Experiment 2 starts and ends at the bias current 0.5 A: its clamping passes are both
+    partial, and a clamping contact beyond X(0.5 A) is then not detected; record 1.5 periods.
+    Joining the two partial passes was tried and rejected: the hinge creep drifts over the
+    first seconds of a log, and the joined pass showed false kinks at the join.)  The onsets of a path are the inverse-variance means
     over its searched branches, and every sample of the path is classified by them.
 
     Parameters
@@ -637,20 +624,16 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
-    for idx, code, seam in _branches(codes, x, interval):
-        xs, fs = x[idx], f[idx]
-        if idx.size < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
+    for a, b, code in _runs(codes):
+        xs, fs = x[a:b], f[a:b]
+        if b - a < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
             continue
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
             found, regs = _threshold_path(fs, xs, BranchDirection(code), interval)
         else:
-            found, regs = _breakpoint_path(fs, xs, p, interval)
-        if seam is not None and any(abs(xo - seam) < interval for _, xo, _ in found):
-            # a contact found at the seam cannot be told from the drift across it (see _branches)
-            cut = min(xo for _, xo, _ in found if abs(xo - seam) < interval)
-            found = [item for item in found if item[1] < cut]
-            regs = [rg for rg in regs if rg.x_end < cut]
+            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
+            found, regs = _breakpoint_path(fs, xs, p, interval, cut)
         for pz, xo, sig in found:
             per_path[code].setdefault(pz, []).append((xo, sig))
         for rg in regs:
