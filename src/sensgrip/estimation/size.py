@@ -1,0 +1,564 @@
+"""Object diameter from the proximal contact onset: the thesis's regression and the model's inverse.
+
+The proximal phalanx touches a centred disk (touching the palm) at a slider position X_p that
+falls monotonically with the diameter d: a large disk is touched early.  Two ways turn a detected
+onset X_p into d, each with a 1-sigma uncertainty.
+
+(a) Regression on calibration disks (thesis III.E, Fig. 15)
+    :func:`fit_size_model` fits ``d = c0 + c1 X_p`` (the thesis's straight line; ``degree=2``
+    adds a curvature term when the calibration disks span a wide range) by ordinary least squares
+    to onsets measured on disks of known diameter.  :class:`SizeModel` keeps the coefficients,
+    their covariance, the residual standard deviation, the onsets and diameters it came from and
+    the design name; :func:`write_size_model` / :func:`read_size_model` store it as TOML (SI).
+    :func:`diameter_from_regression` evaluates it with the prediction variance
+
+        var(d) = g^T C g  +  (dd/dX)^2 sigma_X^2  +  s_intrinsic^2
+
+    ``g = (1, X, X^2...)``, ``C`` the coefficient covariance, ``sigma_X`` the new onset's
+    uncertainty, and ``s_intrinsic^2 = max(0, s_res^2 - mean((dd/dX_i)^2 sigma_i^2))`` the part
+    of the calibration scatter the calibration onsets' own uncertainties do not explain (disk
+    roundness, run-to-run differences; all of it when no onset sigmas were given).
+
+(b) Inverse of the kinetostatic model, no calibration disks
+    :func:`diameter_from_model` finds d such that the model's first proximal touch on a rigid
+    centred disk, found exactly by :class:`sensgrip.mechanics.GripperModel` (its touch event is
+    located by Newton on X between grid points), equals the detected onset.  The onset-vs-diameter
+    curve is tabulated once per model (cached, :data:`ONSET_TABLE_POINTS` diameters across
+    :func:`sensgrip.mechanics.graspable_diameters`), inverted by monotone cubic interpolation,
+    then refined by secant steps on exact solves until the model's onset matches to
+    :data:`ONSET_MATCH_TOL`.  The uncertainty is ``|dd/dX| sqrt(sigma_X^2 + model_sigma_x^2)``.
+
+Which onset, which finger
+    Both methods take the *first* proximal touch on the clamping path: the first finger to touch
+    is the first change the drive stiffness shows.  With a symmetric model both fingers touch
+    together; a print tolerance that makes one finger touch later (the twin's left finger, 0.78
+    mm later) does not move the first touch, which is the finger that matches the nominal model.
+
+What lies between the model's onset and a measured X (documented model terms)
+    * Uniform hinge-stiffness scaling (the twin's x1.2) multiplies every spring torque: the free
+      closing path, hence the onset, does not move (tested).
+    * Wire stretch: the encoder sits on the stage, the gripper slider is behind the coupling wire
+      (1.9e6 N/m); the onset force of 0.2-1.1 N stretches it 0.1-0.6 um, below one encoder count,
+      and is neglected (its effect on d is below 1.1 um).
+    * Disk compliance and roundness: the onset of a compliant disk is at zero penetration, so its
+      stiffness does not move the onset; an out-of-round disk is seen as its effective diameter,
+      which is what the estimate is compared with.
+    * Hinge creep (relaxation of the printed hinges) shifts the free closing path by an offset
+      that depends on the history of X; the model knows nothing of it.  Pass its 1-sigma as
+      ``model_sigma_x`` when it is known; the regression absorbs the part common to the
+      calibration disks.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import tomllib
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
+from sensgrip.units import MM
+from sensgrip.validation import (
+    as_signal,
+    require_choice,
+    require_finite,
+    require_integer,
+    require_non_negative,
+    readonly,
+)
+
+__all__ = [
+    "DIAMETER_METHODS",
+    "ONSET_MATCH_TOL",
+    "ONSET_TABLE_POINTS",
+    "SIZE_FILE_KIND",
+    "DiameterEstimate",
+    "SizeModel",
+    "diameter_from_model",
+    "diameter_from_regression",
+    "fit_size_model",
+    "model_onset",
+    "read_size_model",
+    "write_size_model",
+]
+
+#: names of the two diameter methods
+DIAMETER_METHODS = ("regression", "model")
+#: diameters tabulated across the graspable range for the model inverse (cubic interpolation
+#: between them is within ~1 um of the exact inverse; the exact refinement removes the rest)
+ONSET_TABLE_POINTS = 33
+#: the model's onset at the returned diameter matches the detected one to this [m] (1e-4 of the
+#: 1 um encoder count: far below every other term)
+ONSET_MATCH_TOL = 1e-10
+#: ``kind`` entry of a size file
+SIZE_FILE_KIND = "sensgrip-size-model"
+#: version of the size file format
+SIZE_FILE_VERSION = 1
+#: slider grid points of one exact onset solve (the touch is located exactly between them)
+_ONSET_GRID = 21
+#: inset of the tabulated diameters from the graspable limits [m]: at the limits the touch falls
+#: on the ends of the stroke, where the sweep has no interval to locate it in
+_RANGE_INSET = 1e-6
+
+
+# -- results ----------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class DiameterEstimate:
+    """An object diameter with its 1-sigma uncertainty.
+
+    Attributes
+    ----------
+    diameter : float or None
+        Diameter [m]; None when no onset was detected.
+    uncertainty : float or None
+        1-sigma uncertainty [m]; None with ``diameter``.
+    method : str
+        ``"regression"`` or ``"model"``.
+    sensitivity : float or None
+        dd/dX at the onset [m/m] (negative: a later touch is a smaller disk).
+    onset_x : float or None
+        The onset the estimate came from [m].
+    """
+
+    diameter: float | None
+    uncertainty: float | None
+    method: str
+    sensitivity: float | None = None
+    onset_x: float | None = None
+
+    def __post_init__(self) -> None:
+        owner = "DiameterEstimate"
+        require_choice(owner, "method", self.method, DIAMETER_METHODS)
+        if (self.diameter is None) != (self.uncertainty is None):
+            raise InputError(f"{owner}: diameter and uncertainty must both be set or both be None, got "
+                             f"{self.diameter!r} and {self.uncertainty!r}")
+        if self.diameter is not None:
+            object.__setattr__(self, "diameter", require_finite(owner, "diameter", self.diameter, "m"))
+            object.__setattr__(self, "uncertainty",
+                               require_non_negative(owner, "uncertainty", self.uncertainty, "m"))
+        for name in ("sensitivity", "onset_x"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, require_finite(owner, name, value, "m/m" if name == "sensitivity" else "m"))
+
+    @classmethod
+    def not_detected(cls, method: str) -> "DiameterEstimate":
+        """The estimate of a grasp without a detected proximal onset: no number."""
+        return cls(None, None, method)
+
+
+@dataclass(frozen=True, slots=True)
+class SizeModel:
+    """Regression of the diameter on the proximal onset X (thesis III.E, Fig. 15).
+
+    ``d = sum_k coefficients[k] X^k``.
+
+    Attributes
+    ----------
+    coefficients : (degree + 1,) array
+        Polynomial coefficients, constant first [m, 1, 1/m, ...].
+    covariance : (degree + 1, degree + 1) array
+        Their covariance (units of the products).
+    residual_std : float
+        Standard deviation of the fit residuals, ``sqrt(SSR / (n - degree - 1))`` [m].
+    intrinsic_std : float
+        The part of ``residual_std`` not explained by the onsets' own uncertainties [m]
+        (module notes).
+    onset_x, diameters : (n,) arrays
+        The calibration onsets and diameters [m].
+    onset_sigma : (n,) array
+        1-sigma of the calibration onsets [m] (zeros when not given).
+    design : str
+        Name of the gripper design the onsets were measured on ("" when not stated).
+    source : str
+        Where the data came from (log names, a command line).
+    """
+
+    coefficients: np.ndarray
+    covariance: np.ndarray
+    residual_std: float
+    intrinsic_std: float
+    onset_x: np.ndarray
+    diameters: np.ndarray
+    onset_sigma: np.ndarray
+    design: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        owner = "SizeModel"
+        coef = np.asarray(self.coefficients, dtype=float)
+        if coef.ndim != 1 or not 2 <= coef.size <= 3 or not np.all(np.isfinite(coef)):
+            raise InputError(f"{owner}: coefficients must be 2 or 3 finite numbers (degree 1 or 2), got {self.coefficients!r}")
+        cov = np.asarray(self.covariance, dtype=float)
+        if cov.shape != (coef.size, coef.size) or not np.all(np.isfinite(cov)):
+            raise InputError(f"{owner}: covariance must be a finite {coef.size}x{coef.size} matrix, got shape {cov.shape}")
+        if not np.allclose(cov, cov.T, rtol=1e-9, atol=0.0) or np.any(np.diag(cov) < 0):
+            raise InputError(f"{owner}: covariance must be symmetric with a non-negative diagonal, got {cov.tolist()!r}")
+        x = as_signal(owner, "onset_x", self.onset_x, "m", min_samples=coef.size + 1)
+        d = as_signal(owner, "diameters", self.diameters, "m", min_samples=coef.size + 1)
+        s = as_signal(owner, "onset_sigma", self.onset_sigma, "m", min_samples=coef.size + 1)
+        if not (x.size == d.size == s.size):
+            raise InputError(f"{owner}: onset_x, diameters and onset_sigma must have one value per disk, got "
+                             f"{x.size}, {d.size} and {s.size}")
+        if np.any(d <= 0) or np.any(s < 0):
+            raise InputError(f"{owner}: diameters must be positive and onset_sigma non-negative [m]")
+        object.__setattr__(self, "coefficients", readonly(coef))
+        object.__setattr__(self, "covariance", readonly(cov))
+        object.__setattr__(self, "onset_x", readonly(x))
+        object.__setattr__(self, "diameters", readonly(d))
+        object.__setattr__(self, "onset_sigma", readonly(s))
+        object.__setattr__(self, "residual_std", require_non_negative(owner, "residual_std", self.residual_std, "m"))
+        object.__setattr__(self, "intrinsic_std", require_non_negative(owner, "intrinsic_std", self.intrinsic_std, "m"))
+        for name in ("design", "source"):
+            if not isinstance(getattr(self, name), str):
+                raise InputError(f"{owner}: {name} must be a string, got {getattr(self, name)!r}")
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree (1: the thesis's straight line)."""
+        return self.coefficients.size - 1
+
+    def predict(self, onset_x: float | np.ndarray) -> np.ndarray:
+        """Diameter at onset(s) ``onset_x`` [m], without uncertainty."""
+        return np.polynomial.polynomial.polyval(np.asarray(onset_x, dtype=float), self.coefficients)
+
+    def slope(self, onset_x: float | np.ndarray) -> np.ndarray:
+        """dd/dX at ``onset_x`` [m/m]."""
+        return np.polynomial.polynomial.polyval(np.asarray(onset_x, dtype=float),
+                                                np.polynomial.polynomial.polyder(self.coefficients))
+
+
+# -- (a) regression ---------------------------------------------------------------------------------
+
+def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[float] | np.ndarray,
+                   onset_sigma: Sequence[float] | np.ndarray | None = None, *, degree: int = 1,
+                   design: str = "", source: str = "") -> SizeModel:
+    """Fit the diameter as a polynomial of the proximal onset (thesis III.E, Fig. 15).
+
+    Parameters
+    ----------
+    onset_x : array, shape (n,)
+        Proximal onsets measured on calibration disks [m] (several runs per disk are welcome).
+    diameters : array, shape (n,)
+        Their diameters [m].
+    onset_sigma : array, shape (n,), or None
+        1-sigma of each onset [m]; None when not known (then all scatter counts as intrinsic).
+    degree : int
+        1 (the thesis's straight line) or 2.
+    design : str
+        Name of the gripper design the onsets belong to (written into the size file).
+    source : str
+        Where the data came from.
+
+    Returns
+    -------
+    SizeModel
+
+    Raises
+    ------
+    InputError
+        Fewer than ``degree + 2`` onsets (no residual to estimate the scatter from), fewer than
+        ``degree + 1`` distinct onsets or diameters (the line is not determined), or bad values.
+    """
+    owner = "fit_size_model"
+    degree = require_integer(owner, "degree", degree, low=1, high=2)
+    x = as_signal(owner, "onset_x", onset_x, "m")
+    d = as_signal(owner, "diameters", diameters, "m")
+    if x.size != d.size:
+        raise InputError(f"{owner}: onset_x and diameters must have one value per disk, got {x.size} and {d.size}")
+    s = np.zeros_like(x) if onset_sigma is None else as_signal(owner, "onset_sigma", onset_sigma, "m")
+    if s.size != x.size:
+        raise InputError(f"{owner}: onset_sigma must have one value per onset, got {s.size} for {x.size} onsets")
+    if np.any(d <= 0) or np.any(s < 0):
+        raise InputError(f"{owner}: diameters must be positive and onset_sigma non-negative [m]")
+    need = degree + 2
+    if x.size < need:
+        raise InputError(f"{owner}: a degree-{degree} fit needs at least {need} onsets (one more than its "
+                         f"{degree + 1} coefficients, to estimate the scatter), got {x.size}")
+    for name, values in (("onset_x", x), ("diameters", d)):
+        distinct = np.unique(values).size
+        if distinct < degree + 1:
+            raise InputError(f"{owner}: {name} holds {distinct} distinct value(s); a degree-{degree} fit needs at "
+                             f"least {degree + 1} different disks")
+    # centre and scale X for the solve (millimetres of X around its mean), then map back
+    x0, scale = float(np.mean(x)), MM
+    a = np.vander((x - x0) / scale, degree + 1, increasing=True)
+    coef_c, *_ = np.linalg.lstsq(a, d, rcond=None)
+    residual = d - a @ coef_c
+    dof = x.size - degree - 1
+    s2 = float(residual @ residual) / dof
+    cov_c = s2 * np.linalg.inv(a.T @ a)
+    # map the coefficients of u = (x - x0)/scale back to powers of x: d = sum c_k u^k
+    t = _shift_matrix(degree, x0, scale)
+    coef = t @ coef_c
+    cov = t @ cov_c @ t.T
+    cov = 0.5 * (cov + cov.T)
+    slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
+    explained = float(np.mean((slope * s) ** 2))
+    intrinsic = math.sqrt(max(0.0, s2 - explained))
+    return SizeModel(coefficients=coef, covariance=cov, residual_std=math.sqrt(s2), intrinsic_std=intrinsic,
+                     onset_x=x, diameters=d, onset_sigma=s, design=design, source=source)
+
+
+def _shift_matrix(degree: int, x0: float, scale: float) -> np.ndarray:
+    """T with ``coef_x = T coef_u`` for ``u = (x - x0) / scale`` (binomial expansion)."""
+    t = np.zeros((degree + 1, degree + 1))
+    for k in range(degree + 1):  # u^k = sum_j C(k, j) x^j (-x0)^(k-j) / scale^k
+        for j in range(k + 1):
+            t[j, k] = math.comb(k, j) * (-x0) ** (k - j) / scale ** k
+    return t
+
+
+def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, model: SizeModel) -> DiameterEstimate:
+    """Diameter from a proximal onset by a fitted :class:`SizeModel` (module notes, (a)).
+
+    Parameters
+    ----------
+    onset_x : float or None
+        Detected proximal onset [m]; None (not detected) gives a :class:`DiameterEstimate`
+        without a number.
+    onset_sigma : float or None
+        Its 1-sigma uncertainty [m].
+    model : SizeModel
+
+    Returns
+    -------
+    DiameterEstimate
+    """
+    owner = "diameter_from_regression"
+    if not isinstance(model, SizeModel):
+        raise InputError(f"{owner}: model must be a SizeModel (fit_size_model or read_size_model), got {model!r}")
+    if onset_x is None:
+        return DiameterEstimate.not_detected("regression")
+    x = require_finite(owner, "onset_x", onset_x, "m")
+    sx = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
+    g = x ** np.arange(model.coefficients.size)
+    slope = float(model.slope(x))
+    var = float(g @ model.covariance @ g) + (slope * sx) ** 2 + model.intrinsic_std ** 2
+    return DiameterEstimate(float(model.predict(x)), math.sqrt(max(var, 0.0)), "regression",
+                            sensitivity=slope, onset_x=x)
+
+
+# -- size file --------------------------------------------------------------------------------------
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"size file: cannot write the non-finite number {v!r}")
+    return repr(v)
+
+
+def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
+    """Write ``model`` as a TOML size file (SI units), whole or not at all.
+
+    The file is written to a temporary file in the same folder and moved over ``path``
+    (``os.replace``), so a reader never sees half a file.
+    """
+    if not isinstance(model, SizeModel):
+        raise InputError(f"write_size_model: model must be a SizeModel, got {model!r}")
+    lines = [
+        "# sensgrip size model: object diameter d [m] as a polynomial of the proximal onset X [m]",
+        "# d = sum_k coefficients[k] * X^k  (thesis III.E, Fig. 15); all values SI",
+        f"kind = {_toml_value(SIZE_FILE_KIND)}",
+        f"version = {SIZE_FILE_VERSION}",
+        f"design = {_toml_value(model.design)}",
+        f"source = {_toml_value(model.source)}",
+        f"degree = {model.degree}",
+        f"coefficients = {_toml_value(model.coefficients)}",
+        f"covariance = {_toml_value([list(row) for row in model.covariance])}",
+        f"residual_std_m = {_toml_value(model.residual_std)}",
+        f"intrinsic_std_m = {_toml_value(model.intrinsic_std)}",
+        "",
+        "[data]",
+        f"onset_x_m = {_toml_value(model.onset_x)}",
+        f"onset_sigma_m = {_toml_value(model.onset_sigma)}",
+        f"diameter_m = {_toml_value(model.diameters)}",
+        "",
+    ]
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or Path("."))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(lines))
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
+    """Read and validate a size file written by :func:`write_size_model`.
+
+    Raises
+    ------
+    InputError
+        Not TOML, not a size file, a missing or malformed entry (the message names the file and
+        the entry), or an inconsistent model.
+    FileNotFoundError
+        No such file.
+    """
+    name = os.fspath(path)
+    text = Path(path).read_text(encoding="utf-8")
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{name}: not a valid TOML size file ({exc})") from exc
+    if raw.get("kind") != SIZE_FILE_KIND:
+        raise InputError(f"{name}: not a sensgrip size file (kind must be {SIZE_FILE_KIND!r}, got {raw.get('kind')!r})")
+    if raw.get("version") != SIZE_FILE_VERSION:
+        raise InputError(f"{name}: size file version must be {SIZE_FILE_VERSION}, got {raw.get('version')!r}")
+
+    def get(table: dict[str, Any], key: str, where: str) -> Any:
+        if key not in table:
+            raise InputError(f"{name}: size file lacks the entry {where}{key}")
+        return table[key]
+
+    data = get(raw, "data", "")
+    if not isinstance(data, dict):
+        raise InputError(f"{name}: size file entry data must be a table, got {data!r}")
+    try:
+        model = SizeModel(
+            coefficients=np.asarray(get(raw, "coefficients", ""), dtype=float),
+            covariance=np.asarray(get(raw, "covariance", ""), dtype=float),
+            residual_std=get(raw, "residual_std_m", ""),
+            intrinsic_std=get(raw, "intrinsic_std_m", ""),
+            onset_x=np.asarray(get(data, "onset_x_m", "data."), dtype=float),
+            diameters=np.asarray(get(data, "diameter_m", "data."), dtype=float),
+            onset_sigma=np.asarray(get(data, "onset_sigma_m", "data."), dtype=float),
+            design=get(raw, "design", ""),
+            source=get(raw, "source", ""),
+        )
+    except (TypeError, ValueError) as exc:  # InputError is a ValueError: prefix the file name
+        raise InputError(f"{name}: bad size file: {exc}") from exc
+    if model.degree != get(raw, "degree", ""):
+        raise InputError(f"{name}: size file says degree = {raw['degree']!r} but holds {model.coefficients.size} "
+                         "coefficients")
+    return model
+
+
+# -- (b) inverse of the kinetostatic model ----------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class _OnsetTable:
+    """The model's first proximal onset on a grid of diameters (both increasing in d)."""
+
+    diameters: np.ndarray
+    onsets: np.ndarray
+    inverse: PchipInterpolator = field(repr=False)  # d as a function of X (X increasing)
+
+
+_TABLES: "weakref.WeakKeyDictionary[GripperModel, _OnsetTable]" = weakref.WeakKeyDictionary()
+
+
+def model_onset(gripper: GripperModel, diameter: float) -> float:
+    """The model's first proximal touch on a rigid centred disk of ``diameter`` [m].
+
+    The first of either finger (the first change the drive sees); exact to the solver's event
+    location (Newton on X between grid points).
+
+    Raises
+    ------
+    ObjectSizeError
+        The disk is outside the graspable range (from the model).
+    """
+    stroke = gripper.design.slider.stroke
+    result = gripper.sweep(np.linspace(0.0, stroke, _ONSET_GRID), Disk(float(diameter)))
+    touches = [e.x for e in result.events if e.contact == "proximal" and e.kind == "touch"]
+    if not touches:
+        raise ObjectSizeError(f"model_onset: a {diameter / MM:.4g} mm disk is not touched by design "
+                              f"{gripper.design.name!r} within its stroke of {stroke / MM:.4g} mm")
+    return float(min(touches))
+
+
+def _onset_table(gripper: GripperModel) -> _OnsetTable:
+    table = _TABLES.get(gripper)
+    if table is None:
+        d_min, d_max = graspable_diameters(gripper)
+        d = np.linspace(d_min + _RANGE_INSET, d_max - _RANGE_INSET, ONSET_TABLE_POINTS)
+        x = np.array([model_onset(gripper, di) for di in d])
+        if not np.all(np.diff(x) < 0):
+            raise ObjectSizeError(f"design {gripper.design.name!r}: the model's proximal onset does not fall "
+                                  "monotonically with the diameter; the onset cannot be inverted")
+        table = _OnsetTable(readonly(d), readonly(x), PchipInterpolator(x[::-1], d[::-1]))
+        _TABLES[gripper] = table
+    return table
+
+
+def diameter_from_model(onset_x: float | None, onset_sigma: float | None, gripper: GripperModel, *,
+                        model_sigma_x: float = 0.0, max_iter: int = 8) -> DiameterEstimate:
+    """Diameter whose model proximal onset equals the detected one (module notes, (b)).
+
+    Parameters
+    ----------
+    onset_x : float or None
+        Detected first proximal onset on a clamping path [m] (slider position); None gives a
+        :class:`DiameterEstimate` without a number.
+    onset_sigma : float or None
+        Its 1-sigma uncertainty [m].
+    gripper : GripperModel
+        The nominal model (the hinge-stiffness scale does not matter: it does not move onsets).
+    model_sigma_x : float
+        1-sigma of the model's own onset, in slider travel [m] (unmodelled creep, print
+        tolerance); added in quadrature to ``onset_sigma``.
+    max_iter : int
+        Largest number of exact secant refinements.
+
+    Returns
+    -------
+    DiameterEstimate
+
+    Raises
+    ------
+    ObjectSizeError
+        The onset lies outside the model's onsets over the graspable range (the object is too
+        small or too large for the gripper, or the onset is not a proximal one).
+    """
+    owner = "diameter_from_model"
+    if not isinstance(gripper, GripperModel):
+        raise InputError(f"{owner}: gripper must be a sensgrip.mechanics.GripperModel, got {gripper!r}")
+    if onset_x is None:
+        return DiameterEstimate.not_detected("model")
+    x = require_finite(owner, "onset_x", onset_x, "m")
+    sx = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
+    sm = require_non_negative(owner, "model_sigma_x", model_sigma_x, "m")
+    max_iter = require_integer(owner, "max_iter", max_iter, low=0)
+    table = _onset_table(gripper)
+    x_lo, x_hi = float(table.onsets[-1]), float(table.onsets[0])
+    if not x_lo <= x <= x_hi:
+        d_min, d_max = graspable_diameters(gripper)
+        raise ObjectSizeError(
+            f"{owner}: onset_x = {x / MM:.4g} mm is outside the model's proximal onsets "
+            f"[{x_lo / MM:.4g}, {x_hi / MM:.4g}] mm of design {gripper.design.name!r}: the object is outside its "
+            f"graspable range ({d_min / MM:.1f} to {d_max / MM:.1f} mm for a centred disk)"
+        )
+    d0 = float(table.inverse(x))
+    slope = float(table.inverse.derivative()(x))
+    # secant refinement on exact solves: r(d) = onset(d) - x
+    lo, hi = float(table.diameters[0]), float(table.diameters[-1])
+    r0 = model_onset(gripper, d0) - x
+    d1 = min(max(d0 - r0 * slope, lo), hi)
+    for _ in range(max_iter):
+        if abs(r0) <= ONSET_MATCH_TOL:
+            break
+        r1 = model_onset(gripper, d1) - x
+        if r1 != r0 and d1 != d0:
+            slope = (d1 - d0) / (r1 - r0)  # dd/dX from the last two exact solves
+        d0, r0 = d1, r1
+        d1 = min(max(d0 - r0 * slope, lo), hi)
+    diameter = d0
+    sigma = abs(slope) * math.hypot(sx, sm)
+    return DiameterEstimate(diameter, sigma, "model", sensitivity=slope, onset_x=x)
