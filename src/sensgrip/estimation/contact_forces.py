@@ -40,9 +40,10 @@ diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central dif
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
@@ -69,8 +70,9 @@ __all__ = [
 
 #: the two models
 CONTACT_FORCE_METHODS = ("kinetostatic", "pivot")
-#: slider grid of the tabulated sweep over the stroke (linear interpolation between 50 um steps
-#: of a smooth half-contact curve is within 1e-4 relative of the exact model)
+#: slider grid of the tabulated sweep over the stroke (a cubic spline of the half-contact ratio
+#: f_p / F through the 25 um rows is within 3e-5 relative of the exact model on 92 mm; linear
+#: interpolation would be 1 % off in the first rows after the touch, where the ratio curves)
 TABLE_POINTS = 401
 #: diameter step of the central difference for df/dd [m] (the contact forces are smooth in d;
 #: 0.05 mm keeps the truncation error far below the 0.1 mm diameter scale of interest)
@@ -163,6 +165,7 @@ class ContactForceTable:
     gain_distal: float
     pivot_proximal: float
     pivot_distal: float
+    ratio_curve: CubicSpline = field(repr=False)
 
     @property
     def locks(self) -> bool:
@@ -171,7 +174,7 @@ class ContactForceTable:
 
     def ratio(self, x: np.ndarray) -> np.ndarray:
         """Half contact: f_p(X) / F(X) of the model [1], held at the ends of the table."""
-        return np.interp(x, self.x, self.proximal / self.force)
+        return self.ratio_curve(np.clip(x, self.x[0], self.x[-1]))
 
     def locked(self, force: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """Full contact: proximal and distal forces at actuator force(s) ``force`` [N]."""
@@ -245,8 +248,10 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
         prox = np.append(prox, at_lock[0])
         dist = np.append(dist, 0.0)
     keep = np.concatenate([[True], np.diff(x) > 0])  # the lock may coincide with the last grid row
-    return ContactForceTable(diameter=diameter, x_touch=float(touch.x), x=readonly(x[keep]), force=readonly(force[keep]),
-                             proximal=readonly(prox[keep]), distal=readonly(dist[keep]), **lock)
+    x, force, prox, dist = x[keep], force[keep], prox[keep], dist[keep]
+    return ContactForceTable(diameter=diameter, x_touch=float(touch.x), x=readonly(x), force=readonly(force),
+                             proximal=readonly(prox), distal=readonly(dist), **lock,
+                             ratio_curve=CubicSpline(x, prox / force))
 
 
 def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> np.ndarray:

@@ -427,18 +427,26 @@ def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
             raise InputError(f"{name}: size file lacks the entry {where}{key}")
         return table[key]
 
+    def array(table: dict[str, Any], key: str, where: str) -> np.ndarray:
+        value = get(table, key, where)
+        try:
+            return np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name}: size file entry {where}{key} must be a rectangular array of numbers, "
+                             f"got {value!r}") from None
+
     data = get(raw, "data", "")
     if not isinstance(data, dict):
         raise InputError(f"{name}: size file entry data must be a table, got {data!r}")
     try:
         model = SizeModel(
-            coefficients=np.asarray(get(raw, "coefficients", ""), dtype=float),
-            covariance=np.asarray(get(raw, "covariance", ""), dtype=float),
+            coefficients=array(raw, "coefficients", ""),
+            covariance=array(raw, "covariance", ""),
             residual_std=get(raw, "residual_std_m", ""),
             intrinsic_std=get(raw, "intrinsic_std_m", ""),
-            onset_x=np.asarray(get(data, "onset_x_m", "data."), dtype=float),
-            diameters=np.asarray(get(data, "diameter_m", "data."), dtype=float),
-            onset_sigma=np.asarray(get(data, "onset_sigma_m", "data."), dtype=float),
+            onset_x=array(data, "onset_x_m", "data."),
+            diameters=array(data, "diameter_m", "data."),
+            onset_sigma=array(data, "onset_sigma_m", "data."),
             design=get(raw, "design", ""),
             source=get(raw, "source", ""),
         )

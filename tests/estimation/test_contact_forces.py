@@ -1,0 +1,136 @@
+"""Contact forces from F̂ and X: the kinetostatic model's table and the pivot statics eqs 6-15."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.design.loader import load_design
+from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.estimation.contact_forces import contact_force_table, estimate_contact_forces
+from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
+from sensgrip.twin import scale_hinge_stiffness
+from sensgrip.units import MM
+
+D = 92.0 * MM
+
+
+@pytest.fixture(scope="module")
+def gripper() -> GripperModel:
+    return GripperModel(load_design("nylon"))
+
+
+@pytest.fixture(scope="module")
+def sweep(gripper: GripperModel):
+    # a grid unlike the table's (401 points): the half-contact rows fall between table rows
+    return gripper.sweep(np.linspace(0.0, 10.0 * MM, 263), Disk(D), f_max=6.0)
+
+
+def test_half_contact_equals_the_model_at_its_own_x_and_force(gripper: GripperModel, sweep) -> None:
+    """Half-contact rows of an independent sweep: F̂ = the model's force and X its X give its
+    proximal contact force.  rtol 2e-4: cubic spline of the smooth ratio f_p/F through the
+    table's 25 um rows (measured 2.5e-5 here; the margin covers other diameters)."""
+    half = (sweep.pose == Pose.HALF_CONTACT) & ~sweep.force_controlled
+    est = estimate_contact_forces(sweep.x[half], sweep.force[half], 0.0, D, gripper, pose=sweep.pose[half])
+    np.testing.assert_allclose(est.proximal, sweep.contact_force[half, 0, 0], rtol=2e-4, atol=1e-6)
+    assert np.all(est.distal == 0.0)
+
+
+def test_full_contact_equals_the_model_at_its_own_force(gripper: GripperModel, sweep) -> None:
+    """Locked rows: the contact forces are affine in F, so the table reproduces them exactly
+    (1e-9 relative: only rounding in the two-row slope)."""
+    full = sweep.force_controlled
+    est = estimate_contact_forces(sweep.x[full], sweep.force[full], 0.0, D, gripper, pose=sweep.pose[full])
+    np.testing.assert_allclose(est.proximal, sweep.contact_force[full, 0, 0], rtol=1e-9)
+    np.testing.assert_allclose(est.distal, sweep.contact_force[full, 0, 1], rtol=1e-9)
+
+
+def test_model_pose_without_a_given_pose(gripper: GripperModel, sweep) -> None:
+    """With no pose given, the table's pose at X (touch and lock located exactly) classifies
+    the X-controlled rows as the sweep does."""
+    rows = ~sweep.force_controlled
+    est = estimate_contact_forces(sweep.x[rows], sweep.force[rows], 0.0, D, gripper)
+    np.testing.assert_array_equal(est.pose, sweep.pose[rows])
+
+
+def test_kinetostatic_approaches_the_pivot_statics_as_the_hinges_soften(sweep) -> None:
+    """Hinge stiffness x1e-6: the springs' share of the locked statics vanishes and the
+    kinetostatic forces at 5 N equal eqs 6-15 at the same pose (rtol 1e-4: the spring share left
+    is ~1e-6 of the force, the pose is the same, so the remaining difference is rounding)."""
+    soft = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1e-6))
+    f = np.array([3.0, 5.0])
+    pose = np.full(2, Pose.FULL_CONTACT)
+    kin = estimate_contact_forces(np.full(2, 6 * MM), f, 0.0, D, soft, pose=pose)
+    piv = estimate_contact_forces(np.full(2, 6 * MM), f, 0.0, D, soft, pose=pose, method="pivot")
+    np.testing.assert_allclose(kin.proximal, piv.proximal, rtol=1e-4)
+    np.testing.assert_allclose(kin.distal, piv.distal, rtol=1e-4)
+    # and the pivot method is pivot_statics_at at the locked pose of the nominal model
+    row = int(np.flatnonzero(sweep.force_controlled)[-1])
+    ref = pivot_statics_at(sweep, row)
+    nominal = GripperModel(load_design("nylon"))
+    one = estimate_contact_forces(np.array([6 * MM]), sweep.force[row:row + 1], 0.0, D, nominal,
+                                  pose=np.array([Pose.FULL_CONTACT]), method="pivot")
+    assert one.proximal[0] == pytest.approx(float(ref.f_proximal), rel=1e-9)
+    assert one.distal[0] == pytest.approx(float(ref.f_distal), rel=1e-9)
+
+
+def test_pivot_is_undefined_in_half_contact(gripper: GripperModel) -> None:
+    pose = np.array([Pose.NO_CONTACT, Pose.HALF_CONTACT, Pose.FULL_CONTACT])
+    est = estimate_contact_forces(np.array([1, 4, 6]) * MM, np.array([0.2, 1.0, 3.0]), 0.0, D, gripper,
+                                  pose=pose, method="pivot")
+    np.testing.assert_array_equal(est.defined, [True, False, True])
+    assert est.proximal[1] == 0.0 and est.proximal[2] > 0.0
+
+
+def test_uncertainty_propagates_force_and_diameter(gripper: GripperModel) -> None:
+    """Full contact: d f / d F̂ is the locked gain, so sigma_f = gain sigma_F with sigma_d = 0;
+    a diameter sigma adds in quadrature (central difference over 0.05 mm)."""
+    table = contact_force_table(gripper, D)
+    pose = np.array([Pose.FULL_CONTACT])
+    x, f = np.array([6 * MM]), np.array([4.0])
+    only_f = estimate_contact_forces(x, f, 0.02, D, gripper, pose=pose)
+    assert only_f.proximal_sigma[0] == pytest.approx(abs(table.gain_proximal) * 0.02, rel=1e-12)
+    assert only_f.distal_sigma[0] == pytest.approx(abs(table.gain_distal) * 0.02, rel=1e-12)
+    both = estimate_contact_forces(x, f, 0.02, D, gripper, pose=pose, diameter_sigma=0.05 * MM)
+    assert both.proximal_sigma[0] > only_f.proximal_sigma[0]
+    assert both.distal_sigma[0] > only_f.distal_sigma[0]
+
+
+def test_hinge_scale_only_moves_the_spring_share(gripper: GripperModel) -> None:
+    """A uniformly stiffer gripper (x1.2) locks at 1.2x the force with 1.2x the contact forces;
+    the table with stiffness_scale=1.2 reproduces that model's locked forces (rtol 1e-9)."""
+    stiff = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1.2))
+    ref = stiff.sweep(np.linspace(0.0, 10.0 * MM, 201), Disk(D), f_max=6.0)
+    full = ref.force_controlled
+    est = estimate_contact_forces(ref.x[full], ref.force[full], 0.0, D, gripper, pose=ref.pose[full],
+                                  stiffness_scale=1.2)
+    np.testing.assert_allclose(est.proximal, ref.contact_force[full, 0, 0], rtol=1e-9)
+    np.testing.assert_allclose(est.distal, ref.contact_force[full, 0, 1], rtol=1e-9)
+
+
+def test_onset_alignment_shifts_x(gripper: GripperModel, sweep) -> None:
+    """An onset detected 0.3 mm after the model's (an offset of the free path) shifts the
+    half-contact curve by the same 0.3 mm."""
+    half = (sweep.pose == Pose.HALF_CONTACT) & ~sweep.force_controlled
+    table = contact_force_table(gripper, D)
+    est = estimate_contact_forces(sweep.x[half] + 0.3 * MM, sweep.force[half], 0.0, D, gripper,
+                                  pose=sweep.pose[half], onset_x=table.x_touch + 0.3 * MM)
+    np.testing.assert_allclose(est.proximal, sweep.contact_force[half, 0, 0], rtol=2e-4, atol=1e-6)
+
+
+def test_full_contact_on_a_disk_that_never_locks(gripper: GripperModel) -> None:
+    with pytest.raises(ObjectSizeError, match="distal phalanx never touches"):
+        estimate_contact_forces(np.array([9 * MM]), np.array([3.0]), 0.0, 85 * MM, gripper,
+                                pose=np.array([Pose.FULL_CONTACT]))
+
+
+def test_bad_inputs(gripper: GripperModel) -> None:
+    x, f = np.array([1e-3, 2e-3]), np.array([0.1, 0.2])
+    with pytest.raises(InputError, match="method must be one of"):
+        estimate_contact_forces(x, f, 0.0, D, gripper, method="guess")
+    with pytest.raises(InputError, match="one value per sample"):
+        estimate_contact_forces(x, f[:1], 0.0, D, gripper)
+    with pytest.raises(InputError, match="pose must hold one Pose code"):
+        estimate_contact_forces(x, f, 0.0, D, gripper, pose=np.array([0, 7]))
+    with pytest.raises(ObjectSizeError, match="too large"):
+        estimate_contact_forces(x, f, 0.0, 100 * MM, gripper)

@@ -1,0 +1,182 @@
+"""Object diameter: the kinetostatic inverse, the III.E regression and the size file."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from sensgrip.design.loader import load_design
+from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.estimation.size import (
+    ONSET_MATCH_TOL,
+    DiameterEstimate,
+    SizeModel,
+    diameter_from_model,
+    diameter_from_regression,
+    fit_size_model,
+    model_onset,
+    read_size_model,
+    write_size_model,
+)
+from sensgrip.mechanics import GripperModel
+from sensgrip.twin import scale_hinge_stiffness
+from sensgrip.units import MM
+
+
+@pytest.fixture(scope="module")
+def gripper() -> GripperModel:
+    return GripperModel(load_design("nylon"))
+
+
+@pytest.mark.parametrize("d_mm", [82.0, 85.0, 88.0, 90.5, 92.0, 94.0, 96.0])
+def test_model_inverse_recovers_the_diameter(gripper: GripperModel, d_mm: float) -> None:
+    """The model's own exact onset inverts to its diameter.  Tolerance 1e-9 m: the secant stops
+    when the onsets match to ONSET_MATCH_TOL (1e-10 m), times |dd/dX| <= 2.2 is 2.2e-10 m."""
+    x = model_onset(gripper, d_mm * MM)
+    est = diameter_from_model(x, 2e-6, gripper)
+    assert est.method == "model"
+    assert est.diameter == pytest.approx(d_mm * MM, abs=1e-9)
+    assert abs(model_onset(gripper, est.diameter) - x) <= 10 * ONSET_MATCH_TOL
+
+
+def test_model_inverse_uncertainty_is_the_slope_times_sigma(gripper: GripperModel) -> None:
+    """sigma_d = |dd/dX| hypot(sigma_X, model_sigma_x); dd/dX checked by a central difference of
+    exact onsets (0.1 mm step; the curve's curvature keeps that within 1e-3 relative)."""
+    d, h = 91.0 * MM, 0.1 * MM
+    slope_fd = 2 * h / (model_onset(gripper, d + h) - model_onset(gripper, d - h))
+    est = diameter_from_model(model_onset(gripper, d), 3e-6, gripper, model_sigma_x=4e-6)
+    assert est.sensitivity == pytest.approx(slope_fd, rel=1e-3)
+    assert est.uncertainty == pytest.approx(abs(est.sensitivity) * 5e-6, rel=1e-12)
+
+
+def test_uniform_hinge_stiffness_does_not_move_the_onset(gripper: GripperModel) -> None:
+    """A common factor on every hinge scales all spring torques: the free closing path and the
+    touch are unchanged (to the event solver's precision, 1e-12 m)."""
+    stiff = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1.2))
+    for d in (84.0 * MM, 92.0 * MM):
+        assert model_onset(stiff, d) == pytest.approx(model_onset(gripper, d), abs=1e-12)
+
+
+def test_model_inverse_refuses_an_onset_outside_the_graspable_range(gripper: GripperModel) -> None:
+    with pytest.raises(ObjectSizeError, match="outside the model's proximal onsets"):
+        diameter_from_model(-1.0 * MM, 1e-6, gripper)
+    with pytest.raises(ObjectSizeError, match="graspable range"):
+        diameter_from_model(10.5 * MM, 1e-6, gripper)
+
+
+def test_no_onset_gives_no_number(gripper: GripperModel) -> None:
+    for est in (diameter_from_model(None, None, gripper), diameter_from_regression(None, None, _line_model())):
+        assert est.diameter is None and est.uncertainty is None
+
+
+def test_estimate_validates() -> None:
+    with pytest.raises(InputError, match="both be set or both be None"):
+        DiameterEstimate(0.09, None, "model")
+    with pytest.raises(InputError, match="method must be one of"):
+        DiameterEstimate(0.09, 1e-5, "guess")
+
+
+# -- regression ---------------------------------------------------------------------------------
+
+def _line_model() -> SizeModel:
+    x = np.array([2.0, 2.5, 3.0, 3.5]) * MM
+    return fit_size_model(x, 0.097 - 1.9 * x + np.array([1, -1, -1, 1]) * 1e-6, design="nylon")
+
+
+def test_regression_recovers_exact_coefficients() -> None:
+    """Noise-free onsets on a known line: coefficients exact (1e-12 relative: the centred,
+    scaled solve is well conditioned) and zero scatter."""
+    x = np.array([1.0, 2.0, 3.0, 4.5]) * MM
+    d = 0.0965 - 1.85 * x
+    model = fit_size_model(x, d)
+    assert model.coefficients == pytest.approx([0.0965, -1.85], rel=1e-12)
+    assert model.residual_std == pytest.approx(0.0, abs=1e-15)
+    est = diameter_from_regression(2.2 * MM, 0.0, model)
+    assert est.diameter == pytest.approx(0.0965 - 1.85 * 2.2 * MM, rel=1e-12)
+
+
+def test_regression_covariance_is_honest() -> None:
+    """Seeded synthetic calibrations (3 disks x 4 runs, onset noise 5 um): over 400 fits the
+    standardised errors of the prediction at a new disk have unit spread (0.85-1.15 covers the
+    sampling error of 400 draws) and the coefficients scatter as their covariance says."""
+    rng = np.random.default_rng(7)
+    c0, c1 = 0.0966, -1.88
+    d = np.repeat(np.array([90.0, 92.0, 94.0]) * MM, 4)
+    x_true = (d - c0) / c1
+    x_new = (88.5 * MM - c0) / c1
+    z, slopes = [], []
+    for _ in range(400):
+        x = x_true + rng.normal(0.0, 5e-6, d.size)
+        model = fit_size_model(x, d, np.full(d.size, 5e-6))
+        x_obs = x_new + rng.normal(0.0, 5e-6)
+        est = diameter_from_regression(x_obs, 5e-6, model)
+        z.append((est.diameter - 88.5 * MM) / est.uncertainty)
+        slopes.append(model.coefficients[1])
+    assert 0.85 <= np.std(z) <= 1.15
+    assert abs(np.mean(slopes) - c1) < 4 * np.std(slopes) / np.sqrt(400)
+
+
+def test_regression_quadratic() -> None:
+    """degree=2 recovers a known curvature exactly from noise-free onsets."""
+    x = np.linspace(0.5, 9.5, 6) * MM
+    d = 0.0965 - 2.1 * x + 40.0 * x**2
+    model = fit_size_model(x, d, degree=2)
+    assert model.coefficients == pytest.approx([0.0965, -2.1, 40.0], rel=1e-9)
+    assert float(model.slope(1e-3)) == pytest.approx(-2.1 + 80.0e-3, rel=1e-9)
+
+
+@pytest.mark.parametrize(("x", "d", "match"), [
+    ([2e-3, 3e-3], [0.092, 0.090], "needs at least 3 onsets"),
+    ([2e-3, 2.1e-3, 1.9e-3], [0.092, 0.092, 0.092], "diameters holds 1 distinct"),
+    ([2e-3, 2e-3, 2e-3], [0.090, 0.092, 0.094], "onset_x holds 1 distinct"),
+    ([2e-3, 3e-3, 4e-3], [0.092, 0.090], "one value per disk"),
+    ([2e-3, 3e-3, float("nan")], [0.092, 0.090, 0.088], "every sample must be finite"),
+])
+def test_regression_refuses_degenerate_data(x: list[float], d: list[float], match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        fit_size_model(x, d)
+
+
+# -- size file --------------------------------------------------------------------------------------
+
+def test_size_file_round_trip(tmp_path) -> None:
+    model = fit_size_model(np.array([2.0, 2.4, 3.1, 3.5]) * MM, np.array([92.1, 91.3, 90.0, 89.1]) * MM,
+                           np.full(4, 3e-6), design="nylon", source='logs "a.npz", b.npz')
+    path = tmp_path / "size.toml"
+    write_size_model(path, model)
+    back = read_size_model(path)
+    for name in ("coefficients", "covariance", "onset_x", "diameters", "onset_sigma"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(model, name))  # repr() of floats is exact
+    assert (back.residual_std, back.intrinsic_std, back.design, back.source) == (
+        model.residual_std, model.intrinsic_std, model.design, model.source)
+    assert os.listdir(tmp_path) == ["size.toml"]  # no temporary file left behind
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("this is = = not toml", "not a valid TOML size file"),
+    ('kind = "other"\n', "not a sensgrip size file"),
+    ('kind = "sensgrip-size-model"\nversion = 1\n', "lacks the entry data"),
+    ('kind = "sensgrip-size-model"\nversion = 9\n', "version must be 1"),
+])
+def test_bad_size_files(tmp_path, text: str, match: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=match):
+        read_size_model(path)
+
+
+def test_size_file_with_a_broken_entry(tmp_path) -> None:
+    path = tmp_path / "size.toml"
+    write_size_model(path, _line_model())
+    text = path.read_text()
+    path.write_text(text.replace("residual_std_m =", "residual_std_m_old ="))
+    with pytest.raises(InputError, match="lacks the entry residual_std_m"):
+        read_size_model(path)
+    path.write_text(text.replace("covariance = [[", "covariance = [[1.0, "))
+    with pytest.raises(InputError, match="entry covariance must be a rectangular array"):
+        read_size_model(path)
+    path.write_text(text.replace("coefficients = [", "coefficients = [1.0, 2.0, 3.0, "))
+    with pytest.raises(InputError, match="coefficients must be 2 or 3 finite numbers"):
+        read_size_model(path)
