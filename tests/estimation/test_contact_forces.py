@@ -7,7 +7,7 @@ import pytest
 
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError, ObjectSizeError
-from sensgrip.estimation.contact_forces import contact_force_table, estimate_contact_forces
+from sensgrip.estimation.contact_forces import contact_force_table, estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
 from sensgrip.twin import scale_hinge_stiffness
 from sensgrip.units import MM
@@ -134,3 +134,15 @@ def test_bad_inputs(gripper: GripperModel) -> None:
         estimate_contact_forces(x, f, 0.0, D, gripper, pose=np.array([0, 7]))
     with pytest.raises(ObjectSizeError, match="too large"):
         estimate_contact_forces(x, f, 0.0, 100 * MM, gripper)
+
+
+def test_hinge_scale_from_the_lock_force(gripper: GripperModel) -> None:
+    """A x1.2 stiffer model locks at 1.2x the force: the factor comes back to 1e-9 (both lock
+    forces are located exactly by the event solver)."""
+    stiff = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1.2))
+    lock = next(e for e in stiff.sweep(np.linspace(0.0, 10.0 * MM, 41), Disk(D)).events if e.kind == "lock")
+    scale, sigma = hinge_scale_from_lock(lock.force, 0.01, D, gripper)
+    assert scale == pytest.approx(1.2, rel=1e-9)
+    assert sigma == pytest.approx(0.01 / contact_force_table(gripper, D).force_lock, rel=1e-12)
+    with pytest.raises(ObjectSizeError, match="no lock force"):
+        hinge_scale_from_lock(2.0, 0.01, 85 * MM, gripper)

@@ -66,6 +66,7 @@ __all__ = [
     "ContactForceTable",
     "contact_force_table",
     "estimate_contact_forces",
+    "hinge_scale_from_lock",
 ]
 
 #: the two models
@@ -254,6 +255,45 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
                              ratio_curve=CubicSpline(x, prox / force))
 
 
+def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
+                          gripper: GripperModel) -> tuple[float, float]:
+    """Hinge-stiffness factor of the built gripper from the actuator force at the distal onset.
+
+    At the lock (the distal touch) of a rigid grasp every force is the hinge springs': the model
+    locks at ``F_lock(d)``, a gripper with all hinges ``s`` times stiffer at ``s F_lock(d)``
+    (the pose at the lock does not depend on s).  So ``s = F̂_onset / F_lock(d)``.
+
+    Parameters
+    ----------
+    force_at_lock : float
+        F̂ at the detected distal onset (full contact entered on a clamping path) [N].
+    force_sigma : float
+        Its 1-sigma [N].
+    diameter : float
+        Estimated diameter [m].
+    gripper : GripperModel
+        Nominal model.
+
+    Returns
+    -------
+    scale, sigma : float
+        The factor and its 1-sigma [-] (force term only).
+
+    Raises
+    ------
+    ObjectSizeError
+        The model's distal phalanx never touches a disk of that diameter.
+    """
+    owner = "hinge_scale_from_lock"
+    f = require_positive(owner, "force_at_lock", force_at_lock, "N")
+    sf = require_non_negative(owner, "force_sigma", force_sigma, "N")
+    table = contact_force_table(gripper, diameter)
+    if not table.locks:
+        raise ObjectSizeError(f"{owner}: on a {diameter / MM:.4g} mm disk the model's distal phalanx never touches "
+                              "within the stroke; there is no lock force to compare with")
+    return f / table.force_lock, sf / table.force_lock
+
+
 def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> np.ndarray:
     """X shifted so that the model's touch falls on the detected onset (module notes)."""
     return x if onset_x is None else x - (onset_x - table.x_touch)
@@ -311,7 +351,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         Detected proximal onset [m]; aligns X to the model's onset (module notes).
     stiffness_scale : float
         Hinge-stiffness factor of the built gripper against the model [-] (kinetostatic, full
-        contact only).
+        contact only; :func:`hinge_scale_from_lock` measures it).
 
     Returns
     -------

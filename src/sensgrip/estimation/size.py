@@ -53,7 +53,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import tomllib
 import weakref
 from collections.abc import Sequence
@@ -65,6 +64,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.estimation.calibration_file import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -389,15 +389,7 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
         f"diameter_m = {_toml_value(model.diameters)}",
         "",
     ]
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or Path("."))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(lines))
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, "\n".join(lines))
 
 
 def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
