@@ -11,6 +11,7 @@ from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.size import (
     ONSET_MATCH_TOL,
+    X_ZERO_REPEATABILITY,
     DiameterEstimate,
     SizeModel,
     diameter_from_model,
@@ -35,7 +36,7 @@ def test_model_inverse_recovers_the_diameter(gripper: GripperModel, d_mm: float)
     """The model's own exact onset inverts to its diameter.  Tolerance 1e-9 m: the secant stops
     when the onsets match to ONSET_MATCH_TOL (1e-10 m), times |dd/dX| <= 2.2 is 2.2e-10 m."""
     x = model_onset(gripper, d_mm * MM)
-    est = diameter_from_model(x, 2e-6, gripper)
+    est = diameter_from_model(x, 2e-6, gripper, model_sigma_x=0.0)
     assert est.method == "model"
     assert est.diameter == pytest.approx(d_mm * MM, abs=1e-9)
     assert abs(model_onset(gripper, est.diameter) - x) <= 10 * ONSET_MATCH_TOL
@@ -49,6 +50,8 @@ def test_model_inverse_uncertainty_is_the_slope_times_sigma(gripper: GripperMode
     est = diameter_from_model(model_onset(gripper, d), 3e-6, gripper, model_sigma_x=4e-6)
     assert est.sensitivity == pytest.approx(slope_fd, rel=1e-3)
     assert est.uncertainty == pytest.approx(abs(est.sensitivity) * 5e-6, rel=1e-12)
+    default = diameter_from_model(model_onset(gripper, d), 3e-6, gripper)
+    assert default.uncertainty == pytest.approx(abs(est.sensitivity) * np.hypot(3e-6, X_ZERO_REPEATABILITY), rel=1e-9)
 
 
 def test_uniform_hinge_stiffness_does_not_move_the_onset(gripper: GripperModel) -> None:

@@ -26,7 +26,8 @@ onset X_p into d, each with a 1-sigma uncertainty.
     curve is tabulated once per model (cached, :data:`ONSET_TABLE_POINTS` diameters across
     :func:`sensgrip.mechanics.graspable_diameters`), inverted by monotone cubic interpolation,
     then refined by secant steps on exact solves until the model's onset matches to
-    :data:`ONSET_MATCH_TOL`.  The uncertainty is ``|dd/dX| sqrt(sigma_X^2 + model_sigma_x^2)``.
+    :data:`ONSET_MATCH_TOL`.  The uncertainty is ``|dd/dX| sqrt(sigma_X^2 + model_sigma_x^2)``,
+    ``model_sigma_x`` by default the run-to-run zero of the reading (:data:`X_ZERO_REPEATABILITY`).
 
 Which onset, which finger
     Both methods take the *first* proximal touch on the clamping path: the first finger to touch
@@ -81,6 +82,7 @@ __all__ = [
     "ONSET_MATCH_TOL",
     "ONSET_TABLE_POINTS",
     "SIZE_FILE_KIND",
+    "X_ZERO_REPEATABILITY",
     "DiameterEstimate",
     "SizeModel",
     "diameter_from_model",
@@ -99,6 +101,11 @@ ONSET_TABLE_POINTS = 33
 #: the model's onset at the returned diameter matches the detected one to this [m] (1e-4 of the
 #: 1 um encoder count: far below every other term)
 ONSET_MATCH_TOL = 1e-10
+#: 1-sigma run-to-run zero of the slider reading [m]: III.A, the 14 repetitions spread by at most
+#: +-0.018 mm, and the expected half-range of 14 normal draws is 1.70 sigma, so sigma = 10.6 um.
+#: The model's onset is absolute in X, so a run's encoder zero enters the diameter in full; the
+#: regression's calibration runs hold their own zeros and its scatter already includes it.
+X_ZERO_REPEATABILITY = 0.018 * MM / 1.70
 #: ``kind`` entry of a size file
 SIZE_FILE_KIND = "sensgrip-size-model"
 #: version of the size file format
@@ -499,7 +506,7 @@ def _onset_table(gripper: GripperModel) -> _OnsetTable:
 
 
 def diameter_from_model(onset_x: float | None, onset_sigma: float | None, gripper: GripperModel, *,
-                        model_sigma_x: float = 0.0, max_iter: int = 8) -> DiameterEstimate:
+                        model_sigma_x: float = X_ZERO_REPEATABILITY, max_iter: int = 8) -> DiameterEstimate:
     """Diameter whose model proximal onset equals the detected one (module notes, (b)).
 
     Parameters
@@ -512,8 +519,9 @@ def diameter_from_model(onset_x: float | None, onset_sigma: float | None, grippe
     gripper : GripperModel
         The nominal model (the hinge-stiffness scale does not matter: it does not move onsets).
     model_sigma_x : float
-        1-sigma of the model's own onset, in slider travel [m] (unmodelled creep, print
-        tolerance); added in quadrature to ``onset_sigma``.
+        1-sigma of what lies between the model's onset and the reading, in slider travel [m];
+        added in quadrature to ``onset_sigma``.  Default: the run-to-run zero of the reading
+        (:data:`X_ZERO_REPEATABILITY`, III.A).  Add unmodelled creep here when it is known.
     max_iter : int
         Largest number of exact secant refinements.
 
