@@ -22,6 +22,9 @@ _COMMANDS: dict[str, str] = {
     "simulate": "sensgrip.cli.simulate_cmd:simulate",
     "twin": "sensgrip.cli.twin_cmd:twin",
     "frf": "sensgrip.cli.twin_cmd:frf",
+    "calibrate": "sensgrip.cli.estimate_cmd:calibrate",
+    "analyze": "sensgrip.cli.estimate_cmd:analyze_cmd",
+    "fit-size": "sensgrip.cli.estimate_cmd:fit_size",
 }
 
 

@@ -153,7 +153,8 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     w, sx, sf, origin = _bin(x, f, step)
     half = int(round(0.5 * interval / step))
     offsets = np.arange(-half, half + 1, dtype=float)
-    kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2 on the bin offsets, > 0 across the support
+    # Epanechnikov on the bin offsets (> 0 across the support), or uniform
+    kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
     # local coordinate: x relative to the grid point, so the sums stay well conditioned
     centres = (np.arange(w.size) + 0.5) * step
     mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)

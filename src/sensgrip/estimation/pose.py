@@ -132,11 +132,11 @@ class ContactOnset:
     x : float
         Slider position of the onset [m].
     t : float
-        Time of the path's first sample at or beyond ``x`` [s].
+        Time at which the first branch searched (one coming from the open end) passes ``x`` [s].
     uncertainty : float
         1-sigma uncertainty of ``x`` [m].
     index : int
-        Sample nearest the onset (that first sample).
+        The sample at that time.
     method : str
         ``"threshold"`` or ``"breakpoint"``.
     """
@@ -624,6 +624,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
+    crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     for a, b, code in _runs(codes):
         xs, fs = x[a:b], f[a:b]
         if b - a < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
@@ -636,6 +637,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             found, regs = _breakpoint_path(fs, xs, p, interval, cut)
         for pz, xo, sig in found:
             per_path[code].setdefault(pz, []).append((xo, sig))
+            crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
         for rg in regs:
             ends.setdefault((code, rg.pose), []).append(rg.x_end)
     pose = np.zeros(x.size, dtype=np.int64)
@@ -650,7 +652,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
                 continue
             xo, sig = _combine(values)
             pose[sel[xs >= xo]] = int(pz)
-            k = _onset_sample(sel, xs, xo, code)
+            k = crossing[(code, pz)]
             onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
                                        method=method))
             if (code, pz) in ends:

@@ -1,0 +1,242 @@
+"""``sensgrip calibrate``, ``sensgrip analyze``, ``sensgrip fit-size``: the estimation chain from a log.
+
+Thin: parse, call :mod:`sensgrip.estimation`, print.  Every output file is written whole or not
+at all (temp file in the same folder, then ``os.replace``), and only after the analysis
+succeeded, so a failed run leaves no file behind.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import click
+
+from sensgrip.errors import InputError
+from sensgrip.estimation.analyze import AnalysisResult, analyze
+from sensgrip.estimation.calibration_file import (
+    calibrate_log,
+    file_sha256,
+    read_calibration,
+    write_calibration,
+)
+from sensgrip.estimation.force import PARAMETER_NAMES, ForceCalibration
+from sensgrip.estimation.pose import Path as TravelPath
+from sensgrip.estimation.pose import Pose
+from sensgrip.io.formats import read_log
+from sensgrip.units import MM
+
+__all__ = ["analyze_cmd", "calibrate", "fit_size", "analysis_summary", "calibration_summary"]
+
+_UNITS = {"a": "N/(A m^2)", "b": "N/(A m)", "c": "N/A", "k": "N/m", "x0": "m"}
+
+
+def _num(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
+    """JSON-ready summary of a calibration: ``params`` (SI values and std devs of a, b, c, K, X0) etc."""
+    se = dict(zip(cal.parameter_names, cal.standard_errors, strict=True))
+    p = cal.params
+    params = {name: {"value": float(getattr(p, name)), "std": float(se[name]), "unit": _UNITS[name]}
+              for name in PARAMETER_NAMES}
+    params["K"] = params.pop("k")
+    # X0 is set, not fitted (5.5.5: X0 = 0 in the unloaded vertical rest): its std is 0
+    params["X0"] = {"value": float(p.x0), "std": 0.0, "unit": "m", "fitted": False}
+    if cal.fit_offset:
+        params["offset"] = {"value": float(p.offset), "std": float(se["offset"]), "unit": "N"}
+    return {
+        "stage": cal.stage,
+        "source": {"path": cal.source_path, "sha256": cal.source_sha256},
+        "current_channel": cal.current_channel,
+        "n_samples": cal.n_samples,
+        "params": params,
+        "residual_std_n": cal.residual_std,
+        "residual_band_n": cal.residual_band,
+        "current_rel_uncertainty": cal.current_rel_uncertainty,
+    }
+
+
+def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
+    """JSON-ready summary of an analysis (the keys of ``sensgrip analyze --json``)."""
+    onsets = [{"pose": o.pose.label, "path": o.path.value, "x_act_m": o.x, "t_s": o.t, "uncertainty_m": o.uncertainty,
+               "method": o.method} for o in result.onsets]
+    regions = [{"pose": r.pose.label, "path": r.path.value, "x_start_m": r.x_start, "x_end_m": r.x_end,
+                "width_m": r.width} for r in result.pose.transition_regions]
+    d = result.diameter
+    forces = result.contact_forces_at_end_of_clamping()
+    return {
+        "contact_detected": bool(result.onsets),
+        "contact_onsets": onsets,
+        "transition_regions": regions,
+        "object_diameter_m": None if d is None else _num(d.diameter),
+        "object_diameter_uncertainty_m": None if d is None or d.diameter is None else _num(d.uncertainty),
+        "object_diameter_method": None if d is None or d.diameter is None else d.method,
+        "drive_stiffness_n_per_m": {p.label: _num(v) for p, v in result.stiffness_median.items()},
+        "contact_forces_n": forces,
+        "pose_method": result.pose.method,
+        "interval_m": result.interval,
+        "n_samples": int(result.t.size),
+        "notes": list(result.notes),
+    }
+
+
+def _atomic_save_figure(fig: Any, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@click.command()
+@click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Calibration file to write (TOML, SI).")
+@click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
+@click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
+              help="Relative uncertainty of the current reading [-] (default 2/150, the amplifier's gain "
+                   "scatter, thesis App. B, for a commanded current).")
+@click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
+def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
+    """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
+    log = read_log(log_path)
+    kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
+    cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path), **kwargs)
+    write_calibration(out, cal)
+    summary = calibration_summary(cal)
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+        return
+    p = summary["params"]
+    click.echo(f"wrote {out}: stage {stage!r}, {cal.n_samples} rows of {log_path}")
+    for name in ("a", "b", "c", "K"):
+        click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
+    click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N")
+
+
+def _load_design(name: str | None) -> Any:
+    if name is None:
+        return None
+    from sensgrip.design.loader import load_design
+    from sensgrip.mechanics import GripperModel
+
+    return GripperModel(load_design(name))
+
+
+@click.command("analyze")
+@click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--calibration", "cal_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              required=True, help="Calibration file from `sensgrip calibrate`.")
+@click.option("--stage", default=None, help="Refuse a calibration file of another stage.")
+@click.option("--design", "design_name", default=None, metavar="NAME|FILE",
+              help="Gripper design (nylon, steel or a .toml): model-based diameter and contact forces.")
+@click.option("--size-model", "size_path", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Diameter regression from `sensgrip fit-size` (preferred over the model).")
+@click.option("--interval-mm", type=float, default=0.2, show_default=True, help="Drive-stiffness interval [mm].")
+@click.option("--method", type=click.Choice(["breakpoint", "threshold"]), default="breakpoint", show_default=True,
+              help="Pose method: breakpoints of F(X) (no level) or the thesis's 400 N/m.")
+@click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="PNG: drive stiffness (eq 21 and local regression) with the onsets.")
+def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
+                interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
+    """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
+    if not (math.isfinite(interval_mm) and interval_mm > 0):
+        raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
+    cal = read_calibration(cal_path, stage=stage)
+    size_model = None
+    if size_path is not None:
+        from sensgrip.estimation.size import read_size_model
+
+        size_model = read_size_model(size_path)
+    result = analyze(read_log(log_path), cal, design=_load_design(design_name), size_model=size_model,
+                     interval=interval_mm * MM, method=method)
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from sensgrip.plots.estimation import plot_drive_stiffness
+
+        h = plot_drive_stiffness(result)
+        _atomic_save_figure(h["figure"], plot)
+        plt.close(h["figure"])
+    summary = analysis_summary(result)
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+        return
+    if not result.onsets:
+        click.echo("no contact detected")
+    for o in result.onsets:
+        click.echo(f"{o.path.value:9s} {o.pose.label:12s} X = {o.x / MM:.4f} +- {o.uncertainty / MM:.4f} mm "
+                   f"at t = {o.t:.3f} s")
+    for r in result.pose.transition_regions:
+        region = "I" if r.pose == Pose.HALF_CONTACT else "II"
+        click.echo(f"transition region {region} ({r.path.value}): {r.x_start / MM:.3f} to {r.x_end / MM:.3f} mm "
+                   f"({r.width / MM:.3f} mm)")
+    stiff = ", ".join(f"{p.label} {v:.0f}" for p, v in result.stiffness_median.items() if v is not None)
+    click.echo(f"drive stiffness (median): {stiff} N/m")
+    d = result.diameter
+    if d is not None and d.diameter is not None:
+        click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({d.method})")
+    forces = summary["contact_forces_n"]
+    if forces is not None:
+        click.echo(f"contact forces at the end of clamping: proximal {forces['proximal']:.3f} +- "
+                   f"{forces['proximal_sigma']:.3f} N, distal {forces['distal']:.3f} +- {forces['distal_sigma']:.3f} N")
+    for note in result.notes:
+        click.echo(f"note: {note}")
+
+
+@click.command("fit-size")
+@click.argument("log_paths", metavar="LOG...", nargs=-1, required=True,
+                type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--diameters-mm", required=True, help="Comma-separated disk diameters [mm], one per LOG.")
+@click.option("--calibration", "cal_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              required=True, help="Calibration file from `sensgrip calibrate`.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Size file (TOML).")
+@click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
+@click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
+def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
+             as_json: bool) -> None:
+    """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
+    from sensgrip.estimation.size import fit_size_model, write_size_model
+
+    try:
+        diameters = [float(v) * MM for v in diameters_mm.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--diameters-mm must be comma-separated numbers, got {diameters_mm!r}") from None
+    if len(diameters) != len(log_paths):
+        raise InputError(f"--diameters-mm gives {len(diameters)} diameter(s) for {len(log_paths)} log(s); give one per log")
+    cal = read_calibration(cal_path)
+    xs, sigmas = [], []
+    for path in log_paths:
+        result = analyze(read_log(path), cal)
+        onset = result.pose.onset(Pose.HALF_CONTACT, TravelPath.CLAMPING)
+        if onset is None:
+            raise InputError(f"{path}: no clamping half-contact onset detected; the regression needs one per disk "
+                             "(record a clamping pass from the open gripper past the contact, e.g. 1.5 periods)")
+        xs.append(onset.x)
+        sigmas.append(onset.uncertainty)
+    model = fit_size_model(xs, diameters, sigmas, design=design_name,
+                           source=", ".join(str(p) for p in log_paths))
+    write_size_model(out, model)
+    rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s}
+            for p, d, x, s in zip(log_paths, diameters, xs, sigmas, strict=True)]
+    if as_json:
+        click.echo(json.dumps({"out": str(out), "disks": rows}, indent=2))
+        return
+    click.echo(f"wrote {out}: {len(rows)} disks")
+    for r in rows:
+        click.echo(f"  {r['diameter_m'] / MM:.3f} mm: onset {r['onset_x_m'] / MM:.4f} +- "
+                   f"{r['onset_uncertainty_m'] / MM:.4f} mm")

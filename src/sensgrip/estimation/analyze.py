@@ -1,0 +1,274 @@
+"""The whole chain on one log: coil current and slider position -> force, stiffness, pose, size, contact forces.
+
+:func:`analyze` reads only ``t_s``, ``i_vcm_a`` (or ``i_cmd_a`` when no current is measured) and
+``x_act_m`` through :meth:`sensgrip.io.log.Log.channel` (which refuses ``true_*`` channels) and
+never the metadata, so a twin log and the same three columns exported as a plain CSV give the
+same result.  It is wiring only; each step is an array function a streaming monitor can call on
+one window at a time:
+
+1. F^ and its 1-sigma: :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty`;
+2. paths: :func:`~sensgrip.estimation.pose.label_paths` on the position;
+3. pose, onsets, transition regions: :func:`~sensgrip.estimation.pose.detect_contact_onsets`;
+4. drive stiffness per branch: :func:`~sensgrip.estimation.local_stiffness.local_drive_stiffness`
+   (and its median per pose, samples within half an interval of an onset left out);
+5. object diameter from the first clamping half-contact onset (the thesis's choice, III.E): the
+   regression of a size file (:func:`~sensgrip.estimation.size.diameter_from_regression`) when
+   given, else the inverse of the design's kinetostatic model
+   (:func:`~sensgrip.estimation.size.diameter_from_model`) when a design is given;
+6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
+   kinetostatic method, hinge factor from the force at the clamping distal onset when there is
+   one), reported at the end of clamping: the sample of largest X on the clamping path.
+
+Nothing is guessed: a grasp with no detected onset has no diameter and no contact forces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensgrip.design.model import GripperDesign
+from sensgrip.errors import InputError, LogFormatError, ObjectSizeError
+from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
+from sensgrip.estimation.force import ForceCalibration, ForceEstimate, estimate_force_with_uncertainty
+from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
+from sensgrip.estimation.pose import ContactOnset, Path, Pose, PoseResult, detect_contact_onsets, label_paths
+from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
+from sensgrip.estimation.stiffness import BranchDirection
+from sensgrip.io.log import Log
+from sensgrip.mechanics import GripperModel
+from sensgrip.validation import as_signal, readonly, require_positive, require_same_length
+
+__all__ = ["AnalysisResult", "analyze", "analyze_arrays", "measured_inputs"]
+
+#: current channels an estimator may read, in order of preference
+CURRENT_CHANNELS = ("i_vcm_a", "i_cmd_a")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class AnalysisResult:
+    """Everything :func:`analyze` found in one log.
+
+    Parameters
+    ----------
+    t, position, current : numpy.ndarray
+        The measured inputs [s], [m], [A].
+    force : ForceEstimate
+        F^ and its 1-sigma per sample [N].
+    pose : PoseResult
+        Per-sample pose and path, onsets, transition regions.
+    stiffness : tuple of LocalStiffnessResult
+        Local-regression drive stiffness of every branch long enough for the interval.
+    stiffness_median : dict
+        Pose -> median drive stiffness [N/m], None when the pose was not seen.
+    diameter : DiameterEstimate or None
+        Object diameter (its ``diameter`` None when no onset was detected); None when neither a
+        size model nor a design was given.
+    contact_forces : ContactForceEstimate or None
+        Contact forces per sample of one finger, None without a diameter and a design.
+    end_of_clamping : int or None
+        Sample of largest X on the clamping path, where the contact forces are reported.
+    interval : float
+        Stiffness interval [m].
+    notes : tuple of str
+        Why a figure is missing, in words.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    current: np.ndarray
+    force: ForceEstimate
+    pose: PoseResult
+    stiffness: tuple[LocalStiffnessResult, ...]
+    stiffness_median: dict[Pose, float | None]
+    diameter: DiameterEstimate | None
+    contact_forces: ContactForceEstimate | None
+    end_of_clamping: int | None
+    interval: float
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("t", "position", "current"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+        if not (self.t.shape == self.position.shape == self.current.shape == self.force.force.shape):
+            raise InputError("AnalysisResult: t, position, current and force must have one value per sample")
+
+    @property
+    def onsets(self) -> tuple[ContactOnset, ...]:
+        """The detected contact onsets."""
+        return self.pose.onsets
+
+    def contact_forces_at_end_of_clamping(self) -> dict[str, float] | None:
+        """Proximal and distal contact force and their 1-sigma at the end of clamping [N], or None."""
+        cf, k = self.contact_forces, self.end_of_clamping
+        if cf is None or k is None:
+            return None
+        return {"proximal": float(cf.proximal[k]), "distal": float(cf.distal[k]),
+                "proximal_sigma": float(cf.proximal_sigma[k]), "distal_sigma": float(cf.distal_sigma[k])}
+
+
+def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """``(t, current, position, current_channel)`` from the channels an estimator may read.
+
+    Raises
+    ------
+    LogFormatError
+        One line naming what is missing; a log holding the quantities only as ground truth
+        (``true_*``) is told so.
+    """
+    if not isinstance(log, Log):
+        raise InputError(f"analyze: log must be a sensgrip Log, got {type(log).__name__}")
+    names = set(log.measured_names)
+    current = next((c for c in CURRENT_CHANNELS if c in names), None)
+    missing = ([] if current is not None else ["i_vcm_a (or i_cmd_a)"]) + ([] if "x_act_m" in names else ["x_act_m"])
+    if missing:
+        truth = [n for n in log.ground_truth_names if n in ("true_i_vcm_a", "true_x_act_m")]
+        hint = (f"; the log holds {', '.join(truth)} only as ground truth, which an estimator may not read"
+                if truth else "")
+        held = ", ".join(log.measured_names) or "no measured channel"
+        raise LogFormatError(f"the log lacks {' and '.join(missing)} (it holds {held}){hint}")
+    return log.time, log.channel(current), log.channel("x_act_m"), current
+
+
+def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    starts, stops = np.r_[0, cut], np.r_[cut, codes.size]
+    return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _pose_at(x: np.ndarray, onsets: list[ContactOnset]) -> np.ndarray:
+    pose = np.zeros(x.size, dtype=np.int64)
+    for o in sorted(onsets, key=lambda o: int(o.pose)):
+        pose[x >= o.x] = int(o.pose)
+    return pose
+
+
+def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: float
+               ) -> tuple[tuple[LocalStiffnessResult, ...], dict[Pose, float | None]]:
+    results: list[LocalStiffnessResult] = []
+    per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in Pose}
+    for a, b, code in _runs(pose.path):
+        if b - a < 3 or float(np.ptp(x[a:b])) < 2.0 * interval:
+            continue
+        res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code))
+        results.append(res)
+        path = Path.CLAMPING if code > 0 else Path.RELEASING
+        onsets = [o for o in pose.onsets if o.path == path]
+        codes = _pose_at(res.x, onsets)
+        near = np.zeros(res.x.size, dtype=bool)
+        for o in onsets:  # the window straddles the onset: neither pose's stiffness
+            near |= np.abs(res.x - o.x) < 0.5 * interval
+        for p in Pose:
+            per_pose[p].append(res.k[(codes == int(p)) & ~near])
+    median: dict[Pose, float | None] = {}
+    for p, parts in per_pose.items():
+        values = np.concatenate(parts) if parts else np.zeros(0)
+        median[p] = float(np.median(values)) if values.size else None
+    return tuple(results), median
+
+
+def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, calibration: ForceCalibration, *,
+                   gripper: GripperModel | None = None, size_model: SizeModel | None = None,
+                   interval: float = 0.2e-3, method: str = "breakpoint") -> AnalysisResult:
+    """:func:`analyze` on arrays (module notes); see there for the parameters."""
+    owner = "analyze"
+    tt = as_signal(owner, "t", t, "s", min_samples=2)
+    i = as_signal(owner, "current", current, "A", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, t=tt, current=i, position=x)
+    interval = require_positive(owner, "interval", interval, "m")
+    if size_model is not None and not isinstance(size_model, SizeModel):
+        raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
+    if gripper is not None and not isinstance(gripper, GripperModel):
+        raise InputError(f"{owner}: gripper must be a GripperModel, got {type(gripper).__name__}")
+    notes: list[str] = []
+    fe = estimate_force_with_uncertainty(calibration, i, x)
+    if float(np.ptp(x)) < 2.0 * interval:
+        raise InputError(f"{owner}: the slider moved only {float(np.ptp(x)):.3g} m over the log, less than two "
+                         f"intervals ({2 * interval:.3g} m): no drive stiffness, no pose can be estimated")
+    codes = label_paths(x)
+    pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes)
+    stiffness, median = _stiffness(fe.force, x, pose, interval)
+    clamp = pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    onset_x = None if clamp is None else clamp.x
+    onset_s = None if clamp is None else clamp.uncertainty
+    if not pose.onsets:
+        notes.append("no contact detected: the gripper never touched, or the log does not reach the contact")
+    elif clamp is None:
+        notes.append("no clamping half-contact onset detected (a clamping pass from the open gripper past the "
+                     "contact is needed; a one-period Experiment-2 log starts and ends at the bias current): no "
+                     "diameter")
+    if size_model is not None:
+        diameter = diameter_from_regression(onset_x, onset_s, size_model)
+    elif gripper is not None:
+        diameter = diameter_from_model(onset_x, onset_s, gripper)
+    else:
+        diameter = None
+        if clamp is not None:
+            notes.append("no diameter: give a size model (sensgrip fit-size) or a design")
+    contact_forces = None
+    on_clamp = np.flatnonzero(codes > 0)
+    end_of_clamping = int(on_clamp[np.argmax(x[on_clamp])]) if on_clamp.size else None
+    if diameter is not None and diameter.diameter is not None and gripper is not None:
+        scale = 1.0
+        full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+        if full is not None:
+            try:
+                scale, _ = hinge_scale_from_lock(float(fe.force[full.index]), float(fe.sigma[full.index]),
+                                                 diameter.diameter, gripper)
+            except (ObjectSizeError, InputError) as exc:
+                notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
+        try:
+            contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
+                                                     diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
+                                                     onset_x=onset_x, stiffness_scale=scale)
+        except ObjectSizeError as exc:
+            notes.append(f"no contact forces: {exc}")
+    elif diameter is not None and diameter.diameter is not None:
+        notes.append("no contact forces: they need the design (--design)")
+    return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
+                          stiffness_median=median, diameter=diameter, contact_forces=contact_forces,
+                          end_of_clamping=end_of_clamping, interval=interval, notes=tuple(notes))
+
+
+def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | GripperModel | None = None,
+            size_model: SizeModel | None = None, interval: float = 0.2e-3, *,
+            method: str = "breakpoint") -> AnalysisResult:
+    """Force, drive stiffness, pose, onsets, diameter and contact forces of one log (module notes).
+
+    Parameters
+    ----------
+    log : Log
+        Reads ``t_s``, ``i_vcm_a`` (or ``i_cmd_a``) and ``x_act_m`` only.
+    calibration : ForceCalibration
+        The stage's calibration (:func:`sensgrip.estimation.read_calibration`).
+    design : GripperDesign or GripperModel, optional
+        The gripper, for the model-based diameter and the contact forces.
+    size_model : SizeModel, optional
+        A diameter regression (``sensgrip fit-size``); preferred over the model when given.
+    interval : float
+        Drive-stiffness interval [m] (thesis 0.2 mm).
+    method : str
+        Pose method, ``"breakpoint"`` or ``"threshold"``.
+
+    Returns
+    -------
+    AnalysisResult
+
+    Raises
+    ------
+    LogFormatError
+        A needed channel is missing (one line, naming it).
+    InputError
+        A bad calibration, interval or a log that hardly moves.
+    """
+    t, current, position, _ = measured_inputs(log)
+    if design is None or isinstance(design, GripperModel):
+        gripper = design
+    elif isinstance(design, GripperDesign):
+        gripper = GripperModel(design)
+    else:
+        raise InputError(f"analyze: design must be a GripperDesign or GripperModel, got {type(design).__name__}")
+    return analyze_arrays(t, current, position, calibration, gripper=gripper, size_model=size_model,
+                          interval=interval, method=method)
