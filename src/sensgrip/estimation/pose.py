@@ -473,7 +473,8 @@ def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, flo
     c = b.u[cand[j]]
     beta, r = _hinge_fit(b, lo, hi, float(c))
     rho = _lag1(r)
-    var = rss_min / dof * (1.0 + rho) / (1.0 - rho)
+    # (noise-free data leave a residual at rounding level, possibly below zero: the minimum itself stays inside)
+    var = max(rss_min / dof * (1.0 + rho) / (1.0 - rho), 0.0)
     inside = np.flatnonzero(prof - rss_min <= var)
     u_lo, u_hi = b.u[cand[inside[0]]], b.u[cand[inside[-1]]]
     # the grid resolution is a floor on the uncertainty

@@ -1,0 +1,121 @@
+"""`sensgrip calibrate / analyze / fit-size`: JSON contracts, one-line errors with exit code 2, no partial files."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sensgrip.cli.main import main
+
+PARAMS = {"a", "b", "c", "K", "X0"}
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("logs")
+    assert main(["twin", "calibration", "--seed", "2", "--out", str(d / "cal.npz"), "--quiet"]) == 0
+    assert main(["twin", "grasp", "--diameter-mm", "92", "--periods", "1.5", "--seed", "2",
+                 "--out", str(d / "g92.npz"), "--quiet"]) == 0
+    # 86 mm with a 0.3 A amplitude: the slider stays below ~4 mm, the disk is never touched
+    return d
+
+
+def test_calibrate_json_holds_params_and_residual_band(logs, capsys):
+    out = logs / "stage.toml"
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["params"]) == PARAMS
+    for name in PARAMS:
+        assert set(data["params"][name]) >= {"value", "std"}
+    # same order as the thesis III.B band (+-0.08 N); the per-seed figure is in benchmarks/estimation_figures.py
+    assert 0.0 < data["residual_band_n"] <= 0.16
+    assert data["params"]["K"]["value"] == pytest.approx(616.2, rel=0.05)  # SI: N/m, not N/mm
+    assert out.read_text().startswith("# actuator-force calibration")
+
+
+def test_analyze_json_contract(logs, capsys):
+    cal = logs / "stage.toml"
+    main(["calibrate", str(logs / "cal.npz"), "--out", str(cal)])
+    capsys.readouterr()
+    plot = logs / "k.png"
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--design", "nylon", "--json",
+                 "--plot", str(plot)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {"contact_onsets", "object_diameter_m", "object_diameter_uncertainty_m", "object_diameter_method",
+            "drive_stiffness_n_per_m", "contact_forces_n"} <= set(data)
+    for o in data["contact_onsets"]:
+        assert o["pose"] in {"half_contact", "full_contact"} and o["path"] in {"clamping", "releasing"}
+        assert {"x_act_m", "t_s", "uncertainty_m"} <= set(o)
+    assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)  # SI metres
+    assert data["object_diameter_method"] == "model"
+    assert set(data["contact_forces_n"]) >= {"proximal", "distal"}
+    assert set(data["drive_stiffness_n_per_m"]) == {"no_contact", "half_contact", "full_contact"}
+    assert plot.stat().st_size > 10_000
+
+
+def test_grasp_without_contact_says_so(logs, tmp_path, capsys):
+    from sensgrip.backends.twin import TwinBackend
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.io.formats import write_log
+    from sensgrip.units import MM
+
+    log = run(Grasp(diameter=86.0 * MM, amplitude=0.3), TwinBackend(), seed=1)
+    path = tmp_path / "free.npz"
+    write_log(log, path)
+    cal = logs / "stage.toml"
+    main(["calibrate", str(logs / "cal.npz"), "--out", str(cal)])
+    capsys.readouterr()
+    assert main(["analyze", str(path), "--calibration", str(cal), "--design", "nylon", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["contact_onsets"] == [] and data["object_diameter_m"] is None
+    assert data["contact_detected"] is False and data["contact_forces_n"] is None
+
+
+def test_bad_inputs_one_line_exit_2_no_files(logs, tmp_path, capsys):
+    cal = logs / "stage.toml"
+    main(["calibrate", str(logs / "cal.npz"), "--out", str(cal), "--stage", "rig-A"])
+    capsys.readouterr()
+    plot = tmp_path / "p.png"
+    # calibration of another stage
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--stage", "rig-B",
+                 "--plot", str(plot)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "belongs to stage 'rig-A', not to stage 'rig-B'" in err
+    # a calibration file with a missing field
+    broken = tmp_path / "broken.toml"
+    broken.write_text(cal.read_text().replace("residual_band_n", "residual_bnd_n"))
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(broken)]) == 2
+    assert "missing field 'residual_band_n'" in capsys.readouterr().err
+    # one load only (thesis Table 8) cannot calibrate
+    table8 = tmp_path / "t8.npz"
+    assert main(["twin", "calibration", "--mass-g", "0", "--out", str(table8), "--quiet"]) == 0
+    out = tmp_path / "s.toml"
+    assert main(["calibrate", str(table8), "--out", str(out)]) == 2
+    assert "one load only" in capsys.readouterr().err
+    # a grasp log given as calibration: it has no settled load steps
+    assert main(["calibrate", str(logs / "g92.npz"), "--out", str(out)]) == 2
+    assert "one load only" in capsys.readouterr().err
+    assert not out.exists() and not plot.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.toml", "t8.npz"]
+
+
+def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
+    cal = logs / "stage.toml"
+    main(["calibrate", str(logs / "cal.npz"), "--out", str(cal)])
+    paths = []
+    for d in (90, 94):
+        p = tmp_path / f"g{d}.npz"
+        assert main(["twin", "grasp", "--diameter-mm", str(d), "--periods", "1.5", "--seed", "2", "--out", str(p),
+                     "--quiet"]) == 0
+        paths.append(str(p))
+    paths.append(str(logs / "g92.npz"))
+    out = tmp_path / "size.toml"
+    capsys.readouterr()
+    assert main(["fit-size", *paths, "--diameters-mm", "90,94,92", "--calibration", str(cal), "--out", str(out),
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert len(data["disks"]) == 3 and out.exists()
+    assert main(["fit-size", *paths, "--diameters-mm", "90,94", "--calibration", str(cal), "--out",
+                 str(tmp_path / "x.toml")]) == 2
+    assert "gives 2 diameter(s) for 3 log(s)" in capsys.readouterr().err

@@ -1,0 +1,57 @@
+"""analyze(): the whole chain reads only t_s, current and x_act_m; a plain CSV gives identical results."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.cli.estimate_cmd import analysis_summary
+from sensgrip.errors import LogFormatError
+from sensgrip.estimation.analyze import analyze
+from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.pose import Path, Pose
+from sensgrip.io.csv import read_csv
+from sensgrip.io.log import Log
+
+
+@pytest.fixture(scope="module")
+def calibration(calibration_log):
+    return calibrate_log(calibration_log)
+
+
+def test_twin_log_and_plain_csv_give_identical_results(tmp_path, calibration, grasp_log_92):
+    """Three columns, no metadata, no truth: every reported number is the same (bit for bit)."""
+    path = tmp_path / "plain.csv"
+    cols = np.column_stack([grasp_log_92.time, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m")])
+    np.savetxt(path, cols, delimiter=",", header="t_s,i_vcm_a,x_act_m", comments="", fmt="%.17g")
+    plain = read_csv(path)
+    assert plain.channel_names == ("i_vcm_a", "x_act_m") and not plain.metadata
+    a = analysis_summary(analyze(grasp_log_92, calibration))
+    b = analysis_summary(analyze(plain, calibration))
+    assert a == b
+    assert a["contact_detected"] and a["object_diameter_m"] is None  # no design, no size model given
+
+
+def test_onsets_on_the_twin_match_its_truth(calibration, grasp_log_92):
+    """Half-contact onset on both paths against the first true proximal touch, within 0.05 mm.
+
+    (The figure, <= 0.02 mm median over seeds, is measured by benchmarks/estimation_figures.py.)"""
+    res = analyze(grasp_log_92, calibration)
+    xt = grasp_log_92.ground_truth("true_x_act_m")
+    touch = (grasp_log_92.ground_truth("true_f_proximal_n") > 0) | (grasp_log_92.ground_truth("true_f_proximal_l_n") > 0)
+    for path, code in ((Path.CLAMPING, 1), (Path.RELEASING, -1)):
+        onset = res.pose.onset(Pose.HALF_CONTACT, path)
+        assert onset is not None
+        true_x = float(xt[(res.pose.path == code) & touch].min())
+        assert abs(onset.x - true_x) <= 0.05e-3
+    assert res.stiffness_median[Pose.NO_CONTACT] < res.stiffness_median[Pose.HALF_CONTACT]
+
+
+def test_log_without_needed_channels_or_with_truth_only_is_refused(calibration, grasp_log_92):
+    truth_only = Log(grasp_log_92.time, {"true_i_vcm_a": grasp_log_92.ground_truth("true_i_vcm_a"),
+                                         "true_x_act_m": grasp_log_92.ground_truth("true_x_act_m")})
+    with pytest.raises(LogFormatError, match=r"lacks i_vcm_a \(or i_cmd_a\) and x_act_m .* only as ground truth"):
+        analyze(truth_only, calibration)
+    no_x = Log(grasp_log_92.time, {"i_cmd_a": grasp_log_92.channel("i_cmd_a")})
+    with pytest.raises(LogFormatError, match=r"lacks x_act_m \(it holds i_cmd_a\)"):
+        analyze(no_x, calibration)

@@ -1,0 +1,157 @@
+"""Eq 19 force with uncertainty; the calibration file: degeneracy checks, TOML round trip, validation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from sensgrip.errors import InputError, LogFormatError
+from sensgrip.estimation.calibration_file import (
+    CalibrationFileError,
+    calibrate_log,
+    format_calibration,
+    parse_calibration,
+    read_calibration,
+    write_calibration,
+)
+from sensgrip.estimation.force import (
+    THESIS_ACTUATOR_FORCE,
+    ForceCalibration,
+    calibration_design_matrix,
+    estimate_actuator_force,
+    estimate_force_with_uncertainty,
+)
+from sensgrip.io.log import Log
+
+
+def _synthetic_experiment1(masses=(0.0, 0.05, 0.1), currents=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4),
+                           noise=0.01, seed=0) -> tuple[Log, np.ndarray]:
+    """Settled rows of eq 19 with the thesis's parameters: X solved for each (m, I), F = m g plus noise."""
+    rng = np.random.default_rng(seed)
+    p = THESIS_ACTUATOR_FORCE
+    rows_i, rows_x, rows_m = [], [], []
+    for m in masses:
+        for i in currents:
+            # F_act(I, X) = m g has one root in the stroke: bisection on X
+            lo, hi = -0.02, 0.03
+            for _ in range(80):
+                mid = 0.5 * (lo + hi)
+                if estimate_actuator_force(p, float(i), mid) > m * 9.80665:
+                    lo = mid
+                else:
+                    hi = mid
+            rows_i.append(i)
+            rows_x.append(0.5 * (lo + hi))
+            rows_m.append(m)
+    i, x, m = np.array(rows_i), np.array(rows_x), np.array(rows_m)
+    # the force noise goes onto the position (what the rig's reading error does), small enough to stay linear
+    x = x + rng.normal(0.0, noise / p.k, x.size)
+    t = np.arange(i.size, dtype=float)
+    return Log(t, {"i_vcm_a": i, "x_act_m": x, "load_mass_kg": m}), np.array([p.a, p.b, p.c, p.k])
+
+
+def test_calibration_recovers_known_parameters_within_three_sigma():
+    """Seeded synthetic Experiment 1 on the thesis parameters: each fitted parameter within 3 standard errors."""
+    log, truth = _synthetic_experiment1()
+    cal = calibrate_log(log)
+    values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
+    assert np.all(np.abs(values - truth) <= 3.0 * cal.standard_errors)
+
+
+def test_force_sigma_is_parameter_propagation_plus_residual_plus_current_terms():
+    """sigma^2 = g^T C g + s^2 + (rho K_f I)^2, term by term, on a hand-made covariance."""
+    cov = np.diag([100.0**2, 2.0**2, 0.01**2, 3.0**2])
+    cal = ForceCalibration(params=THESIS_ACTUATOR_FORCE, parameter_names=("a", "b", "c", "k"), covariance=cov,
+                           residual_std=0.02, residual_band=0.05, current_rel_uncertainty=0.01, n_samples=24)
+    i, x = np.array([0.0, 0.5, 1.2]), np.array([0.0, 2e-3, 6e-3])
+    est = estimate_force_with_uncertainty(cal, i, x)
+    g = calibration_design_matrix(i, x)
+    kf_i = (THESIS_ACTUATOR_FORCE.a * x**2 + THESIS_ACTUATOR_FORCE.b * x + THESIS_ACTUATOR_FORCE.c) * i
+    expected = np.sqrt(np.einsum("ij,jk,ik->i", g, cov, g) + 0.02**2 + (0.01 * kf_i) ** 2)
+    np.testing.assert_allclose(est.sigma, expected, rtol=1e-12)  # the same formula, only rounding apart
+    np.testing.assert_allclose(est.force, estimate_actuator_force(THESIS_ACTUATOR_FORCE, i, x), rtol=0, atol=1e-15)
+    assert est.sigma[0] == pytest.approx(0.02, rel=1e-9)  # at I = 0, X = 0 only the residual scatter is left
+
+
+def test_calibration_file_round_trip(tmp_path):
+    log, _ = _synthetic_experiment1()
+    cal = calibrate_log(log, stage="rig-A", source_path="cal.csv", source_sha256="ab" * 32)
+    path = tmp_path / "stage.toml"
+    write_calibration(path, cal)
+    back = read_calibration(path, stage="rig-A")
+    assert back.params == cal.params  # repr() of a float round-trips exactly
+    np.testing.assert_array_equal(back.covariance, cal.covariance)
+    assert (back.stage, back.source_path, back.source_sha256, back.n_samples) == ("rig-A", "cal.csv", "ab" * 32, 24)
+    assert back.residual_band == cal.residual_band and back.residual_std == cal.residual_std
+    assert list(tmp_path.iterdir()) == [path]  # no temp file left behind
+
+
+def test_calibration_file_refuses_another_stage_and_missing_fields(tmp_path):
+    log, _ = _synthetic_experiment1()
+    text = format_calibration(calibrate_log(log, stage="rig-A"))
+    with pytest.raises(CalibrationFileError, match=r"belongs to stage 'rig-A', not to stage 'rig-B'"):
+        parse_calibration(text, source="s.toml", stage="rig-B")
+    with pytest.raises(CalibrationFileError, match=r"s.toml: missing field 'params.k'"):
+        parse_calibration(text.replace("k = ", "kk = "), source="s.toml")
+    with pytest.raises(CalibrationFileError, match=r"missing field 'covariance.matrix'"):
+        parse_calibration(text.replace("matrix = ", "matrix_ = "), source="s.toml")
+    with pytest.raises(CalibrationFileError, match=r"kind is 'sensgrip-size-model'"):
+        parse_calibration(text.replace('kind = "sensgrip actuator-force calibration"', 'kind = "sensgrip-size-model"'))
+    with pytest.raises(CalibrationFileError, match=r"not valid TOML"):
+        parse_calibration("kind = ")
+    for err in (CalibrationFileError,):
+        assert issubclass(err, InputError)  # the CLI turns it into one line and exit code 2
+
+
+def test_write_failure_leaves_no_file(tmp_path):
+    log, _ = _synthetic_experiment1()
+    cal = calibrate_log(log)
+    with pytest.raises(FileNotFoundError):
+        write_calibration(tmp_path / "missing-dir" / "stage.toml", cal)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_degenerate_experiment1_logs_get_clear_errors():
+    one_load, _ = _synthetic_experiment1(masses=(0.0,))
+    with pytest.raises(InputError, match=r"one load only \(0 g in every row, like thesis Table 8\)"):
+        calibrate_log(one_load)
+    few, _ = _synthetic_experiment1(masses=(0.0, 0.05, 0.1, 0.15, 0.2), currents=(0.4, 1.0))
+    with pytest.raises(InputError, match=r"too few steps: the 0 g load has 2 current step\(s\), at least 3"):
+        calibrate_log(few)
+    flat, _ = _synthetic_experiment1(currents=(0.6,) * 4)
+    with pytest.raises(InputError, match=r"the current never changes \(0.6 A in every row\)"):
+        calibrate_log(flat)
+    tiny, _ = _synthetic_experiment1(masses=(0.0, 0.1), currents=(0.2, 0.6, 1.0))
+    with pytest.raises(InputError, match=r"too few steps: 6 row\(s\)"):
+        calibrate_log(tiny)
+    log, _ = _synthetic_experiment1()
+    no_mass = Log(log.time, {"i_vcm_a": log.channel("i_vcm_a"), "x_act_m": log.channel("x_act_m")})
+    with pytest.raises(LogFormatError, match=r"load_mass_kg"):
+        calibrate_log(no_mass)
+
+
+def test_force_calibration_validates_its_fields():
+    good = dict(params=THESIS_ACTUATOR_FORCE, parameter_names=("a", "b", "c", "k"), covariance=np.eye(4),
+                residual_std=0.01, residual_band=0.03, current_rel_uncertainty=0.0, n_samples=10)
+    ForceCalibration(**good)
+    with pytest.raises(InputError, match=r"covariance must be a finite 4 x 4 matrix"):
+        ForceCalibration(**{**good, "covariance": np.eye(3)})
+    with pytest.raises(InputError, match=r"residual_std must be >= 0"):
+        ForceCalibration(**{**good, "residual_std": -1.0})
+    with pytest.raises(InputError, match=r"n_samples must be an integer > 4"):
+        ForceCalibration(**{**good, "n_samples": 4})
+    assert dataclasses.is_dataclass(ForceCalibration)
+
+
+def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92):
+    """On a grasp log not used for the fit, the 95 % band covers at least 80 % of the true force samples.
+
+    The figure (93-97 % over seeds) is measured by benchmarks/estimation_figures.py; this bound only
+    guards against a band that lost a term (parameter-only bands cover ~50-70 %)."""
+    cal = calibrate_log(calibration_log)
+    est = estimate_force_with_uncertainty(cal, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m"))
+    lo, hi = est.band()
+    truth = grasp_log_92.ground_truth("true_f_act_n")
+    assert np.mean((truth >= lo) & (truth <= hi)) >= 0.80

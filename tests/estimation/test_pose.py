@@ -1,0 +1,117 @@
+"""Pose segmentation on analytic F(X) paths: onsets, latched poses, the open-end stiffening trap."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.errors import InputError
+from sensgrip.estimation.pose import (
+    CONTACT_THRESHOLD,
+    ContactOnset,
+    Path,
+    Pose,
+    detect_contact,
+    detect_contact_onsets,
+    label_paths,
+)
+
+RATE = 1000.0  # [Hz]
+
+
+def _sweep(x_lo=-2e-3, x_hi=6e-3, n=10_000):
+    """One closing pass then one opening pass (a triangle in X), t at 1 kHz."""
+    up = np.linspace(x_lo, x_hi, n)
+    x = np.r_[up, up[::-1][1:]]
+    return np.arange(x.size) / RATE, x
+
+
+def _force(x, *, k_free=200.0, onsets=(2e-3, 2.8e-3), jumps=(300.0, 150.0), k_open=0.0, full=None):
+    """Free slope k_free (+ stiffening towards the open end), hinges at the onsets, optional blocked end."""
+    f = k_free * x + 0.5 * k_open * np.minimum(x + 1e-3, 0.0) ** 2 / 1e-3  # slope k_free - k_open (x+1mm)/1mm below -1 mm
+    for xo, dk in zip(onsets, jumps, strict=True):
+        f = f + dk * np.maximum(x - xo, 0.0)
+    if full is not None:
+        f = f + 2e4 * np.maximum(x - full, 0.0)
+    return f
+
+
+@pytest.mark.parametrize("method", ["breakpoint", "threshold"])
+def test_onsets_on_both_paths_of_a_two_finger_grasp(method):
+    """Kinks at 2.0 mm (+300 N/m, first finger) and 2.8 mm (+150 N/m, second): half contact at 2.0 mm."""
+    t, x = _sweep()
+    rng = np.random.default_rng(4)
+    f = _force(x) + rng.normal(0.0, 2e-3, x.size)
+    res = detect_contact_onsets(t, f, x, method=method)
+    for path in (Path.CLAMPING, Path.RELEASING):
+        onset = res.onset(Pose.HALF_CONTACT, path)
+        assert isinstance(onset, ContactOnset)
+        # breakpoint: located by least squares to a few um; threshold: eq 21 crosses 400 N/m where
+        # 2/3 of its 0.2 mm window lies past the kink, i.e. 0.033 mm late, within its sigma of 0.058 mm
+        tol = 0.02e-3 if method == "breakpoint" else 0.06e-3
+        assert onset.x == pytest.approx(2.0e-3, abs=tol)
+        assert onset.uncertainty > 0.0
+    assert res.onset(Pose.FULL_CONTACT, Path.CLAMPING) is None  # no distal contact in this grasp
+    assert np.all(res.pose[x < 1.9e-3] == Pose.NO_CONTACT) and np.all(res.pose[x > 2.1e-3] == Pose.HALF_CONTACT)
+    if method == "breakpoint":
+        region = res.transition_regions[0]
+        assert (region.x_start, region.x_end) == pytest.approx((2.0e-3, 2.8e-3), abs=0.03e-3)  # Table 5 region I
+
+
+def test_full_contact_at_the_closed_end():
+    """A blocked slider (2e4 N/m beyond 5.5 mm) is full contact; the pose latches in order."""
+    t, x = _sweep()
+    f = _force(x, full=5.5e-3) + np.random.default_rng(5).normal(0.0, 2e-3, x.size)
+    res = detect_contact_onsets(t, f, x)
+    full = res.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+    assert full is not None and full.x == pytest.approx(5.5e-3, abs=0.01e-3)
+    assert np.all(res.pose[x > 5.6e-3] == Pose.FULL_CONTACT)
+
+
+@pytest.mark.parametrize("method", ["breakpoint", "threshold"])
+def test_stiffening_towards_the_open_end_is_no_contact(method):
+    """The free gripper stiffens to 200 + 400 N/m at the open end (above 400 N/m, like seed 107 at -2.15 mm),
+    and nothing touches: no onset, every sample NO_CONTACT."""
+    t, x = _sweep(x_lo=-3e-3)
+    f = _force(x, onsets=(), jumps=(), k_open=-400.0) + np.random.default_rng(6).normal(0.0, 1e-3, x.size)
+    res = detect_contact_onsets(t, f, x, method=method)
+    assert res.onsets == () and not res.contact_detected
+    assert np.all(res.pose == Pose.NO_CONTACT)
+
+
+def test_half_contact_dipping_below_400_stays_half_contact():
+    """After the first contact the stiffness falls back below 400 N/m (small disk): still HALF_CONTACT."""
+    t, x = _sweep()
+    # 200 -> 600 N/m at 2 mm, then softening by 300 N/m over the next 3 mm
+    f = 200.0 * x + 400.0 * np.maximum(x - 2e-3, 0.0) - 0.5 * 300.0 * np.maximum(x - 2.2e-3, 0.0) ** 2 / 3e-3
+    res = detect_contact_onsets(t, f, x, method="threshold")
+    onset = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert onset is not None
+    k_late = 600.0 - 300.0 * (5.5e-3 - 2.2e-3) / 3e-3
+    assert k_late < CONTACT_THRESHOLD  # the fixture does dip below the level
+    assert np.all(res.pose[x > 2.2e-3] == Pose.HALF_CONTACT)
+
+
+def test_a_time_offset_does_not_move_the_onsets():
+    t, x = _sweep()
+    f = _force(x)
+    a = detect_contact_onsets(t, f, x)
+    b = detect_contact_onsets(t + 1234.5, f, x)
+    assert [o.x for o in a.onsets] == [o.x for o in b.onsets]
+    assert [o.t - 1234.5 for o in b.onsets] == pytest.approx([o.t for o in a.onsets])
+
+
+def test_detect_contact_single_branch_and_paths():
+    _, x = _sweep()
+    up = x[: x.size // 2 + 1]
+    assert detect_contact(_force(up), up) == pytest.approx(2.0e-3, abs=0.06e-3)
+    codes = label_paths(x)
+    assert set(np.unique(codes)) == {-1, 1} and codes[0] == 1 and codes[-1] == -1
+
+
+def test_bad_arguments():
+    t, x = _sweep()
+    with pytest.raises(InputError, match=r"method must be one of"):
+        detect_contact_onsets(t, x, x, method="magic")
+    with pytest.raises(InputError, match=r"path must hold \+1 \(clamping\) or -1"):
+        detect_contact_onsets(t, x, x, path=np.zeros(x.size, dtype=int))
