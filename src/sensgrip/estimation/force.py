@@ -399,7 +399,15 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     p = calibration.params
     kf_i = force_constant(x, p.a, p.b, p.c) * i
     force = kf_i - p.k * (x - p.x0) + p.offset
-    g = calibration_design_matrix(i, x, p.x0, calibration.fit_offset)
-    var_params = np.einsum("ij,jk,ik->i", g, calibration.covariance, g)
+    # g^T C g with g = [X^2 I, X I, I, X0 - X (, 1)] (the rows of calibration_design_matrix), summed
+    # column pair by column pair: no (n, p) matrix, so a long log costs a few vector operations
+    xi = x * i
+    cols = [x * xi, xi, i, p.x0 - x] + ([np.ones_like(x)] if calibration.fit_offset else [])
+    cov = calibration.covariance
+    var_params = np.zeros_like(x)
+    for j, gj in enumerate(cols):
+        var_params += cov[j, j] * gj * gj
+        for m in range(j + 1, len(cols)):
+            var_params += 2.0 * cov[j, m] * gj * cols[m]
     var = np.maximum(var_params, 0.0) + calibration.residual_std**2 + (calibration.current_rel_uncertainty * kf_i) ** 2
     return ForceEstimate(force=force, sigma=np.sqrt(var))

@@ -286,8 +286,8 @@ def detect_contact(force: ArrayLike, position: ArrayLike, interval: float = 0.2e
     return None if j is None else float(res.x[order][j])
 
 
-def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float
-                    ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float, *,
+                    full_only: bool = False) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
     order = np.argsort(x, kind="stable")
     xs, fs = x[order], f[order]
     # eq 21 on the X-sorted path (its endpoints are first passages of X, so sorting is its own branch)
@@ -296,6 +296,9 @@ def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, in
     sigma = interval / math.sqrt(12.0)
     found: list[tuple[Pose, float, float]] = []
     # the open end of the path (turning point, slow travel) holds no contact: skip one interval of it
+    if full_only:  # a branch that started in half contact
+        j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
+        return ([] if j2 is None else [(Pose.FULL_CONTACT, float(xk[j2]), sigma)]), []
     j = _rising_crossing(xk, kk, CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
     if j is not None:
         found.append((Pose.HALF_CONTACT, float(xk[j]), sigma))
@@ -521,11 +524,17 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     return out, k_free
 
 
-def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool
-                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool,
+                     k_free_known: float | None = None
+                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion], float]:
+    """Onsets and regions of one branch; with ``k_free_known`` the branch started part-way in
+    contact (after the path's half-contact onset), and only its full-contact onset is sought."""
     contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
+    if k_free_known is not None:
+        full = next((bp for bp in contacts if bp[3] > FULL_CONTACT_RATIO * k_free_known), None)
+        return ([] if full is None else [(Pose.FULL_CONTACT, full[0], full[1])]), [], k_free_known
     if not contacts:
-        return [], []
+        return [], [], k_free
     first = contacts[0]
     if not math.isfinite(k_free) or k_free <= 0.0:
         k_free = max(first[2], 1e-9)
@@ -540,7 +549,7 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
         after = [bp for bp in contacts if bp[0] > full[0]]
         if after:
             regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
-    return found, regions
+    return found, regions, k_free
 
 
 def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
@@ -562,6 +571,16 @@ def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
     starts = np.r_[0, cut]
     stops = np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
+             xs: np.ndarray, code: int, per_path: dict[int, dict[Pose, list[tuple[float, float]]]],
+             crossing: dict[tuple[int, Pose], int], ends: dict[tuple[int, Pose], list[float]]) -> None:
+    for pz, xo, sig in found:
+        per_path[code].setdefault(pz, []).append((xo, sig))
+        crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
+    for rg in regs:
+        ends.setdefault((code, rg.pose), []).append(rg.x_end)
 
 
 def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
@@ -626,27 +645,51 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
+    k_free: dict[int, list[float]] = {1: [], -1: []}
+    partial: list[tuple[int, int, int]] = []
     for a, b, code in _runs(codes):
         xs, fs = x[a:b], f[a:b]
-        if b - a < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
+        if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
+            continue
+        if float(np.min(xs)) > x_open + interval:
+            partial.append((a, b, code))
             continue
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
             found, regs = _threshold_path(fs, xs, BranchDirection(code), interval)
         else:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
-            found, regs = _breakpoint_path(fs, xs, p, interval, cut)
-        for pz, xo, sig in found:
-            per_path[code].setdefault(pz, []).append((xo, sig))
-            crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
-        for rg in regs:
-            ends.setdefault((code, rg.pose), []).append(rg.x_end)
+            found, regs, kf = _breakpoint_path(fs, xs, p, interval, cut)
+            if math.isfinite(kf) and kf > 0.0:
+                k_free[code].append(kf)
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
+    # branches that start part-way: past the path's half-contact onset they can still show the
+    # full contact (e.g. the first clamping pass of a log that starts at the bias current)
+    for a, b, code in partial:
+        half = per_path[code].get(Pose.HALF_CONTACT)
+        xs, fs = x[a:b], f[a:b]
+        if not half or float(np.min(xs)) <= _combine(half)[0] or Pose.FULL_CONTACT in per_path[code]:
+            continue
+        p = Path.CLAMPING if code > 0 else Path.RELEASING
+        if method == "threshold":
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True)
+        elif k_free[code]:
+            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
+            found, regs, _ = _breakpoint_path(fs, xs, p, interval, cut, k_free_known=float(np.median(k_free[code])))
+        else:
+            continue
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     pose = np.zeros(x.size, dtype=np.int64)
     onsets: list[ContactOnset] = []
     regions: list[TransitionRegion] = []
+    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
+    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter
+    travel = np.empty_like(x)
+    for a, b, code in _runs(codes):
+        travel[a:b] = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
     for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         sel = np.flatnonzero(codes == code)
-        xs = x[sel]
+        xs = travel[sel]
         for pz in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
             values = per_path[code].get(pz)
             if not values:

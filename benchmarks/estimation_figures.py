@@ -1,0 +1,395 @@
+"""Issue 7 figures: the estimation chain on twin logs, median and worst over seeds, beside the thesis.
+
+Run::
+
+    python benchmarks/estimation_figures.py           # 20 seeds per figure, default + stress twin (~3 min, 2 cores)
+    python benchmarks/estimation_figures.py --quick   # 3 seeds
+
+Every log comes from ``run(protocol, TwinBackend(...), seed=s)``.  Estimates read only the
+measured channels through :func:`sensgrip.estimation.analyze` and the functions under it; the
+truth (``Log.ground_truth``, the metadata's ``effective_diameter_m``, the devices' parameters)
+is read here only, to score them.  Each seed is another rig (amplifier gain pattern, encoder
+offsets, disk print error), and each seed calibrates its own stage on its own Experiment 1 log.
+
+Figures (targets from issue 7; thesis figures beside them)
+-----------------------------------------------------------
+* force: max |residual| of the eq 20 fit (thesis +-0.08 N, III.B); fitted a, b, c, K against
+  the twin's VCM and guide (``sensgrip.devices``) in units of their standard errors; coverage of
+  the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
+  not used for the fit.
+* drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
+  no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
+  of the local regression on the same log, and their ratio; the widening of a transition, the
+  10-90 % rise width at the first contact on noise-free truth (true F, true X, 94 mm).
+* contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
+  finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
+  paths, 88 / 90 / 92 / 94 mm, 1.5 periods, both pose methods.
+* pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
+  pose differs from their label (true pose: half when a proximal force is > 0, full when a
+  distal one is).
+* throughput and memory: :func:`analyze` (no design) on a 1e7-sample log (a 2-period grasp log
+  tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
+* diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
+  the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
+  against ``effective_diameter_m``; contact forces at the end of clamping against
+  ``true_f_proximal_n`` / ``true_f_distal_n`` of the right finger (the first to touch).
+
+The stress twin doubles the encoder's white noise, moves the periodic-error phases and reads the
+current with the shunt sensor; its figures may be twice the targets, but no method may fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import multiprocessing as mp
+import os
+import statistics
+import subprocess
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from sensgrip.backends.twin import TwinBackend
+from sensgrip.design.loader import load_design
+from sensgrip.devices.encoder import EncoderParams
+from sensgrip.devices.stage import STAGE_STIFFNESS
+from sensgrip.devices.vcm import KF_A, KF_B, KF_C
+from sensgrip.estimation.analyze import analyze
+from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.force import estimate_force_with_uncertainty
+from sensgrip.estimation.local_stiffness import local_drive_stiffness
+from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
+from sensgrip.estimation.size import diameter_from_regression, fit_size_model
+from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
+from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
+from sensgrip.io.log import Log
+from sensgrip.mechanics import GripperModel
+from sensgrip.units import MM, UM
+
+INTERVAL = 0.2 * MM  # [m] III.D / 5.5.6
+ONSET_DISKS_MM = (88.0, 90.0, 92.0, 94.0)
+SIZE_CAL_DISKS_MM = (90.0, 91.0, 92.0, 93.0, 94.0)  # thesis Fig. 15
+SIZE_NEW_DISKS_MM = (88.0, 95.0)
+PERIODS = 1.5  # a clamping pass from the open gripper past every contact (see sensgrip.estimation.pose)
+TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the twin's VCM (eq 12 fit) and guide
+TARGETS = {"band": 0.08, "coverage": (0.93, 0.97), "ratio": 3.0, "widen": 0.05 * MM, "onset": 0.02 * MM,
+           "diameter": 0.02 * MM, "force_rel": 0.02, "throughput": 1e6, "memory": 2e9}
+
+
+def backend_for(kind: str) -> TwinBackend:
+    if kind == "default":
+        return TwinBackend()
+    enc = EncoderParams()
+    stress = dataclasses.replace(enc, noise_rms=2.0 * enc.noise_rms, periodic_phases=(0.9, 2.3, 4.1, 5.4))
+    return TwinBackend(current_sensor="shunt", encoder=stress)
+
+
+# -- per-seed work (runs in worker processes) ----------------------------------------------------
+
+def _true_onsets(log: Log, codes: np.ndarray) -> dict[tuple[Pose, Path], float | None]:
+    xt = log.ground_truth("true_x_act_m")
+    prox = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+    dist = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
+    out = {}
+    for code, path in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
+        for pose, touch in ((Pose.HALF_CONTACT, prox), (Pose.FULL_CONTACT, dist)):
+            m = (codes == code) & touch
+            out[(pose, path)] = float(xt[m].min()) if m.any() else None
+    return out
+
+
+def _noise(x: np.ndarray, k: np.ndarray) -> float:
+    return float(np.std(k - np.polyval(np.polyfit(x, k, 2), x)))
+
+
+def _rise_width(x: np.ndarray, k: np.ndarray, x_on: float) -> float:
+    """10-90 % rise width of k around x_on (levels from +-0.3 mm)."""
+    before = np.median(k[(x > x_on - 0.35 * MM) & (x < x_on - 0.25 * MM)])
+    after = np.median(k[(x > x_on + 0.25 * MM) & (x < x_on + 0.35 * MM)])
+    near = (x > x_on - 0.3 * MM) & (x < x_on + 0.3 * MM)
+    xs, ks = x[near], k[near]
+    lo, hi = before + 0.1 * (after - before), before + 0.9 * (after - before)
+    return float(xs[np.argmax(ks > hi)] - xs[np.argmax(ks > lo)])
+
+
+def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
+    kind, seed = args
+    b = backend_for(kind)
+    out: dict[str, Any] = {"seed": seed, "failures": []}
+    cal_log = run(Calibration(), b, seed=seed)
+    cal = calibrate_log(cal_log)
+    values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
+    out["band"] = cal.residual_band
+    out["z"] = ((values - TRUTH) / cal.standard_errors).tolist()
+    covered, total = 0, 0
+    logs: dict[float, Log] = {}
+    for d in sorted(set(ONSET_DISKS_MM) | set(SIZE_CAL_DISKS_MM) | set(SIZE_NEW_DISKS_MM)):
+        logs[d] = run(Grasp(diameter=d * MM, periods=PERIODS), b, seed=seed)
+    for d in (90.0, 94.0):
+        log = logs[d]
+        fe = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), log.channel("x_act_m"))
+        lo, hi = fe.band()
+        tf = log.ground_truth("true_f_act_n")
+        covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
+        total += tf.size
+    out["coverage"] = covered / total
+    # stiffness noise and widening
+    log = logs[90.0]
+    x, i = log.channel("x_act_m"), log.channel(cal.current_channel)
+    fe = estimate_force_with_uncertainty(cal, i, x)
+    codes = label_paths(x)
+    onsets = _true_onsets(log, codes)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    runs = [(a, e) for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]) if codes[a] == 1]
+    a, e = max(runs, key=lambda r: float(np.ptp(x[r[0]:r[1]])))
+    x_end = (onsets[(Pose.HALF_CONTACT, Path.CLAMPING)] or float(x[a:e].max())) - 0.3 * MM
+    eq = drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
+    loc = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL)
+    m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
+    m2 = (loc.x - INTERVAL / 2 >= 0.0) & (loc.x + INTERVAL / 2 <= x_end)
+    out["noise_eq21"], out["noise_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
+    log94 = logs[94.0]
+    xt, ft = log94.ground_truth("true_x_act_m"), log94.ground_truth("true_f_act_n")
+    c94 = label_paths(xt, hysteresis=1 * UM)
+    on94 = _true_onsets(log94, c94)[(Pose.HALF_CONTACT, Path.CLAMPING)]
+    cut = np.flatnonzero(np.diff(c94)) + 1
+    runs = [(a, e) for a, e in zip(np.r_[0, cut], np.r_[cut, c94.size]) if c94[a] == 1]
+    a, e = max(runs, key=lambda r: float(np.ptp(xt[r[0]:r[1]])))
+    eqt = drive_stiffness(ft[a:e], xt[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
+    loct = local_drive_stiffness(ft[a:e], xt[a:e], INTERVAL)
+    out["widen"] = _rise_width(loct.x, loct.k, on94) - _rise_width(eqt.x_centre, eqt.k, on94)
+    # onsets
+    errs: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
+    missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
+    for d in ONSET_DISKS_MM:
+        log = logs[d]
+        x = log.channel("x_act_m")
+        f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x).force
+        codes = label_paths(x)
+        truth = _true_onsets(log, codes)
+        for method in errs:
+            try:
+                res = detect_contact_onsets(log.time, f, x, method=method, interval=INTERVAL, path=codes)
+            except Exception as exc:  # noqa: BLE001 - a benchmark counts failures, it does not hide them
+                out["failures"].append(f"{method} {d} mm: {exc}")
+                continue
+            for key, tv in truth.items():
+                o = res.onset(*key)
+                if tv is None and o is None:
+                    continue
+                if tv is None or o is None:
+                    missed[method] += 1
+                    continue
+                errs[method].append(abs(o.x - tv))
+    out["onset_err"], out["onset_missed"] = errs, missed
+    # diameter (model) and contact forces, on every disk
+    model = GripperModel(load_design("nylon"))
+    diam: dict[float, dict[str, Any]] = {}
+    for d, log in logs.items():
+        try:
+            res = analyze(log, cal, design=model)
+        except Exception as exc:  # noqa: BLE001
+            out["failures"].append(f"analyze {d} mm: {exc}")
+            continue
+        eff = float(log.metadata["disk"]["effective_diameter_m"])
+        onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+        entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
+                                 "model": None if res.diameter is None else res.diameter.diameter}
+        forces = res.contact_forces_at_end_of_clamping()
+        if forces is not None and res.end_of_clamping is not None:
+            k = res.end_of_clamping
+            entry["forces"] = (forces["proximal"], forces["distal"], float(log.ground_truth("true_f_proximal_n")[k]),
+                               float(log.ground_truth("true_f_distal_n")[k]))
+        diam[d] = entry
+    out["diameter"] = diam
+    return out
+
+
+def pose_repetitions(kind: str, seed: int) -> dict[str, Any]:
+    b = backend_for(kind)
+    cal = calibrate_log(run(Calibration(), b, seed=seed))
+    reps = split_runs(run(Repeatability(), b, seed=seed))
+    bad, segments = 0, 0
+    for log in reps:
+        res = analyze(log, cal)
+        truth = np.zeros(log.n_samples, dtype=np.int64)
+        prox = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+        dist = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
+        truth[prox] = Pose.HALF_CONTACT
+        truth[dist] = Pose.FULL_CONTACT
+        pose = res.pose.pose
+        cut = np.flatnonzero(np.diff(pose) != 0) + 1
+        for a, e in zip(np.r_[0, cut], np.r_[cut, pose.size]):
+            segments += 1
+            majority = np.bincount(truth[a:e], minlength=3).argmax()
+            bad += int(majority != pose[a])
+    return {"bad": bad, "segments": segments, "reps": len(reps)}
+
+
+# -- throughput (subprocess) ---------------------------------------------------------------------
+
+_CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+from sensgrip.backends.twin import TwinBackend
+from sensgrip.experiments import Calibration, Grasp, run
+from sensgrip.estimation.analyze import analyze_arrays
+from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.units import MM
+n_target = int(sys.argv[1])
+b = TwinBackend()
+cal = calibrate_log(run(Calibration(), b, seed=0))
+g = run(Grasp(diameter=92 * MM, periods=2.0), b, seed=0)
+t1, i1, x1 = g.time, g.channel("i_vcm_a"), g.channel("x_act_m")
+reps = max(1, n_target // t1.size)
+period = t1[-1] + (t1[1] - t1[0])
+t = (t1[None, :] + period * np.arange(reps)[:, None]).ravel()
+i = np.tile(i1, reps); x = np.tile(x1, reps)
+del g
+t0 = time.perf_counter()
+res = analyze_arrays(t, i, x, cal)
+wall = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(json.dumps({"n": int(t.size), "wall_s": wall, "peak_bytes": peak, "onsets": len(res.onsets)}))
+"""
+
+
+def throughput(n: int) -> dict[str, Any]:
+    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n)], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+# -- report ----------------------------------------------------------------------------------------
+
+def _mw(values: list[float], fmt: str, scale: float = 1.0, worst: str = "max") -> str:
+    if not values:
+        return "-"
+    w = max(values) if worst == "max" else min(values)
+    return f"{format(statistics.median(values) * scale, fmt)} (worst {format(w * scale, fmt)})"
+
+
+def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], factor: float) -> list[str]:
+    t = {k: (v * factor if isinstance(v, float) and k not in ("coverage",) else v) for k, v in TARGETS.items()}
+    rows = [f"\n## {kind} twin ({len(per_seed)} seeds){'; targets x2' if factor > 1 else ''}\n",
+            "| figure | thesis | measured: median (worst) | target | reached |", "|---|---|---|---|---|"]
+
+    def row(name: str, thesis: str, measured: str, target: str, ok: bool | None) -> None:
+        rows.append(f"| {name} | {thesis} | {measured} | {target} | {'-' if ok is None else ('yes' if ok else 'NO')} |")
+
+    band = [s["band"] for s in per_seed]
+    row("force: calibration residual max |r|", "+-0.08 N (III.B)", _mw(band, ".3f") + " N", f"<= {t['band']:.2f} N",
+        max(band) <= t["band"])
+    z = np.abs(np.array([s["z"] for s in per_seed]))
+    within = np.mean(z <= 2.0, axis=0)
+    row("force: a, b, c, K within 2 sigma of the twin (share of seeds)", "-",
+        ", ".join(f"{n} {w:.0%}" for n, w in zip("abcK", within)), "all", bool(np.all(z <= 2.0)))
+    row("force: |z| of a, b, c, K (median)", "-", ", ".join(f"{v:.1f}" for v in np.median(z, axis=0)), "<= 2", None)
+    cov = [s["coverage"] for s in per_seed]
+    lo, hi = TARGETS["coverage"]
+    lo_t, hi_t = (lo, hi) if factor == 1 else (1 - 2 * (1 - lo), 1.0)
+    pooled = statistics.mean(cov)
+    row("force: 95 % band coverage of true F (90 + 94 mm grasps)", "- (2 % claimed)",
+        f"median {statistics.median(cov):.3f}, mean {pooled:.3f}, range {min(cov):.3f}-{max(cov):.3f}",
+        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= min(cov) and max(cov) <= hi_t)
+    ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
+    row("stiffness noise at 0.2 mm: eq 21 / local regression", "-",
+        f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
+        f"{_mw([s['noise_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
+        min(ratio) >= TARGETS["ratio"] / factor)
+    widen = [s["widen"] for s in per_seed]
+    row("stiffness: transition widening vs eq 21 (10-90 %, truth, 94 mm)", "-", _mw(widen, "+.3f", 1 / MM) + " mm",
+        f"<= {t['widen'] / MM:.2f} mm", max(widen) <= t["widen"])
+    for method in ("breakpoint", "threshold"):
+        e = [v for s in per_seed for v in s["onset_err"][method]]
+        miss = sum(s["onset_missed"][method] for s in per_seed)
+        row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
+            "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {miss} missed / false",
+            f"<= {t['onset'] / MM:.2f} mm", bool(e) and statistics.median(e) <= t["onset"] and miss == 0)
+    if reps:
+        row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
+            f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
+    # diameter: model on every disk; regression fitted on the first seeds' calibration disks
+    n_fit = max(1, len(per_seed) // 4)
+    xs, ds, ss = [], [], []
+    for s in per_seed[:n_fit]:
+        for dmm in SIZE_CAL_DISKS_MM:
+            e = s["diameter"].get(dmm)
+            if e and e["onset"]:
+                xs.append(e["onset"][0])
+                ss.append(e["onset"][1])
+                ds.append(e["effective"])
+    fit = fit_size_model(xs, ds, ss, design="nylon") if len(xs) >= 3 else None
+    err_model_cal, err_model_new, err_reg_cal, err_reg_new, f_err, missing = [], [], [], [], [], 0
+    for j, s in enumerate(per_seed):
+        for dmm, e in s["diameter"].items():
+            if e["model"] is None:
+                missing += 1
+                continue
+            (err_model_cal if dmm in SIZE_CAL_DISKS_MM else err_model_new).append(abs(e["model"] - e["effective"]))
+            if fit is not None and e["onset"] is not None:
+                d_reg = diameter_from_regression(e["onset"][0], e["onset"][1], fit).diameter
+                used = j < n_fit and dmm in SIZE_CAL_DISKS_MM
+                (err_reg_cal if used else err_reg_new).append(abs(d_reg - e["effective"]))
+            if "forces" in e:
+                p, dd, tp, td = e["forces"]
+                if tp > 0.2:
+                    f_err.append(abs(p - tp) / tp)
+                if td > 0.2:
+                    f_err.append(abs(dd - td) / td)
+    row("diameter by the model, 90-94 mm", "0.13 mm (III.E, regression)", _mw(err_model_cal, ".3f", 1 / MM) + " mm",
+        f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
+    row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
+        f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_new) and max(err_model_new) <= t["diameter"])
+    row(f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
+        _mw(err_reg_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
+        bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
+    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
+        f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
+    row("contact forces at the end of clamping (right finger, > 0.2 N), relative", "2 % (III.F, not validated)",
+        _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}", bool(f_err) and max(f_err) <= t["force_rel"])
+    fails = [f for s in per_seed for f in s["failures"]]
+    row("methods that failed outright", "-", str(len(fails)) + (f" ({fails[0]})" if fails else ""), "0", not fails)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="3 seeds per figure, a 2e6-sample throughput log")
+    ap.add_argument("--seeds", type=int, default=None, help="seeds per figure (default 20, --quick 3)")
+    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    args = ap.parse_args(argv)
+    n_seeds = args.seeds or (3 if args.quick else 20)
+    t_start = time.perf_counter()
+    out = ["# estimation figures (issue 7)"]
+    tasks = [(kind, s) for kind in ("default", "stress") for s in range(n_seeds)]
+    with mp.get_context("fork").Pool(args.workers) as pool:
+        results = pool.map(seed_figures, tasks, chunksize=1)
+        reps_async = {kind: pool.apply_async(pose_repetitions, (kind, 0)) for kind in ("default", "stress")}
+        reps = {kind: r.get() for kind, r in reps_async.items()}
+    for kind, factor in (("default", 1.0), ("stress", 2.0)):
+        per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
+        out.extend(report(kind, per_seed, reps[kind], factor))
+    n = 2_000_000 if args.quick else 10_000_000
+    tp = throughput(n)
+    out.append("\n## throughput and memory (default twin, analyze without design, subprocess)\n")
+    if "error" in tp:
+        out.append(f"failed: {tp['error']}")
+    else:
+        rate = tp["n"] / tp["wall_s"]
+        out.append(f"{tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
+                   f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
+                   f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
+    out.append(f"\n(total {time.perf_counter() - t_start:.0f} s)")
+    print("\n".join(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
