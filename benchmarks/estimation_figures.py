@@ -43,7 +43,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import multiprocessing as mp
 import os
 import statistics
@@ -61,7 +60,11 @@ from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.calibration_file import calibrate_log
-from sensgrip.estimation.force import estimate_force_with_uncertainty
+from sensgrip.estimation.force import (
+    COMMANDED_CURRENT_REL_UNCERTAINTY,
+    SHUNT_CURRENT_REL_UNCERTAINTY,
+    estimate_force_with_uncertainty,
+)
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
 from sensgrip.estimation.size import diameter_from_regression, fit_size_model
@@ -77,6 +80,8 @@ SIZE_CAL_DISKS_MM = (90.0, 91.0, 92.0, 93.0, 94.0)  # thesis Fig. 15
 SIZE_NEW_DISKS_MM = (88.0, 95.0)
 PERIODS = 1.5  # a clamping pass from the open gripper past every contact (see sensgrip.estimation.pose)
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the twin's VCM (eq 12 fit) and guide
+#: relative uncertainty of the current reading per twin: commanded current (App. B) / shunt (Table 2)
+REL_UNCERTAINTY = {"default": COMMANDED_CURRENT_REL_UNCERTAINTY, "stress": SHUNT_CURRENT_REL_UNCERTAINTY}
 TARGETS = {"band": 0.08, "coverage": (0.93, 0.97), "ratio": 3.0, "widen": 0.05 * MM, "onset": 0.02 * MM,
            "diameter": 0.02 * MM, "force_rel": 0.02, "throughput": 1e6, "memory": 2e9}
 
@@ -122,7 +127,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     b = backend_for(kind)
     out: dict[str, Any] = {"seed": seed, "failures": []}
     cal_log = run(Calibration(), b, seed=seed)
-    cal = calibrate_log(cal_log)
+    cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind])
     values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
     out["band"] = cal.residual_band
     out["z"] = ((values - TRUTH) / cal.standard_errors).tolist()
@@ -212,7 +217,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
 
 def pose_repetitions(kind: str, seed: int) -> dict[str, Any]:
     b = backend_for(kind)
-    cal = calibrate_log(run(Calibration(), b, seed=seed))
+    cal = calibrate_log(run(Calibration(), b, seed=seed), current_rel_uncertainty=REL_UNCERTAINTY[kind])
     reps = split_runs(run(Repeatability(), b, seed=seed))
     bad, segments = 0, 0
     for log in reps:

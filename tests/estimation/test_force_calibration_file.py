@@ -75,6 +75,23 @@ def test_force_sigma_is_parameter_propagation_plus_residual_plus_current_terms()
     assert est.sigma[0] == pytest.approx(0.02, rel=1e-9)  # at I = 0, X = 0 only the residual scatter is left
 
 
+@pytest.mark.parametrize("fit_offset", [False, True])
+def test_force_sigma_with_a_full_covariance_equals_the_design_matrix_form(fit_offset):
+    """The polynomial evaluation of g^T C g equals the (n, p) design-matrix form for any covariance."""
+    rng = np.random.default_rng(2)
+    p = 5 if fit_offset else 4
+    a = rng.normal(size=(p, p)) * np.array([300.0, 5.0, 0.02, 3.0, 0.01][:p])
+    cov = a @ a.T
+    names = ("a", "b", "c", "k", "offset")[:p]
+    params = dataclasses.replace(THESIS_ACTUATOR_FORCE, x0=0.4e-3)
+    cal = ForceCalibration(params=params, parameter_names=names, covariance=cov, residual_std=0.0,
+                           residual_band=0.0, current_rel_uncertainty=0.0, n_samples=24)
+    i, x = rng.uniform(-0.4, 1.4, 50), rng.uniform(-2e-3, 9e-3, 50)
+    g = calibration_design_matrix(i, x, 0.4e-3, fit_offset)
+    expected = np.sqrt(np.einsum("ij,jk,ik->i", g, cov, g))
+    np.testing.assert_allclose(estimate_force_with_uncertainty(cal, i, x).sigma, expected, rtol=1e-9)
+
+
 def test_calibration_file_round_trip(tmp_path):
     log, _ = _synthetic_experiment1()
     cal = calibrate_log(log, stage="rig-A", source_path="cal.csv", source_sha256="ab" * 32)

@@ -105,7 +105,7 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 @click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
               help="Relative uncertainty of the current reading [-] (default 2/150, the amplifier's gain "
-                   "scatter, thesis App. B, for a commanded current).")
+                   "scatter, thesis App. B, for a commanded current; a shunt: 0.005, Table 2).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""

@@ -9,7 +9,7 @@ Uncertainty of the force estimate (:func:`estimate_force_with_uncertainty`)
 -------------------------------------------------------------------------
 Per sample, three independent parts add in variance::
 
-    sigma_F^2 = g^T C g  +  s^2  +  (rho K_f(X) I)^2
+    sigma_F^2 = g^T C g  +  s^2  +  (rho K_f(X) I)^2  =  g^T (C + rho^2 v v^T) g  +  s^2
 
 * ``g^T C g``: the parameter covariance C of the eq 20 fit propagated through the row
   ``g = [X^2 I, X I, I, X0 - X (, 1)]`` (eq 19 is linear in the parameters, so this is exact);
@@ -20,6 +20,9 @@ Per sample, three independent parts add in variance::
   by about 2 mA/V on 150 mA/V (thesis App. B: ``rho = 2/150 = 1.3 %``), and that error is
   systematic per amplifier and current, so the residual scatter at the calibration points does not
   show it at other (I, X) pairs.  ``rho`` is stored in the calibration file; 0 switches it off.
+  Because a gain error scales a, b and c together, the term is the covariance ``rho^2 v v^T``
+  with ``v = (a, b, c, 0)`` added to C (:attr:`ForceCalibration.total_covariance`); the
+  parameters' reported standard errors include it.
 
 The errors of neighbouring samples are strongly correlated (the amplifier's gain pattern and the
 encoder's periodic error repeat with current and position), so the band is a per-sample band,
@@ -246,6 +249,8 @@ def calibration_design_matrix(current: ArrayLike, position: ArrayLike, x0: float
 #: about 2 mA/V around 150 mA/V (thesis App. B), so 2 / 150.  Used when the calibration reads the
 #: commanded current ('perfect source', II.F); see the module notes.
 COMMANDED_CURRENT_REL_UNCERTAINTY = 2.0 / 150.0
+#: relative uncertainty of a measured (shunt) current [-]: thesis Table 2, "accuracy < 0.5 %"
+SHUNT_CURRENT_REL_UNCERTAINTY = 0.005
 #: two-sided 95 % quantile of the standard normal, for the stated coverage band [-]
 Z_95 = 1.959963984540054
 
@@ -329,8 +334,24 @@ class ForceCalibration:
             raise InputError(f"{owner}: stage must name the stage the calibration belongs to, got ''")
 
     @property
+    def total_covariance(self) -> np.ndarray:
+        """Fit covariance plus the current reading's gain uncertainty: ``C + rho^2 v v^T``, ``v = (a, b, c, 0 (, 0))``.
+
+        A relative error of the current reading scales ``K_f`` as a whole, so it moves a, b and c
+        together; the fit cannot see it (module notes).  ``g^T (rho^2 v v^T) g = (rho K_f I)^2``.
+        """
+        v = np.zeros(len(self.parameter_names))
+        v[:3] = (self.params.a, self.params.b, self.params.c)
+        return self.covariance + self.current_rel_uncertainty**2 * np.outer(v, v)
+
+    @property
     def standard_errors(self) -> np.ndarray:
-        """Square roots of the covariance diagonal, in the order of :attr:`parameter_names`."""
+        """Standard errors from :attr:`total_covariance`, in the order of :attr:`parameter_names`."""
+        return np.sqrt(np.diag(self.total_covariance))
+
+    @property
+    def fit_standard_errors(self) -> np.ndarray:
+        """Standard errors of the least-squares fit alone (``covariance``)."""
         return np.sqrt(np.diag(self.covariance))
 
     @property
@@ -399,15 +420,40 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     p = calibration.params
     kf_i = force_constant(x, p.a, p.b, p.c) * i
     force = kf_i - p.k * (x - p.x0) + p.offset
-    # g^T C g with g = [X^2 I, X I, I, X0 - X (, 1)] (the rows of calibration_design_matrix), summed
-    # column pair by column pair: no (n, p) matrix, so a long log costs a few vector operations
-    xi = x * i
-    cols = [x * xi, xi, i, p.x0 - x] + ([np.ones_like(x)] if calibration.fit_offset else [])
-    cov = calibration.covariance
-    var_params = np.zeros_like(x)
-    for j, gj in enumerate(cols):
-        var_params += cov[j, j] * gj * gj
-        for m in range(j + 1, len(cols)):
-            var_params += 2.0 * cov[j, m] * gj * cols[m]
-    var = np.maximum(var_params, 0.0) + calibration.residual_std**2 + (calibration.current_rel_uncertainty * kf_i) ** 2
-    return ForceEstimate(force=force, sigma=np.sqrt(var))
+    # g^T C g with g = [X^2 I, X I, I, X0 - X (, 1)] (the rows of calibration_design_matrix): with
+    # u = X - X0 it is I^2 P4(X) + I P3(X) + P2(X) for polynomials whose coefficients follow from C,
+    # so a long log costs a few Horner steps and no (n, p) matrix
+    # the current's gain term (rho K_f I)^2 is inside the total covariance (ForceCalibration.total_covariance)
+    cov = calibration.total_covariance
+    c3 = cov[:3, :3]
+    p4 = np.zeros(5)
+    for j in range(3):
+        for m in range(3):
+            p4[j + m] += c3[j, m]  # X^(2-j) X^(2-m) -> power 4 - (j + m), polyval index j + m
+    lin = np.array([-1.0, p.x0])  # X0 - X as a polynomial in X
+    extra = [lin] + ([np.array([1.0])] if calibration.fit_offset else [])
+    p3 = np.zeros(4)
+    p2 = np.zeros(3)
+    for j, ej in enumerate(extra, start=3):
+        for m in range(3):  # cross terms 2 C[m, j] X^(2-m) e_j(X)
+            p3 = np.polyadd(p3, 2.0 * cov[m, j] * np.polymul(np.eye(3)[m], ej))[-4:]
+        for n_, en in enumerate(extra, start=3):
+            p2 = np.polyadd(p2, cov[j, n_] * np.polymul(ej, en))[-3:]
+    var = _horner(p4, x)
+    var *= i
+    var += _horner(p3, x)
+    var *= i
+    var += _horner(p2, x)
+    np.maximum(var, 0.0, out=var)
+    var += calibration.residual_std**2
+    np.sqrt(var, out=var)
+    return ForceEstimate(force=force, sigma=var)
+
+
+def _horner(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``numpy.polyval`` in place on one buffer (a long log allocates one array, not one per step)."""
+    out = np.full_like(x, coefficients[0])
+    for c in coefficients[1:]:
+        out *= x
+        out += c
+    return out
