@@ -206,7 +206,9 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
                                  "model": None if res.diameter is None else res.diameter.diameter}
         forces = res.contact_forces_at_end_of_clamping()
-        if forces is not None and res.end_of_clamping is not None:
+        k_end = res.end_of_clamping
+        # the figure is for full contact: there the hinge factor is measured at the lock
+        if forces is not None and k_end is not None and res.pose.pose[k_end] == Pose.FULL_CONTACT:
             k = res.end_of_clamping
             entry["forces"] = (forces["proximal"], forces["distal"], float(log.ground_truth("true_f_proximal_n")[k]),
                                float(log.ground_truth("true_f_distal_n")[k]))
@@ -314,9 +316,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     for method in ("breakpoint", "threshold"):
         e = [v for s in per_seed for v in s["onset_err"][method]]
         miss = sum(s["onset_missed"][method] for s in per_seed)
+        share = float(np.mean(np.array(e) <= t["onset"])) if e else 0.0
         row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
-            "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {miss} missed / false",
-            f"<= {t['onset'] / MM:.2f} mm", bool(e) and statistics.median(e) <= t["onset"] and miss == 0)
+            "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {share:.0%} within target; {miss} missed / false",
+            f"<= {t['onset'] / MM:.2f} mm", bool(e) and max(e) <= t["onset"] and miss == 0)
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
@@ -357,8 +360,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
     row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
-    row("contact forces at the end of clamping (right finger, > 0.2 N), relative", "2 % (III.F, not validated)",
-        _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}", bool(f_err) and max(f_err) <= t["force_rel"])
+    row(f"contact forces at the end of clamping in full contact (right finger, > 0.2 N; {len(f_err)} readings)",
+        "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
+        bool(f_err) and max(f_err) <= t["force_rel"])
     fails = [f for s in per_seed for f in s["failures"]]
     row("methods that failed outright", "-", str(len(fails)) + (f" ({fails[0]})" if fails else ""), "0", not fails)
     return rows
@@ -382,13 +386,15 @@ def main(argv: list[str] | None = None) -> int:
         per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
         out.extend(report(kind, per_seed, reps[kind], factor))
     n = 2_000_000 if args.quick else 10_000_000
-    tp = throughput(n)
-    out.append("\n## throughput and memory (default twin, analyze without design, subprocess)\n")
-    if "error" in tp:
-        out.append(f"failed: {tp['error']}")
-    else:
+    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; 2 runs, the machine "
+               "may be shared)\n")
+    for _ in range(2):
+        tp = throughput(n)
+        if "error" in tp:
+            out.append(f"failed: {tp['error']}")
+            continue
         rate = tp["n"] / tp["wall_s"]
-        out.append(f"{tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
+        out.append(f"* {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
                    f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
                    f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
     out.append(f"\n(total {time.perf_counter() - t_start:.0f} s)")

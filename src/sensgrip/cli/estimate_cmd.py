@@ -186,7 +186,8 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         click.echo(f"transition region {region} ({r.path.value}): {r.x_start / MM:.3f} to {r.x_end / MM:.3f} mm "
                    f"({r.width / MM:.3f} mm)")
     stiff = ", ".join(f"{p.label} {v:.0f}" for p, v in result.stiffness_median.items() if v is not None)
-    click.echo(f"drive stiffness (median): {stiff} N/m")
+    click.echo(f"drive stiffness (median): {stiff} N/m" if stiff else
+               "drive stiffness: not estimated (no monotonic pass spans two intervals)")
     d = result.diameter
     if d is not None and d.diameter is not None:
         click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({d.method})")

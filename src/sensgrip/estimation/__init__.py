@@ -6,7 +6,16 @@ sample or one window at a time, a 1 kHz loop:
 * :mod:`~sensgrip.estimation.calibration` - actuator-force model eq 19 and its least-squares
   calibration eq 20 (thesis 5.5.5 eqs 12-13, Experiment 1);
 * :mod:`~sensgrip.estimation.stiffness` - finite-interval drive stiffness eqs 1 / 21 (Figs. 10,
-  24), clamping / releasing branches, stiffness bandwidth (Fig. 13).
+  24), clamping / releasing branches, stiffness bandwidth (Fig. 13);
+* :mod:`~sensgrip.estimation.force` - eq 19 and the per-sample uncertainty of F^;
+  :mod:`~sensgrip.estimation.calibration_file` - a stage's calibration as a validated TOML file;
+* :mod:`~sensgrip.estimation.local_stiffness` - drive stiffness by local regression on the interval;
+* :mod:`~sensgrip.estimation.pose` - no / half / full contact, transition regions, contact onsets;
+* :mod:`~sensgrip.estimation.analyze` - the whole chain on one log (import it from there: it pulls
+  in the kinetostatic model).
+
+Only the calibration and stiffness names are re-exported here; import the others from their
+modules.
 """
 
 from __future__ import annotations
