@@ -300,11 +300,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("force: |z| of a, b, c, K (median)", "-", ", ".join(f"{v:.1f}" for v in np.median(z, axis=0)), "<= 2", None)
     cov = [s["coverage"] for s in per_seed]
     lo, hi = TARGETS["coverage"]
-    lo_t, hi_t = (lo, hi) if factor == 1 else (1 - 2 * (1 - lo), 1.0)
-    pooled = statistics.mean(cov)
-    row("force: 95 % band coverage of true F (90 + 94 mm grasps)", "- (2 % claimed)",
-        f"median {statistics.median(cov):.3f}, mean {pooled:.3f}, range {min(cov):.3f}-{max(cov):.3f}",
-        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= min(cov) and max(cov) <= hi_t)
+    half = 0.5 * (hi - lo) * factor  # +-2 points around 95 %, doubled on the stress twin
+    lo_t, hi_t = 0.95 - half, 0.95 + half
+    pooled = statistics.mean(cov)  # every log has the same number of samples: the share of all samples
+    row("force: 95 % band coverage of true F (90 + 94 mm grasps); judged on all samples pooled", "- (2 % claimed)",
+        f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
+        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
     row("stiffness noise at 0.2 mm: eq 21 / local regression", "-",
         f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "

@@ -26,21 +26,28 @@ the interval, ``interval / sqrt(12)``.  The thesis gives no rule for transition 
 this method reports none.
 
 ``"breakpoint"`` (no stiffness level to set): F^ is binned on a displacement-uniform grid
-(:data:`BIN_STEP`) and modelled as a continuous piecewise function, a quadratic (the gripper's
-smoothly changing stiffness within a pose) plus hinges ``delta (X - X_b)+`` at breakpoints X_b.
-Breakpoints are placed by least squares with greedy binary segmentation (each split the best
-hinge of its segment, all candidate positions evaluated at once from prefix sums), and their
-number is chosen by the Bayesian information criterion.  Only breakpoints where the slope
-increases with X (``delta > 0``) are contacts.  Each breakpoint is then refined and given its
-uncertainty by the profile likelihood of its hinge position between its neighbours: the 1-sigma
-interval is where the residual sum of squares exceeds its minimum by one residual variance,
-the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the residuals
-(the errors of neighbouring bins are correlated: encoder periodic error, amplifier gain pattern).
+(:data:`BIN_STEP`).  At every bin two straight lines, fitted to the bins within ``interval`` on
+each side (prefix sums, O(n)), give the slope increase ``delta``.  Candidates are the local
+maxima of delta that stand above :data:`SIGNIFICANCE_Z` robust standard deviations (1.4826 x
+the median absolute deviation) of delta along the same path: a significance level on the path's
+own scatter, not a stiffness level.  The open side of a candidate must hold a whole interval
+(a contact is seen coming from the open gripper; the turning point at the open end is slow,
+dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
+path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
+candidate is then located by least squares and given its uncertainty by the profile likelihood
+of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interval`` of it: the
+1-sigma interval is where the residual sum of squares exceeds its minimum by one residual
+variance, the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the
+residuals (the errors of neighbouring bins are correlated: encoder periodic error, amplifier
+gain pattern), and never below the grid's ``BIN_STEP / sqrt(12)``.  (A global segmentation,
+greedy binary splits of F^(X) with polynomial segments and the Bayesian information criterion,
+was tried first and rejected: the smooth, non-polynomial free-gripper curve and the amplifier's
+gain pattern bought spurious breakpoints on most logs.)
 
 Naming the breakpoints: the first contact breakpoint is the proximal contact of the first
 finger (half-contact onset, start of transition region I).  A breakpoint after which the
-stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the stiffness before the
-first contact) is the distal contact: in full contact the linkage is blocked and only the wire,
+stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the median open-side
+slope before the first candidate) is the distal contact: in full contact the linkage is blocked and only the wire,
 disk and hinge stiffness remain (the twin: ~10 kN/m against ~0.2 kN/m free and <= 1.1 kN/m in half
 contact on 86-94 mm disks).  Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
@@ -63,8 +70,13 @@ from numpy.typing import ArrayLike
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
 from sensgrip.mechanics.contact import Pose
-from sensgrip.validation import as_signal, readonly, readonly_index, require_choice, require_positive, \
-    require_same_length
+from sensgrip.validation import (
+    as_signal,
+    readonly_index,
+    require_choice,
+    require_positive,
+    require_same_length,
+)
 
 __all__ = [
     "BIN_STEP",
@@ -394,10 +406,6 @@ def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.nda
     sw = np.sqrt(ws)
     beta, *_ = np.linalg.lstsq(a * sw[:, None], ys * sw, rcond=None)
     return beta, (ys - a @ beta) * sw
-
-
-def _segment_rss(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int) -> float:
-    return _hinge_profile(u, y, w, lo, hi)[3]
 
 
 def _prefix(v: np.ndarray) -> np.ndarray:
