@@ -58,7 +58,8 @@ from sensgrip.devices.encoder import EncoderParams
 from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.contact_forces import estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.estimation.force import estimate_force_with_uncertainty
-from sensgrip.estimation.hysteresis import onset_shifts, repeatability
+from sensgrip.errors import InputError
+from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, repeatability
 from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
 from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -98,6 +99,7 @@ class Onsets:
     """What the estimators get from the pose detection of one log."""
 
     proximal: tuple[float, float, float] | None  # (x, sigma, t) of the chosen clamping proximal onset
+    corrected: tuple[float, float] | None  # (x, sigma) of the proximal boundary without relaxation
     distal_index: int | None  # sample of the following clamping distal onset
     pose: np.ndarray  # per-sample pose code (right finger)
     all: tuple  # every onset (for III.H)
@@ -142,15 +144,17 @@ def _choose(onsets: list, pose: np.ndarray, source: str) -> Onsets:
     if prox is not None:
         dist = next((o for o in onsets if int(o.pose) == Pose.FULL_CONTACT and _path(o) == "clamping"
                      and o.t > prox.t), None)
-    return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), None if dist is None else dist.index,
+    return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), None, None if dist is None else dist.index,
                   pose, tuple(onsets), source)
 
 
 def detect(log: Log, force: np.ndarray) -> Onsets:
     if detect_contact_onsets is None:
-        return _truth_onsets(log)
-    res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
-    return _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), "est's detect_contact_onsets")
+        on = _truth_onsets(log)
+    else:
+        res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
+        on = _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), "est's detect_contact_onsets")
+    return on
 
 
 def _backend(variant: str) -> TwinBackend:
@@ -168,37 +172,59 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     model = GripperModel(load_design("nylon"))
     cal = calibrate_log(run(Calibration(), backend, seed=seed))
     out: dict[str, Any] = {"diam": {}, "force": [], "shift": [], "source": ""}
-    onsets_cal, d_nom, d_eff = [], [], []
-    for d in CALIBRATION_DISKS_MM:  # calibration runs: repetitions 0 and 2 (1 is the test run)
-        for rep in CALIBRATION_REPETITIONS:
-            log = _grasp(backend, d, seed, rep)
-            fe = estimate_force_with_uncertainty(cal, log.channel("i_vcm_a"), log.channel("x_act_m"))
-            on = detect(log, fe.force)
-            if on.proximal is not None:
-                onsets_cal.append(on.proximal)
-                d_nom.append(d * MM)
-                d_eff.append(float(log.metadata["disk"]["effective_diameter_m"]))
-    fits = {}
-    if len(set(d_nom)) == len(CALIBRATION_DISKS_MM):
-        x, s = [o[0] for o in onsets_cal], [o[1] for o in onsets_cal]
-        fits["regression (nominal d)"] = fit_size_model(x, d_nom, s, design="nylon")
-        fits["regression (measured d)"] = fit_size_model(x, d_eff, s, design="nylon")
-        fits["regression deg 2 (measured d)"] = fit_size_model(x, d_eff, s, degree=2, design="nylon")
-    for d in CALIBRATION_DISKS_MM + OTHER_DISKS_MM:
-        rep = 1 if d in CALIBRATION_DISKS_MM else 0  # a new run on a calibration disk
+    # every log of the seed: calibration runs (repetitions 0 and 2) and test runs (1 on the
+    # calibration disks: a new run; 0 on the others)
+    runs = [(d, rep, "fit") for d in CALIBRATION_DISKS_MM for rep in CALIBRATION_REPETITIONS]
+    runs += [(d, 1 if d in CALIBRATION_DISKS_MM else 0, "test") for d in CALIBRATION_DISKS_MM + OTHER_DISKS_MM]
+    analysed = []
+    for d, rep, role in runs:
         log = _grasp(backend, d, seed, rep)
-        truth = float(log.metadata["disk"]["effective_diameter_m"])
         fe = estimate_force_with_uncertainty(cal, log.channel("i_vcm_a"), log.channel("x_act_m"))
-        on = detect(log, fe.force)
-        out["source"] = on.source
+        analysed.append((d, role, log, fe, detect(log, fe.force)))
+    out["source"] = analysed[0][4].source
+    # relaxation of the hinges: one joint fit over every log of this gripper (no diameters used)
+    relax = None
+    try:
+        relax = fit_relaxation([(log.time, log.channel("x_act_m"), on.all) for _, _, log, _, on in analysed])
+    except InputError:
+        pass
+    for _, _, log, _, on in analysed:
+        if relax is not None and any(int(o.pose) == Pose.HALF_CONTACT for o in on.all):
+            on.corrected = relax.corrected_onset(log.time, log.channel("x_act_m"), on.all)
+    out["relaxation"] = None if relax is None else (relax.fraction, relax.time_constant)
+    cal_runs = [(d, log, on) for d, role, log, _, on in analysed
+                if role == "fit" and on.proximal is not None and on.corrected is not None]
+    fits = {}
+    if len({d for d, _, _ in cal_runs}) == len(CALIBRATION_DISKS_MM):
+        x = [on.proximal[0] for _, _, on in cal_runs]
+        sx = [on.proximal[1] for _, _, on in cal_runs]
+        d_nom = [d * MM for d, _, _ in cal_runs]
+        d_eff = [float(log.metadata["disk"]["effective_diameter_m"]) for _, log, _ in cal_runs]
+        fits["regression (nominal d)"] = fit_size_model(x, d_nom, sx, design="nylon")
+        fits["regression (measured d)"] = fit_size_model(x, d_eff, sx, design="nylon")
+        fits["regression deg 2 (measured d)"] = fit_size_model(x, d_eff, sx, degree=2, design="nylon")
+        xc = [on.corrected[0] for _, _, on in cal_runs]
+        sc = [on.corrected[1] for _, _, on in cal_runs]
+        fits["regression deg 2 (measured d), relaxation-corrected"] = fit_size_model(xc, d_eff, sc, degree=2,
+                                                                                     design="nylon")
+    for d, role, log, fe, on in analysed:
+        if role != "test":
+            continue
+        truth = float(log.metadata["disk"]["effective_diameter_m"])
         kind = "calibration" if d in CALIBRATION_DISKS_MM else "other"
         if on.proximal is None:
             out["diam"].setdefault(("model", kind), []).append((math.inf, math.inf))
             continue
         x, sx, _ = on.proximal
         ests = {"model": diameter_from_model(x, sx, model)}
+        if on.corrected is not None:
+            ests["model, relaxation-corrected"] = diameter_from_model(*on.corrected, model)
         for name, fit in fits.items():
-            ests[name] = diameter_from_regression(x, sx, fit)
+            if "corrected" in name:
+                if on.corrected is not None:
+                    ests[name] = diameter_from_regression(*on.corrected, fit)
+            else:
+                ests[name] = diameter_from_regression(x, sx, fit)
         for name, est in ests.items():
             out["diam"].setdefault((name, kind), []).append((est.diameter - truth, est.uncertainty))
         if variant == "default":
@@ -206,12 +232,14 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         # contact forces (right finger), where the model has a full contact and one was detected
         if on.distal_index is None:
             continue
-        est_d = ests["model"]
-        scale, _ = hinge_scale_from_lock(float(fe.force[on.distal_index]), float(fe.sigma[on.distal_index]),
-                                         est_d.diameter, model)
+        est_d = ests.get("model, relaxation-corrected", ests["model"])
         tp, td = log.ground_truth("true_f_proximal_n"), log.ground_truth("true_f_distal_n")
-        for method in ("kinetostatic", "pivot"):
-            cf = estimate_contact_forces(log.channel("x_act_m"), fe.force, fe.sigma, est_d.diameter, model,
+        f_true = log.ground_truth("true_f_act_n")
+        k = on.distal_index
+        for method, force, label in (("kinetostatic", fe.force, "kinetostatic"), ("pivot", fe.force, "pivot"),
+                                     ("kinetostatic", f_true, "kinetostatic, true F (diagnostic)")):
+            scale, _ = hinge_scale_from_lock(float(force[k]), float(fe.sigma[k]), est_d.diameter, model)
+            cf = estimate_contact_forces(log.channel("x_act_m"), force, fe.sigma, est_d.diameter, model,
                                          method=method, diameter_sigma=est_d.uncertainty, pose=on.pose,
                                          onset_x=x, stiffness_scale=scale)
             full = (on.pose == Pose.FULL_CONTACT) & (tp > 0) & (td > 0)
@@ -221,7 +249,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                 if np.any(sel):
                     rel = (est[sel] - tru[sel]) / tru[sel]
                     z = (est[sel] - tru[sel]) / np.maximum(sig[sel], 1e-12)
-                    out["force"].append((method, phal, d, float(np.median(np.abs(rel))), float(np.max(np.abs(rel))),
+                    out["force"].append((label, phal, d, float(np.median(np.abs(rel))), float(np.max(np.abs(rel))),
                                          float(np.mean(np.abs(z) <= 2.0))))
     return out
 
@@ -270,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| [{variant}] diameter, {name}, {kind} disks {'/'.join(f'{d:g}' for d in disks)} mm: |error| "
                   f"(2-sigma coverage {cover:.0%}) | {THESIS_DIAMETER_ERROR_MM} mm | {_fmt(err, 1 / MM)} mm | "
                   f"<= {TARGET_DIAMETER_MM} mm | {'yes' if ok else 'no'} |")
-        for method in ("kinetostatic", "pivot"):
+        for method in ("kinetostatic", "pivot", "kinetostatic, true F (diagnostic)"):
             for phal in ("proximal", "distal"):
                 rows = [f for r in per_seed for f in r["force"] if f[0] == method and f[1] == phal]
                 if not rows:
@@ -282,6 +310,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"| [{variant}] contact force {phal}, {method}, right finger in full contact (>= {MIN_READING} N; "
                       f"2-sigma coverage {cover:.0%}) | 2 % (claimed) | {statistics.median(med):.1%} / {max(worst):.1%} "
                       f"| <= 2 % | {'yes' if ok else 'no'} |")
+        rel = [r["relaxation"] for r in per_seed if r["relaxation"] is not None]
+        if rel:
+            print(f"| [{variant}] hinge relaxation fitted to the proximal onsets of all logs: beta / tau | - (III.H: "
+                  f"'relaxation') | {statistics.median(b for b, _ in rel):.3f} / {statistics.median(t for _, t in rel):.2f} s "
+                  f"(median over seeds) | - | - |")
         if variant == "default":
             for pose, target in zip((Pose.HALF_CONTACT, Pose.FULL_CONTACT), THESIS_SHIFT_MM):
                 shifts = [s for r in per_seed for p, s in r["shift"] if p == pose]

@@ -15,6 +15,25 @@ drive stiffness of a pose differs between the two paths.
   one pose on one path (at least ``min_span`` of travel, so a stretch is a slope and not noise)
   and gives the median ``k`` per (pose, path) with the spread over stretches.
 
+Relaxation (III.H's cause) - :func:`fit_relaxation` removes the relaxation offset from a contact
+boundary.  The thesis ascribes the clamp/release shift to "gripper relaxation": the printed
+hinges are viscoelastic, their rest pose creeps towards the current one, and the free closing
+path (which decides the proximal touch) moves by an offset ``s(t)``.  Model: a standard linear
+solid, ``ds/dt = (beta X - s) / tau``, so ``s = beta L_tau[X]`` with ``L_tau`` the first-order
+low-pass of the slider position over the log (zero state at the start: the log begins after the
+gripper rested open), and every onset of one boundary, on either path, satisfies
+
+    x_k = x_b + beta L_tau[X](t_k)
+
+with ``x_b`` the boundary without relaxation - the model's onset.  For each ``tau`` the fit is
+linear in ``(x_b, beta)``; ``tau`` is found by a log-spaced search refined by a bounded scalar
+minimisation.  The clamp/release pairs carry the information (their shift is ``beta`` times the
+low-pass difference), so onsets on both paths are required.  The 1-sigma of ``x_b`` is the
+linear fit's (scatter ``max(residual variance, mean onset variance)``) with the spread of
+``x_b`` over the ``tau`` whose misfit is within that scatter added in quadrature.  The model
+assumes one relaxation time; a material with a spectrum of times will leave a residual, which
+the scatter then shows.
+
 III.A - :func:`repeatability` takes runs of the same command, sample-aligned, and gives the
 half-range ``(max - min) / 2`` over runs of X and F̂ at every sample, their maxima and where they
 occur, and the values at chosen currents (0.4 A in the thesis); the arrays are the Fig. 11
@@ -30,18 +49,29 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.signal import lfilter
 
 from sensgrip.errors import InputError
 from sensgrip.mechanics import Pose
 from sensgrip.units import MM
-from sensgrip.validation import as_signal, readonly, require_non_negative, require_positive, require_same_length
+from sensgrip.validation import (
+    as_signal,
+    readonly,
+    require_choice,
+    require_non_negative,
+    require_positive,
+    require_same_length,
+)
 
 __all__ = [
     "CLAMPING",
     "RELEASING",
     "OnsetShift",
+    "RelaxationFit",
     "PoseStiffness",
     "Repeatability",
+    "fit_relaxation",
     "onset_shifts",
     "pose_stiffness",
     "repeatability",
@@ -52,6 +82,11 @@ CLAMPING = "clamping"
 RELEASING = "releasing"
 #: shortest stretch of travel a stiffness is fitted to [m] (the thesis's 0.2 mm interval)
 DEFAULT_MIN_SPAN = 0.2 * MM
+#: search range of the relaxation time constant [s]: from a few samples' worth to far beyond any
+#: log of a few periods (a longer tau is indistinguishable from a constant offset)
+DEFAULT_TAU_BOUNDS = (0.2, 200.0)
+#: points of the log-spaced tau search before the bounded refinement
+_TAU_GRID = 48
 #: current tolerance when picking the samples at a chosen current [A] (0.27 mA per sample at
 #: most on the III.A sine: 1.5 mA catches both passes)
 DEFAULT_CURRENT_TOL = 1.5e-3
@@ -286,3 +321,183 @@ def repeatability(command: np.ndarray, positions: Sequence[np.ndarray], forces: 
                          position_spread=readonly(half_x), force_spread=readonly(half_f),
                          max_position_spread=float(half_x[k]), max_force_spread=float(half_f.max()),
                          current_at_max=float(cmd[k]), at_current=at)
+
+
+# -- relaxation ----------------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class RelaxationFit:
+    """Relaxation of the hinges fitted to the onsets of one contact boundary (module notes).
+
+    Attributes
+    ----------
+    pose : Pose
+        The boundary: ``HALF_CONTACT`` (proximal) or ``FULL_CONTACT`` (distal).
+    fraction : float
+        beta: relaxed fraction of the slider position [-].
+    fraction_sigma : float
+        Its 1-sigma [-] (linear fit and the spread over plausible tau, in quadrature).
+    time_constant : float
+        tau [s].
+    onset_x : tuple of float
+        Per log: the boundary without relaxation, ``x_b`` [m] (compare with the model's onset).
+    uncertainty : tuple of float
+        Per log: 1-sigma of ``onset_x`` [m].
+    scatter : float
+        1-sigma scatter of one onset about the fit, ``max(residual std, onset sigma)`` [m].
+    events : int
+        Onsets fitted.
+    """
+
+    pose: Pose
+    fraction: float
+    fraction_sigma: float
+    time_constant: float
+    onset_x: tuple[float, ...]
+    uncertainty: tuple[float, ...]
+    scatter: float
+    events: int
+
+    def offset(self, t: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """The relaxation offset ``beta L_tau[X]`` per sample of one log [m]."""
+        tt, x = _uniform_log("RelaxationFit.offset", t, position)
+        return self.fraction * _lowpass(tt, x, self.time_constant)
+
+    def corrected_onset(self, t: np.ndarray, position: np.ndarray, onsets: Iterable[Any]) -> tuple[float, float]:
+        """The boundary without relaxation in another log of the same gripper, beta and tau held.
+
+        ``x_b`` is the mean of ``x_k - beta L_tau(t_k)`` over the log's onsets of the boundary
+        (one suffices); its 1-sigma is ``scatter / sqrt(n)`` and the beta term
+        ``mean(L) fraction_sigma`` in quadrature [m].
+
+        Raises
+        ------
+        InputError
+            The log has no onset of this boundary.
+        """
+        owner = "RelaxationFit.corrected_onset"
+        tt, x = _uniform_log(owner, t, position)
+        ev = _events(tt, onsets, self.pose)
+        if not ev:
+            raise InputError(f"{owner}: the log has no {self.pose.label} onset")
+        y = np.array([e[1] for e in ev])
+        lp = _lowpass(tt, x, self.time_constant)[np.array([e[2] for e in ev])]
+        x_b = float(np.mean(y - self.fraction * lp))
+        sigma = math.hypot(self.scatter / math.sqrt(y.size), float(np.mean(lp)) * self.fraction_sigma)
+        return x_b, sigma
+
+
+def _lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
+    """First-order low-pass, zero initial state, X held over each sample step (exact)."""
+    a = math.exp(-(t[1] - t[0]) / tau)
+    return lfilter([0.0, 1.0 - a], [1.0, -a], x)
+
+
+def _uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndarray]:
+    tt = as_signal(owner, "t", t, "s", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, t=tt, position=x)
+    dt = np.diff(tt)
+    if not (dt[0] > 0 and np.allclose(dt, dt[0], rtol=1e-6, atol=0.0)):
+        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s] (the low-pass steps by one sample)")
+    return tt, x
+
+
+def _events(t: np.ndarray, onsets: Iterable[Any], pose: Pose) -> list[tuple[str, float, int, float]]:
+    """(path, x, sample, sigma) of the onsets of one boundary."""
+    out = []
+    for o in onsets:
+        try:
+            if int(o.pose) != pose:
+                continue
+            k = int(np.clip(np.searchsorted(t, float(o.t)), 0, t.size - 1))
+            out.append((_path_name(o.path), float(o.x), k, float(o.uncertainty)))
+        except (AttributeError, TypeError) as exc:
+            raise InputError(f"every onset needs pose, path, x, t and uncertainty, got {o!r} ({exc})") from exc
+    return out
+
+
+def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: Pose = Pose.HALF_CONTACT,
+                   tau_bounds: tuple[float, float] = DEFAULT_TAU_BOUNDS) -> RelaxationFit:
+    """Fit ``x_k = x_b,j + beta L_tau[X_j](t_k)`` to the onsets of one boundary in logs j (module notes).
+
+    beta and tau belong to the gripper and are shared by the logs; each log j (each object) has
+    its own ``x_b,j``.  The diameters are not needed, so any grasps of the gripper serve: one
+    log identifies tau only through its first-period transient and may find a spurious short
+    tau; several logs (several disks) pin it down.
+
+    Parameters
+    ----------
+    records : sequence of (t, position, onsets)
+        Per log: sample times [s] (uniform), slider position [m] and its detected onsets
+        (``ContactOnset``-like; those of ``pose`` are used).
+    pose : Pose
+        Boundary to fit.
+    tau_bounds : (float, float)
+        Search range of tau [s].
+
+    Returns
+    -------
+    RelaxationFit
+
+    Raises
+    ------
+    InputError
+        No onsets of the boundary on one of the two paths (the clamp/release shift is what
+        measures the relaxation), fewer onsets than unknowns plus one, or bad arrays.
+    """
+    owner = "fit_relaxation"
+    pose = Pose(require_choice(owner, "pose", int(pose), [int(Pose.HALF_CONTACT), int(Pose.FULL_CONTACT)]))
+    lo, hi = (require_positive(owner, "tau_bounds", b, "s") for b in tau_bounds)
+    if not lo < hi:
+        raise InputError(f"{owner}: tau_bounds must be (low, high) with low < high [s], got {tau_bounds!r}")
+    if len(records) < 1:
+        raise InputError(f"{owner}: needs at least one log, got none")
+    logs = []
+    for j, (t, position, onsets) in enumerate(records):
+        tt, x = _uniform_log(f"{owner}: log {j}", t, position)
+        ev = _events(tt, onsets, pose)
+        if ev:
+            logs.append((tt, x, ev))
+    n_ev = sum(len(ev) for _, _, ev in logs)
+    paths = {e[0] for _, _, ev in logs for e in ev}
+    n_unknown = len(logs) + 2  # x_b per log, beta, tau
+    if paths != {CLAMPING, RELEASING} or n_ev < n_unknown + 1:
+        raise InputError(f"{owner}: needs {pose.label} onsets on both paths (clamping and releasing: their shift "
+                         f"measures the relaxation) and at least {n_unknown + 1} of them for {len(logs)} log(s), got "
+                         f"{n_ev} on {sorted(paths) or 'no path'}")
+    y = np.concatenate([[e[1] for e in ev] for _, _, ev in logs])
+    owner_col = np.concatenate([[j] * len(ev) for j, (_, _, ev) in enumerate(logs)])
+    u2 = float(np.mean(np.concatenate([[e[3] for e in ev] for _, _, ev in logs]) ** 2))
+    base = np.zeros((y.size, len(logs)))
+    base[np.arange(y.size), owner_col] = 1.0
+
+    def design(log_tau: float) -> np.ndarray:
+        tau = math.exp(log_tau)
+        lp = np.concatenate([_lowpass(tt, x, tau)[[e[2] for e in ev]] for tt, x, ev in logs])
+        return np.column_stack([base, lp])
+
+    def solve(log_tau: float) -> tuple[float, np.ndarray, np.ndarray]:
+        a = design(log_tau)
+        sol, *_ = np.linalg.lstsq(a, y, rcond=None)
+        r = y - a @ sol
+        return float(r @ r), sol, a
+
+    grid = np.linspace(math.log(lo), math.log(hi), _TAU_GRID)
+    fits = [solve(g) for g in grid]
+    sse = np.array([f[0] for f in fits])
+    j = int(np.argmin(sse))
+    best = minimize_scalar(lambda g: solve(g)[0], bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
+                           method="bounded", options={"xatol": 1e-4})
+    log_tau = float(best.x) if best.fun <= sse[j] else float(grid[j])
+    sse_min, sol, a = solve(log_tau)
+    dof = y.size - n_unknown
+    s2 = max(sse_min / dof, u2)
+    cov = s2 * np.linalg.pinv(a.T @ a)
+    # tau's share: the spread of the solution over the taus whose misfit is within the scatter
+    near = np.array([f[1] for f, v in zip(fits, sse) if v <= sse_min + s2] or [sol])
+    spread = 0.5 * (near.max(axis=0) - near.min(axis=0))
+    sig = np.sqrt(np.maximum(np.diag(cov), 0.0) + spread ** 2)
+    return RelaxationFit(pose=pose, fraction=float(sol[-1]), fraction_sigma=float(sig[-1]),
+                         time_constant=math.exp(log_tau), onset_x=tuple(float(v) for v in sol[:-1]),
+                         uncertainty=tuple(float(v) for v in sig[:-1]), scatter=math.sqrt(s2), events=int(y.size))
