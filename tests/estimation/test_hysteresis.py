@@ -94,3 +94,75 @@ def test_repeatability_errors() -> None:
         repeatability(c, [c], [c])
     with pytest.raises(InputError, match="never comes within"):
         repeatability(c, [c, c], [c, c], currents=(2.0,))
+
+
+# -- relaxation -----------------------------------------------------------------------------------
+
+def _relaxing_log(x_b: float, beta: float, tau: float, amplitude: float, rng: np.random.Generator,
+                  noise: float = 0.0):
+    """A sine of the slider over three periods and the onsets of a boundary that relaxes by
+    beta L_tau[X]: the onset is where X - beta L_tau[X] crosses x_b (found sample-exactly and
+    then interpolated linearly), with optional seeded onset noise."""
+    from sensgrip.estimation.hysteresis import _lowpass
+
+    t = np.arange(0.0, 63.0, 1e-2)  # 10 ms steps: the low-pass is exact for any step
+    x = 3e-3 + amplitude * np.sin(0.3 * t)
+    u = x - beta * _lowpass(t, x, tau)  # the gripper's unrelaxed coordinate
+    onsets = []
+    for k in np.flatnonzero(np.diff(np.sign(u - x_b)) != 0):
+        frac = (x_b - u[k]) / (u[k + 1] - u[k])
+        tk = t[k] + frac * (t[k + 1] - t[k])
+        xk = x[k] + frac * (x[k + 1] - x[k]) + (rng.normal(0.0, noise) if noise else 0.0)
+        onsets.append(_Onset(Pose.HALF_CONTACT, "clamping" if u[k + 1] > u[k] else "releasing", xk, tk,
+                             max(noise, 1e-7)))
+    return t, x, onsets
+
+
+def test_fit_relaxation_recovers_known_parameters() -> None:
+    """Three logs (three boundaries, another amplitude each) relaxing with beta = 0.12, tau = 5 s:
+    the joint fit returns them and each log's unrelaxed boundary.  Tolerances: the onsets are
+    interpolated linearly between 10 ms samples (the sine's curvature makes that ~1e-9 m);
+    beta and tau to 1e-3 relative and x_b to 0.1 um leave room for the optimiser's tolerance."""
+    from sensgrip.estimation.hysteresis import fit_relaxation
+
+    rng = np.random.default_rng(11)
+    logs = [_relaxing_log(xb, 0.12, 5.0, amp, rng) for xb, amp in ((2.0e-3, 4e-3), (3.5e-3, 5e-3), (1.2e-3, 4.5e-3))]
+    fit = fit_relaxation(logs)
+    assert fit.fraction == pytest.approx(0.12, rel=1e-3)
+    assert fit.time_constant == pytest.approx(5.0, rel=1e-3)
+    assert fit.onset_x == pytest.approx((2.0e-3, 3.5e-3, 1.2e-3), abs=1e-7)
+    # another log of the same gripper, one clamping onset only: beta and tau held
+    t, x, onsets = _relaxing_log(2.7e-3, 0.12, 5.0, 4.2e-3, rng)
+    x_b, sigma = fit.corrected_onset(t, x, [o for o in onsets if o.path == "clamping"][:1])
+    assert x_b == pytest.approx(2.7e-3, abs=2e-7)
+    assert sigma > 0
+
+
+def test_fit_relaxation_uncertainty_covers_the_error() -> None:
+    """Seeded 3 um onset noise on three logs: over 60 joint fits the unrelaxed boundary's error
+    is within 2 sigma in 88-100 % of the fits (95 % expected; 60 draws scatter by +-3 %, so 88 %
+    is more than 2 binomial sigma below) and never beyond 4 sigma.  (With two logs a fit now and
+    then finds a spurious short tau: several disks are what pins tau down.)"""
+    from sensgrip.estimation.hysteresis import fit_relaxation
+
+    rng = np.random.default_rng(5)
+    z = []
+    for _ in range(60):
+        logs = [_relaxing_log(xb, 0.12, 5.0, amp, rng, noise=3e-6)
+                for xb, amp in ((2e-3, 4e-3), (3e-3, 5e-3), (1.5e-3, 4.5e-3))]
+        fit = fit_relaxation(logs)
+        z.append((fit.onset_x[0] - 2e-3) / fit.uncertainty[0])
+    z = np.abs(np.array(z))
+    assert np.mean(z <= 2.0) >= 0.88
+    assert z.max() <= 4.0
+
+
+def test_fit_relaxation_needs_both_paths() -> None:
+    from sensgrip.estimation.hysteresis import fit_relaxation
+
+    t, x, onsets = _relaxing_log(2e-3, 0.12, 5.0, 4e-3, np.random.default_rng(1))
+    only_clamp = [o for o in onsets if o.path == "clamping"]
+    with pytest.raises(InputError, match="on both paths"):
+        fit_relaxation([(t, x, only_clamp)])
+    with pytest.raises(InputError, match="uniformly spaced"):
+        fit_relaxation([(t[::-1], x, onsets)])

@@ -28,9 +28,9 @@ gripper rested open), and every onset of one boundary, on either path, satisfies
 with ``x_b`` the boundary without relaxation - the model's onset.  For each ``tau`` the fit is
 linear in ``(x_b, beta)``; ``tau`` is found by a log-spaced search refined by a bounded scalar
 minimisation.  The clamp/release pairs carry the information (their shift is ``beta`` times the
-low-pass difference), so onsets on both paths are required.  The 1-sigma of ``x_b`` is the
-linear fit's (scatter ``max(residual variance, mean onset variance)``) with the spread of
-``x_b`` over the ``tau`` whose misfit is within that scatter added in quadrature.  The model
+low-pass difference), so onsets on both paths are required.  The 1-sigma of ``x_b`` and beta
+come from the Gauss-Newton covariance of all unknowns (``x_b`` per log, beta, log tau) with the
+scatter ``max(residual variance, mean onset variance)``.  The model
 assumes one relaxation time; a material with a spectrum of times will leave a residual, which
 the scatter then shows.
 
@@ -336,7 +336,7 @@ class RelaxationFit:
     fraction : float
         beta: relaxed fraction of the slider position [-].
     fraction_sigma : float
-        Its 1-sigma [-] (linear fit and the spread over plausible tau, in quadrature).
+        Its 1-sigma [-].
     time_constant : float
         tau [s].
     onset_x : tuple of float
@@ -381,7 +381,7 @@ class RelaxationFit:
         if not ev:
             raise InputError(f"{owner}: the log has no {self.pose.label} onset")
         y = np.array([e[1] for e in ev])
-        lp = _lowpass(tt, x, self.time_constant)[np.array([e[2] for e in ev])]
+        lp = np.interp([e[2] for e in ev], tt, _lowpass(tt, x, self.time_constant))
         x_b = float(np.mean(y - self.fraction * lp))
         sigma = math.hypot(self.scatter / math.sqrt(y.size), float(np.mean(lp)) * self.fraction_sigma)
         return x_b, sigma
@@ -403,15 +403,14 @@ def _uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndar
     return tt, x
 
 
-def _events(t: np.ndarray, onsets: Iterable[Any], pose: Pose) -> list[tuple[str, float, int, float]]:
-    """(path, x, sample, sigma) of the onsets of one boundary."""
+def _events(t: np.ndarray, onsets: Iterable[Any], pose: Pose) -> list[tuple[str, float, float, float]]:
+    """(path, x, time, sigma) of the onsets of one boundary."""
     out = []
     for o in onsets:
         try:
             if int(o.pose) != pose:
                 continue
-            k = int(np.clip(np.searchsorted(t, float(o.t)), 0, t.size - 1))
-            out.append((_path_name(o.path), float(o.x), k, float(o.uncertainty)))
+            out.append((_path_name(o.path), float(o.x), float(o.t), float(o.uncertainty)))
         except (AttributeError, TypeError) as exc:
             raise InputError(f"every onset needs pose, path, x, t and uncertainty, got {o!r} ({exc})") from exc
     return out
@@ -474,7 +473,8 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
 
     def design(log_tau: float) -> np.ndarray:
         tau = math.exp(log_tau)
-        lp = np.concatenate([_lowpass(tt, x, tau)[[e[2] for e in ev]] for tt, x, ev in logs])
+        # the low-pass at the onset times (between samples: linear interpolation)
+        lp = np.concatenate([np.interp([e[2] for e in ev], tt, _lowpass(tt, x, tau)) for tt, x, ev in logs])
         return np.column_stack([base, lp])
 
     def solve(log_tau: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -484,8 +484,7 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
         return float(r @ r), sol, a
 
     grid = np.linspace(math.log(lo), math.log(hi), _TAU_GRID)
-    fits = [solve(g) for g in grid]
-    sse = np.array([f[0] for f in fits])
+    sse = np.array([solve(g)[0] for g in grid])
     j = int(np.argmin(sse))
     best = minimize_scalar(lambda g: solve(g)[0], bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
                            method="bounded", options={"xatol": 1e-4})
@@ -493,11 +492,13 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
     sse_min, sol, a = solve(log_tau)
     dof = y.size - n_unknown
     s2 = max(sse_min / dof, u2)
-    cov = s2 * np.linalg.pinv(a.T @ a)
-    # tau's share: the spread of the solution over the taus whose misfit is within the scatter
-    near = np.array([f[1] for f, v in zip(fits, sse) if v <= sse_min + s2] or [sol])
-    spread = 0.5 * (near.max(axis=0) - near.min(axis=0))
-    sig = np.sqrt(np.maximum(np.diag(cov), 0.0) + spread ** 2)
+    # Gauss-Newton covariance of (x_b..., beta, log tau): the model is linear in the first ones,
+    # its derivative in log tau is beta times that of the low-pass column (central difference)
+    h = 1e-4
+    d_lp = (design(log_tau + h)[:, -1] - design(log_tau - h)[:, -1]) / (2 * h)
+    jac = np.column_stack([a, sol[-1] * d_lp])
+    cov = s2 * np.linalg.pinv(jac.T @ jac)
+    sig = np.sqrt(np.maximum(np.diag(cov), 0.0))[:-1]
     return RelaxationFit(pose=pose, fraction=float(sol[-1]), fraction_sigma=float(sig[-1]),
                          time_constant=math.exp(log_tau), onset_x=tuple(float(v) for v in sol[:-1]),
                          uncertainty=tuple(float(v) for v in sig[:-1]), scatter=math.sqrt(s2), events=int(y.size))
