@@ -21,11 +21,11 @@ class _Onset:  # the fields of est's ContactOnset that onset_shifts reads
     uncertainty: float
 
 
-def test_onset_shifts_pair_each_release_with_the_clamp_before_it() -> None:
-    """Two periods with known shifts 0.5 mm (region I) and 0.05 mm (region II); a release at
-    the start (log began in contact) has no clamp before it and is skipped."""
+def test_onset_shifts_pair_each_release_with_the_nearest_clamp() -> None:
+    """Two periods with known shifts 0.5 mm (region I) and 0.05 mm (region II); a distal release
+    without any distal clamp in the log is skipped."""
     on = [
-        _Onset(Pose.HALF_CONTACT, "releasing", 2.9e-3, 0.5, 1e-6),  # no clamp before: skipped
+        _Onset(Pose.FULL_CONTACT, "releasing", 5.1e-3, 0.5, 1e-6),  # nearest distal clamp is at 5 s
         _Onset(Pose.HALF_CONTACT, "clamping", 2.0e-3, 3.0, 3e-6),
         _Onset(Pose.FULL_CONTACT, "clamping", 5.0e-3, 5.0, 4e-6),
         _Onset(Pose.FULL_CONTACT, "releasing", 5.05e-3, 9.0, 3e-6),
@@ -34,10 +34,11 @@ def test_onset_shifts_pair_each_release_with_the_clamp_before_it() -> None:
         _Onset(Pose.HALF_CONTACT, "releasing", 2.6e-3, 33.0, 4e-6),
     ]
     shifts = onset_shifts(reversed(on))  # order of the input does not matter
-    assert [s.pose for s in shifts] == [Pose.FULL_CONTACT, Pose.HALF_CONTACT, Pose.HALF_CONTACT]
-    assert [s.shift for s in shifts] == pytest.approx([0.05e-3, 0.5e-3, 0.5e-3], abs=1e-12)
-    assert shifts[1].uncertainty == pytest.approx(5e-6, rel=1e-12)  # 3 and 4 um in quadrature
-    assert shifts[2].x_clamp == 2.1e-3
+    assert [s.pose for s in shifts] == [Pose.FULL_CONTACT, Pose.FULL_CONTACT, Pose.HALF_CONTACT, Pose.HALF_CONTACT]
+    assert [s.shift for s in shifts] == pytest.approx([0.1e-3, 0.05e-3, 0.5e-3, 0.5e-3], abs=1e-12)
+    assert shifts[2].uncertainty == pytest.approx(5e-6, rel=1e-12)  # 3 and 4 um in quadrature
+    assert shifts[3].x_clamp == 2.1e-3
+    assert onset_shifts([_Onset(Pose.FULL_CONTACT, "releasing", 5e-3, 1.0, 1e-6)]) == ()
 
 
 def test_onset_shifts_refuse_a_bad_onset() -> None:

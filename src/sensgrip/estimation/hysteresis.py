@@ -5,7 +5,8 @@ clamping path (Fig. 18: about 0.5 mm in transition region I, 0.05 mm in region I
 drive stiffness of a pose differs between the two paths.
 
 * :func:`onset_shifts` pairs each releasing onset with the clamping onset of the same contact
-  boundary that precedes it in time and returns ``x_release - x_clamp`` with the 1-sigma of the
+  boundary nearest to it in time (est's detector pools the branches of a path into one onset per
+  boundary and path, so a log holds one of each) and returns ``x_release - x_clamp`` with the 1-sigma of the
   difference (the two onsets' uncertainties in quadrature; the detections are independent).
   Onsets are est's :class:`~sensgrip.estimation.pose.ContactOnset` (any object with ``pose``,
   ``path``, ``x``, ``t`` and ``uncertainty`` will do): ``pose`` names the contact boundary,
@@ -26,11 +27,11 @@ gripper rested open), and every onset of one boundary, on either path, satisfies
     x_k = x_b + beta L_tau[X](t_k)
 
 with ``x_b`` the boundary without relaxation - the model's onset.  For each ``tau`` the fit is
-linear in ``(x_b, beta)``; ``tau`` is found by a log-spaced search refined by a bounded scalar
-minimisation.  The clamp/release pairs carry the information (their shift is ``beta`` times the
+linear in ``(x_b, beta)`` (weighted by the onsets' stated uncertainties); ``tau`` is found by a
+log-spaced search refined by a bounded scalar minimisation.  The clamp/release pairs carry the information (their shift is ``beta`` times the
 low-pass difference), so onsets on both paths are required.  The 1-sigma of ``x_b`` and beta
-come from the Gauss-Newton covariance of all unknowns (``x_b`` per log, beta, log tau) with the
-scatter ``max(residual variance, mean onset variance)``.  The model
+come from the Gauss-Newton covariance of all unknowns (``x_b`` per log, beta, log tau), the
+onsets' uncertainties scaled up when the misfit exceeds them (``chi^2 / dof > 1``).  The model
 assumes one relaxation time; a material with a spectrum of times will leave a residual, which
 the scatter then shows.
 
@@ -85,6 +86,9 @@ DEFAULT_MIN_SPAN = 0.2 * MM
 #: search range of the relaxation time constant [s]: from a few samples' worth to far beyond any
 #: log of a few periods (a longer tau is indistinguishable from a constant offset)
 DEFAULT_TAU_BOUNDS = (0.2, 200.0)
+#: floor on an onset's stated 1-sigma in the relaxation fit [m] (a tenth of the 1 um encoder
+#: count: an onset stated exact must not take all the weight)
+ONSET_SIGMA_FLOOR = 0.1e-6
 #: points of the log-spaced tau search before the bounded refinement
 _TAU_GRID = 48
 #: current tolerance when picking the samples at a chosen current [A] (0.27 mA per sample at
@@ -127,7 +131,7 @@ class OnsetShift:
 
 
 def onset_shifts(onsets: Iterable[Any]) -> tuple[OnsetShift, ...]:
-    """Pair releasing onsets with the preceding clamping onset of the same boundary (module notes).
+    """Pair releasing onsets with the nearest clamping onset of the same boundary (module notes).
 
     Parameters
     ----------
@@ -137,8 +141,8 @@ def onset_shifts(onsets: Iterable[Any]) -> tuple[OnsetShift, ...]:
     Returns
     -------
     tuple of OnsetShift
-        In time order of the releasing onsets; a releasing onset without an earlier clamping
-        onset of its boundary is skipped (the log started in contact).
+        In time order of the releasing onsets; a releasing onset without a clamping onset of its
+        boundary in the log is skipped.
     """
     items = []
     for o in onsets:
@@ -151,10 +155,10 @@ def onset_shifts(onsets: Iterable[Any]) -> tuple[OnsetShift, ...]:
     for pose, path, x, t, u in sorted(items, key=lambda item: item[3]):
         if path != RELEASING or pose == Pose.NO_CONTACT:
             continue
-        before = [c for c in items if c[0] == pose and c[1] == CLAMPING and c[3] < t]
-        if not before:
+        clamps = [c for c in items if c[0] == pose and c[1] == CLAMPING]
+        if not clamps:
             continue
-        _, _, xc, tc, uc = max(before, key=lambda c: c[3])
+        _, _, xc, tc, uc = min(clamps, key=lambda c: abs(c[3] - t))
         out.append(OnsetShift(pose, xc, x, tc, t, x - xc, math.hypot(u, uc)))
     return tuple(out)
 
@@ -343,8 +347,9 @@ class RelaxationFit:
         Per log: the boundary without relaxation, ``x_b`` [m] (compare with the model's onset).
     uncertainty : tuple of float
         Per log: 1-sigma of ``onset_x`` [m].
-    scatter : float
-        1-sigma scatter of one onset about the fit, ``max(residual std, onset sigma)`` [m].
+    sigma_scale : float
+        Factor >= 1 on the onsets' stated uncertainties that makes the misfit consistent with
+        them, ``max(1, sqrt(chi^2 / dof))`` [-].
     events : int
         Onsets fitted.
     """
@@ -355,7 +360,7 @@ class RelaxationFit:
     time_constant: float
     onset_x: tuple[float, ...]
     uncertainty: tuple[float, ...]
-    scatter: float
+    sigma_scale: float
     events: int
 
     def offset(self, t: np.ndarray, position: np.ndarray) -> np.ndarray:
@@ -366,9 +371,9 @@ class RelaxationFit:
     def corrected_onset(self, t: np.ndarray, position: np.ndarray, onsets: Iterable[Any]) -> tuple[float, float]:
         """The boundary without relaxation in another log of the same gripper, beta and tau held.
 
-        ``x_b`` is the mean of ``x_k - beta L_tau(t_k)`` over the log's onsets of the boundary
-        (one suffices); its 1-sigma is ``scatter / sqrt(n)`` and the beta term
-        ``mean(L) fraction_sigma`` in quadrature [m].
+        ``x_b`` is the inverse-variance mean of ``x_k - beta L_tau(t_k)`` over the log's onsets
+        of the boundary (one suffices); its 1-sigma combines theirs (times ``sigma_scale``) with
+        the beta term ``mean(L) fraction_sigma`` [m].
 
         Raises
         ------
@@ -381,9 +386,11 @@ class RelaxationFit:
         if not ev:
             raise InputError(f"{owner}: the log has no {self.pose.label} onset")
         y = np.array([e[1] for e in ev])
+        w = 1.0 / np.array([e[3] for e in ev]) ** 2
         lp = np.interp([e[2] for e in ev], tt, _lowpass(tt, x, self.time_constant))
-        x_b = float(np.mean(y - self.fraction * lp))
-        sigma = math.hypot(self.scatter / math.sqrt(y.size), float(np.mean(lp)) * self.fraction_sigma)
+        x_b = float(np.sum(w * (y - self.fraction * lp)) / np.sum(w))
+        mean_l = float(np.sum(w * lp) / np.sum(w))
+        sigma = math.hypot(self.sigma_scale / math.sqrt(float(np.sum(w))), mean_l * self.fraction_sigma)
         return x_b, sigma
 
 
@@ -404,13 +411,13 @@ def _uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndar
 
 
 def _events(t: np.ndarray, onsets: Iterable[Any], pose: Pose) -> list[tuple[str, float, float, float]]:
-    """(path, x, time, sigma) of the onsets of one boundary."""
+    """(path, x, time, sigma) of the onsets of one boundary; sigma floored at ONSET_SIGMA_FLOOR."""
     out = []
     for o in onsets:
         try:
             if int(o.pose) != pose:
                 continue
-            out.append((_path_name(o.path), float(o.x), float(o.t), float(o.uncertainty)))
+            out.append((_path_name(o.path), float(o.x), float(o.t), max(float(o.uncertainty), ONSET_SIGMA_FLOOR)))
         except (AttributeError, TypeError) as exc:
             raise InputError(f"every onset needs pose, path, x, t and uncertainty, got {o!r} ({exc})") from exc
     return out
@@ -423,7 +430,8 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
     beta and tau belong to the gripper and are shared by the logs; each log j (each object) has
     its own ``x_b,j``.  The diameters are not needed, so any grasps of the gripper serve: one
     log identifies tau only through its first-period transient and may find a spurious short
-    tau; several logs (several disks) pin it down.
+    tau; several logs (several disks) pin it down.  Weighted least squares with the onsets'
+    stated uncertainties.
 
     Parameters
     ----------
@@ -466,8 +474,8 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
                          f"measures the relaxation) and at least {n_unknown + 1} of them for {len(logs)} log(s), got "
                          f"{n_ev} on {sorted(paths) or 'no path'}")
     y = np.concatenate([[e[1] for e in ev] for _, _, ev in logs])
+    inv_u = 1.0 / np.concatenate([[e[3] for e in ev] for _, _, ev in logs])
     owner_col = np.concatenate([[j] * len(ev) for j, (_, _, ev) in enumerate(logs)])
-    u2 = float(np.mean(np.concatenate([[e[3] for e in ev] for _, _, ev in logs]) ** 2))
     base = np.zeros((y.size, len(logs)))
     base[np.arange(y.size), owner_col] = 1.0
 
@@ -479,8 +487,8 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
 
     def solve(log_tau: float) -> tuple[float, np.ndarray, np.ndarray]:
         a = design(log_tau)
-        sol, *_ = np.linalg.lstsq(a, y, rcond=None)
-        r = y - a @ sol
+        sol, *_ = np.linalg.lstsq(a * inv_u[:, None], y * inv_u, rcond=None)
+        r = (y - a @ sol) * inv_u
         return float(r @ r), sol, a
 
     grid = np.linspace(math.log(lo), math.log(hi), _TAU_GRID)
@@ -489,16 +497,17 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
     best = minimize_scalar(lambda g: solve(g)[0], bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
                            method="bounded", options={"xatol": 1e-4})
     log_tau = float(best.x) if best.fun <= sse[j] else float(grid[j])
-    sse_min, sol, a = solve(log_tau)
+    chi2, sol, a = solve(log_tau)
     dof = y.size - n_unknown
-    s2 = max(sse_min / dof, u2)
+    scale2 = max(chi2 / dof, 1.0)
     # Gauss-Newton covariance of (x_b..., beta, log tau): the model is linear in the first ones,
     # its derivative in log tau is beta times that of the low-pass column (central difference)
     h = 1e-4
     d_lp = (design(log_tau + h)[:, -1] - design(log_tau - h)[:, -1]) / (2 * h)
-    jac = np.column_stack([a, sol[-1] * d_lp])
-    cov = s2 * np.linalg.pinv(jac.T @ jac)
+    jac = np.column_stack([a, sol[-1] * d_lp]) * inv_u[:, None]
+    cov = scale2 * np.linalg.pinv(jac.T @ jac)
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))[:-1]
     return RelaxationFit(pose=pose, fraction=float(sol[-1]), fraction_sigma=float(sig[-1]),
                          time_constant=math.exp(log_tau), onset_x=tuple(float(v) for v in sol[:-1]),
-                         uncertainty=tuple(float(v) for v in sig[:-1]), scatter=math.sqrt(s2), events=int(y.size))
+                         uncertainty=tuple(float(v) for v in sig[:-1]), sigma_scale=math.sqrt(scale2),
+                         events=int(y.size))
