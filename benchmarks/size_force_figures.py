@@ -35,8 +35,9 @@ Pipeline per seed (one seed = one twin: its amplifier, its disks' shape errors):
    :func:`sensgrip.estimation.hysteresis.repeatability` on the 14 repetitions of 94 mm.
 
 Twin variants (the error budget): ``default`` (all imperfections), ``no creep`` (hinge
-relaxation off), ``no creep, exact zero`` (also no per-run encoder offset) and ``symmetric
-fingers`` (no 0.78 mm finger tolerance).
+relaxation off), ``no creep, exact zero`` (also no per-run encoder offset), ``symmetric
+fingers`` (no 0.78 mm finger tolerance) and a robustness variant with doubled encoder noise,
+other periodic-error phases and the shunt current sensor.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.contact_forces import estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.errors import InputError
-from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, repeatability
+from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, pose_stiffness, repeatability
 from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
 from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -91,6 +92,9 @@ VARIANTS = {
     "no creep, exact zero": {"imperfections": Imperfections(creep_fraction=0.0),
                              "encoder": EncoderParams(repeat_offset_std=0.0)},
     "symmetric fingers": {"imperfections": Imperfections(finger_onset_spread=0.0)},
+    # robustness: the twin's tuned noise defaults changed (issue 7: no method may fail outright)
+    "2x encoder noise, other phases, shunt": {
+        "encoder": EncoderParams(noise_rms=0.4e-6, periodic_phases=(0.0, 1.3, 0.0, 2.1)), "current_sensor": "shunt"},
 }
 
 
@@ -102,6 +106,8 @@ class Onsets:
     corrected: tuple[float, float] | None  # (x, sigma) of the proximal boundary without relaxation
     distal_index: int | None  # sample of the following clamping distal onset
     pose: np.ndarray  # per-sample pose code (right finger)
+    path: np.ndarray  # per-sample path, +1 clamping / -1 releasing
+    delay: float  # width of transition region I on the clamping path (second finger's lag) [m]
     all: tuple  # every onset (for III.H)
     source: str
 
@@ -117,7 +123,11 @@ def _truth_onsets(log: Log) -> Onsets:
         for k in np.flatnonzero(np.diff(on.astype(np.int8)) != 0) + 1:
             found.append(_TruthOnset(code, "clamping" if on[k] else "releasing", float(x[k]), float(t[k]), 1e-6, int(k)))
     found.sort(key=lambda o: o.t)
-    return _choose(found, pose, "twin truth (est's detector not on this branch)")
+    path = np.where(np.gradient(log.ground_truth("true_x_act_m")) >= 0, 1, -1)
+    fl = log.ground_truth("true_f_proximal_l_n") > 0
+    k_r, k_l = np.argmax(fp & (path > 0)), np.argmax(fl & (path > 0))
+    delay = float(x[k_l] - x[k_r]) if fl.any() and fp.any() else 0.0
+    return _choose(found, pose, path, delay, "twin truth (est's detector not on this branch)")
 
 
 @dataclass(frozen=True)
@@ -134,7 +144,7 @@ def _path(o: Any) -> str:
     return str(getattr(o.path, "value", o.path))
 
 
-def _choose(onsets: list, pose: np.ndarray, source: str) -> Onsets:
+def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, source: str) -> Onsets:
     """The first clamping proximal onset after the first proximal release (the second period's
     clamp: the hinges' creep has reached its periodic state), and the distal onset after it."""
     release = next((o for o in onsets if int(o.pose) == Pose.HALF_CONTACT and _path(o) == "releasing"), None)
@@ -145,7 +155,7 @@ def _choose(onsets: list, pose: np.ndarray, source: str) -> Onsets:
         dist = next((o for o in onsets if int(o.pose) == Pose.FULL_CONTACT and _path(o) == "clamping"
                      and o.t > prox.t), None)
     return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), None, None if dist is None else dist.index,
-                  pose, tuple(onsets), source)
+                  pose, path, delay, tuple(onsets), source)
 
 
 def detect(log: Log, force: np.ndarray) -> Onsets:
@@ -153,7 +163,11 @@ def detect(log: Log, force: np.ndarray) -> Onsets:
         on = _truth_onsets(log)
     else:
         res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
-        on = _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), "est's detect_contact_onsets")
+        region = next((r for r in res.transition_regions if int(r.pose) == Pose.HALF_CONTACT
+                       and str(getattr(r.path, "value", r.path)) == "clamping"), None)
+        delay = 0.0 if region is None else float(region.x_end - region.x_start)
+        on = _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), np.asarray(res.path), delay,
+                     "est's detect_contact_onsets")
     return on
 
 
@@ -171,7 +185,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     backend = _backend(variant)
     model = GripperModel(load_design("nylon"))
     cal = calibrate_log(run(Calibration(), backend, seed=seed))
-    out: dict[str, Any] = {"diam": {}, "force": [], "shift": [], "source": ""}
+    out: dict[str, Any] = {"diam": {}, "force": [], "shift": [], "stiffness": [], "source": ""}
     # every log of the seed: calibration runs (repetitions 0 and 2) and test runs (1 on the
     # calibration disks: a new run; 0 on the others)
     runs = [(d, rep, "fit") for d in CALIBRATION_DISKS_MM for rep in CALIBRATION_REPETITIONS]
@@ -227,8 +241,11 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                 ests[name] = diameter_from_regression(x, sx, fit)
         for name, est in ests.items():
             out["diam"].setdefault((name, kind), []).append((est.diameter - truth, est.uncertainty))
+        out.setdefault("delay", []).append((on.delay, _truth_onsets(log).delay))
         if variant == "default":
             out["shift"].extend((int(s.pose), s.shift) for s in onset_shifts(on.all))
+            for ps in pose_stiffness(log.channel("x_act_m"), fe.force, on.pose, on.path > 0):
+                out["stiffness"].append((int(ps.pose), ps.path, d, ps.stiffness))
         # contact forces (right finger), where the model has a full contact and one was detected
         if on.distal_index is None:
             continue
@@ -238,10 +255,12 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         k = on.distal_index
         for method, force, label in (("kinetostatic", fe.force, "kinetostatic"), ("pivot", fe.force, "pivot"),
                                      ("kinetostatic", f_true, "kinetostatic, true F (diagnostic)")):
-            scale, _ = hinge_scale_from_lock(float(force[k]), float(fe.sigma[k]), est_d.diameter, model)
-            cf = estimate_contact_forces(log.channel("x_act_m"), force, fe.sigma, est_d.diameter, model,
-                                         method=method, diameter_sigma=est_d.uncertainty, pose=on.pose,
-                                         onset_x=x, stiffness_scale=scale)
+            xs = log.channel("x_act_m")
+            scale, _ = hinge_scale_from_lock(float(force[k]), float(fe.sigma[k]), est_d.diameter, model,
+                                             finger_delay=on.delay, position_at_lock=float(xs[k]), onset_x=x)
+            cf = estimate_contact_forces(xs, force, fe.sigma, est_d.diameter, model, method=method,
+                                         diameter_sigma=est_d.uncertainty, pose=on.pose, onset_x=x,
+                                         stiffness_scale=scale, finger_delay=on.delay)
             full = (on.pose == Pose.FULL_CONTACT) & (tp > 0) & (td > 0)
             for phal, est, tru, sig in (("proximal", cf.proximal, tp, cf.proximal_sigma),
                                         ("distal", cf.distal, td, cf.distal_sigma)):
@@ -310,6 +329,10 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"| [{variant}] contact force {phal}, {method}, right finger in full contact (>= {MIN_READING} N; "
                       f"2-sigma coverage {cover:.0%}) | 2 % (claimed) | {statistics.median(med):.1%} / {max(worst):.1%} "
                       f"| <= 2 % | {'yes' if ok else 'no'} |")
+        dl = [abs(a - b) for r in per_seed for a, b in r.get("delay", [])]
+        if dl:
+            print(f"| [{variant}] transition region I width (the second finger's lag) used by the contact forces: "
+                  f"|error| against the twin's true lag | 0.78 mm (Table 5) | {_fmt(dl, 1 / MM)} mm | - | - |")
         rel = [r["relaxation"] for r in per_seed if r["relaxation"] is not None]
         if rel:
             print(f"| [{variant}] hinge relaxation fitted to the proximal onsets of all logs: beta / tau | - (III.H: "
@@ -321,6 +344,14 @@ def main(argv: list[str] | None = None) -> int:
                 region = "I (proximal)" if pose == Pose.HALF_CONTACT else "II (distal)"
                 print(f"| [{variant}] III.H release minus clamp, region {region}, all disks | ~{target} mm | "
                       f"{_fmt(shifts, 1 / MM)} mm (median / largest) | - | - |")
+            for pose in Pose:
+                for d in (92.0, 94.0):
+                    k = {path: [v for p, pa, dd, v in (x for r in per_seed for x in r["stiffness"])
+                                if p == pose and pa == path and dd == d] for path in ("clamping", "releasing")}
+                    if k["clamping"] and k["releasing"]:
+                        print(f"| [{variant}] III.H drive stiffness in {pose.label}, {d:g} mm: clamping / releasing "
+                              f"(median over seeds) | - | {statistics.median(k['clamping']):.0f} / "
+                              f"{statistics.median(k['releasing']):.0f} N/m | - | - |")
     sx = [s[0] for s in spreads]
     s04 = [s[1] for s in spreads]
     f04 = [s[2] for s in spreads]

@@ -17,6 +17,12 @@ symmetric: each finger carries half the actuator force, eq 6):
       hinge-stiffness factor (``stiffness_scale``, 1 for the nominal design), which scales
       the spring part ``f_lock - A F_lock`` the hinges hold at the locked pose.
     * no contact: zero.
+    * a lagging second finger (``finger_delay``: a print tolerance makes one finger touch that
+      much slider travel later, the width of transition region I): the modelled finger is the
+      leading one and its share of F̂ is what the other finger leaves, ``F̂ - s F(X - delay)/2``
+      with ``F(X)`` the model's force curve (the lagging finger is taken as the nominal finger
+      shifted by the delay, held at its lock force beyond its own lock).  The contact forces
+      above then use twice that share in place of F̂.
 
 ``"pivot"`` - the analytic pivot statics eqs 6-15 (:func:`sensgrip.mechanics.pivot_statics_at`)
     Frictionless pivots carry no spring torque, so in full contact the contact forces are linear
@@ -150,6 +156,8 @@ class ContactForceTable:
         df/dF of the locked grasp [1].
     pivot_proximal, pivot_distal : float
         Pivot-statics (eqs 6-15) df/dF at the locked pose [1].
+    x_curve, force_curve : arrays
+        The model's actuator force along X from the open gripper to the lock (both fingers) [m], [N].
     """
 
     diameter: float
@@ -166,6 +174,8 @@ class ContactForceTable:
     gain_distal: float
     pivot_proximal: float
     pivot_distal: float
+    x_curve: np.ndarray
+    force_curve: np.ndarray
     ratio_curve: CubicSpline = field(repr=False)
 
     @property
@@ -178,10 +188,15 @@ class ContactForceTable:
         return self.ratio_curve(np.clip(x, self.x[0], self.x[-1]))
 
     def locked(self, force: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """Full contact: proximal and distal forces at actuator force(s) ``force`` [N]."""
+        """Full contact: proximal and distal forces at actuator force(s) ``force`` [N] (symmetric
+        gripper: each finger's share is half of it)."""
         fp = scale * self.lock_proximal + self.gain_proximal * (force - scale * self.force_lock)
         fd = scale * self.lock_distal + self.gain_distal * (force - scale * self.force_lock)
         return fp, fd
+
+    def finger_force(self, x: np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """One finger's share of the model's actuator force at X, held at the lock beyond it [N]."""
+        return 0.5 * scale * np.interp(x, self.x_curve, self.force_curve)
 
     def model_pose(self, x: np.ndarray) -> np.ndarray:
         """Pose code of the rigid model at slider positions ``x``."""
@@ -226,6 +241,7 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
     lock = dict(x_lock=math.inf, force_lock=nan, lock_proximal=nan, lock_distal=nan, gain_proximal=nan,
                 gain_distal=nan, pivot_proximal=nan, pivot_distal=nan)
     rows = np.flatnonzero(result.force_controlled)
+    x_curve, force_curve = result.x[free], result.force[free]
     if locks and rows.size >= 1:
         lk = locks[0]
         last = int(rows[-1])
@@ -246,22 +262,30 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
                     pivot_proximal=float(piv.f_proximal) / f_last, pivot_distal=float(piv.f_distal) / f_last)
         x = np.append(x, lk.x)
         force = np.append(force, f_lock)
+        x_curve = np.append(result.x[free], lk.x)
+        force_curve = np.append(result.force[free], f_lock)
         prox = np.append(prox, at_lock[0])
         dist = np.append(dist, 0.0)
     keep = np.concatenate([[True], np.diff(x) > 0])  # the lock may coincide with the last grid row
     x, force, prox, dist = x[keep], force[keep], prox[keep], dist[keep]
     return ContactForceTable(diameter=diameter, x_touch=float(touch.x), x=readonly(x), force=readonly(force),
                              proximal=readonly(prox), distal=readonly(dist), **lock,
+                             x_curve=readonly(x_curve[np.concatenate([[True], np.diff(x_curve) > 0])]),
+                             force_curve=readonly(force_curve[np.concatenate([[True], np.diff(x_curve) > 0])]),
                              ratio_curve=CubicSpline(x, prox / force))
 
 
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
-                          gripper: GripperModel) -> tuple[float, float]:
+                          gripper: GripperModel, *, finger_delay: float = 0.0,
+                          position_at_lock: float | None = None, onset_x: float | None = None) -> tuple[float, float]:
     """Hinge-stiffness factor of the built gripper from the actuator force at the distal onset.
 
     At the lock (the distal touch) of a rigid grasp every force is the hinge springs': the model
     locks at ``F_lock(d)``, a gripper with all hinges ``s`` times stiffer at ``s F_lock(d)``
-    (the pose at the lock does not depend on s).  So ``s = F̂_onset / F_lock(d)``.
+    (the pose at the lock does not depend on s).  So ``s = F̂_onset / F_lock(d)``.  With a
+    lagging finger (``finger_delay``) the leading finger locks first and the other one still
+    carries its free or half-contact share at ``X - delay``:
+    ``s = F̂_onset / (F_lock / 2 + F(X_onset - delay) / 2)``.
 
     Parameters
     ----------
@@ -273,6 +297,13 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         Estimated diameter [m].
     gripper : GripperModel
         Nominal model.
+    finger_delay : float
+        Slider travel by which the second finger touches after the first [m] (transition region
+        I); 0 for a symmetric gripper.
+    position_at_lock : float or None
+        X at the distal onset [m]; needed with a finger delay.
+    onset_x : float or None
+        Detected proximal onset [m], aligns X as in :func:`estimate_contact_forces`.
 
     Returns
     -------
@@ -291,7 +322,15 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
     if not table.locks:
         raise ObjectSizeError(f"{owner}: on a {diameter / MM:.4g} mm disk the model's distal phalanx never touches "
                               "within the stroke; there is no lock force to compare with")
-    return f / table.force_lock, sf / table.force_lock
+    delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    if delay == 0:
+        return f / table.force_lock, sf / table.force_lock
+    if position_at_lock is None:
+        raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
+    x = float(_aligned(table, np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
+                       None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
+    unit = 0.5 * table.force_lock + float(table.finger_force(np.array([x - delay]))[0])
+    return f / unit, sf / unit
 
 
 def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> np.ndarray:
@@ -300,8 +339,8 @@ def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> 
 
 
 def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndarray, pose: np.ndarray,
-            scale: float, onset_x: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Proximal, distal, d/dF̂ of each (per sample) for one table."""
+            scale: float, onset_x: float | None, delay: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Proximal, distal, d/dF̂ of each (per sample) for one table, for the leading finger."""
     x = _aligned(table, x, onset_x)
     n = x.size
     fp, fd, gp, gd = (np.zeros(n) for _ in range(4))
@@ -312,10 +351,17 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
             f"estimate_contact_forces: {int(full.sum())} sample(s) are in full contact, but on a "
             f"{table.diameter / MM:.4g} mm disk the model's distal phalanx never touches within the stroke")
     if method == "kinetostatic":
-        r = table.ratio(x[half])
-        fp[half], gp[half] = force[half] * r, r
-        fp[full], fd[full] = table.locked(force[full], scale)
-        gp[full], gd[full] = table.gain_proximal, table.gain_distal
+        # the leading finger's share of F̂: half of it, or what the lagging finger leaves
+        if delay > 0:
+            share = force - table.finger_force(x - delay, scale)
+        else:
+            share = 0.5 * force
+        r = 2.0 * table.ratio(x[half])  # f_p per unit of one finger's share
+        fp[half], gp[half] = share[half] * r, 0.5 * r if delay == 0 else r
+        two = 2.0 * share[full]  # the locked statics per unit of F (both fingers alike)
+        fp[full], fd[full] = table.locked(two, scale)
+        g = 1.0 if delay == 0 else 2.0  # d(two)/dF̂
+        gp[full], gd[full] = g * table.gain_proximal, g * table.gain_distal
     else:
         fp[full], fd[full] = table.pivot_proximal * force[full], table.pivot_distal * force[full]
         gp[full], gd[full] = table.pivot_proximal, table.pivot_distal
@@ -325,7 +371,8 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
 def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray | float,
                             diameter: float, gripper: GripperModel, *, method: str = "kinetostatic",
                             diameter_sigma: float = 0.0, pose: np.ndarray | None = None,
-                            onset_x: float | None = None, stiffness_scale: float = 1.0) -> ContactForceEstimate:
+                            onset_x: float | None = None, stiffness_scale: float = 1.0,
+                            finger_delay: float = 0.0, finger_delay_sigma: float = 0.0) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -350,8 +397,14 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     onset_x : float or None
         Detected proximal onset [m]; aligns X to the model's onset (module notes).
     stiffness_scale : float
-        Hinge-stiffness factor of the built gripper against the model [-] (kinetostatic, full
-        contact only; :func:`hinge_scale_from_lock` measures it).
+        Hinge-stiffness factor of the built gripper against the model [-] (kinetostatic;
+        :func:`hinge_scale_from_lock` measures it).
+    finger_delay : float
+        Slider travel by which the second finger touches after the first [m] (the width of
+        transition region I, e.g. est's ``TransitionRegion``); 0 for a symmetric gripper
+        (module notes).  Kinetostatic method only.
+    finger_delay_sigma : float
+        Its 1-sigma [m].
 
     Returns
     -------
@@ -388,13 +441,24 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
             raise InputError(f"{owner}: pose must hold one Pose code (0, 1, 2) per sample, got shape "
                              f"{codes.shape} and dtype {codes.dtype}")
         codes = codes.astype(np.int64)
-    fp, fd, gp, gd = _forces(table, method, x, f, codes, scale, onset_x)
+    delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    s_delay = require_non_negative(owner, "finger_delay_sigma", finger_delay_sigma, "m")
+    if method == "pivot":
+        delay = s_delay = 0.0  # frictionless pivots: eq 6's symmetric share (module notes)
+    fp, fd, gp, gd = _forces(table, method, x, f, codes, scale, onset_x, delay)
     var_p, var_d = (gp * sf) ** 2, (gd * sf) ** 2
     if sd > 0:
-        hi = _forces(contact_force_table(gripper, diameter + DIAMETER_STEP), method, x, f, codes, scale, onset_x)
-        lo = _forces(contact_force_table(gripper, diameter - DIAMETER_STEP), method, x, f, codes, scale, onset_x)
+        hi = _forces(contact_force_table(gripper, diameter + DIAMETER_STEP), method, x, f, codes, scale, onset_x, delay)
+        lo = _forces(contact_force_table(gripper, diameter - DIAMETER_STEP), method, x, f, codes, scale, onset_x, delay)
         var_p += ((hi[0] - lo[0]) / (2 * DIAMETER_STEP) * sd) ** 2
         var_d += ((hi[1] - lo[1]) / (2 * DIAMETER_STEP) * sd) ** 2
+    if s_delay > 0:
+        h = min(s_delay, 0.05 * MM)
+        hi = _forces(table, method, x, f, codes, scale, onset_x, delay + h)
+        lo = _forces(table, method, x, f, codes, scale, onset_x, max(delay - h, 0.0))
+        step = delay + h - max(delay - h, 0.0)
+        var_p += ((hi[0] - lo[0]) / step * s_delay) ** 2
+        var_d += ((hi[1] - lo[1]) / step * s_delay) ** 2
     defined = np.ones(x.size, bool) if method == "kinetostatic" else codes != Pose.HALF_CONTACT
     return ContactForceEstimate(proximal=fp, distal=fd, proximal_sigma=np.sqrt(var_p), distal_sigma=np.sqrt(var_d),
                                 method=method, pose=codes, defined=defined)
