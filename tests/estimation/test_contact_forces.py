@@ -146,3 +146,42 @@ def test_hinge_scale_from_the_lock_force(gripper: GripperModel) -> None:
     assert sigma == pytest.approx(0.01 / contact_force_table(gripper, D).force_lock, rel=1e-12)
     with pytest.raises(ObjectSizeError, match="no lock force"):
         hinge_scale_from_lock(2.0, 0.01, 85 * MM, gripper)
+
+
+def test_a_lagging_finger_that_has_not_moved_leaves_the_whole_force(gripper: GripperModel) -> None:
+    """With the second finger's lag larger than X (it still rests at the open pose, carrying no
+    force), the leading finger takes all of F̂: the same as a symmetric gripper at 2 F̂ (exact)."""
+    x, f = np.array([5.9, 6.0]) * MM, np.array([2.5, 3.0])
+    pose = np.full(2, Pose.FULL_CONTACT)
+    lag = estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, finger_delay=20 * MM)
+    sym = estimate_contact_forces(x, 2 * f, 0.02, D, gripper, pose=pose)
+    np.testing.assert_allclose(lag.proximal, sym.proximal, rtol=1e-12)
+    np.testing.assert_allclose(lag.distal_sigma, sym.distal_sigma, rtol=1e-12)
+
+
+def test_lagging_finger_against_the_two_finger_model(gripper: GripperModel) -> None:
+    """The twin's print tolerance: the left finger rotated so that it touches 0.78 mm later.  The
+    rigid two-finger model locks when the right finger's distal phalanx touches; at 3-6 N beyond
+    the lock its right-finger contact forces match the estimate with ``finger_delay`` = the lag:
+    proximal within 2 % (measured <= 1.2 %), distal within 0.08 N (measured 0.065 N: the lagging
+    finger is approximated as the nominal one shifted by the lag, which misjudges its share by
+    ~0.03 N, times the locked distal gain ~2.2); the hinge factor comes back as 1 within 3 %
+    (measured 1.023: the same approximation at the lock)."""
+    from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
+
+    nominal = load_design("nylon")
+    angle = finger_rotation_for_onset_delay(nominal, D, 0.78 * MM)
+    both = GripperModel(nominal, left=rotate_finger(nominal, angle))
+    ref = both.sweep(np.linspace(0.0, 10.0 * MM, 401), Disk(D), f_max=6.0, symmetric=False)
+    touch = {e.finger: e.x for e in ref.events if e.contact == "proximal" and e.kind == "touch"}
+    lock = next(e for e in ref.events if e.kind == "lock")
+    delay = touch["l"] - touch["r"]
+    rows = np.flatnonzero(ref.force_controlled & (ref.force >= 3.0))
+    est = estimate_contact_forces(ref.x[rows], ref.force[rows], 0.0, D, gripper,
+                                  pose=np.full(rows.size, Pose.FULL_CONTACT), finger_delay=delay)
+    np.testing.assert_allclose(est.proximal, ref.contact_force[rows, 0, 0], rtol=0.02)
+    np.testing.assert_allclose(est.distal, ref.contact_force[rows, 0, 1], rtol=0.0, atol=0.08)
+    scale, _ = hinge_scale_from_lock(lock.force, 0.0, D, gripper, finger_delay=delay, position_at_lock=lock.x)
+    assert scale == pytest.approx(1.0, rel=0.03)
+    with pytest.raises(InputError, match="needs position_at_lock"):
+        hinge_scale_from_lock(lock.force, 0.0, D, gripper, finger_delay=delay)
