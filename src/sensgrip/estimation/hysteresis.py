@@ -28,8 +28,9 @@ gripper rested open), and every onset of one boundary, on either path, satisfies
 
 with ``x_b`` the boundary without relaxation - the model's onset.  For each ``tau`` the fit is
 linear in ``(x_b, beta)`` (weighted by the onsets' stated uncertainties); ``tau`` is found by a
-log-spaced search refined by a bounded scalar minimisation.  The clamp/release pairs carry the information (their shift is ``beta`` times the
-low-pass difference), so onsets on both paths are required.  The 1-sigma of ``x_b`` and beta
+log-spaced search refined by a bounded scalar minimisation.  The clamp/release pairs carry the
+information (their shift is ``beta`` times the low-pass difference), so onsets on both paths are
+required.  The 1-sigma of ``x_b`` and beta
 come from the Gauss-Newton covariance of all unknowns (``x_b`` per log, beta, log tau), the
 onsets' uncertainties scaled up when the misfit exceeds them (``chi^2 / dof > 1``).  The model
 assumes one relaxation time; a material with a spectrum of times will leave a residual, which
@@ -150,7 +151,8 @@ def onset_shifts(onsets: Iterable[Any]) -> tuple[OnsetShift, ...]:
             pose = Pose(int(o.pose))
             items.append((pose, _path_name(o.path), float(o.x), float(o.t), float(o.uncertainty)))
         except (AttributeError, TypeError, ValueError) as exc:
-            raise InputError(f"onset_shifts: every onset needs pose, path, x, t and uncertainty, got {o!r} ({exc})") from exc
+            raise InputError(
+                f"onset_shifts: every onset needs pose, path, x, t and uncertainty, got {o!r} ({exc})") from exc
     out = []
     for pose, path, x, t, u in sorted(items, key=lambda item: item[3]):
         if path != RELEASING or pose == Pose.NO_CONTACT:

@@ -45,9 +45,14 @@ What lies between the model's onset and a measured X (documented model terms)
       stiffness does not move the onset; an out-of-round disk is seen as its effective diameter,
       which is what the estimate is compared with.
     * Hinge creep (relaxation of the printed hinges) shifts the free closing path by an offset
-      that depends on the history of X; the model knows nothing of it.  Pass its 1-sigma as
-      ``model_sigma_x`` when it is known; the regression absorbs the part common to the
-      calibration disks.
+      that depends on the history of X (on the twin 0.02-0.3 mm at a clamping touch, 0.04-0.6 mm
+      of diameter); the kinetostatic model knows nothing of it.  Remove it before the inverse:
+      :func:`sensgrip.estimation.hysteresis.fit_relaxation` fits the relaxation to the clamping
+      and releasing onsets of several grasps (no diameters needed) and
+      ``RelaxationFit.corrected_onset`` gives the onset without it, with its uncertainty.  The
+      regression absorbs only the part common to the calibration disks.
+    * The run-to-run zero of the reading enters the model's inverse in full (the onset is
+      absolute in X): ``model_sigma_x`` defaults to its III.A size.
 """
 
 from __future__ import annotations
@@ -156,7 +161,8 @@ class DiameterEstimate:
         for name in ("sensitivity", "onset_x"):
             value = getattr(self, name)
             if value is not None:
-                object.__setattr__(self, name, require_finite(owner, name, value, "m/m" if name == "sensitivity" else "m"))
+                unit = "m/m" if name == "sensitivity" else "m"
+                object.__setattr__(self, name, require_finite(owner, name, value, unit))
 
     @classmethod
     def not_detected(cls, method: str) -> "DiameterEstimate":
@@ -205,12 +211,15 @@ class SizeModel:
         owner = "SizeModel"
         coef = np.asarray(self.coefficients, dtype=float)
         if coef.ndim != 1 or not 2 <= coef.size <= 3 or not np.all(np.isfinite(coef)):
-            raise InputError(f"{owner}: coefficients must be 2 or 3 finite numbers (degree 1 or 2), got {self.coefficients!r}")
+            raise InputError(f"{owner}: coefficients must be 2 or 3 finite numbers (degree 1 or 2), "
+                             f"got {self.coefficients!r}")
         cov = np.asarray(self.covariance, dtype=float)
         if cov.shape != (coef.size, coef.size) or not np.all(np.isfinite(cov)):
-            raise InputError(f"{owner}: covariance must be a finite {coef.size}x{coef.size} matrix, got shape {cov.shape}")
+            raise InputError(f"{owner}: covariance must be a finite {coef.size}x{coef.size} matrix, "
+                             f"got shape {cov.shape}")
         if not np.allclose(cov, cov.T, rtol=1e-9, atol=0.0) or np.any(np.diag(cov) < 0):
-            raise InputError(f"{owner}: covariance must be symmetric with a non-negative diagonal, got {cov.tolist()!r}")
+            raise InputError(f"{owner}: covariance must be symmetric with a non-negative diagonal, "
+                             f"got {cov.tolist()!r}")
         x = as_signal(owner, "onset_x", self.onset_x, "m", min_samples=coef.size + 1)
         d = as_signal(owner, "diameters", self.diameters, "m", min_samples=coef.size + 1)
         s = as_signal(owner, "onset_sigma", self.onset_sigma, "m", min_samples=coef.size + 1)
