@@ -103,6 +103,7 @@ class Onsets:
     """What the estimators get from the pose detection of one log."""
 
     proximal: tuple[float, float, float] | None  # (x, sigma, t) of the chosen clamping proximal onset
+    proximal_onset: Any  # that onset itself
     corrected: tuple[float, float] | None  # (x, sigma) of the proximal boundary without relaxation
     distal_index: int | None  # sample of the following clamping distal onset
     pose: np.ndarray  # per-sample pose code (right finger)
@@ -154,7 +155,8 @@ def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, sour
     if prox is not None:
         dist = next((o for o in onsets if int(o.pose) == Pose.FULL_CONTACT and _path(o) == "clamping"
                      and o.t > prox.t), None)
-    return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), None, None if dist is None else dist.index,
+    return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), prox, None,
+                  None if dist is None else dist.index,
                   pose, path, delay, tuple(onsets), source)
 
 
@@ -203,8 +205,10 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     except InputError:
         pass
     for _, _, log, _, on in analysed:
-        if relax is not None and any(int(o.pose) == Pose.HALF_CONTACT for o in on.all):
-            on.corrected = relax.corrected_onset(log.time, log.channel("x_act_m"), on.all)
+        if relax is not None and on.proximal_onset is not None:
+            # the chosen clamping onset, less its fitted relaxation offset (the releasing onsets
+            # served the fit; they carry the detector's releasing-path bias, so they are not averaged in)
+            on.corrected = relax.corrected_onset(log.time, log.channel("x_act_m"), [on.proximal_onset])
     out["relaxation"] = None if relax is None else (relax.fraction, relax.time_constant)
     cal_runs = [(d, log, on) for d, role, log, _, on in analysed
                 if role == "fit" and on.proximal is not None and on.corrected is not None]
