@@ -213,16 +213,21 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     if diameter is not None and diameter.diameter is not None and gripper is not None:
         scale = 1.0
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+        # the second finger's lag: the width of transition region I on the clamping path (Table 5)
+        region = next((r for r in pose.transition_regions
+                       if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
+        delay = 0.0 if region is None else region.width
         if full is not None:
             try:
                 scale, _ = hinge_scale_from_lock(float(fe.force[full.index]), float(fe.sigma[full.index]),
-                                                 diameter.diameter, gripper)
+                                                 diameter.diameter, gripper, finger_delay=delay,
+                                                 position_at_lock=float(x[full.index]), onset_x=onset_x)
             except (ObjectSizeError, InputError) as exc:
                 notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
         try:
             contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
                                                      diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
-                                                     onset_x=onset_x, stiffness_scale=scale)
+                                                     onset_x=onset_x, stiffness_scale=scale, finger_delay=delay)
         except ObjectSizeError as exc:
             notes.append(f"no contact forces: {exc}")
     elif diameter is not None and diameter.diameter is not None:
