@@ -23,7 +23,8 @@ Figures (targets from issue 7; thesis figures beside them)
   10-90 % rise width at the first contact on noise-free truth (true F, true X, 94 mm).
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
-  paths, 88 / 90 / 92 / 94 mm, 1.5 periods, both pose methods.
+  paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
+  94 mm, 1.5 periods, both pose methods.
 * pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
@@ -97,13 +98,26 @@ def backend_for(kind: str) -> TwinBackend:
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
 
 def _true_onsets(log: Log, codes: np.ndarray) -> dict[tuple[Pose, Path], float | None]:
+    """First true touch per (pose, path) on the passes that come from the open gripper.
+
+    Those are the passes the detector searches (:func:`sensgrip.estimation.pose.detect_contact_onsets`);
+    a pass that starts part-way, at the log's start, touches elsewhere: the hinge creep starts from
+    rest there (90 mm: 0.05 mm earlier than on the following passes).
+    """
     xt = log.ground_truth("true_x_act_m")
+    x = log.channel("x_act_m")
     prox = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
     dist = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
+    searched = np.zeros(codes.size, dtype=bool)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
+        searched[a:e] = float(x[a:e].min()) <= float(x.min()) + INTERVAL
     out = {}
     for code, path in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         for pose, touch in ((Pose.HALF_CONTACT, prox), (Pose.FULL_CONTACT, dist)):
-            m = (codes == code) & touch
+            m = (codes == code) & touch & searched
+            if pose == Pose.FULL_CONTACT and not m.any():
+                m = (codes == code) & touch  # the full contact is also sought on part-way passes
             out[(pose, path)] = float(xt[m].min()) if m.any() else None
     return out
 

@@ -55,3 +55,18 @@ def test_log_without_needed_channels_or_with_truth_only_is_refused(calibration, 
     no_x = Log(grasp_log_92.time, {"i_cmd_a": grasp_log_92.channel("i_cmd_a")})
     with pytest.raises(LogFormatError, match=r"lacks x_act_m \(it holds i_cmd_a\)"):
         analyze(no_x, calibration)
+
+
+@pytest.mark.parametrize("method", ["breakpoint", "threshold"])
+def test_no_false_contact_where_the_free_gripper_stiffens(method, calibration, twin_backend):
+    """90 mm, seed 107 (issue 7): the thesis's rule applied sample by sample fires at X = -2.15 mm, where the
+    opening gripper stiffens above 400 N/m without touching; no onset may lie near the open end."""
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.units import MM
+
+    log = run(Grasp(diameter=90.0 * MM), twin_backend, seed=107)
+    res = analyze(log, calibration, method=method)
+    assert res.onsets  # the disk is touched (releasing pass from 1.4 A)
+    assert all(o.x > 2.0e-3 for o in res.onsets)  # every true touch of this disk lies beyond 3 mm
+    free = log.channel("x_act_m") < 0.0
+    assert np.all(res.pose.pose[free] == Pose.NO_CONTACT)
