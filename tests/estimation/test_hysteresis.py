@@ -167,3 +167,23 @@ def test_fit_relaxation_needs_both_paths() -> None:
         fit_relaxation([(t, x, only_clamp)])
     with pytest.raises(InputError, match="uniformly spaced"):
         fit_relaxation([(t[::-1], x, onsets)])
+
+
+def test_fit_relaxation_keeps_beta_non_negative() -> None:
+    """No relaxation, but the releasing onsets read 20 um early (a detector's path bias): the
+    fit must not call that a negative relaxation; beta stays 0 and the corrected clamping onset
+    is the clamping onset itself (exact)."""
+    from sensgrip.estimation.hysteresis import fit_relaxation
+
+    rng = np.random.default_rng(2)
+    logs = []
+    for xb, amp in ((2e-3, 4e-3), (3e-3, 5e-3), (1.5e-3, 4.5e-3)):
+        t, x, onsets = _relaxing_log(xb, 0.0, 5.0, amp, rng)
+        onsets = [_Onset(o.pose, o.path, o.x - (20e-6 if o.path == "releasing" else 0.0), o.t, 2e-6)
+                  for o in onsets]
+        logs.append((t, x, onsets))
+    fit = fit_relaxation(logs)
+    assert fit.fraction == 0.0
+    t, x, onsets = logs[0]
+    clamp = next(o for o in onsets if o.path == "clamping")
+    assert fit.corrected_onset(t, x, [clamp])[0] == clamp.x

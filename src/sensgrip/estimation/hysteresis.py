@@ -28,7 +28,10 @@ gripper rested open), and every onset of one boundary, on either path, satisfies
 
 with ``x_b`` the boundary without relaxation - the model's onset.  For each ``tau`` the fit is
 linear in ``(x_b, beta)`` (weighted by the onsets' stated uncertainties); ``tau`` is found by a
-log-spaced search refined by a bounded scalar minimisation.  The clamp/release pairs carry the
+log-spaced search refined by a bounded scalar minimisation.  beta is constrained to be >= 0
+(relaxation lets the rest pose follow the pose, never run from it): a detector's own
+clamp/release bias would otherwise pass for a negative relaxation; at the bound the fit is "no
+relaxation" and the correction vanishes.  The clamp/release pairs carry the
 information (their shift is ``beta`` times the low-pass difference), so onsets on both paths are
 required.  The 1-sigma of ``x_b`` and beta
 come from the Gauss-Newton covariance of all unknowns (``x_b`` per log, beta, log tau), the
@@ -490,6 +493,11 @@ def fit_relaxation(records: Sequence[tuple[Any, Any, Iterable[Any]]], *, pose: P
     def solve(log_tau: float) -> tuple[float, np.ndarray, np.ndarray]:
         a = design(log_tau)
         sol, *_ = np.linalg.lstsq(a * inv_u[:, None], y * inv_u, rcond=None)
+        if sol[-1] < 0.0:
+            # relaxation only lets the rest pose follow the pose (beta >= 0): at the bound the
+            # model is no relaxation, x_b alone
+            sol = np.zeros(a.shape[1])
+            sol[:-1], *_ = np.linalg.lstsq(a[:, :-1] * inv_u[:, None], y * inv_u, rcond=None)
         r = (y - a @ sol) * inv_u
         return float(r @ r), sol, a
 
