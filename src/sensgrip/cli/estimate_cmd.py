@@ -105,7 +105,7 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 @click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
               help="Relative uncertainty of the current reading [-] (default 2/150, the amplifier's gain "
-                   "scatter, thesis App. B, for a commanded current).")
+                   "scatter, thesis App. B, for a commanded current; a shunt: 0.005, Table 2).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
@@ -186,7 +186,8 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         click.echo(f"transition region {region} ({r.path.value}): {r.x_start / MM:.3f} to {r.x_end / MM:.3f} mm "
                    f"({r.width / MM:.3f} mm)")
     stiff = ", ".join(f"{p.label} {v:.0f}" for p, v in result.stiffness_median.items() if v is not None)
-    click.echo(f"drive stiffness (median): {stiff} N/m")
+    click.echo(f"drive stiffness (median): {stiff} N/m" if stiff else
+               "drive stiffness: not estimated (no monotonic pass spans two intervals)")
     d = result.diameter
     if d is not None and d.diameter is not None:
         click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({d.method})")
