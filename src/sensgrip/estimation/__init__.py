@@ -8,7 +8,16 @@ sample or one window at a time, a 1 kHz loop:
 * :mod:`~sensgrip.estimation.stiffness` - finite-interval drive stiffness eqs 1 / 21 (Figs. 10,
   24), clamping / releasing branches, stiffness bandwidth (Fig. 13);
 * :mod:`~sensgrip.estimation.frf` - stage frequency response of a chirp log and its
-  second-order fit (5.5.5, Fig. 22).
+  second-order fit (5.5.5, Fig. 22);
+* :mod:`~sensgrip.estimation.force` - eq 19 and the per-sample uncertainty of F^;
+  :mod:`~sensgrip.estimation.calibration_file` - a stage's calibration as a validated TOML file;
+* :mod:`~sensgrip.estimation.local_stiffness` - drive stiffness by local regression on the interval;
+* :mod:`~sensgrip.estimation.pose` - no / half / full contact, transition regions, contact onsets;
+* :mod:`~sensgrip.estimation.analyze` - the whole chain on one log (import it from there: it pulls
+  in the kinetostatic model).
+
+Only the calibration, stiffness and FRF names are re-exported here; import the others from their
+modules.
 """
 
 from __future__ import annotations
