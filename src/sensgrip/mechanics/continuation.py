@@ -5,9 +5,24 @@ rows whose batch Newton fails, or lands on another branch, are followed by
 :func:`follow_branch`, single-configuration continuation with step halving.  Contact
 multipliers and active flags are passed as (nc,) / (N, nc) arrays; the solver keeps only the
 columns its contact law needs (:meth:`~sensgrip.mechanics.solver.Solver.multipliers`).
+
+Every returned row is checked, not only the rows whose Newton failed: a converged row must lie
+on the branch of the row before it (within :data:`BRANCH_TOL` of that row's tangent
+prediction), else it is re-solved by continuation from there.  A batch that converges onto
+another equilibrium (a penetrating pose of a stiff penalty law, say) therefore never reaches
+the result.
+
+A branch ends at its first contact event.  Callers pass ``stop`` (a row mask of "an event has
+happened here", :func:`sensgrip.mechanics.events.violations`); once a row is flagged, nothing
+beyond it is solved, so a loop that toggles *past* an event (on the continuation of the branch
+into penetration, which the sweep never uses) cannot fail the sweep, whatever the grid.  The
+flagged row ends the batch; it may lie between grid points when continuation flagged one of
+its intermediate steps.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -28,21 +43,49 @@ BRANCH_TOL_PER_M = 10.0
 #: step halvings of the continuation before it declares the branch lost
 MAX_HALVINGS = 30
 
+#: rows (N,) of an Equilibrium -> (N,) bool: "a contact event has happened by this row"
+StopRule = Callable[[Equilibrium], np.ndarray]
 
-def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray) -> Equilibrium:
+
+def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray,
+               stop: StopRule | None = None) -> Equilibrium:
     """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
 
     Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
     ``cur``, then all rows from the cubic Hermite interpolation of those solutions and their
     tangents, which is accurate enough for Newton to converge in about one iteration.
+
+    Returns the rows of ``xs`` in order, all on the branch of ``cur``.  With ``stop``, the rows
+    may end early, at the first row that ``stop`` flags (possibly off the grid, see the module
+    docstring); without it (or with no flagged row) every row of ``xs`` is returned.
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
-        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]))
-        nodes = Equilibrium.concat([cur, coarse])
-        guess = _hermite_guess(nodes, xs)
-        return _solve_rows(solver, nodes, xs, active, *guess, fallback_from=cur)
-    return _solve_rows(solver, cur, xs, active, *_linear_guess(cur, xs))
+        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop)
+        flagged = _flagged(stop, coarse)
+        if flagged is None:
+            nodes = Equilibrium.concat([cur, coarse])
+            return _solve_rows(solver, nodes, xs, active, *_hermite_guess(nodes, xs), fallback_from=cur, stop=stop)
+        # An event lies before coarse row c: solve the grid rows before it, end with row c.
+        c = flagged
+        nodes = Equilibrium.concat([cur, coarse.take(slice(0, c + 1))])
+        xs_fine = xs[xs < coarse.x[c]]
+        if xs_fine.size == 0:
+            return coarse.take(c)
+        fine = _solve_rows(solver, nodes, xs_fine, active, *_hermite_guess(nodes, xs_fine), fallback_from=cur,
+                           stop=stop)
+        if _flagged(stop, fine) is not None:
+            return fine
+        return Equilibrium.concat([fine, coarse.take(c)])
+    return _solve_rows(solver, cur, xs, active, *_linear_guess(cur, xs), stop=stop)
+
+
+def _flagged(stop: StopRule | None, eq: Equilibrium) -> int | None:
+    """First row of ``eq`` that ``stop`` flags; None if none (or no rule)."""
+    if stop is None:
+        return None
+    rows = np.flatnonzero(stop(eq))
+    return int(rows[0]) if rows.size else None
 
 
 def _linear_guess(cur: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -74,35 +117,59 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
-                lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None) -> Equilibrium:
-    """Newton on ``xs`` from the given guess; rows that fail are followed by continuation."""
+                lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
+                stop: StopRule | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess; rows that fail or leave the branch are followed by
+    continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False)
-    if np.all(ok):
+    first = fallback_from if fallback_from is not None else cur.take(0)
+    if np.all(ok) and np.all(_continuous(first, eq)):
         return eq
     # Continuation: walk row by row from the last good point with halving steps.
     good = []
-    prev = fallback_from if fallback_from is not None else cur.take(0)
+    prev = first
     for r in range(xs.size):
         if ok[r] and on_branch(prev, eq.take(r)):
             prev = eq.take(r)
         else:
             prev = follow_branch(solver, prev.x[0], xs[r], prev.delta[0], prev.lam[0], prev.nu[0], active,
-                                 start_eq=prev)
+                                 start_eq=prev, stop=stop)
         good.append(prev)
+        if stop is not None and stop(prev)[0]:
+            break  # an event: the branch ends here
     return Equilibrium.concat(good)
+
+
+def _continuous(first: Equilibrium, eq: Equilibrium) -> np.ndarray:
+    """(N,) bool: each row of ``eq`` within the branch tolerance of the tangent prediction from
+    the row before it (from ``first`` for row 0)."""
+    prev_x = np.concatenate([first.x, eq.x[:-1]])
+    prev_d = np.concatenate([first.delta, eq.delta[:-1]])
+    prev_t = np.concatenate([first.d_delta, eq.d_delta[:-1]])
+    dx = eq.x - prev_x
+    err = np.max(np.abs(prev_d + dx[:, None] * prev_t - eq.delta), axis=1)
+    return err < branch_tolerance(dx)
+
+
+def branch_tolerance(dx: np.ndarray | float) -> np.ndarray | float:
+    """Largest distance [rad] of a row from the tangent prediction over a step ``dx`` [m] for
+    it to count as the same branch (:data:`BRANCH_TOL`, widened by :data:`BRANCH_TOL_PER_M`)."""
+    return BRANCH_TOL + BRANCH_TOL_PER_M * np.abs(dx)
 
 
 def on_branch(a: Equilibrium, b: Equilibrium) -> bool:
     """Did the batch row ``b`` land on the branch of ``a`` (not on another solution)?"""
-    pred = a.delta[0] + (b.x[0] - a.x[0]) * a.d_delta[0]
-    return bool(np.max(np.abs(pred - b.delta[0])) < BRANCH_TOL)
+    return bool(_continuous(a, b)[0])
 
 
 def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray, lam: np.ndarray,
                   nu: np.ndarray, active: np.ndarray, start_eq: Equilibrium | None = None,
-                  max_halvings: int = MAX_HALVINGS) -> Equilibrium:
+                  max_halvings: int = MAX_HALVINGS, stop: StopRule | None = None) -> Equilibrium:
     """Single-configuration path following from ``x_from`` to ``x_to`` with step halving.
+
+    With ``stop``, the path ends early at the first step that ``stop`` flags (an event lies
+    before it): the state returned then has ``x`` short of ``x_to``.
 
     Raises
     ------
@@ -125,8 +192,10 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         target = x_to if abs(x_to - cur.x[0]) <= abs(step) else cur.x[0] + step
         pred = cur.delta + (target - cur.x[0]) * cur.d_delta
         eq, ok = solver.solve(np.array([target]), pred, cur.lam, cur.nu, act, raise_on_failure=False)
-        if ok[0] and np.max(np.abs(eq.delta - pred)) < BRANCH_TOL + BRANCH_TOL_PER_M * abs(target - cur.x[0]):
+        if ok[0] and np.max(np.abs(eq.delta - pred)) < branch_tolerance(target - cur.x[0]):
             cur = eq
+            if stop is not None and stop(cur)[0]:
+                return cur
             continue
         step *= 0.5
         halvings += 1

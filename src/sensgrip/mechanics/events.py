@@ -34,17 +34,29 @@ SWITCH_FORCE_TOL = 1e-7
 EVENT_X_SLACK = 1e-12
 
 
+def violations(solver: Solver, eq: Equilibrium, active: np.ndarray) -> np.ndarray:
+    """(N,) bool: rows of ``eq`` where an open contact penetrates or a closed one pulls (an event
+    has happened by that row); all False for a force law."""
+    if not solver.n_multipliers:
+        return np.zeros(eq.x.size, bool)
+    bad = (~active[None] & (eq.gap < -GAP_TOL)) | (active[None] & (eq.nu < -FORCE_TOL))
+    return np.any(bad, axis=1)
+
+
 def first_violation(solver: Solver, eq: Equilibrium, active: np.ndarray) -> int | None:
     """First row of ``eq`` where an open contact penetrates or a closed one pulls; None if none."""
-    if not solver.n_multipliers:
-        return None
-    bad = (~active[None] & (eq.gap < -GAP_TOL)) | (active[None] & (eq.nu < -FORCE_TOL))
-    rows = np.flatnonzero(np.any(bad, axis=1))
+    rows = np.flatnonzero(violations(solver, eq, active))
     return int(rows[0]) if rows.size else None
 
 
 def predicted_event(solver: Solver, cur: Equilibrium, active: np.ndarray) -> float | None:
-    """First zero of the linearly extrapolated gaps (open) and forces (closed) beyond cur [m]."""
+    """First zero of the linearly extrapolated gaps (open) and forces (closed) beyond cur [m].
+
+    Only a hint for the batch length: a gap whose slope is zero here (a distal phalanx whose
+    nearest point is the hinge held still by the proximal contact) has no predicted zero, yet
+    may close later.  Correctness does not rest on it: every batch ends at its first flagged
+    row (:func:`violations`), however long it is.
+    """
     if not solver.n_multipliers:
         return None
     val = np.where(active, cur.nu[0], cur.gap[0])

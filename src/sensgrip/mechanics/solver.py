@@ -354,8 +354,12 @@ class Solver:
             converged = (~bad) & (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT) & (scale == 1.0)
             if np.all(converged):
                 break
-        eq = self._finish(x, delta, lam, nu, act, it)
-        ok = converged & np.all(np.isfinite(eq.delta), axis=1) & np.isfinite(eq.stiffness)
+        eq, correction = self._finish(x, delta, lam, nu, act, it)
+        # Residual check on every row: the final Newton correction of a converged row is of the
+        # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
+        # stopped on a step criterion without being an equilibrium.
+        ok = (converged & np.all(np.isfinite(eq.delta), axis=1) & np.isfinite(eq.stiffness)
+              & (correction < TOL_ANGLE))
         if raise_on_failure and not np.all(ok):
             bad_x = x[~ok]
             raise ConvergenceError(
@@ -374,25 +378,32 @@ class Solver:
         """The as-built pose at X = 0 (zero rotations and forces) with its tangent."""
         nm = self.n_multipliers
         return self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
-                            np.zeros((1, nm), bool), 0)
+                            np.zeros((1, nm), bool), 0)[0]
 
     def refresh(self, eq: Equilibrium, active: np.ndarray) -> Equilibrium:
         """Re-evaluate a converged state with another active set (new tangent, same point)."""
         nu = self.multipliers(eq.nu).copy()
         act = np.broadcast_to(self.multipliers(active), nu.shape)
-        return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)
+        return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)[0]
 
     def _finish(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
-                iterations: int) -> Equilibrium:
-        """Final assembly: one more Newton correction, the tangent dy/dX, force, stiffness."""
+                iterations: int) -> tuple[Equilibrium, np.ndarray]:
+        """Final assembly: one more Newton correction, the tangent dy/dX, force, stiffness.
+
+        Returns the equilibria and the (N,) size of that correction's angle part [rad] (inf
+        where it is not finite), the residual measure of :meth:`solve`.
+        """
         res, jac, _ = self.assemble(x, delta, lam, nu, act)
         rhs = np.zeros((x.shape[0], self.n, 2))
         rhs[:, :, 0] = -res
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
         sol = _solve(jac, rhs)
-        self._apply(np.nan_to_num(sol[:, :, 0]), delta, lam, nu)
+        corr = sol[:, :, 0]
+        size = np.max(np.abs(corr[:, :self.nb]), axis=1, initial=0.0)
+        size = np.where(np.all(np.isfinite(corr), axis=1), size, np.inf)
+        self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
-        return self.package(x, delta, lam, nu, act, tang, iterations)
+        return self.package(x, delta, lam, nu, act, tang, iterations), size
 
     def package(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
                 tang: np.ndarray, iterations: int = 0) -> Equilibrium:

@@ -27,10 +27,11 @@ from __future__ import annotations
 import numpy as np
 
 from sensgrip.design.model import GripperDesign
-from sensgrip.errors import InputError, ObjectSizeError, StrokeError
+from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, StrokeError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.continuation import follow_branch, solve_from
-from sensgrip.mechanics.events import first_violation, is_locked, locate_event, lock_events, predicted_event
+from sensgrip.mechanics.events import (first_violation, is_locked, locate_event, lock_events, predicted_event,
+                                       violations)
 from sensgrip.mechanics.linkage import Mechanism, compile_mechanism, evaluate
 from sensgrip.mechanics.locked import LockedRows, locked_statics
 from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, SweepResult, build_result
@@ -75,6 +76,9 @@ class GripperModel:
         self.half_mechanism: Mechanism | None = compile_mechanism(design, fingers=("r",)) if left is None else None
         self._solvers: dict[object, Solver] = {}
         self._graspable: tuple[float, float] | None = None  # cache of graspable_diameters()
+        #: cache of free_stroke_end(): the free pose at the end of the stroke, or the error
+        #: raised where the free motion cannot reach it
+        self._free_end: Equilibrium | LinkageClosureError | None = None
 
     def solver(self, disk: Disk | None, symmetric: bool | None = None) -> Solver:
         """The solver for ``disk``; one finger only when gripper and object are symmetric."""
@@ -100,18 +104,43 @@ def _gaps(mech: Mechanism, delta: np.ndarray, x: float, disk: Disk) -> np.ndarra
     return contact_state(mech, disk, cos, sin, pts, prx, pry, need_hess=False).gap[0]
 
 
+def free_stroke_end(model: GripperModel) -> Equilibrium:
+    """The free (no object) equilibrium at the end of the stroke, on the half mechanism when the
+    gripper is symmetric (else on both fingers); cached on the model.
+
+    Raises
+    ------
+    LinkageClosureError
+        The free closing motion cannot reach the end of the stroke (a loop toggles before it).
+    """
+    if model._free_end is None:
+        mech = model.half_mechanism or model.mechanism
+        try:
+            model._free_end = follow_branch(model.solver(None, symmetric=model.half_mechanism is not None), 0.0,
+                                            model.design.slider.stroke, np.zeros(mech.n_bodies),
+                                            np.zeros(mech.n_constraints), np.zeros(0), np.zeros(0, bool))
+        except LinkageClosureError as err:
+            model._free_end = err
+    if isinstance(model._free_end, LinkageClosureError):
+        raise model._free_end
+    return model._free_end
+
+
 def graspable_diameters(model: GripperModel) -> tuple[float, float]:
     """Smallest and largest centred disk (touching the palm) the gripper can grasp [m].
 
     Largest: the open gripper (X = 0) just clears it.  Smallest: the gripper closed freely to
     the end of its stroke just touches it.  Found by bisection on the contact gaps.
+
+    Raises
+    ------
+    LinkageClosureError
+        The free closing motion toggles before the end of the stroke (no smallest disk then).
     """
     if model._graspable is not None:
         return model._graspable
     mech = model.half_mechanism or model.mechanism
-    free = follow_branch(model.solver(None, symmetric=model.half_mechanism is not None), 0.0,
-                         model.design.slider.stroke, np.zeros(mech.n_bodies), np.zeros(mech.n_constraints),
-                         np.zeros(0), np.zeros(0, bool))
+    free = free_stroke_end(model)
 
     def touches(d: float, delta: np.ndarray, x: float) -> bool:
         return bool(np.min(_gaps(mech, delta, x, Disk(d))) < 0.0)
@@ -125,6 +154,16 @@ def graspable_diameters(model: GripperModel) -> tuple[float, float]:
 
     model._graspable = (bisect(free.delta[0], float(free.x[0])), bisect(np.zeros(mech.n_bodies), 0.0))
     return model._graspable
+
+
+def _graspable_note(model: GripperModel) -> str:
+    """'(a centred disk touching the palm must be a to b mm)' for messages, or '' when the free
+    motion cannot reach the end of the stroke."""
+    try:
+        d_min, d_max = graspable_diameters(model)
+    except LinkageClosureError:
+        return ""
+    return f" (a centred disk touching the palm must be {d_min / MM:.1f} to {d_max / MM:.1f} mm)"
 
 
 def _check_grid(design: GripperDesign, x: np.ndarray) -> np.ndarray:
@@ -147,22 +186,39 @@ def _check_grid(design: GripperDesign, x: np.ndarray) -> np.ndarray:
 
 
 def _check_object(model: GripperModel, mech: Mechanism, disk: Disk) -> None:
-    """Refuse a disk the open gripper already overlaps, or a centred one it never reaches."""
+    """Refuse a disk the open gripper already overlaps (too large)."""
     gap0 = _gaps(mech, np.zeros(mech.n_bodies), 0.0, disk)  # the open (as-built) gripper
-    d_min, d_max = graspable_diameters(model)
     if np.any(gap0 < -OVERLAP_TOL):
         c = mech.contacts[int(np.argmin(gap0))]
         raise ObjectSizeError(
             f"the {disk.describe()} is too large for design {model.design.name!r}: the open gripper (X = 0) "
-            f"already overlaps it with the {c.role.value} phalanx (contact {c.name!r}) by {-gap0.min() / MM:.4g} mm "
-            f"(a centred disk touching the palm must be {d_min / MM:.1f} to {d_max / MM:.1f} mm)"
+            f"already overlaps it with the {c.role.value} phalanx (contact {c.name!r}) by {-gap0.min() / MM:.4g} mm"
+            f"{_graspable_note(model)}"
         )
-    if disk.centre_xy[1] == 0.0 and disk.diameter < d_min:
-        raise ObjectSizeError(
-            f"the {disk.describe()} is too small for design {model.design.name!r}: closed to the end of its "
-            f"stroke ({model.design.slider.stroke / MM:.4g} mm) the gripper does not touch it (a centred disk "
-            f"touching the palm must be {d_min / MM:.1f} to {d_max / MM:.1f} mm)"
-        )
+
+
+def _check_reached(model: GripperModel, disk: Disk, result: SweepResult) -> None:
+    """Refuse a disk on the centre line that the gripper never touches (too small).
+
+    Never touched means: no row of the sweep touches it, and neither does the gripper closed
+    freely to the end of its stroke.  The test is on this disk where it is, so a disk away from
+    the palm that only the distal phalanx reaches is accepted.  Where the free motion cannot
+    reach the end of the stroke (a loop toggles beyond the sweep's range) nothing is refused:
+    the rows asked for are valid, and the object may lie beyond them.
+    """
+    if disk.centre_xy[1] != 0.0 or result.events or np.any(result.segment_in_contact):
+        return
+    try:
+        end = free_stroke_end(model)
+    except LinkageClosureError:
+        return
+    mech = model.half_mechanism or model.mechanism
+    if np.min(_gaps(mech, end.delta[0], float(end.x[0]), disk)) < 0.0:
+        return
+    raise ObjectSizeError(
+        f"the {disk.describe()} is too small for design {model.design.name!r}: closed to the end of its "
+        f"stroke ({model.design.slider.stroke / MM:.4g} mm) the gripper does not touch it{_graspable_note(model)}"
+    )
 
 
 def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
@@ -193,7 +249,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     StrokeError, InputError
         Bad grid.
     ObjectSizeError
-        The disk overlaps the gripper in the as-built pose (too large).
+        The disk overlaps the gripper in the as-built pose (too large), or a disk on the centre
+        line is touched neither by the sweep nor by the gripper closed freely to the end of its
+        stroke (too small).
     LinkageClosureError
         The loops cannot close at some X (the message names it).
     """
@@ -231,12 +289,16 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             reach = cur.x[0] + EVENT_OVERSHOOT * (x_event - cur.x[0])
             j = min(j, max(i + 2, int(np.searchsorted(x, reach)) + EVENT_MARGIN_ROWS))
         xs = x[i:j]
+
+        def stop(eq: Equilibrium, active: np.ndarray = active) -> np.ndarray:
+            return violations(solver, eq, active)
+
         if xs[0] == cur.x[0]:
             batch = cur
             if xs.size > 1:
-                batch = Equilibrium.concat([cur, solve_from(solver, cur, xs[1:], active)])
+                batch = Equilibrium.concat([cur, solve_from(solver, cur, xs[1:], active, stop)])
         else:
-            batch = solve_from(solver, cur, xs, active)
+            batch = solve_from(solver, cur, xs, active, stop)
         k = first_violation(solver, batch, active)
         if k is None:
             rows.append(batch)
@@ -260,4 +322,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     if locked and i < x.size and f_max is not None and f_max > cur.force[0]:
         forced = locked_statics(solver, cur, active, np.linspace(cur.force[0], f_max, x.size - i + 1)[1:])
         events.extend(forced.events)
-    return build_result(mech, model.design, disk, result_rows, actives, forced, active, events)
+    result = build_result(mech, model.design, disk, result_rows, actives, forced, active, events)
+    if disk is not None:
+        _check_reached(model, disk, result)
+    return result
