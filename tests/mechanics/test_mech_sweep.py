@@ -235,11 +235,7 @@ def test_largest_disk_is_eq17_at_the_as_built_angle(model, nylon):
     assert d_min < 0.090  # the thesis's disks (90-94 mm) are all graspable
 
 
-def test_locked_grasp_ends_where_a_phalanx_lifts_off():
-    """Family R2 of docs/linkage-topology.md loses its proximal contact force as the actuator
-    force grows (pivot statics give -0.37 N at 4 N on 92 mm).  The rigid-grasp rows must stop at
-    the force where that contact force reaches zero, with a lift-off event, instead of reporting
-    a clamped (or negative) force."""
+def _family_r2() -> GripperModel:
     import tomllib
     from importlib import resources
 
@@ -249,14 +245,46 @@ def test_locked_grasp_ends_where_a_phalanx_lifts_off():
     raw["points"].update({"H2": [-30.5, 21.7], "H3": [-12.6, 53.3], "H4": [42.3, 68.6], "H6": [-31.7, -30.8],
                           "H7": [-5.1, 11.5]})
     raw.pop("checks")  # the note rounds its points to 0.1 mm
-    model = GripperModel(parse_design(raw, "family R2"))
-    r = model.sweep(np.linspace(0, 8 * MM, 161), Disk(92 * MM), f_max=6.0)
+    return GripperModel(parse_design(raw, "family R2"))
+
+
+def test_locked_grasp_resumes_motion_where_a_phalanx_lifts_off():
+    """Family R2 of docs/linkage-topology.md loses its proximal contact force as the actuator
+    force grows (pivot statics give -0.37 N at 4 N on 92 mm).  The rigid-grasp rows must end at
+    the force where that contact force reaches zero, with a lift-off event, instead of reporting
+    a clamped (or negative) force; then the finger, held by its distal phalanx alone, moves on
+    under position control over the rest of the grid instead of ending the sweep."""
+    model = _family_r2()
+    x = np.linspace(0, 8 * MM, 161)
+    r = model.sweep(x, Disk(92 * MM), f_max=6.0)
     lift = [e for e in r.events if e.kind == "lift_off" and e.finger == "r"]
     assert len(lift) == 1 and lift[0].contact == "proximal"
-    assert r.force[-1] == pytest.approx(lift[0].force)
-    assert r.force[-1] < 6.0 and r.n < 161  # the rows stop at the lift-off force
+    forced = np.flatnonzero(r.force_controlled)
+    last = forced[-1]
+    assert r.force[last] == pytest.approx(lift[0].force, abs=1e-9)  # the locked rows end at the lift-off
+    assert r.contact_force[last, 0, 0] == pytest.approx(0.0, abs=1e-9)
     assert np.all(r.contact_force >= -1e-9)
-    assert r.contact_force[-1, 0, 0] == pytest.approx(0.0, abs=1e-9)
+    # position control resumes over every grid row beyond the lock, distal contact only
+    after = slice(last + 1, None)
+    assert np.array_equal(r.x[after], x[x > lift[0].x])
+    assert not r.force_controlled[after].any() and np.all(r.finger_pose[after] == Pose.DISTAL_ONLY)
+    assert np.all(r.contact_force[after, :, 0] == 0.0) and np.all(r.contact_force[after, :, 1] > 0.0)
+    # the force is continuous at the lift-off: the first resumed row is 0.06 um past the lock,
+    # so the force may differ by K dX ~ 2100 N/m * 6e-8 m ~ 1.3e-4 N (tolerance 1e-3 N)
+    assert r.force[last + 1] == pytest.approx(r.force[last], abs=1e-3)
+    assert r.stiffness[last + 1] == pytest.approx((r.force[last + 2] - r.force[last + 1])
+                                                  / (r.x[last + 2] - r.x[last + 1]), rel=0.02)
+
+
+def test_lift_off_in_the_locked_grasp_does_not_depend_on_the_grid():
+    """Events are located exactly, so two grids give the same events (1e-9 m, 1e-9 N: the event
+    solves converge to 1e-9 m in X)."""
+    model = _family_r2()
+    a = model.sweep(np.linspace(0, 8 * MM, 161), Disk(92 * MM), f_max=6.0)
+    b = model.sweep(np.linspace(0, 8 * MM, 241), Disk(92 * MM), f_max=6.0)
+    assert [(e.kind, e.contact, e.finger) for e in a.events] == [(e.kind, e.contact, e.finger) for e in b.events]
+    assert np.allclose([e.x for e in a.events], [e.x for e in b.events], rtol=0, atol=1e-9)
+    assert np.allclose([e.force for e in a.events], [e.force for e in b.events], rtol=0, atol=1e-9)
 
 
 def test_links_through_the_disk_are_reported(model):

@@ -43,16 +43,33 @@ from sensgrip.units import MM, UM
 
 
 class Pose(enum.IntEnum):
-    """Gripping pose (thesis Fig. 1): the phalanges in contact with the object."""
+    """Gripping pose (thesis Fig. 1): the phalanges in contact with the object.
+
+    The thesis names three poses; a finger touching with its distal phalanx alone (an object
+    away from the palm that the fingertips reach first) is a fourth, :attr:`DISTAL_ONLY`.  Its
+    code is 3 so that the thesis's three keep their codes 0, 1, 2; the codes are labels, not an
+    order: compare poses by :attr:`stage`.
+    """
 
     NO_CONTACT = 0
     HALF_CONTACT = 1  # proximal phalanx only
     FULL_CONTACT = 2  # proximal and distal phalanx
+    DISTAL_ONLY = 3  # distal phalanx only (no name in the thesis)
 
     @property
     def label(self) -> str:
-        """Lower-case name used in files: ``no_contact``, ``half_contact``, ``full_contact``."""
+        """Lower-case name used in files: ``no_contact``, ``half_contact``, ``full_contact``,
+        ``distal_only``."""
         return self.name.lower()
+
+    @property
+    def stage(self) -> int:
+        """How far the grasp has come: 0 no contact, 1 distal only, 2 half, 3 full contact.
+
+        A finger touching with one phalanx has come further than one touching with none, and
+        the proximal contact of half contact is the one that takes the finger's free motion
+        towards full contact, so distal-only ranks below half contact."""
+        return _POSE_STAGE[self]
 
     @classmethod
     def from_label(cls, label: str) -> "Pose":
@@ -60,6 +77,26 @@ class Pose(enum.IntEnum):
             return cls[label.upper()]
         except KeyError:
             raise InputError(f"pose must be one of {[p.label for p in cls]}, got {label!r}") from None
+
+
+_POSE_STAGE = {Pose.NO_CONTACT: 0, Pose.DISTAL_ONLY: 1, Pose.HALF_CONTACT: 2, Pose.FULL_CONTACT: 3}
+
+
+def finger_pose(proximal: np.ndarray, distal: np.ndarray) -> np.ndarray:
+    """Pose codes (int64, the shape of the inputs) of fingers whose proximal / distal phalanx is
+    in contact (bool arrays)."""
+    proximal, distal = np.asarray(proximal, bool), np.asarray(distal, bool)
+    return np.where(proximal, np.where(distal, Pose.FULL_CONTACT, Pose.HALF_CONTACT),
+                    np.where(distal, Pose.DISTAL_ONLY, Pose.NO_CONTACT)).astype(np.int64)
+
+
+def gripper_pose(finger_poses: np.ndarray) -> np.ndarray:
+    """The pose both fingers have reached: per row (axis 0) the finger pose of least
+    :attr:`Pose.stage` over the finger axis (axis 1) [codes, int64]."""
+    codes = np.asarray(finger_poses, dtype=np.int64)
+    stage = np.array([_POSE_STAGE[p] for p in sorted(Pose)])[codes]  # Pose codes are 0..3
+    pick = np.argmin(stage, axis=1)
+    return np.take_along_axis(codes, pick[:, None], axis=1)[:, 0]
 
 
 #: default quadratic transition depth b - a of the penalty law [m]; small against the

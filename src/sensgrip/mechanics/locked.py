@@ -8,10 +8,12 @@ limit of a grasp, eq 16).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from sensgrip.errors import SolverError
 from sensgrip.mechanics.events import FORCE_TOL, locked_fingers
 from sensgrip.mechanics.linkage import finger_angles
 from sensgrip.mechanics.result import ContactEvent, EventKind
@@ -31,6 +33,10 @@ class LockedRows:
     lam : (K, m) loop multipliers [N]
     events : list of ContactEvent
         A lift-off where a closed contact's force reaches zero (the rows end there).
+    active : (nc,) bool
+        The closed contacts of the locked grasp.
+    lifted : int or None
+        The contact whose lift-off ends the rows (its force is zero in the last row), if any.
     """
 
     eq: Equilibrium
@@ -38,6 +44,8 @@ class LockedRows:
     nu: np.ndarray
     lam: np.ndarray
     events: list[ContactEvent]
+    active: np.ndarray
+    lifted: int | None = None
 
 
 def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: np.ndarray) -> LockedRows:
@@ -88,11 +96,14 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
     # grasp is not admissible beyond that force (the phalanx would have to pull on the object).
     # The segment ends exactly there with a lift-off event instead of a clamped force.
     events: list[ContactEvent] = []
+    lifted: int | None = None
     negative = np.any(nu_out[:, active] < -FORCE_TOL, axis=1)
     if np.any(negative):
         k = int(np.argmax(negative))
-        prev_f, prev_nu = (eq.force[0], eq.nu[0]) if k == 0 else (forces[k - 1], nu_out[k - 1])
+        prev_f, prev_nu, prev_lam = ((eq.force[0], eq.nu[0], lam0) if k == 0
+                                     else (forces[k - 1], nu_out[k - 1], lam_out[k - 1]))
         d_nu = (nu_out[k] - prev_nu) / (forces[k] - prev_f)
+        d_lam = (lam_out[k] - prev_lam) / (forces[k] - prev_f)
         with np.errstate(divide="ignore", invalid="ignore"):
             f_zero = np.where(active & (d_nu < 0), prev_f - prev_nu / d_nu, np.inf)
         j = int(np.argmin(f_zero))
@@ -100,11 +111,31 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
         forces = np.concatenate([forces[:k], [f_star]])
         nu_out = np.concatenate([nu_out[:k], (prev_nu + (f_star - prev_f) * d_nu)[None]])
         nu_out[-1, j] = 0.0
-        lam_out = lam_out[:k + 1]
+        lam_out = np.concatenate([lam_out[:k], (prev_lam + (f_star - prev_f) * d_lam)[None]])
+        lifted = j
         tp, td = finger_angles(mech, eq.delta)
         c = mech.contacts[j]
         f = mech.contact_finger[j]
         events.append(ContactEvent(x=float(eq.x[0]), force=f_star, finger=mech.fingers[f], contact=c.role,
                                    kind=EventKind.LIFT_OFF, theta_p=float(tp[0, f]), theta_d=float(td[0, f]),
                                    segment=c.name))
-    return LockedRows(eq=eq, forces=forces, nu=nu_out, lam=lam_out, events=events)
+    return LockedRows(eq=eq, forces=forces, nu=nu_out, lam=lam_out, events=events, active=active.copy(),
+                      lifted=lifted)
+
+
+def resume_after_lift_off(solver: Solver, rows: LockedRows) -> tuple[Equilibrium, np.ndarray]:
+    """The state at the lift-off that ended ``rows``, on the branch with that contact open.
+
+    The lift-off state has the lock's pose, the last row's forces and the lifting contact at
+    zero force; with that contact open the finger has a free motion again, and this state is
+    the equilibrium of the new branch at the lock position (its statics are determinate, and
+    the locked family meets it exactly where the contact force is zero).  Re-evaluating it
+    with the new active set gives the tangent the sweep continues from.
+    """
+    if rows.lifted is None:
+        raise SolverError("resume_after_lift_off: the locked rows end without a lift-off")
+    active = rows.active.copy()
+    active[rows.lifted] = False
+    nu = np.where(active, rows.nu[-1], 0.0)[None]
+    eq0 = dataclasses.replace(rows.eq, lam=rows.lam[-1][None], nu=nu)
+    return solver.refresh(eq0, active), active

@@ -24,7 +24,7 @@ import numpy as np
 
 from sensgrip.design.model import PHALANX_ROLES, GripperDesign, PhalanxRole
 from sensgrip.errors import InputError
-from sensgrip.mechanics.contact import Disk, Pose
+from sensgrip.mechanics.contact import Disk, Pose, finger_pose, gripper_pose
 from sensgrip.mechanics.linkage import FINGERS, Mechanism, finger_angles
 from sensgrip.mechanics.solver import Equilibrium
 
@@ -136,7 +136,8 @@ class SweepResult:
     stiffness : (N,) drive stiffness dF/dX [N/m]; inf where a rigid grasp is locked
     theta_p, theta_d : (N, 2) proximal angle and relative distal flexion per finger [rad]
     finger_pose : (N, 2) :class:`Pose` code per finger
-    pose : (N,) gripper pose: the pose both fingers have reached (the smaller code)
+    pose : (N,) gripper pose: the pose both fingers have reached (the finger pose of least
+        :attr:`Pose.stage`, :func:`~sensgrip.mechanics.contact.gripper_pose`)
     contact_force : (N, 2, 2) normal force per finger and phalanx (proximal, distal) [N]: the
         sum over the phalanx's contact segments
     contact_point : (N, 2, 2, 2) per finger and phalanx, the closest point of its nearest
@@ -203,7 +204,7 @@ class SweepResult:
             object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
         if n > 1 and np.any(np.diff(self.x) < 0):
             raise InputError("SweepResult: x must not decrease along the rows")
-        if self.finger_pose.min() < min(Pose) or self.finger_pose.max() > max(Pose):  # codes are 0, 1, 2
+        if self.finger_pose.min() < min(Pose) or self.finger_pose.max() > max(Pose):  # codes are 0..3
             bad_pose = sorted(set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose})
             raise InputError(f"SweepResult: finger_pose holds codes {bad_pose} that are no Pose")
         if not all(isinstance(e, ContactEvent) for e in self.events):
@@ -274,40 +275,58 @@ def _role(role: PhalanxRole | str) -> PhalanxRole:
 
 # -- assembling the result ---------------------------------------------------------------------
 
-def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None, eq: Equilibrium | None,
-                 actives: list[np.ndarray], forced: "LockedRows | None", active_last: np.ndarray,
-                 events: list[ContactEvent]) -> SweepResult:
-    """Assemble a :class:`SweepResult` from the moving rows ``eq`` (with their active sets) and
-    the force-controlled rows ``forced`` after a lock."""
+@dataclass(frozen=True, slots=True)
+class MovingRows:
+    """Position-controlled rows of a sweep on one branch: equilibria and their closed contacts.
+
+    Attributes
+    ----------
+    eq : Equilibrium
+        The rows (K of them).
+    active : (nc,) bool
+        The closed unilateral contacts of the branch (empty for a force law).
+    """
+
+    eq: Equilibrium
+    active: np.ndarray
+
+
+def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
+                 segments: "list[MovingRows | LockedRows]", events: list[ContactEvent]) -> SweepResult:
+    """Assemble a :class:`SweepResult` from the sweep's segments in row order: moving rows
+    (:class:`MovingRows`) and force-controlled rows after a lock (``LockedRows``)."""
     nc = len(mech.contacts)
     parts_x, parts_f, parts_k, parts_delta, parts_pts, parts_forced = [], [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
-    if eq is not None:
-        parts_x.append(eq.x)
-        parts_f.append(eq.force)
-        parts_k.append(eq.stiffness)
-        parts_delta.append(eq.delta)
-        parts_pts.append(eq.points)
-        parts_forced.append(np.zeros(eq.x.size, bool))
-        if disk is not None:
-            parts_nu.append(eq.nu)
-            parts_gap.append(eq.gap)
-            parts_cp.append(eq.contact_point)
-            # unilateral law: the active sets of the branches; force law: pressing segments
-            parts_act.append(np.concatenate(actives) if disk.law.unilateral else eq.nu > 0)
-    if forced is not None:
-        e0 = forced.eq
-        nf = forced.forces.size
+    for seg in segments:
+        if isinstance(seg, MovingRows):
+            eq = seg.eq
+            parts_x.append(eq.x)
+            parts_f.append(eq.force)
+            parts_k.append(eq.stiffness)
+            parts_delta.append(eq.delta)
+            parts_pts.append(eq.points)
+            parts_forced.append(np.zeros(eq.x.size, bool))
+            if disk is not None:
+                parts_nu.append(eq.nu)
+                parts_gap.append(eq.gap)
+                parts_cp.append(eq.contact_point)
+                # unilateral law: the active set of the branch; force law: pressing segments
+                parts_act.append(np.broadcast_to(seg.active, (eq.x.size, nc)) if disk.law.unilateral
+                                 else eq.nu > 0)
+            continue
+        e0 = seg.eq
+        nf = seg.forces.size
         parts_x.append(np.full(nf, e0.x[0]))
-        parts_f.append(forced.forces)
+        parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
         parts_pts.append(np.repeat(e0.points, nf, axis=0))
         parts_forced.append(np.ones(nf, bool))
-        parts_nu.append(forced.nu)
+        parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
         parts_cp.append(np.repeat(e0.contact_point, nf, axis=0))
-        parts_act.append(np.broadcast_to(active_last, (nf, nc)))
+        parts_act.append(np.broadcast_to(seg.active, (nf, nc)))
     x = np.concatenate(parts_x)
     n = x.size
     delta = np.concatenate(parts_delta)
@@ -338,8 +357,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None, eq: 
                 seg_gap[:, f, k] = gp[:, j]
                 seg_in[:, f, k] = act[:, j]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
-    finger_pose = np.where(in_phalanx[:, :, 0] & in_phalanx[:, :, 1], Pose.FULL_CONTACT,
-                           np.where(in_phalanx[:, :, 0], Pose.HALF_CONTACT, Pose.NO_CONTACT))
+    poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
     points = np.concatenate(parts_pts)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
@@ -349,7 +367,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None, eq: 
     labels = tuple(ContactLabel(k, c.name, c.role) for k, c in enumerate(mech.contacts[:n_contacts]))
     return SweepResult(
         design=design, disk=disk, x=x, force=np.concatenate(parts_f), stiffness=np.concatenate(parts_k),
-        theta_p=theta_p, theta_d=theta_d, finger_pose=finger_pose, pose=finger_pose.min(axis=1),
+        theta_p=theta_p, theta_d=theta_d, finger_pose=poses, pose=gripper_pose(poses),
         contact_force=contact_force, contact_point=contact_point, gap=gap, body_rotation=delta,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,

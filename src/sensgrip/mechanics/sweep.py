@@ -12,6 +12,15 @@ exactly between grid points:
   the slider cannot move further.  The remaining rows continue under force control at the
   lock position, up to ``f_max`` (the rigid-object limit of a grasp: contact forces grow
   linearly with the actuator force, eq 16), with infinite drive stiffness.
+* lift-off in the locked grasp: if a closed contact's force falls to zero as the force rises,
+  the force-controlled rows end there (a lift-off event) and the finger, free again, moves on:
+  position control resumes from that state over the grid rows not yet solved, so the result
+  then has more rows than the grid (``x`` stays non-decreasing).
+
+Every branch ends at its first event, whatever the grid: continuation never follows a branch
+past a flagged row (:mod:`~sensgrip.mechanics.continuation`), so a loop that would toggle on
+the penetrating continuation of a branch cannot fail a sweep, and the grid changes only which
+rows are reported, never the events.
 
 With a compliant object (a force law such as the penalty law of eq 21) there are no events in
 the solver: contact forces follow from penetration and the sweep is one smooth batch.
@@ -27,14 +36,14 @@ from __future__ import annotations
 import numpy as np
 
 from sensgrip.design.model import GripperDesign
-from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, StrokeError
+from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, SolverError, StrokeError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.continuation import follow_branch, solve_from
-from sensgrip.mechanics.events import (first_violation, is_locked, locate_event, lock_events, predicted_event,
-                                       violations)
+from sensgrip.mechanics.events import (EVENT_X_SLACK, first_violation, is_locked, locate_event, lock_events,
+                                       predicted_event, violations)
 from sensgrip.mechanics.linkage import Mechanism, compile_mechanism, evaluate
-from sensgrip.mechanics.locked import LockedRows, locked_statics
-from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, SweepResult, build_result
+from sensgrip.mechanics.locked import LockedRows, locked_statics, resume_after_lift_off
+from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, MovingRows, SweepResult, build_result
 from sensgrip.mechanics.solver import Equilibrium, Solver, contact_state
 from sensgrip.units import MM
 
@@ -235,7 +244,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         The object (rigid or compliant); None for a free closing motion.
     f_max : float or None
         Rigid object only: actuator force up to which the rows after a lock are continued
-        under force control [N]; None stops the sweep at the lock.
+        under force control [N]; None stops the sweep at the lock.  If a contact lifts off
+        first, position control resumes there (see the module docstring).
     symmetric : bool or None
         Solve one finger and mirror it (exact for a symmetric gripper and a centred object);
         None decides from the object's position, False forces the two-finger model.
@@ -254,6 +264,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         stroke (too small).
     LinkageClosureError
         The loops cannot close at some X (the message names it).
+    SolverError
+        A grasp that locks again where a contact has just lifted off (degenerate).
     """
     x = _check_grid(model.design, x)
     if f_max is not None and not (np.isfinite(f_max) and f_max > 0):
@@ -272,16 +284,30 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
 
     # active: the closed unilateral contacts (none for a force law, which has no active set)
     active = np.zeros(solver.n_multipliers, bool)
-    rows: list[Equilibrium] = []
-    actives: list[np.ndarray] = []
+    segments: list[MovingRows | LockedRows] = []
     events: list[ContactEvent] = []
     cur = start
     i = 0
-    locked = False
+    last_lock_x = -np.inf
     while i < x.size:
         if is_locked(mech, active):
-            locked = True
-            break
+            if cur.x[0] <= last_lock_x + EVENT_X_SLACK:
+                raise SolverError(
+                    f"design {model.design.name!r}, {disk.describe()}: the grasp locks again at X = "
+                    f"{cur.x[0] / MM:.6g} mm right after a contact lifted off there; it neither holds nor releases")
+            last_lock_x = float(cur.x[0])
+            if f_max is None or f_max <= cur.force[0]:
+                break
+            # force control: the remaining grid rows' worth of forces up to f_max
+            forced = locked_statics(solver, cur, active, np.linspace(cur.force[0], f_max, x.size - i + 1)[1:])
+            segments.append(forced)
+            events.extend(forced.events)
+            if not forced.events:
+                break  # f_max reached with the grasp held
+            # A contact lifted off: the finger is free to move again, so position control
+            # resumes at the lift-off state and carries on over the remaining grid rows.
+            cur, active = resume_after_lift_off(solver, forced)
+            continue
         j = min(i + CHUNK, x.size)
         x_event = predicted_event(solver, cur, active)
         if x_event is not None:
@@ -301,14 +327,12 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             batch = solve_from(solver, cur, xs, active, stop)
         k = first_violation(solver, batch, active)
         if k is None:
-            rows.append(batch)
-            actives.append(np.broadcast_to(active, (xs.size, active.size)))
+            segments.append(MovingRows(batch, active))
             cur = batch.take(-1)
             i = j
             continue
         if k > 0:
-            rows.append(batch.take(slice(0, k)))
-            actives.append(np.broadcast_to(active, (k, active.size)))
+            segments.append(MovingRows(batch.take(slice(0, k)), active))
             cur = batch.take(k - 1)
             i += k
         # locate the event between cur.x and batch.x[k]
@@ -317,12 +341,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         if is_locked(mech, active):
             events.extend(lock_events(mech, cur, active))
 
-    result_rows = Equilibrium.concat(rows) if rows else None
-    forced: LockedRows | None = None
-    if locked and i < x.size and f_max is not None and f_max > cur.force[0]:
-        forced = locked_statics(solver, cur, active, np.linspace(cur.force[0], f_max, x.size - i + 1)[1:])
-        events.extend(forced.events)
-    result = build_result(mech, model.design, disk, result_rows, actives, forced, active, events)
+    result = build_result(mech, model.design, disk, segments, events)
     if disk is not None:
         _check_reached(model, disk, result)
     return result

@@ -24,6 +24,7 @@ POSE_STYLE = {
     Pose.NO_CONTACT: ("no contact", "#e8f1fb"),
     Pose.HALF_CONTACT: ("half contact", "#fdf0d5"),
     Pose.FULL_CONTACT: ("full contact", "#e3f4e1"),
+    Pose.DISTAL_ONLY: ("distal contact only", "#f3e6f5"),
 }
 #: phalanx role -> line colour of its contact force
 PHALANX_COLOUR = {PHALANX_AXIS[0]: "tab:orange", PHALANX_AXIS[1]: "tab:green"}
