@@ -200,6 +200,18 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         step *= 0.5
         halvings += 1
         if halvings > max_halvings:
+            closed = np.flatnonzero(solver.multipliers(active))
+            if closed.size:
+                # the contact constraints take part in the singularity: the rigid object, not a
+                # loop alone, leaves the slider no position beyond here
+                names = ", ".join(f"{solver.mech.contacts[j].role.value} phalanx (contact "
+                                  f"{solver.mech.contacts[j].name!r}, finger {solver.mech.contacts[j].finger})"
+                                  for j in closed)
+                raise LinkageClosureError(
+                    f"design {solver.mech.design.name!r}: the rigid object blocks the slider at X = "
+                    f"{cur.x[0] / MM:.6g} mm: with the {names} on it the linkage has no position beyond (the "
+                    f"drive stiffness reaches {cur.stiffness[0]:.4g} N/m there); "
+                    "sweep to below that position, or use a compliant object")
             raise LinkageClosureError(
                 f"design {solver.mech.design.name!r}: the linkage cannot follow the slider beyond "
                 f"X = {cur.x[0] / MM:.6g} mm (no equilibrium on the branch: a loop reaches a toggle or singular "

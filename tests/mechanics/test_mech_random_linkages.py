@@ -1,0 +1,255 @@
+"""Random valid linkages: the sweep against an independent energy minimisation and against
+itself on two grids (issue 8, section 3).
+
+Family: the two-phalanx four-bar finger of test_mech_robustness.py (proximal phalanx on the
+palm at H1, distal phalanx with a lever to D, one link D-S to the slider) with every free
+point moved by up to 2.5 mm, every hinge stiffness drawn from 0.005-0.1 N m/rad, and a rigid
+disk on the centre line, from touching the palm to 6 mm away from it, of any diameter the
+design reaches.
+
+Independent reference: the kinematics and energy are written out here for this family
+(rotations a, b, c of the proximal, distal and link bodies; the loop D_distal(a, b) =
+D_link(c, X)), and ``scipy.optimize.minimize`` (SLSQP) minimises
+``U = k1 a^2/2 + k5 (b - a)^2/2 + kD (c - b)^2/2 + kS c^2/2`` under the two loop-closure
+equations and one inequality per contact segment (distance from the disk centre to the
+segment >= radius), starting from the as-built pose rotated 0.05 rad away from the sweep's
+answer.  The actuator force of the two fingers is ``2 dU*/dX`` by a central difference of the
+minimised energy.
+
+Default run: 15 examples (about 6 s; the suite stays fast); ``pytest -m slow`` runs 150 more
+(about a minute).
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import minimize
+
+from sensgrip.design.loader import parse_design
+from sensgrip.errors import LinkageClosureError, ObjectSizeError
+from sensgrip.mechanics.contact import Disk
+from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
+from sensgrip.units import MM
+
+BASE = {"H1": (0.0, 20.0), "H5": (40.0, 28.0), "tip": (58.0, 18.0), "D": (38.0, 40.0), "S": (-10.0, 40.0)}
+HINGES = (("H1", "ground", "proximal"), ("H5", "proximal", "distal"), ("D", "distal", "link"), ("S", "link", "slider"))
+#: sweep range [m]: within the 10 mm stroke, clear of the loop's toggles for every drawn design
+X_END = 8 * MM
+#: tolerances of the comparisons, with their reasons
+EVENT_ATOL = 1e-8  # [m] event solves converge to 1e-9 m in X; 1e-8 allows round-off of the two grids
+ROW_FORCE_ATOL = 1e-8  # [N] a row solved twice from two warm starts: Newton converges to ~1e-12 N
+ANGLE_ATOL = 2e-6  # [rad] SLSQP's constrained optimum, ftol 1e-15 on an energy of ~1e-4 J
+FORCE_RTOL = 2e-4  # relative: central difference (h = 2 um) of two SLSQP minima
+
+
+def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> str:
+    pts = "\n".join(f"{n} = [{x!r}, {y!r}]" for n, (x, y) in points.items())
+    hinges = "\n".join(f'[[hinges]]\nname = "{n}"\nbodies = ["{a}", "{b}"]\nstiffness_nm_per_rad = {k[n]!r}'
+                       for n, a, b in HINGES)
+    return f"""
+name = "random_fourbar"
+palm_half_width_mm = 20.0
+[material]
+name = "unused"
+youngs_modulus_gpa = 1.5
+yield_strength_mpa = 45.0
+[points]
+{pts}
+[[bodies]]
+name = "proximal"
+points = ["H1", "H5"]
+[[bodies]]
+name = "distal"
+points = ["H5", "D", "tip"]
+[[bodies]]
+name = "link"
+points = ["D", "S"]
+{hinges}
+[slider]
+direction = [1.0, 0.0]
+stroke_mm = 10.0
+[[contacts]]
+name = "proximal"
+role = "proximal"
+body = "proximal"
+from = "H1"
+to = "H5"
+[[contacts]]
+name = "distal"
+role = "distal"
+body = "distal"
+from = "H5"
+to = "tip"
+[phalanges]
+proximal = {{ body = "proximal", from = "H1", to = "H5" }}
+distal = {{ body = "distal", from = "H5", to = "tip" }}
+"""
+
+
+# -- the independent reference ----------------------------------------------------------------
+
+def _rot(t: float, v: np.ndarray) -> np.ndarray:
+    c, s = np.cos(t), np.sin(t)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
+    return float(np.hypot(*(p - (a + t * ab))))
+
+
+class Reference:
+    """Energy and constraints of one right finger, in SI units, written out for this family."""
+
+    def __init__(self, points_mm: dict[str, tuple[float, float]], k: dict[str, float], disk: Disk) -> None:
+        p = {n: np.array(v) * MM for n, v in points_mm.items()}
+        self.h1 = p["H1"]
+        self.r15 = p["H5"] - p["H1"]
+        self.r5d, self.r5t = p["D"] - p["H5"], p["tip"] - p["H5"]
+        self.s0, self.rsd = p["S"], p["D"] - p["S"]
+        self.k = k
+        self.centre, self.radius = disk.centre_xy, disk.radius
+
+    def energy(self, q: np.ndarray) -> float:
+        a, b, c = q
+        k = self.k
+        return 0.5 * (k["H1"] * a**2 + k["H5"] * (b - a) ** 2 + k["D"] * (c - b) ** 2 + k["S"] * c**2)
+
+    def closure(self, q: np.ndarray, x: float) -> np.ndarray:
+        a, b, c = q
+        d_distal = self.h1 + _rot(a, self.r15) + _rot(b, self.r5d)
+        d_link = self.s0 + np.array([x, 0.0]) + _rot(c, self.rsd)
+        return d_distal - d_link
+
+    def gaps(self, q: np.ndarray) -> np.ndarray:
+        a, b, _ = q
+        h5 = self.h1 + _rot(a, self.r15)
+        tip = h5 + _rot(b, self.r5t)
+        return np.array([_segment_distance(self.centre, self.h1, h5), _segment_distance(self.centre, h5, tip)]) \
+            - self.radius
+
+    def minimise(self, x: float, q0: np.ndarray) -> tuple[np.ndarray, float]:
+        """SLSQP from ``q0`` (then from two shifted starts if it ends infeasible)."""
+        scale = 1e4  # energies are ~1e-4 J: scale to order 1 for SLSQP's tolerances
+        cons = [{"type": "eq", "fun": lambda q: self.closure(q, x) / MM},
+                {"type": "ineq", "fun": lambda q: self.gaps(q) / MM}]
+        res = None
+        for shift in (0.0, 0.02, -0.03):
+            res = minimize(lambda q: scale * self.energy(q), q0 + shift, method="SLSQP", constraints=cons,
+                           options={"ftol": 1e-15, "maxiter": 500})
+            feasible = np.max(np.abs(self.closure(res.x, x))) < 1e-10 and np.min(self.gaps(res.x)) > -1e-10
+            # status 8 ("positive directional derivative for linesearch") is SLSQP stopping at
+            # the precision limit of its line search; at a feasible point that is the optimum
+            # (an infeasible start it could not leave is caught by the feasibility test)
+            if (res.success or res.status == 8) and feasible:
+                return res.x, self.energy(res.x)
+        raise AssertionError(f"SLSQP failed at X = {x!r}: {res.message}")
+
+
+# -- strategies -------------------------------------------------------------------------------
+
+offset = st.floats(-2.5, 2.5, allow_nan=False)
+stiffness = st.floats(0.005, 0.1, allow_nan=False)
+
+
+@st.composite
+def linkages(draw):
+    points = dict(BASE)
+    for name in ("H5", "tip", "D", "S"):
+        x, y = BASE[name]
+        points[name] = (round(x + draw(offset), 6), round(y + draw(offset), 6))
+    k = {name: draw(stiffness) for name, _, _ in HINGES}
+    return points, k
+
+
+def _model(points, k) -> GripperModel:
+    return GripperModel(parse_design(tomllib.loads(design_text(points, k)), "random four-bar"))
+
+
+def _disk(model: GripperModel, fraction: float, away_mm: float) -> Disk:
+    d_min, d_max = graspable_diameters(model)
+    d = d_min + fraction * (d_max - d_min)
+    return Disk(d, center=(d / 2 + away_mm * MM, 0.0))
+
+
+def check(points, k, fraction: float, away_mm: float) -> None:
+    model = _model(points, k)
+    disk = _disk(model, fraction, away_mm)
+    try:
+        a = model.sweep(np.linspace(0, X_END, 81), disk, f_max=0.5)
+    except ObjectSizeError:  # moved off the palm, a small disk may be out of reach: not a case
+        assume(False)
+    except LinkageClosureError as err:  # a rigid jam within the range: test_rigid_jam_is_reported
+        assume("rigid object blocks the slider" not in str(err))
+        raise
+    b = model.sweep(np.linspace(0, X_END, 161), disk, f_max=0.5)
+
+    # 1. the same answer on two grids: events, and forces on the rows both grids share
+    assert [(e.kind, e.contact, e.finger) for e in a.events] == [(e.kind, e.contact, e.finger) for e in b.events]
+    assert np.allclose([e.x for e in a.events], [e.x for e in b.events], rtol=0, atol=EVENT_ATOL)
+    moving_a, moving_b = a.x[~a.force_controlled], b.x[~b.force_controlled]
+    common = np.intersect1d(moving_a, moving_b)
+    fa = a.force[~a.force_controlled][np.isin(moving_a, common)]
+    fb = b.force[~b.force_controlled][np.isin(moving_b, common)]
+    assert np.allclose(fa, fb, rtol=0, atol=ROW_FORCE_ATOL)
+
+    # 2. against the independent energy minimisation at a few moving rows
+    ref = Reference(points, k, disk)
+    rows = np.flatnonzero(~a.force_controlled)
+    for i in rows[np.linspace(1, rows.size - 1, 3).astype(int)]:
+        x = float(a.x[i])
+        q_sweep = a.body_rotation[i, :3]  # right finger: proximal, distal, link (body order)
+        q, _ = ref.minimise(x, q_sweep + 0.05)  # a start 0.05 rad away from the sweep's answer
+        assert np.allclose(q, q_sweep, rtol=0, atol=ANGLE_ATOL), (x, q, q_sweep)
+        h = 2e-6
+        if x - h < 0 or (a.events and min(abs(x - e.x) for e in a.events) < 2 * h):
+            continue  # the difference must not straddle the as-built pose or an event
+        _, u_plus = ref.minimise(x + h, q + 0.01)
+        _, u_minus = ref.minimise(x - h, q + 0.01)
+        force = 2 * (u_plus - u_minus) / (2 * h)  # two mirrored fingers
+        assert force == pytest.approx(a.force[i], rel=FORCE_RTOL, abs=1e-6)
+
+
+def test_rigid_jam_is_reported():
+    """Found by the random test: a disk 5 mm from the palm touched by the distal phalanx alone
+    (6.92 mm); with the distal phalanx on the rigid disk the finger has no free motion, and its
+    loop reaches a limit at 7.0566 mm beyond which no pose keeps the phalanx on the disk.  The
+    sweep must say so (the object blocks the slider, naming the contact) instead of blaming a
+    loop toggle; the reference minimisation agrees up to just below the limit."""
+    points = dict(BASE, H5=(39.0, 28.0))
+    k = {"H1": 0.0625, "H5": 0.0078125, "D": 0.0078125, "S": 0.0625}
+    model = _model(points, k)
+    disk = _disk(model, 0.5, 5.0)
+    with pytest.raises(LinkageClosureError, match=r"rigid object blocks the slider at X = 7\.05\d* mm: with the "
+                                                  r"distal phalanx \(contact 'distal', finger r\)"):
+        model.sweep(np.linspace(0, X_END, 81), disk)
+    r = model.sweep(np.linspace(0, 7.05 * MM, 141), disk)
+    assert [(e.kind.value, e.contact) for e in r.events if e.finger == "r"] == [("touch", "distal")]
+    assert r.stiffness[-1] > 10 * r.stiffness[r.x < r.events[0].x][-1]  # stiffening towards the jam
+    q, _ = Reference(points, k, disk).minimise(float(r.x[-1]), r.body_rotation[-1, :3] + 0.05)
+    assert np.allclose(q, r.body_rotation[-1, :3], rtol=0, atol=ANGLE_ATOL)
+
+
+def test_body_order_is_proximal_distal_link():
+    """The comparison reads body rotations by position: guard the order it assumes."""
+    model = _model(dict(BASE), {n: 0.03 for n, _, _ in HINGES})
+    assert [b for b in model.mechanism.body_names[:3]] == ["proximal.r", "distal.r", "link.r"]
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
+def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
+    check(*linkage, fraction, away_mm)
+
+
+@pytest.mark.slow
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
+def test_random_linkages_many(linkage, fraction, away_mm):
+    check(*linkage, fraction, away_mm)
