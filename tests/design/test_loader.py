@@ -281,3 +281,53 @@ def test_stage_optional_published_values(tmp_path, stage_text):
     wire = load_stage(_write(tmp_path, text, "stage.toml")).wire
     assert wire.published_axial_stiffness is None and wire.published_yield_strength is None
     assert math.isclose(wire.diameter, 0.5 * MM)
+
+
+# ------------------------------------------------------------------------------------ format limits (issue 8)
+
+_H1_LEAF = 'name = "H1"\nbodies = ["ground", "proximal"]\nlength_mm = 13\nheight_mm = 10\n'
+
+
+def test_stiffness_beside_leaf_geometry_must_agree(tmp_path, nylon_text):
+    """Before: a stiffness given beside the leaf geometry silently overrode it.  Now the file is
+    refused unless both agree (eq 14 gives 0.04043 N m/rad for H1)."""
+    text = _edit(nylon_text, _H1_LEAF, _H1_LEAF + "stiffness_nm_per_rad = 0.08\n")
+    with pytest.raises(DesignError, match=r"hinges\[0\]\.stiffness_nm_per_rad: 0\.08 N m/rad given beside leaf "
+                                          r"geometry \(height_mm, length_mm\) that gives 0\.040\d* N m/rad by eq 14"):
+        load_design(_write(tmp_path, text))
+
+
+def test_stiffness_beside_leaf_geometry_kept_when_consistent(tmp_path, nylon_text):
+    """Both agreeing within 1e-3: the given stiffness is used and the geometry kept."""
+    k = load_design("nylon").hinge("H1").stiffness
+    text = _edit(nylon_text, _H1_LEAF, _H1_LEAF + f"stiffness_nm_per_rad = {k * (1 + 4e-4)!r}\n")
+    h1 = load_design(_write(tmp_path, text)).hinge("H1")
+    assert h1.stiffness == pytest.approx(k * (1 + 4e-4), rel=1e-15) and h1.flexure is not None
+
+
+def test_free_pin_is_accepted(tmp_path, nylon_text):
+    """Before: stiffness 0 was refused as not positive.  A free pin is a valid hinge."""
+    text = _edit(nylon_text, _H1_LEAF + "published_stiffness_nm_per_rad = 0.0406\n",
+                 'name = "H1"\nbodies = ["ground", "proximal"]\nstiffness_nm_per_rad = 0.0\n')
+    assert load_design(_write(tmp_path, text)).hinge("H1").stiffness == 0.0
+
+
+def test_negative_stiffness_is_refused(tmp_path, nylon_text):
+    text = _edit(nylon_text, _H1_LEAF + "published_stiffness_nm_per_rad = 0.0406\n",
+                 'name = "H1"\nbodies = ["ground", "proximal"]\nstiffness_nm_per_rad = -0.01\n')
+    with pytest.raises(DesignError, match=r"hinge 'H1': stiffness must be a finite number >= 0 \[N m/rad\] "
+                                          r"\(0 for a free pin\), got -0\.01"):
+        load_design(_write(tmp_path, text))
+
+
+def test_distal_phalanx_may_be_omitted(tmp_path, nylon_text):
+    """Before: [phalanges].distal was required even for a finger without a distal contact.  A
+    one-phalanx finger's distal axis is its proximal axis (theta_d = 0); a distal contact is
+    then refused with the reason."""
+    no_distal = _edit(nylon_text, 'distal = { body = "distal", from = "H5", to = "tip" }\n', "")
+    start = no_distal.index('[[contacts]]\nname = "distal"')
+    one_phalanx = no_distal[:start] + no_distal[no_distal.index("\n[phalanges]\n") + 1:]
+    design = load_design(_write(tmp_path, one_phalanx))
+    assert design.distal == design.proximal and [c.role for c in design.contacts] == ["proximal"]
+    with pytest.raises(DesignError, match=r"contacts\[1\]\.role: expected one of \['proximal'\].*has no distal entry"):
+        load_design(_write(tmp_path, no_distal, "both.toml"))

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from sensgrip.design.loader import load_design
-from sensgrip.errors import ObjectSizeError
+from sensgrip.errors import DesignError, ObjectSizeError
 from sensgrip.mechanics.contact import Disk, Pose, diameter_from_proximal_angle, gripper_pose
 from sensgrip.mechanics.sweep import GripperModel
 from sensgrip.units import MM
@@ -186,3 +186,25 @@ def test_every_row_of_a_stiff_penalty_sweep_is_on_the_branch():
     assert np.all(ok)
     assert np.max(np.abs(eq.delta - r.body_rotation[:, :solver.nb])) < 1e-6
     assert np.max(np.abs(eq.force - r.force)) < 1e-4
+
+
+def test_free_pin_enters_as_zero_stiffness(tmp_path):
+    """The lever of test_mech_topology.py with hinge A a free pin: K(X=0) = 2 (k1 + kA) / r^2
+    with kA = 0, i.e. 2 * 0.01 / 0.02^2 = 50 N/m (1e-9 relative: exact derivative).  Before the
+    fix the loader refused the zero stiffness."""
+    free_a = LEVER.replace('name = "A"\nbodies = ["lever", "coupler"]\nstiffness_nm_per_rad = 0.01',
+                           'name = "A"\nbodies = ["lever", "coupler"]\nstiffness_nm_per_rad = 0.0')
+    assert free_a != LEVER
+    r = GripperModel(_load(tmp_path, free_a, "free_a")).sweep(np.array([0.0, 1e-3]))
+    assert r.stiffness[0] == pytest.approx(50.0, rel=1e-9)
+
+
+def test_free_pins_that_leave_an_unsprung_motion_are_refused(tmp_path):
+    """Every hinge of the four-bar a free pin: its one motion at fixed X bends no spring, so the
+    equilibrium is not unique; refused when compiled, naming the pins."""
+    import re
+
+    text = re.sub(r"stiffness_nm_per_rad = [0-9.]+", "stiffness_nm_per_rad = 0.0", FOURBAR)
+    design = _load(tmp_path, text, "all_free")
+    with pytest.raises(DesignError, match=r"free pins \['D', 'H1', 'H5', 'S'\] \(zero stiffness\) leave a motion"):
+        GripperModel(design)

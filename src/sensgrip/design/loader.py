@@ -4,6 +4,20 @@
 loads any file of the same schema (see ``data/nylon.toml``, which documents every key).
 Unknown keys, missing keys, wrong types and impossible values raise :class:`DesignError`
 naming the file, the key and the value.
+
+Format rules that are easy to miss:
+
+* a hinge's stiffness is ``stiffness_nm_per_rad`` or follows from its leaf geometry by eq 14
+  (``length_mm``, ``height_mm``, ``thickness_mm``, ``leaf_angle_rad``, with ``[hinge_defaults]``);
+  both may be given only if they agree within :data:`LEAF_STIFFNESS_RTOL`, else the file is
+  refused (one of them would be silently ignored);
+* ``stiffness_nm_per_rad = 0`` is a free pin; a linkage whose free pins leave a motion that
+  bends no spring is refused when it is compiled;
+* ``[phalanges].distal`` may be left out for a one-phalanx finger: its distal axis is then
+  the proximal axis (theta_d = 0) and no contact may have role ``"distal"``.
+
+``[material]`` is still required by every file, even one without leaf geometry: the design
+check (``sensgrip design``) reports it for every design.
 """
 
 from __future__ import annotations
@@ -27,6 +41,12 @@ from sensgrip.design.model import (
 from sensgrip.errors import DesignError, UnknownPresetError
 from sensgrip.mechanics.flexures import cross_flexure_stiffness
 from sensgrip.units import GPA, MM, MPA
+
+#: hinge keys of the leaf geometry (eq 14); hinge_defaults alone do not count as given
+_LEAF_KEYS = {"length_mm", "height_mm", "thickness_mm", "leaf_angle_rad"}
+#: a direct stiffness given beside leaf geometry must agree with eq 14 this closely (relative):
+#: stiffnesses written to 4 significant digits round by up to 5e-4
+LEAF_STIFFNESS_RTOL = 1e-3
 
 _TOP_KEYS = {"name", "description", "material", "points", "bodies", "hinge_defaults", "hinges", "slider",
              "contacts", "phalanges", "palm_half_width_mm", "checks", "sources"}
@@ -184,9 +204,11 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
             if b not in ("ground", "slider") and b not in bodies:
                 raise h.fail("bodies", f"unknown body {b!r}; bodies: {sorted(bodies)} (plus ground, slider)")
         flexure = None
+        leaf = sorted(_LEAF_KEYS & set(h.table))
         if "stiffness_nm_per_rad" in h.table:
             stiffness = h.number("stiffness_nm_per_rad")
-        else:
+        if "stiffness_nm_per_rad" not in h.table or leaf:
+            # leaf geometry: eq 14 gives the stiffness, or checks the one given beside it
             length = h.number("length_mm") * MM
             height = h.number("height_mm") * MM
             thickness = h.number("thickness_mm", defaults.table.get("thickness_mm", ...)) * MM
@@ -195,8 +217,15 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
                 flexure = CrossFlexure(length=length, height=height, thickness=thickness, leaf_angle=leaf_angle)
             except DesignError as exc:
                 raise h.fail("flexure", str(exc)) from None
-            stiffness = cross_flexure_stiffness(material.youngs_modulus, flexure.height, flexure.thickness,
-                                                flexure.length)
+            k_leaf = cross_flexure_stiffness(material.youngs_modulus, flexure.height, flexure.thickness,
+                                             flexure.length)
+            if "stiffness_nm_per_rad" not in h.table:
+                stiffness = k_leaf
+            elif not abs(stiffness - k_leaf) <= LEAF_STIFFNESS_RTOL * k_leaf:
+                raise h.fail("stiffness_nm_per_rad", (
+                    f"{stiffness!r} N m/rad given beside leaf geometry ({', '.join(leaf)}) that gives "
+                    f"{k_leaf:.6g} N m/rad by eq 14 with the material's E; one would be ignored, so give one "
+                    f"of them, or both agreeing within {LEAF_STIFFNESS_RTOL:.0e} (relative)"))
         published = h.number("published_stiffness_nm_per_rad") if "published_stiffness_nm_per_rad" in h.table else None
         try:
             hinges.append(Hinge(name=name, bodies=(pair[0], pair[1]), position=points[name], stiffness=stiffness,
@@ -220,6 +249,8 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
     ph.only({"proximal", "distal"})
     phal = {}
     for key in ("proximal", "distal"):
+        if key == "distal" and key not in ph.table:
+            continue  # a one-phalanx finger: see the distal axis below
         p = TomlReader(origin, _table(ph, key), f"phalanges.{key}")
         p.only({"body", "from", "to"})
         phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
@@ -253,7 +284,9 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         slider=slider,
         contacts=tuple(contacts),
         proximal=phal["proximal"],
-        distal=phal["distal"],
+        # no [phalanges].distal: a one-phalanx finger, whose distal axis is its proximal axis
+        # (theta_d = 0 throughout); no contact may then have role "distal" (_contact_role)
+        distal=phal.get("distal", phal["proximal"]),
         palm_half_width=top.number("palm_half_width_mm") * MM,
         sources={str(k): str(v) for k, v in sources.items()},
         )
@@ -302,7 +335,9 @@ def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) 
     if "role" in reader.table:
         role = reader.text("role")
         if role not in phalanges:
-            raise reader.fail("role", f"expected one of {sorted(phalanges)} (the keys of [phalanges]), got {role!r}")
+            raise reader.fail("role", f"expected one of {sorted(phalanges)} (the keys of [phalanges]), got {role!r}"
+                              + ("; [phalanges] has no distal entry, so this finger has no distal phalanx"
+                                 if role == "distal" else ""))
         return PhalanxRole(role)
     on_body = [key for key, ph in phalanges.items() if ph.body == body]
     if len(on_body) != 1:

@@ -118,7 +118,9 @@ class Hinge:
     position : tuple of float
         As-built position (x, y) [m].
     stiffness : float
-        Rotational stiffness [N m/rad]; the spring is stress-free in the as-built pose.
+        Rotational stiffness [N m/rad], >= 0 (0: a free pin); the spring is stress-free in the
+        as-built pose.  A linkage whose free pins leave a motion that bends no spring is refused
+        when it is compiled (``sensgrip.mechanics.linkage``).
     flexure : CrossFlexure or None
         Leaf geometry when the stiffness follows from eq 14; None for a direct stiffness.
     orientation : str
@@ -143,7 +145,10 @@ class Hinge:
         if len(self.bodies) != 2 or self.bodies[0] == self.bodies[1]:
             raise DesignError(f"{owner}: bodies must name two different bodies, got {self.bodies!r}")
         _require_point(owner, "position", self.position)
-        require_positive(owner, "stiffness", self.stiffness, "N m/rad")
+        if isinstance(self.stiffness, bool) or not (isinstance(self.stiffness, (int, float))
+                                                    and math.isfinite(self.stiffness) and self.stiffness >= 0):
+            raise DesignError(f"{owner}: stiffness must be a finite number >= 0 [N m/rad] (0 for a free pin), "
+                              f"got {self.stiffness!r}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -217,6 +217,7 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
                 p_s.append(s)
     points = VectorExprs(np.array(p_base), np.array(p_x), np.stack(p_s, axis=1))
     k_mat, hb, hk = _spring_matrix(hinges, index, nb)
+    _check_stored_energy(design, constraints, k_mat, np.asarray(design.slider.direction, dtype=float), hinges)
     contacts = _compile_contacts(per_finger, fingers, points, p_names, index)
     starts = [c.start_expr for c in contacts]
     contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
@@ -259,6 +260,41 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
 
 #: a compiled hinge: (name "<hinge>.<finger>", node a, node b, as-built position [m], stiffness [N m/rad])
 _HingeRow = tuple[str, str, str, np.ndarray, float]
+
+
+#: relative size below which an eigenvalue of the reduced spring matrix counts as zero: round-off
+#: of the null-space basis (~1e-16) times the spread of stiffnesses a design may hold (1e4)
+FREE_MOTION_RTOL = 1e-12
+
+
+def _check_stored_energy(design: GripperDesign, constraints: VectorExprs, k_mat: np.ndarray,
+                         u: np.ndarray, hinges: list[_HingeRow]) -> None:
+    """Refuse a linkage with a motion at fixed X that stores no energy (free pins only).
+
+    A free pin (zero stiffness) is fine while the springs elsewhere hold every motion the
+    loops allow; if some motion bends free pins only, the equilibrium at fixed X is not
+    unique and the solver's Hessian is singular.  Tested in the as-built pose: the springs'
+    matrix restricted to the null space of the loop-closure Jacobian must be positive definite.
+    """
+    if all(h[4] > 0.0 for h in hinges):
+        return  # every hinge a spring: the spanning forest ties each body to ground or slider, K > 0
+    nb = k_mat.shape[0]
+    ones, zeros = np.ones((1, nb)), np.zeros((1, nb))
+    _, crx, cry = evaluate(constraints, ones, zeros, np.zeros(1), u)
+    jmat = np.empty((2 * constraints.n, nb))
+    jmat[0::2] = -cry[0].T
+    jmat[1::2] = crx[0].T
+    _, sv, vt = np.linalg.svd(jmat)
+    rank = int(np.sum(sv > sv.max() * 1e-12)) if sv.size else 0
+    z = vt[rank:].T  # (nb, dof) motions the loops allow at fixed X
+    if z.shape[1] == 0:
+        return
+    eig = np.linalg.eigvalsh(z.T @ k_mat @ z)
+    if eig.min() <= FREE_MOTION_RTOL * max(float(np.abs(np.diag(k_mat)).max()), 1e-300):
+        free = sorted({h[0].rsplit(".", 1)[0] for h in hinges if h[4] == 0.0})
+        raise DesignError(
+            f"design {design.name!r}: the free pins {free} (zero stiffness) leave a motion at fixed slider position "
+            "that bends no spring, so the linkage has no unique equilibrium; give one of them a stiffness")
 
 
 def _node(body: str, finger: str) -> str:
