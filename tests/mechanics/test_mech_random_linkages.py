@@ -3,21 +3,23 @@ itself on two grids (issue 8, section 3).
 
 Family: the two-phalanx four-bar finger of test_mech_robustness.py (proximal phalanx on the
 palm at H1, distal phalanx with a lever to D, one link D-S to the slider) with every free
-point moved by up to 2.5 mm, every hinge stiffness drawn from 0.005-0.1 N m/rad, and a rigid
-disk on the centre line, from touching the palm to 6 mm away from it, of any diameter the
-design reaches.
+point moved by up to 2.5 mm, every hinge stiffness drawn from 0.005-0.1 N m/rad or 0 (a free
+pin), and a rigid disk on the centre line, from touching the palm to 6 mm away from it, of any
+diameter the design reaches.
 
 Independent reference: the kinematics and energy are written out here for this family
 (rotations a, b, c of the proximal, distal and link bodies; the loop D_distal(a, b) =
 D_link(c, X)), and ``scipy.optimize.minimize`` (SLSQP) minimises
 ``U = k1 a^2/2 + k5 (b - a)^2/2 + kD (c - b)^2/2 + kS c^2/2`` under the two loop-closure
 equations and one inequality per contact segment (distance from the disk centre to the
-segment >= radius), starting from the as-built pose rotated 0.05 rad away from the sweep's
-answer.  The actuator force of the two fingers is ``2 dU*/dX`` by a central difference of the
-minimised energy.
+segment >= radius), starting 0.05 rad away from the sweep's answer.  The actuator force of
+the two fingers is ``2 dU*/dX`` by a central difference of the minimised energy.
 
-Default run: 15 examples (about 6 s; the suite stays fast); ``pytest -m slow`` runs 150 more
-(about a minute).
+Default run: 15 examples (about 5-10 s; the suite stays fast); ``pytest -m slow`` runs 150
+(one to two minutes).  Checked per example: the same events (kinds, fingers, roles; X within
+1e-8 m) and the same forces on the rows both grids share (1e-8 N) on 81 and 161 rows; rotations
+within 2e-6 rad of the minimiser and forces within 2e-4 relative of its energy difference at
+three moving rows.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 from sensgrip.design.loader import parse_design
-from sensgrip.errors import LinkageClosureError, ObjectSizeError
+from sensgrip.errors import DesignError, LinkageClosureError, ObjectSizeError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 from sensgrip.units import MM
@@ -121,6 +123,18 @@ class Reference:
         k = self.k
         return 0.5 * (k["H1"] * a**2 + k["H5"] * (b - a) ** 2 + k["D"] * (c - b) ** 2 + k["S"] * c**2)
 
+    def energy_gradient(self, q: np.ndarray) -> np.ndarray:
+        a, b, c = q
+        k = self.k
+        return np.array([k["H1"] * a - k["H5"] * (b - a), k["H5"] * (b - a) - k["D"] * (c - b),
+                         k["D"] * (c - b) + k["S"] * c])
+
+    def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
+        a, b, c = q
+        quarter = np.pi / 2  # d R(t) v / dt = R(t + pi/2) v
+        return np.stack([_rot(a + quarter, self.r15), _rot(b + quarter, self.r5d), -_rot(c + quarter, self.rsd)],
+                        axis=1)
+
     def closure(self, q: np.ndarray, x: float) -> np.ndarray:
         a, b, c = q
         d_distal = self.h1 + _rot(a, self.r15) + _rot(b, self.r5d)
@@ -137,12 +151,15 @@ class Reference:
     def minimise(self, x: float, q0: np.ndarray) -> tuple[np.ndarray, float]:
         """SLSQP from ``q0`` (then from two shifted starts if it ends infeasible)."""
         scale = 1e4  # energies are ~1e-4 J: scale to order 1 for SLSQP's tolerances
-        cons = [{"type": "eq", "fun": lambda q: self.closure(q, x) / MM},
+        # analytic gradients of the energy and the loops (finite differences would leave noise
+        # above ftol near an optimum of zero energy, e.g. with free pins); the gaps' by SLSQP
+        cons = [{"type": "eq", "fun": lambda q: self.closure(q, x) / MM,
+                 "jac": lambda q: self.closure_jacobian(q) / MM},
                 {"type": "ineq", "fun": lambda q: self.gaps(q) / MM}]
         res = None
         for shift in (0.0, 0.02, -0.03):
             res = minimize(lambda q: scale * self.energy(q), q0 + shift, method="SLSQP", constraints=cons,
-                           options={"ftol": 1e-15, "maxiter": 500})
+                           jac=lambda q: scale * self.energy_gradient(q), options={"ftol": 1e-15, "maxiter": 500})
             feasible = np.max(np.abs(self.closure(res.x, x))) < 1e-10 and np.min(self.gaps(res.x)) > -1e-10
             # status 8 ("positive directional derivative for linesearch") is SLSQP stopping at
             # the precision limit of its line search; at a feasible point that is the optimum
@@ -155,7 +172,8 @@ class Reference:
 # -- strategies -------------------------------------------------------------------------------
 
 offset = st.floats(-2.5, 2.5, allow_nan=False)
-stiffness = st.floats(0.005, 0.1, allow_nan=False)
+#: hinge stiffness [N m/rad]: 0.005-0.1, or a free pin (0) now and then
+stiffness = st.one_of(st.floats(0.005, 0.1, allow_nan=False), st.just(0.0))
 
 
 @st.composite
@@ -172,14 +190,27 @@ def _model(points, k) -> GripperModel:
     return GripperModel(parse_design(tomllib.loads(design_text(points, k)), "random four-bar"))
 
 
+#: graspable centred disks of the unperturbed family [m] (graspable_diameters), the range used
+#: when a drawn design's free motion toggles before the end of its stroke (so that it has no
+#: smallest disk; free pins make that possible)
+FAMILY_RANGE = (32.6 * MM, 48.8 * MM)
+
+
 def _disk(model: GripperModel, fraction: float, away_mm: float) -> Disk:
-    d_min, d_max = graspable_diameters(model)
+    try:
+        d_min, d_max = graspable_diameters(model)
+    except LinkageClosureError:
+        d_min, d_max = FAMILY_RANGE
     d = d_min + fraction * (d_max - d_min)
     return Disk(d, center=(d / 2 + away_mm * MM, 0.0))
 
 
 def check(points, k, fraction: float, away_mm: float) -> None:
-    model = _model(points, k)
+    try:
+        model = _model(points, k)
+    except DesignError as err:  # free pins that leave an unsprung motion: refused, not a case
+        assume("free pins" not in str(err))
+        raise
     disk = _disk(model, fraction, away_mm)
     try:
         a = model.sweep(np.linspace(0, X_END, 81), disk, f_max=0.5)
