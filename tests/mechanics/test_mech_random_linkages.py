@@ -13,7 +13,8 @@ D_link(c, X)), and ``scipy.optimize.minimize`` (SLSQP) minimises
 ``U = k1 a^2/2 + k5 (b - a)^2/2 + kD (c - b)^2/2 + kS c^2/2`` under the two loop-closure
 equations and one inequality per contact segment (distance from the disk centre to the
 segment >= radius), starting 0.05 rad away from the sweep's answer.  The actuator force of
-the two fingers is ``2 dU*/dX`` by a central difference of the minimised energy.
+the two fingers is ``2 dU*/dX`` by central differences of the minimised energy (Richardson
+extrapolated).
 
 Default run: 15 examples (about 5-10 s; the suite stays fast); ``pytest -m slow`` runs 150
 (one to two minutes).  Checked per example: the same events (kinds, fingers, roles; X within
@@ -46,7 +47,7 @@ X_END = 8 * MM
 EVENT_ATOL = 1e-8  # [m] event solves converge to 1e-9 m in X; 1e-8 allows round-off of the two grids
 ROW_FORCE_ATOL = 1e-8  # [N] a row solved twice from two warm starts: Newton converges to ~1e-12 N
 ANGLE_ATOL = 2e-6  # [rad] SLSQP's constrained optimum, ftol 1e-15 on an energy of ~1e-4 J
-FORCE_RTOL = 2e-4  # relative: central difference (h = 2 um) of two SLSQP minima
+FORCE_RTOL = 2e-4  # relative: Richardson-extrapolated central differences (h = 2, 1 um) of SLSQP minima
 
 
 def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> str:
@@ -164,7 +165,9 @@ class Reference:
             # status 8 ("positive directional derivative for linesearch") is SLSQP stopping at
             # the precision limit of its line search; at a feasible point that is the optimum
             # (an infeasible start it could not leave is caught by the feasibility test)
-            if (res.success or res.status == 8) and feasible:
+            # U >= 0 (springs k >= 0), so a feasible point of U = 0 is the minimum; SLSQP then stops
+            # on its iteration limit (status 9: no relative decrease to measure), e.g. with free pins
+            if (res.success or res.status == 8 or self.energy(res.x) == 0.0) and feasible:
                 return res.x, self.energy(res.x)
         raise AssertionError(f"SLSQP failed at X = {x!r}: {res.message}")
 
@@ -241,9 +244,15 @@ def check(points, k, fraction: float, away_mm: float) -> None:
         h = 2e-6
         if x - h < 0 or (a.events and min(abs(x - e.x) for e in a.events) < 2 * h):
             continue  # the difference must not straddle the as-built pose or an event
-        _, u_plus = ref.minimise(x + h, q + 0.01)
-        _, u_minus = ref.minimise(x - h, q + 0.01)
-        force = 2 * (u_plus - u_minus) / (2 * h)  # two mirrored fingers
+
+        def central(step: float) -> float:  # two mirrored fingers
+            _, u_plus = ref.minimise(x + step, q + 0.01)
+            _, u_minus = ref.minimise(x - step, q + 0.01)
+            return 2 * (u_plus - u_minus) / (2 * step)
+
+        # Richardson: the h^2 error of the central difference cancels (rows just past a touch
+        # stiffen to ~3e4 N/m, where h = 2 um alone is off by 0.1 %)
+        force = (4 * central(h / 2) - central(h)) / 3
         assert force == pytest.approx(a.force[i], rel=FORCE_RTOL, abs=1e-6)
 
 
