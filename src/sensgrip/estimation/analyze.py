@@ -33,7 +33,15 @@ from sensgrip.errors import InputError, LogFormatError, ObjectSizeError
 from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.estimation.force import ForceCalibration, ForceEstimate, estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
-from sensgrip.estimation.pose import ContactOnset, Path, Pose, PoseResult, detect_contact_onsets, label_paths
+from sensgrip.estimation.pose import (
+    ESTIMATED_POSES,
+    ContactOnset,
+    Path,
+    Pose,
+    PoseResult,
+    detect_contact_onsets,
+    label_paths,
+)
 from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.log import Log
@@ -147,7 +155,7 @@ def _pose_at(x: np.ndarray, onsets: list[ContactOnset]) -> np.ndarray:
 def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: float
                ) -> tuple[tuple[LocalStiffnessResult, ...], dict[Pose, float | None]]:
     results: list[LocalStiffnessResult] = []
-    per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in Pose}
+    per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in ESTIMATED_POSES}
     for a, b, code in _runs(pose.path):
         if b - a < 3 or float(np.ptp(x[a:b])) < 2.0 * interval:
             continue
@@ -159,7 +167,7 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
         near = np.zeros(res.x.size, dtype=bool)
         for o in onsets:  # the window straddles the onset: neither pose's stiffness
             near |= np.abs(res.x - o.x) < 0.5 * interval
-        for p in Pose:
+        for p in ESTIMATED_POSES:
             per_pose[p].append(res.k[(codes == int(p)) & ~near])
     median: dict[Pose, float | None] = {}
     for p, parts in per_pose.items():

@@ -58,6 +58,7 @@ from scipy.optimize import minimize_scalar
 from scipy.signal import lfilter
 
 from sensgrip.errors import InputError
+from sensgrip.estimation.pose import ESTIMATED_POSES
 from sensgrip.mechanics import Pose
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -230,7 +231,7 @@ def pose_stiffness(position: np.ndarray, force: np.ndarray, pose: np.ndarray, cl
         raise InputError(f"{owner}: clamping must be a boolean array (True while X increases), got dtype {clamp.dtype}")
     span = require_positive(owner, "min_span", min_span, "m")
     out = []
-    for p in Pose:
+    for p in ESTIMATED_POSES:
         for path, sel in ((CLAMPING, clamp), (RELEASING, ~clamp)):
             slopes = []
             for a, b in _runs((codes == p) & sel):

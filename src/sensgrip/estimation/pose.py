@@ -79,6 +79,7 @@ from sensgrip.validation import (
 )
 
 __all__ = [
+    "ESTIMATED_POSES",
     "BIN_STEP",
     "BRANCH_HYSTERESIS",
     "CONTACT_HOLD",
@@ -96,6 +97,10 @@ __all__ = [
     "label_paths",
     "path_breakpoints",
 ]
+
+#: the poses a grasp is segmented into (II.A, Fig. 1).  The strategy assumes the proximal
+#: phalanx touches first (II.A, assumption 5), so the model's DISTAL_ONLY pose is never estimated.
+ESTIMATED_POSES: tuple[Pose, ...] = (Pose.NO_CONTACT, Pose.HALF_CONTACT, Pose.FULL_CONTACT)
 
 #: thesis III.E / II.G2 contact level ("400 Nm/rad" in the text; N/m by its use) [N/m]
 CONTACT_THRESHOLD = 400.0
