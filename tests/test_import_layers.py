@@ -54,6 +54,7 @@ LAYERS: dict[str, int] = {
     "crosscheck": 4,
     # 5: where experiments run
     "backends": 5,
+    "online": 5,
     # 6: protocols and the runner
     "experiments": 6,
     # 7: presentation

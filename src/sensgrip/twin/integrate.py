@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
 import numpy as np
@@ -49,7 +49,14 @@ from sensgrip.twin.gripper_load import GripperLoad
 from sensgrip.twin.imperfections import Imperfections, creep_step, creep_weight
 from sensgrip.units import MM
 
-__all__ = ["PROGRESS_EVERY", "STATE_NAMES", "integrate", "static_equilibrium", "substeps_per_sample"]
+__all__ = [
+    "PROGRESS_EVERY",
+    "STATE_NAMES",
+    "integrate",
+    "sample_stepper",
+    "static_equilibrium",
+    "substeps_per_sample",
+]
 
 #: samples between two progress callbacks
 PROGRESS_EVERY = 500
@@ -176,6 +183,116 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
     return x, slider(x)
 
 
+def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: GripperLoad | None,
+                   imperfections: Imperfections, n_sub: int, h: float, x: float, xg: float, i: float,
+                   u_coil: float) -> Generator[tuple[float, ...], float, None]:
+    """The loop's one sample step, as a generator: the batch run and a closed loop share it.
+
+    The generator first yields the state at ``t_0`` (the given rest state); each ``send(command)``
+    then holds ``command`` over one sample (``n_sub`` substeps of ``h``) and yields the state at
+    the next sample.  States are tuples in the order of :data:`STATE_NAMES`.  :func:`integrate`
+    drives it with a whole command sequence; :class:`sensgrip.twin.stepper.StepTwin` sends one
+    command per sample from a controller.  The constants live in the generator's locals, so a
+    sample costs one ``send`` on top of the arithmetic (benchmarks/twin_loop_speed.py).
+
+    Parameters
+    ----------
+    drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil
+        As for :func:`integrate`.
+
+    Yields
+    ------
+    tuple of float
+        ``(x, v, i, temp, xg, u, s, u_coil)`` at the current sample (units of :data:`STATE_NAMES`).
+
+    Raises
+    ------
+    InputError
+        If the drive step is bound to another substep than ``h``.
+    StrokeError
+        If the gripper slider leaves its tabulated stroke.
+    """
+    if drive.dt != h:
+        raise InputError(f"integrate: the drive step is bound to dt = {drive.dt!r} s, the loop steps h = {h!r} s")
+    # device kernels and constants as locals (global and attribute lookups cost more than the arithmetic)
+    resistance_of = coil_resistance_unchecked
+    step_power = step_joule_power_unchecked
+    heat = coil_temperature_step_unchecked
+    kf_of = force_constant_unchecked
+    dkf_of = force_constant_slope_unchecked
+    net_force = stage_net_force_unchecked
+    # the drive's kernel called with its constants from locals (a bound call costs twice as much)
+    drive_kernel = drive.kernel
+    d_h, d_w, d_ind, d_emf, d_rail = drive.dt, drive.loop_rate, drive.inductance, drive.back_emf_constant, drive.rail
+    ka, kb, kc = vcm.kf_a, vcm.kf_b, vcm.kf_c
+    r0, alpha = vcm.resistance, vcm.temperature_coefficient
+    rt = vcm.thermal_resistance
+    dec_t = thermal_decay(h, vcm)
+    k_guide, x_rest, damp, f_grav = stage.stiffness, stage.rest_position, stage.damping, stage.gravity_force
+    m_t = stage.total_mass
+    kw = stage.wire_stiffness
+    coupled = load is not None
+    if coupled:
+        grid0, inv_step = load.x_min, 1.0 / load.step
+        gx = load.x.tolist()
+        gf = load.force.tolist()
+        gk = load.slope.tolist()
+        n_seg = len(gk)
+        on_p, on_d = load.onset_proximal, load.onset_distal
+    beta = imperfections.creep_fraction
+    dec_c = math.exp(-h / imperfections.creep_time_constant)
+    blocked = imperfections.creep_blocked_fraction
+    creep = coupled and beta > 0.0
+
+    v = 0.0
+    temp = 0.0
+    s = 0.0
+    w = 1.0
+    ue = xg
+    # load at the slider
+    fg = kg = k_series = 0.0
+    if coupled:
+        load.check_range(ue)
+        j = min(int((ue - grid0) * inv_step), n_seg - 1)
+        kg = gk[j]
+        fg = gf[j] + kg * (ue - gx[j])
+        k_series = kg * kw / (kg + kw)  # gripper through the wire, as the stage feels it
+    substeps = range(n_sub)
+    while True:
+        command = yield (x, v, i, temp, xg, ue, s, u_coil)
+        for _ in substeps:
+            r = resistance_of(temp, r0, alpha)
+            # coil current and terminal voltage (exact for the substep)
+            i1, u_coil = drive_kernel(command, i, v, r, d_h, d_w, d_ind, d_emf, d_rail)
+            # coil temperature (exact for the substep's mean power)
+            temp = heat(temp, step_power(i, i1, r), rt, dec_t)
+            # stage: linearised trapezoidal step with the local tangent stiffness
+            kf = kf_of(x, ka, kb, kc)
+            f0 = net_force(x, v, kf * i, fg, k_guide, x_rest, damp, f_grav)
+            k_t = k_guide + k_series - dkf_of(x, ka, kb) * i1
+            dv = (h * (f0 + 0.5 * kf * (i1 - i)) - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
+            x_new = x + h * (v + 0.5 * dv)
+            v += dv
+            i = i1
+            if coupled:
+                # gripper slider behind the wire: series predictor, then x_g = x - F / k_w
+                xg_pred = xg + (x_new - x) * kw / (kw + kg)
+                ue = xg_pred - s * w
+                t_grid = (ue - grid0) * inv_step
+                if t_grid < 0.0 or t_grid >= n_seg:
+                    load.check_range(ue)  # raises unless ue is the last grid point
+                    t_grid = n_seg - 1
+                j = int(t_grid)
+                kg = gk[j]
+                fg = gf[j] + kg * (ue - gx[j])
+                k_series = kg * kw / (kg + kw)
+                xg = x_new - fg / kw
+                if creep:
+                    s = creep_step(s, xg, beta, dec_c)
+                    w = creep_weight(ue, on_p, on_d, blocked)
+            x = x_new
+
+
 def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage: StageParams,
               load: GripperLoad | None, imperfections: Imperfections, n_sub: int, h: float,
               x: float, xg: float, i: float, u_coil: float,
@@ -212,104 +329,22 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
     dict
         One float64 array per name of :data:`STATE_NAMES`, sample k holding the state at ``t_k``.
     """
-    if drive.dt != h:
-        raise InputError(f"integrate: the drive step is bound to dt = {drive.dt!r} s, the loop steps h = {h!r} s")
     n = len(commands)
     cmd_list = commands.tolist() if isinstance(commands, np.ndarray) else list(commands)
-    # device kernels and constants as locals (global and attribute lookups cost more than the arithmetic)
-    resistance_of = coil_resistance_unchecked
-    step_power = step_joule_power_unchecked
-    heat = coil_temperature_step_unchecked
-    kf_of = force_constant_unchecked
-    dkf_of = force_constant_slope_unchecked
-    net_force = stage_net_force_unchecked
-    # the drive's kernel called with its constants from locals (a bound call costs twice as much)
-    drive_kernel = drive.kernel
-    d_h, d_w, d_ind, d_emf, d_rail = drive.dt, drive.loop_rate, drive.inductance, drive.back_emf_constant, drive.rail
-    ka, kb, kc = vcm.kf_a, vcm.kf_b, vcm.kf_c
-    r0, alpha = vcm.resistance, vcm.temperature_coefficient
-    rt = vcm.thermal_resistance
-    dec_t = thermal_decay(h, vcm)
-    k_guide, x_rest, damp, f_grav = stage.stiffness, stage.rest_position, stage.damping, stage.gravity_force
-    m_t = stage.total_mass
-    kw = stage.wire_stiffness
-    coupled = load is not None
-    if coupled:
-        grid0, inv_step = load.x_min, 1.0 / load.step
-        gx = load.x.tolist()
-        gf = load.force.tolist()
-        gk = load.slope.tolist()
-        n_seg = len(gk)
-        on_p, on_d = load.onset_proximal, load.onset_distal
-    beta = imperfections.creep_fraction
-    dec_c = math.exp(-h / imperfections.creep_time_constant)
-    blocked = imperfections.creep_blocked_fraction
-    creep = coupled and beta > 0.0
-
+    step = sample_stepper(drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil)
+    state = next(step)
+    send = step.send
     # samples go to C double arrays: their item assignment is cheaper than a numpy array's, and
     # numpy views them without a copy at the end
     out = {name: array("d", bytes(8 * n)) for name in STATE_NAMES}
     out_x, out_v, out_i, out_t = out["x"], out["v"], out["i"], out["temp"]
     out_xg, out_u, out_s, out_uc = out["xg"], out["u"], out["s"], out["u_coil"]
-
-    v = 0.0
-    temp = 0.0
-    s = 0.0
-    w = 1.0
-    ue = xg
-    # load at the slider
-    fg = kg = k_series = 0.0
-    if coupled:
-        load.check_range(ue)
-        j = min(int((ue - grid0) * inv_step), n_seg - 1)
-        kg = gk[j]
-        fg = gf[j] + kg * (ue - gx[j])
-        k_series = kg * kw / (kg + kw)  # gripper through the wire, as the stage feels it
     done = 0
-    substeps = range(n_sub)
     for k in range(n):
-        out_x[k] = x
-        out_v[k] = v
-        out_i[k] = i
-        out_t[k] = temp
-        out_xg[k] = xg
-        out_u[k] = ue
-        out_s[k] = s
-        out_uc[k] = u_coil
+        out_x[k], out_v[k], out_i[k], out_t[k], out_xg[k], out_u[k], out_s[k], out_uc[k] = state
         if k == n - 1:
             break
-        command = cmd_list[k]
-        for _ in substeps:
-            r = resistance_of(temp, r0, alpha)
-            # coil current and terminal voltage (exact for the substep)
-            i1, u_coil = drive_kernel(command, i, v, r, d_h, d_w, d_ind, d_emf, d_rail)
-            # coil temperature (exact for the substep's mean power)
-            temp = heat(temp, step_power(i, i1, r), rt, dec_t)
-            # stage: linearised trapezoidal step with the local tangent stiffness
-            kf = kf_of(x, ka, kb, kc)
-            f0 = net_force(x, v, kf * i, fg, k_guide, x_rest, damp, f_grav)
-            k_t = k_guide + k_series - dkf_of(x, ka, kb) * i1
-            dv = (h * (f0 + 0.5 * kf * (i1 - i)) - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
-            x_new = x + h * (v + 0.5 * dv)
-            v += dv
-            i = i1
-            if coupled:
-                # gripper slider behind the wire: series predictor, then x_g = x - F / k_w
-                xg_pred = xg + (x_new - x) * kw / (kw + kg)
-                ue = xg_pred - s * w
-                t_grid = (ue - grid0) * inv_step
-                if t_grid < 0.0 or t_grid >= n_seg:
-                    load.check_range(ue)  # raises unless ue is the last grid point
-                    t_grid = n_seg - 1
-                j = int(t_grid)
-                kg = gk[j]
-                fg = gf[j] + kg * (ue - gx[j])
-                k_series = kg * kw / (kg + kw)
-                xg = x_new - fg / kw
-                if creep:
-                    s = creep_step(s, xg, beta, dec_c)
-                    w = creep_weight(ue, on_p, on_d, blocked)
-            x = x_new
+        state = send(cmd_list[k])
         done += 1
         if progress is not None and done >= PROGRESS_EVERY:
             progress(done)

@@ -1,0 +1,390 @@
+"""A grasp controller on the streaming monitor: close at a set speed, hold a force, release, report.
+
+The loop runs at the sample rate.  Each sample the plant is read, the reading goes to the
+:class:`~sensgrip.online.monitor.Monitor`, and the controller computes the next current
+command from what the monitor knows (never from a plant's truth):
+
+1. **settle**: hold ``open_current`` for ``settle_time`` (the stage rests open);
+2. **close**: a current ramp that moves the slider at ``speed``.  The slider follows the current
+   quasi-statically, ``dX = dF / (K + k_drive)``, so the ramp rate is
+   ``speed (K + k_free) / (dF^/dI)`` with the guide stiffness K of the calibration, the free
+   gripper's drive stiffness :data:`FREE_STIFFNESS_GUESS` and ``dF^/dI`` of the force model at
+   the current X (eq 19 evaluated at I = 1 and I = 0: no formula is written here); a position
+   error against the ramp's reference ``X_0 + speed t`` is corrected over ``position_time``, the
+   correction bounded by the feed-forward rate (a fast integral action on position rings the
+   lightly damped 9.5 Hz stage mode: phase -180 deg at the resonance, measured unstable with a
+   0.1 s time constant);
+3. **regulate**: from the monitor's confirmed half-contact onset, a force reference ramps from F^
+   at that moment to the target at ``force_rate`` and the command is the eq 19 inverse at the
+   latest X, ``I = (F_ref - F^(0, X)) / (dF^/dI)(X)``.  The X a stiffer grasp settles at moves
+   F^(0, X) (the guide), which makes this a fixed-point iteration with gain
+   ``K / (K + k_contact) < 1``: it converges without an integrator.  The ramp keeps the
+   9.5 Hz stage mode (lightly damped, the contact undamped) from ringing;
+4. **hold** the target for ``hold_time``, then **release**: ramp the current down to
+   ``open_current`` at ``release_rate`` until the monitor reports lift-off and the ramp ends.
+
+The command is clipped to ``+-max_current`` (below the amplifier's 1.45 A limit, where the force
+model stops holding); a target the clipped current cannot reach is reported, not hidden.
+
+:func:`run_grasp` runs the loop on any plant with ``step(command) -> sample`` (``sample.t``,
+``sample.current``, ``sample.position``), e.g. :class:`sensgrip.twin.stepper.StepTwin`, and
+returns a :class:`GraspReport`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.estimation.force import estimate_actuator_force
+from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.online.monitor import Monitor
+from sensgrip.validation import require_number, require_positive
+
+__all__ = ["GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "run_grasp"]
+
+#: drive stiffness assumed for the free gripper before the monitor has one [N/m]: the twin's free
+#: nylon gripper (~0.2 kN/m, sensgrip.estimation.pose module notes)
+FREE_STIFFNESS_GUESS = 200.0
+
+
+class Plant(Protocol):
+    """What the controller drives: one command in, one sample of readings out."""
+
+    def step(self, command: float) -> Any:
+        """Hold ``command`` [A] over the next sample; return the readings (t [s], current [A], position [m])."""
+        ...
+
+
+class Phase(enum.StrEnum):
+    """Phases of a grasp (module notes)."""
+
+    SETTLE = "settle"
+    CLOSE = "close"
+    REGULATE = "regulate"
+    HOLD = "hold"
+    RELEASE = "release"
+    DONE = "done"
+
+
+@dataclass(frozen=True, slots=True)
+class GraspSettings:
+    """What to grasp with (Robotiq-like: speed and force requests).
+
+    Parameters
+    ----------
+    force : float
+        Target actuator force F^ on the gripper [N].
+    speed : float
+        Closing speed [m/s].
+    open_current : float
+        Current that holds the gripper open, and where release ends [A].
+    settle_time : float
+        Rest at ``open_current`` before closing [s].
+    force_rate : float
+        Slope of the force reference after contact [N/s].
+    hold_time : float
+        Time at the target before release [s].
+    release_rate : float
+        Slope of the release current ramp [A/s].
+    position_time : float
+        Time constant of the closing position correction [s].
+    accel_time : float
+        Time over which the closing speed rises from zero [s].
+    max_current : float
+        Largest |command| [A], below the amplifier's limit.
+    timeout : float
+        Longest grasp [s]; the run ends in DONE, reported as timed out.
+    rate_hz : float
+        Loop rate [Hz].
+    """
+
+    force: float
+    speed: float = 2.0e-3
+    open_current: float = -0.5
+    settle_time: float = 0.3
+    force_rate: float = 10.0
+    hold_time: float = 1.0
+    release_rate: float = 1.0
+    position_time: float = 2.0
+    accel_time: float = 0.5
+    max_current: float = 1.4
+    timeout: float = 20.0
+    rate_hz: float = 1000.0
+
+    def __post_init__(self) -> None:
+        owner = "GraspSettings"
+        for name, unit in (("force", "N"), ("speed", "m/s"), ("force_rate", "N/s"), ("hold_time", "s"),
+                           ("release_rate", "A/s"), ("position_time", "s"), ("max_current", "A"),
+                           ("timeout", "s"), ("rate_hz", "Hz")):
+            object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
+        for name in ("settle_time", "accel_time"):
+            object.__setattr__(self, name, require_number(owner, name, getattr(self, name), "s", low=0.0))
+        object.__setattr__(self, "open_current", require_number(owner, "open_current", self.open_current, "A",
+                                                                low=-self.max_current, high=self.max_current))
+
+
+@dataclass(frozen=True, slots=True)
+class GraspReport:
+    """What a grasp found (uncertainties 1-sigma).
+
+    Parameters
+    ----------
+    detected : bool
+        Whether a contact was confirmed.
+    diameter, diameter_sigma : float or None
+        Object diameter [m].
+    pose : str
+        Pose at the end of the hold (``no_contact``, ``half_contact``, ``full_contact``).
+    force_target : float
+        Requested F^ [N].
+    force, force_sigma : float or None
+        F^ at the end of the hold and its 1-sigma [N].
+    force_reached : bool
+        Whether the command could reach the target within ``max_current``.
+    contact_forces : dict or None
+        One finger's proximal / distal contact forces at the end of the hold, with 1-sigma [N].
+    onset_t, confirm_t : float or None
+        Time of the half-contact onset, and of its confirmation (the detection latency is the
+        difference) [s].
+    onset_x, onset_sigma : float or None
+        Slider position of the onset and its 1-sigma [m].
+    full_contact_t : float or None
+        Time of the full-contact onset [s].
+    target_t : float or None
+        Time the force reference reached the target [s].
+    lift_off_t : float or None
+        Time of the lift-off [s].
+    timed_out : bool
+    samples : int
+        Samples the loop ran.
+    faults : tuple of MonitorEvent
+        Fault events of the run.
+    notes : tuple of str
+        Why a figure is missing, in words.
+    """
+
+    detected: bool
+    diameter: float | None
+    diameter_sigma: float | None
+    pose: str
+    force_target: float
+    force: float | None
+    force_sigma: float | None
+    force_reached: bool
+    contact_forces: dict[str, float] | None
+    onset_t: float | None
+    confirm_t: float | None
+    onset_x: float | None
+    onset_sigma: float | None
+    full_contact_t: float | None
+    target_t: float | None
+    lift_off_t: float | None
+    timed_out: bool
+    samples: int
+    faults: tuple[MonitorEvent, ...] = field(default=())
+    notes: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON data, SI units in the key suffixes."""
+        return {
+            "detected": self.detected,
+            "diameter_m": self.diameter,
+            "diameter_sigma_m": self.diameter_sigma,
+            "pose": self.pose,
+            "force_target_n": self.force_target,
+            "force_n": self.force,
+            "force_sigma_n": self.force_sigma,
+            "force_reached": self.force_reached,
+            "contact_forces_n": self.contact_forces,
+            "onset_t_s": self.onset_t,
+            "confirm_t_s": self.confirm_t,
+            "onset_x_m": self.onset_x,
+            "onset_sigma_m": self.onset_sigma,
+            "full_contact_t_s": self.full_contact_t,
+            "target_t_s": self.target_t,
+            "lift_off_t_s": self.lift_off_t,
+            "timed_out": self.timed_out,
+            "samples": self.samples,
+            "faults": [{"kind": e.kind.value, "t_s": e.t, "detail": e.detail} for e in self.faults],
+            "notes": list(self.notes),
+        }
+
+
+class GraspController:
+    """The command law of one grasp (module notes); :func:`run_grasp` drives it.
+
+    Parameters
+    ----------
+    monitor : Monitor
+        The monitor fed with the plant's readings (the controller reads it, never feeds it).
+    settings : GraspSettings
+    """
+
+    def __init__(self, monitor: Monitor, settings: GraspSettings) -> None:
+        if not isinstance(monitor, Monitor):
+            raise InputError(f"GraspController: monitor must be a Monitor, got {type(monitor).__name__}")
+        if not isinstance(settings, GraspSettings):
+            raise InputError(f"GraspController: settings must be GraspSettings, got {type(settings).__name__}")
+        self.monitor = monitor
+        self.settings = settings
+        self.params = monitor.config.calibration.params
+        self.phase = Phase.SETTLE
+        self.command = settings.open_current
+        self.dt = 1.0 / settings.rate_hz
+        self._t_phase = math.nan
+        self._x_start = math.nan
+        self._f_ref = math.nan
+        self.onset: MonitorEvent | None = None
+        self.full: MonitorEvent | None = None
+        self.lift_off: MonitorEvent | None = None
+        self.target_t: float | None = None
+        self.hold_end: dict[str, Any] | None = None
+        self.force_reached = True
+
+    def _model(self, x: float) -> tuple[float, float]:
+        """F^(0, X) and dF^/dI at X, from the force model itself [N], [N/A]."""
+        f0 = estimate_actuator_force(self.params, 0.0, x)
+        return f0, estimate_actuator_force(self.params, 1.0, x) - f0
+
+    def _clip(self, current: float) -> float:
+        lim = self.settings.max_current
+        if current > lim:
+            self.force_reached = self.phase not in (Phase.REGULATE, Phase.HOLD) and self.force_reached
+            return lim
+        return -lim if current < -lim else current
+
+    def next_command(self, t: float, events: tuple[MonitorEvent, ...]) -> float:
+        """The command for the next sample, after the monitor took the sample at ``t`` [A]."""
+        s = self.settings
+        m = self.monitor
+        for e in events:
+            if e.kind == EventKind.HALF_CONTACT and self.onset is None:
+                self.onset = e
+            elif e.kind == EventKind.FULL_CONTACT and self.full is None:
+                self.full = e
+            elif e.kind == EventKind.LIFT_OFF and self.lift_off is None and self.phase == Phase.RELEASE:
+                self.lift_off = e
+        if math.isnan(self._t_phase):
+            self._t_phase = t
+        x = m.reading().position if m.samples else math.nan
+        if self.phase == Phase.SETTLE:
+            if t - self._t_phase >= s.settle_time and math.isfinite(x):
+                self.phase, self._t_phase, self._x_start = Phase.CLOSE, t, x
+            return self.command
+        if self.phase == Phase.CLOSE:
+            if self.onset is not None:
+                self.phase, self._t_phase, self._f_ref = Phase.REGULATE, t, m.force
+                return self._regulate(t, x)
+            _, gain = self._model(x)
+            k_total = self.params.k + FREE_STIFFNESS_GUESS
+            # the speed rises over accel_time: a step of the ramp rate would ring the stage mode,
+            # and the rung F^(X) loop at the open end would read as a stiffness above the contact level
+            ramp = min(1.0, (t - self._t_phase) / s.accel_time) if s.accel_time > 0 else 1.0
+            self._x_start += s.speed * ramp * self.dt
+            x_ref = self._x_start
+            rate_ff = s.speed * ramp * k_total / gain
+            # the correction is slow and bounded: integral action near the lightly damped 9.5 Hz
+            # stage mode would make the loop ring (phase -180 deg at the resonance)
+            correction = (x_ref - x) * k_total / gain / s.position_time
+            rate = rate_ff + min(max(correction, -rate_ff), rate_ff)
+            self.command = self._clip(self.command + rate * self.dt)
+            return self.command
+        if self.phase in (Phase.REGULATE, Phase.HOLD):
+            return self._regulate(t, x)
+        if self.phase == Phase.RELEASE:
+            self.command = max(self.command - s.release_rate * self.dt, s.open_current)
+            if self.command == s.open_current and (self.lift_off is not None or not m.in_contact):
+                self.phase = Phase.DONE
+            return self.command
+        return self.command
+
+    def _regulate(self, t: float, x: float) -> float:
+        s = self.settings
+        step = s.force_rate * self.dt
+        if self._f_ref < s.force:
+            self._f_ref = min(self._f_ref + step, s.force)
+        elif self._f_ref > s.force:
+            self._f_ref = max(self._f_ref - step, s.force)
+        if self.phase == Phase.REGULATE and self._f_ref == s.force:
+            self.phase, self._t_phase, self.target_t = Phase.HOLD, t, t
+        f0, gain = self._model(x)
+        self.command = self._clip((self._f_ref - f0) / gain)
+        if self.phase == Phase.HOLD and t - self._t_phase >= s.hold_time:
+            m = self.monitor
+            r = m.reading()
+            self.hold_end = {"force": r.force, "force_sigma": r.force_sigma, "pose": r.pose,
+                             "contact_forces": m.contact_forces()}
+            self.phase = Phase.RELEASE
+        return self.command
+
+
+def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspReport:
+    """Run one grasp in closed loop: plant -> monitor -> controller -> plant (module notes).
+
+    Parameters
+    ----------
+    plant : Plant
+        ``step(command) -> sample`` with ``t`` [s], ``current`` [A], ``position`` [m].
+    monitor : Monitor
+        A fresh monitor for this plant (``starts_open=True``: the grasp starts open).
+    settings : GraspSettings
+
+    Returns
+    -------
+    GraspReport
+    """
+    if not callable(getattr(plant, "step", None)):
+        raise InputError(f"run_grasp: plant must have a step(command) method, got {type(plant).__name__}")
+    ctl = GraspController(monitor, settings)
+    n_max = int(math.ceil(settings.timeout * settings.rate_hz))
+    command = ctl.command
+    k = 0
+    faults: list[MonitorEvent] = []
+    diameter = None
+    confirm_t = None
+    notes: list[str] = []
+    for k in range(1, n_max + 1):
+        sample = plant.step(command)
+        events = monitor.update(sample.t, sample.current, sample.position)
+        for e in events:
+            if e.is_fault:
+                faults.append(e)
+        had_onset = ctl.onset is not None
+        command = ctl.next_command(sample.t, events)
+        if not had_onset and ctl.onset is not None:
+            try:
+                diameter = monitor.diameter()  # the grasp's onset: solved once, while in contact
+            except ObjectSizeError as exc:
+                notes.append(f"no diameter: {exc}")
+            confirm_t = sample.t
+        if ctl.phase == Phase.DONE:
+            break
+    onset, hold = ctl.onset, ctl.hold_end
+    d_val = None if diameter is None else diameter.diameter
+    d_sig = None if diameter is None else diameter.uncertainty
+    return GraspReport(
+        detected=onset is not None,
+        diameter=d_val,
+        diameter_sigma=d_sig,
+        pose=(hold["pose"].name.lower() if hold else monitor.pose.name.lower()),
+        force_target=settings.force,
+        force=None if hold is None else hold["force"],
+        force_sigma=None if hold is None else hold["force_sigma"],
+        force_reached=ctl.force_reached and hold is not None,
+        contact_forces=None if hold is None else hold["contact_forces"],
+        onset_t=None if onset is None else onset.t,
+        confirm_t=confirm_t,
+        onset_x=None if onset is None else onset.x,
+        onset_sigma=None if onset is None else onset.uncertainty,
+        full_contact_t=None if ctl.full is None else ctl.full.t,
+        target_t=ctl.target_t,
+        lift_off_t=None if ctl.lift_off is None else ctl.lift_off.t,
+        timed_out=ctl.phase != Phase.DONE,
+        samples=k,
+        faults=tuple(faults),
+        notes=tuple(notes),
+    )

@@ -1,0 +1,87 @@
+"""What the streaming monitor reports as it happens: grasp events and sensor faults."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+from sensgrip.errors import InputError
+
+__all__ = ["FAULTS", "EventKind", "MonitorEvent"]
+
+
+class EventKind(enum.StrEnum):
+    """Kinds of :class:`MonitorEvent`.
+
+    Grasp events: ``HALF_CONTACT`` and ``FULL_CONTACT`` (onsets confirmed on a clamping branch),
+    ``LIFT_OFF`` (the slider opened back past the half-contact onset), ``SLIP`` (motion of the
+    slider, and so a change of the holding force, while the current was steady in contact).
+    Path events: ``TURN`` (a turning point of the slider confirmed, a new branch begins).
+    Faults (:data:`FAULTS`): ``DROPPED_SAMPLES`` (a time gap), ``ENCODER_GLITCH`` (a one-off
+    jump of the reading, the sample is not used), ``ENCODER_JUMP`` (the reading jumped and stayed:
+    a lost count or a re-zeroed encoder; the branch restarts), ``CURRENT_SATURATION`` (the
+    reading at the amplifier's current limit: the force model no longer holds),
+    ``STUCK_ENCODER`` (the reading frozen while the current changes).
+    """
+
+    HALF_CONTACT = "half_contact"
+    FULL_CONTACT = "full_contact"
+    LIFT_OFF = "lift_off"
+    SLIP = "slip"
+    TURN = "turn"
+    DROPPED_SAMPLES = "dropped_samples"
+    ENCODER_GLITCH = "encoder_glitch"
+    ENCODER_JUMP = "encoder_jump"
+    CURRENT_SATURATION = "current_saturation"
+    STUCK_ENCODER = "stuck_encoder"
+
+
+#: the kinds that are sensor faults (never a contact)
+FAULTS = frozenset({EventKind.DROPPED_SAMPLES, EventKind.ENCODER_GLITCH, EventKind.ENCODER_JUMP,
+                    EventKind.CURRENT_SATURATION, EventKind.STUCK_ENCODER})
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorEvent:
+    """One event of the monitor.
+
+    Parameters
+    ----------
+    kind : EventKind
+    index : int
+        Sample (count of samples fed, from 0) the event refers to: the onset sample for an
+        onset (found later, when it is confirmed), the sample that showed a fault otherwise.
+    t : float
+        Time of that sample [s].
+    x : float
+        Slider position of the event [m] (the onset position for an onset).
+    uncertainty : float
+        1-sigma of ``x`` for an onset [m]; 0 otherwise.
+    value : float
+        A number that goes with the kind: the confirming sample's index for an onset, the
+        samples missing for ``DROPPED_SAMPLES``, the jump [m] for the encoder, the current [A]
+        for ``CURRENT_SATURATION`` and ``STUCK_ENCODER``, the travel [m] for ``SLIP``.
+    detail : str
+        One line in words.
+    """
+
+    kind: EventKind
+    index: int
+    t: float
+    x: float
+    uncertainty: float = 0.0
+    value: float = 0.0
+    detail: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, EventKind):
+            raise InputError(f"MonitorEvent: kind must be an EventKind, got {self.kind!r}")
+        for name in ("t", "x", "uncertainty", "value"):
+            if not math.isfinite(getattr(self, name)):
+                raise InputError(f"MonitorEvent: {name} must be finite, got {getattr(self, name)!r}")
+
+    @property
+    def is_fault(self) -> bool:
+        """Whether the event is a sensor fault."""
+        return self.kind in FAULTS

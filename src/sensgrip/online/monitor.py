@@ -1,0 +1,817 @@
+"""Streaming monitor: one sample (t, I, X) at a time -> force, stiffness, pose and onsets, faults.
+
+:class:`Monitor` runs inside a 1 kHz loop.  Everything it estimates comes from the estimation
+package's public functions (it re-derives none of them); what is its own is the bookkeeping that
+feeds them one sample or one window at a time:
+
+* **Force** F^ per sample: :func:`sensgrip.estimation.force.estimate_actuator_force` (its scalar
+  fast path).  Its 1-sigma: :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty`
+  costs ~2 ms a call (it rebuilds its variance polynomials), so the monitor calls it once, at
+  construction, on a grid of (I, X) (:class:`SigmaTable`) and interpolates that grid bilinearly
+  per sample (the band is a smooth polynomial in I and X; tests/online pin the interpolation to
+  the function).  Outside the grid the function itself is called.
+* **Drive stiffness** over the interval: eq 21 with the exact endpoint rule of
+  :mod:`sensgrip.estimation.stiffness` (first passages of the branch's running extreme), on the
+  *trailing* interval: when sample j advances the branch, ``a`` is the first passage of
+  ``y_j - interval`` and ``b = j``, so the estimate is available at once and belongs to the
+  interval's centre.  The first passages are kept in a buffer sorted by construction and searched
+  with :func:`bisect.bisect_left`: this is the streaming wrapper the brief allows for an array
+  function that cannot run per sample (``drive_stiffness`` costs ~50 us a call).  Its 1-sigma is
+  the random part of F^ at both ends, ``sqrt(2) s / dX`` with the calibration's residual scatter
+  s (the systematic part of F^'s band cancels in the difference).
+* **Paths** (clamping / releasing): the zig-zag of :func:`sensgrip.estimation.stiffness.split_branches`
+  with :data:`sensgrip.estimation.pose.BRANCH_HYSTERESIS`, sample by sample (same turning points).
+* **Onsets**: the offline detector itself, :func:`sensgrip.estimation.pose.detect_contact_onsets`,
+  called on the window of the current clamping branch once the trailing stiffness has risen
+  through the method's level and the slider has gone far enough past it for the detector's hold
+  to be decidable.  A clamping branch that starts from the open end (as offline: its smallest X
+  within an interval of the smallest X seen) is searched; the onset is the detector's, so it
+  matches the offline :func:`~sensgrip.estimation.analyze.analyze` with the same ``method`` on
+  the same samples.  Only the ``"threshold"`` method (thesis III.E) is streamed: its answer on
+  a window does not depend on samples beyond the hold, while the breakpoint method's BIC and
+  noise level are global to the path.  The event reports the onset sample and, in ``value``,
+  the sample that confirmed it (the detection latency).
+* **Diameter** and **contact forces**: :func:`~sensgrip.estimation.size.diameter_from_model` (or
+  ``diameter_from_regression``) of the half-contact onset, and
+  :func:`~sensgrip.estimation.contact_forces.estimate_contact_forces` at the current sample.  Both
+  solve the gripper model (40 ms and 50-150 ms here), so they are computed on request
+  (:meth:`Monitor.diameter`, :meth:`Monitor.contact_forces`), cached per grasp, never inside
+  :meth:`Monitor.update`.
+* **Lift-off**: after a contact, a releasing branch that opens past the half-contact onset by
+  :data:`BRANCH_HYSTERESIS`.  **Slip**: in contact, with the current steady (within
+  ``steady_current``) for ``settle_samples``, a move of X by more than ``slip_travel`` within
+  ``slip_window`` samples: at constant current F^ changes only through X, so this is both "a drop
+  of the holding force" and "an unexpected motion".
+
+Faults are events and the faulty samples are kept out of every estimate, so they cannot become
+a contact: a **time gap** (more than ``gap_factor`` sample periods), an **encoder glitch** (a
+jump of more than ``glitch_step`` from the last good reading; after ``jump_confirm`` readings
+that agree with each other it is an **encoder jump** and the branch restarts there), **current
+saturation** (``|I| >= saturation_current``, the amplifier's limit), a **stuck encoder** (X
+unchanged, bit for bit, over at least ``stuck_min_samples`` while the current moved by more than
+``stuck_current``: the lightest contact stiffness would move the slider by many counts).  After a
+jump or a stuck encoder the branch restarts, and a restarted branch that does not start from the
+open end is never searched for onsets.
+
+Memory is fixed: ring buffers of ``buffer_size`` samples (a clamping branch longer than that is
+not searched, and says so), an event history of ``history`` events.  :meth:`Monitor.snapshot`
+returns a frozen :class:`MonitorSnapshot`; :meth:`Monitor.restore` rebuilds a monitor that gives
+the same output for the same samples.
+"""
+
+from __future__ import annotations
+
+import math
+from array import array
+from bisect import bisect_left
+from collections import deque
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from sensgrip.devices.amplifier import AmplifierParams
+from sensgrip.devices.vcm import VcmParams
+from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.estimation.contact_forces import estimate_contact_forces
+from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force, estimate_force_with_uncertainty
+from sensgrip.estimation.pose import (
+    BRANCH_HYSTERESIS,
+    CONTACT_HOLD,
+    CONTACT_THRESHOLD,
+    FULL_CONTACT_THRESHOLD,
+    ContactOnset,
+    Path,
+    Pose,
+    detect_contact_onsets,
+)
+from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
+from sensgrip.estimation.stiffness import LEVEL_RTOL
+from sensgrip.mechanics import GripperModel
+from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.validation import readonly, require_integer, require_positive
+
+__all__ = ["STREAM_METHODS", "Monitor", "SigmaTable", "MonitorConfig", "MonitorReading", "MonitorSnapshot"]
+
+#: pose methods the monitor streams (module notes)
+STREAM_METHODS = ("threshold",)
+#: amplifier output limit [A], thesis 5.5.5 (sensgrip.devices.amplifier.AmplifierParams)
+SATURATION_CURRENT = AmplifierParams().current_limit
+#: envelope steps between two confirmation attempts after a trigger [m]: two encoder counts of 1 um
+_CONFIRM_STEP = 2.0e-6
+#: attempts per trigger before it waits for the stiffness to fall below the level again [-]
+_CONFIRM_ATTEMPTS = 25
+_NO_EVENTS: tuple[MonitorEvent, ...] = ()
+#: search states
+_HALF, _FULL, _DONE = 1, 2, 3
+
+
+#: half-range of the slider positions of the sigma grid [m]: the VCM's data-sheet stroke (Table 6)
+SIGMA_GRID_REACH = VcmParams().stroke
+
+
+class SigmaTable:
+    """F^'s 1-sigma on an (I, X) grid, from one call of ``estimate_force_with_uncertainty``.
+
+    Called with ``(current, position)`` it interpolates bilinearly; outside the grid it calls the
+    function itself.  The variance is a polynomial of degree 2 in I and 4 in X, so the bilinear
+    error on a 129 x 129 grid over +-1.45 A, +-15 mm is below 1e-3 of the band (tests/online).
+
+    Parameters
+    ----------
+    calibration : ForceCalibration
+    current_reach : float
+        Grid over ``[-current_reach, current_reach]`` [A].
+    points : int
+        Points per axis [-].
+    """
+
+    __slots__ = ("calibration", "i0", "x0", "di", "dx", "ni", "nx", "values")
+
+    def __init__(self, calibration: ForceCalibration, current_reach: float, points: int) -> None:
+        self.calibration = calibration
+        ii = np.linspace(-current_reach, current_reach, points)
+        xx = np.linspace(-SIGMA_GRID_REACH, SIGMA_GRID_REACH, points)
+        grid_i, grid_x = np.meshgrid(ii, xx, indexing="ij")
+        sigma = estimate_force_with_uncertainty(calibration, grid_i.ravel(), grid_x.ravel()).sigma
+        self.i0, self.x0 = float(ii[0]), float(xx[0])
+        self.di, self.dx = float(ii[1] - ii[0]), float(xx[1] - xx[0])
+        self.ni = self.nx = points - 1
+        self.values = sigma.reshape(points, points).tolist()
+
+    def __call__(self, current: float, position: float) -> float:
+        u = (current - self.i0) / self.di
+        v = (position - self.x0) / self.dx
+        a, b = int(u), int(v)
+        if not (0.0 <= u and 0.0 <= v and a < self.ni and b < self.nx):
+            return float(estimate_force_with_uncertainty(self.calibration, (current,), (position,)).sigma[0])
+        u -= a
+        v -= b
+        row0, row1 = self.values[a], self.values[a + 1]
+        return ((1.0 - u) * ((1.0 - v) * row0[b] + v * row0[b + 1])
+                + u * ((1.0 - v) * row1[b] + v * row1[b + 1]))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class MonitorConfig:
+    """Parameters of a :class:`Monitor`.
+
+    Parameters
+    ----------
+    calibration : ForceCalibration
+        The stage's force calibration.
+    gripper : GripperModel or None
+        The gripper, for the model-based diameter and the contact forces.
+    size_model : SizeModel or None
+        A diameter regression, preferred over the model when given.
+    interval : float
+        Drive-stiffness interval [m] (thesis 0.2 mm).
+    rate_hz : float
+        Nominal sample rate [Hz] (the time-gap test).
+    method : str
+        Pose method (:data:`STREAM_METHODS`).
+    starts_open : bool
+        Whether the stream starts with the gripper open (a grasp does), so that its first
+        clamping branch is searched for onsets; False for a log that starts part-way, such as an
+        Experiment-2 log at the bias current (offline, that branch does not start from the
+        log's open end either).
+    buffer_size : int
+        Samples held in the ring buffers (a power of two) [-]: 16384 = 16 s at 1 kHz.
+    history : int
+        Events kept in :attr:`Monitor.events` [-].
+    sigma_grid : int
+        Points per axis of the (I, X) grid of F^'s 1-sigma [-].
+    gap_factor : float
+        A step in t longer than this many periods is a time gap [-].
+    glitch_step : float
+        Largest plausible change of X between two samples [m]: 0.5 mm in 1 ms is 0.5 m/s, far
+        above the stage's motion at the thesis's currents (mm/s).
+    jump_confirm : int
+        Consecutive readings that confirm a jump as a new level [-].
+    saturation_current : float
+        Current reading at which the amplifier is saturated [A] (1.45 A, thesis 5.5.5).
+    stuck_current : float
+        Change of current over a frozen reading that makes it a stuck encoder [A]: 0.05 A is
+        0.25 N, which moves the slider by >= 8 um even against a 30 kN/m disk.
+    stuck_min_samples : int
+        Fewest identical readings before a stuck encoder is declared [-].
+    steady_current : float
+        Current band in which the current counts as steady for the slip test [A].
+    settle_samples : int
+        Samples after the current became steady before slip is watched (stage ringing) [-].
+    slip_window : int
+        Samples over which a slip's travel is measured [-].
+    slip_travel : float
+        Travel at steady current within ``slip_window`` that is a slip [m].
+    """
+
+    calibration: ForceCalibration
+    gripper: GripperModel | None = None
+    size_model: SizeModel | None = None
+    interval: float = 0.2e-3
+    rate_hz: float = 1000.0
+    method: str = "threshold"
+    starts_open: bool = True
+    buffer_size: int = 16384
+    history: int = 256
+    sigma_grid: int = 129
+    gap_factor: float = 1.5
+    glitch_step: float = 0.5e-3
+    jump_confirm: int = 3
+    saturation_current: float = SATURATION_CURRENT
+    stuck_current: float = 0.05
+    stuck_min_samples: int = 5
+    steady_current: float = 0.005
+    settle_samples: int = 200
+    slip_window: int = 50
+    slip_travel: float = 30.0e-6
+
+    def __post_init__(self) -> None:
+        owner = "MonitorConfig"
+        if not isinstance(self.calibration, ForceCalibration):
+            raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(self.calibration).__name__}")
+        if self.gripper is not None and not isinstance(self.gripper, GripperModel):
+            raise InputError(f"{owner}: gripper must be a GripperModel, got {type(self.gripper).__name__}")
+        if self.size_model is not None and not isinstance(self.size_model, SizeModel):
+            raise InputError(f"{owner}: size_model must be a SizeModel, got {type(self.size_model).__name__}")
+        if self.method not in STREAM_METHODS:
+            raise InputError(f"{owner}: method must be one of {STREAM_METHODS} (the streamed pose methods), "
+                             f"got {self.method!r}")
+        for name, unit in (("interval", "m"), ("rate_hz", "Hz"), ("gap_factor", "-"), ("glitch_step", "m"),
+                           ("saturation_current", "A"), ("stuck_current", "A"), ("steady_current", "A"),
+                           ("slip_travel", "m")):
+            object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
+        size = require_integer(owner, "buffer_size", self.buffer_size, low=64)
+        if size & (size - 1):
+            raise InputError(f"{owner}: buffer_size must be a power of two, got {size}")
+        for name in ("history", "sigma_grid", "jump_confirm", "stuck_min_samples", "settle_samples", "slip_window"):
+            object.__setattr__(self, name, require_integer(owner, name, getattr(self, name), low=1))
+        if self.slip_window >= size:
+            raise InputError(f"{owner}: slip_window ({self.slip_window}) must be shorter than buffer_size ({size})")
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorReading:
+    """What the monitor knows after the latest sample (uncertainties are 1-sigma).
+
+    Parameters
+    ----------
+    index : int
+        Samples fed so far minus one (the latest sample).
+    t : float
+        Its time [s].
+    force, force_sigma : float
+        F^ at the latest good sample and its 1-sigma [N].
+    stiffness, stiffness_sigma : float
+        Trailing drive stiffness and its 1-sigma [N/m]; NaN before the first interval.
+    stiffness_x : float
+        Centre of the stiffness interval [m]; NaN with the stiffness.
+    position : float
+        Latest good slider reading [m].
+    path : int
+        +1 clamping, -1 releasing, 0 before the first move beyond the hysteresis.
+    pose : Pose
+        Pose by the onsets confirmed so far.
+    onsets : tuple of ContactOnset
+        Onsets of the current grasp.
+    good : bool
+        Whether the latest sample was used (no fault).
+    """
+
+    index: int
+    t: float
+    force: float
+    force_sigma: float
+    stiffness: float
+    stiffness_sigma: float
+    stiffness_x: float
+    position: float
+    path: int
+    pose: Pose
+    onsets: tuple[ContactOnset, ...]
+    good: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class MonitorSnapshot:
+    """The whole state of a :class:`Monitor` (frozen; buffers are read-only copies).
+
+    Parameters
+    ----------
+    scalars : Mapping
+        Every scalar attribute by name.
+    buffers : Mapping
+        Every ring buffer by name (numpy arrays, read-only copies).
+    events : tuple of MonitorEvent
+        The event history.
+    """
+
+    scalars: Any
+    buffers: Any
+    events: tuple[MonitorEvent, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scalars", MappingProxyType(dict(self.scalars)))
+        object.__setattr__(self, "buffers", MappingProxyType({k: readonly(np.array(v, copy=True))
+                                                             for k, v in self.buffers.items()}))
+        object.__setattr__(self, "events", tuple(self.events))
+
+
+#: ring buffers (numpy, size buffer_size) and first-passage buffers (array('d'), size buffer_size)
+_RINGS = ("_rt", "_ri", "_rx", "_rf", "_rk")
+_PASSAGES = ("_py", "_px", "_pf")
+#: every scalar attribute (what a snapshot holds besides the buffers and events)
+_SCALARS = (
+    "_k", "_g", "_t_prev", "_t_last", "_x_good", "_has_good", "_x_raw", "_saturated", "_jump_n", "_jump_x",
+    "_stuck_n", "_stuck_lo", "_stuck_hi", "_stuck", "_restart", "_force", "_sigma",
+    "_k_trail", "_k_sigma", "_k_x", "_dir", "_hi", "_lo", "_ext", "_ext_g", "_branch_g", "_from_open",
+    "_x_open", "_env", "_n_pass", "_search", "_trigger", "_next_confirm", "_attempts", "_half", "_full",
+    "_in_contact", "_i_ref", "_steady_g", "_good_last", "_grasp_id", "_overflow",
+)
+
+
+class Monitor:
+    """Streaming monitor of one gripper (module notes).
+
+    Parameters
+    ----------
+    config : MonitorConfig
+    """
+
+    __slots__ = ("config", "events", "_params", "_mask", "_interval", "_half_int", "_tol", "_gap",
+                 "_cache", "_sigma_of", *_RINGS, *_PASSAGES, *_SCALARS)
+
+    def __init__(self, config: MonitorConfig) -> None:
+        if not isinstance(config, MonitorConfig):
+            raise InputError(f"Monitor: config must be a MonitorConfig, got {type(config).__name__}")
+        self.config = config
+        n = config.buffer_size
+        self._params = config.calibration.params
+        self._mask = n - 1
+        self._interval = config.interval
+        self._half_int = 0.5 * config.interval
+        self._tol = LEVEL_RTOL * config.interval
+        self._gap = config.gap_factor / config.rate_hz
+        self._sigma_of = SigmaTable(config.calibration, config.saturation_current, config.sigma_grid)
+        self.events: deque[MonitorEvent] = deque(maxlen=config.history)
+        for name in _RINGS:
+            setattr(self, name, np.zeros(n))
+        for name in _PASSAGES:
+            setattr(self, name, array("d", bytes(8 * n)))
+        self._k = 0  # samples fed
+        self._g = 0  # good samples stored
+        self._t_prev = self._t_last = math.nan
+        self._x_good = self._x_raw = math.nan
+        self._has_good = False
+        self._saturated = False
+        self._jump_n = 0
+        self._jump_x = math.nan
+        self._stuck_n = 0
+        self._stuck_lo = self._stuck_hi = 0.0
+        self._stuck = False
+        self._restart = False
+        self._force = self._sigma = math.nan
+        self._k_trail = self._k_sigma = self._k_x = math.nan
+        self._x_open = math.inf
+        self._grasp_id = 0
+        self._cache: dict[str, Any] = {}
+        self._new_branch(0, 0)
+        self._search = _HALF
+        self._half: ContactOnset | None = None
+        self._full: ContactOnset | None = None
+        self._in_contact = False
+        self._i_ref = math.nan
+        self._steady_g = 0
+        self._good_last = False
+
+    # -- state ------------------------------------------------------------------------------------
+
+    def _new_branch(self, start_g: int, direction: int) -> None:
+        """Start a branch at good sample ``start_g`` (phase 0 when ``direction`` is 0)."""
+        self._dir = direction
+        self._branch_g = start_g
+        self._hi = -math.inf
+        self._lo = math.inf
+        self._ext = math.nan
+        self._ext_g = start_g
+        self._env = -math.inf
+        self._n_pass = 0
+        self._trigger = math.nan
+        self._next_confirm = math.inf
+        self._attempts = 0
+        self._overflow = False
+        self._from_open = False
+        self._k_trail = self._k_sigma = self._k_x = math.nan
+
+    def snapshot(self) -> MonitorSnapshot:
+        """The monitor's whole state, frozen (restore with :meth:`restore`)."""
+        scalars = {name: getattr(self, name) for name in _SCALARS}
+        buffers = {name: getattr(self, name) for name in _RINGS}
+        buffers.update({name: np.frombuffer(getattr(self, name), dtype=float) for name in _PASSAGES})
+        return MonitorSnapshot(scalars=scalars, buffers=buffers, events=tuple(self.events))
+
+    @classmethod
+    def restore(cls, config: MonitorConfig, snapshot: MonitorSnapshot) -> Monitor:
+        """A monitor in the state of ``snapshot`` (same output for the same following samples)."""
+        if not isinstance(snapshot, MonitorSnapshot):
+            raise InputError(f"Monitor.restore: snapshot must be a MonitorSnapshot, got {type(snapshot).__name__}")
+        m = cls(config)
+        if set(snapshot.scalars) != set(_SCALARS) or any(
+                snapshot.buffers[name].shape != (config.buffer_size,) for name in (*_RINGS, *_PASSAGES)):
+            raise InputError("Monitor.restore: the snapshot was taken with another monitor layout or buffer_size "
+                             f"(expected {config.buffer_size} samples)")
+        for name, value in snapshot.scalars.items():
+            setattr(m, name, value)
+        for name in _RINGS:
+            setattr(m, name, np.array(snapshot.buffers[name], dtype=float))
+        for name in _PASSAGES:
+            setattr(m, name, array("d", snapshot.buffers[name].tobytes()))
+        m.events.extend(snapshot.events)
+        return m
+
+    # -- the per-sample step ----------------------------------------------------------------------
+
+    def update(self, t: float, current: float, position: float) -> tuple[MonitorEvent, ...]:
+        """Feed one sample; return the events it raised (usually none).
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s], increasing.
+        current : float
+            Coil current reading [A].
+        position : float
+            Slider reading [m].
+
+        Raises
+        ------
+        InputError
+            A non-finite value or a time that does not increase.
+        """
+        if not (math.isfinite(t) and math.isfinite(current) and math.isfinite(position)):
+            raise InputError(f"Monitor.update: t, current and position must be finite, got {t!r} s, {current!r} A, "
+                             f"{position!r} m")
+        k = self._k
+        out: list[MonitorEvent] | None = None
+        cfg = self.config
+        if k:
+            dt = t - self._t_prev
+            if dt <= 0.0:
+                raise InputError(f"Monitor.update: t must increase, got {t!r} s after {self._t_prev!r} s")
+            if dt > self._gap:
+                missing = round(dt * cfg.rate_hz) - 1
+                out = [MonitorEvent(EventKind.DROPPED_SAMPLES, k, t, position, value=float(missing),
+                                    detail=f"{missing} sample(s) missing before t = {t:.6g} s")]
+        self._k = k + 1
+        self._t_prev = t
+        good = True
+        # current saturation: the force model does not hold at the amplifier's limit
+        if abs(current) >= cfg.saturation_current:
+            good = False
+            if not self._saturated:
+                self._saturated = True
+                out = (out or []) + [MonitorEvent(EventKind.CURRENT_SATURATION, k, t, position, value=current,
+                                                  detail=f"current {current:.4g} A at the amplifier limit")]
+        else:
+            self._saturated = False
+        # stuck encoder: a frozen reading while the current moves
+        if position == self._x_raw:
+            n_st = self._stuck_n + 1
+            self._stuck_n = n_st
+            if current < self._stuck_lo:
+                self._stuck_lo = current
+            elif current > self._stuck_hi:
+                self._stuck_hi = current
+            if (not self._stuck and n_st + 1 >= cfg.stuck_min_samples
+                    and self._stuck_hi - self._stuck_lo > cfg.stuck_current):
+                self._stuck = True
+                self._restart = True
+                out = (out or []) + [MonitorEvent(EventKind.STUCK_ENCODER, k, t, position, value=current,
+                                                  detail=f"reading frozen at {position:.6g} m for {n_st + 1} samples "
+                                                         f"while the current moved {self._stuck_hi - self._stuck_lo:.3g} A")]
+        else:
+            self._stuck_n = 0
+            self._stuck_lo = self._stuck_hi = current
+            self._stuck = False
+        self._x_raw = position
+        if self._stuck:
+            good = False
+        # encoder glitch or jump
+        if good and self._has_good:
+            if abs(position - self._x_good) > cfg.glitch_step:
+                if self._jump_n and abs(position - self._jump_x) <= cfg.glitch_step:
+                    self._jump_n += 1
+                else:
+                    self._jump_n = 1
+                    self._jump_x = position
+                    out = (out or []) + [MonitorEvent(EventKind.ENCODER_GLITCH, k, t, position,
+                                                      value=position - self._x_good,
+                                                      detail=f"reading jumped {position - self._x_good:.4g} m")]
+                if self._jump_n >= cfg.jump_confirm:
+                    self._jump_n = 0
+                    self._restart = True
+                    out = (out or []) + [MonitorEvent(EventKind.ENCODER_JUMP, k, t, position,
+                                                      value=position - self._x_good,
+                                                      detail="the reading stayed at the new level: branch restarted")]
+                else:
+                    good = False
+            else:
+                self._jump_n = 0
+        self._good_last = good
+        if good:
+            self._t_last = t
+            more = self._good_sample(t, current, position)
+            if more:
+                out = (out or []) + more
+        if out is None:
+            return _NO_EVENTS
+        self.events.extend(out)
+        return tuple(out)
+
+    def _good_sample(self, t: float, current: float, position: float) -> list[MonitorEvent] | None:
+        """Store one good sample and update force, path, stiffness, pose (module notes)."""
+        out: list[MonitorEvent] | None = None
+        f = estimate_actuator_force(self._params, current, position)
+        self._force = f
+        self._sigma = self._sigma_of(current, position)
+        g = self._g
+        j = g & self._mask
+        self._rt[j] = t
+        self._ri[j] = current
+        self._rx[j] = position
+        self._rf[j] = f
+        self._rk[j] = self._k - 1
+        self._g = g + 1
+        self._x_good = position
+        self._has_good = True
+        if self._restart:  # after a jump or a stuck encoder the data are not continuous
+            self._restart = False
+            self._new_branch(g, 0)
+        if position < self._x_open:
+            self._x_open = position
+        if g - self._branch_g >= self._mask:
+            self._overflow = True
+        # -- path: the zig-zag of split_branches, one sample at a time ------------------------------
+        d = self._dir
+        h = BRANCH_HYSTERESIS
+        if d == 0:
+            if position > self._hi:
+                self._hi = position
+            if position < self._lo:
+                self._lo = position
+            if position - self._lo > h:
+                self._start_direction(1, position, g)
+            elif self._hi - position > h:
+                self._start_direction(-1, position, g)
+        elif d > 0:
+            if position > self._ext:
+                self._ext, self._ext_g = position, g
+            elif self._ext - position > h:
+                out = [self._turn(-1, t, g)]
+        else:
+            if position < self._ext:
+                self._ext, self._ext_g = position, g
+            elif position - self._ext > h:
+                out = [self._turn(1, t, g)]
+        d = self._dir
+        if d != 0 and self._passage(g, d * position, position, f):
+            more = self._search_onsets(t, g)
+            if more:
+                out = (out or []) + more
+        more = self._watch_contact(t, current, position, f, g)
+        if more:
+            out = (out or []) + more
+        return out
+
+    def _start_direction(self, d: int, position: float, g: int) -> None:
+        self._dir = d
+        self._ext, self._ext_g = position, g
+        start = self._branch_g
+        near_open = self._x_at(start) <= self._x_open + self._interval
+        self._from_open = near_open and (start > 0 or self.config.starts_open)
+        self._rebuild_passages(start, g)
+
+    def _x_at(self, g: int) -> float:
+        return float(self._rx[g & self._mask])
+
+    def _turn(self, d: int, t: float, g: int) -> MonitorEvent:
+        """A turning point at the branch's extreme: the new branch starts there."""
+        turn_g = self._ext_g
+        x_turn = self._x_at(turn_g)
+        self._new_branch(turn_g, d)
+        self._ext, self._ext_g = self._x_at(g), g
+        # a releasing branch after a clamping one may be the next grasp's start; the open end is
+        # judged on the branch's start
+        self._from_open = x_turn <= self._x_open + self._interval
+        self._rebuild_passages(turn_g, g)
+        return MonitorEvent(EventKind.TURN, int(self._rk[turn_g & self._mask]), float(self._rt[turn_g & self._mask]),
+                            x_turn, detail="clamping begins" if d > 0 else "releasing begins")
+
+    def _rebuild_passages(self, start: int, stop: int) -> None:
+        """First passages of the branch's samples start..stop-1 (at a branch start only)."""
+        self._n_pass = 0
+        self._env = -math.inf
+        d = self._dir
+        for g in range(start, stop):
+            j = g & self._mask
+            x = float(self._rx[j])
+            self._passage(g, d * x, x, float(self._rf[j]))
+
+    def _passage(self, g: int, y: float, x: float, f: float) -> bool:
+        """Record a first passage if ``y`` raises the branch's envelope; trailing stiffness then."""
+        if y <= self._env:
+            return False
+        self._env = y
+        n = self._n_pass
+        if n > self._mask:
+            self._overflow = True
+            return False
+        py = self._py
+        py[n] = y
+        self._px[n] = x
+        self._pf[n] = f
+        self._n_pass = n + 1
+        a = bisect_left(py, y - self._interval - self._tol, 0, n)
+        if a < 1 or a >= n:
+            # the level was reached by the branch's first sample (no crossing before it), or the
+            # envelope jumped by more than the interval in one sample: no interval (edge)
+            return False
+        xa = self._px[a]
+        dx = x - xa
+        self._k_trail = (f - self._pf[a]) / dx
+        self._k_sigma = math.sqrt(2.0) * self.config.calibration.residual_std / abs(dx)
+        self._k_x = 0.5 * (x + xa)
+        return True
+
+    # -- onsets -----------------------------------------------------------------------------------
+
+    def _search_onsets(self, t: float, g: int) -> list[MonitorEvent] | None:
+        """Trigger on the trailing stiffness, confirm with the offline detector on the window."""
+        if self._dir <= 0 or not self._from_open or self._search == _DONE or self._overflow:
+            return None
+        level = CONTACT_THRESHOLD if self._search == _HALF else FULL_CONTACT_THRESHOLD
+        env = self._env
+        if self._trigger != self._trigger:  # NaN: not triggered
+            if self._k_trail > level:
+                self._trigger = self._k_x
+                # the detector's hold needs estimates up to the crossing + hold, i.e. data to + hold + interval/2
+                self._next_confirm = self._k_x + CONTACT_HOLD + self._half_int + _CONFIRM_STEP
+                self._attempts = 0
+            return None
+        if env < self._next_confirm:
+            return None
+        self._next_confirm = env + _CONFIRM_STEP
+        self._attempts += 1
+        found = self._confirm(g)
+        if found is None:
+            if self._attempts >= _CONFIRM_ATTEMPTS or self._k_trail <= level:
+                self._trigger = math.nan  # re-arm on the next rise through the level
+            return None
+        return found
+
+    def _confirm(self, g: int) -> list[MonitorEvent] | None:
+        a, b = self._branch_g, g + 1
+        idx = np.arange(a, b) & self._mask
+        tt, ff, xx = self._rt[idx], self._rf[idx], self._rx[idx]
+        if b - a < 3:
+            return None
+        res = detect_contact_onsets(tt, ff, xx, method=self.config.method, interval=self._interval,
+                                    path=np.ones(b - a, dtype=np.int64))
+        out: list[MonitorEvent] = []
+        for pose, kind in ((Pose.HALF_CONTACT, EventKind.HALF_CONTACT), (Pose.FULL_CONTACT, EventKind.FULL_CONTACT)):
+            o = res.onset(pose, Path.CLAMPING)
+            if o is None or (pose == Pose.HALF_CONTACT and self._half is not None) or \
+                    (pose == Pose.FULL_CONTACT and self._full is not None):
+                continue
+            j = int(idx[o.index])
+            sample = int(self._rk[j])
+            onset = ContactOnset(pose=o.pose, path=o.path, x=o.x, t=o.t, uncertainty=o.uncertainty, index=sample,
+                                 method=o.method)
+            if pose == Pose.HALF_CONTACT:
+                self._half = onset
+                self._in_contact = True
+                self._search = _FULL
+                self._i_ref = math.nan
+                self._cache.clear()
+            else:
+                if self._half is None:  # a full contact is only named after the half contact
+                    continue
+                self._full = onset
+                self._search = _DONE
+            out.append(MonitorEvent(kind, sample, o.t, o.x, uncertainty=o.uncertainty,
+                                    value=float(self._k - 1),
+                                    detail=f"{pose.name.lower()} onset at X = {o.x:.6g} m, confirmed at sample "
+                                           f"{self._k - 1}"))
+        if out:
+            self._trigger = math.nan
+        return out or None
+
+    def _watch_contact(self, t: float, current: float, position: float, f: float, g: int) -> list[MonitorEvent] | None:
+        """Lift-off and slip while in contact (module notes)."""
+        if not self._in_contact:
+            return None
+        half = self._half
+        if self._dir < 0 and position < half.x - BRANCH_HYSTERESIS:
+            self._in_contact = False
+            self._search = _HALF
+            self._half = self._full = None
+            self._grasp_id += 1
+            return [MonitorEvent(EventKind.LIFT_OFF, self._k - 1, t, position,
+                                 detail=f"opened past the half-contact onset {half.x:.6g} m")]
+        cfg = self.config
+        if not abs(current - self._i_ref) <= cfg.steady_current:  # also true for the NaN start
+            self._i_ref = current
+            self._steady_g = g
+            return None
+        w = cfg.slip_window
+        if g - self._steady_g < cfg.settle_samples + w:
+            return None
+        j = (g - w) & self._mask
+        travel = position - float(self._rx[j])
+        if abs(travel) > cfg.slip_travel:
+            drop = float(self._rf[j]) - f
+            self._steady_g = g - cfg.settle_samples  # re-arm after one window
+            return [MonitorEvent(EventKind.SLIP, self._k - 1, t, position, value=travel,
+                                 detail=f"slider moved {travel:.3g} m in {w} samples at a steady {current:.4g} A "
+                                        f"(holding force changed by {-drop:.3g} N)")]
+        return None
+
+    # -- what the monitor knows -------------------------------------------------------------------
+
+    @property
+    def samples(self) -> int:
+        """Samples fed so far."""
+        return self._k
+
+    @property
+    def force(self) -> float:
+        """F^ at the latest good sample [N]."""
+        return self._force
+
+    @property
+    def onsets(self) -> tuple[ContactOnset, ...]:
+        """Onsets of the current grasp (half, then full)."""
+        return tuple(o for o in (self._half, self._full) if o is not None)
+
+    @property
+    def in_contact(self) -> bool:
+        """Whether a half-contact onset was confirmed and no lift-off followed."""
+        return self._in_contact
+
+    @property
+    def pose(self) -> Pose:
+        """Pose by the confirmed onsets: full / half contact once the branch's travel passed them."""
+        if not self._in_contact:
+            return Pose.NO_CONTACT
+        x = self._x_good
+        if self._dir > 0:
+            x = max(x, self._env)
+        if self._full is not None and x >= self._full.x:
+            return Pose.FULL_CONTACT
+        return Pose.HALF_CONTACT
+
+    def reading(self) -> MonitorReading:
+        """Everything the monitor knows after the latest sample."""
+        return MonitorReading(index=self._k - 1, t=self._t_prev, force=self._force, force_sigma=self._sigma,
+                              stiffness=self._k_trail, stiffness_sigma=self._k_sigma, stiffness_x=self._k_x,
+                              position=self._x_good, path=self._dir, pose=self.pose, onsets=self.onsets,
+                              good=self._good_last)
+
+    def diameter(self) -> DiameterEstimate | None:
+        """Object diameter from the grasp's half-contact onset (cached per grasp); None without a model.
+
+        Solves the gripper model (tens of ms): call it when the answer is needed, not every sample.
+        """
+        cfg = self.config
+        if cfg.size_model is None and cfg.gripper is None:
+            return None
+        key = f"diameter-{self._grasp_id}-{self._half is not None}"
+        if key not in self._cache:
+            o = self._half
+            x, s = (None, None) if o is None else (o.x, o.uncertainty)
+            if cfg.size_model is not None:
+                self._cache[key] = diameter_from_regression(x, s, cfg.size_model)
+            else:
+                self._cache[key] = diameter_from_model(x, s, cfg.gripper)
+        return self._cache[key]
+
+    def contact_forces(self) -> dict[str, float] | None:
+        """Proximal and distal contact force of one finger at the latest good sample, with 1-sigma [N].
+
+        None without a design, a diameter or a contact.  Solves the gripper model at the diameter
+        (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`): on request only.
+        """
+        cfg = self.config
+        est = self.diameter()
+        if cfg.gripper is None or est is None or est.diameter is None or not self._in_contact:
+            return None
+        pose = np.array([int(self.pose)], dtype=np.int64)
+        try:
+            cf = estimate_contact_forces(np.array([self._x_good]), np.array([self._force]), self._sigma,
+                                         est.diameter, cfg.gripper, diameter_sigma=est.uncertainty or 0.0,
+                                         pose=pose, onset_x=self._half.x)
+        except ObjectSizeError:
+            return None
+        return {"proximal": float(cf.proximal[0]), "distal": float(cf.distal[0]),
+                "proximal_sigma": float(cf.proximal_sigma[0]), "distal_sigma": float(cf.distal_sigma[0])}

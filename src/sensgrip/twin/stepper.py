@@ -1,0 +1,227 @@
+"""The twin one sample at a time: a closed loop (controller -> command -> twin -> sensors) at the sample rate.
+
+:func:`sensgrip.twin.simulate.simulate` runs a whole command profile open loop.  A controller
+decides each command from the readings so far, so :class:`StepTwin` advances the same plant one
+sample per :meth:`StepTwin.step`:
+
+* the plant is the loop of :mod:`sensgrip.twin.integrate`, driven through its per-sample
+  generator :func:`~sensgrip.twin.integrate.sample_stepper` - the batch run calls the same one,
+  so a command sequence sent here gives the states :func:`~sensgrip.twin.integrate.integrate`
+  records, bit for bit (tests/online/test_stepper.py);
+* the set-up (amplifier scatter, disk and its shape error, fingers, load table, initial static
+  equilibrium, substep) is that of :func:`~sensgrip.twin.simulate.simulate` for a horizontal
+  grasp in current mode, from the same seeded streams, so the disk of seed s is the disk of
+  ``sensgrip twin grasp --seed s``;
+* the sensors are read per sample through the same device functions
+  (:func:`~sensgrip.devices.encoder.measure_position`, the current sensor's ``measure``) with
+  the same per-run streams; per-sample draws are not promised to equal the batch run's
+  vectorised draws, so readings (not states) may differ from a batch log.
+
+Timing (zero-order hold, as in the batch run): :meth:`StepTwin.step` with the command ``u_k``
+returns the readings of sample k - the state at ``t_k`` and, for a 'perfect source', ``u_k``
+itself as the current reading - and then integrates over ``[t_k, t_k+1)``.  A controller that
+computes ``u_k`` from the samples up to k-1 therefore has the one-sample delay of a real
+read-compute-write loop.
+
+The ground truth is recorded per sample (position on the load table, coil state) and turned into
+the ``true_*`` channels of a batch log by :meth:`StepTwin.log`; it is for benchmarks and tests,
+never for the controller.  The history grows with the run: a closed-loop grasp is seconds long.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sensgrip.commands import CommandProfile
+from sensgrip.devices.amplifier import Amplifier, command_for_current
+from sensgrip.devices.encoder import draw_encoder_run_state, measure_position
+from sensgrip.errors import InputError
+from sensgrip.io.log import Log
+from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
+from sensgrip.twin.integrate import STATE_NAMES, sample_stepper, static_equilibrium, substeps_per_sample
+from sensgrip.twin.simulate import Fingers, TwinConfig, prepare_fingers, seed_entropy, stream, twin_disk
+from sensgrip.validation import require_number, require_positive
+
+__all__ = ["StepSample", "StepTwin"]
+
+#: mode the stepper drives (a grasp controller commands current, as the thesis rig did)
+MODE = "current"
+
+
+@dataclass(frozen=True, slots=True)
+class StepSample:
+    """What the rig measures at one sample (what a controller and a monitor may read).
+
+    Parameters
+    ----------
+    t : float
+        Sample time [s].
+    current : float
+        Current reading [A] (``i_vcm_a``).
+    position : float
+        Encoder reading [m] (``x_act_m``).
+    """
+
+    t: float
+    current: float
+    position: float
+
+
+class StepTwin:
+    """The twin advanced one sample at a time by a controller (module notes).
+
+    Parameters
+    ----------
+    config : TwinConfig
+        Twin parameters (design, stage, imperfections, devices, current sensor).
+    diameter : float or None
+        Nominal disk diameter [m]; None for an empty gripper.
+    seed : int
+        Seed of every random draw (the same streams as :func:`~sensgrip.twin.simulate.simulate`).
+    rate_hz : float
+        Sample rate [Hz].
+    initial_current : float
+        Coil current the run starts at rest under [A] (e.g. a negative current: gripper open).
+    fingers : Fingers or None
+        Pre-built fingers; None builds them.
+    load : GripperLoad or None
+        Pre-tabulated load for this seed's disk; None tabulates it (the costly part of set-up).
+    """
+
+    def __init__(self, config: TwinConfig, diameter: float | None, *, seed: int = 0, rate_hz: float = 1000.0,
+                 initial_current: float = 0.0, fingers: Fingers | None = None,
+                 load: GripperLoad | None = None) -> None:
+        owner = "StepTwin"
+        if not isinstance(config, TwinConfig):
+            raise InputError(f"{owner}: config must be a TwinConfig, got {type(config).__name__}")
+        if diameter is not None:
+            diameter = require_positive(owner, "diameter", diameter, "m")
+        rate_hz = require_positive(owner, "rate_hz", rate_hz, "Hz")
+        i0 = require_number(owner, "initial_current", initial_current, "A")
+        entropy = seed_entropy(seed)
+        self.config = config
+        self.rate_hz = rate_hz
+        self.entropy = entropy
+        vcm, imp = config.vcm, config.imperfections
+        # the twin's own set-up, as simulate() does it for a horizontal current-mode grasp
+        profile = CommandProfile(name="closed-loop", mode=MODE, rate_hz=rate_hz, command=np.full(2, i0),
+                                 gripper_coupled=True, disk_diameter=diameter)
+        self.amplifier = Amplifier.from_rng(stream(entropy, "amplifier"), config.amplifier)
+        self.disk = twin_disk(profile, config, entropy)
+        self.fingers = prepare_fingers(config.design, imp) if fingers is None else fingers
+        if load is None:
+            load = tabulate_gripper_load(self.fingers.right, self.disk, left=self.fingers.left,
+                                         step=config.table_step)
+        elif load.disk != self.disk:
+            raise InputError(f"{owner}: the given load table is for {load.disk!r}, this seed's disk is {self.disk!r}")
+        self.load = load
+        stage = config.stage
+        amp = self.amplifier.params
+        h_sample = 1.0 / rate_hz
+        self.n_sub = substeps_per_sample(h_sample, stage, vcm, load, amp.current_limit, False, config.max_omega_h)
+        h = h_sample / self.n_sub
+        i_set0 = self._drive_input(i0)
+        i_stall = amp.supply_voltage / vcm.resistance  # the rail caps the cold stalled coil's current
+        i_start = min(max(i_set0, -i_stall), i_stall)
+        x0, xg0 = static_equilibrium(i_start, stage, vcm, load)
+        self._plant = sample_stepper(self.amplifier.drive_step(MODE, vcm, h), vcm, stage, load, imp, self.n_sub, h,
+                                     x0, xg0, i_start, vcm.resistance * i_start)
+        self._state = next(self._plant)
+        run_stream = stream(entropy, "encoder_run", 0)
+        self._encoder_state = draw_encoder_run_state(config.encoder, run_stream)
+        self._encoder_noise = stream(entropy, "encoder_noise", 0)
+        self._current_noise = stream(entropy, "current_noise", 0)
+        self._k = 0
+        self._commands: list[float] = []
+        self._readings: list[tuple[float, float]] = []
+        self._states: list[tuple[float, ...]] = []
+
+    def _drive_input(self, command: float) -> float:
+        """Current set-point of the drive for a desired current, as the target writes it [A]."""
+        return float(self.amplifier.setpoint(float(command_for_current(float(command), self.amplifier.params))))
+
+    @property
+    def samples(self) -> int:
+        """Samples taken so far."""
+        return self._k
+
+    @property
+    def time(self) -> float:
+        """Time of the next sample [s]."""
+        return self._k / self.rate_hz
+
+    def step(self, command: float) -> StepSample:
+        """Read sample k under ``command``, then hold it over ``[t_k, t_k+1)`` (module notes).
+
+        Parameters
+        ----------
+        command : float
+            Desired coil current over the coming sample [A], within the amplifier's command range.
+
+        Returns
+        -------
+        StepSample
+            The readings of sample k.
+
+        Raises
+        ------
+        InputError
+            A command that is not finite or beyond the amplifier's input range.
+        StrokeError
+            The gripper slider leaves its tabulated stroke.
+        """
+        if not isinstance(command, (int, float)) or not math.isfinite(command):
+            raise InputError(f"StepTwin.step: command must be a finite current [A], got {command!r}")
+        command = float(command)
+        drive_input = self._drive_input(command)
+        state = self._state
+        x_true, i_true = state[0], state[2]
+        x_read = float(measure_position(x_true, i_true, self.config.encoder, self._encoder_noise, self._encoder_state))
+        i_read = float(self.config.sensor.measure(command, i_true, self._current_noise))
+        t = self._k / self.rate_hz
+        self._commands.append(command)
+        self._readings.append((i_read, x_read))
+        self._states.append(state)
+        self._state = self._plant.send(drive_input)
+        self._k += 1
+        return StepSample(t=t, current=i_read, position=x_read)
+
+    def log(self) -> Log:
+        """The run so far as a :class:`~sensgrip.io.Log` with the batch run's channels (ground truth included)."""
+        n = self._k
+        if n < 2:
+            raise InputError(f"StepTwin.log: a log needs at least 2 samples, the run has {n}")
+        states = np.array(self._states, dtype=float)
+        st = {name: states[:, j] for j, name in enumerate(STATE_NAMES)}
+        readings = np.array(self._readings, dtype=float)
+        i_cmd = np.array(self._commands, dtype=float)
+        truth = self.load.evaluate(st["u"])
+        cf = truth["contact_force"]
+        channels: dict[str, Any] = {
+            "i_cmd_a": i_cmd,
+            "v_cmd_v": np.asarray(command_for_current(i_cmd, self.amplifier.params), dtype=float),
+            "i_vcm_a": readings[:, 0],
+            "x_act_m": readings[:, 1],
+            "load_mass_kg": np.zeros(n),
+            "true_f_act_n": truth["force"],
+            "true_x_act_m": st["x"],
+            "true_i_vcm_a": st["i"],
+            "true_pose": truth["pose"].astype(float),
+            "true_temp_coil_c": self.config.ambient_temperature_c + st["temp"],
+            "true_f_proximal_n": cf[:, 0, 0],
+            "true_f_distal_n": cf[:, 0, 1],
+            "true_f_proximal_l_n": cf[:, 1, 0],
+            "true_f_distal_l_n": cf[:, 1, 1],
+            "true_x_slider_m": st["xg"],
+            "true_v_coil_v": st["u_coil"],
+            "true_creep_m": st["s"],
+        }
+        metadata = {"twin": {"mode": "closed-loop", "seed": self.entropy, "rate_hz": self.rate_hz,
+                             "n_sub": self.n_sub},
+                    "disk": None if self.disk is None else {"diameter_m": self.disk.diameter,
+                                                            "stiffness_n_per_m": self.disk.stiffness}}
+        return Log(np.arange(n) / self.rate_hz, channels, {}, metadata)
