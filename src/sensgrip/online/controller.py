@@ -18,8 +18,9 @@ command from what the monitor knows (never from a plant's truth):
    at that moment to the target at ``force_rate`` and the command is the eq 19 inverse at the
    latest X, ``I = (F_ref - F^(0, X)) / (dF^/dI)(X)``.  The X a stiffer grasp settles at moves
    F^(0, X) (the guide), which makes this a fixed-point iteration with gain
-   ``K / (K + k_contact) < 1``: it converges without an integrator.  The ramp keeps the
-   9.5 Hz stage mode (lightly damped, the contact undamped) from ringing;
+   ``K / (K + k_contact) < 1``: it converges without an integrator.  The ramp and an active
+   damping term (``damping`` times the filtered slider speed, zero at rest, so the held force
+   is unchanged) keep the 9.5 Hz stage mode (3 % damping, the contact undamped) from ringing;
 4. **hold** the target for ``hold_time``, then **release**: ramp the current down to
    ``open_current`` at ``release_rate`` until the monitor reports lift-off and the ramp ends.
 
@@ -94,6 +95,15 @@ class GraspSettings:
         Time constant of the closing position correction [s].
     accel_time : float
         Time over which the closing speed rises from zero [s].
+    damping : float
+        Active damping of the stage [N s/m]: the command subtracts ``damping v / (dF^/dI)``,
+        with v the slider speed (relative to the closing speed while closing).  The stage's own
+        damping ratio is 3 % and the contact has none (twin module notes), so without it a force
+        step rings for a second; 16 N s/m is a damping ratio of about 0.5 with the 0.17 kg
+        moving mass against 0.6 kN/m guide + ~1 kN/m half-contact stiffness.
+    velocity_time : float
+        Time constant of the first-order filter on the slider speed [s] (the 1 um encoder gives
+        1 mm/s of noise at 1 kHz on a raw difference).
     max_current : float
         Largest |command| [A], below the amplifier's limit.
     timeout : float
@@ -111,6 +121,8 @@ class GraspSettings:
     release_rate: float = 1.0
     position_time: float = 2.0
     accel_time: float = 0.5
+    damping: float = 16.0
+    velocity_time: float = 0.01
     max_current: float = 1.4
     timeout: float = 20.0
     rate_hz: float = 1000.0
@@ -118,7 +130,8 @@ class GraspSettings:
     def __post_init__(self) -> None:
         owner = "GraspSettings"
         for name, unit in (("force", "N"), ("speed", "m/s"), ("force_rate", "N/s"), ("hold_time", "s"),
-                           ("release_rate", "A/s"), ("position_time", "s"), ("max_current", "A"),
+                           ("release_rate", "A/s"), ("position_time", "s"), ("damping", "N s/m"),
+                           ("velocity_time", "s"), ("max_current", "A"),
                            ("timeout", "s"), ("rate_hz", "Hz")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         for name in ("settle_time", "accel_time"):
@@ -238,6 +251,10 @@ class GraspController:
         self._t_phase = math.nan
         self._x_start = math.nan
         self._f_ref = math.nan
+        self._i_ramp = settings.open_current  # the closing ramp without the damping term [A]
+        self._x_prev = math.nan
+        self._v = 0.0  # filtered slider speed [m/s]
+        self._v_ref = 0.0  # speed the damping term holds the slider to [m/s]
         self.onset: MonitorEvent | None = None
         self.full: MonitorEvent | None = None
         self.lift_off: MonitorEvent | None = None
@@ -271,6 +288,10 @@ class GraspController:
         if math.isnan(self._t_phase):
             self._t_phase = t
         x = m.reading().position if m.samples else math.nan
+        if math.isfinite(x):
+            if math.isfinite(self._x_prev):
+                self._v += ((x - self._x_prev) / self.dt - self._v) * min(self.dt / s.velocity_time, 1.0)
+            self._x_prev = x
         if self.phase == Phase.SETTLE:
             if t - self._t_phase >= s.settle_time and math.isfinite(x):
                 self.phase, self._t_phase, self._x_start = Phase.CLOSE, t, x
@@ -291,7 +312,9 @@ class GraspController:
             # stage mode would make the loop ring (phase -180 deg at the resonance)
             correction = (x_ref - x) * k_total / gain / s.position_time
             rate = rate_ff + min(max(correction, -rate_ff), rate_ff)
-            self.command = self._clip(self.command + rate * self.dt)
+            self._i_ramp += rate * self.dt
+            self._v_ref = s.speed * ramp
+            self.command = self._clip(self._i_ramp - s.damping * (self._v - self._v_ref) / gain)
             return self.command
         if self.phase in (Phase.REGULATE, Phase.HOLD):
             return self._regulate(t, x)
@@ -312,7 +335,7 @@ class GraspController:
         if self.phase == Phase.REGULATE and self._f_ref == s.force:
             self.phase, self._t_phase, self.target_t = Phase.HOLD, t, t
         f0, gain = self._model(x)
-        self.command = self._clip((self._f_ref - f0) / gain)
+        self.command = self._clip((self._f_ref - f0 - s.damping * self._v) / gain)
         if self.phase == Phase.HOLD and t - self._t_phase >= s.hold_time:
             m = self.monitor
             r = m.reading()

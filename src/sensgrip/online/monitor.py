@@ -116,7 +116,8 @@ class SigmaTable:
 
     Called with ``(current, position)`` it interpolates bilinearly; outside the grid it calls the
     function itself.  The variance is a polynomial of degree 2 in I and 4 in X, so the bilinear
-    error on a 129 x 129 grid over +-1.45 A, +-15 mm is below 1e-3 of the band (tests/online).
+    error on a 129 x 129 grid over +-1.45 A, +-15 mm is below 1e-3 of the band, or 1e-4 N where
+    the band is smallest (tests/online).
 
     Parameters
     ----------

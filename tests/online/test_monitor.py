@@ -1,0 +1,222 @@
+"""The streaming monitor agrees with the offline analysis, restores exactly, and reports faults."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sensgrip.errors import InputError
+from sensgrip.estimation.analyze import analyze
+from sensgrip.estimation.force import estimate_actuator_force, estimate_force_with_uncertainty
+from sensgrip.estimation.pose import Path, Pose
+from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
+from sensgrip.online import EventKind, Monitor, MonitorConfig
+from sensgrip.online.monitor import SATURATION_CURRENT, SIGMA_GRID_REACH, SigmaTable
+
+from .conftest import feed
+
+
+def _inputs(log):
+    return log.time, log.channel("i_vcm_a"), log.channel("x_act_m")
+
+
+def _kinds(events, kind):
+    return [e for e in events if e.kind == kind]
+
+
+def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibration, gripper):
+    """Experiment 2, 92 mm: the clamping half-contact onset equals analyze(method='threshold')'s within one
+    sample, and the diameter from it agrees within its uncertainty.  (The log starts at the bias current
+    part-way into contact, so the stream does not start open: starts_open=False, as offline.)"""
+    offline = analyze(grasp_log_92, calibration, gripper, method="threshold")
+    ref = offline.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert ref is not None
+    monitor = Monitor(MonitorConfig(calibration, gripper=gripper, starts_open=False))
+    diameter = None
+    found = []
+    for a, b, c in zip(*(v.tolist() for v in _inputs(grasp_log_92)), strict=True):
+        for e in monitor.update(a, b, c):
+            if e.kind == EventKind.HALF_CONTACT:
+                found.append(e)
+                diameter = monitor.diameter()
+    assert len(found) == 1
+    onset = found[0]
+    assert abs(onset.index - ref.index) <= 1  # the issue's contract: same onset within one sample
+    assert onset.x == pytest.approx(ref.x, abs=1.0e-6)  # one encoder count
+    assert onset.value > onset.index  # confirmed after the onset: the detection latency is >= 0
+    d_off = offline.diameter
+    assert abs(diameter.diameter - d_off.diameter) <= d_off.uncertainty
+
+
+def test_closed_loop_log_agrees_with_offline(closed_loop_92, calibration, gripper):
+    """The monitor's onset inside the controller equals the offline analysis of the run's log."""
+    offline = analyze(closed_loop_92.log, calibration, gripper, method="threshold")
+    ref = offline.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    report = closed_loop_92.report
+    assert report.detected and ref is not None
+    assert abs(report.onset_t - ref.t) <= 1.0e-3 + 1e-12  # one sample at 1 kHz
+    assert abs(report.diameter - offline.diameter.diameter) <= offline.diameter.uncertainty
+
+
+def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):
+    """A uniform clamping ramp of 1 um steps: the trailing estimate at sample j is drive_stiffness's
+    estimate of the centre sample whose far endpoint is j (same first-passage endpoints), to rounding."""
+    n = 1500
+    x = -1.0e-3 + 1.0e-6 * np.arange(n)
+    current = 0.2 + 0.3 * np.sin(np.linspace(0.0, 3.0, n))
+    force = estimate_actuator_force(calibration.params, current, x)
+    monitor = Monitor(MonitorConfig(calibration))
+    trailing = np.full(n, np.nan)
+    for j in range(n):
+        monitor.update(j * 1e-3, float(current[j]), float(x[j]))
+        trailing[j] = monitor.reading().stiffness
+    res = drive_stiffness(force, x, 0.2e-3, direction=BranchDirection.CLAMPING)
+    # the monitor's branch starts once X moved by the hysteresis; compare where both are defined
+    ok = ~np.isnan(trailing[res.index_b])
+    assert ok.sum() > 1000
+    np.testing.assert_allclose(trailing[res.index_b][ok], res.k[ok], rtol=1e-9, atol=1e-6)  # rounding of the quotient
+
+
+def test_sigma_table_follows_the_force_uncertainty(calibration):
+    """Bilinear interpolation of the estimator's own band: within 1e-3 of it, or 1e-4 N where the band is
+    smallest (the square root bends near I = 0), inside the grid; the function itself outside."""
+    table = SigmaTable(calibration, SATURATION_CURRENT, 129)
+    rng = np.random.default_rng(7)
+    i = rng.uniform(-1.4, 1.4, 200)
+    x = rng.uniform(-0.9 * SIGMA_GRID_REACH, 0.9 * SIGMA_GRID_REACH, 200)
+    exact = estimate_force_with_uncertainty(calibration, i, x).sigma
+    approx = np.array([table(a, b) for a, b in zip(i.tolist(), x.tolist(), strict=True)])
+    np.testing.assert_allclose(approx, exact, rtol=1e-3, atol=1e-4)  # 1e-4 N: 0.1 % of the 0.08 N band
+    outside = estimate_force_with_uncertainty(calibration, [0.3], [2.0 * SIGMA_GRID_REACH]).sigma[0]
+    assert table(0.3, 2.0 * SIGMA_GRID_REACH) == outside
+
+
+def _readings_equal(a, b) -> bool:
+    return repr(a) == repr(b)  # NaN fields compare unequal in ==; their repr is the same
+
+
+def test_snapshot_restore_gives_identical_output(grasp_log_92, calibration):
+    """Snapshot half-way (before the searched clamping pass); the restored monitor's events and readings
+    for the rest of the log are those of the original."""
+    t, i, x = _inputs(grasp_log_92)
+    cut = 12000
+    config = MonitorConfig(calibration, starts_open=False)
+    original = Monitor(config)
+    feed(original, t[:cut], i[:cut], x[:cut])
+    snap = original.snapshot()
+    with pytest.raises(AttributeError):
+        snap.scalars = {}  # frozen
+    restored = Monitor.restore(config, snap)
+    for a, b, c in zip(t[cut:].tolist(), i[cut:].tolist(), x[cut:].tolist(), strict=True):
+        assert original.update(a, b, c) == restored.update(a, b, c)
+        assert _readings_equal(original.reading(), restored.reading())
+    assert list(original.events) == list(restored.events)
+    assert any(e.kind == EventKind.HALF_CONTACT for e in restored.events)
+    other = MonitorConfig(calibration, buffer_size=1024)
+    with pytest.raises(InputError, match="buffer_size"):
+        Monitor.restore(other, snap)
+
+
+# -- faults ------------------------------------------------------------------------------------------
+
+def _onset_index(events):
+    return [e.index for e in events if e.kind in (EventKind.HALF_CONTACT, EventKind.FULL_CONTACT)]
+
+
+@pytest.fixture(scope="module")
+def clean_onset(grasp_log_92, calibration):
+    events = feed(Monitor(MonitorConfig(calibration, starts_open=False)), *_inputs(grasp_log_92))
+    (idx,) = _onset_index(events)
+    return idx
+
+
+@pytest.mark.parametrize("fault", ["gap", "glitch", "saturation", "stuck", "jump"])
+def test_injected_faults_are_events_not_contacts(fault, grasp_log_92, calibration, clean_onset):
+    """Faults injected on the searched clamping pass (X rising through the free gripper) are reported, and no
+    contact is found earlier than the clean log's onset: a fault never becomes a contact."""
+    t, i, x = (np.array(v) for v in _inputs(grasp_log_92))
+    at = clean_onset - 2500  # on the free-closing part of the pass
+    expected = {"gap": EventKind.DROPPED_SAMPLES, "glitch": EventKind.ENCODER_GLITCH,
+                "saturation": EventKind.CURRENT_SATURATION, "stuck": EventKind.STUCK_ENCODER,
+                "jump": EventKind.ENCODER_JUMP}[fault]
+    if fault == "gap":
+        keep = np.ones(t.size, bool)
+        keep[at:at + 20] = False
+        t, i, x = t[keep], i[keep], x[keep]
+    elif fault == "glitch":
+        x[at] += 2.0e-3
+    elif fault == "saturation":
+        i[at:at + 30] = SATURATION_CURRENT
+    elif fault == "stuck":
+        i[at:at + 400] += np.linspace(0.0, 0.3, 400)  # current moves, reading frozen
+        x[at:at + 400] = x[at]
+    else:
+        x[at:] += 1.0e-3  # a lost-count jump that stays
+    events = feed(Monitor(MonitorConfig(calibration, starts_open=False)), t, i, x)
+    assert _kinds(events, expected), f"no {expected} event"
+    fault_index = min(e.index for e in _kinds(events, expected))
+    # reported where it happened; a stuck reading once the current has moved by stuck_current (0.05 A at
+    # the injected 0.75 mA per sample plus the log's own ramp: within 70 samples; a jump once jump_confirm = 3
+    # readings agree)
+    assert at <= fault_index <= at + {"stuck": 70, "jump": 2}.get(fault, 0)
+    shift = 20 if fault == "gap" else 0  # the gap removed samples before the onset
+    assert all(k >= clean_onset - shift - 1 for k in _onset_index(events)), "a contact before the real one"
+
+
+def test_faults_on_an_empty_gripper_give_no_contact(twin_backend, calibration):
+    """An empty gripper closing and opening (no disk) with every fault injected: faults, no contact."""
+    from sensgrip.commands import CommandProfile
+    from sensgrip.twin.simulate import simulate
+
+    n = 12000
+    tt = np.arange(n) * 1e-3
+    command = -0.5 + 0.9 * (1.0 - np.cos(2.0 * np.pi * tt / 12.0))  # open -> closed -> open, 12 s
+    profile = CommandProfile(name="empty", mode="current", rate_hz=1000.0, command=command, gripper_coupled=True)
+    log = simulate(profile, twin_backend.config, seed=5)
+    t, i, x = (np.array(v) for v in _inputs(log))
+    clean = feed(Monitor(MonitorConfig(calibration)), t, i, x)
+    assert not _onset_index(clean)
+    x[2000] -= 1.0e-3
+    i[3000:3050] = -SATURATION_CURRENT
+    i[4000:4300] += np.linspace(0.0, 0.2, 300)
+    x[4000:4300] = x[4000]
+    keep = np.ones(n, bool)
+    keep[5000:5050] = False
+    x[7000:] += 0.8e-3
+    events = feed(Monitor(MonitorConfig(calibration)), t[keep], i[keep], x[keep])
+    kinds = {e.kind for e in events}
+    assert {EventKind.ENCODER_GLITCH, EventKind.CURRENT_SATURATION, EventKind.STUCK_ENCODER,
+            EventKind.DROPPED_SAMPLES, EventKind.ENCODER_JUMP} <= kinds
+    assert not _onset_index(events)
+    assert all(e.is_fault for e in events if e.kind not in (EventKind.TURN,))
+
+
+def test_slip_at_steady_current(closed_loop_92, calibration, gripper):
+    """Replaying the closed-loop grasp: no slip while held; a 0.1 mm creep of the slider within 20 ms during
+    the hold, at the held current, is a SLIP."""
+    log, report = closed_loop_92.log, closed_loop_92.report
+    t, i, x = (np.array(v) for v in _inputs(log))
+    clean = feed(Monitor(MonitorConfig(calibration)), t, i, x)
+    assert not _kinds(clean, EventKind.SLIP)
+    k0 = int(round((report.target_t + 0.6) * 1000.0))
+    x[k0:] += np.minimum(np.arange(x.size - k0), 20) * 5.0e-6
+    events = feed(Monitor(MonitorConfig(calibration)), t, i, x)
+    slips = _kinds(events, EventKind.SLIP)
+    assert slips and k0 <= slips[0].index <= k0 + 60
+
+
+def test_bad_samples_and_settings_are_refused(calibration):
+    monitor = Monitor(MonitorConfig(calibration))
+    with pytest.raises(InputError, match="must be finite"):
+        monitor.update(0.0, math.nan, 0.0)
+    monitor.update(0.0, 0.0, 0.0)
+    with pytest.raises(InputError, match="t must increase"):
+        monitor.update(0.0, 0.0, 0.0)
+    with pytest.raises(InputError, match="method must be one of"):
+        MonitorConfig(calibration, method="breakpoint")
+    with pytest.raises(InputError, match="power of two"):
+        MonitorConfig(calibration, buffer_size=1000)
+    with pytest.raises(InputError, match="calibration must be a ForceCalibration"):
+        MonitorConfig("cal.toml")
