@@ -26,6 +26,7 @@ _COMMANDS: dict[str, str] = {
     "calibrate": "sensgrip.cli.estimate_cmd:calibrate",
     "analyze": "sensgrip.cli.estimate_cmd:analyze_cmd",
     "fit-size": "sensgrip.cli.estimate_cmd:fit_size",
+    "grasp": "sensgrip.cli.online_cmd:grasp",
 }
 
 

@@ -1,0 +1,103 @@
+"""``sensgrip grasp --twin ...``: the grasp controller in closed loop on the twin, and its report.
+
+::
+
+    sensgrip grasp --twin --diameter-mm 92 --force-n 2 [--speed-mm-s 2] [--seed N] [--design nylon]
+        [--disk-stiffness-n-per-m K] [--calibration FILE] [--log OUT] [--json]
+
+Without ``--calibration`` the stage is first calibrated on the same twin (Experiment 1, about
+2 s), as a rig would be.  ``--log`` writes the closed-loop run (measured channels and the twin's
+ground truth) in any log format.  Only the twin is available as a plant here; a hardware target
+is issue 10, section 3.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import click
+
+from sensgrip.errors import InputError
+from sensgrip.units import MM
+
+__all__ = ["grasp"]
+
+
+def _mm(value: float | None) -> str:
+    return "-" if value is None else f"{value / MM:.3f} mm"
+
+
+@click.command("grasp")
+@click.option("--twin", is_flag=True, help="Run on the digital twin (the only plant available here).")
+@click.option("--diameter-mm", "diameter_mm", default=92.0, show_default=True, type=float,
+              help="Disk diameter [mm] (the twin's object).")
+@click.option("--force-n", "force_n", required=True, type=float, help="Target actuator force [N].")
+@click.option("--speed-mm-s", "speed_mm_s", default=2.0, show_default=True, type=float,
+              help="Closing speed [mm/s].")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the twin.")
+@click.option("--design", default="nylon", show_default=True, metavar="NAME|FILE", help="Gripper design.")
+@click.option("--disk-stiffness-n-per-m", "disk_stiffness", default=None, type=float,
+              help="Contact stiffness of the disk [N/m] (a compliant object; default the twin's 3e4 N/m).")
+@click.option("--calibration", "calibration_path", default=None, type=click.Path(exists=True, dir_okay=False,
+              path_type=Path), help="Force calibration file (default: calibrate on the twin first).")
+@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the closed-loop run to this log file (.csv, .mat, .npz).")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, seed: int, design: str,
+          disk_stiffness: float | None, calibration_path: Path | None, log_path: Path | None, as_json: bool) -> None:
+    """Close at a set speed until contact, hold a force, release; print what was grasped."""
+    if not twin:
+        raise click.UsageError("only --twin is available: a hardware plant is not built yet (issue 10, section 3)")
+    from sensgrip.backends.twin import TwinBackend
+    from sensgrip.estimation.calibration_file import calibrate_log, read_calibration
+    from sensgrip.experiments import Calibration, run
+    from sensgrip.io import write_log
+    from sensgrip.mechanics import GripperModel
+    from sensgrip.online import Monitor, MonitorConfig
+    from sensgrip.online.controller import GraspSettings, run_grasp
+    from sensgrip.twin.imperfections import Imperfections
+    from sensgrip.twin.stepper import StepTwin
+
+    if not diameter_mm > 0:
+        raise InputError(f"--diameter-mm must be > 0, got {diameter_mm!r}")
+    imperfections = Imperfections()
+    if disk_stiffness is not None:
+        imperfections = dataclasses.replace(imperfections, disk_stiffness=disk_stiffness)
+    settings = GraspSettings(force=force_n, speed=speed_mm_s * MM)
+    backend = TwinBackend(design=design, imperfections=imperfections)
+    if calibration_path is None:
+        calibration = calibrate_log(run(Calibration(), backend, seed=seed))
+    else:
+        calibration = read_calibration(calibration_path)
+    config = backend.config
+    plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=settings.open_current)
+    monitor = Monitor(MonitorConfig(calibration, gripper=GripperModel(config.design)))
+    report = run_grasp(plant, monitor, settings)
+    if log_path is not None:
+        write_log(plant.log(), log_path)
+    if as_json:
+        click.echo(json.dumps(report.to_dict(), indent=2))
+        return
+    lines = [
+        f"object detected : {'yes' if report.detected else 'no'}",
+        f"diameter        : {_mm(report.diameter)} +- {_mm(report.diameter_sigma)} (1 sigma)",
+        f"pose at hold    : {report.pose}",
+        f"force           : {report.force if report.force is not None else float('nan'):.3f} N +- "
+        f"{report.force_sigma if report.force_sigma is not None else float('nan'):.3f} N "
+        f"(target {report.force_target:.3f} N{'' if report.force_reached else ', NOT reached'})",
+    ]
+    cf = report.contact_forces
+    if cf:
+        lines.append(f"contact forces  : proximal {cf['proximal']:.3f} +- {cf['proximal_sigma']:.3f} N, "
+                     f"distal {cf['distal']:.3f} +- {cf['distal_sigma']:.3f} N (one finger)")
+    if report.onset_t is not None:
+        lines.append(f"contact onset   : t = {report.onset_t:.3f} s at X = {_mm(report.onset_x)}, "
+                     f"confirmed at t = {report.confirm_t:.3f} s")
+    if report.lift_off_t is not None:
+        lines.append(f"lift-off        : t = {report.lift_off_t:.3f} s")
+    lines.append(f"samples         : {report.samples}{' (TIMED OUT)' if report.timed_out else ''}")
+    lines += [f"fault           : {e.kind.value} at t = {e.t:.3f} s: {e.detail}" for e in report.faults]
+    lines += [f"note            : {n}" for n in report.notes]
+    click.echo("\n".join(lines))
