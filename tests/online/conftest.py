@@ -13,8 +13,8 @@ from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.experiments import Calibration, Grasp, run
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
-from sensgrip.online import Monitor, MonitorConfig
-from sensgrip.online.controller import GraspReport, GraspSettings, run_grasp
+from sensgrip.online import Monitor
+from sensgrip.online.controller import GraspReport, GraspSettings, grasp_monitor_config, run_grasp
 from sensgrip.twin.simulate import TwinConfig
 from sensgrip.twin.stepper import StepTwin
 from sensgrip.units import MM
@@ -53,7 +53,7 @@ class ClosedLoopRun:
 def closed_loop_92(calibration, gripper) -> ClosedLoopRun:
     """The grasp controller on the twin: 92 mm disk, 2 N, 2 mm/s, seed 3."""
     twin = StepTwin(TwinConfig(load_design("nylon")), 92.0 * MM, seed=3, initial_current=-0.5)
-    monitor = Monitor(MonitorConfig(calibration, gripper=gripper))
+    monitor = Monitor(grasp_monitor_config(calibration, gripper))
     report = run_grasp(twin, monitor, GraspSettings(force=2.0))
     return ClosedLoopRun(report, twin.log(), twin)
 

@@ -55,8 +55,8 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     from sensgrip.experiments import Calibration, run
     from sensgrip.io import write_log
     from sensgrip.mechanics import GripperModel
-    from sensgrip.online import Monitor, MonitorConfig
-    from sensgrip.online.controller import GraspSettings, run_grasp
+    from sensgrip.online import Monitor
+    from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
     from sensgrip.twin.imperfections import Imperfections
     from sensgrip.twin.stepper import StepTwin
 
@@ -73,7 +73,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
         calibration = read_calibration(calibration_path)
     config = backend.config
     plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=settings.open_current)
-    monitor = Monitor(MonitorConfig(calibration, gripper=GripperModel(config.design)))
+    monitor = Monitor(grasp_monitor_config(calibration, GripperModel(config.design)))
     report = run_grasp(plant, monitor, settings)
     if log_path is not None:
         write_log(plant.log(), log_path)

@@ -40,13 +40,18 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from sensgrip.errors import InputError, ObjectSizeError
-from sensgrip.estimation.force import estimate_actuator_force
+from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force
+from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent
-from sensgrip.online.monitor import Monitor
+from sensgrip.online.monitor import Monitor, MonitorConfig
 from sensgrip.validation import require_number, require_positive
 
-__all__ = ["GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "run_grasp"]
+__all__ = ["OPEN_SKIP", "GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "grasp_monitor_config",
+           "run_grasp"]
 
+#: travel from the open rest left out of the onset search [m] (MonitorConfig.open_skip: the free
+#: gripper stiffens above the contact level near the open end; no graspable disk touches within it)
+OPEN_SKIP = 1.0e-3
 #: drive stiffness assumed for the free gripper before the monitor has one [N/m]: the twin's free
 #: nylon gripper (~0.2 kN/m, sensgrip.estimation.pose module notes)
 FREE_STIFFNESS_GUESS = 200.0
@@ -345,6 +350,13 @@ class GraspController:
         return self.command
 
 
+def grasp_monitor_config(calibration: ForceCalibration, gripper: GripperModel | None = None,
+                         **options: Any) -> MonitorConfig:
+    """The monitor settings for a grasp that starts at rest, open: :data:`OPEN_SKIP`, ``starts_open``."""
+    return MonitorConfig(calibration, gripper=gripper, open_skip=options.pop("open_skip", OPEN_SKIP),
+                         starts_open=True, **options)
+
+
 def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspReport:
     """Run one grasp in closed loop: plant -> monitor -> controller -> plant (module notes).
 
@@ -353,7 +365,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
     plant : Plant
         ``step(command) -> sample`` with ``t`` [s], ``current`` [A], ``position`` [m].
     monitor : Monitor
-        A fresh monitor for this plant (``starts_open=True``: the grasp starts open).
+        A fresh monitor for this plant (:func:`grasp_monitor_config`: the grasp starts open).
     settings : GraspSettings
 
     Returns

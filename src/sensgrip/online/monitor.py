@@ -90,7 +90,7 @@ from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_
 from sensgrip.estimation.stiffness import LEVEL_RTOL
 from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent
-from sensgrip.validation import readonly, require_integer, require_positive
+from sensgrip.validation import readonly, require_bool, require_integer, require_number, require_positive
 
 __all__ = ["STREAM_METHODS", "Monitor", "SigmaTable", "MonitorConfig", "MonitorReading", "MonitorSnapshot"]
 
@@ -172,6 +172,13 @@ class MonitorConfig:
         Nominal sample rate [Hz] (the time-gap test).
     method : str
         Pose method (:data:`STREAM_METHODS`).
+    open_skip : float
+        Travel from the start of a searched clamping branch that is left out of the search [m]
+        (beyond the interval the offline detector skips itself).  0 searches what the offline
+        analysis searches; a controller that starts from rest at the open end sets it (e.g.
+        1 mm): the free gripper's stiffness can exceed the contact level within its first
+        0.5 mm from the open end (estimation.pose module notes; the twin's 90 mm disk, seed 2),
+        and no graspable object touches that early (the largest, 96.5 mm, at X = +0.46 mm).
     starts_open : bool
         Whether the stream starts with the gripper open (a grasp does), so that its first
         clamping branch is searched for onsets; False for a log that starts part-way, such as an
@@ -213,6 +220,7 @@ class MonitorConfig:
     interval: float = 0.2e-3
     rate_hz: float = 1000.0
     method: str = "threshold"
+    open_skip: float = 0.0
     starts_open: bool = True
     buffer_size: int = 16384
     history: int = 256
@@ -246,6 +254,8 @@ class MonitorConfig:
         size = require_integer(owner, "buffer_size", self.buffer_size, low=64)
         if size & (size - 1):
             raise InputError(f"{owner}: buffer_size must be a power of two, got {size}")
+        object.__setattr__(self, "open_skip", require_number(owner, "open_skip", self.open_skip, "m", low=0.0))
+        require_bool(owner, "starts_open", self.starts_open)
         for name in ("history", "sigma_grid", "jump_confirm", "stuck_min_samples", "settle_samples", "slip_window"):
             object.__setattr__(self, name, require_integer(owner, name, getattr(self, name), low=1))
         if self.slip_window >= size:
@@ -654,7 +664,7 @@ class Monitor:
         level = CONTACT_THRESHOLD if self._search == _HALF else FULL_CONTACT_THRESHOLD
         env = self._env
         if self._trigger != self._trigger:  # NaN: not triggered
-            if self._k_trail > level:
+            if self._k_trail > level and self._k_x >= self._x_at(self._branch_g) + self.config.open_skip:
                 self._trigger = self._k_x
                 # the detector's hold needs estimates up to the crossing + hold, i.e. data to + hold + interval/2
                 self._next_confirm = self._k_x + CONTACT_HOLD + self._half_int + _CONFIRM_STEP
@@ -674,11 +684,15 @@ class Monitor:
     def _confirm(self, g: int) -> list[MonitorEvent] | None:
         a, b = self._branch_g, g + 1
         idx = np.arange(a, b) & self._mask
-        tt, ff, xx = self._rt[idx], self._rf[idx], self._rx[idx]
-        if b - a < 3:
+        skip = self.config.open_skip
+        if skip > 0.0:  # the window starts where the branch first passed its start + open_skip
+            xs = self._rx[idx]
+            idx = idx[int(np.argmax(xs >= xs[0] + skip)):]
+        if idx.size < 3:
             return None
+        tt, ff, xx = self._rt[idx], self._rf[idx], self._rx[idx]
         res = detect_contact_onsets(tt, ff, xx, method=self.config.method, interval=self._interval,
-                                    path=np.ones(b - a, dtype=np.int64))
+                                    path=np.ones(idx.size, dtype=np.int64))
         out: list[MonitorEvent] = []
         for pose, kind in ((Pose.HALF_CONTACT, EventKind.HALF_CONTACT), (Pose.FULL_CONTACT, EventKind.FULL_CONTACT)):
             o = res.onset(pose, Path.CLAMPING)
@@ -804,7 +818,10 @@ class Monitor:
         (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`): on request only.
         """
         cfg = self.config
-        est = self.diameter()
+        try:
+            est = self.diameter()
+        except ObjectSizeError:  # the onset is outside the model's range: no diameter, so no forces
+            return None
         if cfg.gripper is None or est is None or est.diameter is None or not self._in_contact:
             return None
         pose = np.array([int(self.pose)], dtype=np.int64)
