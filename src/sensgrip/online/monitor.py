@@ -498,9 +498,10 @@ class Monitor:
                     and self._stuck_hi - self._stuck_lo > cfg.stuck_current):
                 self._stuck = True
                 self._restart = True
+                moved = self._stuck_hi - self._stuck_lo
                 out = (out or []) + [MonitorEvent(EventKind.STUCK_ENCODER, k, t, position, value=current,
                                                   detail=f"reading frozen at {position:.6g} m for {n_st + 1} samples "
-                                                         f"while the current moved {self._stuck_hi - self._stuck_lo:.3g} A")]
+                                                         f"while the current moved {moved:.3g} A")]
         else:
             self._stuck_n = 0
             self._stuck_lo = self._stuck_hi = current
