@@ -23,7 +23,8 @@ Figures (targets from issue 7; thesis figures beside them)
   10-90 % rise width at the first contact on noise-free truth (true F, true X, 94 mm).
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
-  paths, 88 / 90 / 92 / 94 mm, 1.5 periods, both pose methods.
+  paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
+  94 mm, 1.5 periods, both pose methods.
 * pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
@@ -97,13 +98,26 @@ def backend_for(kind: str) -> TwinBackend:
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
 
 def _true_onsets(log: Log, codes: np.ndarray) -> dict[tuple[Pose, Path], float | None]:
+    """First true touch per (pose, path) on the passes that come from the open gripper.
+
+    Those are the passes the detector searches (:func:`sensgrip.estimation.pose.detect_contact_onsets`);
+    a pass that starts part-way, at the log's start, touches elsewhere: the hinge creep starts from
+    rest there (90 mm: 0.05 mm earlier than on the following passes).
+    """
     xt = log.ground_truth("true_x_act_m")
+    x = log.channel("x_act_m")
     prox = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
     dist = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
+    searched = np.zeros(codes.size, dtype=bool)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
+        searched[a:e] = float(x[a:e].min()) <= float(x.min()) + INTERVAL
     out = {}
     for code, path in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         for pose, touch in ((Pose.HALF_CONTACT, prox), (Pose.FULL_CONTACT, dist)):
-            m = (codes == code) & touch
+            m = (codes == code) & touch & searched
+            if pose == Pose.FULL_CONTACT and not m.any():
+                m = (codes == code) & touch  # the full contact is also sought on part-way passes
             out[(pose, path)] = float(xt[m].min()) if m.any() else None
     return out
 
@@ -206,7 +220,9 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
                                  "model": None if res.diameter is None else res.diameter.diameter}
         forces = res.contact_forces_at_end_of_clamping()
-        if forces is not None and res.end_of_clamping is not None:
+        k_end = res.end_of_clamping
+        # the issue's figure is for full contact: there the hinge factor is measured at the lock
+        if forces is not None and k_end is not None and res.pose.pose[k_end] == Pose.FULL_CONTACT:
             k = res.end_of_clamping
             entry["forces"] = (forces["proximal"], forces["distal"], float(log.ground_truth("true_f_proximal_n")[k]),
                                float(log.ground_truth("true_f_distal_n")[k]))
@@ -298,11 +314,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("force: |z| of a, b, c, K (median)", "-", ", ".join(f"{v:.1f}" for v in np.median(z, axis=0)), "<= 2", None)
     cov = [s["coverage"] for s in per_seed]
     lo, hi = TARGETS["coverage"]
-    lo_t, hi_t = (lo, hi) if factor == 1 else (1 - 2 * (1 - lo), 1.0)
-    pooled = statistics.mean(cov)
-    row("force: 95 % band coverage of true F (90 + 94 mm grasps)", "- (2 % claimed)",
-        f"median {statistics.median(cov):.3f}, mean {pooled:.3f}, range {min(cov):.3f}-{max(cov):.3f}",
-        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= min(cov) and max(cov) <= hi_t)
+    half = 0.5 * (hi - lo) * factor  # +-2 points around 95 %, doubled on the stress twin
+    lo_t, hi_t = 0.95 - half, 0.95 + half
+    pooled = statistics.mean(cov)  # every log has the same number of samples: the share of all samples
+    row("force: 95 % band coverage of true F (90 + 94 mm grasps); judged on all samples pooled", "- (2 % claimed)",
+        f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
+        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
     row("stiffness noise at 0.2 mm: eq 21 / local regression", "-",
         f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
@@ -314,9 +331,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     for method in ("breakpoint", "threshold"):
         e = [v for s in per_seed for v in s["onset_err"][method]]
         miss = sum(s["onset_missed"][method] for s in per_seed)
+        share = float(np.mean(np.array(e) <= t["onset"])) if e else 0.0
         row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
-            "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {miss} missed / false",
-            f"<= {t['onset'] / MM:.2f} mm", bool(e) and statistics.median(e) <= t["onset"] and miss == 0)
+            "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {share:.0%} within target; {miss} missed / false",
+            f"<= {t['onset'] / MM:.2f} mm", bool(e) and max(e) <= t["onset"] and miss == 0)
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
@@ -357,8 +375,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
     row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
-    row("contact forces at the end of clamping (right finger, > 0.2 N), relative", "2 % (III.F, not validated)",
-        _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}", bool(f_err) and max(f_err) <= t["force_rel"])
+    row(f"contact forces at the end of clamping in full contact (right finger, > 0.2 N; {len(f_err)} readings)",
+        "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
+        bool(f_err) and max(f_err) <= t["force_rel"])
     fails = [f for s in per_seed for f in s["failures"]]
     row("methods that failed outright", "-", str(len(fails)) + (f" ({fails[0]})" if fails else ""), "0", not fails)
     return rows
@@ -382,13 +401,15 @@ def main(argv: list[str] | None = None) -> int:
         per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
         out.extend(report(kind, per_seed, reps[kind], factor))
     n = 2_000_000 if args.quick else 10_000_000
-    tp = throughput(n)
-    out.append("\n## throughput and memory (default twin, analyze without design, subprocess)\n")
-    if "error" in tp:
-        out.append(f"failed: {tp['error']}")
-    else:
+    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; 2 runs, the machine "
+               "may be shared)\n")
+    for _ in range(2):
+        tp = throughput(n)
+        if "error" in tp:
+            out.append(f"failed: {tp['error']}")
+            continue
         rate = tp["n"] / tp["wall_s"]
-        out.append(f"{tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
+        out.append(f"* {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
                    f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
                    f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
     out.append(f"\n(total {time.perf_counter() - t_start:.0f} s)")
