@@ -17,10 +17,11 @@ The figures use the twin's truth, which only a benchmark may read (``Log.ground_
 * **detection latency**: time the monitor confirmed the half contact minus the true onset
   (negative: the threshold detector's onset lies before the twin's first touch, see
   ``onset error``); **onset error**: detected onset time minus the true onset;
-* **overshoot**: largest true actuator force ``true_f_act_n`` after the confirmation, minus the
-  target [N];
+* **overshoot**: largest true actuator force ``true_f_act_n`` after the confirmation minus the
+  target [N], and minus the force the grasp settled at (the mean of the last 0.5 s of the hold:
+  the dynamics alone, without the estimate's static error) [N];
 * **settling time**: from the confirmation until the true force stays within the thesis's
-  2 % FS (+-0.08 N, III.B) of the target up to the release [s];
+  2 % FS (+-0.08 N, III.B) of the force it settled at, up to the release [s];
 * **force error**: true force minus target, mean and largest |.| over the last 0.5 s of the
   hold [N] (the thesis's 0.08 N is the figure to beat); split into the **regulation error**
   (F^ minus target: the controller's part) and the **estimate error** (F^ minus the true force:
@@ -74,14 +75,16 @@ def one_run(config, calibration, gripper, diameter: float, seed: int, settings: 
     t_true = float(t[touched[0]])
     release = report.target_t + settings.hold_time
     after = (t >= report.confirm_t) & (t < release)
-    outside = np.flatnonzero(after & (np.abs(f_true - settings.force) > BAND))
-    settled_at = float(t[outside[-1]]) + 1.0 / settings.rate_hz if outside.size else report.confirm_t
     last = (t >= release - 0.5) & (t < release)
+    f_final = float(np.mean(f_true[last]))
+    outside = np.flatnonzero(after & (np.abs(f_true - f_final) > BAND))
+    settled_at = float(t[outside[-1]]) + 1.0 / settings.rate_hz if outside.size else report.confirm_t
     err = f_true[last] - settings.force
     out.update({
         "latency_s": report.confirm_t - t_true,
         "onset_error_s": report.onset_t - t_true,
         "overshoot_n": float(np.max(f_true[after])) - settings.force,
+        "overshoot_dynamic_n": float(np.max(f_true[after])) - f_final,
         "settling_s": settled_at - report.confirm_t,
         "force_error_mean_n": float(np.mean(err)),
         "force_error_max_n": float(np.max(np.abs(err))),
@@ -103,14 +106,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=20, help="seeds per object (>= 20 for the issue's figures)")
     parser.add_argument("--force-n", type=float, default=2.0, help="target force [N]")
     parser.add_argument("--speed-mm-s", type=float, default=2.0, help="closing speed [mm/s]")
+    parser.add_argument("--objects", default="0,1,2,3", help="indices into OBJECTS to run (default all)")
     args = parser.parse_args(argv)
     settings = GraspSettings(force=args.force_n, speed=args.speed_mm_s * MM)
     calibration = calibrate_log(run(Calibration(), TwinBackend(), seed=3))
     print(f"target {settings.force:g} N, closing {settings.speed / MM:g} mm/s, {args.seeds} seeds per object; "
           f"band +-{BAND} N (thesis 2 % FS)")
-    names = ("latency_s", "onset_error_s", "overshoot_n", "settling_s", "force_error_mean_n", "force_error_max_n",
+    names = ("latency_s", "onset_error_s", "overshoot_n", "overshoot_dynamic_n", "settling_s", "force_error_mean_n", "force_error_max_n",
              "regulation_error_n", "estimate_error_n", "diameter_error_mm", "diameter_error_sigmas")
-    for label, diameter, k_disk in OBJECTS:
+    for label, diameter, k_disk in (OBJECTS[int(j)] for j in args.objects.split(",")):
         backend = TwinBackend(imperfections=dataclasses.replace(Imperfections(), disk_stiffness=k_disk))
         gripper = GripperModel(backend.config.design)
         runs = [one_run(backend.config, calibration, gripper, diameter, s, settings) for s in range(args.seeds)]

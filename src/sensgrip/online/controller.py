@@ -15,7 +15,8 @@ command from what the monitor knows (never from a plant's truth):
    lightly damped 9.5 Hz stage mode: phase -180 deg at the resonance, measured unstable with a
    0.1 s time constant);
 3. **regulate**: from the monitor's confirmed half-contact onset, a force reference ramps from F^
-   at that moment to the target at ``force_rate`` and the command is the eq 19 inverse at the
+   at that moment to the target at ``force_rate`` or slower (the slider may move at most at
+   ``contact_speed`` under the ramp, judged by the monitor's drive stiffness) and the command is the eq 19 inverse at the
    latest X, ``I = (F_ref - F^(0, X)) / (dF^/dI)(X)``.  The X a stiffer grasp settles at moves
    F^(0, X) (the guide), which makes this a fixed-point iteration with gain
    ``K / (K + k_contact) < 1``: it converges without an integrator.  The ramp and an active
@@ -91,7 +92,12 @@ class GraspSettings:
     settle_time : float
         Rest at ``open_current`` before closing [s].
     force_rate : float
-        Slope of the force reference after contact [N/s].
+        Largest slope of the force reference after contact [N/s].
+    contact_speed : float
+        Largest slider speed the force ramp may cause after contact [m/s]: the ramp's slope is
+        also limited to ``contact_speed (K + k_drive)`` with the monitor's drive stiffness, so the
+        slider reaches a lock (the distal touch, ~10 kN/m) slowly; the impact force of a mass
+        m arriving at speed v on a stiffness k is ``v sqrt(k m)``, 0.04 N at 1 mm/s.
     hold_time : float
         Time at the target before release [s].
     release_rate : float
@@ -107,8 +113,11 @@ class GraspSettings:
         step rings for a second; 16 N s/m is a damping ratio of about 0.5 with the 0.17 kg
         moving mass against 0.6 kN/m guide + ~1 kN/m half-contact stiffness.
     velocity_time : float
-        Time constant of the first-order filter on the slider speed [s] (the 1 um encoder gives
-        1 mm/s of noise at 1 kHz on a raw difference).
+        Time constant of the first-order filter on the slider speed [s].  Short, because against
+        a lock (~25 kN/m) the stage rings at ~60 Hz, where a 10 ms filter plus the one-sample
+        loop delay lags by more than 90 deg and the damping term sustained the ringing (94 mm
+        disk, seed 0, +-0.09 N of true force at a steady F^); 2 ms keeps the lag near 70 deg, and
+        the 1 um encoder's ~0.5 mm/s of filtered speed noise costs 8 mN of command.
     max_current : float
         Largest |command| [A], below the amplifier's limit.
     timeout : float
@@ -122,19 +131,21 @@ class GraspSettings:
     open_current: float = -0.5
     settle_time: float = 0.3
     force_rate: float = 10.0
+    contact_speed: float = 1.0e-3
     hold_time: float = 1.0
     release_rate: float = 1.0
     position_time: float = 2.0
     accel_time: float = 0.5
     damping: float = 16.0
-    velocity_time: float = 0.01
+    velocity_time: float = 0.002
     max_current: float = 1.4
     timeout: float = 20.0
     rate_hz: float = 1000.0
 
     def __post_init__(self) -> None:
         owner = "GraspSettings"
-        for name, unit in (("force", "N"), ("speed", "m/s"), ("force_rate", "N/s"), ("hold_time", "s"),
+        for name, unit in (("force", "N"), ("speed", "m/s"), ("force_rate", "N/s"), ("contact_speed", "m/s"),
+                           ("hold_time", "s"),
                            ("release_rate", "A/s"), ("position_time", "s"), ("damping", "N s/m"),
                            ("velocity_time", "s"), ("max_current", "A"),
                            ("timeout", "s"), ("rate_hz", "Hz")):
@@ -332,7 +343,10 @@ class GraspController:
 
     def _regulate(self, t: float, x: float) -> float:
         s = self.settings
-        step = s.force_rate * self.dt
+        k_drive = self.monitor.reading().stiffness
+        if not k_drive >= 0.0:  # NaN (no interval yet) or a falling force
+            k_drive = FREE_STIFFNESS_GUESS
+        step = min(s.force_rate, s.contact_speed * (self.params.k + k_drive)) * self.dt
         if self._f_ref < s.force:
             self._f_ref = min(self._f_ref + step, s.force)
         elif self._f_ref > s.force:
