@@ -16,8 +16,10 @@ Prints
    threaded and the machine is shared, so min and median of ``--runs`` passes);
 2. the distribution of single ``update`` calls (``perf_counter_ns`` around each call: median,
    99th percentile, max; the max is a confirmation call of the onset detector);
-3. the memory: ``tracemalloc``'s traced size after the first tenth of a ``--hours`` stream
-   (3.6e6 samples for 1 h) and at its end, and the peak; growth is the difference.
+3. the memory: ``tracemalloc``'s traced size at each quarter of a ``--hours`` stream (3.6e6
+   samples for 1 h) and the peak.  The event history (``MonitorConfig.history`` = 256 events)
+   fills during the first half of the hour (6 events a period of the log), so the growth that
+   counts is the last quarter's: the ring buffers are allocated at construction.
 """
 
 from __future__ import annotations
@@ -81,8 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     monitor = Monitor(config)
     update = monitor.update
     tracemalloc.start()
-    warm = total // 10
-    after_warmup = 0
+    marks = {total * q // 4: 0 for q in (1, 2, 3)}
     k = 0
     rep = 0
     while k < total:
@@ -92,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
                 break
             update(a + offset, b, c)
             k += 1
-            if k == warm:
-                after_warmup = tracemalloc.get_traced_memory()[0]
+            if k in marks:
+                marks[k] = tracemalloc.get_traced_memory()[0]
         rep += 1
     end, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
@@ -106,9 +107,11 @@ def main(argv: list[str] | None = None) -> int:
           f"median {statistics.median(per_sample):.2f} us")
     print(f"single update calls: median {np.median(calls):.2f} us, p99 {np.percentile(calls, 99):.2f} us, "
           f"max {calls.max():.0f} us (an onset confirmation)")
-    print(f"memory stream: {total} samples ({total / 3.6e6:.3g} h), traced after {warm} samples "
-          f"{after_warmup / 1024:.1f} KiB, at the end {end / 1024:.1f} KiB, growth {(end - after_warmup) / 1024:.1f} "
-          f"KiB, peak {peak / 1024:.1f} KiB; last {len(monitor.events)} events held: {kinds}")
+    quarters = ", ".join(f"{v / 1024:.1f}" for v in marks.values())
+    last_quarter = end - marks[total * 3 // 4]
+    print(f"memory stream: {total} samples ({total / 3.6e6:.3g} h), traced at 1/4, 1/2, 3/4: {quarters} KiB, "
+          f"at the end {end / 1024:.1f} KiB; growth over the last quarter {last_quarter} B; peak {peak / 1024:.1f} KiB; "
+          f"last {len(monitor.events)} events held: {kinds}")
     return 0
 
 

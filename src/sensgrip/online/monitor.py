@@ -27,10 +27,13 @@ feeds them one sample or one window at a time:
   to be decidable.  A clamping branch that starts from the open end (as offline: its smallest X
   within an interval of the smallest X seen) is searched; the onset is the detector's, so it
   matches the offline :func:`~sensgrip.estimation.analyze.analyze` with the same ``method`` on
-  the same samples.  Only the ``"threshold"`` method (thesis III.E) is streamed: its answer on
+  the same samples (``open_skip`` = 0, the default; a controller starting at rest leaves out the
+  first millimetre, see :class:`MonitorConfig`).  Only the ``"threshold"`` method (thesis III.E) is streamed: its answer on
   a window does not depend on samples beyond the hold, while the breakpoint method's BIC and
   noise level are global to the path.  The event reports the onset sample and, in ``value``,
-  the sample that confirmed it (the detection latency).
+  the sample that confirmed it (the detection latency).  A confirmation call costs the detector's
+  time on the branch so far (up to ~20-30 ms on a 10 s branch here, benchmarks/monitor_speed.py):
+  a hard real-time loop runs the monitor beside it, not inside its deadline.
 * **Diameter** and **contact forces**: :func:`~sensgrip.estimation.size.diameter_from_model` (or
   ``diameter_from_regression``) of the half-contact onset, and
   :func:`~sensgrip.estimation.contact_forces.estimate_contact_forces` at the current sample.  Both
