@@ -22,6 +22,12 @@ own is the integrator: the linearised trapezoidal stage step, the massless slide
 wire and the lookup in the gripper load table.  Tables and constants are Python floats and
 lists held in locals, because attribute and numpy-scalar access would cost more than the
 arithmetic (benchmarks/twin_loop_speed.py measures the loop).
+
+One sample step is the generator :func:`sample_stepper`: :func:`integrate` sends it a whole
+command sequence, :class:`sensgrip.twin.stepper.StepTwin` one command per sample from a
+controller, so the batch run and the closed loop integrate with the same code (the batch logs
+stayed byte-identical when the loop became a generator; one ``send`` per sample costs ~3 % of
+the loop here).
 """
 
 from __future__ import annotations
