@@ -220,3 +220,33 @@ def test_bad_samples_and_settings_are_refused(calibration):
         MonitorConfig(calibration, buffer_size=1000)
     with pytest.raises(InputError, match="calibration must be a ForceCalibration"):
         MonitorConfig("cal.toml")
+
+
+def test_reading_holds_the_estimators_values(grasp_log_92, calibration):
+    """After each sample the reading's F^ is eq 19 of that sample and its 1-sigma the estimator's band (the
+    sigma grid: within 1e-3 or 1e-4 N); the pose is HALF_CONTACT once the onset is confirmed and the
+    branch's travel is past it."""
+    t, i, x = _inputs(grasp_log_92)
+    monitor = Monitor(MonitorConfig(calibration, starts_open=False))
+    seen_half = False
+    for k in range(t.size):
+        events = monitor.update(float(t[k]), float(i[k]), float(x[k]))
+        if any(e.kind == EventKind.HALF_CONTACT for e in events):
+            seen_half = True
+            assert monitor.pose == Pose.HALF_CONTACT
+        if k % 5000 == 0 or seen_half and k % 500 == 0:
+            r = monitor.reading()
+            assert r.force == estimate_actuator_force(calibration.params, float(i[k]), float(x[k]))
+            band = estimate_force_with_uncertainty(calibration, [i[k]], [x[k]]).sigma[0]
+            assert r.force_sigma == pytest.approx(band, rel=1e-3, abs=1e-4)
+    assert seen_half
+
+
+def test_event_history_is_bounded(calibration):
+    """A zig-zag of 1 mm strokes raises a TURN per reversal; the history keeps the last `history` only."""
+    x = np.tile(np.r_[np.linspace(-1e-3, 0.0, 200), np.linspace(0.0, -1e-3, 200)], 10)
+    monitor = Monitor(MonitorConfig(calibration, history=4))
+    events = feed(monitor, np.arange(x.size) * 1e-3, np.full(x.size, 0.1), x)
+    assert len(_kinds(events, EventKind.TURN)) >= 18
+    assert len(monitor.events) == 4
+    assert list(monitor.events) == events[-4:]
