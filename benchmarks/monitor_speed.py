@@ -15,7 +15,8 @@ Prints
 1. CPU time per sample (``time.process_time`` over one pass of the log; the code is single
    threaded and the machine is shared, so min and median of ``--runs`` passes);
 2. the distribution of single ``update`` calls (``perf_counter_ns`` around each call: median,
-   99th percentile, max; the max is a confirmation call of the onset detector);
+   99th percentile), the calls that confirmed an onset (they run the offline detector on the
+   window) and the largest other call;
 3. the memory: ``tracemalloc``'s traced size at each quarter of a ``--hours`` stream (3.6e6
    samples for 1 h) and the peak.  The event history (``MonitorConfig.history`` = 256 events)
    fills during the first half of the hour (6 events a period of the log), so the growth that
@@ -72,11 +73,15 @@ def main(argv: list[str] | None = None) -> int:
     update = monitor.update
     clock = time.perf_counter_ns
     calls = np.empty(n)
+    onset_calls = []
     for k, (a, b, c) in enumerate(zip(t, i, x)):
         c0 = clock()
-        update(a, b, c)
+        events = update(a, b, c)
         calls[k] = clock() - c0
+        if any(e.kind.value in ("half_contact", "full_contact") for e in events):
+            onset_calls.append(k)
     calls /= 1e3
+    quiet = np.delete(calls, onset_calls)
 
     # 3. memory over a long stream (the log repeated, time running on)
     total = int(round(args.hours * 3600.0 * 1000.0))
@@ -105,8 +110,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"log: {n} samples at 1 kHz (92 mm, 2 periods, seed 3); {contacts} half-contact onset(s) per pass")
     print(f"CPU time per sample over {args.runs} passes: min {min(per_sample):.2f} us, "
           f"median {statistics.median(per_sample):.2f} us")
-    print(f"single update calls: median {np.median(calls):.2f} us, p99 {np.percentile(calls, 99):.2f} us, "
-          f"max {calls.max():.0f} us (an onset confirmation)")
+    print(f"single update calls: median {np.median(calls):.2f} us, p99 {np.percentile(calls, 99):.2f} us; "
+          f"the calls that confirmed an onset {', '.join(f'{calls[k]:.0f}' for k in onset_calls)} us; the largest "
+          f"other call {quiet.max():.0f} us (failed confirmations, turns, and the shared machine's scheduling)")
     quarters = ", ".join(f"{v / 1024:.1f}" for v in marks.values())
     last_quarter = end - marks[total * 3 // 4]
     print(f"memory stream: {total} samples ({total / 3.6e6:.3g} h), traced at 1/4, 1/2, 3/4: {quarters} KiB, "

@@ -32,8 +32,8 @@ feeds them one sample or one window at a time:
   a window does not depend on samples beyond the hold, while the breakpoint method's BIC and
   noise level are global to the path.  The event reports the onset sample and, in ``value``,
   the sample that confirmed it (the detection latency).  A confirmation call costs the detector's
-  time on the branch so far (up to ~20-30 ms on a 10 s branch here, benchmarks/monitor_speed.py):
-  a hard real-time loop runs the monitor beside it, not inside its deadline.
+  time on the window, which starts :data:`CONFIRM_REACH` before the trigger (benchmarks/
+  monitor_speed.py prints the largest call).
 * **Diameter** and **contact forces**: :func:`~sensgrip.estimation.size.diameter_from_model` (or
   ``diameter_from_regression``) of the half-contact onset, and
   :func:`~sensgrip.estimation.contact_forces.estimate_contact_forces` at the current sample.  Both
@@ -103,6 +103,9 @@ STREAM_METHODS = ("threshold",)
 SATURATION_CURRENT = AmplifierParams().current_limit
 #: envelope steps between two confirmation attempts after a trigger [m]: two encoder counts of 1 um
 _CONFIRM_STEP = 2.0e-6
+#: travel before a trigger from which the detector's window starts [m]: five intervals of 0.2 mm,
+#: so the window holds free-gripper samples below the level; it bounds a confirmation's cost
+CONFIRM_REACH = 1.0e-3
 #: attempts per trigger before it waits for the stiffness to fall below the level again [-]
 _CONFIRM_ATTEMPTS = 25
 _NO_EVENTS: tuple[MonitorEvent, ...] = ()
@@ -688,10 +691,13 @@ class Monitor:
     def _confirm(self, g: int) -> list[MonitorEvent] | None:
         a, b = self._branch_g, g + 1
         idx = np.arange(a, b) & self._mask
-        skip = self.config.open_skip
-        if skip > 0.0:  # the window starts where the branch first passed its start + open_skip
-            xs = self._rx[idx]
-            idx = idx[int(np.argmax(xs >= xs[0] + skip)):]
+        xs = self._rx[idx]
+        # the window starts where the branch first passed its start + open_skip, or CONFIRM_REACH
+        # before the trigger: an earlier rise through the level that held would have triggered and
+        # been confirmed already, so the detector's first held rise is the same on the shorter window
+        lo = max(float(xs[0]) + self.config.open_skip, self._trigger - CONFIRM_REACH)
+        if lo > xs[0]:
+            idx = idx[int(np.argmax(xs >= lo)):]
         if idx.size < 3:
             return None
         tt, ff, xx = self._rt[idx], self._rf[idx], self._rx[idx]
