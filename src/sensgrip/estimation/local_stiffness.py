@@ -35,10 +35,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
+from sensgrip.estimation.periodic_error import find_periods, periodic_part
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
-__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "LocalStiffnessResult", "local_drive_stiffness"]
+__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "PERIODIC_MODES", "LocalStiffnessResult", "local_drive_stiffness"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -47,6 +48,14 @@ GRID_STEPS_PER_INTERVAL = 40
 _MIN_HALF_COVERAGE = 0.25
 #: window weights: Epanechnikov (smooth edges, default) or uniform
 KERNELS = ("epanechnikov", "uniform")
+#: periodic-disturbance handling: identify and subtract (default) or leave
+PERIODIC_MODES = ("auto", "none")
+#: band of periods searched, in intervals [-]: shorter than interval / 4 the kernel itself
+#: suppresses a ripple; longer than 2.5 intervals a ripple is stiffness variation at this resolution
+PERIODIC_MIN_PER_INTERVAL = 0.25
+PERIODIC_MAX_PER_INTERVAL = 2.5
+#: sliding window of the periodic fit, in intervals [-]: 1 mm at 0.2 mm, two periods of the longest
+PERIODIC_WINDOW_PER_INTERVAL = 5.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -103,7 +112,8 @@ def _bin(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndar
 
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
                           direction: BranchDirection | None = None,
-                          grid_step: float | None = None, kernel: str = "epanechnikov") -> LocalStiffnessResult:
+                          grid_step: float | None = None, kernel: str = "epanechnikov",
+                          periodic: str = "auto") -> LocalStiffnessResult:
     """Drive stiffness of one monotonic branch by kernel-weighted local linear regression (module notes).
 
     Parameters
@@ -120,6 +130,10 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         Grid step [m]; default ``interval / GRID_STEPS_PER_INTERVAL``.
     kernel : str
         ``"epanechnikov"`` (default) or ``"uniform"`` window weights.
+    periodic : str
+        ``"auto"`` (default): identify a position-periodic disturbance of F^ in the branch and
+        subtract it before the regression (:mod:`sensgrip.estimation.periodic_error`; nothing
+        is subtracted when the data show none); ``"none"``: the plain local regression.
 
     Returns
     -------
@@ -137,6 +151,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     require_same_length(owner, force=f, position=x)
     interval = require_positive(owner, "interval", interval, "m")
     kernel = require_choice(owner, "kernel", kernel, KERNELS)
+    periodic = require_choice(owner, "periodic", periodic, PERIODIC_MODES)
     step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
                                                                                           grid_step, "m")
     if step > interval / 4.0:
@@ -158,6 +173,13 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     # local coordinate: x relative to the grid point, so the sums stay well conditioned
     centres = (np.arange(w.size) + 0.5) * step
     mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+    if periodic == "auto":
+        mean_f0 = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+        window = PERIODIC_WINDOW_PER_INTERVAL * interval
+        periods = find_periods(centres, mean_f0, w > 0, step, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+                               max_period=PERIODIC_MAX_PER_INTERVAL * interval, window=window, mean_x=mean_x)
+        if periods.size:
+            sf = sf - w * periodic_part(centres, mean_x, w, mean_f0, periods, window)
 
     def conv(v: np.ndarray) -> np.ndarray:
         return np.convolve(v, kern[::-1], mode="same")

@@ -1,0 +1,217 @@
+"""A position-periodic disturbance of F^(X), identified from the log itself and removed.
+
+Why
+---
+The slider position is read by a magnetic encoder, and the coil's field disturbs it (thesis
+5.5.4, 5.5.6 and the Discussion: "a repetitive fluctuation on the displacement").  A reading
+error ``e`` that repeats with position enters the pairs (X, F^) twice: X is off by ``e``, and
+F^ (eq 19, which holds the guide term ``-K X``) is off by ``-K e``; along a path the pair
+therefore deviates from the smooth force curve by ``-(k_drive + K) e(X)`` to first order.  That
+deviation is periodic in X with an amplitude that changes only slowly along the stroke (with
+the current and the drive stiffness).  A finite difference over 0.2 mm (eq 21), or any
+non-negative window spanning 0.2 mm, cannot suppress a component of period ~0.25 mm: its
+slope survives the averaging.  It has to be identified and subtracted.
+
+What this module assumes (and why it is legitimate on a real rig)
+------------------------------------------------------------------
+* The disturbance is a sum of a few sinusoids **in position** whose periods are the same all
+  along the branch.  On a real encoder a scale- or head-related error is tied to the magnetic
+  scale, so it repeats with position, not with time; its periods are *not* given here but
+  found in the data: the strongest narrow peaks of the periodogram (on the displacement-uniform
+  grid) of the force's deviation from its 1 mm moving trend, with periods between
+  ``min_period`` and ``max_period`` and power at least :data:`PEAK_POWER_RATIO` times the
+  band's median power.  A log without such a disturbance gives no peak and is left unchanged.
+* The amplitude and phase of each sinusoid may drift slowly: they are fitted in a sliding
+  window of ``window`` (default 1 mm, two or more periods of every component) jointly with a
+  local cubic trend, so the trend (the contact physics, which is not periodic) and the
+  periodic part compete in one least-squares fit; the fitted coefficients are interpolated
+  between window centres spaced ``window / 10`` apart.
+* Nothing depends on the twin's numbers: neither the periods, nor the amplitudes, nor their
+  dependence on the current, nor the phases.  What the method cannot separate is a *real*
+  stiffness ripple that is itself periodic in X over the whole stroke with a period in the
+  band; a gripper's contact mechanics has no such ripple (its stiffness changes at a few
+  contact events), so on a gripper this is the encoder.
+
+Cost: one FFT of the branch's grid and a small least-squares solve per window centre, all
+vectorised (no per-sample loop).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sensgrip.errors import InputError
+from sensgrip.validation import require_integer, require_positive
+
+__all__ = ["MAX_COMPONENTS", "PEAK_POWER_RATIO", "find_periods", "periodic_part"]
+
+#: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
+#: four leaves room for other harmonics without fitting the noise
+MAX_COMPONENTS = 4
+#: periodogram peak / band median power that counts as a disturbance [-]: for white noise the
+#: periodogram is exponential, so a bin exceeds 30x its median with probability exp(-30 ln 2) ~ 1e-9
+PEAK_POWER_RATIO = 6.0
+#: zero padding of the periodogram [-]: frequency resolution 1/(8 span) before interpolation
+_PAD = 8
+#: least whole periods of a component in the branch [-]: fewer cannot be told from a trend
+_MIN_CYCLES = 4.0
+#: residual / force below which the residual is rounding, not a disturbance [-]
+_ROUNDOFF = 1e-9
+#: candidate peaks examined per component sought [-]
+_TRIES_PER_COMPONENT = 3
+#: neighbourhood of a peak whose median power is its floor, a factor in frequency [-]
+_LOCAL_BAND = 1.4
+
+
+def _fill(values: np.ndarray, occupied: np.ndarray) -> np.ndarray:
+    """Values of the empty bins interpolated from the occupied ones."""
+    idx = np.arange(values.size)
+    return np.interp(idx, idx[occupied], values[occupied])
+
+
+def _moving_trend(f: np.ndarray, half: int) -> np.ndarray:
+    """Triangular moving average over 2 * half + 1 bins (a line passes unchanged; edges reflected)."""
+    box = np.ones(half + 1) / (half + 1)
+    tri = np.convolve(box, box)
+    pad = tri.size // 2
+    ext = np.pad(f, pad, mode="reflect", reflect_type="odd")
+    return np.convolve(ext, tri, mode="valid")
+
+
+def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, step: float, *,
+                 min_period: float, max_period: float, window: float,
+                 max_components: int = MAX_COMPONENTS, mean_x: np.ndarray | None = None) -> np.ndarray:
+    """Periods of the position-periodic disturbance of F^ on a displacement-uniform grid (module notes).
+
+    Parameters
+    ----------
+    centres : numpy.ndarray
+        Grid positions [m], uniform with spacing ``step``.
+    mean_f : numpy.ndarray
+        Mean F^ per bin [N] (any value in empty bins).
+    occupied : numpy.ndarray
+        Bool per bin, True where the bin holds samples.
+    step : float
+        Grid step [m].
+    min_period, max_period : float
+        Band searched [m].
+    window : float
+        Width of the moving trend removed before the spectral analysis [m].
+    max_components : int
+        Most periods returned.
+    mean_x : numpy.ndarray, optional
+        Mean X per bin [m]; when given, each bin's F is moved to its centre along the local slope.
+
+    Returns
+    -------
+    numpy.ndarray
+        Periods found [m], strongest first; empty when none stands out.
+    """
+    owner = "find_periods"
+    require_positive(owner, "step", step, "m")
+    lo = require_positive(owner, "min_period", min_period, "m")
+    hi = require_positive(owner, "max_period", max_period, "m")
+    if lo >= hi:
+        raise InputError(f"{owner}: min_period = {lo!r} m must be below max_period = {hi!r} m")
+    max_components = require_integer(owner, "max_components", max_components)
+    n = mean_f.size
+    span = n * step
+    if occupied.sum() < 8 or span < _MIN_CYCLES * lo:
+        return np.empty(0)
+    f = _fill(mean_f, occupied)
+    if mean_x is not None:
+        # a bin's mean lies off its centre by the sampling pattern: move F to the centre along
+        # the local slope, or that pattern (periodic when the sampling beats with the grid) is a "peak"
+        xf = np.where(occupied, mean_x, centres)
+        f = f - np.gradient(f, xf) * (xf - centres)
+    half = max(1, int(round(0.25 * window / step)))  # two boxes of window / 2: triangular window of `window`
+    r = f - _moving_trend(f, half)
+    if float(np.max(np.abs(r))) <= _ROUNDOFF * float(np.max(np.abs(f))):
+        return np.empty(0)  # a smooth force to float resolution: its "spectrum" is rounding
+    r = r * np.hanning(n)
+    n_fft = _PAD * (1 << int(np.ceil(np.log2(n))))
+    power = np.abs(np.fft.rfft(r, n_fft)) ** 2
+    freq = np.fft.rfftfreq(n_fft, d=step)  # [1/m]
+    band = (freq >= 1.0 / hi) & (freq <= 1.0 / lo) & (freq >= _MIN_CYCLES / span)
+    if np.count_nonzero(band) < 8:
+        return np.empty(0)
+    lobe = 2.0 / span  # half-width of the Hann window's main lobe [1/m]
+    df = freq[1] - freq[0]
+    periods: list[float] = []
+    searchable = band.copy()
+    for _ in range(_TRIES_PER_COMPONENT * max_components):
+        cand = np.flatnonzero(searchable)
+        if cand.size == 0 or len(periods) == max_components:
+            break
+        j = int(cand[np.argmax(power[cand])])
+        searchable &= np.abs(freq - freq[j]) > 2.0 * lobe
+        # a line, not a slope: the peak must stand above the *local* floor (the spectrum within a
+        # factor LOCAL_BAND of its frequency, its own lobes left out); a kink's smooth spectrum
+        # (contact onsets on noise-free data) has no such peak however low the noise is
+        near = (freq >= freq[j] / _LOCAL_BAND) & (freq <= freq[j] * _LOCAL_BAND) & (np.abs(freq - freq[j]) > 3.0 * lobe)
+        if np.count_nonzero(near) < 8 or power[j] < PEAK_POWER_RATIO * float(np.median(power[near])):
+            continue
+        if 0 < j < power.size - 1:
+            a, b, c = np.log(np.maximum(power[j - 1:j + 2], 1e-300))
+            denom = a - 2.0 * b + c
+            shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
+            periods.append(1.0 / (freq[j] + shift * df))
+    return np.asarray(periods, dtype=float)
+
+
+def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, mean_f: np.ndarray,
+                  periods: np.ndarray, window: float) -> np.ndarray:
+    """The fitted periodic disturbance per bin [N] (module notes); zeros when ``periods`` is empty.
+
+    Parameters
+    ----------
+    centres : numpy.ndarray
+        Grid positions [m].
+    mean_x, weight, mean_f : numpy.ndarray
+        Mean X [m], sample count [-] and mean F^ [N] per bin (weight 0 for an empty bin).
+    periods : numpy.ndarray
+        Periods of the disturbance [m] (:func:`find_periods`).
+    window : float
+        Sliding-window width [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Periodic part of F^ at each bin [N].
+    """
+    n = centres.size
+    if periods.size == 0 or n < 4:
+        return np.zeros(n)
+    step = float(centres[1] - centres[0])
+    half = max(2, int(round(0.5 * window / step)))
+    stride = max(1, half // 5)  # centres every window / 10
+    mids = np.arange(0, n, stride)
+    if mids[-1] != n - 1:
+        mids = np.r_[mids, n - 1]
+    offs = np.arange(-half, half + 1)
+    j = mids[:, None] + offs[None, :]  # (n_c, L) bin indices of each window
+    inside = (j >= 0) & (j < n)
+    jc = np.clip(j, 0, n - 1)
+    kern = np.where(inside, (1.0 - np.abs(offs[None, :] / (half + 1.0)) ** 3) ** 3, 0.0) * weight[jc]  # tricube x counts
+    omega = 2.0 * np.pi / periods
+    xb = np.where(weight > 0, mean_x, centres)
+    # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
+    u = (xb[jc] - centres[mids][:, None]) / ((half + 1.0) * step)
+    harm = np.concatenate([np.cos(xb[:, None] * omega[None, :]), np.sin(xb[:, None] * omega[None, :])], axis=1)
+    n_h = harm.shape[1]
+    trend = np.stack([np.ones_like(u), u, u * u, u ** 3], axis=-1)
+    design = np.concatenate([trend, harm[jc]], axis=-1)  # (n_c, L, 4 + n_h)
+    wd = design * kern[..., None]
+    gram = np.einsum("clp,clq->cpq", wd, design)
+    rhs = np.einsum("clp,cl->cp", wd, mean_f[jc])
+    # a window holding too little data (a branch end, a gap) gets no estimate of its own
+    cover = np.count_nonzero(inside & (weight[jc] > 0), axis=1) >= 0.5 * offs.size
+    scale = np.maximum(np.einsum("cpp->c", gram), 1e-300)
+    gram = gram + (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
+    if not cover.any():
+        return np.zeros(n)
+    coef = np.linalg.solve(gram[cover], rhs[cover][..., None])[..., 0][:, 4:]  # harmonic coefficients
+    at = mids[cover].astype(float)
+    grid = np.arange(n, dtype=float)
+    per_bin = np.stack([np.interp(grid, at, coef[:, q]) for q in range(n_h)], axis=1)
+    return np.sum(per_bin * harm, axis=1)
