@@ -184,7 +184,7 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
         return np.zeros(n)
     step = float(centres[1] - centres[0])
     half = max(2, int(round(0.5 * window / step)))
-    stride = max(1, half // 5)  # centres every window / 10
+    stride = max(1, half // 5)  # centres every window / 10: the amplitudes drift along the stroke
     mids = np.arange(0, n, stride)
     if mids[-1] != n - 1:
         mids = np.r_[mids, n - 1]
@@ -201,12 +201,12 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     n_h = harm.shape[1]
     trend = np.stack([np.ones_like(u), u, u * u, u ** 3], axis=-1)
     design = np.concatenate([trend, harm[jc]], axis=-1)  # (n_c, L, 4 + n_h)
-    wd = design * kern[..., None]
-    gram = np.einsum("clp,clq->cpq", wd, design)
-    rhs = np.einsum("clp,cl->cp", wd, mean_f[jc])
+    wd = np.swapaxes(design * kern[..., None], 1, 2)  # (n_c, p, L)
+    gram = wd @ design  # batched matmul: BLAS, several times faster than einsum here
+    rhs = (wd @ mean_f[jc][..., None])[..., 0]
     # a window holding too little data (a branch end, a gap) gets no estimate of its own
     cover = np.count_nonzero(inside & (weight[jc] > 0), axis=1) >= 0.5 * offs.size
-    scale = np.maximum(np.einsum("cpp->c", gram), 1e-300)
+    scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram = gram + (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
     if not cover.any():
         return np.zeros(n)
