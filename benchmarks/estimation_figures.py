@@ -19,8 +19,13 @@ Figures (targets from issue 7; thesis figures beside them)
   not used for the fit.
 * drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
   no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
-  of the local regression on the same log, and their ratio; the widening of a transition, the
-  10-90 % rise width at the first contact on noise-free truth (true F, true X, 94 mm).
+  of the local regression (default: periodic-error removal; and plain) on the same log, and
+  their ratio.  That metric has a floor the estimators cannot go below: F^'s own slope departs
+  from a quadratic (the amplifier's gain scatter), by up to ~11 N/m rms on some seeds, so a
+  second row measures the noise against each method applied to F^ from the same current and
+  the *true* position (the noise the position reading adds, which is what a better estimator
+  can remove); the floor itself is printed.  The widening of a transition: the 10-90 % rise
+  width at the first contact on noise-free truth (true F, true X, 94 mm).
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
   paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
@@ -172,6 +177,20 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
     m2 = (loc.x - INTERVAL / 2 >= 0.0) & (loc.x + INTERVAL / 2 <= x_end)
     out["noise_eq21"], out["noise_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
+    loc0 = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, periodic="none")
+    m0 = (loc0.x - INTERVAL / 2 >= 0.0) & (loc0.x + INTERVAL / 2 <= x_end)
+    out["noise_local_plain"] = _noise(loc0.x[m0], loc0.k[m0])
+    # the same estimators on F^ from the same current and the *true* position: what is left is the
+    # noise the position reading adds, without the signal's own departure from a quadratic trend
+    # (the amplifier's gain scatter bends F^'s slope: up to ~11 N/m rms on some seeds, common to both)
+    xt90 = log.ground_truth("true_x_act_m")
+    fc = estimate_force_with_uncertainty(cal, i, xt90).force
+    eqc = drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
+    locc = local_drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, periodic="none")
+    out["ref_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqc.x_centre, eqc.k)))
+    out["ref_local"] = float(np.std(loc.k[m2] - locc.at(loc.x[m2])))
+    out["ref_floor"] = _noise(locc.x[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)],
+                              locc.k[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)])
     log94 = logs[94.0]
     xt, ft = log94.ground_truth("true_x_act_m"), log94.ground_truth("true_f_act_n")
     c94 = label_paths(xt, hysteresis=1 * UM)
@@ -321,10 +340,20 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
         f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
-    row("stiffness noise at 0.2 mm: eq 21 / local regression", "-",
-        f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
+    row("stiffness noise at 0.2 mm about a quadratic trend: eq 21 / local regression with periodic-error removal",
+        "-", f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
         f"{_mw([s['noise_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
         min(ratio) >= TARGETS["ratio"] / factor)
+    plain = [s["noise_eq21"] / s["noise_local_plain"] for s in per_seed]
+    row("  the same, plain local regression (periodic='none')", "-", _mw(plain, ".2f", worst="min"),
+        f">= {TARGETS['ratio'] / factor:.1f}x", min(plain) >= TARGETS["ratio"] / factor)
+    row("  floor of that metric: local regression on F^(I, true X) about its quadratic trend", "-",
+        _mw([s["ref_floor"] for s in per_seed], ".1f") + " N/m", "-", None)
+    ref = [s["ref_eq21"] / s["ref_local"] for s in per_seed]
+    row("stiffness noise at 0.2 mm against each method on F^(I, true X): eq 21 / local (periodic removal)", "-",
+        f"{_mw(ref, '.2f', worst='min')} ({_mw([s['ref_eq21'] for s in per_seed], '.1f')} vs "
+        f"{_mw([s['ref_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
+        min(ref) >= TARGETS["ratio"] / factor)
     widen = [s["widen"] for s in per_seed]
     row("stiffness: transition widening vs eq 21 (10-90 %, truth, 94 mm)", "-", _mw(widen, "+.3f", 1 / MM) + " mm",
         f"<= {t['widen'] / MM:.2f} mm", max(widen) <= t["widen"])

@@ -17,12 +17,31 @@ never mixed, since the two paths differ by hysteresis, III.H):
    eq 21 spreads it), and its smooth edges damp a periodic error of the position reading far
    more than the two hard endpoints of eq 21 do.  All sums are convolutions along the grid, so
    the cost is O(n + n_grid * interval / grid_step).
-3. **Validity.**  A grid point is reported only when samples cover both halves of its window
+3. **Periodic reading error** (``periodic="auto"``, default).  Before step 2, a disturbance of
+   the (X, F^) pairs that is periodic in X is identified from the branch itself and subtracted
+   from the bin means (:mod:`sensgrip.estimation.periodic_error`).  The magnetic encoder is
+   disturbed by the coil's field (thesis 5.5.4, 5.5.6, Discussion), and a reading error that
+   repeats with position cannot be averaged away by any non-negative window spanning the
+   interval when its period is near the interval (a 0.25 mm ripple at 0.2 mm keeps most of its
+   slope).  Assumed: a few sinusoids in position, their periods constant along the branch and
+   between ``interval / 4`` and ``2.5 interval``, found as narrow lines of the periodogram that
+   stand 6x above their local floor; amplitudes and phases drifting slowly (fitted in 1 mm
+   sliding windows jointly with a cubic trend).  Not assumed: the periods, amplitudes, phases
+   or their dependence on the current.  Legitimate on a rig because the gripper's contact
+   mechanics is not periodic in X (its stiffness changes at a few contact events, which a
+   line search rejects), while an encoder error tied to the magnetic scale is.  A branch
+   without such lines is left unchanged.  ``periodic="none"`` gives the plain regression.
+4. **Validity.**  A grid point is reported only when samples cover both halves of its window
    (at least a quarter of the bins on each side of c hold samples); elsewhere (the branch ends,
    a gap) it is dropped, never given a NaN.
 
 ``sigma`` is the slope's standard error from the local residual scatter under independent bin
-errors; a periodic encoder error is not independent, so it is a lower bound on the real spread.
+errors (after the periodic removal); a residual periodic error is not independent, so it is a
+lower bound on the real spread.
+
+Figures (``python benchmarks/estimation_figures.py``, 90 mm disk, no-contact clamping path):
+on the default twin the plain regression had 1.6x less noise than eq 21 at 0.2 mm (median of
+20 seeds, worst 1.3x); with the periodic removal see the benchmark's rows.
 
 Streaming: a grid point needs the samples up to ``c + interval / 2``, like eq 21.
 """
