@@ -109,7 +109,7 @@ def test_find_periods_recovers_the_periods_and_rejects_a_smooth_curve():
     occupied = np.ones(c.size, dtype=bool)
     rng = np.random.default_rng(3)
     f = 250.0 * c + 800.0 * np.maximum(c - 3e-3, 0.0) + 2e-3 * np.sin(2 * np.pi * c / 0.3e-3) \
-        + 0.7e-3 * np.sin(2 * np.pi * c / 0.11e-3 + 1.0) + rng.normal(0.0, 0.3e-3, c.size)
+        + 1.5e-3 * np.sin(2 * np.pi * c / 0.11e-3 + 1.0) + rng.normal(0.0, 0.3e-3, c.size)
     periods = find_periods(c, f, occupied, step, min_period=0.05e-3, max_period=0.5e-3, window=1e-3)
     assert periods.size >= 2
     np.testing.assert_allclose(np.sort(periods[:2]), [0.11e-3, 0.3e-3], rtol=0.01)

@@ -54,11 +54,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.periodic_error import find_periods, periodic_part
+from sensgrip.estimation.periodic_error import bin_on_grid, find_periods, periodic_part, remove_periodic_error
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
-__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "PERIODIC_MODES", "LocalStiffnessResult", "local_drive_stiffness"]
+__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "PERIODIC_MODES", "LocalStiffnessResult", "local_drive_stiffness",
+           "without_periodic_error"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -118,15 +119,24 @@ class LocalStiffnessResult:
         return np.interp(pos, self.x, self.k, left=np.nan, right=np.nan)
 
 
-def _bin(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Counts, sum (X - origin) and sum F per grid bin, and the grid origin."""
-    origin = float(np.min(x))
-    idx = np.floor((x - origin) / step).astype(np.int64)
-    n_bins = int(idx.max()) + 1
-    w = np.bincount(idx, minlength=n_bins).astype(float)
-    sx = np.bincount(idx, weights=x - origin, minlength=n_bins)
-    sf = np.bincount(idx, weights=f, minlength=n_bins)
-    return w, sx, sf, origin
+def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: float) -> np.ndarray:
+    """F^ of one monotonic branch with the periodic reading error removed as ``periodic="auto"`` does [N].
+
+    For a consumer of F^(X) other than the stiffness (the pose's breakpoint fit); same
+    assumptions (module notes, step 3), same grid.  A branch shorter than two intervals, or
+    without a periodic line, is returned unchanged (as a copy).
+    """
+    owner = "without_periodic_error"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    interval = require_positive(owner, "interval", interval, "m")
+    if float(np.ptp(x)) < 2.0 * interval:
+        return np.array(f, dtype=float)
+    return remove_periodic_error(f, x, interval, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+                                 max_period=PERIODIC_MAX_PER_INTERVAL * interval,
+                                 window=PERIODIC_WINDOW_PER_INTERVAL * interval,
+                                 step=interval / GRID_STEPS_PER_INTERVAL)
 
 
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
@@ -184,7 +194,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     if span < interval:
         raise InputError(f"{owner}: the branch spans only {span!r} m, less than interval = {interval!r} m; "
                          "use a smaller interval or a longer stroke")
-    w, sx, sf, origin = _bin(x, f, step)
+    w, sx, sf, origin = bin_on_grid(x, f, step)
     half = int(round(0.5 * interval / step))
     offsets = np.arange(-half, half + 1, dtype=float)
     # Epanechnikov on the bin offsets (> 0 across the support), or uniform

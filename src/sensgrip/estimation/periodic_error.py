@@ -43,24 +43,44 @@ import numpy as np
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
 
-__all__ = ["MAX_COMPONENTS", "PEAK_POWER_RATIO", "find_periods", "periodic_part"]
+__all__ = ["HARMONIC_POWER_RATIO", "MAX_COMPONENTS", "PEAK_POWER_RATIO", "bin_on_grid", "find_periods", "periodic_part",
+           "remove_periodic_error"]
 
 #: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
 #: four leaves room for other harmonics without fitting the noise
-MAX_COMPONENTS = 4
-#: periodogram peak / band median power that counts as a disturbance [-]: for white noise the
-#: periodogram is exponential, so a bin exceeds 30x its median with probability exp(-30 ln 2) ~ 1e-9
-PEAK_POWER_RATIO = 6.0
+MAX_COMPONENTS = 6
+#: periodogram peak / local median power that counts as a line anywhere in the band [-]: for white
+#: noise the periodogram is exponential, a bin exceeds 20x its median with probability
+#: exp(-20 ln 2) ~ 1e-6, small against the ~1e3 frequencies of a band (white-noise branches of
+#: 8 mm: largest 7-14x over 10 seeds; the twin's 0.125 mm line: 300-460x)
+PEAK_POWER_RATIO = 20.0
+#: the same for a harmonic or sub-harmonic of a line found [-]: a few frequencies tried, P ~ 3 % each
+HARMONIC_POWER_RATIO = 5.0
+#: (m, q): frequencies f m / q tried beside a line of frequency f
+_RELATED = ((1, 2), (2, 1), (3, 2), (2, 3), (1, 3), (3, 1))
 #: zero padding of the periodogram [-]: frequency resolution 1/(8 span) before interpolation
 _PAD = 8
 #: least whole periods of a component in the branch [-]: fewer cannot be told from a trend
 _MIN_CYCLES = 4.0
 #: residual / force below which the residual is rounding, not a disturbance [-]
 _ROUNDOFF = 1e-9
+#: local rms of the detrended force, in branch medians, above which a stretch is shrunk [-]
+_BUMP = 3.0
 #: candidate peaks examined per component sought [-]
 _TRIES_PER_COMPONENT = 3
 #: neighbourhood of a peak whose median power is its floor, a factor in frequency [-]
 _LOCAL_BAND = 1.4
+
+
+def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Counts, sum (X - origin) and sum F per grid bin of width ``step`` [m], and the grid origin [m]."""
+    origin = float(np.min(x))
+    idx = np.floor((x - origin) / step).astype(np.int64)
+    n_bins = int(idx.max()) + 1
+    w = np.bincount(idx, minlength=n_bins).astype(float)
+    sx = np.bincount(idx, weights=x - origin, minlength=n_bins)
+    sf = np.bincount(idx, weights=f, minlength=n_bins)
+    return w, sx, sf, origin
 
 
 def _fill(values: np.ndarray, occupied: np.ndarray) -> np.ndarray:
@@ -128,7 +148,12 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     r = f - _moving_trend(f, half)
     if float(np.max(np.abs(r))) <= _ROUNDOFF * float(np.max(np.abs(f))):
         return np.empty(0)  # a smooth force to float resolution: its "spectrum" is rounding
-    r = r * np.hanning(n)
+    # a kink (a contact) leaves a local bump in r far above the ripple; its broad spectrum would
+    # pull the lines: bins whose local rms exceeds _BUMP times the branch's median are shrunk
+    box = np.ones(2 * half + 1)
+    env = np.sqrt(np.convolve(r * r, box, mode="same") / np.convolve(np.ones(n), box, mode="same"))
+    level = _BUMP * float(np.median(env))
+    r = r * np.minimum(1.0, (level / np.maximum(env, 1e-300)) ** 2) * np.hanning(n)
     n_fft = _PAD * (1 << int(np.ceil(np.log2(n))))
     power = np.abs(np.fft.rfft(r, n_fft)) ** 2
     freq = np.fft.rfftfreq(n_fft, d=step)  # [1/m]
@@ -137,25 +162,48 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         return np.empty(0)
     lobe = 2.0 / span  # half-width of the Hann window's main lobe [1/m]
     df = freq[1] - freq[0]
-    periods: list[float] = []
+
+    def ratio(j: int) -> float:
+        # a line, not a slope: the peak must stand above the *local* floor (the spectrum within a
+        # factor _LOCAL_BAND of its frequency, its own lobes left out); a kink's smooth spectrum
+        # (contact onsets on noise-free data) has no such peak however low the noise is
+        near = (freq >= freq[j] / _LOCAL_BAND) & (freq <= freq[j] * _LOCAL_BAND) & (np.abs(freq - freq[j]) > 3.0 * lobe)
+        if np.count_nonzero(near) < 8:
+            return 0.0
+        return float(power[j] / max(float(np.median(power[near])), 1e-300))
+
+    def refined(j: int) -> float:
+        a, b, c = np.log(np.maximum(power[j - 1:j + 2], 1e-300))
+        denom = a - 2.0 * b + c
+        shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
+        return float(freq[j] + shift * df)
+
+    lines: list[float] = []
     searchable = band.copy()
+    searchable[[0, -1]] = False
+    # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level)
     for _ in range(_TRIES_PER_COMPONENT * max_components):
         cand = np.flatnonzero(searchable)
-        if cand.size == 0 or len(periods) == max_components:
+        if cand.size == 0 or len(lines) == max_components:
             break
         j = int(cand[np.argmax(power[cand])])
         searchable &= np.abs(freq - freq[j]) > 2.0 * lobe
-        # a line, not a slope: the peak must stand above the *local* floor (the spectrum within a
-        # factor LOCAL_BAND of its frequency, its own lobes left out); a kink's smooth spectrum
-        # (contact onsets on noise-free data) has no such peak however low the noise is
-        near = (freq >= freq[j] / _LOCAL_BAND) & (freq <= freq[j] * _LOCAL_BAND) & (np.abs(freq - freq[j]) > 3.0 * lobe)
-        if np.count_nonzero(near) < 8 or power[j] < PEAK_POWER_RATIO * float(np.median(power[near])):
-            continue
-        if 0 < j < power.size - 1:
-            a, b, c = np.log(np.maximum(power[j - 1:j + 2], 1e-300))
-            denom = a - 2.0 * b + c
-            shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
-            periods.append(1.0 / (freq[j] + shift * df))
+        if ratio(j) >= PEAK_POWER_RATIO:
+            lines.append(refined(j))
+    # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
+    # with it): a handful of frequencies tried, so a weaker line suffices
+    for f0 in list(lines):
+        for m, q in _RELATED:
+            ft = f0 * m / q
+            if len(lines) == max_components or not (freq[1] <= ft <= freq[-2]) or not band[int(round(ft / df))]:
+                continue
+            if min(abs(ft - fl) for fl in lines) <= 2.0 * lobe:
+                continue
+            near_t = np.flatnonzero(np.abs(freq - ft) <= 0.5 * lobe)
+            j = int(near_t[np.argmax(power[near_t])])
+            if 0 < j < power.size - 1 and ratio(j) >= HARMONIC_POWER_RATIO:
+                lines.append(refined(j))
+    periods = [1.0 / fl for fl in lines]
     return np.asarray(periods, dtype=float)
 
 
@@ -215,3 +263,23 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     grid = np.arange(n, dtype=float)
     per_bin = np.stack([np.interp(grid, at, coef[:, q]) for q in range(n_h)], axis=1)
     return np.sum(per_bin * harm, axis=1)
+
+
+def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: float, *,
+                          min_period: float, max_period: float, window: float, step: float) -> np.ndarray:
+    """F^ of one monotonic branch with its position-periodic disturbance removed, per sample [N].
+
+    The same identification as the local stiffness uses (:func:`find_periods`,
+    :func:`periodic_part` on a grid of ``step``), the fitted part interpolated at each sample's
+    X.  Returns ``force`` itself (a copy) when no period is found.
+    """
+    w, sx, sf, origin = bin_on_grid(position, force, step)
+    centres = (np.arange(w.size) + 0.5) * step
+    mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+    periods = find_periods(centres, mean_f, w > 0, step, min_period=min_period, max_period=max_period,
+                           window=window, mean_x=mean_x)
+    if periods.size == 0:
+        return np.array(force, dtype=float)
+    part = periodic_part(centres, mean_x, w, mean_f, periods, window)
+    return force - np.interp(position - origin, centres, part)
