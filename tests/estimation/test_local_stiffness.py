@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.local_stiffness import local_drive_stiffness
+from sensgrip.estimation.local_stiffness import local_drive_stiffness, without_periodic_error
 from sensgrip.estimation.periodic_error import find_periods
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
@@ -135,3 +135,18 @@ def test_periodic_removal_does_not_widen_a_kink():
     res = local_drive_stiffness(f_hat - 250.0 * X6 - 2.0e4 * X6**2 + f_true, x_read, INTERVAL)
     after = (res.x > 3.3e-3) & (res.x < 3.6e-3)
     assert abs(float(np.median(res.k[after])) - 1000.0) < 30.0  # 3 % of the level: residual ripple + noise
+
+
+def test_without_periodic_error_keeps_a_smooth_force_and_removes_a_ripple():
+    """Contract for other consumers of F^(X): smooth in, the same out; a ripple in, >= 10x less ripple out."""
+    quadratic = 250.0 * X6 + 2.0e4 * X6**2  # no periodic part: nothing found, the input returned
+    np.testing.assert_array_equal(without_periodic_error(quadratic, X6, INTERVAL), quadratic)
+    smooth = quadratic  # (a strong kink in the same branch can hide a ripple this weak: see periodic_error)
+    ripple = 2e-3 * (0.5 + X6 / 4e-3) * np.sin(2 * np.pi * X6 / 0.27e-3)
+    rng = np.random.default_rng(5)
+    noise = rng.normal(0.0, 0.2e-3, X6.size)
+    cleaned = without_periodic_error(smooth + ripple + noise, X6, INTERVAL)
+    inner = (X6 > 0.6e-3) & (X6 < 5.4e-3)  # the sliding 1 mm fit is truncated at the ends
+    left = cleaned - smooth - noise
+    # measured ~0.02 mN rms left of a 1.8 mN rms ripple; 10x is the contract
+    assert np.std(left[inner]) <= 0.1 * np.std(ripple[inner])

@@ -25,7 +25,7 @@ never mixed, since the two paths differ by hysteresis, III.H):
    interval when its period is near the interval (a 0.25 mm ripple at 0.2 mm keeps most of its
    slope).  Assumed: a few sinusoids in position, their periods constant along the branch and
    between ``interval / 4`` and ``2.5 interval``, found as narrow lines of the periodogram that
-   stand 6x above their local floor; amplitudes and phases drifting slowly (fitted in 1 mm
+   stand 20x above their local floor (5x for a harmonic or sub-harmonic of such a line); amplitudes and phases drifting slowly (fitted in 1 mm
    sliding windows jointly with a cubic trend).  Not assumed: the periods, amplitudes, phases
    or their dependence on the current.  Legitimate on a rig because the gripper's contact
    mechanics is not periodic in X (its stiffness changes at a few contact events, which a

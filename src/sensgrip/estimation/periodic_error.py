@@ -18,9 +18,21 @@ What this module assumes (and why it is legitimate on a real rig)
   along the branch.  On a real encoder a scale- or head-related error is tied to the magnetic
   scale, so it repeats with position, not with time; its periods are *not* given here but
   found in the data: the strongest narrow peaks of the periodogram (on the displacement-uniform
-  grid) of the force's deviation from its 1 mm moving trend, with periods between
+  grid) of the force's deviation from its 1 mm moving trend (stretches where that deviation is
+  far above its median, the bumps a contact kink leaves, shrunk first), with periods between
   ``min_period`` and ``max_period`` and power at least :data:`PEAK_POWER_RATIO` times the
-  band's median power.  A log without such a disturbance gives no peak and is left unchanged.
+  median power around them (a *line*: a kink's smooth spectrum has none); then the harmonics
+  and sub-harmonics of those lines at the weaker :data:`HARMONIC_POWER_RATIO` (an error tied to
+  a scale pitch repeats with it, and only a handful of frequencies are tried).  A log without
+  such a disturbance gives no line and is left unchanged; a false line at the weaker level
+  fits noise-sized sinusoids and costs little.
+* Known limit: on *noise-free* data a contact kink can still pass the line test (the moving
+  box trend's spectral zeros leave side-lobe peaks), and a few mN are then fitted around the
+  kink (4 mN at an 800 N/m kink in the tests); the transition width is unchanged (the
+  benchmark's widening row and the tests), and on measured data the noise floor hides those
+  side lobes.  A Gaussian trend (no zeros) was tried and lost more than it gained.  Conversely a
+  strong kink in a short branch can hide a weak line (a 2 mN ripple beside an 800 N/m kink on a
+  6 mm branch is not found): the removal then does nothing, which is the plain regression.
 * The amplitude and phase of each sinusoid may drift slowly: they are fitted in a sliding
   window of ``window`` (default 1 mm, two or more periods of every component) jointly with a
   local cubic trend, so the trend (the contact physics, which is not periodic) and the
