@@ -39,9 +39,13 @@ never mixed, since the two paths differ by hysteresis, III.H):
 errors (after the periodic removal); a residual periodic error is not independent, so it is a
 lower bound on the real spread.
 
-Figures (``python benchmarks/estimation_figures.py``, 90 mm disk, no-contact clamping path):
-on the default twin the plain regression had 1.6x less noise than eq 21 at 0.2 mm (median of
-20 seeds, worst 1.3x); with the periodic removal see the benchmark's rows.
+Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 90 mm disk, no-contact clamping
+path, 0.2 mm): noise about a quadratic trend, eq 21 / this estimator, default twin 3.24x median
+(worst 1.50x; plain regression 1.60x, worst 1.32x); the worst seed sits on the metric's floor:
+F^'s own slope, computed from the *true* position, departs from a quadratic by 11.1 N/m rms
+there (the amplifier's gain scatter), and this estimator's 11.1 N/m is that floor.  Against each
+method applied to F^(I, true X), i.e. the noise the position reading adds: 12.7x median, worst
+4.8x (stress twin 7.3x, worst 4.9x).  Transition widening against eq 21: -0.05 mm (narrower).
 
 Streaming: a grid point needs the samples up to ``c + interval / 2``, like eq 21.
 """
