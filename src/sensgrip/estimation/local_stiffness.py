@@ -17,12 +17,35 @@ never mixed, since the two paths differ by hysteresis, III.H):
    eq 21 spreads it), and its smooth edges damp a periodic error of the position reading far
    more than the two hard endpoints of eq 21 do.  All sums are convolutions along the grid, so
    the cost is O(n + n_grid * interval / grid_step).
-3. **Validity.**  A grid point is reported only when samples cover both halves of its window
+3. **Periodic reading error** (``periodic="auto"``, default).  Before step 2, a disturbance of
+   the (X, F^) pairs that is periodic in X is identified from the branch itself and subtracted
+   from the bin means (:mod:`sensgrip.estimation.periodic_error`).  The magnetic encoder is
+   disturbed by the coil's field (thesis 5.5.4, 5.5.6, Discussion), and a reading error that
+   repeats with position cannot be averaged away by any non-negative window spanning the
+   interval when its period is near the interval (a 0.25 mm ripple at 0.2 mm keeps most of its
+   slope).  Assumed: a few sinusoids in position, their periods constant along the branch and
+   between ``interval / 4`` and ``2.5 interval``, found as narrow lines of the periodogram that
+   stand 20x above their local floor (5x for a harmonic or sub-harmonic of such a line); amplitudes and phases drifting slowly (fitted in 1 mm
+   sliding windows jointly with a cubic trend).  Not assumed: the periods, amplitudes, phases
+   or their dependence on the current.  Legitimate on a rig because the gripper's contact
+   mechanics is not periodic in X (its stiffness changes at a few contact events, which a
+   line search rejects), while an encoder error tied to the magnetic scale is.  A branch
+   without such lines is left unchanged.  ``periodic="none"`` gives the plain regression.
+4. **Validity.**  A grid point is reported only when samples cover both halves of its window
    (at least a quarter of the bins on each side of c hold samples); elsewhere (the branch ends,
    a gap) it is dropped, never given a NaN.
 
 ``sigma`` is the slope's standard error from the local residual scatter under independent bin
-errors; a periodic encoder error is not independent, so it is a lower bound on the real spread.
+errors (after the periodic removal); a residual periodic error is not independent, so it is a
+lower bound on the real spread.
+
+Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 90 mm disk, no-contact clamping
+path, 0.2 mm): noise about a quadratic trend, eq 21 / this estimator, default twin 3.24x median
+(worst 1.50x; plain regression 1.60x, worst 1.32x); the worst seed sits on the metric's floor:
+F^'s own slope, computed from the *true* position, departs from a quadratic by 11.1 N/m rms
+there (the amplifier's gain scatter), and this estimator's 11.1 N/m is that floor.  Against each
+method applied to F^(I, true X), i.e. the noise the position reading adds: 12.7x median, worst
+4.8x (stress twin 7.3x, worst 4.9x).  Transition widening against eq 21: -0.05 mm (narrower).
 
 Streaming: a grid point needs the samples up to ``c + interval / 2``, like eq 21.
 """
@@ -35,10 +58,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
+from sensgrip.estimation.periodic_error import bin_on_grid, find_periods, periodic_part, remove_periodic_error
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
-__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "LocalStiffnessResult", "local_drive_stiffness"]
+__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "PERIODIC_MODES", "LocalStiffnessResult", "local_drive_stiffness",
+           "without_periodic_error"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -47,6 +72,14 @@ GRID_STEPS_PER_INTERVAL = 40
 _MIN_HALF_COVERAGE = 0.25
 #: window weights: Epanechnikov (smooth edges, default) or uniform
 KERNELS = ("epanechnikov", "uniform")
+#: periodic-disturbance handling: identify and subtract (default) or leave
+PERIODIC_MODES = ("auto", "none")
+#: band of periods searched, in intervals [-]: shorter than interval / 4 the kernel itself
+#: suppresses a ripple; longer than 2.5 intervals a ripple is stiffness variation at this resolution
+PERIODIC_MIN_PER_INTERVAL = 0.25
+PERIODIC_MAX_PER_INTERVAL = 2.5
+#: sliding window of the periodic fit, in intervals [-]: 1 mm at 0.2 mm, two periods of the longest
+PERIODIC_WINDOW_PER_INTERVAL = 5.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -90,20 +123,30 @@ class LocalStiffnessResult:
         return np.interp(pos, self.x, self.k, left=np.nan, right=np.nan)
 
 
-def _bin(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Counts, sum (X - origin) and sum F per grid bin, and the grid origin."""
-    origin = float(np.min(x))
-    idx = np.floor((x - origin) / step).astype(np.int64)
-    n_bins = int(idx.max()) + 1
-    w = np.bincount(idx, minlength=n_bins).astype(float)
-    sx = np.bincount(idx, weights=x - origin, minlength=n_bins)
-    sf = np.bincount(idx, weights=f, minlength=n_bins)
-    return w, sx, sf, origin
+def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: float) -> np.ndarray:
+    """F^ of one monotonic branch with the periodic reading error removed as ``periodic="auto"`` does [N].
+
+    For a consumer of F^(X) other than the stiffness (the pose's breakpoint fit); same
+    assumptions (module notes, step 3), same grid.  A branch shorter than two intervals, or
+    without a periodic line, is returned unchanged (as a copy).
+    """
+    owner = "without_periodic_error"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    interval = require_positive(owner, "interval", interval, "m")
+    if float(np.ptp(x)) < 2.0 * interval:
+        return np.array(f, dtype=float)
+    return remove_periodic_error(f, x, interval, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+                                 max_period=PERIODIC_MAX_PER_INTERVAL * interval,
+                                 window=PERIODIC_WINDOW_PER_INTERVAL * interval,
+                                 step=interval / GRID_STEPS_PER_INTERVAL)
 
 
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
                           direction: BranchDirection | None = None,
-                          grid_step: float | None = None, kernel: str = "epanechnikov") -> LocalStiffnessResult:
+                          grid_step: float | None = None, kernel: str = "epanechnikov",
+                          periodic: str = "auto") -> LocalStiffnessResult:
     """Drive stiffness of one monotonic branch by kernel-weighted local linear regression (module notes).
 
     Parameters
@@ -120,6 +163,10 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         Grid step [m]; default ``interval / GRID_STEPS_PER_INTERVAL``.
     kernel : str
         ``"epanechnikov"`` (default) or ``"uniform"`` window weights.
+    periodic : str
+        ``"auto"`` (default): identify a position-periodic disturbance of F^ in the branch and
+        subtract it before the regression (:mod:`sensgrip.estimation.periodic_error`; nothing
+        is subtracted when the data show none); ``"none"``: the plain local regression.
 
     Returns
     -------
@@ -137,6 +184,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     require_same_length(owner, force=f, position=x)
     interval = require_positive(owner, "interval", interval, "m")
     kernel = require_choice(owner, "kernel", kernel, KERNELS)
+    periodic = require_choice(owner, "periodic", periodic, PERIODIC_MODES)
     step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
                                                                                           grid_step, "m")
     if step > interval / 4.0:
@@ -150,7 +198,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     if span < interval:
         raise InputError(f"{owner}: the branch spans only {span!r} m, less than interval = {interval!r} m; "
                          "use a smaller interval or a longer stroke")
-    w, sx, sf, origin = _bin(x, f, step)
+    w, sx, sf, origin = bin_on_grid(x, f, step)
     half = int(round(0.5 * interval / step))
     offsets = np.arange(-half, half + 1, dtype=float)
     # Epanechnikov on the bin offsets (> 0 across the support), or uniform
@@ -158,6 +206,13 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     # local coordinate: x relative to the grid point, so the sums stay well conditioned
     centres = (np.arange(w.size) + 0.5) * step
     mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+    if periodic == "auto":
+        mean_f0 = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+        window = PERIODIC_WINDOW_PER_INTERVAL * interval
+        periods = find_periods(centres, mean_f0, w > 0, step, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+                               max_period=PERIODIC_MAX_PER_INTERVAL * interval, window=window, mean_x=mean_x)
+        if periods.size:
+            sf = sf - w * periodic_part(centres, mean_x, w, mean_f0, periods, window)
 
     def conv(v: np.ndarray) -> np.ndarray:
         return np.convolve(v, kern[::-1], mode="same")
