@@ -282,7 +282,9 @@ def test_body_order_is_proximal_distal_link():
     assert [b for b in model.mechanism.body_names[:3]] == ["proximal.r", "distal.r", "link.r"]
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomize: the default run checks a fixed set of examples (CI must not depend on the draw);
+# the slow run below explores fresh ones.
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
     check(*linkage, fraction, away_mm)
@@ -293,3 +295,14 @@ def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_many(linkage, fraction, away_mm):
     check(*linkage, fraction, away_mm)
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 8): with two free pins (H5, D) the sweep and the SLSQP "
+                   "reference disagree by 0.1 rad at X = 6.5 mm; found by the random test on 2026-12-16, "
+                   "not yet diagnosed (a second equilibrium of the flat energy or a sweep branch jump)")
+def test_two_free_pins_case_found_by_the_random_test():
+    """A counterexample the random test found: kept so that the fault stays visible until fixed."""
+    points = {"H1": (0.0, 20.0), "H5": (41.839753, 27.00001), "tip": (56.1, 15.856287),
+              "D": (38.293019, 38.25622), "S": (-10.0, 40.0)}
+    k = {"H1": 0.005, "H5": 0.0, "D": 0.0, "S": 0.02}
+    check(points, k, 0.5009144761761576, 4.6530594099856115)
