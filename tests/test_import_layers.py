@@ -58,8 +58,10 @@ LAYERS: dict[str, int] = {
     # 7: presentation
     "plots": 7,
     "report": 7,
-    # 8: command line
-    "cli": 8,
+    # 8: applications built on presentation (the demo report)
+    "demo": 8,
+    # 9: command line
+    "cli": 9,
 }
 
 #: the package ``__init__`` re-exports from anywhere, so it sits above every layer ...

@@ -25,6 +25,8 @@ _COMMANDS: dict[str, str] = {
     "calibrate": "sensgrip.cli.estimate_cmd:calibrate",
     "analyze": "sensgrip.cli.estimate_cmd:analyze_cmd",
     "fit-size": "sensgrip.cli.estimate_cmd:fit_size",
+    "demo": "sensgrip.cli.demo_cmd:demo",
+    "report": "sensgrip.cli.demo_cmd:report",
 }
 
 
