@@ -70,6 +70,25 @@ def shade_estimated_poses(ax: Any, result: AnalysisResult, path: Path = Path.CLA
     return patches
 
 
+def _stiffness_top(result: AnalysisResult) -> float:
+    """Upper y-limit of a stiffness plot: the no- and half-contact values, not the locked full contact
+    (whose stiffness is the disk's and the wire's, tens of times larger, and would flatten the rest)."""
+    full = [o.x for o in result.onsets if o.pose == Pose.FULL_CONTACT]
+    limit = min(full) if full else np.inf
+    parts = [s.k[s.x < limit - result.interval] for s in result.stiffness]  # windows clear of the lock
+    ks = np.concatenate(parts) if parts else np.zeros(0)
+    ks = ks[np.isfinite(ks)]
+    return max(float(np.percentile(ks, 99.5)) * 1.25, 1.0) if ks.size else 1.0
+
+
+def _mark_off_scale(ax: Any, result: AnalysisResult) -> list[Any]:
+    full = [o.x for o in result.onsets if o.pose == Pose.FULL_CONTACT and o.path == Path.CLAMPING]
+    if not full:
+        return []
+    return [ax.annotate("full contact: k off the scale (locked)", xy=(full[0] / MM, ax.get_ylim()[1]),
+                        xytext=(-4, -4), textcoords="offset points", ha="right", va="top", fontsize=7, color="0.25")]
+
+
 def plot_calibration_residual(position: np.ndarray, residual: np.ndarray, mass: np.ndarray, ax: Any = None, *,
                               thesis_band: float | None = None) -> dict[str, Any]:
     """Fig. 12: calibration residual (true - estimated force) against X, one marker per hung weight.
@@ -196,8 +215,8 @@ def plot_pose_stiffness(results: Mapping[float, AnalysisResult], ax: Any = None)
         for o in res.onsets:
             if o.path == Path.CLAMPING:
                 marks.append(a.axvline(o.x / MM, color="0.3", lw=0.7, ls=":"))
-        ks = np.concatenate([s.k for s in res.stiffness]) if res.stiffness else np.zeros(1)
-        a.set_ylim(0.0, max(float(np.percentile(ks, 99)) * 1.15, 1.0))
+        a.set_ylim(0.0, _stiffness_top(res))
+        marks += _mark_off_scale(a, res)
         a.set_ylabel("k [N/m]")
         a.text(0.01, 0.92, f"{d:g} mm", transform=a.transAxes, va="top", fontsize=9, weight="bold")
         a.grid(True, lw=0.3)
@@ -325,8 +344,8 @@ def plot_hysteresis(result: AnalysisResult, ax: Any = None) -> dict[str, Any]:
     for o in result.onsets:
         colour = "tab:blue" if o.path == Path.CLAMPING else "tab:purple"
         marks.append(ax.axvline(o.x / MM, color=colour, lw=0.9, ls=_PATH_LINE[o.path]))
-    ks = np.concatenate([s.k for s in result.stiffness]) if result.stiffness else np.zeros(1)
-    ax.set_ylim(0.0, max(float(np.percentile(ks, 99)) * 1.15, 1.0))
+    ax.set_ylim(0.0, _stiffness_top(result))
+    marks += _mark_off_scale(ax, result)
     ax.set_xlabel("slider position X [mm]")
     ax.set_ylabel("drive stiffness [N/m]")
     ax.set_title("92 mm: releasing passes the contacts at larger X than clamping")
