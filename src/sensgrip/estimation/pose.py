@@ -26,21 +26,28 @@ the interval, ``interval / sqrt(12)``.  The thesis gives no rule for transition 
 this method reports none.
 
 ``"breakpoint"`` (no stiffness level to set): F^ is binned on a displacement-uniform grid
-(:data:`BIN_STEP`) and modelled as a continuous piecewise function, a quadratic (the gripper's
-smoothly changing stiffness within a pose) plus hinges ``delta (X - X_b)+`` at breakpoints X_b.
-Breakpoints are placed by least squares with greedy binary segmentation (each split the best
-hinge of its segment, all candidate positions evaluated at once from prefix sums), and their
-number is chosen by the Bayesian information criterion.  Only breakpoints where the slope
-increases with X (``delta > 0``) are contacts.  Each breakpoint is then refined and given its
-uncertainty by the profile likelihood of its hinge position between its neighbours: the 1-sigma
-interval is where the residual sum of squares exceeds its minimum by one residual variance,
-the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the residuals
-(the errors of neighbouring bins are correlated: encoder periodic error, amplifier gain pattern).
+(:data:`BIN_STEP`).  At every bin two straight lines, fitted to the bins within ``interval`` on
+each side (prefix sums, O(n)), give the slope increase ``delta``.  Candidates are the local
+maxima of delta that stand above :data:`SIGNIFICANCE_Z` robust standard deviations (1.4826 x
+the median absolute deviation) of delta along the same path: a significance level on the path's
+own scatter, not a stiffness level.  The open side of a candidate must hold a whole interval
+(a contact is seen coming from the open gripper; the turning point at the open end is slow,
+dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
+path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
+candidate is then located by least squares and given its uncertainty by the profile likelihood
+of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interval`` of it: the
+1-sigma interval is where the residual sum of squares exceeds its minimum by one residual
+variance, the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the
+residuals (the errors of neighbouring bins are correlated: encoder periodic error, amplifier
+gain pattern), and never below the grid's ``BIN_STEP / sqrt(12)``.  (A global segmentation,
+greedy binary splits of F^(X) with polynomial segments and the Bayesian information criterion,
+was tried first and rejected: the smooth, non-polynomial free-gripper curve and the amplifier's
+gain pattern bought spurious breakpoints on most logs.)
 
 Naming the breakpoints: the first contact breakpoint is the proximal contact of the first
 finger (half-contact onset, start of transition region I).  A breakpoint after which the
-stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the stiffness before the
-first contact) is the distal contact: in full contact the linkage is blocked and only the wire,
+stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the median open-side
+slope before the first candidate) is the distal contact: in full contact the linkage is blocked and only the wire,
 disk and hinge stiffness remain (the twin: ~10 kN/m against ~0.2 kN/m free and <= 1.1 kN/m in half
 contact on 86-94 mm disks).  Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
@@ -63,8 +70,13 @@ from numpy.typing import ArrayLike
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
 from sensgrip.mechanics.contact import Pose
-from sensgrip.validation import as_signal, readonly, readonly_index, require_choice, require_positive, \
-    require_same_length
+from sensgrip.validation import (
+    as_signal,
+    readonly_index,
+    require_choice,
+    require_positive,
+    require_same_length,
+)
 
 __all__ = [
     "BIN_STEP",
@@ -286,8 +298,8 @@ def detect_contact(force: ArrayLike, position: ArrayLike, interval: float = 0.2e
     return None if j is None else float(res.x[order][j])
 
 
-def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float
-                    ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float, *,
+                    full_only: bool = False) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
     order = np.argsort(x, kind="stable")
     xs, fs = x[order], f[order]
     # eq 21 on the X-sorted path (its endpoints are first passages of X, so sorting is its own branch)
@@ -296,6 +308,9 @@ def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, in
     sigma = interval / math.sqrt(12.0)
     found: list[tuple[Pose, float, float]] = []
     # the open end of the path (turning point, slow travel) holds no contact: skip one interval of it
+    if full_only:  # a branch that started in half contact
+        j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
+        return ([] if j2 is None else [(Pose.FULL_CONTACT, float(xk[j2]), sigma)]), []
     j = _rising_crossing(xk, kk, CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
     if j is not None:
         found.append((Pose.HALF_CONTACT, float(xk[j]), sigma))
@@ -391,10 +406,6 @@ def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.nda
     sw = np.sqrt(ws)
     beta, *_ = np.linalg.lstsq(a * sw[:, None], ys * sw, rcond=None)
     return beta, (ys - a @ beta) * sw
-
-
-def _segment_rss(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int) -> float:
-    return _hinge_profile(u, y, w, lo, hi)[3]
 
 
 def _prefix(v: np.ndarray) -> np.ndarray:
@@ -521,11 +532,17 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     return out, k_free
 
 
-def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool
-                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool,
+                     k_free_known: float | None = None
+                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion], float]:
+    """Onsets and regions of one branch; with ``k_free_known`` the branch started part-way in
+    contact (after the path's half-contact onset), and only its full-contact onset is sought."""
     contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
+    if k_free_known is not None:
+        full = next((bp for bp in contacts if bp[3] > FULL_CONTACT_RATIO * k_free_known), None)
+        return ([] if full is None else [(Pose.FULL_CONTACT, full[0], full[1])]), [], k_free_known
     if not contacts:
-        return [], []
+        return [], [], k_free
     first = contacts[0]
     if not math.isfinite(k_free) or k_free <= 0.0:
         k_free = max(first[2], 1e-9)
@@ -540,7 +557,7 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
         after = [bp for bp in contacts if bp[0] > full[0]]
         if after:
             regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
-    return found, regions
+    return found, regions, k_free
 
 
 def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
@@ -562,6 +579,16 @@ def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
     starts = np.r_[0, cut]
     stops = np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
+             xs: np.ndarray, code: int, per_path: dict[int, dict[Pose, list[tuple[float, float]]]],
+             crossing: dict[tuple[int, Pose], int], ends: dict[tuple[int, Pose], list[float]]) -> None:
+    for pz, xo, sig in found:
+        per_path[code].setdefault(pz, []).append((xo, sig))
+        crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
+    for rg in regs:
+        ends.setdefault((code, rg.pose), []).append(rg.x_end)
 
 
 def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
@@ -626,27 +653,51 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
+    k_free: dict[int, list[float]] = {1: [], -1: []}
+    partial: list[tuple[int, int, int]] = []
     for a, b, code in _runs(codes):
         xs, fs = x[a:b], f[a:b]
-        if b - a < 2 or float(np.min(xs)) > x_open + interval or float(np.ptp(xs)) < 2.0 * interval:
+        if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
+            continue
+        if float(np.min(xs)) > x_open + interval:
+            partial.append((a, b, code))
             continue
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
             found, regs = _threshold_path(fs, xs, BranchDirection(code), interval)
         else:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
-            found, regs = _breakpoint_path(fs, xs, p, interval, cut)
-        for pz, xo, sig in found:
-            per_path[code].setdefault(pz, []).append((xo, sig))
-            crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
-        for rg in regs:
-            ends.setdefault((code, rg.pose), []).append(rg.x_end)
+            found, regs, kf = _breakpoint_path(fs, xs, p, interval, cut)
+            if math.isfinite(kf) and kf > 0.0:
+                k_free[code].append(kf)
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
+    # branches that start part-way: past the path's half-contact onset they can still show the
+    # full contact (e.g. the first clamping pass of a log that starts at the bias current)
+    for a, b, code in partial:
+        half = per_path[code].get(Pose.HALF_CONTACT)
+        xs, fs = x[a:b], f[a:b]
+        if not half or float(np.min(xs)) <= _combine(half)[0] or Pose.FULL_CONTACT in per_path[code]:
+            continue
+        p = Path.CLAMPING if code > 0 else Path.RELEASING
+        if method == "threshold":
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True)
+        elif k_free[code]:
+            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
+            found, regs, _ = _breakpoint_path(fs, xs, p, interval, cut, k_free_known=float(np.median(k_free[code])))
+        else:
+            continue
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     pose = np.zeros(x.size, dtype=np.int64)
     onsets: list[ContactOnset] = []
     regions: list[TransitionRegion] = []
+    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
+    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter
+    travel = np.empty_like(x)
+    for a, b, code in _runs(codes):
+        travel[a:b] = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
     for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         sel = np.flatnonzero(codes == code)
-        xs = x[sel]
+        xs = travel[sel]
         for pz in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
             values = per_path[code].get(pz)
             if not values:
