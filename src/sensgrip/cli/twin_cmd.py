@@ -25,6 +25,7 @@ from typing import Any
 
 import click
 
+from sensgrip.devices.current_sensor import CURRENT_SENSORS
 from sensgrip.errors import InputError, LogFormatError
 from sensgrip.units import GRAM, MM
 
@@ -43,7 +44,7 @@ def _common(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--design", "design", default="nylon", show_default=True, metavar="NAME|FILE",
                      help="Gripper design preset (nylon, steel) or design .toml file."),
         click.option("--current-sensor", "current_sensor", default="perfect", show_default=True,
-                     type=click.Choice(["perfect", "shunt"]),
+                     type=click.Choice(sorted(CURRENT_SENSORS)),
                      help="'perfect': the reading is the commanded current (thesis II.F); 'shunt': measured."),
         click.option("--ideal", is_flag=True, help="Switch every gripper imperfection off (nominal model)."),
         click.option("--plot", "plot", default=None, type=click.Path(dir_okay=False, path_type=Path),

@@ -94,6 +94,7 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.validation import (
+    require_bool,
     as_signal,
     readonly,
     require_finite,
@@ -366,8 +367,7 @@ def fit_calibration(current: ArrayLike, position: ArrayLike, force: ArrayLike, x
     f = as_signal(owner, "force", force, "N")
     require_same_length(owner, current=i, position=x, force=f)
     x0 = require_finite(owner, "x0", x0, "m")
-    if not isinstance(fit_offset, (bool, np.bool_)):
-        raise InputError(f"{owner}: fit_offset must be True or False, got {fit_offset!r}")
+    fit_offset = require_bool(owner, "fit_offset", fit_offset)
     names = (*PARAMETER_NAMES, OFFSET_NAME) if fit_offset else PARAMETER_NAMES
     n, p = i.size, len(names)
     if n <= p:
