@@ -37,6 +37,7 @@ from sensgrip.demo.results import (
     THESIS_STEP_PEAK_A,
     DemoAnalysis,
     ResultRow,
+    demo_protocols,
     fig13_window,
 )
 from sensgrip.report.html import EmbeddedFigure, Section, Table, cell, figure_png, format_number, render_page
@@ -148,10 +149,12 @@ def _model_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:
 
 def _stage_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:
     fig = _new_figure((7.0, 5.0))
+    protocol = demo_protocols(a.settings)["chirp"]
     plot_frf(a.frf, a.frf_fit, ax=tuple(fig.subplots(2, 1, sharex=True)),
-             thesis_hz=float(THESIS["stage_eigenfrequency"].value))
+             thesis_hz=float(THESIS["stage_eigenfrequency"].value),
+             f_range=(protocol.f_start, protocol.f_stop))  # type: ignore[union-attr]
     out = [_fig("stage-frf", fig, "Frequency response of the bare stage from the chirp (Fig. 22): H1 estimate "
-                "where the coherence exceeds 0.5, the fitted mass-spring-damper and the thesis's 9.5 Hz.",
+                "over the chirp's sweep where the coherence exceeds 0.5, the fitted mass-spring-damper and the thesis's 9.5 Hz.",
                 "stage frequency response magnitude and phase")]
     fig = _new_figure((7.0, 3.6))
     plot_voltage_step(a.voltage_step, ax=fig.subplots(), thesis_peak=THESIS_STEP_PEAK_A)

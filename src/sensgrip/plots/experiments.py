@@ -37,6 +37,8 @@ __all__ = [
 #: how a thesis value is drawn
 THESIS_STYLE = {"color": "tab:red", "ls": "--", "lw": 1.0}
 _PATH_LINE = {Path.CLAMPING: "-", Path.RELEASING: "--"}
+#: samples of the running mean of the repeatability spread (0.2 s at 1 kHz)
+SPREAD_WINDOW = 201
 
 
 def _new(ax: Any, n: int = 1, figsize: tuple[float, float] = (7.0, 4.0), sharex: bool = False) -> tuple[Any, Any]:
@@ -144,14 +146,27 @@ def plot_repeatability(result: Repeatability, ax: Any = None, *, thesis_spread: 
     ax_a.set_ylabel("slider position X [mm]")
     ax_a.set_title(f"{result.position.shape[0]} runs on the 94 mm disk")
     ax_a.legend(loc="upper left", fontsize=8)
-    spread = [ax_b.plot(cmd[sel], np.where(sel, result.position_spread, np.nan)[sel] / 1e-6, style, lw=0.8,
-                        color="k")[0] for sel, style in ((rising, "-"), (~rising, "--"))]
+    # the spread jumps between encoder steps (1 um) from sample to sample: draw its running mean
+    # (and the running min - max as a band) over a window of SPREAD_WINDOW samples
+    spread = []
+    for sel, style, label in ((rising, "-", "clamping"), (~rising, "--", "releasing")):
+        idx = np.flatnonzero(sel)
+        w = min(SPREAD_WINDOW, idx.size)
+        if w < 1:
+            continue
+        windows = np.lib.stride_tricks.sliding_window_view(result.position_spread[idx] / 1e-6, w)
+        centre = cmd[idx][w // 2: w // 2 + windows.shape[0]]
+        spread.append(ax_b.plot(centre, windows.mean(axis=1), style, lw=1.2, color="k",
+                                label=f"{label}: mean over {w} samples")[0])
+        ax_b.fill_between(centre, windows.min(axis=1), windows.max(axis=1), color="0.6", alpha=0.25, lw=0)
+    top = float(np.max(result.position_spread)) / 1e-6
+    ax_b.set_ylim(0.0, 1.4 * max(top, (thesis_spread or 0.0) / 1e-6, 1e-3))
     mark = []
     if thesis_spread is not None:
         mark = [ax_b.axhline(thesis_spread / 1e-6, **THESIS_STYLE, label=f"thesis +-{thesis_spread / 1e-6:g} um")]
     ax_b.set_xlabel("commanded current [A]")
     ax_b.set_ylabel("spread (max - min) / 2 [um]")
-    ax_b.legend(loc="upper left", fontsize=8)
+    ax_b.legend(loc="lower right", fontsize=8)
     for a in (ax_a, ax_b):
         a.grid(True, lw=0.3)
     return {"figure": fig, "axes": (ax_a, ax_b), "runs": runs, "spread": spread, "thesis": mark}

@@ -33,7 +33,7 @@ def _axes(ax: Any, n: int, figsize: tuple[float, float]) -> tuple[Any, tuple[Any
 
 
 def plot_frf(frf: FrequencyResponse, fit: SecondOrderFit | None = None, ax: Any = None, *,
-             thesis_hz: float | None = None) -> dict[str, Any]:
+             thesis_hz: float | None = None, f_range: tuple[float, float] | None = None) -> dict[str, Any]:
     """Magnitude and phase of a chirp FRF, the fitted mass-spring-damper and the thesis's eigenfrequency.
 
     Parameters
@@ -46,6 +46,8 @@ def plot_frf(frf: FrequencyResponse, fit: SecondOrderFit | None = None, ax: Any 
         Magnitude and phase axes; new ones when omitted.
     thesis_hz : float, optional
         The thesis's eigenfrequency [Hz], marked on both axes.
+    f_range : (float, float), optional
+        Frequencies drawn [Hz], e.g. the chirp's sweep; default 0.5 Hz to Nyquist.
 
     Returns
     -------
@@ -54,16 +56,18 @@ def plot_frf(frf: FrequencyResponse, fit: SecondOrderFit | None = None, ax: Any 
     """
     fig, (ax_m, ax_p) = _axes(ax, 2, (7.0, 5.0))
     f = frf.frequency
-    band = (f >= 0.5) & (frf.coherence > 0.5)
+    # the excited band only: outside it the estimate is noise (and thousands of points to draw)
+    lo, hi = f_range if f_range is not None else (0.5, float(f[-1]))
+    band = (f >= lo) & (f <= hi) & (frf.coherence > 0.5)
     est = [ax_m.semilogy(f[band], np.abs(frf.response[band]) * _UM_PER_A, ".", ms=2.5, color="tab:blue",
                          label="estimate (H1, coherence > 0.5)")[0],
-           ax_p.plot(f[band], np.degrees(np.angle(frf.response[band])), ".", ms=2.5, color="tab:blue")[0]]
+           ax_p.plot(f[band], np.degrees(np.unwrap(np.angle(frf.response[band]))), ".", ms=2.5, color="tab:blue")[0]]
     fitted = []
     if fit is not None:
         h = fit.response(f[band])
         fitted = [ax_m.semilogy(f[band], np.abs(h) * _UM_PER_A, color="k", lw=1.2,
                                 label=f"fit: {fit.eigenfrequency_hz:.2f} Hz, zeta = {fit.damping_ratio:.3f}")[0],
-                  ax_p.plot(f[band], np.degrees(np.angle(h)), color="k", lw=1.2)[0]]
+                  ax_p.plot(f[band], np.degrees(np.unwrap(np.angle(h))), color="k", lw=1.2)[0]]
     marks = []
     if thesis_hz is not None:
         marks = [a.axvline(thesis_hz, color="tab:red", ls="--", lw=1.0,
