@@ -438,8 +438,9 @@ def _calibration_rows(cal: ForceCalibration, log: Log, vcm_truth: Mapping[str, f
              ("c", "c (eq 19)", "N/A", 1.0), ("k", "K, guide stiffness (eq 19)", "N/mm", MM**-1))
     for (name, words, unit, scale), th in zip(names, thesis, strict=True):
         rows.append(ResultRow(f"calibration_{name}", "calibration", "5.5.5", f"calibrated {words}", unit, float(scale),
-                              float(th), THESIS["calibration_abck"].published.split(",")[0] if name == "a" else
-                              "5.5.5", float(getattr(p, name)), sigma=se.get(name), truth=truth.get(name)))
+                              float(th), f"{th / scale:g} {unit} (published fit)", float(getattr(p, name)),
+                              sigma=se.get(name), truth=truth.get(name),
+                              note="truth: the twin's VCM polynomial and guide stiffness"))
     return rows
 
 
