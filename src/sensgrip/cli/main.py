@@ -27,6 +27,8 @@ _COMMANDS: dict[str, str] = {
     "analyze": "sensgrip.cli.estimate_cmd:analyze_cmd",
     "fit-size": "sensgrip.cli.estimate_cmd:fit_size",
     "grasp": "sensgrip.cli.online_cmd:grasp",
+    "demo": "sensgrip.cli.demo_cmd:demo",
+    "report": "sensgrip.cli.demo_cmd:report",
 }
 
 
