@@ -53,6 +53,7 @@ LAYERS: dict[str, int] = {
     "estimation": 4,
     # 5: where experiments run
     "backends": 5,
+    "studies": 5,  # tolerance and design studies (mechanics, design, estimation below; dask lazily)
     # 6: protocols and the runner
     "experiments": 6,
     # 7: presentation

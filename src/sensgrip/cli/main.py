@@ -22,6 +22,7 @@ _COMMANDS: dict[str, str] = {
     "simulate": "sensgrip.cli.simulate_cmd:simulate",
     "twin": "sensgrip.cli.twin_cmd:twin",
     "frf": "sensgrip.cli.twin_cmd:frf",
+    "tolerance": "sensgrip.cli.tolerance_cmd:tolerance",
 }
 
 

@@ -29,7 +29,7 @@ from sensgrip.flexures import cross_flexure_stiffness
 from sensgrip.units import GPA, MM, MPA
 
 _TOP_KEYS = {"name", "description", "material", "points", "bodies", "hinge_defaults", "hinges", "slider",
-             "contacts", "phalanges", "palm_half_width_mm", "checks", "sources"}
+             "contacts", "phalanges", "palm_half_width_mm", "checks", "sources", "tolerances"}
 
 
 def list_presets() -> list[str]:
@@ -60,6 +60,24 @@ def load_design(name_or_path: str | Path) -> GripperDesign:
     """
     raw, origin = read_toml_source(name_or_path, kind="design", presets=list_presets())
     return parse_design(raw, origin)
+
+
+def load_tolerances_table(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+    """The optional ``[tolerances]`` table of a design (manufacturing scatter for studies).
+
+    The design itself ignores the table; :mod:`sensgrip.studies` reads its keys.  Returns the
+    raw table (empty when the design has none) and the origin for messages.
+
+    Raises
+    ------
+    DesignError
+        ``tolerances`` is present but not a table.
+    """
+    raw, origin = read_toml_source(name_or_path, kind="design", presets=list_presets())
+    table = raw.get("tolerances", {})
+    if not isinstance(table, dict):
+        raise DesignError(f"{origin}: tolerances: expected a table, got {type(table).__name__}")
+    return table, origin
 
 
 def read_toml_source(name_or_path: str | Path, kind: str, presets: list[str]) -> tuple[dict[str, Any], str]:

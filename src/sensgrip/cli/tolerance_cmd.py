@@ -1,0 +1,122 @@
+"""``sensgrip tolerance``: a Monte Carlo tolerance study of a gripper design on Dask."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from sensgrip.errors import InputError
+from sensgrip.units import MM
+
+#: resolution of the --plot PNG [dots per inch]
+FIGURE_DPI = 110
+
+
+def _diameters(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) * MM for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"--diameters-mm must be numbers separated by commas (e.g. 90,92,94), got {text!r}") from None
+    if not values or any(not np.isfinite(v) or v <= 0 for v in values) or len(set(values)) != len(values):
+        raise InputError(f"--diameters-mm must be distinct positive diameters [mm], got {text!r}")
+    return values
+
+
+@click.command()
+@click.option("--design", "design_name", default="nylon", show_default=True,
+              help="Preset (nylon, steel) or a design .toml file (its optional [tolerances] table is read).")
+@click.option("--samples", type=int, default=1000, show_default=True, help="Grippers drawn (per grid point).")
+@click.option("--sigma-mm", type=float, default=None,
+              help="1-sigma of each hinge-point coordinate [mm] (default: the design's [tolerances], else 0.1).")
+@click.option("--stiffness-cv", type=float, default=None,
+              help="Coefficient of variation of each hinge stiffness [-] (default: the design's, else 0.1).")
+@click.option("--diameters-mm", default="90,92,94", show_default=True, help="Centred rigid disks [mm].")
+@click.option("--grid", default=None, metavar="NAME=V1,V2,...",
+              help="Parameter sweep: run the study at each value of sigma-mm or stiffness-cv (same samples).")
+@click.option("--scheduler", default="local", show_default=True,
+              help="'local' (a LocalCluster on this machine), 'serial' (in process), or a scheduler address.")
+@click.option("--workers", type=int, default=None, help="LocalCluster worker processes (default: every core).")
+@click.option("--batch-size", type=int, default=None, help="Samples per Dask task (default 20).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Root seed: the same seed, the same table.")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("study.parquet"),
+              show_default=True, help="Parquet table, one row per sample.")
+@click.option("--csv", "write_csv", is_flag=True, help="Also write the table as CSV (<out> with .csv).")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="PNG: histograms and tornado charts.")
+@click.option("--resume", is_flag=True, help="Continue an unfinished study from its part files.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_cv: float | None,
+              diameters_mm: str, grid: str | None, scheduler: str, workers: int | None, batch_size: int | None,
+              seed: int, out: Path, write_csv: bool, plot: Path | None, resume: bool, quiet: bool) -> None:
+    """Which print tolerance costs how much sensing accuracy: Monte Carlo over the model."""
+    # the optional dependencies first: without them nothing else is worth checking
+    from sensgrip.studies.engine import DEFAULT_BATCH_SIZE, require_dask, require_pyarrow
+
+    require_pyarrow()
+    if scheduler != "serial":
+        require_dask()
+    from sensgrip.studies.engine import run_study
+    from sensgrip.studies.study import mean_over_disks, parse_grid, summarize_study, tolerance_setup
+
+    if samples < 1:
+        raise InputError(f"--samples must be at least 1, got {samples}")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1, got {workers}")
+    for name, value in (("--sigma-mm", sigma_mm), ("--stiffness-cv", stiffness_cv)):
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise InputError(f"{name} must be a non-negative number, got {value}")
+    setup = tolerance_setup(design_name, samples=samples, diameters=_diameters(diameters_mm), seed=seed,
+                            position_sigma=None if sigma_mm is None else sigma_mm * MM, stiffness_cv=stiffness_cv,
+                            grid=parse_grid(grid) if grid else None)
+    csv = out.with_suffix(".csv") if write_csv else None
+    run = run_study(setup, out, scheduler=None if scheduler == "serial" else scheduler, workers=workers,
+                    batch_size=batch_size or DEFAULT_BATCH_SIZE, resume=resume, csv=csv, progress=not quiet)
+    click.echo(f"{setup.design.name}: {run.rows} samples ({run.failed} failed) -> {out}"
+               + (f", {csv}" if csv else "")
+               + f"; {run.evaluated} evaluated in {run.elapsed:.1f} s ({run.samples_per_second:.1f}/s)"
+               + (f", {run.batches_skipped} batches resumed from disk" if run.batches_skipped else ""))
+    summaries = summarize_study(out, setup)
+    from sensgrip.studies.table import read_columns
+
+    for spec, summary in zip(setup.grid, summaries):
+        click.echo(f"position sigma {spec.position_sigma / MM:g} mm, stiffness cv {spec.stiffness_cv:g}: "
+                   "sensitivities are SRC^2 of a linear regression on every perturbation (share of variance)")
+        for line in summary.lines():
+            click.echo("  " + line)
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from sensgrip.plots.tolerance import plot_study
+
+        d_mid = setup.diameters[len(setup.diameters) // 2]
+        cols = read_columns(out)
+        labels = [f"sigma {s.position_sigma / MM:g} mm, cv {s.stiffness_cv:g}" for s in setup.grid]
+        rows = [cols["grid_index"] == g for g in range(len(setup.grid))]
+
+        def series(values: np.ndarray) -> dict[str, np.ndarray]:
+            return {lab: values[r] for lab, r in zip(labels, rows)}
+
+        from sensgrip.studies.evaluate import disk_label
+
+        lab = disk_label(d_mid)
+        hist = [("free stiffness", series(cols["k_free_n_per_m"]), "k_free_n_per_m"),
+                ("transition region I, mean of disks",
+                 series(mean_over_disks(cols, "transition_i_", "_m", setup.diameters)), "_m"),
+                (f"diameter error, {d_mid / MM:g} mm disk", series(cols[f"diameter_error_{lab}_m"]), "_m"),
+                (f"half-contact stiffness, {d_mid / MM:g} mm", series(cols[f"k_half_{lab}_n_per_m"]), "_n_per_m")]
+        last = summaries[-1]
+        torn = [(f"{name} ({labels[-1]})", last.output(col).sensitivity)
+                for name, col in (("free stiffness", "k_free_n_per_m"),
+                                  ("transition I (signed)", f"transition_i_{lab}_m"),
+                                  ("diameter error", f"diameter_error_{lab}_m"),
+                                  ("half-contact stiffness", f"k_half_{lab}_n_per_m"))
+                if last.output(col).sensitivity is not None]
+        fig = plot_study(hist, torn).figure
+        fig.savefig(plot, dpi=FIGURE_DPI)
+        plt.close(fig)
+        click.echo(f"figure -> {plot}")

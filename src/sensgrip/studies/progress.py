@@ -1,0 +1,67 @@
+"""A progress bar for long studies: tqdm or rich when installed, plain lines otherwise.
+
+:class:`Progress` is called with ``(done, total)`` after each finished batch.  Plain lines go to
+stderr at most every :data:`PLAIN_INTERVAL` seconds (and at the end), so a log of a long run
+stays short.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+__all__ = ["PLAIN_INTERVAL", "Progress"]
+
+#: seconds between two plain progress lines
+PLAIN_INTERVAL = 10.0
+
+
+class Progress:
+    """Progress of ``total`` samples, ``initial`` of them already done (a resumed study)."""
+
+    def __init__(self, total: int, enabled: bool = True, initial: int = 0, label: str = "samples") -> None:
+        self.total, self.enabled, self.label = total, enabled, label
+        self._done = initial
+        self._t0 = time.perf_counter()
+        self._last = -float("inf")
+        self._bar: Any = None
+        if not enabled:
+            return
+        try:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, initial=initial, unit=label[:-1] if label.endswith("s") else label,
+                             file=sys.stderr, dynamic_ncols=True)
+            self._kind = "tqdm"
+        except ImportError:
+            try:
+                from rich.progress import Progress as RichProgress
+
+                self._bar = RichProgress(transient=False)
+                self._bar.start()
+                self._task = self._bar.add_task(label, total=total, completed=initial)
+                self._kind = "rich"
+            except ImportError:
+                self._kind = "plain"
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        step, self._done = done - self._done, done
+        if self._kind == "tqdm":
+            self._bar.update(step)
+        elif self._kind == "rich":
+            self._bar.update(self._task, completed=done)
+        else:
+            now = time.perf_counter()
+            if now - self._last >= PLAIN_INTERVAL or done >= total:
+                self._last = now
+                rate = done / max(now - self._t0, 1e-9)
+                print(f"{done}/{total} {self.label} ({100.0 * done / total:.0f} %, {rate:.1f}/s)", file=sys.stderr,
+                      flush=True)
+
+    def close(self) -> None:
+        """End the bar (a no-op for plain lines)."""
+        if self.enabled and self._kind in ("tqdm", "rich"):
+            self._bar.close() if self._kind == "tqdm" else self._bar.stop()

@@ -1,0 +1,216 @@
+"""Summary of a tolerance study: output statistics and which tolerance explains how much variance.
+
+Sensitivity method: standardized regression coefficients (SRC)
+    For each output y, over the samples that evaluated (and where y exists), fit the linear
+    regression ``y = b0 + sum_j b_j x_j`` on every perturbation column x_j (point shifts [m] and
+    stiffness factors [-]) by least squares.  ``SRC_j = b_j std(x_j) / std(y)``.  The inputs are
+    drawn independently, so ``SRC_j^2`` is the share of var(y) that x_j explains linearly (the
+    first-order Sobol index of a linear model) and ``R^2 = sum_j SRC_j^2`` up to sampling noise;
+    ``1 - R^2`` is the share the linear model misses (nonlinearity and interactions).  Shares of
+    a point's x and y shifts add up to the share of the point's position (independent draws).
+
+    Transition region I is ``|x_prox_r - x_prox_l|``: an absolute value, which a linear model
+    cannot follow around zero.  Its sensitivities are therefore computed on the *signed*
+    difference ``x_prox_l - x_prox_r`` (named ``transition_i_signed_D_m``), which is what the
+    tolerances move; the statistics stay those of the width.
+
+The summary needs at least ``n_parameters + 2`` evaluated samples for the regression; with
+fewer it reports statistics only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensgrip.errors import InputError
+from sensgrip.studies.evaluate import STATUS_OK, disk_label
+from sensgrip.studies.tolerances import FINGER_LABELS
+
+__all__ = ["OutputSummary", "Sensitivity", "StudySummary", "group_of", "sensitivities", "summarize"]
+
+
+@dataclass(frozen=True, slots=True)
+class Sensitivity:
+    """Variance shares of one output (module notes: SRC^2 from a linear regression).
+
+    Attributes
+    ----------
+    output : str
+        Output column.
+    parameters : tuple of str
+        Perturbation columns.
+    src : (n,) array
+        Standardized regression coefficients [-].
+    r2 : float
+        Coefficient of determination of the linear model [-].
+    n : int
+        Samples used.
+    """
+
+    output: str
+    parameters: tuple[str, ...]
+    src: np.ndarray
+    r2: float
+    n: int
+
+    @property
+    def share(self) -> np.ndarray:
+        """SRC^2: the share of the output's variance each parameter explains [-]."""
+        return self.src ** 2
+
+    def grouped(self) -> dict[str, float]:
+        """Shares summed per group (a point's x and y shift together, :func:`group_of`)."""
+        out: dict[str, float] = {}
+        for p, s in zip(self.parameters, self.share):
+            g = group_of(p)
+            out[g] = out.get(g, 0.0) + float(s)
+        return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+
+
+def group_of(parameter: str) -> str:
+    """Group of a perturbation column: ``dx_H2_r_m`` and ``dy_H2_r_m`` -> ``H2.r position``,
+    ``kf_H3_l`` -> ``H3.l stiffness``."""
+    parts = parameter.split("_")
+    if parts[0] in ("dx", "dy") and parts[-1] == "m" and parts[-2] in FINGER_LABELS:
+        return f"{'_'.join(parts[1:-2])}.{parts[-2]} position"
+    if parts[0] == "kf" and parts[-1] in FINGER_LABELS:
+        return f"{'_'.join(parts[1:-1])}.{parts[-1]} stiffness"
+    return parameter
+
+
+def sensitivities(x: np.ndarray, names: Sequence[str], y: np.ndarray, output: str) -> Sensitivity:
+    """SRCs of ``y`` (n,) on the columns of ``x`` (n, p) (module notes).
+
+    Columns of ``x`` that do not vary (a zero tolerance) get SRC 0.
+
+    Raises
+    ------
+    InputError
+        Fewer than p + 2 samples, or shapes that disagree.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 2 or y.shape != (x.shape[0],) or x.shape[1] != len(names):
+        raise InputError(f"sensitivities: x must be (n, {len(names)}) and y (n,), got {x.shape} and {y.shape}")
+    n, p = x.shape
+    sx = x.std(axis=0)
+    sy = float(y.std())
+    varying = sx > 0
+    if n < int(varying.sum()) + 2:
+        raise InputError(f"sensitivities of {output}: {n} samples cannot fit {int(varying.sum())} parameters "
+                         f"(need at least {int(varying.sum()) + 2})")
+    src = np.zeros(p)
+    if sy == 0 or not varying.any():
+        return Sensitivity(output, tuple(names), src, 0.0, n)
+    z = (x[:, varying] - x[:, varying].mean(axis=0)) / sx[varying]
+    yz = (y - y.mean()) / sy
+    coef, *_ = np.linalg.lstsq(z, yz, rcond=None)
+    src[varying] = coef
+    resid = yz - z @ coef
+    r2 = 1.0 - float(resid @ resid) / float(yz @ yz)
+    return Sensitivity(output, tuple(names), src, r2, n)
+
+
+@dataclass(frozen=True, slots=True)
+class OutputSummary:
+    """Statistics of one output over the evaluated samples (units of the column).
+
+    ``n`` counts the samples where the output exists; ``sensitivity`` is None with too few.
+    """
+
+    name: str
+    n: int
+    mean: float
+    std: float
+    p05: float
+    median: float
+    p95: float
+    sensitivity: Sensitivity | None
+
+
+@dataclass(frozen=True, slots=True)
+class StudySummary:
+    """A study's summary: sample counts, failures by reason, per-output statistics."""
+
+    n_samples: int
+    n_failed: int
+    failures: dict[str, int]
+    outputs: tuple[OutputSummary, ...]
+
+    def output(self, name: str) -> OutputSummary:
+        """The summary of output column ``name``."""
+        for o in self.outputs:
+            if o.name == name:
+                return o
+        raise InputError(f"study summary has no output {name!r}; outputs: {[o.name for o in self.outputs]}")
+
+    def lines(self, top: int = 3) -> list[str]:
+        """A plain-text rendering: one line per output, its top ``top`` variance shares."""
+        out = [f"{self.n_samples} samples, {self.n_failed} failed"]
+        out += [f"  failed: {count} x {reason}" for reason, count in self.failures.items()]
+        for o in self.outputs:
+            scale, unit = _display(o.name)
+            line = (f"  {o.name}: median {o.median * scale:.4g} {unit} (5-95 %: {o.p05 * scale:.4g} .. "
+                    f"{o.p95 * scale:.4g}), n = {o.n}")
+            if o.sensitivity is not None:
+                shares = list(o.sensitivity.grouped().items())[:top]
+                line += f"; R2 {o.sensitivity.r2:.2f}: " + ", ".join(f"{g} {s:.0%}" for g, s in shares)
+            out.append(line)
+        return out
+
+
+def _display(name: str) -> tuple[float, str]:
+    if name.endswith("_n_per_m"):
+        return 1.0, "N/m"
+    if name.endswith("_m"):
+        return 1e3, "mm"
+    return 1.0, ""
+
+
+def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs: Sequence[str],
+              diameters: Sequence[float]) -> StudySummary:
+    """Summarize a study table read as columns (:func:`sensgrip.studies.table.read_columns`).
+
+    Parameters
+    ----------
+    columns : dict of str to array
+        At least ``status``, ``reason``, the parameters and outputs (and the proximal onsets
+        for the signed transition of the sensitivities, module notes).
+    parameters, outputs : sequence of str
+        Perturbation and output column names.
+    diameters : sequence of float
+        The study's disks [m] (to find each transition's onsets).
+    """
+    status = np.asarray(columns["status"])
+    ok = status == STATUS_OK
+    reasons, counts = np.unique(np.asarray(columns["reason"])[~ok], return_counts=True)
+    failures = {str(r): int(c) for r, c in sorted(zip(reasons, counts), key=lambda rc: -rc[1])}
+    x_all = np.column_stack([np.asarray(columns[p], dtype=float) for p in parameters]) if parameters else None
+    signed = {f"transition_i_{disk_label(d)}_m": (f"x_prox_l_{disk_label(d)}_m", f"x_prox_r_{disk_label(d)}_m")
+              for d in diameters}
+    summaries = []
+    for name in outputs:
+        y = np.asarray(columns[name], dtype=float)
+        use = ok & np.isfinite(y)
+        if not use.any():
+            summaries.append(OutputSummary(name, 0, *([float("nan")] * 5), None))
+            continue
+        v = y[use]
+        p05, med, p95 = np.percentile(v, [5, 50, 95])
+        sens = None
+        target, target_name = y, name
+        if name in signed and all(c in columns for c in signed[name]):
+            a, b = signed[name]
+            target = np.asarray(columns[a], dtype=float) - np.asarray(columns[b], dtype=float)
+            target_name = name.replace("transition_i_", "transition_i_signed_")
+        if x_all is not None:
+            try:
+                sens = sensitivities(x_all[use], parameters, target[use], target_name)
+            except InputError:
+                sens = None  # too few samples for the regression: statistics only (module notes)
+        summaries.append(OutputSummary(name, int(use.sum()), float(v.mean()), float(v.std()), float(p05),
+                                       float(med), float(p95), sens))
+    return StudySummary(int(status.size), int((~ok).sum()), failures, tuple(summaries))

@@ -1,0 +1,159 @@
+"""The study table on disk: Parquet part files per batch, one combined file, CSV on request.
+
+A study writes each finished batch as its own part file (``part-g<grid>-<start>-<stop>.parquet``
+in ``<out>.parts/``), written whole or not at all (temporary file, then :func:`os.replace`), so
+a stopped study keeps every finished batch and ``--resume`` can skip them.  At the end
+:func:`combine_parts` streams the parts, in grid and sample order, into one Parquet file (one
+row group per part, so memory holds one part at a time) and moves it into place.
+
+Columns are SI with the unit in the name (``_m``, ``_n_per_m``; ``kf_*`` and ``stiffness_cv`` are
+dimensionless); ``status`` is ``ok`` or ``failed`` and ``reason`` says why a sample failed.  A
+missing number (an output of a failed sample, a distal touch that does not happen) is a null.
+
+pyarrow is an optional dependency (``pip install 'sensgrip[dask]'``): it is imported by the
+functions here, never at module import.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sensgrip.errors import InputError
+
+__all__ = ["PART_PATTERN", "combine_parts", "part_name", "read_columns", "to_arrow", "write_csv", "write_part"]
+
+#: integer and text columns; every other column is float64
+_INT_COLUMNS = {"grid_index": "int32", "sample": "int64"}
+_TEXT_COLUMNS = ("status", "reason")
+#: part file name: grid point, first and one-past-last sample
+PART_PATTERN = re.compile(r"^part-g(\d{4})-(\d{9})-(\d{9})\.parquet$")
+
+
+def _pa() -> Any:
+    from sensgrip.studies.engine import require_pyarrow
+
+    return require_pyarrow()
+
+
+def part_name(grid_index: int, start: int, stop: int) -> str:
+    """File name of the part holding samples ``start`` to ``stop - 1`` of grid point ``grid_index``."""
+    return f"part-g{grid_index:04d}-{start:09d}-{stop:09d}.parquet"
+
+
+def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str]) -> Any:
+    """A pyarrow Table of ``columns`` in the order ``names``, with the study's column types.
+
+    NaN in a float column becomes a null (a value that does not exist, module notes).
+    """
+    pa = _pa()
+    missing = [n for n in names if n not in columns]
+    if missing:
+        raise InputError(f"study table: columns {missing} are missing")
+    arrays, fields = [], []
+    for name in names:
+        values = columns[name]
+        if name in _INT_COLUMNS:
+            typ = getattr(pa, _INT_COLUMNS[name])()
+            arr = pa.array(np.asarray(values, dtype=_INT_COLUMNS[name]), type=typ)
+        elif name in _TEXT_COLUMNS:
+            typ = pa.string()
+            arr = pa.array([str(v) for v in values], type=typ)
+        else:
+            typ = pa.float64()
+            v = np.asarray(values, dtype=float)
+            arr = pa.array(v, type=typ, mask=~np.isfinite(v))
+        arrays.append(arr)
+        fields.append(pa.field(name, typ))
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+
+
+def _atomic_target(path: Path) -> tuple[int, str]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+
+
+def write_part(path: Path, table: Any) -> None:
+    """Write a pyarrow Table to ``path`` whole or not at all."""
+    import pyarrow.parquet as pq
+
+    fd, tmp = _atomic_target(path)
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def combine_parts(parts: Iterable[Path], out: Path) -> int:
+    """Stream ``parts`` (in the given order) into one Parquet file ``out``; return the row count."""
+    import pyarrow.parquet as pq
+
+    _pa()
+    fd, tmp = _atomic_target(out)
+    os.close(fd)
+    rows = 0
+    writer = None
+    try:
+        for part in parts:
+            table = pq.read_table(part)
+            if writer is None:
+                writer = pq.ParquetWriter(tmp, table.schema)
+            writer.write_table(table)
+            rows += table.num_rows
+        if writer is None:
+            raise InputError(f"study table: no part files to combine into {out}")
+        writer.close()
+        writer = None
+        os.replace(tmp, out)
+    except BaseException:
+        if writer is not None:
+            writer.close()
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return rows
+
+
+def write_csv(parquet: Path, csv: Path) -> None:
+    """Write the study table as CSV (header line, one row per sample), row group by row group."""
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    _pa()
+    source = pq.ParquetFile(parquet)
+    fd, tmp = _atomic_target(csv)
+    os.close(fd)
+    try:
+        with pcsv.CSVWriter(tmp, source.schema_arrow) as writer:
+            for i in range(source.num_row_groups):
+                writer.write_table(source.read_row_group(i))
+        os.replace(tmp, csv)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_columns(path: Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+    """Columns of a study table as numpy arrays (nulls as NaN in float columns)."""
+    import pyarrow.parquet as pq
+
+    _pa()
+    table = pq.read_table(path, columns=list(names) if names is not None else None)
+    out: dict[str, np.ndarray] = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if name in _TEXT_COLUMNS:
+            out[name] = np.array(col.to_pylist(), dtype=object)
+        elif name in _INT_COLUMNS:
+            out[name] = col.to_numpy()
+        else:
+            out[name] = col.to_numpy(zero_copy_only=False).astype(float)
+    return out
