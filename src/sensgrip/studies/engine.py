@@ -58,7 +58,7 @@ INSTALL_HINT = "pip install 'sensgrip[dask]'"
 #: the ~1 ms a task costs the scheduler, and small enough to balance 2-64 workers at N = 1000
 DEFAULT_BATCH_SIZE = 20
 #: seconds to wait for an existing scheduler before giving up
-CONNECT_TIMEOUT = 5.0
+CONNECT_TIMEOUT = 3.0
 #: name of the manifest in a study's parts folder
 MANIFEST = "study.json"
 
@@ -374,12 +374,18 @@ class DaskMap:
         LocalCluster workers (None: every core).
     chunks_per_thread : int
         Tasks per worker thread and call (more balances uneven evaluations better).
+    client : distributed.Client or None
+        An open client to use (not closed by :meth:`close`) instead of opening one.
     """
 
-    def __init__(self, scheduler: str = "local", workers: int | None = None, chunks_per_thread: int = 2) -> None:
+    def __init__(self, scheduler: str = "local", workers: int | None = None, chunks_per_thread: int = 2,
+                 client: Any | None = None) -> None:
         self.chunks_per_thread = require_integer("DaskMap", "chunks_per_thread", chunks_per_thread, low=1)
-        self._context = dask_client(scheduler, workers)
-        self.client = self._context.__enter__()
+        self._context: Any = None
+        if client is None:
+            self._context = dask_client(scheduler, workers)
+            client = self._context.__enter__()
+        self.client = client
 
     def __call__(self, func: Callable[[Any], Any], iterable: Iterable[Any]) -> list[Any]:
         items = list(iterable)

@@ -16,7 +16,9 @@ For a gripper (right and left finger designs) and centred rigid disks of the stu
   - ``k_half_D_n_per_m``: the half-contact drive stiffness [N/m]: the drive stiffness of the
     sweep's half-contact rows (both proximal phalanges on the disk, no distal), linearly
     interpolated at the middle of the half-contact stretch (second proximal touch to first
-    distal touch, or to the last row);
+    distal touch, or to the last row); empty (null) when no sweep row is in half contact (the
+    first finger reaches full contact before the second one touches, or the stretch is shorter
+    than the grid spacing);
   - ``diameter_error_D_m``: what a model-based estimate on the NOMINAL design makes of this
     gripper: the nominal model's onset-vs-diameter curve (:class:`NominalOnsetCurve`) inverted
     at this gripper's first proximal touch, minus the true diameter [m].
@@ -161,7 +163,8 @@ def output_columns(diameters: tuple[float, ...]) -> list[str]:
 
 def evaluate_gripper(right: GripperDesign, left: GripperDesign, diameters: tuple[float, ...],
                      nominal: NominalOnsetCurve) -> dict[str, float]:
-    """The outputs of one gripper (module notes); NaN marks a distal touch that does not happen.
+    """The outputs of one gripper (module notes); NaN marks a value that does not exist (a distal
+    touch that does not happen, no half-contact row).
 
     Raises
     ------
@@ -184,18 +187,16 @@ def evaluate_gripper(right: GripperDesign, left: GripperDesign, diameters: tuple
         x_first, x_second = sorted(prox.values())
         x_dist = min((min(v) for v in dist.values() if v), default=None)
         half = (res.pose == Pose.HALF_CONTACT) & ~res.force_controlled
-        if not np.any(half):
-            raise ObjectSizeError(f"the {d / MM:.4g} mm disk: no sweep row in half contact (transition region I "
-                                  f"{(x_second - x_first) / MM:.3g} mm, first distal touch "
-                                  f"{'none' if x_dist is None else f'{x_dist / MM:.4g} mm'})")
-        x_end = float(res.x[half][-1]) if x_dist is None else x_dist
-        x_mid = 0.5 * (x_second + x_end)
         out[f"x_prox_r_{lab}_m"] = prox["r"]
         out[f"x_prox_l_{lab}_m"] = prox["l"]
         out[f"x_dist_r_{lab}_m"] = min(dist["r"]) if dist["r"] else np.nan
         out[f"x_dist_l_{lab}_m"] = min(dist["l"]) if dist["l"] else np.nan
         out[f"transition_i_{lab}_m"] = x_second - x_first
-        out[f"k_half_{lab}_n_per_m"] = float(np.interp(x_mid, res.x[half], res.stiffness[half]))
+        if np.any(half):
+            x_end = float(res.x[half][-1]) if x_dist is None else x_dist
+            out[f"k_half_{lab}_n_per_m"] = float(np.interp(0.5 * (x_second + x_end), res.x[half], res.stiffness[half]))
+        else:  # the first finger reaches full contact before the second touches: no half contact
+            out[f"k_half_{lab}_n_per_m"] = np.nan
         out[f"diameter_error_{lab}_m"] = nominal.diameter(x_first) - d
     return out
 

@@ -1,0 +1,168 @@
+"""Tolerance studies without Dask: perturbation, evaluation, reproducibility, sensitivities."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from sensgrip.design.loader import load_design, load_tolerances_table
+from sensgrip.errors import DesignError, InputError
+from sensgrip.mechanics import GripperModel
+from sensgrip.studies import (
+    STATUS_FAILED,
+    STATUS_OK,
+    StudySetup,
+    ToleranceSpec,
+    draw_perturbation,
+    evaluate_batch,
+    evaluate_gripper,
+    evaluate_sample,
+    nominal_onset_curve,
+    perturbed_design,
+    sample_rng,
+    sensitivities,
+    tolerance_spec_from_table,
+)
+from sensgrip.studies.study import summarize_study, tolerance_setup  # noqa: F401  (import check)
+from sensgrip.units import MM
+
+D92 = 92 * MM
+
+
+@pytest.fixture(scope="module")
+def nylon():
+    return load_design("nylon")
+
+
+@pytest.fixture(scope="module")
+def nominal(nylon):
+    return nominal_onset_curve(nylon)
+
+
+def _setup(nylon, nominal, sigma=0.1 * MM, cv=0.1, n=6, diameters=(D92,), seed=3):
+    return StudySetup(nylon, (ToleranceSpec(sigma, cv),), diameters, seed, n, nominal)
+
+
+def test_zero_tolerance_is_the_nominal_gripper(nylon, nominal):
+    """Unperturbed fingers touch together (transition I = 0) and the nominal inverse returns the
+    true diameter: the curve is a monotone cubic through exact onsets, within ~1 um of the exact
+    inverse (estimation.size's figure), so 2 um bounds the error."""
+    right = perturbed_design(nylon, {}, {})
+    out = evaluate_gripper(right, right, (D92,), nominal)
+    assert out["x_prox_r_d92_m"] == pytest.approx(out["x_prox_l_d92_m"], abs=1e-12)  # solver round-off
+    assert out["transition_i_d92_m"] == pytest.approx(0.0, abs=1e-12)
+    assert abs(out["diameter_error_d92_m"]) < 2e-6
+    free = GripperModel(nylon).sweep(np.array([0.0])).stiffness[0]
+    assert out["k_free_n_per_m"] == pytest.approx(free, rel=1e-9)  # same model, two-finger vs mirrored solve
+
+
+def test_perturbed_design_moves_points_hinges_contacts_together(nylon):
+    shift = (0.2 * MM, -0.1 * MM)
+    moved = perturbed_design(nylon, {"H5": shift}, {"H3": 1.5})
+    h5 = moved.points["H5"]
+    assert h5 == pytest.approx((nylon.points["H5"][0] + shift[0], nylon.points["H5"][1] + shift[1]), abs=1e-15)
+    assert moved.hinge("H5").position == h5
+    prox = next(c for c in moved.contacts if c.role == "proximal")
+    assert prox.end == h5  # the proximal surface runs H1 -> H5 and follows its end point
+    assert moved.proximal.end == h5 and moved.distal.start == h5
+    assert moved.hinge("H3").stiffness == pytest.approx(1.5 * nylon.hinge("H3").stiffness, rel=1e-15)
+    assert moved.hinge("H2").stiffness == nylon.hinge("H2").stiffness
+    # link length H1-H5 changes by the shift's component along the link (first order)
+    u = np.subtract(nylon.points["H5"], nylon.points["H1"])
+    u /= np.linalg.norm(u)
+    change = math.dist(moved.points["H1"], h5) - math.dist(nylon.points["H1"], nylon.points["H5"])
+    # second order: (perpendicular part)^2 / (2 L) = (0.22 mm)^2 / 120 mm = 0.4 um at most
+    assert change == pytest.approx(float(u @ shift), abs=1e-6)
+
+
+def test_perturbed_design_refuses_unknown_names(nylon):
+    with pytest.raises(DesignError, match=r"points \['H99'\] are not points"):
+        perturbed_design(nylon, {"H99": (0.0, 0.0)}, {})
+    with pytest.raises(DesignError, match=r"hinges \['tip'\] are not hinges"):
+        perturbed_design(nylon, {}, {"tip": 1.1})
+
+
+def test_stiffness_factors_have_mean_one_and_the_stated_cv(nylon):
+    """Log-normal factors: mean 1 and CV 0.2 by construction; 20 000 x 14 draws put the sample
+    mean within 5 sigma = 5 * 0.2 / sqrt(280000) = 2e-3 and the CV within ~1e-2."""
+    spec = ToleranceSpec(0.0, 0.2)
+    rng = np.random.default_rng(0)
+    f = np.concatenate([draw_perturbation(spec, nylon, rng).stiffness_factors(spec).ravel() for _ in range(20000)])
+    assert f.min() > 0
+    assert f.mean() == pytest.approx(1.0, abs=2e-3)
+    assert f.std() / f.mean() == pytest.approx(0.2, abs=1e-2)
+
+
+def test_sample_draws_depend_on_seed_and_index_only(nylon, nominal):
+    """Sample i's draws are SeedSequence(seed).spawn(n)[i]'s, for any n, and a batch's rows do
+    not depend on where the batch starts."""
+    children = np.random.SeedSequence(7).spawn(5)
+    for i in (0, 4):
+        assert np.array_equal(sample_rng(7, i).standard_normal(3), np.random.default_rng(children[i]).standard_normal(3))
+    setup = _setup(nylon, nominal, n=4)
+    whole = evaluate_batch(setup, 0, 0, 4)
+    tail = evaluate_batch(setup, 0, 2, 4)
+    for name, values in tail.items():
+        np.testing.assert_array_equal(np.array(whole[name][2:]), np.array(values), err_msg=name)
+
+
+def test_a_failing_sample_is_recorded_with_its_reason(nylon, nominal):
+    """A 96.4 mm disk is 0.1 mm below the largest the nominal open gripper clears (96.5 mm):
+    with 0.3 mm scatter some perturbed grippers overlap it when open.  Those samples are recorded
+    as failed with the reason; the others evaluate."""
+    setup = _setup(nylon, nominal, sigma=0.3 * MM, n=12, diameters=(96.4 * MM,))
+    rows = [evaluate_sample(setup, 0, i) for i in range(setup.n_samples)]
+    failed = [r for r in rows if r["status"] == STATUS_FAILED]
+    assert failed and len(failed) < len(rows)
+    for r in failed:
+        assert "too large" in r["reason"] and "ObjectSizeError" in r["reason"]
+        assert math.isnan(r["transition_i_d96p4_m"])
+        assert r["dx_H1_r_m"] != 0.0  # the perturbation is recorded with the failure
+    assert all(r["reason"] == "" and np.isfinite(r["transition_i_d96p4_m"]) for r in rows if r["status"] == STATUS_OK)
+
+
+def test_tolerances_table_of_a_design_file(tmp_path, nylon):
+    text = (load_design.__globals__["resources"].files("sensgrip.design") / "data" / "nylon.toml").read_text()
+    path = tmp_path / "tol.toml"
+    path.write_text(text + '\n[tolerances]\nposition_sigma_mm = 0.05\nstiffness_cv = 0.2\npoints = ["H2", "H7"]\n'
+                           'source = "test"\n')
+    design = load_design(path)  # the design ignores the table: same geometry as the preset
+    assert design.points == nylon.points
+    table, origin = load_tolerances_table(path)
+    spec = tolerance_spec_from_table(table, origin, position_sigma=0.1 * MM, stiffness_cv=0.1)
+    assert spec.position_sigma == pytest.approx(0.05 * MM, rel=1e-12)
+    assert spec.stiffness_cv == 0.2 and spec.points == ("H2", "H7")
+    setup = tolerance_setup(path, samples=2, diameters=(D92,), stiffness_cv=0.0)  # the command line overrides
+    assert setup.grid[0].stiffness_cv == 0.0 and setup.grid[0].position_sigma == pytest.approx(0.05 * MM)
+    assert load_tolerances_table("nylon")[0] == {}  # presets without the table load unchanged
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text + "\n[tolerances]\nsigma = 0.1\n")
+    with pytest.raises(DesignError, match=r"tolerances: unknown key\(s\) \['sigma'\]"):
+        tolerance_spec_from_table(*load_tolerances_table(bad), position_sigma=0.1 * MM, stiffness_cv=0.1)
+    with pytest.raises(InputError, match=r"points \['H99'\] are not points"):
+        ToleranceSpec(0.1 * MM, 0.1, points=("H99",)).point_names(nylon)
+
+
+def test_sensitivities_recover_the_variance_shares_of_a_linear_model():
+    """y = 3 x1 + x2 (+ a parameter that does nothing): var shares 0.9, 0.1, 0; 20 000 seeded
+    samples put each SRC^2 within 0.01 (sampling correlation ~ 1/sqrt(n) = 0.007)."""
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((20000, 3)) * [1.0, 1.0, 5.0]
+    y = 3.0 * x[:, 0] + x[:, 1]
+    s = sensitivities(x, ["a", "b", "c"], y, "y")
+    np.testing.assert_allclose(s.share, [0.9, 0.1, 0.0], atol=0.01)
+    assert s.r2 == pytest.approx(1.0, abs=1e-12)  # exactly linear
+    with pytest.raises(InputError, match="3 samples cannot fit 3 parameters"):
+        sensitivities(x[:3], ["a", "b", "c"], y[:3], "y")
+
+
+def test_setup_refuses_bad_values(nylon, nominal):
+    with pytest.raises(InputError, match="n_samples"):
+        dataclasses.replace(_setup(nylon, nominal), n_samples=0)
+    with pytest.raises(InputError, match="position_sigma"):
+        ToleranceSpec(-1e-4, 0.1)
+    with pytest.raises(InputError, match="diameters must be distinct"):
+        _setup(nylon, nominal, diameters=(D92, D92))
