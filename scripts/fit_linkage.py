@@ -37,6 +37,7 @@ Usage::
     python scripts/fit_linkage.py               # fit, print the report
     python scripts/fit_linkage.py --write       # ... and write the points into the presets
     python scripts/fit_linkage.py --evaluate    # report for the geometry in the preset now
+    python scripts/fit_linkage.py --scheduler local --workers 2   # population on Dask (or an address)
 
 Takes a few minutes on two cores (differential evolution, seeded, then Nelder-Mead).
 """
@@ -268,7 +269,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--evaluate", action="store_true", help="only report the geometry now in the nylon preset")
     ap.add_argument("--maxiter", type=int, default=60)
     ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2,
+                    help="processes evaluating the population (SciPy's pool, or the LocalCluster with --scheduler)")
+    ap.add_argument("--scheduler", default=None,
+                    help="evaluate the population on Dask: 'local' (a LocalCluster of --workers processes) or the "
+                         "address of a running scheduler (sensgrip.studies.engine; pip install 'sensgrip[dask]')")
     ap.add_argument("--weights", default="", help="residual multipliers, e.g. 'fp92=0.3,fd92=0.3'")
     ap.add_argument("--branch", type=float, default=1.0, choices=(1.0, -1.0),
                     help="+1: coupler B behind the proximal phalanx; -1: on the palm side")
@@ -282,9 +287,24 @@ def main(argv: list[str] | None = None) -> int:
         report({k: tuple(BASE["points"][k]) for k in FITTED})
         return 0
     t0 = time.perf_counter()
-    de = differential_evolution(cost, BOUNDS, args=extra, seed=args.seed, maxiter=args.maxiter, popsize=12, tol=1e-8,
-                                mutation=(0.5, 1.0), recombination=0.8, polish=False, workers=args.workers,
-                                updating="deferred" if args.workers != 1 else "immediate")
+    engine = None
+    if args.scheduler is not None:
+        from sensgrip.studies.engine import DaskMap
+
+        try:
+            engine = DaskMap(args.scheduler, args.workers)
+        except SensgripError as exc:  # no dask, or a scheduler that does not answer: one line, exit 2
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        # a map-like ``workers`` gets each generation's whole population in one call (deferred updating)
+        de = differential_evolution(cost, BOUNDS, args=extra, seed=args.seed, maxiter=args.maxiter, popsize=12,
+                                    tol=1e-8, mutation=(0.5, 1.0), recombination=0.8, polish=False,
+                                    workers=engine if engine is not None else args.workers,
+                                    updating="deferred" if engine is not None or args.workers != 1 else "immediate")
+    finally:
+        if engine is not None:
+            engine.close()
     print(f"differential evolution: J = {de.fun:.4f} after {de.nfev} evaluations ({time.perf_counter() - t0:.0f} s)")
     nm = minimize(cost, de.x, args=extra, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 3000})
     best = nm.x if nm.fun < de.fun else de.x
