@@ -16,7 +16,8 @@ What it measures (issue 11):
    the median (Table 5; per sample the mean over the 90/92/94 mm disks, as Table 5 averages
    them), and the largest sigma at which the model-based diameter error stays below 0.13 mm
    (III.E) for 95 % of grippers (the 95th percentile of |error|, pooled over the disks).  Both
-   by linear interpolation between scan points.  Hinge stiffness CV 0.1 throughout.
+   by linear interpolation between scan points.  Stiffness CV 0.1 (the default), and a second
+   scan with CV 0 (positions alone).
 
 Usage::
 
@@ -37,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sensgrip.studies.engine import dask_client, run_study
+from sensgrip.studies.engine import dask_client, plan_batches, run_batches, run_study
+from sensgrip.studies.evaluate import STATUS_OK, disk_label, evaluate_batch
 from sensgrip.studies.study import mean_over_disks, tolerance_setup
-from sensgrip.studies.evaluate import STATUS_OK, disk_label
-from sensgrip.studies.table import read_columns
+from sensgrip.studies.table import part_name, read_columns, to_arrow, write_part
 from sensgrip.units import MM
 
 DIAMETERS = (90 * MM, 92 * MM, 94 * MM)
@@ -48,18 +49,46 @@ DIAMETERS = (90 * MM, 92 * MM, 94 * MM)
 TRANSITION_TARGET = 0.78 * MM
 #: thesis III.E: diameter estimation error [m]
 DIAMETER_TARGET = 0.13 * MM
-SIGMAS_MM = (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.2)
+#: hinge-position sigmas of the scan [mm] (stiffness CV 0.1), and of the second scan without
+#: stiffness scatter (CV 0), which isolates what position tolerance alone costs the estimate
+SIGMAS_MM = (0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.8)
+SIGMAS_MM_CV0 = (0.0, 0.005, 0.01, 0.02, 0.05, 0.1)
 
 
-def throughput(n: int, workers: int, batch_size: int) -> float:
-    """Samples per second on a LocalCluster of ``workers`` processes (started before the clock)."""
+def timed_batch(setup, grid_index: int, start: int, stop: int) -> tuple[dict, float, float]:
+    """evaluate_batch and the wall and CPU seconds it took on the worker."""
+    t, c = time.perf_counter(), time.process_time()
+    cols = evaluate_batch(setup, grid_index, start, stop)
+    return cols, time.perf_counter() - t, time.process_time() - c
+
+
+def throughput(n: int, workers: int, batch_size: int) -> dict[str, float]:
+    """Samples per second on a LocalCluster of ``workers`` processes (started before the clock).
+
+    Besides the rate, the workers' own clocks say where the time went: ``busy`` is the share of
+    the workers' wall time spent inside batches (1 - busy: waiting for the scheduler or the
+    client, the engine's overhead), ``cpu_share`` the CPU each busy worker actually got (below 1
+    when other processes share the cores).  ``engine_efficiency = busy`` is what the engine can
+    be blamed for; the raw scaling also contains the contention.
+    """
     setup = tolerance_setup("nylon", samples=n, diameters=DIAMETERS, seed=11)
+    names = setup.columns()
+    acc = {"wall": 0.0, "cpu": 0.0}
     with dask_client("local", workers) as client, tempfile.TemporaryDirectory() as tmp:
-        # warm the workers (imports, first solves) on a few batches that do not count
-        warm = tolerance_setup("nylon", samples=2 * workers * 2, diameters=DIAMETERS, seed=99)
-        run_study(warm, Path(tmp) / "warm.parquet", client=client, batch_size=2, progress=False)
-        run = run_study(setup, Path(tmp) / "t.parquet", client=client, batch_size=batch_size, progress=False)
-    return run.samples_per_second
+        # warm the workers (imports, first solves) on batches that do not count
+        run_batches(timed_batch, setup, plan_batches(2 * workers, 1, 1), lambda t, v: None, client=client)
+
+        def on_result(task: tuple, value: tuple) -> None:  # what run_study does with a batch, plus the clocks
+            cols, wall, cpu = value
+            write_part(Path(tmp) / part_name(*task), to_arrow(cols, names))
+            acc["wall"] += wall
+            acc["cpu"] += cpu
+
+        t0 = time.perf_counter()
+        run_batches(timed_batch, setup, plan_batches(n, 1, batch_size), on_result, client=client)
+        elapsed = time.perf_counter() - t0
+    return {"workers": workers, "samples_per_s": n / elapsed, "busy": acc["wall"] / (workers * elapsed),
+            "cpu_share": acc["cpu"] / acc["wall"], "cpu_s_per_sample": acc["cpu"] / n}
 
 
 def cli_run(n: int, out: Path, workers: int) -> dict[str, float]:
@@ -85,8 +114,9 @@ def crossing(xs: np.ndarray, ys: np.ndarray, target: float) -> float | None:
     return None
 
 
-def scan(n: int, workers: int, sigmas_mm: tuple[float, ...]) -> dict[str, object]:
-    setup = tolerance_setup("nylon", samples=n, diameters=DIAMETERS, seed=5, grid=("sigma-mm", sigmas_mm))
+def scan(n: int, workers: int, sigmas_mm: tuple[float, ...], stiffness_cv: float) -> dict[str, object]:
+    setup = tolerance_setup("nylon", samples=n, diameters=DIAMETERS, seed=5, grid=("sigma-mm", sigmas_mm),
+                            stiffness_cv=stiffness_cv)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "scan.parquet"
         t0 = time.perf_counter()
@@ -105,7 +135,7 @@ def scan(n: int, workers: int, sigmas_mm: tuple[float, ...]) -> dict[str, object
     s = np.array(sigmas_mm)
     sigma_transition = crossing(s, np.array(med) / MM, TRANSITION_TARGET / MM)
     sigma_diameter = crossing(s, np.array(p95) / MM, DIAMETER_TARGET / MM)
-    return {"sigmas_mm": list(sigmas_mm), "median_transition_mm": [m / MM for m in med],
+    return {"stiffness_cv": stiffness_cv, "sigmas_mm": list(sigmas_mm), "median_transition_mm": [m / MM for m in med],
             "p95_abs_diameter_error_mm": [p / MM for p in p95], "failed": failed, "n_per_sigma": n,
             "sigma_for_transition_0.78mm": sigma_transition, "sigma_for_diameter_error_0.13mm_p95": sigma_diameter,
             "wall_s": wall}
@@ -116,18 +146,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes: a smoke run")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-full", action="store_true", help="skip the N = 10 000 run")
+    ap.add_argument("--only-throughput", action="store_true", help="only the 1- and 2-worker throughput")
     args = ap.parse_args(argv)
     n_rate = 40 if args.quick else 300
     n_small, n_big = (100, 400) if args.quick else (1000, 10000)
-    n_scan = 40 if args.quick else 400
+    n_scan = 30 if args.quick else 300
     report: dict[str, object] = {}
 
-    r1 = throughput(n_rate, 1, batch_size=10)
-    r2 = throughput(n_rate, args.workers, batch_size=10)
-    report["throughput"] = {"n": n_rate, "samples_per_s_1_worker": r1, f"samples_per_s_{args.workers}_workers": r2,
-                            "scaling_efficiency": r2 / (args.workers * r1)}
+    t1 = throughput(n_rate, 1, batch_size=10)
+    t2 = throughput(n_rate, args.workers, batch_size=10)
+    r1, r2 = t1["samples_per_s"], t2["samples_per_s"]
+    report["throughput"] = {"n": n_rate, "one": t1, "many": t2, "scaling_efficiency": r2 / (args.workers * r1)}
     print(f"throughput ({n_rate} samples x 3 disks): 1 worker {r1:.2f}/s, {args.workers} workers {r2:.2f}/s, "
           f"scaling efficiency {100 * r2 / (args.workers * r1):.0f} % (goal >= 85 %)", flush=True)
+    for t in (t1, t2):
+        print(f"  {t['workers']} worker(s): busy {100 * t['busy']:.0f} % of worker wall time (engine overhead "
+              f"{100 * (1 - t['busy']):.0f} %), CPU share while busy {100 * t['cpu_share']:.0f} % (contention), "
+              f"{1e3 * t['cpu_s_per_sample']:.0f} ms CPU per sample", flush=True)
+    if args.only_throughput:
+        print(json.dumps(report, indent=1, default=float))
+        return 0
 
     with tempfile.TemporaryDirectory() as tmp:
         small = cli_run(n_small, Path(tmp) / "small.parquet", args.workers)
@@ -140,18 +178,22 @@ def main(argv: list[str] | None = None) -> int:
                   "% against N = 1000; goal within 20 %)", flush=True)
             report["big"] = big
 
-    answers = scan(n_scan, args.workers, SIGMAS_MM)
-    report["scan"] = answers
-    print(f"sigma scan ({n_scan} samples per sigma, stiffness cv 0.1, {answers['wall_s']:.0f} s):")
-    for s, m, p, f in zip(answers["sigmas_mm"], answers["median_transition_mm"],
-                          answers["p95_abs_diameter_error_mm"], answers["failed"]):
-        print(f"  sigma {s:5.2f} mm: median transition I {m:.3f} mm, 95 % of |diameter error| below {p:.3f} mm, "
-              f"{f} failed")
-    st, sd = answers["sigma_for_transition_0.78mm"], answers["sigma_for_diameter_error_0.13mm_p95"]
-    print(f"  transition region I reaches 0.78 mm in the median at sigma = "
-          f"{'beyond the scan' if st is None else f'{st:.3f} mm'}")
-    print(f"  diameter error below 0.13 mm for 95 % of grippers up to sigma = "
-          f"{'below the scan' if sd is None else f'{sd:.3f} mm'}")
+    for key, sigmas, cv in (("scan", SIGMAS_MM, 0.1), ("scan_cv0", SIGMAS_MM_CV0, 0.0)):
+        answers = scan(n_scan, args.workers, sigmas, cv)
+        report[key] = answers
+        print(f"sigma scan ({n_scan} samples per sigma, stiffness cv {cv:g}, {answers['wall_s']:.0f} s):")
+        for s, m, p, f in zip(answers["sigmas_mm"], answers["median_transition_mm"],
+                              answers["p95_abs_diameter_error_mm"], answers["failed"]):
+            print(f"  sigma {s:5.3f} mm: median transition I {m:.3f} mm, 95 % of |diameter error| below {p:.3f} mm, "
+                  f"{f} failed")
+        st, sd = answers["sigma_for_transition_0.78mm"], answers["sigma_for_diameter_error_0.13mm_p95"]
+        print(f"  transition region I reaches 0.78 mm in the median at sigma = "
+              f"{'beyond the scan' if st is None else f'{st:.3f} mm'}")
+        p0 = answers["p95_abs_diameter_error_mm"][0]
+        print("  diameter error below 0.13 mm for 95 % of grippers up to sigma = "
+              + (f"{sd:.3f} mm" if sd is not None else
+                 f"none: at sigma 0 the stiffness scatter alone gives {p0:.3f} mm" if p0 >= 0.13 else "beyond the scan"),
+              flush=True)
     print(json.dumps(report, indent=1, default=float))
     return 0
 

@@ -115,7 +115,7 @@ def dask_client(scheduler: str = "local", workers: int | None = None,
     if scheduler == "local":
         n = (os.cpu_count() or 1) if workers is None else require_integer("dask_client", "workers", workers, low=1)
         cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.ERROR)
+                                           dashboard_address=":0", silence_logs=logging.CRITICAL)
         try:
             client = distributed.Client(cluster)
             try:
@@ -198,7 +198,7 @@ class StudyRun:
     batches_run, batches_skipped : int
         Batches evaluated now / found finished on disk (``resume``).
     elapsed : float
-        Wall time of the evaluation [s].
+        Wall time of the evaluation [s] (after the cluster is up).
     evaluated : int
         Rows evaluated now (skipped batches excluded).
     finished : bool
@@ -300,6 +300,11 @@ def run_study(setup: StudySetup, out: Path, *, scheduler: str | None = "local", 
     require_pyarrow()
     out = Path(out)
     batch_size = require_integer("run_study", "batch_size", batch_size, low=1)
+    if client is None and scheduler is not None:
+        # connect first: a scheduler that does not answer must not leave a parts folder behind
+        with dask_client(scheduler, workers) as own:
+            return run_study(setup, out, scheduler=scheduler, batch_size=batch_size, resume=resume, csv=csv,
+                             progress=progress, max_batches=max_batches, client=own)
     tasks = plan_batches(setup.n_samples, len(setup.grid), batch_size)
     folder, done = _prepare_parts(out, setup, batch_size, resume)
     todo = [t for t in tasks if part_name(*t) not in done]
@@ -319,11 +324,7 @@ def run_study(setup: StudySetup, out: Path, *, scheduler: str | None = "local", 
 
     t0 = time.perf_counter()
     try:
-        if client is not None or scheduler is None:
-            run_batches(evaluate_batch, setup, todo, on_result, client=client)
-        else:
-            with dask_client(scheduler, workers) as own:
-                run_batches(evaluate_batch, setup, todo, on_result, client=own)
+        run_batches(evaluate_batch, setup, todo, on_result, client=client)
     finally:
         if not callable(progress):
             bar.close()

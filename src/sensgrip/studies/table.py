@@ -3,8 +3,8 @@
 A study writes each finished batch as its own part file (``part-g<grid>-<start>-<stop>.parquet``
 in ``<out>.parts/``), written whole or not at all (temporary file, then :func:`os.replace`), so
 a stopped study keeps every finished batch and ``--resume`` can skip them.  At the end
-:func:`combine_parts` streams the parts, in grid and sample order, into one Parquet file (one
-row group per part, so memory holds one part at a time) and moves it into place.
+:func:`combine_parts` streams the parts, in grid and sample order, into one Parquet file (row groups of
+:data:`ROW_GROUP_ROWS` rows, so memory holds one row group at a time) and moves it into place.
 
 Columns are SI with the unit in the name (``_m``, ``_n_per_m``; ``kf_*`` and ``stiffness_cv`` are
 dimensionless); ``status`` is ``ok`` or ``failed`` and ``reason`` says why a sample failed.  A
@@ -32,6 +32,9 @@ __all__ = ["PART_PATTERN", "combine_parts", "part_name", "read_columns", "to_arr
 #: integer and text columns; every other column is float64
 _INT_COLUMNS = {"grid_index": "int32", "sample": "int64"}
 _TEXT_COLUMNS = ("status", "reason")
+#: rows per row group of the combined table: a fixed bound on what the combine holds (about 50
+#: parts of 20 rows and their pyarrow overhead, ~20 MB), reached at N = 1000 already
+ROW_GROUP_ROWS = 1000
 #: part file name: grid point, first and one-past-last sample
 PART_PATTERN = re.compile(r"^part-g(\d{4})-(\d{9})-(\d{9})\.parquet$")
 
@@ -93,24 +96,43 @@ def write_part(path: Path, table: Any) -> None:
         raise
 
 
-def combine_parts(parts: Iterable[Path], out: Path) -> int:
-    """Stream ``parts`` (in the given order) into one Parquet file ``out``; return the row count."""
+def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GROUP_ROWS) -> int:
+    """Stream ``parts`` (in the given order) into one Parquet file ``out``; return the row count.
+
+    Parts are gathered into row groups of about ``row_group_rows`` rows: memory holds one row
+    group (a fixed size, whatever the number of samples), and the file's metadata grows with
+    the number of row groups, not of parts (a row group per 20-sample part made the writer and
+    every later reader hold metadata proportional to N).
+    """
     import pyarrow.parquet as pq
 
-    _pa()
+    pa = _pa()
     fd, tmp = _atomic_target(out)
     os.close(fd)
     rows = 0
     writer = None
+    pending: list[Any] = []
+    pending_rows = 0
+
+    def flush() -> None:
+        nonlocal pending, pending_rows
+        if pending:
+            writer.write_table(pa.concat_tables(pending).combine_chunks(), row_group_size=row_group_rows)
+            pending, pending_rows = [], 0
+
     try:
         for part in parts:
-            table = pq.read_table(part)
+            table = pq.read_table(part, use_threads=False)
             if writer is None:
                 writer = pq.ParquetWriter(tmp, table.schema)
-            writer.write_table(table)
+            pending.append(table)
+            pending_rows += table.num_rows
             rows += table.num_rows
+            if pending_rows >= row_group_rows:
+                flush()
         if writer is None:
             raise InputError(f"study table: no part files to combine into {out}")
+        flush()
         writer.close()
         writer = None
         os.replace(tmp, out)
@@ -146,7 +168,8 @@ def read_columns(path: Path, names: Sequence[str] | None = None) -> dict[str, np
     import pyarrow.parquet as pq
 
     _pa()
-    table = pq.read_table(path, columns=list(names) if names is not None else None)
+    # one thread: pyarrow's thread pool gives each thread its own allocator arena (client RSS)
+    table = pq.read_table(path, columns=list(names) if names is not None else None, use_threads=False)
     out: dict[str, np.ndarray] = {}
     for name in table.column_names:
         col = table.column(name)
