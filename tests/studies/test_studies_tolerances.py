@@ -166,3 +166,16 @@ def test_setup_refuses_bad_values(nylon, nominal):
         ToleranceSpec(-1e-4, 0.1)
     with pytest.raises(InputError, match="diameters must be distinct"):
         _setup(nylon, nominal, diameters=(D92, D92))
+
+
+def test_summary_groups_failures_by_error_type():
+    """Failure messages differ in their numbers; the summary counts them per error type."""
+    from sensgrip.studies import summarize
+
+    cols = {"status": np.array(["ok", "failed", "failed", "ok"], dtype=object),
+            "reason": np.array(["", "ObjectSizeError: by 0.1 mm", "ObjectSizeError: by 0.2 mm", ""], dtype=object),
+            "y": np.array([1.0, np.nan, np.nan, 3.0])}
+    s = summarize(cols, [], ["y"], [])
+    assert s.n_failed == 2 and s.failures == {"ObjectSizeError": 2}
+    assert s.output("y").median == 2.0 and s.output("y").n == 2
+    assert "2 x ObjectSizeError (e.g. ObjectSizeError: by 0.1 mm)" in "\n".join(s.lines())

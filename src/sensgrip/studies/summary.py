@@ -21,7 +21,7 @@ fewer it reports statistics only.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -133,12 +133,14 @@ class OutputSummary:
 
 @dataclass(frozen=True, slots=True)
 class StudySummary:
-    """A study's summary: sample counts, failures by reason, per-output statistics."""
+    """A study's summary: sample counts, failures by error type (with one example message each),
+    per-output statistics."""
 
     n_samples: int
     n_failed: int
     failures: dict[str, int]
     outputs: tuple[OutputSummary, ...]
+    failure_examples: dict[str, str] = field(default_factory=dict)
 
     def output(self, name: str) -> OutputSummary:
         """The summary of output column ``name``."""
@@ -150,7 +152,8 @@ class StudySummary:
     def lines(self, top: int = 3) -> list[str]:
         """A plain-text rendering: one line per output, its top ``top`` variance shares."""
         out = [f"{self.n_samples} samples, {self.n_failed} failed"]
-        out += [f"  failed: {count} x {reason}" for reason, count in self.failures.items()]
+        out += [f"  failed: {count} x {kind} (e.g. {self.failure_examples.get(kind, kind)[:160]})"
+                for kind, count in self.failures.items()]
         for o in self.outputs:
             scale, unit = _display(o.name)
             line = (f"  {o.name}: median {o.median * scale:.4g} {unit} (5-95 %: {o.p05 * scale:.4g} .. "
@@ -187,7 +190,14 @@ def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs
     status = np.asarray(columns["status"])
     ok = status == STATUS_OK
     reasons, counts = np.unique(np.asarray(columns["reason"])[~ok], return_counts=True)
-    failures = {str(r): int(c) for r, c in sorted(zip(reasons, counts), key=lambda rc: -rc[1])}
+    # group by the error type (the messages differ in their numbers); keep the first message of each
+    failures: dict[str, int] = {}
+    examples: dict[str, str] = {}
+    for r, c in zip(reasons, counts):
+        kind = str(r).split(":", 1)[0]
+        failures[kind] = failures.get(kind, 0) + int(c)
+        examples.setdefault(kind, str(r))
+    failures = dict(sorted(failures.items(), key=lambda kv: -kv[1]))
     x_all = np.column_stack([np.asarray(columns[p], dtype=float) for p in parameters]) if parameters else None
     signed = {f"transition_i_{disk_label(d)}_m": (f"x_prox_l_{disk_label(d)}_m", f"x_prox_r_{disk_label(d)}_m")
               for d in diameters}
@@ -213,4 +223,4 @@ def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs
                 sens = None  # too few samples for the regression: statistics only (module notes)
         summaries.append(OutputSummary(name, int(use.sum()), float(v.mean()), float(v.std()), float(p05),
                                        float(med), float(p95), sens))
-    return StudySummary(int(status.size), int((~ok).sum()), failures, tuple(summaries))
+    return StudySummary(int(status.size), int((~ok).sum()), failures, tuple(summaries), examples)
