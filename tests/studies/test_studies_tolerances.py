@@ -179,3 +179,13 @@ def test_summary_groups_failures_by_error_type():
     assert s.n_failed == 2 and s.failures == {"ObjectSizeError": 2}
     assert s.output("y").median == 2.0 and s.output("y").n == 2
     assert "2 x ObjectSizeError (e.g. ObjectSizeError: by 0.1 mm)" in "\n".join(s.lines())
+
+
+def test_grid_option_parses_one_parameter_and_refuses_others():
+    from sensgrip.studies.study import parse_grid
+
+    assert parse_grid("sigma-mm=0.05, 0.1") == ("sigma-mm", (0.05, 0.1))
+    with pytest.raises(InputError, match=r"--grid must be NAME=v1,v2"):
+        parse_grid("sigma=0.1")
+    with pytest.raises(InputError, match="distinct non-negative"):
+        parse_grid("stiffness-cv=0.1,0.1")
