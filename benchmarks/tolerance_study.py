@@ -147,19 +147,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-full", action="store_true", help="skip the N = 10 000 run")
     ap.add_argument("--only-throughput", action="store_true", help="only the 1- and 2-worker throughput")
+    ap.add_argument("--only-memory", action="store_true", help="only the N = 1000 and 10 000 runs (time, RSS)")
     args = ap.parse_args(argv)
     n_rate = 40 if args.quick else 300
     n_small, n_big = (100, 400) if args.quick else (1000, 10000)
     n_scan = 30 if args.quick else 300
     report: dict[str, object] = {}
 
-    t1 = throughput(n_rate, 1, batch_size=10)
-    t2 = throughput(n_rate, args.workers, batch_size=10)
-    r1, r2 = t1["samples_per_s"], t2["samples_per_s"]
+    if args.only_memory:
+        args.only_throughput = False
+    t1 = throughput(n_rate, 1, batch_size=10) if not args.only_memory else None
+    t2 = throughput(n_rate, args.workers, batch_size=10) if not args.only_memory else None
+    r1, r2 = (t1["samples_per_s"], t2["samples_per_s"]) if t1 else (float("nan"), float("nan"))
     report["throughput"] = {"n": n_rate, "one": t1, "many": t2, "scaling_efficiency": r2 / (args.workers * r1)}
     print(f"throughput ({n_rate} samples x 3 disks): 1 worker {r1:.2f}/s, {args.workers} workers {r2:.2f}/s, "
           f"scaling efficiency {100 * r2 / (args.workers * r1):.0f} % (goal >= 85 %)", flush=True)
-    for t in (t1, t2):
+    for t in (t1, t2) if t1 else ():
         print(f"  {t['workers']} worker(s): busy {100 * t['busy']:.0f} % of worker wall time (engine overhead "
               f"{100 * (1 - t['busy']):.0f} %), CPU share while busy {100 * t['cpu_share']:.0f} % (contention), "
               f"{1e3 * t['cpu_s_per_sample']:.0f} ms CPU per sample", flush=True)
@@ -177,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"client peak RSS {big['peak_rss_mb']:.0f} MB ({100 * (big['peak_rss_mb'] / small['peak_rss_mb'] - 1):+.1f} "
                   "% against N = 1000; goal within 20 %)", flush=True)
             report["big"] = big
+    if args.only_memory:
+        print(json.dumps(report, indent=1, default=float))
+        return 0
 
     for key, sigmas, cv in (("scan", SIGMAS_MM, 0.1), ("scan_cv0", SIGMAS_MM_CV0, 0.0)):
         answers = scan(n_scan, args.workers, sigmas, cv)

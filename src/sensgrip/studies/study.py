@@ -12,7 +12,7 @@ study; each grid point runs the same samples, scaled, so the scan compares the s
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -89,16 +89,39 @@ def tolerance_setup(design: str | Path, *, samples: int, diameters: Sequence[flo
                       nominal_onset_curve(nominal_design))
 
 
+class _Columns(Mapping[str, np.ndarray]):
+    """Columns of a study table read one at a time, on access, for the rows of ``mask``.
+
+    The summary then holds the perturbation matrix and one output at a time, never the whole
+    table in pyarrow and numpy form at once (client memory, ``benchmarks/tolerance_study.py``).
+    """
+
+    def __init__(self, path: Path, names: Sequence[str], mask: np.ndarray) -> None:
+        self.path, self.names, self.mask = path, list(names), mask
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(name)
+        return read_columns(self.path, [name])[name][self.mask]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
 def summarize_study(path: Path, setup: StudySetup) -> list[StudySummary]:
     """One :class:`StudySummary` per grid point of a finished study table."""
     params = perturbation_columns(setup.design, setup.points)
     outputs = output_columns(setup.diameters)
-    cols = read_columns(path, ["grid_index", "status", "reason", *params, *outputs])
-    out = []
-    for g in range(len(setup.grid)):
-        rows = cols["grid_index"] == g
-        out.append(summarize({k: v[rows] for k, v in cols.items()}, params, outputs, setup.diameters))
-    return out
+    grid = read_columns(path, ["grid_index"])["grid_index"]
+    names = ["status", "reason", *params, *outputs]
+    return [summarize(_Columns(path, names, grid == g), params, outputs, setup.diameters)
+            for g in range(len(setup.grid))]
 
 
 def mean_over_disks(columns: dict[str, np.ndarray], prefix: str, suffix: str, diameters: Sequence[float]) -> np.ndarray:

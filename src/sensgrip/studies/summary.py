@@ -20,7 +20,7 @@ fewer it reports statistics only.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -173,7 +173,7 @@ def _display(name: str) -> tuple[float, str]:
     return 1.0, ""
 
 
-def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs: Sequence[str],
+def summarize(columns: Mapping[str, np.ndarray], parameters: Sequence[str], outputs: Sequence[str],
               diameters: Sequence[float]) -> StudySummary:
     """Summarize a study table read as columns (:func:`sensgrip.studies.table.read_columns`).
 
@@ -189,6 +189,8 @@ def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs
     """
     status = np.asarray(columns["status"])
     ok = status == STATUS_OK
+    n_total, n_failed = int(status.size), int((~ok).sum())
+    del status
     reasons, counts = np.unique(np.asarray(columns["reason"])[~ok], return_counts=True)
     # group by the error type (the messages differ in their numbers); keep the first message of each
     failures: dict[str, int] = {}
@@ -223,4 +225,4 @@ def summarize(columns: dict[str, np.ndarray], parameters: Sequence[str], outputs
                 sens = None  # too few samples for the regression: statistics only (module notes)
         summaries.append(OutputSummary(name, int(use.sum()), float(v.mean()), float(v.std()), float(p05),
                                        float(med), float(p95), sens))
-    return StudySummary(int(status.size), int((~ok).sum()), failures, tuple(summaries), examples)
+    return StudySummary(n_total, n_failed, failures, tuple(summaries), examples)
