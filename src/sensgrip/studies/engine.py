@@ -158,7 +158,9 @@ def run_batches(func: Callable[..., Any], shared: Any, tasks: Sequence[tuple], o
         return
     distributed = require_dask()
     limit = max_in_flight or 2 * _threads(client)
-    shared_future = client.scatter(shared, broadcast=True)
+    # a key of its own per run (hash=False): a hashed key is shared with an earlier run of the same
+    # setup, whose late release can drop the data under this run's tasks ("lost dependencies")
+    shared_future = client.scatter(shared, broadcast=True, hash=False)
     pending = iter(tasks)
     running: dict[Any, tuple] = {}
 
