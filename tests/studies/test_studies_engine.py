@@ -26,6 +26,8 @@ from sensgrip.studies.study import tolerance_setup  # noqa: E402
 from sensgrip.studies.table import read_columns  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
 
+pytestmark = pytest.mark.dask
+
 #: an address nothing listens on (port 9, "discard", is not served on test machines)
 DEAD_ADDRESS = "tcp://127.0.0.1:9"
 
