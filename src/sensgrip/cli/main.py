@@ -29,6 +29,7 @@ _COMMANDS: dict[str, str] = {
     "grasp": "sensgrip.cli.online_cmd:grasp",
     "demo": "sensgrip.cli.demo_cmd:demo",
     "report": "sensgrip.cli.demo_cmd:report",
+    "tolerance": "sensgrip.cli.tolerance_cmd:tolerance",
 }
 
 
