@@ -69,6 +69,7 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
+from sensgrip.estimation.periodic_error import bin_on_grid
 from sensgrip.mechanics.contact import Pose
 from sensgrip.validation import (
     as_signal,
@@ -337,12 +338,7 @@ class _Bins:
 
 
 def _bin_path(f: np.ndarray, x: np.ndarray, step: float) -> _Bins:
-    x0 = float(np.min(x))
-    idx = np.floor((x - x0) / step).astype(np.int64)
-    n = int(idx.max()) + 1
-    w = np.bincount(idx, minlength=n).astype(float)
-    sx = np.bincount(idx, weights=x - x0, minlength=n)
-    sf = np.bincount(idx, weights=f, minlength=n)
+    w, sx, sf, x0 = bin_on_grid(x, f, step)
     keep = w > 0
     scale = max(float(np.max(x) - x0), step)
     return _Bins(u=sx[keep] / w[keep] / scale, y=sf[keep] / w[keep], w=w[keep], x0=x0, scale=scale)
