@@ -100,28 +100,27 @@ from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel
 from sensgrip.twin.gripper_load import tabulate_gripper_load
 from sensgrip.twin.simulate import simulate, twin_disk
+from sensgrip.reference import THESIS
 from sensgrip.units import MM
 
-# -- thesis numbers (sources in the module notes) ---------------------------------------------
-F_EIGEN = 9.5  # [Hz] 5.5.5, Fig. 22
+# -- thesis numbers: sensgrip.reference holds each with its source (benchmark units here) ----
+F_EIGEN = THESIS["stage_eigenfrequency"].value  # [Hz] 5.5.5, Fig. 22
 STEP_VOLTAGE = 10.7  # [V] 5.5.2
 R_COIL = 10.22  # [ohm] Table 6
 RT_CT = 18.52 * 24.0  # [s] Table 6: R_T C_T = 444.5 s
-TABLE_8_X_MM = (0.611, 1.410, 3.001, 4.657, 6.152, 7.545, 8.789, 9.991)  # [mm] Table 8, 0 g
-FIG13_INTERVALS_MM = (0.05, 0.1, 0.5)  # [mm] Fig. 13
-FIG13_BANDS = (242.0, 95.0, 8.0)  # [N/m] III.C
+TABLE_8_X_MM = tuple(round(v / MM, 3) for v in THESIS["table8_x"].value)  # [mm] Table 8, 0 g
+FIG13_INTERVALS_MM = tuple(round(v / MM, 3) for v in THESIS["fig13_intervals"].value)  # [mm] Fig. 13
+FIG13_BANDS = THESIS["fig13_bands"].value  # [N/m] III.C
 FIG13_PERCENT = (120, 45, 4)  # [% of the mean] III.C
-SPREAD_MAX_MM = 0.018  # [mm] III.A, Fig. 11b
-SPREAD_FORCE_04 = 0.0079  # [N] III.A, at 0.4 A
-RESIDUAL_MAX = 0.08  # [N] III.B, Fig. 12
-CONTACT_THRESHOLD = 400.0  # [N/m] II.G2 / III.E ("400 Nm/rad" in the text; N/m by its use)
-CONTACT_INTERVAL = 0.2 * MM  # [m] III.D, 5.5.6
-TABLE_5_REGION_I_92 = 0.74  # [mm] Table 5, 92 mm, experiment
-HYSTERESIS_MM = (0.5, 0.05)  # [mm] III.H, Fig. 18: release before clamp in transition regions I and II (92 mm)
+SPREAD_MAX_MM = round(THESIS["repeat_spread_x"].value / MM, 3)  # [mm] III.A, Fig. 11b
+SPREAD_FORCE_04 = THESIS["repeat_spread_force_04"].value  # [N] III.A, at 0.4 A
+RESIDUAL_MAX = THESIS["force_residual_band"].value  # [N] III.B, Fig. 12
+CONTACT_INTERVAL = THESIS["pose_interval"].value  # [m] III.D, 5.5.6
+TABLE_5_REGION_I_92 = round(THESIS["transition_I"].value[1] / MM, 2)  # [mm] Table 5, 92 mm, experiment
+HYSTERESIS_MM = tuple(round(v / MM, 2) for v in THESIS["release_shift"].value)  # [mm] III.H, Fig. 18 (92 mm)
 
 # -- benchmark choices -------------------------------------------------------------------------
 BAND_RTOL = 0.25  # relative tolerance on bands and spreads: a max - min over one log scatters ~10-20 % per seed
-CONTACT_HOLD = 0.05 * MM  # [m] a 400 N/m crossing counts once k stays above for this much travel
 FIG13_MARGIN = 0.1 * MM  # [m] estimates end this far before the detected contact (half the 0.2 mm interval)
 
 
