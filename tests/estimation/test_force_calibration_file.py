@@ -9,6 +9,7 @@ import pytest
 
 from sensgrip.errors import InputError, LogFormatError
 from sensgrip.estimation.calibration_file import (
+    dynamics_from_chirp,
     CalibrationFileError,
     calibrate_log,
     format_calibration,
@@ -162,13 +163,20 @@ def test_force_calibration_validates_its_fields():
     assert dataclasses.is_dataclass(ForceCalibration)
 
 
-def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92):
+def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92, twin_backend):
     """On a grasp log not used for the fit, the 95 % band covers at least 80 % of the true force samples.
 
-    The figure (93-97 % over seeds) is measured by benchmarks/estimation_figures.py; this bound only
-    guards against a band that lost a term (parameter-only bands cover ~50-70 %)."""
+    The calibration is the default (kriging gain error) with the stage dynamics of a chirp of the same rig
+    (seed 3), and the estimate is given the log's time: the true force is the force on the load, which
+    eq 19 alone misses by m x'' while the slider accelerates.  The figure (93-97 % over seeds) is measured
+    by benchmarks/estimation_figures.py; this bound only guards against a band that lost a term
+    (parameter-only bands cover ~50-70 %, the quasi-static band on this log 75 %)."""
+    from sensgrip.experiments import Chirp, run
+
     cal = calibrate_log(calibration_log)
-    est = estimate_force_with_uncertainty(cal, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m"))
+    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3), cal.params.k))
+    est = estimate_force_with_uncertainty(cal, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m"),
+                                          grasp_log_92.time)
     lo, hi = est.band()
     truth = grasp_log_92.ground_truth("true_f_act_n")
     assert np.mean((truth >= lo) & (truth <= hi)) >= 0.80

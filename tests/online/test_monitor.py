@@ -66,8 +66,8 @@ def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):
     n = 1500
     x = -1.0e-3 + 1.0e-6 * np.arange(n)
     current = 0.2 + 0.3 * np.sin(np.linspace(0.0, 3.0, n))
-    force = estimate_actuator_force(calibration.params, current, x)
     monitor = Monitor(MonitorConfig(calibration))
+    force = _monitor_force(monitor, calibration, current, x)
     trailing = np.full(n, np.nan)
     for j in range(n):
         monitor.update(j * 1e-3, float(current[j]), float(x[j]))
@@ -80,17 +80,39 @@ def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):
 
 
 def test_sigma_table_follows_the_force_uncertainty(calibration):
-    """Bilinear interpolation of the estimator's own band: within 1e-3 of it, or 1e-4 N where the band is
-    smallest (the square root bends near I = 0), inside the grid; the function itself outside."""
+    """Bilinear interpolation of the estimator's own band: within 1e-3 of it, or 2e-4 N where the band is
+    smallest (the square root bends near I = 0, and a kriging band has a kink there: currents of opposite
+    sign are uncorrelated, so the band's slope in I jumps at 0), inside the grid; the function itself outside."""
     table = SigmaTable(calibration, SATURATION_CURRENT, 129)
     rng = np.random.default_rng(7)
     i = rng.uniform(-1.4, 1.4, 200)
     x = rng.uniform(-0.9 * SIGMA_GRID_REACH, 0.9 * SIGMA_GRID_REACH, 200)
     exact = estimate_force_with_uncertainty(calibration, i, x).sigma
     approx = np.array([table(a, b) for a, b in zip(i.tolist(), x.tolist(), strict=True)])
-    np.testing.assert_allclose(approx, exact, rtol=1e-3, atol=1e-4)  # 1e-4 N: 0.1 % of the 0.08 N band
+    np.testing.assert_allclose(approx, exact, rtol=1e-3, atol=2e-4)  # 2e-4 N: 0.25 % of the 0.08 N band
     outside = estimate_force_with_uncertainty(calibration, [0.3], [2.0 * SIGMA_GRID_REACH]).sigma[0]
     assert table(0.3, 2.0 * SIGMA_GRID_REACH) == outside
+
+
+def _monitor_force(monitor, calibration, current, position):
+    """Eq 19 plus the calibration's gain correction, by the monitor's formula (module notes)."""
+    p = calibration.params
+    f = estimate_actuator_force(p, current, position)
+    m = (np.array([monitor.gain_correction(float(c)) for c in np.ravel(current)]) if np.ndim(current)
+         else monitor.gain_correction(current))
+    return f + (f + p.k * (np.asarray(position) - p.x0) - p.offset) * m
+
+
+def test_monitor_force_is_the_offline_estimate(calibration):
+    """The monitor's F^ (eq 19 + tabulated gain correction) is the offline estimate to the table's
+    interpolation error: 1e-5 N (module notes of sensgrip.estimation.gain_error: ~2e-6 N)."""
+    monitor = Monitor(MonitorConfig(calibration))
+    rng = np.random.default_rng(11)
+    i = rng.uniform(-1.4, 1.4, 300)
+    x = rng.uniform(-10e-3, 10e-3, 300)
+    offline = estimate_force_with_uncertainty(calibration, i, x).force
+    np.testing.assert_allclose(_monitor_force(monitor, calibration, i, x), offline, rtol=0, atol=1e-5)
+    assert calibration.gain_model == "kriging"  # the default calibration carries a correction to check
 
 
 def _readings_equal(a, b) -> bool:
@@ -236,7 +258,7 @@ def test_reading_holds_the_estimators_values(grasp_log_92, calibration):
             assert monitor.pose == Pose.HALF_CONTACT
         if k % 5000 == 0 or seen_half and k % 500 == 0:
             r = monitor.reading()
-            assert r.force == estimate_actuator_force(calibration.params, float(i[k]), float(x[k]))
+            assert r.force == _monitor_force(monitor, calibration, float(i[k]), float(x[k]))
             band = estimate_force_with_uncertainty(calibration, [i[k]], [x[k]]).sigma[0]
             assert r.force_sigma == pytest.approx(band, rel=1e-3, abs=1e-4)
     assert seen_half

@@ -12,6 +12,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
+import dataclasses
 from typing import Any
 
 import click
@@ -19,7 +20,9 @@ import click
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration_file import (
+    GAIN_MODELS,
     calibrate_log,
+    dynamics_from_chirp,
     file_sha256,
     read_calibration,
     write_calibration,
@@ -58,7 +61,18 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "params": params,
         "residual_std_n": cal.residual_std,
         "residual_band_n": cal.residual_band,
+        "residual_band_kind": "leave-one-row-out" if cal.gain_error is not None else "in-sample",
+        "residual_band_eq20_n": _num(cal.residual_band_eq20),
         "current_rel_uncertainty": cal.current_rel_uncertainty,
+        "gain_model": cal.gain_model,
+        "gain_error": None if cal.gain_error is None else {
+            "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
+            "white_std_n": cal.gain_error.white_std,
+        },
+        "dynamics": None if cal.dynamics is None else {
+            "moving_mass_kg": cal.dynamics.moving_mass, "damping_n_s_per_m": cal.dynamics.damping,
+            "rel_uncertainty": cal.dynamics.rel_uncertainty, "source": cal.dynamics.source,
+        },
     }
 
 
@@ -106,12 +120,23 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
               help="Relative uncertainty of the current reading [-] (default 2/150, the amplifier's gain "
                    "scatter, thesis App. B, for a commanded current; a shunt: 0.005, Table 2).")
+@click.option("--gain-model", type=click.Choice(GAIN_MODELS), default="kriging", show_default=True,
+              help="kriging: the current reading's gain error as a smooth function of the current, learnt from "
+                   "the rows (band: each row predicted from the others); constant: the thesis's eq 20.")
+@click.option("--frf", "frf_path", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              metavar="CHIRP_LOG", help="A chirp log of the same stage (`sensgrip twin chirp`): its moving mass and "
+                                        "damping are stored, so force estimates become the force on the load.")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
-def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
+def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
+              as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
-    cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path), **kwargs)
+    cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
+                        gain_model=gain_model, **kwargs)
+    if frf_path is not None:
+        dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
+        cal = dataclasses.replace(cal, dynamics=dyn)
     write_calibration(out, cal)
     summary = calibration_summary(cal)
     if as_json:
@@ -121,7 +146,10 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json:
     click.echo(f"wrote {out}: stage {stage!r}, {cal.n_samples} rows of {log_path}")
     for name in ("a", "b", "c", "K"):
         click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
-    click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N")
+    kind = summary["residual_band_kind"]
+    click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N ({kind})")
+    if cal.residual_band_eq20 is not None and cal.gain_error is not None:
+        click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
 
 
 def _load_design(name: str | None) -> Any:

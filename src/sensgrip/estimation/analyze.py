@@ -191,7 +191,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     if gripper is not None and not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a GripperModel, got {type(gripper).__name__}")
     notes: list[str] = []
-    fe = estimate_force_with_uncertainty(calibration, i, x)
+    fe = estimate_force_with_uncertainty(calibration, i, x, tt)
     if float(np.ptp(x)) < 2.0 * interval:
         raise InputError(f"{owner}: the slider moved only {float(np.ptp(x)):.3g} m over the log, less than two "
                          f"intervals ({2 * interval:.3g} m): no drive stiffness, no pose can be estimated")

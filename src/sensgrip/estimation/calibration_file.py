@@ -49,23 +49,27 @@ from typing import Any
 import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError
-from sensgrip.estimation.calibration import fit_calibration_from_log
+from sensgrip.estimation.calibration import fit_calibration_from_log, hung_weight_force
+from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     OFFSET_NAME,
     PARAMETER_NAMES,
     ActuatorForceParams,
     ForceCalibration,
+    StageDynamics,
 )
 from sensgrip.io.log import Log
-from sensgrip.validation import require_number
+from sensgrip.validation import require_choice, require_number
 
 __all__ = [
     "CALIBRATION_KIND",
     "MIN_CALIBRATION_ROWS",
     "MIN_STEPS_PER_LOAD",
     "CalibrationFileError",
+    "GAIN_MODELS",
     "calibrate_log",
+    "dynamics_from_chirp",
     "file_sha256",
     "read_calibration",
     "write_calibration",
@@ -73,7 +77,15 @@ __all__ = [
 
 #: value of the ``kind`` key that marks a calibration file
 CALIBRATION_KIND = "sensgrip actuator-force calibration"
-FORMAT_VERSION = 1
+#: version 2 adds the kriging gain-error model ([gain_error], [rows]) and residual_band_eq20_n;
+#: version 1 files (eq 20 with a constant gain uncertainty) are still read
+FORMAT_VERSION = 2
+_READABLE_VERSIONS = (1, 2)
+#: gain-error models of :func:`calibrate_log`
+GAIN_MODELS = ("kriging", "constant")
+#: relative agreement required between a file's parameters and the kriging fit rebuilt from its
+#: rows [-]: the rebuild repeats the same arithmetic, so only the 17-digit repr rounding remains
+_REBUILD_RTOL = 1e-9
 #: distinct current steps needed per load: K_f(X) is quadratic, so three positions per load
 MIN_STEPS_PER_LOAD = 3
 #: fewest calibration rows: twice the four eq 19 parameters, so the residual variance has >= 4 dof
@@ -115,7 +127,8 @@ def _current_channel(log: Log) -> str:
 
 def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
-                  fit_offset: bool = False) -> ForceCalibration:
+                  fit_offset: bool = False, gain_model: str = "kriging",
+                  dynamics: StageDynamics | None = None) -> ForceCalibration:
     """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
 
     Parameters
@@ -134,6 +147,15 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         commanded current.
     fit_offset : bool
         Also fit a constant offset (see :func:`~sensgrip.estimation.calibration.fit_calibration`).
+    gain_model : {"kriging", "constant"}
+        ``"kriging"`` (default): eq 19 with the current reading's gain error as a smooth unknown
+        function of the current, fitted by universal kriging (:mod:`sensgrip.estimation.gain_error`);
+        ``residual_band`` is then the largest *leave-one-row-out* residual.  ``"constant"``: the
+        thesis's eq 20 least squares with a constant gain uncertainty ``rho``; ``residual_band`` is
+        its in-sample band.  Both record the plain eq 20 in-sample band as ``residual_band_eq20``.
+    dynamics : StageDynamics, optional
+        The stage's moving mass and damping (e.g. from :func:`dynamics_from_chirp`), stored with the
+        calibration so that force estimates on a log with time become the force on the load.
 
     Raises
     ------
@@ -150,6 +172,10 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     current_name = _current_channel(log)
     log.require("x_act_m", "load_mass_kg")
     rho = require_number(owner, "current_rel_uncertainty", current_rel_uncertainty, "-", low=0.0, high=1.0)
+    require_choice(owner, "gain_model", gain_model, GAIN_MODELS)
+    if gain_model == "kriging" and rho == 0.0:
+        raise InputError(f"{owner}: gain_model='kriging' needs current_rel_uncertainty > 0 (the RMS gain error of "
+                         "the current reading, the prior's size); got 0. Use gain_model='constant' for an exact reading")
     current = log.channel(current_name)
     mass = log.channel("load_mass_kg")
     if log.n_samples < MIN_CALIBRATION_ROWS:
@@ -177,12 +203,47 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                 f"{MIN_STEPS_PER_LOAD} are needed (K_f(X) is quadratic in X)"
             )
     fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=fit_offset)
-    return ForceCalibration(
-        params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
-        residual_std=fit.residual_std, residual_band=fit.max_abs_residual, current_rel_uncertainty=rho,
-        n_samples=fit.n_samples, stage=stage, source_path=source_path, source_sha256=source_sha256,
-        current_channel=current_name,
-    )
+    common = dict(current_rel_uncertainty=rho, n_samples=fit.n_samples, stage=stage, source_path=source_path,
+                  source_sha256=source_sha256, current_channel=current_name,
+                  residual_band_eq20=fit.max_abs_residual, dynamics=dynamics)
+    if gain_model == "constant":
+        return ForceCalibration(params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
+                                residual_std=fit.residual_std, residual_band=fit.max_abs_residual, **common)
+    gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
+                          x0=fit.params.x0, fit_offset=fit_offset)
+    return _kriging_calibration(gain, **common)
+
+
+def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",
+                        input_channel: str | None = None) -> StageDynamics:
+    """The stage's moving mass and damping from a chirp log (:func:`sensgrip.estimation.frf.identify_stage`).
+
+    Parameters
+    ----------
+    log : Log
+        A chirp (FRF) log of the stage: current in, slider position out.
+    stiffness : float
+        The calibrated guide stiffness K [N/m] (``calibration.params.k``).
+    source : str
+        Where the log came from, recorded with the dynamics.
+    input_channel : str, optional
+        Current channel; default ``i_vcm_a`` when present, else ``i_cmd_a``.
+    """
+    from sensgrip.estimation.frf import identify_stage  # only a calibration with --frf needs it
+
+    fit = identify_stage(log, input_channel or _current_channel(log), "x_act_m")
+    return StageDynamics.from_second_order(fit.eigenfrequency_hz, fit.damping_ratio, stiffness, source=source)
+
+
+def _kriging_calibration(gain: GainErrorFit, **common: Any) -> ForceCalibration:
+    """A ForceCalibration whose parameters and covariance are those of a kriging fit."""
+    theta = [float(v) for v in gain.theta]
+    params = ActuatorForceParams(a=theta[0], b=theta[1], c=theta[2], k=theta[3], x0=gain.x0,
+                                 offset=theta[4] if gain.fit_offset else 0.0)
+    names = (*PARAMETER_NAMES, OFFSET_NAME) if gain.fit_offset else PARAMETER_NAMES
+    return ForceCalibration(params=params, parameter_names=names, covariance=gain.covariance,
+                            residual_std=gain.white_std, residual_band=float(np.max(np.abs(gain.loo_residuals))),
+                            gain_error=gain, **common)
 
 
 # -- TOML ----------------------------------------------------------------------------------------
@@ -201,7 +262,7 @@ def format_calibration(cal: ForceCalibration) -> str:
     p = cal.params
     rows = ",\n    ".join("[" + ", ".join(_toml_float(v) for v in row) + "]" for row in cal.covariance)
     names = ", ".join(_toml_str(n) for n in cal.parameter_names)
-    return "\n".join([
+    lines = [
         "# actuator-force calibration, eq 19: F = (a X^2 + b X + c) I - k (X - x0) + offset; SI units",
         f"kind = {_toml_str(CALIBRATION_KIND)}",
         f"format_version = {FORMAT_VERSION}",
@@ -209,7 +270,8 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"current_channel = {_toml_str(cal.current_channel)}",
         f"n_samples = {cal.n_samples}",
         f"residual_std_n = {_toml_float(cal.residual_std)}",
-        f"residual_band_n = {_toml_float(cal.residual_band)}  # max |F - F^| over the calibration rows",
+        f"residual_band_n = {_toml_float(cal.residual_band)}  # max |F - F^| over the rows"
+        + (", each predicted from the others" if cal.gain_error is not None else ""),
         f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
         "",
         "[source]",
@@ -228,7 +290,42 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"names = [{names}]",
         f"matrix = [\n    {rows},\n]",
         "",
-    ])
+    ]
+    head = [f"gain_model = {_toml_str(cal.gain_model)}"]
+    if cal.residual_band_eq20 is not None:
+        head.append(f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample")
+    lines[8:8] = head
+    d = cal.dynamics
+    if d is not None:
+        lines += [
+            "# the stage's moving mass and damping: force on the load = eq 19 - m x'' - c x'",
+            "[dynamics]",
+            f"moving_mass_kg = {_toml_float(d.moving_mass)}",
+            f"damping_n_s_per_m = {_toml_float(d.damping)}",
+            f"rel_uncertainty = {_toml_float(d.rel_uncertainty)}  # [-] of both",
+            f"source = {_toml_str(d.source)}",
+            "",
+        ]
+    g = cal.gain_error
+    if g is not None:
+        def arr(values: np.ndarray) -> str:
+            return "[" + ", ".join(_toml_float(v) for v in values) + "]"
+        lines += [
+            "# current-dependent gain error of the current reading (sensgrip.estimation.gain_error); the",
+            "# parameters above are rebuilt from these rows and hyperparameters when the file is read",
+            "[gain_error]",
+            f"rho = {_toml_float(g.rho)}  # [-] RMS relative gain error",
+            f"length_scale_a = {_toml_float(g.length_scale)}",
+            f"white_std_n = {_toml_float(g.white_std)}",
+            f"fit_offset = {'true' if g.fit_offset else 'false'}",
+            "",
+            "[rows]",
+            f"current_a = {arr(g.current)}",
+            f"position_m = {arr(g.position)}",
+            f"force_n = {arr(g.force)}",
+            "",
+        ]
+    return "\n".join(lines)
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
@@ -261,7 +358,7 @@ def _get(raw: dict[str, Any], key: str, kind: type | tuple[type, ...], where: st
         if not isinstance(node, dict) or part not in node:
             raise CalibrationFileError(f"calibration file {where}: missing field '{key}'")
         node = node[part]
-    if isinstance(node, bool) or not isinstance(node, kind):
+    if (isinstance(node, bool) and kind is not bool) or not isinstance(node, kind):
         names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
         raise CalibrationFileError(f"calibration file {where}: field '{key}' must be a {names}, got {node!r}")
     return node
@@ -280,9 +377,9 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             "written by `sensgrip calibrate`?)"
         )
     version = _get(raw, "format_version", int, source)
-    if version != FORMAT_VERSION:
+    if version not in _READABLE_VERSIONS:
         raise CalibrationFileError(f"calibration file {source}: format_version {version} is not supported "
-                                   f"(this sensgrip reads {FORMAT_VERSION})")
+                                   f"(this sensgrip reads {', '.join(map(str, _READABLE_VERSIONS))})")
     file_stage = _get(raw, "stage", str, source)
     if stage is not None and file_stage != stage:
         raise CalibrationFileError(
@@ -307,6 +404,25 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
     if names not in (PARAMETER_NAMES, (*PARAMETER_NAMES, OFFSET_NAME)):
         raise CalibrationFileError(f"calibration file {source}: covariance.names must be {list(PARAMETER_NAMES)} "
                                    f"(+ {OFFSET_NAME!r}), got {list(names)}")
+    gain_model = _get(raw, "gain_model", str, source) if version >= 2 else "constant"
+    if gain_model not in GAIN_MODELS:
+        raise CalibrationFileError(f"calibration file {source}: gain_model must be one of {list(GAIN_MODELS)}, "
+                                   f"got {gain_model!r}")
+    band_eq20 = float(_get(raw, "residual_band_eq20_n", num, source)) if "residual_band_eq20_n" in raw else None
+    dynamics = None
+    if "dynamics" in raw:
+        try:
+            dynamics = StageDynamics(
+                moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
+                damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
+                rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
+                source=_get(raw, "dynamics.source", str, source))
+        except InputError as exc:
+            if isinstance(exc, CalibrationFileError):
+                raise
+            raise CalibrationFileError(f"calibration file {source}: {exc}") from None
+    if gain_model == "kriging":
+        return _parse_kriging(raw, source, names, values, x0, offset, band_eq20, dynamics)
     try:
         return ForceCalibration(
             params=ActuatorForceParams(**values, x0=x0, offset=offset),
@@ -320,6 +436,45 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             source_path=_get(raw, "source.path", str, source),
             source_sha256=_get(raw, "source.sha256", str, source),
             current_channel=_get(raw, "current_channel", str, source),
+            residual_band_eq20=band_eq20, dynamics=dynamics,
+        )
+    except CalibrationFileError:
+        raise
+    except InputError as exc:
+        raise CalibrationFileError(f"calibration file {source}: {exc}") from None
+
+
+def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], values: dict[str, float], x0: float,
+                   offset: float, band_eq20: float | None, dynamics: StageDynamics | None) -> ForceCalibration:
+    """Rebuild a kriging calibration from its rows and check it against the file's parameters."""
+    num = (int, float)
+    rows = {}
+    for key in ("current_a", "position_m", "force_n"):
+        column = _get(raw, f"rows.{key}", list, source)
+        if not column or not all(isinstance(v, num) and not isinstance(v, bool) for v in column):
+            raise CalibrationFileError(f"calibration file {source}: rows.{key} must be a non-empty list of numbers")
+        rows[key] = np.array(column, dtype=float)
+    try:
+        gain = GainErrorFit(
+            current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
+            fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
+            rho=float(_get(raw, "gain_error.rho", num, source)),
+            length_scale=float(_get(raw, "gain_error.length_scale_a", num, source)),
+            white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
+        )
+        stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
+        if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):
+            raise CalibrationFileError(
+                f"calibration file {source}: the parameters in [params] do not follow from [rows] and [gain_error] "
+                f"(rebuilt {np.array2string(gain.theta, precision=6)}, file {np.array2string(stored, precision=6)}); "
+                "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
+            )
+        return _kriging_calibration(
+            gain, current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
+            n_samples=_get(raw, "n_samples", int, source), stage=_get(raw, "stage", str, source),
+            source_path=_get(raw, "source.path", str, source), source_sha256=_get(raw, "source.sha256", str, source),
+            current_channel=_get(raw, "current_channel", str, source), residual_band_eq20=band_eq20,
+            dynamics=dynamics,
         )
     except CalibrationFileError:
         raise

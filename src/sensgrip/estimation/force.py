@@ -27,6 +27,10 @@ Per sample, three independent parts add in variance::
 The errors of neighbouring samples are strongly correlated (the amplifier's gain pattern and the
 encoder's periodic error repeat with current and position), so the band is a per-sample band,
 not a bound on an average over samples.
+
+A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
+the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
+kriging variance of that error and adds the correction it learnt to F^.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,6 +49,9 @@ from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
 from sensgrip.validation import as_finite_array, as_signal, readonly, require_finite, require_same_length
 from sensgrip.units import MM, N_PER_MM
+
+if TYPE_CHECKING:
+    from sensgrip.estimation.gain_error import GainErrorFit
 
 FloatOrArray = float | np.ndarray
 
@@ -248,6 +256,100 @@ SHUNT_CURRENT_REL_UNCERTAINTY = 0.005
 Z_95 = 1.959963984540054
 
 
+#: Savitzky-Golay window for the slider's velocity and acceleration [s]: 51 samples at the rig's
+#: 1 kHz.  The grasp's motion has its content below ~2 Hz, which the window passes unattenuated
+#: (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz), while the 1 um encoder
+#: quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through the moving mass
+DYNAMICS_WINDOW = 0.051
+#: relative spread of uniform sampling accepted by the derivative filter [-]
+_UNIFORM_DT_TOL = 1e-3
+#: default relative uncertainty of the identified moving mass and damping [-] (assumed: the FRF's
+#: second-order fit on the twin's chirp recovers f_n to ~0.1 % and zeta to ~5-10 %)
+DYNAMICS_REL_UNCERTAINTY = 0.10
+
+
+@dataclass(frozen=True, slots=True)
+class StageDynamics:
+    """The stage's moving mass and damping, to turn eq 19's quasi-static force into the force on the load.
+
+    Eq 19 balances the Lorentz force against the guide spring only (paper Fig. 7, quasi-static).
+    While the slider accelerates, the load (the gripper's wire) receives
+    ``F_load = F_eq19 - m x'' - c x'``; on a 1.5-period grasp the inertia term reaches ~0.04 N, half
+    the thesis's +-0.08 N band.  ``m`` and ``c`` follow from the stage identification
+    (:func:`sensgrip.estimation.frf.identify_stage`): ``m = K / (2 pi f_n)^2``, ``c = 2 zeta sqrt(K m)``.
+
+    Parameters
+    ----------
+    moving_mass : float
+        Effective moving mass m [kg], > 0.
+    damping : float
+        Viscous damping c [N s/m], >= 0.
+    rel_uncertainty : float
+        Relative 1-sigma uncertainty of m and of c [-], >= 0.
+    source : str
+        Where m and c came from (e.g. the chirp log's path).
+    """
+
+    moving_mass: float
+    damping: float
+    rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        owner = "StageDynamics"
+        m = require_finite(owner, "moving_mass", self.moving_mass, "kg")
+        c = require_finite(owner, "damping", self.damping, "N s/m")
+        r = require_finite(owner, "rel_uncertainty", self.rel_uncertainty, "-")
+        if m <= 0.0:
+            raise InputError(f"{owner}: moving_mass must be > 0 [kg], got {m!r}")
+        if c < 0.0 or r < 0.0:
+            raise InputError(f"{owner}: damping [N s/m] and rel_uncertainty [-] must be >= 0, got {c!r} and {r!r}")
+        if not isinstance(self.source, str):
+            raise InputError(f"{owner}: source must be a string, got {self.source!r}")
+        object.__setattr__(self, "moving_mass", m)
+        object.__setattr__(self, "damping", c)
+        object.__setattr__(self, "rel_uncertainty", r)
+
+    @classmethod
+    def from_second_order(cls, eigenfrequency_hz: float, damping_ratio: float, stiffness: float, *,
+                          rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY, source: str = "") -> StageDynamics:
+        """m and c from a fitted f_n [Hz], zeta [-] and the calibrated guide stiffness K [N/m]."""
+        fn = require_finite("StageDynamics.from_second_order", "eigenfrequency_hz", eigenfrequency_hz, "Hz")
+        if fn <= 0.0 or stiffness <= 0.0:
+            raise InputError("StageDynamics.from_second_order: eigenfrequency_hz [Hz] and stiffness [N/m] must be "
+                             f"> 0, got {fn!r} and {stiffness!r}")
+        m = stiffness / (2.0 * math.pi * fn) ** 2
+        return cls(moving_mass=m, damping=2.0 * damping_ratio * math.sqrt(stiffness * m),
+                   rel_uncertainty=rel_uncertainty, source=source)
+
+
+def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity [m/s] and acceleration [m/s^2] of the slider from its sampled position (Savitzky-Golay).
+
+    Raises
+    ------
+    InputError
+        If the sampling is not uniform (the filter assumes one step) or the log is shorter than the window.
+    """
+    from scipy.signal import savgol_filter  # scipy.signal is heavy; only logs with dynamics need it
+
+    owner = "slider_motion"
+    steps = np.diff(time)
+    dt = float(np.median(steps)) if steps.size else 0.0
+    if not dt > 0.0 or float(np.max(np.abs(steps - dt))) > _UNIFORM_DT_TOL * dt:
+        raise InputError(f"{owner}: the stage-dynamics correction needs uniformly sampled t_s (median step "
+                         f"{dt!r} s, largest deviation {float(np.max(np.abs(steps - dt))) if steps.size else 0.0!r} s); "
+                         "resample the log or calibrate without --frf")
+    n = int(round(window / dt)) | 1
+    n = max(n, 5)
+    if position.size < n:
+        raise InputError(f"{owner}: the log has {position.size} samples, fewer than the {n}-sample derivative window")
+    v = savgol_filter(position, n, 2, deriv=1, delta=dt, mode="interp")
+    a = savgol_filter(position, n, 2, deriv=2, delta=dt, mode="interp")
+    return v, a
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class ForceCalibration:
     """A stage's actuator-force calibration: what a calibration file holds.
@@ -276,6 +378,17 @@ class ForceCalibration:
         SHA-256 of that log file's bytes (64 hex digits), or "" when fitted in memory.
     current_channel : str
         Current channel the fit read (``i_vcm_a`` or ``i_cmd_a``).
+    gain_error : GainErrorFit or None
+        The fit with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`), or None
+        for the thesis's eq 20 with a constant gain uncertainty ``rho``.  When given, ``params`` and
+        ``covariance`` are its GLS parameters and covariance, the force estimate adds the gain
+        correction it learnt, and its kriging variance replaces ``rho^2 v v^T`` and ``s^2``.
+    dynamics : StageDynamics or None
+        The stage's moving mass and damping; when given (and the log's time is passed),
+        the force estimate is the force on the load, ``F_eq19 - m x'' - c x'``.
+    residual_band_eq20 : float or None
+        Largest in-sample residual of the thesis's plain eq 20 fit on the same rows [N] (the number
+        the thesis quotes), kept beside the held-out ``residual_band`` of a kriging fit.
 
     Raises
     ------
@@ -294,6 +407,9 @@ class ForceCalibration:
     source_path: str = ""
     source_sha256: str = ""
     current_channel: str = "i_vcm_a"
+    gain_error: GainErrorFit | None = None
+    residual_band_eq20: float | None = None
+    dynamics: StageDynamics | None = None
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -325,6 +441,26 @@ class ForceCalibration:
                 raise InputError(f"{owner}: {name} must be a string, got {getattr(self, name)!r}")
         if not self.stage:
             raise InputError(f"{owner}: stage must name the stage the calibration belongs to, got ''")
+        if self.gain_error is not None:
+            from sensgrip.estimation.gain_error import GainErrorFit  # same package; module-level would cycle
+
+            if not isinstance(self.gain_error, GainErrorFit):
+                raise InputError(f"{owner}: gain_error must be a GainErrorFit or None, got {type(self.gain_error).__name__}")
+            if self.gain_error.n_parameters != p:
+                raise InputError(f"{owner}: gain_error fits {self.gain_error.n_parameters} parameters, "
+                                 f"parameter_names has {p}")
+        if self.dynamics is not None and not isinstance(self.dynamics, StageDynamics):
+            raise InputError(f"{owner}: dynamics must be a StageDynamics or None, got {type(self.dynamics).__name__}")
+        if self.residual_band_eq20 is not None:
+            value = require_finite(owner, "residual_band_eq20", self.residual_band_eq20, "N")
+            if value < 0.0:
+                raise InputError(f"{owner}: residual_band_eq20 must be >= 0 [N], got {value!r}")
+            object.__setattr__(self, "residual_band_eq20", value)
+
+    @property
+    def gain_model(self) -> str:
+        """``"kriging"`` with a current-dependent gain error, ``"constant"`` for the thesis's eq 20."""
+        return "constant" if self.gain_error is None else "kriging"
 
     @property
     def total_covariance(self) -> np.ndarray:
@@ -332,7 +468,10 @@ class ForceCalibration:
 
         A relative error of the current reading scales ``K_f`` as a whole, so it moves a, b and c
         together; the fit cannot see it (module notes).  ``g^T (rho^2 v v^T) g = (rho K_f I)^2``.
+        A kriging fit's covariance already holds the gain error's share and is returned as is.
         """
+        if self.gain_error is not None:
+            return self.covariance
         v = np.zeros(len(self.parameter_names))
         v[:3] = (self.params.a, self.params.b, self.params.c)
         return self.covariance + self.current_rel_uncertainty**2 * np.outer(v, v)
@@ -381,7 +520,7 @@ class ForceEstimate:
 
 
 def estimate_force_with_uncertainty(calibration: ForceCalibration, current: ArrayLike,
-                                    position: ArrayLike) -> ForceEstimate:
+                                    position: ArrayLike, time: ArrayLike | None = None) -> ForceEstimate:
     """Eq 19 force and its 1-sigma uncertainty per sample (module notes, "Uncertainty").
 
     Pure and stateless, so a monitor may call it on one window at a time.
@@ -394,6 +533,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         Coil current I per sample [A].
     position : array
         Slider position X per sample [m].
+    time : array, optional
+        Sample times [s], uniformly sampled.  With a calibration that holds the stage's
+        :class:`StageDynamics`, the estimate becomes the force on the load (inertia and damping
+        removed, their uncertainty added); without it (or without dynamics) eq 19 is quasi-static.
 
     Returns
     -------
@@ -410,6 +553,25 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     i = as_signal(owner, "current", current, "A")
     x = as_signal(owner, "position", position, "m")
     require_same_length(owner, current=i, position=x)
+    dyn = calibration.dynamics
+    if time is not None and dyn is not None:
+        t = as_signal(owner, "time", time, "s")
+        require_same_length(owner, current=i, time=t)
+        v, acc = slider_motion(t, x)
+    if calibration.gain_error is not None:
+        force, sigma = calibration.gain_error.predict(i, x)
+    else:
+        force, sigma = _eq19_with_sigma(calibration, i, x)
+    if time is not None and dyn is not None:
+        inertia = dyn.moving_mass * acc + dyn.damping * v
+        force -= inertia
+        sigma = np.sqrt(sigma * sigma + (dyn.rel_uncertainty * dyn.moving_mass * acc) ** 2
+                        + (dyn.rel_uncertainty * dyn.damping * v) ** 2)
+    return ForceEstimate(force=force, sigma=sigma)
+
+
+def _eq19_with_sigma(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq 19 and its 1-sigma with the constant gain uncertainty (module notes, "Uncertainty")."""
     p = calibration.params
     kf_i = force_constant(x, p.a, p.b, p.c) * i
     force = kf_i - p.k * (x - p.x0) + p.offset
@@ -440,7 +602,7 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     np.maximum(var, 0.0, out=var)
     var += calibration.residual_std**2
     np.sqrt(var, out=var)
-    return ForceEstimate(force=force, sigma=var)
+    return force, var
 
 
 def _horner(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -354,7 +354,14 @@ class GraspController:
         if self.phase == Phase.REGULATE and self._f_ref == s.force:
             self.phase, self._t_phase, self.target_t = Phase.HOLD, t, t
         f0, gain = self._model(x)
-        self.command = self._clip((self._f_ref - f0 - s.damping * self._v) / gain)
+        need = self._f_ref - f0 - s.damping * self._v
+        current = need / gain
+        # invert F^ = f0 + gain I (1 + m(I)) with the calibration's gain correction m (the monitor's
+        # table; 0 without a kriging calibration): m is ~1 % and varies over ~0.3 A, so two
+        # fixed-point passes settle I to ~1e-6 A
+        for _ in range(2):
+            current = need / (gain * (1.0 + self.monitor.gain_correction(current)))
+        self.command = self._clip(current)
         if self.phase == Phase.HOLD and t - self._t_phase >= s.hold_time:
             m = self.monitor
             r = m.reading()

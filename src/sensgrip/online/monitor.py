@@ -9,7 +9,11 @@ feeds them one sample or one window at a time:
   costs ~2 ms a call (it rebuilds its variance polynomials), so the monitor calls it once, at
   construction, on a grid of (I, X) (:class:`SigmaTable`) and interpolates that grid bilinearly
   per sample (the band is a smooth polynomial in I and X; tests/online pin the interpolation to
-  the function).  Outside the grid the function itself is called.
+  the function).  Outside the grid the function itself is called.  A kriging calibration's gain
+  correction m(I) is tabulated once on the nodes the offline estimate uses
+  (:class:`GainCorrectionTable`).  The monitor's force is quasi-static: a calibration's stage
+  dynamics (``m x'' + c x'``) need a centred derivative window, i.e. a delay of half the window,
+  and are applied by the offline analysis only.
 * **Drive stiffness** over the interval: eq 21 with the exact endpoint rule of
   :mod:`sensgrip.estimation.stiffness` (first passages of the branch's running extreme), on the
   *trailing* interval: when sample j advances the branch, ``a`` is the first passage of
@@ -115,6 +119,43 @@ _HALF, _FULL, _DONE = 1, 2, 3
 
 #: half-range of the slider positions of the sigma grid [m]: the VCM's data-sheet stroke (Table 6)
 SIGMA_GRID_REACH = VcmParams().stroke
+
+
+class GainCorrectionTable:
+    """The kriging calibration's gain correction m(I) on nodes, interpolated per sample (no numpy per call).
+
+    ``F^ = F_eq19 + K_f(X) I m(I)`` (:mod:`sensgrip.estimation.gain_error`); the nodes are the
+    ones :meth:`~sensgrip.estimation.gain_error.GainErrorFit.terms` tabulates for a long log, so the
+    monitor's force is the offline analysis's to the same interpolation.  Outside the nodes (beyond
+    ``current_reach``) m is evaluated exactly.  A calibration without a gain-error model gives 0.
+    """
+
+    __slots__ = ("gain", "step", "lo", "negative", "positive")
+
+    def __init__(self, calibration: ForceCalibration, current_reach: float) -> None:
+        self.gain = calibration.gain_error
+        self.negative: list[float] = []
+        self.positive: list[float] = []
+        self.step, self.lo = 1.0, 0
+        if self.gain is None:
+            return
+        self.step = self.gain.table_step
+        self.lo = math.floor(-current_reach / self.step)
+        self.negative = self.gain.table(self.lo, 0, False)[0].tolist()
+        self.positive = self.gain.table(0, math.ceil(current_reach / self.step), True)[0].tolist()
+
+    def __call__(self, current: float) -> float:
+        if self.gain is None:
+            return 0.0
+        if current >= 0.0:
+            values, u = self.positive, current / self.step
+        else:
+            values, u = self.negative, current / self.step - self.lo
+        j = int(u)
+        if not (0.0 <= u and j < len(values) - 1):
+            return float(self.gain.terms(np.array([current]))[0][0])
+        u -= j
+        return values[j] + u * (values[j + 1] - values[j])
 
 
 class SigmaTable:
@@ -357,7 +398,7 @@ class Monitor:
     """
 
     __slots__ = ("config", "events", "_params", "_mask", "_interval", "_half_int", "_tol", "_gap",
-                 "_cache", "_sigma_of", *_RINGS, *_PASSAGES, *_SCALARS)
+                 "_cache", "_sigma_of", "_gain_of", *_RINGS, *_PASSAGES, *_SCALARS)
 
     def __init__(self, config: MonitorConfig) -> None:
         if not isinstance(config, MonitorConfig):
@@ -371,6 +412,7 @@ class Monitor:
         self._tol = LEVEL_RTOL * config.interval
         self._gap = config.gap_factor / config.rate_hz
         self._sigma_of = SigmaTable(config.calibration, config.saturation_current, config.sigma_grid)
+        self._gain_of = GainCorrectionTable(config.calibration, config.saturation_current)
         self.events: deque[MonitorEvent] = deque(maxlen=config.history)
         for name in _RINGS:
             setattr(self, name, np.zeros(n))
@@ -547,10 +589,16 @@ class Monitor:
         self.events.extend(out)
         return tuple(out)
 
+    def gain_correction(self, current: float) -> float:
+        """The calibration's gain correction m(I) [-] (F^ = F_eq19 + K_f(X) I m(I)); 0 without one."""
+        return self._gain_of(current)
+
     def _good_sample(self, t: float, current: float, position: float) -> list[MonitorEvent] | None:
         """Store one good sample and update force, path, stiffness, pose (module notes)."""
         out: list[MonitorEvent] | None = None
         f = estimate_actuator_force(self._params, current, position)
+        p = self._params
+        f += (f + p.k * (position - p.x0) - p.offset) * self._gain_of(current)  # K_f(X) I m(I)
         self._force = f
         self._sigma = self._sigma_of(current, position)
         g = self._g

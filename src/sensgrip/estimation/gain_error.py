@@ -1,0 +1,355 @@
+"""The current reading's gain error as a smooth unknown function of the current (an extension of eqs 19-20).
+
+Why
+---
+Eq 19 multiplies the force constant by the current the rig *reads*.  On the thesis rig that is the
+commanded current ('perfect source', II.F); the TA105's static gain scatters by about 2 mA/V on
+150 mA/V (App. B), so the coil carries ``I (1 + delta(I))`` with a gain error ``delta`` of ~1.3 %
+that depends on the current and repeats every time that current is commanded.  A shunt reading
+(5.4.1, Table 2) has a smaller one (gain error, offset).  Eq 20's least squares treats the
+resulting force error ``K_f(X) I delta(I)`` as independent noise, which it is not: in Experiment 1
+a current is applied at every hung load, so the error repeats across loads, bends a and b (the
+positions of one current differ by load, and ``delta`` seen through them looks like a function of X)
+and leaves standard errors that are far too small (on the twin, a and b sat 3-9 standard errors
+from the truth on some rigs) - and it is there again, unmodelled, in every later force estimate.
+
+Model
+-----
+``F = A theta + S delta + e`` for the calibration rows, with ``A`` the eq 20 design matrix,
+``S = diag(K_f(X_j) I_j)``, ``e`` white with standard deviation ``sigma`` [N] (hung-mass
+tolerance, encoder noise through K), and ``delta`` a Gaussian process in the current::
+
+    delta ~ GP(0, rho^2 exp(-(I - I')^2 / (2 l^2)))   for I, I' of the same sign, 0 otherwise
+
+``rho`` [-] is the RMS gain error the user states (App. B: 2/150 for a commanded current, Table 2:
+0.5 % for a shunt), ``l`` [A] how far apart two currents must be for their errors to differ.
+Nothing assumes the TA105's pattern: any static, smooth, current-dependent gain error fits the
+prior, and a constant one (the shunt's gain error) is its ``l -> infinity`` limit.  Currents of
+opposite sign are uncorrelated: a linear drive delivers them through the two halves of its output
+stage, and a calibration that hangs weights sees only one sign, so what it learns must not be
+carried across zero.  (Carried across with one stationary kernel, the correction learnt at
+0.1-0.4 A was extrapolated to -0.4 A on the twin and missed the true force by 2.4 sigma there.)
+
+Fit (universal kriging)
+-----------------------
+* ``theta`` by generalised least squares with ``Sigma = rho^2 S K S + sigma^2 1``; its covariance
+  ``(A^T Sigma^-1 A)^-1`` now contains the gain error's share (a constant ``delta`` is confounded
+  with c, and the fit says so instead of hiding it).  ``S`` is built with the fitted ``K_f``, so the
+  solve is repeated until theta settles (:data:`GLS_ITERATIONS`).
+* ``l``, ``sigma`` (and ``rho`` within a factor of :data:`RHO_PRIOR_SPREAD` of the stated value,
+  a log-normal prior) maximise the restricted (REML) likelihood of the rows.
+* At any new (I, X) the error is predicted from the calibration residuals ``r = F - A theta``::
+
+      F^  = a*^T theta + s* m(I),            m(I)  = rho^2 k(I)^T S Sigma^-1 r
+      var = s*^2 (rho^2 - h(I)) + u^T C u + sigma^2,   u = a* - s* b(I)
+
+  with ``s* = K_f(X*) I*``, ``k(I)_j = exp(-(I - I_j)^2 / (2 l^2))``, ``h(I) = rho^4 k^T S Sigma^-1 S k``
+  and ``b(I) = rho^2 A^T Sigma^-1 S k``.  ``m`` is the gain correction the data show; far from every
+  calibrated current it returns to 0 and the variance to the prior ``(rho s*)^2``: an estimate
+  outside the calibrated range is not more certain than the prior says.
+
+``m``, ``b`` and ``h`` depend on the current only.  For long logs they are tabulated on nodes
+``I = k Delta`` (anchored at 0 A, :data:`TABLE_STEP_PER_LENGTH` nodes per ``l``, one table per sign
+because the functions jump at 0 A) and interpolated linearly, so a window of a log gets exactly the numbers the whole log gets; the interpolation error
+is below ``(Delta / l)^2 / 8 = 3e-5`` of the functions' scale (~2e-6 N on the thesis stage).
+
+A leave-one-row-out residual (:attr:`GainErrorFit.loo_residuals`, the kriging prediction of each
+row from the others) is the honest counterpart of eq 20's in-sample residual band.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.linalg import cho_factor, cho_solve
+from scipy.optimize import minimize
+
+from sensgrip.devices.vcm import force_constant
+from sensgrip.errors import InputError, SolverError
+from sensgrip.estimation.force import calibration_design_matrix
+from sensgrip.validation import as_signal, readonly, require_finite, require_positive, require_same_length
+
+__all__ = [
+    "GainErrorFit",
+    "fit_gain_error",
+    "GLS_ITERATIONS",
+    "RHO_PRIOR_SPREAD",
+    "TABLE_STEP_PER_LENGTH",
+]
+
+#: GLS re-solves with S rebuilt from the fitted K_f; the gain error is ~1 %, so theta moves by
+#: ~1e-2 relative per pass and 4 passes leave ~1e-8 (checked by the tests' fixed-point test)
+GLS_ITERATIONS = 4
+#: rho may move from the stated value by this factor (1 sigma of the log-normal prior) [-]:
+#: App. B's "about 2 mA/V" is a rough figure, not a specification
+RHO_PRIOR_SPREAD = 2.0
+#: tabulation nodes per length scale l for long logs [-] (module notes: error <= (1/64)^2/8)
+TABLE_STEP_PER_LENGTH = 64
+#: length-scale search range [A]: from well below the 0.1-0.2 A steps of Experiment 1 to far
+#: above the 1.45 A range (a constant gain error)
+_LENGTH_RANGE = (0.01, 50.0)
+# samples per block when evaluating long logs: bounds the (block, p) temporaries to ~10 MB
+_BLOCK = 1 << 18
+# evaluate directly (no table) below this many samples: exact, and cheap for a window
+_DIRECT_MAX = 4096
+
+
+def _kernel(a: np.ndarray, b: np.ndarray, length: float, a_positive: np.ndarray | None = None) -> np.ndarray:
+    """Squared-exponential correlation in the current, zero between currents of opposite sign.
+
+    ``a_positive`` gives the sign class of the points ``a`` (default ``a >= 0``); a table node at
+    exactly 0 A is evaluated once as the limit from each side.
+    """
+    d = (a[:, None] - b[None, :]) / length
+    k = np.exp(-0.5 * d * d)
+    pos = (a >= 0.0) if a_positive is None else a_positive
+    k *= pos[:, None] == (b[None, :] >= 0.0)
+    return k
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class GainErrorFit:
+    """Eq 19 fitted by universal kriging with a current-dependent gain error (module notes).
+
+    Built by :func:`fit_gain_error`; every derived array is recomputed from the rows and the three
+    hyperparameters, so a calibration file stores only those.
+
+    Parameters
+    ----------
+    current, position, force : numpy.ndarray
+        Calibration rows I_j [A], X_j [m], F_j [N], shape (n,).
+    x0 : float
+        Guide rest position X0 [m].
+    fit_offset : bool
+        Whether eq 19's constant offset is a parameter.
+    rho : float
+        RMS relative gain error of the current reading [-], > 0.
+    length_scale : float
+        Correlation length l of the gain error in the current [A], > 0.
+    white_std : float
+        Standard deviation sigma of the independent row error [N], > 0.
+    """
+
+    current: np.ndarray
+    position: np.ndarray
+    force: np.ndarray
+    x0: float
+    fit_offset: bool
+    rho: float
+    length_scale: float
+    white_std: float
+    theta: np.ndarray = field(init=False)
+    covariance: np.ndarray = field(init=False)
+    loo_residuals: np.ndarray = field(init=False)
+    residuals: np.ndarray = field(init=False)
+    _sw: np.ndarray = field(init=False, repr=False)
+    _m: np.ndarray = field(init=False, repr=False)
+    _q: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        owner = "GainErrorFit"
+        i = as_signal(owner, "current", self.current, "A")
+        x = as_signal(owner, "position", self.position, "m")
+        f = as_signal(owner, "force", self.force, "N")
+        require_same_length(owner, current=i, position=x, force=f)
+        for name, unit in (("rho", "-"), ("length_scale", "A"), ("white_std", "N")):
+            object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
+        object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
+        a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
+        if i.size <= a_mat.shape[1]:
+            raise InputError(f"{owner}: {a_mat.shape[1]} parameters need more than {a_mat.shape[1]} rows, got {i.size}")
+        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std)
+        r = f - a_mat @ theta
+        w = cho_solve(chol, r)
+        sia = cho_solve(chol, a_mat)
+        cov = np.linalg.inv(a_mat.T @ sia)
+        cov = 0.5 * (cov + cov.T)
+        sig_inv = cho_solve(chol, np.eye(i.size))
+        # leave-one-out residuals of the GLS/kriging predictor (closed form: Dubrule 1983 for
+        # universal kriging): with P = Sigma^-1 - Sigma^-1 A C A^T Sigma^-1, r_loo_j = (P F)_j / P_jj
+        p_mat = sig_inv - sia @ cov @ sia.T
+        loo = (p_mat @ f) / np.diag(p_mat)
+        for name, value in (("current", i), ("position", x), ("force", f), ("theta", theta),
+                            ("covariance", cov), ("loo_residuals", loo), ("residuals", r)):
+            object.__setattr__(self, name, readonly(value))
+        object.__setattr__(self, "_sw", readonly(s * w))
+        object.__setattr__(self, "_m", readonly(s[:, None] * sig_inv * s[None, :]))
+        object.__setattr__(self, "_q", readonly(s[:, None] * sia))
+
+    @property
+    def n_parameters(self) -> int:
+        """Eq 19 parameters fitted (4, or 5 with the offset)."""
+        return int(self.theta.size)
+
+    def _terms(self, current: np.ndarray, positive: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """m(I), b(I) (n, p) and h(I) at the given currents, exactly (module notes)."""
+        rho2 = self.rho * self.rho
+        k = _kernel(current, self.current, self.length_scale, positive)
+        m = rho2 * (k @ self._sw)
+        b = rho2 * (k @ self._q)
+        h = rho2 * rho2 * np.einsum("ij,ij->i", k @ self._m, k)
+        return m, b, h
+
+    @property
+    def table_step(self) -> float:
+        """Spacing of the tabulation nodes ``I = k Delta`` [A] (module notes)."""
+        return self.length_scale / TABLE_STEP_PER_LENGTH
+
+    def table(self, lo: int, hi: int, positive: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """m, b and h on the nodes ``k Delta``, ``k = lo..hi``, of one sign class (module notes).
+
+        The node at 0 A belongs to both sides and is evaluated as the limit from the side asked for,
+        so a sample between 0 and the first node never mixes the two classes.
+        """
+        nodes = np.arange(lo, hi + 1) * self.table_step
+        return self._terms(nodes, np.full(nodes.size, bool(positive)))
+
+    def terms(self, current: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """m(I) [-], b(I) [per parameter] and h(I) [-] at the currents: exact for a window,
+        tabulated on nodes anchored at 0 A for a long log (module notes)."""
+        if current.size <= _DIRECT_MAX:
+            return self._terms(current)
+        step = self.table_step
+        m = np.empty(current.size)
+        b = np.empty((current.size, self.n_parameters))
+        h = np.empty(current.size)
+        for positive in (False, True):
+            sel = np.flatnonzero(current >= 0.0) if positive else np.flatnonzero(current < 0.0)
+            if sel.size == 0:
+                continue
+            c = current[sel]
+            lo = 0 if positive else math.floor(float(c.min()) / step)
+            hi = math.ceil(float(c.max()) / step) if positive else 0
+            hi = max(hi, lo + 1)
+            tm, tb, th = self.table(lo, hi, positive)
+            pos = c / step - lo
+            j = np.minimum(pos.astype(np.intp), hi - lo - 1)
+            frac = pos - j
+            m[sel] = tm[j] + frac * (tm[j + 1] - tm[j])
+            h[sel] = th[j] + frac * (th[j + 1] - th[j])
+            for col in range(tb.shape[1]):
+                b[sel, col] = tb[j, col] + frac * (tb[j + 1, col] - tb[j, col])
+        return m, b, h
+
+    def predict(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated."""
+        n = current.size
+        force = np.empty(n)
+        sigma = np.empty(n)
+        rho2 = self.rho * self.rho
+        for a in range(0, n, _BLOCK):
+            i = current[a:a + _BLOCK]
+            x = position[a:a + _BLOCK]
+            g = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
+            s = force_constant(x, self.theta[0], self.theta[1], self.theta[2]) * i
+            m, b, h = self.terms(i)
+            force[a:a + _BLOCK] = g @ self.theta + s * m
+            u = g - s[:, None] * b
+            var = s * s * np.maximum(rho2 - h, 0.0) + np.einsum("ij,jk,ik->i", u, self.covariance, u)
+            var += self.white_std**2
+            sigma[a:a + _BLOCK] = np.sqrt(var)
+        return force, sigma
+
+
+def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float) -> np.ndarray:
+    return rho * rho * (s[:, None] * _kernel(i, i, length) * s[None, :]) + white * white * np.eye(i.size)
+
+
+def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: float, length: float,
+         white: float) -> tuple[np.ndarray, tuple[np.ndarray, bool], np.ndarray]:
+    """Iterated GLS: theta, the Cholesky factor of Sigma and S (module notes, "Fit")."""
+    theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
+    for _ in range(GLS_ITERATIONS):
+        s = force_constant(x, theta[0], theta[1], theta[2]) * i
+        chol = cho_factor(_sigma(i, s, rho, length, white), lower=True)
+        sia = cho_solve(chol, a_mat)
+        theta = np.linalg.solve(a_mat.T @ sia, sia.T @ f)
+    s = force_constant(x, theta[0], theta[1], theta[2]) * i
+    return theta, cho_factor(_sigma(i, s, rho, length, white), lower=True), s
+
+
+def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
+              log_rho0: float) -> float:
+    """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
+    log_rho, log_len, log_white = log_params
+    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white))
+    try:
+        chol = cho_factor(sig, lower=True)
+    except np.linalg.LinAlgError:
+        return 1e300
+    sia = cho_solve(chol, a_mat)
+    info = a_mat.T @ sia
+    try:
+        cinfo = cho_factor(info, lower=True)
+    except np.linalg.LinAlgError:
+        return 1e300
+    theta = cho_solve(cinfo, sia.T @ f)
+    r = f - a_mat @ theta
+    quad = float(r @ cho_solve(chol, r))
+    logdet = 2.0 * float(np.sum(np.log(np.diag(chol[0])))) + 2.0 * float(np.sum(np.log(np.diag(cinfo[0]))))
+    prior = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
+    return 0.5 * (logdet + quad) + prior
+
+
+def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
+                   fit_offset: bool = False) -> GainErrorFit:
+    """Fit eq 19 with a current-dependent gain error by universal kriging (module notes).
+
+    Parameters
+    ----------
+    current, position, force : array
+        Calibration rows (one per settled step): I [A], X [m], prescribed F [N].
+    rho : float
+        Stated RMS relative gain error of the current reading [-], > 0 (the prior's centre).
+    x0 : float
+        Guide rest position X0 [m].
+    fit_offset : bool
+        Also fit eq 19's constant offset.
+
+    Returns
+    -------
+    GainErrorFit
+
+    Raises
+    ------
+    InputError
+        On bad arrays or a non-positive ``rho``.
+    SolverError
+        If the likelihood maximisation does not converge (the message names the hyperparameters).
+    """
+    owner = "fit_gain_error"
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, current=i, position=x, force=f)
+    rho0 = require_positive(owner, "rho", rho, "-")
+    a_mat = calibration_design_matrix(i, x, x0, bool(fit_offset))
+    theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
+    s = force_constant(x, theta[0], theta[1], theta[2]) * i
+    ols_std = float(np.sqrt(np.sum((f - a_mat @ theta) ** 2) / max(i.size - a_mat.shape[1], 1)))
+    # the white error is bounded below by a floor far under any physical noise (1e-6 of the
+    # largest force), so an exactly interpolable data set cannot drive Sigma singular
+    white_floor = 1e-6 * max(float(np.max(np.abs(f))), 1e-3)
+    # start from the best point of a coarse grid (the likelihood can have several local maxima
+    # in l); the continuous search then makes the result independent of the grid
+    best, start = math.inf, None
+    for log_len in np.linspace(math.log(0.05), math.log(5.0), 9):
+        for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 7):
+            v = _neg_reml(np.array([math.log(rho0), log_len, log_white]), a_mat, f, i, s, math.log(rho0))
+            if v < best:
+                best, start = v, np.array([math.log(rho0), log_len, log_white])
+    bounds = [(math.log(rho0) - 3 * math.log(RHO_PRIOR_SPREAD), math.log(rho0) + 3 * math.log(RHO_PRIOR_SPREAD)),
+              (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
+              (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor)))]
+    res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0)), method="L-BFGS-B", bounds=bounds,
+                   options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
+    if not (res.success or res.fun <= best) or not np.isfinite(res.fun):
+        raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
+                          f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, sigma={math.exp(start[2]):.3g} N")
+    log_rho, log_len, log_white = res.x if res.fun <= best else start
+    return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
+                        rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white))

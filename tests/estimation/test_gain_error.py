@@ -1,0 +1,143 @@
+"""The kriging calibration (sensgrip.estimation.gain_error) and the stage-dynamics correction of eq 19."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.devices.stage import STAGE_STIFFNESS
+from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
+from sensgrip.errors import InputError
+from sensgrip.estimation.calibration_file import CalibrationFileError, calibrate_log, format_calibration, parse_calibration
+from sensgrip.estimation.force import StageDynamics, estimate_force_with_uncertainty, slider_motion
+from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
+
+TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])
+CURRENTS = np.array([0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4])
+MASSES = np.array([0.0, 0.05, 0.1])
+
+
+def _rows(rng: np.random.Generator, gain: callable, noise: float = 2e-3):
+    """Experiment 1 rows: the stage in equilibrium with a hung weight, current read with gain error ``gain(I)``."""
+    i = np.tile(CURRENTS, MASSES.size)
+    f = np.repeat(MASSES, CURRENTS.size) * 9.81
+    x = np.zeros_like(i)
+    for _ in range(50):  # K_f(X) (1 + g) I - K X = F, solved for X by fixed point (K_f varies 1e-3 per mm)
+        x = (force_constant(x, KF_A, KF_B, KF_C) * (1.0 + gain(i)) * i - f) / STAGE_STIFFNESS
+    return i, x + rng.normal(0.0, 0.3e-6, i.size), f + rng.normal(0.0, noise, i.size)
+
+
+def _gp_gain(rng: np.random.Generator, rho: float, length: float):
+    """A smooth random gain-error function: a GP draw of the fit's own prior, on a dense grid."""
+    grid = np.linspace(0.0, 1.6, 161)
+    cov = rho**2 * np.exp(-0.5 * ((grid[:, None] - grid[None, :]) / length) ** 2) + 1e-12 * np.eye(grid.size)
+    values = np.linalg.cholesky(cov) @ rng.standard_normal(grid.size)
+    return lambda i: np.interp(i, grid, values)
+
+
+def test_parameters_fall_within_two_sigma_as_often_as_stated():
+    """Over 40 rigs whose gain error is drawn from the model's prior, each of a, b, c, K lies within 2 sigma
+    of the truth in >= 85 % of the fits (95 % expected; binomial 40 trials: P(<= 33 hits) ~ 2 %, and the
+    hyperparameters are estimated, which widens the tails a little).  The thesis's eq 20 least squares on
+    the same rows holds a or b within 2 sigma far less often (asserted below 70 %: the gain error bends them)."""
+    rng = np.random.default_rng(2026)
+    hits = np.zeros(4)
+    hits_ols = np.zeros(4)
+    from sensgrip.estimation.calibration import fit_calibration
+
+    n = 40
+    for _ in range(n):
+        i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3))
+        fit = fit_gain_error(i, x, f, rho=0.0133)
+        hits += np.abs(fit.theta - TRUTH) <= 2.0 * np.sqrt(np.diag(fit.covariance))
+        ols = fit_calibration(i, x, f)
+        ols_values = np.array([ols.params.a, ols.params.b, ols.params.c, ols.params.k])
+        hits_ols += np.abs(ols_values - TRUTH) <= 2.0 * ols.standard_errors
+    assert np.all(hits / n >= 0.85), hits / n
+    assert min(hits_ols[:2]) / n < 0.70, hits_ols / n
+
+
+def test_leave_one_out_residuals_equal_refits_without_the_row():
+    """The closed-form leave-one-out residual is the GLS/kriging prediction of each row from a fit on the
+    other rows with the same hyperparameters, to 2e-5 N: the closed form holds Sigma fixed, while the refit
+    rebuilds S = K_f(X) I from its own theta (K_f moves by ~1e-3, so the gain term by ~5e-6 N)."""
+    rng = np.random.default_rng(5)
+    i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3))
+    fit = fit_gain_error(i, x, f, rho=0.0133)
+    for j in (0, 7, 13, 23):
+        keep = np.arange(i.size) != j
+        other = GainErrorFit(current=i[keep], position=x[keep], force=f[keep], x0=0.0, fit_offset=False,
+                             rho=fit.rho, length_scale=fit.length_scale, white_std=fit.white_std)
+        pred, _ = other.predict(i[j:j + 1], x[j:j + 1])
+        assert f[j] - pred[0] == pytest.approx(fit.loo_residuals[j], abs=2e-5)
+
+
+def test_the_correction_is_not_carried_across_zero_current():
+    """Currents of opposite sign are uncorrelated: at a negative current the correction is 0 and the band is the
+    prior's rho K_f I (plus the parameters' and the white term), whatever the positive rows showed."""
+    rng = np.random.default_rng(9)
+    # a 2 % gain ripple on the positive side (a constant one would be confounded with c, and left there)
+    i, x, f = _rows(rng, lambda c: 0.02 * np.sin(2.0 * np.pi * c / 0.8))
+    fit = fit_gain_error(i, x, f, rho=0.0133)
+    m, _, h = fit.terms(np.array([-0.3, -0.01]))
+    assert np.all(m == 0.0) and np.all(h == 0.0)
+    m_pos, _, _ = fit.terms(np.array([0.2]))
+    assert m_pos[0] > 0.005  # the positive side learnt the ripple (0.02 at 0.2 A, less what c absorbs)
+
+
+def test_long_log_tables_agree_with_direct_evaluation():
+    """The tabulated path (long logs) and the direct one (windows) agree to 1e-5 N across 0 A (module notes)."""
+    rng = np.random.default_rng(3)
+    i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3))
+    fit = fit_gain_error(i, x, f, rho=0.0133)
+    ci = np.linspace(-1.45, 1.45, 20001)
+    cx = np.linspace(-5e-3, 10e-3, ci.size)
+    f_tab, s_tab = fit.predict(ci, cx)
+    f_dir = np.concatenate([fit.predict(ci[k:k + 1000], cx[k:k + 1000])[0] for k in range(0, ci.size, 1000)])
+    np.testing.assert_allclose(f_tab, f_dir, rtol=0, atol=1e-5)
+
+
+def test_kriging_file_round_trip_and_tampering(calibration_log):
+    cal = calibrate_log(calibration_log)
+    assert cal.gain_model == "kriging"
+    back = parse_calibration(format_calibration(cal))
+    i = np.linspace(-0.5, 1.4, 50)
+    x = np.linspace(-2e-3, 9e-3, 50)
+    np.testing.assert_allclose(estimate_force_with_uncertainty(back, i, x).force,
+                               estimate_force_with_uncertainty(cal, i, x).force, rtol=0, atol=1e-12)
+    text = format_calibration(cal).replace(f"c = {cal.params.c!r}", f"c = {cal.params.c * 1.01!r}")
+    with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
+        parse_calibration(text)
+
+
+def test_constant_model_keeps_the_thesis_fit(calibration_log):
+    """gain_model='constant' is eq 20's least squares: the in-sample band is the thesis's number."""
+    cal = calibrate_log(calibration_log, gain_model="constant")
+    assert cal.gain_error is None and cal.residual_band == cal.residual_band_eq20
+    with pytest.raises(InputError, match=r"gain_model must be one of"):
+        calibrate_log(calibration_log, gain_model="spline")
+
+
+def test_stage_dynamics_remove_inertia_and_damping():
+    """On a sinusoidal slider motion with eq 19 exact, the load force is eq 19 - m x'' - c x' to the
+    Savitzky-Golay filter's error at 1 Hz: a quadratic over +-T = 25 ms attenuates x'' by ~(w T)^2 3/14 = 0.5 %."""
+    t = np.arange(0.0, 4.0, 1e-3)
+    x = 2e-3 * np.sin(2 * np.pi * 1.0 * t)
+    i = np.full_like(t, 0.5)
+    from sensgrip.estimation.force import THESIS_ACTUATOR_FORCE, ForceCalibration
+
+    cal = ForceCalibration(params=THESIS_ACTUATOR_FORCE, parameter_names=("a", "b", "c", "k"), covariance=np.zeros((4, 4)),
+                           residual_std=0.0, residual_band=0.0, current_rel_uncertainty=0.0, n_samples=10,
+                           dynamics=StageDynamics(moving_mass=0.17, damping=0.6, rel_uncertainty=0.1))
+    quasi = estimate_force_with_uncertainty(cal, i, x).force
+    load = estimate_force_with_uncertainty(cal, i, x, t)
+    w = 2 * np.pi
+    expected = quasi - 0.17 * (-w * w * x) - 0.6 * (2e-3 * w * np.cos(w * t))
+    inner = slice(100, -100)
+    np.testing.assert_allclose(load.force[inner], expected[inner], rtol=0, atol=5e-3 * 0.17 * w * w * 2e-3)
+    # the band holds the mass's 10 % uncertainty times the (0.5 % attenuated, see above) acceleration
+    assert np.all(load.sigma[inner] >= 0.99 * 0.1 * 0.17 * np.abs(w * w * x[inner]))
+    with pytest.raises(InputError, match=r"uniformly sampled"):
+        slider_motion(np.r_[t[:10], t[10:] + 0.5], x)
+    with pytest.raises(InputError, match=r"moving_mass must be > 0"):
+        StageDynamics(moving_mass=0.0, damping=0.1)
