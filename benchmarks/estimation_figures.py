@@ -13,10 +13,11 @@ offsets, disk print error), and each seed calibrates its own stage on its own Ex
 
 Figures (targets from issue 7; thesis figures beside them)
 -----------------------------------------------------------
-* force: max |residual| of the eq 20 fit (thesis +-0.08 N, III.B); fitted a, b, c, K against
+* force: max |residual| of the calibration, each row predicted from the others (kriging), and of the
+  thesis's eq 20 fit in-sample (thesis +-0.08 N, III.B); fitted a, b, c, K against
   the twin's VCM and guide (``sensgrip.devices``) in units of their standard errors; coverage of
   the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
-  not used for the fit.
+  not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load).
 * drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
   no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
   of the local regression (default: periodic-error removal; and plain) on the same log, and
@@ -65,7 +66,7 @@ from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
 from sensgrip.estimation.analyze import analyze
-from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     SHUNT_CURRENT_REL_UNCERTAINTY,
@@ -75,9 +76,10 @@ from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
 from sensgrip.estimation.size import diameter_from_regression, fit_size_model
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
-from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
+from sensgrip.experiments import Calibration, Chirp, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
+from sensgrip.reference import THESIS
 from sensgrip.units import MM, UM
 
 INTERVAL = 0.2 * MM  # [m] III.D / 5.5.6
@@ -88,8 +90,10 @@ PERIODS = 1.5  # a clamping pass from the open gripper past every contact (see s
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the twin's VCM (eq 12 fit) and guide
 #: relative uncertainty of the current reading per twin: commanded current (App. B) / shunt (Table 2)
 REL_UNCERTAINTY = {"default": COMMANDED_CURRENT_REL_UNCERTAINTY, "stress": SHUNT_CURRENT_REL_UNCERTAINTY}
-TARGETS = {"band": 0.08, "coverage": (0.93, 0.97), "ratio": 3.0, "widen": 0.05 * MM, "onset": 0.02 * MM,
-           "diameter": 0.02 * MM, "force_rel": 0.02, "throughput": 1e6, "memory": 2e9}
+#: issue 7's targets; the thesis's own numbers (sensgrip.reference) where the issue takes them over
+TARGETS = {"band": THESIS["force_residual_band"].value, "coverage": (0.93, 0.97), "ratio": 3.0, "widen": 0.05 * MM,
+           "onset": 0.02 * MM, "diameter": 0.02 * MM, "force_rel": THESIS["contact_force_accuracy"].value,
+           "throughput": 1e6, "memory": 2e9}
 
 
 def backend_for(kind: str) -> TwinBackend:
@@ -147,25 +151,31 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     out: dict[str, Any] = {"seed": seed, "failures": []}
     cal_log = run(Calibration(), b, seed=seed)
     cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    # the stage's moving mass and damping from a chirp of the same rig (`sensgrip calibrate --frf`)
+    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=seed), cal.params.k))
     values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
-    out["band"] = cal.residual_band
+    out["band"] = cal.residual_band  # kriging: each calibration row predicted from the others
+    out["band_eq20"] = cal.residual_band_eq20  # the thesis's eq 20, in-sample, same rows
     out["z"] = ((values - TRUTH) / cal.standard_errors).tolist()
     covered, total = 0, 0
     logs: dict[float, Log] = {}
     for d in sorted(set(ONSET_DISKS_MM) | set(SIZE_CAL_DISKS_MM) | set(SIZE_NEW_DISKS_MM)):
         logs[d] = run(Grasp(diameter=d * MM, periods=PERIODS), b, seed=seed)
+    held_out_err: list[float] = []
     for d in (90.0, 94.0):
         log = logs[d]
-        fe = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), log.channel("x_act_m"))
+        fe = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), log.channel("x_act_m"), log.time)
         lo, hi = fe.band()
         tf = log.ground_truth("true_f_act_n")
         covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
         total += tf.size
+        held_out_err.append(float(np.max(np.abs(fe.force - tf))))
     out["coverage"] = covered / total
+    out["held_out_err"] = max(held_out_err)
     # stiffness noise and widening
     log = logs[90.0]
     x, i = log.channel("x_act_m"), log.channel(cal.current_channel)
-    fe = estimate_force_with_uncertainty(cal, i, x)
+    fe = estimate_force_with_uncertainty(cal, i, x, log.time)
     codes = label_paths(x)
     onsets = _true_onsets(log, codes)
     cut = np.flatnonzero(np.diff(codes)) + 1
@@ -184,7 +194,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     # noise the position reading adds, without the signal's own departure from a quadratic trend
     # (the amplifier's gain scatter bends F^'s slope: up to ~11 N/m rms on some seeds, common to both)
     xt90 = log.ground_truth("true_x_act_m")
-    fc = estimate_force_with_uncertainty(cal, i, xt90).force
+    fc = estimate_force_with_uncertainty(cal, i, xt90, log.time).force
     eqc = drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
     locc = local_drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, periodic="none")
     out["ref_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqc.x_centre, eqc.k)))
@@ -207,7 +217,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     for d in ONSET_DISKS_MM:
         log = logs[d]
         x = log.channel("x_act_m")
-        f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x).force
+        f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
         codes = label_paths(x)
         truth = _true_onsets(log, codes)
         for method in errs:
@@ -253,6 +263,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
 def pose_repetitions(kind: str, seed: int) -> dict[str, Any]:
     b = backend_for(kind)
     cal = calibrate_log(run(Calibration(), b, seed=seed), current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=seed), cal.params.k))
     reps = split_runs(run(Repeatability(), b, seed=seed))
     bad, segments = 0, 0
     for log in reps:
@@ -279,7 +290,7 @@ import numpy as np
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.experiments import Calibration, Grasp, run
 from sensgrip.estimation.analyze import analyze_arrays
-from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
 from sensgrip.units import MM
 n_target = int(sys.argv[1])
 b = TwinBackend()
@@ -324,8 +335,14 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         rows.append(f"| {name} | {thesis} | {measured} | {target} | {'-' if ok is None else ('yes' if ok else 'NO')} |")
 
     band = [s["band"] for s in per_seed]
-    row("force: calibration residual max |r|", "+-0.08 N (III.B)", _mw(band, ".3f") + " N", f"<= {t['band']:.2f} N",
-        max(band) <= t["band"])
+    row("force: calibration residual max |r|, each row predicted from the others (kriging, leave-one-out)",
+        "+-0.08 N (III.B)", _mw(band, ".3f") + " N", f"<= {t['band']:.2f} N", max(band) <= t["band"])
+    band20 = [s["band_eq20"] for s in per_seed]
+    row("  the same rows by the thesis's eq 20 least squares (in-sample)", "+-0.08 N (III.B)",
+        _mw(band20, ".3f") + " N", f"<= {t['band']:.2f} N", max(band20) <= t["band"])
+    held = [s["held_out_err"] for s in per_seed]
+    row("force: max |F^ - true F| on held-out grasp logs (90 + 94 mm, every sample, dynamics removed)", "-",
+        _mw(held, ".3f") + " N", f"<= {t['band']:.2f} N", max(held) <= t["band"])
     z = np.abs(np.array([s["z"] for s in per_seed]))
     within = np.mean(z <= 2.0, axis=0)
     row("force: a, b, c, K within 2 sigma of the twin (share of seeds)", "-",

@@ -62,18 +62,20 @@ def test_calibration_recovers_known_parameters_within_three_sigma():
 
 
 def test_force_sigma_is_parameter_propagation_plus_residual_plus_current_terms():
-    """sigma^2 = g^T C g + s^2 + (rho K_f I)^2, term by term, on a hand-made covariance."""
+    """sigma^2 = g^T C g + s^2 + (rho K_f I)^2 + r^2 (run repeatability), term by term, on a hand-made covariance."""
     cov = np.diag([100.0**2, 2.0**2, 0.01**2, 3.0**2])
     cal = ForceCalibration(params=THESIS_ACTUATOR_FORCE, parameter_names=("a", "b", "c", "k"), covariance=cov,
-                           residual_std=0.02, residual_band=0.05, current_rel_uncertainty=0.01, n_samples=24)
+                           residual_std=0.02, residual_band=0.05, current_rel_uncertainty=0.01, n_samples=24,
+                           run_repeatability_std=0.005)
     i, x = np.array([0.0, 0.5, 1.2]), np.array([0.0, 2e-3, 6e-3])
     est = estimate_force_with_uncertainty(cal, i, x)
     g = calibration_design_matrix(i, x)
     kf_i = (THESIS_ACTUATOR_FORCE.a * x**2 + THESIS_ACTUATOR_FORCE.b * x + THESIS_ACTUATOR_FORCE.c) * i
-    expected = np.sqrt(np.einsum("ij,jk,ik->i", g, cov, g) + 0.02**2 + (0.01 * kf_i) ** 2)
+    expected = np.sqrt(np.einsum("ij,jk,ik->i", g, cov, g) + 0.02**2 + (0.01 * kf_i) ** 2 + 0.005**2)
     np.testing.assert_allclose(est.sigma, expected, rtol=1e-12)  # the same formula, only rounding apart
     np.testing.assert_allclose(est.force, estimate_actuator_force(THESIS_ACTUATOR_FORCE, i, x), rtol=0, atol=1e-15)
-    assert est.sigma[0] == pytest.approx(0.02, rel=1e-9)  # at I = 0, X = 0 only the residual scatter is left
+    # at I = 0, X = 0 only the residual scatter and the run repeatability are left
+    assert est.sigma[0] == pytest.approx(np.hypot(0.02, 0.005), rel=1e-9)
 
 
 @pytest.mark.parametrize("fit_offset", [False, True])
@@ -86,7 +88,7 @@ def test_force_sigma_with_a_full_covariance_equals_the_design_matrix_form(fit_of
     names = ("a", "b", "c", "k", "offset")[:p]
     params = dataclasses.replace(THESIS_ACTUATOR_FORCE, x0=0.4e-3)
     cal = ForceCalibration(params=params, parameter_names=names, covariance=cov, residual_std=0.0,
-                           residual_band=0.0, current_rel_uncertainty=0.0, n_samples=24)
+                           residual_band=0.0, current_rel_uncertainty=0.0, n_samples=24, run_repeatability_std=0.0)
     i, x = rng.uniform(-0.4, 1.4, 50), rng.uniform(-2e-3, 9e-3, 50)
     g = calibration_design_matrix(i, x, 0.4e-3, fit_offset)
     expected = np.sqrt(np.einsum("ij,jk,ik->i", g, cov, g))

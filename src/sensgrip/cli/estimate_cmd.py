@@ -64,6 +64,7 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "residual_band_kind": "leave-one-row-out" if cal.gain_error is not None else "in-sample",
         "residual_band_eq20_n": _num(cal.residual_band_eq20),
         "current_rel_uncertainty": cal.current_rel_uncertainty,
+        "run_repeatability_std_n": cal.run_repeatability_std,
         "gain_model": cal.gain_model,
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
@@ -126,9 +127,12 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 @click.option("--frf", "frf_path", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               metavar="CHIRP_LOG", help="A chirp log of the same stage (`sensgrip twin chirp`): its moving mass and "
                                         "damping are stored, so force estimates become the force on the load.")
+@click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
+              help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
+                   "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              as_json: bool) -> None:
+              repeat: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
@@ -137,6 +141,8 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     if frf_path is not None:
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
         cal = dataclasses.replace(cal, dynamics=dyn)
+    if repeat is not None:
+        cal = dataclasses.replace(cal, run_repeatability_std=repeat)  # validated by ForceCalibration
     write_calibration(out, cal)
     summary = calibration_summary(cal)
     if as_json:

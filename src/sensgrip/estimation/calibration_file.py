@@ -56,6 +56,7 @@ from sensgrip.estimation.force import (
     OFFSET_NAME,
     PARAMETER_NAMES,
     ActuatorForceParams,
+    RUN_REPEATABILITY_STD,
     ForceCalibration,
     StageDynamics,
 )
@@ -273,6 +274,7 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"residual_band_n = {_toml_float(cal.residual_band)}  # max |F - F^| over the rows"
         + (", each predicted from the others" if cal.gain_error is not None else ""),
         f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
+        f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs (III.A)",
         "",
         "[source]",
         f"path = {_toml_str(cal.source_path)}",
@@ -294,7 +296,7 @@ def format_calibration(cal: ForceCalibration) -> str:
     head = [f"gain_model = {_toml_str(cal.gain_model)}"]
     if cal.residual_band_eq20 is not None:
         head.append(f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample")
-    lines[8:8] = head
+    lines[8:8] = head  # after the residual fields
     d = cal.dynamics
     if d is not None:
         lines += [
@@ -409,6 +411,8 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
         raise CalibrationFileError(f"calibration file {source}: gain_model must be one of {list(GAIN_MODELS)}, "
                                    f"got {gain_model!r}")
     band_eq20 = float(_get(raw, "residual_band_eq20_n", num, source)) if "residual_band_eq20_n" in raw else None
+    repeat = (float(_get(raw, "run_repeatability_std_n", num, source)) if version >= 2
+              else RUN_REPEATABILITY_STD)  # v1 files predate the field: the thesis's III.A value
     dynamics = None
     if "dynamics" in raw:
         try:
@@ -422,7 +426,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
                 raise
             raise CalibrationFileError(f"calibration file {source}: {exc}") from None
     if gain_model == "kriging":
-        return _parse_kriging(raw, source, names, values, x0, offset, band_eq20, dynamics)
+        return _parse_kriging(raw, source, names, values, x0, offset, band_eq20, dynamics, repeat)
     try:
         return ForceCalibration(
             params=ActuatorForceParams(**values, x0=x0, offset=offset),
@@ -436,7 +440,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             source_path=_get(raw, "source.path", str, source),
             source_sha256=_get(raw, "source.sha256", str, source),
             current_channel=_get(raw, "current_channel", str, source),
-            residual_band_eq20=band_eq20, dynamics=dynamics,
+            residual_band_eq20=band_eq20, dynamics=dynamics, run_repeatability_std=repeat,
         )
     except CalibrationFileError:
         raise
@@ -445,7 +449,8 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
 
 
 def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], values: dict[str, float], x0: float,
-                   offset: float, band_eq20: float | None, dynamics: StageDynamics | None) -> ForceCalibration:
+                   offset: float, band_eq20: float | None, dynamics: StageDynamics | None,
+                   repeat: float) -> ForceCalibration:
     """Rebuild a kriging calibration from its rows and check it against the file's parameters."""
     num = (int, float)
     rows = {}
@@ -474,7 +479,7 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             n_samples=_get(raw, "n_samples", int, source), stage=_get(raw, "stage", str, source),
             source_path=_get(raw, "source.path", str, source), source_sha256=_get(raw, "source.sha256", str, source),
             current_channel=_get(raw, "current_channel", str, source), residual_band_eq20=band_eq20,
-            dynamics=dynamics,
+            dynamics=dynamics, run_repeatability_std=repeat,
         )
     except CalibrationFileError:
         raise

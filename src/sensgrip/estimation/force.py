@@ -28,6 +28,10 @@ The errors of neighbouring samples are strongly correlated (the amplifier's gain
 encoder's periodic error repeat with current and position), so the band is a per-sample band,
 not a bound on an average over samples.
 
+Every estimate also carries the stage's run-to-run repeatability (thesis III.A, stored in the
+calibration as ``run_repeatability_std``): a calibration is one run, and each later run differs
+from it by that much whatever the fit's residuals say.
+
 A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
 the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
 kriging variance of that error and adds the correction it learnt to F^.
@@ -47,6 +51,7 @@ from numpy.typing import ArrayLike
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
+from sensgrip.reference import THESIS
 from sensgrip.validation import as_finite_array, as_signal, readonly, require_finite, require_same_length
 from sensgrip.units import MM, N_PER_MM
 
@@ -252,6 +257,13 @@ def calibration_design_matrix(current: ArrayLike, position: ArrayLike, x0: float
 COMMANDED_CURRENT_REL_UNCERTAINTY = 2.0 / 150.0
 #: relative uncertainty of a measured (shunt) current [-]: thesis Table 2, "accuracy < 0.5 %"
 SHUNT_CURRENT_REL_UNCERTAINTY = 0.005
+#: expected range of 14 independent standard-normal draws [-] (order statistics; III.A has 14 runs)
+EXPECTED_RANGE_OF_14 = 3.4068
+#: run-to-run repeatability of the actuator force at a fixed current, 1 sigma [N]: thesis III.A
+#: measured +-0.0079 N (half-range over 14 repetitions) at 0.4 A, so sigma = 0.0079 / (3.41 / 2).
+#: A calibration is fitted on one run; every later run of the stage differs from it by this much
+#: (re-zeroed encoder, disk placement, coil temperature), which no residual of the fit can show
+RUN_REPEATABILITY_STD = THESIS["repeat_spread_force_04"].value / (EXPECTED_RANGE_OF_14 / 2.0)
 #: two-sided 95 % quantile of the standard normal, for the stated coverage band [-]
 Z_95 = 1.959963984540054
 
@@ -386,6 +398,9 @@ class ForceCalibration:
     dynamics : StageDynamics or None
         The stage's moving mass and damping; when given (and the log's time is passed),
         the force estimate is the force on the load, ``F_eq19 - m x'' - c x'``.
+    run_repeatability_std : float
+        Run-to-run repeatability of the force at a fixed current, 1 sigma [N], >= 0 (default
+        :data:`RUN_REPEATABILITY_STD`, thesis III.A); added to every later estimate's band.
     residual_band_eq20 : float or None
         Largest in-sample residual of the thesis's plain eq 20 fit on the same rows [N] (the number
         the thesis quotes), kept beside the held-out ``residual_band`` of a kriging fit.
@@ -410,6 +425,7 @@ class ForceCalibration:
     gain_error: GainErrorFit | None = None
     residual_band_eq20: float | None = None
     dynamics: StageDynamics | None = None
+    run_repeatability_std: float = RUN_REPEATABILITY_STD
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -426,7 +442,7 @@ class ForceCalibration:
             raise InputError(f"{owner}: covariance has a negative variance on its diagonal: {np.diag(cov)!r}")
         object.__setattr__(self, "parameter_names", names)
         object.__setattr__(self, "covariance", cov)
-        for name in ("residual_std", "residual_band", "current_rel_uncertainty"):
+        for name in ("residual_std", "residual_band", "current_rel_uncertainty", "run_repeatability_std"):
             value = getattr(self, name)
             unit = "-" if name == "current_rel_uncertainty" else "N"
             value = require_finite(owner, name, value, unit)
@@ -562,11 +578,14 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         force, sigma = calibration.gain_error.predict(i, x)
     else:
         force, sigma = _eq19_with_sigma(calibration, i, x)
+    rep2 = calibration.run_repeatability_std ** 2
     if time is not None and dyn is not None:
         inertia = dyn.moving_mass * acc + dyn.damping * v
         force -= inertia
         sigma = np.sqrt(sigma * sigma + (dyn.rel_uncertainty * dyn.moving_mass * acc) ** 2
-                        + (dyn.rel_uncertainty * dyn.damping * v) ** 2)
+                        + (dyn.rel_uncertainty * dyn.damping * v) ** 2 + rep2)
+    elif rep2 > 0.0:
+        sigma = np.sqrt(sigma * sigma + rep2)
     return ForceEstimate(force=force, sigma=sigma)
 
 

@@ -518,18 +518,26 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     half_bins = max(int(round(window / step)), 2 * MIN_SEGMENT_BINS)
     delta, left, _ = _kink_scan(b, half_bins, short_closed_side)
     cands = _candidates(delta, half_bins)
-    # free-gripper stiffness: median of the open-side slopes before the first candidate
-    first = cands[0] if cands else b.u.size
-    open_side = left[half_bins:first]
-    k_free = float(np.median(open_side)) / b.scale if open_side.size else math.nan
     out = []
+    kept: list[int] = []
     for c in cands:
         lo, hi = max(c - half_bins, 0), min(c + half_bins, b.u.size)
         if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
             continue
         u, su, _, k0, k1 = _refine(b, lo, hi)
+        # the least-squares location may move within the window; the open side must still hold a
+        # whole window after it (module notes: the turning point at the open end is no contact;
+        # on one twin log, seed 1, 88 mm, the refinement pulled a candidate 0.12 mm towards the open
+        # end, to 0.08 mm from it, and the releasing path's onset came out 7 mm early)
+        if u - b.u[0] < half_bins * step / b.scale:
+            continue
         if k1 > k0:
             out.append((b.x0 + u * b.scale, su * b.scale, k0 / b.scale, k1 / b.scale))
+            kept.append(c)
+    # free-gripper stiffness: median of the open-side slopes before the first contact
+    first = kept[0] if kept else b.u.size
+    open_side = left[half_bins:first]
+    k_free = float(np.median(open_side)) / b.scale if open_side.size else math.nan
     return out, k_free
 
 
