@@ -68,7 +68,7 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "gain_model": cal.gain_model,
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
-            "white_std_n": cal.gain_error.white_std,
+            "white_std_n": cal.gain_error.white_std, "current_noise_n_per_a": cal.gain_error.current_noise,
         },
         "dynamics": None if cal.dynamics is None else {
             "moving_mass_kg": cal.dynamics.moving_mass, "damping_n_s_per_m": cal.dynamics.damping,

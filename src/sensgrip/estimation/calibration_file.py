@@ -319,6 +319,7 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"rho = {_toml_float(g.rho)}  # [-] RMS relative gain error",
             f"length_scale_a = {_toml_float(g.length_scale)}",
             f"white_std_n = {_toml_float(g.white_std)}",
+            f"current_noise_n_per_a = {_toml_float(g.current_noise)}  # row scatter proportional to the current",
             f"fit_offset = {'true' if g.fit_offset else 'false'}",
             "",
             "[rows]",
@@ -466,6 +467,7 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             rho=float(_get(raw, "gain_error.rho", num, source)),
             length_scale=float(_get(raw, "gain_error.length_scale_a", num, source)),
             white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
+            current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
         )
         stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
         if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):

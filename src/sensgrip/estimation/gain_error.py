@@ -16,8 +16,12 @@ from the truth on some rigs) - and it is there again, unmodelled, in every later
 Model
 -----
 ``F = A theta + S delta + e`` for the calibration rows, with ``A`` the eq 20 design matrix,
-``S = diag(K_f(X_j) I_j)``, ``e`` white with standard deviation ``sigma`` [N] (hung-mass
-tolerance, encoder noise through K), and ``delta`` a Gaussian process in the current::
+``S = diag(K_f(X_j) I_j)``, ``e`` independent per row with variance ``sigma^2 + (sigma_I I)^2``
+(``sigma`` [N]: hung-mass tolerance, encoder noise through K; ``sigma_I`` [N/A]: the encoder's
+periodic error, which the coil's field drives in proportion to the current (thesis 5.5.4, 5.5.6),
+seen through K at positions that differ from row to row; on the twin, leaving it out put a and b
+3-4 standard errors from the truth on a third of the rigs), and ``delta`` a Gaussian process in
+the current::
 
     delta ~ GP(0, rho^2 exp(-(I - I')^2 / (2 l^2)))   for I, I' of the same sign, 0 otherwise
 
@@ -36,12 +40,12 @@ Fit (universal kriging)
   ``(A^T Sigma^-1 A)^-1`` now contains the gain error's share (a constant ``delta`` is confounded
   with c, and the fit says so instead of hiding it).  ``S`` is built with the fitted ``K_f``, so the
   solve is repeated until theta settles (:data:`GLS_ITERATIONS`).
-* ``l``, ``sigma`` (and ``rho`` within a factor of :data:`RHO_PRIOR_SPREAD` of the stated value,
+* ``l``, ``sigma``, ``sigma_I`` (and ``rho`` within a factor of :data:`RHO_PRIOR_SPREAD` of the stated value,
   a log-normal prior) maximise the restricted (REML) likelihood of the rows.
 * At any new (I, X) the error is predicted from the calibration residuals ``r = F - A theta``::
 
       F^  = a*^T theta + s* m(I),            m(I)  = rho^2 k(I)^T S Sigma^-1 r
-      var = s*^2 (rho^2 - h(I)) + u^T C u + sigma^2,   u = a* - s* b(I)
+      var = s*^2 (rho^2 - h(I)) + u^T C u + sigma^2 + (sigma_I I*)^2,   u = a* - s* b(I)
 
   with ``s* = K_f(X*) I*``, ``k(I)_j = exp(-(I - I_j)^2 / (2 l^2))``, ``h(I) = rho^4 k^T S Sigma^-1 S k``
   and ``b(I) = rho^2 A^T Sigma^-1 S k``.  ``m`` is the gain correction the data show; far from every
@@ -70,7 +74,14 @@ from scipy.optimize import minimize
 from sensgrip.devices.vcm import force_constant
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix
-from sensgrip.validation import as_signal, readonly, require_finite, require_positive, require_same_length
+from sensgrip.validation import (
+    as_signal,
+    readonly,
+    require_finite,
+    require_non_negative,
+    require_positive,
+    require_same_length,
+)
 
 __all__ = [
     "GainErrorFit",
@@ -131,6 +142,8 @@ class GainErrorFit:
         Correlation length l of the gain error in the current [A], > 0.
     white_std : float
         Standard deviation sigma of the independent row error [N], > 0.
+    current_noise : float
+        sigma_I, the part of the independent row error proportional to the current [N/A], >= 0.
     """
 
     current: np.ndarray
@@ -141,6 +154,7 @@ class GainErrorFit:
     rho: float
     length_scale: float
     white_std: float
+    current_noise: float = 0.0
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -158,10 +172,11 @@ class GainErrorFit:
         for name, unit in (("rho", "-"), ("length_scale", "A"), ("white_std", "N")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
+        object.__setattr__(self, "current_noise", require_non_negative(owner, "current_noise", self.current_noise, "N/A"))
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         if i.size <= a_mat.shape[1]:
             raise InputError(f"{owner}: {a_mat.shape[1]} parameters need more than {a_mat.shape[1]} rows, got {i.size}")
-        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std)
+        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise)
         r = f - a_mat @ theta
         w = cho_solve(chol, r)
         sia = cho_solve(chol, a_mat)
@@ -250,33 +265,35 @@ class GainErrorFit:
             force[a:a + _BLOCK] = g @ self.theta + s * m
             u = g - s[:, None] * b
             var = s * s * np.maximum(rho2 - h, 0.0) + np.einsum("ij,jk,ik->i", u, self.covariance, u)
-            var += self.white_std**2
+            var += self.white_std**2 + (self.current_noise * i) ** 2
             sigma[a:a + _BLOCK] = np.sqrt(var)
         return force, sigma
 
 
-def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float) -> np.ndarray:
-    return rho * rho * (s[:, None] * _kernel(i, i, length) * s[None, :]) + white * white * np.eye(i.size)
+def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float, per_amp: float) -> np.ndarray:
+    out = rho * rho * (s[:, None] * _kernel(i, i, length) * s[None, :])
+    out[np.diag_indices(i.size)] += white * white + (per_amp * i) ** 2
+    return out
 
 
 def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: float, length: float,
-         white: float) -> tuple[np.ndarray, tuple[np.ndarray, bool], np.ndarray]:
+         white: float, per_amp: float) -> tuple[np.ndarray, tuple[np.ndarray, bool], np.ndarray]:
     """Iterated GLS: theta, the Cholesky factor of Sigma and S (module notes, "Fit")."""
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
     for _ in range(GLS_ITERATIONS):
         s = force_constant(x, theta[0], theta[1], theta[2]) * i
-        chol = cho_factor(_sigma(i, s, rho, length, white), lower=True)
+        chol = cho_factor(_sigma(i, s, rho, length, white, per_amp), lower=True)
         sia = cho_solve(chol, a_mat)
         theta = np.linalg.solve(a_mat.T @ sia, sia.T @ f)
     s = force_constant(x, theta[0], theta[1], theta[2]) * i
-    return theta, cho_factor(_sigma(i, s, rho, length, white), lower=True), s
+    return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp), lower=True), s
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
               log_rho0: float) -> float:
     """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
-    log_rho, log_len, log_white = log_params
-    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white))
+    log_rho, log_len, log_white, log_amp = log_params
+    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp))
     try:
         chol = cho_factor(sig, lower=True)
     except np.linalg.LinAlgError:
@@ -336,20 +353,28 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     white_floor = 1e-6 * max(float(np.max(np.abs(f))), 1e-3)
     # start from the best point of a coarse grid (the likelihood can have several local maxima
     # in l); the continuous search then makes the result independent of the grid
+    # sigma_I's floor: 1e-4 of the white floor per ampere, i.e. "absent" (the search runs in logs)
+    amp_floor = white_floor * 1e-4
     best, start = math.inf, None
     for log_len in np.linspace(math.log(0.05), math.log(5.0), 9):
-        for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 7):
-            v = _neg_reml(np.array([math.log(rho0), log_len, log_white]), a_mat, f, i, s, math.log(rho0))
-            if v < best:
-                best, start = v, np.array([math.log(rho0), log_len, log_white])
+        for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5):
+            for log_amp in (math.log(amp_floor), math.log(max(ols_std * 0.3, amp_floor)), math.log(max(ols_std, amp_floor))):
+                trial = np.array([math.log(rho0), log_len, log_white, log_amp])
+                v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0))
+                if v < best:
+                    best, start = v, trial
     bounds = [(math.log(rho0) - 3 * math.log(RHO_PRIOR_SPREAD), math.log(rho0) + 3 * math.log(RHO_PRIOR_SPREAD)),
               (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
-              (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor)))]
+              (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor))),
+              (math.log(amp_floor), math.log(max(10.0 * ols_std, 10.0 * amp_floor)))]
     res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0)), method="L-BFGS-B", bounds=bounds,
                    options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
-    if not (res.success or res.fun <= best) or not np.isfinite(res.fun):
+    if not np.isfinite(res.fun) or (not res.success and res.fun > best):
         raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
-                          f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, sigma={math.exp(start[2]):.3g} N")
-    log_rho, log_len, log_white = res.x if res.fun <= best else start
+                          f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, sigma={math.exp(start[2]):.3g} N, "
+                          f"sigma_I={math.exp(start[3]):.3g} N/A")
+    log_rho, log_len, log_white, log_amp = res.x if res.fun <= best else start
+    amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
-                        rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white))
+                        rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
+                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp)
