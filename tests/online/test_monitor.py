@@ -80,16 +80,16 @@ def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):
 
 
 def test_sigma_table_follows_the_force_uncertainty(calibration):
-    """Bilinear interpolation of the estimator's own band: within 1e-3 of it, or 2e-4 N where the band is
+    """Bilinear interpolation of the estimator's own band: within 1e-3 of it, or 1e-4 N where the band is
     smallest (the square root bends near I = 0, and a kriging band has a kink there: currents of opposite
-    sign are uncorrelated, so the band's slope in I jumps at 0), inside the grid; the function itself outside."""
+    sign are uncorrelated; the grid is four times finer in I for it), inside the grid; the function itself outside."""
     table = SigmaTable(calibration, SATURATION_CURRENT, 129)
     rng = np.random.default_rng(7)
     i = rng.uniform(-1.4, 1.4, 200)
     x = rng.uniform(-0.9 * SIGMA_GRID_REACH, 0.9 * SIGMA_GRID_REACH, 200)
     exact = estimate_force_with_uncertainty(calibration, i, x).sigma
     approx = np.array([table(a, b) for a, b in zip(i.tolist(), x.tolist(), strict=True)])
-    np.testing.assert_allclose(approx, exact, rtol=1e-3, atol=2e-4)  # 2e-4 N: 0.25 % of the 0.08 N band
+    np.testing.assert_allclose(approx, exact, rtol=1e-3, atol=1e-4)  # 1e-4 N: 0.1 % of the 0.08 N band
     outside = estimate_force_with_uncertainty(calibration, [0.3], [2.0 * SIGMA_GRID_REACH]).sigma[0]
     assert table(0.3, 2.0 * SIGMA_GRID_REACH) == outside
 

@@ -158,12 +158,16 @@ class GainCorrectionTable:
         return values[j] + u * (values[j + 1] - values[j])
 
 
+#: the sigma grid's points in I per point in X [-] (see SigmaTable)
+CURRENT_REFINEMENT = 4
+
+
 class SigmaTable:
     """F^'s 1-sigma on an (I, X) grid, from one call of ``estimate_force_with_uncertainty``.
 
     Called with ``(current, position)`` it interpolates bilinearly; outside the grid it calls the
     function itself.  The variance is a polynomial of degree 2 in I and 4 in X, so the bilinear
-    error on a 129 x 129 grid over +-1.45 A, +-15 mm is below 1e-3 of the band, or 1e-4 N where
+    error on a 513 x 129 grid over +-1.45 A, +-15 mm is below 1e-3 of the band, or 1e-4 N where
     the band is smallest (tests/online).
 
     Parameters
@@ -179,14 +183,17 @@ class SigmaTable:
 
     def __init__(self, calibration: ForceCalibration, current_reach: float, points: int) -> None:
         self.calibration = calibration
-        ii = np.linspace(-current_reach, current_reach, points)
+        # four times finer in I than in X, keeping a node at 0 A: the band bends sharply near I = 0
+        # (sqrt(s^2 + (rho K_f I)^2) with a kriging rho of up to ~4 %), not in X
+        points_i = CURRENT_REFINEMENT * (points - 1) + 1
+        ii = np.linspace(-current_reach, current_reach, points_i)
         xx = np.linspace(-SIGMA_GRID_REACH, SIGMA_GRID_REACH, points)
         grid_i, grid_x = np.meshgrid(ii, xx, indexing="ij")
         sigma = estimate_force_with_uncertainty(calibration, grid_i.ravel(), grid_x.ravel()).sigma
         self.i0, self.x0 = float(ii[0]), float(xx[0])
         self.di, self.dx = float(ii[1] - ii[0]), float(xx[1] - xx[0])
-        self.ni = self.nx = points - 1
-        self.values = sigma.reshape(points, points).tolist()
+        self.ni, self.nx = points_i - 1, points - 1
+        self.values = sigma.reshape(points_i, points).tolist()
 
     def __call__(self, current: float, position: float) -> float:
         u = (current - self.i0) / self.di
