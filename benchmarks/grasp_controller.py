@@ -6,7 +6,8 @@ Run::
     python benchmarks/grasp_controller.py --seeds 40 --force-n 3
 
 Each run is :func:`sensgrip.online.controller.run_grasp` on :class:`sensgrip.twin.stepper.StepTwin`
-(calibration: the twin's Experiment 1, seed 3, as ``sensgrip grasp --twin`` does).  Objects: the
+(calibration: the twin's Experiment 1 on the same seed, i.e. the same rig - amplifier gain
+pattern, encoder - as ``sensgrip grasp --twin`` does; a calibration is valid for the rig it was fitted on).  Objects: the
 twin's 90, 92 and 94 mm disks (contact stiffness 3e4 N/m) and a compliant 92 mm disk (3e3 N/m).
 The figures use the twin's truth, which only a benchmark may read (``Log.ground_truth``):
 
@@ -41,7 +42,7 @@ import numpy as np
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.estimation.calibration_file import calibrate_log
-from sensgrip.estimation.force import estimate_actuator_force
+from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.experiments import Calibration, run
 from sensgrip.mechanics import GripperModel
 from sensgrip.online import Monitor
@@ -67,7 +68,8 @@ def one_run(config, calibration, gripper, diameter: float, seed: int, settings: 
     for name in ("true_f_proximal_n", "true_f_distal_n", "true_f_proximal_l_n", "true_f_distal_l_n"):
         touch |= log.ground_truth(name) > 0.0
     touched = np.flatnonzero(touch)
-    f_hat = estimate_actuator_force(calibration.params, log.channel("i_vcm_a"), log.channel("x_act_m"))
+    # the monitor's quasi-static F^ (eq 19 with the calibration's gain correction), offline
+    f_hat = estimate_force_with_uncertainty(calibration, log.channel("i_vcm_a"), log.channel("x_act_m")).force
     out = {"detected": float(report.detected), "timed_out": float(report.timed_out),
            "reached": float(report.force_reached)}
     if not report.detected or report.target_t is None or touched.size == 0:
@@ -109,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--objects", default="0,1,2,3", help="indices into OBJECTS to run (default all)")
     args = parser.parse_args(argv)
     settings = GraspSettings(force=args.force_n, speed=args.speed_mm_s * MM)
-    calibration = calibrate_log(run(Calibration(), TwinBackend(), seed=3))
+    calibrations = {s: calibrate_log(run(Calibration(), TwinBackend(), seed=s)) for s in range(args.seeds)}
     print(f"target {settings.force:g} N, closing {settings.speed / MM:g} mm/s, {args.seeds} seeds per object; "
           f"band +-{BAND} N (thesis 2 % FS)")
     names = ("latency_s", "onset_error_s", "overshoot_n", "overshoot_dynamic_n", "settling_s", "force_error_mean_n", "force_error_max_n",
@@ -117,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     for label, diameter, k_disk in (OBJECTS[int(j)] for j in args.objects.split(",")):
         backend = TwinBackend(imperfections=dataclasses.replace(Imperfections(), disk_stiffness=k_disk))
         gripper = GripperModel(backend.config.design)
-        runs = [one_run(backend.config, calibration, gripper, diameter, s, settings) for s in range(args.seeds)]
+        runs = [one_run(backend.config, calibrations[s], gripper, diameter, s, settings) for s in range(args.seeds)]
         ok = [r for r in runs if "latency_s" in r]
         print(f"\n{label} (disk {k_disk:.0e} N/m): detected {sum(r['detected'] for r in runs):.0f}/{len(runs)}, "
               f"force reached {sum(r['reached'] for r in runs):.0f}/{len(runs)}, "
