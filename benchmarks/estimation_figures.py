@@ -106,8 +106,12 @@ def backend_for(kind: str) -> TwinBackend:
 
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
 
-def _true_onsets(log: Log, codes: np.ndarray) -> dict[tuple[Pose, Path], float | None]:
+def _true_onsets(log: Log, codes: np.ndarray, reading: bool = False) -> dict[tuple[Pose, Path], float | None]:
     """First true touch per (pose, path) on the passes that come from the open gripper.
+
+    ``reading=False``: the true slider position there; ``True``: the encoder's reading at that
+    sample (the rig's own coordinate: the reading's run-to-run zero, III.A, then cancels, and
+    what is left is the detector's error).
 
     Those are the passes the detector searches (:func:`sensgrip.estimation.pose.detect_contact_onsets`);
     a pass that starts part-way, at the log's start, touches elsewhere: the hinge creep starts from
@@ -127,7 +131,11 @@ def _true_onsets(log: Log, codes: np.ndarray) -> dict[tuple[Pose, Path], float |
             m = (codes == code) & touch & searched
             if pose == Pose.FULL_CONTACT and not m.any():
                 m = (codes == code) & touch  # the full contact is also sought on part-way passes
-            out[(pose, path)] = float(xt[m].min()) if m.any() else None
+            if not m.any():
+                out[(pose, path)] = None
+                continue
+            k = np.flatnonzero(m)[int(np.argmin(xt[m]))]
+            out[(pose, path)] = float(x[k] if reading else xt[k])
     return out
 
 
@@ -213,6 +221,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     out["widen"] = _rise_width(loct.x, loct.k, on94) - _rise_width(eqt.x_centre, eqt.k, on94)
     # onsets
     errs: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
+    errs_reading: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
     for d in ONSET_DISKS_MM:
         log = logs[d]
@@ -220,6 +229,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
         codes = label_paths(x)
         truth = _true_onsets(log, codes)
+        truth_reading = _true_onsets(log, codes, reading=True)
         for method in errs:
             try:
                 res = detect_contact_onsets(log.time, f, x, method=method, interval=INTERVAL, path=codes)
@@ -234,7 +244,8 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                     missed[method] += 1
                     continue
                 errs[method].append(abs(o.x - tv))
-    out["onset_err"], out["onset_missed"] = errs, missed
+                errs_reading[method].append(abs(o.x - truth_reading[key]))
+    out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
     # diameter (model) and contact forces, on every disk
     model = GripperModel(load_design("nylon"))
     diam: dict[float, dict[str, Any]] = {}
@@ -381,6 +392,11 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
             "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {share:.0%} within target; {miss} missed / false",
             f"<= {t['onset'] / MM:.2f} mm", bool(e) and max(e) <= t["onset"] and miss == 0)
+        er = [v for s in per_seed for v in s["onset_err_reading"][method]]
+        share = float(np.mean(np.array(er) <= t["onset"])) if er else 0.0
+        row(f"  the same against the encoder's reading at the true touch (the reading's run-to-run zero cancels)",
+            "-", _mw(er, ".4f", 1 / MM) + f" mm; {share:.0%} within target", f"<= {t['onset'] / MM:.2f} mm",
+            bool(er) and max(er) <= t["onset"] and miss == 0)
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
