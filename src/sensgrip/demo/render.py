@@ -13,8 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from sensgrip.estimation.calibration import hung_weight_force
-from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.stiffness import BranchDirection
@@ -37,11 +35,11 @@ from sensgrip.demo.results import (
     THESIS_STEP_PEAK_A,
     DemoAnalysis,
     ResultRow,
+    calibration_residuals,
     demo_protocols,
     fig13_window,
 )
 from sensgrip.report.html import EmbeddedFigure, Section, Table, cell, figure_png, format_number, render_page
-from sensgrip.units import MM
 
 __all__ = ["TABLE_HEADER", "demo_figures", "format_text_table", "render_demo_report", "row_cells"]
 
@@ -165,12 +163,12 @@ def _stage_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:
 
 def _calibration_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:
     log = a.calibration_log
-    i, x, m = log.channel("i_vcm_a"), log.channel("x_act_m"), log.channel("load_mass_kg")
-    residual = np.asarray(hung_weight_force(m)) - estimate_force_with_uncertainty(a.calibration, i, x).force
+    x, m = log.channel("x_act_m"), log.channel("load_mass_kg")
+    residual = calibration_residuals(a.calibration, log)
     fig = _new_figure((7.0, 3.6))
     plot_calibration_residual(x, residual, m, ax=fig.subplots(), thesis_band=float(THESIS["force_residual_band"].value))
     return [_fig("calibration-residual", fig, "Residual of the calibration for each hung weight against the slider "
-                 "position (Fig. 12), with the thesis's +-0.08 N band.", "calibration residual against position")]
+                 "position (Fig. 12; each row predicted from the other rows), with the thesis's +-0.08 N band.", "calibration residual against position")]
 
 
 def _repeatability_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:

@@ -418,22 +418,39 @@ def _stage_rows(frf_fit: SecondOrderFit, step: Log) -> list[ResultRow]:
     ]
 
 
+def calibration_residuals(cal: ForceCalibration, log: Log) -> np.ndarray:
+    """Residual of every calibration row [N]: predicted from the other rows for a kriging calibration
+    (an in-sample residual of a model that learns the gain error from the rows would flatter it), in-sample
+    for the thesis's eq 20."""
+    if cal.gain_error is not None:
+        return np.asarray(cal.gain_error.loo_residuals)
+    i, x = log.channel(cal.current_channel), log.channel("x_act_m")
+    return np.asarray(hung_weight_force(log.channel("load_mass_kg"))) - estimate_force_with_uncertainty(cal, i, x).force
+
+
 def _calibration_rows(cal: ForceCalibration, log: Log, vcm_truth: Mapping[str, float] | None) -> list[ResultRow]:
-    i, x = log.channel("i_vcm_a"), log.channel("x_act_m")
-    f_true = np.asarray(hung_weight_force(log.channel("load_mass_kg")))
-    residual = f_true - estimate_force_with_uncertainty(cal, i, x).force
+    residual = calibration_residuals(cal, log)
     p, se = cal.params, dict(zip(cal.parameter_names, cal.standard_errors, strict=True))
     thesis = THESIS["calibration_abck"].value
     truth = vcm_truth or {}
+    held_out = cal.gain_error is not None
     rows = [
         ResultRow("calibration_residual_max", "calibration", "III.B, Fig. 12",
-                  "calibration residual max |true - estimated| (0/50/100 g)", "N", 1.0,
+                  "calibration residual max |true - estimated| (0/50/100 g)"
+                  + (", each row predicted from the other rows" if held_out else ""), "N", 1.0,
                   THESIS["force_residual_band"].value, THESIS["force_residual_band"].published,
                   float(np.max(np.abs(residual))), lower_is_better=True,
-                  note="true force: the hung weight m g (what the calibration is fitted to)"),
+                  note="true force: the hung weight m g (what the calibration is fitted to)"
+                  + ("; kriging calibration (gain error of the current reading), leave-one-out" if held_out else "")),
         ResultRow("calibration_residual_std", "calibration", "III.B", "calibration residual, standard deviation", "N",
                   1.0, None, "-", cal.residual_std),
     ]
+    if cal.residual_band_eq20 is not None and held_out:
+        rows.insert(1, ResultRow("calibration_residual_max_eq20", "calibration", "III.B, Fig. 12",
+                                 "the same rows by the thesis's eq 20 least squares (in-sample)", "N", 1.0,
+                                 THESIS["force_residual_band"].value, THESIS["force_residual_band"].published,
+                                 cal.residual_band_eq20, lower_is_better=True,
+                                 note="the thesis's own method on the twin's rows"))
     names = (("a", "a (eq 19)", "N/(A mm^2)", MM**-2), ("b", "b (eq 19)", "N/(A mm)", MM**-1),
              ("c", "c (eq 19)", "N/A", 1.0), ("k", "K, guide stiffness (eq 19)", "N/mm", MM**-1))
     for (name, words, unit, scale), th in zip(names, thesis, strict=True):
