@@ -9,7 +9,9 @@ sample or one window at a time, a 1 kHz loop:
   24), clamping / releasing branches, stiffness bandwidth (Fig. 13);
 * :mod:`~sensgrip.estimation.frf` - stage frequency response of a chirp log and its
   second-order fit (5.5.5, Fig. 22);
-* :mod:`~sensgrip.estimation.force` - eq 19 and the per-sample uncertainty of F^;
+* :mod:`~sensgrip.estimation.force` - eq 19 and the per-sample uncertainty of F^, the stage's
+  dynamics (force on the load); :mod:`~sensgrip.estimation.gain_error` - eq 19 with the current
+  reading's gain error learnt by universal kriging (the default calibration);
   :mod:`~sensgrip.estimation.calibration_file` - a stage's calibration as a validated TOML file;
 * :mod:`~sensgrip.estimation.local_stiffness` - drive stiffness by local regression on the interval;
 * :mod:`~sensgrip.estimation.pose` - no / half / full contact, transition regions, contact onsets;
