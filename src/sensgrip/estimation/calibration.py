@@ -109,6 +109,7 @@ from sensgrip.estimation.force import (
     THESIS_ACTUATOR_FORCE,
     ActuatorForceParams,
     calibration_design_matrix,
+    calibration_rows,
     estimate_actuator_force,
 )
 from sensgrip.io.log import Log
@@ -362,10 +363,7 @@ def fit_calibration(current: ArrayLike, position: ArrayLike, force: ArrayLike, x
         b and k cannot be separated").
     """
     owner = "fit_calibration"
-    i = as_signal(owner, "current", current, "A")
-    x = as_signal(owner, "position", position, "m")
-    f = as_signal(owner, "force", force, "N")
-    require_same_length(owner, current=i, position=x, force=f)
+    i, x, f = calibration_rows(owner, current, position, force)
     x0 = require_finite(owner, "x0", x0, "m")
     fit_offset = require_bool(owner, "fit_offset", fit_offset)
     names = (*PARAMETER_NAMES, OFFSET_NAME) if fit_offset else PARAMETER_NAMES

@@ -209,6 +209,16 @@ def estimate_actuator_force(params: ActuatorForceParams, current: ArrayLike, pos
     return force
 
 
+def calibration_rows(owner: str, current: ArrayLike, position: ArrayLike,
+                     force: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validated calibration rows (I [A], X [m], F [N]): finite 1-D signals of one length."""
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, current=i, position=x, force=f)
+    return i, x, f
+
+
 def calibration_design_matrix(current: ArrayLike, position: ArrayLike, x0: float = 0.0,
                               fit_offset: bool = False) -> np.ndarray:
     """Design matrix of eq 20: rows ``[X^2 I, X I, I, X0 - X]`` (and ``1`` with ``fit_offset``).

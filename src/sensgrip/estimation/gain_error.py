@@ -81,14 +81,12 @@ from scipy.optimize import minimize
 
 from sensgrip.devices.vcm import force_constant
 from sensgrip.errors import InputError, SolverError
-from sensgrip.estimation.force import calibration_design_matrix
+from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
 from sensgrip.validation import (
-    as_signal,
     readonly,
     require_finite,
     require_non_negative,
     require_positive,
-    require_same_length,
 )
 
 __all__ = [
@@ -175,10 +173,7 @@ class GainErrorFit:
 
     def __post_init__(self) -> None:
         owner = "GainErrorFit"
-        i = as_signal(owner, "current", self.current, "A")
-        x = as_signal(owner, "position", self.position, "m")
-        f = as_signal(owner, "force", self.force, "N")
-        require_same_length(owner, current=i, position=x, force=f)
+        i, x, f = calibration_rows(owner, self.current, self.position, self.force)
         for name, unit in (("rho", "-"), ("length_scale", "A"), ("white_std", "N")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
@@ -356,10 +351,7 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
         If the likelihood maximisation does not converge (the message names the hyperparameters).
     """
     owner = "fit_gain_error"
-    i = as_signal(owner, "current", current, "A")
-    x = as_signal(owner, "position", position, "m")
-    f = as_signal(owner, "force", force, "N")
-    require_same_length(owner, current=i, position=x, force=f)
+    i, x, f = calibration_rows(owner, current, position, force)
     rho0 = require_positive(owner, "rho", rho, "-")
     a_mat = calibration_design_matrix(i, x, x0, bool(fit_offset))
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
