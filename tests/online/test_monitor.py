@@ -105,7 +105,7 @@ def _monitor_force(monitor, calibration, current, position):
 
 def test_monitor_force_is_the_offline_estimate(calibration):
     """The monitor's F^ (eq 19 + tabulated gain correction) is the offline estimate to the table's
-    interpolation error: 1e-5 N (module notes of sensgrip.estimation.gain_error: ~2e-6 N)."""
+    interpolation error: 1e-5 N (module notes of sensgrip.estimation.gain_error: <= 6e-6 N)."""
     monitor = Monitor(MonitorConfig(calibration))
     rng = np.random.default_rng(11)
     i = rng.uniform(-1.4, 1.4, 300)

@@ -52,10 +52,12 @@ Fit (universal kriging)
   calibrated current it returns to 0 and the variance to the prior ``(rho s*)^2``: an estimate
   outside the calibrated range is not more certain than the prior says.
 
-``m``, ``b`` and ``h`` depend on the current only.  For long logs they are tabulated on nodes
-``I = k Delta`` (anchored at 0 A, :data:`TABLE_STEP_PER_LENGTH` nodes per ``l``, one table per sign
-because the functions jump at 0 A) and interpolated linearly, so a window of a log gets exactly the numbers the whole log gets; the interpolation error
-is below ``(Delta / l)^2 / 8 = 3e-5`` of the functions' scale (~2e-6 N on the thesis stage).
+``m``, ``b`` and ``h`` depend on the current only.  For long logs (more than 4096 samples) they
+are tabulated on nodes ``I = k Delta`` (anchored at 0 A, :data:`TABLE_STEP_PER_LENGTH` nodes per
+``l``, one table per sign because the functions jump at 0 A) and interpolated linearly, so a long
+log and any long window of it get the same numbers; a short window is evaluated exactly.  The
+interpolation error is below ``(Delta / l)^2 / 8 = 3e-5`` of the functions' scale (<= 6e-6 N on
+the thesis stage up to 1.4 A).
 
 Covariance
 ----------
@@ -235,49 +237,89 @@ class GainErrorFit:
         nodes = np.arange(lo, hi + 1) * self.table_step
         return self._terms(nodes, np.full(nodes.size, bool(positive)))
 
+    def _tables_for(self, current: np.ndarray) -> tuple[int, np.ndarray]:
+        """Tables spanning the currents, both signs in one array (nodes anchored at 0 A: module notes).
+
+        Returns ``(lo, table)``: ``table`` is (2 + p, nodes) with rows m, h, b_1..b_p; its first
+        ``-lo + 1`` nodes are ``k Delta`` for k = lo..0 of the negative class, the rest k = 0..hi of
+        the positive class (the node at 0 A appears once per class).
+        """
+        step = self.table_step
+        lo = min(math.floor(float(current.min()) / step), -1)
+        hi = max(math.ceil(float(current.max()) / step), 1)
+        parts = []
+        for positive, (a, b) in ((False, (lo, 0)), (True, (0, hi))):
+            tm, tb, th = self.table(a, b, positive)
+            parts.append(np.vstack([tm, th, tb.T]))
+        return lo, np.ascontiguousarray(np.hstack(parts))
+
+    def _lookup(self, current: np.ndarray, lo: int, table: np.ndarray) -> list[np.ndarray]:
+        """Linear interpolation of the tables at the currents: [m, h, b_1..b_p], each (n,)."""
+        pos = current / self.table_step - lo  # node index within the negative part
+        j = np.floor(pos)
+        frac = pos - j
+        j = j.astype(np.intp)
+        # positive currents index the second part, which starts one node later (0 A twice)
+        j += (current >= 0.0)
+        np.minimum(j, table.shape[1] - 2, out=j)
+        out = []
+        for row in table:
+            v0 = row.take(j)
+            out.append(v0 + frac * (row.take(j + 1) - v0))
+        return out
+
     def terms(self, current: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """m(I) [-], b(I) [per parameter] and h(I) [-] at the currents: exact for a window,
         tabulated on nodes anchored at 0 A for a long log (module notes)."""
         if current.size <= _DIRECT_MAX:
             return self._terms(current)
-        step = self.table_step
-        m = np.empty(current.size)
-        b = np.empty((current.size, self.n_parameters))
-        h = np.empty(current.size)
-        for positive in (False, True):
-            sel = np.flatnonzero(current >= 0.0) if positive else np.flatnonzero(current < 0.0)
-            if sel.size == 0:
-                continue
-            c = current[sel]
-            lo = 0 if positive else math.floor(float(c.min()) / step)
-            hi = math.ceil(float(c.max()) / step) if positive else 0
-            hi = max(hi, lo + 1)
-            tm, tb, th = self.table(lo, hi, positive)
-            pos = c / step - lo
-            j = np.minimum(pos.astype(np.intp), hi - lo - 1)
-            frac = pos - j
-            m[sel] = tm[j] + frac * (tm[j + 1] - tm[j])
-            h[sel] = th[j] + frac * (th[j + 1] - th[j])
-            for col in range(tb.shape[1]):
-                b[sel, col] = tb[j, col] + frac * (tb[j + 1, col] - tb[j, col])
-        return m, b, h
+        m, h, *b = self._lookup(current, *self._tables_for(current))
+        return m, np.column_stack(b), h
 
     def predict(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated."""
+        """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated.
+
+        Written column by column on 1-D arrays: an (n, p) @ (p, p) product through BLAS costs
+        ~100x more on this shape (thread start-up per call), and a long log is all such blocks.
+        """
         n = current.size
         force = np.empty(n)
         sigma = np.empty(n)
         rho2 = self.rho * self.rho
+        tables = self._tables_for(current) if n > _DIRECT_MAX else None
+        # u^T C u as |L^T u|^2 with C = L L^T
+        try:
+            chol_c = np.linalg.cholesky(self.covariance)
+        except np.linalg.LinAlgError:  # semi-definite to rounding: the symmetric square root serves
+            w, v = np.linalg.eigh(self.covariance)
+            chol_c = v * np.sqrt(np.maximum(w, 0.0))
+        theta = [float(v) for v in self.theta]
+        p = len(theta)
+        white2 = self.white_std**2
         for a in range(0, n, _BLOCK):
             i = current[a:a + _BLOCK]
             x = position[a:a + _BLOCK]
-            g = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
-            s = force_constant(x, self.theta[0], self.theta[1], self.theta[2]) * i
-            m, b, h = self.terms(i)
-            force[a:a + _BLOCK] = g @ self.theta + s * m
-            u = g - s[:, None] * b
-            var = s * s * np.maximum(rho2 - h, 0.0) + np.einsum("ij,jk,ik->i", u, self.covariance, u)
-            var += self.white_std**2 + (self.current_noise * i) ** 2
+            xi = x * i
+            # the rows of calibration_design_matrix, as columns: X^2 I, X I, I, X0 - X (, 1)
+            cols = [x * xi, xi, i, self.x0 - x] + ([np.ones_like(x)] if self.fit_offset else [])
+            s = force_constant(x, theta[0], theta[1], theta[2]) * i
+            if tables is None:
+                m, bmat, h = self._terms(i)
+                b = [bmat[:, k] for k in range(p)]
+            else:
+                m, h, *b = self._lookup(i, *tables)
+            f = s * m
+            for k in range(p):
+                f += theta[k] * cols[k]
+            force[a:a + _BLOCK] = f
+            u = [cols[k] - s * b[k] for k in range(p)]
+            var = s * s * np.maximum(rho2 - h, 0.0)
+            var += white2 + (self.current_noise * i) ** 2
+            for k in range(p):
+                q = chol_c[k, k] * u[k]
+                for j in range(k + 1, p):
+                    q += chol_c[j, k] * u[j]
+                var += q * q
             sigma[a:a + _BLOCK] = np.sqrt(var)
         return force, sigma
 
