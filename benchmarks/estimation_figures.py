@@ -299,13 +299,15 @@ _CHILD = r"""
 import json, resource, sys, time
 import numpy as np
 from sensgrip.backends.twin import TwinBackend
-from sensgrip.experiments import Calibration, Grasp, run
+import dataclasses
+from sensgrip.experiments import Calibration, Chirp, Grasp, run
 from sensgrip.estimation.analyze import analyze_arrays
 from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
 from sensgrip.units import MM
 n_target = int(sys.argv[1])
 b = TwinBackend()
-cal = calibrate_log(run(Calibration(), b, seed=0))
+cal = calibrate_log(run(Calibration(), b, seed=0))  # the default: kriging, with the stage dynamics
+cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=0), cal.params.k))
 g = run(Grasp(diameter=92 * MM, periods=2.0), b, seed=0)
 t1, i1, x1 = g.time, g.channel("i_vcm_a"), g.channel("x_act_m")
 reps = max(1, n_target // t1.size)
