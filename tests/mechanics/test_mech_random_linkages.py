@@ -48,6 +48,10 @@ EVENT_ATOL = 1e-8  # [m] event solves converge to 1e-9 m in X; 1e-8 allows round
 ROW_FORCE_ATOL = 1e-8  # [N] a row solved twice from two warm starts: Newton converges to ~1e-12 N
 ANGLE_ATOL = 2e-6  # [rad] SLSQP's constrained optimum, ftol 1e-15 on an energy of ~1e-4 J
 FORCE_RTOL = 2e-4  # relative: Richardson-extrapolated central differences (h = 2, 1 um) of SLSQP minima
+#: SLSQP's tolerance on the scaled energy (~1) at the compared rows, and on the way to them:
+#: there it only has to land in the basin of the next row's minimiser (rows 0.1 mm apart)
+FTOL = 1e-15
+PATH_FTOL = 1e-9
 
 
 def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> str:
@@ -57,10 +61,6 @@ def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> 
     return f"""
 name = "random_fourbar"
 palm_half_width_mm = 20.0
-[material]
-name = "unused"
-youngs_modulus_gpa = 1.5
-yield_strength_mpa = 45.0
 [points]
 {pts}
 [[bodies]]
@@ -149,7 +149,20 @@ class Reference:
         return np.array([_segment_distance(self.centre, self.h1, h5), _segment_distance(self.centre, h5, tip)]) \
             - self.radius
 
-    def minimise(self, x: float, q0: np.ndarray) -> tuple[np.ndarray, float]:
+    def follow(self, xs: np.ndarray, exact: np.ndarray) -> np.ndarray:
+        """Minimisers (len(xs), 3) along increasing slider positions, each SLSQP started from the
+        one before, the first from the as-built pose (the energy minimum at X = 0): the branch
+        a quasi-static closing follows, found without the sweep's answers.  Rows ``exact``
+        (indices) are minimised to full precision, the others only closely enough to start the
+        next (:data:`PATH_FTOL`)."""
+        q = np.zeros(3)
+        out = []
+        for r, x in enumerate(xs):
+            q, _ = self.minimise(float(x), q, ftol=FTOL if r in exact else PATH_FTOL)
+            out.append(q)
+        return np.array(out)
+
+    def minimise(self, x: float, q0: np.ndarray, ftol: float | None = None) -> tuple[np.ndarray, float]:
         """SLSQP from ``q0`` (then from two shifted starts if it ends infeasible)."""
         scale = 1e4  # energies are ~1e-4 J: scale to order 1 for SLSQP's tolerances
         # analytic gradients of the energy and the loops (finite differences would leave noise
@@ -160,7 +173,7 @@ class Reference:
         res = None
         for shift in (0.0, 0.02, -0.03):
             res = minimize(lambda q: scale * self.energy(q), q0 + shift, method="SLSQP", constraints=cons,
-                           jac=lambda q: scale * self.energy_gradient(q), options={"ftol": 1e-15, "maxiter": 500})
+                           jac=lambda q: scale * self.energy_gradient(q), options={"ftol": ftol or FTOL, "maxiter": 500})
             feasible = np.max(np.abs(self.closure(res.x, x))) < 1e-10 and np.min(self.gaps(res.x)) > -1e-10
             # status 8 ("positive directional derivative for linesearch") is SLSQP stopping at
             # the precision limit of its line search; at a feasible point that is the optimum
@@ -233,21 +246,25 @@ def check(points, k, fraction: float, away_mm: float) -> None:
     fb = b.force[~b.force_controlled][np.isin(moving_b, common)]
     assert np.allclose(fa, fb, rtol=0, atol=ROW_FORCE_ATOL)
 
-    # 2. against the independent energy minimisation at a few moving rows
+    # 2. against the independent energy minimisation at a few moving rows, followed along the
+    # moving rows from X = 0 (a start near the sweep's answer could fall into the basin of
+    # another equilibrium: test_two_free_pins_case_found_by_the_random_test)
     ref = Reference(points, k, disk)
     rows = np.flatnonzero(~a.force_controlled)
-    for i in rows[np.linspace(1, rows.size - 1, 3).astype(int)]:
+    checked = rows[np.linspace(1, rows.size - 1, 3).astype(int)]
+    path = ref.follow(a.x[rows[:np.searchsorted(rows, checked[-1]) + 1]], np.searchsorted(rows, checked))
+    for i in checked:
         x = float(a.x[i])
         q_sweep = a.body_rotation[i, :3]  # right finger: proximal, distal, link (body order)
-        q, _ = ref.minimise(x, q_sweep + 0.05)  # a start 0.05 rad away from the sweep's answer
+        q = path[np.searchsorted(rows, i)]
         assert np.allclose(q, q_sweep, rtol=0, atol=ANGLE_ATOL), (x, q, q_sweep)
         h = 2e-6
         if x - h < 0 or (a.events and min(abs(x - e.x) for e in a.events) < 2 * h):
             continue  # the difference must not straddle the as-built pose or an event
 
         def central(step: float) -> float:  # two mirrored fingers
-            _, u_plus = ref.minimise(x + step, q + 0.01)
-            _, u_minus = ref.minimise(x - step, q + 0.01)
+            _, u_plus = ref.minimise(x + step, q)  # from the reference's own minimiser
+            _, u_minus = ref.minimise(x - step, q)
             return 2 * (u_plus - u_minus) / (2 * step)
 
         # Richardson: the h^2 error of the central difference cancels (rows just past a touch
@@ -297,11 +314,15 @@ def test_random_linkages_many(linkage, fraction, away_mm):
     check(*linkage, fraction, away_mm)
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 8): with two free pins (H5, D) the sweep and the SLSQP "
-                   "reference disagree by 0.1 rad at X = 6.5 mm; found by the random test on 2026-12-16, "
-                   "not yet diagnosed (a second equilibrium of the flat energy or a sweep branch jump)")
 def test_two_free_pins_case_found_by_the_random_test():
-    """A counterexample the random test found: kept so that the fault stays visible until fixed."""
+    """A case the random test flagged: with two free pins (H5, D) the sweep and SLSQP started
+    0.05 rad from the sweep's answer disagreed by 0.1 rad at X = 6.5 mm.  The reference was
+    wrong: past the distal touch (6.490 mm) the finger has no free motion at fixed X, the
+    closure and the contact leave isolated poses, and that start lay in the basin of another
+    one, with 67x the energy (9.8e-5 J against the sweep's 1.45e-6 J) and 1.17 N on the distal
+    phalanx instead of 0.168 N; both are KKT points.  SLSQP followed from X = 0 in 0.01 mm steps
+    (the path a closing takes) lands on the sweep's pose to 2e-15 rad, and so does a 6501-row
+    sweep; the check now follows the reference from X = 0 (:meth:`Reference.follow`)."""
     points = {"H1": (0.0, 20.0), "H5": (41.839753, 27.00001), "tip": (56.1, 15.856287),
               "D": (38.293019, 38.25622), "S": (-10.0, 40.0)}
     k = {"H1": 0.005, "H5": 0.0, "D": 0.0, "S": 0.02}

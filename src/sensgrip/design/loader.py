@@ -16,8 +16,10 @@ Format rules that are easy to miss:
 * ``[phalanges].distal`` may be left out for a one-phalanx finger: its distal axis is then
   the proximal axis (theta_d = 0) and no contact may have role ``"distal"``.
 
-``[material]`` is still required by every file, even one without leaf geometry: the design
-check (``sensgrip design``) reports it for every design.
+``[material]`` may be left out when no hinge has leaf geometry (every stiffness given
+directly): the sweep never reads it.  Leaf geometry without it is refused (eq 14 needs E), and
+the design check (``sensgrip design check``), whose stress figures need the yield strength,
+refuses such a design naming the file.
 """
 
 from __future__ import annotations
@@ -178,14 +180,7 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
     top = TomlReader(origin, raw, "")
     top.only(_TOP_KEYS)
 
-    mat = TomlReader(origin, _table(top, "material"), "material")
-    mat.only({"name", "youngs_modulus_gpa", "yield_strength_mpa", "source"})
-    material = Material(
-        name=mat.text("name"),
-        youngs_modulus=mat.number("youngs_modulus_gpa") * GPA,
-        yield_strength=mat.number("yield_strength_mpa") * MPA,
-        source=mat.text("source", ""),
-    )
+    material = _material(top) if "material" in top.table else None  # optional: see the module docstring
 
     pts = TomlReader(origin, _table(top, "points"), "points")
     points = {name: pts.point_mm(name) for name in pts.table}
@@ -235,6 +230,10 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
                 flexure = CrossFlexure(length=length, height=height, thickness=thickness, leaf_angle=leaf_angle)
             except DesignError as exc:
                 raise h.fail("flexure", str(exc)) from None
+            if material is None:
+                raise h.fail(leaf[0] if leaf else "stiffness_nm_per_rad", (
+                    "leaf geometry gives the stiffness by eq 14 from the Young's modulus of [material], and the "
+                    "file has no [material]: add one, or give stiffness_nm_per_rad alone"))
             k_leaf = cross_flexure_stiffness(material.youngs_modulus, flexure.height, flexure.thickness,
                                              flexure.length)
             if "stiffness_nm_per_rad" not in h.table:
@@ -314,6 +313,18 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         raise DesignError(f"{origin}: {exc}") from None
     _check_lengths(origin, raw.get("checks", {}), points)
     return design
+
+
+def _material(top: TomlReader) -> Material:
+    """The ``[material]`` table (E in GPa, yield strength in MPa in the file)."""
+    mat = TomlReader(top.origin, _table(top, "material"), "material")
+    mat.only({"name", "youngs_modulus_gpa", "yield_strength_mpa", "source"})
+    return Material(
+        name=mat.text("name"),
+        youngs_modulus=mat.number("youngs_modulus_gpa") * GPA,
+        yield_strength=mat.number("yield_strength_mpa") * MPA,
+        source=mat.text("source", ""),
+    )
 
 
 def _check_lengths(origin: str, checks: Any, points: dict[str, tuple[float, float]]) -> None:

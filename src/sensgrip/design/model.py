@@ -239,8 +239,10 @@ class GripperDesign:
         Preset or file name.
     description : str
         One line.
-    material : Material
-        Flexure material.
+    material : Material or None
+        Flexure material; None when the design file has no ``[material]``, which only leaf
+        geometry (eq 14) and the design check's stress figures need: a hinge with leaf
+        geometry then is refused.
     bodies : dict of str to tuple of str
         Rigid bodies (ground and slider excluded) -> names of the points they carry.
     points : dict of str to tuple of float
@@ -262,7 +264,7 @@ class GripperDesign:
 
     name: str
     description: str
-    material: Material
+    material: Material | None
     bodies: dict[str, tuple[str, ...]]
     points: dict[str, tuple[float, float]]
     hinges: tuple[Hinge, ...]
@@ -278,6 +280,13 @@ class GripperDesign:
         known = set(self.bodies) | {GROUND, SLIDER}
         if GROUND in self.bodies or SLIDER in self.bodies:
             raise DesignError(f"{owner}: 'ground' and 'slider' are implicit and must not be listed as bodies")
+        if self.material is not None and not isinstance(self.material, Material):
+            raise DesignError(f"{owner}: material must be a Material or None, got {type(self.material).__name__}")
+        if self.material is None:
+            leafy = [h.name for h in self.hinges if h.flexure is not None]
+            if leafy:
+                raise DesignError(f"{owner}: hinges {leafy} have leaf geometry, whose stiffness (eq 14) needs the "
+                                  "Young's modulus of a [material], and the design gives none")
         names = [h.name for h in self.hinges]
         if len(set(names)) != len(names):
             raise DesignError(f"{owner}: hinge names must be unique, got {names!r}")

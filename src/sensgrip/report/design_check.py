@@ -29,7 +29,7 @@ from typing import Sequence
 from sensgrip.design.loader import load_design
 from sensgrip.design.model import CrossFlexure, GripperDesign, Hinge, Material
 from sensgrip.design.stage import FlexureStage, ParallelGuide, load_stage
-from sensgrip.errors import InputError
+from sensgrip.errors import DesignError, InputError
 from sensgrip.flexures import (
     cross_flexure_bending_stress,
     cross_flexure_stiffness,
@@ -89,6 +89,12 @@ TABLE9: tuple[PublishedCrossFlexure, PublishedCrossFlexure] = (
     PublishedCrossFlexure("steel", 10.0 * MM, 13.0 * MM, 0.2 * MM, math.pi / 6.0, 0.1, 78.54 * MPA,
                           195.0 * MPA, "Table 9 steel column; yield 6.4.1 [14]"),
 )
+
+
+#: why the check refuses a design without ``[material]`` (the loader accepts one whose hinges all
+#: give their stiffness directly)
+_NEEDS_MATERIAL = ("the design check needs its [material]: the hinge stress figures and notes compare with its "
+                   "yield strength, and the design file gives no [material]")
 
 
 def _cross_flexure_check(name: str, flexure: CrossFlexure, material: Material, rotation: float,
@@ -252,6 +258,8 @@ def check_design(design: GripperDesign, stage: FlexureStage, table9_materials: S
     -------
     DesignCheck
     """
+    if design.material is None:
+        raise DesignError(f"design {design.name!r}: {_NEEDS_MATERIAL}")
     hinges = tuple(check_hinge(h, design.material, rotation) for h in design.hinges)
     table9 = reproduce_table9(table9_materials)
     wire = check_wire(stage)
@@ -284,6 +292,8 @@ def run_design_check(design: str | Path = "nylon", stage: str | Path = "stage",
     DesignCheck
     """
     gripper = load_design(design)
+    if gripper.material is None:
+        raise DesignError(f"{design}: design {gripper.name!r}: {_NEEDS_MATERIAL}")
     flexure_stage = load_stage(stage)
     table9_materials = (load_design("nylon").material, load_design("steel").material)
     return check_design(gripper, flexure_stage, table9_materials, rotation)
