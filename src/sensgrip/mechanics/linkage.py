@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,10 +58,26 @@ class VectorExprs:
     base: np.ndarray
     xcoef: np.ndarray
     s: np.ndarray
+    #: contiguous copies for :func:`evaluate`: x and y parts of ``s`` (nb, E) and of ``base`` (E,)
+    sx: np.ndarray = field(init=False, repr=False, compare=False)
+    sy: np.ndarray = field(init=False, repr=False, compare=False)
+    base_x: np.ndarray = field(init=False, repr=False, compare=False)
+    base_y: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sx", np.ascontiguousarray(self.s[..., 0]))
+        object.__setattr__(self, "sy", np.ascontiguousarray(self.s[..., 1]))
+        object.__setattr__(self, "base_x", np.ascontiguousarray(self.base[:, 0]))
+        object.__setattr__(self, "base_y", np.ascontiguousarray(self.base[:, 1]))
 
     @property
     def n(self) -> int:
         return self.base.shape[0]
+
+    def concat(self, other: "VectorExprs") -> "VectorExprs":
+        """This stack followed by ``other``'s (evaluated together, sliced apart by column)."""
+        return VectorExprs(np.concatenate([self.base, other.base]), np.concatenate([self.xcoef, other.xcoef]),
+                           np.concatenate([self.s, other.s], axis=1))
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,6 +111,8 @@ class Mechanism:
     constraint_finger: np.ndarray  # (n_cut,)
     points: VectorExprs  # tracked points: every named point of every body, per finger
     contact_starts: VectorExprs  # the start point of each contact segment (subset of points)
+    #: constraints then contact starts, evaluated in one pass by the solver (columns sliced apart)
+    kkt_exprs: VectorExprs
     contact_subset: np.ndarray  # (nc, S) bodies each gap depends on, padded with body 0
     contact_onehot: np.ndarray  # (nc, S, nb) scatter map of the subset (zero rows for padding)
     contact_body_pos: np.ndarray  # (nc,) position of the contact's own body in its subset
@@ -103,6 +121,10 @@ class Mechanism:
     contact_side: np.ndarray  # (nc,)
     contact_length: np.ndarray  # (nc,)
     contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]  # own-body, diagonal, own-body pair masks
+    #: flat (source, destination) indices scattering a (nc, S) subset array into (nc, nb), and a
+    #: (nc, S, S) one into (nc, nb, nb): what ``contact_onehot`` does, without the products
+    contact_grad_scatter: tuple[np.ndarray, np.ndarray]
+    contact_hess_scatter: tuple[np.ndarray, np.ndarray]
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -237,6 +259,7 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         constraint_finger=np.array(c_finger),
         points=points,
         contact_starts=contact_starts,
+        kkt_exprs=constraints.concat(contact_starts),
         contact_subset=subset,
         contact_onehot=onehot,
         contact_body_pos=body_pos,
@@ -245,6 +268,8 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_side=np.array([c.side for c in contacts]),
         contact_length=np.array([c.length for c in contacts]),
         contact_masks=_contact_masks(subset, body_pos),
+        contact_grad_scatter=_scatter_indices(contacts, subset.shape[1], nb, 1),
+        contact_hess_scatter=_scatter_indices(contacts, subset.shape[1], nb, 2),
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -427,6 +452,26 @@ def _contact_subsets(contacts: list[ContactSpec], nb: int) -> tuple[np.ndarray, 
     return subset, onehot
 
 
+def _scatter_indices(contacts: list[ContactSpec], width: int, nb: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices (source in (nc, S[, S]), destination in (nc, nb[, nb])) of the entries a
+    contact's subset derivatives fill: first (``order`` 1) or second (2) derivatives; the
+    padding of the subsets has none."""
+    src, dst = [], []
+    for j, c in enumerate(contacts):
+        k = c.bodies.size
+        if order == 1:
+            s = np.arange(k)
+            src.append(j * width + s)
+            dst.append(j * nb + c.bodies)
+        else:
+            s, t = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+            src.append((j * width + s.ravel()) * width + t.ravel())
+            dst.append((j * nb + c.bodies[s.ravel()]) * nb + c.bodies[t.ravel()])
+    if not src:
+        return np.zeros(0, int), np.zeros(0, int)
+    return np.concatenate(src).astype(np.intp), np.concatenate(dst).astype(np.intp)
+
+
 def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:
     """As-built theta_p (angle of the proximal axis from +x) and theta_d (theta_p minus the
     angle of the distal axis) of ``[phalanges]`` [rad]."""
@@ -458,7 +503,7 @@ def _contact_masks(subset: np.ndarray, body_pos: np.ndarray) -> tuple[np.ndarray
 
 def rotated_terms(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``R(delta_k) S[k, e]`` for a batch: returns x and y parts, each of shape (N, nb, E)."""
-    sx, sy = exprs.s[..., 0], exprs.s[..., 1]  # (nb, E)
+    sx, sy = exprs.sx, exprs.sy  # (nb, E), contiguous
     c = cos[:, :, None]
     s = sin[:, :, None]
     return c * sx - s * sy, s * sx + c * sy
@@ -488,8 +533,8 @@ def evaluate(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray
         and the Hessian is diagonal in k: ``d2 v / d delta_k^2 = -(rx, ry)``.
     """
     rx, ry = rotated_terms(exprs, cos, sin)
-    shift = x[:, None] * exprs.xcoef[None, :]
+    shift = x[:, None] * exprs.xcoef
     value = np.empty((cos.shape[0], exprs.n, 2))
-    value[..., 0] = exprs.base[None, :, 0] + shift * u[0] + rx.sum(axis=1)
-    value[..., 1] = exprs.base[None, :, 1] + shift * u[1] + ry.sum(axis=1)
+    value[..., 0] = exprs.base_x + shift * u[0] + np.add.reduce(rx, axis=1)
+    value[..., 1] = exprs.base_y + shift * u[1] + np.add.reduce(ry, axis=1)
     return value, rx, ry

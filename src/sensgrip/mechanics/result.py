@@ -25,7 +25,7 @@ import numpy as np
 from sensgrip.design.model import PHALANX_ROLES, GripperDesign, PhalanxRole
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose, finger_pose, gripper_pose
-from sensgrip.mechanics.linkage import FINGERS, Mechanism, finger_angles
+from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate, finger_angles
 from sensgrip.mechanics.solver import Equilibrium
 
 if TYPE_CHECKING:  # annotations only: locked.py imports this module
@@ -296,7 +296,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     """Assemble a :class:`SweepResult` from the sweep's segments in row order: moving rows
     (:class:`MovingRows`) and force-controlled rows after a lock (``LockedRows``)."""
     nc = len(mech.contacts)
-    parts_x, parts_f, parts_k, parts_delta, parts_pts, parts_forced = [], [], [], [], [], []
+    parts_x, parts_f, parts_k, parts_delta, parts_forced = [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
     for seg in segments:
         if isinstance(seg, MovingRows):
@@ -305,7 +305,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
             parts_delta.append(eq.delta)
-            parts_pts.append(eq.points)
             parts_forced.append(np.zeros(eq.x.size, bool))
             if disk is not None:
                 parts_nu.append(eq.nu)
@@ -321,7 +320,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
-        parts_pts.append(np.repeat(e0.points, nf, axis=0))
         parts_forced.append(np.ones(nf, bool))
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
@@ -358,7 +356,8 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
                 seg_in[:, f, k] = act[:, j]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
-    points = np.concatenate(parts_pts)
+    # every tracked point of every row, from the rotations (one evaluation for the whole sweep)
+    points, _, _ = evaluate(mech.points, np.cos(delta), np.sin(delta), x, mech.slider_direction)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         points = np.concatenate([points, points * np.array([1.0, -1.0])], axis=1)

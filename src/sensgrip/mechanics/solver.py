@@ -66,8 +66,21 @@ class ContactState:
     point: np.ndarray  # (N, nc, 2)
 
 
+def _scatter(values: np.ndarray, indices: tuple[np.ndarray, np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """Batch (N, ...) of subset derivatives scattered into zeros of ``shape`` (N, ...) by flat
+    ``indices`` (:attr:`Mechanism.contact_grad_scatter`): the exact values, no products."""
+    src, dst = indices
+    size = 1
+    for k in shape[1:]:
+        size *= k
+    out = np.zeros((shape[0], size))
+    out[:, dst] = values.reshape(shape[0], -1).take(src, axis=1)
+    return out.reshape(shape)
+
+
 def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
-                  prx: np.ndarray, pry: np.ndarray, need_hess: bool | None = None) -> ContactState:
+                  prx: np.ndarray, pry: np.ndarray, need_hess: bool | None = None,
+                  need_point: bool = True) -> ContactState:
     """Gap of every contact segment to ``disk`` with first and second derivatives.
 
     Parameters
@@ -81,15 +94,19 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         :func:`evaluate`.
     need_hess : bool or None
         Whether second derivatives are needed; None: only where some gap is negative.
+    need_point : bool
+        Whether the closest points are needed (else ``point`` is an empty (N, nc, 0) array).
 
     Notes
     -----
     A segment's gap depends only on the bodies of its start point's chain and its own body,
     so derivatives are computed on that padded subset (``mech.contact_subset``, shape
-    (nc, S)) for all contacts at once and scattered with a one-hot map.
+    (nc, S)) for all contacts at once and scattered by index (the one-hot map
+    ``mech.contact_onehot`` as flat indices: the same values without the products).
     """
-    sub, onehot = mech.contact_subset, mech.contact_onehot
+    sub = mech.contact_subset
     nc, ns = sub.shape
+    nb = cos.shape[1]
     ci = np.arange(nc)
     centre = disk.centre_xy
     p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
@@ -109,7 +126,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     interior = (t >= 0.0) & (t <= length)
     at_body, diag, both = mech.contact_masks  # (1, nc, S), (1, 1, S, S), (1, nc, S, S)
     n_rows = cos.shape[0]
-    all_interior = bool(np.all(interior))
+    all_interior = bool(interior.all())
 
     # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
     g_line = sdist - disk.radius
@@ -130,13 +147,16 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
         gap = np.where(interior, g_line, g_end)
         g_sub = np.where(interior[..., None], gr_line, gr_end)
-    grad = (g_sub[..., None, :] @ onehot[None])[..., 0, :]
-    tc = np.clip(t, 0.0, length)
-    point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+    grad = _scatter(g_sub, mech.contact_grad_scatter, (n_rows, nc, nb))
+    if need_point:
+        tc = np.clip(t, 0.0, length)
+        point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+    else:
+        point = np.empty((n_rows, nc, 0))
     if need_hess is None:
-        need_hess = bool(np.any(gap < 0.0))
+        need_hess = bool((gap < 0.0).any())
     if not need_hess:  # only nu * hess enters the equations, and every nu is zero here
-        return ContactState(gap, grad, np.zeros((n_rows, nc, cos.shape[1], cos.shape[1])), point)
+        return ContactState(gap, grad, np.zeros((n_rows, nc, nb, nb)), point)
 
     cross = -(jx * -ny[..., None] + jy * nx[..., None])  # -(dp1_k . dn_b)
     h_line = diag * (-(hx * nx[..., None] + hy * ny[..., None]))[..., None]
@@ -150,8 +170,9 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         h_end = h_end - diag * (hx * ux[..., None] + hy * uy[..., None])[..., None]
         h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
-    hess = np.swapaxes(onehot, 1, 2)[None] @ h_sub @ onehot[None]
+    hess = _scatter(h_sub, mech.contact_hess_scatter, (n_rows, nc, nb, nb))
     return ContactState(gap, grad, hess, point)
+
 
 
 @dataclass(frozen=True, slots=True)
@@ -171,8 +192,10 @@ class Equilibrium:
     gap : (N, nc) contact gaps [m]
     d_gap : (N, nc) d gap / dX [1]
     contact_point : (N, nc, 2) closest points on the segments [m]
-    points : (N, P, 2) tracked points [m]
     iterations : int
+
+    The tracked points of the result are evaluated once, from ``delta``, when the result is
+    built (:func:`~sensgrip.mechanics.result.build_result`), not for every batch.
     """
 
     x: np.ndarray
@@ -186,26 +209,28 @@ class Equilibrium:
     gap: np.ndarray
     d_gap: np.ndarray
     contact_point: np.ndarray
-    points: np.ndarray
     iterations: int
 
     @staticmethod
     def array_fields() -> tuple[str, ...]:
         """Names of the per-row array fields (every field but ``iterations``)."""
-        return tuple(f.name for f in dataclasses.fields(Equilibrium) if f.name != "iterations")
+        return _EQ_ARRAY_FIELDS
 
     def take(self, idx: np.ndarray | slice | int) -> "Equilibrium":
-        """Rows ``idx`` of every array."""
-        def pick(a: np.ndarray) -> np.ndarray:
-            out = a[idx]
-            return out if out.ndim == a.ndim else out[None]
-        return dataclasses.replace(self, **{f: pick(getattr(self, f)) for f in self.array_fields()})
+        """Rows ``idx`` of every array (an int keeps the row axis)."""
+        if isinstance(idx, (int, np.integer)):
+            idx = slice(idx, idx + 1) if idx != -1 else slice(-1, None)
+        return Equilibrium(*[getattr(self, f)[idx] for f in _EQ_ARRAY_FIELDS], iterations=self.iterations)
 
     @staticmethod
     def concat(parts: "list[Equilibrium]") -> "Equilibrium":
         """Rows of ``parts`` one after the other."""
-        return Equilibrium(**{f: np.concatenate([getattr(p, f) for p in parts]) for f in Equilibrium.array_fields()},
+        return Equilibrium(*[np.concatenate([getattr(p, f) for p in parts]) for f in _EQ_ARRAY_FIELDS],
                            iterations=max(p.iterations for p in parts))
+
+
+#: the per-row array fields of Equilibrium, in declaration order (its constructor's order)
+_EQ_ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Equilibrium) if f.name != "iterations")
 
 
 class Solver:
@@ -230,6 +255,11 @@ class Solver:
         self.n = self.nb + self.m + self.n_multipliers
         cx = mech.constraints.xcoef[:, None] * mech.slider_direction[None, :]
         self.c_x = cx.reshape(-1)  # (m,)  d c / d X
+        self._at_rest: Equilibrium | None = None  # cache of at_rest()
+        self._body_index = np.arange(self.nb)  # diagonal of the rotation block
+        self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
+        #: the disk clears the open gripper (checked once by the sweep, then kept)
+        self.object_checked = False
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
         """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
@@ -248,7 +278,15 @@ class Solver:
         n_rows = delta.shape[0]
         cos, sin = np.cos(delta), np.sin(delta)
         u = mech.slider_direction
-        cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
+        closed = bool(active.any()) if self.n_multipliers else False
+        # the contacts enter unless a unilateral law has them all open (their rows say nu = 0)
+        with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
+        if with_contacts:  # loops and contact start points in one evaluation, sliced apart
+            e = mech.constraints.n
+            val, rx, ry = evaluate(mech.kkt_exprs, cos, sin, x, u)
+            cval, crx, cry = val[:, :e], rx[:, :, :e], ry[:, :, :e]
+        else:
+            cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
         res = np.zeros((n_rows, self.n))
         jac = np.zeros((n_rows, self.n, self.n))
         # loop closure
@@ -258,33 +296,33 @@ class Solver:
         jmat[:, 1::2, :] = np.swapaxes(crx, 1, 2)
         jac[:, nb:nb + m, :nb] = jmat
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
-        # springs and constraint curvature
+        # springs and constraint curvature, written straight into the Jacobian's first block
         grad = delta @ mech.spring_matrix.T + np.einsum("nmk,nm->nk", jmat, lam)
         hdiag = -(np.einsum("nke,ne->nk", crx, lam[:, 0::2]) + np.einsum("nke,ne->nk", cry, lam[:, 1::2]))
-        hess = np.broadcast_to(mech.spring_matrix, (n_rows, nb, nb)).copy()
-        hess[:, np.arange(nb), np.arange(nb)] += hdiag
+        hess = jac[:, :nb, :nb]
+        hess[...] = mech.spring_matrix
+        hess[:, self._body_index, self._body_index] += hdiag
         extras: dict = {}
         if self.disk is not None:
-            if self.n_multipliers and not need_contacts and not np.any(active):
+            if not with_contacts:
                 self._open_constraint_rows(res, jac, nu)
             else:
-                pts, prx, pry = evaluate(mech.contact_starts, cos, sin, x, u)
+                pts, prx, pry = val[:, e:], rx[:, :, e:], ry[:, :, e:]
                 cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
-                                   need_hess=bool(np.any(active)) if self.n_multipliers else None)
+                                   need_hess=closed if self.n_multipliers else None, need_point=False)
                 extras["contact"] = cs
                 if self.n_multipliers:
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess)
                 else:
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
-        jac[:, :nb, :nb] = hess
         return res, jac, extras
 
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
         """Unilateral law, every contact open: the multiplier rows say nu = 0."""
         k0 = self.nb + self.m
-        idx = np.arange(self.nc)
-        jac[:, k0 + idx, k0 + idx] = 1.0
+        idx = self._multiplier_index
+        jac[:, idx, idx] = 1.0
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
@@ -295,8 +333,8 @@ class Solver:
         hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
         jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
-        idx = np.arange(self.nc)
-        jac[:, k0 + idx, k0 + idx] = np.where(active, 0.0, 1.0)
+        idx = self._multiplier_index
+        jac[:, idx, idx] = np.where(active, 0.0, 1.0)
         res[:, k0:k0 + self.nc] = np.where(active, cs.gap, nu)
 
     def _force_law_terms(self, cs: ContactState, grad: np.ndarray, hess: np.ndarray) -> np.ndarray:
@@ -375,10 +413,19 @@ class Solver:
             nu += step[:, self.nb + self.m:]
 
     def at_rest(self) -> Equilibrium:
-        """The as-built pose at X = 0 (zero rotations and forces) with its tangent."""
-        nm = self.n_multipliers
-        return self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
-                            np.zeros((1, nm), bool), 0)[0]
+        """The as-built pose at X = 0 (zero rotations and forces) with its tangent.
+
+        The same for every sweep of this solver, so it is solved once and kept, its arrays
+        read-only (nothing downstream writes into an equilibrium).
+        """
+        if self._at_rest is None:
+            nm = self.n_multipliers
+            eq = self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
+                              np.zeros((1, nm), bool), 0)[0]
+            for f in _EQ_ARRAY_FIELDS:
+                getattr(eq, f).setflags(write=False)
+            self._at_rest = eq
+        return self._at_rest
 
     def refresh(self, eq: Equilibrium, active: np.ndarray) -> Equilibrium:
         """Re-evaluate a converged state with another active set (new tangent, same point)."""
@@ -401,16 +448,13 @@ class Solver:
         corr = sol[:, :, 0]
         size = np.max(np.abs(corr[:, :self.nb]), axis=1, initial=0.0)
         size = np.where(np.all(np.isfinite(corr), axis=1), size, np.inf)
-        self._apply(np.nan_to_num(corr), delta, lam, nu)
+        self._apply(corr if np.isfinite(corr).all() else np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
         return self.package(x, delta, lam, nu, act, tang, iterations), size
 
     def package(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
                 tang: np.ndarray, iterations: int = 0) -> Equilibrium:
         """Build an :class:`Equilibrium` from a solution and its tangent dy/dX."""
-        cos, sin = np.cos(delta), np.sin(delta)
-        u = self.mech.slider_direction
-        pts, _, _ = evaluate(self.mech.points, cos, sin, x, u)
         d_delta = tang[:, :self.nb]
         d_lam = tang[:, self.nb:self.nb + self.m]
         mult = self.mech.multiplicity
@@ -420,7 +464,9 @@ class Solver:
         if self.disk is None:
             zeros = np.zeros((n_rows, 0))
             return Equilibrium(x, delta, lam, zeros, force, stiffness, d_delta, zeros, zeros, zeros,
-                               np.zeros((n_rows, 0, 2)), pts, iterations)
+                               np.zeros((n_rows, 0, 2)), iterations)
+        cos, sin = np.cos(delta), np.sin(delta)
+        u = self.mech.slider_direction
         spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, u)
         cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
         d_gap = np.einsum("njk,nk->nj", cs.grad, d_delta)
@@ -431,7 +477,7 @@ class Solver:
             nu_out, slope = self.law.normal_force(cs.gap)
             d_nu = slope * d_gap
         return Equilibrium(x, delta, lam, nu_out, force, stiffness, d_delta, d_nu, cs.gap, d_gap, cs.point,
-                           pts, iterations)
+                           iterations)
 
     def solve_event(self, guess: Equilibrium, active: np.ndarray, j: int) -> tuple[Equilibrium, bool]:
         """Locate a contact event: the equilibrium where contact ``j`` switches, X unknown.

@@ -53,8 +53,12 @@ __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepRe
 #: rows solved together in one Newton batch
 CHUNK = 256
 #: a batch stops this factor past the predicted event (the prediction is linear, the event
-#: may come a little later) ...
-EVENT_OVERSHOOT = 1.1
+#: may come later: the distal gap of a finger whose proximal phalanx has just touched closes
+#: ~10 % later than its tangent says).  Overshooting is cheap, falling short is not: rows past
+#: the event cost only the coarse pass (continuation.solve_from ends the fine pass at the
+#: first flagged coarse row), while a batch that ends before the event costs a whole new
+#: batch (three to four Newton assemblies); 1.5 saves one on 92 mm (benchmarks/run.py) ...
+EVENT_OVERSHOOT = 1.5
 #: ... plus this many rows, so that the event row itself is in the batch
 EVENT_MARGIN_ROWS = 3
 #: penetration of the as-built pose beyond which a disk is "too large" [m]
@@ -272,8 +276,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         raise InputError(f"f_max must be a positive force [N] or None, got {f_max!r}")
     solver = model.solver(disk, symmetric)
     mech = solver.mech
-    if disk is not None:
-        _check_object(model, mech, disk)
+    if disk is not None and not solver.object_checked:
+        _check_object(model, mech, disk)  # raises, or holds for every sweep of this solver
+        solver.object_checked = True
 
     # Start: the as-built pose is the equilibrium at X = 0 (stress-free, the object clears it);
     # other first grid points are reached by continuation from there.
@@ -311,7 +316,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         j = min(i + CHUNK, x.size)
         x_event = predicted_event(solver, cur, active)
         if x_event is not None:
-            # stop the batch a little past the predicted event: rows beyond it are wasted work
+            # stop the batch past the predicted event: rows far beyond it are wasted work
             reach = cur.x[0] + EVENT_OVERSHOOT * (x_event - cur.x[0])
             j = min(j, max(i + 2, int(np.searchsorted(x, reach)) + EVENT_MARGIN_ROWS))
         xs = x[i:j]
