@@ -88,7 +88,9 @@ class RelaxSweep:
 
 def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple[float, float] | None = None,
                 disk_radius: float | None = None, *, timestep: float = 1e-4, settle_velocity: float = 1e-8,
-                settle_force: float = 1e-8, max_steps: int = 200_000) -> RelaxSweep:
+                settle_force: float = 1e-8, max_steps: int = 200_000, check_every: int = CHECK_EVERY,
+                joint_damping: float = DAMPING, slide_damping: float = SLIDE_DAMPING,
+                options: dict[str, object] | None = None) -> RelaxSweep:
     """Relax MuJoCo's dynamics to rest at each slider set-point.
 
     Parameters
@@ -106,6 +108,15 @@ def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple
         ... and every generalised force imbalance ``|M qacc|`` below this [N m, N].
     max_steps : int
         Steps allowed per set-point.
+    check_every : int
+        Steps per ``mj_step`` call between settling tests (:data:`CHECK_EVERY`).
+    joint_damping, slide_damping : float
+        Viscous damping of the hinges [N m s/rad] and of the slide joint [N s/m]
+        (:data:`DAMPING`, :data:`SLIDE_DAMPING`).
+    options : dict or None
+        Attributes of MuJoCo's ``mjOption`` set on the compiled model (e.g. ``{"integrator":
+        mujoco.mjtIntegrator.mjINT_EULER, "iterations": 20}``), for tuning MuJoCo to its best
+        settings (``benchmarks/run.py``); None keeps the model's (implicitfast, MuJoCo's defaults).
 
     Raises
     ------
@@ -120,13 +131,18 @@ def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple
     require_positive(owner, "settle_velocity", settle_velocity, "rad/s")
     require_positive(owner, "settle_force", settle_force, "N")
     max_steps = require_integer(owner, "max_steps", max_steps, low=MIN_STEPS + 1)
+    check_every = require_integer(owner, "check_every", check_every, low=1)
     x_targets = np.asarray(x_targets, dtype=float)
     if x_targets.ndim != 1 or x_targets.size == 0 or not np.all(np.isfinite(x_targets)):
         raise InputError(f"{owner}: x_targets must be a non-empty 1-D array of finite slider positions [m]")
     mjcf = build_mjcf(design, disk_center, disk_radius, contact_margin=0.0, contact_gap=0.0, servo_kp=SERVO_KP,
-                      joint_damping=DAMPING, slide_damping=SLIDE_DAMPING, timestep=timestep,
+                      joint_damping=joint_damping, slide_damping=slide_damping, timestep=timestep,
                       solref=(TIMECONST_STEPS * timestep, 1.0), solimp=SOLIMP)
     model = mujoco.MjModel.from_xml_string(mjcf.xml)
+    for name, value in (options or {}).items():
+        if not hasattr(model.opt, name):
+            raise InputError(f"{owner}: options: MuJoCo's mjOption has no attribute {name!r}")
+        setattr(model.opt, name, value)
     data = mujoco.MjData(model)
     slide = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, mjcf.slide_joint)]
     act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, mjcf.actuator)
@@ -141,8 +157,8 @@ def relax_sweep(design: GripperDesign, x_targets: np.ndarray, disk_center: tuple
         data.ctrl[act] = target
         k = 0
         while k < max_steps:
-            mujoco.mj_step(model, data, nstep=CHECK_EVERY)
-            k += CHECK_EVERY
+            mujoco.mj_step(model, data, nstep=check_every)
+            k += check_every
             if k >= MIN_STEPS and np.max(np.abs(data.qvel)) < settle_velocity:
                 mujoco.mj_mulM(model, data, imbalance, data.qacc)
                 if np.max(np.abs(imbalance)) < settle_force:
