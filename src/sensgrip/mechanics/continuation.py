@@ -124,7 +124,7 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
     act = np.broadcast_to(active, (xs.size, active.size))
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False)
     first = fallback_from if fallback_from is not None else cur.take(0)
-    if np.all(ok) and np.all(_continuous(first, eq)):
+    if ok.all() and _continuous(first, eq).all():
         return eq
     # Continuation: walk row by row from the last good point with halving steps.
     good = []
@@ -148,7 +148,7 @@ def _continuous(first: Equilibrium, eq: Equilibrium) -> np.ndarray:
     prev_d = np.concatenate([first.delta, eq.delta[:-1]])
     prev_t = np.concatenate([first.d_delta, eq.d_delta[:-1]])
     dx = eq.x - prev_x
-    err = np.max(np.abs(prev_d + dx[:, None] * prev_t - eq.delta), axis=1)
+    err = np.abs(prev_d + dx[:, None] * prev_t - eq.delta).max(axis=1)
     return err < branch_tolerance(dx)
 
 

@@ -40,7 +40,7 @@ def violations(solver: Solver, eq: Equilibrium, active: np.ndarray) -> np.ndarra
     if not solver.n_multipliers:
         return np.zeros(eq.x.size, bool)
     bad = (~active[None] & (eq.gap < -GAP_TOL)) | (active[None] & (eq.nu < -FORCE_TOL))
-    return np.any(bad, axis=1)
+    return bad.any(axis=1)
 
 
 def first_violation(solver: Solver, eq: Equilibrium, active: np.ndarray) -> int | None:
@@ -124,7 +124,7 @@ def is_locked(mech: Mechanism, active: np.ndarray) -> bool:
     """A finger with more closed contacts than degrees of freedom at fixed X locks the slider."""
     if active.size == 0:
         return False
-    return bool(np.any(locked_fingers(mech, active)))
+    return bool(locked_fingers(mech, active).any())
 
 
 def locked_fingers(mech: Mechanism, active: np.ndarray) -> np.ndarray:

@@ -121,10 +121,9 @@ class Mechanism:
     contact_side: np.ndarray  # (nc,)
     contact_length: np.ndarray  # (nc,)
     contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]  # own-body, diagonal, own-body pair masks
-    #: flat (source, destination) indices scattering a (nc, S) subset array into (nc, nb), and a
-    #: (nc, S, S) one into (nc, nb, nb): what ``contact_onehot`` does, without the products
-    contact_grad_scatter: tuple[np.ndarray, np.ndarray]
-    contact_hess_scatter: tuple[np.ndarray, np.ndarray]
+    #: the masks of ``contact_masks`` over all bodies: own body (1, nc, nb), diagonal (1, 1, nb, nb),
+    #: own-body pair (1, nc, nb, nb)
+    contact_full_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -268,8 +267,8 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_side=np.array([c.side for c in contacts]),
         contact_length=np.array([c.length for c in contacts]),
         contact_masks=_contact_masks(subset, body_pos),
-        contact_grad_scatter=_scatter_indices(contacts, subset.shape[1], nb, 1),
-        contact_hess_scatter=_scatter_indices(contacts, subset.shape[1], nb, 2),
+        contact_full_masks=_contact_masks(np.tile(np.arange(nb), (len(contacts), 1)),
+                                          np.array([c.body for c in contacts], int)),
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -450,26 +449,6 @@ def _contact_subsets(contacts: list[ContactSpec], nb: int) -> tuple[np.ndarray, 
         subset[j, :c.bodies.size] = c.bodies
         onehot[j, np.arange(c.bodies.size), c.bodies] = 1.0
     return subset, onehot
-
-
-def _scatter_indices(contacts: list[ContactSpec], width: int, nb: int, order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Flat indices (source in (nc, S[, S]), destination in (nc, nb[, nb])) of the entries a
-    contact's subset derivatives fill: first (``order`` 1) or second (2) derivatives; the
-    padding of the subsets has none."""
-    src, dst = [], []
-    for j, c in enumerate(contacts):
-        k = c.bodies.size
-        if order == 1:
-            s = np.arange(k)
-            src.append(j * width + s)
-            dst.append(j * nb + c.bodies)
-        else:
-            s, t = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
-            src.append((j * width + s.ravel()) * width + t.ravel())
-            dst.append((j * nb + c.bodies[s.ravel()]) * nb + c.bodies[t.ravel()])
-    if not src:
-        return np.zeros(0, int), np.zeros(0, int)
-    return np.concatenate(src).astype(np.intp), np.concatenate(dst).astype(np.intp)
 
 
 def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:

@@ -66,18 +66,6 @@ class ContactState:
     point: np.ndarray  # (N, nc, 2)
 
 
-def _scatter(values: np.ndarray, indices: tuple[np.ndarray, np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
-    """Batch (N, ...) of subset derivatives scattered into zeros of ``shape`` (N, ...) by flat
-    ``indices`` (:attr:`Mechanism.contact_grad_scatter`): the exact values, no products."""
-    src, dst = indices
-    size = 1
-    for k in shape[1:]:
-        size *= k
-    out = np.zeros((shape[0], size))
-    out[:, dst] = values.reshape(shape[0], -1).take(src, axis=1)
-    return out.reshape(shape)
-
-
 def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
                   prx: np.ndarray, pry: np.ndarray, need_hess: bool | None = None,
                   need_point: bool = True) -> ContactState:
@@ -99,19 +87,18 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
 
     Notes
     -----
-    A segment's gap depends only on the bodies of its start point's chain and its own body,
-    so derivatives are computed on that padded subset (``mech.contact_subset``, shape
-    (nc, S)) for all contacts at once and scattered by index (the one-hot map
-    ``mech.contact_onehot`` as flat indices: the same values without the products).
+    Derivatives are taken with respect to every body rotation at once, (N, nc, nb): a gap
+    depends only on the bodies of its start point's chain (whose rotated chain vectors are
+    zero for the other bodies, so their entries vanish exactly) and on its own body (the
+    masks ``mech.contact_full_masks``), which adds the rotation of the segment's normal.
     """
-    sub = mech.contact_subset
-    nc, ns = sub.shape
+    nc = mech.contact_body.size
     nb = cos.shape[1]
-    ci = np.arange(nc)
     centre = disk.centre_xy
     p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
-    jx = -pry[:, sub, ci[:, None]]  # (N, nc, S): d p1 / d delta on the subset (zero for padding)
-    jy = prx[:, sub, ci[:, None]]
+    jx = np.ascontiguousarray(np.swapaxes(pry, 1, 2))  # (N, nc, nb): d p1 / d delta (x: -ry, y: rx)
+    np.negative(jx, out=jx)
+    jy = np.ascontiguousarray(np.swapaxes(prx, 1, 2))
     hx, hy = -jy, jx  # diagonal second derivatives: -R S = -(rx, ry)
     cb, sb = cos[:, mech.contact_body], sin[:, mech.contact_body]  # (N, nc)
     e0x, e0y = mech.contact_e0[:, 0], mech.contact_e0[:, 1]
@@ -124,7 +111,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     sdist = dx * nx + dy * ny
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
-    at_body, diag, both = mech.contact_masks  # (1, nc, S), (1, 1, S, S), (1, nc, S, S)
+    at_body, diag, both = mech.contact_full_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
     n_rows = cos.shape[0]
     all_interior = bool(interior.all())
 
@@ -147,7 +134,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
         gap = np.where(interior, g_line, g_end)
         g_sub = np.where(interior[..., None], gr_line, gr_end)
-    grad = _scatter(g_sub, mech.contact_grad_scatter, (n_rows, nc, nb))
+    grad = g_sub
     if need_point:
         tc = np.clip(t, 0.0, length)
         point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
@@ -170,8 +157,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         h_end = h_end - diag * (hx * ux[..., None] + hy * uy[..., None])[..., None]
         h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
-    hess = _scatter(h_sub, mech.contact_hess_scatter, (n_rows, nc, nb, nb))
-    return ContactState(gap, grad, hess, point)
+    return ContactState(gap, grad, h_sub, point)
 
 
 
@@ -379,9 +365,9 @@ class Solver:
         for it in range(1, MAX_ITER + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
             step = _solve(jac, -res)
-            bad = ~np.all(np.isfinite(step), axis=1)
+            bad = ~np.isfinite(step).all(axis=1)
             step[bad] = 0.0
-            big = np.max(np.abs(step[:, :self.nb]), axis=1)
+            big = np.abs(step[:, :self.nb]).max(axis=1)
             scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
             step *= scale[:, None]
             self._apply(step, delta, lam, nu)
@@ -390,15 +376,15 @@ class Solver:
             # final correction in _finish leaves a force error of order (angle step x force
             # step), so the force step may be looser than the target here.
             converged = (~bad) & (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT) & (scale == 1.0)
-            if np.all(converged):
+            if converged.all():
                 break
         eq, correction = self._finish(x, delta, lam, nu, act, it)
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
-        ok = (converged & np.all(np.isfinite(eq.delta), axis=1) & np.isfinite(eq.stiffness)
+        ok = (converged & np.isfinite(eq.delta).all(axis=1) & np.isfinite(eq.stiffness)
               & (correction < TOL_ANGLE))
-        if raise_on_failure and not np.all(ok):
+        if raise_on_failure and not ok.all():
             bad_x = x[~ok]
             raise ConvergenceError(
                 f"equilibrium did not converge in {MAX_ITER} Newton iterations at {bad_x.size} slider position(s), "
@@ -446,9 +432,13 @@ class Solver:
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
         sol = _solve(jac, rhs)
         corr = sol[:, :, 0]
-        size = np.max(np.abs(corr[:, :self.nb]), axis=1, initial=0.0)
-        size = np.where(np.all(np.isfinite(corr), axis=1), size, np.inf)
-        self._apply(corr if np.isfinite(corr).all() else np.nan_to_num(corr), delta, lam, nu)
+        size = np.abs(corr[:, :self.nb]).max(axis=1, initial=0.0)
+        finite = np.isfinite(corr).all(axis=1)
+        if finite.all():
+            self._apply(corr, delta, lam, nu)
+        else:
+            size = np.where(finite, size, np.inf)
+            self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
         return self.package(x, delta, lam, nu, act, tang, iterations), size
 
@@ -524,9 +514,9 @@ class Solver:
                 big[0, n, :nb] = cs.grad[0, j]
                 r[0, n] = cs.gap[0, j]
             step = _solve(big, -r)
-            if not np.all(np.isfinite(step)):
+            if not np.isfinite(step).all():
                 break
-            big_angle = np.max(np.abs(step[0, :nb]))
+            big_angle = np.abs(step[0, :nb]).max()
             if big_angle > MAX_STEP:
                 step *= MAX_STEP / big_angle
             self._apply(step[:, :n], delta, lam, nu)
