@@ -82,12 +82,27 @@ def best_time(fn: Callable[[], object], repeats: int) -> float:
 
 # -- sensgrip -------------------------------------------------------------------------------------
 
+class NewGrids:
+    """The grid ``x`` shrunk by a new factor 1 - k 1e-9 on every call: the same sweep to the
+    eye, but a grid the model has not seen, so it solves the free closing motion again instead
+    of reusing it (``sensgrip.mechanics.sweep.free_motion``)."""
+
+    def __init__(self, x: np.ndarray) -> None:
+        self.x, self.k = x, 0
+
+    def __call__(self) -> np.ndarray:
+        self.k += 1
+        return self.x * (1.0 - 1e-9 * self.k)
+
+
 def sensgrip_rows(design, disk: Disk, repeats: int) -> dict[str, float]:
     model = GripperModel(design)
     model.sweep(GRID, disk, f_max=F_MAX)
     warm = [best_time(lambda: model.sweep(GRID, disk, f_max=F_MAX), 1) for _ in range(repeats)]
+    grids = NewGrids(GRID)
+    new_grid = best_time(lambda: model.sweep(grids(), disk, f_max=F_MAX), repeats)
     cold = best_time(lambda: GripperModel(design).sweep(GRID, disk, f_max=F_MAX), max(5, repeats // 20))
-    return {"warm": min(warm), "warm_median": statistics.median(warm), "cold": cold}
+    return {"warm": min(warm), "warm_median": statistics.median(warm), "new_grid": new_grid, "cold": cold}
 
 
 def lock_setpoints(model: GripperModel, disk: Disk, n: int) -> np.ndarray:
@@ -307,15 +322,20 @@ def main(argv: list[str] | None = None) -> int:
     xs = lock_setpoints(model, disk, n_set)
     model.sweep(xs, disk)
     t_set = best_time(lambda: model.sweep(xs, disk), repeats)
+    set_grids = NewGrids(xs)
+    t_set_new = best_time(lambda: model.sweep(set_grids(), disk), repeats)
 
-    rows = [("sensgrip sweep, warm (401 steps 0-8 mm, f_max 4 N)", sg["warm"], 1.0,
-             f"median {sg['warm_median'] * 1e3:.2f} ms; goal <= {GOAL_WARM * 1e3:g} ms: "
+    rows = [("sensgrip sweep, warm (401 steps 0-8 mm, f_max 4 N): model compiled, solver and free motion cached",
+             sg["warm"], 1.0, f"median {sg['warm_median'] * 1e3:.2f} ms; goal <= {GOAL_WARM * 1e3:g} ms: "
              f"{'yes' if sg['warm'] <= GOAL_WARM else 'NO'}"),
-            ("sensgrip sweep, cold (new GripperModel + sweep)", sg["cold"], sg["cold"] / sg["warm"], "compile + first solve"),
-            (f"sensgrip sweep, warm, {n_set} set-points to 99 % of the lock", t_set, t_set / sg["warm"],
-             "the comparator of the rows below")]
+            ("sensgrip sweep, warm model, a grid it has not seen (free motion solved too)", sg["new_grid"],
+             sg["new_grid"] / sg["warm"], "the free closing motion does not depend on the object: a model keeps it "
+             "per grid"),
+            ("sensgrip sweep, cold (new GripperModel + sweep)", sg["cold"], sg["cold"] / sg["warm"],
+             "compile, as-built pose, free motion, first solve"),
+            (f"sensgrip sweep, warm, {n_set} set-points to 99 % of the lock (no locked rows)", t_set,
+             t_set / sg["warm"], f"the comparator of the rows below; a new grid each run: {t_set_new * 1e3:.2f} ms")]
 
-    goals: list[str] = []
     try:
         bench = MujocoBench(design, model, disk, xs)
     except MissingDependencyError as exc:
@@ -330,15 +350,16 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append((f"MuJoCo at {target:.0e} N", math.nan, math.nan, "no configuration searched reaches it"))
                 continue
             cfg, err, _ = found[target]
-            t_mj, t_sg = math.inf, math.inf
+            t_mj, t_sg, t_sg_new = math.inf, math.inf, math.inf
             for _ in range(3):  # interleaved with sensgrip, so both see the same load
                 t_mj = min(t_mj, bench.run(cfg).seconds)
                 t_sg = min(t_sg, best_time(lambda: model.sweep(xs, disk), 20))
+                t_sg_new = min(t_sg_new, best_time(lambda: model.sweep(set_grids(), disk), 20))
             ratio = t_mj / t_sg
             rows.append((f"MuJoCo relaxed to rest, matched {target:.0e} N (its best settings)", t_mj, ratio,
                          f"{cfg.label()}; max|dF| {err:.1e} N; {ratio:.0f}x sensgrip's {t_sg * 1e3:.2f} ms "
-                         f"(goal >= {goal:g}x: {'yes' if ratio >= goal else 'NO'})"))
-            goals.append(f"{target:.0e} N: {ratio:.0f}x")
+                         f"(goal >= {goal:g}x: {'yes' if ratio >= goal else 'NO'}); {t_mj / t_sg_new:.0f}x a sweep "
+                         f"on a new grid ({t_sg_new * 1e3:.2f} ms)"))
 
     ref = model.sweep(xs, disk)
     scipy_forces = scipy_sweep(model, disk, xs)

@@ -455,11 +455,7 @@ class Solver:
             zeros = np.zeros((n_rows, 0))
             return Equilibrium(x, delta, lam, zeros, force, stiffness, d_delta, zeros, zeros, zeros,
                                np.zeros((n_rows, 0, 2)), iterations)
-        cos, sin = np.cos(delta), np.sin(delta)
-        u = self.mech.slider_direction
-        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, u)
-        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
-        d_gap = np.einsum("njk,nk->nj", cs.grad, d_delta)
+        cs, d_gap = self._contacts_of(x, delta, d_delta)
         if self.n_multipliers:
             nu_out = nu.copy()
             d_nu = tang[:, self.nb + self.m:]
@@ -468,6 +464,24 @@ class Solver:
             d_nu = slope * d_gap
         return Equilibrium(x, delta, lam, nu_out, force, stiffness, d_delta, d_nu, cs.gap, d_gap, cs.point,
                            iterations)
+
+    def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
+        """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
+        cos, sin = np.cos(delta), np.sin(delta)
+        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
+        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
+        return cs, np.einsum("njk,nk->nj", cs.grad, d_delta)
+
+    def with_open_contacts(self, free: Equilibrium) -> Equilibrium:
+        """Rows of the free motion (solved without an object, same mechanism) as rows of this
+        solver's branch with every unilateral contact open: the same equations (open contacts
+        carry no force and do not enter them), plus the gaps to this object."""
+        if not self.n_multipliers or free.nu.shape[1]:
+            raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
+        cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
+        zeros = np.zeros((free.x.size, self.nc))
+        return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),
+                           cs.gap, d_gap, cs.point, free.iterations)
 
     def solve_event(self, guess: Equilibrium, active: np.ndarray, j: int) -> tuple[Equilibrium, bool]:
         """Locate a contact event: the equilibrium where contact ``j`` switches, X unknown.

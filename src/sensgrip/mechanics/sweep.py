@@ -52,6 +52,10 @@ __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepRe
 
 #: rows solved together in one Newton batch
 CHUNK = 256
+#: free closing motions a model keeps (one per grid and mechanism, the most recent ones) and the
+#: largest grid kept [rows]: a twin, a size inversion or a demo sweeps many disks on one grid
+FREE_MOTION_GRIDS = 4
+FREE_MOTION_MAX_ROWS = 20_000
 #: a batch stops this factor past the predicted event (the prediction is linear, the event
 #: may come later: the distal gap of a finger whose proximal phalanx has just touched closes
 #: ~10 % later than its tangent says).  Overshooting is cheap, falling short is not: rows past
@@ -92,6 +96,9 @@ class GripperModel:
         #: cache of free_stroke_end(): the free pose at the end of the stroke, or the error
         #: raised where the free motion cannot reach it
         self._free_end: Equilibrium | LinkageClosureError | None = None
+        #: cache of free_motion(): (mechanism is the half one, grid bytes) -> rows, or None where
+        #: the free motion cannot follow the whole grid (most recent last)
+        self._free_motion: dict[tuple[bool, bytes], Equilibrium | None] = {}
 
     def solver(self, disk: Disk | None, symmetric: bool | None = None) -> Solver:
         """The solver for ``disk``; one finger only when gripper and object are symmetric."""
@@ -137,6 +144,39 @@ def free_stroke_end(model: GripperModel) -> Equilibrium:
     if isinstance(model._free_end, LinkageClosureError):
         raise model._free_end
     return model._free_end
+
+
+def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibrium | None:
+    """The free (no object) closing motion on the grid ``x`` (``x[0] = 0``), on the mechanism of
+    ``solver``; None where it cannot follow the whole grid (a loop toggles within it).
+
+    It does not depend on the object, so a model solves it once per grid and keeps it (the
+    last :data:`FREE_MOTION_GRIDS` grids of up to :data:`FREE_MOTION_MAX_ROWS` rows): a sweep
+    on a rigid object takes its rows up to the first touch from here, and only evaluates its
+    gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`).
+    """
+    half = solver.mech is model.half_mechanism
+    key = (half, x.tobytes())
+    cache = model._free_motion
+    if key in cache:
+        cache[key] = cache.pop(key)  # most recent last
+        return cache[key]
+    free_solver = model.solver(None, symmetric=half)
+    cur = free_solver.at_rest()
+    parts = [cur]
+    try:
+        for i in range(1, x.size, CHUNK):
+            rows = solve_from(free_solver, cur, x[i:i + CHUNK], np.zeros(0, bool))
+            parts.append(rows)
+            cur = rows.take(-1)
+        rows = Equilibrium.concat(parts)
+    except SolverError:  # a toggle or singular position on the grid: the sweep follows its branches itself
+        rows = None
+    if x.size <= FREE_MOTION_MAX_ROWS:
+        cache[key] = rows
+        while len(cache) > FREE_MOTION_GRIDS:
+            cache.pop(next(iter(cache)))
+    return rows
 
 
 def graspable_diameters(model: GripperModel) -> tuple[float, float]:
@@ -294,6 +334,24 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     cur = start
     i = 0
     last_lock_x = -np.inf
+    # Up to the first touch of a rigid object (or all along without one) the gripper closes
+    # freely: those rows come from the model's free motion on this grid, only the gaps are new.
+    free = free_motion(model, solver, x) if x[0] == 0.0 and (disk is None or solver.n_multipliers) else None
+    if free is not None:
+        batch = free if disk is None else solver.with_open_contacts(free)
+        k = first_violation(solver, batch, active)
+        if k is None:
+            segments.append(MovingRows(batch, active))
+            i = x.size
+        else:
+            if k > 0:
+                segments.append(MovingRows(batch.take(slice(0, k)), active))
+                cur = batch.take(k - 1)
+                i = k
+            cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+            events.extend(new_events)
+            if is_locked(mech, active):
+                events.extend(lock_events(mech, cur, active))
     while i < x.size:
         if is_locked(mech, active):
             if cur.x[0] <= last_lock_x + EVENT_X_SLACK:
