@@ -1,0 +1,85 @@
+"""What a compiled model keeps between sweeps (issue 8 §2, speed) changes no answer.
+
+A model keeps the as-built pose of each solver, the object check of each disk, and the free
+closing motion of the last few grids (:func:`sensgrip.mechanics.sweep.free_motion`): a sweep on
+a rigid disk takes its rows up to the first touch from that motion.  The answers must be those
+of the sweep that follows the branch itself, to round-off, and a repeated sweep must repeat its
+answer exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.design.loader import load_design
+from sensgrip.mechanics import sweep as sweep_module
+from sensgrip.mechanics.contact import Disk
+from sensgrip.mechanics.sweep import FREE_MOTION_GRIDS, GripperModel
+from sensgrip.units import MM
+
+GRID = np.linspace(0.0, 8 * MM, 401)
+#: the two paths converge each row to round-off from different Newton starts (other batch
+#: boundaries): ~1e-14 relative measured (benchmarks/mechanics_reproduction.py); 1e-11 leaves room
+RTOL = 1e-11
+
+
+@pytest.fixture(scope="module")
+def design():
+    return load_design("nylon")
+
+
+def _close(a, b, scale: float) -> None:
+    assert np.allclose(a, b, rtol=RTOL, atol=RTOL * scale)
+
+
+@pytest.mark.parametrize("d_mm", [90.0, 92.0, 94.0])
+def test_rows_from_the_free_motion_equal_the_branch_solve(design, monkeypatch, d_mm):
+    disk = Disk(d_mm * MM)
+    cached = GripperModel(design).sweep(GRID, disk, f_max=4.0)
+    monkeypatch.setattr(sweep_module, "free_motion", lambda model, solver, x: None)
+    direct = GripperModel(design).sweep(GRID, disk, f_max=4.0)
+    assert cached.x.shape == direct.x.shape
+    assert [(e.kind, e.contact, e.finger) for e in cached.events] == [(e.kind, e.contact, e.finger) for e in direct.events]
+    _close([e.x for e in cached.events], [e.x for e in direct.events], 1e-2)
+    _close(cached.force, direct.force, np.abs(direct.force).max())
+    finite = np.isfinite(direct.stiffness)
+    assert np.array_equal(finite, np.isfinite(cached.stiffness))
+    _close(cached.stiffness[finite], direct.stiffness[finite], np.abs(direct.stiffness[finite]).max())
+    _close(cached.body_rotation, direct.body_rotation, 1.0)
+    _close(cached.contact_force, direct.contact_force, np.abs(direct.contact_force).max())
+    assert np.array_equal(cached.pose, direct.pose)
+
+
+def test_a_repeated_sweep_repeats_its_answer_exactly(design):
+    """The second sweep reads every cache the first one filled; same numbers, bit for bit."""
+    model = GripperModel(design)
+    disk = Disk(92 * MM)
+    first = model.sweep(GRID, disk, f_max=4.0)
+    again = model.sweep(GRID, disk, f_max=4.0)
+    for name in ("x", "force", "stiffness", "body_rotation", "contact_force", "points"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
+    assert first.events == again.events
+
+
+def test_free_sweep_from_the_cache_equals_the_branch_solve(design, monkeypatch):
+    cached = GripperModel(design).sweep(GRID)
+    monkeypatch.setattr(sweep_module, "free_motion", lambda model, solver, x: None)
+    direct = GripperModel(design).sweep(GRID)
+    _close(cached.force, direct.force, np.abs(direct.force).max())
+    _close(cached.stiffness, direct.stiffness, np.abs(direct.stiffness).max())
+
+
+def test_the_free_motion_cache_is_bounded(design):
+    model = GripperModel(design)
+    for k in range(FREE_MOTION_GRIDS + 3):
+        model.sweep(GRID * (1 - 1e-3 * k), Disk(92 * MM))
+    assert len(model._free_motion) == FREE_MOTION_GRIDS
+
+
+def test_the_kept_as_built_pose_cannot_be_written(design):
+    """Nothing may write into the cached start of every sweep: its arrays are read-only."""
+    model = GripperModel(design)
+    rest = model.solver(Disk(92 * MM)).at_rest()
+    with pytest.raises(ValueError, match="read-only"):
+        rest.delta[0, 0] = 1.0
