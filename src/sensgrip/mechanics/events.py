@@ -81,14 +81,22 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
     va = np.where(active, a.nu[0], a.gap[0])
     vb = np.where(active, b.nu[0], b.gap[0])
     cand = np.flatnonzero(vb < -tol)
-    # earliest crossing by linear interpolation between the two rows
+    h = float(b.x[0] - a.x[0])
+    # earliest crossing: the root of the cubic Hermite interpolant of the switching quantity
+    # (values and X-slopes at both rows, both on this branch), from the linear interpolation
     frac = np.clip(va[cand] / np.where(va[cand] - vb[cand] > 0, va[cand] - vb[cand], 1.0), 0.0, 1.0)
+    if h > 0:
+        da = h * np.where(active, a.d_nu[0], a.d_gap[0])[cand]
+        db = h * np.where(active, b.d_nu[0], b.d_gap[0])[cand]
+        frac = np.array([_hermite_root(float(va[c]), float(vb[c]), float(da[k]), float(db[k]), float(frac[k]))
+                         for k, c in enumerate(cand)])
     order = np.argsort(frac)
     eq, ok, j = None, False, -1
     for idx in order:  # the earliest candidate whose event solve converges inside the interval
         j = int(cand[idx])
-        xe = a.x[0] + frac[idx] * (b.x[0] - a.x[0])
-        guess = dataclasses.replace(a, x=np.array([xe]), delta=a.delta + (xe - a.x[0]) * a.d_delta, iterations=0)
+        t = float(frac[idx])
+        xe = a.x[0] + t * h
+        guess = _hermite_state(a, b, t, xe)
         eq, ok = solver.solve_event(guess, active, j)
         if ok and a.x[0] - EVENT_X_SLACK <= eq.x[0] <= b.x[0] + EVENT_X_SLACK:
             break
@@ -118,6 +126,43 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
     # opens at zero force, so only the tangent changes.
     eq0 = dataclasses.replace(eq, nu=np.where(new_active, eq.nu[0], 0.0)[None])
     return solver.refresh(eq0, new_active), new_active, events
+
+
+#: scalar Newton iterations on the cubic of an event's position (it converges in 2-3 from the
+#: linear interpolation on any grid step the sweep takes; more only guard a flat cubic)
+HERMITE_ITER = 8
+
+
+def _hermite_root(va: float, vb: float, da: float, db: float, t0: float) -> float:
+    """Root in [0, 1] of the cubic Hermite interpolant of values ``va``, ``vb`` and (step-scaled)
+    slopes ``da``, ``db``, by Newton from ``t0``; ``t0`` itself if Newton leaves the interval or
+    stalls (the event solve then starts from the linear interpolation, as it always did)."""
+    c1, c2, c3 = da, 3 * (vb - va) - 2 * da - db, 2 * (va - vb) + da + db  # p(t) = va + c1 t + c2 t^2 + c3 t^3
+    t = t0
+    for _ in range(HERMITE_ITER):
+        p = va + t * (c1 + t * (c2 + t * c3))
+        dp = c1 + t * (2 * c2 + 3 * t * c3)
+        if dp == 0.0:
+            return t0
+        t_new = t - p / dp
+        if not 0.0 <= t_new <= 1.0:
+            return t0
+        if abs(t_new - t) <= 1e-15:
+            return t_new
+        t = t_new
+    return t
+
+
+def _hermite_state(a: Equilibrium, b: Equilibrium, t: float, x: float) -> Equilibrium:
+    """Guess of the state at fraction ``t`` of the way from row ``a`` to row ``b`` (slider at
+    ``x``): cubic Hermite rotations (values and tangents of both rows), linear multipliers."""
+    h = float(b.x[0] - a.x[0])
+    if h <= 0:
+        return dataclasses.replace(a, x=np.array([x]), iterations=0)
+    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+    delta = h00 * a.delta + h10 * h * a.d_delta + h01 * b.delta + h11 * h * b.d_delta
+    return dataclasses.replace(a, x=np.array([x]), delta=delta, lam=(1 - t) * a.lam + t * b.lam,
+                               nu=(1 - t) * a.nu + t * b.nu, iterations=0)
 
 
 def is_locked(mech: Mechanism, active: np.ndarray) -> bool:
