@@ -296,7 +296,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     """Assemble a :class:`SweepResult` from the sweep's segments in row order: moving rows
     (:class:`MovingRows`) and force-controlled rows after a lock (``LockedRows``)."""
     nc = len(mech.contacts)
-    parts_x, parts_f, parts_k, parts_delta, parts_forced = [], [], [], [], []
+    parts_x, parts_f, parts_k, parts_delta, parts_pts, parts_forced = [], [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
     for seg in segments:
         if isinstance(seg, MovingRows):
@@ -305,6 +305,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
             parts_delta.append(eq.delta)
+            parts_pts.append(_tracked_points(mech, eq))
             parts_forced.append(np.zeros(eq.x.size, bool))
             if disk is not None:
                 parts_nu.append(eq.nu)
@@ -320,6 +321,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
+        parts_pts.append(np.repeat(_tracked_points(mech, e0), nf, axis=0))  # the frozen pose of the lock
         parts_forced.append(np.ones(nf, bool))
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
@@ -356,8 +358,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
                 seg_in[:, f, k] = act[:, j]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
-    # every tracked point of every row, from the rotations (one evaluation for the whole sweep)
-    points, _, _ = evaluate(mech.points, np.cos(delta), np.sin(delta), x, mech.slider_direction)
+    points = np.concatenate(parts_pts)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         points = np.concatenate([points, points * np.array([1.0, -1.0])], axis=1)
@@ -371,6 +372,13 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,
         events=tuple(events))
+
+
+def _tracked_points(mech: Mechanism, eq: Equilibrium) -> np.ndarray:
+    """Every tracked point (N, P, 2) of the rows of ``eq`` [m]: evaluated here, once per
+    segment of the result, not for every Newton batch."""
+    points, _, _ = evaluate(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
+    return points
 
 
 def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, seg_gap: np.ndarray,
