@@ -24,7 +24,9 @@ solver cached), and the ratio printed.  The errors are deterministic, wall times
 ladder picks the configuration by its mj_step count, then that run is repeated 3 times,
 interleaved with 10 runs of sensgrip's sweep after each, and the ratio uses the fastest of each
 (the run least disturbed by other load on a shared machine).  Read the ratios, not the absolute
-times.
+times.  ``benchmarks/run.py`` prints the issue's table: there MuJoCo's settings are searched
+further (settling-check interval, integrator, damping, solver iterations) and the fastest run
+within each target is timed.
 """
 
 from __future__ import annotations

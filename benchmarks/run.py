@@ -9,8 +9,11 @@ Run::
 Rows (nylon preset, rigid centred 92 mm disk):
 
 * **sensgrip sweep, warm**: ``GripperModel.sweep`` over the issue's 401-step 0-8 mm grid with
-  ``f_max = 4 N`` (locked rows included), the model compiled and its solver cached; **cold**: a
-  fresh ``GripperModel`` (compilation, the as-built pose, the first solve) per run.
+  ``f_max = 4 N`` (locked rows included), the model compiled, its solver and the free closing
+  motion on this grid cached (``sensgrip.mechanics.sweep.free_motion``: it does not depend on
+  the object); the same on a grid the model has not seen (every run shrinks the grid by a new
+  factor 1 - k 1e-9, so the free motion is solved again); **cold**: a fresh ``GripperModel``
+  (compilation, the as-built pose, the free motion, the first solve) per run.
 * **MuJoCo at matched accuracy** (1e-4 N and 1e-5 N): MuJoCo used as a simulator
   (:func:`sensgrip.crosscheck.relax.relax_sweep`: soft constraints, damped dynamics, a position
   servo, ``mj_step`` to rest at each set-point, the force read from the actuator and X from the
@@ -21,12 +24,12 @@ Rows (nylon preset, rigid centred 92 mm disk):
   configuration that reaches the target, one knob at a time: the settling-check interval, the
   integrator, the damping, the constraint solver's iteration limits; the fastest run (by wall
   time) still within the target is the one timed.  It is compared with sensgrip's warm sweep of
-  the same set-points.
+  the same set-points (cached, and on a grid it has not seen).
 * **scipy, KKT per step**: ``scipy.optimize.minimize(method="SLSQP")`` of the same energy
   (``0.5 delta^T K delta``) under the same loop closures and contact gaps (sensgrip's
   kinematics functions, analytic Jacobians), one call per set-point warm-started from the step
-  before, the force from the least-squares multipliers at its optimum; the set-points of the
-  MuJoCo rows.
+  before (restarted up to twice where it stops short), the force from the least-squares
+  multipliers at its optimum; the set-points of the MuJoCo rows.
 * **twin**: one Experiment-2 grasp period at 1 kHz (92 mm): simulated seconds per wall second,
   with a fresh ``TwinBackend`` (load tabulated) and a reused one.
 * **analysis**: ``sensgrip.estimation.analyze`` on a 1.5-period twin grasp log (no design):
@@ -263,22 +266,29 @@ def scipy_sweep(model: GripperModel, disk: Disk, x: np.ndarray) -> np.ndarray:
 
     q = np.zeros(nb)
     forces = np.empty(x.size)
+    failed: list[tuple[float, int]] = []
     for i, xk in enumerate(x):
         cons = [{"type": "eq", "fun": lambda q, xk=xk: closure(q, xk)[0] / MM,
                  "jac": lambda q, xk=xk: closure(q, xk)[1] / MM},
                 {"type": "ineq", "fun": lambda q, xk=xk: gaps(q, xk)[0] / MM,
                  "jac": lambda q, xk=xk: gaps(q, xk)[1] / MM}]
         scale = 1e4  # energies ~1e-4 J
-        res = minimize(lambda q: scale * 0.5 * q @ k_mat @ q, q, jac=lambda q: scale * (k_mat @ q),
-                       method="SLSQP", constraints=cons, options={"ftol": 1e-14, "maxiter": 200})
-        q = res.x
+        for _ in range(3):  # a stop short of the optimum (status 8/9) is restarted from where it stopped
+            res = minimize(lambda q: scale * 0.5 * q @ k_mat @ q, q, jac=lambda q: scale * (k_mat @ q),
+                           method="SLSQP", constraints=cons, options={"ftol": 1e-12, "maxiter": 200})
+            q = res.x
+            if res.success:
+                break
+        else:
+            failed.append((float(xk), res.status))
         # multipliers: stationarity K q + J^T lam - G_active^T nu = 0, least squares
         _, jac = closure(q, float(xk))
         g, gg = gaps(q, float(xk))
-        act = g < 1e-9
+        act = g < 1e-7  # SLSQP holds an active gap to ~1e-10 m; a nearly touching open one gets nu ~ 0
         a = np.concatenate([jac.T, -gg[act].T], axis=1)
         mult, *_ = np.linalg.lstsq(a, -(k_mat @ q), rcond=None)
         forces[i] = mech.multiplicity * (mult[:jac.shape[0]] @ cx)
+    scipy_sweep.failed = failed  # rows where SLSQP reported no success (status), for the table
     return forces
 
 
@@ -365,9 +375,13 @@ def main(argv: list[str] | None = None) -> int:
     scipy_forces = scipy_sweep(model, disk, xs)
     t_sp = best_time(lambda: scipy_sweep(model, disk, xs), 2)
     t_sg = best_time(lambda: model.sweep(xs, disk), 50)
+    failed = scipy_sweep.failed
+    err = np.abs(scipy_forces - ref.force)
+    ok_rows = ~np.isin(xs, [f for f, _ in failed])
     rows.append((f"scipy SLSQP, KKT per step ({n_set} set-points)", t_sp, t_sp / t_sg,
-                 f"max|dF| {np.max(np.abs(scipy_forces - ref.force)):.1e} N against sensgrip; "
-                 f"{t_sp / t_sg:.0f}x sensgrip's {t_sg * 1e3:.2f} ms"))
+                 f"max|dF| {err.max():.1e} N against sensgrip ({err[ok_rows].max():.1e} N on the "
+                 f"{int(ok_rows.sum())} rows where SLSQP reports success; {len(failed)} stop short, status "
+                 f"{sorted({st for _, st in failed})}); {t_sp / t_sg:.0f}x sensgrip's {t_sg * 1e3:.2f} ms"))
 
     tw = twin_rows(repeats)
     rows.append(("twin, Experiment-2 period (1 kHz), fresh TwinBackend", tw["fresh"], math.nan,

@@ -83,3 +83,15 @@ def test_the_kept_as_built_pose_cannot_be_written(design):
     rest = model.solver(Disk(92 * MM)).at_rest()
     with pytest.raises(ValueError, match="read-only"):
         rest.delta[0, 0] = 1.0
+
+
+def test_a_long_grid_solves_only_its_first_branch(design, monkeypatch):
+    """Beyond FREE_MOTION_MAX_ROWS the whole grid's free motion is not solved (nor kept)
+    before the first touch is known; the answer is the same."""
+    disk = Disk(92 * MM)
+    short = GripperModel(design).sweep(GRID, disk, f_max=4.0)
+    monkeypatch.setattr(sweep_module, "FREE_MOTION_MAX_ROWS", GRID.size - 1)
+    model = GripperModel(design)
+    long = model.sweep(GRID, disk, f_max=4.0)
+    assert model._free_motion == {}
+    _close(long.force, short.force, np.abs(short.force).max())

@@ -299,9 +299,10 @@ def test_body_order_is_proximal_distal_link():
     assert [b for b in model.mechanism.body_names[:3]] == ["proximal.r", "distal.r", "link.r"]
 
 
-# derandomize: the default run checks a fixed set of examples (CI must not depend on the draw);
-# the slow run below explores fresh ones.
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+# Random draws again (the default run was derandomized while the two-free-pins case was open):
+# with the reference following its own path from X = 0, 300 fresh examples of the slow run
+# passed (2026-12-16), so a failing draw is a finding, kept as a case below like that one.
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
     check(*linkage, fraction, away_mm)

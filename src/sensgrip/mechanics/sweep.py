@@ -52,8 +52,9 @@ __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepRe
 
 #: rows solved together in one Newton batch
 CHUNK = 256
-#: free closing motions a model keeps (one per grid and mechanism, the most recent ones) and the
-#: largest grid kept [rows]: a twin, a size inversion or a demo sweeps many disks on one grid
+#: free closing motions a model keeps (one per grid and mechanism, the most recent ones), and the
+#: largest grid that uses one [rows] (~5 MB kept): a twin, a size inversion or a demo sweeps many
+#: disks on one grid; a longer grid follows its first branch only up to the first touch
 FREE_MOTION_GRIDS = 4
 FREE_MOTION_MAX_ROWS = 20_000
 #: a batch stops this factor past the predicted event (the prediction is linear, the event
@@ -151,9 +152,9 @@ def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibri
     ``solver``; None where it cannot follow the whole grid (a loop toggles within it).
 
     It does not depend on the object, so a model solves it once per grid and keeps it (the
-    last :data:`FREE_MOTION_GRIDS` grids of up to :data:`FREE_MOTION_MAX_ROWS` rows): a sweep
-    on a rigid object takes its rows up to the first touch from here, and only evaluates its
-    gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`).
+    last :data:`FREE_MOTION_GRIDS` grids): a sweep on a rigid object of up to
+    :data:`FREE_MOTION_MAX_ROWS` rows takes its rows up to the first touch from here, and only
+    evaluates its gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`).
     """
     half = solver.mech is model.half_mechanism
     key = (half, x.tobytes())
@@ -172,10 +173,9 @@ def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibri
         rows = Equilibrium.concat(parts)
     except SolverError:  # a toggle or singular position on the grid: the sweep follows its branches itself
         rows = None
-    if x.size <= FREE_MOTION_MAX_ROWS:
-        cache[key] = rows
-        while len(cache) > FREE_MOTION_GRIDS:
-            cache.pop(next(iter(cache)))
+    cache[key] = rows
+    while len(cache) > FREE_MOTION_GRIDS:
+        cache.pop(next(iter(cache)))
     return rows
 
 
@@ -336,7 +336,10 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     last_lock_x = -np.inf
     # Up to the first touch of a rigid object (or all along without one) the gripper closes
     # freely: those rows come from the model's free motion on this grid, only the gaps are new.
-    free = free_motion(model, solver, x) if x[0] == 0.0 and (disk is None or solver.n_multipliers) else None
+    # (Not for grids beyond FREE_MOTION_MAX_ROWS: the whole grid's free motion would be solved and
+    # held before the first touch is known.)
+    use_free = x[0] == 0.0 and x.size <= FREE_MOTION_MAX_ROWS and (disk is None or solver.n_multipliers)
+    free = free_motion(model, solver, x) if use_free else None
     if free is not None:
         batch = free if disk is None else solver.with_open_contacts(free)
         k = first_violation(solver, batch, active)
