@@ -113,17 +113,13 @@ class Mechanism:
     contact_starts: VectorExprs  # the start point of each contact segment (subset of points)
     #: constraints then contact starts, evaluated in one pass by the solver (columns sliced apart)
     kkt_exprs: VectorExprs
-    contact_subset: np.ndarray  # (nc, S) bodies each gap depends on, padded with body 0
-    contact_onehot: np.ndarray  # (nc, S, nb) scatter map of the subset (zero rows for padding)
-    contact_body_pos: np.ndarray  # (nc,) position of the contact's own body in its subset
     contact_body: np.ndarray  # (nc,)
     contact_e0: np.ndarray  # (nc, 2)
     contact_side: np.ndarray  # (nc,)
     contact_length: np.ndarray  # (nc,)
-    contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]  # own-body, diagonal, own-body pair masks
-    #: the masks of ``contact_masks`` over all bodies: own body (1, nc, nb), diagonal (1, 1, nb, nb),
-    #: own-body pair (1, nc, nb, nb)
-    contact_full_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
+    #: masks of the contact derivatives over all bodies: own body (1, nc, nb), diagonal
+    #: (1, 1, nb, nb), own-body pair (1, nc, nb, nb)
+    contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -243,8 +239,6 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     contacts = _compile_contacts(per_finger, fingers, points, p_names, index)
     starts = [c.start_expr for c in contacts]
     contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
-    subset, onehot = _contact_subsets(contacts, nb)
-    body_pos = np.array([c.body_pos for c in contacts], int)
     theta_p0, theta_d0 = _phalanx_angles(design)
     return Mechanism(
         design=design,
@@ -259,16 +253,11 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         points=points,
         contact_starts=contact_starts,
         kkt_exprs=constraints.concat(contact_starts),
-        contact_subset=subset,
-        contact_onehot=onehot,
-        contact_body_pos=body_pos,
         contact_body=np.array([c.body for c in contacts], int),
         contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
         contact_side=np.array([c.side for c in contacts]),
         contact_length=np.array([c.length for c in contacts]),
-        contact_masks=_contact_masks(subset, body_pos),
-        contact_full_masks=_contact_masks(np.tile(np.arange(nb), (len(contacts), 1)),
-                                          np.array([c.body for c in contacts], int)),
+        contact_masks=_contact_masks(nb, np.array([c.body for c in contacts], int)),
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -440,17 +429,6 @@ def _compile_contacts(per_finger: dict[str, GripperDesign], fingers: tuple[str, 
     return contacts
 
 
-def _contact_subsets(contacts: list[ContactSpec], nb: int) -> tuple[np.ndarray, np.ndarray]:
-    """The bodies each gap depends on, padded with body 0 (nc, S), and their one-hot scatter map."""
-    width = max(c.bodies.size for c in contacts) if contacts else 1
-    subset = np.zeros((len(contacts), width), int)
-    onehot = np.zeros((len(contacts), width, nb))
-    for j, c in enumerate(contacts):
-        subset[j, :c.bodies.size] = c.bodies
-        onehot[j, np.arange(c.bodies.size), c.bodies] = 1.0
-    return subset, onehot
-
-
 def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:
     """As-built theta_p (angle of the proximal axis from +x) and theta_d (theta_p minus the
     angle of the distal axis) of ``[phalanges]`` [rad]."""
@@ -471,12 +449,11 @@ def finger_angles(mech: Mechanism, delta: np.ndarray) -> tuple[np.ndarray, np.nd
     return theta_p, theta_d
 
 
-def _contact_masks(subset: np.ndarray, body_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Boolean masks used by the contact derivatives: where the contact's own body sits in its
-    subset (1, nc, S), the subset diagonal (1, 1, S, S), and the own-body pair (1, nc, S, S)."""
-    ns = subset.shape[1]
-    at_body = (np.arange(ns)[None, :] == body_pos[:, None])[None]
-    diag = np.eye(ns, dtype=bool)[None, None]
+def _contact_masks(nb: int, body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Boolean masks used by the contact derivatives: each contact's own body (1, nc, nb), the
+    diagonal (1, 1, nb, nb), and the own-body pair (1, nc, nb, nb)."""
+    at_body = (np.arange(nb)[None, :] == body[:, None])[None]
+    diag = np.eye(nb, dtype=bool)[None, None]
     return at_body, diag, at_body[..., :, None] & at_body[..., None, :]
 
 

@@ -90,7 +90,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     Derivatives are taken with respect to every body rotation at once, (N, nc, nb): a gap
     depends only on the bodies of its start point's chain (whose rotated chain vectors are
     zero for the other bodies, so their entries vanish exactly) and on its own body (the
-    masks ``mech.contact_full_masks``), which adds the rotation of the segment's normal.
+    masks ``mech.contact_masks``), which adds the rotation of the segment's normal.
     """
     nc = mech.contact_body.size
     nb = cos.shape[1]
@@ -111,7 +111,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     sdist = dx * nx + dy * ny
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
-    at_body, diag, both = mech.contact_full_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
+    at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
     n_rows = cos.shape[0]
     all_interior = bool(interior.all())
 
