@@ -57,6 +57,10 @@ CHUNK = 256
 #: disks on one grid; a longer grid follows its first branch only up to the first touch
 FREE_MOTION_GRIDS = 4
 FREE_MOTION_MAX_ROWS = 20_000
+#: rows per Newton batch of the free motion: no contacts enter it, so its batches are small
+#: (N x (nb + m)^2 doubles: 10 MB at 4096 rows of two fingers) and few batches cost fewer
+#: assemblies than CHUNK's
+FREE_MOTION_CHUNK = 4096
 #: a batch stops this factor past the predicted event (the prediction is linear, the event
 #: may come later: the distal gap of a finger whose proximal phalanx has just touched closes
 #: ~10 % later than its tangent says).  Overshooting is cheap, falling short is not: rows past
@@ -166,8 +170,8 @@ def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibri
     cur = free_solver.at_rest()
     parts = [cur]
     try:
-        for i in range(1, x.size, CHUNK):
-            rows = solve_from(free_solver, cur, x[i:i + CHUNK], np.zeros(0, bool))
+        for i in range(1, x.size, FREE_MOTION_CHUNK):
+            rows = solve_from(free_solver, cur, x[i:i + FREE_MOTION_CHUNK], np.zeros(0, bool))
             parts.append(rows)
             cur = rows.take(-1)
         rows = Equilibrium.concat(parts)
