@@ -25,6 +25,11 @@ rows are reported, never the events.
 With a compliant object (a force law such as the penalty law of eq 21) there are no events in
 the solver: contact forces follow from penetration and the sweep is one smooth batch.
 
+Up to the first touch of a rigid object the gripper closes freely, and the free closing motion
+does not depend on the object: the model solves it once per grid (:func:`free_motion`) and a
+sweep takes those rows from it, evaluating only its own gaps along them, then locates the first
+touch between the last open row and the first penetrating one as any other event.
+
 The parts live in their own modules: branch following in :mod:`~sensgrip.mechanics.continuation`,
 event location and locking in :mod:`~sensgrip.mechanics.events`, force control after a lock in
 :mod:`~sensgrip.mechanics.locked`, the result type in :mod:`~sensgrip.mechanics.result`.  This
@@ -66,7 +71,8 @@ FREE_MOTION_CHUNK = 4096
 #: ~10 % later than its tangent says).  Overshooting is cheap, falling short is not: rows past
 #: the event cost only the coarse pass (continuation.solve_from ends the fine pass at the
 #: first flagged coarse row), while a batch that ends before the event costs a whole new
-#: batch (three to four Newton assemblies); 1.5 saves one on 92 mm (benchmarks/run.py) ...
+#: batch (three to four Newton assemblies); 1.5 saves one on 91-93 mm (20 -> 17 assemblies a
+#: 401-step sweep on 92 mm, counted before the free motion was kept) ...
 EVENT_OVERSHOOT = 1.5
 #: ... plus this many rows, so that the event row itself is in the batch
 EVENT_MARGIN_ROWS = 3
