@@ -299,10 +299,11 @@ def test_body_order_is_proximal_distal_link():
     assert [b for b in model.mechanism.body_names[:3]] == ["proximal.r", "distal.r", "link.r"]
 
 
-# Random draws again (the default run was derandomized while the two-free-pins case was open):
-# with the reference following its own path from X = 0, 300 fresh examples of the slow run
-# passed (2026-12-16), so a failing draw is a finding, kept as a case below like that one.
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomize: the default run checks a fixed set of examples (CI must not depend on the draw);
+# the slow run below explores fresh ones.  With the reference following its own path from X = 0
+# 300 fresh draws passed, and the next ~150 found test_three_free_pins_stretch_found_by_the_random_test
+# (open): until that is fixed a random default run could fail on a known limitation.
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
     check(*linkage, fraction, away_mm)
@@ -328,3 +329,24 @@ def test_two_free_pins_case_found_by_the_random_test():
               "D": (38.293019, 38.25622), "S": (-10.0, 40.0)}
     k = {"H1": 0.005, "H5": 0.0, "D": 0.0, "S": 0.02}
     check(points, k, 0.5009144761761576, 4.6530594099856115)
+
+
+@pytest.mark.xfail(strict=True, raises=LinkageClosureError,
+                   reason="open (issue 8): three free pins; the free dyad H1-H5-D reaches full stretch at "
+                          "X = 7.942 mm, where the path of equilibria turns a corner, and the sweep reports a toggle")
+def test_three_free_pins_stretch_found_by_the_random_test():
+    """Found by the slow random run (2026-12-16; the same with the code before the speed work):
+    H1, H5 and D free, only S sprung.  Up to X = 7.942 mm the link S does not rotate (energy and
+    force exactly 0) and the two phalanges, hinged freely at H1, H5 and D, follow D; there they
+    reach full stretch.  Beyond, an equilibrium exists and continues the branch (SLSQP from the
+    last pose: 1.9e-14 J at 7.942 mm, 4.6e-9 J at 7.95 mm, the link now rotating), yet the
+    continuation halves its step 30 times and reports "a loop reaches a toggle".  Not yet
+    diagnosed; likely: Newton starts from the unstressed side with zero loop forces, where the
+    folding motion of the stretched pair stores no energy, so the KKT matrix is singular there
+    (starting from the current pose instead of the tangent prediction does not help).  Expected:
+    the sweep follows the corner (or names it as a free sub-chain at full stretch)."""
+    points = {"H1": (0.0, 20.0), "H5": (39.0, 29.0), "tip": (58.0, 18.0), "D": (39.0, 40.0), "S": (-10.0, 40.0)}
+    k = {"H1": 0.0, "H5": 0.0, "D": 0.0, "S": 0.0625}
+    model = _model(points, k)
+    model.sweep(np.linspace(0, X_END, 81), _disk(model, 0.25, 0.0), f_max=0.5)  # raises today
+    check(points, k, 0.25, 0.0)
