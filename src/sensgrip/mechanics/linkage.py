@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,10 +58,26 @@ class VectorExprs:
     base: np.ndarray
     xcoef: np.ndarray
     s: np.ndarray
+    #: contiguous copies for :func:`evaluate`: x and y parts of ``s`` (nb, E) and of ``base`` (E,)
+    sx: np.ndarray = field(init=False, repr=False, compare=False)
+    sy: np.ndarray = field(init=False, repr=False, compare=False)
+    base_x: np.ndarray = field(init=False, repr=False, compare=False)
+    base_y: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sx", np.ascontiguousarray(self.s[..., 0]))
+        object.__setattr__(self, "sy", np.ascontiguousarray(self.s[..., 1]))
+        object.__setattr__(self, "base_x", np.ascontiguousarray(self.base[:, 0]))
+        object.__setattr__(self, "base_y", np.ascontiguousarray(self.base[:, 1]))
 
     @property
     def n(self) -> int:
         return self.base.shape[0]
+
+    def concat(self, other: "VectorExprs") -> "VectorExprs":
+        """This stack followed by ``other``'s (evaluated together, sliced apart by column)."""
+        return VectorExprs(np.concatenate([self.base, other.base]), np.concatenate([self.xcoef, other.xcoef]),
+                           np.concatenate([self.s, other.s], axis=1))
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,14 +111,15 @@ class Mechanism:
     constraint_finger: np.ndarray  # (n_cut,)
     points: VectorExprs  # tracked points: every named point of every body, per finger
     contact_starts: VectorExprs  # the start point of each contact segment (subset of points)
-    contact_subset: np.ndarray  # (nc, S) bodies each gap depends on, padded with body 0
-    contact_onehot: np.ndarray  # (nc, S, nb) scatter map of the subset (zero rows for padding)
-    contact_body_pos: np.ndarray  # (nc,) position of the contact's own body in its subset
+    #: constraints then contact starts, evaluated in one pass by the solver (columns sliced apart)
+    kkt_exprs: VectorExprs
     contact_body: np.ndarray  # (nc,)
     contact_e0: np.ndarray  # (nc, 2)
     contact_side: np.ndarray  # (nc,)
     contact_length: np.ndarray  # (nc,)
-    contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]  # own-body, diagonal, own-body pair masks
+    #: masks of the contact derivatives over all bodies: own body (1, nc, nb), diagonal
+    #: (1, 1, nb, nb), own-body pair (1, nc, nb, nb)
+    contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -222,8 +239,6 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     contacts = _compile_contacts(per_finger, fingers, points, p_names, index)
     starts = [c.start_expr for c in contacts]
     contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
-    subset, onehot = _contact_subsets(contacts, nb)
-    body_pos = np.array([c.body_pos for c in contacts], int)
     theta_p0, theta_d0 = _phalanx_angles(design)
     return Mechanism(
         design=design,
@@ -237,14 +252,12 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         constraint_finger=np.array(c_finger),
         points=points,
         contact_starts=contact_starts,
-        contact_subset=subset,
-        contact_onehot=onehot,
-        contact_body_pos=body_pos,
+        kkt_exprs=constraints.concat(contact_starts),
         contact_body=np.array([c.body for c in contacts], int),
         contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
         contact_side=np.array([c.side for c in contacts]),
         contact_length=np.array([c.length for c in contacts]),
-        contact_masks=_contact_masks(subset, body_pos),
+        contact_masks=_contact_masks(nb, np.array([c.body for c in contacts], int)),
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -416,17 +429,6 @@ def _compile_contacts(per_finger: dict[str, GripperDesign], fingers: tuple[str, 
     return contacts
 
 
-def _contact_subsets(contacts: list[ContactSpec], nb: int) -> tuple[np.ndarray, np.ndarray]:
-    """The bodies each gap depends on, padded with body 0 (nc, S), and their one-hot scatter map."""
-    width = max(c.bodies.size for c in contacts) if contacts else 1
-    subset = np.zeros((len(contacts), width), int)
-    onehot = np.zeros((len(contacts), width, nb))
-    for j, c in enumerate(contacts):
-        subset[j, :c.bodies.size] = c.bodies
-        onehot[j, np.arange(c.bodies.size), c.bodies] = 1.0
-    return subset, onehot
-
-
 def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:
     """As-built theta_p (angle of the proximal axis from +x) and theta_d (theta_p minus the
     angle of the distal axis) of ``[phalanges]`` [rad]."""
@@ -447,18 +449,17 @@ def finger_angles(mech: Mechanism, delta: np.ndarray) -> tuple[np.ndarray, np.nd
     return theta_p, theta_d
 
 
-def _contact_masks(subset: np.ndarray, body_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Boolean masks used by the contact derivatives: where the contact's own body sits in its
-    subset (1, nc, S), the subset diagonal (1, 1, S, S), and the own-body pair (1, nc, S, S)."""
-    ns = subset.shape[1]
-    at_body = (np.arange(ns)[None, :] == body_pos[:, None])[None]
-    diag = np.eye(ns, dtype=bool)[None, None]
+def _contact_masks(nb: int, body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Boolean masks used by the contact derivatives: each contact's own body (1, nc, nb), the
+    diagonal (1, 1, nb, nb), and the own-body pair (1, nc, nb, nb)."""
+    at_body = (np.arange(nb)[None, :] == body[:, None])[None]
+    diag = np.eye(nb, dtype=bool)[None, None]
     return at_body, diag, at_body[..., :, None] & at_body[..., None, :]
 
 
 def rotated_terms(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``R(delta_k) S[k, e]`` for a batch: returns x and y parts, each of shape (N, nb, E)."""
-    sx, sy = exprs.s[..., 0], exprs.s[..., 1]  # (nb, E)
+    sx, sy = exprs.sx, exprs.sy  # (nb, E), contiguous
     c = cos[:, :, None]
     s = sin[:, :, None]
     return c * sx - s * sy, s * sx + c * sy
@@ -488,8 +489,8 @@ def evaluate(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray
         and the Hessian is diagonal in k: ``d2 v / d delta_k^2 = -(rx, ry)``.
     """
     rx, ry = rotated_terms(exprs, cos, sin)
-    shift = x[:, None] * exprs.xcoef[None, :]
+    shift = x[:, None] * exprs.xcoef
     value = np.empty((cos.shape[0], exprs.n, 2))
-    value[..., 0] = exprs.base[None, :, 0] + shift * u[0] + rx.sum(axis=1)
-    value[..., 1] = exprs.base[None, :, 1] + shift * u[1] + ry.sum(axis=1)
+    value[..., 0] = exprs.base_x + shift * u[0] + np.add.reduce(rx, axis=1)
+    value[..., 1] = exprs.base_y + shift * u[1] + np.add.reduce(ry, axis=1)
     return value, rx, ry

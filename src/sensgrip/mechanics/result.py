@@ -25,7 +25,7 @@ import numpy as np
 from sensgrip.design.model import PHALANX_ROLES, GripperDesign, PhalanxRole
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose, finger_pose, gripper_pose
-from sensgrip.mechanics.linkage import FINGERS, Mechanism, finger_angles
+from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate, finger_angles
 from sensgrip.mechanics.solver import Equilibrium
 
 if TYPE_CHECKING:  # annotations only: locked.py imports this module
@@ -305,7 +305,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
             parts_delta.append(eq.delta)
-            parts_pts.append(eq.points)
+            parts_pts.append(_tracked_points(mech, eq))
             parts_forced.append(np.zeros(eq.x.size, bool))
             if disk is not None:
                 parts_nu.append(eq.nu)
@@ -321,7 +321,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
-        parts_pts.append(np.repeat(e0.points, nf, axis=0))
+        parts_pts.append(np.repeat(_tracked_points(mech, e0), nf, axis=0))  # the frozen pose of the lock
         parts_forced.append(np.ones(nf, bool))
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
@@ -372,6 +372,13 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,
         events=tuple(events))
+
+
+def _tracked_points(mech: Mechanism, eq: Equilibrium) -> np.ndarray:
+    """Every tracked point (N, P, 2) of the rows of ``eq`` [m]: evaluated here, once per
+    segment of the result, not for every Newton batch."""
+    points, _, _ = evaluate(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
+    return points
 
 
 def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, seg_gap: np.ndarray,

@@ -25,6 +25,11 @@ rows are reported, never the events.
 With a compliant object (a force law such as the penalty law of eq 21) there are no events in
 the solver: contact forces follow from penetration and the sweep is one smooth batch.
 
+Up to the first touch of a rigid object the gripper closes freely, and the free closing motion
+does not depend on the object: the model solves it once per grid (:func:`free_motion`) and a
+sweep takes those rows from it, evaluating only its own gaps along them, then locates the first
+touch between the last open row and the first penetrating one as any other event.
+
 The parts live in their own modules: branch following in :mod:`~sensgrip.mechanics.continuation`,
 event location and locking in :mod:`~sensgrip.mechanics.events`, force control after a lock in
 :mod:`~sensgrip.mechanics.locked`, the result type in :mod:`~sensgrip.mechanics.result`.  This
@@ -52,9 +57,23 @@ __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepRe
 
 #: rows solved together in one Newton batch
 CHUNK = 256
+#: free closing motions a model keeps (one per grid and mechanism, the most recent ones), and the
+#: largest grid that uses one [rows] (~5 MB kept): a twin, a size inversion or a demo sweeps many
+#: disks on one grid; a longer grid follows its first branch only up to the first touch
+FREE_MOTION_GRIDS = 4
+FREE_MOTION_MAX_ROWS = 20_000
+#: rows per Newton batch of the free motion: no contacts enter it, so its batches are small
+#: (N x (nb + m)^2 doubles: 10 MB at 4096 rows of two fingers) and few batches cost fewer
+#: assemblies than CHUNK's
+FREE_MOTION_CHUNK = 4096
 #: a batch stops this factor past the predicted event (the prediction is linear, the event
-#: may come a little later) ...
-EVENT_OVERSHOOT = 1.1
+#: may come later: the distal gap of a finger whose proximal phalanx has just touched closes
+#: ~10 % later than its tangent says).  Overshooting is cheap, falling short is not: rows past
+#: the event cost only the coarse pass (continuation.solve_from ends the fine pass at the
+#: first flagged coarse row), while a batch that ends before the event costs a whole new
+#: batch (three to four Newton assemblies); 1.5 saves one on 91-93 mm (20 -> 17 assemblies a
+#: 401-step sweep on 92 mm, counted before the free motion was kept) ...
+EVENT_OVERSHOOT = 1.5
 #: ... plus this many rows, so that the event row itself is in the batch
 EVENT_MARGIN_ROWS = 3
 #: penetration of the as-built pose beyond which a disk is "too large" [m]
@@ -88,6 +107,9 @@ class GripperModel:
         #: cache of free_stroke_end(): the free pose at the end of the stroke, or the error
         #: raised where the free motion cannot reach it
         self._free_end: Equilibrium | LinkageClosureError | None = None
+        #: cache of free_motion(): (mechanism is the half one, grid bytes) -> rows, or None where
+        #: the free motion cannot follow the whole grid (most recent last)
+        self._free_motion: dict[tuple[bool, bytes], Equilibrium | None] = {}
 
     def solver(self, disk: Disk | None, symmetric: bool | None = None) -> Solver:
         """The solver for ``disk``; one finger only when gripper and object are symmetric."""
@@ -133,6 +155,38 @@ def free_stroke_end(model: GripperModel) -> Equilibrium:
     if isinstance(model._free_end, LinkageClosureError):
         raise model._free_end
     return model._free_end
+
+
+def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibrium | None:
+    """The free (no object) closing motion on the grid ``x`` (``x[0] = 0``), on the mechanism of
+    ``solver``; None where it cannot follow the whole grid (a loop toggles within it).
+
+    It does not depend on the object, so a model solves it once per grid and keeps it (the
+    last :data:`FREE_MOTION_GRIDS` grids): a sweep on a rigid object of up to
+    :data:`FREE_MOTION_MAX_ROWS` rows takes its rows up to the first touch from here, and only
+    evaluates its gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`).
+    """
+    half = solver.mech is model.half_mechanism
+    key = (half, x.tobytes())
+    cache = model._free_motion
+    if key in cache:
+        cache[key] = cache.pop(key)  # most recent last
+        return cache[key]
+    free_solver = model.solver(None, symmetric=half)
+    cur = free_solver.at_rest()
+    parts = [cur]
+    try:
+        for i in range(1, x.size, FREE_MOTION_CHUNK):
+            rows = solve_from(free_solver, cur, x[i:i + FREE_MOTION_CHUNK], np.zeros(0, bool))
+            parts.append(rows)
+            cur = rows.take(-1)
+        rows = Equilibrium.concat(parts)
+    except SolverError:  # a toggle or singular position on the grid: the sweep follows its branches itself
+        rows = None
+    cache[key] = rows
+    while len(cache) > FREE_MOTION_GRIDS:
+        cache.pop(next(iter(cache)))
+    return rows
 
 
 def graspable_diameters(model: GripperModel) -> tuple[float, float]:
@@ -272,8 +326,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         raise InputError(f"f_max must be a positive force [N] or None, got {f_max!r}")
     solver = model.solver(disk, symmetric)
     mech = solver.mech
-    if disk is not None:
-        _check_object(model, mech, disk)
+    if disk is not None and not solver.object_checked:
+        _check_object(model, mech, disk)  # raises, or holds for every sweep of this solver
+        solver.object_checked = True
 
     # Start: the as-built pose is the equilibrium at X = 0 (stress-free, the object clears it);
     # other first grid points are reached by continuation from there.
@@ -289,6 +344,27 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     cur = start
     i = 0
     last_lock_x = -np.inf
+    # Up to the first touch of a rigid object (or all along without one) the gripper closes
+    # freely: those rows come from the model's free motion on this grid, only the gaps are new.
+    # (Not for grids beyond FREE_MOTION_MAX_ROWS: the whole grid's free motion would be solved and
+    # held before the first touch is known.)
+    use_free = x[0] == 0.0 and x.size <= FREE_MOTION_MAX_ROWS and (disk is None or solver.n_multipliers)
+    free = free_motion(model, solver, x) if use_free else None
+    if free is not None:
+        batch = free if disk is None else solver.with_open_contacts(free)
+        k = first_violation(solver, batch, active)
+        if k is None:
+            segments.append(MovingRows(batch, active))
+            i = x.size
+        else:
+            if k > 0:
+                segments.append(MovingRows(batch.take(slice(0, k)), active))
+                cur = batch.take(k - 1)
+                i = k
+            cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+            events.extend(new_events)
+            if is_locked(mech, active):
+                events.extend(lock_events(mech, cur, active))
     while i < x.size:
         if is_locked(mech, active):
             if cur.x[0] <= last_lock_x + EVENT_X_SLACK:
@@ -311,7 +387,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         j = min(i + CHUNK, x.size)
         x_event = predicted_event(solver, cur, active)
         if x_event is not None:
-            # stop the batch a little past the predicted event: rows beyond it are wasted work
+            # stop the batch past the predicted event: rows far beyond it are wasted work
             reach = cur.x[0] + EVENT_OVERSHOOT * (x_event - cur.x[0])
             j = min(j, max(i + 2, int(np.searchsorted(x, reach)) + EVENT_MARGIN_ROWS))
         xs = x[i:j]
