@@ -7,7 +7,7 @@ Run::
 
 Every log comes from ``run(protocol, TwinBackend(...), seed=s)``.  Estimates read only the
 measured channels through :func:`sensgrip.estimation.analyze` and the functions under it; the
-truth (``Log.ground_truth``, the metadata's ``effective_diameter_m``, the devices' parameters)
+truth (``Log.ground_truth``, the metadata truth (``Log.ground_truth_metadata()``: ``effective_diameter_m``), the devices' parameters)
 is read here only, to score them.  Each seed is another rig (amplifier gain pattern, encoder
 offsets, disk print error), and each seed calibrates its own stage on its own Experiment 1 log.
 
@@ -234,7 +234,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         except Exception as exc:  # noqa: BLE001
             out["failures"].append(f"analyze {d} mm: {exc}")
             continue
-        eff = float(log.metadata["disk"]["effective_diameter_m"])
+        eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
         onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
                                  "model": None if res.diameter is None else res.diameter.diameter}

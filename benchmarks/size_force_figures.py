@@ -10,7 +10,7 @@ Prints a markdown table (figure | thesis | twin: median / worst | target | reach
 Every log comes from the public API (``TwinBackend().execute(profile, seed=s)``, the path
 ``sensgrip twin ...`` takes).  Estimates read only measured channels (``Log.channel``): ``t_s``,
 ``i_vcm_a``, ``x_act_m`` (and ``load_mass_kg`` for the calibration); truth is read through
-``Log.ground_truth`` and the metadata's ``effective_diameter_m`` only to score.
+``Log.ground_truth`` and the metadata truth (``Log.ground_truth_metadata()``: ``effective_diameter_m``) only to score.
 
 Pipeline per seed (one seed = one twin: its amplifier, its disks' shape errors):
 
@@ -217,7 +217,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         x = [on.proximal[0] for _, _, on in cal_runs]
         sx = [on.proximal[1] for _, _, on in cal_runs]
         d_nom = [d * MM for d, _, _ in cal_runs]
-        d_eff = [float(log.metadata["disk"]["effective_diameter_m"]) for _, log, _ in cal_runs]
+        d_eff = [float(log.ground_truth_metadata()["disk"]["effective_diameter_m"]) for _, log, _ in cal_runs]
         fits["regression (nominal d)"] = fit_size_model(x, d_nom, sx, design="nylon")
         fits["regression (measured d)"] = fit_size_model(x, d_eff, sx, design="nylon")
         fits["regression deg 2 (measured d)"] = fit_size_model(x, d_eff, sx, degree=2, design="nylon")
@@ -228,7 +228,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     for d, role, log, fe, on in analysed:
         if role != "test":
             continue
-        truth = float(log.metadata["disk"]["effective_diameter_m"])
+        truth = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
         kind = "calibration" if d in CALIBRATION_DISKS_MM else "other"
         if on.proximal is None:
             out["diam"].setdefault(("model", kind), []).append((math.inf, math.inf))

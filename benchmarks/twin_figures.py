@@ -453,7 +453,7 @@ def fig_contact(backend: TwinBackend, seed: int) -> tuple[list[Row], list[str]]:
     fingers = backend.fingers  # the twin's as-built fingers: hinge-stiffness deviation (a) and left rotation (b)
     grid = np.linspace(0.0, 8.0 * MM, 161)
     kin = GripperModel(fingers.right).sweep(grid, Disk(diameter), f_max=4.0).onsets("proximal")[0]
-    effective = float(log.metadata["disk"]["effective_diameter_m"])
+    effective = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
     kin_eff = GripperModel(fingers.right).sweep(grid, Disk(effective), f_max=4.0).onsets("proximal")[0]
     both = GripperModel(fingers.right, left=fingers.left).sweep(grid, Disk(diameter), f_max=4.0, symmetric=False)
     kin_left = both.onsets("proximal", "l")[0]

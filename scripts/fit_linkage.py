@@ -12,25 +12,36 @@ arms and the input-arm length I.  With |H6 H7| = E fixed this leaves six paramet
     H6 = H2 + I R(psi) (H3 - H2) / A
     H7 = H6 + E (cos beta, sin beta)
 
-Cost (every residual is scaled so that |r| <= 1 meets its target; J = sum r^2):
+Cost (every residual is scaled so that |r| <= 1 meets its target; J = sum (w r)^2).  Measured
+figures (eq 18, III.A onsets, III.D-E stiffness, Fig. 13) carry weight 1; the contact forces of
+III.F, which the thesis computed with SPACAR and never measured ("no experimental validation is
+executed to the contact forces"), carry ``FORCE_WEIGHT`` = 0.25 by default:
 
     r_slope  = (s - (-0.0221)) / (0.05 * 0.0221)           eq 18 slope, +-5 %;  s is the
                least-squares slope of theta_pc(d) (eq 17) against the model's proximal
                onsets X_p(d), d = 90..94 mm: the regression the thesis made for eq 18
+    r_slope05= (s05 - (-0.0221)) / (0.05 * 0.0221)         eq 18 as the free path's own slope:
+               least-squares dtheta_p/dX over 0 <= X <= 0.5 mm (eq 18 is linear in X)
     r_xp94   = (X_p(94) - 1.00 mm) / 0.15 mm                III.A
     r_xd94   = (X_d(94) - 3.75 mm) / 0.15 mm                III.A
-    r_k0     = (K_0 - 140 N/m) / 30 N/m                     no-contact stiffness 110-170 N/m
+    r_k0     = (K_0 - 140 N/m) / 30 N/m                     no-contact stiffness 110-170 N/m (5.5.3, III.D)
+    r_kmean  = (s_a K_mean - 205.5 N/m) / 20.5 N/m          Fig. 13 mean (200-211 N/m, measured) with the
+               model's mean no-contact stiffness over the Fig. 13 window (X = 0 to the 90 mm onset)
+               times the twin's hinge factor s_a = 1.2 (III.D: measured 20 % above simulated)
+    r_kflat  = s_a dK / 6 N/m                               Fig. 13: the 0.5 mm band over that window is
+               8 N/m in all, sensor noise included (the twin's sensor chain alone gives ~7 N/m,
+               benchmarks/twin_figures.py), so the gripper's own stiffness change dK (max - min
+               over the window) must stay within a few N/m
     r_kh     = sum_d max(0, (450 - K_half(d)) / 50)         half-contact stiffness > 400 N/m
-    r_fp     = (F_prox(92 mm, 4 N) - 2.0 N) / 0.2 N         III.F
-    r_fd     = (F_dist(92 mm, 4 N) - 1.4 N) / 0.14 N        III.F
+    r_fp     = (F_prox(92 mm, 4 N) - 2.0 N) / 0.2 N         III.F (computed, weight FORCE_WEIGHT)
+    r_fd     = (F_dist(92 mm, 4 N) - 1.4 N) / 0.14 N        III.F (computed, weight FORCE_WEIGHT)
     r_clear  = 10 max(0, (1 mm - clearance) / 1 mm)          links clear of the 90-94 mm disks
     r_centre = 10 max(0, (2 mm - min y) / 2 mm)              crank and links stay on their side
     r_trans  = 10 max(0, (25 deg - worst transmission angle) / 25 deg)   no toggle on 0-10 mm
 
-Optional (only with ``--weights kflat=W``): ``r_kflat = max(0, (dK - 8 N/m) / 8 N/m)``, dK the
-range of the no-contact drive stiffness from X = 0 to the 90 mm proximal onset (Fig. 13's flat
-8 N/m band at 0.5 mm).  ``--weights`` multiplies residuals (e.g. ``fp92=0.3``).  The preset was
-fitted with the defaults; docs/linkage-fit.md lists the alternatives.
+``--weights`` multiplies residuals (e.g. ``fp92=1,fd92=1`` for the earlier equal-weight fit,
+``kflat=0,kmean=0,slope05=0`` for its cost); docs/linkage-fit.md lists the alternatives and the
+preset's figures.
 
 Usage::
 
@@ -62,6 +73,7 @@ from sensgrip.errors import SensgripError
 from sensgrip.mechanics.contact import Disk, proximal_contact_angle
 from sensgrip.mechanics.report import point_segment_distance
 from sensgrip.mechanics.sweep import GripperModel
+from sensgrip.twin.imperfections import Imperfections
 
 MM = 1e-3
 A, B, C, E = 36.28, 56.90, 18.60, 50.0  # Table 1 [mm]
@@ -71,6 +83,12 @@ PRESETS = ("nylon", "steel")
 #: which circle intersection gives H3: +1 puts B behind (outside) the proximal phalanx
 BRANCH = 1.0
 FITTED = ("H2", "H3", "H4", "H6", "H7")
+#: weight of the computed (never measured) contact forces of III.F against the measured figures
+FORCE_WEIGHT = 0.25
+#: default residual weights (anything not listed: 1)
+DEFAULT_WEIGHTS = {"fp92": FORCE_WEIGHT, "fd92": FORCE_WEIGHT}
+#: the twin's hinge-stiffness factor (III.D: measured drive stiffness ~20 % above the simulated one)
+HINGE_SCALE = Imperfections().hinge_stiffness_scale
 
 
 def _raw(name: str = "nylon") -> dict:
@@ -122,12 +140,15 @@ def metrics(design: GripperDesign, n_grid: int = 41) -> dict[str, float]:
     l0 = design.palm_half_width
     out: dict[str, float] = {}
     # free closing motion over the whole stroke: slope, stiffness, transmission angles
-    xf = np.linspace(0.0, design.slider.stroke, 51)
+    # 0.1 mm steps: the Fig. 13 window and the 0.5 mm slope window get enough points
+    xf = np.linspace(0.0, design.slider.stroke, round(design.slider.stroke / (0.1 * MM)) + 1)
     free = model.sweep(xf)
     tp = free.theta_p[:, 0]
     out["k0"] = float(free.stiffness[0])
     out["free_x"], out["free_k"] = xf, free.stiffness
     out["slope_x0"] = float((tp[1] - tp[0]) / ((xf[1] - xf[0]) / MM))
+    near = xf <= 0.5 * MM + 1e-12
+    out["slope05"] = float(np.polyfit(xf[near] / MM, tp[near], 1)[0])
     onsets = []
     for d in DIAMETERS:
         target = float(proximal_contact_angle(d * MM, l0))
@@ -185,18 +206,24 @@ def metrics(design: GripperDesign, n_grid: int = 41) -> dict[str, float]:
     out["kh_min"] = float(np.nanmin(kh)) if np.any(np.isfinite(kh)) else np.nan
     x90 = out["onsets"][0] * MM if np.isfinite(out["onsets"][0]) else np.nan
     window = out["free_x"] <= x90
-    out["k_drop"] = float(np.ptp(out["free_k"][window])) if np.isfinite(x90) and window.sum() > 1 else np.nan
+    ok = np.isfinite(x90) and window.sum() > 1
+    out["k_drop"] = float(np.ptp(out["free_k"][window])) if ok else np.nan
+    out["k_mean"] = float(np.mean(out["free_k"][window])) if ok else np.nan
     out["kh"] = np.array(kh)
     out["clearance_mm"] = clear / MM
     return out
 
 
-def residuals(m: dict[str, float], weights: dict[str, float] | None = None) -> dict[str, float]:
-    r = {
+def residuals(m: dict[str, float]) -> dict[str, float]:
+    """Unweighted residuals of the module docstring, |r| <= 1 meets each target."""
+    return {
         "slope": (m["slope"] + 0.0221) / (0.05 * 0.0221),
+        "slope05": (m["slope05"] + 0.0221) / (0.05 * 0.0221),
         "xp94": (m["xp94"] - 1.0) / 0.15,
         "xd94": (m["xd94"] - 3.75) / 0.15,
         "k0": (m["k0"] - 140.0) / 30.0,
+        "kmean": (HINGE_SCALE * m["k_mean"] - 205.5) / 20.5,
+        "kflat": HINGE_SCALE * m["k_drop"] / 6.0,
         "kh": float(np.sum(np.maximum(0.0, (450.0 - m["kh"]) / 50.0))),
         "fp92": (m["fp92"] - 2.0) / 0.2,
         "fd92": (m["fd92"] - 1.4) / 0.14,
@@ -204,9 +231,12 @@ def residuals(m: dict[str, float], weights: dict[str, float] | None = None) -> d
         "centre": 10.0 * max(0.0, (2.0 - m["min_y_mm"]) / 2.0),
         "trans": 10.0 * max(0.0, (25.0 - m["transmission_min_deg"]) / 25.0),
     }
-    if weights and "kflat" in weights:  # optional: no-contact stiffness flat to 8 N/m up to the 90 mm onset (Fig. 13)
-        r["kflat"] = max(0.0, (m["k_drop"] - 8.0) / 8.0)
-    return r
+
+
+def weighted(r: dict[str, float], weights: dict[str, float] | None = None) -> np.ndarray:
+    """The weighted residual vector: DEFAULT_WEIGHTS, overridden by ``weights``."""
+    w = dict(DEFAULT_WEIGHTS, **(weights or {}))
+    return np.array([w.get(k, 1.0) * v for k, v in r.items()], dtype=float)
 
 
 def cost(p: np.ndarray, weights: dict[str, float] | None = None, branch: float = BRANCH) -> float:
@@ -220,28 +250,31 @@ def cost(p: np.ndarray, weights: dict[str, float] | None = None, branch: float =
         m = metrics(make_design(pts), n_grid=33)
     except (SensgripError, np.linalg.LinAlgError, FloatingPointError, ValueError):
         return 1e5
-    r = residuals(m, weights)
-    values = np.array([weights.get(k, 1.0) * v for k, v in r.items()], dtype=float)
+    values = weighted(residuals(m), weights)
     if not np.all(np.isfinite(values)):
         return 1e4 + float(np.sum(np.nan_to_num(values, nan=0.0) ** 2))
     return float(np.sum(values**2))
 
 
-def report(points: dict[str, tuple[float, float]]) -> dict[str, float]:
+def report(points: dict[str, tuple[float, float]], weights: dict[str, float] | None = None) -> dict[str, float]:
     m = metrics(make_design(points), n_grid=401)
     r = residuals(m)
     print("geometry [mm]: " + ", ".join(f"{k} = ({v[0]:.3f}, {v[1]:.3f})" for k, v in points.items()))
-    print(f"  slope (eq 18 regression) {m['slope']:.5f} rad/mm   slope at X=0 {m['slope_x0']:.5f} rad/mm")
+    print(f"  slope (eq 18 regression) {m['slope']:.5f} rad/mm; over 0-0.5 mm {m['slope05']:.5f}; "
+          f"at X=0 {m['slope_x0']:.5f} rad/mm")
     print(f"  94 mm onsets: proximal {m['xp94']:.3f} mm, distal {m['xd94']:.3f} mm")
     print(f"  proximal onsets 90..94 mm: {np.array2string(m['onsets'], precision=3)} mm")
+    print(f"  no-contact stiffness over the Fig. 13 window (0 to the 90 mm onset): mean {m['k_mean']:.1f}, "
+          f"range {m['k_drop']:.1f} N/m (x {HINGE_SCALE:g} in the twin: {HINGE_SCALE * m['k_mean']:.1f} / "
+          f"{HINGE_SCALE * m['k_drop']:.1f} N/m)")
     print(f"  no-contact stiffness {m['k0']:.1f} N/m; half-contact at onset 90/92/94: "
           f"{np.array2string(m['kh'], precision=0)} N/m")
     print(f"  92 mm at 4 N: proximal {m['fp92']:.3f} N, distal {m['fd92']:.3f} N")
     print(f"  clearance to disks {m['clearance_mm']:.2f} mm; min y {m['min_y_mm']:.2f} mm; "
           f"worst transmission angle {m['transmission_min_deg']:.1f} deg")
     print("  residuals: " + ", ".join(f"{k} {v:+.2f}" for k, v in r.items()))
-    total = float(np.sum(np.array(list(r.values())) ** 2))
-    print(f"  cost J = {total:.4f}")
+    total = float(np.sum(weighted(r, weights) ** 2))
+    print(f"  cost J = {total:.4f} (weights {dict(DEFAULT_WEIGHTS, **(weights or {}))}, others 1)")
     m["cost"] = total
     return m
 
@@ -284,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         weights[key.strip()] = float(value)
     extra = (weights, args.branch)
     if args.evaluate:
-        report({k: tuple(BASE["points"][k]) for k in FITTED})
+        report({k: tuple(BASE["points"][k]) for k in FITTED}, weights)
         return 0
     t0 = time.perf_counter()
     engine = None
@@ -313,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     if points is None:
         print("no closable geometry found", file=sys.stderr)
         return 1
-    m = report(points)
+    m = report(points, weights)
     if args.write:
         write_points(points, m["cost"])
     return 0

@@ -29,7 +29,7 @@ class LogFormatError(InputError):
 
 
 class ProtectedChannelError(InputError):
-    """An estimator was asked to read a ground-truth (``true_*``) channel."""
+    """An estimator was asked to read ground truth: a ``true_*`` channel or the metadata's ``truth``."""
 
 
 class SolverError(SensgripError, RuntimeError):

@@ -5,19 +5,36 @@ metadata as plain JSON values, normalised the same way (one JSON round trip), so
 is exactly what every file reader returns for it.  The function lives in this leaf module
 because both the log (level 1, :mod:`sensgrip.io`) and the command profile (level 1,
 :mod:`sensgrip.commands`) need it and neither may import the other.
+
+Truth in the metadata
+---------------------
+What a simulated log knows and a rig could not (the twin's effective disk diameter, the sizes
+of its imperfections, the stage's mass and damping, the kinetostatic onsets of its load table,
+the per-run placement and temperature) lives under ONE key, :data:`TRUTH_KEY` (``"truth"``),
+fenced off like the ``true_*`` channels.  A log's metadata is a :class:`LogMetadata`: reading
+``metadata["truth"]`` (or ``.get("truth")``) raises :class:`~sensgrip.errors.ProtectedChannelError`,
+and iterating it, ``dict(metadata)``, ``len`` and ``in`` see only what a rig records, so an
+estimator cannot read truth by accident.  Benchmarks and tests read it through
+:meth:`LogMetadata.ground_truth` (:meth:`sensgrip.io.Log.ground_truth_metadata`); writers and
+copies that must keep it use :meth:`LogMetadata.with_truth`.
 """
 
 from __future__ import annotations
 
+import copy
 import json
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
-from sensgrip.errors import LogFormatError
+from sensgrip.errors import LogFormatError, ProtectedChannelError
 
-__all__ = ["normalise_metadata"]
+__all__ = ["TRUTH_KEY", "LogMetadata", "normalise_metadata"]
+
+#: the one metadata key holding ground truth (what a rig could not know)
+TRUTH_KEY = "truth"
 
 # Well-known metadata keys and the JSON types they must have; anything else is free-form.
 _METADATA_TYPES: Mapping[str, tuple[type, ...]] = MappingProxyType(
@@ -27,6 +44,7 @@ _METADATA_TYPES: Mapping[str, tuple[type, ...]] = MappingProxyType(
         "protocol": (str, dict),
         "seed": (int, type(None)),
         "versions": (dict,),
+        TRUTH_KEY: (dict,),
     }
 )
 
@@ -47,12 +65,16 @@ def normalise_metadata(metadata: Mapping[str, object]) -> dict[str, object]:
         Keys are strings; values are JSON-able (str, int, float, bool, None, lists, dicts;
         numpy scalars are accepted and become Python numbers).
 
+        A :class:`LogMetadata` is taken whole, its truth included.
+
     Raises
     ------
     LogFormatError
         If a key is not a string, a value is not JSON-able or not finite, or a well-known key
-        (``design``, ``disk``, ``protocol``, ``seed``, ``versions``) has the wrong type.
+        (``design``, ``disk``, ``protocol``, ``seed``, ``versions``, ``truth``) has the wrong type.
     """
+    if isinstance(metadata, LogMetadata):
+        return metadata.with_truth()
     if not isinstance(metadata, Mapping):
         raise LogFormatError(f"metadata must be a mapping, got {type(metadata).__name__}")
     for key, value in metadata.items():
@@ -77,3 +99,83 @@ def normalise_metadata(metadata: Mapping[str, object]) -> dict[str, object]:
         if not isinstance(ver, str):
             raise LogFormatError(f"metadata['versions'][{package!r}] must be a version string, got {ver!r}")
     return plain
+
+
+class LogMetadata(Mapping[str, object]):
+    """A log's metadata: read-only plain JSON with its :data:`TRUTH_KEY` entry fenced off.
+
+    Parameters
+    ----------
+    metadata : Mapping[str, object]
+        Metadata as accepted by :func:`normalise_metadata` (another ``LogMetadata`` included).
+
+    Notes
+    -----
+    The mapping shows what a rig records: iteration, ``len``, ``in`` and ``dict(metadata)``
+    leave the truth out, and ``metadata["truth"]`` / ``metadata.get("truth")`` raise
+    :class:`~sensgrip.errors.ProtectedChannelError` (module notes).  Equality compares the whole
+    content, truth included.  Nested values are the stored dicts and lists themselves: copy
+    before changing them (:meth:`with_truth` returns a deep copy).
+    """
+
+    __slots__ = ("_data",)
+
+    def __init__(self, metadata: Mapping[str, object] | None = None) -> None:
+        self._data: dict[str, Any] = normalise_metadata({} if metadata is None else metadata)
+
+    def __getitem__(self, key: str) -> Any:
+        if key == TRUTH_KEY:
+            raise ProtectedChannelError(
+                f"metadata[{TRUTH_KEY!r}] is ground truth (what the twin knows and a rig could not); estimators "
+                "may not read it (benchmarks and tests use Log.ground_truth_metadata())"
+            )
+        return self._data[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return (k for k in self._data if k != TRUTH_KEY)
+
+    def __len__(self) -> int:
+        return len(self._data) - (TRUTH_KEY in self._data)
+
+    def __contains__(self, key: object) -> bool:
+        return key != TRUTH_KEY and key in self._data
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, LogMetadata):
+            return self._data == other._data
+        if isinstance(other, Mapping):
+            return self._data == dict(other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]  # holds dicts: not hashable
+
+    def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
+        return (LogMetadata, (self._data,))
+
+    def __repr__(self) -> str:
+        shown = {k: self._data[k] for k in self}
+        return f"LogMetadata({shown!r}{', truth=<fenced>' if self.has_truth else ''})"
+
+    @property
+    def has_truth(self) -> bool:
+        """Whether the metadata holds a truth entry."""
+        return TRUTH_KEY in self._data
+
+    def ground_truth(self) -> dict[str, Any]:
+        """The truth entry as a deep copy; for benchmarks and tests only.
+
+        Raises
+        ------
+        LogFormatError
+            If the metadata holds no truth (a rig's log, or one stripped by ``Log.measured``).
+        """
+        if not self.has_truth:
+            raise LogFormatError(
+                f"the log's metadata holds no {TRUTH_KEY!r} entry (only a twin log does; Log.measured() drops it); "
+                f"it holds {sorted(self)}"
+            )
+        return copy.deepcopy(self._data[TRUTH_KEY])
+
+    def with_truth(self) -> dict[str, Any]:
+        """Everything, truth included, as a deep plain copy (for writers and for copies of a log)."""
+        return copy.deepcopy(self._data)

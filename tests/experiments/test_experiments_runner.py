@@ -58,7 +58,9 @@ def test_repeatability_runs_share_the_disk_not_the_encoder(backend) -> None:
         np.testing.assert_array_equal(t, truth[0])  # same hardware, same physics
     offsets = [float(np.median(r.channel("x_act_m") - t)) for r, t in zip(runs, truth)]
     assert 1e-6 < np.ptp(offsets) < 100e-6
-    assert log.metadata["disk"]["effective_diameter_m"] == runs[0].metadata["disk"]["effective_diameter_m"]
+    eff = [r.ground_truth_metadata()["disk"]["effective_diameter_m"] for r in runs]
+    assert eff == [eff[0]] * 4  # one physical disk
+    assert [t["disk"]["effective_diameter_m"] for t in log.ground_truth_metadata()["runs"]] == eff
 
 
 def test_default_backend_is_the_twin() -> None:

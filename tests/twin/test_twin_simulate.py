@@ -125,9 +125,11 @@ def test_log_contract(backend) -> None:
     assert meta["seed"] == 2 and meta["design"]["name"] == "nylon"
     assert set(meta["versions"]) == {"sensgrip", "numpy", "scipy"}
     assert meta["protocol"]["profile"]["rate_hz"] == 200.0
-    assert meta["imperfections"] == backend.config.imperfections.to_dict()  # the run's, not a default
     assert meta["twin"]["current_sensor"] == "perfect"
-    assert abs(meta["disk"]["effective_diameter_m"] - 92 * MM) <= 0.1 * MM  # imperfection (d)
+    assert meta["disk"] == {"diameter_m": 92 * MM}  # the nominal disk: what the lab wrote on it
+    truth = log.ground_truth_metadata()
+    assert truth["imperfections"] == backend.config.imperfections.to_dict()  # the run's, not a default
+    assert abs(truth["disk"]["effective_diameter_m"] - 92 * MM) <= 0.1 * MM  # imperfection (d)
     # perfect source (II.F): the reading is the command; v_cmd = I / 150 mA/V (App. B)
     np.testing.assert_array_equal(log.channel("i_vcm_a"), log.channel("i_cmd_a"))
     np.testing.assert_allclose(log.channel("v_cmd_v"), log.channel("i_cmd_a") / 0.150, rtol=1e-12)
@@ -256,3 +258,34 @@ def test_seed_is_any_non_negative_integer(backend) -> None:
         backend.execute(profile, seed=-1)
     with pytest.raises(InputError, match=r"simulate: seed must be an integer >= 0, got 1.0"):
         backend.execute(profile, seed=1.0)
+
+
+#: metadata keys that only the twin can know; none may appear outside the fenced truth entry
+_TWIN_ONLY_KEYS = ("effective_diameter_m", "onset_proximal_m", "onset_distal_m", "imperfections",
+                   "hinge_stiffness_scale", "left_finger_rotation_rad", "damping_ratio", "stiffness_n_per_m",
+                   "mass_kg", "ambient_temperature_c", "load_table", "stage")
+
+
+def _keys(value) -> set[str]:
+    if isinstance(value, dict):
+        return set(value) | set().union(*(_keys(v) for v in value.values()))
+    if isinstance(value, list):
+        return set().union(*(_keys(v) for v in value)) if value else set()
+    return set()
+
+
+def test_what_a_rig_cannot_know_is_only_in_the_fenced_truth(backend, tmp_path) -> None:
+    """The rig-visible metadata holds none of the twin-only keys; the truth holds them all, fenced
+    (ProtectedChannelError), and survives every log file format."""
+    log = backend.execute(_grasp_profile(), seed=2)
+    visible = _keys(dict(log.metadata))
+    assert not visible & set(_TWIN_ONLY_KEYS), visible & set(_TWIN_ONLY_KEYS)
+    truth = log.ground_truth_metadata()
+    assert {"effective_diameter_m", "onset_proximal_m", "imperfections", "mass_kg", "damping_ratio"} <= _keys(truth)
+    with pytest.raises(ProtectedChannelError, match=r"metadata\['truth'\] is ground truth"):
+        log.metadata["truth"]
+    for suffix in ("csv", "mat", "npz"):
+        write_log(log, tmp_path / f"g.{suffix}")
+        back = read_log(tmp_path / f"g.{suffix}")
+        assert back.ground_truth_metadata() == truth, suffix
+    assert not log.measured().metadata.has_truth

@@ -209,7 +209,7 @@ def _size_figures(a: DemoAnalysis) -> list[EmbeddedFigure]:
     onsets, truth = {}, {}
     estimates: dict[str, dict[float, tuple[float, float]]] = {"regression": {}, "model": {}}
     for d, res in a.analyses.items():
-        truth[d] = float(a.grasps[d].metadata["disk"]["effective_diameter_m"])  # type: ignore[index]
+        truth[d] = float(a.grasps[d].ground_truth_metadata()["disk"]["effective_diameter_m"])  # type: ignore[index]
         o = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
         if o is not None:
             onsets[d] = (o.x, o.uncertainty)

@@ -391,8 +391,7 @@ def _model_rows(sweep: SweepResult) -> tuple[list[ResultRow], float]:
 
 
 def _stage_rows(frf_fit: SecondOrderFit, step: Log) -> list[ResultRow]:
-    meta = step.metadata.get("twin", {})
-    stage = meta.get("stage", {}) if isinstance(meta, Mapping) else {}
+    stage = step.ground_truth_metadata().get("stage", {}) if step.metadata.has_truth else {}
     f_true = zeta_true = None
     if stage:
         f_true = math.sqrt(float(stage["stiffness_n_per_m"]) / float(stage["mass_kg"])) / (2.0 * math.pi)
@@ -572,7 +571,7 @@ def _size_rows(analyses: Mapping[float, AnalysisResult], grasps: Mapping[float, 
     err_reg: list[float] = []
     err_model: list[float] = []
     for d, res in analyses.items():
-        truth = float(grasps[d].metadata["disk"]["effective_diameter_m"])
+        truth = float(grasps[d].ground_truth_metadata()["disk"]["effective_diameter_m"])
         o = onsets[d]
         reg = None if size_model is None or o is None else diameter_from_regression(o.x, o.uncertainty, size_model)
         model = res.diameter
@@ -702,7 +701,8 @@ def analyse_logs(logs: Mapping[str, Log], settings: DemoSettings, *, vcm_truth: 
     frf = estimate_frf(logs["chirp"])
     frf_fit = fit_second_order(frf)
     say("tables")
-    scale = logs[grasp_log_name(settings.disks_mm[0])].metadata.get("imperfections", {})
+    first = logs[grasp_log_name(settings.disks_mm[0])]
+    scale = first.ground_truth_metadata().get("imperfections", {}) if first.metadata.has_truth else {}
     scale_truth = float(scale["hinge_stiffness_scale"]) if isinstance(scale, Mapping) and scale else None
     rows: list[ResultRow] = []
     rows += model_rows

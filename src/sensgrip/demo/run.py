@@ -97,15 +97,6 @@ def _trim(log: Log, protocol: Protocol) -> Log:
     return Log(log.time, keep, units, log.metadata)
 
 
-def _plain(value: Any) -> Any:
-    """Metadata as plain dicts and lists (a Log's read-only mappings do not pickle)."""
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
 def _run_one(args: tuple[str, Protocol, int, Path | None]) -> tuple[str, tuple[Any, ...]]:
     """One experiment on a default twin, its CSV written into ``folder`` when given (a process-pool
     task: module level, picklable arguments and result)."""
@@ -113,7 +104,7 @@ def _run_one(args: tuple[str, Protocol, int, Path | None]) -> tuple[str, tuple[A
     log = _trim(run(protocol, TwinBackend(), seed=seed), protocol)
     if folder is not None:
         write_csv(log, folder / f"{name}.csv")
-    return name, (log.time, dict(log.channels), dict(log.units), _plain(log.metadata))
+    return name, (log.time, dict(log.channels), dict(log.units), log.metadata.with_truth())
 
 
 def run_experiments(settings: DemoSettings, *, jobs: int | None = None,

@@ -12,7 +12,6 @@ in :data:`ASSEMBLERS` (no string dispatch):
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -30,6 +29,7 @@ from sensgrip.experiments.protocols import (
     VoltageStep,
 )
 from sensgrip.io.log import Log
+from sensgrip.metadata import TRUTH_KEY
 
 __all__ = ["ASSEMBLERS", "run", "settled_rows", "split_runs", "total_samples"]
 
@@ -80,8 +80,20 @@ def _single(protocol: Protocol, profiles: Sequence[CommandProfile], logs: Sequen
     return logs[0]
 
 
+def _combined_metadata(logs: Sequence[Log]) -> dict[str, Any]:
+    """The first log's metadata (a deep copy) with the truth of every run under ``truth["runs"]``.
+
+    Each run of the twin has its own truth (the disk's placement, the coil's temperature, the
+    hinges' creep state); a log built from several keeps all of them, in run order.
+    """
+    meta = logs[0].metadata.with_truth()  # a deep copy: never mutate a Log's metadata
+    if any(log.metadata.has_truth for log in logs):
+        meta[TRUTH_KEY] = {"runs": [log.ground_truth_metadata() if log.metadata.has_truth else {} for log in logs]}
+    return meta
+
+
 def _runs(protocol: Protocol, profiles: Sequence[CommandProfile], logs: Sequence[Log]) -> Log:
-    meta = copy.deepcopy(dict(logs[0].metadata))  # never mutate a Log's metadata
+    meta = _combined_metadata(logs)
     meta["runs"] = [{"repetition": p.repetition, "t_start_s": p.t0, "n_samples": p.n_samples} for p in profiles]
     meta.get("protocol", {}).pop("profile", None)  # per-run details live in "runs"
     return Log.concat(logs, metadata=meta)
@@ -107,25 +119,29 @@ def settled_rows(protocol: Calibration, profiles: Sequence[CommandProfile], logs
                 # a constant channel (weight, command) keeps its exact value, not a rounded mean
                 value = float(part[0]) if part.min() == part.max() else float(np.mean(part))
                 columns.setdefault(name, []).append(value)
-    meta = copy.deepcopy(dict(logs[0].metadata))  # never mutate a Log's metadata
+    meta = _combined_metadata(logs)
     meta.get("protocol", {}).pop("profile", None)
     meta["rows"] = "one settled row per (weight, current) step: mean over the last average_s of each dwell"
     return Log(np.array(times), {n: np.array(v) for n, v in columns.items()}, {}, meta)
 
 
 def split_runs(log: Log) -> list[Log]:
-    """Cut a repeatability Log back into one Log per run (uses ``metadata["runs"]``)."""
+    """Cut a repeatability Log back into one Log per run (uses ``metadata["runs"]``); each run gets
+    its own truth back (``truth["runs"][k]``)."""
     runs = log.metadata.get("runs")
     if not isinstance(runs, list) or not runs:
         raise LogFormatError("split_runs: the log has no metadata['runs'] (not a repeatability log)")
     starts = [float(r["t_start_s"]) for r in runs]
     ends = starts[1:] + [float("inf")]
+    truths = log.ground_truth_metadata().get("runs") if log.metadata.has_truth else None
     out = []
-    for r, t0, t1 in zip(runs, starts, ends):
+    for k, (r, t0, t1) in enumerate(zip(runs, starts, ends)):
         part = log.slice(t0, t1)
-        meta: dict[str, Any] = copy.deepcopy(dict(part.metadata))
+        meta: dict[str, Any] = dict(part.metadata)  # the truth is left out here, and set per run below
         meta.pop("runs", None)
         meta["repetition"] = r["repetition"]
+        if isinstance(truths, list) and k < len(truths):
+            meta[TRUTH_KEY] = truths[k]
         out.append(Log(part.time, dict(part.channels), {}, meta))
     return out
 

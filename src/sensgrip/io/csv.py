@@ -276,7 +276,7 @@ def format_csv(log: Log) -> str:
     names = [TIME, *log.channels]
     lines = [
         f"# {MAGIC} v{FORMAT_VERSION}",
-        f"# metadata: {dumps_json(dict(log.metadata))}",
+        f"# metadata: {dumps_json(log.metadata.with_truth())}",
         "# units: " + ",".join(f"{n}={log.units[n]}" for n in names),
         ",".join(names),
     ]

@@ -9,7 +9,9 @@ never separated from its unit (see :data:`UNIT_SUFFIXES`).
 Channels whose names start with ``true_`` hold ground truth (what the twin knows and a sensor
 cannot measure).  They are stored next to the measured channels but :meth:`Log.channel` refuses
 to return them: estimators read through :meth:`Log.channel`, benchmarks and tests read truth
-through the explicit :meth:`Log.ground_truth`.
+through the explicit :meth:`Log.ground_truth`.  Truth in the metadata (``metadata["truth"]``)
+is fenced the same way (:class:`sensgrip.metadata.LogMetadata`; read it with
+:meth:`Log.ground_truth_metadata`).
 
 The constructor validates structure only (shapes, finiteness, monotonic time, names, units);
 the readers in :mod:`sensgrip.io` additionally check that magnitudes fit their units
@@ -28,7 +30,7 @@ from types import MappingProxyType
 import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError, ProtectedChannelError
-from sensgrip.metadata import normalise_metadata
+from sensgrip.metadata import LogMetadata
 from sensgrip.validation import as_real_array, is_real, readonly, require_finite
 
 #: name of the time axis; its unit is always seconds
@@ -173,7 +175,9 @@ class Log:
         suffix; an entry that contradicts the suffix is an error.
     metadata : Mapping[str, object], optional
         JSON-able values.  Well-known keys: ``design`` (preset name or dict), ``disk``,
-        ``protocol``, ``seed`` (int or None) and ``versions`` (package -> version string).
+        ``protocol``, ``seed`` (int or None), ``versions`` (package -> version string) and
+        ``truth`` (what a rig could not know; stored as a :class:`~sensgrip.metadata.LogMetadata`
+        that fences it off).
 
     Raises
     ------
@@ -231,7 +235,7 @@ class Log:
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "channels", MappingProxyType(channels))
         object.__setattr__(self, "units", MappingProxyType(units))
-        object.__setattr__(self, "metadata", MappingProxyType(normalise_metadata(self.metadata)))
+        object.__setattr__(self, "metadata", LogMetadata(self.metadata))
 
     def _complete_units(self, channels: Mapping[str, np.ndarray]) -> dict[str, str]:
         if not isinstance(self.units, Mapping):
@@ -261,7 +265,7 @@ class Log:
             and list(self.channels) == list(other.channels)
             and all(np.array_equal(self.channels[n], other.channels[n]) for n in self.channels)
             and dict(self.units) == dict(other.units)
-            and dict(self.metadata) == dict(other.metadata)
+            and self.metadata == other.metadata  # truth included
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays, like numpy: not hashable
@@ -370,10 +374,20 @@ class Log:
 
     # -- derived logs -------------------------------------------------------------------
 
+    def ground_truth_metadata(self) -> dict[str, object]:
+        """Return the metadata's fenced ``truth`` entry (a deep copy); for benchmarks and tests only.
+
+        Raises
+        ------
+        LogFormatError
+            If the log holds no truth in its metadata (see :class:`sensgrip.metadata.LogMetadata`).
+        """
+        return self.metadata.ground_truth()
+
     def measured(self) -> Log:
-        """Return a copy without the ground-truth ``true_*`` channels."""
+        """Return a copy without the ground-truth ``true_*`` channels and the metadata's truth."""
         kept = {n: a for n, a in self.channels.items() if not is_ground_truth(n)}
-        return Log(self.time, kept, {n: self.units[n] for n in kept}, self.metadata)
+        return Log(self.time, kept, {n: self.units[n] for n in kept}, dict(self.metadata))
 
     def with_channels(self, **arrays: np.ndarray) -> Log:
         """Return a new log with channels added, or replaced in place when the name exists.
@@ -445,7 +459,7 @@ class Log:
                 raise LogFormatError(
                     f"concat: log {k} has channels {list(other.channels)}, log 0 has {list(first.channels)}"
                 )
-            if metadata is None and dict(other.metadata) != dict(first.metadata):
+            if metadata is None and other.metadata != first.metadata:
                 raise LogFormatError(f"concat: log {k} has different metadata from log 0; pass metadata=")
         # the Log constructor reports any overlap with the sample index and times
         time = np.concatenate([log.time for log in logs])

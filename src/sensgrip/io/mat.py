@@ -357,7 +357,7 @@ def write_mat(log: Log, path: PathArg) -> None:
         raise LogFormatError(f"channel names {too_long} exceed MATLAB's {_MAX_NAME}-character limit")
     variables: dict[str, object] = {TIME: log.time.reshape(-1, 1)}
     variables.update((n, a.reshape(-1, 1)) for n, a in log.channels.items())
-    variables[METADATA_VARIABLE] = dumps_json(dict(log.metadata))
+    variables[METADATA_VARIABLE] = dumps_json(log.metadata.with_truth())
     variables[UNITS_VARIABLE] = dumps_json(dict(log.units))
     buffer = io.BytesIO()
     scipy.io.savemat(buffer, variables, format="5", do_compression=True, oned_as="column")

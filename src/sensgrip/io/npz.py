@@ -71,7 +71,7 @@ def write_npz(log: Log, path: PathArg) -> None:
         "version": FORMAT_VERSION,
         "channels": list(log.channels),
         "units": dict(log.units),
-        "metadata": dict(log.metadata),
+        "metadata": log.metadata.with_truth(),
     }
     with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED) as archive:
         _add_member(archive, TIME, log.time)

@@ -15,6 +15,7 @@ import numpy as np
 import scipy
 
 from sensgrip.mechanics.contact import Disk
+from sensgrip.metadata import TRUTH_KEY
 from sensgrip.twin.gripper_load import GripperLoad
 
 if TYPE_CHECKING:  # annotations only: simulate imports this module
@@ -34,23 +35,20 @@ def _versions() -> dict[str, str]:
 
 def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk: Disk | None,
                  fingers: Fingers | None, load: GripperLoad | None, n_sub: int, h: float) -> dict[str, Any]:
-    """The metadata of a twin log: design, disk, protocol, seed, imperfections, integrator, versions.
+    """The metadata of a twin log: what a rig records, and the twin's truth under ``truth``.
 
-    Everything needed to re-run the log (the seed entropy, the profile's set-up) and to read it
-    (the twin's stage and load-table parameters); plain JSON data.
+    The top level holds what the lab would write down too: the design file, the nominal disk,
+    the protocol, the seed (to re-run the log), the integrator and the software.  Everything a
+    rig could not know - the as-built fingers, the effective disk, the imperfection sizes, the
+    stage's mass, stiffness and damping, the ambient temperature and the load table's
+    kinetostatic onsets - goes under :data:`sensgrip.metadata.TRUTH_KEY`, which a
+    :class:`~sensgrip.io.Log` fences off like its ``true_*`` channels (benchmarks read it with
+    ``Log.ground_truth_metadata()``).  Plain JSON data.
     """
     design = config.design
     design_meta: dict[str, Any] = {"name": design.name, "gripper_coupled": profile.gripper_coupled}
-    if fingers is not None:
-        design_meta["hinge_stiffness_scale"] = config.imperfections.hinge_stiffness_scale
-        design_meta["left_finger_rotation_rad"] = fingers.left_rotation
     if "geometry" in design.sources:
         design_meta["geometry_source"] = design.sources["geometry"]
-    if disk is None:
-        disk_meta: Any = "none"
-    else:
-        disk_meta = {"diameter_m": profile.disk_diameter, "effective_diameter_m": disk.diameter,
-                     "stiffness_n_per_m": disk.stiffness, "transition_m": disk.transition}
     protocol = dict(profile.description)
     protocol.setdefault("name", profile.name)
     protocol["profile"] = {"mode": profile.mode, "rate_hz": profile.rate_hz, "t0_s": profile.t0,
@@ -59,20 +57,29 @@ def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk
     twin: dict[str, Any] = {
         "integrator": "exact exponential coil current/temperature + linearised trapezoidal stage",
         "substeps_per_sample": n_sub, "substep_s": h, "current_sensor": config.current_sensor,
+    }
+    truth: dict[str, Any] = {
+        "imperfections": config.imperfections.to_dict(),
         "ambient_temperature_c": config.ambient_temperature_c,
         "stage": {"stiffness_n_per_m": config.stage.stiffness, "mass_kg": config.stage.mass,
                   "damping_ratio": config.stage.damping_ratio, "wire_stiffness_n_per_m": config.stage.wire_stiffness},
     }
+    if fingers is not None:
+        truth["design"] = {"hinge_stiffness_scale": config.imperfections.hinge_stiffness_scale,
+                           "left_finger_rotation_rad": fingers.left_rotation}
+    if disk is not None:
+        truth["disk"] = {"effective_diameter_m": disk.diameter, "stiffness_n_per_m": disk.stiffness,
+                         "transition_m": disk.transition}
     if load is not None:
-        twin["load_table"] = {"step_m": load.step, "x_min_m": load.x_min, "x_max_m": load.x_max,
-                              "onset_proximal_m": load.onset_proximal if math.isfinite(load.onset_proximal) else None,
-                              "onset_distal_m": load.onset_distal if math.isfinite(load.onset_distal) else None}
+        truth["load_table"] = {"step_m": load.step, "x_min_m": load.x_min, "x_max_m": load.x_max,
+                               "onset_proximal_m": load.onset_proximal if math.isfinite(load.onset_proximal) else None,
+                               "onset_distal_m": load.onset_distal if math.isfinite(load.onset_distal) else None}
     return {
         "design": design_meta,
-        "disk": disk_meta,
+        "disk": "none" if disk is None else {"diameter_m": profile.disk_diameter},
         "protocol": protocol,
         "seed": entropy,
-        "imperfections": config.imperfections.to_dict(),
         "twin": twin,
         "versions": _versions(),
+        TRUTH_KEY: truth,
     }

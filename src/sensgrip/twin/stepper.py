@@ -41,6 +41,7 @@ from sensgrip.devices.amplifier import Amplifier, command_for_current
 from sensgrip.devices.encoder import draw_encoder_run_state, measure_position
 from sensgrip.errors import InputError
 from sensgrip.io.log import Log
+from sensgrip.metadata import TRUTH_KEY
 from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
 from sensgrip.twin.integrate import STATE_NAMES, sample_stepper, static_equilibrium, substeps_per_sample
 from sensgrip.twin.simulate import Fingers, TwinConfig, prepare_fingers, seed_entropy, stream, twin_disk
@@ -111,6 +112,7 @@ class StepTwin:
         profile = CommandProfile(name="closed-loop", mode=MODE, rate_hz=rate_hz, command=np.full(2, i0),
                                  gripper_coupled=True, disk_diameter=diameter)
         self.amplifier = Amplifier.from_rng(stream(entropy, "amplifier"), config.amplifier)
+        self.nominal_diameter = diameter
         self.disk = twin_disk(profile, config, entropy)
         self.fingers = prepare_fingers(config.design, imp) if fingers is None else fingers
         if load is None:
@@ -220,8 +222,12 @@ class StepTwin:
             "true_v_coil_v": st["u_coil"],
             "true_creep_m": st["s"],
         }
-        metadata = {"twin": {"mode": "closed-loop", "seed": self.entropy, "rate_hz": self.rate_hz,
-                             "n_sub": self.n_sub},
-                    "disk": None if self.disk is None else {"diameter_m": self.disk.diameter,
-                                                            "stiffness_n_per_m": self.disk.stiffness}}
+        # what a rig could not know (the effective disk) is fenced off under "truth", as in a batch log
+        metadata: dict[str, Any] = {"twin": {"mode": "closed-loop", "seed": self.entropy, "rate_hz": self.rate_hz,
+                                             "n_sub": self.n_sub},
+                                    "disk": "none" if self.nominal_diameter is None
+                                    else {"diameter_m": self.nominal_diameter}}
+        if self.disk is not None:
+            metadata[TRUTH_KEY] = {"disk": {"effective_diameter_m": self.disk.diameter,
+                                            "stiffness_n_per_m": self.disk.stiffness}}
         return Log(np.arange(n) / self.rate_hz, channels, {}, metadata)
