@@ -73,8 +73,19 @@ def reproduction(model: GripperModel) -> list[str]:
     out.append(row("90-94 mm proximal onsets vs eq 17 at simulated theta_p", "eq 17",
                    f"max |dtheta| = {dev:.1e} rad; onsets {np.array2string(onsets / MM, precision=3)} mm, "
                    f"{'monotonic' if mono else 'NOT monotonic'}", "1e-6 rad, monotonic", dev <= 1e-6 and mono))
+    near = np.linspace(0.0, 0.5 * MM, 11)
+    slope05 = float(np.polyfit(near / MM, model.sweep(near).theta_p[:, 0], 1)[0])
+    err05 = slope05 / -0.0221 - 1
+    out.append(row("eq 18 as the free path's slope: least squares dtheta_p/dX over 0 <= X <= 0.5 mm", "-0.0221 rad/mm",
+                   f"{slope05:.5f} rad/mm ({err05:+.1%})", "+-5 %", abs(err05) <= 0.05))
     k0 = float(free.stiffness[0])
     no_contact = sweeps[90].stiffness[sweeps[90].pose == Pose.NO_CONTACT]
+    window = sweeps[90].pose == Pose.NO_CONTACT
+    k_win = sweeps[90].stiffness[window & (sweeps[90].x >= 0.0)]
+    out.append(row("no-contact stiffness over Fig. 13's window (X = 0 to the 90 mm onset): max - min",
+                   "flat: the 0.5 mm band is 8 N/m with the sensors (III.C)",
+                   f"{np.ptp(k_win):.1f} N/m ({k_win.min():.1f}-{k_win.max():.1f}; x 1.2 in the twin: "
+                   f"{1.2 * np.ptp(k_win):.1f} N/m)", "<= 6 N/m after x 1.2", 1.2 * np.ptp(k_win) <= 6.0))
     out.append(row("no-contact drive stiffness (2 fingers)", "110 N/m (5.5.3); meas. ~200 = sim +20 % (III.D)",
                    f"{k0:.1f} N/m at X = 0; {no_contact.min():.1f}-{no_contact.max():.1f} over 90 mm no-contact",
                    "110-170 N/m", 110 <= k0 <= 170))
@@ -89,6 +100,10 @@ def reproduction(model: GripperModel) -> list[str]:
                    f"{np.array2string(np.array(kh), precision=0)} N/m (minimum over half contact "
                    f"{np.array2string(np.array(kh_min), precision=0)})", "> 400 N/m", min(kh) > 400))
     r92 = sweeps[92]
+    lk = r92.force_controlled
+    fp_slope = float(np.polyfit(r92.force[lk], r92.contact_force[lk, 0, 0], 1)[0]) if lk.sum() > 2 else float("nan")
+    out.append(row("92 mm, full contact: dF_proximal / dF_act", "> 0 ('the contact forces increase linearly', III.F)",
+                   f"{fp_slope:+.3f}", "> 0", fp_slope > 0))
     fp, fd = r92.contact_force[-1, 0]
     ok_f = abs(r92.force[-1] - 4.0) < 1e-9 and fp > 0 and fd > 0
     out.append(row("92 mm at F_act = 4 N: proximal / distal contact force", "~2 N / ~1.4 N (III.F)",

@@ -2,8 +2,9 @@
 
 Run::
 
-    python benchmarks/twin_figures.py           # every figure, 12 seeds, 7 timing runs (~25 s)
-    python benchmarks/twin_figures.py --quick   # 3 seeds, 3 timing runs (~8 s)
+    python benchmarks/twin_figures.py           # every figure over seed sets (about 20-30 min on 2 cores)
+    python benchmarks/twin_figures.py --quick   # 2 sets of 3 seeds, III.A on 1 set (~1.5 min)
+    python benchmarks/twin_figures.py --sets 20 --set-size 12 --repeat-sets 5   # the default, spelled out
 
 Prints a markdown table (figure | thesis | twin | target | reached) and notes.  Every log comes
 from the public API on the path ``sensgrip twin ...`` takes: ``run(protocol, TwinBackend(),
@@ -11,8 +12,12 @@ seed=s)`` with the twin's defaults (nylon design, sourced imperfections, 'perfec
 reading).  Estimates read only measured channels (``Log.channel``: ``i_cmd_a``, ``i_vcm_a``,
 ``x_act_m``, ``load_mass_kg``); ground truth (``Log.ground_truth``) is read only where the
 figure is about truth: the coil temperature of Fig. 8 and the true contact onset of item 7.
-Figures that depend on one random draw (amplifier gain scatter, encoder offsets and noise) are
-run for several seeds and reported as the median with the range over seeds.
+Figures that depend on random draws (amplifier gain scatter, disk shape and placement, encoder
+noise) are run over disjoint seed sets (default 20 sets of 12 seeds; III.A, 14 runs per seed, on
+5 sets) and reported as the median of the set medians, the worst set, how many sets meet the
+target, and the range over all seeds: a figure reached on one set of 12 seeds may be a lucky set.
+A row is reached only if every set meets its target.  Every figure survives every seed: a seed
+whose log gives no usable window is counted, not fatal.
 
 Figures (thesis sources)
 ------------------------
@@ -145,13 +150,6 @@ class Row:
 
 def _within(value: float, reference: float, rtol: float) -> bool:
     return abs(value - reference) <= rtol * abs(reference)
-
-
-def _median_range(values: list[float], fmt: str, scale: float = 1.0) -> str:
-    v = [x * scale for x in values]
-    if len(v) == 1:
-        return format(v[0], fmt)
-    return f"{format(statistics.median(v), fmt)} [{format(min(v), fmt)}-{format(max(v), fmt)}]"
 
 
 # -- shared estimators (measured channels only) -------------------------------------------------
@@ -289,25 +287,71 @@ def fig_table8(backend: TwinBackend, seed: int) -> list[Row]:
     return rows
 
 
+# -- seed sets ------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SeedSets:
+    """Disjoint sets of consecutive seeds: a figure is reported over every set, never on one."""
+
+    n_sets: int
+    size: int
+    first: int = 0
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        return tuple(range(self.first, self.first + self.n_sets * self.size))
+
+    def describe(self) -> str:
+        return f"{self.n_sets} sets of {self.size} seeds ({self.first}-{self.first + self.n_sets * self.size - 1})"
+
+
+def _by_set(values: list[float], sets: SeedSets) -> np.ndarray:
+    """Per-set medians of per-seed values (NaN seeds, which could not be measured, are left out)."""
+    arr = np.asarray(values, dtype=float).reshape(sets.n_sets, sets.size)
+    with np.errstate(all="ignore"):
+        return np.array([np.nanmedian(row) if np.any(np.isfinite(row)) else np.nan for row in arr])
+
+
+def _set_figure(values: list[float], sets: SeedSets, reference: float, rtol: float, fmt: str,
+                scale: float = 1.0) -> tuple[str, bool, float]:
+    """Text 'median of set medians (worst set w; k/n sets within); seeds lo-hi', whether every set is
+    within ``rtol`` of ``reference``, and the median of the set medians."""
+    med = _by_set(values, sets) * scale
+    ok = np.abs(med - reference) <= rtol * abs(reference)
+    worst = med[np.nanargmax(np.abs(med - reference))] if np.any(np.isfinite(med)) else math.nan
+    v = np.asarray(values, dtype=float) * scale
+    bad = int(np.count_nonzero(~np.isfinite(v)))
+    text = (f"{format(float(np.nanmedian(med)), fmt)} (worst set {format(float(worst), fmt)}; "
+            f"{int(np.count_nonzero(ok))}/{sets.n_sets} sets within); seeds {format(float(np.nanmin(v)), fmt)}-"
+            f"{format(float(np.nanmax(v)), fmt)}" + (f"; {bad} seed(s) without a window" if bad else ""))
+    return text, bool(np.all(ok)), float(np.nanmedian(med))
+
+
 # -- 4. Fig. 13 ----------------------------------------------------------------------------------
 
-def fig13_bands(log: Log, params: ActuatorForceParams = THESIS_ACTUATOR_FORCE) -> dict[str, np.ndarray]:
+def fig13_bands(log: Log, params: ActuatorForceParams = THESIS_ACTUATOR_FORCE) -> dict[str, np.ndarray] | None:
     """Bands of one 90 mm log: literal max - min, trend-removed max - min and the mean, per interval.
 
     Window: the last clamping branch of the sine (it starts at the turning point of the opening
     half, so the whole no-contact path lies in it), estimates whose interval lies in
-    ``[0, X_contact - FIG13_MARGIN]`` with X_contact detected as in item 7 (or the end of the
-    branch if the branch never reaches the contact).
+    ``[0, X_contact - FIG13_MARGIN]`` with X_contact detected as in item 7 on the part of the
+    branch at X >= 0 (the thesis plots the path from X = 0; a detection on the opening side, where
+    the free gripper can stiffen, is not a contact), or the end of the branch if it never reaches
+    the contact.  None when an interval has fewer than 3 estimates in the window (the benchmark
+    then counts the seed as without a window instead of failing).
     """
     f_all, x_all = measured_force(log, params), log.channel("x_act_m")
     s = clamping_branches(log)[-1]
     f, x = f_all[s], x_all[s]
-    contact = detect_contact(f, x)
+    closing = x >= 0.0
+    contact = detect_contact(f[closing], x[closing]) if np.count_nonzero(closing) > 2 else None
     x_end = (contact - FIG13_MARGIN) if contact is not None else float(np.max(x))
     literal, detrended, mean = [], [], []
     for interval_mm in FIG13_INTERVALS_MM:
         res = drive_stiffness(f, x, interval_mm * MM, direction=BranchDirection.CLAMPING)
         keep = (x[res.index_a] >= 0.0) & (x[res.index_b] <= x_end)
+        if np.count_nonzero(keep) < 3:
+            return None
         k, xc = res.k[keep], res.x_centre[keep]
         trend = np.polyval(np.polyfit(xc, k, 2), xc)  # the gripper's own smooth stiffness change over X
         literal.append(stiffness_bandwidth(k))
@@ -317,27 +361,38 @@ def fig13_bands(log: Log, params: ActuatorForceParams = THESIS_ACTUATOR_FORCE) -
             "window_mm": np.array([0.0, x_end / MM])}
 
 
-def fig_13(backend: TwinBackend, seeds: tuple[int, ...], shunt: TwinBackend | None = None) -> tuple[list[Row], list[str]]:
-    per_seed = [fig13_bands(run(Grasp(diameter=90.0 * MM), backend, seed=s)) for s in seeds]
+def _bands_or_nan(log: Log, params: ActuatorForceParams = THESIS_ACTUATOR_FORCE) -> dict[str, np.ndarray]:
+    res = fig13_bands(log, params)
+    if res is None:
+        nan = np.full(len(FIG13_INTERVALS_MM), np.nan)
+        return {"literal": nan, "detrended": nan, "mean": nan, "window_mm": np.array([np.nan, np.nan])}
+    return res
+
+
+def fig_13(backend: TwinBackend, sets: SeedSets, shunt: TwinBackend | None = None) -> tuple[list[Row], list[str]]:
+    seeds = sets.seeds
+    per_seed = [_bands_or_nan(run(Grasp(diameter=90.0 * MM), backend, seed=s)) for s in seeds]
     lit = np.array([p["literal"] for p in per_seed])
     det = np.array([p["detrended"] for p in per_seed])
     mean = np.array([p["mean"] for p in per_seed])
     rows = []
     for j, (iv, band, pct) in enumerate(zip(FIG13_INTERVALS_MM, FIG13_BANDS, FIG13_PERCENT, strict=True)):
-        med = float(np.median(lit[:, j]))
-        rows.append(Row(f"Fig. 13 band, {iv:g} mm interval (eq 21 max - min, 90 mm, no contact)",
+        text, ok, med = _set_figure(list(lit[:, j]), sets, band, BAND_RTOL, ".0f")
+        rows.append(Row(f"Fig. 13 band, {iv:g} mm interval (eq 21 max - min, 90 mm, no contact, raw)",
                         f"{band:g} N/m ({pct} % of mean)",
-                        f"{_median_range(list(lit[:, j]), '.0f')} N/m ({med / np.median(mean[:, j]):.0%} of mean)",
-                        f"+-{BAND_RTOL:.0%}", _within(med, band, BAND_RTOL)))
+                        f"{text} N/m ({med / float(np.nanmedian(mean[:, j])):.0%} of mean)",
+                        f"+-{BAND_RTOL:.0%}, every set", ok))
+    text, _, med05 = _set_figure(list(lit[:, 2]), sets, FIG13_BANDS[2], 1.0, ".0f")
+    rows.append(Row("Fig. 13 raw 0.5 mm band, preset target (issue 8: within 2x of 8 N/m, no trend removed)",
+                    "8 N/m", f"{med05:.0f} N/m (median of set medians)", "4-16 N/m", 4.0 <= med05 <= 16.0))
     for j, (iv, band) in enumerate(zip(FIG13_INTERVALS_MM, FIG13_BANDS, strict=True)):
-        med = float(np.median(det[:, j]))
+        text, ok, _ = _set_figure(list(det[:, j]), sets, band, BAND_RTOL, ".1f")
         rows.append(Row(f"Fig. 13 band, {iv:g} mm, twin gripper's own stiffness trend removed",
-                        f"{band:g} N/m", f"{_median_range(list(det[:, j]), '.1f')} N/m", f"+-{BAND_RTOL:.0%}",
-                        _within(med, band, BAND_RTOL)))
-    m = float(np.median(mean[:, 1]))
+                        f"{band:g} N/m", f"{text} N/m", f"+-{BAND_RTOL:.0%}, every set", ok))
+    text, _, m = _set_figure(list(mean[:, 1]), sets, 205.5, 0.1, ".0f")
     rows.append(Row("Fig. 13 mean drive stiffness (0.1 mm)", "200-211 N/m (242/1.20, 95/0.45, 8/0.04)",
-                    f"{_median_range(list(mean[:, 1]), '.0f')} N/m", "200-211 N/m +- 10 %", 180.0 <= m <= 232.0))
-    window = per_seed[0]["window_mm"]
+                    f"{text} N/m", "200-211 N/m +- 10 %", 180.0 <= m <= 232.0))
+    window = next((p["window_mm"] for p in per_seed if np.all(np.isfinite(p["window_mm"]))), np.array([0.0, 3.0]))
     table = backend.load_for(twin_disk(Grasp(diameter=90.0 * MM).profile(), backend.config, seeds[0]))
     on_path = (table.x >= 0.0) & (table.x <= window[1] * MM)
     k_model = table.stiffness[on_path]
@@ -345,102 +400,151 @@ def fig_13(backend: TwinBackend, seeds: tuple[int, ...], shunt: TwinBackend | No
     notes = [
         f"Fig. 13 window: last clamping branch, intervals inside X = {window[0]:.2f}..{window[1]:.2f} mm (seed {seeds[0]}); "
         "force from eq 19 with THESIS_ACTUATOR_FORCE on the measured current (the commanded one: 'perfect source') "
-        "and the encoder reading.  Median [min-max] over seeds " + ", ".join(map(str, seeds)) + ".",
+        f"and the encoder reading.  Over {sets.describe()}: median of the set medians (worst set; sets within the "
+        "target) and the range over all seeds.",
         ("Fig. 13 trend: the twin gripper's own drive stiffness (its kinetostatic load table, nylon preset) changes by "
-        f"{slope:+.0f} N/m per mm over the window ({k_model[0]:.0f} N/m at X = 0, {k_model[-1]:.0f} N/m at "
-        f"{window[1]:.2f} mm, {np.ptp(k_model):.0f} N/m apart), so eq 21's max - min over the window holds most of "
-        "that real change at every interval, whatever the sensors do (the amplifier's gain scatter adds a smooth, "
-        "amplifier-dependent slope on top: "
-        "the literal bands vary from seed to seed more than the trend-removed ones); the thesis's 8 N/m (4 %) says its "
-        "gripper's stiffness was flat to 8 N/m over the plotted path.  That is a property of the reconstructed "
-        "linkage (mechanics/design), not of the twin's sensors; the trend-removed rows (quadratic least squares in X "
-        "subtracted) measure what the sensor chain adds, and are what the encoder defaults are tuned to."),
+        f"{slope:+.1f} N/m per mm over the window ({k_model[0]:.0f} N/m at X = 0, {k_model[-1]:.0f} N/m at "
+        f"{window[1]:.2f} mm, {np.ptp(k_model):.1f} N/m apart): the refitted geometry is flat, as Fig. 13 says the "
+        "real one was (docs/linkage-fit.md).  The trend-removed rows (quadratic least squares in X subtracted) measure "
+        "what the sensor chain adds on top of any smooth change."),
     ]
-    # the same figure with a calibration fitted on the twin's own Experiment 1 (what a user of the twin would do)
-    cal = fit_calibration_from_log(run(Calibration(), backend, seed=seeds[0])).params
-    own = fig13_bands(run(Grasp(diameter=90.0 * MM), backend, seed=seeds[0]), cal)
+    first = sets.seeds[: sets.size]  # diagnostics on the first set only (each costs a run per seed)
+    cal = fit_calibration_from_log(run(Calibration(), backend, seed=first[0])).params
+    own = _bands_or_nan(run(Grasp(diameter=90.0 * MM), backend, seed=first[0]), cal)
     notes.append("Fig. 13 with the eq 20 calibration fitted on the twin's Experiment 1 (seed "
-                 f"{seeds[0]}) instead of the published one: bands "
+                 f"{first[0]}) instead of the published one: bands "
                  + " / ".join(f"{v:.0f}" for v in own["literal"]) + " N/m (trend removed "
                  + " / ".join(f"{v:.1f}" for v in own["detrended"]) + f"), mean {own['mean'][1]:.0f} N/m.")
-    # attribution of the 0.5 mm floor: the same logs with the amplifier's static gain scatter (App. B) switched off
+    # attribution of the 0.5 mm band: the same logs with the amplifier's static gain scatter (App. B) switched off
     quiet_amp = TwinBackend.from_config(dataclasses.replace(
         backend.config, amplifier=dataclasses.replace(backend.config.amplifier, gain_ripple_rms=0.0)))
-    flat = np.array([fig13_bands(run(Grasp(diameter=90.0 * MM), quiet_amp, seed=s))["detrended"] for s in seeds])
-    rows.append(Row("Fig. 13 bands 0.05 / 0.1 / 0.5 mm, trend removed, amplifier gain scatter off (diagnostic)",
-                    "242 / 95 / 8 N/m", " / ".join(f"{v:.1f}" for v in np.median(flat, axis=0)) + " N/m", "-", None))
-    notes.append("Fig. 13 0.5 mm floor: with the amplifier's gain scatter (App. B, 2 mA/V rms, drawn per seed) "
-                 f"switched off the trend-removed 0.5 mm band is {np.median(flat[:, 2]):.1f} N/m "
-                 f"[{flat[:, 2].min():.1f}-{flat[:, 2].max():.1f}], the thesis's size: encoder, creep and quantisation "
-                 "are consistent with Fig. 13, and the rest of the 0.5 mm band is the slope of the gain scatter over "
-                 "the 0-3.7 V the path commands.  A smaller scatter would reach 8 N/m but shrink Fig. 12's residual, "
-                 "which already sits below the thesis's 0.08 N for most amplifiers.")
+    quiet = [_bands_or_nan(run(Grasp(diameter=90.0 * MM), quiet_amp, seed=s)) for s in first]
+    q_lit = np.array([p["literal"] for p in quiet])
+    q_det = np.array([p["detrended"] for p in quiet])
+    rows.append(Row("Fig. 13 bands 0.05 / 0.1 / 0.5 mm, amplifier gain scatter off (diagnostic, first set): raw; "
+                    "trend removed", "242 / 95 / 8 N/m",
+                    " / ".join(f"{v:.1f}" for v in np.nanmedian(q_lit, axis=0)) + " N/m; "
+                    + " / ".join(f"{v:.1f}" for v in np.nanmedian(q_det, axis=0)) + " N/m", "-", None))
+    notes.append("Fig. 13 0.5 mm band: with the amplifier's gain scatter (App. B, 2 mA/V rms, drawn per seed as a smooth "
+                 f"ripple in the command voltage) switched off the raw 0.5 mm band is {np.nanmedian(q_lit[:, 2]):.1f} N/m "
+                 f"[{np.nanmin(q_lit[:, 2]):.1f}-{np.nanmax(q_lit[:, 2]):.1f}] (within 2x of the thesis's 8 N/m): "
+                 "encoder, creep, quantisation and the flat geometry are consistent with Fig. 13, and the rest of the "
+                 "raw band is the slope of that gain ripple over the 0-3.7 V the path commands.  App. B says its 2 mA/V "
+                 "may partly be the multimeter's; Fig. 13, measured on the same amplifier, bounds the smooth part of the "
+                 "real scatter.  It is left at App. B's value (not fitted to Fig. 13), so the raw row stays NO.")
     if shunt is not None:
-        sh = np.array([fig13_bands(run(Grasp(diameter=90.0 * MM), shunt, seed=s))["literal"] for s in seeds])
+        sh = np.array([_bands_or_nan(run(Grasp(diameter=90.0 * MM), shunt, seed=s))["literal"] for s in first])
         rows.append(Row("Fig. 13 bands 0.05 / 0.1 / 0.5 mm with the shunt current sensor (not used by the thesis)",
-                        "-", " / ".join(f"{v:.0f}" for v in np.median(sh, axis=0)) + " N/m", "-", None))
+                        "-", " / ".join(f"{v:.0f}" for v in np.nanmedian(sh, axis=0)) + " N/m", "-", None))
     return rows, notes
 
 
 # -- 5. repeatability ----------------------------------------------------------------------------
 
-def fig_repeatability(backend: TwinBackend, seeds: tuple[int, ...]) -> tuple[list[Row], list[str]]:
-    spread_max, spread_04, force_04, where = [], [], [], []
-    for seed in seeds:
-        runs = split_runs(run(Repeatability(), backend, seed=seed))
-        n = min(r.n_samples for r in runs)
-        x = np.array([r.channel("x_act_m")[:n] for r in runs])
-        f = np.array([measured_force(r)[:n] for r in runs])
-        command = runs[0].channel("i_cmd_a")[:n]  # every run commands the same sine
-        half = 0.5 * (x.max(axis=0) - x.min(axis=0))
-        at04 = np.abs(command - 0.4) <= 1.5e-3  # both passes through 0.4 A (0.27 mA per sample at most)
-        spread_max.append(float(half.max()))
-        where.append(float(command[np.argmax(half)]))
-        spread_04.append(float(half[at04].max()))
-        force_04.append(float(0.5 * (f.max(axis=0) - f.min(axis=0))[at04].max()))
+def repeatability_figures(log: Log) -> dict[str, float]:
+    """III.A figures of one 14-run log: spreads (max - min)/2 over the runs at equal commanded current.
+
+    ``max``: the largest spread; ``at04``: at 0.4 A (both passes); ``force04``: eq 19's force spread
+    there; ``free``: the largest spread on the clamping branches before any run touches (truth);
+    ``proximal``: the largest within 0.3 mm of travel after the first true proximal touch of the
+    clamping branch (the 'contact moment' of III.A); ``distal``: the same after the first distal
+    touch; ``max_current``: the current at the largest spread [A]; ``max_pose``: run 0's true pose
+    code there.
+    """
+    runs = split_runs(log)
+    n = min(r.n_samples for r in runs)
+    x = np.array([r.channel("x_act_m")[:n] for r in runs])
+    f = np.array([measured_force(r)[:n] for r in runs])
+    command = runs[0].channel("i_cmd_a")[:n]  # every run commands the same sine
+    half = 0.5 * (x.max(axis=0) - x.min(axis=0))
+    at04 = np.abs(command - 0.4) <= 1.5e-3  # both passes through 0.4 A (0.27 mA per sample at most)
+    clamping = np.gradient(command) > 0.0
+    x_true = np.array([r.ground_truth("true_x_act_m")[:n] for r in runs])
+    prox = np.any([(r.ground_truth("true_f_proximal_n")[:n] > 0) | (r.ground_truth("true_f_proximal_l_n")[:n] > 0)
+                   for r in runs], axis=0)
+    dist = np.any([(r.ground_truth("true_f_distal_n")[:n] > 0) | (r.ground_truth("true_f_distal_l_n")[:n] > 0)
+                   for r in runs], axis=0)
+    free = clamping & ~prox & (x_true.min(axis=0) > 0.0)
+    x_run0 = x_true[0]
+
+    def after(touch: np.ndarray) -> float:
+        on = clamping & touch
+        if not np.any(on):
+            return math.nan
+        x0 = float(np.min(x_run0[on]))
+        near = clamping & (x_run0 >= x0) & (x_run0 <= x0 + 0.3 * MM)
+        return float(half[near].max())
+
+    j = int(np.argmax(half))
+    return {"max": float(half.max()), "at04": float(half[at04].max()),
+            "force04": float(0.5 * (f.max(axis=0) - f.min(axis=0))[at04].max()),
+            "free": float(half[free].max()) if np.any(free) else math.nan,
+            "proximal": after(prox), "distal": after(dist), "max_current": float(command[j]),
+            "max_pose": float(runs[0].ground_truth("true_pose")[j])}
+
+
+def fig_repeatability(backend: TwinBackend, sets: SeedSets) -> tuple[list[Row], list[str]]:
+    per = [repeatability_figures(run(Repeatability(), backend, seed=s)) for s in sets.seeds]
+    col = {k: [p[k] for p in per] for k in per[0]}
     x04_thesis = SPREAD_FORCE_04 / THESIS_ACTUATOR_FORCE.k  # what +-0.0079 N means in X at fixed current
-    med = statistics.median(spread_max)
-    med04 = statistics.median(spread_04)
+    t_max, ok_max, med_max = _set_figure(col["max"], sets, SPREAD_MAX_MM, BAND_RTOL, ".4f", 1 / MM)
+    t_04, _, med_04 = _set_figure(col["at04"], sets, x04_thesis / MM, BAND_RTOL, ".4f", 1 / MM)
+    t_f04, ok_f04, _ = _set_figure(col["force04"], sets, SPREAD_FORCE_04, BAND_RTOL, ".4f")
+    t_prox, ok_prox, med_prox = _set_figure(col["proximal"], sets, SPREAD_MAX_MM, BAND_RTOL, ".4f", 1 / MM)
+    free = np.nanmedian(_by_set(col["free"], sets)) / MM
+    dist = np.nanmedian(_by_set(col["distal"], sets)) / MM
     rows = [
         Row("III.A spread over 14 runs, 94 mm: max over the current range of (max - min)/2",
-            f"+-{SPREAD_MAX_MM} mm", f"+-{_median_range(spread_max, '.4f', 1 / MM)} mm", f"+-{BAND_RTOL:.0%}",
-            _within(med / MM, SPREAD_MAX_MM, BAND_RTOL)),
+            f"+-{SPREAD_MAX_MM} mm", f"+-{t_max} mm", f"+-{BAND_RTOL:.0%}, every set", ok_max),
+        Row("III.A spread at the proximal contact (0.3 mm of travel after the first true touch)",
+            f"+-{SPREAD_MAX_MM} mm (the maximum sits there)", f"+-{t_prox} mm", f"+-{BAND_RTOL:.0%}, every set",
+            ok_prox),
         Row("III.A spread at 0.4 A: displacement / eq 19 force",
-            f"+-{SPREAD_FORCE_04} N (= +-{x04_thesis / MM:.4f} mm at K)",
-            f"+-{_median_range(spread_04, '.4f', 1 / MM)} mm / +-{_median_range(force_04, '.4f')} N",
-            f"+-{BAND_RTOL:.0%}", _within(statistics.median(force_04), SPREAD_FORCE_04, BAND_RTOL)),
+            f"+-{SPREAD_FORCE_04} N (= +-{x04_thesis / MM:.4f} mm at K)", f"+-{t_04} mm / +-{t_f04} N",
+            f"+-{BAND_RTOL:.0%}, every set", ok_f04),
+        Row("III.A shape: spread before contact / at the proximal contact / after the distal contact / at 0.4 A "
+            "(median of set medians)", "grows at the proximal contact, not at the distal one; 0.4 A = 71 % of max",
+            f"+-{free:.4f} / {med_prox:.4f} / {dist:.4f} mm; 0.4 A = {med_04 / med_prox:.0%} of the proximal peak",
+            "free < proximal", bool(free < 0.5 * med_prox)),
     ]
+    poses = np.array(col["max_pose"])
     notes = [
-        (f"III.A: the twin's run-to-run spread is a per-run encoder offset (plus white noise), the same at every "
-        f"current: the maximum sits at a random current (here {', '.join(f'{w:.2f}' for w in where)} A) and the spread "
-        f"at 0.4 A is {med04 / med:.0%} of it.  The thesis's maximum comes with the proximal contact ('small differences "
-        "in the contact moment', III.A) and its 0.4 A value is 71 % of it; the twin has no per-run contact scatter "
-        "(the disk and the gripper are the same in every run), so it cannot show that rise."),
+        ("III.A: the twin has no per-run encoder offset; runs differ by the disk's placement (imperfection (e), "
+        "lateral, per run), the coil temperature and hinge creep each run inherits from the one before "
+        "(twin/simulate.py, 'Run to run'), and the encoder's noise.  Without contact the runs repeat to the counts; "
+        "the spread rises where a finger touches.  The largest spread sits at currents "
+        f"{np.nanmin(col['max_current']):.2f}-{np.nanmax(col['max_current']):.2f} A, in pose "
+        + ", ".join(f"{int(p)}: {int(np.count_nonzero(poses == p))} seeds" for p in np.unique(poses))
+        + " (0 none, 1 half, 2 full contact): where the grasp locks with one finger and not the other "
+        "(the twin's left finger is rotated for Table 5's region I, so it also locks ~1 mm after the right one), "
+        "a lateral offset moves the lock position one to one; the thesis saw no rise at the distal contact, so its "
+        "rig did not repeat the lateral place worse than the twin's "
+        f"{backend.config.imperfections.disk_placement_std / MM * 1e3:.0f} um, or re-centred the disk in its mount."),
     ]
     return rows, notes
 
 
 # -- 6. Fig. 12 ----------------------------------------------------------------------------------
 
-def fig_12(backend: TwinBackend, seeds: tuple[int, ...]) -> tuple[list[Row], list[str]]:
-    fits = [fit_calibration_from_log(run(Calibration(), backend, seed=s)) for s in seeds]
+def fig_12(backend: TwinBackend, sets: SeedSets) -> tuple[list[Row], list[str]]:
+    fits = [fit_calibration_from_log(run(Calibration(), backend, seed=s)) for s in sets.seeds]
     worst = [r.max_abs_residual for r in fits]
     rms = [r.rms_residual for r in fits]
-    med = statistics.median(worst)
+    text, ok, _ = _set_figure(worst, sets, RESIDUAL_MAX, BAND_RTOL, ".3f")
+    text_rms, _, _ = _set_figure(rms, sets, RESIDUAL_MAX, 1.0, ".3f")
     p = fits[0].params.to_thesis_units()
     rows = [
         Row("Fig. 12 calibration residual (eq 20 on 0/50/100 g): max |r|", f"+-{RESIDUAL_MAX} N",
-            f"{_median_range(worst, '.3f')} N", f"+-{BAND_RTOL:.0%}", _within(med, RESIDUAL_MAX, BAND_RTOL)),
-        Row("Fig. 12 calibration residual: rms", "-", f"{_median_range(rms, '.3f')} N", "-", None),
-        Row(f"eq 20 fit on the twin (seed {seeds[0]}): a, b, c, K", "0.0017, -0.0484, 4.9598, 0.6162",
+            f"{text} N", f"+-{BAND_RTOL:.0%}, every set", ok),
+        Row("Fig. 12 calibration residual: rms", "-", f"{text_rms} N", "-", None),
+        Row(f"eq 20 fit on the twin (seed {sets.seeds[0]}): a, b, c, K", "0.0017, -0.0484, 4.9598, 0.6162",
             f"{p['a']:.4f}, {p['b']:.4f}, {p['c']:.4f}, {p['k']:.4f}", "-", None),
     ]
     notes = [
         ("Fig. 12: each seed is another amplifier (its static gain scatter, App. B, 2 mA/V rms, is drawn once per seed); "
         "with the 'perfect source' the fit regresses on the commanded current, so that scatter is most of the "
-        "residual, and it differs from amplifier to amplifier (range in brackets).  The same scatter sets the floor "
-        "of Fig. 13's 0.5 mm band (below), so the two figures pull its size in opposite directions; it stays at "
-        "App. B's 2 mA/V."),
+        f"residual, and it differs from amplifier to amplifier.  Over {sets.describe()} the set medians scatter as "
+        "the row shows: a single 12-seed set is one draw of that scatter, not the figure."),
     ]
     return rows, notes
 
@@ -452,11 +556,15 @@ def fig_contact(backend: TwinBackend, seed: int) -> tuple[list[Row], list[str]]:
     log = run(Grasp(diameter=diameter), backend, seed=seed)
     fingers = backend.fingers  # the twin's as-built fingers: hinge-stiffness deviation (a) and left rotation (b)
     grid = np.linspace(0.0, 8.0 * MM, 161)
-    kin = GripperModel(fingers.right).sweep(grid, Disk(diameter), f_max=4.0).onsets("proximal")[0]
+    kin_all = GripperModel(fingers.right).sweep(grid, Disk(diameter), f_max=4.0).onsets("proximal")
     effective = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
-    kin_eff = GripperModel(fingers.right).sweep(grid, Disk(effective), f_max=4.0).onsets("proximal")[0]
+    kin_eff_all = GripperModel(fingers.right).sweep(grid, Disk(effective), f_max=4.0).onsets("proximal")
     both = GripperModel(fingers.right, left=fingers.left).sweep(grid, Disk(diameter), f_max=4.0, symmetric=False)
-    kin_left = both.onsets("proximal", "l")[0]
+    kin_left_all = both.onsets("proximal", "l")
+    if not (kin_all and kin_eff_all and kin_left_all):
+        return [Row("92 mm proximal contact", "-", "the kinetostatic model gives no proximal touch on 0-8 mm", "-",
+                    False)], []
+    kin, kin_eff, kin_left = kin_all[0], kin_eff_all[0], kin_left_all[0]
     force = measured_force(log)
     x_meas = log.channel("x_act_m")
     x_true = log.ground_truth("true_x_act_m")
@@ -613,18 +721,25 @@ def fig_speed(runs: int) -> tuple[list[Row], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer seeds and timing runs")
+    parser.add_argument("--quick", action="store_true", help="2 sets of 3 seeds (III.A: 1 set), 3 timing runs")
+    parser.add_argument("--sets", type=int, default=20, help="seed sets for Fig. 12 and Fig. 13")
+    parser.add_argument("--set-size", type=int, default=12, help="seeds per set")
+    parser.add_argument("--repeat-sets", type=int, default=5,
+                        help="seed sets for III.A (14 runs per seed, the costly figure)")
     args = parser.parse_args(argv)
-    seeds = (0, 1, 2) if args.quick else tuple(range(12))
-    timing_runs = 3 if args.quick else 7
+    if args.quick:
+        sets, repeat_sets, timing_runs = SeedSets(2, 3), SeedSets(1, 3), 3
+    else:
+        sets, repeat_sets, timing_runs = SeedSets(args.sets, args.set_size), SeedSets(args.repeat_sets, args.set_size), 7
+    seed0 = sets.seeds[0]
     start = time.perf_counter()
     backend = TwinBackend()  # what `sensgrip twin ...` builds: nylon, sourced imperfections, perfect source
     shunt = TwinBackend(current_sensor="shunt")
-    rows: list[Row] = fig_frf(backend, seeds[0])
+    rows: list[Row] = fig_frf(backend, seed0)
     notes: list[str] = table8_analysis(backend)
-    parts = [fig_voltage_step(backend, seeds[0]), (fig_table8(backend, seeds[0]), []), fig_13(backend, seeds, shunt),
-             fig_repeatability(backend, seeds), fig_12(backend, seeds), fig_contact(backend, seeds[0]),
-             fig_hysteresis(backend, seeds[0]), fig_speed(timing_runs)]
+    parts = [fig_voltage_step(backend, seed0), (fig_table8(backend, seed0), []), fig_13(backend, sets, shunt),
+             fig_repeatability(backend, repeat_sets), fig_12(backend, sets), fig_contact(backend, seed0),
+             fig_hysteresis(backend, seed0), fig_speed(timing_runs)]
     for part_rows, part_notes in parts:
         rows += part_rows
         notes += part_notes
@@ -639,8 +754,9 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"{sum(r.reached is True for r in rows)} of {sum(r.reached is not None for r in rows)} targets reached"
           + (f"; not reached: {'; '.join(missed)}" if missed else ""))
-    print(f"reproduce with: python benchmarks/twin_figures.py{' --quick' if args.quick else ''}  "
-          f"(wall time {time.perf_counter() - start:.1f} s)")
+    flags = " --quick" if args.quick else (f" --sets {args.sets} --set-size {args.set_size} --repeat-sets "
+                                           f"{args.repeat_sets}")
+    print(f"reproduce with: python benchmarks/twin_figures.py{flags}  (wall time {time.perf_counter() - start:.1f} s)")
     return 0
 
 

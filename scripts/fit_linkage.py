@@ -24,15 +24,26 @@ executed to the contact forces"), carry ``FORCE_WEIGHT`` = 0.25 by default:
                least-squares dtheta_p/dX over 0 <= X <= 0.5 mm (eq 18 is linear in X)
     r_xp94   = (X_p(94) - 1.00 mm) / 0.15 mm                III.A
     r_xd94   = (X_d(94) - 3.75 mm) / 0.15 mm                III.A
-    r_k0     = (K_0 - 140 N/m) / 30 N/m                     no-contact stiffness 110-170 N/m (5.5.3, III.D)
-    r_kmean  = (s_a K_mean - 205.5 N/m) / 20.5 N/m          Fig. 13 mean (200-211 N/m, measured) with the
-               model's mean no-contact stiffness over the Fig. 13 window (X = 0 to the 90 mm onset)
-               times the twin's hinge factor s_a = 1.2 (III.D: measured 20 % above simulated)
+    r_k0     = (max(0, K_0 - 168) + max(0, 112 - K_0)) / 5 N/m      no-contact stiffness at X = 0 in
+               110-170 N/m (5.5.3, III.D), 2 N/m inside the ends
+    r_kmean  = (max(0, s_a K_mean - 210) + max(0, 201 - s_a K_mean)) / 5 N/m   Fig. 13 mean (200-211
+               N/m, measured) with the model's mean no-contact stiffness over the Fig. 13 window
+               (X = 0 to the 90 mm onset) times the twin's hinge factor s_a = 1.2 (III.D: measured
+               20 % above simulated); with r_k0 this leaves K in about 167-170 N/m
     r_kflat  = s_a dK / 6 N/m                               Fig. 13: the 0.5 mm band over that window is
                8 N/m in all, sensor noise included (the twin's sensor chain alone gives ~7 N/m,
                benchmarks/twin_figures.py), so the gripper's own stiffness change dK (max - min
                over the window) must stay within a few N/m
     r_kh     = sum_d max(0, (450 - K_half(d)) / 50)         half-contact stiffness > 400 N/m
+    r_fpmin  = max(0, (0.3 N - F_prox,min) / 0.1 N)         the proximal phalanx stays loaded from the
+               distal touch up to 4 N on the 90/92/94 mm disks (III.D: the measured poses are the
+               thesis's no / half / full contact and agree with the simulation; a proximal lift-off
+               would be a fourth pose, distal only)
+    r_fpslope= max(0, (0.1 - dF_prox/dF_act) / 0.05)        III.F: "if full contact occurred, the contact
+               forces increase linearly with the actuator force" (92 mm, rigid, locked rows to 4 N);
+               a falling proximal force lifts off under any finger asymmetry (the twin's).  Weight 0
+               by default (reported only): fitted with weight 1 it costs the eq 18 slope and both
+               94 mm onsets (docs/linkage-fit.md)
     r_fp     = (F_prox(92 mm, 4 N) - 2.0 N) / 0.2 N         III.F (computed, weight FORCE_WEIGHT)
     r_fd     = (F_dist(92 mm, 4 N) - 1.4 N) / 0.14 N        III.F (computed, weight FORCE_WEIGHT)
     r_clear  = 10 max(0, (1 mm - clearance) / 1 mm)          links clear of the 90-94 mm disks
@@ -86,7 +97,8 @@ FITTED = ("H2", "H3", "H4", "H6", "H7")
 #: weight of the computed (never measured) contact forces of III.F against the measured figures
 FORCE_WEIGHT = 0.25
 #: default residual weights (anything not listed: 1)
-DEFAULT_WEIGHTS = {"fp92": FORCE_WEIGHT, "fd92": FORCE_WEIGHT}
+#: ``fpslope`` is reported, not fitted, by default: with it the measured targets are missed (docs/linkage-fit.md)
+DEFAULT_WEIGHTS = {"fp92": FORCE_WEIGHT, "fd92": FORCE_WEIGHT, "fpslope": 0.0}
 #: the twin's hinge-stiffness factor (III.D: measured drive stiffness ~20 % above the simulated one)
 HINGE_SCALE = Imperfections().hinge_stiffness_scale
 
@@ -180,6 +192,7 @@ def metrics(design: GripperDesign, n_grid: int = 41) -> dict[str, float]:
     xg = np.linspace(0.0, 8.0 * MM, n_grid)
     clear = np.inf
     kh = []
+    fp_locked = []
     for d in (90.0, 92.0, 94.0):
         disk = Disk(d * MM)
         res = model.sweep(xg, disk, f_max=4.0)
@@ -187,6 +200,15 @@ def metrics(design: GripperDesign, n_grid: int = 41) -> dict[str, float]:
         dist = res.onsets("distal")
         half = np.flatnonzero(res.pose == 1)
         kh.append(float(res.stiffness[half[0]]) if half.size else np.nan)
+        # the proximal phalanx's force from the distal touch on (0 where it lifts off: pose DISTAL_ONLY)
+        touched = np.flatnonzero(res.pose >= 1)
+        after = res.contact_force[touched[0]:, 0, 0] if touched.size else np.zeros(1)
+        distal_on = res.contact_force[touched[0]:, 0, 1] > 0.0 if touched.size else np.zeros(1, bool)
+        fp_locked.append(float(np.min(after[distal_on])) if np.any(distal_on) else np.nan)
+        if d == 92.0:  # III.F: in full contact both contact forces grow linearly with the actuator force
+            lk = np.flatnonzero(res.force_controlled)
+            out["fp_slope"] = (float(np.polyfit(res.force[lk], res.contact_force[lk, 0, 0], 1)[0])
+                               if lk.size > 2 else np.nan)
         if d == 94.0:
             out["xp94"] = prox[0] / MM if prox else np.nan
             out["xd94"] = dist[0] / MM if dist else np.nan
@@ -204,6 +226,7 @@ def metrics(design: GripperDesign, n_grid: int = 41) -> dict[str, float]:
             dmin = point_segment_distance(centre, res.point(a), res.point(b)).min() - disk.radius
             clear = min(clear, float(dmin))
     out["kh_min"] = float(np.nanmin(kh)) if np.any(np.isfinite(kh)) else np.nan
+    out["fp_min"] = float(np.min(fp_locked)) if np.all(np.isfinite(fp_locked)) else np.nan
     x90 = out["onsets"][0] * MM if np.isfinite(out["onsets"][0]) else np.nan
     window = out["free_x"] <= x90
     ok = np.isfinite(x90) and window.sum() > 1
@@ -221,10 +244,13 @@ def residuals(m: dict[str, float]) -> dict[str, float]:
         "slope05": (m["slope05"] + 0.0221) / (0.05 * 0.0221),
         "xp94": (m["xp94"] - 1.0) / 0.15,
         "xd94": (m["xd94"] - 3.75) / 0.15,
-        "k0": (m["k0"] - 140.0) / 30.0,
-        "kmean": (HINGE_SCALE * m["k_mean"] - 205.5) / 20.5,
+        # ranges, not points: inside the published range the stiffness is free (5 N/m of slack outside costs 1)
+        "k0": (max(0.0, m["k0"] - 168.0) + max(0.0, 112.0 - m["k0"])) / 5.0,
+        "kmean": (max(0.0, HINGE_SCALE * m["k_mean"] - 210.0) + max(0.0, 201.0 - HINGE_SCALE * m["k_mean"])) / 5.0,
         "kflat": HINGE_SCALE * m["k_drop"] / 6.0,
         "kh": float(np.sum(np.maximum(0.0, (450.0 - m["kh"]) / 50.0))),
+        "fpmin": max(0.0, (0.3 - m["fp_min"]) / 0.1),
+        "fpslope": max(0.0, (0.1 - m["fp_slope"]) / 0.05),
         "fp92": (m["fp92"] - 2.0) / 0.2,
         "fd92": (m["fd92"] - 1.4) / 0.14,
         "clear": 10.0 * max(0.0, (1.0 - m["clearance_mm"]) / 1.0),
@@ -269,7 +295,8 @@ def report(points: dict[str, tuple[float, float]], weights: dict[str, float] | N
           f"{HINGE_SCALE * m['k_drop']:.1f} N/m)")
     print(f"  no-contact stiffness {m['k0']:.1f} N/m; half-contact at onset 90/92/94: "
           f"{np.array2string(m['kh'], precision=0)} N/m")
-    print(f"  92 mm at 4 N: proximal {m['fp92']:.3f} N, distal {m['fd92']:.3f} N")
+    print(f"  92 mm at 4 N: proximal {m['fp92']:.3f} N, distal {m['fd92']:.3f} N; smallest proximal force in full "
+          f"contact on 90/92/94 mm up to 4 N: {m['fp_min']:.3f} N; dF_prox/dF_act locked {m['fp_slope']:+.3f}")
     print(f"  clearance to disks {m['clearance_mm']:.2f} mm; min y {m['min_y_mm']:.2f} mm; "
           f"worst transmission angle {m['transmission_min_deg']:.1f} deg")
     print("  residuals: " + ", ".join(f"{k} {v:+.2f}" for k, v in r.items()))
@@ -308,6 +335,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="evaluate the population on Dask: 'local' (a LocalCluster of --workers processes) or the "
                          "address of a running scheduler (sensgrip.studies.engine; pip install 'sensgrip[dask]')")
     ap.add_argument("--weights", default="", help="residual multipliers, e.g. 'fp92=0.3,fd92=0.3'")
+    ap.add_argument("--polish", default=None,
+                    help="skip the differential evolution: Nelder-Mead from these six parameters (comma-separated, "
+                         "as printed by a fit)")
     ap.add_argument("--branch", type=float, default=1.0, choices=(1.0, -1.0),
                     help="+1: coupler B behind the proximal phalanx; -1: on the palm side")
     args = ap.parse_args(argv)
@@ -318,6 +348,20 @@ def main(argv: list[str] | None = None) -> int:
     extra = (weights, args.branch)
     if args.evaluate:
         report({k: tuple(BASE["points"][k]) for k in FITTED}, weights)
+        return 0
+    if args.polish is not None:
+        start = np.array([float(v) for v in args.polish.split(",")])
+        nm = minimize(cost, start, args=extra, method="Nelder-Mead",
+                      options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 3000})
+        print(f"Nelder-Mead from the given parameters: J = {nm.fun:.4f}; parameters "
+              f"{np.array2string(nm.x, precision=5, separator=',')}")
+        points = geometry(nm.x, args.branch)
+        if points is None:
+            print("no closable geometry found", file=sys.stderr)
+            return 1
+        m = report(points, weights)
+        if args.write:
+            write_points(points, m["cost"])
         return 0
     t0 = time.perf_counter()
     engine = None
@@ -341,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"differential evolution: J = {de.fun:.4f} after {de.nfev} evaluations ({time.perf_counter() - t0:.0f} s)")
     nm = minimize(cost, de.x, args=extra, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8, "maxiter": 3000})
     best = nm.x if nm.fun < de.fun else de.x
-    print(f"Nelder-Mead: J = {min(nm.fun, de.fun):.4f}; parameters {np.array2string(best, precision=5)}")
+    print(f"Nelder-Mead: J = {min(nm.fun, de.fun):.4f}; parameters {np.array2string(best, precision=5, separator=',')}")
     points = geometry(best, args.branch)
     if points is None:
         print("no closable geometry found", file=sys.stderr)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.contact_forces import contact_force_table, estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
@@ -15,9 +14,30 @@ from sensgrip.units import MM
 D = 92.0 * MM
 
 
+def _nylon():
+    """The nylon preset with its pre-refit linkage points (tests/data/nylon_pre_refit_points.toml).
+
+    These tests check the estimator against the model in every pose, full contact included; the
+    refitted preset's proximal phalanx unloads as the force rises (dF_p/dF = -0.21 on 92 mm, lift-off
+    near 6 N; with the hinges softened to pivots its proximal force is negative), so its full
+    contact is not the thesis's (docs/linkage-fit.md) and the near-lock rows are tested here on the
+    former geometry.
+    """
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from sensgrip.design.loader import parse_design
+
+    raw = tomllib.loads((resources.files("sensgrip.design") / "data" / "nylon.toml").read_text())
+    points = Path(__file__).resolve().parents[1] / "data" / "nylon_pre_refit_points.toml"
+    raw["points"].update(tomllib.loads(points.read_text()))
+    return parse_design(raw, "nylon")
+
+
 @pytest.fixture(scope="module")
 def gripper() -> GripperModel:
-    return GripperModel(load_design("nylon"))
+    return GripperModel(_nylon())
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +77,7 @@ def test_kinetostatic_approaches_the_pivot_statics_as_the_hinges_soften(sweep) -
     """Hinge stiffness x1e-6: the springs' share of the locked statics vanishes and the
     kinetostatic forces at 5 N equal eqs 6-15 at the same pose (rtol 1e-4: the spring share left
     is ~1e-6 of the force, the pose is the same, so the remaining difference is rounding)."""
-    soft = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1e-6))
+    soft = GripperModel(scale_hinge_stiffness(_nylon(), 1e-6))
     f = np.array([3.0, 5.0])
     pose = np.full(2, Pose.FULL_CONTACT)
     kin = estimate_contact_forces(np.full(2, 6 * MM), f, 0.0, D, soft, pose=pose)
@@ -67,7 +87,7 @@ def test_kinetostatic_approaches_the_pivot_statics_as_the_hinges_soften(sweep) -
     # and the pivot method is pivot_statics_at at the locked pose of the nominal model
     row = int(np.flatnonzero(sweep.force_controlled)[-1])
     ref = pivot_statics_at(sweep, row)
-    nominal = GripperModel(load_design("nylon"))
+    nominal = GripperModel(_nylon())
     one = estimate_contact_forces(np.array([6 * MM]), sweep.force[row:row + 1], 0.0, D, nominal,
                                   pose=np.array([Pose.FULL_CONTACT]), method="pivot")
     assert one.proximal[0] == pytest.approx(float(ref.f_proximal), rel=1e-9)
@@ -99,7 +119,7 @@ def test_uncertainty_propagates_force_and_diameter(gripper: GripperModel) -> Non
 def test_hinge_scale_only_moves_the_spring_share(gripper: GripperModel) -> None:
     """A uniformly stiffer gripper (x1.2) locks at 1.2x the force with 1.2x the contact forces;
     the table with stiffness_scale=1.2 reproduces that model's locked forces (rtol 1e-9)."""
-    stiff = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1.2))
+    stiff = GripperModel(scale_hinge_stiffness(_nylon(), 1.2))
     ref = stiff.sweep(np.linspace(0.0, 10.0 * MM, 201), Disk(D), f_max=6.0)
     full = ref.force_controlled
     est = estimate_contact_forces(ref.x[full], ref.force[full], 0.0, D, gripper, pose=ref.pose[full],
@@ -139,7 +159,7 @@ def test_bad_inputs(gripper: GripperModel) -> None:
 def test_hinge_scale_from_the_lock_force(gripper: GripperModel) -> None:
     """A x1.2 stiffer model locks at 1.2x the force: the factor comes back to 1e-9 (both lock
     forces are located exactly by the event solver)."""
-    stiff = GripperModel(scale_hinge_stiffness(load_design("nylon"), 1.2))
+    stiff = GripperModel(scale_hinge_stiffness(_nylon(), 1.2))
     lock = next(e for e in stiff.sweep(np.linspace(0.0, 10.0 * MM, 41), Disk(D)).events if e.kind == "lock")
     scale, sigma = hinge_scale_from_lock(lock.force, 0.01, D, gripper)
     assert scale == pytest.approx(1.2, rel=1e-9)
@@ -169,7 +189,7 @@ def test_lagging_finger_against_the_two_finger_model(gripper: GripperModel) -> N
     (measured 1.023: the same approximation at the lock)."""
     from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
 
-    nominal = load_design("nylon")
+    nominal = _nylon()
     angle = finger_rotation_for_onset_delay(nominal, D, 0.78 * MM)
     both = GripperModel(nominal, left=rotate_finger(nominal, angle))
     ref = both.sweep(np.linspace(0.0, 10.0 * MM, 401), Disk(D), f_max=6.0, symmetric=False)

@@ -45,21 +45,22 @@ def test_calibration_rows_satisfy_eq_19() -> None:
     assert "rows" in log.metadata
 
 
-def test_repeatability_runs_share_the_disk_not_the_encoder(backend) -> None:
-    """III.A: runs on one disk differ by the encoder's run-to-run offset (+-18 um over 14 runs,
-    sigma 10.0 um) and noise; the disk's shape error is the same physical disk in every run."""
+def test_repeatability_runs_share_the_disk_not_its_placement(backend) -> None:
+    """III.A: runs on one disk share the physical disk (its shape error) but each mounts it again
+    (its own lateral placement), inherits the previous run's coil temperature, and splits back
+    into runs with their own truth."""
     protocol = Repeatability(grasp=Grasp(diameter=94 * MM, rate_hz=100.0), repetitions=4)
     log = run(protocol, backend, seed=8)
     assert log.n_samples == total_samples(protocol)
     runs = split_runs(log)
     assert [r.metadata["repetition"] for r in runs] == [0, 1, 2, 3]
-    truth = [r.ground_truth("true_x_act_m") for r in runs]
-    for t in truth[1:]:
-        np.testing.assert_array_equal(t, truth[0])  # same hardware, same physics
-    offsets = [float(np.median(r.channel("x_act_m") - t)) for r, t in zip(runs, truth)]
-    assert 1e-6 < np.ptp(offsets) < 100e-6
-    eff = [r.ground_truth_metadata()["disk"]["effective_diameter_m"] for r in runs]
+    truth = [r.ground_truth_metadata() for r in runs]
+    eff = [t["disk"]["effective_diameter_m"] for t in truth]
     assert eff == [eff[0]] * 4  # one physical disk
+    lateral = [t["disk"]["placement_lateral_m"] for t in truth]
+    assert len(set(lateral)) == 4 and max(map(abs, lateral)) < 5 * backend.config.imperfections.disk_placement_std
+    temps = [t["run_start"]["temperature_rise_k"] for t in truth]
+    assert temps[0] == 0.0 and all(b > a for a, b in zip(temps, temps[1:]))  # the coil keeps warming
     assert [t["disk"]["effective_diameter_m"] for t in log.ground_truth_metadata()["runs"]] == eff
 
 

@@ -22,7 +22,7 @@ import pytest
 from sensgrip.design.loader import load_design
 from sensgrip.errors import DesignError, ObjectSizeError
 from sensgrip.mechanics.contact import Disk, Pose, diameter_from_proximal_angle, gripper_pose
-from sensgrip.mechanics.sweep import GripperModel
+from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 from sensgrip.units import MM
 
 from .test_mech_topology import LEVER
@@ -152,7 +152,8 @@ def test_too_small_still_refused_where_nothing_touches():
     """A centred 60 mm disk touching the palm is touched neither by the sweep nor by the
     gripper closed to the end of its stroke: refused, with the graspable range."""
     model = GripperModel(load_design("nylon"))
-    with pytest.raises(ObjectSizeError, match=r"too small for design 'nylon'.* must be 80\.4 to 96\.5 mm"):
+    lo, hi = graspable_diameters(model)  # the preset's range (76.8-96.5 mm since the issue-8 refit)
+    with pytest.raises(ObjectSizeError, match=rf"too small for design 'nylon'.* must be {lo / MM:.1f} to {hi / MM:.1f} mm"):
         model.sweep(np.linspace(0, 10 * MM, 101), Disk(60 * MM))
 
 
@@ -176,7 +177,8 @@ def test_every_row_of_a_stiff_penalty_sweep_is_on_the_branch():
     assert np.max(np.abs(np.diff(r.theta_d[:, 0]))) < 0.01
     i = int(np.argmin(np.abs(r.x - 5.18 * MM)))
     assert r.force[i - 1] < r.force[i] < r.force[i + 1]
-    assert r.theta_d[i, 0] == pytest.approx(1.0934, abs=1e-3)
+    # theta_d continues its neighbours (the spurious row was 0.5 rad off; the curvature over 0.02 mm is ~1e-5 rad)
+    assert r.theta_d[i, 0] == pytest.approx(0.5 * (r.theta_d[i - 1, 0] + r.theta_d[i + 1, 0]), abs=1e-3)
     # and each row is an equilibrium: Newton restarted from it stays put.  Tolerances: 1e-6 rad
     # and 1e-4 N, because in eq 21's 1 um transition (rows at X = 2.00-2.06 mm) the force law's
     # slope has kinks, Newton converges only linearly there and stops on its 1e-5 rad step

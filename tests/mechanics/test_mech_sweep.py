@@ -26,6 +26,24 @@ def model(nylon):
     return GripperModel(nylon)
 
 
+@pytest.fixture(scope="module")
+def former():
+    """The nylon preset with its pre-refit linkage points (tests/data/nylon_pre_refit_points.toml):
+    its proximal contact force grows in full contact (dF_p/dF = +0.17 on 92 mm), which the tests of
+    the locked-grasp statics need; the refitted preset's falls with F and, with the hinges softened
+    to pivots, is negative (docs/linkage-fit.md), so a locked grasp there has no proximal force."""
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from sensgrip.design.loader import parse_design
+
+    raw = tomllib.loads((resources.files("sensgrip.design") / "data" / "nylon.toml").read_text())
+    points = Path(__file__).resolve().parents[1] / "data" / "nylon_pre_refit_points.toml"
+    raw["points"].update(tomllib.loads(points.read_text()))
+    return parse_design(raw, "nylon (pre-refit geometry)")
+
+
 def _scaled(design, factor):
     return dataclasses.replace(design, hinges=tuple(dataclasses.replace(h, stiffness=h.stiffness * factor)
                                                     for h in design.hinges))
@@ -78,13 +96,15 @@ def test_stiffness_in_contact_is_derivative_of_force(model, disk, symmetric):
     """In half contact the implicit-differentiation stiffness (KKT tangent with the contact
     rows, or with the penalty slope) equals dF/dX by central differences of the swept force.
 
-    h = 1 um around X = 3, 4, 5, 5.8 mm (between the 2.26 mm proximal and 5.88 mm distal onsets
-    of the 92 mm disk).  Tolerance 1e-6 relative: the O(h^2) truncation measures 2-3e-8 here,
-    the force residual of Newton (~1e-14 N) contributes 1e-11; a tangent that missed the
-    contact rows would be off by the factor 2-3 between half and no contact.
+    h = 1 um around four X spread between the proximal and distal onsets of the 92 mm disk (the
+    preset's: 2.06 and 5.54 mm for the refitted geometry, docs/linkage-fit.md), 0.3 mm inside
+    both.  Tolerance 1e-6 relative: the O(h^2) truncation measures 2-3e-8 here, the force
+    residual of Newton (~1e-14 N) contributes 1e-11; a tangent that missed the contact rows
+    would be off by the factor 2-3 between half and no contact.
     """
     h = 1e-6
-    at = np.array([3.0, 4.0, 5.0, 5.8]) * MM
+    rigid = model.sweep(np.linspace(0, 8 * MM, 161), Disk(92 * MM), f_max=4.0)
+    at = np.linspace(rigid.onsets("proximal")[0] + 0.3 * MM, rigid.onsets("distal")[0] - 0.3 * MM, 4)
     x = np.sort(np.concatenate([np.linspace(0, 2 * MM, 21), at - h, at, at + h]))
     r = model.sweep(x, disk, symmetric=symmetric)
     i = np.searchsorted(r.x, at)
@@ -118,13 +138,14 @@ def test_half_contact_stiffer_than_no_contact(model):
     assert k_half > 2 * k_no
 
 
-def test_pivot_statics_match_soft_hinge_model(nylon):
+def test_pivot_statics_match_soft_hinge_model(former):
     """Hinge stiffness -> 0: the numerical locked-grasp forces equal eqs 6-15 (Appendix A, Fig. 35).
 
     Stiffness scaled by 1e-9: the spring torques left are ~1e-9 of the load, so 1e-6 relative is
-    ample (the issue asks 0.5 %).
+    ample (the issue asks 0.5 %).  On the pre-refit geometry: the refitted preset's pivot statics
+    give a negative proximal force in full contact (the phalanx lifts off, no locked grasp).
     """
-    model = GripperModel(_scaled(nylon, 1e-9))
+    model = GripperModel(_scaled(former, 1e-9))
     disk = Disk(92 * MM)
     r = model.sweep(np.linspace(0, 8 * MM, 101), disk, f_max=5.0)
     locked = np.flatnonzero(r.force_controlled)
@@ -307,13 +328,15 @@ def test_links_through_the_disk_are_reported(model):
     assert link_intrusions(model.sweep(x, Disk(94 * MM), f_max=4.0)) == []
 
 
-def test_first_finger_to_lock_takes_the_extra_force(nylon):
+def test_first_finger_to_lock_takes_the_extra_force(former):
     """Print tolerance opens the left finger by 0.02 rad: the right finger locks the slider first.
     Beyond the lock only the locked finger takes extra force; the other keeps the contact forces
-    it had at the lock (its pose is frozen with the slider)."""
+    it had at the lock (its pose is frozen with the slider).  On the pre-refit geometry, whose
+    locked finger keeps its proximal contact (the refitted preset's lifts off at the lock and the
+    slider moves on to the left finger's lock)."""
     from sensgrip.twin.imperfections import rotate_finger
 
-    model = GripperModel(nylon, left=rotate_finger(nylon, 0.02))
+    model = GripperModel(former, left=rotate_finger(former, 0.02))
     r = model.sweep(np.linspace(0, 8 * MM, 201), Disk(92 * MM), f_max=4.0)
     locks = [e for e in r.events if e.kind == "lock"]
     assert [e.finger for e in locks] == ["r"]

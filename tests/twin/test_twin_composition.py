@@ -66,9 +66,9 @@ def _run_with_spy(backend: TwinBackend, profile: CommandProfile, seed: int) -> t
     seen: dict[str, Any] = {}
     original = simulate_module.integrate
 
-    def spy(*args: Any) -> dict[str, np.ndarray]:
-        seen["args"] = args
-        seen["state"] = original(*args)
+    def spy(*args: Any, **kwargs: Any) -> dict[str, np.ndarray]:
+        seen["args"], seen["kwargs"] = args, kwargs  # kwargs: the inherited temperature and creep (0 in run 0)
+        seen["state"] = original(*args, **kwargs)
         return seen["state"]
 
     with pytest.MonkeyPatch.context() as mp:

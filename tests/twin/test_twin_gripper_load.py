@@ -41,10 +41,14 @@ def test_locate_is_linear_between_grid_points(table) -> None:
 
 
 def test_contact_order_and_pose(table) -> None:
-    """Proximal before distal; pose codes 0 -> 1 -> 2 in that order along X."""
+    """Proximal before distal; pose codes 0 -> 1 -> 2 in that order along X up to the thesis's
+    full-scale 4 N (III.B; the stage has ~3.7 N left for the gripper at X = 5.6 mm, 1.45 A).
+    Pressed deeper into the compliant disk (5.9 N), the refitted preset's proximal phalanx unloads
+    and lifts off (pose 3, distal only; docs/linkage-fit.md)."""
     assert table.x_min < table.onset_proximal < table.onset_distal < table.x_max
-    assert np.all(np.diff(table.pose) >= 0)
-    assert table.pose[0] == 0 and table.pose[-1] == 2
+    reach = table.force <= 4.0
+    assert np.all(np.diff(table.pose[reach]) >= 0)
+    assert table.pose[0] == 0 and table.pose[reach][-1] == 2
 
 
 def test_outside_the_table_is_a_stroke_error(table) -> None:

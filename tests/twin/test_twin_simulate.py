@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
@@ -204,18 +203,6 @@ def test_progress_counts_every_sample(backend) -> None:
     profile = CommandProfile("test", "current", RATE, _hold([(0.2, 3.0)]))
     backend.execute(profile, seed=0, progress=seen.append)
     assert sum(seen) == profile.n_samples and len(seen) > 1
-
-
-@pytest.mark.slow
-def test_one_experiment_2_period_is_fast(backend) -> None:
-    """Speed target: 21 s of rig time at 1 kHz in <= 2 s (the load table is cached by the backend)."""
-    import time
-
-    profile = _grasp_profile(rate=1000.0, seconds=2 * math.pi / 0.3)
-    backend.execute(profile, seed=0)
-    start = time.perf_counter()
-    backend.execute(profile, seed=1)
-    assert time.perf_counter() - start < 2.0
 
 
 @settings(max_examples=6, deadline=None)

@@ -31,12 +31,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sensgrip.design.model import GripperDesign
-from sensgrip.errors import InputError, ObjectSizeError, StrokeError
+from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, StrokeError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 from sensgrip.units import MM, UM
 
-__all__ = ["DEFAULT_TABLE_STEP", "GripperLoad", "tabulate_gripper_load"]
+__all__ = ["DEFAULT_TABLE_STEP", "FORCE_REACH", "GripperLoad", "tabulate_gripper_load"]
+
+#: largest force [N] the rig can push the gripper slider with, for the table's reach: the TA105's
+#: 1.45 A limit (App. B) times the VCM's largest eq 12 force constant ~5 N/A is 7.2 N; 20 N leaves
+#: room for the stage's dynamic overshoot.  Only used when the linkage cannot follow the whole stroke
+FORCE_REACH = 20.0
 
 #: default grid step of the load table [m]: 10 um, a tenth of the 0.1 mm drive-stiffness interval
 #: the thesis found noisy but usable (5.5.6) and ten encoder counts
@@ -192,7 +197,9 @@ def tabulate_gripper_load(design: GripperDesign, disk: Disk | None, left: Grippe
     left : GripperDesign or None
         A different left finger (see :func:`sensgrip.twin.imperfections.rotate_finger`).
     x_min, x_max : float or None
-        Grid range [m]; None uses the design's stroke ``-stroke`` / ``+stroke``.
+        Grid range [m]; None uses the design's stroke ``-stroke`` / ``+stroke`` (``x_max`` None:
+        or less, where the linkage folds under a compliant disk at forces beyond the rig's, see
+        :data:`FORCE_REACH`).
     step : float
         Wanted grid step [m]; the grid has ``ceil((x_max - x_min) / step) + 1`` points.
 
@@ -235,7 +242,23 @@ def tabulate_gripper_load(design: GripperDesign, disk: Disk | None, left: Grippe
                 f"the {disk.describe()} is too large for design {design.name!r}: the open gripper (X = 0) already "
                 f"overlaps it (a centred disk touching the palm must be {d_min / MM:.1f} to {d_max / MM:.1f} mm)"
             )
-    result = model.sweep(grid, disk, symmetric=None if left is None else False)
+    symmetric = None if left is None else False
+    try:
+        result = model.sweep(grid, disk, symmetric=symmetric)
+    except LinkageClosureError:
+        if disk is None or x_max is not None:
+            raise
+        # Deep in full contact a compliant disk lets the fingers press on until the linkage folds
+        # (the distal phalanx snaps through, at forces far beyond the rig's).  End the table where
+        # the rig cannot push: beyond the rigid lock the disk alone resists with at least its
+        # stiffness, so X_lock + FORCE_REACH / k_disk bounds every position the stage reaches; a run
+        # that goes further still stops with the StrokeError of the table's end.
+        lock = model.sweep(grid[grid >= 0.0], Disk(disk.diameter, center=disk.center), symmetric=symmetric)
+        x_lock = float(np.max(lock.x))  # the rigid sweep ends (or holds X) at the lock
+        hi = min(hi, x_lock + FORCE_REACH / float(disk.stiffness))
+        n = math.ceil((hi - lo) / step - 1e-9) + 1
+        grid = np.linspace(lo, hi, n)
+        result = model.sweep(grid, disk, symmetric=symmetric)
     if result.n != n or not np.array_equal(result.x, grid):
         raise InputError(
             f"tabulate_gripper_load: the sweep of design {design.name!r} returned {result.n} of {n} rows; "

@@ -1,4 +1,4 @@
-"""How the built gripper departs from its kinetostatic model: four imperfections, each switchable off.
+"""How the built gripper departs from its kinetostatic model: five imperfections, each switchable off.
 
 Every imperfection is a parameter of :class:`Imperfections` with a sourced default; setting it to
 its neutral value (scale 1, zero size) switches it off, and :meth:`Imperfections.none` switches
@@ -67,6 +67,21 @@ same kinetostatic model (:class:`sensgrip.mechanics.sweep.GripperModel`).
     diameter error drawn uniformly from ``+-disk_diameter_tolerance`` (assumed +-0.1 mm, the
     typical tolerance of a desktop print of that size), once per disk from the run's seed
     (:func:`draw_disk_diameter_error`); repeated runs on the same disk share it.
+
+(e) Disk placement, ``disk_placement_std``
+    The disk is mounted against the palm for every run (II.G2: "symmetric, fixed, rigid
+    spherical disks attached to the palm"); a mount repeats only to within its play, so each run
+    sees the disk slightly off the centre line: laterally by a normal draw of standard deviation
+    ``disk_placement_std`` (:func:`draw_disk_placement`, once per run from the run's own
+    stream).  Axially it rests against the palm, where the closing fingers push it.  A lateral
+    offset makes one finger touch earlier and the other later; to first order the two cancel in
+    the drive force wherever both fingers are in the same pose, so it spreads the runs only where
+    one finger touches and the other does not (transition region I, the proximal contact) - the
+    rise of III.A's spread "if the proximal phalanx makes contact with the object ... small
+    differences in the contact moment", and none without contact.  Size: see
+    :data:`DISK_PLACEMENT_STD` (sized on III.A's one number, the +-0.018 mm maximum; the shape
+    of the spread - where it rises, its value at 0.4 A, the distal contact - then follows from
+    the model and is the check).
 """
 
 from __future__ import annotations
@@ -90,15 +105,25 @@ from sensgrip.validation import (
 )
 
 __all__ = [
+    "DISK_PLACEMENT_STD",
     "Imperfections",
     "creep_step",
     "creep_weight",
     "draw_disk_diameter_error",
+    "draw_disk_placement",
     "finger_rotation_for_onset_delay",
     "proximal_onset",
     "rotate_finger",
     "scale_hinge_stiffness",
 ]
+
+#: standard deviation of the disk's lateral per-run placement [m], imperfection (e).  Sized on III.A's
+#: +-0.018 mm, the largest spread over 14 runs on the 94 mm disk (the thesis's one number for it):
+#: with the refitted preset, 3 seeds of benchmarks/twin_figures.py's III.A figure give a median
+#: largest spread of 0.0185 mm at 10 um (0.031 mm at 20 um).  A play of 10 um is tight for a printed
+#: disk on a printed palm (the disks' own print tolerance is +-0.1 mm, (d)); the shape of the spread
+#: is the check, not the size
+DISK_PLACEMENT_STD = 0.01 * MM
 
 #: largest finger rotation rotate_finger accepts, exclusive [rad] (11.5 deg): the 0.78 mm onset
 #: spread of Table 5 needs 0.016 rad (92 mm disk); a larger value is most likely degrees for radians
@@ -131,6 +156,8 @@ class Imperfections:
         Weight of the creep offset once the proximal phalanx is blocked by the object [-].
     disk_diameter_tolerance : float
         Half-width of the uniform effective-diameter error of a disk [m]; 0 switches (d) off.
+    disk_placement_std : float
+        Standard deviation of the disk's per-run placement [m]; 0 switches (e) off.
     """
 
     hinge_stiffness_scale: float = 1.2  # [-] III.D and Discussion: +20 % drive stiffness
@@ -142,6 +169,7 @@ class Imperfections:
     creep_time_constant: float = 5.0  # [s] assumed: "seconds", PA12 short-term relaxation
     creep_blocked_fraction: float = 0.15  # [-] tuned to III.H region II (0.05 mm) with creep_fraction
     disk_diameter_tolerance: float = 0.1 * MM  # [m] assumed: +-0.1 mm print tolerance (Discussion)
+    disk_placement_std: float = DISK_PLACEMENT_STD  # [m] sized on III.A (module notes (e))
 
     def __post_init__(self) -> None:
         owner = "Imperfections"
@@ -159,6 +187,8 @@ class Imperfections:
         require_number(owner, "creep_blocked_fraction", self.creep_blocked_fraction, "-", low=0.0, high=1.0)
         require_number(owner, "disk_diameter_tolerance", self.disk_diameter_tolerance, "m", low=0.0,
                        high=5.0 * MM, why="a print tolerance of millimetres at most")
+        require_number(owner, "disk_placement_std", self.disk_placement_std, "m", low=0.0, high=1.0 * MM,
+                       why="a mount's play of a millimetre at most")
 
     @classmethod
     def none(cls, disk_stiffness: float = 1.0e6) -> Imperfections:
@@ -168,7 +198,7 @@ class Imperfections:
         stiff enough that it shifts a contact onset by well under one encoder count.
         """
         return cls(hinge_stiffness_scale=1.0, finger_onset_spread=0.0, disk_stiffness=disk_stiffness,
-                   creep_fraction=0.0, disk_diameter_tolerance=0.0)
+                   creep_fraction=0.0, disk_diameter_tolerance=0.0, disk_placement_std=0.0)
 
     def to_dict(self) -> dict[str, float]:
         """Plain-JSON description with unit-suffixed keys (for log metadata)."""
@@ -182,6 +212,7 @@ class Imperfections:
             "creep_time_constant_s": self.creep_time_constant,
             "creep_blocked_fraction": self.creep_blocked_fraction,
             "disk_diameter_tolerance_m": self.disk_diameter_tolerance,
+            "disk_placement_std_m": self.disk_placement_std,
         }
 
 
@@ -347,6 +378,19 @@ def draw_disk_diameter_error(tolerance: float, rng: np.random.Generator) -> floa
     require_rng("draw_disk_diameter_error", rng)
     u = float(rng.uniform(-1.0, 1.0))  # always drawn, so the stream does not depend on the size
     return tolerance * u
+
+
+# -- (e) disk placement --------------------------------------------------------------------------
+
+def draw_disk_placement(std: float, rng: np.random.Generator) -> float:
+    """Lateral offset of the disk's centre from the centre line in one run, ``N(0, std^2)`` [m].
+
+    Only lateral: the disk rests against the palm (II.G2), and the closing fingers push it
+    there, so its axial place is set by the palm, not by the mount's play.
+    """
+    require_non_negative("draw_disk_placement", "std", std, "m")
+    require_rng("draw_disk_placement", rng)
+    return std * float(rng.standard_normal())
 
 
 # -- (c) creep -----------------------------------------------------------------------------------

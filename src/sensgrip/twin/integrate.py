@@ -136,11 +136,20 @@ def _bisect(func: Any, lo: float, hi: float) -> float:
 
 
 def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
-                       load: GripperLoad | None) -> tuple[float, float]:
-    """Stage and slider positions at rest under coil current ``i0`` (no creep).
+                       load: GripperLoad | None, creep: float = 0.0,
+                       imperfections: Imperfections | None = None) -> tuple[float, float]:
+    """Stage and slider positions at rest under coil current ``i0`` with the hinges' creep offset ``creep``.
 
-    Solves ``K_f(x) i0 - K (x - x0) - F_grip(x_g) - m_t g sin(tilt) = 0`` with the slider behind
-    the wire, ``x_g = x - F_grip(x_g) / k_w``.
+    Solves ``K_f(x) i0 - K (x - x0) - F_grip(u) - m_t g sin(tilt) = 0`` with the slider behind
+    the wire, ``x_g = x - F_grip(u) / k_w``, and the load read at ``u = x_g - w(u) s`` (the loop's
+    creep law, :func:`~sensgrip.twin.imperfections.creep_weight`; ``u = x_g`` without creep).
+
+    Parameters
+    ----------
+    creep : float
+        Creep offset s the run starts with [m] (0: rested hinges).
+    imperfections : Imperfections or None
+        Supplies the creep weight's blocked fraction; needed when ``creep`` is not 0.
 
     Returns
     -------
@@ -153,13 +162,21 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
         If no equilibrium lies within the stroke (or the slider leaves the load table).
     """
     kw = stage.wire_stiffness
+    if creep != 0.0 and (load is None or imperfections is None):
+        raise InputError("static_equilibrium: a creep offset needs the load table and the imperfections")
 
-    def slider(x: float) -> float:
+    def shift(u: float) -> float:
+        """x_g - u: the creep offset as the loop applies it at table position u."""
+        if creep == 0.0:
+            return 0.0
+        return creep * creep_weight(u, load.onset_proximal, load.onset_distal, imperfections.creep_blocked_fraction)
+
+    def table_position(x: float) -> float:
         if load is None:
             return x
-        # x_g - x + F(x_g) / k_w is increasing in x_g (k_w >> |dF/dX|): bracket inside the table
+        # u + w(u) s - x + F(u) / k_w is increasing in u (k_w >> |dF/dX|, |s dw/du| << 1): bracket in the table
         lo, hi = load.x_min, load.x_max
-        g = lambda xg: xg - x + load.locate(xg)[0] / kw
+        g = lambda u: u + shift(u) - x + load.locate(u)[0] / kw
         if g(lo) > 0 or g(hi) < 0:
             raise StrokeError(
                 f"the stage position X = {x / MM:.4g} mm puts the gripper slider outside its tabulated stroke "
@@ -169,14 +186,14 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
 
     def residual(x: float) -> float:
         f_vcm = force_constant_unchecked(x, vcm.kf_a, vcm.kf_b, vcm.kf_c) * i0
-        f_load = load.locate(slider(x))[0] if load is not None else 0.0
+        f_load = load.locate(table_position(x))[0] if load is not None else 0.0
         return stage_net_force_unchecked(x, 0.0, f_vcm, f_load, stage.stiffness, stage.rest_position,
                                          stage.damping, stage.gravity_force)
 
     if load is not None:
         margin = 1e-9 * (load.x_max - load.x_min)  # keeps the slider strictly inside the table
-        lo = load.x_min + load.locate(load.x_min)[0] / kw + margin
-        hi = load.x_max + load.locate(load.x_max)[0] / kw - margin
+        lo = load.x_min + shift(load.x_min) + load.locate(load.x_min)[0] / kw + margin
+        hi = load.x_max + shift(load.x_max) + load.locate(load.x_max)[0] / kw - margin
     else:
         lo, hi = -5.0 * vcm.stroke, 5.0 * vcm.stroke
     r_lo, r_hi = residual(lo), residual(hi)
@@ -186,12 +203,15 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
             "(the first command drives the stage beyond its stroke)"
         )
     x = _bisect(residual, lo, hi)
-    return x, slider(x)
+    if load is None:
+        return x, x
+    u = table_position(x)
+    return x, u + shift(u)
 
 
 def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: GripperLoad | None,
                    imperfections: Imperfections, n_sub: int, h: float, x: float, xg: float, i: float,
-                   u_coil: float) -> Generator[tuple[float, ...], float, None]:
+                   u_coil: float, temp: float = 0.0, creep_offset: float = 0.0) -> Generator[tuple[float, ...], float, None]:
     """The loop's one sample step, as a generator: the batch run and a closed loop share it.
 
     The generator first yields the state at ``t_0`` (the given rest state); each ``send(command)``
@@ -203,8 +223,8 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
 
     Parameters
     ----------
-    drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil
-        As for :func:`integrate`.
+    drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil, temp, creep_offset
+        As for :func:`integrate` (``creep_offset`` is its ``creep``).
 
     Yields
     ------
@@ -251,10 +271,13 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
     creep = coupled and beta > 0.0
 
     v = 0.0
-    temp = 0.0
-    s = 0.0
+    s = creep_offset if coupled else 0.0
     w = 1.0
     ue = xg
+    if coupled and s != 0.0:
+        # the run starts with the creep the previous run left: u = x_g - w(u) s, as static_equilibrium solved it
+        ue = _bisect(lambda u: u + s * creep_weight(u, on_p, on_d, blocked) - xg, load.x_min, load.x_max)
+        w = creep_weight(ue, on_p, on_d, blocked)
     # load at the slider
     fg = kg = k_series = 0.0
     if coupled:
@@ -302,7 +325,8 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
 def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage: StageParams,
               load: GripperLoad | None, imperfections: Imperfections, n_sub: int, h: float,
               x: float, xg: float, i: float, u_coil: float,
-              progress: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+              progress: Callable[[int], None] | None = None, *, temp: float = 0.0,
+              creep: float = 0.0) -> dict[str, np.ndarray]:
     """Run the fixed-step loop from a state at rest (module notes of :mod:`sensgrip.twin.simulate`).
 
     Parameters
@@ -326,9 +350,14 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
         Substep [s].
     x, xg, i, u_coil : float
         Initial stage position [m], slider position [m], coil current [A] and terminal voltage
-        [V]; the stage is at rest, the coil cold, no creep.
+        [V]; the stage is at rest.
     progress : callable or None
         Called with the number of samples completed since the last call.
+    temp : float
+        Coil temperature rise the run starts with [K] (0: cold coil).
+    creep : float
+        Creep offset the run starts with [m] (0: rested hinges; the slider position ``xg`` must
+        be the static equilibrium's with this offset).
 
     Returns
     -------
@@ -337,7 +366,7 @@ def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage
     """
     n = len(commands)
     cmd_list = commands.tolist() if isinstance(commands, np.ndarray) else list(commands)
-    step = sample_stepper(drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil)
+    step = sample_stepper(drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil, temp, creep)
     state = next(step)
     send = step.send
     # samples go to C double arrays: their item assignment is cheaper than a numpy array's, and

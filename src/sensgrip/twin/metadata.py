@@ -20,7 +20,7 @@ from sensgrip.twin.gripper_load import GripperLoad
 
 if TYPE_CHECKING:  # annotations only: simulate imports this module
     from sensgrip.commands import CommandProfile
-    from sensgrip.twin.simulate import Fingers, TwinConfig
+    from sensgrip.twin.simulate import Fingers, RunState, TwinConfig
 
 __all__ = ["run_metadata"]
 
@@ -34,7 +34,8 @@ def _versions() -> dict[str, str]:
 
 
 def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk: Disk | None,
-                 fingers: Fingers | None, load: GripperLoad | None, n_sub: int, h: float) -> dict[str, Any]:
+                 fingers: Fingers | None, load: GripperLoad | None, n_sub: int, h: float,
+                 start: RunState | None = None) -> dict[str, Any]:
     """The metadata of a twin log: what a rig records, and the twin's truth under ``truth``.
 
     The top level holds what the lab would write down too: the design file, the nominal disk,
@@ -68,8 +69,13 @@ def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk
         truth["design"] = {"hinge_stiffness_scale": config.imperfections.hinge_stiffness_scale,
                            "left_finger_rotation_rad": fingers.left_rotation}
     if disk is not None:
+        centre = disk.centre_xy
         truth["disk"] = {"effective_diameter_m": disk.diameter, "stiffness_n_per_m": disk.stiffness,
-                         "transition_m": disk.transition}
+                         "transition_m": disk.transition,
+                         # this run's mounting offset from the nominal place (axial off the palm, lateral)
+                         "placement_axial_m": float(centre[0] - disk.radius), "placement_lateral_m": float(centre[1])}
+    if start is not None:
+        truth["run_start"] = {"temperature_rise_k": start.temperature_rise, "creep_offset_m": start.creep_offset}
     if load is not None:
         truth["load_table"] = {"step_m": load.step, "x_min_m": load.x_min, "x_max_m": load.x_max,
                                "onset_proximal_m": load.onset_proximal if math.isfinite(load.onset_proximal) else None,

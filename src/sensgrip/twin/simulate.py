@@ -42,9 +42,9 @@ Integration scheme (fixed step; ``n_sub`` equal substeps per sample)
 
 All random draws come from :func:`numpy.random.SeedSequence` streams derived from the one seed
 with fixed spawn keys per purpose (:data:`STREAMS`) and repetition, so the same seed gives the
-same log byte for byte, and a new repetition changes only the per-run draws (encoder offset and
-noise, sensor noise), not the hardware (amplifier gain scatter, disk shape; each nominal disk
-diameter is its own disk with its own shape error).  Sensors do not
+same log byte for byte, and a new repetition changes only the per-run draws (the disk's
+placement, encoder and sensor noise) and the state it inherits, not the hardware (amplifier gain
+scatter, disk shape; each nominal disk diameter is its own disk with its own shape error).  Sensors do not
 feed back (the rig is open loop), so they are applied to the recorded true signals after the
 loop, vectorised (:mod:`sensgrip.twin.sensors`; the current sensor is chosen by name through
 :data:`sensgrip.devices.current_sensor.CURRENT_SENSORS`).
@@ -66,7 +66,24 @@ neglected"), so a contact onset rings at the coupled frequency for about a secon
 buckling (59 N, 5.5.3) is far from any force the gripper pushes back with; a run that would
 exceed it warns with :class:`~sensgrip.devices.stage.BucklingWarning`.
 
-Initial state: static equilibrium under the first command, cold coil (ambient), no creep.
+Run to run
+----------
+Repeated runs on one rig (III.A: 14 runs on the 94 mm disk) differ for physical reasons only
+(the devices' per-run encoder offset is off by default):
+
+* the disk is mounted again: its placement offset is drawn per run (imperfection (e) of
+  :mod:`sensgrip.twin.imperfections`), so each run has its own load table;
+* the coil does not cool in the pause between runs (R_T C_T = 444 s): repetition r starts at
+  the temperature eq 7 gives over the r runs and pauses before it (:func:`run_start_state`).
+  In current mode the loop holds the current, so the warm coil changes the terminal voltage
+  (eq 6) and the rail margin, not the force: the force constant is independent of the coil
+  temperature apart from the copper's expansion, 16.8e-6 1/K (5.5.2: "negligible"; 0.1 % over
+  the ~60 K a 14-run series heats the coil, below one encoder count at the stage), which is
+  not modelled; the magnet's own temperature is not modelled either;
+* the hinges keep the creep the previous run left (imperfection (c)), relaxed over the pause.
+
+Initial state: static equilibrium under the first command with the inherited temperature and
+creep (repetition 0: cold coil at ambient, rested hinges).
 The encoder is zeroed with the stage at rest, unloaded, at zero current, in the orientation of
 the experiment (5.5.5: X0 = 0), so a vertical stage's own-weight sag is not in the reading.
 Ground-truth temperature ``true_temp_coil_c`` is the absolute coil temperature with a 20 degC
@@ -90,7 +107,7 @@ from sensgrip.devices.amplifier import Amplifier, AmplifierParams, command_for_c
 from sensgrip.devices.current_sensor import CURRENT_SENSORS, CurrentSensor, make_current_sensor
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_EIGENFREQUENCY, BucklingWarning, StageParams, stage_rest_position
-from sensgrip.devices.vcm import VcmParams
+from sensgrip.devices.vcm import VcmParams, thermal_decay
 from sensgrip.errors import InputError
 from sensgrip.io.log import Log
 from sensgrip.mechanics.contact import Disk
@@ -101,7 +118,9 @@ from sensgrip.twin.gripper_load import (
 )
 from sensgrip.twin.imperfections import (
     Imperfections,
+    creep_step,
     draw_disk_diameter_error,
+    draw_disk_placement,
     finger_rotation_for_onset_delay,
     rotate_finger,
     scale_hinge_stiffness,
@@ -115,8 +134,10 @@ __all__ = [
     "STREAMS",
     "TWIN_VOLTAGE_GAIN",
     "Fingers",
+    "RunState",
     "TwinConfig",
     "prepare_fingers",
+    "run_start_state",
     "seed_entropy",
     "simulate",
     "stage_params_from_design",
@@ -125,7 +146,7 @@ __all__ = [
 ]
 
 #: purpose -> spawn key of its random stream (never renumber: logs would change)
-STREAMS = {"amplifier": 1, "disk": 2, "encoder_run": 3, "encoder_noise": 4, "current_noise": 5}
+STREAMS = {"amplifier": 1, "disk": 2, "encoder_run": 3, "encoder_noise": 4, "current_noise": 5, "placement": 6}
 
 #: voltage-mode gain of the twin's drive [V/V].  Assumed: the thesis never used voltage mode, and
 #: the devices default of 1 V/V cannot reach the 10.7 V step of 5.5.2 from the +-10 V command range
@@ -172,7 +193,8 @@ class TwinConfig:
     vcm, amplifier : VcmParams, AmplifierParams
         Motor and drive (voltage-mode gain :data:`TWIN_VOLTAGE_GAIN` by default).
     encoder : EncoderParams
-        Encoder reading model.
+        Encoder reading model; by default without the devices' per-run offset (the twin's
+        run-to-run variation has physical causes, module notes).
     current_sensor : str
         Name of the current sensor in :data:`sensgrip.devices.current_sensor.CURRENT_SENSORS`
         (``"perfect"``: the thesis's 'perfect source', the reading is the commanded current;
@@ -198,7 +220,8 @@ class TwinConfig:
     imperfections: Imperfections = field(default_factory=Imperfections)
     vcm: VcmParams = field(default_factory=VcmParams)
     amplifier: AmplifierParams = field(default_factory=lambda: AmplifierParams(voltage_gain=TWIN_VOLTAGE_GAIN))
-    encoder: EncoderParams = field(default_factory=EncoderParams)
+    # no per-run encoder offset: the run-to-run spread comes from its physical causes (module notes)
+    encoder: EncoderParams = field(default_factory=lambda: EncoderParams(repeat_offset_std=0.0))
     current_sensor: str = "perfect"
     current_sensor_params: Any = None
     ambient_temperature_c: float = 20.0  # [degC] assumed lab temperature
@@ -257,14 +280,18 @@ def stream(entropy: int, purpose: str, *key: int) -> np.random.Generator:
 
 
 def twin_disk(profile: CommandProfile, config: TwinConfig, entropy: int) -> Disk | None:
-    """The disk of a run: nominal diameter plus its drawn shape error, compliant (imperfections (b), (d))."""
+    """The disk of a run: nominal diameter plus its drawn shape error, compliant, placed with this
+    run's mounting offset (imperfections (b), (d), (e))."""
     if profile.disk_diameter is None:
         return None
     imp = config.imperfections
+    um = round(profile.disk_diameter * 1e6)
     # one error per physical disk: the stream is keyed by the nominal diameter (um), not the run
-    error = draw_disk_diameter_error(imp.disk_diameter_tolerance,
-                                     stream(entropy, "disk", round(profile.disk_diameter * 1e6)))
-    return Disk(profile.disk_diameter + error, stiffness=imp.disk_stiffness, transition=imp.disk_transition)
+    diameter = profile.disk_diameter + draw_disk_diameter_error(imp.disk_diameter_tolerance, stream(entropy, "disk", um))
+    # one placement per run (each run mounts the disk again): keyed by the disk and the repetition
+    lateral = draw_disk_placement(imp.disk_placement_std, stream(entropy, "placement", um, profile.repetition))
+    centre = None if imp.disk_placement_std == 0.0 else (0.5 * diameter, lateral)  # against the palm
+    return Disk(diameter, center=centre, stiffness=imp.disk_stiffness, transition=imp.disk_transition)
 
 
 def seed_entropy(seed: int | None) -> int:
@@ -316,9 +343,104 @@ def _voltage_mode_commands(command: np.ndarray, amplifier: Amplifier, vcm: VcmPa
 _MODE_COMMANDS = {"current": _current_mode_commands, "voltage": _voltage_mode_commands}
 
 
+@dataclass(frozen=True, slots=True)
+class RunState:
+    """What a run inherits from the runs before it on the same rig (module notes, run to run).
+
+    Parameters
+    ----------
+    temperature_rise : float
+        Coil temperature above ambient at the start of the run [K], >= 0.
+    creep_offset : float
+        Creep offset s of the hinges' rest pose at the start of the run [m] (imperfection (c)).
+    """
+
+    temperature_rise: float = 0.0
+    creep_offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_number("RunState", "temperature_rise", self.temperature_rise, "K", low=0.0, high=500.0,
+                       why="a coil above ambient (the VCM's insulation class limits it to ~155 K)")
+        require_number("RunState", "creep_offset", self.creep_offset, "m", low=-0.01, high=0.01,
+                       why="a creep offset of millimetres at most")
+
+
+def _start_current(commands: _DriveCommands, vcm: VcmParams, temp: float) -> tuple[float, float]:
+    """Coil current and terminal voltage at rest under the first command with the coil ``temp`` K warm."""
+    r = vcm.resistance * (1.0 + vcm.temperature_coefficient * temp)  # eq 6
+    if commands.commands_current:
+        return commands.i0, r * commands.i0  # the current loop holds I; the warm coil needs R(T) I
+    return commands.u0 / r, commands.u0  # the drive holds the voltage; the warm coil passes less current
+
+
+def _run_loop(commands: _DriveCommands, drive: Any, config: TwinConfig, stage: StageParams, load: GripperLoad | None,
+              n_sub: int, h: float, start: RunState, progress: ProgressCallback | None = None) -> dict[str, np.ndarray]:
+    """The static equilibrium under the first command with the inherited state, then the loop."""
+    vcm, imp = config.vcm, config.imperfections
+    creep = start.creep_offset if load is not None else 0.0
+    i0, u0 = _start_current(commands, vcm, start.temperature_rise)
+    x0, xg0 = static_equilibrium(i0, stage, vcm, load, creep, imp)
+    return integrate(commands.drive_input, drive, vcm, stage, load, imp, n_sub, h, x0, xg0, i0, u0, progress,
+                     temp=start.temperature_rise, creep=creep)
+
+
+def _thermal_map(current: np.ndarray, dt: float, vcm: VcmParams) -> tuple[float, float]:
+    """``(A, B)`` with ``T_end = A T_start + B``: eq 7 over a current history held per step (exact per step).
+
+    With ``R(T) = R0 (1 + alpha T)`` the Joule power is affine in T, so each exact step of eq 7
+    (:func:`~sensgrip.devices.vcm.coil_temperature_step_unchecked`, the loop's kernel) is
+    ``T' = a T + b`` and a history composes to one affine map.
+    """
+    d = thermal_decay(dt, vcm)
+    g = (1.0 - d) * vcm.thermal_resistance * vcm.resistance * np.square(np.asarray(current, dtype=float))
+    a_all, b_all = 1.0, 0.0
+    for a, b in zip((d + g * vcm.temperature_coefficient).tolist(), g.tolist()):
+        a_all, b_all = a * a_all, a * b_all + b
+    return a_all, b_all
+
+
+def run_start_state(profile: CommandProfile, config: TwinConfig, commands: _DriveCommands, drive: Any,
+                    stage: StageParams, load: GripperLoad | None, n_sub: int, h: float) -> RunState:
+    """The coil temperature and hinge creep that repetition ``r`` of a series inherits (module notes).
+
+    Repetition 0 starts cold and rested.  Repetition r > 0 follows r identical runs, each followed
+    by the pause ``t0 / r - duration`` with the run's last command held: the coil temperature
+    is eq 7 over that history, exact for the commanded set-point current (the coil follows it
+    within L / R = 0.26 ms); the creep offset is the one the previous run ends with (simulated from
+    that temperature and rested hinges - its memory tau = 5 s is a quarter of a run, so the
+    rested start changes the end state by exp(-T / tau) ~ 1 %), relaxed over the pause.
+    """
+    rep = profile.repetition
+    if rep == 0:
+        return RunState()
+    duration = profile.n_samples / profile.rate_hz
+    pause = profile.t0 / rep - duration
+    if not pause >= 0.0:
+        raise InputError(
+            f"simulate: repetition {rep} starts at t0 = {profile.t0!r} s, before {rep} runs of {duration:.6g} s could "
+            "have ended; a repetition's t0 must be at least repetition x duration (it inherits their state)"
+        )
+    if not commands.commands_current:
+        raise InputError("simulate: the run-to-run state is carried for current-mode repetitions only "
+                         f"(got a voltage-mode profile with repetition {rep})")
+    vcm, imp = config.vcm, config.imperfections
+    a_run, b_run = _thermal_map(commands.drive_input, 1.0 / profile.rate_hz, vcm)
+    a_pause, b_pause = _thermal_map(commands.drive_input[-1:], pause, vcm) if pause > 0 else (1.0, 0.0)
+    temp = 0.0
+    for _ in range(rep - 1):  # the runs before the previous one: their temperature only
+        temp = a_pause * (a_run * temp + b_run) + b_pause
+    previous = _run_loop(commands, drive, config, stage, load, n_sub, h, RunState(temperature_rise=temp))
+    temp = a_pause * float(previous["temp"][-1]) + b_pause
+    creep = 0.0
+    if load is not None and imp.creep_fraction > 0.0:
+        creep = creep_step(float(previous["s"][-1]), float(previous["xg"][-1]), imp.creep_fraction,
+                           math.exp(-pause / imp.creep_time_constant))
+    return RunState(temperature_rise=max(temp, 0.0), creep_offset=creep)
+
+
 def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 0,
              fingers: Fingers | None = None, load: GripperLoad | None = None,
-             progress: ProgressCallback | None = None) -> Log:
+             progress: ProgressCallback | None = None, initial_state: RunState | None = None) -> Log:
     """Simulate one command profile on the twin.
 
     Parameters
@@ -335,6 +457,9 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         Pre-tabulated load for this run's disk (:func:`twin_disk`); None tabulates it.
     progress : callable or None
         Called with the number of samples completed since the last call.
+    initial_state : RunState or None
+        Coil temperature and creep the run starts with; None derives them from the profile's
+        repetition (:func:`run_start_state`: repetition 0 cold and rested).
 
     Returns
     -------
@@ -389,10 +514,11 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
                                 config.max_omega_h)
     h = h_sample / n_sub
 
-    # -- initial static equilibrium, then the loop ------------------------------------------------
-    x0, xg0 = static_equilibrium(commands.i0, stage, vcm, load)
-    state = integrate(commands.drive_input, amplifier.drive_step(profile.mode, vcm, h), vcm, stage, load, imp,
-                      n_sub, h, x0, xg0, commands.i0, commands.u0, progress)
+    # -- the state the previous run left, the initial static equilibrium, then the loop ----------
+    start = initial_state if initial_state is not None else run_start_state(
+        profile, config, commands, amplifier.drive_step(profile.mode, vcm, h), stage, load, n_sub, h)
+    state = _run_loop(commands, amplifier.drive_step(profile.mode, vcm, h), config, stage, load, n_sub, h, start,
+                      progress)
 
     # -- sensors (open loop: applied to the recorded truth) ---------------------------------------
     x_true, i_true = state["x"], state["i"]
@@ -436,5 +562,5 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         "true_v_coil_v": state["u_coil"],
         "true_creep_m": state["s"],
     }
-    metadata = run_metadata(profile, config, entropy, disk, fingers, load, n_sub, h)
+    metadata = run_metadata(profile, config, entropy, disk, fingers, load, n_sub, h, start)
     return Log(profile.time, channels, {}, metadata)
