@@ -34,7 +34,9 @@ Figures (thesis sources)
    actuator force from eq 19 with the published calibration ``THESIS_ACTUATOR_FORCE`` on the
    measured I and X, as the thesis used its calibration): 242 / 95 / 8 N/m.
 5. III.A: displacement spread (max - min) / 2 across the 14 repetitions on the 94 mm disk at
-   equal commanded current: maximum about +-0.018 mm; +-0.0079 N of force at 0.4 A.
+   equal commanded current: maximum about +-0.018 mm; +-0.0079 N of force at 0.4 A; and its
+   shape: the spread before any contact, at the proximal contact (where the thesis's maximum
+   sits) and after the distal one (where it does not rise), from the twin's truth.
 6. Fig. 12 / III.B: residual of the eq 20 calibration fitted on Experiment 1 with 0, 50 and
    100 g: within +-0.08 N.
 7. Experiment 2 on 92 mm: the proximal contact detected from measured channels (eq 21 on a

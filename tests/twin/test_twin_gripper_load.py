@@ -71,3 +71,22 @@ def test_oversized_disk_is_an_object_size_error() -> None:
 
     with pytest.raises(ObjectSizeError, match=r"too large for design 'nylon'.* must be [\d.]+ to [\d.]+ mm"):
         tabulate_gripper_load(NYLON, Disk(150 * MM, stiffness=3e4))
+
+
+def test_table_ends_where_the_linkage_folds_beyond_the_rigs_reach() -> None:
+    """94 mm, 3e4 N/m, the twin's fingers: pressed on past the lock, the refitted linkage folds
+    (X = 4.77 mm at ~27 N); the table then ends at the rigid lock + FORCE_REACH / k_disk, where the
+    force is already beyond what the rig can push (7.2 N: 1.45 A x ~5 N/A), and is the model's sweep."""
+    from sensgrip.twin.gripper_load import FORCE_REACH
+    from sensgrip.twin.imperfections import Imperfections
+    from sensgrip.twin.simulate import prepare_fingers
+
+    fingers = prepare_fingers(NYLON, Imperfections())
+    disk = Disk(94 * MM, stiffness=3e4)
+    load = tabulate_gripper_load(fingers.right, disk, left=fingers.left)
+    lock = GripperModel(fingers.right, left=fingers.left).sweep(np.linspace(0, 8 * MM, 161), Disk(94 * MM),
+                                                                 symmetric=False)
+    # the table finds the lock on its own 10 um grid, this sweep on a 50 um one: equal to one step here
+    assert load.x_max == pytest.approx(float(np.max(lock.x)) + FORCE_REACH / 3e4, abs=0.05 * MM)
+    assert load.x_max < NYLON.slider.stroke and load.force[-1] > 7.2
+    assert load.x_min == -NYLON.slider.stroke  # the open side is whole
