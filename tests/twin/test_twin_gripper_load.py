@@ -41,10 +41,14 @@ def test_locate_is_linear_between_grid_points(table) -> None:
 
 
 def test_contact_order_and_pose(table) -> None:
-    """Proximal before distal; pose codes 0 -> 1 -> 2 in that order along X."""
+    """Proximal before distal; pose codes 0 -> 1 -> 2 in that order along X up to the thesis's
+    full-scale 4 N (III.B; the stage has ~3.7 N left for the gripper at X = 5.6 mm, 1.45 A).
+    Pressed deeper into the compliant disk (5.9 N), the refitted preset's proximal phalanx unloads
+    and lifts off (pose 3, distal only; docs/linkage-fit.md)."""
     assert table.x_min < table.onset_proximal < table.onset_distal < table.x_max
-    assert np.all(np.diff(table.pose) >= 0)
-    assert table.pose[0] == 0 and table.pose[-1] == 2
+    reach = table.force <= 4.0
+    assert np.all(np.diff(table.pose[reach]) >= 0)
+    assert table.pose[0] == 0 and table.pose[reach][-1] == 2
 
 
 def test_outside_the_table_is_a_stroke_error(table) -> None:
@@ -67,3 +71,22 @@ def test_oversized_disk_is_an_object_size_error() -> None:
 
     with pytest.raises(ObjectSizeError, match=r"too large for design 'nylon'.* must be [\d.]+ to [\d.]+ mm"):
         tabulate_gripper_load(NYLON, Disk(150 * MM, stiffness=3e4))
+
+
+def test_table_ends_where_the_linkage_folds_beyond_the_rigs_reach() -> None:
+    """94 mm, 3e4 N/m, the twin's fingers: pressed on past the lock, the refitted linkage folds
+    (X = 4.77 mm at ~27 N); the table then ends at the rigid lock + FORCE_REACH / k_disk, where the
+    force is already beyond what the rig can push (7.2 N: 1.45 A x ~5 N/A), and is the model's sweep."""
+    from sensgrip.twin.gripper_load import FORCE_REACH
+    from sensgrip.twin.imperfections import Imperfections
+    from sensgrip.twin.simulate import prepare_fingers
+
+    fingers = prepare_fingers(NYLON, Imperfections())
+    disk = Disk(94 * MM, stiffness=3e4)
+    load = tabulate_gripper_load(fingers.right, disk, left=fingers.left)
+    lock = GripperModel(fingers.right, left=fingers.left).sweep(np.linspace(0, 8 * MM, 161), Disk(94 * MM),
+                                                                 symmetric=False)
+    # the table finds the lock on its own 10 um grid, this sweep on a 50 um one: equal to one step here
+    assert load.x_max == pytest.approx(float(np.max(lock.x)) + FORCE_REACH / 3e4, abs=0.05 * MM)
+    assert load.x_max < NYLON.slider.stroke and load.force[-1] > 7.2
+    assert load.x_min == -NYLON.slider.stroke  # the open side is whole
