@@ -32,6 +32,13 @@ class ProtectedChannelError(InputError):
     """An estimator was asked to read a ground-truth (``true_*``) channel."""
 
 
+class OutputFileError(SensgripError, OSError):
+    """An output file cannot be written (missing folder, full disk, size limit, not a regular file).
+
+    Raised by :mod:`sensgrip.io._atomic`; the previous file at that path, if any, is unchanged.
+    """
+
+
 class SolverError(SensgripError, RuntimeError):
     """A numerical solver failed (no convergence, singular system)."""
 

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from sensgrip.errors import InputError, LogFormatError
+from sensgrip.errors import InputError, LogFormatError, OutputFileError
 from sensgrip.estimation.calibration_file import (
     CalibrationFileError,
     calibrate_log,
@@ -125,7 +125,7 @@ def test_calibration_file_refuses_another_stage_and_missing_fields(tmp_path):
 def test_write_failure_leaves_no_file(tmp_path):
     log, _ = _synthetic_experiment1()
     cal = calibrate_log(log)
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(OutputFileError, match=r"stage.toml: cannot create a file in .*missing-dir.* \(No such file"):
         write_calibration(tmp_path / "missing-dir" / "stage.toml", cal)
     assert list(tmp_path.iterdir()) == []
 

@@ -49,10 +49,11 @@ def test_reference_file_reads_back() -> None:
 
 def test_header_layout() -> None:
     lines = format_csv(reference_log()).split("\n")
-    assert lines[:5] == [
+    assert lines[:6] == [
         "# sensgrip-log v1",
         '# metadata: {"design": "nylon", "protocol": {"name": "ramp", "rate_a_per_s": 100.0}, "seed": 7}',
         "# units: t_s=s,i_vcm_a=A,x_act_m=m,true_pose=1",
+        "# rows: 5",
         "t_s,i_vcm_a,x_act_m,true_pose",
         "0.0,0.0,-0.0015,0.0",
     ]

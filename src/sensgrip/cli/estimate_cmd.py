@@ -1,21 +1,20 @@
 """``sensgrip calibrate``, ``sensgrip analyze``, ``sensgrip fit-size``: the estimation chain from a log.
 
-Thin: parse, call :mod:`sensgrip.estimation`, print.  Every output file is written whole or not
-at all (temp file in the same folder, then ``os.replace``), and only after the analysis
-succeeded, so a failed run leaves no file behind.
+Thin: parse, call :mod:`sensgrip.estimation`, print.  Every output path is checked before the
+log is read, and every output file is written whole or not at all (:mod:`sensgrip.io._atomic`)
+and only after the analysis succeeded, so a failed run leaves no file behind.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import click
 
+from sensgrip.cli._common import check_outputs, commit_outputs, figure_png
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration_file import (
@@ -86,18 +85,6 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     }
 
 
-def _atomic_save_figure(fig: Any, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 @click.command()
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
@@ -109,6 +96,7 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
+    check_outputs({"--out": (out, None)})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path), **kwargs)
@@ -151,6 +139,7 @@ def _load_design(name: str | None) -> Any:
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
+    check_outputs({"--plot": (plot, {".png"})})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
         raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
     cal = read_calibration(cal_path, stage=stage)
@@ -170,7 +159,7 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         from sensgrip.plots.estimation import plot_drive_stiffness
 
         h = plot_drive_stiffness(result)
-        _atomic_save_figure(h["figure"], plot)
+        commit_outputs({plot: figure_png(h["figure"], dpi=120)})
         plt.close(h["figure"])
     summary = analysis_summary(result)
     if as_json:
@@ -213,6 +202,7 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     from sensgrip.estimation.size import fit_size_model, write_size_model
 
+    check_outputs({"--out": (out, None)})
     try:
         diameters = [float(v) * MM for v in diameters_mm.split(",") if v.strip()]
     except ValueError:

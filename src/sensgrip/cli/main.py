@@ -3,13 +3,17 @@
 Each sub-command lives in its own module of :mod:`sensgrip.cli` and is registered in
 ``_COMMANDS`` (name -> "module:attribute"); modules are imported only when their command
 runs, so ``sensgrip --help`` stays fast.  Library errors (:class:`SensgripError`) become a
-one-line message and exit code 2; anything else is a bug and keeps its traceback.
+one-line message and exit code 2; anything else is a bug and keeps its traceback.  SIGTERM
+and SIGINT unwind as exceptions (exit 143 / 130), so every output being written is discarded
+and the previous file stays (:mod:`sensgrip.io._atomic`).
 """
 
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
+import threading
 
 import click
 
@@ -57,13 +61,45 @@ def cli() -> None:
     """sensgrip: gripper state from coil current and slider displacement."""
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like KeyboardInterrupt, so output writers remove their temp files."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _install_sigterm() -> object:
+    """Turn SIGTERM into :class:`Terminated` while the command runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _on_sigterm)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; return the process exit code."""
+    previous = _install_sigterm()
+    try:
+        return _run(argv)
+    except Terminated:
+        click.echo("terminated (SIGTERM); no output was left half-written", err=True)
+        return 143
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)  # type: ignore[arg-type]
+
+
+def _run(argv: list[str] | None) -> int:
     try:
         cli.main(args=argv, prog_name="sensgrip", standalone_mode=False)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("aborted", err=True)
         return 130
+    except MemoryError:
+        # the run-size limits (sensgrip.cli._common) should prevent this; a last, one-line net
+        click.echo("error: not enough memory for this run; make it smaller (shorter, lower rate, fewer steps)",
+                   err=True)
+        return 2
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code

@@ -15,11 +15,16 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 import click
+import numpy as np
 
+from sensgrip.cli._common import check_outputs
 from sensgrip.errors import InputError
+from sensgrip.io.formats import WRITERS
 from sensgrip.units import MM
 
 __all__ = ["grasp"]
@@ -27,6 +32,27 @@ __all__ = ["grasp"]
 
 def _mm(value: float | None) -> str:
     return "-" if value is None else f"{value / MM:.3f} mm"
+
+
+def _check_reachable(settings: Any, calibration: Any, stroke: float) -> None:
+    """Refuse a speed or force the stage cannot produce, rather than run and report a miss.
+
+    Speed: the controller ramps to the closing speed over ``accel_time``; a speed at which the
+    ramp alone crosses the stroke (``stroke / accel_time``, 20 mm/s for 10 mm and 0.5 s) never
+    closes at that speed.  Force: the calibration's F^ at the current limit ``max_current``,
+    the largest over the stroke (eq 19), is the most the actuator gives.
+    """
+    from sensgrip.estimation.force import estimate_actuator_force
+
+    top_speed = stroke / settings.accel_time if settings.accel_time > 0 else math.inf
+    if settings.speed > top_speed:
+        raise InputError(f"--speed-mm-s {settings.speed / MM:g}: above {top_speed / MM:g} mm/s, where the "
+                         f"{settings.accel_time:g} s speed ramp alone would cross the {stroke / MM:g} mm stroke")
+    x = np.linspace(0.0, stroke, 101)
+    top_force = float(np.max(estimate_actuator_force(calibration.params, np.full_like(x, settings.max_current), x)))
+    if settings.force > top_force:
+        raise InputError(f"--force-n {settings.force:g}: above {top_force:.3g} N, the most the calibrated actuator "
+                         f"gives at its {settings.max_current:g} A current limit over the stroke")
 
 
 @click.command("grasp")
@@ -60,8 +86,9 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     from sensgrip.twin.imperfections import Imperfections
     from sensgrip.twin.stepper import StepTwin
 
-    if not diameter_mm > 0:
-        raise InputError(f"--diameter-mm must be > 0, got {diameter_mm!r}")
+    check_outputs({"--log": (log_path, WRITERS)})
+    if not (math.isfinite(diameter_mm) and diameter_mm > 0):
+        raise InputError(f"--diameter-mm must be a positive number of millimetres, got {diameter_mm!r}")
     imperfections = Imperfections()
     if disk_stiffness is not None:
         imperfections = dataclasses.replace(imperfections, disk_stiffness=disk_stiffness)
@@ -72,6 +99,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     else:
         calibration = read_calibration(calibration_path)
     config = backend.config
+    _check_reachable(settings, calibration, config.design.slider.stroke)
     plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=settings.open_current)
     monitor = Monitor(grasp_monitor_config(calibration, GripperModel(config.design)))
     report = run_grasp(plant, monitor, settings)

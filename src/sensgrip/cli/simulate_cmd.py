@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from sensgrip.cli._common import FORCE_LARGE, MAX_SWEEP_STEPS, check_outputs, commit_outputs, figure_png, require_run_size
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose
@@ -39,12 +40,17 @@ FIGURE_DPI = 120
 @click.option("--draw", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="PNG: the linkage and the disk at the first and last X.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary (events, final state) as JSON.")
+@FORCE_LARGE
 def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps: int,
              object_stiffness: float | None, f_max_n: float, center_offset_mm: float, out: Path,
-             plot: Path | None, draw: Path | None, as_json: bool) -> None:
+             plot: Path | None, draw: Path | None, as_json: bool, force_large: bool) -> None:
     """Solve the gripper's quasi-static equilibrium along the slider stroke."""
+    # outputs first: a bad --plot must fail before anything runs or any file is touched
+    check_outputs({"--out": (out, None), "--plot": (plot, {".png"}), "--draw": (draw, {".png"})})
     if steps < 2:
         raise InputError(f"--steps must be at least 2, got {steps}")
+    require_run_size("simulate", float(steps), MAX_SWEEP_STEPS, force_large, unit="slider positions (--steps)",
+                     quiet=as_json)
     if not (np.isfinite(x_max_mm) and x_max_mm > 0):
         raise InputError(f"--x-max-mm must be a positive number of millimetres, got {x_max_mm}")
     design = load_design(design_name)
@@ -53,13 +59,33 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
         if not (np.isfinite(diameter_mm) and diameter_mm > 0):
             raise InputError(f"--diameter-mm must be a positive number of millimetres, got {diameter_mm}")
         radius = 0.5 * diameter_mm * MM
+        if not np.isfinite(center_offset_mm):
+            raise InputError(f"--center-offset-mm must be a finite number of millimetres, got {center_offset_mm}")
+        reach = max(abs(y) for _, y in design.points.values())  # farthest point from the centre line
+        if abs(center_offset_mm * MM) - radius > reach:
+            raise InputError(f"--center-offset-mm {center_offset_mm:g}: the {diameter_mm:g} mm disk lies entirely "
+                             f"beside the gripper, whose points reach {reach / MM:.4g} mm from the centre line")
         disk = Disk(diameter_mm * MM, center=(radius, center_offset_mm * MM), stiffness=object_stiffness)
     elif object_stiffness is not None:
         raise InputError("--object-stiffness needs --diameter-mm (there is no object to be stiff)")
     model = GripperModel(design)
     x = np.linspace(0.0, x_max_mm * MM, steps)
     result = model.sweep(x, disk, f_max=f_max_n if disk is not None and disk.rigid else None)
-    out.write_text(format_sweep_csv(result))
+    outputs: dict[Path, bytes] = {out: format_sweep_csv(result).encode("utf-8")}
+    if plot is not None or draw is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from sensgrip.plots.sweep import draw_linkage, plot_sweep
+
+        for path, draw_fn in ((plot, plot_sweep), (draw, draw_linkage)):
+            if path is not None:
+                fig = draw_fn(result).figure
+                outputs[path] = figure_png(fig, dpi=FIGURE_DPI)
+                plt.close(fig)
+    commit_outputs(outputs)
     if as_json:
         click.echo(json.dumps(sweep_summary(result), indent=2))
     else:
@@ -83,19 +109,3 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
                        f"X = {x_first / MM:.4g} mm): only the phalanx surfaces are modelled as touching it", err=True)
         if disk is not None and not np.any(result.pose > Pose.NO_CONTACT):
             click.echo(f"  note: the disk is not touched for X <= {x_max_mm:g} mm (too small for this stroke)")
-    if plot is not None or draw is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from sensgrip.plots.sweep import draw_linkage, plot_sweep
-
-        if plot is not None:
-            fig = plot_sweep(result).figure
-            fig.savefig(plot, dpi=FIGURE_DPI)
-            plt.close(fig)
-        if draw is not None:
-            fig = draw_linkage(result).figure
-            fig.savefig(draw, dpi=FIGURE_DPI)
-            plt.close(fig)

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from sensgrip.cli._common import check_outputs, commit_outputs, figure_png
 from sensgrip.errors import InputError
 from sensgrip.units import MM
 
@@ -60,6 +61,8 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     from sensgrip.studies.engine import run_study
     from sensgrip.studies.study import mean_over_disks, parse_grid, summarize_study, tolerance_setup
 
+    csv_out = out.with_suffix(".csv") if write_csv and str(out).strip() else None
+    check_outputs({"--out": (out, None), "--csv": (csv_out, None), "--plot": (plot, {".png"})})
     if samples < 1:
         raise InputError(f"--samples must be at least 1, got {samples}")
     if workers is not None and workers < 1:
@@ -117,6 +120,6 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                                   ("half-contact stiffness", f"k_half_{lab}_n_per_m"))
                 if last.output(col).sensitivity is not None]
         fig = plot_study(hist, torn).figure
-        fig.savefig(plot, dpi=FIGURE_DPI)
+        commit_outputs({plot: figure_png(fig, dpi=FIGURE_DPI)})
         plt.close(fig)
         click.echo(f"figure -> {plot}")

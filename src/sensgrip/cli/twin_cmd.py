@@ -25,8 +25,17 @@ from typing import Any
 
 import click
 
+from sensgrip.cli._common import (
+    FORCE_LARGE,
+    MAX_TWIN_SAMPLES,
+    check_outputs,
+    commit_outputs,
+    figure_png,
+    require_run_size,
+    stderr_is_terminal,
+)
 from sensgrip.devices.current_sensor import CURRENT_SENSORS
-from sensgrip.errors import InputError, LogFormatError
+from sensgrip.errors import InputError
 from sensgrip.units import GRAM, MM
 
 __all__ = ["frf", "twin"]
@@ -50,6 +59,7 @@ def _common(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--plot", "plot", default=None, type=click.Path(dir_okay=False, path_type=Path),
                      help="Also draw the main channels against time into this PNG."),
         click.option("--quiet", is_flag=True, help="No progress bar."),
+        FORCE_LARGE,
     ]
     for option in reversed(options):
         func = option(func)
@@ -68,27 +78,47 @@ def twin() -> None:
     """Run an experiment of the thesis on the digital twin and write its log."""
 
 
+def planned_samples(protocol: Any) -> float:
+    """Samples ``protocol`` will produce, from its durations and rates alone (no array is built).
+
+    A float, so an absurd request (``--periods 1e6 --rate-hz 1e7``) is a big number here
+    rather than a MemoryError in the protocol's command arrays.
+    """
+    from sensgrip.experiments.protocols import Calibration, Chirp, Grasp, Repeatability, VoltageStep
+
+    if isinstance(protocol, Calibration):
+        return float(len(protocol.masses) * len(protocol.currents)) * max(protocol.dwell * protocol.rate_hz, 2.0)
+    if isinstance(protocol, Grasp):
+        return protocol.duration * protocol.rate_hz + 1.0
+    if isinstance(protocol, Repeatability):
+        return protocol.repetitions * planned_samples(protocol.grasp)
+    if isinstance(protocol, Chirp | VoltageStep):
+        return protocol.duration * protocol.rate_hz + 1.0
+    raise TypeError(f"planned_samples: unknown protocol {protocol!r}")  # pragma: no cover
+
+
 def _execute(protocol: Any, out: Path, seed: int, design: str, current_sensor: str, ideal: bool,
-             plot: Path | None, quiet: bool) -> None:
+             plot: Path | None, quiet: bool, force_large: bool) -> None:
     from sensgrip.backends.twin import TwinBackend
-    from sensgrip.experiments.runner import run, total_samples
-    from sensgrip.io.formats import WRITERS, write_log
+    from sensgrip.experiments.runner import run
+    from sensgrip.io.formats import WRITERS, encode_log
     from sensgrip.twin.imperfections import Imperfections
 
-    for path, allowed in ((out, WRITERS), (plot, {".png": None})):
-        if path is not None and path.suffix.lower() not in allowed:
-            raise LogFormatError(f"{path}: unsupported extension {path.suffix!r}; supported: {', '.join(sorted(allowed))}")
+    # every output is checked before the twin runs, and written only when everything is ready
+    check_outputs({"--out": (out, WRITERS), "--plot": (plot, {".png"})})
+    n = require_run_size(f"twin {protocol.name}", planned_samples(protocol), MAX_TWIN_SAMPLES, force_large,
+                         quiet=quiet)
     backend = TwinBackend(design=design, imperfections=Imperfections.none() if ideal else None,
                           current_sensor=current_sensor)
-    show = not quiet and sys.stderr.isatty()
-    if show:
-        with click.progressbar(length=total_samples(protocol), label=f"twin {protocol.name}", file=sys.stderr) as bar:
+    if not quiet and stderr_is_terminal():
+        with click.progressbar(length=n, label=f"twin {protocol.name}", file=sys.stderr) as bar:
             log = run(protocol, backend, seed=seed, progress=bar.update)
     else:
         log = run(protocol, backend, seed=seed)
-    write_log(log, out)
+    outputs: dict[Path, bytes] = {out: encode_log(log, out)}
     if plot is not None:
-        _plot_log(log, plot, title=f"twin {protocol.name} (design {backend.config.design.name}, seed {seed})")
+        outputs[plot] = _plot_log(log, title=f"twin {protocol.name} (design {backend.config.design.name}, seed {seed})")
+    commit_outputs(outputs)
     click.echo(f"wrote {out} ({log.n_samples} samples, {len(log.channels)} channels)")
 
 
@@ -179,8 +209,8 @@ def frf(log_path: Path, as_json: bool, input_channel: str, output_channel: str) 
                    f"(rms relative residual {fit.rms_relative_residual:.3g})")
 
 
-def _plot_log(log: Any, path: Path, title: str = "") -> None:
-    """Current, displacement and (ground-truth) actuator force against time, written as PNG."""
+def _plot_log(log: Any, title: str = "") -> bytes:
+    """Current, displacement and (ground-truth) actuator force against time, as PNG bytes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -195,7 +225,7 @@ def _plot_log(log: Any, path: Path, title: str = "") -> None:
               for label, chans in panels]
     panels = [p for p in panels if p[1]]
     if not panels:
-        raise InputError(f"{path}: the log holds none of the channels the plot draws")
+        raise InputError("--plot: the log holds none of the channels the plot draws")
     fig = Figure(figsize=(8.0, 2.2 * len(panels) + 0.6))
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
@@ -211,4 +241,4 @@ def _plot_log(log: Any, path: Path, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    return figure_png(fig, dpi=100)

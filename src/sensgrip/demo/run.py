@@ -32,7 +32,8 @@ from typing import Any, NamedTuple
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.errors import InputError
-from sensgrip.estimation.calibration_file import write_calibration, write_text_atomic
+from sensgrip.estimation.calibration_file import write_calibration
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.estimation.size import write_size_model
 from sensgrip.experiments import Calibration, Chirp, Grasp, Protocol, Repeatability, VoltageStep, run
 from sensgrip.io.csv import read_csv, write_csv

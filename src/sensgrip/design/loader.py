@@ -116,13 +116,24 @@ def read_toml_source(name_or_path: str | Path, kind: str, presets: list[str]) ->
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise UnknownPresetError(f"{kind} file {str(path)!r} does not exist")
-        text, origin = path.read_text(encoding="utf-8"), str(path)
+        origin = str(path)
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise DesignError(f"{origin}: cannot read the {kind} file ({exc.strerror or exc})") from None
     else:
         name = str(name_or_path)
         if name not in presets:
             raise UnknownPresetError(f"unknown {kind} {name!r}: expected one of {presets} or a path to a .toml file")
-        text = (resources.files("sensgrip.design") / "data" / f"{name}.toml").read_text(encoding="utf-8")
+        data = (resources.files("sensgrip.design") / "data" / f"{name}.toml").read_bytes()
         origin = f"{kind} preset {name!r}"
+    try:
+        # utf-8-sig: a byte-order mark (Windows editors write one) is valid UTF-8 text, not TOML
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise DesignError(f"{origin}: not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line} "
+                          f"(offset {exc.start}); TOML files are UTF-8") from None
     try:
         return tomllib.loads(text), origin
     except tomllib.TOMLDecodeError as exc:
@@ -203,9 +214,11 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         names = b.get("points")
         if not isinstance(names, list) or not all(isinstance(n, str) and n in points for n in names):
             raise b.fail("points", f"expected a list of known point names, got {names!r}")
+        if b.text("name") in bodies:
+            raise b.fail("name", f"body {b.text('name')!r} is defined twice")
         bodies[b.text("name")] = tuple(names)
 
-    defaults = TomlReader(origin, raw.get("hinge_defaults", {}), "hinge_defaults")
+    defaults = TomlReader(origin, _table(top, "hinge_defaults", {}), "hinge_defaults")
     defaults.only({"thickness_mm", "leaf_angle_rad"})
     hinges = []
     for i, entry in enumerate(_array(top, "hinges")):
@@ -271,7 +284,12 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
             continue  # a one-phalanx finger: see the distal axis below
         p = TomlReader(origin, _table(ph, key), f"phalanges.{key}")
         p.only({"body", "from", "to"})
-        phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
+        try:
+            phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
+        except DesignError as exc:
+            if str(exc).startswith(origin):
+                raise
+            raise DesignError(f"{origin}: phalanges.{key}: {exc}") from None
 
     contacts = []
     for i, entry in enumerate(_array(top, "contacts")):
@@ -312,6 +330,10 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         if str(exc).startswith(origin):
             raise
         raise DesignError(f"{origin}: {exc}") from None
+    try:
+        design.check_palm_half_width()
+    except DesignError as exc:
+        raise DesignError(f"{origin}: {exc}") from None
     _check_lengths(origin, raw.get("checks", {}), points)
     return design
 
@@ -332,7 +354,7 @@ def _check_lengths(origin: str, checks: Any, points: dict[str, tuple[float, floa
         item = TomlReader(origin, spec, f"checks.lengths_mm.{name}")
         item.only({"between", "value"})
         pair = item.get("between")
-        if not isinstance(pair, list) or len(pair) != 2 or not all(p in points for p in pair):
+        if not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(p, str) and p in points for p in pair):
             raise item.fail("between", f"expected two known point names, got {pair!r}")
         a, b = pair
         actual = math.dist(points[a], points[b])
@@ -365,8 +387,8 @@ def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) 
     return PhalanxRole(on_body[0])
 
 
-def _table(reader: TomlReader, key: str) -> dict[str, Any]:
-    v = reader.get(key)
+def _table(reader: TomlReader, key: str, default: Any = ...) -> dict[str, Any]:
+    v = reader.get(key, default)
     if not isinstance(v, dict):
         raise reader.fail(key, f"expected a table, got {type(v).__name__}")
     return v

@@ -23,6 +23,7 @@ from functools import partial
 
 from sensgrip import validation
 from sensgrip.errors import DesignError
+from sensgrip.units import MM
 
 #: names of the two bodies every design has; they carry no angle coordinate
 GROUND = "ground"
@@ -103,6 +104,11 @@ class CrossFlexure:
     def __post_init__(self) -> None:
         for name, unit in (("length", "m"), ("height", "m"), ("thickness", "m"), ("leaf_angle", "rad")):
             require_positive("cross flexure", name, getattr(self, name), unit)
+        # two crossing leaves make an angle in (0, pi): pi/3 in the thesis (Table 3); 10 rad is a
+        # typo (degrees?) that eq 14 would never notice, since it does not depend on alpha
+        if not self.leaf_angle < math.pi:
+            raise DesignError(f"cross flexure: leaf_angle must lie in (0, pi) [rad] (the angle between two "
+                              f"crossing leaves), got {self.leaf_angle!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,6 +155,9 @@ class Hinge:
                                                     and math.isfinite(self.stiffness) and self.stiffness >= 0):
             raise DesignError(f"{owner}: stiffness must be a finite number >= 0 [N m/rad] (0 for a free pin), "
                               f"got {self.stiffness!r}")
+        if self.published_stiffness is not None:
+            validation.require_positive(owner, "published_stiffness", self.published_stiffness, "N m/rad",
+                                        error=DesignError)
 
 
 @dataclass(frozen=True, slots=True)
@@ -228,6 +237,19 @@ class Phalanx:
     start: tuple[float, float]
     end: tuple[float, float]
 
+    def __post_init__(self) -> None:
+        owner = f"phalanx axis on body {self.body!r}"
+        _require_point(owner, "start", self.start)
+        _require_point(owner, "end", self.end)
+        if math.dist(self.start, self.end) <= 0:
+            # the angle of a zero-length axis is atan2(0, 0) = 0: theta_p would be silently wrong
+            raise DesignError(f"{owner}: start and end coincide at {self.start!r}; an axis needs two distinct points")
+
+
+#: |y| of the proximal phalanx's palm hinge must equal palm_half_width within this [m]
+#: (the [checks] length tolerance default, 0.05 mm: coordinates written to 0.01 mm)
+PALM_HALF_WIDTH_ATOL = 0.05 * MM
+
 
 @dataclass(frozen=True, slots=True)
 class GripperDesign:
@@ -299,6 +321,70 @@ class GripperDesign:
         if not any(SLIDER in h.bodies for h in self.hinges):
             raise DesignError(f"{owner}: no hinge connects to the slider, so the linkage cannot be driven")
         require_positive(owner, "palm_half_width", self.palm_half_width, "m")
+        if not self.contacts:
+            raise DesignError(f"{owner}: contacts is empty; a gripper needs at least one contact surface")
+        self._check_topology(owner)
+
+    def _check_topology(self, owner: str) -> None:
+        """Hinges where the bodies say there are joints, every body attached, a palm hinge at L0."""
+        joined = {frozenset(h.bodies) for h in self.hinges}
+        hinge_at = {h.name for h in self.hinges}
+        carriers: dict[str, list[str]] = {}
+        for body, pts in self.bodies.items():
+            for p in pts:
+                carriers.setdefault(p, []).append(body)
+        for point, bodies in carriers.items():
+            # a point carried by two bodies is where they meet: without a hinge there they are
+            # not joined at all (a design that lost its H5 silently becomes another linkage)
+            if len(bodies) > 1 and point not in hinge_at:
+                raise DesignError(f"{owner}: point {point!r} is carried by bodies {bodies} but no hinge is named "
+                                  f"{point!r}; add the hinge or remove the point from all but one body")
+        # connectivity through hinges; the slider's prismatic guide ties it to ground
+        reach = {GROUND, SLIDER}
+        grew = True
+        while grew:
+            grew = False
+            for pair in joined:
+                if len(pair & reach) == 1:
+                    reach |= pair
+                    grew = True
+        floating = sorted(set(self.bodies) - reach)
+        if floating:
+            raise DesignError(f"{owner}: bodies {floating} are attached to neither ground nor the slider by any "
+                              "hinge (the linkage has no closed loop through them)")
+        ground_side = {GROUND}
+        grew = True
+        while grew:
+            grew = False
+            for pair in joined:
+                if SLIDER not in pair and len(pair & ground_side) == 1:
+                    ground_side |= pair
+                    grew = True
+        if not any(SLIDER in pair and pair & ground_side for pair in joined):
+            raise DesignError(f"{owner}: no chain of hinges leads from the slider to the ground, so the linkage has "
+                              "no closed loop and the slider drives nothing")
+        if self.palm_hinge() is None:
+            raise DesignError(f"{owner}: the proximal phalanx (body {self.proximal.body!r}) has no hinge to ground; "
+                              "palm_half_width is the distance of that palm hinge from the centre line")
+
+    def palm_hinge(self) -> Hinge | None:
+        """The hinge joining ground to the proximal phalanx (thesis H1, at L0 from the centre line)."""
+        return next((h for h in self.hinges if frozenset(h.bodies) == frozenset((GROUND, self.proximal.body))), None)
+
+    def check_palm_half_width(self, atol: float = PALM_HALF_WIDTH_ATOL) -> None:
+        """Raise unless ``palm_half_width`` equals the palm hinge's distance from the centre line.
+
+        Checked on loading a file (:func:`sensgrip.design.loader.parse_design`), where the two are
+        independent numbers that can contradict each other (``palm_half_width_mm = 500`` beside
+        H1 at 32 mm); a design perturbed in code (tolerance studies move H1) is not re-checked.
+        """
+        palm = self.palm_hinge()
+        assert palm is not None  # __post_init__ refuses a design without one
+        y = abs(palm.position[1])
+        if abs(y - self.palm_half_width) > atol:
+            raise DesignError(f"design {self.name!r}: palm_half_width = {self.palm_half_width / MM:g} mm contradicts "
+                              f"the palm hinge {palm.name!r} at {y / MM:g} mm from the centre line (they must agree "
+                              f"within {atol / MM:g} mm)")
 
     def phalanx(self, role: PhalanxRole | str) -> Phalanx:
         """The phalanx axis of ``role`` (``[phalanges]`` of the design file)."""

@@ -40,8 +40,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -57,6 +55,7 @@ from sensgrip.estimation.force import (
     ActuatorForceParams,
     ForceCalibration,
 )
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.io.log import Log
 from sensgrip.validation import require_number
 
@@ -229,23 +228,6 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"matrix = [\n    {rows},\n]",
         "",
     ])
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all (temp file in the same folder, then os.replace)."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent if str(target.parent) else ".", prefix=f".{target.name}.",
-                               suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def write_calibration(path: str | Path, calibration: ForceCalibration) -> None:

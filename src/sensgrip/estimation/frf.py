@@ -13,6 +13,17 @@ refuses ``true_*`` ground truth):
   peak, with a relative-error residual so that the resonance and its flanks weigh alike.  The
   pure delay ``tau`` absorbs the sample-and-hold of the real-time loop (half a sample).  Start
   values: the peak of ``|H|`` and its half-power bandwidth ``zeta = (f2 - f1) / (2 fn)``.
+
+What the data cannot know is refused rather than fitted (:class:`~sensgrip.errors.InputError`):
+
+* a fit band reaching above the Nyquist frequency ``fs / 2``: an FRF holds no frequency there,
+  so the "peak" is an alias (a chirp log decimated to 20 Hz used to give 9.69 Hz, exit 0);
+* a sampling rate that contradicts the rate the log declares (``metadata["protocol"]["rate_hz"]``,
+  what the rig was told to sample at) by more than :data:`RATE_RTOL`: a time axis in the wrong
+  unit (kiloseconds gave 9542 Hz), and a chirp whose declared top frequency ``f_stop_hz`` lies
+  above the Nyquist frequency of the log;
+* a fit whose RMS relative residual exceeds :data:`MAX_CREDIBLE_RESIDUAL`: the data are not a
+  second-order response, and the numbers would only look like one.
 """
 
 from __future__ import annotations
@@ -27,6 +38,15 @@ from sensgrip.io.log import Log
 from sensgrip.validation import require_integer
 
 __all__ = ["FrequencyResponse", "SecondOrderFit", "estimate_frf", "fit_second_order", "identify_stage"]
+
+#: largest RMS relative residual of a fit that is reported as a result [-].  The twin's 40 s
+#: chirp fits to 0.012 (``sensgrip twin chirp --out c.npz && sensgrip frf c.npz``); the
+#: 20 Hz-decimated chirp of issue 8 fitted to 0.82.  0.25 leaves room for a noisy rig while
+#: refusing a fit that misses the response by a quarter on average.
+MAX_CREDIBLE_RESIDUAL = 0.25
+#: the measured sampling rate must match the declared one this closely (relative): a uniform
+#: time axis written with 6 significant digits is exact to 1e-6; 1 % catches a wrong unit
+RATE_RTOL = 0.01
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -121,6 +141,27 @@ def _sample_rate(log: Log) -> float:
     return 1.0 / step
 
 
+def _declared(log: Log, key: str) -> float | None:
+    protocol = log.metadata.get("protocol")
+    value = protocol.get(key) if isinstance(protocol, dict) else None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        return None
+    return float(value)
+
+
+def _check_declared_rate(log: Log, fs: float) -> None:
+    """Refuse a time axis that contradicts what the log says it sampled (module notes)."""
+    declared = _declared(log, "rate_hz")
+    if declared is not None and abs(fs - declared) > RATE_RTOL * declared:
+        raise InputError(f"estimate_frf: the time axis gives a sampling rate of {fs:.6g} Hz but the log declares "
+                         f"rate_hz = {declared:.6g} Hz (ratio {fs / declared:.4g}); is t_s in seconds?")
+    f_stop = _declared(log, "f_stop_hz")
+    if f_stop is not None and f_stop > 0.5 * fs:
+        raise InputError(f"estimate_frf: the chirp sweeps up to {f_stop:.6g} Hz but the log is sampled at {fs:.6g} Hz "
+                         f"(Nyquist {0.5 * fs:.6g} Hz): the response above Nyquist is aliased; sample at "
+                         f">= {2 * f_stop:.6g} Hz")
+
+
 def estimate_frf(log: Log, input_channel: str = "i_vcm_a", output_channel: str = "x_act_m",
                  nperseg: int | None = None) -> FrequencyResponse:
     """H1 estimate of the FRF from ``input_channel`` to ``output_channel``.
@@ -156,6 +197,7 @@ def estimate_frf(log: Log, input_channel: str = "i_vcm_a", output_channel: str =
     u = np.asarray(log.channel(input_channel), dtype=float)
     y = np.asarray(log.channel(output_channel), dtype=float)
     fs = _sample_rate(log)
+    _check_declared_rate(log, fs)
     n = u.size
     if nperseg is None:
         nperseg = 2 ** math.floor(math.log2(max(n // 2, 8)))
@@ -175,7 +217,7 @@ def estimate_frf(log: Log, input_channel: str = "i_vcm_a", output_channel: str =
 
 
 def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = None,
-                     excitation_floor: float = 1e-2) -> SecondOrderFit:
+                     excitation_floor: float = 1e-2, max_residual: float = MAX_CREDIBLE_RESIDUAL) -> SecondOrderFit:
     """Fit a mass-spring-damper to ``frf`` (module notes).
 
     Parameters
@@ -187,6 +229,8 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     excitation_floor : float
         Frequencies whose input power is below this fraction of the maximum are ignored when
         searching the peak (they are not excited by the chirp) [-].
+    max_residual : float
+        Largest RMS relative residual reported as a fit [-] (:data:`MAX_CREDIBLE_RESIDUAL`).
 
     Returns
     -------
@@ -195,7 +239,8 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     Raises
     ------
     InputError
-        If the band holds fewer than 5 frequencies.
+        If the band holds fewer than 5 frequencies, reaches above the Nyquist frequency, or the
+        fit's residual exceeds ``max_residual``.
     ConvergenceError
         If the least-squares fit fails.
     """
@@ -217,6 +262,13 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     zeta0 = max((float(f[hi]) - float(f[lo])) / (2.0 * f_pk), 1e-3)
     if band is None:
         band = (0.6 * f_pk, 1.6 * f_pk)
+    nyquist = 0.5 * frf.sample_rate
+    if band[1] > nyquist:
+        raise InputError(
+            f"fit_second_order: the fit band {band[0]:.4g}-{band[1]:.4g} Hz reaches above the Nyquist frequency "
+            f"{nyquist:.4g} Hz of a log sampled at {frf.sample_rate:.4g} Hz; the resonance cannot be resolved "
+            f"(sample at >= {2 * band[1]:.4g} Hz)"
+        )
     sel = (f >= band[0]) & (f <= band[1]) & excited
     if np.count_nonzero(sel) < 5:
         raise InputError(
@@ -238,6 +290,12 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     if not sol.success:
         raise ConvergenceError(f"fit_second_order: least squares failed: {sol.message}")
     rms = float(np.sqrt(np.mean(sol.fun ** 2) * 2.0))
+    if not rms <= max_residual:
+        raise InputError(
+            f"fit_second_order: no credible second-order fit: RMS relative residual {rms:.3g} over "
+            f"{band[0]:.4g}-{band[1]:.4g} Hz exceeds {max_residual:g} (best fit f_n = {float(sol.x[1]):.4g} Hz, "
+            f"zeta = {float(sol.x[2]):.3g}); check the log (a chirp through the resonance, enough samples per period)"
+        )
     return SecondOrderFit(eigenfrequency_hz=float(sol.x[1]), damping_ratio=float(sol.x[2]),
                           static_gain=math.exp(float(sol.x[0])), delay=float(sol.x[3]),
                           band=(float(band[0]), float(band[1])), rms_relative_residual=rms)

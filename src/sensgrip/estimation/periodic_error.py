@@ -157,6 +157,8 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         xf = np.where(occupied, mean_x, centres)
         f = f - np.gradient(f, xf) * (xf - centres)
     half = max(1, int(round(0.25 * window / step)))  # two boxes of window / 2: triangular window of `window`
+    # a branch shorter than the box: np.convolve(mode="same") would return the box's length
+    half = min(half, (n - 1) // 2)
     r = f - _moving_trend(f, half)
     if float(np.max(np.abs(r))) <= _ROUNDOFF * float(np.max(np.abs(f))):
         return np.empty(0)  # a smooth force to float resolution: its "spectrum" is rounding

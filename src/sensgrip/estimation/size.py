@@ -70,7 +70,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from sensgrip.errors import InputError, ObjectSizeError
-from sensgrip.estimation.calibration_file import write_text_atomic
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
 from sensgrip.units import MM
 from sensgrip.validation import (

@@ -1,15 +1,18 @@
 """The :class:`Log` type shared by the digital twin and the rig, and its readers and writers.
 
 ``read_*`` functions take a path, ``parse_*`` a text or bytes buffer, ``write_*`` a log and a
-path; :func:`read_log` / :func:`write_log` choose the format by extension.  Readers check that
+path; :func:`read_log` / :func:`write_log` choose the format by extension.  Every file sensgrip
+writes goes through :mod:`sensgrip.io._atomic` (whole or not at all: temporary file, then
+rename).  Readers check that
 magnitudes fit the units the channel names state unless called with ``check_units=False``.
 """
 
 from __future__ import annotations
 
+from sensgrip.io._atomic import check_output_path, write_bytes_atomic, write_outputs_atomic, write_text_atomic
 from sensgrip.io.checks import RANGE_RULES, RangeRule, check_unit_plausibility, unit_problems
 from sensgrip.io.csv import format_csv, parse_csv, read_csv, write_csv
-from sensgrip.io.formats import READERS, WRITERS, read_log, write_log
+from sensgrip.io.formats import ENCODERS, READERS, WRITERS, encode_log, read_log, write_log
 from sensgrip.io.log import (
     DIMENSIONLESS_NAMES,
     TIME,
@@ -24,6 +27,7 @@ from sensgrip.io.npz import read_npz, write_npz
 
 __all__ = [
     "DIMENSIONLESS_NAMES",
+    "ENCODERS",
     "RANGE_RULES",
     "READERS",
     "TIME",
@@ -32,7 +36,9 @@ __all__ = [
     "WRITERS",
     "Log",
     "RangeRule",
+    "check_output_path",
     "check_unit_plausibility",
+    "encode_log",
     "format_csv",
     "is_ground_truth",
     "parse_csv",
@@ -45,5 +51,8 @@ __all__ = [
     "write_csv",
     "write_log",
     "write_mat",
+    "write_bytes_atomic",
     "write_npz",
+    "write_outputs_atomic",
+    "write_text_atomic",
 ]

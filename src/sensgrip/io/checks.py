@@ -94,6 +94,11 @@ RANGE_RULES: tuple[RangeRule, ...] = (
         "flexure hinges and linkage angles turn far less than one revolution",
     ),
     RangeRule(
+        None, "N", -1.0e4, 1.0e4, "millinewtons or a corrupted value", "newtons", "divide millinewtons by 1000",
+        "the VCM gives a few N (4 N full scale, thesis II.G1) and the fingers a few N more; 1e4 N would "
+        "crush any gripper sensgrip models",
+    ),
+    RangeRule(
         r"(true_)?pose", "1", 0.0, 2.0, "not a pose code", "0 (no contact), 1 (half) or 2 (full contact)",
         "use the Pose enum values",
         "pose is stored as its float code",
@@ -109,13 +114,33 @@ TIME_RULE_MIN_SAMPLES = 1000
 TIME_RULE_MIN_SPACING = 0.5
 
 
+#: ... or a median spacing at most this [s] (a rate of 100 kHz or more) is not in seconds either:
+#: the rig's real-time loop runs at 1 kHz (5.5.5) and no sensor sensgrip models is read faster;
+#: a 1 kHz log with its time in kiloseconds has a 1e-6 s spacing
+TIME_RULE_MAX_SPACING_FINE = 1e-5
+
+
+#: ... and no time stamp reaches this magnitude [s] (31,700 years; a Unix-epoch clock is 1.8e9 s)
+TIME_RULE_MAX_ABS = 1e12
+
+
 def _check_time_axis(log: Log) -> str | None:
-    with np.errstate(over="ignore"):  # absurd time spans overflow to inf, which the rule flags
-        spacing = float(np.median(np.diff(log.time)))
+    extreme = float(np.max(np.abs(log.time)))
+    if extreme > TIME_RULE_MAX_ABS:
+        return (f"{TIME} reaches {extreme!r} s (plausible |t| <= {TIME_RULE_MAX_ABS:g} s) — that is no clock "
+                "sensgrip knows; sensgrip expects seconds")
+    if log.n_samples < 2:
+        return None
+    spacing = float(np.median(np.diff(log.time)))
     if log.n_samples > TIME_RULE_MIN_SAMPLES and spacing >= TIME_RULE_MIN_SPACING:
         return (
             f"{TIME} has {log.n_samples} samples spaced {spacing!r} apart (median) — that looks like "
             "milliseconds; sensgrip expects seconds (divide by 1000)"
+        )
+    if spacing <= TIME_RULE_MAX_SPACING_FINE:
+        return (
+            f"{TIME} has samples spaced {spacing!r} s apart (median), a rate of {1 / spacing:.3g} Hz — that looks "
+            "like kiloseconds or another unit; sensgrip expects seconds"
         )
     return None
 
@@ -126,10 +151,10 @@ def _check_range(name: str, values: np.ndarray, rule: RangeRule) -> str | None:
         return None
     # report the most extreme value: it is the one a user will recognise in the file
     k = int(outside[np.argmax(np.abs(values[outside]))])
+    # the reason stays in RANGE_RULES: the message must fit on one line of a terminal
     return (
         f"{name} reaches {float(values[k])!r} at sample {k} (plausible range [{rule.low:g}, {rule.high:g}]) — "
-        f"that looks like {rule.mistake}; sensgrip expects {rule.expected} ({rule.fix}). "
-        f"Why: {rule.reason}"
+        f"that looks like {rule.mistake}; sensgrip expects {rule.expected} ({rule.fix})"
     )
 
 
@@ -177,8 +202,7 @@ def check_unit_plausibility(log: Log, source: str = "<log>") -> None:
     """
     problems = unit_problems(log)
     if problems:
-        listed = "\n  ".join(problems)
+        # one line: a CLI prints it as "error: ..." and scripts grep it
         raise LogFormatError(
-            f"{source}: implausible magnitudes for the units the channel names state:\n  {listed}\n"
-            "(pass check_units=False to read the file anyway)"
+            f"{source}: implausible magnitude: {'; '.join(problems)} (pass check_units=False to read it anyway)"
         )

@@ -5,12 +5,17 @@ Layout written by :func:`write_csv` (``\\n`` line endings, UTF-8/ASCII)::
     # sensgrip-log v1
     # metadata: {"design": "nylon", "seed": 7}
     # units: t_s=s,i_vcm_a=A,x_act_m=m
+    # rows: 2
     t_s,i_vcm_a,x_act_m
     0.0,0.125,-0.0015
     0.001,0.12503,-0.00149
 
 * metadata is one line of JSON with sorted keys and ASCII escapes (so it never spans lines);
 * units list every column, ``name=unit`` separated by commas, in column order;
+* rows is the number of data rows: a file cut at a row boundary still ends with a newline,
+  so the reader compares the count (files without the line, e.g. hand exports, are not checked);
+* a cell is a plain decimal or exponent number: ``1_0`` (which Python's ``float`` would read as
+  10) is refused;
 * floats are written with :func:`repr`, the shortest string that reads back to the same
   float64, so a round trip is exact; channel order is the log's order.  The same log therefore
   always gives the same bytes.
@@ -25,11 +30,11 @@ not ``metadata:`` / ``units:`` are ignored, so a note at the top of a file is ha
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io._atomic import write_bytes_atomic
 from sensgrip.io._common import (
     FORMAT_VERSION,
     MAGIC,
@@ -51,13 +56,14 @@ _MAGIC_RE = re.compile(rf"{MAGIC}\s+v(\d+)\s*")
 class _Header:
     """What the ``#`` comment lines said: format version, metadata and units (if any)."""
 
-    __slots__ = ("version", "metadata", "units", "source")
+    __slots__ = ("version", "metadata", "units", "rows", "source")
 
     def __init__(self, source: str) -> None:
         self.source = source
         self.version: int | None = None
         self.metadata: dict[str, object] | None = None
         self.units: dict[str, str] | None = None
+        self.rows: int | None = None
 
     def read_comment(self, body: str, lineno: int) -> None:
         key, sep, value = body.partition(":")
@@ -76,6 +82,12 @@ class _Header:
         elif sep and key == "units":
             self._once("units", lineno)
             self.units = self._parse_units(value, lineno)
+        elif sep and key == "rows":
+            self._once("rows", lineno)
+            count = value.strip().rstrip(",;\t")
+            if not count.isascii() or not count.isdigit():
+                raise LogFormatError(f"{self.source}: line {lineno}: '# rows:' must be a whole number, got {count!r}")
+            self.rows = int(count)
         # any other comment is a note for humans
 
     def _once(self, key: str, lineno: int) -> None:
@@ -207,6 +219,16 @@ def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: b
                 f"{source}: line {n} has {len(cells)} cell(s), the header has {len(names)} "
                 f"columns{truncated}"
             )
+        if not line.isascii():
+            # float() reads Unicode digits ("\u0661" is 1.0) and other scripts; a log is ASCII
+            j = next(j for j, c in enumerate(cells) if not c.isascii())
+            raise LogFormatError(f"{source}: line {n}, column {j + 1} ({names[j]!r}): cannot read "
+                                 f"{cells[j].strip()!r} as a number (non-ASCII characters)")
+        if "_" in line:
+            # Python's float() reads "1_0" as 10 (PEP 515 digit grouping); no CSV writer means that
+            j = next(j for j, c in enumerate(cells) if "_" in c)
+            raise LogFormatError(f"{source}: line {n}, column {j + 1} ({names[j]!r}): cannot read "
+                                 f"{cells[j].strip()!r} as a number (underscore)")
         try:
             rows.append([float(c) for c in cells])
         except ValueError:
@@ -214,6 +236,10 @@ def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: b
         row_lines.append(n)
     if not rows:
         raise LogFormatError(f"{source}: header row {names} but no data rows")
+    if header.rows is not None and header.rows != len(rows):
+        # a file cut at a row boundary still ends with a newline; the declared count catches it
+        raise LogFormatError(f"{source}: the header declares {header.rows} data rows but the file holds {len(rows)}"
+                             + (" - the file looks truncated" if len(rows) < header.rows else ""))
 
     table = np.array(rows, dtype=np.float64)
     # check here rather than leaving it to Log: a CSV user wants the line number, not a sample
@@ -278,6 +304,7 @@ def format_csv(log: Log) -> str:
         f"# {MAGIC} v{FORMAT_VERSION}",
         f"# metadata: {dumps_json(dict(log.metadata))}",
         "# units: " + ",".join(f"{n}={log.units[n]}" for n in names),
+        f"# rows: {log.n_samples}",
         ",".join(names),
     ]
     table = np.column_stack([log.time, *log.channels.values()])
@@ -295,7 +322,12 @@ def write_csv(log: Log, path: PathArg) -> None:
     log : Log
         The log to write.
     path : str or os.PathLike
-        Destination; overwritten if it exists.
+        Destination; replaced whole or not at all (:mod:`sensgrip.io._atomic`).
     """
-    # write bytes: text mode would turn "\n" into "\r\n" on Windows and break determinism
-    Path(path).write_bytes(format_csv(log).encode("utf-8"))
+    write_bytes_atomic(path, encode_csv(log))
+
+
+def encode_csv(log: Log) -> bytes:
+    """Return the UTF-8 bytes of :func:`format_csv` (what :func:`write_csv` writes)."""
+    # bytes, not text mode: text mode would turn "\n" into "\r\n" on Windows and break determinism
+    return format_csv(log).encode("utf-8")

@@ -8,16 +8,20 @@ from types import MappingProxyType
 
 from sensgrip.errors import LogFormatError
 from sensgrip.io._common import PathArg, source_name
-from sensgrip.io.csv import read_csv, write_csv
+from sensgrip.io.csv import encode_csv, read_csv, write_csv
 from sensgrip.io.log import Log
-from sensgrip.io.mat import read_mat, write_mat
-from sensgrip.io.npz import read_npz, write_npz
+from sensgrip.io.mat import encode_mat, read_mat, write_mat
+from sensgrip.io.npz import encode_npz, read_npz, write_npz
 
 #: lower-case extension -> reader(path, *, check_units) -> Log
 READERS: Mapping[str, Callable[..., Log]] = MappingProxyType({".csv": read_csv, ".mat": read_mat, ".npz": read_npz})
 #: lower-case extension -> writer(log, path) -> None
 WRITERS: Mapping[str, Callable[[Log, PathArg], None]] = MappingProxyType(
     {".csv": write_csv, ".mat": write_mat, ".npz": write_npz}
+)
+#: lower-case extension -> encoder(log) -> bytes (what the writer would put in the file)
+ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
+    {".csv": encode_csv, ".mat": encode_mat, ".npz": encode_npz}
 )
 
 
@@ -59,11 +63,27 @@ def write_log(log: Log, path: PathArg) -> None:
     log : Log
         The log to write.
     path : str or os.PathLike
-        Destination; overwritten if it exists.
+        Destination; replaced whole or not at all (:mod:`sensgrip.io._atomic`).
+
+    Raises
+    ------
+    LogFormatError
+        For an unsupported extension.
+    OutputFileError
+        If the file cannot be written (the previous file, if any, is unchanged).
+    """
+    _lookup(WRITERS, path, "write")(log, path)
+
+
+def encode_log(log: Log, path: PathArg) -> bytes:
+    """Return the bytes :func:`write_log` would write to ``path`` (format by extension).
+
+    For commands that stage several outputs and rename them together
+    (:func:`sensgrip.io._atomic.write_outputs_atomic`).
 
     Raises
     ------
     LogFormatError
         For an unsupported extension.
     """
-    _lookup(WRITERS, path, "write")(log, path)
+    return _lookup(ENCODERS, path, "write")(log)  # type: ignore[no-any-return]

@@ -23,8 +23,9 @@ HDF5 file).  Three shapes of content are understood, tried in this order:
     vector of another length is an error.
 
 Variables ``sensgrip_metadata`` and ``sensgrip_units`` (JSON strings) carry metadata and units.
-:func:`write_mat` writes v5 in shape (a): ``t_s`` and every channel as ``N x 1`` columns in the
-log's order, plus those two JSON strings.  scipy stamps the header with the current time; it is
+:func:`write_mat` writes v5 in shape (a): those two JSON strings first, then ``t_s`` and every
+channel as ``N x 1`` columns in the log's order.  A channel that ``sensgrip_units`` lists but the
+file does not hold is an error (a file cut at a variable boundary reads otherwise as whole).  scipy stamps the header with the current time; it is
 replaced by a fixed text, so the same log always gives the same bytes.
 """
 
@@ -34,13 +35,13 @@ import io
 import struct
 import zlib
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 import scipy.io
 from scipy.io.matlab import MatlabFunction, MatlabOpaque, MatReadError
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io._atomic import write_bytes_atomic
 from sensgrip.io._common import (
     FORMAT_VERSION,
     MAGIC,
@@ -52,7 +53,7 @@ from sensgrip.io._common import (
     source_name,
 )
 from sensgrip.io._matv73 import Opaque, load_v73
-from sensgrip.io.log import TIME, Log
+from sensgrip.io.log import TIME, Log, unit_from_name
 
 #: names a time vector may have, in order of preference
 TIME_NAMES = (TIME, "tout", "time", "t")
@@ -240,8 +241,11 @@ def _from_vectors(variables: Mapping[str, object], source: str) -> tuple[np.ndar
     time_name, time = found
     channels: dict[str, np.ndarray] = {}
     for name, value in variables.items():
+        if name in TIME_NAMES:
+            continue
+        _refuse_unreadable_channel(name, value, time.size, source)
         vec = _vector(value)
-        if name in TIME_NAMES or vec is None or vec.size <= 1:
+        if vec is None or vec.size <= 1:
             continue  # strings, structs, scalars (model parameters) are not channels
         if vec.size != time.size:
             raise LogFormatError(
@@ -249,6 +253,40 @@ def _from_vectors(variables: Mapping[str, object], source: str) -> tuple[np.ndar
             )
         channels[name] = vec
     return time, channels
+
+
+def _looks_like_channel(name: str) -> bool:
+    try:
+        unit_from_name(name)
+    except LogFormatError:
+        return False
+    return True
+
+
+def _refuse_unreadable_channel(name: str, value: object, n_samples: int, source: str) -> None:
+    """Refuse a variable that is meant as a channel but cannot be one, rather than drop it.
+
+    A variable is meant as a channel when its name carries a unit suffix (``x_act_m``) or when
+    it is a complex array (a channel of complex numbers has no meaning in a log).  Such a
+    variable must be a real number vector; a string, a complex array or a matrix of several
+    columns would otherwise be skipped and the log read as if the channel never existed.
+    """
+    what = None
+    if isinstance(value, np.ndarray) and value.dtype.kind == "c":
+        what = f"complex ({value.dtype}); sensgrip channels are real (save real() and imag() as two channels)"
+    elif not _looks_like_channel(name):
+        return
+    elif isinstance(value, str):
+        what = f"a string ({value[:40]!r}); a channel holds numbers"
+    elif isinstance(value, np.ndarray) and value.dtype.kind in "iufb" and _vector(value) is None:
+        what = (f"a {' x '.join(map(str, value.shape))} array; sensgrip channels are single columns of "
+                f"{n_samples} samples (split the columns into channels)")
+    elif not isinstance(value, np.ndarray) and not isinstance(value, (int, float)):
+        what = f"a {type(value).__name__}, not a number vector"
+    elif isinstance(value, np.ndarray) and value.dtype.kind not in "iufb":
+        what = f"of type {value.dtype}, not a number vector"
+    if what is not None:
+        raise LogFormatError(f"{source}: variable {name!r} is {what}")
 
 
 def _json_variable(variables: dict[str, object], name: str, source: str) -> dict[str, object]:
@@ -334,18 +372,20 @@ def read_mat(path: PathArg, *, check_units: bool = True) -> Log:
     data = read_file_bytes(path)
     variables = load_v73(data, source) if is_hdf5(data) else _load_v5(data, source)
     time, channels, units, metadata = interpret_variables(variables, source)
+    missing = [n for n in units if n != TIME and n not in channels]
+    if missing:
+        raise LogFormatError(f"{source}: {UNITS_VARIABLE} lists channel(s) {missing} that the file does not hold "
+                             "(truncated, or variables deleted?)")
     return build_log(time, channels, units, metadata, source=source, check_units=check_units)
 
 
-def write_mat(log: Log, path: PathArg) -> None:
-    """Write ``log`` as a MATLAB v5 ``.mat`` file, one ``N x 1`` variable per column.
+def encode_mat(log: Log) -> bytes:
+    """Return the bytes of ``log`` as a MATLAB v5 ``.mat`` file, one ``N x 1`` variable per column.
 
     Parameters
     ----------
     log : Log
-        The log to write (ground-truth channels included).
-    path : str or os.PathLike
-        Destination; overwritten if it exists.
+        The log to encode (ground-truth channels included).
 
     Raises
     ------
@@ -355,12 +395,34 @@ def write_mat(log: Log, path: PathArg) -> None:
     too_long = [n for n in log.channels if len(n) > _MAX_NAME]
     if too_long:
         raise LogFormatError(f"channel names {too_long} exceed MATLAB's {_MAX_NAME}-character limit")
-    variables: dict[str, object] = {TIME: log.time.reshape(-1, 1)}
+    # the JSON variables first: a file cut at a variable boundary then still lists, in its units,
+    # every channel it should hold, and the reader refuses it instead of reading fewer channels
+    variables: dict[str, object] = {
+        METADATA_VARIABLE: dumps_json(dict(log.metadata)),
+        UNITS_VARIABLE: dumps_json(dict(log.units)),
+        TIME: log.time.reshape(-1, 1),
+    }
     variables.update((n, a.reshape(-1, 1)) for n, a in log.channels.items())
-    variables[METADATA_VARIABLE] = dumps_json(dict(log.metadata))
-    variables[UNITS_VARIABLE] = dumps_json(dict(log.units))
     buffer = io.BytesIO()
     scipy.io.savemat(buffer, variables, format="5", do_compression=True, oned_as="column")
     data = bytearray(buffer.getvalue())
     data[: len(_V5_HEADER)] = _V5_HEADER  # the header's creation time breaks determinism
-    Path(path).write_bytes(bytes(data))
+    return bytes(data)
+
+
+def write_mat(log: Log, path: PathArg) -> None:
+    """Write ``log`` as a MATLAB v5 ``.mat`` file (:func:`encode_mat`), whole or not at all.
+
+    Parameters
+    ----------
+    log : Log
+        The log to write (ground-truth channels included).
+    path : str or os.PathLike
+        Destination; replaced whole or not at all (:mod:`sensgrip.io._atomic`).
+
+    Raises
+    ------
+    LogFormatError
+        If a channel name is longer than MATLAB's 63-character limit.
+    """
+    write_bytes_atomic(path, encode_mat(log))

@@ -25,6 +25,7 @@ import zlib
 import numpy as np
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io._atomic import write_bytes_atomic
 from sensgrip.io._common import (
     FORMAT_VERSION,
     MAGIC,
@@ -56,15 +57,13 @@ def _add_member(archive: zipfile.ZipFile, name: str, array: np.ndarray) -> None:
     archive.writestr(info, buffer.getvalue())
 
 
-def write_npz(log: Log, path: PathArg) -> None:
-    """Write ``log`` as a compressed ``.npz`` (byte-for-byte deterministic).
+def encode_npz(log: Log) -> bytes:
+    """Return the bytes of ``log`` as a compressed ``.npz`` (the same log, the same bytes).
 
     Parameters
     ----------
     log : Log
-        The log to write (ground-truth channels included).
-    path : str or os.PathLike
-        Destination; overwritten if it exists.
+        The log to encode (ground-truth channels included).
     """
     header = {
         "format": MAGIC,
@@ -73,11 +72,28 @@ def write_npz(log: Log, path: PathArg) -> None:
         "units": dict(log.units),
         "metadata": dict(log.metadata),
     }
-    with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED) as archive:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, mode="w", compression=zipfile.ZIP_DEFLATED) as archive:
         _add_member(archive, TIME, log.time)
         for name, values in log.channels.items():
             _add_member(archive, name, values)
         _add_member(archive, HEADER_MEMBER, np.array(dumps_json(header)))
+    return buffer.getvalue()
+
+
+def write_npz(log: Log, path: PathArg) -> None:
+    """Write ``log`` as a compressed ``.npz`` (byte-for-byte deterministic).
+
+    Parameters
+    ----------
+    log : Log
+        The log to write (ground-truth channels included).
+    path : str or os.PathLike
+        Destination; replaced whole or not at all (:mod:`sensgrip.io._atomic`): the archive is
+        built in memory, so an interrupted write (SIGINT between members) never leaves an empty
+        or partial archive in place of the old file.
+    """
+    write_bytes_atomic(path, encode_npz(log))
 
 
 def _read_header(text: str, source: str) -> tuple[list[str], dict[str, str], dict[str, object]]:

@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from sensgrip.errors import InputError, SensgripError
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.studies.evaluate import SLIDER_GRID_POINTS, STATUS_FAILED, StudySetup, evaluate_batch
 from sensgrip.studies.progress import Progress
 from sensgrip.studies.table import PART_PATTERN, combine_parts, part_name, to_arrow, write_csv, write_part
@@ -260,9 +261,7 @@ def _prepare_parts(out: Path, setup: StudySetup, batch_size: int, resume: bool) 
         done = {p.name for p in folder.iterdir() if PART_PATTERN.match(p.name)}
         return folder, done
     folder.mkdir(parents=True)
-    tmp = folder / (MANIFEST + ".tmp")
-    tmp.write_text(json.dumps(manifest, indent=1), encoding="utf-8")
-    os.replace(tmp, folder / MANIFEST)
+    write_text_atomic(folder / MANIFEST, json.dumps(manifest, indent=1))
     return folder, set()
 
 

@@ -16,9 +16,7 @@ functions here, never at module import.
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from sensgrip.errors import InputError
+from sensgrip.io._atomic import atomic_output
 
 __all__ = ["PART_PATTERN", "combine_parts", "part_name", "read_columns", "to_arrow", "write_csv", "write_part"]
 
@@ -77,23 +76,17 @@ def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str]) -> Any:
     return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
 
 
-def _atomic_target(path: Path) -> tuple[int, str]:
+def _parent(path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    return tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    return path
 
 
 def write_part(path: Path, table: Any) -> None:
     """Write a pyarrow Table to ``path`` whole or not at all."""
     import pyarrow.parquet as pq
 
-    fd, tmp = _atomic_target(path)
-    os.close(fd)
-    try:
+    with atomic_output(_parent(path)) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GROUP_ROWS) -> int:
@@ -107,8 +100,6 @@ def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GR
     import pyarrow.parquet as pq
 
     pa = _pa()
-    fd, tmp = _atomic_target(out)
-    os.close(fd)
     rows = 0
     writer = None
     pending: list[Any] = []
@@ -120,27 +111,23 @@ def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GR
             writer.write_table(pa.concat_tables(pending).combine_chunks(), row_group_size=row_group_rows)
             pending, pending_rows = [], 0
 
-    try:
-        for part in parts:
-            table = pq.read_table(part, use_threads=False)
+    with atomic_output(_parent(out)) as tmp:
+        try:
+            for part in parts:
+                table = pq.read_table(part, use_threads=False)
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, table.schema)
+                pending.append(table)
+                pending_rows += table.num_rows
+                rows += table.num_rows
+                if pending_rows >= row_group_rows:
+                    flush()
             if writer is None:
-                writer = pq.ParquetWriter(tmp, table.schema)
-            pending.append(table)
-            pending_rows += table.num_rows
-            rows += table.num_rows
-            if pending_rows >= row_group_rows:
-                flush()
-        if writer is None:
-            raise InputError(f"study table: no part files to combine into {out}")
-        flush()
-        writer.close()
-        writer = None
-        os.replace(tmp, out)
-    except BaseException:
-        if writer is not None:
-            writer.close()
-        Path(tmp).unlink(missing_ok=True)
-        raise
+                raise InputError(f"study table: no part files to combine into {out}")
+            flush()
+        finally:
+            if writer is not None:
+                writer.close()
     return rows
 
 
@@ -151,17 +138,9 @@ def write_csv(parquet: Path, csv: Path) -> None:
 
     _pa()
     source = pq.ParquetFile(parquet)
-    fd, tmp = _atomic_target(csv)
-    os.close(fd)
-    try:
-        with pcsv.CSVWriter(tmp, source.schema_arrow) as writer:
-            for i in range(source.num_row_groups):
-                writer.write_table(source.read_row_group(i))
-        os.replace(tmp, csv)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
+    with atomic_output(_parent(csv)) as tmp, pcsv.CSVWriter(tmp, source.schema_arrow) as writer:
+        for i in range(source.num_row_groups):
+            writer.write_table(source.read_row_group(i))
 
 def read_columns(path: Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
     """Columns of a study table as numpy arrays (nulls as NaN in float columns)."""

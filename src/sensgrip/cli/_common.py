@@ -1,0 +1,133 @@
+"""What every command does with its outputs and its size, in one place.
+
+* :func:`check_outputs` runs on every output path before a command computes anything, so a
+  missing folder, an empty name, ``/dev/full`` or a wrong extension fails at once (exit 2) and
+  no output is touched (``--plot nodir/p.png`` used to overwrite the CSV before failing).
+* :func:`commit_outputs` writes a command's files whole or not at all and renames them into
+  place together (:func:`sensgrip.io._atomic.write_outputs_atomic`); :func:`figure_png` renders
+  a matplotlib figure to PNG bytes for it.
+* :func:`require_run_size` bounds the size of a run: more than :data:`MAX_TWIN_SAMPLES` twin
+  samples or :data:`MAX_SWEEP_STEPS` sweep steps is refused unless ``--force-large`` is given
+  (``--periods 1e6`` or ``--rate-hz 1e7`` used to run for minutes without a word, or die with a
+  MemoryError); a large run that is allowed says so on stderr before it starts.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import sys
+from collections.abc import Callable, Collection, Mapping
+from pathlib import Path
+from typing import Any
+
+import click
+
+from sensgrip.errors import InputError
+from sensgrip.io._atomic import check_output_path, write_outputs_atomic
+
+__all__ = [
+    "FORCE_LARGE",
+    "LARGE_RUN_NOTE_SAMPLES",
+    "MAX_SWEEP_STEPS",
+    "MAX_TWIN_SAMPLES",
+    "check_outputs",
+    "commit_outputs",
+    "figure_png",
+    "require_run_size",
+]
+
+#: twin samples a run may produce without --force-large: 2e6 samples x 17 channels x 8 bytes is
+#: about 0.3 GB in memory and 20-30 s of twin time (``time sensgrip twin repeatability --out r.npz``:
+#: 0.29 M samples in 3.8 s, on the 2-core machine under load); the longest default run
+#: (repeatability, 14 x 21 s at 1 kHz) has 0.29 M
+MAX_TWIN_SAMPLES = 2_000_000
+#: slider positions a sweep may have without --force-large (401 by default; 1e5 rows take seconds)
+MAX_SWEEP_STEPS = 100_000
+#: runs at least this large announce themselves on stderr (even when stderr is not a terminal)
+LARGE_RUN_NOTE_SAMPLES = 200_000
+
+#: the option that lifts the limits, shared by the commands that have it
+FORCE_LARGE = click.option("--force-large", "force_large", is_flag=True,
+                           help=f"Allow runs above {MAX_TWIN_SAMPLES:,} twin samples or {MAX_SWEEP_STEPS:,} sweep steps.")
+
+
+def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]]) -> None:
+    """Check every output path before anything runs (:func:`sensgrip.io._atomic.check_output_path`).
+
+    Parameters
+    ----------
+    paths : mapping
+        Option name (``"--out"``) -> (path or None when not given, allowed extensions or None).
+
+    Raises
+    ------
+    OutputFileError
+        For the first unusable path, naming the option; also when two options name one file.
+    """
+    seen: dict[str, str] = {}
+    for option, (path, suffixes) in paths.items():
+        if path is None:
+            continue
+        target = check_output_path(path, suffixes=suffixes, option=option)
+        key = os.path.realpath(target)
+        if key in seen:
+            raise InputError(f"{option} {path}: is also the file of {seen[key]}; give two different files")
+        seen[key] = option
+
+
+def figure_png(fig: Any, dpi: int) -> bytes:
+    """Render a matplotlib figure to PNG bytes (nothing touches the disk)."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
+
+
+def commit_outputs(outputs: Mapping[Path, bytes | Callable[[Path], None]]) -> None:
+    """Write every output whole and rename them into place together (see the module notes)."""
+    write_outputs_atomic(outputs)
+
+
+def require_run_size(what: str, count: float, limit: int, force_large: bool, *, unit: str = "samples",
+                     quiet: bool = False) -> int:
+    """Refuse a run larger than ``limit`` unless ``force_large``; announce a large one.
+
+    Parameters
+    ----------
+    what : str
+        The run, for messages (``"twin grasp"``).
+    count : float
+        Its planned size (a float: computed from durations and rates, possibly huge or inf).
+    limit : int
+        The documented bound.
+    force_large : bool
+        ``--force-large`` was given.
+    unit : str
+        What is counted.
+    quiet : bool
+        Do not announce a large run.
+
+    Returns
+    -------
+    int
+        ``count`` as an integer.
+
+    Raises
+    ------
+    InputError
+        If ``count`` exceeds the limit without ``force_large``, or is not finite at all.
+    """
+    if not math.isfinite(count):
+        raise InputError(f"{what}: the run would have {count} {unit}; check the duration and rate options")
+    if count > limit and not force_large:
+        raise InputError(f"{what}: the run would have {count:.3g} {unit}, above the limit of {limit:,}; "
+                         "shorten it or give --force-large")
+    if count >= LARGE_RUN_NOTE_SAMPLES and not quiet:
+        click.echo(f"{what}: {count:,.0f} {unit}; this takes a while", err=True)
+    return int(count)
+
+
+def stderr_is_terminal() -> bool:
+    """Whether progress bars make sense (stderr is a terminal)."""
+    return sys.stderr.isatty()
