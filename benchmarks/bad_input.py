@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/bad_input.py                    # committed corpus + 1200 generated cases, seed 0
+    python benchmarks/bad_input.py                    # committed corpus + 2000 generated cases, seed 0
     python benchmarks/bad_input.py --cases 3000 --seed 4
     python benchmarks/bad_input.py --write-corpus     # regenerate tests/robustness/corpus/
 
@@ -594,8 +594,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
     }),
     "twin grasp": (["twin", "grasp", "--rate-hz", "50", "--out", "{work}/out.npz", "--quiet"], {
         "--diameter-mm": [*_NUM_BAD, "0", "1e6"],
-        "--periods": [*_NUM_BAD, "0", "1e6"],
-        "--rate-hz": [*_NUM_BAD, "0", "1e7"],
+        "--periods": [*_NUM_BAD, "0", "1e6", "1e-300"],
+        "--rate-hz": [*_NUM_BAD, "0", "1e7", "1e-300"],
         "--seed": ["-1", "abc", "1.5"],
         "--design": _DESIGN_BAD,
         "--current-sensor": ["nosuch"],
@@ -605,11 +605,11 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
     "twin calibration": (["twin", "calibration", "--rate-hz", "100", "--dwell-s", "1", "--out", "{work}/out.npz",
                           "--quiet"], {
         "--mass-g": ["-5", "nan", "inf", "1e6", "abc"],
-        "--dwell-s": [*_NUM_BAD, "0", "1e9"],
+        "--dwell-s": [*_NUM_BAD, "0", "1e9", "1e-300"],
         "--rate-hz": [*_NUM_BAD, "0", "1e9"],
     }),
     "twin chirp": (["twin", "chirp", "--duration-s", "2", "--rate-hz", "200", "--out", "{work}/out.npz", "--quiet"], {
-        "--duration-s": [*_NUM_BAD, "0", "1e9"],
+        "--duration-s": [*_NUM_BAD, "0", "1e9", "1e-300"],
         "--bias-a": ["10", "nan", "inf", "-10"],
         "--amplitude-a": ["0", "-1", "nan", "10"],
         "--rate-hz": ["10", "0", "nan", "1e9", "-5"],
@@ -648,6 +648,29 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
                   "--out", "{work}/out.toml"], {
         "--diameters-mm": ["abc", "92,93", "", "nan,92,94", "-1,92,94", "0,92,94", "inf,92,94", "90,92,94,96"],
         "--out": _OUT_BAD,
+    }),
+    "design check": (["design", "check"], {
+        "--design": [*_DESIGN_BAD, "{work}/frf.npz"],
+        "--stage": ["nosuch", "{work}/nodir/x.toml", "{work}/design.toml", "/dev/null"],
+    }),
+    "tolerance": (["tolerance", "--scheduler", "serial", "--samples", "2", "--diameters-mm", "94", "--out",
+                   "{work}/out.parquet", "--quiet"], {
+        "--samples": ["0", "-1", "abc", "99999999999"],
+        "--sigma-mm": ["-1", "nan", "inf", "abc"],
+        "--stiffness-cv": ["-1", "nan", "inf"],
+        "--diameters-mm": ["abc", "", "0", "-92", "94,94", "nan", "1e6"],
+        "--grid": ["x=1", "sigma-mm=", "sigma-mm=a", "stiffness-cv=-1", "sigma-mm=nan"],
+        "--workers": ["0", "-1"],
+        "--batch-size": ["0", "-1"],
+        "--design": _DESIGN_BAD,
+        "--out": _OUT_BAD,
+        "--plot": _PNG_BAD,
+    }),
+    "crosscheck": (["crosscheck", "--steps", "21"], {
+        "--steps": ["0", "1", "-5", "99999999999999"],
+        "--diameter-mm": [*_NUM_BAD, "0", "1e6"],
+        "--x-max-mm": [*_NUM_BAD, "0", "1e6"],
+        "--design": _DESIGN_BAD,
     }),
     "grasp": (["grasp", "--twin", "--force-n", "2", "--calibration", "{work}/stage.toml"], {
         "--force-n": [*_NUM_BAD, "0", "1e6"],
@@ -862,7 +885,7 @@ def generated(n: int, seed: int, base: LogBase, work: Path, timeout: float,
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--cases", type=int, default=1200, help="generated cases (default 1200)")
+    parser.add_argument("--cases", type=int, default=2000, help="generated cases (default 2000)")
     parser.add_argument("--seed", type=int, default=0, help="hypothesis seed")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds before a case counts as a hang")
     parser.add_argument("--keep", type=Path, default=Path("bad_input_faults"), help="folder for faulty cases")

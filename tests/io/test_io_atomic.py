@@ -175,3 +175,26 @@ def test_file_size_limit_gives_one_line_error_and_keeps_old_file(tmp_path: Path)
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "File too large" in lines[0] and "no output was replaced" in lines[0], proc.stderr
     assert target.read_bytes() == OLD and _leftovers(tmp_path, {"g.csv"}) == []
+
+
+@pytest.mark.parametrize("ext", [".csv", ".mat", ".npz"])
+def test_sigterm_during_a_twin_run_keeps_old_log(ext: str, tmp_path: Path) -> None:
+    """Issue 8: a SIGTERM during `twin repeatability --out r.csv|.mat|.npz` left a truncated file
+    (6 of 6 kills).  Killed 1.5 s in (while the twin runs or writes), the old file must stay
+    byte for byte, the exit code is 143 and no temporary file is left."""
+    import time
+
+    target = tmp_path / f"r{ext}"
+    target.write_bytes(OLD)
+    code = "import sys; from sensgrip.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", code, "twin", "repeatability", "--repetitions", "3", "--out",
+                             str(target), "--quiet"], stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:  # the run finished before the signal: then the new log is whole
+        assert read_log(target).n_samples > 0
+    else:
+        assert proc.returncode == 143 and "terminated" in err, err
+        assert target.read_bytes() == OLD
+    assert _leftovers(tmp_path, {target.name}) == []

@@ -2,7 +2,7 @@
 
 Every corpus file and command line must end in a clean one-line error (the two ``*_valid``
 controls must be accepted), and 60 hypothesis-generated cases (seed 0) must give no traceback,
-hang, silently wrong output or warning.  The full run (1,200 cases and more) is
+hang, silently wrong output or warning.  The full run (2,000 cases by default) is
 ``python benchmarks/bad_input.py``; its counts are the figure of issue 8 section 5.
 """
 

@@ -105,3 +105,39 @@ def test_frf_refuses_a_fit_that_is_not_credible(capsys, tmp_path) -> None:
     code, err = _run(capsys, "frf", str(tmp_path / "noise.npz"))
     assert code == 2
     _one_line_error(err, r"no credible second-order fit: RMS relative residual .* exceeds 0.25")
+
+
+def test_study_and_crosscheck_sizes_are_bounded(capsys, tmp_path) -> None:
+    pytest.importorskip("pyarrow", reason="sensgrip tolerance needs sensgrip[dask]")
+    out = str(tmp_path / "s.parquet")
+    code, err = _run(capsys, "tolerance", "--scheduler", "serial", "--samples", "99999999999", "--out", out)
+    assert code == 2
+    _one_line_error(err, r"tolerance: the run would have 1e\+11 samples \(--samples\), above the limit of 100,000")
+    code, err = _run(capsys, "tolerance", "--scheduler", "serial", "--samples", "2", "--batch-size", "0", "--out", out)
+    assert code == 2  # 0 used to mean "the default" silently
+    _one_line_error(err, r"--batch-size must be at least 1, got 0")
+    code, err = _run(capsys, "crosscheck", "--steps", "99999999999999")
+    assert code == 2
+    _one_line_error(err, r"crosscheck: the run would have 1e\+14 slider positions")
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "pattern"),
+    [
+        ("--speed-mm-s", "1e6", r"--speed-mm-s 1e\+06: above 20 mm/s, where the 0.5 s speed ramp alone would cross "
+                                r"the 10 mm stroke"),
+        ("--force-n", "1e6", r"--force-n 1e\+06: above .* N, the most the calibrated actuator gives at its 1.4 A"),
+    ],
+)
+def test_grasp_refuses_what_the_stage_cannot_do(option, value, pattern, capsys, tmp_path) -> None:
+    cal_log, cal = tmp_path / "cal.npz", tmp_path / "stage.toml"
+    assert main(["twin", "calibration", "--rate-hz", "100", "--dwell-s", "1", "--out", str(cal_log), "--quiet"]) == 0
+    assert main(["calibrate", str(cal_log), "--out", str(cal)]) == 0
+    capsys.readouterr()
+    args = ["grasp", "--twin", "--force-n", "2", "--calibration", str(cal), option, value]
+    if option == "--force-n":
+        args = ["grasp", "--twin", "--calibration", str(cal), option, value]
+    code, err = _run(capsys, *args)
+    assert code == 2
+    _one_line_error(err, pattern)

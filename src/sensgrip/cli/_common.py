@@ -50,7 +50,8 @@ LARGE_RUN_NOTE_SAMPLES = 200_000
 
 #: the option that lifts the limits, shared by the commands that have it
 FORCE_LARGE = click.option("--force-large", "force_large", is_flag=True,
-                           help=f"Allow runs above {MAX_TWIN_SAMPLES:,} twin samples or {MAX_SWEEP_STEPS:,} sweep steps.")
+                           help=f"Allow runs above the size limits ({MAX_TWIN_SAMPLES:,} twin samples, "
+                                f"{MAX_SWEEP_STEPS:,} sweep steps, 100,000 study samples).")
 
 
 def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]]) -> None:

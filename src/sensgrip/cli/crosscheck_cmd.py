@@ -7,6 +7,7 @@ import math
 
 import click
 
+from sensgrip.cli._common import FORCE_LARGE, MAX_SWEEP_STEPS, require_run_size
 from sensgrip.crosscheck.compare import DEFAULT_STEPS, format_agreement
 from sensgrip.crosscheck.compare import crosscheck as run_crosscheck
 from sensgrip.design.loader import load_design
@@ -23,12 +24,18 @@ from sensgrip.units import MM, UM
 @click.option("--steps", type=int, default=DEFAULT_STEPS, show_default=True,
               help="Slider positions from 0 to --x-max-mm.")
 @click.option("--json", "as_json", is_flag=True, help="Print the agreement figures as JSON (SI units).")
-def crosscheck(design_name: str, diameter_mm: float, x_max_mm: float | None, steps: int, as_json: bool) -> None:
+@FORCE_LARGE
+def crosscheck(design_name: str, diameter_mm: float, x_max_mm: float | None, steps: int, as_json: bool,
+               force_large: bool) -> None:
     """Compare force, drive stiffness, contact onsets and contact forces with MuJoCo (needs sensgrip[mujoco])."""
     if not (math.isfinite(diameter_mm) and diameter_mm > 0):
         raise InputError(f"--diameter-mm must be a positive number of millimetres, got {diameter_mm}")
     if x_max_mm is not None and not (math.isfinite(x_max_mm) and x_max_mm > 0):
         raise InputError(f"--x-max-mm must be a positive number of millimetres, got {x_max_mm}")
+    if steps < 2:
+        raise InputError(f"--steps must be at least 2, got {steps}")
+    require_run_size("crosscheck", float(steps), MAX_SWEEP_STEPS, force_large, unit="slider positions (--steps)",
+                     quiet=True)
     result = run_crosscheck(load_design(design_name), diameter_mm * MM,
                             x_max=None if x_max_mm is None else x_max_mm * MM, steps=steps)
     if as_json:

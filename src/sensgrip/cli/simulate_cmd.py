@@ -108,4 +108,7 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
             click.echo(f"  warning: link {body} passes through the disk (by up to {depth / MM:.3g} mm, first at "
                        f"X = {x_first / MM:.4g} mm): only the phalanx surfaces are modelled as touching it", err=True)
         if disk is not None and not np.any(result.pose > Pose.NO_CONTACT):
-            click.echo(f"  note: the disk is not touched for X <= {x_max_mm:g} mm (too small for this stroke)")
+            stroke_mm = design.slider.stroke / MM
+            why = (f"raise --x-max-mm, up to the {stroke_mm:g} mm stroke" if x_max_mm < stroke_mm
+                   else "too small for this stroke")
+            click.echo(f"  note: the disk is not touched for X <= {x_max_mm:g} mm ({why})")

@@ -7,12 +7,16 @@ from pathlib import Path
 import click
 import numpy as np
 
-from sensgrip.cli._common import check_outputs, commit_outputs, figure_png
+from sensgrip.cli._common import FORCE_LARGE, check_outputs, commit_outputs, figure_png, require_run_size
 from sensgrip.errors import InputError
 from sensgrip.units import MM
 
 #: resolution of the --plot PNG [dots per inch]
 FIGURE_DPI = 110
+#: samples (times grid points) a study may have without --force-large: about 1.5 h on one core
+#: (``sensgrip tolerance --scheduler serial --samples 40``: 17.6 samples/s with three disks, on the
+#: 2-core machine under load)
+MAX_STUDY_SAMPLES = 100_000
 
 
 def _diameters(text: str) -> tuple[float, ...]:
@@ -48,9 +52,11 @@ def _diameters(text: str) -> tuple[float, ...]:
               help="PNG: histograms and tornado charts.")
 @click.option("--resume", is_flag=True, help="Continue an unfinished study from its part files.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
+@FORCE_LARGE
 def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_cv: float | None,
               diameters_mm: str, grid: str | None, scheduler: str, workers: int | None, batch_size: int | None,
-              seed: int, out: Path, write_csv: bool, plot: Path | None, resume: bool, quiet: bool) -> None:
+              seed: int, out: Path, write_csv: bool, plot: Path | None, resume: bool, quiet: bool,
+              force_large: bool) -> None:
     """Which print tolerance costs how much sensing accuracy: Monte Carlo over the model."""
     # the optional dependencies first: without them nothing else is worth checking
     from sensgrip.studies.engine import DEFAULT_BATCH_SIZE, require_dask, require_pyarrow
@@ -65,6 +71,10 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     check_outputs({"--out": (out, None), "--csv": (csv_out, None), "--plot": (plot, {".png"})})
     if samples < 1:
         raise InputError(f"--samples must be at least 1, got {samples}")
+    require_run_size("tolerance", float(samples), MAX_STUDY_SAMPLES, force_large, unit="samples (--samples)",
+                     quiet=True)
+    if batch_size is not None and batch_size < 1:
+        raise InputError(f"--batch-size must be at least 1, got {batch_size}")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
     for name, value in (("--sigma-mm", sigma_mm), ("--stiffness-cv", stiffness_cv)):
@@ -73,9 +83,11 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     setup = tolerance_setup(design_name, samples=samples, diameters=_diameters(diameters_mm), seed=seed,
                             position_sigma=None if sigma_mm is None else sigma_mm * MM, stiffness_cv=stiffness_cv,
                             grid=parse_grid(grid) if grid else None)
+    require_run_size("tolerance", float(samples * len(setup.grid)), MAX_STUDY_SAMPLES, force_large,
+                     unit="samples (--samples x --grid points)", quiet=True)
     csv = out.with_suffix(".csv") if write_csv else None
     run = run_study(setup, out, scheduler=None if scheduler == "serial" else scheduler, workers=workers,
-                    batch_size=batch_size or DEFAULT_BATCH_SIZE, resume=resume, csv=csv, progress=not quiet)
+                    batch_size=DEFAULT_BATCH_SIZE if batch_size is None else batch_size, resume=resume, csv=csv, progress=not quiet)
     click.echo(f"{setup.design.name}: {run.rows} samples ({run.failed} failed) -> {out}"
                + (f", {csv}" if csv else "")
                + f"; {run.evaluated} evaluated in {run.elapsed:.1f} s ({run.samples_per_second:.1f}/s)"

@@ -100,18 +100,17 @@ def planned_samples(protocol: Any) -> float:
 def _execute(protocol: Any, out: Path, seed: int, design: str, current_sensor: str, ideal: bool,
              plot: Path | None, quiet: bool, force_large: bool) -> None:
     from sensgrip.backends.twin import TwinBackend
-    from sensgrip.experiments.runner import run
+    from sensgrip.experiments.runner import run, total_samples
     from sensgrip.io.formats import WRITERS, encode_log
     from sensgrip.twin.imperfections import Imperfections
 
     # every output is checked before the twin runs, and written only when everything is ready
     check_outputs({"--out": (out, WRITERS), "--plot": (plot, {".png"})})
-    n = require_run_size(f"twin {protocol.name}", planned_samples(protocol), MAX_TWIN_SAMPLES, force_large,
-                         quiet=quiet)
+    require_run_size(f"twin {protocol.name}", planned_samples(protocol), MAX_TWIN_SAMPLES, force_large, quiet=quiet)
     backend = TwinBackend(design=design, imperfections=Imperfections.none() if ideal else None,
                           current_sensor=current_sensor)
     if not quiet and stderr_is_terminal():
-        with click.progressbar(length=n, label=f"twin {protocol.name}", file=sys.stderr) as bar:
+        with click.progressbar(length=total_samples(protocol), label=f"twin {protocol.name}", file=sys.stderr) as bar:
             log = run(protocol, backend, seed=seed, progress=bar.update)
     else:
         log = run(protocol, backend, seed=seed)
