@@ -322,8 +322,8 @@ def _delete(doc: Any, path: tuple[Any, ...]) -> None:
 
 def _design_case(label: str, text: str | bytes, valid: bool = False) -> Case:
     data = text if isinstance(text, bytes) else text.encode("utf-8")
-    return Case("design", label, files={"design.toml": data, "o.csv": b"previous output\n"},
-                argv=["simulate", "--design", "{work}/design.toml", "--diameter-mm", "92", "--steps", "11",
+    return Case("design", label, files={"case.toml": data, "o.csv": b"previous output\n"},
+                argv=["simulate", "--design", "{work}/case.toml", "--diameter-mm", "92", "--steps", "11",
                       "--out", "{work}/o.csv"], valid=valid, protect=("o.csv",))
 
 
@@ -332,7 +332,25 @@ def design_cases(draw: Callable[[Any], Any], st: Any) -> Case:
     import copy
 
     doc = copy.deepcopy(nylon_doc())
-    kind = draw(st.sampled_from(["number", "missing", "type", "unknown", "contradiction", "bytes"]))
+    kind = draw(st.sampled_from(["number", "missing", "type", "unknown", "contradiction", "bytes", "valid"]))
+    if kind == "valid":
+        # controls: the same design written differently must be accepted
+        how = draw(st.sampled_from(["bom", "crlf", "rewritten", "reordered", "comments"]))
+        text = nylon_text()
+        if how == "bom":
+            data = b"\xef\xbb\xbf" + text.encode("utf-8")
+        elif how == "crlf":
+            data = text.replace("\n", "\r\n").encode("utf-8")
+        elif how == "rewritten":
+            data = dump_toml(doc).encode("utf-8")
+        elif how == "reordered":
+            keys = list(doc)
+            order = draw(st.permutations(keys))
+            data = dump_toml({k: doc[k] for k in order}).encode("utf-8")
+        else:
+            data = "\n".join(f"{ln}  # note" if ln.startswith(("H", "length_mm")) else ln
+                             for ln in text.splitlines()).encode("utf-8")
+        return _design_case(f"valid {how}", data, valid=True)
     if kind == "number":
         path, pool = draw(st.sampled_from(_numeric_paths(doc)))
         value = draw(st.sampled_from(pool))
@@ -430,8 +448,28 @@ def _csv_rows(text: str) -> tuple[list[str], list[str]]:
 
 def log_cases(draw: Callable[[Any], Any], st: Any, base: LogBase) -> Case:
     """Draw one bad log file."""
-    fmt = draw(st.sampled_from(["csv", "csv", "csv", "mat", "npz"]))
+    fmt = draw(st.sampled_from(["csv", "csv", "csv", "mat", "npz", "valid"]))
     names = list(base.log.channels)
+    if fmt == "valid":
+        # controls: what a user exports by hand must be read
+        how = draw(st.sampled_from(["crlf", "bom", "semicolon", "tab", "blank_lines", "no_comments", "mat", "npz"]))
+        head, rows = _csv_rows(base.csv)
+        if how == "mat":
+            return _log_case("valid mat", "x.mat", base.mat, valid=True)
+        if how == "npz":
+            return _log_case("valid npz", "x.npz", base.npz, valid=True)
+        if how == "crlf":
+            text = base.csv.replace("\n", "\r\n")
+        elif how == "bom":
+            text = "\ufeff" + base.csv
+        elif how in ("semicolon", "tab"):
+            sep = ";" if how == "semicolon" else "\t"
+            text = "\n".join([head[-1].replace(",", sep)] + [r.replace(",", sep) for r in rows]) + "\n"
+        elif how == "blank_lines":
+            text = "\n".join(head + [r + ("\n" if k % 97 == 0 else "") for k, r in enumerate(rows)]) + "\n"
+        else:
+            text = "\n".join([head[-1]] + rows) + "\n"
+        return _log_case(f"valid csv {how}", "x.csv", text, valid=True)
     if fmt == "csv":
         head, rows = _csv_rows(base.csv)
         columns = head[-1].split(",")
@@ -576,7 +614,9 @@ _OUT_BAD = ["", "{work}/nodir/a.csv", "/dev/full", "{work}"]
 #: a log's extension chooses its format: any other is refused
 _LOG_OUT_BAD = [*_OUT_BAD, "{work}/a.txt", "{work}/a"]
 _PNG_BAD = ["{work}/nodir/p.png", "{work}/p.txt", "/dev/full", "{work}"]
-_DESIGN_BAD = ["nosuch", "{work}/nodir/x.toml", "/dev/null", "{work}"]
+_DESIGN_BAD = ["nosuch", "{work}/nodir/x.toml", "/dev/null", "{work}", "{work}/corrupt.toml"]
+_LOGS_BAD = ["{work}/nodir/x.npz", "{work}/design.toml", "{work}", "{work}/corrupt.npz", "{work}/corrupt.csv",
+             "{work}/stage.toml"]
 
 #: sub-command -> (valid argv, {option: bad values}); outputs are {work}/out.* (protected)
 COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
@@ -625,20 +665,21 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
         "--diameter-mm": [*_NUM_BAD, "0", "1e6"],
     }),
     "frf": (["frf", "{work}/frf.npz"], {
-        "--input": ["true_i_vcm_a", "nosuch_a", "t_s"],
-        "--output": ["true_x_act_m", "nosuch_m"],
-        "LOG": ["{work}/nodir/x.npz", "{work}/design.toml", "{work}"],
+        "--input": ["true_i_vcm_a", "nosuch_a", "t_s", "x_act_m"],  # v_cmd_v is valid: V = R I in current mode
+        "--output": ["true_x_act_m", "nosuch_m", "i_vcm_a", "v_cmd_v", "i_cmd_a"],
+        "LOG": [*_LOGS_BAD, "{work}/grasp92.npz", "{work}/cal.npz", "{work}/chirp.npz"],
     }),
     "calibrate": (["calibrate", "{work}/cal.npz", "--out", "{work}/out.toml"], {
         "--current-uncertainty": ["nan", "-1", "inf", "abc"],
         "--out": _OUT_BAD,
-        "LOG": ["{work}/chirp.npz", "{work}/nodir/x.npz", "{work}/design.toml"],
+        "LOG": [*_LOGS_BAD, "{work}/chirp.npz"],
     }),
     "analyze": (["analyze", "{work}/grasp92.npz", "--calibration", "{work}/stage.toml"], {
         "--interval-mm": [*_NUM_BAD, "0"],
         "--method": ["nosuch"],
-        "--calibration": ["{work}/chirp.npz", "{work}/design.toml", "{work}/nodir/x.toml"],
-        "--size-model": ["{work}/stage.toml", "{work}/design.toml"],
+        "--calibration": ["{work}/chirp.npz", "{work}/design.toml", "{work}/nodir/x.toml", "{work}/corrupt.toml"],
+        "--size-model": ["{work}/stage.toml", "{work}/design.toml", "{work}/corrupt.toml"],
+        "LOG": [*_LOGS_BAD, "{work}/cal.npz"],
         "--stage": ["another-stage"],
         "--design": _DESIGN_BAD,
         "--plot": _PNG_BAD,
@@ -647,11 +688,13 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
                   "--diameters-mm", "90,92,94", "--calibration", "{work}/stage.toml",
                   "--out", "{work}/out.toml"], {
         "--diameters-mm": ["abc", "92,93", "", "nan,92,94", "-1,92,94", "0,92,94", "inf,92,94", "90,92,94,96"],
+        "--calibration": ["{work}/corrupt.toml", "{work}/design.toml"],
+        "LOG": _LOGS_BAD,
         "--out": _OUT_BAD,
     }),
     "design check": (["design", "check"], {
         "--design": [*_DESIGN_BAD, "{work}/frf.npz"],
-        "--stage": ["nosuch", "{work}/nodir/x.toml", "{work}/design.toml", "/dev/null"],
+        "--stage": ["nosuch", "{work}/nodir/x.toml", "{work}/design.toml", "/dev/null", "{work}/corrupt.toml"],
     }),
     "tolerance": (["tolerance", "--scheduler", "serial", "--samples", "2", "--diameters-mm", "94", "--out",
                    "{work}/out.parquet", "--quiet"], {
@@ -678,6 +721,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
         "--diameter-mm": [*_NUM_BAD, "0", "1e6"],
         "--disk-stiffness-n-per-m": [*_NUM_BAD, "0"],
         "--log": _LOG_OUT_BAD,
+        "--calibration": ["{work}/corrupt.toml", "{work}/design.toml", "{work}/chirp.npz"],
+        "--design": _DESIGN_BAD,
     }),
 }
 
@@ -709,7 +754,7 @@ def cli_case(draw: Callable[[Any], Any], st: Any) -> Case:
 
 #: the files prepare_work makes (kept between cases)
 SHARED = frozenset({"chirp.npz", "cal.npz", "stage.toml", "design.toml", "grasp90.npz", "grasp92.npz",
-                    "grasp94.npz", "frf.npz"})
+                    "grasp94.npz", "frf.npz", "corrupt.toml", "corrupt.npz", "corrupt.csv"})
 
 
 def prepare_work(work: Path, base: LogBase) -> None:
@@ -718,6 +763,11 @@ def prepare_work(work: Path, base: LogBase) -> None:
     from sensgrip.io import write_log
 
     write_log(base.log, work / "chirp.npz")
+    # files that are not what their extension says: a non-UTF-8 TOML, random bytes as a log
+    (work / "corrupt.toml").write_bytes(b"kind = \"sensgrip\xff\"\nversion = 1\n")
+    rng = np.random.default_rng(5)
+    (work / "corrupt.npz").write_bytes(b"PK\x03\x04" + rng.bytes(3000))
+    (work / "corrupt.csv").write_bytes(b"t_s,x_act_m\n0.0,\xff\xfe\n")
     (work / "design.toml").write_text(nylon_text(), encoding="utf-8")
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         assert main(["twin", "calibration", "--rate-hz", "100", "--dwell-s", "1", "--seed", "2", "--out",
@@ -828,7 +878,9 @@ def write_corpus() -> None:
                         ("two_columns", np.column_stack([log.channels["i_vcm_a"]] * 2))):
         buffer = io.BytesIO()
         scipy.io.savemat(buffer, {"t_s": log.time, "x_act_m": log.channels["x_act_m"], "i_vcm_a": value})
-        (CORPUS / f"log_mat_{kind}.mat").write_bytes(buffer.getvalue())
+        data = bytearray(buffer.getvalue())
+        data[:116] = b"MATLAB 5.0 MAT-file, sensgrip bad-input corpus".ljust(116)  # scipy stamps the time
+        (CORPUS / f"log_mat_{kind}.mat").write_bytes(bytes(data))
     (CORPUS / "log_npz_cut.npz").write_bytes(base.npz[: len(base.npz) // 2])
     (CORPUS / "log_chirp_valid.csv").write_text(base.csv, encoding="utf-8")
     (CORPUS / "cli.txt").write_text(CLI_CORPUS, encoding="utf-8")
@@ -852,6 +904,9 @@ twin grasp --out {work}/out.csv --plot {work}/out.txt
 frf {work}/chirp.npz --input true_i_vcm_a
 calibrate {work}/chirp.npz --out {work}/out.toml
 analyze {work}/chirp.npz --calibration {work}/design.toml
+analyze {work}/chirp.npz --calibration {work}/stage.toml --size-model {work}/corrupt.toml
+report {work}
+report {work}/nodir
 """
 
 

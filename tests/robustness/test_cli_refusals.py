@@ -116,6 +116,9 @@ def test_study_and_crosscheck_sizes_are_bounded(capsys, tmp_path) -> None:
     code, err = _run(capsys, "tolerance", "--scheduler", "serial", "--samples", "2", "--batch-size", "0", "--out", out)
     assert code == 2  # 0 used to mean "the default" silently
     _one_line_error(err, r"--batch-size must be at least 1, got 0")
+    code, err = _run(capsys, "tolerance", "--scheduler", "serial", "--samples", "2", "--diameters-mm", "1e6", "--out", out)
+    assert code == 2  # every sample used to fail, with exit 0
+    _one_line_error(err, r"--diameters-mm: 1e\+06 mm outside the 80.41 to 96.54 mm the nominal design 'nylon' grasps")
     code, err = _run(capsys, "crosscheck", "--steps", "99999999999999")
     assert code == 2
     _one_line_error(err, r"crosscheck: the run would have 1e\+14 slider positions")
@@ -141,3 +144,12 @@ def test_grasp_refuses_what_the_stage_cannot_do(option, value, pattern, capsys, 
     code, err = _run(capsys, *args)
     assert code == 2
     _one_line_error(err, pattern)
+
+
+def test_frf_refuses_a_pair_of_channels_with_no_resonance(capsys, tmp_path) -> None:
+    """The commanded voltage is the commanded current times a resistance: a flat ratio, no peak.
+    Before, the fit ended on its band's bound and was printed as an eigenfrequency (exit 0)."""
+    _chirp_log(tmp_path, capsys)
+    code, err = _run(capsys, "frf", str(tmp_path / "c.npz"), "--input", "i_cmd_a", "--output", "v_cmd_v")
+    assert code == 2
+    _one_line_error(err, r"no resonance in the band .* the fit ends on the bound of f_n")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
@@ -27,6 +28,19 @@ def _diameters(text: str) -> tuple[float, ...]:
     if not values or any(not np.isfinite(v) or v <= 0 for v in values) or len(set(values)) != len(values):
         raise InputError(f"--diameters-mm must be distinct positive diameters [mm], got {text!r}")
     return values
+
+
+def _check_graspable(setup: Any) -> None:
+    """Refuse disks the nominal design cannot grasp: every sample would fail on them (exit 0 before)."""
+    from sensgrip.errors import ObjectSizeError
+    from sensgrip.mechanics import GripperModel, graspable_diameters
+
+    lo, hi = graspable_diameters(GripperModel(setup.design))
+    outside = [d for d in setup.diameters if not lo <= d <= hi]
+    if outside:
+        raise ObjectSizeError(f"--diameters-mm: {', '.join(f'{d / MM:g}' for d in outside)} mm outside the "
+                              f"{lo / MM:.4g} to {hi / MM:.4g} mm the nominal design {setup.design.name!r} grasps "
+                              "(centred disks touching the palm); every sample would fail")
 
 
 @click.command()
@@ -85,6 +99,7 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                             grid=parse_grid(grid) if grid else None)
     require_run_size("tolerance", float(samples * len(setup.grid)), MAX_STUDY_SAMPLES, force_large,
                      unit="samples (--samples x --grid points)", quiet=True)
+    _check_graspable(setup)
     csv = out.with_suffix(".csv") if write_csv else None
     run = run_study(setup, out, scheduler=None if scheduler == "serial" else scheduler, workers=workers,
                     batch_size=DEFAULT_BATCH_SIZE if batch_size is None else batch_size, resume=resume, csv=csv, progress=not quiet)

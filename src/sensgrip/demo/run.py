@@ -179,6 +179,8 @@ def read_results(path: str | os.PathLike[str]) -> dict[str, Any]:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{p}: no such file (a sensgrip demo folder holds {RESULTS_FILE})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: not UTF-8 text (byte {exc.start}); a demo's {RESULTS_FILE} is JSON") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{p}: not valid JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("kind") != RESULTS_KIND:

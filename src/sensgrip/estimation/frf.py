@@ -259,7 +259,10 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     hi = k
     while hi < f.size - 1 and mag[hi] > half:
         hi += 1
-    zeta0 = max((float(f[hi]) - float(f[lo])) / (2.0 * f_pk), 1e-3)
+    # inside the fit's bounds (1e-5, 2): a response with no resonance (a flat ratio of two
+    # channels) has a "half-power band" as wide as the FRF, and least squares refuses a start
+    # outside its bounds; the fit then fails on its residual instead
+    zeta0 = min(max((float(f[hi]) - float(f[lo])) / (2.0 * f_pk), 1e-3), 1.0)
     if band is None:
         band = (0.6 * f_pk, 1.6 * f_pk)
     nyquist = 0.5 * frf.sample_rate
@@ -290,6 +293,17 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
     if not sol.success:
         raise ConvergenceError(f"fit_second_order: least squares failed: {sol.message}")
     rms = float(np.sqrt(np.mean(sol.fun ** 2) * 2.0))
+    fn, zeta = float(sol.x[1]), float(sol.x[2])
+    pinned = [name for name, value, lo, hi in (("f_n", fn, lower[1], upper[1]), ("zeta", zeta, lower[2], upper[2]))
+              if value <= lo * (1 + 1e-6) or value >= hi * (1 - 1e-6)]
+    if pinned:
+        # an optimum on a bound is no resonance found in the band (a flat ratio of two channels
+        # fits "well" with f_n on the band's edge)
+        raise InputError(
+            f"fit_second_order: no resonance in the band {band[0]:.4g}-{band[1]:.4g} Hz: the fit ends on the bound "
+            f"of {' and '.join(pinned)} (f_n = {fn:.4g} Hz, zeta = {zeta:.3g}); is this the stage's chirp response "
+            f"({frf.input_channel} -> {frf.output_channel})?"
+        )
     if not rms <= max_residual:
         raise InputError(
             f"fit_second_order: no credible second-order fit: RMS relative residual {rms:.3g} over "

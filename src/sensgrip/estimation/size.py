@@ -420,7 +420,10 @@ def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
         No such file.
     """
     name = os.fspath(path)
-    text = Path(path).read_text(encoding="utf-8")
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{name}: not a UTF-8 text (TOML) size file (byte {exc.start})") from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
