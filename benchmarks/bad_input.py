@@ -18,7 +18,14 @@ Every case is an input that sensgrip must refuse (or, for the few controls marke
   two-column MAT variable, a MAT or NPZ file cut short) and read with ``sensgrip.io.read_log``;
 * **command lines**: a valid command of every sub-command with one option replaced by a bad
   value (``nan``, ``inf``, negative, zero where zero is meaningless, absurdly large run sizes,
-  ``--out ''``, ``--out nodir/a.csv``, ``--out /dev/full``, unknown names).
+  ``--out ''``, ``--out nodir/a.csv``, ``--out /dev/full``, unknown names, corrupt input files);
+* **killed runs** (``--process-faults``, in a subprocess): ``sensgrip twin repeatability --out
+  r.csv|.mat|.npz`` over an existing file, hit by SIGTERM, SIGINT or SIGKILL at a random moment
+  or run under ``ulimit -f 200``; the old file must stay, or the new one be whole.
+
+A tenth or so of the generated design and log cases are controls (the preset with a BOM, CRLF
+line endings, rewritten or reordered; CSV exported by hand with ``;`` or tabs, MAT, NPZ) that must
+be accepted.
 
 Commands run in this process through :func:`sensgrip.cli.main.main` (stdout and stderr
 captured, warnings recorded, a SIGALRM timer for hangs) and every case is classified as
@@ -91,6 +98,8 @@ class Case:
     protect: tuple[str, ...] = ()
 
     def command(self, work: Path) -> str:
+        if self.family == "process":
+            return self.label
         if self.argv is not None:
             return "sensgrip " + " ".join(shlex.quote(a.replace("{work}", str(work))) for a in self.argv)
         return f"python -c \"from sensgrip.io import read_log; read_log('{work / str(self.read)}')\""
@@ -910,6 +919,76 @@ report {work}/nodir
 """
 
 
+# -- signals and limits, in a subprocess --------------------------------------------------------------
+
+_CLI = "import sys; from sensgrip.cli.main import main; sys.exit(main(sys.argv[1:]))"
+
+
+def _limit_file_size() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (200 * 1024, 200 * 1024))  # `ulimit -f 200` (1 KiB blocks)
+
+
+def process_faults(n: int, seed: int, folder: Path) -> list[tuple[str, str, str]]:
+    """Kill or limit ``n`` real runs of ``sensgrip twin repeatability --out r.EXT`` over an old file.
+
+    Faults cycle through SIGTERM, SIGINT and SIGKILL at a random moment (0.3-4 s) and a 200 KiB
+    file-size limit (``ulimit -f 200``), over CSV, MAT and NPZ.  A case is clean when the old file
+    is unchanged (SIGTERM, SIGINT: exit 143 / 130 and no temporary file left; the limit: exit 2
+    with one error line), or when the run finished first and the new file reads back whole; any
+    other state of the destination is silently wrong.  Returns (kind, label, detail) per case.
+    """
+    import subprocess
+
+    from sensgrip.io import read_log
+
+    rng = np.random.default_rng(seed)
+    old = b"the previous log\n"
+    results = []
+    faults = ["SIGTERM", "SIGINT", "SIGKILL", "ulimit -f 200"]
+    for k in range(n):
+        fault, ext = faults[k % len(faults)], (".csv", ".mat", ".npz")[(k // len(faults)) % 3]
+        work = Path(tempfile.mkdtemp(dir=folder))
+        target = work / f"r{ext}"
+        target.write_bytes(old)
+        argv = [sys.executable, "-c", _CLI, "twin", "repeatability", "--repetitions", "2", "--out", str(target),
+                "--quiet"]
+        delay = float(rng.uniform(0.3, 4.0))
+        label = f"{fault} {'' if fault.startswith('ulimit') else f'after {delay:.2f} s '}during twin repeatability --out r{ext}"
+        if fault.startswith("ulimit"):
+            proc = subprocess.run(argv, capture_output=True, text=True, preexec_fn=_limit_file_size, timeout=300)
+            code, err = proc.returncode, proc.stderr
+        else:
+            popen = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            time.sleep(delay)
+            popen.send_signal(getattr(signal, fault))
+            _, err = popen.communicate(timeout=300)
+            code = popen.returncode
+        data = target.read_bytes() if target.exists() else None
+        stale = sorted(p.name for p in work.iterdir() if p.name != target.name)
+        whole, why = False, ""
+        if data is not None and data != old:
+            try:
+                whole = read_log(target).n_samples > 0
+            except Exception as exc:  # noqa: BLE001 - a broken new file is the fault counted
+                why = f"{type(exc).__name__}: {str(exc)[:200]}"
+        if data != old:
+            # the run wrote its file (the signal came after the rename): whole, or a fault
+            kind = CLEAN if whole and not stale else SILENT
+            detail = (f"exit {code}; the write completed before the fault, the new file reads back whole"
+                      if kind == CLEAN else f"exit {code}; the old file was replaced by "
+                      f"{0 if data is None else len(data)} bytes that do not read ({why}); left {stale}")
+        elif stale and fault != "SIGKILL":  # SIGKILL cannot be caught: a hidden temporary may stay
+            kind, detail = SILENT, f"exit {code}; temporary file(s) left: {stale}"
+        elif fault.startswith("ulimit") and not (code == 2 and _error_line_ok(err) and "File too large" in err):
+            kind, detail = TRACEBACK, f"exit {code}: {err.strip()[-300:]}"
+        else:
+            kind, detail = CLEAN, f"exit {code}, old file intact" + (f", {stale} left by SIGKILL" if stale else "")
+        results.append((kind, label, detail))
+    return results
+
+
 # -- main ---------------------------------------------------------------------------------------------
 
 
@@ -945,6 +1024,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds before a case counts as a hang")
     parser.add_argument("--keep", type=Path, default=Path("bad_input_faults"), help="folder for faulty cases")
     parser.add_argument("--no-corpus", action="store_true", help="skip the committed corpus")
+    parser.add_argument("--process-faults", type=int, default=12,
+                        help="real runs killed (SIGTERM, SIGINT, SIGKILL) or size-limited in a subprocess (default 12)")
     parser.add_argument("--write-corpus", action="store_true", help="regenerate tests/robustness/corpus and exit")
     args = parser.parse_args(argv)
     if args.write_corpus:
@@ -992,6 +1073,12 @@ def main(argv: list[str] | None = None) -> int:
                     p.unlink()
 
         generated(args.cases, args.seed, base, work, args.timeout, on_result)
+        for kind, label, detail in process_faults(args.process_faults, args.seed, Path(tmp)):
+            case = Case("process", label)
+            counts[kind] += 1
+            by_family.setdefault(case.family, Counter())[kind] += 1
+            if kind in FAULTS:
+                faults.append((case, kind, detail, label))
         if faults:
             args.keep.mkdir(parents=True, exist_ok=True)
             lines = []
@@ -1003,13 +1090,14 @@ def main(argv: list[str] | None = None) -> int:
                 for name, data in case.files.items():
                     (folder / name).parent.mkdir(parents=True, exist_ok=True)
                     (folder / name).write_bytes(data)
-                command = case.command(folder)
+                command = case.command(folder) if case.family != "process" else case.label
                 faults[k] = (case, kind, detail, command)
                 lines.append(f"[{k:03d}] {kind}: {case.family}: {case.label}\n    {detail}\n    {command}")
             (args.keep / "faults.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
     total = sum(counts.values())
     print(f"bad input, counted (issue 8 section 5): {total} cases in {time.perf_counter() - t0:.0f} s "
-          f"(corpus {'skipped' if args.no_corpus else 'included'}, {args.cases} generated, seed {args.seed})")
+          f"(corpus {'skipped' if args.no_corpus else 'included'}, {args.cases} generated, "
+          f"{args.process_faults} killed or size-limited runs, seed {args.seed})")
     for kind in (CLEAN, TRACEBACK, HANG, SILENT, WARNED, OK_VALID, REFUSED_VALID):
         print(f"  {kind:16s} {counts[kind]:6d}")
     print("by family:")

@@ -180,16 +180,20 @@ def test_file_size_limit_gives_one_line_error_and_keeps_old_file(tmp_path: Path)
 @pytest.mark.parametrize("ext", [".csv", ".mat", ".npz"])
 def test_sigterm_during_a_twin_run_keeps_old_log(ext: str, tmp_path: Path) -> None:
     """Issue 8: a SIGTERM during `twin repeatability --out r.csv|.mat|.npz` left a truncated file
-    (6 of 6 kills).  Killed 1.5 s in (while the twin runs or writes), the old file must stay
+    (6 of 6 kills).  Killed 0.5 s into the command (while the twin runs), the old file must stay
     byte for byte, the exit code is 143 and no temporary file is left."""
     import time
 
     target = tmp_path / f"r{ext}"
     target.write_bytes(OLD)
-    code = "import sys; from sensgrip.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    # "ready" once the CLI's SIGTERM handler is installed: a signal during the imports (slow on a
+    # loaded machine) would kill the interpreter before sensgrip runs at all
+    code = ("import sys; from sensgrip.cli.main import _install_sigterm, main; _install_sigterm(); "
+            "print('ready', flush=True); sys.exit(main(sys.argv[1:]))")
     proc = subprocess.Popen([sys.executable, "-c", code, "twin", "repeatability", "--repetitions", "3", "--out",
-                             str(target), "--quiet"], stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+                             str(target), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     if proc.returncode == 0:  # the run finished before the signal: then the new log is whole

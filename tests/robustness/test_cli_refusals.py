@@ -153,3 +153,17 @@ def test_frf_refuses_a_pair_of_channels_with_no_resonance(capsys, tmp_path) -> N
     code, err = _run(capsys, "frf", str(tmp_path / "c.npz"), "--input", "i_cmd_a", "--output", "v_cmd_v")
     assert code == 2
     _one_line_error(err, r"no resonance in the band .* the fit ends on the bound of f_n")
+
+
+def test_memory_error_is_one_line(capsys, tmp_path, monkeypatch) -> None:
+    """The size limits should prevent it; if memory still runs out, the answer is one line, exit 2."""
+    import sensgrip.cli.simulate_cmd as simulate_cmd
+
+    def exhausted(*args, **kwargs):  # noqa: ANN002, ANN003 - test double
+        raise MemoryError
+
+    monkeypatch.setattr(simulate_cmd, "GripperModel", exhausted)
+    code, err = _run(capsys, "simulate", "--diameter-mm", "92", "--out", str(tmp_path / "a.csv"))
+    assert code == 2
+    _one_line_error(err, r"not enough memory for this run")
+    assert not any(tmp_path.iterdir())
