@@ -42,6 +42,22 @@ def test_write_replaces_whole_file(tmp_path: Path) -> None:
     assert target.read_bytes() == b"new\n" and _leftovers(tmp_path, {"a.txt"}) == []
 
 
+def test_new_file_gets_the_usual_permissions_and_an_old_file_keeps_its_own(tmp_path: Path) -> None:
+    """mkstemp makes 0o600 files; an output must be created as open() would (0o666 less umask)."""
+    umask = os.umask(0o022)
+    try:
+        fresh = tmp_path / "new.csv"
+        write_text_atomic(fresh, "x\n")
+        assert fresh.stat().st_mode & 0o777 == 0o644
+        kept = tmp_path / "kept.csv"
+        kept.write_bytes(OLD)
+        kept.chmod(0o640)
+        write_text_atomic(kept, "y\n")
+        assert kept.stat().st_mode & 0o777 == 0o640
+    finally:
+        os.umask(umask)
+
+
 def test_exception_while_writing_keeps_old_file_and_no_temp(tmp_path: Path) -> None:
     target = tmp_path / "a.csv"
     target.write_bytes(OLD)

@@ -93,13 +93,27 @@ def check_output_path(path: PathLike, *, suffixes: Collection[str] | None = None
     return target
 
 
+def _file_mode(target: Path) -> int:
+    """The permissions the file would get from a plain ``open(path, "w")``: the old file's, or
+    0o666 less the umask (mkstemp creates 0o600, which would make every output private)."""
+    try:
+        return stat.S_IMODE(target.stat().st_mode)
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def _temp_in(target: Path) -> Path:
     folder = target.parent if str(target.parent) else Path(".")
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=TEMP_SUFFIX)
     except OSError as exc:
         raise OutputFileError(f"{target}: cannot create a file in {str(folder)!r} ({_describe(exc)})") from None
-    os.close(fd)
+    try:
+        os.fchmod(fd, _file_mode(target))
+    finally:
+        os.close(fd)
     return Path(tmp)
 
 

@@ -86,4 +86,13 @@ def encode_log(log: Log, path: PathArg) -> bytes:
     LogFormatError
         For an unsupported extension.
     """
+    suffix = Path(path).suffix.lower()
+    if suffix not in ENCODERS and suffix in WRITERS:
+        # a format registered with a writer only: let it write a scratch file and take its bytes
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="sensgrip-encode-") as folder:
+            scratch = Path(folder) / f"log{suffix}"
+            WRITERS[suffix](log, scratch)
+            return scratch.read_bytes()
     return _lookup(ENCODERS, path, "write")(log)  # type: ignore[no-any-return]
