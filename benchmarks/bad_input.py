@@ -184,7 +184,7 @@ def run_case(case: Case, work: Path, timeout: float) -> tuple[str, str]:
         return TRACEBACK, f"message over several lines: {err.getvalue().strip()[:300]}"
     if caught:
         return WARNED, f"{caught[0].category.__name__}: {caught[0].message}"
-    return CLEAN, err.getvalue().strip().splitlines()[-1][:200]
+    return CLEAN, err.getvalue().strip().splitlines()[-1]
 
 
 # -- a small TOML writer (design files are nested tables, arrays of tables and scalars) -------------
@@ -259,7 +259,8 @@ def _numeric_paths(doc: dict[str, Any]) -> list[tuple[tuple[Any, ...], list[Any]
                 paths.append((("hinges", i, key), _POSITIVE_BAD))
         paths.append((("hinges", i, "stiffness_nm_per_rad"), [-1.0, NAN, INF, "x", 1e3]))
     for name in doc["points"]:
-        paths.append((("points", name), [[NAN, 0.0], [INF, 0.0], ["a", 1.0], [1.0], [1.0, 2.0, 3.0], 5, "p", [True, 1.0]]))
+        paths.append((("points", name), [[NAN, 0.0], [INF, 0.0], ["a", 1.0], [1.0], [1.0, 2.0, 3.0], 5, "p", [True, 1.0],
+                                         [1e300, 0.0]]))
     for name, spec in doc["checks"]["lengths_mm"].items():
         paths.append((("checks", "lengths_mm", name, "value"), [spec["value"] + 1.0, NAN, "x", -spec["value"]]))
     return paths
@@ -1036,6 +1037,7 @@ def main(argv: list[str] | None = None) -> int:
     counts: Counter[str] = Counter()
     by_family: dict[str, Counter[str]] = {}
     faults: list[tuple[Case, str, str, str]] = []
+    longest: list[Any] = [0, ""]
     with tempfile.TemporaryDirectory(prefix="sensgrip-bad-input-") as tmp:
         shared = Path(tmp) / "shared"
         shared.mkdir()
@@ -1055,6 +1057,8 @@ def main(argv: list[str] | None = None) -> int:
             return work
 
         def record(case: Case, kind: str, detail: str, work: Path) -> None:
+            if kind == CLEAN and len(detail) > longest[0]:
+                longest[:] = [len(detail), detail]
             counts[kind] += 1
             by_family.setdefault(case.family, Counter())[kind] += 1
             if kind in FAULTS:
@@ -1100,6 +1104,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.process_faults} killed or size-limited runs, seed {args.seed})")
     for kind in (CLEAN, TRACEBACK, HANG, SILENT, WARNED, OK_VALID, REFUSED_VALID):
         print(f"  {kind:16s} {counts[kind]:6d}")
+    print(f"  longest error line: {longest[0]} characters: {longest[1][:160]}...")
     print("by family:")
     for family, c in sorted(by_family.items()):
         print(f"  {family:14s} " + ", ".join(f"{k} {v}" for k, v in sorted(c.items())))

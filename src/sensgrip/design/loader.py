@@ -15,6 +15,16 @@ Format rules that are easy to miss:
   bends no spring is refused when it is compiled;
 * ``[phalanges].distal`` may be left out for a one-phalanx finger: its distal axis is then
   the proximal axis (theta_d = 0) and no contact may have role ``"distal"``.
+* the file is UTF-8 text; a byte-order mark is accepted, any other non-UTF-8 byte is refused
+  with its line;
+* a point listed by two bodies is where they meet and must be a hinge of that name (a file
+  that lost its ``H5`` is refused, not solved as another linkage); every body must hang on
+  ground or the slider by hinges, a chain of hinges must lead from the slider to ground, and
+  the proximal phalanx must have a hinge to ground (the palm hinge);
+* ``palm_half_width_mm`` must equal that palm hinge's distance from the centre line within
+  :data:`~sensgrip.design.model.PALM_HALF_WIDTH_ATOL` (both are written in the file, so they
+  can contradict each other); phalanx axes need two distinct points, ``leaf_angle_rad`` lies in
+  (0, pi), a published stiffness is positive and ``contacts`` is not empty.
 
 ``[material]`` is still required by every file, even one without leaf geometry: the design
 check (``sensgrip design``) reports it for every design.
@@ -361,9 +371,14 @@ def _check_lengths(origin: str, checks: Any, points: dict[str, tuple[float, floa
         expected = item.number("value") * MM
         if abs(actual - expected) > tol:
             raise DesignError(
-                f"{origin}: checks.lengths_mm.{name}: |{a}{b}| = {actual / MM:.3f} mm but the design declares "
-                f"{expected / MM:.3f} mm (tolerance {tol / MM:.3f} mm)"
+                f"{origin}: checks.lengths_mm.{name}: |{a}{b}| = {_mm(actual)} mm but the design declares "
+                f"{_mm(expected)} mm (tolerance {_mm(tol)} mm)"
             )
+
+
+def _mm(value: float) -> str:
+    """A length in mm for messages: 0.001 mm resolution, or 6 digits for absurd sizes (one line)."""
+    return f"{value / MM:.3f}" if abs(value / MM) < 1e9 else f"{value / MM:.6g}"
 
 
 def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) -> PhalanxRole:
