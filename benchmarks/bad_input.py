@@ -148,6 +148,9 @@ def run_case(case: Case, work: Path, timeout: float) -> tuple[str, str]:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(data)
     before = {p: (work / p).read_bytes() for p in case.protect if (work / p).exists()}
+    # the inputs a command reads (the shared files) must not change either: stat is enough
+    inputs = {p.name: (p.stat().st_size, p.stat().st_mtime_ns) for p in work.iterdir()
+              if p.is_file() and p.name not in case.files}
     out, err = io.StringIO(), io.StringIO()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -167,6 +170,8 @@ def run_case(case: Case, work: Path, timeout: float) -> tuple[str, str]:
         except BaseException as exc:  # noqa: BLE001 - classifying is the point
             return TRACEBACK, f"{type(exc).__name__}: {str(exc)[:300]}"
     changed = [p for p, data in before.items() if not (work / p).exists() or (work / p).read_bytes() != data]
+    changed += [name for name, sig in inputs.items()
+                if not (work / name).exists() or ((work / name).stat().st_size, (work / name).stat().st_mtime_ns) != sig]
     stale = sorted(p.name for p in work.rglob(".*.tmp"))
     if stale:
         for p in work.rglob(".*.tmp"):
@@ -681,7 +686,7 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
     }),
     "calibrate": (["calibrate", "{work}/cal.npz", "--out", "{work}/out.toml"], {
         "--current-uncertainty": ["nan", "-1", "inf", "abc"],
-        "--out": _OUT_BAD,
+        "--out": [*_OUT_BAD, "{work}/cal.npz"],  # the input log itself
         "LOG": [*_LOGS_BAD, "{work}/chirp.npz"],
     }),
     "analyze": (["analyze", "{work}/grasp92.npz", "--calibration", "{work}/stage.toml"], {
@@ -699,8 +704,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
                   "--out", "{work}/out.toml"], {
         "--diameters-mm": ["abc", "92,93", "", "nan,92,94", "-1,92,94", "0,92,94", "inf,92,94", "90,92,94,96"],
         "--calibration": ["{work}/corrupt.toml", "{work}/design.toml"],
+        "--out": [*_OUT_BAD, "{work}/stage.toml", "{work}/grasp94.npz"],  # inputs
         "LOG": _LOGS_BAD,
-        "--out": _OUT_BAD,
     }),
     "design check": (["design", "check"], {
         "--design": [*_DESIGN_BAD, "{work}/frf.npz"],

@@ -167,3 +167,14 @@ def test_memory_error_is_one_line(capsys, tmp_path, monkeypatch) -> None:
     assert code == 2
     _one_line_error(err, r"not enough memory for this run")
     assert not any(tmp_path.iterdir())
+
+
+def test_an_output_may_not_be_an_input(capsys, tmp_path) -> None:
+    """`calibrate cal.npz --out cal.npz` replaced the log by its calibration."""
+    log = tmp_path / "cal.npz"
+    assert main(["twin", "calibration", "--rate-hz", "100", "--dwell-s", "1", "--out", str(log), "--quiet"]) == 0
+    capsys.readouterr()
+    before = log.read_bytes()
+    code, err = _run(capsys, "calibrate", str(log), "--out", str(log))
+    assert code == 2 and log.read_bytes() == before
+    _one_line_error(err, r"--out .*cal.npz: is also the file of LOG .*cal.npz \(an input\)")

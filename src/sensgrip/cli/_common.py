@@ -54,20 +54,30 @@ FORCE_LARGE = click.option("--force-large", "force_large", is_flag=True,
                                 f"{MAX_SWEEP_STEPS:,} sweep steps, 100,000 study samples).")
 
 
-def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]]) -> None:
+def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]],
+                  inputs: Mapping[str, Any] | None = None) -> None:
     """Check every output path before anything runs (:func:`sensgrip.io._atomic.check_output_path`).
 
     Parameters
     ----------
     paths : mapping
         Option name (``"--out"``) -> (path or None when not given, allowed extensions or None).
+    inputs : mapping, optional
+        Option name -> input path(s) the command reads (a preset name that is no file is
+        ignored); an output may not be one of them (``calibrate cal.npz --out cal.npz`` would
+        replace the log by its calibration).
 
     Raises
     ------
     OutputFileError
-        For the first unusable path, naming the option; also when two options name one file.
+        For the first unusable path, naming the option; InputError when two options name one
+        file or an output is an input.
     """
     seen: dict[str, str] = {}
+    for option, value in (inputs or {}).items():
+        for path in value if isinstance(value, (list, tuple)) else (value,):
+            if path is not None and os.path.isfile(path):
+                seen.setdefault(os.path.realpath(path), f"{option} {path} (an input)")
     for option, (path, suffixes) in paths.items():
         if path is None:
             continue

@@ -96,7 +96,7 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
-    check_outputs({"--out": (out, None)})
+    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path), **kwargs)
@@ -139,7 +139,8 @@ def _load_design(name: str | None) -> Any:
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
-    check_outputs({"--plot": (plot, {".png"})})
+    check_outputs({"--plot": (plot, {".png"})},
+                  inputs={"LOG": log_path, "--calibration": cal_path, "--size-model": size_path, "--design": design_name})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
         raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
     cal = read_calibration(cal_path, stage=stage)
@@ -202,7 +203,8 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     from sensgrip.estimation.size import fit_size_model, write_size_model
 
-    check_outputs({"--out": (out, None)})
+    check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
+                                                  "--design": design_name})
     try:
         diameters = [float(v) * MM for v in diameters_mm.split(",") if v.strip()]
     except ValueError:

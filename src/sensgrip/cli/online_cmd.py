@@ -86,7 +86,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     from sensgrip.twin.imperfections import Imperfections
     from sensgrip.twin.stepper import StepTwin
 
-    check_outputs({"--log": (log_path, WRITERS)})
+    check_outputs({"--log": (log_path, WRITERS)}, inputs={"--calibration": calibration_path, "--design": design})
     if not (math.isfinite(diameter_mm) and diameter_mm > 0):
         raise InputError(f"--diameter-mm must be a positive number of millimetres, got {diameter_mm!r}")
     imperfections = Imperfections()

@@ -46,7 +46,8 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
              plot: Path | None, draw: Path | None, as_json: bool, force_large: bool) -> None:
     """Solve the gripper's quasi-static equilibrium along the slider stroke."""
     # outputs first: a bad --plot must fail before anything runs or any file is touched
-    check_outputs({"--out": (out, None), "--plot": (plot, {".png"}), "--draw": (draw, {".png"})})
+    check_outputs({"--out": (out, None), "--plot": (plot, {".png"}), "--draw": (draw, {".png"})},
+                  inputs={"--design": design_name})
     if steps < 2:
         raise InputError(f"--steps must be at least 2, got {steps}")
     require_run_size("simulate", float(steps), MAX_SWEEP_STEPS, force_large, unit="slider positions (--steps)",

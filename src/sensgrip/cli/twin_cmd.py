@@ -105,7 +105,7 @@ def _execute(protocol: Any, out: Path, seed: int, design: str, current_sensor: s
     from sensgrip.twin.imperfections import Imperfections
 
     # every output is checked before the twin runs, and written only when everything is ready
-    check_outputs({"--out": (out, WRITERS), "--plot": (plot, {".png"})})
+    check_outputs({"--out": (out, WRITERS), "--plot": (plot, {".png"})}, inputs={"--design": design})
     require_run_size(f"twin {protocol.name}", planned_samples(protocol), MAX_TWIN_SAMPLES, force_large, quiet=quiet)
     backend = TwinBackend(design=design, imperfections=Imperfections.none() if ideal else None,
                           current_sensor=current_sensor)
