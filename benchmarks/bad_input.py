@@ -694,7 +694,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
         "--method": ["nosuch"],
         "--calibration": ["{work}/chirp.npz", "{work}/design.toml", "{work}/nodir/x.toml", "{work}/corrupt.toml"],
         "--size-model": ["{work}/stage.toml", "{work}/design.toml", "{work}/corrupt.toml"],
-        "LOG": [*_LOGS_BAD, "{work}/cal.npz"],
+        # (an Experiment 1 log is no fault here: "no contact detected" is the explicit answer of issue 7)
+        "LOG": _LOGS_BAD,
         "--stage": ["another-stage"],
         "--design": _DESIGN_BAD,
         "--plot": _PNG_BAD,
