@@ -31,7 +31,6 @@ def _one_line_error(err: str, pattern: str) -> None:
     ("args", "pattern"),
     [
         (("simulate", "--diameter-mm", "92", "--out", "nodir/a.csv"), r"--out nodir/a.csv: folder 'nodir' does not exist"),
-        (("simulate", "--diameter-mm", "92", "--out", ""), r"--out \.: is a folder; give a file name"),  # click reads "" as "."
         (("simulate", "--diameter-mm", "92", "--out", "/dev/full"), r"--out /dev/full: is not a regular file"),
         (("simulate", "--steps", "99999999999999999999", "--out", "s.csv"),
          r"simulate: the run would have 1e\+20 slider positions \(--steps\), above the limit of 100,000"),
@@ -53,6 +52,15 @@ def test_refused_before_anything_runs(args: tuple[str, ...], pattern: str, capsy
     # nothing written, nothing clobbered
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "g.csv", "s.csv"]
     assert all((tmp_path / n).read_bytes() == OLD for n in ("g.csv", "s.csv", "a.csv"))
+
+
+def test_empty_output_name_is_a_usage_error(capsys, tmp_path, monkeypatch) -> None:
+    """click reads --out '' as '.', the current folder: the option type refuses the empty name."""
+    monkeypatch.chdir(tmp_path)
+    code = main(["simulate", "--diameter-mm", "92", "--out", ""])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip().splitlines()[-1] == "Error: Invalid value for '--out': the output file name is empty"
+    assert not any(tmp_path.iterdir())
 
 
 def test_plot_into_missing_folder_leaves_the_csv(capsys, tmp_path) -> None:

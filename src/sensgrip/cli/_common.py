@@ -32,6 +32,7 @@ __all__ = [
     "LARGE_RUN_NOTE_SAMPLES",
     "MAX_SWEEP_STEPS",
     "MAX_TWIN_SAMPLES",
+    "OUTPUT_PATH",
     "check_outputs",
     "commit_outputs",
     "figure_png",
@@ -52,6 +53,25 @@ LARGE_RUN_NOTE_SAMPLES = 200_000
 FORCE_LARGE = click.option("--force-large", "force_large", is_flag=True,
                            help=f"Allow runs above the size limits ({MAX_TWIN_SAMPLES:,} twin samples, "
                                 f"{MAX_SWEEP_STEPS:,} sweep steps, 100,000 study samples).")
+
+
+class OutputPath(click.Path):
+    """The type of an output-file option: ``click.Path(dir_okay=False)`` that refuses an empty name.
+
+    click turns ``--out ''`` into ``Path("")``, which is ``.``, the current folder.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(dir_okay=False, path_type=Path)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and not value.strip():
+            self.fail("the output file name is empty", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+#: the one instance the commands' output options use
+OUTPUT_PATH = OutputPath()
 
 
 def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]],

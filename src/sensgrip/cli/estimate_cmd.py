@@ -14,7 +14,7 @@ from typing import Any
 
 import click
 
-from sensgrip.cli._common import check_outputs, commit_outputs, figure_png
+from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration_file import (
@@ -87,7 +87,7 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 
 @click.command()
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+@click.option("--out", type=OUTPUT_PATH, required=True,
               help="Calibration file to write (TOML, SI).")
 @click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
@@ -134,7 +134,7 @@ def _load_design(name: str | None) -> Any:
 @click.option("--method", type=click.Choice(["breakpoint", "threshold"]), default="breakpoint", show_default=True,
               help="Pose method: breakpoints of F(X) (no level) or the thesis's 400 N/m.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: drive stiffness (eq 21 and local regression) with the onsets.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
@@ -195,7 +195,7 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
 @click.option("--diameters-mm", required=True, help="Comma-separated disk diameters [mm], one per LOG.")
 @click.option("--calibration", "cal_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               required=True, help="Calibration file from `sensgrip calibrate`.")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Size file (TOML).")
+@click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML).")
 @click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,

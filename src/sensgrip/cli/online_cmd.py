@@ -22,14 +22,12 @@ from typing import Any
 import click
 import numpy as np
 
-from sensgrip.cli._common import check_outputs
+from sensgrip.cli._common import OUTPUT_PATH, check_outputs
 from sensgrip.errors import InputError
 from sensgrip.io.formats import WRITERS
 from sensgrip.units import MM
 
 __all__ = ["grasp"]
-
-
 def _mm(value: float | None) -> str:
     return "-" if value is None else f"{value / MM:.3f} mm"
 
@@ -68,7 +66,7 @@ def _check_reachable(settings: Any, calibration: Any, stroke: float) -> None:
               help="Contact stiffness of the disk [N/m] (a compliant object; default the twin's 3e4 N/m).")
 @click.option("--calibration", "calibration_path", default=None, type=click.Path(exists=True, dir_okay=False,
               path_type=Path), help="Force calibration file (default: calibrate on the twin first).")
-@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--log", "log_path", default=None, type=OUTPUT_PATH,
               help="Write the closed-loop run to this log file (.csv, .mat, .npz).")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, seed: int, design: str,

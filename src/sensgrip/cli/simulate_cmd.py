@@ -8,7 +8,15 @@ from pathlib import Path
 import click
 import numpy as np
 
-from sensgrip.cli._common import FORCE_LARGE, MAX_SWEEP_STEPS, check_outputs, commit_outputs, figure_png, require_run_size
+from sensgrip.cli._common import (
+    FORCE_LARGE,
+    MAX_SWEEP_STEPS,
+    OUTPUT_PATH,
+    check_outputs,
+    commit_outputs,
+    figure_png,
+    require_run_size,
+)
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose
@@ -33,11 +41,11 @@ FIGURE_DPI = 120
                    "(4 N is the thesis's full scale, II.G1).")
 @click.option("--center-offset-mm", type=float, default=0.0, show_default=True,
               help="Lateral offset of the disk centre from the centre line [mm] (thesis assumes 0).")
-@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+@click.option("--out", "out", type=OUTPUT_PATH, required=True,
               help="CSV file, one row per slider position, SI columns.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: force and drive stiffness against X, poses shaded.")
-@click.option("--draw", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--draw", type=OUTPUT_PATH, default=None,
               help="PNG: the linkage and the disk at the first and last X.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary (events, final state) as JSON.")
 @FORCE_LARGE

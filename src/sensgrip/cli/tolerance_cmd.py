@@ -8,7 +8,14 @@ from typing import Any
 import click
 import numpy as np
 
-from sensgrip.cli._common import FORCE_LARGE, check_outputs, commit_outputs, figure_png, require_run_size
+from sensgrip.cli._common import (
+    FORCE_LARGE,
+    OUTPUT_PATH,
+    check_outputs,
+    commit_outputs,
+    figure_png,
+    require_run_size,
+)
 from sensgrip.errors import InputError
 from sensgrip.units import MM
 
@@ -59,10 +66,10 @@ def _check_graspable(setup: Any) -> None:
 @click.option("--workers", type=int, default=None, help="LocalCluster worker processes (default: every core).")
 @click.option("--batch-size", type=int, default=None, help="Samples per Dask task (default 20).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Root seed: the same seed, the same table.")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("study.parquet"),
+@click.option("--out", type=OUTPUT_PATH, default=Path("study.parquet"),
               show_default=True, help="Parquet table, one row per sample.")
 @click.option("--csv", "write_csv", is_flag=True, help="Also write the table as CSV (<out> with .csv).")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: histograms and tornado charts.")
 @click.option("--resume", is_flag=True, help="Continue an unfinished study from its part files.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")

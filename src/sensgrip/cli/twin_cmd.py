@@ -28,6 +28,7 @@ import click
 from sensgrip.cli._common import (
     FORCE_LARGE,
     MAX_TWIN_SAMPLES,
+    OUTPUT_PATH,
     check_outputs,
     commit_outputs,
     figure_png,
@@ -44,7 +45,7 @@ __all__ = ["frf", "twin"]
 def _common(func: Callable[..., Any]) -> Callable[..., Any]:
     """Options every ``twin`` sub-command shares."""
     options = [
-        click.option("--out", "out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+        click.option("--out", "out", required=True, type=OUTPUT_PATH,
                      help="Log file to write; the extension chooses the format (.csv, .mat, .npz)."),
         click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                      help="Seed of every random draw (same seed, same log)."),
@@ -56,7 +57,7 @@ def _common(func: Callable[..., Any]) -> Callable[..., Any]:
                      type=click.Choice(sorted(CURRENT_SENSORS)),
                      help="'perfect': the reading is the commanded current (thesis II.F); 'shunt': measured."),
         click.option("--ideal", is_flag=True, help="Switch every gripper imperfection off (nominal model)."),
-        click.option("--plot", "plot", default=None, type=click.Path(dir_okay=False, path_type=Path),
+        click.option("--plot", "plot", default=None, type=OUTPUT_PATH,
                      help="Also draw the main channels against time into this PNG."),
         click.option("--quiet", is_flag=True, help="No progress bar."),
         FORCE_LARGE,
