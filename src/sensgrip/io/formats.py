@@ -7,21 +7,18 @@ from pathlib import Path
 from types import MappingProxyType
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io import csv as csv_format, mat as mat_format, npz as npz_format  # their encoders
 from sensgrip.io._common import PathArg, source_name
-from sensgrip.io.csv import encode_csv, read_csv, write_csv
+from sensgrip.io.csv import read_csv, write_csv
 from sensgrip.io.log import Log
-from sensgrip.io.mat import encode_mat, read_mat, write_mat
-from sensgrip.io.npz import encode_npz, read_npz, write_npz
+from sensgrip.io.mat import read_mat, write_mat
+from sensgrip.io.npz import read_npz, write_npz
 
 #: lower-case extension -> reader(path, *, check_units) -> Log
 READERS: Mapping[str, Callable[..., Log]] = MappingProxyType({".csv": read_csv, ".mat": read_mat, ".npz": read_npz})
 #: lower-case extension -> writer(log, path) -> None
 WRITERS: Mapping[str, Callable[[Log, PathArg], None]] = MappingProxyType(
     {".csv": write_csv, ".mat": write_mat, ".npz": write_npz}
-)
-#: lower-case extension -> encoder(log) -> bytes (what the writer would put in the file)
-ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
-    {".csv": encode_csv, ".mat": encode_mat, ".npz": encode_npz}
 )
 
 
@@ -34,6 +31,13 @@ def _lookup(registry: Mapping[str, Callable[..., object]], path: PathArg, action
             f"{source_name(path)}: cannot {action} a log with extension {suffix!r}; "
             f"supported: {', '.join(sorted(registry))}"
         ) from None
+
+
+#: lower-case extension -> encoder(log) -> bytes (what the writer would put in the file); a
+#: format with a writer only is encoded through a scratch file (:func:`encode_log`)
+ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
+    {".csv": csv_format.encode_csv, ".mat": mat_format.encode_mat, ".npz": npz_format.encode_npz}
+)
 
 
 def read_log(path: PathArg, *, check_units: bool = True) -> Log:
