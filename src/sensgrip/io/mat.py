@@ -395,14 +395,14 @@ def encode_mat(log: Log) -> bytes:
     too_long = [n for n in log.channels if len(n) > _MAX_NAME]
     if too_long:
         raise LogFormatError(f"channel names {too_long} exceed MATLAB's {_MAX_NAME}-character limit")
+    variables: dict[str, object] = {TIME: log.time.reshape(-1, 1)}
+    variables.update((n, a.reshape(-1, 1)) for n, a in log.channels.items())
+    variables[METADATA_VARIABLE] = dumps_json(dict(log.metadata))
+    variables[UNITS_VARIABLE] = dumps_json(dict(log.units))
+
     # the JSON variables first: a file cut at a variable boundary then still lists, in its units,
     # every channel it should hold, and the reader refuses it instead of reading fewer channels
-    variables: dict[str, object] = {
-        METADATA_VARIABLE: dumps_json(dict(log.metadata)),
-        UNITS_VARIABLE: dumps_json(dict(log.units)),
-        TIME: log.time.reshape(-1, 1),
-    }
-    variables.update((n, a.reshape(-1, 1)) for n, a in log.channels.items())
+    variables = {k: variables[k] for k in (METADATA_VARIABLE, UNITS_VARIABLE)} | variables
     buffer = io.BytesIO()
     scipy.io.savemat(buffer, variables, format="5", do_compression=True, oned_as="column")
     data = bytearray(buffer.getvalue())
