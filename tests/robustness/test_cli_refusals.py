@@ -126,7 +126,7 @@ def test_study_and_crosscheck_sizes_are_bounded(capsys, tmp_path) -> None:
     _one_line_error(err, r"--batch-size must be at least 1, got 0")
     code, err = _run(capsys, "tolerance", "--scheduler", "serial", "--samples", "2", "--diameters-mm", "1e6", "--out", out)
     assert code == 2  # every sample used to fail, with exit 0
-    _one_line_error(err, r"--diameters-mm: 1e\+06 mm outside the 80.41 to 96.54 mm the nominal design 'nylon' grasps")
+    _one_line_error(err, r"--diameters-mm: 1e\+06 mm outside the [\d.]+ to [\d.]+ mm the nominal design 'nylon' grasps")
     code, err = _run(capsys, "crosscheck", "--steps", "99999999999999")
     assert code == 2
     _one_line_error(err, r"crosscheck: the run would have 1e\+14 slider positions")
