@@ -1,22 +1,21 @@
 """``sensgrip calibrate``, ``sensgrip analyze``, ``sensgrip fit-size``: the estimation chain from a log.
 
-Thin: parse, call :mod:`sensgrip.estimation`, print.  Every output file is written whole or not
-at all (temp file in the same folder, then ``os.replace``), and only after the analysis
-succeeded, so a failed run leaves no file behind.
+Thin: parse, call :mod:`sensgrip.estimation`, print.  Every output path is checked before the
+log is read, and every output file is written whole or not at all (:mod:`sensgrip.io._atomic`)
+and only after the analysis succeeded, so a failed run leaves no file behind.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 import dataclasses
 from typing import Any
 
 import click
 
+from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration_file import (
@@ -101,21 +100,9 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     }
 
 
-def _atomic_save_figure(fig: Any, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 @click.command()
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+@click.option("--out", type=OUTPUT_PATH, required=True,
               help="Calibration file to write (TOML, SI).")
 @click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
@@ -134,6 +121,7 @@ def _atomic_save_figure(fig: Any, path: Path) -> None:
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
               repeat: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
+    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
@@ -180,11 +168,13 @@ def _load_design(name: str | None) -> Any:
 @click.option("--method", type=click.Choice(["breakpoint", "threshold"]), default="breakpoint", show_default=True,
               help="Pose method: breakpoints of F(X) (no level) or the thesis's 400 N/m.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: drive stiffness (eq 21 and local regression) with the onsets.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
+    check_outputs({"--plot": (plot, {".png"})},
+                  inputs={"LOG": log_path, "--calibration": cal_path, "--size-model": size_path, "--design": design_name})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
         raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
     cal = read_calibration(cal_path, stage=stage)
@@ -204,7 +194,7 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         from sensgrip.plots.estimation import plot_drive_stiffness
 
         h = plot_drive_stiffness(result)
-        _atomic_save_figure(h["figure"], plot)
+        commit_outputs({plot: figure_png(h["figure"], dpi=120)})
         plt.close(h["figure"])
     summary = analysis_summary(result)
     if as_json:
@@ -239,7 +229,7 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
 @click.option("--diameters-mm", required=True, help="Comma-separated disk diameters [mm], one per LOG.")
 @click.option("--calibration", "cal_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               required=True, help="Calibration file from `sensgrip calibrate`.")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Size file (TOML).")
+@click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML).")
 @click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
@@ -247,6 +237,8 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     from sensgrip.estimation.size import fit_size_model, write_size_model
 
+    check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
+                                                  "--design": design_name})
     try:
         diameters = [float(v) * MM for v in diameters_mm.split(",") if v.strip()]
     except ValueError:

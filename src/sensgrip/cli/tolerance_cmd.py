@@ -3,15 +3,28 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
 
+from sensgrip.cli._common import (
+    FORCE_LARGE,
+    OUTPUT_PATH,
+    check_outputs,
+    commit_outputs,
+    figure_png,
+    require_run_size,
+)
 from sensgrip.errors import InputError
 from sensgrip.units import MM
 
 #: resolution of the --plot PNG [dots per inch]
 FIGURE_DPI = 110
+#: samples (times grid points) a study may have without --force-large: about 1.5 h on one core
+#: (``sensgrip tolerance --scheduler serial --samples 40``: 17.6 samples/s with three disks, on the
+#: 2-core machine under load)
+MAX_STUDY_SAMPLES = 100_000
 
 
 def _diameters(text: str) -> tuple[float, ...]:
@@ -22,6 +35,19 @@ def _diameters(text: str) -> tuple[float, ...]:
     if not values or any(not np.isfinite(v) or v <= 0 for v in values) or len(set(values)) != len(values):
         raise InputError(f"--diameters-mm must be distinct positive diameters [mm], got {text!r}")
     return values
+
+
+def _check_graspable(setup: Any) -> None:
+    """Refuse disks the nominal design cannot grasp: every sample would fail on them (exit 0 before)."""
+    from sensgrip.errors import ObjectSizeError
+    from sensgrip.mechanics import GripperModel, graspable_diameters
+
+    lo, hi = graspable_diameters(GripperModel(setup.design))
+    outside = [d for d in setup.diameters if not lo <= d <= hi]
+    if outside:
+        raise ObjectSizeError(f"--diameters-mm: {', '.join(f'{d / MM:g}' for d in outside)} mm outside the "
+                              f"{lo / MM:.4g} to {hi / MM:.4g} mm the nominal design {setup.design.name!r} grasps "
+                              "(centred disks touching the palm); every sample would fail")
 
 
 @click.command()
@@ -40,16 +66,18 @@ def _diameters(text: str) -> tuple[float, ...]:
 @click.option("--workers", type=int, default=None, help="LocalCluster worker processes (default: every core).")
 @click.option("--batch-size", type=int, default=None, help="Samples per Dask task (default 20).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Root seed: the same seed, the same table.")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("study.parquet"),
+@click.option("--out", type=OUTPUT_PATH, default=Path("study.parquet"),
               show_default=True, help="Parquet table, one row per sample.")
 @click.option("--csv", "write_csv", is_flag=True, help="Also write the table as CSV (<out> with .csv).")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: histograms and tornado charts.")
 @click.option("--resume", is_flag=True, help="Continue an unfinished study from its part files.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
+@FORCE_LARGE
 def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_cv: float | None,
               diameters_mm: str, grid: str | None, scheduler: str, workers: int | None, batch_size: int | None,
-              seed: int, out: Path, write_csv: bool, plot: Path | None, resume: bool, quiet: bool) -> None:
+              seed: int, out: Path, write_csv: bool, plot: Path | None, resume: bool, quiet: bool,
+              force_large: bool) -> None:
     """Which print tolerance costs how much sensing accuracy: Monte Carlo over the model."""
     # the optional dependencies first: without them nothing else is worth checking
     from sensgrip.studies.engine import DEFAULT_BATCH_SIZE, require_dask, require_pyarrow
@@ -60,8 +88,14 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     from sensgrip.studies.engine import run_study
     from sensgrip.studies.study import mean_over_disks, parse_grid, summarize_study, tolerance_setup
 
+    csv_out = out.with_suffix(".csv") if write_csv and str(out).strip() else None
+    check_outputs({"--out": (out, None), "--csv": (csv_out, None), "--plot": (plot, {".png"})})
     if samples < 1:
         raise InputError(f"--samples must be at least 1, got {samples}")
+    require_run_size("tolerance", float(samples), MAX_STUDY_SAMPLES, force_large, unit="samples (--samples)",
+                     quiet=True)
+    if batch_size is not None and batch_size < 1:
+        raise InputError(f"--batch-size must be at least 1, got {batch_size}")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
     for name, value in (("--sigma-mm", sigma_mm), ("--stiffness-cv", stiffness_cv)):
@@ -70,9 +104,12 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     setup = tolerance_setup(design_name, samples=samples, diameters=_diameters(diameters_mm), seed=seed,
                             position_sigma=None if sigma_mm is None else sigma_mm * MM, stiffness_cv=stiffness_cv,
                             grid=parse_grid(grid) if grid else None)
+    require_run_size("tolerance", float(samples * len(setup.grid)), MAX_STUDY_SAMPLES, force_large,
+                     unit="samples (--samples x --grid points)", quiet=True)
+    _check_graspable(setup)
     csv = out.with_suffix(".csv") if write_csv else None
     run = run_study(setup, out, scheduler=None if scheduler == "serial" else scheduler, workers=workers,
-                    batch_size=batch_size or DEFAULT_BATCH_SIZE, resume=resume, csv=csv, progress=not quiet)
+                    batch_size=DEFAULT_BATCH_SIZE if batch_size is None else batch_size, resume=resume, csv=csv, progress=not quiet)
     click.echo(f"{setup.design.name}: {run.rows} samples ({run.failed} failed) -> {out}"
                + (f", {csv}" if csv else "")
                + f"; {run.evaluated} evaluated in {run.elapsed:.1f} s ({run.samples_per_second:.1f}/s)"
@@ -117,6 +154,6 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                                   ("half-contact stiffness", f"k_half_{lab}_n_per_m"))
                 if last.output(col).sensitivity is not None]
         fig = plot_study(hist, torn).figure
-        fig.savefig(plot, dpi=FIGURE_DPI)
+        commit_outputs({plot: figure_png(fig, dpi=FIGURE_DPI)})
         plt.close(fig)
         click.echo(f"figure -> {plot}")

@@ -32,7 +32,8 @@ from typing import Any, NamedTuple
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.errors import InputError
-from sensgrip.estimation.calibration_file import write_calibration, write_text_atomic
+from sensgrip.estimation.calibration_file import write_calibration
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.estimation.size import write_size_model
 from sensgrip.experiments import Calibration, Chirp, Grasp, Protocol, Repeatability, VoltageStep, run
 from sensgrip.io.csv import read_csv, write_csv
@@ -169,6 +170,8 @@ def read_results(path: str | os.PathLike[str]) -> dict[str, Any]:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{p}: no such file (a sensgrip demo folder holds {RESULTS_FILE})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: not UTF-8 text (byte {exc.start}); a demo's {RESULTS_FILE} is JSON") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{p}: not valid JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("kind") != RESULTS_KIND:

@@ -15,6 +15,16 @@ Format rules that are easy to miss:
   bends no spring is refused when it is compiled;
 * ``[phalanges].distal`` may be left out for a one-phalanx finger: its distal axis is then
   the proximal axis (theta_d = 0) and no contact may have role ``"distal"``.
+* the file is UTF-8 text; a byte-order mark is accepted, any other non-UTF-8 byte is refused
+  with its line;
+* a point listed by two bodies is where they meet and must be a hinge of that name (a file
+  that lost its ``H5`` is refused, not solved as another linkage); every body must hang on
+  ground or the slider by hinges, a chain of hinges must lead from the slider to ground, and
+  the proximal phalanx must have a hinge to ground (the palm hinge);
+* ``palm_half_width_mm`` must equal that palm hinge's distance from the centre line within
+  :data:`~sensgrip.design.model.PALM_HALF_WIDTH_ATOL` (both are written in the file, so they
+  can contradict each other); phalanx axes need two distinct points, ``leaf_angle_rad`` lies in
+  (0, pi), a published stiffness is positive and ``contacts`` is not empty.
 
 ``[material]`` may be left out when no hinge has leaf geometry (every stiffness given
 directly): the sweep never reads it.  Leaf geometry without it is refused (eq 14 needs E), and
@@ -118,13 +128,24 @@ def read_toml_source(name_or_path: str | Path, kind: str, presets: list[str]) ->
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise UnknownPresetError(f"{kind} file {str(path)!r} does not exist")
-        text, origin = path.read_text(encoding="utf-8"), str(path)
+        origin = str(path)
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise DesignError(f"{origin}: cannot read the {kind} file ({exc.strerror or exc})") from None
     else:
         name = str(name_or_path)
         if name not in presets:
             raise UnknownPresetError(f"unknown {kind} {name!r}: expected one of {presets} or a path to a .toml file")
-        text = (resources.files("sensgrip.design") / "data" / f"{name}.toml").read_text(encoding="utf-8")
+        data = (resources.files("sensgrip.design") / "data" / f"{name}.toml").read_bytes()
         origin = f"{kind} preset {name!r}"
+    try:
+        # utf-8-sig: a byte-order mark (Windows editors write one) is valid UTF-8 text, not TOML
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise DesignError(f"{origin}: not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line} "
+                          f"(offset {exc.start}); TOML files are UTF-8") from None
     try:
         return tomllib.loads(text), origin
     except tomllib.TOMLDecodeError as exc:
@@ -198,9 +219,11 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         names = b.get("points")
         if not isinstance(names, list) or not all(isinstance(n, str) and n in points for n in names):
             raise b.fail("points", f"expected a list of known point names, got {names!r}")
+        if b.text("name") in bodies:
+            raise b.fail("name", f"body {b.text('name')!r} is defined twice")
         bodies[b.text("name")] = tuple(names)
 
-    defaults = TomlReader(origin, raw.get("hinge_defaults", {}), "hinge_defaults")
+    defaults = TomlReader(origin, _table(top, "hinge_defaults", {}), "hinge_defaults")
     defaults.only({"thickness_mm", "leaf_angle_rad"})
     hinges = []
     for i, entry in enumerate(_array(top, "hinges")):
@@ -270,7 +293,12 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
             continue  # a one-phalanx finger: see the distal axis below
         p = TomlReader(origin, _table(ph, key), f"phalanges.{key}")
         p.only({"body", "from", "to"})
-        phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
+        try:
+            phal[key] = Phalanx(body=p.text("body"), start=point(p, "from"), end=point(p, "to"))
+        except DesignError as exc:
+            if str(exc).startswith(origin):
+                raise
+            raise DesignError(f"{origin}: phalanges.{key}: {exc}") from None
 
     contacts = []
     for i, entry in enumerate(_array(top, "contacts")):
@@ -311,6 +339,10 @@ def parse_design(raw: dict[str, Any], origin: str = "<design>") -> GripperDesign
         if str(exc).startswith(origin):
             raise
         raise DesignError(f"{origin}: {exc}") from None
+    try:
+        design.check_palm_half_width()
+    except DesignError as exc:
+        raise DesignError(f"{origin}: {exc}") from None
     _check_lengths(origin, raw.get("checks", {}), points)
     return design
 
@@ -343,16 +375,21 @@ def _check_lengths(origin: str, checks: Any, points: dict[str, tuple[float, floa
         item = TomlReader(origin, spec, f"checks.lengths_mm.{name}")
         item.only({"between", "value"})
         pair = item.get("between")
-        if not isinstance(pair, list) or len(pair) != 2 or not all(p in points for p in pair):
+        if not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(p, str) and p in points for p in pair):
             raise item.fail("between", f"expected two known point names, got {pair!r}")
         a, b = pair
         actual = math.dist(points[a], points[b])
         expected = item.number("value") * MM
         if abs(actual - expected) > tol:
             raise DesignError(
-                f"{origin}: checks.lengths_mm.{name}: |{a}{b}| = {actual / MM:.3f} mm but the design declares "
-                f"{expected / MM:.3f} mm (tolerance {tol / MM:.3f} mm)"
+                f"{origin}: checks.lengths_mm.{name}: |{a}{b}| = {_mm(actual)} mm but the design declares "
+                f"{_mm(expected)} mm (tolerance {_mm(tol)} mm)"
             )
+
+
+def _mm(value: float) -> str:
+    """A length in mm for messages: 0.001 mm resolution, or 6 digits for absurd sizes (one line)."""
+    return f"{value / MM:.3f}" if abs(value / MM) < 1e9 else f"{value / MM:.6g}"
 
 
 def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) -> PhalanxRole:
@@ -376,8 +413,8 @@ def _contact_role(reader: TomlReader, body: str, phalanges: dict[str, Phalanx]) 
     return PhalanxRole(on_body[0])
 
 
-def _table(reader: TomlReader, key: str) -> dict[str, Any]:
-    v = reader.get(key)
+def _table(reader: TomlReader, key: str, default: Any = ...) -> dict[str, Any]:
+    v = reader.get(key, default)
     if not isinstance(v, dict):
         raise reader.fail(key, f"expected a table, got {type(v).__name__}")
     return v

@@ -70,7 +70,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from sensgrip.errors import InputError, ObjectSizeError
-from sensgrip.estimation.calibration_file import write_text_atomic
+from sensgrip.io._atomic import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -420,7 +420,10 @@ def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
         No such file.
     """
     name = os.fspath(path)
-    text = Path(path).read_text(encoding="utf-8")
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{name}: not a UTF-8 text (TOML) size file (byte {exc.start})") from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -7,6 +7,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io import csv as csv_format, mat as mat_format, npz as npz_format  # their encoders
 from sensgrip.io._common import PathArg, source_name
 from sensgrip.io.csv import read_csv, write_csv
 from sensgrip.io.log import Log
@@ -30,6 +31,13 @@ def _lookup(registry: Mapping[str, Callable[..., object]], path: PathArg, action
             f"{source_name(path)}: cannot {action} a log with extension {suffix!r}; "
             f"supported: {', '.join(sorted(registry))}"
         ) from None
+
+
+#: lower-case extension -> encoder(log) -> bytes (what the writer would put in the file); a
+#: format with a writer only is encoded through a scratch file (:func:`encode_log`)
+ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
+    {".csv": csv_format.encode_csv, ".mat": mat_format.encode_mat, ".npz": npz_format.encode_npz}
+)
 
 
 def read_log(path: PathArg, *, check_units: bool = True) -> Log:
@@ -59,11 +67,36 @@ def write_log(log: Log, path: PathArg) -> None:
     log : Log
         The log to write.
     path : str or os.PathLike
-        Destination; overwritten if it exists.
+        Destination; replaced whole or not at all (:mod:`sensgrip.io._atomic`).
+
+    Raises
+    ------
+    LogFormatError
+        For an unsupported extension.
+    OutputFileError
+        If the file cannot be written (the previous file, if any, is unchanged).
+    """
+    _lookup(WRITERS, path, "write")(log, path)
+
+
+def encode_log(log: Log, path: PathArg) -> bytes:
+    """Return the bytes :func:`write_log` would write to ``path`` (format by extension).
+
+    For commands that stage several outputs and rename them together
+    (:func:`sensgrip.io._atomic.write_outputs_atomic`).
 
     Raises
     ------
     LogFormatError
         For an unsupported extension.
     """
-    _lookup(WRITERS, path, "write")(log, path)
+    suffix = Path(path).suffix.lower()
+    if suffix not in ENCODERS and suffix in WRITERS:
+        # a format registered with a writer only: let it write a scratch file and take its bytes
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="sensgrip-encode-") as folder:
+            scratch = Path(folder) / f"log{suffix}"
+            WRITERS[suffix](log, scratch)
+            return scratch.read_bytes()
+    return _lookup(ENCODERS, path, "write")(log)  # type: ignore[no-any-return]
