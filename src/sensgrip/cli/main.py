@@ -27,6 +27,7 @@ _COMMANDS: dict[str, str] = {
     "analyze": "sensgrip.cli.estimate_cmd:analyze_cmd",
     "fit-size": "sensgrip.cli.estimate_cmd:fit_size",
     "grasp": "sensgrip.cli.online_cmd:grasp",
+    "serve": "sensgrip.cli.serve_cmd:serve",
     "demo": "sensgrip.cli.demo_cmd:demo",
     "report": "sensgrip.cli.demo_cmd:report",
     "tolerance": "sensgrip.cli.tolerance_cmd:tolerance",

@@ -251,9 +251,12 @@ class GraspController:
     monitor : Monitor
         The monitor fed with the plant's readings (the controller reads it, never feeds it).
     settings : GraspSettings
+    hold : bool
+        Hold the target until :meth:`release` is called instead of for ``settings.hold_time``
+        (a robot interface decides when to let go).
     """
 
-    def __init__(self, monitor: Monitor, settings: GraspSettings) -> None:
+    def __init__(self, monitor: Monitor, settings: GraspSettings, *, hold: bool = False) -> None:
         if not isinstance(monitor, Monitor):
             raise InputError(f"GraspController: monitor must be a Monitor, got {type(monitor).__name__}")
         if not isinstance(settings, GraspSettings):
@@ -277,6 +280,17 @@ class GraspController:
         self.target_t: float | None = None
         self.hold_end: dict[str, Any] | None = None
         self.force_reached = True
+        self.hold = bool(hold)
+
+    def resume_contact(self, onset: MonitorEvent) -> None:
+        """Start in contact: regulate from the monitor's present F^ (a new force target while holding).
+
+        ``onset`` is the half-contact event of the grasp the monitor is in.
+        """
+        if not isinstance(onset, MonitorEvent) or onset.kind != EventKind.HALF_CONTACT:
+            raise InputError(f"GraspController.resume_contact: onset must be a half-contact MonitorEvent, got {onset!r}")
+        self.onset = onset
+        self.phase, self._f_ref = Phase.REGULATE, self.monitor.force
 
     def _model(self, x: float) -> tuple[float, float]:
         """F^(0, X) and dF^/dI at X, from the force model itself [N], [N/A]."""
@@ -355,7 +369,7 @@ class GraspController:
             self.phase, self._t_phase, self.target_t = Phase.HOLD, t, t
         f0, gain = self._model(x)
         self.command = self._clip((self._f_ref - f0 - s.damping * self._v) / gain)
-        if self.phase == Phase.HOLD and t - self._t_phase >= s.hold_time:
+        if self.phase == Phase.HOLD and not self.hold and t - self._t_phase >= s.hold_time:
             m = self.monitor
             r = m.reading()
             self.hold_end = {"force": r.force, "force_sigma": r.force_sigma, "pose": r.pose,

@@ -1,0 +1,117 @@
+"""``sensgrip serve --twin ... --modbus URL``: the Robotiq 2F-85 register map in front of the twin.
+
+::
+
+    sensgrip serve --twin [--design nylon] [--diameter-mm 92] [--seed N] [--calibration FILE]
+        --modbus tcp://127.0.0.1:5020 | rtu+tcp://HOST:PORT | rtu:///dev/ttyX?baud=115200
+        [--device-id 9] [--speedup 1] [--watchdog-s 1] [--duration-s S] [--log OUT] [--mcap OUT.mcap]
+
+The twin (:class:`~sensgrip.twin.stepper.StepTwin`), the monitor and the grasp controller run
+behind the server (:mod:`sensgrip.online.modbus`); docs/robot-interface.md has the register
+table.  Without ``--calibration`` the stage is first calibrated on the same twin (Experiment 1,
+a few seconds).  The log (stderr) says what the server does and every refused request.  Ctrl-C
+(or ``--duration-s``) stops it; ``--log`` then writes the run (measured channels and the twin's
+truth).  Needs ``pip install 'sensgrip[robot]'``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from pathlib import Path
+
+import click
+
+from sensgrip.units import MM
+
+__all__ = ["serve"]
+
+
+@click.command("serve")
+@click.option("--twin", is_flag=True, help="Serve the digital twin (the only plant available here).")
+@click.option("--modbus", "url", required=True, metavar="URL",
+              help="tcp://HOST:PORT, rtu+tcp://HOST:PORT (RTU frames over TCP) or rtu:///dev/ttyX?baud=115200.")
+@click.option("--design", default="nylon", show_default=True, metavar="NAME|FILE", help="Gripper design.")
+@click.option("--diameter-mm", "diameter_mm", default=92.0, show_default=True, type=float,
+              help="Disk diameter [mm] (the object in the twin).")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the twin.")
+@click.option("--calibration", "calibration_path", default=None, type=click.Path(exists=True, dir_okay=False,
+              path_type=Path), help="Force calibration file (default: calibrate on the twin first).")
+@click.option("--device-id", default=9, show_default=True, type=click.IntRange(0, 247),
+              help="Modbus device id answered (the 2F-85's is 9; 0 answers any).")
+@click.option("--speedup", default=1.0, show_default=True, type=float, help="Twin seconds per wall-clock second.")
+@click.option("--watchdog-s", "watchdog_s", default=1.0, show_default=True, type=float,
+              help="No request for this long during a motion or a grip stops safe [s]; 0 turns it off.")
+@click.option("--duration-s", "duration_s", default=None, type=float, help="Stop after this many wall-clock seconds.")
+@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
+              help="At the end, write the run to this log file (.csv, .mat, .npz).")
+@click.option("--mcap", "mcap_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
+              help="Stream a live log to this MCAP file (Foxglove); needs sensgrip[mcap].")
+@click.option("--quiet", is_flag=True, help="Log warnings and errors only.")
+def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, calibration_path: Path | None,
+          device_id: int, speedup: float, watchdog_s: float, duration_s: float | None, log_path: Path | None,
+          mcap_path: Path | None, quiet: bool) -> None:
+    """Expose the Robotiq 2F-85 Modbus register map with the twin, the monitor and the controller behind it."""
+    if not twin:
+        raise click.UsageError("only --twin is available: a hardware plant is not built yet")
+    from sensgrip.backends.twin import TwinBackend
+    from sensgrip.errors import InputError
+    from sensgrip.estimation.calibration_file import calibrate_log, read_calibration
+    from sensgrip.experiments import Calibration, run
+    from sensgrip.io import write_log
+    from sensgrip.mechanics import GripperModel
+    from sensgrip.online import Monitor
+    from sensgrip.online.controller import grasp_monitor_config
+    from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator
+    from sensgrip.online.modbus import GripperServer, parse_endpoint, require_pymodbus
+    from sensgrip.online.robotiq import RobotiqScale
+    from sensgrip.twin.stepper import StepTwin
+
+    endpoint = parse_endpoint(url)
+    require_pymodbus()
+    if not diameter_mm > 0:
+        raise InputError(f"--diameter-mm must be > 0, got {diameter_mm!r}")
+    if duration_s is not None and not duration_s > 0:
+        raise InputError(f"--duration-s must be > 0, got {duration_s!r}")
+    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    log = logging.getLogger("sensgrip.cli.serve")
+    backend = TwinBackend(design=design)
+    if calibration_path is None:
+        log.info("calibrating the stage on the twin (Experiment 1, seed %d)", seed)
+        calibration = calibrate_log(run(Calibration(), backend, seed=seed))
+    else:
+        calibration = read_calibration(calibration_path)
+    config = backend.config
+    plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=0.0)
+    monitor = Monitor(grasp_monitor_config(calibration, GripperModel(config.design)))
+    settings = EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke), watchdog=watchdog_s)
+    emulator = RobotiqEmulator(plant, monitor, settings)
+    recorder = None
+    if mcap_path is not None:
+        from sensgrip.online.live_log import LiveRecorder
+
+        recorder = LiveRecorder(emulator, mcap_path)
+    server = GripperServer(emulator, endpoint, speedup=speedup, device_id=device_id,
+                           on_batch=None if recorder is None else recorder.flush)
+
+    async def main() -> None:
+        task = asyncio.ensure_future(server.serve())
+        try:
+            await asyncio.wait_for(asyncio.shield(task), timeout=duration_s)
+        except TimeoutError:
+            server.stop_serving()
+            await task
+
+    try:
+        asyncio.run(main())
+    except KeyboardInterrupt:
+        log.info("interrupted")
+    finally:
+        server.loop.stop()
+        if recorder is not None:
+            recorder.close()
+            log.info("live log written to %s", mcap_path)
+    if log_path is not None and plant.samples >= 2:
+        write_log(plant.log(), log_path)
+        log.info("run log written to %s (%d samples)", log_path, plant.samples)

@@ -1,0 +1,521 @@
+"""A Robotiq 2F-85 as robot software sees it, on any plant: requests in, status and extras out.
+
+:class:`RobotiqEmulator` turns the register map of :mod:`sensgrip.online.robotiq` into motions of
+a plant with ``step(command) -> sample`` (the twin's :class:`~sensgrip.twin.stepper.StepTwin`,
+or a rig), with the :class:`~sensgrip.online.monitor.Monitor` and the
+:class:`~sensgrip.online.controller.GraspController` behind it.  It is driven one sample at a
+time by :meth:`RobotiqEmulator.tick` (the loop of :mod:`sensgrip.online.modbus` paces it in real
+time); :meth:`RobotiqEmulator.write` takes a client's registers from another thread.
+
+States (``mode``) and what the status says:
+
+* **off** (before activation, after a reset or a safe stop): the current ramps to 0 A at
+  ``safe_rate`` and stays there (gACT = 0, gSTA = 0);
+* **activating** (rising edge of rACT): the current ramps to ``open_current`` at
+  ``release_rate`` and rests ``settle_time``; the slider's rest there is position 0
+  (``x_open``), so the map's 0..255 are ``x_open .. x_open + stroke`` (gSTA = 1, then 3).  Unlike
+  a real 2F-85 it does not close to find its stroke: an object may already sit in the twin;
+* **closing** (go-to with rPR beyond the present position): the controller's closing law at the
+  speed of rSP.  The monitor's confirmed half-contact onset switches to **gripping**: the
+  controller regulates F^ to the target of rFR and holds it until the next request (gOBJ = 2).
+  Reaching rPR first, or the command resting at the controller's ``max_current`` for
+  ``end_time`` (end of travel), is gOBJ = 3, holding the current there (**at_position**);
+* **opening** (rPR below the present position): the current ramps down at the rate that moves
+  the free slider at the requested speed (the closing law's feed-forward, reversed) to
+  ``open_current``, or until the slider passes rPR; gOBJ = 3 once there and resting for
+  ``settle_time``.  A half-contact onset on the way is gOBJ = 1 (an object outside the fingers:
+  the twin has none, so this branch is untested);
+* **stopped** (rGTO = 0): the current is held; **releasing** (rATR = 1): the current ramps to
+  ``open_current`` at ``release_rate`` (gFLT = 0x0B, then 0x0F and off, as the manual's
+  automatic release, which needs a reset).
+
+A **safe stop** (:meth:`RobotiqEmulator.stop_safe`: a rejected write, a client lost mid-grasp, no
+request for ``watchdog`` seconds during a motion, a serial device gone, a plant error) logs an
+error naming the cause, sets gFLT (0x0C for a rejected write or a plant error, 0x09 for a
+communication loss) and the extras' ``sensgrip_fault``, and goes to **off**: current to 0 A,
+gACT = 0.  A rising edge of rACT (reset, then activate, as every Robotiq client does) clears it.
+A new motion acknowledges at once: the write that starts it sets gOBJ = 0 and echoes gPR in
+the same transaction (clients wait while gOBJ = 0).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from sensgrip.errors import InputError, ObjectSizeError, SensgripError
+from sensgrip.estimation.force import estimate_actuator_force
+from sensgrip.estimation.size import diameter_from_model
+from sensgrip.online.controller import FREE_STIFFNESS_GUESS, GraspController, GraspSettings, Phase, Plant
+from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.online.monitor import Monitor
+from sensgrip.online.robotiq import (
+    COMMAND_COUNT,
+    EXTRAS_COUNT,
+    Fault,
+    Obj,
+    RobotiqRequest,
+    RobotiqScale,
+    RobotiqStatus,
+    decode_request,
+    encode_extras,
+    encode_status,
+)
+from sensgrip.validation import require_number, require_positive
+
+__all__ = ["EmulatorSettings", "RobotiqEmulator", "SafeStop"]
+
+LOG = logging.getLogger("sensgrip.online.emulator")
+#: writes kept between two samples [-]: a client writes one or two per sample at most; beyond
+#: this a flood of writes loses its oldest (never blocking the loop)
+PENDING_MAX = 256
+
+
+class SafeStop:
+    """Codes of the extras' ``sensgrip_fault`` register: why the emulator stopped safe."""
+
+    NONE = 0
+    BAD_WRITE = 1
+    CLIENT_LOST = 2
+    WATCHDOG = 3
+    SERIAL_LOST = 4
+    PLANT_ERROR = 5
+
+
+#: gFLT of each safe-stop cause (robotiq.FAULT_TEXT)
+_SAFE_FLT = {SafeStop.BAD_WRITE: Fault.INTERNAL, SafeStop.CLIENT_LOST: Fault.NO_COMMUNICATION,
+             SafeStop.WATCHDOG: Fault.NO_COMMUNICATION, SafeStop.SERIAL_LOST: Fault.NO_COMMUNICATION,
+             SafeStop.PLANT_ERROR: Fault.INTERNAL}
+#: modes in which losing the client leaves an object or a motion unattended
+_BUSY = frozenset({"activating", "closing", "gripping", "opening", "releasing"})
+
+
+@dataclass(frozen=True, slots=True)
+class EmulatorSettings:
+    """Parameters of a :class:`RobotiqEmulator`.
+
+    Parameters
+    ----------
+    scale : RobotiqScale
+        Byte <-> SI mapping of position, speed and force.
+    open_current : float
+        Current that holds the gripper open (position 0) [A].
+    release_rate : float
+        Current ramp of the activation and of the automatic release [A/s].
+    safe_rate : float
+        Current ramp to 0 A of a reset or a safe stop [A/s]: fast, but a ramp (a step would
+        ring the 9.5 Hz stage mode against the object).
+    settle_time : float
+        Rest after the activation ramp and at the end of an opening [s].
+    end_time : float
+        Time at ``max_current`` without contact that ends a closing as at its end of travel [s].
+    watchdog : float
+        Wall-clock time without a request during a motion or a grip that stops safe [s]; 0 off.
+    extras_period : float
+        Period of the contact-force solve while gripping (50-150 ms of CPU each) [s].
+    rate_hz : float
+        Loop rate [Hz].
+    max_current : float
+        The controller's current limit [A] (GraspSettings.max_current).
+    """
+
+    scale: RobotiqScale
+    open_current: float = -0.5
+    release_rate: float = 1.0
+    safe_rate: float = 5.0
+    settle_time: float = 0.3
+    end_time: float = 0.3
+    watchdog: float = 1.0
+    extras_period: float = 1.0
+    rate_hz: float = 1000.0
+    max_current: float = 1.4
+
+    def __post_init__(self) -> None:
+        owner = "EmulatorSettings"
+        if not isinstance(self.scale, RobotiqScale):
+            raise InputError(f"{owner}: scale must be a RobotiqScale, got {type(self.scale).__name__}")
+        for name, unit in (("release_rate", "A/s"), ("safe_rate", "A/s"), ("end_time", "s"),
+                           ("extras_period", "s"), ("rate_hz", "Hz"), ("max_current", "A")):
+            object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
+        for name in ("settle_time", "watchdog"):
+            object.__setattr__(self, name, require_number(owner, name, getattr(self, name), "s", low=0.0))
+        object.__setattr__(self, "open_current", require_number(owner, "open_current", self.open_current, "A",
+                                                                low=-self.max_current, high=0.0))
+
+
+class RobotiqEmulator:
+    """The 2F-85 register interface on a plant, a monitor and the grasp controller (module notes).
+
+    Parameters
+    ----------
+    plant : Plant
+        ``step(command) -> sample`` (``t`` [s], ``current`` [A], ``position`` [m]).
+    monitor : Monitor
+        A fresh monitor of this plant (``grasp_monitor_config``: it starts at rest).
+    settings : EmulatorSettings
+    clock : callable
+        Wall clock for the watchdog [s] (``time.monotonic``).
+    """
+
+    def __init__(self, plant: Plant, monitor: Monitor, settings: EmulatorSettings,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        if not callable(getattr(plant, "step", None)):
+            raise InputError(f"RobotiqEmulator: plant must have a step(command) method, got {type(plant).__name__}")
+        if not isinstance(monitor, Monitor):
+            raise InputError(f"RobotiqEmulator: monitor must be a Monitor, got {type(monitor).__name__}")
+        if not isinstance(settings, EmulatorSettings):
+            raise InputError(f"RobotiqEmulator: settings must be EmulatorSettings, got {type(settings).__name__}")
+        self.plant = plant
+        self.monitor = monitor
+        self.settings = settings
+        self.params = monitor.config.calibration.params
+        self._clock = clock
+        self._lock = threading.Lock()
+        self.dt = 1.0 / settings.rate_hz
+        self.mode = "off"
+        self.command = 0.0
+        self.halted = False  # the plant failed: no more steps
+        self.t = math.nan
+        self.x_open = math.nan
+        self.samples = 0
+        self._image = [0] * COMMAND_COUNT
+        self._request = RobotiqRequest()
+        self._applied = RobotiqRequest()
+        self._pending: deque[RobotiqRequest] = deque(maxlen=PENDING_MAX)
+        self._status = RobotiqStatus()
+        self._sensgrip_fault = SafeStop.NONE
+        self._sensor_fault = False
+        self._ctl: GraspController | None = None
+        self._half: MonitorEvent | None = None
+        self._target_x = math.nan
+        self._t_mode = 0.0
+        self._t_end = math.nan
+        self._last_request = clock()
+        self._cf: dict[str, float] | None = None
+        self._t_cf = -math.inf
+        self._diameter: Any = None
+        self._need = ""
+        self._x = math.nan
+        self._i = 0.0
+        self.registers: list[int] = encode_status(self._status)
+        self.extras: list[int] = [0] * EXTRAS_COUNT
+        self._publish()
+
+    # -- the client side (any thread) ---------------------------------------------------------------
+
+    @property
+    def command_image(self) -> list[int]:
+        """The robot-output registers 1000-1007 as last written."""
+        with self._lock:
+            return list(self._image)
+
+    def write(self, address: int, values: list[int]) -> None:
+        """A client writes ``values`` from register ``address`` (1000 .. 1007).
+
+        Raises
+        ------
+        InputError
+            The write is out of range or sets reserved bits: it is not applied, the emulator
+            stops safe (module notes), and the message says why.
+        """
+        try:
+            req, image = decode_request(address, list(values), self._image)
+        except InputError as exc:
+            self.stop_safe(SafeStop.BAD_WRITE, f"rejected write of {list(values)} at register {address}: {exc}")
+            raise
+        with self._lock:
+            self._last_request = self._clock()
+            self._image = image
+            old = self._request
+            self._request = req
+            self._pending.append(req)  # in order: a reset followed at once by an activation is an edge
+            st = self._status
+            motion = (req.act and req.gto and not req.atr and st.sta == 3
+                      and self.mode not in ("off", "activating", "releasing")
+                      and (not old.gto or (req.position, req.speed, req.force) != (old.position, old.speed, old.force)))
+            if motion:  # acknowledge at once: clients wait while gOBJ = 0
+                self._status = _replace(st, obj=Obj.MOVING, gto=1, position_request=req.position)
+                self.registers = encode_status(self._status)
+
+    def touch(self) -> None:
+        """A client read the registers (keeps the watchdog quiet)."""
+        self._last_request = self._clock()
+
+    def client_lost(self, why: str, serial: bool = False) -> None:
+        """A client went away: stop safe if a motion or a grip was under way, else log it."""
+        if self.mode in _BUSY:
+            self.stop_safe(SafeStop.SERIAL_LOST if serial else SafeStop.CLIENT_LOST, f"{why} during {self.mode}")
+        else:
+            LOG.info("%s (gripper %s: nothing to stop)", why, self.mode)
+
+    def stop_safe(self, code: int, why: str) -> None:
+        """Stop safe: log ``why``, raise gFLT, ramp the current to 0 A, deactivate (module notes)."""
+        with self._lock:
+            flt = _SAFE_FLT[code]
+            LOG.error("gripper stopped safe: %s; gFLT = 0x%02X, current ramps to 0 A; reset and reactivate "
+                      "(rACT 0 -> 1) to continue", why, flt)
+            self._sensgrip_fault = code
+            self._enter_off(flt)
+            self.registers = encode_status(self._status)
+            self.extras = encode_extras(self._extras_values())
+
+    # -- the loop side --------------------------------------------------------------------------------
+
+    def tick(self) -> None:
+        """Run one sample: read the plant, feed the monitor, apply requests, command the plant."""
+        if self.halted:
+            return
+        try:
+            sample = self.plant.step(self.command)
+        except SensgripError as exc:
+            self.halted = True
+            self.stop_safe(SafeStop.PLANT_ERROR, f"the plant failed at t = {self.t:.3f} s: {exc}; "
+                                                 f"no more samples are run")
+            return
+        self.samples += 1
+        self.t, self._i = sample.t, sample.current
+        events = self.monitor.update(sample.t, sample.current, sample.position)
+        for e in events:
+            if e.is_fault:
+                self._sensor_fault = True
+                LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
+            elif e.kind == EventKind.HALF_CONTACT:
+                self._half = e
+        r = self.monitor.reading()
+        self._x = r.position
+        with self._lock:
+            while self._pending:
+                self._apply(self._pending.popleft())
+            self._run(sample.t, events)
+            if (self.mode in _BUSY and self.settings.watchdog > 0
+                    and self._clock() - self._last_request > self.settings.watchdog):
+                code, why = SafeStop.WATCHDOG, f"no request for more than {self.settings.watchdog:g} s during {self.mode}"
+            else:
+                code = SafeStop.NONE
+        if code:
+            self.stop_safe(code, why)
+        if self._need:  # the model solves (tens of ms) run outside the lock: writes are not held up
+            self._solve(self._need)
+            self._need = ""
+        self._publish()
+
+    def _solve(self, what: str) -> None:
+        m = self.monitor
+        if what == "diameter":
+            try:
+                self._diameter = m.diameter()
+            except ObjectSizeError as exc:
+                self._diameter = None
+                LOG.warning("no diameter for the contact at t = %.3f s: %s", self.t, exc)
+        else:
+            self._cf = m.contact_forces()
+
+    def _enter_off(self, flt: int = Fault.NONE) -> None:
+        self.mode, self._ctl = "off", None
+        st = self._status
+        self._status = RobotiqStatus(flt=flt, position_request=st.position_request, position=st.position,
+                                     current=st.current)
+
+    def _apply(self, req: RobotiqRequest) -> None:
+        """Turn a new request into a mode change (under the lock)."""
+        old, st = self._applied, self._status
+        self._applied = req
+        if not req.act:  # reset: clears every fault (manual 4.8), the current goes off
+            self._enter_off(Fault.NOT_ACTIVATED if req.gto else Fault.NONE)
+            return
+        if not old.act:  # rising edge of rACT: (re)activate
+            self._sensgrip_fault = SafeStop.NONE
+            self._sensor_fault = False
+            self.mode, self._ctl, self._t_mode, self._t_end = "activating", None, self.t, math.nan
+            self._status = RobotiqStatus(sta=1, gto=req.gto, position_request=st.position_request)
+            return
+        if self.mode == "off":  # a fault or a safe stop with rACT still 1: it waits for the reset
+            if req.gto and not st.flt:
+                self._status = _replace(st, flt=Fault.NOT_ACTIVATED)
+            return
+        if self.mode == "activating":
+            if req.gto:
+                self._status = _replace(st, gto=1)
+            return
+        if req.atr:
+            if self.mode != "releasing":
+                self.mode, self._ctl, self._t_end = "releasing", None, math.nan
+                self._status = _replace(st, flt=Fault.RELEASE_IN_PROGRESS, obj=Obj.MOVING)
+            return
+        if self.mode == "releasing":
+            return
+        if not req.gto:
+            self.mode = "stopped"
+            self._status = _replace(st, gto=0)
+            return
+        if old.gto and (req.position, req.speed, req.force) == (old.position, old.speed, old.force):
+            return
+        self._start_motion(req)
+
+    def _start_motion(self, req: RobotiqRequest) -> None:
+        s = self.settings
+        target = s.scale.position_of(req.position, self.x_open)
+        x = self._x
+        tol = s.scale.stroke / 255.0
+        self._status = _replace(self._status, gto=1, obj=Obj.MOVING, flt=Fault.NONE, position_request=req.position)
+        self._target_x, self._t_mode, self._t_end = target, self.t, math.nan
+        m = self.monitor
+        if target > x + tol:
+            settings = GraspSettings(force=s.scale.force_of(req.force), speed=s.scale.speed_of(req.speed),
+                                     open_current=min(max(self.command, -s.max_current), s.max_current),
+                                     settle_time=0.0, max_current=s.max_current, rate_hz=s.rate_hz)
+            self._ctl = GraspController(m, settings, hold=True)
+            if m.in_contact and self._half is not None:
+                self._ctl.resume_contact(self._half)
+                self.mode = "gripping"
+                self._status = _replace(self._status, obj=Obj.CONTACT_CLOSING)
+            else:
+                self.mode = "closing"
+        elif target < x - tol:
+            self.mode, self._ctl = "opening", None
+        else:
+            self.mode, self._ctl = "at_position", None
+            self._status = _replace(self._status, obj=Obj.AT_POSITION)
+
+    def _ramp(self, goal: float, rate: float) -> bool:
+        """Move the command towards ``goal`` by ``rate * dt``; True once there."""
+        step = rate * self.dt
+        c = self.command
+        self.command = goal if abs(goal - c) <= step else c + math.copysign(step, goal - c)
+        return self.command == goal
+
+    def _run(self, t: float, events: tuple[MonitorEvent, ...]) -> None:
+        """The command law of the present mode (under the lock)."""
+        s, st, mode = self.settings, self._status, self.mode
+        if mode == "off":
+            self._ramp(0.0, s.safe_rate)
+        elif mode == "activating":
+            if self._ramp(s.open_current, s.release_rate):
+                if math.isnan(self._t_end):
+                    self._t_end = t
+                elif t - self._t_end >= s.settle_time and math.isfinite(self._x):
+                    self.x_open = self._x
+                    self.mode = "stopped"
+                    self._status = _replace(st, act=1, sta=3)
+                    if self._applied.gto:
+                        self._start_motion(self._applied)
+        elif mode in ("closing", "gripping"):
+            ctl = self._ctl
+            self.command = ctl.next_command(t, events)
+            if mode == "closing":
+                if ctl.onset is not None:
+                    self.mode = "gripping"
+                    self._status = _replace(st, obj=Obj.CONTACT_CLOSING)
+                    self._need = "diameter"
+                    self._cf, self._t_cf = None, -math.inf
+                elif self._x >= self._target_x:
+                    self.mode = "at_position"
+                    self._status = _replace(st, obj=Obj.AT_POSITION)
+                elif self.command >= s.max_current:
+                    if math.isnan(self._t_end):
+                        self._t_end = t
+                    elif t - self._t_end >= s.end_time:
+                        self.mode = "at_position"
+                        self._status = _replace(st, obj=Obj.AT_POSITION)
+                else:
+                    self._t_end = math.nan
+            elif ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period:
+                self._t_cf = t
+                self._need = "contact_forces"
+        elif mode == "opening":
+            gain = estimate_actuator_force(self.params, 1.0, self._x) - estimate_actuator_force(self.params, 0.0, self._x)
+            speed = s.scale.speed_of(self._applied.speed)
+            rate = speed * (self.params.k + FREE_STIFFNESS_GUESS) / gain
+            done = self._ramp(s.open_current, rate)
+            if any(e.kind == EventKind.HALF_CONTACT for e in events):
+                self.mode = "stopped_on_contact"
+                self._status = _replace(st, obj=Obj.CONTACT_OPENING)
+            elif self._x <= self._target_x and self._applied.position > 0:
+                self.mode = "at_position"
+                self._status = _replace(st, obj=Obj.AT_POSITION)
+            elif done:
+                if math.isnan(self._t_end):
+                    self._t_end = t
+                elif t - self._t_end >= s.settle_time:
+                    self.mode = "at_position"
+                    self._status = _replace(st, obj=Obj.AT_POSITION)
+        elif mode == "releasing":
+            if self._ramp(s.open_current, s.release_rate):
+                if math.isnan(self._t_end):
+                    self._t_end = t
+                elif t - self._t_end >= s.settle_time:
+                    self._enter_off(Fault.RELEASE_COMPLETED)
+        # at_position, stopped, stopped_on_contact: the command is held
+
+    def _publish(self) -> None:
+        """Encode the status and extras from the latest sample."""
+        s = self.settings
+        with self._lock:
+            st = _replace(self._status, position=s.scale.byte_of(self._x, self.x_open),
+                          current=min(255, round(abs(self._i) / 0.01)))
+            self._status = st
+            self.registers = encode_status(st)
+            if self.samples % 10 and self._sensgrip_fault == 0 and self.samples > 1:
+                return  # the extras at 100 Hz: they change slowly and cost ~10 us to encode
+            self.extras = encode_extras(self._extras_values())
+
+    def _extras_values(self) -> dict[str, Any]:
+        m = self.monitor
+        r = m.reading() if m.samples else None
+        d = self._diameter if m.in_contact else None
+        cf = self._cf if m.in_contact else None
+        half = self._half if m.in_contact else None
+        pose = 0 if r is None else int(r.pose)
+        ctl = self._ctl
+        flags = (int(m.in_contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
+                 | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5)
+        return {
+            "flags": flags,
+            "position": None if r is None else r.position,
+            "force": None if r is None else r.force,
+            "force_sigma": None if r is None else r.force_sigma,
+            "stiffness": None if r is None else r.stiffness,
+            "stiffness_sigma": None if r is None else r.stiffness_sigma,
+            "diameter": None if d is None else d.diameter,
+            "diameter_sigma": None if d is None else d.uncertainty,
+            "f_proximal": None if cf is None else cf["proximal"],
+            "f_proximal_sigma": None if cf is None else cf["proximal_sigma"],
+            "f_distal": None if cf is None else cf["distal"],
+            "f_distal_sigma": None if cf is None else cf["distal_sigma"],
+            "current": self._i,
+            "onset": None if half is None else half.x,
+            "onset_sigma": None if half is None else half.uncertainty,
+            "heartbeat": self.samples,
+            "force_target": None if ctl is None else ctl.settings.force,
+            "sensgrip_fault": self._sensgrip_fault,
+        }
+
+    def warm_up(self) -> None:
+        """Solve the gripper model once (the first solve costs ~0.4 s cold, ~12 ms warm), before serving."""
+        gripper = self.monitor.config.gripper
+        if gripper is not None:
+            try:
+                diameter_from_model(self.settings.scale.stroke / 10.0, 0.0, gripper)
+            except ObjectSizeError:  # only the warm-up: whatever the answer, the model's caches are filled
+                pass
+
+    def snapshot(self) -> dict[str, Any]:
+        """What a live log records per sample (SI, plain data)."""
+        m = self.monitor
+        r = m.reading()
+        return {"t_s": self.t, "i_cmd_a": self.command, "i_vcm_a": self._i, "x_act_m": r.position,
+                "f_hat_n": r.force, "f_hat_sigma_n": r.force_sigma, "k_drive_n_per_m": r.stiffness,
+                "k_drive_sigma_n_per_m": r.stiffness_sigma, "pose": int(r.pose), "mode": self.mode,
+                "gobj": self._status.obj, "gflt": self._status.flt}
+
+
+def _replace(st: RobotiqStatus, **changes: int) -> RobotiqStatus:
+    fields = {name: getattr(st, name) for name in RobotiqStatus.__slots__}
+    fields.update(changes)
+    return RobotiqStatus(**fields)

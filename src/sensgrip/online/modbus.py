@@ -1,0 +1,383 @@
+"""The Robotiq register map on a Modbus server (pymodbus), with the emulator run in real time behind it.
+
+:class:`GripperServer` serves a :class:`~sensgrip.online.emulator.RobotiqEmulator` at an
+:class:`Endpoint`:
+
+* ``tcp://HOST:PORT`` - Modbus TCP (MBAP framing), what PLCs and most Modbus clients speak;
+* ``rtu+tcp://HOST:PORT`` - Modbus RTU frames over a TCP socket, what a robot's RS-485 bridge
+  (e.g. a UR controller's RS485 URCap) and ``pyrobotiqgripper``'s ``RTU_VIA_TCP`` speak;
+* ``rtu:///dev/ttyX?baud=115200`` - Modbus RTU on a serial device (8N1; the 2F-85's 115200 baud).
+
+The stack is pymodbus (an optional dependency: ``pip install 'sensgrip[robot]'``), imported when
+a server is built.  One shared register block holds the map: 1000-1007 (robot output, written
+by functions 6, 16, 23), 2000-2007 (status) and :data:`~sensgrip.online.robotiq.EXTRAS_BASE`..
+(extras), readable by functions 3, 4 and 23 (the 2F-85 answers a status read by either).
+Every request passes through :meth:`GripperServer._action`: reads copy the emulator's latest
+image, writes go to :meth:`RobotiqEmulator.write`, which validates them.  Any address outside
+the map, or a write anywhere but 1000-1007, is refused by the stack with exception 02 (illegal
+data address); a write with reserved bits set is refused with 03 (illegal data value).  Both
+are logged as errors, and a refused write stops the gripper safe (emulator module notes).
+
+The loop (:class:`RealTimeLoop`, a thread) runs ``rate_hz * speedup`` samples per wall-clock
+second: it wakes every millisecond and runs the samples that are due, so a sample that takes
+long (the diameter solve, ~40 ms, once per grasp) is caught up on at once.  The twin is
+simulated, so twin time may lag wall time without harm; a lag beyond ``max_lag`` is logged and
+dropped (twin time then runs on from where it was, never faster than ``catch_up`` times real
+time).  A client that disconnects during a motion or a grip, and a serial device that fails,
+stop the gripper safe.  Flooding clients are served in turn by the event loop; the control loop
+keeps its rate because the interpreter switches threads every 5 ms at most
+(``sys.getswitchinterval``), which ``benchmarks/modbus_load.py`` measures as the loop's lag
+under 10 clients.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import threading
+import time
+import urllib.parse
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from sensgrip.errors import InputError, MissingDependencyError
+from sensgrip.online.emulator import RobotiqEmulator
+from sensgrip.online.robotiq import (
+    COMMAND_BASE,
+    COMMAND_COUNT,
+    EXTRAS_BASE,
+    EXTRAS_COUNT,
+    STATUS_BASE,
+    STATUS_COUNT,
+)
+from sensgrip.validation import require_integer, require_positive
+
+__all__ = ["KINDS", "Endpoint", "GripperServer", "RealTimeLoop", "parse_endpoint", "require_pymodbus"]
+
+LOG = logging.getLogger("sensgrip.online.modbus")
+
+#: endpoint kinds (module notes)
+KINDS = ("tcp", "rtu+tcp", "rtu")
+#: the 2F-85's serial settings (manual 4.7: 115200 baud, 8 data bits, no parity, 1 stop bit)
+ROBOTIQ_BAUD = 115200
+#: the 2F-85's default Modbus device (slave) id (manual 4.7)
+ROBOTIQ_DEVICE_ID = 9
+
+
+def require_pymodbus() -> Any:
+    """The pymodbus package, or :class:`MissingDependencyError` naming the extra to install."""
+    try:
+        import pymodbus
+    except ImportError as exc:
+        raise MissingDependencyError("the Modbus server needs pymodbus: pip install 'sensgrip[robot]'") from exc
+    return pymodbus
+
+
+@dataclass(frozen=True, slots=True)
+class Endpoint:
+    """Where a server listens.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    host : str
+        Interface to bind (TCP kinds).
+    port : int
+        TCP port (TCP kinds).
+    device : str
+        Serial device path (``rtu``).
+    baudrate : int
+        Serial speed [baud] (``rtu``).
+    """
+
+    kind: str
+    host: str = ""
+    port: int = 0
+    device: str = ""
+    baudrate: int = ROBOTIQ_BAUD
+
+    def __post_init__(self) -> None:
+        owner = "Endpoint"
+        if self.kind not in KINDS:
+            raise InputError(f"{owner}: kind must be one of {KINDS}, got {self.kind!r}")
+        if self.kind == "rtu":
+            if not self.device:
+                raise InputError(f"{owner}: an rtu endpoint needs a device path, got {self.device!r}")
+            require_integer(owner, "baudrate", self.baudrate, low=1)
+        else:
+            require_integer(owner, "port", self.port, low=0, high=65535)
+
+    def __str__(self) -> str:
+        if self.kind == "rtu":
+            return f"rtu://{self.device}?baud={self.baudrate}"
+        return f"{self.kind}://{self.host}:{self.port}"
+
+
+def parse_endpoint(url: str) -> Endpoint:
+    """An :class:`Endpoint` from ``tcp://HOST:PORT``, ``rtu+tcp://HOST:PORT`` or ``rtu:///dev/X?baud=N``.
+
+    Raises
+    ------
+    InputError
+        An unknown scheme, a missing port or device, an unknown query key or a bad number.
+    """
+    if not isinstance(url, str):
+        raise InputError(f"--modbus: the endpoint must be a URL string, got {url!r}")
+    parts = urllib.parse.urlsplit(url)
+    kind = parts.scheme
+    if kind not in KINDS:
+        raise InputError(f"--modbus: the scheme must be one of tcp://, rtu+tcp://, rtu://, got {url!r}")
+    query = urllib.parse.parse_qs(parts.query, keep_blank_values=True)
+    if kind == "rtu":
+        unknown = set(query) - {"baud"}
+        if unknown:
+            raise InputError(f"--modbus: unknown option(s) {sorted(unknown)} in {url!r} (allowed: baud)")
+        baud = query.get("baud", [str(ROBOTIQ_BAUD)])[-1]
+        if not baud.isdigit() or int(baud) <= 0:
+            raise InputError(f"--modbus: baud must be a positive integer, got {baud!r} in {url!r}")
+        device = parts.path if not parts.netloc else f"/{parts.netloc}{parts.path}"
+        return Endpoint("rtu", device=device, baudrate=int(baud))
+    if query or parts.path not in ("", "/"):
+        raise InputError(f"--modbus: a {kind}:// endpoint is HOST:PORT only, got {url!r}")
+    try:
+        port = parts.port
+    except ValueError as exc:
+        raise InputError(f"--modbus: bad port in {url!r}: {exc}") from exc
+    if port is None:
+        raise InputError(f"--modbus: the endpoint needs a port, e.g. {kind}://127.0.0.1:5020, got {url!r}")
+    return Endpoint(kind, host=parts.hostname or "", port=port)
+
+
+class RealTimeLoop:
+    """Run ``tick`` at ``rate_hz * speedup`` samples per wall-clock second in a thread (module notes).
+
+    Parameters
+    ----------
+    tick : callable
+        One sample.
+    rate_hz : float
+        Sample rate of the plant [Hz].
+    speedup : float
+        Twin seconds per wall-clock second [-].
+    max_lag : float
+        Wall-clock lag after which the backlog is dropped, with a warning [s].
+    on_batch : callable or None
+        Called after each batch of samples (e.g. a live log's flush).
+    """
+
+    def __init__(self, tick: Callable[[], None], rate_hz: float, speedup: float = 1.0, max_lag: float = 0.5,
+                 on_batch: Callable[[], None] | None = None) -> None:
+        owner = "RealTimeLoop"
+        self.tick = tick
+        self.rate_hz = require_positive(owner, "rate_hz", rate_hz, "Hz")
+        self.speedup = require_positive(owner, "speedup", speedup, "-")
+        self.max_lag = require_positive(owner, "max_lag", max_lag, "s")
+        self.on_batch = on_batch
+        self.samples = 0
+        self.worst_lag = 0.0  # largest lag behind the wall clock seen [s]
+        self.dropped = 0  # samples dropped as backlog
+        self.error: BaseException | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="sensgrip-loop", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive()
+
+    def _run(self) -> None:
+        period = 1.0 / (self.rate_hz * self.speedup)
+        t0 = time.perf_counter()
+        done = 0  # samples since t0
+        try:
+            while not self._stop.is_set():
+                due = int((time.perf_counter() - t0) / period)
+                lag = (due - done) * period
+                if lag > self.max_lag:
+                    LOG.warning("the control loop is %.3f s behind the wall clock (load on the machine?); "
+                                "dropping the backlog of %d samples", lag, due - done)
+                    self.dropped += due - done
+                    done = due
+                self.worst_lag = max(self.worst_lag, lag)
+                while done < due and not self._stop.is_set():
+                    self.tick()
+                    done += 1
+                    self.samples += 1
+                if self.on_batch is not None:
+                    self.on_batch()
+                self._stop.wait(max(0.0, (done + 1) * period - (time.perf_counter() - t0)))
+        except BaseException as exc:  # the loop must not die silently: the server reports it
+            self.error = exc
+            LOG.exception("the control loop stopped on an error")
+
+
+class GripperServer:
+    """A Modbus server in front of a :class:`RobotiqEmulator` (module notes).
+
+    Parameters
+    ----------
+    emulator : RobotiqEmulator
+    endpoint : Endpoint
+    speedup : float
+        Twin seconds per wall-clock second [-].
+    device_id : int
+        Modbus device id answered (0: any).
+    on_batch : callable or None
+        Called by the loop after each batch of samples.
+    """
+
+    def __init__(self, emulator: RobotiqEmulator, endpoint: Endpoint, *, speedup: float = 1.0,
+                 device_id: int = ROBOTIQ_DEVICE_ID, on_batch: Callable[[], None] | None = None) -> None:
+        require_pymodbus()
+        if not isinstance(emulator, RobotiqEmulator):
+            raise InputError(f"GripperServer: emulator must be a RobotiqEmulator, got {type(emulator).__name__}")
+        if not isinstance(endpoint, Endpoint):
+            raise InputError(f"GripperServer: endpoint must be an Endpoint, got {type(endpoint).__name__}")
+        self.emulator = emulator
+        self.endpoint = endpoint
+        self.device_id = require_integer("GripperServer", "device_id", device_id, low=0, high=247)
+        self.loop = RealTimeLoop(emulator.tick, emulator.settings.rate_hz, speedup, on_batch=on_batch)
+        self.requests = 0
+        self.errors = 0
+        self._server: Any = None
+        self._aio: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._failed: BaseException | None = None
+
+    # -- the register block --------------------------------------------------------------------------
+
+    def _device(self) -> Any:
+        from pymodbus.simulator import DataType, SimData, SimDevice
+
+        blocks = [SimData(COMMAND_BASE, count=COMMAND_COUNT, values=0, datatype=DataType.REGISTERS),
+                  SimData(STATUS_BASE, count=STATUS_COUNT, values=0, datatype=DataType.REGISTERS),
+                  SimData(EXTRAS_BASE, count=EXTRAS_COUNT, values=0, datatype=DataType.REGISTERS)]
+        return SimDevice(id=self.device_id, simdata=blocks, action=self._action)
+
+    async def _action(self, function_code: int, start_address: int, address: int, count: int,
+                      registers: list[int], values: list[int] | None) -> Any:
+        """Every request: validate a write and hand it to the emulator; refresh the image for a read."""
+        from pymodbus.constants import ExcCodes
+
+        self.requests += 1
+        emu = self.emulator
+        last = address + count - 1
+        if values is not None:
+            if address < COMMAND_BASE or last >= COMMAND_BASE + COMMAND_COUNT:
+                self.errors += 1
+                emu.stop_safe(1, f"rejected write (function {function_code}) to registers {address}..{last}: "
+                                 f"only the robot output registers {COMMAND_BASE}..{COMMAND_BASE + COMMAND_COUNT - 1} "
+                                 f"are writable")
+                return ExcCodes.ILLEGAL_ADDRESS
+            try:
+                emu.write(address, list(values))
+            except InputError:  # the emulator logged it and stopped safe
+                self.errors += 1
+                return ExcCodes.ILLEGAL_VALUE
+            registers[COMMAND_BASE - start_address:COMMAND_BASE - start_address + COMMAND_COUNT] = emu.command_image
+            return None
+        emu.touch()
+        for base, image in ((STATUS_BASE, emu.registers), (EXTRAS_BASE, emu.extras)):
+            if address < base + len(image) and last >= base:
+                registers[base - start_address:base - start_address + len(image)] = image
+        return None
+
+    # -- tracing --------------------------------------------------------------------------------------
+
+    def _trace_pdu(self, sending: bool, pdu: Any) -> Any:
+        if sending and pdu.function_code & 0x80:
+            self.errors += 1
+            LOG.error("modbus: answered function %d with exception %s (device %s)", pdu.function_code & 0x7F,
+                      getattr(pdu, "exception_code", "?"), getattr(pdu, "dev_id", "?"))
+        return pdu
+
+    def _trace_connect(self, connected: bool) -> None:
+        if connected:
+            LOG.info("modbus: client connected to %s", self.endpoint)
+        else:
+            self.emulator.client_lost(f"modbus client of {self.endpoint} disconnected",
+                                      serial=self.endpoint.kind == "rtu")
+
+    # -- running --------------------------------------------------------------------------------------
+
+    def _build(self) -> Any:
+        from pymodbus.framer import FramerType
+        from pymodbus.server import ModbusSerialServer, ModbusTcpServer
+
+        ep = self.endpoint
+        common = {"trace_pdu": self._trace_pdu, "trace_connect": self._trace_connect}
+        if ep.kind == "rtu":
+            return ModbusSerialServer(self._device(), framer=FramerType.RTU, port=ep.device, baudrate=ep.baudrate,
+                                      bytesize=8, parity="N", stopbits=1, **common)
+        framer = FramerType.SOCKET if ep.kind == "tcp" else FramerType.RTU
+        return ModbusTcpServer(self._device(), framer=framer, address=(ep.host, ep.port), **common)
+
+    async def serve(self) -> None:
+        """Serve until :meth:`stop` (or the task is cancelled); the loop runs meanwhile."""
+        self._aio = asyncio.get_running_loop()
+        self._server = self._build()
+        self.emulator.warm_up()
+        self.loop.start()
+        LOG.info("serving the Robotiq 2F-85 register map at %s (device id %d, %g x real time)", self.endpoint,
+                 self.device_id, self.loop.speedup)
+        try:
+            if not await self._server.listen():
+                raise InputError(f"GripperServer: cannot listen at {self.endpoint} (address in use, or no such device?)")
+            self._ready.set()
+            await self._server.serving
+        finally:
+            self.loop.stop()
+            await self._server.shutdown()
+            LOG.info("server at %s stopped after %d requests (%d refused), %d samples", self.endpoint,
+                     self.requests, self.errors, self.loop.samples)
+
+    @property
+    def address(self) -> tuple[str, int] | None:
+        """Host and port actually bound (port 0 picks a free one), None for a serial endpoint."""
+        if self.endpoint.kind == "rtu" or self._server is None:
+            return None
+        transport = self._server.transport
+        sock = transport.sockets[0] if hasattr(transport, "sockets") else transport.get_extra_info("socket")
+        return sock.getsockname()[:2]
+
+    def start(self, timeout: float = 10.0) -> GripperServer:
+        """Serve from a background thread (tests, benchmarks); returns once listening."""
+        def run() -> None:
+            try:
+                asyncio.run(self.serve())
+            except BaseException as exc:
+                self._failed = exc
+                self._ready.set()
+
+        self._thread = threading.Thread(target=run, name="sensgrip-modbus", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout):
+            raise InputError(f"GripperServer: the server at {self.endpoint} did not start within {timeout:g} s")
+        if self._failed is not None:
+            raise self._failed
+        return self
+
+    def stop_serving(self) -> None:
+        """End :meth:`serve` (call it from the server's event loop)."""
+        if self._server is not None and not self._server.serving.done():
+            self._server.serving.set_result(True)
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop a server started with :meth:`start` (or :meth:`serve` from another thread)."""
+        if self._aio is not None and not self._aio.is_closed():
+            try:
+                self._aio.call_soon_threadsafe(self.stop_serving)
+            except RuntimeError:  # the event loop closed meanwhile
+                pass
+        if self._thread is not None:
+            self._thread.join(timeout)
+        self.loop.stop()

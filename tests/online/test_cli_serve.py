@@ -1,0 +1,82 @@
+"""``sensgrip serve --twin --modbus URL``: the command in a subprocess, driven by a Modbus TCP client."""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from sensgrip.cli.main import main
+from sensgrip.estimation.calibration_file import write_calibration
+from sensgrip.io import read_log
+
+#: the longest the server may take to start, or a state to appear [s of wall clock] (a loaded machine)
+PATIENCE = 60.0
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
+    client_mod = pytest.importorskip("pymodbus.client", reason="the Modbus server needs the robot extra (pymodbus)")
+    cal = tmp_path / "stage.toml"
+    write_calibration(cal, calibration)
+    out = tmp_path / "run.npz"
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "sensgrip.cli.main", "serve", "--twin", "--modbus",
+                             f"tcp://127.0.0.1:{port}", "--calibration", str(cal), "--seed", "3", "--speedup", "3",
+                             "--log", str(out)], stderr=subprocess.PIPE, text=True)
+    try:
+        c = client_mod.ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+        t_end = time.monotonic() + PATIENCE
+        while not c.connect():
+            assert proc.poll() is None, proc.stderr.read()
+            assert time.monotonic() < t_end, "the server did not start"
+            time.sleep(0.2)
+
+        def status() -> tuple[int, int]:
+            r = c.read_input_registers(2000, count=3, device_id=9).registers
+            return (r[0] >> 12) & 3, r[0] >> 14  # gSTA, gOBJ
+
+        def wait(cond) -> None:
+            t_end = time.monotonic() + PATIENCE
+            while not cond(status()):
+                assert time.monotonic() < t_end, f"last status {status()}"
+                time.sleep(0.01)
+
+        c.write_registers(1000, [0, 0, 0], device_id=9)
+        c.write_registers(1000, [0x0900, 0, 0], device_id=9)
+        wait(lambda s: s == (3, 3))
+        c.write_registers(1000, [0x0900, 255, 0xFF80], device_id=9)
+        wait(lambda s: s[1] != 0)
+        assert status()[1] == 2  # stopped on the 92 mm disk while closing
+        c.write_registers(1000, [0x0900, 0, 0xFF80], device_id=9)
+        wait(lambda s: s[1] != 0)
+        assert status()[1] == 3
+        c.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=PATIENCE)
+    assert proc.returncode == 0, err
+    assert "serving the Robotiq 2F-85 register map at tcp://127.0.0.1:" in err
+    assert "run log written to" in err
+    log = read_log(out)
+    assert log.n_samples > 1000  # seconds of a 1 kHz loop
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["serve", "--modbus", "tcp://127.0.0.1:5020"], "only --twin is available"),
+    (["serve", "--twin", "--modbus", "udp://127.0.0.1:5020"], "error: --modbus: the scheme must be one of"),
+    (["serve", "--twin", "--modbus", "tcp://127.0.0.1:5020", "--diameter-mm", "-1"],
+     "error: --diameter-mm must be > 0, got -1.0"),
+])
+def test_serve_refuses_bad_arguments(args, message, capsys):
+    assert main(args) == 2
+    assert message in capsys.readouterr().err

@@ -1,0 +1,237 @@
+"""The Robotiq emulator on the twin, ticked by the test (no server, no wall clock): the register
+scenario of a grasp, and every fault that must leave the twin safe (current off)."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import pytest
+
+from sensgrip.design.loader import load_design
+from sensgrip.errors import InputError, StrokeError
+from sensgrip.online import Monitor
+from sensgrip.online.controller import grasp_monitor_config
+from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator, SafeStop
+from sensgrip.online.robotiq import EXTRAS, Fault, Obj, RobotiqRequest, RobotiqScale, encode_request, from_int16
+from sensgrip.twin.simulate import TwinConfig
+from sensgrip.twin.stepper import StepTwin
+from sensgrip.units import MM
+
+X = {name: off for off, name, _, _ in EXTRAS}
+#: the thesis's force accuracy, 2 % of its 4 N full scale (III.B) [N]
+FORCE_ACCURACY = 0.08
+
+
+class Clock:
+    """A wall clock the test moves."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@dataclass
+class Rig:
+    emu: RobotiqEmulator
+    plant: StepTwin
+    clock: Clock
+
+    def status(self) -> dict[str, int]:
+        r = self.emu.registers
+        s = r[0] >> 8
+        return {"act": s & 1, "gto": (s >> 3) & 1, "sta": (s >> 4) & 3, "obj": (s >> 6) & 3, "flt": r[1] >> 8,
+                "gpr": r[1] & 0xFF, "gpo": r[2] >> 8, "gcu": r[2] & 0xFF}
+
+    def extra(self, name: str, scale: float = 1.0) -> float | None:
+        return from_int16(self.emu.extras[X[name]], scale)
+
+    def run(self, seconds: float, until=None) -> bool:
+        """Tick for up to ``seconds`` of twin time, the client polling (the watchdog stays quiet)."""
+        for _ in range(round(seconds * 1000)):
+            self.emu.tick()
+            self.clock.now += 1e-3
+            self.emu.touch()
+            if until is not None and until(self.status()):
+                return True
+        return until is None
+
+    def write(self, **request: int) -> None:
+        self.emu.write(1000, encode_request(RobotiqRequest(**request)))
+
+    def activate(self) -> None:
+        self.write()  # reset, as every client does first
+        self.run(0.01)
+        self.write(act=1, gto=1)
+        assert self.run(2.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
+
+
+def make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
+    config = TwinConfig(load_design("nylon"))
+    if plant is None:
+        plant = StepTwin(config, None if diameter_mm is None else diameter_mm * MM, seed=3, initial_current=0.0)
+    clock = Clock()
+    monitor = Monitor(grasp_monitor_config(calibration, gripper))
+    emu = RobotiqEmulator(plant, monitor, EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke),
+                                                           **settings), clock=clock)
+    return Rig(emu, plant, clock)
+
+
+@pytest.fixture
+def rig(calibration, gripper) -> Rig:
+    return make_rig(calibration, gripper)
+
+
+def test_grasp_92mm_through_the_registers(rig):
+    """Activate, close on the 92 mm disk: gOBJ = 2, diameter and force in the extras; open: gOBJ = 3 at 0."""
+    assert rig.status()["act"] == 0 and rig.emu.command == 0.0  # current off before activation
+    rig.activate()
+    assert rig.status()["gpo"] <= 1  # position 0 is the open rest found by the activation
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    st = rig.status()
+    assert st["obj"] == Obj.MOVING and st["gpr"] == 255  # acknowledged in the same write
+    assert rig.run(5.0, until=lambda s: s["obj"] != Obj.MOVING)
+    st = rig.status()
+    assert st["obj"] == Obj.CONTACT_CLOSING
+    assert 20 < st["gpo"] < 255  # stopped on the object, short of the end
+    rig.run(3.0)  # regulate to the target and hold
+    d, d_sigma = rig.extra("diameter_10um", 1e-5), rig.extra("diameter_sigma_um", 1e-6)
+    true_d = rig.plant.disk.diameter
+    # the monitor's 1-sigma; 3 sigma covers 99.7 % of a Gaussian estimate
+    assert abs(d - true_d) < 3 * d_sigma, (d, d_sigma, true_d)
+    target = RobotiqScale(stroke=10e-3).force_of(128)
+    assert rig.extra("force_target_mn", 1e-3) == pytest.approx(target, abs=1e-3)  # one count of 1 mN
+    assert abs(rig.extra("force_mn", 1e-3) - target) < FORCE_ACCURACY
+    flags = int(rig.emu.extras[X["flags"]])
+    assert flags & 1 and flags & 8  # in contact, diameter valid
+    assert rig.extra("f_proximal_mn", 1e-3) > 0.0
+    rig.write(act=1, gto=1, position=0, speed=255, force=128)
+    assert rig.status()["obj"] == Obj.MOVING
+    assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+    st = rig.status()
+    assert st["obj"] == Obj.AT_POSITION
+    assert st["gpo"] <= 2  # back at the open rest within 2 counts (78 um: the printed hinges' creep)
+    assert not rig.emu.monitor.in_contact
+
+
+def test_close_empty_to_a_position_reports_at_position(calibration, gripper):
+    """No object: rPR = 100 is reached, gOBJ = 3, the position within 3 counts (the ramp's lag)."""
+    rig = make_rig(calibration, gripper, diameter_mm=None)
+    rig.activate()
+    rig.write(act=1, gto=1, position=100, speed=128, force=50)
+    assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+    rig.run(0.5)
+    st = rig.status()
+    assert st["obj"] == Obj.AT_POSITION and abs(st["gpo"] - 100) <= 3, st
+
+
+def _assert_safe(rig: Rig, flt: int, code: int) -> None:
+    st = rig.status()
+    assert (st["act"], st["sta"], st["flt"]) == (0, 0, flt)
+    assert rig.extra("sensgrip_fault") == code
+    rig.run(0.5)  # 5 A/s from at most 1.4 A: off within 0.28 s
+    assert rig.emu.command == 0.0 and rig.emu.mode == "off"
+
+
+def _grip(rig: Rig) -> None:
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
+
+
+def test_bad_write_mid_grasp_is_refused_logged_and_stops_safe(rig, caplog):
+    _grip(rig)
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        with pytest.raises(InputError, match=r"register 1000 = 0x0940 sets reserved bits"):
+            rig.emu.write(1000, [0x0940, 255, 0xFFFF])
+    assert "gripper stopped safe: rejected write of [2368, 255, 65535] at register 1000" in caplog.text
+    _assert_safe(rig, Fault.INTERNAL, SafeStop.BAD_WRITE)
+    # a go-to without the reset does nothing; reset + activate clears the fault
+    rig.write(act=1, gto=1, position=255)
+    rig.run(0.1)
+    assert rig.emu.mode == "off"
+    rig.activate()
+    assert rig.status()["flt"] == 0 and rig.extra("sensgrip_fault") == 0
+
+
+def test_client_lost_mid_grasp_stops_safe_but_not_when_idle(rig, caplog):
+    rig.activate()
+    with caplog.at_level(logging.INFO, logger="sensgrip.online.emulator"):
+        rig.emu.client_lost("client went away")
+    assert rig.emu.mode == "at_position" and "nothing to stop" in caplog.text
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
+    rig.emu.client_lost("client went away")
+    _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.CLIENT_LOST)
+
+
+def test_watchdog_stops_a_motion_without_requests(rig):
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    for _ in range(1200):  # 1.2 s of wall clock without a request, during the closing
+        rig.emu.tick()
+        rig.clock.now += 1e-3
+    _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.WATCHDOG)
+
+
+def test_goto_without_activation_is_the_manuals_fault_07(rig):
+    rig.write(gto=1, position=255)
+    rig.run(0.01)
+    st = rig.status()
+    assert (st["flt"], st["act"]) == (Fault.NOT_ACTIVATED, 0) and rig.emu.command == 0.0
+    rig.activate()
+    assert rig.status()["flt"] == 0
+
+
+def test_a_safe_stop_waits_for_the_reset(rig):
+    """After a safe stop with rACT still 1, a go-to does nothing and the fault stays until the reset."""
+    rig.activate()
+    rig.emu.stop_safe(SafeStop.CLIENT_LOST, "test")
+    rig.write(act=1, gto=1, position=255)
+    rig.run(0.1)
+    assert rig.emu.mode == "off" and rig.status()["flt"] == Fault.NO_COMMUNICATION
+    rig.write()
+    rig.run(0.01)
+    assert rig.status()["flt"] == 0
+
+
+def test_automatic_release_opens_and_needs_a_reset(rig):
+    _grip(rig)
+    rig.write(act=1, gto=1, atr=1, position=255, speed=255, force=128)
+    rig.run(0.01)
+    assert rig.status()["flt"] == Fault.RELEASE_IN_PROGRESS
+    assert rig.run(5.0, until=lambda s: s["flt"] == Fault.RELEASE_COMPLETED)
+    assert rig.emu.mode == "off"
+
+
+class FailingPlant:
+    """A plant whose slider leaves the stroke at the third sample."""
+
+    def __init__(self) -> None:
+        self.k = 0
+
+    def step(self, command: float):
+        from sensgrip.twin.stepper import StepSample
+
+        self.k += 1
+        if self.k > 2:
+            raise StrokeError("slider beyond the tabulated stroke (test)")
+        return StepSample(t=(self.k - 1) * 1e-3, current=command, position=0.0)
+
+
+def test_plant_error_halts_and_stops_safe(calibration, gripper, caplog):
+    rig = make_rig(calibration, gripper, plant=FailingPlant())
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        rig.run(0.01)
+    assert rig.emu.halted and rig.emu.samples == 2
+    assert "the plant failed at t = 0.001 s: slider beyond the tabulated stroke (test)" in caplog.text
+    assert rig.extra("sensgrip_fault") == SafeStop.PLANT_ERROR
+
+
+def test_settings_are_validated():
+    with pytest.raises(InputError, match=r"EmulatorSettings: open_current must be a finite number >= -1.4 and <= 0"):
+        EmulatorSettings(RobotiqScale(stroke=10e-3), open_current=0.5)
+    with pytest.raises(InputError, match=r"RobotiqEmulator: plant must have a step\(command\) method"):
+        RobotiqEmulator(object(), None, None)
