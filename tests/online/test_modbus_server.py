@@ -225,7 +225,7 @@ def test_client_lost_mid_grasp_stops_safe_and_the_next_client_is_served(tcp_serv
         emu = tcp_server.emulator
         while emu.mode != "off" and time.monotonic() < t_end:
             time.sleep(0.01)
-    assert "gripper stopped safe: modbus client of tcp://127.0.0.1:0 disconnected during gripping" in caplog.text
+    assert "gripper stopped safe: the commanding client of tcp://127.0.0.1:0 left during gripping" in caplog.text
     c2 = tcp_client(tcp_server)
     try:
         st = status(c2)

@@ -118,7 +118,11 @@ class EmulatorSettings:
     watchdog : float
         Wall-clock time without a request during a motion or a grip that stops safe [s]; 0 off.
     extras_period : float
-        Period of the contact-force solve while gripping (50-150 ms of CPU each) [s].
+        Shortest time between two contact-force solves while holding [s].
+    force_resolve : float
+        Change of F^ since the last solve that calls for a new one [N]: the solve costs 50 ms
+        of CPU here (250 ms measured with a Modbus client polling on a loaded machine), so it
+        runs when the hold starts and again only when the force moved by the thesis's 2 % FS.
     rate_hz : float
         Loop rate [Hz].
     max_current : float
@@ -133,6 +137,7 @@ class EmulatorSettings:
     end_time: float = 0.3
     watchdog: float = 1.0
     extras_period: float = 1.0
+    force_resolve: float = 0.08
     rate_hz: float = 1000.0
     max_current: float = 1.4
 
@@ -141,7 +146,7 @@ class EmulatorSettings:
         if not isinstance(self.scale, RobotiqScale):
             raise InputError(f"{owner}: scale must be a RobotiqScale, got {type(self.scale).__name__}")
         for name, unit in (("release_rate", "A/s"), ("safe_rate", "A/s"), ("end_time", "s"),
-                           ("extras_period", "s"), ("rate_hz", "Hz"), ("max_current", "A")):
+                           ("extras_period", "s"), ("force_resolve", "N"), ("rate_hz", "Hz"), ("max_current", "A")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         for name in ("settle_time", "watchdog"):
             object.__setattr__(self, name, require_number(owner, name, getattr(self, name), "s", low=0.0))
@@ -199,6 +204,7 @@ class RobotiqEmulator:
         self._last_request = clock()
         self._cf: dict[str, float] | None = None
         self._t_cf = -math.inf
+        self._f_cf = math.nan  # F^ at the last contact-force solve [N]
         self._diameter: Any = None
         self._need = ""
         self._x = math.nan
@@ -413,7 +419,7 @@ class RobotiqEmulator:
                     self.mode = "gripping"
                     self._status = _replace(st, obj=Obj.CONTACT_CLOSING)
                     self._need = "diameter"
-                    self._cf, self._t_cf = None, -math.inf
+                    self._cf, self._t_cf, self._f_cf = None, -math.inf, math.nan
                 elif self._x >= self._target_x:
                     self.mode = "at_position"
                     self._status = _replace(st, obj=Obj.AT_POSITION)
@@ -425,8 +431,9 @@ class RobotiqEmulator:
                         self._status = _replace(st, obj=Obj.AT_POSITION)
                 else:
                     self._t_end = math.nan
-            elif ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period:
-                self._t_cf = t
+            elif (ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period
+                  and not abs(self.monitor.force - self._f_cf) <= s.force_resolve):
+                self._t_cf, self._f_cf = t, self.monitor.force
                 self._need = "contact_forces"
         elif mode == "opening":
             gain = estimate_actuator_force(self.params, 1.0, self._x) - estimate_actuator_force(self.params, 0.0, self._x)

@@ -19,20 +19,23 @@ data address); a write with reserved bits set is refused with 03 (illegal data v
 are logged as errors, and a refused write stops the gripper safe (emulator module notes).
 
 The loop (:class:`RealTimeLoop`, a thread) runs ``rate_hz * speedup`` samples per wall-clock
-second: it wakes every millisecond and runs the samples that are due, so a sample that takes
-long (the diameter solve, ~40 ms, once per grasp) is caught up on at once.  The twin is
-simulated, so twin time may lag wall time without harm; a lag beyond ``max_lag`` is logged and
-dropped (twin time then runs on from where it was, never faster than ``catch_up`` times real
-time).  A client that disconnects during a motion or a grip, and a serial device that fails,
-stop the gripper safe.  Flooding clients are served in turn by the event loop; the control loop
-keeps its rate because the interpreter switches threads every 5 ms at most
-(``sys.getswitchinterval``), which ``benchmarks/modbus_load.py`` measures as the loop's lag
-under 10 clients.
+second: it wakes every sample period and runs the samples that are due, so a sample that takes
+long (the contact-force solve, ~50 ms, once a second while gripping) is caught up on at once.
+The twin is simulated, so twin time may lag wall time without harm; a lag beyond ``max_lag`` is
+logged and the backlog dropped (twin time then runs on from where it was).
+
+The connection that wrote last is the one that commands: it disconnecting during a motion or a
+grip, or the serial device failing, stops the gripper safe; a client that only reads (a
+dashboard) may come and go.  Flooding clients are served in turn by the event loop, and the
+control loop keeps its rate because the interpreter switches threads every 5 ms at most
+(``sys.getswitchinterval``); ``benchmarks/modbus_load.py`` measures the loop's lag under 10
+clients.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextvars
 import logging
 import threading
 import time
@@ -63,6 +66,8 @@ KINDS = ("tcp", "rtu+tcp", "rtu")
 ROBOTIQ_BAUD = 115200
 #: the 2F-85's default Modbus device (slave) id (manual 4.7)
 ROBOTIQ_DEVICE_ID = 9
+#: the connection whose request is being handled (set per request by the server's handler)
+_CONNECTION: contextvars.ContextVar[int | None] = contextvars.ContextVar("sensgrip_modbus_connection", default=None)
 
 
 def require_pymodbus() -> Any:
@@ -247,6 +252,7 @@ class GripperServer:
         self.loop = RealTimeLoop(emulator.tick, emulator.settings.rate_hz, speedup, on_batch=on_batch)
         self.requests = 0
         self.errors = 0
+        self._commander: int | None = None  # the connection that wrote last
         self._server: Any = None
         self._aio: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
@@ -283,6 +289,7 @@ class GripperServer:
             except InputError:  # the emulator logged it and stopped safe
                 self.errors += 1
                 return ExcCodes.ILLEGAL_VALUE
+            self._commander = _CONNECTION.get()
             registers[COMMAND_BASE - start_address:COMMAND_BASE - start_address + COMMAND_COUNT] = emu.command_image
             return None
         emu.touch()
@@ -301,25 +308,54 @@ class GripperServer:
         return pdu
 
     def _trace_connect(self, connected: bool) -> None:
-        if connected:
-            LOG.info("modbus: client connected to %s", self.endpoint)
-        else:
-            self.emulator.client_lost(f"modbus client of {self.endpoint} disconnected",
-                                      serial=self.endpoint.kind == "rtu")
+        LOG.info("modbus: a client %s %s", "connected to" if connected else "left", self.endpoint)
+
+    def _connection_lost(self, connection: int, exc: Exception | None) -> None:
+        """A connection closed: if it is the one that commanded last, the emulator decides (stop safe if busy)."""
+        if connection != self._commander:
+            return
+        self._commander = None
+        why = f"the commanding client of {self.endpoint} left" if exc is None else \
+            f"the commanding client of {self.endpoint} was lost ({exc})"
+        self.emulator.client_lost(why, serial=self.endpoint.kind == "rtu")
 
     # -- running --------------------------------------------------------------------------------------
 
     def _build(self) -> Any:
         from pymodbus.framer import FramerType
         from pymodbus.server import ModbusSerialServer, ModbusTcpServer
+        from pymodbus.server.requesthandler import ServerRequestHandler
+
+        owner = self
+
+        class Handler(ServerRequestHandler):
+            """pymodbus's per-connection handler, telling the action which connection asks."""
+
+            async def handle_request(self) -> None:
+                token = _CONNECTION.set(id(self))
+                try:
+                    await super().handle_request()
+                finally:
+                    _CONNECTION.reset(token)
+
+            def callback_disconnected(self, exc: Exception | None) -> None:
+                super().callback_disconnected(exc)
+                owner._connection_lost(id(self), exc)
+
+        def tracked(base: type) -> type:
+            class Server(base):  # type: ignore[misc, valid-type]
+                def callback_new_connection(self) -> Handler:
+                    return Handler(self, self.trace_packet, self.trace_pdu, self.trace_connect)
+
+            return Server
 
         ep = self.endpoint
         common = {"trace_pdu": self._trace_pdu, "trace_connect": self._trace_connect}
         if ep.kind == "rtu":
-            return ModbusSerialServer(self._device(), framer=FramerType.RTU, port=ep.device, baudrate=ep.baudrate,
-                                      bytesize=8, parity="N", stopbits=1, **common)
+            return tracked(ModbusSerialServer)(self._device(), framer=FramerType.RTU, port=ep.device,
+                                               baudrate=ep.baudrate, bytesize=8, parity="N", stopbits=1, **common)
         framer = FramerType.SOCKET if ep.kind == "tcp" else FramerType.RTU
-        return ModbusTcpServer(self._device(), framer=framer, address=(ep.host, ep.port), **common)
+        return tracked(ModbusTcpServer)(self._device(), framer=framer, address=(ep.host, ep.port), **common)
 
     async def serve(self) -> None:
         """Serve until :meth:`stop` (or the task is cancelled); the loop runs meanwhile."""
