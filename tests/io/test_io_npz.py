@@ -109,11 +109,11 @@ def test_dispatch_round_trip(tmp_path: Path, name: str) -> None:
 
 
 def test_registry_covers_the_same_formats() -> None:
-    assert set(READERS) == set(WRITERS) == {".csv", ".mat", ".npz"}
+    assert set(READERS) == set(WRITERS) == {".csv", ".mat", ".npz", ".mcap"}
 
 
 def test_unknown_extension(tmp_path: Path) -> None:
-    with pytest.raises(LogFormatError, match=r"run.xlsx: cannot read a log with extension '.xlsx'; supported: .csv, .mat, .npz"):
+    with pytest.raises(LogFormatError, match=r"run.xlsx: cannot read a log with extension '.xlsx'; supported: .csv, .mat, .mcap, .npz"):
         read_log(tmp_path / "run.xlsx")
     with pytest.raises(LogFormatError, match=r"cannot write a log with extension ''"):
         write_log(make_log(), tmp_path / "run")

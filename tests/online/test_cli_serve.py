@@ -26,13 +26,15 @@ def free_port() -> int:
 
 def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     client_mod = pytest.importorskip("pymodbus.client", reason="the Modbus server needs the robot extra (pymodbus)")
+    pytest.importorskip("mcap", reason="the live log needs the mcap extra")
     cal = tmp_path / "stage.toml"
     write_calibration(cal, calibration)
     out = tmp_path / "run.npz"
+    live = tmp_path / "live.mcap"
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "sensgrip.cli.main", "serve", "--twin", "--modbus",
                              f"tcp://127.0.0.1:{port}", "--calibration", str(cal), "--seed", "3", "--speedup", "3",
-                             "--log", str(out)], stderr=subprocess.PIPE, text=True)
+                             "--log", str(out), "--mcap", str(live)], stderr=subprocess.PIPE, text=True)
     try:
         c = client_mod.ModbusTcpClient("127.0.0.1", port=port, timeout=5)
         t_end = time.monotonic() + PATIENCE
@@ -69,6 +71,9 @@ def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     assert "run log written to" in err
     log = read_log(out)
     assert log.n_samples > 1000  # seconds of a 1 kHz loop
+    streamed = read_log(live)
+    assert {"i_vcm_a", "x_act_m", "f_hat_n", "pose"} <= set(streamed.channels)
+    assert streamed.n_samples > log.n_samples // 20  # 100 Hz of a 1 kHz run
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -11,13 +11,15 @@ from sensgrip.io._common import PathArg, source_name
 from sensgrip.io.csv import read_csv, write_csv
 from sensgrip.io.log import Log
 from sensgrip.io.mat import read_mat, write_mat
+from sensgrip.io.mcap import read_mcap, write_mcap  # the mcap package is imported when a file is read or written
 from sensgrip.io.npz import read_npz, write_npz
 
 #: lower-case extension -> reader(path, *, check_units) -> Log
-READERS: Mapping[str, Callable[..., Log]] = MappingProxyType({".csv": read_csv, ".mat": read_mat, ".npz": read_npz})
+READERS: Mapping[str, Callable[..., Log]] = MappingProxyType({".csv": read_csv, ".mat": read_mat, ".npz": read_npz,
+                                                              ".mcap": read_mcap})
 #: lower-case extension -> writer(log, path) -> None
 WRITERS: Mapping[str, Callable[[Log, PathArg], None]] = MappingProxyType(
-    {".csv": write_csv, ".mat": write_mat, ".npz": write_npz}
+    {".csv": write_csv, ".mat": write_mat, ".npz": write_npz, ".mcap": write_mcap}
 )
 
 
