@@ -19,8 +19,10 @@ Backends
 --------
 * :class:`sensgrip.backends.twin.TwinBackend` - the digital twin (default); adds ``true_*``
   ground-truth channels that only benchmarks and tests read.
+* :class:`sensgrip.backends.nidaq.NidaqBackend` - a rig on an NI DAQ (a skeleton, untested on
+  hardware: the NI-DAQmx driver is not available here).
 * A hardware backend plugs into the same interface without changing any experiment or
-  estimator: put it in ``sensgrip/backends/hardware.py`` (imported lazily, never by this
+  estimator: put it in ``sensgrip/backends/<name>.py`` (imported lazily, never by this
   package's ``__init__``, its driver - e.g. ``nidaqmx`` or a Simulink Real-Time client - an
   optional dependency behind an extra), implement ``execute`` by streaming
   ``profile.command`` to the amplifier input at ``profile.rate_hz`` (convert a desired current
