@@ -167,7 +167,8 @@ def test_client_lost_mid_grasp_stops_safe_but_not_when_idle(rig, caplog):
     _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.CLIENT_LOST)
 
 
-def test_watchdog_stops_a_motion_without_requests(rig):
+def test_watchdog_stops_a_motion_without_requests(calibration, gripper):
+    rig = make_rig(calibration, gripper, watchdog=1.0)
     rig.activate()
     rig.write(act=1, gto=1, position=255, speed=255, force=128)
     for _ in range(1200):  # 1.2 s of wall clock without a request, during the closing
@@ -235,3 +236,26 @@ def test_settings_are_validated():
         EmulatorSettings(RobotiqScale(stroke=10e-3), open_current=0.5)
     with pytest.raises(InputError, match=r"RobotiqEmulator: plant must have a step\(command\) method"):
         RobotiqEmulator(object(), None, None)
+
+
+def test_watchdog_is_off_by_default(rig):
+    """A Robotiq client may stay silent while it holds: no safe stop without a watchdog."""
+    _grip(rig)
+    for _ in range(2000):
+        rig.emu.tick()
+        rig.clock.now += 1e-3
+    assert rig.emu.mode == "gripping"
+
+
+def test_an_internal_error_stops_safe_once_and_ramps_the_current_off(rig, caplog, monkeypatch):
+    _grip(rig)
+
+    def broken(*args):
+        raise ValueError("a bug in the monitor (test)")
+
+    monkeypatch.setattr(Monitor, "update", broken)  # the class: a Monitor has slots
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        rig.run(0.5)
+    assert caplog.text.count("the emulator failed at t =") == 1  # logged once, not every sample
+    assert "ValueError: a bug in the monitor (test)" in caplog.text
+    assert rig.emu.command == 0.0 and rig.extra("sensgrip_fault") == SafeStop.INTERNAL

@@ -118,7 +118,6 @@ def test_pyrobotiqgripper_over_rtu_via_tcp(calibration, gripper):
         g.activate()
         g.close(speed=255, force=128)
         g.readStatus()
-        assert g.objectDetection() if hasattr(g, "objectDetection") else True
         st = g.status()
         assert st["gOBJ"] == Obj.CONTACT_CLOSING and 20 < g.position() < 255
         g.open()
@@ -272,7 +271,7 @@ def test_a_flood_of_requests_does_not_stop_a_grasp_and_answers_stay_in_order(tcp
 
 
 def test_serial_device_vanishing_stops_safe(calibration, gripper, null_modem, caplog):
-    srv = make_server(calibration, gripper, parse_endpoint(f"rtu://{null_modem.a}"), watchdog=0.5).start()
+    srv = make_server(calibration, gripper, parse_endpoint(f"rtu://{null_modem.a}")).start()  # no watchdog
     from pymodbus.client import ModbusSerialClient
 
     c = ModbusSerialClient(null_modem.b, baudrate=115200, timeout=2)
@@ -285,7 +284,8 @@ def test_serial_device_vanishing_stops_safe(calibration, gripper, null_modem, ca
             while srv.emulator.mode != "off" and time.monotonic() < t_end:
                 time.sleep(0.01)
         assert srv.emulator.mode == "off"
-        assert "gripper stopped safe" in caplog.text
+        assert f"gripper stopped safe: the commanding client of rtu://{null_modem.a}?baud=115200 was lost" in caplog.text
+        assert srv.emulator.extras[X["sensgrip_fault"]] == SafeStop.SERIAL_LOST
         t_end = time.monotonic() + PATIENCE
         while srv.emulator.command != 0.0 and time.monotonic() < t_end:
             time.sleep(0.01)
@@ -311,3 +311,46 @@ def test_endpoints_parse():
     assert parse_endpoint("tcp://127.0.0.1:5020") == Endpoint("tcp", host="127.0.0.1", port=5020)
     assert parse_endpoint("rtu:///dev/ttyUSB0?baud=57600") == Endpoint("rtu", device="/dev/ttyUSB0", baudrate=57600)
     assert str(parse_endpoint("rtu:///dev/ttyS1")) == "rtu:///dev/ttyS1?baud=115200"
+
+
+def test_a_request_rate_limit_answers_busy_logs_once_a_second_and_the_grasp_goes_on(calibration, gripper, caplog):
+    srv = make_server(calibration, gripper, parse_endpoint("tcp://127.0.0.1:0"), ).start()
+    srv.max_request_rate = 100.0  # per connection [1/s]: far below what a client on localhost sends
+    flooder = tcp_client(srv)
+    try:
+        with caplog.at_level(logging.ERROR):
+            answers = [flooder.read_input_registers(2000, count=3, device_id=DEVICE) for _ in range(300)]
+        busy = [r for r in answers if r.isError()]
+        assert busy and all(r.exception_code == 6 for r in busy)  # server device busy
+        assert len(busy) < len(answers)  # the allowed rate is still answered
+        assert caplog.text.count("sends more than 100 requests/s") <= 2  # once a second, not per request
+        c = tcp_client(srv)
+        srv.max_request_rate = None
+        try:
+            assert activate_and_grip(c)["obj"] == Obj.CONTACT_CLOSING
+        finally:
+            c.close()
+    finally:
+        flooder.close()
+        srv.stop()
+
+
+def test_a_starved_control_loop_stops_safe():
+    """A tick that blocks longer than fault_lag (as a flood or an overloaded machine would) calls on_starved."""
+    from sensgrip.online.modbus import RealTimeLoop
+
+    calls: list[float] = []
+    first = [True]
+
+    def tick() -> None:
+        if first[0]:
+            first[0] = False
+            time.sleep(0.2)
+
+    loop = RealTimeLoop(tick, 1000.0, fault_lag=0.05, on_starved=calls.append)
+    loop.start()
+    t_end = time.monotonic() + PATIENCE
+    while not calls and time.monotonic() < t_end:
+        time.sleep(0.01)
+    loop.stop()
+    assert calls and calls[0] >= 0.05  # the lag it reported [s]

@@ -4,7 +4,8 @@
 
     sensgrip serve --twin [--design nylon] [--diameter-mm 92] [--seed N] [--calibration FILE]
         --modbus tcp://127.0.0.1:5020 | rtu+tcp://HOST:PORT | rtu:///dev/ttyX?baud=115200
-        [--device-id 9] [--speedup 1] [--watchdog-s 1] [--duration-s S] [--log OUT] [--mcap OUT.mcap]
+        [--device-id 9] [--speedup 1] [--watchdog-s 0] [--max-request-rate 5000] [--duration-s S]
+        [--log OUT] [--mcap OUT.mcap]
 
 The twin (:class:`~sensgrip.twin.stepper.StepTwin`), the monitor and the grasp controller run
 behind the server (:mod:`sensgrip.online.modbus`); docs/robot-interface.md has the register
@@ -40,8 +41,10 @@ __all__ = ["serve"]
 @click.option("--device-id", default=9, show_default=True, type=click.IntRange(0, 247),
               help="Modbus device id answered (the 2F-85's is 9; 0 answers any).")
 @click.option("--speedup", default=1.0, show_default=True, type=float, help="Twin seconds per wall-clock second.")
-@click.option("--watchdog-s", "watchdog_s", default=1.0, show_default=True, type=float,
-              help="No request for this long during a motion or a grip stops safe [s]; 0 turns it off.")
+@click.option("--watchdog-s", "watchdog_s", default=0.0, show_default=True, type=float,
+              help="No request for this long during a motion or a grip stops safe [s]; 0 is off.")
+@click.option("--max-request-rate", "max_request_rate", default=5000.0, show_default=True, type=float,
+              help="Requests/s one connection may send; the excess is answered 'busy' (exception 06); 0 no limit.")
 @click.option("--duration-s", "duration_s", default=None, type=float, help="Stop after this many wall-clock seconds.")
 @click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
               help="At the end, write the run to this log file (.csv, .mat, .npz).")
@@ -49,7 +52,8 @@ __all__ = ["serve"]
               help="Stream a live log to this MCAP file (Foxglove); needs sensgrip[mcap].")
 @click.option("--quiet", is_flag=True, help="Log warnings and errors only.")
 def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, calibration_path: Path | None,
-          device_id: int, speedup: float, watchdog_s: float, duration_s: float | None, log_path: Path | None,
+          device_id: int, speedup: float, watchdog_s: float, max_request_rate: float, duration_s: float | None,
+          log_path: Path | None,
           mcap_path: Path | None, quiet: bool) -> None:
     """Expose the Robotiq 2F-85 Modbus register map with the twin, the monitor and the controller behind it."""
     if not twin:
@@ -93,7 +97,8 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, cali
 
         recorder = LiveRecorder(emulator, mcap_path)
     server = GripperServer(emulator, endpoint, speedup=speedup, device_id=device_id,
-                           on_batch=None if recorder is None else recorder.flush)
+                           on_batch=None if recorder is None else recorder.flush,
+                           max_request_rate=max_request_rate or None)
 
     async def main() -> None:
         task = asyncio.ensure_future(server.serve())

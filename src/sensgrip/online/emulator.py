@@ -86,12 +86,15 @@ class SafeStop:
     WATCHDOG = 3
     SERIAL_LOST = 4
     PLANT_ERROR = 5
+    INTERNAL = 6
+    LOOP_STARVED = 7
 
 
 #: gFLT of each safe-stop cause (robotiq.FAULT_TEXT)
 _SAFE_FLT = {SafeStop.BAD_WRITE: Fault.INTERNAL, SafeStop.CLIENT_LOST: Fault.NO_COMMUNICATION,
              SafeStop.WATCHDOG: Fault.NO_COMMUNICATION, SafeStop.SERIAL_LOST: Fault.NO_COMMUNICATION,
-             SafeStop.PLANT_ERROR: Fault.INTERNAL}
+             SafeStop.PLANT_ERROR: Fault.INTERNAL, SafeStop.INTERNAL: Fault.INTERNAL,
+             SafeStop.LOOP_STARVED: Fault.INTERNAL}
 #: modes in which losing the client leaves an object or a motion unattended
 _BUSY = frozenset({"activating", "closing", "gripping", "opening", "releasing"})
 
@@ -116,7 +119,9 @@ class EmulatorSettings:
     end_time : float
         Time at ``max_current`` without contact that ends a closing as at its end of travel [s].
     watchdog : float
-        Wall-clock time without a request during a motion or a grip that stops safe [s]; 0 off.
+        Wall-clock time without a request during a motion or a grip that stops safe [s]; 0 (the
+        default) is off: a Robotiq client may stay silent while it holds an object (a real 2F-85
+        only raises the minor fault 0x09 then), so the watchdog is for a master that must poll.
     extras_period : float
         Shortest time between two contact-force solves while holding [s].
     force_resolve : float
@@ -135,7 +140,7 @@ class EmulatorSettings:
     safe_rate: float = 5.0
     settle_time: float = 0.3
     end_time: float = 0.3
-    watchdog: float = 1.0
+    watchdog: float = 0.0
     extras_period: float = 1.0
     force_resolve: float = 0.08
     rate_hz: float = 1000.0
@@ -196,6 +201,7 @@ class RobotiqEmulator:
         self._status = RobotiqStatus()
         self._sensgrip_fault = SafeStop.NONE
         self._sensor_fault = False
+        self._slip = False
         self._ctl: GraspController | None = None
         self._half: MonitorEvent | None = None
         self._target_x = math.nan
@@ -274,16 +280,29 @@ class RobotiqEmulator:
     # -- the loop side --------------------------------------------------------------------------------
 
     def tick(self) -> None:
-        """Run one sample: read the plant, feed the monitor, apply requests, command the plant."""
+        """Run one sample: read the plant, feed the monitor, apply requests, command the plant.
+
+        Never raises: a plant error halts the plant, an error of the emulator's own logic (a bug;
+        the traceback goes to the log) stops safe and the loop goes on ramping the current off.
+        """
         if self.halted:
             return
         try:
             sample = self.plant.step(self.command)
-        except SensgripError as exc:
+        except Exception as exc:  # a plant that fails (StrokeError, a driver error) is not stepped again
             self.halted = True
             self.stop_safe(SafeStop.PLANT_ERROR, f"the plant failed at t = {self.t:.3f} s: {exc}; "
                                                  f"no more samples are run")
             return
+        try:
+            self._step(sample)
+        except Exception:
+            if self._sensgrip_fault != SafeStop.INTERNAL:  # logged once, not every sample
+                LOG.exception("the emulator failed at t = %.3f s (a bug)", self.t)
+                self.stop_safe(SafeStop.INTERNAL, f"an internal error at t = {self.t:.3f} s (traceback above)")
+            self._ramp(0.0, self.settings.safe_rate)  # the safe state, without the estimators
+
+    def _step(self, sample: Any) -> None:
         self.samples += 1
         self.t, self._i = sample.t, sample.current
         events = self.monitor.update(sample.t, sample.current, sample.position)
@@ -293,17 +312,22 @@ class RobotiqEmulator:
                 LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
+            elif e.kind == EventKind.SLIP:
+                self._slip = True
+                LOG.warning("monitor: slip at t = %.3f s: %s", e.t, e.detail)
         r = self.monitor.reading()
         self._x = r.position
         with self._lock:
             while self._pending:
                 self._apply(self._pending.popleft())
-            self._run(sample.t, events)
+            if self.mode == "off":  # the safe state needs no estimate: it cannot fail on one
+                self._ramp(0.0, self.settings.safe_rate)
+            else:
+                self._run(sample.t, events)
+            code = SafeStop.NONE
             if (self.mode in _BUSY and self.settings.watchdog > 0
                     and self._clock() - self._last_request > self.settings.watchdog):
                 code, why = SafeStop.WATCHDOG, f"no request for more than {self.settings.watchdog:g} s during {self.mode}"
-            else:
-                code = SafeStop.NONE
         if code:
             self.stop_safe(code, why)
         if self._need:  # the model solves (tens of ms) run outside the lock: writes are not held up
@@ -337,7 +361,7 @@ class RobotiqEmulator:
             return
         if not old.act:  # rising edge of rACT: (re)activate
             self._sensgrip_fault = SafeStop.NONE
-            self._sensor_fault = False
+            self._sensor_fault = self._slip = False
             self.mode, self._ctl, self._t_mode, self._t_end = "activating", None, self.t, math.nan
             self._status = RobotiqStatus(sta=1, gto=req.gto, position_request=st.position_request)
             return
@@ -373,6 +397,8 @@ class RobotiqEmulator:
         self._target_x, self._t_mode, self._t_end = target, self.t, math.nan
         m = self.monitor
         if target > x + tol:
+            if not self.monitor.in_contact:
+                self._slip = False  # a new grasp
             settings = GraspSettings(force=s.scale.force_of(req.force), speed=s.scale.speed_of(req.speed),
                                      open_current=min(max(self.command, -s.max_current), s.max_current),
                                      settle_time=0.0, max_current=s.max_current, rate_hz=s.rate_hz)
@@ -481,7 +507,8 @@ class RobotiqEmulator:
         pose = 0 if r is None else int(r.pose)
         ctl = self._ctl
         flags = (int(m.in_contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
-                 | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5)
+                 | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5
+                 | int(self._slip) << 6)
         return {
             "flags": flags,
             "position": None if r is None else r.position,

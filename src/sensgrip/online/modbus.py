@@ -37,6 +37,7 @@ from __future__ import annotations
 import asyncio
 import contextvars
 import logging
+import math
 import threading
 import time
 import urllib.parse
@@ -45,7 +46,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from sensgrip.errors import InputError, MissingDependencyError
-from sensgrip.online.emulator import RobotiqEmulator
+from sensgrip.online.emulator import RobotiqEmulator, SafeStop
 from sensgrip.online.robotiq import (
     COMMAND_BASE,
     COMMAND_COUNT,
@@ -168,17 +169,25 @@ class RealTimeLoop:
         Twin seconds per wall-clock second [-].
     max_lag : float
         Wall-clock lag after which the backlog is dropped, with a warning [s].
+    fault_lag : float
+        Lag that calls ``on_starved`` (the loop could not run for that long: a flood of requests
+        or an overloaded machine) [s].
     on_batch : callable or None
         Called after each batch of samples (e.g. a live log's flush).
+    on_starved : callable or None
+        Called with the lag [s] when it exceeds ``fault_lag``.
     """
 
     def __init__(self, tick: Callable[[], None], rate_hz: float, speedup: float = 1.0, max_lag: float = 0.5,
-                 on_batch: Callable[[], None] | None = None) -> None:
+                 on_batch: Callable[[], None] | None = None, fault_lag: float = 2.0,
+                 on_starved: Callable[[float], None] | None = None) -> None:
         owner = "RealTimeLoop"
         self.tick = tick
         self.rate_hz = require_positive(owner, "rate_hz", rate_hz, "Hz")
         self.speedup = require_positive(owner, "speedup", speedup, "-")
         self.max_lag = require_positive(owner, "max_lag", max_lag, "s")
+        self.fault_lag = require_positive(owner, "fault_lag", fault_lag, "s")
+        self.on_starved = on_starved
         self.on_batch = on_batch
         self.samples = 0
         self.worst_lag = 0.0  # largest lag behind the wall clock seen [s]
@@ -206,6 +215,8 @@ class RealTimeLoop:
             while not self._stop.is_set():
                 due = int((time.perf_counter() - t0) / period)
                 lag = (due - done) * period
+                if lag > self.fault_lag and self.on_starved is not None:
+                    self.on_starved(lag)
                 if lag > self.max_lag:
                     LOG.warning("the control loop is %.3f s behind the wall clock (load on the machine?); "
                                 "dropping the backlog of %d samples", lag, due - done)
@@ -237,10 +248,16 @@ class GripperServer:
         Modbus device id answered (0: any).
     on_batch : callable or None
         Called by the loop after each batch of samples.
+    max_request_rate : float or None
+        Requests per second one connection may send [1/s]; beyond it the answer is exception 06
+        (server device busy), logged.  None: no limit.
+    stats_period : float
+        Wall-clock period of the INFO line with request and loop figures [s].
     """
 
     def __init__(self, emulator: RobotiqEmulator, endpoint: Endpoint, *, speedup: float = 1.0,
-                 device_id: int = ROBOTIQ_DEVICE_ID, on_batch: Callable[[], None] | None = None) -> None:
+                 device_id: int = ROBOTIQ_DEVICE_ID, on_batch: Callable[[], None] | None = None,
+                 max_request_rate: float | None = None, stats_period: float = 10.0) -> None:
         require_pymodbus()
         if not isinstance(emulator, RobotiqEmulator):
             raise InputError(f"GripperServer: emulator must be a RobotiqEmulator, got {type(emulator).__name__}")
@@ -249,7 +266,16 @@ class GripperServer:
         self.emulator = emulator
         self.endpoint = endpoint
         self.device_id = require_integer("GripperServer", "device_id", device_id, low=0, high=247)
-        self.loop = RealTimeLoop(emulator.tick, emulator.settings.rate_hz, speedup, on_batch=on_batch)
+        self.max_request_rate = (None if max_request_rate is None else
+                                 require_positive("GripperServer", "max_request_rate", max_request_rate, "1/s"))
+        self.stats_period = require_positive("GripperServer", "stats_period", stats_period, "s")
+        self._on_batch = on_batch
+        self.loop = RealTimeLoop(emulator.tick, emulator.settings.rate_hz, speedup, on_batch=self._batch,
+                                 on_starved=self._starved)
+        self._buckets: dict[int | None, list[float]] = {}  # connection -> [tokens, last time, last log]
+        self._errlog = [0.0, 0]  # start of the present second of exception logs, and their count there
+        self._stats = [time.monotonic(), 0, 0]  # time, requests, samples at the last stats line
+        self.busy = 0
         self.requests = 0
         self.errors = 0
         self._commander: int | None = None  # the connection that wrote last
@@ -276,11 +302,14 @@ class GripperServer:
 
         self.requests += 1
         emu = self.emulator
+        if self.max_request_rate is not None and not self._admit(_CONNECTION.get()):
+            self.busy += 1
+            return ExcCodes.DEVICE_BUSY
         last = address + count - 1
         if values is not None:
             if address < COMMAND_BASE or last >= COMMAND_BASE + COMMAND_COUNT:
                 self.errors += 1
-                emu.stop_safe(1, f"rejected write (function {function_code}) to registers {address}..{last}: "
+                emu.stop_safe(SafeStop.BAD_WRITE, f"rejected write (function {function_code}) to registers {address}..{last}: "
                                  f"only the robot output registers {COMMAND_BASE}..{COMMAND_BASE + COMMAND_COUNT - 1} "
                                  f"are writable")
                 return ExcCodes.ILLEGAL_ADDRESS
@@ -298,14 +327,60 @@ class GripperServer:
                 registers[base - start_address:base - start_address + len(image)] = image
         return None
 
+    def _admit(self, connection: int | None) -> bool:
+        """Token bucket of one connection: ``max_request_rate`` per second, bursts of a tenth of a second."""
+        rate = self.max_request_rate
+        now = time.monotonic()
+        b = self._buckets.get(connection)
+        if b is None:
+            b = self._buckets[connection] = [rate * 0.1, now, -math.inf]
+        b[0] = min(rate * 0.1, b[0] + (now - b[1]) * rate)
+        b[1] = now
+        if b[0] >= 1.0:
+            b[0] -= 1.0
+            return True
+        if now - b[2] >= 1.0:  # one line a second per flooding connection
+            b[2] = now
+            LOG.error("modbus: a client of %s sends more than %g requests/s: answering 'server device busy' "
+                      "(exception 06) to the excess", self.endpoint, rate)
+        return False
+
     # -- tracing --------------------------------------------------------------------------------------
 
     def _trace_pdu(self, sending: bool, pdu: Any) -> Any:
         if sending and pdu.function_code & 0x80:
             self.errors += 1
-            LOG.error("modbus: answered function %d with exception %s (device %s)", pdu.function_code & 0x7F,
-                      getattr(pdu, "exception_code", "?"), getattr(pdu, "dev_id", "?"))
+            code = getattr(pdu, "exception_code", "?")
+            if code == 6:  # busy answers are logged by the rate limit, once a second
+                return pdu
+            now = time.monotonic()
+            if now - self._errlog[0] >= 1.0:
+                if self._errlog[1] > 10:
+                    LOG.error("modbus: %d more exception answers in the last second (not logged one by one)",
+                              self._errlog[1] - 10)
+                self._errlog[:] = [now, 0]
+            self._errlog[1] += 1
+            if self._errlog[1] <= 10:
+                LOG.error("modbus: answered function %d with exception %s (device %s)", pdu.function_code & 0x7F,
+                          code, getattr(pdu, "dev_id", "?"))
         return pdu
+
+    def _batch(self) -> None:
+        if self._on_batch is not None:
+            self._on_batch()
+        now = time.monotonic()
+        t0, r0, s0 = self._stats
+        if now - t0 >= self.stats_period:
+            self._stats[:] = [now, self.requests, self.loop.samples]
+            LOG.info("modbus: %.0f requests/s (%d refused, %d busy so far), loop %.3f x real time, worst lag %.0f ms, "
+                     "gripper %s", (self.requests - r0) / (now - t0), self.errors, self.busy,
+                     (self.loop.samples - s0) / ((now - t0) * self.loop.rate_hz * self.loop.speedup),
+                     self.loop.worst_lag * 1e3, self.emulator.mode)
+
+    def _starved(self, lag: float) -> None:
+        if self.emulator.mode != "off":
+            self.emulator.stop_safe(SafeStop.LOOP_STARVED, f"the control loop fell {lag:.2f} s behind the wall clock (a flood of "
+                                       f"requests or an overloaded machine)")
 
     def _trace_connect(self, connected: bool) -> None:
         LOG.info("modbus: a client %s %s", "connected to" if connected else "left", self.endpoint)

@@ -277,7 +277,8 @@ def to_int16(value: float | None, scale: float) -> int:
 #: sensgrip's extras: (register offset from EXTRAS_BASE, name, unit of one count, meaning)
 EXTRAS: tuple[tuple[int, str, str, str], ...] = (
     (0, "flags", "-", "bit 0 in contact, bits 1-2 pose (0 none, 1 half, 2 full contact), bit 3 diameter valid, "
-                      "bit 4 force target out of reach, bit 5 a sensor fault since activation"),
+                      "bit 4 force target out of reach, bit 5 a sensor fault since activation, "
+                      "bit 6 a slip during the present grasp"),
     (1, "position_um", "1 um", "slider position X (encoder)"),
     (2, "force_mn", "1 mN", "actuator force F^ on the gripper (eq 19)"),
     (3, "force_sigma_mn", "1 mN", "1-sigma of F^"),
@@ -295,7 +296,8 @@ EXTRAS: tuple[tuple[int, str, str, str], ...] = (
     (15, "heartbeat", "1 sample", "samples run, modulo 65536 (the loop is alive when it changes)"),
     (16, "force_target_mn", "1 mN", "force target of the current motion (from rFR)"),
     (17, "sensgrip_fault", "-", "why the emulator stopped safe (0 none, 1 bad write, 2 client lost, "
-                                "3 communication timeout, 4 serial device lost, 5 plant error)"),
+                                "3 communication timeout, 4 serial device lost, 5 plant error, "
+                                "6 internal error, 7 control loop starved)"),
 )
 #: registers in the extras block [-]
 EXTRAS_COUNT = len(EXTRAS)
