@@ -65,7 +65,7 @@ class Rig:
         self.write()  # reset, as every client does first
         self.run(0.01)
         self.write(act=1, gto=1)
-        assert self.run(2.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
+        assert self.run(5.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
 
 
 def make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
@@ -259,3 +259,41 @@ def test_an_internal_error_stops_safe_once_and_ramps_the_current_off(rig, caplog
     assert caplog.text.count("the emulator failed at t =") == 1  # logged once, not every sample
     assert "ValueError: a bug in the monitor (test)" in caplog.text
     assert rig.emu.command == 0.0 and rig.extra("sensgrip_fault") == SafeStop.INTERNAL
+
+
+def test_a_reset_written_before_leaving_is_not_a_fault(rig):
+    """The commander resets and disconnects within one sample: the reset wins, no safe stop."""
+    _grip(rig)
+    rig.write()
+    rig.emu.client_lost("client went away")
+    rig.run(0.5)
+    assert rig.emu.mode == "off" and rig.status()["flt"] == 0 and rig.extra("sensgrip_fault") == 0
+    assert rig.emu.command == 0.0
+
+
+def test_a_new_force_while_gripping_regulates_to_it_without_letting_go(rig):
+    """rFR changed during a grip: the write acknowledges (gOBJ 0), then gOBJ 2 again and F^ at the new target."""
+    _grip(rig)
+    rig.run(2.0)
+    rig.write(act=1, gto=1, position=255, speed=255, force=200)
+    assert rig.status()["obj"] == Obj.MOVING
+    rig.run(0.01)
+    assert rig.status()["obj"] == Obj.CONTACT_CLOSING and rig.emu.mode == "gripping"
+    rig.run(3.0)
+    target = RobotiqScale(stroke=10e-3).force_of(200)
+    assert abs(rig.extra("force_mn", 1e-3) - target) < FORCE_ACCURACY
+    assert rig.emu.monitor.in_contact
+
+
+def test_repeated_grasps_are_each_detected(rig):
+    """Three grasps with 3 s holds at 2.3 N: the printed hinges creep the open rest up (~0.08 mm
+    a grasp on the twin), yet each closing stops on the disk (the monitor restarts at each opening)."""
+    rig.activate()
+    for _ in range(3):
+        rig.write(act=1, gto=1, position=255, speed=255, force=200)
+        assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+        assert rig.status()["obj"] == Obj.CONTACT_CLOSING
+        rig.run(3.0)
+        rig.write(act=1, gto=1, position=0, speed=255, force=200)
+        assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+        assert rig.status()["obj"] == Obj.AT_POSITION

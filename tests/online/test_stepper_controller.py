@@ -68,3 +68,16 @@ def test_controller_settings_are_validated(calibration):
         GraspSettings(force=2.0, open_current=-2.0)
     with pytest.raises(InputError, match="plant must have a step"):
         run_grasp(object(), Monitor(MonitorConfig(calibration)), GraspSettings(force=2.0))
+
+
+def test_stepper_without_history_reads_the_same_and_keeps_nothing():
+    """history=False (a long-running server) changes no reading; only log() is refused."""
+    config = TwinConfig(load_design("nylon"))
+    a = StepTwin(config, 92.0 * MM, seed=5, initial_current=-0.5)
+    b = StepTwin(config, 92.0 * MM, seed=5, initial_current=-0.5, history=False)
+    for k in range(300):
+        cmd = -0.5 + 0.004 * k
+        assert a.step(cmd) == b.step(cmd)  # bit for bit: the history is bookkeeping only
+    assert b.samples == 300
+    with pytest.raises(InputError, match=r"StepTwin.log: this plant was built with history=False"):
+        b.log()

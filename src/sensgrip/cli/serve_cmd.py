@@ -87,7 +87,10 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, cali
     else:
         calibration = read_calibration(calibration_path)
     config = backend.config
-    plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=0.0)
+    # the twin's history (for --log) costs 1.4 GB per hour at 1 kHz: kept only when asked for
+    plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=0.0, history=log_path is not None)
+    if log_path is not None:
+        log.info("keeping the run for --log: about 1.4 GB of memory per hour of serving")
     monitor = Monitor(grasp_monitor_config(calibration, GripperModel(config.design)))
     settings = EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke), watchdog=watchdog_s)
     emulator = RobotiqEmulator(plant, monitor, settings)

@@ -12,9 +12,11 @@ States (``mode``) and what the status says:
 * **off** (before activation, after a reset or a safe stop): the current ramps to 0 A at
   ``safe_rate`` and stays there (gACT = 0, gSTA = 0);
 * **activating** (rising edge of rACT): the current ramps to ``open_current`` at
-  ``release_rate`` and rests ``settle_time``; the slider's rest there is position 0
-  (``x_open``), so the map's 0..255 are ``x_open .. x_open + stroke`` (gSTA = 1, then 3).  Unlike
-  a real 2F-85 it does not close to find its stroke: an object may already sit in the twin;
+  ``release_rate`` and rests at least ``settle_time``, until the slider is at rest; its rest
+  there is position 0 (``x_open``), so the map's 0..255 are ``x_open .. x_open + stroke``
+  (gSTA = 1, then 3), and the monitor starts afresh from it (a new session: the open end it
+  judges a grasp's branch by is this rest).  Unlike a real 2F-85 it does not close to find its
+  stroke: an object may already sit in the twin;
 * **closing** (go-to with rPR beyond the present position): the controller's closing law at the
   speed of rSP.  The monitor's confirmed half-contact onset switches to **gripping**: the
   controller regulates F^ to the target of rFR and holds it until the next request (gOBJ = 2).
@@ -45,6 +47,8 @@ import math
 import threading
 import time
 from collections import deque
+
+import numpy as np
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -75,6 +79,11 @@ LOG = logging.getLogger("sensgrip.online.emulator")
 #: writes kept between two samples [-]: a client writes one or two per sample at most; beyond
 #: this a flood of writes loses its oldest (never blocking the loop)
 PENDING_MAX = 256
+#: samples over which the activation judges the slider at rest [-]: 0.1 s, one period of the 9.5 Hz stage mode
+REST_SAMPLES = 100
+#: a ramp within this of its goal ends there [A]: 1 mA is ~5 mN of actuator force, a step of ~6 um
+#: against the 0.6 N/mm guide, too small to ring the stage mode above the encoder's counts
+_RAMP_SNAP = 1e-3
 
 
 class SafeStop:
@@ -116,6 +125,17 @@ class EmulatorSettings:
         ring the 9.5 Hz stage mode against the object).
     settle_time : float
         Rest after the activation ramp and at the end of an opening [s].
+    soft_time : float
+        Time constant of the exponential end of the activation, opening and release ramps [s]
+        (:meth:`RobotiqEmulator._ramp`).
+    rest_timeout : float
+        Longest wait for the rest after the activation ramp; then the activation completes with
+        a warning [s].
+    rest_band : float
+        Spread of X over :data:`REST_SAMPLES` below which the activation takes the slider at rest
+        [m]: 20 um is 20 encoder counts, above the 1 um encoder's noise, and a tenth of the
+        monitor's 0.2 mm interval (a ringing larger than that would move the open end it judges
+        the next grasp by).
     end_time : float
         Time at ``max_current`` without contact that ends a closing as at its end of travel [s].
     watchdog : float
@@ -139,6 +159,9 @@ class EmulatorSettings:
     release_rate: float = 1.0
     safe_rate: float = 5.0
     settle_time: float = 0.3
+    rest_band: float = 20e-6
+    soft_time: float = 0.15
+    rest_timeout: float = 3.0
     end_time: float = 0.3
     watchdog: float = 0.0
     extras_period: float = 1.0
@@ -150,7 +173,8 @@ class EmulatorSettings:
         owner = "EmulatorSettings"
         if not isinstance(self.scale, RobotiqScale):
             raise InputError(f"{owner}: scale must be a RobotiqScale, got {type(self.scale).__name__}")
-        for name, unit in (("release_rate", "A/s"), ("safe_rate", "A/s"), ("end_time", "s"),
+        for name, unit in (("release_rate", "A/s"), ("safe_rate", "A/s"), ("end_time", "s"), ("rest_band", "m"), ("soft_time", "s"),
+                           ("rest_timeout", "s"),
                            ("extras_period", "s"), ("force_resolve", "N"), ("rate_hz", "Hz"), ("max_current", "A")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         for name in ("settle_time", "watchdog"):
@@ -213,6 +237,8 @@ class RobotiqEmulator:
         self._f_cf = math.nan  # F^ at the last contact-force solve [N]
         self._diameter: Any = None
         self._need = ""
+        self._sample: Any = None
+        self._recent: deque[float] = deque(maxlen=REST_SAMPLES)
         self._x = math.nan
         self._i = 0.0
         self.registers: list[int] = encode_status(self._status)
@@ -241,6 +267,7 @@ class RobotiqEmulator:
         except InputError as exc:
             self.stop_safe(SafeStop.BAD_WRITE, f"rejected write of {list(values)} at register {address}: {exc}")
             raise
+        LOG.debug("write at sample %d: %s at %d", self.samples, list(values), address)
         with self._lock:
             self._last_request = self._clock()
             self._image = image
@@ -261,7 +288,7 @@ class RobotiqEmulator:
 
     def client_lost(self, why: str, serial: bool = False) -> None:
         """A client went away: stop safe if a motion or a grip was under way, else log it."""
-        if self.mode in _BUSY:
+        if self.mode in _BUSY and self._request.act:  # a reset already written is not yet a mode: no fault
             self.stop_safe(SafeStop.SERIAL_LOST if serial else SafeStop.CLIENT_LOST, f"{why} during {self.mode}")
         else:
             LOG.info("%s (gripper %s: nothing to stop)", why, self.mode)
@@ -303,10 +330,13 @@ class RobotiqEmulator:
             self._ramp(0.0, self.settings.safe_rate)  # the safe state, without the estimators
 
     def _step(self, sample: Any) -> None:
+        self._sample = sample
         self.samples += 1
         self.t, self._i = sample.t, sample.current
         events = self.monitor.update(sample.t, sample.current, sample.position)
         for e in events:
+            if e.kind != EventKind.TURN:
+                LOG.debug("monitor event %s at t = %.3f s, X = %.6g m: %s", e.kind.value, e.t, e.x, e.detail)
             if e.is_fault:
                 self._sensor_fault = True
                 LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
@@ -330,10 +360,11 @@ class RobotiqEmulator:
                 code, why = SafeStop.WATCHDOG, f"no request for more than {self.settings.watchdog:g} s during {self.mode}"
         if code:
             self.stop_safe(code, why)
-        if self._need:  # the model solves (tens of ms) run outside the lock: writes are not held up
+        solved = bool(self._need)
+        if solved:  # the model solves (tens of ms) run outside the lock: writes are not held up
             self._solve(self._need)
             self._need = ""
-        self._publish()
+        self._publish(extras=solved)
 
     def _solve(self, what: str) -> None:
         m = self.monitor
@@ -363,6 +394,7 @@ class RobotiqEmulator:
             self._sensgrip_fault = SafeStop.NONE
             self._sensor_fault = self._slip = False
             self.mode, self._ctl, self._t_mode, self._t_end = "activating", None, self.t, math.nan
+            self._recent.clear()
             self._status = RobotiqStatus(sta=1, gto=req.gto, position_request=st.position_request)
             return
         if self.mode == "off":  # a fault or a safe stop with rACT still 1: it waits for the reset
@@ -396,6 +428,8 @@ class RobotiqEmulator:
         self._status = _replace(self._status, gto=1, obj=Obj.MOVING, flt=Fault.NONE, position_request=req.position)
         self._target_x, self._t_mode, self._t_end = target, self.t, math.nan
         m = self.monitor
+        LOG.debug("t = %.3f s: go to rPR %d (X %.6g -> %.6g m), speed %d, force %d, in contact %s", self.t,
+                  req.position, x, target, req.speed, req.force, self.monitor.in_contact)
         if target > x + tol:
             if not self.monitor.in_contact:
                 self._slip = False  # a new grasp
@@ -415,12 +449,42 @@ class RobotiqEmulator:
             self.mode, self._ctl = "at_position", None
             self._status = _replace(self._status, obj=Obj.AT_POSITION)
 
-    def _ramp(self, goal: float, rate: float) -> bool:
-        """Move the command towards ``goal`` by ``rate * dt``; True once there."""
-        step = rate * self.dt
+    def _renew_monitor(self) -> None:
+        """A fresh monitor from here, the open gripper (after the activation and after each full opening).
+
+        The monitor judges whether a clamping branch starts from the open end by the lowest X it
+        has seen; over many grasps that end moves (the printed hinges creep: +0.08 mm after a
+        3 s hold at 2.5 N on the twin; the ringing after a ramp) and a grasp whose branch starts
+        more than the 0.2 mm interval above it would not be searched.  A new session per
+        opening keeps the open end where the gripper is.
+        """
+        self.monitor = Monitor(self.monitor.config)
+        smp = self._sample
+        self.monitor.update(smp.t, smp.current, smp.position)  # its first sample: this one
+        self._half = None
+
+    def _at_rest(self) -> bool:
+        """Whether the slider rested over the last :data:`REST_SAMPLES` (spread below ``rest_band``)."""
+        r = self._recent
+        return (len(r) == r.maxlen and all(math.isfinite(x) for x in r)
+                and max(r) - min(r) <= self.settings.rest_band)
+
+    def _ramp(self, goal: float, rate: float, soft: float = 0.0) -> bool:
+        """Move the command towards ``goal`` at ``rate``; True once there.
+
+        With ``soft`` [s] the last part is an exponential approach with that time constant (the
+        rate falls to ``|goal - command| / soft``): a ramp that stops at once excites the 9.5 Hz
+        stage mode (0.2 mm peak to peak after the 1 A/s activation ramp, decaying over seconds).
+        """
         c = self.command
-        self.command = goal if abs(goal - c) <= step else c + math.copysign(step, goal - c)
-        return self.command == goal
+        gap = goal - c
+        speed = min(rate, abs(gap) / soft) if soft > 0 else rate
+        step = speed * self.dt
+        if abs(gap) <= max(step, _RAMP_SNAP):
+            self.command = goal
+            return True
+        self.command = c + math.copysign(step, gap)
+        return False
 
     def _run(self, t: float, events: tuple[MonitorEvent, ...]) -> None:
         """The command law of the present mode (under the lock)."""
@@ -428,11 +492,17 @@ class RobotiqEmulator:
         if mode == "off":
             self._ramp(0.0, s.safe_rate)
         elif mode == "activating":
-            if self._ramp(s.open_current, s.release_rate):
+            self._recent.append(self._x)
+            if self._ramp(s.open_current, s.release_rate, s.soft_time):
                 if math.isnan(self._t_end):
                     self._t_end = t
-                elif t - self._t_end >= s.settle_time and math.isfinite(self._x):
-                    self.x_open = self._x
+                elif t - self._t_end >= s.settle_time and (self._at_rest() or t - self._t_end >= s.rest_timeout):
+                    if not self._at_rest():
+                        LOG.warning("activation: the slider did not come to rest within %g s (spread %.3g m over "
+                                    "%d samples); taking its mean as the open position", s.rest_timeout,
+                                    max(self._recent) - min(self._recent), len(self._recent))
+                    self.x_open = float(np.median(self._recent))
+                    self._renew_monitor()
                     self.mode = "stopped"
                     self._status = _replace(st, act=1, sta=3)
                     if self._applied.gto:
@@ -449,12 +519,15 @@ class RobotiqEmulator:
                 elif self._x >= self._target_x:
                     self.mode = "at_position"
                     self._status = _replace(st, obj=Obj.AT_POSITION)
+                    LOG.debug("t = %.3f s: closing reached rPR (X = %.6g m >= %.6g m)", t, self._x, self._target_x)
                 elif self.command >= s.max_current:
                     if math.isnan(self._t_end):
                         self._t_end = t
                     elif t - self._t_end >= s.end_time:
                         self.mode = "at_position"
                         self._status = _replace(st, obj=Obj.AT_POSITION)
+                        LOG.debug("t = %.3f s: closing ended at the current limit without contact (X = %.6g m)",
+                                  t, self._x)
                 else:
                     self._t_end = math.nan
             elif (ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period
@@ -465,7 +538,7 @@ class RobotiqEmulator:
             gain = estimate_actuator_force(self.params, 1.0, self._x) - estimate_actuator_force(self.params, 0.0, self._x)
             speed = s.scale.speed_of(self._applied.speed)
             rate = speed * (self.params.k + FREE_STIFFNESS_GUESS) / gain
-            done = self._ramp(s.open_current, rate)
+            done = self._ramp(s.open_current, rate, s.soft_time)
             if any(e.kind == EventKind.HALF_CONTACT for e in events):
                 self.mode = "stopped_on_contact"
                 self._status = _replace(st, obj=Obj.CONTACT_OPENING)
@@ -478,25 +551,29 @@ class RobotiqEmulator:
                 elif t - self._t_end >= s.settle_time:
                     self.mode = "at_position"
                     self._status = _replace(st, obj=Obj.AT_POSITION)
+                    if not self.monitor.in_contact:
+                        self._renew_monitor()
         elif mode == "releasing":
-            if self._ramp(s.open_current, s.release_rate):
+            if self._ramp(s.open_current, s.release_rate, s.soft_time):
                 if math.isnan(self._t_end):
                     self._t_end = t
                 elif t - self._t_end >= s.settle_time:
                     self._enter_off(Fault.RELEASE_COMPLETED)
         # at_position, stopped, stopped_on_contact: the command is held
 
-    def _publish(self) -> None:
-        """Encode the status and extras from the latest sample."""
+    def _publish(self, extras: bool = False) -> None:
+        """Encode the status and extras from the latest sample.
+
+        The extras go first: a client that saw gOBJ = 2 finds the diameter solved at that contact.
+        """
         s = self.settings
         with self._lock:
             st = _replace(self._status, position=s.scale.byte_of(self._x, self.x_open),
                           current=min(255, round(abs(self._i) / 0.01)))
             self._status = st
+            if extras or not self.samples % 10 or self._sensgrip_fault or self.samples <= 1:
+                self.extras = encode_extras(self._extras_values())  # 100 Hz: they change slowly, ~10 us
             self.registers = encode_status(st)
-            if self.samples % 10 and self._sensgrip_fault == 0 and self.samples > 1:
-                return  # the extras at 100 Hz: they change slowly and cost ~10 us to encode
-            self.extras = encode_extras(self._extras_values())
 
     def _extras_values(self) -> dict[str, Any]:
         m = self.monitor
@@ -543,7 +620,8 @@ class RobotiqEmulator:
         """What a live log records per sample (SI, plain data)."""
         m = self.monitor
         r = m.reading()
-        return {"t_s": self.t, "i_cmd_a": self.command, "i_vcm_a": self._i, "x_act_m": r.position,
+        x = math.nan if self._sample is None else self._sample.position  # the reading, as a rig logs it
+        return {"t_s": self.t, "i_cmd_a": self.command, "i_vcm_a": self._i, "x_act_m": x,
                 "f_hat_n": r.force, "f_hat_sigma_n": r.force_sigma, "k_drive_n_per_m": r.stiffness,
                 "k_drive_sigma_n_per_m": r.stiffness_sigma, "pose": int(r.pose), "mode": self.mode,
                 "gobj": self._status.obj, "gflt": self._status.flt}

@@ -90,12 +90,16 @@ class StepTwin:
         Pre-built fingers; None builds them.
     load : GripperLoad or None
         Pre-tabulated load for this seed's disk; None tabulates it (the costly part of set-up).
+    history : bool
+        Keep every sample for :meth:`log` (~400 B per sample, 1.4 GB per hour at 1 kHz); False
+        for a long-running plant (a server) that needs no log.
     """
 
     def __init__(self, config: TwinConfig, diameter: float | None, *, seed: int = 0, rate_hz: float = 1000.0,
                  initial_current: float = 0.0, fingers: Fingers | None = None,
-                 load: GripperLoad | None = None) -> None:
+                 load: GripperLoad | None = None, history: bool = True) -> None:
         owner = "StepTwin"
+        self.history = bool(history)
         if not isinstance(config, TwinConfig):
             raise InputError(f"{owner}: config must be a TwinConfig, got {type(config).__name__}")
         if diameter is not None:
@@ -183,9 +187,10 @@ class StepTwin:
         x_read = float(measure_position(x_true, i_true, self.config.encoder, self._encoder_noise, self._encoder_state))
         i_read = float(self.config.sensor.measure(command, i_true, self._current_noise))
         t = self._k / self.rate_hz
-        self._commands.append(command)
-        self._readings.append((i_read, x_read))
-        self._states.append(state)
+        if self.history:
+            self._commands.append(command)
+            self._readings.append((i_read, x_read))
+            self._states.append(state)
         self._state = self._plant.send(drive_input)
         self._k += 1
         return StepSample(t=t, current=i_read, position=x_read)
@@ -193,6 +198,8 @@ class StepTwin:
     def log(self) -> Log:
         """The run so far as a :class:`~sensgrip.io.Log` with the batch run's channels (ground truth included)."""
         n = self._k
+        if not self.history:
+            raise InputError("StepTwin.log: this plant was built with history=False and kept no samples")
         if n < 2:
             raise InputError(f"StepTwin.log: a log needs at least 2 samples, the run has {n}")
         states = np.array(self._states, dtype=float)
