@@ -67,7 +67,8 @@ class ContactState:
 
 
 def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
-                  prx: np.ndarray, pry: np.ndarray, need_hess: bool | None = None) -> ContactState:
+                  prx: np.ndarray, pry: np.ndarray, need_hess: bool | None = None,
+                  need_point: bool = True) -> ContactState:
     """Gap of every contact segment to ``disk`` with first and second derivatives.
 
     Parameters
@@ -81,20 +82,23 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         :func:`evaluate`.
     need_hess : bool or None
         Whether second derivatives are needed; None: only where some gap is negative.
+    need_point : bool
+        Whether the closest points are needed (else ``point`` is an empty (N, nc, 0) array).
 
     Notes
     -----
-    A segment's gap depends only on the bodies of its start point's chain and its own body,
-    so derivatives are computed on that padded subset (``mech.contact_subset``, shape
-    (nc, S)) for all contacts at once and scattered with a one-hot map.
+    Derivatives are taken with respect to every body rotation at once, (N, nc, nb): a gap
+    depends only on the bodies of its start point's chain (whose rotated chain vectors are
+    zero for the other bodies, so their entries vanish exactly) and on its own body (the
+    masks ``mech.contact_masks``), which adds the rotation of the segment's normal.
     """
-    sub, onehot = mech.contact_subset, mech.contact_onehot
-    nc, ns = sub.shape
-    ci = np.arange(nc)
+    nc = mech.contact_body.size
+    nb = cos.shape[1]
     centre = disk.centre_xy
     p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
-    jx = -pry[:, sub, ci[:, None]]  # (N, nc, S): d p1 / d delta on the subset (zero for padding)
-    jy = prx[:, sub, ci[:, None]]
+    jx = np.ascontiguousarray(np.swapaxes(pry, 1, 2))  # (N, nc, nb): d p1 / d delta (x: -ry, y: rx)
+    np.negative(jx, out=jx)
+    jy = np.ascontiguousarray(np.swapaxes(prx, 1, 2))
     hx, hy = -jy, jx  # diagonal second derivatives: -R S = -(rx, ry)
     cb, sb = cos[:, mech.contact_body], sin[:, mech.contact_body]  # (N, nc)
     e0x, e0y = mech.contact_e0[:, 0], mech.contact_e0[:, 1]
@@ -107,9 +111,9 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     sdist = dx * nx + dy * ny
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
-    at_body, diag, both = mech.contact_masks  # (1, nc, S), (1, 1, S, S), (1, nc, S, S)
+    at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
     n_rows = cos.shape[0]
-    all_interior = bool(np.all(interior))
+    all_interior = bool(interior.all())
 
     # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
     g_line = sdist - disk.radius
@@ -130,13 +134,16 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
         gap = np.where(interior, g_line, g_end)
         g_sub = np.where(interior[..., None], gr_line, gr_end)
-    grad = (g_sub[..., None, :] @ onehot[None])[..., 0, :]
-    tc = np.clip(t, 0.0, length)
-    point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+    grad = g_sub
+    if need_point:
+        tc = np.clip(t, 0.0, length)
+        point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+    else:
+        point = np.empty((n_rows, nc, 0))
     if need_hess is None:
-        need_hess = bool(np.any(gap < 0.0))
+        need_hess = bool((gap < 0.0).any())
     if not need_hess:  # only nu * hess enters the equations, and every nu is zero here
-        return ContactState(gap, grad, np.zeros((n_rows, nc, cos.shape[1], cos.shape[1])), point)
+        return ContactState(gap, grad, np.zeros((n_rows, nc, nb, nb)), point)
 
     cross = -(jx * -ny[..., None] + jy * nx[..., None])  # -(dp1_k . dn_b)
     h_line = diag * (-(hx * nx[..., None] + hy * ny[..., None]))[..., None]
@@ -150,8 +157,8 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         h_end = h_end - diag * (hx * ux[..., None] + hy * uy[..., None])[..., None]
         h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
-    hess = np.swapaxes(onehot, 1, 2)[None] @ h_sub @ onehot[None]
-    return ContactState(gap, grad, hess, point)
+    return ContactState(gap, grad, h_sub, point)
+
 
 
 @dataclass(frozen=True, slots=True)
@@ -171,8 +178,10 @@ class Equilibrium:
     gap : (N, nc) contact gaps [m]
     d_gap : (N, nc) d gap / dX [1]
     contact_point : (N, nc, 2) closest points on the segments [m]
-    points : (N, P, 2) tracked points [m]
     iterations : int
+
+    The tracked points of the result are evaluated once, from ``delta``, when the result is
+    built (:func:`~sensgrip.mechanics.result.build_result`), not for every batch.
     """
 
     x: np.ndarray
@@ -186,26 +195,28 @@ class Equilibrium:
     gap: np.ndarray
     d_gap: np.ndarray
     contact_point: np.ndarray
-    points: np.ndarray
     iterations: int
 
     @staticmethod
     def array_fields() -> tuple[str, ...]:
         """Names of the per-row array fields (every field but ``iterations``)."""
-        return tuple(f.name for f in dataclasses.fields(Equilibrium) if f.name != "iterations")
+        return _EQ_ARRAY_FIELDS
 
     def take(self, idx: np.ndarray | slice | int) -> "Equilibrium":
-        """Rows ``idx`` of every array."""
-        def pick(a: np.ndarray) -> np.ndarray:
-            out = a[idx]
-            return out if out.ndim == a.ndim else out[None]
-        return dataclasses.replace(self, **{f: pick(getattr(self, f)) for f in self.array_fields()})
+        """Rows ``idx`` of every array (an int keeps the row axis)."""
+        if isinstance(idx, (int, np.integer)):
+            idx = slice(idx, idx + 1) if idx != -1 else slice(-1, None)
+        return Equilibrium(*[getattr(self, f)[idx] for f in _EQ_ARRAY_FIELDS], iterations=self.iterations)
 
     @staticmethod
     def concat(parts: "list[Equilibrium]") -> "Equilibrium":
         """Rows of ``parts`` one after the other."""
-        return Equilibrium(**{f: np.concatenate([getattr(p, f) for p in parts]) for f in Equilibrium.array_fields()},
+        return Equilibrium(*[np.concatenate([getattr(p, f) for p in parts]) for f in _EQ_ARRAY_FIELDS],
                            iterations=max(p.iterations for p in parts))
+
+
+#: the per-row array fields of Equilibrium, in declaration order (its constructor's order)
+_EQ_ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Equilibrium) if f.name != "iterations")
 
 
 class Solver:
@@ -230,6 +241,11 @@ class Solver:
         self.n = self.nb + self.m + self.n_multipliers
         cx = mech.constraints.xcoef[:, None] * mech.slider_direction[None, :]
         self.c_x = cx.reshape(-1)  # (m,)  d c / d X
+        self._at_rest: Equilibrium | None = None  # cache of at_rest()
+        self._body_index = np.arange(self.nb)  # diagonal of the rotation block
+        self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
+        #: the disk clears the open gripper (checked once by the sweep, then kept)
+        self.object_checked = False
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
         """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
@@ -248,7 +264,15 @@ class Solver:
         n_rows = delta.shape[0]
         cos, sin = np.cos(delta), np.sin(delta)
         u = mech.slider_direction
-        cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
+        closed = bool(active.any()) if self.n_multipliers else False
+        # the contacts enter unless a unilateral law has them all open (their rows say nu = 0)
+        with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
+        if with_contacts:  # loops and contact start points in one evaluation, sliced apart
+            e = mech.constraints.n
+            val, rx, ry = evaluate(mech.kkt_exprs, cos, sin, x, u)
+            cval, crx, cry = val[:, :e], rx[:, :, :e], ry[:, :, :e]
+        else:
+            cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
         res = np.zeros((n_rows, self.n))
         jac = np.zeros((n_rows, self.n, self.n))
         # loop closure
@@ -258,33 +282,33 @@ class Solver:
         jmat[:, 1::2, :] = np.swapaxes(crx, 1, 2)
         jac[:, nb:nb + m, :nb] = jmat
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
-        # springs and constraint curvature
+        # springs and constraint curvature, written straight into the Jacobian's first block
         grad = delta @ mech.spring_matrix.T + np.einsum("nmk,nm->nk", jmat, lam)
         hdiag = -(np.einsum("nke,ne->nk", crx, lam[:, 0::2]) + np.einsum("nke,ne->nk", cry, lam[:, 1::2]))
-        hess = np.broadcast_to(mech.spring_matrix, (n_rows, nb, nb)).copy()
-        hess[:, np.arange(nb), np.arange(nb)] += hdiag
+        hess = jac[:, :nb, :nb]
+        hess[...] = mech.spring_matrix
+        hess[:, self._body_index, self._body_index] += hdiag
         extras: dict = {}
         if self.disk is not None:
-            if self.n_multipliers and not need_contacts and not np.any(active):
+            if not with_contacts:
                 self._open_constraint_rows(res, jac, nu)
             else:
-                pts, prx, pry = evaluate(mech.contact_starts, cos, sin, x, u)
+                pts, prx, pry = val[:, e:], rx[:, :, e:], ry[:, :, e:]
                 cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
-                                   need_hess=bool(np.any(active)) if self.n_multipliers else None)
+                                   need_hess=closed if self.n_multipliers else None, need_point=False)
                 extras["contact"] = cs
                 if self.n_multipliers:
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess)
                 else:
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
-        jac[:, :nb, :nb] = hess
         return res, jac, extras
 
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
         """Unilateral law, every contact open: the multiplier rows say nu = 0."""
         k0 = self.nb + self.m
-        idx = np.arange(self.nc)
-        jac[:, k0 + idx, k0 + idx] = 1.0
+        idx = self._multiplier_index
+        jac[:, idx, idx] = 1.0
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
@@ -295,8 +319,8 @@ class Solver:
         hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
         jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
-        idx = np.arange(self.nc)
-        jac[:, k0 + idx, k0 + idx] = np.where(active, 0.0, 1.0)
+        idx = self._multiplier_index
+        jac[:, idx, idx] = np.where(active, 0.0, 1.0)
         res[:, k0:k0 + self.nc] = np.where(active, cs.gap, nu)
 
     def _force_law_terms(self, cs: ContactState, grad: np.ndarray, hess: np.ndarray) -> np.ndarray:
@@ -341,9 +365,9 @@ class Solver:
         for it in range(1, MAX_ITER + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
             step = _solve(jac, -res)
-            bad = ~np.all(np.isfinite(step), axis=1)
+            bad = ~np.isfinite(step).all(axis=1)
             step[bad] = 0.0
-            big = np.max(np.abs(step[:, :self.nb]), axis=1)
+            big = np.abs(step[:, :self.nb]).max(axis=1)
             scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
             step *= scale[:, None]
             self._apply(step, delta, lam, nu)
@@ -352,15 +376,15 @@ class Solver:
             # final correction in _finish leaves a force error of order (angle step x force
             # step), so the force step may be looser than the target here.
             converged = (~bad) & (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT) & (scale == 1.0)
-            if np.all(converged):
+            if converged.all():
                 break
         eq, correction = self._finish(x, delta, lam, nu, act, it)
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
-        ok = (converged & np.all(np.isfinite(eq.delta), axis=1) & np.isfinite(eq.stiffness)
+        ok = (converged & np.isfinite(eq.delta).all(axis=1) & np.isfinite(eq.stiffness)
               & (correction < TOL_ANGLE))
-        if raise_on_failure and not np.all(ok):
+        if raise_on_failure and not ok.all():
             bad_x = x[~ok]
             raise ConvergenceError(
                 f"equilibrium did not converge in {MAX_ITER} Newton iterations at {bad_x.size} slider position(s), "
@@ -375,10 +399,19 @@ class Solver:
             nu += step[:, self.nb + self.m:]
 
     def at_rest(self) -> Equilibrium:
-        """The as-built pose at X = 0 (zero rotations and forces) with its tangent."""
-        nm = self.n_multipliers
-        return self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
-                            np.zeros((1, nm), bool), 0)[0]
+        """The as-built pose at X = 0 (zero rotations and forces) with its tangent.
+
+        The same for every sweep of this solver, so it is solved once and kept, its arrays
+        read-only (nothing downstream writes into an equilibrium).
+        """
+        if self._at_rest is None:
+            nm = self.n_multipliers
+            eq = self._finish(np.zeros(1), np.zeros((1, self.nb)), np.zeros((1, self.m)), np.zeros((1, nm)),
+                              np.zeros((1, nm), bool), 0)[0]
+            for f in _EQ_ARRAY_FIELDS:
+                getattr(eq, f).setflags(write=False)
+            self._at_rest = eq
+        return self._at_rest
 
     def refresh(self, eq: Equilibrium, active: np.ndarray) -> Equilibrium:
         """Re-evaluate a converged state with another active set (new tangent, same point)."""
@@ -399,18 +432,19 @@ class Solver:
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
         sol = _solve(jac, rhs)
         corr = sol[:, :, 0]
-        size = np.max(np.abs(corr[:, :self.nb]), axis=1, initial=0.0)
-        size = np.where(np.all(np.isfinite(corr), axis=1), size, np.inf)
-        self._apply(np.nan_to_num(corr), delta, lam, nu)
+        size = np.abs(corr[:, :self.nb]).max(axis=1, initial=0.0)
+        finite = np.isfinite(corr).all(axis=1)
+        if finite.all():
+            self._apply(corr, delta, lam, nu)
+        else:
+            size = np.where(finite, size, np.inf)
+            self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
         return self.package(x, delta, lam, nu, act, tang, iterations), size
 
     def package(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
                 tang: np.ndarray, iterations: int = 0) -> Equilibrium:
         """Build an :class:`Equilibrium` from a solution and its tangent dy/dX."""
-        cos, sin = np.cos(delta), np.sin(delta)
-        u = self.mech.slider_direction
-        pts, _, _ = evaluate(self.mech.points, cos, sin, x, u)
         d_delta = tang[:, :self.nb]
         d_lam = tang[:, self.nb:self.nb + self.m]
         mult = self.mech.multiplicity
@@ -420,10 +454,8 @@ class Solver:
         if self.disk is None:
             zeros = np.zeros((n_rows, 0))
             return Equilibrium(x, delta, lam, zeros, force, stiffness, d_delta, zeros, zeros, zeros,
-                               np.zeros((n_rows, 0, 2)), pts, iterations)
-        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, u)
-        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
-        d_gap = np.einsum("njk,nk->nj", cs.grad, d_delta)
+                               np.zeros((n_rows, 0, 2)), iterations)
+        cs, d_gap = self._contacts_of(x, delta, d_delta)
         if self.n_multipliers:
             nu_out = nu.copy()
             d_nu = tang[:, self.nb + self.m:]
@@ -431,7 +463,25 @@ class Solver:
             nu_out, slope = self.law.normal_force(cs.gap)
             d_nu = slope * d_gap
         return Equilibrium(x, delta, lam, nu_out, force, stiffness, d_delta, d_nu, cs.gap, d_gap, cs.point,
-                           pts, iterations)
+                           iterations)
+
+    def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
+        """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
+        cos, sin = np.cos(delta), np.sin(delta)
+        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
+        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
+        return cs, np.einsum("njk,nk->nj", cs.grad, d_delta)
+
+    def with_open_contacts(self, free: Equilibrium) -> Equilibrium:
+        """Rows of the free motion (solved without an object, same mechanism) as rows of this
+        solver's branch with every unilateral contact open: the same equations (open contacts
+        carry no force and do not enter them), plus the gaps to this object."""
+        if not self.n_multipliers or free.nu.shape[1]:
+            raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
+        cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
+        zeros = np.zeros((free.x.size, self.nc))
+        return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),
+                           cs.gap, d_gap, cs.point, free.iterations)
 
     def solve_event(self, guess: Equilibrium, active: np.ndarray, j: int) -> tuple[Equilibrium, bool]:
         """Locate a contact event: the equilibrium where contact ``j`` switches, X unknown.
@@ -478,9 +528,9 @@ class Solver:
                 big[0, n, :nb] = cs.grad[0, j]
                 r[0, n] = cs.gap[0, j]
             step = _solve(big, -r)
-            if not np.all(np.isfinite(step)):
+            if not np.isfinite(step).all():
                 break
-            big_angle = np.max(np.abs(step[0, :nb]))
+            big_angle = np.abs(step[0, :nb]).max()
             if big_angle > MAX_STEP:
                 step *= MAX_STEP / big_angle
             self._apply(step[:, :n], delta, lam, nu)
