@@ -1,4 +1,5 @@
-"""Twin logs, calibration and one closed-loop grasp shared by the online tests (seeded; once per session)."""
+"""Twin logs, calibration and one closed-loop grasp shared by the online tests (seeded; once per session),
+and the Robotiq emulator on the twin ticked by a test (``make_rig``)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
 from sensgrip.online import Monitor
 from sensgrip.online.controller import GraspReport, GraspSettings, grasp_monitor_config, run_grasp
+from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator
+from sensgrip.online.robotiq import EXTRAS, Obj, RobotiqRequest, RobotiqScale, encode_request, from_int16
 from sensgrip.twin.simulate import TwinConfig
 from sensgrip.twin.stepper import StepTwin
 from sensgrip.units import MM
@@ -64,3 +67,73 @@ def feed(monitor: Monitor, t: np.ndarray, current: np.ndarray, position: np.ndar
     for a, b, c in zip(t.tolist(), current.tolist(), position.tolist(), strict=True):
         events.extend(monitor.update(a, b, c))
     return events
+
+
+# -- the Robotiq emulator on the twin, ticked by a test (test_emulator.py, test_live_log.py) -------
+
+#: register offsets of the extras by name
+X = {name: off for off, name, _, _ in EXTRAS}
+
+
+class Clock:
+    """A wall clock the test moves."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@dataclass
+class Rig:
+    emu: RobotiqEmulator
+    plant: StepTwin
+    clock: Clock
+
+    def status(self) -> dict[str, int]:
+        r = self.emu.registers
+        s = r[0] >> 8
+        return {"act": s & 1, "gto": (s >> 3) & 1, "sta": (s >> 4) & 3, "obj": (s >> 6) & 3, "flt": r[1] >> 8,
+                "gpr": r[1] & 0xFF, "gpo": r[2] >> 8, "gcu": r[2] & 0xFF}
+
+    def extra(self, name: str, scale: float = 1.0) -> float | None:
+        return from_int16(self.emu.extras[X[name]], scale)
+
+    def run(self, seconds: float, until=None) -> bool:
+        """Tick for up to ``seconds`` of twin time, the client polling (the watchdog stays quiet)."""
+        for _ in range(round(seconds * 1000)):
+            self.emu.tick()
+            self.clock.now += 1e-3
+            self.emu.touch()
+            if until is not None and until(self.status()):
+                return True
+        return until is None
+
+    def write(self, **request: int) -> None:
+        self.emu.write(1000, encode_request(RobotiqRequest(**request)))
+
+    def activate(self) -> None:
+        self.write()  # reset, as every client does first
+        self.run(0.01)
+        self.write(act=1, gto=1)
+        assert self.run(5.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
+
+
+def _make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
+    config = TwinConfig(load_design("nylon"))
+    if plant is None:
+        plant = StepTwin(config, None if diameter_mm is None else diameter_mm * MM, seed=3, initial_current=0.0)
+    clock = Clock()
+    monitor = Monitor(grasp_monitor_config(calibration, gripper))
+    emu = RobotiqEmulator(plant, monitor, EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke),
+                                                           **settings), clock=clock)
+    return Rig(emu, plant, clock)
+
+
+@pytest.fixture
+def make_rig(calibration, gripper):
+    """``make_rig(diameter_mm=92, plant=None, **EmulatorSettings fields) -> Rig`` on seed 3."""
+    def make(diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
+        return _make_rig(calibration, gripper, diameter_mm, plant, **settings)
+    return make

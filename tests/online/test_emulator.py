@@ -4,84 +4,22 @@ scenario of a grasp, and every fault that must leave the twin safe (current off)
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 
 import pytest
 
-from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError, StrokeError
 from sensgrip.online import Monitor
-from sensgrip.online.controller import grasp_monitor_config
 from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator, SafeStop
-from sensgrip.online.robotiq import EXTRAS, Fault, Obj, RobotiqRequest, RobotiqScale, encode_request, from_int16
-from sensgrip.twin.simulate import TwinConfig
-from sensgrip.twin.stepper import StepTwin
-from sensgrip.units import MM
+from sensgrip.online.robotiq import EXTRAS, Fault, Obj, RobotiqRequest, RobotiqScale
 
 X = {name: off for off, name, _, _ in EXTRAS}
 #: the thesis's force accuracy, 2 % of its 4 N full scale (III.B) [N]
 FORCE_ACCURACY = 0.08
 
 
-class Clock:
-    """A wall clock the test moves."""
-
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-@dataclass
-class Rig:
-    emu: RobotiqEmulator
-    plant: StepTwin
-    clock: Clock
-
-    def status(self) -> dict[str, int]:
-        r = self.emu.registers
-        s = r[0] >> 8
-        return {"act": s & 1, "gto": (s >> 3) & 1, "sta": (s >> 4) & 3, "obj": (s >> 6) & 3, "flt": r[1] >> 8,
-                "gpr": r[1] & 0xFF, "gpo": r[2] >> 8, "gcu": r[2] & 0xFF}
-
-    def extra(self, name: str, scale: float = 1.0) -> float | None:
-        return from_int16(self.emu.extras[X[name]], scale)
-
-    def run(self, seconds: float, until=None) -> bool:
-        """Tick for up to ``seconds`` of twin time, the client polling (the watchdog stays quiet)."""
-        for _ in range(round(seconds * 1000)):
-            self.emu.tick()
-            self.clock.now += 1e-3
-            self.emu.touch()
-            if until is not None and until(self.status()):
-                return True
-        return until is None
-
-    def write(self, **request: int) -> None:
-        self.emu.write(1000, encode_request(RobotiqRequest(**request)))
-
-    def activate(self) -> None:
-        self.write()  # reset, as every client does first
-        self.run(0.01)
-        self.write(act=1, gto=1)
-        assert self.run(5.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
-
-
-def make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
-    config = TwinConfig(load_design("nylon"))
-    if plant is None:
-        plant = StepTwin(config, None if diameter_mm is None else diameter_mm * MM, seed=3, initial_current=0.0)
-    clock = Clock()
-    monitor = Monitor(grasp_monitor_config(calibration, gripper))
-    emu = RobotiqEmulator(plant, monitor, EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke),
-                                                           **settings), clock=clock)
-    return Rig(emu, plant, clock)
-
-
 @pytest.fixture
-def rig(calibration, gripper) -> Rig:
-    return make_rig(calibration, gripper)
+def rig(make_rig):
+    return make_rig()
 
 
 def test_grasp_92mm_through_the_registers(rig):
@@ -116,9 +54,9 @@ def test_grasp_92mm_through_the_registers(rig):
     assert not rig.emu.monitor.in_contact
 
 
-def test_close_empty_to_a_position_reports_at_position(calibration, gripper):
+def test_close_empty_to_a_position_reports_at_position(make_rig):
     """No object: rPR = 100 is reached, gOBJ = 3, the position within 3 counts (the ramp's lag)."""
-    rig = make_rig(calibration, gripper, diameter_mm=None)
+    rig = make_rig(diameter_mm=None)
     rig.activate()
     rig.write(act=1, gto=1, position=100, speed=128, force=50)
     assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
@@ -127,7 +65,7 @@ def test_close_empty_to_a_position_reports_at_position(calibration, gripper):
     assert st["obj"] == Obj.AT_POSITION and abs(st["gpo"] - 100) <= 3, st
 
 
-def _assert_safe(rig: Rig, flt: int, code: int) -> None:
+def _assert_safe(rig, flt: int, code: int) -> None:
     st = rig.status()
     assert (st["act"], st["sta"], st["flt"]) == (0, 0, flt)
     assert rig.extra("sensgrip_fault") == code
@@ -135,7 +73,7 @@ def _assert_safe(rig: Rig, flt: int, code: int) -> None:
     assert rig.emu.command == 0.0 and rig.emu.mode == "off"
 
 
-def _grip(rig: Rig) -> None:
+def _grip(rig) -> None:
     rig.activate()
     rig.write(act=1, gto=1, position=255, speed=255, force=128)
     assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
@@ -167,8 +105,8 @@ def test_client_lost_mid_grasp_stops_safe_but_not_when_idle(rig, caplog):
     _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.CLIENT_LOST)
 
 
-def test_watchdog_stops_a_motion_without_requests(calibration, gripper):
-    rig = make_rig(calibration, gripper, watchdog=1.0)
+def test_watchdog_stops_a_motion_without_requests(make_rig):
+    rig = make_rig(watchdog=1.0)
     rig.activate()
     rig.write(act=1, gto=1, position=255, speed=255, force=128)
     for _ in range(1200):  # 1.2 s of wall clock without a request, during the closing
@@ -222,8 +160,8 @@ class FailingPlant:
         return StepSample(t=(self.k - 1) * 1e-3, current=command, position=0.0)
 
 
-def test_plant_error_halts_and_stops_safe(calibration, gripper, caplog):
-    rig = make_rig(calibration, gripper, plant=FailingPlant())
+def test_plant_error_halts_and_stops_safe(make_rig, caplog):
+    rig = make_rig(plant=FailingPlant())
     with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
         rig.run(0.01)
     assert rig.emu.halted and rig.emu.samples == 2

@@ -10,11 +10,10 @@ pytest.importorskip("mcap", reason="MCAP logs need the mcap extra")
 from sensgrip.io import read_log  # noqa: E402
 from sensgrip.online.live_log import FIELDS, LiveRecorder  # noqa: E402
 from sensgrip.online.robotiq import Obj  # noqa: E402
-from tests.online.test_emulator import make_rig  # noqa: E402
 
 
-def test_live_log_of_a_grasp_reads_back(tmp_path, calibration, gripper):
-    rig = make_rig(calibration, gripper)
+def test_live_log_of_a_grasp_reads_back(tmp_path, make_rig):
+    rig = make_rig()
     path = tmp_path / "live.mcap"
     rec = LiveRecorder(rig.emu, path, every=10)
     rig.emu.tick = _recording(rig.emu.tick, rec)
