@@ -1,0 +1,237 @@
+"""The Robotiq emulator on the twin, ticked by the test (no server, no wall clock): the register
+scenario of a grasp, and every fault that must leave the twin safe (current off)."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+
+from sensgrip.errors import InputError, StrokeError
+from sensgrip.online import Monitor
+from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator, SafeStop
+from sensgrip.online.robotiq import EXTRAS, Fault, Obj, RobotiqRequest, RobotiqScale
+
+X = {name: off for off, name, _, _ in EXTRAS}
+#: the thesis's force accuracy, 2 % of its 4 N full scale (III.B) [N]
+FORCE_ACCURACY = 0.08
+
+
+@pytest.fixture
+def rig(make_rig):
+    return make_rig()
+
+
+def test_grasp_92mm_through_the_registers(rig):
+    """Activate, close on the 92 mm disk: gOBJ = 2, diameter and force in the extras; open: gOBJ = 3 at 0."""
+    assert rig.status()["act"] == 0 and rig.emu.command == 0.0  # current off before activation
+    rig.activate()
+    assert rig.status()["gpo"] <= 1  # position 0 is the open rest found by the activation
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    st = rig.status()
+    assert st["obj"] == Obj.MOVING and st["gpr"] == 255  # acknowledged in the same write
+    assert rig.run(5.0, until=lambda s: s["obj"] != Obj.MOVING)
+    st = rig.status()
+    assert st["obj"] == Obj.CONTACT_CLOSING
+    assert 20 < st["gpo"] < 255  # stopped on the object, short of the end
+    rig.run(3.0)  # regulate to the target and hold
+    d, d_sigma = rig.extra("diameter_10um", 1e-5), rig.extra("diameter_sigma_um", 1e-6)
+    true_d = rig.plant.disk.diameter
+    # the monitor's 1-sigma; 3 sigma covers 99.7 % of a Gaussian estimate
+    assert abs(d - true_d) < 3 * d_sigma, (d, d_sigma, true_d)
+    target = RobotiqScale(stroke=10e-3).force_of(128)
+    assert rig.extra("force_target_mn", 1e-3) == pytest.approx(target, abs=1e-3)  # one count of 1 mN
+    assert abs(rig.extra("force_mn", 1e-3) - target) < FORCE_ACCURACY
+    flags = int(rig.emu.extras[X["flags"]])
+    assert flags & 1 and flags & 8  # in contact, diameter valid
+    assert rig.extra("f_proximal_mn", 1e-3) > 0.0
+    rig.write(act=1, gto=1, position=0, speed=255, force=128)
+    assert rig.status()["obj"] == Obj.MOVING
+    assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+    st = rig.status()
+    assert st["obj"] == Obj.AT_POSITION
+    assert st["gpo"] <= 2  # back at the open rest within 2 counts (78 um: the printed hinges' creep)
+    assert not rig.emu.monitor.in_contact
+
+
+def test_close_empty_to_a_position_reports_at_position(make_rig):
+    """No object: rPR = 100 is reached, gOBJ = 3, the position within 3 counts (the ramp's lag)."""
+    rig = make_rig(diameter_mm=None)
+    rig.activate()
+    rig.write(act=1, gto=1, position=100, speed=128, force=50)
+    assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+    rig.run(0.5)
+    st = rig.status()
+    assert st["obj"] == Obj.AT_POSITION and abs(st["gpo"] - 100) <= 3, st
+
+
+def _assert_safe(rig, flt: int, code: int) -> None:
+    st = rig.status()
+    assert (st["act"], st["sta"], st["flt"]) == (0, 0, flt)
+    assert rig.extra("sensgrip_fault") == code
+    rig.run(0.5)  # 5 A/s from at most 1.4 A: off within 0.28 s
+    assert rig.emu.command == 0.0 and rig.emu.mode == "off"
+
+
+def _grip(rig) -> None:
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
+
+
+def test_bad_write_mid_grasp_is_refused_logged_and_stops_safe(rig, caplog):
+    _grip(rig)
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        with pytest.raises(InputError, match=r"register 1000 = 0x0940 sets reserved bits"):
+            rig.emu.write(1000, [0x0940, 255, 0xFFFF])
+    assert "gripper stopped safe: rejected write of [2368, 255, 65535] at register 1000" in caplog.text
+    _assert_safe(rig, Fault.INTERNAL, SafeStop.BAD_WRITE)
+    # a go-to without the reset does nothing; reset + activate clears the fault
+    rig.write(act=1, gto=1, position=255)
+    rig.run(0.1)
+    assert rig.emu.mode == "off"
+    rig.activate()
+    assert rig.status()["flt"] == 0 and rig.extra("sensgrip_fault") == 0
+
+
+def test_client_lost_mid_grasp_stops_safe_but_not_when_idle(rig, caplog):
+    rig.activate()
+    with caplog.at_level(logging.INFO, logger="sensgrip.online.emulator"):
+        rig.emu.client_lost("client went away")
+    assert rig.emu.mode == "at_position" and "nothing to stop" in caplog.text
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
+    rig.emu.client_lost("client went away")
+    _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.CLIENT_LOST)
+
+
+def test_watchdog_stops_a_motion_without_requests(make_rig):
+    rig = make_rig(watchdog=1.0)
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    for _ in range(1200):  # 1.2 s of wall clock without a request, during the closing
+        rig.emu.tick()
+        rig.clock.now += 1e-3
+    _assert_safe(rig, Fault.NO_COMMUNICATION, SafeStop.WATCHDOG)
+
+
+def test_goto_without_activation_is_the_manuals_fault_07(rig):
+    rig.write(gto=1, position=255)
+    rig.run(0.01)
+    st = rig.status()
+    assert (st["flt"], st["act"]) == (Fault.NOT_ACTIVATED, 0) and rig.emu.command == 0.0
+    rig.activate()
+    assert rig.status()["flt"] == 0
+
+
+def test_a_safe_stop_waits_for_the_reset(rig):
+    """After a safe stop with rACT still 1, a go-to does nothing and the fault stays until the reset."""
+    rig.activate()
+    rig.emu.stop_safe(SafeStop.CLIENT_LOST, "test")
+    rig.write(act=1, gto=1, position=255)
+    rig.run(0.1)
+    assert rig.emu.mode == "off" and rig.status()["flt"] == Fault.NO_COMMUNICATION
+    rig.write()
+    rig.run(0.01)
+    assert rig.status()["flt"] == 0
+
+
+def test_automatic_release_opens_and_needs_a_reset(rig):
+    _grip(rig)
+    rig.write(act=1, gto=1, atr=1, position=255, speed=255, force=128)
+    rig.run(0.01)
+    assert rig.status()["flt"] == Fault.RELEASE_IN_PROGRESS
+    assert rig.run(5.0, until=lambda s: s["flt"] == Fault.RELEASE_COMPLETED)
+    assert rig.emu.mode == "off"
+
+
+class FailingPlant:
+    """A plant whose slider leaves the stroke at the third sample."""
+
+    def __init__(self) -> None:
+        self.k = 0
+
+    def step(self, command: float):
+        from sensgrip.twin.stepper import StepSample
+
+        self.k += 1
+        if self.k > 2:
+            raise StrokeError("slider beyond the tabulated stroke (test)")
+        return StepSample(t=(self.k - 1) * 1e-3, current=command, position=0.0)
+
+
+def test_plant_error_halts_and_stops_safe(make_rig, caplog):
+    rig = make_rig(plant=FailingPlant())
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        rig.run(0.01)
+    assert rig.emu.halted and rig.emu.samples == 2
+    assert "the plant failed at t = 0.001 s: slider beyond the tabulated stroke (test)" in caplog.text
+    assert rig.extra("sensgrip_fault") == SafeStop.PLANT_ERROR
+
+
+def test_settings_are_validated():
+    with pytest.raises(InputError, match=r"EmulatorSettings: open_current must be a finite number >= -1.4 and <= 0"):
+        EmulatorSettings(RobotiqScale(stroke=10e-3), open_current=0.5)
+    with pytest.raises(InputError, match=r"RobotiqEmulator: plant must have a step\(command\) method"):
+        RobotiqEmulator(object(), None, None)
+
+
+def test_watchdog_is_off_by_default(rig):
+    """A Robotiq client may stay silent while it holds: no safe stop without a watchdog."""
+    _grip(rig)
+    for _ in range(2000):
+        rig.emu.tick()
+        rig.clock.now += 1e-3
+    assert rig.emu.mode == "gripping"
+
+
+def test_an_internal_error_stops_safe_once_and_ramps_the_current_off(rig, caplog, monkeypatch):
+    _grip(rig)
+
+    def broken(*args):
+        raise ValueError("a bug in the monitor (test)")
+
+    monkeypatch.setattr(Monitor, "update", broken)  # the class: a Monitor has slots
+    with caplog.at_level(logging.ERROR, logger="sensgrip.online.emulator"):
+        rig.run(0.5)
+    assert caplog.text.count("the emulator failed at t =") == 1  # logged once, not every sample
+    assert "ValueError: a bug in the monitor (test)" in caplog.text
+    assert rig.emu.command == 0.0 and rig.extra("sensgrip_fault") == SafeStop.INTERNAL
+
+
+def test_a_reset_written_before_leaving_is_not_a_fault(rig):
+    """The commander resets and disconnects within one sample: the reset wins, no safe stop."""
+    _grip(rig)
+    rig.write()
+    rig.emu.client_lost("client went away")
+    rig.run(0.5)
+    assert rig.emu.mode == "off" and rig.status()["flt"] == 0 and rig.extra("sensgrip_fault") == 0
+    assert rig.emu.command == 0.0
+
+
+def test_a_new_force_while_gripping_regulates_to_it_without_letting_go(rig):
+    """rFR changed during a grip: the write acknowledges (gOBJ 0), then gOBJ 2 again and F^ at the new target."""
+    _grip(rig)
+    rig.run(2.0)
+    rig.write(act=1, gto=1, position=255, speed=255, force=200)
+    assert rig.status()["obj"] == Obj.MOVING
+    rig.run(0.01)
+    assert rig.status()["obj"] == Obj.CONTACT_CLOSING and rig.emu.mode == "gripping"
+    rig.run(3.0)
+    target = RobotiqScale(stroke=10e-3).force_of(200)
+    assert abs(rig.extra("force_mn", 1e-3) - target) < FORCE_ACCURACY
+    assert rig.emu.monitor.in_contact
+
+
+def test_repeated_grasps_are_each_detected(rig):
+    """Three grasps with 3 s holds at 2.3 N: the printed hinges creep the open rest up (~0.08 mm
+    a grasp on the twin), yet each closing stops on the disk (the monitor restarts at each opening)."""
+    rig.activate()
+    for _ in range(3):
+        rig.write(act=1, gto=1, position=255, speed=255, force=200)
+        assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+        assert rig.status()["obj"] == Obj.CONTACT_CLOSING
+        rig.run(3.0)
+        rig.write(act=1, gto=1, position=0, speed=255, force=200)
+        assert rig.run(8.0, until=lambda s: s["obj"] != Obj.MOVING)
+        assert rig.status()["obj"] == Obj.AT_POSITION
