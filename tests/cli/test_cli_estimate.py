@@ -54,10 +54,6 @@ def test_analyze_json_contract(logs, capsys):
     assert plot.stat().st_size > 10_000
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8 refit: on the refitted nylon preset the detector reports a releasing "
-                   "half-contact onset at X = 4.53 mm, at the top of the 0.2-0.8 A sine, although no contact force is "
-                   "ever non-zero (X reaches 4.68 mm, the 84 mm disk is touched at 6.0 mm); a false onset of the pose "
-                   "detector (issue 7), left for its owner")
 def test_grasp_without_contact_says_so(logs, tmp_path, capsys):
     from sensgrip.backends.twin import TwinBackend
     from sensgrip.experiments import Grasp, run

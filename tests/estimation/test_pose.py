@@ -115,3 +115,22 @@ def test_bad_arguments():
         detect_contact_onsets(t, x, x, method="magic")
     with pytest.raises(InputError, match=r"path must hold \+1 \(clamping\) or -1"):
         detect_contact_onsets(t, x, x, path=np.zeros(x.size, dtype=int))
+
+
+def test_a_kink_just_before_a_turning_point_is_no_contact_but_a_lock_is():
+    """A closed side shorter than a window counts only for a lock (FULL_CONTACT_RATIO x the free stiffness):
+    a mild kink 0.15 mm before the end of a path is the command turning, a 40x rise there is a contact stop."""
+    from sensgrip.estimation.pose import path_breakpoints
+
+    x = np.linspace(0.0, 3.0e-3, 3001)
+    rng = np.random.default_rng(4)
+    noise = rng.normal(0.0, 2e-5, x.size)  # 20 uN: a clean F^
+
+    def force(k_after: float) -> np.ndarray:
+        kink = 2.85e-3
+        return 200.0 * x + (k_after - 200.0) * np.clip(x - kink, 0.0, None) + noise
+
+    mild, _ = path_breakpoints(force(300.0), x)
+    assert mild == []
+    lock, _ = path_breakpoints(force(8000.0), x)
+    assert len(lock) == 1 and lock[0][0] == pytest.approx(2.85e-3, abs=10e-6)  # 2 bins of the 5 um grid

@@ -531,6 +531,13 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
         # end, to 0.08 mm from it, and the releasing path's onset came out 7 mm early)
         if u - b.u[0] < half_bins * step / b.scale:
             continue
+        # a closed side shorter than a window is a slider stopped by contact, or a turning point of
+        # the command: only the first makes the force climb at a near-standing slider, so a short
+        # closed side needs a lock's stiffness, FULL_CONTACT_RATIO times the free gripper's (an
+        # untouched 84 mm grasp showed a 154 -> 281 N/m kink 0.15 mm before its turning point)
+        k_open = float(np.median(left[half_bins:c])) if c > half_bins else k0
+        if (b.u[-1] - u) * b.scale < window and k1 <= FULL_CONTACT_RATIO * max(k_open, k0):
+            continue
         if k1 > k0:
             out.append((b.x0 + u * b.scale, su * b.scale, k0 / b.scale, k1 / b.scale))
             kept.append(c)
