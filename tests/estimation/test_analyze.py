@@ -70,3 +70,21 @@ def test_no_false_contact_where_the_free_gripper_stiffens(method, calibration, t
     assert all(o.x > 2.0e-3 for o in res.onsets)  # every true touch of this disk lies beyond 3 mm
     free = log.channel("x_act_m") < 0.0
     assert np.all(res.pose.pose[free] == Pose.NO_CONTACT)
+
+
+def test_a_model_that_cannot_tabulate_the_grasp_gives_a_note_not_a_traceback(monkeypatch, calibration, grasp_log_92):
+    """A linkage the model cannot follow to a lock (e.g. a disk the distal phalanx alone blocks) costs the contact
+    forces, with the solver's reason in the notes; the rest of the analysis stands."""
+    import sensgrip.estimation.analyze as analyze_module
+    from sensgrip.design.loader import load_design
+    from sensgrip.errors import LinkageClosureError
+    from sensgrip.mechanics import GripperModel
+
+    def blocked(*args, **kwargs):
+        raise LinkageClosureError("design 'nylon': the rigid object blocks the slider at X = 2.75 mm")
+
+    monkeypatch.setattr(analyze_module, "estimate_contact_forces", blocked)
+    monkeypatch.setattr(analyze_module, "hinge_scale_from_lock", blocked)
+    res = analyze(grasp_log_92, calibration, design=GripperModel(load_design("nylon")))
+    assert res.contact_forces is None and res.diameter is not None
+    assert any(n.startswith("no contact forces: design 'nylon': the rigid object blocks") for n in res.notes)

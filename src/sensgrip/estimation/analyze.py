@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.design.model import GripperDesign
-from sensgrip.errors import InputError, LogFormatError, ObjectSizeError
+from sensgrip.errors import InputError, LogFormatError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.estimation.force import ForceCalibration, ForceEstimate, estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
@@ -230,13 +230,14 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                 scale, _ = hinge_scale_from_lock(float(fe.force[full.index]), float(fe.sigma[full.index]),
                                                  diameter.diameter, gripper, finger_delay=delay,
                                                  position_at_lock=float(x[full.index]), onset_x=onset_x)
-            except (ObjectSizeError, InputError) as exc:
+            except (ObjectSizeError, InputError, SolverError) as exc:
                 notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
         try:
             contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
                                                      diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
                                                      onset_x=onset_x, stiffness_scale=scale, finger_delay=delay)
-        except ObjectSizeError as exc:
+        except (ObjectSizeError, SolverError) as exc:
+            # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
             notes.append(f"no contact forces: {exc}")
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
