@@ -40,12 +40,13 @@ errors (after the periodic removal); a residual periodic error is not independen
 lower bound on the real spread.
 
 Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 90 mm disk, no-contact clamping
-path, 0.2 mm): noise about a quadratic trend, eq 21 / this estimator, default twin 3.24x median
-(worst 1.50x; plain regression 1.60x, worst 1.32x); the worst seed sits on the metric's floor:
-F^'s own slope, computed from the *true* position, departs from a quadratic by 11.1 N/m rms
-there (the amplifier's gain scatter), and this estimator's 11.1 N/m is that floor.  Against each
-method applied to F^(I, true X), i.e. the noise the position reading adds: 12.7x median, worst
-4.8x (stress twin 7.3x, worst 4.9x).  Transition widening against eq 21: -0.05 mm (narrower).
+path, 0.2 mm, kriging calibration with the stage dynamics): noise about a quadratic trend, eq 21 /
+this estimator, default twin 1.72x median (worst 1.49x; 3.4 against 1.9 N/m).  With the thesis's
+eq 20 calibration eq 21's noise was 12.3 N/m, most of it the amplifier's gain pattern in F^, which
+this estimator smoothed (3.24x then); the kriging calibration removes that pattern from F^ itself,
+so both estimators got quieter and their ratio smaller.  Against each method applied to F^(I,
+true X), i.e. the noise the position reading adds: 2.0x median (stress twin 6.2x, worst 4.9x).
+Transition widening against eq 21: -0.05 mm (narrower).
 
 Streaming: a grid point needs the samples up to ``c + interval / 2``, like eq 21.
 """
