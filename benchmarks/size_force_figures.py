@@ -65,6 +65,7 @@ from sensgrip.estimation.size import diameter_from_model, diameter_from_regressi
 from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel, Pose
+from sensgrip.reference import THESIS
 from sensgrip.twin import Imperfections
 from sensgrip.units import MM
 
@@ -79,9 +80,9 @@ CALIBRATION_REPETITIONS = (0, 2)
 GRASP = Grasp(periods=2.0)
 PERIOD = 2 * math.pi / GRASP.angular_frequency
 #: thesis figures
-THESIS_DIAMETER_ERROR_MM = 0.13  # III.E
+THESIS_DIAMETER_ERROR_MM = THESIS["diameter_error_max"].value / MM  # III.E, Fig. 15b: 0.13 mm
 TARGET_DIAMETER_MM = 0.02  # issue 7
-TARGET_FORCE_REL = 0.02  # issue 7 (the thesis claims 2 %, never validated)
+TARGET_FORCE_REL = THESIS["contact_force_accuracy"].value  # III.F: 2 %, claimed, never validated
 THESIS_SHIFT_MM = (0.5, 0.05)  # III.H, Fig. 18: region I, region II
 THESIS_SPREAD_MM, THESIS_SPREAD_N = 0.018, 0.0079  # III.A
 MIN_READING = 0.5  # [N] contact forces scored from this reading up
