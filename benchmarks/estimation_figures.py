@@ -70,6 +70,7 @@ from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_ch
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     SHUNT_CURRENT_REL_UNCERTAINTY,
+    ForceCalibration,
     estimate_force_with_uncertainty,
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
@@ -105,6 +106,13 @@ def backend_for(kind: str) -> TwinBackend:
 
 
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
+
+def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
+    """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
+    the same rig, as ``sensgrip calibrate --frf`` makes it."""
+    cal = calibrate_log(run(Calibration(), backend, seed=seed), current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    return dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
+
 
 def _true_onsets(log: Log, codes: np.ndarray, reading: bool = False) -> dict[tuple[Pose, Path], float | None]:
     """First true touch per (pose, path) on the passes that come from the open gripper.
@@ -157,10 +165,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     kind, seed = args
     b = backend_for(kind)
     out: dict[str, Any] = {"seed": seed, "failures": []}
-    cal_log = run(Calibration(), b, seed=seed)
-    cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind])
-    # the stage's moving mass and damping from a chirp of the same rig (`sensgrip calibrate --frf`)
-    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=seed), cal.params.k))
+    cal = calibrate_rig(kind, b, seed)
     values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
     out["band"] = cal.residual_band  # kriging: each calibration row predicted from the others
     out["band_eq20"] = cal.residual_band_eq20  # the thesis's eq 20, in-sample, same rows
@@ -273,8 +278,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
 
 def pose_repetitions(kind: str, seed: int) -> dict[str, Any]:
     b = backend_for(kind)
-    cal = calibrate_log(run(Calibration(), b, seed=seed), current_rel_uncertainty=REL_UNCERTAINTY[kind])
-    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=seed), cal.params.k))
+    cal = calibrate_rig(kind, b, seed)
     reps = split_runs(run(Repeatability(), b, seed=seed))
     bad, segments = 0, 0
     for log in reps:

@@ -139,5 +139,5 @@ def test_stage_dynamics_remove_inertia_and_damping():
     assert np.all(load.sigma[inner] >= 0.99 * 0.1 * 0.17 * np.abs(w * w * x[inner]))
     with pytest.raises(InputError, match=r"uniformly sampled"):
         slider_motion(np.r_[t[:10], t[10:] + 0.5], x)
-    with pytest.raises(InputError, match=r"moving_mass must be > 0"):
+    with pytest.raises(InputError, match=r"moving_mass must be a positive finite number \[kg\], got 0.0"):
         StageDynamics(moving_mass=0.0, damping=0.1)

@@ -257,10 +257,14 @@ def _toml_float(v: float) -> str:
     return text if any(ch in text for ch in ".en") else text + ".0"
 
 
+def _toml_array(values: Any) -> str:
+    return "[" + ", ".join(_toml_float(v) for v in values) + "]"
+
+
 def format_calibration(cal: ForceCalibration) -> str:
     """The TOML text of a calibration (see the module notes for the layout)."""
     p = cal.params
-    rows = ",\n    ".join("[" + ", ".join(_toml_float(v) for v in row) + "]" for row in cal.covariance)
+    rows = ",\n    ".join(_toml_array(row) for row in cal.covariance)
     names = ", ".join(_toml_str(n) for n in cal.parameter_names)
     lines = [
         "# actuator-force calibration, eq 19: F = (a X^2 + b X + c) I - k (X - x0) + offset; SI units",
@@ -272,6 +276,9 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"residual_std_n = {_toml_float(cal.residual_std)}",
         f"residual_band_n = {_toml_float(cal.residual_band)}  # max |F - F^| over the rows"
         + (", each predicted from the others" if cal.gain_error is not None else ""),
+        f"gain_model = {_toml_str(cal.gain_model)}",
+        *([] if cal.residual_band_eq20 is None else
+          [f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample"]),
         f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
         f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs (III.A)",
         "",
@@ -292,10 +299,6 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"matrix = [\n    {rows},\n]",
         "",
     ]
-    head = [f"gain_model = {_toml_str(cal.gain_model)}"]
-    if cal.residual_band_eq20 is not None:
-        head.append(f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample")
-    lines[8:8] = head  # after the residual fields
     d = cal.dynamics
     if d is not None:
         lines += [
@@ -309,8 +312,6 @@ def format_calibration(cal: ForceCalibration) -> str:
         ]
     g = cal.gain_error
     if g is not None:
-        def arr(values: np.ndarray) -> str:
-            return "[" + ", ".join(_toml_float(v) for v in values) + "]"
         lines += [
             "# current-dependent gain error of the current reading (sensgrip.estimation.gain_error); the",
             "# parameters above are rebuilt from these rows and hyperparameters when the file is read",
@@ -322,9 +323,9 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"fit_offset = {'true' if g.fit_offset else 'false'}",
             "",
             "[rows]",
-            f"current_a = {arr(g.current)}",
-            f"position_m = {arr(g.position)}",
-            f"force_n = {arr(g.force)}",
+            f"current_a = {_toml_array(g.current)}",
+            f"position_m = {_toml_array(g.position)}",
+            f"force_n = {_toml_array(g.force)}",
             "",
         ]
     return "\n".join(lines)
@@ -396,34 +397,31 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
     band_eq20 = float(_get(raw, "residual_band_eq20_n", num, source)) if "residual_band_eq20_n" in raw else None
     repeat = (float(_get(raw, "run_repeatability_std_n", num, source)) if version >= 2
               else RUN_REPEATABILITY_STD)  # v1 files predate the field: the thesis's III.A value
-    dynamics = None
-    if "dynamics" in raw:
-        try:
-            dynamics = StageDynamics(
-                moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
-                damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
-                rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
-                source=_get(raw, "dynamics.source", str, source))
-        except InputError as exc:
-            if isinstance(exc, CalibrationFileError):
-                raise
-            raise CalibrationFileError(f"calibration file {source}: {exc}") from None
-    if gain_model == "kriging":
-        return _parse_kriging(raw, source, names, values, x0, offset, band_eq20, dynamics, repeat)
     try:
-        return ForceCalibration(
-            params=ActuatorForceParams(**values, x0=x0, offset=offset),
-            parameter_names=names,
-            covariance=cov,
-            residual_std=float(raw["residual_std_n"]),
-            residual_band=float(raw["residual_band_n"]),
+        common = dict(
             current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
             n_samples=_get(raw, "n_samples", int, source),
             stage=file_stage,
             source_path=_get(raw, "source.path", str, source),
             source_sha256=_get(raw, "source.sha256", str, source),
             current_channel=_get(raw, "current_channel", str, source),
-            residual_band_eq20=band_eq20, dynamics=dynamics, run_repeatability_std=repeat,
+            residual_band_eq20=band_eq20,
+            run_repeatability_std=repeat,
+            dynamics=None if "dynamics" not in raw else StageDynamics(
+                moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
+                damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
+                rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
+                source=_get(raw, "dynamics.source", str, source)),
+        )
+        if gain_model == "kriging":
+            return _parse_kriging(raw, source, names, values, x0, offset, common)
+        return ForceCalibration(
+            params=ActuatorForceParams(**values, x0=x0, offset=offset),
+            parameter_names=names,
+            covariance=cov,
+            residual_std=float(raw["residual_std_n"]),
+            residual_band=float(raw["residual_band_n"]),
+            **common,
         )
     except CalibrationFileError:
         raise
@@ -432,9 +430,11 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
 
 
 def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], values: dict[str, float], x0: float,
-                   offset: float, band_eq20: float | None, dynamics: StageDynamics | None,
-                   repeat: float) -> ForceCalibration:
-    """Rebuild a kriging calibration from its rows and check it against the file's parameters."""
+                   offset: float, common: dict[str, Any]) -> ForceCalibration:
+    """Rebuild a kriging calibration from its rows and check it against the file's parameters.
+
+    Raises InputError for a row set the fit refuses (the caller names the file).
+    """
     num = (int, float)
     rows = {}
     for key in ("current_a", "position_m", "force_n"):
@@ -442,33 +442,22 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
         if not column or not all(isinstance(v, num) and not isinstance(v, bool) for v in column):
             raise CalibrationFileError(f"calibration file {source}: rows.{key} must be a non-empty list of numbers")
         rows[key] = np.array(column, dtype=float)
-    try:
-        gain = GainErrorFit(
-            current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
-            fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
-            rho=float(_get(raw, "gain_error.rho", num, source)),
-            length_scale=float(_get(raw, "gain_error.length_scale_a", num, source)),
-            white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
-            current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
+    gain = GainErrorFit(
+        current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
+        fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
+        rho=float(_get(raw, "gain_error.rho", num, source)),
+        length_scale=float(_get(raw, "gain_error.length_scale_a", num, source)),
+        white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
+        current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
+    )
+    stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
+    if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):
+        raise CalibrationFileError(
+            f"calibration file {source}: the parameters in [params] do not follow from [rows] and [gain_error] "
+            f"(rebuilt {np.array2string(gain.theta, precision=6)}, file {np.array2string(stored, precision=6)}); "
+            "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
         )
-        stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
-        if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):
-            raise CalibrationFileError(
-                f"calibration file {source}: the parameters in [params] do not follow from [rows] and [gain_error] "
-                f"(rebuilt {np.array2string(gain.theta, precision=6)}, file {np.array2string(stored, precision=6)}); "
-                "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
-            )
-        return _kriging_calibration(
-            gain, current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
-            n_samples=_get(raw, "n_samples", int, source), stage=_get(raw, "stage", str, source),
-            source_path=_get(raw, "source.path", str, source), source_sha256=_get(raw, "source.sha256", str, source),
-            current_channel=_get(raw, "current_channel", str, source), residual_band_eq20=band_eq20,
-            dynamics=dynamics, run_repeatability_std=repeat,
-        )
-    except CalibrationFileError:
-        raise
-    except InputError as exc:
-        raise CalibrationFileError(f"calibration file {source}: {exc}") from None
+    return _kriging_calibration(gain, **common)
 
 
 def read_calibration(path: str | Path, *, stage: str | None = None) -> ForceCalibration:

@@ -52,7 +52,15 @@ from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
 from sensgrip.reference import THESIS
-from sensgrip.validation import as_finite_array, as_signal, readonly, require_finite, require_same_length
+from sensgrip.validation import (
+    as_finite_array,
+    as_signal,
+    readonly,
+    require_finite,
+    require_non_negative,
+    require_positive,
+    require_same_length,
+)
 from sensgrip.units import MM, N_PER_MM
 
 if TYPE_CHECKING:
@@ -319,27 +327,20 @@ class StageDynamics:
 
     def __post_init__(self) -> None:
         owner = "StageDynamics"
-        m = require_finite(owner, "moving_mass", self.moving_mass, "kg")
-        c = require_finite(owner, "damping", self.damping, "N s/m")
-        r = require_finite(owner, "rel_uncertainty", self.rel_uncertainty, "-")
-        if m <= 0.0:
-            raise InputError(f"{owner}: moving_mass must be > 0 [kg], got {m!r}")
-        if c < 0.0 or r < 0.0:
-            raise InputError(f"{owner}: damping [N s/m] and rel_uncertainty [-] must be >= 0, got {c!r} and {r!r}")
+        object.__setattr__(self, "moving_mass", require_positive(owner, "moving_mass", self.moving_mass, "kg"))
+        object.__setattr__(self, "damping", require_non_negative(owner, "damping", self.damping, "N s/m"))
+        object.__setattr__(self, "rel_uncertainty",
+                           require_non_negative(owner, "rel_uncertainty", self.rel_uncertainty, "-"))
         if not isinstance(self.source, str):
             raise InputError(f"{owner}: source must be a string, got {self.source!r}")
-        object.__setattr__(self, "moving_mass", m)
-        object.__setattr__(self, "damping", c)
-        object.__setattr__(self, "rel_uncertainty", r)
 
     @classmethod
     def from_second_order(cls, eigenfrequency_hz: float, damping_ratio: float, stiffness: float, *,
                           rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY, source: str = "") -> StageDynamics:
         """m and c from a fitted f_n [Hz], zeta [-] and the calibrated guide stiffness K [N/m]."""
-        fn = require_finite("StageDynamics.from_second_order", "eigenfrequency_hz", eigenfrequency_hz, "Hz")
-        if fn <= 0.0 or stiffness <= 0.0:
-            raise InputError("StageDynamics.from_second_order: eigenfrequency_hz [Hz] and stiffness [N/m] must be "
-                             f"> 0, got {fn!r} and {stiffness!r}")
+        owner = "StageDynamics.from_second_order"
+        fn = require_positive(owner, "eigenfrequency_hz", eigenfrequency_hz, "Hz")
+        stiffness = require_positive(owner, "stiffness", stiffness, "N/m")
         m = stiffness / (2.0 * math.pi * fn) ** 2
         return cls(moving_mass=m, damping=2.0 * damping_ratio * math.sqrt(stiffness * m),
                    rel_uncertainty=rel_uncertainty, source=source)
@@ -494,10 +495,8 @@ class ForceCalibration:
         if self.dynamics is not None and not isinstance(self.dynamics, StageDynamics):
             raise InputError(f"{owner}: dynamics must be a StageDynamics or None, got {type(self.dynamics).__name__}")
         if self.residual_band_eq20 is not None:
-            value = require_finite(owner, "residual_band_eq20", self.residual_band_eq20, "N")
-            if value < 0.0:
-                raise InputError(f"{owner}: residual_band_eq20 must be >= 0 [N], got {value!r}")
-            object.__setattr__(self, "residual_band_eq20", value)
+            object.__setattr__(self, "residual_band_eq20",
+                               require_non_negative(owner, "residual_band_eq20", self.residual_band_eq20, "N"))
 
     @property
     def gain_model(self) -> str:
@@ -595,28 +594,24 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     i = as_signal(owner, "current", current, "A")
     x = as_signal(owner, "position", position, "m")
     require_same_length(owner, current=i, position=x)
-    dyn = calibration.dynamics
-    if time is not None and dyn is not None:
+    dyn = calibration.dynamics if time is not None else None
+    if dyn is not None:
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
         v, acc = slider_motion(t, x)
     if calibration.gain_error is not None:
-        force, sigma = calibration.gain_error.predict(i, x)
+        force, var = calibration.gain_error.predict_variance(i, x)
     else:
-        force, sigma = _eq19_with_sigma(calibration, i, x)
-    rep2 = calibration.run_repeatability_std ** 2
-    if time is not None and dyn is not None:
-        inertia = dyn.moving_mass * acc + dyn.damping * v
-        force -= inertia
-        sigma = np.sqrt(sigma * sigma + (dyn.rel_uncertainty * dyn.moving_mass * acc) ** 2
-                        + (dyn.rel_uncertainty * dyn.damping * v) ** 2 + rep2)
-    elif rep2 > 0.0:
-        sigma = np.sqrt(sigma * sigma + rep2)
-    return ForceEstimate(force=force, sigma=sigma)
+        force, var = _eq19_with_variance(calibration, i, x)
+    var += calibration.run_repeatability_std ** 2
+    if dyn is not None:
+        force -= dyn.moving_mass * acc + dyn.damping * v
+        var += (dyn.rel_uncertainty * dyn.moving_mass * acc) ** 2 + (dyn.rel_uncertainty * dyn.damping * v) ** 2
+    return ForceEstimate(force=force, sigma=np.sqrt(var, out=var))
 
 
-def _eq19_with_sigma(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq 19 and its 1-sigma with the constant gain uncertainty (module notes, "Uncertainty")."""
+def _eq19_with_variance(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq 19 and its variance with the constant gain uncertainty (module notes, "Uncertainty")."""
     p = calibration.params
     kf_i = force_constant(x, p.a, p.b, p.c) * i
     force = kf_i - p.k * (x - p.x0) + p.offset
@@ -646,7 +641,6 @@ def _eq19_with_sigma(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray
     var += _horner(p2, x)
     np.maximum(var, 0.0, out=var)
     var += calibration.residual_std**2
-    np.sqrt(var, out=var)
     return force, var
 
 

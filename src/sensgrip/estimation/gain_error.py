@@ -135,7 +135,7 @@ def _kernel(a: np.ndarray, b: np.ndarray, length: float, a_positive: np.ndarray 
 class GainErrorFit:
     """Eq 19 fitted by universal kriging with a current-dependent gain error (module notes).
 
-    Built by :func:`fit_gain_error`; every derived array is recomputed from the rows and the three
+    Built by :func:`fit_gain_error`; every derived array is recomputed from the rows and the four
     hyperparameters, so a calibration file stores only those.
 
     Parameters
@@ -181,17 +181,15 @@ class GainErrorFit:
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
         object.__setattr__(self, "current_noise", require_non_negative(owner, "current_noise", self.current_noise, "N/A"))
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
-        if i.size <= a_mat.shape[1]:
-            raise InputError(f"{owner}: {a_mat.shape[1]} parameters need more than {a_mat.shape[1]} rows, got {i.size}")
-        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise)
-        r = f - a_mat @ theta
-        w = cho_solve(chol, r)
-        sia = cho_solve(chol, a_mat)
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
             raise InputError(f"{owner}: the kriging fit needs more than {a_mat.shape[1] + 2 * N_HYPERPARAMETERS} rows "
                              f"({a_mat.shape[1]} parameters and {N_HYPERPARAMETERS} hyperparameters), got {i.size}; "
                              "calibrate with more steps or with gain_model='constant'")
+        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise)
+        r = f - a_mat @ theta
+        w = cho_solve(chol, r)
+        sia = cho_solve(chol, a_mat)
         # plug-in correction for the estimated hyperparameters (module notes, "Covariance")
         cov_known = np.linalg.inv(a_mat.T @ sia)
         cov = cov_known * ((i.size - a_mat.shape[1]) / dof)
@@ -277,14 +275,20 @@ class GainErrorFit:
         return m, np.column_stack(b), h
 
     def predict(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated.
+        """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated."""
+        force, var = self.predict_variance(current, position)
+        return force, np.sqrt(var, out=var)
 
-        Written column by column on 1-D arrays: an (n, p) @ (p, p) product through BLAS costs
+    def predict_variance(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F^ [N] and its variance [N^2] at (I, X) samples; arrays already validated.
+
+        The variance, so that a caller adding terms (run repeatability, stage dynamics) takes one
+        square root.  Written column by column on 1-D arrays: an (n, p) @ (p, p) product through BLAS costs
         ~100x more on this shape (thread start-up per call), and a long log is all such blocks.
         """
         n = current.size
         force = np.empty(n)
-        sigma = np.empty(n)
+        variance = np.empty(n)
         rho2 = self.rho * self.rho
         tables = self._tables_for(current) if n > _DIRECT_MAX else None
         # u^T C u as |L^T u|^2 with C = L L^T
@@ -320,8 +324,8 @@ class GainErrorFit:
                 for j in range(k + 1, p):
                     q += chol_c[j, k] * u[j]
                 var += q * q
-            sigma[a:a + _BLOCK] = np.sqrt(var)
-        return force, sigma
+            variance[a:a + _BLOCK] = var
+        return force, variance
 
 
 def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float, per_amp: float) -> np.ndarray:
