@@ -11,6 +11,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.force import estimate_actuator_force, estimate_force_with_uncertainty
 from sensgrip.estimation.pose import Path, Pose
+from sensgrip.estimation.size import diameter_from_model
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 from sensgrip.online import EventKind, Monitor, MonitorConfig
 from sensgrip.online.monitor import SATURATION_CURRENT, SIGMA_GRID_REACH, SigmaTable
@@ -57,7 +58,11 @@ def test_closed_loop_log_agrees_with_offline(closed_loop_92, calibration, grippe
     report = closed_loop_92.report
     assert report.detected and ref is not None
     assert abs(report.onset_t - ref.t) <= 1.0e-3 + 1e-12  # one sample at 1 kHz
-    assert abs(report.diameter - offline.diameter.diameter) <= offline.diameter.uncertainty
+    # the monitor inverts the model at its onset with no relaxation correction (offline analyze fits
+    # the hinges' relaxation to the whole log's free path, which a stream does not have yet): compare
+    # it with the offline inverse at the offline onset, within that diameter's stated 1-sigma
+    plain = diameter_from_model(ref.x, ref.uncertainty, gripper)
+    assert abs(report.diameter - plain.diameter) <= plain.uncertainty
 
 
 def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):

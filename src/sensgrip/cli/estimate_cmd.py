@@ -93,6 +93,11 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
         "object_diameter_method": None if d is None or d.diameter is None else d.method,
         "drive_stiffness_n_per_m": {p.label: _num(v) for p, v in result.stiffness_median.items()},
         "contact_forces_n": forces,
+        "relaxation": None if result.relaxation is None else {
+            **result.relaxation.to_dict(),
+            "offset_at_onset_m": None if result.relaxation_at_onset is None else result.relaxation_at_onset[0],
+            "offset_at_onset_uncertainty_m": None if result.relaxation_at_onset is None
+            else result.relaxation_at_onset[1]},
         "pose_method": result.pose.method,
         "interval_m": result.interval,
         "n_samples": int(result.t.size),

@@ -14,7 +14,12 @@ one window at a time:
 5. object diameter from the first clamping half-contact onset (the thesis's choice, III.E): the
    regression of a size file (:func:`~sensgrip.estimation.size.diameter_from_regression`) when
    given, else the inverse of the design's kinetostatic model
-   (:func:`~sensgrip.estimation.size.diameter_from_model`) when a design is given;
+   (:func:`~sensgrip.estimation.size.diameter_from_model`) when a design is given.  The model
+   path first removes the hinges' relaxation offset at the onset, fitted to the log's own free
+   path (:func:`~sensgrip.estimation.relaxation.fit_free_relaxation`): the model knows the
+   unrelaxed gripper, and on the twin the offset reaches 0.1 mm at the onset (0.2 mm of
+   diameter).  The regression path does not: its calibration disks carried the same relaxation
+   when it was fitted, as the thesis's did;
 6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
    kinetostatic method, hinge factor from the force at the clamping distal onset when there is
    one), reported at the end of clamping: the sample of largest X on the clamping path.
@@ -29,10 +34,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.design.model import GripperDesign
-from sensgrip.errors import InputError, LogFormatError, ObjectSizeError, SolverError
+from sensgrip.errors import ConvergenceError, InputError, LogFormatError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
-from sensgrip.estimation.force import ForceCalibration, ForceEstimate, estimate_force_with_uncertainty
+from sensgrip.estimation.force import (
+    ForceCalibration,
+    ForceEstimate,
+    estimate_force_with_uncertainty,
+    force_error_modes,
+    slider_motion,
+)
 from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
+from sensgrip.estimation.relaxation import FreeRelaxationFit, fit_free_relaxation
 from sensgrip.estimation.pose import (
     ESTIMATED_POSES,
     ContactOnset,
@@ -81,6 +93,11 @@ class AnalysisResult:
         Stiffness interval [m].
     notes : tuple of str
         Why a figure is missing, in words.
+    relaxation : FreeRelaxationFit or None
+        The hinges' relaxation fitted to the free path (with a design and no size model).
+    relaxation_at_onset : tuple of float or None
+        The relaxation offset and its 1-sigma at the clamping proximal onset [m], removed from the
+        onset before the model's inverse.
     """
 
     t: np.ndarray
@@ -95,6 +112,8 @@ class AnalysisResult:
     end_of_clamping: int | None
     interval: float
     notes: tuple[str, ...] = ()
+    relaxation: FreeRelaxationFit | None = None
+    relaxation_at_onset: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("t", "position", "current"):
@@ -207,10 +226,16 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         notes.append("no clamping half-contact onset detected (a clamping pass from the open gripper past the "
                      "contact is needed; a one-period Experiment-2 log starts and ends at the bias current): no "
                      "diameter")
+    relaxation, at_onset = None, None
     if size_model is not None:
         diameter = diameter_from_regression(onset_x, onset_s, size_model)
     elif gripper is not None:
-        diameter = diameter_from_model(onset_x, onset_s, gripper)
+        if clamp is not None:
+            relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, pose, gripper, clamp, notes)
+        if at_onset is None:
+            diameter = diameter_from_model(onset_x, onset_s, gripper)
+        else:
+            diameter = diameter_from_model(onset_x - at_onset[0], float(np.hypot(onset_s, at_onset[1])), gripper)
     else:
         diameter = None
         if clamp is not None:
@@ -243,7 +268,30 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
                           stiffness_median=median, diameter=diameter, contact_forces=contact_forces,
-                          end_of_clamping=end_of_clamping, interval=interval, notes=tuple(notes))
+                          end_of_clamping=end_of_clamping, interval=interval, notes=tuple(notes),
+                          relaxation=relaxation, relaxation_at_onset=at_onset)
+
+
+def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarray, calibration: ForceCalibration,
+                   pose: PoseResult, gripper: GripperModel, onset: ContactOnset,
+                   notes: list[str]) -> tuple[FreeRelaxationFit | None, tuple[float, float] | None]:
+    """The free path's relaxation fit and its offset (1-sigma) at ``onset`` [m], or a note why not."""
+
+    def modes(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # F̂'s shared errors at the fitted samples: the calibration's parameters and the dynamics
+        if calibration.dynamics is None:
+            return force_error_modes(calibration, i[k], x[k])
+        v, acc = slider_motion(t, x)
+        return force_error_modes(calibration, i[k], x[k], v[k], acc[k])
+
+    try:
+        fit = fit_free_relaxation(t, x, force, pose.pose == Pose.NO_CONTACT, gripper, pose.path, error_modes=modes)
+    except (InputError, SolverError, ConvergenceError) as exc:
+        notes.append(f"no relaxation correction of the onset (the model's diameter assumes unrelaxed hinges): {exc}")
+        return None, None
+    s, s_sigma = fit.offset(t, x)
+    # the onset lies between samples: the offset varies over seconds, the sample's value serves
+    return fit, (float(s[onset.index]), float(s_sigma[onset.index]))
 
 
 def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | GripperModel | None = None,

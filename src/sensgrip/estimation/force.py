@@ -651,3 +651,47 @@ def _horner(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
         out *= x
         out += c
     return out
+
+
+def force_error_modes(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
+                      velocity: ArrayLike | None = None,
+                      acceleration: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The errors of F̂ shared by every sample of every log, as modes: ``F̂ - F ~ D delta``, ``delta ~ N(0, S)``.
+
+    A fit to many samples of F̂ (e.g. :func:`sensgrip.estimation.relaxation.fit_free_relaxation`)
+    averages the per-sample noise away but not these: the calibration's parameter errors
+    (columns of eq 20's design matrix, covariance :attr:`ForceCalibration.total_covariance`) and,
+    when the calibration removes the stage dynamics and the motion is given, the errors of the
+    moving mass and damping (columns ``x''`` and ``x'``, 1-sigma ``rel_uncertainty`` times each).
+    The kriging gain correction's own posterior spread is not a finite set of modes and is left out.
+
+    Parameters
+    ----------
+    calibration : ForceCalibration
+        The stage's calibration.
+    current, position : array
+        Coil current [A] and slider position [m] of the samples.
+    velocity, acceleration : array, optional
+        Slider velocity [m/s] and acceleration [m/s^2] of the same samples (e.g. :func:`slider_motion`).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``D`` of shape (n, m) [N per unit of each mode] and ``S`` of shape (m, m).
+    """
+    owner = "force_error_modes"
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    d = calibration_design_matrix(current, position, calibration.params.x0, calibration.fit_offset)
+    s = np.asarray(calibration.total_covariance, dtype=float)
+    dyn = calibration.dynamics
+    if dyn is None or velocity is None or acceleration is None:
+        return d, s
+    v = as_signal(owner, "velocity", velocity, "m/s")
+    acc = as_signal(owner, "acceleration", acceleration, "m/s^2")
+    require_same_length(owner, position=d[:, 0], velocity=v, acceleration=acc)
+    var = np.array([(dyn.rel_uncertainty * dyn.moving_mass) ** 2, (dyn.rel_uncertainty * dyn.damping) ** 2])
+    full = np.zeros((s.shape[0] + 2, s.shape[0] + 2))
+    full[: s.shape[0], : s.shape[0]] = s
+    full[s.shape[0]:, s.shape[0]:] = np.diag(var)
+    return np.column_stack([d, -acc, -v]), full

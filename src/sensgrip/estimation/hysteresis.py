@@ -55,10 +55,12 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-from scipy.signal import lfilter
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.pose import ESTIMATED_POSES
+from sensgrip.estimation.relaxation import DEFAULT_TAU_BOUNDS
+from sensgrip.estimation.relaxation import lowpass_zero_state as _lowpass
+from sensgrip.estimation.relaxation import uniform_log as _uniform_log
 from sensgrip.mechanics import Pose
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -88,9 +90,6 @@ CLAMPING = "clamping"
 RELEASING = "releasing"
 #: shortest stretch of travel a stiffness is fitted to [m] (the thesis's 0.2 mm interval)
 DEFAULT_MIN_SPAN = 0.2 * MM
-#: search range of the relaxation time constant [s]: from a few samples' worth to far beyond any
-#: log of a few periods (a longer tau is indistinguishable from a constant offset)
-DEFAULT_TAU_BOUNDS = (0.2, 200.0)
 #: floor on an onset's stated 1-sigma in the relaxation fit [m] (a tenth of the 1 um encoder
 #: count: an onset stated exact must not take all the weight)
 ONSET_SIGMA_FLOOR = 0.1e-6
@@ -398,22 +397,6 @@ class RelaxationFit:
         mean_l = float(np.sum(w * lp) / np.sum(w))
         sigma = math.hypot(self.sigma_scale / math.sqrt(float(np.sum(w))), mean_l * self.fraction_sigma)
         return x_b, sigma
-
-
-def _lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
-    """First-order low-pass, zero initial state, X held over each sample step (exact)."""
-    a = math.exp(-(t[1] - t[0]) / tau)
-    return lfilter([0.0, 1.0 - a], [1.0, -a], x)
-
-
-def _uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndarray]:
-    tt = as_signal(owner, "t", t, "s", min_samples=2)
-    x = as_signal(owner, "position", position, "m", min_samples=2)
-    require_same_length(owner, t=tt, position=x)
-    dt = np.diff(tt)
-    if not (dt[0] > 0 and np.allclose(dt, dt[0], rtol=1e-6, atol=0.0)):
-        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s] (the low-pass steps by one sample)")
-    return tt, x
 
 
 def _events(t: np.ndarray, onsets: Iterable[Any], pose: Pose) -> list[tuple[str, float, float, float]]:

@@ -1,0 +1,494 @@
+"""Hinge relaxation read from the free closing path's force, for one log and no calibration disk.
+
+Why: the printed hinges are viscoelastic.  While deformed, their rest angles creep towards the
+current pose (the thesis's "gripper relaxation", III.H), so the unloaded pose of the gripper
+follows the slider with a lag and the *free* closing path - the one degree of freedom per finger
+that the hinge springs decide - moves by a slowly varying offset ``s(t)`` in slider travel.  The
+first proximal touch, which the model-based diameter inverts (:func:`~sensgrip.estimation.size.diameter_from_model`),
+moves with it: on the twin's default rig 0.1 mm of creep at the onset of an 88 mm disk costs 0.2 mm
+of diameter.  :func:`sensgrip.estimation.hysteresis.fit_relaxation` measures the relaxation from
+the clamp/release shift of the onsets and needs several logs; this module measures it from the
+*force* on every no-contact sample of one log.
+
+Model (a standard linear solid per hinge, one relaxation time, the same law as
+:func:`~sensgrip.estimation.hysteresis.fit_relaxation`): with no contact the linkage answers the
+slider as the unrelaxed model does at ``X - s``,
+
+    F̂(t) = g F_free(X(t) - s(t)),      s(t) = beta (u_0 e^(-t/tau) + L_tau[X](t))
+
+* ``F_free`` - the design's free-motion actuator force (:meth:`sensgrip.mechanics.GripperModel.sweep`
+  without a disk), tabulated once per model and interpolated by a cubic spline;
+* ``g`` - a common hinge-stiffness factor (a print deviation scales every hinge, III.D's ~20 %);
+* ``L_tau`` - the first-order low-pass of the slider position, zero initial state
+  (:func:`lowpass_zero_state`); ``s_0 = beta u_0`` - the offset the log starts with (the creep
+  the previous run left: a rig's log never starts from a known rest state).  ``u_0`` is the
+  low-passed slider position of the past, so it lies within the positions the slider can take:
+  it is bounded to the log's travel widened by one stroke on each side.  (A free ``s_0`` is not
+  identified when the log starts in contact - a disk that the bias current already touches -
+  and wandered to the bound of any box.)  No force offset is fitted: with a long tau the
+  low-pass is nearly the log's mean position, and ``beta`` would trade against the offset (on
+  the twin that turned a 0.1 mm offset into 0.6-1.3 mm).
+* ``beta`` - the relaxed fraction (relaxed/instantaneous modulus ``1 - beta``), ``tau`` [s].
+
+Identifiability: ``g`` scales the force, ``beta`` the part of it that lags the slider.  They
+separate when the log's motion is not much slower than tau (the thesis's 0.3 rad/s sine and a
+tau of seconds: the low-pass lags by ~50 deg).  The fit is separable: for a given tau it is linear
+in ``(g, g beta, g beta u_0)`` after a first-order expansion of ``F_free``, which a log-spaced tau
+search solves; the exact nonlinear model is then refined by bounded least squares over all four.
+What limits it on the twin: the left finger is printed rotated (its free force curve is not the
+nominal one the model has), and F̂'s own slowly varying error; on the default twin the offset at
+the onset comes out within ~20 um of the truth (``benchmarks/estimation_figures.py``).
+
+Samples used: the detected no-contact samples (``mask``), with a guard of travel
+(``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does
+not put contact samples into the free path; at most :data:`MAX_FIT_SAMPLES`, evenly spaced in
+time (the low-pass itself runs over every sample of the log).
+
+Uncertainty: the Gauss-Newton covariance of the four unknowns, scaled by the residual variance
+times the residual's integrated autocorrelation time (the residual of a force model is not white:
+the encoder's periodic error and the calibration's slowly varying error are correlated over many
+samples, and a covariance from white noise would state far too small an error), plus the share
+of F̂'s errors that every sample has in common (``error_modes``: the calibration's parameter
+covariance and the stage dynamics' uncertainty, :func:`sensgrip.estimation.force.force_error_modes`),
+propagated through the fit's linear response: on the twin that share dominates, because with one
+drive frequency the hinge factor and the in-phase part of the relaxation are nearly confounded
+and a calibration slope error moves them both.  The 1-sigma of the offset at a sample follows by
+the delta method.
+
+What the fit assumes and a user should know: one relaxation time (a material with a spectrum
+of times leaves a residual, which the scale above then carries), a common hinge factor (unevenly
+changed hinges also bend ``F_free``), and F̂ free of a drift over the log (a force offset would
+be read as part of ``g``).  No truth of a twin is read: only F̂, X, t and the detected pose.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import minimize_scalar
+from scipy.signal import lfilter
+
+from sensgrip.errors import ConvergenceError, InputError, SolverError
+from sensgrip.mechanics import GripperModel
+from sensgrip.units import MM
+from sensgrip.validation import as_signal, require_non_negative, require_positive, require_same_length
+
+__all__ = [
+    "DEFAULT_GUARD",
+    "DEFAULT_TAU_BOUNDS",
+    "FreeRelaxationFit",
+    "MAX_FIT_SAMPLES",
+    "MIN_FIT_SAMPLES",
+    "fit_free_relaxation",
+    "lowpass_zero_state",
+    "uniform_log",
+]
+
+#: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
+#: detector's onset error on the twin (median 5 um, worst 30 um, benchmarks/estimation_figures.py)
+DEFAULT_GUARD = 0.05 * MM
+#: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit under ~0.1 s and
+#: leave the estimate's noise far below the residual's correlated part
+MAX_FIT_SAMPLES = 20_000
+#: fewest no-contact samples a fit accepts (four unknowns and a residual autocorrelation)
+MIN_FIT_SAMPLES = 200
+#: least slider travel of the fitted samples on each path [m]: below it the force hardly changes and
+#: g, beta and s_0 cannot be told apart.  Both paths are needed: on a monotone approach at speed v
+#: the low-pass is ``X - v tau`` and the offset ``beta (X - v tau)`` is a softer hinge plus a
+#: constant (a controller's 7 s grasp log fitted -115 +- 12 um where the twin's creep was -68 um)
+MIN_FIT_TRAVEL = 0.5 * MM
+#: bounds of the unknowns: beta in [0, 0.9] (relaxation follows the pose and never reverses it; a
+#: relaxed modulus above a tenth of the instantaneous one), u_0 within a stroke of the log's
+#: travel (module notes), g in [0.1, 10], tau in ``tau_bounds``
+_BETA_MAX = 0.9
+_G_BOUNDS = (0.1, 10.0)
+#: search range of the relaxation time constant [s]: from a few samples' worth to far beyond any
+#: log of a few periods (a longer tau is indistinguishable from a constant offset).  The lower end
+#: also keeps a fit from reading a stiffness change as relaxation: with tau -> 0 the offset
+#: ``beta X`` follows the slider without lag and the force cannot tell it from a softer hinge
+#: (a 2 mN-noise log made with no relaxation then fitted 0.01 at 10 ms, 40 um of offset)
+DEFAULT_TAU_BOUNDS = (0.2, 200.0)
+#: Gauss-Newton steps per tau and the offset change that ends them [m] (the model is nearly
+#: linear in the offset: 3-5 steps reach 1 nm)
+_GN_ITER = 50
+_GN_TOL = 1e-9
+#: points of the log-spaced tau search before the refinement
+_TAU_GRID = 32
+#: spacing of the free-motion table [m] and its margin beyond the fitted travel [m] (the model
+#: is read at X - s: s stays below beta times the travel)
+_TABLE_STEP = 0.02 * MM
+_TABLE_MARGIN = 1.5 * MM
+
+_FREE_TABLES: "weakref.WeakKeyDictionary[GripperModel, dict[tuple[float, float], CubicSpline]]" = (
+    weakref.WeakKeyDictionary())
+
+
+def lowpass_zero_state(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
+    """First-order low-pass ``L_tau[x]``, zero initial state, x held over each sample step (exact).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Uniform sample times [s].
+    x : numpy.ndarray
+        Signal [any unit].
+    tau : float
+        Time constant [s].
+    """
+    a = math.exp(-(t[1] - t[0]) / tau)
+    return lfilter([0.0, 1.0 - a], [1.0, -a], x)
+
+
+def uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Validated ``(t, position)`` of a uniformly sampled log (the low-pass steps by one sample)."""
+    tt = as_signal(owner, "t", t, "s", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, t=tt, position=x)
+    dt = np.diff(tt)
+    if not (dt[0] > 0 and np.allclose(dt, dt[0], rtol=1e-6, atol=0.0)):
+        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s] (the low-pass steps by one sample)")
+    return tt, x
+
+
+@dataclass(frozen=True, slots=True)
+class FreeRelaxationFit:
+    """Relaxation fitted to the free path's force of one log (module notes).
+
+    Attributes
+    ----------
+    fraction : float
+        beta, relaxed fraction of the slider position [-].
+    time_constant : float
+        tau [s].
+    initial_position : float
+        u_0, the past's low-passed slider position the log starts with [m] (``s_0 = beta u_0``).
+    hinge_scale : float
+        g, the common hinge-stiffness factor of the free path [-].
+    covariance : tuple of tuple of float
+        4 x 4 covariance of ``(g, beta, u_0, ln tau)`` [-, -, m, -], scaled as in the module notes.
+    residual_rms : float
+        RMS of ``F̂ - model`` over the fitted samples [N].
+    correlation_time : float
+        Integrated autocorrelation time of the residual, in fitted samples [-] (the factor on the
+        white-noise covariance).
+    samples : int
+        Samples fitted.
+    t0 : float
+        Time of the log's first sample [s] (the origin of ``s_0``).
+    """
+
+    fraction: float
+    time_constant: float
+    initial_position: float
+    hinge_scale: float
+    covariance: tuple[tuple[float, ...], ...]
+    residual_rms: float
+    correlation_time: float
+    samples: int
+    t0: float
+
+    def __post_init__(self) -> None:
+        owner = "FreeRelaxationFit"
+        if not (0.0 <= self.fraction <= _BETA_MAX and self.time_constant > 0.0 and self.hinge_scale > 0.0
+                and math.isfinite(self.initial_position)):
+            raise InputError(f"{owner}: fraction in [0, {_BETA_MAX}], time_constant > 0 [s], hinge_scale > 0 and a "
+                             f"finite initial_position [m] expected, got {self.fraction!r}, {self.time_constant!r}, "
+                             f"{self.hinge_scale!r}, {self.initial_position!r}")
+        cov = np.asarray(self.covariance, dtype=float)
+        if cov.shape != (4, 4) or not np.all(np.isfinite(cov)):
+            raise InputError(f"{owner}: covariance must be a finite 4 x 4 matrix, got shape {cov.shape}")
+
+    @property
+    def fraction_sigma(self) -> float:
+        """1-sigma of beta [-]."""
+        return math.sqrt(max(self.covariance[1][1], 0.0))
+
+    def _basis(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = self.time_constant
+        low = lowpass_zero_state(t, x, tau)
+        decay = np.exp(-(t - self.t0) / tau)
+        # d L_tau[x] / d ln tau by a central difference (the filter is smooth in tau)
+        h = 1e-4
+        d_low = (lowpass_zero_state(t, x, tau * math.exp(h)) - lowpass_zero_state(t, x, tau * math.exp(-h))) / (2 * h)
+        return low, decay, d_low
+
+    def offset(self, t: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The offset ``s(t)`` and its 1-sigma per sample of the fitted log [m].
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            The log's uniform sample times [s] (the same log: s_0 belongs to its start).
+        position : numpy.ndarray
+            Slider position [m].
+        """
+        tt, x = uniform_log("FreeRelaxationFit.offset", t, position)
+        low, decay, d_low = self._basis(tt, x)
+        beta, u0 = self.fraction, self.initial_position
+        s = beta * (u0 * decay + low)
+        # derivatives in (g, beta, u_0, ln tau); d decay / d ln tau = decay (t - t0) / tau
+        grad = np.column_stack([np.zeros_like(s), u0 * decay + low, beta * decay,
+                                beta * (u0 * decay * (tt - self.t0) / self.time_constant + d_low)])
+        cov = np.asarray(self.covariance)
+        var = np.einsum("ij,jk,ik->i", grad, cov, grad)
+        return s, np.sqrt(np.maximum(var, 0.0))
+
+    def to_dict(self) -> dict[str, float | int]:
+        """JSON-ready SI values."""
+        return {"fraction": self.fraction, "fraction_sigma": self.fraction_sigma,
+                "time_constant_s": self.time_constant, "initial_offset_m": self.fraction * self.initial_position,
+                "hinge_scale": self.hinge_scale, "residual_rms_n": self.residual_rms, "samples": self.samples}
+
+
+@dataclass(frozen=True, slots=True)
+class _Inner:
+    """One tau's solution: squared residual [N^2], (g, beta, u_0), residual [N], Jacobian."""
+
+    sse: float
+    x: tuple[float, float, float]
+    r: np.ndarray
+    jac: np.ndarray
+
+
+def _free_force(gripper: GripperModel, x_lo: float, x_hi: float) -> CubicSpline:
+    """The design's free-motion actuator force on ``[x_lo, x_hi]`` as a spline, cached per model."""
+    key = (round(x_lo / _TABLE_STEP) * _TABLE_STEP, round(x_hi / _TABLE_STEP) * _TABLE_STEP)
+    tables = _FREE_TABLES.setdefault(gripper, {})
+    spline = tables.get(key)
+    if spline is None:
+        n = int(round((key[1] - key[0]) / _TABLE_STEP)) + 1
+        grid = np.linspace(key[0], key[1], max(n, 4))
+        try:
+            result = gripper.sweep(grid)
+        except (SolverError, ConvergenceError) as exc:
+            raise SolverError(f"fit_free_relaxation: the design's free motion cannot be followed over "
+                              f"{key[0] / MM:.3f}..{key[1] / MM:.3f} mm ({exc})") from exc
+        if result.n != grid.size:
+            raise SolverError(f"fit_free_relaxation: the design's free motion ends at X = {result.x[-1] / MM:.3f} mm, "
+                              f"short of the {key[1] / MM:.3f} mm the log's free path needs")
+        spline = CubicSpline(grid, np.asarray(result.force))
+        tables[key] = spline
+    return spline
+
+
+def _guarded(mask: np.ndarray, x: np.ndarray, guard: float) -> np.ndarray:
+    """``mask`` without the samples within ``guard`` of travel of a boundary to a masked-out sample."""
+    keep = mask.copy()
+    edges = np.flatnonzero(np.diff(mask.astype(np.int8))) + 1  # first sample of each new run
+    if guard == 0.0 or edges.size == 0:
+        return keep
+    starts = np.r_[0, edges]
+    ends = np.r_[edges, mask.size]
+    for a, e in zip(starts, ends):
+        if not mask[a]:
+            continue
+        if a > 0:  # the run starts at a boundary
+            keep[a:e] &= np.abs(x[a:e] - x[a]) >= guard
+        if e < mask.size:  # the run ends at a boundary
+            keep[a:e] &= np.abs(x[a:e] - x[e - 1]) >= guard
+    return keep
+
+
+def _correlation_time(r: np.ndarray) -> float:
+    """Integrated autocorrelation time ``1 + 2 sum rho_k``, summed up to the first negative rho [-]."""
+    n = r.size
+    r = r - r.mean()
+    f = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    if acf[0] <= 0.0:
+        return 1.0
+    rho = acf / acf[0]
+    neg = np.flatnonzero(rho[1:] <= 0.0)
+    stop = int(neg[0]) + 1 if neg.size else n
+    return float(max(1.0, 1.0 + 2.0 * np.sum(rho[1:stop])))
+
+
+def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: GripperModel, path: Any, *,
+                        guard: float = DEFAULT_GUARD,
+                        tau_bounds: tuple[float, float] = DEFAULT_TAU_BOUNDS,
+                        error_modes: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+                        ) -> FreeRelaxationFit:
+    """Fit ``F̂ = g F_free(X - beta (u_0 e^(-t/tau) + L_tau[X]))`` to the no-contact samples of one log.
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform sample times [s].
+    position : array_like
+        Slider position X [m].
+    force : array_like
+        F̂, the actuator force estimate on the linkage [N] (with the stage dynamics removed when
+        the calibration has them).
+    mask : array_like of bool
+        The samples with no contact (e.g. ``PoseResult.pose == Pose.NO_CONTACT``).
+    gripper : GripperModel
+        The design (its free-motion force).
+    path : array_like of int
+        Path per sample, +1 clamping and -1 releasing (:func:`sensgrip.estimation.pose.label_paths`,
+        ``PoseResult.path``).  The free samples must cover :data:`MIN_FIT_TRAVEL` on each path.
+    guard : float
+        Travel left out next to each contact boundary [m].
+    tau_bounds : (float, float)
+        Search range of tau [s].
+    error_modes : callable, optional
+        ``error_modes(indices) -> (D, S)``: F̂'s errors shared by the samples at ``indices`` as
+        modes, ``F̂ - F ~ D delta`` with ``delta ~ N(0, S)`` (e.g. from
+        :func:`sensgrip.estimation.force.force_error_modes`).  Their effect on the fit is added to
+        the covariance (module notes); without them only the residual's scatter is.
+
+    Returns
+    -------
+    FreeRelaxationFit
+
+    Raises
+    ------
+    InputError
+        Bad arrays, or too few free samples or too little free travel on either path to tell the
+        unknowns apart.
+    SolverError
+        The design's free motion cannot be followed over the travel the fit needs.
+    ConvergenceError
+        The least-squares refinement did not converge.
+    """
+    owner = "fit_free_relaxation"
+    tt, x = uniform_log(owner, t, position)
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    m = np.asarray(mask)
+    if m.dtype != bool or m.shape != x.shape:
+        raise InputError(f"{owner}: mask must be a boolean array with one value per sample ({x.size}), got "
+                         f"dtype {m.dtype} and shape {m.shape}")
+    require_same_length(owner, t=tt, force=f)
+    codes = np.asarray(path)
+    if codes.shape != x.shape or not np.all(np.isin(codes, (-1, 1))):
+        raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample ({x.size}), got shape "
+                         f"{codes.shape} and values {np.unique(codes)[:5].tolist()}")
+    if not isinstance(gripper, GripperModel):
+        raise InputError(f"{owner}: gripper must be a sensgrip.mechanics.GripperModel, got {type(gripper).__name__}")
+    guard = require_non_negative(owner, "guard", guard, "m")
+    tau_lo, tau_hi = (require_positive(owner, "tau_bounds", b, "s") for b in tau_bounds)
+    if not tau_lo < tau_hi:
+        raise InputError(f"{owner}: tau_bounds must be (low, high) with low < high [s], got {tau_bounds!r}")
+    use = np.flatnonzero(_guarded(m, x, guard))
+    if use.size < MIN_FIT_SAMPLES:
+        raise InputError(f"{owner}: {use.size} free samples away from the contact boundaries, at least "
+                         f"{MIN_FIT_SAMPLES} needed (a log that never moves freely says nothing of the relaxation)")
+    for code, name in ((1, "clamping"), (-1, "releasing")):
+        on_path = x[use][codes[use] == code]
+        travel = float(np.ptp(on_path)) if on_path.size else 0.0
+        if travel < MIN_FIT_TRAVEL:
+            raise InputError(f"{owner}: the free samples span {travel / MM:.3f} mm of travel on the {name} path, at "
+                             f"least {MIN_FIT_TRAVEL / MM:.2g} mm on each path needed: the relaxation shows as the lag "
+                             "between the two directions, and one direction alone cannot tell it from the hinge factor")
+    if use.size > MAX_FIT_SAMPLES:
+        use = use[np.linspace(0, use.size - 1, MAX_FIT_SAMPLES).round().astype(np.int64)]
+    xu, fu, tu = x[use], f[use], tt[use]
+    x_lo, x_hi = float(np.min(x)), float(np.max(x))
+    spline = _free_force(gripper, x_lo - _TABLE_MARGIN, x_hi + _TABLE_MARGIN)
+    dspline = spline.derivative()
+    f0, k0 = spline(xu), dspline(xu)
+    log_tau_bounds = (math.log(tau_lo), math.log(tau_hi))
+
+    def offset_columns(log_tau: float) -> tuple[np.ndarray, np.ndarray]:
+        tau = math.exp(log_tau)
+        # the low-pass runs over every sample of the log (its state carries the whole history)
+        return lowpass_zero_state(tt, x, tau)[use], np.exp(-(tu - tt[0]) / tau)
+
+    stroke = gripper.design.slider.stroke
+    u_bounds = (x_lo - stroke, x_hi + stroke)
+
+    def inner(log_tau: float) -> _Inner:
+        """(g, beta, u_0) for one tau (tau outside: with beta -> 0 neither u_0 nor tau moves the
+        model, and a joint search wanders along that valley).  Gauss-Newton on the exact model:
+        at the current offset s_k, ``F_free(X - s) ~ F(u_k) - k(u_k) (s - s_k)`` with
+        ``u_k = X - s_k`` is linear in ``(g, g beta, g beta u_0)``; the bounds are kept by
+        solving again with the bound parameter fixed."""
+        low, decay = offset_columns(log_tau)
+        g, beta, u0 = 1.0, 0.0, 0.0
+
+        def solve(*cols: np.ndarray) -> np.ndarray:
+            sol, *_ = np.linalg.lstsq(np.column_stack(cols), fu, rcond=None)
+            return sol
+
+        for _ in range(_GN_ITER):
+            lag = u0 * decay + low
+            s_k = beta * lag
+            uk = xu - s_k
+            fk, kk = spline(uk), dspline(uk)
+            base = fk + kk * s_k
+            g_n, q1, q2 = solve(base, -kk * low, -kk * decay)
+            beta_n = q1 / g_n if g_n > 0.0 else 0.0
+            if not 0.0 < beta_n <= _BETA_MAX:
+                # at a bound of beta (nil or the largest): u_0 then has no say beyond beta u_0
+                beta_n = min(max(beta_n, 0.0), _BETA_MAX)
+                (g_n,) = solve(base - kk * beta_n * low)
+                u0_n = u0
+            else:
+                u0_n = q2 / q1
+                if not u_bounds[0] <= u0_n <= u_bounds[1]:
+                    u0_n = min(max(u0_n, u_bounds[0]), u_bounds[1])
+                    g_n, q1 = solve(base, -kk * (u0_n * decay + low))
+                    beta_n = min(max(q1 / g_n, 0.0), _BETA_MAX) if g_n > 0.0 else 0.0
+            if not _G_BOUNDS[0] <= g_n <= _G_BOUNDS[1]:
+                raise ConvergenceError(f"{owner}: the hinge factor came out {g_n:.3g}, outside "
+                                       f"{_G_BOUNDS[0]}..{_G_BOUNDS[1]}: the force does not look like the design's "
+                                       "free motion (another design, a wrong calibration, or contact samples)")
+            step = float(np.max(np.abs(beta_n * (u0_n * decay + low) - s_k)))
+            g, beta, u0 = float(g_n), float(beta_n), float(u0_n)
+            if step < _GN_TOL:
+                break
+        else:
+            raise ConvergenceError(f"{owner}: the offset did not settle within {_GN_ITER} Gauss-Newton steps "
+                                   f"at tau = {math.exp(log_tau):.3g} s (last step {step:.3g} m)")
+        lag = u0 * decay + low
+        u = xu - beta * lag
+        r = fu - g * spline(u)
+        gk = g * dspline(u)
+        jac = np.column_stack([-spline(u), gk * lag, gk * beta * decay])
+        return _Inner(float(r @ r), (g, beta, u0), r, jac)
+
+    grid = np.linspace(*log_tau_bounds, _TAU_GRID)
+    cost = np.array([inner(float(v)).sse for v in grid])
+    j = int(np.argmin(cost))
+    best = minimize_scalar(lambda v: inner(float(v)).sse, bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
+                           method="bounded", options={"xatol": 1e-4})
+    log_tau = float(best.x) if best.success and best.fun <= cost[j] else float(grid[j])
+    sol = inner(log_tau)
+    # the fourth Jacobian column, d r / d ln tau, by a central difference at the solution
+    h = 1e-4
+
+    def residual_at(v: float) -> np.ndarray:
+        low, decay = offset_columns(v)
+        g_, b_, u_ = sol.x
+        return fu - g_ * spline(xu - b_ * (u_ * decay + low))
+
+    d_tau = (residual_at(log_tau + h) - residual_at(log_tau - h)) / (2 * h)
+    jac = np.column_stack([sol.jac, d_tau])
+    r = sol.r
+    n, p = r.size, jac.shape[1]
+    tau_int = _correlation_time(r)
+    var = float(r @ r) / (n - p) * tau_int
+    try:
+        inv = np.linalg.pinv(jac.T @ jac)
+    except np.linalg.LinAlgError as exc:  # pragma: no cover - pinv of a finite 4 x 4 matrix
+        raise ConvergenceError(f"{owner}: the covariance of the fit cannot be formed ({exc})") from exc
+    cov = var * inv
+    if error_modes is not None:
+        d_modes, s_modes = error_modes(use)
+        d_modes, s_modes = np.asarray(d_modes, dtype=float), np.asarray(s_modes, dtype=float)
+        if d_modes.ndim != 2 or d_modes.shape[0] != use.size or s_modes.shape != (d_modes.shape[1],) * 2:
+            raise InputError(f"{owner}: error_modes must give D of shape ({use.size}, m) and S of shape (m, m), got "
+                             f"{d_modes.shape} and {s_modes.shape}")
+        # a shared force error D delta moves the least-squares solution by (J^T J)^-1 J^T D delta
+        move = inv @ (jac.T @ d_modes)
+        cov = cov + move @ s_modes @ move.T
+    g, beta, u0 = sol.x
+    return FreeRelaxationFit(fraction=beta, time_constant=math.exp(log_tau), initial_position=u0, hinge_scale=g,
+                             covariance=tuple(tuple(float(v) for v in row) for row in cov),
+                             residual_rms=float(np.sqrt(np.mean(r * r))), correlation_time=tau_int,
+                             samples=int(n), t0=float(tt[0]))

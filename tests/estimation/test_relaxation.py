@@ -1,0 +1,97 @@
+"""Hinge relaxation from the free path's force (sensgrip.estimation.relaxation)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sensgrip.design import load_design
+from sensgrip.errors import InputError
+from sensgrip.estimation.analyze import analyze
+from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.pose import Path, label_paths
+from sensgrip.estimation.relaxation import fit_free_relaxation, lowpass_zero_state
+from sensgrip.experiments import Grasp, run
+from sensgrip.mechanics import GripperModel, Pose
+from sensgrip.units import MM
+
+
+@pytest.fixture(scope="module")
+def nylon() -> GripperModel:
+    return GripperModel(load_design("nylon"))
+
+
+def _free_log(model: GripperModel, g: float, beta: float, tau: float, u0: float, noise: float, seed: int):
+    """A free closing path made by the model itself: 1 kHz, the thesis's 0.3 rad/s sine over 0-3 mm."""
+    t = np.arange(0.0, 40.0, 1e-3)
+    x = 1.5 * MM - 1.5 * MM * np.cos(0.3 * t)
+    s = beta * (u0 * np.exp(-t / tau) + lowpass_zero_state(t, x, tau))
+    f = g * model.sweep(np.linspace(-2 * MM, 5 * MM, 701)).force
+    force = np.interp(x - s, np.linspace(-2 * MM, 5 * MM, 701), f)
+    force = force + np.random.default_rng(seed).normal(0.0, noise, t.size)
+    return t, x, force, s
+
+
+def test_recovers_the_relaxation_it_was_made_with(nylon):
+    # 2 mN white noise (the calibration's in-sample scatter is a few mN); the offset is a few
+    # 0.1 mm: 2 um is the table interpolation (20 um steps, linear in the made log) plus noise
+    t, x, force, s_true = _free_log(nylon, g=1.2, beta=0.12, tau=5.0, u0=0.5 * MM, noise=2e-3, seed=1)
+    fit = fit_free_relaxation(t, x, force, np.ones(t.size, dtype=bool), nylon, label_paths(x))
+    s, sigma = fit.offset(t, x)
+    assert fit.fraction == pytest.approx(0.12, rel=0.05)
+    assert fit.time_constant == pytest.approx(5.0, rel=0.05)
+    assert fit.hinge_scale == pytest.approx(1.2, rel=0.01)
+    assert np.max(np.abs(s - s_true)[t > 5.0]) < 2e-6
+    # the stated 1-sigma is that of a real error, not zero and not the whole offset
+    assert 0.0 < float(np.median(sigma)) < 0.1 * float(np.max(np.abs(s_true)))
+
+
+def test_no_relaxation_gives_no_offset(nylon):
+    # beta is bounded at 0: a gripper without creep must not be given one (2 um: the noise of a
+    # 2 mN force over ~200 N/m of free stiffness, averaged over the log, is below 1 um)
+    t, x, force, _ = _free_log(nylon, g=1.0, beta=0.0, tau=5.0, u0=0.0, noise=2e-3, seed=2)
+    fit = fit_free_relaxation(t, x, force, np.ones(t.size, dtype=bool), nylon, label_paths(x))
+    s, _ = fit.offset(t, x)
+    assert np.max(np.abs(s)) < 2e-6
+
+
+def test_refuses_logs_that_cannot_tell_the_unknowns_apart(nylon):
+    t, x, force, _ = _free_log(nylon, g=1.0, beta=0.1, tau=5.0, u0=0.0, noise=1e-3, seed=3)
+    mask = np.zeros(t.size, dtype=bool)
+    mask[:100] = True
+    with pytest.raises(InputError, match="free samples away from the contact boundaries"):
+        fit_free_relaxation(t, x, force, mask, nylon, label_paths(x))
+    mask = np.abs(x - 1.5 * MM) < 0.1 * MM
+    with pytest.raises(InputError, match="mm of travel on the clamping path"):
+        fit_free_relaxation(t, x, force, mask, nylon, label_paths(x))
+    # a monotone approach (the first closing half of the sine) cannot tell relaxation from stiffness
+    with pytest.raises(InputError, match="on the releasing path"):
+        fit_free_relaxation(t, x, force, t < 10.0, nylon, label_paths(x))
+    with pytest.raises(InputError, match="path must hold"):
+        fit_free_relaxation(t, x, force, np.ones(t.size, dtype=bool), nylon, np.zeros(t.size))
+    with pytest.raises(InputError, match="mask must be a boolean array"):
+        fit_free_relaxation(t, x, force, np.ones(t.size), nylon, label_paths(x))
+    t_bad = t.copy()
+    t_bad[10] += 3e-4
+    with pytest.raises(InputError, match="uniformly spaced"):
+        fit_free_relaxation(t_bad, x, force, np.ones(t.size, dtype=bool), nylon, label_paths(x))
+
+
+def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin_backend, calibration_log):
+    """The default twin's hinges creep (imperfection (c)); the fit reads only F̂, X, t and the pose."""
+    cal = calibrate_log(calibration_log)
+    log = run(Grasp(diameter=88.0 * MM, periods=1.5), twin_backend, seed=3)
+    res = analyze(log, cal, design=nylon)
+    onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert res.relaxation is not None and res.relaxation_at_onset is not None
+    true_creep = float(log.ground_truth("true_creep_m")[onset.index])
+    assert abs(true_creep) > 50e-6  # the case is one where the correction matters
+    # 30 um: F̂'s slowly varying calibration error limits the fit (benchmarks/estimation_figures.py:
+    # worst ~27 um over its seeds); the uncorrected onset would be off by the whole ~0.1 mm
+    assert abs(res.relaxation_at_onset[0] - true_creep) < 30e-6
+    eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
+    # the diameter within 3 stated sigma (the sigma carries the onset, the reading's zero and the fit)
+    assert abs(res.diameter.diameter - eff) < 3.0 * res.diameter.uncertainty
+    assert math.isfinite(res.relaxation.time_constant)
