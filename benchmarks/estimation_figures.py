@@ -65,6 +65,7 @@ from sensgrip.design.loader import load_design
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
+from sensgrip.errors import ObjectSizeError
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
 from sensgrip.estimation.force import (
@@ -75,7 +76,7 @@ from sensgrip.estimation.force import (
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
-from sensgrip.estimation.size import diameter_from_regression, fit_size_model
+from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 from sensgrip.experiments import Calibration, Chirp, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -263,7 +264,17 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
         onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
-                                 "model": None if res.diameter is None else res.diameter.diameter}
+                                 "model": None if res.diameter is None else res.diameter.diameter,
+                                 "model_sigma": None if res.diameter is None else res.diameter.uncertainty}
+        if onset is not None:
+            # the model's inverse without the relaxation correction, and the correction against the
+            # twin's own creep offset at the onset sample (truth: the benchmark's, never the estimator's)
+            try:
+                entry["model_plain"] = diameter_from_model(onset.x, onset.uncertainty, model).diameter
+            except ObjectSizeError:  # the uncorrected onset outside the model's range: counted in its row
+                entry["model_plain"] = None
+            if res.relaxation_at_onset is not None:
+                entry["relax"] = (*res.relaxation_at_onset, float(log.ground_truth("true_creep_m")[onset.index]))
         forces = res.contact_forces_at_end_of_clamping()
         k_end = res.end_of_clamping
         # the figure is for full contact: there the hinge factor is measured at the lock
@@ -438,6 +449,20 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
     row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_new) and max(err_model_new) <= t["diameter"])
+    plain = [abs(e["model_plain"] - e["effective"]) for s in per_seed for e in s["diameter"].values()
+             if e.get("model_plain") is not None]
+    n_out = sum(1 for s in per_seed for e in s["diameter"].values() if "model_plain" in e and e["model_plain"] is None)
+    row("  the same by the model without the relaxation correction, every disk", "-",
+        _mw(plain, ".3f", 1 / MM) + f" mm; {n_out} outside the model's range",
+        f"<= {t['diameter'] / MM:.2f} mm", bool(plain) and max(plain) <= t["diameter"])
+    z = [abs(e["model"] - e["effective"]) / e["model_sigma"] for s in per_seed for e in s["diameter"].values()
+         if e["model"] is not None and e["model_sigma"]]
+    row("  model diameters within their stated 2 sigma", "-", f"{np.mean(np.array(z) <= 2.0):.0%} of {len(z)}" if z else "-",
+        "~95 %", None)
+    rel = [e["relax"] for s in per_seed for e in s["diameter"].values() if "relax" in e]
+    row("  relaxation offset at the onset against the twin's creep (free-path fit, every disk)", "-",
+        _mw([abs(a - c) for a, _, c in rel], ".1f", 1e6) + f" um; |offset| {_mw([abs(c) for *_, c in rel], '.0f', 1e6)} um; "
+        f"within 2 sigma {np.mean([abs(a - c) <= 2 * b for a, b, c in rel]):.0%}" if rel else "-", "-", None)
     row(f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
         _mw(err_reg_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])

@@ -660,9 +660,13 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
 
     A fit to many samples of F̂ (e.g. :func:`sensgrip.estimation.relaxation.fit_free_relaxation`)
     averages the per-sample noise away but not these: the calibration's parameter errors
-    (columns of eq 20's design matrix, covariance :attr:`ForceCalibration.total_covariance`) and,
-    when the calibration removes the stage dynamics and the motion is given, the errors of the
-    moving mass and damping (columns ``x''`` and ``x'``, 1-sigma ``rel_uncertainty`` times each).
+    (columns of eq 20's design matrix, covariance :attr:`ForceCalibration.total_covariance`), the
+    run's own offset from the calibration run (a column of ones, 1-sigma
+    :attr:`ForceCalibration.run_repeatability_std`: a run differs from the calibration run by a
+    shift common to its samples - on the twin the free-path error of a grasp log has a mean of
+    +-10 mN that no parameter error explains) and, when the calibration removes the stage dynamics
+    and the motion is given, the errors of the moving mass and damping (columns ``x''`` and ``x'``,
+    1-sigma ``rel_uncertainty`` times each).
     The kriging gain correction's own posterior spread is not a finite set of modes and is left out.
 
     Parameters
@@ -683,7 +687,11 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
     if not isinstance(calibration, ForceCalibration):
         raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
     d = calibration_design_matrix(current, position, calibration.params.x0, calibration.fit_offset)
-    s = np.asarray(calibration.total_covariance, dtype=float)
+    p = d.shape[1]
+    d = np.column_stack([d, np.ones(d.shape[0])])
+    s = np.zeros((p + 1, p + 1))
+    s[:p, :p] = calibration.total_covariance
+    s[p, p] = calibration.run_repeatability_std ** 2
     dyn = calibration.dynamics
     if dyn is None or velocity is None or acceleration is None:
         return d, s
