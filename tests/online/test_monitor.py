@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,8 +13,13 @@ from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.force import estimate_actuator_force, estimate_force_with_uncertainty
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.size import diameter_from_model
+from sensgrip.twin.simulate import TwinConfig
+from sensgrip.twin.stepper import StepTwin
+from sensgrip.units import MM
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
+from sensgrip.design import load_design
 from sensgrip.online import EventKind, Monitor, MonitorConfig
+from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
 from sensgrip.online.monitor import SATURATION_CURRENT, SIGMA_GRID_REACH, SigmaTable
 
 from .conftest import feed
@@ -28,13 +34,13 @@ def _kinds(events, kind):
 
 
 def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibration, gripper):
-    """Experiment 2, 92 mm: the clamping half-contact onset equals analyze(method='threshold')'s within one
-    sample, and the diameter from it agrees within its uncertainty.  (The log starts at the bias current
+    """Experiment 2, 92 mm, ``refine=False``: the clamping half-contact onset equals analyze(method='threshold')'s
+    within one sample, and the diameter from it agrees within its uncertainty.  (The log starts at the bias current
     part-way into contact, so the stream does not start open: starts_open=False, as offline.)"""
     offline = analyze(grasp_log_92, calibration, gripper, method="threshold")
     ref = offline.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     assert ref is not None
-    monitor = Monitor(MonitorConfig(calibration, gripper=gripper, starts_open=False))
+    monitor = Monitor(MonitorConfig(calibration, gripper=gripper, starts_open=False, refine=False))
     diameter = None
     found = []
     for a, b, c in zip(*(v.tolist() for v in _inputs(grasp_log_92)), strict=True):
@@ -51,18 +57,42 @@ def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibratio
     assert abs(diameter.diameter - d_off.diameter) <= d_off.uncertainty
 
 
-def test_closed_loop_log_agrees_with_offline(closed_loop_92, calibration, gripper):
-    """The monitor's onset inside the controller equals the offline analysis of the run's log."""
-    offline = analyze(closed_loop_92.log, calibration, gripper, method="threshold")
-    ref = offline.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+def test_closed_loop_onset_is_located_by_the_breakpoint_detector(closed_loop_92, calibration, gripper):
+    """Inside the controller the threshold triggers and the breakpoint detector locates (``refine``): the
+    onset agrees with the offline breakpoint analysis of the run's log and lies at or before the offline
+    threshold's; the diameter is the model's inverse at that onset."""
+    log = closed_loop_92.log
+    thr = analyze(log, calibration, gripper, method="threshold").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    bp = analyze(log, calibration, gripper, method="breakpoint").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     report = closed_loop_92.report
+    assert report.detected and thr is not None and bp is not None
+    assert report.onset_x <= thr.x
+    # the monitor's window ends at the confirming sample, the offline fit sees the whole path: the
+    # two breakpoint fits agree within two of the offline onset's stated sigma plus one 1 um encoder
+    # count (not bit for bit: the windows, and so the fits' noise levels, differ)
+    assert abs(report.onset_x - bp.x) <= 2.0 * bp.uncertainty + 1e-6
+    # the twin's first proximal touch (either finger) on the approach: 30 um is the breakpoint
+    # detector's worst onset error over the estimation benchmark's seeds
+    touch = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+    x_true = float(log.ground_truth("true_x_act_m")[int(np.argmax(touch))])
+    assert abs(report.onset_x - x_true) <= 30e-6
+    plain = diameter_from_model(report.onset_x, report.onset_sigma, gripper)
+    assert report.diameter == pytest.approx(plain.diameter, abs=1e-9)
+    # its 1-sigma carries the unmodelled relaxation (RELAXATION_SIGMA) besides the onset's and the zero's
+    assert report.diameter_sigma > plain.uncertainty
+
+
+def test_closed_loop_without_refine_is_the_threshold_detector(calibration, gripper):
+    """``refine=False``: the monitor's onset inside the controller is the offline threshold analysis's, within
+    one sample (on this run the threshold fires at the second finger's touch: the reason refine exists)."""
+    config = dataclasses.replace(grasp_monitor_config(calibration, gripper), refine=False)
+    twin = StepTwin(TwinConfig(load_design("nylon")), 92.0 * MM, seed=3, initial_current=-0.5)
+    report = run_grasp(twin, Monitor(config), GraspSettings(force=2.0))
+    ref = analyze(twin.log(), calibration, gripper, method="threshold").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     assert report.detected and ref is not None
     assert abs(report.onset_t - ref.t) <= 1.0e-3 + 1e-12  # one sample at 1 kHz
-    # the monitor inverts the model at its onset with no relaxation correction (offline analyze fits
-    # the hinges' relaxation to the whole log's free path, which a stream does not have yet): compare
-    # it with the offline inverse at the offline onset, within that diameter's stated 1-sigma
     plain = diameter_from_model(ref.x, ref.uncertainty, gripper)
-    assert abs(report.diameter - plain.diameter) <= plain.uncertainty
+    assert abs(report.diameter - plain.diameter) <= report.diameter_sigma
 
 
 def test_trailing_stiffness_is_eq21_of_drive_stiffness(calibration):

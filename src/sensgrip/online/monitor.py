@@ -37,7 +37,15 @@ feeds them one sample or one window at a time:
   noise level are global to the path.  The event reports the onset sample and, in ``value``,
   the sample that confirmed it (the detection latency).  A confirmation call costs the detector's
   time on the window, which starts :data:`CONFIRM_REACH` before the trigger (benchmarks/
-  monitor_speed.py prints the largest call).
+  monitor_speed.py prints the largest call).  The threshold fires on the drive stiffness, and a
+  lagging second finger can keep one finger's contact below the level: on the controller's
+  2 mm/s approach on the twin (``sensgrip grasp``) the threshold's onset was the *second*
+  finger's, 0.65 mm late, on 6 of 12 runs, a diameter 1.2-1.5 mm too small.  So a confirmed
+  half-contact onset is located again (``refine``, default on) by the breakpoint detector on the
+  branch from its start to the confirming sample - the window holds the whole free approach the
+  breakpoint fit needs - and the breakpoint's onset replaces the threshold's when it lies at or
+  before it (the first touch cannot come after the level's); it costs one detector call on the
+  branch, once per grasp (~1.5 ms on a 3500-sample approach).
 * **Diameter** and **contact forces**: :func:`~sensgrip.estimation.size.diameter_from_model` (or
   ``diameter_from_regression``) of the half-contact onset, and
   :func:`~sensgrip.estimation.contact_forces.estimate_contact_forces` at the current sample.  Both
@@ -80,7 +88,7 @@ import numpy as np
 
 from sensgrip.devices.amplifier import AmplifierParams
 from sensgrip.devices.vcm import VcmParams
-from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.errors import InputError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import estimate_contact_forces
 from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force, estimate_force_with_uncertainty
 from sensgrip.estimation.pose import (
@@ -93,7 +101,13 @@ from sensgrip.estimation.pose import (
     Pose,
     detect_contact_onsets,
 )
-from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
+from sensgrip.estimation.size import (
+    X_ZERO_REPEATABILITY,
+    DiameterEstimate,
+    SizeModel,
+    diameter_from_model,
+    diameter_from_regression,
+)
 from sensgrip.estimation.stiffness import LEVEL_RTOL
 from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent
@@ -105,6 +119,11 @@ __all__ = ["STREAM_METHODS", "Monitor", "SigmaTable", "MonitorConfig", "MonitorR
 STREAM_METHODS = ("threshold",)
 #: amplifier output limit [A], thesis 5.5.5 (sensgrip.devices.amplifier.AmplifierParams)
 SATURATION_CURRENT = AmplifierParams().current_limit
+#: default 1-sigma of the unmodelled relaxation offset at the onset [m]: on the twin (whose creep is
+#: tuned to III.H's clamp/release shift) the offset at the clamping onset over the 140 default-twin
+#: logs of benchmarks/estimation_figures.py has |s| median 36 um, largest 109 um; 50 um puts ~93 %
+#: of them within 2 sigma.  A rig's own value: the offset ``sensgrip analyze --design`` reports
+RELAXATION_SIGMA = 50.0e-6
 #: envelope steps between two confirmation attempts after a trigger [m]: two encoder counts of 1 um
 _CONFIRM_STEP = 2.0e-6
 #: travel before a trigger from which the detector's window starts [m]: five intervals of 0.2 mm,
@@ -226,6 +245,15 @@ class MonitorConfig:
         Nominal sample rate [Hz] (the time-gap test).
     method : str
         Pose method (:data:`STREAM_METHODS`).
+    relaxation_sigma : float
+        1-sigma of the hinges' relaxation offset at the onset, in slider travel [m], added to the
+        model diameter's uncertainty: a stream has no free path both ways to fit it on
+        (:mod:`sensgrip.estimation.relaxation`), so the model's inverse takes the onset as it
+        is.  Default :data:`RELAXATION_SIGMA`.
+    refine : bool
+        Locate a confirmed half-contact onset again with the offline breakpoint detector on the
+        clamping branch up to the confirming sample (module notes, "Onsets").  The event still
+        comes at the threshold's latency; its X, t and index are the breakpoint's.
     open_skip : float
         Travel from the start of a searched clamping branch that is left out of the search [m]
         (beyond the interval the offline detector skips itself).  0 searches what the offline
@@ -274,6 +302,8 @@ class MonitorConfig:
     interval: float = 0.2e-3
     rate_hz: float = 1000.0
     method: str = "threshold"
+    refine: bool = True
+    relaxation_sigma: float = RELAXATION_SIGMA
     open_skip: float = 0.0
     starts_open: bool = True
     buffer_size: int = 16384
@@ -310,6 +340,9 @@ class MonitorConfig:
             raise InputError(f"{owner}: buffer_size must be a power of two, got {size}")
         object.__setattr__(self, "open_skip", require_number(owner, "open_skip", self.open_skip, "m", low=0.0))
         require_bool(owner, "starts_open", self.starts_open)
+        require_bool(owner, "refine", self.refine)
+        object.__setattr__(self, "relaxation_sigma",
+                           require_number(owner, "relaxation_sigma", self.relaxation_sigma, "m", low=0.0))
         for name in ("history", "sigma_grid", "jump_confirm", "stuck_min_samples", "settle_samples", "slip_window"):
             object.__setattr__(self, name, require_integer(owner, name, getattr(self, name), low=1))
         if self.slip_window >= size:
@@ -764,7 +797,11 @@ class Monitor:
             if o is None or (pose == Pose.HALF_CONTACT and self._half is not None) or \
                     (pose == Pose.FULL_CONTACT and self._full is not None):
                 continue
-            j = int(idx[o.index])
+            window = idx
+            refined = self._refined(o, a, b) if pose == Pose.HALF_CONTACT and self.config.refine else None
+            if refined is not None:
+                o, window = refined
+            j = int(window[o.index])
             sample = int(self._rk[j])
             onset = ContactOnset(pose=o.pose, path=o.path, x=o.x, t=o.t, uncertainty=o.uncertainty, index=sample,
                                  method=o.method)
@@ -786,6 +823,26 @@ class Monitor:
         if out:
             self._trigger = math.nan
         return out or None
+
+    def _refined(self, onset: ContactOnset, a: int, b: int) -> tuple[ContactOnset, np.ndarray] | None:
+        """The breakpoint detector's half-contact onset on the branch's good samples ``a..b`` and the
+        window's ring indices, when it lies at or before the threshold's ``onset`` (module notes,
+        "Onsets"); None keeps the threshold's."""
+        idx = np.arange(a, b) & self._mask
+        xs = self._rx[idx]
+        if self.config.open_skip > 0.0:
+            idx = idx[int(np.argmax(xs >= float(xs[0]) + self.config.open_skip)):]
+        if idx.size < 3:
+            return None
+        try:
+            res = detect_contact_onsets(self._rt[idx], self._rf[idx], self._rx[idx], method="breakpoint",
+                                        interval=self._interval, path=np.ones(idx.size, dtype=np.int64))
+        except (InputError, SolverError):  # a window the breakpoint fit cannot use: keep the threshold's
+            return None
+        o = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+        if o is None or o.x > onset.x:
+            return None
+        return o, idx
 
     def _watch_contact(self, t: float, current: float, position: float, f: float, g: int) -> list[MonitorEvent] | None:
         """Lift-off and slip while in contact (module notes)."""
@@ -873,7 +930,9 @@ class Monitor:
             if cfg.size_model is not None:
                 self._cache[key] = diameter_from_regression(x, s, cfg.size_model)
             else:
-                self._cache[key] = diameter_from_model(x, s, cfg.gripper)
+                self._cache[key] = diameter_from_model(x, s, cfg.gripper,
+                                                       model_sigma_x=math.hypot(X_ZERO_REPEATABILITY,
+                                                                                cfg.relaxation_sigma))
         return self._cache[key]
 
     def contact_forces(self) -> dict[str, float] | None:
