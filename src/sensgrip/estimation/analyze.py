@@ -140,9 +140,21 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
 
 
 def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
-    cut = np.flatnonzero(np.diff(codes)) + 1
+    cut = np.flatnonzero(codes[1:] != codes[:-1]) + 1
     starts, stops = np.r_[0, cut], np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _end_of_clamping(x: np.ndarray, codes: np.ndarray) -> int | None:
+    """The first sample of largest X on the clamping path, or None without one (branch by
+    branch: no log-length index array)."""
+    best, where = -np.inf, None
+    for a, b, code in _runs(codes):
+        if code > 0:
+            k = a + int(np.argmax(x[a:b]))
+            if x[k] > best:  # strictly: an equal X later keeps the first sample
+                best, where = float(x[k]), k
+    return where
 
 
 def _pose_at(x: np.ndarray, onsets: list[ContactOnset]) -> np.ndarray:
@@ -196,6 +208,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         raise InputError(f"{owner}: the slider moved only {float(np.ptp(x)):.3g} m over the log, less than two "
                          f"intervals ({2 * interval:.3g} m): no drive stiffness, no pose can be estimated")
     codes = label_paths(x)
+    codes.setflags(write=False)  # ours and frozen: the PoseResult keeps it as its path, no copy
     pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes)
     stiffness, median = _stiffness(fe.force, x, pose, interval)
     clamp = pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
@@ -216,8 +229,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         if clamp is not None:
             notes.append("no diameter: give a size model (sensgrip fit-size) or a design")
     contact_forces = None
-    on_clamp = np.flatnonzero(codes > 0)
-    end_of_clamping = int(on_clamp[np.argmax(x[on_clamp])]) if on_clamp.size else None
+    end_of_clamping = _end_of_clamping(x, pose.path)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
         scale = 1.0
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)

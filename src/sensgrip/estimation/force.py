@@ -293,6 +293,8 @@ Z_95 = 1.959963984540054
 DYNAMICS_WINDOW = 0.051
 #: relative spread of uniform sampling accepted by the derivative filter [-]
 _UNIFORM_DT_TOL = 1e-3
+#: samples per block of the sampling-uniformity check [-] (a few MB of temporaries at most)
+_STEP_BLOCK = 1 << 18
 #: default relative uncertainty of the identified moving mass and damping [-] (assumed: the FRF's
 #: second-order fit on the twin's chirp recovers f_n to ~0.1 % and zeta to ~5-10 %)
 DYNAMICS_REL_UNCERTAINTY = 0.10
@@ -356,10 +358,16 @@ def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMI
         If the sampling is not uniform (the filter assumes one step) or the log is shorter than the window.
     """
     owner = "slider_motion"
-    steps = np.diff(time)
-    # the mean step (no sort of a long log); uniform sampling is then every step within the tolerance
-    dt = float(time[-1] - time[0]) / steps.size if steps.size else 0.0
-    worst = float(np.max(np.abs(steps - dt))) if steps.size else 0.0
+    n_steps = time.size - 1
+    # the mean step (no sort of a long log); uniform sampling is then every step within the tolerance.
+    # max |step - dt| is max(largest step - dt, dt - smallest step) (the rounding of s - dt is
+    # monotonic in s), taken block by block: no log-length temporaries
+    dt = float(time[-1] - time[0]) / n_steps if n_steps > 0 else 0.0
+    worst = 0.0
+    for a in range(0, n_steps, _STEP_BLOCK):
+        e = min(a + _STEP_BLOCK, n_steps)
+        steps = np.subtract(time[a + 1:e + 1], time[a:e])  # np.diff of the block
+        worst = max(worst, float(steps.max()) - dt, dt - float(steps.min()))
     if not dt > 0.0 or worst > _UNIFORM_DT_TOL * dt:
         raise InputError(f"{owner}: the stage-dynamics correction needs uniformly sampled t_s (mean step "
                          f"{dt!r} s, largest deviation {worst!r} s); resample the log or calibrate without --frf")
@@ -605,8 +613,15 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         force, var = _eq19_with_variance(calibration, i, x)
     var += calibration.run_repeatability_std ** 2
     if dyn is not None:
-        force -= dyn.moving_mass * acc + dyn.damping * v
-        var += (dyn.rel_uncertainty * dyn.moving_mass * acc) ** 2 + (dyn.rel_uncertainty * dyn.damping * v) ** 2
+        # in place on the derivative buffers (no log-length temporaries): acc -> m x'', v -> c x'
+        np.multiply(acc, dyn.moving_mass, out=acc)
+        np.multiply(v, dyn.damping, out=v)
+        force -= acc
+        force -= v
+        for term in (acc, v):  # (rel m x'')^2 + (rel c x')^2
+            term *= dyn.rel_uncertainty
+            term *= term
+            var += term
     return ForceEstimate(force=force, sigma=np.sqrt(var, out=var))
 
 

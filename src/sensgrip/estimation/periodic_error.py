@@ -50,13 +50,15 @@ vectorised (no per-sample loop).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
 
-__all__ = ["HARMONIC_POWER_RATIO", "MAX_COMPONENTS", "PEAK_POWER_RATIO", "bin_on_grid", "find_periods", "periodic_part",
-           "remove_periodic_error"]
+__all__ = ["HARMONIC_POWER_RATIO", "MAX_COMPONENTS", "PEAK_POWER_RATIO", "bin_on_grid", "find_periods", "median",
+           "periodic_part", "remove_periodic_error"]
 
 #: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
 #: four leaves room for other harmonics without fitting the noise
@@ -82,6 +84,18 @@ _BUMP = 3.0
 _TRIES_PER_COMPONENT = 3
 #: neighbourhood of a peak whose median power is its floor, a factor in frequency [-]
 _LOCAL_BAND = 1.4
+
+
+def median(values: np.ndarray) -> float:
+    """``numpy.median`` of a 1-D float array without NaNs, the same number (the middle order
+    statistic, or the mean of the two middle ones) at a fifth of its call overhead: the pose and
+    periodic searches take thousands of medians of short arrays per long log."""
+    n = values.size
+    h = n // 2
+    if n % 2:
+        return float(np.partition(values, h)[h])
+    part = np.partition(values, (h - 1, h))
+    return float((part[h - 1] + part[h]) / 2.0)
 
 
 def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -166,7 +180,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     # pull the lines: bins whose local rms exceeds _BUMP times the branch's median are shrunk
     box = np.ones(2 * half + 1)
     env = np.sqrt(np.convolve(r * r, box, mode="same") / np.convolve(np.ones(n), box, mode="same"))
-    level = _BUMP * float(np.median(env))
+    level = _BUMP * median(env)
     r = r * np.minimum(1.0, (level / np.maximum(env, 1e-300)) ** 2) * np.hanning(n)
     n_fft = _PAD * (1 << int(np.ceil(np.log2(n))))
     power = np.abs(np.fft.rfft(r, n_fft)) ** 2
@@ -176,15 +190,24 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         return np.empty(0)
     lobe = 2.0 / span  # half-width of the Hann window's main lobe [1/m]
     df = freq[1] - freq[0]
+    # freq is increasing, so every frequency set below is an index range found by bisection, and
+    # the searches run on the band's slice (a fifth of the spectrum): the same sets as the
+    # element-wise masks over the whole spectrum, at a fraction of the cost per branch
+    kb0, kb1 = int(np.argmax(band)), int(band.size - np.argmax(band[::-1]))  # band is one run
 
     def ratio(j: int) -> float:
         # a line, not a slope: the peak must stand above the *local* floor (the spectrum within a
         # factor _LOCAL_BAND of its frequency, its own lobes left out); a kink's smooth spectrum
         # (contact onsets on noise-free data) has no such peak however low the noise is
-        near = (freq >= freq[j] / _LOCAL_BAND) & (freq <= freq[j] * _LOCAL_BAND) & (np.abs(freq - freq[j]) > 3.0 * lobe)
-        if np.count_nonzero(near) < 8:
+        fj = freq[j]
+        a = int(np.searchsorted(freq, fj / _LOCAL_BAND, side="left"))
+        b = int(np.searchsorted(freq, fj * _LOCAL_BAND, side="right"))
+        d = freq[a:b] - fj  # increasing: |d| > 3 lobe is a prefix and a suffix
+        c1 = int(np.searchsorted(d, -3.0 * lobe, side="left"))
+        c2 = int(np.searchsorted(d, 3.0 * lobe, side="right"))
+        if c1 + (b - a - c2) < 8:
             return 0.0
-        return float(power[j] / max(float(np.median(power[near])), 1e-300))
+        return float(power[j] / max(median(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
 
     def refined(j: int) -> float:
         a, b, c = np.log(np.maximum(power[j - 1:j + 2], 1e-300))
@@ -193,19 +216,21 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         return float(freq[j] + shift * df)
 
     lines: list[float] = []
-    searchable = band.copy()
-    searchable[[0, -1]] = False
+    f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
+    searchable = np.ones(kb1 - kb0, dtype=bool)
+    searchable[[k - kb0 for k in (0, freq.size - 1) if kb0 <= k < kb1]] = False  # the spectrum's ends
     # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level)
     for _ in range(_TRIES_PER_COMPONENT * max_components):
-        cand = np.flatnonzero(searchable)
-        if cand.size == 0 or len(lines) == max_components:
+        if len(lines) == max_components or not searchable.any():
             break
-        j = int(cand[np.argmax(power[cand])])
-        searchable &= np.abs(freq - freq[j]) > 2.0 * lobe
+        # power >= 0: -1 marks the frequencies already taken (argmax keeps the first maximum)
+        j = kb0 + int(np.argmax(np.where(searchable, p_band, -1.0)))
+        searchable &= np.abs(f_band - freq[j]) > 2.0 * lobe
         if ratio(j) >= PEAK_POWER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
     # with it): a handful of frequencies tried, so a weaker line suffices
+    reach = int(math.ceil(0.5 * lobe / df)) + 2  # bins within half a lobe of a frequency, and a margin
     for f0 in list(lines):
         for m, q in _RELATED:
             ft = f0 * m / q
@@ -213,7 +238,8 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
                 continue
             if min(abs(ft - fl) for fl in lines) <= 2.0 * lobe:
                 continue
-            near_t = np.flatnonzero(np.abs(freq - ft) <= 0.5 * lobe)
+            k0 = max(int(round(ft / df)) - reach, 0)
+            near_t = k0 + np.flatnonzero(np.abs(freq[k0:int(round(ft / df)) + reach + 1] - ft) <= 0.5 * lobe)
             j = int(near_t[np.argmax(power[near_t])])
             if 0 < j < power.size - 1 and ratio(j) >= HARMONIC_POWER_RATIO:
                 lines.append(refined(j))
@@ -259,12 +285,22 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     xb = np.where(weight > 0, mean_x, centres)
     # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
     u = (xb[jc] - centres[mids][:, None]) / ((half + 1.0) * step)
-    harm = np.concatenate([np.cos(xb[:, None] * omega[None, :]), np.sin(xb[:, None] * omega[None, :])], axis=1)
-    n_h = harm.shape[1]
-    trend = np.stack([np.ones_like(u), u, u * u, u ** 3], axis=-1)
-    design = np.concatenate([trend, harm[jc]], axis=-1)  # (n_c, L, 4 + n_h)
-    wd = np.swapaxes(design * kern[..., None], 1, 2)  # (n_c, p, L)
-    gram = wd @ design  # batched matmul: BLAS, several times faster than einsum here
+    n_h = 2 * omega.size
+    phase = omega[:, None] * xb[None, :]
+    harm = np.concatenate([np.cos(phase), np.sin(phase)])  # (n_h, n)
+    # the transposed design (n_c, 4 + n_h, L), written row by row with the window axis contiguous
+    # (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a copy, and a
+    # fraction of the memory traffic of the (n_c, L, p) form (u * u * u, not u ** 3: np.power's
+    # general path costs ~20x a multiply)
+    design = np.empty((mids.size, 4 + n_h, offs.size))
+    design[:, 0, :] = 1.0
+    design[:, 1, :] = u
+    np.multiply(u, u, out=design[:, 2, :])
+    np.multiply(design[:, 2, :], u, out=design[:, 3, :])
+    for q in range(n_h):
+        np.take(harm[q], jc, out=design[:, 4 + q, :])
+    wd = design * kern[:, None, :]
+    gram = wd @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
     rhs = (wd @ mean_f[jc][..., None])[..., 0]
     # a window holding too little data (a branch end, a gap) gets no estimate of its own
     cover = np.count_nonzero(inside & (weight[jc] > 0), axis=1) >= 0.5 * offs.size
@@ -275,8 +311,10 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     coef = np.linalg.solve(gram[cover], rhs[cover][..., None])[..., 0][:, 4:]  # harmonic coefficients
     at = mids[cover].astype(float)
     grid = np.arange(n, dtype=float)
-    per_bin = np.stack([np.interp(grid, at, coef[:, q]) for q in range(n_h)], axis=1)
-    return np.sum(per_bin * harm, axis=1)
+    out = np.zeros(n)
+    for q in range(n_h):
+        out += np.interp(grid, at, coef[:, q]) * harm[q]
+    return out
 
 
 def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: float, *,

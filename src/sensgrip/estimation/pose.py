@@ -220,7 +220,7 @@ class PoseResult:
     method: str
 
     def __post_init__(self) -> None:
-        pose, path = readonly_index(self.pose), readonly_index(self.path)
+        pose, path = _frozen_index(self.pose), _frozen_index(self.path)
         if pose.shape != path.shape or pose.ndim != 1:
             raise InputError(f"PoseResult: pose and path must be 1-D of one length, got {pose.shape}, {path.shape}")
         object.__setattr__(self, "pose", pose)
@@ -239,6 +239,16 @@ class PoseResult:
     def contact_detected(self) -> bool:
         """Whether any onset was detected."""
         return bool(self.onsets)
+
+
+def _frozen_index(arr: np.ndarray) -> np.ndarray:
+    """``readonly_index``, except that an int64 array that is already read-only and owns its
+    memory (one :func:`detect_contact_onsets` made and froze) is kept: nobody else holds it, and
+    a 1e7-sample log saves an 80 MB copy."""
+    if (isinstance(arr, np.ndarray) and arr.dtype == np.int64 and arr.base is None
+            and not arr.flags.writeable):
+        return arr
+    return readonly_index(arr)
 
 
 # -- paths ---------------------------------------------------------------------------------------
@@ -591,7 +601,7 @@ def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
 
 def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
     """Contiguous runs (start, stop, code) of equal path codes."""
-    cut = np.flatnonzero(np.diff(codes)) + 1
+    cut = np.flatnonzero(codes[1:] != codes[:-1]) + 1  # np.diff's nonzeros, without its int64 temporary
     starts = np.r_[0, cut]
     stops = np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
@@ -662,16 +672,17 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     method = require_choice(owner, "method", method, METHODS)
     interval = require_positive(owner, "interval", interval, "m")
     codes = label_paths(x) if path is None else np.asarray(path)
-    if codes.shape != x.shape or not np.all(np.isin(codes, (-1, 1))):
+    if codes.shape != x.shape or not np.all((codes == 1) | (codes == -1)):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
-    codes = codes.astype(np.int64)
+    codes = codes.astype(np.int64, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
     partial: list[tuple[int, int, int]] = []
-    for a, b, code in _runs(codes):
+    runs = _runs(codes)
+    for a, b, code in runs:
         xs, fs = x[a:b], f[a:b]
         if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
             continue
@@ -703,27 +714,31 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         else:
             continue
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
-    pose = np.zeros(x.size, dtype=np.int64)
     onsets: list[ContactOnset] = []
     regions: list[TransitionRegion] = []
-    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
-    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter
-    travel = np.empty_like(x)
-    for a, b, code in _runs(codes):
-        travel[a:b] = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
+    levels: dict[int, list[tuple[int, float]]] = {1: [], -1: []}  # (pose code, onset X) per path
     for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
-        sel = np.flatnonzero(codes == code)
-        xs = travel[sel]
         for pz in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
             values = per_path[code].get(pz)
             if not values:
                 continue
             xo, sig = _combine(values)
-            pose[sel[xs >= xo]] = int(pz)
+            levels[code].append((int(pz), xo))
             k = crossing[(code, pz)]
             onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
                                        method=method))
             if (code, pz) in ends:
                 regions.append(TransitionRegion(pz, p, xo, max(xo, float(np.mean(ends[(code, pz)])))))
+    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
+    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter;
+    # branch by branch, half contact first, so full contact overrides it
+    pose = np.zeros(x.size, dtype=np.int64)
+    for a, b, code in runs:
+        if not levels[code]:
+            continue
+        travel = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
+        for pz_code, xo in levels[code]:
+            pose[a:b][travel >= xo] = pz_code
+    pose.setflags(write=False)  # made here and frozen: PoseResult keeps it without a copy
     return PoseResult(onsets=tuple(onsets), pose=pose, path=codes, transition_regions=tuple(regions),
                       method=method)

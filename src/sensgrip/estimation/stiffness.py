@@ -207,48 +207,67 @@ def find_turning_points(signal: ArrayLike, hysteresis: float) -> np.ndarray:
     return readonly_index(np.asarray(turns, dtype=np.int64))
 
 
+#: first block of samples searched for the next turning point [-]; doubled while none is found,
+#: so a branch of any length costs O(length) in a few numpy passes
+_ZIGZAG_BLOCK = 4096
+
+
 def _zigzag(y: np.ndarray, h: float) -> tuple[list[int], int]:
-    """Return (turning points, initial direction +1/-1, or 0 if the signal never moves > h)."""
-    values = y.tolist()  # Python floats: a plain loop over a list is several times faster than over numpy
-    n = len(values)
-    hi = lo = values[0]
-    direction = 0
-    ext = values[0]
-    i = 1
-    # phase 0: the first move by more than h fixes the initial direction; the extreme is then
-    # the current sample (every earlier sample lies within h of the opposite extreme)
-    while i < n:
-        v = values[i]
-        if v > hi:
-            hi = v
-        if v < lo:
-            lo = v
-        if v - lo > h:
-            direction, ext, ext_i = 1, v, i
+    """Return (turning points, initial direction +1/-1, or 0 if the signal never moves > h).
+
+    The sample-by-sample rule of :func:`find_turning_points` evaluated block-wise with numpy: on a
+    rising stretch the extreme is the running maximum (``numpy.maximum.accumulate``, carried over
+    from the block before), the turn is confirmed at the first sample more than ``h`` below it,
+    and the turning point is the first sample that attained that maximum (a later equal sample
+    does not move it); falling likewise.  The comparisons are the loop's own (``ext - v > h`` on
+    the same floats), so the turning points are identical; only the bookkeeping is vectorised.
+    """
+    n = y.size
+    # phase 0: the first move by more than h from the range seen so far fixes the initial
+    # direction; the extreme is then the current sample (every earlier sample lies within h of
+    # the opposite extreme)
+    hi = lo = float(y[0])
+    pos, block = 1, _ZIGZAG_BLOCK
+    direction, ext_i = 0, -1
+    while pos < n:
+        seg = y[pos:pos + block]
+        run_hi = np.maximum(np.maximum.accumulate(seg), hi)
+        run_lo = np.minimum(np.minimum.accumulate(seg), lo)
+        up, down = seg - run_lo > h, run_hi - seg > h
+        either = up | down
+        k = int(np.argmax(either))
+        if either[k]:
+            direction, ext_i = (1 if up[k] else -1), pos + k
             break
-        if hi - v > h:
-            direction, ext, ext_i = -1, v, i
-            break
-        i += 1
+        hi, lo = float(run_hi[-1]), float(run_lo[-1])
+        pos, block = pos + seg.size, 2 * block
     if direction == 0:
         return [], 0
     first_direction = direction
     turns: list[int] = []
-    for j in range(i + 1, n):
-        v = values[j]
-        if direction > 0:
-            if v > ext:
-                ext, ext_i = v, j
-            elif ext - v > h:
+    while True:
+        ext, pos, block = float(y[ext_i]), ext_i + 1, _ZIGZAG_BLOCK
+        found = False
+        while pos < n:
+            seg = y[pos:pos + block]
+            if direction > 0:
+                run = np.maximum(np.maximum.accumulate(seg), ext)
+                reversal = run - seg > h
+            else:
+                run = np.minimum(np.minimum.accumulate(seg), ext)
+                reversal = seg - run > h
+            k = int(np.argmax(reversal))
+            stop = k if reversal[k] else seg.size  # samples before the confirming one (or the block)
+            if stop and run[stop - 1] != ext:  # a new extreme in this block: its first sample
+                ext = float(run[stop - 1])
+                ext_i = pos + int(np.argmax(seg[:stop] == ext))
+            if reversal[k]:
                 turns.append(ext_i)
-                direction, ext, ext_i = -1, v, j
-        else:
-            if v < ext:
-                ext, ext_i = v, j
-            elif v - ext > h:
-                turns.append(ext_i)
-                direction, ext, ext_i = 1, v, j
-    return turns, first_direction
+                direction, ext_i, found = -direction, pos + k, True
+                break
+            pos, block = pos + seg.size, 2 * block
+        if not found:
+            return turns, first_direction
 
 
 def split_branches(signal: ArrayLike, hysteresis: float) -> tuple[Branch, ...]:
