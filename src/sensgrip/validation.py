@@ -40,6 +40,7 @@ __all__ = [
     "is_real",
     "readonly",
     "readonly_index",
+    "readonly_owned",
     "require_below",
     "require_bool",
     "require_choice",
@@ -239,7 +240,11 @@ def as_signal(owner: str, name: str, values: Any, unit: str, *, min_samples: int
     arr = as_real_array(owner, name, values, unit, error=error)
     if arr.ndim != 1:
         raise error(f"{_prefix(owner, name)} must be 1-D (one value per sample){_unit(unit)}, got shape {arr.shape}")
-    bad = np.flatnonzero(~np.isfinite(arr))
+    # a finite sum proves every sample finite (NaN and inf propagate) in one pass and no temporary;
+    # only a non-finite sum (a bad sample, or an overflow of finite ones) looks sample by sample
+    with np.errstate(over="ignore", invalid="ignore"):  # inf - inf or an overflow: the slow look decides
+        total = float(np.sum(arr))
+    bad = np.empty(0, dtype=np.intp) if math.isfinite(total) else np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         k = int(bad[0])
         raise error(
@@ -303,6 +308,18 @@ def readonly_index(arr: Any) -> np.ndarray:
     out = np.array(arr, dtype=np.int64, copy=True)
     out.setflags(write=False)
     return out
+
+
+def readonly_owned(arr: Any, dtype: type = np.float64) -> np.ndarray:
+    """:func:`readonly` (``dtype`` float64) or :func:`readonly_index` (int64), except that an array
+    of that dtype which is already read-only and owns its memory is returned as is.
+
+    For a result built from arrays its producer made and froze (``setflags(write=False)``): they
+    alias nothing of a caller's, and on a 1e7-sample log the copy would cost 80 MB each.
+    """
+    if isinstance(arr, np.ndarray) and arr.dtype == dtype and arr.base is None and not arr.flags.writeable:
+        return arr
+    return readonly_index(arr) if dtype == np.int64 else readonly(arr)
 
 
 def as_finite(owner: str, name: str, values: Any, unit: str, *,

@@ -13,6 +13,7 @@ from sensgrip.validation import (
     as_positive_array,
     as_real_array,
     as_signal,
+    readonly_owned,
     require_choice,
     require_integer,
     require_number,
@@ -109,3 +110,31 @@ def test_real_array_keeps_shape_and_non_finite_values() -> None:
     out = as_real_array("f", "x", np.array([[1, 2], [3, 4]], dtype=np.int32), "m")
     assert out.dtype == np.float64 and out.shape == (2, 2)
     assert np.isnan(as_real_array("f", "x", [math.nan], "m")[0])
+
+
+def test_as_signal_tells_a_bad_sample_from_an_overflowing_sum() -> None:
+    """The finite-sum shortcut must not refuse finite samples whose sum overflows, and must still
+    name the first bad sample and count them all."""
+    huge = np.full(4, 1e308)  # finite, but their sum is inf
+    assert as_signal("f", "x", huge, "m") is huge  # not copied either
+    with pytest.raises(InputError, match=r"^f: x holds inf at sample 1 \(2 non-finite sample\(s\) in all\)"):
+        as_signal("f", "x", [1e308, math.inf, 0.0, -math.inf], "m")
+    with pytest.raises(InputError, match=r"holds nan at sample 2 \(1 non-finite"):
+        as_signal("f", "x", [1.0, 2.0, math.nan], "m")
+
+
+def test_readonly_owned_keeps_only_frozen_arrays_nobody_else_holds() -> None:
+    """A frozen array that owns its memory is kept; a caller's writeable array, a view, or another
+    dtype is copied (results never alias a caller's array)."""
+    frozen = np.arange(5.0)
+    frozen.setflags(write=False)
+    assert readonly_owned(frozen) is frozen
+    writeable = np.arange(5.0)
+    out = readonly_owned(writeable)
+    assert out is not writeable and not out.flags.writeable and np.array_equal(out, writeable)
+    view = frozen[1:]
+    assert readonly_owned(view) is not view  # a view shares another array's memory
+    codes = np.ones(3, dtype=np.int64)
+    codes.setflags(write=False)
+    assert readonly_owned(codes, np.int64) is codes
+    assert readonly_owned(codes).dtype == np.float64  # another dtype: converted, so copied

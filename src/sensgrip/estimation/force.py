@@ -56,6 +56,7 @@ from sensgrip.validation import (
     as_finite_array,
     as_signal,
     readonly,
+    readonly_owned,
     require_finite,
     require_non_negative,
     require_positive,
@@ -557,7 +558,8 @@ class ForceEstimate:
     sigma: np.ndarray
 
     def __post_init__(self) -> None:
-        f, s = readonly(self.force), readonly(self.sigma)
+        # arrays estimate_force_with_uncertainty made and froze are kept (no copies of a long log)
+        f, s = readonly_owned(self.force), readonly_owned(self.sigma)
         if f.ndim != 1 or f.shape != s.shape:
             raise InputError(f"ForceEstimate: force and sigma must be 1-D of equal length, got {f.shape} and {s.shape}")
         object.__setattr__(self, "force", f)
@@ -622,7 +624,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
             term *= dyn.rel_uncertainty
             term *= term
             var += term
-    return ForceEstimate(force=force, sigma=np.sqrt(var, out=var))
+    sigma = np.sqrt(var, out=var)
+    force.setflags(write=False)
+    sigma.setflags(write=False)
+    return ForceEstimate(force=force, sigma=sigma)
 
 
 def _eq19_with_variance(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

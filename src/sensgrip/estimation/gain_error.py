@@ -260,10 +260,14 @@ class GainErrorFit:
         # positive currents index the second part, which starts one node later (0 A twice)
         j += (current >= 0.0)
         np.minimum(j, table.shape[1] - 2, out=j)
+        # each node's step to the next node, once per table (the same difference of the same two
+        # floats the interpolation forms per sample): one gather per row instead of two
+        steps = np.diff(table, axis=1)
         out = []
-        for row in table:
+        for row, step in zip(table, steps, strict=True):
             v0 = row.take(j)
-            out.append(v0 + frac * (row.take(j + 1) - v0))
+            v0 += frac * step.take(j)
+            out.append(v0)
         return out
 
     def terms(self, current: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -277,39 +277,48 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     if mids[-1] != n - 1:
         mids = np.r_[mids, n - 1]
     offs = np.arange(-half, half + 1)
-    j = mids[:, None] + offs[None, :]  # (n_c, L) bin indices of each window
-    inside = (j >= 0) & (j < n)
-    jc = np.clip(j, 0, n - 1)
-    kern = np.where(inside, (1.0 - np.abs(offs[None, :] / (half + 1.0)) ** 3) ** 3, 0.0) * weight[jc]  # tricube x counts
+    # per-bin arrays padded by `half` empty bins (weight 0) at each end, so every window is a
+    # plain gather (an empty bin's weight makes its other entries irrelevant)
+    jp = mids[:, None] + (offs + half)[None, :]  # (n_c, L) padded bin indices of each window
+
+    def padded(v: np.ndarray) -> np.ndarray:
+        out = np.zeros(v.shape[:-1] + (n + 2 * half,))
+        out[..., half:half + n] = v
+        return out
+
+    w_win = padded(weight)[jp]
+    # a window holding too little data (a branch end, a gap) gets no estimate of its own, and
+    # its system is not formed
+    cover = np.count_nonzero(w_win > 0, axis=1) >= 0.5 * offs.size
+    if not cover.any():
+        return np.zeros(n)
+    mids, jp = mids[cover], jp[cover]
+    # tricube x counts, as its square root on the rows of the design: gram = D D^T, rhs = D (sqrt(K) f)
+    root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * w_win[cover])
     omega = 2.0 * np.pi / periods
     xb = np.where(weight > 0, mean_x, centres)
     # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
-    u = (xb[jc] - centres[mids][:, None]) / ((half + 1.0) * step)
+    u = (padded(xb)[jp] - centres[mids][:, None]) / ((half + 1.0) * step)
     n_h = 2 * omega.size
     phase = omega[:, None] * xb[None, :]
     harm = np.concatenate([np.cos(phase), np.sin(phase)])  # (n_h, n)
-    # the transposed design (n_c, 4 + n_h, L), written row by row with the window axis contiguous
-    # (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a copy, and a
-    # fraction of the memory traffic of the (n_c, L, p) form (u * u * u, not u ** 3: np.power's
-    # general path costs ~20x a multiply)
+    harm_p = padded(harm)
+    # the weighted, transposed design (n_c, 4 + n_h, L), written row by row with the window axis
+    # contiguous (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a
+    # copy, and a fraction of the memory traffic of an (n_c, L, p) form with a separate weighting
     design = np.empty((mids.size, 4 + n_h, offs.size))
-    design[:, 0, :] = 1.0
-    design[:, 1, :] = u
-    np.multiply(u, u, out=design[:, 2, :])
-    np.multiply(design[:, 2, :], u, out=design[:, 3, :])
+    design[:, 0, :] = root_k
+    for k in (1, 2, 3):
+        np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
     for q in range(n_h):
-        np.take(harm[q], jc, out=design[:, 4 + q, :])
-    wd = design * kern[:, None, :]
-    gram = wd @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
-    rhs = (wd @ mean_f[jc][..., None])[..., 0]
-    # a window holding too little data (a branch end, a gap) gets no estimate of its own
-    cover = np.count_nonzero(inside & (weight[jc] > 0), axis=1) >= 0.5 * offs.size
+        np.take(harm_p[q], jp, out=design[:, 4 + q, :])
+        design[:, 4 + q, :] *= root_k
+    gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
+    rhs = (design @ (root_k * padded(mean_f)[jp])[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
-    gram = gram + (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
-    if not cover.any():
-        return np.zeros(n)
-    coef = np.linalg.solve(gram[cover], rhs[cover][..., None])[..., 0][:, 4:]  # harmonic coefficients
-    at = mids[cover].astype(float)
+    gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
+    coef = np.linalg.solve(gram, rhs[..., None])[..., 0][:, 4:]  # harmonic coefficients
+    at = mids.astype(float)
     grid = np.arange(n, dtype=float)
     out = np.zeros(n)
     for q in range(n_h):

@@ -69,11 +69,11 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
-from sensgrip.estimation.periodic_error import bin_on_grid
+from sensgrip.estimation.periodic_error import bin_on_grid, median
 from sensgrip.mechanics.contact import Pose
 from sensgrip.validation import (
     as_signal,
-    readonly_index,
+    readonly_owned,
     require_choice,
     require_positive,
     require_same_length,
@@ -220,7 +220,8 @@ class PoseResult:
     method: str
 
     def __post_init__(self) -> None:
-        pose, path = _frozen_index(self.pose), _frozen_index(self.path)
+        # arrays detect_contact_onsets made and froze are kept (no 80 MB copies on a 1e7-sample log)
+        pose, path = readonly_owned(self.pose, np.int64), readonly_owned(self.path, np.int64)
         if pose.shape != path.shape or pose.ndim != 1:
             raise InputError(f"PoseResult: pose and path must be 1-D of one length, got {pose.shape}, {path.shape}")
         object.__setattr__(self, "pose", pose)
@@ -239,16 +240,6 @@ class PoseResult:
     def contact_detected(self) -> bool:
         """Whether any onset was detected."""
         return bool(self.onsets)
-
-
-def _frozen_index(arr: np.ndarray) -> np.ndarray:
-    """``readonly_index``, except that an int64 array that is already read-only and owns its
-    memory (one :func:`detect_contact_onsets` made and froze) is kept: nobody else holds it, and
-    a 1e7-sample log saves an 80 MB copy."""
-    if (isinstance(arr, np.ndarray) and arr.dtype == np.int64 and arr.base is None
-            and not arr.flags.writeable):
-        return arr
-    return readonly_index(arr)
 
 
 # -- paths ---------------------------------------------------------------------------------------
@@ -363,12 +354,12 @@ SIGNIFICANCE_Z = 6.0
 
 
 def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
-    Returns (candidate bin indices, RSS per candidate, delta per candidate, RSS of the polynomial
-    alone).  All normal-equation entries come from suffix sums, so the cost is O(n) plus one
-    batched solve of (d + 2) x (d + 2) systems.
+    Returns (candidate bin indices, RSS per candidate, delta per candidate).  All normal-equation
+    entries come from suffix sums, so the cost is O(n) plus one batched solve of (d + 2) x (d + 2)
+    systems.
     """
     d = POLY_DEGREE
     q = d + 1
@@ -379,14 +370,9 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     ttot = np.array([t.sum() for t in tw])
     yy = float(np.sum(ws * ys * ys))
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
-    try:
-        beta0 = np.linalg.solve(base, ttot)
-        rss0 = yy - float(beta0 @ ttot)
-    except np.linalg.LinAlgError:
-        rss0 = yy
     cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
     if cand.size == 0:
-        return cand + lo, np.full(0, np.inf), np.zeros(0), rss0
+        return cand + lo, np.full(0, np.inf), np.zeros(0)
     suffix = [np.cumsum(p[::-1])[::-1][cand] for p in pw[:q + 1]]
     tsuf = [np.cumsum(t[::-1])[::-1][cand] for t in tw[:2]]
     c = us[cand]
@@ -404,10 +390,10 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     try:
         beta = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
     except np.linalg.LinAlgError:
-        return cand + lo, rss, delta, rss0
+        return cand + lo, rss, delta
     rss[ok] = yy - np.einsum("ij,ij->i", beta, rhs[ok])
     delta[ok] = beta[:, q]
-    return cand + lo, rss, delta, rss0
+    return cand + lo, rss, delta
 
 
 def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.ndarray]:
@@ -420,7 +406,10 @@ def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.nda
 
 
 def _prefix(v: np.ndarray) -> np.ndarray:
-    return np.r_[0.0, np.cumsum(v)]
+    out = np.empty(v.size + 1)
+    out[0] = 0.0
+    np.cumsum(v, out=out[1:])
+    return out
 
 
 def _kink_scan(b: _Bins, half_bins: int, short_closed_side: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -457,16 +446,15 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     nz = delta[delta != 0.0]
     if nz.size < 3:
         return []
-    noise = 1.4826 * float(np.median(np.abs(nz - np.median(nz))))
+    noise = 1.4826 * median(np.abs(nz - median(nz)))
     if noise <= 0.0:
         noise = float(np.std(nz)) or 1.0
     level = SIGNIFICANCE_Z * noise
     out: list[int] = []
-    order = np.argsort(-delta)
+    # largest first; only the bins above the level are walked (the sorted order puts them first)
+    order = np.argsort(-delta)[:int(np.count_nonzero(delta > level))].tolist()
     taken = np.zeros(delta.size, dtype=bool)
     for j in order:
-        if delta[j] <= level:
-            break
         if taken[j]:
             continue
         out.append(int(j))
@@ -486,7 +474,7 @@ def _lag1(r: np.ndarray) -> float:
 
 def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
     """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
-    cand, prof, delta, _ = _hinge_profile(b.u, b.y, b.w, lo, hi)
+    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi)
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
@@ -545,7 +533,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
         # the command: only the first makes the force climb at a near-standing slider, so a short
         # closed side needs a lock's stiffness, FULL_CONTACT_RATIO times the free gripper's (an
         # untouched 84 mm grasp showed a 154 -> 281 N/m kink 0.15 mm before its turning point)
-        k_open = float(np.median(left[half_bins:c])) if c > half_bins else k0
+        k_open = median(left[half_bins:c]) if c > half_bins else k0
         if (b.u[-1] - u) * b.scale < window and k1 <= FULL_CONTACT_RATIO * max(k_open, k0):
             continue
         if k1 > k0:
@@ -554,7 +542,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     # free-gripper stiffness: median of the open-side slopes before the first contact
     first = kept[0] if kept else b.u.size
     open_side = left[half_bins:first]
-    k_free = float(np.median(open_side)) / b.scale if open_side.size else math.nan
+    k_free = median(open_side) / b.scale if open_side.size else math.nan
     return out, k_free
 
 
