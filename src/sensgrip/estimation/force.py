@@ -43,7 +43,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -294,7 +294,8 @@ Z_95 = 1.959963984540054
 DYNAMICS_WINDOW = 0.051
 #: relative spread of uniform sampling accepted by the derivative filter [-]
 _UNIFORM_DT_TOL = 1e-3
-#: samples per block of the sampling-uniformity check [-] (a few MB of temporaries at most)
+#: samples per block of the sampling-uniformity check and of the dynamics correction [-] (a few MB
+#: of temporaries at most)
 _STEP_BLOCK = 1 << 18
 #: default relative uncertainty of the identified moving mass and damping [-] (assumed: the FRF's
 #: second-order fit on the twin's chirp recovers f_n to ~0.1 % and zeta to ~5-10 %)
@@ -349,15 +350,22 @@ class StageDynamics:
                    rel_uncertainty=rel_uncertainty, source=source)
 
 
-def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity [m/s] and acceleration [m/s^2] of the slider from its sampled position (Savitzky-Golay).
+class _MotionFilter(NamedTuple):
+    """The Savitzky-Golay derivative filter of one log (:func:`slider_motion`): the half-window
+    [samples], the reversed taps of x' and x'', and the derivatives over the first and last
+    half-windows from the quadratics fitted to the end windows."""
 
-    Raises
-    ------
-    InputError
-        If the sampling is not uniform (the filter assumes one step) or the log is shorter than the window.
-    """
+    half: int
+    taps_v: np.ndarray
+    taps_a: np.ndarray
+    v_first: np.ndarray
+    a_first: float
+    v_last: np.ndarray
+    a_last: float
+
+
+def _motion_filter(time: np.ndarray, position: np.ndarray, window: float) -> _MotionFilter:
+    """Check the sampling and set up the derivative filter (:func:`slider_motion`'s checks)."""
     owner = "slider_motion"
     n_steps = time.size - 1
     # the mean step (no sort of a long log); uniform sampling is then every step within the tolerance.
@@ -385,17 +393,46 @@ def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMI
     # costs ~1.5 s, more than the filter); reversed for np.convolve
     k = np.arange(-(n // 2), n // 2 + 1, dtype=float)
     q = k * k - float(np.mean(k * k))
-    v = np.convolve(position, (k / (dt * float(k @ k)))[::-1], mode="same")
-    a = np.convolve(position, (2.0 * q / (dt * dt * float(q @ q)))[::-1], mode="same")
     half = n // 2
     tau = (np.arange(n) - half) * dt
-    for window, at in ((slice(0, n), slice(0, half)), (slice(position.size - n, position.size),
-                                                      slice(position.size - half, position.size))):
-        c2, c1, _ = np.polyfit(tau, position[window], 2)
-        where = tau[:half] if at.start == 0 else tau[half + 1:]
-        v[at] = c1 + 2.0 * c2 * where
-        a[at] = 2.0 * c2
-    return v, a
+    ends = []
+    for window_samples, where in ((slice(0, n), tau[:half]), (slice(position.size - n, position.size), tau[half + 1:])):
+        c2, c1, _ = np.polyfit(tau, position[window_samples], 2)
+        ends += [c1 + 2.0 * c2 * where, 2.0 * c2]
+    return _MotionFilter(half, (k / (dt * float(k @ k)))[::-1], (2.0 * q / (dt * dt * float(q @ q)))[::-1], *ends)
+
+
+def _motion_block(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """x' [m/s] and x'' [m/s^2] at samples a..b-1: the filter on the block and its half-windows
+    either side ('valid' convolution: every value the same dot product of the same samples as on
+    the whole log), the end quadratics within a half-window of the log's ends."""
+    size, h = position.size, flt.half
+    v, acc = np.empty(b - a), np.empty(b - a)
+    lo, hi = max(a, h), min(b, size - h)  # samples with a whole window
+    if hi > lo:
+        seg = position[lo - h:hi + h]
+        v[lo - a:hi - a] = np.convolve(seg, flt.taps_v, mode="valid")
+        acc[lo - a:hi - a] = np.convolve(seg, flt.taps_a, mode="valid")
+    if a < h:
+        v[:min(b, h) - a] = flt.v_first[a:min(b, h)]
+        acc[:min(b, h) - a] = flt.a_first
+    if b > size - h:
+        start = max(a, size - h)
+        v[start - a:] = flt.v_last[start - (size - h):b - (size - h)]
+        acc[start - a:] = flt.a_last
+    return v, acc
+
+
+def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity [m/s] and acceleration [m/s^2] of the slider from its sampled position (Savitzky-Golay).
+
+    Raises
+    ------
+    InputError
+        If the sampling is not uniform (the filter assumes one step) or the log is shorter than the window.
+    """
+    return _motion_block(position, _motion_filter(time, position, window), 0, position.size)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -608,22 +645,27 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     if dyn is not None:
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
-        v, acc = slider_motion(t, x)
+        motion = _motion_filter(t, x, DYNAMICS_WINDOW)  # the sampling checked before the long estimate
     if calibration.gain_error is not None:
         force, var = calibration.gain_error.predict_variance(i, x)
     else:
         force, var = _eq19_with_variance(calibration, i, x)
     var += calibration.run_repeatability_std ** 2
     if dyn is not None:
-        # in place on the derivative buffers (no log-length temporaries): acc -> m x'', v -> c x'
-        np.multiply(acc, dyn.moving_mass, out=acc)
-        np.multiply(v, dyn.damping, out=v)
-        force -= acc
-        force -= v
-        for term in (acc, v):  # (rel m x'')^2 + (rel c x')^2
-            term *= dyn.rel_uncertainty
-            term *= term
-            var += term
+        # block by block, in place on the derivative buffers: no log-length x', x'' or temporaries
+        # (on a 1e7-sample log they were 160 MB of fresh memory, the costliest part of the estimate)
+        for a in range(0, x.size, _STEP_BLOCK):
+            b = min(a + _STEP_BLOCK, x.size)
+            v, acc = _motion_block(x, motion, a, b)
+            np.multiply(acc, dyn.moving_mass, out=acc)  # m x''
+            np.multiply(v, dyn.damping, out=v)  # c x'
+            f_blk, var_blk = force[a:b], var[a:b]
+            f_blk -= acc
+            f_blk -= v
+            for term in (acc, v):  # (rel m x'')^2 + (rel c x')^2
+                term *= dyn.rel_uncertainty
+                term *= term
+                var_blk += term
     sigma = np.sqrt(var, out=var)
     force.setflags(write=False)
     sigma.setflags(write=False)

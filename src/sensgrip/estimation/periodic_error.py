@@ -310,9 +310,8 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     design[:, 0, :] = root_k
     for k in (1, 2, 3):
         np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
-    for q in range(n_h):
-        np.take(harm_p[q], jp, out=design[:, 4 + q, :])
-        design[:, 4 + q, :] *= root_k
+    for q in range(n_h):  # (a gather into a temporary, then one multiply into the row: 2x np.take(out=))
+        np.multiply(harm_p[q][jp], root_k, out=design[:, 4 + q, :])
     gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
     rhs = (design @ (root_k * padded(mean_f)[jp])[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)

@@ -364,17 +364,19 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     d = POLY_DEGREE
     q = d + 1
     us, ys, ws = u[lo:hi], y[lo:hi], w[lo:hi]
-    pw = [ws * us**k for k in range(2 * d + 1)]
-    tw = [ws * ys * us**k for k in range(q)]
-    tot = np.array([p.sum() for p in pw])
-    ttot = np.array([t.sum() for t in tw])
+    # the weighted moments as the rows of one array: w u^k (k = 0..2d), then w y u^k (k < q), so
+    # that their sums and suffix sums are one reduction each (row by row, the same sums)
+    rows = np.stack([ws * us**k for k in range(2 * d + 1)] + [ws * ys * us**k for k in range(q)])
+    totals = rows.sum(axis=1)
+    tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:]
     yy = float(np.sum(ws * ys * ys))
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
     cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
     if cand.size == 0:
         return cand + lo, np.full(0, np.inf), np.zeros(0)
-    suffix = [np.cumsum(p[::-1])[::-1][cand] for p in pw[:q + 1]]
-    tsuf = [np.cumsum(t[::-1])[::-1][cand] for t in tw[:2]]
+    suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
+    suffix = suffixes[:q + 1]  # of w u^k, k = 0..q
+    tsuf = suffixes[2 * d + 1:2 * d + 3]  # of w y, w y u
     c = us[cand]
     m = np.empty((cand.size, q + 1, q + 1))
     m[:, :q, :q] = base
