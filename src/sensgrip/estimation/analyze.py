@@ -41,6 +41,7 @@ from sensgrip.estimation.pose import (
     PoseResult,
     detect_contact_onsets,
     label_paths,
+    path_runs,
 )
 from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
 from sensgrip.estimation.stiffness import BranchDirection
@@ -139,17 +140,11 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
-def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
-    cut = np.flatnonzero(codes[1:] != codes[:-1]) + 1
-    starts, stops = np.r_[0, cut], np.r_[cut, codes.size]
-    return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
-
-
 def _end_of_clamping(x: np.ndarray, codes: np.ndarray) -> int | None:
     """The first sample of largest X on the clamping path, or None without one (branch by
     branch: no log-length index array)."""
     best, where = -np.inf, None
-    for a, b, code in _runs(codes):
+    for a, b, code in path_runs(codes):
         if code > 0:
             k = a + int(np.argmax(x[a:b]))
             if x[k] > best:  # strictly: an equal X later keeps the first sample
@@ -168,7 +163,7 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
                ) -> tuple[tuple[LocalStiffnessResult, ...], dict[Pose, float | None]]:
     results: list[LocalStiffnessResult] = []
     per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in ESTIMATED_POSES}
-    for a, b, code in _runs(pose.path):
+    for a, b, code in path_runs(pose.path):
         if b - a < 3 or float(np.ptp(x[a:b])) < 2.0 * interval:
             continue
         res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code))

@@ -97,6 +97,7 @@ __all__ = [
     "detect_contact_onsets",
     "label_paths",
     "path_breakpoints",
+    "path_runs",
 ]
 
 #: the poses a grasp is segmented into (II.A, Fig. 1).  The strategy assumes the proximal
@@ -589,12 +590,28 @@ def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
     return int(sel[np.argmin(np.abs(xs - xo))])
 
 
-def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
-    """Contiguous runs (start, stop, code) of equal path codes."""
-    cut = np.flatnonzero(codes[1:] != codes[:-1]) + 1  # np.diff's nonzeros, without its int64 temporary
+#: samples per block of the log-length scans of the path codes [-]: temporaries of a few MB at most
+#: (fresh log-length temporaries cost more than the scans themselves on a 1e7-sample log)
+_SCAN_BLOCK = 1 << 18
+
+
+def path_runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
+    """Contiguous runs ``(start, stop, code)`` of equal path codes (the monotonic branches), in order."""
+    cuts = []
+    for a in range(0, codes.size - 1, _SCAN_BLOCK):  # where the code changes: np.diff's nonzeros, per block
+        e = min(a + _SCAN_BLOCK, codes.size - 1)
+        cuts.append(np.flatnonzero(codes[a + 1:e + 1] != codes[a:e]) + (a + 1))
+    cut = np.concatenate(cuts) if cuts else np.zeros(0, dtype=np.intp)
     starts = np.r_[0, cut]
     stops = np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+
+def _is_path_code(codes: np.ndarray) -> bool:
+    """Whether every code is +1 or -1 (block by block)."""
+    return all(bool(np.all((blk == 1) | (blk == -1)))
+               for blk in (codes[a:a + _SCAN_BLOCK] for a in range(0, codes.size, _SCAN_BLOCK)))
 
 
 def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
@@ -662,7 +679,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     method = require_choice(owner, "method", method, METHODS)
     interval = require_positive(owner, "interval", interval, "m")
     codes = label_paths(x) if path is None else np.asarray(path)
-    if codes.shape != x.shape or not np.all((codes == 1) | (codes == -1)):
+    if codes.shape != x.shape or not _is_path_code(codes):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
     codes = codes.astype(np.int64, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
@@ -671,7 +688,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
     partial: list[tuple[int, int, int]] = []
-    runs = _runs(codes)
+    runs = path_runs(codes)
     for a, b, code in runs:
         xs, fs = x[a:b], f[a:b]
         if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
