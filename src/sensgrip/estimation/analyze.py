@@ -47,7 +47,7 @@ from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
-from sensgrip.validation import as_signal, readonly, require_positive, require_same_length
+from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
 
 __all__ = ["AnalysisResult", "analyze", "analyze_arrays", "measured_inputs"]
 
@@ -99,7 +99,9 @@ class AnalysisResult:
 
     def __post_init__(self) -> None:
         for name in ("t", "position", "current"):
-            object.__setattr__(self, name, readonly(getattr(self, name)))
+            # a Log's channels are frozen arrays it owns: kept (240 MB less at 1e7 samples); a
+            # caller's writeable array is copied
+            object.__setattr__(self, name, readonly_owned(getattr(self, name)))
         if not (self.t.shape == self.position.shape == self.current.shape == self.force.force.shape):
             raise InputError("AnalysisResult: t, position, current and force must have one value per sample")
 
