@@ -316,19 +316,21 @@ class GainErrorFit:
                 b = [bmat[:, k] for k in range(p)]
             else:
                 m, h, *b = self._lookup(i, *tables)
-            f = s * m
+            # written straight into the output blocks (the same operations, no block copies)
+            f = force[a:a + _BLOCK]
+            np.multiply(s, m, out=f)
             for k in range(p):
                 f += theta[k] * cols[k]
-            force[a:a + _BLOCK] = f
             u = [cols[k] - s * b[k] for k in range(p)]
-            var = s * s * np.maximum(rho2 - h, 0.0)
+            var = variance[a:a + _BLOCK]
+            np.multiply(s, s, out=var)
+            var *= np.maximum(rho2 - h, 0.0)
             var += white2 + (self.current_noise * i) ** 2
             for k in range(p):
                 q = chol_c[k, k] * u[k]
                 for j in range(k + 1, p):
                     q += chol_c[j, k] * u[j]
                 var += q * q
-            variance[a:a + _BLOCK] = var
         return force, variance
 
 
