@@ -92,9 +92,11 @@ def median(values: np.ndarray) -> float:
     periodic searches take thousands of medians of short arrays per long log."""
     n = values.size
     h = n // 2
+    part = values.copy()  # the caller's array is left as it was
     if n % 2:
-        return float(np.partition(values, h)[h])
-    part = np.partition(values, (h - 1, h))
+        part.partition(h)
+        return float(part[h])
+    part.partition((h - 1, h))
     return float((part[h - 1] + part[h]) / 2.0)
 
 
@@ -200,11 +202,12 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         # factor _LOCAL_BAND of its frequency, its own lobes left out); a kink's smooth spectrum
         # (contact onsets on noise-free data) has no such peak however low the noise is
         fj = freq[j]
-        a = int(np.searchsorted(freq, fj / _LOCAL_BAND, side="left"))
-        b = int(np.searchsorted(freq, fj * _LOCAL_BAND, side="right"))
+        # (the ndarray methods: np.searchsorted's dispatch costs as much as the search here)
+        a = int(freq.searchsorted(fj / _LOCAL_BAND, side="left"))
+        b = int(freq.searchsorted(fj * _LOCAL_BAND, side="right"))
         d = freq[a:b] - fj  # increasing: |d| > 3 lobe is a prefix and a suffix
-        c1 = int(np.searchsorted(d, -3.0 * lobe, side="left"))
-        c2 = int(np.searchsorted(d, 3.0 * lobe, side="right"))
+        c1 = int(d.searchsorted(-3.0 * lobe, side="left"))
+        c2 = int(d.searchsorted(3.0 * lobe, side="right"))
         if c1 + (b - a - c2) < 8:
             return 0.0
         return float(power[j] / max(median(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
@@ -224,7 +227,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         if len(lines) == max_components or not searchable.any():
             break
         # power >= 0: -1 marks the frequencies already taken (argmax keeps the first maximum)
-        j = kb0 + int(np.argmax(np.where(searchable, p_band, -1.0)))
+        j = kb0 + int(np.where(searchable, p_band, -1.0).argmax())
         searchable &= np.abs(f_band - freq[j]) > 2.0 * lobe
         if ratio(j) >= PEAK_POWER_RATIO:
             lines.append(refined(j))
