@@ -53,12 +53,13 @@ from sensgrip.estimation.pose import (
     PoseResult,
     detect_contact_onsets,
     label_paths,
+    path_runs,
 )
 from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
-from sensgrip.validation import as_signal, readonly, require_positive, require_same_length
+from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
 
 __all__ = ["AnalysisResult", "analyze", "analyze_arrays", "measured_inputs"]
 
@@ -117,7 +118,9 @@ class AnalysisResult:
 
     def __post_init__(self) -> None:
         for name in ("t", "position", "current"):
-            object.__setattr__(self, name, readonly(getattr(self, name)))
+            # a Log's channels are frozen arrays it owns: kept (240 MB less at 1e7 samples); a
+            # caller's writeable array is copied
+            object.__setattr__(self, name, readonly_owned(getattr(self, name)))
         if not (self.t.shape == self.position.shape == self.current.shape == self.force.force.shape):
             raise InputError("AnalysisResult: t, position, current and force must have one value per sample")
 
@@ -158,10 +161,16 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
-def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
-    cut = np.flatnonzero(np.diff(codes)) + 1
-    starts, stops = np.r_[0, cut], np.r_[cut, codes.size]
-    return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+def _end_of_clamping(x: np.ndarray, codes: np.ndarray) -> int | None:
+    """The first sample of largest X on the clamping path, or None without one (branch by
+    branch: no log-length index array)."""
+    best, where = -np.inf, None
+    for a, b, code in path_runs(codes):
+        if code > 0:
+            k = a + int(np.argmax(x[a:b]))
+            if x[k] > best:  # strictly: an equal X later keeps the first sample
+                best, where = float(x[k]), k
+    return where
 
 
 def _pose_at(x: np.ndarray, onsets: list[ContactOnset]) -> np.ndarray:
@@ -175,7 +184,7 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
                ) -> tuple[tuple[LocalStiffnessResult, ...], dict[Pose, float | None]]:
     results: list[LocalStiffnessResult] = []
     per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in ESTIMATED_POSES}
-    for a, b, code in _runs(pose.path):
+    for a, b, code in path_runs(pose.path):
         if b - a < 3 or float(np.ptp(x[a:b])) < 2.0 * interval:
             continue
         res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code))
@@ -215,6 +224,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         raise InputError(f"{owner}: the slider moved only {float(np.ptp(x)):.3g} m over the log, less than two "
                          f"intervals ({2 * interval:.3g} m): no drive stiffness, no pose can be estimated")
     codes = label_paths(x)
+    codes.setflags(write=False)  # ours and frozen: the PoseResult keeps it as its path, no copy
     pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes)
     stiffness, median = _stiffness(fe.force, x, pose, interval)
     clamp = pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
@@ -241,8 +251,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         if clamp is not None:
             notes.append("no diameter: give a size model (sensgrip fit-size) or a design")
     contact_forces = None
-    on_clamp = np.flatnonzero(codes > 0)
-    end_of_clamping = int(on_clamp[np.argmax(x[on_clamp])]) if on_clamp.size else None
+    end_of_clamping = _end_of_clamping(x, pose.path)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
         scale = 1.0
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)

@@ -260,10 +260,14 @@ class GainErrorFit:
         # positive currents index the second part, which starts one node later (0 A twice)
         j += (current >= 0.0)
         np.minimum(j, table.shape[1] - 2, out=j)
+        # each node's step to the next node, once per table (the same difference of the same two
+        # floats the interpolation forms per sample): one gather per row instead of two
+        steps = np.diff(table, axis=1)
         out = []
-        for row in table:
+        for row, step in zip(table, steps, strict=True):
             v0 = row.take(j)
-            out.append(v0 + frac * (row.take(j + 1) - v0))
+            v0 += frac * step.take(j)
+            out.append(v0)
         return out
 
     def terms(self, current: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -312,19 +316,21 @@ class GainErrorFit:
                 b = [bmat[:, k] for k in range(p)]
             else:
                 m, h, *b = self._lookup(i, *tables)
-            f = s * m
+            # written straight into the output blocks (the same operations, no block copies)
+            f = force[a:a + _BLOCK]
+            np.multiply(s, m, out=f)
             for k in range(p):
                 f += theta[k] * cols[k]
-            force[a:a + _BLOCK] = f
             u = [cols[k] - s * b[k] for k in range(p)]
-            var = s * s * np.maximum(rho2 - h, 0.0)
+            var = variance[a:a + _BLOCK]
+            np.multiply(s, s, out=var)
+            var *= np.maximum(rho2 - h, 0.0)
             var += white2 + (self.current_noise * i) ** 2
             for k in range(p):
                 q = chol_c[k, k] * u[k]
                 for j in range(k + 1, p):
                     q += chol_c[j, k] * u[j]
                 var += q * q
-            variance[a:a + _BLOCK] = var
         return force, variance
 
 

@@ -69,11 +69,11 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
-from sensgrip.estimation.periodic_error import bin_on_grid
+from sensgrip.estimation.periodic_error import bin_on_grid, median
 from sensgrip.mechanics.contact import Pose
 from sensgrip.validation import (
     as_signal,
-    readonly_index,
+    readonly_owned,
     require_choice,
     require_positive,
     require_same_length,
@@ -97,6 +97,7 @@ __all__ = [
     "detect_contact_onsets",
     "label_paths",
     "path_breakpoints",
+    "path_runs",
 ]
 
 #: the poses a grasp is segmented into (II.A, Fig. 1).  The strategy assumes the proximal
@@ -220,7 +221,8 @@ class PoseResult:
     method: str
 
     def __post_init__(self) -> None:
-        pose, path = readonly_index(self.pose), readonly_index(self.path)
+        # arrays detect_contact_onsets made and froze are kept (no 80 MB copies on a 1e7-sample log)
+        pose, path = readonly_owned(self.pose, np.int64), readonly_owned(self.path, np.int64)
         if pose.shape != path.shape or pose.ndim != 1:
             raise InputError(f"PoseResult: pose and path must be 1-D of one length, got {pose.shape}, {path.shape}")
         object.__setattr__(self, "pose", pose)
@@ -353,32 +355,29 @@ SIGNIFICANCE_Z = 6.0
 
 
 def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
-    Returns (candidate bin indices, RSS per candidate, delta per candidate, RSS of the polynomial
-    alone).  All normal-equation entries come from suffix sums, so the cost is O(n) plus one
-    batched solve of (d + 2) x (d + 2) systems.
+    Returns (candidate bin indices, RSS per candidate, delta per candidate).  All normal-equation
+    entries come from suffix sums, so the cost is O(n) plus one batched solve of (d + 2) x (d + 2)
+    systems.
     """
     d = POLY_DEGREE
     q = d + 1
     us, ys, ws = u[lo:hi], y[lo:hi], w[lo:hi]
-    pw = [ws * us**k for k in range(2 * d + 1)]
-    tw = [ws * ys * us**k for k in range(q)]
-    tot = np.array([p.sum() for p in pw])
-    ttot = np.array([t.sum() for t in tw])
+    # the weighted moments as the rows of one array: w u^k (k = 0..2d), then w y u^k (k < q), so
+    # that their sums and suffix sums are one reduction each (row by row, the same sums)
+    rows = np.stack([ws * us**k for k in range(2 * d + 1)] + [ws * ys * us**k for k in range(q)])
+    totals = rows.sum(axis=1)
+    tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:]
     yy = float(np.sum(ws * ys * ys))
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
-    try:
-        beta0 = np.linalg.solve(base, ttot)
-        rss0 = yy - float(beta0 @ ttot)
-    except np.linalg.LinAlgError:
-        rss0 = yy
     cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
     if cand.size == 0:
-        return cand + lo, np.full(0, np.inf), np.zeros(0), rss0
-    suffix = [np.cumsum(p[::-1])[::-1][cand] for p in pw[:q + 1]]
-    tsuf = [np.cumsum(t[::-1])[::-1][cand] for t in tw[:2]]
+        return cand + lo, np.full(0, np.inf), np.zeros(0)
+    suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
+    suffix = suffixes[:q + 1]  # of w u^k, k = 0..q
+    tsuf = suffixes[2 * d + 1:2 * d + 3]  # of w y, w y u
     c = us[cand]
     m = np.empty((cand.size, q + 1, q + 1))
     m[:, :q, :q] = base
@@ -394,10 +393,10 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     try:
         beta = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
     except np.linalg.LinAlgError:
-        return cand + lo, rss, delta, rss0
+        return cand + lo, rss, delta
     rss[ok] = yy - np.einsum("ij,ij->i", beta, rhs[ok])
     delta[ok] = beta[:, q]
-    return cand + lo, rss, delta, rss0
+    return cand + lo, rss, delta
 
 
 def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.ndarray]:
@@ -410,7 +409,10 @@ def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.nda
 
 
 def _prefix(v: np.ndarray) -> np.ndarray:
-    return np.r_[0.0, np.cumsum(v)]
+    out = np.empty(v.size + 1)
+    out[0] = 0.0
+    np.cumsum(v, out=out[1:])
+    return out
 
 
 def _kink_scan(b: _Bins, half_bins: int, short_closed_side: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -447,16 +449,15 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     nz = delta[delta != 0.0]
     if nz.size < 3:
         return []
-    noise = 1.4826 * float(np.median(np.abs(nz - np.median(nz))))
+    noise = 1.4826 * median(np.abs(nz - median(nz)))
     if noise <= 0.0:
         noise = float(np.std(nz)) or 1.0
     level = SIGNIFICANCE_Z * noise
     out: list[int] = []
-    order = np.argsort(-delta)
+    # largest first; only the bins above the level are walked (the sorted order puts them first)
+    order = np.argsort(-delta)[:int(np.count_nonzero(delta > level))].tolist()
     taken = np.zeros(delta.size, dtype=bool)
     for j in order:
-        if delta[j] <= level:
-            break
         if taken[j]:
             continue
         out.append(int(j))
@@ -476,7 +477,7 @@ def _lag1(r: np.ndarray) -> float:
 
 def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
     """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
-    cand, prof, delta, _ = _hinge_profile(b.u, b.y, b.w, lo, hi)
+    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi)
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
@@ -535,7 +536,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
         # the command: only the first makes the force climb at a near-standing slider, so a short
         # closed side needs a lock's stiffness, FULL_CONTACT_RATIO times the free gripper's (an
         # untouched 84 mm grasp showed a 154 -> 281 N/m kink 0.15 mm before its turning point)
-        k_open = float(np.median(left[half_bins:c])) if c > half_bins else k0
+        k_open = median(left[half_bins:c]) if c > half_bins else k0
         if (b.u[-1] - u) * b.scale < window and k1 <= FULL_CONTACT_RATIO * max(k_open, k0):
             continue
         if k1 > k0:
@@ -544,7 +545,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     # free-gripper stiffness: median of the open-side slopes before the first contact
     first = kept[0] if kept else b.u.size
     open_side = left[half_bins:first]
-    k_free = float(np.median(open_side)) / b.scale if open_side.size else math.nan
+    k_free = median(open_side) / b.scale if open_side.size else math.nan
     return out, k_free
 
 
@@ -589,12 +590,28 @@ def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
     return int(sel[np.argmin(np.abs(xs - xo))])
 
 
-def _runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
-    """Contiguous runs (start, stop, code) of equal path codes."""
-    cut = np.flatnonzero(np.diff(codes)) + 1
+#: samples per block of the log-length scans of the path codes [-]: temporaries of a few MB at most
+#: (fresh log-length temporaries cost more than the scans themselves on a 1e7-sample log)
+_SCAN_BLOCK = 1 << 18
+
+
+def path_runs(codes: np.ndarray) -> list[tuple[int, int, int]]:
+    """Contiguous runs ``(start, stop, code)`` of equal path codes (the monotonic branches), in order."""
+    cuts = []
+    for a in range(0, codes.size - 1, _SCAN_BLOCK):  # where the code changes: np.diff's nonzeros, per block
+        e = min(a + _SCAN_BLOCK, codes.size - 1)
+        cuts.append(np.flatnonzero(codes[a + 1:e + 1] != codes[a:e]) + (a + 1))
+    cut = np.concatenate(cuts) if cuts else np.zeros(0, dtype=np.intp)
     starts = np.r_[0, cut]
     stops = np.r_[cut, codes.size]
     return [(int(a), int(b), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
+
+
+
+def _is_path_code(codes: np.ndarray) -> bool:
+    """Whether every code is +1 or -1 (block by block)."""
+    return all(bool(np.all((blk == 1) | (blk == -1)))
+               for blk in (codes[a:a + _SCAN_BLOCK] for a in range(0, codes.size, _SCAN_BLOCK)))
 
 
 def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
@@ -662,16 +679,17 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     method = require_choice(owner, "method", method, METHODS)
     interval = require_positive(owner, "interval", interval, "m")
     codes = label_paths(x) if path is None else np.asarray(path)
-    if codes.shape != x.shape or not np.all(np.isin(codes, (-1, 1))):
+    if codes.shape != x.shape or not _is_path_code(codes):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
-    codes = codes.astype(np.int64)
+    codes = codes.astype(np.int64, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
     partial: list[tuple[int, int, int]] = []
-    for a, b, code in _runs(codes):
+    runs = path_runs(codes)
+    for a, b, code in runs:
         xs, fs = x[a:b], f[a:b]
         if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
             continue
@@ -703,27 +721,31 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         else:
             continue
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
-    pose = np.zeros(x.size, dtype=np.int64)
     onsets: list[ContactOnset] = []
     regions: list[TransitionRegion] = []
-    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
-    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter
-    travel = np.empty_like(x)
-    for a, b, code in _runs(codes):
-        travel[a:b] = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
+    levels: dict[int, list[tuple[int, float]]] = {1: [], -1: []}  # (pose code, onset X) per path
     for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
-        sel = np.flatnonzero(codes == code)
-        xs = travel[sel]
         for pz in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
             values = per_path[code].get(pz)
             if not values:
                 continue
             xo, sig = _combine(values)
-            pose[sel[xs >= xo]] = int(pz)
+            levels[code].append((int(pz), xo))
             k = crossing[(code, pz)]
             onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
                                        method=method))
             if (code, pz) in ends:
                 regions.append(TransitionRegion(pz, p, xo, max(xo, float(np.mean(ends[(code, pz)])))))
+    # classify on the branch's travel so far (running maximum of X on clamping, minimum on
+    # releasing): the pose then changes once per branch and read noise at an onset cannot chatter;
+    # branch by branch, half contact first, so full contact overrides it
+    pose = np.zeros(x.size, dtype=np.int64)
+    for a, b, code in runs:
+        if not levels[code]:
+            continue
+        travel = np.maximum.accumulate(x[a:b]) if code > 0 else np.minimum.accumulate(x[a:b])
+        for pz_code, xo in levels[code]:
+            pose[a:b][travel >= xo] = pz_code
+    pose.setflags(write=False)  # made here and frozen: PoseResult keeps it without a copy
     return PoseResult(onsets=tuple(onsets), pose=pose, path=codes, transition_regions=tuple(regions),
                       method=method)
