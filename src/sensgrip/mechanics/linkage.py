@@ -58,15 +58,20 @@ class VectorExprs:
     base: np.ndarray
     xcoef: np.ndarray
     s: np.ndarray
-    #: contiguous copies for :func:`evaluate`: x and y parts of ``s`` (nb, E) and of ``base`` (E,)
+    #: contiguous copies for :func:`evaluate`: x and y parts of ``s`` (nb, E) and of ``base`` (E,);
+    #: for :func:`evaluate_t`, the x and y parts transposed (E, nb)
     sx: np.ndarray = field(init=False, repr=False, compare=False)
     sy: np.ndarray = field(init=False, repr=False, compare=False)
+    sx_t: np.ndarray = field(init=False, repr=False, compare=False)
+    sy_t: np.ndarray = field(init=False, repr=False, compare=False)
     base_x: np.ndarray = field(init=False, repr=False, compare=False)
     base_y: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sx", np.ascontiguousarray(self.s[..., 0]))
         object.__setattr__(self, "sy", np.ascontiguousarray(self.s[..., 1]))
+        object.__setattr__(self, "sx_t", np.ascontiguousarray(self.s[..., 0].T))
+        object.__setattr__(self, "sy_t", np.ascontiguousarray(self.s[..., 1].T))
         object.__setattr__(self, "base_x", np.ascontiguousarray(self.base[:, 0]))
         object.__setattr__(self, "base_y", np.ascontiguousarray(self.base[:, 1]))
 
@@ -120,6 +125,8 @@ class Mechanism:
     #: masks of the contact derivatives over all bodies: own body (1, nc, nb), diagonal
     #: (1, 1, nb, nb), own-body pair (1, nc, nb, nb)
     contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
+    #: (nc, nb) float one-hot of each contact's own body (the first mask as numbers)
+    contact_onehot: np.ndarray
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -240,6 +247,7 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     starts = [c.start_expr for c in contacts]
     contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
     theta_p0, theta_d0 = _phalanx_angles(design)
+    masks = _contact_masks(nb, np.array([c.body for c in contacts], int))
     return Mechanism(
         design=design,
         body_names=tuple(names),
@@ -257,7 +265,8 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
         contact_side=np.array([c.side for c in contacts]),
         contact_length=np.array([c.length for c in contacts]),
-        contact_masks=_contact_masks(nb, np.array([c.body for c in contacts], int)),
+        contact_masks=masks,
+        contact_onehot=masks[0][0].astype(float),
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -494,3 +503,38 @@ def evaluate(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray
     value[..., 0] = exprs.base_x + shift * u[0] + np.add.reduce(rx, axis=1)
     value[..., 1] = exprs.base_y + shift * u[1] + np.add.reduce(ry, axis=1)
     return value, rx, ry
+
+
+def evaluate_values(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray,
+                    u: np.ndarray) -> np.ndarray:
+    """The values (N, E, 2) of tracked vectors [m], without the rotated terms: the sum over the
+    bodies ``sum_k R(delta_k) S[k, e]`` is two matrix products (:func:`evaluate`'s values up to
+    round-off of the summation order)."""
+    shift = x[:, None] * exprs.xcoef
+    value = np.empty((cos.shape[0], exprs.n, 2))
+    value[..., 0] = exprs.base_x + shift * u[0] + (cos @ exprs.sx - sin @ exprs.sy)
+    value[..., 1] = exprs.base_y + shift * u[1] + (sin @ exprs.sx + cos @ exprs.sy)
+    return value
+
+
+def evaluate_t(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray,
+               u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`evaluate` with the rotated terms laid out vector first, ``(N, E, nb)``.
+
+    The solver's Jacobians are (vector, body) matrices, so this layout fills them without a
+    transposed copy.  The rotated terms are :func:`evaluate`'s numbers exactly (the same
+    products); the values are :func:`evaluate_values` (equal up to round-off).
+
+    Returns
+    -------
+    value : ndarray, shape (N, E, 2)
+        Vector values [m].
+    rx, ry : ndarray, shape (N, E, nb)
+        Rotated chain terms ``R(delta_k) S[k, e]``: ``d v_x / d delta_k = -ry[..., k]``,
+        ``d v_y / d delta_k = rx[..., k]``.
+    """
+    c = cos[:, None, :]
+    s = sin[:, None, :]
+    rx = c * exprs.sx_t - s * exprs.sy_t
+    ry = s * exprs.sx_t + c * exprs.sy_t
+    return evaluate_values(exprs, cos, sin, x, u), rx, ry

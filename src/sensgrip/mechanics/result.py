@@ -25,7 +25,7 @@ import numpy as np
 from sensgrip.design.model import PHALANX_ROLES, GripperDesign, PhalanxRole
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose, finger_pose, gripper_pose
-from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate, finger_angles
+from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate_values, finger_angles
 from sensgrip.mechanics.solver import Equilibrium
 
 if TYPE_CHECKING:  # annotations only: locked.py imports this module
@@ -377,8 +377,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
 def _tracked_points(mech: Mechanism, eq: Equilibrium) -> np.ndarray:
     """Every tracked point (N, P, 2) of the rows of ``eq`` [m]: evaluated here, once per
     segment of the result, not for every Newton batch."""
-    points, _, _ = evaluate(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
-    return points
+    return evaluate_values(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
 
 
 def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, seg_gap: np.ndarray,

@@ -29,7 +29,7 @@ import numpy as np
 
 from sensgrip.errors import ConvergenceError, SolverError
 from sensgrip.mechanics.contact import ContactLaw, Disk
-from sensgrip.mechanics.linkage import Mechanism, evaluate
+from sensgrip.mechanics.linkage import Mechanism, evaluate_t, evaluate_values
 from sensgrip.units import MM
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
@@ -58,12 +58,19 @@ MAX_ITER = 40
 
 @dataclass(frozen=True, slots=True)
 class ContactState:
-    """Contact quantities of a batch: gaps [m], their gradients, and closest points [m]."""
+    """Contact quantities of a batch: gaps [m], their gradients, and closest points [m].
+
+    ``hess`` holds every gap's Hessian (N, nc, nb, nb) when it was asked for (zeros where it
+    was not needed); ``weighted_hess`` holds instead their sum weighted by the contact forces
+    the caller passed, (N, nb, nb) [N m/rad^2 per N of weight], the only form the KKT system
+    uses (``hess`` is then an empty (N, nc, 0, 0) array).
+    """
 
     gap: np.ndarray  # (N, nc)
     grad: np.ndarray  # (N, nc, nb)
     hess: np.ndarray  # (N, nc, nb, nb)
     point: np.ndarray  # (N, nc, 2)
+    weighted_hess: np.ndarray | None = None  # (N, nb, nb)
 
 
 def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
@@ -79,7 +86,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         Body rotation cosines and sines.
     pts, prx, pry : ndarray
         Values (N, nc, 2) and rotated terms (N, nb, nc) of ``mech.contact_starts`` from
-        :func:`evaluate`.
+        :func:`~sensgrip.mechanics.linkage.evaluate`.
     need_hess : bool or None
         Whether second derivatives are needed; None: only where some gap is negative.
     need_point : bool
@@ -92,14 +99,26 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     zero for the other bodies, so their entries vanish exactly) and on its own body (the
     masks ``mech.contact_masks``), which adds the rotation of the segment's normal.
     """
+    return _contact_state(mech, disk, cos, sin, pts, np.swapaxes(prx, 1, 2), np.swapaxes(pry, 1, 2), need_hess,
+                          need_point)
+
+
+def _contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
+                   rx: np.ndarray, ry: np.ndarray, need_hess: bool | None = None, need_point: bool = True,
+                   hess_weights: np.ndarray | None = None, need_grad: bool = True) -> ContactState:
+    """:func:`contact_state` from the start points' rotated terms laid out (N, nc, nb), as
+    :func:`~sensgrip.mechanics.linkage.evaluate_t` gives them: d p1 / d delta_k = (-ry, rx).
+
+    With ``hess_weights`` (N, nc) (and second derivatives needed), the Hessians come summed
+    with those weights, ``sum_j w_j d2 g_j``, in ``weighted_hess`` (N, nb, nb) (see
+    :func:`_weighted_hessian`).  Without ``need_grad`` only the gaps (and points) are computed
+    (``grad`` and ``hess`` empty).
+    """
     nc = mech.contact_body.size
     nb = cos.shape[1]
+    n_rows = cos.shape[0]
     centre = disk.centre_xy
     p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
-    jx = np.ascontiguousarray(np.swapaxes(pry, 1, 2))  # (N, nc, nb): d p1 / d delta (x: -ry, y: rx)
-    np.negative(jx, out=jx)
-    jy = np.ascontiguousarray(np.swapaxes(prx, 1, 2))
-    hx, hy = -jy, jx  # diagonal second derivatives: -R S = -(rx, ry)
     cb, sb = cos[:, mech.contact_body], sin[:, mech.contact_body]  # (N, nc)
     e0x, e0y = mech.contact_e0[:, 0], mech.contact_e0[:, 1]
     ex = cb * e0x - sb * e0y
@@ -112,41 +131,52 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
     at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
-    n_rows = cos.shape[0]
     all_interior = bool(interior.all())
-
-    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
-    g_line = sdist - disk.radius
-    gr_line = -(jx * nx[..., None] + jy * ny[..., None]) + at_body * (dx * -ny + dy * nx)[..., None]
-    if all_interior:
-        gap, g_sub = g_line, gr_line
-    else:
-        # End-point case: q = p1 + tau e, tau in {0, L}; gap = |c - q| - R.
-        tau = np.where(t > length, length, 0.0)
-        qx, qy = p1x + tau * ex, p1y + tau * ey
-        qjx = jx - at_body * (tau * ey)[..., None]
-        qjy = jy + at_body * (tau * ex)[..., None]
-        rx_, ry_ = centre[0] - qx, centre[1] - qy
-        dist = np.hypot(rx_, ry_)
-        dist_safe = np.where(dist > 0, dist, 1.0)
-        ux, uy = rx_ / dist_safe, ry_ / dist_safe
-        g_end = dist - disk.radius
-        gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
-        gap = np.where(interior, g_line, g_end)
-        g_sub = np.where(interior[..., None], gr_line, gr_end)
-    grad = g_sub
     if need_point:
         tc = np.clip(t, 0.0, length)
         point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
     else:
         point = np.empty((n_rows, nc, 0))
+
+    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
+    g_line = sdist - disk.radius
+    if all_interior:
+        gap = g_line
+    else:
+        # End-point case: q = p1 + tau e, tau in {0, L}; gap = |c - q| - R.
+        tau = np.where(t > length, length, 0.0)
+        qx, qy = p1x + tau * ex, p1y + tau * ey
+        rx_, ry_ = centre[0] - qx, centre[1] - qy
+        dist = np.hypot(rx_, ry_)
+        dist_safe = np.where(dist > 0, dist, 1.0)
+        ux, uy = rx_ / dist_safe, ry_ / dist_safe
+        gap = np.where(interior, g_line, dist - disk.radius)
+    if not need_grad:
+        return ContactState(gap, np.empty((n_rows, nc, 0)), np.empty((n_rows, nc, 0, 0)), point)
+    # -(dp1 . n) = ry nx - rx ny, plus the normal's rotation on the segment's own body
+    gr_line = ry * nx[..., None] - rx * ny[..., None] + at_body * (dx * -ny + dy * nx)[..., None]
+    if all_interior:
+        grad = gr_line
+    else:
+        qjx = -ry - at_body * (tau * ey)[..., None]  # d q / d delta
+        qjy = rx + at_body * (tau * ex)[..., None]
+        gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
+        grad = np.where(interior[..., None], gr_line, gr_end)
     if need_hess is None:
         need_hess = bool((gap < 0.0).any())
     if not need_hess:  # only nu * hess enters the equations, and every nu is zero here
+        if hess_weights is not None:
+            return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point, np.zeros((n_rows, nb, nb)))
         return ContactState(gap, grad, np.zeros((n_rows, nc, nb, nb)), point)
 
-    cross = -(jx * -ny[..., None] + jy * nx[..., None])  # -(dp1_k . dn_b)
-    h_line = diag * (-(hx * nx[..., None] + hy * ny[..., None]))[..., None]
+    # cross = -(dp1_k . dn_b) = -(rx nx + ry ny); the diagonal second derivative of the line
+    # gap, -(d2p1_k . n) = rx nx + ry ny, is its negative
+    cross = -(rx * nx[..., None] + ry * ny[..., None])
+    if hess_weights is not None:
+        end = None if all_interior else (qjx, qjy, ux, uy, dist_safe, tau, ex, ey)
+        return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point,
+                            _weighted_hessian(mech, hess_weights, interior, all_interior, rx, ry, cross, sdist, end))
+    h_line = diag * (-cross)[..., None]
     h_line = h_line + cross[..., :, None] * at_body[..., None, :] + at_body[..., :, None] * cross[..., None, :]
     h_line = h_line - both * sdist[..., None, None]
     if all_interior:
@@ -154,11 +184,41 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     else:
         perp = qjx * -uy[..., None] + qjy * ux[..., None]
         h_end = perp[..., :, None] * perp[..., None, :] / dist_safe[..., None, None]
-        h_end = h_end - diag * (hx * ux[..., None] + hy * uy[..., None])[..., None]
+        h_end = h_end + diag * (rx * ux[..., None] + ry * uy[..., None])[..., None]
         h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
     return ContactState(gap, grad, h_sub, point)
 
+
+def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_interior: bool, rx: np.ndarray,
+                      ry: np.ndarray, cross: np.ndarray, sdist: np.ndarray, end: tuple | None) -> np.ndarray:
+    """``sum_j w_j d2 g_j`` (N, nb, nb) from the terms of :func:`_contact_state`.
+
+    A gap's Hessian (line case) is ``-diag(cross) + cross a^T + a cross^T - sdist a a^T`` with
+    ``a`` the one-hot of its own body; at an end point it is ``perp perp^T / dist + diag(rx ux
+    + ry uy) + tau (e . u) a a^T``.  Weighted and summed over the contacts, the own-body terms
+    are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum.
+    """
+    a = mech.contact_onehot  # (nc, nb)
+    w_line = w if all_interior else np.where(interior, w, 0.0)
+    wc = w_line[..., None] * cross  # (N, nc, nb)
+    m = np.swapaxes(wc, 1, 2) @ a  # (N, nb, nb): sum_j w_j cross_j a_j^T
+    d = -np.add.reduce(wc, axis=1)  # (N, nb) diagonal
+    own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
+    if end is not None:
+        qjx, qjy, ux, uy, dist_safe, tau, ex, ey = end
+        w_end = np.where(interior, 0.0, w)
+        perp = qjx * -uy[..., None] + qjy * ux[..., None]
+        d = d + (w_end[:, None, :] @ (rx * ux[..., None] + ry * uy[..., None]))[:, 0]
+        own = own + w_end * tau * (ex * ux + ey * uy)
+    out = m + np.swapaxes(m, 1, 2)
+    out += (a.T * own[:, None, :]) @ a
+    idx = np.arange(out.shape[1])
+    out[:, idx, idx] += d
+    if end is not None:
+        wp = (w_end / dist_safe)[..., None] * perp
+        out += np.swapaxes(wp, 1, 2) @ perp
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -269,22 +329,21 @@ class Solver:
         with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
         if with_contacts:  # loops and contact start points in one evaluation, sliced apart
             e = mech.constraints.n
-            val, rx, ry = evaluate(mech.kkt_exprs, cos, sin, x, u)
-            cval, crx, cry = val[:, :e], rx[:, :, :e], ry[:, :, :e]
+            val, rx, ry = evaluate_t(mech.kkt_exprs, cos, sin, x, u)
+            cval, crx, cry = val[:, :e], rx[:, :e], ry[:, :e]
         else:
-            cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
+            cval, crx, cry = evaluate_t(mech.constraints, cos, sin, x, u)
         res = np.zeros((n_rows, self.n))
         jac = np.zeros((n_rows, self.n, self.n))
-        # loop closure
+        # loop closure: rows (x, y) of each cut joint, d/d delta_k of (x: -ry, y: rx)
         res[:, nb:nb + m] = cval.reshape(n_rows, m)
-        jmat = np.empty((n_rows, m, nb))
-        jmat[:, 0::2, :] = -np.swapaxes(cry, 1, 2)
-        jmat[:, 1::2, :] = np.swapaxes(crx, 1, 2)
-        jac[:, nb:nb + m, :nb] = jmat
+        jmat = jac[:, nb:nb + m, :nb]
+        np.negative(cry, out=jmat[:, 0::2, :])
+        jmat[:, 1::2, :] = crx
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
         # springs and constraint curvature, written straight into the Jacobian's first block
-        grad = delta @ mech.spring_matrix.T + np.einsum("nmk,nm->nk", jmat, lam)
-        hdiag = -(np.einsum("nke,ne->nk", crx, lam[:, 0::2]) + np.einsum("nke,ne->nk", cry, lam[:, 1::2]))
+        grad = delta @ mech.spring_matrix.T + (lam[:, None, :] @ jmat)[:, 0]
+        hdiag = -((lam[:, None, 0::2] @ crx)[:, 0] + (lam[:, None, 1::2] @ cry)[:, 0])
         hess = jac[:, :nb, :nb]
         hess[...] = mech.spring_matrix
         hess[:, self._body_index, self._body_index] += hdiag
@@ -293,13 +352,16 @@ class Solver:
             if not with_contacts:
                 self._open_constraint_rows(res, jac, nu)
             else:
-                pts, prx, pry = val[:, e:], rx[:, :, e:], ry[:, :, e:]
-                cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
-                                   need_hess=closed if self.n_multipliers else None, need_point=False)
-                extras["contact"] = cs
+                pts, prx, pry = val[:, e:], rx[:, e:], ry[:, e:]
                 if self.n_multipliers:
+                    # only the force-weighted sum of the gap Hessians enters the equations
+                    cs = _contact_state(mech, self.disk, cos, sin, pts, prx, pry, need_hess=closed, need_point=False,
+                                        hess_weights=nu)
+                    extras["contact"] = cs
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess)
                 else:
+                    cs = _contact_state(mech, self.disk, cos, sin, pts, prx, pry, need_hess=None, need_point=False)
+                    extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
         return res, jac, extras
@@ -315,8 +377,8 @@ class Solver:
                          jac: np.ndarray, grad: np.ndarray, hess: np.ndarray) -> None:
         """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows."""
         nb, k0 = self.nb, self.nb + self.m
-        grad -= np.einsum("njk,nj->nk", cs.grad, nu)
-        hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
+        grad -= (nu[:, None, :] @ cs.grad)[:, 0]
+        hess -= cs.weighted_hess
         jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
         idx = self._multiplier_index
@@ -468,16 +530,29 @@ class Solver:
     def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
         """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
         cos, sin = np.cos(delta), np.sin(delta)
-        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
-        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
-        return cs, np.einsum("njk,nk->nj", cs.grad, d_delta)
+        spts, srx, sry = evaluate_t(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
+        cs = _contact_state(self.mech, self.disk, cos, sin, spts, srx, sry, need_hess=False)
+        return cs, (cs.grad @ d_delta[:, :, None])[..., 0]
 
-    def with_open_contacts(self, free: Equilibrium) -> Equilibrium:
+    def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
         """Rows of the free motion (solved without an object, same mechanism) as rows of this
         solver's branch with every unilateral contact open: the same equations (open contacts
-        carry no force and do not enter them), plus the gaps to this object."""
+        carry no force and do not enter them), plus the gaps to this object.
+
+        With ``until_gap`` [m], the rows end at the first one where some gap is below it (that
+        row included; every row if none is): the gaps of all rows are evaluated first, the
+        derivatives and closest points only for the rows returned.
+        """
         if not self.n_multipliers or free.nu.shape[1]:
             raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
+        if until_gap is not None:
+            mech = self.mech
+            cos, sin = np.cos(free.delta), np.sin(free.delta)
+            pts = evaluate_values(mech.contact_starts, cos, sin, free.x, mech.slider_direction)
+            gap = _contact_state(mech, self.disk, cos, sin, pts, None, None, need_point=False, need_grad=False).gap
+            hit = np.flatnonzero((gap < until_gap).any(axis=1))
+            if hit.size:
+                free = free.take(slice(0, int(hit[0]) + 1))
         cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
         zeros = np.zeros((free.x.size, self.nc))
         return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),

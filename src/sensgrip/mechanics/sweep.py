@@ -44,7 +44,7 @@ from sensgrip.design.model import GripperDesign
 from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, SolverError, StrokeError
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.continuation import follow_branch, solve_from
-from sensgrip.mechanics.events import (EVENT_X_SLACK, first_violation, is_locked, locate_event, lock_events,
+from sensgrip.mechanics.events import (EVENT_X_SLACK, GAP_TOL, first_violation, is_locked, locate_event, lock_events,
                                        predicted_event, violations)
 from sensgrip.mechanics.linkage import Mechanism, compile_mechanism, evaluate
 from sensgrip.mechanics.locked import LockedRows, locked_statics, resume_after_lift_off
@@ -351,7 +351,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     use_free = x[0] == 0.0 and x.size <= FREE_MOTION_MAX_ROWS and (disk is None or solver.n_multipliers)
     free = free_motion(model, solver, x) if use_free else None
     if free is not None:
-        batch = free if disk is None else solver.with_open_contacts(free)
+        # (on a rigid object only the rows up to the first penetrating one are needed)
+        batch = free if disk is None else solver.with_open_contacts(free, until_gap=-GAP_TOL)
         k = first_violation(solver, batch, active)
         if k is None:
             segments.append(MovingRows(batch, active))
