@@ -59,19 +59,23 @@ class VectorExprs:
     xcoef: np.ndarray
     s: np.ndarray
     #: contiguous copies for :func:`evaluate`: x and y parts of ``s`` (nb, E) and of ``base`` (E,);
-    #: for :func:`evaluate_t`, the x and y parts transposed (E, nb)
+    #: for :func:`evaluate_complex`, ``s`` and ``base`` as complex numbers x + iy, ``s`` both
+    #: (nb, E) and transposed (E, nb)
     sx: np.ndarray = field(init=False, repr=False, compare=False)
     sy: np.ndarray = field(init=False, repr=False, compare=False)
-    sx_t: np.ndarray = field(init=False, repr=False, compare=False)
-    sy_t: np.ndarray = field(init=False, repr=False, compare=False)
+    sz: np.ndarray = field(init=False, repr=False, compare=False)
+    sz_t: np.ndarray = field(init=False, repr=False, compare=False)
+    base_z: np.ndarray = field(init=False, repr=False, compare=False)
     base_x: np.ndarray = field(init=False, repr=False, compare=False)
     base_y: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sx", np.ascontiguousarray(self.s[..., 0]))
         object.__setattr__(self, "sy", np.ascontiguousarray(self.s[..., 1]))
-        object.__setattr__(self, "sx_t", np.ascontiguousarray(self.s[..., 0].T))
-        object.__setattr__(self, "sy_t", np.ascontiguousarray(self.s[..., 1].T))
+        sz = self.s[..., 0] + 1j * self.s[..., 1]
+        object.__setattr__(self, "sz", np.ascontiguousarray(sz))
+        object.__setattr__(self, "sz_t", np.ascontiguousarray(sz.T))
+        object.__setattr__(self, "base_z", self.base[:, 0] + 1j * self.base[:, 1])
         object.__setattr__(self, "base_x", np.ascontiguousarray(self.base[:, 0]))
         object.__setattr__(self, "base_y", np.ascontiguousarray(self.base[:, 1]))
 
@@ -127,6 +131,10 @@ class Mechanism:
     contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
     #: (nc, nb) float one-hot of each contact's own body (the first mask as numbers)
     contact_onehot: np.ndarray
+    #: (nc,) complex: the as-built direction e0 and the factor -i side that turns a direction
+    #: into the normal towards the object (``contact_e0`` and ``contact_side`` as complex numbers)
+    contact_e0z: np.ndarray
+    contact_nz: np.ndarray
     point_names: tuple[str, ...]  # "<point>.<finger>"
     contacts: tuple[ContactSpec, ...]
     slider_direction: np.ndarray  # (2,)
@@ -248,6 +256,8 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
     contact_starts = VectorExprs(points.base[starts], points.xcoef[starts], points.s[:, starts])
     theta_p0, theta_d0 = _phalanx_angles(design)
     masks = _contact_masks(nb, np.array([c.body for c in contacts], int))
+    e0 = np.array([c.e0 for c in contacts]).reshape(-1, 2)
+    side = np.array([c.side for c in contacts], dtype=float)
     return Mechanism(
         design=design,
         body_names=tuple(names),
@@ -262,11 +272,13 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_starts=contact_starts,
         kkt_exprs=constraints.concat(contact_starts),
         contact_body=np.array([c.body for c in contacts], int),
-        contact_e0=np.array([c.e0 for c in contacts]).reshape(-1, 2),
-        contact_side=np.array([c.side for c in contacts]),
+        contact_e0=e0,
+        contact_side=side,
         contact_length=np.array([c.length for c in contacts]),
         contact_masks=masks,
         contact_onehot=masks[0][0].astype(float),
+        contact_e0z=e0[:, 0] + 1j * e0[:, 1],
+        contact_nz=-1j * side,
         point_names=tuple(p_names),
         contacts=tuple(contacts),
         slider_direction=np.asarray(design.slider.direction, dtype=float),
@@ -505,36 +517,56 @@ def evaluate(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray
     return value, rx, ry
 
 
-def evaluate_values(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray,
-                    u: np.ndarray) -> np.ndarray:
-    """The values (N, E, 2) of tracked vectors [m], without the rotated terms: the sum over the
-    bodies ``sum_k R(delta_k) S[k, e]`` is two matrix products (:func:`evaluate`'s values up to
-    round-off of the summation order)."""
-    shift = x[:, None] * exprs.xcoef
-    value = np.empty((cos.shape[0], exprs.n, 2))
-    value[..., 0] = exprs.base_x + shift * u[0] + (cos @ exprs.sx - sin @ exprs.sy)
-    value[..., 1] = exprs.base_y + shift * u[1] + (sin @ exprs.sx + cos @ exprs.sy)
-    return value
+def as_xy(a: np.ndarray) -> np.ndarray:
+    """Complex 2-vectors ``x + iy`` (..., k) as real ones (..., k, 2), a view where the last axis
+    is contiguous."""
+    return a.view(np.float64).reshape(a.shape + (2,))
 
 
-def evaluate_t(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray,
-               u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`evaluate` with the rotated terms laid out vector first, ``(N, E, nb)``.
+def phasors(delta: np.ndarray) -> np.ndarray:
+    """Body rotations as unit complex numbers ``cos delta + i sin delta`` (same shape) [1]."""
+    z = np.empty(delta.shape, complex)
+    np.cos(delta, out=z.real)
+    np.sin(delta, out=z.imag)
+    return z
 
-    The solver's Jacobians are (vector, body) matrices, so this layout fills them without a
-    transposed copy.  The rotated terms are :func:`evaluate`'s numbers exactly (the same
-    products); the values are :func:`evaluate_values` (equal up to round-off).
+
+def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.ndarray,
+                     terms: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`evaluate` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
+
+    A rotation is a product with the phasor ``z_k = exp(i delta_k)``, so the rotated terms are
+    one product ``z_k S[k, e]`` and the values one matrix product ``base + X xcoef u + z @ S``
+    (:func:`evaluate`'s numbers up to round-off of the summation order).
+
+    Parameters
+    ----------
+    exprs : VectorExprs
+    z : ndarray, shape (N, nb), complex
+        :func:`phasors` of the body rotations.
+    x : ndarray, shape (N,)
+        Slider positions [m].
+    u : ndarray, shape (2,)
+        Slider direction.
+    terms : bool
+        Whether the rotated terms are needed (else None is returned for them).
 
     Returns
     -------
-    value : ndarray, shape (N, E, 2)
+    value : ndarray, shape (N, E), complex
         Vector values [m].
-    rx, ry : ndarray, shape (N, E, nb)
-        Rotated chain terms ``R(delta_k) S[k, e]``: ``d v_x / d delta_k = -ry[..., k]``,
-        ``d v_y / d delta_k = rx[..., k]``.
+    r : ndarray, shape (N, E, nb), complex, or None
+        Rotated chain terms ``R(delta_k) S[k, e]``, vector axis first (the layout of the solver's
+        Jacobians): ``d v / d delta_k = i r[..., k]``, ``d2 v / d delta_k^2 = -r[..., k]``.
     """
-    c = cos[:, None, :]
-    s = sin[:, None, :]
-    rx = c * exprs.sx_t - s * exprs.sy_t
-    ry = s * exprs.sx_t + c * exprs.sy_t
-    return evaluate_values(exprs, cos, sin, x, u), rx, ry
+    value = exprs.base_z + (x[:, None] * exprs.xcoef) * complex(u[0], u[1]) + z @ exprs.sz
+    return value, (z[:, None, :] * exprs.sz_t if terms else None)
+
+
+def evaluate_values(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray, x: np.ndarray,
+                    u: np.ndarray) -> np.ndarray:
+    """The values (N, E, 2) of tracked vectors [m] without the rotated terms (one matrix
+    product, :func:`evaluate_complex`; :func:`evaluate`'s values up to round-off)."""
+    z = np.empty(cos.shape, complex)
+    z.real, z.imag = cos, sin
+    return as_xy(evaluate_complex(exprs, z, x, u, terms=False)[0])

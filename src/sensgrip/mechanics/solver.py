@@ -29,7 +29,7 @@ import numpy as np
 
 from sensgrip.errors import ConvergenceError, SolverError
 from sensgrip.mechanics.contact import ContactLaw, Disk
-from sensgrip.mechanics.linkage import Mechanism, evaluate_t, evaluate_values
+from sensgrip.mechanics.linkage import Mechanism, as_xy, evaluate_complex, phasors
 from sensgrip.units import MM
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
@@ -99,69 +99,72 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     zero for the other bodies, so their entries vanish exactly) and on its own body (the
     masks ``mech.contact_masks``), which adds the rotation of the segment's normal.
     """
-    return _contact_state(mech, disk, cos, sin, pts, np.swapaxes(prx, 1, 2), np.swapaxes(pry, 1, 2), need_hess,
-                          need_point)
+    z = np.empty(cos.shape, complex)
+    z.real, z.imag = cos, sin
+    pz = pts[..., 0] + 1j * pts[..., 1]
+    rz = np.swapaxes(prx, 1, 2) + 1j * np.swapaxes(pry, 1, 2)
+    return _contact_state(mech, disk, z, pz, rz, need_hess, need_point)
 
 
-def _contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
-                   rx: np.ndarray, ry: np.ndarray, need_hess: bool | None = None, need_point: bool = True,
-                   hess_weights: np.ndarray | None = None, need_grad: bool = True) -> ContactState:
-    """:func:`contact_state` from the start points' rotated terms laid out (N, nc, nb), as
-    :func:`~sensgrip.mechanics.linkage.evaluate_t` gives them: d p1 / d delta_k = (-ry, rx).
+def _contact_state(mech: Mechanism, disk: Disk, z: np.ndarray, pz: np.ndarray, rz: np.ndarray | None,
+                   need_hess: bool | None = None, need_point: bool = True, hess_weights: np.ndarray | None = None,
+                   need_grad: bool = True) -> ContactState:
+    """:func:`contact_state` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
+
+    ``z`` (N, nb) are the body phasors (:func:`~sensgrip.mechanics.linkage.phasors`), ``pz``
+    (N, nc) the segments' start points and ``rz`` (N, nc, nb) their rotated terms from
+    :func:`~sensgrip.mechanics.linkage.evaluate_complex` (``d p1 / d delta_k = i rz_k``).  A
+    rotation by 90 degrees is a product with i, and ``conj(a) b`` holds both the dot product
+    (real part) and the cross product (imaginary part) of a and b, so each pair of
+    derivative terms is one product.
 
     With ``hess_weights`` (N, nc) (and second derivatives needed), the Hessians come summed
     with those weights, ``sum_j w_j d2 g_j``, in ``weighted_hess`` (N, nb, nb) (see
     :func:`_weighted_hessian`).  Without ``need_grad`` only the gaps (and points) are computed
-    (``grad`` and ``hess`` empty).
+    (``grad`` and ``hess`` empty; ``rz`` may be None).
     """
     nc = mech.contact_body.size
-    nb = cos.shape[1]
-    n_rows = cos.shape[0]
-    centre = disk.centre_xy
-    p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
-    cb, sb = cos[:, mech.contact_body], sin[:, mech.contact_body]  # (N, nc)
-    e0x, e0y = mech.contact_e0[:, 0], mech.contact_e0[:, 1]
-    ex = cb * e0x - sb * e0y
-    ey = sb * e0x + cb * e0y
-    side = mech.contact_side
-    nx, ny = side * ey, -side * ex
-    dx, dy = centre[0] - p1x, centre[1] - p1y
-    t = dx * ex + dy * ey
-    sdist = dx * nx + dy * ny
+    nb = z.shape[1]
+    n_rows = z.shape[0]
+    centre = complex(disk.centre_xy[0], disk.centre_xy[1])
+    ez = z[:, mech.contact_body] * mech.contact_e0z  # (N, nc) segment directions
+    cnz = np.conj(ez * mech.contact_nz)  # conj of the normal towards the object, -i side e
+    dz = centre - pz  # from the start point to the centre
+    t = (np.conj(ez) * dz).real  # position of the centre along the segment [m]
+    wn = cnz * dz  # real: the signed distance (c - p1) . n; imaginary: (c - p1) . (i n), its change as n turns
+    sdist = wn.real
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
     at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
     all_interior = bool(interior.all())
     if need_point:
-        tc = np.clip(t, 0.0, length)
-        point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+        point = as_xy(pz + np.clip(t, 0.0, length) * ez)
     else:
         point = np.empty((n_rows, nc, 0))
 
-    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
+    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = i n).
     g_line = sdist - disk.radius
     if all_interior:
         gap = g_line
     else:
         # End-point case: q = p1 + tau e, tau in {0, L}; gap = |c - q| - R.
         tau = np.where(t > length, length, 0.0)
-        qx, qy = p1x + tau * ex, p1y + tau * ey
-        rx_, ry_ = centre[0] - qx, centre[1] - qy
-        dist = np.hypot(rx_, ry_)
+        qz = centre - (pz + tau * ez)  # from the end point to the centre
+        dist = np.abs(qz)
         dist_safe = np.where(dist > 0, dist, 1.0)
-        ux, uy = rx_ / dist_safe, ry_ / dist_safe
+        uz = qz / dist_safe
         gap = np.where(interior, g_line, dist - disk.radius)
     if not need_grad:
         return ContactState(gap, np.empty((n_rows, nc, 0)), np.empty((n_rows, nc, 0, 0)), point)
-    # -(dp1 . n) = ry nx - rx ny, plus the normal's rotation on the segment's own body
-    gr_line = ry * nx[..., None] - rx * ny[..., None] + at_body * (dx * -ny + dy * nx)[..., None]
+    # d gap / d delta_k = -(dp1_k . n) + [own body] (c - p1) . dn = Im(conj(n) r_k) + a_k Im(conj(n) (c - p1))
+    nr = cnz[..., None] * rz  # (N, nc, nb); its real part is -cross below
+    gr_line = nr.imag + at_body * wn.imag[..., None]
     if all_interior:
         grad = gr_line
     else:
-        qjx = -ry - at_body * (tau * ey)[..., None]  # d q / d delta
-        qjy = rx + at_body * (tau * ex)[..., None]
-        gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
-        grad = np.where(interior[..., None], gr_line, gr_end)
+        qj = 1j * (rz + at_body * (tau * ez)[..., None])  # d q / d delta
+        uq = np.conj(uz)[..., None] * qj  # real: u . dq (the gradient's negative); imaginary: the perpendicular part
+        grad = np.where(interior[..., None], gr_line, -uq.real)
     if need_hess is None:
         need_hess = bool((gap < 0.0).any())
     if not need_hess:  # only nu * hess enters the equations, and every nu is zero here
@@ -169,48 +172,51 @@ def _contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray
             return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point, np.zeros((n_rows, nb, nb)))
         return ContactState(gap, grad, np.zeros((n_rows, nc, nb, nb)), point)
 
-    # cross = -(dp1_k . dn_b) = -(rx nx + ry ny); the diagonal second derivative of the line
-    # gap, -(d2p1_k . n) = rx nx + ry ny, is its negative
-    cross = -(rx * nx[..., None] + ry * ny[..., None])
+    # cross = -(dp1_k . dn_b) = -(r_k . n); the diagonal second derivative of the line gap,
+    # -(d2p1_k . n) = r_k . n, is its negative
+    cross = -nr.real
+    end = None
+    if not all_interior:
+        perp = uq.imag
+        end_diag = (np.conj(uz)[..., None] * rz).real  # -(d2q_k . u) = r_k . u
+        end = (perp, dist_safe, end_diag, tau * (np.conj(ez) * uz).real)
     if hess_weights is not None:
-        end = None if all_interior else (qjx, qjy, ux, uy, dist_safe, tau, ex, ey)
         return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point,
-                            _weighted_hessian(mech, hess_weights, interior, all_interior, rx, ry, cross, sdist, end))
+                            _weighted_hessian(mech, hess_weights, interior, all_interior, cross, sdist, end))
     h_line = diag * (-cross)[..., None]
     h_line = h_line + cross[..., :, None] * at_body[..., None, :] + at_body[..., :, None] * cross[..., None, :]
     h_line = h_line - both * sdist[..., None, None]
     if all_interior:
         h_sub = h_line
     else:
-        perp = qjx * -uy[..., None] + qjy * ux[..., None]
+        perp, dist_safe, end_diag, tau_eu = end
         h_end = perp[..., :, None] * perp[..., None, :] / dist_safe[..., None, None]
-        h_end = h_end + diag * (rx * ux[..., None] + ry * uy[..., None])[..., None]
-        h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
+        h_end = h_end + diag * end_diag[..., None]
+        h_end = h_end + both * tau_eu[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
     return ContactState(gap, grad, h_sub, point)
 
 
-def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_interior: bool, rx: np.ndarray,
-                      ry: np.ndarray, cross: np.ndarray, sdist: np.ndarray, end: tuple | None) -> np.ndarray:
+def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_interior: bool, cross: np.ndarray,
+                      sdist: np.ndarray, end: tuple | None) -> np.ndarray:
     """``sum_j w_j d2 g_j`` (N, nb, nb) from the terms of :func:`_contact_state`.
 
     A gap's Hessian (line case) is ``-diag(cross) + cross a^T + a cross^T - sdist a a^T`` with
-    ``a`` the one-hot of its own body; at an end point it is ``perp perp^T / dist + diag(rx ux
-    + ry uy) + tau (e . u) a a^T``.  Weighted and summed over the contacts, the own-body terms
-    are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum.
+    ``a`` the one-hot of its own body; at an end point it is ``perp perp^T / dist +
+    diag(end_diag) + tau (e . u) a a^T``.  Weighted and summed over the contacts, the own-body
+    terms are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum.
     """
     a = mech.contact_onehot  # (nc, nb)
     w_line = w if all_interior else np.where(interior, w, 0.0)
     wc = w_line[..., None] * cross  # (N, nc, nb)
     m = np.swapaxes(wc, 1, 2) @ a  # (N, nb, nb): sum_j w_j cross_j a_j^T
-    d = -np.add.reduce(wc, axis=1)  # (N, nb) diagonal
+    d = -(np.ones(a.shape[0]) @ wc)  # (N, nb) diagonal
     own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
     if end is not None:
-        qjx, qjy, ux, uy, dist_safe, tau, ex, ey = end
+        perp, dist_safe, end_diag, tau_eu = end
         w_end = np.where(interior, 0.0, w)
-        perp = qjx * -uy[..., None] + qjy * ux[..., None]
-        d = d + (w_end[:, None, :] @ (rx * ux[..., None] + ry * uy[..., None]))[:, 0]
-        own = own + w_end * tau * (ex * ux + ey * uy)
+        d = d + (w_end[:, None, :] @ end_diag)[:, 0]
+        own = own + w_end * tau_eu
     out = m + np.swapaxes(m, 1, 2)
     out += (a.T * own[:, None, :]) @ a
     idx = np.arange(out.shape[1])
@@ -322,45 +328,45 @@ class Solver:
         """
         mech, nb, m = self.mech, self.nb, self.m
         n_rows = delta.shape[0]
-        cos, sin = np.cos(delta), np.sin(delta)
+        z = phasors(delta)
         u = mech.slider_direction
         closed = bool(active.any()) if self.n_multipliers else False
         # the contacts enter unless a unilateral law has them all open (their rows say nu = 0)
         with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
-        if with_contacts:  # loops and contact start points in one evaluation, sliced apart
-            e = mech.constraints.n
-            val, rx, ry = evaluate_t(mech.kkt_exprs, cos, sin, x, u)
-            cval, crx, cry = val[:, :e], rx[:, :e], ry[:, :e]
-        else:
-            cval, crx, cry = evaluate_t(mech.constraints, cos, sin, x, u)
+        e = mech.constraints.n
+        # loops and contact start points in one evaluation, sliced apart
+        val, r = evaluate_complex(mech.kkt_exprs if with_contacts else mech.constraints, z, x, u)
+        cr = r[:, :e]  # (N, e, nb) rotated terms of the loop closures
         res = np.zeros((n_rows, self.n))
         jac = np.zeros((n_rows, self.n, self.n))
-        # loop closure: rows (x, y) of each cut joint, d/d delta_k of (x: -ry, y: rx)
-        res[:, nb:nb + m] = cval.reshape(n_rows, m)
+        # loop closure: rows (x, y) of each cut joint; d c / d delta_k = i r_k = (-Im r_k, Re r_k)
+        res[:, nb:nb + m] = val[:, :e].view(np.float64)  # (x, y) interleaved
         jmat = jac[:, nb:nb + m, :nb]
-        np.negative(cry, out=jmat[:, 0::2, :])
-        jmat[:, 1::2, :] = crx
+        np.negative(cr.imag, out=jmat[:, 0::2, :])
+        jmat[:, 1::2, :] = cr.real
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
-        # springs and constraint curvature, written straight into the Jacobian's first block
-        grad = delta @ mech.spring_matrix.T + (lam[:, None, :] @ jmat)[:, 0]
-        hdiag = -((lam[:, None, 0::2] @ crx)[:, 0] + (lam[:, None, 1::2] @ cry)[:, 0])
+        # springs and constraint curvature, written straight into the Jacobian's first block:
+        # with lam_e = lam_x + i lam_y, sum_e conj(lam_e) r_ek holds -(J^T lam)_k in its imaginary
+        # part and -(d2c/d delta_k^2 . lam) in its real part
+        lr = (np.conj(np.ascontiguousarray(lam).view(complex))[:, None, :] @ cr)[:, 0]  # (N, nb)
+        grad = delta @ mech.spring_matrix.T - lr.imag
         hess = jac[:, :nb, :nb]
         hess[...] = mech.spring_matrix
-        hess[:, self._body_index, self._body_index] += hdiag
+        hess[:, self._body_index, self._body_index] -= lr.real
         extras: dict = {}
         if self.disk is not None:
             if not with_contacts:
                 self._open_constraint_rows(res, jac, nu)
             else:
-                pts, prx, pry = val[:, e:], rx[:, e:], ry[:, e:]
+                pz, pr = val[:, e:], r[:, e:]
                 if self.n_multipliers:
                     # only the force-weighted sum of the gap Hessians enters the equations
-                    cs = _contact_state(mech, self.disk, cos, sin, pts, prx, pry, need_hess=closed, need_point=False,
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
                                         hess_weights=nu)
                     extras["contact"] = cs
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess)
                 else:
-                    cs = _contact_state(mech, self.disk, cos, sin, pts, prx, pry, need_hess=None, need_point=False)
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False)
                     extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
@@ -529,9 +535,9 @@ class Solver:
 
     def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
         """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
-        cos, sin = np.cos(delta), np.sin(delta)
-        spts, srx, sry = evaluate_t(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
-        cs = _contact_state(self.mech, self.disk, cos, sin, spts, srx, sry, need_hess=False)
+        z = phasors(delta)
+        pz, pr = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction)
+        cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False)
         return cs, (cs.grad @ d_delta[:, :, None])[..., 0]
 
     def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
@@ -547,9 +553,9 @@ class Solver:
             raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
         if until_gap is not None:
             mech = self.mech
-            cos, sin = np.cos(free.delta), np.sin(free.delta)
-            pts = evaluate_values(mech.contact_starts, cos, sin, free.x, mech.slider_direction)
-            gap = _contact_state(mech, self.disk, cos, sin, pts, None, None, need_point=False, need_grad=False).gap
+            z = phasors(free.delta)
+            pz, _ = evaluate_complex(mech.contact_starts, z, free.x, mech.slider_direction, terms=False)
+            gap = _contact_state(mech, self.disk, z, pz, None, need_point=False, need_grad=False).gap
             hit = np.flatnonzero((gap < until_gap).any(axis=1))
             if hit.size:
                 free = free.take(slice(0, int(hit[0]) + 1))
