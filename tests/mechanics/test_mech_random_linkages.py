@@ -302,7 +302,7 @@ def test_body_order_is_proximal_distal_link():
 # derandomize: the default run checks a fixed set of examples (CI must not depend on the draw);
 # the slow run below explores fresh ones.  With the reference following its own path from X = 0
 # 300 fresh draws passed, and the next ~150 found test_three_free_pins_stretch_found_by_the_random_test
-# (open): until that is fixed a random default run could fail on a known limitation.
+# (since fixed).
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
@@ -331,22 +331,30 @@ def test_two_free_pins_case_found_by_the_random_test():
     check(points, k, 0.5009144761761576, 4.6530594099856115)
 
 
-@pytest.mark.xfail(strict=True, raises=LinkageClosureError,
-                   reason="open (issue 8): three free pins; the free dyad H1-H5-D reaches full stretch at "
-                          "X = 7.942 mm, where the path of equilibria turns a corner, and the sweep reports a toggle")
 def test_three_free_pins_stretch_found_by_the_random_test():
-    """Found by the slow random run (2026-12-16; the same with the code before the speed work):
-    H1, H5 and D free, only S sprung.  Up to X = 7.942 mm the link S does not rotate (energy and
-    force exactly 0) and the two phalanges, hinged freely at H1, H5 and D, follow D; there they
-    reach full stretch.  Beyond, an equilibrium exists and continues the branch (SLSQP from the
-    last pose: 1.9e-14 J at 7.942 mm, 4.6e-9 J at 7.95 mm, the link now rotating), yet the
-    continuation halves its step 30 times and reports "a loop reaches a toggle".  Not yet
-    diagnosed; likely: Newton starts from the unstressed side with zero loop forces, where the
-    folding motion of the stretched pair stores no energy, so the KKT matrix is singular there
-    (starting from the current pose instead of the tangent prediction does not help).  Expected:
-    the sweep follows the corner (or names it as a free sub-chain at full stretch)."""
+    """Found by the slow random run (2026-12-16): H1, H5 and D free, only S sprung.  Up to
+    X* = 7.94198 mm the link S does not rotate (energy, force and every loop multiplier exactly
+    0) and the two phalanges, hinged freely at H1, H5 and D, follow D; there they reach full
+    stretch.  Beyond, the equilibrium is the straight dyad in tension with the link rotating
+    (SLSQP from the last pose: 1.9e-14 J at 7.942 mm, 4.6e-9 J at 7.95 mm).  The sweep used to
+    halve its step 30 times there and report "a loop reaches a toggle".
+
+    The cause (wip-sweep): approaching X* the dyad's angles go like sqrt(X* - X) (tangent
+    1.7e3 rad/m 12 um before X*, 3.1e4 rad/m 0.05 um before), and the equilibrium beyond is a
+    regular KKT point (Newton from the SLSQP pose with least-squares loop forces converges in
+    one iteration at 7.9425-8.0 mm), but Newton started with the loop forces the slack side
+    carries (zero) fails even from that exact pose: with free pins the only stiffness of the
+    dyad's folding mode at full stretch is the loop-force curvature, zero at zero force.  A real
+    sweep fault, not a reference fault.  The fix (continuation._corner_step): where the step
+    halvings run out, the step is solved first with the bodies anchored to the current pose by a
+    weak spring, which holds the folding mode and yields loop forces, then without it.  Here the
+    sweep must pass the corner and agree with the energy minimisation and across two grids."""
     points = {"H1": (0.0, 20.0), "H5": (39.0, 29.0), "tip": (58.0, 18.0), "D": (39.0, 40.0), "S": (-10.0, 40.0)}
     k = {"H1": 0.0, "H5": 0.0, "D": 0.0, "S": 0.0625}
     model = _model(points, k)
-    model.sweep(np.linspace(0, X_END, 81), _disk(model, 0.25, 0.0), f_max=0.5)  # raises today
+    # free closing past the corner: before it no spring is bent (F = 0 up to round-off of the
+    # loop forces, 1e-12 N), beyond it the link rotates and the force rises (0.017 N at 8 mm)
+    free = model.sweep(np.linspace(0, X_END, 161))
+    assert free.n == 161 and free.force[-1] > 1e-3
+    assert np.all(np.abs(free.force[free.x < 7.94 * MM]) < 1e-12)
     check(points, k, 0.25, 0.0)

@@ -42,6 +42,13 @@ BRANCH_TOL = 0.05
 BRANCH_TOL_PER_M = 10.0
 #: step halvings of the continuation before it declares the branch lost
 MAX_HALVINGS = 30
+#: stiffness of the anchor of a corner step (see _corner_step), relative to the stiffest hinge:
+#: it must hold the folding mode that zero loop forces leave unsprung, and leave the start
+#: close to the equilibrium past the corner (1e-8 to 1e-4 N m/rad all pass the corner of
+#: test_three_free_pins_stretch_found_by_the_random_test, whose one spring is 0.0625 N m/rad)
+CORNER_ANCHOR = 1e-3
+#: steps a corner step tries, as fractions of what is left of the interval
+CORNER_FRACTIONS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4)
 
 #: rows (N,) of an Equilibrium -> (N,) bool: "a contact event has happened by this row"
 StopRule = Callable[[Equilibrium], np.ndarray]
@@ -200,6 +207,12 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         step *= 0.5
         halvings += 1
         if halvings > max_halvings:
+            corner = _corner_step(solver, cur, x_to, act)
+            if corner is not None:  # a corner of the path, passed: carry on from beyond it
+                cur, step, halvings = corner, x_to - corner.x[0], 0
+                if stop is not None and stop(cur)[0]:
+                    return cur
+                continue
             closed = np.flatnonzero(solver.multipliers(active))
             if closed.size:
                 # the contact constraints take part in the singularity: the rigid object, not a
@@ -217,3 +230,31 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
                 f"X = {cur.x[0] / MM:.6g} mm (no equilibrium on the branch: a loop reaches a toggle or singular "
                 "position there)")
     return cur
+
+
+def _corner_step(solver: Solver, cur: Equilibrium, x_to: float, act: np.ndarray) -> Equilibrium | None:
+    """A step past a corner of the path of equilibria, or None.
+
+    At a corner the tangent predictor fails however short the step: where a sub-chain of free
+    pins reaches full stretch, the loop forces are zero on one side (the chain moves freely,
+    its angles go like the square root of the distance to the corner) and finite on the other
+    (the straight chain is pulled).  Newton started with the zero loop forces has no stiffness
+    in the chain's folding mode (only the loop-force curvature holds it there), so it cannot
+    reach the pulled equilibrium, although that is a regular solution.  Here each step is first
+    solved with the bodies anchored to the current pose by a weak spring (stiffness
+    :data:`CORNER_ANCHOR` times the stiffest hinge), which holds the folding mode and yields
+    loop forces; the mechanism's own equilibrium is then solved from there.  The step counts
+    if that converges within the branch tolerance of the current pose (a zero-order test: the
+    tangent at a corner is no guide).
+    """
+    k = CORNER_ANCHOR * max(float(np.abs(np.diag(solver.mech.spring_matrix)).max()), 1e-300)
+    for frac in CORNER_FRACTIONS:
+        target = np.array([cur.x[0] + frac * (x_to - cur.x[0])])
+        start, ok = solver.solve(target, cur.delta, cur.lam, cur.nu, act, raise_on_failure=False,
+                                 anchor=(k, cur.delta))
+        if not ok[0]:
+            continue
+        eq, ok = solver.solve(target, start.delta, start.lam, start.nu, act, raise_on_failure=False)
+        if ok[0] and np.max(np.abs(eq.delta - cur.delta)) < branch_tolerance(target[0] - cur.x[0]):
+            return eq
+    return None

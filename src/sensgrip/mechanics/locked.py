@@ -58,11 +58,9 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
     the force they carried at the lock.
     """
     mech = solver.mech
-    nb, m = solver.nb, solver.m
-    res, jac, extras = solver.assemble(eq.x, eq.delta, eq.lam, eq.nu, active[None])
-    cs = extras["contact"]
+    jmat, grad = solver.jacobians(eq.x, eq.delta)
+    jmat, grad = jmat[0], grad[0]  # (m, nb), (nc, nb)
     spring_torque = eq.delta[0] @ mech.spring_matrix.T  # (nb,)
-    jmat = jac[0, nb:nb + m, :nb]  # (m, nb)
     cfinger = np.repeat(mech.constraint_finger, 2)
     contact_finger = mech.contact_finger
     nf = len(mech.fingers)
@@ -84,7 +82,7 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
         # unknowns: lam (crow), nu (ccol); equations: torque balance of bodies, force share
         a = np.zeros((bodies.size + 1, crow.size + ccol.size))
         a[:bodies.size, :crow.size] = jmat[np.ix_(crow, bodies)].T
-        a[:bodies.size, crow.size:] = -cs.grad[0][np.ix_(ccol, bodies)].T
+        a[:bodies.size, crow.size:] = -grad[np.ix_(ccol, bodies)].T
         a[bodies.size, :crow.size] = solver.c_x[crow]
         rhs = np.zeros((forces.size, bodies.size + 1))
         rhs[:, :bodies.size] = -spring_torque[bodies]

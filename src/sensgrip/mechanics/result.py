@@ -296,7 +296,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     """Assemble a :class:`SweepResult` from the sweep's segments in row order: moving rows
     (:class:`MovingRows`) and force-controlled rows after a lock (``LockedRows``)."""
     nc = len(mech.contacts)
-    parts_x, parts_f, parts_k, parts_delta, parts_pts, parts_forced = [], [], [], [], [], []
+    parts_x, parts_f, parts_k, parts_delta, parts_forced = [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
     for seg in segments:
         if isinstance(seg, MovingRows):
@@ -305,7 +305,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
             parts_delta.append(eq.delta)
-            parts_pts.append(_tracked_points(mech, eq))
             parts_forced.append(np.zeros(eq.x.size, bool))
             if disk is not None:
                 parts_nu.append(eq.nu)
@@ -321,7 +320,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
-        parts_pts.append(np.repeat(_tracked_points(mech, e0), nf, axis=0))  # the frozen pose of the lock
         parts_forced.append(np.ones(nf, bool))
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
@@ -358,7 +356,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
                 seg_in[:, f, k] = act[:, j]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
-    points = np.concatenate(parts_pts)
+    points = _tracked_points(mech, x, delta)  # (the locked rows hold the lock's pose)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         points = np.concatenate([points, points * np.array([1.0, -1.0])], axis=1)
@@ -374,10 +372,10 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         events=tuple(events))
 
 
-def _tracked_points(mech: Mechanism, eq: Equilibrium) -> np.ndarray:
-    """Every tracked point (N, P, 2) of the rows of ``eq`` [m]: evaluated here, once per
-    segment of the result, not for every Newton batch."""
-    return evaluate_values(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
+def _tracked_points(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """Every tracked point (N, P, 2) of the result's rows [m]: evaluated here, once, not for
+    every Newton batch (the values alone are two matrix products)."""
+    return evaluate_values(mech.points, np.cos(delta), np.sin(delta), x, mech.slider_direction)
 
 
 def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, seg_gap: np.ndarray,

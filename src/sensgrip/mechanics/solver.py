@@ -312,6 +312,21 @@ class Solver:
         self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
         #: the disk clears the open gripper (checked once by the sweep, then kept)
         self.object_checked = False
+        #: constant part of the Jacobian per active set (the same on every row): the spring
+        #: matrix in the rotation block, 1 on the diagonal of the open contacts' rows
+        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def _template(self, active_row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(template Jacobian (n, n), closed contacts, open contacts) of one active set."""
+        key = active_row.tobytes()
+        if key not in self._templates:
+            t = np.zeros((self.n, self.n))
+            t[:self.nb, :self.nb] = self.mech.spring_matrix
+            closed, open_ = np.flatnonzero(active_row), np.flatnonzero(~active_row)
+            k0 = self.nb + self.m
+            t[k0 + open_, k0 + open_] = 1.0
+            self._templates[key] = (t, closed, open_)
+        return self._templates[key]
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
         """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
@@ -337,21 +352,30 @@ class Solver:
         # loops and contact start points in one evaluation, sliced apart
         val, r = evaluate_complex(mech.kkt_exprs if with_contacts else mech.constraints, z, x, u)
         cr = r[:, :e]  # (N, e, nb) rotated terms of the loop closures
-        res = np.zeros((n_rows, self.n))
-        jac = np.zeros((n_rows, self.n, self.n))
+        res = np.empty((n_rows, self.n))
+        jac = np.empty((n_rows, self.n, self.n))
+        # the constant part of the Jacobian from a template: that of the active set when every
+        # row has the same (a sweep's batch), else that of all contacts open (rows then set below)
+        uniform = self.n_multipliers and (n_rows == 1 or active.strides[0] == 0)
+        if uniform:
+            tmpl, closed_idx, open_idx = self._template(np.asarray(active[0], bool))
+        else:
+            tmpl = self._template(np.zeros(self.n_multipliers, bool))[0]
+            closed_idx = open_idx = None
+        jac[...] = tmpl
         # loop closure: rows (x, y) of each cut joint; d c / d delta_k = i r_k = (-Im r_k, Re r_k)
         res[:, nb:nb + m] = val[:, :e].view(np.float64)  # (x, y) interleaved
         jmat = jac[:, nb:nb + m, :nb]
         np.negative(cr.imag, out=jmat[:, 0::2, :])
         jmat[:, 1::2, :] = cr.real
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
+        res[:, nb + m:] = 0.0
         # springs and constraint curvature, written straight into the Jacobian's first block:
         # with lam_e = lam_x + i lam_y, sum_e conj(lam_e) r_ek holds -(J^T lam)_k in its imaginary
         # part and -(d2c/d delta_k^2 . lam) in its real part
         lr = (np.conj(np.ascontiguousarray(lam).view(complex))[:, None, :] @ cr)[:, 0]  # (N, nb)
         grad = delta @ mech.spring_matrix.T - lr.imag
-        hess = jac[:, :nb, :nb]
-        hess[...] = mech.spring_matrix
+        hess = jac[:, :nb, :nb]  # the spring matrix, from the template
         hess[:, self._body_index, self._body_index] -= lr.real
         extras: dict = {}
         if self.disk is not None:
@@ -364,13 +388,29 @@ class Solver:
                     cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
                                         hess_weights=nu)
                     extras["contact"] = cs
-                    self._constraint_rows(cs, nu, active, res, jac, grad, hess)
+                    self._constraint_rows(cs, nu, active, res, jac, grad, hess, closed_idx, open_idx)
                 else:
                     cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False)
                     extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
         return res, jac, extras
+
+    def jacobians(self, x: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The loop-closure Jacobian (N, m, nb) and the contact gaps' gradients (N, nc, nb) [m/rad]
+        at the configurations: the first-order blocks of :meth:`assemble`'s Jacobian, without
+        the rest of the KKT system (the statics of a frozen pose need only these)."""
+        mech, e = self.mech, self.mech.constraints.n
+        z = phasors(delta)
+        val, r = evaluate_complex(mech.kkt_exprs if self.disk is not None else mech.constraints, z, x,
+                                  mech.slider_direction)
+        jmat = np.empty((delta.shape[0], self.m, self.nb))
+        np.negative(r[:, :e].imag, out=jmat[:, 0::2, :])
+        jmat[:, 1::2, :] = r[:, :e].real
+        if self.disk is None:
+            return jmat, np.zeros((delta.shape[0], 0, self.nb))
+        cs = _contact_state(mech, self.disk, z, val[:, e:], r[:, e:], need_hess=False, need_point=False)
+        return jmat, cs.grad
 
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
         """Unilateral law, every contact open: the multiplier rows say nu = 0."""
@@ -380,12 +420,21 @@ class Solver:
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
-                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray) -> None:
-        """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows."""
+                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray, closed_idx: np.ndarray | None = None,
+                         open_idx: np.ndarray | None = None) -> None:
+        """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows.
+
+        ``closed_idx`` / ``open_idx``: the closed and open contacts when every row has the same
+        active set (the template then holds the open rows' diagonal); None: per row."""
         nb, k0 = self.nb, self.nb + self.m
         grad -= (nu[:, None, :] @ cs.grad)[:, 0]
         hess -= cs.weighted_hess
         jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
+        if closed_idx is not None:
+            jac[:, k0 + closed_idx, :nb] = cs.grad[:, closed_idx]
+            res[:, k0 + closed_idx] = cs.gap[:, closed_idx]
+            res[:, k0 + open_idx] = nu[:, open_idx]
+            return
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
         idx = self._multiplier_index
         jac[:, idx, idx] = np.where(active, 0.0, 1.0)
@@ -402,7 +451,8 @@ class Solver:
     # -- Newton ---------------------------------------------------------------------------
     def solve(self, x: np.ndarray, delta0: np.ndarray, lam0: np.ndarray | None = None,
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
-              raise_on_failure: bool = True) -> tuple[Equilibrium, np.ndarray]:
+              raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
+              ) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
         Newton's method on the KKT system, damped only by a cap on the angle update
@@ -420,6 +470,11 @@ class Solver:
         active : (N, nc) bool, unilateral contacts held closed (a force law ignores it)
         raise_on_failure : bool
             Raise :class:`ConvergenceError` if any row fails; else report it in the mask.
+        anchor : (float, (N, nb) ndarray) or None
+            A spring of this stiffness [N m/rad] on every body towards these rotations [rad],
+            added to the energy: the solution is then not an equilibrium of the mechanism but a
+            start for one (:func:`~sensgrip.mechanics.continuation.follow_branch` uses it to
+            pass a corner of the path where the loop forces must jump from zero).
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -432,21 +487,32 @@ class Solver:
         it = 0
         for it in range(1, MAX_ITER + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
+            if anchor is not None:
+                res[:, :self.nb] += anchor[0] * (delta - anchor[1])
+                jac[:, self._body_index, self._body_index] += anchor[0]
             step = _solve(jac, -res)
-            bad = ~np.isfinite(step).all(axis=1)
-            step[bad] = 0.0
+            finite = np.isfinite(step).all(axis=1)
+            all_finite = finite.all()
+            if not all_finite:
+                step[~finite] = 0.0
             big = np.abs(step[:, :self.nb]).max(axis=1)
-            scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
-            step *= scale[:, None]
+            damped = big.max() > MAX_STEP  # (NaN-free here: the bad rows' steps are zeroed)
+            if damped:
+                scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
+                step *= scale[:, None]
             self._apply(step, delta, lam, nu)
             d_force = np.abs(step[:, self.nb:self.nb + self.m] @ self.c_x)
             # The multipliers enter the equations linearly: once the angle step is small, the
             # final correction in _finish leaves a force error of order (angle step x force
             # step), so the force step may be looser than the target here.
-            converged = (~bad) & (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT) & (scale == 1.0)
+            converged = (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT)
+            if not all_finite:
+                converged &= finite
+            if damped:
+                converged &= scale == 1.0
             if converged.all():
                 break
-        eq, correction = self._finish(x, delta, lam, nu, act, it)
+        eq, correction = self._finish(x, delta, lam, nu, act, it, anchor)
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
@@ -488,13 +554,16 @@ class Solver:
         return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)[0]
 
     def _finish(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
-                iterations: int) -> tuple[Equilibrium, np.ndarray]:
+                iterations: int, anchor: tuple[float, np.ndarray] | None = None) -> tuple[Equilibrium, np.ndarray]:
         """Final assembly: one more Newton correction, the tangent dy/dX, force, stiffness.
 
         Returns the equilibria and the (N,) size of that correction's angle part [rad] (inf
         where it is not finite), the residual measure of :meth:`solve`.
         """
         res, jac, _ = self.assemble(x, delta, lam, nu, act)
+        if anchor is not None:  # see solve()
+            res[:, :self.nb] += anchor[0] * (delta - anchor[1])
+            jac[:, self._body_index, self._body_index] += anchor[0]
         rhs = np.zeros((x.shape[0], self.n, 2))
         rhs[:, :, 0] = -res
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
