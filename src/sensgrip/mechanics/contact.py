@@ -80,6 +80,8 @@ class Pose(enum.IntEnum):
 
 
 _POSE_STAGE = {Pose.NO_CONTACT: 0, Pose.DISTAL_ONLY: 1, Pose.HALF_CONTACT: 2, Pose.FULL_CONTACT: 3}
+#: stage by pose code (Pose codes are 0..3)
+_STAGE_OF_CODE = np.array([_POSE_STAGE[p] for p in sorted(Pose)])
 
 
 def finger_pose(proximal: np.ndarray, distal: np.ndarray) -> np.ndarray:
@@ -94,7 +96,7 @@ def gripper_pose(finger_poses: np.ndarray) -> np.ndarray:
     """The pose both fingers have reached: per row (axis 0) the finger pose of least
     :attr:`Pose.stage` over the finger axis (axis 1) [codes, int64]."""
     codes = np.asarray(finger_poses, dtype=np.int64)
-    stage = np.array([_POSE_STAGE[p] for p in sorted(Pose)])[codes]  # Pose codes are 0..3
+    stage = _STAGE_OF_CODE[codes]
     pick = np.argmin(stage, axis=1)
     return np.take_along_axis(codes, pick[:, None], axis=1)[:, 0]
 

@@ -32,6 +32,14 @@ from sensgrip.units import MM
 
 #: stride of the coarse pass of a long batch (see solve_from)
 COARSE = 8
+#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N]: those
+#: rows are only nodes of the fine pass's starting guess (and brackets of the event location),
+#: never rows of the result.  With quadratic convergence the final correction after steps below
+#: these is ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the
+#: fine pass starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and
+#: converges to solver.TOL_ANGLE / FORCE_STEP_LIMIT as before.  Saves one Newton assembly of
+#: the coarse pass (3 -> 2 iterations on the 401-step benchmark sweep).
+NODE_STOP = (1e-3, 0.1)
 #: largest distance [rad] of a batch row's rotations from the tangent prediction of the
 #: previous row for it to count as the same branch.  The two circle-intersection branches of
 #: a loop are a large fraction of a radian apart, a branch's tangent prediction over one grid
@@ -68,7 +76,8 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
-        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop)
+        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop,
+                             node_stop=NODE_STOP)
         flagged = _flagged(stop, coarse)
         if flagged is None:
             nodes = Equilibrium.concat([cur, coarse])
@@ -125,11 +134,13 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
                 lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
-                stop: StopRule | None = None) -> Equilibrium:
-    """Newton on ``xs`` from the given guess; rows that fail or leave the branch are followed by
-    continuation (up to the first row ``stop`` flags)."""
+                stop: StopRule | None = None, node_stop: tuple[float, float] | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess (with Newton's stopping steps ``node_stop`` if the
+    rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
+    by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
-    eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False)
+    kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1]}
+    eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq).all():
         return eq

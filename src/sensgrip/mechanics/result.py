@@ -37,6 +37,8 @@ FINGER_AXIS: tuple[str, ...] = FINGERS
 PHALANX_AXIS: tuple[PhalanxRole, ...] = PHALANX_ROLES
 #: ``ContactEvent.contact`` of a lock event: the whole finger, not one phalanx
 ALL_CONTACTS = "all"
+#: the range of the Pose codes
+_POSE_MIN, _POSE_MAX = int(min(Pose)), int(max(Pose))
 
 
 class EventKind(enum.StrEnum):
@@ -204,7 +206,7 @@ class SweepResult:
             object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
         if n > 1 and np.any(np.diff(self.x) < 0):
             raise InputError("SweepResult: x must not decrease along the rows")
-        if self.finger_pose.min() < min(Pose) or self.finger_pose.max() > max(Pose):  # codes are 0..3
+        if self.finger_pose.min() < _POSE_MIN or self.finger_pose.max() > _POSE_MAX:  # codes are 0..3
             bad_pose = sorted(set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose})
             raise InputError(f"SweepResult: finger_pose holds codes {bad_pose} that are no Pose")
         if not all(isinstance(e, ContactEvent) for e in self.events):

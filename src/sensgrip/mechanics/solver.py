@@ -108,7 +108,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
 
 def _contact_state(mech: Mechanism, disk: Disk, z: np.ndarray, pz: np.ndarray, rz: np.ndarray | None,
                    need_hess: bool | None = None, need_point: bool = True, hess_weights: np.ndarray | None = None,
-                   need_grad: bool = True) -> ContactState:
+                   need_grad: bool = True, centre: complex | None = None) -> ContactState:
     """:func:`contact_state` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
 
     ``z`` (N, nb) are the body phasors (:func:`~sensgrip.mechanics.linkage.phasors`), ``pz``
@@ -121,12 +121,14 @@ def _contact_state(mech: Mechanism, disk: Disk, z: np.ndarray, pz: np.ndarray, r
     With ``hess_weights`` (N, nc) (and second derivatives needed), the Hessians come summed
     with those weights, ``sum_j w_j d2 g_j``, in ``weighted_hess`` (N, nb, nb) (see
     :func:`_weighted_hessian`).  Without ``need_grad`` only the gaps (and points) are computed
-    (``grad`` and ``hess`` empty; ``rz`` may be None).
+    (``grad`` and ``hess`` empty; ``rz`` may be None).  ``centre``: the disk's centre as a
+    complex number, if the caller keeps it (else taken from ``disk``).
     """
     nc = mech.contact_body.size
     nb = z.shape[1]
     n_rows = z.shape[0]
-    centre = complex(disk.centre_xy[0], disk.centre_xy[1])
+    if centre is None:
+        centre = complex(*disk.centre_xy)
     ez = z[:, mech.contact_body] * mech.contact_e0z  # (N, nc) segment directions
     cnz = np.conj(ez * mech.contact_nz)  # conj of the normal towards the object, -i side e
     dz = centre - pz  # from the start point to the centre
@@ -312,6 +314,8 @@ class Solver:
         self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
         #: the disk clears the open gripper (checked once by the sweep, then kept)
         self.object_checked = False
+        #: the disk's centre as a complex number [m]
+        self._centre = None if disk is None else complex(*disk.centre_xy)
         #: constant part of the Jacobian per active set (the same on every row): the spring
         #: matrix in the rotation block, 1 on the diagonal of the open contacts' rows
         self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -386,11 +390,12 @@ class Solver:
                 if self.n_multipliers:
                     # only the force-weighted sum of the gap Hessians enters the equations
                     cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
-                                        hess_weights=nu)
+                                        hess_weights=nu, centre=self._centre)
                     extras["contact"] = cs
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess, closed_idx, open_idx)
                 else:
-                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False)
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False,
+                                        centre=self._centre)
                     extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
@@ -409,7 +414,8 @@ class Solver:
         jmat[:, 1::2, :] = r[:, :e].real
         if self.disk is None:
             return jmat, np.zeros((delta.shape[0], 0, self.nb))
-        cs = _contact_state(mech, self.disk, z, val[:, e:], r[:, e:], need_hess=False, need_point=False)
+        cs = _contact_state(mech, self.disk, z, val[:, e:], r[:, e:], need_hess=False, need_point=False,
+                            centre=self._centre)
         return jmat, cs.grad
 
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
@@ -452,6 +458,7 @@ class Solver:
     def solve(self, x: np.ndarray, delta0: np.ndarray, lam0: np.ndarray | None = None,
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
               raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
+              stop_angle: float = TOL_ANGLE, stop_force: float = FORCE_STEP_LIMIT,
               ) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
@@ -475,6 +482,12 @@ class Solver:
             added to the energy: the solution is then not an equilibrium of the mechanism but a
             start for one (:func:`~sensgrip.mechanics.continuation.follow_branch` uses it to
             pass a corner of the path where the loop forces must jump from zero).
+        stop_angle, stop_force : float
+            The angle update [rad] and actuator-force update [N] below which Newton stops and
+            the final correction follows: :data:`TOL_ANGLE` and :data:`FORCE_STEP_LIMIT` unless
+            the rows are only starting points (a coarse pass's nodes,
+            :data:`~sensgrip.mechanics.continuation.NODE_STOP`).  The residual check on the
+            final correction stays :data:`TOL_ANGLE`.
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -505,7 +518,7 @@ class Solver:
             # The multipliers enter the equations linearly: once the angle step is small, the
             # final correction in _finish leaves a force error of order (angle step x force
             # step), so the force step may be looser than the target here.
-            converged = (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT)
+            converged = (big < stop_angle) & (d_force < stop_force)
             if not all_finite:
                 converged &= finite
             if damped:
@@ -606,7 +619,7 @@ class Solver:
         """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
         z = phasors(delta)
         pz, pr = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction)
-        cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False)
+        cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False, centre=self._centre)
         return cs, (cs.grad @ d_delta[:, :, None])[..., 0]
 
     def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
@@ -624,7 +637,8 @@ class Solver:
             mech = self.mech
             z = phasors(free.delta)
             pz, _ = evaluate_complex(mech.contact_starts, z, free.x, mech.slider_direction, terms=False)
-            gap = _contact_state(mech, self.disk, z, pz, None, need_point=False, need_grad=False).gap
+            gap = _contact_state(mech, self.disk, z, pz, None, need_point=False, need_grad=False,
+                                 centre=self._centre).gap
             hit = np.flatnonzero((gap < until_gap).any(axis=1))
             if hit.size:
                 free = free.take(slice(0, int(hit[0]) + 1))
