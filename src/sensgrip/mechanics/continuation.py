@@ -18,6 +18,11 @@ beyond it is solved, so a loop that toggles *past* an event (on the continuation
 into penetration, which the sweep never uses) cannot fail the sweep, whatever the grid.  The
 flagged row ends the batch; it may lie between grid points when continuation flagged one of
 its intermediate steps.
+
+Where the step halvings of :func:`follow_branch` run out, one more kind of step is tried
+before the branch is declared lost: a corner of the path (a sub-chain of free pins reaching
+full stretch, where the loop forces jump from zero), passed by a step solved first with the
+bodies weakly anchored to the current pose (:func:`_corner_step`).
 """
 
 from __future__ import annotations
@@ -67,8 +72,9 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
 
     Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
-    ``cur``, then all rows from the cubic Hermite interpolation of those solutions and their
-    tangents, which is accurate enough for Newton to converge in about one iteration.
+    ``cur`` (Newton stopped at :data:`NODE_STOP`: these rows are only nodes), then all rows from
+    the cubic Hermite interpolation of those solutions and their tangents, which is accurate
+    enough for Newton to converge in about one iteration.
 
     Returns the rows of ``xs`` in order, all on the branch of ``cur``.  With ``stop``, the rows
     may end early, at the first row that ``stop`` flags (possibly off the grid, see the module

@@ -212,7 +212,7 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
     w_line = w if all_interior else np.where(interior, w, 0.0)
     wc = w_line[..., None] * cross  # (N, nc, nb)
     m = np.swapaxes(wc, 1, 2) @ a  # (N, nb, nb): sum_j w_j cross_j a_j^T
-    d = -(np.ones(a.shape[0]) @ wc)  # (N, nb) diagonal
+    d = -wc.sum(axis=1)  # (N, nb) diagonal
     own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
     if end is not None:
         perp, dist_safe, end_diag, tau_eu = end
@@ -318,10 +318,11 @@ class Solver:
         self._centre = None if disk is None else complex(*disk.centre_xy)
         #: constant part of the Jacobian per active set (the same on every row): the spring
         #: matrix in the rotation block, 1 on the diagonal of the open contacts' rows
-        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def _template(self, active_row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(template Jacobian (n, n), closed contacts, open contacts) of one active set."""
+    def _template(self, active_row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(template Jacobian (n, n), closed contacts, open contacts, and the rows of both in the
+        KKT system) of one active set."""
         key = active_row.tobytes()
         if key not in self._templates:
             t = np.zeros((self.n, self.n))
@@ -329,7 +330,7 @@ class Solver:
             closed, open_ = np.flatnonzero(active_row), np.flatnonzero(~active_row)
             k0 = self.nb + self.m
             t[k0 + open_, k0 + open_] = 1.0
-            self._templates[key] = (t, closed, open_)
+            self._templates[key] = (t, closed, open_, k0 + closed, k0 + open_)
         return self._templates[key]
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
@@ -349,7 +350,15 @@ class Solver:
         n_rows = delta.shape[0]
         z = phasors(delta)
         u = mech.slider_direction
-        closed = bool(active.any()) if self.n_multipliers else False
+        # the constant part of the Jacobian from a template: that of the active set when every
+        # row has the same (a sweep's batch), else that of all contacts open (rows then set below)
+        uniform = self.n_multipliers and (n_rows == 1 or active.strides[0] == 0)
+        if uniform:
+            tmpl, *rows = self._template(np.asarray(active[0], bool))
+            closed = rows[0].size > 0
+        else:
+            tmpl, rows = self._template(np.zeros(self.n_multipliers, bool))[0], None
+            closed = bool(active.any()) if self.n_multipliers else False
         # the contacts enter unless a unilateral law has them all open (their rows say nu = 0)
         with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
         e = mech.constraints.n
@@ -358,14 +367,6 @@ class Solver:
         cr = r[:, :e]  # (N, e, nb) rotated terms of the loop closures
         res = np.empty((n_rows, self.n))
         jac = np.empty((n_rows, self.n, self.n))
-        # the constant part of the Jacobian from a template: that of the active set when every
-        # row has the same (a sweep's batch), else that of all contacts open (rows then set below)
-        uniform = self.n_multipliers and (n_rows == 1 or active.strides[0] == 0)
-        if uniform:
-            tmpl, closed_idx, open_idx = self._template(np.asarray(active[0], bool))
-        else:
-            tmpl = self._template(np.zeros(self.n_multipliers, bool))[0]
-            closed_idx = open_idx = None
         jac[...] = tmpl
         # loop closure: rows (x, y) of each cut joint; d c / d delta_k = i r_k = (-Im r_k, Re r_k)
         res[:, nb:nb + m] = val[:, :e].view(np.float64)  # (x, y) interleaved
@@ -392,7 +393,7 @@ class Solver:
                     cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
                                         hess_weights=nu, centre=self._centre)
                     extras["contact"] = cs
-                    self._constraint_rows(cs, nu, active, res, jac, grad, hess, closed_idx, open_idx)
+                    self._constraint_rows(cs, nu, active, res, jac, grad, hess, rows)
                 else:
                     cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False,
                                         centre=self._centre)
@@ -426,20 +427,21 @@ class Solver:
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
-                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray, closed_idx: np.ndarray | None = None,
-                         open_idx: np.ndarray | None = None) -> None:
+                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray, rows: list | None = None) -> None:
         """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows.
 
-        ``closed_idx`` / ``open_idx``: the closed and open contacts when every row has the same
-        active set (the template then holds the open rows' diagonal); None: per row."""
+        ``rows``: when every row has the same active set, the closed and open contacts and
+        their rows in the KKT system (from :meth:`_template`, which also holds the open rows'
+        diagonal); None: the active set is read row by row."""
         nb, k0 = self.nb, self.nb + self.m
         grad -= (nu[:, None, :] @ cs.grad)[:, 0]
         hess -= cs.weighted_hess
-        jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
-        if closed_idx is not None:
-            jac[:, k0 + closed_idx, :nb] = cs.grad[:, closed_idx]
-            res[:, k0 + closed_idx] = cs.gap[:, closed_idx]
-            res[:, k0 + open_idx] = nu[:, open_idx]
+        np.negative(np.swapaxes(cs.grad, 1, 2), out=jac[:, :nb, k0:k0 + self.nc])
+        if rows is not None:
+            closed, open_, closed_rows, open_rows = rows
+            jac[:, closed_rows, :nb] = cs.grad[:, closed]
+            res[:, closed_rows] = cs.gap[:, closed]
+            res[:, open_rows] = nu[:, open_]
             return
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
         idx = self._multiplier_index
@@ -501,8 +503,7 @@ class Solver:
         for it in range(1, MAX_ITER + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
             if anchor is not None:
-                res[:, :self.nb] += anchor[0] * (delta - anchor[1])
-                jac[:, self._body_index, self._body_index] += anchor[0]
+                self._add_anchor(res, jac, delta, anchor)
             step = _solve(jac, -res)
             finite = np.isfinite(step).all(axis=1)
             all_finite = finite.all()
@@ -539,6 +540,14 @@ class Solver:
             )
         return eq, ok
 
+    def _add_anchor(self, res: np.ndarray, jac: np.ndarray, delta: np.ndarray,
+                    anchor: tuple[float, np.ndarray]) -> None:
+        """The anchor spring of :meth:`solve` (stiffness k [N m/rad] towards rotations d0 [rad]):
+        its torque k (delta - d0) in the residual, k on the Jacobian's rotation diagonal."""
+        k, d0 = anchor
+        res[:, :self.nb] += k * (delta - d0)
+        jac[:, self._body_index, self._body_index] += k
+
     def _apply(self, step: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> None:
         delta += step[:, :self.nb]
         lam += step[:, self.nb:self.nb + self.m]
@@ -574,9 +583,8 @@ class Solver:
         where it is not finite), the residual measure of :meth:`solve`.
         """
         res, jac, _ = self.assemble(x, delta, lam, nu, act)
-        if anchor is not None:  # see solve()
-            res[:, :self.nb] += anchor[0] * (delta - anchor[1])
-            jac[:, self._body_index, self._body_index] += anchor[0]
+        if anchor is not None:
+            self._add_anchor(res, jac, delta, anchor)
         rhs = np.zeros((x.shape[0], self.n, 2))
         rhs[:, :, 0] = -res
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
