@@ -343,19 +343,16 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     seg_gap = np.full((n, 2, n_contacts), np.inf)
     seg_in = np.zeros((n, 2, n_contacts), bool)
     if disk is not None:
-        nu = np.concatenate(parts_nu)
-        gp = np.concatenate(parts_gap)
-        cp = np.concatenate(parts_cp)
         act = np.concatenate(parts_act)
-        mirror = np.array([1.0, -1.0])
-        for j, c in enumerate(mech.contacts):
-            k = j % n_contacts  # contacts are compiled finger by finger in design-file order
-            for f in slots[c.finger]:
-                flip = mirror if (f == 1 and c.finger == "r") else 1.0
-                seg_force[:, f, k] = np.where(act[:, j], nu[:, j], 0.0)
-                seg_point[:, f, k] = cp[:, j] * flip
-                seg_gap[:, f, k] = gp[:, j]
-                seg_in[:, f, k] = act[:, j]
+        force = np.where(act, np.concatenate(parts_nu), 0.0)
+        gp, cp = np.concatenate(parts_gap), np.concatenate(parts_cp)
+        # contacts are compiled finger by finger in design-file order: each modelled finger's
+        # columns fill its slot; a symmetric one-finger model fills the left slot mirrored
+        for i, f in enumerate(mech.fingers):
+            cols = slice(i * n_contacts, (i + 1) * n_contacts)
+            for slot in slots[f]:
+                seg_force[:, slot], seg_gap[:, slot], seg_in[:, slot] = force[:, cols], gp[:, cols], act[:, cols]
+                seg_point[:, slot] = cp[:, cols] * np.array([1.0, -1.0]) if (slot == 1 and f == "r") else cp[:, cols]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
     points = _tracked_points(mech, x, delta)  # (the locked rows hold the lock's pose)
