@@ -536,8 +536,8 @@ def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.nda
     """:func:`evaluate` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
 
     A rotation is a product with the phasor ``z_k = exp(i delta_k)``, so the rotated terms are
-    one product ``z_k S[k, e]`` and the values one matrix product ``base + X xcoef u + z @ S``
-    (:func:`evaluate`'s numbers up to round-off of the summation order).
+    one product ``z_k S[k, e]`` and the values one matrix product per row ``base + X xcoef u +
+    z @ S`` (:func:`evaluate`'s numbers up to round-off of the summation order).
 
     Parameters
     ----------
@@ -559,7 +559,9 @@ def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.nda
         Rotated chain terms ``R(delta_k) S[k, e]``, vector axis first (the layout of the solver's
         Jacobians): ``d v / d delta_k = i r[..., k]``, ``d2 v / d delta_k^2 = -r[..., k]``.
     """
-    value = exprs.base_z + (x[:, None] * exprs.xcoef) * complex(u[0], u[1]) + z @ exprs.sz
+    # the sum over the bodies as one small product per row: a single 2-D product over a few
+    # hundred rows can start OpenBLAS's threads, which on a busy machine costs milliseconds
+    value = exprs.base_z + (x[:, None] * exprs.xcoef) * complex(u[0], u[1]) + (z[:, None, :] @ exprs.sz)[:, 0]
     return value, (z[:, None, :] * exprs.sz_t if terms else None)
 
 
