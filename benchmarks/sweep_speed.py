@@ -7,6 +7,12 @@ Run::
     python benchmarks/sweep_speed.py --stages         # where a warm sweep spends its time
     python benchmarks/sweep_speed.py --profile        # cProfile of 100 warm sweeps
     python benchmarks/sweep_speed.py --cpu            # CPU time of this process instead of wall time
+    git archive de3957a src | tar -x -C /tmp/base     # another version's source tree, then:
+    python benchmarks/sweep_speed.py --against /tmp/base/src [--blocks 50]
+
+``--against SRC`` runs this tree's sweep and the one of the ``sensgrip`` package under SRC in two
+warmed processes, in alternating blocks of 20 sweeps, so both see the same load (the issue 8 §2
+before/after figures were measured so).
 
 Same sweep as run.py's first row (nylon, rigid centred 92 mm disk, 401 steps 0-8 mm,
 ``f_max = 4 N``, the model compiled and its free motion cached).  ``--stages`` wraps the sweep
@@ -19,10 +25,14 @@ import argparse
 import cProfile
 import collections
 import functools
+import os
 import pstats
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 from run import DESIGN, DIAMETER, F_MAX, GRID
 
@@ -75,6 +85,55 @@ def stage_times(model: GripperModel, disk: Disk, repeats: int) -> dict[str, floa
     return {k: v / repeats for k, v in acc.items()}
 
 
+#: sweeps per block of --against
+BLOCK = 20
+
+
+def serve() -> None:
+    """Worker of --against: warm the model, then for each line n on stdin time n warm sweeps
+    and print "wall,cpu" pairs [s] on one line."""
+    model = GripperModel(load_design(DESIGN))
+    disk = Disk(DIAMETER)
+    model.sweep(GRID, disk, f_max=F_MAX)
+    print("ready", flush=True)
+    for line in sys.stdin:
+        pairs = []
+        for _ in range(int(line)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            model.sweep(GRID, disk, f_max=F_MAX)
+            pairs.append(f"{time.perf_counter() - t0:.6e},{time.process_time() - c0:.6e}")
+        print(" ".join(pairs), flush=True)
+
+
+def against(other_src: Path, blocks: int) -> dict[str, tuple[list[float], list[float]]]:
+    """Wall and CPU times [s] of warm sweeps of this tree and of the package under
+    ``other_src``, interleaved in blocks of BLOCK sweeps."""
+    here = Path(__file__).resolve()
+    trees = {"this tree": here.parents[1] / "src", str(other_src): other_src.resolve()}
+    procs = {}
+    for name, src in trees.items():
+        env = dict(os.environ, PYTHONPATH=str(src))
+        procs[name] = subprocess.Popen([sys.executable, str(here), "--serve"], stdin=subprocess.PIPE,
+                                       stdout=subprocess.PIPE, text=True, env=env, cwd=here.parent)
+        if procs[name].stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the sweep worker for {name} did not start")
+    times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in procs}
+    try:
+        for _ in range(blocks):
+            for name, proc in procs.items():
+                proc.stdin.write(f"{BLOCK}\n")
+                proc.stdin.flush()
+                for pair in proc.stdout.readline().split():
+                    wall, cpu = pair.split(",")
+                    times[name][0].append(float(wall))
+                    times[name][1].append(float(cpu))
+    finally:
+        for proc in procs.values():
+            proc.stdin.close()
+            proc.wait()
+    return times
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=300)
@@ -82,7 +141,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", action="store_true", help="cProfile of 100 warm sweeps (cumulative time)")
     ap.add_argument("--cpu", action="store_true",
                     help="this process's CPU time instead of wall time (steadier on a machine shared with other jobs)")
+    ap.add_argument("--against", type=Path, default=None, metavar="SRC",
+                    help="interleave with the sweep of the sensgrip package under SRC (another version's src/)")
+    ap.add_argument("--blocks", type=int, default=50, help="blocks of 20 sweeps per version with --against")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.serve:
+        serve()
+        return 0
+    if args.against is not None:
+        for name, (wall, cpu) in against(args.against, args.blocks).items():
+            print(f"{name}: wall min {min(wall) * 1e3:.3f} ms, median {statistics.median(wall) * 1e3:.3f} ms; "
+                  f"CPU min {min(cpu) * 1e3:.3f} ms, median {statistics.median(cpu) * 1e3:.3f} ms ({len(wall)} sweeps)")
+        return 0
     model = GripperModel(load_design(DESIGN))
     disk = Disk(DIAMETER)
     model.sweep(GRID, disk, f_max=F_MAX)  # warm: solver, at-rest pose and free motion cached
