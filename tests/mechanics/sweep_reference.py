@@ -9,7 +9,9 @@ control, penalty (eq 21) objects including the stiff case whose Newton converges
 in the 1 um transition, both presets, the test designs of ``tests/data`` and a random-linkage
 four-bar with a free pin.
 
-Regenerate only on purpose (a deliberate change of the answers), from the repository root::
+Regenerate only on purpose (a deliberate change of the answers, or of a design: the file also
+holds a digest of each design, and the test names a design that changed), from the repository
+root::
 
     python tests/mechanics/sweep_reference.py
 
@@ -18,6 +20,8 @@ The file was written by the code at commit de3957a (before the speed work of wip
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import importlib.util
 import os
 import tempfile
@@ -137,9 +141,33 @@ def record(name: str, r: SweepResult) -> dict[str, np.ndarray]:
     return out
 
 
+def fingerprint(design: str) -> str:
+    """A digest of design ``design``'s parsed content, every number to 12 significant digits (so
+    that round-off of the unit conversions does not count): the reference holds only while the
+    designs are the ones it was written with."""
+    return hashlib.sha256(_canonical(DESIGNS[design]()).encode()).hexdigest()[:16]
+
+
+def _canonical(value: object) -> str:
+    """A text of ``value`` (dataclasses, containers, numbers) with floats to 12 digits."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return type(value).__name__ + "(" + ",".join(
+            f"{f.name}={_canonical(getattr(value, f.name))}" for f in dataclasses.fields(value)) + ")"
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):.12g}"
+    if isinstance(value, np.ndarray):
+        return _canonical(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_canonical(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ",".join(f"{k!r}:{_canonical(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
 def main() -> int:
     models: dict[str, GripperModel] = {}
     arrays = {f"{name}:{k}": v for name in CASES for k, v in record(name, run_case(name, models)).items()}
+    arrays.update({f"design:{d}": np.array(fingerprint(d)) for d in DESIGNS})
     fd, tmp = tempfile.mkstemp(dir=DATA, suffix=".npz")
     os.close(fd)
     try:

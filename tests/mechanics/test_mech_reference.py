@@ -15,6 +15,7 @@ ref_module = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ref_module)
 CASES, REFERENCE, ROW_FIELDS, record, run_case = (ref_module.CASES, ref_module.REFERENCE, ref_module.ROW_FIELDS,
                                                   ref_module.record, ref_module.run_case)
+fingerprint = ref_module.fingerprint
 
 #: tolerances by unit, with their reasons: the brief's 1e-9 N and 1e-12 m ("identical to the
 #: code before"); rotations 1e-11 rad (1e-12 m at the 0.1 m scale of a finger is 1e-11 rad);
@@ -36,6 +37,11 @@ def models() -> dict:
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_sweep_equals_the_pinned_reference(name, stored, models):
+    design = CASES[name][0]
+    if fingerprint(design) != str(stored[f"design:{design}"]):
+        pytest.fail(f"design {design!r} is not the one the reference was written with: if that change is meant, "
+                    "rewrite tests/data/sweep_reference.npz with `python tests/mechanics/sweep_reference.py` "
+                    "(from code whose sweep is otherwise unchanged)")
     got = record(name, run_case(name, models))
     assert got.keys() == {k.split(":", 1)[1] for k in stored if k.startswith(name + ":")}
     for field, value in got.items():
