@@ -18,6 +18,11 @@ beyond it is solved, so a loop that toggles *past* an event (on the continuation
 into penetration, which the sweep never uses) cannot fail the sweep, whatever the grid.  The
 flagged row ends the batch; it may lie between grid points when continuation flagged one of
 its intermediate steps.
+
+Where the step halvings of :func:`follow_branch` run out, one more kind of step is tried
+before the branch is declared lost: a corner of the path (a sub-chain of free pins reaching
+full stretch, where the loop forces jump from zero), passed by a step solved first with the
+bodies weakly anchored to the current pose (:func:`_corner_step`).
 """
 
 from __future__ import annotations
@@ -32,6 +37,14 @@ from sensgrip.units import MM
 
 #: stride of the coarse pass of a long batch (see solve_from)
 COARSE = 8
+#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N]: those
+#: rows are only nodes of the fine pass's starting guess (and brackets of the event location),
+#: never rows of the result.  With quadratic convergence the final correction after steps below
+#: these is ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the
+#: fine pass starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and
+#: converges to solver.TOL_ANGLE / FORCE_STEP_LIMIT as before.  Saves one Newton assembly of
+#: the coarse pass (3 -> 2 iterations on the 401-step benchmark sweep).
+NODE_STOP = (1e-3, 0.1)
 #: largest distance [rad] of a batch row's rotations from the tangent prediction of the
 #: previous row for it to count as the same branch.  The two circle-intersection branches of
 #: a loop are a large fraction of a radian apart, a branch's tangent prediction over one grid
@@ -42,6 +55,13 @@ BRANCH_TOL = 0.05
 BRANCH_TOL_PER_M = 10.0
 #: step halvings of the continuation before it declares the branch lost
 MAX_HALVINGS = 30
+#: stiffness of the anchor of a corner step (see _corner_step), relative to the stiffest hinge:
+#: it must hold the folding mode that zero loop forces leave unsprung, and leave the start
+#: close to the equilibrium past the corner (1e-8 to 1e-4 N m/rad all pass the corner of
+#: test_three_free_pins_stretch_found_by_the_random_test, whose one spring is 0.0625 N m/rad)
+CORNER_ANCHOR = 1e-3
+#: steps a corner step tries, as fractions of what is left of the interval
+CORNER_FRACTIONS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4)
 
 #: rows (N,) of an Equilibrium -> (N,) bool: "a contact event has happened by this row"
 StopRule = Callable[[Equilibrium], np.ndarray]
@@ -52,8 +72,9 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
 
     Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
-    ``cur``, then all rows from the cubic Hermite interpolation of those solutions and their
-    tangents, which is accurate enough for Newton to converge in about one iteration.
+    ``cur`` (Newton stopped at :data:`NODE_STOP`: these rows are only nodes), then all rows from
+    the cubic Hermite interpolation of those solutions and their tangents, which is accurate
+    enough for Newton to converge in about one iteration.
 
     Returns the rows of ``xs`` in order, all on the branch of ``cur``.  With ``stop``, the rows
     may end early, at the first row that ``stop`` flags (possibly off the grid, see the module
@@ -61,7 +82,8 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
-        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop)
+        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop,
+                             node_stop=NODE_STOP)
         flagged = _flagged(stop, coarse)
         if flagged is None:
             nodes = Equilibrium.concat([cur, coarse])
@@ -118,11 +140,13 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
                 lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
-                stop: StopRule | None = None) -> Equilibrium:
-    """Newton on ``xs`` from the given guess; rows that fail or leave the branch are followed by
-    continuation (up to the first row ``stop`` flags)."""
+                stop: StopRule | None = None, node_stop: tuple[float, float] | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess (with Newton's stopping steps ``node_stop`` if the
+    rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
+    by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
-    eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False)
+    kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1]}
+    eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq).all():
         return eq
@@ -200,6 +224,12 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         step *= 0.5
         halvings += 1
         if halvings > max_halvings:
+            corner = _corner_step(solver, cur, x_to, act)
+            if corner is not None:  # a corner of the path, passed: carry on from beyond it
+                cur, step, halvings = corner, x_to - corner.x[0], 0
+                if stop is not None and stop(cur)[0]:
+                    return cur
+                continue
             closed = np.flatnonzero(solver.multipliers(active))
             if closed.size:
                 # the contact constraints take part in the singularity: the rigid object, not a
@@ -217,3 +247,31 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
                 f"X = {cur.x[0] / MM:.6g} mm (no equilibrium on the branch: a loop reaches a toggle or singular "
                 "position there)")
     return cur
+
+
+def _corner_step(solver: Solver, cur: Equilibrium, x_to: float, act: np.ndarray) -> Equilibrium | None:
+    """A step past a corner of the path of equilibria, or None.
+
+    At a corner the tangent predictor fails however short the step: where a sub-chain of free
+    pins reaches full stretch, the loop forces are zero on one side (the chain moves freely,
+    its angles go like the square root of the distance to the corner) and finite on the other
+    (the straight chain is pulled).  Newton started with the zero loop forces has no stiffness
+    in the chain's folding mode (only the loop-force curvature holds it there), so it cannot
+    reach the pulled equilibrium, although that is a regular solution.  Here each step is first
+    solved with the bodies anchored to the current pose by a weak spring (stiffness
+    :data:`CORNER_ANCHOR` times the stiffest hinge), which holds the folding mode and yields
+    loop forces; the mechanism's own equilibrium is then solved from there.  The step counts
+    if that converges within the branch tolerance of the current pose (a zero-order test: the
+    tangent at a corner is no guide).
+    """
+    k = CORNER_ANCHOR * max(float(np.abs(np.diag(solver.mech.spring_matrix)).max()), 1e-300)
+    for frac in CORNER_FRACTIONS:
+        target = np.array([cur.x[0] + frac * (x_to - cur.x[0])])
+        start, ok = solver.solve(target, cur.delta, cur.lam, cur.nu, act, raise_on_failure=False,
+                                 anchor=(k, cur.delta))
+        if not ok[0]:
+            continue
+        eq, ok = solver.solve(target, start.delta, start.lam, start.nu, act, raise_on_failure=False)
+        if ok[0] and np.max(np.abs(eq.delta - cur.delta)) < branch_tolerance(target[0] - cur.x[0]):
+            return eq
+    return None

@@ -25,7 +25,7 @@ import numpy as np
 from sensgrip.design.model import PHALANX_ROLES, GripperDesign, PhalanxRole
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose, finger_pose, gripper_pose
-from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate, finger_angles
+from sensgrip.mechanics.linkage import FINGERS, Mechanism, evaluate_values, finger_angles
 from sensgrip.mechanics.solver import Equilibrium
 
 if TYPE_CHECKING:  # annotations only: locked.py imports this module
@@ -37,6 +37,8 @@ FINGER_AXIS: tuple[str, ...] = FINGERS
 PHALANX_AXIS: tuple[PhalanxRole, ...] = PHALANX_ROLES
 #: ``ContactEvent.contact`` of a lock event: the whole finger, not one phalanx
 ALL_CONTACTS = "all"
+#: the range of the Pose codes
+_POSE_MIN, _POSE_MAX = int(min(Pose)), int(max(Pose))
 
 
 class EventKind(enum.StrEnum):
@@ -204,7 +206,7 @@ class SweepResult:
             object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
         if n > 1 and np.any(np.diff(self.x) < 0):
             raise InputError("SweepResult: x must not decrease along the rows")
-        if self.finger_pose.min() < min(Pose) or self.finger_pose.max() > max(Pose):  # codes are 0..3
+        if self.finger_pose.min() < _POSE_MIN or self.finger_pose.max() > _POSE_MAX:  # codes are 0..3
             bad_pose = sorted(set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose})
             raise InputError(f"SweepResult: finger_pose holds codes {bad_pose} that are no Pose")
         if not all(isinstance(e, ContactEvent) for e in self.events):
@@ -296,7 +298,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     """Assemble a :class:`SweepResult` from the sweep's segments in row order: moving rows
     (:class:`MovingRows`) and force-controlled rows after a lock (``LockedRows``)."""
     nc = len(mech.contacts)
-    parts_x, parts_f, parts_k, parts_delta, parts_pts, parts_forced = [], [], [], [], [], []
+    parts_x, parts_f, parts_k, parts_delta, parts_forced = [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
     for seg in segments:
         if isinstance(seg, MovingRows):
@@ -305,7 +307,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
             parts_delta.append(eq.delta)
-            parts_pts.append(_tracked_points(mech, eq))
             parts_forced.append(np.zeros(eq.x.size, bool))
             if disk is not None:
                 parts_nu.append(eq.nu)
@@ -321,7 +322,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
         parts_delta.append(np.repeat(e0.delta, nf, axis=0))
-        parts_pts.append(np.repeat(_tracked_points(mech, e0), nf, axis=0))  # the frozen pose of the lock
         parts_forced.append(np.ones(nf, bool))
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
@@ -343,22 +343,19 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     seg_gap = np.full((n, 2, n_contacts), np.inf)
     seg_in = np.zeros((n, 2, n_contacts), bool)
     if disk is not None:
-        nu = np.concatenate(parts_nu)
-        gp = np.concatenate(parts_gap)
-        cp = np.concatenate(parts_cp)
         act = np.concatenate(parts_act)
-        mirror = np.array([1.0, -1.0])
-        for j, c in enumerate(mech.contacts):
-            k = j % n_contacts  # contacts are compiled finger by finger in design-file order
-            for f in slots[c.finger]:
-                flip = mirror if (f == 1 and c.finger == "r") else 1.0
-                seg_force[:, f, k] = np.where(act[:, j], nu[:, j], 0.0)
-                seg_point[:, f, k] = cp[:, j] * flip
-                seg_gap[:, f, k] = gp[:, j]
-                seg_in[:, f, k] = act[:, j]
+        force = np.where(act, np.concatenate(parts_nu), 0.0)
+        gp, cp = np.concatenate(parts_gap), np.concatenate(parts_cp)
+        # contacts are compiled finger by finger in design-file order: each modelled finger's
+        # columns fill its slot; a symmetric one-finger model fills the left slot mirrored
+        for i, f in enumerate(mech.fingers):
+            cols = slice(i * n_contacts, (i + 1) * n_contacts)
+            for slot in slots[f]:
+                seg_force[:, slot], seg_gap[:, slot], seg_in[:, slot] = force[:, cols], gp[:, cols], act[:, cols]
+                seg_point[:, slot] = cp[:, cols] * np.array([1.0, -1.0]) if (slot == 1 and f == "r") else cp[:, cols]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
-    points = np.concatenate(parts_pts)
+    points = _tracked_points(mech, x, delta)  # (the locked rows hold the lock's pose)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         points = np.concatenate([points, points * np.array([1.0, -1.0])], axis=1)
@@ -374,11 +371,10 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         events=tuple(events))
 
 
-def _tracked_points(mech: Mechanism, eq: Equilibrium) -> np.ndarray:
-    """Every tracked point (N, P, 2) of the rows of ``eq`` [m]: evaluated here, once per
-    segment of the result, not for every Newton batch."""
-    points, _, _ = evaluate(mech.points, np.cos(eq.delta), np.sin(eq.delta), eq.x, mech.slider_direction)
-    return points
+def _tracked_points(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """Every tracked point (N, P, 2) of the result's rows [m]: evaluated here, once, not for
+    every Newton batch (the values alone are two matrix products)."""
+    return evaluate_values(mech.points, np.cos(delta), np.sin(delta), x, mech.slider_direction)
 
 
 def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, seg_gap: np.ndarray,

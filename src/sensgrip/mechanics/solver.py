@@ -29,7 +29,7 @@ import numpy as np
 
 from sensgrip.errors import ConvergenceError, SolverError
 from sensgrip.mechanics.contact import ContactLaw, Disk
-from sensgrip.mechanics.linkage import Mechanism, evaluate
+from sensgrip.mechanics.linkage import Mechanism, as_xy, evaluate_complex, phasors
 from sensgrip.units import MM
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
@@ -58,12 +58,19 @@ MAX_ITER = 40
 
 @dataclass(frozen=True, slots=True)
 class ContactState:
-    """Contact quantities of a batch: gaps [m], their gradients, and closest points [m]."""
+    """Contact quantities of a batch: gaps [m], their gradients, and closest points [m].
+
+    ``hess`` holds every gap's Hessian (N, nc, nb, nb) when it was asked for (zeros where it
+    was not needed); ``weighted_hess`` holds instead their sum weighted by the contact forces
+    the caller passed, (N, nb, nb) [N m/rad^2 per N of weight], the only form the KKT system
+    uses (``hess`` is then an empty (N, nc, 0, 0) array).
+    """
 
     gap: np.ndarray  # (N, nc)
     grad: np.ndarray  # (N, nc, nb)
     hess: np.ndarray  # (N, nc, nb, nb)
     point: np.ndarray  # (N, nc, 2)
+    weighted_hess: np.ndarray | None = None  # (N, nb, nb)
 
 
 def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray, pts: np.ndarray,
@@ -79,7 +86,7 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
         Body rotation cosines and sines.
     pts, prx, pry : ndarray
         Values (N, nc, 2) and rotated terms (N, nb, nc) of ``mech.contact_starts`` from
-        :func:`evaluate`.
+        :func:`~sensgrip.mechanics.linkage.evaluate`.
     need_hess : bool or None
         Whether second derivatives are needed; None: only where some gap is negative.
     need_point : bool
@@ -92,73 +99,134 @@ def contact_state(mech: Mechanism, disk: Disk, cos: np.ndarray, sin: np.ndarray,
     zero for the other bodies, so their entries vanish exactly) and on its own body (the
     masks ``mech.contact_masks``), which adds the rotation of the segment's normal.
     """
+    z = np.empty(cos.shape, complex)
+    z.real, z.imag = cos, sin
+    pz = pts[..., 0] + 1j * pts[..., 1]
+    rz = np.swapaxes(prx, 1, 2) + 1j * np.swapaxes(pry, 1, 2)
+    return _contact_state(mech, disk, z, pz, rz, need_hess, need_point)
+
+
+def _contact_state(mech: Mechanism, disk: Disk, z: np.ndarray, pz: np.ndarray, rz: np.ndarray | None,
+                   need_hess: bool | None = None, need_point: bool = True, hess_weights: np.ndarray | None = None,
+                   need_grad: bool = True, centre: complex | None = None) -> ContactState:
+    """:func:`contact_state` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
+
+    ``z`` (N, nb) are the body phasors (:func:`~sensgrip.mechanics.linkage.phasors`), ``pz``
+    (N, nc) the segments' start points and ``rz`` (N, nc, nb) their rotated terms from
+    :func:`~sensgrip.mechanics.linkage.evaluate_complex` (``d p1 / d delta_k = i rz_k``).  A
+    rotation by 90 degrees is a product with i, and ``conj(a) b`` holds both the dot product
+    (real part) and the cross product (imaginary part) of a and b, so each pair of
+    derivative terms is one product.
+
+    With ``hess_weights`` (N, nc) (and second derivatives needed), the Hessians come summed
+    with those weights, ``sum_j w_j d2 g_j``, in ``weighted_hess`` (N, nb, nb) (see
+    :func:`_weighted_hessian`).  Without ``need_grad`` only the gaps (and points) are computed
+    (``grad`` and ``hess`` empty; ``rz`` may be None).  ``centre``: the disk's centre as a
+    complex number, if the caller keeps it (else taken from ``disk``).
+    """
     nc = mech.contact_body.size
-    nb = cos.shape[1]
-    centre = disk.centre_xy
-    p1x, p1y = pts[..., 0], pts[..., 1]  # (N, nc)
-    jx = np.ascontiguousarray(np.swapaxes(pry, 1, 2))  # (N, nc, nb): d p1 / d delta (x: -ry, y: rx)
-    np.negative(jx, out=jx)
-    jy = np.ascontiguousarray(np.swapaxes(prx, 1, 2))
-    hx, hy = -jy, jx  # diagonal second derivatives: -R S = -(rx, ry)
-    cb, sb = cos[:, mech.contact_body], sin[:, mech.contact_body]  # (N, nc)
-    e0x, e0y = mech.contact_e0[:, 0], mech.contact_e0[:, 1]
-    ex = cb * e0x - sb * e0y
-    ey = sb * e0x + cb * e0y
-    side = mech.contact_side
-    nx, ny = side * ey, -side * ex
-    dx, dy = centre[0] - p1x, centre[1] - p1y
-    t = dx * ex + dy * ey
-    sdist = dx * nx + dy * ny
+    nb = z.shape[1]
+    n_rows = z.shape[0]
+    if centre is None:
+        centre = complex(*disk.centre_xy)
+    ez = z[:, mech.contact_body] * mech.contact_e0z  # (N, nc) segment directions
+    cnz = np.conj(ez * mech.contact_nz)  # conj of the normal towards the object, -i side e
+    dz = centre - pz  # from the start point to the centre
+    t = (np.conj(ez) * dz).real  # position of the centre along the segment [m]
+    wn = cnz * dz  # real: the signed distance (c - p1) . n; imaginary: (c - p1) . (i n), its change as n turns
+    sdist = wn.real
     length = mech.contact_length
     interior = (t >= 0.0) & (t <= length)
     at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
-    n_rows = cos.shape[0]
     all_interior = bool(interior.all())
+    if need_point:
+        point = as_xy(pz + np.clip(t, 0.0, length) * ez)
+    else:
+        point = np.empty((n_rows, nc, 0))
 
-    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = (-ny, nx)).
+    # Line case: gap = (c - p1) . n - R with n rotating with the body (dn/ddelta_b = i n).
     g_line = sdist - disk.radius
-    gr_line = -(jx * nx[..., None] + jy * ny[..., None]) + at_body * (dx * -ny + dy * nx)[..., None]
     if all_interior:
-        gap, g_sub = g_line, gr_line
+        gap = g_line
     else:
         # End-point case: q = p1 + tau e, tau in {0, L}; gap = |c - q| - R.
         tau = np.where(t > length, length, 0.0)
-        qx, qy = p1x + tau * ex, p1y + tau * ey
-        qjx = jx - at_body * (tau * ey)[..., None]
-        qjy = jy + at_body * (tau * ex)[..., None]
-        rx_, ry_ = centre[0] - qx, centre[1] - qy
-        dist = np.hypot(rx_, ry_)
+        qz = centre - (pz + tau * ez)  # from the end point to the centre
+        dist = np.abs(qz)
         dist_safe = np.where(dist > 0, dist, 1.0)
-        ux, uy = rx_ / dist_safe, ry_ / dist_safe
-        g_end = dist - disk.radius
-        gr_end = -(qjx * ux[..., None] + qjy * uy[..., None])
-        gap = np.where(interior, g_line, g_end)
-        g_sub = np.where(interior[..., None], gr_line, gr_end)
-    grad = g_sub
-    if need_point:
-        tc = np.clip(t, 0.0, length)
-        point = np.stack([p1x + tc * ex, p1y + tc * ey], axis=-1)
+        uz = qz / dist_safe
+        gap = np.where(interior, g_line, dist - disk.radius)
+    if not need_grad:
+        return ContactState(gap, np.empty((n_rows, nc, 0)), np.empty((n_rows, nc, 0, 0)), point)
+    # d gap / d delta_k = -(dp1_k . n) + [own body] (c - p1) . dn = Im(conj(n) r_k) + a_k Im(conj(n) (c - p1))
+    nr = cnz[..., None] * rz  # (N, nc, nb); its real part is -cross below
+    gr_line = nr.imag + at_body * wn.imag[..., None]
+    if all_interior:
+        grad = gr_line
     else:
-        point = np.empty((n_rows, nc, 0))
+        qj = 1j * (rz + at_body * (tau * ez)[..., None])  # d q / d delta
+        uq = np.conj(uz)[..., None] * qj  # real: u . dq (the gradient's negative); imaginary: the perpendicular part
+        grad = np.where(interior[..., None], gr_line, -uq.real)
     if need_hess is None:
         need_hess = bool((gap < 0.0).any())
     if not need_hess:  # only nu * hess enters the equations, and every nu is zero here
+        if hess_weights is not None:
+            return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point, np.zeros((n_rows, nb, nb)))
         return ContactState(gap, grad, np.zeros((n_rows, nc, nb, nb)), point)
 
-    cross = -(jx * -ny[..., None] + jy * nx[..., None])  # -(dp1_k . dn_b)
-    h_line = diag * (-(hx * nx[..., None] + hy * ny[..., None]))[..., None]
+    # cross = -(dp1_k . dn_b) = -(r_k . n); the diagonal second derivative of the line gap,
+    # -(d2p1_k . n) = r_k . n, is its negative
+    cross = -nr.real
+    end = None
+    if not all_interior:
+        perp = uq.imag
+        end_diag = (np.conj(uz)[..., None] * rz).real  # -(d2q_k . u) = r_k . u
+        end = (perp, dist_safe, end_diag, tau * (np.conj(ez) * uz).real)
+    if hess_weights is not None:
+        return ContactState(gap, grad, np.empty((n_rows, nc, 0, 0)), point,
+                            _weighted_hessian(mech, hess_weights, interior, all_interior, cross, sdist, end))
+    h_line = diag * (-cross)[..., None]
     h_line = h_line + cross[..., :, None] * at_body[..., None, :] + at_body[..., :, None] * cross[..., None, :]
     h_line = h_line - both * sdist[..., None, None]
     if all_interior:
         h_sub = h_line
     else:
-        perp = qjx * -uy[..., None] + qjy * ux[..., None]
+        perp, dist_safe, end_diag, tau_eu = end
         h_end = perp[..., :, None] * perp[..., None, :] / dist_safe[..., None, None]
-        h_end = h_end - diag * (hx * ux[..., None] + hy * uy[..., None])[..., None]
-        h_end = h_end + both * (tau * (ex * ux + ey * uy))[..., None, None]
+        h_end = h_end + diag * end_diag[..., None]
+        h_end = h_end + both * tau_eu[..., None, None]
         h_sub = np.where(interior[..., None, None], h_line, h_end)
     return ContactState(gap, grad, h_sub, point)
 
+
+def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_interior: bool, cross: np.ndarray,
+                      sdist: np.ndarray, end: tuple | None) -> np.ndarray:
+    """``sum_j w_j d2 g_j`` (N, nb, nb) from the terms of :func:`_contact_state`.
+
+    A gap's Hessian (line case) is ``-diag(cross) + cross a^T + a cross^T - sdist a a^T`` with
+    ``a`` the one-hot of its own body; at an end point it is ``perp perp^T / dist +
+    diag(end_diag) + tau (e . u) a a^T``.  Weighted and summed over the contacts, the own-body
+    terms are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum.
+    """
+    a = mech.contact_onehot  # (nc, nb)
+    w_line = w if all_interior else np.where(interior, w, 0.0)
+    wc = w_line[..., None] * cross  # (N, nc, nb)
+    m = np.swapaxes(wc, 1, 2) @ a  # (N, nb, nb): sum_j w_j cross_j a_j^T
+    d = -wc.sum(axis=1)  # (N, nb) diagonal
+    own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
+    if end is not None:
+        perp, dist_safe, end_diag, tau_eu = end
+        w_end = np.where(interior, 0.0, w)
+        d = d + (w_end[:, None, :] @ end_diag)[:, 0]
+        own = own + w_end * tau_eu
+    out = m + np.swapaxes(m, 1, 2)
+    out += (a.T * own[:, None, :]) @ a
+    idx = np.arange(out.shape[1])
+    out[:, idx, idx] += d
+    if end is not None:
+        wp = (w_end / dist_safe)[..., None] * perp
+        out += np.swapaxes(wp, 1, 2) @ perp
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -246,6 +314,24 @@ class Solver:
         self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
         #: the disk clears the open gripper (checked once by the sweep, then kept)
         self.object_checked = False
+        #: the disk's centre as a complex number [m]
+        self._centre = None if disk is None else complex(*disk.centre_xy)
+        #: constant part of the Jacobian per active set (the same on every row): the spring
+        #: matrix in the rotation block, 1 on the diagonal of the open contacts' rows
+        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def _template(self, active_row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(template Jacobian (n, n), closed contacts, open contacts, and the rows of both in the
+        KKT system) of one active set."""
+        key = active_row.tobytes()
+        if key not in self._templates:
+            t = np.zeros((self.n, self.n))
+            t[:self.nb, :self.nb] = self.mech.spring_matrix
+            closed, open_ = np.flatnonzero(active_row), np.flatnonzero(~active_row)
+            k0 = self.nb + self.m
+            t[k0 + open_, k0 + open_] = 1.0
+            self._templates[key] = (t, closed, open_, k0 + closed, k0 + open_)
+        return self._templates[key]
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
         """The contact-multiplier columns of a (N, nc) array: all for a unilateral law, none else."""
@@ -262,47 +348,76 @@ class Solver:
         """
         mech, nb, m = self.mech, self.nb, self.m
         n_rows = delta.shape[0]
-        cos, sin = np.cos(delta), np.sin(delta)
+        z = phasors(delta)
         u = mech.slider_direction
-        closed = bool(active.any()) if self.n_multipliers else False
+        # the constant part of the Jacobian from a template: that of the active set when every
+        # row has the same (a sweep's batch), else that of all contacts open (rows then set below)
+        uniform = self.n_multipliers and (n_rows == 1 or active.strides[0] == 0)
+        if uniform:
+            tmpl, *rows = self._template(np.asarray(active[0], bool))
+            closed = rows[0].size > 0
+        else:
+            tmpl, rows = self._template(np.zeros(self.n_multipliers, bool))[0], None
+            closed = bool(active.any()) if self.n_multipliers else False
         # the contacts enter unless a unilateral law has them all open (their rows say nu = 0)
         with_contacts = self.disk is not None and (not self.n_multipliers or need_contacts or closed)
-        if with_contacts:  # loops and contact start points in one evaluation, sliced apart
-            e = mech.constraints.n
-            val, rx, ry = evaluate(mech.kkt_exprs, cos, sin, x, u)
-            cval, crx, cry = val[:, :e], rx[:, :, :e], ry[:, :, :e]
-        else:
-            cval, crx, cry = evaluate(mech.constraints, cos, sin, x, u)
-        res = np.zeros((n_rows, self.n))
-        jac = np.zeros((n_rows, self.n, self.n))
-        # loop closure
-        res[:, nb:nb + m] = cval.reshape(n_rows, m)
-        jmat = np.empty((n_rows, m, nb))
-        jmat[:, 0::2, :] = -np.swapaxes(cry, 1, 2)
-        jmat[:, 1::2, :] = np.swapaxes(crx, 1, 2)
-        jac[:, nb:nb + m, :nb] = jmat
+        e = mech.constraints.n
+        # loops and contact start points in one evaluation, sliced apart
+        val, r = evaluate_complex(mech.kkt_exprs if with_contacts else mech.constraints, z, x, u)
+        cr = r[:, :e]  # (N, e, nb) rotated terms of the loop closures
+        res = np.empty((n_rows, self.n))
+        jac = np.empty((n_rows, self.n, self.n))
+        jac[...] = tmpl
+        # loop closure: rows (x, y) of each cut joint; d c / d delta_k = i r_k = (-Im r_k, Re r_k)
+        res[:, nb:nb + m] = val[:, :e].view(np.float64)  # (x, y) interleaved
+        jmat = jac[:, nb:nb + m, :nb]
+        np.negative(cr.imag, out=jmat[:, 0::2, :])
+        jmat[:, 1::2, :] = cr.real
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
-        # springs and constraint curvature, written straight into the Jacobian's first block
-        grad = delta @ mech.spring_matrix.T + np.einsum("nmk,nm->nk", jmat, lam)
-        hdiag = -(np.einsum("nke,ne->nk", crx, lam[:, 0::2]) + np.einsum("nke,ne->nk", cry, lam[:, 1::2]))
-        hess = jac[:, :nb, :nb]
-        hess[...] = mech.spring_matrix
-        hess[:, self._body_index, self._body_index] += hdiag
+        res[:, nb + m:] = 0.0
+        # springs and constraint curvature, written straight into the Jacobian's first block:
+        # with lam_e = lam_x + i lam_y, sum_e conj(lam_e) r_ek holds -(J^T lam)_k in its imaginary
+        # part and -(d2c/d delta_k^2 . lam) in its real part
+        lr = (np.conj(np.ascontiguousarray(lam).view(complex))[:, None, :] @ cr)[:, 0]  # (N, nb)
+        grad = delta @ mech.spring_matrix.T - lr.imag
+        hess = jac[:, :nb, :nb]  # the spring matrix, from the template
+        hess[:, self._body_index, self._body_index] -= lr.real
         extras: dict = {}
         if self.disk is not None:
             if not with_contacts:
                 self._open_constraint_rows(res, jac, nu)
             else:
-                pts, prx, pry = val[:, e:], rx[:, :, e:], ry[:, :, e:]
-                cs = contact_state(mech, self.disk, cos, sin, pts, prx, pry,
-                                   need_hess=closed if self.n_multipliers else None, need_point=False)
-                extras["contact"] = cs
+                pz, pr = val[:, e:], r[:, e:]
                 if self.n_multipliers:
-                    self._constraint_rows(cs, nu, active, res, jac, grad, hess)
+                    # only the force-weighted sum of the gap Hessians enters the equations
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
+                                        hess_weights=nu, centre=self._centre)
+                    extras["contact"] = cs
+                    self._constraint_rows(cs, nu, active, res, jac, grad, hess, rows)
                 else:
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False,
+                                        centre=self._centre)
+                    extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         res[:, :nb] = grad
         return res, jac, extras
+
+    def jacobians(self, x: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The loop-closure Jacobian (N, m, nb) and the contact gaps' gradients (N, nc, nb) [m/rad]
+        at the configurations: the first-order blocks of :meth:`assemble`'s Jacobian, without
+        the rest of the KKT system (the statics of a frozen pose need only these)."""
+        mech, e = self.mech, self.mech.constraints.n
+        z = phasors(delta)
+        val, r = evaluate_complex(mech.kkt_exprs if self.disk is not None else mech.constraints, z, x,
+                                  mech.slider_direction)
+        jmat = np.empty((delta.shape[0], self.m, self.nb))
+        np.negative(r[:, :e].imag, out=jmat[:, 0::2, :])
+        jmat[:, 1::2, :] = r[:, :e].real
+        if self.disk is None:
+            return jmat, np.zeros((delta.shape[0], 0, self.nb))
+        cs = _contact_state(mech, self.disk, z, val[:, e:], r[:, e:], need_hess=False, need_point=False,
+                            centre=self._centre)
+        return jmat, cs.grad
 
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
         """Unilateral law, every contact open: the multiplier rows say nu = 0."""
@@ -312,12 +427,22 @@ class Solver:
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
-                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray) -> None:
-        """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows."""
+                         jac: np.ndarray, grad: np.ndarray, hess: np.ndarray, rows: list | None = None) -> None:
+        """Unilateral law: -G^T nu in the gradient, g_active = 0 and nu_inactive = 0 rows.
+
+        ``rows``: when every row has the same active set, the closed and open contacts and
+        their rows in the KKT system (from :meth:`_template`, which also holds the open rows'
+        diagonal); None: the active set is read row by row."""
         nb, k0 = self.nb, self.nb + self.m
-        grad -= np.einsum("njk,nj->nk", cs.grad, nu)
-        hess -= np.einsum("njkl,nj->nkl", cs.hess, nu)
-        jac[:, :nb, k0:k0 + self.nc] = -np.swapaxes(cs.grad, 1, 2)
+        grad -= (nu[:, None, :] @ cs.grad)[:, 0]
+        hess -= cs.weighted_hess
+        np.negative(np.swapaxes(cs.grad, 1, 2), out=jac[:, :nb, k0:k0 + self.nc])
+        if rows is not None:
+            closed, open_, closed_rows, open_rows = rows
+            jac[:, closed_rows, :nb] = cs.grad[:, closed]
+            res[:, closed_rows] = cs.gap[:, closed]
+            res[:, open_rows] = nu[:, open_]
+            return
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
         idx = self._multiplier_index
         jac[:, idx, idx] = np.where(active, 0.0, 1.0)
@@ -334,7 +459,9 @@ class Solver:
     # -- Newton ---------------------------------------------------------------------------
     def solve(self, x: np.ndarray, delta0: np.ndarray, lam0: np.ndarray | None = None,
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
-              raise_on_failure: bool = True) -> tuple[Equilibrium, np.ndarray]:
+              raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
+              stop_angle: float = TOL_ANGLE, stop_force: float = FORCE_STEP_LIMIT,
+              ) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
         Newton's method on the KKT system, damped only by a cap on the angle update
@@ -352,6 +479,17 @@ class Solver:
         active : (N, nc) bool, unilateral contacts held closed (a force law ignores it)
         raise_on_failure : bool
             Raise :class:`ConvergenceError` if any row fails; else report it in the mask.
+        anchor : (float, (N, nb) ndarray) or None
+            A spring of this stiffness [N m/rad] on every body towards these rotations [rad],
+            added to the energy: the solution is then not an equilibrium of the mechanism but a
+            start for one (:func:`~sensgrip.mechanics.continuation.follow_branch` uses it to
+            pass a corner of the path where the loop forces must jump from zero).
+        stop_angle, stop_force : float
+            The angle update [rad] and actuator-force update [N] below which Newton stops and
+            the final correction follows: :data:`TOL_ANGLE` and :data:`FORCE_STEP_LIMIT` unless
+            the rows are only starting points (a coarse pass's nodes,
+            :data:`~sensgrip.mechanics.continuation.NODE_STOP`).  The residual check on the
+            final correction stays :data:`TOL_ANGLE`.
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -364,21 +502,31 @@ class Solver:
         it = 0
         for it in range(1, MAX_ITER + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
+            if anchor is not None:
+                self._add_anchor(res, jac, delta, anchor)
             step = _solve(jac, -res)
-            bad = ~np.isfinite(step).all(axis=1)
-            step[bad] = 0.0
+            finite = np.isfinite(step).all(axis=1)
+            all_finite = finite.all()
+            if not all_finite:
+                step[~finite] = 0.0
             big = np.abs(step[:, :self.nb]).max(axis=1)
-            scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
-            step *= scale[:, None]
+            damped = big.max() > MAX_STEP  # (NaN-free here: the bad rows' steps are zeroed)
+            if damped:
+                scale = np.where(big > MAX_STEP, MAX_STEP / np.maximum(big, TINY_STEP), 1.0)
+                step *= scale[:, None]
             self._apply(step, delta, lam, nu)
             d_force = np.abs(step[:, self.nb:self.nb + self.m] @ self.c_x)
             # The multipliers enter the equations linearly: once the angle step is small, the
             # final correction in _finish leaves a force error of order (angle step x force
             # step), so the force step may be looser than the target here.
-            converged = (~bad) & (big < TOL_ANGLE) & (d_force < FORCE_STEP_LIMIT) & (scale == 1.0)
+            converged = (big < stop_angle) & (d_force < stop_force)
+            if not all_finite:
+                converged &= finite
+            if damped:
+                converged &= scale == 1.0
             if converged.all():
                 break
-        eq, correction = self._finish(x, delta, lam, nu, act, it)
+        eq, correction = self._finish(x, delta, lam, nu, act, it, anchor)
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
@@ -391,6 +539,14 @@ class Solver:
                 f"first at X = {bad_x[0] / MM:.6g} mm; the linkage may be near a singular (toggle) position there"
             )
         return eq, ok
+
+    def _add_anchor(self, res: np.ndarray, jac: np.ndarray, delta: np.ndarray,
+                    anchor: tuple[float, np.ndarray]) -> None:
+        """The anchor spring of :meth:`solve` (stiffness k [N m/rad] towards rotations d0 [rad]):
+        its torque k (delta - d0) in the residual, k on the Jacobian's rotation diagonal."""
+        k, d0 = anchor
+        res[:, :self.nb] += k * (delta - d0)
+        jac[:, self._body_index, self._body_index] += k
 
     def _apply(self, step: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> None:
         delta += step[:, :self.nb]
@@ -420,13 +576,15 @@ class Solver:
         return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)[0]
 
     def _finish(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
-                iterations: int) -> tuple[Equilibrium, np.ndarray]:
+                iterations: int, anchor: tuple[float, np.ndarray] | None = None) -> tuple[Equilibrium, np.ndarray]:
         """Final assembly: one more Newton correction, the tangent dy/dX, force, stiffness.
 
         Returns the equilibria and the (N,) size of that correction's angle part [rad] (inf
         where it is not finite), the residual measure of :meth:`solve`.
         """
         res, jac, _ = self.assemble(x, delta, lam, nu, act)
+        if anchor is not None:
+            self._add_anchor(res, jac, delta, anchor)
         rhs = np.zeros((x.shape[0], self.n, 2))
         rhs[:, :, 0] = -res
         rhs[:, self.nb:self.nb + self.m, 1] = -self.c_x
@@ -467,17 +625,31 @@ class Solver:
 
     def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
         """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
-        cos, sin = np.cos(delta), np.sin(delta)
-        spts, sprx, spry = evaluate(self.mech.contact_starts, cos, sin, x, self.mech.slider_direction)
-        cs = contact_state(self.mech, self.disk, cos, sin, spts, sprx, spry, need_hess=False)
-        return cs, np.einsum("njk,nk->nj", cs.grad, d_delta)
+        z = phasors(delta)
+        pz, pr = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction)
+        cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False, centre=self._centre)
+        return cs, (cs.grad @ d_delta[:, :, None])[..., 0]
 
-    def with_open_contacts(self, free: Equilibrium) -> Equilibrium:
+    def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
         """Rows of the free motion (solved without an object, same mechanism) as rows of this
         solver's branch with every unilateral contact open: the same equations (open contacts
-        carry no force and do not enter them), plus the gaps to this object."""
+        carry no force and do not enter them), plus the gaps to this object.
+
+        With ``until_gap`` [m], the rows end at the first one where some gap is below it (that
+        row included; every row if none is): the gaps of all rows are evaluated first, the
+        derivatives and closest points only for the rows returned.
+        """
         if not self.n_multipliers or free.nu.shape[1]:
             raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
+        if until_gap is not None:
+            mech = self.mech
+            z = phasors(free.delta)
+            pz, _ = evaluate_complex(mech.contact_starts, z, free.x, mech.slider_direction, terms=False)
+            gap = _contact_state(mech, self.disk, z, pz, None, need_point=False, need_grad=False,
+                                 centre=self._centre).gap
+            hit = np.flatnonzero((gap < until_gap).any(axis=1))
+            if hit.size:
+                free = free.take(slice(0, int(hit[0]) + 1))
         cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
         zeros = np.zeros((free.x.size, self.nc))
         return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),

@@ -1,0 +1,177 @@
+"""The warm 401-step sweep of ``benchmarks/run.py`` alone (issue 8 §2: <= 5 ms), without MuJoCo
+or the rest of the table, for profiling and before/after comparisons.
+
+Run::
+
+    python benchmarks/sweep_speed.py                  # min and median of 300 warm sweeps
+    python benchmarks/sweep_speed.py --stages         # where a warm sweep spends its time
+    python benchmarks/sweep_speed.py --profile        # cProfile of 100 warm sweeps
+    python benchmarks/sweep_speed.py --cpu            # CPU time of this process instead of wall time
+    git archive de3957a src | tar -x -C /tmp/base     # another version's source tree, then:
+    python benchmarks/sweep_speed.py --against /tmp/base/src [--blocks 50]
+
+``--against SRC`` runs this tree's sweep and the one of the ``sensgrip`` package under SRC in two
+warmed processes, in alternating blocks of 20 sweeps, so both see the same load (the issue 8 §2
+before/after figures were measured so).
+
+Same sweep as run.py's first row (nylon, rigid centred 92 mm disk, 401 steps 0-8 mm,
+``f_max = 4 N``, the model compiled and its free motion cached).  ``--stages`` wraps the sweep
+loop's steps in wall-clock timers (the timers add ~2 us a call).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import collections
+import functools
+import os
+import pstats
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from run import DESIGN, DIAMETER, F_MAX, GRID
+
+from sensgrip.design.loader import load_design
+from sensgrip.mechanics import sweep as sweep_module
+from sensgrip.mechanics.contact import Disk
+from sensgrip.mechanics.sweep import GripperModel
+
+#: the steps of simulate_sweep timed by --stages (names in sensgrip.mechanics.sweep)
+STAGES = ("_check_grid", "free_motion", "first_violation", "locate_event", "lock_events", "predicted_event",
+          "solve_from", "locked_statics", "resume_after_lift_off", "build_result", "_check_reached")
+
+
+def warm_times(model: GripperModel, disk: Disk, repeats: int,
+               clock: Callable[[], float] = time.perf_counter) -> list[float]:
+    """Times of ``repeats`` warm sweeps on ``clock`` (wall time by default) [s]."""
+    out = []
+    for _ in range(repeats):
+        t0 = clock()
+        model.sweep(GRID, disk, f_max=F_MAX)
+        out.append(clock() - t0)
+    return out
+
+
+def stage_times(model: GripperModel, disk: Disk, repeats: int) -> dict[str, float]:
+    """Mean wall time per sweep of each step in STAGES, and of the whole sweep [s]."""
+    acc: collections.Counter[str] = collections.Counter()
+    saved = {name: getattr(sweep_module, name) for name in STAGES if hasattr(sweep_module, name)}
+
+    def timed(name, fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                acc[name] += time.perf_counter() - t0
+        return wrapper
+
+    try:
+        for name, fn in saved.items():
+            setattr(sweep_module, name, timed(name, fn))
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            model.sweep(GRID, disk, f_max=F_MAX)
+        acc["(whole sweep)"] = time.perf_counter() - t0
+    finally:
+        for name, fn in saved.items():
+            setattr(sweep_module, name, fn)
+    return {k: v / repeats for k, v in acc.items()}
+
+
+#: sweeps per block of --against
+BLOCK = 20
+
+
+def serve() -> None:
+    """Worker of --against: warm the model, then for each line n on stdin time n warm sweeps
+    and print "wall,cpu" pairs [s] on one line."""
+    model = GripperModel(load_design(DESIGN))
+    disk = Disk(DIAMETER)
+    model.sweep(GRID, disk, f_max=F_MAX)
+    print("ready", flush=True)
+    for line in sys.stdin:
+        pairs = []
+        for _ in range(int(line)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            model.sweep(GRID, disk, f_max=F_MAX)
+            pairs.append(f"{time.perf_counter() - t0:.6e},{time.process_time() - c0:.6e}")
+        print(" ".join(pairs), flush=True)
+
+
+def against(other_src: Path, blocks: int) -> dict[str, tuple[list[float], list[float]]]:
+    """Wall and CPU times [s] of warm sweeps of this tree and of the package under
+    ``other_src``, interleaved in blocks of BLOCK sweeps."""
+    here = Path(__file__).resolve()
+    trees = {"this tree": here.parents[1] / "src", str(other_src): other_src.resolve()}
+    procs = {}
+    for name, src in trees.items():
+        env = dict(os.environ, PYTHONPATH=str(src))
+        procs[name] = subprocess.Popen([sys.executable, str(here), "--serve"], stdin=subprocess.PIPE,
+                                       stdout=subprocess.PIPE, text=True, env=env, cwd=here.parent)
+        if procs[name].stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the sweep worker for {name} did not start")
+    times: dict[str, tuple[list[float], list[float]]] = {name: ([], []) for name in procs}
+    try:
+        for _ in range(blocks):
+            for name, proc in procs.items():
+                proc.stdin.write(f"{BLOCK}\n")
+                proc.stdin.flush()
+                for pair in proc.stdout.readline().split():
+                    wall, cpu = pair.split(",")
+                    times[name][0].append(float(wall))
+                    times[name][1].append(float(cpu))
+    finally:
+        for proc in procs.values():
+            proc.stdin.close()
+            proc.wait()
+    return times
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=300)
+    ap.add_argument("--stages", action="store_true", help="time the steps of the sweep loop")
+    ap.add_argument("--profile", action="store_true", help="cProfile of 100 warm sweeps (cumulative time)")
+    ap.add_argument("--cpu", action="store_true",
+                    help="this process's CPU time instead of wall time (steadier on a machine shared with other jobs)")
+    ap.add_argument("--against", type=Path, default=None, metavar="SRC",
+                    help="interleave with the sweep of the sensgrip package under SRC (another version's src/)")
+    ap.add_argument("--blocks", type=int, default=50, help="blocks of 20 sweeps per version with --against")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.serve:
+        serve()
+        return 0
+    if args.against is not None:
+        for name, (wall, cpu) in against(args.against, args.blocks).items():
+            print(f"{name}: wall min {min(wall) * 1e3:.3f} ms, median {statistics.median(wall) * 1e3:.3f} ms; "
+                  f"CPU min {min(cpu) * 1e3:.3f} ms, median {statistics.median(cpu) * 1e3:.3f} ms ({len(wall)} sweeps)")
+        return 0
+    model = GripperModel(load_design(DESIGN))
+    disk = Disk(DIAMETER)
+    model.sweep(GRID, disk, f_max=F_MAX)  # warm: solver, at-rest pose and free motion cached
+    if args.profile:
+        prof = cProfile.Profile()
+        prof.runcall(warm_times, model, disk, 100)
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(30)
+        return 0
+    if args.stages:
+        stages = stage_times(model, disk, args.repeats)
+        for name, t in sorted(stages.items(), key=lambda kv: -kv[1]):
+            print(f"{name:24s} {t * 1e3:7.3f} ms")
+        return 0
+    times = warm_times(model, disk, args.repeats, time.process_time if args.cpu else time.perf_counter)
+    print(f"warm 401-step sweep ({'CPU' if args.cpu else 'wall'} time): min {min(times) * 1e3:.3f} ms, "
+          f"median {statistics.median(times) * 1e3:.3f} ms ({args.repeats} runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
