@@ -38,8 +38,12 @@ Figures (targets from issue 7; thesis figures beside them)
   tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
 * diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
-  against ``effective_diameter_m``; contact forces at the end of clamping against
-  ``true_f_proximal_n`` / ``true_f_distal_n`` of the right finger (the first to touch).
+  against ``effective_diameter_m``; contact forces at the end of clamping against the truth of
+  the finger the estimate stands for (:mod:`sensgrip.estimation.contact_forces`): the finger in
+  full contact while the other is not (``true_f_*_n`` or ``true_f_*_l_n``), the two fingers'
+  mean once both are locked (how F^ splits between two locked fingers depends on the disk's
+  lateral placement, which the drive cannot see) - that is the issue's 2 % figure; beside it the
+  same against the right finger alone, and the share within the stated 2 sigma.
 
 The stress twin doubles the encoder's white noise, moves the periodic-error phases and reads the
 current with the shunt sensor; its figures may be twice the targets, but no method may fail.
@@ -269,8 +273,10 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         # the issue's figure is for full contact: there the hinge factor is measured at the lock
         if forces is not None and k_end is not None and res.pose.pose[k_end] == Pose.FULL_CONTACT:
             k = res.end_of_clamping
-            entry["forces"] = (forces["proximal"], forces["distal"], float(log.ground_truth("true_f_proximal_n")[k]),
-                               float(log.ground_truth("true_f_distal_n")[k]))
+            truth = [float(log.ground_truth(n)[k]) for n in ("true_f_proximal_n", "true_f_distal_n",
+                                                             "true_f_proximal_l_n", "true_f_distal_l_n")]
+            entry["forces"] = (forces["proximal"], forces["distal"], *truth, forces["proximal_sigma"],
+                               forces["distal_sigma"])
         diam[d] = entry
     out["diameter"] = diam
     return out
@@ -418,6 +424,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 ds.append(e["effective"])
     fit = fit_size_model(xs, ds, ss, design="nylon") if len(xs) >= 3 else None
     err_model_cal, err_model_new, err_reg_cal, err_reg_new, f_err, missing = [], [], [], [], [], 0
+    f_err_right: list[float] = []
+    f_cover: list[bool] = []
+    both_locked = 0
     for j, s in enumerate(per_seed):
         for dmm, e in s["diameter"].items():
             if e["model"] is None:
@@ -429,11 +438,20 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 used = j < n_fit and dmm in SIZE_CAL_DISKS_MM
                 (err_reg_cal if used else err_reg_new).append(abs(d_reg - e["effective"]))
             if "forces" in e:
-                p, dd, tp, td = e["forces"]
-                if tp > 0.2:
-                    f_err.append(abs(p - tp) / tp)
-                if td > 0.2:
-                    f_err.append(abs(dd - td) / td)
+                p, dd, tp, td, tpl, tdl, sp, sd = e["forces"]
+                # the estimate's own reference (sensgrip.estimation.contact_forces): the finger in full
+                # contact while the other is not, the two fingers' mean once both are locked
+                if (td > 0) == (tdl > 0):
+                    rp, rd = 0.5 * (tp + tpl), 0.5 * (td + tdl)
+                    both_locked += int(td > 0)
+                else:
+                    rp, rd = (tp, td) if td > 0 else (tpl, tdl)
+                for est, ref, right, sig in ((p, rp, tp, sp), (dd, rd, td, sd)):
+                    if ref > 0.2:
+                        f_err.append(abs(est - ref) / ref)
+                        f_cover.append(abs(est - ref) <= 2.0 * sig)
+                    if right > 0.2:
+                        f_err_right.append(abs(est - right) / right)
     row("diameter by the model, 90-94 mm", "0.13 mm (III.E, regression)", _mw(err_model_cal, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
     row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
@@ -443,9 +461,15 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
     row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
-    row(f"contact forces at the end of clamping in full contact (right finger, > 0.2 N; {len(f_err)} readings)",
-        "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
+    row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
+        f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
+        f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
         bool(f_err) and max(f_err) <= t["force_rel"])
+    row(f"  the same against the right finger alone (> 0.2 N; {len(f_err_right)} readings)", "-",
+        _mw(f_err_right, ".1%"), f"<= {t['force_rel']:.0%}", bool(f_err_right) and max(f_err_right) <= t["force_rel"])
+    row("  stated 1-sigma: share of those readings within 2 sigma of the reference", "-",
+        f"{statistics.mean(f_cover):.0%}" if f_cover else "-", ">= 95 %",
+        bool(f_cover) and statistics.mean(f_cover) >= 0.95)
     fails = [f for s in per_seed for f in s["failures"]]
     row("methods that failed outright", "-", str(len(fails)) + (f" ({fails[0]})" if fails else ""), "0", not fails)
     return rows

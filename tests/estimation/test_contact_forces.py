@@ -168,13 +168,17 @@ def test_hinge_scale_from_the_lock_force(gripper: GripperModel) -> None:
         hinge_scale_from_lock(2.0, 0.01, 85 * MM, gripper)
 
 
-def test_a_lagging_finger_that_has_not_moved_leaves_the_whole_force(gripper: GripperModel) -> None:
-    """With the second finger's lag larger than X (it still rests at the open pose, carrying no
-    force), the leading finger takes all of F̂: the same as a symmetric gripper at 2 F̂ (exact)."""
+def test_a_lagging_finger_that_never_touches_carries_its_free_closing_force(gripper: GripperModel) -> None:
+    """With the second finger's lag larger than the stroke it never touches, but its hinges are bent
+    by the slider all the same: it carries the model's free closing force at X, and the leading
+    finger takes the rest.  The same as a symmetric gripper at ``2 (F^ - F_free(X) / 2)`` (exact)."""
     x, f = np.array([5.9, 6.0]) * MM, np.array([2.5, 3.0])
     pose = np.full(2, Pose.FULL_CONTACT)
+    table = contact_force_table(gripper, D)
+    free = np.interp(x, table.x_free, table.force_free)
+    assert np.all(free > 0.1)  # the free closing force is not negligible there: the test can fail
     lag = estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, finger_delay=20 * MM)
-    sym = estimate_contact_forces(x, 2 * f, 0.02, D, gripper, pose=pose)
+    sym = estimate_contact_forces(x, 2 * f - free, 0.02, D, gripper, pose=pose)
     np.testing.assert_allclose(lag.proximal, sym.proximal, rtol=1e-12)
     np.testing.assert_allclose(lag.distal_sigma, sym.distal_sigma, rtol=1e-12)
 
@@ -183,10 +187,10 @@ def test_lagging_finger_against_the_two_finger_model(gripper: GripperModel) -> N
     """The twin's print tolerance: the left finger rotated so that it touches 0.78 mm later.  The
     rigid two-finger model locks when the right finger's distal phalanx touches; at 3-6 N beyond
     the lock its right-finger contact forces match the estimate with ``finger_delay`` = the lag:
-    proximal within 2 % (measured <= 1.2 %), distal within 0.08 N (measured 0.065 N: the lagging
-    finger is approximated as the nominal one shifted by the lag, which misjudges its share by
-    ~0.03 N, times the locked distal gain ~2.2); the hinge factor comes back as 1 within 3 %
-    (measured 1.023: the same approximation at the lock)."""
+    proximal within 0.5 % (measured 0.04 %), distal within 0.01 N (measured 0.003 N); the hinge
+    factor comes back as 1 within 0.5 % (measured 1.0009).  The lagging finger is the nominal
+    one's free closing force at X plus its contact part at X - lag; the older approximation (the
+    nominal finger shifted by the lag) misjudged its share by ~0.03 N: 1.2 %, 0.065 N and 1.023."""
     from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
 
     nominal = _nylon()
@@ -199,9 +203,9 @@ def test_lagging_finger_against_the_two_finger_model(gripper: GripperModel) -> N
     rows = np.flatnonzero(ref.force_controlled & (ref.force >= 3.0))
     est = estimate_contact_forces(ref.x[rows], ref.force[rows], 0.0, D, gripper,
                                   pose=np.full(rows.size, Pose.FULL_CONTACT), finger_delay=delay)
-    np.testing.assert_allclose(est.proximal, ref.contact_force[rows, 0, 0], rtol=0.02)
-    np.testing.assert_allclose(est.distal, ref.contact_force[rows, 0, 1], rtol=0.0, atol=0.08)
+    np.testing.assert_allclose(est.proximal, ref.contact_force[rows, 0, 0], rtol=0.005)
+    np.testing.assert_allclose(est.distal, ref.contact_force[rows, 0, 1], rtol=0.0, atol=0.01)
     scale, _ = hinge_scale_from_lock(lock.force, 0.0, D, gripper, finger_delay=delay, position_at_lock=lock.x)
-    assert scale == pytest.approx(1.0, rel=0.03)
+    assert scale == pytest.approx(1.0, rel=0.005)
     with pytest.raises(InputError, match="needs position_at_lock"):
         hinge_scale_from_lock(lock.force, 0.0, D, gripper, finger_delay=delay)

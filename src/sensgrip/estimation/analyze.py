@@ -30,7 +30,13 @@ import numpy as np
 
 from sensgrip.design.model import GripperDesign
 from sensgrip.errors import InputError, LogFormatError, ObjectSizeError, SolverError
-from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
+from sensgrip.estimation.contact_forces import (
+    ContactForceEstimate,
+    contact_stiffness_from_branch,
+    estimate_contact_forces,
+    hinge_scale_from_lock,
+    lock_from_branch,
+)
 from sensgrip.estimation.force import ForceCalibration, ForceEstimate, estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
 from sensgrip.estimation.pose import (
@@ -219,7 +225,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     on_clamp = np.flatnonzero(codes > 0)
     end_of_clamping = int(on_clamp[np.argmax(x[on_clamp])]) if on_clamp.size else None
     if diameter is not None and diameter.diameter is not None and gripper is not None:
-        scale = 1.0
+        scale, scale_sigma, disk_k, disk_k_sigma = 1.0, 0.0, None, 0.0
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
         region = next((r for r in pose.transition_regions
@@ -227,15 +233,30 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         delay = 0.0 if region is None else region.width
         if full is not None:
             try:
-                scale, _ = hinge_scale_from_lock(float(fe.force[full.index]), float(fe.sigma[full.index]),
-                                                 diameter.diameter, gripper, finger_delay=delay,
-                                                 position_at_lock=float(x[full.index]), onset_x=onset_x)
+                # the lock at the kink of F^(X), not at the onset sample (contact_forces.lock_from_branch)
+                x_lock, f_lock, f_lock_sigma = lock_from_branch(x, fe.force, pose.path, full.index, window=interval,
+                                                                force_sigma=float(fe.sigma[full.index]))
+                scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
+                                                           finger_delay=delay, position_at_lock=x_lock,
+                                                           onset_x=onset_x)
+                measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
+                                                         gripper, stiffness_scale=scale, finger_delay=delay,
+                                                         onset_x=onset_x)
+                if measured is not None:
+                    disk_k, disk_k_sigma = measured
+                    # the compliant touch, not the rigid lock, is where the measured kink lies
+                    scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
+                                                               finger_delay=delay, position_at_lock=x_lock,
+                                                               onset_x=onset_x, contact_stiffness=disk_k)
             except (ObjectSizeError, InputError, SolverError) as exc:
                 notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
         try:
             contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
                                                      diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
-                                                     onset_x=onset_x, stiffness_scale=scale, finger_delay=delay)
+                                                     onset_x=onset_x, stiffness_scale=scale,
+                                                     stiffness_scale_sigma=scale_sigma, finger_delay=delay,
+                                                     contact_stiffness=disk_k,
+                                                     contact_stiffness_sigma=disk_k_sigma)
         except (ObjectSizeError, SolverError) as exc:
             # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
             notes.append(f"no contact forces: {exc}")

@@ -17,12 +17,33 @@ symmetric: each finger carries half the actuator force, eq 6):
       hinge-stiffness factor (``stiffness_scale``, 1 for the nominal design), which scales
       the spring part ``f_lock - A F_lock`` the hinges hold at the locked pose.
     * no contact: zero.
+    * a compliant disk (``contact_stiffness``, :func:`contact_stiffness_from_branch` measures it):
+      a printed disk on a printed phalanx is no rigid lock - the measured X keeps rising with F̂
+      by the indentation (the twin's 3e4 N/m: ~0.1 mm over the full-contact branch), the finger
+      rolls on and the proximal force is 5-10 % below the rigid lock's on 94-95 mm.  The full
+      contact then uses the model on a disk of that stiffness (:func:`compliant_grasp`), its
+      contact forces tabulated against the actuator force: ``f = s f_c(F / s)`` with the
+      nominal model's disk stiffness ``k / s`` (all springs ``s`` times stiffer scale every force
+      by ``s``).  The hinge factor is measured at the kink of X(F̂) (:func:`lock_from_branch`),
+      not at the detected onset sample: beyond the lock F̂ rises with the disk's stiffness, so an
+      onset detected 20 um late reads it 0.2-0.6 N high.
     * a lagging second finger (``finger_delay``: a print tolerance makes one finger touch that
       much slider travel later, the width of transition region I): the modelled finger is the
-      leading one and its share of F̂ is what the other finger leaves, ``F̂ - s F(X - delay)/2``
-      with ``F(X)`` the model's force curve (the lagging finger is taken as the nominal finger
-      shifted by the delay, held at its lock force beyond its own lock).  The contact forces
-      above then use twice that share in place of F̂.
+      leading one and its share of F̂ is what the other finger leaves.  The lagging finger's
+      hinges are the nominal ones, bent by the slider as the nominal finger's at the same X (the
+      free closing force F_free(X), which F̂ before the first touch shows to be the model's); only
+      its contact starts ``delay`` later, so its share is
+      ``s/2 (F_free(X) + F(X - delay) - F_free(X - delay))`` with ``F`` the model's force curve
+      on the disk (:meth:`ContactForceTable.lagging_finger_force`; against the two-finger model
+      with the twin's rotated left finger its share is within ~0.01 N, where the nominal finger
+      shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).  The contact forces above then use twice the
+      leading finger's share in place of F̂.
+    * both fingers locked (the lagging finger's X - delay past the model's lock): how F̂ splits
+      between two locked fingers depends on where each one locked - a lateral placement of the
+      disk of 10 um moves one finger's lock against the other's and the split by ~0.1-0.3 N -
+      which the drive, seeing only the sum, cannot observe.  The estimate is then defined as the
+      **per-finger mean**: the locked law at F̂ (each finger F̂ / 2), exact for the mean as the
+      law is affine in the force.
 
 ``"pivot"`` - the analytic pivot statics eqs 6-15 (:func:`sensgrip.mechanics.pivot_statics_at`)
     Frictionless pivots carry no spring torque, so in full contact the contact forces are linear
@@ -39,8 +60,12 @@ half-contact ratio); with the model's own inverse (:func:`sensgrip.estimation.si
 the shift is zero by construction.  Half-contact samples beyond the model's lock X take the
 ratio at the lock (the last X the rigid model reaches).
 
-Uncertainty (1-sigma, per sample): ``sqrt((df/dF̂ sigma_F)^2 + (df/dd sigma_d)^2)``, the
-diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central difference).
+Uncertainty (1-sigma, per sample): ``sqrt((df/dF̂ sigma_F)^2 + (df/dd sigma_d)^2 + ...)``, the
+diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central difference), and
+likewise the finger delay's, the hinge factor's and the contact stiffness's given 1-sigma (central
+differences of the whole estimate).  Not in it: the hinge creep (a drift of X along the
+full-contact branch makes the disk look softer, and the onset alignment holds the creep offset of
+the proximal onset), and the split between two locked fingers (the estimate is their mean).
 """
 
 from __future__ import annotations
@@ -51,7 +76,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, SolverError
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -68,11 +93,15 @@ __all__ = [
     "CONTACT_FORCE_METHODS",
     "DIAMETER_STEP",
     "TABLE_POINTS",
+    "CompliantGrasp",
     "ContactForceEstimate",
     "ContactForceTable",
+    "compliant_grasp",
     "contact_force_table",
+    "contact_stiffness_from_branch",
     "estimate_contact_forces",
     "hinge_scale_from_lock",
+    "lock_from_branch",
 ]
 
 #: the two models
@@ -86,6 +115,17 @@ TABLE_POINTS = 401
 DIAMETER_STEP = 0.05 * MM
 #: force of the second locked row from which A = df/dF is taken [N] (affine: any force works)
 _LOCK_PROBE_FORCE = 10.0
+#: rows of the compliant full-contact sweep (:func:`compliant_grasp`); 5 um steps over its first 0.8 mm
+COMPLIANT_POINTS = 161
+#: slider travel of the compliant sweep before the rigid lock [m] (the compliant distal touch comes
+#: earlier than the rigid lock by the proximal indentation, tens of um at 3e4 N/m)
+_COMPLIANT_BEFORE = 0.05 * MM
+#: search range of the contact stiffness fit [N/m]: from a soft foam-like contact to one the
+#: 1 um encoder can hardly tell from rigid at a few N (contact_stiffness_from_branch)
+CONTACT_STIFFNESS_RANGE = (1.0e3, 1.0e6)
+#: least rise of the leading finger's share along the full-contact branch for a stiffness fit [N]
+#: (below it the encoder's noise, ~1 um, is not small against the indentation)
+_MIN_FIT_RISE = 0.3
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,6 +198,8 @@ class ContactForceTable:
         Pivot-statics (eqs 6-15) df/dF at the locked pose [1].
     x_curve, force_curve : arrays
         The model's actuator force along X from the open gripper to the lock (both fingers) [m], [N].
+    x_free, force_free : arrays
+        The model's free closing force along the stroke, no object (both fingers) [m], [N].
     """
 
     diameter: float
@@ -176,6 +218,8 @@ class ContactForceTable:
     pivot_distal: float
     x_curve: np.ndarray
     force_curve: np.ndarray
+    x_free: np.ndarray
+    force_free: np.ndarray
     ratio_curve: CubicSpline = field(repr=False)
 
     @property
@@ -197,6 +241,18 @@ class ContactForceTable:
     def finger_force(self, x: np.ndarray, scale: float = 1.0) -> np.ndarray:
         """One finger's share of the model's actuator force at X, held at the lock beyond it [N]."""
         return 0.5 * scale * np.interp(x, self.x_curve, self.force_curve)
+
+    def lagging_finger_force(self, x: np.ndarray, delay: float, scale: float = 1.0) -> np.ndarray:
+        """Share of F^ of a finger that touches ``delay`` of slider travel later [N] (module notes).
+
+        Its hinges are the nominal ones, deformed by the slider as the nominal finger's at the same
+        X (free closing force ``F_free(X)``); only its contact starts later, so it adds the contact's
+        part the nominal finger has at ``X - delay``: ``s/2 (F_free(X) + F(X - delay) - F_free(X - delay))``.
+        """
+        free = np.interp(x, self.x_free, self.force_free)
+        lag = x - delay
+        contact = np.interp(lag, self.x_curve, self.force_curve) - np.interp(lag, self.x_free, self.force_free)
+        return 0.5 * scale * (free + contact)
 
     def model_pose(self, x: np.ndarray) -> np.ndarray:
         """Pose code of the rigid model at slider positions ``x``."""
@@ -266,18 +322,274 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
         force_curve = np.append(result.force[free], f_lock)
         prox = np.append(prox, at_lock[0])
         dist = np.append(dist, 0.0)
+    free_run = gripper.sweep(np.linspace(0.0, stroke, TABLE_POINTS))
     keep = np.concatenate([[True], np.diff(x) > 0])  # the lock may coincide with the last grid row
     x, force, prox, dist = x[keep], force[keep], prox[keep], dist[keep]
     return ContactForceTable(diameter=diameter, x_touch=float(touch.x), x=readonly(x), force=readonly(force),
                              proximal=readonly(prox), distal=readonly(dist), **lock,
                              x_curve=readonly(x_curve[np.concatenate([[True], np.diff(x_curve) > 0])]),
                              force_curve=readonly(force_curve[np.concatenate([[True], np.diff(x_curve) > 0])]),
+                             x_free=readonly(free_run.x), force_free=readonly(free_run.force),
                              ratio_curve=CubicSpline(x, prox / force))
+
+
+@dataclass(frozen=True, slots=True)
+class CompliantGrasp:
+    """The model's grasp of a compliant disk around and beyond the distal touch (module notes).
+
+    Nominal hinges and a disk of contact stiffness ``stiffness`` (eq 21 penalty law): a gripper
+    with hinges ``s`` times stiffer on a disk of stiffness ``s * stiffness`` answers with every
+    force ``s`` times larger at the same X (all its springs scale alike), so one curve serves every
+    hinge factor (:meth:`at_force`).
+
+    Attributes
+    ----------
+    diameter, stiffness : float
+        Disk diameter [m] and contact stiffness in the nominal model [N/m].
+    x, force, proximal, distal : arrays
+        From the distal touch (first row, interpolated on the distal gap) on: slider position
+        [m], actuator force (both fingers) [N], one finger's proximal and distal contact force [N].
+    """
+
+    diameter: float
+    stiffness: float
+    x: np.ndarray
+    force: np.ndarray
+    proximal: np.ndarray
+    distal: np.ndarray
+
+    def at_force(self, force: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """Proximal and distal force at actuator force(s) ``force`` of a gripper ``scale`` times stiffer [N]
+        (held at the touch below it)."""
+        f = np.asarray(force, dtype=float) / scale
+        return scale * np.interp(f, self.force, self.proximal), scale * np.interp(f, self.force, self.distal)
+
+    def position(self, force: np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Slider position at actuator force(s) ``force`` of a gripper ``scale`` times stiffer [m]."""
+        return np.interp(np.asarray(force, dtype=float) / scale, self.force, self.x)
+
+
+def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_lock: float,
+                    force_needed: float) -> CompliantGrasp:
+    """Sweep the model on a compliant disk from just before the rigid lock ``x_lock`` until the
+    actuator force reaches ``force_needed`` (both fingers, nominal hinges).
+
+    The travel before the lock doubles from 0.05 mm until the first row has no distal contact (a
+    soft disk lets the proximal phalanx sink in, so the distal one touches earlier), the travel
+    beyond it from 0.3 mm until the force is reached or the linkage folds (a compliant disk lets
+    the fingers press on until the distal phalanx snaps through, far beyond the rig's force);
+    then the last row's force is the table's end and larger forces are held there.
+
+    Raises
+    ------
+    ObjectSizeError
+        The distal phalanx does not touch within the swept travel.
+    SolverError
+        The force does not rise along the sweep.
+    """
+    owner = "compliant_grasp"
+    k = require_positive(owner, "stiffness", stiffness, "N/m")
+    stroke = gripper.design.slider.stroke
+    before, span, result = _COMPLIANT_BEFORE, 0.3 * MM, None
+    for _ in range(16):  # each pass doubles one of the two spans: 0.05 mm * 2^16 exceeds any stroke
+        lo, hi = max(x_lock - before, 0.0), min(x_lock + span, stroke)
+        try:
+            trial = gripper.sweep(np.linspace(lo, hi, COMPLIANT_POINTS), Disk(diameter, stiffness=k))
+        except LinkageClosureError:
+            if result is None:
+                raise
+            break  # the linkage folds beyond the previous span: its last row ends the table
+        if trial.contact_force[0, 0, 1] > 0.0 and lo > 0.0:
+            before *= 2.0  # a soft disk: the distal phalanx touches earlier still
+            continue
+        result = trial
+        if float(result.force[-1]) >= force_needed or hi >= stroke:
+            break
+        span *= 2.0
+    if result is None:
+        raise ObjectSizeError(f"{owner}: on a {diameter / MM:.4g} mm disk of {k:.3g} N/m the distal phalanx "
+                              "already touches the open gripper")
+    dist = result.contact_force[:, 0, 1]
+    touching = np.flatnonzero(dist > 0.0)
+    if touching.size == 0 or touching[0] == 0:
+        raise ObjectSizeError(f"{owner}: on a {diameter / MM:.4g} mm disk of {k:.3g} N/m the distal phalanx does "
+                              f"not touch between X = {lo / MM:.4g} and {float(result.x[-1]) / MM:.4g} mm")
+    j = int(touching[0])
+    gap = result.gap[:, 0, 1]
+    t = float(gap[j - 1] / (gap[j - 1] - gap[j])) if gap[j - 1] != gap[j] else 1.0
+
+    def touch_row(a: np.ndarray) -> float:
+        return float(a[j - 1] + t * (a[j] - a[j - 1]))
+
+    x = np.concatenate([[touch_row(result.x)], result.x[j:]])
+    force = np.concatenate([[touch_row(result.force)], result.force[j:]])
+    prox = np.concatenate([[touch_row(result.contact_force[:, 0, 0])], result.contact_force[j:, 0, 0]])
+    distal = np.concatenate([[0.0], dist[j:]])
+    if not np.all(np.diff(force) > 0):
+        raise SolverError(f"{owner}: the actuator force of the {diameter / MM:.4g} mm grasp does not rise along "
+                          "the sweep; no force-to-contact-force table")
+    return CompliantGrasp(diameter=float(diameter), stiffness=k, x=readonly(x), force=readonly(force),
+                          proximal=readonly(prox), distal=readonly(distal))
+
+
+def _clamping_run(path: np.ndarray, index: int) -> tuple[int, int]:
+    """First and one-past-last sample of the run of equal path code holding ``index``."""
+    code = path[index]
+    a = index
+    while a > 0 and path[a - 1] == code:
+        a -= 1
+    b = index + 1
+    while b < path.size and path[b] == code:
+        b += 1
+    return a, b
+
+
+def lock_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, index: int, *,
+                     window: float, force_sigma: float = 0.0) -> tuple[float, float, float]:
+    """Slider position and actuator force at the kink of X(F^) where full contact begins.
+
+    The force at the detected onset sample itself is a poor measure of the lock: beyond the lock
+    the drive stiffness is that of the disk (1e4-1e5 N/m), so a detection 20 um late reads the
+    force 0.2-0.6 N high (the hinge factor 10-30 % high).  Here X is regressed on F^ (F^ is the
+    precise one: the encoder's reading scatters by micrometres, a tenth of a newton of F^ beyond
+    the lock) over the samples of the same pass from ``window`` before the onset X to 0.5 N above
+    the onset's F^, by two lines joined at a breakpoint ``X = a + b F + c max(F - F_k, 0)``
+    (half contact: steep in X; full contact: nearly flat); ``F_k`` minimises the squared residual
+    over 201 candidates between the pass's F^ half a window before the onset and 0.4 N above it.
+
+    Parameters
+    ----------
+    position, force : (n,) arrays
+        X [m] and F^ [N].
+    path : (n,) int array
+        Path code per sample (+1 clamping, -1 releasing; :func:`sensgrip.estimation.pose.label_paths`).
+    index : int
+        Sample of the detected full-contact onset.
+    window : float
+        Slider travel before the onset taken into the fit [m] (the stiffness interval).
+    force_sigma : float
+        1-sigma of F^ itself [N] (its calibration's, common to all samples: no fit averages it away).
+
+    Returns
+    -------
+    x_lock, force_lock, force_sigma : float
+        [m], [N], [N]: the breakpoint's 1-sigma (where the squared residual rises by one residual
+        variance) and F^'s own, in quadrature.  With fewer than 10 samples the onset sample
+        itself, with F^'s 1-sigma.
+    """
+    owner = "lock_from_branch"
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, position=x, force=f)
+    window = require_positive(owner, "window", window, "m")
+    if not (0 <= int(index) < x.size):
+        raise InputError(f"{owner}: index must be a sample of the log (0..{x.size - 1}), got {index!r}")
+    index = int(index)
+    s_f = require_non_negative(owner, "force_sigma", force_sigma, "N")
+    a, b = _clamping_run(np.asarray(path), index)
+    x_on, f_on = float(x[index]), float(f[index])
+    rows = np.arange(a, b)
+    rows = rows[(x[rows] >= x_on - window) & (f[rows] <= f_on + 0.5)]
+    if rows.size < 10:
+        return x_on, f_on, s_f
+    xr, fr = x[rows], f[rows]
+    before = rows[x[rows] <= x_on - 0.5 * window]
+    lo = float(np.max(f[before])) if before.size else float(np.min(fr))
+    cands = np.linspace(lo, min(f_on + 0.4, float(np.max(fr))), 201)
+    sse = np.full(cands.size, np.inf)
+    coef = np.zeros((cands.size, 3))
+    for j, fk in enumerate(cands):
+        basis = np.column_stack([np.ones(fr.size), fr, np.maximum(fr - fk, 0.0)])
+        c, *_ = np.linalg.lstsq(basis, xr, rcond=None)
+        sse[j] = float(np.sum((xr - basis @ c) ** 2))
+        coef[j] = c
+    j = int(np.argmin(sse))
+    fk = float(cands[j])
+    xk = float(coef[j, 0] + coef[j, 1] * fk)
+    var = sse[j] / max(rows.size - 4, 1)
+    near = cands[sse <= sse[j] + var]
+    s_k = 0.5 * float(near.max() - near.min())
+    return xk, fk, math.hypot(s_k, s_f)
+
+
+def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, index: int,
+                                  diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
+                                  finger_delay: float = 0.0, onset_x: float | None = None
+                                  ) -> tuple[float, float] | None:
+    """Contact stiffness of the disk from the full-contact branch of one clamping pass (module notes).
+
+    A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
+    disk's indentation.  The model's X(F) on a disk of stiffness k (:func:`compliant_grasp`,
+    hinge factor ``stiffness_scale``) is fitted to the measured X against the leading finger's
+    share of F^ over the samples from the onset ``index`` to the end of that pass, with a free X
+    offset (the encoder's zero, creep), by golden-section search on log k over
+    :data:`CONTACT_STIFFNESS_RANGE`.  What the fit measures is the whole compliance the model
+    lacks (disk, phalanges, the coupling wire), lumped into the disk.
+
+    Returns
+    -------
+    (stiffness, sigma) or None
+        [N/m]; None when the share rises by less than 0.3 N along the branch (too little
+        indentation to tell from the encoder's noise) or the fit ends at the edge of the range:
+        the caller keeps the rigid lock.  The
+        1-sigma is the fit's (Gauss-Newton on the residual scatter); a drift of X along the
+        branch (the creep of the hinges) is not in it.
+    """
+    owner = "contact_stiffness_from_branch"
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, position=x, force=f)
+    scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
+    delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    index = int(index)
+    _, b = _clamping_run(np.asarray(path), index)
+    rows = np.arange(index, b)
+    table = contact_force_table(gripper, diameter)
+    if not table.locks:
+        return None
+    two, _ = _two_finger_force(table, _aligned(table, x[rows], onset_x), f[rows], delay, scale)
+    if rows.size < 10 or float(np.ptp(two)) < _MIN_FIT_RISE:
+        return None
+    xr = x[rows]
+    need = float(np.max(two)) / scale
+
+    def residual(log_k: float) -> np.ndarray:
+        g = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
+        r = xr - g.position(two, scale)
+        return r - np.mean(r)
+
+    lo, hi = (math.log(v) for v in CONTACT_STIFFNESS_RANGE)
+    golden = 0.5 * (math.sqrt(5.0) - 1.0)
+    c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
+    fc, fd = float(np.sum(residual(c) ** 2)), float(np.sum(residual(d) ** 2))
+    while hi - lo > 0.01:  # 1 % in k
+        if fc < fd:
+            hi, d, fd = d, c, fc
+            c = hi - golden * (hi - lo)
+            fc = float(np.sum(residual(c) ** 2))
+        else:
+            lo, c, fc = c, d, fd
+            d = lo + golden * (hi - lo)
+            fd = float(np.sum(residual(d) ** 2))
+    log_k = 0.5 * (lo + hi)
+    edge = [math.log(v) for v in CONTACT_STIFFNESS_RANGE]
+    if min(abs(log_k - e) for e in edge) < 0.05:
+        return None  # at the end of the range: the branch does not tell the disk's stiffness
+    r0 = residual(log_k)
+    step = 0.02
+    jac = (residual(log_k + step) - residual(log_k - step)) / (2.0 * step)
+    ss = float(np.sum(jac ** 2))
+    if not ss > 0:
+        return None
+    var = float(np.sum(r0 ** 2)) / max(rows.size - 2, 1) / ss
+    k = math.exp(log_k)
+    return k, k * math.sqrt(var)
 
 
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
                           gripper: GripperModel, *, finger_delay: float = 0.0,
-                          position_at_lock: float | None = None, onset_x: float | None = None) -> tuple[float, float]:
+                          position_at_lock: float | None = None, onset_x: float | None = None,
+                          contact_stiffness: float | None = None) -> tuple[float, float]:
     """Hinge-stiffness factor of the built gripper from the actuator force at the distal onset.
 
     At the lock (the distal touch) of a rigid grasp every force is the hinge springs': the model
@@ -285,7 +597,11 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
     (the pose at the lock does not depend on s).  So ``s = F̂_onset / F_lock(d)``.  With a
     lagging finger (``finger_delay``) the leading finger locks first and the other one still
     carries its free or half-contact share at ``X - delay``:
-    ``s = F̂_onset / (F_lock / 2 + F(X_onset - delay) / 2)``.
+    ``s = F̂_onset / (F_lock / 2 + F(X_onset - delay) / 2)``.  On a compliant disk
+    (``contact_stiffness``) the distal phalanx touches where the proximal one has sunk in: the
+    model's force there (:func:`compliant_grasp`, first row) replaces ``F_lock`` - the nominal
+    model's disk stiffness being ``contact_stiffness / s``, ``s`` is solved in two steps, first
+    with the rigid lock.
 
     Parameters
     ----------
@@ -304,6 +620,8 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         X at the distal onset [m]; needed with a finger delay.
     onset_x : float or None
         Detected proximal onset [m], aligns X as in :func:`estimate_contact_forces`.
+    contact_stiffness : float or None
+        Contact stiffness of the disk in the built gripper [N/m]; None for a rigid disk.
 
     Returns
     -------
@@ -324,12 +642,19 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
                               "within the stroke; there is no lock force to compare with")
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
     if delay == 0:
-        return f / table.force_lock, sf / table.force_lock
-    if position_at_lock is None:
-        raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
-    x = float(_aligned(table, np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
-                       None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
-    unit = 0.5 * table.force_lock + float(table.finger_force(np.array([x - delay]))[0])
+        lag = 0.5 * table.force_lock  # the other finger locks with the modelled one
+    else:
+        if position_at_lock is None:
+            raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
+        x = float(_aligned(table, np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
+                           None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
+        lag = float(table.lagging_finger_force(np.array([x]), delay)[0])
+    unit = 0.5 * table.force_lock + lag
+    if contact_stiffness is not None:
+        k = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
+        s0 = f / unit
+        touch = float(compliant_grasp(gripper, diameter, k / s0, table.x_lock, table.force_lock).force[0])
+        unit = touch if delay == 0 else 0.5 * touch + lag
     return f / unit, sf / unit
 
 
@@ -338,9 +663,27 @@ def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> 
     return x if onset_x is None else x - (onset_x - table.x_touch)
 
 
+def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray, delay: float,
+                      scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Twice the modelled finger's share of F^ at aligned X, and its derivative in F^ (module notes).
+
+    Symmetric (``delay`` 0), or both fingers past the lock: the per-finger mean, F^ itself (d/dF^
+    = 1).  While the lagging finger has not locked: twice what it leaves,
+    ``2 (F^ - lagging finger's share)`` (d/dF^ = 2; :meth:`ContactForceTable.lagging_finger_force`).
+    """
+    force = np.asarray(force, dtype=float)
+    if delay == 0:
+        return force.copy(), np.ones(force.size)
+    lag = x - delay
+    both = lag >= table.x_lock
+    return (np.where(both, force, 2.0 * (force - table.lagging_finger_force(x, delay, scale))),
+            np.where(both, 1.0, 2.0))
+
+
 def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndarray, pose: np.ndarray,
-            scale: float, onset_x: float | None, delay: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Proximal, distal, d/dF̂ of each (per sample) for one table, for the leading finger."""
+            scale: float, onset_x: float | None, delay: float, grasp: CompliantGrasp | None = None
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger."""
     x = _aligned(table, x, onset_x)
     n = x.size
     fp, fd, gp, gd = (np.zeros(n) for _ in range(4))
@@ -351,17 +694,18 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
             f"estimate_contact_forces: {int(full.sum())} sample(s) are in full contact, but on a "
             f"{table.diameter / MM:.4g} mm disk the model's distal phalanx never touches within the stroke")
     if method == "kinetostatic":
-        # the leading finger's share of F̂: half of it, or what the lagging finger leaves
-        if delay > 0:
-            share = force - table.finger_force(x - delay, scale)
+        two, g = _two_finger_force(table, x, force, delay, scale)
+        r = table.ratio(x[half])  # f_p per unit of F (both fingers alike)
+        fp[half], gp[half] = two[half] * r, g[half] * r
+        if grasp is None:
+            fp[full], fd[full] = table.locked(two[full], scale)
+            gp[full], gd[full] = g[full] * table.gain_proximal, g[full] * table.gain_distal
         else:
-            share = 0.5 * force
-        r = 2.0 * table.ratio(x[half])  # f_p per unit of one finger's share
-        fp[half], gp[half] = share[half] * r, 0.5 * r if delay == 0 else r
-        two = 2.0 * share[full]  # the locked statics per unit of F (both fingers alike)
-        fp[full], fd[full] = table.locked(two, scale)
-        g = 1.0 if delay == 0 else 2.0  # d(two)/dF̂
-        gp[full], gd[full] = g * table.gain_proximal, g * table.gain_distal
+            fp[full], fd[full] = grasp.at_force(two[full], scale)
+            h = 1.0e-3 * scale  # [N] the table is piecewise linear: a central difference of 1 mN
+            hp, hd = grasp.at_force(two[full] + h, scale)
+            lp, ld = grasp.at_force(two[full] - h, scale)
+            gp[full], gd[full] = g[full] * (hp - lp) / (2 * h), g[full] * (hd - ld) / (2 * h)
     else:
         fp[full], fd[full] = table.pivot_proximal * force[full], table.pivot_distal * force[full]
         gp[full], gd[full] = table.pivot_proximal, table.pivot_distal
@@ -372,7 +716,9 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
                             diameter: float, gripper: GripperModel, *, method: str = "kinetostatic",
                             diameter_sigma: float = 0.0, pose: np.ndarray | None = None,
                             onset_x: float | None = None, stiffness_scale: float = 1.0,
-                            finger_delay: float = 0.0, finger_delay_sigma: float = 0.0) -> ContactForceEstimate:
+                            stiffness_scale_sigma: float = 0.0, finger_delay: float = 0.0,
+                            finger_delay_sigma: float = 0.0, contact_stiffness: float | None = None,
+                            contact_stiffness_sigma: float = 0.0) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -399,12 +745,20 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     stiffness_scale : float
         Hinge-stiffness factor of the built gripper against the model [-] (kinetostatic;
         :func:`hinge_scale_from_lock` measures it).
+    stiffness_scale_sigma : float
+        Its 1-sigma [-].
     finger_delay : float
         Slider travel by which the second finger touches after the first [m] (the width of
         transition region I, e.g. est's ``TransitionRegion``); 0 for a symmetric gripper
         (module notes).  Kinetostatic method only.
     finger_delay_sigma : float
         Its 1-sigma [m].
+    contact_stiffness : float or None
+        Contact stiffness of the disk in the built gripper [N/m]
+        (:func:`contact_stiffness_from_branch` measures it); None takes the rigid lock.
+        Kinetostatic method only.
+    contact_stiffness_sigma : float
+        Its 1-sigma [N/m].
 
     Returns
     -------
@@ -443,22 +797,44 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         codes = codes.astype(np.int64)
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
     s_delay = require_non_negative(owner, "finger_delay_sigma", finger_delay_sigma, "m")
+    s_scale = require_non_negative(owner, "stiffness_scale_sigma", stiffness_scale_sigma, "-")
+    k_c = None if contact_stiffness is None else require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
+    s_k = require_non_negative(owner, "contact_stiffness_sigma", contact_stiffness_sigma, "N/m")
     if method == "pivot":
         delay = s_delay = 0.0  # frictionless pivots: eq 6's symmetric share (module notes)
-    fp, fd, gp, gd = _forces(table, method, x, f, codes, scale, onset_x, delay)
+        k_c = None
+    full_rows = codes == Pose.FULL_CONTACT
+    need = 2.0 * float(np.max(np.abs(f[full_rows]))) if np.any(full_rows) else 0.0  # two <= 2 F^
+
+    def grasp(tab: ContactForceTable, k: float | None, sc: float) -> CompliantGrasp | None:
+        if k is None or not np.any(full_rows) or not tab.locks:
+            return None
+        return compliant_grasp(gripper, tab.diameter, k / sc, tab.x_lock, need / sc)
+
+    def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c):
+        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc))
+
+    fp, fd, gp, gd = forces(table)
     var_p, var_d = (gp * sf) ** 2, (gd * sf) ** 2
+
+    def add(hi: tuple, lo: tuple, step: float, sigma: float) -> None:
+        nonlocal var_p, var_d
+        var_p = var_p + ((hi[0] - lo[0]) / step * sigma) ** 2
+        var_d = var_d + ((hi[1] - lo[1]) / step * sigma) ** 2
+
     if sd > 0:
-        hi = _forces(contact_force_table(gripper, diameter + DIAMETER_STEP), method, x, f, codes, scale, onset_x, delay)
-        lo = _forces(contact_force_table(gripper, diameter - DIAMETER_STEP), method, x, f, codes, scale, onset_x, delay)
-        var_p += ((hi[0] - lo[0]) / (2 * DIAMETER_STEP) * sd) ** 2
-        var_d += ((hi[1] - lo[1]) / (2 * DIAMETER_STEP) * sd) ** 2
+        add(forces(contact_force_table(gripper, diameter + DIAMETER_STEP)),
+            forces(contact_force_table(gripper, diameter - DIAMETER_STEP)), 2 * DIAMETER_STEP, sd)
     if s_delay > 0:
         h = min(s_delay, 0.05 * MM)
-        hi = _forces(table, method, x, f, codes, scale, onset_x, delay + h)
-        lo = _forces(table, method, x, f, codes, scale, onset_x, max(delay - h, 0.0))
-        step = delay + h - max(delay - h, 0.0)
-        var_p += ((hi[0] - lo[0]) / step * s_delay) ** 2
-        var_d += ((hi[1] - lo[1]) / step * s_delay) ** 2
+        add(forces(table, dl=delay + h), forces(table, dl=max(delay - h, 0.0)), delay + h - max(delay - h, 0.0),
+            s_delay)
+    if s_scale > 0:
+        h = min(s_scale, 0.05 * scale)
+        add(forces(table, sc=scale + h), forces(table, sc=scale - h), 2 * h, s_scale)
+    if k_c is not None and s_k > 0:
+        h = min(s_k, 0.5 * k_c)
+        add(forces(table, k=k_c + h), forces(table, k=k_c - h), 2 * h, s_k)
     defined = np.ones(x.size, bool) if method == "kinetostatic" else codes != Pose.HALF_CONTACT
     return ContactForceEstimate(proximal=fp, distal=fd, proximal_sigma=np.sqrt(var_p), distal_sigma=np.sqrt(var_d),
                                 method=method, pose=codes, defined=defined)

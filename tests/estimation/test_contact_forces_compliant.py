@@ -1,0 +1,138 @@
+"""Contact forces on a compliant disk: the compliant grasp table, the lock at the kink of X(F^), the
+contact stiffness from the full-contact branch, and the estimate that uses them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sensgrip.errors import InputError
+from sensgrip.estimation.contact_forces import (
+    compliant_grasp,
+    contact_force_table,
+    contact_stiffness_from_branch,
+    estimate_contact_forces,
+    hinge_scale_from_lock,
+    lock_from_branch,
+)
+from sensgrip.mechanics import Disk, GripperModel, Pose
+from sensgrip.twin import scale_hinge_stiffness
+from sensgrip.units import MM
+
+D = 94.0 * MM
+K_DISK = 3.0e4  # [N/m] the twin's default disk stiffness (sensgrip.twin.imperfections)
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    from sensgrip.design.loader import load_design
+
+    return load_design("nylon")
+
+
+@pytest.fixture(scope="module")
+def gripper(nominal) -> GripperModel:
+    return GripperModel(nominal)
+
+
+@pytest.fixture(scope="module")
+def table(gripper: GripperModel):
+    return contact_force_table(gripper, D)
+
+
+def _reference(design, stiffness: float, table, f_max: float = 5.0):
+    """An independent sweep of ``design`` on a compliant disk through the lock, on its own grid."""
+    model = GripperModel(design)
+    xs = np.linspace(table.x_lock - 0.1 * MM, table.x_lock + 0.25 * MM, 97)
+    ref = model.sweep(xs, Disk(D, stiffness=stiffness))
+    return ref, (ref.contact_force[:, 0, 1] > 0) & (ref.force <= f_max)
+
+
+def test_compliant_grasp_reproduces_the_compliant_model_at_its_own_force(gripper, table, nominal) -> None:
+    """Full-contact rows of an independent compliant sweep: F = the model's force gives its contact
+    forces.  atol 1 mN: linear interpolation between the table's 2 um rows (measured 0.07 mN)."""
+    ref, full = _reference(nominal, K_DISK, table)
+    grasp = compliant_grasp(gripper, D, K_DISK, table.x_lock, float(ref.force[full].max()))
+    fp, fd = grasp.at_force(ref.force[full])
+    np.testing.assert_allclose(fp, ref.contact_force[full, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(fd, ref.contact_force[full, 0, 1], atol=1e-3)
+    # the distal touch is the first row, with no distal force, before the rigid lock (proximal indentation)
+    assert grasp.distal[0] == 0.0 and grasp.x[0] < table.x_lock
+
+
+def test_hinges_and_disk_stiffer_alike_scale_every_force(gripper, table, nominal) -> None:
+    """Hinges x1.2 on a disk of 1.2 K answer with 1.2x every force at the same X: the nominal table at
+    K and scale 1.2 reproduces that model (atol 1 mN: interpolation, as above; measured 0.08 mN)."""
+    ref, full = _reference(scale_hinge_stiffness(nominal, 1.2), 1.2 * K_DISK, table, f_max=6.0)
+    grasp = compliant_grasp(gripper, D, K_DISK, table.x_lock, float(ref.force[full].max()) / 1.2)
+    fp, fd = grasp.at_force(ref.force[full], 1.2)
+    np.testing.assert_allclose(fp, ref.contact_force[full, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(fd, ref.contact_force[full, 0, 1], atol=1e-3)
+    np.testing.assert_allclose(grasp.position(ref.force[full], 1.2), ref.x[full], atol=1e-6)
+
+
+def test_estimate_on_a_compliant_disk(gripper, table, nominal) -> None:
+    """estimate_contact_forces with contact_stiffness = the disk's reproduces the compliant model
+    (atol 1 mN, interpolation); the rigid lock misses its proximal force by more than 5 mN there
+    (measured 14 mN: the compliance is what this path corrects, so the test can fail)."""
+    ref, full = _reference(nominal, K_DISK, table)
+    pose = np.full(int(full.sum()), Pose.FULL_CONTACT)
+    est = estimate_contact_forces(ref.x[full], ref.force[full], 0.0, D, gripper, pose=pose, contact_stiffness=K_DISK)
+    np.testing.assert_allclose(est.proximal, ref.contact_force[full, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(est.distal, ref.contact_force[full, 0, 1], atol=1e-3)
+    rigid = estimate_contact_forces(ref.x[full], ref.force[full], 0.0, D, gripper, pose=pose)
+    assert np.max(np.abs(rigid.proximal - ref.contact_force[full, 0, 0])) > 5e-3
+    # the stiffness's uncertainty reaches the stated sigma
+    wide = estimate_contact_forces(ref.x[full], ref.force[full], 0.0, D, gripper, pose=pose, contact_stiffness=K_DISK,
+                                   contact_stiffness_sigma=0.3 * K_DISK)
+    assert np.all(wide.proximal_sigma > 0) and np.all(est.proximal_sigma == 0)
+
+
+def _branch(nominal, table, stiffness: float, noise: float, seed: int = 3):
+    """A clamping pass sampled in time through the lock on a compliant disk: X(t) of the model plus
+    encoder-like noise, F^ = the model's force (what lock_from_branch and the stiffness fit see)."""
+    ref, _ = _reference(nominal, stiffness, table, f_max=np.inf)
+    t = np.linspace(0.0, 1.0, 3000)
+    force = np.interp(t, [0.0, 1.0], [float(ref.force[0]), 4.5])  # F^ rises steadily in time
+    x = np.interp(force, ref.force, ref.x) + noise * np.random.default_rng(seed).standard_normal(t.size)
+    return x, force, np.ones(t.size, dtype=np.int64)
+
+
+def test_lock_from_branch_finds_the_kink_not_the_late_onset(nominal, table, gripper) -> None:
+    """An onset detected 20 um of X late reads F^ ~0.5 N beyond the lock; the kink of X(F^) is within
+    10 mN of the model's distal touch (measured 2 mN with 1 um noise; the onset sample is 0.74 N off)."""
+    x, force, path = _branch(nominal, table, K_DISK, 1.0e-6)
+    touch = compliant_grasp(gripper, D, K_DISK, table.x_lock, 4.5)
+    late = int(np.argmax(x > touch.x[0] + 20e-6))
+    assert force[late] - touch.force[0] > 0.3  # the onset sample is far off: the test can fail
+    xk, fk, sk = lock_from_branch(x, force, path, late, window=0.2 * MM, force_sigma=0.01)
+    assert fk == pytest.approx(touch.force[0], abs=0.01)
+    assert xk == pytest.approx(touch.x[0], abs=3e-6)
+    assert sk >= 0.01  # F^'s own sigma is kept
+    with pytest.raises(InputError, match="index must be a sample"):
+        lock_from_branch(x, force, path, x.size, window=0.2 * MM)
+
+
+def test_contact_stiffness_from_branch_recovers_the_disk(nominal, table, gripper) -> None:
+    """The fit recovers the disk stiffness from X(F^) with 1 um noise within 3 % (measured 0.3 %), and
+    its stated sigma is not zero; a branch with less than 0.3 N of rise gives None (rigid)."""
+    for k in (1.5e4, 6.0e4):
+        x, force, path = _branch(nominal, table, k, 1.0e-6)
+        touch = compliant_grasp(gripper, D, k, table.x_lock, 4.5)
+        start = int(np.argmax(force >= touch.force[0]))
+        fitted = contact_stiffness_from_branch(x, force, path, start, D, gripper)
+        assert fitted is not None
+        assert fitted[0] == pytest.approx(k, rel=0.03)
+        assert fitted[1] > 0
+    short = contact_stiffness_from_branch(x[:start + 5], force[:start + 5], path[:start + 5], start, D, gripper)
+    assert short is None
+
+
+def test_hinge_scale_from_the_compliant_touch(gripper, table, nominal) -> None:
+    """On a compliant disk the distal phalanx touches at the compliant model's force, not the rigid
+    lock's: with contact_stiffness the hinge factor of a x1.2 gripper comes back within 0.3 % (measured
+    0.01 %; against the rigid lock 0.8 % low, so the test can fail)."""
+    stiff = scale_hinge_stiffness(nominal, 1.2)
+    touch = compliant_grasp(GripperModel(stiff), D, 1.2 * K_DISK, table.x_lock, 3.0)
+    scale, _ = hinge_scale_from_lock(float(touch.force[0]), 0.0, D, gripper, contact_stiffness=1.2 * K_DISK)
+    assert scale == pytest.approx(1.2, rel=0.003)
