@@ -136,3 +136,25 @@ def test_hinge_scale_from_the_compliant_touch(gripper, table, nominal) -> None:
     touch = compliant_grasp(GripperModel(stiff), D, 1.2 * K_DISK, table.x_lock, 3.0)
     scale, _ = hinge_scale_from_lock(float(touch.force[0]), 0.0, D, gripper, contact_stiffness=1.2 * K_DISK)
     assert scale == pytest.approx(1.2, rel=0.003)
+
+
+def test_the_releasing_pass_cancels_a_drift_in_time(nominal, table, gripper) -> None:
+    """A creep-like drift of X in time (10 um/s) over a clamping pass and the releasing pass after it:
+    the clamping pass alone makes the disk look softer (measured 26.4e3 against 30e3 N/m, with a
+    stated sigma of 20 N/m that does not cover it); with the releasing pass (pose given) the fit is
+    within 2 % (measured 0.2 %) and its sigma, which holds half the two passes' spread, covers the
+    clamping-only error."""
+    ref, _ = _reference(nominal, K_DISK, table, f_max=np.inf)
+    t = np.linspace(0.0, 2.0, 6000)
+    force = np.interp(t, [0.0, 1.0, 2.0], [float(ref.force[0]), 4.5, float(ref.force[0])])
+    x = np.interp(force, ref.force, ref.x) + 10e-6 * t + 1e-6 * np.random.default_rng(3).standard_normal(t.size)
+    path = np.where(t <= 1.0, 1, -1)
+    touch = compliant_grasp(gripper, D, K_DISK, table.x_lock, 4.5)
+    pose = np.where(force >= touch.force[0], Pose.FULL_CONTACT, Pose.HALF_CONTACT)
+    start = int(np.argmax(force >= touch.force[0]))
+    alone = contact_stiffness_from_branch(x, force, path, start, D, gripper)
+    joint = contact_stiffness_from_branch(x, force, path, start, D, gripper, pose=pose)
+    assert alone is not None and joint is not None
+    assert abs(alone[0] - K_DISK) > 0.05 * K_DISK  # the drift matters: the test can fail
+    assert joint[0] == pytest.approx(K_DISK, rel=0.02)
+    assert joint[1] >= 0.5 * abs(alone[0] - K_DISK)

@@ -241,7 +241,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                                                            onset_x=onset_x)
                 measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
                                                          gripper, stiffness_scale=scale, finger_delay=delay,
-                                                         onset_x=onset_x)
+                                                         onset_x=onset_x, pose=pose.pose)
                 if measured is not None:
                     disk_k, disk_k_sigma = measured
                     # the compliant touch, not the rigid lock, is where the measured kink lies

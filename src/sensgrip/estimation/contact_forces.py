@@ -514,15 +514,17 @@ def lock_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, 
 
 def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, index: int,
                                   diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
-                                  finger_delay: float = 0.0, onset_x: float | None = None
-                                  ) -> tuple[float, float] | None:
+                                  finger_delay: float = 0.0, onset_x: float | None = None,
+                                  pose: np.ndarray | None = None) -> tuple[float, float] | None:
     """Contact stiffness of the disk from the full-contact branch of one clamping pass (module notes).
 
     A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
     disk's indentation.  The model's X(F) on a disk of stiffness k (:func:`compliant_grasp`,
     hinge factor ``stiffness_scale``) is fitted to the measured X against the leading finger's
-    share of F^ over the samples from the onset ``index`` to the end of that pass, with a free X
-    offset (the encoder's zero, creep), by golden-section search on log k over
+    share of F^ over the samples from the onset ``index`` to the end of that pass and, given
+    ``pose`` (per-sample pose codes), on the releasing pass that follows while it stays in full
+    contact, with a free X offset per pass (the encoder's zero, creep), by golden-section search
+    on log k over
     :data:`CONTACT_STIFFNESS_RANGE`.  What the fit measures is the whole compliance the model
     lacks (disk, phalanges, the coupling wire), lumped into the disk.
 
@@ -532,8 +534,10 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
         [N/m]; None when the share rises by less than 0.3 N along the branch (too little
         indentation to tell from the encoder's noise) or the fit ends at the edge of the range:
         the caller keeps the rigid lock.  The
-        1-sigma is the fit's (Gauss-Newton on the residual scatter); a drift of X along the
-        branch (the creep of the hinges) is not in it.
+        1-sigma is the fit's (Gauss-Newton on the residual scatter) and, with a releasing pass,
+        half the difference of the two passes fitted alone: a drift of X in time (the hinges'
+        creep: on the twin it makes the disk look ~20 % softer on the clamping pass alone) biases
+        them in opposite senses and partly cancels in the joint fit.
     """
     owner = "contact_stiffness_from_branch"
     x = as_signal(owner, "position", position, "m")
@@ -542,8 +546,19 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
     index = int(index)
-    _, b = _clamping_run(np.asarray(path), index)
+    codes = np.asarray(path)
+    _, b = _clamping_run(codes, index)
     rows = np.arange(index, b)
+    branch = np.zeros(rows.size, dtype=bool)
+    if pose is not None and b < codes.size:
+        # the releasing branch that follows, while still in full contact: the creep drifts X the
+        # same way in time on both, so against F^ (rising, then falling) its slope errors cancel
+        _, e = _clamping_run(codes, b)
+        back = np.arange(b, e)
+        stop = np.flatnonzero(np.asarray(pose)[back] != Pose.FULL_CONTACT)
+        back = back[:stop[0]] if stop.size else back
+        rows = np.concatenate([rows, back])
+        branch = np.concatenate([branch, np.ones(back.size, dtype=bool)])
     table = contact_force_table(gripper, diameter)
     if not table.locks:
         return None
@@ -553,35 +568,46 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     xr = x[rows]
     need = float(np.max(two)) / scale
 
-    def residual(log_k: float) -> np.ndarray:
+    def residual(log_k: float, use: np.ndarray) -> np.ndarray:
         g = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
-        r = xr - g.position(two, scale)
-        return r - np.mean(r)
+        r = xr[use] - g.position(two[use], scale)
+        for part in (branch[use], ~branch[use]):  # an X offset per pass (the stage's own hysteresis, creep)
+            if np.any(part):
+                r[part] -= np.mean(r[part])
+        return r
 
-    lo, hi = (math.log(v) for v in CONTACT_STIFFNESS_RANGE)
-    golden = 0.5 * (math.sqrt(5.0) - 1.0)
-    c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
-    fc, fd = float(np.sum(residual(c) ** 2)), float(np.sum(residual(d) ** 2))
-    while hi - lo > 0.01:  # 1 % in k
-        if fc < fd:
-            hi, d, fd = d, c, fc
-            c = hi - golden * (hi - lo)
-            fc = float(np.sum(residual(c) ** 2))
-        else:
-            lo, c, fc = c, d, fd
-            d = lo + golden * (hi - lo)
-            fd = float(np.sum(residual(d) ** 2))
-    log_k = 0.5 * (lo + hi)
+    def fit(use: np.ndarray, tol: float) -> float:
+        lo, hi = (math.log(v) for v in CONTACT_STIFFNESS_RANGE)
+        golden = 0.5 * (math.sqrt(5.0) - 1.0)
+        c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        fc, fd = float(np.sum(residual(c, use) ** 2)), float(np.sum(residual(d, use) ** 2))
+        while hi - lo > tol:
+            if fc < fd:
+                hi, d, fd = d, c, fc
+                c = hi - golden * (hi - lo)
+                fc = float(np.sum(residual(c, use) ** 2))
+            else:
+                lo, c, fc = c, d, fd
+                d = lo + golden * (hi - lo)
+                fd = float(np.sum(residual(d, use) ** 2))
+        return 0.5 * (lo + hi)
+
+    every = np.ones(rows.size, dtype=bool)
+    log_k = fit(every, 0.01)  # 1 % in k
     edge = [math.log(v) for v in CONTACT_STIFFNESS_RANGE]
     if min(abs(log_k - e) for e in edge) < 0.05:
         return None  # at the end of the range: the branch does not tell the disk's stiffness
-    r0 = residual(log_k)
+    r0 = residual(log_k, every)
     step = 0.02
-    jac = (residual(log_k + step) - residual(log_k - step)) / (2.0 * step)
+    jac = (residual(log_k + step, every) - residual(log_k - step, every)) / (2.0 * step)
     ss = float(np.sum(jac ** 2))
     if not ss > 0:
         return None
     var = float(np.sum(r0 ** 2)) / max(rows.size - 2, 1) / ss
+    if np.count_nonzero(branch) >= 10 and float(np.ptp(two[branch])) >= _MIN_FIT_RISE:
+        # each pass alone: the creep's drift biases them in opposite senses; half their spread is
+        # the part of it the joint fit may keep (observed, so it belongs in the stated sigma)
+        var += (0.5 * (fit(branch, 0.03) - fit(~branch, 0.03))) ** 2
     k = math.exp(log_k)
     return k, k * math.sqrt(var)
 
