@@ -158,3 +158,22 @@ def test_the_releasing_pass_cancels_a_drift_in_time(nominal, table, gripper) -> 
     assert abs(alone[0] - K_DISK) > 0.05 * K_DISK  # the drift matters: the test can fail
     assert joint[0] == pytest.approx(K_DISK, rel=0.02)
     assert joint[1] >= 0.5 * abs(alone[0] - K_DISK)
+
+
+def test_the_frame_of_a_lagging_finger_enters_the_sigma(gripper, table) -> None:
+    """With a lagging finger, a measured lock that sits where the onset alignment puts the model's
+    lock adds nothing to the sigma (the two frames agree); one 50 um off adds the difference of the
+    lagging finger's two shares (its half-contact stiffness times 50 um, > 1 mN), and leaves the
+    estimate itself unchanged."""
+    x = np.array([table.x_lock + 0.02 * MM, table.x_lock + 0.05 * MM])
+    f = np.array([3.0, 3.5])
+    pose = np.full(2, Pose.FULL_CONTACT)
+    kw = dict(pose=pose, finger_delay=0.8 * MM, onset_x=table.x_touch)
+    base = estimate_contact_forces(x, f, 0.01, D, gripper, **kw)
+    same = estimate_contact_forces(x, f, 0.01, D, gripper, lock_x=table.x_lock, **kw)
+    off = estimate_contact_forces(x, f, 0.01, D, gripper, lock_x=table.x_lock + 0.05 * MM, **kw)
+    np.testing.assert_allclose(same.distal_sigma, base.distal_sigma, rtol=1e-12)
+    np.testing.assert_allclose(off.distal, base.distal, rtol=1e-12)
+    share = np.abs(table.lagging_finger_force(x, 0.8 * MM) - table.lagging_finger_force(x - 0.05 * MM, 0.8 * MM))
+    assert np.all(share > 1e-3)
+    assert np.all(off.distal_sigma > base.distal_sigma)

@@ -225,7 +225,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     on_clamp = np.flatnonzero(codes > 0)
     end_of_clamping = int(on_clamp[np.argmax(x[on_clamp])]) if on_clamp.size else None
     if diameter is not None and diameter.diameter is not None and gripper is not None:
-        scale, scale_sigma, disk_k, disk_k_sigma = 1.0, 0.0, None, 0.0
+        scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
         region = next((r for r in pose.transition_regions
@@ -256,7 +256,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                                                      onset_x=onset_x, stiffness_scale=scale,
                                                      stiffness_scale_sigma=scale_sigma, finger_delay=delay,
                                                      contact_stiffness=disk_k,
-                                                     contact_stiffness_sigma=disk_k_sigma)
+                                                     contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock)
         except (ObjectSizeError, SolverError) as exc:
             # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
             notes.append(f"no contact forces: {exc}")

@@ -63,9 +63,13 @@ ratio at the lock (the last X the rigid model reaches).
 Uncertainty (1-sigma, per sample): ``sqrt((df/dF̂ sigma_F)^2 + (df/dd sigma_d)^2 + ...)``, the
 diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central difference), and
 likewise the finger delay's, the hinge factor's and the contact stiffness's given 1-sigma (central
-differences of the whole estimate).  Not in it: the hinge creep (a drift of X along the
-full-contact branch makes the disk look softer, and the onset alignment holds the creep offset of
-the proximal onset), and the split between two locked fingers (the estimate is their mean).
+differences of the whole estimate).  With a lagging finger and the measured lock (``lock_x``), the
+frame of X: the hinges' creep offset moves the free closing path fully but a blocked finger little
+(the twin's weight falls from 1 to 0.15 through half contact), so the X at which the lagging
+finger's share is read depends on where X is aligned; the share read with X aligned on the
+proximal onset (the estimate) and on the lock differ, and that difference is taken as its
+1-sigma.  Not in it: the split between two locked fingers (the estimate is their mean), and a
+diameter error beyond its stated sigma.
 """
 
 from __future__ import annotations
@@ -744,7 +748,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
                             onset_x: float | None = None, stiffness_scale: float = 1.0,
                             stiffness_scale_sigma: float = 0.0, finger_delay: float = 0.0,
                             finger_delay_sigma: float = 0.0, contact_stiffness: float | None = None,
-                            contact_stiffness_sigma: float = 0.0) -> ContactForceEstimate:
+                            contact_stiffness_sigma: float = 0.0, lock_x: float | None = None) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -785,6 +789,11 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         Kinetostatic method only.
     contact_stiffness_sigma : float
         Its 1-sigma [N/m].
+    lock_x : float or None
+        Measured X of the lock (:func:`lock_from_branch`).  With a lagging finger, full-contact
+        samples then carry the frame's uncertainty (module notes, uncertainty): X aligned on the
+        proximal onset and X aligned on the lock give the lagging finger two shares, and their
+        difference is a 1-sigma of it.
 
     Returns
     -------
@@ -812,6 +821,8 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
     if onset_x is not None:
         onset_x = require_finite(owner, "onset_x", onset_x, "m")
+    if lock_x is not None:
+        lock_x = require_finite(owner, "lock_x", lock_x, "m")
     table = contact_force_table(gripper, diameter)
     if pose is None:
         codes = table.model_pose(_aligned(table, x, onset_x))
@@ -861,6 +872,16 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     if k_c is not None and s_k > 0:
         h = min(s_k, 0.5 * k_c)
         add(forces(table, k=k_c + h), forces(table, k=k_c - h), 2 * h, s_k)
+    if lock_x is not None and delay > 0 and method == "kinetostatic" and np.any(full_rows):
+        # the lagging finger's share in the two frames (onset, lock); d(two)/d(share) = 2
+        x_on = _aligned(table, x, onset_x)
+        x_lk = x - (lock_x - table.x_lock)
+        lagging = full_rows & (x_on - delay < table.x_lock)
+        s_two = np.where(lagging, 2.0 * np.abs(table.lagging_finger_force(x_on, delay, scale)
+                                               - table.lagging_finger_force(x_lk, delay, scale)), 0.0)
+        # df/d(two) = (df/dF^) / (d(two)/dF^), the latter 2 while the lagging finger is in half contact
+        var_p = var_p + (0.5 * gp * s_two) ** 2
+        var_d = var_d + (0.5 * gd * s_two) ** 2
     defined = np.ones(x.size, bool) if method == "kinetostatic" else codes != Pose.HALF_CONTACT
     return ContactForceEstimate(proximal=fp, distal=fd, proximal_sigma=np.sqrt(var_p), distal_sigma=np.sqrt(var_d),
                                 method=method, pose=codes, defined=defined)
