@@ -36,8 +36,8 @@ symmetric: each finger carries half the actuator force, eq 6):
       ``s/2 (F_free(X) + F(X - delay) - F_free(X - delay))`` with ``F`` the model's force curve
       on the disk (:meth:`ContactForceTable.lagging_finger_force`; against the two-finger model
       with the twin's rotated left finger its share is within ~0.01 N, where the nominal finger
-      shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).  The contact forces above then use twice the
-      leading finger's share in place of F̂.
+      shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).
+      The contact forces above then use twice the leading finger's share in place of F̂.
     * both fingers locked (the lagging finger's X - delay past the model's lock): how F̂ splits
       between two locked fingers depends on where each one locked - a lateral placement of the
       disk of 10 um moves one finger's lock against the other's and the split by ~0.1-0.3 N -
@@ -74,6 +74,7 @@ diameter error beyond its stated sigma.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -267,6 +268,9 @@ class ContactForceTable:
 def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceTable:
     """Tabulate one finger's model contact forces on a rigid centred disk (module notes).
 
+    The last few tables are kept (per model object and diameter): one analysis asks for the same
+    table from the hinge factor, the stiffness fit and the estimate.
+
     Parameters
     ----------
     gripper : GripperModel
@@ -281,7 +285,12 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
     """
     if not isinstance(gripper, GripperModel):
         raise InputError(f"contact_force_table: gripper must be a sensgrip.mechanics.GripperModel, got {gripper!r}")
-    diameter = require_positive("contact_force_table", "diameter", diameter, "m")
+    return _table(gripper, require_positive("contact_force_table", "diameter", diameter, "m"))
+
+
+@functools.lru_cache(maxsize=16)
+def _table(gripper: GripperModel, diameter: float) -> ContactForceTable:
+    """:func:`contact_force_table` after validation (a GripperModel hashes by identity; the table is frozen)."""
     stroke = gripper.design.slider.stroke
     result = gripper.sweep(np.linspace(0.0, stroke, TABLE_POINTS), Disk(diameter), f_max=_LOCK_PROBE_FORCE)
     touches = [e for e in result.events if e.finger == "r" and e.contact == "proximal" and e.kind == "touch"]
@@ -580,8 +589,7 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
                 r[part] -= np.mean(r[part])
         return r
 
-    def fit(use: np.ndarray, tol: float) -> float:
-        lo, hi = (math.log(v) for v in CONTACT_STIFFNESS_RANGE)
+    def fit(use: np.ndarray, tol: float, lo: float, hi: float) -> float:
         golden = 0.5 * (math.sqrt(5.0) - 1.0)
         c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
         fc, fd = float(np.sum(residual(c, use) ** 2)), float(np.sum(residual(d, use) ** 2))
@@ -597,7 +605,7 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
         return 0.5 * (lo + hi)
 
     every = np.ones(rows.size, dtype=bool)
-    log_k = fit(every, 0.01)  # 1 % in k
+    log_k = fit(every, 0.01, *(math.log(v) for v in CONTACT_STIFFNESS_RANGE))  # 1 % in k
     edge = [math.log(v) for v in CONTACT_STIFFNESS_RANGE]
     if min(abs(log_k - e) for e in edge) < 0.05:
         return None  # at the end of the range: the branch does not tell the disk's stiffness
@@ -611,7 +619,9 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     if np.count_nonzero(branch) >= 10 and float(np.ptp(two[branch])) >= _MIN_FIT_RISE:
         # each pass alone: the creep's drift biases them in opposite senses; half their spread is
         # the part of it the joint fit may keep (observed, so it belongs in the stated sigma)
-        var += (0.5 * (fit(branch, 0.03) - fit(~branch, 0.03))) ** 2
+        # (searched within a factor e of the joint fit, 3 % in k)
+        near = (log_k - 1.0, log_k + 1.0)
+        var += (0.5 * (fit(branch, 0.03, *near) - fit(~branch, 0.03, *near))) ** 2
     k = math.exp(log_k)
     return k, k * math.sqrt(var)
 
