@@ -16,8 +16,9 @@ one window at a time:
    given, else the inverse of the design's kinetostatic model
    (:func:`~sensgrip.estimation.size.diameter_from_model`) when a design is given;
 6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
-   kinetostatic method, hinge factor from the force at the clamping distal onset when there is
-   one), reported at the end of clamping: the sample of largest X on the clamping path.
+   kinetostatic method; when a clamping distal onset is detected, the hinge factor from the force
+   at the lock, the kink of X(F^) there, and the disk's contact stiffness from the full-contact
+   branch), reported at the end of clamping: the sample of largest X on the clamping path.
 
 Nothing is guessed: a grasp with no detected onset has no diameter and no contact forces.
 """
@@ -233,23 +234,28 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         delay = 0.0 if region is None else region.width
         if full is not None:
             try:
-                # the lock at the kink of F^(X), not at the onset sample (contact_forces.lock_from_branch)
+                # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
                 x_lock, f_lock, f_lock_sigma = lock_from_branch(x, fe.force, pose.path, full.index, window=interval,
                                                                 force_sigma=float(fe.sigma[full.index]))
                 scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
                                                            finger_delay=delay, position_at_lock=x_lock,
                                                            onset_x=onset_x)
-                measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
-                                                         gripper, stiffness_scale=scale, finger_delay=delay,
-                                                         onset_x=onset_x, pose=pose.pose)
-                if measured is not None:
-                    disk_k, disk_k_sigma = measured
-                    # the compliant touch, not the rigid lock, is where the measured kink lies
-                    scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
-                                                               finger_delay=delay, position_at_lock=x_lock,
-                                                               onset_x=onset_x, contact_stiffness=disk_k)
             except (ObjectSizeError, InputError, SolverError) as exc:
                 notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
+            if x_lock is not None:
+                try:
+                    measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
+                                                             gripper, stiffness_scale=scale, finger_delay=delay,
+                                                             onset_x=onset_x, pose=pose.pose)
+                    if measured is not None:
+                        disk_k, disk_k_sigma = measured
+                        # the compliant touch, not the rigid lock, is where the measured kink lies
+                        scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
+                                                                   finger_delay=delay, position_at_lock=x_lock,
+                                                                   onset_x=onset_x, contact_stiffness=disk_k)
+                except (ObjectSizeError, InputError, SolverError) as exc:
+                    disk_k, disk_k_sigma = None, 0.0
+                    notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
         try:
             contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
                                                      diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
