@@ -21,8 +21,9 @@ one window at a time:
    diameter).  The regression path does not: its calibration disks carried the same relaxation
    when it was fitted, as the thesis's did;
 6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
-   kinetostatic method, hinge factor from the force at the clamping distal onset when there is
-   one), reported at the end of clamping: the sample of largest X on the clamping path.
+   kinetostatic method; when a clamping distal onset is detected, the hinge factor from the force
+   at the lock, the kink of X(F^) there, and the disk's contact stiffness from the full-contact
+   branch), reported at the end of clamping: the sample of largest X on the clamping path.
 
 Nothing is guessed: a grasp with no detected onset has no diameter and no contact forces.
 """
@@ -35,7 +36,13 @@ import numpy as np
 
 from sensgrip.design.model import GripperDesign
 from sensgrip.errors import ConvergenceError, InputError, LogFormatError, ObjectSizeError, SolverError
-from sensgrip.estimation.contact_forces import ContactForceEstimate, estimate_contact_forces, hinge_scale_from_lock
+from sensgrip.estimation.contact_forces import (
+    ContactForceEstimate,
+    contact_stiffness_from_branch,
+    estimate_contact_forces,
+    hinge_scale_from_lock,
+    lock_from_branch,
+)
 from sensgrip.estimation.force import (
     ForceCalibration,
     ForceEstimate,
@@ -253,7 +260,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     contact_forces = None
     end_of_clamping = _end_of_clamping(x, pose.path)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
-        scale = 1.0
+        scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
         region = next((r for r in pose.transition_regions
@@ -261,15 +268,35 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         delay = 0.0 if region is None else region.width
         if full is not None:
             try:
-                scale, _ = hinge_scale_from_lock(float(fe.force[full.index]), float(fe.sigma[full.index]),
-                                                 diameter.diameter, gripper, finger_delay=delay,
-                                                 position_at_lock=float(x[full.index]), onset_x=onset_x)
+                # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
+                x_lock, f_lock, f_lock_sigma = lock_from_branch(x, fe.force, pose.path, full.index, window=interval,
+                                                                force_sigma=float(fe.sigma[full.index]))
+                scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
+                                                           finger_delay=delay, position_at_lock=x_lock,
+                                                           onset_x=onset_x)
             except (ObjectSizeError, InputError, SolverError) as exc:
                 notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
+            if x_lock is not None:
+                try:
+                    measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
+                                                             gripper, stiffness_scale=scale, finger_delay=delay,
+                                                             onset_x=onset_x, pose=pose.pose)
+                    if measured is not None:
+                        disk_k, disk_k_sigma = measured
+                        # the compliant touch, not the rigid lock, is where the measured kink lies
+                        scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
+                                                                   finger_delay=delay, position_at_lock=x_lock,
+                                                                   onset_x=onset_x, contact_stiffness=disk_k)
+                except (ObjectSizeError, InputError, SolverError) as exc:
+                    disk_k, disk_k_sigma = None, 0.0
+                    notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
         try:
             contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
                                                      diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
-                                                     onset_x=onset_x, stiffness_scale=scale, finger_delay=delay)
+                                                     onset_x=onset_x, stiffness_scale=scale,
+                                                     stiffness_scale_sigma=scale_sigma, finger_delay=delay,
+                                                     contact_stiffness=disk_k,
+                                                     contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock)
         except (ObjectSizeError, SolverError) as exc:
             # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
             notes.append(f"no contact forces: {exc}")
