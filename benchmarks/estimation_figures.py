@@ -60,6 +60,7 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
@@ -318,24 +319,10 @@ def pose_repetitions(kind: str, seed: int) -> dict[str, Any]:
 
 _CHILD = r"""
 import json, resource, sys, time
-import numpy as np
-from sensgrip.backends.twin import TwinBackend
-import dataclasses
-from sensgrip.experiments import Calibration, Chirp, Grasp, run
+sys.path.insert(0, sys.argv[2])  # benchmarks/: the log is built by analyze_profile.throughput_log
+from analyze_profile import throughput_log
 from sensgrip.estimation.analyze import analyze_arrays
-from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
-from sensgrip.units import MM
-n_target = int(sys.argv[1])
-b = TwinBackend()
-cal = calibrate_log(run(Calibration(), b, seed=0))  # the default: kriging, with the stage dynamics
-cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=0), cal.params.k))
-g = run(Grasp(diameter=92 * MM, periods=2.0), b, seed=0)
-t1, i1, x1 = g.time, g.channel("i_vcm_a"), g.channel("x_act_m")
-reps = max(1, n_target // t1.size)
-period = t1[-1] + (t1[1] - t1[0])
-t = (t1[None, :] + period * np.arange(reps)[:, None]).ravel()
-i = np.tile(i1, reps); x = np.tile(x1, reps)
-del g
+cal, t, i, x = throughput_log(int(sys.argv[1]))  # the default calibration (kriging) with the stage dynamics
 t0 = time.perf_counter()
 res = analyze_arrays(t, i, x, cal)
 wall = time.perf_counter() - t0
@@ -345,7 +332,8 @@ print(json.dumps({"n": int(t.size), "wall_s": wall, "peak_bytes": peak, "onsets"
 
 
 def throughput(n: int) -> dict[str, Any]:
-    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n)], capture_output=True, text=True, check=False)
+    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n), str(FilePath(__file__).resolve().parent)],
+                          capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"}
     return json.loads(proc.stdout.strip().splitlines()[-1])
