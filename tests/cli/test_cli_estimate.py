@@ -51,6 +51,10 @@ def test_analyze_json_contract(logs, capsys):
     assert data["object_diameter_method"] == "model"
     assert set(data["contact_forces_n"]) >= {"proximal", "distal"}
     assert set(data["drive_stiffness_n_per_m"]) == {"no_contact", "half_contact", "full_contact"}
+    # the model's diameter removed the hinges' relaxation fitted to the free path: stated in SI with its sigma
+    relax = data["relaxation"]
+    assert {"fraction", "time_constant_s", "offset_at_onset_m", "offset_at_onset_uncertainty_m"} <= set(relax)
+    assert abs(relax["offset_at_onset_m"]) < 0.5e-3 and relax["offset_at_onset_uncertainty_m"] > 0.0
     assert plot.stat().st_size > 10_000
 
 

@@ -40,6 +40,10 @@ def test_recovers_the_relaxation_it_was_made_with(nylon):
     t, x, force, s_true = _free_log(nylon, g=1.2, beta=0.12, tau=5.0, u0=0.5 * MM, noise=2e-3, seed=1)
     fit = fit_free_relaxation(t, x, force, np.ones(t.size, dtype=bool), nylon, label_paths(x))
     s, sigma = fit.offset(t, x)
+    # the causal low-pass: the value at one sample from the prefix alone is the same to round-off
+    assert fit.offset_at(t, x, 20_000) == pytest.approx((s[20_000], sigma[20_000]), rel=1e-9, abs=1e-15)
+    with pytest.raises(InputError, match="index must be a sample"):
+        fit.offset_at(t, x, t.size)
     assert fit.fraction == pytest.approx(0.12, rel=0.05)
     assert fit.time_constant == pytest.approx(5.0, rel=0.05)
     assert fit.hinge_scale == pytest.approx(1.2, rel=0.01)

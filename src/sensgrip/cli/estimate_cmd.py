@@ -220,6 +220,11 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
     d = result.diameter
     if d is not None and d.diameter is not None:
         click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({d.method})")
+        if result.relaxation is not None and result.relaxation_at_onset is not None:
+            s, s_sigma = result.relaxation_at_onset
+            click.echo(f"  hinge relaxation at the onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm removed first "
+                       f"(beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} s, "
+                       "fitted to the free path)")
     forces = summary["contact_forces_n"]
     if forces is not None:
         click.echo(f"contact forces at the end of clamping: proximal {forces['proximal']:.3f} +- "

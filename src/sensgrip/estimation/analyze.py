@@ -325,9 +325,8 @@ def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarra
     except (InputError, SolverError, ConvergenceError) as exc:
         notes.append(f"no relaxation correction of the onset (the model's diameter assumes unrelaxed hinges): {exc}")
         return None, None
-    s, s_sigma = fit.offset(t, x)
     # the onset lies between samples: the offset varies over seconds, the sample's value serves
-    return fit, (float(s[onset.index]), float(s_sigma[onset.index]))
+    return fit, fit.offset_at(t, x, onset.index)
 
 
 def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | GripperModel | None = None,

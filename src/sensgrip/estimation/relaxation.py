@@ -33,11 +33,12 @@ slider as the unrelaxed model does at ``X - s``,
 Identifiability: ``g`` scales the force, ``beta`` the part of it that lags the slider.  They
 separate when the log's motion is not much slower than tau (the thesis's 0.3 rad/s sine and a
 tau of seconds: the low-pass lags by ~50 deg).  The fit is separable: for a given tau it is linear
-in ``(g, g beta, g beta u_0)`` after a first-order expansion of ``F_free``, which a log-spaced tau
-search solves; the exact nonlinear model is then refined by bounded least squares over all four.
-What limits it on the twin: the left finger is printed rotated (its free force curve is not the
-nominal one the model has), and F̂'s own slowly varying error; on the default twin the offset at
-the onset comes out within ~20 um of the truth (``benchmarks/estimation_figures.py``).
+in ``(g, g beta, g beta u_0)`` after a first-order expansion of ``F_free`` about the current
+offset, so Gauss-Newton on the exact model converges in a few linear solves; tau is found by a
+log-spaced search refined by a bounded scalar minimisation.  What limits it on the twin is F̂'s
+own error shared by the log's samples (with the true force the offset comes out within 2 um): on
+the default twin the offset at the onset is within 11 um of the twin's creep (median; worst
+65 um; 95 % within the stated 2 sigma) over 140 logs (``benchmarks/estimation_figures.py``).
 
 Samples used: the detected no-contact samples (``mask``), with a guard of travel
 (``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does
@@ -49,7 +50,8 @@ times the residual's integrated autocorrelation time (the residual of a force mo
 the encoder's periodic error and the calibration's slowly varying error are correlated over many
 samples, and a covariance from white noise would state far too small an error), plus the share
 of F̂'s errors that every sample has in common (``error_modes``: the calibration's parameter
-covariance and the stage dynamics' uncertainty, :func:`sensgrip.estimation.force.force_error_modes`),
+covariance, the run's own offset and the stage dynamics' uncertainty,
+:func:`sensgrip.estimation.force.force_error_modes`),
 propagated through the fit's linear response: on the twin that share dominates, because with one
 drive frequency the hinge factor and the in-phase part of the relaxation are nearly confounded
 and a calibration slope error moves them both.  The 1-sigma of the offset at a sample follows by
@@ -65,8 +67,8 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -93,7 +95,7 @@ __all__ = [
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 30 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
-#: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit under ~0.1 s and
+#: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit at ~0.1-0.2 s and
 #: leave the estimate's noise far below the residual's correlated part
 MAX_FIT_SAMPLES = 20_000
 #: fewest no-contact samples a fit accepts (four unknowns and a residual autocorrelation)
@@ -238,6 +240,19 @@ class FreeRelaxationFit:
         cov = np.asarray(self.covariance)
         var = np.einsum("ij,jk,ik->i", grad, cov, grad)
         return s, np.sqrt(np.maximum(var, 0.0))
+
+    def offset_at(self, t: np.ndarray, position: np.ndarray, index: int) -> tuple[float, float]:
+        """The offset and its 1-sigma at sample ``index`` of the fitted log [m].
+
+        The low-pass is causal, so only the samples up to ``index`` are filtered (a long log is not
+        filtered whole for one value).
+        """
+        n = np.asarray(t).shape[0] if np.ndim(t) == 1 else 0
+        if not (isinstance(index, (int, np.integer)) and 0 <= index < n):
+            raise InputError(f"FreeRelaxationFit.offset_at: index must be a sample of the log (0..{n - 1}), "
+                             f"got {index!r}")
+        s, sigma = self.offset(t[: index + 1], position[: index + 1])
+        return float(s[-1]), float(sigma[-1])
 
     def to_dict(self) -> dict[str, float | int]:
         """JSON-ready SI values."""
