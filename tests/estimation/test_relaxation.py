@@ -99,3 +99,25 @@ def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin
     # the diameter within 3 stated sigma (the sigma carries the onset, the reading's zero and the fit)
     assert abs(res.diameter.diameter - eff) < 3.0 * res.diameter.uncertainty
     assert math.isfinite(res.relaxation.time_constant)
+
+
+def test_a_log_the_fit_refuses_keeps_the_onset_and_says_so(monkeypatch, nylon, twin_backend, calibration_log):
+    """No fit (here forced): the model inverts the onset as it is, its sigma carries the unfitted relaxation."""
+    import sensgrip.estimation.analyze as analyze_module
+    from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
+    from sensgrip.estimation.size import X_ZERO_REPEATABILITY, diameter_from_model
+
+    def refuse(*args, **kwargs):
+        raise InputError("fit_free_relaxation: the free samples span 0.100 mm of travel on the releasing path")
+
+    monkeypatch.setattr(analyze_module, "fit_free_relaxation", refuse)
+    cal = calibrate_log(calibration_log)
+    log = run(Grasp(diameter=88.0 * MM, periods=1.5), twin_backend, seed=3)
+    res = analyze(log, cal, design=nylon)
+    onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert res.relaxation is None and res.relaxation_at_onset is None
+    assert any("no relaxation correction" in n and "releasing path" in n for n in res.notes)
+    plain = diameter_from_model(onset.x, onset.uncertainty, nylon,
+                                model_sigma_x=math.hypot(X_ZERO_REPEATABILITY, UNFITTED_RELAXATION_SIGMA))
+    assert res.diameter.diameter == pytest.approx(plain.diameter, abs=1e-12)
+    assert res.diameter.uncertainty == pytest.approx(plain.uncertainty, rel=1e-9)

@@ -51,7 +51,6 @@ from sensgrip.estimation.force import (
     slider_motion,
 )
 from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
-from sensgrip.estimation.relaxation import FreeRelaxationFit, fit_free_relaxation
 from sensgrip.estimation.pose import (
     ESTIMATED_POSES,
     ContactOnset,
@@ -62,7 +61,14 @@ from sensgrip.estimation.pose import (
     label_paths,
     path_runs,
 )
-from sensgrip.estimation.size import DiameterEstimate, SizeModel, diameter_from_model, diameter_from_regression
+from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA, FreeRelaxationFit, fit_free_relaxation
+from sensgrip.estimation.size import (
+    X_ZERO_REPEATABILITY,
+    DiameterEstimate,
+    SizeModel,
+    diameter_from_model,
+    diameter_from_regression,
+)
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
@@ -250,7 +256,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         if clamp is not None:
             relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, pose, gripper, clamp, notes)
         if at_onset is None:
-            diameter = diameter_from_model(onset_x, onset_s, gripper)
+            # no fit: the onset as it is, with the relaxation it may carry in its sigma
+            diameter = diameter_from_model(onset_x, onset_s, gripper,
+                                           model_sigma_x=float(np.hypot(X_ZERO_REPEATABILITY, UNFITTED_RELAXATION_SIGMA)))
         else:
             diameter = diameter_from_model(onset_x - at_onset[0], float(np.hypot(onset_s, at_onset[1])), gripper)
     else:

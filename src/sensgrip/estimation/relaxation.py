@@ -87,6 +87,7 @@ __all__ = [
     "FreeRelaxationFit",
     "MAX_FIT_SAMPLES",
     "MIN_FIT_SAMPLES",
+    "UNFITTED_RELAXATION_SIGMA",
     "fit_free_relaxation",
     "lowpass_zero_state",
     "uniform_log",
@@ -116,6 +117,12 @@ _G_BOUNDS = (0.1, 10.0)
 #: ``beta X`` follows the slider without lag and the force cannot tell it from a softer hinge
 #: (a 2 mN-noise log made with no relaxation then fitted 0.01 at 10 ms, 40 um of offset)
 DEFAULT_TAU_BOUNDS = (0.2, 200.0)
+#: 1-sigma of the relaxation offset at an onset when it cannot be fitted (a one-way approach, a
+#: stream) [m]: on the twin (whose creep is tuned to III.H's clamp/release shift) the offset at
+#: the clamping onset over the 140 default-twin logs of benchmarks/estimation_figures.py has |s|
+#: median 36 um, largest 109 um; 50 um puts ~93 % of them within 2 sigma.  A rig's own size: the
+#: offset ``sensgrip analyze --design`` fits on an Experiment-2 log
+UNFITTED_RELAXATION_SIGMA = 50.0e-6
 #: Gauss-Newton steps per tau and the offset change that ends them [m] (the model is nearly
 #: linear in the offset: 3-5 steps reach 1 nm)
 _GN_ITER = 50

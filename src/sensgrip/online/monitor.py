@@ -101,6 +101,7 @@ from sensgrip.estimation.pose import (
     Pose,
     detect_contact_onsets,
 )
+from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
 from sensgrip.estimation.size import (
     X_ZERO_REPEATABILITY,
     DiameterEstimate,
@@ -119,11 +120,8 @@ __all__ = ["STREAM_METHODS", "Monitor", "SigmaTable", "MonitorConfig", "MonitorR
 STREAM_METHODS = ("threshold",)
 #: amplifier output limit [A], thesis 5.5.5 (sensgrip.devices.amplifier.AmplifierParams)
 SATURATION_CURRENT = AmplifierParams().current_limit
-#: default 1-sigma of the unmodelled relaxation offset at the onset [m]: on the twin (whose creep is
-#: tuned to III.H's clamp/release shift) the offset at the clamping onset over the 140 default-twin
-#: logs of benchmarks/estimation_figures.py has |s| median 36 um, largest 109 um; 50 um puts ~93 %
-#: of them within 2 sigma.  A rig's own value: the offset ``sensgrip analyze --design`` reports
-RELAXATION_SIGMA = 50.0e-6
+#: default 1-sigma of the unmodelled relaxation offset at the onset [m] (the estimation's, with its source)
+RELAXATION_SIGMA = UNFITTED_RELAXATION_SIGMA
 #: envelope steps between two confirmation attempts after a trigger [m]: two encoder counts of 1 um
 _CONFIRM_STEP = 2.0e-6
 #: travel before a trigger from which the detector's window starts [m]: five intervals of 0.2 mm,
