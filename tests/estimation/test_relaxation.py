@@ -121,3 +121,31 @@ def test_a_log_the_fit_refuses_keeps_the_onset_and_says_so(monkeypatch, nylon, t
                                 model_sigma_x=math.hypot(X_ZERO_REPEATABILITY, UNFITTED_RELAXATION_SIGMA))
     assert res.diameter.diameter == pytest.approx(plain.diameter, abs=1e-12)
     assert res.diameter.uncertainty == pytest.approx(plain.uncertainty, rel=1e-9)
+
+
+def test_force_error_modes_contract(calibration_log):
+    """The shared error modes of F̂: eq 20's columns with the calibration's covariance, the run's offset
+    with the repeatability's variance, and the dynamics' two columns only when the motion is given."""
+    import dataclasses
+
+    from sensgrip.estimation.force import StageDynamics, calibration_design_matrix, force_error_modes
+
+    cal = calibrate_log(calibration_log)
+    i = np.linspace(0.1, 1.2, 50)
+    x = np.linspace(0.0, 6e-3, 50)
+    d, s = force_error_modes(cal, i, x)
+    p = len(cal.parameter_names)
+    assert d.shape == (50, p + 1) and s.shape == (p + 1, p + 1)
+    np.testing.assert_array_equal(d[:, :p], calibration_design_matrix(i, x, cal.params.x0, cal.fit_offset))
+    np.testing.assert_array_equal(d[:, p], 1.0)
+    np.testing.assert_array_equal(s[:p, :p], cal.total_covariance)
+    assert s[p, p] == pytest.approx(cal.run_repeatability_std ** 2, rel=1e-12)
+    dyn = StageDynamics(moving_mass=0.17, damping=0.6, rel_uncertainty=0.1)
+    cal_dyn = dataclasses.replace(cal, dynamics=dyn)
+    v, acc = np.full(50, 1e-3), np.full(50, 2e-2)
+    d2, s2 = force_error_modes(cal_dyn, i, x, v, acc)
+    assert d2.shape == (50, p + 3)
+    np.testing.assert_array_equal(d2[:, -2:], np.column_stack([-acc, -v]))
+    assert np.diag(s2)[-2:] == pytest.approx([(0.1 * 0.17) ** 2, (0.1 * 0.6) ** 2], rel=1e-12)
+    # without the motion the dynamics add nothing (the caller did not give what they act on)
+    assert force_error_modes(cal_dyn, i, x)[0].shape == (50, p + 1)
