@@ -307,3 +307,29 @@ def test_event_history_is_bounded(calibration):
     assert len(_kinds(events, EventKind.TURN)) >= 18
     assert len(monitor.events) == 4
     assert list(monitor.events) == events[-4:]
+
+
+def test_a_long_lived_monitor_searches_a_grasp_that_opens_less_than_an_earlier_one(calibration, gripper, twin_backend):
+    """Two grasps in one stream, the second opening 1.5 mm less than the first (0.5 - 0.6 A at the bottom
+    of its sine instead of 0.5 - 0.9 A): the open end is the lowest X since the last lift-off, not the
+    lowest ever, so the second grasp's clamping branch is searched and its onset found."""
+    from sensgrip.experiments import Grasp, run
+
+    first = run(Grasp(diameter=92.0 * MM, periods=1.5), twin_backend, seed=3)
+    second = run(Grasp(diameter=92.0 * MM, amplitude=0.6, periods=1.5), twin_backend, seed=3)  # the same rig
+    t1, i1, x1 = _inputs(first)
+    t2, i2, x2 = _inputs(second)
+    assert float(np.min(x2)) > float(np.min(x1)) + 1e-3  # the premise: the second opens far less
+    monitor = Monitor(MonitorConfig(calibration, gripper=gripper, starts_open=False))
+    t = np.r_[t1, t1[-1] + (t1[1] - t1[0]) + t2]
+    events = feed(monitor, t, np.r_[i1, i2], np.r_[x1, x2])
+    halves = _kinds(events, EventKind.HALF_CONTACT)
+    lifts = _kinds(events, EventKind.LIFT_OFF)
+    # first log: its second clamping pass (from its open end); the second log's first releasing pass
+    # lifts that grasp off, then its second clamping pass comes from the new, higher open end
+    assert len(halves) == 2 and len(lifts) == 1 and halves[0].t < lifts[0].t < halves[1].t
+    # the monitor refines with the breakpoint detector on the branch; offline it sees the whole path:
+    # within two of the offline onset's sigma plus one encoder count, as inside the controller
+    offline = analyze(second, calibration, gripper).pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert offline is not None
+    assert abs(halves[1].x - offline.x) <= 2.0 * offline.uncertainty + 1e-6

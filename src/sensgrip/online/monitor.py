@@ -29,7 +29,9 @@ feeds them one sample or one window at a time:
   called on the window of the current clamping branch once the trailing stiffness has risen
   through the method's level and the slider has gone far enough past it for the detector's hold
   to be decidable.  A clamping branch that starts from the open end (as offline: its smallest X
-  within an interval of the smallest X seen) is searched; the onset is the detector's, so it
+  within an interval of the smallest X seen - since the last lift-off, so that a long-lived
+  monitor also searches a later grasp that opens less than an earlier one) is searched; the
+  onset is the detector's, so it
   matches the offline :func:`~sensgrip.estimation.analyze.analyze` with the same ``method`` on
   the same samples (``open_skip`` = 0, the default; a controller starting at rest leaves out the
   first millimetre, see :class:`MonitorConfig`).  Only the ``"threshold"`` method (thesis III.E) is streamed: its answer on
@@ -852,6 +854,10 @@ class Monitor:
             self._search = _HALF
             self._half = self._full = None
             self._grasp_id += 1
+            # a new grasp cycle: its open end is the lowest X from here on, not the lowest ever (a
+            # later grasp that opens less, or creep that leaves the gripper a little more closed,
+            # would otherwise never come "from the open end" again)
+            self._x_open = position
             return [MonitorEvent(EventKind.LIFT_OFF, self._k - 1, t, position,
                                  detail=f"opened past the half-contact onset {half.x:.6g} m")]
         cfg = self.config
