@@ -452,11 +452,11 @@ class RobotiqEmulator:
     def _renew_monitor(self) -> None:
         """A fresh monitor from here, the open gripper (after the activation and after each full opening).
 
-        The monitor judges whether a clamping branch starts from the open end by the lowest X it
-        has seen; over many grasps that end moves (the printed hinges creep: +0.08 mm after a
-        3 s hold at 2.5 N on the twin; the ringing after a ramp) and a grasp whose branch starts
-        more than the 0.2 mm interval above it would not be searched.  A new session per
-        opening keeps the open end where the gripper is.
+        The monitor judges whether a clamping branch starts from the open end by the lowest X
+        since its last lift-off; an opening with no contact (a go-to that never touched) or the
+        ringing after a ramp still leaves that end where it was (the printed hinges creep: +0.08 mm
+        after a 3 s hold at 2.5 N on the twin).  A new session per opening keeps the open end
+        where the gripper is, and each grasp's events and caches its own.
         """
         self.monitor = Monitor(self.monitor.config)
         smp = self._sample
