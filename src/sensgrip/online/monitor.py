@@ -42,7 +42,8 @@ feeds them one sample or one window at a time:
   monitor_speed.py prints the largest call).  The threshold fires on the drive stiffness, and a
   lagging second finger can keep one finger's contact below the level: on the controller's
   2 mm/s approach on the twin (``sensgrip grasp``) the threshold's onset was the *second*
-  finger's, 0.65 mm late, on 6 of 12 runs, a diameter 1.2-1.5 mm too small.  So a confirmed
+  finger's, 0.65 mm late, on the 88 mm disk on 3 of 4 rigs (each calibrated on its own
+  Experiment 1), a diameter 1.4 mm too small.  So a confirmed
   half-contact onset is located again (``refine``, default on) by the breakpoint detector on the
   branch from its start to the confirming sample - the window holds the whole free approach the
   breakpoint fit needs - and the breakpoint's onset replaces the threshold's when it lies at or
@@ -245,15 +246,15 @@ class MonitorConfig:
         Nominal sample rate [Hz] (the time-gap test).
     method : str
         Pose method (:data:`STREAM_METHODS`).
+    refine : bool
+        Locate a confirmed half-contact onset again with the offline breakpoint detector on the
+        clamping branch up to the confirming sample (module notes, "Onsets").  The event still
+        comes at the threshold's latency; its X, t and index are the breakpoint's.
     relaxation_sigma : float
         1-sigma of the hinges' relaxation offset at the onset, in slider travel [m], added to the
         model diameter's uncertainty: a stream has no free path both ways to fit it on
         (:mod:`sensgrip.estimation.relaxation`), so the model's inverse takes the onset as it
         is.  Default :data:`RELAXATION_SIGMA`.
-    refine : bool
-        Locate a confirmed half-contact onset again with the offline breakpoint detector on the
-        clamping branch up to the confirming sample (module notes, "Onsets").  The event still
-        comes at the threshold's latency; its X, t and index are the breakpoint's.
     open_skip : float
         Travel from the start of a searched clamping branch that is left out of the search [m]
         (beyond the interval the offline detector skips itself).  0 searches what the offline
