@@ -56,8 +56,8 @@ import numpy as np
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
 from sensgrip.devices.encoder import EncoderParams
+from sensgrip.estimation.analyze import contact_forces_along
 from sensgrip.estimation.calibration_file import calibrate_log
-from sensgrip.estimation.contact_forces import estimate_contact_forces, hinge_scale_from_lock
 from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.errors import InputError
 from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, pose_stiffness, repeatability
@@ -68,6 +68,9 @@ from sensgrip.mechanics import GripperModel, Pose
 from sensgrip.reference import THESIS
 from sensgrip.twin import Imperfections
 from sensgrip.units import MM
+
+#: drive-stiffness interval [m] (thesis 0.2 mm; detect_contact_onsets' default), the lock's fit window
+INTERVAL = 0.2 * MM
 
 try:  # est's detector (issue 7, section 3); absent until wip-est is merged
     from sensgrip.estimation.pose import detect_contact_onsets
@@ -179,7 +182,11 @@ def _backend(variant: str) -> TwinBackend:
 
 
 def _grasp(backend: TwinBackend, d_mm: float, seed: int, repetition: int = 0) -> Log:
-    return backend.execute(dataclasses.replace(GRASP, diameter=d_mm * MM).profile(repetition=repetition), seed=seed)
+    grasp = dataclasses.replace(GRASP, diameter=d_mm * MM)
+    # repetition r of a series starts r run spans in: it inherits the state the runs before it left
+    # (coil temperature, hinge creep), as the twin requires since issue 8 §4
+    t0 = repetition * Repeatability(grasp=grasp).run_span
+    return backend.execute(grasp.profile(t0=t0, repetition=repetition), seed=seed)
 
 
 def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
@@ -257,15 +264,15 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         est_d = ests.get("model, relaxation-corrected", ests["model"])
         tp, td = log.ground_truth("true_f_proximal_n"), log.ground_truth("true_f_distal_n")
         f_true = log.ground_truth("true_f_act_n")
-        k = on.distal_index
+        xs = log.channel("x_act_m")
         for method, force, label in (("kinetostatic", fe.force, "kinetostatic"), ("pivot", fe.force, "pivot"),
                                      ("kinetostatic", f_true, "kinetostatic, true F (diagnostic)")):
-            xs = log.channel("x_act_m")
-            scale, _ = hinge_scale_from_lock(float(force[k]), float(fe.sigma[k]), est_d.diameter, model,
-                                             finger_delay=on.delay, position_at_lock=float(xs[k]), onset_x=x)
-            cf = estimate_contact_forces(xs, force, fe.sigma, est_d.diameter, model, method=method,
-                                         diameter_sigma=est_d.uncertainty, pose=on.pose, onset_x=x,
-                                         stiffness_scale=scale, finger_delay=on.delay)
+            # analyze's own step 6: the hinge factor at the lock's kink, the disk's stiffness measured
+            cf = contact_forces_along(xs, force, fe.sigma, on.pose, on.path, model, est_d.diameter,
+                                      est_d.uncertainty, onset_x=x, full_index=on.distal_index,
+                                      finger_delay=on.delay, interval=INTERVAL, method=method)
+            if cf is None:
+                continue
             full = (on.pose == Pose.FULL_CONTACT) & (tp > 0) & (td > 0)
             for phal, est, tru, sig in (("proximal", cf.proximal, tp, cf.proximal_sigma),
                                         ("distal", cf.distal, td, cf.distal_sigma)):

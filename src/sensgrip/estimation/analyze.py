@@ -74,7 +74,7 @@ from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
 from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
 
-__all__ = ["AnalysisResult", "analyze", "analyze_arrays", "measured_inputs"]
+__all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along", "measured_inputs"]
 
 #: current channels an estimator may read, in order of preference
 CURRENT_CHANNELS = ("i_vcm_a", "i_cmd_a")
@@ -268,52 +268,98 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     contact_forces = None
     end_of_clamping = _end_of_clamping(x, pose.path)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
-        scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
         region = next((r for r in pose.transition_regions
                        if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
-        delay = 0.0 if region is None else region.width
-        if full is not None:
-            try:
-                # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
-                x_lock, f_lock, f_lock_sigma = lock_from_branch(x, fe.force, pose.path, full.index, window=interval,
-                                                                force_sigma=float(fe.sigma[full.index]))
-                scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
-                                                           finger_delay=delay, position_at_lock=x_lock,
-                                                           onset_x=onset_x)
-            except (ObjectSizeError, InputError, SolverError) as exc:
-                notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
-            if x_lock is not None:
-                try:
-                    measured = contact_stiffness_from_branch(x, fe.force, pose.path, full.index, diameter.diameter,
-                                                             gripper, stiffness_scale=scale, finger_delay=delay,
-                                                             onset_x=onset_x, pose=pose.pose)
-                    if measured is not None:
-                        disk_k, disk_k_sigma = measured
-                        # the compliant touch, not the rigid lock, is where the measured kink lies
-                        scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter.diameter, gripper,
-                                                                   finger_delay=delay, position_at_lock=x_lock,
-                                                                   onset_x=onset_x, contact_stiffness=disk_k)
-                except (ObjectSizeError, InputError, SolverError) as exc:
-                    disk_k, disk_k_sigma = None, 0.0
-                    notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
-        try:
-            contact_forces = estimate_contact_forces(x, fe.force, fe.sigma, diameter.diameter, gripper,
-                                                     diameter_sigma=diameter.uncertainty or 0.0, pose=pose.pose,
-                                                     onset_x=onset_x, stiffness_scale=scale,
-                                                     stiffness_scale_sigma=scale_sigma, finger_delay=delay,
-                                                     contact_stiffness=disk_k,
-                                                     contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock)
-        except (ObjectSizeError, SolverError) as exc:
-            # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
-            notes.append(f"no contact forces: {exc}")
+        contact_forces = contact_forces_along(
+            x, fe.force, fe.sigma, pose.pose, pose.path, gripper, diameter.diameter, diameter.uncertainty or 0.0,
+            onset_x=onset_x, full_index=None if full is None else full.index,
+            finger_delay=0.0 if region is None else region.width, interval=interval, notes=notes)
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
                           stiffness_median=median, diameter=diameter, contact_forces=contact_forces,
                           end_of_clamping=end_of_clamping, interval=interval, notes=tuple(notes),
                           relaxation=relaxation, relaxation_at_onset=at_onset)
+
+
+def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
+                         path: np.ndarray, gripper: GripperModel, diameter: float, diameter_sigma: float, *,
+                         onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
+                         method: str = "kinetostatic", notes: list[str] | None = None) -> ContactForceEstimate | None:
+    """Contact forces over a log from F̂ and the detected pose: step 6 of the module notes.
+
+    With a clamping distal onset (``full_index``) the hinge factor is read at the lock, the kink
+    of X(F̂) there (:func:`~sensgrip.estimation.contact_forces.lock_from_branch`), and the disk's
+    contact stiffness from the full-contact branch; without one, the model's hinge stiffness and a
+    rigid lock serve.  What cannot be measured is said in ``notes`` (appended to).
+
+    Parameters
+    ----------
+    position, force, force_sigma : numpy.ndarray
+        Slider position [m], F̂ and its 1-sigma [N] per sample.
+    pose, path : numpy.ndarray
+        Pose codes and path codes (+1 clamping, -1 releasing) per sample.
+    gripper : GripperModel
+        The design.
+    diameter, diameter_sigma : float
+        The object's estimated diameter and its 1-sigma [m].
+    onset_x : float or None
+        The clamping half-contact onset [m] (aligns the model's X).
+    full_index : int or None
+        Sample of the clamping full-contact onset, None when none was detected.
+    finger_delay : float
+        The second finger's lag, the width of transition region I [m].
+    interval : float
+        Drive-stiffness interval [m] (the lock's fit window).
+    method : str
+        ``"kinetostatic"`` or ``"pivot"`` (:data:`~sensgrip.estimation.contact_forces.CONTACT_FORCE_METHODS`).
+    notes : list of str, optional
+        Receives why a step was left out.
+
+    Returns
+    -------
+    ContactForceEstimate or None
+        None when the model has no grasp to tabulate at the diameter (a note says why).
+    """
+    notes = [] if notes is None else notes
+    x, f = position, force
+    scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
+    if full_index is not None:
+        try:
+            # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
+            x_lock, f_lock, f_lock_sigma = lock_from_branch(x, f, path, full_index, window=interval,
+                                                            force_sigma=float(force_sigma[full_index]))
+            scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
+                                                       finger_delay=finger_delay, position_at_lock=x_lock,
+                                                       onset_x=onset_x)
+        except (ObjectSizeError, InputError, SolverError) as exc:
+            notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
+        if x_lock is not None:
+            try:
+                measured = contact_stiffness_from_branch(x, f, path, full_index, diameter, gripper,
+                                                         stiffness_scale=scale, finger_delay=finger_delay,
+                                                         onset_x=onset_x, pose=pose)
+                if measured is not None:
+                    disk_k, disk_k_sigma = measured
+                    # the compliant touch, not the rigid lock, is where the measured kink lies
+                    scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
+                                                               finger_delay=finger_delay, position_at_lock=x_lock,
+                                                               onset_x=onset_x, contact_stiffness=disk_k)
+            except (ObjectSizeError, InputError, SolverError) as exc:
+                disk_k, disk_k_sigma = None, 0.0
+                notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
+    try:
+        return estimate_contact_forces(x, f, force_sigma, diameter, gripper, method=method,
+                                       diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
+                                       stiffness_scale=scale, stiffness_scale_sigma=scale_sigma,
+                                       finger_delay=finger_delay, contact_stiffness=disk_k,
+                                       contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock)
+    except (ObjectSizeError, SolverError) as exc:
+        # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
+        notes.append(f"no contact forces: {exc}")
+        return None
 
 
 def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarray, calibration: ForceCalibration,
