@@ -52,6 +52,18 @@ def test_recovers_the_relaxation_it_was_made_with(nylon):
     assert 0.0 < float(np.median(sigma)) < 0.1 * float(np.max(np.abs(s_true)))
 
 
+def test_a_jittered_time_axis_gives_the_same_relaxation(nylon):
+    # time stamps off by up to 2 % of the 1 ms step, not accumulating (a rig's logging clock): the
+    # offset moves by far less than its own noise-limited accuracy (0.1 um against ~1 um)
+    t, x, force, _ = _free_log(nylon, g=1.2, beta=0.12, tau=5.0, u0=0.5 * MM, noise=2e-3, seed=1)
+    t_j = t + np.random.default_rng(7).uniform(-0.01, 0.01, t.size) * 1e-3
+    paths = label_paths(x)
+    free = np.ones(t.size, dtype=bool)
+    s, _ = fit_free_relaxation(t, x, force, free, nylon, paths).offset(t, x)
+    s_j, _ = fit_free_relaxation(t_j, x, force, free, nylon, paths).offset(t_j, x)
+    assert np.max(np.abs(s_j - s)) < 1e-7
+
+
 def test_no_relaxation_gives_no_offset(nylon):
     # beta is bounded at 0: a gripper without creep must not be given one (2 um: the noise of a
     # 2 mN force over ~200 N/m of free stiffness, averaged over the log, is below 1 um)

@@ -85,6 +85,7 @@ __all__ = [
     "DEFAULT_GUARD",
     "DEFAULT_TAU_BOUNDS",
     "FreeRelaxationFit",
+    "JITTER_RTOL",
     "MAX_FIT_SAMPLES",
     "MIN_FIT_SAMPLES",
     "UNFITTED_RELAXATION_SIGMA",
@@ -93,6 +94,10 @@ __all__ = [
     "uniform_log",
 ]
 
+#: accepted spread of the time steps about their median [-]: 5 % of a 1 ms step is 50 us, a
+#: thousandth of the shortest relaxation time searched (DEFAULT_TAU_BOUNDS), while a logging PC's
+#: or a float32 time stamp's jitter is well below it; a dropped sample (100 %) is refused
+JITTER_RTOL = 0.05
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 30 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
@@ -150,18 +155,28 @@ def lowpass_zero_state(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
     tau : float
         Time constant [s].
     """
-    a = math.exp(-(t[1] - t[0]) / tau)
+    # the mean step: a rig's time stamps jitter (uniform_log accepts JITTER_RTOL of it), and a
+    # jitter that does not accumulate moves each sample by a fraction of a step, which a low-pass
+    # of tau >= 0.2 s does not see
+    a = math.exp(-(t[-1] - t[0]) / (t.size - 1) / tau)
     return lfilter([0.0, 1.0 - a], [1.0, -a], x)
 
 
 def uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Validated ``(t, position)`` of a uniformly sampled log (the low-pass steps by one sample)."""
+    """Validated ``(t, position)`` of a uniformly sampled log (the low-pass steps by one sample).
+
+    Steps may differ from their median by :data:`JITTER_RTOL` (time stamps of a real rig, or
+    float32 times); a gap or a reversed axis is refused.
+    """
     tt = as_signal(owner, "t", t, "s", min_samples=2)
     x = as_signal(owner, "position", position, "m", min_samples=2)
     require_same_length(owner, t=tt, position=x)
     dt = np.diff(tt)
-    if not (dt[0] > 0 and np.allclose(dt, dt[0], rtol=1e-6, atol=0.0)):
-        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s] (the low-pass steps by one sample)")
+    step = float(np.median(dt))
+    if not (step > 0 and np.all(np.abs(dt - step) <= JITTER_RTOL * step)):
+        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s], each step within "
+                         f"{JITTER_RTOL:.0%} of the median {step:.6g} s (the low-pass steps by one sample); "
+                         f"steps range {float(np.min(dt)):.6g}..{float(np.max(dt)):.6g} s")
     return tt, x
 
 
