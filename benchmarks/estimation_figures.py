@@ -72,7 +72,7 @@ from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
 from sensgrip.errors import ObjectSizeError
 from sensgrip.estimation.analyze import analyze
-from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
+from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp, encoder_periods_from_log
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     SHUNT_CURRENT_REL_UNCERTAINTY,
@@ -115,8 +115,12 @@ def backend_for(kind: str) -> TwinBackend:
 
 def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
     """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
-    the same rig, as ``sensgrip calibrate --frf`` makes it."""
-    cal = calibrate_log(run(Calibration(), backend, seed=seed), current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    the same rig, as ``sensgrip calibrate --frf`` makes it, and the encoder's period from a 92 mm grasp
+    of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm)."""
+    cal_log = run(Calibration(), backend, seed=seed)
+    first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed), first)
+    cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=periods)
     return dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
 
 

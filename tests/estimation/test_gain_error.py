@@ -8,7 +8,13 @@ import pytest
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
-from sensgrip.estimation.calibration_file import CalibrationFileError, calibrate_log, format_calibration, parse_calibration
+from sensgrip.estimation.calibration_file import (
+    CalibrationFileError,
+    calibrate_log,
+    encoder_periods_from_log,
+    format_calibration,
+    parse_calibration,
+)
 from sensgrip.estimation.force import StageDynamics, estimate_force_with_uncertainty, slider_motion
 from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
 
@@ -55,6 +61,37 @@ def test_parameters_fall_within_two_sigma_as_often_as_stated():
         hits_ols += np.abs(ols_values - TRUTH) <= 2.0 * ols.standard_errors
     assert np.all(hits / n >= 0.85), hits / n
     assert min(hits_ols[:2]) / n < 0.70, hits_ols / n
+
+
+def test_encoder_periods_restore_the_two_sigma_rate_under_a_periodic_reading_error():
+    """A reading error that repeats with position (|I| 7 um/A sin(2 pi X / 0.125 mm + phi), random phi, the
+    twin's main encoder harmonic) is not independent from row to row: Experiment 1's rows sit at positions
+    whose spacing is nearly commensurate with the period.  With the period given, each of a, b, c, K lies
+    within 2 sigma in >= 85 % of 20 rigs (95 % expected; binomial: P(<= 16 of 20) ~ 2 %); treated as
+    independent (no period), a and b do so at least 10 points less often (measured 0.83 against 0.97)."""
+    rng = np.random.default_rng(7)
+    period, amplitude = 0.125e-3, 7e-6
+    n = 20
+    hits = np.zeros(4)
+    hits_indep = np.zeros(4)
+    for _ in range(n):
+        i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3), noise=2e-4)
+        x_read = x + np.abs(i) * amplitude * np.sin(2.0 * np.pi * x / period + rng.uniform(0.0, 2.0 * np.pi))
+        fit = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(period,))
+        hits += np.abs(fit.theta - TRUTH) <= 2.0 * np.sqrt(np.diag(fit.covariance))
+        indep = fit_gain_error(i, x_read, f, rho=0.0133)
+        hits_indep += np.abs(indep.theta - TRUTH) <= 2.0 * np.sqrt(np.diag(indep.covariance))
+    assert np.all(hits / n >= 0.85), hits / n
+    assert min(hits_indep[:2]) <= min(hits[:2]) - 0.1 * n, (hits / n, hits_indep / n)
+
+
+def test_encoder_periods_are_validated():
+    rng = np.random.default_rng(1)
+    i, x, f = _rows(rng, lambda c: 0.0 * c)
+    with pytest.raises(InputError, match=r"encoder_periods must be positive and finite \[m\], got \(0.0,\)"):
+        fit_gain_error(i, x, f, rho=0.0133, encoder_periods=(0.0,))
+    with pytest.raises(InputError, match=r"encoder_periods must be a sequence of periods \[m\], got 0.000125"):
+        fit_gain_error(i, x, f, rho=0.0133, encoder_periods=0.125e-3)
 
 
 def test_leave_one_out_residuals_equal_refits_without_the_row():
@@ -108,6 +145,32 @@ def test_kriging_file_round_trip_and_tampering(calibration_log):
     text = format_calibration(cal).replace(f"c = {cal.params.c!r}", f"c = {cal.params.c * 1.01!r}")
     with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
         parse_calibration(text)
+
+
+def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, grasp_log_92):
+    """The twin's encoder error has its strongest line at 0.125 mm (4th harmonic of 0.5 mm,
+    sensgrip.devices.encoder); a grasp's strokes find it to 0.5 % (the periodogram's interpolated peak), and
+    a calibration fitted with it writes it (format 3) and rebuilds the same parameters from the file."""
+    first = calibrate_log(calibration_log)
+    periods = encoder_periods_from_log(grasp_log_92, first)
+    assert len(periods) == 1 and periods[0] == pytest.approx(0.125e-3, rel=5e-3)
+    cal = calibrate_log(calibration_log, encoder_periods=periods)
+    assert cal.gain_error.encoder_periods == periods
+    text = format_calibration(cal)
+    assert "format_version = 3" in text
+    back = parse_calibration(text)
+    assert back.gain_error.encoder_periods == periods
+    np.testing.assert_allclose(back.gain_error.theta, cal.gain_error.theta, rtol=1e-12)
+    # a version-3 file without the field is refused, naming it; a version-2 file (fitted with independent
+    # rows) is read with no period, i.e. as it was fitted
+    lines = [ln for ln in format_calibration(first).splitlines() if not ln.startswith("encoder_periods_m")]
+    with pytest.raises(CalibrationFileError, match=r"missing field 'gain_error.encoder_periods_m'"):
+        parse_calibration("\n".join(lines))
+    v2 = parse_calibration("\n".join(lines).replace("format_version = 3", "format_version = 2"))
+    assert v2.gain_error.encoder_periods == ()
+    np.testing.assert_allclose(v2.gain_error.theta, first.gain_error.theta, rtol=1e-12)
+    with pytest.raises(InputError, match=r"log must be a sensgrip Log"):
+        encoder_periods_from_log(np.zeros(3), first)
 
 
 def test_constant_model_keeps_the_thesis_fit(calibration_log):

@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 1
+    format_version = 3
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -70,6 +70,8 @@ __all__ = [
     "GAIN_MODELS",
     "calibrate_log",
     "dynamics_from_chirp",
+    "encoder_periods_from_log",
+    "ENCODER_PERIOD_BAND",
     "file_sha256",
     "read_calibration",
     "write_calibration",
@@ -78,9 +80,12 @@ __all__ = [
 #: value of the ``kind`` key that marks a calibration file
 CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 2 adds the kriging gain-error model ([gain_error], [rows]) and residual_band_eq20_n;
-#: version 1 files (eq 20 with a constant gain uncertainty) are still read
-FORMAT_VERSION = 2
-_READABLE_VERSIONS = (1, 2)
+#: version 3 adds gain_error.encoder_periods_m (required from version 3 on: a version-2 reader would
+#: ignore it and rebuild other parameters, so it refuses the file by its version instead).
+#: Version 1 and 2 files are still read: a version-2 kriging file was fitted with independent rows,
+#: i.e. no encoder periods, and is rebuilt with none (the same numbers as when it was written)
+FORMAT_VERSION = 3
+_READABLE_VERSIONS = (1, 2, 3)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -95,6 +100,18 @@ MIN_CALIBRATION_ROWS = 8
 _STEP_TOL = 1.0e-4
 # masses closer than this count as one load [kg] (0.1 g)
 _LOAD_TOL = 1.0e-4
+#: band of encoder periods searched by :func:`encoder_periods_from_log` [m], and the sliding
+#: window and grid step of the search: those of the local stiffness at its 0.2 mm interval
+#: (sensgrip.estimation.local_stiffness: 0.25 to 2.5 intervals, a 5-interval window, 40 steps
+#: per interval), where the same periodic error is found and removed
+ENCODER_PERIOD_BAND = (0.05e-3, 0.5e-3)
+_PERIOD_WINDOW = 1.0e-3
+_PERIOD_STEP = 5.0e-6
+#: shortest monotonic stroke searched for the periods [m]: four periods of the longest one
+_PERIOD_MIN_STROKE = 2.0e-3
+#: reversal of the position reading that ends a stroke [m]: 20 counts of the 1 um encoder, far
+#: above its read noise (0.2-0.4 um rms) and far below a grasp's millimetre strokes
+_PERIOD_HYSTERESIS = 20.0e-6
 
 
 class CalibrationFileError(InputError):
@@ -128,7 +145,8 @@ def _current_channel(log: Log) -> str:
 def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
                   fit_offset: bool = False, gain_model: str = "kriging",
-                  dynamics: StageDynamics | None = None) -> ForceCalibration:
+                  dynamics: StageDynamics | None = None,
+                  encoder_periods: tuple[float, ...] = ()) -> ForceCalibration:
     """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
 
     Parameters
@@ -156,6 +174,11 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     dynamics : StageDynamics, optional
         The stage's moving mass and damping (e.g. from :func:`dynamics_from_chirp`), stored with the
         calibration so that force estimates on a log with time become the force on the load.
+    encoder_periods : tuple of float
+        Periods in position of the encoder's reading error [m], e.g. :func:`encoder_periods_from_log`
+        on a grasp log of the same rig; the kriging fit then correlates the rows' reading errors by
+        their positions (:mod:`sensgrip.estimation.gain_error`, "Encoder").  Empty (default): the
+        rows' errors are independent.  Ignored by ``gain_model="constant"``.
 
     Raises
     ------
@@ -210,8 +233,66 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         return ForceCalibration(params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
                                 residual_std=fit.residual_std, residual_band=fit.max_abs_residual, **common)
     gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
-                          x0=fit.params.x0, fit_offset=fit_offset)
+                          x0=fit.params.x0, fit_offset=fit_offset, encoder_periods=encoder_periods)
     return _kriging_calibration(gain, **common)
+
+
+def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[float, ...]:
+    """The period of the encoder's position-periodic reading error, found in a log of the same rig.
+
+    The rig's encoder reads X with an error that repeats with position (thesis 5.5.4, 5.5.6;
+    :mod:`sensgrip.estimation.periodic_error`): along a monotonic stroke F^(X) carries it as a
+    ripple of that period.  Each stroke of at least :data:`_PERIOD_MIN_STROKE` is searched with
+    :func:`~sensgrip.estimation.periodic_error.find_periods` (band :data:`ENCODER_PERIOD_BAND`,
+    the local stiffness's settings) and its strongest line kept; the result is the median of those
+    lines, or ``()`` when no stroke shows one.  Only the strongest period is returned: the kriging
+    fit gives each period the same share of the error's variance, and a weak harmonic given the
+    same share would misstate the correlation more than leaving it in the independent part.
+
+    Parameters
+    ----------
+    log : Log
+        A log with the stage moving over millimetres (a grasp, Experiment 2): ``x_act_m`` and the
+        calibration's current channel.
+    calibration : ForceCalibration
+        Any calibration of the stage (e.g. a first :func:`calibrate_log` without periods): only the
+        ripple's period is used, which the calibration's smooth errors do not move.
+
+    Returns
+    -------
+    tuple of float
+        ``(period,)`` [m] or ``()``.
+
+    Raises
+    ------
+    LogFormatError
+        If a channel is missing.
+    """
+    from sensgrip.estimation.force import estimate_force_with_uncertainty
+    from sensgrip.estimation.periodic_error import bin_on_grid, find_periods
+    from sensgrip.estimation.stiffness import split_branches
+
+    if not isinstance(log, Log):
+        raise InputError(f"encoder_periods_from_log: log must be a sensgrip Log, got {type(log).__name__}")
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"encoder_periods_from_log: calibration must be a ForceCalibration, got "
+                         f"{type(calibration).__name__}")
+    x = log.channel("x_act_m")
+    force = estimate_force_with_uncertainty(calibration, log.channel(calibration.current_channel), x).force
+    lines = []
+    for branch in split_branches(x, _PERIOD_HYSTERESIS):
+        xs, fs = x[branch.start:branch.stop], force[branch.start:branch.stop]
+        if float(np.ptp(xs)) < _PERIOD_MIN_STROKE:
+            continue
+        w, sx, sf, _ = bin_on_grid(xs, fs, _PERIOD_STEP)
+        centres = (np.arange(w.size) + 0.5) * _PERIOD_STEP
+        mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+        mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+        found = find_periods(centres, mean_f, w > 0, _PERIOD_STEP, min_period=ENCODER_PERIOD_BAND[0],
+                             max_period=ENCODER_PERIOD_BAND[1], window=_PERIOD_WINDOW, mean_x=mean_x)
+        if found.size:
+            lines.append(float(found[0]))
+    return (float(np.median(lines)),) if lines else ()
 
 
 def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",
@@ -320,6 +401,7 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"length_scale_a = {_toml_float(g.length_scale)}",
             f"white_std_n = {_toml_float(g.white_std)}",
             f"current_noise_n_per_a = {_toml_float(g.current_noise)}  # row scatter proportional to the current",
+            f"encoder_periods_m = {_toml_array(g.encoder_periods)}  # the reading error's periods in X",
             f"fit_offset = {'true' if g.fit_offset else 'false'}",
             "",
             "[rows]",
@@ -414,7 +496,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
                 source=_get(raw, "dynamics.source", str, source)),
         )
         if gain_model == "kriging":
-            return _parse_kriging(raw, source, names, values, x0, offset, common)
+            return _parse_kriging(raw, source, names, values, x0, offset, common, version)
         return ForceCalibration(
             params=ActuatorForceParams(**values, x0=x0, offset=offset),
             parameter_names=names,
@@ -430,12 +512,19 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
 
 
 def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], values: dict[str, float], x0: float,
-                   offset: float, common: dict[str, Any]) -> ForceCalibration:
+                   offset: float, common: dict[str, Any], version: int) -> ForceCalibration:
     """Rebuild a kriging calibration from its rows and check it against the file's parameters.
 
     Raises InputError for a row set the fit refuses (the caller names the file).
     """
     num = (int, float)
+    periods: tuple[float, ...] = ()
+    if version >= 3:  # version 2 files were fitted with independent rows (module notes of FORMAT_VERSION)
+        listed = _get(raw, "gain_error.encoder_periods_m", list, source)
+        if not all(isinstance(v, num) and not isinstance(v, bool) for v in listed):
+            raise CalibrationFileError(f"calibration file {source}: gain_error.encoder_periods_m must be a list of "
+                                       f"numbers [m], got {listed!r}")
+        periods = tuple(float(v) for v in listed)
     rows = {}
     for key in ("current_a", "position_m", "force_n"):
         column = _get(raw, f"rows.{key}", list, source)
@@ -449,6 +538,7 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
         length_scale=float(_get(raw, "gain_error.length_scale_a", num, source)),
         white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
         current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
+        encoder_periods=periods,
     )
     stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
     if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):

@@ -85,6 +85,7 @@ from sensgrip.devices.vcm import force_constant
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
 from sensgrip.validation import (
+    as_positive_array,
     readonly,
     require_finite,
     require_non_negative,
@@ -153,7 +154,10 @@ class GainErrorFit:
     white_std : float
         Standard deviation sigma of the independent row error [N], > 0.
     current_noise : float
-        sigma_I, the part of the independent row error proportional to the current [N/A], >= 0.
+        sigma_I, the part of the row error proportional to the current [N/A], >= 0.
+    encoder_periods : tuple of float
+        Periods in position of the encoder's reading error [m], each > 0 (module notes, "Encoder");
+        empty (default): the sigma_I part is independent from row to row.
     """
 
     current: np.ndarray
@@ -165,6 +169,7 @@ class GainErrorFit:
     length_scale: float
     white_std: float
     current_noise: float = 0.0
+    encoder_periods: tuple[float, ...] = ()
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -180,13 +185,15 @@ class GainErrorFit:
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
         object.__setattr__(self, "current_noise", require_non_negative(owner, "current_noise", self.current_noise, "N/A"))
+        object.__setattr__(self, "encoder_periods", _periods(owner, self.encoder_periods))
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
             raise InputError(f"{owner}: the kriging fit needs more than {a_mat.shape[1] + 2 * N_HYPERPARAMETERS} rows "
                              f"({a_mat.shape[1]} parameters and {N_HYPERPARAMETERS} hyperparameters), got {i.size}; "
                              "calibrate with more steps or with gain_model='constant'")
-        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise)
+        enc = _encoder_correlation(x, self.encoder_periods)
+        theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise, enc)
         r = f - a_mat @ theta
         w = cho_solve(chol, r)
         sia = cho_solve(chol, a_mat)
@@ -334,30 +341,61 @@ class GainErrorFit:
         return force, variance
 
 
-def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float, per_amp: float) -> np.ndarray:
+def _periods(owner: str, periods: object) -> tuple[float, ...]:
+    """Encoder periods as a tuple of floats [m]: empty, or a 1-D sequence of finite numbers > 0."""
+    if not isinstance(periods, (tuple, list, np.ndarray)):
+        raise InputError(f"{owner}: encoder_periods must be a sequence of periods [m], got {periods!r}")
+    if len(periods) == 0:
+        return ()
+    arr = as_positive_array(owner, "encoder_periods", periods, "m")
+    if arr.ndim != 1:
+        raise InputError(f"{owner}: encoder_periods must be 1-D, got shape {arr.shape}")
+    return tuple(float(p) for p in arr)
+
+
+def _encoder_correlation(x: np.ndarray, periods: tuple[float, ...]) -> np.ndarray | None:
+    """Correlation of the encoder's reading error between the rows (module notes, "Encoder").
+
+    ``mean_k cos(2 pi (X_j - X_l) / p_k)``: a sinusoid of each period with a random phase; None when
+    no period is given (the rows' errors are independent).
+    """
+    if not periods:
+        return None
+    d = x[:, None] - x[None, :]
+    return sum(np.cos((2.0 * math.pi / p) * d) for p in periods) / len(periods)
+
+
+def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float, per_amp: float,
+           encoder: np.ndarray | None) -> np.ndarray:
     out = rho * rho * (s[:, None] * _kernel(i, i, length) * s[None, :])
-    out[np.diag_indices(i.size)] += white * white + (per_amp * i) ** 2
+    if encoder is None:
+        out[np.diag_indices(i.size)] += white * white + (per_amp * i) ** 2
+    else:
+        a = per_amp * np.abs(i)
+        out += a[:, None] * encoder * a[None, :]
+        out[np.diag_indices(i.size)] += white * white
     return out
 
 
 def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: float, length: float,
-         white: float, per_amp: float) -> tuple[np.ndarray, tuple[np.ndarray, bool], np.ndarray]:
+         white: float, per_amp: float, encoder: np.ndarray | None
+         ) -> tuple[np.ndarray, tuple[np.ndarray, bool], np.ndarray]:
     """Iterated GLS: theta, the Cholesky factor of Sigma and S (module notes, "Fit")."""
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
     for _ in range(GLS_ITERATIONS):
         s = force_constant(x, theta[0], theta[1], theta[2]) * i
-        chol = cho_factor(_sigma(i, s, rho, length, white, per_amp), lower=True)
+        chol = cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True)
         sia = cho_solve(chol, a_mat)
         theta = np.linalg.solve(a_mat.T @ sia, sia.T @ f)
     s = force_constant(x, theta[0], theta[1], theta[2]) * i
-    return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp), lower=True), s
+    return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True), s
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
-              log_rho0: float) -> float:
+              log_rho0: float, encoder: np.ndarray | None = None) -> float:
     """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
     log_rho, log_len, log_white, log_amp = log_params
-    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp))
+    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp), encoder)
     try:
         chol = cho_factor(sig, lower=True)
     except np.linalg.LinAlgError:
@@ -377,7 +415,7 @@ def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.nd
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
-                   fit_offset: bool = False) -> GainErrorFit:
+                   fit_offset: bool = False, encoder_periods: tuple[float, ...] = ()) -> GainErrorFit:
     """Fit eq 19 with a current-dependent gain error by universal kriging (module notes).
 
     Parameters
@@ -390,6 +428,9 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
         Guide rest position X0 [m].
     fit_offset : bool
         Also fit eq 19's constant offset.
+    encoder_periods : tuple of float
+        Periods in position of the encoder's reading error [m] (module notes, "Encoder"), e.g. from
+        :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`; empty: independent rows.
 
     Returns
     -------
@@ -405,6 +446,8 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     owner = "fit_gain_error"
     i, x, f = calibration_rows(owner, current, position, force)
     rho0 = require_positive(owner, "rho", rho, "-")
+    periods = _periods(owner, encoder_periods)
+    enc = _encoder_correlation(x, periods)
     a_mat = calibration_design_matrix(i, x, x0, bool(fit_offset))
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
     s = force_constant(x, theta[0], theta[1], theta[2]) * i
@@ -416,19 +459,24 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     # in l); the continuous search then makes the result independent of the grid
     # sigma_I's floor: 1e-4 of the white floor per ampere, i.e. "absent" (the search runs in logs)
     amp_floor = white_floor * 1e-4
+    # sigma_I's starts span two decades below the OLS scatter as well as the floor: the search runs
+    # in logs, where the likelihood is flat in log sigma_I once sigma_I I << sigma, so a search
+    # started at the floor never leaves it (on the twin it stayed there on 17 of 20 rigs, at a
+    # restricted likelihood up to e^2.8 below the one it missed)
+    amp_starts = [math.log(amp_floor)] + [math.log(max(ols_std * r, amp_floor)) for r in (1e-2, 1e-1, 1.0)]
     best, start = math.inf, None
     for log_len in np.linspace(math.log(0.05), math.log(5.0), 9):
         for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5):
-            for log_amp in (math.log(amp_floor), math.log(max(ols_std * 0.3, amp_floor)), math.log(max(ols_std, amp_floor))):
+            for log_amp in amp_starts:
                 trial = np.array([math.log(rho0), log_len, log_white, log_amp])
-                v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0))
+                v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
                 if v < best:
                     best, start = v, trial
     bounds = [(math.log(rho0) - 3 * math.log(RHO_PRIOR_SPREAD), math.log(rho0) + 3 * math.log(RHO_PRIOR_SPREAD)),
               (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
               (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor))),
               (math.log(amp_floor), math.log(max(10.0 * ols_std, 10.0 * amp_floor)))]
-    res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0)), method="L-BFGS-B", bounds=bounds,
+    res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B", bounds=bounds,
                    options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
     if not np.isfinite(res.fun) or (not res.success and res.fun > best):
         raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
@@ -438,4 +486,4 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
-                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp)
+                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods)
