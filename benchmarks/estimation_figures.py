@@ -17,7 +17,11 @@ Figures (targets from issue 7; thesis figures beside them)
   thesis's eq 20 fit in-sample (thesis +-0.08 N, III.B); fitted a, b, c, K against
   the twin's VCM and guide (``sensgrip.devices``) in units of their standard errors; coverage of
   the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
-  not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load).
+  not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load)
+  and the encoder's period found in a 92 mm grasp of the same rig
+  (:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`); beside it, not judged, the
+  same disks in a later run (repetition 1), whose encoder zero differs from the calibration run's (the
+  twin's first runs share it, so they never exercise the band's run-repeatability term).
 * drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
   no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
   of the local regression (default: periodic-error removal; and plain) on the same log, and
@@ -195,6 +199,18 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         held_out_err.append(float(np.max(np.abs(fe.force - tf))))
     out["coverage"] = covered / total
     out["held_out_err"] = max(held_out_err)
+    # the same disks in a later run (repetition 1: its own encoder zero, which the calibration's run
+    # does not share; the band's run-repeatability term is for that): informational
+    covered, total = 0, 0
+    for d in (90.0, 94.0):
+        log = split_runs(run(Repeatability(grasp=Grasp(diameter=d * MM, periods=PERIODS), repetitions=2), b,
+                             seed=seed))[1]
+        fe = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), log.channel("x_act_m"), log.time)
+        lo, hi = fe.band()
+        tf = log.ground_truth("true_f_act_n")
+        covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
+        total += tf.size
+    out["coverage_later_run"] = covered / total
     # stiffness noise and widening
     log = logs[90.0]
     x, i = log.channel("x_act_m"), log.channel(cal.current_channel)
@@ -382,6 +398,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("force: 95 % band coverage of true F (90 + 94 mm grasps); judged on all samples pooled", "- (2 % claimed)",
         f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
         f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
+    later = [s["coverage_later_run"] for s in per_seed]
+    row("  the same disks in a later run of the rig (repetition 1, its own encoder zero), pooled", "-",
+        f"pooled {statistics.mean(later):.3f}; per seed median {statistics.median(later):.3f}, range "
+        f"{min(later):.3f}-{max(later):.3f}", f"{lo_t:.2f}-{hi_t:.2f}", None)
     ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
     row("stiffness noise at 0.2 mm about a quadratic trend: eq 21 / local regression with periodic-error removal",
         "-", f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "

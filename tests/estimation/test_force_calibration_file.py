@@ -182,3 +182,23 @@ def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92,
     lo, hi = est.band()
     truth = grasp_log_92.ground_truth("true_f_act_n")
     assert np.mean((truth >= lo) & (truth <= hi)) >= 0.80
+
+
+def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_log_92, tmp_path):
+    """`sensgrip calibrate LOG --encoder-periods-from GRASP` writes the period found in the grasp (the twin's
+    0.125 mm line, to 0.5 %) and the parameters of calibrate_log with that period, to the file's 17 digits."""
+    from sensgrip.cli.main import main
+    from sensgrip.estimation.calibration_file import encoder_periods_from_log, read_calibration
+    from sensgrip.io.formats import write_log
+
+    write_log(calibration_log, tmp_path / "cal.npz")
+    write_log(grasp_log_92, tmp_path / "g92.npz")
+    out = tmp_path / "stage.toml"
+    assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(out),
+                 "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 0
+    cal = read_calibration(out)
+    periods = encoder_periods_from_log(grasp_log_92, calibrate_log(calibration_log))
+    assert cal.gain_error.encoder_periods == pytest.approx(periods, rel=1e-15)
+    assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
+    direct = calibrate_log(calibration_log, encoder_periods=periods)
+    np.testing.assert_allclose(cal.gain_error.theta, direct.gain_error.theta, rtol=1e-12)

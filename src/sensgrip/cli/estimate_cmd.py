@@ -22,6 +22,7 @@ from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
     calibrate_log,
     dynamics_from_chirp,
+    encoder_periods_from_log,
     file_sha256,
     read_calibration,
     write_calibration,
@@ -119,18 +120,26 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--frf", "frf_path", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               metavar="CHIRP_LOG", help="A chirp log of the same stage (`sensgrip twin chirp`): its moving mass and "
                                         "damping are stored, so force estimates become the force on the load.")
+@click.option("--encoder-periods-from", "periods_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              default=None, metavar="GRASP_LOG",
+              help="A grasp log of the same rig: the encoder's periodic error is found in it and the kriging "
+                   "fit correlates the rows' reading errors by their positions (recommended).")
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              repeat: float | None, as_json: bool) -> None:
+              periods_path: Path | None, repeat: float | None, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     check_outputs({"--out": (out, None)}, inputs={"LOG": log_path})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
                         gain_model=gain_model, **kwargs)
+    if periods_path is not None and cal.gain_error is not None:
+        periods = encoder_periods_from_log(read_log(periods_path), cal)
+        cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
+                            gain_model=gain_model, encoder_periods=periods, **kwargs)
     if frf_path is not None:
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
         cal = dataclasses.replace(cal, dynamics=dyn)

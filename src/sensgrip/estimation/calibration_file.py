@@ -34,6 +34,24 @@ File layout (every number SI; the unit is in the key or the comment)::
     [covariance]
     names = ["a", "b", "c", "k"]
     matrix = [[...], ...]
+
+    [gain_error]                 # gain_model = "kriging" (default) only
+    rho = 0.02                   # [-]
+    length_scale_a = 0.3
+    white_std_n = 0.0005
+    current_noise_n_per_a = 0.003
+    encoder_periods_m = [0.000125]   # format 3; [] = independent rows
+    fit_offset = false
+
+    [rows]                       # the calibration rows; the parameters are rebuilt from them
+    current_a = [...]
+    position_m = [...]
+    force_n = [...]
+
+The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
+a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
+"Encoder").  Files of format 1 and 2 are still read; a format-2 kriging file was fitted with
+independent rows and is rebuilt with no period.
 """
 
 from __future__ import annotations

@@ -16,12 +16,11 @@ from the truth on some rigs) - and it is there again, unmodelled, in every later
 Model
 -----
 ``F = A theta + S delta + e`` for the calibration rows, with ``A`` the eq 20 design matrix,
-``S = diag(K_f(X_j) I_j)``, ``e`` independent per row with variance ``sigma^2 + (sigma_I I)^2``
-(``sigma`` [N]: hung-mass tolerance, encoder noise through K; ``sigma_I`` [N/A]: the encoder's
-periodic error, which the coil's field drives in proportion to the current (thesis 5.5.4, 5.5.6),
-seen through K at positions that differ from row to row; on the twin, leaving it out put a and b
-3-4 standard errors from the truth on a third of the rigs), and ``delta`` a Gaussian process in
-the current::
+``S = diag(K_f(X_j) I_j)``, ``e`` the row error: ``sigma`` [N] independent per row (hung-mass
+tolerance, encoder noise through K) plus ``sigma_I |I|`` [N/A], the encoder's periodic error,
+which the coil's field drives in proportion to the current (thesis 5.5.4, 5.5.6), seen through K
+(see "Encoder" for how it is correlated between rows), and ``delta`` a Gaussian process in the
+current::
 
     delta ~ GP(0, rho^2 exp(-(I - I')^2 / (2 l^2)))   for I, I' of the same sign, 0 otherwise
 
@@ -33,6 +32,32 @@ opposite sign are uncorrelated: a linear drive delivers them through the two hal
 stage, and a calibration that hangs weights sees only one sign, so what it learns must not be
 carried across zero.  (Carried across with one stationary kernel, the correction learnt at
 0.1-0.4 A was extrapolated to -0.4 A on the twin and missed the true force by 2.4 sigma there.)
+
+Encoder
+-------
+The encoder's error repeats with *position* (:mod:`sensgrip.devices.encoder`,
+:mod:`sensgrip.estimation.periodic_error`), and Experiment 1 puts its rows at positions that are
+nearly commensurate with its period: a hung 50 g moves X by ``m g / K = 0.80 mm`` and a 0.1 A step
+by ``K_f 0.1 A / K = 0.80 mm``, 6.4 periods of the twin's 0.125 mm line, the same at every
+current.  The rows' reading errors are then a pattern, not independent draws: on the twin they
+had the same sign across the three loads of most currents, which reads as a slope of F in X and
+bent a and b.  That, not the length scale, was what put the 95 % band of F^ at 66-76 % on a
+quarter of the default twin's rigs, where a grasp reaches 1.4 A at X 3 mm below the calibration's
+X (fitted on the *true* positions the same fits covered 96.5-97.9 %, with the same ``l`` to
+10 %; marginalising ``l`` over its restricted likelihood moved the worst rig from 0.66 to 0.83
+and left a and b where they were).  With the encoder's periods ``p_k`` given
+(``encoder_periods``), the ``sigma_I`` part is correlated between rows as random-phase sinusoids
+of those periods::
+
+    cov(e_j, e_l) = sigma_I^2 |I_j| |I_l| mean_k cos(2 pi (X_j - X_l) / p_k)   (+ sigma^2 on the diagonal)
+
+The rows' own positions cannot tell the period (the restricted likelihood over a grid of periods
+peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
+where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`.
+Without periods the part is independent per row (``(sigma_I I_j)^2`` on the diagonal), as in
+files of format 2.  At a new sample the reading error is taken as independent of the rows' (it is
+another run, and the same position is not reached at the same phase), so it adds
+``(sigma_I I*)^2`` to the variance.
 
 Fit (universal kriging)
 -----------------------
@@ -61,14 +86,26 @@ the thesis stage up to 1.4 A).
 
 Covariance
 ----------
-``(A^T Sigma^-1 A)^-1`` holds for known hyperparameters; estimated from the same few rows (24 in
-Experiment 1), the plug-in under-covers: on 150 rig draws from the model's own prior the 2-sigma
+``(A^T Sigma^-1 A)^-1`` holds for known hyperparameters (the encoder periods come from another log
+and are not among them); estimated from the same few rows (24 in Experiment 1), the plug-in under-covers: on 150 rig draws from the model's own prior the 2-sigma
 intervals held the truth in 87-91 % of the fits instead of 95 %.  The covariance is therefore
 scaled by ``(n - p) / (n - p - 2 q)`` for q = 4 hyperparameters (each costs about two rows; 1.67
 for 24 rows, which brought the same draws to 95-96 %), and the fit needs ``n > p + 2 q`` rows.
 
 A leave-one-row-out residual (:attr:`GainErrorFit.loo_residuals`, the kriging prediction of each
 row from the others) is the honest counterpart of eq 20's in-sample residual band.
+
+Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder period
+from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps): default twin, 95 % band
+coverage pooled 0.971, per rig median 0.974, worst 0.908 (independent rows: 0.920, 0.971, 0.663);
+a, b, c, K within 2 sigma on 90 / 90 / 100 / 100 % of the rigs, median |z| 1.2 / 0.8 / 0.2 / 0.5
+(independent: 65 / 85 / 100 / 95 %).  Stress twin (shunt): pooled 0.941, median 0.966, worst
+0.834; 80 / 85 / 70 / 95 %.  What is left is not in this model: on the 94 mm disk the stage rings
+at ~55 Hz against the stiff contact (+-70 mN of m x'' that the 51 ms derivative window of
+:mod:`sensgrip.estimation.force` does not pass: with the true dynamics the same bands covered
+0.995), which the band's other terms (the run repeatability of III.A, which the twin's first runs
+do not exercise) hide in the pooled figure; and the shunt's 1 mA zero offset, ``K_f(X) i_0``,
+which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).
 """
 
 from __future__ import annotations
