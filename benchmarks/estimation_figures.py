@@ -4,6 +4,7 @@ Run::
 
     python benchmarks/estimation_figures.py           # 20 seeds per figure, default + stress twin (~3 min, 2 cores)
     python benchmarks/estimation_figures.py --quick   # 3 seeds
+    python benchmarks/estimation_figures.py --fit-offset   # every calibration also fits eq 19's offset d
 
 Every log comes from ``run(protocol, TwinBackend(...), seed=s)``.  Estimates read only the
 measured channels through :func:`sensgrip.estimation.analyze` and the functions under it; the
@@ -117,14 +118,21 @@ def backend_for(kind: str) -> TwinBackend:
 
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
 
+#: fit eq 19's constant offset d in every calibration (``--fit-offset``): it absorbs a current
+#: reading's zero offset (K_f(X) i_0, nearly constant: the shunt's 1 mA on the stress twin) and an
+#: error of the X reference; set in main() before the workers fork
+FIT_OFFSET = False
+
+
 def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
     """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
     the same rig, as ``sensgrip calibrate --frf`` makes it, and the encoder's period from a 92 mm grasp
     of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm)."""
     cal_log = run(Calibration(), backend, seed=seed)
-    first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind])
+    first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset=FIT_OFFSET)
     periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed), first)
-    cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=periods)
+    cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=periods,
+                        fit_offset=FIT_OFFSET)
     return dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
 
 
@@ -183,7 +191,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
     out["band"] = cal.residual_band  # kriging: each calibration row predicted from the others
     out["band_eq20"] = cal.residual_band_eq20  # the thesis's eq 20, in-sample, same rows
-    out["z"] = ((values - TRUTH) / cal.standard_errors).tolist()
+    out["z"] = ((values - TRUTH) / cal.standard_errors[:4]).tolist()
     covered, total = 0, 0
     logs: dict[float, Log] = {}
     for d in sorted(set(ONSET_DISKS_MM) | set(SIZE_CAL_DISKS_MM) | set(SIZE_NEW_DISKS_MM)):
@@ -517,10 +525,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="3 seeds per figure, a 2e6-sample throughput log")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per figure (default 20, --quick 3)")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--fit-offset", action="store_true", help="calibrate with eq 19's constant offset (FIT_OFFSET)")
     args = ap.parse_args(argv)
+    global FIT_OFFSET
+    FIT_OFFSET = args.fit_offset
     n_seeds = args.seeds or (3 if args.quick else 20)
     t_start = time.perf_counter()
-    out = ["# estimation figures (issue 7)"]
+    out = ["# estimation figures (issue 7)" + (", calibrated with eq 19's offset (--fit-offset)" if FIT_OFFSET else "")]
     tasks = [(kind, s) for kind in ("default", "stress") for s in range(n_seeds)]
     with mp.get_context("fork").Pool(args.workers) as pool:
         results = pool.map(seed_figures, tasks, chunksize=1)

@@ -105,7 +105,14 @@ at ~55 Hz against the stiff contact (+-70 mN of m x'' that the 51 ms derivative 
 :mod:`sensgrip.estimation.force` does not pass: with the true dynamics the same bands covered
 0.995), which the band's other terms (the run repeatability of III.A, which the twin's first runs
 do not exercise) hide in the pooled figure; and the shunt's 1 mA zero offset, ``K_f(X) i_0``,
-which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).
+which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).  Fitting eq 19's constant offset
+as well (``fit_offset=True``, ``python benchmarks/estimation_figures.py --fit-offset``: the offset
+takes up ``K_f(X) i_0``, nearly constant) gave on the default twin pooled 0.974, median 0.974,
+worst 0.964, a, b, c, K within 2 sigma on 95 / 100 / 100 / 100 %; stress twin pooled 0.968,
+worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1, its own encoder zero)
+the default twin covered 0.965 pooled (worst 0.913), the stress twin 0.754 (worst 0.149): the
+twin's run-to-run encoder zero (10 um, K x 10 um = 6.2 mN) exceeds the band's run repeatability
+(4.6 mN, thesis III.A), which only the stress twin's narrower band shows.
 """
 
 from __future__ import annotations
