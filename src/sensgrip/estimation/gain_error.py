@@ -110,7 +110,8 @@ as well (``fit_offset=True``, ``python benchmarks/estimation_figures.py --fit-of
 takes up ``K_f(X) i_0``, nearly constant) gave on the default twin pooled 0.974, median 0.974,
 worst 0.964, a, b, c, K within 2 sigma on 95 / 100 / 100 / 100 %; stress twin pooled 0.968,
 worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1, its own encoder zero)
-the default twin covered 0.965 pooled (worst 0.913), the stress twin 0.754 (worst 0.149): the
+the default twin covered 0.965 pooled (worst 0.913; with the offset 0.967, worst 0.937), the
+stress twin 0.754 (worst 0.149; with the offset 0.695, worst 0.141): the
 twin's run-to-run encoder zero (10 um, K x 10 um = 6.2 mN) exceeds the band's run repeatability
 (4.6 mN, thesis III.A), which only the stress twin's narrower band shows.
 """
