@@ -17,10 +17,14 @@ import argparse
 import dataclasses
 import statistics
 import time
+import tomllib
+from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
-from sensgrip.design.loader import load_design
+from sensgrip.design.loader import load_design, parse_design
+from sensgrip.design.model import GripperDesign
 from sensgrip.errors import ObjectSizeError, SensgripError
 from sensgrip.mechanics.contact import Disk, Pose, proximal_contact_angle
 from sensgrip.mechanics.statics import pivot_statics_at
@@ -28,6 +32,7 @@ from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 
 MM = 1e-3
 GRID = np.linspace(0.0, 8.0 * MM, 401)
+REPO = Path(__file__).resolve().parents[1]
 
 
 def row(name: str, published: str, model: str, target: str, ok: bool | None) -> str:
@@ -45,6 +50,42 @@ def transition_width(model: GripperModel, disk: Disk, x_event: float, half_span:
     above10 = x[np.argmax(frac >= 0.1)]
     above90 = x[np.argmax(frac >= 0.9)]
     return float(above90 - above10)
+
+
+def pre_refit_design() -> GripperDesign:
+    """The nylon preset with its linkage points before the issue-8 refit (tests/data/nylon_pre_refit_points.toml)."""
+    raw = tomllib.loads((resources.files("sensgrip.design") / "data" / "nylon.toml").read_text())
+    raw["points"].update(tomllib.loads((REPO / "tests" / "data" / "nylon_pre_refit_points.toml").read_text()))
+    return parse_design(raw, "nylon (pre-refit geometry)")
+
+
+def pivot_limit_rows(design: GripperDesign, label: str) -> list[str]:
+    """Fig. 35 rows: the sweep with every hinge softened 1e9 times against the pivot statics (eqs 6-15).
+
+    At the first locked row the analytic statics gives the proximal and distal forces for the
+    sweep's F; where it gives a negative proximal force the pivots admit no both-contact
+    equilibrium and the sweep must report the proximal lift-off at the lock instead.
+    """
+    soft = GripperModel(dataclasses.replace(design, hinges=tuple(
+        dataclasses.replace(h, stiffness=h.stiffness * 1e-9) for h in design.hinges)))
+    rs = soft.sweep(GRID, Disk(92 * MM), f_max=10.0)
+    locked = np.flatnonzero(rs.force_controlled)
+    first = pivot_statics_at(rs, int(locked[0]))
+    if first.f_proximal < 0:
+        lifted = [e for e in rs.events if e.kind == "lift_off" and e.contact == "proximal"]
+        lock_x = min(e.x for e in rs.events if e.kind == "lock")
+        ok = bool(lifted) and abs(lifted[0].x - lock_x) < 1e-9
+        return [row(f"hinge stiffness -> 0, {label}: pivot statics' proximal force in full contact (92 mm)",
+                    "> 0 (Fig. 35)", f"{first.f_proximal / rs.force[locked[0]]:+.3f} F (negative: no both-contact "
+                    f"equilibrium); sweep lifts the proximal off at the lock: {'yes' if ok else 'no'}",
+                    "sweep agrees in kind", ok)]
+    worst = 0.0
+    for i in locked:
+        st = pivot_statics_at(rs, int(i))
+        worst = max(worst, float(np.max(np.abs(rs.contact_force[i, 0] / [st.f_proximal, st.f_distal] - 1))))
+    return [row(f"hinge stiffness -> 0, {label}: numerical vs analytic pivot contact forces (92 mm, up to 10 N)",
+                "agree (Fig. 35)", f"max relative difference {worst:.1e} over {locked.size} locked rows",
+                "<= 0.5 %", worst <= 5e-3)]
 
 
 def reproduction(model: GripperModel) -> list[str]:
@@ -121,16 +162,13 @@ def reproduction(model: GripperModel) -> list[str]:
     out.append(row("transition regions I / II (92 mm), 10-90 % of the stiffness rise", "0.01 / 0.01 mm (Table 5 Sim.)",
                    "rigid: 0 / 0 (event-located jump); " + "; ".join(widths), "<= 0.01 mm",
                    worst_width <= 0.01 * MM))
-    # Appendix A / Fig. 35: hinge stiffness -> 0, numerical vs analytic pivot statics (eqs 6-15)
-    soft = GripperModel(dataclasses.replace(design, hinges=tuple(
-        dataclasses.replace(h, stiffness=h.stiffness * 1e-9) for h in design.hinges)))
-    rs = soft.sweep(GRID, Disk(92 * MM), f_max=10.0)
-    worst = 0.0
-    for i in np.flatnonzero(rs.force_controlled):
-        st = pivot_statics_at(rs, i)
-        worst = max(worst, float(np.max(np.abs(rs.contact_force[i, 0] / [st.f_proximal, st.f_distal] - 1))))
-    out.append(row("hinge stiffness -> 0: numerical vs analytic pivot contact forces (92 mm, up to 10 N)",
-                   "agree (Fig. 35)", f"max relative difference {worst:.1e}", "<= 0.5 %", worst <= 5e-3))
+    # Appendix A / Fig. 35: hinge stiffness -> 0, numerical vs analytic pivot statics (eqs 6-15).
+    # On the refitted preset the analytic statics itself gives the proximal phalanx a negative force
+    # in full contact (it unloads as F rises, docs/linkage-fit.md), so a both-contact equilibrium does
+    # not exist with pivots: the two are compared in kind there (the sweep must lift the proximal off
+    # at the lock) and in value on the pre-refit geometry, whose proximal phalanx stays loaded.
+    out.extend(pivot_limit_rows(design, "preset"))
+    out.extend(pivot_limit_rows(pre_refit_design(), "pre-refit geometry"))
     locked = r92.force_controlled
     ratio = np.diff(r92.contact_force[locked, 0, 0]) / np.diff(r92.contact_force[locked, 0, 1])
     spread = float(np.ptp(ratio) / abs(np.mean(ratio)))
