@@ -48,7 +48,7 @@ from sensgrip.devices.vcm import (
 )
 from sensgrip.twin.imperfections import creep_step, creep_weight
 from sensgrip.twin.integrate import STATE_NAMES
-from sensgrip.twin.simulate import stream
+from sensgrip.twin.simulate import run_key, stream
 from sensgrip.units import MM
 
 simulate_module = importlib.import_module("sensgrip.twin.simulate")
@@ -191,13 +191,13 @@ def test_slider_and_creep_follow_the_wire_and_the_creep_law(grasp_run) -> None:
 def test_sensor_readings_are_the_device_models_of_the_truth(grasp_run) -> None:
     """x_act_m = measure_position(true x, true i) with the run's streams; i_vcm_a = the registry's sensor."""
     backend, log, _, _ = grasp_run
-    cfg, seed, rep = backend.config, log.metadata["seed"], 0
+    cfg, seed, rep, run = backend.config, log.metadata["seed"], 0, run_key(_ramp_profile())
     x_true, i_true = log.ground_truth("true_x_act_m"), log.ground_truth("true_i_vcm_a")
-    run_state = draw_encoder_run_state(cfg.encoder, stream(seed, "encoder_run", rep))
-    x_read = measure_position(x_true, i_true, cfg.encoder, stream(seed, "encoder_noise", rep), run_state)
+    run_state = draw_encoder_run_state(cfg.encoder, stream(seed, "encoder_run", rep, run))
+    x_read = measure_position(x_true, i_true, cfg.encoder, stream(seed, "encoder_noise", rep, run), run_state)
     np.testing.assert_array_equal(log.channel("x_act_m"), x_read)  # quantised to 1 um: equal or a count apart
     sensor = make_current_sensor(cfg.current_sensor, cfg.current_sensor_params)
-    i_read = sensor.measure(log.channel("i_cmd_a"), i_true, stream(seed, "current_noise", rep))
+    i_read = sensor.measure(log.channel("i_cmd_a"), i_true, stream(seed, "current_noise", rep, run))
     _close(log.channel("i_vcm_a"), i_read, scale=1.45)
 
 

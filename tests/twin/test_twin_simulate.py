@@ -115,6 +115,29 @@ def test_same_seed_same_bytes_different_seed_differs(backend, tmp_path) -> None:
     assert read_log(tmp_path / "a.npz") == a
 
 
+def test_two_experiments_on_one_rig_read_independent_noise() -> None:
+    """One seed is one rig: two profiles share its hardware and physics but not their noise samples.
+
+    Before the run key, every experiment on one seed drew the encoder's and the current sensor's
+    noise sample for sample alike (a grasp and the Experiment 1 log that calibrated its stage were
+    not independent runs).  Two runs whose commands agree over their first n samples (the second
+    holds on for longer) have the same true motion there, so their readings differ only by the
+    per-run draws: shared draws made them equal at every sample.  With independent draws, the
+    encoder's white noise (0.2 um rms, below the 1 um count) moves a reading to another count
+    at a share ~2 sigma / (sqrt(pi) q) ~ 0.2 of the samples, and the shunt sensor's noise changes
+    every current reading; the bounds (5 %, 50 %) are far from 0 and below those shares.
+    """
+    t = np.arange(4201) / 200.0
+    short = CommandProfile("ramp", "current", 200.0, 0.5 + 0.9 * np.sin(0.3 * t))
+    long = dataclasses.replace(short, command=np.concatenate([short.command, np.full(400, short.command[-1])]))
+    shunt = TwinBackend(current_sensor="shunt")
+    a, b = shunt.execute(short, seed=5), shunt.execute(long, seed=5)
+    n = a.n_samples
+    np.testing.assert_array_equal(a.ground_truth("true_x_act_m"), b.ground_truth("true_x_act_m")[:n])
+    assert np.mean(a.channel("x_act_m") != b.channel("x_act_m")[:n]) > 0.05
+    assert np.mean(a.channel("i_vcm_a") != b.channel("i_vcm_a")[:n]) > 0.5
+
+
 def test_log_contract(backend) -> None:
     log = backend.execute(_grasp_profile(), seed=2)
     for name in ("i_cmd_a", "v_cmd_v", "i_vcm_a", "x_act_m", "load_mass_kg", "true_f_act_n", "true_x_act_m",

@@ -41,10 +41,15 @@ Integration scheme (fixed step; ``n_sub`` equal substeps per sample)
 * Creep: exact exponential step with x_g held.
 
 All random draws come from :func:`numpy.random.SeedSequence` streams derived from the one seed
-with fixed spawn keys per purpose (:data:`STREAMS`) and repetition, so the same seed gives the
-same log byte for byte, and a new repetition changes only the per-run draws (the disk's
-placement, encoder and sensor noise) and the state it inherits, not the hardware (amplifier gain
-scatter, disk shape; each nominal disk diameter is its own disk with its own shape error).  Sensors do not
+with fixed spawn keys per purpose (:data:`STREAMS`), so the same seed and profile give the same
+log byte for byte.  The seed is the rig: the hardware is drawn from it alone (amplifier gain
+scatter, disk shape; each nominal disk diameter is its own disk with its own shape error).  The
+per-run draws are keyed by the repetition: the disk's placement (the repetition is the mounting:
+a closed-loop run, whose commands are not known ahead, mounts the disk as the batch run does),
+and the encoder and sensor noise, keyed by the run too (:func:`run_key`, a digest of the
+profile's commands and set-up).  So a new repetition changes only them and the state it
+inherits, and two experiments on one rig (its Experiment 1 and a grasp, or grasps of two disks)
+read independent noise, as two runs of a real rig do.  Sensors do not
 feed back (the rig is open loop), so they are applied to the recorded true signals after the
 loop, vectorised (:mod:`sensgrip.twin.sensors`; the current sensor is chosen by name through
 :data:`sensgrip.devices.current_sensor.CURRENT_SENSORS`).
@@ -93,6 +98,7 @@ ambient (``ambient_temperature_c``).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -138,6 +144,7 @@ __all__ = [
     "TwinConfig",
     "prepare_fingers",
     "run_start_state",
+    "run_key",
     "seed_entropy",
     "simulate",
     "stage_params_from_design",
@@ -145,7 +152,8 @@ __all__ = [
     "twin_disk",
 ]
 
-#: purpose -> spawn key of its random stream (never renumber: logs would change)
+#: purpose -> spawn key of its random stream (never renumber: logs would change; adding the run
+#: key of :func:`run_key` to the sensor streams changed every log once, in sensgrip 0.1.0)
 STREAMS = {"amplifier": 1, "disk": 2, "encoder_run": 3, "encoder_noise": 4, "current_noise": 5, "placement": 6}
 
 #: voltage-mode gain of the twin's drive [V/V].  Assumed: the thesis never used voltage mode, and
@@ -275,8 +283,24 @@ def prepare_fingers(design: GripperDesign, imperfections: Imperfections) -> Fing
 
 def stream(entropy: int, purpose: str, *key: int) -> np.random.Generator:
     """The random generator of one purpose (:data:`STREAMS`), refined by further integer keys
-    (the repetition for per-run draws, the disk's nominal diameter in um for its shape error)."""
+    (the repetition and :func:`run_key` for per-run draws, the disk's nominal diameter in um for
+    its shape error)."""
     return np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(STREAMS[purpose], *key)))
+
+
+def run_key(profile: CommandProfile) -> int:
+    """A 32-bit digest of what makes ``profile`` its own run: name, mode, rate, commands and set-up.
+
+    Not the repetition (its own key) nor ``t0`` (a repetition's clock) nor the description (words).
+    Without it, every experiment on one seed drew the same encoder and current noise sample for
+    sample: a grasp and the Experiment 1 log that calibrated it were not independent runs.
+    """
+    h = hashlib.blake2b(digest_size=4)
+    disk = -1.0 if profile.disk_diameter is None else profile.disk_diameter
+    h.update(f"{profile.name}|{profile.mode}|{profile.gripper_coupled}".encode())
+    h.update(np.array([profile.rate_hz, disk, profile.hung_mass, profile.tilt], dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(profile.command, dtype="<f8").tobytes())
+    return int.from_bytes(h.digest(), "little")
 
 
 def twin_disk(profile: CommandProfile, config: TwinConfig, entropy: int) -> Disk | None:
@@ -524,8 +548,9 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
     x_true, i_true = state["x"], state["i"]
     # voltage mode commands no current: a 'perfect source' there is an exact ammeter (5.5.2 used a multimeter)
     i_commanded = commands.i_cmd if commands.commands_current else i_true
-    streams = SensorStreams(stream(entropy, "encoder_run", rep), stream(entropy, "encoder_noise", rep),
-                            stream(entropy, "current_noise", rep))
+    run = run_key(profile)
+    streams = SensorStreams(stream(entropy, "encoder_run", rep, run), stream(entropy, "encoder_noise", rep, run),
+                            stream(entropy, "current_noise", rep, run))
     x_read, i_meas = read_sensors(x_true, i_true, i_commanded, config.encoder, config.sensor, streams)
 
     # -- ground truth -----------------------------------------------------------------------------

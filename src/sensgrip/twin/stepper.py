@@ -44,7 +44,7 @@ from sensgrip.io.log import Log
 from sensgrip.metadata import TRUTH_KEY
 from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
 from sensgrip.twin.integrate import STATE_NAMES, sample_stepper, static_equilibrium, substeps_per_sample
-from sensgrip.twin.simulate import Fingers, TwinConfig, prepare_fingers, seed_entropy, stream, twin_disk
+from sensgrip.twin.simulate import Fingers, TwinConfig, prepare_fingers, run_key, seed_entropy, stream, twin_disk
 from sensgrip.validation import require_number, require_positive
 
 __all__ = ["StepSample", "StepTwin"]
@@ -137,10 +137,10 @@ class StepTwin:
         self._plant = sample_stepper(self.amplifier.drive_step(MODE, vcm, h), vcm, stage, load, imp, self.n_sub, h,
                                      x0, xg0, i_start, vcm.resistance * i_start)
         self._state = next(self._plant)
-        run_stream = stream(entropy, "encoder_run", 0)
-        self._encoder_state = draw_encoder_run_state(config.encoder, run_stream)
-        self._encoder_noise = stream(entropy, "encoder_noise", 0)
-        self._current_noise = stream(entropy, "current_noise", 0)
+        run = run_key(profile)
+        self._encoder_state = draw_encoder_run_state(config.encoder, stream(entropy, "encoder_run", 0, run))
+        self._encoder_noise = stream(entropy, "encoder_noise", 0, run)
+        self._current_noise = stream(entropy, "current_noise", 0, run)
         self._k = 0
         self._commands: list[float] = []
         self._readings: list[tuple[float, float]] = []
