@@ -174,7 +174,8 @@ def _load_design(name: str | None) -> Any:
               help="Pose method: breakpoints of F(X) (no level) or the thesis's 400 N/m.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option("--plot", type=OUTPUT_PATH, default=None,
-              help="PNG: drive stiffness (eq 21 and local regression) with the onsets.")
+              help="PNG: F^(X) with the estimated poses, the drive stiffness (eq 21 and local regression) "
+                   "with the onsets, and the contact forces when estimated.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
@@ -191,16 +192,9 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
     result = analyze(read_log(log_path), cal, design=_load_design(design_name), size_model=size_model,
                      interval=interval_mm * MM, method=method)
     if plot is not None:
-        import matplotlib
+        from sensgrip.plots.estimation import plot_analysis
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from sensgrip.plots.estimation import plot_drive_stiffness
-
-        h = plot_drive_stiffness(result)
-        commit_outputs({plot: figure_png(h["figure"], dpi=120)})
-        plt.close(h["figure"])
+        commit_outputs({plot: figure_png(plot_analysis(result, title=log_path.name)["figure"], dpi=110)})
     summary = analysis_summary(result)
     if as_json:
         click.echo(json.dumps(summary, indent=2))

@@ -1,4 +1,5 @@
-"""Figures of the estimation chain: drive stiffness by eq 21 and by local regression, poses shaded.
+"""Figures of the estimation chain: F^(X) with the poses, the drive stiffness by eq 21 and by local
+regression, and the contact forces: one page per analysed log (``sensgrip analyze --plot``).
 
 Functions take the data and an optional axes, draw, and return the artists; they never show.
 """
@@ -13,7 +14,11 @@ from sensgrip.estimation.analyze import AnalysisResult
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
-__all__ = ["plot_drive_stiffness"]
+__all__ = ["plot_analysis", "plot_drive_stiffness", "plot_force_position"]
+
+#: most points drawn per path in F^(X): a 1e7-sample log would take minutes to render and a
+#: screen shows ~1e3 distinct x positions; every k-th sample keeps the shape (k from the path's length)
+MAX_PLOTTED_POINTS = 20_000
 
 _PATH_STYLE = {Path.CLAMPING: ("clamping", "-"), Path.RELEASING: ("releasing", "--")}
 _POSE_COLOUR = {Pose.HALF_CONTACT: "#fdf0d5", Pose.FULL_CONTACT: "#fbd5d5"}
@@ -82,3 +87,90 @@ def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path |
         ax.set_ylim(min(0.0, float(np.percentile(finite, 0.5))), max(hi * 1.2, 1.0))
     ax.legend(loc="upper left", fontsize=8)
     return {"figure": fig, "ax": ax, "eq21": eq21_lines, "local": local_lines, "onsets": marks}
+
+
+def plot_force_position(result: AnalysisResult, ax: Any = None) -> dict[str, Any]:
+    """F^ against X per path (clamping blue, releasing red), poses and onsets marked.
+
+    The estimated poses of the clamping path are shaded behind the curves
+    (:func:`sensgrip.plots.experiments.shade_estimated_poses`); each onset is a vertical line at
+    its X with its 1-sigma span.
+
+    Parameters
+    ----------
+    result : AnalysisResult
+        From :func:`sensgrip.estimation.analyze`.
+    ax : matplotlib Axes, optional
+        Where to draw; a new figure when omitted.
+
+    Returns
+    -------
+    dict
+        ``figure``, ``ax``, ``lines`` (path -> Line2D of points), ``poses`` (shaded patches), ``onsets``.
+    """
+    from sensgrip.plots.experiments import _new, shade_estimated_poses
+
+    fig, ax = _new(ax, figsize=(8.0, 4.5))
+    mm = 1e3
+    lines = {}
+    for p, code in ((Path.CLAMPING, 1), (Path.RELEASING, -1)):
+        idx = np.flatnonzero(result.pose.path == code)
+        if idx.size == 0:
+            continue
+        idx = idx[::max(1, idx.size // MAX_PLOTTED_POINTS)]
+        label, style = _PATH_STYLE[p]
+        colour = "C0" if p == Path.CLAMPING else "C3"
+        # points, not one curve: a log holds several passes of each path.  F^'s sigma (a few mN,
+        # analysis_summary and the JSON) would be thinner than the points at this scale
+        lines[p] = ax.plot(result.position[idx] * mm, result.force.force[idx], ls="none", marker=".", ms=1.0,
+                           color=colour, label=f"F^, {label}")[0]
+    poses = shade_estimated_poses(ax, result, Path.CLAMPING)
+    marks = []
+    for o in result.onsets:
+        colour = "C2" if o.pose == Pose.HALF_CONTACT else "C1"
+        marks.append(ax.axvspan((o.x - o.uncertainty) * mm, (o.x + o.uncertainty) * mm, color=colour, alpha=0.3))
+        marks.append(ax.axvline(o.x * mm, color=colour, lw=0.8, ls=_PATH_STYLE[o.path][1]))
+    ax.set_xlabel("slider position X [mm]")
+    ax.set_ylabel("actuator force F^ [N]")
+    ax.set_title("actuator force F^ against X; onsets +- 1 sigma; clamping poses shaded")
+    ax.legend(loc="upper left", fontsize=7, markerscale=8)
+    ax.grid(True, lw=0.3)
+    return {"figure": fig, "ax": ax, "lines": lines, "poses": poses, "onsets": marks}
+
+
+def plot_analysis(result: AnalysisResult, *, title: str = "") -> dict[str, Any]:
+    """One page per log: F^(X) with the poses, the drive stiffness and, when estimated, the contact forces.
+
+    Parameters
+    ----------
+    result : AnalysisResult
+        From :func:`sensgrip.estimation.analyze`.
+    title : str
+        Page title (e.g. the log's name); the diameter estimate is appended when there is one.
+
+    Returns
+    -------
+    dict
+        ``figure`` and ``axes`` (tuple), and the artists of each panel under ``force``,
+        ``stiffness`` and ``contact`` (None without contact forces).
+    """
+    from matplotlib.figure import Figure
+
+    from sensgrip.plots.experiments import plot_contact_forces
+
+    panels = 3 if result.contact_forces is not None else 2
+    fig = Figure(figsize=(8.0, 4.0 * panels), layout="constrained")
+    axes = tuple(np.atleast_1d(fig.subplots(panels, 1)))
+    force = plot_force_position(result, ax=axes[0])
+    stiffness = plot_drive_stiffness(result, ax=axes[1])
+    axes[1].sharex(axes[0])
+    contact = plot_contact_forces(result, ax=axes[2]) if panels == 3 else None
+    d = result.diameter
+    words = [title] if title else []
+    if d is not None and d.diameter is not None:
+        words.append(f"object diameter {d.diameter * 1e3:.3f} +- {d.uncertainty * 1e3:.3f} mm ({d.method})")
+    elif not result.onsets:
+        words.append("no contact detected")
+    if words:
+        fig.suptitle("; ".join(words), fontsize=10)
+    return {"figure": fig, "axes": axes, "force": force, "stiffness": stiffness, "contact": contact}
