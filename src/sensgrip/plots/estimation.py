@@ -14,7 +14,7 @@ from sensgrip.estimation.analyze import AnalysisResult
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
-__all__ = ["plot_analysis", "plot_drive_stiffness", "plot_force_position"]
+__all__ = ["mark_onsets", "plot_analysis", "plot_drive_stiffness", "plot_force_position"]
 
 #: most points drawn per path in F^(X): a 1e7-sample log would take minutes to render and a
 #: screen shows ~1e3 distinct x positions; every k-th sample keeps the shape (k from the path's length)
@@ -22,6 +22,19 @@ MAX_PLOTTED_POINTS = 20_000
 
 _PATH_STYLE = {Path.CLAMPING: ("clamping", "-"), Path.RELEASING: ("releasing", "--")}
 _POSE_COLOUR = {Pose.HALF_CONTACT: "#fdf0d5", Pose.FULL_CONTACT: "#fbd5d5"}
+
+
+def mark_onsets(ax: Any, result: AnalysisResult, path: Path | None = None) -> list[Any]:
+    """Each onset (of ``path``, or all) as its 1-sigma span and a line at its X [mm] (half contact
+    green, full contact orange; clamping solid, releasing dashed): span, line, span, line, ..."""
+    marks = []
+    for o in result.onsets:
+        if path is not None and o.path != path:
+            continue
+        colour = "C2" if o.pose == Pose.HALF_CONTACT else "C1"
+        marks.append(ax.axvspan((o.x - o.uncertainty) * 1e3, (o.x + o.uncertainty) * 1e3, color=colour, alpha=0.25))
+        marks.append(ax.axvline(o.x * 1e3, color=colour, lw=0.8, ls=_PATH_STYLE[o.path][1]))
+    return marks
 
 
 def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path | None = None) -> dict[str, Any]:
@@ -48,7 +61,7 @@ def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path |
     else:
         fig = ax.figure
     mm = 1e3
-    eq21_lines, local_lines, marks = [], [], []
+    eq21_lines, local_lines = [], []
     codes = result.pose.path
     cut = np.flatnonzero(np.diff(codes)) + 1
     for a, b in zip(np.r_[0, cut], np.r_[cut, codes.size], strict=True):
@@ -71,13 +84,7 @@ def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path |
                           label=f"local regression, {label}"
                           if not any(label in str(h.get_label()) for h in local_lines) else None)
         local_lines.append(line)
-    for o in result.onsets:
-        if path is not None and o.path != path:
-            continue
-        colour = "C2" if o.pose == Pose.HALF_CONTACT else "C1"
-        marks.append(ax.axvspan((o.x - o.uncertainty) * mm, (o.x + o.uncertainty) * mm, color=colour, alpha=0.25))
-        marks.append(ax.axvline(o.x * mm, color=colour, lw=0.8,
-                                ls=_PATH_STYLE[o.path][1]))
+    marks = mark_onsets(ax, result, path)
     ax.set_xlabel("slider position X [mm]")
     ax.set_ylabel("drive stiffness [N/m]")
     ax.set_title(f"drive stiffness over {result.interval * mm:g} mm; onsets ({result.pose.method}) +- 1 sigma")
@@ -125,11 +132,7 @@ def plot_force_position(result: AnalysisResult, ax: Any = None) -> dict[str, Any
         lines[p] = ax.plot(result.position[idx] * mm, result.force.force[idx], ls="none", marker=".", ms=1.0,
                            color=colour, label=f"F^, {label}")[0]
     poses = shade_estimated_poses(ax, result, Path.CLAMPING)
-    marks = []
-    for o in result.onsets:
-        colour = "C2" if o.pose == Pose.HALF_CONTACT else "C1"
-        marks.append(ax.axvspan((o.x - o.uncertainty) * mm, (o.x + o.uncertainty) * mm, color=colour, alpha=0.3))
-        marks.append(ax.axvline(o.x * mm, color=colour, lw=0.8, ls=_PATH_STYLE[o.path][1]))
+    marks = mark_onsets(ax, result)
     ax.set_xlabel("slider position X [mm]")
     ax.set_ylabel("actuator force F^ [N]")
     ax.set_title("actuator force F^ against X; onsets +- 1 sigma; clamping poses shaded")
