@@ -18,15 +18,26 @@ Figures (targets from issue 7; thesis figures beside them)
   the twin's VCM and guide (``sensgrip.devices``) in units of their standard errors; coverage of
   the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
   not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load).
-* drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
-  no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
-  of the local regression (default: periodic-error removal; and plain) on the same log, and
-  their ratio.  That metric has a floor the estimators cannot go below: F^'s own slope departs
-  from a quadratic (the amplifier's gain scatter), by up to ~11 N/m rms on some seeds, so a
-  second row measures the noise against each method applied to F^ from the same current and
-  the *true* position (the noise the position reading adds, which is what a better estimator
-  can remove); the floor itself is printed.  The widening of a transition: the 10-90 % rise
-  width at the first contact on noise-free truth (true F, true X, 94 mm).
+* drive stiffness: noise at 0.2 mm of eq 21 and of the local regression (default: periodic-error
+  removal; and plain) on the same log, no-contact clamping path of the 90 mm disk (grid points
+  whose 0.2 mm interval lies in X 0 .. first onset - 0.3 mm), and their ratio.  "Noise" is the
+  estimator's random error, so each method is scored against *itself* on a noise-free reference
+  log of the same grasp: F^ from the same calibration fed the true position (the reading's run
+  offset added back, so both share a coordinate) and a current without sensor noise (the
+  commanded current is noise-free; a shunt reading is replaced by the true coil current).  The
+  difference is what the measurement noise (encoder white noise, quantisation, periodic error;
+  the shunt's noise) does to each estimate; the true stiffness's shape, each method's own
+  smoothing bias, and F^'s own slope error (the amplifier's gain scatter and its low-gain region
+  near 0 V, which the calibration leaves: a systematic force error, up to ~17 N/m near X = 0
+  on some seeds, that no stiffness estimator can tell from the gripper's stiffness and that the
+  force rows score) cancel.  The local reference is the plain regression, so whatever the
+  periodic removal adds on the log counts as noise.  Beside it, printed but not judged: the plain
+  regression (``periodic="none"``: what the removal contributes), the total
+  error against each method on the true force and position (that F^ slope error added: the
+  floor of any estimator), and the former metric, the spread about a quadratic trend over the
+  window (limited by the same F^ slope error, not by the true stiffness, whose departure from a
+  quadratic is ~0.1 N/m here), with its floor.  The widening of a transition: the 10-90 % rise
+  width at the first contact on noise-free truth (true F, true X, 94 mm), local minus eq 21.
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
   paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
@@ -203,23 +214,41 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     x_end = (onsets[(Pose.HALF_CONTACT, Path.CLAMPING)] or float(x[a:e].max())) - 0.3 * MM
     eq = drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
     loc = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL)
-    m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
-    m2 = (loc.x - INTERVAL / 2 >= 0.0) & (loc.x + INTERVAL / 2 <= x_end)
-    out["noise_eq21"], out["noise_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
     loc0 = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, periodic="none")
-    m0 = (loc0.x - INTERVAL / 2 >= 0.0) & (loc0.x + INTERVAL / 2 <= x_end)
-    out["noise_local_plain"] = _noise(loc0.x[m0], loc0.k[m0])
-    # the same estimators on F^ from the same current and the *true* position: what is left is the
-    # noise the position reading adds, without the signal's own departure from a quadratic trend
-    # (the amplifier's gain scatter bends F^'s slope: up to ~11 N/m rms on some seeds, common to both)
+    m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
+
+    def inside(r: Any) -> np.ndarray:  # grid points whose eq 21 interval lies in the window
+        return (r.x - INTERVAL / 2 >= 0.0) & (r.x + INTERVAL / 2 <= x_end)
+
+    m2, m0 = inside(loc), inside(loc0)
+    # the judged noise (docstring): each method on the log against the same method on the
+    # noise-free reference log of the same grasp, F^ from the same calibration fed the true
+    # position and a current without sensor noise (the commanded current is noise-free; the
+    # shunt's reading is replaced by the true coil current), in the reading's coordinate
+    # (the true X moved by the run's encoder offset).  The local reference is the plain
+    # regression: a noise-free position has nothing periodic to remove, so whatever the
+    # removal adds on the log counts as noise.
     xt90 = log.ground_truth("true_x_act_m")
-    fc = estimate_force_with_uncertainty(cal, i, xt90, log.time).force
-    eqc = drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
-    locc = local_drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, periodic="none")
-    out["ref_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqc.x_centre, eqc.k)))
-    out["ref_local"] = float(np.std(loc.k[m2] - locc.at(loc.x[m2])))
-    out["ref_floor"] = _noise(locc.x[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)],
-                              locc.k[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)])
+    i_ref = log.ground_truth("true_i_vcm_a") if b.config.current_sensor != "perfect" else i
+    fr = estimate_force_with_uncertainty(cal, i_ref, xt90, log.time).force
+    xr = xt90[a:e] + float(np.median(x[a:e] - xt90[a:e]))
+    eqr = drive_stiffness(fr[a:e], xr, INTERVAL, direction=BranchDirection.CLAMPING)
+    locr = local_drive_stiffness(fr[a:e], xr, INTERVAL, periodic="none")
+    out["noise_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqr.x_centre, eqr.k)))
+    out["noise_local"] = float(np.std(loc.k[m2] - locr.at(loc.x[m2])))
+    out["noise_local_plain"] = float(np.std(loc0.k[m0] - locr.at(loc0.x[m0])))
+    # total error against the same method on the true force and position: adds F^'s own slope
+    # error (the amplifier's gain scatter and low-gain region left by the calibration), common to
+    # every stiffness estimator; printed, not judged
+    ft90 = log.ground_truth("true_f_act_n")
+    eqt90 = drive_stiffness(ft90[a:e], xr, INTERVAL, direction=BranchDirection.CLAMPING)
+    loct90 = local_drive_stiffness(ft90[a:e], xr, INTERVAL, periodic="none")
+    out["true_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqt90.x_centre, eqt90.k)))
+    out["true_local"] = float(np.std(loc.k[m2] - loct90.at(loc.x[m2])))
+    # the former figure, kept for continuity: spread about a quadratic trend over the window, and that
+    # metric's floor (the local regression on the reference log: F^'s own slope pattern)
+    out["quad_eq21"], out["quad_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
+    out["quad_floor"] = _noise(locr.x[inside(locr)], locr.k[inside(locr)])
     log94 = logs[94.0]
     xt, ft = log94.ground_truth("true_x_act_m"), log94.ground_truth("true_f_act_n")
     c94 = label_paths(xt, hysteresis=1 * UM)
@@ -378,21 +407,24 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("force: 95 % band coverage of true F (90 + 94 mm grasps); judged on all samples pooled", "- (2 % claimed)",
         f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
         f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
-    ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
-    row("stiffness noise at 0.2 mm about a quadratic trend: eq 21 / local regression with periodic-error removal",
-        "-", f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
-        f"{_mw([s['noise_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
-        min(ratio) >= TARGETS["ratio"] / factor)
-    plain = [s["noise_eq21"] / s["noise_local_plain"] for s in per_seed]
-    row("  the same, plain local regression (periodic='none')", "-", _mw(plain, ".2f", worst="min"),
-        f">= {TARGETS['ratio'] / factor:.1f}x", min(plain) >= TARGETS["ratio"] / factor)
-    row("  floor of that metric: local regression on F^(I, true X) about its quadratic trend", "-",
-        _mw([s["ref_floor"] for s in per_seed], ".1f") + " N/m", "-", None)
-    ref = [s["ref_eq21"] / s["ref_local"] for s in per_seed]
-    row("stiffness noise at 0.2 mm against each method on F^(I, true X): eq 21 / local (periodic removal)", "-",
-        f"{_mw(ref, '.2f', worst='min')} ({_mw([s['ref_eq21'] for s in per_seed], '.1f')} vs "
-        f"{_mw([s['ref_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
-        min(ref) >= TARGETS["ratio"] / factor)
+
+    def ratio_row(name: str, num: str, den: str, judged: bool) -> None:
+        r = [s[num] / s[den] for s in per_seed]
+        target = TARGETS["ratio"] / factor
+        row(name, "-", f"{_mw(r, '.2f', worst='min')} ({_mw([s[num] for s in per_seed], '.2f')} vs "
+            f"{_mw([s[den] for s in per_seed], '.2f')} N/m)", f">= {target:.1f}x" if judged else "-",
+            min(r) >= target if judged else None)
+
+    ratio_row("stiffness noise at 0.2 mm, each method on the log against itself on the noise-free reference log "
+              "(true X, noise-free current): eq 21 / local regression with periodic-error removal",
+              "noise_eq21", "noise_local", True)
+    ratio_row("  the same, plain local regression (periodic='none'; what the removal contributes)", "noise_eq21",
+              "noise_local_plain", False)
+    ratio_row("  total error against each method on the true force and position (adds F^'s own slope error, "
+              "common to both)", "true_eq21", "true_local", False)
+    ratio_row("  former metric: spread about a quadratic trend over the window", "quad_eq21", "quad_local", False)
+    row("  floor of that metric: the local regression on the reference log about its quadratic trend", "-",
+        _mw([s["quad_floor"] for s in per_seed], ".2f") + " N/m", "-", None)
     widen = [s["widen"] for s in per_seed]
     row("stiffness: transition widening vs eq 21 (10-90 %, truth, 94 mm)", "-", _mw(widen, "+.3f", 1 / MM) + " mm",
         f"<= {t['widen'] / MM:.2f} mm", max(widen) <= t["widen"])

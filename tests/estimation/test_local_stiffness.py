@@ -1,4 +1,4 @@
-"""Local-regression drive stiffness against eq 21 on analytic fixtures."""
+"""Local-regression drive stiffness against eq 21 on analytic fixtures (and one twin log)."""
 
 from __future__ import annotations
 
@@ -6,44 +6,82 @@ import numpy as np
 import pytest
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.local_stiffness import local_drive_stiffness, without_periodic_error
+from sensgrip.estimation.calibration_file import calibrate_log
+from sensgrip.estimation.force import estimate_force_with_uncertainty
+from sensgrip.estimation.local_stiffness import (
+    KERNEL_SUPPORT_PER_INTERVAL,
+    KERNELS,
+    kernel_support,
+    local_drive_stiffness,
+    without_periodic_error,
+)
 from sensgrip.estimation.periodic_error import find_periods
+from sensgrip.estimation.pose import label_paths
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
 INTERVAL = 0.2e-3
 X = np.linspace(0.0, 4e-3, 40_000)  # 4 mm at 0.1 um per sample, like a slow Experiment-2 pass
 
 
-def test_quadratic_force_gives_the_exact_tangent_slope():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_quadratic_force_gives_the_exact_tangent_slope(kernel):
     """F = 250 X + 3e4 X^2: the local line through a symmetric window has the tangent slope 250 + 6e4 X."""
     f = 250.0 * X + 3.0e4 * X**2
-    res = local_drive_stiffness(f, X, INTERVAL)
-    # binning on 5 um cells and the kernel's asymmetry at bin level leave < 0.1 N/m
-    np.testing.assert_allclose(res.k, 250.0 + 6.0e4 * res.x, rtol=0, atol=0.1)
-    assert res.x.min() >= X.min() + INTERVAL / 2 - 5e-6 and res.x.max() <= X.max() - INTERVAL / 2 + 5e-6
+    res = local_drive_stiffness(f, X, INTERVAL, kernel=kernel)
+    # binning on 5 um cells and the kernel's asymmetry at bin level leave < 0.1 N/m inside; at the
+    # branch's end the outermost bin can hold a single sample (a lopsided window): 0.15 N/m measured
+    np.testing.assert_allclose(res.k, 250.0 + 6.0e4 * res.x, rtol=0, atol=0.2)
+    step = INTERVAL / 40  # the default grid
+    a = (round(kernel_support(INTERVAL, kernel) / step - 0.5) + 0.5) * step  # the support in whole bins
+    # a grid point is reported only with its whole window on the branch's bins (the last bin reaches
+    # one step beyond the last sample)
+    assert res.x.min() >= X.min() + a - 1e-9 and res.x.max() <= X.max() + step - a + 1e-9
 
 
-def test_white_noise_on_the_force_is_three_times_lower_than_eq21():
-    """k = 400 N/m with 5 mN white force noise: the noise of the estimate drops >= 3x against eq 21."""
+def test_white_noise_matches_the_analytic_variance_ratio_against_eq21():
+    """White force noise sigma on n samples per metre: eq 21's variance is 2 sigma^2 / L^2 (two samples
+    L apart); the local line with the Epanechnikov kernel K = 1 - (u / a)^2 has
+    sigma^2 int K^2 u^2 / (n (int K u^2)^2) = 15 sigma^2 / (7 n a^3).  So the std ratio is
+    sqrt(14 n a^3 / (15 L^2)), ~30 here, far above the issue's 3x."""
+    xs = np.linspace(0.0, 20e-3, 200_000)  # 20 mm at 0.1 um: ~100 independent local estimates
+    n_per_m = (xs.size - 1) / (xs[-1] - xs[0])
     rng = np.random.default_rng(1)
-    f = 400.0 * X + rng.normal(0.0, 5e-3, X.size)
-    local = local_drive_stiffness(f, X, INTERVAL)
-    eq21 = drive_stiffness(f, X, INTERVAL, direction=BranchDirection.CLAMPING)
+    f = 400.0 * xs + rng.normal(0.0, 5e-3, xs.size)
+    local = local_drive_stiffness(f, xs, INTERVAL)
+    eq21 = drive_stiffness(f, xs, INTERVAL, direction=BranchDirection.CLAMPING)
+    a = (round(kernel_support(INTERVAL) / (INTERVAL / 40) - 0.5) + 0.5) * INTERVAL / 40  # the binned support
+    analytic = np.sqrt(14.0 * n_per_m * a**3 / (15.0 * INTERVAL**2))
     ratio = np.std(eq21.k - 400.0) / np.std(local.k - 400.0)
-    assert ratio >= 3.0
-    assert np.median(local.sigma) == pytest.approx(np.std(local.k - 400.0), rel=0.5)  # sigma tracks the spread
+    # ~100 independent local values: their std is known to ~7 %; 20 % leaves 3 sigma
+    assert ratio == pytest.approx(analytic, rel=0.2)
+    assert np.median(local.sigma) == pytest.approx(np.std(local.k - 400.0), rel=0.2)  # sigma tracks the spread
 
 
-def test_a_kink_is_spread_over_no_more_travel_than_eq21_plus_0p05_mm():
-    """Slope 200 -> 1000 N/m at 2 mm: the 10-90 % rise of the estimate is no wider than eq 21's + 0.05 mm."""
+def _kink_width(x, k, low=200.0, step=800.0):
+    return x[np.argmax(k > low + 0.9 * step)] - x[np.argmax(k > low + 0.1 * step)]
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_a_kink_is_spread_as_eq21_spreads_it(kernel):
+    """Slope 200 -> 1000 N/m at 2 mm: eq 21's 10-90 % rise is 0.8 L (a ramp over L); the kernel's support is
+    set so that the local slope's rise is the same (KERNEL_SUPPORT_PER_INTERVAL), far inside the issue's
+    eq 21 + 0.05 mm."""
     f = 200.0 * X + 800.0 * np.maximum(X - 2e-3, 0.0)
-
-    def width(x, k):
-        return x[np.argmax(k > 200 + 0.9 * 800)] - x[np.argmax(k > 200 + 0.1 * 800)]
-
-    local = local_drive_stiffness(f, X, INTERVAL)
+    local = local_drive_stiffness(f, X, INTERVAL, kernel=kernel)
     eq21 = drive_stiffness(f, X, INTERVAL, direction=BranchDirection.CLAMPING)
-    assert width(local.x, local.k) <= width(eq21.x_centre, eq21.k) + 0.05e-3
+    w_eq21 = _kink_width(eq21.x_centre, eq21.k)
+    assert w_eq21 == pytest.approx(0.8 * INTERVAL, abs=1e-6)  # eq 21 on 0.1 um samples
+    # the support rounded to whole 5 um bins and the width read on the 5 um grid: two grid steps
+    assert abs(_kink_width(local.x, local.k) - w_eq21) <= 2 * INTERVAL / 40
+    assert _kink_width(local.x, local.k) <= w_eq21 + 0.05e-3
+
+
+def test_the_kernel_is_wider_than_the_interval_and_the_support_is_checked():
+    """The support a is 0.789 L (Epanechnikov): the estimate reads 1.58 L of travel, more than eq 21's L."""
+    assert kernel_support(INTERVAL) == pytest.approx(KERNEL_SUPPORT_PER_INTERVAL["epanechnikov"] * INTERVAL)
+    assert 2.0 * kernel_support(INTERVAL) > INTERVAL
+    with pytest.raises(InputError, match=r"kernel must be one of"):
+        kernel_support(INTERVAL, "gauss")
 
 
 def test_releasing_branch_gives_the_same_stiffness():
@@ -54,8 +92,11 @@ def test_releasing_branch_gives_the_same_stiffness():
 
 
 def test_bad_input_is_refused():
-    with pytest.raises(InputError, match=r"spans only .* less than interval"):
+    with pytest.raises(InputError, match=r"spans only .* less than the window's support"):
         local_drive_stiffness(X[:100], X[:100], INTERVAL)
+    short = X[X < 1.5 * INTERVAL]  # longer than the interval, shorter than the 1.58-interval support
+    with pytest.raises(InputError, match=r"spans only .* support .*1.58 x interval"):
+        local_drive_stiffness(short, short, INTERVAL)
     with pytest.raises(InputError, match=r"grid_step .* must be at most interval / 4"):
         local_drive_stiffness(X, X, INTERVAL, grid_step=INTERVAL)
     with pytest.raises(InputError, match=r"kernel must be one of"):
@@ -137,6 +178,39 @@ def test_periodic_removal_does_not_widen_a_kink():
     assert abs(float(np.median(res.k[after])) - 1000.0) < 30.0  # 3 % of the level: residual ripple + noise
 
 
+def test_the_removal_keeps_helping_just_before_a_kink():
+    """Slope +800 N/m at 3 mm under the periodic error: on the 0.5 mm before the kernel reaches the kink,
+    the sliding periodic fit's windows that hold the kink are not fitted (MISFIT_RATIO), so their
+    coefficients come from the fitted neighbours; the rms error there stays well below the plain
+    regression's.  Measured 4.1 vs 22 N/m (0.18); without that guard the kink leaks into the
+    sinusoids and the removal gives 16.7 N/m (0.75)."""
+    rng = np.random.default_rng(0)
+    f_hat, x_read = _periodic_log(rng)
+    f_hat = f_hat + 800.0 * np.maximum(X6 - 3e-3, 0.0)
+    a = kernel_support(INTERVAL)
+
+    def rms_before_kink(res):
+        near = (res.x > 3e-3 - a - 0.5e-3) & (res.x < 3e-3 - a)
+        return float(np.sqrt(np.mean((res.k[near] - (250.0 + 4.0e4 * res.x[near])) ** 2)))
+
+    auto = rms_before_kink(local_drive_stiffness(f_hat, x_read, INTERVAL))
+    plain = rms_before_kink(local_drive_stiffness(f_hat, x_read, INTERVAL, periodic="none"))
+    assert auto <= 0.4 * plain  # halfway between the guarded 0.18 and the unguarded 0.75
+
+
+def test_a_smooth_spectral_bump_is_not_taken_for_a_line():
+    """Noise-free contact physics (a kink at 6 mm, a quadratic stiffening from 7 mm): the moving trend's
+    side lobes leave a broad bump near 0.43 mm in the periodogram that stands 20x over its local floor
+    but is as high 1.5 lobes beside its top; LINE_SHOULDER_RATIO rejects it (before that test it was
+    taken for a line, as on the twin's logs at 0.37-0.48 mm)."""
+    step = 5e-6
+    c = (np.arange(1600) + 0.5) * step  # 8 mm
+    f = 250.0 * c + 800.0 * np.maximum(c - 6e-3, 0.0) + 3e4 * np.maximum(c - 7e-3, 0.0) ** 2
+    periods = find_periods(c, f, np.ones(c.size, dtype=bool), step, min_period=0.05e-3, max_period=0.5e-3,
+                           window=1e-3)
+    assert not np.any((periods > 0.3e-3) & (periods < 0.5e-3))
+
+
 def test_without_periodic_error_keeps_a_smooth_force_and_removes_a_ripple():
     """Contract for other consumers of F^(X): smooth in, the same out; a ripple in, >= 10x less ripple out."""
     quadratic = 250.0 * X6 + 2.0e4 * X6**2  # no periodic part: nothing found, the input returned
@@ -150,3 +224,35 @@ def test_without_periodic_error_keeps_a_smooth_force_and_removes_a_ripple():
     left = cleaned - smooth - noise
     # measured ~0.02 mN rms left of a 1.8 mN rms ripple; 10x is the contract
     assert np.std(left[inner]) <= 0.1 * np.std(ripple[inner])
+
+
+# -- a twin log: the issue's figure on one rig ------------------------------------------------------
+
+def test_on_a_twin_log_the_noise_is_three_times_lower_than_eq21(calibration_log, grasp_log_92):
+    """Issue 7's figure on one seed (benchmarks/estimation_figures.py scores 20): each method on the log
+    against itself on the noise-free reference log (true X, the same noise-free commanded current), so
+    the true stiffness's shape and F^'s own slope error cancel and what is left is the measurement
+    noise's effect.  Window: the no-contact clamping pass, X from 0 to the first touch - 0.3 mm."""
+    cal = calibrate_log(calibration_log)
+    log = grasp_log_92
+    x, xt = log.channel("x_act_m"), log.ground_truth("true_x_act_m")
+    i = log.channel(cal.current_channel)
+    codes = label_paths(x)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    runs = [(a, e) for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]) if codes[a] == 1]
+    a, e = max(runs, key=lambda r: float(np.ptp(x[r[0]:r[1]])))
+    touch = (log.ground_truth("true_f_proximal_n")[a:e] > 0) | (log.ground_truth("true_f_proximal_l_n")[a:e] > 0)
+    x_end = float(x[a:e][np.argmax(touch)]) - 0.3e-3
+    f = estimate_force_with_uncertainty(cal, i, x, log.time).force[a:e]
+    xr = xt[a:e] + float(np.median(x[a:e] - xt[a:e]))  # the reference in the reading's coordinate
+    fr = estimate_force_with_uncertainty(cal, i, xt, log.time).force[a:e]
+    eq = drive_stiffness(f, x[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
+    eq_ref = drive_stiffness(fr, xr, INTERVAL, direction=BranchDirection.CLAMPING)
+    loc = local_drive_stiffness(f, x[a:e], INTERVAL)
+    loc_ref = local_drive_stiffness(fr, xr, INTERVAL, periodic="none")
+    m1 = (eq.x_centre - INTERVAL / 2 >= 0.0) & (eq.x_centre + INTERVAL / 2 <= x_end)
+    m2 = (loc.x - INTERVAL / 2 >= 0.0) & (loc.x + INTERVAL / 2 <= x_end)
+    noise_eq = np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eq_ref.x_centre, eq_ref.k))
+    noise_loc = np.std(loc.k[m2] - loc_ref.at(loc.x[m2]))
+    # measured 2.4 vs 0.3 N/m (8x; 20-seed worst in the benchmark 7x): 3x is the issue's target
+    assert noise_eq / noise_loc >= 3.0

@@ -11,22 +11,35 @@ never mixed, since the two paths differ by hysteresis, III.H):
    mean F^.  Binning in X (not time) gives a slow passage and a fast one the same weight per
    millimetre, so the estimate at a position does not depend on how long the slider dwelt there.
 2. **Kernel-weighted least squares.**  At each grid point c the slope of the weighted straight
-   line through the bin means within ``|X - c| <= interval / 2`` is the stiffness.  The weights
-   are the bin counts times an Epanechnikov kernel ``1 - ((X - c) / h)^2``, ``h = interval / 2``:
-   its support is the eq 21 interval (so a step in the slope is spread over no more travel than
-   eq 21 spreads it), and its smooth edges damp a periodic error of the position reading far
-   more than the two hard endpoints of eq 21 do.  All sums are convolutions along the grid, so
-   the cost is O(n + n_grid * interval / grid_step).
+   line through the bin means within ``|X - c| < a`` is the stiffness.  The weights are the bin
+   counts times an Epanechnikov kernel ``K(u) = 1 - (u / a)^2``.  Why that kernel and that
+   support: for any kernel the local-linear slope is the true stiffness averaged with the weight
+   ``w(u) = int_u^a K(v) v dv / int K v^2 dv`` (integration by parts), so a step in the
+   stiffness comes out as the cumulative of w, and white noise of the force adds a variance
+   ``15 sigma^2 / (7 n a^3)`` (n samples per metre) against eq 21's ``2 sigma^2 / L^2``.  With
+   the Epanechnikov K, w is the biweight (10-90 % width 1.013 a); at a given 10-90 % width its
+   white-noise std is within 0.5 % of the best of the weights computed alike (triweight, cos^2,
+   tricube, triangle, Gaussian), while the uniform K (an Epanechnikov w) is 10 % worse.  The support is set by the step
+   response, not by the interval: ``a = 0.789 L`` (:data:`KERNEL_SUPPORT_PER_INTERVAL`) makes the
+   10-90 % rise 0.8 L, exactly eq 21's (a ramp over L), so a transition is spread over the same
+   travel as eq 21 spreads it while the window reads 1.58 L of travel (the former ``a = L / 2``
+   gave a rise of 0.51 L: 0.06 mm narrower than eq 21 at 0.2 mm, and twice the white-noise std).  The
+   issue allows 0.05 mm more; it is left unused, for transitions that are not ideal kinks (the
+   benchmark's 94 mm contact: +0.005 mm at worst).  All sums are convolutions along the grid,
+   so the cost is O(n + n_grid * a / grid_step).
 3. **Periodic reading error** (``periodic="auto"``, default).  Before step 2, a disturbance of
    the (X, F^) pairs that is periodic in X is identified from the branch itself and subtracted
    from the bin means (:mod:`sensgrip.estimation.periodic_error`).  The magnetic encoder is
    disturbed by the coil's field (thesis 5.5.4, 5.5.6, Discussion), and a reading error that
    repeats with position cannot be averaged away by any non-negative window spanning the
-   interval when its period is near the interval (a 0.25 mm ripple at 0.2 mm keeps most of its
+   interval when its period is near the interval (a 0.3 mm ripple at 0.2 mm keeps most of its
    slope).  Assumed: a few sinusoids in position, their periods constant along the branch and
    between ``interval / 4`` and ``2.5 interval``, found as narrow lines of the periodogram that
-   stand 20x above their local floor (5x for a harmonic or sub-harmonic of such a line); amplitudes and phases drifting slowly (fitted in 1 mm
-   sliding windows jointly with a cubic trend).  Not assumed: the periods, amplitudes, phases
+   stand 20x above their local floor (5x for a harmonic or sub-harmonic of such a line) and
+   fall off beside their top as a line does (a broad bump is not a line); amplitudes and phases
+   drifting slowly (fitted in 1 mm sliding windows jointly with a cubic trend; a window the
+   cubic cannot follow, at a contact kink or a sharp force error, takes its sinusoids from its
+   fitted neighbours).  Not assumed: the periods, amplitudes, phases
    or their dependence on the current.  Legitimate on a rig because the gripper's contact
    mechanics is not periodic in X (its stiffness changes at a few contact events, which a
    line search rejects), while an encoder error tied to the magnetic scale is.  A branch
@@ -35,20 +48,29 @@ never mixed, since the two paths differ by hysteresis, III.H):
    (at least a quarter of the bins on each side of c hold samples); elsewhere (the branch ends,
    a gap) it is dropped, never given a NaN.
 
-``sigma`` is the slope's standard error from the local residual scatter under independent bin
-errors (after the periodic removal); a residual periodic error is not independent, so it is a
+``sigma`` is the slope's standard error from the local residual scatter under independent
+samples of one variance (the kernel weights are not inverse variances, so it is the sandwich
+form); after the periodic removal a residual periodic error is not independent, so it is a
 lower bound on the real spread.
 
-Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 90 mm disk, no-contact clamping
-path, 0.2 mm, kriging calibration with the stage dynamics): noise about a quadratic trend, eq 21 /
-this estimator, default twin 1.72x median (worst 1.49x; 3.4 against 1.9 N/m).  With the thesis's
-eq 20 calibration eq 21's noise was 12.3 N/m, most of it the amplifier's gain pattern in F^, which
-this estimator smoothed (3.24x then); the kriging calibration removes that pattern from F^ itself,
-so both estimators got quieter and their ratio smaller.  Against each method applied to F^(I,
-true X), i.e. the noise the position reading adds: 2.0x median (stress twin 6.2x, worst 4.9x).
-Transition widening against eq 21: -0.05 mm (narrower).
+Figures (``python benchmarks/estimation_figures.py``, 20 seeds, median (worst); 90 mm disk,
+no-contact clamping path X 0 .. onset - 0.3 mm, 0.2 mm, kriging calibration with the stage
+dynamics).  Noise = each method on the log against itself on the noise-free reference log
+(true X, a current without sensor noise; see the benchmark's docstring for why):
 
-Streaming: a grid point needs the samples up to ``c + interval / 2``, like eq 21.
+* default twin: eq 21 2.50 (2.74) N/m, this estimator 0.28 (0.37) N/m: 8.6x (worst 7.3x);
+  the plain regression (``periodic="none"``) 1.57 (1.68) N/m, 1.6x (1.5x): most of what is
+  left after the kernel is the encoder's periodic error, which the removal takes;
+* stress twin (doubled encoder noise, other periodic phases, shunt current): 17.6 (18.4)
+  against 1.9 (3.1) N/m, 9.2x (worst 5.7x; target there 1.5x); plain 6.3x (4.9x); what is left
+  is mostly the shunt's current noise;
+* transition widening against eq 21 (10-90 %, noise-free truth, 94 mm): -0.001 (worst +0.005) mm.
+
+Before (kernel support L / 2, no line-shape test or misfit guard in the periodic removal) the
+same metric gave 2.0x (worst 0.9x): spurious lines near 0.4 mm and sinusoids fitted to the force
+error near 0 V and to the contact kink added more than the removal took away.  Against each
+method on the *true* force the floor is F^'s own slope error, common to every estimator (see the
+benchmark): that is a force-calibration figure, not this estimator's noise.
 """
 
 from __future__ import annotations
@@ -63,8 +85,8 @@ from sensgrip.estimation.periodic_error import bin_on_grid, find_periods, period
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
-__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "PERIODIC_MODES", "LocalStiffnessResult", "local_drive_stiffness",
-           "without_periodic_error"]
+__all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "KERNEL_SUPPORT_PER_INTERVAL", "PERIODIC_MODES",
+           "LocalStiffnessResult", "kernel_support", "local_drive_stiffness", "without_periodic_error"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -73,6 +95,14 @@ GRID_STEPS_PER_INTERVAL = 40
 _MIN_HALF_COVERAGE = 0.25
 #: window weights: Epanechnikov (smooth edges, default) or uniform
 KERNELS = ("epanechnikov", "uniform")
+#: kernel half-support a per interval [-], per kernel, chosen so that the 10-90 % response of the
+#: slope to a step in the stiffness is eq 21's, 0.8 interval (module notes, step 2).  The local-linear
+#: slope is the stiffness averaged with the weight w(u) = int_u^a K(v) v dv / int K v^2 dv; its
+#: 10-90 % width is 2 z90 a, z90 the 90 % quantile of w on [-1, 1]:
+#: Epanechnikov K -> biweight w, z90 = 0.50673 (from 1/2 + 15/16 (z - 2 z^3 / 3 + z^5 / 5) = 0.9),
+#: a = 0.8 / (2 z90) = 0.78938; uniform K -> Epanechnikov w, z90 = 0.60840 (from
+#: 1/2 + 3/4 (z - z^3 / 3) = 0.9), a = 0.65746
+KERNEL_SUPPORT_PER_INTERVAL = {"epanechnikov": 0.78938, "uniform": 0.65746}
 #: periodic-disturbance handling: identify and subtract (default) or leave
 PERIODIC_MODES = ("auto", "none")
 #: band of periods searched, in intervals [-]: shorter than interval / 4 the kernel itself
@@ -124,6 +154,14 @@ class LocalStiffnessResult:
         return np.interp(pos, self.x, self.k, left=np.nan, right=np.nan)
 
 
+def kernel_support(interval: float, kernel: str = "epanechnikov") -> float:
+    """Half-support a of the regression window for ``interval`` [m]: the estimate at c reads the samples
+    within ``|X - c| < a`` (:data:`KERNEL_SUPPORT_PER_INTERVAL`; 0.158 mm at 0.2 mm, Epanechnikov)."""
+    interval = require_positive("kernel_support", "interval", interval, "m")
+    kernel = require_choice("kernel_support", "kernel", kernel, KERNELS)
+    return KERNEL_SUPPORT_PER_INTERVAL[kernel] * interval
+
+
 def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: float) -> np.ndarray:
     """F^ of one monotonic branch with the periodic reading error removed as ``periodic="auto"`` does [N].
 
@@ -157,7 +195,9 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     position : array
         Slider position X per sample [m].
     interval : float
-        Window width, the eq 21 interval (thesis: 0.2 mm) [m].
+        The eq 21 interval this estimate stands beside (thesis: 0.2 mm) [m]: the kernel's support is
+        set from it so that a step in the stiffness is spread as eq 21 spreads it over this
+        interval (:func:`kernel_support`: 1.58 intervals wide for the Epanechnikov kernel).
     direction : BranchDirection, optional
         Clamping or releasing; inferred from the sign of X_end - X_start when omitted.
     grid_step : float, optional
@@ -177,7 +217,7 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     ------
     InputError
         On unequal lengths, non-finite samples, a non-positive interval or step, a step above
-        interval / 4, or a branch shorter than the interval.
+        interval / 4, or a branch shorter than the kernel's support (2 a).
     """
     owner = "local_drive_stiffness"
     f = as_signal(owner, "force", force, "N", min_samples=2)
@@ -196,11 +236,14 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     elif not isinstance(direction, BranchDirection):
         raise InputError(f"{owner}: direction must be a BranchDirection, got {direction!r}")
     span = float(np.max(x) - np.min(x))
-    if span < interval:
-        raise InputError(f"{owner}: the branch spans only {span!r} m, less than interval = {interval!r} m; "
-                         "use a smaller interval or a longer stroke")
+    support = 2.0 * kernel_support(interval, kernel)
+    if span < support:
+        raise InputError(f"{owner}: the branch spans only {span!r} m, less than the window's support "
+                         f"{support!r} m ({support / interval:.3g} x interval = {interval!r} m); use a smaller "
+                         "interval or a longer stroke")
     w, sx, sf, origin = bin_on_grid(x, f, step)
-    half = int(round(0.5 * interval / step))
+    # bins -half..half; the kernel reaches zero half a bin beyond the outermost, at a = (half + 0.5) step
+    half = max(1, int(round(kernel_support(interval, kernel) / step - 0.5)))
     offsets = np.arange(-half, half + 1, dtype=float)
     # Epanechnikov on the bin offsets (> 0 across the support), or uniform
     kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
@@ -241,13 +284,22 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     idx = np.arange(w.size)
     valid = (idx >= half) & (idx < w.size - half) & (left >= need) & (right >= need) & (sxx > 0)
     k = np.where(valid, sxf / np.where(valid, sxx, 1.0), 0.0)
-    # weighted residual sum of squares of the bin means about the local line -> slope standard error,
-    # counting each occupied bin as one observation (a bin mean of several samples)
+    # slope standard error under independent samples of one variance s^2 (the bin mean of n
+    # samples has s^2 / n).  The kernel weights K n are not the inverse variances, so the slope's
+    # variance is the sandwich s^2 sum K^2 n (x - xbar)^2 / sxx^2; s^2 from the kernel-weighted
+    # residuals of the bin means, sum K n r^2 = s^2 (sum K - 2 K-weighted leverages ~ sum K - 2)
     mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
     syy = conv(w * mean_f * mean_f) - t0 * t0 / np.where(s0 > 0, s0, 1.0)
     rss = np.maximum(syy - k * sxf, 0.0)
-    dof = np.maximum(conv(occupied) - 2.0, 1.0)
-    sigma = np.sqrt(np.where(valid, rss / dof / np.where(valid, sxx, 1.0), 0.0))
+    kern2 = kern * kern
+    k2off = kern2 * offsets * step
+    q0 = conv_k(w, kern2)
+    q1 = conv_k(w * d, kern2) + conv_k(w, k2off)
+    q2 = conv_k(w * d * d, kern2) + 2.0 * conv_k(w * d, k2off) + conv_k(w, k2off * offsets * step)
+    xbar = s1 / np.where(s0 > 0, s0, 1.0)  # kernel-weighted mean of x - c
+    spread = np.maximum(q2 - 2.0 * xbar * q1 + xbar * xbar * q0, 0.0)
+    s2 = rss / np.maximum(conv_k(occupied, kern) - 2.0, 1.0)
+    sigma = np.sqrt(np.where(valid, s2 * spread / np.where(valid, sxx * sxx, 1.0), 0.0))
     keep = np.flatnonzero(valid)
     return LocalStiffnessResult(x=origin + centres[keep], k=k[keep], sigma=sigma[keep], interval=interval,
                                 direction=direction)

@@ -23,11 +23,17 @@ What this module assumes (and why it is legitimate on a real rig)
   ``min_period`` and ``max_period`` and power at least :data:`PEAK_POWER_RATIO` times the
   median power around them (a *line*: a kink's smooth spectrum has none); then the harmonics
   and sub-harmonics of those lines at the weaker :data:`HARMONIC_POWER_RATIO` (an error tied to
-  a scale pitch repeats with it, and only a handful of frequencies are tried).  A log without
-  such a disturbance gives no line and is left unchanged; a false line at the weaker level
-  fits noise-sized sinusoids and costs little.
-* Known limit: on *noise-free* data a contact kink can still pass the line test (the moving
-  box trend's spectral zeros leave side-lobe peaks), and a few mN are then fitted around the
+  a scale pitch repeats with it, and only a handful of frequencies are tried).  A line must
+  also be *narrow* (:data:`LINE_SHOULDER_RATIO`): 1.5 main-lobe half-widths beside its top the
+  periodogram must have fallen below 0.4 of it, as a sinusoid's does (drifting amplitude
+  included), while the broad bumps that the moving trend's side lobes leave on a steep force
+  spectrum (a kink, the amplifier's low-gain error near 0 V) do not; on the twin's logs such
+  bumps near 0.4 mm were taken for lines and their sinusoids fitted to those force features,
+  which made the removal add more slope error than it took away on a quarter of the seeds.  A
+  log without such a disturbance gives no line and is left unchanged; a false line at the
+  weaker level fits noise-sized sinusoids and costs little.
+* Known limit: on *noise-free* data a contact kink can still pass the line test with narrow
+  side-lobe peaks (the moving box trend's spectral zeros), and a few mN are then fitted around the
   kink (4 mN at an 800 N/m kink in the tests); the transition width is unchanged (the
   benchmark's widening row and the tests), and on measured data the noise floor hides those
   side lobes.  A Gaussian trend (no zeros) was tried and lost more than it gained.  Conversely a
@@ -37,7 +43,12 @@ What this module assumes (and why it is legitimate on a real rig)
   window of ``window`` (default 1 mm, two or more periods of every component) jointly with a
   local cubic trend, so the trend (the contact physics, which is not periodic) and the
   periodic part compete in one least-squares fit; the fitted coefficients are interpolated
-  between window centres spaced ``window / 10`` apart.
+  between window centres spaced ``window / 10`` apart.  A window the cubic cannot follow (its
+  residual rms above :data:`MISFIT_RATIO` times the branch's median: a contact kink, a sharp
+  force error) would lend part of that feature to the sinusoids; its coefficients are taken
+  from the fitted windows beside it instead (interpolated).  Windows that only graze a kink
+  still fit: just before an 800 N/m kink under a 3 um ripple the stiffness keeps ~4 N/m of
+  error there (the plain regression: 22 N/m; without the guard: 17 N/m; tests).
 * Nothing depends on the twin's numbers: neither the periods, nor the amplitudes, nor their
   dependence on the current, nor the phases.  What the method cannot separate is a *real*
   stiffness ripple that is itself periodic in X over the whole stroke with a period in the
@@ -57,8 +68,8 @@ import numpy as np
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
 
-__all__ = ["HARMONIC_POWER_RATIO", "MAX_COMPONENTS", "PEAK_POWER_RATIO", "bin_on_grid", "find_periods", "median",
-           "periodic_part", "remove_periodic_error"]
+__all__ = ["HARMONIC_POWER_RATIO", "LINE_SHOULDER_RATIO", "MAX_COMPONENTS", "MISFIT_RATIO", "PEAK_POWER_RATIO",
+           "bin_on_grid", "find_periods", "median", "periodic_part", "remove_periodic_error"]
 
 #: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
 #: four leaves room for other harmonics without fitting the noise
@@ -70,6 +81,17 @@ MAX_COMPONENTS = 6
 PEAK_POWER_RATIO = 20.0
 #: the same for a harmonic or sub-harmonic of a line found [-]: a few frequencies tried, P ~ 3 % each
 HARMONIC_POWER_RATIO = 5.0
+#: a line is narrow [-]: the periodogram 1.5 main-lobe half-widths (3 / span) either side of a peak
+#: must be below this share of the peak.  A sinusoid of constant period puts only the Hann side-lobe
+#: level there (~1e-3); its amplitude drifting along the stroke raises that (the twin's lines, whose
+#: amplitude follows |I|: 0.03-0.24 over 20 seeds); the broad bumps the moving trend's side lobes
+#: leave on a steep kink or force-error spectrum stand as high beside their top (0.47-1.2 on the
+#: same logs) and were taken for lines at periods near 0.4 mm before this test
+LINE_SHOULDER_RATIO = 0.4
+#: window residual rms / the branch's median above which a sliding-fit window counts as not fitted
+#: [-]: on a smooth stretch the rms of a window of ~200 bins scatters by ~5 %, so 3x is a feature
+#: the cubic trend cannot follow (a contact kink: 10-100x), never chance
+MISFIT_RATIO = 3.0
 #: (m, q): frequencies f m / q tried beside a line of frequency f
 _RELATED = ((1, 2), (2, 1), (3, 2), (2, 3), (1, 3), (3, 1))
 #: zero padding of the periodogram [-]: frequency resolution 1/(8 span) before interpolation
@@ -218,6 +240,12 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
         return float(freq[j] + shift * df)
 
+    def shoulder(j: int) -> float:
+        # power 1.5 main-lobe half-widths either side of the peak, relative to the peak [-]
+        fj = freq[j]
+        side = np.interp([fj - 1.5 * lobe, fj + 1.5 * lobe], freq, power)
+        return float(np.max(side) / max(power[j], 1e-300))
+
     lines: list[float] = []
     f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
     searchable = np.ones(kb1 - kb0, dtype=bool)
@@ -229,7 +257,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         # power >= 0: -1 marks the frequencies already taken (argmax keeps the first maximum)
         j = kb0 + int(np.where(searchable, p_band, -1.0).argmax())
         searchable &= np.abs(f_band - freq[j]) > 2.0 * lobe
-        if ratio(j) >= PEAK_POWER_RATIO:
+        if ratio(j) >= PEAK_POWER_RATIO and shoulder(j) <= LINE_SHOULDER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
     # with it): a handful of frequencies tried, so a weaker line suffices
@@ -244,7 +272,8 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
             k0 = max(int(round(ft / df)) - reach, 0)
             near_t = k0 + np.flatnonzero(np.abs(freq[k0:int(round(ft / df)) + reach + 1] - ft) <= 0.5 * lobe)
             j = int(near_t[np.argmax(power[near_t])])
-            if 0 < j < power.size - 1 and ratio(j) >= HARMONIC_POWER_RATIO:
+            if (0 < j < power.size - 1 and ratio(j) >= HARMONIC_POWER_RATIO
+                    and shoulder(j) <= LINE_SHOULDER_RATIO):
                 lines.append(refined(j))
     periods = [1.0 / fl for fl in lines]
     return np.asarray(periods, dtype=float)
@@ -319,8 +348,19 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     rhs = (design @ (root_k * padded(mean_f)[jp])[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
-    coef = np.linalg.solve(gram, rhs[..., None])[..., 0][:, 4:]  # harmonic coefficients
+    sol = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    coef = sol[:, 4:]  # harmonic coefficients
     at = mids.astype(float)
+    # a window the cubic trend cannot follow (a contact kink, a sharp force feature) lends part of
+    # that feature to the sinusoids: its coefficients are replaced by those of the nearest windows
+    # that fit (interpolated).  Residual per window formed directly (y'y - b'D y would cancel ~1 N
+    # trends against ~0.1 mN residuals)
+    y = root_k * padded(mean_f)[jp]
+    y -= (sol[:, None, :] @ design)[:, 0, :]
+    rms = np.sqrt(np.einsum("ij,ij->i", y, y) / np.maximum(np.einsum("ij,ij->i", root_k, root_k), 1e-300))
+    good = rms <= MISFIT_RATIO * median(rms)
+    if not good.all():
+        coef = np.stack([np.interp(at, at[good], coef[good, q]) for q in range(n_h)], axis=1)
     grid = np.arange(n, dtype=float)
     out = np.zeros(n)
     for q in range(n_h):
