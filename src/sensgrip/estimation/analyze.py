@@ -50,7 +50,7 @@ from sensgrip.estimation.force import (
     force_error_modes,
     slider_motion,
 )
-from sensgrip.estimation.local_stiffness import LocalStiffnessResult, local_drive_stiffness
+from sensgrip.estimation.local_stiffness import LocalStiffnessResult, kernel_support, local_drive_stiffness
 from sensgrip.estimation.pose import (
     ESTIMATED_POSES,
     ContactOnset,
@@ -207,7 +207,7 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
         codes = _pose_at(res.x, onsets)
         near = np.zeros(res.x.size, dtype=bool)
         for o in onsets:  # the window straddles the onset: neither pose's stiffness
-            near |= np.abs(res.x - o.x) < 0.5 * interval
+            near |= np.abs(res.x - o.x) < kernel_support(interval)
         for p in ESTIMATED_POSES:
             per_pose[p].append(res.k[(codes == int(p)) & ~near])
     median: dict[Pose, float | None] = {}
