@@ -27,9 +27,11 @@ What this module assumes (and why it is legitimate on a real rig)
   also be *narrow* (:data:`LINE_SHOULDER_RATIO`): 1.5 main-lobe half-widths beside its top the
   periodogram must have fallen below 0.4 of it, as a sinusoid's does (drifting amplitude
   included), while the broad bumps that the moving trend's side lobes leave on a steep force
-  spectrum (a kink, the amplifier's low-gain error near 0 V) do not; on the twin's logs such
-  bumps near 0.4 mm were taken for lines and their sinusoids fitted to those force features,
-  which made the removal add more slope error than it took away on a quarter of the seeds.  A
+  spectrum (a kink, the amplifier's low-gain error near 0 V) do not.  On the twin's 90 mm logs
+  such bumps near 0.4 mm were taken for lines on most seeds and their sinusoids fitted to those
+  force features, up to ~9 N/m of slope error there (the local stiffness's noise against a
+  noise-free reference, 20 seeds, former kernel: 1.23 N/m median, 2.78 worst; 0.41 / 0.53 with
+  this test; benchmarks/estimation_figures.py).  A
   log without such a disturbance gives no line and is left unchanged; a false line at the
   weaker level fits noise-sized sinusoids and costs little.
 * Known limit: on *noise-free* data a contact kink can still pass the line test with narrow
