@@ -15,7 +15,7 @@ from sensgrip.estimation.local_stiffness import (
     local_drive_stiffness,
     without_periodic_error,
 )
-from sensgrip.estimation.periodic_error import find_periods
+from sensgrip.estimation.periodic_error import confirmed_lines, find_periods, pool_periods
 from sensgrip.estimation.pose import label_paths
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
@@ -256,3 +256,38 @@ def test_on_a_twin_log_the_noise_is_three_times_lower_than_eq21(calibration_log,
     noise_loc = np.std(loc.k[m2] - loc_ref.at(loc.x[m2]))
     # measured 2.4 vs 0.3 N/m (8x; 20-seed worst in the benchmark 7x): 3x is the issue's target
     assert noise_eq / noise_loc >= 3.0
+
+
+def test_confirmed_lines_need_two_branches_and_merge_within_rtol():
+    """A line is confirmed by two branches (its period their median); one branch's line is not."""
+    per_branch = [np.array([0.125e-3, 0.2498e-3, 0.0715e-3]), np.array([0.1251e-3, 0.2506e-3]), np.array([0.125e-3])]
+    lines = confirmed_lines(per_branch)
+    # 0.125 mm on three branches first, 0.25 mm on two; 0.0715 mm (one branch) left out
+    np.testing.assert_allclose(lines, [0.125e-3, 0.2502e-3], rtol=0, atol=1e-12)
+
+
+def test_pool_periods_keeps_the_branch_own_lines_first_and_adds_no_duplicate():
+    own = np.array([0.125e-3, 0.0626e-3])
+    pooled = pool_periods(own, np.array([0.1252e-3, 0.25e-3]))  # 0.1252 is the branch's 0.125 within 2 %
+    np.testing.assert_array_equal(pooled, [0.125e-3, 0.0626e-3, 0.25e-3])
+    assert pool_periods(np.arange(1, 7) * 1e-4, np.array([0.9e-3])).size == 6  # capped at MAX_COMPONENTS
+
+
+def test_given_periods_are_fitted_as_the_branch_own_would_be():
+    """periods=[P] removes a reading error of period P from the stiffness; periods=[] leaves it.
+
+    F = k X + A sin(2 pi X / P) on a 3 mm branch (k = 200 N/m, A = 2 mN, P = 0.25 mm: the twin's
+    coil-field line): the sinusoid's slope 2 pi A / P ~ 50 N/m survives a 0.2 mm window as a ripple
+    of several N/m; fitted, only the sinusoid's leakage into the cubic trend is left.  Bounds: the
+    removal takes the ripple's rms down at least 10x (measured ~100x) and the mean stays 200 N/m.
+    """
+    x = np.linspace(0.0, 3e-3, 6001)
+    f = 200.0 * x + 2e-3 * np.sin(2 * np.pi * x / 0.25e-3)
+    bare = local_drive_stiffness(f, x, 0.2e-3, periods=np.zeros(0))
+    fitted = local_drive_stiffness(f, x, 0.2e-3, periods=np.array([0.25e-3]))
+    assert np.std(fitted.k - 200.0) < 0.1 * np.std(bare.k - 200.0)
+    assert np.mean(fitted.k) == pytest.approx(200.0, abs=0.5)
+    with pytest.raises(InputError, match="periods are fitted with periodic='auto' only"):
+        local_drive_stiffness(f, x, 0.2e-3, periodic="none", periods=np.array([0.25e-3]))
+    with pytest.raises(InputError, match="periods must be positive finite lengths"):
+        local_drive_stiffness(f, x, 0.2e-3, periods=np.array([-0.25e-3]))

@@ -50,7 +50,13 @@ from sensgrip.estimation.force import (
     force_error_modes,
     slider_motion,
 )
-from sensgrip.estimation.local_stiffness import LocalStiffnessResult, kernel_support, local_drive_stiffness
+from sensgrip.estimation.local_stiffness import (
+    LocalStiffnessResult,
+    branch_periods,
+    kernel_support,
+    local_drive_stiffness,
+)
+from sensgrip.estimation.periodic_error import confirmed_lines, pool_periods
 from sensgrip.estimation.pose import (
     ESTIMATED_POSES,
     ContactOnset,
@@ -197,10 +203,14 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
                ) -> tuple[tuple[LocalStiffnessResult, ...], dict[Pose, float | None]]:
     results: list[LocalStiffnessResult] = []
     per_pose: dict[Pose, list[np.ndarray]] = {p: [] for p in ESTIMATED_POSES}
-    for a, b, code in path_runs(pose.path):
-        if b - a < 3 or float(np.ptp(x[a:b])) < 2.0 * interval:
-            continue
-        res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code))
+    runs = [(a, b, code) for a, b, code in path_runs(pose.path)
+            if b - a >= 3 and float(np.ptp(x[a:b])) >= 2.0 * interval]
+    # one scale under every pass: a line two branches show is fitted on the rest (pool_periods)
+    found = [branch_periods(force[a:b], x[a:b], interval) for a, b, _ in runs]
+    lines = confirmed_lines(found)
+    for (a, b, code), own in zip(runs, found, strict=True):
+        res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code),
+                                    periods=pool_periods(own, lines))
         results.append(res)
         path = Path.CLAMPING if code > 0 else Path.RELEASING
         onsets = [o for o in pose.onsets if o.path == path]

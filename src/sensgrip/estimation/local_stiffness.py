@@ -44,6 +44,10 @@ never mixed, since the two paths differ by hysteresis, III.H):
    mechanics is not periodic in X (its stiffness changes at a few contact events, which a
    line search rejects), while an encoder error tied to the magnetic scale is.  A branch
    without such lines is left unchanged.  ``periodic="none"`` gives the plain regression.
+   Across one log (:func:`sensgrip.estimation.analyze`): every pass runs over the same scale, so a
+   line that two branches found is fitted on the others too
+   (:func:`~sensgrip.estimation.periodic_error.pool_periods`; the ``periods`` argument), where a
+   short or kinked branch would not resolve it alone.
 4. **Validity.**  A grid point is reported only when samples cover both halves of its window
    (at least a quarter of the bins on each side of c hold samples); elsewhere (the branch ends,
    a gap) it is dropped, never given a NaN.
@@ -86,7 +90,8 @@ from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
 __all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "KERNEL_SUPPORT_PER_INTERVAL", "PERIODIC_MODES",
-           "LocalStiffnessResult", "kernel_support", "local_drive_stiffness", "without_periodic_error"]
+           "LocalStiffnessResult", "branch_periods", "kernel_support", "local_drive_stiffness",
+           "without_periodic_error"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -182,10 +187,40 @@ def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: floa
                                  step=interval / GRID_STEPS_PER_INTERVAL)
 
 
+def _find_branch_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, mean_x: np.ndarray,
+                         step: float, interval: float) -> np.ndarray:
+    """Step 3's identification on a branch's grid, in the band and window set by ``interval``."""
+    return find_periods(centres, mean_f, occupied, step, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+                        max_period=PERIODIC_MAX_PER_INTERVAL * interval,
+                        window=PERIODIC_WINDOW_PER_INTERVAL * interval, mean_x=mean_x)
+
+
+def branch_periods(force: ArrayLike, position: ArrayLike, interval: float, *,
+                   grid_step: float | None = None) -> np.ndarray:
+    """Periods of the position-periodic reading error that one branch shows (module notes, step 3) [m].
+
+    The identification ``local_drive_stiffness(..., periodic="auto")`` runs, on the same grid;
+    for pooling the lines of a log's branches (:func:`~sensgrip.estimation.periodic_error.pool_periods`)
+    before passing them back as ``periods``.  Empty when the branch shows none.
+    """
+    owner = "branch_periods"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    interval = require_positive(owner, "interval", interval, "m")
+    step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
+                                                                                          grid_step, "m")
+    w, sx, sf, _ = bin_on_grid(x, f, step)
+    centres = (np.arange(w.size) + 0.5) * step
+    mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+    return _find_branch_periods(centres, mean_f, w > 0, mean_x, step, interval)
+
+
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
                           direction: BranchDirection | None = None,
                           grid_step: float | None = None, kernel: str = "epanechnikov",
-                          periodic: str = "auto") -> LocalStiffnessResult:
+                          periodic: str = "auto", periods: ArrayLike | None = None) -> LocalStiffnessResult:
     """Drive stiffness of one monotonic branch by kernel-weighted local linear regression (module notes).
 
     Parameters
@@ -208,6 +243,10 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         ``"auto"`` (default): identify a position-periodic disturbance of F^ in the branch and
         subtract it before the regression (:mod:`sensgrip.estimation.periodic_error`; nothing
         is subtracted when the data show none); ``"none"``: the plain local regression.
+    periods : array, optional
+        With ``periodic="auto"``: the periods to fit [m] instead of those the branch shows alone
+        (e.g. pooled over a log's branches, :func:`branch_periods`); each positive and finite,
+        empty for none.
 
     Returns
     -------
@@ -231,6 +270,12 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     if step > interval / 4.0:
         raise InputError(f"{owner}: grid_step = {step!r} m must be at most interval / 4 = {interval / 4.0!r} m "
                          "(the window needs several bins on each side)")
+    if periods is not None:
+        if periodic != "auto":
+            raise InputError(f"{owner}: periods are fitted with periodic='auto' only, got periodic={periodic!r}")
+        periods = np.asarray(periods, dtype=float).ravel()
+        if not (np.all(np.isfinite(periods)) and np.all(periods > 0)):
+            raise InputError(f"{owner}: periods must be positive finite lengths in metres, got {periods!r}")
     if direction is None:
         direction = BranchDirection.CLAMPING if x[-1] >= x[0] else BranchDirection.RELEASING
     elif not isinstance(direction, BranchDirection):
@@ -252,11 +297,10 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
     if periodic == "auto":
         mean_f0 = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
-        window = PERIODIC_WINDOW_PER_INTERVAL * interval
-        periods = find_periods(centres, mean_f0, w > 0, step, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
-                               max_period=PERIODIC_MAX_PER_INTERVAL * interval, window=window, mean_x=mean_x)
+        if periods is None:
+            periods = _find_branch_periods(centres, mean_f0, w > 0, mean_x, step, interval)
         if periods.size:
-            sf = sf - w * periodic_part(centres, mean_x, w, mean_f0, periods, window)
+            sf = sf - w * periodic_part(centres, mean_x, w, mean_f0, periods, PERIODIC_WINDOW_PER_INTERVAL * interval)
 
     def conv(v: np.ndarray) -> np.ndarray:
         return np.convolve(v, kern[::-1], mode="same")

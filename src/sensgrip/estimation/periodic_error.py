@@ -71,7 +71,8 @@ from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
 
 __all__ = ["HARMONIC_POWER_RATIO", "LINE_SHOULDER_RATIO", "MAX_COMPONENTS", "MISFIT_RATIO", "PEAK_POWER_RATIO",
-           "bin_on_grid", "find_periods", "median", "periodic_part", "remove_periodic_error"]
+           "POOL_RTOL", "bin_on_grid", "confirmed_lines", "find_periods", "median", "periodic_part", "pool_periods",
+           "remove_periodic_error"]
 
 #: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
 #: four leaves room for other harmonics without fitting the noise
@@ -108,6 +109,10 @@ _BUMP = 3.0
 _TRIES_PER_COMPONENT = 3
 #: neighbourhood of a peak whose median power is its floor, a factor in frequency [-]
 _LOCAL_BAND = 1.4
+#: relative difference below which two branches' periods are one line [-]: a branch of span S
+#: resolves a period P to ~P^2 / (8 S) with the padded, interpolated periodogram (0.25 mm on a
+#: 3.6 mm branch: ~0.9 %); the twin's lines found on two branches of one log agree to 0.3 %
+POOL_RTOL = 0.02
 
 
 def median(values: np.ndarray) -> float:
@@ -388,3 +393,53 @@ def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: flo
         return np.array(force, dtype=float)
     part = periodic_part(centres, mean_x, w, mean_f, periods, window)
     return force - np.interp(position - origin, centres, part)
+
+
+def confirmed_lines(per_branch: list[np.ndarray], *, rtol: float = POOL_RTOL) -> np.ndarray:
+    """The periods that at least two branches of one log found [m], most branches first.
+
+    The reading error tied to the magnetic scale has the same periods on every pass over it,
+    but a short branch, or one with a contact kink, may not resolve a line that longer branches
+    show (a 3.6 mm branch with a kink missed the twin's 0.25 mm line that the two 5-9 mm branches
+    of its log found, and its stiffness kept a +-15 N/m ripple).  A line needs two branches: one
+    that a single branch shows is that branch's own (or its false alarm), never spread to the rest.
+
+    Parameters
+    ----------
+    per_branch : list of numpy.ndarray
+        The periods each branch of the log shows (:func:`find_periods`) [m].
+    rtol : float
+        Relative difference below which two periods are one line [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        One period per confirmed line: the median over the branches that found it.
+    """
+    first: list[float] = []  # the line's first period: its key (lines are rtol apart, far more than their scatter)
+    members: list[list[float]] = []
+    for periods in per_branch:
+        for period in np.asarray(periods, dtype=float).tolist():
+            j = next((k for k, p0 in enumerate(first) if abs(period - p0) <= rtol * p0), None)
+            if j is None:
+                first.append(period)
+                members.append([period])
+            else:
+                members[j].append(period)
+    confirmed = sorted((m for m in members if len(m) >= 2), key=len, reverse=True)
+    return np.array([median(np.array(m)) for m in confirmed])
+
+
+def pool_periods(own: np.ndarray, confirmed: np.ndarray, *, rtol: float = POOL_RTOL,
+                 max_components: int = MAX_COMPONENTS) -> np.ndarray:
+    """A branch's own periods, then the log's confirmed lines it lacks (:func:`confirmed_lines`) [m].
+
+    At most ``max_components``, the branch's own first (strongest first, as found).
+    """
+    out = [float(v) for v in np.asarray(own, dtype=float).tolist()]
+    for period in np.asarray(confirmed, dtype=float).tolist():
+        if len(out) >= max_components:
+            break
+        if all(abs(period - v) > rtol * v for v in out):
+            out.append(period)
+    return np.array(out[:max_components])
