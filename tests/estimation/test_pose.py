@@ -134,3 +134,51 @@ def test_a_kink_just_before_a_turning_point_is_no_contact_but_a_lock_is():
     assert mild == []
     lock, _ = path_breakpoints(force(8000.0), x)
     assert len(lock) == 1 and lock[0][0] == pytest.approx(2.85e-3, abs=10e-6)  # 2 bins of the 5 um grid
+
+
+def _force_driven_grasp(*, x_lock=5.5e-3, k_lock=2.0e4, f_over=0.3, noise=0.2e-6, seed=7):
+    """A current-driven grasp: F^ rises and falls linearly in time (a triangle), X answers.
+
+    X(F) is free (200 N/m) to 2 mm, half contact (600 N/m) to ``x_lock``, then locked (``k_lock``)
+    for ``f_over`` newtons more: the slider moves only f_over / k_lock (15 um) past the lock while
+    F^ keeps rising, as on the twin (10-20 um for the last newton on 90-95 mm disks).  X read with white noise and the 1 um count.
+    """
+    f_half = 200.0 * 2e-3
+    f_lock = f_half + 600.0 * (x_lock - 2e-3)
+    f_top = f_lock + f_over
+    f_lo = -0.4
+    up = np.linspace(f_lo, f_top, 12_000)
+    f = np.r_[up, up[::-1][1:]]
+    x = np.where(f < f_half, f / 200.0, 2e-3 + (f - f_half) / 600.0)
+    x = np.where(f > f_lock, x_lock + (f - f_lock) / k_lock, x)
+    rng = np.random.default_rng(seed)
+    x_read = np.round((x + rng.normal(0.0, noise, x.size)) / 1e-6) * 1e-6
+    return np.arange(f.size) / RATE, f, x_read
+
+
+def test_lock_on_force_locates_the_lock_on_x_of_f():
+    """Past the lock the slider moves 15 um while F^ rises 0.3 N: F^(X) holds 3 displacement bins there,
+    fewer than the hinge fit's MIN_SEGMENT_BINS, so located on F^(X) alone the lock sits tens of um
+    short; on X(F^) it is within one 5 um bin, and its sigma covers the error."""
+    from sensgrip.estimation.pose import BIN_STEP, lock_on_force, path_breakpoints
+
+    t, f, x = _force_driven_grasp()
+    up = slice(0, int(np.argmax(x)) + 1)
+    bps, _ = path_breakpoints(f[up], x[up])
+    on_f_of_x = bps[-1]
+    assert abs(on_f_of_x[0] - 5.5e-3) > 4.0 * BIN_STEP  # the fault the refinement is for
+    x_lock, sigma, k0, k1 = lock_on_force(f[up], x[up], on_f_of_x)
+    assert abs(x_lock - 5.5e-3) <= BIN_STEP  # one bin of the grid
+    assert abs(x_lock - 5.5e-3) <= 3.0 * sigma  # a stated sigma that covers it
+    assert (k0, k1) == (on_f_of_x[2], on_f_of_x[3])  # the stiffnesses are kept
+
+
+def test_lock_on_force_keeps_what_is_no_lock_and_checks_its_input():
+    from sensgrip.estimation.pose import lock_on_force
+
+    t, f, x = _force_driven_grasp()
+    up = slice(0, int(np.argmax(x)) + 1)
+    bp = (5.5e-3, 2e-6, -50.0, 2e4)  # no positive approach stiffness: nothing to grid F^ on
+    assert lock_on_force(f[up], x[up], bp) == bp
+    with pytest.raises(InputError, match=r"lock_on_force: breakpoint must be 4 finite numbers"):
+        lock_on_force(f[up], x[up], (5.5e-3, float("nan"), 600.0, 2e4))

@@ -96,6 +96,7 @@ __all__ = [
     "detect_contact",
     "detect_contact_onsets",
     "label_paths",
+    "lock_on_force",
     "path_breakpoints",
     "path_runs",
 ]
@@ -549,6 +550,60 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     return out, k_free
 
 
+def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float, float, float, float], *,
+                  window: float = 0.2e-3) -> tuple[float, float, float, float]:
+    """The full-contact onset of one path located on X(F^) instead of F^(X) (module notes).
+
+    ``breakpoint`` is the lock as :func:`path_breakpoints` found it, ``(x [m], 1-sigma [m],
+    stiffness before, after [N/m])``; the result has the same form with x and its 1-sigma
+    located on the kink of X as a function of F^.  Why: once the distal phalanx locks, the
+    slider hardly moves while F^ keeps rising (the twin: 10-20 um of travel for 1 N), so on F^(X)
+    the closed side holds a few displacement bins, too few for the hinge fit, which then sits
+    at least :data:`MIN_SEGMENT_BINS` bins short of the lock (on 20 twin seeds, 90-95 mm disks,
+    the lock came out 15-35 um early or late; the encoder's coil-field error, which moves the
+    reading by micrometres while the current rises at a standing slider, adds to the scatter).
+    On X(F^) both sides hold as many bins as the fit wants: F^ is binned on a grid of
+    ``BIN_STEP`` times the stiffness before the lock (one bin is then one displacement bin of
+    the approach), the hinge ``X = a + b F + delta (F - F_k)+`` is profiled from ``window`` of approach
+    before the first location to ``window / BIN_STEP`` bins beyond it, and the onset is the line's X at ``F_k``, with
+    the profile's 1-sigma in F times the approach's dX/dF (never below ``BIN_STEP / sqrt(12)``).
+
+    The first location is returned unchanged when the stiffness before it is not positive (no
+    grid for F^), when the refined one is not a lock (X(F^) must flatten, ``delta < 0``) or when
+    it lies farther than ``window`` from the first.
+    """
+    owner = "lock_on_force"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    window = require_positive(owner, "window", window, "m")
+    if len(breakpoint) != 4 or not all(math.isfinite(float(v)) for v in breakpoint):
+        raise InputError(f"{owner}: breakpoint must be 4 finite numbers (x [m], sigma [m], stiffness before, "
+                         f"after [N/m]) as path_breakpoints gives them, got {breakpoint!r}")
+    x_b, _, k_before, k_after = (float(v) for v in breakpoint)
+    sel = x >= x_b - window
+    # no positive approach stiffness to grid F^ on (a dip of F^ before the lock), or too few samples
+    if not k_before > 0.0 or np.count_nonzero(sel) < 4 * MIN_SEGMENT_BINS:
+        return breakpoint
+    step_f = BIN_STEP * k_before  # [N] one bin of the approach's displacement grid
+    b = _bin_path(x[sel], f[sel], step_f)  # coordinate F^ (u), value X (y)
+    half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    # from a window of approach before the first location (its X; the first bins) to half_bins
+    # beyond the F bin where X first reaches it: a first location late by dX lies dX k_after /
+    # step_f bins beyond the lock on this grid, and the profile needs the lock inside its range
+    j_b = int(np.searchsorted(np.maximum.accumulate(b.y), x_b))
+    lo, hi = 0, min(j_b + half_bins, b.u.size)
+    if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+        return breakpoint
+    c, su, delta, dxdu, _ = _refine(b, lo, hi)
+    beta, _ = _hinge_fit(b, lo, hi, c)
+    x_lock = float(beta[0] + beta[1] * c)
+    if not (delta < 0.0 and dxdu > 0.0 and abs(x_lock - x_b) <= window):
+        return breakpoint
+    sigma = max(dxdu * su, BIN_STEP / math.sqrt(12.0))
+    return x_lock, float(sigma), k_before, k_after
+
+
 def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool,
                      k_free_known: float | None = None
                      ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion], float]:
@@ -565,13 +620,14 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
         k_free = max(first[2], 1e-9)
     found = [(Pose.HALF_CONTACT, first[0], first[1])]
     regions: list[TransitionRegion] = []
-    full = next((bp for bp in contacts[1:] if bp[3] > FULL_CONTACT_RATIO * k_free), None)
-    half_rest = [bp for bp in contacts[1:] if full is None or bp[0] < full[0]]
+    j_full = next((j for j, bp in enumerate(contacts) if j > 0 and bp[3] > FULL_CONTACT_RATIO * k_free), None)
+    full = None if j_full is None else contacts[j_full]
+    half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
     if half_rest:
         regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0]))
     if full is not None:
         found.append((Pose.FULL_CONTACT, full[0], full[1]))
-        after = [bp for bp in contacts if bp[0] > full[0]]
+        after = [bp for bp in contacts[j_full + 1:] if bp[0] > full[0]]
         if after:
             regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
     return found, regions, k_free
