@@ -173,6 +173,23 @@ def test_lock_on_force_locates_the_lock_on_x_of_f():
     assert (k0, k1) == (on_f_of_x[2], on_f_of_x[3])  # the stiffnesses are kept
 
 
+def test_a_lock_is_located_on_x_of_f_where_the_slider_stands():
+    """detect_contact_onsets names the lock on X(F^) (lock_on_force): within one 5 um bin on both paths."""
+    from sensgrip.estimation.pose import BIN_STEP
+
+    t, f, x = _force_driven_grasp()
+    res = detect_contact_onsets(t, f, x)
+    full = res.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+    assert full is not None
+    err = abs(full.x - 5.5e-3)
+    assert err <= BIN_STEP  # one bin of the grid
+    assert err <= 3.0 * full.uncertainty  # a stated sigma that covers it
+    # the half-contact onset is not touched by the refinement: a kink on F^(X), to a few um
+    assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING).x == pytest.approx(2e-3, abs=BIN_STEP)
+    releasing = res.onset(Pose.FULL_CONTACT, Path.RELEASING)
+    assert releasing is not None and abs(releasing.x - 5.5e-3) <= BIN_STEP
+
+
 def test_lock_on_force_keeps_what_is_no_lock_and_checks_its_input():
     from sensgrip.estimation.pose import lock_on_force
 

@@ -49,7 +49,10 @@ finger (half-contact onset, start of transition region I).  A breakpoint after w
 stiffness exceeds :data:`FULL_CONTACT_RATIO` times the free gripper's (the median open-side
 slope before the first candidate) is the distal contact: in full contact the linkage is blocked and only the wire,
 disk and hinge stiffness remain (the twin: ~10 kN/m against ~0.2 kN/m free and <= 1.1 kN/m in half
-contact on 86-94 mm disks).  Transition region I runs from the first to the next contact
+contact on 86-94 mm disks).  That breakpoint is then located again on X(F^) (:func:`lock_on_force`):
+past a lock the slider stands while F^ keeps rising, so F^(X) holds too few displacement bins on
+the closed side for the hinge fit (on the twin it sat 15-35 um off), while X(F^) holds plenty.
+Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
 first distal breakpoint to the next one, when the data reach it.
 
@@ -612,6 +615,7 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
     if k_free_known is not None:
         full = next((bp for bp in contacts if bp[3] > FULL_CONTACT_RATIO * k_free_known), None)
+        full = None if full is None else lock_on_force(f, x, full, window=window)
         return ([] if full is None else [(Pose.FULL_CONTACT, full[0], full[1])]), [], k_free_known
     if not contacts:
         return [], [], k_free
@@ -621,7 +625,8 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     found = [(Pose.HALF_CONTACT, first[0], first[1])]
     regions: list[TransitionRegion] = []
     j_full = next((j for j, bp in enumerate(contacts) if j > 0 and bp[3] > FULL_CONTACT_RATIO * k_free), None)
-    full = None if j_full is None else contacts[j_full]
+    # the lock located on X(F^) (lock_on_force); the other breakpoints are named by their order
+    full = None if j_full is None else lock_on_force(f, x, contacts[j_full], window=window)
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
     if half_rest:
         regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0]))
