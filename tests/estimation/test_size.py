@@ -183,3 +183,74 @@ def test_size_file_with_a_broken_entry(tmp_path) -> None:
     path.write_text(text.replace("coefficients = [", "coefficients = [1.0, 2.0, 3.0, "))
     with pytest.raises(InputError, match="coefficients must be 2 or 3 finite numbers"):
         read_size_model(path)
+
+
+# -- the model basis: the calibration disks on the model's curve ------------------------------------
+
+def _shifted_onset(gripper: GripperModel, d: float) -> float:
+    """A rig's onset: the model's, plus a 20 um reading zero, plus a creep share at the touch that
+    falls by 20 um per mm of diameter (the twin: +104 um at 88 mm to -60 um at 95 mm)."""
+    return model_onset(gripper, d) + 20e-6 - 0.02 * (d - 92.0 * MM)
+
+
+def test_model_basis_extrapolates_where_the_line_cannot(gripper: GripperModel) -> None:
+    """Fitted on 90-94 mm, read at 88 and 96 mm.  The line misses by ~0.1 mm there (the curve's
+    dd/dX runs from -2.0 to -2.2 mm/mm); the model's curve under an affine map of X is exact for
+    the zero, and the creep trend maps X affinely only to first order: within 6 um (measured 4 um;
+    at 84 mm, 8 mm beyond the calibration, 16 um)."""
+    dc = np.array([90.0, 91.0, 92.0, 93.0, 94.0]) * MM
+    x = np.array([_shifted_onset(gripper, d) for d in dc])
+    model = fit_size_model(x, dc, basis="model", gripper=gripper, design="nylon")
+    line = fit_size_model(x, dc)
+    assert model.basis == "model" and model.coefficients[1] == pytest.approx(1.0, abs=0.1)  # a1 near 1
+    for d in (88.0 * MM, 96.0 * MM):
+        xo = _shifted_onset(gripper, d)
+        assert diameter_from_regression(xo, 0.0, model).diameter == pytest.approx(d, abs=6e-6)
+        assert abs(diameter_from_regression(xo, 0.0, line).diameter - d) > 50e-6  # what the basis is for
+
+
+def test_model_basis_slope_and_sigma_follow_the_model(gripper: GripperModel) -> None:
+    """With the model's own onsets the map is the identity: a0 = 0, a1 = 1 (to the inverse's 1e-9 m),
+    dd/dX is the model's sensitivity, and a new onset's sigma enters as |dd/dX| sigma_X."""
+    dc = np.array([89.0, 91.0, 93.0, 95.0]) * MM
+    x = np.array([model_onset(gripper, d) for d in dc])
+    model = fit_size_model(x, dc, basis="model", gripper=gripper)
+    assert model.coefficients == pytest.approx([0.0, 1.0], abs=1e-6)
+    xo = model_onset(gripper, 92.0 * MM)
+    est = diameter_from_regression(xo, 5e-6, model)
+    inv = diameter_from_model(xo, 0.0, gripper, model_sigma_x=0.0)
+    assert est.diameter == pytest.approx(92.0 * MM, abs=1e-8)
+    assert est.sensitivity == pytest.approx(inv.sensitivity, rel=1e-6)
+    # noise-free calibration: the coefficient and intrinsic terms vanish (below 1e-8 m), the onset's remains
+    assert est.uncertainty == pytest.approx(abs(inv.sensitivity) * 5e-6, rel=1e-3)
+
+
+def test_model_basis_size_file_round_trip(tmp_path, gripper: GripperModel) -> None:
+    dc = np.array([90.0, 91.0, 92.0, 93.0, 94.0]) * MM
+    x = np.array([_shifted_onset(gripper, d) for d in dc])
+    model = fit_size_model(x, dc, np.full(dc.size, 3e-6), basis="model", gripper=gripper, design="nylon")
+    path = tmp_path / "size.toml"
+    write_size_model(path, model)
+    text = path.read_text()
+    assert 'basis = "model"' in text and "version = 2" in text
+    back = read_size_model(path)  # the design loaded by its name
+    assert back.basis == "model"
+    xo = _shifted_onset(gripper, 88.0 * MM)
+    a, b = diameter_from_regression(xo, 2e-6, model), diameter_from_regression(xo, 2e-6, back)
+    assert (a.diameter, a.uncertainty) == pytest.approx((b.diameter, b.uncertainty), rel=1e-12)
+    path.write_text(text.replace('basis = "model"\n', ""))
+    with pytest.raises(InputError, match="lacks the entry basis"):
+        read_size_model(path)
+    path.write_text(text.replace('design = "nylon"', 'design = "no-such-design"'))
+    with pytest.raises(InputError, match="needs its design 'no-such-design', which does not load"):
+        read_size_model(path)
+
+
+def test_model_basis_refuses_what_it_cannot_fit(gripper: GripperModel) -> None:
+    x, d = np.array([2.0, 2.5, 3.0]) * MM, np.array([92.0, 91.0, 90.0]) * MM
+    with pytest.raises(InputError, match="basis 'model' needs the design's GripperModel"):
+        fit_size_model(x, d, basis="model")
+    with pytest.raises(InputError, match=r"d = D_m\(a0 \+ a1 X\) \(two coefficients\), got degree 2"):
+        fit_size_model(np.r_[x, 3.5 * MM], np.r_[d, 89.0 * MM], basis="model", gripper=gripper, degree=2)
+    with pytest.raises(InputError, match="basis must be one of"):
+        fit_size_model(x, d, basis="spline")

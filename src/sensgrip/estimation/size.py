@@ -19,6 +19,34 @@ onset X_p into d, each with a 1-sigma uncertainty.
     of the calibration scatter the calibration onsets' own uncertainties do not explain (disk
     roundness, run-to-run differences; all of it when no onset sigmas were given).
 
+(a') The same calibration disks on the model's curve, ``basis="model"``
+    The straight line is the thesis's; the onset-vs-diameter curve is not straight (dd/dX runs from
+    -2.0 mm/mm at 88 mm to -2.2 at 95 mm on the nylon design, and the hinge creep at the touch
+    adds a trend of its own), so a line fitted on 90-94 mm misses the disks beyond them: on the
+    default twin, 20 seeds, the line fitted on five seeds' 90-94 mm disks reads the other seeds'
+    88 mm disks 0.11 mm small and the 95 mm ones 0.06 mm small on average.  ``basis="model"``
+    fits ``d = D_m(a0 + a1 X_p)`` instead, ``D_m`` the model's inverse of (b) without any
+    correction, by Gauss-Newton: the model gives the curve, the calibration disks an affine map
+    of the reading onto the model's X - ``a0`` the reading's zero and the creep's mean share at
+    the touch, ``a1`` the creep's trend with the disk (a relaxation offset that grows with the
+    onset X scales the X axis).  The prediction variance is the formula above with ``g`` the
+    gradient ``dD_m/dX (1, X)`` and ``dd/dX = a1 dD_m/dX``.  The size file then names the basis
+    (format version 2) and the design, whose model reads it back.  Figures in
+    ``benchmarks/estimation_figures.py`` (the regression rows).
+
+What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
+    Each run's first touch moves with the disk's lateral placement (the twin: 10 um standard
+    deviation, about 3 um of diameter per um of placement, ~30 um rms of diameter): a placed disk
+    makes one finger touch earlier and the other later, the drive sees only the first, and the
+    second finger's touch also carries the unknown print asymmetry, so one run cannot tell the
+    placement from the size.  With the placement switched off the model's inverse at the true
+    touch is within ~6 um (median) of the effective diameter.  A rig's encoder may add a
+    run-to-run zero (the stress twin of ``benchmarks/estimation_figures.py``: 10 um, ~21 um of
+    diameter), which the regression cannot see either.  The issue's 0.02 mm per run is then out
+    of reach on this twin for the worst runs by either method; the stated sigma carries these
+    terms (``X_ZERO_REPEATABILITY`` for the model; the calibration scatter, ``intrinsic_std``,
+    for the regression).
+
 (b) Inverse of the kinetostatic model, no calibration disks
     :func:`diameter_from_model` finds d such that the model's first proximal touch on a rigid
     centred disk, found exactly by :class:`sensgrip.mechanics.GripperModel` (its touch event is
@@ -27,7 +55,7 @@ onset X_p into d, each with a 1-sigma uncertainty.
     :func:`sensgrip.mechanics.graspable_diameters`), inverted by monotone cubic interpolation,
     then refined by secant steps on exact solves until the model's onset matches to
     :data:`ONSET_MATCH_TOL`.  The uncertainty is ``|dd/dX| sqrt(sigma_X^2 + model_sigma_x^2)``,
-    ``model_sigma_x`` by default the run-to-run zero of the reading (:data:`X_ZERO_REPEATABILITY`).
+    ``model_sigma_x`` by default the run-to-run spread of the first touch (:data:`X_ZERO_REPEATABILITY`).
 
 Which onset, which finger
     Both methods take the *first* proximal touch on the clamping path: the first finger to touch
@@ -69,7 +97,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from sensgrip.errors import InputError, ObjectSizeError
+from sensgrip.design.loader import load_design
+from sensgrip.errors import ConvergenceError, InputError, ObjectSizeError
 from sensgrip.io._atomic import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
 from sensgrip.units import MM
@@ -84,6 +113,7 @@ from sensgrip.validation import (
 
 __all__ = [
     "DIAMETER_METHODS",
+    "SIZE_BASES",
     "ONSET_MATCH_TOL",
     "ONSET_TABLE_POINTS",
     "SIZE_FILE_KIND",
@@ -106,15 +136,22 @@ ONSET_TABLE_POINTS = 33
 #: the model's onset at the returned diameter matches the detected one to this [m] (1e-4 of the
 #: 1 um encoder count: far below every other term)
 ONSET_MATCH_TOL = 1e-10
-#: 1-sigma run-to-run zero of the slider reading [m]: III.A, the 14 repetitions spread by at most
-#: +-0.018 mm, and the expected half-range of 14 normal draws is 1.70 sigma, so sigma = 10.6 um.
-#: The model's onset is absolute in X, so a run's encoder zero enters the diameter in full; the
-#: regression's calibration runs hold their own zeros and its scatter already includes it.
+#: 1-sigma run-to-run spread of the first touch in slider travel [m]: III.A, the 14 repetitions
+#: spread by at most +-0.018 mm where the proximal phalanx makes contact, and the expected half-range
+#: of 14 normal draws is 1.70 sigma, so sigma = 10.6 um.  The model's onset is absolute in X, so what
+#: moves a run's touch (the disk's placement, a reading zero) enters the diameter in full and the
+#: drive cannot see it (module notes); on the default twin the placement alone moves the touch by
+#: ~14 um rms (benchmarks/diameter_errors.py).  The regression's calibration runs hold their own
+#: and its scatter already includes it.
 X_ZERO_REPEATABILITY = 0.018 * MM / 1.70
 #: ``kind`` entry of a size file
 SIZE_FILE_KIND = "sensgrip-size-model"
-#: version of the size file format
+#: version of the size file format: 1 for the polynomial basis (no ``basis`` entry), 2 names it
 SIZE_FILE_VERSION = 1
+#: the version a file with ``basis = "model"`` is written with (older readers refuse it)
+SIZE_FILE_VERSION_BASIS = 2
+#: regressors of the size regression: powers of X (the thesis's line), or the model's inverse (module notes (a'))
+SIZE_BASES = ("polynomial", "model")
 #: slider grid points of one exact onset solve (the touch is located exactly between them)
 _ONSET_GRID = 21
 #: inset of the tabulated diameters from the graspable limits [m]: at the limits the touch falls
@@ -195,6 +232,11 @@ class SizeModel:
         Name of the gripper design the onsets were measured on ("" when not stated).
     source : str
         Where the data came from (log names, a command line).
+    basis : str
+        ``"polynomial"`` (``d = sum_k c_k X^k``) or ``"model"`` (``d = D_m(a0 + a1 X)``, module
+        notes (a'); two coefficients [m, -]).
+    gripper : GripperModel or None
+        The design's model, needed by the ``"model"`` basis (not compared, not stored in the file).
     """
 
     coefficients: np.ndarray
@@ -206,6 +248,8 @@ class SizeModel:
     onset_sigma: np.ndarray
     design: str = ""
     source: str = ""
+    basis: str = "polynomial"
+    gripper: GripperModel | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         owner = "SizeModel"
@@ -238,27 +282,55 @@ class SizeModel:
         for name in ("design", "source"):
             if not isinstance(getattr(self, name), str):
                 raise InputError(f"{owner}: {name} must be a string, got {getattr(self, name)!r}")
+        require_choice(owner, "basis", self.basis, SIZE_BASES)
+        if self.basis == "model":
+            if coef.size != 2:
+                raise InputError(f"{owner}: the model basis has two coefficients (a0 [m], a1 [-]), got {coef.size}")
+            if not isinstance(self.gripper, GripperModel):
+                raise InputError(f"{owner}: the model basis needs the design's GripperModel (gripper), got "
+                                 f"{type(self.gripper).__name__}")
 
     @property
     def degree(self) -> int:
-        """Polynomial degree (1: the thesis's straight line)."""
+        """Polynomial degree (1: the thesis's straight line; 1 in D_m for the model basis)."""
         return self.coefficients.size - 1
+
+    def _mapped(self, onset_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Model basis: ``(D_m(a0 + a1 X), dD_m/dX there)`` per onset [m], [m/m]."""
+        a0, a1 = (float(v) for v in self.coefficients)
+        est = [diameter_from_model(a0 + a1 * float(v), 0.0, self.gripper) for v in onset_x.ravel()]
+        return (np.array([e.diameter for e in est]).reshape(onset_x.shape),
+                np.array([e.sensitivity for e in est]).reshape(onset_x.shape))
+
+    def gradient(self, onset_x: float) -> np.ndarray:
+        """d(diameter)/d(coefficients) at one onset: the powers of X, or ``dD_m/dX (1, X)`` [m^k]."""
+        x = float(onset_x)
+        if self.basis == "polynomial":
+            return x ** np.arange(self.coefficients.size)
+        _, sens = self._mapped(np.array([x]))
+        return float(sens[0]) * np.array([1.0, x])
 
     def predict(self, onset_x: float | np.ndarray) -> np.ndarray:
         """Diameter at onset(s) ``onset_x`` [m], without uncertainty."""
-        return np.polynomial.polynomial.polyval(np.asarray(onset_x, dtype=float), self.coefficients)
+        x = np.asarray(onset_x, dtype=float)
+        if self.basis == "polynomial":
+            return np.polynomial.polynomial.polyval(x, self.coefficients)
+        return self._mapped(x)[0]
 
     def slope(self, onset_x: float | np.ndarray) -> np.ndarray:
         """dd/dX at ``onset_x`` [m/m]."""
-        return np.polynomial.polynomial.polyval(np.asarray(onset_x, dtype=float),
-                                                np.polynomial.polynomial.polyder(self.coefficients))
+        x = np.asarray(onset_x, dtype=float)
+        if self.basis == "polynomial":
+            return np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(self.coefficients))
+        return self._mapped(x)[1] * float(self.coefficients[1])
 
 
 # -- (a) regression ---------------------------------------------------------------------------------
 
 def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[float] | np.ndarray,
                    onset_sigma: Sequence[float] | np.ndarray | None = None, *, degree: int = 1,
-                   design: str = "", source: str = "") -> SizeModel:
+                   design: str = "", source: str = "", basis: str = "polynomial",
+                   gripper: GripperModel | None = None) -> SizeModel:
     """Fit the diameter as a polynomial of the proximal onset (thesis III.E, Fig. 15).
 
     Parameters
@@ -275,6 +347,11 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
         Name of the gripper design the onsets belong to (written into the size file).
     source : str
         Where the data came from.
+    basis : str
+        ``"polynomial"`` (default, the thesis's) or ``"model"``: ``d = D_m(a0 + a1 X)``, the
+        model's inverse at an affine map of the onset (module notes (a'); ``degree`` must be 1).
+    gripper : GripperModel, optional
+        The design's model, required by ``basis="model"``.
 
     Returns
     -------
@@ -285,9 +362,18 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
     InputError
         Fewer than ``degree + 2`` onsets (no residual to estimate the scatter from), fewer than
         ``degree + 1`` distinct onsets or diameters (the line is not determined), or bad values.
+    ObjectSizeError
+        With ``basis="model"``: an onset outside the model's onsets over the graspable range.
     """
     owner = "fit_size_model"
     degree = require_integer(owner, "degree", degree, low=1, high=2)
+    basis = require_choice(owner, "basis", basis, SIZE_BASES)
+    if basis == "model":
+        if degree != 1:
+            raise InputError(f"{owner}: the model basis is d = D_m(a0 + a1 X) (two coefficients), got degree {degree}")
+        if not isinstance(gripper, GripperModel):
+            raise InputError(f"{owner}: basis 'model' needs the design's GripperModel (gripper), got "
+                             f"{type(gripper).__name__}")
     x = as_signal(owner, "onset_x", onset_x, "m")
     d = as_signal(owner, "diameters", diameters, "m")
     if x.size != d.size:
@@ -306,24 +392,60 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
         if distinct < degree + 1:
             raise InputError(f"{owner}: {name} holds {distinct} distinct value(s); a degree-{degree} fit needs at "
                              f"least {degree + 1} different disks")
-    # centre and scale X for the solve (millimetres of X around its mean), then map back
-    x0, scale = float(np.mean(x)), MM
-    a = np.vander((x - x0) / scale, degree + 1, increasing=True)
-    coef_c, *_ = np.linalg.lstsq(a, d, rcond=None)
-    residual = d - a @ coef_c
-    dof = x.size - degree - 1
-    s2 = float(residual @ residual) / dof
-    cov_c = s2 * np.linalg.inv(a.T @ a)
-    # map the coefficients of u = (x - x0)/scale back to powers of x: d = sum c_k u^k
-    t = _shift_matrix(degree, x0, scale)
-    coef = t @ coef_c
-    cov = t @ cov_c @ t.T
-    cov = 0.5 * (cov + cov.T)
-    slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
+    if basis == "model":
+        coef, cov, s2, slope = _fit_model_map(x, d, gripper)
+    else:
+        # centre and scale X for the solve (millimetres of X around its mean), then map back
+        x0, scale = float(np.mean(x)), MM
+        a = np.vander((x - x0) / scale, degree + 1, increasing=True)
+        coef_c, *_ = np.linalg.lstsq(a, d, rcond=None)
+        residual = d - a @ coef_c
+        dof = x.size - degree - 1
+        s2 = float(residual @ residual) / dof
+        cov_c = s2 * np.linalg.inv(a.T @ a)
+        # map the coefficients of u = (x - x0)/scale back to powers of x: d = sum c_k u^k
+        t = _shift_matrix(degree, x0, scale)
+        coef = t @ coef_c
+        cov = t @ cov_c @ t.T
+        cov = 0.5 * (cov + cov.T)
+        slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
     explained = float(np.mean((slope * s) ** 2))
     intrinsic = math.sqrt(max(0.0, s2 - explained))
     return SizeModel(coefficients=coef, covariance=cov, residual_std=math.sqrt(s2), intrinsic_std=intrinsic,
-                     onset_x=x, diameters=d, onset_sigma=s, design=design, source=source)
+                     onset_x=x, diameters=d, onset_sigma=s, design=design, source=source, basis=basis,
+                     gripper=gripper if basis == "model" else None)
+
+
+#: Gauss-Newton steps of the model-basis fit and the coefficient change that ends them [m of a0]
+#: (D_m is smooth and nearly linear over a calibration's range: 2-4 steps reach 1 nm)
+_MAP_ITER = 20
+_MAP_TOL = 1e-10
+
+
+def _fit_model_map(x: np.ndarray, d: np.ndarray, gripper: GripperModel
+                   ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """``d = D_m(a0 + a1 X)`` by Gauss-Newton from (0, 1): coefficients, covariance, s^2, dd/dX per onset."""
+    a = np.array([0.0, 1.0])
+    xc = float(np.mean(x))  # the Jacobian in (a0 + a1 xc, a1) is well conditioned; mapped back below
+    for _ in range(_MAP_ITER):
+        est = [diameter_from_model(a[0] + a[1] * float(v), 0.0, gripper) for v in x]
+        pred = np.array([e.diameter for e in est])
+        sens = np.array([e.sensitivity for e in est])
+        jac = sens[:, None] * np.column_stack([np.ones_like(x), x - xc])  # d pred / d(b0, a1), b0 = a0 + a1 xc
+        step, *_ = np.linalg.lstsq(jac, d - pred, rcond=None)
+        a = a + np.array([step[0] - step[1] * xc, step[1]])
+        if abs(step[0]) < _MAP_TOL and abs(step[1]) * MM < _MAP_TOL:
+            break
+    else:
+        raise ConvergenceError(f"fit_size_model: the model-basis fit did not settle in {_MAP_ITER} steps (last step "
+                              f"{step[0]:.3g} m, {step[1]:.3g}): the onsets do not follow the design's curve")
+    est = [diameter_from_model(a[0] + a[1] * float(v), 0.0, gripper) for v in x]
+    residual = d - np.array([e.diameter for e in est])
+    sens = np.array([e.sensitivity for e in est])
+    s2 = float(residual @ residual) / (x.size - 2)
+    jac = sens[:, None] * np.column_stack([np.ones_like(x), x])
+    cov = s2 * np.linalg.inv(jac.T @ jac)
+    return a, 0.5 * (cov + cov.T), s2, sens * a[1]
 
 
 def _shift_matrix(degree: int, x0: float, scale: float) -> np.ndarray:
@@ -358,7 +480,7 @@ def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, m
         return DiameterEstimate.not_detected("regression")
     x = require_finite(owner, "onset_x", onset_x, "m")
     sx = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
-    g = x ** np.arange(model.coefficients.size)
+    g = model.gradient(x)
     slope = float(model.slope(x))
     var = float(g @ model.covariance @ g) + (slope * sx) ** 2 + model.intrinsic_std ** 2
     return DiameterEstimate(float(model.predict(x)), math.sqrt(max(var, 0.0)), "regression",
@@ -387,10 +509,12 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
     if not isinstance(model, SizeModel):
         raise InputError(f"write_size_model: model must be a SizeModel, got {model!r}")
     lines = [
-        "# sensgrip size model: object diameter d [m] as a polynomial of the proximal onset X [m]",
-        "# d = sum_k coefficients[k] * X^k  (thesis III.E, Fig. 15); all values SI",
+        "# sensgrip size model: object diameter d [m] as a function of the proximal onset X [m]",
+        ("# d = sum_k coefficients[k] * X^k  (thesis III.E, Fig. 15); all values SI" if model.basis == "polynomial"
+         else "# d = D_m(coefficients[0] + coefficients[1] * X), D_m the design's model inverse; all values SI"),
         f"kind = {_toml_value(SIZE_FILE_KIND)}",
-        f"version = {SIZE_FILE_VERSION}",
+        f"version = {SIZE_FILE_VERSION if model.basis == 'polynomial' else SIZE_FILE_VERSION_BASIS}",
+        *([] if model.basis == "polynomial" else [f"basis = {_toml_value(model.basis)}"]),
         f"design = {_toml_value(model.design)}",
         f"source = {_toml_value(model.source)}",
         f"degree = {model.degree}",
@@ -408,14 +532,21 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
     write_text_atomic(path, "\n".join(lines))
 
 
-def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
+def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None = None) -> SizeModel:
     """Read and validate a size file written by :func:`write_size_model`.
+
+    Parameters
+    ----------
+    path : path
+    gripper : GripperModel, optional
+        The design's model for a ``basis = "model"`` file; default the file's design loaded by
+        name (:func:`sensgrip.design.loader.load_design`).
 
     Raises
     ------
     InputError
         Not TOML, not a size file, a missing or malformed entry (the message names the file and
-        the entry), or an inconsistent model.
+        the entry), an inconsistent model, or a model-basis file whose design cannot be loaded.
     FileNotFoundError
         No such file.
     """
@@ -430,8 +561,20 @@ def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
         raise InputError(f"{name}: not a valid TOML size file ({exc})") from exc
     if raw.get("kind") != SIZE_FILE_KIND:
         raise InputError(f"{name}: not a sensgrip size file (kind must be {SIZE_FILE_KIND!r}, got {raw.get('kind')!r})")
-    if raw.get("version") != SIZE_FILE_VERSION:
-        raise InputError(f"{name}: size file version must be {SIZE_FILE_VERSION}, got {raw.get('version')!r}")
+    version = raw.get("version")
+    if version not in (SIZE_FILE_VERSION, SIZE_FILE_VERSION_BASIS):
+        raise InputError(f"{name}: size file version must be {SIZE_FILE_VERSION} or {SIZE_FILE_VERSION_BASIS}, got "
+                         f"{version!r}")
+    basis = raw.get("basis", "polynomial") if version == SIZE_FILE_VERSION_BASIS else "polynomial"
+    if version == SIZE_FILE_VERSION_BASIS and "basis" not in raw:
+        raise InputError(f"{name}: size file lacks the entry basis (version {SIZE_FILE_VERSION_BASIS} names it)")
+    if basis == "model" and gripper is None:
+        design_name = raw.get("design", "")
+        try:
+            gripper = GripperModel(load_design(design_name))
+        except (InputError, OSError) as exc:
+            raise InputError(f"{name}: the model-basis size file needs its design {design_name!r}, which does not "
+                             f"load ({exc}); pass the design's model") from exc
 
     def get(table: dict[str, Any], key: str, where: str) -> Any:
         if key not in table:
@@ -460,6 +603,8 @@ def read_size_model(path: str | os.PathLike[str]) -> SizeModel:
             onset_sigma=array(data, "onset_sigma_m", "data."),
             design=get(raw, "design", ""),
             source=get(raw, "source", ""),
+            basis=basis,
+            gripper=gripper if basis == "model" else None,
         )
     except (TypeError, ValueError) as exc:  # InputError is a ValueError: prefix the file name
         raise InputError(f"{name}: bad size file: {exc}") from exc
