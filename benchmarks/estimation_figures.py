@@ -30,7 +30,8 @@ Figures (targets from issue 7; thesis figures beside them)
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
   paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
-  94 mm, 1.5 periods, both pose methods.
+  94 mm, 1.5 periods, both pose methods; beside it half and full contact apart (the full contact
+  is located on X(F^), :func:`sensgrip.estimation.pose.lock_on_force`).
 * pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
@@ -38,7 +39,9 @@ Figures (targets from issue 7; thesis figures beside them)
   tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
 * diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
-  against ``effective_diameter_m``; contact forces at the end of clamping against the truth of
+  against ``effective_diameter_m``, as the thesis's line and on the model's curve
+  (``basis="model"``, :mod:`sensgrip.estimation.size`); what each error is made of:
+  ``benchmarks/diameter_errors.py``; contact forces at the end of clamping against the truth of
   the finger the estimate stands for (:mod:`sensgrip.estimation.contact_forces`): the finger in
   full contact while the other is not (``true_f_*_n`` or ``true_f_*_l_n``), the two fingers'
   mean once both are locked (how F^ splits between two locked fingers depends on the disk's
@@ -67,7 +70,6 @@ import numpy as np
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
-from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
 from sensgrip.errors import ObjectSizeError
@@ -106,7 +108,9 @@ TARGETS = {"band": THESIS["force_residual_band"].value, "coverage": (0.93, 0.97)
 def backend_for(kind: str) -> TwinBackend:
     if kind == "default":
         return TwinBackend()
-    enc = EncoderParams()
+    # from the twin's own encoder (no per-run zero, sensgrip.twin.simulate), not EncoderParams(): the
+    # stress twin is the issue's three changes, and a 10 um reading zero on top is none of them
+    enc = TwinBackend().config.encoder
     stress = dataclasses.replace(enc, noise_rms=2.0 * enc.noise_rms, periodic_phases=(0.9, 2.3, 4.1, 5.4))
     return TwinBackend(current_sensor="shunt", encoder=stress)
 
@@ -233,6 +237,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     # onsets
     errs: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
     errs_reading: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
+    errs_pose: dict[str, dict[str, list[float]]] = {m: {"half": [], "full": []} for m in errs}  # against the reading
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
     for d in ONSET_DISKS_MM:
         log = logs[d]
@@ -256,7 +261,10 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                     continue
                 errs[method].append(abs(o.x - tv))
                 errs_reading[method].append(abs(o.x - truth_reading[key]))
+                errs_pose[method]["half" if key[0] == Pose.HALF_CONTACT else "full"].append(
+                    abs(o.x - truth_reading[key]))
     out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
+    out["onset_err_pose"] = errs_pose
     # diameter (model) and contact forces, on every disk
     model = GripperModel(load_design("nylon"))
     diam: dict[float, dict[str, Any]] = {}
@@ -408,6 +416,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"  the same against the encoder's reading at the true touch (the reading's run-to-run zero cancels)",
             "-", _mw(er, ".4f", 1 / MM) + f" mm; {share:.0%} within target", f"<= {t['onset'] / MM:.2f} mm",
             bool(er) and max(er) <= t["onset"] and miss == 0)
+        for pz, name in (("half", "half contact"), ("full", "full contact (located on X(F^))")):
+            ep = [v for s in per_seed for v in s["onset_err_pose"][method][pz]]
+            row(f"    {name} alone, against the reading", "-", _mw(ep, ".4f", 1 / MM) + " mm" if ep else "-",
+                f"<= {t['onset'] / MM:.2f} mm", bool(ep) and max(ep) <= t["onset"])
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
@@ -422,6 +434,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 ss.append(e["onset"][1])
                 ds.append(e["effective"])
     fit = fit_size_model(xs, ds, ss, design="nylon") if len(xs) >= 3 else None
+    # the same calibration disks on the model's curve (sensgrip.estimation.size, module notes (a'))
+    fit_m = (fit_size_model(xs, ds, ss, design="nylon", basis="model", gripper=GripperModel(load_design("nylon")))
+             if len(xs) >= 3 else None)
+    err_regm_cal: list[float] = []
+    err_regm_new: list[float] = []
+    reg_cover: dict[str, list[bool]] = {"polynomial": [], "model": []}
     err_model_cal, err_model_new, err_reg_cal, err_reg_new, f_err, missing = [], [], [], [], [], 0
     f_err_right: list[float] = []
     f_cover: list[bool] = []
@@ -433,9 +451,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 continue
             (err_model_cal if dmm in SIZE_CAL_DISKS_MM else err_model_new).append(abs(e["model"] - e["effective"]))
             if fit is not None and e["onset"] is not None:
-                d_reg = diameter_from_regression(e["onset"][0], e["onset"][1], fit).diameter
                 used = j < n_fit and dmm in SIZE_CAL_DISKS_MM
-                (err_reg_cal if used else err_reg_new).append(abs(d_reg - e["effective"]))
+                for f_s, cal_l, new_l in ((fit, err_reg_cal, err_reg_new), (fit_m, err_regm_cal, err_regm_new)):
+                    est = diameter_from_regression(e["onset"][0], e["onset"][1], f_s)
+                    (cal_l if used else new_l).append(abs(est.diameter - e["effective"]))
+                    if not used:
+                        reg_cover[f_s.basis].append(abs(est.diameter - e["effective"]) <= 2.0 * est.uncertainty)
             if "forces" in e:
                 p, dd, tp, td, tpl, tdl, sp, sd = e["forces"]
                 # the estimate's own reference (sensgrip.estimation.contact_forces): the finger in full
@@ -472,8 +493,15 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row(f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
         _mw(err_reg_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
-    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
+    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm"
+        + (f"; within 2 sigma {statistics.mean(reg_cover['polynomial']):.0%}" if reg_cover["polynomial"] else ""),
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
+    row(f"diameter by regression on the model's curve (basis='model'), calibration disks ({n_fit} seeds)", "-",
+        _mw(err_regm_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
+        bool(err_regm_cal) and max(err_regm_cal) <= t["diameter"])
+    row("  the same, disks / seeds not used", "-", _mw(err_regm_new, ".3f", 1 / MM) + " mm"
+        + (f"; within 2 sigma {statistics.mean(reg_cover['model']):.0%}" if reg_cover["model"] else ""),
+        f"<= {t['diameter'] / MM:.2f} mm", bool(err_regm_new) and max(err_regm_new) <= t["diameter"])
     row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
         f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
         f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
