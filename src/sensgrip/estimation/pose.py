@@ -56,6 +56,18 @@ Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
 first distal breakpoint to the next one, when the data reach it.
 
+Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 88-94 mm, both paths, against
+the encoder's reading at the twin's first touch): half contact 4.3 um median (worst 16 um), full
+contact 3.4 um (worst 21 um; located on F^(X) alone it was 15-35 um off on a quarter of the
+locks); on the stress twin half contact 7.1 um (worst 45 um), full contact 3.2 um (worst 21 um).
+Against the twin's true X the breakpoint onsets are within 5.1 um (median; worst 20.5 um).  The
+half-contact onsets lie ~4 um after the first sample of contact force, a bias of the twin's own
+force: on its noise-free true F and true X (seed 0, 88 / 90 / 94 mm) the drive force keeps the
+free slope for the first 5-9 um after the touch and the detector finds the kink there (not the
+disk law's rounding: a 100 times shorter ``disk_transition`` leaves it unchanged; the cause is
+not identified).  The regression absorbs a common bias; the model's inverse reads it as 10-20 um
+of diameter.
+
 Streaming: every function takes the samples of one path as arrays and keeps no state, so a
 monitor can call it on the window gathered so far.
 """

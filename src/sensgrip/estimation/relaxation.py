@@ -38,7 +38,21 @@ offset, so Gauss-Newton on the exact model converges in a few linear solves; tau
 log-spaced search refined by a bounded scalar minimisation.  What limits it on the twin is F̂'s
 own error shared by the log's samples (with the true force the offset comes out within 2 um): on
 the default twin the offset at the onset is within 11 um of the twin's creep (median; worst
-65 um; 95 % within the stated 2 sigma) over 140 logs (``benchmarks/estimation_figures.py``).
+65 um; 95 % within the stated 2 sigma) over 140 logs (``python benchmarks/estimation_figures.py``).
+
+What is not observable in one log, and why the worst cases stay: F̂'s shared error on the free
+path is mostly a slope in X (the calibration's K and force-constant errors and the amplifier's
+gain pattern: on the worst seed, 18, F̂ - F has 35 N/m of slope against the free gripper's
+~200 N/m), and with one drive frequency the *in-phase* part of the low-pass, ``beta`` times the
+share of ``L_tau[X]`` that follows X, is the same softening of the free path: the hysteresis
+fixes ``beta omega tau / (1 + omega^2 tau^2)`` (seed 18: 0.056 against the twin's 0.055), not
+``beta`` and ``tau`` apart (fitted 0.16 and 8.4 s against 0.12 and 5 s), and the offset at a
+touch needs both.  With the twin's creep switched off the fit still reports offsets of 22 um
+(median; worst 0.11 mm) from that error alone, 99 % within its stated 2 sigma
+(``python benchmarks/diameter_errors.py``, 20 seeds x 5 disks).  The clamp/release shift of the
+proximal onsets is no help: it is the hysteresis again (its error in the fit correlated 0.2
+with the error at the onset, measured once on 100 logs).  What would separate them is a second
+drive frequency, or a calibration whose slope error is below ~5 N/m.
 
 Samples used: the detected no-contact samples (``mask``), with a guard of travel
 (``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does
@@ -99,7 +113,7 @@ __all__ = [
 #: or a float32 time stamp's jitter is well below it; a dropped sample (100 %) is refused
 JITTER_RTOL = 0.05
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
-#: detector's onset error on the twin (median 5 um, worst 30 um, benchmarks/estimation_figures.py)
+#: detector's onset error on the twin (median 5 um, worst 21 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
 #: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit at ~0.1-0.2 s and
 #: leave the estimate's noise far below the residual's correlated part
