@@ -31,8 +31,15 @@ onset X_p into d, each with a 1-sigma uncertainty.
     the touch, ``a1`` the creep's trend with the disk (a relaxation offset that grows with the
     onset X scales the X axis).  The prediction variance is the formula above with ``g`` the
     gradient ``dD_m/dX (1, X)`` and ``dd/dX = a1 dD_m/dX``.  The size file then names the basis
-    (format version 2) and the design, whose model reads it back.  Figures in
-    ``benchmarks/estimation_figures.py`` (the regression rows).
+    (format version 2) and the design, whose model reads it back.
+
+    Figures (``python benchmarks/estimation_figures.py``, 20 seeds; fitted on 90-94 mm of the
+    first 5 seeds, read on 88 / 95 mm and the other seeds): the line 0.031 mm median (worst
+    0.165 mm), 78 % within its stated 2 sigma; on the model's curve 0.017 mm (worst 0.072 mm),
+    94 %.  Stress twin: 0.040 (0.203) mm against 0.027 (0.094) mm.  The model's inverse (b)
+    with the relaxation correction: 0.029 (0.122) mm on 90-94 mm, 0.039 (0.122) mm on 88 / 95 mm,
+    98 % within 2 sigma; its worst cases are the relaxation fit's (``sensgrip.estimation.relaxation``,
+    module notes: up to 65 um of X, 0.12 mm of diameter) and the disk's placement (below).
 
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
     Each run's first touch moves with the disk's lateral placement (the twin: 10 um standard
