@@ -125,3 +125,14 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     assert main(["fit-size", *paths, "--diameters-mm", "90,94", "--calibration", str(cal), "--out",
                  str(tmp_path / "x.toml")]) == 2
     assert "gives 2 diameter(s) for 3 log(s)" in capsys.readouterr().err
+    # the regression on the model's curve: a size file analyze reads back (92 mm within the regression's
+    # reach: 0.5 mm is ~10x the worst benchmark error of this basis, a wrong basis or unit misses by mm)
+    model_out = tmp_path / "size_model.toml"
+    assert main(["fit-size", *paths, "--diameters-mm", "90,94,92", "--calibration", str(cal), "--out",
+                 str(model_out), "--basis", "model", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["basis"] == "model"
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(model_out),
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["object_diameter_method"] == "regression"
+    assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)

@@ -235,9 +235,13 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
               required=True, help="Calibration file from `sensgrip calibrate`.")
 @click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML).")
 @click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
+@click.option("--basis", type=click.Choice(["polynomial", "model"]), default="polynomial", show_default=True,
+              help="polynomial: the thesis's straight line in the onset; model: the design's inverse at an "
+                   "affine map of the onset, d = D_model(a0 + a1 X), which follows the model's curve beyond "
+                   "the calibration disks.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
-             as_json: bool) -> None:
+             basis: str, as_json: bool) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     from sensgrip.estimation.size import fit_size_model, write_size_model
 
@@ -259,15 +263,15 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
                              "(record a clamping pass from the open gripper past the contact, e.g. 1.5 periods)")
         xs.append(onset.x)
         sigmas.append(onset.uncertainty)
-    model = fit_size_model(xs, diameters, sigmas, design=design_name,
-                           source=", ".join(str(p) for p in log_paths))
+    model = fit_size_model(xs, diameters, sigmas, design=design_name, source=", ".join(str(p) for p in log_paths),
+                           basis=basis, gripper=_load_design(design_name) if basis == "model" else None)
     write_size_model(out, model)
     rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s}
             for p, d, x, s in zip(log_paths, diameters, xs, sigmas, strict=True)]
     if as_json:
-        click.echo(json.dumps({"out": str(out), "disks": rows}, indent=2))
+        click.echo(json.dumps({"out": str(out), "basis": basis, "disks": rows}, indent=2))
         return
-    click.echo(f"wrote {out}: {len(rows)} disks")
+    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis)")
     for r in rows:
         click.echo(f"  {r['diameter_m'] / MM:.3f} mm: onset {r['onset_x_m'] / MM:.4f} +- "
                    f"{r['onset_uncertainty_m'] / MM:.4f} mm")
