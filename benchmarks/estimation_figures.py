@@ -23,19 +23,31 @@ Figures (targets from issue 7; thesis figures beside them)
   (:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`); beside it, not judged, the
   same disks in a later run (repetition 1), whose encoder zero differs from the calibration run's (the
   twin's first runs share it, so they never exercise the band's run-repeatability term).
-* drive stiffness: noise at 0.2 mm (standard deviation about a quadratic trend over the
-  no-contact clamping path, X from 0 to 0.3 mm before the first onset, 90 mm disk) of eq 21 and
-  of the local regression (default: periodic-error removal; and plain) on the same log, and
-  their ratio.  That metric has a floor the estimators cannot go below: F^'s own slope departs
-  from a quadratic (the amplifier's gain scatter), by up to ~11 N/m rms on some seeds, so a
-  second row measures the noise against each method applied to F^ from the same current and
-  the *true* position (the noise the position reading adds, which is what a better estimator
-  can remove); the floor itself is printed.  The widening of a transition: the 10-90 % rise
-  width at the first contact on noise-free truth (true F, true X, 94 mm).
+* drive stiffness: noise at 0.2 mm of eq 21 and of the local regression (default: periodic-error
+  removal; and plain) on the same log, no-contact clamping path of the 90 mm disk (grid points
+  whose 0.2 mm interval lies in X 0 .. first onset - 0.3 mm), and their ratio.  "Noise" is the
+  estimator's random error, so each method is scored against *itself* on a noise-free reference
+  log of the same grasp: F^ from the same calibration fed the true position (the reading's run
+  offset added back, so both share a coordinate) and a current without sensor noise (the
+  commanded current is noise-free; a shunt reading is replaced by the true coil current).  The
+  difference is what the measurement noise (encoder white noise, quantisation, periodic error;
+  the shunt's noise) does to each estimate; the true stiffness's shape, each method's own
+  smoothing bias, and F^'s own slope error (the amplifier's gain scatter and its low-gain region
+  near 0 V, which the calibration leaves: a systematic force error, up to ~17 N/m near X = 0
+  on some seeds, that no stiffness estimator can tell from the gripper's stiffness and that the
+  force rows score) cancel.  The local reference is the plain regression, so whatever the
+  periodic removal adds on the log counts as noise.  Beside it, printed but not judged: the plain
+  regression (``periodic="none"``: what the removal contributes), the total
+  error against each method on the true force and position (that F^ slope error added: the
+  floor of any estimator), and the former metric, the spread about a quadratic trend over the
+  window (limited by the same F^ slope error, not by the true stiffness, whose departure from a
+  quadratic is ~0.1 N/m here), with its floor.  The widening of a transition: the 10-90 % rise
+  width at the first contact on noise-free truth (true F, true X, 94 mm), local minus eq 21.
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
   paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
-  94 mm, 1.5 periods, both pose methods.
+  94 mm, 1.5 periods, both pose methods; beside it half and full contact apart (the full contact
+  is located on X(F^), :func:`sensgrip.estimation.pose.lock_on_force`).
 * pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
@@ -43,7 +55,9 @@ Figures (targets from issue 7; thesis figures beside them)
   tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
 * diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
-  against ``effective_diameter_m``; contact forces at the end of clamping against the truth of
+  against ``effective_diameter_m``, as the thesis's line and on the model's curve
+  (``basis="model"``, :mod:`sensgrip.estimation.size`); what each error is made of:
+  ``benchmarks/diameter_errors.py``; contact forces at the end of clamping against the truth of
   the finger the estimate stands for (:mod:`sensgrip.estimation.contact_forces`): the finger in
   full contact while the other is not (``true_f_*_n`` or ``true_f_*_l_n``), the two fingers'
   mean once both are locked (how F^ splits between two locked fingers depends on the disk's
@@ -72,7 +86,6 @@ import numpy as np
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
-from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C
 from sensgrip.errors import ObjectSizeError
@@ -111,7 +124,9 @@ TARGETS = {"band": THESIS["force_residual_band"].value, "coverage": (0.93, 0.97)
 def backend_for(kind: str) -> TwinBackend:
     if kind == "default":
         return TwinBackend()
-    enc = EncoderParams()
+    # from the twin's own encoder (no per-run zero, sensgrip.twin.simulate), not EncoderParams(): the
+    # stress twin is the issue's three changes, and a 10 um reading zero on top is none of them
+    enc = TwinBackend().config.encoder
     stress = dataclasses.replace(enc, noise_rms=2.0 * enc.noise_rms, periodic_phases=(0.9, 2.3, 4.1, 5.4))
     return TwinBackend(current_sensor="shunt", encoder=stress)
 
@@ -231,23 +246,41 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     x_end = (onsets[(Pose.HALF_CONTACT, Path.CLAMPING)] or float(x[a:e].max())) - 0.3 * MM
     eq = drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
     loc = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL)
-    m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
-    m2 = (loc.x - INTERVAL / 2 >= 0.0) & (loc.x + INTERVAL / 2 <= x_end)
-    out["noise_eq21"], out["noise_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
     loc0 = local_drive_stiffness(fe.force[a:e], x[a:e], INTERVAL, periodic="none")
-    m0 = (loc0.x - INTERVAL / 2 >= 0.0) & (loc0.x + INTERVAL / 2 <= x_end)
-    out["noise_local_plain"] = _noise(loc0.x[m0], loc0.k[m0])
-    # the same estimators on F^ from the same current and the *true* position: what is left is the
-    # noise the position reading adds, without the signal's own departure from a quadratic trend
-    # (the amplifier's gain scatter bends F^'s slope: up to ~11 N/m rms on some seeds, common to both)
+    m1 = (eq.x[:] >= 0.0) & (x[a:e][eq.index_b] <= x_end) & (x[a:e][eq.index_a] >= 0.0)
+
+    def inside(r: Any) -> np.ndarray:  # grid points whose eq 21 interval lies in the window
+        return (r.x - INTERVAL / 2 >= 0.0) & (r.x + INTERVAL / 2 <= x_end)
+
+    m2, m0 = inside(loc), inside(loc0)
+    # the judged noise (docstring): each method on the log against the same method on the
+    # noise-free reference log of the same grasp, F^ from the same calibration fed the true
+    # position and a current without sensor noise (the commanded current is noise-free; the
+    # shunt's reading is replaced by the true coil current), in the reading's coordinate
+    # (the true X moved by the run's encoder offset).  The local reference is the plain
+    # regression: a noise-free position has nothing periodic to remove, so whatever the
+    # removal adds on the log counts as noise.
     xt90 = log.ground_truth("true_x_act_m")
-    fc = estimate_force_with_uncertainty(cal, i, xt90, log.time).force
-    eqc = drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, direction=BranchDirection.CLAMPING)
-    locc = local_drive_stiffness(fc[a:e], xt90[a:e], INTERVAL, periodic="none")
-    out["ref_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqc.x_centre, eqc.k)))
-    out["ref_local"] = float(np.std(loc.k[m2] - locc.at(loc.x[m2])))
-    out["ref_floor"] = _noise(locc.x[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)],
-                              locc.k[(locc.x - INTERVAL / 2 >= 0.0) & (locc.x + INTERVAL / 2 <= x_end)])
+    i_ref = log.ground_truth("true_i_vcm_a") if b.config.current_sensor != "perfect" else i
+    fr = estimate_force_with_uncertainty(cal, i_ref, xt90, log.time).force
+    xr = xt90[a:e] + float(np.median(x[a:e] - xt90[a:e]))
+    eqr = drive_stiffness(fr[a:e], xr, INTERVAL, direction=BranchDirection.CLAMPING)
+    locr = local_drive_stiffness(fr[a:e], xr, INTERVAL, periodic="none")
+    out["noise_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqr.x_centre, eqr.k)))
+    out["noise_local"] = float(np.std(loc.k[m2] - locr.at(loc.x[m2])))
+    out["noise_local_plain"] = float(np.std(loc0.k[m0] - locr.at(loc0.x[m0])))
+    # total error against the same method on the true force and position: adds F^'s own slope
+    # error (the amplifier's gain scatter and low-gain region left by the calibration), common to
+    # every stiffness estimator; printed, not judged
+    ft90 = log.ground_truth("true_f_act_n")
+    eqt90 = drive_stiffness(ft90[a:e], xr, INTERVAL, direction=BranchDirection.CLAMPING)
+    loct90 = local_drive_stiffness(ft90[a:e], xr, INTERVAL, periodic="none")
+    out["true_eq21"] = float(np.std(eq.k[m1] - np.interp(eq.x_centre[m1], eqt90.x_centre, eqt90.k)))
+    out["true_local"] = float(np.std(loc.k[m2] - loct90.at(loc.x[m2])))
+    # the former figure, kept for continuity: spread about a quadratic trend over the window, and that
+    # metric's floor (the local regression on the reference log: F^'s own slope pattern)
+    out["quad_eq21"], out["quad_local"] = _noise(eq.x_centre[m1], eq.k[m1]), _noise(loc.x[m2], loc.k[m2])
+    out["quad_floor"] = _noise(locr.x[inside(locr)], locr.k[inside(locr)])
     log94 = logs[94.0]
     xt, ft = log94.ground_truth("true_x_act_m"), log94.ground_truth("true_f_act_n")
     c94 = label_paths(xt, hysteresis=1 * UM)
@@ -261,6 +294,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     # onsets
     errs: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
     errs_reading: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
+    errs_pose: dict[str, dict[str, list[float]]] = {m: {"half": [], "full": []} for m in errs}  # against the reading
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
     for d in ONSET_DISKS_MM:
         log = logs[d]
@@ -284,7 +318,10 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                     continue
                 errs[method].append(abs(o.x - tv))
                 errs_reading[method].append(abs(o.x - truth_reading[key]))
+                errs_pose[method]["half" if key[0] == Pose.HALF_CONTACT else "full"].append(
+                    abs(o.x - truth_reading[key]))
     out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
+    out["onset_err_pose"] = errs_pose
     # diameter (model) and contact forces, on every disk
     model = GripperModel(load_design("nylon"))
     diam: dict[float, dict[str, Any]] = {}
@@ -410,21 +447,24 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("  the same disks in a later run of the rig (repetition 1, its own encoder zero), pooled", "-",
         f"pooled {statistics.mean(later):.3f}; per seed median {statistics.median(later):.3f}, range "
         f"{min(later):.3f}-{max(later):.3f}", f"{lo_t:.2f}-{hi_t:.2f}", None)
-    ratio = [s["noise_eq21"] / s["noise_local"] for s in per_seed]
-    row("stiffness noise at 0.2 mm about a quadratic trend: eq 21 / local regression with periodic-error removal",
-        "-", f"{_mw(ratio, '.2f', worst='min')} ({_mw([s['noise_eq21'] for s in per_seed], '.1f')} vs "
-        f"{_mw([s['noise_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
-        min(ratio) >= TARGETS["ratio"] / factor)
-    plain = [s["noise_eq21"] / s["noise_local_plain"] for s in per_seed]
-    row("  the same, plain local regression (periodic='none')", "-", _mw(plain, ".2f", worst="min"),
-        f">= {TARGETS['ratio'] / factor:.1f}x", min(plain) >= TARGETS["ratio"] / factor)
-    row("  floor of that metric: local regression on F^(I, true X) about its quadratic trend", "-",
-        _mw([s["ref_floor"] for s in per_seed], ".1f") + " N/m", "-", None)
-    ref = [s["ref_eq21"] / s["ref_local"] for s in per_seed]
-    row("stiffness noise at 0.2 mm against each method on F^(I, true X): eq 21 / local (periodic removal)", "-",
-        f"{_mw(ref, '.2f', worst='min')} ({_mw([s['ref_eq21'] for s in per_seed], '.1f')} vs "
-        f"{_mw([s['ref_local'] for s in per_seed], '.1f')} N/m)", f">= {TARGETS['ratio'] / factor:.1f}x",
-        min(ref) >= TARGETS["ratio"] / factor)
+
+    def ratio_row(name: str, num: str, den: str, judged: bool) -> None:
+        r = [s[num] / s[den] for s in per_seed]
+        target = TARGETS["ratio"] / factor
+        row(name, "-", f"{_mw(r, '.2f', worst='min')} ({_mw([s[num] for s in per_seed], '.2f')} vs "
+            f"{_mw([s[den] for s in per_seed], '.2f')} N/m)", f">= {target:.1f}x" if judged else "-",
+            min(r) >= target if judged else None)
+
+    ratio_row("stiffness noise at 0.2 mm, each method on the log against itself on the noise-free reference log "
+              "(true X, noise-free current): eq 21 / local regression with periodic-error removal",
+              "noise_eq21", "noise_local", True)
+    ratio_row("  the same, plain local regression (periodic='none'; what the removal contributes)", "noise_eq21",
+              "noise_local_plain", False)
+    ratio_row("  total error against each method on the true force and position (adds F^'s own slope error, "
+              "common to both)", "true_eq21", "true_local", False)
+    ratio_row("  former metric: spread about a quadratic trend over the window", "quad_eq21", "quad_local", False)
+    row("  floor of that metric: the local regression on the reference log about its quadratic trend", "-",
+        _mw([s["quad_floor"] for s in per_seed], ".2f") + " N/m", "-", None)
     widen = [s["widen"] for s in per_seed]
     row("stiffness: transition widening vs eq 21 (10-90 %, truth, 94 mm)", "-", _mw(widen, "+.3f", 1 / MM) + " mm",
         f"<= {t['widen'] / MM:.2f} mm", max(widen) <= t["widen"])
@@ -440,6 +480,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"  the same against the encoder's reading at the true touch (the reading's run-to-run zero cancels)",
             "-", _mw(er, ".4f", 1 / MM) + f" mm; {share:.0%} within target", f"<= {t['onset'] / MM:.2f} mm",
             bool(er) and max(er) <= t["onset"] and miss == 0)
+        for pz, name in (("half", "half contact"), ("full", "full contact (located on X(F^))")):
+            ep = [v for s in per_seed for v in s["onset_err_pose"][method][pz]]
+            row(f"    {name} alone, against the reading", "-", _mw(ep, ".4f", 1 / MM) + " mm" if ep else "-",
+                f"<= {t['onset'] / MM:.2f} mm", bool(ep) and max(ep) <= t["onset"])
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)
@@ -454,6 +498,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 ss.append(e["onset"][1])
                 ds.append(e["effective"])
     fit = fit_size_model(xs, ds, ss, design="nylon") if len(xs) >= 3 else None
+    # the same calibration disks on the model's curve (sensgrip.estimation.size, module notes (a'))
+    fit_m = (fit_size_model(xs, ds, ss, design="nylon", basis="model", gripper=GripperModel(load_design("nylon")))
+             if len(xs) >= 3 else None)
+    err_regm_cal: list[float] = []
+    err_regm_new: list[float] = []
+    reg_cover: dict[str, list[bool]] = {"polynomial": [], "model": []}
     err_model_cal, err_model_new, err_reg_cal, err_reg_new, f_err, missing = [], [], [], [], [], 0
     f_err_right: list[float] = []
     f_cover: list[bool] = []
@@ -465,9 +515,12 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 continue
             (err_model_cal if dmm in SIZE_CAL_DISKS_MM else err_model_new).append(abs(e["model"] - e["effective"]))
             if fit is not None and e["onset"] is not None:
-                d_reg = diameter_from_regression(e["onset"][0], e["onset"][1], fit).diameter
                 used = j < n_fit and dmm in SIZE_CAL_DISKS_MM
-                (err_reg_cal if used else err_reg_new).append(abs(d_reg - e["effective"]))
+                for f_s, cal_l, new_l in ((fit, err_reg_cal, err_reg_new), (fit_m, err_regm_cal, err_regm_new)):
+                    est = diameter_from_regression(e["onset"][0], e["onset"][1], f_s)
+                    (cal_l if used else new_l).append(abs(est.diameter - e["effective"]))
+                    if not used:
+                        reg_cover[f_s.basis].append(abs(est.diameter - e["effective"]) <= 2.0 * est.uncertainty)
             if "forces" in e:
                 p, dd, tp, td, tpl, tdl, sp, sd = e["forces"]
                 # the estimate's own reference (sensgrip.estimation.contact_forces): the finger in full
@@ -504,8 +557,15 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row(f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
         _mw(err_reg_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
         bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
-    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm",
+    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm"
+        + (f"; within 2 sigma {statistics.mean(reg_cover['polynomial']):.0%}" if reg_cover["polynomial"] else ""),
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
+    row(f"diameter by regression on the model's curve (basis='model'), calibration disks ({n_fit} seeds)", "-",
+        _mw(err_regm_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
+        bool(err_regm_cal) and max(err_regm_cal) <= t["diameter"])
+    row("  the same, disks / seeds not used", "-", _mw(err_regm_new, ".3f", 1 / MM) + " mm"
+        + (f"; within 2 sigma {statistics.mean(reg_cover['model']):.0%}" if reg_cover["model"] else ""),
+        f"<= {t['diameter'] / MM:.2f} mm", bool(err_regm_new) and max(err_regm_new) <= t["diameter"])
     row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
         f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
         f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",

@@ -183,7 +183,8 @@ def _load_design(name: str | None) -> Any:
               help="Pose method: breakpoints of F(X) (no level) or the thesis's 400 N/m.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option("--plot", type=OUTPUT_PATH, default=None,
-              help="PNG: drive stiffness (eq 21 and local regression) with the onsets.")
+              help="PNG: F^(X) with the estimated poses, the drive stiffness (eq 21 and local regression) "
+                   "with the onsets, and the contact forces when estimated.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
@@ -200,16 +201,9 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
     result = analyze(read_log(log_path), cal, design=_load_design(design_name), size_model=size_model,
                      interval=interval_mm * MM, method=method)
     if plot is not None:
-        import matplotlib
+        from sensgrip.plots.estimation import plot_analysis
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from sensgrip.plots.estimation import plot_drive_stiffness
-
-        h = plot_drive_stiffness(result)
-        commit_outputs({plot: figure_png(h["figure"], dpi=120)})
-        plt.close(h["figure"])
+        commit_outputs({plot: figure_png(plot_analysis(result, title=log_path.name)["figure"], dpi=110)})
     summary = analysis_summary(result)
     if as_json:
         click.echo(json.dumps(summary, indent=2))
@@ -250,9 +244,13 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
               required=True, help="Calibration file from `sensgrip calibrate`.")
 @click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML).")
 @click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
+@click.option("--basis", type=click.Choice(["polynomial", "model"]), default="polynomial", show_default=True,
+              help="polynomial: the thesis's straight line in the onset; model: the design's inverse at an "
+                   "affine map of the onset, d = D_model(a0 + a1 X), which follows the model's curve beyond "
+                   "the calibration disks.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
-             as_json: bool) -> None:
+             basis: str, as_json: bool) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     from sensgrip.estimation.size import fit_size_model, write_size_model
 
@@ -274,15 +272,15 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
                              "(record a clamping pass from the open gripper past the contact, e.g. 1.5 periods)")
         xs.append(onset.x)
         sigmas.append(onset.uncertainty)
-    model = fit_size_model(xs, diameters, sigmas, design=design_name,
-                           source=", ".join(str(p) for p in log_paths))
+    model = fit_size_model(xs, diameters, sigmas, design=design_name, source=", ".join(str(p) for p in log_paths),
+                           basis=basis, gripper=_load_design(design_name) if basis == "model" else None)
     write_size_model(out, model)
     rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s}
             for p, d, x, s in zip(log_paths, diameters, xs, sigmas, strict=True)]
     if as_json:
-        click.echo(json.dumps({"out": str(out), "disks": rows}, indent=2))
+        click.echo(json.dumps({"out": str(out), "basis": basis, "disks": rows}, indent=2))
         return
-    click.echo(f"wrote {out}: {len(rows)} disks")
+    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis)")
     for r in rows:
         click.echo(f"  {r['diameter_m'] / MM:.3f} mm: onset {r['onset_x_m'] / MM:.4f} +- "
                    f"{r['onset_uncertainty_m'] / MM:.4f} mm")
