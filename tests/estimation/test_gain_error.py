@@ -15,7 +15,12 @@ from sensgrip.estimation.calibration_file import (
     format_calibration,
     parse_calibration,
 )
-from sensgrip.estimation.force import StageDynamics, estimate_force_with_uncertainty, slider_motion
+from sensgrip.estimation.force import (
+    SAMPLING_JITTER_RTOL,
+    StageDynamics,
+    estimate_force_with_uncertainty,
+    slider_motion,
+)
 from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
 
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])
@@ -204,3 +209,27 @@ def test_stage_dynamics_remove_inertia_and_damping():
         slider_motion(np.r_[t[:10], t[10:] + 0.5], x)
     with pytest.raises(InputError, match=r"moving_mass must be a positive finite number \[kg\], got 0.0"):
         StageDynamics(moving_mass=0.0, damping=0.1)
+
+
+def test_slider_motion_takes_a_jittered_clock():
+    """Sample instants jittered by up to 2 % of the 1 ms step (steps within 4 %, a logging PC):
+    x'' stays within the quantisation's own noise.
+
+    x = 2 mm sin(pi t) (the grasp's few mm/s) at jittered instants, read without noise: the
+    filter's uniform-step error is v eps filtered by the x'' taps, ~v sigma_eps |taps| = 6e-3 m/s
+    x 1.2e-5 s x ~1.5e3 /s^2 ~ 1e-4 m/s^2 rms (measured 7e-5), below what the 1 um quantisation leaves
+    (DYNAMICS_WINDOW notes); bound 5e-4 m/s^2 (1e-4 N through the 0.17 kg moving mass, far below
+    F^'s sigma).  A step of twice the mean (a dropped sample) is refused.
+    """
+    rng = np.random.default_rng(4)
+    n = 20_000
+    t = np.arange(n) * 1e-3 + rng.uniform(-0.02, 0.02, n) * 1e-3
+    w = np.pi
+    x = 2e-3 * np.sin(w * t)
+    v, acc = slider_motion(t, x)
+    inner = slice(100, -100)
+    assert float(np.sqrt(np.mean((acc[inner] + w * w * x[inner]) ** 2))) < 5e-4
+    assert float(np.max(np.abs(v[inner] - 2e-3 * w * np.cos(w * t[inner])))) < 1e-5  # 0.2 % of the 6 mm/s peak
+    assert SAMPLING_JITTER_RTOL < 1.0  # a dropped sample doubles a step
+    with pytest.raises(InputError, match=r"uniformly sampled t_s, every step within 5% of the mean step"):
+        slider_motion(np.delete(np.arange(n) * 1e-3, 500), np.delete(x, 500))

@@ -292,8 +292,14 @@ Z_95 = 1.959963984540054
 #: (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz), while the 1 um encoder
 #: quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through the moving mass
 DYNAMICS_WINDOW = 0.051
-#: relative spread of uniform sampling accepted by the derivative filter [-]
-_UNIFORM_DT_TOL = 1e-3
+#: accepted deviation of a time step from the log's mean step [-], by the derivative filter and
+#: the relaxation fit (``relaxation.JITTER_RTOL``): a logging PC's time stamps jitter.  The filter
+#: assumes one step; a sample taken 5 % of a 1 ms step early or late, at the grasp's few mm/s,
+#: is ~0.1-0.3 um off the uniform grid, the size of the encoder's own read noise (0.2 um rms),
+#: which the filter already carries (x'' ~2e-4 m/s^2 rms, 3e-5 N through the moving mass; the
+#: test in tests/estimation/test_gain_error.py measures the jitter's share).  A dropped sample
+#: (a step of 200 %) is refused: resample that log
+SAMPLING_JITTER_RTOL = 0.05
 #: samples per block of the sampling-uniformity check and of the dynamics correction [-] (a few MB
 #: of temporaries at most)
 _STEP_BLOCK = 1 << 18
@@ -377,9 +383,10 @@ def _motion_filter(time: np.ndarray, position: np.ndarray, window: float) -> _Mo
         e = min(a + _STEP_BLOCK, n_steps)
         steps = np.subtract(time[a + 1:e + 1], time[a:e])  # np.diff of the block
         worst = max(worst, float(steps.max()) - dt, dt - float(steps.min()))
-    if not dt > 0.0 or worst > _UNIFORM_DT_TOL * dt:
-        raise InputError(f"{owner}: the stage-dynamics correction needs uniformly sampled t_s (mean step "
-                         f"{dt!r} s, largest deviation {worst!r} s); resample the log or calibrate without --frf")
+    if not dt > 0.0 or worst > SAMPLING_JITTER_RTOL * dt:
+        raise InputError(f"{owner}: the stage-dynamics correction needs uniformly sampled t_s, every step within "
+                         f"{SAMPLING_JITTER_RTOL:.0%} of the mean step {dt!r} s (largest deviation {worst!r} s); "
+                         "resample the log or calibrate without --frf")
     n = int(round(window / dt)) | 1
     n = max(n, 5)
     if position.size < n:

@@ -91,6 +91,7 @@ from scipy.optimize import minimize_scalar
 from scipy.signal import lfilter
 
 from sensgrip.errors import ConvergenceError, InputError, SolverError
+from sensgrip.estimation.force import SAMPLING_JITTER_RTOL
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import as_signal, require_non_negative, require_positive, require_same_length
@@ -108,10 +109,11 @@ __all__ = [
     "uniform_log",
 ]
 
-#: accepted spread of the time steps about their median [-]: 5 % of a 1 ms step is 50 us, a
-#: thousandth of the shortest relaxation time searched (DEFAULT_TAU_BOUNDS), while a logging PC's
-#: or a float32 time stamp's jitter is well below it; a dropped sample (100 %) is refused
-JITTER_RTOL = 0.05
+#: accepted spread of the time steps about their median [-], the derivative filter's
+#: (:data:`sensgrip.estimation.force.SAMPLING_JITTER_RTOL`): 5 % of a 1 ms step is 50 us, a
+#: thousandth of the shortest relaxation time searched (DEFAULT_TAU_BOUNDS); a dropped sample
+#: (100 %) is refused
+JITTER_RTOL = SAMPLING_JITTER_RTOL
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 21 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
