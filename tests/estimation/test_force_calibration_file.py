@@ -202,3 +202,14 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_
     assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
     direct = calibrate_log(calibration_log, encoder_periods=periods)
     np.testing.assert_allclose(cal.gain_error.theta, direct.gain_error.theta, rtol=1e-12)
+    # the same two steps from Python: periods_from finds the period on a first fit, then refits
+    pooled = calibrate_log(calibration_log, periods_from=grasp_log_92)
+    assert pooled.gain_error.encoder_periods == pytest.approx(periods, rel=1e-15)
+    np.testing.assert_allclose(pooled.gain_error.theta, direct.gain_error.theta, rtol=1e-12)
+    with pytest.raises(InputError, match="give encoder_periods or periods_from, not both"):
+        calibrate_log(calibration_log, encoder_periods=periods, periods_from=grasp_log_92)
+    with pytest.raises(InputError, match="gain_model='constant' \\(eq 20\\) has no such term"):
+        calibrate_log(calibration_log, gain_model="constant", periods_from=grasp_log_92)
+    assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(tmp_path / "c.toml"), "--gain-model",
+                 "constant", "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 2
+    assert not (tmp_path / "c.toml").exists()

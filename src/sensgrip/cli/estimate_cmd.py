@@ -22,7 +22,6 @@ from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
     calibrate_log,
     dynamics_from_chirp,
-    encoder_periods_from_log,
     file_sha256,
     read_calibration,
     write_calibration,
@@ -135,11 +134,8 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
-                        gain_model=gain_model, **kwargs)
-    if periods_path is not None and cal.gain_error is not None:
-        periods = encoder_periods_from_log(read_log(periods_path), cal)
-        cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
-                            gain_model=gain_model, encoder_periods=periods, **kwargs)
+                        gain_model=gain_model, periods_from=None if periods_path is None else read_log(periods_path),
+                        **kwargs)
     if frf_path is not None:
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
         cal = dataclasses.replace(cal, dynamics=dyn)

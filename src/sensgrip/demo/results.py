@@ -694,7 +694,9 @@ def analyse_logs(logs: Mapping[str, Log], settings: DemoSettings, *, vcm_truth: 
     if missing:
         raise InputError(f"analyse_logs: the demo's logs lack {', '.join(missing)}")
     say("calibration")
-    cal = calibrate_log(logs["calibration"], stage="twin stage", source_path="calibration.csv")
+    # the recommended calibration: the encoder's periodic error found in a grasp of the same rig
+    cal = calibrate_log(logs["calibration"], stage="twin stage", source_path="calibration.csv",
+                        periods_from=logs[grasp_log_name(settings.disks_mm[0])])
     model = GripperModel(load_design("nylon"))
     say("model sweep")
     sweep = model.sweep(np.linspace(0.0, SWEEP_X_MAX, SWEEP_POINTS), Disk(FORCE_DISK_MM * MM), f_max=SWEEP_F_MAX)

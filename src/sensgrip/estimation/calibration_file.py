@@ -164,7 +164,7 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
                   fit_offset: bool = False, gain_model: str = "kriging",
                   dynamics: StageDynamics | None = None,
-                  encoder_periods: tuple[float, ...] = ()) -> ForceCalibration:
+                  encoder_periods: tuple[float, ...] = (), periods_from: Log | None = None) -> ForceCalibration:
     """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
 
     Parameters
@@ -197,6 +197,11 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         on a grasp log of the same rig; the kriging fit then correlates the rows' reading errors by
         their positions (:mod:`sensgrip.estimation.gain_error`, "Encoder").  Empty (default): the
         rows' errors are independent.  Ignored by ``gain_model="constant"``.
+    periods_from : Log, optional
+        A log of the same rig with the stage moving over millimetres (a grasp): the encoder's
+        period is found in it (:func:`encoder_periods_from_log` on a first fit without periods)
+        and used as ``encoder_periods`` (give one or the other).  The recommended calibration
+        (``sensgrip calibrate --encoder-periods-from GRASP_LOG``).
 
     Raises
     ------
@@ -243,6 +248,9 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                 f"{owner}: too few steps: the {float(m) * 1e3:.6g} g load has {n_steps} current step(s), at least "
                 f"{MIN_STEPS_PER_LOAD} are needed (K_f(X) is quadratic in X)"
             )
+    if periods_from is not None and gain_model == "constant":
+        raise InputError(f"{owner}: periods_from correlates the kriging fit's rows; gain_model='constant' (eq 20) "
+                         "has no such term: use gain_model='kriging' or leave periods_from out")
     fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=fit_offset)
     common = dict(current_rel_uncertainty=rho, n_samples=fit.n_samples, stage=stage, source_path=source_path,
                   source_sha256=source_sha256, current_channel=current_name,
@@ -250,6 +258,15 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     if gain_model == "constant":
         return ForceCalibration(params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
                                 residual_std=fit.residual_std, residual_band=fit.max_abs_residual, **common)
+    if periods_from is not None:
+        if encoder_periods:
+            raise InputError(f"{owner}: give encoder_periods or periods_from, not both (got {encoder_periods!r} "
+                             "and a log)")
+        if not isinstance(periods_from, Log):
+            raise InputError(f"{owner}: periods_from must be a sensgrip Log, got {type(periods_from).__name__}")
+        first = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
+                               x0=fit.params.x0, fit_offset=fit_offset)
+        encoder_periods = encoder_periods_from_log(periods_from, _kriging_calibration(first, **common))
     gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
                           x0=fit.params.x0, fit_offset=fit_offset, encoder_periods=encoder_periods)
     return _kriging_calibration(gain, **common)
