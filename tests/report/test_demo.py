@@ -141,8 +141,9 @@ def test_the_jsons_numbers_are_what_the_estimators_return_on_the_written_files(d
     """Key figures by calling the estimators directly on the files the demo wrote."""
     settings = DemoSettings.from_dict(doc["settings"])
     rows = _rows(doc)
+    first_grasp = read_csv(demo_dir / "logs" / f"{grasp_log_name(settings.disks_mm[0])}.csv")
     cal = calibrate_log(read_csv(demo_dir / "logs" / "calibration.csv"), stage="twin stage",
-                        source_path="calibration.csv")
+                        source_path="calibration.csv", periods_from=first_grasp)  # the demo's recommended fit
     cal_file = read_calibration(demo_dir / "calibration.toml")
     for name in ("a", "b", "c", "k"):
         assert getattr(cal.params, name) == pytest.approx(rows[f"calibration_{name}"]["sensgrip"], rel=1e-12)
