@@ -12,6 +12,7 @@ from sensgrip.estimation.contact_forces import (
     contact_force_table,
     contact_stiffness_from_branch,
     estimate_contact_forces,
+    fit_full_contact_branch,
     hinge_scale_from_lock,
     lock_from_branch,
 )
@@ -160,6 +161,29 @@ def test_the_releasing_pass_cancels_a_drift_in_time(nominal, table, gripper) -> 
     assert joint[1] >= 0.5 * abs(alone[0] - K_DISK)
 
 
+def test_the_locked_drift_weight_is_measured(nominal, table, gripper) -> None:
+    """A locked grasp whose X drifts by w = 0.15 of a relaxation offset s(t) (150 um/s of s): given s,
+    the branch fit returns w within 0.01 (1 um white noise over 6000 samples: measured 1e-4) with a
+    sigma that is not zero, and the disk within 2 % (measured 0.2 %); without s the clamping pass alone
+    misjudges the disk by more than 5 % (measured 23e3 N/m: the test can fail)."""
+    ref, _ = _reference(nominal, K_DISK, table, f_max=np.inf)
+    t = np.linspace(0.0, 2.0, 6000)
+    force = np.interp(t, [0.0, 1.0, 2.0], [float(ref.force[0]), 4.5, float(ref.force[0])])
+    s = 150e-6 * t
+    x = np.interp(force, ref.force, ref.x) + 0.15 * s + 1e-6 * np.random.default_rng(4).standard_normal(t.size)
+    path = np.where(t <= 1.0, 1, -1)
+    touch = compliant_grasp(gripper, D, K_DISK, table.x_lock, 4.5)
+    pose = np.where(force >= touch.force[0], Pose.FULL_CONTACT, Pose.HALF_CONTACT)
+    start = int(np.argmax(force >= touch.force[0]))
+    fit = fit_full_contact_branch(x, force, path, start, D, gripper, pose=pose, drift=s, drift_at_onset=0.0)
+    assert fit is not None
+    assert fit.drift_weight == pytest.approx(0.15, abs=0.01)
+    assert fit.drift_weight_sigma > 0
+    assert fit.stiffness == pytest.approx(K_DISK, rel=0.02)
+    alone = contact_stiffness_from_branch(x, force, path, start, D, gripper)
+    assert alone is not None and abs(alone[0] - K_DISK) > 0.05 * K_DISK
+
+
 def test_the_frame_of_a_lagging_finger_enters_the_sigma(gripper, table) -> None:
     """With a lagging finger, a measured lock that sits where the onset alignment puts the model's
     lock adds nothing to the sigma (the two frames agree); one 50 um off adds the difference of the
@@ -177,3 +201,23 @@ def test_the_frame_of_a_lagging_finger_enters_the_sigma(gripper, table) -> None:
     share = np.abs(table.lagging_finger_force(x, 0.8 * MM) - table.lagging_finger_force(x - 0.05 * MM, 0.8 * MM))
     assert np.all(share > 1e-3)
     assert np.all(off.distal_sigma > base.distal_sigma)
+
+
+def test_the_frame_shift_moves_the_lagging_finger_in_full_contact_only(gripper, table) -> None:
+    """frame_shift subtracts from X where the lagging finger's share is read: full-contact samples
+    then equal the estimate at X - shift (to round-off), a half-contact sample is unchanged, and a
+    frame sigma of 20 um raises the full-contact sigma (the share's half-contact stiffness times it)."""
+    x = np.array([table.x_touch + 0.5 * MM, table.x_lock + 0.02 * MM, table.x_lock + 0.05 * MM])
+    f = np.array([1.5, 3.0, 3.5])
+    pose = np.array([Pose.HALF_CONTACT, Pose.FULL_CONTACT, Pose.FULL_CONTACT])
+    kw = dict(pose=pose, finger_delay=0.8 * MM, onset_x=table.x_touch)
+    shift = np.full(3, 0.05 * MM)
+    moved = estimate_contact_forces(x, f, 0.01, D, gripper, frame_shift=shift, **kw)
+    plain = estimate_contact_forces(x, f, 0.01, D, gripper, **kw)
+    back = estimate_contact_forces(x - shift, f, 0.01, D, gripper, **kw)
+    np.testing.assert_allclose(moved.distal[1:], back.distal[1:], rtol=1e-12)
+    assert moved.proximal[0] == plain.proximal[0]
+    assert np.all(np.abs(moved.distal[1:] - plain.distal[1:]) > 1e-3)
+    wide = estimate_contact_forces(x, f, 0.01, D, gripper, frame_shift=shift, frame_shift_sigma=0.02 * MM, **kw)
+    assert np.all(wide.distal_sigma[1:] > moved.distal_sigma[1:])
+    assert wide.proximal_sigma[0] == moved.proximal_sigma[0]

@@ -38,8 +38,8 @@ from sensgrip.design.model import GripperDesign
 from sensgrip.errors import ConvergenceError, InputError, LogFormatError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import (
     ContactForceEstimate,
-    contact_stiffness_from_branch,
     estimate_contact_forces,
+    fit_full_contact_branch,
     hinge_scale_from_lock,
     lock_from_branch,
 )
@@ -285,7 +285,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         contact_forces = contact_forces_along(
             x, fe.force, fe.sigma, pose.pose, pose.path, gripper, diameter.diameter, diameter.uncertainty or 0.0,
             onset_x=onset_x, full_index=None if full is None else full.index,
-            finger_delay=0.0 if region is None else region.width, interval=interval, notes=notes)
+            finger_delay=0.0 if region is None else region.width, interval=interval, notes=notes,
+            drift=None if at_onset is None else relaxation.offset(tt, x)[0], drift_at_onset=at_onset)
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
@@ -297,7 +298,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
 def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
                          path: np.ndarray, gripper: GripperModel, diameter: float, diameter_sigma: float, *,
                          onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
-                         method: str = "kinetostatic", notes: list[str] | None = None) -> ContactForceEstimate | None:
+                         method: str = "kinetostatic", notes: list[str] | None = None,
+                         drift: np.ndarray | None = None,
+                         drift_at_onset: tuple[float, float] | None = None) -> ContactForceEstimate | None:
     """Contact forces over a log from F̂ and the detected pose: step 6 of the module notes.
 
     With a clamping distal onset (``full_index``) the hinge factor is read at the lock, the kink
@@ -327,6 +330,14 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
         ``"kinetostatic"`` or ``"pivot"`` (:data:`~sensgrip.estimation.contact_forces.CONTACT_FORCE_METHODS`).
     notes : list of str, optional
         Receives why a step was left out.
+    drift : numpy.ndarray, optional
+        The hinges' relaxation offset per sample [m] (the free path's fit,
+        :meth:`~sensgrip.estimation.relaxation.FreeRelaxationFit.offset`): the full-contact
+        branch then measures how much of it moves the locked grasp's frame, and the lagging
+        finger's share is read in that frame
+        (:func:`~sensgrip.estimation.contact_forces.fit_full_contact_branch`).
+    drift_at_onset : (float, float), optional
+        The offset and its 1-sigma at the clamping proximal onset [m]; needed with ``drift``.
 
     Returns
     -------
@@ -336,6 +347,9 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     notes = [] if notes is None else notes
     x, f = position, force
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
+    shift, shift_sigma, shift_lock = None, 0.0, None
+    if drift is not None and drift_at_onset is None:
+        raise InputError("contact_forces_along: drift needs drift_at_onset, the offset and its 1-sigma at the onset [m]")
     if full_index is not None:
         try:
             # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
@@ -348,24 +362,32 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
             notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
         if x_lock is not None:
             try:
-                measured = contact_stiffness_from_branch(x, f, path, full_index, diameter, gripper,
-                                                         stiffness_scale=scale, finger_delay=finger_delay,
-                                                         onset_x=onset_x, pose=pose)
+                measured = fit_full_contact_branch(x, f, path, full_index, diameter, gripper, stiffness_scale=scale,
+                                                   finger_delay=finger_delay, onset_x=onset_x, pose=pose, drift=drift,
+                                                   drift_at_onset=0.0 if drift_at_onset is None else drift_at_onset[0])
                 if measured is not None:
-                    disk_k, disk_k_sigma = measured
+                    disk_k, disk_k_sigma = measured.stiffness, measured.stiffness_sigma
+                    if drift is not None and finger_delay > 0:
+                        # the locked grasp's frame against the onset's: w s(t) - s(onset) (module notes there)
+                        w, s_on = measured.drift_weight, drift_at_onset[0]
+                        shift = w * drift - s_on
+                        shift_sigma = np.hypot(measured.drift_weight_sigma * drift, drift_at_onset[1])
+                        shift_lock = float(shift[full_index])
                     # the compliant touch, not the rigid lock, is where the measured kink lies
-                    scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
-                                                               finger_delay=finger_delay, position_at_lock=x_lock,
-                                                               onset_x=onset_x, contact_stiffness=disk_k)
+                    scale, scale_sigma = hinge_scale_from_lock(
+                        f_lock, f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
+                        position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x, contact_stiffness=disk_k)
             except (ObjectSizeError, InputError, SolverError) as exc:
-                disk_k, disk_k_sigma = None, 0.0
+                disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
                 notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
     try:
         return estimate_contact_forces(x, f, force_sigma, diameter, gripper, method=method,
                                        diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
                                        stiffness_scale=scale, stiffness_scale_sigma=scale_sigma,
                                        finger_delay=finger_delay, contact_stiffness=disk_k,
-                                       contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock)
+                                       contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock,
+                                       frame_shift=shift, frame_shift_sigma=shift_sigma,
+                                       frame_shift_at_lock=shift_lock)
     except (ObjectSizeError, SolverError) as exc:
         # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
         notes.append(f"no contact forces: {exc}")

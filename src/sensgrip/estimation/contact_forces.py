@@ -38,6 +38,15 @@ symmetric: each finger carries half the actuator force, eq 6):
       with the twin's rotated left finger its share is within ~0.01 N, where the nominal finger
       shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).
       The contact forces above then use twice the leading finger's share in place of F̂.
+    * the relaxing hinges move that frame while the grasp is locked: X is aligned on the proximal
+      onset, but the creep offset s(t) (the free path's relaxation fit) keeps growing, and a
+      locked finger follows a fraction ``w`` of it (its pose is held by the contact).  ``w`` is
+      measured on the full-contact branch beside the disk's stiffness
+      (:func:`fit_full_contact_branch`: X drifts by ``w s(t)`` there), and the lagging finger's
+      share is read at X less ``w s(t) - s(t_onset)`` (``frame_shift``).  On the twin (blocked
+      weight 0.15) the fit returns 0.08-0.27; without it the frame was ~65 um off at the end of
+      clamping, the lagging finger's share ~0.02 N high and the distal force 0.6-1.2 % low
+      (20 seeds, 92-95 mm; ``python benchmarks/estimation_figures.py``, the contact-force rows).
     * both fingers locked (the lagging finger's X - delay past the model's lock): how F̂ splits
       between two locked fingers depends on where each one locked - a lateral placement of the
       disk of 10 um moves one finger's lock against the other's and the split by ~0.1-0.3 N -
@@ -68,7 +77,8 @@ frame of X: the hinges' creep offset moves the free closing path fully but a blo
 (the twin's weight falls from 1 to 0.15 through half contact), so the X at which the lagging
 finger's share is read depends on where X is aligned; the share read with X aligned on the
 proximal onset (the estimate) and on the lock differ, and that difference is taken as its
-1-sigma.  Not in it: the split between two locked fingers (the estimate is their mean), and a
+1-sigma (with a frame shift, both frames drift alike after the lock); the frame shift's own
+1-sigma (``w``'s and the onset offset's) enters by a central difference.  Not in it: the split between two locked fingers (the estimate is their mean), and a
 diameter error beyond its stated sigma.
 """
 
@@ -96,6 +106,7 @@ from sensgrip.validation import (
 
 __all__ = [
     "CONTACT_FORCE_METHODS",
+    "BranchFit",
     "DIAMETER_STEP",
     "TABLE_POINTS",
     "CompliantGrasp",
@@ -105,6 +116,7 @@ __all__ = [
     "contact_force_table",
     "contact_stiffness_from_branch",
     "estimate_contact_forces",
+    "fit_full_contact_branch",
     "hinge_scale_from_lock",
     "lock_from_branch",
 ]
@@ -525,11 +537,43 @@ def lock_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, 
     return xk, fk, math.hypot(s_k, s_f)
 
 
+@dataclass(frozen=True, slots=True)
+class BranchFit:
+    """What the full-contact branch of one clamping pass tells (:func:`fit_full_contact_branch`).
+
+    Attributes
+    ----------
+    stiffness, stiffness_sigma : float
+        Contact stiffness of the disk in the built gripper and its 1-sigma [N/m].
+    drift_weight, drift_weight_sigma : float
+        Weight ``w`` of the hinges' relaxation offset in X while the grasp is locked, and its
+        1-sigma [-]: X drifts by ``w ds`` as the free path's offset ``s`` (the relaxation fit)
+        grows; 0 with no drift given.
+    """
+
+    stiffness: float
+    stiffness_sigma: float
+    drift_weight: float = 0.0
+    drift_weight_sigma: float = 0.0
+
+
 def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, index: int,
                                   diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
                                   finger_delay: float = 0.0, onset_x: float | None = None,
                                   pose: np.ndarray | None = None) -> tuple[float, float] | None:
-    """Contact stiffness of the disk from the full-contact branch of one clamping pass (module notes).
+    """Contact stiffness and its 1-sigma [N/m] from the full-contact branch, or None
+    (:func:`fit_full_contact_branch` with no drift)."""
+    fit = fit_full_contact_branch(position, force, path, index, diameter, gripper, stiffness_scale=stiffness_scale,
+                                  finger_delay=finger_delay, onset_x=onset_x, pose=pose)
+    return None if fit is None else (fit.stiffness, fit.stiffness_sigma)
+
+
+def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.ndarray, index: int,
+                            diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
+                            finger_delay: float = 0.0, onset_x: float | None = None,
+                            pose: np.ndarray | None = None, drift: np.ndarray | None = None,
+                            drift_at_onset: float = 0.0) -> BranchFit | None:
+    """Contact stiffness of the disk (and the locked grasp's drift) from the full-contact branch (module notes).
 
     A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
     disk's indentation.  The model's X(F) on a disk of stiffness k (:func:`compliant_grasp`,
@@ -541,23 +585,36 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     :data:`CONTACT_STIFFNESS_RANGE`.  What the fit measures is the whole compliance the model
     lacks (disk, phalanges, the coupling wire), lumped into the disk.
 
+    With ``drift`` (the hinges' relaxation offset ``s`` per sample of the log [m], the free-path
+    fit's :meth:`~sensgrip.estimation.relaxation.FreeRelaxationFit.offset`) the model also holds
+    ``w s(t)``: the relaxing hinges keep moving the locked fingers' frame in X, by a weight ``w``
+    of the free path's offset (a blocked finger's pose is fixed by the contact, so ``w`` is below 1;
+    it is measured here, linear least squares beside the pass offsets at each k).  The same drift
+    moves the lagging finger's share: its X frame against the onset's is ``w s(t) - s(t_onset)``
+    (``drift_at_onset``), iterated twice with ``w``.
+
     Returns
     -------
-    (stiffness, sigma) or None
-        [N/m]; None when the share rises by less than 0.3 N along the branch (too little
-        indentation to tell from the encoder's noise) or the fit ends at the edge of the range:
-        the caller keeps the rigid lock.  The
-        1-sigma is the fit's (Gauss-Newton on the residual scatter) and, with a releasing pass,
-        half the difference of the two passes fitted alone: a drift of X in time (the hinges'
-        creep: on the twin it makes the disk look ~20 % softer on the clamping pass alone) biases
-        them in opposite senses and partly cancels in the joint fit.
+    BranchFit or None
+        None when the share rises by less than 0.3 N along the branch (too little indentation to
+        tell from the encoder's noise) or the fit ends at the edge of the range: the caller keeps
+        the rigid lock.  The 1-sigma of k is the fit's (Gauss-Newton on the residual scatter) and,
+        with a releasing pass, half the difference of the two passes fitted alone: a drift of X in
+        time (the hinges' creep: on the twin it makes the disk look ~20 % softer on the clamping
+        pass alone) biases them in opposite senses and partly cancels in the joint fit.  The
+        1-sigma of ``w`` is the linear fit's, scaled by the residual's correlation (its
+        integrated autocorrelation time in samples, the encoder's periodic error is not white).
     """
-    owner = "contact_stiffness_from_branch"
+    owner = "fit_full_contact_branch"
     x = as_signal(owner, "position", position, "m")
     f = as_signal(owner, "force", force, "N")
     require_same_length(owner, position=x, force=f)
     scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    if drift is not None:
+        drift = as_signal(owner, "drift", drift, "m")
+        require_same_length(owner, position=x, drift=drift)
+        drift_at_onset = require_finite(owner, "drift_at_onset", drift_at_onset, "m")
     index = int(index)
     codes = np.asarray(path)
     _, b = _clamping_run(codes, index)
@@ -575,19 +632,37 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     table = contact_force_table(gripper, diameter)
     if not table.locks:
         return None
-    two, _ = _two_finger_force(table, _aligned(table, x[rows], onset_x), f[rows], delay, scale)
+    x_al = _aligned(table, x[rows], onset_x)
+    s_rows = np.zeros(rows.size) if drift is None else drift[rows]
+    s_on = 0.0 if drift is None else drift_at_onset
+
+    def share(w: float) -> np.ndarray:
+        return _two_finger_force(table, x_al - (w * s_rows - s_on), f[rows], delay, scale)[0]
+
+    two = share(0.0)
     if rows.size < 10 or float(np.ptp(two)) < _MIN_FIT_RISE:
         return None
     xr = x[rows]
-    need = float(np.max(two)) / scale
+    # the table's end: 10 % above the largest share the drift's frame may give
+    need = (1.0 if drift is None else 1.1) * float(np.max(two)) / scale
+
+    def solve(log_k: float, use: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Residual, w and the linear fit's variance factor (A^T A)^-1 of w at one k."""
+        g = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
+        parts = [p for p in (branch[use], ~branch[use]) if np.any(p)]  # an X offset per pass
+        w, var_w = 0.0, 0.0
+        for _ in range(1 if drift is None else 3):
+            r = xr[use] - g.position(share(w)[use], scale)
+            cols = [p.astype(float) for p in parts] + ([] if drift is None else [s_rows[use]])
+            basis = np.column_stack(cols)
+            c, *_ = np.linalg.lstsq(basis, r, rcond=None)
+            if drift is not None:
+                w = float(c[-1])
+                var_w = float(np.linalg.pinv(basis.T @ basis)[-1, -1])
+        return r - basis @ c, w, var_w
 
     def residual(log_k: float, use: np.ndarray) -> np.ndarray:
-        g = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
-        r = xr[use] - g.position(two[use], scale)
-        for part in (branch[use], ~branch[use]):  # an X offset per pass (the stage's own hysteresis, creep)
-            if np.any(part):
-                r[part] -= np.mean(r[part])
-        return r
+        return solve(log_k, use)[0]
 
     def fit(use: np.ndarray, tol: float, lo: float, hi: float) -> float:
         golden = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -609,13 +684,14 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
     edge = [math.log(v) for v in CONTACT_STIFFNESS_RANGE]
     if min(abs(log_k - e) for e in edge) < 0.05:
         return None  # at the end of the range: the branch does not tell the disk's stiffness
-    r0 = residual(log_k, every)
+    r0, w, var_w = solve(log_k, every)
     step = 0.02
     jac = (residual(log_k + step, every) - residual(log_k - step, every)) / (2.0 * step)
     ss = float(np.sum(jac ** 2))
     if not ss > 0:
         return None
-    var = float(np.sum(r0 ** 2)) / max(rows.size - 2, 1) / ss
+    noise = float(np.sum(r0 ** 2)) / max(rows.size - (2 if drift is None else 3), 1)
+    var = noise / ss
     if np.count_nonzero(branch) >= 10 and float(np.ptp(two[branch])) >= _MIN_FIT_RISE:
         # each pass alone: the creep's drift biases them in opposite senses; half their spread is
         # the part of it the joint fit may keep (observed, so it belongs in the stated sigma)
@@ -623,7 +699,24 @@ def contact_stiffness_from_branch(position: np.ndarray, force: np.ndarray, path:
         near = (log_k - 1.0, log_k + 1.0)
         var += (0.5 * (fit(branch, 0.03, *near) - fit(~branch, 0.03, *near))) ** 2
     k = math.exp(log_k)
-    return k, k * math.sqrt(var)
+    w_sigma = 0.0
+    if drift is not None:
+        w_sigma = math.sqrt(noise * var_w * _correlation_time(r0))
+    return BranchFit(stiffness=k, stiffness_sigma=k * math.sqrt(var), drift_weight=w, drift_weight_sigma=w_sigma)
+
+
+def _correlation_time(r: np.ndarray) -> float:
+    """Integrated autocorrelation time of a residual in samples (>= 1; summed to its first zero crossing)."""
+    r = r - np.mean(r)
+    n = r.size
+    spec = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(spec * np.conj(spec))[:n]
+    if not acf[0] > 0:
+        return 1.0
+    acf = acf / acf[0]
+    neg = np.flatnonzero(acf <= 0.0)
+    m = int(neg[0]) if neg.size else n
+    return max(1.0, 1.0 + 2.0 * float(np.sum(acf[1:m])))
 
 
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
@@ -721,14 +814,17 @@ def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray
 
 
 def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndarray, pose: np.ndarray,
-            scale: float, onset_x: float | None, delay: float, grasp: CompliantGrasp | None = None
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger."""
+            scale: float, onset_x: float | None, delay: float, grasp: CompliantGrasp | None = None,
+            shift: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger
+    (``shift``: the locked grasp's frame against the onset's, subtracted from X in full contact)."""
     x = _aligned(table, x, onset_x)
     n = x.size
     fp, fd, gp, gd = (np.zeros(n) for _ in range(4))
     full = pose == Pose.FULL_CONTACT
     half = pose == Pose.HALF_CONTACT
+    if shift is not None:
+        x = np.where(full, x - shift, x)
     if np.any(full) and not table.locks:
         raise ObjectSizeError(
             f"estimate_contact_forces: {int(full.sum())} sample(s) are in full contact, but on a "
@@ -758,7 +854,10 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
                             onset_x: float | None = None, stiffness_scale: float = 1.0,
                             stiffness_scale_sigma: float = 0.0, finger_delay: float = 0.0,
                             finger_delay_sigma: float = 0.0, contact_stiffness: float | None = None,
-                            contact_stiffness_sigma: float = 0.0, lock_x: float | None = None) -> ContactForceEstimate:
+                            contact_stiffness_sigma: float = 0.0, lock_x: float | None = None,
+                            frame_shift: np.ndarray | None = None,
+                            frame_shift_sigma: np.ndarray | float = 0.0,
+                            frame_shift_at_lock: float | None = None) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -804,6 +903,16 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         samples then carry the frame's uncertainty (module notes, uncertainty): X aligned on the
         proximal onset and X aligned on the lock give the lagging finger two shares, and their
         difference is a 1-sigma of it.
+    frame_shift : (n,) array or None
+        X frame of the locked grasp against the onset's per sample [m], ``w s(t) - s(t_onset)``
+        with the relaxation offset s and the locked weight w (:func:`fit_full_contact_branch`):
+        subtracted from the aligned X of full-contact samples, where the lagging finger's share is
+        read (module notes).  None: no drift.
+    frame_shift_sigma : (n,) array or float
+        Its 1-sigma [m].
+    frame_shift_at_lock : float or None
+        The frame shift at the measured lock [m] (with ``lock_x``: the lock's frame then drifts
+        by the shift since the lock).
 
     Returns
     -------
@@ -847,6 +956,17 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     s_scale = require_non_negative(owner, "stiffness_scale_sigma", stiffness_scale_sigma, "-")
     k_c = None if contact_stiffness is None else require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
     s_k = require_non_negative(owner, "contact_stiffness_sigma", contact_stiffness_sigma, "N/m")
+    shift, s_shift = None, np.zeros(x.size)
+    if frame_shift is not None:
+        shift = as_signal(owner, "frame_shift", frame_shift, "m")
+        require_same_length(owner, position=x, frame_shift=shift)
+        if np.ndim(frame_shift_sigma) == 0:
+            s_shift = np.full(x.size, require_non_negative(owner, "frame_shift_sigma", frame_shift_sigma, "m"))
+        else:
+            s_shift = as_signal(owner, "frame_shift_sigma", frame_shift_sigma, "m")
+            require_same_length(owner, position=x, frame_shift_sigma=s_shift)
+            if np.any(s_shift < 0):
+                raise InputError(f"{owner}: frame_shift_sigma must be non-negative [m]")
     if method == "pivot":
         delay = s_delay = 0.0  # frictionless pivots: eq 6's symmetric share (module notes)
         k_c = None
@@ -858,8 +978,9 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
             return None
         return compliant_grasp(gripper, tab.diameter, k / sc, tab.x_lock, need / sc)
 
-    def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c):
-        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc))
+    def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c,
+               sh: np.ndarray | None = shift):
+        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc), sh)
 
     fp, fd, gp, gd = forces(table)
     var_p, var_d = (gp * sf) ** 2, (gd * sf) ** 2
@@ -882,10 +1003,22 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     if k_c is not None and s_k > 0:
         h = min(s_k, 0.5 * k_c)
         add(forces(table, k=k_c + h), forces(table, k=k_c - h), 2 * h, s_k)
+    if shift is not None and delay > 0 and method == "kinetostatic" and np.any(s_shift > 0):
+        # the frame's own 1-sigma, per sample (a central difference of 1 um: the shares are smooth in X)
+        h = 1.0e-6
+        hi, lo = forces(table, sh=shift + h), forces(table, sh=shift - h)
+        var_p = var_p + ((hi[0] - lo[0]) / (2 * h) * s_shift) ** 2
+        var_d = var_d + ((hi[1] - lo[1]) / (2 * h) * s_shift) ** 2
     if lock_x is not None and delay > 0 and method == "kinetostatic" and np.any(full_rows):
         # the lagging finger's share in the two frames (onset, lock); d(two)/d(share) = 2
+        # the measured kink is the distal touch: the compliant one on a compliant disk
+        g0 = grasp(table, k_c, scale)
         x_on = _aligned(table, x, onset_x)
-        x_lk = x - (lock_x - table.x_lock)
+        x_lk = x - (lock_x - (table.x_lock if g0 is None else float(g0.x[0])))
+        if shift is not None:
+            # both frames drift alike after the lock; the onset's by all of the shift
+            x_on = x_on - shift
+            x_lk = x_lk - (shift - (0.0 if frame_shift_at_lock is None else frame_shift_at_lock))
         lagging = full_rows & (x_on - delay < table.x_lock)
         s_two = np.where(lagging, 2.0 * np.abs(table.lagging_finger_force(x_on, delay, scale)
                                                - table.lagging_finger_force(x_lk, delay, scale)), 0.0)
