@@ -221,3 +221,39 @@ def test_the_frame_shift_moves_the_lagging_finger_in_full_contact_only(gripper, 
     wide = estimate_contact_forces(x, f, 0.01, D, gripper, frame_shift=shift, frame_shift_sigma=0.02 * MM, **kw)
     assert np.all(wide.distal_sigma[1:] > moved.distal_sigma[1:])
     assert wide.proximal_sigma[0] == moved.proximal_sigma[0]
+
+
+def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger(nominal, gripper) -> None:
+    """LAGGING_SHARE_REL_SIGMA against its source: the two-finger model with the left finger rotated to
+    touch 0.78 mm later (the twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m.  At the right
+    finger's distal touch the modelled share of the lagging finger is low by 0.5-1 sigma (measured
+    1.4 %: the rotated finger's own free closing force is above the nominal one's); a factor on the
+    share moves the hinge factor read there the other way (a larger share leaves less to the leading
+    finger's hinges)."""
+    from sensgrip.estimation.contact_forces import LAGGING_SHARE_REL_SIGMA
+    from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
+
+    d, k = 93.0 * MM, 2.5e4
+    both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, 92 * MM, 0.78 * MM)))
+    tab = contact_force_table(gripper, d)
+    early = both.sweep(np.linspace(tab.x_touch - 0.05 * MM, tab.x_touch + 1.0 * MM, 211), Disk(d, stiffness=k),
+                       symmetric=False)
+    cf = early.contact_force
+    delay = float(early.x[np.flatnonzero(cf[:, 1, 0] > 0)[0]] - early.x[np.flatnonzero(cf[:, 0, 0] > 0)[0]])
+    near = both.sweep(np.linspace(tab.x_lock - 0.05 * MM, tab.x_lock + 0.01 * MM, 61), Disk(d, stiffness=k),
+                      symmetric=False)
+    j = int(np.flatnonzero(near.contact_force[:, 0, 1] > 0)[0])
+    gap = near.gap[:, 0, 1]
+    t = float(gap[j - 1] / (gap[j - 1] - gap[j]))
+    x_touch = float(near.x[j - 1] + t * (near.x[j] - near.x[j - 1]))
+    f_touch = float(near.force[j - 1] + t * (near.force[j] - near.force[j - 1]))
+    half = 0.5 * float(compliant_grasp(gripper, d, k, tab.x_lock, 3.0).force[0])  # the leading finger's share
+    true_share = f_touch - half
+    model_share = float(tab.lagging_finger_force(np.array([x_touch]), delay)[0])
+    low = (true_share - model_share) / true_share
+    assert 0.5 * LAGGING_SHARE_REL_SIGMA <= low <= LAGGING_SHARE_REL_SIGMA
+    kw = dict(finger_delay=delay, position_at_lock=x_touch, contact_stiffness=k)
+    s1, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, **kw)
+    s2, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, lagging_share_factor=1.0 + low, **kw)
+    assert s1 > 1.0 + 0.5 * low * model_share / (half + model_share)  # the share's error biases the factor high
+    assert s2 == pytest.approx(1.0, abs=2e-3)  # the corrected share gives the model's own factor back

@@ -37,6 +37,7 @@ import numpy as np
 from sensgrip.design.model import GripperDesign
 from sensgrip.errors import ConvergenceError, InputError, LogFormatError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import (
+    LAGGING_SHARE_REL_SIGMA,
     ContactForceEstimate,
     estimate_contact_forces,
     fit_full_contact_branch,
@@ -347,7 +348,7 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     notes = [] if notes is None else notes
     x, f = position, force
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
-    shift, shift_sigma, shift_lock = None, 0.0, None
+    shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
     if drift is not None and drift_at_onset is None:
         raise InputError("contact_forces_along: drift needs drift_at_onset, the offset and its 1-sigma at the onset [m]")
     if full_index is not None:
@@ -358,9 +359,10 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
             scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
                                                        finger_delay=finger_delay, position_at_lock=x_lock,
                                                        onset_x=onset_x)
+            measured_scale = True
         except (ObjectSizeError, InputError, SolverError) as exc:
             notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
-        if x_lock is not None:
+        if measured_scale:
             try:
                 measured = fit_full_contact_branch(x, f, path, full_index, diameter, gripper, stiffness_scale=scale,
                                                    finger_delay=finger_delay, onset_x=onset_x, pose=pose, drift=drift,
@@ -380,14 +382,34 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
             except (ObjectSizeError, InputError, SolverError) as exc:
                 disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
                 notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
-    try:
+
+    def estimate(sc: float, sc_sigma: float, lag: float = 1.0) -> ContactForceEstimate:
         return estimate_contact_forces(x, f, force_sigma, diameter, gripper, method=method,
                                        diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
-                                       stiffness_scale=scale, stiffness_scale_sigma=scale_sigma,
+                                       stiffness_scale=sc, stiffness_scale_sigma=sc_sigma,
                                        finger_delay=finger_delay, contact_stiffness=disk_k,
                                        contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock,
                                        frame_shift=shift, frame_shift_sigma=shift_sigma,
-                                       frame_shift_at_lock=shift_lock)
+                                       frame_shift_at_lock=shift_lock, lagging_share_factor=lag)
+
+    try:
+        est = estimate(scale, scale_sigma)
+        if measured_scale and finger_delay > 0 and method == "kinetostatic":
+            # the lagging finger's modelled share (LAGGING_SHARE_REL_SIGMA) moves the hinge factor read at
+            # the lock and the leading finger's share alike: both recomputed at +-1 sigma of it
+            h = LAGGING_SHARE_REL_SIGMA
+            ends = []
+            for lag in (1.0 + h, 1.0 - h):
+                sc, _ = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
+                                              position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x,
+                                              contact_stiffness=disk_k, lagging_share_factor=lag)
+                ends.append(estimate(sc, 0.0, lag))
+            est = ContactForceEstimate(
+                proximal=est.proximal, distal=est.distal,
+                proximal_sigma=np.hypot(est.proximal_sigma, 0.5 * (ends[0].proximal - ends[1].proximal)),
+                distal_sigma=np.hypot(est.distal_sigma, 0.5 * (ends[0].distal - ends[1].distal)),
+                method=est.method, pose=est.pose, defined=est.defined)
+        return est
     except (ObjectSizeError, SolverError) as exc:
         # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
         notes.append(f"no contact forces: {exc}")

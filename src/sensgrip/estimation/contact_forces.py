@@ -108,6 +108,7 @@ __all__ = [
     "CONTACT_FORCE_METHODS",
     "BranchFit",
     "DIAMETER_STEP",
+    "LAGGING_SHARE_REL_SIGMA",
     "TABLE_POINTS",
     "CompliantGrasp",
     "ContactForceEstimate",
@@ -140,6 +141,16 @@ _COMPLIANT_BEFORE = 0.05 * MM
 #: search range of the contact stiffness fit [N/m]: from a soft foam-like contact to one the
 #: 1 um encoder can hardly tell from rigid at a few N (contact_stiffness_from_branch)
 CONTACT_STIFFNESS_RANGE = (1.0e3, 1.0e6)
+#: relative 1-sigma of the lagging finger's modelled share [-] (ContactForceTable.lagging_finger_force).
+#: Against the two-finger model with the left finger rotated about H1 to touch 0.78 mm later (the
+#: twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m, the share at the right finger's distal
+#: touch is 1.4 % low (the rotated finger's own free closing force is ~4 % above the nominal one's;
+#: tests/estimation/test_contact_forces_compliant.py); on twin logs, where the lag's width is read
+#: from region I, it read 0.2-3.5 % low at the lock (mean 2.0 %; 12 grasps, 92-94 mm, seeds 0-3).  Not
+#: corrected: its size and sign belong to how the finger lags (a rotation here), which the drive
+#: does not see; it enters the sigma through the hinge factor and the estimate alike
+#: (:func:`sensgrip.estimation.analyze.contact_forces_along`)
+LAGGING_SHARE_REL_SIGMA = 0.02
 #: least rise of the leading finger's share along the full-contact branch for a stiffness fit [N]
 #: (below it the encoder's noise, ~1 um, is not small against the indentation)
 _MIN_FIT_RISE = 0.3
@@ -722,7 +733,8 @@ def _correlation_time(r: np.ndarray) -> float:
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
                           gripper: GripperModel, *, finger_delay: float = 0.0,
                           position_at_lock: float | None = None, onset_x: float | None = None,
-                          contact_stiffness: float | None = None) -> tuple[float, float]:
+                          contact_stiffness: float | None = None,
+                          lagging_share_factor: float = 1.0) -> tuple[float, float]:
     """Hinge-stiffness factor of the built gripper from the actuator force at the distal onset.
 
     At the lock (the distal touch) of a rigid grasp every force is the hinge springs': the model
@@ -755,6 +767,9 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         Detected proximal onset [m], aligns X as in :func:`estimate_contact_forces`.
     contact_stiffness : float or None
         Contact stiffness of the disk in the built gripper [N/m]; None for a rigid disk.
+    lagging_share_factor : float
+        Factor on the lagging finger's modelled share [-] (1; other values propagate
+        :data:`LAGGING_SHARE_REL_SIGMA`).
 
     Returns
     -------
@@ -781,7 +796,8 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
             raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
         x = float(_aligned(table, np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
                            None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
-        lag = float(table.lagging_finger_force(np.array([x]), delay)[0])
+        lag = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-") * float(
+            table.lagging_finger_force(np.array([x]), delay)[0])
     unit = 0.5 * table.force_lock + lag
     if contact_stiffness is not None:
         k = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
@@ -797,7 +813,7 @@ def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> 
 
 
 def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray, delay: float,
-                      scale: float) -> tuple[np.ndarray, np.ndarray]:
+                      scale: float, lag_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Twice the modelled finger's share of F^ at aligned X, and its derivative in F^ (module notes).
 
     Symmetric (``delay`` 0), or both fingers past the lock: the per-finger mean, F^ itself (d/dF^
@@ -809,13 +825,14 @@ def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray
         return force.copy(), np.ones(force.size)
     lag = x - delay
     both = lag >= table.x_lock
-    return (np.where(both, force, 2.0 * (force - table.lagging_finger_force(x, delay, scale))),
+    return (np.where(both, force, 2.0 * (force - lag_factor * table.lagging_finger_force(x, delay, scale))),
             np.where(both, 1.0, 2.0))
 
 
 def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndarray, pose: np.ndarray,
             scale: float, onset_x: float | None, delay: float, grasp: CompliantGrasp | None = None,
-            shift: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+            shift: np.ndarray | None = None, lag_factor: float = 1.0
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger
     (``shift``: the locked grasp's frame against the onset's, subtracted from X in full contact)."""
     x = _aligned(table, x, onset_x)
@@ -830,7 +847,7 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
             f"estimate_contact_forces: {int(full.sum())} sample(s) are in full contact, but on a "
             f"{table.diameter / MM:.4g} mm disk the model's distal phalanx never touches within the stroke")
     if method == "kinetostatic":
-        two, g = _two_finger_force(table, x, force, delay, scale)
+        two, g = _two_finger_force(table, x, force, delay, scale, lag_factor)
         r = table.ratio(x[half])  # f_p per unit of F (both fingers alike)
         fp[half], gp[half] = two[half] * r, g[half] * r
         if grasp is None:
@@ -857,7 +874,8 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
                             contact_stiffness_sigma: float = 0.0, lock_x: float | None = None,
                             frame_shift: np.ndarray | None = None,
                             frame_shift_sigma: np.ndarray | float = 0.0,
-                            frame_shift_at_lock: float | None = None) -> ContactForceEstimate:
+                            frame_shift_at_lock: float | None = None,
+                            lagging_share_factor: float = 1.0) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -913,6 +931,9 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     frame_shift_at_lock : float or None
         The frame shift at the measured lock [m] (with ``lock_x``: the lock's frame then drifts
         by the shift since the lock).
+    lagging_share_factor : float
+        Factor on the lagging finger's modelled share [-] (1; other values propagate
+        :data:`LAGGING_SHARE_REL_SIGMA` together with the hinge factor, which the caller does).
 
     Returns
     -------
@@ -956,6 +977,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     s_scale = require_non_negative(owner, "stiffness_scale_sigma", stiffness_scale_sigma, "-")
     k_c = None if contact_stiffness is None else require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
     s_k = require_non_negative(owner, "contact_stiffness_sigma", contact_stiffness_sigma, "N/m")
+    lag_factor = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-")
     shift, s_shift = None, np.zeros(x.size)
     if frame_shift is not None:
         shift = as_signal(owner, "frame_shift", frame_shift, "m")
@@ -980,7 +1002,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
 
     def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c,
                sh: np.ndarray | None = shift):
-        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc), sh)
+        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc), sh, lag_factor)
 
     fp, fd, gp, gd = forces(table)
     var_p, var_d = (gp * sf) ** 2, (gd * sf) ** 2
