@@ -475,6 +475,7 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     err_model_cal, err_model_new, err_reg_cal, err_reg_new, f_err, missing = [], [], [], [], [], 0
     f_err_right: list[float] = []
     f_cover: list[bool] = []
+    by_phalanx: dict[str, list[tuple[float, bool, float]]] = {"proximal": [], "distal": []}
     both_locked = 0
     for j, s in enumerate(per_seed):
         for dmm, e in s["diameter"].items():
@@ -498,10 +499,11 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                     both_locked += int(td > 0)
                 else:
                     rp, rd = (tp, td) if td > 0 else (tpl, tdl)
-                for est, ref, right, sig in ((p, rp, tp, sp), (dd, rd, td, sd)):
+                for name, est, ref, right, sig in (("proximal", p, rp, tp, sp), ("distal", dd, rd, td, sd)):
                     if ref > 0.2:
                         f_err.append(abs(est - ref) / ref)
                         f_cover.append(abs(est - ref) <= 2.0 * sig)
+                        by_phalanx[name].append((abs(est - ref) / ref, abs(est - ref) <= 2.0 * sig, sig / ref))
                     if right > 0.2:
                         f_err_right.append(abs(est - right) / right)
     row("diameter by the model, 90-94 mm", "0.13 mm (III.E, regression)", _mw(err_model_cal, ".3f", 1 / MM) + " mm",
@@ -543,6 +545,13 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("  stated 1-sigma: share of those readings within 2 sigma of the reference", "-",
         f"{statistics.mean(f_cover):.0%}" if f_cover else "-", ">= 95 %",
         bool(f_cover) and statistics.mean(f_cover) >= 0.95)
+    for name, v in by_phalanx.items():
+        # the proximal force on 93 mm is the small rest (0.25-0.36 N) of a phalanx the distal one unloads:
+        # its stated sigma, not only its error, is then several % of the reading
+        row(f"  the same, {name} readings alone ({len(v)}): error; within 2 sigma; stated sigma / reading", "-",
+            (_mw([e for e, _, _ in v], ".1%") + f"; {statistics.mean(c for _, c, _ in v):.0%}; median "
+             f"{statistics.median(r for *_, r in v):.1%}") if v else "-", f"<= {t['force_rel']:.0%}",
+            bool(v) and max(e for e, _, _ in v) <= t["force_rel"])
     fails = [f for s in per_seed for f in s["failures"]]
     row("methods that failed outright", "-", str(len(fails)) + (f" ({fails[0]})" if fails else ""), "0", not fails)
     return rows

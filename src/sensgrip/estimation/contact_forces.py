@@ -79,7 +79,18 @@ finger's share is read depends on where X is aligned; the share read with X alig
 proximal onset (the estimate) and on the lock differ, and that difference is taken as its
 1-sigma (with a frame shift, both frames drift alike after the lock); the frame shift's own
 1-sigma (``w``'s and the onset offset's) enters by a central difference.  Not in it: the split between two locked fingers (the estimate is their mean), and a
-diameter error beyond its stated sigma.
+diameter error beyond its stated sigma.  The lagging finger's modelled share carries
+:data:`LAGGING_SHARE_REL_SIGMA`, propagated through the hinge factor and the estimate together by
+:func:`sensgrip.estimation.analyze.contact_forces_along`.
+
+Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
+disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; measured
+under load on a shared machine): default twin 0.8 % median, worst 8.6 %, 98 % within the stated
+2 sigma (distal 0.6 % / 2.0 %; proximal 1.9 % / 8.6 %); stress twin 0.7 % (7.7 %), 98 %.  The worst
+are the proximal readings on 93 mm (0.25-0.36 N: what is left on a phalanx the distal one
+unloads): there the stated 1-sigma is itself ~3-4 % of the reading (a common F̂ offset of 10 mN
+moves it by 4.6 mN, and the hinge factor's 0.4 % by ~6 mN), and the hinge factor read ~0.7 % high
+by the lagging share's approximation puts it ~3 % high.
 """
 
 from __future__ import annotations
