@@ -257,3 +257,26 @@ def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger
     s2, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, lagging_share_factor=1.0 + low, **kw)
     assert s1 > 1.0 + 0.5 * low * model_share / (half + model_share)  # the share's error biases the factor high
     assert s2 == pytest.approx(1.0, abs=2e-3)  # the corrected share gives the model's own factor back
+
+
+def test_drift_and_frame_shift_inputs_are_checked(gripper, table) -> None:
+    """A drift or a frame shift of another length than the log, or a negative frame sigma, is refused
+    with a message naming it."""
+    x = np.linspace(table.x_lock, table.x_lock + 0.1 * MM, 20)
+    f = np.linspace(3.0, 4.0, 20)
+    path = np.ones(20, dtype=np.int64)
+    with pytest.raises(InputError, match="drift"):
+        fit_full_contact_branch(x, f, path, 0, D, gripper, drift=np.zeros(5))
+    pose = np.full(20, Pose.FULL_CONTACT)
+    with pytest.raises(InputError, match="frame_shift"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, frame_shift=np.zeros(3))
+    with pytest.raises(InputError, match="frame_shift_sigma must be non-negative"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, frame_shift=np.zeros(20),
+                                frame_shift_sigma=-np.ones(20))
+    with pytest.raises(InputError, match="lagging_share_factor"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, lagging_share_factor=0.0)
+    from sensgrip.estimation.analyze import contact_forces_along
+
+    with pytest.raises(InputError, match="drift needs drift_at_onset"):
+        contact_forces_along(x, f, np.full(20, 0.01), pose, path, gripper, D, 0.0, onset_x=None, full_index=0,
+                             finger_delay=0.0, interval=0.2 * MM, drift=np.zeros(20))
