@@ -85,12 +85,15 @@ diameter error beyond its stated sigma.  The lagging finger's modelled share car
 
 Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
 disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; measured
-under load on a shared machine): default twin 0.8 % median, worst 8.6 %, 98 % within the stated
-2 sigma (distal 0.6 % / 2.0 %; proximal 1.9 % / 8.6 %); stress twin 0.7 % (7.7 %), 98 %.  The worst
-are the proximal readings on 93 mm (0.25-0.36 N: what is left on a phalanx the distal one
-unloads): there the stated 1-sigma is itself ~3-4 % of the reading (a common F̂ offset of 10 mN
-moves it by 4.6 mN, and the hinge factor's 0.4 % by ~6 mN), and the hinge factor read ~0.7 % high
-by the lagging share's approximation puts it ~3 % high.
+under load on a shared machine): default twin 0.8 % median, worst 8.9 %, 98 % within the stated
+2 sigma (distal 0.6 % / 2.0 %, 96 %; proximal 2.0 % / 8.9 %, 100 %); stress twin 0.6 % (6.6 %),
+98 %.  Without the frame shift and the lagging share's sigma (the same code base): 0.9 % (6.0 %),
+95 %; stress 0.6 % (7.4 %), 94 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
+what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
+the reading (a common F̂ offset of 10 mN moves it by 4.6 mN, the hinge factor's 0.4 % by ~6 mN),
+and the hinge factor read ~0.7 % high by the lagging share's approximation puts it ~3 % high.
+Reading the lagging finger in its drifted frame removed an error that had partly cancelled that
+one (93 mm proximal bias +2.4 % -> +3.2 %, distal -0.5 % -> -0.3 %, within 2 sigma 88 -> 98 %).
 """
 
 from __future__ import annotations
