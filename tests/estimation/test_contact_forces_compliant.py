@@ -12,6 +12,7 @@ from sensgrip.estimation.contact_forces import (
     contact_force_table,
     contact_stiffness_from_branch,
     estimate_contact_forces,
+    fit_full_contact_branch,
     hinge_scale_from_lock,
     lock_from_branch,
 )
@@ -160,6 +161,29 @@ def test_the_releasing_pass_cancels_a_drift_in_time(nominal, table, gripper) -> 
     assert joint[1] >= 0.5 * abs(alone[0] - K_DISK)
 
 
+def test_the_locked_drift_weight_is_measured(nominal, table, gripper) -> None:
+    """A locked grasp whose X drifts by w = 0.15 of a relaxation offset s(t) (150 um/s of s): given s,
+    the branch fit returns w within 0.01 (1 um white noise over 6000 samples: measured 1e-4) with a
+    sigma that is not zero, and the disk within 2 % (measured 0.2 %); without s the clamping pass alone
+    misjudges the disk by more than 5 % (measured 23e3 N/m: the test can fail)."""
+    ref, _ = _reference(nominal, K_DISK, table, f_max=np.inf)
+    t = np.linspace(0.0, 2.0, 6000)
+    force = np.interp(t, [0.0, 1.0, 2.0], [float(ref.force[0]), 4.5, float(ref.force[0])])
+    s = 150e-6 * t
+    x = np.interp(force, ref.force, ref.x) + 0.15 * s + 1e-6 * np.random.default_rng(4).standard_normal(t.size)
+    path = np.where(t <= 1.0, 1, -1)
+    touch = compliant_grasp(gripper, D, K_DISK, table.x_lock, 4.5)
+    pose = np.where(force >= touch.force[0], Pose.FULL_CONTACT, Pose.HALF_CONTACT)
+    start = int(np.argmax(force >= touch.force[0]))
+    fit = fit_full_contact_branch(x, force, path, start, D, gripper, pose=pose, drift=s, drift_at_onset=0.0)
+    assert fit is not None
+    assert fit.drift_weight == pytest.approx(0.15, abs=0.01)
+    assert fit.drift_weight_sigma > 0
+    assert fit.stiffness == pytest.approx(K_DISK, rel=0.02)
+    alone = contact_stiffness_from_branch(x, force, path, start, D, gripper)
+    assert alone is not None and abs(alone[0] - K_DISK) > 0.05 * K_DISK
+
+
 def test_the_frame_of_a_lagging_finger_enters_the_sigma(gripper, table) -> None:
     """With a lagging finger, a measured lock that sits where the onset alignment puts the model's
     lock adds nothing to the sigma (the two frames agree); one 50 um off adds the difference of the
@@ -177,3 +201,82 @@ def test_the_frame_of_a_lagging_finger_enters_the_sigma(gripper, table) -> None:
     share = np.abs(table.lagging_finger_force(x, 0.8 * MM) - table.lagging_finger_force(x - 0.05 * MM, 0.8 * MM))
     assert np.all(share > 1e-3)
     assert np.all(off.distal_sigma > base.distal_sigma)
+
+
+def test_the_frame_shift_moves_the_lagging_finger_in_full_contact_only(gripper, table) -> None:
+    """frame_shift subtracts from X where the lagging finger's share is read: full-contact samples
+    then equal the estimate at X - shift (to round-off), a half-contact sample is unchanged, and a
+    frame sigma of 20 um raises the full-contact sigma (the share's half-contact stiffness times it)."""
+    x = np.array([table.x_touch + 0.5 * MM, table.x_lock + 0.02 * MM, table.x_lock + 0.05 * MM])
+    f = np.array([1.5, 3.0, 3.5])
+    pose = np.array([Pose.HALF_CONTACT, Pose.FULL_CONTACT, Pose.FULL_CONTACT])
+    kw = dict(pose=pose, finger_delay=0.8 * MM, onset_x=table.x_touch)
+    shift = np.full(3, 0.05 * MM)
+    moved = estimate_contact_forces(x, f, 0.01, D, gripper, frame_shift=shift, **kw)
+    plain = estimate_contact_forces(x, f, 0.01, D, gripper, **kw)
+    back = estimate_contact_forces(x - shift, f, 0.01, D, gripper, **kw)
+    np.testing.assert_allclose(moved.distal[1:], back.distal[1:], rtol=1e-12)
+    assert moved.proximal[0] == plain.proximal[0]
+    assert np.all(np.abs(moved.distal[1:] - plain.distal[1:]) > 1e-3)
+    wide = estimate_contact_forces(x, f, 0.01, D, gripper, frame_shift=shift, frame_shift_sigma=0.02 * MM, **kw)
+    assert np.all(wide.distal_sigma[1:] > moved.distal_sigma[1:])
+    assert wide.proximal_sigma[0] == moved.proximal_sigma[0]
+
+
+def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger(nominal, gripper) -> None:
+    """LAGGING_SHARE_REL_SIGMA against its source: the two-finger model with the left finger rotated to
+    touch 0.78 mm later (the twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m.  At the right
+    finger's distal touch the modelled share of the lagging finger is low by 0.5-1 sigma (measured
+    1.4 %: the rotated finger's own free closing force is above the nominal one's); a factor on the
+    share moves the hinge factor read there the other way (a larger share leaves less to the leading
+    finger's hinges)."""
+    from sensgrip.estimation.contact_forces import LAGGING_SHARE_REL_SIGMA
+    from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
+
+    d, k = 93.0 * MM, 2.5e4
+    both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, 92 * MM, 0.78 * MM)))
+    tab = contact_force_table(gripper, d)
+    early = both.sweep(np.linspace(tab.x_touch - 0.05 * MM, tab.x_touch + 1.0 * MM, 211), Disk(d, stiffness=k),
+                       symmetric=False)
+    cf = early.contact_force
+    delay = float(early.x[np.flatnonzero(cf[:, 1, 0] > 0)[0]] - early.x[np.flatnonzero(cf[:, 0, 0] > 0)[0]])
+    near = both.sweep(np.linspace(tab.x_lock - 0.05 * MM, tab.x_lock + 0.01 * MM, 61), Disk(d, stiffness=k),
+                      symmetric=False)
+    j = int(np.flatnonzero(near.contact_force[:, 0, 1] > 0)[0])
+    gap = near.gap[:, 0, 1]
+    t = float(gap[j - 1] / (gap[j - 1] - gap[j]))
+    x_touch = float(near.x[j - 1] + t * (near.x[j] - near.x[j - 1]))
+    f_touch = float(near.force[j - 1] + t * (near.force[j] - near.force[j - 1]))
+    half = 0.5 * float(compliant_grasp(gripper, d, k, tab.x_lock, 3.0).force[0])  # the leading finger's share
+    true_share = f_touch - half
+    model_share = float(tab.lagging_finger_force(np.array([x_touch]), delay)[0])
+    low = (true_share - model_share) / true_share
+    assert 0.5 * LAGGING_SHARE_REL_SIGMA <= low <= LAGGING_SHARE_REL_SIGMA
+    kw = dict(finger_delay=delay, position_at_lock=x_touch, contact_stiffness=k)
+    s1, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, **kw)
+    s2, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, lagging_share_factor=1.0 + low, **kw)
+    assert s1 > 1.0 + 0.5 * low * model_share / (half + model_share)  # the share's error biases the factor high
+    assert s2 == pytest.approx(1.0, abs=2e-3)  # the corrected share gives the model's own factor back
+
+
+def test_drift_and_frame_shift_inputs_are_checked(gripper, table) -> None:
+    """A drift or a frame shift of another length than the log, or a negative frame sigma, is refused
+    with a message naming it."""
+    x = np.linspace(table.x_lock, table.x_lock + 0.1 * MM, 20)
+    f = np.linspace(3.0, 4.0, 20)
+    path = np.ones(20, dtype=np.int64)
+    with pytest.raises(InputError, match="drift"):
+        fit_full_contact_branch(x, f, path, 0, D, gripper, drift=np.zeros(5))
+    pose = np.full(20, Pose.FULL_CONTACT)
+    with pytest.raises(InputError, match="frame_shift"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, frame_shift=np.zeros(3))
+    with pytest.raises(InputError, match="frame_shift_sigma must be non-negative"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, frame_shift=np.zeros(20),
+                                frame_shift_sigma=-np.ones(20))
+    with pytest.raises(InputError, match="lagging_share_factor"):
+        estimate_contact_forces(x, f, 0.01, D, gripper, pose=pose, lagging_share_factor=0.0)
+    from sensgrip.estimation.analyze import contact_forces_along
+
+    with pytest.raises(InputError, match="drift needs drift_at_onset"):
+        contact_forces_along(x, f, np.full(20, 0.01), pose, path, gripper, D, 0.0, onset_x=None, full_index=0,
+                             finger_delay=0.0, interval=0.2 * MM, drift=np.zeros(20))
