@@ -101,6 +101,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -879,6 +880,17 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
     return fp, fd, gp, gd
 
 
+def _per_sample_sigma(owner: str, name: str, value: Any, unit: str, like: np.ndarray) -> np.ndarray:
+    """A 1-sigma given as one number or one value per sample of ``like``, non-negative [unit]."""
+    if np.ndim(value) == 0:
+        return np.full(like.size, require_non_negative(owner, name, value, unit))
+    sigma = as_signal(owner, name, value, unit)
+    require_same_length(owner, position=like, **{name: sigma})
+    if np.any(sigma < 0):
+        raise InputError(f"{owner}: {name} must be non-negative [{unit}], got a minimum of {float(sigma.min())!r}")
+    return sigma
+
+
 def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray | float,
                             diameter: float, gripper: GripperModel, *, method: str = "kinetostatic",
                             diameter_sigma: float = 0.0, pose: np.ndarray | None = None,
@@ -964,13 +976,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     x = as_signal(owner, "position", position, "m")
     f = as_signal(owner, "force", force, "N")
     require_same_length(owner, position=x, force=f)
-    if np.ndim(force_sigma) == 0:
-        sf = np.full(x.size, require_non_negative(owner, "force_sigma", force_sigma, "N"))
-    else:
-        sf = as_signal(owner, "force_sigma", force_sigma, "N")
-        require_same_length(owner, position=x, force_sigma=sf)
-        if np.any(sf < 0):
-            raise InputError(f"{owner}: force_sigma must be non-negative [N]")
+    sf = _per_sample_sigma(owner, "force_sigma", force_sigma, "N", x)
     sd = require_non_negative(owner, "diameter_sigma", diameter_sigma, "m")
     scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
     if onset_x is not None:
@@ -996,13 +1002,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     if frame_shift is not None:
         shift = as_signal(owner, "frame_shift", frame_shift, "m")
         require_same_length(owner, position=x, frame_shift=shift)
-        if np.ndim(frame_shift_sigma) == 0:
-            s_shift = np.full(x.size, require_non_negative(owner, "frame_shift_sigma", frame_shift_sigma, "m"))
-        else:
-            s_shift = as_signal(owner, "frame_shift_sigma", frame_shift_sigma, "m")
-            require_same_length(owner, position=x, frame_shift_sigma=s_shift)
-            if np.any(s_shift < 0):
-                raise InputError(f"{owner}: frame_shift_sigma must be non-negative [m]")
+        s_shift = _per_sample_sigma(owner, "frame_shift_sigma", frame_shift_sigma, "m", x)
     if method == "pivot":
         delay = s_delay = 0.0  # frictionless pivots: eq 6's symmetric share (module notes)
         k_c = None
