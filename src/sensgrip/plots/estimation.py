@@ -54,10 +54,10 @@ def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path |
     dict
         ``figure``, ``ax``, ``eq21`` and ``local`` (lists of Line2D), ``onsets`` (list of artists).
     """
-    import matplotlib.pyplot as plt
-
     if ax is None:
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        from sensgrip.plots.experiments import _new
+
+        fig, ax = _new(None, figsize=(8.0, 4.5))  # a Figure, not pyplot: no GUI backend on a headless rig PC
     else:
         fig = ax.figure
     mm = 1e3
