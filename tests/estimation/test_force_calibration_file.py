@@ -184,7 +184,7 @@ def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92,
     assert np.mean((truth >= lo) & (truth <= hi)) >= 0.80
 
 
-def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_log_92, tmp_path):
+def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_log_92, tmp_path, capsys):
     """`sensgrip calibrate LOG --encoder-periods-from GRASP` writes the period found in the grasp (the twin's
     0.125 mm line, to 0.5 %) and the parameters of calibrate_log with that period, to the file's 17 digits."""
     from sensgrip.cli.main import main
@@ -213,3 +213,8 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_
     assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(tmp_path / "c.toml"), "--gain-model",
                  "constant", "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 2
     assert not (tmp_path / "c.toml").exists()
+    # a log with no stroke (the calibration log itself) finds no period: said, not silent
+    assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(tmp_path / "d.toml"),
+                 "--encoder-periods-from", str(tmp_path / "cal.npz")]) == 0
+    assert read_calibration(tmp_path / "d.toml").gain_error.encoder_periods == ()
+    assert "no periodic reading error found" in capsys.readouterr().err

@@ -20,6 +20,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
+    PERIOD_MIN_STROKE,
     calibrate_log,
     dynamics_from_chirp,
     file_sha256,
@@ -136,6 +137,11 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
                         gain_model=gain_model, periods_from=None if periods_path is None else read_log(periods_path),
                         **kwargs)
+    if periods_path is not None and not cal.gain_error.encoder_periods:
+        # not an error (a rig whose encoder shows no periodic error), but never silent: a wrong log gives this too
+        click.echo(f"note: --encoder-periods-from {periods_path}: no periodic reading error found (it needs a stroke "
+                   f"of at least {PERIOD_MIN_STROKE / MM:g} mm, e.g. a grasp log of this rig); the rows' errors are "
+                   "taken as independent", err=True)
     if frf_path is not None:
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
         cal = dataclasses.replace(cal, dynamics=dyn)

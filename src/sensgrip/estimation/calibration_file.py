@@ -84,6 +84,7 @@ __all__ = [
     "CALIBRATION_KIND",
     "MIN_CALIBRATION_ROWS",
     "MIN_STEPS_PER_LOAD",
+    "PERIOD_MIN_STROKE",
     "CalibrationFileError",
     "GAIN_MODELS",
     "calibrate_log",
@@ -126,7 +127,7 @@ ENCODER_PERIOD_BAND = (0.05e-3, 0.5e-3)
 _PERIOD_WINDOW = 1.0e-3
 _PERIOD_STEP = 5.0e-6
 #: shortest monotonic stroke searched for the periods [m]: four periods of the longest one
-_PERIOD_MIN_STROKE = 2.0e-3
+PERIOD_MIN_STROKE = 2.0e-3
 #: reversal of the position reading that ends a stroke [m]: 20 counts of the 1 um encoder, far
 #: above its read noise (0.2-0.4 um rms) and far below a grasp's millimetre strokes
 _PERIOD_HYSTERESIS = 20.0e-6
@@ -277,7 +278,7 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
 
     The rig's encoder reads X with an error that repeats with position (thesis 5.5.4, 5.5.6;
     :mod:`sensgrip.estimation.periodic_error`): along a monotonic stroke F^(X) carries it as a
-    ripple of that period.  Each stroke of at least :data:`_PERIOD_MIN_STROKE` is searched with
+    ripple of that period.  Each stroke of at least :data:`PERIOD_MIN_STROKE` is searched with
     :func:`~sensgrip.estimation.periodic_error.find_periods` (band :data:`ENCODER_PERIOD_BAND`,
     the local stiffness's settings) and its strongest line kept; the result is the median of those
     lines, or ``()`` when no stroke shows one.  Only the strongest period is returned: the kriging
@@ -317,7 +318,7 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
     lines = []
     for branch in split_branches(x, _PERIOD_HYSTERESIS):
         xs, fs = x[branch.start:branch.stop], force[branch.start:branch.stop]
-        if float(np.ptp(xs)) < _PERIOD_MIN_STROKE:
+        if float(np.ptp(xs)) < PERIOD_MIN_STROKE:
             continue
         w, sx, sf, _ = bin_on_grid(xs, fs, _PERIOD_STEP)
         centres = (np.arange(w.size) + 0.5) * _PERIOD_STEP
