@@ -35,10 +35,10 @@ onset X_p into d, each with a 1-sigma uncertainty.
 
     Figures (``python benchmarks/estimation_figures.py``, 20 seeds; fitted on 90-94 mm of the
     first 5 seeds, read on 88 / 95 mm and the other seeds): the line 0.031 mm median (worst
-    0.165 mm), 78 % within its stated 2 sigma; on the model's curve 0.017 mm (worst 0.072 mm),
-    94 %.  Stress twin: 0.040 (0.203) mm against 0.027 (0.094) mm.  The model's inverse (b)
-    with the relaxation correction: 0.029 (0.122) mm on 90-94 mm, 0.039 (0.122) mm on 88 / 95 mm,
-    98 % within 2 sigma; its worst cases are the relaxation fit's (``sensgrip.estimation.relaxation``,
+    0.163 mm), 78 % within its stated 2 sigma; on the model's curve 0.018 mm (worst 0.069 mm),
+    95 %.  Stress twin: 0.041 (0.228) mm against 0.024 (0.118) mm.  The model's inverse (b)
+    with the relaxation correction: 0.035 (0.124) mm on 90-94 mm, 0.045 (0.125) mm on 88 / 95 mm,
+    96 % within 2 sigma; its worst cases are the relaxation fit's (``sensgrip.estimation.relaxation``,
     module notes: up to 65 um of X, 0.12 mm of diameter) and the disk's placement (below).
 
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
