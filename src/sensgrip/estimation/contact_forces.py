@@ -84,10 +84,11 @@ diameter error beyond its stated sigma.  The lagging finger's modelled share car
 :func:`sensgrip.estimation.analyze.contact_forces_along`.
 
 Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
-disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; measured
-under load on a shared machine): default twin 0.8 % median, worst 8.9 %, 98 % within the stated
-2 sigma (distal 0.6 % / 2.0 %, 96 %; proximal 2.0 % / 8.9 %, 100 %); stress twin 0.6 % (6.6 %),
-98 %.  Without the frame shift and the lagging share's sigma (the same code base): 0.9 % (6.0 %),
+disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the
+final run of the stop that added the frame shift, after the twin's per-run noise): default twin
+0.7 % median, worst 6.0 %, 100 % within the stated 2 sigma (distal 0.5 % / 1.6 %, 100 %;
+proximal 1.9 % / 6.0 %, 100 %); stress twin 0.7 % (7.1 %), 98 %.  On the earlier noise draws,
+under load: 0.8 % (8.9 %), 98 %.  Without the frame shift and the lagging share's sigma (the same code base): 0.9 % (6.0 %),
 95 %; stress 0.6 % (7.4 %), 94 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
 the reading (a common F̂ offset of 10 mN moves it by 4.6 mN, the hinge factor's 0.4 % by ~6 mN),

@@ -97,10 +97,10 @@ row from the others) is the honest counterpart of eq 20's in-sample residual ban
 
 Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder period
 from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps): default twin, 95 % band
-coverage pooled 0.971, per rig median 0.974, worst 0.908 (independent rows: 0.920, 0.971, 0.663);
-a, b, c, K within 2 sigma on 90 / 90 / 100 / 100 % of the rigs, median |z| 1.2 / 0.8 / 0.2 / 0.5
-(independent: 65 / 85 / 100 / 95 %).  Stress twin (shunt): pooled 0.941, median 0.966, worst
-0.834; 80 / 85 / 70 / 95 %.  What is left is not in this model: on the 94 mm disk the stage rings
+coverage pooled 0.971, per rig median 0.973, worst 0.907 (independent rows: 0.920, 0.971, 0.663);
+a, b, c, K within 2 sigma on 85 / 90 / 100 / 100 % of the rigs, median |z| 1.1 / 0.7 / 0.2 / 0.5
+(independent: 65 / 85 / 100 / 95 %).  Stress twin (shunt): pooled 0.959, median 0.969, worst
+0.847; 80 / 90 / 90 / 100 % (the final run of that stop, after the twin's per-run noise).  What is left is not in this model: on the 94 mm disk the stage rings
 at ~55 Hz against the stiff contact (+-70 mN of m x'' that the 51 ms derivative window of
 :mod:`sensgrip.estimation.force` does not pass: with the true dynamics the same bands covered
 0.995), which the band's other terms (the run repeatability of III.A, which the twin's first runs

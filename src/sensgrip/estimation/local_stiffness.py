@@ -62,11 +62,11 @@ no-contact clamping path X 0 .. onset - 0.3 mm, 0.2 mm, kriging calibration with
 dynamics).  Noise = each method on the log against itself on the noise-free reference log
 (true X, a current without sensor noise; see the benchmark's docstring for why):
 
-* default twin: eq 21 2.50 (2.74) N/m, this estimator 0.28 (0.37) N/m: 8.6x (worst 7.3x);
-  the plain regression (``periodic="none"``) 1.57 (1.68) N/m, 1.6x (1.5x): most of what is
+* default twin: eq 21 2.51 (2.78) N/m, this estimator 0.26 (0.38) N/m: 9.4x (worst 6.5x);
+  the plain regression (``periodic="none"``) 1.58 (1.67) N/m, 1.6x (1.5x): most of what is
   left after the kernel is the encoder's periodic error, which the removal takes;
-* stress twin (doubled encoder noise, other periodic phases, shunt current): 17.6 (18.4)
-  against 1.9 (3.1) N/m, 9.2x (worst 5.7x; target there 1.5x); plain 6.3x (4.9x); what is left
+* stress twin (doubled encoder noise, other periodic phases, shunt current): 17.5 (18.4)
+  against 2.0 (3.0) N/m, 8.8x (worst 5.8x; target there 1.5x); plain 6.8x (5.5x); what is left
   is mostly the shunt's current noise;
 * transition widening against eq 21 (10-90 %, noise-free truth, 94 mm): -0.001 (worst +0.005) mm.
 
