@@ -79,6 +79,27 @@ def test_stiffening_towards_the_open_end_is_no_contact(method):
     assert np.all(res.pose == Pose.NO_CONTACT)
 
 
+def test_a_periodic_reading_error_growing_with_the_current_is_no_contact():
+    """The encoder's coil-field error: a 0.25 mm ripple in F^(X) whose amplitude grows along the
+    stroke (as the current does), on an untouched gripper.  Its slope swings near the closed end
+    stood above the path's overall scatter (the twin's 70 and 74 mm grasps, never touched, all
+    reported a contact there); against its own neighbourhood it is noise: no onset.  The same
+    ripple on a grasp with a contact leaves that contact found within one window.
+    """
+    t, x = _sweep(x_lo=-2e-3, x_hi=8e-3, n=20_000)
+    # 0 -> 2 mN from the open to the closed end, steeply (the current and the coil's field rise together):
+    # without the local level the path's overall scatter let its swings at 6.7 mm pass as contacts
+    amplitude = 2e-3 * ((x + 2e-3) / 10e-3) ** 3
+    ripple = amplitude * np.sin(2 * np.pi * x / 0.25e-3)
+    noise = np.random.default_rng(7).normal(0.0, 2e-4, x.size)
+    res = detect_contact_onsets(t, _force(x, onsets=(), jumps=()) + ripple + noise, x, method="breakpoint")
+    assert res.onsets == () and not res.contact_detected
+    touched = detect_contact_onsets(t, _force(x, onsets=(2e-3,), jumps=(300.0,)) + ripple + noise, x,
+                                    method="breakpoint")
+    half = [o for o in touched.onsets if o.pose == Pose.HALF_CONTACT]
+    assert len(half) == 2 and all(abs(o.x - 2e-3) < 0.2e-3 for o in half)
+
+
 def test_half_contact_dipping_below_400_stays_half_contact():
     """After the first contact the stiffness falls back below 400 N/m (small disk): still HALF_CONTACT."""
     t, x = _sweep()

@@ -29,8 +29,15 @@ this method reports none.
 (:data:`BIN_STEP`).  At every bin two straight lines, fitted to the bins within ``interval`` on
 each side (prefix sums, O(n)), give the slope increase ``delta``.  Candidates are the local
 maxima of delta that stand above :data:`SIGNIFICANCE_Z` robust standard deviations (1.4826 x
-the median absolute deviation) of delta along the same path: a significance level on the path's
-own scatter, not a stiffness level.  The open side of a candidate must hold a whole interval
+the median absolute deviation) of delta along the same path, and above as many of delta's
+robust spread around the candidate (:data:`LOCAL_SPAN_WINDOWS` windows either side, its own
+window left out): a significance level on the path's own scatter, not a stiffness level.  The
+local level is for the encoder's periodic error, whose ripple in F^ grows with the current: on
+the untouched gripper near the end of the stroke its slope swings stood above the path's
+overall scatter and were taken for contacts (20 of 20 twin grasps of 70 and 74 mm disks, which
+the fingers never reach, reported a releasing contact at 6.9-7.7 mm, three a clamping one);
+a ripple swings both ways, so its neighbourhood is as loud as its peak, while a contact's kink
+stands alone.  The open side of a candidate must hold a whole interval
 (a contact is seen coming from the open gripper; the turning point at the open end is slow,
 dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
 path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
@@ -107,6 +114,7 @@ __all__ = [
     "CONTACT_HOLD",
     "CONTACT_THRESHOLD",
     "FULL_CONTACT_RATIO",
+    "LOCAL_SPAN_WINDOWS",
     "FULL_CONTACT_THRESHOLD",
     "METHODS",
     "ContactOnset",
@@ -374,6 +382,11 @@ POLY_DEGREE = 1
 #: a slope increase counts as a contact candidate above this many robust standard deviations of
 #: the slope-increase scan along the path [-] (a significance level, not a stiffness level)
 SIGNIFICANCE_Z = 6.0
+#: half-width of the neighbourhood whose spread of delta a candidate must also stand above, in
+#: windows (``interval``) [-]: 5 windows (1 mm at 0.2 mm) hold four periods of the encoder's
+#: slowest line (0.25 mm) yet stay inside a pose (the second finger's contact, 0.7-0.8 mm away,
+#: fills under a fifth of it, which the median absolute deviation ignores)
+LOCAL_SPAN_WINDOWS = 5
 
 
 def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
@@ -479,8 +492,14 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     # largest first; only the bins above the level are walked (the sorted order puts them first)
     order = np.argsort(-delta)[:int(np.count_nonzero(delta > level))].tolist()
     taken = np.zeros(delta.size, dtype=bool)
+    span = LOCAL_SPAN_WINDOWS * half_bins
     for j in order:
         if taken[j]:
+            continue
+        # the neighbourhood's own spread, the candidate's window (its kink's scan response) left out
+        near = np.r_[delta[max(j - span, 0):max(j - half_bins, 0)], delta[j + half_bins + 1:j + span + 1]]
+        near = near[near != 0.0]
+        if near.size >= 3 and delta[j] <= SIGNIFICANCE_Z * 1.4826 * median(np.abs(near - median(near))):
             continue
         out.append(int(j))
         taken[max(j - half_bins, 0):j + half_bins + 1] = True
