@@ -109,11 +109,10 @@ which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).  Fitting eq 19's c
 as well (``fit_offset=True``, ``python benchmarks/estimation_figures.py --fit-offset``: the offset
 takes up ``K_f(X) i_0``, nearly constant) gave on the default twin pooled 0.974, median 0.974,
 worst 0.964, a, b, c, K within 2 sigma on 95 / 100 / 100 / 100 %; stress twin pooled 0.968,
-worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1, its own encoder zero)
-the default twin covered 0.965 pooled (worst 0.913; with the offset 0.967, worst 0.937), the
-stress twin 0.754 (worst 0.149; with the offset 0.695, worst 0.141): the
-twin's run-to-run encoder zero (10 um, K x 10 um = 6.2 mN) exceeds the band's run repeatability
-(4.6 mN, thesis III.A), which only the stress twin's narrower band shows.
+worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1) the default twin
+covered 0.965 pooled (worst 0.912), the stress twin 0.950 (worst 0.822), in the final run.  An
+earlier stress twin carried the encoder's 10 um per-run reading zero (K x 10 um = 6.2 mN, above the
+band's 4.6 mN run repeatability of III.A) that the default twin has not, and covered 0.754 there.
 """
 
 from __future__ import annotations
