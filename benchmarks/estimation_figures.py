@@ -222,8 +222,9 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         held_out_err.append(float(np.max(np.abs(fe.force - tf))))
     out["coverage"] = covered / total
     out["held_out_err"] = max(held_out_err)
-    # the same disks in a later run (repetition 1: its own encoder zero, which the calibration's run
-    # does not share; the band's run-repeatability term is for that): informational
+    # the same disks in a later run (repetition 1: the disk mounted again, the creep and the coil
+    # temperature the first run left; a rig's encoder zero would differ too, which the twin's
+    # default encoder does not draw; the band's run-repeatability term is for these): informational
     covered, total = 0, 0
     for d in (90.0, 94.0):
         log = split_runs(run(Repeatability(grasp=Grasp(diameter=d * MM, periods=PERIODS), repetitions=2), b,
@@ -444,7 +445,7 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
         f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     later = [s["coverage_later_run"] for s in per_seed]
-    row("  the same disks in a later run of the rig (repetition 1, its own encoder zero), pooled", "-",
+    row("  the same disks in a later run of the rig (repetition 1: its own mounting, creep and coil temperature), pooled", "-",
         f"pooled {statistics.mean(later):.3f}; per seed median {statistics.median(later):.3f}, range "
         f"{min(later):.3f}-{max(later):.3f}", f"{lo_t:.2f}-{hi_t:.2f}", None)
 
