@@ -445,7 +445,8 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
         f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     later = [s["coverage_later_run"] for s in per_seed]
-    row("  the same disks in a later run of the rig (repetition 1: its own mounting, creep and coil temperature), pooled", "-",
+    row("  the same disks in a later run of the rig (repetition 1: own mounting, creep, coil temperature), pooled",
+        "-",
         f"pooled {statistics.mean(later):.3f}; per seed median {statistics.median(later):.3f}, range "
         f"{min(later):.3f}-{max(later):.3f}", f"{lo_t:.2f}-{hi_t:.2f}", None)
 
