@@ -212,11 +212,14 @@ def test_a_lock_is_located_on_x_of_f_where_the_slider_stands():
 
 
 def test_lock_on_force_keeps_what_is_no_lock_and_checks_its_input():
-    from sensgrip.estimation.pose import lock_on_force
+    from sensgrip.estimation.pose import UNREFINED_LOCK_SIGMA, lock_on_force
 
     t, f, x = _force_driven_grasp()
     up = slice(0, int(np.argmax(x)) + 1)
     bp = (5.5e-3, 2e-6, -50.0, 2e4)  # no positive approach stiffness: nothing to grid F^ on
-    assert lock_on_force(f[up], x[up], bp) == bp
+    # kept where it is, with the 1-sigma of a lock located on F^(X) (the profile's 2 um understates it)
+    assert lock_on_force(f[up], x[up], bp) == (5.5e-3, UNREFINED_LOCK_SIGMA, -50.0, 2e4)
+    wide = (5.5e-3, 30e-6, -50.0, 2e4)
+    assert lock_on_force(f[up], x[up], wide) == wide  # a wider profile stands
     with pytest.raises(InputError, match=r"lock_on_force: breakpoint must be 4 finite numbers"):
         lock_on_force(f[up], x[up], (5.5e-3, float("nan"), 600.0, 2e4))

@@ -115,6 +115,7 @@ __all__ = [
     "CONTACT_THRESHOLD",
     "FULL_CONTACT_RATIO",
     "LOCAL_SPAN_WINDOWS",
+    "UNREFINED_LOCK_SIGMA",
     "FULL_CONTACT_THRESHOLD",
     "METHODS",
     "ContactOnset",
@@ -382,6 +383,11 @@ POLY_DEGREE = 1
 #: a slope increase counts as a contact candidate above this many robust standard deviations of
 #: the slope-increase scan along the path [-] (a significance level, not a stiffness level)
 SIGNIFICANCE_Z = 6.0
+#: least 1-sigma of a full-contact onset that :func:`lock_on_force` could not refine [m]: on F^(X)
+#: the hinge fit of a lock sat 15-35 um off on a quarter of the locks (20 twin seeds, 90-95 mm;
+#: the closed side holds too few displacement bins), and two releasing locks of 92 mm, kept there
+#: because F^ dips before the lift-off, were 21 um off with the profile's 1.4 um
+UNREFINED_LOCK_SIGMA = 20e-6
 #: half-width of the neighbourhood whose spread of delta a candidate must also stand above, in
 #: windows (``interval``) [-]: 5 windows (1 mm at 0.2 mm) hold four periods of the encoder's
 #: slowest line (0.25 mm) yet stay inside a pose (the second finger's contact, 0.7-0.8 mm away,
@@ -608,9 +614,11 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     before the first location to ``window / BIN_STEP`` bins beyond it, and the onset is the line's X at ``F_k``, with
     the profile's 1-sigma in F times the approach's dX/dF (never below ``BIN_STEP / sqrt(12)``).
 
-    The first location is returned unchanged when the stiffness before it is not positive (no
-    grid for F^), when the refined one is not a lock (X(F^) must flatten, ``delta < 0``) or when
-    it lies farther than ``window`` from the first.
+    The first location is kept when the stiffness before it is not positive (no grid for F^;
+    on the twin a releasing path's F^ dips before the lift-off), when the refined one is not a
+    lock (X(F^) must flatten, ``delta < 0``) or when it lies farther than ``window`` from the
+    first; its 1-sigma is then at least :data:`UNREFINED_LOCK_SIGMA`, the known error of a lock
+    located on F^(X) (it kept the profile's 1.4 um grid floor where it was 21 um off).
     """
     owner = "lock_on_force"
     f = as_signal(owner, "force", force, "N", min_samples=2)
@@ -620,11 +628,12 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     if len(breakpoint) != 4 or not all(math.isfinite(float(v)) for v in breakpoint):
         raise InputError(f"{owner}: breakpoint must be 4 finite numbers (x [m], sigma [m], stiffness before, "
                          f"after [N/m]) as path_breakpoints gives them, got {breakpoint!r}")
-    x_b, _, k_before, k_after = (float(v) for v in breakpoint)
+    x_b, s_b, k_before, k_after = (float(v) for v in breakpoint)
+    unrefined = (x_b, max(s_b, UNREFINED_LOCK_SIGMA), k_before, k_after)
     sel = x >= x_b - window
     # no positive approach stiffness to grid F^ on (a dip of F^ before the lock), or too few samples
     if not k_before > 0.0 or np.count_nonzero(sel) < 4 * MIN_SEGMENT_BINS:
-        return breakpoint
+        return unrefined
     step_f = BIN_STEP * k_before  # [N] one bin of the approach's displacement grid
     b = _bin_path(x[sel], f[sel], step_f)  # coordinate F^ (u), value X (y)
     half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
@@ -634,12 +643,12 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     j_b = int(np.searchsorted(np.maximum.accumulate(b.y), x_b))
     lo, hi = 0, min(j_b + half_bins, b.u.size)
     if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
-        return breakpoint
+        return unrefined
     c, su, delta, dxdu, _ = _refine(b, lo, hi)
     beta, _ = _hinge_fit(b, lo, hi, c)
     x_lock = float(beta[0] + beta[1] * c)
     if not (delta < 0.0 and dxdu > 0.0 and abs(x_lock - x_b) <= window):
-        return breakpoint
+        return unrefined
     sigma = max(dxdu * su, BIN_STEP / math.sqrt(12.0))
     return x_lock, float(sigma), k_before, k_after
 
