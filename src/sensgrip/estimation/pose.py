@@ -69,11 +69,13 @@ the encoder's reading at the twin's first touch; the final run of the stop that 
 full contact 3.0 um (worst 41 um; located on F^(X) alone it was 15-35 um off on a quarter of the
 locks); on the stress twin half contact 7.5 um (worst 46 um), full contact 3.4 um (worst 20 um).
 Against the twin's true X the breakpoint onsets are within 5.4 um (median; worst 43.5 um).  The
-worst full contacts are releasing ones on 92 mm (seeds 4-6: -41, -21, -21 um; the last two with
-a stated 1-sigma of 1.4 um, too small): with the twin's hinge creep switched off
+worst full contacts are releasing ones on 92 mm (seeds 4-6: -41, -21, -21 um; the last two are
+locks F^(X) keeps, F^ dipping before the lift-off, now stated with :data:`UNREFINED_LOCK_SIGMA`
+instead of the profile's 1.4 um): with the twin's hinge creep switched off
 (``Imperfections(creep_fraction=0)``, same seeds) they are -7, -2 and -1 um, so the hinges
-creeping while the grasp is locked bend X(F^) on the release, which the hinge model does not
-hold.  The
+creeping while the grasp is locked bend F^ on the release, which the hinge model does not hold.
+Releasing half contacts on 94 mm sit 13-15 um late with a stated 2-5 um (creep again,
+suspected; not yet in the sigma).  The
 half-contact onsets lie ~4 um after the first sample of contact force, a bias of the twin's own
 force: on its noise-free true F and true X (seed 0, 88 / 90 / 94 mm) the drive force keeps the
 free slope for the first 5-9 um after the touch and the detector finds the kink there (not the
