@@ -558,18 +558,17 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     row("  relaxation offset at the onset against the twin's creep (free-path fit, every disk)", "-",
         _mw([abs(a - c) for a, _, c in rel], ".1f", 1e6) + f" um; |offset| {_mw([abs(c) for *_, c in rel], '.0f', 1e6)} um; "
         f"within 2 sigma {np.mean([abs(a - c) <= 2 * b for a, b, c in rel]):.0%}" if rel else "-", "-", None)
-    row(f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
-        _mw(err_reg_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
-        bool(err_reg_cal) and max(err_reg_cal) <= t["diameter"])
-    row("diameter by regression, disks / seeds not used", "-", _mw(err_reg_new, ".3f", 1 / MM) + " mm"
-        + (f"; within 2 sigma {statistics.mean(reg_cover['polynomial']):.0%}" if reg_cover["polynomial"] else ""),
-        f"<= {t['diameter'] / MM:.2f} mm", bool(err_reg_new) and max(err_reg_new) <= t["diameter"])
-    row(f"diameter by regression on the model's curve (basis='model'), calibration disks ({n_fit} seeds)", "-",
-        _mw(err_regm_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
-        bool(err_regm_cal) and max(err_regm_cal) <= t["diameter"])
-    row("  the same, disks / seeds not used", "-", _mw(err_regm_new, ".3f", 1 / MM) + " mm"
-        + (f"; within 2 sigma {statistics.mean(reg_cover['model']):.0%}" if reg_cover["model"] else ""),
-        f"<= {t['diameter'] / MM:.2f} mm", bool(err_regm_new) and max(err_regm_new) <= t["diameter"])
+    # the two regression bases, each on its calibration disks and on disks / seeds not used
+    for basis, cal_name, cal_thesis, new_name, err_cal, err_new in (
+            ("polynomial", f"diameter by regression, calibration disks ({n_fit} seeds)", "0.13 mm (III.E)",
+             "diameter by regression, disks / seeds not used", err_reg_cal, err_reg_new),
+            ("model", f"diameter by regression on the model's curve (basis='model'), calibration disks ({n_fit} seeds)",
+             "-", "  the same, disks / seeds not used", err_regm_cal, err_regm_new)):
+        row(cal_name, cal_thesis, _mw(err_cal, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm",
+            bool(err_cal) and max(err_cal) <= t["diameter"])
+        row(new_name, "-", _mw(err_new, ".3f", 1 / MM) + " mm"
+            + (f"; within 2 sigma {statistics.mean(reg_cover[basis]):.0%}" if reg_cover[basis] else ""),
+            f"<= {t['diameter'] / MM:.2f} mm", bool(err_new) and max(err_new) <= t["diameter"])
     row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
         f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
         f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
