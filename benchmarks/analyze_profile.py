@@ -4,6 +4,7 @@ Run::
 
     python benchmarks/analyze_profile.py                 # 1e7 samples, as the throughput figure
     python benchmarks/analyze_profile.py --samples 2e6
+    python benchmarks/analyze_profile.py --entry arrays  # the caller's writeable arrays (the result copies them)
 
 The log and the calibration are those of the throughput figure in
 ``benchmarks/estimation_figures.py`` (a 2-period 92 mm grasp of seed 0 tiled to the sample count;
@@ -33,6 +34,7 @@ from sensgrip.estimation import local_stiffness as local_stiffness_module
 from sensgrip.estimation import pose as pose_module
 from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
 from sensgrip.experiments import Calibration, Chirp, Grasp, run
+from sensgrip.io.log import Log
 from sensgrip.units import MM
 
 #: (module, attribute, label, depth): the calls timed, as their callers look them up
@@ -44,7 +46,7 @@ STAGES = (
     (analyze_module, "_stiffness", "drive stiffness per branch (local_drive_stiffness)", 0),
     (local_stiffness_module, "find_periods", "periodic error: find_periods", 1),
     (local_stiffness_module, "periodic_part", "periodic error: periodic_part", 1),
-    (analyze_module, "AnalysisResult", "result (copies of t, X, I)", 0),
+    (analyze_module, "AnalysisResult", "result (copies writeable t, X, I)", 0),
 )
 
 
@@ -69,8 +71,15 @@ def throughput_log(n_target: int) -> tuple[Any, np.ndarray, np.ndarray, np.ndarr
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--samples", type=float, default=1e7, help="log length (default 1e7, the figure's)")
+    ap.add_argument("--entry", choices=("log", "arrays"), default="log",
+                    help="analyze(Log), the figure's (default), or analyze_arrays on writeable arrays (copied)")
     args = ap.parse_args()
     cal, t, i, x = throughput_log(int(args.samples))
+    if args.entry == "log":
+        # as the figure runs it: the Log's frozen channels, which the result keeps (no copies)
+        log = Log(t, {"i_vcm_a": i, "x_act_m": x})
+        del i, x
+        t, i, x = log.time, log.channel("i_vcm_a"), log.channel("x_act_m")
     totals: dict[str, list[float]] = {}
     calls: dict[str, int] = {}
 
@@ -91,10 +100,10 @@ def main() -> int:
         setattr(module, name, wrap(getattr(module, name), label))
     u0, s0, m0 = _usage()
     w0 = time.perf_counter()
-    res = analyze_module.analyze_arrays(t, i, x, cal)
+    res = analyze_module.analyze_arrays(t, i, x, cal)  # what analyze(log) calls, on the log's channels
     wall = time.perf_counter() - w0
     u1, s1, m1 = _usage()
-    print(f"analyze_arrays (no design) on {t.size:.3g} samples: {wall:.2f} s wall -> {t.size / wall:.3g} samples/s; "
+    print(f"analyze_arrays ({args.entry}, no design) on {t.size:.3g} samples: {wall:.2f} s wall -> {t.size / wall:.3g} samples/s; "
           f"user {u1 - u0:.2f} s, system {s1 - s0:.2f} s; peak RSS {m1 / 1e9:.2f} GB (+{(m1 - m0) / 1e6:.0f} MB); "
           f"{len(res.onsets)} onsets")
     print(f"\n{'stage':58s} {'calls':>6s} {'wall s':>7s} {'user s':>7s} {'sys s':>6s} {'peak +MB':>8s}")

@@ -52,7 +52,10 @@ Figures (targets from issue 7; thesis figures beside them)
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
 * throughput and memory: :func:`analyze` (no design) on a 1e7-sample log (a 2-period grasp log
-  tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
+  tiled, held in a :class:`~sensgrip.io.log.Log` as a log read from a file is), in a subprocess
+  that reports its own wall time and peak RSS (``resource.getrusage``); three runs, and one of
+  :func:`~sensgrip.estimation.analyze.analyze_arrays` on the caller's writeable arrays (which
+  the result copies) beside them.
 * diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
   against ``effective_diameter_m``, as the thesis's line and on the model's curve
@@ -387,18 +390,30 @@ _CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, sys.argv[2])  # benchmarks/: the log is built by analyze_profile.throughput_log
 from analyze_profile import throughput_log
-from sensgrip.estimation.analyze import analyze_arrays
+from sensgrip.estimation.analyze import analyze, analyze_arrays
+from sensgrip.io.log import Log
 cal, t, i, x = throughput_log(int(sys.argv[1]))  # the default calibration (kriging) with the stage dynamics
-t0 = time.perf_counter()
-res = analyze_arrays(t, i, x, cal)
+if sys.argv[3] == "log":
+    # as a user's log reaches it (sensgrip analyze, or analyze(read_log(...))): a Log's channels are
+    # frozen copies made when it was read, so the result keeps them instead of copying
+    log = Log(t, {"i_vcm_a": i, "x_act_m": x})
+    del t, i, x
+    t0 = time.perf_counter()
+    res = analyze(log, cal)
+else:
+    # the caller's own writeable arrays: the result copies them (240 MB of new memory at 1e7)
+    t0 = time.perf_counter()
+    res = analyze_arrays(t, i, x, cal)
 wall = time.perf_counter() - t0
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"n": int(t.size), "wall_s": wall, "peak_bytes": peak, "onsets": len(res.onsets)}))
+print(json.dumps({"n": int(res.t.size), "wall_s": wall, "peak_bytes": peak, "onsets": len(res.onsets)}))
 """
 
 
-def throughput(n: int) -> dict[str, Any]:
-    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n), str(FilePath(__file__).resolve().parent)],
+def throughput(n: int, entry: str = "log") -> dict[str, Any]:
+    """One run of the analysis in a fresh process; ``entry`` "log" (:func:`analyze` on a Log) or
+    "arrays" (:func:`analyze_arrays` on the caller's writeable arrays)."""
+    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n), str(FilePath(__file__).resolve().parent), entry],
                           capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"}
@@ -611,17 +626,22 @@ def main(argv: list[str] | None = None) -> int:
         per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
         out.extend(report(kind, per_seed, reps[kind], factor))
     n = 2_000_000 if args.quick else 10_000_000
-    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; 2 runs, the machine "
-               "may be shared)\n")
-    for _ in range(2):
-        tp = throughput(n)
-        if "error" in tp:
-            out.append(f"failed: {tp['error']}")
-            continue
-        rate = tp["n"] / tp["wall_s"]
-        out.append(f"* {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
-                   f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
-                   f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
+    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; the machine may be "
+               "shared)\n")
+    # analyze(Log), the path of `sensgrip analyze` and of a log read from a file, is the figure (3 runs:
+    # the first touch of new memory on this VM varies from run to run); analyze_arrays on the
+    # caller's writeable arrays, which the result copies, is shown beside it
+    for entry, runs in (("log", 3), ("arrays", 1)):
+        for _ in range(runs):
+            tp = throughput(n, entry)
+            if "error" in tp:
+                out.append(f"failed ({entry}): {tp['error']}")
+                continue
+            rate = tp["n"] / tp["wall_s"]
+            label = "analyze(Log)" if entry == "log" else "analyze_arrays (copies the caller's arrays), informational"
+            out.append(f"* {label}: {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
+                       f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
+                       f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
     out.append(f"\n(total {time.perf_counter() - t_start:.0f} s)")
     print("\n".join(out))
     return 0

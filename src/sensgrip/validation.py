@@ -311,15 +311,29 @@ def readonly_index(arr: Any) -> np.ndarray:
 
 
 def readonly_owned(arr: Any, dtype: type = np.float64) -> np.ndarray:
-    """:func:`readonly` (``dtype`` float64) or :func:`readonly_index` (int64), except that an array
-    of that dtype which is already read-only and owns its memory is returned as is.
+    """:func:`readonly` (``dtype`` float64) or a read-only copy in an integer ``dtype``, except that
+    an array of that dtype which is already read-only and owns its memory is returned as is.
 
     For a result built from arrays its producer made and froze (``setflags(write=False)``): they
-    alias nothing of a caller's, and on a 1e7-sample log the copy would cost 80 MB each.
+    alias nothing of a caller's, and on a 1e7-sample log the copy would cost 80 MB each.  An
+    integer copy must hold the values exactly: a code that does not fit the narrower dtype is
+    refused, never wrapped.
     """
     if isinstance(arr, np.ndarray) and arr.dtype == dtype and arr.base is None and not arr.flags.writeable:
         return arr
-    return readonly_index(arr) if dtype == np.int64 else readonly(arr)
+    if not np.issubdtype(dtype, np.integer):
+        return readonly(arr)
+    src = np.asarray(arr)
+    if src.size and not np.issubdtype(src.dtype, np.integer) and not np.all(np.isfinite(src)):
+        raise InputError(f"readonly_owned: integer codes expected, got non-finite values in an array of shape "
+                         f"{src.shape}")
+    out = src.astype(dtype, copy=True)
+    if src.size and not np.array_equal(out, src):
+        info = np.iinfo(dtype)
+        raise InputError(f"readonly_owned: integer codes in [{info.min}, {info.max}] expected ({np.dtype(dtype).name}), "
+                         f"got values from {float(src.min()):.6g} to {float(src.max()):.6g}")
+    out.setflags(write=False)
+    return out
 
 
 def as_finite(owner: str, name: str, values: Any, unit: str, *,

@@ -138,3 +138,16 @@ def test_readonly_owned_keeps_only_frozen_arrays_nobody_else_holds() -> None:
     codes.setflags(write=False)
     assert readonly_owned(codes, np.int64) is codes
     assert readonly_owned(codes).dtype == np.float64  # another dtype: converted, so copied
+
+
+def test_readonly_owned_narrows_integer_codes_only_when_exact() -> None:
+    """Pose and path codes are stored as int8 (pose.CODE_DTYPE): a code that fits is narrowed, one
+    that would wrap (300 -> 44) or a fractional or NaN code is refused, naming the range."""
+    out = readonly_owned(np.array([-1, 0, 2], dtype=np.int64), np.int8)
+    assert out.dtype == np.int8 and not out.flags.writeable and out.tolist() == [-1, 0, 2]
+    with pytest.raises(InputError, match=r"integer codes in \[-128, 127\].*got values from 0 to 300"):
+        readonly_owned(np.array([0, 300]), np.int8)
+    with pytest.raises(InputError, match="integer codes"):
+        readonly_owned(np.array([0.0, 1.5]), np.int8)
+    with pytest.raises(InputError, match="non-finite"):
+        readonly_owned(np.array([0.0, math.nan]), np.int8)

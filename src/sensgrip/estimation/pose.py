@@ -119,6 +119,7 @@ __all__ = [
     "LOCAL_SPAN_WINDOWS",
     "UNREFINED_LOCK_SIGMA",
     "FULL_CONTACT_THRESHOLD",
+    "CODE_DTYPE",
     "METHODS",
     "ContactOnset",
     "Path",
@@ -158,6 +159,10 @@ MAX_BREAKPOINTS = 6
 MIN_SEGMENT_BINS = 10
 #: pose-detection methods
 METHODS = ("breakpoint", "threshold")
+#: dtype of the per-sample pose and path codes (0..2 and +-1): one byte, so the two code arrays of
+#: a 1e7-sample log are 20 MB of new memory instead of 160 MB (first touch of fresh pages was
+#: a third of the analysis's time on this project's VMs: benchmarks/analyze_profile.py)
+CODE_DTYPE = np.int8
 
 
 class Path(enum.StrEnum):
@@ -240,9 +245,9 @@ class PoseResult:
     onsets : tuple of ContactOnset
         Detected onsets, clamping path first, in increasing X.
     pose : numpy.ndarray
-        Pose code per sample (:class:`Pose` values), int64.
+        Pose code per sample (:class:`Pose` values), :data:`CODE_DTYPE`.
     path : numpy.ndarray
-        Path per sample: +1 clamping, -1 releasing, int64.
+        Path per sample: +1 clamping, -1 releasing, :data:`CODE_DTYPE`.
     transition_regions : tuple of TransitionRegion
     method : str
     """
@@ -255,7 +260,7 @@ class PoseResult:
 
     def __post_init__(self) -> None:
         # arrays detect_contact_onsets made and froze are kept (no 80 MB copies on a 1e7-sample log)
-        pose, path = readonly_owned(self.pose, np.int64), readonly_owned(self.path, np.int64)
+        pose, path = readonly_owned(self.pose, CODE_DTYPE), readonly_owned(self.path, CODE_DTYPE)
         if pose.shape != path.shape or pose.ndim != 1:
             raise InputError(f"PoseResult: pose and path must be 1-D of one length, got {pose.shape}, {path.shape}")
         object.__setattr__(self, "pose", pose)
@@ -295,13 +300,13 @@ def label_paths(position: ArrayLike, *, signal: ArrayLike | None = None, hystere
     Returns
     -------
     numpy.ndarray
-        int64 codes; a turning sample belongs to the branch that ends there.
+        :data:`CODE_DTYPE` codes; a turning sample belongs to the branch that ends there.
     """
     x = as_signal("label_paths", "position", position, "m", min_samples=2)
     sig = x if signal is None else as_signal("label_paths", "signal", signal, "-", min_samples=2)
     require_same_length("label_paths", position=x, signal=sig)
     h = (BRANCH_HYSTERESIS if signal is None else 0.0) if hysteresis is None else hysteresis
-    codes = np.zeros(x.size, dtype=np.int64)
+    codes = np.zeros(x.size, dtype=CODE_DTYPE)
     for br in split_branches(sig, h):
         # the direction of X on the branch (the signal may be a current, whose sign convention is +x)
         codes[br.start:br.stop] = int(br.direction)
@@ -790,7 +795,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     codes = label_paths(x) if path is None else np.asarray(path)
     if codes.shape != x.shape or not _is_path_code(codes):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
-    codes = codes.astype(np.int64, copy=False)  # PoseResult copies it (it may be the caller's)
+    codes = codes.astype(CODE_DTYPE, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
@@ -848,7 +853,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     # classify on the branch's travel so far (running maximum of X on clamping, minimum on
     # releasing): the pose then changes once per branch and read noise at an onset cannot chatter;
     # branch by branch, half contact first, so full contact overrides it
-    pose = np.zeros(x.size, dtype=np.int64)
+    pose = np.zeros(x.size, dtype=CODE_DTYPE)
     for a, b, code in runs:
         if not levels[code]:
             continue
