@@ -300,9 +300,10 @@ DYNAMICS_WINDOW = 0.051
 #: test in tests/estimation/test_gain_error.py measures the jitter's share).  A dropped sample
 #: (a step of 200 %) is refused: resample that log
 SAMPLING_JITTER_RTOL = 0.05
-#: samples per block of the sampling-uniformity check and of the dynamics correction [-] (a few MB
-#: of temporaries at most)
-_STEP_BLOCK = 1 << 18
+#: samples per block of the sampling-uniformity check and of the dynamics correction [-]: 512 kB
+#: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
+#: benchmarks/analyze_profile.py)
+_STEP_BLOCK = 1 << 16
 #: default relative uncertainty of the identified moving mass and damping [-] (assumed: the FRF's
 #: second-order fit on the twin's chirp recovers f_n to ~0.1 % and zeta to ~5-10 %)
 DYNAMICS_REL_UNCERTAINTY = 0.10

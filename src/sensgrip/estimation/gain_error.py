@@ -157,8 +157,11 @@ TABLE_STEP_PER_LENGTH = 64
 #: length-scale search range [A]: from well below the 0.1-0.2 A steps of Experiment 1 to far
 #: above the 1.45 A range (a constant gain error)
 _LENGTH_RANGE = (0.01, 50.0)
-# samples per block when evaluating long logs: bounds the (block, p) temporaries to ~10 MB
-_BLOCK = 1 << 18
+# samples per block when evaluating long logs: 128 kB per temporary, so a block's ~20 temporaries
+# stay in cache and in memory malloc reuses; 2 MB blocks (1 << 18) took 30 % more CPU on a
+# 5e6-sample log and faulted in fresh pages for every temporary (the force stage on the log of
+# benchmarks/analyze_profile.py at 5e6 samples: 0.60 -> 0.46 s user, system 0.1-1.0 -> 0.02 s)
+_BLOCK = 1 << 14
 # evaluate directly (no table) below this many samples: exact, and cheap for a window
 _DIRECT_MAX = 4096
 
