@@ -8,6 +8,8 @@ figures need the yield strength) do need it, and say so naming the file.
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,61 +23,14 @@ from sensgrip.mechanics.sweep import GripperModel
 from sensgrip.report.design_check import check_design, run_design_check
 from sensgrip.units import MM
 
+# the four-bar family's text (tests/fourbar_design.py), loaded by path: importlib mode, no sys.path
+_spec = importlib.util.spec_from_file_location("fourbar_design", Path(__file__).parents[1] / "fourbar_design.py")
+fourbar_design = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(fourbar_design)
+
 #: a four-bar finger (the family of tests/mechanics/test_mech_random_linkages.py), every hinge
 #: with a direct stiffness and no [material]
-FOURBAR = """
-name = "fourbar_no_material"
-palm_half_width_mm = 20.0
-[points]
-H1 = [0.0, 20.0]
-H5 = [40.0, 28.0]
-tip = [58.0, 18.0]
-D = [38.0, 40.0]
-S = [-10.0, 40.0]
-[[bodies]]
-name = "proximal"
-points = ["H1", "H5"]
-[[bodies]]
-name = "distal"
-points = ["H5", "D", "tip"]
-[[bodies]]
-name = "link"
-points = ["D", "S"]
-[[hinges]]
-name = "H1"
-bodies = ["ground", "proximal"]
-stiffness_nm_per_rad = 0.03
-[[hinges]]
-name = "H5"
-bodies = ["proximal", "distal"]
-stiffness_nm_per_rad = 0.03
-[[hinges]]
-name = "D"
-bodies = ["distal", "link"]
-stiffness_nm_per_rad = 0.03
-[[hinges]]
-name = "S"
-bodies = ["link", "slider"]
-stiffness_nm_per_rad = 0.03
-[slider]
-direction = [1.0, 0.0]
-stroke_mm = 10.0
-[[contacts]]
-name = "proximal"
-role = "proximal"
-body = "proximal"
-from = "H1"
-to = "H5"
-[[contacts]]
-name = "distal"
-role = "distal"
-body = "distal"
-from = "H5"
-to = "tip"
-[phalanges]
-proximal = { body = "proximal", from = "H1", to = "H5" }
-distal = { body = "distal", from = "H5", to = "tip" }
-"""
+FOURBAR = fourbar_design.fourbar_text("fourbar_no_material", dict.fromkeys(("H1", "H5", "D", "S"), 0.03))
 
 #: the same design with leaf geometry on H1 instead of a direct stiffness
 LEAFY = FOURBAR.replace('bodies = ["ground", "proximal"]\nstiffness_nm_per_rad = 0.03',

@@ -25,7 +25,9 @@ three moving rows.
 
 from __future__ import annotations
 
+import importlib.util
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -39,8 +41,12 @@ from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 from sensgrip.units import MM
 
-BASE = {"H1": (0.0, 20.0), "H5": (40.0, 28.0), "tip": (58.0, 18.0), "D": (38.0, 40.0), "S": (-10.0, 40.0)}
-HINGES = (("H1", "ground", "proximal"), ("H5", "proximal", "distal"), ("D", "distal", "link"), ("S", "link", "slider"))
+# the four-bar family's text (tests/fourbar_design.py), loaded by path: importlib mode, no sys.path
+_spec = importlib.util.spec_from_file_location("fourbar_design", Path(__file__).parents[1] / "fourbar_design.py")
+fourbar_design = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(fourbar_design)
+
+BASE, HINGES = fourbar_design.BASE, fourbar_design.HINGES
 #: sweep range [m]: within the 10 mm stroke, clear of the loop's toggles for every drawn design
 X_END = 8 * MM
 #: tolerances of the comparisons, with their reasons
@@ -55,43 +61,7 @@ PATH_FTOL = 1e-9
 
 
 def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> str:
-    pts = "\n".join(f"{n} = [{x!r}, {y!r}]" for n, (x, y) in points.items())
-    hinges = "\n".join(f'[[hinges]]\nname = "{n}"\nbodies = ["{a}", "{b}"]\nstiffness_nm_per_rad = {k[n]!r}'
-                       for n, a, b in HINGES)
-    return f"""
-name = "random_fourbar"
-palm_half_width_mm = 20.0
-[points]
-{pts}
-[[bodies]]
-name = "proximal"
-points = ["H1", "H5"]
-[[bodies]]
-name = "distal"
-points = ["H5", "D", "tip"]
-[[bodies]]
-name = "link"
-points = ["D", "S"]
-{hinges}
-[slider]
-direction = [1.0, 0.0]
-stroke_mm = 10.0
-[[contacts]]
-name = "proximal"
-role = "proximal"
-body = "proximal"
-from = "H1"
-to = "H5"
-[[contacts]]
-name = "distal"
-role = "distal"
-body = "distal"
-from = "H5"
-to = "tip"
-[phalanges]
-proximal = {{ body = "proximal", from = "H1", to = "H5" }}
-distal = {{ body = "distal", from = "H5", to = "tip" }}
-"""
+    return fourbar_design.fourbar_text("random_fourbar", k, points=points)
 
 
 # -- the independent reference ----------------------------------------------------------------

@@ -16,6 +16,9 @@ Fixtures:
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -27,63 +30,13 @@ from sensgrip.units import MM
 
 from .test_mech_topology import LEVER
 
-FOURBAR = """
-name = "fourbar_zero_slope"
-palm_half_width_mm = 20.0
-[material]
-name = "unused"
-youngs_modulus_gpa = 1.5
-yield_strength_mpa = 45.0
-[points]
-H1 = [0.0, 20.0]
-H5 = [40.0, 28.0]
-tip = [58.0, 18.0]
-D = [38.0, 40.0]
-S = [-10.0, 40.0]
-[[bodies]]
-name = "proximal"
-points = ["H1", "H5"]
-[[bodies]]
-name = "distal"
-points = ["H5", "D", "tip"]
-[[bodies]]
-name = "link"
-points = ["D", "S"]
-[[hinges]]
-name = "H1"
-bodies = ["ground", "proximal"]
-stiffness_nm_per_rad = 0.03
-[[hinges]]
-name = "H5"
-bodies = ["proximal", "distal"]
-stiffness_nm_per_rad = 0.05
-[[hinges]]
-name = "D"
-bodies = ["distal", "link"]
-stiffness_nm_per_rad = 0.02
-[[hinges]]
-name = "S"
-bodies = ["link", "slider"]
-stiffness_nm_per_rad = 0.025
-[slider]
-direction = [1.0, 0.0]
-stroke_mm = 30.0
-[[contacts]]
-name = "proximal"
-role = "proximal"
-body = "proximal"
-from = "H1"
-to = "H5"
-[[contacts]]
-name = "distal"
-role = "distal"
-body = "distal"
-from = "H5"
-to = "tip"
-[phalanges]
-proximal = { body = "proximal", from = "H1", to = "H5" }
-distal = { body = "distal", from = "H5", to = "tip" }
-"""
+# the four-bar family's text (tests/fourbar_design.py), loaded by path: importlib mode, no sys.path
+_spec = importlib.util.spec_from_file_location("fourbar_design", Path(__file__).parents[1] / "fourbar_design.py")
+fourbar_design = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(fourbar_design)
+
+FOURBAR = fourbar_design.fourbar_text("fourbar_zero_slope", {"H1": 0.03, "H5": 0.05, "D": 0.02, "S": 0.025},
+                                      stroke_mm=30.0, material=True)
 
 
 def _load(tmp_path, text: str, name: str):
