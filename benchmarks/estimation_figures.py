@@ -82,6 +82,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -102,7 +103,12 @@ from sensgrip.estimation.force import (
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
-from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
+from sensgrip.estimation.size import (
+    diameter_from_model,
+    diameter_from_regression,
+    fit_size_model,
+    regression_touches,
+)
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 from sensgrip.experiments import Calibration, Chirp, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -338,6 +344,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
         onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
+                                 "second": regression_touches(res.pose)[1],
                                  "model": None if res.diameter is None else res.diameter.diameter,
                                  "model_sigma": None if res.diameter is None else res.diameter.uncertainty}
         if onset is not None:
@@ -427,6 +434,53 @@ def _mw(values: list[float], fmt: str, scale: float = 1.0, worst: str = "max") -
         return "-"
     w = max(values) if worst == "max" else min(values)
     return f"{format(statistics.median(values) * scale, fmt)} (worst {format(w * scale, fmt)})"
+
+
+def _finger_mean_rows(per_seed: list[dict[str, Any]], n_fit: int, target: float,
+                      row: Callable[[str, str, str, str, bool | None], None]) -> None:
+    """The regression on both fingers' touches (``predictor="finger_mean"``, sensgrip.estimation.size
+    module notes (a'')), both bases, fitted on the same seeds' calibration disks as the rows above
+    (those showing both touches); read on every disk, a missing second touch through the lag line."""
+    firsts, seconds, ds = [], [], []
+    for s in per_seed[:n_fit]:
+        for dmm in SIZE_CAL_DISKS_MM:
+            e = s["diameter"].get(dmm)
+            if e and e["onset"] and e["second"]:
+                firsts.append(e["onset"])
+                seconds.append(e["second"])
+                ds.append(e["effective"])
+    if len(ds) < 4:
+        row("diameter by regression on both fingers' touches", "-", f"only {len(ds)} calibration disks show both",
+            "-", None)
+        return
+    gripper = GripperModel(load_design("nylon"))
+    for basis, label in (("polynomial", "line"), ("model", "model's curve")):
+        fit = fit_size_model([x for x, _ in firsts], ds, [v for _, v in firsts], design="nylon", basis=basis,
+                             gripper=gripper if basis == "model" else None, predictor="finger_mean",
+                             second_x=[x for x, _ in seconds], second_sigma=[v for _, v in seconds])
+        err: dict[str, list[float]] = {"cal": [], "new": [], "new_lag": []}
+        cover = []
+        for j, s in enumerate(per_seed):
+            for dmm, e in s["diameter"].items():
+                if not e["onset"]:
+                    continue
+                x, sx, from_lag = fit.reading(e["onset"], e["second"])
+                try:
+                    est = diameter_from_regression(x, sx, fit)
+                except ObjectSizeError:  # the model basis: a reading beyond the model's range
+                    continue
+                used = j < n_fit and dmm in SIZE_CAL_DISKS_MM and e["second"] is not None
+                err["cal" if used else "new_lag" if from_lag else "new"].append(abs(est.diameter - e["effective"]))
+                if not used:
+                    cover.append(abs(est.diameter - e["effective"]) <= 2.0 * est.uncertainty)
+        row(f"diameter by regression on both fingers' touches ({label}), calibration disks", "-",
+            _mw(err["cal"], ".3f", 1 / MM) + " mm", f"<= {target / MM:.2f} mm",
+            bool(err["cal"]) and max(err["cal"]) <= target)
+        new = err["new"] + err["new_lag"]
+        row("  the same, disks / seeds not used", "-", _mw(new, ".3f", 1 / MM)
+            + f" mm; both touches seen {_mw(err['new'], '.3f', 1 / MM)} mm, {len(err['new_lag'])} of {len(new)} read "
+            f"on the lag line (no second touch) {_mw(err['new_lag'], '.3f', 1 / MM)} mm; within 2 sigma "
+            f"{statistics.mean(cover):.0%}", f"<= {target / MM:.2f} mm", bool(new) and max(new) <= target)
 
 
 def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], factor: float) -> list[str]:
@@ -584,6 +638,7 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(new_name, "-", _mw(err_new, ".3f", 1 / MM) + " mm"
             + (f"; within 2 sigma {statistics.mean(reg_cover[basis]):.0%}" if reg_cover[basis] else ""),
             f"<= {t['diameter'] / MM:.2f} mm", bool(err_new) and max(err_new) <= t["diameter"])
+    _finger_mean_rows(per_seed, n_fit, t["diameter"], row)
     row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
         f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
         f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",

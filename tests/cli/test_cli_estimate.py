@@ -136,3 +136,18 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["object_diameter_method"] == "regression"
     assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
+    # both fingers' touches as the predictor: the file names it, analyze reads the mean back (the
+    # same 0.5 mm reach as above), and the JSON gives the second touch with its sigma
+    mean_out = tmp_path / "size_mean.toml"
+    assert main(["fit-size", *paths, "--diameters-mm", "90,94,92", "--calibration", str(cal), "--out",
+                 str(mean_out), "--predictor", "finger-mean", "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["predictor"] == "finger-mean" and len(fit["finger_lag"]) == 2
+    assert all(r["second_touch_x_m"] > r["onset_x_m"] and r["second_touch_uncertainty_m"] > 0 for r in fit["disks"])
+    assert 'predictor = "finger_mean"' in mean_out.read_text()
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(mean_out),
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
+    region = next(r for r in data["transition_regions"] if r["pose"] == "half_contact" and r["path"] == "clamping")
+    assert region["x_end_uncertainty_m"] > 0

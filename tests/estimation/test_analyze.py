@@ -88,3 +88,30 @@ def test_a_model_that_cannot_tabulate_the_grasp_gives_a_note_not_a_traceback(mon
     res = analyze(grasp_log_92, calibration, design=GripperModel(load_design("nylon")))
     assert res.contact_forces is None and res.diameter is not None
     assert any(n.startswith("no contact forces: design 'nylon': the rigid object blocks") for n in res.notes)
+
+
+def test_second_finger_touch_and_the_finger_mean_size_model(monkeypatch, calibration, grasp_log_92):
+    """The end of clamping region I is the lagging (left) finger's true first touch within 0.05 mm (as
+    the onsets above), with a sigma; a finger-mean size model reads the two touches' mean, and the
+    first touch plus half its lag line, with a note and a larger sigma, when the second is missing."""
+    import sensgrip.estimation.analyze as analyze_module
+    from sensgrip.estimation.size import fit_size_model, regression_touches
+
+    res = analyze(grasp_log_92, calibration)
+    first, second = regression_touches(res.pose)
+    assert first is not None and second is not None and second[1] > 0
+    xt = grasp_log_92.ground_truth("true_x_act_m")
+    left = (grasp_log_92.ground_truth("true_f_proximal_l_n") > 0) & (res.pose.path == 1)
+    assert abs(second[0] - float(xt[left].min())) <= 0.05e-3
+    # a model whose calibration disks lagged 0.8 mm with 20 um of scatter (synthetic, SI)
+    x1 = np.array([1.6, 1.8, 2.0, 2.2, 2.4]) * 1e-3
+    lag = 0.8e-3 + np.array([20, -20, 10, -10, 0]) * 1e-6
+    model = fit_size_model(x1, 0.0955 - 2.0 * (x1 + 0.5 * lag), np.full(5, 2e-6), predictor="finger_mean",
+                           second_x=x1 + lag)
+    both = analyze(grasp_log_92, calibration, size_model=model)
+    assert both.diameter.onset_x == pytest.approx(0.5 * (first[0] + second[0]), abs=1e-15)
+    assert not any("second finger" in n for n in both.notes)
+    monkeypatch.setattr(analyze_module, "regression_touches", lambda pose: (regression_touches(pose)[0], None))
+    one = analyze(grasp_log_92, calibration, size_model=model)
+    assert any("second finger's touch was not detected" in n for n in one.notes)
+    assert one.diameter.uncertainty > both.diameter.uncertainty  # the lag's scatter (the placement) added

@@ -161,7 +161,7 @@ def test_size_file_round_trip(tmp_path) -> None:
     ("this is = = not toml", "not a valid TOML size file"),
     ('kind = "other"\n', "not a sensgrip size file"),
     ('kind = "sensgrip-size-model"\nversion = 1\n', "lacks the entry data"),
-    ('kind = "sensgrip-size-model"\nversion = 9\n', "version must be 1"),
+    ('kind = "sensgrip-size-model"\nversion = 9\n', "version must be one of 1, 2, 3, got 9"),
 ])
 def test_bad_size_files(tmp_path, text: str, match: str) -> None:
     path = tmp_path / "bad.toml"
@@ -254,3 +254,86 @@ def test_model_basis_refuses_what_it_cannot_fit(gripper: GripperModel) -> None:
         fit_size_model(np.r_[x, 3.5 * MM], np.r_[d, 89.0 * MM], basis="model", gripper=gripper, degree=2)
     with pytest.raises(InputError, match="basis must be one of"):
         fit_size_model(x, d, basis="spline")
+
+
+# -- (a'') both fingers' touches --------------------------------------------------------------------
+
+def _placed_touches(rng: np.random.Generator, n: int, lag: float, shift: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centred-disk touches X_c of n disks, and the two fingers' touches with a lateral placement that
+    moves them apart by +-shift (random per disk) and a print lag ``lag`` of the second finger."""
+    xc = np.linspace(2.0, 3.6, n) * MM
+    p = rng.normal(0.0, shift, n)
+    return xc, xc - p, xc + lag + p
+
+
+def test_finger_mean_cancels_a_placement_the_first_touch_carries() -> None:
+    """Diameters exact on the centred touch; placement moves the fingers' touches oppositely: the
+    mean's regression fits exactly (residual at round-off), the first touch's carries the placement."""
+    rng = np.random.default_rng(5)
+    xc, x1, x2 = _placed_touches(rng, 6, lag=0.8 * MM, shift=20e-6)
+    d = 0.0955 - 2.0 * xc  # -2 mm/mm, the nylon design's slope
+    first = fit_size_model(x1, d)
+    mean = fit_size_model(x1, d, predictor="finger_mean", second_x=x2)
+    assert mean.residual_std < 1e-12  # exact data: only round-off (1e-12 m, 1e-9 of the diameters)
+    assert first.residual_std > 10e-6  # 2 mm/mm x 20 um of placement: ~40 um rms, far above 10 um
+    np.testing.assert_allclose(mean.onset_x, 0.5 * (x1 + x2), rtol=0, atol=0)
+    # the lag line: a constant 0.8 mm lag plus the placement's 2 p, which no line in x1 explains
+    l0, l1 = mean.finger_lag
+    assert abs(l0 + l1 * 2.8 * MM - 0.8 * MM) < 3 * mean.finger_lag_std
+    assert 10e-6 < mean.finger_lag_std < 100e-6  # 2 p with p ~ 20 um: tens of um
+
+
+def test_finger_mean_reading_with_and_without_the_second_touch() -> None:
+    rng = np.random.default_rng(6)
+    xc, x1, x2 = _placed_touches(rng, 5, lag=0.8 * MM, shift=10e-6)
+    model = fit_size_model(x1, 0.0955 - 2.0 * xc, np.full(5, 2e-6), predictor="finger_mean", second_x=x2,
+                           second_sigma=np.full(5, 4e-6))
+    x, s, from_lag = model.reading((2.5 * MM, 3e-6), (3.3 * MM, 4e-6))
+    assert (x, from_lag) == (pytest.approx(2.9 * MM, abs=1e-15), False)
+    assert s == pytest.approx(0.5 * np.hypot(3e-6, 4e-6), rel=1e-12)  # independent breakpoints: halved in quadrature
+    x, s, from_lag = model.reading((2.5 * MM, 3e-6), None)
+    l0, l1 = model.finger_lag
+    assert from_lag and x == pytest.approx(2.5 * MM + 0.5 * (l0 + l1 * 2.5 * MM), abs=1e-15)
+    assert s >= 0.5 * model.finger_lag_std  # the lag's scatter (the placement) is in the sigma
+    assert model.reading(None, (3.3 * MM, 4e-6)) == (None, None, False)
+    # the first-touch model ignores a second touch
+    plain = fit_size_model(x1, 0.0955 - 2.0 * xc)
+    assert plain.reading((2.5 * MM, 3e-6), (3.3 * MM, 4e-6)) == (2.5 * MM, 3e-6, False)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"predictor": "finger_mean"}, "needs second_x"),
+    ({"predictor": "finger_mean", "second_x": [2.1e-3, 2.6e-3, 3.2e-3, 3.5e-3]}, r"disk 3: first .* second"),
+    ({"second_x": [2.9e-3, 3.3e-3, 3.9e-3, 4.4e-3]}, "belong to predictor 'finger_mean'"),
+    ({"predictor": "last"}, "predictor must be one of"),
+])
+def test_finger_mean_refuses_what_it_cannot_fit(kwargs: dict, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        fit_size_model(np.array([2.0, 2.5, 3.1, 3.6]) * MM, np.array([92.0, 91.0, 90.0, 89.0]) * MM, **kwargs)
+
+
+def test_finger_mean_size_file_round_trip(tmp_path) -> None:
+    rng = np.random.default_rng(7)
+    xc, x1, x2 = _placed_touches(rng, 5, lag=0.8 * MM, shift=10e-6)
+    model = fit_size_model(x1, 0.0955 - 2.0 * xc, np.full(5, 2e-6), predictor="finger_mean", second_x=x2,
+                           design="nylon")
+    path = tmp_path / "size.toml"
+    write_size_model(path, model)
+    text = path.read_text()
+    assert "version = 3" in text and 'predictor = "finger_mean"' in text
+    back = read_size_model(path)
+    assert (back.predictor, back.finger_lag, back.finger_lag_std) == (model.predictor, model.finger_lag,
+                                                                       model.finger_lag_std)  # repr() is exact
+    np.testing.assert_array_equal(back.onset_x, model.onset_x)
+    broken = tmp_path / "broken.toml"
+    broken.write_text(text.replace('predictor = "finger_mean"\n', ""))
+    with pytest.raises(InputError, match="lacks the entry predictor"):
+        read_size_model(broken)
+    broken.write_text(text.replace("finger_lag_std_m", "lag_std"))
+    with pytest.raises(InputError, match="lacks the entry finger_lag_std_m"):
+        read_size_model(broken)
+    with pytest.raises(InputError, match="finger_lag and finger_lag_std belong to predictor 'finger_mean'"):
+        SizeModel(coefficients=model.coefficients, covariance=model.covariance, residual_std=1e-6,
+                  intrinsic_std=0.0, onset_x=x1, diameters=model.diameters, onset_sigma=np.zeros(5),
+                  finger_lag=(1e-3, 0.0))

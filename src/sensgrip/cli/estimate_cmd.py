@@ -28,7 +28,6 @@ from sensgrip.estimation.calibration_file import (
     write_calibration,
 )
 from sensgrip.estimation.force import PARAMETER_NAMES, ForceCalibration
-from sensgrip.estimation.pose import Path as TravelPath
 from sensgrip.estimation.pose import Pose
 from sensgrip.io.formats import read_log
 from sensgrip.units import MM
@@ -82,7 +81,7 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     onsets = [{"pose": o.pose.label, "path": o.path.value, "x_act_m": o.x, "t_s": o.t, "uncertainty_m": o.uncertainty,
                "method": o.method} for o in result.onsets]
     regions = [{"pose": r.pose.label, "path": r.path.value, "x_start_m": r.x_start, "x_end_m": r.x_end,
-                "width_m": r.width} for r in result.pose.transition_regions]
+                "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width} for r in result.pose.transition_regions]
     d = result.diameter
     forces = result.contact_forces_at_end_of_clamping()
     return {
@@ -250,11 +249,16 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
               help="polynomial: the thesis's straight line in the onset; model: the design's inverse at an "
                    "affine map of the onset, d = D_model(a0 + a1 X), which follows the model's curve beyond "
                    "the calibration disks.")
+@click.option("--predictor", type=click.Choice(["first-onset", "finger-mean"]), default="first-onset",
+              show_default=True,
+              help="first-onset: the first finger's touch (the thesis's); finger-mean: the mean of both fingers' "
+                   "touches (transition region I's start and end), which cancels the disk's lateral placement "
+                   "(every LOG must then show both touches).")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
-             basis: str, as_json: bool) -> None:
+             basis: str, predictor: str, as_json: bool) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
-    from sensgrip.estimation.size import fit_size_model, write_size_model
+    from sensgrip.estimation.size import fit_size_model, regression_touches, write_size_model
 
     check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
                                                   "--design": design_name})
@@ -265,24 +269,37 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
     if len(diameters) != len(log_paths):
         raise InputError(f"--diameters-mm gives {len(diameters)} diameter(s) for {len(log_paths)} log(s); give one per log")
     cal = read_calibration(cal_path)
-    xs, sigmas = [], []
+    finger = predictor == "finger-mean"
+    firsts, seconds = [], []
     for path in log_paths:
-        result = analyze(read_log(path), cal)
-        onset = result.pose.onset(Pose.HALF_CONTACT, TravelPath.CLAMPING)
-        if onset is None:
+        first, second = regression_touches(analyze(read_log(path), cal).pose)
+        if first is None:
             raise InputError(f"{path}: no clamping half-contact onset detected; the regression needs one per disk "
                              "(record a clamping pass from the open gripper past the contact, e.g. 1.5 periods)")
-        xs.append(onset.x)
-        sigmas.append(onset.uncertainty)
+        if finger and second is None:
+            raise InputError(f"{path}: the second finger's touch (the end of transition region I on the clamping "
+                             "path) was not detected; --predictor finger-mean needs both touches on every calibration "
+                             "disk (leave this disk out, or use --predictor first-onset)")
+        firsts.append(first)
+        seconds.append(second)
+    xs, sigmas = [x for x, _ in firsts], [s for _, s in firsts]
     model = fit_size_model(xs, diameters, sigmas, design=design_name, source=", ".join(str(p) for p in log_paths),
-                           basis=basis, gripper=_load_design(design_name) if basis == "model" else None)
+                           basis=basis, gripper=_load_design(design_name) if basis == "model" else None,
+                           predictor=predictor.replace("-", "_"),
+                           second_x=[x for x, _ in seconds] if finger else None,
+                           second_sigma=[s for _, s in seconds] if finger else None)
     write_size_model(out, model)
-    rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s}
-            for p, d, x, s in zip(log_paths, diameters, xs, sigmas, strict=True)]
+    rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s,
+             **({"second_touch_x_m": sec[0], "second_touch_uncertainty_m": sec[1]} if finger else {})}
+            for p, d, x, s, sec in zip(log_paths, diameters, xs, sigmas, seconds, strict=True)]
     if as_json:
-        click.echo(json.dumps({"out": str(out), "basis": basis, "disks": rows}, indent=2))
+        click.echo(json.dumps({"out": str(out), "basis": basis, "predictor": predictor, "disks": rows,
+                               **({"finger_lag": list(model.finger_lag), "finger_lag_std_m": model.finger_lag_std}
+                                  if finger else {})}, indent=2))
         return
-    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis)")
+    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis, {predictor} predictor)")
     for r in rows:
+        second_text = (f", second finger {r['second_touch_x_m'] / MM:.4f} +- {r['second_touch_uncertainty_m'] / MM:.4f}"
+                       " mm" if finger else "")
         click.echo(f"  {r['diameter_m'] / MM:.3f} mm: onset {r['onset_x_m'] / MM:.4f} +- "
-                   f"{r['onset_uncertainty_m'] / MM:.4f} mm")
+                   f"{r['onset_uncertainty_m'] / MM:.4f} mm{second_text}")

@@ -75,6 +75,7 @@ from sensgrip.estimation.size import (
     SizeModel,
     diameter_from_model,
     diameter_from_regression,
+    regression_touches,
 )
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.log import Log
@@ -262,7 +263,11 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      "diameter")
     relaxation, at_onset = None, None
     if size_model is not None:
-        diameter = diameter_from_regression(onset_x, onset_s, size_model)
+        x_read, s_read, from_lag = size_model.reading(*regression_touches(pose))
+        if from_lag:
+            notes.append("the second finger's touch was not detected: the size model (both fingers' touches) reads the "
+                         "first touch plus half the calibration disks' finger lag, whose scatter is in the sigma")
+        diameter = diameter_from_regression(x_read, s_read, size_model)
     elif gripper is not None:
         if clamp is not None:
             relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, pose, gripper, clamp, notes)

@@ -223,12 +223,15 @@ class TransitionRegion(NamedTuple):
 
     ``pose`` is the pose entered: HALF_CONTACT for region I (first to last proximal touch),
     FULL_CONTACT for region II (first to last distal touch); ``x_start <= x_end`` [m].
+    ``end_uncertainty`` is the 1-sigma of ``x_end``, the second finger's touch [m] (the
+    breakpoint's, combined over the passes as the onsets' are); the start's is the onset's.
     """
 
     pose: Pose
     path: Path
     x_start: float
     x_end: float
+    end_uncertainty: float = 0.0
 
     @property
     def width(self) -> float:
@@ -682,12 +685,12 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     full = None if j_full is None else lock_on_force(f, x, contacts[j_full], window=window)
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
     if half_rest:
-        regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0]))
+        regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0], half_rest[0][1]))
     if full is not None:
         found.append((Pose.FULL_CONTACT, full[0], full[1]))
         after = [bp for bp in contacts[j_full + 1:] if bp[0] > full[0]]
         if after:
-            regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
+            regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0], after[0][1]))
     return found, regions, k_free
 
 
@@ -730,12 +733,12 @@ def _is_path_code(codes: np.ndarray) -> bool:
 
 def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
              xs: np.ndarray, code: int, per_path: dict[int, dict[Pose, list[tuple[float, float]]]],
-             crossing: dict[tuple[int, Pose], int], ends: dict[tuple[int, Pose], list[float]]) -> None:
+             crossing: dict[tuple[int, Pose], int], ends: dict[tuple[int, Pose], list[tuple[float, float]]]) -> None:
     for pz, xo, sig in found:
         per_path[code].setdefault(pz, []).append((xo, sig))
         crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
     for rg in regs:
-        ends.setdefault((code, rg.pose), []).append(rg.x_end)
+        ends.setdefault((code, rg.pose), []).append((rg.x_end, rg.end_uncertainty))
 
 
 def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
@@ -798,7 +801,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     codes = codes.astype(CODE_DTYPE, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
     per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
-    ends: dict[tuple[int, Pose], list[float]] = {}
+    ends: dict[tuple[int, Pose], list[tuple[float, float]]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
     partial: list[tuple[int, int, int]] = []
@@ -849,7 +852,9 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
                                        method=method))
             if (code, pz) in ends:
-                regions.append(TransitionRegion(pz, p, xo, max(xo, float(np.mean(ends[(code, pz)])))))
+                # the end: the passes' plain mean; its sigma combined as an onset's (_combine)
+                x_end = float(np.mean([v for v, _ in ends[(code, pz)]]))
+                regions.append(TransitionRegion(pz, p, xo, max(xo, x_end), _combine(ends[(code, pz)])[1]))
     # classify on the branch's travel so far (running maximum of X on clamping, minimum on
     # releasing): the pose then changes once per branch and read noise at an onset cannot chatter;
     # branch by branch, half contact first, so full contact overrides it

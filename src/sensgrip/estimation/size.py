@@ -41,12 +41,28 @@ onset X_p into d, each with a 1-sigma uncertainty.
     96 % within 2 sigma; its worst cases are the relaxation fit's (``sensgrip.estimation.relaxation``,
     module notes: up to 65 um of X, 0.12 mm of diameter) and the disk's placement (below).
 
+(a'') Both fingers' touches as the predictor, ``predictor="finger_mean"``
+    A disk placed off the centre line makes one finger touch earlier and the other later, by
+    nearly the same slider travel (the fingers are mirror images); the mean of the two touches -
+    the start and the end of transition region I on the clamping path - hardly moves with the
+    placement, while the first touch moves ~3 um of diameter per um.  The print asymmetry that
+    makes the second finger lag (the twin's 0.78 mm) is a property of the rig, the same on every
+    calibration disk, so the regression's intercept absorbs it: the model's inverse (b) cannot use
+    the mean (it would need that asymmetry), the regression can.  Fitted on the means
+    (``SizeModel.onset_x`` then holds the means), on either basis.  A log whose second touch is
+    not detected (on the twin, part of the 88-90 mm grasps, where the second finger touches close
+    to the first one's lock) is read on its first touch plus half the lag the calibration disks
+    showed there (a line in the first touch, ``finger_lag``), with that line's scatter in the
+    sigma (``finger_lag_std``): the placement error is then back, and stated.
+    ``python benchmarks/estimation_figures.py`` prints its rows beside the first touch's.  The
+    size file names the predictor and the lag line (format version 3).
+
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
     Each run's first touch moves with the disk's lateral placement (the twin: 10 um standard
     deviation, about 3 um of diameter per um of placement, ~30 um rms of diameter): a placed disk
-    makes one finger touch earlier and the other later, the drive sees only the first, and the
-    second finger's touch also carries the unknown print asymmetry, so one run cannot tell the
-    placement from the size.  With the placement switched off the model's inverse at the true
+    makes one finger touch earlier and the other later, and the second finger's touch also
+    carries the unknown print asymmetry, so the model's inverse of one run cannot tell the
+    placement from the size (the regression on both touches can, (a'')).  With the placement switched off the model's inverse at the true
     touch is within ~6 um (median) of the effective diameter.  A rig's encoder may add a
     run-to-run zero (the stress twin of ``benchmarks/estimation_figures.py``: 10 um, ~21 um of
     diameter), which the regression cannot see either.  The issue's 0.02 mm per run is then out
@@ -106,6 +122,7 @@ from scipy.interpolate import PchipInterpolator
 
 from sensgrip.design.loader import load_design
 from sensgrip.errors import ConvergenceError, InputError, ObjectSizeError
+from sensgrip.estimation.pose import Path as TravelPath, Pose, PoseResult
 from sensgrip.io._atomic import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
 from sensgrip.units import MM
@@ -121,6 +138,7 @@ from sensgrip.validation import (
 __all__ = [
     "DIAMETER_METHODS",
     "SIZE_BASES",
+    "SIZE_PREDICTORS",
     "ONSET_MATCH_TOL",
     "ONSET_TABLE_POINTS",
     "SIZE_FILE_KIND",
@@ -132,6 +150,7 @@ __all__ = [
     "fit_size_model",
     "model_onset",
     "read_size_model",
+    "regression_touches",
     "write_size_model",
 ]
 
@@ -159,6 +178,11 @@ SIZE_FILE_VERSION = 1
 SIZE_FILE_VERSION_BASIS = 2
 #: regressors of the size regression: powers of X (the thesis's line), or the model's inverse (module notes (a'))
 SIZE_BASES = ("polynomial", "model")
+#: what the regression reads (module notes (a), (a'')): the first proximal touch, or the mean of
+#: both fingers' proximal touches
+SIZE_PREDICTORS = ("first_onset", "finger_mean")
+#: size file version that names the predictor and the finger-lag line (finger_mean)
+SIZE_FILE_VERSION_PREDICTOR = 3
 #: slider grid points of one exact onset solve (the touch is located exactly between them)
 _ONSET_GRID = 21
 #: inset of the tabulated diameters from the graspable limits [m]: at the limits the touch falls
@@ -244,6 +268,14 @@ class SizeModel:
         notes (a'); two coefficients [m, -]).
     gripper : GripperModel or None
         The design's model, needed by the ``"model"`` basis (not compared, not stored in the file).
+    predictor : str
+        ``"first_onset"`` (the thesis's: ``onset_x`` are first touches) or ``"finger_mean"``
+        (``onset_x`` are the means of both fingers' touches, module notes (a'')).
+    finger_lag : tuple of float or None
+        ``finger_mean`` only: the second finger's lag behind the first, ``l0 + l1 X_first``, on
+        the calibration disks (l0 [m], l1 [-]); what a log without a second touch is read with.
+    finger_lag_std : float
+        ``finger_mean`` only: the residual standard deviation of that line [m].
     """
 
     coefficients: np.ndarray
@@ -257,9 +289,25 @@ class SizeModel:
     source: str = ""
     basis: str = "polynomial"
     gripper: GripperModel | None = field(default=None, compare=False, repr=False)
+    predictor: str = "first_onset"
+    finger_lag: tuple[float, float] | None = None
+    finger_lag_std: float = 0.0
 
     def __post_init__(self) -> None:
         owner = "SizeModel"
+        require_choice(owner, "predictor", self.predictor, SIZE_PREDICTORS)
+        if self.predictor == "finger_mean":
+            lag = self.finger_lag
+            if (not isinstance(lag, (tuple, list)) or len(lag) != 2
+                    or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lag)):
+                raise InputError(f"{owner}: predictor 'finger_mean' needs finger_lag, two finite numbers (l0 [m], "
+                                 f"l1 [-]), got {lag!r}")
+            object.__setattr__(self, "finger_lag", (float(lag[0]), float(lag[1])))
+            object.__setattr__(self, "finger_lag_std",
+                               require_non_negative(owner, "finger_lag_std", self.finger_lag_std, "m"))
+        elif self.finger_lag is not None or self.finger_lag_std != 0.0:
+            raise InputError(f"{owner}: finger_lag and finger_lag_std belong to predictor 'finger_mean', got "
+                             f"predictor {self.predictor!r} with finger_lag {self.finger_lag!r}")
         coef = np.asarray(self.coefficients, dtype=float)
         if coef.ndim != 1 or not 2 <= coef.size <= 3 or not np.all(np.isfinite(coef)):
             raise InputError(f"{owner}: coefficients must be 2 or 3 finite numbers (degree 1 or 2), "
@@ -331,19 +379,64 @@ class SizeModel:
             return np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(self.coefficients))
         return self._mapped(x)[1] * float(self.coefficients[1])
 
+    def reading(self, first: tuple[float, float] | None, second: tuple[float, float] | None
+                ) -> tuple[float | None, float | None, bool]:
+        """What the regression reads in one log, from its touches (:func:`regression_touches`).
+
+        Parameters
+        ----------
+        first, second : (float, float) or None
+            The first and the second finger's proximal touch on the clamping path and their
+            1-sigma [m]; None when not detected.
+
+        Returns
+        -------
+        (x, sigma, from_lag)
+            The predictor's value and 1-sigma [m] (None, None without a first touch), and whether
+            a ``finger_mean`` model read the first touch plus half its lag line (no second touch).
+        """
+        if first is None:
+            return None, None, False
+        x1, s1 = first
+        if self.predictor == "first_onset":
+            return x1, s1, False
+        if second is not None:
+            x2, s2 = second
+            return 0.5 * (x1 + x2), 0.5 * math.hypot(s1, s2), False
+        l0, l1 = self.finger_lag
+        return (x1 + 0.5 * (l0 + l1 * x1), math.hypot((1.0 + 0.5 * l1) * s1, 0.5 * self.finger_lag_std), True)
+
+
+def regression_touches(pose: PoseResult) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
+    """The first and the second finger's proximal touch on the clamping path, each (X, 1-sigma) [m].
+
+    The first is the clamping half-contact onset; the second the end of transition region I on
+    that path (None when either is not detected).
+    """
+    onset = pose.onset(Pose.HALF_CONTACT, TravelPath.CLAMPING)
+    if onset is None:
+        return None, None
+    region = next((r for r in pose.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == TravelPath.CLAMPING),
+                  None)
+    second = None if region is None or region.x_end <= onset.x else (region.x_end, region.end_uncertainty)
+    return (onset.x, onset.uncertainty), second
+
 
 # -- (a) regression ---------------------------------------------------------------------------------
 
 def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[float] | np.ndarray,
                    onset_sigma: Sequence[float] | np.ndarray | None = None, *, degree: int = 1,
                    design: str = "", source: str = "", basis: str = "polynomial",
-                   gripper: GripperModel | None = None) -> SizeModel:
+                   gripper: GripperModel | None = None, predictor: str = "first_onset",
+                   second_x: Sequence[float] | np.ndarray | None = None,
+                   second_sigma: Sequence[float] | np.ndarray | None = None) -> SizeModel:
     """Fit the diameter as a polynomial of the proximal onset (thesis III.E, Fig. 15).
 
     Parameters
     ----------
     onset_x : array, shape (n,)
-        Proximal onsets measured on calibration disks [m] (several runs per disk are welcome).
+        Proximal onsets (the first finger's touches) measured on calibration disks [m] (several
+        runs per disk are welcome).
     diameters : array, shape (n,)
         Their diameters [m].
     onset_sigma : array, shape (n,), or None
@@ -359,6 +452,12 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
         model's inverse at an affine map of the onset (module notes (a'); ``degree`` must be 1).
     gripper : GripperModel, optional
         The design's model, required by ``basis="model"``.
+    predictor : str
+        ``"first_onset"`` (default, the thesis's) or ``"finger_mean"``: the regression on the
+        mean of both fingers' touches (module notes (a'')), which needs ``second_x``.
+    second_x, second_sigma : array, shape (n,), optional
+        ``finger_mean`` only: the second finger's touch on each disk (the end of transition
+        region I, :func:`regression_touches`) and its 1-sigma [m].
 
     Returns
     -------
@@ -390,6 +489,35 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
         raise InputError(f"{owner}: onset_sigma must have one value per onset, got {s.size} for {x.size} onsets")
     if np.any(d <= 0) or np.any(s < 0):
         raise InputError(f"{owner}: diameters must be positive and onset_sigma non-negative [m]")
+    predictor = require_choice(owner, "predictor", predictor, SIZE_PREDICTORS)
+    lag_line: tuple[float, float] | None = None
+    lag_std = 0.0
+    if predictor == "finger_mean":
+        if second_x is None:
+            raise InputError(f"{owner}: predictor 'finger_mean' needs second_x, the second finger's touch on each "
+                             "disk [m]")
+        x2 = as_signal(owner, "second_x", second_x, "m")
+        s2 = np.zeros_like(x2) if second_sigma is None else as_signal(owner, "second_sigma", second_sigma, "m")
+        if x2.size != x.size or s2.size != x.size:
+            raise InputError(f"{owner}: second_x and second_sigma must have one value per onset ({x.size}), got "
+                             f"{x2.size} and {s2.size}")
+        if np.any(x2 <= x) or np.any(s2 < 0):
+            k = int(np.flatnonzero((x2 <= x) | (s2 < 0))[0])
+            raise InputError(f"{owner}: the second finger's touch must come after the first one, with a "
+                             f"non-negative sigma; disk {k}: first {x[k]!r} m, second {x2[k]!r} m (sigma {s2[k]!r} m)")
+        if x.size < 3 or np.unique(x).size < 2:
+            raise InputError(f"{owner}: the finger-lag line needs at least 3 disks with 2 different first touches, "
+                             f"got {x.size}")
+        # the lag as a line in the first touch: what a log without a second touch is read with
+        lag = x2 - x
+        c1, c0 = np.polyfit(x, lag, 1)
+        lag_line = (float(c0), float(c1))
+        lag_std = math.sqrt(float(np.sum((lag - (c0 + c1 * x)) ** 2)) / (x.size - 2))
+        # the regression's own variable: the mean of the two touches, and its sigma
+        x, s = 0.5 * (x + x2), 0.5 * np.hypot(s, s2)
+    elif second_x is not None or second_sigma is not None:
+        raise InputError(f"{owner}: second_x and second_sigma belong to predictor 'finger_mean', got predictor "
+                         f"{predictor!r}")
     need = degree + 2
     if x.size < need:
         raise InputError(f"{owner}: a degree-{degree} fit needs at least {need} onsets (one more than its "
@@ -420,7 +548,8 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
     intrinsic = math.sqrt(max(0.0, s2 - explained))
     return SizeModel(coefficients=coef, covariance=cov, residual_std=math.sqrt(s2), intrinsic_std=intrinsic,
                      onset_x=x, diameters=d, onset_sigma=s, design=design, source=source, basis=basis,
-                     gripper=gripper if basis == "model" else None)
+                     gripper=gripper if basis == "model" else None, predictor=predictor,
+                     finger_lag=lag_line, finger_lag_std=lag_std)
 
 
 #: Gauss-Newton steps of the model-basis fit and the coefficient change that ends them [m of a0]
@@ -515,13 +644,21 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
     """
     if not isinstance(model, SizeModel):
         raise InputError(f"write_size_model: model must be a SizeModel, got {model!r}")
+    finger = model.predictor == "finger_mean"
+    version = (SIZE_FILE_VERSION_PREDICTOR if finger
+               else SIZE_FILE_VERSION if model.basis == "polynomial" else SIZE_FILE_VERSION_BASIS)
     lines = [
-        "# sensgrip size model: object diameter d [m] as a function of the proximal onset X [m]",
+        "# sensgrip size model: object diameter d [m] as a function of the proximal onset X [m]"
+        + (" (X: the mean of both fingers' touches)" if finger else ""),
         ("# d = sum_k coefficients[k] * X^k  (thesis III.E, Fig. 15); all values SI" if model.basis == "polynomial"
          else "# d = D_m(coefficients[0] + coefficients[1] * X), D_m the design's model inverse; all values SI"),
         f"kind = {_toml_value(SIZE_FILE_KIND)}",
-        f"version = {SIZE_FILE_VERSION if model.basis == 'polynomial' else SIZE_FILE_VERSION_BASIS}",
-        *([] if model.basis == "polynomial" else [f"basis = {_toml_value(model.basis)}"]),
+        f"version = {version}",
+        *([] if version == SIZE_FILE_VERSION else [f"basis = {_toml_value(model.basis)}"]),
+        *([] if not finger else [f"predictor = {_toml_value(model.predictor)}",
+                                 "# the second finger's lag behind the first: l0 [m] + l1 [-] * X_first, and its scatter",
+                                 f"finger_lag = {_toml_value(model.finger_lag)}",
+                                 f"finger_lag_std_m = {_toml_value(model.finger_lag_std)}"]),
         f"design = {_toml_value(model.design)}",
         f"source = {_toml_value(model.source)}",
         f"degree = {model.degree}",
@@ -569,12 +706,15 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
     if raw.get("kind") != SIZE_FILE_KIND:
         raise InputError(f"{name}: not a sensgrip size file (kind must be {SIZE_FILE_KIND!r}, got {raw.get('kind')!r})")
     version = raw.get("version")
-    if version not in (SIZE_FILE_VERSION, SIZE_FILE_VERSION_BASIS):
-        raise InputError(f"{name}: size file version must be {SIZE_FILE_VERSION} or {SIZE_FILE_VERSION_BASIS}, got "
-                         f"{version!r}")
-    basis = raw.get("basis", "polynomial") if version == SIZE_FILE_VERSION_BASIS else "polynomial"
-    if version == SIZE_FILE_VERSION_BASIS and "basis" not in raw:
-        raise InputError(f"{name}: size file lacks the entry basis (version {SIZE_FILE_VERSION_BASIS} names it)")
+    versions = (SIZE_FILE_VERSION, SIZE_FILE_VERSION_BASIS, SIZE_FILE_VERSION_PREDICTOR)
+    if isinstance(version, bool) or version not in versions:
+        raise InputError(f"{name}: size file version must be one of {', '.join(map(str, versions))}, got {version!r}")
+    basis = raw.get("basis", "polynomial") if version != SIZE_FILE_VERSION else "polynomial"
+    if version != SIZE_FILE_VERSION and "basis" not in raw:
+        raise InputError(f"{name}: size file lacks the entry basis (version {version} names it)")
+    predictor = raw.get("predictor", "first_onset") if version == SIZE_FILE_VERSION_PREDICTOR else "first_onset"
+    if version == SIZE_FILE_VERSION_PREDICTOR and "predictor" not in raw:
+        raise InputError(f"{name}: size file lacks the entry predictor (version {version} names it)")
     if basis == "model" and gripper is None:
         design_name = raw.get("design", "")
         try:
@@ -599,6 +739,7 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
     data = get(raw, "data", "")
     if not isinstance(data, dict):
         raise InputError(f"{name}: size file entry data must be a table, got {data!r}")
+    lag = array(raw, "finger_lag", "") if predictor == "finger_mean" else None
     try:
         model = SizeModel(
             coefficients=array(raw, "coefficients", ""),
@@ -612,6 +753,9 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
             source=get(raw, "source", ""),
             basis=basis,
             gripper=gripper if basis == "model" else None,
+            predictor=predictor,
+            finger_lag=None if lag is None else (tuple(lag.tolist()) if lag.ndim == 1 else lag.tolist()),
+            finger_lag_std=get(raw, "finger_lag_std_m", "") if lag is not None else 0.0,
         )
     except (TypeError, ValueError) as exc:  # InputError is a ValueError: prefix the file name
         raise InputError(f"{name}: bad size file: {exc}") from exc
