@@ -57,6 +57,32 @@ def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibratio
     assert abs(diameter.diameter - d_off.diameter) <= d_off.uncertainty
 
 
+def test_a_finger_mean_size_model_reads_the_first_touch_through_its_lag_line(grasp_log_92, calibration):
+    """The monitor confirms the first finger's touch only: a size model on both fingers' touches must
+    read it as first + half the calibration's lag (SizeModel.reading), not as the mean itself (which
+    would put the diameter off by the lag's slope share, ~0.8 mm here)."""
+    from sensgrip.estimation.size import diameter_from_regression, fit_size_model
+
+    x1 = np.array([1.6, 1.8, 2.0, 2.2, 2.4]) * 1e-3
+    lag = 0.8e-3 + np.array([20, -20, 10, -10, 0]) * 1e-6
+    model = fit_size_model(x1, 0.0955 - 2.0 * (x1 + 0.5 * lag), np.full(5, 2e-6), predictor="finger_mean",
+                           second_x=x1 + lag)
+    monitor = Monitor(MonitorConfig(calibration, size_model=model, starts_open=False, refine=False))
+    onset = None
+    for a, b, c in zip(*(v.tolist() for v in _inputs(grasp_log_92)), strict=True):
+        for e in monitor.update(a, b, c):
+            if e.kind == EventKind.HALF_CONTACT and onset is None:
+                onset = e
+    assert onset is not None
+    est = monitor.diameter()
+    half = next(o for o in monitor.onsets if o.pose == Pose.HALF_CONTACT)
+    x, sx, from_lag = model.reading((half.x, half.uncertainty), None)
+    assert from_lag
+    want = diameter_from_regression(x, sx, model)
+    assert est.diameter == pytest.approx(want.diameter, abs=1e-12)  # the same arithmetic, round-off only
+    assert abs(est.diameter - float(model.predict(half.x))) > 0.5e-3  # not read as the mean: 2 x 0.4 mm off
+
+
 def test_closed_loop_onset_is_located_by_the_breakpoint_detector(closed_loop_92, calibration, gripper):
     """Inside the controller the threshold triggers and the breakpoint detector locates (``refine``): the
     onset agrees with the offline breakpoint analysis of the run's log and lies at or before the offline
