@@ -464,9 +464,9 @@ def _finger_mean_rows(per_seed: list[dict[str, Any]], n_fit: int, target: float,
             for dmm, e in s["diameter"].items():
                 if not e["onset"]:
                     continue
-                x, sx, from_lag = fit.reading(e["onset"], e["second"])
+                from_lag = e["second"] is None
                 try:
-                    est = diameter_from_regression(x, sx, fit)
+                    est = diameter_from_regression(*e["onset"], fit, second=e["second"])
                 except ObjectSizeError:  # the model basis: a reading beyond the model's range
                     continue
                 used = j < n_fit and dmm in SIZE_CAL_DISKS_MM and e["second"] is not None

@@ -337,3 +337,21 @@ def test_finger_mean_size_file_round_trip(tmp_path) -> None:
         SizeModel(coefficients=model.coefficients, covariance=model.covariance, residual_std=1e-6,
                   intrinsic_std=0.0, onset_x=x1, diameters=model.diameters, onset_sigma=np.zeros(5),
                   finger_lag=(1e-3, 0.0))
+
+
+def test_diameter_from_regression_reads_the_touches_as_the_model_says() -> None:
+    """A finger-mean model given both touches reads their mean, given the first only its lag line;
+    a first-onset model ignores a second touch; a malformed second touch is refused."""
+    rng = np.random.default_rng(8)
+    xc, x1, x2 = _placed_touches(rng, 5, lag=0.8 * MM, shift=10e-6)
+    mean = fit_size_model(x1, 0.0955 - 2.0 * xc, predictor="finger_mean", second_x=x2)
+    both = diameter_from_regression(2.5 * MM, 3e-6, mean, second=(3.3 * MM, 4e-6))
+    assert both.onset_x == pytest.approx(2.9 * MM, abs=1e-15)
+    one = diameter_from_regression(2.5 * MM, 3e-6, mean)
+    assert one.onset_x == pytest.approx(mean.reading((2.5 * MM, 3e-6), None)[0], abs=1e-15)
+    plain = fit_size_model(x1, 0.0955 - 2.0 * xc)
+    assert diameter_from_regression(2.5 * MM, 3e-6, plain, second=(3.3 * MM, 4e-6)).onset_x == 2.5 * MM
+    with pytest.raises(InputError, match=r"second must be \(X, sigma\)"):
+        diameter_from_regression(2.5 * MM, 3e-6, mean, second=3.3 * MM)
+    with pytest.raises(InputError, match=r"second\[1\]"):
+        diameter_from_regression(2.5 * MM, 3e-6, mean, second=(3.3 * MM, -1.0))

@@ -76,9 +76,9 @@ def test_a_finger_mean_size_model_reads_the_first_touch_through_its_lag_line(gra
     assert onset is not None
     est = monitor.diameter()
     half = next(o for o in monitor.onsets if o.pose == Pose.HALF_CONTACT)
-    x, sx, from_lag = model.reading((half.x, half.uncertainty), None)
-    assert from_lag
-    want = diameter_from_regression(x, sx, model)
+    x, _, from_lag = model.reading((half.x, half.uncertainty), None)
+    assert from_lag and est.onset_x == pytest.approx(x, abs=1e-15)  # first + half the lag line
+    want = diameter_from_regression(half.x, half.uncertainty, model)
     assert est.diameter == pytest.approx(want.diameter, abs=1e-12)  # the same arithmetic, round-off only
     assert abs(est.diameter - float(model.predict(half.x))) > 0.5e-3  # not read as the mean: 2 x 0.4 mm off
 

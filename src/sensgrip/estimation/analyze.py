@@ -263,11 +263,11 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      "diameter")
     relaxation, at_onset = None, None
     if size_model is not None:
-        x_read, s_read, from_lag = size_model.reading(*regression_touches(pose))
-        if from_lag:
+        first, second = regression_touches(pose)
+        if first is not None and second is None and size_model.predictor == "finger_mean":
             notes.append("the second finger's touch was not detected: the size model (both fingers' touches) reads the "
                          "first touch plus half the calibration disks' finger lag, whose scatter is in the sigma")
-        diameter = diameter_from_regression(x_read, s_read, size_model)
+        diameter = diameter_from_regression(onset_x, onset_s, size_model, second=second)
     elif gripper is not None:
         if clamp is not None:
             relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, pose, gripper, clamp, notes)

@@ -593,29 +593,41 @@ def _shift_matrix(degree: int, x0: float, scale: float) -> np.ndarray:
     return t
 
 
-def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, model: SizeModel) -> DiameterEstimate:
-    """Diameter from a proximal onset by a fitted :class:`SizeModel` (module notes, (a)).
+def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, model: SizeModel, *,
+                             second: tuple[float, float] | None = None) -> DiameterEstimate:
+    """Diameter from a proximal onset by a fitted :class:`SizeModel` (module notes, (a), (a'')).
 
     Parameters
     ----------
     onset_x : float or None
-        Detected proximal onset [m]; None (not detected) gives a :class:`DiameterEstimate`
-        without a number.
+        Detected proximal onset, the first finger's touch [m]; None (not detected) gives a
+        :class:`DiameterEstimate` without a number.
     onset_sigma : float or None
         Its 1-sigma uncertainty [m].
     model : SizeModel
+    second : (float, float), optional
+        The second finger's touch and its 1-sigma [m] (:func:`regression_touches`), read by a
+        ``finger_mean`` model; without it such a model reads the first touch through its lag
+        line (:meth:`SizeModel.reading`).  A ``first_onset`` model ignores it.
 
     Returns
     -------
     DiameterEstimate
+        Its ``onset_x`` is what the regression read (the touches' mean for ``finger_mean``).
     """
     owner = "diameter_from_regression"
     if not isinstance(model, SizeModel):
         raise InputError(f"{owner}: model must be a SizeModel (fit_size_model or read_size_model), got {model!r}")
     if onset_x is None:
         return DiameterEstimate.not_detected("regression")
-    x = require_finite(owner, "onset_x", onset_x, "m")
-    sx = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
+    x1 = require_finite(owner, "onset_x", onset_x, "m")
+    s1 = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
+    if second is not None:
+        if not isinstance(second, (tuple, list)) or len(second) != 2:
+            raise InputError(f"{owner}: second must be (X, sigma) of the second finger's touch [m], got {second!r}")
+        second = (require_finite(owner, "second[0]", second[0], "m"),
+                  require_non_negative(owner, "second[1]", second[1], "m"))
+    x, sx, _ = model.reading((x1, s1), second)
     g = model.gradient(x)
     slope = float(model.slope(x))
     var = float(g @ model.covariance @ g) + (slope * sx) ** 2 + model.intrinsic_std ** 2

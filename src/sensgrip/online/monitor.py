@@ -933,9 +933,8 @@ class Monitor:
             o = self._half
             x, s = (None, None) if o is None else (o.x, o.uncertainty)
             if cfg.size_model is not None:
-                # the monitor confirms the first finger's touch only: a size model on both fingers'
-                # touches reads it through its finger-lag line (SizeModel.reading), never as their mean
-                x, s, _ = cfg.size_model.reading(None if o is None else (o.x, o.uncertainty), None)
+                # the first finger's touch only: a size model on both fingers' touches reads it
+                # through its finger-lag line (diameter_from_regression without `second`)
                 self._cache[key] = diameter_from_regression(x, s, cfg.size_model)
             else:
                 self._cache[key] = diameter_from_model(x, s, cfg.gripper,
