@@ -62,8 +62,9 @@ What neither method removes (measured, ``benchmarks/diameter_errors.py``, defaul
     deviation, about 3 um of diameter per um of placement, ~30 um rms of diameter): a placed disk
     makes one finger touch earlier and the other later, and the second finger's touch also
     carries the unknown print asymmetry, so the model's inverse of one run cannot tell the
-    placement from the size (the regression on both touches can, (a'')).  With the placement switched off the model's inverse at the true
-    touch is within ~6 um (median) of the effective diameter.  A rig's encoder may add a
+    placement from the size (the regression on both touches can, (a'')).  With the placement
+    switched off the model's inverse at the true touch is within ~6 um (median) of the
+    effective diameter.  A rig's encoder may add a
     run-to-run zero (the stress twin of ``benchmarks/estimation_figures.py``: 10 um, ~21 um of
     diameter), which the regression cannot see either.  The issue's 0.02 mm per run is then out
     of reach on this twin for the worst runs by either method; the stated sigma carries these
@@ -416,8 +417,8 @@ def regression_touches(pose: PoseResult) -> tuple[tuple[float, float] | None, tu
     onset = pose.onset(Pose.HALF_CONTACT, TravelPath.CLAMPING)
     if onset is None:
         return None, None
-    region = next((r for r in pose.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == TravelPath.CLAMPING),
-                  None)
+    region = next((r for r in pose.transition_regions
+                   if r.pose == Pose.HALF_CONTACT and r.path == TravelPath.CLAMPING), None)
     second = None if region is None or region.x_end <= onset.x else (region.x_end, region.end_uncertainty)
     return (onset.x, onset.uncertainty), second
 
@@ -667,10 +668,11 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
         f"kind = {_toml_value(SIZE_FILE_KIND)}",
         f"version = {version}",
         *([] if version == SIZE_FILE_VERSION else [f"basis = {_toml_value(model.basis)}"]),
-        *([] if not finger else [f"predictor = {_toml_value(model.predictor)}",
-                                 "# the second finger's lag behind the first: l0 [m] + l1 [-] * X_first, and its scatter",
-                                 f"finger_lag = {_toml_value(model.finger_lag)}",
-                                 f"finger_lag_std_m = {_toml_value(model.finger_lag_std)}"]),
+        *([] if not finger else [
+            f"predictor = {_toml_value(model.predictor)}",
+            "# the second finger's lag behind the first: l0 [m] + l1 [-] * X_first, and its scatter",
+            f"finger_lag = {_toml_value(model.finger_lag)}",
+            f"finger_lag_std_m = {_toml_value(model.finger_lag_std)}"]),
         f"design = {_toml_value(model.design)}",
         f"source = {_toml_value(model.source)}",
         f"degree = {model.degree}",
