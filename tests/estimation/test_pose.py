@@ -223,3 +223,36 @@ def test_lock_on_force_keeps_what_is_no_lock_and_checks_its_input():
     assert lock_on_force(f[up], x[up], wide) == wide  # a wider profile stands
     with pytest.raises(InputError, match=r"lock_on_force: breakpoint must be 4 finite numbers"):
         lock_on_force(f[up], x[up], (5.5e-3, float("nan"), 600.0, 2e4))
+
+
+def test_a_systematic_onset_error_is_not_averaged_over_passes():
+    """Seven identical passes (a tiled log) repeat the one pass's error exactly: pass-to-pass averaging
+    must not shrink the stated 1-sigma below the detector's systematic ONSET_SYSTEMATIC_SIGMA (it
+    used to fall as 1/sqrt(passes)), and the onset itself is the one pass's."""
+    from sensgrip.estimation.pose import ONSET_SYSTEMATIC_SIGMA
+
+    t1, x1 = _sweep()
+    f1 = _force(x1) + np.random.default_rng(8).normal(0.0, 2e-3, x1.size)
+    one = detect_contact_onsets(t1, f1, x1).onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    x7, f7 = np.tile(x1, 7), np.tile(f1, 7)
+    seven = detect_contact_onsets(np.arange(x7.size) / RATE, f7, x7).onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert seven.x == pytest.approx(one.x, abs=1e-12)  # the same pass seven times: the same location
+    assert one.uncertainty >= ONSET_SYSTEMATIC_SIGMA
+    # the statistical part falls by sqrt(7), the systematic one stays: at least the systematic, and
+    # no more than sqrt(7) below the one pass's (rounding of the quadrature sum: 1e-12 m)
+    assert seven.uncertainty >= ONSET_SYSTEMATIC_SIGMA - 1e-12
+    assert seven.uncertainty >= one.uncertainty / np.sqrt(7.0) - 1e-12
+
+
+def test_a_lock_whose_approach_does_not_rise_stays_on_f_of_x():
+    """A releasing-like lock: F^ flat (+-5 mN of noise) over the 0.2 mm approach, then 2e4 N/m.  A
+    breakpoint stating 10 N/m before it (2 mN over the window, below twice the 5 mN scatter) gives
+    F^ nothing to order the approach by: lock_on_force keeps the F^(X) location with
+    UNREFINED_LOCK_SIGMA (three such twin locks came out up to 44 um off when refined)."""
+    from sensgrip.estimation.pose import LOCK_APPROACH_RISE, UNREFINED_LOCK_SIGMA, lock_on_force
+
+    x = np.linspace(5.2e-3, 5.55e-3, 20_000)
+    f = 2.0 + 2e4 * np.maximum(x - 5.5e-3, 0.0) + np.random.default_rng(9).normal(0.0, 5e-3, x.size)
+    bp = (5.5e-3, 1.4e-6, 10.0, 2e4)
+    assert 10.0 * 0.2e-3 < LOCK_APPROACH_RISE * 5e-3  # the case the rule is for
+    assert lock_on_force(f, x, bp) == (5.5e-3, UNREFINED_LOCK_SIGMA, 10.0, 2e4)

@@ -46,7 +46,8 @@ of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interva
 1-sigma interval is where the residual sum of squares exceeds its minimum by one residual
 variance, the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the
 residuals (the errors of neighbouring bins are correlated: encoder periodic error, amplifier
-gain pattern), and never below the grid's ``BIN_STEP / sqrt(12)``.  (A global segmentation,
+gain pattern), and never below the grid's ``BIN_STEP / sqrt(12)``; a systematic 1-sigma is added
+to it (Uncertainty, below).  (A global segmentation,
 greedy binary splits of F^(X) with polynomial segments and the Bayesian information criterion,
 was tried first and rejected: the smooth, non-polynomial free-gripper curve and the amplifier's
 gain pattern bought spurious breakpoints on most logs.)
@@ -63,25 +64,48 @@ Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
 first distal breakpoint to the next one, when the data reach it.
 
-Figures (``python benchmarks/estimation_figures.py``, 20 seeds, 88-94 mm, both paths, against
-the encoder's reading at the twin's first touch; the final run of the stop that added
-:func:`lock_on_force`, after the twin's per-run noise): half contact 4.4 um median (worst 15 um),
-full contact 3.0 um (worst 41 um; located on F^(X) alone it was 15-35 um off on a quarter of the
-locks); on the stress twin half contact 7.5 um (worst 46 um), full contact 3.4 um (worst 20 um).
-Against the twin's true X the breakpoint onsets are within 5.4 um (median; worst 43.5 um).  The
-worst full contacts are releasing ones on 92 mm (seeds 4-6: -41, -21, -21 um; the last two are
-locks F^(X) keeps, F^ dipping before the lift-off, now stated with :data:`UNREFINED_LOCK_SIGMA`
-instead of the profile's 1.4 um): with the twin's hinge creep switched off
-(``Imperfections(creep_fraction=0)``, same seeds) they are -7, -2 and -1 um, so the hinges
-creeping while the grasp is locked bend F^ on the release, which the hinge model does not hold.
-Releasing half contacts on 94 mm sit 13-15 um late with a stated 2-5 um (creep again,
-suspected; not yet in the sigma).  The
-half-contact onsets lie ~4 um after the first sample of contact force, a bias of the twin's own
-force: on its noise-free true F and true X (seed 0, 88 / 90 / 94 mm) the drive force keeps the
-free slope for the first 5-9 um after the touch and the detector finds the kink there (not the
-disk law's rounding: a 100 times shorter ``disk_transition`` leaves it unchanged; the cause is
-not identified).  The regression absorbs a common bias; the model's inverse reads it as 10-20 um
-of diameter.
+Uncertainty: the stated 1-sigma of a breakpoint onset is the profile's statistical one and a
+systematic one in quadrature, :data:`ONSET_SYSTEMATIC_SIGMA` (6 um: the detector's own offset
+from the first touch on the twin's noise-free F and X, where the profile has no noise left to
+see) or, for a lock that :func:`lock_on_force` could not refine, :data:`UNREFINED_LOCK_SIGMA`.
+Over a log's passes only the statistical part averages down: the systematic part repeats pass
+to pass (the detector's offset; the hinges' creep while the grasp is locked, which the twin
+repeats on every period), so 14 passes of one grasp state no less than one pass's systematic
+1-sigma (before, the tiled 92 mm reference log stated its releasing lock at 5.3 um, a 20 um
+systematic divided by the square root of the passes).  The threshold method's
+``interval / sqrt(12)`` is systematic in the same sense (a kink crosses the level at the same X
+on every pass); its statistical part is the passes' spread.
+
+Figures (default twin, 20 seeds, 88-94 mm, both paths, half and full contact, 240 onsets, against
+the twin's true X at the first touch; ``python benchmarks/estimation_figures.py``): 5.3 um
+median, worst 18.6 um, 100 % within the stated 2 sigma (82 % within 1 sigma: on the safe side).
+Before this stop: 5.4 um, worst 43.5 um, 80 % within 2 sigma, 68 % within 1 (half contacts on
+92-94 mm stated 1.4-5 um against 5-14 um errors).  On the stress twin 5.7 um median, worst
+39 um, 89 % within 2 sigma (63 % before): its misses are half contacts on 88-90 mm, 15-39 um
+late on both paths of the same seeds, the encoder's other periodic-error phases bending F^(X)
+over the kink, which the profile cannot tell from the kink.
+
+The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
+then stays flat or dips over the last 0.1 mm before the distal lift-off.  Where it still rises
+by a few mN (below its scatter) X(F^) has nothing to stand on: three such locks (92 mm, seeds
+4, 7, 13) came out -43.5, +11, +0.5 um with a stated 20-69 um; they now keep the F^(X)
+location (+0.5, +10.5, +2.3 um; :data:`LOCK_APPROACH_RISE`).  What is left is the F^(X) hinge
+of a releasing lock, whose closed side holds only 48-67 um of travel on 92 mm: the hinge may
+not sit closer than :data:`MIN_SEGMENT_BINS` bins (50 um) to the closed end, and the lift-off
+lies 39-61 um from it (errors -19 to +11 um, within the stated ~20 um).  Two model-free
+corrections were measured on all 40 releasing locks and rejected: a shorter closed side (3 bins)
+put the 92 mm locks 10-28 um late (the bins at the closed end mix the turning point's samples);
+shifting the clamping lock by the creep the locked segment shows (the releasing lock line X(F^)
+at the clamping lock's force) fixed seeds 5 and 6 (-11, -19 -> +14, +4 um) but moved others
+as much the other way (rms 8.6 um against 7.4 um; worst 19.2 um).  With the twin's creep
+switched off (``Imperfections(creep_fraction=0)``) the worst releasing locks were -7, -2, -1 um
+(the previous stop).  The half-contact onsets lie ~4 um after the first sample of contact
+force, a bias of the twin's own force: on its noise-free true F and true X (seeds 0-5, 88-94 mm)
+the drive force keeps the free slope for the first 5-9 um after the touch and the detector
+finds the kink there (not the disk law's rounding: a 100 times shorter ``disk_transition``
+leaves it unchanged; the cause is not identified); it is in :data:`ONSET_SYSTEMATIC_SIGMA`,
+not corrected (a constant taken from the twin).  The regression absorbs a common bias; the
+model's inverse reads it as 10-20 um of diameter.
 
 Streaming: every function takes the samples of one path as arrays and keeps no state, so a
 monitor can call it on the window gathered so far.
@@ -118,6 +142,8 @@ __all__ = [
     "FULL_CONTACT_RATIO",
     "LOCAL_SPAN_WINDOWS",
     "UNREFINED_LOCK_SIGMA",
+    "ONSET_SYSTEMATIC_SIGMA",
+    "LOCK_APPROACH_RISE",
     "FULL_CONTACT_THRESHOLD",
     "METHODS",
     "ContactOnset",
@@ -339,25 +365,33 @@ def detect_contact(force: ArrayLike, position: ArrayLike, interval: float = 0.2e
     return None if j is None else float(res.x[order][j])
 
 
+#: one onset of one branch: (pose, x [m], statistical 1-sigma [m], systematic 1-sigma [m]); the
+#: systematic part repeats pass to pass and is not averaged down over a log's passes (_combine)
+_Found = tuple[Pose, float, float, float]
+
+
 def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float, *,
-                    full_only: bool = False) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion]]:
+                    full_only: bool = False) -> tuple[list[_Found], list[TransitionRegion]]:
     order = np.argsort(x, kind="stable")
     xs, fs = x[order], f[order]
     # eq 21 on the X-sorted path (its endpoints are first passages of X, so sorting is its own branch)
     res = drive_stiffness(fs, xs, interval, direction=BranchDirection.CLAMPING)
     xk, kk = res.x, res.k
+    # a crossing somewhere inside the interval: the same kink crosses at the same place on every
+    # pass, so this 1-sigma is systematic (not averaged over passes); the statistical part is the
+    # passes' spread (_combine)
     sigma = interval / math.sqrt(12.0)
-    found: list[tuple[Pose, float, float]] = []
+    found: list[_Found] = []
     # the open end of the path (turning point, slow travel) holds no contact: skip one interval of it
     if full_only:  # a branch that started in half contact
         j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
-        return ([] if j2 is None else [(Pose.FULL_CONTACT, float(xk[j2]), sigma)]), []
+        return ([] if j2 is None else [(Pose.FULL_CONTACT, float(xk[j2]), 0.0, sigma)]), []
     j = _rising_crossing(xk, kk, CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
     if j is not None:
-        found.append((Pose.HALF_CONTACT, float(xk[j]), sigma))
+        found.append((Pose.HALF_CONTACT, float(xk[j]), 0.0, sigma))
         j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xk[j]))
         if j2 is not None:
-            found.append((Pose.FULL_CONTACT, float(xk[j2]), sigma))
+            found.append((Pose.FULL_CONTACT, float(xk[j2]), 0.0, sigma))
     return found, []
 
 
@@ -390,6 +424,19 @@ SIGNIFICANCE_Z = 6.0
 #: the closed side holds too few displacement bins), and two releasing locks of 92 mm, kept there
 #: because F^ dips before the lift-off, were 21 um off with the profile's 1.4 um
 UNREFINED_LOCK_SIGMA = 20e-6
+#: systematic 1-sigma of a breakpoint onset [m], added in quadrature to the profile's statistical
+#: one and never averaged over a log's passes (it repeats pass to pass): the detector's own offset
+#: from the first touch on the twin's noise-free true F and true X, where no noise is left to
+#: profile, is 5.9 um rms (60 onsets, seeds 0-5, 88-94 mm, both paths, half and full contact;
+#: 5.5 um mean late on half contacts: the drive force keeps the free slope for the first
+#: micrometres after the touch; ``python benchmarks/onset_systematic.py``)
+ONSET_SYSTEMATIC_SIGMA = 6e-6
+#: a lock is refined on X(F^) only when F^ rises over the ``window`` of approach by more than this
+#: many times its residual scatter about the approach line [-]: below, F^ does not order the
+#: approach's samples in X and the X(F^) grid is noise (three releasing 92 mm locks, seeds 4, 7,
+#: 13, whose F^ rose 2-4 mN against a 5-6 mN scatter, the hinges having crept while the grasp was
+#: locked, came out -44 to +11 um with a stated 20-69 um; every other lock rose >= 43 mN)
+LOCK_APPROACH_RISE = 2.0
 #: half-width of the neighbourhood whose spread of delta a candidate must also stand above, in
 #: windows (``interval``) [-]: 5 windows (1 mm at 0.2 mm) hold four periods of the encoder's
 #: slowest line (0.25 mm) yet stay inside a pose (the second finger's contact, 0.7-0.8 mm away,
@@ -397,8 +444,8 @@ UNREFINED_LOCK_SIGMA = 20e-6
 LOCAL_SPAN_WINDOWS = 5
 
 
-def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int,
+                   min_closed: int = MIN_SEGMENT_BINS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
     Returns (candidate bin indices, RSS per candidate, delta per candidate).  All normal-equation
@@ -415,7 +462,7 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:]
     yy = float(np.sum(ws * ys * ys))
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
-    cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
+    cand = np.arange(MIN_SEGMENT_BINS, us.size - min_closed)
     if cand.size == 0:
         return cand + lo, np.full(0, np.inf), np.zeros(0)
     suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
@@ -524,9 +571,12 @@ def _lag1(r: np.ndarray) -> float:
     return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
 
 
-def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
-    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
-    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi)
+def _refine(b: _Bins, lo: int, hi: int, min_closed: int = MIN_SEGMENT_BINS) -> tuple[float, float, float, float, float]:
+    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after).
+
+    ``min_closed``: fewest bins the hinge leaves on its closed side (``MIN_SEGMENT_BINS`` unless
+    a lock is located on F^(X), :func:`lock_on_force`)."""
+    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi, min_closed)
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
@@ -616,11 +666,14 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     before the first location to ``window / BIN_STEP`` bins beyond it, and the onset is the line's X at ``F_k``, with
     the profile's 1-sigma in F times the approach's dX/dF (never below ``BIN_STEP / sqrt(12)``).
 
-    The first location is kept when the stiffness before it is not positive (no grid for F^;
-    on the twin a releasing path's F^ dips before the lift-off), when the refined one is not a
-    lock (X(F^) must flatten, ``delta < 0``) or when it lies farther than ``window`` from the
-    first; its 1-sigma is then at least :data:`UNREFINED_LOCK_SIGMA`, the known error of a lock
-    located on F^(X) (it kept the profile's 1.4 um grid floor where it was 21 um off).
+    The first location is kept when F^ does not rise over the approach by more than
+    :data:`LOCK_APPROACH_RISE` times its scatter about the approach line (no grid for F^: on the
+    twin a releasing path's F^ stays flat or dips before the lift-off, the hinges having crept
+    while the grasp was locked), when the refined one is not a lock (X(F^) must flatten,
+    ``delta < 0``) or when it lies farther than ``window`` from the first; its 1-sigma is then at
+    least :data:`UNREFINED_LOCK_SIGMA`, the known error of a lock located on F^(X) (it kept the
+    profile's 1.4 um grid floor where it was 21 um off).  Neither 1-sigma holds the detector's
+    systematic offset (:data:`ONSET_SYSTEMATIC_SIGMA`), which :func:`detect_contact_onsets` adds.
     """
     owner = "lock_on_force"
     f = as_signal(owner, "force", force, "N", min_samples=2)
@@ -631,11 +684,35 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
         raise InputError(f"{owner}: breakpoint must be 4 finite numbers (x [m], sigma [m], stiffness before, "
                          f"after [N/m]) as path_breakpoints gives them, got {breakpoint!r}")
     x_b, s_b, k_before, k_after = (float(v) for v in breakpoint)
-    unrefined = (x_b, max(s_b, UNREFINED_LOCK_SIGMA), k_before, k_after)
+    x_lock, sigma, refined = _lock_on_force(f, x, x_b, s_b, k_before, window)
+    return x_lock, (sigma if refined else max(sigma, UNREFINED_LOCK_SIGMA)), k_before, k_after
+
+
+def _approach_rises(f: np.ndarray, x: np.ndarray, x_b: float, k_before: float, window: float) -> bool:
+    """Whether F^ rises over the approach to a lock at ``x_b`` by more than LOCK_APPROACH_RISE times
+    its scatter about the approach's straight line (the samples from ``window`` before the lock to
+    MIN_SEGMENT_BINS bins short of it, clear of a location a few bins off)."""
+    if not k_before > 0.0:
+        return False
+    m = (x >= x_b - window) & (x <= x_b - MIN_SEGMENT_BINS * BIN_STEP)
+    if np.count_nonzero(m) < 3:
+        return False
+    xm, fm = x[m], f[m]
+    xc = xm - xm.mean()
+    sxx = float(xc @ xc)
+    if sxx <= 0.0:
+        return False
+    resid = fm - fm.mean() - (float(xc @ fm) / sxx) * xc
+    return k_before * window > LOCK_APPROACH_RISE * float(np.std(resid))
+
+
+def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, k_before: float,
+                   window: float) -> tuple[float, float, bool]:
+    """:func:`lock_on_force` on validated arrays: (x [m], statistical 1-sigma [m], refined)."""
     sel = x >= x_b - window
-    # no positive approach stiffness to grid F^ on (a dip of F^ before the lock), or too few samples
-    if not k_before > 0.0 or np.count_nonzero(sel) < 4 * MIN_SEGMENT_BINS:
-        return unrefined
+    # F^ too flat over the approach to grid it (module notes), or too few samples
+    if np.count_nonzero(sel) < 4 * MIN_SEGMENT_BINS or not _approach_rises(f, x, x_b, k_before, window):
+        return x_b, s_b, False
     step_f = BIN_STEP * k_before  # [N] one bin of the approach's displacement grid
     b = _bin_path(x[sel], f[sel], step_f)  # coordinate F^ (u), value X (y)
     half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
@@ -645,44 +722,51 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     j_b = int(np.searchsorted(np.maximum.accumulate(b.y), x_b))
     lo, hi = 0, min(j_b + half_bins, b.u.size)
     if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
-        return unrefined
+        return x_b, s_b, False
     c, su, delta, dxdu, _ = _refine(b, lo, hi)
     beta, _ = _hinge_fit(b, lo, hi, c)
     x_lock = float(beta[0] + beta[1] * c)
     if not (delta < 0.0 and dxdu > 0.0 and abs(x_lock - x_b) <= window):
-        return unrefined
-    sigma = max(dxdu * su, BIN_STEP / math.sqrt(12.0))
-    return x_lock, float(sigma), k_before, k_after
+        return x_b, s_b, False
+    return x_lock, float(max(dxdu * su, BIN_STEP / math.sqrt(12.0))), True
 
 
 def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool,
                      k_free_known: float | None = None
-                     ) -> tuple[list[tuple[Pose, float, float]], list[TransitionRegion], float]:
+                     ) -> tuple[list[_Found], list[TransitionRegion], float]:
     """Onsets and regions of one branch; with ``k_free_known`` the branch started part-way in
-    contact (after the path's half-contact onset), and only its full-contact onset is sought."""
+    contact (after the path's half-contact onset), and only its full-contact onset is sought.
+
+    Each onset carries the profile's statistical 1-sigma and a systematic one: the detector's own
+    offset, :data:`ONSET_SYSTEMATIC_SIGMA`, or :data:`UNREFINED_LOCK_SIGMA` for a lock that
+    :func:`lock_on_force` could not refine (the known error of a lock located on F^(X))."""
     contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
+
+    def lock(bp: tuple[float, float, float, float]) -> _Found:
+        x_lock, sigma, refined = _lock_on_force(f, x, bp[0], bp[1], bp[2], window)
+        return Pose.FULL_CONTACT, x_lock, sigma, ONSET_SYSTEMATIC_SIGMA if refined else UNREFINED_LOCK_SIGMA
+
     if k_free_known is not None:
         full = next((bp for bp in contacts if bp[3] > FULL_CONTACT_RATIO * k_free_known), None)
-        full = None if full is None else lock_on_force(f, x, full, window=window)
-        return ([] if full is None else [(Pose.FULL_CONTACT, full[0], full[1])]), [], k_free_known
+        return ([] if full is None else [lock(full)]), [], k_free_known
     if not contacts:
         return [], [], k_free
     first = contacts[0]
     if not math.isfinite(k_free) or k_free <= 0.0:
         k_free = max(first[2], 1e-9)
-    found = [(Pose.HALF_CONTACT, first[0], first[1])]
+    found: list[_Found] = [(Pose.HALF_CONTACT, first[0], first[1], ONSET_SYSTEMATIC_SIGMA)]
     regions: list[TransitionRegion] = []
     j_full = next((j for j, bp in enumerate(contacts) if j > 0 and bp[3] > FULL_CONTACT_RATIO * k_free), None)
     # the lock located on X(F^) (lock_on_force); the other breakpoints are named by their order
-    full = None if j_full is None else lock_on_force(f, x, contacts[j_full], window=window)
+    full = None if j_full is None else lock(contacts[j_full])
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
     if half_rest:
         regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0]))
     if full is not None:
-        found.append((Pose.FULL_CONTACT, full[0], full[1]))
-        after = [bp for bp in contacts[j_full + 1:] if bp[0] > full[0]]
+        found.append(full)
+        after = [bp for bp in contacts[j_full + 1:] if bp[0] > full[1]]
         if after:
-            regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[0], after[0][0]))
+            regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[1], after[0][0]))
     return found, regions, k_free
 
 
@@ -723,26 +807,34 @@ def _is_path_code(codes: np.ndarray) -> bool:
                for blk in (codes[a:a + _SCAN_BLOCK] for a in range(0, codes.size, _SCAN_BLOCK)))
 
 
-def _collect(found: list[tuple[Pose, float, float]], regs: list[TransitionRegion], a: int, b: int,
-             xs: np.ndarray, code: int, per_path: dict[int, dict[Pose, list[tuple[float, float]]]],
+def _collect(found: list[_Found], regs: list[TransitionRegion], a: int, b: int,
+             xs: np.ndarray, code: int, per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]],
              crossing: dict[tuple[int, Pose], int], ends: dict[tuple[int, Pose], list[float]]) -> None:
-    for pz, xo, sig in found:
-        per_path[code].setdefault(pz, []).append((xo, sig))
+    for pz, xo, sig, sys_sig in found:
+        per_path[code].setdefault(pz, []).append((xo, sig, sys_sig))
         crossing.setdefault((code, pz), _onset_sample(np.arange(a, b), xs, xo, code))
     for rg in regs:
         ends.setdefault((code, rg.pose), []).append(rg.x_end)
 
 
-def _combine(values: list[tuple[float, float]]) -> tuple[float, float]:
-    """Inverse-variance mean of (x, sigma) pairs; the sigma is not below the spread's standard error."""
-    x = np.array([v for v, _ in values])
-    s = np.array([max(e, 1e-12) for _, e in values])
+def _combine(values: list[tuple[float, float, float]]) -> tuple[float, float]:
+    """Mean and 1-sigma of one onset over a path's passes, from (x, statistical, systematic 1-sigma).
+
+    The mean weighs the passes by their statistical variance.  Its statistical 1-sigma falls
+    with the passes and is not below the spread's standard error; the systematic one does not
+    fall (an error that repeats pass to pass - the detector's offset, the hinges' creep while the
+    grasp is locked - is shared by every pass), so it enters as the same weighted mean of the
+    passes' systematic 1-sigmas, in quadrature.
+    """
+    x = np.array([v for v, _, _ in values])
+    s = np.array([max(e, 1e-12) for _, e, _ in values])
+    sys_sig = np.array([e for _, _, e in values])
     w = 1.0 / s**2
     mean = float(np.sum(w * x) / np.sum(w))
     sigma = math.sqrt(1.0 / float(np.sum(w)))
     if x.size > 1:
         sigma = max(sigma, float(np.std(x, ddof=1)) / math.sqrt(x.size))
-    return mean, sigma
+    return mean, math.hypot(sigma, float(np.sum(w * sys_sig) / np.sum(w)))
 
 
 def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
@@ -755,8 +847,10 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     of Experiment 2 starts and ends at the bias current 0.5 A: its clamping passes are both
     partial, and a clamping contact beyond X(0.5 A) is then not detected; record 1.5 periods.
     Joining the two partial passes was tried and rejected: the hinge creep drifts over the
-    first seconds of a log, and the joined pass showed false kinks at the join.)  The onsets of a path are the inverse-variance means
-    over its searched branches, and every sample of the path is classified by them.
+    first seconds of a log, and the joined pass showed false kinks at the join.)  The onsets of a
+    path are the inverse-variance means over its searched branches, with the statistical 1-sigma
+    averaged down and the systematic one not (module notes, Uncertainty), and every sample of
+    the path is classified by them.
 
     Parameters
     ----------
@@ -792,7 +886,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
     codes = codes.astype(np.int64, copy=False)  # PoseResult copies it (it may be the caller's)
     x_open = float(np.min(x))
-    per_path: dict[int, dict[Pose, list[tuple[float, float]]]] = {1: {}, -1: {}}
+    per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[float]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
