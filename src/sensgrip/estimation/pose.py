@@ -830,7 +830,8 @@ def _combine(values: list[tuple[float, float, float]]) -> tuple[float, float]:
     s = np.array([max(e, 1e-12) for _, e, _ in values])
     sys_sig = np.array([e for _, _, e in values])
     w = 1.0 / s**2
-    mean = float(np.sum(w * x) / np.sum(w))
+    # about the first pass's value: passes that agree (a tiled log) give it back exactly, whatever the weights
+    mean = float(x[0] + np.sum(w * (x - x[0])) / np.sum(w))
     sigma = math.sqrt(1.0 / float(np.sum(w)))
     if x.size > 1:
         sigma = max(sigma, float(np.std(x, ddof=1)) / math.sqrt(x.size))
