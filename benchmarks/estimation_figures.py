@@ -297,6 +297,8 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     errs_reading: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
     errs_pose: dict[str, dict[str, list[float]]] = {m: {"half": [], "full": []} for m in errs}  # against the reading
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
+    # |detected - true| <= 2 stated sigma, per path (the stated sigma's honesty)
+    covered: dict[str, dict[str, list[bool]]] = {m: {p.value: [] for p in Path} for m in errs}
     for d in ONSET_DISKS_MM:
         log = logs[d]
         x = log.channel("x_act_m")
@@ -318,11 +320,13 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                     missed[method] += 1
                     continue
                 errs[method].append(abs(o.x - tv))
+                covered[method][key[1].value].append(abs(o.x - tv) <= 2.0 * o.uncertainty)
                 errs_reading[method].append(abs(o.x - truth_reading[key]))
                 errs_pose[method]["half" if key[0] == Pose.HALF_CONTACT else "full"].append(
                     abs(o.x - truth_reading[key]))
     out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
     out["onset_err_pose"] = errs_pose
+    out["onset_covered"] = covered
     # diameter (model) and contact forces, on every disk
     model = GripperModel(load_design("nylon"))
     diam: dict[float, dict[str, Any]] = {}
@@ -477,6 +481,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
             "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {share:.0%} within target; {miss} missed / false",
             f"<= {t['onset'] / MM:.2f} mm", bool(e) and max(e) <= t["onset"] and miss == 0)
+        cover = {p: [c for s in per_seed for c in s["onset_covered"][method][p]] for p in ("clamping", "releasing")}
+        row("  within the stated 2 sigma of the true X (clamping; releasing)", "-",
+            "; ".join(f"{np.mean(c):.0%} of {len(c)}" if c else "-" for c in cover.values()), "about 95 %", None)
         er = [v for s in per_seed for v in s["onset_err_reading"][method]]
         share = float(np.mean(np.array(er) <= t["onset"])) if er else 0.0
         row(f"  the same against the encoder's reading at the true touch (the reading's run-to-run zero cancels)",

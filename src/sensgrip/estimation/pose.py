@@ -78,12 +78,13 @@ on every pass); its statistical part is the passes' spread.
 
 Figures (default twin, 20 seeds, 88-94 mm, both paths, half and full contact, 240 onsets, against
 the twin's true X at the first touch; ``python benchmarks/estimation_figures.py``): 5.3 um
-median, worst 18.6 um, 100 % within the stated 2 sigma (82 % within 1 sigma: on the safe side).
-Before this stop: 5.4 um, worst 43.5 um, 80 % within 2 sigma, 68 % within 1 (half contacts on
-92-94 mm stated 1.4-5 um against 5-14 um errors).  On the stress twin 5.7 um median, worst
-39 um, 89 % within 2 sigma (63 % before): its misses are half contacts on 88-90 mm, 15-39 um
-late on both paths of the same seeds, the encoder's other periodic-error phases bending F^(X)
-over the kink, which the profile cannot tell from the kink.
+median, worst 18.6 um; within the stated 2 sigma 100 % of the clamping and 99 % of the
+releasing onsets (120 each; 82 % of all within 1 sigma: on the safe side).  Before this stop:
+5.4 um, worst 43.5 um, 80 % within 2 sigma, 68 % within 1 (half contacts on 92-94 mm stated
+1.4-5 um against 5-14 um errors).  On the stress twin 5.7 um median, worst 39 um, 88 % / 90 %
+within 2 sigma (63 % before): its misses are half contacts on 88-90 mm, 15-39 um late on both
+paths of the same seeds, the encoder's other periodic-error phases bending F^(X) over the kink,
+which the profile cannot tell from the kink.
 
 The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
 then stays flat or dips over the last 0.1 mm before the distal lift-off.  Where it still rises
