@@ -22,6 +22,17 @@ is read here to split its error d_model - d_eff into (X in slider travel, d = D_
 
 Then the same with one twin imperfection switched off (:class:`sensgrip.twin.Imperfections`):
 the disk's placement (``disk_placement_std = 0``) and the hinge creep (``creep_fraction = 0``).
+
+What separates the relaxation (default twin only): the clamp/release shift of the half-contact
+onsets ``X_r - X_c`` is the creep's change between the two moments and needs no F̂; given tau it
+gives the offset at the clamping onset without beta
+(:func:`sensgrip.estimation.relaxation.offset_from_onset_shift`, rested hinges at the log's
+start).  It is read here with three taus: the twin's own (what a known relaxation time would
+buy; truth, benchmark only), the log's own free-path fit's (what one log gives), and one pooled
+from the *other* seeds' grasps of the same gripper by
+:func:`sensgrip.estimation.hysteresis.fit_relaxation` (leave one seed out: the twin's creep law is
+the same on every seed, as a rig's is on its logs; no diameters are used) - each with the
+diameter it gives.
 """
 
 from __future__ import annotations
@@ -43,9 +54,11 @@ import estimation_figures as ef  # noqa: E402 - the same rig calibration and tru
 from sensgrip.backends.twin import TwinBackend  # noqa: E402
 from sensgrip.design.loader import load_design  # noqa: E402
 from sensgrip.devices.encoder import periodic_error  # noqa: E402
-from sensgrip.errors import ObjectSizeError  # noqa: E402
+from sensgrip.errors import InputError, ObjectSizeError  # noqa: E402
 from sensgrip.estimation.analyze import analyze  # noqa: E402
+from sensgrip.estimation.hysteresis import fit_relaxation  # noqa: E402
 from sensgrip.estimation.pose import Path, Pose, label_paths  # noqa: E402
+from sensgrip.estimation.relaxation import offset_from_onset_shift  # noqa: E402
 from sensgrip.estimation.size import diameter_from_model  # noqa: E402
 from sensgrip.experiments import Grasp, run  # noqa: E402
 from sensgrip.mechanics import GripperModel  # noqa: E402
@@ -87,6 +100,14 @@ def one_seed(args: tuple[str, int]) -> list[dict[str, Any]]:
         except ObjectSizeError:
             d_true = None
         relax = res.relaxation_at_onset
+        release = res.pose.onset(Pose.HALF_CONTACT, Path.RELEASING)
+        shift = None
+        if release is not None and variant == "default":
+            shift = {"t": log.channel("t_s"), "x": x, "onsets": res.pose.onsets, "clamp": onset, "release": release,
+                     "onset_sigma": onset.uncertainty, "creep_release": float(creep[release.index]),
+                     "fit_tau": None if res.relaxation is None else res.relaxation.time_constant,
+                     "fit_tau_sigma": None if res.relaxation is None else
+                     res.relaxation.time_constant * float(np.sqrt(res.relaxation.covariance[3][3]))}
         rows.append({
             "seed": seed, "disk": d, "missing": False,
             "err": res.diameter.diameter - eff, "sigma": res.diameter.uncertainty,
@@ -97,6 +118,7 @@ def one_seed(args: tuple[str, int]) -> list[dict[str, Any]]:
             "relax_sigma": None if relax is None else relax[1],
             "model_true": None if d_true is None else d_true - eff,
             "lateral": float(log.ground_truth_metadata()["disk"]["placement_lateral_m"]),
+            "creep_onset": float(creep[onset.index]), "eff": eff, "shift": shift,
         })
     return rows
 
@@ -143,6 +165,76 @@ def report(variant: str, rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+def _shift_offset(r: dict[str, Any], tau: float, tau_sigma: float) -> tuple[float, float] | None:
+    """The offset at the clamping onset from the clamp/release shift with ``tau`` [m], or None if refused."""
+    sh = r["shift"]
+    c, rel = sh["clamp"], sh["release"]
+    try:
+        got = offset_from_onset_shift(sh["t"], sh["x"], c.index, rel.index, rel.x - c.x,
+                                      float(np.hypot(c.uncertainty, rel.uncertainty)), tau, tau_sigma)
+    except InputError:
+        return None
+    return got.offset, got.uncertainty
+
+
+def shift_report(rows: list[dict[str, Any]], model: GripperModel) -> list[str]:
+    """The rows of the onset-shift offset (module notes): three taus, offsets and diameters."""
+    ok = [r for r in rows if not r["missing"] and r["shift"] is not None]
+    if not ok:
+        return []
+    tau_twin = Imperfections().creep_time_constant
+    out = [f"\n## what separates the relaxation: the clamp/release shift of the half-contact onsets "
+           f"(default twin, {len(ok)} logs)\n", "| term | median (worst) | within 2 sigma |", "|---|---|---|"]
+    meas = [(r["shift"]["release"].x - r["shift"]["clamp"].x) - (r["shift"]["creep_release"] - r["creep_onset"])
+            for r in ok]
+    out.append(f"| shift X_r - X_c - the creep's change between the onsets [um of X] | {_mw(meas)} | - |")
+    pooled: dict[int, tuple[float, float]] = {}
+    for seed in sorted({r["seed"] for r in ok}):
+        others = [r for r in ok if r["seed"] != seed]
+        if len({r["seed"] for r in others}) < 2:
+            continue
+        fit = fit_relaxation([(r["shift"]["t"], r["shift"]["x"], r["shift"]["onsets"]) for r in others])
+        # tau's 1-sigma is not part of RelaxationFit: the pooled fits' spread over the folds stands in
+        pooled[seed] = (fit.time_constant, 0.0)
+    if pooled:
+        spread = float(np.std([v[0] for v in pooled.values()]))
+        pooled = {k: (v[0], spread) for k, v in pooled.items()}
+    choices = {"the twin's tau (oracle)": lambda r: (tau_twin, 0.0),
+               "the log's own free-path fit's tau": lambda r: (r["shift"]["fit_tau"], r["shift"]["fit_tau_sigma"])
+               if r["shift"]["fit_tau"] is not None else None,
+               "tau pooled from the other seeds' grasps": lambda r: pooled.get(r["seed"])}
+    for name, pick in choices.items():
+        offs, dia, cover = [], [], []
+        for r in ok:
+            tau = pick(r)
+            got = None if tau is None else _shift_offset(r, *tau)
+            if got is None:
+                continue
+            offs.append(got[0] - r["creep_onset"])
+            c = r["shift"]["clamp"]
+            try:
+                d = diameter_from_model(c.x - got[0], float(np.hypot(c.uncertainty, got[1])), model)
+            except ObjectSizeError:
+                continue
+            if d.diameter is None:
+                continue
+            dia.append(d.diameter - r["eff"])
+            cover.append(abs(d.diameter - r["eff"]) <= 2 * d.uncertainty)
+        out.append(f"| offset from the shift with {name} - twin's creep [um of X] ({len(offs)} logs) | "
+                   f"{_mw(offs)} | - |")
+        out.append(f"|   its diameter, d - d_eff [um] | {_mw(dia)} | "
+                   f"{statistics.mean(cover) if cover else float('nan'):.0%} |")
+    if pooled:
+        taus = [v[0] for v in pooled.values()]
+        out.append(f"\npooled tau over the folds: median {statistics.median(taus):.2f} s, range {min(taus):.2f}-"
+                   f"{max(taus):.2f} s (the twin's {tau_twin:g} s)")
+    fit_taus = [r["shift"]["fit_tau"] for r in ok if r["shift"]["fit_tau"] is not None]
+    if fit_taus:
+        out.append(f"the logs' own free-path fits' tau: median {statistics.median(fit_taus):.2f} s, range "
+                   f"{min(fit_taus):.2f}-{max(fit_taus):.2f} s")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 seeds, the default twin only")
@@ -157,6 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     out = ["# what the model-based diameter's error is made of (issue 7 §4)"]
     for v in variants:
         out.extend(report(v, [r for (vv, _), rr in zip(tasks, results) if vv == v for r in rr]))
+    out.extend(shift_report([r for (vv, _), rr in zip(tasks, results) if vv == "default" for r in rr],
+                            GripperModel(load_design("nylon"))))
     print("\n".join(out))
     return 0
 

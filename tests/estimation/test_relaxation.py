@@ -12,7 +12,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.pose import Path, label_paths
-from sensgrip.estimation.relaxation import fit_free_relaxation, lowpass_zero_state
+from sensgrip.estimation.relaxation import fit_free_relaxation, lowpass_zero_state, offset_from_onset_shift
 from sensgrip.experiments import Grasp, run
 from sensgrip.mechanics import GripperModel, Pose
 from sensgrip.units import MM
@@ -93,6 +93,66 @@ def test_refuses_logs_that_cannot_tell_the_unknowns_apart(nylon):
     t_bad[10] += 3e-4
     with pytest.raises(InputError, match="uniformly spaced"):
         fit_free_relaxation(t_bad, x, force, np.ones(t.size, dtype=bool), nylon, label_paths(x))
+
+
+def _shift_log(beta: float, tau: float, u0: float):
+    """X = 1.5 - 1.5 cos(0.3 t) mm at 1 kHz; onsets of one touch at u_c = 2.4 mm in the model's frame,
+    where ``X - beta (u_0 e^(-t/tau) + L_tau[X])`` first crosses it on the second clamping pass and on
+    the first releasing pass."""
+    t = np.arange(0.0, 30.0, 1e-3)
+    x = 1.5 * MM - 1.5 * MM * np.cos(0.3 * t)
+    s = beta * (u0 * np.exp(-t / tau) + lowpass_zero_state(t, x, tau))
+    u = x - s
+    up = np.flatnonzero((u[1:] >= 2.4 * MM) & (u[:-1] < 2.4 * MM) & (t[1:] > 15.0))[0] + 1
+    down = np.flatnonzero((u[1:] < 2.4 * MM) & (u[:-1] >= 2.4 * MM))[0] + 1
+    return t, x, s, int(up), int(down)
+
+
+@pytest.mark.parametrize("u0", [0.0, 0.4 * MM])
+def test_the_onset_shift_gives_the_offset_it_was_made_with(u0):
+    """Two onsets of one touch, made by the law itself: with the true tau the offset at the clamping
+    onset comes back to round-off (1e-9 relative: the shift is taken at the same samples), and beta
+    with it - neither the force nor beta is given."""
+    t, x, s, up, down = _shift_log(0.12, 5.0, u0)
+    # X_r - X_c of onsets located exactly at u_c is the offsets' change
+    got = offset_from_onset_shift(t, x, up, down, float(s[down] - s[up]), 0.0, 5.0, initial_position=u0)
+    assert got.offset == pytest.approx(float(s[up]), rel=1e-9)
+    assert got.fraction == pytest.approx(0.12, rel=1e-9)
+    assert got.uncertainty == 0.0
+    # read at the onsets' samples instead, X moves by up to one sample step of travel past u_c
+    # (below 1.5 um at 0.3 rad/s), times a_c / (a_r - a_c) < 1 here
+    sampled = offset_from_onset_shift(t, x, up, down, float(x[down] - x[up]), 0.0, 5.0, initial_position=u0)
+    assert sampled.offset == pytest.approx(float(s[up]), abs=1.5e-6)
+
+
+def test_the_onset_shift_sigma_follows_its_two_sources():
+    """1-sigma: |a_c / (a_r - a_c)| per metre of shift sigma, and d s / d ln tau times sigma_tau / tau;
+    the two add in quadrature (a wrong tau moves the offset by what the stated tau sigma says,
+    checked by moving tau by one sigma: linear to 5 % over 2 % of tau)."""
+    t, x, s, up, down = _shift_log(0.12, 5.0, 0.0)
+    shift = float(x[down] - x[up])
+    only_shift = offset_from_onset_shift(t, x, up, down, shift, 2e-6, 5.0)
+    only_tau = offset_from_onset_shift(t, x, up, down, shift, 0.0, 5.0, 0.1)
+    both = offset_from_onset_shift(t, x, up, down, shift, 2e-6, 5.0, 0.1)
+    assert only_shift.uncertainty == pytest.approx(2e-6 * abs(only_shift.offset / shift), rel=1e-9)
+    assert both.uncertainty == pytest.approx(math.hypot(only_shift.uncertainty, only_tau.uncertainty), rel=1e-12)
+    moved = offset_from_onset_shift(t, x, up, down, shift, 0.0, 5.1)
+    assert abs(moved.offset - only_tau.offset) == pytest.approx(only_tau.uncertainty, rel=0.05)
+
+
+def test_the_onset_shift_refuses_what_it_cannot_read():
+    t, x, _, up, down = _shift_log(0.12, 5.0, 0.0)
+    shift = float(x[down] - x[up])
+    with pytest.raises(InputError, match="must be different samples"):
+        offset_from_onset_shift(t, x, up, up, shift, 0.0, 5.0)
+    with pytest.raises(InputError, match="release_index"):
+        offset_from_onset_shift(t, x, up, t.size, shift, 0.0, 5.0)
+    with pytest.raises(InputError, match="implies a relaxed fraction"):
+        offset_from_onset_shift(t, x, up, down, -shift, 0.0, 5.0)
+    with pytest.raises(InputError, match="time_constant"):
+        offset_from_onset_shift(t, x, up, down, shift, 0.0, 0.0)
+    with pytest.raises(InputError, match="same at both onsets"):
+        offset_from_onset_shift(t, np.zeros(t.size), up, down, shift, 0.0, 5.0)
 
 
 def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin_backend, calibration_log):

@@ -49,10 +49,37 @@ fixes ``beta omega tau / (1 + omega^2 tau^2)`` (seed 18: 0.056 against the twin'
 ``beta`` and ``tau`` apart (fitted 0.16 and 8.4 s against 0.12 and 5 s), and the offset at a
 touch needs both.  With the twin's creep switched off the fit still reports offsets of 22 um
 (median; worst 0.11 mm) from that error alone, 99 % within its stated 2 sigma
-(``python benchmarks/diameter_errors.py``, 20 seeds x 5 disks).  The clamp/release shift of the
-proximal onsets is no help: it is the hysteresis again (its error in the fit correlated 0.2
-with the error at the onset, measured once on 100 logs).  What would separate them is a second
-drive frequency, or a calibration whose slope error is below ~5 N/m.
+(``python benchmarks/diameter_errors.py``, 20 seeds x 5 disks).  What would separate them is a
+second drive frequency, or a calibration whose slope error is below ~5 N/m.
+
+What does and does not fix tau in one grasp log (measured on the 100 default-twin logs of
+``benchmarks/diameter_errors.py``, seeds 0-19 x 88/90/92/94/95 mm, with scratch variants of
+this fit; offset at the clamping onset against the twin's creep, this fit 13.3 um median, worst
+66 um):
+
+* the offset at the touch moves by ~0.1 mm per unit of ``ln tau`` when beta is refitted, and
+  knowing tau is nearly all that is missing: tau held at the twin's 5 s (u_0 = 0) gives 1.8 um
+  (worst 28 um);
+* the rested start (u_0 = 0, true on the twin) adds nothing (13.3 um, worst 72 um): the start
+  transient is in contact for disks of 92 mm and more, and elsewhere too short against F̂'s error;
+* a free force offset and slope let beta trade with them (0.2 mm median); a velocity term for
+  the stage damping's error (on seed 18 F̂ - F has +1.9 N s/m, -20 mN and +10 N/m on the free
+  path) takes the hysteresis with it (28 um, worst 0.13 mm); F̂'s error modes fitted as nuisance
+  parameters with their stated prior (generalised least squares, seeds 0 and 18 only) help
+  where the modes hold the error (seed 0: 5 um at most) and not on seed 18 (+30 to +79 um);
+* the clamp/release shift of the half-contact onsets ``X_r - X_c`` *is* F̂-free and is read to
+  2.5 um (worst 8 um) of the creep's change between the two onsets: the same touch in the model's
+  frame, so with tau known it gives the offset at the clamping onset without beta and without F̂
+  (:func:`offset_from_onset_shift`; with the twin's tau within 2 um, benchmark above).  It does
+  not give tau: matched against this fit's beta(tau) it gives 15 um (worst 75 um, the two
+  constraints cross at a shallow angle), with this fit's tau 12.5 um (worst 63 um), and
+  :func:`sensgrip.estimation.hysteresis.fit_relaxation` over many logs' shifts finds 3.3-7.4 s
+  per seed (5 disks) and 7.1 s pooled over 19 seeds (each disk's onsets sit at nearly one phase
+  of the sine: little lever on tau, and a few um of detector bias between the paths moves it).
+
+So one log at one frequency leaves tau to ~30 % (this fit's ``ln tau`` sigma is ~0.35); a tau
+known to ~5 % - a property of the printed hinges, measured once, e.g. with a second drive
+frequency or a step-and-hold - would bring the offset to a few micrometres through the shift.
 
 Samples used: the detected no-contact samples (``mask``), with a guard of travel
 (``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does
@@ -94,7 +121,14 @@ from sensgrip.errors import ConvergenceError, InputError, SolverError
 from sensgrip.estimation.force import SAMPLING_JITTER_RTOL
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
-from sensgrip.validation import as_signal, require_non_negative, require_positive, require_same_length
+from sensgrip.validation import (
+    as_signal,
+    require_integer,
+    require_non_negative,
+    require_number,
+    require_positive,
+    require_same_length,
+)
 
 __all__ = [
     "DEFAULT_GUARD",
@@ -105,7 +139,9 @@ __all__ = [
     "MIN_FIT_SAMPLES",
     "UNFITTED_RELAXATION_SIGMA",
     "fit_free_relaxation",
+    "OnsetShiftOffset",
     "lowpass_zero_state",
+    "offset_from_onset_shift",
     "uniform_log",
 ]
 
@@ -297,6 +333,123 @@ class FreeRelaxationFit:
         return {"fraction": self.fraction, "fraction_sigma": self.fraction_sigma,
                 "time_constant_s": self.time_constant, "initial_offset_m": self.fraction * self.initial_position,
                 "hinge_scale": self.hinge_scale, "residual_rms_n": self.residual_rms, "samples": self.samples}
+
+
+@dataclass(frozen=True, slots=True)
+class OnsetShiftOffset:
+    """The relaxation offset at a clamping onset read from the clamp/release shift (:func:`offset_from_onset_shift`).
+
+    Attributes
+    ----------
+    offset : float
+        ``s`` at the clamping onset [m].
+    uncertainty : float
+        Its 1-sigma from the shift's and the time constant's [m].
+    fraction : float
+        beta implied by the shift [-].
+    time_constant : float
+        The tau it was read with [s].
+    """
+
+    offset: float
+    uncertainty: float
+    fraction: float
+    time_constant: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.offset) and self.uncertainty >= 0.0 and 0.0 <= self.fraction <= _BETA_MAX
+                and self.time_constant > 0.0):
+            raise InputError(f"OnsetShiftOffset: a finite offset [m], uncertainty >= 0 [m], fraction in "
+                             f"[0, {_BETA_MAX}] and time_constant > 0 [s] expected, got {self.offset!r}, "
+                             f"{self.uncertainty!r}, "
+                             f"{self.fraction!r}, {self.time_constant!r}")
+
+
+def offset_from_onset_shift(t: Any, position: Any, clamp_index: int, release_index: int, shift: float,
+                            shift_sigma: float, time_constant: float, time_constant_sigma: float = 0.0, *,
+                            initial_position: float = 0.0) -> OnsetShiftOffset:
+    """The offset at a clamping half-contact onset from its shift to the releasing one, given tau (no F̂, no beta).
+
+    Both onsets are the same proximal touch of the same disk, so in the unrelaxed model's frame
+    they lie at one position ``u_c``: ``X_c = u_c + s(t_c)`` and ``X_r = u_c + s(t_r)``.  With
+    ``s = beta a(t)``, ``a = u_0 e^(-(t - t_0)/tau) + L_tau[X]`` (the module's law), the shift
+    ``X_r - X_c = beta (a(t_r) - a(t_c))`` fixes beta for the given tau, and
+
+        s(t_c) = (X_r - X_c) a(t_c) / (a(t_r) - a(t_c)).
+
+    The shift is read from the onsets alone (on the twin within 2.5 um median, worst 8 um, of
+    the creep's own change: ``python benchmarks/diameter_errors.py``), so F̂'s shared errors,
+    which limit :func:`fit_free_relaxation`, do not enter; beta is not needed either.  tau is:
+    ``s(t_c)`` moves by ~0.1 mm per unit of ``ln tau`` on the twin's grasps, and one
+    1.5-period log does not fix tau to better than ~30 % (module notes), so tau must come from
+    elsewhere - the relaxation time of the rig, e.g. :func:`sensgrip.estimation.hysteresis.fit_relaxation`
+    over many grasps of the same gripper (no diameters needed).
+
+    Parameters
+    ----------
+    t, position : array_like
+        The log's uniform sample times [s] and slider position [m] (its start is the origin of
+        ``u_0``).
+    clamp_index, release_index : int
+        Samples of the clamping and the releasing half-contact onsets.
+    shift, shift_sigma : float
+        ``X_r - X_c`` and its 1-sigma [m] (the onsets' positions, not their samples' readings).
+    time_constant, time_constant_sigma : float
+        tau and its 1-sigma [s].
+    initial_position : float
+        u_0 [m]: 0 for hinges rested at the encoder's zero (the unloaded gripper at zero current,
+        where the encoder is zeroed) before the log.
+
+    Returns
+    -------
+    OnsetShiftOffset
+
+    Raises
+    ------
+    InputError
+        Bad arrays or indices, the two onsets at one low-passed position (the shift then says
+        nothing of beta), or a shift that implies a beta outside [0, 0.9] (not relaxation: a
+        detector's error, or onsets of different contacts).
+    """
+    owner = "offset_from_onset_shift"
+    tt, x = uniform_log(owner, t, position)
+    n = tt.size
+    ic = require_integer(owner, "clamp_index", clamp_index, low=0, high=n - 1)
+    ir = require_integer(owner, "release_index", release_index, low=0, high=n - 1)
+    if ic == ir:
+        raise InputError(f"{owner}: clamp_index and release_index must be different samples, both are {ic}")
+    shift = require_number(owner, "shift", shift, "m")
+    shift_sigma = require_non_negative(owner, "shift_sigma", shift_sigma, "m")
+    tau = require_positive(owner, "time_constant", time_constant, "s")
+    tau_sigma = require_non_negative(owner, "time_constant_sigma", time_constant_sigma, "s")
+    u0 = require_number(owner, "initial_position", initial_position, "m")
+    last = max(ic, ir) + 1
+
+    def lag_pair(tau_: float) -> tuple[float, float]:
+        low = lowpass_zero_state(tt[:last], x[:last], tau_)
+        a_c_, a_r_ = (u0 * math.exp(-(tt[k] - tt[0]) / tau_) + float(low[k]) for k in (ic, ir))
+        return a_c_, a_r_
+
+    def offset(tau_: float) -> float:
+        a_c, a_r = lag_pair(tau_)
+        return shift * a_c / (a_r - a_c)
+
+    a_c, a_r = lag_pair(tau)
+    # a few nanometres of low-passed travel between the onsets: below any shift a detector reads
+    if abs(a_r - a_c) < 1e-9:
+        raise InputError(f"{owner}: the low-passed position is the same at both onsets ({a_c:.6g} m): the shift "
+                         "cannot tell the relaxed fraction")
+    beta = shift / (a_r - a_c)
+    if not 0.0 <= beta <= _BETA_MAX:
+        raise InputError(f"{owner}: the shift {shift:.4g} m implies a relaxed fraction {beta:.3g} at tau = "
+                         f"{tau:.3g} s, outside [0, {_BETA_MAX}]: not a relaxation (a detector's error, or onsets of "
+                         "different contacts)")
+    s = shift * a_c / (a_r - a_c)
+    # d s / d ln tau by a central difference (the low-pass is smooth in tau)
+    h = 1e-3
+    ds = (offset(tau * math.exp(h)) - offset(tau * math.exp(-h))) / (2 * h)
+    sigma = math.hypot(abs(a_c / (a_r - a_c)) * shift_sigma, ds * tau_sigma / tau)
+    return OnsetShiftOffset(offset=s, uncertainty=sigma, fraction=beta, time_constant=tau)
 
 
 @dataclass(frozen=True, slots=True)
