@@ -27,18 +27,21 @@ What separates the relaxation (default twin only): the clamp/release shift of th
 onsets ``X_r - X_c`` is the creep's change between the two moments and needs no F̂; given tau it
 gives the offset at the clamping onset without beta
 (:func:`sensgrip.estimation.relaxation.offset_from_onset_shift`, rested hinges at the log's
-start).  It is read here with three taus: the twin's own (what a known relaxation time would
-buy; truth, benchmark only), the log's own free-path fit's (what one log gives), and one pooled
-from the *other* seeds' grasps of the same gripper by
-:func:`sensgrip.estimation.hysteresis.fit_relaxation` (leave one seed out: the twin's creep law is
-the same on every seed, as a rig's is on its logs; no diameters are used) - each with the
-diameter it gives.
+start).  It is read here with five taus: the twin's own (what a known relaxation time would
+buy; truth, benchmark only), the log's own free-path fit's (what one log gives), the median of
+the free-path fits of the same seed's other four disks (one rig, one calibration: what a rig's
+other grasps give), the median over the other seeds' logs (other calibrations: what averaging
+the calibration's error away would give, which one rig cannot do), and one fitted to the other
+seeds' onsets by :func:`sensgrip.estimation.hysteresis.fit_relaxation` (leave one seed out: the
+twin's creep law is the same on every seed; no diameters are used) - each with the diameter it
+gives.  The sigma of a median tau is the spread of the ln tau it is taken over / sqrt(n).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import multiprocessing as mp
 import os
 import statistics
@@ -199,10 +202,21 @@ def shift_report(rows: list[dict[str, Any]], model: GripperModel) -> list[str]:
     if pooled:
         spread = float(np.std([v[0] for v in pooled.values()]))
         pooled = {k: (v[0], spread) for k, v in pooled.items()}
+    def median_tau(others: list[dict[str, Any]]) -> tuple[float, float] | None:
+        """Median and spread of the other logs' own free-path taus, in ln tau."""
+        v = [math.log(r["shift"]["fit_tau"]) for r in others if r["shift"]["fit_tau"] is not None]
+        if len(v) < 2:
+            return None
+        return math.exp(statistics.median(v)), math.exp(statistics.median(v)) * statistics.stdev(v) / math.sqrt(len(v))
+
+    same_rig = {id(r): median_tau([q for q in ok if q["seed"] == r["seed"] and q is not r]) for r in ok}
+    other_rigs = {id(r): median_tau([q for q in ok if q["seed"] != r["seed"]]) for r in ok}
     choices = {"the twin's tau (oracle)": lambda r: (tau_twin, 0.0),
                "the log's own free-path fit's tau": lambda r: (r["shift"]["fit_tau"], r["shift"]["fit_tau_sigma"])
                if r["shift"]["fit_tau"] is not None else None,
-               "tau pooled from the other seeds' grasps": lambda r: pooled.get(r["seed"])}
+               "tau = median of the same seed's other disks' own fits": lambda r: same_rig[id(r)],
+               "tau = median of the other seeds' own fits": lambda r: other_rigs[id(r)],
+               "tau pooled from the other seeds' onsets (fit_relaxation)": lambda r: pooled.get(r["seed"])}
     for name, pick in choices.items():
         offs, dia, cover = [], [], []
         for r in ok:
