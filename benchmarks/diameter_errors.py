@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/diameter_errors.py            # 20 seeds x 5 disks, default twin and two imperfections off (~8 min, 2 cores)
+    python benchmarks/diameter_errors.py            # 20 seeds x 5 disks, default twin and two imperfections off (~10 min, 2 cores)
     python benchmarks/diameter_errors.py --quick    # 3 seeds, default twin only
 
 Each (seed, disk) is a 1.5-period grasp analysed by :func:`sensgrip.estimation.analyze` with the

@@ -70,16 +70,20 @@ this fit; offset at the clamping onset against the twin's creep, this fit 13.3 u
 * the clamp/release shift of the half-contact onsets ``X_r - X_c`` *is* F̂-free and is read to
   2.5 um (worst 8 um) of the creep's change between the two onsets: the same touch in the model's
   frame, so with tau known it gives the offset at the clamping onset without beta and without F̂
-  (:func:`offset_from_onset_shift`; with the twin's tau within 2 um, benchmark above).  It does
-  not give tau: matched against this fit's beta(tau) it gives 15 um (worst 75 um, the two
-  constraints cross at a shallow angle), with this fit's tau 12.5 um (worst 63 um), and
-  :func:`sensgrip.estimation.hysteresis.fit_relaxation` over many logs' shifts finds 3.3-7.4 s
-  per seed (5 disks) and 7.1 s pooled over 19 seeds (each disk's onsets sit at nearly one phase
-  of the sine: little lever on tau, and a few um of detector bias between the paths moves it).
+  (:func:`offset_from_onset_shift`; with the twin's tau 0.3 um, worst 1.7 um, and the diameter
+  17.9 um, worst 73 um, against this fit's 39.2 um, worst 125 um: what is then left is the disk's
+  lateral placement).  It does not give tau: matched against this fit's beta(tau) it gives
+  15 um (worst 75 um, the two constraints cross at a shallow angle); with this fit's own tau
+  15 um (worst 0.36 mm, a tau of 32 s); with the median tau of the same seed's other four disks'
+  fits (one rig, one calibration) 11.5 um (worst 63 um; diameter 29.8 um, worst 125 um); with
+  the median over the other seeds' logs (other calibrations, which one rig cannot average)
+  5.5 um (worst 7.2 um); and :func:`sensgrip.estimation.hysteresis.fit_relaxation` over the
+  other seeds' shifts finds 7.5 s (each disk's onsets sit at nearly one phase of the sine:
+  little lever on tau, and a few um of detector bias between the paths moves it).
 
 So one log at one frequency leaves tau to ~30 % (this fit's ``ln tau`` sigma is ~0.35); a tau
 known to ~5 % - a property of the printed hinges, measured once, e.g. with a second drive
-frequency or a step-and-hold - would bring the offset to a few micrometres through the shift.
+frequency or a step-and-hold - brings the offset to a few micrometres through the shift.
 
 Samples used: the detected no-contact samples (``mask``), with a guard of travel
 (``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does

@@ -84,8 +84,12 @@ What lies between the model's onset and a measured X (documented model terms)
       of diameter); the kinetostatic model knows nothing of it.  Remove it before the inverse:
       :func:`sensgrip.estimation.hysteresis.fit_relaxation` fits the relaxation to the clamping
       and releasing onsets of several grasps (no diameters needed) and
-      ``RelaxationFit.corrected_onset`` gives the onset without it, with its uncertainty.  The
-      regression absorbs only the part common to the calibration disks.
+      ``RelaxationFit.corrected_onset`` gives the onset without it, with its uncertainty;
+      ``sensgrip analyze --design`` removes the offset that
+      :func:`sensgrip.estimation.relaxation.fit_free_relaxation` fits on the log's own free path,
+      and :func:`sensgrip.estimation.relaxation.offset_from_onset_shift` reads it from the log's
+      clamp/release shift once the relaxation time is known (its notes: one grasp log does not
+      fix tau).  The regression absorbs only the part common to the calibration disks.
     * The run-to-run zero of the reading enters the model's inverse in full (the onset is
       absolute in X): ``model_sigma_x`` defaults to its III.A size.
 """
