@@ -346,17 +346,61 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                 entry["model_plain"] = None
             if res.relaxation_at_onset is not None:
                 entry["relax"] = (*res.relaxation_at_onset, float(log.ground_truth("true_creep_m")[onset.index]))
-        forces = res.contact_forces_at_end_of_clamping()
-        k_end = res.end_of_clamping
-        # the issue's figure is for full contact: there the hinge factor is measured at the lock
-        if forces is not None and k_end is not None and res.pose.pose[k_end] == Pose.FULL_CONTACT:
-            k = res.end_of_clamping
-            truth = [float(log.ground_truth(n)[k]) for n in ("true_f_proximal_n", "true_f_distal_n",
-                                                             "true_f_proximal_l_n", "true_f_distal_l_n")]
-            entry["forces"] = (forces["proximal"], forces["distal"], *truth, forces["proximal_sigma"],
-                               forces["distal_sigma"])
+        entry.update(_force_entry(res, log))
         diam[d] = entry
     out["diameter"] = diam
+    # the same rig with symmetric fingers (no finger tolerance: both lock together, the estimate is
+    # their mean); the rig's own calibration serves, the finger print does not change Experiment 1's stage
+    sym = symmetric_backend(b)
+    out["symmetric"] = {}
+    for d in SYMMETRIC_DISKS_MM:
+        log = run(Grasp(diameter=d * MM, periods=PERIODS), sym, seed=seed)
+        try:
+            res = analyze(log, cal, design=model)
+        except Exception as exc:  # noqa: BLE001
+            out["failures"].append(f"analyze symmetric {d} mm: {exc}")
+            continue
+        out["symmetric"][d] = _force_entry(res, log)
+    return out
+
+
+#: disks of the symmetric-finger rows [mm]: 92 mm (proximal ~0.75 N) and 93 mm (~0.57 N, the distal
+#: phalanx unloading the proximal one)
+SYMMETRIC_DISKS_MM = (92.0, 93.0)
+
+
+def symmetric_backend(b: TwinBackend) -> TwinBackend:
+    """``b`` with both fingers printed alike (``finger_onset_spread`` 0), everything else kept."""
+    imp = dataclasses.replace(b.config.imperfections, finger_onset_spread=0.0)
+    return TwinBackend.from_config(dataclasses.replace(b.config, imperfections=imp))
+
+
+def _force_entry(res: Any, log: Log) -> dict[str, Any]:
+    """The contact forces at the end of clamping beside the truth, and F^'s error where they use it.
+
+    ``forces``: (proximal, distal, the four true forces, proximal and distal 1-sigma), only in full
+    contact (the issue's figure: there the hinge factor is measured at the lock).  ``force_err``:
+    F^ - F averaged over the clamping samples within 0.1 mm of X at the full-contact onset (the lock,
+    where the hinge factor is read), over the clamping free path, and over its last 1 mm before the
+    touch - whether the free path could re-zero F^ for the contact forces (the in-situ zeroing tried
+    for sensgrip.estimation.contact_forces: only if the free path's error predicts the lock's).
+    """
+    forces = res.contact_forces_at_end_of_clamping()
+    k = res.end_of_clamping
+    if forces is None or k is None or res.pose.pose[k] != Pose.FULL_CONTACT:
+        return {}
+    truth = [float(log.ground_truth(n)[k]) for n in ("true_f_proximal_n", "true_f_distal_n",
+                                                     "true_f_proximal_l_n", "true_f_distal_l_n")]
+    out: dict[str, Any] = {"forces": (forces["proximal"], forces["distal"], *truth, forces["proximal_sigma"],
+                                      forces["distal_sigma"])}
+    full = res.pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+    x, clamping = res.position, res.pose.path > 0
+    free = clamping & (res.pose.pose == Pose.NO_CONTACT)
+    if full is not None and np.any(free):
+        err = res.force.force - log.ground_truth("true_f_act_n")
+        lock = clamping & (np.abs(x - x[full.index]) < 0.1 * MM)
+        near = free & (x > float(x[free].max()) - 1.0 * MM)
+        out["force_err"] = (float(err[lock].mean()), float(err[free].mean()), float(err[near].mean()))
     return out
 
 
@@ -412,6 +456,27 @@ def _mw(values: list[float], fmt: str, scale: float = 1.0, worst: str = "max") -
         return "-"
     w = max(values) if worst == "max" else min(values)
     return f"{format(statistics.median(values) * scale, fmt)} (worst {format(w * scale, fmt)})"
+
+
+def _score_forces(forces: tuple[float, ...], err: list[float], cover: list[bool],
+                  by_phalanx: dict[str, list[tuple[float, bool, float]]], err_right: list[float]) -> int:
+    """Score one end-of-clamping reading (``_force_entry``'s ``forces``) against the estimate's own
+    reference (sensgrip.estimation.contact_forces): the finger in full contact while the other is
+    not, the two fingers' mean once both are locked; readings > 0.2 N.  Appends to the lists;
+    returns 1 when both fingers were locked."""
+    p, dd, tp, td, tpl, tdl, sp, sd = forces
+    if (td > 0) == (tdl > 0):
+        rp, rd = 0.5 * (tp + tpl), 0.5 * (td + tdl)
+    else:
+        rp, rd = (tp, td) if td > 0 else (tpl, tdl)
+    for name, est, ref, right, sig in (("proximal", p, rp, tp, sp), ("distal", dd, rd, td, sd)):
+        if ref > 0.2:
+            err.append(abs(est - ref) / ref)
+            cover.append(abs(est - ref) <= 2.0 * sig)
+            by_phalanx[name].append((abs(est - ref) / ref, abs(est - ref) <= 2.0 * sig, sig / ref))
+        if right > 0.2:
+            err_right.append(abs(est - right) / right)
+    return int(td > 0 and tdl > 0)
 
 
 def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], factor: float) -> list[str]:
@@ -525,21 +590,7 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                     if not used:
                         reg_cover[f_s.basis].append(abs(est.diameter - e["effective"]) <= 2.0 * est.uncertainty)
             if "forces" in e:
-                p, dd, tp, td, tpl, tdl, sp, sd = e["forces"]
-                # the estimate's own reference (sensgrip.estimation.contact_forces): the finger in full
-                # contact while the other is not, the two fingers' mean once both are locked
-                if (td > 0) == (tdl > 0):
-                    rp, rd = 0.5 * (tp + tpl), 0.5 * (td + tdl)
-                    both_locked += int(td > 0)
-                else:
-                    rp, rd = (tp, td) if td > 0 else (tpl, tdl)
-                for name, est, ref, right, sig in (("proximal", p, rp, tp, sp), ("distal", dd, rd, td, sd)):
-                    if ref > 0.2:
-                        f_err.append(abs(est - ref) / ref)
-                        f_cover.append(abs(est - ref) <= 2.0 * sig)
-                        by_phalanx[name].append((abs(est - ref) / ref, abs(est - ref) <= 2.0 * sig, sig / ref))
-                    if right > 0.2:
-                        f_err_right.append(abs(est - right) / right)
+                both_locked += _score_forces(e["forces"], f_err, f_cover, by_phalanx, f_err_right)
     row("diameter by the model, 90-94 mm", "0.13 mm (III.E, regression)", _mw(err_model_cal, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
     row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
@@ -581,6 +632,31 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     for name, v in by_phalanx.items():
         # the proximal force on 93 mm is the small rest (0.25-0.36 N) of a phalanx the distal one unloads:
         # its stated sigma, not only its error, is then several % of the reading
+        row(f"  the same, {name} readings alone ({len(v)}): error; within 2 sigma; stated sigma / reading", "-",
+            (_mw([e for e, _, _ in v], ".1%") + f"; {statistics.mean(c for _, c, _ in v):.0%}; median "
+             f"{statistics.median(r for *_, r in v):.1%}") if v else "-", f"<= {t['force_rel']:.0%}",
+            bool(v) and max(e for e, _, _ in v) <= t["force_rel"])
+    # F^'s error where the contact forces use it, against the free path's (_force_entry)
+    fe = np.array([e["force_err"] for s in per_seed for e in s["diameter"].values() if "force_err" in e])
+    if fe.size:
+        rms = np.sqrt(np.mean(fe ** 2, axis=0)) * 1e3
+        row(f"  F^ - F at the lock (+-0.1 mm) against the clamping free path's mean and its last 1 mm ({len(fe)} "
+            "logs; could the free path re-zero F^?): rms; correlation with the lock's", "-",
+            f"{rms[0]:.1f} / {rms[1]:.1f} / {rms[2]:.1f} mN; r = {np.corrcoef(fe[:, 0], fe[:, 1])[0, 1]:+.2f} / "
+            f"{np.corrcoef(fe[:, 0], fe[:, 2])[0, 1]:+.2f}", "-", None)
+    # the same rig with symmetric fingers: both lock together, the estimate is their mean
+    s_err: list[float] = []
+    s_cover: list[bool] = []
+    s_phal: dict[str, list[tuple[float, bool, float]]] = {"proximal": [], "distal": []}
+    for s in per_seed:
+        for e in s.get("symmetric", {}).values():
+            if "forces" in e:
+                _score_forces(e["forces"], s_err, s_cover, s_phal, [])
+    row(f"contact forces, symmetric fingers ({', '.join(f'{d:.0f}' for d in SYMMETRIC_DISKS_MM)} mm; against the "
+        f"two fingers' mean; > 0.2 N; {len(s_err)} readings): error; within 2 sigma", "2 % (III.F, not validated)",
+        (_mw(s_err, ".1%") + f"; {statistics.mean(s_cover):.0%}") if s_err else "-", f"<= {t['force_rel']:.0%}",
+        bool(s_err) and max(s_err) <= t["force_rel"])
+    for name, v in s_phal.items():
         row(f"  the same, {name} readings alone ({len(v)}): error; within 2 sigma; stated sigma / reading", "-",
             (_mw([e for e, _, _ in v], ".1%") + f"; {statistics.mean(c for _, c, _ in v):.0%}; median "
              f"{statistics.median(r for *_, r in v):.1%}") if v else "-", f"<= {t['force_rel']:.0%}",

@@ -58,9 +58,10 @@ from sensgrip.design.loader import load_design
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.estimation.analyze import contact_forces_along
 from sensgrip.estimation.calibration_file import calibrate_log
-from sensgrip.estimation.force import estimate_force_with_uncertainty
-from sensgrip.errors import InputError
+from sensgrip.errors import ConvergenceError, InputError, SolverError
+from sensgrip.estimation.force import estimate_force_with_uncertainty, force_error_modes
 from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, pose_stiffness, repeatability
+from sensgrip.estimation.relaxation import fit_free_relaxation
 from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
 from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -189,6 +190,23 @@ def _grasp(backend: TwinBackend, d_mm: float, seed: int, repetition: int = 0) ->
     return backend.execute(grasp.profile(t0=t0, repetition=repetition), seed=seed)
 
 
+def _free_path_drift(log: Log, cal: Any, force: np.ndarray, on: Onsets, model: GripperModel
+                     ) -> tuple[np.ndarray | None, tuple[float, float] | None]:
+    """The hinges' relaxation offset per sample and at the chosen proximal onset, fitted to the
+    log's own free path as ``analyze`` does (its step 5: ``fit_free_relaxation`` with F̂'s shared
+    error modes), so that ``contact_forces_along`` gets the locked grasp's frame shift; (None, None)
+    when the fit refuses the log (the contact forces then run without the shift, as analyze's do)."""
+    if on.proximal_onset is None:
+        return None, None
+    t, x, i = log.time, log.channel("x_act_m"), log.channel("i_vcm_a")
+    try:
+        fit = fit_free_relaxation(t, x, force, on.pose == Pose.NO_CONTACT, model, on.path,
+                                  error_modes=lambda k: force_error_modes(cal, i[k], x[k]))
+    except (InputError, SolverError, ConvergenceError):
+        return None, None
+    return fit.offset(t, x)[0], fit.offset_at(t, x, on.proximal_onset.index)
+
+
 def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     """Every number of one seed on one twin variant."""
     variant, seed = args
@@ -265,12 +283,14 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         tp, td = log.ground_truth("true_f_proximal_n"), log.ground_truth("true_f_distal_n")
         f_true = log.ground_truth("true_f_act_n")
         xs = log.channel("x_act_m")
+        drift, drift_at_onset = _free_path_drift(log, cal, fe.force, on, model)
         for method, force, label in (("kinetostatic", fe.force, "kinetostatic"), ("pivot", fe.force, "pivot"),
                                      ("kinetostatic", f_true, "kinetostatic, true F (diagnostic)")):
             # analyze's own step 6: the hinge factor at the lock's kink, the disk's stiffness measured
             cf = contact_forces_along(xs, force, fe.sigma, on.pose, on.path, model, est_d.diameter,
                                       est_d.uncertainty, onset_x=x, full_index=on.distal_index,
-                                      finger_delay=on.delay, interval=INTERVAL, method=method)
+                                      finger_delay=on.delay, interval=INTERVAL, method=method,
+                                      drift=drift, drift_at_onset=drift_at_onset)
             if cf is None:
                 continue
             full = (on.pose == Pose.FULL_CONTACT) & (tp > 0) & (td > 0)
