@@ -62,7 +62,10 @@ Figures (targets from issue 7; thesis figures beside them)
   full contact while the other is not (``true_f_*_n`` or ``true_f_*_l_n``), the two fingers'
   mean once both are locked (how F^ splits between two locked fingers depends on the disk's
   lateral placement, which the drive cannot see) - that is the issue's 2 % figure; beside it the
-  same against the right finger alone, and the share within the stated 2 sigma.
+  same against the right finger alone, and the share within the stated 2 sigma; F^'s error at the
+  lock against its error on the clamping free path (whether the log's free path could re-zero F^
+  for the contact forces); and the same figure on the same rig with symmetric fingers
+  (``finger_onset_spread`` 0, 92 / 93 mm, the rig's own calibration), against the two fingers' mean.
 
 The stress twin doubles the encoder's white noise, moves the periodic-error phases and reads the
 current with the shunt sensor; its figures may be twice the targets, but no method may fail.

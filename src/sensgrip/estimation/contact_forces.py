@@ -95,6 +95,37 @@ the reading (a common F̂ offset of 10 mN moves it by 4.6 mN, the hinge factor's
 and the hinge factor read ~0.7 % high by the lagging share's approximation puts it ~3 % high.
 Reading the lagging finger in its drifted frame removed an error that had partly cancelled that
 one (93 mm proximal bias +2.4 % -> +3.2 %, distal -0.5 % -> -0.3 %, within 2 sigma 88 -> 98 %).
+
+F̂ is not what limits those readings, so F̂ is not re-zeroed on the log's free path (tried,
+measured, not adopted).  The idea: with no contact F̂ must equal the design's free-motion force
+(less the hinges' relaxation, the free path's fit), so the free path would show F̂'s offset.  It
+does not show the offset the contact forces use: over 20 seeds x 7 disks F̂'s error averaged over
++-0.1 mm at the lock (where the hinge factor is read) is 3.4 mN rms, its mean over the clamping
+free path 14 mN rms and uncorrelated with it (r = 0.01; over the last 1 mm before the touch
++1.5 mN on every seed, r = 0.00).  The free path's error is the calibration's slope in X, which
+cancels near the touch, not an offset the lock shares, so re-zeroing there would add error
+(the row "F^ - F at the lock" of the benchmark measures it on every run).  With the twin's true
+actuator force in place of F̂ the figures are proximal 1.3 % (worst 6.1 %), distal 0.4 % (1.1 %)
+(against 1.9 % (6.0 %) and 0.5 % (1.6 %) with F̂).  What limits the 93 mm proximal readings is
+the model, measured by substituting the twin's truth one input after the other (seeds 0, 1, 10,
+16; scratch decomposition): with F, the diameter, the creep offset, the locked weight and the disk
+stiffness all true, the hinge factor read at the lock is 1.219-1.223 against the twin's 1.2 (it
+goes with the lagging finger: 1.215-1.219 with the creep off, 1.191-1.206 with symmetric fingers),
+and forcing 1.2 as well leaves -3.4 % to +0.9 %: the hinge factor absorbs part of the lagging
+finger's approximation (the nominal finger delayed, against the twin's rotated one), and a
+reading that is the small rest of two large terms (``s (f_lock - A F_lock)`` and ``A F̂``) keeps a
+~3 % floor from it.  Its stated sigma (3-5 % of the reading) covers it.  A symmetric gripper
+(``finger_onset_spread`` 0; the benchmark's symmetric rows) reads the 93 mm proximal force
+1.5-2.5 % low and the distal 1-2 % high, more than its stated ~0.8 % (20 seeds, 92 / 93 mm:
+proximal 0.6 % median, 82 % within 2 sigma; distal 0.8 %, 92 %; the worst, +208 % / -80 %, is
+seed 13 on 92 mm, where the end-of-clamping sample is the peak of an impact at the lock: the
+twin's actuator force 5.78 N, F̂ 3.01 N, three samples after 3.3 N).  Not the fingers' unresolved
+lag: with the disk placed exactly (both fingers lock at once) it is the same (-1.8 %).  It is
+the full-contact branch's fit: with the creep on it returns a disk stiffness of 4.0e4 N/m
+against the twin's 3e4 (and a hinge factor 0.6-0.9 % low with it), with the creep off 2.2-2.4e4
+and errors within 1 %; with the true stiffness and hinge factor the error is 0.0 % (seeds 0, 1,
+93 mm).  Presumably the creep's drift and the indentation trade against each other on the
+symmetric branch (the fit takes both from X's rise); not resolved here.
 """
 
 from __future__ import annotations
