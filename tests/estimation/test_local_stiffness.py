@@ -291,3 +291,52 @@ def test_given_periods_are_fitted_as_the_branch_own_would_be():
         local_drive_stiffness(f, x, 0.2e-3, periodic="none", periods=np.array([0.25e-3]))
     with pytest.raises(InputError, match="periods must be positive finite lengths"):
         local_drive_stiffness(f, x, 0.2e-3, periods=np.array([-0.25e-3]))
+
+
+def test_a_harmonic_next_to_its_target_is_not_refined_off_the_spectrum() -> None:
+    """The binned branch of a twin grasp (seed 12, symmetric fingers, 92 mm; tests/data/README.md) whose
+    harmonic stage took a bin that is not a local maximum of the spectrum: the parabolic refinement put
+    that line at -78 um (a negative frequency) and analyze failed in the stiffness fit.  Every period
+    found must lie in the searched band (a refined line moves by at most half a bin)."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parents[1] / "data" / "periodic_harmonic_edge_bin.npz")
+    periods = find_periods(data["centres"], data["mean_f"], data["occupied"], float(data["step"]),
+                           min_period=float(data["min_period"]), max_period=float(data["max_period"]),
+                           window=float(data["window"]), mean_x=data["mean_x"])
+    assert periods.size >= 1
+    # the band in frequency, widened by one bin of the padded periodogram either side
+    assert np.all(np.isfinite(periods)) and np.all(periods > 0.9 * float(data["min_period"]))
+    assert np.all(periods < 1.1 * float(data["max_period"]))
+
+
+def _write_harmonic_edge_bin() -> None:
+    """Regenerate tests/data/periodic_harmonic_edge_bin.npz: the first branch analyze bins on that grasp."""
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(here / "benchmarks"))
+    import estimation_figures as ef  # the benchmark's rig: its calibration and symmetric-finger twin
+
+    import sensgrip.estimation.local_stiffness as ls
+    from sensgrip.estimation.analyze import analyze
+    from sensgrip.experiments import Grasp, run
+
+    cal = ef.calibrate_rig("default", ef.backend_for("default"), 12)
+    log = run(Grasp(diameter=92 * 1e-3, periods=ef.PERIODS), ef.symmetric_backend(ef.backend_for("default")), seed=12)
+    calls = []
+    real = ls.find_periods
+    ls.find_periods = lambda *a, **k: calls.append((a, k)) or real(*a, **k)
+    try:
+        analyze(log, cal)
+    finally:
+        ls.find_periods = real
+    (centres, mean_f, occupied, step), k = calls[0]
+    np.savez_compressed(here / "tests" / "data" / "periodic_harmonic_edge_bin.npz", centres=centres, mean_f=mean_f,
+                        occupied=occupied, mean_x=k["mean_x"], step=step, min_period=k["min_period"],
+                        max_period=k["max_period"], window=k["window"])
+
+
+if __name__ == "__main__":
+    _write_harmonic_edge_bin()

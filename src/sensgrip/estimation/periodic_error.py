@@ -242,9 +242,13 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         return float(power[j] / max(median(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
 
     def refined(j: int) -> float:
+        # the vertex of the parabola through the log powers, only at a local maximum (then within
+        # half a bin); a harmonic's bin taken next to a target need not be one, and there a nearly
+        # flat triple put the vertex tens of bins away, once at a negative frequency (seed 12, a
+        # symmetric-finger 92 mm grasp: a period of -78 um reached the stiffness fit)
         a, b, c = np.log(np.maximum(power[j - 1:j + 2], 1e-300))
         denom = a - 2.0 * b + c
-        shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
+        shift = 0.5 * (a - c) / denom if denom < 0 and b >= a and b >= c else 0.0
         return float(freq[j] + shift * df)
 
     def shoulder(j: int) -> float:
