@@ -10,6 +10,7 @@ from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
 from sensgrip.estimation.calibration_file import (
     CalibrationFileError,
+    _kriging_calibration,
     calibrate_log,
     encoder_periods_from_log,
     format_calibration,
@@ -90,6 +91,38 @@ def test_encoder_periods_restore_the_two_sigma_rate_under_a_periodic_reading_err
     assert min(hits_indep[:2]) <= min(hits[:2]) - 0.1 * n, (hits / n, hits_indep / n)
 
 
+def test_rows_located_on_their_true_positions_under_a_two_line_reading_error():
+    """The twin's encoder error, |I| (2 um/A sin(2 pi x / 0.25 mm + phi2) + 7 um/A sin(2 pi x / 0.125 mm + phi4)) in
+    the *true* position x, reaches 10 um at 1.4 A, 0.08 of the 0.125 mm period: on the readings the line is
+    phase-modulated by itself.  With both periods given, the fit locates the rows: the rms distance of the
+    located positions from the true x is on the median at most 0.3 of the readings' (measured 0.20 over
+    12 rigs, worst 0.61), and each of a, b, c, K lies within 2 sigma on >= 10 of 12 rigs (95 % expected;
+    binomial: P(<= 9 of 12) ~ 2 %; measured 12 of 12)."""
+    rng = np.random.default_rng(11)
+    n = 12
+    hits = np.zeros(4)
+    ratios = []
+    for _ in range(n):
+        i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3), noise=2e-4)
+        phase = rng.uniform(0.0, 2.0 * np.pi, 2)
+        x_read = x + np.abs(i) * (2e-6 * np.sin(2.0 * np.pi * x / 0.25e-3 + phase[0])
+                                  + 7e-6 * np.sin(2.0 * np.pi * x / 0.125e-3 + phase[1]))
+        fit = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(0.125e-3, 0.25e-3))
+        hits += np.abs(fit.theta - TRUTH) <= 2.0 * np.sqrt(np.diag(fit.covariance))
+        ratios.append(np.sqrt(np.mean((fit.row_positions - x) ** 2) / np.mean((x_read - x) ** 2)))
+    assert np.all(hits >= 10), hits
+    assert np.median(ratios) <= 0.3, ratios
+    # on the readings (locate_rows=False) and without periods the fit has no located positions
+    assert fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(0.125e-3,), locate_rows=False).row_positions is None
+    assert fit_gain_error(i, x_read, f, rho=0.0133).row_positions is None
+    with pytest.raises(InputError, match=r"row_positions locate the rows for the encoder correlation"):
+        GainErrorFit(current=i, position=x_read, force=f, x0=0.0, fit_offset=False, rho=0.0133, length_scale=0.3,
+                     white_std=1e-3, row_positions=x)
+    with pytest.raises(InputError, match=r"row_positions must hold one position per row \(24\), got shape \(3,\)"):
+        GainErrorFit(current=i, position=x_read, force=f, x0=0.0, fit_offset=False, rho=0.0133, length_scale=0.3,
+                     white_std=1e-3, encoder_periods=(0.125e-3,), row_positions=x[:3])
+
+
 def test_encoder_periods_are_validated():
     rng = np.random.default_rng(1)
     i, x, f = _rows(rng, lambda c: 0.0 * c)
@@ -154,28 +187,48 @@ def test_kriging_file_round_trip_and_tampering(calibration_log):
 
 def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, grasp_log_92):
     """The twin's encoder error has its strongest line at 0.125 mm (4th harmonic of 0.5 mm,
-    sensgrip.devices.encoder); a grasp's strokes find it to 0.5 % (the periodogram's interpolated peak), and
-    a calibration fitted with it writes it (format 3) and rebuilds the same parameters from the file."""
+    sensgrip.devices.encoder) and a weaker one at 0.25 mm (2nd harmonic); a grasp's strokes find both to 0.5 %
+    (the periodogram's interpolated peak; a line needs two strokes), the strongest first, and a calibration
+    fitted with them writes them (format 4) and rebuilds the same parameters from the file."""
     first = calibrate_log(calibration_log)
     periods = encoder_periods_from_log(grasp_log_92, first)
-    assert len(periods) == 1 and periods[0] == pytest.approx(0.125e-3, rel=5e-3)
+    assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
+    assert any(p == pytest.approx(0.25e-3, rel=5e-3) for p in periods), periods
     cal = calibrate_log(calibration_log, encoder_periods=periods)
-    assert cal.gain_error.encoder_periods == periods
+    assert cal.gain_error.encoder_periods == periods and cal.gain_error.row_positions is not None
     text = format_calibration(cal)
-    assert "format_version = 3" in text
+    assert "format_version = 4" in text and "located_position_m = " in text
     back = parse_calibration(text)
     assert back.gain_error.encoder_periods == periods
+    np.testing.assert_array_equal(back.gain_error.row_positions, cal.gain_error.row_positions)
     np.testing.assert_allclose(back.gain_error.theta, cal.gain_error.theta, rtol=1e-12)
+    # a version-3 file was fitted on the readings (no located rows) and is rebuilt so; the located rows of a
+    # version-4 file are not read under version 3, so such an edit fails the rebuild check
+    g = cal.gain_error
+    old = GainErrorFit(current=g.current, position=g.position, force=g.force, x0=g.x0, fit_offset=g.fit_offset,
+                       rho=g.rho, length_scale=g.length_scale, white_std=g.white_std, current_noise=g.current_noise,
+                       encoder_periods=g.encoder_periods)
+    v3 = format_calibration(_kriging_calibration(old, **_common(cal))).replace("format_version = 4", "format_version = 3")
+    np.testing.assert_allclose(parse_calibration(v3).gain_error.theta, old.theta, rtol=1e-12)
+    with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
+        parse_calibration(text.replace("format_version = 4", "format_version = 3"))
     # a version-3 file without the field is refused, naming it; a version-2 file (fitted with independent
     # rows) is read with no period, i.e. as it was fitted
     lines = [ln for ln in format_calibration(first).splitlines() if not ln.startswith("encoder_periods_m")]
     with pytest.raises(CalibrationFileError, match=r"missing field 'gain_error.encoder_periods_m'"):
         parse_calibration("\n".join(lines))
-    v2 = parse_calibration("\n".join(lines).replace("format_version = 3", "format_version = 2"))
+    v2 = parse_calibration("\n".join(lines).replace("format_version = 4", "format_version = 2"))
     assert v2.gain_error.encoder_periods == ()
     np.testing.assert_allclose(v2.gain_error.theta, first.gain_error.theta, rtol=1e-12)
     with pytest.raises(InputError, match=r"log must be a sensgrip Log"):
         encoder_periods_from_log(np.zeros(3), first)
+
+
+def _common(cal):
+    """The ForceCalibration fields besides the fit (for rebuilding a calibration around another fit)."""
+    return dict(current_rel_uncertainty=cal.current_rel_uncertainty, n_samples=cal.n_samples, stage=cal.stage,
+                source_path=cal.source_path, source_sha256=cal.source_sha256, current_channel=cal.current_channel,
+                residual_band_eq20=cal.residual_band_eq20, dynamics=cal.dynamics)
 
 
 def test_constant_model_keeps_the_thesis_fit(calibration_log):

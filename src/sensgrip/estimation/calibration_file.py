@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 3
+    format_version = 4
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -47,6 +47,7 @@ File layout (every number SI; the unit is in the key or the comment)::
     current_a = [...]
     position_m = [...]
     force_n = [...]
+    located_position_m = [...]   # format 4, with encoder periods: the rows' located true positions
 
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
@@ -103,8 +104,11 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: ignore it and rebuild other parameters, so it refuses the file by its version instead).
 #: Version 1 and 2 files are still read: a version-2 kriging file was fitted with independent rows,
 #: i.e. no encoder periods, and is rebuilt with none (the same numbers as when it was written)
-FORMAT_VERSION = 3
-_READABLE_VERSIONS = (1, 2, 3)
+#: version 4 adds rows.located_position_m, the rows' true positions the kriging fit located before it
+#: correlated their encoder errors (:mod:`sensgrip.estimation.gain_error`, "Encoder"; written when the
+#: fit has encoder periods); a version 3 file has none and is rebuilt on the readings, as it was fitted
+FORMAT_VERSION = 4
+_READABLE_VERSIONS = (1, 2, 3, 4)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -274,16 +278,25 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
 
 
 def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[float, ...]:
-    """The period of the encoder's position-periodic reading error, found in a log of the same rig.
+    """The periods of the encoder's position-periodic reading error, found in a log of the same rig.
 
     The rig's encoder reads X with an error that repeats with position (thesis 5.5.4, 5.5.6;
     :mod:`sensgrip.estimation.periodic_error`): along a monotonic stroke F^(X) carries it as a
-    ripple of that period.  Each stroke of at least :data:`PERIOD_MIN_STROKE` is searched with
+    ripple of those periods.  Each stroke of at least :data:`PERIOD_MIN_STROKE` is searched with
     :func:`~sensgrip.estimation.periodic_error.find_periods` (band :data:`ENCODER_PERIOD_BAND`,
-    the local stiffness's settings) and its strongest line kept; the result is the median of those
-    lines, or ``()`` when no stroke shows one.  Only the strongest period is returned: the kriging
-    fit gives each period the same share of the error's variance, and a weak harmonic given the
-    same share would misstate the correlation more than leaving it in the independent part.
+    the local stiffness's settings).  The result is every line that two strokes or more show
+    (:func:`~sensgrip.estimation.periodic_error.confirmed_lines`), most strokes first; when no line is
+    confirmed (one stroke only, or strokes that disagree), the median of the strokes' strongest
+    lines; ``()`` when no stroke shows one.
+
+    Every confirmed line, not only the strongest: the twin's 0.25 mm harmonic (2 um/A beside the
+    0.125 mm line's 7 um/A) is 3.2 periods of the 0.8 mm row spacing of Experiment 1, so its errors
+    are correlated across the rows as well, and left out of the kriging fit's correlation they bent
+    a and b by up to 6.9 standard errors on the twin's rigs (z within 1 with it; the fit locating the
+    rows on their true positions, :mod:`sensgrip.estimation.gain_error`, "Encoder").  The kriging fit
+    gives each period the same share of the error's variance; a weaker or spurious confirmed line
+    then costs a little precision, not coverage (a 0.0625 mm line, the 0.125 mm line's distortion by
+    its own phase swing, is confirmed on most twin grasps and moved no z by more than 0.4).
 
     Parameters
     ----------
@@ -297,7 +310,7 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
     Returns
     -------
     tuple of float
-        ``(period,)`` [m] or ``()``.
+        The periods [m], most strokes first, or ``()``.
 
     Raises
     ------
@@ -305,7 +318,7 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
         If a channel is missing.
     """
     from sensgrip.estimation.force import estimate_force_with_uncertainty
-    from sensgrip.estimation.periodic_error import bin_on_grid, find_periods
+    from sensgrip.estimation.periodic_error import bin_on_grid, confirmed_lines, find_periods
     from sensgrip.estimation.stiffness import split_branches
 
     if not isinstance(log, Log):
@@ -327,8 +340,11 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
         found = find_periods(centres, mean_f, w > 0, _PERIOD_STEP, min_period=ENCODER_PERIOD_BAND[0],
                              max_period=ENCODER_PERIOD_BAND[1], window=_PERIOD_WINDOW, mean_x=mean_x)
         if found.size:
-            lines.append(float(found[0]))
-    return (float(np.median(lines)),) if lines else ()
+            lines.append(found)
+    confirmed = confirmed_lines(lines)
+    if confirmed.size:
+        return tuple(float(p) for p in confirmed)
+    return (float(np.median([float(found[0]) for found in lines])),) if lines else ()
 
 
 def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",
@@ -444,6 +460,8 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"current_a = {_toml_array(g.current)}",
             f"position_m = {_toml_array(g.position)}",
             f"force_n = {_toml_array(g.force)}",
+            *([] if g.row_positions is None else
+              [f"located_position_m = {_toml_array(g.row_positions)}  # true positions the fit located (format 4)"]),
             "",
         ]
     return "\n".join(lines)
@@ -567,6 +585,12 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
         if not column or not all(isinstance(v, num) and not isinstance(v, bool) for v in column):
             raise CalibrationFileError(f"calibration file {source}: rows.{key} must be a non-empty list of numbers")
         rows[key] = np.array(column, dtype=float)
+    located = None
+    if version >= 4 and "located_position_m" in raw.get("rows", {}):
+        column = _get(raw, "rows.located_position_m", list, source)
+        if not all(isinstance(v, num) and not isinstance(v, bool) for v in column):
+            raise CalibrationFileError(f"calibration file {source}: rows.located_position_m must be a list of numbers [m]")
+        located = np.array(column, dtype=float)
     gain = GainErrorFit(
         current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
         fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
@@ -575,6 +599,7 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
         white_std=float(_get(raw, "gain_error.white_std_n", num, source)),
         current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
         encoder_periods=periods,
+        row_positions=located,
     )
     stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
     if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):

@@ -53,7 +53,23 @@ of those periods::
 
 The rows' own positions cannot tell the period (the restricted likelihood over a grid of periods
 peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
-where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`.
+where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`
+(every line two strokes confirm: the twin's weaker 0.25 mm line, 2 um/A, left out of the
+correlation, bent a and b by up to 6.9 standard errors on its rigs).
+
+The error repeats with the *true* position x, not with the reading ``X = x + e``: at 1.4 A the
+twin's 0.125 mm line is 10 um, 0.08 of its period, so as a function of X it is phase-modulated by
+itself (a distortion of ~25 % of its amplitude at 1.4 A, which the correlation on X leaves to a
+and b: fitted on the readings, a sat up to 2.1 standard errors off on rows whose only error was
+this line, 0.05 on their true positions).  The fit therefore locates the rows
+(:attr:`GainErrorFit.row_positions`): ``x_j = X_j - e_j`` with ``e_j`` the kriging mean of the
+encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, iterated
+to a fixed point, and the correlation is taken on those positions.  The positions depend on the
+hyperparameters and the hyperparameters on the positions: :func:`fit_gain_error` alternates the
+two (:data:`ENCODER_REML_ROUNDS`, each location started from the previous one: the fixed point is
+not unique where the error is a sizeable part of the period) and keeps the round of the highest
+restricted likelihood.  On synthetic rows the located positions are ~5x closer to the truth than
+the readings (median rms ratio 0.2).
 Without periods the part is independent per row (``(sigma_I I_j)^2`` on the diagonal), as in
 files of format 2.  At a new sample the reading error is taken as independent of the rows' (it is
 another run, and the same position is not reached at the same phase), so it adds
@@ -76,6 +92,9 @@ Fit (universal kriging)
   and ``b(I) = rho^2 A^T Sigma^-1 S k``.  ``m`` is the gain correction the data show; far from every
   calibrated current it returns to 0 and the variance to the prior ``(rho s*)^2``: an estimate
   outside the calibrated range is not more certain than the prior says.
+
+A calibration file stores the located positions with the rows (format 4), so that reading it
+rebuilds the same numbers without repeating the search.
 
 ``m``, ``b`` and ``h`` depend on the current only.  For long logs (more than 4096 samples) they
 are tabulated on nodes ``I = k Delta`` (anchored at 0 A, :data:`TABLE_STEP_PER_LENGTH` nodes per
@@ -125,12 +144,14 @@ from numpy.typing import ArrayLike
 from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import minimize
 
-from sensgrip.devices.vcm import force_constant
+from sensgrip.devices.vcm import force_constant, force_constant_slope_unchecked
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
 from sensgrip.validation import (
     as_positive_array,
+    as_signal,
     readonly,
+    require_bool,
     require_finite,
     require_non_negative,
     require_positive,
@@ -149,6 +170,14 @@ N_HYPERPARAMETERS = 4
 #: GLS re-solves with S rebuilt from the fitted K_f; the gain error is ~1 %, so theta moves by
 #: ~1e-2 relative per pass and 4 passes leave ~1e-8 (checked by the tests' fixed-point test)
 GLS_ITERATIONS = 4
+#: most passes while the rows' located positions settle (module notes, "Encoder"): each pass shrinks
+#: the position error by about the phase swing k e of the encoder error (<= 0.5 at 1.4 A on the twin)
+ENCODER_ITERATIONS = 30
+#: the rows' positions have settled when no pass moves one by more than this [m] (1 nm: 1e-3 of a count)
+ENCODER_POSITION_TOL = 1e-9
+#: REML rounds, each after the first on the encoder correlation of the positions located with the
+#: previous round's hyperparameters (module notes, "Encoder")
+ENCODER_REML_ROUNDS = 3
 #: rho may move from the stated value by this factor (1 sigma of the log-normal prior) [-]:
 #: App. B's "about 2 mA/V" is a rough figure, not a specification
 RHO_PRIOR_SPREAD = 2.0
@@ -214,6 +243,7 @@ class GainErrorFit:
     white_std: float
     current_noise: float = 0.0
     encoder_periods: tuple[float, ...] = ()
+    row_positions: np.ndarray | None = None
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -236,7 +266,18 @@ class GainErrorFit:
             raise InputError(f"{owner}: the kriging fit needs more than {a_mat.shape[1] + 2 * N_HYPERPARAMETERS} rows "
                              f"({a_mat.shape[1]} parameters and {N_HYPERPARAMETERS} hyperparameters), got {i.size}; "
                              "calibrate with more steps or with gain_model='constant'")
-        enc = _encoder_correlation(x, self.encoder_periods)
+        if self.row_positions is None:
+            located = x
+        else:
+            located = as_signal(owner, "row_positions", self.row_positions, "m")
+            if located.shape != x.shape:
+                raise InputError(f"{owner}: row_positions must hold one position per row ({x.size}), got shape "
+                                 f"{located.shape}")
+            if not self.encoder_periods:
+                raise InputError(f"{owner}: row_positions locate the rows for the encoder correlation; without "
+                                 "encoder_periods there is none: leave row_positions out")
+            object.__setattr__(self, "row_positions", readonly(located))
+        enc = _encoder_correlation(located, self.encoder_periods)
         theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise, enc)
         r = f - a_mat @ theta
         w = cho_solve(chol, r)
@@ -435,6 +476,33 @@ def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: fl
     return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True), s
 
 
+def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, start: np.ndarray,
+                 hyper: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+    """The rows' true positions: the readings less the encoder error the fit sees (module notes, "Encoder").
+
+    ``x_j = X_j - e_j`` with ``e_j = r_enc_j / (K - K_f'(X_j) I_j)``: ``r_enc = Sigma_enc Sigma^-1 (F - A theta)``
+    [N] is the kriging mean of the encoder part of the residuals, and a reading ``X = x + e`` makes eq 19's
+    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so the estimate is iterated
+    from ``start`` (the previous round's positions: the fixed point is not unique where the error is a
+    sizeable part of the period, and a start from the readings can settle on another) until no row moves by
+    more than :data:`ENCODER_POSITION_TOL`, or :data:`ENCODER_ITERATIONS` passes.
+    """
+    rho, length, white, per_amp = (float(v) for v in np.exp(hyper))
+    amp = per_amp * np.abs(i)
+    xt = start
+    for _ in range(ENCODER_ITERATIONS):
+        enc = _encoder_correlation(xt, periods)
+        theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
+        r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
+        slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
+        new = x - r_enc / slope
+        moved = float(np.max(np.abs(new - xt)))
+        xt = new
+        if moved <= ENCODER_POSITION_TOL:
+            break
+    return xt
+
+
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
               log_rho0: float, encoder: np.ndarray | None = None) -> float:
     """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
@@ -459,7 +527,8 @@ def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.nd
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
-                   fit_offset: bool = False, encoder_periods: tuple[float, ...] = ()) -> GainErrorFit:
+                   fit_offset: bool = False, encoder_periods: tuple[float, ...] = (),
+                   locate_rows: bool = True) -> GainErrorFit:
     """Fit eq 19 with a current-dependent gain error by universal kriging (module notes).
 
     Parameters
@@ -475,6 +544,10 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     encoder_periods : tuple of float
         Periods in position of the encoder's reading error [m] (module notes, "Encoder"), e.g. from
         :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`; empty: independent rows.
+    locate_rows : bool
+        Correlate the rows' encoder errors on their estimated true positions (default; module notes,
+        "Encoder"); False: on the readings, as calibration files of format 3 were fitted.  Needs
+        ``encoder_periods`` to do anything.
 
     Returns
     -------
@@ -491,6 +564,7 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     i, x, f = calibration_rows(owner, current, position, force)
     rho0 = require_positive(owner, "rho", rho, "-")
     periods = _periods(owner, encoder_periods)
+    locate = require_bool(owner, "locate_rows", locate_rows)
     enc = _encoder_correlation(x, periods)
     a_mat = calibration_design_matrix(i, x, x0, bool(fit_offset))
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
@@ -508,26 +582,44 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     # started at the floor never leaves it (on the twin it stayed there on 17 of 20 rigs, at a
     # restricted likelihood up to e^2.8 below the one it missed)
     amp_starts = [math.log(amp_floor)] + [math.log(max(ols_std * r, amp_floor)) for r in (1e-2, 1e-1, 1.0)]
-    best, start = math.inf, None
-    for log_len in np.linspace(math.log(0.05), math.log(5.0), 9):
-        for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5):
-            for log_amp in amp_starts:
-                trial = np.array([math.log(rho0), log_len, log_white, log_amp])
-                v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
-                if v < best:
-                    best, start = v, trial
     bounds = [(math.log(rho0) - 3 * math.log(RHO_PRIOR_SPREAD), math.log(rho0) + 3 * math.log(RHO_PRIOR_SPREAD)),
               (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
               (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor))),
               (math.log(amp_floor), math.log(max(10.0 * ols_std, 10.0 * amp_floor)))]
-    res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B", bounds=bounds,
-                   options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
-    if not np.isfinite(res.fun) or (not res.success and res.fun > best):
-        raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
-                          f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, sigma={math.exp(start[2]):.3g} N, "
-                          f"sigma_I={math.exp(start[3]):.3g} N/A")
-    log_rho, log_len, log_white, log_amp = res.x if res.fun <= best else start
+    grid = [np.array([math.log(rho0), log_len, log_white, log_amp])
+            for log_len in np.linspace(math.log(0.05), math.log(5.0), 9)
+            for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5)
+            for log_amp in amp_starts]
+    found: np.ndarray | None = None
+    xt = x
+    kept: tuple[float, np.ndarray, np.ndarray | None] = (math.inf, grid[0], None)
+    # with encoder periods, each round after the first correlates the rows' reading errors on the true
+    # positions located with the previous round's hyperparameters (module notes, "Encoder"); the round
+    # of the highest restricted likelihood is kept (the positions are then its parameters too)
+    for round_ in range(ENCODER_REML_ROUNDS if enc is not None and locate else 1):
+        if round_ > 0:
+            xt = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            enc = _encoder_correlation(xt, periods)
+        best, start = math.inf, None
+        for trial in grid + ([found] if found is not None else []):
+            v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
+            if v < best:
+                best, start = v, trial
+        res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B",
+                       bounds=bounds, options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
+        # a search that ends where it started (a later round starts at the previous optimum) may stop
+        # "abnormally" a rounding above its start: the start, whose likelihood is known, is then kept
+        if not np.isfinite(min(float(res.fun), best)):
+            raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
+                              f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, "
+                              f"sigma={math.exp(start[2]):.3g} N, sigma_I={math.exp(start[3]):.3g} N/A")
+        found = res.x if res.fun <= best else start
+        if min(float(res.fun), best) < kept[0]:
+            kept = (min(float(res.fun), best), found, xt if round_ > 0 else None)
+    _, found, located = kept
+    log_rho, log_len, log_white, log_amp = found
     amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
-                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods)
+                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
+                        row_positions=located)
