@@ -112,7 +112,7 @@ ONSET_DISKS_MM = (88.0, 90.0, 92.0, 94.0)
 SIZE_CAL_DISKS_MM = (90.0, 91.0, 92.0, 93.0, 94.0)  # thesis Fig. 15
 SIZE_NEW_DISKS_MM = (88.0, 95.0)
 PERIODS = 1.5  # a clamping pass from the open gripper past every contact (see sensgrip.estimation.pose)
-TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the twin's VCM (eq 12 fit) and guide
+TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the devices' defaults (eq 12 fit, guide); see truth_of
 #: relative uncertainty of the current reading per twin: commanded current (App. B) / shunt (Table 2)
 REL_UNCERTAINTY = {"default": COMMANDED_CURRENT_REL_UNCERTAINTY, "stress": SHUNT_CURRENT_REL_UNCERTAINTY}
 #: issue 7's targets; the thesis's own numbers (sensgrip.reference) where the issue takes them over
@@ -129,6 +129,15 @@ def backend_for(kind: str) -> TwinBackend:
     enc = TwinBackend().config.encoder
     stress = dataclasses.replace(enc, noise_rms=2.0 * enc.noise_rms, periodic_phases=(0.9, 2.3, 4.1, 5.4))
     return TwinBackend(current_sensor="shunt", encoder=stress)
+
+
+def truth_of(backend: TwinBackend) -> np.ndarray:
+    """a, b, c, K of the twin the backend runs (its VCM's force constant and its guide): what the fit of
+    eq 19 estimates, read from the twin itself rather than from the devices' defaults.  The fit reads the
+    commanded current, so its a, b, c also carry the amplifier's gain pattern; that is a random error with
+    the kriging prior's law (sensgrip.estimation.gain_error), not a shift of the truth."""
+    cfg = backend.config
+    return np.array([cfg.vcm.kf_a, cfg.vcm.kf_b, cfg.vcm.kf_c, cfg.stage.stiffness])
 
 
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
@@ -206,7 +215,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     values = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
     out["band"] = cal.residual_band  # kriging: each calibration row predicted from the others
     out["band_eq20"] = cal.residual_band_eq20  # the thesis's eq 20, in-sample, same rows
-    out["z"] = ((values - TRUTH) / cal.standard_errors[:4]).tolist()
+    out["z"] = ((values - truth_of(b)) / cal.standard_errors[:4]).tolist()
     covered, total = 0, 0
     logs: dict[float, Log] = {}
     for d in sorted(set(ONSET_DISKS_MM) | set(SIZE_CAL_DISKS_MM) | set(SIZE_NEW_DISKS_MM)):
