@@ -52,7 +52,10 @@ Figures (targets from issue 7; thesis figures beside them)
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
 * throughput and memory: :func:`analyze` (no design) on a 1e7-sample log (a 2-period grasp log
-  tiled), in a subprocess that reports its own wall time and peak RSS (``resource.getrusage``).
+  tiled, held in a :class:`~sensgrip.io.log.Log` as a log read from a file is), in a subprocess
+  that reports its own wall time and peak RSS (``resource.getrusage``); three runs, and one of
+  :func:`~sensgrip.estimation.analyze.analyze_arrays` on the caller's writeable arrays (which
+  the result copies) beside them.
 * diameter: by the model inverse (nylon design) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
   against ``effective_diameter_m``, as the thesis's line and on the model's curve
@@ -79,6 +82,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -99,7 +103,12 @@ from sensgrip.estimation.force import (
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
-from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
+from sensgrip.estimation.size import (
+    diameter_from_model,
+    diameter_from_regression,
+    fit_size_model,
+    regression_touches,
+)
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 from sensgrip.experiments import Calibration, Chirp, Grasp, Repeatability, run, split_runs
 from sensgrip.io.log import Log
@@ -306,6 +315,8 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     errs_reading: dict[str, list[float]] = {"breakpoint": [], "threshold": []}
     errs_pose: dict[str, dict[str, list[float]]] = {m: {"half": [], "full": []} for m in errs}  # against the reading
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
+    # |detected - true| <= 2 stated sigma, per path (the stated sigma's honesty)
+    covered: dict[str, dict[str, list[bool]]] = {m: {p.value: [] for p in Path} for m in errs}
     for d in ONSET_DISKS_MM:
         log = logs[d]
         x = log.channel("x_act_m")
@@ -327,11 +338,13 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                     missed[method] += 1
                     continue
                 errs[method].append(abs(o.x - tv))
+                covered[method][key[1].value].append(abs(o.x - tv) <= 2.0 * o.uncertainty)
                 errs_reading[method].append(abs(o.x - truth_reading[key]))
                 errs_pose[method]["half" if key[0] == Pose.HALF_CONTACT else "full"].append(
                     abs(o.x - truth_reading[key]))
     out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
     out["onset_err_pose"] = errs_pose
+    out["onset_covered"] = covered
     # diameter (model) and contact forces, on every disk
     model = GripperModel(load_design("nylon"))
     diam: dict[float, dict[str, Any]] = {}
@@ -344,6 +357,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
         onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
         entry: dict[str, Any] = {"effective": eff, "onset": None if onset is None else (onset.x, onset.uncertainty),
+                                 "second": regression_touches(res.pose)[1],
                                  "model": None if res.diameter is None else res.diameter.diameter,
                                  "model_sigma": None if res.diameter is None else res.diameter.uncertainty}
         if onset is not None:
@@ -396,18 +410,30 @@ _CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, sys.argv[2])  # benchmarks/: the log is built by analyze_profile.throughput_log
 from analyze_profile import throughput_log
-from sensgrip.estimation.analyze import analyze_arrays
+from sensgrip.estimation.analyze import analyze, analyze_arrays
+from sensgrip.io.log import Log
 cal, t, i, x = throughput_log(int(sys.argv[1]))  # the default calibration (kriging) with the stage dynamics
-t0 = time.perf_counter()
-res = analyze_arrays(t, i, x, cal)
+if sys.argv[3] == "log":
+    # as a user's log reaches it (sensgrip analyze, or analyze(read_log(...))): a Log's channels are
+    # frozen copies made when it was read, so the result keeps them instead of copying
+    log = Log(t, {"i_vcm_a": i, "x_act_m": x})
+    del t, i, x
+    t0 = time.perf_counter()
+    res = analyze(log, cal)
+else:
+    # the caller's own writeable arrays: the result copies them (240 MB of new memory at 1e7)
+    t0 = time.perf_counter()
+    res = analyze_arrays(t, i, x, cal)
 wall = time.perf_counter() - t0
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"n": int(t.size), "wall_s": wall, "peak_bytes": peak, "onsets": len(res.onsets)}))
+print(json.dumps({"n": int(res.t.size), "wall_s": wall, "peak_bytes": peak, "onsets": len(res.onsets)}))
 """
 
 
-def throughput(n: int) -> dict[str, Any]:
-    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n), str(FilePath(__file__).resolve().parent)],
+def throughput(n: int, entry: str = "log") -> dict[str, Any]:
+    """One run of the analysis in a fresh process; ``entry`` "log" (:func:`analyze` on a Log) or
+    "arrays" (:func:`analyze_arrays` on the caller's writeable arrays)."""
+    proc = subprocess.run([sys.executable, "-c", _CHILD, str(n), str(FilePath(__file__).resolve().parent), entry],
                           capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "failed"}
@@ -421,6 +447,53 @@ def _mw(values: list[float], fmt: str, scale: float = 1.0, worst: str = "max") -
         return "-"
     w = max(values) if worst == "max" else min(values)
     return f"{format(statistics.median(values) * scale, fmt)} (worst {format(w * scale, fmt)})"
+
+
+def _finger_mean_rows(per_seed: list[dict[str, Any]], n_fit: int, target: float,
+                      row: Callable[[str, str, str, str, bool | None], None]) -> None:
+    """The regression on both fingers' touches (``predictor="finger_mean"``, sensgrip.estimation.size
+    module notes (a'')), both bases, fitted on the same seeds' calibration disks as the rows above
+    (those showing both touches); read on every disk, a missing second touch through the lag line."""
+    firsts, seconds, ds = [], [], []
+    for s in per_seed[:n_fit]:
+        for dmm in SIZE_CAL_DISKS_MM:
+            e = s["diameter"].get(dmm)
+            if e and e["onset"] and e["second"]:
+                firsts.append(e["onset"])
+                seconds.append(e["second"])
+                ds.append(e["effective"])
+    if len(ds) < 4:
+        row("diameter by regression on both fingers' touches", "-", f"only {len(ds)} calibration disks show both",
+            "-", None)
+        return
+    gripper = GripperModel(load_design("nylon"))
+    for basis, label in (("polynomial", "line"), ("model", "model's curve")):
+        fit = fit_size_model([x for x, _ in firsts], ds, [v for _, v in firsts], design="nylon", basis=basis,
+                             gripper=gripper if basis == "model" else None, predictor="finger_mean",
+                             second_x=[x for x, _ in seconds], second_sigma=[v for _, v in seconds])
+        err: dict[str, list[float]] = {"cal": [], "new": [], "new_lag": []}
+        cover = []
+        for j, s in enumerate(per_seed):
+            for dmm, e in s["diameter"].items():
+                if not e["onset"]:
+                    continue
+                from_lag = e["second"] is None
+                try:
+                    est = diameter_from_regression(*e["onset"], fit, second=e["second"])
+                except ObjectSizeError:  # the model basis: a reading beyond the model's range
+                    continue
+                used = j < n_fit and dmm in SIZE_CAL_DISKS_MM and e["second"] is not None
+                err["cal" if used else "new_lag" if from_lag else "new"].append(abs(est.diameter - e["effective"]))
+                if not used:
+                    cover.append(abs(est.diameter - e["effective"]) <= 2.0 * est.uncertainty)
+        row(f"diameter by regression on both fingers' touches ({label}), calibration disks", "-",
+            _mw(err["cal"], ".3f", 1 / MM) + " mm", f"<= {target / MM:.2f} mm",
+            bool(err["cal"]) and max(err["cal"]) <= target)
+        new = err["new"] + err["new_lag"]
+        row("  the same, disks / seeds not used", "-", _mw(new, ".3f", 1 / MM)
+            + f" mm; both touches seen {_mw(err['new'], '.3f', 1 / MM)} mm, {len(err['new_lag'])} of {len(new)} read "
+            f"on the lag line (no second touch) {_mw(err['new_lag'], '.3f', 1 / MM)} mm; within 2 sigma "
+            f"{statistics.mean(cover):.0%}", f"<= {target / MM:.2f} mm", bool(new) and max(new) <= target)
 
 
 def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], factor: float) -> list[str]:
@@ -486,6 +559,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"contact onset |detected - true| ({method}; 88-94 mm, both paths, half + full)",
             "region I 0.78 mm (Table 5)", _mw(e, ".4f", 1 / MM) + f" mm; {share:.0%} within target; {miss} missed / false",
             f"<= {t['onset'] / MM:.2f} mm", bool(e) and max(e) <= t["onset"] and miss == 0)
+        cover = {p: [c for s in per_seed for c in s["onset_covered"][method][p]] for p in ("clamping", "releasing")}
+        row("  within the stated 2 sigma of the true X (clamping; releasing)", "-",
+            "; ".join(f"{np.mean(c):.0%} of {len(c)}" if c else "-" for c in cover.values()), "about 95 %", None)
         er = [v for s in per_seed for v in s["onset_err_reading"][method]]
         share = float(np.mean(np.array(er) <= t["onset"])) if er else 0.0
         row(f"  the same against the encoder's reading at the true touch (the reading's run-to-run zero cancels)",
@@ -578,6 +654,7 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(new_name, "-", _mw(err_new, ".3f", 1 / MM) + " mm"
             + (f"; within 2 sigma {statistics.mean(reg_cover[basis]):.0%}" if reg_cover[basis] else ""),
             f"<= {t['diameter'] / MM:.2f} mm", bool(err_new) and max(err_new) <= t["diameter"])
+    _finger_mean_rows(per_seed, n_fit, t["diameter"], row)
     row(f"contact forces at the end of clamping in full contact, against the estimate's reference (the locked "
         f"finger while the other is not, the two fingers' mean once both are: {both_locked} grasps; > 0.2 N; "
         f"{len(f_err)} readings)", "2 % (III.F, not validated)", _mw(f_err, ".1%"), f"<= {t['force_rel']:.0%}",
@@ -620,17 +697,22 @@ def main(argv: list[str] | None = None) -> int:
         per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
         out.extend(report(kind, per_seed, reps[kind], factor))
     n = 2_000_000 if args.quick else 10_000_000
-    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; 2 runs, the machine "
-               "may be shared)\n")
-    for _ in range(2):
-        tp = throughput(n)
-        if "error" in tp:
-            out.append(f"failed: {tp['error']}")
-            continue
-        rate = tp["n"] / tp["wall_s"]
-        out.append(f"* {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
-                   f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
-                   f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
+    out.append("\n## throughput and memory (default twin, analyze without design, subprocess; the machine may be "
+               "shared)\n")
+    # analyze(Log), the path of `sensgrip analyze` and of a log read from a file, is the figure (3 runs:
+    # the first touch of new memory on this VM varies from run to run); analyze_arrays on the
+    # caller's writeable arrays, which the result copies, is shown beside it
+    for entry, runs in (("log", 3), ("arrays", 1)):
+        for _ in range(runs):
+            tp = throughput(n, entry)
+            if "error" in tp:
+                out.append(f"failed ({entry}): {tp['error']}")
+                continue
+            rate = tp["n"] / tp["wall_s"]
+            label = "analyze(Log)" if entry == "log" else "analyze_arrays (copies the caller's arrays), informational"
+            out.append(f"* {label}: {tp['n']:.3g} samples in {tp['wall_s']:.2f} s: {rate:.3g} samples/s (target >= 1e6: "
+                       f"{'yes' if rate >= 1e6 else 'NO'}); peak RSS {tp['peak_bytes'] / 1e9:.2f} GB (target <= 2 GB: "
+                       f"{'yes' if tp['peak_bytes'] <= 2e9 else 'NO'})")
     out.append(f"\n(total {time.perf_counter() - t_start:.0f} s)")
     print("\n".join(out))
     return 0
