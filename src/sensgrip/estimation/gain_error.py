@@ -114,24 +114,35 @@ for 24 rows, which brought the same draws to 95-96 %), and the fit needs ``n > p
 A leave-one-row-out residual (:attr:`GainErrorFit.loo_residuals`, the kriging prediction of each
 row from the others) is the honest counterpart of eq 20's in-sample residual band.
 
-Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder period
-from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps): default twin, 95 % band
-coverage pooled 0.971, per rig median 0.973, worst 0.907 (independent rows: 0.920, 0.971, 0.663);
-a, b, c, K within 2 sigma on 85 / 90 / 100 / 100 % of the rigs, median |z| 1.1 / 0.7 / 0.2 / 0.5
-(independent: 65 / 85 / 100 / 95 %).  Stress twin (shunt): pooled 0.959, median 0.969, worst
-0.847; 80 / 90 / 90 / 100 % (the final run of that stop, after the twin's per-run noise).  What is left is not in this model: on the 94 mm disk the stage rings
-at ~55 Hz against the stiff contact (+-70 mN of m x'' that the 51 ms derivative window of
-:mod:`sensgrip.estimation.force` does not pass: with the true dynamics the same bands covered
-0.995), which the band's other terms (the run repeatability of III.A, which the twin's first runs
-do not exercise) hide in the pooled figure; and the shunt's 1 mA zero offset, ``K_f(X) i_0``,
-which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).  Fitting eq 19's constant offset
-as well (``fit_offset=True``, ``python benchmarks/estimation_figures.py --fit-offset``: the offset
-takes up ``K_f(X) i_0``, nearly constant) gave on the default twin pooled 0.974, median 0.974,
-worst 0.964, a, b, c, K within 2 sigma on 95 / 100 / 100 / 100 %; stress twin pooled 0.968,
-worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1) the default twin
-covered 0.965 pooled (worst 0.912), the stress twin 0.950 (worst 0.822), in the final run.  An
-earlier stress twin carried the encoder's 10 um per-run reading zero (K x 10 um = 6.2 mN, above the
-band's 4.6 mN run repeatability of III.A) that the default twin has not, and covered 0.754 there.
+Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder periods
+from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps).  Default twin: a, b, c, K
+within 2 sigma on 95 / 100 / 100 / 95 % of the rigs, median |z| 0.3 / 0.3 / 0.3 / 0.5 (the one a
+beyond, z -3.0, is a rig whose grasp confirmed no 0.25 mm line; K at 2.04); 95 % band coverage
+pooled 0.975, per rig median 0.975, worst 0.962.  Before the rows were located and the 0.25 mm line
+taken: 85 / 90 / 100 / 100 %, median |z| 1.1 / 0.7 / 0.2 / 0.5, pooled 0.971, worst 0.907 (and with
+independent rows: 65 / 85 / 100 / 95 %, 0.920, worst 0.663).  Stress twin (shunt, other
+periodic phases, doubled encoder noise): 80 / 85 / 45 / 95 %, pooled 0.958, median 0.968, worst
+0.894 (was 80 / 90 / 90 / 100 %, 0.959, worst 0.847): its a and b misses are rigs whose grasp
+confirmed no 0.25 mm line (16 of 20 confirmed none there, 2 of 20 on the default twin), and c is
+biased by the shunt's 1 mA zero offset, ``K_f(X) i_0`` (median z -2.3), which the tighter a and b
+no longer hide.  With eq 19's
+constant offset (``fit_offset=True``, ``--fit-offset``; it takes up ``K_f(X) i_0``, nearly constant):
+default 95 / 100 / 100 / 100 %, pooled 0.975, worst 0.964; stress 70 / 80 / 90 / 95 %, pooled 0.968,
+worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (worst 0.945), stress
+0.955 (worst 0.868).
+
+What the band leaves (the pooled coverage is 0.005 above the issue's 93-97 %): the 90 mm grasps
+cover 1.000 and the 94 mm ones 0.94-0.97.  On 94 mm the stage rings at ~55 Hz against the stiff
+contact (+-70 mN of m x'' that the 51 ms derivative window of :mod:`sensgrip.estimation.force`
+does not pass).  On 90 mm the band's run repeatability (4.6 mN, III.A) dominates: the twin's
+runs differ in their physics (placement, creep, temperature), which moves the true force as much as
+F^, not in their reading, so the term is not exercised on the twin; without it the pooled coverage
+is 0.896 (worst 0.743), because the term then no longer covers an error the band does not state:
+the logged commanded current leads the coil's by the drive's one-sample hold, ``K_f dI/dt dt`` ~1 mN
+on the grasp's ramps (the error follows the slider's velocity at ~0.9 N s/m; the twin's own model
+with the true current has 0.02 mN there).  A band with that term and without the run repeatability
+covered 0.946 pooled but 0.794 on the worst rig (scratch measurement, not in the package); the
+default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.
 """
 
 from __future__ import annotations
