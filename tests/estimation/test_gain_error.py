@@ -74,7 +74,8 @@ def test_encoder_periods_restore_the_two_sigma_rate_under_a_periodic_reading_err
     twin's main encoder harmonic) is not independent from row to row: Experiment 1's rows sit at positions
     whose spacing is nearly commensurate with the period.  With the period given, each of a, b, c, K lies
     within 2 sigma in >= 85 % of 20 rigs (95 % expected; binomial: P(<= 16 of 20) ~ 2 %); treated as
-    independent (no period), a and b do so at least 10 points less often (measured 0.83 against 0.97)."""
+    independent (no period), a and b do so at least 10 points less often (measured 0.80 against 0.95, with
+    the rows located)."""
     rng = np.random.default_rng(7)
     period, amplitude = 0.125e-3, 7e-6
     n = 20
@@ -113,7 +114,8 @@ def test_rows_located_on_their_true_positions_under_a_two_line_reading_error():
     assert np.all(hits >= 10), hits
     assert np.median(ratios) <= 0.3, ratios
     # on the readings (locate_rows=False) and without periods the fit has no located positions
-    assert fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(0.125e-3,), locate_rows=False).row_positions is None
+    plain = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(0.125e-3,), locate_rows=False)
+    assert plain.row_positions is None
     assert fit_gain_error(i, x_read, f, rho=0.0133).row_positions is None
     with pytest.raises(InputError, match=r"row_positions locate the rows for the encoder correlation"):
         GainErrorFit(current=i, position=x_read, force=f, x0=0.0, fit_offset=False, rho=0.0133, length_scale=0.3,
@@ -208,7 +210,8 @@ def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, g
     old = GainErrorFit(current=g.current, position=g.position, force=g.force, x0=g.x0, fit_offset=g.fit_offset,
                        rho=g.rho, length_scale=g.length_scale, white_std=g.white_std, current_noise=g.current_noise,
                        encoder_periods=g.encoder_periods)
-    v3 = format_calibration(_kriging_calibration(old, **_common(cal))).replace("format_version = 4", "format_version = 3")
+    v3 = format_calibration(_kriging_calibration(old, **_common(cal)))
+    v3 = v3.replace("format_version = 4", "format_version = 3")
     np.testing.assert_allclose(parse_calibration(v3).gain_error.theta, old.theta, rtol=1e-12)
     with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
         parse_calibration(text.replace("format_version = 4", "format_version = 3"))

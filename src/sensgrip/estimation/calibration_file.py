@@ -589,7 +589,8 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
     if version >= 4 and "located_position_m" in raw.get("rows", {}):
         column = _get(raw, "rows.located_position_m", list, source)
         if not all(isinstance(v, num) and not isinstance(v, bool) for v in column):
-            raise CalibrationFileError(f"calibration file {source}: rows.located_position_m must be a list of numbers [m]")
+            raise CalibrationFileError(f"calibration file {source}: rows.located_position_m must be a list of "
+                                       "numbers [m]")
         located = np.array(column, dtype=float)
     gain = GainErrorFit(
         current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,

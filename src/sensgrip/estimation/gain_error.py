@@ -600,10 +600,10 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
               (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
               (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor))),
               (math.log(amp_floor), math.log(max(10.0 * ols_std, 10.0 * amp_floor)))]
+    whites = np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5)
     grid = [np.array([math.log(rho0), log_len, log_white, log_amp])
             for log_len in np.linspace(math.log(0.05), math.log(5.0), 9)
-            for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5)
-            for log_amp in amp_starts]
+            for log_white in whites for log_amp in amp_starts]
     found: np.ndarray | None = None
     xt = x
     kept: tuple[float, np.ndarray, np.ndarray | None] = (math.inf, grid[0], None)
