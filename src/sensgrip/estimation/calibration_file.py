@@ -292,8 +292,9 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
     Every confirmed line, not only the strongest: the twin's 0.25 mm harmonic (2 um/A beside the
     0.125 mm line's 7 um/A) is 3.2 periods of the 0.8 mm row spacing of Experiment 1, so its errors
     are correlated across the rows as well, and left out of the kriging fit's correlation they bent
-    a and b by up to 6.9 standard errors on the twin's rigs (z within 1 with it; the fit locating the
-    rows on their true positions, :mod:`sensgrip.estimation.gain_error`, "Encoder").  The kriging fit
+    a and b by up to 6.7 standard errors on the twin's calibration rows read with the true current
+    (the encoder's error alone; within 0.7 with the line, the fit locating the rows on their true
+    positions, :mod:`sensgrip.estimation.gain_error`, "Encoder").  The kriging fit
     gives each period the same share of the error's variance; a weaker or spurious confirmed line
     then costs a little precision, not coverage (a 0.0625 mm line, the 0.125 mm line's distortion by
     its own phase swing, is confirmed on most twin grasps and moved no z by more than 0.4).

@@ -55,7 +55,8 @@ The rows' own positions cannot tell the period (the restricted likelihood over a
 peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
 where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`
 (every line two strokes confirm: the twin's weaker 0.25 mm line, 2 um/A, left out of the
-correlation, bent a and b by up to 6.9 standard errors on its rigs).
+correlation, bent a and b by up to 6.7 standard errors on its calibration rows read with the true
+current).
 
 The error repeats with the *true* position x, not with the reading ``X = x + e``: at 1.4 A the
 twin's 0.125 mm line is 10 um, 0.08 of its period, so as a function of X it is phase-modulated by
