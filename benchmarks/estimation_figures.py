@@ -19,7 +19,7 @@ Figures (targets from issue 7; thesis figures beside them)
   the twin's VCM and guide (``sensgrip.devices``) in units of their standard errors; coverage of
   the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
   not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load)
-  and the encoder's period found in a 92 mm grasp of the same rig
+  and the encoder's periods found in a 92 mm grasp of the same rig
   (:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`); beside it, not judged, the
   same disks in a later run (repetition 1), whose encoder zero differs from the calibration run's (the
   twin's first runs share it, so they never exercise the band's run-repeatability term).
@@ -159,7 +159,7 @@ FIT_OFFSET = False
 
 def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
     """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
-    the same rig, as ``sensgrip calibrate --frf`` makes it, and the encoder's period from a 92 mm grasp
+    the same rig, as ``sensgrip calibrate --frf`` makes it, and the encoder's periods from a 92 mm grasp
     of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm)."""
     cal_log = run(Calibration(), backend, seed=seed)
     first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset=FIT_OFFSET)
