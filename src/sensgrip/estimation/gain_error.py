@@ -53,7 +53,24 @@ of those periods::
 
 The rows' own positions cannot tell the period (the restricted likelihood over a grid of periods
 peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
-where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`.
+where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`
+(every line two strokes confirm: the twin's weaker 0.25 mm line, 2 um/A, left out of the
+correlation, bent a and b by up to 6.7 standard errors on its calibration rows read with the true
+current).
+
+The error repeats with the *true* position x, not with the reading ``X = x + e``: at 1.4 A the
+twin's 0.125 mm line is 10 um, 0.08 of its period, so as a function of X it is phase-modulated by
+itself (a distortion of ~25 % of its amplitude at 1.4 A, which the correlation on X leaves to a
+and b: fitted on the readings, a sat up to 2.1 standard errors off on rows whose only error was
+this line, 0.05 on their true positions).  The fit therefore locates the rows
+(:attr:`GainErrorFit.row_positions`): ``x_j = X_j - e_j`` with ``e_j`` the kriging mean of the
+encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, iterated
+to a fixed point, and the correlation is taken on those positions.  The positions depend on the
+hyperparameters and the hyperparameters on the positions: :func:`fit_gain_error` alternates the
+two (:data:`ENCODER_REML_ROUNDS`, each location started from the previous one: the fixed point is
+not unique where the error is a sizeable part of the period) and keeps the round of the highest
+restricted likelihood.  On synthetic rows the located positions are ~5x closer to the truth than
+the readings (median rms ratio 0.2).
 Without periods the part is independent per row (``(sigma_I I_j)^2`` on the diagonal), as in
 files of format 2.  At a new sample the reading error is taken as independent of the rows' (it is
 another run, and the same position is not reached at the same phase), so it adds
@@ -77,6 +94,9 @@ Fit (universal kriging)
   calibrated current it returns to 0 and the variance to the prior ``(rho s*)^2``: an estimate
   outside the calibrated range is not more certain than the prior says.
 
+A calibration file stores the located positions with the rows (format 4), so that reading it
+rebuilds the same numbers without repeating the search.
+
 ``m``, ``b`` and ``h`` depend on the current only.  For long logs (more than 4096 samples) they
 are tabulated on nodes ``I = k Delta`` (anchored at 0 A, :data:`TABLE_STEP_PER_LENGTH` nodes per
 ``l``, one table per sign because the functions jump at 0 A) and interpolated linearly, so a long
@@ -95,24 +115,35 @@ for 24 rows, which brought the same draws to 95-96 %), and the fit needs ``n > p
 A leave-one-row-out residual (:attr:`GainErrorFit.loo_residuals`, the kriging prediction of each
 row from the others) is the honest counterpart of eq 20's in-sample residual band.
 
-Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder period
-from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps): default twin, 95 % band
-coverage pooled 0.971, per rig median 0.973, worst 0.907 (independent rows: 0.920, 0.971, 0.663);
-a, b, c, K within 2 sigma on 85 / 90 / 100 / 100 % of the rigs, median |z| 1.1 / 0.7 / 0.2 / 0.5
-(independent: 65 / 85 / 100 / 95 %).  Stress twin (shunt): pooled 0.959, median 0.969, worst
-0.847; 80 / 90 / 90 / 100 % (the final run of that stop, after the twin's per-run noise).  What is left is not in this model: on the 94 mm disk the stage rings
-at ~55 Hz against the stiff contact (+-70 mN of m x'' that the 51 ms derivative window of
-:mod:`sensgrip.estimation.force` does not pass: with the true dynamics the same bands covered
-0.995), which the band's other terms (the run repeatability of III.A, which the twin's first runs
-do not exercise) hide in the pooled figure; and the shunt's 1 mA zero offset, ``K_f(X) i_0``,
-which biases c on the stress twin (z -2.4 to -4.3 on 6 rigs).  Fitting eq 19's constant offset
-as well (``fit_offset=True``, ``python benchmarks/estimation_figures.py --fit-offset``: the offset
-takes up ``K_f(X) i_0``, nearly constant) gave on the default twin pooled 0.974, median 0.974,
-worst 0.964, a, b, c, K within 2 sigma on 95 / 100 / 100 / 100 %; stress twin pooled 0.968,
-worst 0.944, 70 / 85 / 95 / 90 %.  On a later run of each rig (repetition 1) the default twin
-covered 0.965 pooled (worst 0.912), the stress twin 0.950 (worst 0.822), in the final run.  An
-earlier stress twin carried the encoder's 10 um per-run reading zero (K x 10 um = 6.2 mN, above the
-band's 4.6 mN run repeatability of III.A) that the default twin has not, and covered 0.754 there.
+Figures (force rows of ``python benchmarks/estimation_figures.py``, 20 seeds, the encoder periods
+from a 92 mm grasp of each rig, scored on its 90 and 94 mm grasps).  Default twin: a, b, c, K
+within 2 sigma on 95 / 100 / 100 / 95 % of the rigs, median |z| 0.3 / 0.3 / 0.3 / 0.5 (the one a
+beyond, z -3.0, is a rig whose grasp confirmed no 0.25 mm line; K at 2.04); 95 % band coverage
+pooled 0.975, per rig median 0.975, worst 0.962.  Before the rows were located and the 0.25 mm line
+taken: 85 / 90 / 100 / 100 %, median |z| 1.1 / 0.7 / 0.2 / 0.5, pooled 0.971, worst 0.907 (and with
+independent rows: 65 / 85 / 100 / 95 %, 0.920, worst 0.663).  Stress twin (shunt, other
+periodic phases, doubled encoder noise): 80 / 85 / 45 / 95 %, pooled 0.958, median 0.968, worst
+0.894 (was 80 / 90 / 90 / 100 %, 0.959, worst 0.847): its a and b misses are rigs whose grasp
+confirmed no 0.25 mm line (16 of 20 confirmed none there, 2 of 20 on the default twin), and c is
+biased by the shunt's 1 mA zero offset, ``K_f(X) i_0`` (median z -2.3), which the tighter a and b
+no longer hide.  With eq 19's
+constant offset (``fit_offset=True``, ``--fit-offset``; it takes up ``K_f(X) i_0``, nearly constant):
+default 95 / 100 / 100 / 100 %, pooled 0.975, worst 0.964; stress 70 / 80 / 90 / 95 %, pooled 0.968,
+worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (worst 0.945), stress
+0.955 (worst 0.868).
+
+What the band leaves (the pooled coverage is 0.005 above the issue's 93-97 %): the 90 mm grasps
+cover 1.000 and the 94 mm ones 0.94-0.97.  On 94 mm the stage rings at ~55 Hz against the stiff
+contact (+-70 mN of m x'' that the 51 ms derivative window of :mod:`sensgrip.estimation.force`
+does not pass).  On 90 mm the band's run repeatability (4.6 mN, III.A) dominates: the twin's
+runs differ in their physics (placement, creep, temperature), which moves the true force as much as
+F^, not in their reading, so the term is not exercised on the twin; without it the pooled coverage
+is 0.896 (worst 0.743), because the term then no longer covers an error the band does not state:
+the logged commanded current leads the coil's by the drive's one-sample hold, ``K_f dI/dt dt`` ~1 mN
+on the grasp's ramps (the error follows the slider's velocity at ~0.9 N s/m; the twin's own model
+with the true current has 0.02 mN there).  A band with that term and without the run repeatability
+covered 0.946 pooled but 0.794 on the worst rig (scratch measurement, not in the package); the
+default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.
 """
 
 from __future__ import annotations
@@ -125,12 +156,14 @@ from numpy.typing import ArrayLike
 from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import minimize
 
-from sensgrip.devices.vcm import force_constant
+from sensgrip.devices.vcm import force_constant, force_constant_slope_unchecked
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
 from sensgrip.validation import (
     as_positive_array,
+    as_signal,
     readonly,
+    require_bool,
     require_finite,
     require_non_negative,
     require_positive,
@@ -149,6 +182,14 @@ N_HYPERPARAMETERS = 4
 #: GLS re-solves with S rebuilt from the fitted K_f; the gain error is ~1 %, so theta moves by
 #: ~1e-2 relative per pass and 4 passes leave ~1e-8 (checked by the tests' fixed-point test)
 GLS_ITERATIONS = 4
+#: most passes while the rows' located positions settle (module notes, "Encoder"): each pass shrinks
+#: the position error by about the phase swing k e of the encoder error (<= 0.5 at 1.4 A on the twin)
+ENCODER_ITERATIONS = 30
+#: the rows' positions have settled when no pass moves one by more than this [m] (1 nm: 1e-3 of a count)
+ENCODER_POSITION_TOL = 1e-9
+#: REML rounds, each after the first on the encoder correlation of the positions located with the
+#: previous round's hyperparameters (module notes, "Encoder")
+ENCODER_REML_ROUNDS = 3
 #: rho may move from the stated value by this factor (1 sigma of the log-normal prior) [-]:
 #: App. B's "about 2 mA/V" is a rough figure, not a specification
 RHO_PRIOR_SPREAD = 2.0
@@ -217,6 +258,7 @@ class GainErrorFit:
     white_std: float
     current_noise: float = 0.0
     encoder_periods: tuple[float, ...] = ()
+    row_positions: np.ndarray | None = None
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -239,7 +281,18 @@ class GainErrorFit:
             raise InputError(f"{owner}: the kriging fit needs more than {a_mat.shape[1] + 2 * N_HYPERPARAMETERS} rows "
                              f"({a_mat.shape[1]} parameters and {N_HYPERPARAMETERS} hyperparameters), got {i.size}; "
                              "calibrate with more steps or with gain_model='constant'")
-        enc = _encoder_correlation(x, self.encoder_periods)
+        if self.row_positions is None:
+            located = x
+        else:
+            located = as_signal(owner, "row_positions", self.row_positions, "m")
+            if located.shape != x.shape:
+                raise InputError(f"{owner}: row_positions must hold one position per row ({x.size}), got shape "
+                                 f"{located.shape}")
+            if not self.encoder_periods:
+                raise InputError(f"{owner}: row_positions locate the rows for the encoder correlation; without "
+                                 "encoder_periods there is none: leave row_positions out")
+            object.__setattr__(self, "row_positions", readonly(located))
+        enc = _encoder_correlation(located, self.encoder_periods)
         theta, chol, s = _gls(a_mat, f, i, x, self.rho, self.length_scale, self.white_std, self.current_noise, enc)
         r = f - a_mat @ theta
         w = cho_solve(chol, r)
@@ -438,6 +491,33 @@ def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: fl
     return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True), s
 
 
+def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, start: np.ndarray,
+                 hyper: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+    """The rows' true positions: the readings less the encoder error the fit sees (module notes, "Encoder").
+
+    ``x_j = X_j - e_j`` with ``e_j = r_enc_j / (K - K_f'(X_j) I_j)``: ``r_enc = Sigma_enc Sigma^-1 (F - A theta)``
+    [N] is the kriging mean of the encoder part of the residuals, and a reading ``X = x + e`` makes eq 19's
+    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so the estimate is iterated
+    from ``start`` (the previous round's positions: the fixed point is not unique where the error is a
+    sizeable part of the period, and a start from the readings can settle on another) until no row moves by
+    more than :data:`ENCODER_POSITION_TOL`, or :data:`ENCODER_ITERATIONS` passes.
+    """
+    rho, length, white, per_amp = (float(v) for v in np.exp(hyper))
+    amp = per_amp * np.abs(i)
+    xt = start
+    for _ in range(ENCODER_ITERATIONS):
+        enc = _encoder_correlation(xt, periods)
+        theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
+        r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
+        slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
+        new = x - r_enc / slope
+        moved = float(np.max(np.abs(new - xt)))
+        xt = new
+        if moved <= ENCODER_POSITION_TOL:
+            break
+    return xt
+
+
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
               log_rho0: float, encoder: np.ndarray | None = None) -> float:
     """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
@@ -462,7 +542,8 @@ def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.nd
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
-                   fit_offset: bool = False, encoder_periods: tuple[float, ...] = ()) -> GainErrorFit:
+                   fit_offset: bool = False, encoder_periods: tuple[float, ...] = (),
+                   locate_rows: bool = True) -> GainErrorFit:
     """Fit eq 19 with a current-dependent gain error by universal kriging (module notes).
 
     Parameters
@@ -478,6 +559,10 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     encoder_periods : tuple of float
         Periods in position of the encoder's reading error [m] (module notes, "Encoder"), e.g. from
         :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`; empty: independent rows.
+    locate_rows : bool
+        Correlate the rows' encoder errors on their estimated true positions (default; module notes,
+        "Encoder"); False: on the readings, as calibration files of format 3 were fitted.  Needs
+        ``encoder_periods`` to do anything.
 
     Returns
     -------
@@ -494,6 +579,7 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     i, x, f = calibration_rows(owner, current, position, force)
     rho0 = require_positive(owner, "rho", rho, "-")
     periods = _periods(owner, encoder_periods)
+    locate = require_bool(owner, "locate_rows", locate_rows)
     enc = _encoder_correlation(x, periods)
     a_mat = calibration_design_matrix(i, x, x0, bool(fit_offset))
     theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
@@ -511,26 +597,44 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     # started at the floor never leaves it (on the twin it stayed there on 17 of 20 rigs, at a
     # restricted likelihood up to e^2.8 below the one it missed)
     amp_starts = [math.log(amp_floor)] + [math.log(max(ols_std * r, amp_floor)) for r in (1e-2, 1e-1, 1.0)]
-    best, start = math.inf, None
-    for log_len in np.linspace(math.log(0.05), math.log(5.0), 9):
-        for log_white in np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5):
-            for log_amp in amp_starts:
-                trial = np.array([math.log(rho0), log_len, log_white, log_amp])
-                v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
-                if v < best:
-                    best, start = v, trial
     bounds = [(math.log(rho0) - 3 * math.log(RHO_PRIOR_SPREAD), math.log(rho0) + 3 * math.log(RHO_PRIOR_SPREAD)),
               (math.log(_LENGTH_RANGE[0]), math.log(_LENGTH_RANGE[1])),
               (math.log(white_floor), math.log(max(10.0 * ols_std, 10.0 * white_floor))),
               (math.log(amp_floor), math.log(max(10.0 * ols_std, 10.0 * amp_floor)))]
-    res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B", bounds=bounds,
-                   options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
-    if not np.isfinite(res.fun) or (not res.success and res.fun > best):
-        raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
-                          f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, sigma={math.exp(start[2]):.3g} N, "
-                          f"sigma_I={math.exp(start[3]):.3g} N/A")
-    log_rho, log_len, log_white, log_amp = res.x if res.fun <= best else start
+    whites = np.linspace(math.log(max(ols_std * 1e-2, white_floor)), math.log(max(ols_std, white_floor)), 5)
+    grid = [np.array([math.log(rho0), log_len, log_white, log_amp])
+            for log_len in np.linspace(math.log(0.05), math.log(5.0), 9)
+            for log_white in whites for log_amp in amp_starts]
+    found: np.ndarray | None = None
+    xt = x
+    kept: tuple[float, np.ndarray, np.ndarray | None] = (math.inf, grid[0], None)
+    # with encoder periods, each round after the first correlates the rows' reading errors on the true
+    # positions located with the previous round's hyperparameters (module notes, "Encoder"); the round
+    # of the highest restricted likelihood is kept (the positions are then its parameters too)
+    for round_ in range(ENCODER_REML_ROUNDS if enc is not None and locate else 1):
+        if round_ > 0:
+            xt = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            enc = _encoder_correlation(xt, periods)
+        best, start = math.inf, None
+        for trial in grid + ([found] if found is not None else []):
+            v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
+            if v < best:
+                best, start = v, trial
+        res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B",
+                       bounds=bounds, options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
+        # a search that ends where it started (a later round starts at the previous optimum) may stop
+        # "abnormally" a rounding above its start: the start, whose likelihood is known, is then kept
+        if not np.isfinite(min(float(res.fun), best)):
+            raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
+                              f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, "
+                              f"sigma={math.exp(start[2]):.3g} N, sigma_I={math.exp(start[3]):.3g} N/A")
+        found = res.x if res.fun <= best else start
+        if min(float(res.fun), best) < kept[0]:
+            kept = (min(float(res.fun), best), found, xt if round_ > 0 else None)
+    _, found, located = kept
+    log_rho, log_len, log_white, log_amp = found
     amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
-                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods)
+                        current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
+                        row_positions=located)
