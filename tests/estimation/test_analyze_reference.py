@@ -81,8 +81,8 @@ def summary(res: AnalysisResult, arrays: bool = True) -> dict:
     out = {
         "onsets": [{"pose": int(o.pose), "path": o.path.value, "x": o.x, "t": o.t, "uncertainty": o.uncertainty,
                     "index": o.index} for o in res.onsets],
-        "regions": [{"pose": int(r.pose), "path": r.path.value, "x_start": r.x_start, "x_end": r.x_end}
-                    for r in res.pose.transition_regions],
+        "regions": [{"pose": int(r.pose), "path": r.path.value, "x_start": r.x_start, "x_end": r.x_end,
+                     "end_uncertainty": r.end_uncertainty} for r in res.pose.transition_regions],
         "pose_runs": _runs(res.pose.pose),
         "path_runs": _runs(res.pose.path),
         "stiffness_median": {p.label: v for p, v in res.stiffness_median.items()},
@@ -141,6 +141,7 @@ def test_analyze_matches_its_pinned_output(pinned, method) -> None:
         assert (g["pose"], g["path"]) == (w["pose"], w["path"])
         assert g["x_start"] == pytest.approx(w["x_start"], abs=X_ATOL, rel=0)
         assert g["x_end"] == pytest.approx(w["x_end"], abs=X_ATOL, rel=0)
+        assert g["end_uncertainty"] == pytest.approx(w["end_uncertainty"], abs=X_ATOL, rel=0)
     for p, v in want["stiffness_median"].items():
         assert (got["stiffness_median"][p] is None) == (v is None)
         if v is not None:
