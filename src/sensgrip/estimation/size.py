@@ -54,8 +54,13 @@ onset X_p into d, each with a 1-sigma uncertainty.
     to the first one's lock) is read on its first touch plus half the lag the calibration disks
     showed there (a line in the first touch, ``finger_lag``), with that line's scatter in the
     sigma (``finger_lag_std``): the placement error is then back, and stated.
-    ``python benchmarks/estimation_figures.py`` prints its rows beside the first touch's.  The
-    size file names the predictor and the lag line (format version 3).
+    Figures (``python benchmarks/estimation_figures.py``, 20 seeds, fitted on 90-94 mm of the
+    first 5 seeds, read on 88 / 95 mm and the other seeds): on the model's curve 0.006 mm median
+    (worst 0.057 mm), 100 % within 2 sigma; of these, the logs with both touches 0.005 (0.036) mm
+    and the 18 of 115 read on the lag line 0.012 (0.057) mm; on the calibration disks 0.005
+    (0.018) mm.  The line on the means extrapolates no better than the thesis's line: 0.019
+    (0.134) mm.  Stress twin, model's curve: 0.010 (0.118) mm.  The size file names the predictor
+    and the lag line (format version 3).
 
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
     Each run's first touch moves with the disk's lateral placement (the twin: 10 um standard
