@@ -170,19 +170,22 @@ def test_bad_size_files(tmp_path, text: str, match: str) -> None:
         read_size_model(path)
 
 
+def _refused(path, text: str, old: str, new: str, match: str) -> None:
+    """A size file with ``old`` edited to ``new`` is refused with ``match``."""
+    assert old in text  # the edit takes
+    path.write_text(text.replace(old, new))
+    with pytest.raises(InputError, match=match):
+        read_size_model(path)
+
+
 def test_size_file_with_a_broken_entry(tmp_path) -> None:
     path = tmp_path / "size.toml"
     write_size_model(path, _line_model())
     text = path.read_text()
-    path.write_text(text.replace("residual_std_m =", "residual_std_m_old ="))
-    with pytest.raises(InputError, match="lacks the entry residual_std_m"):
-        read_size_model(path)
-    path.write_text(text.replace("covariance = [[", "covariance = [[1.0, "))
-    with pytest.raises(InputError, match="entry covariance must be a rectangular array"):
-        read_size_model(path)
-    path.write_text(text.replace("coefficients = [", "coefficients = [1.0, 2.0, 3.0, "))
-    with pytest.raises(InputError, match="coefficients must be 2 or 3 finite numbers"):
-        read_size_model(path)
+    _refused(path, text, "residual_std_m =", "residual_std_m_old =", "lacks the entry residual_std_m")
+    _refused(path, text, "covariance = [[", "covariance = [[1.0, ", "entry covariance must be a rectangular array")
+    _refused(path, text, "coefficients = [", "coefficients = [1.0, 2.0, 3.0, ",
+             "coefficients must be 2 or 3 finite numbers")
 
 
 # -- the model basis: the calibration disks on the model's curve ------------------------------------
@@ -327,12 +330,9 @@ def test_finger_mean_size_file_round_trip(tmp_path) -> None:
                                                                        model.finger_lag_std)  # repr() is exact
     np.testing.assert_array_equal(back.onset_x, model.onset_x)
     broken = tmp_path / "broken.toml"
-    broken.write_text(text.replace('predictor = "finger_mean"\n', ""))
-    with pytest.raises(InputError, match="lacks the entry predictor"):
-        read_size_model(broken)
-    broken.write_text(text.replace("finger_lag_std_m", "lag_std"))
-    with pytest.raises(InputError, match="lacks the entry finger_lag_std_m"):
-        read_size_model(broken)
+    _refused(broken, text, 'predictor = "finger_mean"\n', "", "lacks the entry predictor")
+    _refused(broken, text, "finger_lag_std_m", "lag_std", "lacks the entry finger_lag_std_m")
+    _refused(broken, text, "finger_lag = [", "finger_lag = [1.0, ", "needs finger_lag, two finite numbers")
     with pytest.raises(InputError, match="finger_lag and finger_lag_std belong to predictor 'finger_mean'"):
         SizeModel(coefficients=model.coefficients, covariance=model.covariance, residual_std=1e-6,
                   intrinsic_std=0.0, onset_x=x1, diameters=model.diameters, onset_sigma=np.zeros(5),
