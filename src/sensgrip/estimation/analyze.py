@@ -263,8 +263,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      "diameter")
     relaxation, at_onset = None, None
     if size_model is not None:
-        first, second = regression_touches(pose)
-        if first is not None and second is None and size_model.predictor == "finger_mean":
+        # the first touch is the clamping onset above; a finger-mean model also reads the second
+        second = regression_touches(pose)[1]
+        if clamp is not None and second is None and size_model.predictor == "finger_mean":
             notes.append("the second finger's touch was not detected: the size model (both fingers' touches) reads the "
                          "first touch plus half the calibration disks' finger lag, whose scatter is in the sigma")
         diameter = diameter_from_regression(onset_x, onset_s, size_model, second=second)
