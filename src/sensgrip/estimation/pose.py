@@ -37,9 +37,12 @@ the untouched gripper near the end of the stroke its slope swings stood above th
 overall scatter and were taken for contacts (20 of 20 twin grasps of 70 and 74 mm disks, which
 the fingers never reach, reported a releasing contact at 6.9-7.7 mm, three a clamping one);
 a ripple swings both ways, so its neighbourhood is as loud as its peak, while a contact's kink
-stands alone.  The open side of a candidate must hold a whole interval
-(a contact is seen coming from the open gripper; the turning point at the open end is slow,
-dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
+stands alone.  Candidates are taken largest first, and the windows of those already taken are
+left out of a later one's neighbourhood: a contact is not ripple (the second finger's touch of
+an 88 mm grasp, 0.8 mm after a slightly larger first one, had been rejected by the first's
+response; ``tests/estimation/test_pose_second_touch.py``).  The open side of a candidate must
+hold a whole interval (a contact is seen coming from the open gripper; the turning point at the
+open end is slow, dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
 path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
 candidate is then located by least squares and given its uncertainty by the profile likelihood
 of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interval`` of it: the
@@ -562,9 +565,14 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     for j in order:
         if taken[j]:
             continue
-        # the neighbourhood's own spread, the candidate's window (its kink's scan response) left out
-        near = np.r_[delta[max(j - span, 0):max(j - half_bins, 0)], delta[j + half_bins + 1:j + span + 1]]
-        near = near[near != 0.0]
+        # the neighbourhood's own spread, the candidate's window (its kink's scan response) left out,
+        # and so are the windows of the kinks already taken (larger ones: a contact is not ripple; an
+        # 88 mm grasp's second finger touches 0.76 mm after the first, whose response had raised
+        # this level above the second touch's own slope increase)
+        lo_n, hi_n = max(j - span, 0), j + span + 1
+        keep = (delta[lo_n:hi_n] != 0.0) & ~taken[lo_n:hi_n]
+        keep[max(j - half_bins, 0) - lo_n:j + half_bins + 1 - lo_n] = False
+        near = delta[lo_n:hi_n][keep]
         if near.size >= 3 and delta[j] <= SIGNIFICANCE_Z * 1.4826 * median(np.abs(near - median(near))):
             continue
         out.append(int(j))

@@ -1,0 +1,74 @@
+"""The second finger's touch of a twin grasp whose first touch sits inside its neighbourhood.
+
+On an 88 mm grasp (twin seed 0, the clamping pass from the open gripper) the second finger touches
+0.76 mm after the first, and its slope increase (432 -> 656 N/m) is a little smaller than the
+first's (190 -> 432 N/m).  The breakpoint scan's local significance level
+(:data:`sensgrip.estimation.pose.LOCAL_SPAN_WINDOWS` windows either side) took the first kink's
+response as part of the neighbourhood's ripple and rejected the second touch, so transition region I
+had no end and a finger-mean size model had to read the log through its lag line.  Kinks already
+taken are now left out of a later candidate's neighbourhood.  This test holds the second touch
+within 3 sigma of the twin's (its stated sigma here is ~30 um; the region's end is the breakpoint,
+which sits where the two fingers' slopes change, a few tens of um past the lagging finger's touch).
+
+The pass (``tests/data/second_touch_88mm_seed0.npz``: F^ and X of the clamping pass, and the
+twin's true X at each finger's first touch on it) is written by this file run as a script::
+
+    python tests/estimation/test_pose_second_touch.py
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets
+
+SEGMENT = FilePath(__file__).resolve().parents[1] / "data" / "second_touch_88mm_seed0.npz"
+SEED, DIAMETER_MM = 0, 88.0
+
+
+def test_the_second_touch_next_to_a_larger_first_one_is_found():
+    data = np.load(SEGMENT)
+    f, x = data["force_n"], data["x_act_m"]
+    first_true, second_true = float(data["true_first_touch_x_m"]), float(data["true_second_touch_x_m"])
+    res = detect_contact_onsets(np.arange(x.size) * 1e-3, f, x, path=np.ones(x.size, dtype=np.int64))
+    onset = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert onset is not None and abs(onset.x - first_true) <= 3 * onset.uncertainty
+    region = next((r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING),
+                  None)
+    assert region is not None, "the second finger's touch was not found"
+    assert abs(region.x_end - second_true) <= 3 * region.end_uncertainty
+
+
+def make_segment() -> None:
+    """Run the twin (the rig and calibration of ``benchmarks/estimation_figures.py``) and write the pass."""
+    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
+    import estimation_figures as ef
+
+    from sensgrip.estimation.force import estimate_force_with_uncertainty
+    from sensgrip.estimation.pose import label_paths, path_runs
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.units import MM
+
+    backend = ef.backend_for("default")
+    cal = ef.calibrate_rig("default", backend, SEED)
+    log = run(Grasp(diameter=DIAMETER_MM * MM, periods=ef.PERIODS), backend, seed=SEED)
+    x = log.channel("x_act_m")
+    f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
+    a, b, _ = next(r for r in path_runs(label_paths(x)) if r[2] > 0 and float(x[r[0]:r[1]].min()) <= float(x.min())
+                   + 0.2e-3)
+    xt = log.ground_truth("true_x_act_m")[a:b]
+    touches = sorted(float(xt[log.ground_truth(n)[a:b] > 0].min()) for n in ("true_f_proximal_n", "true_f_proximal_l_n"))
+    tmp = SEGMENT.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, force_n=f[a:b], x_act_m=x[a:b], true_first_touch_x_m=touches[0],
+                        true_second_touch_x_m=touches[1])
+    os.replace(tmp, SEGMENT)
+    print(f"wrote {SEGMENT} ({b - a} samples, touches at {touches[0] * 1e3:.4f} and {touches[1] * 1e3:.4f} mm)")
+
+
+if __name__ == "__main__":
+    make_segment()
+    sys.exit(0)
