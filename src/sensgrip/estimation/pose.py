@@ -42,8 +42,8 @@ left out of a later one's neighbourhood: a contact is not ripple (the second fin
 an 88 mm grasp, 0.8 mm after a slightly larger first one, had been rejected by the first's
 response; ``tests/estimation/test_pose_second_touch.py``).  The open side of a candidate must
 hold a whole interval (a contact is seen coming from the open gripper; the turning point at the
-open end is slow, dynamic travel); the closed side may be shorter (a full contact stops the slider) unless the
-path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
+open end is slow, dynamic travel); the closed side may be shorter (a full contact stops the
+slider) unless the path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
 candidate is then located by least squares and given its uncertainty by the profile likelihood
 of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interval`` of it: the
 1-sigma interval is where the residual sum of squares exceeds its minimum by one residual

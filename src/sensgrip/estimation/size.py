@@ -50,17 +50,16 @@ onset X_p into d, each with a 1-sigma uncertainty.
     calibration disk, so the regression's intercept absorbs it: the model's inverse (b) cannot use
     the mean (it would need that asymmetry), the regression can.  Fitted on the means
     (``SizeModel.onset_x`` then holds the means), on either basis.  A log whose second touch is
-    not detected (on the twin, part of the 88-90 mm grasps: the pose detector finds no second
-    breakpoint there although the stroke runs well past it, e.g. 88 mm, seed 0, second touch at
-    4.82 mm of a 7.1 mm stroke; why is not investigated) is read on its first touch plus half the
-    lag the calibration disks showed there (a line in the first touch, ``finger_lag``), with that
-    line's scatter in the sigma (``finger_lag_std``): the placement error is then back, and stated.
+    not detected (none of the benchmark's; before the pose detector stopped counting the first
+    kink as ripple around the second, 18 of 115 small-disk logs) is read on its first touch plus
+    half the lag the calibration disks showed there (a line in the first touch, ``finger_lag``),
+    with that line's scatter in the sigma (``finger_lag_std``): the placement error is then
+    back, and stated (on those 18 logs: 0.012 mm median, worst 0.057 mm).
     Figures (``python benchmarks/estimation_figures.py``, 20 seeds, fitted on 90-94 mm of the
     first 5 seeds, read on 88 / 95 mm and the other seeds): on the model's curve 0.006 mm median
-    (worst 0.057 mm), 100 % within 2 sigma; of these, the logs with both touches 0.005 (0.036) mm
-    and the 18 of 115 read on the lag line 0.012 (0.057) mm; on the calibration disks 0.005
-    (0.018) mm.  The line on the means extrapolates no better than the thesis's line: 0.019
-    (0.134) mm.  Stress twin, model's curve: 0.010 (0.118) mm.  The size file names the predictor
+    (worst 0.051 mm), 100 % within 2 sigma, every one of the 115 logs with both touches; on the
+    calibration disks 0.005 (0.018) mm.  The line on the means extrapolates no better than the
+    thesis's line: 0.019 (0.154) mm.  Stress twin, model's curve: 0.010 (0.112) mm.  The size file names the predictor
     and the lag line (format version 3).
 
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
