@@ -623,8 +623,11 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
         res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B",
                        bounds=bounds, options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
         # a search that ends where it started (a later round starts at the previous optimum) may stop
-        # "abnormally" a rounding above its start: the start, whose likelihood is known, is then kept
-        if not np.isfinite(min(float(res.fun), best)):
+        # "abnormally" a rounding above its start: the start, whose likelihood is known, is then kept;
+        # the first round starts on the coarse grid, where a failed search that ends above its start is
+        # a likelihood that did not converge (as before the rounds)
+        failed_first = round_ == 0 and not res.success and res.fun > best
+        if not np.isfinite(min(float(res.fun), best)) or failed_first:
             raise SolverError(f"{owner}: the gain-error likelihood did not converge ({res.message}); start rho="
                               f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, "
                               f"sigma={math.exp(start[2]):.3g} N, sigma_I={math.exp(start[3]):.3g} N/A")
