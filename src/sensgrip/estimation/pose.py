@@ -43,8 +43,8 @@ an 88 mm grasp, 0.8 mm after a slightly larger first one, had been rejected by t
 response; ``tests/estimation/test_pose_second_touch.py``).  The open side of a candidate must
 hold a whole interval (a contact is seen coming from the open gripper; the turning point at the
 open end is slow, dynamic travel); the closed side may be shorter (a full contact stops the
-slider) unless the path was cut by the end of the log.  Only slope increases (``delta > 0``) are contacts.  Each
-candidate is then located by least squares and given its uncertainty by the profile likelihood
+slider) unless the path was cut by the end of the log.  Only slope increases (``delta > 0``)
+are contacts.  Each candidate is then located by least squares and given its uncertainty by the profile likelihood
 of a continuous hinge ``line + delta (X - X_b)+`` over the bins within ``interval`` of it: the
 1-sigma interval is where the residual sum of squares exceeds its minimum by one residual
 variance, the variance scaled by ``(1 + r) / (1 - r)`` for the lag-1 autocorrelation r of the
@@ -458,8 +458,8 @@ LOCK_APPROACH_RISE = 2.0
 LOCAL_SPAN_WINDOWS = 5
 
 
-def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int,
-                   min_closed: int = MIN_SEGMENT_BINS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
     Returns (candidate bin indices, RSS per candidate, delta per candidate).  All normal-equation
@@ -476,7 +476,7 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:]
     yy = float(np.sum(ws * ys * ys))
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
-    cand = np.arange(MIN_SEGMENT_BINS, us.size - min_closed)
+    cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
     if cand.size == 0:
         return cand + lo, np.full(0, np.inf), np.zeros(0)
     suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
@@ -590,12 +590,9 @@ def _lag1(r: np.ndarray) -> float:
     return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
 
 
-def _refine(b: _Bins, lo: int, hi: int, min_closed: int = MIN_SEGMENT_BINS) -> tuple[float, float, float, float, float]:
-    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after).
-
-    ``min_closed``: fewest bins the hinge leaves on its closed side (``MIN_SEGMENT_BINS`` unless
-    a lock is located on F^(X), :func:`lock_on_force`)."""
-    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi, min_closed)
+def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
+    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
+    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi)
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
