@@ -433,7 +433,12 @@ def fig_13(backend: TwinBackend, sets: SeedSets, shunt: TwinBackend | None = Non
                  "encoder, creep, quantisation and the flat geometry are consistent with Fig. 13, and the rest of the "
                  "raw band is the slope of that gain ripple over the 0-3.7 V the path commands.  App. B says its 2 mA/V "
                  "may partly be the multimeter's; Fig. 13, measured on the same amplifier, bounds the smooth part of the "
-                 "real scatter.  It is left at App. B's value (not fitted to Fig. 13), so the raw row stays NO.")
+                 "real scatter.  It is left at App. B's value (not fitted to Fig. 13), so the raw row stays NO: "
+                 "on the twin the same scatter is also nearly all of Fig. 12's residual, and no size (0-2 mA/V) "
+                 "or smoothness (1-4 sinusoids) of it gives both Fig. 12's 0.08 N and Fig. 13's band within 2x "
+                 "(benchmarks/gain_ripple_tension.py, 20 seeds per setting: a Fig. 12 residual of 0.058 N comes "
+                 "with a 48 N/m band, a 12 N/m band with 0.010 N), so the rig's Fig. 12 residual must have a "
+                 "cause the twin does not hold.")
     if shunt is not None:
         sh = np.array([_bands_or_nan(run(Grasp(diameter=90.0 * MM), shunt, seed=s))["literal"] for s in first])
         rows.append(Row("Fig. 13 bands 0.05 / 0.1 / 0.5 mm with the shunt current sensor (not used by the thesis)",
