@@ -16,9 +16,10 @@ with an absolute floor of 8 ulp of the channel's scale) so that a harmless reord
 loop's arithmetic passes, while any different formula (a wrong resistance, a missing back-EMF,
 Euler instead of the exact step) is off by 1e-6 or more.  The stage is pinned through
 ``stage_acceleration``, which divides the net force by the mass the loop multiplies back, and
-through ``GripperLoad.locate``, which divides by the grid step where the loop multiplies by its
-inverse: a few ulp of the largest force term each, so the velocity increment is compared to
-1e-12 of ``h F_max / m`` (a 4500-ulp margin; a wrong stiffness or force term moves it by >1e-6).
+through ``WireLoad.work``, which sums the load's work over the step in another order than the
+loop's segment walk: a few ulp of the largest force term each, so the step's momentum balance
+is compared to 1e-12 of ``h F_max`` (a 4500-ulp margin; a wrong stiffness or force term, or the
+start segment's tangent carried across a kink, moves it by >1e-6).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from sensgrip.devices.vcm import (
     vcm_force,
 )
 from sensgrip.twin.imperfections import creep_step, creep_weight
+from sensgrip.twin.gripper_load import WireLoad
 from sensgrip.twin.integrate import STATE_NAMES
 from sensgrip.twin.simulate import run_key, stream
 from sensgrip.units import MM
@@ -144,48 +146,66 @@ def test_coil_temperature_is_the_thermal_step(grasp_run) -> None:
     _close(temp[1:], np.array(expected), scale=max(float(temp.max()), 1.0))
 
 
+def _creep_shifts(st: dict, load: Any, imp: Any) -> np.ndarray:
+    """The creep shift ``s w`` each step k -> k+1 starts with: ``s[k] w(u[k])`` (w = 1 before the first step)."""
+    w = np.array([creep_weight(float(u), load.onset_proximal, load.onset_distal, imp.creep_blocked_fraction)
+                  for u in st["u"]])
+    w[0] = 1.0  # the run starts with rested hinges (s = 0): the loop's weight is 1 until the first creep step
+    return st["s"] * w
+
+
 def test_stage_step_is_the_trapezoid_of_the_device_forces(grasp_run) -> None:
-    """m dv = h (F0 + K_f dI/2) - K_t h^2 v/2 - (c h/2 + K_t h^2/4) dv (module notes of twin.simulate) with
-    F0 = m stage_acceleration(x, v, vcm_force(x, i), F_grip(u)) and K_t = K + k_series - dK_f/dx i[k+1]."""
+    """(m + c h/2 + K_o h^2/4) dv = h (F0 + K_f dI/2) - K_o h^2 v/2 - h W / d (module notes of twin.simulate):
+    F0 = m stage_acceleration(x, v, vcm_force(x, i), 0), K_o = K - dK_f/dx i[k+1], d = x[k+1] - x[k] =
+    h (v + dv/2), and W the exact work of the load through the wire (WireLoad.work) from x[k] to x[k+1]
+    less the step's creep shift: the trapezoid of the load's end forces within a segment, its mean
+    force over the step (the discrete gradient) across a kink."""
     backend, log, args, st = grasp_run
-    stage, load = args[3], args[4]  # the stage in the experiment's set-up and the run's load table
+    stage, load, imp = args[3], args[4], args[5]  # the stage in the experiment's set-up and the run's load table
     vcm = backend.config.vcm
     h = log.metadata["twin"]["substep_s"]
-    kw, m = stage.wire_stiffness, stage.total_mass
-    x, v, i, u = st["x"], st["v"], st["i"], st["u"]
+    m = stage.total_mass
+    wire = WireLoad(load, stage.wire_stiffness)
+    x, v, i = st["x"], st["v"], st["i"]
+    shift = _creep_shifts(st, load, imp)
     worst = 0.0
+    crossings = 0
     for k in range(len(x) - 1):
-        f_grip, k_grip = load.locate(float(u[k]))
         f_vcm = vcm_force(float(x[k]), float(i[k]), vcm)
-        f0 = m * stage_acceleration(float(x[k]), float(v[k]), f_vcm, f_grip, stage)
+        f0 = m * stage_acceleration(float(x[k]), float(v[k]), f_vcm, 0.0, stage)
         kf = force_constant(float(x[k]), vcm.kf_a, vcm.kf_b, vcm.kf_c)
         dkf = force_constant_slope(float(x[k]), vcm.kf_a, vcm.kf_b)
-        k_t = stage.stiffness + k_grip * kw / (k_grip + kw) - dkf * i[k + 1]
-        dv = (h * (f0 + 0.5 * kf * (i[k + 1] - i[k])) - 0.5 * k_t * h * h * v[k]) / (
-            m + 0.5 * stage.damping * h + 0.25 * k_t * h * h)
-        f_max = abs(f_vcm) + stage.stiffness * abs(x[k] - stage.rest_position) + abs(f_grip) + abs(stage.gravity_force)
-        worst = max(worst, abs((v[k + 1] - v[k]) - dv) / (h * f_max / m))
-        assert x[k + 1] - x[k] == pytest.approx(h * (v[k] + 0.5 * (v[k + 1] - v[k])), rel=1e-12, abs=1e-18)
+        k_o = stage.stiffness - dkf * i[k + 1]
+        y0, y1 = float(x[k] - shift[k]), float(x[k + 1] - shift[k])
+        mean_load = wire.work(y0, y1) / (y1 - y0) if y1 != y0 else wire.force(y0)
+        crossings += wire.segment(y0) != wire.segment(y1)
+        dv = v[k + 1] - v[k]
+        lhs = (m + 0.5 * stage.damping * h + 0.25 * k_o * h * h) * dv
+        rhs = h * (f0 + 0.5 * kf * (i[k + 1] - i[k])) - 0.5 * k_o * h * h * v[k] - h * mean_load
+        # the size of the terms (the ramp starts at rest at 0 A, where every force is near 0)
+        f_max = (abs(f_vcm) + stage.stiffness * abs(x[k] - stage.rest_position) + abs(mean_load)
+                 + abs(stage.gravity_force) + (stage.damping + abs(k_o) * h) * abs(v[k]) + m * abs(dv) / h)
+        worst = max(worst, abs(lhs - rhs) / (h * max(f_max, 1e-3)))  # 1 mN floor: at rest at 0 A all are ~1e-16 N
+        assert x[k + 1] - x[k] == pytest.approx(h * (v[k] + 0.5 * dv), rel=1e-12, abs=1e-18)
+    assert crossings > 100  # the ramp crosses the table's segments (10 um) many times: the kink steps are pinned too
     assert worst < 1e-12
 
 
 def test_slider_and_creep_follow_the_wire_and_the_creep_law(grasp_run) -> None:
-    """x_g = x - F_grip(u) / k_w; s[k+1] = creep_step(s[k], x_g[k+1]); u[k+1] = predictor - s[k] w(u[k])."""
+    """x_g = x - F_grip(u) / k_w and u = x_g - s w exactly (no predictor); s[k+1] = creep_step(s[k], x_g[k+1])."""
     backend, log, args, st = grasp_run
     stage, load, imp = args[3], args[4], args[5]
     h = log.metadata["twin"]["substep_s"]
     kw = stage.wire_stiffness
     x, xg, u, s = st["x"], st["xg"], st["u"], st["s"]
+    shift = _creep_shifts(st, load, imp)
     decay = math.exp(-h / imp.creep_time_constant)
     for k in range(len(x) - 1):
         f_next = load.locate(float(u[k + 1]))[0]
         assert xg[k + 1] == pytest.approx(x[k + 1] - f_next / kw, rel=RTOL, abs=8 * EPS * 0.01)
         assert s[k + 1] == pytest.approx(creep_step(float(s[k]), float(xg[k + 1]), imp.creep_fraction, decay),
                                          rel=RTOL, abs=8 * EPS * 1e-3)
-        k_grip = load.locate(float(u[k]))[1]
-        w = creep_weight(float(u[k]), load.onset_proximal, load.onset_distal, imp.creep_blocked_fraction)
-        predicted = xg[k] + (x[k + 1] - x[k]) * kw / (kw + k_grip) - s[k] * w
-        assert u[k + 1] == pytest.approx(predicted, rel=RTOL, abs=8 * EPS * 0.01)
+        assert u[k + 1] == pytest.approx(xg[k + 1] - shift[k], rel=RTOL, abs=8 * EPS * 0.01)
 
 
 def test_sensor_readings_are_the_device_models_of_the_truth(grasp_run) -> None:

@@ -18,9 +18,14 @@ cannot move), which no time integration can follow.  The twin uses the penalty l
 Appendix A eq 21 with a finite object stiffness (see :mod:`sensgrip.twin.imperfections`).
 
 The coupling wire (5.5.3, Table 7, 1.914e6 N/m) is kept as a massless series spring between the
-stage and the gripper slider by the simulation (:mod:`sensgrip.twin.simulate`), not here: the
-stage's encoder sits on the stage, so the wire stretch (up to a few um at a few N) belongs in
-what the encoder sees, although it is far too stiff to matter dynamically.
+stage and the gripper slider by the simulation (:mod:`sensgrip.twin.simulate`), not in the table:
+the stage's encoder sits on the stage, so the wire stretch (up to a few um at a few N) belongs in
+what the encoder sees, although it is far too stiff to matter dynamically.  :class:`WireLoad` is
+the same table as the stage feels it through the wire: a spring in series with a piecewise-linear
+load is piecewise linear in the stage position too, with breakpoints ``X_j + F_j / k_w`` and the
+series slopes, so the slider behind the wire is solved exactly (no predictor), and the energy the
+gripper and the wire store between two stage positions is exact (:meth:`WireLoad.work`): the
+integrator's discrete gradient (:mod:`sensgrip.twin.integrate`).
 """
 
 from __future__ import annotations
@@ -35,8 +40,9 @@ from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, St
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel, graspable_diameters
 from sensgrip.units import MM, UM
+from sensgrip.validation import require_positive
 
-__all__ = ["DEFAULT_TABLE_STEP", "FORCE_REACH", "GripperLoad", "tabulate_gripper_load"]
+__all__ = ["DEFAULT_TABLE_STEP", "FORCE_REACH", "GripperLoad", "WireLoad", "tabulate_gripper_load"]
 
 #: largest force [N] the rig can push the gripper slider with, for the table's reach: the TA105's
 #: 1.45 A limit (App. B) times the VCM's largest eq 12 force constant ~5 N/A is 7.2 N; 20 N leaves
@@ -181,6 +187,102 @@ class GripperLoad:
         cf = np.stack([np.interp(x, self.x, flat[:, j]) for j in range(4)], axis=-1).reshape(x.shape + (2, 2))
         nearest = np.clip(np.rint((x - self.x_min) / self.step).astype(int), 0, self.x.size - 1)
         return {"force": force, "contact_force": cf, "pose": self.pose[nearest]}
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class WireLoad:
+    """The gripper load table as the stage feels it through the wire (a massless series spring).
+
+    With the slider at table position ``u`` and a creep shift ``c`` (the slider sits at
+    ``x_g = u + c``), the stage is at ``x = u + c + F(u) / k_w``.  On a segment of the table
+    ``F`` is linear in ``u``, so ``F`` is linear in ``y = x - c`` too: breakpoints
+    ``y_j = X_j + F_j / k_w`` and slopes ``k_j k_w / (k_j + k_w)`` (the series stiffness).  The
+    table's force values are kept (one formula, one place: the kinetostatic model's).
+
+    Parameters
+    ----------
+    load : GripperLoad
+        The table.
+    wire_stiffness : float
+        Axial stiffness of the wire k_w [N/m].
+
+    Attributes
+    ----------
+    y : numpy.ndarray
+        Breakpoints ``x - c`` at the table's grid points, shape (N,) [m]; increasing while every
+        segment slope exceeds ``-k_w`` (checked).
+    slope : numpy.ndarray
+        Series stiffness of each segment, shape (N - 1,) [N/m].
+    """
+
+    load: GripperLoad
+    wire_stiffness: float
+    y: np.ndarray = field(init=False)
+    slope: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.load, GripperLoad):
+            raise InputError(f"WireLoad: load must be a GripperLoad, got {type(self.load).__name__}")
+        kw = require_positive("WireLoad", "wire_stiffness", self.wire_stiffness, "N/m")
+        k = self.load.slope
+        if np.any(k <= -kw):
+            raise InputError(f"WireLoad: a segment of the table falls faster ({float(np.min(k)):.4g} N/m) than the "
+                             f"wire is stiff ({kw:.4g} N/m): the slider behind the wire has no unique position")
+        y = self.load.x + self.load.force / kw
+        slope = k * kw / (k + kw)  # the series stiffness, as the loop's tangent (twin.integrate)
+        y.setflags(write=False)
+        slope.setflags(write=False)
+        object.__setattr__(self, "y", y)
+        object.__setattr__(self, "slope", slope)
+
+    def segment(self, y: float) -> int:
+        """Index of the segment holding ``y = x - c`` (the last one holds its right end).
+
+        Raises
+        ------
+        StrokeError
+            If ``y`` puts the slider outside the table.
+        """
+        if not (self.y[0] <= y <= self.y[-1]):
+            # the slider position beyond the end: x_g = y - F_end / k_w
+            u = float(y - self.load.force[0 if y < self.y[0] else -1] / self.wire_stiffness)
+            self.load.check_range(u)
+            raise StrokeError(f"the gripper slider left the tabulated load of design {self.load.design_name!r} "
+                              f"(stage at y = {y / MM:.6g} mm less the creep shift)")
+        return int(min(np.searchsorted(self.y, y, side="right") - 1, self.slope.size - 1))
+
+    def force(self, y: float | np.ndarray) -> float | np.ndarray:
+        """Force in the wire with the stage at ``y = x - c`` [N] (linear on each segment).
+
+        ``y`` is a float or an array [m]; outside the table a :class:`StrokeError`.
+        """
+        if np.ndim(y) == 0:
+            j = self.segment(float(y))
+            return float(self.load.force[j]) + float(self.slope[j]) * (float(y) - float(self.y[j]))
+        y = np.asarray(y, dtype=float)
+        outside = (y < self.y[0]) | (y > self.y[-1])
+        if np.any(outside):
+            self.segment(float(y[np.argmax(outside)]))  # raises
+        j = np.minimum(np.searchsorted(self.y, y, side="right") - 1, self.slope.size - 1)
+        return self.load.force[j] + self.slope[j] * (y - self.y[j])
+
+    def work(self, y0: float, y1: float) -> float:
+        """Energy the gripper and the wire store as the stage moves from ``y0`` to ``y1`` [J].
+
+        The exact integral of the piecewise-linear force, summed segment by segment from ``y0``
+        (differences of a running potential would lose the small steps of a substep to round-off).
+        """
+        if y1 < y0:
+            return -self.work(y1, y0)
+        j0, j1 = self.segment(y0), self.segment(y1)
+        f0 = self.force(y0)
+        if j0 == j1:
+            return 0.5 * (f0 + self.force(y1)) * (y1 - y0)
+        yb, fb = self.y.tolist(), self.load.force.tolist()
+        total = 0.5 * (f0 + fb[j0 + 1]) * (yb[j0 + 1] - y0)
+        for j in range(j0 + 1, j1):
+            total += 0.5 * (fb[j] + fb[j + 1]) * (yb[j + 1] - yb[j])
+        return total + 0.5 * (fb[j1] + self.force(y1)) * (y1 - yb[j1])
 
 
 def tabulate_gripper_load(design: GripperDesign, disk: Disk | None, left: GripperDesign | None = None,

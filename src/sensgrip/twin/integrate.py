@@ -18,8 +18,9 @@ kernel of a device function (:mod:`sensgrip.devices`) or of an imperfection
 
 so a public device function called with the loop's state returns the loop's next state to the
 last bit (tests/twin/test_twin_composition.py pins this sample by sample).  What is the twin's
-own is the integrator: the linearised trapezoidal stage step, the massless slider behind the
-wire and the lookup in the gripper load table.  Tables and constants are Python floats and
+own is the integrator: the trapezoidal stage step, the load's discrete gradient on a step that
+crosses a kink of its table (:func:`step_across_segments`), the massless slider behind the wire
+and the lookup in the load table through the wire (:class:`~sensgrip.twin.gripper_load.WireLoad`).  Tables and constants are Python floats and
 lists held in locals, because attribute and numpy-scalar access would cost more than the
 arithmetic (benchmarks/twin_loop_speed.py measures the loop).
 
@@ -51,7 +52,7 @@ from sensgrip.devices.vcm import (
     thermal_decay,
 )
 from sensgrip.errors import InputError, StrokeError
-from sensgrip.twin.gripper_load import GripperLoad
+from sensgrip.twin.gripper_load import GripperLoad, WireLoad
 from sensgrip.twin.imperfections import Imperfections, creep_step, creep_weight
 from sensgrip.units import MM
 
@@ -61,6 +62,7 @@ __all__ = [
     "integrate",
     "sample_stepper",
     "static_equilibrium",
+    "step_across_segments",
     "substeps_per_sample",
 ]
 
@@ -209,6 +211,89 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
     return x, u + shift(u)
 
 
+def step_across_segments(y0: float, d_trial: float, f0: float, p: float, q: float, h: float, j: int,
+                         wy: list[float], wf: list[float], wk: list[float], load: GripperLoad,
+                         wire_stiffness: float) -> tuple[float, int, float]:
+    """The stage's displacement over a substep that leaves the load's segment ``j`` (discrete gradient).
+
+    Solves ``p d + h W(d) / d - q = 0`` for the displacement ``d``, where ``W(d)`` is the exact work
+    the load stores from ``y0`` to ``y0 + d`` (:meth:`~sensgrip.twin.gripper_load.WireLoad.work`):
+    the trapezoidal stage step with the load's mean force over the step in place of its
+    end-point mean (the two agree within a segment, where the load is linear).  Multiplied by
+    ``d``, the equation is a quadratic on each segment, ``a e^2 + b e + g = 0`` in the distance
+    ``e`` into the segment, with ``g = D (p D + h W(D) / D - q)`` at the segment's entry ``D``:
+    ``g < 0`` while the root lies further on, so the quadratic has one root on each side of the
+    entry and the one in the direction of motion is taken; the walk goes on while it lies beyond
+    the segment's end.
+
+    Parameters
+    ----------
+    y0 : float
+        Start of the substep, stage position less the creep shift [m].
+    d_trial : float
+        The displacement of the linear step on segment ``j`` [m]: its sign is the direction of
+        motion (``p d + h W(d)/d - q`` has the same value at d = 0 for both).
+    f0 : float
+        Load at ``y0`` [N].
+    p, q : float
+        ``p = 2 (m + c h/2 + K_o h^2/4) / h`` [N s/m] and ``q = p h v + h F_mid - K_o h^2 v / 2``
+        [N s] of the stage step (module notes of :mod:`sensgrip.twin.simulate`).
+    h : float
+        Substep [s].
+    j : int
+        Segment holding ``y0``.
+    wy, wf, wk : list of float
+        The load through the wire (:class:`~sensgrip.twin.gripper_load.WireLoad`): breakpoints
+        [m], forces [N], segment slopes [N/m].
+    load : GripperLoad
+        For the stroke error.
+    wire_stiffness : float
+        k_w [N/m], for the slider position in the stroke error.
+
+    Returns
+    -------
+    d : float
+        Displacement over the substep [m].
+    j : int
+        Segment holding ``y0 + d``.
+    force : float
+        Load at ``y0 + d`` [N].
+
+    Raises
+    ------
+    StrokeError
+        If the step leaves the table.
+    """
+    last = len(wk) - 1
+    if d_trial > 0.0:
+        m, entry = j + 1, wy[j + 1] - y0  # the next segment and the distance to it
+    else:
+        m, entry = j - 1, wy[j] - y0  # the previous segment and the (negative) distance back to it
+    work = 0.5 * (f0 + wf[j + 1 if d_trial > 0.0 else j]) * entry  # the load's work up to it, exact
+    y_out, f_out = y0 + d_trial, f0 + wk[j] * d_trial  # where a step that leaves the table ends, for the error
+    while 0 <= m <= last:
+        k = wk[m]
+        fb = wf[m + 1] if d_trial < 0.0 else wf[m]  # the force at the entry
+        a, b, g = p + 0.5 * h * k, 2.0 * p * entry - q + h * fb, entry * (p * entry - q) + h * work
+        root = math.sqrt(b * b - 4.0 * a * g)  # g < 0: two real roots, one on each side of the entry
+        if d_trial > 0.0:
+            e = -2.0 * g / (b + root) if b >= 0.0 else (root - b) / (2.0 * a)  # the root >= 0, no cancellation
+            length = wy[m + 1] - wy[m]
+        else:
+            e = -2.0 * g / (b - root) if b <= 0.0 else -(root + b) / (2.0 * a)  # the root <= 0
+            length = wy[m] - wy[m + 1]  # negative
+        if abs(e) <= abs(length):
+            return entry + e, m, fb + k * e
+        y_out, f_out = y0 + entry + e, fb + k * e
+        work += 0.5 * (fb + (wf[m + 1] if d_trial > 0.0 else wf[m])) * length
+        entry += length
+        m += 1 if d_trial > 0.0 else -1
+    # beyond the table: the slider position on the last segment's extension, for the message
+    load.check_range(y_out - f_out / wire_stiffness)
+    raise StrokeError(f"the gripper slider left the tabulated load of design {load.design_name!r} "
+                      f"(stage at {y_out / MM:.6g} mm less the creep shift)")
+
+
 def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: GripperLoad | None,
                    imperfections: Imperfections, n_sub: int, h: float, x: float, xg: float, i: float,
                    u_coil: float, temp: float = 0.0, creep_offset: float = 0.0) -> Generator[tuple[float, ...], float, None]:
@@ -259,11 +344,6 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
     kw = stage.wire_stiffness
     coupled = load is not None
     if coupled:
-        grid0, inv_step = load.x_min, 1.0 / load.step
-        gx = load.x.tolist()
-        gf = load.force.tolist()
-        gk = load.slope.tolist()
-        n_seg = len(gk)
         on_p, on_d = load.onset_proximal, load.onset_distal
     beta = imperfections.creep_fraction
     dec_c = math.exp(-h / imperfections.creep_time_constant)
@@ -278,14 +358,16 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
         # the run starts with the creep the previous run left: u = x_g - w(u) s, as static_equilibrium solved it
         ue = _bisect(lambda u: u + s * creep_weight(u, on_p, on_d, blocked) - xg, load.x_min, load.x_max)
         w = creep_weight(ue, on_p, on_d, blocked)
-    # load at the slider
-    fg = kg = k_series = 0.0
+    # the load through the wire (WireLoad): segment j holds y = x - s w in [y_lo, y_hi), force
+    # fg = wf[j] + ks (y - y_lo); outside the table it is a StrokeError
+    fg = ks = 0.0
     if coupled:
         load.check_range(ue)
-        j = min(int((ue - grid0) * inv_step), n_seg - 1)
-        kg = gk[j]
-        fg = gf[j] + kg * (ue - gx[j])
-        k_series = kg * kw / (kg + kw)  # gripper through the wire, as the stage feels it
+        wire = WireLoad(load, kw)
+        wy, wk = wire.y.tolist(), wire.slope.tolist()
+        wf = load.force.tolist()
+        j = wire.segment(x - s * w)
+        y_lo, y_hi, ks = wy[j], wy[j + 1], wk[j]
     substeps = range(n_sub)
     while True:
         command = yield (x, v, i, temp, xg, ue, s, u_coil)
@@ -295,31 +377,41 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
             i1, u_coil = drive_kernel(command, i, v, r, d_h, d_w, d_ind, d_emf, d_rail)
             # coil temperature (exact for the substep's mean power)
             temp = heat(temp, step_power(i, i1, r), rt, dec_t)
-            # stage: linearised trapezoidal step with the local tangent stiffness
             kf = kf_of(x, ka, kb, kc)
+            k_o = k_guide - dkf_of(x, ka, kb) * i1  # tangent stiffness of guide and motor
+            if coupled:
+                shift = s * w
+                y0 = x - shift
+                if not y_lo <= y0 < y_hi:  # the creep shift or the last step's end moved the segment
+                    j = wire.segment(y0)
+                    y_lo, y_hi, ks = wy[j], wy[j + 1], wk[j]
+                fg = wf[j] + ks * (y0 - y_lo)
+            # stage: trapezoidal step, the load's segment as the tangent (linear within a segment)
             f0 = net_force(x, v, kf * i, fg, k_guide, x_rest, damp, f_grav)
-            k_t = k_guide + k_series - dkf_of(x, ka, kb) * i1
-            dv = (h * (f0 + 0.5 * kf * (i1 - i)) - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
-            x_new = x + h * (v + 0.5 * dv)
-            v += dv
+            f_mid = f0 + 0.5 * kf * (i1 - i)  # the net force with the new current's half step
+            k_t = k_o + ks
+            dv = (h * f_mid - 0.5 * k_t * h * h * v) / (m_t + 0.5 * damp * h + 0.25 * k_t * h * h)
+            d = h * (v + 0.5 * dv)
             i = i1
             if coupled:
-                # gripper slider behind the wire: series predictor, then x_g = x - F / k_w
-                xg_pred = xg + (x_new - x) * kw / (kw + kg)
-                ue = xg_pred - s * w
-                t_grid = (ue - grid0) * inv_step
-                if t_grid < 0.0 or t_grid >= n_seg:
-                    load.check_range(ue)  # raises unless ue is the last grid point
-                    t_grid = n_seg - 1
-                j = int(t_grid)
-                kg = gk[j]
-                fg = gf[j] + kg * (ue - gx[j])
-                k_series = kg * kw / (kg + kw)
-                xg = x_new - fg / kw
+                y1 = y0 + d
+                if y_lo <= y1 < y_hi:
+                    fg = fg + ks * d
+                else:
+                    # the step leaves the segment: the load's work is the discrete gradient (module notes)
+                    p = 2.0 * (m_t + 0.5 * damp * h + 0.25 * k_o * h * h) / h
+                    q = p * h * v + h * (f_mid + fg) - 0.5 * k_o * h * h * v
+                    d, j, fg = step_across_segments(y0, d, fg, p, q, h, j, wy, wf, wk, load, kw)
+                    dv = 2.0 * (d / h - v)
+                    y_lo, y_hi, ks = wy[j], wy[j + 1], wk[j]
+                # the slider behind the wire, exactly: x_g = x - F / k_w, u = x_g - s w
+                xg = x + d - fg / kw
+                ue = xg - shift
                 if creep:
                     s = creep_step(s, xg, beta, dec_c)
                     w = creep_weight(ue, on_p, on_d, blocked)
-            x = x_new
+            x += d
+            v += dv
 
 
 def integrate(commands: Sequence[float], drive: DriveStep, vcm: VcmParams, stage: StageParams,

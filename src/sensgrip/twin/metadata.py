@@ -56,7 +56,7 @@ def run_metadata(profile: CommandProfile, config: TwinConfig, entropy: int, disk
                            "n_samples": profile.n_samples, "repetition": profile.repetition,
                            "tilt_rad": profile.tilt, "hung_mass_kg": profile.hung_mass}
     twin: dict[str, Any] = {
-        "integrator": "exact exponential coil current/temperature + linearised trapezoidal stage",
+        "integrator": "exact exponential coil current/temperature + trapezoidal stage, load by its discrete gradient",
         "substeps_per_sample": n_sub, "substep_s": h, "current_sensor": config.current_sensor,
     }
     truth: dict[str, Any] = {

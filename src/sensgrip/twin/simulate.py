@@ -29,15 +29,27 @@ Integration scheme (fixed step; ``n_sub`` equal substeps per sample)
   stiffness ``K_t = K + k_series - dK_f/dx i`` (guide, gripper through the wire, force-constant
   gradient) and ``dF_i = K_f (i_1 - i_0)`` the force change of the new current.  It is
   A-stable and does not damp the lightly damped 9.5 Hz mode numerically (a 3 % damping ratio
-  would be swamped by the numerical damping of backward Euler).  ``n_sub`` is chosen once per
+  would be swamped by the numerical damping of backward Euler).  The load is linear within a
+  segment of its table, where ``F_grip0 + k_series d/2`` is its exact mean over the step; a step
+  that crosses a kink (a contact onset; the lock, where the stiffness jumps ~70x) takes the
+  load's mean force over the step instead, its discrete gradient ``W(d) / d`` with ``W`` the exact
+  work of the piecewise-linear load (:func:`sensgrip.twin.integrate.step_across_segments`, one
+  quadratic per segment crossed).  Then the mechanical energy balance closes to round-off for
+  any step (tests/twin/test_twin_lock.py).  Before (sensgrip 0.1.0 up to commit c038042) the
+  step carried the start segment's tangent across the kink and gained energy at each crossing:
+  on the symmetric twin's lock (both fingers at once) the stage chattered +-0.1 mm for seconds
+  (0.2 mJ entered over a locked phase of seed 13), and the answer changed with the substep and
+  the table grid (benchmarks/twin_lock_ringdown.py).  ``n_sub`` is chosen once per
   run so that ``omega_max h <= max_omega_h`` (default 0.5: period error < 2 %) with omega_max
   from the stiffest segment of the load table, and so that the back-EMF coupling, which is
   explicit (velocity held in the coil step), stays small: ``c_e h / m <= 0.5`` with
   ``c_e = K_f K_b / R``.  With a 3e4 N/m disk at 1 kHz one substep suffices.
 * Wire: the axial stiffness 1.914e6 N/m is 100-10,000x the gripper's drive stiffness, so the
-  gripper slider is a massless node behind a series spring: ``x_g`` follows from one Newton step
-  (predictor with the series tangent, corrector ``x_g = x - F_grip / k_w``), giving the exact
-  series stiffness to the stage and the wire stretch (a few um) to the ground truth.
+  gripper slider is a massless node behind a series spring.  A spring in series with a
+  piecewise-linear load is piecewise linear in the stage position too
+  (:class:`~sensgrip.twin.gripper_load.WireLoad`), so ``x_g = x - F_grip / k_w`` is solved
+  exactly on it, giving the exact series stiffness to the stage and the wire stretch (a few um)
+  to the ground truth.
 * Creep: exact exponential step with x_g held.
 
 All random draws come from :func:`numpy.random.SeedSequence` streams derived from the one seed
@@ -67,7 +79,11 @@ integrates in about 0.05 s (benchmarks/twin_loop_speed.py); tabulating the load 
 solving the finger rotation (0.07 s) dominate, and both are cached by
 :class:`~sensgrip.backends.twin.TwinBackend`.
 The contact has no damping (as in Appendix A: "the damping coefficient of the wall is
-neglected"), so a contact onset rings at the coupled frequency for about a second.  The wire's
+neglected"), so a contact onset rings at the coupled frequency, damped by the guide alone: its
+damping force ``c v`` decays every mode with ``2 m / c = 0.56 s`` (a damping ratio of 0.4 % at
+the lock's 68 Hz).  The lock is reached at ~0.8 mm/s on Experiment 2's sine, so the ring is
+``dv / omega ~ 2 um`` and falls below one encoder count within about half a second
+(benchmarks/twin_lock_ringdown.py: 0.47 s median, 1.1 s worst over 40 locks).  The wire's
 buckling (59 N, 5.5.3) is far from any force the gripper pushes back with; a run that would
 exceed it warns with :class:`~sensgrip.devices.stage.BucklingWarning`.
 
