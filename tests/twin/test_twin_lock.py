@@ -22,7 +22,7 @@ import pytest
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.commands import CommandProfile
 from sensgrip.devices.vcm import VcmParams
-from sensgrip.errors import StrokeError
+from sensgrip.errors import InputError, StrokeError
 from sensgrip.experiments import Grasp
 from sensgrip.design.loader import load_design
 from sensgrip.mechanics.contact import Disk
@@ -74,6 +74,23 @@ def test_wire_load_is_the_table_behind_a_series_spring() -> None:
     assert wire.work(y1, y0) == -wire.work(y0, y1)
     with pytest.raises(StrokeError, match=r"outside the tabulated load"):
         wire.force(float(wire.y[-1]) + 1e-3)
+
+
+def test_wire_load_refuses_what_has_no_unique_slider_position() -> None:
+    """A segment falling faster than the wire is stiff would give two slider positions for one stage
+    position; a wire without stiffness none."""
+    x = np.linspace(0.0, 1e-3, 11)
+    force = np.where(x < 0.5e-3, 0.0, -3e6 * (x - 0.5e-3))  # -3e6 N/m: steeper than the 1.9e6 N/m wire
+    load = GripperLoad(x=x, force=force, stiffness=np.gradient(force, x), pose=np.zeros(11, dtype=np.int64),
+                       contact_force=np.zeros((11, 2, 2)), design_name="snap", disk=None,
+                       onset_proximal=math.inf, onset_distal=math.inf)
+    with pytest.raises(InputError, match=r"WireLoad: a segment of the table falls faster \(-3e\+06 N/m\) than the "
+                                         r"wire is stiff \(1\.914e\+06 N/m\)"):
+        WireLoad(load, 1.914e6)
+    with pytest.raises(InputError, match=r"WireLoad: wire_stiffness must be a positive finite number \[N/m\], got 0"):
+        WireLoad(load, 0.0)
+    with pytest.raises(InputError, match=r"WireLoad: load must be a GripperLoad, got ndarray"):
+        WireLoad(x, 1.914e6)
 
 
 def test_a_step_across_segments_balances_the_load_work() -> None:
