@@ -25,7 +25,9 @@ least two seconds.
   (1 um) [s];
 
 each leaving out the lock's last 0.2 s (:data:`RELEASE`); and ``chatter``: the locks whose late
-departure exceeds 10 um (:data:`CHATTER`, ten encoder counts, five times the physical ring).
+departure exceeds 10 um (:data:`CHATTER`, ten encoder counts, five times the physical ring); and
+``energy in``: the energy that entered through the integration over the lock
+(:func:`energy_entering`, an audit of the loop's states; its own error ~0.1 uJ at 1 kHz).
 
 The quasi-static position solves the stage's force balance with the coil current, the creep
 shift and the load table of the same sample (bisection on the load through the wire,
@@ -34,32 +36,36 @@ defaults (1 kHz, ``max_omega_h`` 0.5: one substep, 10 um table), five times the 
 table, and 5 kHz sampling - the figure must not change with them; ``--before`` adds the same
 runs on the loop as it was before the fix (``integrate.py`` of commit c038042, read with git).
 
-Measured (``--before``, 20 seeds, 40 locks per row; median (worst))::
+Measured (``--before``, 20 seeds, 40 locks per row; median (worst); energy in uJ)::
 
-    twin       loop    variant              rms 1 s [um]   late max [um]   ring-down [s]  chatter
-    symmetric  before  defaults             1.09 (14.95)   0.45 (216.02)   0.55 (4.13)    2
-    symmetric  before  5x substeps          0.93 (1.38)    0.34 (0.73)     0.46 (0.83)    0
-    symmetric  before  2 um table           1.02 (1.36)    0.45 (0.63)     0.53 (0.73)    0
-    symmetric  before  5 kHz sampling       0.93 (1.38)    0.34 (0.74)     0.45 (0.83)    0
-    symmetric  after   defaults             0.95 (1.90)    0.37 (1.24)     0.47 (1.13)    0
-    symmetric  after   5x substeps          0.92 (1.16)    0.34 (0.50)     0.45 (0.61)    0
-    symmetric  after   2 um table           0.96 (1.11)    0.41 (0.50)     0.49 (0.59)    0
-    symmetric  after   5 kHz sampling       0.92 (1.16)    0.34 (0.50)     0.44 (0.61)    0
-    default    before  defaults             1.14 (1.83)    0.50 (0.96)     0.60 (0.98)    0
-    default    before  5x substeps          0.97 (1.31)    0.41 (0.59)     0.50 (0.70)    0
-    default    before  2 um table           1.09 (1.24)    0.49 (0.57)     0.60 (0.68)    0
-    default    before  5 kHz sampling       0.96 (1.29)    0.41 (0.56)     0.49 (0.68)    0
-    default    after   defaults             1.00 (1.37)    0.43 (0.62)     0.52 (0.72)    0
-    default    after   5x substeps          0.94 (1.24)    0.40 (0.55)     0.48 (0.65)    0
-    default    after   2 um table           1.04 (1.18)    0.47 (0.54)     0.57 (0.64)    0
-    default    after   5 kHz sampling       0.94 (1.24)    0.39 (0.53)     0.48 (0.65)    0
+    twin       loop    variant              rms 1 s [um]  late max [um]  ring-down [s]  chatter  energy in
+    symmetric  before  defaults             1.09 (14.95)  0.45 (216.02)  0.55 (4.13)    2        -0.00 (353.74)
+    symmetric  before  5x substeps          0.93 (1.38)   0.34 (0.73)    0.46 (0.83)    0         0.02 (0.04)
+    symmetric  before  2 um table           1.02 (1.36)   0.45 (0.63)    0.53 (0.73)    0        -0.00 (0.03)
+    symmetric  before  5 kHz sampling       0.93 (1.38)   0.34 (0.74)    0.45 (0.83)    0        -0.00 (0.03)
+    symmetric  after   defaults             0.95 (1.90)   0.37 (1.24)    0.47 (1.13)    0         0.00 (0.01)
+    symmetric  after   5x substeps          0.92 (1.16)   0.34 (0.50)    0.45 (0.61)    0         0.02 (0.02)
+    symmetric  after   2 um table           0.96 (1.11)   0.41 (0.50)    0.49 (0.59)    0         0.01 (0.01)
+    symmetric  after   5 kHz sampling       0.92 (1.16)   0.34 (0.50)    0.44 (0.61)    0         0.00 (0.00)
+    default    before  defaults             1.14 (1.83)   0.50 (0.96)    0.60 (0.98)    0        -0.00 (0.03)
+    default    before  5x substeps          0.97 (1.31)   0.41 (0.59)    0.50 (0.70)    0         0.02 (0.03)
+    default    before  2 um table           1.09 (1.24)   0.49 (0.57)    0.60 (0.68)    0        -0.00 (0.00)
+    default    before  5 kHz sampling       0.96 (1.29)   0.41 (0.56)    0.49 (0.68)    0        -0.00 (0.00)
+    default    after   defaults             1.00 (1.37)   0.43 (0.62)    0.52 (0.72)    0         0.00 (0.01)
+    default    after   5x substeps          0.94 (1.24)   0.40 (0.55)    0.48 (0.65)    0         0.03 (0.04)
+    default    after   2 um table           1.04 (1.18)   0.47 (0.54)    0.57 (0.64)    0         0.00 (0.01)
+    default    after   5 kHz sampling       0.94 (1.24)   0.39 (0.53)    0.48 (0.65)    0         0.00 (0.00)
 
 Before, 2 of the symmetric twin's 40 locks chattered (seed 13's two: 216 um late, ringing 4.1 s,
-the lead's case), and the worst case moved with the substep and the grid; after, every variant
-gives the same figure to within the trapezoid's O(h^2) error on the lock's first bounces (worst
-rms 1.9 um at omega h 0.43 against 1.2 um at 0.1).  The ring itself (~1 um rms in its first
-second, about three times the encoder's reading noise) is physics: it decays with the guide's
-damping in ~0.5 s.
+0.35 mJ entered through the integration, the lead's case), and only at the default step and
+grid.  The old step's energy error at a crossing is up to (stiffness jump) (h v)^2 / 2 (the part
+of the step past the kink taken with the wrong slope), so it is nil on a slow lock and grows as
+the square of a bounce's speed: once a bounce is large enough it outruns the guide's damping and
+feeds itself, a threshold that seed 13's two locks crossed.  After, no energy enters (<= 0.04 uJ, the
+audit's own error) and every variant gives the same figure to within the trapezoid's O(h^2) error
+on the lock's first bounces (worst rms 1.9 um at omega h 0.43 against 1.2 um at 0.1).  The ring
+itself (~1 um rms in its first second, about three times the encoder's reading noise) is physics:
+it decays with the guide's damping in ~0.5 s.
 
 Run::
 
@@ -179,10 +185,36 @@ def quasi_static_position(args: tuple, state: dict[str, np.ndarray]) -> np.ndarr
     return 0.5 * (lo + hi)
 
 
-def lock_figures(log: Any, args: tuple, state: dict[str, np.ndarray]) -> list[tuple[float, float, float]]:
-    """(rms over the first second [m], largest departure after it [m], ring-down time [s]) per lock."""
+def energy_entering(args: tuple, state: dict[str, np.ndarray]) -> np.ndarray:
+    """Energy that entered through the integration up to each sample [J] (0 at the start).
+
+    ``E = m v^2/2 + K (x - x0)^2/2 + W_load(x - c)`` (the load through the wire from the table's
+    start, :meth:`~sensgrip.twin.gripper_load.WireLoad.work`) changes by the motor's work
+    ``K_f(x) i dx``, less the guide's damping ``c v dx`` and the creep's ``F dc`` (a shift of the
+    rest pose at a held stage); what is left is the integration's.  The sums are trapezoids over
+    the samples, so the audit's own error is O(h^2) of the work (~0.1 uJ over a lock at 1 kHz).
+    """
+    vcm, stage, load = args[2], args[3], args[4]
+    wire = WireLoad(load, stage.wire_stiffness)
+    x, v, i = state["x"], state["v"], state["i"]
+    shift = state["xg"] - state["u"]
+    y = x - shift
+    f = wire.force(y)
+    w_load = np.concatenate([[0.0], np.cumsum([wire.work(float(a), float(b)) for a, b in zip(y[:-1], y[1:])])])
+    energy = 0.5 * stage.total_mass * v ** 2 + 0.5 * stage.stiffness * (x - stage.rest_position) ** 2 + w_load
+    f_vcm = force_constant_unchecked(x, vcm.kf_a, vcm.kf_b, vcm.kf_c) * i
+    dx = np.diff(x)
+    flows = 0.5 * (f_vcm[1:] + f_vcm[:-1]) * dx - stage.damping * 0.5 * (v[1:] + v[:-1]) * dx
+    flows -= 0.5 * (f[1:] + f[:-1]) * np.diff(shift)  # the creep: dW_load = F dy = F dx - F dc
+    return energy - energy[0] - np.concatenate([[0.0], np.cumsum(flows)])
+
+
+def lock_figures(log: Any, args: tuple, state: dict[str, np.ndarray]) -> list[tuple[float, float, float, float]]:
+    """(rms over the first second [m], largest departure after it [m], ring-down time [s], energy
+    that entered through the integration over the lock [J]) per lock."""
     t = log.time
     load, kw = args[4], args[3].wire_stiffness
+    entered = energy_entering(args, state)
     xq = quasi_static_position(args, state)
     dev = state["x"] - xq
     # locked where the quasi-static gripper has a distal contact (a chattering stage lifts off and
@@ -200,7 +232,8 @@ def lock_figures(log: Any, args: tuple, state: dict[str, np.ndarray]) -> list[tu
         late = (t >= t[a] + WINDOW) & (np.arange(t.size) < end)
         ringing = np.flatnonzero(np.abs(dev[a:end]) > RING_THRESHOLD)
         ring_down = float(t[a + ringing[-1]] - t[a]) if ringing.size else 0.0
-        out.append((math.sqrt(float(np.mean(dev[first] ** 2))), float(np.max(np.abs(dev[late]))), ring_down))
+        out.append((math.sqrt(float(np.mean(dev[first] ** 2))), float(np.max(np.abs(dev[late]))), ring_down,
+                    float(entered[end] - entered[a])))
     return out
 
 
@@ -224,16 +257,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"lock ring-down, {DIAMETER / MM:.0f} mm grasp, {PERIODS} periods, seeds 0..{opts.seeds - 1}; "
           f"median (worst) over the locks; encoder reading noise {floor / UM:.2f} um rms")
     print(f"{'twin':10s} {'loop':7s} {'variant':48s} {'locks':>5s} {'rms 1 s [um]':>16s} {'late max [um]':>16s} "
-          f"{'ring-down [s]':>14s} {'chatter':>8s}")
+          f"{'ring-down [s]':>14s} {'chatter':>8s} {'energy in [uJ]':>18s}")
     for twin in opts.twins:
         for loop_name, loop in loops.items():
             for label, (fields, rate) in variants.items():
                 b = backend(twin, fields)
                 figures = [f for seed in range(opts.seeds) for f in lock_figures(*run_with_state(b, rate, seed, loop))]
-                rms, late, ring = zip(*figures)
+                rms, late, ring, entered = zip(*figures)
                 print(f"{twin:10s} {loop_name:7s} {label:48s} {len(figures):5d} {_summary(list(rms), UM, '7.2f'):>16s} "
                       f"{_summary(list(late), UM, '7.2f'):>16s} {_summary(list(ring), 1.0, '6.2f'):>14s} "
-                      f"{sum(v > CHATTER for v in late):8d}", flush=True)
+                      f"{sum(v > CHATTER for v in late):8d} {_summary(list(entered), 1e-6, '8.2f'):>18s}", flush=True)
     return 0
 
 
