@@ -199,7 +199,7 @@ def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, g
     cal = calibrate_log(calibration_log, encoder_periods=periods)
     assert cal.gain_error.encoder_periods == periods and cal.gain_error.row_positions is not None
     text = format_calibration(cal)
-    assert "format_version = 4" in text and "located_position_m = " in text
+    assert "format_version = 5" in text and "located_position_m = " in text
     back = parse_calibration(text)
     assert back.gain_error.encoder_periods == periods
     np.testing.assert_array_equal(back.gain_error.row_positions, cal.gain_error.row_positions)
@@ -211,16 +211,16 @@ def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, g
                        rho=g.rho, length_scale=g.length_scale, white_std=g.white_std, current_noise=g.current_noise,
                        encoder_periods=g.encoder_periods)
     v3 = format_calibration(_kriging_calibration(old, **_common(cal)))
-    v3 = v3.replace("format_version = 4", "format_version = 3")
+    v3 = v3.replace("format_version = 5", "format_version = 3")
     np.testing.assert_allclose(parse_calibration(v3).gain_error.theta, old.theta, rtol=1e-12)
     with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
-        parse_calibration(text.replace("format_version = 4", "format_version = 3"))
+        parse_calibration(text.replace("format_version = 5", "format_version = 3"))
     # a version-3 file without the field is refused, naming it; a version-2 file (fitted with independent
     # rows) is read with no period, i.e. as it was fitted
     lines = [ln for ln in format_calibration(first).splitlines() if not ln.startswith("encoder_periods_m")]
     with pytest.raises(CalibrationFileError, match=r"missing field 'gain_error.encoder_periods_m'"):
         parse_calibration("\n".join(lines))
-    v2 = parse_calibration("\n".join(lines).replace("format_version = 4", "format_version = 2"))
+    v2 = parse_calibration("\n".join(lines).replace("format_version = 5", "format_version = 2"))
     assert v2.gain_error.encoder_periods == ()
     np.testing.assert_allclose(v2.gain_error.theta, first.gain_error.theta, rtol=1e-12)
     with pytest.raises(InputError, match=r"log must be a sensgrip Log"):
@@ -289,3 +289,79 @@ def test_slider_motion_takes_a_jittered_clock():
     assert SAMPLING_JITTER_RTOL < 1.0  # a dropped sample doubles a step
     with pytest.raises(InputError, match=r"uniformly sampled t_s, every step within 5% of the mean step"):
         slider_motion(np.delete(np.arange(n) * 1e-3, 500), np.delete(x, 500))
+
+
+def _two_line_rows(seed: int):
+    """Rows read through the twin's two encoder lines (see the test above), with their periods."""
+    rng = np.random.default_rng(seed)
+    i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3), noise=2e-4)
+    phase = rng.uniform(0.0, 2.0 * np.pi, 2)
+    x_read = x + np.abs(i) * (2e-6 * np.sin(2.0 * np.pi * x / 0.25e-3 + phase[0])
+                              + 7e-6 * np.sin(2.0 * np.pi * x / 0.125e-3 + phase[1]))
+    return i, x_read, f, (0.125e-3, 0.25e-3)
+
+
+def test_located_rows_are_a_fixed_point_of_the_location_map():
+    """A location solves x = g(x) (gain_error._location_map) to the stated tolerance: one more plain pass from
+    the positions it returns moves no row by more than ENCODER_POSITION_TOL (1 nm; a factor 2 for the last
+    pass's own rounding), in fewer passes than the cap; the fit records every round's passes, none dropped."""
+    from sensgrip.estimation import gain_error as ge
+    from sensgrip.estimation.force import calibration_design_matrix
+
+    for seed in range(4):
+        i, x_read, f, periods = _two_line_rows(seed)
+        fit = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=periods)
+        assert len(fit.location_passes) == ge.ENCODER_REML_ROUNDS - 1 and fit.dropped_rounds == ()
+        assert all(1 <= n < ge.ENCODER_ITERATIONS for n in fit.location_passes), fit.location_passes
+        hyper = (fit.rho, fit.length_scale, fit.white_std, fit.current_noise)
+        a_mat = calibration_design_matrix(i, x_read, 0.0, False)
+        where = ge._locate_rows(a_mat, f, i, x_read, x_read, np.log(hyper), periods)
+        assert where.settled and where.passes < ge.ENCODER_ITERATIONS and where.change <= ge.ENCODER_POSITION_TOL
+        again = ge._location_map(a_mat, f, i, x_read, np.asarray(where.positions), hyper, periods)
+        assert np.max(np.abs(again - where.positions)) <= 2.0 * ge.ENCODER_POSITION_TOL
+
+
+def test_location_that_never_settles_is_refused_naming_the_row_and_tolerance(monkeypatch):
+    """One pass cannot settle rows read with a 10 um periodic error (the first pass moves them by microns):
+    with ENCODER_ITERATIONS = 1 no location round settles and the fit raises SolverError (house rule: a solver
+    that does not converge says so) naming the row, its last change [m] and the tolerance."""
+    from sensgrip.errors import SolverError
+    from sensgrip.estimation import gain_error as ge
+
+    i, x_read, f, periods = _two_line_rows(0)
+    monkeypatch.setattr(ge, "ENCODER_ITERATIONS", 1)
+    with pytest.raises(SolverError, match=r"did not settle in any of the 2 location rounds \(last: 1 passes, last "
+                                          r"change [0-9.e-]+ m at row \d+ \(I = [0-9.]+ A, X = .* m\), tolerance 1e-09 m\)"):
+        fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=periods)
+    # without the location (readings only) there is nothing to settle: the same rows fit
+    assert fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=periods, locate_rows=False).dropped_rounds == ()
+
+
+def test_an_unsettled_round_is_left_out_and_recorded(monkeypatch):
+    """A location round reported unsettled (here forced on the first located round) is not kept even where its
+    likelihood is the highest: the fit equals the one whose comparison holds only the other rounds, and
+    dropped_rounds says which round and why; the calibration file and its JSON carry the record."""
+    from sensgrip.estimation import gain_error as ge
+
+    i, x_read, f, periods = _two_line_rows(1)
+    real = ge._locate_rows
+    calls = []
+
+    def first_unsettled(*args):
+        where = real(*args)
+        calls.append(where)
+        if len(calls) == 1:
+            return ge.RowLocation(where.positions, where.passes, 5e-9, False, 3)
+        return where
+
+    monkeypatch.setattr(ge, "_locate_rows", first_unsettled)
+    fit = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=periods)
+    assert len(fit.dropped_rounds) == 1
+    assert fit.dropped_rounds[0].startswith("round 2 of 3: the rows' located positions did not settle")
+    assert "last change 5e-09 m at row 3, tolerance 1e-09 m" in fit.dropped_rounds[0]
+    # the kept positions are not the dropped round's
+    assert fit.row_positions is None or not np.array_equal(fit.row_positions, calls[0].positions)
+    cal = _kriging_calibration(fit, current_rel_uncertainty=0.0133, n_samples=i.size)
+    back = parse_calibration(format_calibration(cal))
+    assert back.gain_error.dropped_rounds == fit.dropped_rounds
+    assert back.gain_error.location_passes == fit.location_passes

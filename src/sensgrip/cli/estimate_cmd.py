@@ -18,6 +18,7 @@ import click
 from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
+from sensgrip.estimation.calibration import OFFSET_CHOICES
 from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
     PERIOD_MIN_STROKE,
@@ -68,6 +69,13 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
             "white_std_n": cal.gain_error.white_std, "current_noise_n_per_a": cal.gain_error.current_noise,
+            "location_passes": list(cal.gain_error.location_passes),
+            "dropped_rounds": list(cal.gain_error.dropped_rounds),
+        },
+        "offset_choice": None if cal.offset_choice is None else {
+            "mode": cal.offset_choice.mode, "fitted": cal.offset_choice.fitted, "z": cal.offset_choice.z,
+            "p_value": cal.offset_choice.p_value, "level": cal.offset_choice.level,
+            "reference": cal.offset_choice.reference or None,
         },
         "dynamics": None if cal.dynamics is None else {
             "moving_mass_kg": cal.dynamics.moving_mass, "damping_n_s_per_m": cal.dynamics.damping,
@@ -126,16 +134,20 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
+@click.option("--fit-offset", "fit_offset", type=click.Choice(OFFSET_CHOICES), default="auto", show_default=True,
+              help="Eq 19's constant offset d (a current sensor's zero offset, an X reference other than the "
+                   "unloaded rest): auto fits it when the rows reject d = 0 at the 1 % level (the test's z and p "
+                   "are recorded); yes always; no never (the thesis's model).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              periods_path: Path | None, repeat: float | None, as_json: bool) -> None:
+              periods_path: Path | None, repeat: float | None, fit_offset: str, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     check_outputs({"--out": (out, None)}, inputs={"LOG": log_path})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
                         gain_model=gain_model, periods_from=None if periods_path is None else read_log(periods_path),
-                        **kwargs)
+                        fit_offset=fit_offset, **kwargs)
     if periods_path is not None and not cal.gain_error.encoder_periods:
         # not an error (a rig whose encoder shows no periodic error), but never silent: a wrong log gives this too
         click.echo(f"note: --encoder-periods-from {periods_path}: no periodic reading error found (it needs a stroke "
@@ -153,8 +165,12 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         return
     p = summary["params"]
     click.echo(f"wrote {out}: stage {stage!r}, {cal.n_samples} rows of {log_path}")
-    for name in ("a", "b", "c", "K"):
+    for name in ("a", "b", "c", "K") + (("offset",) if cal.fit_offset else ()):
         click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
+    if cal.offset_choice is not None:
+        click.echo(f"  {cal.offset_choice.summary}")
+    for note in () if cal.gain_error is None else cal.gain_error.dropped_rounds:
+        click.echo(f"note: {note}", err=True)
     kind = summary["residual_band_kind"]
     click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N ({kind})")
     if cal.residual_band_eq20 is not None and cal.gain_error is not None:

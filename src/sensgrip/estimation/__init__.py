@@ -25,17 +25,21 @@ modules.
 from __future__ import annotations
 
 from sensgrip.estimation.calibration import (
+    OFFSET_CHOICES,
     OFFSET_NAME,
+    OFFSET_TEST_LEVEL,
     PARAMETER_NAMES,
     RANK_CONDITION_LIMIT,
     THESIS_ACTUATOR_FORCE,
     ActuatorForceParams,
     CalibrationResult,
+    OffsetChoice,
     calibration_design_matrix,
     estimate_actuator_force,
     fit_calibration,
     fit_calibration_from_log,
     hung_weight_force,
+    offset_test,
 )
 from sensgrip.estimation.frf import (
     FrequencyResponse,
@@ -61,7 +65,10 @@ __all__ = [
     # calibration
     "ActuatorForceParams",
     "CalibrationResult",
+    "OFFSET_CHOICES",
     "OFFSET_NAME",
+    "OFFSET_TEST_LEVEL",
+    "OffsetChoice",
     "PARAMETER_NAMES",
     "RANK_CONDITION_LIMIT",
     "THESIS_ACTUATOR_FORCE",
@@ -70,6 +77,7 @@ __all__ = [
     "fit_calibration",
     "fit_calibration_from_log",
     "hung_weight_force",
+    "offset_test",
     # frf
     "FrequencyResponse",
     "SecondOrderFit",

@@ -95,6 +95,7 @@ from numpy.typing import ArrayLike
 from sensgrip.errors import InputError
 from sensgrip.validation import (
     require_bool,
+    require_choice,
     as_signal,
     readonly,
     require_finite,
@@ -118,6 +119,9 @@ from sensgrip.units import G0
 __all__ = [
     "ActuatorForceParams",
     "CalibrationResult",
+    "OFFSET_CHOICES",
+    "OFFSET_TEST_LEVEL",
+    "OffsetChoice",
     "PARAMETER_NAMES",
     "OFFSET_NAME",
     "RANK_CONDITION_LIMIT",
@@ -127,6 +131,7 @@ __all__ = [
     "fit_calibration",
     "fit_calibration_from_log",
     "hung_weight_force",
+    "offset_test",
 ]
 
 FloatOrArray = float | np.ndarray
@@ -138,6 +143,109 @@ RANK_CONDITION_LIMIT = 1e10
 
 # null-space component above which a parameter counts as involved in a rank deficiency
 _NULL_COMPONENT = 0.05
+
+#: how eq 19's constant offset d is chosen (:func:`sensgrip.estimation.calibration_file.calibrate_log`):
+#: ``"auto"`` tests it on the calibration rows (:class:`OffsetChoice`), ``"yes"`` fits it, ``"no"`` leaves it out
+OFFSET_CHOICES = ("auto", "yes", "no")
+#: two-sided level of the offset test of ``fit_offset="auto"`` [-]: the offset is fitted when the rows
+#: reject d = 0 at 1 %.  Measured on the twin (benchmarks/calibration_convergence.py, 20 rigs each): the
+#: commanded current's |z| reached 2.74 (1 rig of 20 above 2.58), the shunt's 1 mA zero offset gave
+#: |z| >= 4.9 on every rig; 1 % keeps a reading without offset from paying for one on most rigs
+#: while a real one of the shunt's size is found on all of them
+OFFSET_TEST_LEVEL = 0.01
+
+
+@dataclass(frozen=True, slots=True)
+class OffsetChoice:
+    """How eq 19's constant offset d was chosen, and on what evidence.
+
+    ``fit_offset="auto"`` fits eq 19 with d and keeps d when its Wald statistic ``z = d / sigma_d``
+    rejects d = 0 at :data:`OFFSET_TEST_LEVEL` (two-sided): against the standard normal for the
+    kriging fit, whose covariance is scaled for its estimated hyperparameters so that its 2-sigma
+    intervals hold as stated (:mod:`sensgrip.estimation.gain_error`, "Covariance"), against Student's
+    t with ``n - p`` degrees of freedom for eq 20's least squares (whose covariance the gain error makes
+    too small: its |z| reached 3.8 on the twin's commanded current, which has no offset).
+
+    Parameters
+    ----------
+    mode : {"auto", "yes", "no"}
+        What was asked (:data:`OFFSET_CHOICES`).
+    fitted : bool
+        Whether the calibration fits d.
+    z : float or None
+        ``d / sigma_d`` of the fit with d [-] (None when not tested: ``mode`` "yes" or "no").
+    p_value : float or None
+        Two-sided p-value of ``z`` under d = 0 [-] (None when not tested).
+    level : float or None
+        Level the test was run at [-] (None when not tested).
+    reference : str
+        The reference distribution: ``"normal"``, ``"t(k)"`` or ``""`` when not tested.
+    """
+
+    mode: str
+    fitted: bool
+    z: float | None = None
+    p_value: float | None = None
+    level: float | None = None
+    reference: str = ""
+
+    def __post_init__(self) -> None:
+        owner = "OffsetChoice"
+        require_choice(owner, "mode", self.mode, OFFSET_CHOICES)
+        require_bool(owner, "fitted", self.fitted)
+        tested = (self.z, self.p_value, self.level)
+        if self.mode == "auto":
+            if any(v is None for v in tested) or not self.reference:
+                raise InputError(f"{owner}: mode 'auto' records its test: z, p_value, level and reference are all "
+                                 f"needed, got z={self.z!r}, p_value={self.p_value!r}, level={self.level!r}, "
+                                 f"reference={self.reference!r}")
+            object.__setattr__(self, "z", require_finite(owner, "z", self.z, "-"))
+            for name in ("p_value", "level"):
+                value = require_finite(owner, name, getattr(self, name), "-")
+                if not 0.0 <= value <= 1.0:
+                    raise InputError(f"{owner}: {name} must lie in [0, 1], got {value!r}")
+                object.__setattr__(self, name, value)
+        else:
+            if any(v is not None for v in tested) or self.reference:
+                raise InputError(f"{owner}: mode {self.mode!r} runs no test; z, p_value, level and reference must be "
+                                 "left out")
+            if self.fitted != (self.mode == "yes"):
+                raise InputError(f"{owner}: mode {self.mode!r} means fitted={self.mode == 'yes'}, got {self.fitted!r}")
+
+    @property
+    def summary(self) -> str:
+        """One line for notes and the command line."""
+        if self.mode != "auto":
+            return f"offset d {'fitted' if self.fitted else 'not fitted'} (--fit-offset {self.mode})"
+        verdict = "fitted" if self.fitted else "not fitted"
+        return (f"offset d {verdict}: z = {self.z:+.2f} ({self.reference}), two-sided p = {self.p_value:.2g} "
+                f"{'<' if self.fitted else '>='} level {self.level:g}")
+
+
+def offset_test(z: float, dof: int | None, level: float = OFFSET_TEST_LEVEL) -> OffsetChoice:
+    """The ``fit_offset="auto"`` decision from the offset's Wald statistic ``z = d / sigma_d`` (:class:`OffsetChoice`).
+
+    Parameters
+    ----------
+    z : float
+        ``d / sigma_d`` of the fit with the offset [-].
+    dof : int or None
+        Degrees of freedom of Student's t reference (eq 20: ``n - p``); None: standard normal.
+    level : float
+        Two-sided level [-], in (0, 1).
+    """
+    from scipy import stats
+
+    owner = "offset_test"
+    z = require_finite(owner, "z", z, "-")
+    level = require_finite(owner, "level", level, "-")
+    if not 0.0 < level < 1.0:
+        raise InputError(f"{owner}: level must lie in (0, 1), got {level!r}")
+    if dof is None:
+        p_value, reference = float(2.0 * stats.norm.sf(abs(z))), "normal"
+    else:
+        p_value, reference = float(2.0 * stats.t.sf(abs(z), int(dof))), f"t({int(dof)})"
+    return OffsetChoice(mode="auto", fitted=p_value < level, z=z, p_value=p_value, level=level, reference=reference)
 
 
 def hung_weight_force(load_mass: ArrayLike, *, gravity: float = G0, tilt: float = math.pi / 2) -> FloatOrArray:

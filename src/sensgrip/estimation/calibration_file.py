@@ -66,7 +66,13 @@ from typing import Any
 import numpy as np
 
 from sensgrip.errors import InputError, LogFormatError
-from sensgrip.estimation.calibration import fit_calibration_from_log, hung_weight_force
+from sensgrip.estimation.calibration import (
+    OFFSET_CHOICES,
+    OffsetChoice,
+    fit_calibration_from_log,
+    hung_weight_force,
+    offset_test,
+)
 from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
@@ -107,8 +113,11 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 4 adds rows.located_position_m, the rows' true positions the kriging fit located before it
 #: correlated their encoder errors (:mod:`sensgrip.estimation.gain_error`, "Encoder"; written when the
 #: fit has encoder periods); a version 3 file has none and is rebuilt on the readings, as it was fitted
-FORMAT_VERSION = 4
-_READABLE_VERSIONS = (1, 2, 3, 4)
+#: version 5 adds [offset_choice] (how eq 19's offset d was chosen: OffsetChoice, with the test's z, p-value
+#: and level under fit_offset="auto") and gain_error.location_passes / gain_error.dropped_rounds (the
+#: row location's record of its search); all optional when read, so every version-4 file reads as before
+FORMAT_VERSION = 5
+_READABLE_VERSIONS = (1, 2, 3, 4, 5)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -167,7 +176,7 @@ def _current_channel(log: Log) -> str:
 
 def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
-                  fit_offset: bool = False, gain_model: str = "kriging",
+                  fit_offset: bool | str = "auto", gain_model: str = "kriging",
                   dynamics: StageDynamics | None = None,
                   encoder_periods: tuple[float, ...] = (), periods_from: Log | None = None) -> ForceCalibration:
     """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
@@ -186,8 +195,15 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     current_rel_uncertainty : float
         rho of :mod:`sensgrip.estimation.force` [-]; default the App. B gain scatter of a
         commanded current.
-    fit_offset : bool
-        Also fit a constant offset (see :func:`~sensgrip.estimation.calibration.fit_calibration`).
+    fit_offset : {"auto", "yes", "no"} or bool
+        Eq 19's constant offset d (see :func:`~sensgrip.estimation.calibration.fit_calibration`):
+        ``"auto"`` (default) fits it when the rows reject d = 0 at
+        :data:`~sensgrip.estimation.calibration.OFFSET_TEST_LEVEL` (the test and its statistic are
+        :class:`~sensgrip.estimation.calibration.OffsetChoice`, recorded as ``offset_choice``); ``"yes"``
+        / True always, ``"no"`` / False never.  A current reading's zero offset (a shunt sensor's, 1 mA on
+        the twin's) and an X reference other than the unloaded rest both enter eq 19 as d; a commanded
+        current has no zero offset by construction (II.F), but the X reference can still give one, so
+        the default tests rather than assumes (module notes of :mod:`sensgrip.estimation.calibration`).
     gain_model : {"kriging", "constant"}
         ``"kriging"`` (default): eq 19 with the current reading's gain error as a smooth unknown
         function of the current, fitted by universal kriging (:mod:`sensgrip.estimation.gain_error`);
@@ -256,25 +272,54 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     if periods_from is not None and gain_model == "constant":
         raise InputError(f"{owner}: periods_from correlates the kriging fit's rows; gain_model='constant' (eq 20) "
                          "has no such term: use gain_model='kriging' or leave periods_from out")
-    fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=fit_offset)
+    mode = _offset_mode(owner, fit_offset)
+    with_offset = mode != "no"  # "auto" fits with d first and tests it (OffsetChoice)
+    fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=with_offset)
     common = dict(current_rel_uncertainty=rho, n_samples=fit.n_samples, stage=stage, source_path=source_path,
-                  source_sha256=source_sha256, current_channel=current_name,
-                  residual_band_eq20=fit.max_abs_residual, dynamics=dynamics)
+                  source_sha256=source_sha256, current_channel=current_name, dynamics=dynamics)
     if gain_model == "constant":
+        if mode == "auto":
+            choice = offset_test(fit.params.offset / fit.standard_error(OFFSET_NAME), fit.degrees_of_freedom)
+            if not choice.fitted:
+                fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=False)
+        else:
+            choice = OffsetChoice(mode=mode, fitted=with_offset)
         return ForceCalibration(params=fit.params, parameter_names=fit.parameter_names, covariance=fit.covariance,
-                                residual_std=fit.residual_std, residual_band=fit.max_abs_residual, **common)
+                                residual_std=fit.residual_std, residual_band=fit.max_abs_residual,
+                                residual_band_eq20=fit.max_abs_residual, offset_choice=choice, **common)
     if periods_from is not None:
         if encoder_periods:
             raise InputError(f"{owner}: give encoder_periods or periods_from, not both (got {encoder_periods!r} "
                              "and a log)")
         if not isinstance(periods_from, Log):
             raise InputError(f"{owner}: periods_from must be a sensgrip Log, got {type(periods_from).__name__}")
+        # only the ripple's period is read from this first fit, which its offset does not move
         first = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
-                               x0=fit.params.x0, fit_offset=fit_offset)
-        encoder_periods = encoder_periods_from_log(periods_from, _kriging_calibration(first, **common))
+                               x0=fit.params.x0, fit_offset=mode == "yes")
+        encoder_periods = encoder_periods_from_log(periods_from, _kriging_calibration(
+            first, residual_band_eq20=None, **common))
     gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
-                          x0=fit.params.x0, fit_offset=fit_offset, encoder_periods=encoder_periods)
-    return _kriging_calibration(gain, **common)
+                          x0=fit.params.x0, fit_offset=with_offset, encoder_periods=encoder_periods)
+    if mode == "auto":
+        # the kriging covariance is scaled for the estimated hyperparameters (gain_error, "Covariance"), so
+        # its z is referred to the standard normal
+        choice = offset_test(float(gain.theta[4]) / math.sqrt(float(gain.covariance[4, 4])), None)
+        if not choice.fitted:
+            gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
+                                  x0=fit.params.x0, fit_offset=False, encoder_periods=encoder_periods)
+    else:
+        choice = OffsetChoice(mode=mode, fitted=with_offset)
+    # the thesis's eq 20 band on the same rows, with the offset as the kriging fit has it
+    band20 = (fit if choice.fitted == with_offset else
+              fit_calibration_from_log(log, current_channel=current_name, fit_offset=choice.fitted)).max_abs_residual
+    return _kriging_calibration(gain, residual_band_eq20=band20, offset_choice=choice, **common)
+
+
+def _offset_mode(owner: str, fit_offset: object) -> str:
+    """``fit_offset`` as one of :data:`OFFSET_CHOICES` (True / False are "yes" / "no")."""
+    if isinstance(fit_offset, (bool, np.bool_)):
+        return "yes" if fit_offset else "no"
+    return require_choice(owner, "fit_offset", fit_offset, OFFSET_CHOICES)
 
 
 def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[float, ...]:
@@ -433,6 +478,21 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"matrix = [\n    {rows},\n]",
         "",
     ]
+    oc = cal.offset_choice
+    if oc is not None:
+        lines += [
+            "# how eq 19's offset d was chosen (sensgrip.estimation.calibration.OffsetChoice)",
+            "[offset_choice]",
+            f"mode = {_toml_str(oc.mode)}",
+            f"fitted = {'true' if oc.fitted else 'false'}",
+            *([] if oc.z is None else [
+                f"z = {_toml_float(oc.z)}  # d / sigma_d of the fit with d",
+                f"p_value = {_toml_float(oc.p_value)}  # two-sided, under d = 0",
+                f"level = {_toml_float(oc.level)}",
+                f"reference = {_toml_str(oc.reference)}",
+            ]),
+            "",
+        ]
     d = cal.dynamics
     if d is not None:
         lines += [
@@ -456,6 +516,8 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"current_noise_n_per_a = {_toml_float(g.current_noise)}  # row scatter proportional to the current",
             f"encoder_periods_m = {_toml_array(g.encoder_periods)}  # the reading error's periods in X",
             f"fit_offset = {'true' if g.fit_offset else 'false'}",
+            f"location_passes = [{', '.join(str(n) for n in g.location_passes)}]  # per location round (format 5)",
+            f"dropped_rounds = [{', '.join(_toml_str(t) for t in g.dropped_rounds)}]  # rounds whose rows did not settle",
             "",
             "[rows]",
             f"current_a = {_toml_array(g.current)}",
@@ -550,6 +612,15 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
                 rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
                 source=_get(raw, "dynamics.source", str, source)),
         )
+        if version >= 5 and "offset_choice" in raw:
+            tested = "z" in raw["offset_choice"]
+            common["offset_choice"] = OffsetChoice(
+                mode=_get(raw, "offset_choice.mode", str, source),
+                fitted=_get(raw, "offset_choice.fitted", bool, source),
+                z=float(_get(raw, "offset_choice.z", num, source)) if tested else None,
+                p_value=float(_get(raw, "offset_choice.p_value", num, source)) if tested else None,
+                level=float(_get(raw, "offset_choice.level", num, source)) if tested else None,
+                reference=_get(raw, "offset_choice.reference", str, source) if tested else "")
         if gain_model == "kriging":
             return _parse_kriging(raw, source, names, values, x0, offset, common, version)
         return ForceCalibration(
@@ -593,6 +664,15 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             raise CalibrationFileError(f"calibration file {source}: rows.located_position_m must be a list of "
                                        "numbers [m]")
         located = np.array(column, dtype=float)
+    record: dict[str, Any] = {}
+    if version >= 5:
+        for key, kind in (("location_passes", int), ("dropped_rounds", str)):
+            if key in raw.get("gain_error", {}):
+                listed = _get(raw, f"gain_error.{key}", list, source)
+                if not all(isinstance(v, kind) and not isinstance(v, bool) for v in listed):
+                    raise CalibrationFileError(f"calibration file {source}: gain_error.{key} must be a list of "
+                                               f"{kind.__name__}s, got {listed!r}")
+                record[key] = tuple(listed)
     gain = GainErrorFit(
         current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
         fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
@@ -602,6 +682,7 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
         current_noise=float(_get(raw, "gain_error.current_noise_n_per_a", num, source)),
         encoder_periods=periods,
         row_positions=located,
+        **record,
     )
     stored = np.array([values[n] for n in PARAMETER_NAMES] + ([offset] if OFFSET_NAME in names else []))
     if gain.n_parameters != len(names) or not np.allclose(gain.theta, stored, rtol=_REBUILD_RTOL, atol=0.0):

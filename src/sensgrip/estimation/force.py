@@ -65,6 +65,7 @@ from sensgrip.validation import (
 from sensgrip.units import MM, N_PER_MM
 
 if TYPE_CHECKING:
+    from sensgrip.estimation.calibration import OffsetChoice
     from sensgrip.estimation.gain_error import GainErrorFit
 
 FloatOrArray = float | np.ndarray
@@ -485,6 +486,10 @@ class ForceCalibration:
     residual_band_eq20 : float or None
         Largest in-sample residual of the thesis's plain eq 20 fit on the same rows [N] (the number
         the thesis quotes), kept beside the held-out ``residual_band`` of a kriging fit.
+    offset_choice : OffsetChoice or None
+        How the offset d was chosen and the test's statistic
+        (:class:`sensgrip.estimation.calibration.OffsetChoice`); None when not recorded (files before
+        format 5, or a calibration built by hand).
 
     Raises
     ------
@@ -507,6 +512,7 @@ class ForceCalibration:
     residual_band_eq20: float | None = None
     dynamics: StageDynamics | None = None
     run_repeatability_std: float = RUN_REPEATABILITY_STD
+    offset_choice: OffsetChoice | None = None
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -546,6 +552,15 @@ class ForceCalibration:
             if self.gain_error.n_parameters != p:
                 raise InputError(f"{owner}: gain_error fits {self.gain_error.n_parameters} parameters, "
                                  f"parameter_names has {p}")
+        if self.offset_choice is not None:
+            from sensgrip.estimation.calibration import OffsetChoice  # same package; module-level would cycle
+
+            if not isinstance(self.offset_choice, OffsetChoice):
+                raise InputError(f"{owner}: offset_choice must be an OffsetChoice or None, got "
+                                 f"{type(self.offset_choice).__name__}")
+            if self.offset_choice.fitted != (OFFSET_NAME in names):
+                raise InputError(f"{owner}: offset_choice says the offset was {'' if self.offset_choice.fitted else 'not '}"
+                                 f"fitted, parameter_names {names} say otherwise")
         if self.dynamics is not None and not isinstance(self.dynamics, StageDynamics):
             raise InputError(f"{owner}: dynamics must be a StageDynamics or None, got {type(self.dynamics).__name__}")
         if self.residual_band_eq20 is not None:

@@ -171,6 +171,7 @@ from sensgrip.validation import (
 
 __all__ = [
     "GainErrorFit",
+    "RowLocation",
     "fit_gain_error",
     "GLS_ITERATIONS",
     "RHO_PRIOR_SPREAD",
@@ -182,11 +183,21 @@ N_HYPERPARAMETERS = 4
 #: GLS re-solves with S rebuilt from the fitted K_f; the gain error is ~1 %, so theta moves by
 #: ~1e-2 relative per pass and 4 passes leave ~1e-8 (checked by the tests' fixed-point test)
 GLS_ITERATIONS = 4
-#: most passes while the rows' located positions settle (module notes, "Encoder"): each pass shrinks
-#: the position error by about the phase swing k e of the encoder error (<= 0.5 at 1.4 A on the twin)
+#: most passes of the location map while the rows' located positions settle (module notes, "Encoder";
+#: :func:`_locate_rows`): a plain pass shrinks the position error by the map's dominant eigenvalue,
+#: |lambda| <= 0.81 on the twin's rigs, so 30 plain passes left up to 0.81^30 = 2e-3 of the first step;
+#: accelerated, the twin's rigs settled in at most ``calibration_convergence.py``'s worst count
 ENCODER_ITERATIONS = 30
 #: the rows' positions have settled when no pass moves one by more than this [m] (1 nm: 1e-3 of a count)
 ENCODER_POSITION_TOL = 1e-9
+#: passes the Anderson acceleration of the row location combines (:func:`_locate_rows`): a few more than
+#: the slow eigen-directions seen on the twin's rigs (one or two, of either sign)
+ANDERSON_MEMORY = 4
+#: a combined (accelerated) point whose largest change exceeds this many times the previous point's is
+#: replaced by the plain pass [-]: the max-norm of the plain iteration is not monotone on these maps, and
+#: a factor 1 (reject any increase) threw away good steps (worst rig 25 passes; with 2: 10, measured by
+#: benchmarks/calibration_convergence.py)
+ANDERSON_SAFEGUARD = 2.0
 #: REML rounds, each after the first on the encoder correlation of the positions located with the
 #: previous round's hyperparameters (module notes, "Encoder")
 ENCODER_REML_ROUNDS = 3
@@ -246,6 +257,15 @@ class GainErrorFit:
     encoder_periods : tuple of float
         Periods in position of the encoder's reading error [m], each > 0 (module notes, "Encoder");
         empty (default): the sigma_I part is independent from row to row.
+    row_positions : numpy.ndarray or None
+        The rows' located true positions [m] the encoder correlation is taken on (module notes,
+        "Encoder"); None: on the readings.
+    location_passes : tuple of int
+        Passes of the location map each location round used (:func:`fit_gain_error`'s record of its
+        search; not used by the numbers), each >= 1.
+    dropped_rounds : tuple of str
+        Why each location round left out of the likelihood comparison was (its positions did not
+        settle), one line per round; empty when every round settled.
     """
 
     current: np.ndarray
@@ -259,6 +279,8 @@ class GainErrorFit:
     current_noise: float = 0.0
     encoder_periods: tuple[float, ...] = ()
     row_positions: np.ndarray | None = None
+    location_passes: tuple[int, ...] = ()
+    dropped_rounds: tuple[str, ...] = ()
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -275,6 +297,11 @@ class GainErrorFit:
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
         object.__setattr__(self, "current_noise", require_non_negative(owner, "current_noise", self.current_noise, "N/A"))
         object.__setattr__(self, "encoder_periods", _periods(owner, self.encoder_periods))
+        if not isinstance(self.location_passes, tuple) or not all(
+                isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in self.location_passes):
+            raise InputError(f"{owner}: location_passes must be a tuple of integers >= 1, got {self.location_passes!r}")
+        if not isinstance(self.dropped_rounds, tuple) or not all(isinstance(t, str) for t in self.dropped_rounds):
+            raise InputError(f"{owner}: dropped_rounds must be a tuple of strings, got {self.dropped_rounds!r}")
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
@@ -491,31 +518,88 @@ def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: fl
     return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True), s
 
 
+@dataclass(frozen=True, slots=True)
+class RowLocation:
+    """One location of the calibration rows' true positions (:func:`_locate_rows`).
+
+    ``positions`` [m]; ``passes`` evaluations of the location map; ``change`` [m] the largest
+    ``|g(x) - x|`` of the last pass (the fixed point's residual); ``settled`` whether it is within
+    :data:`ENCODER_POSITION_TOL`; ``worst_row`` the row of that largest change.
+    """
+
+    positions: np.ndarray
+    passes: int
+    change: float
+    settled: bool
+    worst_row: int
+
+
+def _location_map(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, xt: np.ndarray,
+                  hyper: tuple[float, float, float, float], periods: tuple[float, ...]) -> np.ndarray:
+    """One pass ``g(x_t) = X - r_enc / (K - K_f'(X) I)`` with the encoder correlation on ``x_t`` (module notes)."""
+    rho, length, white, per_amp = hyper
+    amp = per_amp * np.abs(i)
+    enc = _encoder_correlation(xt, periods)
+    theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
+    r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
+    slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
+    return x - r_enc / slope
+
+
 def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, start: np.ndarray,
-                 hyper: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+                 hyper: np.ndarray, periods: tuple[float, ...]) -> RowLocation:
     """The rows' true positions: the readings less the encoder error the fit sees (module notes, "Encoder").
 
     ``x_j = X_j - e_j`` with ``e_j = r_enc_j / (K - K_f'(X_j) I_j)``: ``r_enc = Sigma_enc Sigma^-1 (F - A theta)``
     [N] is the kriging mean of the encoder part of the residuals, and a reading ``X = x + e`` makes eq 19's
-    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so the estimate is iterated
-    from ``start`` (the previous round's positions: the fixed point is not unique where the error is a
-    sizeable part of the period, and a start from the readings can settle on another) until no row moves by
-    more than :data:`ENCODER_POSITION_TOL`, or :data:`ENCODER_ITERATIONS` passes.
+    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so ``x = g(x)`` is a fixed
+    point, solved from ``start`` (the previous round's positions: the fixed point is not unique where the
+    error is a sizeable part of the period, and a start from the readings can settle on another).
+
+    The plain iteration ``x <- g(x)`` contracts by the map's dominant eigenvalue, which on the twin's rigs
+    ranged from +0.45 to -0.81 (an oscillation between two states, shrinking by 0.81 a pass: a default-twin
+    rig used all 30 passes and stopped 16 nm from its fixed point).  No fixed damping suits both signs, so
+    the passes are Anderson-accelerated (Walker & Ni 2011, memory :data:`ANDERSON_MEMORY`): each new point is
+    the combination of the last passes whose residuals ``g(x) - x`` cancel best in least squares, which on
+    a nearly linear map removes its few slow eigen-directions within as many passes.  A combined point whose
+    largest change exceeds :data:`ANDERSON_SAFEGUARD` times the previous point's is replaced by the plain
+    pass from that point, and the history starts afresh.  The rows have settled when ``max |g(x) - x| <=``
+    :data:`ENCODER_POSITION_TOL` (the point returned is then ``g(x)``); after :data:`ENCODER_ITERATIONS`
+    passes the location is returned unsettled, with its last change, for the caller to report.
     """
-    rho, length, white, per_amp = (float(v) for v in np.exp(hyper))
-    amp = per_amp * np.abs(i)
-    xt = start
-    for _ in range(ENCODER_ITERATIONS):
-        enc = _encoder_correlation(xt, periods)
-        theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
-        r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
-        slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
-        new = x - r_enc / slope
-        moved = float(np.max(np.abs(new - xt)))
-        xt = new
-        if moved <= ENCODER_POSITION_TOL:
-            break
-    return xt
+    hyp = tuple(float(v) for v in np.exp(hyper))
+    xt = np.array(start, dtype=float)
+    xs: list[np.ndarray] = []
+    gs: list[np.ndarray] = []
+    last = math.inf
+    change, worst = math.inf, 0
+    accelerated = False
+    for n in range(1, ENCODER_ITERATIONS + 1):
+        gx = _location_map(a_mat, f, i, x, xt, hyp, periods)
+        res = gx - xt
+        worst = int(np.argmax(np.abs(res)))
+        change = float(abs(res[worst]))
+        if change <= ENCODER_POSITION_TOL:
+            return RowLocation(readonly(gx), n, change, True, worst)
+        if accelerated and change >= ANDERSON_SAFEGUARD * last:
+            # the combined point did much worse than the last accepted one: take the plain pass from
+            # that point instead and start the history afresh
+            xt, xs, gs, accelerated = gs[-1], [], [], False
+            continue
+        last = change
+        xs.append(xt)
+        gs.append(gx)
+        xs, gs = xs[-(ANDERSON_MEMORY + 1):], gs[-(ANDERSON_MEMORY + 1):]
+        if len(xs) == 1:
+            xt = gx
+            continue
+        accelerated = True
+        r = np.column_stack([g - v for g, v in zip(gs, xs, strict=True)])
+        d_r = np.diff(r, axis=1)
+        d_g = np.diff(np.column_stack(gs), axis=1)
+        gamma = np.linalg.lstsq(d_r, r[:, -1], rcond=None)[0]
+        xt = gx - d_g @ gamma
+    return RowLocation(readonly(xt), ENCODER_ITERATIONS, change, False, worst)
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
@@ -573,7 +657,11 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     InputError
         On bad arrays or a non-positive ``rho``.
     SolverError
-        If the likelihood maximisation does not converge (the message names the hyperparameters).
+        If the likelihood maximisation does not converge (the message names the hyperparameters), or
+        if the rows' located positions settle in none of the location rounds (the message names the
+        row, its last change [m] and :data:`ENCODER_POSITION_TOL`; a round that does not settle while
+        another does is left out of the likelihood comparison and recorded in
+        :attr:`GainErrorFit.dropped_rounds`).
     """
     owner = "fit_gain_error"
     i, x, f = calibration_rows(owner, current, position, force)
@@ -608,13 +696,27 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     found: np.ndarray | None = None
     xt = x
     kept: tuple[float, np.ndarray, np.ndarray | None] = (math.inf, grid[0], None)
+    passes: list[int] = []
+    dropped: list[str] = []
+    unsettled: RowLocation | None = None
+    n_rounds = ENCODER_REML_ROUNDS if enc is not None and locate else 1
     # with encoder periods, each round after the first correlates the rows' reading errors on the true
     # positions located with the previous round's hyperparameters (module notes, "Encoder"); the round
-    # of the highest restricted likelihood is kept (the positions are then its parameters too)
-    for round_ in range(ENCODER_REML_ROUNDS if enc is not None and locate else 1):
+    # of the highest restricted likelihood is kept (the positions are then its parameters too).  A round
+    # whose location did not settle is fitted (the next round starts from it) but left out of that
+    # comparison: its positions are not the fixed point its likelihood assumes
+    for round_ in range(n_rounds):
+        settled = True
         if round_ > 0:
-            xt = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            where = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            passes.append(where.passes)
+            xt = where.positions
             enc = _encoder_correlation(xt, periods)
+            if not where.settled:
+                settled, unsettled = False, where
+                dropped.append(f"round {round_ + 1} of {n_rounds}: the rows' located positions did not settle in "
+                               f"{where.passes} passes (last change {where.change:.3g} m at row {where.worst_row}, "
+                               f"tolerance {ENCODER_POSITION_TOL:g} m); left out of the likelihood comparison")
         best, start = math.inf, None
         for trial in grid + ([found] if found is not None else []):
             v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
@@ -632,12 +734,20 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
                               f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, "
                               f"sigma={math.exp(start[2]):.3g} N, sigma_I={math.exp(start[3]):.3g} N/A")
         found = res.x if res.fun <= best else start
-        if min(float(res.fun), best) < kept[0]:
+        if settled and min(float(res.fun), best) < kept[0]:
             kept = (min(float(res.fun), best), found, xt if round_ > 0 else None)
+    if unsettled is not None and len(dropped) == n_rounds - 1:
+        # every located round failed: the readings' round alone would hide that the rows were meant to
+        # be located, so the fit refuses (house rule: a solver that does not converge says so)
+        raise SolverError(f"{owner}: the rows' located positions did not settle in any of the {n_rounds - 1} "
+                          f"location rounds (last: {unsettled.passes} passes, last change {unsettled.change:.3g} m "
+                          f"at row {unsettled.worst_row} (I = {float(i[unsettled.worst_row]):.4g} A, X = "
+                          f"{float(x[unsettled.worst_row]):.6g} m), tolerance {ENCODER_POSITION_TOL:g} m); "
+                          "fit with locate_rows=False or without encoder periods")
     _, found, located = kept
     log_rho, log_len, log_white, log_amp = found
     amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
                         current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
-                        row_positions=located)
+                        row_positions=located, location_passes=tuple(passes), dropped_rounds=tuple(dropped))
