@@ -4,7 +4,8 @@ Run::
 
     python benchmarks/estimation_figures.py           # 20 seeds per figure, default + stress twin (~3 min, 2 cores)
     python benchmarks/estimation_figures.py --quick   # 3 seeds
-    python benchmarks/estimation_figures.py --fit-offset   # every calibration also fits eq 19's offset d
+    python benchmarks/estimation_figures.py --fit-offset yes   # every calibration fits eq 19's offset d (no: never;
+                                                               # default auto, the package's: tested per rig)
 
 Every log comes from ``run(protocol, TwinBackend(...), seed=s)``.  Estimates read only the
 measured channels through :func:`sensgrip.estimation.analyze` and the functions under it; the
@@ -154,10 +155,11 @@ def truth_of(backend: TwinBackend) -> np.ndarray:
 
 # -- per-seed work (runs in worker processes) ----------------------------------------------------
 
-#: fit eq 19's constant offset d in every calibration (``--fit-offset``): it absorbs a current
-#: reading's zero offset (K_f(X) i_0, nearly constant: the shunt's 1 mA on the stress twin) and an
-#: error of the X reference; set in main() before the workers fork
-FIT_OFFSET = False
+#: eq 19's constant offset d in every calibration (``--fit-offset``: auto, yes, no; calibrate_log's
+#: fit_offset): it absorbs a current reading's zero offset (K_f(X) i_0, nearly constant: the shunt's
+#: 1 mA on the stress twin) and an error of the X reference; "auto" (the package's default) fits it when
+#: the rows reject d = 0 at 1 %; set in main() before the workers fork
+FIT_OFFSET = "auto"
 
 
 def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
@@ -760,13 +762,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="3 seeds per figure, a 2e6-sample throughput log")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per figure (default 20, --quick 3)")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    ap.add_argument("--fit-offset", action="store_true", help="calibrate with eq 19's constant offset (FIT_OFFSET)")
+    ap.add_argument("--fit-offset", choices=("auto", "yes", "no"), default="auto",
+                    help="eq 19's constant offset d in every calibration (FIT_OFFSET; default the package's auto)")
     args = ap.parse_args(argv)
     global FIT_OFFSET
     FIT_OFFSET = args.fit_offset
     n_seeds = args.seeds or (3 if args.quick else 20)
     t_start = time.perf_counter()
-    out = ["# estimation figures (issue 7)" + (", calibrated with eq 19's offset (--fit-offset)" if FIT_OFFSET else "")]
+    out = [f"# estimation figures (issue 7), eq 19's offset d: --fit-offset {FIT_OFFSET}"]
     tasks = [(kind, s) for kind in ("default", "stress") for s in range(n_seeds)]
     with mp.get_context("fork").Pool(args.workers) as pool:
         results = pool.map(seed_figures, tasks, chunksize=1)
