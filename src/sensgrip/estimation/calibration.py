@@ -52,6 +52,25 @@ the stage is turned from vertical (Experiment 1) to horizontal (Experiment 2) it
 rest position moves by ``m_s g / K``, so X0 (or d) must be re-referenced to the orientation of
 use, e.g. ``dataclasses.replace(params, x0=rest_position_measured_at_zero_current)``.
 
+Offset
+------
+Two things put a constant d into eq 19: an X reference other than the unloaded rest (above), and a
+current reading's zero offset ``i_0``, which adds ``K_f(X) i_0`` (nearly constant: K_f changes by
+~1e-3 per mm) - a shunt sensor's (5.4.1, Table 2: "offset very low"; 1 mA on the twin, 4.9 mN).  A
+commanded current has no zero offset by construction ('perfect source', II.F), but the X reference
+is the user's, so neither cause can be ruled out from the channel's name.  Left out, an offset
+biases c (the shunt's 1 mA put c 2-4 standard errors off on 11 of 20 twin rigs); fitted where there
+is none, it costs c some precision (d and c share the ``I`` direction over 0.1-1.4 A).
+:func:`sensgrip.estimation.calibration_file.calibrate_log` (and ``sensgrip calibrate
+--fit-offset``) therefore decides from the rows by default (``fit_offset="auto"``,
+:class:`OffsetChoice`): eq 19 is fitted with d, and d is kept when its Wald statistic rejects d = 0
+at :data:`OFFSET_TEST_LEVEL` (two-sided 1 %); the decision, z, p and level are recorded in the
+calibration file and its JSON.  On 20 rigs of each twin (benchmarks/calibration_convergence.py):
+the shunt's offset was fitted on 20 of 20 (|z| 4.9-44; c then within 2 sigma on 90 % instead of 45 %),
+the commanded current's on 1 of 20 (|z| median 0.5, largest 2.78; on that rig a, b, c, K moved by
+less than 0.9 sigma and stayed within 2 sigma), about the 1 % the level states.  ``"yes"`` and
+``"no"`` skip the test; :func:`fit_calibration` itself keeps the boolean ``fit_offset``.
+
 Numerics
 --------
 The columns of eq 20 differ by orders of magnitude in SI (``X^2 I`` ~ 1e-4, ``I`` ~ 1), so the

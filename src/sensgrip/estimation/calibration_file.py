@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 4
+    format_version = 5
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -35,6 +35,14 @@ File layout (every number SI; the unit is in the key or the comment)::
     names = ["a", "b", "c", "k"]
     matrix = [[...], ...]
 
+    [offset_choice]              # format 5: how eq 19's offset d was chosen (calibration.OffsetChoice)
+    mode = "auto"                # auto | yes | no
+    fitted = false
+    z = 0.54                     # auto only: d / sigma_d of the fit with d
+    p_value = 0.59               # two-sided, under d = 0
+    level = 0.01
+    reference = "normal"         # or "t(k)" for eq 20
+
     [gain_error]                 # gain_model = "kriging" (default) only
     rho = 0.02                   # [-]
     length_scale_a = 0.3
@@ -42,6 +50,8 @@ File layout (every number SI; the unit is in the key or the comment)::
     current_noise_n_per_a = 0.003
     encoder_periods_m = [0.000125]   # format 3; [] = independent rows
     fit_offset = false
+    location_passes = [7, 5]     # format 5: passes of each row-location round
+    dropped_rounds = []          # format 5: rounds whose located rows did not settle, and why
 
     [rows]                       # the calibration rows; the parameters are rebuilt from them
     current_a = [...]
@@ -51,8 +61,9 @@ File layout (every number SI; the unit is in the key or the comment)::
 
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
-"Encoder").  Files of format 1 and 2 are still read; a format-2 kriging file was fitted with
-independent rows and is rebuilt with no period.
+"Encoder").  Files of format 1 to 4 are still read (without [offset_choice] and the location
+record: ``offset_choice`` None); a format-2 kriging file was fitted with independent rows and is
+rebuilt with no period.
 """
 
 from __future__ import annotations

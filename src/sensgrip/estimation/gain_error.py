@@ -64,8 +64,12 @@ itself (a distortion of ~25 % of its amplitude at 1.4 A, which the correlation o
 and b: fitted on the readings, a sat up to 2.1 standard errors off on rows whose only error was
 this line, 0.05 on their true positions).  The fit therefore locates the rows
 (:attr:`GainErrorFit.row_positions`): ``x_j = X_j - e_j`` with ``e_j`` the kriging mean of the
-encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, iterated
-to a fixed point, and the correlation is taken on those positions.  The positions depend on the
+encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, solved as
+a fixed point (Anderson-accelerated: the plain iteration oscillated and used all 30 passes on one
+twin rig, see :func:`_locate_rows`), and the correlation is taken on those positions.  A location
+that does not settle is said so: its round is left out of the likelihood comparison and recorded
+(:attr:`GainErrorFit.dropped_rounds`, the calibration file, ``sensgrip calibrate``'s JSON and
+notes), and a fit none of whose location rounds settled raises :class:`~sensgrip.errors.SolverError`.  The positions depend on the
 hyperparameters and the hyperparameters on the positions: :func:`fit_gain_error` alternates the
 two (:data:`ENCODER_REML_ROUNDS`, each location started from the previous one: the fixed point is
 not unique where the error is a sizeable part of the period) and keeps the round of the highest
