@@ -131,10 +131,30 @@ periodic phases, doubled encoder noise): 80 / 85 / 45 / 95 %, pooled 0.958, medi
 confirmed no 0.25 mm line (16 of 20 confirmed none there, 2 of 20 on the default twin), and c is
 biased by the shunt's 1 mA zero offset, ``K_f(X) i_0`` (median z -2.3), which the tighter a and b
 no longer hide.  With eq 19's
-constant offset (``fit_offset=True``, ``--fit-offset``; it takes up ``K_f(X) i_0``, nearly constant):
+constant offset (``fit_offset=True``, ``--fit-offset yes``; it takes up ``K_f(X) i_0``, nearly constant):
 default 95 / 100 / 100 / 100 %, pooled 0.975, worst 0.964; stress 70 / 80 / 90 / 95 %, pooled 0.968,
 worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (worst 0.945), stress
-0.955 (worst 0.868).
+0.955 (worst 0.868).  With the package's default ``fit_offset="auto"``
+(:mod:`sensgrip.estimation.calibration`, "Offset"; the offset fitted on 1 of 20 default rigs, 20 of 20
+stress rigs): default 95 / 100 / 100 / 95 %, pooled 0.975, median 0.975, worst 0.962; stress 70 / 80 /
+90 / 95 %, pooled 0.968, median 0.974, worst 0.923; repetition 1: 0.970 (worst 0.945), 0.961 (worst 0.872).
+
+What is left of the 2-sigma misses (benchmarks/calibration_convergence.py, 20 rigs per twin) is the
+encoder's periods, not the model: fitted with the twin's true lines (0.125 and 0.25 mm) instead of
+those the 92 mm grasp gave, the default twin's rigs hold a, b, c, K within 2 sigma on 100 / 100 /
+100 / 100 % and the stress twin's (auto offset) on 100 / 100 / 100 / 90 % (K at 2.01 and 2.99), about
+the 5 % per parameter a calibrated 2 sigma leaves.  The grasp's period search
+(:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`) confirmed no 0.25 mm line on
+16 of 20 stress rigs (it is found on one of the grasp's two 8 mm strokes on most of them, and a line
+needs two), and the default twin's misses are its rigs 14 (no 0.25 mm line: a at -3.0) and 3 (K at
+-2.04, with a 0.0625 mm line confirmed beside the true two).  Taking a one-stroke line that is a
+harmonic of a confirmed one was tried: it found the 0.25 mm line on 14 of 20 stress rigs but took
+false ones too (a at +6.3 on one rig) and was not kept.
+
+Row location: the plain fixed-point iteration used all 30 passes on one default rig (round 2, an
+oscillation shrinking by 0.81 a pass, 16 nm from its fixed point when it stopped) and 10 passes on the
+median; Anderson-accelerated, 7 on the median and 10 at worst over the 80 location rounds of both
+twins, none unsettled, none dropped.
 
 What the band leaves (the pooled coverage is 0.005 above the issue's 93-97 %): the 90 mm grasps
 cover 1.000 and the 94 mm ones 0.94-0.97.  On 94 mm the stage rings at ~55 Hz against the stiff
