@@ -107,3 +107,9 @@ def test_offset_choice_modes_and_record_in_file_and_json(tmp_path, capsys):
         assert (summary["offset_choice"]["z"] is None) is (flag != "auto")
         assert summary["gain_error"]["dropped_rounds"] == []
     assert main(["calibrate", str(path), "--out", str(tmp_path / "x.toml"), "--fit-offset", "maybe"]) == 2
+    capsys.readouterr()
+    # the text output states the decision and its statistic, and the fitted offset with its sigma
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "t.toml"), "--current-uncertainty", "0.005"]) == 0
+    text = capsys.readouterr().out
+    assert "  offset = " in text and " N\n" in text
+    assert "offset d fitted: z = -" in text and "(normal), two-sided p = " in text and "< level 0.01" in text
