@@ -149,7 +149,15 @@ the 5 % per parameter a calibrated 2 sigma leaves.  The grasp's period search
 needs two), and the default twin's misses are its rigs 14 (no 0.25 mm line: a at -3.0) and 3 (K at
 -2.04, with a 0.0625 mm line confirmed beside the true two).  Taking a one-stroke line that is a
 harmonic of a confirmed one was tried: it found the 0.25 mm line on 14 of 20 stress rigs but took
-false ones too (a at +6.3 on one rig) and was not kept.
+false ones too (a at +6.3 on one rig) and was not kept.  The rows' own restricted likelihood does tell
+the 0.25 mm line where one stroke found it (benchmarks/period_candidates.py: it raises log L_R by 8.6-27
+on the stress twin, 75 false one-stroke lines by at most 6.5), a possible selection rule, not adopted
+(its margin is thin).  On default rig 14 the search also stops in the flat maximum without the encoder
+term (sigma_I at its floor, -log L_R 130.3) beside a higher one with it (131.6, sigma_I 3e-3 N/A);
+one search per sigma_I start level found it but moved a, b on that rig only from -3.0 / +1.9 to
++2.4 / -2.2 sigma (the confirmed 0.0625 mm line, which takes half the correlation's variance, is the
+rest: with 0.125 and 0.25 mm alone the rig is at +1.2 / -1.0), cost 4x the time and lost 15 points
+of a and b on the stress twin, so it was not kept either.
 
 Row location: the plain fixed-point iteration used all 30 passes on one default rig (round 2, an
 oscillation shrinking by 0.81 a pass, 16 nm from its fixed point when it stopped) and 10 passes on the
@@ -167,7 +175,11 @@ the logged commanded current leads the coil's by the drive's one-sample hold, ``
 on the grasp's ramps (the error follows the slider's velocity at ~0.9 N s/m; the twin's own model
 with the true current has 0.02 mN there).  A band with that term and without the run repeatability
 covered 0.946 pooled but 0.794 on the worst rig (scratch measurement, not in the package); the
-default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.
+default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.  Over 14
+runs of a 90 mm grasp (III.A's protocol; benchmarks/band_repeatability.py, 5 default rigs) the part of
+F^ - F that differs between the twin's runs is 0.28 mN (median over the samples; 1.2-1.3 mN at the
+90th percentile), against the term's 4.6 mN: those runs cover 0.934-0.957 without the term and 1.000
+with it (stress twin, whose shunt noise differs from run to run: 2.4 mN; 0.86 and 1.00).
 """
 
 from __future__ import annotations
