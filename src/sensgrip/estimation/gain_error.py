@@ -156,7 +156,7 @@ on the stress twin, 75 false one-stroke lines by at most 6.5), a possible select
 term (sigma_I at its floor, -log L_R 130.3) beside a higher one with it (131.6, sigma_I 3e-3 N/A);
 one search per sigma_I start level found it but moved a, b on that rig only from -3.0 / +1.9 to
 +2.4 / -2.2 sigma (the confirmed 0.0625 mm line, which takes half the correlation's variance, is the
-rest: with 0.125 and 0.25 mm alone the rig is at +1.2 / -1.0), cost 4x the time and lost 15 points
+rest: with 0.125 and 0.25 mm alone the rig is at +1.2 / -1.0), took about 4x the benchmark's time and lost 5 and 10 points
 of a and b on the stress twin, so it was not kept either.
 
 Row location: the plain fixed-point iteration used all 30 passes on one default rig (round 2, an
