@@ -64,8 +64,12 @@ itself (a distortion of ~25 % of its amplitude at 1.4 A, which the correlation o
 and b: fitted on the readings, a sat up to 2.1 standard errors off on rows whose only error was
 this line, 0.05 on their true positions).  The fit therefore locates the rows
 (:attr:`GainErrorFit.row_positions`): ``x_j = X_j - e_j`` with ``e_j`` the kriging mean of the
-encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, iterated
-to a fixed point, and the correlation is taken on those positions.  The positions depend on the
+encoder part of row j's residual divided by eq 19's slope in X, ``K - K_f'(X_j) I_j``, solved as
+a fixed point (Anderson-accelerated: the plain iteration oscillated and used all 30 passes on one
+twin rig, see :func:`_locate_rows`), and the correlation is taken on those positions.  A location
+that does not settle is said so: its round is left out of the likelihood comparison and recorded
+(:attr:`GainErrorFit.dropped_rounds`, the calibration file, ``sensgrip calibrate``'s JSON and
+notes), and a fit none of whose location rounds settled raises :class:`~sensgrip.errors.SolverError`.  The positions depend on the
 hyperparameters and the hyperparameters on the positions: :func:`fit_gain_error` alternates the
 two (:data:`ENCODER_REML_ROUNDS`, each location started from the previous one: the fixed point is
 not unique where the error is a sizeable part of the period) and keeps the round of the highest
@@ -127,10 +131,38 @@ periodic phases, doubled encoder noise): 80 / 85 / 45 / 95 %, pooled 0.958, medi
 confirmed no 0.25 mm line (16 of 20 confirmed none there, 2 of 20 on the default twin), and c is
 biased by the shunt's 1 mA zero offset, ``K_f(X) i_0`` (median z -2.3), which the tighter a and b
 no longer hide.  With eq 19's
-constant offset (``fit_offset=True``, ``--fit-offset``; it takes up ``K_f(X) i_0``, nearly constant):
+constant offset (``fit_offset=True``, ``--fit-offset yes``; it takes up ``K_f(X) i_0``, nearly constant):
 default 95 / 100 / 100 / 100 %, pooled 0.975, worst 0.964; stress 70 / 80 / 90 / 95 %, pooled 0.968,
 worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (worst 0.945), stress
-0.955 (worst 0.868).
+0.955 (worst 0.868).  With the package's default ``fit_offset="auto"``
+(:mod:`sensgrip.estimation.calibration`, "Offset"; the offset fitted on 1 of 20 default rigs, 20 of 20
+stress rigs): default 95 / 100 / 100 / 95 %, pooled 0.975, median 0.975, worst 0.962; stress 70 / 80 /
+90 / 95 %, pooled 0.968, median 0.974, worst 0.923; repetition 1: 0.970 (worst 0.945), 0.961 (worst 0.872).
+
+What is left of the 2-sigma misses (benchmarks/calibration_convergence.py, 20 rigs per twin) is the
+encoder's periods, not the model: fitted with the twin's true lines (0.125 and 0.25 mm) instead of
+those the 92 mm grasp gave, the default twin's rigs hold a, b, c, K within 2 sigma on 100 / 100 /
+100 / 100 % and the stress twin's (auto offset) on 100 / 100 / 100 / 90 % (K at 2.01 and 2.99), about
+the 5 % per parameter a calibrated 2 sigma leaves.  The grasp's period search
+(:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`) confirmed no 0.25 mm line on
+16 of 20 stress rigs (it is found on one of the grasp's two 8 mm strokes on most of them, and a line
+needs two), and the default twin's misses are its rigs 14 (no 0.25 mm line: a at -3.0) and 3 (K at
+-2.04, with a 0.0625 mm line confirmed beside the true two).  Taking a one-stroke line that is a
+harmonic of a confirmed one was tried: it found the 0.25 mm line on 14 of 20 stress rigs but took
+false ones too (a at +6.3 on one rig) and was not kept.  The rows' own restricted likelihood does tell
+the 0.25 mm line where one stroke found it (benchmarks/period_candidates.py: it raises log L_R by 8.6-27
+on the stress twin, 75 false one-stroke lines by at most 6.5), a possible selection rule, not adopted
+(its margin is thin).  On default rig 14 the search also stops in the flat maximum without the encoder
+term (sigma_I at its floor, -log L_R 130.3) beside a higher one with it (131.6, sigma_I 3e-3 N/A);
+one search per sigma_I start level found it but moved a, b on that rig only from -3.0 / +1.9 to
++2.4 / -2.2 sigma (the confirmed 0.0625 mm line, which takes half the correlation's variance, is the
+rest: with 0.125 and 0.25 mm alone the rig is at +1.2 / -1.0), took about 4x the benchmark's time and lost 5 and 10 points
+of a and b on the stress twin, so it was not kept either.
+
+Row location: the plain fixed-point iteration used all 30 passes on one default rig (round 2, an
+oscillation shrinking by 0.81 a pass, 16 nm from its fixed point when it stopped) and 10 passes on the
+median; Anderson-accelerated, 7 on the median and 10 at worst over the 80 location rounds of both
+twins, none unsettled, none dropped.
 
 What the band leaves (the pooled coverage is 0.005 above the issue's 93-97 %): the 90 mm grasps
 cover 1.000 and the 94 mm ones 0.94-0.97.  On 94 mm the stage rings at ~55 Hz against the stiff
@@ -143,7 +175,11 @@ the logged commanded current leads the coil's by the drive's one-sample hold, ``
 on the grasp's ramps (the error follows the slider's velocity at ~0.9 N s/m; the twin's own model
 with the true current has 0.02 mN there).  A band with that term and without the run repeatability
 covered 0.946 pooled but 0.794 on the worst rig (scratch measurement, not in the package); the
-default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.
+default keeps the thesis's run repeatability, which a real rig's re-zeroed encoder needs.  Over 14
+runs of a 90 mm grasp (III.A's protocol; benchmarks/band_repeatability.py, 5 default rigs) the part of
+F^ - F that differs between the twin's runs is 0.28 mN (median over the samples; 1.2-1.3 mN at the
+90th percentile), against the term's 4.6 mN: those runs cover 0.934-0.957 without the term and 1.000
+with it (stress twin, whose shunt noise differs from run to run: 2.4 mN; 0.86 and 1.00).
 """
 
 from __future__ import annotations
@@ -171,6 +207,7 @@ from sensgrip.validation import (
 
 __all__ = [
     "GainErrorFit",
+    "RowLocation",
     "fit_gain_error",
     "GLS_ITERATIONS",
     "RHO_PRIOR_SPREAD",
@@ -182,11 +219,21 @@ N_HYPERPARAMETERS = 4
 #: GLS re-solves with S rebuilt from the fitted K_f; the gain error is ~1 %, so theta moves by
 #: ~1e-2 relative per pass and 4 passes leave ~1e-8 (checked by the tests' fixed-point test)
 GLS_ITERATIONS = 4
-#: most passes while the rows' located positions settle (module notes, "Encoder"): each pass shrinks
-#: the position error by about the phase swing k e of the encoder error (<= 0.5 at 1.4 A on the twin)
+#: most passes of the location map while the rows' located positions settle (module notes, "Encoder";
+#: :func:`_locate_rows`): a plain pass shrinks the position error by the map's dominant eigenvalue,
+#: |lambda| <= 0.81 on the twin's rigs, so 30 plain passes left up to 0.81^30 = 2e-3 of the first step;
+#: accelerated, the twin's rigs settled in at most ``calibration_convergence.py``'s worst count
 ENCODER_ITERATIONS = 30
 #: the rows' positions have settled when no pass moves one by more than this [m] (1 nm: 1e-3 of a count)
 ENCODER_POSITION_TOL = 1e-9
+#: passes the Anderson acceleration of the row location combines (:func:`_locate_rows`): a few more than
+#: the slow eigen-directions seen on the twin's rigs (one or two, of either sign)
+ANDERSON_MEMORY = 4
+#: a combined (accelerated) point whose largest change exceeds this many times the previous point's is
+#: replaced by the plain pass [-]: the max-norm of the plain iteration is not monotone on these maps, and
+#: a factor 1 (reject any increase) threw away good steps (worst rig 25 passes; with 2: 10, measured by
+#: benchmarks/calibration_convergence.py)
+ANDERSON_SAFEGUARD = 2.0
 #: REML rounds, each after the first on the encoder correlation of the positions located with the
 #: previous round's hyperparameters (module notes, "Encoder")
 ENCODER_REML_ROUNDS = 3
@@ -246,6 +293,15 @@ class GainErrorFit:
     encoder_periods : tuple of float
         Periods in position of the encoder's reading error [m], each > 0 (module notes, "Encoder");
         empty (default): the sigma_I part is independent from row to row.
+    row_positions : numpy.ndarray or None
+        The rows' located true positions [m] the encoder correlation is taken on (module notes,
+        "Encoder"); None: on the readings.
+    location_passes : tuple of int
+        Passes of the location map each location round used (:func:`fit_gain_error`'s record of its
+        search; not used by the numbers), each >= 1.
+    dropped_rounds : tuple of str
+        Why each location round left out of the likelihood comparison was (its positions did not
+        settle), one line per round; empty when every round settled.
     """
 
     current: np.ndarray
@@ -259,6 +315,8 @@ class GainErrorFit:
     current_noise: float = 0.0
     encoder_periods: tuple[float, ...] = ()
     row_positions: np.ndarray | None = None
+    location_passes: tuple[int, ...] = ()
+    dropped_rounds: tuple[str, ...] = ()
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -275,6 +333,11 @@ class GainErrorFit:
         object.__setattr__(self, "x0", require_finite(owner, "x0", self.x0, "m"))
         object.__setattr__(self, "current_noise", require_non_negative(owner, "current_noise", self.current_noise, "N/A"))
         object.__setattr__(self, "encoder_periods", _periods(owner, self.encoder_periods))
+        if not isinstance(self.location_passes, tuple) or not all(
+                isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in self.location_passes):
+            raise InputError(f"{owner}: location_passes must be a tuple of integers >= 1, got {self.location_passes!r}")
+        if not isinstance(self.dropped_rounds, tuple) or not all(isinstance(t, str) for t in self.dropped_rounds):
+            raise InputError(f"{owner}: dropped_rounds must be a tuple of strings, got {self.dropped_rounds!r}")
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
@@ -491,31 +554,88 @@ def _gls(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, rho: fl
     return theta, cho_factor(_sigma(i, s, rho, length, white, per_amp, encoder), lower=True), s
 
 
+@dataclass(frozen=True, slots=True)
+class RowLocation:
+    """One location of the calibration rows' true positions (:func:`_locate_rows`).
+
+    ``positions`` [m]; ``passes`` evaluations of the location map; ``change`` [m] the largest
+    ``|g(x) - x|`` of the last pass (the fixed point's residual); ``settled`` whether it is within
+    :data:`ENCODER_POSITION_TOL`; ``worst_row`` the row of that largest change.
+    """
+
+    positions: np.ndarray
+    passes: int
+    change: float
+    settled: bool
+    worst_row: int
+
+
+def _location_map(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, xt: np.ndarray,
+                  hyper: tuple[float, float, float, float], periods: tuple[float, ...]) -> np.ndarray:
+    """One pass ``g(x_t) = X - r_enc / (K - K_f'(X) I)`` with the encoder correlation on ``x_t`` (module notes)."""
+    rho, length, white, per_amp = hyper
+    amp = per_amp * np.abs(i)
+    enc = _encoder_correlation(xt, periods)
+    theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
+    r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
+    slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
+    return x - r_enc / slope
+
+
 def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray, start: np.ndarray,
-                 hyper: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+                 hyper: np.ndarray, periods: tuple[float, ...]) -> RowLocation:
     """The rows' true positions: the readings less the encoder error the fit sees (module notes, "Encoder").
 
     ``x_j = X_j - e_j`` with ``e_j = r_enc_j / (K - K_f'(X_j) I_j)``: ``r_enc = Sigma_enc Sigma^-1 (F - A theta)``
     [N] is the kriging mean of the encoder part of the residuals, and a reading ``X = x + e`` makes eq 19's
-    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so the estimate is iterated
-    from ``start`` (the previous round's positions: the fixed point is not unique where the error is a
-    sizeable part of the period, and a start from the readings can settle on another) until no row moves by
-    more than :data:`ENCODER_POSITION_TOL`, or :data:`ENCODER_ITERATIONS` passes.
+    force ``F^(X) = F(x) + (K_f' I - K) e``.  Sigma_enc depends on the positions, so ``x = g(x)`` is a fixed
+    point, solved from ``start`` (the previous round's positions: the fixed point is not unique where the
+    error is a sizeable part of the period, and a start from the readings can settle on another).
+
+    The plain iteration ``x <- g(x)`` contracts by the map's dominant eigenvalue, which on the twin's rigs
+    ranged from +0.45 to -0.81 (an oscillation between two states, shrinking by 0.81 a pass: a default-twin
+    rig used all 30 passes and stopped 16 nm from its fixed point).  No fixed damping suits both signs, so
+    the passes are Anderson-accelerated (Walker & Ni 2011, memory :data:`ANDERSON_MEMORY`): each new point is
+    the combination of the last passes whose residuals ``g(x) - x`` cancel best in least squares, which on
+    a nearly linear map removes its few slow eigen-directions within as many passes.  A combined point whose
+    largest change exceeds :data:`ANDERSON_SAFEGUARD` times the previous point's is replaced by the plain
+    pass from that point, and the history starts afresh.  The rows have settled when ``max |g(x) - x| <=``
+    :data:`ENCODER_POSITION_TOL` (the point returned is then ``g(x)``); after :data:`ENCODER_ITERATIONS`
+    passes the location is returned unsettled, with its last change, for the caller to report.
     """
-    rho, length, white, per_amp = (float(v) for v in np.exp(hyper))
-    amp = per_amp * np.abs(i)
-    xt = start
-    for _ in range(ENCODER_ITERATIONS):
-        enc = _encoder_correlation(xt, periods)
-        theta, chol, _ = _gls(a_mat, f, i, x, rho, length, white, per_amp, enc)
-        r_enc = amp * (enc @ (amp * cho_solve(chol, f - a_mat @ theta)))
-        slope = theta[3] - force_constant_slope_unchecked(x, theta[0], theta[1]) * i
-        new = x - r_enc / slope
-        moved = float(np.max(np.abs(new - xt)))
-        xt = new
-        if moved <= ENCODER_POSITION_TOL:
-            break
-    return xt
+    hyp = tuple(float(v) for v in np.exp(hyper))
+    xt = np.array(start, dtype=float)
+    xs: list[np.ndarray] = []
+    gs: list[np.ndarray] = []
+    last = math.inf
+    change, worst = math.inf, 0
+    accelerated = False
+    for n in range(1, ENCODER_ITERATIONS + 1):
+        gx = _location_map(a_mat, f, i, x, xt, hyp, periods)
+        res = gx - xt
+        worst = int(np.argmax(np.abs(res)))
+        change = float(abs(res[worst]))
+        if change <= ENCODER_POSITION_TOL:
+            return RowLocation(readonly(gx), n, change, True, worst)
+        if accelerated and change >= ANDERSON_SAFEGUARD * last:
+            # the combined point did much worse than the last accepted one: take the plain pass from
+            # that point instead and start the history afresh
+            xt, xs, gs, accelerated = gs[-1], [], [], False
+            continue
+        last = change
+        xs.append(xt)
+        gs.append(gx)
+        xs, gs = xs[-(ANDERSON_MEMORY + 1):], gs[-(ANDERSON_MEMORY + 1):]
+        if len(xs) == 1:
+            xt = gx
+            continue
+        accelerated = True
+        r = np.column_stack([g - v for g, v in zip(gs, xs, strict=True)])
+        d_r = np.diff(r, axis=1)
+        d_g = np.diff(np.column_stack(gs), axis=1)
+        gamma = np.linalg.lstsq(d_r, r[:, -1], rcond=None)[0]
+        xt = gx - d_g @ gamma
+    return RowLocation(readonly(xt), ENCODER_ITERATIONS, change, False, worst)
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
@@ -573,7 +693,11 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     InputError
         On bad arrays or a non-positive ``rho``.
     SolverError
-        If the likelihood maximisation does not converge (the message names the hyperparameters).
+        If the likelihood maximisation does not converge (the message names the hyperparameters), or
+        if the rows' located positions settle in none of the location rounds (the message names the
+        row, its last change [m] and :data:`ENCODER_POSITION_TOL`; a round that does not settle while
+        another does is left out of the likelihood comparison and recorded in
+        :attr:`GainErrorFit.dropped_rounds`).
     """
     owner = "fit_gain_error"
     i, x, f = calibration_rows(owner, current, position, force)
@@ -608,13 +732,27 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
     found: np.ndarray | None = None
     xt = x
     kept: tuple[float, np.ndarray, np.ndarray | None] = (math.inf, grid[0], None)
+    passes: list[int] = []
+    dropped: list[str] = []
+    unsettled: RowLocation | None = None
+    n_rounds = ENCODER_REML_ROUNDS if enc is not None and locate else 1
     # with encoder periods, each round after the first correlates the rows' reading errors on the true
     # positions located with the previous round's hyperparameters (module notes, "Encoder"); the round
-    # of the highest restricted likelihood is kept (the positions are then its parameters too)
-    for round_ in range(ENCODER_REML_ROUNDS if enc is not None and locate else 1):
+    # of the highest restricted likelihood is kept (the positions are then its parameters too).  A round
+    # whose location did not settle is fitted (the next round starts from it) but left out of that
+    # comparison: its positions are not the fixed point its likelihood assumes
+    for round_ in range(n_rounds):
+        settled = True
         if round_ > 0:
-            xt = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            where = _locate_rows(a_mat, f, i, x, xt, found, periods)
+            passes.append(where.passes)
+            xt = where.positions
             enc = _encoder_correlation(xt, periods)
+            if not where.settled:
+                settled, unsettled = False, where
+                dropped.append(f"round {round_ + 1} of {n_rounds}: the rows' located positions did not settle in "
+                               f"{where.passes} passes (last change {where.change:.3g} m at row {where.worst_row}, "
+                               f"tolerance {ENCODER_POSITION_TOL:g} m); left out of the likelihood comparison")
         best, start = math.inf, None
         for trial in grid + ([found] if found is not None else []):
             v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
@@ -632,12 +770,20 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
                               f"{math.exp(start[0]):.3g}, l={math.exp(start[1]):.3g} A, "
                               f"sigma={math.exp(start[2]):.3g} N, sigma_I={math.exp(start[3]):.3g} N/A")
         found = res.x if res.fun <= best else start
-        if min(float(res.fun), best) < kept[0]:
+        if settled and min(float(res.fun), best) < kept[0]:
             kept = (min(float(res.fun), best), found, xt if round_ > 0 else None)
+    if unsettled is not None and len(dropped) == n_rounds - 1:
+        # every located round failed: the readings' round alone would hide that the rows were meant to
+        # be located, so the fit refuses (house rule: a solver that does not converge says so)
+        raise SolverError(f"{owner}: the rows' located positions did not settle in any of the {n_rounds - 1} "
+                          f"location rounds (last: {unsettled.passes} passes, last change {unsettled.change:.3g} m "
+                          f"at row {unsettled.worst_row} (I = {float(i[unsettled.worst_row]):.4g} A, X = "
+                          f"{float(x[unsettled.worst_row]):.6g} m), tolerance {ENCODER_POSITION_TOL:g} m); "
+                          "fit with locate_rows=False or without encoder periods")
     _, found, located = kept
     log_rho, log_len, log_white, log_amp = found
     amp = math.exp(log_amp)
     return GainErrorFit(current=i, position=x, force=f, x0=float(x0), fit_offset=bool(fit_offset),
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
                         current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
-                        row_positions=located)
+                        row_positions=located, location_passes=tuple(passes), dropped_rounds=tuple(dropped))
