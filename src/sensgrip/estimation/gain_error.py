@@ -598,8 +598,8 @@ def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray,
     the passes are Anderson-accelerated (Walker & Ni 2011, memory :data:`ANDERSON_MEMORY`): each new point is
     the combination of the last passes whose residuals ``g(x) - x`` cancel best in least squares, which on
     a nearly linear map removes its few slow eigen-directions within as many passes.  A combined point whose
-    largest change exceeds :data:`ANDERSON_SAFEGUARD` times the previous point's is replaced by the plain
-    pass from that point, and the history starts afresh.  The rows have settled when ``max |g(x) - x| <=``
+    largest change exceeds :data:`ANDERSON_SAFEGUARD` times the previous point's is discarded for the plain
+    pass from the last accepted point (``g`` of it, already evaluated), and the history starts afresh.  The rows have settled when ``max |g(x) - x| <=``
     :data:`ENCODER_POSITION_TOL` (the point returned is then ``g(x)``); after :data:`ENCODER_ITERATIONS`
     passes the location is returned unsettled, with its last change, for the caller to report.
     """
@@ -618,8 +618,8 @@ def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray,
         if change <= ENCODER_POSITION_TOL:
             return RowLocation(readonly(gx), n, change, True, worst)
         if accelerated and change >= ANDERSON_SAFEGUARD * last:
-            # the combined point did much worse than the last accepted one: take the plain pass from
-            # that point instead and start the history afresh
+            # the combined point did much worse than the last accepted one: discard it for the plain
+            # pass from that accepted point (its g, already evaluated) and start the history afresh
             xt, xs, gs, accelerated = gs[-1], [], [], False
             continue
         last = change
