@@ -127,8 +127,8 @@ def one_rig(seed: int) -> dict[str, Any]:
 
 
 def _mw(values: list[float]) -> str:
-    v = np.abs(np.asarray([u for u in values if math.isfinite(u)], dtype=float)) * 1e6
-    return f"{np.median(v):.1f} (worst {v.max():.1f})" if v.size else "-"
+    """|values| as 'median (worst)' in um, the failed (NaN) ones left out (estimation_figures' format)."""
+    return ef._mw([abs(u) for u in values if math.isfinite(u)], ".1f", 1e6)
 
 
 def main(argv: list[str] | None = None) -> int:
