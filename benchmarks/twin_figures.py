@@ -512,7 +512,7 @@ def fig_repeatability(backend: TwinBackend, sets: SeedSets) -> tuple[list[Row], 
         Row("III.A shape: spread before contact / at the proximal contact / after the distal contact / at 0.4 A "
             "(median of set medians)", "grows at the proximal contact, not at the distal one; 0.4 A = 71 % of max",
             f"+-{free:.4f} / {med_prox:.4f} / {dist:.4f} mm; 0.4 A = {med_04 / med_prox:.0%} of the proximal peak",
-            "free < proximal", bool(free < 0.5 * med_prox)),
+            "free < proximal >= distal", bool(free < 0.5 * med_prox and dist <= med_prox)),
     ]
     poses = np.array(col["max_pose"])
     notes = [
@@ -526,7 +526,11 @@ def fig_repeatability(backend: TwinBackend, sets: SeedSets) -> tuple[list[Row], 
         "(the twin's left finger is rotated for Table 5's region I, so it also locks ~1 mm after the right one), "
         "a lateral offset moves the lock position one to one; the thesis saw no rise at the distal contact, so its "
         "rig did not repeat the lateral place worse than the twin's "
-        f"{backend.config.imperfections.disk_placement_std / MM * 1e3:.0f} um, or re-centred the disk in its mount."),
+        f"{backend.config.imperfections.disk_placement_std / MM * 1e3:.0f} um, or re-centred the disk in its mount.  "
+        "No cause the twin holds gives the thesis's shape on its own (benchmarks/repeatability_causes.py: the "
+        "placement raises the spread after the distal touch ~1.5x more than at the proximal one at 5 and 10 um; "
+        "the inherited creep spreads only the first run, which starts from rested hinges, and again mostly after "
+        "the distal touch), so the shape row is not reached."),
     ]
     return rows, notes
 

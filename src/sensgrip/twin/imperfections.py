@@ -81,7 +81,10 @@ same kinetostatic model (:class:`sensgrip.mechanics.sweep.GripperModel`).
     differences in the contact moment", and none without contact.  Size: see
     :data:`DISK_PLACEMENT_STD` (sized on III.A's one number, the +-0.018 mm maximum; the shape
     of the spread - where it rises, its value at 0.4 A, the distal contact - then follows from
-    the model and is the check).
+    the model and is the check).  The check fails: on the twin the spread rises further after the
+    first distal touch (one finger locked, the other still in half contact, the lock moving one to
+    one with the offset), where the thesis saw no rise; ``benchmarks/repeatability_causes.py``
+    shows that neither this draw nor the inherited creep gives the thesis's shape.
 """
 
 from __future__ import annotations
