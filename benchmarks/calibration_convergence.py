@@ -6,8 +6,9 @@ Run::
     python benchmarks/calibration_convergence.py --seeds 5
 
 Each rig (seed) calibrates as ``benchmarks/estimation_figures.py``'s ``calibrate_rig`` does (Experiment 1,
-the encoder's periods from a 92 mm grasp of the same rig; the stage dynamics are left out: they do not
-enter a, b, c, K).  Printed per twin:
+the encoder's periods from a 92 mm grasp of the same rig by the package's default rule, the lines two
+strokes confirm and those the rows' likelihood accepts besides, ``benchmarks/encoder_line_selection.py``;
+the stage dynamics are left out: they do not enter a, b, c, K).  Printed per twin:
 
 * the row location (:func:`sensgrip.estimation.gain_error._locate_rows`): passes per location round,
   median and worst, rounds that did not settle, rounds dropped from the likelihood comparison and fits
@@ -116,7 +117,7 @@ def report(kind: str, rigs: list[dict[str, Any]]) -> list[str]:
     lines.append(f"* auto: offset fitted on {sum(e['offset_fitted'] for e in auto)} of {len(auto)} rigs; |z| of d "
                  f"median {statistics.median(zs):.2f}, range {min(zs):.2f}-{max(zs):.2f} (threshold 2.58, level 1 %)")
     missing = [r["seed"] for r in rigs if not any(abs(p - 0.25e-3) < 0.01e-3 for p in r["periods"])]
-    lines.append(f"* grasps that confirmed no 0.25 mm line: {len(missing)} of {len(rigs)} (seeds {missing})")
+    lines.append(f"* rigs whose periods hold no 0.25 mm line: {len(missing)} of {len(rigs)} (seeds {missing})")
     for mode in ("no", "auto"):
         ok = [r for r in rigs if "error" not in r["true_periods"][mode]]
         z = np.array([_z(r["true_periods"][mode], r["truth"]) for r in ok])

@@ -10,7 +10,10 @@ grasp confirm.  Every line that only one stroke found is a candidate here: the r
 ``benchmarks/estimation_figures.py`` does (fit_offset auto), then again with the candidate added to the
 periods, and printed are the change of the fit's minus restricted log-likelihood (with the rho prior;
 negative: the rows favour the candidate) and a, b, c, K in units of their standard errors against the
-twin's truth, the twin's true lines marked.  Diagnostic only: nothing in the package selects periods so.
+twin's truth, the twin's true lines marked.  The study that led to the package's rule
+(``encoder_periods_from_log(rule="likelihood")``, a forward selection at a stated likelihood-ratio level,
+its figures in ``benchmarks/encoder_line_selection.py``); this script keeps showing the candidates of
+the two-stroke rule (``rule="confirmed"``) one at a time.
 """
 
 from __future__ import annotations
@@ -67,7 +70,8 @@ def rig(args: tuple[str, int]) -> str:
 
     periodic_error.find_periods = recording
     try:
-        periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), b, seed=seed), first)
+        periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), b, seed=seed), first,
+                                           rule="confirmed")
     finally:
         periodic_error.find_periods = real
     singles: list[float] = []

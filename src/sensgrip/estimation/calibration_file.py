@@ -84,7 +84,13 @@ from sensgrip.estimation.calibration import (
     hung_weight_force,
     offset_test,
 )
-from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
+from sensgrip.estimation.gain_error import (
+    LINE_TEST_LEVEL,
+    GainErrorFit,
+    LineSelection,
+    fit_gain_error,
+    select_encoder_lines,
+)
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     OFFSET_NAME,
@@ -107,8 +113,10 @@ __all__ = [
     "GAIN_MODELS",
     "calibrate_log",
     "dynamics_from_chirp",
+    "encoder_lines_from_log",
     "encoder_periods_from_log",
     "ENCODER_PERIOD_BAND",
+    "PERIOD_RULES",
     "file_sha256",
     "read_calibration",
     "write_calibration",
@@ -333,17 +341,31 @@ def _offset_mode(owner: str, fit_offset: object) -> str:
     return require_choice(owner, "fit_offset", fit_offset, OFFSET_CHOICES)
 
 
-def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[float, ...]:
+#: rules of :func:`encoder_periods_from_log`
+PERIOD_RULES = ("likelihood", "confirmed")
+#: harmonics tried beside each base line, as multiples of its period [-]: an error tied to a scale pitch
+#: repeats with it, and the twin's and the thesis's lines are 0.125 and 0.25 mm, one octave apart
+_HARMONICS = (2.0, 0.5)
+
+
+def encoder_periods_from_log(log: Log, calibration: ForceCalibration, *, rule: str = "likelihood"
+                             ) -> tuple[float, ...]:
     """The periods of the encoder's position-periodic reading error, found in a log of the same rig.
 
     The rig's encoder reads X with an error that repeats with position (thesis 5.5.4, 5.5.6;
     :mod:`sensgrip.estimation.periodic_error`): along a monotonic stroke F^(X) carries it as a
     ripple of those periods.  Each stroke of at least :data:`PERIOD_MIN_STROKE` is searched with
     :func:`~sensgrip.estimation.periodic_error.find_periods` (band :data:`ENCODER_PERIOD_BAND`,
-    the local stiffness's settings).  The result is every line that two strokes or more show
+    the local stiffness's settings).  The *base* lines are every line that two strokes or more show
     (:func:`~sensgrip.estimation.periodic_error.confirmed_lines`), most strokes first; when no line is
     confirmed (one stroke only, or strokes that disagree), the median of the strokes' strongest
     lines; ``()`` when no stroke shows one.
+
+    ``rule="likelihood"`` (default, with a kriging calibration): the base lines, then the candidates that
+    the calibration's own rows support (:func:`encoder_lines_from_log`: the lines one stroke alone found,
+    and the octaves of the base lines, tested by the rows' restricted likelihood at a stated level).
+    ``rule="confirmed"``: the base lines only (the rule before; also what a ``gain_model="constant"``
+    calibration, which has no rows' likelihood, gets).
 
     Every confirmed line, not only the strongest: the twin's 0.25 mm harmonic (2 um/A beside the
     0.125 mm line's 7 um/A) is 3.2 periods of the 0.8 mm row spacing of Experiment 1, so its errors
@@ -361,27 +383,82 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
         A log with the stage moving over millimetres (a grasp, Experiment 2): ``x_act_m`` and the
         calibration's current channel.
     calibration : ForceCalibration
-        Any calibration of the stage (e.g. a first :func:`calibrate_log` without periods): only the
-        ripple's period is used, which the calibration's smooth errors do not move.
+        Any calibration of the stage (e.g. a first :func:`calibrate_log` without periods): the ripple's
+        period is read through it, which the calibration's smooth errors do not move, and under
+        ``rule="likelihood"`` its rows (``calibration.gain_error``) test the candidate lines.
+    rule : {"likelihood", "confirmed"}
+        Which lines beyond the confirmed ones are kept (above).
 
     Returns
     -------
     tuple of float
-        The periods [m], most strokes first, or ``()``.
+        The periods [m]: the base lines (most strokes first), then the accepted candidates, or ``()``.
 
     Raises
     ------
     LogFormatError
         If a channel is missing.
     """
+    owner = "encoder_periods_from_log"
+    require_choice(owner, "rule", rule, PERIOD_RULES)
+    if rule == "confirmed":
+        return _stroke_lines(owner, log, calibration)[0]
+    return _selected_lines(owner, log, calibration, LINE_TEST_LEVEL).periods
+
+
+def encoder_lines_from_log(log: Log, calibration: ForceCalibration, *,
+                           level: float = LINE_TEST_LEVEL) -> LineSelection:
+    """The encoder lines of :func:`encoder_periods_from_log` (``rule="likelihood"``), with the tests made.
+
+    The base lines (confirmed by two strokes) are kept.  The candidates are the lines that only one
+    stroke found and the octaves (``2 p``, ``p / 2``, within :data:`ENCODER_PERIOD_BAND`) of each base
+    line; each is tested on the calibration's rows by :func:`~sensgrip.estimation.gain_error.select_encoder_lines`
+    (forward selection by the rows' restricted likelihood; the threshold is the likelihood-ratio test's
+    at the family-wise ``level``, Bonferroni over the candidates of a step: module notes of
+    :mod:`sensgrip.estimation.gain_error`, "Which lines").  Nothing is tuned on the twin: the level is
+    eq 19's offset test's.
+
+    Parameters
+    ----------
+    log, calibration
+        As :func:`encoder_periods_from_log`.
+    level : float
+        Family-wise level of each forward step [-] (:data:`~sensgrip.estimation.gain_error.LINE_TEST_LEVEL`).
+
+    Returns
+    -------
+    LineSelection
+        ``periods`` the lines kept [m]; a calibration without rows (``gain_model="constant"``) gets the
+        base lines, no test and ``fit`` None.
+    """
+    return _selected_lines("encoder_lines_from_log", log, calibration, level)
+
+
+def _selected_lines(owner: str, log: Log, calibration: ForceCalibration, level: float) -> LineSelection:
+    """:func:`encoder_lines_from_log` with the caller's name in its messages."""
+    base, per_stroke = _stroke_lines(owner, log, calibration)
+    gain = calibration.gain_error
+    if gain is None:
+        return LineSelection(periods=base, base=base, tests=(), fit=None)
+    lo, hi = ENCODER_PERIOD_BAND
+    octaves = [p * h for p in base for h in _HARMONICS if lo <= p * h <= hi]
+    singles = [float(p) for found in per_stroke for p in found]
+    return select_encoder_lines(gain.current, gain.position, gain.force, rho=calibration.current_rel_uncertainty,
+                                base=base, candidates=tuple(octaves + singles), x0=gain.x0,
+                                fit_offset=gain.fit_offset, level=level)
+
+
+def _stroke_lines(owner: str, log: Log, calibration: ForceCalibration
+                  ) -> tuple[tuple[float, ...], list[np.ndarray]]:
+    """The base lines of :func:`encoder_periods_from_log` [m] and the lines each stroke found [m]."""
     from sensgrip.estimation.force import estimate_force_with_uncertainty
     from sensgrip.estimation.periodic_error import bin_on_grid, confirmed_lines, find_periods
     from sensgrip.estimation.stiffness import split_branches
 
     if not isinstance(log, Log):
-        raise InputError(f"encoder_periods_from_log: log must be a sensgrip Log, got {type(log).__name__}")
+        raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
     if not isinstance(calibration, ForceCalibration):
-        raise InputError(f"encoder_periods_from_log: calibration must be a ForceCalibration, got "
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got "
                          f"{type(calibration).__name__}")
     x = log.channel("x_act_m")
     force = estimate_force_with_uncertainty(calibration, log.channel(calibration.current_channel), x).force
@@ -400,8 +477,8 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
             lines.append(found)
     confirmed = confirmed_lines(lines)
     if confirmed.size:
-        return tuple(float(p) for p in confirmed)
-    return (float(np.median([float(found[0]) for found in lines])),) if lines else ()
+        return tuple(float(p) for p in confirmed), lines
+    return ((float(np.median([float(found[0]) for found in lines])),) if lines else ()), lines
 
 
 def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",

@@ -80,6 +80,56 @@ files of format 2.  At a new sample the reading error is taken as independent of
 another run, and the same position is not reached at the same phase), so it adds
 ``(sigma_I I*)^2`` to the variance.
 
+Which lines
+-----------
+Which periods to correlate is a model choice the rows can judge, though not find: the rows' restricted
+likelihood cannot locate a period (it aliases on the row spacing, above), but it can compare a few
+candidates a grasp proposes.  :func:`select_encoder_lines` keeps the *base* lines (those two strokes of
+a grasp confirm) and adds candidates (lines a single stroke found, the octaves 2p and p/2 of a base
+line) by forward selection: each step fits every remaining candidate beside the lines kept and adds the
+one that raises the penalised restricted log-likelihood (:attr:`GainErrorFit.log_restricted_likelihood`
+less the rho prior: what the fit maximises) the most, if the rise exceeds :func:`line_test_threshold`.
+The threshold is a likelihood-ratio test, fixed before any twin rig was looked at: the equal-share
+correlation with the candidate is one point of the family that gives the candidate a variance share
+``w`` in [0, 1] (``w = 0``: without it), so its gain is at most the profile likelihood ratio of ``w``,
+whose null distribution on the boundary is the 50:50 mixture of chi^2_0 and chi^2_1 (Self & Liang
+1987); the level is eq 19's offset test's, :data:`LINE_TEST_LEVEL` = 1 %, Bonferroni-corrected for
+the candidates of a step (2.71 log-units for one candidate, 3.94 for four).  Using the gain at the
+equal share rather than the profile makes the test conservative.  The base lines are not tested (the
+two-stroke rule is their own test; dropping them by this one was looked at and not taken, below).
+
+Figures (``python benchmarks/encoder_line_selection.py``: each rig calibrated as the estimation figures
+do, ``fit_offset="auto"``; a, b, c, K within 2 sigma of the twin's truth, share of 20 rigs).  The
+level was set before the rule ran on any rig (the idea came from period_candidates.py on seeds 0-19,
+the threshold from the test alone); seeds 20-39 had never been run by either script:
+
+==================  ===========================  ===========================  ==========================
+twin, seeds         confirmed lines              likelihood test (default)    the twin's true lines
+==================  ===========================  ===========================  ==========================
+default, 0-19       95 / 100 / 100 / 95 %        95 / 95 / 100 / 95 %         100 / 100 / 100 / 100 %
+default, 20-39      80 / 85 / 100 / 85 %         85 / 95 / 100 / 95 %         95 / 95 / 100 / 95 %
+stress, 0-19        70 / 80 / 90 / 95 %          80 / 85 / 100 / 85 %         100 / 100 / 100 / 90 %
+stress, 20-39       65 / 70 / 90 / 90 %          90 / 95 / 100 / 80 %         100 / 100 / 100 / 90 %
+==================  ===========================  ===========================  ==========================
+
+Worst |z| of a / b: default 2.8 / 1.8 -> 2.3 / 2.1 and 6.2 / 4.4 -> 6.2 / 4.4 (rig 31, whose 0.25 mm
+line no stroke found and whose octave candidate at 0.25 mm gained 2.0, below the threshold); stress
+4.5 / 3.5 -> 3.3 / 2.9 and 6.6 / 5.2 -> 4.2 / 2.5.  Misses over the 160 rig-parameters of each twin: default
+12 -> 8, stress 30 -> 17.  The 0.25 mm line is taken on 32 of the 36 stress rigs where a candidate had
+it (13 of 16, 19 of 20; first-step gains -8.2 to +30.3 log-units against thresholds 2.7-4.1), which the
+two-stroke rule had on 4 of 40.  Of 249 tests of other candidates one was accepted (default rig 14, a
+50.16 um line, +6.7 at a threshold of 3.3: a from -2.8 to +2.3, b from +1.8 to -2.1): one false line in
+80 rigs, the 1 % level's rate.  Refused false candidates rose by up to 6.4 when tested beside a missing
+0.25 mm line, whose correlation on the rows they mimic in part, and fell below their threshold once the
+line was in.  What it costs: K, whose misses on the stress twin rise from 1 and 2 to 3 and 4 (z -2.1 to
+-3.0 on the six rigs where the 0.25 mm line was added; with the twin's true lines 2 and 2): the equal
+share the correlation gives each line (one third each to 0.125, 0.0625 and 0.25 mm) is not the
+twin's (7 : 2 um/A), and a share per line is the model's next step, not taken here.  Dropping base lines by the
+same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
+log-units on 6 of them, but dropping it moved a, b by 0.1-0.7 sigma, as often away from the truth as
+towards it).  The selection costs 2.5-5 s per rig (median, machine shared; 0.4 s per candidate fit of 24
+rows).
+
 Fit (universal kriging)
 -----------------------
 * ``theta`` by generalised least squares with ``Sigma = rho^2 S K S + sigma^2 1``; its covariance
@@ -151,8 +201,9 @@ needs two), and the default twin's misses are its rigs 14 (no 0.25 mm line: a at
 harmonic of a confirmed one was tried: it found the 0.25 mm line on 14 of 20 stress rigs but took
 false ones too (a at +6.3 on one rig) and was not kept.  The rows' own restricted likelihood does tell
 the 0.25 mm line where one stroke found it (benchmarks/period_candidates.py: it raises log L_R by 8.6-27
-on the stress twin, 75 false one-stroke lines by at most 6.5), a possible selection rule, not adopted
-(its margin is thin).  On default rig 14 the search also stops in the flat maximum without the encoder
+on the stress twin, 75 false one-stroke lines by at most 6.5), which is now the package's rule: a
+forward selection at a stated level ("Which lines"; the figures of this paragraph and the one before
+are those of the two-stroke rule, ``rule="confirmed"``).  On default rig 14 the search also stops in the flat maximum without the encoder
 term (sigma_I at its floor, -log L_R 130.3) beside a higher one with it (131.6, sigma_I 3e-3 N/A);
 one search per sigma_I start level found it but moved a, b on that rig only from -3.0 / +1.9 to
 +2.4 / -2.2 sigma (the confirmed 0.0625 mm line, which takes half the correlation's variance, is the
@@ -195,6 +246,7 @@ from scipy.optimize import minimize
 from sensgrip.devices.vcm import force_constant, force_constant_slope_unchecked
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
+from sensgrip.estimation.periodic_error import POOL_RTOL
 from sensgrip.validation import (
     as_positive_array,
     as_signal,
@@ -206,9 +258,15 @@ from sensgrip.validation import (
 )
 
 __all__ = [
+    "CANDIDATE_RTOL",
     "GainErrorFit",
+    "LINE_TEST_LEVEL",
+    "LineSelection",
+    "LineTest",
     "RowLocation",
     "fit_gain_error",
+    "line_test_threshold",
+    "select_encoder_lines",
     "GLS_ITERATIONS",
     "RHO_PRIOR_SPREAD",
     "TABLE_STEP_PER_LENGTH",
@@ -242,6 +300,9 @@ ENCODER_REML_ROUNDS = 3
 RHO_PRIOR_SPREAD = 2.0
 #: tabulation nodes per length scale l for long logs [-] (module notes: error <= (1/64)^2/8)
 TABLE_STEP_PER_LENGTH = 64
+#: relative difference below which two encoder periods are one line [-]: the grasp's strokes' pooling
+#: tolerance (:data:`sensgrip.estimation.periodic_error.POOL_RTOL`: they resolve a period to ~1 %)
+CANDIDATE_RTOL = POOL_RTOL
 #: length-scale search range [A]: from well below the 0.1-0.2 A steps of Experiment 1 to far
 #: above the 1.45 A range (a constant gain error)
 _LENGTH_RANGE = (0.01, 50.0)
@@ -321,6 +382,7 @@ class GainErrorFit:
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
     residuals: np.ndarray = field(init=False)
+    log_restricted_likelihood: float = field(init=False)
     _sw: np.ndarray = field(init=False, repr=False)
     _m: np.ndarray = field(init=False, repr=False)
     _q: np.ndarray = field(init=False, repr=False)
@@ -369,6 +431,13 @@ class GainErrorFit:
         # universal kriging): with P = Sigma^-1 - Sigma^-1 A C A^T Sigma^-1, r_loo_j = (P F)_j / P_jj
         p_mat = sig_inv - sia @ cov_known @ sia.T
         loo = (p_mat @ f) / np.diag(p_mat)
+        # the restricted log-likelihood as fit_gain_error maximises it (S from the OLS theta, the rho prior
+        # left out), so that two fits of the same rows compare (select_encoder_lines)
+        theta_ols = np.linalg.lstsq(a_mat, f, rcond=None)[0]
+        s_ols = force_constant(x, theta_ols[0], theta_ols[1], theta_ols[2]) * i
+        hyper = np.log([self.rho, self.length_scale, self.white_std, max(self.current_noise, 1e-300)])
+        object.__setattr__(self, "log_restricted_likelihood",
+                           -_neg_reml(hyper, a_mat, f, i, s_ols, 0.0, enc, prior=False))
         for name, value in (("current", i), ("position", x), ("force", f), ("theta", theta),
                             ("covariance", cov), ("loo_residuals", loo), ("residuals", r)):
             object.__setattr__(self, name, readonly(value))
@@ -639,8 +708,10 @@ def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray,
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
-              log_rho0: float, encoder: np.ndarray | None = None) -> float:
-    """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
+              log_rho0: float, encoder: np.ndarray | None = None, *, prior: bool = True) -> float:
+    """Minus the restricted log-likelihood of the rows, plus (``prior``) the log-normal prior on rho.
+
+    Up to the constant ``(n - p) / 2 log(2 pi)``, the same for every fit of the same rows."""
     log_rho, log_len, log_white, log_amp = log_params
     sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp), encoder)
     try:
@@ -657,8 +728,8 @@ def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.nd
     r = f - a_mat @ theta
     quad = float(r @ cho_solve(chol, r))
     logdet = 2.0 * float(np.sum(np.log(np.diag(chol[0])))) + 2.0 * float(np.sum(np.log(np.diag(cinfo[0]))))
-    prior = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
-    return 0.5 * (logdet + quad) + prior
+    penalty = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2 if prior else 0.0
+    return 0.5 * (logdet + quad) + penalty
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
@@ -787,3 +858,148 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
                         current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
                         row_positions=located, location_passes=tuple(passes), dropped_rounds=tuple(dropped))
+
+
+#: family-wise level of the encoder-line test of :func:`select_encoder_lines` [-]: the level of eq 19's
+#: offset test (:data:`sensgrip.estimation.calibration.OFFSET_TEST_LEVEL`, 1 %): a line is added only
+#: when the rows would show its gain by chance in fewer than 1 % of the rigs that lack it
+LINE_TEST_LEVEL = 0.01
+
+
+def line_test_threshold(n_candidates: int, level: float = LINE_TEST_LEVEL) -> float:
+    """Gain of the rows' restricted log-likelihood a candidate line needs [log-units] (module notes, "Which lines").
+
+    Half the upper ``2 level / m`` quantile of chi^2 with one degree of freedom, for ``m`` candidates
+    tested at once: the likelihood-ratio test of a variance share on its boundary (Self & Liang 1987:
+    under "no such line" the statistic is the 50:50 mixture of chi^2_0 and chi^2_1), Bonferroni-corrected
+    for the ``m`` candidates: 2.71 for one candidate, 3.94 for four, 4.77 for ten.
+    """
+    from scipy.stats import chi2  # scipy.stats is slow to import; only the line selection needs it
+
+    owner = "line_test_threshold"
+    m = _require_count(owner, "n_candidates", n_candidates)
+    alpha = require_positive(owner, "level", level, "-")
+    if alpha >= 0.5:
+        raise InputError(f"{owner}: level must be in (0, 0.5), got {level!r}")
+    return 0.5 * float(chi2.isf(2.0 * alpha / m, 1))
+
+
+def _require_count(owner: str, name: str, value: object) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or int(value) < 1:
+        raise InputError(f"{owner}: {name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True, slots=True)
+class LineTest:
+    """One candidate line tested by :func:`select_encoder_lines`.
+
+    ``period`` [m]; ``step`` the forward step (0-based) it was tested in; ``gain`` the rise of the rows'
+    penalised restricted log-likelihood when it joins the lines kept so far [log-units] (``-inf`` if its
+    fit failed); ``threshold`` that step's :func:`line_test_threshold` [log-units]; ``accepted`` whether
+    it was added at that step.
+    """
+
+    period: float
+    step: int
+    gain: float
+    threshold: float
+    accepted: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LineSelection:
+    """The encoder lines :func:`select_encoder_lines` kept: ``periods`` [m] (the base first, then the
+    accepted candidates in the order taken), ``base`` [m], every test made (``tests``) and the fit of
+    the rows with ``periods`` (``fit``; None when no rows were fitted)."""
+
+    periods: tuple[float, ...]
+    base: tuple[float, ...]
+    tests: tuple[LineTest, ...]
+    fit: GainErrorFit | None
+
+
+def select_encoder_lines(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float,
+                         base: tuple[float, ...], candidates: tuple[float, ...], x0: float = 0.0,
+                         fit_offset: bool = False, level: float = LINE_TEST_LEVEL) -> LineSelection:
+    """The encoder lines the calibration rows' restricted likelihood supports (module notes, "Which lines").
+
+    Forward selection from ``base``: at each step every remaining candidate is fitted beside the lines
+    kept (:func:`fit_gain_error`), and the one that raises the penalised restricted log-likelihood most
+    is added if its gain exceeds :func:`line_test_threshold` for the number of candidates tested at that
+    step; the selection stops at the first step where none does.  The base lines are kept whatever
+    their likelihood (they come from another test: two strokes of a grasp).
+
+    Parameters
+    ----------
+    current, position, force : array
+        Calibration rows (:func:`fit_gain_error`): I [A], X [m], F [N].
+    rho : float
+        Stated RMS relative gain error [-] (:func:`fit_gain_error`).
+    base : tuple of float
+        Lines kept unconditionally [m] (may be empty).
+    candidates : tuple of float
+        Lines to test [m]; a candidate within :data:`CANDIDATE_RTOL` of a base line or of an earlier
+        candidate is the same line and is tested once.
+    x0, fit_offset
+        As :func:`fit_gain_error`.
+    level : float
+        Family-wise level of each step's test [-] (:data:`LINE_TEST_LEVEL`).
+
+    Returns
+    -------
+    LineSelection
+
+    Raises
+    ------
+    InputError
+        On bad rows, periods or level.
+    SolverError
+        If the fit with the base lines fails (:func:`fit_gain_error`); a candidate whose fit fails is
+        refused (its gain recorded as ``-inf``).
+    """
+    owner = "select_encoder_lines"
+    kept = list(_periods(owner, tuple(base)))
+    pool: list[float] = []
+    for p in _periods(owner, tuple(candidates)):
+        if all(abs(p - q) > CANDIDATE_RTOL * q for q in kept + pool):
+            pool.append(p)
+    rho0 = require_positive(owner, "rho", rho, "-")
+    line_test_threshold(1, level)  # validates the level before any fit
+
+    def fitted(periods: list[float]) -> GainErrorFit:
+        return fit_gain_error(current, position, force, rho=rho0, x0=x0, fit_offset=fit_offset,
+                              encoder_periods=tuple(periods))
+
+    def objective(g: GainErrorFit) -> float:
+        # the penalised restricted log-likelihood fit_gain_error maximises
+        return g.log_restricted_likelihood - 0.5 * (math.log(g.rho / rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
+
+    current_fit = fitted(kept)
+    value = objective(current_fit)
+    tests: list[LineTest] = []
+    step = 0
+    while pool:
+        threshold = line_test_threshold(len(pool), level)
+        trials: list[tuple[float, float, GainErrorFit | None]] = []
+        for p in pool:
+            try:
+                g = fitted(kept + [p])
+            except SolverError:
+                trials.append((p, -math.inf, None))
+                continue
+            trials.append((p, objective(g) - value, g))
+        best = max(range(len(trials)), key=lambda k: trials[k][1])
+        take = trials[best][1] > threshold
+        tests.extend(LineTest(period=p, step=step, gain=gain, threshold=threshold, accepted=take and k == best)
+                     for k, (p, gain, _) in enumerate(trials))
+        if not take:
+            break
+        p, gain, g = trials[best]
+        assert g is not None  # a finite gain has a fit
+        kept.append(p)
+        pool.remove(p)
+        current_fit, value = g, value + gain
+        step += 1
+    return LineSelection(periods=tuple(kept), base=tuple(_periods(owner, tuple(base))), tests=tuple(tests),
+                         fit=current_fit)
