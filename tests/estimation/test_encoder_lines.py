@@ -113,7 +113,7 @@ def test_rows_without_a_periodic_error_accept_no_line():
 def test_selection_validates_its_input():
     rng = np.random.default_rng(1)
     i, x, f = _reading(rng, 0.0)
-    with pytest.raises(InputError, match=r"encoder_periods must be positive and finite \[m\], got \(-1e-05,\)"):
+    with pytest.raises(InputError, match=r"candidates must be positive and finite \[m\], got \(-1e-05,\)"):
         select_encoder_lines(i, x, f, rho=0.0133, base=(), candidates=(-1e-5,))
     with pytest.raises(InputError, match=r"level must be in \(0, 0.5\), got 0.9"):
         select_encoder_lines(i, x, f, rho=0.0133, base=(), candidates=(1e-4,), level=0.9)
@@ -137,3 +137,41 @@ def test_grasp_lines_by_rule(calibration_log, grasp_log_92):
         encoder_periods_from_log(grasp_log_92, first, rule="strongest")
     with pytest.raises(InputError, match=r"encoder_lines_from_log: log must be a sensgrip Log"):
         encoder_lines_from_log(np.zeros(3), first)
+
+
+def test_calibration_from_a_grasp_records_the_line_tests_in_the_file(calibration_log, grasp_log_92):
+    """calibrate_log(periods_from=) chooses the periods by the likelihood rule and keeps how (format 6,
+    [encoder_lines]): read back, the record and the parameters are the same (rtol 1e-12: the rebuild repeats
+    the arithmetic on 17-digit reprs); the same text as format 5 without the table reads the same
+    parameters with no record; a record whose columns disagree in length is refused, naming the field."""
+    from sensgrip.estimation.calibration_file import CalibrationFileError, format_calibration, parse_calibration
+
+    first = calibrate_log(calibration_log)
+    sel = encoder_lines_from_log(grasp_log_92, first)
+    cal = calibrate_log(calibration_log, periods_from=grasp_log_92)
+    g = cal.gain_error
+    assert g.encoder_periods == sel.periods and g.line_base == sel.base and g.line_tests == sel.tests
+    text = format_calibration(cal)
+    assert "format_version = 6" in text and "[encoder_lines]" in text
+    back = parse_calibration(text).gain_error
+    assert back.line_base == g.line_base and back.line_tests == g.line_tests
+    np.testing.assert_allclose(back.theta, g.theta, rtol=1e-12)
+    lines = text.splitlines()
+    a = lines.index("[encoder_lines]")
+    b = lines.index("", a)
+    v5 = "\n".join(lines[:a - 2] + lines[b + 1:]).replace("format_version = 6", "format_version = 5")
+    old = parse_calibration(v5).gain_error
+    assert old.line_tests == () and old.line_base == ()
+    np.testing.assert_allclose(old.theta, g.theta, rtol=1e-12)
+    # this grasp (seed 3) confirms 0.125, 0.0625 and 0.25 mm and shows one more line on one stroke, 73.6 um,
+    # which the rows refuse (gain -7.6 against 2.71)
+    assert [t.accepted for t in g.line_tests] == [False]
+    bad = text.replace(f"step = [{', '.join(str(t.step) for t in g.line_tests)}]", "step = []")
+    with pytest.raises(CalibrationFileError, match=r"encoder_lines.step must hold one entry per tested line"):
+        parse_calibration(bad)
+    # a calibration given its periods directly records no selection
+    plain = calibrate_log(calibration_log, encoder_periods=sel.periods)
+    assert "[encoder_lines]" not in format_calibration(plain)
+    with pytest.raises(InputError, match=r"line_tests must be a tuple of LineTest"):
+        GainErrorFit(current=g.current, position=g.position, force=g.force, x0=g.x0, fit_offset=g.fit_offset,
+                     rho=g.rho, length_scale=g.length_scale, white_std=g.white_std, line_tests=(1.0,))

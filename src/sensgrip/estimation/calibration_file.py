@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 5
+    format_version = 6
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -53,6 +53,14 @@ File layout (every number SI; the unit is in the key or the comment)::
     location_passes = [7, 5]     # format 5: passes of each row-location round
     dropped_rounds = []          # format 5: rounds whose located rows did not settle, and why
 
+    [encoder_lines]              # format 6, calibrate_log(periods_from=) only: how encoder_periods_m was chosen
+    base_m = [0.000125]          # the lines two strokes of the grasp confirmed (kept untested)
+    tested_m = [0.00025, 7.4e-05]   # candidates (one-stroke lines, octaves of the base lines)
+    step = [0, 0]                # forward step of each test
+    gain = [13.6, -5.1]          # rise of the rows' restricted log-likelihood [log-units]
+    threshold = [3.32, 3.32]     # the likelihood-ratio test's at 1 %, Bonferroni over the step's candidates
+    accepted = [true, false]
+
     [rows]                       # the calibration rows; the parameters are rebuilt from them
     current_a = [...]
     position_m = [...]
@@ -61,13 +69,15 @@ File layout (every number SI; the unit is in the key or the comment)::
 
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
-"Encoder").  Files of format 1 to 4 are still read (without [offset_choice] and the location
-record: ``offset_choice`` None); a format-2 kriging file was fitted with independent rows and is
-rebuilt with no period.
+"Encoder"), and which of its lines the rows' likelihood supports is tested (:func:`encoder_lines_from_log`).
+Files of format 1 to 5 are still read (format 5 without [encoder_lines]; 1 to 4 also without
+[offset_choice] and the location record: ``offset_choice`` None); a format-2 kriging file was fitted with
+independent rows and is rebuilt with no period.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import tomllib
@@ -88,6 +98,7 @@ from sensgrip.estimation.gain_error import (
     LINE_TEST_LEVEL,
     GainErrorFit,
     LineSelection,
+    LineTest,
     fit_gain_error,
     select_encoder_lines,
 )
@@ -135,8 +146,11 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 5 adds [offset_choice] (how eq 19's offset d was chosen: OffsetChoice, with the test's z, p-value
 #: and level under fit_offset="auto") and gain_error.location_passes / gain_error.dropped_rounds (the
 #: row location's record of its search); all optional when read, so every version-4 file reads as before
-FORMAT_VERSION = 5
-_READABLE_VERSIONS = (1, 2, 3, 4, 5)
+#: version 6 adds [encoder_lines], how calibrate_log(periods_from=) chose encoder_periods_m (the base lines
+#: and each candidate's likelihood test, gain_error.select_encoder_lines); optional when read and not used
+#: by the numbers, so every version-5 file reads as before
+FORMAT_VERSION = 6
+_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -315,8 +329,13 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         # only the ripple's period is read from this first fit, which its offset does not move
         first = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
                                x0=fit.params.x0, fit_offset=mode == "yes")
-        encoder_periods = encoder_periods_from_log(periods_from, _kriging_calibration(
-            first, residual_band_eq20=None, **common))
+        selection = _selected_lines("calibrate_log", periods_from, _kriging_calibration(
+            first, residual_band_eq20=None, **common), LINE_TEST_LEVEL)
+        encoder_periods = selection.periods
+        # how the periods were chosen, kept with the fit (format 6: [encoder_lines])
+        record = dict(line_base=selection.base, line_tests=selection.tests)
+    else:
+        record = {}
     gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
                           x0=fit.params.x0, fit_offset=with_offset, encoder_periods=encoder_periods)
     if mode == "auto":
@@ -328,6 +347,8 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                                   x0=fit.params.x0, fit_offset=False, encoder_periods=encoder_periods)
     else:
         choice = OffsetChoice(mode=mode, fitted=with_offset)
+    if record:
+        gain = dataclasses.replace(gain, **record)
     # the thesis's eq 20 band on the same rows, with the offset as the kriging fit has it
     band20 = (fit if choice.fitted == with_offset else
               fit_calibration_from_log(log, current_channel=current_name, fit_offset=choice.fitted)).max_abs_residual
@@ -607,6 +628,22 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"location_passes = [{', '.join(str(n) for n in g.location_passes)}]  # per location round (format 5)",
             f"dropped_rounds = [{', '.join(_toml_str(t) for t in g.dropped_rounds)}]  # rounds whose rows did not settle",
             "",
+        ]
+        if g.line_base or g.line_tests:
+            t = g.line_tests
+            lines += [
+                "# how encoder_periods_m was chosen (format 6; gain_error.select_encoder_lines): the base lines two",
+                "# strokes of the grasp confirmed, then each candidate's likelihood test",
+                "[encoder_lines]",
+                f"base_m = {_toml_array(g.line_base)}",
+                f"tested_m = {_toml_array([x.period for x in t])}",
+                f"step = [{', '.join(str(x.step) for x in t)}]",
+                f"gain = {_toml_array([x.gain for x in t])}  # rise of the rows' log-likelihood",
+                f"threshold = {_toml_array([x.threshold for x in t])}",
+                f"accepted = [{', '.join('true' if x.accepted else 'false' for x in t)}]",
+                "",
+            ]
+        lines += [
             "[rows]",
             f"current_a = {_toml_array(g.current)}",
             f"position_m = {_toml_array(g.position)}",
@@ -761,6 +798,8 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
                     raise CalibrationFileError(f"calibration file {source}: gain_error.{key} must be a list of "
                                                f"{kind.__name__}s, got {listed!r}")
                 record[key] = tuple(listed)
+    if version >= 6 and "encoder_lines" in raw:
+        record.update(_parse_encoder_lines(raw, source))
     gain = GainErrorFit(
         current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
         fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
@@ -780,6 +819,28 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
         )
     return _kriging_calibration(gain, **common)
+
+
+def _parse_encoder_lines(raw: dict[str, Any], source: str) -> dict[str, Any]:
+    """The [encoder_lines] record (format 6) as GainErrorFit's line_base and line_tests."""
+    num = (int, float)
+    columns = {}
+    for key, kind in (("base_m", num), ("tested_m", num), ("step", int), ("gain", num), ("threshold", num),
+                      ("accepted", bool)):
+        listed = _get(raw, f"encoder_lines.{key}", list, source)
+        if not all(isinstance(v, kind) and (kind is bool or not isinstance(v, bool)) for v in listed):
+            raise CalibrationFileError(f"calibration file {source}: encoder_lines.{key} must be a list of "
+                                       f"{'booleans' if kind is bool else 'numbers'}, got {listed!r}")
+        columns[key] = listed
+    n = len(columns["tested_m"])
+    for key in ("step", "gain", "threshold", "accepted"):
+        if len(columns[key]) != n:
+            raise CalibrationFileError(f"calibration file {source}: encoder_lines.{key} must hold one entry per "
+                                       f"tested line ({n}), got {len(columns[key])}")
+    tests = tuple(LineTest(period=float(p), step=int(k), gain=float(g), threshold=float(t), accepted=bool(a))
+                  for p, k, g, t, a in zip(columns["tested_m"], columns["step"], columns["gain"],
+                                           columns["threshold"], columns["accepted"], strict=True))
+    return {"line_base": tuple(float(v) for v in columns["base_m"]), "line_tests": tests}
 
 
 def read_calibration(path: str | Path, *, stage: str | None = None) -> ForceCalibration:

@@ -328,6 +328,36 @@ def _kernel(a: np.ndarray, b: np.ndarray, length: float, a_positive: np.ndarray 
     return k
 
 
+@dataclass(frozen=True, slots=True)
+class LineTest:
+    """One candidate line tested by :func:`select_encoder_lines`.
+
+    ``period`` [m], > 0; ``step`` the forward step (0-based) it was tested in; ``gain`` the rise of the
+    rows' penalised restricted log-likelihood when it joins the lines kept so far [log-units] (``-inf`` if
+    its fit failed); ``threshold`` that step's :func:`line_test_threshold` [log-units], > 0; ``accepted``
+    whether it was added at that step.
+    """
+
+    period: float
+    step: int
+    gain: float
+    threshold: float
+    accepted: bool
+
+    def __post_init__(self) -> None:
+        owner = "LineTest"
+        object.__setattr__(self, "period", require_positive(owner, "period", self.period, "m"))
+        if not isinstance(self.step, (int, np.integer)) or isinstance(self.step, bool) or self.step < 0:
+            raise InputError(f"{owner}: step must be an integer >= 0, got {self.step!r}")
+        object.__setattr__(self, "step", int(self.step))
+        gain = float(self.gain) if isinstance(self.gain, (int, float, np.floating)) else math.nan
+        if math.isnan(gain) or gain == math.inf:
+            raise InputError(f"{owner}: gain must be a number or -inf [log-units], got {self.gain!r}")
+        object.__setattr__(self, "gain", gain)
+        object.__setattr__(self, "threshold", require_positive(owner, "threshold", self.threshold, "log-units"))
+        object.__setattr__(self, "accepted", require_bool(owner, "accepted", self.accepted))
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class GainErrorFit:
     """Eq 19 fitted by universal kriging with a current-dependent gain error (module notes).
@@ -363,6 +393,11 @@ class GainErrorFit:
     dropped_rounds : tuple of str
         Why each location round left out of the likelihood comparison was (its positions did not
         settle), one line per round; empty when every round settled.
+    line_base : tuple of float
+        When the encoder periods were chosen by :func:`select_encoder_lines` (``calibrate_log(periods_from=)``):
+        the base lines it kept untested [m]; empty otherwise (a record, not used by the numbers).
+    line_tests : tuple of LineTest
+        The tests that selection made, in order; empty when the periods were given.
     """
 
     current: np.ndarray
@@ -378,6 +413,8 @@ class GainErrorFit:
     row_positions: np.ndarray | None = None
     location_passes: tuple[int, ...] = ()
     dropped_rounds: tuple[str, ...] = ()
+    line_base: tuple[float, ...] = ()
+    line_tests: tuple[LineTest, ...] = ()
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
@@ -400,6 +437,9 @@ class GainErrorFit:
             raise InputError(f"{owner}: location_passes must be a tuple of integers >= 1, got {self.location_passes!r}")
         if not isinstance(self.dropped_rounds, tuple) or not all(isinstance(t, str) for t in self.dropped_rounds):
             raise InputError(f"{owner}: dropped_rounds must be a tuple of strings, got {self.dropped_rounds!r}")
+        object.__setattr__(self, "line_base", _periods(owner, self.line_base, "line_base"))
+        if not isinstance(self.line_tests, tuple) or not all(isinstance(t, LineTest) for t in self.line_tests):
+            raise InputError(f"{owner}: line_tests must be a tuple of LineTest, got {self.line_tests!r}")
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
@@ -573,15 +613,15 @@ class GainErrorFit:
         return force, variance
 
 
-def _periods(owner: str, periods: object) -> tuple[float, ...]:
+def _periods(owner: str, periods: object, name: str = "encoder_periods") -> tuple[float, ...]:
     """Encoder periods as a tuple of floats [m]: empty, or a 1-D sequence of finite numbers > 0."""
     if not isinstance(periods, (tuple, list, np.ndarray)):
-        raise InputError(f"{owner}: encoder_periods must be a sequence of periods [m], got {periods!r}")
+        raise InputError(f"{owner}: {name} must be a sequence of periods [m], got {periods!r}")
     if len(periods) == 0:
         return ()
-    arr = as_positive_array(owner, "encoder_periods", periods, "m")
+    arr = as_positive_array(owner, name, periods, "m")
     if arr.ndim != 1:
-        raise InputError(f"{owner}: encoder_periods must be 1-D, got shape {arr.shape}")
+        raise InputError(f"{owner}: {name} must be 1-D, got shape {arr.shape}")
     return tuple(float(p) for p in arr)
 
 
@@ -890,23 +930,6 @@ def _require_count(owner: str, name: str, value: object) -> int:
     return int(value)
 
 
-@dataclass(frozen=True, slots=True)
-class LineTest:
-    """One candidate line tested by :func:`select_encoder_lines`.
-
-    ``period`` [m]; ``step`` the forward step (0-based) it was tested in; ``gain`` the rise of the rows'
-    penalised restricted log-likelihood when it joins the lines kept so far [log-units] (``-inf`` if its
-    fit failed); ``threshold`` that step's :func:`line_test_threshold` [log-units]; ``accepted`` whether
-    it was added at that step.
-    """
-
-    period: float
-    step: int
-    gain: float
-    threshold: float
-    accepted: bool
-
-
 @dataclass(frozen=True, slots=True, eq=False)
 class LineSelection:
     """The encoder lines :func:`select_encoder_lines` kept: ``periods`` [m] (the base first, then the
@@ -959,9 +982,9 @@ def select_encoder_lines(current: ArrayLike, position: ArrayLike, force: ArrayLi
         refused (its gain recorded as ``-inf``).
     """
     owner = "select_encoder_lines"
-    kept = list(_periods(owner, tuple(base)))
+    kept = list(_periods(owner, base, "base"))
     pool: list[float] = []
-    for p in _periods(owner, tuple(candidates)):
+    for p in _periods(owner, candidates, "candidates"):
         if all(abs(p - q) > CANDIDATE_RTOL * q for q in kept + pool):
             pool.append(p)
     rho0 = require_positive(owner, "rho", rho, "-")
@@ -1001,5 +1024,5 @@ def select_encoder_lines(current: ArrayLike, position: ArrayLike, force: ArrayLi
         pool.remove(p)
         current_fit, value = g, value + gain
         step += 1
-    return LineSelection(periods=tuple(kept), base=tuple(_periods(owner, tuple(base))), tests=tuple(tests),
+    return LineSelection(periods=tuple(kept), base=_periods(owner, base, "base"), tests=tuple(tests),
                          fit=current_fit)
