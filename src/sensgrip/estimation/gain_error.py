@@ -54,9 +54,9 @@ of those periods::
 The rows' own positions cannot tell the period (the restricted likelihood over a grid of periods
 peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
 where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`
-(every line two strokes confirm: the twin's weaker 0.25 mm line, 2 um/A, left out of the
-correlation, bent a and b by up to 6.7 standard errors on its calibration rows read with the true
-current).
+(every line two strokes confirm, and those one stroke found that the rows' likelihood accepts,
+"Which lines": the twin's weaker 0.25 mm line, 2 um/A, left out of the correlation, bent a and b by up
+to 6.7 standard errors on its calibration rows read with the true current).
 
 The error repeats with the *true* position x, not with the reading ``X = x + e``: at 1.4 A the
 twin's 0.125 mm line is 10 um, 0.08 of its period, so as a function of X it is phase-modulated by
@@ -188,6 +188,12 @@ worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (wors
 (:mod:`sensgrip.estimation.calibration`, "Offset"; the offset fitted on 1 of 20 default rigs, 20 of 20
 stress rigs): default 95 / 100 / 100 / 95 %, pooled 0.975, median 0.975, worst 0.962; stress 70 / 80 /
 90 / 95 %, pooled 0.968, median 0.974, worst 0.923; repetition 1: 0.970 (worst 0.945), 0.961 (worst 0.872).
+With the encoder lines chosen by the rows' likelihood ("Which lines", the default since; the figures
+above are the two-stroke rule's): default 95 / 95 / 100 / 95 %, median |z| 0.3 / 0.3 / 0.3 / 0.5,
+pooled 0.977, median 0.977, worst 0.973, max |F^ - F| on the held-out grasps 0.066 (worst 0.075) N, as
+with the two-stroke rule (0.977 and 0.066 (0.075) N, measured before the change; only rig 14's lines differ); stress 80 / 85 / 100 /
+85 %, median |z| 1.2 / 0.4 / 0.3 / 1.0, pooled 0.974, median 0.975, worst 0.940, 0.068 (worst 0.080) N;
+repetition 1: 0.975 (worst 0.968), 0.973 (worst 0.964).
 
 What is left of the 2-sigma misses (benchmarks/calibration_convergence.py, 20 rigs per twin) is the
 encoder's periods, not the model: fitted with the twin's true lines (0.125 and 0.25 mm) instead of
