@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from estimation_figures import PERIODS, REL_UNCERTAINTY, backend_for, truth_of  # noqa: E402
+from estimation_figures import FIT_OFFSET, PERIODS, REL_UNCERTAINTY, backend_for, truth_of  # noqa: E402
 
 from sensgrip.errors import SolverError  # noqa: E402
 from sensgrip.estimation import gain_error  # noqa: E402
@@ -77,7 +77,8 @@ def rig(args: tuple[str, int]) -> dict[str, Any]:
     kind, seed = args
     b = backend_for(kind)
     cal_log = run(Calibration(), b, seed=seed)
-    first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset="no")
+    # as calibrate_rig: the first fit's offset choice is the package's default (its rows test the lines)
+    first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset=FIT_OFFSET)
     periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), b, seed=seed), first)
     truth = truth_of(b)
     out: dict[str, Any] = {"seed": seed, "periods": periods, "truth": truth.tolist()}

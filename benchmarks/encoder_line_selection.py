@@ -4,6 +4,7 @@ Run::
 
     python benchmarks/encoder_line_selection.py                        # seeds 0-19 and 20-39, both twins
     python benchmarks/encoder_line_selection.py --sets 0:5 --kind stress
+    python benchmarks/encoder_line_selection.py --scan 6 --kind stress  # one rig's sensitivity to the periods
 
 Each rig (seed) calibrates as ``benchmarks/estimation_figures.py``'s ``calibrate_rig`` does (Experiment 1,
 ``fit_offset="auto"``, the encoder's periods from a 92 mm grasp of the same rig through a first
@@ -23,11 +24,19 @@ were accepted, the largest gain of a refused line); and per rig the periods each
 threshold is :func:`~sensgrip.estimation.gain_error.line_test_threshold` at
 :data:`~sensgrip.estimation.gain_error.LINE_TEST_LEVEL`, fixed before these seeds were run: a second
 seed set (20-39) checks it on rigs it was never looked at on.
+
+``--scan SEED``: how sensitive one rig's calibration is to the period values.  All the lines (the two-stroke
+rule's, then the likelihood rule's) are scaled by one factor (a scale-pitch error) from 0.998 to 1.002,
+and printed are the rows' penalised restricted log-likelihood, z of a, b, c, K and the 95 % band's
+coverage of the true force on the rig's 90 and 94 mm grasps (with the chirp's stage dynamics, as
+estimation_figures scores it).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import multiprocessing as mp
 import os
 import sys
@@ -43,11 +52,14 @@ from estimation_figures import FIT_OFFSET, PERIODS, REL_UNCERTAINTY, backend_for
 from sensgrip.errors import SolverError  # noqa: E402
 from sensgrip.estimation.calibration_file import (  # noqa: E402
     calibrate_log,
+    dynamics_from_chirp,
     encoder_lines_from_log,
     encoder_periods_from_log,
 )
+from sensgrip.estimation.force import estimate_force_with_uncertainty  # noqa: E402
+from sensgrip.estimation.gain_error import RHO_PRIOR_SPREAD  # noqa: E402
 from sensgrip.estimation.periodic_error import POOL_RTOL  # noqa: E402
-from sensgrip.experiments import Calibration, Grasp, run  # noqa: E402
+from sensgrip.experiments import Calibration, Chirp, Grasp, run  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
 
 NAMES = ("a", "b", "c", "K")
@@ -137,6 +149,40 @@ def report(rigs: list[dict[str, Any]], label: str) -> list[str]:
     return lines
 
 
+def scan(kind: str, seed: int) -> list[str]:
+    """One rig's likelihood, z and coverage with every line scaled by one factor (module notes, ``--scan``)."""
+    b = backend_for(kind)
+    rho = REL_UNCERTAINTY[kind]
+    cal_log = run(Calibration(), b, seed=seed)
+    first = calibrate_log(cal_log, current_rel_uncertainty=rho, fit_offset=FIT_OFFSET)
+    selection = encoder_lines_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), b, seed=seed), first)
+    chirp = run(Chirp(), b, seed=seed)
+    grasps = [run(Grasp(diameter=d * MM, periods=PERIODS), b, seed=seed) for d in (90.0, 94.0)]
+    truth = truth_of(b)
+    out = [f"\n## {kind} twin, seed {seed}: every line scaled by one factor\n",
+           "| lines | factor | log L_R (penalised) | z a b c K | coverage |", "|---|---|---|---|---|"]
+    for label, periods in (("confirmed", selection.base), ("likelihood", selection.periods)):
+        for factor in (0.998, 0.999, 0.9997, 1.0, 1.0003, 1.001, 1.002):
+            per = tuple(p * factor for p in periods)
+            cal = calibrate_log(cal_log, current_rel_uncertainty=rho, encoder_periods=per, fit_offset=FIT_OFFSET)
+            g = cal.gain_error
+            objective = g.log_restricted_likelihood - 0.5 * (math.log(g.rho / rho) / math.log(RHO_PRIOR_SPREAD)) ** 2
+            cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(chirp, cal.params.k))
+            covered = total = 0
+            for log in grasps:
+                fe = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), log.channel("x_act_m"),
+                                                     log.time)
+                lo, hi = fe.band()
+                tf = log.ground_truth("true_f_act_n")
+                covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
+                total += tf.size
+            v = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
+            z = (v - truth) / cal.standard_errors[:4]
+            out.append(f"| {label} {', '.join(f'{p * 1e6:.2f}' for p in periods)} um | {factor:.4f} | {objective:.2f} | "
+                       + " ".join(f"{x:+.2f}" for x in z) + f" | {covered / total:.3f} |")
+    return out
+
+
 def _seed_set(text: str) -> range:
     lo, hi = (int(v) for v in text.split(":"))
     return range(lo, hi)
@@ -147,7 +193,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sets", nargs="+", default=["0:20", "20:40"], help="seed sets lo:hi (default 0:20 20:40)")
     ap.add_argument("--kind", choices=("default", "stress", "both"), default="both")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--scan", type=int, default=None, metavar="SEED", help="one rig's sensitivity to the periods")
     args = ap.parse_args(argv)
+    if args.scan is not None:
+        kind = "stress" if args.kind == "both" else args.kind
+        print("\n".join(["# one rig's calibration against the encoder periods' values", *scan(kind, args.scan)]))
+        return 0
     kinds = ("default", "stress") if args.kind == "both" else (args.kind,)
     sets = [_seed_set(s) for s in args.sets]
     tasks = sorted({(k, s) for k in kinds for seeds in sets for s in seeds})

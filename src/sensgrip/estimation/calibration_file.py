@@ -326,11 +326,12 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                              "and a log)")
         if not isinstance(periods_from, Log):
             raise InputError(f"{owner}: periods_from must be a sensgrip Log, got {type(periods_from).__name__}")
-        # only the ripple's period is read from this first fit, which its offset does not move
-        first = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
-                               x0=fit.params.x0, fit_offset=mode == "yes")
-        selection = _selected_lines("calibrate_log", periods_from, _kriging_calibration(
-            first, residual_band_eq20=None, **common), LINE_TEST_LEVEL)
+        # the first fit, without periods, reads the grasp's ripple (which its offset does not move) and its rows
+        # test the candidate lines, in the mean model the offset choice makes of them: tested without eq 19's
+        # offset, the shunt's 1 mA zero offset hid the 0.25 mm line on 8 of 20 stress-twin rigs (the rows took
+        # it on 17 of 20 with it; benchmarks/calibration_convergence.py, encoder_line_selection.py)
+        first = calibrate_log(log, stage=stage, current_rel_uncertainty=rho, fit_offset=mode, dynamics=dynamics)
+        selection = _selected_lines("calibrate_log", periods_from, first, LINE_TEST_LEVEL)
         encoder_periods = selection.periods
         # how the periods were chosen, kept with the fit (format 6: [encoder_lines])
         record = dict(line_base=selection.base, line_tests=selection.tests)
@@ -437,7 +438,10 @@ def encoder_lines_from_log(log: Log, calibration: ForceCalibration, *,
     (forward selection by the rows' restricted likelihood; the threshold is the likelihood-ratio test's
     at the family-wise ``level``, Bonferroni over the candidates of a step: module notes of
     :mod:`sensgrip.estimation.gain_error`, "Which lines").  Nothing is tuned on the twin: the level is
-    eq 19's offset test's.
+    eq 19's offset test's.  The rows are tested in the calibration's own mean model (with eq 19's offset
+    if it has one), so give the calibration whose offset its rows chose (:func:`calibrate_log`'s default
+    ``fit_offset="auto"``): tested without it, a shunt's 1 mA zero offset hid the 0.25 mm line on 8 of 20
+    stress-twin rigs that took it with it (17 of 20).
 
     Parameters
     ----------

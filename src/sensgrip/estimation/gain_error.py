@@ -130,6 +130,21 @@ log-units on 6 of them, but dropping it moved a, b by 0.1-0.7 sigma, as often aw
 towards it).  The selection costs 2.5-5 s per rig (median, machine shared; 0.4 s per candidate fit of 24
 rows).
 
+The rows are tested in the mean model the calibration's offset choice made (with eq 19's offset where
+its z rejected d = 0): tested without it, the stress twin's shunt offset (1 mA) hid the 0.25 mm line
+on 8 of its 20 rigs (seeds 0-19), which take it with it on 17 (calibration_convergence.py's first fit
+was "no" before: a, b, c, K there 75 / 80 / 95 / 85 %).
+
+The period values matter to a and b, and with the 0.25 mm line missing to the band too
+(``encoder_line_selection.py --scan 6 --kind stress``: every line scaled by 0.998-1.002): stress rig 6's
+coverage on its 90 + 94 mm grasps moved 0.78-0.90 with the two-stroke lines (0.899 as found; the same
+rig once fell to 0.70 when its 0.0625 mm line moved by 0.03 %), and stays 0.979-0.980 with the likelihood
+rule's lines, whose z of K still moves from -2.7 to -1.1.  The rows' likelihood is sharply peaked in the
+period (-18 and -21 log-units at +-0.1 % on rigs 6 and 28, within 0.02 % of the twin's true 0.125 mm as
+found), so a refinement of the periods by it is possible but was not built: the found values are at its
+peak to the scan's step already, and the z that moves most there is K's, whose misses are the equal
+shares' (above), not the period's.
+
 Fit (universal kriging)
 -----------------------
 * ``theta`` by generalised least squares with ``Sigma = rho^2 S K S + sigma^2 1``; its covariance
