@@ -119,6 +119,18 @@ def test_selection_validates_its_input():
         select_encoder_lines(i, x, f, rho=0.0133, base=(), candidates=(1e-4,), level=0.9)
 
 
+def test_result_types_validate_their_fields():
+    from sensgrip.estimation.gain_error import LineSelection, LineTest
+
+    with pytest.raises(InputError, match=r"LineTest: gain must be a number or -inf \[log-units\], got nan"):
+        LineTest(period=1e-4, step=0, gain=math.nan, threshold=2.7, accepted=False)
+    with pytest.raises(InputError, match=r"LineTest: step must be an integer >= 0, got -1"):
+        LineTest(period=1e-4, step=-1, gain=1.0, threshold=2.7, accepted=False)
+    assert LineTest(period=1e-4, step=0, gain=-math.inf, threshold=2.7, accepted=False).gain == -math.inf
+    with pytest.raises(InputError, match=r"LineSelection: periods must start with the base lines"):
+        LineSelection(periods=(2e-4,), base=(1e-4,), tests=(), fit=None)
+
+
 def test_grasp_lines_by_rule(calibration_log, grasp_log_92):
     """On a twin grasp the default rule keeps every line two strokes confirm (the "confirmed" rule's result,
     in its order, first) and adds only candidates whose test it recorded as accepted; a constant-gain

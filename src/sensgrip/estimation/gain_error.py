@@ -122,10 +122,10 @@ two-stroke rule had on 4 of 40.  Of 249 tests of other candidates one was accept
 80 rigs, the 1 % level's rate.  Refused false candidates rose by up to 6.4 when tested beside a missing
 0.25 mm line, whose correlation on the rows they mimic in part, and fell below their threshold once the
 line was in.  What it costs: K, whose misses on the stress twin rise from 1 and 2 to 3 and 4 (z -2.1 to
--3.0 on the six rigs where the 0.25 mm line was added; with the twin's true lines 2 and 2): the equal
-share the correlation gives each line (one third each to 0.125, 0.0625 and 0.25 mm) is not the
-twin's (7 : 2 um/A), and a share per line is the model's next step, not taken here.  Dropping base lines by the
-same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
+-3.0 on the six rigs where the 0.25 mm line was added; with the twin's true lines 2 and 2, and K's median |z|
+1.2 and 1.4 there against 1.0 and 0.9 with the likelihood rule's lines and 0.55 with the two-stroke
+rule's): on the stress twin K spreads beyond its sigma with the right lines too, and why was not
+settled here.  Dropping base lines by the same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
 log-units on 6 of them, but dropping it moved a, b by 0.1-0.7 sigma, as often away from the truth as
 towards it).  The selection costs 2.5-5 s per rig (median, machine shared; 0.4 s per candidate fit of 24
 rows).
@@ -142,8 +142,8 @@ rig once fell to 0.70 when its 0.0625 mm line moved by 0.03 %), and stays 0.979-
 rule's lines, whose z of K still moves from -2.7 to -1.1.  The rows' likelihood is sharply peaked in the
 period (-18 and -21 log-units at +-0.1 % on rigs 6 and 28, within 0.02 % of the twin's true 0.125 mm as
 found), so a refinement of the periods by it is possible but was not built: the found values are at its
-peak to the scan's step already, and the z that moves most there is K's, whose misses are the equal
-shares' (above), not the period's.
+peak to the scan's step already, and the z that moves most there is K's, whose spread on the stress
+twin the true lines leave too (above).
 
 Fit (universal kriging)
 -----------------------
@@ -961,6 +961,17 @@ class LineSelection:
     base: tuple[float, ...]
     tests: tuple[LineTest, ...]
     fit: GainErrorFit | None
+
+    def __post_init__(self) -> None:
+        owner = "LineSelection"
+        object.__setattr__(self, "periods", _periods(owner, self.periods, "periods"))
+        object.__setattr__(self, "base", _periods(owner, self.base, "base"))
+        if self.periods[:len(self.base)] != self.base:
+            raise InputError(f"{owner}: periods must start with the base lines {self.base!r}, got {self.periods!r}")
+        if not isinstance(self.tests, tuple) or not all(isinstance(t, LineTest) for t in self.tests):
+            raise InputError(f"{owner}: tests must be a tuple of LineTest, got {self.tests!r}")
+        if self.fit is not None and not isinstance(self.fit, GainErrorFit):
+            raise InputError(f"{owner}: fit must be a GainErrorFit or None, got {type(self.fit).__name__}")
 
 
 def select_encoder_lines(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float,
