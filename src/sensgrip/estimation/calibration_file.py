@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 5
+    format_version = 6
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -53,6 +53,14 @@ File layout (every number SI; the unit is in the key or the comment)::
     location_passes = [7, 5]     # format 5: passes of each row-location round
     dropped_rounds = []          # format 5: rounds whose located rows did not settle, and why
 
+    [encoder_lines]              # format 6, calibrate_log(periods_from=) only: how encoder_periods_m was chosen
+    base_m = [0.000125]          # the lines two strokes of the grasp confirmed (kept untested)
+    tested_m = [0.00025, 7.4e-05]   # candidates (one-stroke lines, octaves of the base lines)
+    step = [0, 0]                # forward step of each test
+    gain = [13.6, -5.1]          # rise of the rows' restricted log-likelihood [log-units]
+    threshold = [3.32, 3.32]     # the likelihood-ratio test's at 1 %, Bonferroni over the step's candidates
+    accepted = [true, false]
+
     [rows]                       # the calibration rows; the parameters are rebuilt from them
     current_a = [...]
     position_m = [...]
@@ -61,13 +69,15 @@ File layout (every number SI; the unit is in the key or the comment)::
 
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
-"Encoder").  Files of format 1 to 4 are still read (without [offset_choice] and the location
-record: ``offset_choice`` None); a format-2 kriging file was fitted with independent rows and is
-rebuilt with no period.
+"Encoder"), and which of its lines the rows' likelihood supports is tested (:func:`encoder_lines_from_log`).
+Files of format 1 to 5 are still read (format 5 without [encoder_lines]; 1 to 4 also without
+[offset_choice] and the location record: ``offset_choice`` None); a format-2 kriging file was fitted with
+independent rows and is rebuilt with no period.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import tomllib
@@ -84,7 +94,14 @@ from sensgrip.estimation.calibration import (
     hung_weight_force,
     offset_test,
 )
-from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
+from sensgrip.estimation.gain_error import (
+    LINE_TEST_LEVEL,
+    GainErrorFit,
+    LineSelection,
+    LineTest,
+    fit_gain_error,
+    select_encoder_lines,
+)
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     OFFSET_NAME,
@@ -107,8 +124,10 @@ __all__ = [
     "GAIN_MODELS",
     "calibrate_log",
     "dynamics_from_chirp",
+    "encoder_lines_from_log",
     "encoder_periods_from_log",
     "ENCODER_PERIOD_BAND",
+    "PERIOD_RULES",
     "file_sha256",
     "read_calibration",
     "write_calibration",
@@ -127,8 +146,11 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 5 adds [offset_choice] (how eq 19's offset d was chosen: OffsetChoice, with the test's z, p-value
 #: and level under fit_offset="auto") and gain_error.location_passes / gain_error.dropped_rounds (the
 #: row location's record of its search); all optional when read, so every version-4 file reads as before
-FORMAT_VERSION = 5
-_READABLE_VERSIONS = (1, 2, 3, 4, 5)
+#: version 6 adds [encoder_lines], how calibrate_log(periods_from=) chose encoder_periods_m (the base lines
+#: and each candidate's likelihood test, gain_error.select_encoder_lines); optional when read and not used
+#: by the numbers, so every version-5 file reads as before
+FORMAT_VERSION = 6
+_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -304,11 +326,17 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                              "and a log)")
         if not isinstance(periods_from, Log):
             raise InputError(f"{owner}: periods_from must be a sensgrip Log, got {type(periods_from).__name__}")
-        # only the ripple's period is read from this first fit, which its offset does not move
-        first = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
-                               x0=fit.params.x0, fit_offset=mode == "yes")
-        encoder_periods = encoder_periods_from_log(periods_from, _kriging_calibration(
-            first, residual_band_eq20=None, **common))
+        # the first fit, without periods, reads the grasp's ripple (which its offset does not move) and its rows
+        # test the candidate lines, in the mean model the offset choice makes of them: tested without eq 19's
+        # offset, the shunt's 1 mA zero offset hid the 0.25 mm line on 8 of 20 stress-twin rigs (the rows took
+        # it on 17 of 20 with it; benchmarks/calibration_convergence.py, encoder_line_selection.py)
+        first = calibrate_log(log, stage=stage, current_rel_uncertainty=rho, fit_offset=mode, dynamics=dynamics)
+        selection = _selected_lines("calibrate_log", periods_from, first, LINE_TEST_LEVEL)
+        encoder_periods = selection.periods
+        # how the periods were chosen, kept with the fit (format 6: [encoder_lines])
+        record = dict(line_base=selection.base, line_tests=selection.tests)
+    else:
+        record = {}
     gain = fit_gain_error(current, log.channel("x_act_m"), hung_weight_force(mass), rho=rho,
                           x0=fit.params.x0, fit_offset=with_offset, encoder_periods=encoder_periods)
     if mode == "auto":
@@ -320,6 +348,8 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                                   x0=fit.params.x0, fit_offset=False, encoder_periods=encoder_periods)
     else:
         choice = OffsetChoice(mode=mode, fitted=with_offset)
+    if record:
+        gain = dataclasses.replace(gain, **record)
     # the thesis's eq 20 band on the same rows, with the offset as the kriging fit has it
     band20 = (fit if choice.fitted == with_offset else
               fit_calibration_from_log(log, current_channel=current_name, fit_offset=choice.fitted)).max_abs_residual
@@ -333,17 +363,31 @@ def _offset_mode(owner: str, fit_offset: object) -> str:
     return require_choice(owner, "fit_offset", fit_offset, OFFSET_CHOICES)
 
 
-def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[float, ...]:
+#: rules of :func:`encoder_periods_from_log`
+PERIOD_RULES = ("likelihood", "confirmed")
+#: harmonics tried beside each base line, as multiples of its period [-]: an error tied to a scale pitch
+#: repeats with it, and the twin's and the thesis's lines are 0.125 and 0.25 mm, one octave apart
+_HARMONICS = (2.0, 0.5)
+
+
+def encoder_periods_from_log(log: Log, calibration: ForceCalibration, *, rule: str = "likelihood"
+                             ) -> tuple[float, ...]:
     """The periods of the encoder's position-periodic reading error, found in a log of the same rig.
 
     The rig's encoder reads X with an error that repeats with position (thesis 5.5.4, 5.5.6;
     :mod:`sensgrip.estimation.periodic_error`): along a monotonic stroke F^(X) carries it as a
     ripple of those periods.  Each stroke of at least :data:`PERIOD_MIN_STROKE` is searched with
     :func:`~sensgrip.estimation.periodic_error.find_periods` (band :data:`ENCODER_PERIOD_BAND`,
-    the local stiffness's settings).  The result is every line that two strokes or more show
+    the local stiffness's settings).  The *base* lines are every line that two strokes or more show
     (:func:`~sensgrip.estimation.periodic_error.confirmed_lines`), most strokes first; when no line is
     confirmed (one stroke only, or strokes that disagree), the median of the strokes' strongest
     lines; ``()`` when no stroke shows one.
+
+    ``rule="likelihood"`` (default, with a kriging calibration): the base lines, then the candidates that
+    the calibration's own rows support (:func:`encoder_lines_from_log`: the lines one stroke alone found,
+    and the octaves of the base lines, tested by the rows' restricted likelihood at a stated level).
+    ``rule="confirmed"``: the base lines only (the rule before; also what a ``gain_model="constant"``
+    calibration, which has no rows' likelihood, gets).
 
     Every confirmed line, not only the strongest: the twin's 0.25 mm harmonic (2 um/A beside the
     0.125 mm line's 7 um/A) is 3.2 periods of the 0.8 mm row spacing of Experiment 1, so its errors
@@ -361,27 +405,85 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
         A log with the stage moving over millimetres (a grasp, Experiment 2): ``x_act_m`` and the
         calibration's current channel.
     calibration : ForceCalibration
-        Any calibration of the stage (e.g. a first :func:`calibrate_log` without periods): only the
-        ripple's period is used, which the calibration's smooth errors do not move.
+        Any calibration of the stage (e.g. a first :func:`calibrate_log` without periods): the ripple's
+        period is read through it, which the calibration's smooth errors do not move, and under
+        ``rule="likelihood"`` its rows (``calibration.gain_error``) test the candidate lines.
+    rule : {"likelihood", "confirmed"}
+        Which lines beyond the confirmed ones are kept (above).
 
     Returns
     -------
     tuple of float
-        The periods [m], most strokes first, or ``()``.
+        The periods [m]: the base lines (most strokes first), then the accepted candidates, or ``()``.
 
     Raises
     ------
     LogFormatError
         If a channel is missing.
     """
+    owner = "encoder_periods_from_log"
+    require_choice(owner, "rule", rule, PERIOD_RULES)
+    if rule == "confirmed":
+        return _stroke_lines(owner, log, calibration)[0]
+    return _selected_lines(owner, log, calibration, LINE_TEST_LEVEL).periods
+
+
+def encoder_lines_from_log(log: Log, calibration: ForceCalibration, *,
+                           level: float = LINE_TEST_LEVEL) -> LineSelection:
+    """The encoder lines of :func:`encoder_periods_from_log` (``rule="likelihood"``), with the tests made.
+
+    The base lines (confirmed by two strokes) are kept.  The candidates are the lines that only one
+    stroke found and the octaves (``2 p``, ``p / 2``, within :data:`ENCODER_PERIOD_BAND`) of each base
+    line; each is tested on the calibration's rows by :func:`~sensgrip.estimation.gain_error.select_encoder_lines`
+    (forward selection by the rows' restricted likelihood; the threshold is the likelihood-ratio test's
+    at the family-wise ``level``, Bonferroni over the candidates of a step: module notes of
+    :mod:`sensgrip.estimation.gain_error`, "Which lines").  Nothing is tuned on the twin: the level is
+    eq 19's offset test's.  The rows are tested in the calibration's own mean model (with eq 19's offset
+    if it has one), so give the calibration whose offset its rows chose (:func:`calibrate_log`'s default
+    ``fit_offset="auto"``): tested without it, a shunt's 1 mA zero offset hid the 0.25 mm line on 8 of 20
+    stress-twin rigs that took it with it (17 of 20).
+
+    Parameters
+    ----------
+    log, calibration
+        As :func:`encoder_periods_from_log`.
+    level : float
+        Family-wise level of each forward step [-] (:data:`~sensgrip.estimation.gain_error.LINE_TEST_LEVEL`).
+
+    Returns
+    -------
+    LineSelection
+        ``periods`` the lines kept [m]; a calibration without rows (``gain_model="constant"``) gets the
+        base lines, no test and ``fit`` None.
+    """
+    return _selected_lines("encoder_lines_from_log", log, calibration, level)
+
+
+def _selected_lines(owner: str, log: Log, calibration: ForceCalibration, level: float) -> LineSelection:
+    """:func:`encoder_lines_from_log` with the caller's name in its messages."""
+    base, per_stroke = _stroke_lines(owner, log, calibration)
+    gain = calibration.gain_error
+    if gain is None:
+        return LineSelection(periods=base, base=base, tests=(), fit=None)
+    lo, hi = ENCODER_PERIOD_BAND
+    octaves = [p * h for p in base for h in _HARMONICS if lo <= p * h <= hi]
+    singles = [float(p) for found in per_stroke for p in found]
+    return select_encoder_lines(gain.current, gain.position, gain.force, rho=calibration.current_rel_uncertainty,
+                                base=base, candidates=tuple(octaves + singles), x0=gain.x0,
+                                fit_offset=gain.fit_offset, level=level)
+
+
+def _stroke_lines(owner: str, log: Log, calibration: ForceCalibration
+                  ) -> tuple[tuple[float, ...], list[np.ndarray]]:
+    """The base lines of :func:`encoder_periods_from_log` [m] and the lines each stroke found [m]."""
     from sensgrip.estimation.force import estimate_force_with_uncertainty
     from sensgrip.estimation.periodic_error import bin_on_grid, confirmed_lines, find_periods
     from sensgrip.estimation.stiffness import split_branches
 
     if not isinstance(log, Log):
-        raise InputError(f"encoder_periods_from_log: log must be a sensgrip Log, got {type(log).__name__}")
+        raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
     if not isinstance(calibration, ForceCalibration):
-        raise InputError(f"encoder_periods_from_log: calibration must be a ForceCalibration, got "
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got "
                          f"{type(calibration).__name__}")
     x = log.channel("x_act_m")
     force = estimate_force_with_uncertainty(calibration, log.channel(calibration.current_channel), x).force
@@ -400,8 +502,8 @@ def encoder_periods_from_log(log: Log, calibration: ForceCalibration) -> tuple[f
             lines.append(found)
     confirmed = confirmed_lines(lines)
     if confirmed.size:
-        return tuple(float(p) for p in confirmed)
-    return (float(np.median([float(found[0]) for found in lines])),) if lines else ()
+        return tuple(float(p) for p in confirmed), lines
+    return ((float(np.median([float(found[0]) for found in lines])),) if lines else ()), lines
 
 
 def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",
@@ -530,6 +632,22 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"location_passes = [{', '.join(str(n) for n in g.location_passes)}]  # per location round (format 5)",
             f"dropped_rounds = [{', '.join(_toml_str(t) for t in g.dropped_rounds)}]  # rounds whose rows did not settle",
             "",
+        ]
+        if g.line_base or g.line_tests:
+            t = g.line_tests
+            lines += [
+                "# how encoder_periods_m was chosen (format 6; gain_error.select_encoder_lines): the base lines two",
+                "# strokes of the grasp confirmed, then each candidate's likelihood test",
+                "[encoder_lines]",
+                f"base_m = {_toml_array(g.line_base)}",
+                f"tested_m = {_toml_array([x.period for x in t])}",
+                f"step = [{', '.join(str(x.step) for x in t)}]",
+                f"gain = {_toml_array([x.gain for x in t])}  # rise of the rows' log-likelihood",
+                f"threshold = {_toml_array([x.threshold for x in t])}",
+                f"accepted = [{', '.join('true' if x.accepted else 'false' for x in t)}]",
+                "",
+            ]
+        lines += [
             "[rows]",
             f"current_a = {_toml_array(g.current)}",
             f"position_m = {_toml_array(g.position)}",
@@ -684,6 +802,8 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
                     raise CalibrationFileError(f"calibration file {source}: gain_error.{key} must be a list of "
                                                f"{kind.__name__}s, got {listed!r}")
                 record[key] = tuple(listed)
+    if version >= 6 and "encoder_lines" in raw:
+        record.update(_parse_encoder_lines(raw, source))
     gain = GainErrorFit(
         current=rows["current_a"], position=rows["position_m"], force=rows["force_n"], x0=x0,
         fit_offset=bool(_get(raw, "gain_error.fit_offset", bool, source)),
@@ -703,6 +823,28 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
         )
     return _kriging_calibration(gain, **common)
+
+
+def _parse_encoder_lines(raw: dict[str, Any], source: str) -> dict[str, Any]:
+    """The [encoder_lines] record (format 6) as GainErrorFit's line_base and line_tests."""
+    num = (int, float)
+    columns = {}
+    for key, kind in (("base_m", num), ("tested_m", num), ("step", int), ("gain", num), ("threshold", num),
+                      ("accepted", bool)):
+        listed = _get(raw, f"encoder_lines.{key}", list, source)
+        if not all(isinstance(v, kind) and (kind is bool or not isinstance(v, bool)) for v in listed):
+            raise CalibrationFileError(f"calibration file {source}: encoder_lines.{key} must be a list of "
+                                       f"{'booleans' if kind is bool else 'numbers'}, got {listed!r}")
+        columns[key] = listed
+    n = len(columns["tested_m"])
+    for key in ("step", "gain", "threshold", "accepted"):
+        if len(columns[key]) != n:
+            raise CalibrationFileError(f"calibration file {source}: encoder_lines.{key} must hold one entry per "
+                                       f"tested line ({n}), got {len(columns[key])}")
+    tests = tuple(LineTest(period=float(p), step=int(k), gain=float(g), threshold=float(t), accepted=bool(a))
+                  for p, k, g, t, a in zip(columns["tested_m"], columns["step"], columns["gain"],
+                                           columns["threshold"], columns["accepted"], strict=True))
+    return {"line_base": tuple(float(v) for v in columns["base_m"]), "line_tests": tests}
 
 
 def read_calibration(path: str | Path, *, stage: str | None = None) -> ForceCalibration:

@@ -54,9 +54,9 @@ of those periods::
 The rows' own positions cannot tell the period (the restricted likelihood over a grid of periods
 peaked at 0.37 or 0.75 mm, aliases of the row spacing), so it comes from a log of the same rig
 where the slider moves: :func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`
-(every line two strokes confirm: the twin's weaker 0.25 mm line, 2 um/A, left out of the
-correlation, bent a and b by up to 6.7 standard errors on its calibration rows read with the true
-current).
+(every line two strokes confirm, and those one stroke found that the rows' likelihood accepts,
+"Which lines": the twin's weaker 0.25 mm line, 2 um/A, left out of the correlation, bent a and b by up
+to 6.7 standard errors on its calibration rows read with the true current).
 
 The error repeats with the *true* position x, not with the reading ``X = x + e``: at 1.4 A the
 twin's 0.125 mm line is 10 um, 0.08 of its period, so as a function of X it is phase-modulated by
@@ -79,6 +79,71 @@ Without periods the part is independent per row (``(sigma_I I_j)^2`` on the diag
 files of format 2.  At a new sample the reading error is taken as independent of the rows' (it is
 another run, and the same position is not reached at the same phase), so it adds
 ``(sigma_I I*)^2`` to the variance.
+
+Which lines
+-----------
+Which periods to correlate is a model choice the rows can judge, though not find: the rows' restricted
+likelihood cannot locate a period (it aliases on the row spacing, above), but it can compare a few
+candidates a grasp proposes.  :func:`select_encoder_lines` keeps the *base* lines (those two strokes of
+a grasp confirm) and adds candidates (lines a single stroke found, the octaves 2p and p/2 of a base
+line) by forward selection: each step fits every remaining candidate beside the lines kept and adds the
+one that raises the penalised restricted log-likelihood (:attr:`GainErrorFit.log_restricted_likelihood`
+less the rho prior: what the fit maximises) the most, if the rise exceeds :func:`line_test_threshold`.
+The threshold is a likelihood-ratio test, fixed before any twin rig was looked at: the equal-share
+correlation with the candidate is one point of the family that gives the candidate a variance share
+``w`` in [0, 1] (``w = 0``: without it), so its gain is at most the profile likelihood ratio of ``w``,
+whose null distribution on the boundary is the 50:50 mixture of chi^2_0 and chi^2_1 (Self & Liang
+1987); the level is eq 19's offset test's, :data:`LINE_TEST_LEVEL` = 1 %, Bonferroni-corrected for
+the candidates of a step (2.71 log-units for one candidate, 3.94 for four).  Using the gain at the
+equal share rather than the profile makes the test conservative.  The base lines are not tested (the
+two-stroke rule is their own test; dropping them by this one was looked at and not taken, below).
+
+Figures (``python benchmarks/encoder_line_selection.py``: each rig calibrated as the estimation figures
+do, ``fit_offset="auto"``; a, b, c, K within 2 sigma of the twin's truth, share of 20 rigs).  The
+level was set before the rule ran on any rig (the idea came from period_candidates.py on seeds 0-19,
+the threshold from the test alone); seeds 20-39 had never been run by either script:
+
+==================  ===========================  ===========================  ==========================
+twin, seeds         confirmed lines              likelihood test (default)    the twin's true lines
+==================  ===========================  ===========================  ==========================
+default, 0-19       95 / 100 / 100 / 95 %        95 / 95 / 100 / 95 %         100 / 100 / 100 / 100 %
+default, 20-39      80 / 85 / 100 / 85 %         85 / 95 / 100 / 95 %         95 / 95 / 100 / 95 %
+stress, 0-19        70 / 80 / 90 / 95 %          80 / 85 / 100 / 85 %         100 / 100 / 100 / 90 %
+stress, 20-39       65 / 70 / 90 / 90 %          90 / 95 / 100 / 80 %         100 / 100 / 100 / 90 %
+==================  ===========================  ===========================  ==========================
+
+Worst |z| of a / b: default 2.8 / 1.8 -> 2.3 / 2.1 and 6.2 / 4.4 -> 6.2 / 4.4 (rig 31, whose 0.25 mm
+line no stroke found and whose octave candidate at 0.25 mm gained 2.0, below the threshold); stress
+4.5 / 3.5 -> 3.3 / 2.9 and 6.6 / 5.2 -> 4.2 / 2.5.  Misses over the 160 rig-parameters of each twin: default
+12 -> 8, stress 30 -> 17.  The 0.25 mm line is taken on 32 of the 36 stress rigs where a candidate had
+it (13 of 16, 19 of 20; first-step gains -8.2 to +30.3 log-units against thresholds 2.7-4.1), which the
+two-stroke rule had on 4 of 40.  Of 249 tests of other candidates one was accepted (default rig 14, a
+50.16 um line, +6.7 at a threshold of 3.3: a from -2.8 to +2.3, b from +1.8 to -2.1): one false line in
+80 rigs, the 1 % level's rate.  Refused false candidates rose by up to 6.4 when tested beside a missing
+0.25 mm line, whose correlation on the rows they mimic in part, and fell below their threshold once the
+line was in.  What it costs: K, whose misses on the stress twin rise from 1 and 2 to 3 and 4 (z -2.1 to
+-3.0 on the six rigs where the 0.25 mm line was added; with the twin's true lines 2 and 2, and K's median |z|
+1.2 and 1.4 there against 1.0 and 0.9 with the likelihood rule's lines and 0.55 with the two-stroke
+rule's): on the stress twin K spreads beyond its sigma with the right lines too, and why was not
+settled here.  Dropping base lines by the same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
+log-units on 6 of them, but dropping it moved a, b by 0.1-0.7 sigma, as often away from the truth as
+towards it).  The selection costs 2.5-5 s per rig (median, machine shared; 0.4 s per candidate fit of 24
+rows).
+
+The rows are tested in the mean model the calibration's offset choice made (with eq 19's offset where
+its z rejected d = 0): tested without it, the stress twin's shunt offset (1 mA) hid the 0.25 mm line
+on 8 of its 20 rigs (seeds 0-19), which take it with it on 17 (calibration_convergence.py's first fit
+was "no" before: a, b, c, K there 75 / 80 / 95 / 85 %).
+
+The period values matter to a and b, and with the 0.25 mm line missing to the band too
+(``encoder_line_selection.py --scan 6 --kind stress``: every line scaled by 0.998-1.002): stress rig 6's
+coverage on its 90 + 94 mm grasps moved 0.78-0.90 with the two-stroke lines (0.899 as found; the same
+rig once fell to 0.70 when its 0.0625 mm line moved by 0.03 %), and stays 0.979-0.980 with the likelihood
+rule's lines, whose z of K still moves from -2.7 to -1.1.  The rows' likelihood is sharply peaked in the
+period (-18 and -21 log-units at +-0.1 % on rigs 6 and 28, within 0.02 % of the twin's true 0.125 mm as
+found), so a refinement of the periods by it is possible but was not built: the found values are at its
+peak to the scan's step already, and the z that moves most there is K's, whose spread on the stress
+twin the true lines leave too (above).
 
 Fit (universal kriging)
 -----------------------
@@ -138,6 +203,12 @@ worst 0.923.  A later run of each rig (repetition 1): default 0.970 pooled (wors
 (:mod:`sensgrip.estimation.calibration`, "Offset"; the offset fitted on 1 of 20 default rigs, 20 of 20
 stress rigs): default 95 / 100 / 100 / 95 %, pooled 0.975, median 0.975, worst 0.962; stress 70 / 80 /
 90 / 95 %, pooled 0.968, median 0.974, worst 0.923; repetition 1: 0.970 (worst 0.945), 0.961 (worst 0.872).
+With the encoder lines chosen by the rows' likelihood ("Which lines", the default since; the figures
+above are the two-stroke rule's): default 95 / 95 / 100 / 95 %, median |z| 0.3 / 0.3 / 0.3 / 0.5,
+pooled 0.977, median 0.977, worst 0.973, max |F^ - F| on the held-out grasps 0.066 (worst 0.075) N, as
+with the two-stroke rule (0.977 and 0.066 (0.075) N, measured before the change; only rig 14's lines differ); stress 80 / 85 / 100 /
+85 %, median |z| 1.2 / 0.4 / 0.3 / 1.0, pooled 0.974, median 0.975, worst 0.940, 0.068 (worst 0.080) N;
+repetition 1: 0.975 (worst 0.968), 0.973 (worst 0.964).
 
 What is left of the 2-sigma misses (benchmarks/calibration_convergence.py, 20 rigs per twin) is the
 encoder's periods, not the model: fitted with the twin's true lines (0.125 and 0.25 mm) instead of
@@ -151,8 +222,9 @@ needs two), and the default twin's misses are its rigs 14 (no 0.25 mm line: a at
 harmonic of a confirmed one was tried: it found the 0.25 mm line on 14 of 20 stress rigs but took
 false ones too (a at +6.3 on one rig) and was not kept.  The rows' own restricted likelihood does tell
 the 0.25 mm line where one stroke found it (benchmarks/period_candidates.py: it raises log L_R by 8.6-27
-on the stress twin, 75 false one-stroke lines by at most 6.5), a possible selection rule, not adopted
-(its margin is thin).  On default rig 14 the search also stops in the flat maximum without the encoder
+on the stress twin, 75 false one-stroke lines by at most 6.5), which is now the package's rule: a
+forward selection at a stated level ("Which lines"; the figures of this paragraph and the one before
+are those of the two-stroke rule, ``rule="confirmed"``).  On default rig 14 the search also stops in the flat maximum without the encoder
 term (sigma_I at its floor, -log L_R 130.3) beside a higher one with it (131.6, sigma_I 3e-3 N/A);
 one search per sigma_I start level found it but moved a, b on that rig only from -3.0 / +1.9 to
 +2.4 / -2.2 sigma (the confirmed 0.0625 mm line, which takes half the correlation's variance, is the
@@ -195,6 +267,7 @@ from scipy.optimize import minimize
 from sensgrip.devices.vcm import force_constant, force_constant_slope_unchecked
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import calibration_design_matrix, calibration_rows
+from sensgrip.estimation.periodic_error import POOL_RTOL
 from sensgrip.validation import (
     as_positive_array,
     as_signal,
@@ -206,9 +279,15 @@ from sensgrip.validation import (
 )
 
 __all__ = [
+    "CANDIDATE_RTOL",
     "GainErrorFit",
+    "LINE_TEST_LEVEL",
+    "LineSelection",
+    "LineTest",
     "RowLocation",
     "fit_gain_error",
+    "line_test_threshold",
+    "select_encoder_lines",
     "GLS_ITERATIONS",
     "RHO_PRIOR_SPREAD",
     "TABLE_STEP_PER_LENGTH",
@@ -242,6 +321,9 @@ ENCODER_REML_ROUNDS = 3
 RHO_PRIOR_SPREAD = 2.0
 #: tabulation nodes per length scale l for long logs [-] (module notes: error <= (1/64)^2/8)
 TABLE_STEP_PER_LENGTH = 64
+#: relative difference below which two encoder periods are one line [-]: the grasp's strokes' pooling
+#: tolerance (:data:`sensgrip.estimation.periodic_error.POOL_RTOL`: they resolve a period to ~1 %)
+CANDIDATE_RTOL = POOL_RTOL
 #: length-scale search range [A]: from well below the 0.1-0.2 A steps of Experiment 1 to far
 #: above the 1.45 A range (a constant gain error)
 _LENGTH_RANGE = (0.01, 50.0)
@@ -265,6 +347,36 @@ def _kernel(a: np.ndarray, b: np.ndarray, length: float, a_positive: np.ndarray 
     pos = (a >= 0.0) if a_positive is None else a_positive
     k *= pos[:, None] == (b[None, :] >= 0.0)
     return k
+
+
+@dataclass(frozen=True, slots=True)
+class LineTest:
+    """One candidate line tested by :func:`select_encoder_lines`.
+
+    ``period`` [m], > 0; ``step`` the forward step (0-based) it was tested in; ``gain`` the rise of the
+    rows' penalised restricted log-likelihood when it joins the lines kept so far [log-units] (``-inf`` if
+    its fit failed); ``threshold`` that step's :func:`line_test_threshold` [log-units], > 0; ``accepted``
+    whether it was added at that step.
+    """
+
+    period: float
+    step: int
+    gain: float
+    threshold: float
+    accepted: bool
+
+    def __post_init__(self) -> None:
+        owner = "LineTest"
+        object.__setattr__(self, "period", require_positive(owner, "period", self.period, "m"))
+        if not isinstance(self.step, (int, np.integer)) or isinstance(self.step, bool) or self.step < 0:
+            raise InputError(f"{owner}: step must be an integer >= 0, got {self.step!r}")
+        object.__setattr__(self, "step", int(self.step))
+        gain = float(self.gain) if isinstance(self.gain, (int, float, np.floating)) else math.nan
+        if math.isnan(gain) or gain == math.inf:
+            raise InputError(f"{owner}: gain must be a number or -inf [log-units], got {self.gain!r}")
+        object.__setattr__(self, "gain", gain)
+        object.__setattr__(self, "threshold", require_positive(owner, "threshold", self.threshold, "log-units"))
+        object.__setattr__(self, "accepted", require_bool(owner, "accepted", self.accepted))
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -302,6 +414,11 @@ class GainErrorFit:
     dropped_rounds : tuple of str
         Why each location round left out of the likelihood comparison was (its positions did not
         settle), one line per round; empty when every round settled.
+    line_base : tuple of float
+        When the encoder periods were chosen by :func:`select_encoder_lines` (``calibrate_log(periods_from=)``):
+        the base lines it kept untested [m]; empty otherwise (a record, not used by the numbers).
+    line_tests : tuple of LineTest
+        The tests that selection made, in order; empty when the periods were given.
     """
 
     current: np.ndarray
@@ -317,10 +434,13 @@ class GainErrorFit:
     row_positions: np.ndarray | None = None
     location_passes: tuple[int, ...] = ()
     dropped_rounds: tuple[str, ...] = ()
+    line_base: tuple[float, ...] = ()
+    line_tests: tuple[LineTest, ...] = ()
     theta: np.ndarray = field(init=False)
     covariance: np.ndarray = field(init=False)
     loo_residuals: np.ndarray = field(init=False)
     residuals: np.ndarray = field(init=False)
+    log_restricted_likelihood: float = field(init=False)
     _sw: np.ndarray = field(init=False, repr=False)
     _m: np.ndarray = field(init=False, repr=False)
     _q: np.ndarray = field(init=False, repr=False)
@@ -338,6 +458,9 @@ class GainErrorFit:
             raise InputError(f"{owner}: location_passes must be a tuple of integers >= 1, got {self.location_passes!r}")
         if not isinstance(self.dropped_rounds, tuple) or not all(isinstance(t, str) for t in self.dropped_rounds):
             raise InputError(f"{owner}: dropped_rounds must be a tuple of strings, got {self.dropped_rounds!r}")
+        object.__setattr__(self, "line_base", _periods(owner, self.line_base, "line_base"))
+        if not isinstance(self.line_tests, tuple) or not all(isinstance(t, LineTest) for t in self.line_tests):
+            raise InputError(f"{owner}: line_tests must be a tuple of LineTest, got {self.line_tests!r}")
         a_mat = calibration_design_matrix(i, x, self.x0, bool(self.fit_offset))
         dof = i.size - a_mat.shape[1] - 2 * N_HYPERPARAMETERS
         if dof <= 0:
@@ -369,6 +492,13 @@ class GainErrorFit:
         # universal kriging): with P = Sigma^-1 - Sigma^-1 A C A^T Sigma^-1, r_loo_j = (P F)_j / P_jj
         p_mat = sig_inv - sia @ cov_known @ sia.T
         loo = (p_mat @ f) / np.diag(p_mat)
+        # the restricted log-likelihood as fit_gain_error maximises it (S from the OLS theta, the rho prior
+        # left out), so that two fits of the same rows compare (select_encoder_lines)
+        theta_ols = np.linalg.lstsq(a_mat, f, rcond=None)[0]
+        s_ols = force_constant(x, theta_ols[0], theta_ols[1], theta_ols[2]) * i
+        hyper = np.log([self.rho, self.length_scale, self.white_std, max(self.current_noise, 1e-300)])
+        object.__setattr__(self, "log_restricted_likelihood",
+                           -_neg_reml(hyper, a_mat, f, i, s_ols, 0.0, enc, prior=False))
         for name, value in (("current", i), ("position", x), ("force", f), ("theta", theta),
                             ("covariance", cov), ("loo_residuals", loo), ("residuals", r)):
             object.__setattr__(self, name, readonly(value))
@@ -504,15 +634,15 @@ class GainErrorFit:
         return force, variance
 
 
-def _periods(owner: str, periods: object) -> tuple[float, ...]:
+def _periods(owner: str, periods: object, name: str = "encoder_periods") -> tuple[float, ...]:
     """Encoder periods as a tuple of floats [m]: empty, or a 1-D sequence of finite numbers > 0."""
     if not isinstance(periods, (tuple, list, np.ndarray)):
-        raise InputError(f"{owner}: encoder_periods must be a sequence of periods [m], got {periods!r}")
+        raise InputError(f"{owner}: {name} must be a sequence of periods [m], got {periods!r}")
     if len(periods) == 0:
         return ()
-    arr = as_positive_array(owner, "encoder_periods", periods, "m")
+    arr = as_positive_array(owner, name, periods, "m")
     if arr.ndim != 1:
-        raise InputError(f"{owner}: encoder_periods must be 1-D, got shape {arr.shape}")
+        raise InputError(f"{owner}: {name} must be 1-D, got shape {arr.shape}")
     return tuple(float(p) for p in arr)
 
 
@@ -639,8 +769,10 @@ def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray,
 
 
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
-              log_rho0: float, encoder: np.ndarray | None = None) -> float:
-    """Minus the restricted log-likelihood of the rows, plus the log-normal prior on rho."""
+              log_rho0: float, encoder: np.ndarray | None = None, *, prior: bool = True) -> float:
+    """Minus the restricted log-likelihood of the rows, plus (``prior``) the log-normal prior on rho.
+
+    Up to the constant ``(n - p) / 2 log(2 pi)``, the same for every fit of the same rows."""
     log_rho, log_len, log_white, log_amp = log_params
     sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp), encoder)
     try:
@@ -657,8 +789,8 @@ def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.nd
     r = f - a_mat @ theta
     quad = float(r @ cho_solve(chol, r))
     logdet = 2.0 * float(np.sum(np.log(np.diag(chol[0])))) + 2.0 * float(np.sum(np.log(np.diag(cinfo[0]))))
-    prior = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
-    return 0.5 * (logdet + quad) + prior
+    penalty = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2 if prior else 0.0
+    return 0.5 * (logdet + quad) + penalty
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
@@ -787,3 +919,142 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
                         rho=math.exp(log_rho), length_scale=math.exp(log_len), white_std=math.exp(log_white),
                         current_noise=0.0 if amp <= amp_floor * (1.0 + 1e-9) else amp, encoder_periods=periods,
                         row_positions=located, location_passes=tuple(passes), dropped_rounds=tuple(dropped))
+
+
+#: family-wise level of the encoder-line test of :func:`select_encoder_lines` [-]: the level of eq 19's
+#: offset test (:data:`sensgrip.estimation.calibration.OFFSET_TEST_LEVEL`, 1 %): a line is added only
+#: when the rows would show its gain by chance in fewer than 1 % of the rigs that lack it
+LINE_TEST_LEVEL = 0.01
+
+
+def line_test_threshold(n_candidates: int, level: float = LINE_TEST_LEVEL) -> float:
+    """Gain of the rows' restricted log-likelihood a candidate line needs [log-units] (module notes, "Which lines").
+
+    Half the upper ``2 level / m`` quantile of chi^2 with one degree of freedom, for ``m`` candidates
+    tested at once: the likelihood-ratio test of a variance share on its boundary (Self & Liang 1987:
+    under "no such line" the statistic is the 50:50 mixture of chi^2_0 and chi^2_1), Bonferroni-corrected
+    for the ``m`` candidates: 2.71 for one candidate, 3.94 for four, 4.77 for ten.
+    """
+    from scipy.stats import chi2  # scipy.stats is slow to import; only the line selection needs it
+
+    owner = "line_test_threshold"
+    m = _require_count(owner, "n_candidates", n_candidates)
+    alpha = require_positive(owner, "level", level, "-")
+    if alpha >= 0.5:
+        raise InputError(f"{owner}: level must be in (0, 0.5), got {level!r}")
+    return 0.5 * float(chi2.isf(2.0 * alpha / m, 1))
+
+
+def _require_count(owner: str, name: str, value: object) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or int(value) < 1:
+        raise InputError(f"{owner}: {name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LineSelection:
+    """The encoder lines :func:`select_encoder_lines` kept: ``periods`` [m] (the base first, then the
+    accepted candidates in the order taken), ``base`` [m], every test made (``tests``) and the fit of
+    the rows with ``periods`` (``fit``; None when no rows were fitted)."""
+
+    periods: tuple[float, ...]
+    base: tuple[float, ...]
+    tests: tuple[LineTest, ...]
+    fit: GainErrorFit | None
+
+    def __post_init__(self) -> None:
+        owner = "LineSelection"
+        object.__setattr__(self, "periods", _periods(owner, self.periods, "periods"))
+        object.__setattr__(self, "base", _periods(owner, self.base, "base"))
+        if self.periods[:len(self.base)] != self.base:
+            raise InputError(f"{owner}: periods must start with the base lines {self.base!r}, got {self.periods!r}")
+        if not isinstance(self.tests, tuple) or not all(isinstance(t, LineTest) for t in self.tests):
+            raise InputError(f"{owner}: tests must be a tuple of LineTest, got {self.tests!r}")
+        if self.fit is not None and not isinstance(self.fit, GainErrorFit):
+            raise InputError(f"{owner}: fit must be a GainErrorFit or None, got {type(self.fit).__name__}")
+
+
+def select_encoder_lines(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float,
+                         base: tuple[float, ...], candidates: tuple[float, ...], x0: float = 0.0,
+                         fit_offset: bool = False, level: float = LINE_TEST_LEVEL) -> LineSelection:
+    """The encoder lines the calibration rows' restricted likelihood supports (module notes, "Which lines").
+
+    Forward selection from ``base``: at each step every remaining candidate is fitted beside the lines
+    kept (:func:`fit_gain_error`), and the one that raises the penalised restricted log-likelihood most
+    is added if its gain exceeds :func:`line_test_threshold` for the number of candidates tested at that
+    step; the selection stops at the first step where none does.  The base lines are kept whatever
+    their likelihood (they come from another test: two strokes of a grasp).
+
+    Parameters
+    ----------
+    current, position, force : array
+        Calibration rows (:func:`fit_gain_error`): I [A], X [m], F [N].
+    rho : float
+        Stated RMS relative gain error [-] (:func:`fit_gain_error`).
+    base : tuple of float
+        Lines kept unconditionally [m] (may be empty).
+    candidates : tuple of float
+        Lines to test [m]; a candidate within :data:`CANDIDATE_RTOL` of a base line or of an earlier
+        candidate is the same line and is tested once.
+    x0, fit_offset
+        As :func:`fit_gain_error`.
+    level : float
+        Family-wise level of each step's test [-] (:data:`LINE_TEST_LEVEL`).
+
+    Returns
+    -------
+    LineSelection
+
+    Raises
+    ------
+    InputError
+        On bad rows, periods or level.
+    SolverError
+        If the fit with the base lines fails (:func:`fit_gain_error`); a candidate whose fit fails is
+        refused (its gain recorded as ``-inf``).
+    """
+    owner = "select_encoder_lines"
+    kept = list(_periods(owner, base, "base"))
+    pool: list[float] = []
+    for p in _periods(owner, candidates, "candidates"):
+        if all(abs(p - q) > CANDIDATE_RTOL * q for q in kept + pool):
+            pool.append(p)
+    rho0 = require_positive(owner, "rho", rho, "-")
+    line_test_threshold(1, level)  # validates the level before any fit
+
+    def fitted(periods: list[float]) -> GainErrorFit:
+        return fit_gain_error(current, position, force, rho=rho0, x0=x0, fit_offset=fit_offset,
+                              encoder_periods=tuple(periods))
+
+    def objective(g: GainErrorFit) -> float:
+        # the penalised restricted log-likelihood fit_gain_error maximises
+        return g.log_restricted_likelihood - 0.5 * (math.log(g.rho / rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
+
+    current_fit = fitted(kept)
+    value = objective(current_fit)
+    tests: list[LineTest] = []
+    step = 0
+    while pool:
+        threshold = line_test_threshold(len(pool), level)
+        trials: list[tuple[float, float, GainErrorFit | None]] = []
+        for p in pool:
+            try:
+                g = fitted(kept + [p])
+            except SolverError:
+                trials.append((p, -math.inf, None))
+                continue
+            trials.append((p, objective(g) - value, g))
+        best = max(range(len(trials)), key=lambda k: trials[k][1])
+        take = trials[best][1] > threshold
+        tests.extend(LineTest(period=p, step=step, gain=gain, threshold=threshold, accepted=take and k == best)
+                     for k, (p, gain, _) in enumerate(trials))
+        if not take:
+            break
+        p, gain, g = trials[best]
+        assert g is not None  # a finite gain has a fit
+        kept.append(p)
+        pool.remove(p)
+        current_fit, value = g, value + gain
+        step += 1
+    return LineSelection(periods=tuple(kept), base=_periods(owner, base, "base"), tests=tuple(tests),
+                         fit=current_fit)
