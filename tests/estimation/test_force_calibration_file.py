@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -196,8 +197,17 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_
     out = tmp_path / "stage.toml"
     assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(out),
                  "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 0
+    assert "encoder lines: 0.125" in capsys.readouterr().out  # the printed record names the line it took
     cal = read_calibration(out)
     periods = encoder_periods_from_log(grasp_log_92, calibrate_log(calibration_log))
+    # the JSON says how the periods were chosen: the base lines, then the accepted candidates, in order
+    assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(tmp_path / "j.toml"), "--json",
+                 "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 0
+    lines = json.loads(capsys.readouterr().out)["gain_error"]
+    taken = lines["encoder_lines"]["base_m"] + [t["period_m"] for t in lines["encoder_lines"]["tests"] if t["accepted"]]
+    assert lines["encoder_periods_m"] == pytest.approx(taken, rel=1e-15)
+    assert all(t["gain"] is None or (t["gain"] > t["threshold"]) == t["accepted"]
+               for t in lines["encoder_lines"]["tests"])
     assert cal.gain_error.encoder_periods == pytest.approx(periods, rel=1e-15)
     assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
     direct = calibrate_log(calibration_log, encoder_periods=periods)

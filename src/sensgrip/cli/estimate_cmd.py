@@ -71,6 +71,14 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
             "white_std_n": cal.gain_error.white_std, "current_noise_n_per_a": cal.gain_error.current_noise,
             "location_passes": list(cal.gain_error.location_passes),
             "dropped_rounds": list(cal.gain_error.dropped_rounds),
+            "encoder_periods_m": list(cal.gain_error.encoder_periods),
+            # how --encoder-periods-from chose them (empty when the periods were given): the lines two strokes
+            # confirmed, then each candidate's likelihood test (gain null: its fit failed)
+            "encoder_lines": {
+                "base_m": list(cal.gain_error.line_base),
+                "tests": [{"period_m": t.period, "step": t.step, "gain": _num(t.gain), "threshold": t.threshold,
+                           "accepted": t.accepted} for t in cal.gain_error.line_tests],
+            },
         },
         "offset_choice": None if cal.offset_choice is None else {
             "mode": cal.offset_choice.mode, "fitted": cal.offset_choice.fitted, "z": cal.offset_choice.z,
@@ -82,6 +90,21 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
             "rel_uncertainty": cal.dynamics.rel_uncertainty, "source": cal.dynamics.source,
         },
     }
+
+
+def _encoder_lines_line(g: Any) -> str:
+    """One line: the encoder periods the kriging fit correlates, and why each was taken."""
+    accepted = {t.period: t for t in g.line_tests if t.accepted}
+
+    def why(period: float) -> str:
+        if period in accepted:
+            t = accepted[period]
+            return f" (rows' likelihood +{t.gain:.1f} > {t.threshold:.2f})"
+        return " (two strokes)" if period in g.line_base else ""
+
+    refused = sum(not t.accepted for t in g.line_tests)
+    tail = f"; {refused} candidate test{'s' if refused != 1 else ''} refused" if g.line_tests else ""
+    return "encoder lines: " + ", ".join(f"{p / MM:.4g} mm{why(p)}" for p in g.encoder_periods) + tail
 
 
 def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
@@ -169,6 +192,8 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
     if cal.offset_choice is not None:
         click.echo(f"  {cal.offset_choice.summary}")
+    if cal.gain_error is not None and cal.gain_error.encoder_periods:
+        click.echo(f"  {_encoder_lines_line(cal.gain_error)}")
     for note in () if cal.gain_error is None else cal.gain_error.dropped_rounds:
         click.echo(f"note: {note}", err=True)
     kind = summary["residual_band_kind"]
