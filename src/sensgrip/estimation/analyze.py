@@ -39,6 +39,8 @@ from sensgrip.errors import ConvergenceError, InputError, LogFormatError, Object
 from sensgrip.estimation.contact_forces import (
     LAGGING_SHARE_REL_SIGMA,
     ContactForceEstimate,
+    EncoderErrorFit,
+    encoder_error_from_pass,
     estimate_contact_forces,
     fit_full_contact_branch,
     hinge_scale_from_lock,
@@ -293,7 +295,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             x, fe.force, fe.sigma, pose.pose, pose.path, gripper, diameter.diameter, diameter.uncertainty or 0.0,
             onset_x=onset_x, full_index=None if full is None else full.index,
             finger_delay=0.0 if region is None else region.width, interval=interval, notes=notes,
-            drift=None if at_onset is None else relaxation.offset(tt, x)[0], drift_at_onset=at_onset)
+            drift=None if at_onset is None else relaxation.offset(tt, x)[0], drift_at_onset=at_onset,
+            time=tt, current=i, calibration=calibration)
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
@@ -307,7 +310,9 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                          onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
                          method: str = "kinetostatic", notes: list[str] | None = None,
                          drift: np.ndarray | None = None,
-                         drift_at_onset: tuple[float, float] | None = None) -> ContactForceEstimate | None:
+                         drift_at_onset: tuple[float, float] | None = None, time: np.ndarray | None = None,
+                         current: np.ndarray | None = None,
+                         calibration: ForceCalibration | None = None) -> ContactForceEstimate | None:
     """Contact forces over a log from F̂ and the detected pose: step 6 of the module notes.
 
     With a clamping distal onset (``full_index``) the hinge factor is read at the lock, the kink
@@ -345,6 +350,11 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
         (:func:`~sensgrip.estimation.contact_forces.fit_full_contact_branch`).
     drift_at_onset : (float, float), optional
         The offset and its 1-sigma at the clamping proximal onset [m]; needed with ``drift``.
+    time, current, calibration : optional
+        The log's t [s], coil current [A] and the calibration F^ came from: with all three and a
+        clamping distal onset, the encoder's periodic reading error is identified on the clamping
+        half-contact pass before the lock and removed from X
+        (:func:`~sensgrip.estimation.contact_forces.encoder_error_from_pass`; module notes there).
 
     Returns
     -------
@@ -353,6 +363,10 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     """
     notes = [] if notes is None else notes
     x, f = position, force
+    encoder = None
+    if full_index is not None and time is not None and current is not None and calibration is not None:
+        x, onset_x, encoder = _without_encoder_error(time, current, x, f, calibration, path, pose, full_index,
+                                                     onset_x, interval, notes)
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
     shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
     if drift is not None and drift_at_onset is None:
@@ -372,7 +386,8 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
             try:
                 measured = fit_full_contact_branch(x, f, path, full_index, diameter, gripper, stiffness_scale=scale,
                                                    finger_delay=finger_delay, onset_x=onset_x, pose=pose, drift=drift,
-                                                   drift_at_onset=0.0 if drift_at_onset is None else drift_at_onset[0])
+                                                   drift_at_onset=0.0 if drift_at_onset is None else drift_at_onset[0],
+                                                   encoder=encoder, current=None if encoder is None else current)
                 if measured is not None:
                     disk_k, disk_k_sigma = measured.stiffness, measured.stiffness_sigma
                     if drift is not None and finger_delay > 0:
@@ -420,6 +435,36 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
         # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
         notes.append(f"no contact forces: {exc}")
         return None
+
+
+def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.ndarray,
+                           calibration: ForceCalibration, path: np.ndarray, pose: np.ndarray, full_index: int,
+                           onset_x: float | None, interval: float,
+                           notes: list[str]) -> tuple[np.ndarray, float | None, EncoderErrorFit | None]:
+    """X and the onset less the encoder's periodic error identified on the clamping half-contact pass
+    before the lock (:func:`~sensgrip.estimation.contact_forces.encoder_error_from_pass`), and that fit;
+    or X and the onset as they are and None."""
+    run = next((a, b) for a, b, code in path_runs(path) if a <= full_index < b)
+    half = np.flatnonzero(pose[run[0]:full_index] == Pose.HALF_CONTACT)
+    if half.size < 2:
+        notes.append("no half-contact pass before the lock: X keeps the encoder's periodic error")
+        return x, onset_x, None
+    rows = np.arange(run[0] + int(half[0]), full_index)
+    periods = calibration.gain_error.encoder_periods if calibration.gain_error is not None else ()
+    if not periods:  # a calibration without the rig's periods: the lines this pass shows
+        periods = tuple(float(p) for p in branch_periods(f[rows], x[rows], interval))
+    try:
+        fit = encoder_error_from_pass(t, i, x, f, calibration, rows, periods)
+    except (InputError, SolverError) as exc:
+        fit = None
+        notes.append(f"encoder error not identified ({exc})")
+    if fit is None:
+        notes.append("the half-contact pass before the lock does not show the encoder's periodic error: X as read")
+        return x, onset_x, None
+    corrected = x - fit.error(x, i)
+    # the onset lies on the pass's first sample's current (the error varies over 0.1 mm, the onset's sigma is um)
+    at_onset = None if onset_x is None else onset_x - float(fit.error(np.array([onset_x]), i[rows[:1]])[0])
+    return corrected, at_onset, fit
 
 
 def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarray, calibration: ForceCalibration,

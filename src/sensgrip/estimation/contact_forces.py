@@ -136,9 +136,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import BSpline, CubicSpline
 
 from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, SolverError
+from sensgrip.estimation.force import ForceCalibration, estimate_force_with_uncertainty, slider_motion
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -155,6 +156,7 @@ __all__ = [
     "CONTACT_FORCE_METHODS",
     "BranchFit",
     "DIAMETER_STEP",
+    "EncoderErrorFit",
     "LAGGING_SHARE_REL_SIGMA",
     "TABLE_POINTS",
     "CompliantGrasp",
@@ -163,6 +165,7 @@ __all__ = [
     "compliant_grasp",
     "contact_force_table",
     "contact_stiffness_from_branch",
+    "encoder_error_from_pass",
     "estimate_contact_forces",
     "fit_full_contact_branch",
     "hinge_scale_from_lock",
@@ -201,6 +204,17 @@ LAGGING_SHARE_REL_SIGMA = 0.02
 #: least rise of the leading finger's share along the full-contact branch for a stiffness fit [N]
 #: (below it the encoder's noise, ~1 um, is not small against the indentation)
 _MIN_FIT_RISE = 0.3
+#: knot spacing of the smooth force trend beside the encoder's periodic error
+#: (:func:`encoder_error_from_pass`) [m]: twice the longest period the rig shows (0.25 mm), so the
+#: cubic B-spline cannot follow a sinusoid, while the half-contact force curve (a few hundred N/m
+#: changing over millimetres) is within it
+ENCODER_TREND_KNOT_SPACING = 0.5 * MM
+#: least whole periods of every fitted component in the identifying pass [-] (the periodic_error
+#: module's rule: fewer cannot be told from the trend)
+_ENCODER_MIN_CYCLES = 4.0
+#: step of the central difference of F^ in X at fixed current [m] (eq 19 is a quadratic in X:
+#: the step's truncation error is nil; 1 um keeps rounding far below the slope's 1e2 N/m)
+_ENCODER_SLOPE_STEP = 1.0e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -515,6 +529,139 @@ def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_
                           proximal=readonly(prox), distal=readonly(distal))
 
 
+@dataclass(frozen=True, slots=True)
+class EncoderErrorFit:
+    """The encoder's position-periodic reading error, per ampere of coil current (:func:`encoder_error_from_pass`).
+
+    ``e(X, I) = I sum_k (s_k sin(2 pi X / p_k) + c_k cos(2 pi X / p_k))``: the reading ``X = X_true + e``.
+
+    Attributes
+    ----------
+    periods : tuple of float
+        Periods ``p_k`` [m].
+    coefficients : (2 m,) array
+        ``s_1, c_1, s_2, c_2, ...`` [m/A].
+    covariance : (2 m, 2 m) array
+        Their covariance [m^2/A^2] (least squares, scaled by the residual's correlation time).
+    rms : float
+        Residual rms of the identifying fit [N].
+    """
+
+    periods: tuple[float, ...]
+    coefficients: np.ndarray
+    covariance: np.ndarray
+    rms: float
+
+    def __post_init__(self) -> None:
+        owner = "EncoderErrorFit"
+        per = tuple(require_positive(owner, "periods", p, "m") for p in self.periods)
+        coef = np.array(self.coefficients, dtype=float, copy=True)
+        cov = np.array(self.covariance, dtype=float, copy=True)
+        if coef.shape != (2 * len(per),) or cov.shape != (2 * len(per),) * 2:
+            raise InputError(f"{owner}: {len(per)} periods need {2 * len(per)} coefficients and a square covariance "
+                             f"of that size, got {coef.shape} and {cov.shape}")
+        if not (np.all(np.isfinite(coef)) and np.all(np.isfinite(cov))):
+            raise InputError(f"{owner}: coefficients and covariance must be finite")
+        object.__setattr__(self, "periods", per)
+        object.__setattr__(self, "coefficients", readonly(coef))
+        object.__setattr__(self, "covariance", readonly(cov))
+
+    def basis(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """(n, 2 m) columns ``I sin(2 pi X / p_k)``, ``I cos(2 pi X / p_k)`` [A]."""
+        return _encoder_basis(np.asarray(position, dtype=float), np.asarray(current, dtype=float), self.periods)
+
+    def error(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """The reading error at measured X and current [m] (subtract it from X)."""
+        return self.basis(position, current) @ self.coefficients
+
+    def error_sigma(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """1-sigma of :meth:`error` per sample [m]."""
+        b = self.basis(position, current)
+        return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", b, self.covariance, b), 0.0))
+
+
+def _encoder_basis(x: np.ndarray, i: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+    cols = []
+    for p in periods:
+        th = (2.0 * math.pi / p) * x
+        cols += [i * np.sin(th), i * np.cos(th)]
+    return np.column_stack(cols) if cols else np.zeros((x.size, 0))
+
+
+def encoder_error_from_pass(time: np.ndarray, current: np.ndarray, position: np.ndarray, force: np.ndarray,
+                            calibration: ForceCalibration, rows: np.ndarray,
+                            periods: tuple[float, ...]) -> EncoderErrorFit | None:
+    """The encoder's periodic reading error per ampere, identified on one pass of (X, F^) (module notes).
+
+    A reading error ``e`` moves the pair (X, F^) off the smooth force curve ``F(X)`` by
+    ``dev = (dF^/dX|_I - k) e - m e'' - c e'``: X is off by ``e`` (so the curve, of slope ``k``, is
+    read ``k e`` too high), F^ reads its own X (eq 19's ``K_f(X) I - K X``: ``dF^/dX`` at fixed
+    current, about ``-K``) and the stage dynamics ``m x'' + c x'`` of the calibration act on the
+    error's time derivatives along the pass (at 1 mm/s a 0.125 mm period is 50 rad/s: ``m w^2`` is
+    ~400 N/m on the rig, as large as ``K``).  With ``e = I sum_k (s_k sin + c_k cos)(2 pi X / p_k)``
+    (the coil's field disturbs the reading head, thesis 5.5.4: linear in the current) this is
+    linear in the coefficients; they are fitted jointly with a cubic B-spline ``F(X)`` (knots every
+    :data:`ENCODER_TREND_KNOT_SPACING`), ``k`` its derivative, iterated three times.
+
+    Parameters
+    ----------
+    time, current, position, force : numpy.ndarray
+        The log's t [s], coil current [A], measured X [m] and F^ [N] (with the dynamics, as
+        :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty` gives it with the time).
+    calibration : ForceCalibration
+        The calibration F^ came from (its eq 19 slope in X and its stage dynamics).
+    rows : numpy.ndarray
+        Contiguous sample indices of one monotonic pass with a smooth F(X) (no contact event inside).
+    periods : tuple of float
+        The encoder's periods [m] (the calibration's, or the lines the log shows).
+
+    Returns
+    -------
+    EncoderErrorFit or None
+        None when no period is given or a period has fewer than 4 whole cycles in the pass.
+    """
+    owner = "encoder_error_from_pass"
+    t = as_signal(owner, "time", time, "s")
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, time=t, current=i, position=x, force=f)
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    rows = np.asarray(rows)
+    if rows.ndim != 1 or rows.size < 2 or np.any(np.diff(rows) != 1) or rows[0] < 0 or rows[-1] >= x.size:
+        raise InputError(f"{owner}: rows must be contiguous sample indices within the log, got {rows.size} rows")
+    per = tuple(require_positive(owner, "periods", p, "m") for p in periods)
+    xr, ir, fr, tr = x[rows], i[rows], f[rows], t[rows]
+    lo, hi = float(xr.min()), float(xr.max())
+    if not per or (hi - lo) < _ENCODER_MIN_CYCLES * max(per):
+        return None
+    h = _ENCODER_SLOPE_STEP
+    slope = (estimate_force_with_uncertainty(calibration, ir, xr + h).force
+             - estimate_force_with_uncertainty(calibration, ir, xr - h).force) / (2.0 * h)
+    base = _encoder_basis(xr, ir, per)
+    dyn = calibration.dynamics
+    motion = np.zeros_like(base)
+    if dyn is not None:
+        for j in range(base.shape[1]):  # the calibration's dynamics act on the error as on X
+            v, acc = slider_motion(tr, base[:, j])
+            motion[:, j] = dyn.moving_mass * acc + dyn.damping * v
+    knots = max(1, int(math.ceil((hi - lo) / ENCODER_TREND_KNOT_SPACING)))
+    tk = np.concatenate([[lo] * 3, np.linspace(lo, hi, knots + 1), [hi] * 3])
+    trend = BSpline.design_matrix(np.clip(xr, lo, hi), tk, 3).toarray()
+    nb = trend.shape[1]
+    c0, *_ = np.linalg.lstsq(trend, fr, rcond=None)
+    k = BSpline(tk, c0, 3).derivative()(xr)
+    for _ in range(3):  # k (the trend's slope) enters the columns: three passes settle it
+        design = np.column_stack([trend, (slope - k)[:, None] * base - motion])
+        c, *_ = np.linalg.lstsq(design, fr, rcond=None)
+        k = BSpline(tk, c[:nb], 3).derivative()(xr)
+    r = fr - design @ c
+    noise = float(r @ r) / max(rows.size - design.shape[1], 1)
+    cov = np.linalg.pinv(design.T @ design)[nb:, nb:] * noise * _correlation_time(r)
+    return EncoderErrorFit(periods=per, coefficients=c[nb:], covariance=cov, rms=math.sqrt(noise))
+
+
 def _clamping_run(path: np.ndarray, index: int) -> tuple[int, int]:
     """First and one-past-last sample of the run of equal path code holding ``index``."""
     code = path[index]
@@ -630,7 +777,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
                             diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
                             finger_delay: float = 0.0, onset_x: float | None = None,
                             pose: np.ndarray | None = None, drift: np.ndarray | None = None,
-                            drift_at_onset: float = 0.0) -> BranchFit | None:
+                            drift_at_onset: float = 0.0, encoder: EncoderErrorFit | None = None,
+                            current: np.ndarray | None = None) -> BranchFit | None:
     """Contact stiffness of the disk (and the locked grasp's drift) from the full-contact branch (module notes).
 
     A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
@@ -662,6 +810,10 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         pass alone) biases them in opposite senses and partly cancels in the joint fit.  The
         1-sigma of ``w`` is the linear fit's, scaled by the residual's correlation (its
         integrated autocorrelation time in samples, the encoder's periodic error is not white).
+        With ``encoder`` (the encoder's periodic error already removed from ``position``) and
+        ``current`` [A] per sample, that removal's own uncertainty enters k's 1-sigma: each
+        eigen-mode of its coefficients' covariance moves X along the branch, and k by the
+        linearised fit's answer to it.
     """
     owner = "fit_full_contact_branch"
     x = as_signal(owner, "position", position, "m")
@@ -673,6 +825,13 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         drift = as_signal(owner, "drift", drift, "m")
         require_same_length(owner, position=x, drift=drift)
         drift_at_onset = require_finite(owner, "drift_at_onset", drift_at_onset, "m")
+    if encoder is not None:
+        if not isinstance(encoder, EncoderErrorFit):
+            raise InputError(f"{owner}: encoder must be an EncoderErrorFit, got {type(encoder).__name__}")
+        if current is None:
+            raise InputError(f"{owner}: encoder needs current, the coil current per sample [A]")
+        current = as_signal(owner, "current", current, "A")
+        require_same_length(owner, position=x, current=current)
     index = int(index)
     codes = np.asarray(path)
     _, b = _clamping_run(codes, index)
@@ -750,6 +909,11 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         return None
     noise = float(np.sum(r0 ** 2)) / max(rows.size - (2 if drift is None else 3), 1)
     var = noise / ss
+    if encoder is not None and encoder.coefficients.size:
+        # X less the encoder's error: a coefficient error dc moves X by -B dc, log k by jac.(B dc) / ss
+        val, vec = np.linalg.eigh(encoder.covariance)
+        modes = encoder.basis(xr, current[rows]) @ (vec * np.sqrt(np.maximum(val, 0.0)))
+        var += float(np.sum((jac @ modes) ** 2)) / ss ** 2
     if np.count_nonzero(branch) >= 10 and float(np.ptp(two[branch])) >= _MIN_FIT_RISE:
         # each pass alone: the creep's drift biases them in opposite senses; half their spread is
         # the part of it the joint fit may keep (observed, so it belongs in the stated sigma)
