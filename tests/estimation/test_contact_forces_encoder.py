@@ -111,12 +111,16 @@ def test_no_error_gives_coefficients_near_zero() -> None:
     assert np.all(np.abs(fit.coefficients) <= 3.0 * np.sqrt(np.diag(fit.covariance)))
 
 
-def test_a_short_pass_or_no_period_gives_none() -> None:
-    """Fewer than 4 whole cycles of the longest period (0.25 mm: 1 mm of travel) cannot be told from
-    the trend: None, as with no period at all."""
+def test_a_short_pass_keeps_the_periods_it_can_tell() -> None:
+    """A period with fewer than 4 whole cycles in the pass cannot be told from the trend: on 0.9 mm
+    the 0.25 mm period is left out and the 0.125 mm one still found (within 0.3 um/A, measured 0.12:
+    the 0.25 mm error's slope is then partly in the trend), on 0.4 mm neither (None), as with no period at all."""
     cal = _calibration(None)
     t, i, x, f, _ = _pass(cal, TRUE_COEF, 0.0)
-    assert encoder_error_from_pass(t, i, x, f, cal, np.arange(900), PERIODS) is None  # 0.9 mm
+    short = encoder_error_from_pass(t, i, x, f, cal, np.arange(900), PERIODS)  # 0.9 mm
+    assert short is not None and short.periods == PERIODS[:1]
+    np.testing.assert_allclose(short.coefficients, TRUE_COEF[:2], atol=0.3 * UM)
+    assert encoder_error_from_pass(t, i, x, f, cal, np.arange(400), PERIODS) is None  # 0.4 mm
     assert encoder_error_from_pass(t, i, x, f, cal, np.arange(t.size), ()) is None
 
 

@@ -86,6 +86,10 @@ from sensgrip.validation import as_signal, readonly_owned, require_positive, req
 
 __all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along", "measured_inputs"]
 
+#: X before the clamping distal onset where the encoder-error pass ends [m]: the kink of the lock
+#: (half-contact stiffness to ~2e4 N/m) must stay out of its smooth trend; the onset is located to
+#: ~0.02 mm (the benchmark's onset row), so 0.05 mm keeps it out with margin at ~2 % of the pass
+ENCODER_LOCK_MARGIN = 0.05e-3
 #: current channels an estimator may read, in order of preference
 CURRENT_CHANNELS = ("i_vcm_a", "i_cmd_a")
 
@@ -365,8 +369,9 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     x, f = position, force
     encoder = None
     if full_index is not None and time is not None and current is not None and calibration is not None:
-        x, onset_x, encoder = _without_encoder_error(time, current, x, f, calibration, path, pose, full_index,
-                                                     onset_x, interval, notes)
+        x, onset_x, encoder = _without_encoder_error(
+            time, current, x, f, calibration, path, pose, full_index, onset_x, interval, notes,
+            start_x=-np.inf if onset_x is None else onset_x + finger_delay)
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
     shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
     if drift is not None and drift_at_onset is None:
@@ -439,17 +444,22 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
 
 def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.ndarray,
                            calibration: ForceCalibration, path: np.ndarray, pose: np.ndarray, full_index: int,
-                           onset_x: float | None, interval: float,
-                           notes: list[str]) -> tuple[np.ndarray, float | None, EncoderErrorFit | None]:
+                           onset_x: float | None, interval: float, notes: list[str],
+                           start_x: float = -np.inf) -> tuple[np.ndarray, float | None, EncoderErrorFit | None]:
     """X and the onset less the encoder's periodic error identified on the clamping half-contact pass
     before the lock (:func:`~sensgrip.estimation.contact_forces.encoder_error_from_pass`), and that fit;
     or X and the onset as they are and None."""
     run = next((a, b) for a, b, code in path_runs(path) if a <= full_index < b)
-    half = np.flatnonzero(pose[run[0]:full_index] == Pose.HALF_CONTACT)
+    # the pass must hold no contact event: from the second finger's touch (the end of transition
+    # region I) to ENCODER_LOCK_MARGIN before the lock
+    before = np.arange(run[0], full_index)
+    keep = ((pose[before] == Pose.HALF_CONTACT) & (x[before] >= start_x)
+            & (x[before] <= x[full_index] - ENCODER_LOCK_MARGIN))
+    half = before[keep]
     if half.size < 2:
         notes.append("no half-contact pass before the lock: X keeps the encoder's periodic error")
         return x, onset_x, None
-    rows = np.arange(run[0] + int(half[0]), full_index)
+    rows = np.arange(int(half[0]), int(half[-1]) + 1)
     periods = calibration.gain_error.encoder_periods if calibration.gain_error is not None else ()
     if not periods:  # a calibration without the rig's periods: the lines this pass shows
         periods = tuple(float(p) for p in branch_periods(f[rows], x[rows], interval))
@@ -462,8 +472,9 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
         notes.append("the half-contact pass before the lock does not show the encoder's periodic error: X as read")
         return x, onset_x, None
     corrected = x - fit.error(x, i)
-    # the onset lies on the pass's first sample's current (the error varies over 0.1 mm, the onset's sigma is um)
-    at_onset = None if onset_x is None else onset_x - float(fit.error(np.array([onset_x]), i[rows[:1]])[0])
+    # the error at the onset with the current of the clamping pass's first half-contact sample
+    first = run[0] + int(np.argmax(pose[run[0]:full_index] == Pose.HALF_CONTACT))
+    at_onset = None if onset_x is None else onset_x - float(fit.error(np.array([onset_x]), i[first:first + 1])[0])
     return corrected, at_onset, fit
 
 

@@ -47,6 +47,28 @@ symmetric: each finger carries half the actuator force, eq 6):
       weight 0.15) the fit returns 0.08-0.27; without it the frame was ~65 um off at the end of
       clamping, the lagging finger's share ~0.02 N high and the distal force 0.6-1.2 % low
       (20 seeds, 92-95 mm; ``python benchmarks/estimation_figures.py``, the contact-force rows).
+    * the encoder's reading error (:func:`encoder_error_from_pass`): the coil's field disturbs the
+      magnetic encoder by a position-periodic error (thesis 5.5.4; the rig's 0.125 mm line, ~7 um
+      per ampere on the twin), and the full-contact branch spans only 60-90 um of X, less than one
+      period: there the error is no ripple but a tilt of X against F̂ of up to +-10 um/N, as large as
+      the indentation's ~20-30 um/N, so the disk's stiffness read 4.0e4 N/m against the twin's 3e4
+      on the symmetric 93 mm grasps (2.2-2.4e4 with the creep off: the creep moves the branch to
+      another part of the period; with the twin's true X 2.8-2.9e4 either way).  The error is
+      identified where X sweeps many periods at nearly the same current, the clamping half-contact
+      pass before the lock, from the second finger's touch (the end of transition region I) to
+      0.05 mm before the lock, so that no contact kink lies in it (with the second touch inside, the
+      error left in full contact was 2-6 um rms, without it 1.0-1.7 um; seeds 0-2, 92 / 93 mm,
+      against 4.8-7.5 um uncorrected): off its smooth force curve ``F(X)`` the pair (X, F̂) deviates by
+      ``(dF̂/dX|_I - k) e - m e'' - c e'`` (the curve read at the wrong X, eq 19's own ``-K X``
+      term, and the calibration's stage dynamics acting on the error's time derivatives, ~40 % of
+      ``K e`` at 1 mm/s), fitted with ``e = I sum_k (s_k sin + c_k cos)(2 pi X / p_k)`` - linear in
+      the coil current, as a field disturbance is - at the calibration's encoder periods (or the
+      lines the pass shows), beside a cubic B-spline trend.  X less that error is what the lock,
+      the branch fit and the estimate read (:func:`sensgrip.estimation.analyze.contact_forces_along`);
+      the fit's covariance enters the disk stiffness's sigma (:func:`fit_full_contact_branch`).  A
+      current-independent term beside it (a scale error) was tried and lost: on the twin's symmetric
+      93 mm grasps it left more error in full contact (3.5 -> 4.9 um rms on seed 0, 2.8 -> 4.8 on
+      seed 1), as a free intercept does when extrapolated from the pass's 0.3-2 N to the branch's 2-4 N.
     * both fingers locked (the lagging finger's X - delay past the model's lock): how F̂ splits
       between two locked fingers depends on where each one locked - a lateral placement of the
       disk of 10 um moves one finger's lock against the other's and the split by ~0.1-0.3 N -
@@ -618,7 +640,8 @@ def encoder_error_from_pass(time: np.ndarray, current: np.ndarray, position: np.
     Returns
     -------
     EncoderErrorFit or None
-        None when no period is given or a period has fewer than 4 whole cycles in the pass.
+        The periods with at least 4 whole cycles in the pass (a longer one cannot be told from the
+        trend); None when none is left.
     """
     owner = "encoder_error_from_pass"
     t = as_signal(owner, "time", time, "s")
@@ -634,7 +657,8 @@ def encoder_error_from_pass(time: np.ndarray, current: np.ndarray, position: np.
     per = tuple(require_positive(owner, "periods", p, "m") for p in periods)
     xr, ir, fr, tr = x[rows], i[rows], f[rows], t[rows]
     lo, hi = float(xr.min()), float(xr.max())
-    if not per or (hi - lo) < _ENCODER_MIN_CYCLES * max(per):
+    per = tuple(p for p in per if hi - lo >= _ENCODER_MIN_CYCLES * p)  # a longer one cannot be told from the trend
+    if not per:
         return None
     h = _ENCODER_SLOPE_STEP
     slope = (estimate_force_with_uncertainty(calibration, ir, xr + h).force
