@@ -23,7 +23,9 @@ one window at a time:
 6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
    kinetostatic method; when a clamping distal onset is detected, the hinge factor from the force
    at the lock, the kink of X(F^) there, and the disk's contact stiffness from the full-contact
-   branch), reported at the end of clamping: the sample of largest X on the clamping path.
+   branch, all on X less the encoder's periodic reading error identified on the clamping
+   half-contact pass before the lock), reported at the end of clamping: the sample of largest X
+   on the clamping path.
 
 Nothing is guessed: a grasp with no detected onset has no diameter and no contact forces.
 """

@@ -106,17 +106,28 @@ diameter error beyond its stated sigma.  The lagging finger's modelled share car
 :func:`sensgrip.estimation.analyze.contact_forces_along`.
 
 Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
-disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the
-final run of the stop that added the frame shift, after the twin's per-run noise): default twin
-0.7 % median, worst 6.0 %, 100 % within the stated 2 sigma (distal 0.5 % / 1.6 %, 100 %;
-proximal 1.9 % / 6.0 %, 100 %); stress twin 0.7 % (7.1 %), 98 %.  On the earlier noise draws,
-under load: 0.8 % (8.9 %), 98 %.  Without the frame shift and the lagging share's sigma (the same code base): 0.9 % (6.0 %),
-95 %; stress 0.6 % (7.4 %), 94 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
+disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the run
+of the stop that removed the encoder's reading error, under load, beside the same run without it):
+default twin 0.5 % median, worst 6.6 %, 98 % within the stated 2 sigma (0.7 % / 6.9 %, 100 %
+without); distal 0.3 % / 1.9 %, 98 % (0.5 % / 1.6 %, 100 %); proximal 1.9 % / 6.6 %, 100 %
+(1.7 % / 6.9 %, 100 %); stress twin 0.4 % (5.5 %), 99 % (0.6 % (7.1 %), 98 %), its distal 0.3 %
+(2.9 %) (0.5 % (4.8 %)).  Symmetric fingers (92 / 93 mm): 0.5 % (2.0 %), 98 % (0.7 % (2.1 %),
+95 %); stress 0.5 % (2.5 %), 99 % (0.7 % (2.5 %), 92 %).  The disk's stiffness from the branch
+now reads the twin's 3e4 N/m on 93 mm (symmetric: 2.3-3.2e4, median 2.9e4, 20 seeds; it read
+4.0e4 before), 1.9-2.9e4 on 92 mm, where the twin's own truth (true X, F, creep and hinge
+factor) gives 2.0-2.4e4 as well (seeds 5, 7: a mismatch of the model's compliant grasp there,
+not of the inputs); the worst symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with
+that low stiffness and lie within their stated 2 sigma (3.6-5.0 %).  Earlier stops: the frame
+shift and the lagging share's sigma took the default twin from 0.9 % (6.0 %), 95 % to 0.7 %
+(6.0 %), 100 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
 the reading (a common F̂ offset of 10 mN moves it by 4.6 mN, the hinge factor's 0.4 % by ~6 mN),
-and the hinge factor read ~0.7 % high by the lagging share's approximation puts it ~3 % high.
-Reading the lagging finger in its drifted frame removed an error that had partly cancelled that
-one (93 mm proximal bias +2.4 % -> +3.2 %, distal -0.5 % -> -0.3 %, within 2 sigma 88 -> 98 %).
+and the hinge factor read ~0.7-1.2 % high by the lagging share's approximation (1.207-1.215
+against the twin's 1.2 with X corrected, seeds 0, 1, 10, 16) puts it 3-7 % high; forcing 1.2
+leaves -3.1 % to +1.8 % (the floor below).  Their median rose from 1.7 % to 1.9 % with the
+encoder's error removed: that error had partly cancelled the hinge factor's, as the drifted
+frame's had (93 mm proximal bias +2.4 % -> +3.2 % when the frame shift came, distal -0.5 % ->
+-0.3 %, within 2 sigma 88 -> 98 %).
 
 F̂ is not what limits those readings, so F̂ is not re-zeroed on the log's free path (tried,
 measured, not adopted).  The idea: with no contact F̂ must equal the design's free-motion force
@@ -137,17 +148,15 @@ and forcing 1.2 as well leaves -3.4 % to +0.9 %: the hinge factor absorbs part o
 finger's approximation (the nominal finger delayed, against the twin's rotated one), and a
 reading that is the small rest of two large terms (``s (f_lock - A F_lock)`` and ``A F̂``) keeps a
 ~3 % floor from it.  Its stated sigma (3-5 % of the reading) covers it.  A symmetric gripper
-(``finger_onset_spread`` 0; the benchmark's symmetric rows) reads the 93 mm proximal force
-1.5-2.5 % low and the distal 1-2 % high, more than its stated ~0.8 % (20 seeds, 92 / 93 mm:
-proximal 0.6 % median, 82 % within 2 sigma; distal 0.8 %, 92 %; the worst, +208 % / -80 %, is
-seed 13 on 92 mm, where the end-of-clamping sample is the peak of an impact at the lock: the
-twin's actuator force 5.78 N, F̂ 3.01 N, three samples after 3.3 N).  Not the fingers' unresolved
-lag: with the disk placed exactly (both fingers lock at once) it is the same (-1.8 %).  It is
-the full-contact branch's fit: with the creep on it returns a disk stiffness of 4.0e4 N/m
-against the twin's 3e4 (and a hinge factor 0.6-0.9 % low with it), with the creep off 2.2-2.4e4
-and errors within 1 %; with the true stiffness and hinge factor the error is 0.0 % (seeds 0, 1,
-93 mm).  Presumably the creep's drift and the indentation trade against each other on the
-symmetric branch (the fit takes both from X's rise); not resolved here.
+(``finger_onset_spread`` 0; the benchmark's symmetric rows) read the 93 mm proximal force
+1.5-2.5 % low and the distal 1-2 % high before the encoder's error was removed, more than the
+stated ~0.8 %; the branch fit returned a disk of 4.0e4 N/m against the twin's 3e4 with the creep
+on, 2.2-2.4e4 with it off.  That was not the creep trading against the indentation (the first
+guess) but the encoder's periodic error (the bullet above): with the twin's true X the fit gives
+2.8-2.9e4 with the creep on or off (seeds 0, 1, 93 mm), and the creep only moved the branch to
+another part of the error's period.  (The seed-13 impact at the lock on 92 mm once noted here,
+an end-of-clamping sample on the peak of an impact, reads within 0.6 % on the current twin, before
+this stop as well.)
 """
 
 from __future__ import annotations
