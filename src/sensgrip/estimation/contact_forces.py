@@ -115,9 +115,12 @@ without); distal 0.3 % / 1.9 %, 98 % (0.5 % / 1.6 %, 100 %); proximal 1.9 % / 6.
 95 %); stress 0.5 % (2.5 %), 99 % (0.7 % (2.5 %), 92 %).  The disk's stiffness from the branch
 now reads the twin's 3e4 N/m on 93 mm (symmetric: 2.3-3.2e4, median 2.9e4, 20 seeds; it read
 4.0e4 before), 1.9-2.9e4 on 92 mm, where the twin's own truth (true X, F, creep and hinge
-factor) gives 2.0-2.4e4 as well (seeds 5, 7: a mismatch of the model's compliant grasp there,
-not of the inputs); the worst symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with
-that low stiffness and lie within their stated 2 sigma (3.6-5.0 %).  Earlier stops: the frame
+factor) gives 2.0-2.4e4 as well, and 2.6-2.9e4 with the disk placed exactly (seeds 5, 7): the two
+fingers locking apart by the disk's ~10 um lateral placement read as a softer disk (the split the
+drive cannot see, the both-locked bullet), and the encoder's error left after the removal costs
+another ~10 % there (2.4-2.6e4 from the measured X with the disk placed exactly); the worst
+symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with that low stiffness and lie
+within their stated 2 sigma (3.6-5.0 %).  Earlier stops: the frame
 shift and the lagging share's sigma took the default twin from 0.9 % (6.0 %), 95 % to 0.7 %
 (6.0 %), 100 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
