@@ -47,6 +47,28 @@ symmetric: each finger carries half the actuator force, eq 6):
       weight 0.15) the fit returns 0.08-0.27; without it the frame was ~65 um off at the end of
       clamping, the lagging finger's share ~0.02 N high and the distal force 0.6-1.2 % low
       (20 seeds, 92-95 mm; ``python benchmarks/estimation_figures.py``, the contact-force rows).
+    * the encoder's reading error (:func:`encoder_error_from_pass`): the coil's field disturbs the
+      magnetic encoder by a position-periodic error (thesis 5.5.4; the rig's 0.125 mm line, ~7 um
+      per ampere on the twin), and the full-contact branch spans only 60-90 um of X, less than one
+      period: there the error is no ripple but a tilt of X against F̂ of up to +-10 um/N, as large as
+      the indentation's ~20-30 um/N, so the disk's stiffness read 4.0e4 N/m against the twin's 3e4
+      on the symmetric 93 mm grasps (2.2-2.4e4 with the creep off: the creep moves the branch to
+      another part of the period; with the twin's true X 2.8-2.9e4 either way).  The error is
+      identified where X sweeps many periods at nearly the same current, the clamping half-contact
+      pass before the lock, from the second finger's touch (the end of transition region I) to
+      0.05 mm before the lock, so that no contact kink lies in it (with the second touch inside, the
+      error left in full contact was 2-6 um rms, without it 1.0-1.7 um; seeds 0-2, 92 / 93 mm,
+      against 4.8-7.5 um uncorrected): off its smooth force curve ``F(X)`` the pair (X, F̂) deviates by
+      ``(dF̂/dX|_I - k) e - m e'' - c e'`` (the curve read at the wrong X, eq 19's own ``-K X``
+      term, and the calibration's stage dynamics acting on the error's time derivatives, ~40 % of
+      ``K e`` at 1 mm/s), fitted with ``e = I sum_k (s_k sin + c_k cos)(2 pi X / p_k)`` - linear in
+      the coil current, as a field disturbance is - at the calibration's encoder periods (or the
+      lines the pass shows), beside a cubic B-spline trend.  X less that error is what the lock,
+      the branch fit and the estimate read (:func:`sensgrip.estimation.analyze.contact_forces_along`);
+      the fit's covariance enters the disk stiffness's sigma (:func:`fit_full_contact_branch`).  A
+      current-independent term beside it (a scale error) was tried and lost: on the twin's symmetric
+      93 mm grasps it left more error in full contact (3.5 -> 4.9 um rms on seed 0, 2.8 -> 4.8 on
+      seed 1), as a free intercept does when extrapolated from the pass's 0.3-2 N to the branch's 2-4 N.
     * both fingers locked (the lagging finger's X - delay past the model's lock): how F̂ splits
       between two locked fingers depends on where each one locked - a lateral placement of the
       disk of 10 um moves one finger's lock against the other's and the split by ~0.1-0.3 N -
@@ -84,17 +106,31 @@ diameter error beyond its stated sigma.  The lagging finger's modelled share car
 :func:`sensgrip.estimation.analyze.contact_forces_along`.
 
 Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
-disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the
-final run of the stop that added the frame shift, after the twin's per-run noise): default twin
-0.7 % median, worst 6.0 %, 100 % within the stated 2 sigma (distal 0.5 % / 1.6 %, 100 %;
-proximal 1.9 % / 6.0 %, 100 %); stress twin 0.7 % (7.1 %), 98 %.  On the earlier noise draws,
-under load: 0.8 % (8.9 %), 98 %.  Without the frame shift and the lagging share's sigma (the same code base): 0.9 % (6.0 %),
-95 %; stress 0.6 % (7.4 %), 94 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
+disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the run
+of the stop that removed the encoder's reading error, under load, beside the same run without it):
+default twin 0.5 % median, worst 6.6 %, 98 % within the stated 2 sigma (0.7 % / 6.9 %, 100 %
+without); distal 0.3 % / 1.9 %, 98 % (0.5 % / 1.6 %, 100 %); proximal 1.9 % / 6.6 %, 100 %
+(1.7 % / 6.9 %, 100 %); stress twin 0.4 % (5.5 %), 99 % (0.6 % (7.1 %), 98 %), its distal 0.3 %
+(2.9 %) (0.5 % (4.8 %)).  Symmetric fingers (92 / 93 mm): 0.5 % (2.0 %), 98 % (0.7 % (2.1 %),
+95 %); stress 0.5 % (2.5 %), 99 % (0.7 % (2.5 %), 92 %).  The disk's stiffness from the branch
+now reads the twin's 3e4 N/m on 93 mm (symmetric: 2.3-3.2e4, median 2.9e4, 20 seeds; it read
+4.0e4 before), 1.9-2.9e4 on 92 mm, where the twin's own truth (true X, F, creep and hinge
+factor) gives 2.0-2.4e4 as well, and 2.6-2.9e4 with the disk placed exactly (seeds 5, 7): the two
+fingers locking apart by the disk's ~10 um lateral placement read as a softer disk (the split the
+drive cannot see, the both-locked bullet), and the encoder's error left after the removal costs
+another ~10 % there (2.4-2.6e4 from the measured X with the disk placed exactly); the worst
+symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with that low stiffness and lie
+within their stated 2 sigma (3.6-5.0 %).  Earlier stops: the frame
+shift and the lagging share's sigma took the default twin from 0.9 % (6.0 %), 95 % to 0.7 %
+(6.0 %), 100 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
 the reading (a common F̂ offset of 10 mN moves it by 4.6 mN, the hinge factor's 0.4 % by ~6 mN),
-and the hinge factor read ~0.7 % high by the lagging share's approximation puts it ~3 % high.
-Reading the lagging finger in its drifted frame removed an error that had partly cancelled that
-one (93 mm proximal bias +2.4 % -> +3.2 %, distal -0.5 % -> -0.3 %, within 2 sigma 88 -> 98 %).
+and the hinge factor read ~0.7-1.2 % high by the lagging share's approximation (1.207-1.215
+against the twin's 1.2 with X corrected, seeds 0, 1, 10, 16) puts it 3-7 % high; forcing 1.2
+leaves -3.1 % to +1.8 % (the floor below).  Their median rose from 1.7 % to 1.9 % with the
+encoder's error removed: that error had partly cancelled the hinge factor's, as the drifted
+frame's had (93 mm proximal bias +2.4 % -> +3.2 % when the frame shift came, distal -0.5 % ->
+-0.3 %, within 2 sigma 88 -> 98 %).
 
 F̂ is not what limits those readings, so F̂ is not re-zeroed on the log's free path (tried,
 measured, not adopted).  The idea: with no contact F̂ must equal the design's free-motion force
@@ -115,17 +151,15 @@ and forcing 1.2 as well leaves -3.4 % to +0.9 %: the hinge factor absorbs part o
 finger's approximation (the nominal finger delayed, against the twin's rotated one), and a
 reading that is the small rest of two large terms (``s (f_lock - A F_lock)`` and ``A F̂``) keeps a
 ~3 % floor from it.  Its stated sigma (3-5 % of the reading) covers it.  A symmetric gripper
-(``finger_onset_spread`` 0; the benchmark's symmetric rows) reads the 93 mm proximal force
-1.5-2.5 % low and the distal 1-2 % high, more than its stated ~0.8 % (20 seeds, 92 / 93 mm:
-proximal 0.6 % median, 82 % within 2 sigma; distal 0.8 %, 92 %; the worst, +208 % / -80 %, is
-seed 13 on 92 mm, where the end-of-clamping sample is the peak of an impact at the lock: the
-twin's actuator force 5.78 N, F̂ 3.01 N, three samples after 3.3 N).  Not the fingers' unresolved
-lag: with the disk placed exactly (both fingers lock at once) it is the same (-1.8 %).  It is
-the full-contact branch's fit: with the creep on it returns a disk stiffness of 4.0e4 N/m
-against the twin's 3e4 (and a hinge factor 0.6-0.9 % low with it), with the creep off 2.2-2.4e4
-and errors within 1 %; with the true stiffness and hinge factor the error is 0.0 % (seeds 0, 1,
-93 mm).  Presumably the creep's drift and the indentation trade against each other on the
-symmetric branch (the fit takes both from X's rise); not resolved here.
+(``finger_onset_spread`` 0; the benchmark's symmetric rows) read the 93 mm proximal force
+1.5-2.5 % low and the distal 1-2 % high before the encoder's error was removed, more than the
+stated ~0.8 %; the branch fit returned a disk of 4.0e4 N/m against the twin's 3e4 with the creep
+on, 2.2-2.4e4 with it off.  That was not the creep trading against the indentation (the first
+guess) but the encoder's periodic error (the bullet above): with the twin's true X the fit gives
+2.8-2.9e4 with the creep on or off (seeds 0, 1, 93 mm), and the creep only moved the branch to
+another part of the error's period.  (The seed-13 impact at the lock on 92 mm once noted here,
+an end-of-clamping sample on the peak of an impact, reads within 0.6 % on the current twin, before
+this stop as well.)
 """
 
 from __future__ import annotations
@@ -136,9 +170,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import BSpline, CubicSpline
 
 from sensgrip.errors import InputError, LinkageClosureError, ObjectSizeError, SolverError
+from sensgrip.estimation.force import ForceCalibration, estimate_force_with_uncertainty, slider_motion
 from sensgrip.mechanics import Disk, GripperModel, Pose, pivot_statics_at
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -155,6 +190,7 @@ __all__ = [
     "CONTACT_FORCE_METHODS",
     "BranchFit",
     "DIAMETER_STEP",
+    "EncoderErrorFit",
     "LAGGING_SHARE_REL_SIGMA",
     "TABLE_POINTS",
     "CompliantGrasp",
@@ -163,6 +199,7 @@ __all__ = [
     "compliant_grasp",
     "contact_force_table",
     "contact_stiffness_from_branch",
+    "encoder_error_from_pass",
     "estimate_contact_forces",
     "fit_full_contact_branch",
     "hinge_scale_from_lock",
@@ -201,6 +238,17 @@ LAGGING_SHARE_REL_SIGMA = 0.02
 #: least rise of the leading finger's share along the full-contact branch for a stiffness fit [N]
 #: (below it the encoder's noise, ~1 um, is not small against the indentation)
 _MIN_FIT_RISE = 0.3
+#: knot spacing of the smooth force trend beside the encoder's periodic error
+#: (:func:`encoder_error_from_pass`) [m]: twice the longest period the rig shows (0.25 mm), so the
+#: cubic B-spline cannot follow a sinusoid, while the half-contact force curve (a few hundred N/m
+#: changing over millimetres) is within it
+ENCODER_TREND_KNOT_SPACING = 0.5 * MM
+#: least whole periods of every fitted component in the identifying pass [-] (the periodic_error
+#: module's rule: fewer cannot be told from the trend)
+_ENCODER_MIN_CYCLES = 4.0
+#: step of the central difference of F^ in X at fixed current [m] (eq 19 is a quadratic in X:
+#: the step's truncation error is nil; 1 um keeps rounding far below the slope's 1e2 N/m)
+_ENCODER_SLOPE_STEP = 1.0e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -515,6 +563,141 @@ def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_
                           proximal=readonly(prox), distal=readonly(distal))
 
 
+@dataclass(frozen=True, slots=True)
+class EncoderErrorFit:
+    """The encoder's position-periodic reading error, per ampere of coil current (:func:`encoder_error_from_pass`).
+
+    ``e(X, I) = I sum_k (s_k sin(2 pi X / p_k) + c_k cos(2 pi X / p_k))``: the reading ``X = X_true + e``.
+
+    Attributes
+    ----------
+    periods : tuple of float
+        Periods ``p_k`` [m].
+    coefficients : (2 m,) array
+        ``s_1, c_1, s_2, c_2, ...`` [m/A].
+    covariance : (2 m, 2 m) array
+        Their covariance [m^2/A^2] (least squares, scaled by the residual's correlation time).
+    rms : float
+        Residual rms of the identifying fit [N].
+    """
+
+    periods: tuple[float, ...]
+    coefficients: np.ndarray
+    covariance: np.ndarray
+    rms: float
+
+    def __post_init__(self) -> None:
+        owner = "EncoderErrorFit"
+        per = tuple(require_positive(owner, "periods", p, "m") for p in self.periods)
+        coef = np.array(self.coefficients, dtype=float, copy=True)
+        cov = np.array(self.covariance, dtype=float, copy=True)
+        if coef.shape != (2 * len(per),) or cov.shape != (2 * len(per),) * 2:
+            raise InputError(f"{owner}: {len(per)} periods need {2 * len(per)} coefficients and a square covariance "
+                             f"of that size, got {coef.shape} and {cov.shape}")
+        if not (np.all(np.isfinite(coef)) and np.all(np.isfinite(cov))):
+            raise InputError(f"{owner}: coefficients and covariance must be finite")
+        object.__setattr__(self, "periods", per)
+        object.__setattr__(self, "coefficients", readonly(coef))
+        object.__setattr__(self, "covariance", readonly(cov))
+
+    def basis(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """(n, 2 m) columns ``I sin(2 pi X / p_k)``, ``I cos(2 pi X / p_k)`` [A]."""
+        return _encoder_basis(np.asarray(position, dtype=float), np.asarray(current, dtype=float), self.periods)
+
+    def error(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """The reading error at measured X and current [m] (subtract it from X)."""
+        return self.basis(position, current) @ self.coefficients
+
+    def error_sigma(self, position: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """1-sigma of :meth:`error` per sample [m]."""
+        b = self.basis(position, current)
+        return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", b, self.covariance, b), 0.0))
+
+
+def _encoder_basis(x: np.ndarray, i: np.ndarray, periods: tuple[float, ...]) -> np.ndarray:
+    cols = []
+    for p in periods:
+        th = (2.0 * math.pi / p) * x
+        cols += [i * np.sin(th), i * np.cos(th)]
+    return np.column_stack(cols) if cols else np.zeros((x.size, 0))
+
+
+def encoder_error_from_pass(time: np.ndarray, current: np.ndarray, position: np.ndarray, force: np.ndarray,
+                            calibration: ForceCalibration, rows: np.ndarray,
+                            periods: tuple[float, ...]) -> EncoderErrorFit | None:
+    """The encoder's periodic reading error per ampere, identified on one pass of (X, F^) (module notes).
+
+    A reading error ``e`` moves the pair (X, F^) off the smooth force curve ``F(X)`` by
+    ``dev = (dF^/dX|_I - k) e - m e'' - c e'``: X is off by ``e`` (so the curve, of slope ``k``, is
+    read ``k e`` too high), F^ reads its own X (eq 19's ``K_f(X) I - K X``: ``dF^/dX`` at fixed
+    current, about ``-K``) and the stage dynamics ``m x'' + c x'`` of the calibration act on the
+    error's time derivatives along the pass (at 1 mm/s a 0.125 mm period is 50 rad/s: ``m w^2`` is
+    ~400 N/m on the rig, as large as ``K``).  With ``e = I sum_k (s_k sin + c_k cos)(2 pi X / p_k)``
+    (the coil's field disturbs the reading head, thesis 5.5.4: linear in the current) this is
+    linear in the coefficients; they are fitted jointly with a cubic B-spline ``F(X)`` (knots every
+    :data:`ENCODER_TREND_KNOT_SPACING`), ``k`` its derivative, iterated three times.
+
+    Parameters
+    ----------
+    time, current, position, force : numpy.ndarray
+        The log's t [s], coil current [A], measured X [m] and F^ [N] (with the dynamics, as
+        :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty` gives it with the time).
+    calibration : ForceCalibration
+        The calibration F^ came from (its eq 19 slope in X and its stage dynamics).
+    rows : numpy.ndarray
+        Contiguous sample indices of one monotonic pass with a smooth F(X) (no contact event inside).
+    periods : tuple of float
+        The encoder's periods [m] (the calibration's, or the lines the log shows).
+
+    Returns
+    -------
+    EncoderErrorFit or None
+        The periods with at least 4 whole cycles in the pass (a longer one cannot be told from the
+        trend); None when none is left.
+    """
+    owner = "encoder_error_from_pass"
+    t = as_signal(owner, "time", time, "s")
+    i = as_signal(owner, "current", current, "A")
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, time=t, current=i, position=x, force=f)
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    rows = np.asarray(rows)
+    if rows.ndim != 1 or rows.size < 2 or np.any(np.diff(rows) != 1) or rows[0] < 0 or rows[-1] >= x.size:
+        raise InputError(f"{owner}: rows must be contiguous sample indices within the log, got {rows.size} rows")
+    per = tuple(require_positive(owner, "periods", p, "m") for p in periods)
+    xr, ir, fr, tr = x[rows], i[rows], f[rows], t[rows]
+    lo, hi = float(xr.min()), float(xr.max())
+    per = tuple(p for p in per if hi - lo >= _ENCODER_MIN_CYCLES * p)  # a longer one cannot be told from the trend
+    if not per:
+        return None
+    h = _ENCODER_SLOPE_STEP
+    slope = (estimate_force_with_uncertainty(calibration, ir, xr + h).force
+             - estimate_force_with_uncertainty(calibration, ir, xr - h).force) / (2.0 * h)
+    base = _encoder_basis(xr, ir, per)
+    dyn = calibration.dynamics
+    motion = np.zeros_like(base)
+    if dyn is not None:
+        for j in range(base.shape[1]):  # the calibration's dynamics act on the error as on X
+            v, acc = slider_motion(tr, base[:, j])
+            motion[:, j] = dyn.moving_mass * acc + dyn.damping * v
+    knots = max(1, int(math.ceil((hi - lo) / ENCODER_TREND_KNOT_SPACING)))
+    tk = np.concatenate([[lo] * 3, np.linspace(lo, hi, knots + 1), [hi] * 3])
+    trend = BSpline.design_matrix(np.clip(xr, lo, hi), tk, 3).toarray()
+    nb = trend.shape[1]
+    c0, *_ = np.linalg.lstsq(trend, fr, rcond=None)
+    k = BSpline(tk, c0, 3).derivative()(xr)
+    for _ in range(3):  # k (the trend's slope) enters the columns: three passes settle it
+        design = np.column_stack([trend, (slope - k)[:, None] * base - motion])
+        c, *_ = np.linalg.lstsq(design, fr, rcond=None)
+        k = BSpline(tk, c[:nb], 3).derivative()(xr)
+    r = fr - design @ c
+    noise = float(r @ r) / max(rows.size - design.shape[1], 1)
+    cov = np.linalg.pinv(design.T @ design)[nb:, nb:] * noise * _correlation_time(r)
+    return EncoderErrorFit(periods=per, coefficients=c[nb:], covariance=cov, rms=math.sqrt(noise))
+
+
 def _clamping_run(path: np.ndarray, index: int) -> tuple[int, int]:
     """First and one-past-last sample of the run of equal path code holding ``index``."""
     code = path[index]
@@ -630,7 +813,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
                             diameter: float, gripper: GripperModel, *, stiffness_scale: float = 1.0,
                             finger_delay: float = 0.0, onset_x: float | None = None,
                             pose: np.ndarray | None = None, drift: np.ndarray | None = None,
-                            drift_at_onset: float = 0.0) -> BranchFit | None:
+                            drift_at_onset: float = 0.0, encoder: EncoderErrorFit | None = None,
+                            current: np.ndarray | None = None) -> BranchFit | None:
     """Contact stiffness of the disk (and the locked grasp's drift) from the full-contact branch (module notes).
 
     A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
@@ -662,6 +846,10 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         pass alone) biases them in opposite senses and partly cancels in the joint fit.  The
         1-sigma of ``w`` is the linear fit's, scaled by the residual's correlation (its
         integrated autocorrelation time in samples, the encoder's periodic error is not white).
+        With ``encoder`` (the encoder's periodic error already removed from ``position``) and
+        ``current`` [A] per sample, that removal's own uncertainty enters k's 1-sigma: each
+        eigen-mode of its coefficients' covariance moves X along the branch, and k by the
+        linearised fit's answer to it.
     """
     owner = "fit_full_contact_branch"
     x = as_signal(owner, "position", position, "m")
@@ -673,6 +861,13 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         drift = as_signal(owner, "drift", drift, "m")
         require_same_length(owner, position=x, drift=drift)
         drift_at_onset = require_finite(owner, "drift_at_onset", drift_at_onset, "m")
+    if encoder is not None:
+        if not isinstance(encoder, EncoderErrorFit):
+            raise InputError(f"{owner}: encoder must be an EncoderErrorFit, got {type(encoder).__name__}")
+        if current is None:
+            raise InputError(f"{owner}: encoder needs current, the coil current per sample [A]")
+        current = as_signal(owner, "current", current, "A")
+        require_same_length(owner, position=x, current=current)
     index = int(index)
     codes = np.asarray(path)
     _, b = _clamping_run(codes, index)
@@ -750,6 +945,11 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
         return None
     noise = float(np.sum(r0 ** 2)) / max(rows.size - (2 if drift is None else 3), 1)
     var = noise / ss
+    if encoder is not None and encoder.coefficients.size:
+        # X less the encoder's error: a coefficient error dc moves X by -B dc, log k by jac.(B dc) / ss
+        val, vec = np.linalg.eigh(encoder.covariance)
+        modes = encoder.basis(xr, current[rows]) @ (vec * np.sqrt(np.maximum(val, 0.0)))
+        var += float(np.sum((jac @ modes) ** 2)) / ss ** 2
     if np.count_nonzero(branch) >= 10 and float(np.ptp(two[branch])) >= _MIN_FIT_RISE:
         # each pass alone: the creep's drift biases them in opposite senses; half their spread is
         # the part of it the joint fit may keep (observed, so it belongs in the stated sigma)
