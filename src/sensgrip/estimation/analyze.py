@@ -468,8 +468,8 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
     try:
         fit = encoder_error_from_pass(t, i, x, f, calibration, rows, periods)
     except (InputError, SolverError) as exc:
-        fit = None
-        notes.append(f"encoder error not identified ({exc})")
+        notes.append(f"encoder error not identified, X as read: {exc}")
+        return x, onset_x, None
     if fit is None:
         notes.append("the half-contact pass before the lock does not show the encoder's periodic error: X as read")
         return x, onset_x, None
