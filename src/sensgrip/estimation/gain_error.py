@@ -274,6 +274,7 @@ from sensgrip.validation import (
     readonly,
     require_bool,
     require_finite,
+    require_integer,
     require_non_negative,
     require_positive,
 )
@@ -368,9 +369,7 @@ class LineTest:
     def __post_init__(self) -> None:
         owner = "LineTest"
         object.__setattr__(self, "period", require_positive(owner, "period", self.period, "m"))
-        if not isinstance(self.step, (int, np.integer)) or isinstance(self.step, bool) or self.step < 0:
-            raise InputError(f"{owner}: step must be an integer >= 0, got {self.step!r}")
-        object.__setattr__(self, "step", int(self.step))
+        object.__setattr__(self, "step", require_integer(owner, "step", self.step, low=0))
         gain = float(self.gain) if isinstance(self.gain, (int, float, np.floating)) else math.nan
         if math.isnan(gain) or gain == math.inf:
             raise InputError(f"{owner}: gain must be a number or -inf [log-units], got {self.gain!r}")
@@ -938,17 +937,11 @@ def line_test_threshold(n_candidates: int, level: float = LINE_TEST_LEVEL) -> fl
     from scipy.stats import chi2  # scipy.stats is slow to import; only the line selection needs it
 
     owner = "line_test_threshold"
-    m = _require_count(owner, "n_candidates", n_candidates)
+    m = require_integer(owner, "n_candidates", n_candidates, low=1)
     alpha = require_positive(owner, "level", level, "-")
     if alpha >= 0.5:
         raise InputError(f"{owner}: level must be in (0, 0.5), got {level!r}")
     return 0.5 * float(chi2.isf(2.0 * alpha / m, 1))
-
-
-def _require_count(owner: str, name: str, value: object) -> int:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or int(value) < 1:
-        raise InputError(f"{owner}: {name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
