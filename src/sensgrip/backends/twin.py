@@ -2,8 +2,10 @@
 
 :class:`TwinBackend` wires a :class:`~sensgrip.twin.simulate.TwinConfig` in and keeps two caches
 that make repeated runs cheap without changing any result: the as-built fingers (solving the
-left-finger rotation costs a few kinetostatic sweeps) and the gripper load table per disk (a
-repeated experiment on the same disk tabulates it once).
+left-finger rotation costs a few kinetostatic sweeps; :func:`~sensgrip.twin.simulate.prepare_fingers`
+also keeps them per design for the process, so a fresh backend on a design already seen does not
+solve them again) and the gripper load table per disk (a repeated experiment on the same disk
+tabulates it once).
 """
 
 from __future__ import annotations

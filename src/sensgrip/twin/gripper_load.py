@@ -98,6 +98,10 @@ class GripperLoad:
     onset_distal: float
     step: float = field(init=False)
     slope: np.ndarray = field(init=False)
+    # x, force and slope as Python lists for locate(): static_equilibrium's nested bisections
+    # call it thousands of times per run, and indexing numpy arrays for one float costs ~4x more
+    # (the same doubles, so the same results)
+    _lists: tuple[list[float], list[float], list[float]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         n = self.x.shape[0] if isinstance(self.x, np.ndarray) and self.x.ndim == 1 else -1
@@ -119,6 +123,7 @@ class GripperLoad:
             getattr(self, name).setflags(write=False)
         slope.setflags(write=False)
         object.__setattr__(self, "slope", slope)
+        object.__setattr__(self, "_lists", (self.x.tolist(), self.force.tolist(), slope.tolist()))
 
     @property
     def x_min(self) -> float:
@@ -150,10 +155,12 @@ class GripperLoad:
         StrokeError
             If ``x`` lies outside the table.
         """
-        self.check_range(x)
-        j = min(int((x - self.x_min) / self.step), self.slope.size - 1)
-        k = float(self.slope[j])
-        return float(self.force[j]) + k * (x - float(self.x[j])), k
+        xs, fs, ks = self._lists
+        if not (xs[0] <= x <= xs[-1]):
+            self.check_range(x)  # raises
+        j = min(int((x - xs[0]) / self.step), len(ks) - 1)
+        k = ks[j]
+        return fs[j] + k * (x - xs[j]), k
 
     def check_range(self, x: float) -> None:
         """Raise :class:`StrokeError` unless ``x_min <= x <= x_max``."""

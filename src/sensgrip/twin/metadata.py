@@ -7,6 +7,7 @@ bookkeeping, not physics; :func:`run_metadata` returns plain JSON data for
 
 from __future__ import annotations
 
+import functools
 import math
 from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
@@ -26,6 +27,15 @@ __all__ = ["run_metadata"]
 
 
 def _versions() -> dict[str, str]:
+    """The versions of sensgrip, numpy and scipy (a copy of :func:`_installed_versions`)."""
+    return dict(_installed_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _installed_versions() -> dict[str, str]:
+    # read once per process: importlib.metadata scans the installed distributions on every call
+    # (~1 ms, 2 % of a fresh Experiment-2 run), and an installed version does not change under a
+    # running process
     try:
         own = version("sensgrip")
     except PackageNotFoundError:  # pragma: no cover - source tree

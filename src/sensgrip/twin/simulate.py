@@ -74,10 +74,12 @@ functions compute the same floats; :mod:`sensgrip.twin.sensors` reads the sensor
 
 Sampling: sample k holds the state at ``t_k`` and the command applied over ``[t_k, t_k+1)``
 (zero-order hold).  The loop is scalar float math on locals and Python lists (no numpy per
-step): about 2.5 us per substep here, so one Experiment-2 period (21,000 samples at 1 kHz)
-integrates in about 0.05 s (benchmarks/twin_loop_speed.py); tabulating the load (0.1 s) and
-solving the finger rotation (0.07 s) dominate, and both are cached by
-:class:`~sensgrip.backends.twin.TwinBackend`.
+step): about 2.1 us per substep here, so one Experiment-2 period (21,000 samples at 1 kHz)
+integrates in about 0.045 s (benchmarks/twin_loop_speed.py).  Tabulating the load (~0.13 s
+on 92 mm) dominates a fresh run; :class:`~sensgrip.backends.twin.TwinBackend` keeps the tables
+per disk, and :func:`prepare_fingers` keeps the fingers (solving the left finger's rotation,
+~0.02 s) per design for the process.  Neither cache changes a log (tests/twin/test_twin_fast_paths.py,
+benchmarks/twin_log_identity.py).
 The contact has no damping (as in Appendix A: "the damping coefficient of the wall is
 neglected"), so a contact onset rings at the coupled frequency, damped by the guide alone: its
 damping force ``c v`` decays every mode with ``2 m / c = 0.56 s`` (a damping ratio of 0.4 % at
@@ -287,14 +289,36 @@ class Fingers:
     left_rotation: float
 
 
+#: how many (design, imperfections) pairs :func:`prepare_fingers` keeps the fingers of
+FINGERS_CACHE_SIZE = 8
+#: the most recently prepared fingers, most recent last: (design, imperfections, fingers)
+_fingers_cache: list[tuple[GripperDesign, Imperfections, Fingers]] = []
+
+
 def prepare_fingers(design: GripperDesign, imperfections: Imperfections) -> Fingers:
-    """Apply imperfections (a) and (b) to ``design`` (see :mod:`sensgrip.twin.imperfections`)."""
+    """Apply imperfections (a) and (b) to ``design`` (see :mod:`sensgrip.twin.imperfections`).
+
+    The fingers depend on the design and the imperfections only, and solving the left finger's
+    rotation costs a few kinetostatic sweeps (~20 ms, a tenth of a fresh Experiment-2 run), so
+    the fingers of the last :data:`FINGERS_CACHE_SIZE` pairs are kept for the process: a fresh
+    :class:`~sensgrip.backends.twin.TwinBackend` on a design already prepared reuses them.
+    Looked up by equality (a design holds dicts and is not hashable); every part of the entry is
+    a frozen dataclass, so sharing it cannot change a later run.
+    """
+    for k, (d, imp, fingers) in enumerate(_fingers_cache):
+        if (d is design or d == design) and (imp is imperfections or imp == imperfections):
+            _fingers_cache.append(_fingers_cache.pop(k))
+            return fingers
     right = scale_hinge_stiffness(design, imperfections.hinge_stiffness_scale)
     if imperfections.finger_onset_spread == 0.0:
-        return Fingers(right, None, 0.0)
-    angle = finger_rotation_for_onset_delay(right, imperfections.spread_reference_diameter,
-                                            imperfections.finger_onset_spread)
-    return Fingers(right, rotate_finger(right, angle), angle)
+        fingers = Fingers(right, None, 0.0)
+    else:
+        angle = finger_rotation_for_onset_delay(right, imperfections.spread_reference_diameter,
+                                                imperfections.finger_onset_spread)
+        fingers = Fingers(right, rotate_finger(right, angle), angle)
+    _fingers_cache.append((design, imperfections, fingers))
+    del _fingers_cache[:-FINGERS_CACHE_SIZE]
+    return fingers
 
 
 def stream(entropy: int, purpose: str, *key: int) -> np.random.Generator:
