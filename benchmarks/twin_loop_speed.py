@@ -5,11 +5,14 @@ Run::
     python benchmarks/twin_loop_speed.py            # median of 9 runs each
     python benchmarks/twin_loop_speed.py --runs 25  # steadier on a loaded machine
 
-Prints three medians (and minima) of the process's CPU time (``time.process_time``: the code is
+Prints the medians (and minima) of the process's CPU time (``time.process_time``: the code is
 single-threaded, and CPU time is steadier than wall time on a machine shared with other jobs):
 
-1. ``run(Grasp(92 mm), TwinBackend())`` with a fresh backend per run: the public path of
-   ``sensgrip twin grasp`` (fingers, load table, loop, sensors, log);
+1. ``run(Grasp(92 mm), TwinBackend())`` with a fresh backend per run: the public path
+   (load table, loop, sensors, log; the fingers come from
+   :func:`~sensgrip.twin.simulate.prepare_fingers`'s cache, the design having been prepared by
+   the warm-up), and the same with that cache emptied before each run: the first run on a
+   design in a process, as ``sensgrip twin grasp`` does it (plus the fingers);
 2. :func:`sensgrip.twin.simulate.simulate` with the fingers and the load table cached (set-up,
    loop, sensors, ground truth);
 3. the loop alone, :func:`sensgrip.twin.integrate.integrate` with the arguments ``simulate``
@@ -65,11 +68,15 @@ def main(argv: list[str] | None = None) -> int:
     grasp = Grasp(diameter=92.0 * MM)
     run(grasp, TwinBackend(), seed=0)  # warm-up: imports and first-call costs are start-up, not the run
 
-    full = []
-    for r in range(args.runs):
+    full, first = [], []
+    for r in range(args.runs):  # interleaved, so both see the same load
         t0 = time.process_time()
         run(grasp, TwinBackend(), seed=r)
         full.append(time.process_time() - t0)
+        simulate_module._fingers_cache.clear()
+        t0 = time.process_time()
+        run(grasp, TwinBackend(), seed=r)
+        first.append(time.process_time() - t0)
 
     backend = TwinBackend()
     profile = grasp.profile()
@@ -90,7 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     substeps = (profile.n_samples - 1) * n_sub
 
     print(f"Experiment-2 period: {profile.n_samples} samples at {profile.rate_hz:g} Hz, {n_sub} substep(s) per sample")
-    print(f"run(Grasp, TwinBackend()), fresh backend : {_median_min(full)}")
+    duration = profile.n_samples / profile.rate_hz
+    print(f"run(Grasp, TwinBackend()), fresh backend : {_median_min(full)}, "
+          f"{duration / statistics.median(full):.0f}x real time (median)")
+    print(f"  the same, fingers cache emptied        : {_median_min(first)}, "
+          f"{duration / statistics.median(first):.0f}x real time (median)")
     print(f"simulate(), fingers and load cached      : {_median_min(cached)}")
     print(f"integration loop alone                   : {_median_min(loop)}, "
           f"{statistics.median(loop) / substeps * 1e6:.2f} us per substep")

@@ -1,4 +1,5 @@
-"""The twin's speed-ups change no result: the fingers cache and the table lookup on Python lists.
+"""The twin's speed-ups: the fingers cache and the table lookup change no result, the coarse
+pass's Newton cap changes the load table at round-off only.
 
 The before/after check of whole logs (three grasps, calibration, repeatability, a softer disk,
 every channel) is benchmarks/twin_log_identity.py; these tests hold the contracts that make it
@@ -96,3 +97,23 @@ def test_replace_keeps_the_lookup_in_step(table) -> None:
     """A table rebuilt with dataclasses.replace recomputes its lists from the new arrays."""
     shifted = dataclasses.replace(table, force=table.force + 1.0)
     assert shifted.locate(float(table.x[10]))[0] == float(table.force[10]) + 1.0
+
+
+def test_coarse_node_cap_changes_the_load_table_at_round_off_only(monkeypatch) -> None:
+    """The twin's 92 mm table (seed 3's disk, the default fingers) with the coarse pass capped at
+    NODE_MAX_ITER Newton iterations and with the old 40: its coarse passes deep in the contact
+    hold nodes that never converge, so the cap changes which nodes are reached by continuation.
+    Rows agree to round-off: 1e-11 N on forces up to 20 N (1e-12 relative; measured 6e-13 N)
+    and 1e-5 N/m on drive stiffnesses up to ~3e4 N/m (measured 1e-7 N/m), pose codes equal."""
+    continuation = importlib.import_module("sensgrip.mechanics.continuation")
+    assert continuation.NODE_MAX_ITER < 40  # else this test compares a table with itself
+    backend = TwinBackend()
+    fingers = backend.fingers
+    disk = simulate_module.twin_disk(Grasp(diameter=92 * MM).profile(), backend.config, 3)
+    capped = tabulate_gripper_load(fingers.right, disk, left=fingers.left)
+    monkeypatch.setattr(continuation, "NODE_MAX_ITER", 40)
+    full = tabulate_gripper_load(fingers.right, disk, left=fingers.left)
+    assert np.array_equal(capped.x, full.x) and np.array_equal(capped.pose, full.pose)
+    np.testing.assert_allclose(capped.force, full.force, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(capped.contact_force, full.contact_force, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(capped.stiffness, full.stiffness, rtol=0, atol=1e-5)

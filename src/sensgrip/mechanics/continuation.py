@@ -45,6 +45,18 @@ COARSE = 8
 #: converges to solver.TOL_ANGLE / FORCE_STEP_LIMIT as before.  Saves one Newton assembly of
 #: the coarse pass (3 -> 2 iterations on the 401-step benchmark sweep).
 NODE_STOP = (1e-3, 0.1)
+#: Newton iterations of the coarse pass before its nodes not yet converged count as failed (and
+#: are reached by continuation from the last good node, as every failed row is).  Nodes start
+#: from the tangent prediction: in the mechanics and twin tests every coarse pass that converges
+#: does so in 1-6 iterations (one in 11), while the 49 that ran to solver.MAX_ITER (40) held
+#: nodes that never converge - deep in a compliant contact, 1.6-2.6 mm beyond the start, where
+#: the prediction is far off.  Those 30 iterations more were 40 % of the twin's 92 mm load table.
+#: Changes the nodes, so the rows, at round-off only: the fine pass converges to the same
+#: tolerances from either start (the twin's 92 mm load tables: forces within 2e-12 N, drive
+#: stiffness within 2e-7 N/m, 1e-13 and 1e-11 relative, pose codes equal; 88, 94 and 95 mm
+#: bitwise equal; benchmarks/twin_log_identity.py: ground truth within 2e-12 N and 2e-16 m,
+#: measured channels bitwise).
+NODE_MAX_ITER = 15
 #: largest distance [rad] of a batch row's rotations from the tangent prediction of the
 #: previous row for it to count as the same branch.  The two circle-intersection branches of
 #: a loop are a large fraction of a radian apart, a branch's tangent prediction over one grid
@@ -145,7 +157,8 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
     rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
     by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
-    kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1]}
+    kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1],
+                                       "max_iter": NODE_MAX_ITER}
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq).all():

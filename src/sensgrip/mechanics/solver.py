@@ -461,7 +461,7 @@ class Solver:
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
               raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
               stop_angle: float = TOL_ANGLE, stop_force: float = FORCE_STEP_LIMIT,
-              ) -> tuple[Equilibrium, np.ndarray]:
+              max_iter: int = MAX_ITER) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
         Newton's method on the KKT system, damped only by a cap on the angle update
@@ -490,6 +490,10 @@ class Solver:
             the rows are only starting points (a coarse pass's nodes,
             :data:`~sensgrip.mechanics.continuation.NODE_STOP`).  The residual check on the
             final correction stays :data:`TOL_ANGLE`.
+        max_iter : int
+            Newton iterations before the rows not yet converged count as failed:
+            :data:`MAX_ITER`, or fewer for a coarse pass's nodes
+            (:data:`~sensgrip.mechanics.continuation.NODE_MAX_ITER`).
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -500,7 +504,7 @@ class Solver:
         act = np.zeros((n_rows, nm), bool) if active is None else np.asarray(self.multipliers(active), bool)
         converged = np.zeros(n_rows, bool)
         it = 0
-        for it in range(1, MAX_ITER + 1):
+        for it in range(1, max_iter + 1):
             res, jac, _ = self.assemble(x, delta, lam, nu, act)
             if anchor is not None:
                 self._add_anchor(res, jac, delta, anchor)
@@ -535,7 +539,7 @@ class Solver:
         if raise_on_failure and not ok.all():
             bad_x = x[~ok]
             raise ConvergenceError(
-                f"equilibrium did not converge in {MAX_ITER} Newton iterations at {bad_x.size} slider position(s), "
+                f"equilibrium did not converge in {max_iter} Newton iterations at {bad_x.size} slider position(s), "
                 f"first at X = {bad_x[0] / MM:.6g} mm; the linkage may be near a singular (toggle) position there"
             )
         return eq, ok
