@@ -31,7 +31,8 @@ Rows (nylon preset, rigid centred 92 mm disk):
   before (restarted up to twice where it stops short), the force from the least-squares
   multipliers at its optimum; the set-points of the MuJoCo rows.
 * **twin**: one Experiment-2 grasp period at 1 kHz (92 mm): simulated seconds per wall second,
-  with a fresh ``TwinBackend`` (load tabulated) and a reused one.
+  with a fresh ``TwinBackend`` (load tabulated; the fingers from the process's cache,
+  :func:`sensgrip.twin.simulate.prepare_fingers`) and a reused one.
 * **analysis**: ``sensgrip.estimation.analyze`` on a 1.5-period twin grasp log (no design):
   samples per second.
 

@@ -12,7 +12,8 @@ single-threaded, and CPU time is steadier than wall time on a machine shared wit
    (load table, loop, sensors, log; the fingers come from
    :func:`~sensgrip.twin.simulate.prepare_fingers`'s cache, the design having been prepared by
    the warm-up), and the same with that cache emptied before each run: the first run on a
-   design in a process, as ``sensgrip twin grasp`` does it (plus the fingers);
+   design in a process, as ``sensgrip twin grasp`` does it (plus the fingers); and one
+   backend reused on one seed (its table cached, as ``benchmarks/run.py``'s reused row);
 2. :func:`sensgrip.twin.simulate.simulate` with the fingers and the load table cached (set-up,
    loop, sensors, ground truth);
 3. the loop alone, :func:`sensgrip.twin.integrate.integrate` with the arguments ``simulate``
@@ -79,6 +80,12 @@ def main(argv: list[str] | None = None) -> int:
         first.append(time.process_time() - t0)
 
     backend = TwinBackend()
+    run(grasp, backend, seed=1)  # tabulates this seed's disk once
+    reused = []
+    for _ in range(args.runs):
+        t0 = time.process_time()
+        run(grasp, backend, seed=1)
+        reused.append(time.process_time() - t0)
     profile = grasp.profile()
     load = backend.load_for(simulate_module.twin_disk(profile, backend.config, 0))
     cached = []
@@ -102,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{duration / statistics.median(full):.0f}x real time (median)")
     print(f"  the same, fingers cache emptied        : {_median_min(first)}, "
           f"{duration / statistics.median(first):.0f}x real time (median)")
+    print(f"run(Grasp, backend), reused, one seed    : {_median_min(reused)}, "
+          f"{duration / statistics.median(reused):.0f}x real time (median)")
     print(f"simulate(), fingers and load cached      : {_median_min(cached)}")
     print(f"integration loop alone                   : {_median_min(loop)}, "
           f"{statistics.median(loop) / substeps * 1e6:.2f} us per substep")
