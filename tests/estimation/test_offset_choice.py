@@ -10,8 +10,15 @@ import pytest
 from scipy import stats
 
 from sensgrip.backends.twin import TwinBackend
+from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
-from sensgrip.estimation.calibration import OFFSET_TEST_LEVEL, OffsetChoice, offset_test
+from sensgrip.estimation.calibration import (
+    OFFSET_TEST_LEVEL,
+    OffsetChoice,
+    fit_calibration,
+    hung_weight_force,
+    offset_test,
+)
 from sensgrip.estimation.calibration_file import (
     CalibrationFileError,
     calibrate_log,
@@ -113,3 +120,34 @@ def test_offset_choice_modes_and_record_in_file_and_json(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "  offset = " in text and " N\n" in text
     assert "offset d fitted: z = -" in text and "(normal), two-sided p = " in text and "< level 0.01" in text
+
+
+def _rows_with_current_offset(i0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact Experiment 1 rows (Calibration()'s 8 currents x 3 loads) of eq 19 read through a current zero
+    offset: the coil carries ``I - i0`` of the reading ``I``; X solves ``K_f(X) (I - i0) - K X = m g``."""
+    current = np.tile([0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4], 3)
+    force = hung_weight_force(np.repeat([0.0, 0.05, 0.1], 8))
+    x = np.zeros_like(current)
+    for _ in range(60):  # contraction |K_f' I / K| < 0.02 per pass: 60 passes reach rounding
+        x = (force_constant(x, KF_A, KF_B, KF_C) * (current - i0) - force) / STIFFNESS
+    return current, x, force
+
+
+STIFFNESS = 616.2  # [N/m] the twin's guide (benchmarks/estimation_figures.py truth_of); any K of that order
+
+
+@pytest.mark.parametrize("i0", [1e-3, -2e-3])
+def test_a_current_zero_offset_moves_k_by_b_i0_where_the_offset_d_cannot_take_it(i0):
+    """Why K misses on the stress twin (benchmarks/stiffness_spread.py): a reading offset i0 enters eq 19 as
+    ``-K_f(X) i0 = -i0 (a X^2 + b X + c)``; d takes ``-c i0`` and K takes ``b i0`` (its X part), so K moves
+    with no sign in the residuals.  Tolerances: d to 0.5 % of c i0 (measured 0.1 %, the X^2 part's projection
+    on the constant column); K to 20 % of b i0 (measured 14 %: the a i0 X^2 part projects partly onto the
+    X0 - X column over these rows, the rest onto a and b); residual rms below 5 % of |a i0| X_max^2 (what the
+    X^2 part could show at most; measured 1.7 %: 3.3 uN per mA of i0), under what one stress-twin row's
+    averaged shunt noise alone puts on it (0.5 mA / sqrt(1000 samples) through K_f ~ 5 N/A: ~80 uN)."""
+    current, x, force = _rows_with_current_offset(i0)
+    fit = fit_calibration(current, x, force, fit_offset=True)
+    assert fit.params.offset == pytest.approx(-KF_C * i0, rel=5e-3)
+    assert fit.params.k - STIFFNESS == pytest.approx(KF_B * i0, rel=0.2)
+    assert abs(fit.params.k - STIFFNESS) > 0.5 * abs(KF_B * i0)  # the shift is there, of b i0's order
+    assert fit.rms_residual < 0.05 * abs(KF_A * i0) * float(np.max(x)) ** 2

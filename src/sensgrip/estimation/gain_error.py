@@ -124,8 +124,15 @@ two-stroke rule had on 4 of 40.  Of 249 tests of other candidates one was accept
 line was in.  What it costs: K, whose misses on the stress twin rise from 1 and 2 to 3 and 4 (z -2.1 to
 -3.0 on the six rigs where the 0.25 mm line was added; with the twin's true lines 2 and 2, and K's median |z|
 1.2 and 1.4 there against 1.0 and 0.9 with the likelihood rule's lines and 0.55 with the two-stroke
-rule's): on the stress twin K spreads beyond its sigma with the right lines too, and why was not
-settled here.  Dropping base lines by the same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
+rule's): on the stress twin K spreads beyond its sigma with the right lines too.  Why
+(benchmarks/stiffness_spread.py): not a sigma too small but a bias, the shunt's 1 mA zero offset of the
+current reading, which eq 19 sees as ``-K_f(X) i0 = -i0 (a X^2 + b X + c)``; the offset d takes ``c i0``,
+K takes ``b i0`` = -48 mN/m (~0.8 sigma_K; K^ - K has a mean of -55 mN/m on both seed sets, its scatter
+over the rigs the stated sigma_K's size), and the rows cannot tell i0 from d and K (fitted beside them it
+is +-10 mA, which would widen sigma_K 8x).  With the offset switched off the stress twin's K is at mean z
+-0.4 / -0.2; the encoder's doubled noise and phases do not move K.  Carrying a stated bound on the
+reading's zero offset into the error model (a rank-one ``sigma0^2 K_f K_f^T`` in Sigma, and the same
+offset at every later sample) is the model change this asks for; it was not built.  Dropping base lines by the same test was looked at on 7 rigs and not taken (the rows disfavour the 0.0625 mm line by 3.4-7.6
 log-units on 6 of them, but dropping it moved a, b by 0.1-0.7 sigma, as often away from the truth as
 towards it).  The selection costs 2.5-5 s per rig (median, machine shared; 0.4 s per candidate fit of 24
 rows).
