@@ -4,10 +4,12 @@ Run::
 
     python benchmarks/stiffness_spread.py                      # every variant, seeds 0-19
     python benchmarks/stiffness_spread.py --seeds 20:40 --variants stress,shunt_only
+    python benchmarks/stiffness_spread.py --lines likelihood --variants stress,stress_no_offset
 
 Each rig (seed) runs Experiment 1 on a twin variant and calibrates it as the estimation figures do
 (``calibrate_log``, ``fit_offset="auto"``, rho of the twin's current reading) with the twin's TRUE encoder
-lines (read from its configuration: the line selection is another question, benchmarks/encoder_line_selection.py),
+lines by default (read from its configuration: the line selection is another question,
+benchmarks/encoder_line_selection.py; ``--lines likelihood`` takes the package's instead),
 so what is left is the calibration's error model against what the variant's rig does.  The variants switch
 the stress twin's features (benchmarks/estimation_figures.py: ``backend_for("stress")``) on and off one at a
 time: the shunt's zero offset, gain error and noise, the encoder's doubled noise and its other phases.
@@ -45,6 +47,14 @@ Findings (``python benchmarks/stiffness_spread.py`` and ``--seeds 20:40``, 20 ri
   sigma_K to 85 / 82 mN/m: 100 % within 2 sigma on both sets, median |z| 0.84 / 0.83, mean z -0.65 / -0.67.
   Either is a model change (a new parameter or a stated offset bound per current reading, carried into the
   force prediction at new samples and the calibration file) the issue does not decide; neither was built.
+* With the lines the package selects (``--lines likelihood``, a 92 mm grasp per rig) the offset is one cause
+  of two.  Seeds 20-39: stress 80 % within 2 sigma, median |z| 0.85, mean K^ - K -37 mN/m, scatter 1.22x
+  sigma_K; with the offset off 100 %, 0.55, -12 mN/m, 0.95x.  Seeds 0-19: stress 85 %, 1.01, -3 mN/m, but
+  a scatter 1.74x sigma_K that the offset does not explain (off: 75 %, 0.99, +24 mN/m, 1.93x).  Per rig
+  (``--per-rig``, stress_no_offset, seeds 0-19) K's misses are rigs whose lines are not the twin's 125 and
+  250 um: a 250 um line found 0.4 % short (rig 7, 248.94 um: a -3.4, K +2.2), no 250 um line and a false
+  82 um one (rig 9: a -4.0, K +3.2), a false 73.6 um line (rig 0: K +2.4); that is the line selection's
+  (benchmarks/encoder_line_selection.py), not the error model's.
 """
 
 from __future__ import annotations
@@ -59,16 +69,17 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from estimation_figures import REL_UNCERTAINTY, truth_of  # noqa: E402
+from estimation_figures import PERIODS, REL_UNCERTAINTY, truth_of  # noqa: E402
 
 from sensgrip.backends.twin import TwinBackend  # noqa: E402
 from sensgrip.devices.current_sensor import ShuntSensorParams  # noqa: E402
 from sensgrip.errors import SolverError  # noqa: E402
-from sensgrip.estimation.calibration_file import calibrate_log  # noqa: E402
+from sensgrip.estimation.calibration_file import calibrate_log, encoder_lines_from_log  # noqa: E402
 from sensgrip.estimation.force import calibration_design_matrix  # noqa: E402
 from sensgrip.estimation.gain_error import N_HYPERPARAMETERS, _encoder_correlation, _sigma  # noqa: E402
 from sensgrip.devices.vcm import force_constant  # noqa: E402
-from sensgrip.experiments import Calibration, run  # noqa: E402
+from sensgrip.experiments import Calibration, Grasp, run  # noqa: E402
+from sensgrip.units import MM  # noqa: E402
 
 NAMES = ("a", "b", "c", "K")
 #: the stress twin's encoder phases and noise factor (benchmarks/estimation_figures.py's backend_for)
@@ -114,18 +125,29 @@ def true_lines(backend: TwinBackend) -> tuple[float, ...]:
     return tuple(enc.periodic_period / k for k, amp in enumerate(enc.periodic_amplitudes, 1) if amp > 0.0)
 
 
-def rig(variant: str, seed: int, fit_offset: str) -> dict[str, Any] | None:
+def lines_for(backend: TwinBackend, log: Any, rho: float, seed: int, fit_offset: str, rule: str) -> tuple[float, ...]:
+    """The encoder lines the calibration correlates: the twin's own (``true``) or the package's likelihood rule
+    on a 92 mm grasp of the same rig, as benchmarks/encoder_line_selection.py and the estimation figures do."""
+    if rule == "true":
+        return true_lines(backend)
+    first = calibrate_log(log, current_rel_uncertainty=rho, fit_offset=fit_offset)
+    return encoder_lines_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed), first).periods
+
+
+def rig(variant: str, seed: int, fit_offset: str, rule: str = "true") -> dict[str, Any] | None:
     make, kind = VARIANTS[variant]
     backend = make()
     log = run(Calibration(), backend, seed=seed)
+    rho = REL_UNCERTAINTY[kind]
     try:
-        cal = calibrate_log(log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=true_lines(backend),
-                            fit_offset=fit_offset)
+        cal = calibrate_log(log, current_rel_uncertainty=rho, fit_offset=fit_offset,
+                            encoder_periods=lines_for(backend, log, rho, seed, fit_offset, rule))
     except SolverError:
         return None
     v = np.array([cal.params.a, cal.params.b, cal.params.c, cal.params.k])
     truth = truth_of(backend)
-    out = {"err": v - truth, "se": np.asarray(cal.standard_errors[:4]), "offset": bool(cal.params.offset != 0.0)}
+    out = {"err": v - truth, "se": np.asarray(cal.standard_errors[:4]), "offset": bool(cal.params.offset != 0.0),
+           "seed": seed, "lines": tuple(cal.gain_error.encoder_periods)}
     theta, cov = with_current_offset(cal.gain_error)
     out["i0"] = (theta[:4] - truth, np.sqrt(np.diag(cov))[:4], theta[-1], math.sqrt(cov[-1, -1]))
     theta, cov = with_offset_prior(cal.gain_error, OFFSET_PRIOR)
@@ -221,17 +243,26 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", default="0:20", help="seed range start:stop (default 0:20)")
     ap.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated variant names")
     ap.add_argument("--fit-offset", default="auto", choices=("auto", "yes", "no"))
+    ap.add_argument("--per-rig", action="store_true", help="also print each rig's z of a, b, c, K and its lines")
+    ap.add_argument("--lines", default="true", choices=("true", "likelihood"),
+                    help="encoder lines: the twin's own (default) or the package's rule on a 92 mm grasp")
     args = ap.parse_args(argv)
     lo, hi = (int(s) for s in args.seeds.split(":"))
-    print(f"seeds {lo}-{hi - 1}, fit_offset={args.fit_offset}, the twin's true encoder lines\n")
+    print(f"seeds {lo}-{hi - 1}, fit_offset={args.fit_offset}, encoder lines: {args.lines}\n")
     print("| variant | rigs | K median abs z | worst | mean z | within 2 sigma | scatter / stated sigma_K [mN/m] (ratio) "
           "| mean K^ - K [mN/m] | d fitted (rigs) / prototype | a / b / c / K within 2 sigma |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for variant in args.variants.split(","):
-        rigs = [rig(variant, s, args.fit_offset) for s in range(lo, hi)]
+        rigs = [rig(variant, s, args.fit_offset, args.lines) for s in range(lo, hi)]
         print(report(variant, rigs), flush=True)
         print(report_i0(variant, rigs), flush=True)
         print(report_i0(variant, rigs, "prior"), flush=True)
+        if args.per_rig:
+            for r in rigs:
+                if r is not None:
+                    z = r["err"] / r["se"]
+                    print(f"    {variant} seed {r['seed']}: z a, b, c, K " + " ".join(f"{v:+.2f}" for v in z)
+                          + "; lines [um] " + ", ".join(f"{1e6 * p:.2f}" for p in r["lines"]))
 
 
 if __name__ == "__main__":
