@@ -118,6 +118,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import threading
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
@@ -293,6 +294,8 @@ class Fingers:
 FINGERS_CACHE_SIZE = 8
 #: the most recently prepared fingers, most recent last: (design, imperfections, fingers)
 _fingers_cache: list[tuple[GripperDesign, Imperfections, Fingers]] = []
+#: guards _fingers_cache: a monitor or a study may run twins in threads, and a lookup reorders the list
+_fingers_lock = threading.Lock()
 
 
 def prepare_fingers(design: GripperDesign, imperfections: Imperfections) -> Fingers:
@@ -305,10 +308,11 @@ def prepare_fingers(design: GripperDesign, imperfections: Imperfections) -> Fing
     Looked up by equality (a design holds dicts and is not hashable); every part of the entry is
     a frozen dataclass, so sharing it cannot change a later run.
     """
-    for k, (d, imp, fingers) in enumerate(_fingers_cache):
-        if (d is design or d == design) and (imp is imperfections or imp == imperfections):
-            _fingers_cache.append(_fingers_cache.pop(k))
-            return fingers
+    with _fingers_lock:
+        for k, (d, imp, fingers) in enumerate(_fingers_cache):
+            if (d is design or d == design) and (imp is imperfections or imp == imperfections):
+                _fingers_cache.append(_fingers_cache.pop(k))
+                return fingers
     right = scale_hinge_stiffness(design, imperfections.hinge_stiffness_scale)
     if imperfections.finger_onset_spread == 0.0:
         fingers = Fingers(right, None, 0.0)
@@ -316,8 +320,9 @@ def prepare_fingers(design: GripperDesign, imperfections: Imperfections) -> Fing
         angle = finger_rotation_for_onset_delay(right, imperfections.spread_reference_diameter,
                                                 imperfections.finger_onset_spread)
         fingers = Fingers(right, rotate_finger(right, angle), angle)
-    _fingers_cache.append((design, imperfections, fingers))
-    del _fingers_cache[:-FINGERS_CACHE_SIZE]
+    with _fingers_lock:  # solved outside the lock: two threads may solve one pair, both get equal fingers
+        _fingers_cache.append((design, imperfections, fingers))
+        del _fingers_cache[:-FINGERS_CACHE_SIZE]
     return fingers
 
 
