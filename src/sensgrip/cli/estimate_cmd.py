@@ -29,6 +29,7 @@ from sensgrip.estimation.calibration_file import (
     write_calibration,
 )
 from sensgrip.estimation.force import PARAMETER_NAMES, ForceCalibration
+from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.io.formats import read_log
 from sensgrip.units import MM
@@ -92,7 +93,7 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
     }
 
 
-def _encoder_lines_line(g: Any) -> str:
+def _encoder_lines_line(g: GainErrorFit) -> str:
     """One line: the encoder periods the kriging fit correlates, and why each was taken."""
     accepted = {t.period: t for t in g.line_tests if t.accepted}
 
