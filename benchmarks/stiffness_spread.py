@@ -160,17 +160,23 @@ def rig(variant: str, seed: int, fit_offset: str, rule: str = "true") -> dict[st
 OFFSET_PRIOR = 1e-3
 
 
+def _rows_of(g: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+    """The kriging fit's rows (I, X, F), its encoder correlation on the located positions, and its
+    theta with eq 19's offset d (0 when the fit had none): what both prototypes start from."""
+    i, x, f = np.asarray(g.current), np.asarray(g.position), np.asarray(g.force)
+    located = x if g.row_positions is None else np.asarray(g.row_positions)
+    theta = np.asarray(g.theta) if g.theta.size == 5 else np.append(g.theta, 0.0)
+    return i, x, f, _encoder_correlation(located, g.encoder_periods), theta
+
+
 def with_offset_prior(g: Any, sigma0: float) -> tuple[np.ndarray, np.ndarray]:
     """Prototype (not in the package): the current reading's zero offset as a random effect of stated RMS
     ``sigma0`` [A], the same at every row: ``Sigma += sigma0^2 K_f(X) K_f(X)^T`` beside the kriging fit's
     Sigma (its hyperparameters and located positions held), eq 19 with d; GLS iterated with K_f from the
     fitted a, b, c, covariance scaled as the package scales it.  Returns theta (a, b, c, K, d) and its
     covariance."""
-    i, x, f = np.asarray(g.current), np.asarray(g.position), np.asarray(g.force)
+    i, x, f, enc, theta = _rows_of(g)
     a_mat = calibration_design_matrix(i, x, g.x0, True)
-    located = x if g.row_positions is None else np.asarray(g.row_positions)
-    enc = _encoder_correlation(located, g.encoder_periods)
-    theta = np.asarray(g.theta) if g.theta.size == 5 else np.append(g.theta, 0.0)
     for _ in range(6):
         kf = force_constant(x, theta[0], theta[1], theta[2])
         sig = _sigma(i, kf * i, g.rho, g.length_scale, g.white_std, g.current_noise, enc)
@@ -191,11 +197,9 @@ def with_current_offset(g: Any) -> tuple[np.ndarray, np.ndarray]:
     hyperparameters and located positions held) and the same plug-in scaling of the covariance.  With d
     in the model, i0 is told from d and K only through the a X^2 part of K_f(X) i0.  Returns theta
     (a, b, c, K, d, i0) and its covariance."""
-    i, x, f = np.asarray(g.current), np.asarray(g.position), np.asarray(g.force)
+    i, x, f, enc, theta = _rows_of(g)
     base = calibration_design_matrix(i, x, g.x0, True)
-    located = x if g.row_positions is None else np.asarray(g.row_positions)
-    enc = _encoder_correlation(located, g.encoder_periods)
-    theta = np.append(np.asarray(g.theta) if g.theta.size == 5 else np.append(g.theta, 0.0), 0.0)
+    theta = np.append(theta, 0.0)
     for _ in range(6):
         kf = force_constant(x, theta[0], theta[1], theta[2])
         a_mat = np.column_stack([base, -kf])
