@@ -160,13 +160,30 @@ def rig(variant: str, seed: int, fit_offset: str, rule: str = "true") -> dict[st
 OFFSET_PRIOR = 1e-3
 
 
-def _rows_of(g: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-    """The kriging fit's rows (I, X, F), its encoder correlation on the located positions, and its
-    theta with eq 19's offset d (0 when the fit had none): what both prototypes start from."""
+def _refit(g: Any, fit_i0: bool, sigma0: float) -> tuple[np.ndarray, np.ndarray]:
+    """GLS on the kriging fit's rows with its Sigma (hyperparameters and located positions held), eq 19
+    with d, K_f(X) from the fitted a, b, c rebuilt each pass (as S is), the covariance scaled as the
+    package scales it.  ``fit_i0``: a column ``-K_f(X_j)`` for the current offset i0;
+    ``sigma0`` [A]: ``Sigma += sigma0^2 K_f K_f^T``.  What both prototypes below differ by."""
     i, x, f = np.asarray(g.current), np.asarray(g.position), np.asarray(g.force)
     located = x if g.row_positions is None else np.asarray(g.row_positions)
+    enc = _encoder_correlation(located, g.encoder_periods)
+    base = calibration_design_matrix(i, x, g.x0, True)
     theta = np.asarray(g.theta) if g.theta.size == 5 else np.append(g.theta, 0.0)
-    return i, x, f, _encoder_correlation(located, g.encoder_periods), theta
+    if fit_i0:
+        theta = np.append(theta, 0.0)
+    for _ in range(6):
+        kf = force_constant(x, theta[0], theta[1], theta[2])
+        a_mat = np.column_stack([base, -kf]) if fit_i0 else base
+        sig = _sigma(i, kf * i, g.rho, g.length_scale, g.white_std, g.current_noise, enc)
+        if sigma0:
+            sig += sigma0 * sigma0 * np.outer(kf, kf)
+        sia = np.linalg.solve(sig, a_mat)
+        info = a_mat.T @ sia
+        theta = np.linalg.solve(info, sia.T @ f)
+    p = a_mat.shape[1]
+    cov = np.linalg.inv(info) * ((i.size - p) / (i.size - p - 2 * N_HYPERPARAMETERS))
+    return theta, cov
 
 
 def with_offset_prior(g: Any, sigma0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -175,18 +192,7 @@ def with_offset_prior(g: Any, sigma0: float) -> tuple[np.ndarray, np.ndarray]:
     Sigma (its hyperparameters and located positions held), eq 19 with d; GLS iterated with K_f from the
     fitted a, b, c, covariance scaled as the package scales it.  Returns theta (a, b, c, K, d) and its
     covariance."""
-    i, x, f, enc, theta = _rows_of(g)
-    a_mat = calibration_design_matrix(i, x, g.x0, True)
-    for _ in range(6):
-        kf = force_constant(x, theta[0], theta[1], theta[2])
-        sig = _sigma(i, kf * i, g.rho, g.length_scale, g.white_std, g.current_noise, enc)
-        sig += sigma0 * sigma0 * np.outer(kf, kf)
-        sia = np.linalg.solve(sig, a_mat)
-        info = a_mat.T @ sia
-        theta = np.linalg.solve(info, sia.T @ f)
-    p = a_mat.shape[1]
-    cov = np.linalg.inv(info) * ((i.size - p) / (i.size - p - 2 * N_HYPERPARAMETERS))
-    return theta, cov
+    return _refit(g, fit_i0=False, sigma0=sigma0)
 
 
 def with_current_offset(g: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -197,19 +203,7 @@ def with_current_offset(g: Any) -> tuple[np.ndarray, np.ndarray]:
     hyperparameters and located positions held) and the same plug-in scaling of the covariance.  With d
     in the model, i0 is told from d and K only through the a X^2 part of K_f(X) i0.  Returns theta
     (a, b, c, K, d, i0) and its covariance."""
-    i, x, f, enc, theta = _rows_of(g)
-    base = calibration_design_matrix(i, x, g.x0, True)
-    theta = np.append(theta, 0.0)
-    for _ in range(6):
-        kf = force_constant(x, theta[0], theta[1], theta[2])
-        a_mat = np.column_stack([base, -kf])
-        sig = _sigma(i, kf * i, g.rho, g.length_scale, g.white_std, g.current_noise, enc)
-        sia = np.linalg.solve(sig, a_mat)
-        info = a_mat.T @ sia
-        theta = np.linalg.solve(info, sia.T @ f)
-    p = a_mat.shape[1]
-    cov = np.linalg.inv(info) * ((i.size - p) / (i.size - p - 2 * N_HYPERPARAMETERS))
-    return theta, cov
+    return _refit(g, fit_i0=True, sigma0=0.0)
 
 
 def report(variant: str, rigs: list[dict[str, Any] | None]) -> str:
