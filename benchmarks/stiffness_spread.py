@@ -76,7 +76,7 @@ from sensgrip.devices.current_sensor import ShuntSensorParams  # noqa: E402
 from sensgrip.errors import SolverError  # noqa: E402
 from sensgrip.estimation.calibration_file import calibrate_log, encoder_lines_from_log  # noqa: E402
 from sensgrip.estimation.force import calibration_design_matrix  # noqa: E402
-from sensgrip.estimation.gain_error import N_HYPERPARAMETERS, _encoder_correlation, _sigma  # noqa: E402
+from sensgrip.estimation.gain_error import N_HYPERPARAMETERS  # noqa: E402
 from sensgrip.devices.vcm import force_constant  # noqa: E402
 from sensgrip.experiments import Calibration, Grasp, run  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
@@ -166,8 +166,6 @@ def _refit(g: Any, fit_i0: bool, sigma0: float) -> tuple[np.ndarray, np.ndarray]
     package scales it.  ``fit_i0``: a column ``-K_f(X_j)`` for the current offset i0;
     ``sigma0`` [A]: ``Sigma += sigma0^2 K_f K_f^T``.  What both prototypes below differ by."""
     i, x, f = np.asarray(g.current), np.asarray(g.position), np.asarray(g.force)
-    located = x if g.row_positions is None else np.asarray(g.row_positions)
-    enc = _encoder_correlation(located, g.encoder_periods)
     base = calibration_design_matrix(i, x, g.x0, True)
     theta = np.asarray(g.theta) if g.theta.size == 5 else np.append(g.theta, 0.0)
     if fit_i0:
@@ -175,7 +173,7 @@ def _refit(g: Any, fit_i0: bool, sigma0: float) -> tuple[np.ndarray, np.ndarray]
     for _ in range(6):
         kf = force_constant(x, theta[0], theta[1], theta[2])
         a_mat = np.column_stack([base, -kf]) if fit_i0 else base
-        sig = _sigma(i, kf * i, g.rho, g.length_scale, g.white_std, g.current_noise, enc)
+        sig = g.row_covariance(kf * i)
         if sigma0:
             sig += sigma0 * sigma0 * np.outer(kf, kf)
         sia = np.linalg.solve(sig, a_mat)
@@ -245,7 +243,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--lines", default="true", choices=("true", "likelihood"),
                     help="encoder lines: the twin's own (default) or the package's rule on a 92 mm grasp")
     args = ap.parse_args(argv)
-    lo, hi = (int(s) for s in args.seeds.split(":"))
+    try:
+        lo, hi = (int(s) for s in args.seeds.split(":"))
+    except ValueError:
+        ap.error(f"--seeds must be a range start:stop of integers, e.g. 0:20, got {args.seeds!r}")
     print(f"seeds {lo}-{hi - 1}, fit_offset={args.fit_offset}, encoder lines: {args.lines}\n")
     print("| variant | rigs | K median abs z | worst | mean z | within 2 sigma | scatter / stated sigma_K [mN/m] (ratio) "
           "| mean K^ - K [mN/m] | d fitted (rigs) / prototype | a / b / c / K within 2 sigma |")

@@ -18,11 +18,12 @@ from sensgrip.estimation.calibration_file import (
 )
 from sensgrip.estimation.force import (
     SAMPLING_JITTER_RTOL,
+    calibration_design_matrix,
     StageDynamics,
     estimate_force_with_uncertainty,
     slider_motion,
 )
-from sensgrip.estimation.gain_error import GainErrorFit, fit_gain_error
+from sensgrip.estimation.gain_error import N_HYPERPARAMETERS, GainErrorFit, fit_gain_error
 
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])
 CURRENTS = np.array([0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4])
@@ -365,3 +366,24 @@ def test_an_unsettled_round_is_left_out_and_recorded(monkeypatch):
     back = parse_calibration(format_calibration(cal))
     assert back.gain_error.dropped_rounds == fit.dropped_rounds
     assert back.gain_error.location_passes == fit.location_passes
+
+
+def test_row_covariance_is_the_sigma_the_fit_used():
+    """``row_covariance`` at the fit's own S gives back the parameter covariance the fit states:
+    ``inv(A^T Sigma^-1 A)`` scaled by ``(n - p) / (n - p - 2 h)`` (module notes, "Covariance").  Two
+    encoder lines, so the encoder correlation on the located rows is part of it.  rtol 1e-8: the fit
+    solves through a Cholesky factor, the check through LU, both on a well-conditioned 24 x 24 Sigma."""
+    rng = np.random.default_rng(5)
+    i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3), noise=2e-4)
+    x_read = x + np.abs(i) * 7e-6 * np.sin(2.0 * np.pi * x / 0.125e-3 + 0.4)
+    fit = fit_gain_error(i, x_read, f, rho=0.0133, encoder_periods=(0.125e-3, 0.25e-3))
+    s = force_constant(fit.position, *fit.theta[:3]) * fit.current
+    sigma = fit.row_covariance(s)
+    assert np.allclose(sigma, sigma.T, rtol=1e-12, atol=0.0)  # symmetric up to the round-off of cos(2 pi (x_j - x_l) / p)
+    a_mat = calibration_design_matrix(fit.current, fit.position, fit.x0, fit.fit_offset)
+    n, p = a_mat.shape
+    cov = np.linalg.inv(a_mat.T @ np.linalg.solve(sigma, a_mat)) * ((n - p) / (n - p - 2 * N_HYPERPARAMETERS))
+    assert np.allclose(cov, fit.covariance, rtol=1e-8, atol=0.0)
+    with pytest.raises(InputError, match=r"row_covariance: force_scale must have one value per row, shape \(24,\), "
+                                         r"got \(3,\)"):
+        fit.row_covariance(s[:3])

@@ -39,7 +39,7 @@ def test_offset_test_rejects_at_the_stated_level():
     assert c.reference == "t(11)" and c.p_value == pytest.approx(2.0 * stats.t.sf(3.0, 11), rel=1e-12)
     assert offset_test(1.0, None, level=0.5).fitted  # p = 0.317 < 0.5
     assert "offset d not fitted: z = -3.00 (t(11)), two-sided p = 0.012 >= level 0.01" == c.summary
-    with pytest.raises(InputError, match=r"offset_test: level must lie in \(0, 1\), got 1.5"):
+    with pytest.raises(InputError, match=r"offset_test: level must be a finite number > 0 and < 1 \(a test level\), got 1.5"):
         offset_test(1.0, None, level=1.5)
 
 
@@ -52,7 +52,7 @@ def test_offset_choice_is_validated():
         OffsetChoice(mode="no", fitted=True)
     with pytest.raises(InputError, match=r"mode 'yes' runs no test"):
         OffsetChoice(mode="yes", fitted=True, z=3.0)
-    with pytest.raises(InputError, match=r"p_value must lie in \[0, 1\], got 2.0"):
+    with pytest.raises(InputError, match=r"OffsetChoice: p_value must be a finite number >= 0 and <= 1 \(a probability\), got 2.0"):
         OffsetChoice(mode="auto", fitted=True, z=3.0, p_value=2.0, level=0.01, reference="normal")
 
 

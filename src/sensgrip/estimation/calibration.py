@@ -118,6 +118,7 @@ from sensgrip.validation import (
     as_signal,
     readonly,
     require_finite,
+    require_number,
     require_non_negative,
     require_same_length,
 )
@@ -220,10 +221,8 @@ class OffsetChoice:
                                  f"reference={self.reference!r}")
             object.__setattr__(self, "z", require_finite(owner, "z", self.z, "-"))
             for name in ("p_value", "level"):
-                value = require_finite(owner, name, getattr(self, name), "-")
-                if not 0.0 <= value <= 1.0:
-                    raise InputError(f"{owner}: {name} must lie in [0, 1], got {value!r}")
-                object.__setattr__(self, name, value)
+                object.__setattr__(self, name, require_number(owner, name, getattr(self, name), "", low=0.0, high=1.0,
+                                                              why="a probability"))
         else:
             if any(v is not None for v in tested) or self.reference:
                 raise InputError(f"{owner}: mode {self.mode!r} runs no test; z, p_value, level and reference must be "
@@ -257,9 +256,8 @@ def offset_test(z: float, dof: int | None, level: float = OFFSET_TEST_LEVEL) -> 
 
     owner = "offset_test"
     z = require_finite(owner, "z", z, "-")
-    level = require_finite(owner, "level", level, "-")
-    if not 0.0 < level < 1.0:
-        raise InputError(f"{owner}: level must lie in (0, 1), got {level!r}")
+    level = require_number(owner, "level", level, "", low=0.0, high=1.0, low_inclusive=False, high_inclusive=False,
+                           why="a test level")
     if dof is None:
         p_value, reference = float(2.0 * stats.norm.sf(abs(z))), "normal"
     else:

@@ -584,6 +584,28 @@ class GainErrorFit:
         m, h, *b = self._lookup(current, *self._tables_for(current))
         return m, np.column_stack(b), h
 
+    def row_covariance(self, force_scale: np.ndarray) -> np.ndarray:
+        """The rows' error covariance Sigma [N^2] with the fit's hyperparameters, for a given S (module notes, "Fit").
+
+        Parameters
+        ----------
+        force_scale : numpy.ndarray
+            S_j = K_f(X_j) I_j per row [N], shape (n,): the force the gain error scales (the fit
+            rebuilds it from its theta each GLS pass; a caller refitting eq 19 another way passes its own).
+
+        Returns
+        -------
+        numpy.ndarray
+            Sigma, shape (n, n), on the rows' located positions (the encoder correlation's coordinates).
+        """
+        s = as_signal("GainErrorFit.row_covariance", "force_scale", force_scale, "N")
+        if s.shape != self.current.shape:
+            raise InputError(f"GainErrorFit.row_covariance: force_scale must have one value per row, shape "
+                             f"{self.current.shape}, got {s.shape}")
+        located = self.position if self.row_positions is None else self.row_positions
+        return _sigma(self.current, s, self.rho, self.length_scale, self.white_std, self.current_noise,
+                      _encoder_correlation(located, self.encoder_periods))
+
     def predict(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated."""
         force, var = self.predict_variance(current, position)
