@@ -761,6 +761,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 seeds per figure, a 2e6-sample throughput log")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per figure (default 20, --quick 3)")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="first seed of the range (default 0; e.g. 20 for seeds 20-39, which no figure was tuned on)")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--fit-offset", choices=("auto", "yes", "no"), default="auto",
                     help="eq 19's constant offset d in every calibration (FIT_OFFSET; default the package's auto)")
@@ -769,11 +771,14 @@ def main(argv: list[str] | None = None) -> int:
     FIT_OFFSET = args.fit_offset
     n_seeds = args.seeds or (3 if args.quick else 20)
     t_start = time.perf_counter()
-    out = [f"# estimation figures (issue 7), eq 19's offset d: --fit-offset {FIT_OFFSET}"]
-    tasks = [(kind, s) for kind in ("default", "stress") for s in range(n_seeds)]
+    if args.first_seed < 0:
+        ap.error(f"--first-seed must be >= 0, got {args.first_seed}")
+    seeds = range(args.first_seed, args.first_seed + n_seeds)
+    out = [f"# estimation figures (issue 7), eq 19's offset d: --fit-offset {FIT_OFFSET}; seeds {seeds.start}-{seeds.stop - 1}"]
+    tasks = [(kind, s) for kind in ("default", "stress") for s in seeds]
     with mp.get_context("fork").Pool(args.workers) as pool:
         results = pool.map(seed_figures, tasks, chunksize=1)
-        reps_async = {kind: pool.apply_async(pose_repetitions, (kind, 0)) for kind in ("default", "stress")}
+        reps_async = {kind: pool.apply_async(pose_repetitions, (kind, seeds.start)) for kind in ("default", "stress")}
         reps = {kind: r.get() for kind, r in reps_async.items()}
     for kind, factor in (("default", 1.0), ("stress", 2.0)):
         per_seed = [r for (k, _), r in zip(tasks, results) if k == kind]
