@@ -530,7 +530,10 @@ def fig_repeatability(backend: TwinBackend, sets: SeedSets) -> tuple[list[Row], 
         "No cause the twin holds gives the thesis's shape on its own (benchmarks/repeatability_causes.py: the "
         "placement raises the spread after the distal touch ~1.5x more than at the proximal one at 5 and 10 um; "
         "the inherited creep spreads only the first run, which starts from rested hinges, and again mostly after "
-        "the distal touch), so the shape row is not reached."),
+        "the distal touch), so the shape row is not reached.  benchmarks/repeatability_shape.py screens other "
+        "asymmetries and causes: a disk the fingers centre on a compliant mount gives the shape only while both "
+        "fingers lock together (region II ~0.02-0.04 mm); sized for Table 5's 0.11 mm region II, one finger locks "
+        "first again and the distal spread is back above the proximal one."),
     ]
     return rows, notes
 
