@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/repeatability_shape.py              # 6 seeds (~2 min)
+    python benchmarks/repeatability_shape.py              # 6 seeds (~7 min on a loaded 2-core machine)
     python benchmarks/repeatability_shape.py --seeds 12
 
 Targets (thesis): Table 5, transition region I (no contact -> half contact) 0.78 mm measured, region II
@@ -118,6 +118,11 @@ stiffness 0.805 / 0.090, 0.815 / 0.105, 0.830 / 0.110 mm at 90 / 92 / 94 mm (mea
 Table 5's bands); III.A with the placement sized for 18 um (32 um): 0.0 / 12.4 (15.6) / 13.8 (17.0) /
 13.8 (17.0) / 0.6 (0.8), shape 0 of 6, size 3 of 6.
 
+Part 5, D on the softer 3e2 N/m mount, 92 mm, alpha 0.011-0.021 rad and e 0.4-0.5 mm: region I by the
+drive stiffness 0.655-0.99 mm, region II 0.000-0.015 mm throughout (the second finger's distal contact
+0.05 mm after the first's at most, or never reached): where the mount is soft enough for the shape,
+region II cannot reach Table 5's 0.11 mm.
+
 The twin itself (A), Experiment 2 through the package's detector (6 seeds): region I 0.66-0.90 mm
 where a pass shows it; region II on none of the 18 grasps, and the left finger never touches with
 its distal phalanx - the twin has no region II to compare with Table 5's 0.11 mm.
@@ -134,11 +139,13 @@ Answers:
    when the two fingers lock close together: with D's fixed-disk sizes on a 3e2-1e3 N/m mount the shape
    holds in 6 of 6 seeds - but the mount shortens region II to 0.02-0.04 mm.  Re-solved for Table 5's
    0.11 mm on the mount, the fingers lock 0.11 mm apart again and the distal spread is back above the
-   proximal one (14.0 against 12.6 um, 0 of 6).  The regions and the shape pull against each other in
+   proximal one (13.8 against 12.4 um, 0 of 6); on a softer mount region II stays at 0.015 mm or less
+   whatever D's sizes (part 5).  The regions and the shape pull against each other in
    this model: a region II of 0.11 mm means one finger locks while the other still moves, and then any
    lateral placement moves the lock.  The hinge modulus (the cause that acts through half contact and
    the only one near the thesis's 0.4 A spread, 8.9 um) grows with the gripper's force up to the lock,
-   where it is largest; the axial placement moves the lock 1.7x as much as the proximal onset.
+   where it is largest; the axial placement moves both proximal onsets the same way and the lock
+   further (11.5 against 1.9 um).
    No pair meets the acceptance, so the twin is not changed (issue 8 §4, a valid outcome).  Every
    screened cause but the modulus leaves 0.4 A (both fingers in half contact, X = 2.05 mm) at or below
    1 um: the thesis's 12.8 um there (71 % of the maximum) asks for a cause that acts through half
@@ -637,6 +644,21 @@ def part4(hyps: dict[str, Hypothesis], templates: list[Log], cache: dict,
     print(_row("D on mount", f"lateral placement {std / UM:.0f} um (screen)", sized), flush=True)
 
 
+def part5(right: GripperDesign, stiffness: float = 3.0e2) -> None:
+    """A softer mount, where part 3 found the shape in every seed: can D's two sizes still give Table 5?
+    A scan (Newton leaves the domain there: the second finger's distal contact is not reached)."""
+    r0 = with_face_points(right, 0.0)
+    print(f"\n## Part 5: D on a {stiffness:.0e} N/m mount, 92 mm: regions [mm] over a scan of alpha and e")
+    print("| alpha [rad] | e [mm] | drive stiffness I / II | first contact I / II |")
+    print("|---|---|---|---|")
+    for alpha in (0.011, 0.016, 0.021):
+        for e in (0.4 * MM, 0.5 * MM):
+            left = with_face_points(rotate_finger(right, alpha), e)
+            wi, wii, oi, oii = regions_mobile(r0, left, stiffness, REFERENCE_MM * MM)
+            print(f"| {alpha:.3f} | {e / MM:.2f} | {wi / MM:.3f} / {wii / MM:.3f} | {oi / MM:.3f} / {oii / MM:.3f} |",
+                  flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=6)
@@ -649,6 +671,7 @@ def main(argv: list[str] | None = None) -> int:
     part2(hyps, templates, cache)
     part3(hyps, templates, cache)
     part4(hyps, templates, cache)
+    part5(right)
     print(f"\nreproduce with: python benchmarks/repeatability_shape.py --seeds {args.seeds}")
     return 0
 
