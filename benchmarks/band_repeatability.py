@@ -3,6 +3,7 @@
 Run::
 
     python benchmarks/band_repeatability.py              # 3 rigs x default twin, 14 runs of a 90 mm grasp (~1 min)
+    python benchmarks/band_repeatability.py --seeds 10 --repetitions 6
     python benchmarks/band_repeatability.py --seeds 5 --kind stress
 
 The band of :func:`sensgrip.estimation.force.estimate_force_with_uncertainty` adds the calibration's
@@ -13,6 +14,14 @@ variance: the run-to-run scatter of the force at a fixed current on the real rig
 the error that differs between runs, which the term stands for: median and 90th percentile over the
 samples), the rms of ``F^ - F``, the band's 1 sigma without the term (median), and the share of the
 true force inside the 95 % band without and with the term.
+
+Beside them, the term as the rig measures it (:func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`
+on the same runs, the first a warm-up; ``calibrate_rig`` measures it on a separate 92 mm series), the
+coverage with it, and what the runs of one rig share and the term therefore cannot see: the mean of
+``F^ - F`` over the contact-free samples (common to the rig's runs: the calibration run against the
+grasps), and the part of ``F^ - F`` that follows the slider's velocity (least-squares slope [N s/m]: the
+logged commanded current leads the coil's by the drive's one-sample hold, sensgrip.estimation.gain_error
+notes).
 """
 
 from __future__ import annotations
@@ -27,7 +36,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from estimation_figures import PERIODS, backend_for, calibrate_rig  # noqa: E402
 
-from sensgrip.estimation.force import estimate_force_with_uncertainty  # noqa: E402
+from sensgrip.estimation.force import estimate_force_with_uncertainty, slider_motion  # noqa: E402
+from sensgrip.estimation.run_repeatability import run_repeatability_from_runs  # noqa: E402
 from sensgrip.experiments import Grasp, Repeatability, run, split_runs  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
 
@@ -43,30 +53,45 @@ def main(argv: list[str] | None = None) -> int:
     b = backend_for(args.kind)
     print(f"# {args.kind} twin, {args.repetitions} runs of a 90 mm grasp per rig")
     print("| rig | run-to-run std of F^-F: median (p90) [mN] | rms F^-F [mN] | band 1 sigma w/o the term, median [mN] "
-          "| term [mN] | coverage w/o term | with term |")
-    print("|---|---|---|---|---|---|---|")
+          "| thesis term [mN] | coverage w/o term | with thesis term | measured term [mN] | with measured term "
+          "| free-path mean F^-F, common to the runs [mN] | F^-F per slider velocity [N s/m] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in range(args.seeds):
-        cal = calibrate_rig(args.kind, b, seed)
+        cal = calibrate_rig(args.kind, b, seed, run_term="thesis")
         bare = dataclasses.replace(cal, run_repeatability_std=0.0)
         runs = split_runs(run(Repeatability(grasp=Grasp(diameter=90.0 * MM, periods=PERIODS),
                                             repetitions=args.repetitions), b, seed=seed))
         n = min(r.n_samples for r in runs)
-        errors, sigmas, covered = [], [], {"bare": [], "full": []}
+        measured = run_repeatability_from_runs(runs, cal)
+        mcal = dataclasses.replace(cal, run_repeatability_std=measured.term, run_repeatability_source=measured.source())
+        errors, sigmas, covered = [], [], {"bare": [], "full": [], "measured": []}
+        velocity, err_all = [], []
         for r in runs:
             i, x, tf = r.channel(cal.current_channel), r.channel("x_act_m"), r.ground_truth("true_f_act_n")
-            for key, c in (("bare", bare), ("full", cal)):
+            velocity.append(slider_motion(r.time, x)[0])
+            for key, c in (("bare", bare), ("full", cal), ("measured", mcal)):
                 fe = estimate_force_with_uncertainty(c, i, x, r.time)
                 lo, hi = fe.band()
                 covered[key].append(float(np.mean((tf >= lo) & (tf <= hi))))
                 if key == "bare":
                     errors.append((fe.force - tf)[:n])
                     sigmas.append(fe.sigma[:n])
+                    err_all.append(fe.force - tf)
         e = np.array(errors)
         between = np.std(e - e.mean(axis=0), axis=0, ddof=1)
+        # the free path as the truth has it (no proximal or distal force on either finger), runs 1.. (as counted)
+        free = np.logical_and.reduce([
+            np.logical_and.reduce([r.ground_truth(name)[:n] <= 0.0 for name in
+                                   ("true_f_proximal_n", "true_f_proximal_l_n", "true_f_distal_n", "true_f_distal_l_n")])
+            for r in runs[1:]])
+        common = float(np.mean(e[1:, free]))
+        v, ea = np.concatenate(velocity), np.concatenate(err_all)
+        slope = float(np.polyfit(v, ea, 1)[0])
         print(f"| {seed} | {np.median(between) / MN:.2f} ({np.percentile(between, 90) / MN:.2f}) | "
               f"{np.sqrt(np.mean(e ** 2)) / MN:.2f} | {np.median(np.array(sigmas)) / MN:.2f} | "
-              f"{cal.run_repeatability_std / MN:.1f} | {np.mean(covered['bare']):.3f} | {np.mean(covered['full']):.3f} |",
-              flush=True)
+              f"{cal.run_repeatability_std / MN:.1f} | {np.mean(covered['bare']):.3f} | {np.mean(covered['full']):.3f} | "
+              f"{measured.term / MN:.3f}{'' if measured.resolved else ' (resolution)'} | "
+              f"{np.mean(covered['measured']):.3f} | {common / MN:+.2f} | {slope:+.2f} |", flush=True)
     return 0
 
 

@@ -102,10 +102,12 @@ from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_ch
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
     SHUNT_CURRENT_REL_UNCERTAINTY,
+    RUN_REPEATABILITY_STD,
     ForceCalibration,
     estimate_force_with_uncertainty,
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
+from sensgrip.estimation.run_repeatability import run_repeatability_from_runs
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
 from sensgrip.estimation.size import (
     diameter_from_model,
@@ -162,16 +164,30 @@ def truth_of(backend: TwinBackend) -> np.ndarray:
 FIT_OFFSET = "auto"
 
 
-def calibrate_rig(kind: str, backend: TwinBackend, seed: int) -> ForceCalibration:
+#: runs of the rig's repeatability series that measures the band's run term (92 mm, 1.5 periods): one
+#: warm-up run (the rested gripper's first run, sensgrip.estimation.run_repeatability) and five counted,
+#: what a user would record in a few minutes (III.A ran 14); 4 degrees of freedom
+REPEAT_RUNS = 6
+
+
+def calibrate_rig(kind: str, backend: TwinBackend, seed: int, run_term: str = "measured") -> ForceCalibration:
     """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
-    the same rig, as ``sensgrip calibrate --frf`` makes it, and the encoder's periods from a 92 mm grasp
-    of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm)."""
+    the same rig, as ``sensgrip calibrate --frf`` makes it, the encoder's periods from a 92 mm grasp
+    of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm) and,
+    with ``run_term="measured"``, the band's run term measured from :data:`REPEAT_RUNS` runs of a 92 mm
+    grasp of the same rig (``--repeatability-from``; ``"thesis"``: the III.A default)."""
     cal_log = run(Calibration(), backend, seed=seed)
     first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset=FIT_OFFSET)
     periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed), first)
     cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=periods,
                         fit_offset=FIT_OFFSET)
-    return dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
+    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
+    if run_term == "thesis":
+        return cal
+    reps = split_runs(run(Repeatability(grasp=Grasp(diameter=92.0 * MM, periods=PERIODS), repetitions=REPEAT_RUNS),
+                          backend, seed=seed))
+    measured = run_repeatability_from_runs(reps, cal)
+    return dataclasses.replace(cal, run_repeatability_std=measured.term, run_repeatability_source=measured.source())
 
 
 def _true_onsets(log: Log, codes: np.ndarray, reading: bool = False) -> dict[tuple[Pose, Path], float | None]:
@@ -230,7 +246,11 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     out["band"] = cal.residual_band  # kriging: each calibration row predicted from the others
     out["band_eq20"] = cal.residual_band_eq20  # the thesis's eq 20, in-sample, same rows
     out["z"] = ((values - truth_of(b)) / cal.standard_errors[:4]).tolist()
-    covered, total = 0, 0
+    out["run_term"] = cal.run_repeatability_std  # measured from the rig's own repeatability runs
+    out["run_term_resolved"] = cal.run_repeatability_origin.resolved
+    # the same calibration with the thesis's III.A run term: diagnostic rows
+    thesis_cal = dataclasses.replace(cal, run_repeatability_std=RUN_REPEATABILITY_STD, run_repeatability_source=None)
+    covered, covered_thesis, total = 0, 0, 0
     logs: dict[float, Log] = {}
     for d in sorted(set(ONSET_DISKS_MM) | set(SIZE_CAL_DISKS_MM) | set(SIZE_NEW_DISKS_MM)):
         logs[d] = run(Grasp(diameter=d * MM, periods=PERIODS), b, seed=seed)
@@ -243,12 +263,16 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
         total += tf.size
         held_out_err.append(float(np.max(np.abs(fe.force - tf))))
+        lo, hi = estimate_force_with_uncertainty(thesis_cal, log.channel(cal.current_channel), log.channel("x_act_m"),
+                                                 log.time).band()
+        covered_thesis += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
     out["coverage"] = covered / total
+    out["coverage_thesis_term"] = covered_thesis / total
     out["held_out_err"] = max(held_out_err)
     # the same disks in a later run (repetition 1: the disk mounted again, the creep and the coil
     # temperature the first run left; a rig's encoder zero would differ too, which the twin's
     # default encoder does not draw; the band's run-repeatability term is for these): informational
-    covered, total = 0, 0
+    covered, covered_thesis, total = 0, 0, 0
     for d in (90.0, 94.0):
         log = split_runs(run(Repeatability(grasp=Grasp(diameter=d * MM, periods=PERIODS), repetitions=2), b,
                              seed=seed))[1]
@@ -257,7 +281,11 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         tf = log.ground_truth("true_f_act_n")
         covered += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
         total += tf.size
+        lo, hi = estimate_force_with_uncertainty(thesis_cal, log.channel(cal.current_channel), log.channel("x_act_m"),
+                                                 log.time).band()
+        covered_thesis += int(np.count_nonzero((tf >= lo) & (tf <= hi)))
     out["coverage_later_run"] = covered / total
+    out["coverage_later_run_thesis_term"] = covered_thesis / total
     # stiffness noise and widening
     log = logs[90.0]
     x, i = log.channel("x_act_m"), log.channel(cal.current_channel)
@@ -593,14 +621,25 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     half = 0.5 * (hi - lo) * factor  # +-2 points around 95 %, doubled on the stress twin
     lo_t, hi_t = 0.95 - half, 0.95 + half
     pooled = statistics.mean(cov)  # every log has the same number of samples: the share of all samples
-    row("force: 95 % band coverage of true F (90 + 94 mm grasps); judged on all samples pooled", "- (2 % claimed)",
-        f"pooled {pooled:.3f}; per seed median {statistics.median(cov):.3f}, range {min(cov):.3f}-{max(cov):.3f}",
-        f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
+
+    def cover_text(values: list[float]) -> str:
+        return (f"pooled {statistics.mean(values):.3f}; per seed median {statistics.median(values):.3f}, range "
+                f"{min(values):.3f}-{max(values):.3f}")
+    terms = [s["run_term"] for s in per_seed]
+    unresolved = sum(not s["run_term_resolved"] for s in per_seed)
+    row("force: the band's run term measured from the rig's own repeatability runs (92 mm, "
+        f"{REPEAT_RUNS} runs, 1 warm-up; sensgrip.estimation.run_repeatability)", "0.0046 N (III.A, 14 runs)",
+        f"median {statistics.median(terms) * 1e3:.3g} mN, range {min(terms) * 1e3:.3g}-{max(terms) * 1e3:.3g} mN"
+        + (f" ({unresolved} rigs below resolution: the resolution)" if unresolved else ""), "-", None)
+    row("force: 95 % band coverage of true F (90 + 94 mm grasps), measured run term; judged on all samples pooled",
+        "- (2 % claimed)", cover_text(cov), f"{lo_t:.2f}-{hi_t:.2f}", lo_t <= pooled <= hi_t)
     later = [s["coverage_later_run"] for s in per_seed]
     row("  the same disks in a later run of the rig (repetition 1: own mounting, creep, coil temperature), pooled",
-        "-",
-        f"pooled {statistics.mean(later):.3f}; per seed median {statistics.median(later):.3f}, range "
-        f"{min(later):.3f}-{max(later):.3f}", f"{lo_t:.2f}-{hi_t:.2f}", None)
+        "-", cover_text(later), f"{lo_t:.2f}-{hi_t:.2f}", None)
+    row("  diagnostic: the same with the thesis's III.A run term (4.6 mN) instead", "-",
+        cover_text([s["coverage_thesis_term"] for s in per_seed]), "-", None)
+    row("  diagnostic: the later run with the thesis's run term", "-",
+        cover_text([s["coverage_later_run_thesis_term"] for s in per_seed]), "-", None)
 
     def ratio_row(name: str, num: str, den: str, judged: bool) -> None:
         r = [s[num] / s[den] for s in per_seed]

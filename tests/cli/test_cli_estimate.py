@@ -151,3 +151,44 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
     region = next(r for r in data["transition_regions"] if r["pose"] == "half_contact" and r["path"] == "clamping")
     assert region["x_end_uncertainty_m"] > 0
+
+
+def test_calibrate_measures_the_run_term_from_a_repeatability_log(logs, tmp_path, capsys):
+    """--repeatability-from measures the band's run term on the rig (sensgrip.estimation.run_repeatability)
+    and records its source; with --run-repeatability-n it is refused, as are logs it cannot use (exit 2, one
+    line naming the argument and the file, no file written)."""
+    rep = tmp_path / "rep.npz"
+    assert main(["twin", "repeatability", "--diameter-mm", "92", "--repetitions", "3", "--rate-hz", "200",
+                 "--seed", "2", "--out", str(rep), "--quiet"]) == 0
+    capsys.readouterr()
+    out = tmp_path / "stage.toml"
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out), "--repeatability-from", str(rep),
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    src = data["run_repeatability_source"]
+    assert src["kind"] == "measured" and src["path"] == str(rep) and src["n_runs"] == 2 and len(src["sha256"]) == 64
+    # the twin's runs differ in F^'s error by ~0.01-0.05 mN at equal phase on the free path (not in
+    # its reading zero): far below the thesis's 4.6 mN, and above 0
+    assert 0.0 < data["run_repeatability_std_n"] < 1e-3
+    assert "run_repeatability]\nsource = \"measured\"" in out.read_text()
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out)]) == 0
+    assert "run repeatability: 4.64 mN (thesis III.A default)" in capsys.readouterr().out
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out), "--run-repeatability-n", "0.002"]) == 0
+    assert "run repeatability: 2 mN (given)" in capsys.readouterr().out
+    fresh = tmp_path / "none.toml"
+    for args, message in (
+            (["--repeatability-from", str(rep), "--run-repeatability-n", "0.001"],
+             "--run-repeatability-n 0.001 and --repeatability-from"),
+            (["--repeatability-from", str(logs / "g92.npz")], f"--repeatability-from {logs / 'g92.npz'}: not a "
+                                                               "repeatability log")):
+        assert main(["calibrate", str(logs / "cal.npz"), "--out", str(fresh), *args]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and message in err
+    one = tmp_path / "one.npz"
+    assert main(["twin", "repeatability", "--diameter-mm", "92", "--repetitions", "2", "--rate-hz", "200",
+                 "--seed", "2", "--out", str(one), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(fresh), "--repeatability-from", str(one)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--repeatability-from {one}: run_repeatability_from_runs: runs holds 2" in err
+    assert not fresh.exists()

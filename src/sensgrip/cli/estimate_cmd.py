@@ -28,7 +28,7 @@ from sensgrip.estimation.calibration_file import (
     read_calibration,
     write_calibration,
 )
-from sensgrip.estimation.force import PARAMETER_NAMES, ForceCalibration
+from sensgrip.estimation.force import GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCalibration
 from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.io.formats import read_log
@@ -66,6 +66,7 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "residual_band_eq20_n": _num(cal.residual_band_eq20),
         "current_rel_uncertainty": cal.current_rel_uncertainty,
         "run_repeatability_std_n": cal.run_repeatability_std,
+        "run_repeatability_source": _run_source_summary(cal),
         "gain_model": cal.gain_model,
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
@@ -91,6 +92,37 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
             "rel_uncertainty": cal.dynamics.rel_uncertainty, "source": cal.dynamics.source,
         },
     }
+
+
+def _run_source_summary(cal: ForceCalibration) -> dict[str, Any]:
+    """JSON-ready origin of the run-repeatability term (format 7's [run_repeatability])."""
+    rs = cal.run_repeatability_origin
+    out: dict[str, Any] = {"kind": rs.kind, "label": rs.label}
+    if rs.kind == "measured":
+        out.update(path=rs.path, sha256=rs.sha256, n_runs=rs.n_runs, n_samples=rs.n_samples, dof=rs.dof,
+                   upper_95_n=rs.upper_95, resolved=rs.resolved, summary=rs.summary)
+    return out
+
+
+def _measured_run_term(path: Path, cal: ForceCalibration) -> ForceCalibration:
+    """The calibration with its run-repeatability term measured from the repeatability log at ``path``."""
+    from sensgrip.experiments import split_runs  # the CLI may reach the experiments layer
+    from sensgrip.errors import LogFormatError
+    from sensgrip.estimation.run_repeatability import run_repeatability_from_runs
+
+    log = read_log(path)
+    try:
+        runs = split_runs(log)
+    except LogFormatError:
+        raise InputError(f"--repeatability-from {path}: not a repeatability log (no metadata 'runs' listing each "
+                         "run's start; record one with `sensgrip twin repeatability` or an Experiment 2 repeated, III.A)"
+                         ) from None
+    try:
+        measured = run_repeatability_from_runs(runs, cal)
+    except InputError as exc:
+        raise InputError(f"--repeatability-from {path}: {exc}") from None
+    return dataclasses.replace(cal, run_repeatability_std=measured.term,
+                               run_repeatability_source=measured.source(str(path), file_sha256(path)))
 
 
 def _encoder_lines_line(g: GainErrorFit) -> str:
@@ -158,15 +190,24 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
+@click.option("--repeatability-from", "repeat_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              default=None, metavar="REP_LOG",
+              help="A repeatability log of the same rig (Experiment 2 repeated, III.A; 1.5 periods, a few runs): the "
+                   "run-repeatability term is measured from its runs' contact-free paths (the first run is a "
+                   "warm-up) instead of the thesis's default.  Not with --run-repeatability-n.")
 @click.option("--fit-offset", "fit_offset", type=click.Choice(OFFSET_CHOICES), default="auto", show_default=True,
               help="Eq 19's constant offset d (a current sensor's zero offset, an X reference other than the "
                    "unloaded rest): auto fits it when the rows reject d = 0 at the 1 % level (the test's z and p "
                    "are recorded); yes always; no never (the thesis's model).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              periods_path: Path | None, repeat: float | None, fit_offset: str, as_json: bool) -> None:
+              periods_path: Path | None, repeat: float | None, repeat_path: Path | None, fit_offset: str,
+              as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
-    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path})
+    if repeat is not None and repeat_path is not None:
+        raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
+                         "run-repeatability term; give one")
+    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path, "--repeatability-from": repeat_path})
     log = read_log(log_path)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
@@ -181,7 +222,10 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
         cal = dataclasses.replace(cal, dynamics=dyn)
     if repeat is not None:
-        cal = dataclasses.replace(cal, run_repeatability_std=repeat)  # validated by ForceCalibration
+        cal = dataclasses.replace(cal, run_repeatability_std=repeat,  # validated by ForceCalibration
+                                  run_repeatability_source=GIVEN_RUN_TERM)
+    if repeat_path is not None:
+        cal = _measured_run_term(repeat_path, cal)  # after --frf: F^ is the band's, dynamics removed
     write_calibration(out, cal)
     summary = calibration_summary(cal)
     if as_json:
@@ -199,6 +243,10 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"note: {note}", err=True)
     kind = summary["residual_band_kind"]
     click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N ({kind})")
+    origin = cal.run_repeatability_origin
+    click.echo(f"  run repeatability: {cal.run_repeatability_std * 1e3:.3g} mN ({origin.label})")
+    if origin.kind == "measured":
+        click.echo(f"    {origin.summary}")
     if cal.residual_band_eq20 is not None and cal.gain_error is not None:
         click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
 

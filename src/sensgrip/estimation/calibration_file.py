@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 6
+    format_version = 7
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -61,6 +61,17 @@ File layout (every number SI; the unit is in the key or the comment)::
     threshold = [3.32, 3.32]     # the likelihood-ratio test's at 1 %, Bonferroni over the step's candidates
     accepted = [true, false]
 
+    [run_repeatability]          # format 7: where run_repeatability_std_n came from (force.RunTermSource)
+    source = "measured"          # thesis | given | measured | unknown
+    path = "rep.npz"             # measured only: the repeatability log, its SHA-256, what was counted
+    sha256 = "..."
+    n_runs = 5
+    n_samples = 9000
+    dof = 4
+    upper_95_n = 4.1e-05
+    resolved = true
+    summary = "run repeatability 0.0165 +- 0.0058 mN (1 sigma; ...)"
+
     [rows]                       # the calibration rows; the parameters are rebuilt from them
     current_a = [...]
     position_m = [...]
@@ -70,9 +81,10 @@ File layout (every number SI; the unit is in the key or the comment)::
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
 "Encoder"), and which of its lines the rows' likelihood supports is tested (:func:`encoder_lines_from_log`).
-Files of format 1 to 5 are still read (format 5 without [encoder_lines]; 1 to 4 also without
-[offset_choice] and the location record: ``offset_choice`` None); a format-2 kriging file was fitted with
-independent rows and is rebuilt with no period.
+Files of format 1 to 6 are still read (1 to 6 without [run_repeatability]: the term's source is the
+thesis's III.A default when the value is the thesis's, else "unknown"; format 5 also without
+[encoder_lines]; 1 to 4 also without [offset_choice] and the location record: ``offset_choice`` None); a
+format-2 kriging file was fitted with independent rows and is rebuilt with no period.
 """
 
 from __future__ import annotations
@@ -108,7 +120,9 @@ from sensgrip.estimation.force import (
     PARAMETER_NAMES,
     ActuatorForceParams,
     RUN_REPEATABILITY_STD,
+    RUN_TERM_SOURCES,
     ForceCalibration,
+    RunTermSource,
     StageDynamics,
 )
 from sensgrip.io._atomic import write_text_atomic
@@ -149,8 +163,11 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 6 adds [encoder_lines], how calibrate_log(periods_from=) chose encoder_periods_m (the base lines
 #: and each candidate's likelihood test, gain_error.select_encoder_lines); optional when read and not used
 #: by the numbers, so every version-5 file reads as before
-FORMAT_VERSION = 6
-_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
+#: version 7 adds [run_repeatability], the source of run_repeatability_std_n (force.RunTermSource: the thesis's
+#: default, given, or measured from a repeatability log with its SHA-256 and what was counted); a file
+#: before 7 has none: its source is the thesis's default when the value is the thesis's, else "unknown"
+FORMAT_VERSION = 7
+_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
@@ -572,7 +589,7 @@ def format_calibration(cal: ForceCalibration) -> str:
         *([] if cal.residual_band_eq20 is None else
           [f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample"]),
         f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
-        f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs (III.A)",
+        f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs ([run_repeatability])",
         "",
         "[source]",
         f"path = {_toml_str(cal.source_path)}",
@@ -606,6 +623,24 @@ def format_calibration(cal: ForceCalibration) -> str:
             ]),
             "",
         ]
+    rs = cal.run_repeatability_origin
+    lines += [
+        "# where run_repeatability_std_n came from (format 7; sensgrip.estimation.force.RunTermSource)",
+        "[run_repeatability]",
+        f"source = {_toml_str(rs.kind)}  # {' | '.join(RUN_TERM_SOURCES)}",
+    ]
+    if rs.kind == "measured":
+        lines += [
+            f"path = {_toml_str(rs.path)}",
+            f"sha256 = {_toml_str(rs.sha256)}",
+            f"n_runs = {rs.n_runs}",
+            f"n_samples = {rs.n_samples}  # contact-free samples per run compared",
+            f"dof = {rs.dof}",
+            f"upper_95_n = {_toml_float(rs.upper_95)}  # one-sided 95 % upper bound",
+            f"resolved = {'true' if rs.resolved else 'false'}  # false: the value is the resolution, an upper reading",
+            f"summary = {_toml_str(rs.summary)}",
+        ]
+    lines.append("")
     d = cal.dynamics
     if d is not None:
         lines += [
@@ -725,6 +760,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
     band_eq20 = float(_get(raw, "residual_band_eq20_n", num, source)) if "residual_band_eq20_n" in raw else None
     repeat = (float(_get(raw, "run_repeatability_std_n", num, source)) if version >= 2
               else RUN_REPEATABILITY_STD)  # v1 files predate the field: the thesis's III.A value
+    run_source = _parse_run_source(raw, source, version, repeat)
     try:
         common = dict(
             current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
@@ -735,6 +771,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             current_channel=_get(raw, "current_channel", str, source),
             residual_band_eq20=band_eq20,
             run_repeatability_std=repeat,
+            run_repeatability_source=run_source,
             dynamics=None if "dynamics" not in raw else StageDynamics(
                 moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
                 damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
@@ -823,6 +860,36 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
         )
     return _kriging_calibration(gain, **common)
+
+
+def _parse_run_source(raw: dict[str, Any], source: str, version: int, value: float) -> RunTermSource:
+    """The [run_repeatability] record (format 7), or for an older file the thesis's default / "unknown"."""
+    if version < 7:
+        return RunTermSource(kind="thesis" if value == RUN_REPEATABILITY_STD else "unknown")
+    kind = _get(raw, "run_repeatability.source", str, source)
+    if kind not in RUN_TERM_SOURCES:
+        raise CalibrationFileError(f"calibration file {source}: run_repeatability.source must be one of "
+                                   f"{list(RUN_TERM_SOURCES)}, got {kind!r}")
+    if kind == "thesis" and value != RUN_REPEATABILITY_STD:
+        raise CalibrationFileError(f"calibration file {source}: run_repeatability.source is 'thesis' but "
+                                   f"run_repeatability_std_n is {value!r} N, not the thesis's {RUN_REPEATABILITY_STD!r} N")
+    if kind != "measured":
+        return RunTermSource(kind=kind)
+    num = (int, float)
+    try:
+        return RunTermSource(
+            kind=kind, path=_get(raw, "run_repeatability.path", str, source),
+            sha256=_get(raw, "run_repeatability.sha256", str, source),
+            n_runs=_get(raw, "run_repeatability.n_runs", int, source),
+            n_samples=_get(raw, "run_repeatability.n_samples", int, source),
+            dof=_get(raw, "run_repeatability.dof", int, source),
+            upper_95=float(_get(raw, "run_repeatability.upper_95_n", num, source)),
+            resolved=_get(raw, "run_repeatability.resolved", bool, source),
+            summary=_get(raw, "run_repeatability.summary", str, source))
+    except CalibrationFileError:
+        raise
+    except InputError as exc:
+        raise CalibrationFileError(f"calibration file {source}: [run_repeatability]: {exc}") from None
 
 
 def _parse_encoder_lines(raw: dict[str, Any], source: str) -> dict[str, Any]:

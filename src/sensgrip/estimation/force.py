@@ -28,9 +28,13 @@ The errors of neighbouring samples are strongly correlated (the amplifier's gain
 encoder's periodic error repeat with current and position), so the band is a per-sample band,
 not a bound on an average over samples.
 
-Every estimate also carries the stage's run-to-run repeatability (thesis III.A, stored in the
-calibration as ``run_repeatability_std``): a calibration is one run, and each later run differs
-from it by that much whatever the fit's residuals say.
+Every estimate also carries the stage's run-to-run repeatability (stored in the calibration as
+``run_repeatability_std``, its origin as ``run_repeatability_source``): a calibration is one run, and
+each later run differs from it by that much whatever the fit's residuals say.  The default is the
+thesis's III.A number, a guess for any rig (it mixes the gripper's true run-to-run differences with
+the reading's); measure it on the rig with
+:func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`
+(``sensgrip calibrate --repeatability-from REP_LOG``).
 
 A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
 the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
@@ -57,7 +61,10 @@ from sensgrip.validation import (
     as_signal,
     readonly,
     readonly_owned,
+    require_bool,
+    require_choice,
     require_finite,
+    require_integer,
     require_non_negative,
     require_positive,
     require_same_length,
@@ -286,6 +293,12 @@ EXPECTED_RANGE_OF_14 = 3.4068
 RUN_REPEATABILITY_STD = THESIS["repeat_spread_force_04"].value / (EXPECTED_RANGE_OF_14 / 2.0)
 #: two-sided 95 % quantile of the standard normal, for the stated coverage band [-]
 Z_95 = 1.959963984540054
+#: where a calibration's ``run_repeatability_std`` came from (:class:`RunTermSource`): the thesis's
+#: III.A number (:data:`RUN_REPEATABILITY_STD`), a value the user gave, one measured from the rig's
+#: own repeated runs (:func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`), or
+#: not recorded (a calibration file before format 7 with a value other than the thesis's)
+RUN_TERM_SOURCES = ("thesis", "given", "measured", "unknown")
+_RUN_TERM_LABELS = {"thesis": "thesis III.A default", "given": "given", "measured": "measured", "unknown": "unknown"}
 
 
 #: Savitzky-Golay window for the slider's velocity and acceleration [s]: 51 samples at the rig's
@@ -444,6 +457,71 @@ def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMI
     return _motion_block(position, _motion_filter(time, position, window), 0, position.size)
 
 
+@dataclass(frozen=True, slots=True)
+class RunTermSource:
+    """Where a calibration's run-repeatability term came from (calibration file format 7).
+
+    Parameters
+    ----------
+    kind : {"thesis", "given", "measured", "unknown"}
+        :data:`RUN_TERM_SOURCES`: the thesis's III.A default, a value given by the user, measured
+        from the rig's repeated runs, or not recorded (files before format 7).
+    path, sha256 : str
+        The repeatability log it was measured from and the SHA-256 of its bytes ("" unless measured
+        from a file).
+    n_runs : int
+        Runs the measurement counted (0 unless measured).
+    n_samples : int
+        Contact-free samples per run it compared (0 unless measured).
+    dof : int
+        Degrees of freedom of the measured variance (0 unless measured).
+    upper_95 : float
+        One-sided 95 % upper confidence bound of the measured term [N] (0 unless measured).
+    resolved : bool
+        Whether the measured term stood above what the data can resolve (True unless measured;
+        when False the term stored is that resolution, an upper reading).
+    summary : str
+        One line of the measurement (:attr:`sensgrip.estimation.run_repeatability.RunRepeatability.summary`).
+    """
+
+    kind: str
+    path: str = ""
+    sha256: str = ""
+    n_runs: int = 0
+    n_samples: int = 0
+    dof: int = 0
+    upper_95: float = 0.0
+    resolved: bool = True
+    summary: str = ""
+
+    def __post_init__(self) -> None:
+        owner = "RunTermSource"
+        require_choice(owner, "kind", self.kind, RUN_TERM_SOURCES)
+        for name in ("path", "sha256", "summary"):
+            if not isinstance(getattr(self, name), str):
+                raise InputError(f"{owner}: {name} must be a string, got {getattr(self, name)!r}")
+        for name in ("n_runs", "n_samples", "dof"):
+            object.__setattr__(self, name, require_integer(owner, name, getattr(self, name), low=0))
+        object.__setattr__(self, "upper_95", require_non_negative(owner, "upper_95", self.upper_95, "N"))
+        object.__setattr__(self, "resolved", require_bool(owner, "resolved", self.resolved))
+        if self.kind == "measured" and self.n_runs < 2:
+            raise InputError(f"{owner}: a measured term needs n_runs >= 2, got {self.n_runs!r}")
+
+    @property
+    def label(self) -> str:
+        """Human-readable origin, e.g. ``"measured from rep.npz (5 runs)"`` or ``"thesis III.A default"``."""
+        if self.kind != "measured":
+            return _RUN_TERM_LABELS[self.kind]
+        where = f" from {self.path}" if self.path else ""
+        return f"measured{where} ({self.n_runs} runs{'' if self.resolved else ', below resolution'})"
+
+
+#: the source of :data:`RUN_REPEATABILITY_STD`
+THESIS_RUN_TERM = RunTermSource(kind="thesis")
+#: the source of a value given by hand (``sensgrip calibrate --run-repeatability-n``)
+GIVEN_RUN_TERM = RunTermSource(kind="given")
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class ForceCalibration:
     """A stage's actuator-force calibration: what a calibration file holds.
@@ -483,6 +561,12 @@ class ForceCalibration:
     run_repeatability_std : float
         Run-to-run repeatability of the force at a fixed current, 1 sigma [N], >= 0 (default
         :data:`RUN_REPEATABILITY_STD`, thesis III.A); added to every later estimate's band.
+        Measure it on the rig: :func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`.
+    run_repeatability_source : RunTermSource or None
+        Where ``run_repeatability_std`` came from; None (default): not recorded, read as the thesis's
+        default when the value is :data:`RUN_REPEATABILITY_STD` and as given otherwise
+        (:attr:`run_repeatability_origin`), so ``dataclasses.replace`` of the value alone stays
+        consistent.  A ``"thesis"`` source requires the thesis's value.
     residual_band_eq20 : float or None
         Largest in-sample residual of the thesis's plain eq 20 fit on the same rows [N] (the number
         the thesis quotes), kept beside the held-out ``residual_band`` of a kriging fit.
@@ -513,6 +597,7 @@ class ForceCalibration:
     dynamics: StageDynamics | None = None
     run_repeatability_std: float = RUN_REPEATABILITY_STD
     offset_choice: OffsetChoice | None = None
+    run_repeatability_source: RunTermSource | None = None
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -561,11 +646,27 @@ class ForceCalibration:
             if self.offset_choice.fitted != (OFFSET_NAME in names):
                 raise InputError(f"{owner}: offset_choice says the offset was {'' if self.offset_choice.fitted else 'not '}"
                                  f"fitted, parameter_names {names} say otherwise")
+        src = self.run_repeatability_source
+        if src is not None:
+            if not isinstance(src, RunTermSource):
+                raise InputError(f"{owner}: run_repeatability_source must be a RunTermSource or None, got "
+                                 f"{type(src).__name__}")
+            if src.kind == "thesis" and self.run_repeatability_std != RUN_REPEATABILITY_STD:
+                raise InputError(f"{owner}: run_repeatability_source says the thesis III.A default "
+                                 f"({RUN_REPEATABILITY_STD!r} N), run_repeatability_std is {self.run_repeatability_std!r} N; "
+                                 "give the source of the value (RunTermSource) or None")
         if self.dynamics is not None and not isinstance(self.dynamics, StageDynamics):
             raise InputError(f"{owner}: dynamics must be a StageDynamics or None, got {type(self.dynamics).__name__}")
         if self.residual_band_eq20 is not None:
             object.__setattr__(self, "residual_band_eq20",
                                require_non_negative(owner, "residual_band_eq20", self.residual_band_eq20, "N"))
+
+    @property
+    def run_repeatability_origin(self) -> RunTermSource:
+        """:attr:`run_repeatability_source`, or when not recorded the thesis's default (the thesis's value) or given."""
+        if self.run_repeatability_source is not None:
+            return self.run_repeatability_source
+        return THESIS_RUN_TERM if self.run_repeatability_std == RUN_REPEATABILITY_STD else GIVEN_RUN_TERM
 
     @property
     def gain_model(self) -> str:
