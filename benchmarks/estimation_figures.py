@@ -4,6 +4,7 @@ Run::
 
     python benchmarks/estimation_figures.py           # 20 seeds per figure, default + stress twin (~3 min, 2 cores)
     python benchmarks/estimation_figures.py --quick   # 3 seeds
+    python benchmarks/estimation_figures.py --first-seed 20   # seeds 20-39 (other rigs)
     python benchmarks/estimation_figures.py --fit-offset yes   # every calibration fits eq 19's offset d (no: never;
                                                                # default auto, the package's: tested per rig)
 
@@ -21,7 +22,11 @@ Figures (targets from issue 7; thesis figures beside them)
   the 95 % band of F^ over the true actuator force ``true_f_act_n`` on grasp logs (90 and 94 mm)
   not used for the fit, with the stage dynamics of a chirp of the same rig removed (force on the load)
   and the encoder's periods found in a 92 mm grasp of the same rig
-  (:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`); beside it, not judged, the
+  (:func:`sensgrip.estimation.calibration_file.encoder_periods_from_log`), and the band's run term measured
+  from :data:`REPEAT_RUNS` runs of a 92 mm grasp of the same rig
+  (:func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`, ``--repeatability-from``;
+  printed: its median and range over the rigs, and as diagnostic rows the coverage with the thesis's
+  III.A 4.6 mN instead); beside it, not judged, the
   same disks in a later run (repetition 1), whose encoder zero differs from the calibration run's (the
   twin's first runs share it, so they never exercise the band's run-repeatability term).
 * drive stiffness: noise at 0.2 mm of eq 21 and of the local regression (default: periodic-error
@@ -800,6 +805,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 seeds per figure, a 2e6-sample throughput log")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per figure (default 20, --quick 3)")
+    ap.add_argument("--first-seed", type=int, default=0, help="first seed (rig) of the run (default 0: seeds 0-19)")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--fit-offset", choices=("auto", "yes", "no"), default="auto",
                     help="eq 19's constant offset d in every calibration (FIT_OFFSET; default the package's auto)")
@@ -809,7 +815,7 @@ def main(argv: list[str] | None = None) -> int:
     n_seeds = args.seeds or (3 if args.quick else 20)
     t_start = time.perf_counter()
     out = [f"# estimation figures (issue 7), eq 19's offset d: --fit-offset {FIT_OFFSET}"]
-    tasks = [(kind, s) for kind in ("default", "stress") for s in range(n_seeds)]
+    tasks = [(kind, s) for kind in ("default", "stress") for s in range(args.first_seed, args.first_seed + n_seeds)]
     with mp.get_context("fork").Pool(args.workers) as pool:
         results = pool.map(seed_figures, tasks, chunksize=1)
         reps_async = {kind: pool.apply_async(pose_repetitions, (kind, 0)) for kind in ("default", "stress")}
