@@ -175,3 +175,15 @@ def test_wrong_channels_and_unlike_runs_are_refused():
         run_repeatability_from_runs([runs[0], runs[1], slow], _calibration())
     with pytest.raises(InputError, match=r"window must be"):
         run_repeatability_from_runs(runs, _calibration(), window=0.0)
+
+
+def test_run_term_source_is_validated():
+    with pytest.raises(InputError, match=r"RunTermSource: kind must be one of"):
+        RunTermSource(kind="guessed")
+    with pytest.raises(InputError, match=r"a measured term needs n_runs >= 2, got 1"):
+        RunTermSource(kind="measured", n_runs=1)
+    with pytest.raises(InputError, match=r"run_repeatability_source must be a RunTermSource or None, got str"):
+        dataclasses.replace(_calibration(), run_repeatability_source="thesis")
+    # not recorded: read from the value (dataclasses.replace of the value alone stays consistent)
+    assert _calibration().run_repeatability_origin.label == "thesis III.A default"
+    assert dataclasses.replace(_calibration(), run_repeatability_std=0.001).run_repeatability_origin.kind == "given"

@@ -67,8 +67,17 @@ Method (:func:`run_repeatability_from_runs`)
    and :attr:`RunRepeatability.term`, the value for the calibration, is the resolution, an upper
    reading, never a negative or NaN.
 
-Figures: ``python benchmarks/band_repeatability.py`` (the measured term beside the twin's true run
-scatter of F^ - F) and ``python benchmarks/estimation_figures.py`` (coverage with the measured term).
+Figures (``python benchmarks/estimation_figures.py``, each rig measured on its own 6-run 92 mm series,
+1.5 periods): on the default twin 0.022 mN median (0.010-0.036 mN over seeds 0-19; 0.019 mN,
+0.010-0.034 mN over seeds 20-39), against the
+twin's run-to-run difference of F^ - F on the free path of ~0.01-0.03 mN per run
+(``python benchmarks/band_repeatability.py``) and the thesis's 4.6 mN; the warm-up run stood
++4.2 mN off the others on every rig (creep), which F^ followed.  On the stress twin (shunt current,
+0.5 mA per-sample noise: ``white_std`` 2.5 mN) the term is below its resolution (0.06 mN) on 19 of
+20 rigs.  What a band with the measured term then lacks is stated there: the thesis's number had
+been standing in for errors no other term of the band states (a commanded current's one-sample hold,
+~1 N s/m of F^ - F per slider velocity; a shunt's per-sample noise), which a run-to-run term should
+not hold.
 """
 
 from __future__ import annotations
@@ -86,7 +95,7 @@ from sensgrip.estimation.force import (
     RunTermSource,
     estimate_force_with_uncertainty,
 )
-from sensgrip.estimation.pose import CONTACT_THRESHOLD, METHODS, detect_contact_onsets
+from sensgrip.estimation.pose import CONTACT_THRESHOLD, METHODS, Path, detect_contact_onsets
 from sensgrip.io.log import Log
 from sensgrip.mechanics.contact import Pose
 from sensgrip.units import MM
@@ -237,8 +246,8 @@ def _free_mask(owner: str, k: int, t: np.ndarray, force: np.ndarray, x: np.ndarr
                              "that open the gripper (e.g. Experiment 2 over 1.5 periods)")
     free = np.asarray(result.pose) == int(Pose.NO_CONTACT)
     path = np.asarray(result.path)
-    for code in (1, -1):
-        xs = [o.x for o in result.onsets if (o.path.value == "clamping") == (code > 0)]
+    for code, p in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
+        xs = [o.x for o in result.onsets if o.path == p]
         if xs:
             free &= ~((path == code) & (x > min(xs) - guard))
     return free
