@@ -13,6 +13,7 @@ sample or one window at a time, a 1 kHz loop:
   dynamics (force on the load); :mod:`~sensgrip.estimation.gain_error` - eq 19 with the current
   reading's gain error learnt by universal kriging (the default calibration);
   :mod:`~sensgrip.estimation.calibration_file` - a stage's calibration as a validated TOML file;
+  :mod:`~sensgrip.estimation.run_repeatability` - the band's run term measured from repeated runs;
 * :mod:`~sensgrip.estimation.local_stiffness` - drive stiffness by local regression on the interval;
 * :mod:`~sensgrip.estimation.pose` - no / half / full contact, transition regions, contact onsets;
 * :mod:`~sensgrip.estimation.analyze` - the whole chain on one log (import it from there: it pulls
