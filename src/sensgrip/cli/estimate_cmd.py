@@ -122,7 +122,7 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
         "transition_regions": regions,
         "object_diameter_m": None if d is None else _num(d.diameter),
         "object_diameter_uncertainty_m": None if d is None or d.diameter is None else _num(d.uncertainty),
-        "object_diameter_method": None if d is None or d.diameter is None else d.method,
+        "object_diameter_method": None if d is None or d.diameter is None else d.label,
         "drive_stiffness_n_per_m": {p.label: _num(v) for p, v in result.stiffness_median.items()},
         "contact_forces_n": forces,
         "relaxation": None if result.relaxation is None else {

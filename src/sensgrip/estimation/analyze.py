@@ -18,8 +18,23 @@ one window at a time:
    path first removes the hinges' relaxation offset at the onset, fitted to the log's own free
    path (:func:`~sensgrip.estimation.relaxation.fit_free_relaxation`): the model knows the
    unrelaxed gripper, and on the twin the offset reaches 0.1 mm at the onset (0.2 mm of
-   diameter).  The regression path does not: its calibration disks carried the same relaxation
-   when it was fitted, as the thesis's did;
+   diameter).  When the clamping pass locks (a full-contact onset), the model's inverse at that
+   onset (:func:`~sensgrip.estimation.size.diameter_from_model`, ``contact="distal"``: half the
+   proximal onset's dd/dX, a fraction of its relaxation and placement error) is combined with the
+   proximal one by their inverse-variance mean with their covariance
+   (:func:`~sensgrip.estimation.size.combined_diameter`; ``diameter_proximal`` and
+   ``diameter_distal`` keep both).  That onset is read on X less the encoder's periodic error and
+   less ``w s``, the free path's relaxation offset at the onset times the weight ``w`` the
+   full-contact branch measures, on a disk of the stiffness that branch measures (the proximal
+   phalanx's indentation moves the distal touch by 5-30 um); its sigma holds the onset's, the
+   relaxation offset's and weight's, the periodic error removal's, the stiffness's and the reading's
+   zero (:data:`~sensgrip.estimation.size.X_ZERO_REPEATABILITY`).  The branch fit reads the
+   diameter, so the chain runs the contact forces at the proximal diameter for those readings and
+   again at the combined one.  A grasp without a lock, or whose branch gives no stiffness, keeps
+   the proximal onset and says so in the notes.  (The streaming monitor,
+   :mod:`sensgrip.online.monitor`, stays on the proximal onset.)  The regression path does not
+   remove the relaxation: its calibration disks carried the same relaxation when it was fitted, as
+   the thesis's did;
 6. contact forces (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, the
    kinetostatic method; when a clamping distal onset is detected, the hinge factor from the force
    at the lock, the kink of X(F^) there, and the disk's contact stiffness from the full-contact
@@ -32,14 +47,16 @@ Nothing is guessed: a grasp with no detected onset has no diameter and no contac
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from sensgrip.design.model import GripperDesign
+from sensgrip.design.model import GripperDesign, PhalanxRole
 from sensgrip.errors import ConvergenceError, InputError, LogFormatError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import (
     LAGGING_SHARE_REL_SIGMA,
+    BranchFit,
     ContactForceEstimate,
     EncoderErrorFit,
     encoder_error_from_pass,
@@ -77,7 +94,9 @@ from sensgrip.estimation.size import (
     X_ZERO_REPEATABILITY,
     DiameterEstimate,
     SizeModel,
+    combined_diameter,
     diameter_from_model,
+    model_onset,
     diameter_from_regression,
     regression_touches,
 )
@@ -92,6 +111,9 @@ __all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along"
 #: (half-contact stiffness to ~2e4 N/m) must stay out of its smooth trend; the onset is located to
 #: ~0.02 mm (the benchmark's onset row), so 0.05 mm keeps it out with margin at ~2 % of the pass
 ENCODER_LOCK_MARGIN = 0.05e-3
+#: factor of the disk stiffness either side of the measured one for the indentation's share of the
+#: full-contact diameter's sigma (the onset against ln k is smooth: the indentation is ~F/k)
+INDENTATION_STEP = 1.1
 #: current channels an estimator may read, in order of preference
 CURRENT_CHANNELS = ("i_vcm_a", "i_cmd_a")
 
@@ -128,6 +150,11 @@ class AnalysisResult:
     relaxation_at_onset : tuple of float or None
         The relaxation offset and its 1-sigma at the clamping proximal onset [m], removed from the
         onset before the model's inverse.
+    diameter_proximal : DiameterEstimate or None
+        The model's inverse at the proximal onset alone (with a design and no size model); ``diameter``
+        is it when the grasp gave no full-contact diameter.
+    diameter_distal : DiameterEstimate or None
+        The model's inverse at the clamping full-contact onset, None without one (module notes, step 5).
     """
 
     t: np.ndarray
@@ -144,6 +171,8 @@ class AnalysisResult:
     notes: tuple[str, ...] = ()
     relaxation: FreeRelaxationFit | None = None
     relaxation_at_onset: tuple[float, float] | None = None
+    diameter_proximal: DiameterEstimate | None = None
+    diameter_distal: DiameterEstimate | None = None
 
     def __post_init__(self) -> None:
         for name in ("t", "position", "current"):
@@ -292,23 +321,95 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             notes.append("no diameter: give a size model (sensgrip fit-size) or a design")
     contact_forces = None
     end_of_clamping = _end_of_clamping(x, pose.path)
+    proximal, distal = (diameter, None) if size_model is None and gripper is not None else (None, None)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
         full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
         region = next((r for r in pose.transition_regions
                        if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
-        contact_forces = contact_forces_along(
-            x, fe.force, fe.sigma, pose.pose, pose.path, gripper, diameter.diameter, diameter.uncertainty or 0.0,
-            onset_x=onset_x, full_index=None if full is None else full.index,
-            finger_delay=0.0 if region is None else region.width, interval=interval, notes=notes,
-            drift=None if at_onset is None else relaxation.offset(tt, x)[0], drift_at_onset=at_onset,
-            time=tt, current=i, calibration=calibration)
+        drift = None if at_onset is None else relaxation.offset(tt, x)
+
+        def forces(d: DiameterEstimate, into: list[str]) -> tuple[ContactForceEstimate | None, _LockReadings]:
+            return _contact_forces(
+                x, fe.force, fe.sigma, pose.pose, pose.path, gripper, d.diameter, d.uncertainty or 0.0,
+                onset_x=onset_x, full_index=None if full is None else full.index,
+                finger_delay=0.0 if region is None else region.width, interval=interval, notes=into,
+                drift=None if drift is None else drift[0], drift_at_onset=at_onset,
+                time=tt, current=i, calibration=calibration)
+
+        if proximal is None:
+            contact_forces = forces(diameter, notes)[0]
+        else:
+            first_notes: list[str] = []
+            contact_forces, readings = forces(diameter, first_notes)
+            distal, combined = _full_contact_diameter(proximal, full, readings, drift, at_onset, i, gripper, notes)
+            if combined is None:
+                notes.extend(first_notes)
+            else:
+                # the contact forces at the diameter reported (the lock's fits read it)
+                diameter = combined
+                contact_forces = forces(diameter, notes)[0]
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
                           stiffness_median=median, diameter=diameter, contact_forces=contact_forces,
                           end_of_clamping=end_of_clamping, interval=interval, notes=tuple(notes),
-                          relaxation=relaxation, relaxation_at_onset=at_onset)
+                          relaxation=relaxation, relaxation_at_onset=at_onset,
+                          diameter_proximal=proximal, diameter_distal=distal)
+
+
+def _full_contact_diameter(proximal: DiameterEstimate, full: ContactOnset | None, readings: _LockReadings,
+                           drift: tuple[np.ndarray, np.ndarray] | None, at_onset: tuple[float, float] | None,
+                           current: np.ndarray, gripper: GripperModel, notes: list[str]
+                           ) -> tuple[DiameterEstimate | None, DiameterEstimate | None]:
+    """The model's diameter at the clamping full-contact onset and its combination with the proximal one
+    (step 5 of the module notes), or ``(None, None)`` and a note why the proximal onset alone serves."""
+    fallback = "the model's diameter reads the proximal onset alone"
+    if full is None:
+        notes.append(f"no clamping full-contact onset detected: {fallback}")
+        return None, None
+    branch = readings.branch
+    if drift is None or at_onset is None or branch is None:
+        why = ("no relaxation fit of the free path" if drift is None or at_onset is None
+               else "the full-contact branch gave no disk stiffness and relaxation weight")
+        notes.append(f"{why}: {fallback}")
+        return None, None
+    k = full.index
+    s, s_sigma = float(drift[0][k]), float(drift[1][k])
+    w, w_sigma = branch.drift_weight, branch.drift_weight_sigma
+    # the onset on X less the encoder's periodic error (identified before the lock) and the hinges'
+    # relaxation, whose weight in the locked frame w the branch measured (module notes there)
+    x = full.x - w * s
+    s_enc = 0.0
+    if readings.encoder is not None:
+        at = (np.array([full.x]), current[k:k + 1])
+        x -= float(readings.encoder.error(*at)[0])
+        s_enc = float(readings.encoder.error_sigma(*at)[0])
+    # the model's hinges are nominal: the disk's stiffness measured at the hinge factor s enters as k / s
+    k_disk = branch.stiffness / readings.stiffness_scale
+    k_disk_sigma = branch.stiffness_sigma / readings.stiffness_scale
+    try:
+        rigid_sx = float(np.sqrt(full.uncertainty ** 2 + (w * s_sigma) ** 2 + (w_sigma * s) ** 2 + s_enc ** 2))
+        first = diameter_from_model(x, rigid_sx, gripper, contact=PhalanxRole.DISTAL, contact_stiffness=k_disk)
+        # the indentation's share: the onset's answer to k, linearised in ln k
+        up = model_onset(gripper, first.diameter, PhalanxRole.DISTAL, contact_stiffness=k_disk * INDENTATION_STEP)
+        down = model_onset(gripper, first.diameter, PhalanxRole.DISTAL, contact_stiffness=k_disk / INDENTATION_STEP)
+        s_k = abs(up - down) / (2.0 * math.log(INDENTATION_STEP)) * (k_disk_sigma / k_disk)
+        distal = diameter_from_model(x, float(np.hypot(rigid_sx, s_k)), gripper, contact=PhalanxRole.DISTAL,
+                                     contact_stiffness=k_disk)
+    except (ObjectSizeError, SolverError) as exc:
+        notes.append(f"no diameter from the full-contact onset ({exc}): {fallback}")
+        return None, None
+    # shared by both onsets: the reading's zero in full, and the relaxation offset (the free path's fit
+    # at two moments of one pass: taken as fully correlated)
+    g_p, g_d = proximal.sensitivity, distal.sensitivity
+    cov = g_p * g_d * (X_ZERO_REPEATABILITY ** 2 + at_onset[1] * w * s_sigma)
+    try:
+        combined = combined_diameter(proximal, distal, cov)
+    except InputError as exc:
+        notes.append(f"the proximal and full-contact diameters do not combine ({exc}): the full-contact one serves")
+        return distal, distal
+    return distal, combined
 
 
 def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
@@ -367,6 +468,32 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     ContactForceEstimate or None
         None when the model has no grasp to tabulate at the diameter (a note says why).
     """
+    return _contact_forces(position, force, force_sigma, pose, path, gripper, diameter, diameter_sigma,
+                           onset_x=onset_x, full_index=full_index, finger_delay=finger_delay, interval=interval,
+                           method=method, notes=notes, drift=drift, drift_at_onset=drift_at_onset, time=time,
+                           current=current, calibration=calibration)[0]
+
+
+@dataclass(frozen=True, slots=True)
+class _LockReadings:
+    """What the full-contact pipeline of :func:`_contact_forces` measured besides the forces: the
+    encoder's periodic error fitted before the lock, and the full-contact branch's fit with the hinge
+    factor it was fitted at (the full-contact diameter reads them)."""
+
+    encoder: EncoderErrorFit | None = None
+    branch: BranchFit | None = None
+    stiffness_scale: float = 1.0
+
+
+def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
+                    path: np.ndarray, gripper: GripperModel, diameter: float, diameter_sigma: float, *,
+                    onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
+                    method: str = "kinetostatic", notes: list[str] | None = None,
+                    drift: np.ndarray | None = None, drift_at_onset: tuple[float, float] | None = None,
+                    time: np.ndarray | None = None, current: np.ndarray | None = None,
+                    calibration: ForceCalibration | None = None
+                    ) -> tuple[ContactForceEstimate | None, _LockReadings]:
+    """:func:`contact_forces_along` and the lock's readings (:class:`_LockReadings`)."""
     notes = [] if notes is None else notes
     x, f = position, force
     encoder = None
@@ -376,6 +503,7 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
             start_x=-np.inf if onset_x is None else onset_x + finger_delay)
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
     shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
+    readings = _LockReadings(encoder)
     if drift is not None and drift_at_onset is None:
         raise InputError("contact_forces_along: drift needs drift_at_onset, the offset and its 1-sigma at the onset [m]")
     if full_index is not None:
@@ -396,6 +524,7 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                                                    drift_at_onset=0.0 if drift_at_onset is None else drift_at_onset[0],
                                                    encoder=encoder, current=None if encoder is None else current)
                 if measured is not None:
+                    readings = _LockReadings(encoder, measured, scale)
                     disk_k, disk_k_sigma = measured.stiffness, measured.stiffness_sigma
                     if drift is not None and finger_delay > 0:
                         # the locked grasp's frame against the onset's: w s(t) - s(onset) (module notes there)
@@ -409,6 +538,7 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                         position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x, contact_stiffness=disk_k)
             except (ObjectSizeError, InputError, SolverError) as exc:
                 disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
+                readings = _LockReadings(encoder)
                 notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
 
     def estimate(sc: float, sc_sigma: float, lag: float = 1.0) -> ContactForceEstimate:
@@ -437,11 +567,11 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                 proximal_sigma=np.hypot(est.proximal_sigma, 0.5 * (ends[0].proximal - ends[1].proximal)),
                 distal_sigma=np.hypot(est.distal_sigma, 0.5 * (ends[0].distal - ends[1].distal)),
                 method=est.method, pose=est.pose, defined=est.defined)
-        return est
+        return est, readings
     except (ObjectSizeError, SolverError) as exc:
         # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
         notes.append(f"no contact forces: {exc}")
-        return None
+        return None, readings
 
 
 def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.ndarray,

@@ -1,4 +1,4 @@
-"""Object diameter from the proximal contact onset: the thesis's regression and the model's inverse.
+"""Object diameter from the contact onsets: the thesis's regression and the model's inverse.
 
 The proximal phalanx touches a centred disk (touching the palm) at a slider position X_p that
 falls monotonically with the diameter d: a large disk is touched early.  Two ways turn a detected
@@ -86,6 +86,28 @@ What neither method removes (measured, ``benchmarks/diameter_errors.py``, defaul
     :data:`ONSET_MATCH_TOL`.  The uncertainty is ``|dd/dX| sqrt(sigma_X^2 + model_sigma_x^2)``,
     ``model_sigma_x`` by default the run-to-run spread of the first touch (:data:`X_ZERO_REPEATABILITY`).
 
+(c) The full-contact (distal) onset, ``contact="distal"``
+    :func:`model_onset` and :func:`diameter_from_model` take the contact whose first touch they
+    read: the distal phalanx's touch (the full-contact onset, the lock) moves about half as much
+    with the diameter as the proximal one (dd/dX -0.85 mm/mm at 88.5 mm to -1.18 at 95 mm on the
+    nylon design, against -2.0 to -2.2), so an error of the onset costs half the diameter; and once
+    the proximal phalanx rests on the disk the distal motion is kinematic in X, so the hinge creep
+    moves the lock much less than the free path (the twin weights it 0.15; the full-contact branch
+    measures the weight, :func:`sensgrip.estimation.contact_forces.fit_full_contact_branch`).  The
+    disk's lateral placement moves the first lock by 0.36-0.64 um of X per um (88-94 mm, the model,
+    a placed rigid disk) against 1.35 um per um for the first proximal touch.  The price is the
+    disk's compliance: the proximal phalanx is pressed into the disk before the distal one arrives,
+    and on the twin's disk (3e4 N/m against 1.2x hinges, 2.5e4 N/m against the model's) that makes
+    the distal touch 5 um (95 mm) to 32 um (88.5 mm) of X earlier than on a rigid disk, so the
+    inverse takes the disk's ``contact_stiffness`` (the branch fit measures it) and locates the
+    touch on the compliant disk (Brent on the distal gap).  Its range starts at the disk the distal
+    phalanx reaches at the end of the stroke (:func:`onset_range`: 87.9 mm on nylon), and on the
+    twin the thesis's 1.4 A peak current reaches the lock only from 91-92 mm up.
+    :func:`combined_diameter` joins the proximal and the distal estimates by their inverse-variance
+    mean with their covariance (both carry the reading's zero, and the same relaxation fit);
+    :func:`sensgrip.estimation.analyze.analyze` reports that combination when the grasp locks.
+    Figures: ``python benchmarks/diameter_full_contact.py`` (module notes there).
+
 Which onset, which finger
     Both methods take the *first* proximal touch on the clamping path: the first finger to touch
     is the first change the drive stiffness shows.  With a symmetric model both fingers touch
@@ -129,9 +151,11 @@ from typing import Any
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
+from scipy.optimize import brentq
 
 from sensgrip.design.loader import load_design
-from sensgrip.errors import ConvergenceError, InputError, ObjectSizeError
+from sensgrip.design.model import PhalanxRole
+from sensgrip.errors import ConvergenceError, InputError, ObjectSizeError, SolverError
 from sensgrip.estimation.pose import Path as TravelPath, Pose, PoseResult
 from sensgrip.io._atomic import write_text_atomic
 from sensgrip.mechanics import Disk, GripperModel, graspable_diameters
@@ -142,23 +166,28 @@ from sensgrip.validation import (
     require_finite,
     require_integer,
     require_non_negative,
+    require_positive,
     readonly,
 )
 
 __all__ = [
+    "DIAMETER_CONTACTS",
     "DIAMETER_METHODS",
     "SIZE_BASES",
     "SIZE_PREDICTORS",
+    "ONSET_CONTACTS",
     "ONSET_MATCH_TOL",
     "ONSET_TABLE_POINTS",
     "SIZE_FILE_KIND",
     "X_ZERO_REPEATABILITY",
     "DiameterEstimate",
     "SizeModel",
+    "combined_diameter",
     "diameter_from_model",
     "diameter_from_regression",
     "fit_size_model",
     "model_onset",
+    "onset_range",
     "read_size_model",
     "regression_touches",
     "write_size_model",
@@ -166,6 +195,8 @@ __all__ = [
 
 #: names of the two diameter methods
 DIAMETER_METHODS = ("regression", "model")
+#: what a model diameter's ``contact`` may name: one onset, or both combined (module notes (c))
+DIAMETER_CONTACTS = ("proximal", "distal", "proximal+distal")
 #: diameters tabulated across the graspable range for the model inverse (cubic interpolation
 #: between them is within ~1 um of the exact inverse; the exact refinement removes the rest)
 ONSET_TABLE_POINTS = 33
@@ -193,6 +224,11 @@ SIZE_BASES = ("polynomial", "model")
 SIZE_PREDICTORS = ("first_onset", "finger_mean")
 #: size file version that names the predictor and the finger-lag line (finger_mean)
 SIZE_FILE_VERSION_PREDICTOR = 3
+#: the contacts whose first onset the model's inverse reads (module notes (b), (c))
+ONSET_CONTACTS = (PhalanxRole.PROXIMAL, PhalanxRole.DISTAL)
+#: bisections for the smallest disk the distal phalanx reaches within the stroke (2^-40 of the
+#: graspable range: far below a micrometre)
+_REACH_BISECTIONS = 40
 #: slider grid points of one exact onset solve (the touch is located exactly between them)
 _ONSET_GRID = 21
 #: inset of the tabulated diameters from the graspable limits [m]: at the limits the touch falls
@@ -218,6 +254,9 @@ class DiameterEstimate:
         dd/dX at the onset [m/m] (negative: a later touch is a smaller disk).
     onset_x : float or None
         The onset the estimate came from [m].
+    contact : str or None
+        The model's inverse: the contact whose onset it read (``"proximal"``, ``"distal"``, or
+        ``"proximal+distal"`` for a combination of both); None for the regression.
     """
 
     diameter: float | None
@@ -225,6 +264,7 @@ class DiameterEstimate:
     method: str
     sensitivity: float | None = None
     onset_x: float | None = None
+    contact: str | None = None
 
     def __post_init__(self) -> None:
         owner = "DiameterEstimate"
@@ -236,11 +276,22 @@ class DiameterEstimate:
             object.__setattr__(self, "diameter", require_finite(owner, "diameter", self.diameter, "m"))
             object.__setattr__(self, "uncertainty",
                                require_non_negative(owner, "uncertainty", self.uncertainty, "m"))
+        if self.contact is not None:
+            require_choice(owner, "contact", self.contact, DIAMETER_CONTACTS)
+        if self.contact is not None and self.method != "model":
+            raise InputError(f"{owner}: contact names the onset of the model's inverse; a {self.method} estimate has "
+                             f"none, got contact={self.contact!r}")
         for name in ("sensitivity", "onset_x"):
             value = getattr(self, name)
             if value is not None:
                 unit = "m/m" if name == "sensitivity" else "m"
                 object.__setattr__(self, name, require_finite(owner, name, value, unit))
+
+    @property
+    def label(self) -> str:
+        """The method and, for the model, the onset(s) it read: ``"regression"``, ``"model:proximal"``,
+        ``"model:distal"`` or ``"model:proximal+distal"``."""
+        return self.method if self.contact is None else f"{self.method}:{self.contact}"
 
     @classmethod
     def not_detected(cls, method: str) -> "DiameterEstimate":
@@ -792,63 +843,148 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
 
 @dataclass(frozen=True, slots=True)
 class _OnsetTable:
-    """The model's first proximal onset on a grid of diameters (both increasing in d)."""
+    """The model's first onset of one contact on a grid of diameters (both increasing in d)."""
 
     diameters: np.ndarray
     onsets: np.ndarray
     inverse: PchipInterpolator = field(repr=False)  # d as a function of X (X increasing)
 
 
-_TABLES: "weakref.WeakKeyDictionary[GripperModel, _OnsetTable]" = weakref.WeakKeyDictionary()
+_TABLES: "weakref.WeakKeyDictionary[GripperModel, dict[PhalanxRole, _OnsetTable]]" = weakref.WeakKeyDictionary()
 
 
-def model_onset(gripper: GripperModel, diameter: float) -> float:
-    """The model's first proximal touch on a rigid centred disk of ``diameter`` [m].
+def _role(owner: str, contact: PhalanxRole | str) -> PhalanxRole:
+    require_choice(owner, "contact", str(contact), tuple(r.value for r in ONSET_CONTACTS))
+    return PhalanxRole(str(contact))
 
-    The first of either finger (the first change the drive sees); exact to the solver's event
-    location (Newton on X between grid points).
+
+def _first_touch(result: Any, role: PhalanxRole) -> float | None:
+    touches = [e.x for e in result.events if e.contact == role and e.kind == "touch"]
+    return float(min(touches)) if touches else None
+
+
+def _distal_gap(gripper: GripperModel, disk: Disk, x: float) -> float:
+    """Smallest distal gap of either finger at slider position ``x`` on the branch from X = 0 [m]."""
+    result = gripper.sweep(np.linspace(0.0, x, _ONSET_GRID), disk)
+    cols = [c.index for c in result.contacts if c.role == PhalanxRole.DISTAL]
+    return float(np.min(result.gap[-1][:, cols]))
+
+
+def model_onset(gripper: GripperModel, diameter: float, contact: PhalanxRole | str = PhalanxRole.PROXIMAL, *,
+                contact_stiffness: float | None = None) -> float:
+    """The model's first touch of ``contact`` on a centred disk of ``diameter`` [m].
+
+    The first of either finger (the first change the drive sees).  On a rigid disk exact to the
+    solver's event location (Newton on X between grid points).  With ``contact_stiffness`` the
+    disk is compliant (eq 21 penalty law, :class:`sensgrip.mechanics.Disk`): the proximal phalanx
+    is pressed into it before the distal one arrives, so the distal touch (gap zero) comes earlier
+    than on the rigid disk - on the nylon design with 2.5e4 N/m by 5 um of X at 95 mm to 35 um at
+    88 mm (module notes (c)); it is located by Brent's method on the distal gap at the end of a
+    sweep from X = 0, bracketed by a coarse compliant sweep up to the rigid touch.  The proximal
+    touch is at zero penetration before any contact, so the stiffness does not move it.
+
+    Parameters
+    ----------
+    gripper : GripperModel
+    diameter : float
+        Disk diameter [m].
+    contact : PhalanxRole or str
+        ``"proximal"`` (the half-contact onset) or ``"distal"`` (the full-contact onset).
+    contact_stiffness : float, optional
+        The disk's contact stiffness against the model's hinges [N/m] (a measured stiffness on a
+        gripper whose hinges are ``s`` times the model's enters as ``k / s``: the proximal force,
+        hence the indentation, scales with the hinges); None for a rigid disk.
 
     Raises
     ------
     ObjectSizeError
-        The disk is outside the graspable range (from the model).
+        The disk's ``contact`` phalanx is not touched within the stroke (the disk is too small
+        for it, or too large to be gripped).
     """
+    owner = "model_onset"
+    role = _role(owner, contact)
+    if contact_stiffness is not None:
+        contact_stiffness = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
     stroke = gripper.design.slider.stroke
-    result = gripper.sweep(np.linspace(0.0, stroke, _ONSET_GRID), Disk(float(diameter)))
-    touches = [e.x for e in result.events if e.contact == "proximal" and e.kind == "touch"]
-    if not touches:
-        raise ObjectSizeError(f"model_onset: a {diameter / MM:.4g} mm disk is not touched by design "
-                              f"{gripper.design.name!r} within its stroke of {stroke / MM:.4g} mm")
-    return float(min(touches))
+    rigid = _first_touch(gripper.sweep(np.linspace(0.0, stroke, _ONSET_GRID), Disk(float(diameter))), role)
+    if rigid is None:
+        raise ObjectSizeError(f"{owner}: the {role.value} phalanx of design {gripper.design.name!r} does not touch a "
+                              f"{diameter / MM:.4g} mm disk within its stroke of {stroke / MM:.4g} mm")
+    if contact_stiffness is None or role == PhalanxRole.PROXIMAL:
+        return rigid
+    disk = Disk(float(diameter), stiffness=contact_stiffness)
+    coarse = gripper.sweep(np.linspace(0.0, rigid, _ONSET_GRID), disk)
+    cols = [c.index for c in coarse.contacts if c.role == PhalanxRole.DISTAL]
+    closed = np.flatnonzero(np.min(coarse.gap[:, :, cols], axis=(1, 2)) <= 0.0)
+    if closed.size == 0 or closed[0] == 0:
+        raise SolverError(f"{owner}: no distal touch of a {diameter / MM:.4g} mm disk of stiffness "
+                          f"{contact_stiffness:.3g} N/m before the rigid disk's at X = {rigid / MM:.4g} mm")
+    a, b = float(coarse.x[closed[0] - 1]), float(coarse.x[closed[0]])
+    return float(brentq(lambda x: _distal_gap(gripper, disk, x), a, b, xtol=ONSET_MATCH_TOL))
 
 
-def _onset_table(gripper: GripperModel) -> _OnsetTable:
-    table = _TABLES.get(gripper)
+def _reach_limit(gripper: GripperModel, role: PhalanxRole) -> float:
+    """Smallest centred disk whose ``role`` phalanx is touched within the stroke [m], by bisection."""
+    d_min, d_max = graspable_diameters(gripper)
+    if role == PhalanxRole.PROXIMAL:
+        return d_min  # the free gripper at the end of its stroke just touches it
+    lo, hi = d_min, d_max - _RANGE_INSET  # lo: not touched; hi: touched
+    for _ in range(_REACH_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if _first_touch(gripper.sweep(np.linspace(0.0, gripper.design.slider.stroke, _ONSET_GRID), Disk(mid)),
+                        role) is None:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def onset_range(gripper: GripperModel, contact: PhalanxRole | str = PhalanxRole.PROXIMAL) -> tuple[float, float]:
+    """Smallest and largest centred (rigid) disk whose ``contact`` onset the inverse reads [m].
+
+    The proximal onset: :func:`sensgrip.mechanics.graspable_diameters`.  The distal one: from the
+    disk whose distal phalanx is just touched at the end of the stroke (88 mm on the nylon design)
+    to the largest graspable disk.
+    """
+    d = _onset_table(gripper, _role("onset_range", contact)).diameters
+    return float(d[0]), float(d[-1])
+
+
+def _onset_table(gripper: GripperModel, role: PhalanxRole = PhalanxRole.PROXIMAL) -> _OnsetTable:
+    tables = _TABLES.setdefault(gripper, {})
+    table = tables.get(role)
     if table is None:
-        d_min, d_max = graspable_diameters(gripper)
-        d = np.linspace(d_min + _RANGE_INSET, d_max - _RANGE_INSET, ONSET_TABLE_POINTS)
-        x = np.array([model_onset(gripper, di) for di in d])
+        d_max = graspable_diameters(gripper)[1]
+        d = np.linspace(_reach_limit(gripper, role) + _RANGE_INSET, d_max - _RANGE_INSET, ONSET_TABLE_POINTS)
+        x = np.array([model_onset(gripper, di, role) for di in d])
         if not np.all(np.diff(x) < 0):
-            raise ObjectSizeError(f"design {gripper.design.name!r}: the model's proximal onset does not fall "
+            raise ObjectSizeError(f"design {gripper.design.name!r}: the model's {role.value} onset does not fall "
                                   "monotonically with the diameter; the onset cannot be inverted")
         table = _OnsetTable(readonly(d), readonly(x), PchipInterpolator(x[::-1], d[::-1]))
-        _TABLES[gripper] = table
+        tables[role] = table
     return table
 
 
 def diameter_from_model(onset_x: float | None, onset_sigma: float | None, gripper: GripperModel, *,
+                        contact: PhalanxRole | str = PhalanxRole.PROXIMAL, contact_stiffness: float | None = None,
                         model_sigma_x: float = X_ZERO_REPEATABILITY, max_iter: int = 8) -> DiameterEstimate:
-    """Diameter whose model proximal onset equals the detected one (module notes, (b)).
+    """Diameter whose model onset equals the detected one (module notes, (b), (c)).
 
     Parameters
     ----------
     onset_x : float or None
-        Detected first proximal onset on a clamping path [m] (slider position); None gives a
+        Detected first onset of ``contact`` on a clamping path [m] (slider position); None gives a
         :class:`DiameterEstimate` without a number.
     onset_sigma : float or None
         Its 1-sigma uncertainty [m].
     gripper : GripperModel
-        The nominal model (the hinge-stiffness scale does not matter: it does not move onsets).
+        The nominal model (the hinge-stiffness scale does not matter on a rigid disk: it does not
+        move onsets).
+    contact : PhalanxRole or str
+        ``"proximal"`` (half-contact onset, the default) or ``"distal"`` (full-contact onset).
+    contact_stiffness : float, optional
+        The disk's contact stiffness against the model's hinges [N/m] (:func:`model_onset`);
+        None for a rigid disk.  Moves only the distal onset.
     model_sigma_x : float
         1-sigma of what lies between the model's onset and the reading, in slider travel [m];
         added in quadrature to ``onset_sigma``.  Default: the run-to-run zero of the reading
@@ -859,45 +995,91 @@ def diameter_from_model(onset_x: float | None, onset_sigma: float | None, grippe
     Returns
     -------
     DiameterEstimate
+        Its ``contact`` names the onset it inverted.
 
     Raises
     ------
     ObjectSizeError
-        The onset lies outside the model's onsets over the graspable range (the object is too
-        small or too large for the gripper, or the onset is not a proximal one).
+        The onset lies outside the model's onsets of ``contact`` over the range it reads
+        (:func:`onset_range`: the object is too small or too large, or the onset is not of that contact).
     """
     owner = "diameter_from_model"
     if not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a sensgrip.mechanics.GripperModel, got {gripper!r}")
+    role = _role(owner, contact)
+    if contact_stiffness is not None:
+        contact_stiffness = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
     if onset_x is None:
-        return DiameterEstimate.not_detected("model")
+        return DiameterEstimate(None, None, "model", contact=role.value)
     x = require_finite(owner, "onset_x", onset_x, "m")
     sx = require_non_negative(owner, "onset_sigma", 0.0 if onset_sigma is None else onset_sigma, "m")
     sm = require_non_negative(owner, "model_sigma_x", model_sigma_x, "m")
     max_iter = require_integer(owner, "max_iter", max_iter, low=0)
-    table = _onset_table(gripper)
+    table = _onset_table(gripper, role)
     x_lo, x_hi = float(table.onsets[-1]), float(table.onsets[0])
     if not x_lo <= x <= x_hi:
-        d_min, d_max = graspable_diameters(gripper)
+        d_lo, d_hi = float(table.diameters[0]), float(table.diameters[-1])
         raise ObjectSizeError(
-            f"{owner}: onset_x = {x / MM:.4g} mm is outside the model's proximal onsets "
-            f"[{x_lo / MM:.4g}, {x_hi / MM:.4g}] mm of design {gripper.design.name!r}: the object is outside its "
-            f"graspable range ({d_min / MM:.1f} to {d_max / MM:.1f} mm for a centred disk)"
+            f"{owner}: onset_x = {x / MM:.4g} mm is outside the model's {role.value} onsets "
+            f"[{x_lo / MM:.4g}, {x_hi / MM:.4g}] mm of design {gripper.design.name!r}: the object is outside "
+            + ("its graspable range" if role == PhalanxRole.PROXIMAL else "the range of disks its distal phalanx reaches")
+            + f" ({d_lo / MM:.1f} to {d_hi / MM:.1f} mm for a centred disk)"
         )
     d0 = float(table.inverse(x))
     slope = float(table.inverse.derivative()(x))
+
+    def onset(d: float) -> float:
+        return model_onset(gripper, d, role, contact_stiffness=contact_stiffness)
+
     # secant refinement on exact solves: r(d) = onset(d) - x
     lo, hi = float(table.diameters[0]), float(table.diameters[-1])
-    r0 = model_onset(gripper, d0) - x
+    r0 = onset(d0) - x
     d1 = min(max(d0 - r0 * slope, lo), hi)
     for _ in range(max_iter):
         if abs(r0) <= ONSET_MATCH_TOL:
             break
-        r1 = model_onset(gripper, d1) - x
+        r1 = onset(d1) - x
         if r1 != r0 and d1 != d0:
             slope = (d1 - d0) / (r1 - r0)  # dd/dX from the last two exact solves
         d0, r0 = d1, r1
         d1 = min(max(d0 - r0 * slope, lo), hi)
     diameter = d0
     sigma = abs(slope) * math.hypot(sx, sm)
-    return DiameterEstimate(diameter, sigma, "model", sensitivity=slope, onset_x=x)
+    return DiameterEstimate(diameter, sigma, "model", sensitivity=slope, onset_x=x, contact=role.value)
+
+
+def combined_diameter(first: DiameterEstimate, second: DiameterEstimate, covariance: float = 0.0) -> DiameterEstimate:
+    """The inverse-variance (best linear unbiased) mean of two model diameters of one object (module notes (c)).
+
+    With variances ``v1``, ``v2`` and covariance ``c`` the weight of ``first`` is
+    ``(v2 - c) / (v1 + v2 - 2c)`` and the variance ``(v1 v2 - c^2) / (v1 + v2 - 2c)``: correlated
+    estimates (a reading zero both onsets carry) are not counted twice.
+
+    Parameters
+    ----------
+    first, second : DiameterEstimate
+        Model diameters with a number and a positive uncertainty [m] (the proximal and the distal onset's).
+    covariance : float
+        Covariance of their errors [m^2]; its correlation must lie strictly inside (-1, 1).
+
+    Returns
+    -------
+    DiameterEstimate
+        ``contact`` the two contacts joined by ``+``; no sensitivity or onset.
+    """
+    owner = "combined_diameter"
+    for name, e in (("first", first), ("second", second)):
+        if not isinstance(e, DiameterEstimate) or e.method != "model" or e.diameter is None or not e.uncertainty:
+            raise InputError(f"{owner}: {name} must be a model DiameterEstimate with a diameter and a positive "
+                             f"uncertainty, got {e!r}")
+    c = require_finite(owner, "covariance", covariance, "m^2")
+    v1, v2 = first.uncertainty ** 2, second.uncertainty ** 2
+    rho = c / math.sqrt(v1 * v2)
+    if not -1.0 < rho < 1.0:
+        raise InputError(f"{owner}: covariance = {c:.4g} m^2 is a correlation of {rho:.4g}; it must lie strictly "
+                         "inside (-1, 1)")
+    den = v1 + v2 - 2.0 * c
+    w = (v2 - c) / den
+    diameter = w * first.diameter + (1.0 - w) * second.diameter
+    sigma = math.sqrt(max((v1 * v2 - c * c) / den, 0.0))
+    return DiameterEstimate(diameter, sigma, "model", contact=f"{first.contact}+{second.contact}")
