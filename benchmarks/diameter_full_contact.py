@@ -21,11 +21,16 @@ twin, the rig calibrated as there (``calibrate_rig``), analysed by
     hinges are nominal; the proximal force, hence the indentation, scales with the hinges); the
     onset on X less the encoder's periodic error the full-contact pipeline identified.  Variants
     beside it switch one correction off at a time;
-(c) the inverse-variance combination of (a) and (b) with their correlation, the correlation from
-    the stated sigma's shared terms (the reading zero ``X_ZERO_REPEATABILITY`` and the relaxation
-    offset's sigma, which both onsets carry): what ``analyze`` now reports as the model diameter
-    (``AnalysisResult.diameter``; (a) and (b) are ``diameter_proximal`` / ``diameter_distal``), falling
-    back to (a) on a grasp without a full-contact onset.
+(c) the inverse-variance combination of (a) and (b) with their correlation
+    (:func:`sensgrip.estimation.size.combined_diameter`), the covariance from the stated sigma's
+    shared terms (the reading zero ``X_ZERO_REPEATABILITY`` in full and the relaxation offset's
+    sigma, which both onsets carry).
+
+``analyze`` reports (b) as the model diameter where the grasp locks (``AnalysisResult.diameter``;
+``diameter_proximal`` / ``diameter_distal`` keep (a) and (b)), falling back to (a) on a grasp
+without a full-contact onset: on seeds 0-19 and 20-39 (b) is at least as good as (c) in median,
+worst and share within 0.02 mm (the proximal estimate's sigma is ~2.7x (b)'s and its error is
+positively correlated with (b)'s, so the combination gives it a weight near zero, often negative).
 
 What analyze computes internally and does not return (the branch fit, the encoder fit at the lock)
 is caught here by wrapping ``fit_full_contact_branch`` as analyze calls it: benchmark
@@ -60,10 +65,15 @@ import estimation_figures as ef  # noqa: E402 - the same rig calibration and tru
 import sensgrip.estimation.analyze as analyze_module  # noqa: E402
 from sensgrip.backends.twin import TwinBackend  # noqa: E402
 from sensgrip.design.loader import load_design  # noqa: E402
-from sensgrip.errors import ObjectSizeError, SolverError  # noqa: E402
+from sensgrip.errors import InputError, ObjectSizeError, SolverError  # noqa: E402
 from sensgrip.estimation.analyze import analyze  # noqa: E402
 from sensgrip.estimation.pose import Path, Pose, label_paths  # noqa: E402
-from sensgrip.estimation.size import X_ZERO_REPEATABILITY, diameter_from_model, model_onset  # noqa: E402
+from sensgrip.estimation.size import (  # noqa: E402
+    X_ZERO_REPEATABILITY,
+    combined_diameter,
+    diameter_from_model,
+    model_onset,
+)
 from sensgrip.experiments import Grasp, run  # noqa: E402
 from sensgrip.mechanics import GripperModel  # noqa: E402
 from sensgrip.twin import Imperfections  # noqa: E402
@@ -149,9 +159,18 @@ def one_seed(seed: int) -> list[dict[str, Any]]:
         row["b_w015"] = inv(full.x - per - imp.creep_blocked_fraction * s, 0.0, k_use)
         row["b_rigid"] = inv(x_b)
         row["b_k_true"] = inv(x_b, 0.0, k_true)
-        dist, comb = res.diameter_distal, res.diameter
+        dist = res.diameter_distal
         row["b"] = None if dist is None else (dist.diameter, dist.uncertainty, dist.sensitivity)
-        row["c"] = None if comb is None or comb.contact != "proximal+distal" else (comb.diameter, comb.uncertainty)
+        if dist is not None and res.relaxation_at_onset is not None:
+            # (c): shared by both onsets, the reading's zero in full and the relaxation offset (one fit at two
+            # moments of one pass: taken as fully correlated)
+            cov = prox.sensitivity * dist.sensitivity * (X_ZERO_REPEATABILITY ** 2
+                                                         + res.relaxation_at_onset[1] * w * s_sigma)
+            try:
+                comb = combined_diameter(prox, dist, cov)
+                row["c"] = (comb.diameter, comb.uncertainty)
+            except InputError:
+                row["c"] = None
         # the error split: the inverse at the true touch on true X with the twin's own creep and disk
         row["b_true_touch"] = inv(x_true - row["creep_true"], 0.0, k_true)
     analyze_module.fit_full_contact_branch = _FIT
@@ -191,8 +210,8 @@ def report(rows: list[dict[str, Any]], seeds: range) -> list[str]:
                       ("b_k_true", "  (b) with the twin's disk stiffness / hinge factor (truth)")):
         line(name, [(r[key][0] - r["eff"], None) for r in both if r.get(key) is not None], n)
     comb = [(r["c"][0] - r["eff"], r["c"][1]) for r in both if r.get("c") is not None]
-    line("(c) inverse-variance combination of (a) and (b) (analyze's)", comb, n)
-    line("analyze's model diameter: (c), else (a) (no full contact), every log",
+    line("(c) inverse-variance combination of (a) and (b)", comb, n)
+    line("analyze's model diameter: (b), else (a) (no full contact), every log",
          [(r["final"][0] - r["eff"], r["final"][1]) for r in rows], n)
     for lo, hi in ((88.0, 89.0), (90.0, 94.0), (95.0, 95.0)):
         sub = [r for r in both if lo <= r["disk"] <= hi]

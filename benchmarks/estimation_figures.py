@@ -57,9 +57,9 @@ Figures (targets from issue 7; thesis figures beside them)
   that reports its own wall time and peak RSS (``resource.getrusage``); three runs, and one of
   :func:`~sensgrip.estimation.analyze.analyze_arrays` on the caller's writeable arrays (which
   the result copies) beside them.
-* diameter: by the model inverse (nylon design: the proximal onset combined with the full-contact
-  onset where the grasp locks, :func:`sensgrip.estimation.analyze.analyze`; the proximal onset
-  alone beside it, the former method) and by a regression fitted on 90-94 mm disks of
+* diameter: by the model inverse (nylon design: the full-contact onset where the grasp locks, else
+  the proximal onset, :func:`sensgrip.estimation.analyze.analyze`; the proximal onset alone beside
+  it, the former method) and by a regression fitted on 90-94 mm disks of
   the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
   against ``effective_diameter_m``, as the thesis's line and on the model's curve
   (``basis="model"``, :mod:`sensgrip.estimation.size`); what each error is made of:
@@ -687,9 +687,9 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
             if "forces" in e:
                 both_locked += _score_forces(e["forces"], f_err, f_cover, by_phalanx, f_err_right)
     entries = [e for s in per_seed for e in s["diameter"].values() if e["model"] is not None]
-    n_both = sum(1 for e in entries if e.get("model_label") == "model:proximal+distal")
-    row(f"diameter by the model, 90-94 mm (proximal and full-contact onsets combined where the grasp locks: "
-        f"{n_both} of {len(entries)} logs; the proximal onset alone elsewhere)", "0.13 mm (III.E, regression)",
+    n_both = sum(1 for e in entries if e.get("model_label") == "model:distal")
+    row(f"diameter by the model, 90-94 mm (the full-contact onset where the grasp locks: {n_both} of {len(entries)} "
+        f"logs; the proximal onset elsewhere)", "0.13 mm (III.E, regression)",
         _mw(err_model_cal, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
     row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
@@ -700,8 +700,8 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
                 if d in disks and e.get("model_proximal") is not None]
         row(f"  the same by the proximal onset alone (the former method), {name}", "-",
             _mw(prox, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm", bool(prox) and max(prox) <= t["diameter"])
-    locked = [abs(e["model"] - e["effective"]) for e in entries if e.get("model_label") == "model:proximal+distal"]
-    row(f"  the model diameter on the {len(locked)} logs that lock (both onsets combined), every disk", "-",
+    locked = [abs(e["model"] - e["effective"]) for e in entries if e.get("model_label") == "model:distal"]
+    row(f"  the model diameter on the {len(locked)} logs that lock (the full-contact onset), every disk", "-",
         _mw(locked, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm", bool(locked) and max(locked) <= t["diameter"])
     plain = [abs(e["model_plain"] - e["effective"]) for s in per_seed for e in s["diameter"].values()
              if e.get("model_plain") is not None]

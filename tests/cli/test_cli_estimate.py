@@ -48,9 +48,9 @@ def test_analyze_json_contract(logs, capsys):
         assert o["pose"] in {"half_contact", "full_contact"} and o["path"] in {"clamping", "releasing"}
         assert {"x_act_m", "t_s", "uncertainty_m"} <= set(o)
     assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)  # SI metres
-    # the model's inverse and the onset(s) it read: the proximal one, combined with the full-contact one when
-    # the grasp locks (estimation.analyze, step 5)
-    assert data["object_diameter_method"] in {"model:proximal", "model:proximal+distal"}
+    # the model's inverse and the onset it read: the full-contact one when the grasp locks, else the proximal
+    # one (estimation.analyze, step 5)
+    assert data["object_diameter_method"] in {"model:proximal", "model:distal"}
     assert set(data["contact_forces_n"]) >= {"proximal", "distal"}
     assert set(data["drive_stiffness_n_per_m"]) == {"no_contact", "half_contact", "full_contact"}
     # the model's diameter removed the hinges' relaxation fitted to the free path: stated in SI with its sigma

@@ -149,21 +149,22 @@ def calibration(calibration_log):
     return calibrate_log(calibration_log)
 
 
-def test_analyze_combines_the_full_contact_onset_when_the_grasp_reaches_it(calibration, twin_backend,
-                                                                            gripper) -> None:
-    """A 94 mm grasp locks on the twin: the model diameter combines the proximal and the full-contact
-    onsets, both kept beside it; the combination's sigma is below either's (it is a BLUE of two
-    estimates whose correlation is below 1) and the estimate is within 3 of its sigmas of the twin's
-    effective diameter (the benchmark's coverage is 100 % at 2 sigma over 160 logs)."""
+def test_analyze_reads_the_full_contact_onset_when_the_grasp_locks(calibration, twin_backend, gripper) -> None:
+    """A 94 mm grasp locks on the twin: the model diameter is the full-contact onset's, the proximal one
+    kept beside it; its sigma is below the proximal one's (half the dd/dX, the same reading zero) and
+    the estimate is within 3 of its sigmas of the twin's effective diameter (the benchmark's coverage
+    is 100 % at 2 sigma over 160 logs)."""
     log = run(Grasp(diameter=94.0 * MM, periods=1.5), twin_backend, seed=3)
     res = analyze(log, calibration, design=gripper)
-    d, p, q = res.diameter, res.diameter_proximal, res.diameter_distal
-    assert d.label == "model:proximal+distal"
-    assert p.contact == "proximal" and q.contact == "distal"
-    assert d.uncertainty < min(p.uncertainty, q.uncertainty)
+    d, p = res.diameter, res.diameter_proximal
+    assert d is res.diameter_distal and d.label == "model:distal"
+    assert p.contact == "proximal"
+    assert d.uncertainty < p.uncertainty
     eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
     assert abs(d.diameter - eff) < 3 * d.uncertainty
     assert not any("proximal onset alone" in n for n in res.notes)
+    # the contact forces were computed at the diameter reported
+    assert res.contact_forces is not None
 
 
 def test_analyze_falls_back_to_the_proximal_onset_without_full_contact(calibration, twin_backend, gripper) -> None:

@@ -19,18 +19,18 @@ one window at a time:
    path (:func:`~sensgrip.estimation.relaxation.fit_free_relaxation`): the model knows the
    unrelaxed gripper, and on the twin the offset reaches 0.1 mm at the onset (0.2 mm of
    diameter).  When the clamping pass locks (a full-contact onset), the model's inverse at that
-   onset (:func:`~sensgrip.estimation.size.diameter_from_model`, ``contact="distal"``: half the
-   proximal onset's dd/dX, a fraction of its relaxation and placement error) is combined with the
-   proximal one by their inverse-variance mean with their covariance
-   (:func:`~sensgrip.estimation.size.combined_diameter`; ``diameter_proximal`` and
-   ``diameter_distal`` keep both).  That onset is read on X less the encoder's periodic error and
+   onset serves instead (:func:`~sensgrip.estimation.size.diameter_from_model`,
+   ``contact="distal"``: half the proximal onset's dd/dX, a fraction of its relaxation and
+   placement error; ``diameter_proximal`` keeps the proximal one, ``diameter_distal`` this one;
+   their inverse-variance combination was measured and adds nothing,
+   ``benchmarks/diameter_full_contact.py``).  That onset is read on X less the encoder's periodic error and
    less ``w s``, the free path's relaxation offset at the onset times the weight ``w`` the
    full-contact branch measures, on a disk of the stiffness that branch measures (the proximal
    phalanx's indentation moves the distal touch by 5-30 um); its sigma holds the onset's, the
    relaxation offset's and weight's, the periodic error removal's, the stiffness's and the reading's
    zero (:data:`~sensgrip.estimation.size.X_ZERO_REPEATABILITY`).  The branch fit reads the
    diameter, so the chain runs the contact forces at the proximal diameter for those readings and
-   again at the combined one.  A grasp without a lock, or whose branch gives no stiffness, keeps
+   again at the full-contact one.  A grasp without a lock, or whose branch gives no stiffness, keeps
    the proximal onset and says so in the notes.  (The streaming monitor,
    :mod:`sensgrip.online.monitor`, stays on the proximal onset.)  The regression path does not
    remove the relaxation: its calibration disks carried the same relaxation when it was fitted, as
@@ -94,7 +94,6 @@ from sensgrip.estimation.size import (
     X_ZERO_REPEATABILITY,
     DiameterEstimate,
     SizeModel,
-    combined_diameter,
     diameter_from_model,
     model_onset,
     diameter_from_regression,
@@ -342,12 +341,12 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         else:
             first_notes: list[str] = []
             contact_forces, readings = forces(diameter, first_notes)
-            distal, combined = _full_contact_diameter(proximal, full, readings, drift, at_onset, i, gripper, notes)
-            if combined is None:
+            distal = _full_contact_diameter(full, readings, drift, at_onset, i, gripper, notes)
+            if distal is None:
                 notes.extend(first_notes)
             else:
                 # the contact forces at the diameter reported (the lock's fits read it)
-                diameter = combined
+                diameter = distal
                 contact_forces = forces(diameter, notes)[0]
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
@@ -358,22 +357,21 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                           diameter_proximal=proximal, diameter_distal=distal)
 
 
-def _full_contact_diameter(proximal: DiameterEstimate, full: ContactOnset | None, readings: _LockReadings,
+def _full_contact_diameter(full: ContactOnset | None, readings: _LockReadings,
                            drift: tuple[np.ndarray, np.ndarray] | None, at_onset: tuple[float, float] | None,
-                           current: np.ndarray, gripper: GripperModel, notes: list[str]
-                           ) -> tuple[DiameterEstimate | None, DiameterEstimate | None]:
-    """The model's diameter at the clamping full-contact onset and its combination with the proximal one
-    (step 5 of the module notes), or ``(None, None)`` and a note why the proximal onset alone serves."""
+                           current: np.ndarray, gripper: GripperModel, notes: list[str]) -> DiameterEstimate | None:
+    """The model's diameter at the clamping full-contact onset (step 5 of the module notes), or None
+    and a note why the proximal onset alone serves."""
     fallback = "the model's diameter reads the proximal onset alone"
     if full is None:
         notes.append(f"no clamping full-contact onset detected: {fallback}")
-        return None, None
+        return None
     branch = readings.branch
     if drift is None or at_onset is None or branch is None:
         why = ("no relaxation fit of the free path" if drift is None or at_onset is None
                else "the full-contact branch gave no disk stiffness and relaxation weight")
         notes.append(f"{why}: {fallback}")
-        return None, None
+        return None
     k = full.index
     s, s_sigma = float(drift[0][k]), float(drift[1][k])
     w, w_sigma = branch.drift_weight, branch.drift_weight_sigma
@@ -399,17 +397,8 @@ def _full_contact_diameter(proximal: DiameterEstimate, full: ContactOnset | None
                                      contact_stiffness=k_disk)
     except (ObjectSizeError, SolverError) as exc:
         notes.append(f"no diameter from the full-contact onset ({exc}): {fallback}")
-        return None, None
-    # shared by both onsets: the reading's zero in full, and the relaxation offset (the free path's fit
-    # at two moments of one pass: taken as fully correlated)
-    g_p, g_d = proximal.sensitivity, distal.sensitivity
-    cov = g_p * g_d * (X_ZERO_REPEATABILITY ** 2 + at_onset[1] * w * s_sigma)
-    try:
-        combined = combined_diameter(proximal, distal, cov)
-    except InputError as exc:
-        notes.append(f"the proximal and full-contact diameters do not combine ({exc}): the full-contact one serves")
-        return distal, distal
-    return distal, combined
+        return None
+    return distal
 
 
 def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,

@@ -103,10 +103,18 @@ What neither method removes (measured, ``benchmarks/diameter_errors.py``, defaul
     touch on the compliant disk (Brent on the distal gap).  Its range starts at the disk the distal
     phalanx reaches at the end of the stroke (:func:`onset_range`: 87.9 mm on nylon), and on the
     twin the thesis's 1.4 A peak current reaches the lock only from 91-92 mm up.
-    :func:`combined_diameter` joins the proximal and the distal estimates by their inverse-variance
-    mean with their covariance (both carry the reading's zero, and the same relaxation fit);
-    :func:`sensgrip.estimation.analyze.analyze` reports that combination when the grasp locks.
-    Figures: ``python benchmarks/diameter_full_contact.py`` (module notes there).
+    :func:`sensgrip.estimation.analyze.analyze` reports it when the grasp locks (the proximal
+    onset otherwise).  :func:`combined_diameter` joins two estimates by their inverse-variance
+    mean with their covariance; for the proximal and the distal ones (both carry the reading's zero
+    and the same relaxation fit) it was measured and adds nothing: the proximal sigma is ~2.7x the
+    distal one's and its error positively correlated with it, so its weight is near zero.
+    Figures (``python benchmarks/diameter_full_contact.py``, default twin, 88-95 mm, the 80 of 160
+    logs per 20 seeds that lock, all 92-95 mm; seeds 0-19 / 20-39): the distal onset 0.0076
+    (worst 0.026) / 0.0064 (0.034) mm, 100 % within 2 sigma, 98 / 96 % within 0.02 mm; the proximal
+    onset on the same logs 0.032 (0.124) / 0.032 (0.116) mm; combined 0.0079 (0.026) / 0.0069 (0.038)
+    mm.  What is left of the distal onset's error (seeds 0-19, um of diameter, median (worst)):
+    the placement and the model 7.3 (26), the onset 2.9 (14), the relaxation term 2.6 (8), the
+    reading 1.0 (7), the disk stiffness 0.2 (1.5).
 
 Which onset, which finger
     Both methods take the *first* proximal touch on the clamping path: the first finger to touch
