@@ -687,9 +687,8 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
             if "forces" in e:
                 both_locked += _score_forces(e["forces"], f_err, f_cover, by_phalanx, f_err_right)
     entries = [e for s in per_seed for e in s["diameter"].values() if e["model"] is not None]
-    n_both = sum(1 for e in entries if e.get("model_label") == "model:distal")
-    row(f"diameter by the model, 90-94 mm (the full-contact onset where the grasp locks: {n_both} of {len(entries)} "
-        f"logs; the proximal onset elsewhere)", "0.13 mm (III.E, regression)",
+    row("diameter by the model, 90-94 mm (the full-contact onset where the grasp locks, the proximal onset "
+        "elsewhere)", "0.13 mm (III.E, regression)",
         _mw(err_model_cal, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
     row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
@@ -701,7 +700,8 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         row(f"  the same by the proximal onset alone (the former method), {name}", "-",
             _mw(prox, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm", bool(prox) and max(prox) <= t["diameter"])
     locked = [abs(e["model"] - e["effective"]) for e in entries if e.get("model_label") == "model:distal"]
-    row(f"  the model diameter on the {len(locked)} logs that lock (the full-contact onset), every disk", "-",
+    row(f"  the model diameter on the {len(locked)} of {len(entries)} logs that lock (the full-contact onset), "
+        "every disk", "-",
         _mw(locked, ".3f", 1 / MM) + " mm", f"<= {t['diameter'] / MM:.2f} mm", bool(locked) and max(locked) <= t["diameter"])
     plain = [abs(e["model_plain"] - e["effective"]) for s in per_seed for e in s["diameter"].values()
              if e.get("model_plain") is not None]

@@ -47,6 +47,7 @@ Nothing is guessed: a grasp with no detected onset has no diameter and no contac
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -95,8 +96,8 @@ from sensgrip.estimation.size import (
     DiameterEstimate,
     SizeModel,
     diameter_from_model,
-    model_onset,
     diameter_from_regression,
+    model_onset,
     regression_touches,
 )
 from sensgrip.estimation.stiffness import BranchDirection
@@ -386,19 +387,19 @@ def _full_contact_diameter(full: ContactOnset | None, readings: _LockReadings,
     # the model's hinges are nominal: the disk's stiffness measured at the hinge factor s enters as k / s
     k_disk = branch.stiffness / readings.stiffness_scale
     k_disk_sigma = branch.stiffness_sigma / readings.stiffness_scale
+    sx = float(np.sqrt(full.uncertainty ** 2 + (w * s_sigma) ** 2 + (w_sigma * s) ** 2 + s_enc ** 2))
     try:
-        rigid_sx = float(np.sqrt(full.uncertainty ** 2 + (w * s_sigma) ** 2 + (w_sigma * s) ** 2 + s_enc ** 2))
-        first = diameter_from_model(x, rigid_sx, gripper, contact=PhalanxRole.DISTAL, contact_stiffness=k_disk)
-        # the indentation's share: the onset's answer to k, linearised in ln k
-        up = model_onset(gripper, first.diameter, PhalanxRole.DISTAL, contact_stiffness=k_disk * INDENTATION_STEP)
-        down = model_onset(gripper, first.diameter, PhalanxRole.DISTAL, contact_stiffness=k_disk / INDENTATION_STEP)
-        s_k = abs(up - down) / (2.0 * math.log(INDENTATION_STEP)) * (k_disk_sigma / k_disk)
-        distal = diameter_from_model(x, float(np.hypot(rigid_sx, s_k)), gripper, contact=PhalanxRole.DISTAL,
-                                     contact_stiffness=k_disk)
+        distal = diameter_from_model(x, sx, gripper, contact=PhalanxRole.DISTAL, contact_stiffness=k_disk)
+        # the indentation's share: the onset's answer to k at that diameter, linearised in ln k
+        up, down = (model_onset(gripper, distal.diameter, PhalanxRole.DISTAL, contact_stiffness=k_disk * f)
+                    for f in (INDENTATION_STEP, 1.0 / INDENTATION_STEP))
     except (ObjectSizeError, SolverError) as exc:
         notes.append(f"no diameter from the full-contact onset ({exc}): {fallback}")
         return None
-    return distal
+    s_k = abs(up - down) / (2.0 * math.log(INDENTATION_STEP)) * (k_disk_sigma / k_disk)
+    # diameter_from_model's sigma is |dd/dX| hypot(sx, X_ZERO_REPEATABILITY): the stiffness's term added
+    sigma = abs(distal.sensitivity) * math.sqrt(sx ** 2 + s_k ** 2 + X_ZERO_REPEATABILITY ** 2)
+    return dataclasses.replace(distal, uncertainty=sigma)
 
 
 def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
@@ -467,7 +468,8 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
 class _LockReadings:
     """What the full-contact pipeline of :func:`_contact_forces` measured besides the forces: the
     encoder's periodic error fitted before the lock, and the full-contact branch's fit with the hinge
-    factor it was fitted at (the full-contact diameter reads them)."""
+    factor it was fitted at (the full-contact diameter reads them); ``branch`` None when the branch
+    gave no fit or a later step of the lock refused it (a note says why)."""
 
     encoder: EncoderErrorFit | None = None
     branch: BranchFit | None = None
