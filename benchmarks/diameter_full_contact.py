@@ -187,14 +187,16 @@ def _mw(values: list[float]) -> str:
 def report(rows: list[dict[str, Any]], seeds: range) -> list[str]:
     out = [f"# the model's diameter at the full-contact onset (issue 7 §4(b)); seeds {seeds.start}-{seeds.stop - 1}, "
            f"disks {', '.join(f'{d:.0f}' for d in DISKS_MM)} mm, default twin\n",
-           "| estimate | logs | \\|d - d_eff\\| median (worst) | within 2 sigma | <= 0.02 mm |", "|---|---|---|---|---|"]
+           "| estimate | logs | \\|d - d_eff\\| median (worst) | mean d - d_eff | within 2 sigma | <= 0.02 mm |",
+           "|---|---|---|---|---|---|"]
 
     def line(name: str, pairs: list[tuple[float, float | None]], n: int) -> None:
         errs = [e for e, _ in pairs]
         cover = [abs(e) <= 2 * s for e, s in pairs if s is not None]
-        out.append(f"| {name} | {len(pairs)} of {n} | {_mw(errs)} | "
+        out.append(f"| {name} | {len(pairs)} of {n} | {_mw(errs)} | {statistics.mean(errs) / UM:+.1f} um | "
                    f"{f'{statistics.mean(cover):.0%}' if cover else '-'} | "
-                   f"{statistics.mean([abs(e) <= TARGET for e in errs]):.0%} |" if errs else f"| {name} | 0 of {n} | - | - | - |")
+                   f"{statistics.mean([abs(e) <= TARGET for e in errs]):.0%} |" if errs
+                   else f"| {name} | 0 of {n} | - | - | - | - |")
 
     n = len(rows)
     both = [r for r in rows if r.get("b") is not None]

@@ -176,3 +176,19 @@ def test_analyze_falls_back_to_the_proximal_onset_without_full_contact(calibrati
     assert res.diameter_distal is None
     assert any(n == "no clamping full-contact onset detected: the model's diameter reads the proximal onset alone"
                for n in res.notes)
+
+
+def test_analyze_falls_back_when_the_branch_gives_no_stiffness(monkeypatch, calibration, twin_backend,
+                                                               gripper) -> None:
+    """A grasp that locks but whose full-contact branch gives no fit (too little indentation to tell from
+    the noise) has no disk stiffness and relaxation weight to read the lock with: the proximal onset,
+    and the note says why."""
+    import sensgrip.estimation.analyze as analyze_module
+
+    monkeypatch.setattr(analyze_module, "fit_full_contact_branch", lambda *args, **kwargs: None)
+    log = run(Grasp(diameter=94.0 * MM, periods=1.5), twin_backend, seed=3)
+    res = analyze(log, calibration, design=gripper)
+    assert res.diameter is res.diameter_proximal and res.diameter.label == "model:proximal"
+    assert res.diameter_distal is None
+    assert ("the full-contact branch gave no disk stiffness and relaxation weight: the model's diameter reads the "
+            "proximal onset alone") in res.notes
