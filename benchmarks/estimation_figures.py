@@ -180,14 +180,17 @@ REPEAT_RUNS = 6
 def calibrate_rig(kind: str, backend: TwinBackend, seed: int, run_term: str = "measured") -> ForceCalibration:
     """The rig's calibration (Experiment 1) with the stage's moving mass and damping from a chirp of
     the same rig, as ``sensgrip calibrate --frf`` makes it, the encoder's periods from a 92 mm grasp
-    of the same rig (``--encoder-periods-from``; the force figures are scored on 90 and 94 mm) and,
+    of the same rig (``--encoder-periods-from``, which also measures the current reading's per-sample noise;
+the force figures are scored on 90 and 94 mm) and,
     with ``run_term="measured"``, the band's run term measured from :data:`REPEAT_RUNS` runs of a 92 mm
     grasp of the same rig (``--repeatability-from``; ``"thesis"``: the III.A default)."""
     cal_log = run(Calibration(), backend, seed=seed)
     first = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], fit_offset=FIT_OFFSET)
-    periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed), first)
+    grasp = run(Grasp(diameter=92.0 * MM, periods=PERIODS), backend, seed=seed)
+    periods = encoder_periods_from_log(grasp, first)
+    # the current reading's per-sample noise measured on the same grasp (the rows are step averages)
     cal = calibrate_log(cal_log, current_rel_uncertainty=REL_UNCERTAINTY[kind], encoder_periods=periods,
-                        fit_offset=FIT_OFFSET)
+                        fit_offset=FIT_OFFSET, noise_from=grasp)
     cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
     if run_term == "thesis":
         return cal

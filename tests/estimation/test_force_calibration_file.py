@@ -228,3 +228,90 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_
                  "--encoder-periods-from", str(tmp_path / "cal.npz")]) == 0
     assert read_calibration(tmp_path / "d.toml").gain_error.encoder_periods == ()
     assert "no periodic reading error found" in capsys.readouterr().err
+
+
+def _raw_step_log(noise_a: float, seed: int = 0, n_per_step: int = 400) -> Log:
+    """Raw samples of a current-step sequence (0.1 to 1.4 A, each step held n_per_step samples at 1 kHz)
+    read with white noise of noise_a, quantised to the shunt ADC's 61 uA, with a first-order settling at
+    each step (a 3-sample time constant: the drive's current loop)."""
+    rng = np.random.default_rng(seed)
+    levels = np.repeat([0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4], n_per_step)
+    current = np.empty(levels.size)
+    current[0] = levels[0]
+    for k in range(1, levels.size):
+        current[k] = current[k - 1] + (levels[k] - current[k - 1]) / 3.0
+    reading = np.round((current + rng.normal(0.0, noise_a, current.size)) / 61e-6) * 61e-6
+    t = np.arange(levels.size) * 1e-3
+    return Log(t, {"i_vcm_a": reading, "x_act_m": np.zeros(levels.size), "load_mass_kg": np.zeros(levels.size)})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_current_noise_measured_on_a_raw_step_log(seed):
+    """The reading's per-sample noise from the second differences of a raw step log, within 8 %: the median's
+    relative standard error on 3200 samples is ~2 % (1.1 / sqrt(n)), the 61 uA quantisation adds (61 / sqrt(12))^2
+    uA^2, 1.2 % of 0.5 mA's variance, and the steps' settling edges are 3 % of the samples."""
+    from sensgrip.estimation.calibration_file import current_noise_from_log
+
+    sigma, n = current_noise_from_log(_raw_step_log(0.5e-3, seed), "i_vcm_a")
+    assert n == 3198
+    assert sigma == pytest.approx(0.5e-3, rel=0.08)
+    # a settled commanded current (no sensor noise) measures 0 up to the step edges' few samples
+    quiet, _ = current_noise_from_log(_raw_step_log(0.0, seed), "i_vcm_a")
+    assert quiet < 1e-6
+
+
+def test_current_noise_refuses_step_averages_and_short_logs():
+    from sensgrip.estimation.calibration_file import current_noise_from_log
+
+    rows, _ = _synthetic_experiment1()
+    with pytest.raises(InputError, match="fewer than the 1002"):
+        current_noise_from_log(rows, "i_vcm_a")
+    marked = Log(rows.time, dict(rows.channels), {}, {"rows": "one settled row per step"})
+    with pytest.raises(InputError, match="step averages"):
+        current_noise_from_log(marked, "i_vcm_a")
+
+
+def test_calibrate_log_records_the_current_noise_and_the_band_widens_by_it():
+    """calibrate_log measures the noise on noise_from; the band's variance grows by (K_f(X) sigma_I)^2 per sample,
+    and nothing else moves (the force, the other terms)."""
+    from sensgrip.devices.vcm import force_constant
+
+    rows, _ = _synthetic_experiment1()
+    bare = calibrate_log(rows)
+    assert bare.current_noise_std == 0.0 and bare.current_noise_source.startswith("not measured")
+    cal = calibrate_log(rows, noise_from=_raw_step_log(0.5e-3))
+    assert cal.current_noise_std == pytest.approx(0.5e-3, rel=0.08)  # as the test above
+    assert "noise_from" in cal.current_noise_source
+    commanded = Log(rows.time, {"i_cmd_a": rows.channel("i_vcm_a"), "x_act_m": rows.channel("x_act_m"),
+                                "load_mass_kg": rows.channel("load_mass_kg")})
+    assert calibrate_log(commanded, noise_from=_raw_step_log(0.5e-3)).current_noise_std == 0.0
+    i = np.linspace(0.1, 1.4, 30)
+    x = np.linspace(0.0, 6e-3, 30)
+    with_noise = estimate_force_with_uncertainty(cal, i, x)
+    without = estimate_force_with_uncertainty(dataclasses.replace(cal, current_noise_std=0.0), i, x)
+    np.testing.assert_array_equal(with_noise.force, without.force)
+    p = cal.params
+    added = (force_constant(x, p.a, p.b, p.c) * cal.current_noise_std) ** 2  # eq 19's dF/dI = K_f(X)
+    # 1e-12 relative: the same sum in another order
+    np.testing.assert_allclose(with_noise.sigma ** 2 - without.sigma ** 2, added, rtol=1e-9, atol=1e-12 * float(added.max()))
+    # ~2.5 mN at 0.5 mA through c ~ 4.96 N/A
+    assert float(np.sqrt(added.max())) == pytest.approx(0.5e-3 * p.c, rel=0.1)
+
+
+def test_calibration_file_keeps_the_current_noise_and_older_files_read_not_measured(tmp_path):
+    rows, _ = _synthetic_experiment1()
+    cal = calibrate_log(rows, noise_from=_raw_step_log(0.5e-3))
+    path = tmp_path / "stage.toml"
+    write_calibration(path, cal)
+    back = read_calibration(path)
+    assert back.current_noise_std == cal.current_noise_std  # repr() round-trips
+    assert back.current_noise_source == cal.current_noise_source
+    text = format_calibration(cal)
+    old = "\n".join(line for line in text.splitlines() if not line.startswith(("current_noise_std_a", "current_noise_origin")))
+    assert old != text
+    legacy = parse_calibration(old)
+    assert legacy.current_noise_std == 0.0 and legacy.current_noise_source.startswith("not measured")
+    with pytest.raises(CalibrationFileError, match="current_noise_std_a must be a finite number >= 0"):
+        parse_calibration(text.replace(f"current_noise_std_a = {cal.current_noise_std!r}", "current_noise_std_a = -1.0"))
+    with pytest.raises(InputError, match=r"current_noise_std must be a non-negative finite number \[A\], got -0.001"):
+        dataclasses.replace(cal, current_noise_std=-1e-3)

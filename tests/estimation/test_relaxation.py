@@ -202,7 +202,7 @@ def test_force_error_modes_contract(calibration_log):
 
     from sensgrip.estimation.force import StageDynamics, calibration_design_matrix, force_error_modes
 
-    cal = calibrate_log(calibration_log)
+    cal = calibrate_log(calibration_log, gain_model="constant")  # eq 20: its columns are the design matrix's
     i = np.linspace(0.1, 1.2, 50)
     x = np.linspace(0.0, 6e-3, 50)
     d, s = force_error_modes(cal, i, x)
@@ -221,3 +221,47 @@ def test_force_error_modes_contract(calibration_log):
     assert np.diag(s2)[-2:] == pytest.approx([(0.1 * 0.17) ** 2, (0.1 * 0.6) ** 2], rel=1e-12)
     # without the motion the dynamics add nothing (the caller did not give what they act on)
     assert force_error_modes(cal_dyn, i, x)[0].shape == (50, p + 1)
+
+
+def test_force_error_modes_reproduce_the_kriging_prediction_covariance(calibration_log):
+    """With a kriging calibration the modes hold its gain error's shared part: D S D^T is the universal-kriging
+    prediction covariance between two samples (brute force from the rows' Sigma), and on the diagonal the fit's
+    own predict_variance less its per-sample terms (sigma^2 + (sigma_I I)^2), plus the run term."""
+    from sensgrip.devices.vcm import force_constant
+    from sensgrip.estimation.force import calibration_design_matrix, force_error_modes
+    from sensgrip.estimation.gain_error import _kernel
+
+    cal = calibrate_log(calibration_log)
+    g = cal.gain_error
+    # both sign classes (no row below 0 A: the prior there), the calibrated range and beyond it
+    i = np.linspace(-0.3, 1.6, 24)
+    x = np.linspace(-1e-3, 7e-3, 24)
+    d, s = force_error_modes(cal, i, x)
+    cov = d @ s @ d.T - cal.run_repeatability_std ** 2
+    _, var = g.predict_variance(i, x)
+    per_sample = g.white_std ** 2 + (g.current_noise * i) ** 2
+    # 1e-6 of the largest prior (rho s)^2: the nodes l / 2 apart reproduce the kernel to about that
+    # (GAIN_MODE_NODES_PER_LENGTH; where the rows make the posterior small the error is not smaller; measured
+    # 4e-8, i.e. (10 uN)^2)
+    prior = (g.rho * force_constant(x, *g.theta[:3]) * i) ** 2
+    np.testing.assert_allclose(np.diag(cov), var - per_sample, rtol=1e-9, atol=1e-6 * float(prior.max()))
+    # brute force: the predictor's weights on the rows, lambda, and cov(lambda^T F - y*, lambda'^T F - y')
+    a_rows = calibration_design_matrix(g.current, g.position, g.x0, g.fit_offset)
+    s_rows = force_constant(g.position, *g.theta[:3]) * g.current
+    sigma = g.row_covariance(s_rows)
+    sig_inv = np.linalg.inv(sigma)
+    c_known = np.linalg.inv(a_rows.T @ sig_inv @ a_rows)
+    a_s = calibration_design_matrix(i, x, g.x0, g.fit_offset)
+    s_s = force_constant(x, *g.theta[:3]) * i
+    c = g.rho ** 2 * s_rows[:, None] * _kernel(i, g.current, g.length_scale).T * s_s[None, :]
+    lam = (a_s @ c_known @ a_rows.T @ sig_inv).T + (np.eye(s_rows.size) - sig_inv @ a_rows @ c_known @ a_rows.T) @ sig_inv @ c
+    ref = lam.T @ sigma @ lam - lam.T @ c - c.T @ lam + g.rho ** 2 * s_s[:, None] * _kernel(i, i, g.length_scale) * s_s[None, :]
+    # the fit scales its covariance for the estimated hyperparameters (gain_error "Covariance"): that
+    # scale's share of u^T C u, with u = a - s b(I)
+    scale = g.covariance[2, 2] / c_known[2, 2]
+    u = a_s - s_s[:, None] * g.terms(i)[1]
+    ref += (scale - 1.0) * u @ c_known @ u.T
+    # 1e-5 of the largest entry: the nodes' interpolation (above) and the inverse of the rows' Sigma
+    np.testing.assert_allclose(cov, ref, atol=1e-5 * float(np.max(np.abs(ref))))
+    # the off-diagonal covariance is not small: two samples at neighbouring currents share most of it
+    assert abs(cov[10, 11]) > 0.5 * math.sqrt(cov[10, 10] * cov[11, 11])

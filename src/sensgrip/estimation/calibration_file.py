@@ -18,6 +18,8 @@ File layout (every number SI; the unit is in the key or the comment)::
     residual_std_n = 0.018
     residual_band_n = 0.040
     current_rel_uncertainty = 0.0133
+    current_noise_std_a = 0.0005  # white noise of the current reading per log sample (optional: 0 when absent)
+    current_noise_origin = "measured on ..."  # where current_noise_std_a came from
 
     [source]
     path = "cal.npz"
@@ -224,11 +226,80 @@ def _current_channel(log: Log) -> str:
     )
 
 
+#: fewest samples :func:`current_noise_from_log` measures on [-]: the MAD of n second differences has a
+#: relative standard error of about 1.1 / sqrt(n) (Gaussian), so 1000 samples leave ~4 % on sigma_I
+MIN_NOISE_SAMPLES = 1000
+# MAD of a standard normal, for the robust spread of the second differences [-]
+_MAD_TO_SIGMA = 1.482602218505602
+#: where calibrate_log's current noise came from when the current is the commanded one
+COMMANDED_NOISE_SOURCE = "commanded current: no sensor noise"
+
+
+def current_noise_from_log(log: Log, channel: str) -> tuple[float, int]:
+    """White noise per sample of a current reading [A], measured on a log of raw samples.
+
+    The second difference ``i[k+1] - 2 i[k] + i[k-1]`` of white noise of 1 sigma ``sigma_I`` has the
+    standard deviation ``sqrt(6) sigma_I``, while a settled current step or a grasp's slow ramps give
+    almost none (at 1 kHz a 1 A/s^2 change is 1 uA); its median absolute value, scaled to a standard
+    deviation, ignores the few samples at each step's edge or a contact's transient.  What it measures is
+    the reading's per-sample noise, which the step averages of the calibration rows do not show
+    (:mod:`sensgrip.estimation.force`, "Current noise").
+
+    Parameters
+    ----------
+    log : Log
+        Raw samples of the rig (an Experiment 1 log before the step averaging, or a grasp), not the
+        settled rows (``metadata["rows"]``: one mean per step).
+    channel : str
+        The current channel (``i_vcm_a``).
+
+    Returns
+    -------
+    (float, int)
+        ``sigma_I`` [A] and the number of second differences it was measured on.
+
+    Raises
+    ------
+    InputError
+        If the log holds step averages or fewer than :data:`MIN_NOISE_SAMPLES` + 2 samples.
+    """
+    owner = "current_noise_from_log"
+    if not isinstance(log, Log):
+        raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
+    if log.metadata.get("rows") is not None:
+        raise InputError(f"{owner}: the log holds step averages (metadata 'rows': {log.metadata.get('rows')!r}), whose "
+                         "scatter is the noise divided by the samples averaged; give a log of raw samples (a grasp)")
+    i = log.channel(channel)
+    if i.size < MIN_NOISE_SAMPLES + 2:
+        raise InputError(f"{owner}: the log has {i.size} samples of {channel}, fewer than the {MIN_NOISE_SAMPLES + 2} "
+                         "the noise measurement needs")
+    d2 = np.abs(i[2:] - 2.0 * i[1:-1] + i[:-2])
+    return float(_MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0)), int(d2.size)
+
+
+def _current_noise(log: Log, channel: str, noise_from: Log | None, periods_from: Log | None) -> tuple[float, str]:
+    """calibrate_log's current noise and its source (:func:`calibrate_log`, ``noise_from``)."""
+    if channel == "i_cmd_a":
+        return 0.0, COMMANDED_NOISE_SOURCE
+    for candidate, label in ((noise_from, "the noise_from log"), (log, "the calibration log"),
+                             (periods_from, "the periods_from log")):
+        # the calibration log and periods_from only when they hold raw samples (the twin's and the CLI's
+        # calibration log holds one settled row per step, "rows"; a few dozen unmarked rows are rows too);
+        # a noise_from that cannot be measured on is refused
+        if candidate is None or (candidate is not noise_from and (candidate.metadata.get("rows") is not None
+                                                                  or candidate.n_samples < MIN_NOISE_SAMPLES + 2)):
+            continue
+        sigma, n = current_noise_from_log(candidate, channel)
+        return sigma, f"measured on {label} ({n} second differences of {channel})"
+    return 0.0, "not measured (the calibration log holds step averages; give noise_from a log of raw samples)"
+
+
 def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
                   fit_offset: bool | str = "auto", gain_model: str = "kriging",
                   dynamics: StageDynamics | None = None,
-                  encoder_periods: tuple[float, ...] = (), periods_from: Log | None = None) -> ForceCalibration:
+                  encoder_periods: tuple[float, ...] = (), periods_from: Log | None = None,
+                  noise_from: Log | None = None) -> ForceCalibration:
     """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
 
     Parameters
@@ -273,6 +344,11 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         period is found in it (:func:`encoder_periods_from_log` on a first fit without periods)
         and used as ``encoder_periods`` (give one or the other).  The recommended calibration
         (``sensgrip calibrate --encoder-periods-from GRASP_LOG``).
+    noise_from : Log, optional
+        A log of raw samples of the same rig on which the measured current's per-sample noise is
+        measured (:func:`current_noise_from_log`; stored as ``current_noise_std``).  Default: the
+        calibration log itself when it holds raw samples, else ``periods_from``; a commanded current
+        (``i_cmd_a``) has none.  Not measured (0, said so in ``current_noise_source``) when neither is there.
 
     Raises
     ------
@@ -324,9 +400,13 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                          "has no such term: use gain_model='kriging' or leave periods_from out")
     mode = _offset_mode(owner, fit_offset)
     with_offset = mode != "no"  # "auto" fits with d first and tests it (OffsetChoice)
+    if noise_from is not None and not isinstance(noise_from, Log):
+        raise InputError(f"{owner}: noise_from must be a sensgrip Log, got {type(noise_from).__name__}")
+    noise, noise_source = _current_noise(log, current_name, noise_from, periods_from)
     fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=with_offset)
     common = dict(current_rel_uncertainty=rho, n_samples=fit.n_samples, stage=stage, source_path=source_path,
-                  source_sha256=source_sha256, current_channel=current_name, dynamics=dynamics)
+                  source_sha256=source_sha256, current_channel=current_name, dynamics=dynamics,
+                  current_noise_std=noise, current_noise_source=noise_source)
     if gain_model == "constant":
         if mode == "auto":
             choice = offset_test(fit.params.offset / fit.standard_error(OFFSET_NAME), fit.degrees_of_freedom)
@@ -590,6 +670,8 @@ def format_calibration(cal: ForceCalibration) -> str:
           [f"residual_band_eq20_n = {_toml_float(cal.residual_band_eq20)}  # thesis eq 20, in-sample"]),
         f"current_rel_uncertainty = {_toml_float(cal.current_rel_uncertainty)}  # [-]",
         f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs ([run_repeatability])",
+        f"current_noise_std_a = {_toml_float(cal.current_noise_std)}  # white noise per log sample, 1 sigma",
+        f"current_noise_origin = {_toml_str(cal.current_noise_source)}",
         "",
         "[source]",
         f"path = {_toml_str(cal.source_path)}",
@@ -761,6 +843,13 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
     repeat = (float(_get(raw, "run_repeatability_std_n", num, source)) if version >= 2
               else RUN_REPEATABILITY_STD)  # v1 files predate the field: the thesis's III.A value
     run_source = _parse_run_source(raw, source, version, repeat)
+    # optional: a file written before the field was added has no record (0: not measured)
+    noise = float(_get(raw, "current_noise_std_a", num, source)) if "current_noise_std_a" in raw else 0.0
+    if not (math.isfinite(noise) and noise >= 0.0):
+        raise CalibrationFileError(f"calibration file {source}: current_noise_std_a must be a finite number >= 0 [A], "
+                                   f"got {noise!r}")
+    noise_source = (_get(raw, "current_noise_origin", str, source) if "current_noise_origin" in raw
+                    else "not measured (file without current_noise_std_a)")
     try:
         common = dict(
             current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
@@ -772,6 +861,8 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             residual_band_eq20=band_eq20,
             run_repeatability_std=repeat,
             run_repeatability_source=run_source,
+            current_noise_std=noise,
+            current_noise_source=noise_source,
             dynamics=None if "dynamics" not in raw else StageDynamics(
                 moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
                 damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),

@@ -36,6 +36,17 @@ the reading's); measure it on the rig with
 :func:`sensgrip.estimation.run_repeatability.run_repeatability_from_runs`
 (``sensgrip calibrate --repeatability-from REP_LOG``).
 
+Current noise
+~~~~~~~~~~~~~
+A measured current (a shunt) carries white noise per log sample, ``sigma_I`` [A]
+(:attr:`ForceCalibration.current_noise_std`), which reaches F^ as ``(K_f(X) sigma_I)^2`` (eq 19's
+dF/dI) and is added to every sample's variance.  None of the other terms holds it: the calibration
+rows are averages over each settled step, so their scatter (``s^2``, the kriging's ``sigma`` and
+``sigma_I |I|``, which are the *rows'* errors) shows the noise divided by the square root of the
+samples averaged, and the run-to-run term is measured on run means of many samples.  On the stress
+twin's shunt (0.5 mA, ``sensgrip.devices.current_sensor``) it is ~2.5 mN, more than the rest of a
+free-path sample's band.  A commanded current has none (0, the default).
+
 A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
 the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
 kriging variance of that error and adds the correction it learnt to F^.
@@ -570,6 +581,13 @@ class ForceCalibration:
     residual_band_eq20 : float or None
         Largest in-sample residual of the thesis's plain eq 20 fit on the same rows [N] (the number
         the thesis quotes), kept beside the held-out ``residual_band`` of a kriging fit.
+    current_noise_std : float
+        White noise of the current reading per log sample, 1 sigma [A], >= 0 (module notes,
+        "Current noise"): measured on a log of the rig
+        (:func:`sensgrip.estimation.calibration_file.current_noise_from_log`); 0 (default) for a commanded
+        current, which carries no sensor noise, or when not measured (calibration files that do not record it).
+    current_noise_source : str
+        Where ``current_noise_std`` came from (e.g. the log it was measured on), "" when not recorded.
     offset_choice : OffsetChoice or None
         How the offset d was chosen and the test's statistic
         (:class:`sensgrip.estimation.calibration.OffsetChoice`); None when not recorded (files before
@@ -598,6 +616,8 @@ class ForceCalibration:
     run_repeatability_std: float = RUN_REPEATABILITY_STD
     offset_choice: OffsetChoice | None = None
     run_repeatability_source: RunTermSource | None = None
+    current_noise_std: float = 0.0
+    current_noise_source: str = ""
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -657,6 +677,10 @@ class ForceCalibration:
                                  "give the source of the value (RunTermSource) or None")
         if self.dynamics is not None and not isinstance(self.dynamics, StageDynamics):
             raise InputError(f"{owner}: dynamics must be a StageDynamics or None, got {type(self.dynamics).__name__}")
+        object.__setattr__(self, "current_noise_std",
+                           require_non_negative(owner, "current_noise_std", self.current_noise_std, "A"))
+        if not isinstance(self.current_noise_source, str):
+            raise InputError(f"{owner}: current_noise_source must be a string, got {self.current_noise_source!r}")
         if self.residual_band_eq20 is not None:
             object.__setattr__(self, "residual_band_eq20",
                                require_non_negative(owner, "residual_band_eq20", self.residual_band_eq20, "N"))
@@ -775,6 +799,13 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     else:
         force, var = _eq19_with_variance(calibration, i, x)
     var += calibration.run_repeatability_std ** 2
+    if calibration.current_noise_std > 0.0:
+        # the reading's white noise per sample through eq 19's dF/dI = K_f(X) (module notes, "Current noise")
+        p = calibration.params
+        noise = force_constant(x, p.a, p.b, p.c)
+        noise *= calibration.current_noise_std
+        noise *= noise
+        var += noise
     if dyn is not None:
         # block by block, in place on the derivative buffers: no log-length x', x'' or temporaries
         # (on a 1e7-sample log they were 160 MB of fresh memory, the costliest part of the estimate)
@@ -839,6 +870,49 @@ def _horner(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
+#: nodes per length scale l of the gain error's modes (:func:`force_error_modes`) [-]: the squared-exponential
+#: kernel's spectrum at the nodes' Nyquist frequency pi / (l / 2) is exp(-2 pi^2) = 3e-9 of its peak, so
+#: interpolating delta from nodes l / 2 apart reproduces its covariance to that order
+GAIN_MODE_NODES_PER_LENGTH = 2
+#: nodes beyond the samples' currents on each side, in units of l / 2 [-] (3 l: the kernel is 1e-2 there)
+_GAIN_MODE_PAD = 6
+#: eigenvalues of the nodes' prior correlation below this share of the largest are dropped [-] (the
+#: directions the nodes cannot resolve; their share of the covariance is of the same order)
+_GAIN_MODE_RCOND = 1e-9
+
+
+def _gain_modes(gain: GainErrorFit, current: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The kriging gain error's shared part as modes: delta at nodes ``k l / 2`` of each sign class present.
+
+    ``s* (delta(I*) - m(I*)) ~ s* w(I*)^T (delta_n - m_n)`` with ``w = K_nn^+ k_n(I*)`` (delta
+    interpolated from the nodes by its prior) and ``cov(delta_n)`` the posterior covariance at the
+    nodes (:meth:`GainErrorFit.gain_posterior_covariance`): ``D S D^T`` is the prediction covariance
+    ``s* s' (rho^2 k(I*, I') - rho^4 k*^T S Sigma^-1 S k')`` to the nodes' accuracy.
+    """
+    step = gain.length_scale / GAIN_MODE_NODES_PER_LENGTH
+    blocks, nodes, classes = [], [], []
+    for positive in (False, True):
+        member = (current >= 0.0) if positive else (current < 0.0)
+        if not member.any():
+            continue
+        lo = math.floor(float(current[member].min()) / step) - _GAIN_MODE_PAD
+        hi = math.ceil(float(current[member].max()) / step) + _GAIN_MODE_PAD
+        lo, hi = (max(lo, 0), hi) if positive else (lo, min(hi, 0))
+        node = np.arange(lo, hi + 1) * step
+        dn = (node[:, None] - node[None, :]) / gain.length_scale
+        val, vec = np.linalg.eigh(np.exp(-0.5 * dn * dn))
+        keep = val > _GAIN_MODE_RCOND * val[-1]
+        pinv = (vec[:, keep] / val[keep]) @ vec[:, keep].T
+        ds = (current[:, None] - node[None, :]) / gain.length_scale
+        w = np.exp(-0.5 * ds * ds) @ pinv
+        w *= (member * scale)[:, None]
+        blocks.append(w)
+        nodes.append(node)
+        classes.append(np.full(node.size, positive))
+    d = np.hstack(blocks)
+    return d, gain.gain_posterior_covariance(np.concatenate(nodes), np.concatenate(classes))
+
+
 def force_error_modes(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
                       velocity: ArrayLike | None = None,
                       acceleration: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -853,7 +927,11 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
     +-10 mN that no parameter error explains) and, when the calibration removes the stage dynamics
     and the motion is given, the errors of the moving mass and damping (columns ``x''`` and ``x'``,
     1-sigma ``rel_uncertainty`` times each).
-    The kriging gain correction's own posterior spread is not a finite set of modes and is left out.
+    With a kriging calibration the parameter columns are those of its prediction, ``u = a - s b(I)``
+    (:meth:`GainErrorFit.predict_variance`), and the gain error's posterior, shared by every sample at
+    nearby currents, follows as the gain error at nodes ``l / 2`` apart (:func:`_gain_modes`): ``D S D^T``
+    is then the kriging's prediction covariance between the samples (its diagonal
+    :meth:`GainErrorFit.predict_variance` less the per-sample terms ``sigma^2 + (sigma_I I)^2``).
 
     Parameters
     ----------
@@ -874,10 +952,23 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
         raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
     d = calibration_design_matrix(current, position, calibration.params.x0, calibration.fit_offset)
     p = d.shape[1]
-    d = np.column_stack([d, np.ones(d.shape[0])])
-    s = np.zeros((p + 1, p + 1))
+    gain = calibration.gain_error
+    if gain is not None:
+        # the kriging's parameter error enters F̂ through u = a - s b(I), not through a alone
+        # (GainErrorFit.predict_variance), and its gain error delta through the nodes' modes
+        i = as_signal(owner, "current", current, "A")
+        x = as_signal(owner, "position", position, "m")
+        scale = force_constant(x, float(gain.theta[0]), float(gain.theta[1]), float(gain.theta[2])) * i
+        d -= scale[:, None] * gain.terms(i)[1]
+        d_gain, s_gain = _gain_modes(gain, i, scale)
+    else:
+        d_gain, s_gain = np.zeros((d.shape[0], 0)), np.zeros((0, 0))
+    g = d_gain.shape[1]
+    d = np.column_stack([d, np.ones(d.shape[0]), d_gain])
+    s = np.zeros((p + 1 + g, p + 1 + g))
     s[:p, :p] = calibration.total_covariance
     s[p, p] = calibration.run_repeatability_std ** 2
+    s[p + 1:, p + 1:] = s_gain
     dyn = calibration.dynamics
     if dyn is None or velocity is None or acceleration is None:
         return d, s

@@ -606,6 +606,20 @@ class GainErrorFit:
         return _sigma(self.current, s, self.rho, self.length_scale, self.white_std, self.current_noise,
                       _encoder_correlation(located, self.encoder_periods))
 
+    def gain_posterior_covariance(self, current: np.ndarray, positive: np.ndarray) -> np.ndarray:
+        """Posterior covariance of the gain error delta between currents [-] (module notes, "Fit").
+
+        ``rho^2 k(I, I') - rho^4 k(I)^T S Sigma^-1 S k(I')``: the part of the prediction error that
+        two samples share through delta (its diagonal is ``rho^2 - h(I)``).  ``positive`` gives each
+        current's sign class (a node at exactly 0 A belongs to the side asked for, as in :meth:`table`).
+        Used by :func:`sensgrip.estimation.force.force_error_modes`; arrays already validated.
+        """
+        rho2 = self.rho * self.rho
+        k = _kernel(current, self.current, self.length_scale, positive)
+        d = (current[:, None] - current[None, :]) / self.length_scale
+        prior = np.exp(-0.5 * d * d) * (positive[:, None] == positive[None, :])
+        return rho2 * prior - rho2 * rho2 * (k @ self._m @ k.T)
+
     def predict(self, current: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """F^ and its 1-sigma at (I, X) samples [N] (module notes); arrays already validated."""
         force, var = self.predict_variance(current, position)
