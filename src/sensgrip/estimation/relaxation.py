@@ -95,7 +95,7 @@ times the residual's integrated autocorrelation time (the residual of a force mo
 the encoder's periodic error and the calibration's slowly varying error are correlated over many
 samples, and a covariance from white noise would state far too small an error), plus the share
 of F̂'s errors that every sample has in common (``error_modes``: the calibration's parameter
-covariance, the run's own offset and the stage dynamics' uncertainty,
+covariance and, with a kriging calibration, its gain error's posterior, the run's own offset and the stage dynamics' uncertainty,
 :func:`sensgrip.estimation.force.force_error_modes`),
 propagated through the fit's linear response: on the twin that share dominates, because with one
 drive frequency the hinge factor and the in-phase part of the relaxation are nearly confounded
