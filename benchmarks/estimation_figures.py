@@ -86,6 +86,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import json
 import multiprocessing as mp
 import os
@@ -98,6 +99,7 @@ from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
@@ -604,6 +606,28 @@ def _score_forces(forces: tuple[float, ...], err: list[float], cover: list[bool]
     return int(td > 0 and tdl > 0)
 
 
+def sigma_calibration(z: np.ndarray, level: float = 0.01) -> tuple[bool, str]:
+    """Is a stated 1-sigma honest over the rigs?  ``z`` (n rigs x 4 parameters) of (estimate - truth) / sigma.
+
+    A calibrated sigma leaves |z| > 2 out with probability 2 (1 - Phi(2)) = 4.55 %, so over 20 rigs
+    "within 2 sigma on every rig" happens with probability 0.954^20 = 39 % per parameter and 2 % for all
+    four: the strict reading fails an honest sigma most of the time.  What a calibrated sigma does
+    promise, and what this tests: the count of misses is a binomial(n, 4.55 %) draw (upper tail:
+    too many misses means too small a sigma), and the mean z is N(0, 1/n) (a bias the sigma does not
+    hold).  Each at ``level``, Bonferroni over the 4 parameters and the 2 tests."""
+    n = z.shape[0]
+    p_miss = 2.0 * stats.norm.sf(2.0)
+    alpha = level / (2 * z.shape[1])
+    ok, parts = True, []
+    for name, col in zip("abcK", z.T):
+        misses = int(np.sum(np.abs(col) > 2.0))
+        p_count = float(stats.binom.sf(misses - 1, n, p_miss))  # P(at least this many misses)
+        p_bias = float(2.0 * stats.norm.sf(abs(col.mean()) * math.sqrt(n)))
+        ok &= p_count >= alpha and p_bias >= alpha
+        parts.append(f"{name} {misses} of {n} (p {p_count:.2g}), mean z {col.mean():+.2f} (p {p_bias:.2g})")
+    return bool(ok), "; ".join(parts)
+
+
 def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], factor: float) -> list[str]:
     t = {k: (v * factor if isinstance(v, float) and k not in ("coverage",) else v) for k, v in TARGETS.items()}
     rows = [f"\n## {kind} twin ({len(per_seed)} seeds){'; targets x2' if factor > 1 else ''}\n",
@@ -621,10 +645,15 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
     held = [s["held_out_err"] for s in per_seed]
     row("force: max |F^ - true F| on held-out grasp logs (90 + 94 mm, every sample, dynamics removed)", "-",
         _mw(held, ".3f") + " N", f"<= {t['band']:.2f} N", max(held) <= t["band"])
-    z = np.abs(np.array([s["z"] for s in per_seed]))
+    z_signed = np.array([s["z"] for s in per_seed])
+    z = np.abs(z_signed)
     within = np.mean(z <= 2.0, axis=0)
     row("force: a, b, c, K within 2 sigma of the twin (share of seeds)", "-",
-        ", ".join(f"{n} {w:.0%}" for n, w in zip("abcK", within)), "all", bool(np.all(z <= 2.0)))
+        ", ".join(f"{n} {w:.0%}" for n, w in zip("abcK", within)), "all (strict reading)", bool(np.all(z <= 2.0)))
+    calibrated, text = sigma_calibration(z_signed)
+    row("  the same as a test of the stated sigma: misses of 2 sigma against a calibrated sigma's 4.55 % (binomial "
+        "tail) and the mean z against 0 (its sd 1/sqrt(n)); each at 1 %, Bonferroni over 4 parameters x 2 tests",
+        "-", text, "p >= 0.00125 both", calibrated)
     row("force: |z| of a, b, c, K (median)", "-", ", ".join(f"{v:.1f}" for v in np.median(z, axis=0)), "<= 2", None)
     cov = [s["coverage"] for s in per_seed]
     lo, hi = TARGETS["coverage"]
