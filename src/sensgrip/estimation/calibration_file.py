@@ -72,6 +72,15 @@ File layout (every number SI; the unit is in the key or the comment)::
     resolved = true
     summary = "run repeatability 0.0165 +- 0.0058 mN (1 sigma; ...)"
 
+    [dynamics]                   # calibrate --frf only: the stage's moving mass and damping (force.StageDynamics)
+    moving_mass_kg = 0.172
+    damping_n_s_per_m = 0.595
+    rel_uncertainty = 0.1
+    source = "chirp.npz"
+    delay_s = 0.001034           # the FRF's pure delay of the position behind the logged current
+    delay_std_s = 1.0e-05
+    delay_source = "chirp"       # chirp | given | not identified
+
     [rows]                       # the calibration rows; the parameters are rebuilt from them
     current_a = [...]
     position_m = [...]
@@ -84,7 +93,10 @@ a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain
 Files of format 1 to 6 are still read (1 to 6 without [run_repeatability]: the term's source is the
 thesis's III.A default when the value is the thesis's, else "unknown"; format 5 also without
 [encoder_lines]; 1 to 4 also without [offset_choice] and the location record: ``offset_choice`` None); a
-format-2 kriging file was fitted with independent rows and is rebuilt with no period.
+format-2 kriging file was fitted with independent rows and is rebuilt with no period.  A [dynamics]
+table without ``delay_s`` (written before the delay was stored, any format) reads tau = 0 with
+``delay_source = "not identified"``: the estimate then pairs each position with the current of its
+own sample, as it did when the file was written; recalibrate with ``--frf`` to learn the delay.
 """
 
 from __future__ import annotations
@@ -123,6 +135,7 @@ from sensgrip.estimation.force import (
     RUN_TERM_SOURCES,
     ForceCalibration,
     RunTermSource,
+    DELAY_SOURCES,
     StageDynamics,
 )
 from sensgrip.io._atomic import write_text_atomic
@@ -170,6 +183,9 @@ FORMAT_VERSION = 7
 _READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
+#: a chirp's fitted delay below 0 by more than this many of its 1-sigma is refused as acausal [-]
+#: (3: a 0.3 % false refusal of a stage with no delay, under the Jacobian's normal law)
+DELAY_ACAUSAL_SIGMAS = 3.0
 #: relative agreement required between a file's parameters and the kriging fit rebuilt from its
 #: rows [-]: the rebuild repeats the same arithmetic, so only the 17-digit repr rounding remains
 _REBUILD_RTOL = 1e-9
@@ -537,11 +553,40 @@ def dynamics_from_chirp(log: Log, stiffness: float, *, source: str = "",
         Where the log came from, recorded with the dynamics.
     input_channel : str, optional
         Current channel; default ``i_vcm_a`` when present, else ``i_cmd_a``.
+
+    Returns
+    -------
+    StageDynamics
+        m and c from f_n and zeta, and the FRF's pure delay tau (phase ``-w tau``, fitted with them)
+        with its 1-sigma from the fit's Jacobian (:attr:`sensgrip.estimation.frf.SecondOrderFit.delay_std`).
+        On the twin's 40 s chirp: 1.033 ms +- 0.010 ms from the commanded current (the drive holds
+        each command over the next sample and its current loop lags), 0.026 +- 0.011 ms from a shunt
+        reading of the coil's current (benchmarks/band_repeatability.py's rigs, seeds 0-2).  A
+        fitted delay below 0 within :data:`DELAY_ACAUSAL_SIGMAS` of its 1-sigma is stored as 0 with
+        a 1-sigma of at least the fitted magnitude.
+
+    Raises
+    ------
+    InputError
+        If the fit fails (:func:`sensgrip.estimation.frf.fit_second_order`) or puts the position
+        ahead of the current by more than :data:`DELAY_ACAUSAL_SIGMAS` sigma.
     """
     from sensgrip.estimation.frf import identify_stage  # only a calibration with --frf needs it
 
-    fit = identify_stage(log, input_channel or _current_channel(log), "x_act_m")
-    return StageDynamics.from_second_order(fit.eigenfrequency_hz, fit.damping_ratio, stiffness, source=source)
+    channel = input_channel or _current_channel(log)
+    fit = identify_stage(log, channel, "x_act_m")
+    delay, delay_std = fit.delay, fit.delay_std
+    if delay < 0.0:
+        # a position that leads its current is acausal: within the fit's spread of 0 it is 0 (kept
+        # with the spread that covers the fitted value), beyond it the channels are not what they claim
+        if delay < -DELAY_ACAUSAL_SIGMAS * delay_std:
+            raise InputError(
+                f"dynamics_from_chirp: the chirp's FRF ({channel} -> x_act_m) puts the position {-delay * 1e3:.4g} ms "
+                f"ahead of the current (+- {delay_std * 1e3:.3g} ms, 1 sigma): acausal; are the channels or the time "
+                "axis shifted?")
+        delay, delay_std = 0.0, max(delay_std, -delay)
+    return StageDynamics.from_second_order(fit.eigenfrequency_hz, fit.damping_ratio, stiffness, source=source,
+                                           delay=delay, delay_std=delay_std, delay_source="chirp")
 
 
 def _kriging_calibration(gain: GainErrorFit, **common: Any) -> ForceCalibration:
@@ -650,6 +695,9 @@ def format_calibration(cal: ForceCalibration) -> str:
             f"damping_n_s_per_m = {_toml_float(d.damping)}",
             f"rel_uncertainty = {_toml_float(d.rel_uncertainty)}  # [-] of both",
             f"source = {_toml_str(d.source)}",
+            f"delay_s = {_toml_float(d.delay)}  # the position behind the logged current (FRF phase -w tau)",
+            f"delay_std_s = {_toml_float(d.delay_std)}",
+            f"delay_source = {_toml_str(d.delay_source)}  # {' | '.join(DELAY_SOURCES)}",
             "",
         ]
     g = cal.gain_error
@@ -772,11 +820,7 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             residual_band_eq20=band_eq20,
             run_repeatability_std=repeat,
             run_repeatability_source=run_source,
-            dynamics=None if "dynamics" not in raw else StageDynamics(
-                moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
-                damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
-                rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
-                source=_get(raw, "dynamics.source", str, source)),
+            dynamics=None if "dynamics" not in raw else _parse_dynamics(raw, source),
         )
         if version >= 5 and "offset_choice" in raw:
             tested = "z" in raw["offset_choice"]
@@ -860,6 +904,25 @@ def _parse_kriging(raw: dict[str, Any], source: str, names: tuple[str, ...], val
             "the file was edited or is damaged: calibrate again with `sensgrip calibrate`"
         )
     return _kriging_calibration(gain, **common)
+
+
+def _parse_dynamics(raw: dict[str, Any], source: str) -> StageDynamics:
+    """The [dynamics] table; one without ``delay_s`` (written before the delay was stored) has
+    tau = 0, recorded as "not identified"."""
+    num = (int, float)
+    delay = {}
+    if "delay_s" in raw["dynamics"]:
+        delay = dict(delay=float(_get(raw, "dynamics.delay_s", num, source)),
+                     delay_std=float(_get(raw, "dynamics.delay_std_s", num, source)),
+                     delay_source=_get(raw, "dynamics.delay_source", str, source))
+    else:
+        for key in ("delay_std_s", "delay_source"):
+            if key in raw["dynamics"]:
+                raise CalibrationFileError(f"calibration file {source}: dynamics.{key} without dynamics.delay_s")
+    return StageDynamics(moving_mass=float(_get(raw, "dynamics.moving_mass_kg", num, source)),
+                         damping=float(_get(raw, "dynamics.damping_n_s_per_m", num, source)),
+                         rel_uncertainty=float(_get(raw, "dynamics.rel_uncertainty", num, source)),
+                         source=_get(raw, "dynamics.source", str, source), **delay)
 
 
 def _parse_run_source(raw: dict[str, Any], source: str, version: int, value: float) -> RunTermSource:

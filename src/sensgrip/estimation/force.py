@@ -323,15 +323,31 @@ _STEP_BLOCK = 1 << 16
 DYNAMICS_REL_UNCERTAINTY = 0.10
 
 
+#: where a :class:`StageDynamics`'s delay came from: fitted to the chirp's FRF with m and c
+#: (:func:`sensgrip.estimation.calibration_file.dynamics_from_chirp`), a value the user gave, or not
+#: identified (a calibration file written before the delay was stored: tau = 0, the reading's lead
+#: over the position is then not corrected)
+DELAY_SOURCES = ("chirp", "given", "not identified")
+
+
 @dataclass(frozen=True, slots=True)
 class StageDynamics:
-    """The stage's moving mass and damping, to turn eq 19's quasi-static force into the force on the load.
+    """The stage's moving mass, damping and input delay, to turn eq 19's quasi-static force into the force on the load.
 
     Eq 19 balances the Lorentz force against the guide spring only (paper Fig. 7, quasi-static).
     While the slider accelerates, the load (the gripper's wire) receives
     ``F_load = F_eq19 - m x'' - c x'``; on a 1.5-period grasp the inertia term reaches ~0.04 N, half
     the thesis's +-0.08 N band.  ``m`` and ``c`` follow from the stage identification
     (:func:`sensgrip.estimation.frf.identify_stage`): ``m = K / (2 pi f_n)^2``, ``c = 2 zeta sqrt(K m)``.
+
+    The same fit gives the pure delay ``tau`` between the logged current and the position it
+    produces (the FRF's phase ``-w tau``): a logged *command* is applied over the sample after it
+    (the DAQ's output updates on the sample clock that latches the encoder) and the drive's current
+    loop lags it, so the position at ``t_k`` belongs to the current of ``t_k - tau``.  Uncorrected,
+    ``F^ - F ~ K_f dI/dt tau ~ (K + K_gripper) x' tau``: on the default twin (commanded current,
+    tau = 1.03 ms) an error that follows the slider's velocity at ~1 N s/m
+    (benchmarks/band_repeatability.py).  :func:`estimate_force_with_uncertainty` pairs each position
+    with the current ``tau`` earlier.
 
     Parameters
     ----------
@@ -343,12 +359,28 @@ class StageDynamics:
         Relative 1-sigma uncertainty of m and of c [-], >= 0.
     source : str
         Where m and c came from (e.g. the chirp log's path).
+    delay : float
+        Pure delay tau of the position behind the logged current [s], >= 0.
+    delay_std : float
+        1-sigma uncertainty of ``delay`` [s], >= 0.
+    delay_source : str
+        One of :data:`DELAY_SOURCES`; ``""`` (default) means ``"not identified"`` for a zero delay
+        with no uncertainty and ``"given"`` otherwise.
+
+    Raises
+    ------
+    InputError
+        On a non-positive mass, a negative damping, delay or uncertainty, an unknown delay source,
+        or a delay other than 0 that claims to be "not identified".
     """
 
     moving_mass: float
     damping: float
     rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY
     source: str = ""
+    delay: float = 0.0
+    delay_std: float = 0.0
+    delay_source: str = ""
 
     def __post_init__(self) -> None:
         owner = "StageDynamics"
@@ -358,17 +390,29 @@ class StageDynamics:
                            require_non_negative(owner, "rel_uncertainty", self.rel_uncertainty, "-"))
         if not isinstance(self.source, str):
             raise InputError(f"{owner}: source must be a string, got {self.source!r}")
+        object.__setattr__(self, "delay", require_non_negative(owner, "delay", self.delay, "s"))
+        object.__setattr__(self, "delay_std", require_non_negative(owner, "delay_std", self.delay_std, "s"))
+        if self.delay_source == "":
+            unset = self.delay == 0.0 and self.delay_std == 0.0
+            object.__setattr__(self, "delay_source", "not identified" if unset else "given")
+        require_choice(owner, "delay_source", self.delay_source, DELAY_SOURCES)
+        if self.delay_source == "not identified" and (self.delay != 0.0 or self.delay_std != 0.0):
+            raise InputError(f"{owner}: a delay that was not identified is 0 s with no uncertainty, got delay "
+                             f"{self.delay!r} s +- {self.delay_std!r} s; give delay_source='given' or 'chirp'")
 
     @classmethod
     def from_second_order(cls, eigenfrequency_hz: float, damping_ratio: float, stiffness: float, *,
-                          rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY, source: str = "") -> StageDynamics:
-        """m and c from a fitted f_n [Hz], zeta [-] and the calibrated guide stiffness K [N/m]."""
+                          rel_uncertainty: float = DYNAMICS_REL_UNCERTAINTY, source: str = "",
+                          delay: float = 0.0, delay_std: float = 0.0, delay_source: str = "") -> StageDynamics:
+        """m and c from a fitted f_n [Hz], zeta [-] and the calibrated guide stiffness K [N/m]; the
+        fit's delay tau [s] and its 1-sigma [s] are carried as they are."""
         owner = "StageDynamics.from_second_order"
         fn = require_positive(owner, "eigenfrequency_hz", eigenfrequency_hz, "Hz")
         stiffness = require_positive(owner, "stiffness", stiffness, "N/m")
         m = stiffness / (2.0 * math.pi * fn) ** 2
         return cls(moving_mass=m, damping=2.0 * damping_ratio * math.sqrt(stiffness * m),
-                   rel_uncertainty=rel_uncertainty, source=source)
+                   rel_uncertainty=rel_uncertainty, source=source, delay=delay, delay_std=delay_std,
+                   delay_source=delay_source)
 
 
 class _MotionFilter(NamedTuple):
@@ -732,7 +776,8 @@ class ForceEstimate:
 
 
 def estimate_force_with_uncertainty(calibration: ForceCalibration, current: ArrayLike,
-                                    position: ArrayLike, time: ArrayLike | None = None) -> ForceEstimate:
+                                    position: ArrayLike, time: ArrayLike | None = None, *,
+                                    previous_current: ArrayLike | None = None) -> ForceEstimate:
     """Eq 19 force and its 1-sigma uncertainty per sample (module notes, "Uncertainty").
 
     Pure and stateless, so a monitor may call it on one window at a time.
@@ -749,6 +794,16 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         Sample times [s], uniformly sampled.  With a calibration that holds the stage's
         :class:`StageDynamics`, the estimate becomes the force on the load (inertia and damping
         removed, their uncertainty added); without it (or without dynamics) eq 19 is quasi-static.
+        With a dynamics ``delay`` tau > 0 each position is paired with the current tau earlier
+        (linear interpolation between the samples of the uniform clock), and the delay's
+        uncertainty adds ``(K_f(X) dI/dt delay_std)^2`` (``dI/dt`` by the Savitzky-Golay filter of
+        the slider's derivatives).
+    previous_current : array, optional
+        Only with ``time`` and a delay: the current samples [A] that precede ``current`` on the same
+        clock (the last ones are used), for a caller that estimates one window at a time.  Without
+        them the first ``ceil(tau / dt)`` samples have no current tau earlier: they use the window's
+        first current and add ``(K_f(X) dI/dt tau)^2`` to their variance (the whole delay's effect
+        as uncertainty; ``|t_k - tau - t_0| <= tau`` bounds the hold's error to first order).
 
     Returns
     -------
@@ -766,10 +821,22 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     x = as_signal(owner, "position", position, "m")
     require_same_length(owner, current=i, position=x)
     dyn = calibration.dynamics if time is not None else None
+    if previous_current is not None and (dyn is None or dyn.delay == 0.0):
+        raise InputError(f"{owner}: previous_current is used only with time and a calibration whose stage dynamics "
+                         "hold a delay > 0; leave it out")
+    held = 0
     if dyn is not None:
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
         motion = _motion_filter(t, x, DYNAMICS_WINDOW)  # the sampling checked before the long estimate
+        delayed = dyn.delay > 0.0 or dyn.delay_std > 0.0
+        if delayed:
+            # dI/dt for the delay's uncertainty, of the current as logged (the same in a window
+            # whether or not its predecessors are given)
+            current_logged = i
+            current_motion = _motion_filter(t, i, DYNAMICS_WINDOW)
+        if dyn.delay > 0.0:
+            i, held = _delayed_current(owner, i, previous_current, dyn.delay, float(t[-1] - t[0]) / (t.size - 1))
     if calibration.gain_error is not None:
         force, var = calibration.gain_error.predict_variance(i, x)
     else:
@@ -790,10 +857,41 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 term *= dyn.rel_uncertainty
                 term *= term
                 var_blk += term
+            if delayed:  # (K_f(X) dI/dt sigma_tau)^2, and (K_f dI/dt tau)^2 where the delay was not applied
+                p = calibration.params
+                slope = _motion_block(current_logged, current_motion, a, b)[0]
+                slope *= force_constant(x[a:b], p.a, p.b, p.c)
+                slope *= slope
+                var_blk += slope * dyn.delay_std ** 2
+                if a < held:
+                    var_blk[:held - a] += slope[:held - a] * dyn.delay ** 2
     sigma = np.sqrt(var, out=var)
     force.setflags(write=False)
     sigma.setflags(write=False)
     return ForceEstimate(force=force, sigma=sigma)
+
+
+def _delayed_current(owner: str, current: np.ndarray, previous: ArrayLike | None, delay: float,
+                     dt: float) -> tuple[np.ndarray, int]:
+    """The current ``delay`` [s] before each sample, by linear interpolation on the uniform clock of step ``dt`` [s].
+
+    ``previous`` (optional) are the samples before ``current``.  Samples whose current ``delay``
+    earlier lies before the first known one take that first one (a hold); their number is returned.
+    """
+    steps = delay / dt
+    whole = int(math.floor(steps))
+    frac = steps - whole
+    prev = np.empty(0) if previous is None else as_signal(owner, "previous_current", previous, "A")
+    reach = whole + (1 if frac > 0.0 else 0)  # samples back the interpolation reads
+    prev = prev[max(prev.size - reach, 0):]
+    pad = max(reach - prev.size, 0)
+    first = prev[0] if prev.size else current[0]
+    ext = np.concatenate([np.full(pad, first), prev, current])
+    start = pad + prev.size - whole  # ext index of the sample `whole` steps before current[0]
+    out = ext[start:start + current.size] * (1.0 - frac)
+    if frac > 0.0:
+        out += frac * ext[start - 1:start - 1 + current.size]
+    return out, min(pad, current.size)
 
 
 def _eq19_with_variance(calibration: ForceCalibration, i: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -107,6 +107,10 @@ class SecondOrderFit:
         Frequency band used by the fit [Hz].
     rms_relative_residual : float
         RMS of ``|H_model - H| / |H|`` over the band [-].
+    delay_std : float
+        1-sigma of ``delay`` [s] from the fit's Jacobian, the residual taken as white noise of its
+        own RMS (``s^2 (J^T J)^-1``; Welch bins 50 % overlapped are not independent, so this is a
+        lower reading; 0 when not computed).
     """
 
     eigenfrequency_hz: float
@@ -115,6 +119,7 @@ class SecondOrderFit:
     delay: float
     band: tuple[float, float]
     rms_relative_residual: float
+    delay_std: float = 0.0
 
     def response(self, frequency: np.ndarray) -> np.ndarray:
         """Model response at ``frequency`` [Hz]."""
@@ -125,7 +130,7 @@ class SecondOrderFit:
         """Plain JSON with unit-suffixed keys."""
         return {"eigenfrequency_hz": self.eigenfrequency_hz, "damping_ratio": self.damping_ratio,
                 "static_gain_m_per_a": self.static_gain, "delay_s": self.delay, "band_hz": list(self.band),
-                "rms_relative_residual": self.rms_relative_residual}
+                "rms_relative_residual": self.rms_relative_residual, "delay_std_s": self.delay_std}
 
 
 def _model(f: np.ndarray, gain: float, fn: float, zeta: float, delay: float) -> np.ndarray:
@@ -312,7 +317,17 @@ def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = 
         )
     return SecondOrderFit(eigenfrequency_hz=float(sol.x[1]), damping_ratio=float(sol.x[2]),
                           static_gain=math.exp(float(sol.x[0])), delay=float(sol.x[3]),
-                          band=(float(band[0]), float(band[1])), rms_relative_residual=rms)
+                          band=(float(band[0]), float(band[1])), rms_relative_residual=rms,
+                          delay_std=_parameter_std(sol.jac, sol.fun, 3))
+
+
+def _parameter_std(jac: np.ndarray, fun: np.ndarray, index: int) -> float:
+    """1-sigma of parameter ``index`` of a least-squares fit: ``s^2 (J^T J)^-1`` with ``s^2`` the
+    residual's variance per degree of freedom (pseudo-inverse: a parameter on its bound has a zero
+    Jacobian column, and its spread is then not resolved - reported as 0)."""
+    dof = max(fun.size - jac.shape[1], 1)
+    cov = np.linalg.pinv(jac.T @ jac) * float(fun @ fun) / dof
+    return math.sqrt(max(float(cov[index, index]), 0.0))
 
 
 def identify_stage(log: Log, input_channel: str = "i_vcm_a", output_channel: str = "x_act_m") -> SecondOrderFit:
