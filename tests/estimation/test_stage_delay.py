@@ -194,3 +194,12 @@ def test_file_without_the_delay_reads_not_identified():
     bad = text.replace('delay_source = "chirp"', 'delay_source = "guessed"')
     with pytest.raises(CalibrationFileError, match=r"delay_source must be one of"):
         parse_calibration(bad)
+
+
+def test_calibrate_summary_reports_the_delay():
+    """`sensgrip calibrate --json` shows what the file stores: the delay with its sigma and source."""
+    from sensgrip.cli.estimate_cmd import calibration_summary
+
+    dyn = StageDynamics(moving_mass=M, damping=C, delay=1.0e-3, delay_std=1e-5, delay_source="chirp")
+    summary = calibration_summary(_calibration(dyn))["dynamics"]
+    assert (summary["delay_s"], summary["delay_std_s"], summary["delay_source"]) == (1.0e-3, 1e-5, "chirp")

@@ -90,6 +90,8 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "dynamics": None if cal.dynamics is None else {
             "moving_mass_kg": cal.dynamics.moving_mass, "damping_n_s_per_m": cal.dynamics.damping,
             "rel_uncertainty": cal.dynamics.rel_uncertainty, "source": cal.dynamics.source,
+            "delay_s": cal.dynamics.delay, "delay_std_s": cal.dynamics.delay_std,
+            "delay_source": cal.dynamics.delay_source,
         },
     }
 

@@ -835,7 +835,7 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
             # whether or not its predecessors are given)
             current_logged = i
             current_motion = _motion_filter(t, i, DYNAMICS_WINDOW)
-        if dyn.delay > 0.0:
+        if dyn.delay > 0.0:  # one log-length copy of the current, paired with the positions
             i, held = _delayed_current(owner, i, previous_current, dyn.delay, float(t[-1] - t[0]) / (t.size - 1))
     if calibration.gain_error is not None:
         force, var = calibration.gain_error.predict_variance(i, x)
