@@ -172,6 +172,9 @@ def test_calibrate_measures_the_run_term_from_a_repeatability_log(logs, tmp_path
     # the twin's runs differ in F^'s error by ~0.01-0.05 mN at equal phase on the free path (not in
     # its reading zero): far below the thesis's 4.6 mN, and above 0
     assert 0.0 < data["run_repeatability_std_n"] < 1e-3
+    # the current's per-sample noise is reported with its source; cal.npz holds step averages only,
+    # so nothing raw was there to measure it on (calibrate_log's rule), and the band adds none
+    assert data["current_noise_std_a"] == 0.0 and isinstance(data["current_noise_source"], str)
     assert "run_repeatability]\nsource = \"measured\"" in out.read_text()
     assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out)]) == 0
     assert "run repeatability: 4.64 mN (thesis III.A default)" in capsys.readouterr().out

@@ -67,6 +67,9 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         "current_rel_uncertainty": cal.current_rel_uncertainty,
         "run_repeatability_std_n": cal.run_repeatability_std,
         "run_repeatability_source": _run_source_summary(cal),
+        # the current reading's per-sample noise in the band (0 for a commanded current or not measured)
+        "current_noise_std_a": cal.current_noise_std,
+        "current_noise_source": cal.current_noise_source,
         "gain_model": cal.gain_model,
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
