@@ -192,3 +192,28 @@ def test_analyze_falls_back_when_the_branch_gives_no_stiffness(monkeypatch, cali
     assert res.diameter_distal is None
     assert ("the full-contact branch gave no disk stiffness and relaxation weight: the model's diameter reads the "
             "proximal onset alone") in res.notes
+
+
+def test_analyze_reports_the_proximal_onset_when_the_lock_is_less_certain(monkeypatch, calibration, twin_backend,
+                                                                          gripper) -> None:
+    """A lock reached only at the end of the current range can give a full-contact diameter with a wider
+    sigma than the proximal one (stress twin seed 21, 91 mm: 0.104 mm): the estimate with the smaller
+    stated sigma is reported, the other kept beside it, and the note says so.  Forced here by widening
+    the full-contact estimate's sigma to 10x the proximal one's."""
+    import dataclasses
+
+    import sensgrip.estimation.analyze as analyze_module
+
+    real = analyze_module._full_contact_diameter
+
+    def widened(*args, **kwargs):
+        d = real(*args, **kwargs)
+        return None if d is None else dataclasses.replace(d, uncertainty=1e-3)
+
+    monkeypatch.setattr(analyze_module, "_full_contact_diameter", widened)
+    log = run(Grasp(diameter=94.0 * MM, periods=1.5), twin_backend, seed=3)
+    res = analyze(log, calibration, design=gripper)
+    assert res.diameter is res.diameter_proximal and res.diameter.label == "model:proximal"
+    assert res.diameter_distal is not None and res.diameter_distal.uncertainty == 1e-3
+    assert any("is less certain than the proximal onset's" in n and "the proximal one is reported" in n
+               for n in res.notes)

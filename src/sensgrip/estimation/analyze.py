@@ -101,6 +101,7 @@ from sensgrip.estimation.size import (
     regression_touches,
 )
 from sensgrip.estimation.stiffness import BranchDirection
+from sensgrip.units import MM
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
 from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
@@ -343,7 +344,16 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             first_notes: list[str] = []
             contact_forces, readings = forces(diameter, first_notes)
             distal = _full_contact_diameter(full, readings, drift, at_onset, i, gripper, notes)
-            if distal is None:
+            if distal is not None and (distal.uncertainty or 0.0) > (proximal.uncertainty or math.inf):
+                # a lock reached only at the end of the current range (its branch short, its stiffness and
+                # relaxation weight loose) can leave the full-contact onset less certain than the proximal
+                # one: the estimate with the smaller stated sigma is reported (stress twin seed 21, 91 mm:
+                # distal +0.190 mm at sigma 0.104 mm, proximal -0.026 mm)
+                notes.append(f"the full-contact onset's diameter ({distal.diameter / MM:.3f} +- "
+                             f"{distal.uncertainty / MM:.3f} mm) is less certain than the proximal onset's "
+                             f"(+- {proximal.uncertainty / MM:.3f} mm): the proximal one is reported")
+                notes.extend(first_notes)
+            elif distal is None:
                 notes.extend(first_notes)
             else:
                 # the contact forces at the diameter reported (the lock's fits read it)
