@@ -344,7 +344,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             first_notes: list[str] = []
             contact_forces, readings = forces(diameter, first_notes)
             distal = _full_contact_diameter(full, readings, drift, at_onset, i, gripper, notes)
-            if distal is not None and (distal.uncertainty or 0.0) > (proximal.uncertainty or math.inf):
+            less_certain = distal is not None and (distal.uncertainty or 0.0) > (proximal.uncertainty or math.inf)
+            if less_certain:
                 # a lock reached only at the end of the current range (its branch short, its stiffness and
                 # relaxation weight loose) can leave the full-contact onset less certain than the proximal
                 # one: the estimate with the smaller stated sigma is reported (stress twin seed 21, 91 mm:
@@ -352,8 +353,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                 notes.append(f"the full-contact onset's diameter ({distal.diameter / MM:.3f} +- "
                              f"{distal.uncertainty / MM:.3f} mm) is less certain than the proximal onset's "
                              f"(+- {proximal.uncertainty / MM:.3f} mm): the proximal one is reported")
-                notes.extend(first_notes)
-            elif distal is None:
+            if distal is None or less_certain:
                 notes.extend(first_notes)
             else:
                 # the contact forces at the diameter reported (the lock's fits read it)
