@@ -140,6 +140,7 @@ from sensgrip.estimation.force import (
     DELAY_SOURCES,
     StageDynamics,
 )
+from sensgrip.estimation.periodic_error import MAD_TO_SIGMA
 from sensgrip.io._atomic import write_text_atomic
 from sensgrip.io.log import Log
 from sensgrip.validation import require_choice, require_number
@@ -245,8 +246,6 @@ def _current_channel(log: Log) -> str:
 #: fewest samples :func:`current_noise_from_log` measures on [-]: the MAD of n second differences has a
 #: relative standard error of about 1.1 / sqrt(n) (Gaussian), so 1000 samples leave ~4 % on sigma_I
 MIN_NOISE_SAMPLES = 1000
-# MAD of a standard normal, for the robust spread of the second differences [-]
-_MAD_TO_SIGMA = 1.482602218505602
 #: where calibrate_log's current noise came from when the current is the commanded one
 COMMANDED_NOISE_SOURCE = "commanded current: no sensor noise"
 
@@ -290,7 +289,7 @@ def current_noise_from_log(log: Log, channel: str) -> tuple[float, int]:
         raise InputError(f"{owner}: the log has {i.size} samples of {channel}, fewer than the {MIN_NOISE_SAMPLES + 2} "
                          "the noise measurement needs")
     d2 = np.abs(i[2:] - 2.0 * i[1:-1] + i[:-2])
-    return float(_MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0)), int(d2.size)
+    return float(MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0)), int(d2.size)
 
 
 def _current_noise(log: Log, channel: str, noise_from: Log | None, periods_from: Log | None) -> tuple[float, str]:

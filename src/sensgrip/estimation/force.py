@@ -866,22 +866,27 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     else:
         force, var = _eq19_with_variance(calibration, i, x)
     var += calibration.run_repeatability_std ** 2
-    if calibration.current_noise_std > 0.0:
-        # the reading's white noise per sample through eq 19's dF/dI = K_f(X) (module notes, "Current noise")
-        p = calibration.params
-        noise = force_constant(x, p.a, p.b, p.c)
-        noise *= calibration.current_noise_std
-        noise *= noise
-        var += noise
-    if dyn is not None:
-        # block by block, in place on the derivative buffers: no log-length x', x'' or temporaries
-        # (on a 1e7-sample log they were 160 MB of fresh memory, the costliest part of the estimate)
+    p = calibration.params
+    noisy = calibration.current_noise_std > 0.0
+    # block by block, in place on the derivative buffers: no log-length x', x'' or temporaries
+    # (on a 1e7-sample log they were 160 MB of fresh memory, the costliest part of the estimate);
+    # K_f(X) is evaluated once per block for both current terms
+    if dyn is not None or noisy:
         for a in range(0, x.size, _STEP_BLOCK):
             b = min(a + _STEP_BLOCK, x.size)
+            var_blk = var[a:b]
+            kf = force_constant(x[a:b], p.a, p.b, p.c) if noisy or (dyn is not None and delayed) else None
+            if noisy:
+                # the reading's white noise per sample through eq 19's dF/dI = K_f(X) (module notes, "Current noise")
+                term = kf * calibration.current_noise_std
+                term *= term
+                var_blk += term
+            if dyn is None:
+                continue
             v, acc = _motion_block(x, motion, a, b)
             np.multiply(acc, dyn.moving_mass, out=acc)  # m x''
             np.multiply(v, dyn.damping, out=v)  # c x'
-            f_blk, var_blk = force[a:b], var[a:b]
+            f_blk = force[a:b]
             f_blk -= acc
             f_blk -= v
             for term in (acc, v):  # (rel m x'')^2 + (rel c x')^2
@@ -889,9 +894,8 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 term *= term
                 var_blk += term
             if delayed:  # (K_f(X) dI/dt sigma_tau)^2, and (K_f dI/dt tau)^2 where the delay was not applied
-                p = calibration.params
                 slope = _motion_block(current_logged, current_motion, a, b)[0]
-                slope *= force_constant(x[a:b], p.a, p.b, p.c)
+                slope *= kf
                 slope *= slope
                 var_blk += slope * dyn.delay_std ** 2
                 if a < held:

@@ -129,6 +129,16 @@ def median(values: np.ndarray) -> float:
     return float((part[h - 1] + part[h]) / 2.0)
 
 
+#: a normal's standard deviation per median absolute deviation, 1 / Phi^-1(3/4) [-] (the robust
+#: spreads of the pose search and of the current reading's noise, calibration_file)
+MAD_TO_SIGMA = 1.482602218505602
+
+
+def robust_sigma(values: np.ndarray) -> float:
+    """``MAD_TO_SIGMA`` times the median absolute deviation of ``values`` about their median."""
+    return MAD_TO_SIGMA * median(np.abs(values - median(values)))
+
+
 def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Counts, sum (X - origin) and sum F per grid bin of width ``step`` [m], and the grid origin [m]."""
     origin = float(np.min(x))

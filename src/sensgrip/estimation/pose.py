@@ -28,8 +28,9 @@ this method reports none.
 ``"breakpoint"`` (no stiffness level to set): F^ is binned on a displacement-uniform grid
 (:data:`BIN_STEP`).  At every bin two straight lines, fitted to the bins within ``interval`` on
 each side (prefix sums, O(n)), give the slope increase ``delta``.  Candidates are the local
-maxima of delta that stand above :data:`SIGNIFICANCE_Z` robust standard deviations (1.4826 x
-the median absolute deviation) of delta along the same path, and above as many of delta's
+maxima of delta that stand above :data:`SIGNIFICANCE_Z` robust standard deviations
+(:data:`~sensgrip.estimation.periodic_error.MAD_TO_SIGMA` x the median absolute deviation) of
+delta along the same path, and above as many of delta's
 robust spread around the candidate (:data:`LOCAL_SPAN_WINDOWS` windows either side, its own
 window left out): a significance level on the path's own scatter, not a stiffness level.  The
 local level is for the encoder's periodic error, whose ripple in F^ grows with the current: on
@@ -127,7 +128,7 @@ from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
-from sensgrip.estimation.periodic_error import bin_on_grid, median
+from sensgrip.estimation.periodic_error import bin_on_grid, median, robust_sigma
 from sensgrip.mechanics.contact import Pose
 from sensgrip.validation import (
     as_signal,
@@ -553,7 +554,7 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     nz = delta[delta != 0.0]
     if nz.size < 3:
         return []
-    noise = 1.4826 * median(np.abs(nz - median(nz)))
+    noise = robust_sigma(nz)
     if noise <= 0.0:
         noise = float(np.std(nz)) or 1.0
     level = SIGNIFICANCE_Z * noise
@@ -573,7 +574,7 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
         keep = (delta[lo_n:hi_n] != 0.0) & ~taken[lo_n:hi_n]
         keep[max(j - half_bins, 0) - lo_n:j + half_bins + 1 - lo_n] = False
         near = delta[lo_n:hi_n][keep]
-        if near.size >= 3 and delta[j] <= SIGNIFICANCE_Z * 1.4826 * median(np.abs(near - median(near))):
+        if near.size >= 3 and delta[j] <= SIGNIFICANCE_Z * robust_sigma(near):
             continue
         out.append(int(j))
         taken[max(j - half_bins, 0):j + half_bins + 1] = True
