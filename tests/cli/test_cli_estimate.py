@@ -197,3 +197,43 @@ def test_calibrate_measures_the_run_term_from_a_repeatability_log(logs, tmp_path
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"--repeatability-from {one}: run_repeatability_from_runs: runs holds 2" in err
     assert not fresh.exists()
+
+
+def test_calibrate_measures_the_current_noise_from_a_raw_log(tmp_path, capsys):
+    """--noise-from measures the current reading's per-sample noise on a raw log of the rig and records it (the
+    shunt twin's 0.5 mA: within 10 %, the estimator's ~2 % standard error on ~3e4 samples plus the 1 uA counts'
+    and the grasp's ramps' share); a log it cannot measure on is refused in one line naming the option, with no
+    file written; with a commanded-current calibration it is not used, and says so."""
+    cal, grasp = tmp_path / "cal.npz", tmp_path / "g.npz"
+    assert main(["twin", "calibration", "--seed", "3", "--current-sensor", "shunt", "--out", str(cal), "--quiet"]) == 0
+    assert main(["twin", "grasp", "--diameter-mm", "92", "--periods", "1.5", "--seed", "3", "--current-sensor", "shunt",
+                 "--out", str(grasp), "--quiet"]) == 0
+    capsys.readouterr()
+    out = tmp_path / "stage.toml"
+    assert main(["calibrate", str(cal), "--out", str(out), "--noise-from", str(grasp), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["current_noise_std_a"] == pytest.approx(0.5e-3, rel=0.10)
+    assert "noise_from" in data["current_noise_source"]
+    # without it the step averages hold no raw samples: not measured (calibrate_log's rule)
+    assert main(["calibrate", str(cal), "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["current_noise_std_a"] == 0.0
+    fresh = tmp_path / "none.toml"
+    assert main(["calibrate", str(cal), "--out", str(fresh), "--noise-from", str(cal)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--noise-from {cal}:" in err and "step averages" in err
+    assert not fresh.exists()
+    # the output may not be the noise log (it would replace it)
+    assert main(["calibrate", str(cal), "--out", str(grasp), "--noise-from", str(grasp)]) == 2
+    assert "is also the file of --noise-from" in capsys.readouterr().err
+    from sensgrip.io.formats import read_log, write_log
+    from sensgrip.io.log import Log
+
+    commanded = tmp_path / "cmd.npz"
+    rows = read_log(cal)
+    write_log(Log(rows.time, {"i_cmd_a": rows.channel("i_cmd_a"), "x_act_m": rows.channel("x_act_m"),
+                              "load_mass_kg": rows.channel("load_mass_kg")}, {}, {"rows": rows.metadata["rows"]}),
+              commanded)
+    assert main(["calibrate", str(commanded), "--out", str(fresh), "--noise-from", str(grasp), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "--noise-from" in captured.err and "not used" in captured.err
+    assert json.loads(captured.out)["current_noise_std_a"] == 0.0

@@ -221,6 +221,37 @@ def test_force_error_modes_contract(calibration_log):
     assert np.diag(s2)[-2:] == pytest.approx([(0.1 * 0.17) ** 2, (0.1 * 0.6) ** 2], rel=1e-12)
     # without the motion the dynamics add nothing (the caller did not give what they act on)
     assert force_error_modes(cal_dyn, i, x)[0].shape == (50, p + 1)
+    # the delay's error: one delay per log, so one column K_f(X) dI/dt with variance delay_std^2 - the per-sample
+    # term estimate_force_with_uncertainty adds is this column's diagonal (D S D^T), which is asserted
+    from sensgrip.devices.vcm import force_constant
+    from sensgrip.estimation.force import estimate_force_with_uncertainty
+
+    rate = np.linspace(-2.0, 3.0, 50)
+    delayed = dataclasses.replace(cal, dynamics=StageDynamics(moving_mass=0.17, damping=0.6, rel_uncertainty=0.1,
+                                                               delay=1e-3, delay_std=1e-5))
+    d3, s3 = force_error_modes(delayed, i, x, v, acc, current_rate=rate)
+    assert d3.shape == (50, p + 4)
+    kf = force_constant(x, cal.params.a, cal.params.b, cal.params.c)
+    np.testing.assert_allclose(d3[:, -1], kf * rate, rtol=1e-12)  # rounding of the same product
+    assert s3[-1, -1] == pytest.approx(1e-10, rel=1e-12)
+    assert np.all(s3[-1, :-1] == 0.0)  # the delay's error is independent of the others
+    # a calibration without an identified delay uncertainty adds no column
+    assert force_error_modes(cal_dyn, i, x, v, acc, current_rate=rate)[0].shape == (50, p + 3)
+    # the rate's length is checked like the motion's
+    with pytest.raises(InputError, match="current_rate"):
+        force_error_modes(delayed, i, x, v, acc, current_rate=rate[:-1])
+    # and the column's diagonal is the band's own delay term: on a clock whose dI/dt the filter reads exactly
+    # (a ramp), the band's variance with delay_std less that without it is (K_f dI/dt delay_std)^2
+    t = np.arange(400) * 1e-3
+    ramp_i = 0.2 + 2.0 * t
+    ramp_x = np.full(400, 2e-3)
+    no_std = dataclasses.replace(cal, dynamics=dataclasses.replace(delayed.dynamics, delay_std=0.0))
+    band = estimate_force_with_uncertainty(delayed, ramp_i, ramp_x, t, previous_current=np.full(5, 0.2 - 2e-3 * 5))
+    band0 = estimate_force_with_uncertainty(no_std, ramp_i, ramp_x, t, previous_current=np.full(5, 0.2 - 2e-3 * 5))
+    dd, ss = force_error_modes(delayed, ramp_i, ramp_x, current_rate=np.full(400, 2.0))
+    mid = slice(50, 350)  # away from the filter's ends
+    np.testing.assert_allclose((band.sigma ** 2 - band0.sigma ** 2)[mid], (dd[:, -1] ** 2 * ss[-1, -1])[mid],
+                               rtol=1e-6)  # the filter's slope of a ramp is exact to rounding of a sum of 1e3 terms
 
 
 def test_force_error_modes_reproduce_the_kriging_prediction_covariance(calibration_log):

@@ -16,13 +16,14 @@ from typing import Any
 import click
 
 from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
-from sensgrip.errors import InputError
+from sensgrip.errors import InputError, LogFormatError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration import OFFSET_CHOICES
 from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
     PERIOD_MIN_STROKE,
     calibrate_log,
+    current_noise_from_log,
     dynamics_from_chirp,
     file_sha256,
     read_calibration,
@@ -32,6 +33,7 @@ from sensgrip.estimation.force import GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCali
 from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.io.formats import read_log
+from sensgrip.io.log import Log
 from sensgrip.units import MM
 
 __all__ = ["analyze_cmd", "calibrate", "fit_size", "analysis_summary", "calibration_summary"]
@@ -192,6 +194,11 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
               default=None, metavar="GRASP_LOG",
               help="A grasp log of the same rig: the encoder's periodic error is found in it and the kriging "
                    "fit correlates the rows' reading errors by their positions (recommended).")
+@click.option("--noise-from", "noise_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              default=None, metavar="RAW_LOG",
+              help="A log of raw samples of the same rig's measured current (e.g. a grasp log): the current "
+                   "reading's per-sample noise is measured on it and added to the band.  Default: the "
+                   "calibration log when it holds raw samples, else --encoder-periods-from's log.")
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
@@ -206,18 +213,20 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
                    "are recorded); yes always; no never (the thesis's model).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              periods_path: Path | None, repeat: float | None, repeat_path: Path | None, fit_offset: str,
-              as_json: bool) -> None:
+              periods_path: Path | None, noise_path: Path | None, repeat: float | None, repeat_path: Path | None,
+              fit_offset: str, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     if repeat is not None and repeat_path is not None:
         raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
                          "run-repeatability term; give one")
-    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path, "--repeatability-from": repeat_path})
+    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path, "--frf": frf_path, "--encoder-periods-from": periods_path,
+                                                   "--repeatability-from": repeat_path, "--noise-from": noise_path})
     log = read_log(log_path)
+    noise_log = None if noise_path is None else _noise_log(noise_path, log)
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
                         gain_model=gain_model, periods_from=None if periods_path is None else read_log(periods_path),
-                        fit_offset=fit_offset, **kwargs)
+                        fit_offset=fit_offset, noise_from=noise_log, **kwargs)
     if periods_path is not None and not cal.gain_error.encoder_periods:
         # not an error (a rig whose encoder shows no periodic error), but never silent: a wrong log gives this too
         click.echo(f"note: --encoder-periods-from {periods_path}: no periodic reading error found (it needs a stroke "
@@ -248,12 +257,28 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"note: {note}", err=True)
     kind = summary["residual_band_kind"]
     click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N ({kind})")
+    click.echo(f"  current noise: {cal.current_noise_std * 1e3:.3g} mA per sample ({cal.current_noise_source})")
     origin = cal.run_repeatability_origin
     click.echo(f"  run repeatability: {cal.run_repeatability_std * 1e3:.3g} mN ({origin.label})")
     if origin.kind == "measured":
         click.echo(f"    {origin.summary}")
     if cal.residual_band_eq20 is not None and cal.gain_error is not None:
         click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
+
+
+def _noise_log(path: Path, log: Log) -> Log | None:
+    """``--noise-from``'s log, checked here so that its errors name the option (None: not used)."""
+    noise_log = read_log(path)
+    if "i_vcm_a" not in log.measured_names:
+        # a commanded current has no reading noise (calibrate_log's COMMANDED_NOISE_SOURCE): never silent
+        click.echo(f"note: --noise-from {path} is not used: LOG's current is the commanded one (i_cmd_a), which "
+                   "carries no reading noise", err=True)
+        return None
+    try:
+        current_noise_from_log(noise_log, "i_vcm_a")
+    except (InputError, LogFormatError) as exc:
+        raise InputError(f"--noise-from {path}: {exc}") from None
+    return noise_log
 
 
 def _load_design(name: str | None) -> Any:

@@ -1017,7 +1017,8 @@ def _gain_modes(gain: GainErrorFit, current: np.ndarray, scale: np.ndarray) -> t
 
 def force_error_modes(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
                       velocity: ArrayLike | None = None,
-                      acceleration: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      acceleration: ArrayLike | None = None, *,
+                      current_rate: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The errors of F̂ shared by every sample of every log, as modes: ``F̂ - F ~ D delta``, ``delta ~ N(0, S)``.
 
     A fit to many samples of F̂ (e.g. :func:`sensgrip.estimation.relaxation.fit_free_relaxation`)
@@ -1028,7 +1029,9 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
     shift common to its samples - on the twin the free-path error of a grasp log has a mean of
     +-10 mN that no parameter error explains) and, when the calibration removes the stage dynamics
     and the motion is given, the errors of the moving mass and damping (columns ``x''`` and ``x'``,
-    1-sigma ``rel_uncertainty`` times each).
+    1-sigma ``rel_uncertainty`` times each) and, with the current's rate given and a delay identified,
+    the delay's error (column ``K_f(X) dI/dt``, 1-sigma ``delay_std``: one delay for the whole log,
+    the term :func:`estimate_force_with_uncertainty` adds per sample).
     With a kriging calibration the parameter columns are those of its prediction, ``u = a - s b(I)``
     (:meth:`GainErrorFit.predict_variance`), and the gain error's posterior, shared by every sample at
     nearby currents, follows as the gain error at nodes ``l / 2`` apart (:func:`_gain_modes`): ``D S D^T``
@@ -1043,6 +1046,9 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
         Coil current [A] and slider position [m] of the samples.
     velocity, acceleration : array, optional
         Slider velocity [m/s] and acceleration [m/s^2] of the same samples (e.g. :func:`slider_motion`).
+    current_rate : array, optional
+        The coil current's rate dI/dt [A/s] of the same samples (e.g. ``slider_motion(t, current)[0]``,
+        the filter :func:`estimate_force_with_uncertainty` uses for the delay's term).
 
     Returns
     -------
@@ -1072,13 +1078,26 @@ def force_error_modes(calibration: ForceCalibration, current: ArrayLike, positio
     s[p, p] = calibration.run_repeatability_std ** 2
     s[p + 1:, p + 1:] = s_gain
     dyn = calibration.dynamics
-    if dyn is None or velocity is None or acceleration is None:
+    if dyn is None:
         return d, s
-    v = as_signal(owner, "velocity", velocity, "m/s")
-    acc = as_signal(owner, "acceleration", acceleration, "m/s^2")
-    require_same_length(owner, position=d[:, 0], velocity=v, acceleration=acc)
-    var = np.array([(dyn.rel_uncertainty * dyn.moving_mass) ** 2, (dyn.rel_uncertainty * dyn.damping) ** 2])
-    full = np.zeros((s.shape[0] + 2, s.shape[0] + 2))
+    columns: list[np.ndarray] = []
+    var: list[float] = []
+    if velocity is not None and acceleration is not None:
+        v = as_signal(owner, "velocity", velocity, "m/s")
+        acc = as_signal(owner, "acceleration", acceleration, "m/s^2")
+        require_same_length(owner, position=d[:, 0], velocity=v, acceleration=acc)
+        columns += [-acc, -v]
+        var += [(dyn.rel_uncertainty * dyn.moving_mass) ** 2, (dyn.rel_uncertainty * dyn.damping) ** 2]
+    if current_rate is not None and dyn.delay_std > 0.0:
+        rate = as_signal(owner, "current_rate", current_rate, "A/s")
+        require_same_length(owner, position=d[:, 0], current_rate=rate)
+        p_ = calibration.params
+        x = as_signal(owner, "position", position, "m")
+        columns.append(force_constant(x, p_.a, p_.b, p_.c) * rate)
+        var.append(dyn.delay_std ** 2)
+    if not columns:
+        return d, s
+    full = np.zeros((s.shape[0] + len(var), s.shape[0] + len(var)))
     full[: s.shape[0], : s.shape[0]] = s
     full[s.shape[0]:, s.shape[0]:] = np.diag(var)
-    return np.column_stack([d, -acc, -v]), full
+    return np.column_stack([d, *columns]), full
