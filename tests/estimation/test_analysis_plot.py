@@ -49,3 +49,20 @@ def test_page_without_design_has_no_contact_panel(results):
     _, bare = results
     h = plot_analysis(bare)
     assert len(h["axes"]) == 2 and h["contact"] is None
+
+
+def test_contact_panel_is_one_contiguous_clamping_pass(results):
+    """A 1.5-period log has two clamping passes; the Fig. 16 panel draws the one that ends at the end of
+    clamping, sample by sample (its time axis steps by one sample period, never across the releasing path
+    between the passes), starting at 0 s from that pass's first sample."""
+    with_design, _ = results
+    h = plot_analysis(with_design)
+    t, f = h["contact"]["lines"]["actuator"].get_data()
+    stop = with_design.end_of_clamping
+    assert np.count_nonzero(np.diff(with_design.pose.path[:stop + 1] > 0)) >= 1  # the log holds another pass first
+    dt = float(with_design.t[1] - with_design.t[0])
+    np.testing.assert_allclose(np.diff(t), dt, rtol=1e-6)  # the twin's uniform clock, rounding of t only
+    start = stop + 1 - t.size
+    assert t[0] == 0.0 and np.all(with_design.pose.path[start:stop + 1] > 0)
+    assert start == 0 or with_design.pose.path[start - 1] <= 0  # the whole run, from its first sample
+    np.testing.assert_array_equal(f, with_design.force.force[start:stop + 1])

@@ -56,6 +56,34 @@ def test_half_contact_equals_the_model_at_its_own_x_and_force(gripper: GripperMo
     assert np.all(est.distal == 0.0)
 
 
+@pytest.mark.parametrize("diameter_mm", [92.0, 93.0, 95.0])
+def test_half_contact_up_to_the_lock_on_the_preset_whose_grasp_lifts_off(diameter_mm: float) -> None:
+    """The preset's locked grasp lifts its proximal phalanx off (near 6 N on 92-93 mm) and the sweep then resumes
+    X control in the distal-only pose: those rows belong to no half-contact curve.  The table ends at the lock,
+    and the half-contact rows of an independent sweep, the last ones before the lock included, are reproduced
+    to the spline's rtol 2e-4 (the test above); with the lift-off rows in the table the ratio fell to 0 within
+    25 um of the lock and rang by +-10 % over the last 0.05 mm."""
+    from sensgrip.design import load_design
+
+    preset = GripperModel(load_design("nylon"))
+    d = diameter_mm * MM
+    table = contact_force_table(preset, d)
+    assert table.locks and table.x[-1] == pytest.approx(table.x_lock, abs=1e-12)
+    assert table.x_curve[-1] == pytest.approx(table.x_lock, abs=1e-12)
+    own = preset.sweep(np.linspace(0.0, 10.0 * MM, 263), Disk(d), f_max=10.0)
+    assert np.any(own.pose == Pose.DISTAL_ONLY)  # the lift-off this test is about happens on this disk
+    half = (own.pose == Pose.HALF_CONTACT) & ~own.force_controlled
+    assert np.max(own.x[half]) > table.x_lock - 0.05 * MM  # rows within the former ringing span are tested
+    est = estimate_contact_forces(own.x[half], own.force[half], 0.0, d, preset, pose=own.pose[half])
+    # atol 5 uN: on 95 mm the first row lies 1 um past the touch, where the ratio rises from 0 and the spline's
+    # end condition is off by 1.9 uN (0.26 % of a 0.7 mN force; every other row within rtol)
+    np.testing.assert_allclose(est.proximal, own.contact_force[half, 0, 0], rtol=2e-4, atol=5e-6)
+    # between the model's lock and a later detected one the ratio is held at the lock's (module notes)
+    late = estimate_contact_forces(np.array([table.x_lock + 0.02 * MM]), np.array([table.force_lock]), 0.0, d, preset,
+                                   pose=np.array([int(Pose.HALF_CONTACT)]))
+    assert late.proximal[0] == pytest.approx(table.lock_proximal, rel=1e-9)
+
+
 def test_full_contact_equals_the_model_at_its_own_force(gripper: GripperModel, sweep) -> None:
     """Locked rows: the contact forces are affine in F, so the table reproduces them exactly
     (1e-9 relative: only rounding in the two-row slope)."""

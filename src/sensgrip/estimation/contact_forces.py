@@ -417,7 +417,11 @@ def _table(gripper: GripperModel, diameter: float) -> ContactForceTable:
                               f"{gripper.design.name!r} within its stroke")
     touch = touches[0]
     locks = [e for e in result.events if e.finger == "r" and e.kind == "lock"]
-    free = ~result.force_controlled
+    # the X-controlled rows before the lock: a lift-off in the locked grasp (the proximal phalanx unloaded by
+    # the distal one, on 93 mm at ~6 N) resumes X control in the distal-only pose, and those rows are
+    # neither the half-contact curve nor the closing force (with them the ratio fell from 0.43 to 0 within
+    # 25 um of the lock, and the spline through that step rang by +-10 % over the last 0.05 mm before it)
+    free = ~result.force_controlled & (result.x < (float(locks[0].x) if locks else math.inf))
     half = free & (result.x >= touch.x)
     # the touch point itself starts the half-contact curve (zero contact force)
     x = np.concatenate([[touch.x], result.x[half]])

@@ -91,7 +91,14 @@ def plot_drive_stiffness(result: AnalysisResult, ax: Any = None, *, path: Path |
     finite = np.concatenate([r.k for r in result.stiffness]) if result.stiffness else np.zeros(0)
     if finite.size:
         hi = float(np.percentile(finite, 99.5))
-        ax.set_ylim(min(0.0, float(np.percentile(finite, 0.5))), max(hi * 1.2, 1.0))
+        lo = min(0.0, float(np.percentile(finite, 0.5)))
+        free = result.stiffness_median.get(Pose.NO_CONTACT)
+        if free is not None and free > 0.0 and hi > 10.0 * free:
+            # a locked grasp is ~50x stiffer than the free gripper: on a linear axis the free and
+            # half-contact levels (Table 5's regions) would be a flat line at the bottom; linear below
+            # the free level, logarithmic above it
+            ax.set_yscale("symlog", linthresh=free, linscale=0.5)
+        ax.set_ylim(lo, max(hi * 1.2, 1.0))
     ax.legend(loc="upper left", fontsize=8)
     return {"figure": fig, "ax": ax, "eq21": eq21_lines, "local": local_lines, "onsets": marks}
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from sensgrip.estimation.analyze import AnalysisResult
 from sensgrip.estimation.hysteresis import Repeatability
-from sensgrip.estimation.pose import Path, Pose
+from sensgrip.estimation.pose import Path, Pose, path_runs
 from sensgrip.estimation.size import SizeModel
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 from sensgrip.plots.sweep import POSE_STYLE
@@ -297,7 +297,11 @@ def plot_diameters(onsets: Mapping[float, tuple[float, float]], truth: Mapping[f
 
 def plot_contact_forces(result: AnalysisResult, ax: Any = None, *, truth: Mapping[str, np.ndarray] | None = None,
                         thesis: Mapping[str, float] | None = None) -> dict[str, Any]:
-    """Fig. 16: actuator force and the contact forces over the clamping path, +- 1 sigma shaded.
+    """Fig. 16: actuator force and the contact forces over the clamping pass, +- 1 sigma shaded.
+
+    The pass is the clamping run that ends at the result's end of clamping (its largest X), from
+    the run's first sample: one contiguous pass, never two clamping passes of a longer log joined
+    across the releasing path between them.
 
     Parameters
     ----------
@@ -310,10 +314,7 @@ def plot_contact_forces(result: AnalysisResult, ax: Any = None, *, truth: Mappin
         ``proximal`` / ``distal`` -> the thesis's value [N] (red, dashed).
     """
     fig, ax = _new(ax, figsize=(7.0, 4.0))
-    clamp = np.flatnonzero(result.pose.path > 0)
-    if clamp.size:  # the clamping half, from the open end to the largest X
-        stop = result.end_of_clamping if result.end_of_clamping is not None else clamp[-1]
-        clamp = clamp[clamp <= stop]
+    clamp = _clamping_pass(result)
     t = result.t[clamp] - result.t[clamp[0]] if clamp.size else np.zeros(0)
     lines = {}
     fa = result.force
@@ -341,6 +342,16 @@ def plot_contact_forces(result: AnalysisResult, ax: Any = None, *, truth: Mappin
     ax.legend(loc="upper left", fontsize=7, ncol=2)
     ax.grid(True, lw=0.3)
     return {"figure": fig, "ax": ax, "lines": lines, "thesis": marks}
+
+
+def _clamping_pass(result: AnalysisResult) -> np.ndarray:
+    """Sample indices of the clamping run that holds the end of clamping, up to it (empty without one)."""
+    stop = result.end_of_clamping  # None exactly when the log has no clamping run
+    if stop is not None:
+        for a, b, code in path_runs(result.pose.path):
+            if code > 0 and a <= stop < b:
+                return np.arange(a, stop + 1)
+    return np.zeros(0, dtype=np.int64)
 
 
 def plot_hysteresis(result: AnalysisResult, ax: Any = None) -> dict[str, Any]:
