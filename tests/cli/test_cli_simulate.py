@@ -85,3 +85,19 @@ def test_simulate_json_summary(tmp_path, capsys):
              and e["finger"] == "r"][0]
     assert touch["theta_p_rad"] == pytest.approx(float(proximal_contact_angle(0.094, 0.032)), abs=1e-9)
     assert summary["final"]["pose"] == "full_contact"
+
+
+def test_simulate_reports_the_lock_and_a_lift_off_in_it(tmp_path, capsys):
+    """On 93 mm the preset's locked grasp lifts its proximal phalanx off near 6 N, and the sweep follows X again
+    in the distal-only pose: the summary names the lock's X (not the sweep's last X), the force the locked rows
+    reach, and the lift-off; no link is reported through the disk (the phalanx edge that shares the contact
+    segment's end point touches it there only to rounding, mechanics.report.INTRUSION_TOLERANCE)."""
+    out = tmp_path / "s.csv"
+    assert main(["simulate", "--diameter-mm", "93", "--f-max-n", "10", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    rows = list(csv.DictReader(out.open()))
+    lock_x = next(line for line in captured.out.splitlines() if "locks the slider" in line).split("mm")[0]
+    assert f"X is locked at {float(lock_x.split('=')[1]):.4f} mm" in captured.out
+    assert "lifts off; the sweep then follows X again" in captured.out
+    assert float(rows[-1]["x_act_m"]) == pytest.approx(8e-3)  # the default --x-max-mm, reached after the lift-off
+    assert "passes through the disk" not in captured.err

@@ -103,11 +103,17 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
         for line in describe_events(result):
             click.echo("  " + line)
         if result.force_controlled.any():
-            click.echo(f"  rigid object: X is locked at {result.x[-1] / MM:.4f} mm; the last "
-                       f"{int(result.force_controlled.sum())} rows raise the force to {result.force[-1]:.4g} N")
-            if any(e.x == result.x[-1] for e in result.events_of(EventKind.LIFT_OFF)):
-                click.echo(f"  the sweep ends at F = {result.force[-1]:.4g} N: a phalanx's contact force reaches zero "
-                           "there, so the rigid grasp cannot hold more force (the phalanx lifts off)")
+            locked = np.flatnonzero(result.force_controlled)
+            top = float(result.force[locked[-1]])
+            click.echo(f"  rigid object: X is locked at {result.x[locked[0]] / MM:.4f} mm; {locked.size} rows raise "
+                       f"the force to {top:.4g} N")
+            lift = next((e for e in result.events_of(EventKind.LIFT_OFF) if e.x == result.x[locked[-1]]), None)
+            if lift is not None:
+                # a phalanx unloaded by the other: the rigid grasp holds no more force in this pose
+                after = ("the sweep ends there" if locked[-1] == result.n - 1 else
+                         f"the sweep then follows X again in the pose that is left, to X = {result.x[-1] / MM:.4f} mm")
+                click.echo(f"  at F = {top:.4g} N the {lift.contact} phalanx's contact force reaches zero and it lifts "
+                           f"off; {after}")
         elif disk is not None and result.x.size < steps:
             lock = next(iter(result.events_of(EventKind.LOCK)), None)
             if lock is not None:

@@ -12,6 +12,12 @@ from sensgrip.mechanics.result import ALL_CONTACTS, EventKind, SweepResult
 from sensgrip.units import MM
 
 #: how describe_events words each kind of event
+#: deepest intrusion :func:`link_intrusions` ignores [m]: a phalanx edge that shares the contact segment's end
+#: point touches the disk there when the contact rolls to that end (the nylon preset on 93 mm after its
+#: proximal lift-off, distal-only pose: 1.4e-17 m, rounding); 1 nm is far below any real interference
+#: (family P's coupler: 8 mm) and above the solver's rounding of a point's position
+INTRUSION_TOLERANCE = 1e-9
+
 EVENT_VERBS = {EventKind.TOUCH: "touches", EventKind.LIFT_OFF: "lifts off", EventKind.LOCK: "locks the slider"}
 
 #: the sweep CSV columns, in order (SI units in the suffixes; see sweep_table)
@@ -107,7 +113,8 @@ def link_intrusions(result: SweepResult, margin: float = 0.0) -> list[tuple[str,
 
     The model treats only the contact segments as touching the object; any other link drawn
     through the disk means the design (or the reconstructed geometry) is not physical in one
-    plane.  Returns ``(body@finger, x_first [m], depth [m])`` per offending body, deepest first.
+    plane.  Returns ``(body@finger, x_first [m], depth [m])`` per offending body, deepest first;
+    depths up to :data:`INTRUSION_TOLERANCE` are a shared end point's rounding, not an intrusion.
     """
     disk = result.disk
     if disk is None:
@@ -127,8 +134,8 @@ def link_intrusions(result: SweepResult, margin: float = 0.0) -> list[tuple[str,
                 p = result.points[:, names.index(f"{a}@{body}.{finger}")]
                 q = result.points[:, names.index(f"{b}@{body}.{finger}")]
                 depth = disk.radius + margin - point_segment_distance(centre, p, q)
-                if np.any(depth > 0):
-                    k = int(np.argmax(depth > 0))
+                if np.any(depth > INTRUSION_TOLERANCE):
+                    k = int(np.argmax(depth > INTRUSION_TOLERANCE))
                     if depth.max() > worst:
                         worst = float(depth.max())
                         x_first = float(result.x[k])
