@@ -95,3 +95,19 @@ def test_move_into_place_replaces_a_full_folder_and_leaves_no_sibling(tmp_path):
     _move_into_place(tmp, out)
     assert sorted(p.name for p in out.iterdir()) == ["report.html"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_text_table_says_why_an_estimate_is_blank():
+    """A row without an estimate shows its note in the terminal table (shortened to NOTE_WIDTH), never a bare dash."""
+    import dataclasses
+
+    from sensgrip.demo.render import NOTE_WIDTH
+
+    blank = dataclasses.replace(_row(), sensgrip=None, sigma=None, note="not detected")
+    line = format_text_table([blank]).splitlines()[-1]
+    assert line.rstrip().endswith("not detected")
+    long = dataclasses.replace(blank, note="x" * 200)
+    line = format_text_table([long]).splitlines()[-1]
+    assert line.rstrip().endswith("x" * (NOTE_WIDTH - 3) + "...")
+    # an estimate keeps its comparison with the thesis, not its note
+    assert "6.5x smaller" in format_text_table([dataclasses.replace(_row(), note="a note")])

@@ -320,6 +320,10 @@ def render_demo_report(analysis: DemoAnalysis, doc: Mapping[str, Any], *, jobs: 
     return render_page(title, INTRO, sections, footer)
 
 
+#: characters of a row's note the terminal table shows beside a blank estimate [-]
+NOTE_WIDTH = 60
+
+
 def format_text_table(rows: Sequence[ResultRow], width: int = 44) -> str:
     """The result table as plain text for a terminal (display units)."""
     def num(v: float | None, s: float, sig: float | None = None) -> str:
@@ -337,7 +341,10 @@ def format_text_table(rows: Sequence[ResultRow], width: int = 44) -> str:
             lines.append(f"[{SECTIONS[section][0]}]")
         q = r.quantity if len(r.quantity) <= width else r.quantity[: width - 3] + "..."
         beat = r.beats_thesis_by
+        tail = "" if beat is None else f"{beat:.2g}x smaller"
+        if r.sensgrip is None and r.note:
+            # a blank estimate says why (the report's note, shortened for a terminal line)
+            tail = r.note if len(r.note) <= NOTE_WIDTH else r.note[: NOTE_WIDTH - 3] + "..."
         lines.append(f"{q:{width}}  {r.unit:>10}  {num(r.thesis, r.scale):>10}  "
-                     f"{num(r.sensgrip, r.scale, r.sigma):>18}  {num(r.truth, r.scale):>10}  "
-                     f"{'' if beat is None else f'{beat:.2g}x smaller'}")
+                     f"{num(r.sensgrip, r.scale, r.sigma):>18}  {num(r.truth, r.scale):>10}  {tail}")
     return "\n".join(lines)
