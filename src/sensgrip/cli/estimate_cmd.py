@@ -266,6 +266,14 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
 
 
+#: analyze's text line for each DiameterEstimate.label (the JSON's object_diameter_method keeps the label)
+_DIAMETER_READS = {
+    "regression": "regression on the calibration disks, at the half-contact onset",
+    "model:proximal": "kinetostatic model, at the half-contact onset",
+    "model:distal": "kinetostatic model, at the full-contact onset",
+}
+
+
 def _noise_log(path: Path, log: Log) -> Log | None:
     """``--noise-from``'s log, checked here so that its errors name the option (None: not used)."""
     noise_log = read_log(path)
@@ -343,12 +351,17 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
                "drive stiffness: not estimated (no monotonic pass spans two intervals)")
     d = result.diameter
     if d is not None and d.diameter is not None:
-        click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({d.method})")
+        read = _DIAMETER_READS.get(d.label, d.label)
+        click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({read})")
         if result.relaxation is not None and result.relaxation_at_onset is not None:
             s, s_sigma = result.relaxation_at_onset
-            click.echo(f"  hinge relaxation at the onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm removed first "
-                       f"(beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} s, "
-                       "fitted to the free path)")
+            # the full-contact onset carries only the locked frame's share of this offset (analyze's notes)
+            removed = ("removed first" if d.label == "model:proximal" else
+                       "(the full-contact onset is corrected by the share of it the locked grasp follows)"
+                       if d.label == "model:distal" else "(not removed: the size model's disks carried it)")
+            click.echo(f"  hinge relaxation at the half-contact onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm "
+                       f"{removed}; beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} "
+                       "s, fitted to the free path")
     forces = summary["contact_forces_n"]
     if forces is not None:
         click.echo(f"contact forces at the end of clamping: proximal {forces['proximal']:.3f} +- "

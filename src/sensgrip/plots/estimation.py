@@ -178,7 +178,7 @@ def plot_analysis(result: AnalysisResult, *, title: str = "") -> dict[str, Any]:
     d = result.diameter
     words = [title] if title else []
     if d is not None and d.diameter is not None:
-        words.append(f"object diameter {d.diameter * 1e3:.3f} +- {d.uncertainty * 1e3:.3f} mm ({d.method})")
+        words.append(f"object diameter {d.diameter * 1e3:.3f} +- {d.uncertainty * 1e3:.3f} mm ({d.label})")
     elif not result.onsets:
         words.append("no contact detected")
     if words:
