@@ -29,8 +29,10 @@ one window at a time:
    phalanx's indentation moves the distal touch by 5-30 um); its sigma holds the onset's, the
    relaxation offset's and weight's, the periodic error removal's, the stiffness's and the reading's
    zero (:data:`~sensgrip.estimation.size.X_ZERO_REPEATABILITY`).  The branch fit reads the
-   diameter, so the chain runs the contact forces at the proximal diameter for those readings and
-   again at the full-contact one.  A grasp without a lock, or whose branch gives no stiffness, keeps
+   diameter, so the chain reads the lock (hinge factor, branch fit) at the proximal diameter for
+   those readings and again at the full-contact one; what does not read the diameter (X less the
+   encoder's error, the kink of X(F^)) is done once, and the contact forces only at the diameter
+   reported.  A grasp without a lock, or whose branch gives no stiffness, keeps
    the proximal onset and says so in the notes.  (The streaming monitor,
    :mod:`sensgrip.online.monitor`, stays on the proximal onset.)  The regression path does not
    remove the relaxation: its calibration disks carried the same relaxation when it was fitted, as
@@ -329,21 +331,29 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         region = next((r for r in pose.transition_regions
                        if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
         drift = None if at_onset is None else relaxation.offset(tt, x)
+        full_index = None if full is None else full.index
+        delay = 0.0 if region is None else region.width
+        offset = None if drift is None else drift[0]
+        # what does not read the diameter (the encoder's error removed from X, the lock's kink): once
+        inputs = _lock_inputs(x, fe.force, fe.sigma, pose.pose, pose.path, onset_x=onset_x, full_index=full_index,
+                              finger_delay=delay, interval=interval, time=tt, current=i, calibration=calibration)
 
-        def forces(d: DiameterEstimate, into: list[str]) -> tuple[ContactForceEstimate | None, _LockReadings]:
-            return _contact_forces(
-                x, fe.force, fe.sigma, pose.pose, pose.path, gripper, d.diameter, d.uncertainty or 0.0,
-                onset_x=onset_x, full_index=None if full is None else full.index,
-                finger_delay=0.0 if region is None else region.width, interval=interval, notes=into,
-                drift=None if drift is None else drift[0], drift_at_onset=at_onset,
-                time=tt, current=i, calibration=calibration)
+        def lock_at(d: DiameterEstimate, into: list[str]) -> _Lock:
+            return _read_lock(inputs, fe.force, pose.pose, pose.path, gripper, d.diameter, full_index=full_index,
+                              finger_delay=delay, notes=into, drift=offset, drift_at_onset=at_onset, current=i)
+
+        def forces(d: DiameterEstimate, lock: _Lock, into: list[str]) -> ContactForceEstimate | None:
+            return _forces_at_lock(lock, fe.force, fe.sigma, pose.pose, gripper, d.diameter, d.uncertainty or 0.0,
+                                   finger_delay=delay, method="kinetostatic", notes=into)
 
         if proximal is None:
-            contact_forces = forces(diameter, notes)[0]
+            contact_forces = forces(diameter, lock_at(diameter, notes), notes)
         else:
+            # the lock's readings at the proximal diameter give the full-contact one; the contact forces
+            # at the proximal diameter are needed only when that one is not reported
             first_notes: list[str] = []
-            contact_forces, readings = forces(diameter, first_notes)
-            distal = _full_contact_diameter(full, readings, drift, at_onset, i, gripper, notes)
+            first = lock_at(diameter, first_notes)
+            distal = _full_contact_diameter(full, first.readings, drift, at_onset, i, gripper, notes)
             less_certain = distal is not None and (distal.uncertainty or 0.0) > (proximal.uncertainty or math.inf)
             if less_certain:
                 # a lock reached only at the end of the current range (its branch short, its stiffness and
@@ -354,11 +364,12 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                              f"{distal.uncertainty / MM:.3f} mm) is less certain than the proximal onset's "
                              f"(+- {proximal.uncertainty / MM:.3f} mm): the proximal one is reported")
             if distal is None or less_certain:
+                contact_forces = forces(diameter, first, first_notes)
                 notes.extend(first_notes)
             else:
                 # the contact forces at the diameter reported (the lock's fits read it)
                 diameter = distal
-                contact_forces = forces(diameter, notes)[0]
+                contact_forces = forces(diameter, lock_at(diameter, notes), notes)
     elif diameter is not None and diameter.diameter is not None:
         notes.append("no contact forces: they need the design (--design)")
     return AnalysisResult(t=tt, position=x, current=i, force=fe, pose=pose, stiffness=stiffness,
@@ -486,32 +497,84 @@ class _LockReadings:
     stiffness_scale: float = 1.0
 
 
-def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
-                    path: np.ndarray, gripper: GripperModel, diameter: float, diameter_sigma: float, *,
-                    onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
-                    method: str = "kinetostatic", notes: list[str] | None = None,
-                    drift: np.ndarray | None = None, drift_at_onset: tuple[float, float] | None = None,
-                    time: np.ndarray | None = None, current: np.ndarray | None = None,
-                    calibration: ForceCalibration | None = None
-                    ) -> tuple[ContactForceEstimate | None, _LockReadings]:
-    """:func:`contact_forces_along` and the lock's readings (:class:`_LockReadings`)."""
-    notes = [] if notes is None else notes
-    x, f = position, force
-    encoder = None
+@dataclass(frozen=True, slots=True, eq=False)
+class _LockInputs:
+    """The steps of :func:`_contact_forces` that do not read the diameter, done once when the chain
+    runs it at two diameters (module notes, step 5): X and the proximal onset less the encoder's
+    periodic error, that fit and the notes it left, and the lock at the kink of X(F^)
+    (:func:`~sensgrip.estimation.contact_forces.lock_from_branch`: ``(x, F, sigma)`` [m], [N], [N], or
+    the error it raised, raised again where the pass would have met it)."""
+
+    position: np.ndarray
+    onset_x: float | None
+    encoder: EncoderErrorFit | None
+    notes: tuple[str, ...]
+    lock: tuple[float, float, float] | None
+    lock_error: Exception | None
+
+
+def _lock_inputs(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
+                 path: np.ndarray, *, onset_x: float | None, full_index: int | None, finger_delay: float,
+                 interval: float, time: np.ndarray | None = None, current: np.ndarray | None = None,
+                 calibration: ForceCalibration | None = None) -> _LockInputs:
+    """:class:`_LockInputs` of one log (the diameter-independent part of :func:`_contact_forces`)."""
+    x, notes, encoder = position, [], None
     if full_index is not None and time is not None and current is not None and calibration is not None:
         x, onset_x, encoder = _without_encoder_error(
-            time, current, x, f, calibration, path, pose, full_index, onset_x, interval, notes,
+            time, current, x, force, calibration, path, pose, full_index, onset_x, interval, notes,
             start_x=-np.inf if onset_x is None else onset_x + finger_delay)
+    lock, lock_error = None, None
+    if full_index is not None:
+        try:
+            # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
+            lock = lock_from_branch(x, force, path, full_index, window=interval,
+                                    force_sigma=float(force_sigma[full_index]))
+        except (ObjectSizeError, InputError, SolverError) as exc:
+            lock_error = exc
+    return _LockInputs(x, onset_x, encoder, tuple(notes), lock, lock_error)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Lock:
+    """What :func:`_contact_forces` read at one diameter before the estimate: the lock's readings
+    and the arguments of the estimate that follow from them (:func:`_forces_at_lock`)."""
+
+    readings: _LockReadings
+    position: np.ndarray
+    onset_x: float | None
+    measured_scale: bool
+    scale: float = 1.0
+    scale_sigma: float = 0.0
+    disk_k: float | None = None
+    disk_k_sigma: float = 0.0
+    x_lock: float | None = None
+    f_lock: float | None = None
+    f_lock_sigma: float | None = None
+    shift: np.ndarray | None = None
+    shift_sigma: np.ndarray | float = 0.0
+    shift_lock: float | None = None
+
+
+def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: np.ndarray,
+               gripper: GripperModel, diameter: float, *, full_index: int | None, finger_delay: float,
+               notes: list[str], drift: np.ndarray | None = None,
+               drift_at_onset: tuple[float, float] | None = None,
+               current: np.ndarray | None = None) -> _Lock:
+    """The first part of :func:`_contact_forces` at one diameter: the hinge factor at the lock and
+    the full-contact branch's fit (notes appended to ``notes``, as that pass appends them)."""
+    notes.extend(inputs.notes)
+    x, onset_x, encoder, f = inputs.position, inputs.onset_x, inputs.encoder, force
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
+    f_lock = f_lock_sigma = None
     shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
     readings = _LockReadings(encoder)
     if drift is not None and drift_at_onset is None:
         raise InputError("contact_forces_along: drift needs drift_at_onset, the offset and its 1-sigma at the onset [m]")
     if full_index is not None:
         try:
-            # the lock at the kink of X(F^), not at the onset sample (contact_forces.lock_from_branch)
-            x_lock, f_lock, f_lock_sigma = lock_from_branch(x, f, path, full_index, window=interval,
-                                                            force_sigma=float(force_sigma[full_index]))
+            if inputs.lock_error is not None:
+                raise inputs.lock_error
+            x_lock, f_lock, f_lock_sigma = inputs.lock
             scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
                                                        finger_delay=finger_delay, position_at_lock=x_lock,
                                                        onset_x=onset_x)
@@ -541,38 +604,70 @@ def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.nda
                 disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
                 readings = _LockReadings(encoder)
                 notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
+    return _Lock(readings, x, onset_x, measured_scale, scale, scale_sigma, disk_k, disk_k_sigma, x_lock, f_lock,
+                 f_lock_sigma, shift, shift_sigma, shift_lock)
+
+
+def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
+                    gripper: GripperModel, diameter: float, diameter_sigma: float, *, finger_delay: float,
+                    method: str, notes: list[str]) -> ContactForceEstimate | None:
+    """The second part of :func:`_contact_forces`: the contact forces from what :func:`_read_lock`
+    read at the same diameter, or None and a note why not."""
+    x, onset_x, x_lock, shift_lock = lock.position, lock.onset_x, lock.x_lock, lock.shift_lock
 
     def estimate(sc: float, sc_sigma: float, lag: float = 1.0) -> ContactForceEstimate:
-        return estimate_contact_forces(x, f, force_sigma, diameter, gripper, method=method,
+        return estimate_contact_forces(x, force, force_sigma, diameter, gripper, method=method,
                                        diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
                                        stiffness_scale=sc, stiffness_scale_sigma=sc_sigma,
-                                       finger_delay=finger_delay, contact_stiffness=disk_k,
-                                       contact_stiffness_sigma=disk_k_sigma, lock_x=x_lock,
-                                       frame_shift=shift, frame_shift_sigma=shift_sigma,
+                                       finger_delay=finger_delay, contact_stiffness=lock.disk_k,
+                                       contact_stiffness_sigma=lock.disk_k_sigma, lock_x=x_lock,
+                                       frame_shift=lock.shift, frame_shift_sigma=lock.shift_sigma,
                                        frame_shift_at_lock=shift_lock, lagging_share_factor=lag)
 
     try:
-        est = estimate(scale, scale_sigma)
-        if measured_scale and finger_delay > 0 and method == "kinetostatic":
+        est = estimate(lock.scale, lock.scale_sigma)
+        if lock.measured_scale and finger_delay > 0 and method == "kinetostatic":
             # the lagging finger's modelled share (LAGGING_SHARE_REL_SIGMA) moves the hinge factor read at
             # the lock and the leading finger's share alike: both recomputed at +-1 sigma of it
             h = LAGGING_SHARE_REL_SIGMA
             ends = []
             for lag in (1.0 + h, 1.0 - h):
-                sc, _ = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
-                                              position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x,
-                                              contact_stiffness=disk_k, lagging_share_factor=lag)
+                sc, _ = hinge_scale_from_lock(lock.f_lock, lock.f_lock_sigma, diameter, gripper,
+                                              finger_delay=finger_delay, position_at_lock=x_lock - (shift_lock or 0.0),
+                                              onset_x=onset_x, contact_stiffness=lock.disk_k,
+                                              lagging_share_factor=lag)
                 ends.append(estimate(sc, 0.0, lag))
             est = ContactForceEstimate(
                 proximal=est.proximal, distal=est.distal,
                 proximal_sigma=np.hypot(est.proximal_sigma, 0.5 * (ends[0].proximal - ends[1].proximal)),
                 distal_sigma=np.hypot(est.distal_sigma, 0.5 * (ends[0].distal - ends[1].distal)),
                 method=est.method, pose=est.pose, defined=est.defined)
-        return est, readings
+        return est
     except (ObjectSizeError, SolverError) as exc:
         # e.g. a disk the distal phalanx alone blocks: the model has no locked grasp to tabulate
         notes.append(f"no contact forces: {exc}")
-        return None, readings
+        return None
+
+
+def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
+                    path: np.ndarray, gripper: GripperModel, diameter: float, diameter_sigma: float, *,
+                    onset_x: float | None, full_index: int | None, finger_delay: float, interval: float,
+                    method: str = "kinetostatic", notes: list[str] | None = None,
+                    drift: np.ndarray | None = None, drift_at_onset: tuple[float, float] | None = None,
+                    time: np.ndarray | None = None, current: np.ndarray | None = None,
+                    calibration: ForceCalibration | None = None
+                    ) -> tuple[ContactForceEstimate | None, _LockReadings]:
+    """:func:`contact_forces_along` and the lock's readings (:class:`_LockReadings`): :func:`_lock_inputs`,
+    :func:`_read_lock` and :func:`_forces_at_lock` in turn."""
+    notes = [] if notes is None else notes
+    inputs = _lock_inputs(position, force, force_sigma, pose, path, onset_x=onset_x, full_index=full_index,
+                          finger_delay=finger_delay, interval=interval, time=time, current=current,
+                          calibration=calibration)
+    lock = _read_lock(inputs, force, pose, path, gripper, diameter, full_index=full_index, finger_delay=finger_delay,
+                      notes=notes, drift=drift, drift_at_onset=drift_at_onset, current=current)
+    est = _forces_at_lock(lock, force, force_sigma, pose, gripper, diameter, diameter_sigma,
+                          finger_delay=finger_delay, method=method, notes=notes)
+    return est, lock.readings
 
 
 def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.ndarray,

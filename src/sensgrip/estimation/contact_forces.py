@@ -899,9 +899,15 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     # the table's end: 10 % above the largest share the drift's frame may give
     need = (1.0 if drift is None else 1.1) * float(np.max(two)) / scale
 
+    # the model's grasp at each log k tried: the passes' own searches start from one bracket and
+    # retrace the joint search's first steps (a sweep each, the fit's whole cost); same k, same sweep
+    grasps: dict[float, CompliantGrasp] = {}
+
     def solve(log_k: float, use: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Residual, w and the linear fit's variance factor (A^T A)^-1 of w at one k."""
-        g = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
+        g = grasps.get(log_k)
+        if g is None:
+            g = grasps[log_k] = compliant_grasp(gripper, diameter, math.exp(log_k) / scale, table.x_lock, need)
         parts = [p for p in (branch[use], ~branch[use]) if np.any(p)]  # an X offset per pass
         w, var_w = 0.0, 0.0
         for _ in range(1 if drift is None else 3):
@@ -1241,10 +1247,17 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     full_rows = codes == Pose.FULL_CONTACT
     need = 2.0 * float(np.max(np.abs(f[full_rows]))) if np.any(full_rows) else 0.0  # two <= 2 F^
 
+    # the grasps swept, by compliant_grasp's arguments: the frame shift's difference and the lock's
+    # frame read the estimate's own grasp again
+    grasps: dict[tuple[float, float, float, float], CompliantGrasp] = {}
+
     def grasp(tab: ContactForceTable, k: float | None, sc: float) -> CompliantGrasp | None:
         if k is None or not np.any(full_rows) or not tab.locks:
             return None
-        return compliant_grasp(gripper, tab.diameter, k / sc, tab.x_lock, need / sc)
+        key = (tab.diameter, k / sc, tab.x_lock, need / sc)
+        if key not in grasps:
+            grasps[key] = compliant_grasp(gripper, *key)
+        return grasps[key]
 
     def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c,
                sh: np.ndarray | None = shift):
