@@ -39,7 +39,9 @@ import pytest
 
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
-from sensgrip.estimation.analyze import AnalysisResult, analyze
+from sensgrip.estimation import analyze as analyze_module
+from sensgrip.estimation.analyze import AnalysisResult, analyze, contact_forces_along
+from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.calibration_file import read_calibration, write_calibration
 from sensgrip.experiments import Grasp, run
 from sensgrip.mechanics import GripperModel
@@ -184,6 +186,29 @@ def test_the_reference_covers_the_lock_and_the_proximal_onset(pinned) -> None:
     assert ref["cases"]["93"]["diameter_distal"] is not None
     assert ref["cases"]["90"]["diameter"]["contact"] == "proximal"
     assert ref["cases"]["90"]["diameter_distal"] is None
+
+
+def test_without_the_full_contact_diameter_the_forces_are_those_at_the_proximal_one(pinned, monkeypatch) -> None:
+    """The lock's readings at the proximal diameter are kept for the contact forces when the
+    full-contact diameter is not reported (here forced by giving none, as a lock less certain than
+    the proximal onset does): they are then exactly :func:`contact_forces_along` at the proximal
+    diameter, the single pass over the same inputs (same operations: bit-identical)."""
+    _, cal, gripper = pinned
+    monkeypatch.setattr(analyze_module, "_full_contact_diameter", lambda *args: None)
+    log = grasp_log(93.0)
+    res = analyze(log, cal, design=gripper)
+    assert res.diameter is res.diameter_proximal and res.diameter_distal is None
+    full = res.pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+    region = next(r for r in res.pose.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING)
+    clamp = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert full is not None and res.relaxation is not None  # the lock's pipeline runs
+    want = contact_forces_along(
+        res.position, res.force.force, res.force.sigma, res.pose.pose, res.pose.path, gripper,
+        res.diameter.diameter, res.diameter.uncertainty, onset_x=clamp.x, full_index=full.index,
+        finger_delay=region.width, interval=res.interval, drift=res.relaxation.offset(res.t, res.position)[0],
+        drift_at_onset=res.relaxation_at_onset, time=res.t, current=res.current, calibration=cal)
+    for name in ("proximal", "distal", "proximal_sigma", "distal_sigma", "pose", "defined"):
+        assert np.array_equal(getattr(res.contact_forces, name), getattr(want, name)), name
 
 
 if __name__ == "__main__":
