@@ -28,6 +28,14 @@ the largest relative difference and where.
 The load average is printed before and after: figures measured while other jobs use the machine
 are marked "under load".  OpenBLAS's threads compete with such jobs (a least-squares call can
 take 100x its quiet time); ``OPENBLAS_NUM_THREADS=1`` makes the figures steadier.
+
+Figures (``--against`` 1ae675d, seeds 0-2, 2 repeats, under load: load average 1.6-3.3 on the 2
+cores; median per log, first / again): 90 mm 0.19 / 0.15 s on both trees; 92-94 mm 1.20-1.30 /
+1.14-1.17 s at 1ae675d, 0.90-0.92 / 0.78-0.83 s after the lock's diameter-independent steps were
+done once, the contact forces at the proximal diameter skipped when the full-contact diameter is
+reported and identical compliant-grasp sweeps reused; all 12 results bit-identical.  What is left
+is the two branch fits (one per diameter, 34 distinct compliant sweeps of ~5 ms each) and the
+estimate's 17 sweeps at the reported diameter.
 """
 
 from __future__ import annotations

@@ -899,8 +899,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     # the table's end: 10 % above the largest share the drift's frame may give
     need = (1.0 if drift is None else 1.1) * float(np.max(two)) / scale
 
-    # the model's grasp at each log k tried: the passes' own searches start from one bracket and
-    # retrace the joint search's first steps (a sweep each, the fit's whole cost); same k, same sweep
+    # the model's grasp at each log k tried (a sweep each, the fit's whole cost): the two passes'
+    # own searches start from one bracket and share their first steps; same k, same sweep
     grasps: dict[float, CompliantGrasp] = {}
 
     def solve(log_k: float, use: np.ndarray) -> tuple[np.ndarray, float, float]:
