@@ -23,8 +23,8 @@ grasps), and the part of ``F^ - F`` that follows the slider's velocity (least-sq
 logged commanded current leads the coil's by the drive's one-sample hold, sensgrip.estimation.gain_error
 notes).  Last, which band term is too narrow once the term is measured (diagnostic, from the truth): the
 coverage with the measured term and a variance ``(slope v)^2`` added (that velocity error stated), and with
-the per-sample noise between runs that the measurement left out (``white_std``: a shunt's current noise)
-added.
+the per-sample noise between runs that the measurement left out (``white_std``) added, less the
+current reading's noise the band already holds (``current_noise_std`` through K_f).
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from estimation_figures import PERIODS, backend_for, calibrate_rig  # noqa: E402
 
+from sensgrip.devices.vcm import force_constant  # noqa: E402
 from sensgrip.estimation.force import Z_95, estimate_force_with_uncertainty, slider_motion  # noqa: E402
 from sensgrip.estimation.run_repeatability import run_repeatability_from_runs  # noqa: E402
 from sensgrip.experiments import Grasp, Repeatability, run, split_runs  # noqa: E402
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| rig | run-to-run std of F^-F: median (p90) [mN] | rms F^-F [mN] | band 1 sigma w/o the term, median [mN] "
           "| thesis term [mN] | coverage w/o term | with thesis term | measured term [mN] | with measured term "
           "| free-path mean F^-F, common to the runs [mN] | F^-F per slider velocity [N s/m] "
-          "| measured term + (slope v)^2 | measured term + white noise |")
+          "| measured term + (slope v)^2 | measured term + white noise not in the band |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in range(args.seeds):
         cal = calibrate_rig(args.kind, b, seed, run_term="thesis")
@@ -94,8 +95,13 @@ def main(argv: list[str] | None = None) -> int:
         common = float(np.mean(e[1:, free]))
         v, ea = np.concatenate(velocity), np.concatenate(err_all)
         slope = float(np.polyfit(v, ea, 1)[0])
+        # the per-sample white noise between runs less the part the band already holds, the current reading's
+        # noise through K_f(X) (calibration current_noise_std; before it was measured this column counted it twice)
+        xa = np.concatenate([r.channel("x_act_m") for r in runs])
+        p = cal.params
+        in_band = (force_constant(xa, p.a, p.b, p.c) * cal.current_noise_std) ** 2
         extra = {}
-        for key, add in (("v", (slope * v) ** 2), ("w", np.full(v.size, measured.white_std ** 2))):
+        for key, add in (("v", (slope * v) ** 2), ("w", np.maximum(measured.white_std ** 2 - in_band, 0.0))):
             sig = np.sqrt(np.concatenate(sig_measured) ** 2 + add)
             extra[key] = float(np.mean(np.abs(ea) <= Z_95 * sig))
         print(f"| {seed} | {np.median(between) / MN:.2f} ({np.percentile(between, 90) / MN:.2f}) | "
