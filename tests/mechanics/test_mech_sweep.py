@@ -346,3 +346,21 @@ def test_first_finger_to_lock_takes_the_extra_force(former):
     assert np.all(np.diff(right[:, 1]) > 0)  # the right distal force grows with the actuator force
     np.testing.assert_allclose(left, np.broadcast_to(left[0], left.shape), atol=1e-9)  # the left one stays put
     assert r.finger_pose[-1, 0] == Pose.FULL_CONTACT and r.finger_pose[-1, 1] < Pose.FULL_CONTACT
+
+
+def test_the_solver_cache_is_bounded_and_eviction_changes_no_result():
+    """A model keeps at most SOLVERS_KEPT solvers (an analysis sweeps ~100 compliant disks of as many
+    stiffnesses; unbounded, a monitor or a batch kept every one), and a solver evicted and rebuilt gives the
+    very same rows (a Solver holds no state a sweep depends on)."""
+    from sensgrip.design import load_design
+    from sensgrip.mechanics.sweep import SOLVERS_KEPT
+
+    fresh = GripperModel(load_design("nylon"))
+    x = np.linspace(4.4 * MM, 4.8 * MM, 9)
+    first = fresh.sweep(x, Disk(93 * MM, stiffness=2.0e4))
+    for k in np.linspace(2.5e4, 6e4, SOLVERS_KEPT + 10):
+        fresh.sweep(x[:2], Disk(93 * MM, stiffness=float(k)))
+    assert len(fresh._solvers) <= SOLVERS_KEPT
+    again = fresh.sweep(x, Disk(93 * MM, stiffness=2.0e4))
+    np.testing.assert_array_equal(again.force, first.force)  # exact: the same computation on the same inputs
+    np.testing.assert_array_equal(again.contact_force, first.contact_force)

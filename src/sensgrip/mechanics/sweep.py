@@ -57,6 +57,10 @@ __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepRe
 
 #: rows solved together in one Newton batch
 CHUNK = 256
+#: solvers a model keeps, one per (disk, mechanism), the most recently used ones: an analysis of a
+#: locking grasp sweeps ~100 compliant disks of as many stiffnesses (the branch fit's search), each a new
+#: key; unbounded, a streaming monitor or a batch of logs kept every one (~4 kB each, never released)
+SOLVERS_KEPT = 64
 #: free closing motions a model keeps (one per grid and mechanism, the most recent ones), and the
 #: largest grid that uses one [rows] (~5 MB kept): a twin, a size inversion or a demo sweeps many
 #: disks on one grid; a longer grid follows its first branch only up to the first touch
@@ -117,9 +121,14 @@ class GripperModel:
             symmetric = disk is None or abs(float(disk.centre_xy[1])) == 0.0
         symmetric = symmetric and self.half_mechanism is not None
         key = (disk, symmetric)
-        if key not in self._solvers:
-            self._solvers[key] = Solver(self.half_mechanism if symmetric else self.mechanism, disk)
-        return self._solvers[key]
+        cache = self._solvers
+        solver = cache.pop(key, None)  # re-inserted below: most recent last
+        if solver is None:
+            solver = Solver(self.half_mechanism if symmetric else self.mechanism, disk)
+        cache[key] = solver
+        while len(cache) > SOLVERS_KEPT:
+            cache.pop(next(iter(cache)))
+        return solver
 
     def sweep(self, x: np.ndarray, disk: Disk | None = None, f_max: float | None = None,
               symmetric: bool | None = None) -> SweepResult:
