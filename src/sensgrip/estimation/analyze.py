@@ -712,11 +712,14 @@ def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarra
     """The free path's relaxation fit and its offset (1-sigma) at ``onset`` [m], or a note why not."""
 
     def modes(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # F̂'s shared errors at the fitted samples: the calibration's parameters and the dynamics
-        if calibration.dynamics is None:
+        # F̂'s shared errors at the fitted samples: the calibration's parameters, the dynamics and the
+        # command-to-position delay's error (one for the log: the band's per-sample term as a mode)
+        dyn = calibration.dynamics
+        if dyn is None:
             return force_error_modes(calibration, i[k], x[k])
         v, acc = slider_motion(t, x)
-        return force_error_modes(calibration, i[k], x[k], v[k], acc[k])
+        rate = slider_motion(t, i)[0][k] if dyn.delay_std > 0.0 else None  # dI/dt, the band's filter
+        return force_error_modes(calibration, i[k], x[k], v[k], acc[k], current_rate=rate)
 
     try:
         fit = fit_free_relaxation(t, x, force, pose.pose == Pose.NO_CONTACT, gripper, pose.path, error_modes=modes)
