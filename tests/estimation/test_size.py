@@ -136,6 +136,8 @@ def test_regression_quadratic() -> None:
     ([2e-3, 2e-3, 2e-3], [0.090, 0.092, 0.094], "onset_x holds 1 distinct"),
     ([2e-3, 3e-3, 4e-3], [0.092, 0.090], "one value per disk"),
     ([2e-3, 3e-3, float("nan")], [0.092, 0.090, 0.088], "every sample must be finite"),
+    # the diameters in the reverse order of the onsets: a larger disk touched later is no closing gripper
+    ([2e-3, 3e-3, 4e-3], [0.090, 0.092, 0.094], r"the fitted diameter rises with the onset \(dd/dX = \+2 m/m"),
 ])
 def test_regression_refuses_degenerate_data(x: list[float], d: list[float], match: str) -> None:
     with pytest.raises(InputError, match=match):

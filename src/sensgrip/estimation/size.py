@@ -541,7 +541,9 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
     ------
     InputError
         Fewer than ``degree + 2`` onsets (no residual to estimate the scatter from), fewer than
-        ``degree + 1`` distinct onsets or diameters (the line is not determined), or bad values.
+        ``degree + 1`` distinct onsets or diameters (the line is not determined), a fit whose
+        diameter does not fall with the onset at every calibration onset (the diameters and the
+        onsets in different orders, most often), or bad values.
     ObjectSizeError
         With ``basis="model"``: an onset outside the model's onsets over the graspable range.
     """
@@ -618,6 +620,15 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
         cov = t @ cov_c @ t.T
         cov = 0.5 * (cov + cov.T)
         slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
+    rising = np.flatnonzero(np.asarray(slope) >= 0.0)
+    if rising.size:
+        # a closing gripper touches a larger disk earlier (Fig. 15: -2 mm of diameter per mm of X on the
+        # nylon design); a diameter that rises with the onset is no size model: most often the diameters
+        # were given in another order than the onsets (the logs)
+        k = int(rising[0])
+        raise InputError(f"{owner}: the fitted diameter rises with the onset (dd/dX = {float(slope[k]):+.3g} m/m at "
+                         f"X = {float(x[k]) / MM:.4g} mm): a closing gripper touches a larger disk earlier, so the "
+                         "slope must be negative; are the diameters given in the order of the onsets (the logs)?")
     explained = float(np.mean((slope * s) ** 2))
     intrinsic = math.sqrt(max(0.0, s2 - explained))
     return SizeModel(coefficients=coef, covariance=cov, residual_std=math.sqrt(s2), intrinsic_std=intrinsic,
