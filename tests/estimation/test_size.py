@@ -69,6 +69,27 @@ def test_model_inverse_refuses_an_onset_outside_the_graspable_range(gripper: Gri
         diameter_from_model(10.5 * MM, 1e-6, gripper)
 
 
+def test_a_reading_just_beyond_the_range_edge_extends_the_inverse(gripper: GripperModel) -> None:
+    """A disk at the edge of the graspable range (96.4 mm touches at ~+0.02 mm) can read a little below the
+    model's first onset: within EXTRAPOLATION_SIGMAS of its sigma the inverse is extended linearly from its
+    end (its slope, its end point), said in ``beyond_range``; a reading 3 sigma further is refused."""
+    from sensgrip.estimation.size import EXTRAPOLATION_SIGMAS, _onset_table
+
+    table = _onset_table(gripper)
+    x_end, d_end = float(table.onsets[-1]), float(table.diameters[-1])
+    inside = diameter_from_model(x_end + 1e-9, 1e-5, gripper)
+    assert inside.beyond_range == 0.0
+    est = diameter_from_model(x_end - 20e-6, 10e-6, gripper, model_sigma_x=0.0)
+    assert est.beyond_range == pytest.approx(20e-6, rel=1e-9)
+    # the end's slope continues the exact inverse: the table's PCHIP end derivative against the secant of
+    # exact solves just inside (measured 3.4e-8 relative; 1e-6 leaves room for another design's table)
+    assert est.sensitivity == pytest.approx(inside.sensitivity, rel=1e-6)
+    assert est.diameter == pytest.approx(d_end + est.sensitivity * (-20e-6), rel=1e-12)
+    assert est.diameter > d_end and est.uncertainty == pytest.approx(abs(est.sensitivity) * 10e-6, rel=1e-12)
+    with pytest.raises(ObjectSizeError, match=f"by more than {EXTRAPOLATION_SIGMAS:g} sigma"):
+        diameter_from_model(x_end - 31e-6, 10e-6, gripper, model_sigma_x=0.0)
+
+
 def test_no_onset_gives_no_number(gripper: GripperModel) -> None:
     for est in (diameter_from_model(None, None, gripper), diameter_from_regression(None, None, _line_model())):
         assert est.diameter is None and est.uncertainty is None

@@ -322,6 +322,10 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         diameter = None
         if clamp is not None:
             notes.append("no diameter: give a size model (sensgrip fit-size) or a design")
+    if diameter is not None and diameter.beyond_range > 0.0:
+        notes.append(f"the onset lies {diameter.beyond_range / MM:.3f} mm beyond the model's onsets (the edge of the "
+                     "graspable range, within the reading's 3 sigma): the diameter extends the model's inverse "
+                     "linearly from its end")
     contact_forces = None
     end_of_clamping = _end_of_clamping(x, pose.path)
     proximal, distal = (diameter, None) if size_model is None and gripper is not None else (None, None)

@@ -184,6 +184,7 @@ from sensgrip.validation import (
 )
 
 __all__ = [
+    "EXTRAPOLATION_SIGMAS",
     "DIAMETER_CONTACTS",
     "DIAMETER_METHODS",
     "SIZE_BASES",
@@ -235,6 +236,12 @@ SIZE_BASES = ("polynomial", "model")
 #: what the regression reads (module notes (a), (a'')): the first proximal touch, or the mean of
 #: both fingers' proximal touches
 SIZE_PREDICTORS = ("first_onset", "finger_mean")
+#: how far beyond the model's onsets (the range's edges) a reading is still inverted, in its own
+#: 1-sigma (the onset's and the model's, in quadrature) [-]: a disk at the edge of the graspable range
+#: (96.4 mm on the nylon design touches at +0.02 mm) is read up to ~0.05 mm beyond it, where the model
+#: has no solution (the open gripper at X = 0 overlaps a larger disk); the inverse is then extended
+#: linearly from its end (``DiameterEstimate.beyond_range``), and refused beyond this many sigmas
+EXTRAPOLATION_SIGMAS = 3.0
 #: size file version that names the predictor and the finger-lag line (finger_mean)
 SIZE_FILE_VERSION_PREDICTOR = 3
 #: the contacts whose first onset the model's inverse reads (module notes (b), (c))
@@ -270,6 +277,9 @@ class DiameterEstimate:
     contact : str or None
         The model's inverse: the contact whose onset it read (``"proximal"``, ``"distal"``, or
         ``"proximal+distal"`` for a combination of both); None for the regression.
+    beyond_range : float
+        The model's inverse: how far the onset lay beyond the model's onsets [m] (0 inside them);
+        the diameter is then the inverse extended linearly from its end (:data:`EXTRAPOLATION_SIGMAS`).
     """
 
     diameter: float | None
@@ -278,6 +288,7 @@ class DiameterEstimate:
     sensitivity: float | None = None
     onset_x: float | None = None
     contact: str | None = None
+    beyond_range: float = 0.0
 
     def __post_init__(self) -> None:
         owner = "DiameterEstimate"
@@ -294,6 +305,7 @@ class DiameterEstimate:
         if self.contact is not None and self.method != "model":
             raise InputError(f"{owner}: contact names the onset of the model's inverse; a {self.method} estimate has "
                              f"none, got contact={self.contact!r}")
+        object.__setattr__(self, "beyond_range", require_non_negative(owner, "beyond_range", self.beyond_range, "m"))
         for name in ("sensitivity", "onset_x"):
             value = getattr(self, name)
             if value is not None:
@@ -1041,14 +1053,25 @@ def diameter_from_model(onset_x: float | None, onset_sigma: float | None, grippe
     max_iter = require_integer(owner, "max_iter", max_iter, low=0)
     table = _onset_table(gripper, role)
     x_lo, x_hi = float(table.onsets[-1]), float(table.onsets[0])
-    if not x_lo <= x <= x_hi:
+    reach = EXTRAPOLATION_SIGMAS * math.hypot(sx, sm)
+    if not x_lo - reach <= x <= x_hi + reach:
         d_lo, d_hi = float(table.diameters[0]), float(table.diameters[-1])
         raise ObjectSizeError(
             f"{owner}: onset_x = {x / MM:.4g} mm is outside the model's {role.value} onsets "
-            f"[{x_lo / MM:.4g}, {x_hi / MM:.4g}] mm of design {gripper.design.name!r}: the object is outside "
+            f"[{x_lo / MM:.4g}, {x_hi / MM:.4g}] mm of design {gripper.design.name!r}, by more than "
+            f"{EXTRAPOLATION_SIGMAS:g} sigma ({reach / MM:.3g} mm): the object is outside "
             + ("its graspable range" if role == PhalanxRole.PROXIMAL else "the range of disks its distal phalanx reaches")
             + f" ({d_lo / MM:.1f} to {d_hi / MM:.1f} mm for a centred disk)"
         )
+    if not x_lo <= x <= x_hi:
+        # a reading within its own sigma of the range's edge, beyond it: the model has no solution there
+        # (an open gripper overlapping a larger disk, a stroke too short for a smaller one); the inverse
+        # is extended linearly from its last exact point
+        end = x_lo if x < x_lo else x_hi
+        slope = float(table.inverse.derivative()(end))
+        diameter = float(table.inverse(end)) + slope * (x - end)
+        return DiameterEstimate(diameter, abs(slope) * math.hypot(sx, sm), "model", sensitivity=slope, onset_x=x,
+                                contact=role.value, beyond_range=abs(x - end))
     d0 = float(table.inverse(x))
     slope = float(table.inverse.derivative()(x))
 

@@ -353,6 +353,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     cur = start
     i = 0
     last_lock_x = -np.inf
+    resumed = False  # position control has just resumed after a lift-off (no row solved since)
     # Up to the first touch of a rigid object (or all along without one) the gripper closes
     # freely: those rows come from the model's free motion on this grid, only the gaps are new.
     # (Not for grids beyond FREE_MOTION_MAX_ROWS: the whole grid's free motion would be solved and
@@ -393,6 +394,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             # A contact lifted off: the finger is free to move again, so position control
             # resumes at the lift-off state and carries on over the remaining grid rows.
             cur, active = resume_after_lift_off(solver, forced)
+            resumed = True
             continue
         j = min(i + CHUNK, x.size)
         x_event = predicted_event(solver, cur, active)
@@ -405,12 +407,22 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         def stop(eq: Equilibrium, active: np.ndarray = active) -> np.ndarray:
             return violations(solver, eq, active)
 
-        if xs[0] == cur.x[0]:
-            batch = cur
-            if xs.size > 1:
-                batch = Equilibrium.concat([cur, solve_from(solver, cur, xs[1:], active, stop)])
-        else:
-            batch = solve_from(solver, cur, xs, active, stop)
+        try:
+            if xs[0] == cur.x[0]:
+                batch = cur
+                if xs.size > 1:
+                    batch = Equilibrium.concat([cur, solve_from(solver, cur, xs[1:], active, stop)])
+            else:
+                batch = solve_from(solver, cur, xs, active, stop)
+        except LinkageClosureError:
+            if not resumed:
+                raise
+            # right after a lift-off the contact that is left blocks the slider itself (a large disk
+            # on the nylon design, 95.5-96.5 mm: the distal phalanx alone leaves the slider no
+            # position beyond the lock; a geometric lock the force-controlled statics of a frozen
+            # pose does not cover): the rows end at the lift-off, as a lock without f_max ends at the lock
+            break
+        resumed = False
         k = first_violation(solver, batch, active)
         if k is None:
             segments.append(MovingRows(batch, active))
