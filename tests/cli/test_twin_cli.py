@@ -54,6 +54,19 @@ def test_chirp_then_frf_json(capsys, tmp_path) -> None:
     assert 0 < result["damping_ratio"] < 0.1
     code, out, _ = _run(capsys, "frf", str(log))
     assert code == 0 and "eigenfrequency" in out and "damping ratio" in out
+    # the text states the command-to-position delay the JSON holds (the band's delay term, README)
+    assert f"delay           {result['delay_s'] * 1e3:.3f} +- {result['delay_std_s'] * 1e3:.3f} ms" in out
+
+
+def test_frf_says_when_the_log_is_no_chirp(capsys, tmp_path) -> None:
+    """An Experiment 1 log (step averages) and a grasp are refused in one line that says a chirp is needed."""
+    cal, grasp = tmp_path / "cal.npz", tmp_path / "g.npz"
+    assert _run(capsys, "twin", "calibration", "--out", str(cal))[0] == 0
+    assert _run(capsys, "twin", "grasp", "--periods", "0.5", "--rate-hz", "200", "--out", str(grasp))[0] == 0
+    for path, why in ((cal, "holds step averages"), (grasp, "holds 1 excited frequencies")):
+        code, _out, err = _run(capsys, "frf", str(path))
+        assert code == 2 and len(err.strip().splitlines()) == 1
+        assert why in err and "chirp" in err
 
 
 @pytest.mark.parametrize(
@@ -62,6 +75,14 @@ def test_chirp_then_frf_json(capsys, tmp_path) -> None:
         (("twin", "grasp", "--diameter-mm", "-92"), "--diameter-mm must be a positive number of millimetres"),
         (("twin", "grasp", "--design", "unobtainium"), "unknown design 'unobtainium'"),
         (("twin", "step", "--voltage-v", "100"), "voltage must be a finite number"),
+        # the protocol's own checks name their fields (Grasp: rate_hz): the CLI names its options
+        (("twin", "grasp", "--rate-hz", "0"), "--rate-hz must be a positive number, got 0.0"),
+        (("twin", "grasp", "--periods", "nan"), "--periods must be a positive number, got nan"),
+        (("twin", "calibration", "--dwell-s", "0"), "--dwell-s must be a positive number"),
+        (("twin", "chirp", "--duration-s", "-1"), "--duration-s must be a positive number"),
+        # a disk the twin cannot grip is refused for the diameter the user gave, not the run's effective
+        # one (the twin's truth: 97.02 mm on seed 0)
+        (("twin", "grasp", "--diameter-mm", "97"), "the 97 mm disk is too large for design 'nylon' on this twin"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, args, message) -> None:

@@ -20,7 +20,7 @@ from sensgrip.design.stage import load_stage
 from sensgrip.errors import InputError
 from sensgrip.io.log import Log
 from sensgrip.mechanics.contact import Disk
-from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
+from sensgrip.twin.gripper_load import GripperLoad
 from sensgrip.twin.imperfections import Imperfections
 from sensgrip.twin.simulate import (
     Fingers,
@@ -30,6 +30,7 @@ from sensgrip.twin.simulate import (
     simulate,
     stage_params_from_design,
     twin_disk,
+    twin_load,
 )
 
 __all__ = ["TwinBackend"]
@@ -87,11 +88,11 @@ class TwinBackend:
             self._fingers = prepare_fingers(self.config.design, self.config.imperfections)
         return self._fingers
 
-    def load_for(self, disk: Disk | None) -> GripperLoad:
-        """The gripper load table for ``disk`` (tabulated on first use)."""
+    def load_for(self, disk: Disk | None, nominal_diameter: float | None = None) -> GripperLoad:
+        """The gripper load table for ``disk`` (tabulated on first use; a disk it cannot grip is refused
+        for ``nominal_diameter`` [m], the disk the user named, when given: :func:`sensgrip.twin.simulate.twin_load`)."""
         if disk not in self._loads:
-            f = self.fingers
-            self._loads[disk] = tabulate_gripper_load(f.right, disk, left=f.left, step=self.config.table_step)
+            self._loads[disk] = twin_load(self.fingers, disk, nominal_diameter, self.config)
         return self._loads[disk]
 
     def execute(self, profile: CommandProfile, *, seed: int | None = 0,
@@ -101,7 +102,7 @@ class TwinBackend:
         fingers = load = None
         if profile.gripper_coupled:
             fingers = self.fingers
-            load = self.load_for(twin_disk(profile, self.config, entropy))
+            load = self.load_for(twin_disk(profile, self.config, entropy), profile.disk_diameter)
         return simulate(profile, self.config, seed=entropy, fingers=fingers, load=load, progress=progress)
 
     def describe(self) -> dict[str, Any]:

@@ -122,9 +122,17 @@ def _execute(protocol: Any, out: Path, seed: int, design: str, current_sensor: s
     click.echo(f"wrote {out} ({log.n_samples} samples, {len(log.channels)} channels)")
 
 
+def _positive(option: str, value: float) -> float:
+    """``value`` of ``option`` when it is a finite positive number; else the refusal names the option
+    (the protocols' own checks name their fields: ``Grasp: rate_hz``)."""
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{option} must be a positive number, got {value!r}")
+    return value
+
+
 def _rate(kwargs: dict[str, Any], rate_hz: float | None) -> dict[str, Any]:
     if rate_hz is not None:
-        kwargs["rate_hz"] = rate_hz
+        kwargs["rate_hz"] = _positive("--rate-hz", rate_hz)
     return kwargs
 
 
@@ -137,7 +145,7 @@ def calibration(masses_g: tuple[float, ...], dwell_s: float, rate_hz: float | No
     """Experiment 1: vertical stage, weights hung on it, current stepped 0.1-1.4 A (Table 8)."""
     from sensgrip.experiments.protocols import Calibration
 
-    protocol = Calibration(**_rate({"masses": tuple(m * GRAM for m in masses_g), "dwell": dwell_s}, rate_hz))
+    protocol = Calibration(**_rate({"masses": tuple(m * GRAM for m in masses_g), "dwell": _positive("--dwell-s", dwell_s)}, rate_hz))
     _execute(protocol, **common)
 
 
@@ -149,7 +157,8 @@ def grasp(diameter_mm: float, periods: float, rate_hz: float | None, **common: A
     """Experiment 2: disk fixed in the gripper, current 0.5 + 0.9 sin(0.3 t) A."""
     from sensgrip.experiments.protocols import Grasp
 
-    _execute(Grasp(**_rate({"diameter": _diameter(diameter_mm), "periods": periods}, rate_hz)), **common)
+    _execute(Grasp(**_rate({"diameter": _diameter(diameter_mm), "periods": _positive("--periods", periods)}, rate_hz)),
+             **common)
 
 
 @twin.command()
@@ -173,7 +182,8 @@ def chirp(duration_s: float, bias_a: float, amplitude_a: float, rate_hz: float |
     """Frequency response of the bare stage (5.5.5): 2-25 Hz chirp, gripper decoupled."""
     from sensgrip.experiments.protocols import Chirp
 
-    _execute(Chirp(**_rate({"duration": duration_s, "bias": bias_a, "amplitude": amplitude_a}, rate_hz)), **common)
+    _execute(Chirp(**_rate({"duration": _positive("--duration-s", duration_s), "bias": bias_a,
+                            "amplitude": amplitude_a}, rate_hz)), **common)
 
 
 @twin.command()
@@ -185,7 +195,8 @@ def step(voltage_v: float, duration_s: float, rate_hz: float | None, **common: A
     """Unloaded VCM under a voltage step in voltage mode (5.5.2): current peak and thermal settling."""
     from sensgrip.experiments.protocols import VoltageStep
 
-    _execute(VoltageStep(**_rate({"voltage": voltage_v, "duration": duration_s}, rate_hz)), **common)
+    _execute(VoltageStep(**_rate({"voltage": voltage_v, "duration": _positive("--duration-s", duration_s)}, rate_hz)),
+             **common)
 
 
 @click.command()
@@ -198,13 +209,25 @@ def frf(log_path: Path, as_json: bool, input_channel: str, output_channel: str) 
     from sensgrip.estimation.frf import identify_stage
     from sensgrip.io.formats import read_log
 
-    fit = identify_stage(read_log(log_path), input_channel, output_channel)
+    log = read_log(log_path)
+    if log.metadata.get("rows") is not None:
+        # an Experiment 1 log: one settled row per step, no time series to transform
+        raise InputError(f"frf: {log_path} holds step averages (metadata 'rows'), not a chirp's samples; give a chirp "
+                         "log of the stage (e.g. `sensgrip twin chirp`)")
+    try:
+        fit = identify_stage(log, input_channel, output_channel)
+    except InputError as exc:
+        # the band's and the clock's refusals say what is wrong with the FRF; a log that is no chirp is the
+        # common cause
+        raise InputError(f"{exc} (frf needs a chirp log sweeping through the stage's resonance, e.g. "
+                         "`sensgrip twin chirp`)") from None
     if as_json:
         click.echo(json.dumps(fit.to_dict(), indent=2))
     else:
         click.echo(f"eigenfrequency  {fit.eigenfrequency_hz:.4f} Hz\n"
                    f"damping ratio   {fit.damping_ratio:.5f}\n"
                    f"static gain     {fit.static_gain / MM:.5f} mm/A\n"
+                   f"delay           {fit.delay * 1e3:.3f} +- {fit.delay_std * 1e3:.3f} ms (command to position)\n"
                    f"fit band        {fit.band[0]:.3f}-{fit.band[1]:.3f} Hz "
                    f"(rms relative residual {fit.rms_relative_residual:.3g})")
 
@@ -217,8 +240,9 @@ def _plot_log(log: Any, title: str = "") -> bytes:
     panels: list[tuple[str, list[tuple[str, str, float]]]] = [
         ("current [A]", [("i_cmd_a", "commanded", 1.0), ("i_vcm_a", "measured", 1.0)]),
         ("displacement [mm]", [("x_act_m", "encoder", 1.0 / MM)]),
-        ("force [N]", [("true_f_act_n", "true actuator force", 1.0)]),
-        ("contact force [N]", [("true_f_proximal_n", "proximal (right)", 1.0), ("true_f_distal_n", "distal (right)", 1.0)]),
+        ("true actuator force [N]", [("true_f_act_n", "true actuator force", 1.0)]),
+        ("true contact force [N]", [("true_f_proximal_n", "proximal (right finger)", 1.0),
+                                    ("true_f_distal_n", "distal (right finger)", 1.0)]),
     ]
     # keep the channels the log holds and that carry a signal (a decoupled run has no forces)
     panels = [(label, [c for c in chans if c[0] in log.channels and bool(log.channels[c[0]].any())])
@@ -235,8 +259,7 @@ def _plot_log(log: Any, title: str = "") -> bytes:
             ax.plot(log.time, log.channels[name] * scale, label=legend, marker=marker, lw=1.0)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-        if len(chans) > 1:
-            ax.legend(loc="best", fontsize="small")
+        ax.legend(loc="best", fontsize="small")  # one curve too: the legend says which channel it is
     axes[-1].set_xlabel("time [s]")
     if title:
         fig.suptitle(title)

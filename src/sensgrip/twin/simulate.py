@@ -133,7 +133,7 @@ from sensgrip.devices.current_sensor import CURRENT_SENSORS, CurrentSensor, make
 from sensgrip.devices.encoder import EncoderParams
 from sensgrip.devices.stage import STAGE_EIGENFREQUENCY, BucklingWarning, StageParams, stage_rest_position
 from sensgrip.devices.vcm import VcmParams, thermal_decay
-from sensgrip.errors import InputError
+from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.io.log import Log
 from sensgrip.mechanics.contact import Disk
 from sensgrip.twin.gripper_load import (
@@ -153,6 +153,7 @@ from sensgrip.twin.imperfections import (
 from sensgrip.twin.integrate import integrate, static_equilibrium, substeps_per_sample
 from sensgrip.twin.metadata import run_metadata
 from sensgrip.twin.sensors import SensorStreams, read_sensors
+from sensgrip.units import MM
 from sensgrip.validation import require_choice, require_integer, require_number
 
 __all__ = [
@@ -169,6 +170,7 @@ __all__ = [
     "stage_params_from_design",
     "stream",
     "twin_disk",
+    "twin_load",
 ]
 
 #: purpose -> spawn key of its random stream (never renumber: logs would change; adding the run
@@ -361,6 +363,26 @@ def twin_disk(profile: CommandProfile, config: TwinConfig, entropy: int) -> Disk
     lateral = draw_disk_placement(imp.disk_placement_std, stream(entropy, "placement", um, profile.repetition))
     centre = None if imp.disk_placement_std == 0.0 else (0.5 * diameter, lateral)  # against the palm
     return Disk(diameter, center=centre, stiffness=imp.disk_stiffness, transition=imp.disk_transition)
+
+
+def twin_load(fingers: Fingers, disk: Disk | None, nominal_diameter: float | None, config: TwinConfig) -> GripperLoad:
+    """The gripper load table of a run's disk; a disk it cannot grip is refused for the disk the user
+    named (``nominal_diameter`` [m]): the mechanics' message names the run's effective disk (its drawn
+    shape error, its placement), which is the twin's truth (issue 7: a rig cannot know it) and a number
+    the user never gave."""
+    try:
+        return tabulate_gripper_load(fingers.right, disk, left=fingers.left, step=config.table_step)
+    except ObjectSizeError:
+        if nominal_diameter is None:
+            raise
+    from sensgrip.mechanics import GripperModel, graspable_diameters
+
+    lo, hi = graspable_diameters(GripperModel(config.design))
+    large = nominal_diameter > 0.5 * (lo + hi)
+    raise ObjectSizeError(f"the {nominal_diameter / MM:.4g} mm disk is {'too large' if large else 'too small'} for "
+                          f"design {config.design.name!r} on this twin (the disk as made and placed "
+                          f"{'overlaps the open gripper' if large else 'is never touched'}; a centred disk touching "
+                          f"the palm must be {lo / MM:.1f} to {hi / MM:.1f} mm)") from None
 
 
 def seed_entropy(seed: int | None) -> int:
@@ -564,7 +586,7 @@ def simulate(profile: CommandProfile, config: TwinConfig, *, seed: int | None = 
         if fingers is None:
             fingers = prepare_fingers(config.design, imp)
         if load is None:
-            load = tabulate_gripper_load(fingers.right, disk, left=fingers.left, step=config.table_step)
+            load = twin_load(fingers, disk, profile.disk_diameter, config)
         elif load.disk != disk:
             raise InputError(f"simulate: the given load table is for {load.disk!r}, this run's disk is {disk!r}")
     else:

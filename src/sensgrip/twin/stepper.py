@@ -42,9 +42,10 @@ from sensgrip.devices.encoder import draw_encoder_run_state, measure_position
 from sensgrip.errors import InputError
 from sensgrip.io.log import Log
 from sensgrip.metadata import TRUTH_KEY
-from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
+from sensgrip.twin.gripper_load import GripperLoad
 from sensgrip.twin.integrate import STATE_NAMES, sample_stepper, static_equilibrium, substeps_per_sample
-from sensgrip.twin.simulate import Fingers, TwinConfig, prepare_fingers, run_key, seed_entropy, stream, twin_disk
+from sensgrip.twin.simulate import (Fingers, TwinConfig, prepare_fingers, run_key, seed_entropy, stream, twin_disk,
+                                    twin_load)
 from sensgrip.validation import require_number, require_positive
 
 __all__ = ["StepSample", "StepTwin"]
@@ -120,8 +121,7 @@ class StepTwin:
         self.disk = twin_disk(profile, config, entropy)
         self.fingers = prepare_fingers(config.design, imp) if fingers is None else fingers
         if load is None:
-            load = tabulate_gripper_load(self.fingers.right, self.disk, left=self.fingers.left,
-                                         step=config.table_step)
+            load = twin_load(self.fingers, self.disk, diameter, config)
         elif load.disk != self.disk:
             raise InputError(f"{owner}: the given load table is for {load.disk!r}, this seed's disk is {self.disk!r}")
         self.load = load
