@@ -34,13 +34,18 @@ def main() -> None:
     force = estimate_actuator_force(THESIS_ACTUATOR_FORCE, current, x)
     branches = split_branches(log.channel("i_cmd_a"), hysteresis=0.0)
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    passes = 0
     for res, br in zip(drive_stiffness_by_branch(force, x, 0.2e-3, branches), branches):
         if res.n_valid and br.direction == BranchDirection.CLAMPING:
-            ax.plot(res.x * 1e3, res.k, lw=1, label="clamping")
+            passes += 1  # a one-period log closes twice: from the bias current, and again after releasing
+            t = log.time
+            ax.plot(res.x * 1e3, res.k, lw=1,
+                    label=f"clamping pass {passes} (t = {t[br.start]:.1f}-{t[br.stop - 1]:.1f} s)")
             above = res.k > 400.0  # the thesis's contact threshold (II.G2)
             if above.any() and not above[0]:  # a branch that starts below it and crosses it
                 print(f"drive stiffness crosses 400 N/m at X = {res.x[above.argmax()] * 1e3:.3f} mm")
-    ax.axhline(400.0, color="0.5", ls=":", lw=1)
+    ax.axhline(400.0, color="0.5", ls=":", lw=1, label="thesis contact threshold, 400 N/m")
+    ax.legend(loc="upper left", fontsize="small")
     ax.set_xlabel("slider position X [mm]")
     ax.set_ylabel("drive stiffness (0.2 mm interval) [N/m]")
     ax.set_title(f"twin, Experiment 2, {args.diameter_mm:g} mm disk")
