@@ -108,6 +108,9 @@ def test_cli_writes_table_csv_and_plot(tmp_path, capsys):
     assert (tmp_path / "t.csv").exists() and (tmp_path / "t.png").stat().st_size > 10_000
     text = capsys.readouterr().out
     assert "4 samples (0 failed)" in text and "transition_i_d94_m" in text
+    # 4 samples cannot fit the regression on every perturbation: the header's promised variance shares are
+    # missing, and the summary says why instead of leaving them out without a word
+    assert "no variance shares where n < " in text and "run more --samples" in text
 
 
 def test_dask_map_keeps_the_order(client):

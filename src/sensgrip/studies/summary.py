@@ -141,6 +141,8 @@ class StudySummary:
     failures: dict[str, int]
     outputs: tuple[OutputSummary, ...]
     failure_examples: dict[str, str] = field(default_factory=dict)
+    #: samples the regression of the variance shares needs (the varying perturbations + 2); 0: not known
+    samples_needed: int = 0
 
     def output(self, name: str) -> OutputSummary:
         """The summary of output column ``name``."""
@@ -162,6 +164,10 @@ class StudySummary:
                 shares = list(o.sensitivity.grouped().items())[:top]
                 line += f"; R2 {o.sensitivity.r2:.2f}: " + ", ".join(f"{g} {s:.0%}" for g, s in shares)
             out.append(line)
+        if self.samples_needed and any(o.sensitivity is None and o.n for o in self.outputs):
+            # never a promised column left blank without a word: too few samples for the regression
+            out.append(f"  no variance shares where n < {self.samples_needed} (the regression on the perturbations "
+                       "needs that many samples): run more --samples")
         return out
 
 
@@ -201,6 +207,7 @@ def summarize(columns: Mapping[str, np.ndarray], parameters: Sequence[str], outp
         examples.setdefault(kind, str(r))
     failures = dict(sorted(failures.items(), key=lambda kv: -kv[1]))
     x_all = np.column_stack([np.asarray(columns[p], dtype=float) for p in parameters]) if parameters else None
+    needed = 0 if x_all is None else int(np.count_nonzero(x_all[ok].std(axis=0) > 0)) + 2 if ok.any() else 0
     signed = {f"transition_i_{disk_label(d)}_m": (f"x_prox_l_{disk_label(d)}_m", f"x_prox_r_{disk_label(d)}_m")
               for d in diameters}
     summaries = []
@@ -225,4 +232,4 @@ def summarize(columns: Mapping[str, np.ndarray], parameters: Sequence[str], outp
                 sens = None  # too few samples for the regression: statistics only (module notes)
         summaries.append(OutputSummary(name, int(use.sum()), float(v.mean()), float(v.std()), float(p05),
                                        float(med), float(p95), sens))
-    return StudySummary(n_total, n_failed, failures, tuple(summaries), examples)
+    return StudySummary(n_total, n_failed, failures, tuple(summaries), examples, samples_needed=needed)
