@@ -6,6 +6,7 @@ Every function takes an optional ``ax`` and returns a typed handle of what it dr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -75,7 +76,9 @@ def plot_histograms(series: Mapping[str, np.ndarray], unit_column: str, title: s
     scale, unit = _scale(unit_column)
     data = {k: np.asarray(v, dtype=float)[np.isfinite(v)] * scale for k, v in series.items()}
     allv = np.concatenate([v for v in data.values() if v.size] or [np.zeros(1)])
-    edges = np.histogram_bin_edges(allv, bins=bins)
+    # Rice's rule, 2 n^(1/3) bins, up to ``bins``: 40 bins for 20 samples would read 1.25 samples a tick
+    per_series = max((v.size for v in data.values()), default=1)
+    edges = np.histogram_bin_edges(allv, bins=min(bins, max(5, math.ceil(2.0 * per_series ** (1.0 / 3.0)))))
     bars = []
     for label, v in data.items():
         _, _, patches = ax.hist(v, bins=edges, alpha=0.55, label=f"{label} (n = {v.size})")
@@ -96,7 +99,8 @@ def plot_tornado(sensitivity: Sensitivity, ax: Any = None, top: int = 10, title:
     bars = ax.barh(np.arange(len(groups)), [100.0 * s for s in shares], color="tab:blue")
     ax.set_yticks(np.arange(len(groups)), groups, fontsize="small")
     ax.set_xlabel("share of variance [%] (SRC$^2$)")
-    ax.set_title(f"{title or sensitivity.output}  (R$^2$ = {sensitivity.r2:.2f}, n = {sensitivity.n})",
+    # two lines: a long output name and its fit statistics did not fit one column's width
+    ax.set_title(f"{title or sensitivity.output}\n(R$^2$ = {sensitivity.r2:.2f}, n = {sensitivity.n})",
                  fontsize="small")
     return TornadoHandle(ax, bars, groups, shares)
 
@@ -115,5 +119,12 @@ def plot_study(histograms: Sequence[tuple[str, Mapping[str, np.ndarray], str]],
         ax.set_visible(False)
     for ax in axes[1, len(ts):]:
         ax.set_visible(False)
+    if not ts:
+        # a row left blank says why (the summary's line: the regression needs parameters + 2 samples)
+        note = axes[1, 0]
+        note.set_visible(True)
+        note.axis("off")
+        note.text(0.0, 0.5, "no variance shares: too few samples for the regression on the perturbations\n"
+                  "(see the summary; run more --samples)", fontsize="small", va="center", transform=note.transAxes)
     fig.tight_layout()
     return StudyFigure(fig, hs, ts)
