@@ -60,3 +60,22 @@ def test_twin_chirp_gives_the_thesis_eigenfrequency() -> None:
     fit = fit_second_order(estimate_frf(log))
     assert fit.eigenfrequency_hz == pytest.approx(9.5, abs=0.3)
     assert fit.damping_ratio == pytest.approx(0.03, rel=0.2)
+
+
+def test_the_frf_plot_draws_excited_frequencies_only():
+    """A frequency the chirp does not excite (input power below EXCITATION_FLOOR of the peak) is noise even
+    where its coherence, estimated from a few segments, passes 0.5 by chance (the demo's 23.7 Hz point,
+    1e5 um/A): the plot leaves it out, as the fit does."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sensgrip.estimation.frf import EXCITATION_FLOOR, FrequencyResponse
+    from sensgrip.plots.stage import plot_frf
+
+    f = np.linspace(0.1, 30.0, 300)
+    power = np.where(f < 21.0, 1.0, 1e-4)
+    frf = FrequencyResponse(frequency=f, response=np.full(f.size, 8e-3 + 0j), coherence=np.full(f.size, 0.9),
+                            input_power=power, sample_rate=1000.0, input_channel="i_vcm_a", output_channel="x_act_m")
+    drawn = plot_frf(frf)["estimate"][0].get_xdata()
+    assert drawn.size == int(np.count_nonzero((f >= 0.5) & (power >= EXCITATION_FLOOR)))
+    assert drawn.max() < 21.0

@@ -221,8 +221,15 @@ def estimate_frf(log: Log, input_channel: str = "i_vcm_a", output_channel: str =
                              input_channel=input_channel, output_channel=output_channel, sample_rate=fs)
 
 
+#: input power, as a fraction of its maximum, below which a frequency is not excited by the chirp [-]:
+#: there the estimate is noise, and its coherence, estimated from a few segments, passes 0.5 by chance
+#: (the demo's chirp: a point at 23.7 Hz, 1e5 um/A, coherence 0.69 with 1e-4 of the peak's input power)
+EXCITATION_FLOOR = 1e-2
+
+
 def fit_second_order(frf: FrequencyResponse, band: tuple[float, float] | None = None,
-                     excitation_floor: float = 1e-2, max_residual: float = MAX_CREDIBLE_RESIDUAL) -> SecondOrderFit:
+                     excitation_floor: float = EXCITATION_FLOOR,
+                     max_residual: float = MAX_CREDIBLE_RESIDUAL) -> SecondOrderFit:
     """Fit a mass-spring-damper to ``frf`` (module notes).
 
     Parameters

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from sensgrip.estimation.frf import FrequencyResponse, SecondOrderFit
+from sensgrip.estimation.frf import EXCITATION_FLOOR, FrequencyResponse, SecondOrderFit
 from sensgrip.io.log import Log
 
 __all__ = ["plot_frf", "plot_voltage_step"]
@@ -58,9 +58,10 @@ def plot_frf(frf: FrequencyResponse, fit: SecondOrderFit | None = None, ax: Any 
     f = frf.frequency
     # the excited band only: outside it the estimate is noise (and thousands of points to draw)
     lo, hi = f_range if f_range is not None else (0.5, float(f[-1]))
-    band = (f >= lo) & (f <= hi) & (frf.coherence > 0.5)
+    excited = frf.input_power >= EXCITATION_FLOOR * float(np.max(frf.input_power))  # as the fit reads it
+    band = (f >= lo) & (f <= hi) & (frf.coherence > 0.5) & excited
     est = [ax_m.semilogy(f[band], np.abs(frf.response[band]) * _UM_PER_A, ".", ms=2.5, color="tab:blue",
-                         label="estimate (H1, coherence > 0.5)")[0],
+                         label="estimate (H1, excited, coherence > 0.5)")[0],
            ax_p.plot(f[band], np.degrees(np.unwrap(np.angle(frf.response[band]))), ".", ms=2.5, color="tab:blue")[0]]
     fitted = []
     if fit is not None:
