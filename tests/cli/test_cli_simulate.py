@@ -101,3 +101,94 @@ def test_simulate_reports_the_lock_and_a_lift_off_in_it(tmp_path, capsys):
     assert "lifts off; the sweep then follows X again" in captured.out
     assert float(rows[-1]["x_act_m"]) == pytest.approx(8e-3)  # the default --x-max-mm, reached after the lift-off
     assert "passes through the disk" not in captured.err
+
+
+def test_simulate_off_centre_reports_every_finger(tmp_path, capsys):
+    """A 92 mm disk 1 mm off the centre line: the text lists the left finger's touch (3.40 mm) beside the right
+    finger's events, the CSV's pose_right is the right finger's own pose (half contact at X = 2.4 mm where the
+    gripper's pose is no contact; full contact at the lock), and the JSON holds each finger's final pose."""
+    import json
+
+    out = tmp_path / "s.csv"
+    assert main(["simulate", "--diameter-mm", "92", "--center-offset-mm", "1", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "left finger's proximal phalanx touches" in text and "right finger's proximal phalanx touches" in text
+    assert "final pose right full_contact, left half_contact" in text
+    rows = _rows(out)
+    mid = min(rows, key=lambda r: abs(float(r["x_act_m"]) - 2.4e-3))
+    assert (mid["pose"], mid["pose_right"], mid["pose_left"]) == ("no_contact", "half_contact", "no_contact")
+    assert float(mid["f_proximal_n"]) > 0.5  # the right finger presses where the gripper's pose says no contact
+    assert (rows[-1]["pose"], rows[-1]["pose_right"]) == ("half_contact", "full_contact")
+    assert main(["simulate", "--diameter-mm", "92", "--center-offset-mm", "1", "--out", str(out), "--json"]) == 0
+    final = json.loads(capsys.readouterr().out)["final"]
+    assert final["pose"] == "half_contact" and final["fingers"]["right"]["pose"] == "full_contact"
+    assert final["fingers"]["left"]["pose"] == "half_contact"
+
+
+def test_simulate_says_where_force_control_cannot_follow(tmp_path, capsys):
+    """92 mm, --f-max-n 9: after the proximal lift-off the force rises to 16.4 N, above --f-max-n, then dF/dX < 0 to
+    8 mm. The text warns of both (stderr), the JSON holds them; the rows stay (the sweep is solved in X)."""
+    import json
+
+    out = tmp_path / "s.csv"
+    args = ["simulate", "--diameter-mm", "92", "--f-max-n", "9", "--out", str(out)]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "exceeds --f-max-n 9 N after the proximal phalanx lifts off" in err
+    assert "an actuator limited to 9 N stops at X =" in err
+    assert "dF/dX is negative for X = " in err and "to 8.0000 mm" in err and "snaps through" in err
+    assert float(_rows(out)[-1]["x_act_m"]) == pytest.approx(8e-3)
+    assert main([*args, "--json"]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["force_limit_exceeded"]["after_lift_off"] is True
+    assert 5.5e-3 < summary["force_limit_exceeded"]["x_m"] < 6.2e-3
+    assert summary["force_limit_exceeded"]["peak_force_n"] == pytest.approx(16.4, abs=0.05)
+    neg = summary["negative_stiffness"]
+    assert neg["x_ranges_m"][-1][1] == pytest.approx(8e-3) and neg["min_stiffness_n_per_m"] < 0
+    assert len(summary["warnings"]) == 2 and all(w in captured.err for w in summary["warnings"])
+
+
+def test_simulate_json_holds_notes_and_warnings(tmp_path, capsys):
+    """An 80 mm disk is not touched by X = 8 mm: the JSON holds the note the text gives; warnings (none here) go
+    to the JSON and to stderr alike (tested above)."""
+    import json
+
+    assert main(["simulate", "--diameter-mm", "80", "--out", str(tmp_path / "s.csv"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["warnings"] == []
+    assert any(n.startswith("the disk is not touched for X <= 8 mm") for n in summary["notes"])
+
+
+def test_simulate_compliant_disk_reports_its_touches(tmp_path, capsys):
+    """A soft disk (3000 N/m): the touches of both phalanges come from the gap columns, labelled, in text and
+    JSON; no link-intrusion warning for the modelled 1.5 mm indentation."""
+    import json
+
+    args = ["simulate", "--diameter-mm", "92", "--object-stiffness", "3000", "--out", str(tmp_path / "s.csv")]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "proximal phalanx touches" in captured.out and "distal phalanx touches" in captured.out
+    assert "located from the rows' gaps" in captured.out
+    assert "passes through the disk" not in captured.err
+    assert main([*args, "--json"]) == 0
+    events = json.loads(capsys.readouterr().out)["events"]
+    touches = {e["contact"] for e in events if e["kind"] == "touch" and e["finger"] == "r"}
+    assert touches == {"proximal", "distal"} and {e["located"] for e in events} == {"gap_interpolation"}
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--diameter-mm", "92", "--object-stiffness", "0"],
+     r"--object-stiffness must be a positive contact stiffness \[N/m\] \(omit it for a rigid object\), got 0"),
+    (["--diameter-mm", "92", "--f-max-n", "0"], r"--f-max-n must be a positive actuator force \[N\], got 0"),
+    (["--diameter-mm", "92", "--f-max-n", "nan"], r"--f-max-n must be a positive actuator force \[N\], got nan"),
+    (["--diameter-mm", "92", "--center-offset-mm", "5"],
+     r"5 mm off the centre line, overlaps the open gripper .* at that offset"),
+])
+def test_simulate_bad_input_names_the_option(tmp_path, capsys, args, match):
+    """The CLI names its option and never Python's None; an off-centre overlap blames the offset."""
+    import re
+
+    assert main(["simulate", *args, "--out", str(tmp_path / "s.csv")]) == 2
+    err = capsys.readouterr().err
+    assert re.search(match, err) and "None" not in err and "too large" not in err

@@ -66,7 +66,9 @@ def test_plot_sweep_shades_each_pose_run_and_marks_events(result, no_show):
     right_events = [e.x / MM for e in result.events if e.finger == "r"]
     assert sorted(line.get_xdata()[0] for line in h.events) == pytest.approx(sorted(right_events * 2))
     labels = {t.get_text() for t in h.axes[0].get_legend().get_texts()}
-    assert {"no contact", "half contact", "full contact"} <= labels
+    # the bands are the gripper's pose, and say so (the contact forces over them are one finger's)
+    assert {"gripper: no contact", "gripper: half contact", "gripper: full contact"} <= labels
+    assert h.contact_left == () and h.unreachable == ()  # symmetric, and dF/dX > 0 everywhere
     plt.close(h.figure)
 
 
@@ -96,3 +98,51 @@ def test_draw_linkage_draws_the_points_of_each_body(result):
     assert h.disk.get_radius() == pytest.approx(46.0)  # mm on the drawing
     np.testing.assert_allclose(h.disk.center, result.disk.centre_xy / MM)
     plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def past_lift_off():
+    """92 mm, f_max 9 N: the locked grasp's proximal phalanx lifts off at 5.78 N, the sweep then follows X in the
+    distal-only pose, where the force peaks (16.4 N near X = 6.18 mm) and dF/dX turns negative to X = 8 mm."""
+    return GripperModel(load_design("nylon")).sweep(np.linspace(0, 8e-3, 401), Disk(0.092), f_max=9.0)
+
+
+def test_plot_sweep_marks_what_force_control_cannot_reach(past_lift_off, no_show):
+    """The negative-stiffness X range is hatched on both X axes; the contact panel draws solid only the rows before
+    the first negative dF/dX (its x data never fall: the folded-back part is drawn apart, faint); the lock annotation
+    points at the lock's X, not at the sweep's last row."""
+    from sensgrip.mechanics.report import negative_stiffness
+
+    result = past_lift_off
+    neg = negative_stiffness(result)
+    assert neg is not None
+    h = plot_sweep(result)
+    spans = [a for a in h.unreachable if hasattr(a, "get_hatch") and a.get_hatch()]
+    assert len(spans) == 2 * len(neg.x_ranges)
+    (x0, x1), = neg.x_ranges
+    for patch in spans:  # axvspan: a rectangle in data x, axes y
+        assert patch.get_x() == pytest.approx(x0 / MM) and patch.get_x() + patch.get_width() == pytest.approx(x1 / MM)
+    for line in h.contact:
+        f = line.get_xdata()
+        assert np.all(np.diff(f) >= 0)  # force control raises the force: no fold back on the solid lines
+        np.testing.assert_array_equal(f, result.force[neg.followable])  # exactly the rows before the first dF/dX < 0
+        assert f.max() <= neg.fold_force  # the fold (the largest force up to that row) is not held under force control
+    lock_x = result.x[result.force_controlled][0] / MM
+    (note,) = [t for t in h.axes[0].texts if t.get_text().startswith("locked")]
+    assert note.xy[0] == pytest.approx(lock_x) and note.xy[1] == pytest.approx(result.force[result.force_controlled][-1])
+    plt.close(h.figure)
+
+
+def test_plot_sweep_draws_the_left_finger_when_the_fingers_differ(no_show):
+    """A disk 1 mm off the centre line: the right finger touches at 0.70 mm, the left at 3.40 mm. The left finger's
+    contact forces (dashed) and its events are drawn too, from the left finger's columns."""
+    result = GripperModel(load_design("nylon")).sweep(np.linspace(0, 8e-3, 161), Disk(0.092, center=(0.046, 1e-3)),
+                                                      f_max=4.0)
+    h = plot_sweep(result)
+    assert len(h.contact_left) == 4  # two phalanges, against X and against the actuator force
+    np.testing.assert_array_equal(h.contact_left[0].get_ydata(), result.contact_force[:, 1, 0])
+    assert h.contact_left[0].get_linestyle() == "--"
+    xs = sorted(line.get_xdata()[0] for line in h.events)
+    assert xs == pytest.approx(sorted([e.x / MM for e in result.events] * 2))
+    assert any(e.finger == "l" for e in result.events)
+    plt.close(h.figure)

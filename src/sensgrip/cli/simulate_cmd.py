@@ -20,8 +20,17 @@ from sensgrip.cli._common import (
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
 from sensgrip.mechanics.contact import Disk, Pose
-from sensgrip.mechanics.report import describe_events, format_sweep_csv, link_intrusions, sweep_summary
-from sensgrip.mechanics.sweep import EventKind, GripperModel
+from sensgrip.mechanics.report import (
+    FINGER_NAMES,
+    describe_events,
+    fingers_differ,
+    force_limit_excess,
+    format_sweep_csv,
+    link_intrusions,
+    negative_stiffness,
+    sweep_summary,
+)
+from sensgrip.mechanics.sweep import EventKind, GripperModel, SweepResult
 from sensgrip.units import MM
 
 #: resolution of the --plot and --draw PNG files [dots per inch]
@@ -62,6 +71,11 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
                      quiet=as_json)
     if not (np.isfinite(x_max_mm) and x_max_mm > 0):
         raise InputError(f"--x-max-mm must be a positive number of millimetres, got {x_max_mm}")
+    if object_stiffness is not None and not (np.isfinite(object_stiffness) and object_stiffness > 0):
+        raise InputError(f"--object-stiffness must be a positive contact stiffness [N/m] (omit it for a rigid object), "
+                         f"got {object_stiffness:g}")
+    if not (np.isfinite(f_max_n) and f_max_n > 0):
+        raise InputError(f"--f-max-n must be a positive actuator force [N], got {f_max_n:g}")
     design = load_design(design_name)
     disk = None
     if diameter_mm is not None:
@@ -79,7 +93,8 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
         raise InputError("--object-stiffness needs --diameter-mm (there is no object to be stiff)")
     model = GripperModel(design)
     x = np.linspace(0.0, x_max_mm * MM, steps)
-    result = model.sweep(x, disk, f_max=f_max_n if disk is not None and disk.rigid else None)
+    f_max = f_max_n if disk is not None and disk.rigid else None
+    result = model.sweep(x, disk, f_max=f_max)
     outputs: dict[Path, bytes] = {out: format_sweep_csv(result).encode("utf-8")}
     if plot is not None or draw is not None:
         import matplotlib
@@ -95,35 +110,81 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
                 outputs[path] = figure_png(fig, dpi=FIGURE_DPI)
                 plt.close(fig)
     commit_outputs(outputs)
+    notes, warnings = sweep_messages(result, steps=steps, x_max_mm=x_max_mm, f_max=f_max)
     if as_json:
-        click.echo(json.dumps(sweep_summary(result), indent=2))
+        summary = sweep_summary(result)
+        excess = None if f_max is None else force_limit_excess(result, f_max)
+        summary["f_max_n"] = f_max
+        summary["force_limit_exceeded"] = None if excess is None else {
+            "f_max_n": excess.f_max, "x_m": excess.x, "peak_x_m": excess.peak_x, "peak_force_n": excess.peak_force,
+            "after_lift_off": excess.after_lift_off is not None}
+        summary["notes"] = notes
+        summary["warnings"] = warnings
+        click.echo(json.dumps(summary, indent=2))
     else:
         click.echo(f"{design.name}: {'no object' if disk is None else disk.describe()}, "
                    f"{result.n} rows -> {out}")
         for line in describe_events(result):
             click.echo("  " + line)
-        if result.force_controlled.any():
-            locked = np.flatnonzero(result.force_controlled)
-            top = float(result.force[locked[-1]])
-            click.echo(f"  rigid object: X is locked at {result.x[locked[0]] / MM:.4f} mm; {locked.size} rows raise "
-                       f"the force to {top:.4g} N")
-            lift = next((e for e in result.events_of(EventKind.LIFT_OFF) if e.x == result.x[locked[-1]]), None)
-            if lift is not None:
-                # a phalanx unloaded by the other: the rigid grasp holds no more force in this pose
-                after = ("the sweep ends there" if locked[-1] == result.n - 1 else
-                         f"the sweep then follows X again in the pose that is left, to X = {result.x[-1] / MM:.4f} mm")
-                click.echo(f"  at F = {top:.4g} N the {lift.contact} phalanx's contact force reaches zero and it lifts "
-                           f"off; {after}")
-        elif disk is not None and result.x.size < steps:
-            lock = next(iter(result.events_of(EventKind.LOCK)), None)
-            if lock is not None:
-                click.echo(f"  rigid object: the grasp locks at X = {lock.x / MM:.4f} mm with F = {lock.force:.4g} N, "
-                           f"above --f-max-n {f_max_n:g} N; the sweep ends there (raise --f-max-n to continue in force)")
-        for body, x_first, depth in link_intrusions(result):
-            click.echo(f"  warning: link {body} passes through the disk (by up to {depth / MM:.3g} mm, first at "
-                       f"X = {x_first / MM:.4g} mm): only the phalanx surfaces are modelled as touching it", err=True)
-        if disk is not None and not np.any(result.pose > Pose.NO_CONTACT):
-            stroke_mm = design.slider.stroke / MM
-            why = (f"raise --x-max-mm, up to the {stroke_mm:g} mm stroke" if x_max_mm < stroke_mm
-                   else "too small for this stroke")
-            click.echo(f"  note: the disk is not touched for X <= {x_max_mm:g} mm ({why})")
+        for note in notes:
+            click.echo("  " + note)
+    for warning in warnings:  # on stderr in both modes: a JSON reader still sees them
+        click.echo(f"  warning: {warning}", err=True)
+
+
+def sweep_messages(result: SweepResult, *, steps: int, x_max_mm: float, f_max: float | None
+                   ) -> tuple[list[str], list[str]]:
+    """The notes (what the sweep did) and warnings (where its rows are not what the gripper does)
+    of a ``simulate`` run, as sentences naming the CLI's options."""
+    disk, design = result.disk, result.design
+    notes: list[str] = []
+    warnings: list[str] = []
+    if fingers_differ(result):
+        final = ", ".join(f"{FINGER_NAMES[f]} {Pose(int(result.finger_pose[-1, i])).label}"
+                          for i, f in enumerate(result.FINGER_AXIS))
+        notes.append(f"the fingers differ: final pose {final}; the CSV's pose is the gripper's (the lesser), "
+                     "pose_right and pose_left each finger's")
+    if result.force_controlled.any():
+        locked = np.flatnonzero(result.force_controlled)
+        top = float(result.force[locked[-1]])
+        notes.append(f"rigid object: X is locked at {result.x[locked[0]] / MM:.4f} mm; {locked.size} rows raise "
+                     f"the force to {top:.4g} N")
+        lift = next((e for e in result.events_of(EventKind.LIFT_OFF) if e.x == result.x[locked[-1]]), None)
+        if lift is not None:
+            # a phalanx unloaded by the other: the rigid grasp holds no more force in this pose
+            after = ("the sweep ends there" if locked[-1] == result.n - 1 else
+                     f"the sweep then follows X again in the pose that is left, to X = {result.x[-1] / MM:.4f} mm")
+            notes.append(f"at F = {top:.4g} N the {lift.contact} phalanx's contact force reaches zero and it lifts "
+                         f"off; {after}")
+    elif disk is not None and result.x.size < steps:
+        lock = next(iter(result.events_of(EventKind.LOCK)), None)
+        if lock is not None:
+            notes.append(f"rigid object: the grasp locks at X = {lock.x / MM:.4f} mm with F = {lock.force:.4g} N, "
+                         f"above --f-max-n {f_max:g} N; the sweep ends there (raise --f-max-n to continue in force)")
+    if disk is not None and not np.any(result.pose > Pose.NO_CONTACT):
+        stroke_mm = design.slider.stroke / MM
+        why = (f"raise --x-max-mm, up to the {stroke_mm:g} mm stroke" if x_max_mm < stroke_mm
+               else "too small for this stroke")
+        notes.append(f"the disk is not touched for X <= {x_max_mm:g} mm ({why})")
+    if f_max is not None:
+        excess = force_limit_excess(result, f_max)
+        if excess is not None and not (result.x.size < steps and excess.x >= result.x[-1]):
+            # (a sweep that ended at a lock above --f-max-n has said so in its note)
+            why = ("" if excess.after_lift_off is None else
+                   f" after the {excess.after_lift_off.contact} phalanx lifts off")
+            warnings.append(
+                f"the actuator force exceeds --f-max-n {f_max:g} N{why} from X = {excess.x / MM:.4f} mm, up to "
+                f"{excess.peak_force:.4g} N at X = {excess.peak_x / MM:.4f} mm: an actuator limited to {f_max:g} N "
+                f"stops at X = {excess.x / MM:.4f} mm; the rows beyond need more force (the sweep is solved in X)")
+    neg = negative_stiffness(result)
+    if neg is not None:
+        spans = ", ".join(f"{a / MM:.4f} to {b / MM:.4f} mm" for a, b in neg.x_ranges)
+        warnings.append(
+            f"the drive stiffness dF/dX is negative for X = {spans} (down to {neg.min_stiffness:.4g} N/m): a "
+            f"force-controlled (current-driven) actuator cannot hold the gripper there; raising the force past "
+            f"{neg.fold_force:.4g} N at X = {neg.fold_x / MM:.4f} mm it snaps through (the object may be ejected); "
+            f"those rows hold only under position control")
+    for body, x_first, depth in link_intrusions(result):
+        warnings.append(f"link {body} passes through the disk (by up to {depth / MM:.3g} mm, first at "
+                        f"X = {x_first / MM:.4g} mm): only the phalanx surfaces are modelled as touching it")
+    return notes, warnings

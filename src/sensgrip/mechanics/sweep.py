@@ -262,6 +262,19 @@ def _check_object(model: GripperModel, mech: Mechanism, disk: Disk) -> None:
     gap0 = _gaps(mech, np.zeros(mech.n_bodies), 0.0, disk)  # the open (as-built) gripper
     if np.any(gap0 < -OVERLAP_TOL):
         c = mech.contacts[int(np.argmin(gap0))]
+        offset = float(disk.centre_xy[1])
+        if offset != 0.0:
+            # off the centre line the offset, not only the size, makes the overlap: say so, and
+            # whether the same disk centred would clear the open gripper
+            centred = Disk(disk.diameter, center=(float(disk.centre_xy[0]), 0.0), law=disk.law)
+            clears = bool(np.all(_gaps(mech, np.zeros(mech.n_bodies), 0.0, centred) >= -OVERLAP_TOL))
+            raise ObjectSizeError(
+                f"the {disk.describe()}, {abs(offset) / MM:.4g} mm off the centre line, overlaps the open gripper "
+                f"(X = 0) of design {model.design.name!r} at that offset: the {c.role.value} phalanx of the "
+                f"{'right' if c.finger == 'r' else 'left'} finger (contact {c.name!r}) already enters it by "
+                f"{-gap0.min() / MM:.4g} mm; "
+                + ("centred, the same disk clears it" if clears else "even centred the disk overlaps it")
+                + f"{_graspable_note(model)}")
         raise ObjectSizeError(
             f"the {disk.describe()} is too large for design {model.design.name!r}: the open gripper (X = 0) "
             f"already overlaps it with the {c.role.value} phalanx (contact {c.name!r}) by {-gap0.min() / MM:.4g} mm"

@@ -16,9 +16,19 @@ from typing import Any
 import numpy as np
 
 from sensgrip.mechanics.contact import Pose
+from sensgrip.mechanics.report import FINGER_NAMES, fingers_differ, negative_stiffness
 from sensgrip.mechanics.result import PHALANX_AXIS, SweepResult
 from sensgrip.units import MM
 
+#: the shaded bands are the GRIPPER's pose (the pose both fingers have reached, SweepResult.pose):
+#: their legend entries say so, since the contact forces drawn over them are one finger's
+POSE_LEGEND_PREFIX = "gripper: "
+#: finger -> line style of its contact forces and event lines (the left one drawn only where the
+#: fingers differ: a symmetric grasp's left finger mirrors the right)
+FINGER_STYLE = {"r": "-", "l": "--"}
+#: colour and hatch of the X ranges a force-controlled actuator cannot hold (dF/dX < 0)
+UNREACHABLE_STYLE = {"facecolor": "none", "edgecolor": "tab:red", "hatch": "//", "lw": 0.0}
+UNREACHABLE_LABEL = "dF/dX < 0: not reachable under force control"
 #: pose -> (label, colour) of the shaded bands
 POSE_STYLE = {
     Pose.NO_CONTACT: ("no contact", "#e8f1fb"),
@@ -56,13 +66,21 @@ class SweepFigure(_Handle):
         Drive stiffness against X over the moving rows [mm, N/m].
     contact : tuple of Line2D
         Right finger's phalanx contact forces against the actuator force, one per phalanx
-        role in ``PHALANX_AXIS`` order [N, N].
+        role in ``PHALANX_AXIS`` order [N, N], over the rows a force-controlled actuator
+        reaches (all rows unless the drive stiffness turns negative).
     contact_x : tuple of Line2D
         The same forces against X on the force axes (empty without contact force) [mm, N].
     poses : tuple of Patch
-        Shaded pose bands of the first two axes.
+        Shaded bands of the GRIPPER's pose on the first two axes.
     events : tuple of Line2D
-        Vertical lines at the right finger's events, on the first two axes.
+        Vertical lines at the events on the first two axes: the right finger's, then (dashed)
+        the left finger's where the fingers differ.
+    contact_left : tuple of Line2D
+        Where the fingers differ, the left finger's contact forces (dashed): against X, then
+        against the actuator force; empty for a symmetric grasp.
+    unreachable : tuple of Artist
+        Where the drive stiffness is negative: the hatched X ranges on the first two axes, then
+        the contact forces beyond the fold on the third (faint); empty otherwise.
     """
 
     figure: Any
@@ -73,6 +91,8 @@ class SweepFigure(_Handle):
     contact_x: tuple[Any, ...]
     poses: tuple[Any, ...]
     events: tuple[Any, ...]
+    contact_left: tuple[Any, ...] = ()
+    unreachable: tuple[Any, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,7 +115,8 @@ class LinkageFigure(_Handle):
 
 
 def shade_poses(ax: Any, x_mm: np.ndarray, pose: np.ndarray) -> list[Any]:
-    """Shade the X ranges of each pose on ``ax``; returns the patches."""
+    """Shade the X ranges of each pose on ``ax`` (legend ``gripper: <pose>``: give it the gripper's
+    pose); returns the patches."""
     patches: list[Any] = []
     if x_mm.size == 0:
         return patches
@@ -110,7 +131,8 @@ def shade_poses(ax: Any, x_mm: np.ndarray, pose: np.ndarray) -> list[Any]:
         x1 = x_mm[e - 1]
         if x1 <= x0:  # a locked stretch has one X: give it a visible width
             x1 = x0 + 0.01 * max(float(np.ptp(x_mm)), 1.0)
-        patches.append(ax.axvspan(x0, x1, color=colour, label=None if p in seen else label, zorder=0))
+        patches.append(ax.axvspan(x0, x1, color=colour, label=None if p in seen else POSE_LEGEND_PREFIX + label,
+                                  zorder=0))
         seen.add(p)
     return patches
 
@@ -147,37 +169,59 @@ def plot_sweep(result: SweepResult, ax: Sequence[Any] | None = None, *, axes: Se
         fig = ax_f.figure
     moving = ~result.force_controlled
     x_mm = result.x / MM
+    both = fingers_differ(result)
+    fingers = ("r", "l") if both else ("r",)
+    neg = negative_stiffness(result)
+    reach = np.ones(result.n, bool) if neg is None else neg.followable
     poses = [patch for a in (ax_f, ax_k) for patch in shade_poses(a, x_mm, result.pose)]
+    unreachable: list[Any] = []
+    if neg is not None:
+        for n, (x0, x1) in enumerate(neg.x_ranges):
+            for a in (ax_f, ax_k):
+                unreachable.append(a.axvspan(x0 / MM, x1 / MM, label=UNREACHABLE_LABEL if n == 0 else None,
+                                             zorder=0.5, **UNREACHABLE_STYLE))
     (h_f,) = ax_f.plot(x_mm, result.force, color="k", lw=1.5, label="actuator force")
-    contact_x = []
+    contact_x, contact_left = [], []
     if np.any(result.contact_force):
-        for role in PHALANX_AXIS:
-            contact_x.extend(ax_f.plot(x_mm, result.phalanx_force(role, "r"), color=PHALANX_COLOUR[role], lw=1.2,
-                                       label=f"{role.value} contact (right)"))
+        for finger in fingers:
+            for role in PHALANX_AXIS:
+                lines = ax_f.plot(x_mm, result.phalanx_force(role, finger), color=PHALANX_COLOUR[role], lw=1.2,
+                                  ls=FINGER_STYLE[finger], label=f"{role.value} contact ({FINGER_NAMES[finger]})")
+                (contact_x if finger == "r" else contact_left).extend(lines)
     ax_f.set_ylabel("force [N]")
     k = np.where(np.isfinite(result.stiffness), result.stiffness, np.nan)
     (h_k,) = ax_k.plot(x_mm[moving], k[moving], color="tab:blue", lw=1.5, label="drive stiffness dF/dX")
     ax_k.set_ylabel("drive stiffness [N/m]")
     ax_k.set_xlabel("slider position X [mm]")
-    event_lines = [a.axvline(ev.x / MM, color="0.4", lw=0.7, ls=":")
-                   for ev in result.events_of(finger="r") for a in (ax_f, ax_k)]
+    event_lines = [a.axvline(ev.x / MM, color="0.4", lw=0.7, ls=":" if finger == "r" else "--")
+                   for finger in fingers for ev in result.events_of(finger=finger) for a in (ax_f, ax_k)]
     disk = "no object" if result.disk is None else result.disk.describe()
     ax_f.set_title(f"{result.design.name}: {disk}")
     ax_f.legend(loc="upper left", fontsize=8)
     ax_k.legend(loc="upper left", fontsize=8)
     if result.force_controlled.any():
-        ax_f.annotate("locked: force rises at fixed X", xy=(x_mm[-1], result.force[-1]), fontsize=8,
-                      ha="right", va="bottom")
+        # at the lock's X, at the top of the locked rows (the sweep may go on in X after a lift-off)
+        locked = np.flatnonzero(result.force_controlled)
+        ax_f.annotate("locked: force rises at fixed X", xy=(x_mm[locked[0]], result.force[locked[-1]]), fontsize=8,
+                      xytext=(-4, 2), textcoords="offset points", ha="right", va="bottom")
     contact = []
-    for role in PHALANX_AXIS:
-        contact.extend(ax_c.plot(result.force, result.phalanx_force(role, "r"), color=PHALANX_COLOUR[role], lw=1.5,
-                                 label=f"{role.value} (right finger)"))
+    for finger in fingers:
+        for role in PHALANX_AXIS:
+            lines = ax_c.plot(result.force[reach], result.phalanx_force(role, finger)[reach], color=PHALANX_COLOUR[role],
+                              lw=1.5, ls=FINGER_STYLE[finger], label=f"{role.value} ({FINGER_NAMES[finger]} finger)")
+            (contact if finger == "r" else contact_left).extend(lines)
+            if not reach.all():  # beyond the fold: the force falls back, force control cannot follow
+                unreachable.extend(ax_c.plot(result.force[~reach], result.phalanx_force(role, finger)[~reach],
+                                             color=PHALANX_COLOUR[role], lw=1.0, alpha=0.6, ls=":",
+                                             label=("beyond the fold (position control only)"
+                                                    if role == PHALANX_AXIS[0] and finger == "r" else None)))
     ax_c.set_xlabel("actuator force [N]")
     ax_c.set_ylabel("contact force [N]")
     ax_c.legend(loc="upper left", fontsize=8)
     ax_c.grid(True, lw=0.3)
     return SweepFigure(figure=fig, axes=(ax_f, ax_k, ax_c), force=h_f, stiffness=h_k, contact=tuple(contact),
-                       contact_x=tuple(contact_x), poses=tuple(poses), events=tuple(event_lines))
+                       contact_x=tuple(contact_x), poses=tuple(poses), events=tuple(event_lines),
+                       contact_left=tuple(contact_left), unreachable=tuple(unreachable))
 
 
 def draw_linkage(result: SweepResult, rows: tuple[int, ...] = (0, -1), ax: Any = None) -> LinkageFigure:
