@@ -183,6 +183,9 @@ def test_force_limit_excess_after_the_lift_off(past_lift_off):
     assert f[i - 1] + (ex.x - x[i - 1]) * (f[i] - f[i - 1]) / (x[i] - x[i - 1]) == pytest.approx(9.0, abs=1e-12)
     assert ex.peak_force == pytest.approx(16.4, abs=0.05)  # the walkthrough's figure
     assert force_limit_excess(past_lift_off, 20.0) is None
+    summary = sweep_summary(past_lift_off, f_max=9.0)
+    assert summary["f_max_n"] == 9.0 and summary["force_limit_exceeded"]["x_m"] == ex.x
+    assert sweep_summary(past_lift_off)["force_limit_exceeded"] is None  # no limit given, none to exceed
 
 
 def test_off_centre_overlap_names_the_offset(model):

@@ -146,3 +146,15 @@ def test_plot_sweep_draws_the_left_finger_when_the_fingers_differ(no_show):
     assert xs == pytest.approx(sorted([e.x / MM for e in result.events] * 2))
     assert any(e.finger == "l" for e in result.events)
     plt.close(h.figure)
+
+
+def test_plot_sweep_marks_a_compliant_disks_touches(no_show):
+    """A compliant disk's solver has no events; the dotted lines sit at the touches read from its gaps."""
+    from sensgrip.mechanics.report import gap_events
+
+    result = GripperModel(load_design("nylon")).sweep(np.linspace(0, 8e-3, 81), Disk(0.092, stiffness=1e5))
+    assert result.events == ()
+    h = plot_sweep(result)
+    expected = [e.x / MM for e in gap_events(result) if e.finger == "r"]
+    assert expected and sorted(line.get_xdata()[0] for line in h.events) == pytest.approx(sorted(expected * 2))
+    plt.close(h.figure)

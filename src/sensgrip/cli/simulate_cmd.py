@@ -47,7 +47,8 @@ FIGURE_DPI = 120
               help="Object contact stiffness [N/m] (Appendix A penalty law); omit for a rigid object.")
 @click.option("--f-max-n", type=float, default=4.0, show_default=True,
               help="Rigid object: once the grasp locks, continue in force up to this actuator force [N] "
-                   "(4 N is the thesis's full scale, II.G1).")
+                   "(4 N is the thesis's full scale, II.G1). If a phalanx lifts off first, the sweep follows X "
+                   "again and warns where the force exceeds this.")
 @click.option("--center-offset-mm", type=float, default=0.0, show_default=True,
               help="Lateral offset of the disk centre from the centre line [mm] (thesis assumes 0).")
 @click.option("--out", "out", type=OUTPUT_PATH, required=True,
@@ -112,12 +113,7 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
     commit_outputs(outputs)
     notes, warnings = sweep_messages(result, steps=steps, x_max_mm=x_max_mm, f_max=f_max)
     if as_json:
-        summary = sweep_summary(result)
-        excess = None if f_max is None else force_limit_excess(result, f_max)
-        summary["f_max_n"] = f_max
-        summary["force_limit_exceeded"] = None if excess is None else {
-            "f_max_n": excess.f_max, "x_m": excess.x, "peak_x_m": excess.peak_x, "peak_force_n": excess.peak_force,
-            "after_lift_off": excess.after_lift_off is not None}
+        summary = sweep_summary(result, f_max=f_max)
         summary["notes"] = notes
         summary["warnings"] = warnings
         click.echo(json.dumps(summary, indent=2))

@@ -120,8 +120,16 @@ def _finger_final(result: SweepResult, finger: str) -> dict[str, Any]:
             "f_distal_n": float(result.contact_force[-1, f, 1])}
 
 
-def sweep_summary(result: SweepResult) -> dict[str, Any]:
+def sweep_summary(result: SweepResult, f_max: float | None = None) -> dict[str, Any]:
     """JSON-able summary: design, object, events, and the figures at the end of the sweep.
+
+    Parameters
+    ----------
+    result : SweepResult
+    f_max : float or None
+        The actuator force limit the sweep was run with [N] (``f_max_n``); with it,
+        ``force_limit_exceeded`` is :func:`force_limit_excess` as a dict (None if never exceeded).
+
 
     ``final.pose`` is the gripper's pose and ``final.f_*_n`` the right finger's forces (as in
     the CSV); ``final.fingers`` holds each finger's own pose and forces.  Each event says how it
@@ -131,6 +139,7 @@ def sweep_summary(result: SweepResult) -> dict[str, Any]:
     """
     disk = result.disk
     neg = negative_stiffness(result)
+    excess = None if f_max is None else force_limit_excess(result, f_max)
     return {
         "design": result.design.name,
         "object": None if disk is None else {
@@ -148,6 +157,10 @@ def sweep_summary(result: SweepResult) -> dict[str, Any]:
         "negative_stiffness": None if neg is None else {
             "x_ranges_m": [list(r) for r in neg.x_ranges], "min_stiffness_n_per_m": neg.min_stiffness,
             "fold_x_m": neg.fold_x, "fold_force_n": neg.fold_force},
+        "f_max_n": f_max,
+        "force_limit_exceeded": None if excess is None else {
+            "x_m": excess.x, "peak_x_m": excess.peak_x, "peak_force_n": excess.peak_force,
+            "after_lift_off": excess.after_lift_off is not None},
     }
 
 

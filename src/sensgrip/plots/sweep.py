@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from sensgrip.mechanics.contact import Pose
-from sensgrip.mechanics.report import FINGER_NAMES, fingers_differ, negative_stiffness
+from sensgrip.mechanics.report import FINGER_NAMES, fingers_differ, negative_stiffness, reported_events
 from sensgrip.mechanics.result import PHALANX_AXIS, SweepResult
 from sensgrip.units import MM
 
@@ -73,8 +73,9 @@ class SweepFigure(_Handle):
     poses : tuple of Patch
         Shaded bands of the GRIPPER's pose on the first two axes.
     events : tuple of Line2D
-        Vertical lines at the events on the first two axes: the right finger's, then (dashed)
-        the left finger's where the fingers differ.
+        Vertical lines at the events on the first two axes (a compliant disk's read from its
+        gaps, :func:`~sensgrip.mechanics.report.reported_events`): the right finger's, then
+        (dashed) the left finger's where the fingers differ.
     contact_left : tuple of Line2D
         Where the fingers differ, the left finger's contact forces (dashed): against X, then
         against the actuator force; empty for a symmetric grasp.
@@ -193,8 +194,10 @@ def plot_sweep(result: SweepResult, ax: Sequence[Any] | None = None, *, axes: Se
     (h_k,) = ax_k.plot(x_mm[moving], k[moving], color="tab:blue", lw=1.5, label="drive stiffness dF/dX")
     ax_k.set_ylabel("drive stiffness [N/m]")
     ax_k.set_xlabel("slider position X [mm]")
+    # (a compliant disk's touches come from its gaps: the solver has no events for it)
     event_lines = [a.axvline(ev.x / MM, color="0.4", lw=0.7, ls=":" if finger == "r" else "--")
-                   for finger in fingers for ev in result.events_of(finger=finger) for a in (ax_f, ax_k)]
+                   for finger in fingers for ev, _ in reported_events(result) if ev.finger == finger
+                   for a in (ax_f, ax_k)]
     disk = "no object" if result.disk is None else result.disk.describe()
     ax_f.set_title(f"{result.design.name}: {disk}")
     ax_f.legend(loc="upper left", fontsize=8)
