@@ -174,7 +174,7 @@ def test_simulate_compliant_disk_reports_its_touches(tmp_path, capsys):
     assert main([*args, "--json"]) == 0
     events = json.loads(capsys.readouterr().out)["events"]
     touches = {e["contact"] for e in events if e["kind"] == "touch" and e["finger"] == "r"}
-    assert touches == {"proximal", "distal"} and {e["located"] for e in events} == {"gap_interpolation"}
+    assert touches == {"proximal", "distal"} and {e["located"] for e in events} == {"from_gaps"}
 
 
 @pytest.mark.parametrize("args, match", [

@@ -35,7 +35,7 @@ FINGER_NAMES = {"r": "right", "l": "left"}
 #: how an event was located (``located`` in :func:`sweep_summary`): by the rigid solver's event
 #: solve (Newton on X, exact) or, for a compliant disk, from the gap columns (:func:`gap_events`)
 LOCATED_EXACT = "event_solve"
-LOCATED_FROM_GAPS = "gap_interpolation"
+LOCATED_FROM_GAPS = "from_gaps"
 
 #: the sweep CSV columns, in order (SI units in the suffixes; see sweep_table).  ``pose`` is the
 #: GRIPPER's pose (the pose both fingers have reached); each finger's own pose is ``pose_right``
@@ -123,19 +123,18 @@ def _finger_final(result: SweepResult, finger: str) -> dict[str, Any]:
 def sweep_summary(result: SweepResult, f_max: float | None = None) -> dict[str, Any]:
     """JSON-able summary: design, object, events, and the figures at the end of the sweep.
 
+    ``final.pose`` is the gripper's pose and ``final.f_*_n`` the right finger's forces (as in
+    the CSV); ``final.fingers`` holds each finger's own pose and forces.  Events are in X order,
+    each saying how it was located (``located``: ``event_solve`` or ``from_gaps``, see
+    :func:`reported_events`).  ``negative_stiffness`` is :func:`negative_stiffness` as a dict
+    (None where the drive stiffness never falls below zero).
+
     Parameters
     ----------
     result : SweepResult
     f_max : float or None
         The actuator force limit the sweep was run with [N] (``f_max_n``); with it,
         ``force_limit_exceeded`` is :func:`force_limit_excess` as a dict (None if never exceeded).
-
-
-    ``final.pose`` is the gripper's pose and ``final.f_*_n`` the right finger's forces (as in
-    the CSV); ``final.fingers`` holds each finger's own pose and forces.  Each event says how it
-    was located (``located``: ``event_solve`` or ``gap_interpolation``, see
-    :func:`reported_events`).  ``negative_stiffness`` is :func:`negative_stiffness` as a dict
-    (None where the drive stiffness never falls below zero).
     """
     disk = result.disk
     neg = negative_stiffness(result)
