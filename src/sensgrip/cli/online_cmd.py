@@ -9,6 +9,12 @@ Without ``--calibration`` the stage is first calibrated on the same twin (Experi
 2 s), as a rig would be.  ``--log`` writes the closed-loop run (measured channels and the twin's
 ground truth) in any log format.  Only the twin is available as a plant here; a hardware target
 is issue 10, section 3.
+
+The monitor's contact level is the design's (:func:`sensgrip.online.levels.design_contact_levels`:
+400 N/m for the nylon gripper, the thesis's; ~985 N/m for the steel preset) and is printed.  A
+run that times out says why (``stop_reason``: the current at its limit since when and where, the
+end of travel, or the timeout), and a run that never held its target prints what F^ was last
+estimated instead of a force.
 """
 
 from __future__ import annotations
@@ -30,6 +36,22 @@ from sensgrip.units import MM
 __all__ = ["grasp"]
 def _mm(value: float | None) -> str:
     return "-" if value is None else f"{value / MM:.3f} mm"
+
+
+def _force_line(report: Any) -> str:
+    """The report's force line; never a NaN: a grasp that did not reach its hold says why and what was last estimated."""
+    target = f"target {report.force_target:.3f} N"
+    if report.force is not None:
+        sigma = "" if report.force_sigma is None else f" +- {report.force_sigma:.3f} N"
+        return (f"force           : {report.force:.3f} N{sigma} "
+                f"({target}{'' if report.force_reached else ', NOT reached'})")
+    why = "no contact confirmed" if not report.detected else "the hold was not reached"
+    if report.last_force is None:
+        last = "no force estimated"
+    else:
+        sigma = "" if report.last_force_sigma is None else f" +- {report.last_force_sigma:.3f} N"
+        last = f"last estimate {report.last_force:.3f} N{sigma}"
+    return f"force           : not regulated: {why} ({last}; {target}, NOT reached)"
 
 
 def _check_reachable(settings: Any, calibration: Any, stroke: float) -> None:
@@ -110,9 +132,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
         f"object detected : {'yes' if report.detected else 'no'}",
         f"diameter        : {_mm(report.diameter)} +- {_mm(report.diameter_sigma)} (1 sigma)",
         f"pose at hold    : {report.pose}",
-        f"force           : {report.force if report.force is not None else float('nan'):.3f} N +- "
-        f"{report.force_sigma if report.force_sigma is not None else float('nan'):.3f} N "
-        f"(target {report.force_target:.3f} N{'' if report.force_reached else ', NOT reached'})",
+        _force_line(report),
     ]
     cf = report.contact_forces
     if cf:
@@ -123,7 +143,10 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
                      f"confirmed at t = {report.confirm_t:.3f} s")
     if report.lift_off_t is not None:
         lines.append(f"lift-off        : t = {report.lift_off_t:.3f} s")
-    lines.append(f"samples         : {report.samples}{' (TIMED OUT)' if report.timed_out else ''}")
+    if report.contact_level is not None:
+        lines.append(f"contact level   : {report.contact_level:.0f} N/m (drive stiffness; the design's)")
+    stop = "" if not report.timed_out else f" (TIMED OUT: {report.stop_reason.replace('_', ' ')})"
+    lines.append(f"samples         : {report.samples}{stop}")
     lines += [f"fault           : {e.kind.value} at t = {e.t:.3f} s: {e.detail}" for e in report.faults]
     lines += [f"note            : {n}" for n in report.notes]
     click.echo("\n".join(lines))

@@ -386,7 +386,8 @@ _Found = tuple[Pose, float, float, float]
 
 
 def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, interval: float, *,
-                    full_only: bool = False) -> tuple[list[_Found], list[TransitionRegion]]:
+                    full_only: bool = False, levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD),
+                    ) -> tuple[list[_Found], list[TransitionRegion]]:
     order = np.argsort(x, kind="stable")
     xs, fs = x[order], f[order]
     # eq 21 on the X-sorted path (its endpoints are first passages of X, so sorting is its own branch)
@@ -397,14 +398,15 @@ def _threshold_path(f: np.ndarray, x: np.ndarray, direction: BranchDirection, in
     # passes' spread (_combine)
     sigma = interval / math.sqrt(12.0)
     found: list[_Found] = []
+    half_level, full_level = levels
     # the open end of the path (turning point, slow travel) holds no contact: skip one interval of it
     if full_only:  # a branch that started in half contact
-        j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
+        j2 = _rising_crossing(xk, kk, full_level, CONTACT_HOLD, float(xs[0]) + interval)
         return ([] if j2 is None else [(Pose.FULL_CONTACT, float(xk[j2]), 0.0, sigma)]), []
-    j = _rising_crossing(xk, kk, CONTACT_THRESHOLD, CONTACT_HOLD, float(xs[0]) + interval)
+    j = _rising_crossing(xk, kk, half_level, CONTACT_HOLD, float(xs[0]) + interval)
     if j is not None:
         found.append((Pose.HALF_CONTACT, float(xk[j]), 0.0, sigma))
-        j2 = _rising_crossing(xk, kk, FULL_CONTACT_THRESHOLD, CONTACT_HOLD, float(xk[j]))
+        j2 = _rising_crossing(xk, kk, full_level, CONTACT_HOLD, float(xk[j]))
         if j2 is not None:
             found.append((Pose.FULL_CONTACT, float(xk[j2]), 0.0, sigma))
     return found, []
@@ -859,7 +861,8 @@ def _combine(values: list[tuple[float, float, float]]) -> tuple[float, float]:
 
 
 def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
-                          interval: float = 0.2e-3, path: ArrayLike | None = None) -> PoseResult:
+                          interval: float = 0.2e-3, path: ArrayLike | None = None,
+                          levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD)) -> PoseResult:
     """Pose per sample, contact onsets and transition regions of a log (module notes).
 
     Each monotonic branch (a contiguous run of one path) that starts from the open end of the
@@ -889,6 +892,11 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     path : array, optional
         Path per sample (+1 clamping, -1 releasing), e.g. from :func:`label_paths` on a clean
         commanded current; default :func:`label_paths` on the position.
+    levels : (float, float)
+        Half- and full-contact stiffness levels of the threshold method [N/m]; default the
+        thesis's :data:`CONTACT_THRESHOLD` and :data:`FULL_CONTACT_THRESHOLD` (nylon gripper).
+        A design of another stiffness needs its own (``sensgrip.online.levels``); unused by the
+        breakpoint method.
 
     Returns
     -------
@@ -902,6 +910,11 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     require_same_length(owner, t=tt, force=f, position=x)
     method = require_choice(owner, "method", method, METHODS)
     interval = require_positive(owner, "interval", interval, "m")
+    if not (isinstance(levels, tuple) and len(levels) == 2):
+        raise InputError(f"{owner}: levels must be a (half, full) pair of stiffness levels [N/m], got {levels!r}")
+    levels = (require_positive(owner, "levels[0]", levels[0], "N/m"), require_positive(owner, "levels[1]", levels[1], "N/m"))
+    if not levels[1] > levels[0]:
+        raise InputError(f"{owner}: levels must rise from half to full contact, got {levels!r} N/m")
     codes = label_paths(x) if path is None else np.asarray(path)
     if codes.shape != x.shape or not _is_path_code(codes):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
@@ -922,7 +935,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             continue
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
-            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval)
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, levels=levels)
         else:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
             found, regs, kf = _breakpoint_path(fs, xs, p, interval, cut)
@@ -938,7 +951,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             continue
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
-            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True)
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True, levels=levels)
         elif k_free[code]:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
             found, regs, _ = _breakpoint_path(fs, xs, p, interval, cut, k_free_known=float(np.median(k_free[code])))

@@ -3,6 +3,8 @@
 * :mod:`~sensgrip.online.monitor` - :class:`Monitor`, fed one sample (t, I, X) at a time: force,
   drive stiffness, pose and onsets, diameter and contact forces on request, sensor faults;
 * :mod:`~sensgrip.online.events` - the events it reports;
+* :mod:`~sensgrip.online.levels` - the threshold method's contact levels for a design, from its
+  kinetostatic model (the thesis's 400 N/m is the nylon gripper's);
 * :mod:`~sensgrip.online.controller` - :class:`GraspController`: close at a set speed until
   contact, regulate the estimated force to a target, release, report the object.
 

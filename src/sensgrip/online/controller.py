@@ -44,10 +44,12 @@ from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force
 from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.online.levels import design_contact_levels
 from sensgrip.online.monitor import Monitor, MonitorConfig
+from sensgrip.units import MM
 from sensgrip.validation import require_number, require_positive
 
-__all__ = ["OPEN_SKIP", "GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "grasp_monitor_config",
+__all__ = ["END_OF_TRAVEL", "OPEN_SKIP", "STOP_REASONS", "GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "grasp_monitor_config",
            "run_grasp"]
 
 #: travel from the open rest left out of the onset search [m] (MonitorConfig.open_skip: the free
@@ -56,6 +58,11 @@ OPEN_SKIP = 1.0e-3
 #: drive stiffness assumed for the free gripper before the monitor has one [N/m]: the twin's free
 #: nylon gripper (~0.2 kN/m, sensgrip.estimation.pose module notes)
 FREE_STIFFNESS_GUESS = 200.0
+#: how a grasp run ends (GraspReport.stop_reason)
+STOP_REASONS = ("done", "current_limit", "end_of_travel", "timeout")
+#: a slider within this of the design's stroke is at the end of travel [m]: 50 um, the branch
+#: hysteresis (sensgrip.estimation.pose.BRANCH_HYSTERESIS), above the encoder's periodic error
+END_OF_TRAVEL = 50.0e-6
 
 
 class Plant(Protocol):
@@ -193,7 +200,21 @@ class GraspReport:
     faults : tuple of MonitorEvent
         Fault events of the run.
     notes : tuple of str
-        Why a figure is missing, in words.
+        Why a figure is missing, and why a run that timed out stopped where it did, in words.
+    stop_reason : str
+        How the run ended (:data:`STOP_REASONS`): ``done`` (released), ``current_limit`` (timed
+        out while the command stood at ``max_current``), ``end_of_travel`` (timed out with the
+        slider at the end of the design's stroke), ``timeout`` (timed out otherwise).
+    current_limit_t, current_limit_x : float or None
+        Start of the last stretch of the run with the command at ``+max_current`` that lasted to
+        the end: time [s] and slider position [m]; None when the run did not end at the limit.
+    last_force, last_force_sigma : float or None
+        The monitor's F^ at the end of the run and its 1-sigma [N] (None before a good sample):
+        what was estimated last when the grasp never reached its hold.
+    last_position : float or None
+        The latest good slider reading at the end of the run [m].
+    contact_level : float or None
+        The monitor's half-contact stiffness level [N/m] (``MonitorConfig.levels``: the design's).
     """
 
     detected: bool
@@ -216,6 +237,17 @@ class GraspReport:
     samples: int
     faults: tuple[MonitorEvent, ...] = field(default=())
     notes: tuple[str, ...] = field(default=())
+    stop_reason: str = "done"
+    current_limit_t: float | None = None
+    current_limit_x: float | None = None
+    last_force: float | None = None
+    last_force_sigma: float | None = None
+    last_position: float | None = None
+    contact_level: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.stop_reason not in STOP_REASONS:
+            raise InputError(f"GraspReport: stop_reason must be one of {STOP_REASONS}, got {self.stop_reason!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON data, SI units in the key suffixes."""
@@ -240,6 +272,13 @@ class GraspReport:
             "samples": self.samples,
             "faults": [{"kind": e.kind.value, "t_s": e.t, "detail": e.detail} for e in self.faults],
             "notes": list(self.notes),
+            "stop_reason": self.stop_reason,
+            "current_limit_t_s": self.current_limit_t,
+            "current_limit_x_m": self.current_limit_x,
+            "last_force_n": self.last_force,
+            "last_force_sigma_n": self.last_force_sigma,
+            "last_position_m": self.last_position,
+            "contact_level_n_per_m": self.contact_level,
         }
 
 
@@ -281,6 +320,8 @@ class GraspController:
         self.hold_end: dict[str, Any] | None = None
         self.force_reached = True
         self.hold = bool(hold)
+        #: (t [s], X [m]) where the command last reached +max_current and stayed there; None off the limit
+        self.limit_since: tuple[float, float] | None = None
 
     def resume_contact(self, onset: MonitorEvent) -> None:
         """Start in contact: regulate from the monitor's present F^ (a new force target while holding).
@@ -306,6 +347,15 @@ class GraspController:
 
     def next_command(self, t: float, events: tuple[MonitorEvent, ...]) -> float:
         """The command for the next sample, after the monitor took the sample at ``t`` [A]."""
+        command = self._next_command(t, events)
+        if command >= self.settings.max_current:
+            if self.limit_since is None:
+                self.limit_since = (t, self._x_prev)
+        else:
+            self.limit_since = None
+        return command
+
+    def _next_command(self, t: float, events: tuple[MonitorEvent, ...]) -> float:
         s = self.settings
         m = self.monitor
         for e in events:
@@ -387,7 +437,15 @@ class GraspController:
 
 def grasp_monitor_config(calibration: ForceCalibration, gripper: GripperModel | None = None,
                          **options: Any) -> MonitorConfig:
-    """The monitor settings for a grasp that starts at rest, open: :data:`OPEN_SKIP`, ``starts_open``."""
+    """The monitor settings for a grasp that starts at rest, open: :data:`OPEN_SKIP`, ``starts_open``.
+
+    With a ``gripper`` and no ``levels`` option, the contact levels are that design's
+    (:func:`~sensgrip.online.levels.design_contact_levels`: 400 N/m for the nylon gripper, the
+    thesis's; ~985 N/m for the steel preset, whose free gripper is above 400 N/m).  The model
+    solves take ~0.1 s: a caller running many grasps of one design passes ``levels`` once.
+    """
+    if gripper is not None and "levels" not in options:
+        options["levels"] = design_contact_levels(gripper).pair
     return MonitorConfig(calibration, gripper=gripper, open_skip=options.pop("open_skip", OPEN_SKIP),
                          starts_open=True, **options)
 
@@ -434,6 +492,13 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
         if ctl.phase == Phase.DONE:
             break
     onset, hold = ctl.onset, ctl.hold_end
+    reading = monitor.reading() if monitor.samples else None
+    last_x = None if reading is None or not math.isfinite(reading.position) else reading.position
+    last_f = None if reading is None or not math.isfinite(reading.force) else reading.force
+    last_s = None if last_f is None or not math.isfinite(reading.force_sigma) else reading.force_sigma
+    reason, limit = _stop_reason(ctl, monitor, last_x)
+    if reason != "done":
+        notes.append(_stop_note(ctl, reason, limit, last_x, settings))
     d_val = None if diameter is None else diameter.diameter
     d_sig = None if diameter is None else diameter.uncertainty
     return GraspReport(
@@ -457,4 +522,40 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
         samples=k,
         faults=tuple(faults),
         notes=tuple(notes),
+        stop_reason=reason,
+        current_limit_t=None if limit is None else limit[0],
+        current_limit_x=None if limit is None or not math.isfinite(limit[1]) else limit[1],
+        last_force=last_f,
+        last_force_sigma=last_s,
+        last_position=last_x,
+        contact_level=monitor.config.levels[0],
     )
+
+
+def _stop_reason(ctl: GraspController, monitor: Monitor, x: float | None) -> tuple[str, tuple[float, float] | None]:
+    """How the run ended (GraspReport.stop_reason) and the current limit's (t, X), if it ended there."""
+    if ctl.phase == Phase.DONE:
+        return "done", None
+    if ctl.limit_since is not None:
+        return "current_limit", ctl.limit_since
+    gripper = monitor.config.gripper
+    if gripper is not None and x is not None and x >= gripper.design.slider.stroke - END_OF_TRAVEL:
+        return "end_of_travel", None
+    return "timeout", None
+
+
+def _stop_note(ctl: GraspController, reason: str, limit: tuple[float, float] | None, x: float | None,
+               settings: GraspSettings) -> str:
+    """Why a run that timed out stopped, in words."""
+    where = "" if x is None else f", the slider at X = {x / MM:.3f} mm"
+    contact = ("no contact confirmed" if ctl.onset is None else
+               f"contact confirmed at X = {ctl.onset.x / MM:.3f} mm")
+    if reason == "current_limit":
+        t0, x0 = limit
+        at = f"X = {x0 / MM:.3f} mm" if math.isfinite(x0) else "no good X reading"
+        return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}: the command stood at its "
+                f"{settings.max_current:g} A limit since t = {t0:.3f} s ({at}){where}; {contact}")
+    if reason == "end_of_travel":
+        return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}: the slider reached the end of "
+                f"its travel{where}; {contact}")
+    return f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}{where}; {contact}"

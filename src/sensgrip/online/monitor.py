@@ -246,6 +246,14 @@ class MonitorConfig:
         Nominal sample rate [Hz] (the time-gap test).
     method : str
         Pose method (:data:`STREAM_METHODS`).
+    levels : (float, float)
+        Half- and full-contact stiffness levels of the threshold method [N/m]: the trigger and
+        the detector's levels.  Default the thesis's 400 N/m and 2 kN/m, set for the nylon
+        gripper; a monitor for another design takes that design's
+        (:func:`sensgrip.online.levels.design_contact_levels`, which
+        :func:`sensgrip.online.controller.grasp_monitor_config` applies): a stiffer design's free
+        gripper can stand above 400 N/m over the whole stroke, and the level is then never
+        crossed from below.
     refine : bool
         Locate a confirmed half-contact onset again with the offline breakpoint detector on the
         clamping branch up to the confirming sample (module notes, "Onsets").  The event still
@@ -303,6 +311,7 @@ class MonitorConfig:
     interval: float = 0.2e-3
     rate_hz: float = 1000.0
     method: str = "threshold"
+    levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD)
     refine: bool = True
     relaxation_sigma: float = RELAXATION_SIGMA
     open_skip: float = 0.0
@@ -332,6 +341,13 @@ class MonitorConfig:
         if self.method not in STREAM_METHODS:
             raise InputError(f"{owner}: method must be one of {STREAM_METHODS} (the streamed pose methods), "
                              f"got {self.method!r}")
+        if not (isinstance(self.levels, tuple) and len(self.levels) == 2):
+            raise InputError(f"{owner}: levels must be a (half, full) pair of stiffness levels [N/m], got {self.levels!r}")
+        levels = (require_positive(owner, "levels[0]", self.levels[0], "N/m"),
+                  require_positive(owner, "levels[1]", self.levels[1], "N/m"))
+        if not levels[1] > levels[0]:
+            raise InputError(f"{owner}: levels must rise from half to full contact, got {self.levels!r} N/m")
+        object.__setattr__(self, "levels", levels)
         for name, unit in (("interval", "m"), ("rate_hz", "Hz"), ("gap_factor", "-"), ("glitch_step", "m"),
                            ("saturation_current", "A"), ("stuck_current", "A"), ("steady_current", "A"),
                            ("slip_travel", "m")):
@@ -757,7 +773,7 @@ class Monitor:
         """Trigger on the trailing stiffness, confirm with the offline detector on the window."""
         if self._dir <= 0 or not self._from_open or self._search == _DONE or self._overflow:
             return None
-        level = CONTACT_THRESHOLD if self._search == _HALF else FULL_CONTACT_THRESHOLD
+        level = self.config.levels[0] if self._search == _HALF else self.config.levels[1]
         env = self._env
         if self._trigger != self._trigger:  # NaN: not triggered
             if self._k_trail > level and self._k_x >= self._x_at(self._branch_g) + self.config.open_skip:
@@ -791,7 +807,7 @@ class Monitor:
             return None
         tt, ff, xx = self._rt[idx], self._rf[idx], self._rx[idx]
         res = detect_contact_onsets(tt, ff, xx, method=self.config.method, interval=self._interval,
-                                    path=np.ones(idx.size, dtype=np.int64))
+                                    path=np.ones(idx.size, dtype=np.int64), levels=self.config.levels)
         out: list[MonitorEvent] = []
         for pose, kind in ((Pose.HALF_CONTACT, EventKind.HALF_CONTACT), (Pose.FULL_CONTACT, EventKind.FULL_CONTACT)):
             o = res.onset(pose, Path.CLAMPING)
