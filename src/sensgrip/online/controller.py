@@ -553,8 +553,11 @@ def _stop_note(ctl: GraspController, reason: str, limit: tuple[float, float] | N
     if reason == "current_limit":
         t0, x0 = limit
         at = f"X = {x0 / MM:.3f} mm" if math.isfinite(x0) else "no good X reading"
+        force = ctl.monitor.force
+        short = (f", where F^ = {force:.3f} N is all the limit gives (target {settings.force:g} N)"
+                 if math.isfinite(force) and force < settings.force else "")
         return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}: the command stood at its "
-                f"{settings.max_current:g} A limit since t = {t0:.3f} s ({at}){where}; {contact}")
+                f"{settings.max_current:g} A limit since t = {t0:.3f} s ({at}){where}{short}; {contact}")
     if reason == "end_of_travel":
         return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}: the slider reached the end of "
                 f"its travel{where}; {contact}")
