@@ -159,11 +159,21 @@ def design_contact_levels(model: GripperModel) -> ContactLevels:
     Returns
     -------
     ContactLevels
+
+    Raises
+    ------
+    InputError
+        When the model's free gripper cannot follow its stroke, or touches none of its graspable disks.
     """
     if not isinstance(model, GripperModel):
         raise InputError(f"design_contact_levels: model must be a GripperModel, got {type(model).__name__}")
-    k_free = _free_stiffness(model)
-    k_touch = _touch_stiffness(model)
+    try:
+        k_free = _free_stiffness(model)
+        k_touch = _touch_stiffness(model)
+    except LinkageClosureError as exc:
+        # the free gripper cannot follow the whole stroke: no free stiffness to place a level above
+        raise InputError(f"design {model.design.name!r}: no contact level can be placed from its model "
+                         f"({exc}); give MonitorConfig(levels=...) explicitly") from exc
     scale = k_free / _reference_free_stiffness()
     half, rule = CONTACT_THRESHOLD * scale, "proportional"
     if not (FREE_MARGIN * k_free <= half <= k_touch / TOUCH_MARGIN):
