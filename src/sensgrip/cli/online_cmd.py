@@ -112,6 +112,10 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     imperfections = Imperfections()
     if disk_stiffness is not None:
         imperfections = dataclasses.replace(imperfections, disk_stiffness=disk_stiffness)
+    # the settings' own checks name their fields (GraspSettings: force): the CLI names its options
+    for option, value in (("--force-n", force_n), ("--speed-mm-s", speed_mm_s)):
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{option} must be a positive number, got {value!r}")
     settings = GraspSettings(force=force_n, speed=speed_mm_s * MM)
     backend = TwinBackend(design=design, imperfections=imperfections)
     if calibration_path is None:

@@ -269,7 +269,8 @@ class MonitorConfig:
         analysis searches; a controller that starts from rest at the open end sets it (e.g.
         1 mm): the free gripper's stiffness can exceed the contact level within its first
         0.5 mm from the open end (estimation.pose module notes; the twin's 90 mm disk, seed 2),
-        and no graspable object touches that early (the largest, 96.5 mm, at X = +0.46 mm).
+        and no graspable object touches that early (the largest, 96.5 mm on the nylon preset, at X = 0,
+        the as-built pose; the grasp controller starts open at X ~ -3 mm and skips to ~ -2 mm).
     starts_open : bool
         Whether the stream starts with the gripper open (a grasp does), so that its first
         clamping branch is searched for onsets; False for a log that starts part-way, such as an
