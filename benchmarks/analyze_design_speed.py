@@ -90,12 +90,13 @@ def flatten(obj: Any, prefix: str = "", out: dict[str, Any] | None = None) -> di
 
 
 def compare(a: dict[str, Any], b: dict[str, Any]) -> tuple[bool, float, str]:
-    """(bit-identical, largest relative difference, its path) of two flattened results."""
-    if set(a) != set(b):
-        only = sorted(set(a) ^ set(b))
-        return False, float("inf"), f"fields differ: {only[:3]}"
-    worst, where, same = 0.0, "", True
-    for k in sorted(a):
+    """(bit-identical, largest relative difference, its path) of two flattened results.
+
+    A field only one tree has (a version that added one) is named in the path and makes the results
+    not identical; the fields both have are still compared number by number."""
+    only = sorted(set(a) ^ set(b))
+    worst, where, same = 0.0, "", not only
+    for k in sorted(set(a) & set(b)):
         x, y = a[k], b[k]
         if isinstance(x, str) or isinstance(y, str):
             if x != y:
@@ -110,6 +111,8 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> tuple[bool, float, str]:
         rel = float(np.nanmax(np.abs(xf - yf) / np.maximum(np.maximum(np.abs(xf), np.abs(yf)), 1e-300)))
         if rel > worst:
             worst, where = rel, k
+    if only:
+        where = f"{where or '-'}; fields in one tree only: {only[:3]}"
     return same, worst, where
 
 
