@@ -58,16 +58,21 @@ OBJECTS = (("90 mm", 90.0 * MM, 3.0e4), ("92 mm", 92.0 * MM, 3.0e4), ("94 mm", 9
            ("92 mm compliant", 92.0 * MM, 3.0e3))
 
 
+def touched_samples(log) -> np.ndarray:
+    """Indices of the samples where a phalanx of either finger carries a contact force (the twin's truth)."""
+    touch = np.zeros(log.n_samples, dtype=bool)
+    for name in ("true_f_proximal_n", "true_f_distal_n", "true_f_proximal_l_n", "true_f_distal_l_n"):
+        touch |= log.ground_truth(name) > 0.0
+    return np.flatnonzero(touch)
+
+
 def one_run(config, calibration, gripper, diameter: float, seed: int, settings: GraspSettings) -> dict[str, float]:
     twin = StepTwin(config, diameter, seed=seed, initial_current=settings.open_current)
     report = run_grasp(twin, Monitor(grasp_monitor_config(calibration, gripper)), settings)
     log = twin.log()
     t = log.time
     f_true = log.ground_truth("true_f_act_n")
-    touch = np.zeros(t.size, dtype=bool)
-    for name in ("true_f_proximal_n", "true_f_distal_n", "true_f_proximal_l_n", "true_f_distal_l_n"):
-        touch |= log.ground_truth(name) > 0.0
-    touched = np.flatnonzero(touch)
+    touched = touched_samples(log)
     # the monitor's quasi-static F^ (eq 19 with the calibration's gain correction), offline
     f_hat = estimate_force_with_uncertainty(calibration, log.channel("i_vcm_a"), log.channel("x_act_m")).force
     out = {"detected": float(report.detected), "timed_out": float(report.timed_out),

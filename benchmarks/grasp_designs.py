@@ -33,6 +33,8 @@ import argparse
 import collections
 import dataclasses
 import statistics
+import sys
+from pathlib import Path as FilePath
 
 import numpy as np
 
@@ -46,6 +48,9 @@ from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_
 from sensgrip.online.levels import design_contact_levels
 from sensgrip.twin.stepper import StepTwin
 from sensgrip.units import MM
+
+sys.path.insert(0, str(FilePath(__file__).resolve().parent))
+from grasp_controller import touched_samples  # noqa: E402 - the same truth of the first touch
 
 #: disks both designs grasp [mm]
 TOUCHED_MM = (88.0, 92.0, 94.0)
@@ -65,10 +70,7 @@ def one_run(config, calibration, gripper, levels, diameter: float, seed: int, se
     log = twin.log()
     t = log.time
     x_true = log.ground_truth("true_x_act_m")
-    touch = np.zeros(t.size, dtype=bool)
-    for name in ("true_f_proximal_n", "true_f_distal_n", "true_f_proximal_l_n", "true_f_distal_l_n"):
-        touch |= log.ground_truth(name) > 0.0
-    touched = np.flatnonzero(touch)
+    touched = touched_samples(log)
     out = {"detected": report.detected, "touched": touched.size > 0, "stop": report.stop_reason,
            "diameter_error_mm": (report.diameter - diameter) / MM if report.diameter else float("nan")}
     if report.detected and touched.size:
