@@ -7,7 +7,7 @@ import pytest
 
 from sensgrip.design import load_design
 from sensgrip.estimation.contact_forces import contact_force_table
-from sensgrip.mechanics import Disk, EventKind, GripperModel
+from sensgrip.mechanics import Disk, EventKind, GripperModel, Pose
 from sensgrip.units import MM
 
 
@@ -16,23 +16,31 @@ def model() -> GripperModel:
     return GripperModel(load_design("nylon"))
 
 
-@pytest.mark.parametrize("diameter_mm", [95.5, 96.0, 96.4])
-def test_a_geometric_lock_after_the_lift_off_ends_the_rows_there(model: GripperModel, diameter_mm: float) -> None:
-    """On 95.5-96.5 mm the proximal phalanx lifts off the locked grasp near 7-8 N and the distal phalanx alone
-    leaves the slider no position beyond (drive stiffness ~1e16 N/m): the sweep used to raise there, losing
-    every row.  It now ends at the lift-off, whose row is the last, with every locked row kept: the same rows
-    as a sweep whose f_max stops just short of the lift-off (exact: the same statics on the same grid)."""
-    grid = np.linspace(0.0, 10.0 * MM, 401)
+@pytest.mark.parametrize("steps", [401, 402, 801])
+@pytest.mark.parametrize("diameter_mm", [95.5, 96.0, 96.2, 96.4])
+def test_a_pose_that_cannot_be_followed_after_the_lift_off_ends_the_rows(model: GripperModel, diameter_mm: float,
+                                                                         steps: int) -> None:
+    """On 95.5-96.5 mm the proximal phalanx lifts off the locked grasp at 7-8 N, and the distal phalanx alone
+    blocks the slider within ~0.15 mm (drive stiffness ~1e16 N/m there); on some grids the solver instead fails
+    to locate an event in that span.  Either used to raise and lose every row.  The rows now end at the last
+    equilibrium solved: every locked row is kept, the rows before the lock are exactly those of a sweep whose
+    f_max stops short of the lift-off, and any row after the lift-off is an X-controlled row of the distal-only
+    pose, within 0.2 mm of the lock (the block lies 0.11-0.15 mm beyond it)."""
+    grid = np.linspace(0.0, 10.0 * MM, steps)
     result = model.sweep(grid, Disk(diameter_mm * MM), f_max=10.0)
     lift = [e for e in result.events if e.kind == EventKind.LIFT_OFF]
     assert lift and lift[0].contact == "proximal"
-    assert result.force_controlled[-1] and result.x[-1] == pytest.approx(lift[0].x, abs=0)
-    assert result.force[-1] == pytest.approx(lift[0].force, rel=1e-9)
-    assert np.all(np.diff(result.force[result.force_controlled]) > 0)  # the locked rows, rising to the lift-off
-    short = model.sweep(grid, Disk(diameter_mm * MM), f_max=0.999 * lift[0].force)
     locked = result.force_controlled
-    np.testing.assert_array_equal(result.x[~locked], short.x[~short.force_controlled])
-    np.testing.assert_array_equal(result.force[~locked], short.force[~short.force_controlled])
+    assert np.all(np.diff(result.force[locked]) > 0)  # the locked rows, rising to the lift-off
+    assert result.force[locked][-1] == pytest.approx(lift[0].force, rel=1e-9)
+    after = np.arange(result.n) > np.flatnonzero(locked)[-1]
+    assert np.all(result.pose[after] == Pose.DISTAL_ONLY) and np.all(np.diff(result.x[after]) > 0)
+    # the block lies 0.11-0.15 mm beyond the lift-off (95.5 mm: lift-off 2.390 mm, blocked at 2.541 mm)
+    assert np.all(result.x[after] < lift[0].x + 0.2 * MM)
+    short = model.sweep(grid, Disk(diameter_mm * MM), f_max=0.999 * lift[0].force)
+    before = ~locked & ~after
+    np.testing.assert_array_equal(result.x[before], short.x[~short.force_controlled])  # exact: the same solves
+    np.testing.assert_array_equal(result.force[before], short.force[~short.force_controlled])
 
 
 @pytest.mark.parametrize("diameter_mm", [95.5, 96.2, 96.4])

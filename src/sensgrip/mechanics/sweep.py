@@ -321,7 +321,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     f_max : float or None
         Rigid object only: actuator force up to which the rows after a lock are continued
         under force control [N]; None stops the sweep at the lock.  If a contact lifts off
-        first, position control resumes there (see the module docstring).
+        first, position control resumes there (see the module docstring); where the pose that is
+        left cannot be followed (a remaining contact that blocks the slider, an event that cannot
+        be located), the rows end at the last equilibrium solved.
     symmetric : bool or None
         Solve one finger and mirror it (exact for a symmetric gripper and a centred object);
         None decides from the object's position, False forces the two-finger model.
@@ -366,7 +368,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     cur = start
     i = 0
     last_lock_x = -np.inf
-    resumed = False  # position control has just resumed after a lift-off (no row solved since)
+    # position control resumed after a lift-off: beyond it a failure ends the rows (below)
+    after_lift_off = False
     # Up to the first touch of a rigid object (or all along without one) the gripper closes
     # freely: those rows come from the model's free motion on this grid, only the gaps are new.
     # (Not for grids beyond FREE_MOTION_MAX_ROWS: the whole grid's free motion would be solved and
@@ -407,7 +410,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             # A contact lifted off: the finger is free to move again, so position control
             # resumes at the lift-off state and carries on over the remaining grid rows.
             cur, active = resume_after_lift_off(solver, forced)
-            resumed = True
+            after_lift_off = True
             continue
         j = min(i + CHUNK, x.size)
         x_event = predicted_event(solver, cur, active)
@@ -427,15 +430,15 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
                     batch = Equilibrium.concat([cur, solve_from(solver, cur, xs[1:], active, stop)])
             else:
                 batch = solve_from(solver, cur, xs, active, stop)
-        except LinkageClosureError:
-            if not resumed:
+        except SolverError:
+            if not after_lift_off:
                 raise
-            # right after a lift-off the contact that is left blocks the slider itself (a large disk
-            # on the nylon design, 95.5-96.5 mm: the distal phalanx alone leaves the slider no
-            # position beyond the lock; a geometric lock the force-controlled statics of a frozen
-            # pose does not cover): the rows end at the lift-off, as a lock without f_max ends at the lock
+            # beyond a lift-off, the pose that is left may not be followed: on a large disk (95.5-96.5 mm
+            # on the nylon design, 7-8 N) the distal phalanx alone blocks the slider within 0.1 mm (a
+            # geometric lock the force-controlled statics of a frozen pose does not cover).  The rows
+            # end at the last equilibrium solved, as a lock without f_max ends at the lock; the rows
+            # solved are the same on every grid, where they end moves by at most one batch
             break
-        resumed = False
         k = first_violation(solver, batch, active)
         if k is None:
             segments.append(MovingRows(batch, active))
@@ -447,7 +450,12 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             cur = batch.take(k - 1)
             i += k
         # locate the event between cur.x and batch.x[k]
-        cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+        try:
+            cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+        except SolverError:
+            if not after_lift_off:
+                raise
+            break  # as above: the rows end at the last equilibrium before the event
         events.extend(new_events)
         if is_locked(mech, active):
             events.extend(lock_events(mech, cur, active))
