@@ -127,6 +127,11 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     assert main(["fit-size", *paths, "--diameters-mm", "90,94", "--calibration", str(cal), "--out",
                  str(tmp_path / "x.toml")]) == 2
     assert "gives 2 diameter(s) for 3 log(s)" in capsys.readouterr().err
+    # diameters in metres: refused before any fit (it wrote a model and analyze printed 0.092 mm)
+    assert main(["fit-size", *paths, "--diameters-mm", "0.090,0.094,0.092", "--calibration", str(cal), "--out",
+                 str(tmp_path / "m.toml")]) == 2
+    assert "--diameters-mm 0.09: a disk of 0.09 mm is outside 1-1000 mm" in capsys.readouterr().err
+    assert not (tmp_path / "m.toml").exists()
     # the regression on the model's curve: a size file analyze reads back (92 mm within the regression's
     # reach: 0.5 mm is ~10x the worst benchmark error of this basis, a wrong basis or unit misses by mm)
     model_out = tmp_path / "size_model.toml"

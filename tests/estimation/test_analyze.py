@@ -115,3 +115,18 @@ def test_second_finger_touch_and_the_finger_mean_size_model(monkeypatch, calibra
     one = analyze(grasp_log_92, calibration, size_model=model)
     assert any("second finger's touch was not detected" in n for n in one.notes)
     assert one.diameter.uncertainty > both.diameter.uncertainty  # the lag's scatter (the placement) added
+
+
+def test_the_array_api_refuses_millimetres_and_milliseconds(calibration, grasp_log_92):
+    """analyze_arrays has no log reader in front of it: positions in mm (F^ read 4246 N, "never touched") or a
+    time axis in ms (the stage dynamics silently 1e6 / 1e3 too small) are refused as the readers refuse them."""
+    from sensgrip.errors import InputError
+    from sensgrip.estimation.analyze import analyze_arrays
+
+    t, i, x = grasp_log_92.time, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m")
+    with pytest.raises(InputError, match=r"analyze: implausible magnitude .*x_act_m reaches .* millimetres"):
+        analyze_arrays(t, i, x * 1e3, calibration)
+    with pytest.raises(InputError, match=r"analyze: implausible magnitude .*t_s has \d+ samples spaced 1\.0\d* apart "
+                                         r"\(mean\) — that looks like milliseconds"):
+        analyze_arrays(t * 1e3, i, x, calibration)
+    assert analyze_arrays(t, i, x, calibration).onsets  # the same arrays in SI pass

@@ -266,6 +266,9 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
 
 
+#: what a gripper's disk in millimetres may be [mm]: a unit check only (metres or micrometres given), far
+#: wider than any design's graspable range (76.8-96.5 mm on the nylon preset)
+_DIAMETER_MM_RANGE = (1.0, 1000.0)
 #: analyze's text line for each DiameterEstimate.label (the JSON's object_diameter_method keeps the label)
 _DIAMETER_READS = {
     "regression": "regression on the calibration disks, at the half-contact onset",
@@ -401,6 +404,12 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
         raise InputError(f"--diameters-mm must be comma-separated numbers, got {diameters_mm!r}") from None
     if len(diameters) != len(log_paths):
         raise InputError(f"--diameters-mm gives {len(diameters)} diameter(s) for {len(log_paths)} log(s); give one per log")
+    odd = [d for d in diameters if not (_DIAMETER_MM_RANGE[0] * MM <= d <= _DIAMETER_MM_RANGE[1] * MM)]
+    if odd:
+        # 0.09 "mm" is a 90 mm disk given in metres: the fit would run and analyze print 0.092 mm
+        raise InputError(f"--diameters-mm {odd[0] / MM:g}: a disk of {odd[0] / MM:g} mm is outside "
+                         f"{_DIAMETER_MM_RANGE[0]:g}-{_DIAMETER_MM_RANGE[1]:g} mm; give the diameters in millimetres "
+                         "(metres or micrometres?)")
     cal = read_calibration(cal_path)
     finger = predictor == "finger-mean"
     firsts, seconds = [], []

@@ -104,6 +104,7 @@ from sensgrip.estimation.size import (
 )
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.units import MM
+from sensgrip.io.checks import array_unit_problems
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
 from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
@@ -278,6 +279,11 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     i = as_signal(owner, "current", current, "A", min_samples=2)
     x = as_signal(owner, "position", position, "m", min_samples=2)
     require_same_length(owner, t=tt, current=i, position=x)
+    # the log readers refuse millimetres or milliseconds (sensgrip.io.checks); arrays given here had no reader
+    problems = array_unit_problems(tt, {"i_vcm_a": i, "x_act_m": x}, {"i_vcm_a": "A", "x_act_m": "m"})
+    if problems:
+        raise InputError(f"{owner}: implausible magnitude of t / current / position (read as the log channels t_s, "
+                         f"i_vcm_a, x_act_m): {'; '.join(problems)}")
     interval = require_positive(owner, "interval", interval, "m")
     if size_model is not None and not isinstance(size_model, SizeModel):
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")

@@ -125,21 +125,32 @@ TIME_RULE_MAX_ABS = 1e12
 
 
 def _check_time_axis(log: Log) -> str | None:
-    extreme = float(np.max(np.abs(log.time)))
+    return _time_axis_problem(log.time)
+
+
+def _time_axis_problem(time: np.ndarray, ends_only: bool = False) -> str | None:
+    """The time rule's message, or None; ``ends_only``: a time axis known to increase, read at its ends
+    (its largest magnitude at an end, its mean spacing): O(1) on a 1e7-sample array, where the median of
+    the differences takes ~1 s."""
+    if ends_only and time.size:
+        extreme = max(abs(float(time[0])), abs(float(time[-1])))
+    else:
+        extreme = float(np.max(np.abs(time)))
     if extreme > TIME_RULE_MAX_ABS:
         return (f"{TIME} reaches {extreme!r} s (plausible |t| <= {TIME_RULE_MAX_ABS:g} s) — that is no clock "
                 "sensgrip knows; sensgrip expects seconds")
-    if log.n_samples < 2:
+    if time.size < 2:
         return None
-    spacing = float(np.median(np.diff(log.time)))
-    if log.n_samples > TIME_RULE_MIN_SAMPLES and spacing >= TIME_RULE_MIN_SPACING:
+    spacing = (float(time[-1] - time[0]) / (time.size - 1) if ends_only else float(np.median(np.diff(time))))
+    if time.size > TIME_RULE_MIN_SAMPLES and spacing >= TIME_RULE_MIN_SPACING:
         return (
-            f"{TIME} has {log.n_samples} samples spaced {spacing!r} apart (median) — that looks like "
+            f"{TIME} has {time.size} samples spaced {spacing!r} apart ({'mean' if ends_only else 'median'}) — that "
+            "looks like "
             "milliseconds; sensgrip expects seconds (divide by 1000)"
         )
     if spacing <= TIME_RULE_MAX_SPACING_FINE:
         return (
-            f"{TIME} has samples spaced {spacing!r} s apart (median), a rate of {1 / spacing:.3g} Hz — that looks "
+            f"{TIME} has samples spaced {spacing!r} s apart ({'mean' if ends_only else 'median'}), a rate of {1 / spacing:.3g} Hz — that looks "
             "like kiloseconds or another unit; sensgrip expects seconds"
         )
     return None
@@ -185,6 +196,30 @@ def unit_problems(log: Log) -> list[str]:
     return problems
 
 
+def array_unit_problems(time: np.ndarray, channels: dict[str, np.ndarray], units: dict[str, str]) -> list[str]:
+    """:func:`unit_problems` of arrays that are no :class:`Log` (a caller of the estimators' array API):
+    the time axis and each named channel against :data:`RANGE_RULES`.
+
+    Parameters
+    ----------
+    time : array
+        Sample times [s], increasing (the caller has checked it): read at its ends.
+    channels, units : dict
+        Channel name -> values, and name -> unit (the log channel names the rules know).
+    """
+    problems = []
+    time_problem = _time_axis_problem(np.asarray(time, dtype=float), ends_only=True)
+    if time_problem is not None:
+        problems.append(time_problem)
+    for name, values in channels.items():
+        rule = next((r for r in RANGE_RULES if r.applies_to(name, units[name])), None)
+        if rule is not None:
+            problem = _check_range(name, np.asarray(values, dtype=float), rule)
+            if problem is not None:
+                problems.append(problem)
+    return problems
+
+
 def check_unit_plausibility(log: Log, source: str = "<log>") -> None:
     """Raise if any channel's magnitudes suggest a unit mistake (see :data:`RANGE_RULES`).
 
@@ -204,5 +239,6 @@ def check_unit_plausibility(log: Log, source: str = "<log>") -> None:
     if problems:
         # one line: a CLI prints it as "error: ..." and scripts grep it
         raise LogFormatError(
-            f"{source}: implausible magnitude: {'; '.join(problems)} (pass check_units=False to read it anyway)"
+            f"{source}: implausible magnitude: {'; '.join(problems)} (in Python, read_log(..., check_units=False) "
+            "reads it anyway)"
         )
