@@ -130,3 +130,27 @@ def test_the_array_api_refuses_millimetres_and_milliseconds(calibration, grasp_l
                                          r"\(mean\) — that looks like milliseconds"):
         analyze_arrays(t * 1e3, i, x, calibration)
     assert analyze_arrays(t, i, x, calibration).onsets  # the same arrays in SI pass
+
+
+def test_a_log_that_starts_in_contact_gets_no_diameter(calibration, grasp_log_92):
+    """A log cut after the first touch never reaches the open gripper: the detector's first kink on its
+    clamping pass is the full-contact onset, which the model read as a 85 mm disk (92 mm, 69 sigma off).  Its
+    "contact-free" path reads ~3x the design's free stiffness (FREE_PATH_RATIO_LIMIT 2): no diameter, no
+    contact forces, and a note that says why; the whole log still gets its diameter (the check does not fire)."""
+    from sensgrip.design.loader import load_design
+    from sensgrip.mechanics import GripperModel
+
+    model = GripperModel(load_design("nylon"))
+    t = grasp_log_92.time
+    first = analyze(grasp_log_92, calibration, model)
+    # from t = 21 s: past the last clamping pass's first touch (~20 s), in contact, and it never opens again
+    assert first.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING).t < 21.0
+    keep = t >= 21.0
+    part = Log(t[keep] - t[keep][0], {"i_vcm_a": grasp_log_92.channel("i_vcm_a")[keep],
+                                      "x_act_m": grasp_log_92.channel("x_act_m")[keep]})
+    res = analyze(part, calibration, model)
+    assert res.diameter is None or res.diameter.diameter is None
+    assert res.contact_forces is None
+    assert any("does not start from the open gripper" in n for n in res.notes)
+    assert first.diameter.diameter == pytest.approx(0.092, abs=0.5e-3)
+    assert not any("does not start from the open gripper" in n for n in first.notes)

@@ -223,6 +223,30 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
+#: a contact-free path stiffer than this many times the design's free gripper is no free path [-]: the
+#: thesis's 400 N/m contact level is 2.04x the nylon gripper's free stiffness (sensgrip.online.levels);
+#: a print's hinge factor moves it ~1.2x (the twin's), a log that starts in half contact reads 2.8x (550 N/m)
+FREE_PATH_RATIO_LIMIT = 2.0
+#: slider positions of the design's free sweep that the check reads [-]
+_FREE_CHECK_POINTS = 201
+
+
+def _starts_in_contact(median: dict[Pose, float | None], gripper: GripperModel, notes: list[str]) -> bool:
+    """Whether the log's "contact-free" path is too stiff for the design's free gripper: a log that starts in
+    contact and never opens has no branch from the open gripper, and the detector's first kink on it is a later
+    contact (the full-contact onset read as the half-contact one: 84.9 mm for a 92 mm disk).  Noted."""
+    free = median.get(Pose.NO_CONTACT)
+    if free is None:
+        return False
+    model = float(np.max(gripper.sweep(np.linspace(0.0, gripper.design.slider.stroke, _FREE_CHECK_POINTS)).stiffness))
+    if free <= FREE_PATH_RATIO_LIMIT * model:
+        return False
+    notes.append(f"the log's contact-free path reads {free:.0f} N/m, {free / model:.1f}x the design's free gripper "
+                 f"(at most {model:.0f} N/m): the log does not start from the open gripper (it starts in contact?), "
+                 "so its first onset is no first touch: no diameter and no contact forces")
+    return True
+
+
 def _end_of_clamping(x: np.ndarray, codes: np.ndarray) -> int | None:
     """The first sample of largest X on the clamping path, or None without one (branch by
     branch: no log-length index array)."""
@@ -299,6 +323,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes)
     stiffness, median = _stiffness(fe.force, x, pose, interval)
     clamp = pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    if clamp is not None and gripper is not None and _starts_in_contact(median, gripper, notes):
+        clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)
     onset_x = None if clamp is None else clamp.x
     onset_s = None if clamp is None else clamp.uncertainty
     if not pose.onsets:
