@@ -155,6 +155,9 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
                 "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width} for r in result.pose.transition_regions]
     d = result.diameter
     forces = result.contact_forces_at_end_of_clamping()
+    if forces is not None:
+        # whose forces: the leading finger's (first to touch), or the two fingers' mean once both are locked
+        forces = {**forces, "finger": "leading"}
     return {
         "contact_detected": bool(result.onsets),
         "contact_onsets": onsets,
@@ -367,7 +370,9 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
                        "s, fitted to the free path")
     forces = summary["contact_forces_n"]
     if forces is not None:
-        click.echo(f"contact forces at the end of clamping: proximal {forces['proximal']:.3f} +- "
+        # one finger's: the leading one (first to touch; the other lags by transition region I), or the two
+        # fingers' mean once both are locked (sensgrip.estimation.contact_forces module notes)
+        click.echo(f"contact forces at the end of clamping, leading finger: proximal {forces['proximal']:.3f} +- "
                    f"{forces['proximal_sigma']:.3f} N, distal {forces['distal']:.3f} +- {forces['distal_sigma']:.3f} N")
     for note in result.notes:
         click.echo(f"note: {note}")

@@ -563,7 +563,8 @@ def _pose_rows(analyses: Mapping[float, AnalysisResult], truths: Mapping[float, 
         ref = THESIS[f"transition_{name}_mean"]
         rows.append(ResultRow(f"transition_{name}_mean", "poses", "III.D, Table 5",
                               f"transition region {name}: mean width over the disks where detected", "mm", MM,
-                              ref.value, ref.published, float(np.mean(widths[name])) if widths[name] else None))
+                              ref.value, ref.published, float(np.mean(widths[name])) if widths[name] else None,
+                              note="" if widths[name] else "detected on none of the disks (see the rows above)"))
     for d, res in analyses.items():
         for pose, kind in ((Pose.HALF_CONTACT, "proximal"), (Pose.FULL_CONTACT, "distal")):
             onset = res.pose.onset(pose, Path.CLAMPING)

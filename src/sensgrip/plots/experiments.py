@@ -338,7 +338,7 @@ def plot_contact_forces(result: AnalysisResult, ax: Any = None, *, truth: Mappin
     ax.set_ylabel("force [N]")
     d = result.diameter
     disk = f" ({d.diameter / MM:.2f} mm disk)" if d is not None and d.diameter is not None else ""
-    ax.set_title(f"clamping{disk}: one finger's contact forces")
+    ax.set_title(f"clamping{disk}: the leading finger's contact forces")
     ax.legend(loc="upper left", fontsize=7, ncol=2)
     ax.grid(True, lw=0.3)
     return {"figure": fig, "ax": ax, "lines": lines, "thesis": marks}
