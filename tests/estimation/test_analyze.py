@@ -154,3 +154,24 @@ def test_a_log_that_starts_in_contact_gets_no_diameter(calibration, grasp_log_92
     assert any("does not start from the open gripper" in n for n in res.notes)
     assert first.diameter.diameter == pytest.approx(0.092, abs=0.5e-3)
     assert not any("does not start from the open gripper" in n for n in first.notes)
+
+
+def test_the_model_chain_reads_the_breakpoint_onsets_whatever_the_reported_method(calibration, twin_backend):
+    """With --method threshold the threshold's full-contact onset lies ~80 um ahead of the lock, and the lock's
+    fits read half-contact samples: the distal force came out at half the truth (92 mm: 0.63 against 1.27 N).
+    The diameter and the contact forces now read the breakpoint detector's onsets (a note says so), so both
+    methods give the same numbers (exactly: the same computation); the onsets reported stay the threshold's."""
+    from sensgrip.design.loader import load_design
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.mechanics import GripperModel
+    from sensgrip.units import MM
+
+    model = GripperModel(load_design("nylon"))
+    log = run(Grasp(diameter=93.0 * MM, periods=1.5), twin_backend, seed=4)
+    bp, th = analyze(log, calibration, model), analyze(log, calibration, model, method="threshold")
+    assert th.diameter.diameter == bp.diameter.diameter and th.diameter.label == bp.diameter.label
+    k = bp.end_of_clamping
+    assert th.contact_forces.distal[k] == bp.contact_forces.distal[k]
+    assert th.contact_forces.proximal[k] == bp.contact_forces.proximal[k]
+    assert th.pose.method == "threshold" and th.onsets != bp.onsets
+    assert any("read the breakpoint detector's onsets" in n for n in th.notes)

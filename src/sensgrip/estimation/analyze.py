@@ -322,7 +322,15 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     codes.setflags(write=False)  # ours and frozen: the PoseResult keeps it as its path, no copy
     pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes)
     stiffness, median = _stiffness(fe.force, x, pose, interval)
-    clamp = pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    # the model's chain (diameter, contact forces) reads the breakpoint detector's onsets and poses whatever
+    # method the onsets are reported by: the threshold's full-contact onset lies ~80 um ahead of the lock, and
+    # the lock's fits then read half-contact samples (92 mm: distal 0.63 N against 1.27 N)
+    chain = pose
+    if gripper is not None and size_model is None and method != "breakpoint":
+        chain = detect_contact_onsets(tt, fe.force, x, method="breakpoint", interval=interval, path=codes)
+        notes.append(f"the model's diameter and the contact forces read the breakpoint detector's onsets (the "
+                     f"{method} method's onsets, reported above, lie ahead of the contacts)")
+    clamp = chain.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     if clamp is not None and gripper is not None and _starts_in_contact(median, gripper, notes):
         clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)
     onset_x = None if clamp is None else clamp.x
@@ -343,7 +351,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         diameter = diameter_from_regression(onset_x, onset_s, size_model, second=second)
     elif gripper is not None:
         if clamp is not None:
-            relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, pose, gripper, clamp, notes)
+            relaxation, at_onset = _relaxation_at(tt, i, x, fe.force, calibration, chain, gripper, clamp, notes)
         if at_onset is None:
             # no fit: the onset as it is, with the relaxation it may carry in its sigma
             diameter = diameter_from_model(onset_x, onset_s, gripper,
@@ -362,24 +370,24 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     end_of_clamping = _end_of_clamping(x, pose.path)
     proximal, distal = (diameter, None) if size_model is None and gripper is not None else (None, None)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
-        full = pose.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+        full = chain.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         # the second finger's lag: the width of transition region I on the clamping path (Table 5)
-        region = next((r for r in pose.transition_regions
+        region = next((r for r in chain.transition_regions
                        if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
         drift = None if at_onset is None else relaxation.offset(tt, x)
         full_index = None if full is None else full.index
         delay = 0.0 if region is None else region.width
         offset = None if drift is None else drift[0]
         # what does not read the diameter (the encoder's error removed from X, the lock's kink): once
-        inputs = _lock_inputs(x, fe.force, fe.sigma, pose.pose, pose.path, onset_x=onset_x, full_index=full_index,
+        inputs = _lock_inputs(x, fe.force, fe.sigma, chain.pose, chain.path, onset_x=onset_x, full_index=full_index,
                               finger_delay=delay, interval=interval, time=tt, current=i, calibration=calibration)
 
         def lock_at(d: DiameterEstimate, into: list[str]) -> _Lock:
-            return _read_lock(inputs, fe.force, pose.pose, pose.path, gripper, d.diameter, full_index=full_index,
+            return _read_lock(inputs, fe.force, chain.pose, chain.path, gripper, d.diameter, full_index=full_index,
                               finger_delay=delay, notes=into, drift=offset, drift_at_onset=at_onset, current=i)
 
         def forces(d: DiameterEstimate, lock: _Lock, into: list[str]) -> ContactForceEstimate | None:
-            return _forces_at_lock(lock, fe.force, fe.sigma, pose.pose, gripper, d.diameter, d.uncertainty or 0.0,
+            return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,
                                    finger_delay=delay, method="kinetostatic", notes=into)
 
         if proximal is None:
