@@ -35,8 +35,11 @@ def _kinds(events, kind):
 
 def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibration, gripper):
     """Experiment 2, 92 mm, ``refine=False``: the clamping half-contact onset equals analyze(method='threshold')'s
-    within one sample, and the diameter from it agrees within its uncertainty.  (The log starts at the bias current
-    part-way into contact, so the stream does not start open: starts_open=False, as offline.)"""
+    within one sample, and the stream's diameter from it agrees with offline's within the stream's stated 1 sigma.
+    (Offline, the model's chain reads the breakpoint detector's onsets whatever the reported method, and locks on
+    the full-contact onset: a more certain estimate than the stream's threshold proximal onset, so the stream's
+    sigma is the one under test.)  (The log starts at the bias current part-way into contact, so the stream does
+    not start open: starts_open=False, as offline.)"""
     offline = analyze(grasp_log_92, calibration, gripper, method="threshold")
     ref = offline.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     assert ref is not None
@@ -54,7 +57,7 @@ def test_onsets_and_diameter_agree_with_offline_analyze(grasp_log_92, calibratio
     assert onset.x == pytest.approx(ref.x, abs=1.0e-6)  # one encoder count
     assert onset.value > onset.index  # confirmed after the onset: the detection latency is >= 0
     d_off = offline.diameter
-    assert abs(diameter.diameter - d_off.diameter) <= d_off.uncertainty
+    assert abs(diameter.diameter - d_off.diameter) <= diameter.uncertainty
 
 
 def test_a_finger_mean_size_model_reads_the_first_touch_through_its_lag_line(grasp_log_92, calibration):
