@@ -103,10 +103,10 @@ from sensgrip.estimation.size import (
     regression_touches,
 )
 from sensgrip.estimation.stiffness import BranchDirection
-from sensgrip.units import MM
 from sensgrip.io.checks import array_unit_problems
 from sensgrip.io.log import Log
-from sensgrip.mechanics import GripperModel
+from sensgrip.mechanics import GripperModel, free_drive_stiffness
+from sensgrip.units import MM
 from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
 
 __all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along", "measured_inputs"]
@@ -227,8 +227,6 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
 #: thesis's 400 N/m contact level is 2.04x the nylon gripper's free stiffness (sensgrip.online.levels);
 #: a print's hinge factor moves it ~1.2x (the twin's), a log that starts in half contact reads 2.8x (550 N/m)
 FREE_PATH_RATIO_LIMIT = 2.0
-#: slider positions of the design's free sweep that the check reads [-]
-_FREE_CHECK_POINTS = 201
 
 
 def _starts_in_contact(median: dict[Pose, float | None], gripper: GripperModel, notes: list[str]) -> bool:
@@ -238,7 +236,7 @@ def _starts_in_contact(median: dict[Pose, float | None], gripper: GripperModel, 
     free = median.get(Pose.NO_CONTACT)
     if free is None:
         return False
-    model = float(np.max(gripper.sweep(np.linspace(0.0, gripper.design.slider.stroke, _FREE_CHECK_POINTS)).stiffness))
+    model = free_drive_stiffness(gripper)
     if free <= FREE_PATH_RATIO_LIMIT * model:
         return False
     notes.append(f"the log's contact-free path reads {free:.0f} N/m, {free / model:.1f}x the design's free gripper "

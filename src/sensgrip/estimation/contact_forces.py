@@ -217,9 +217,6 @@ TABLE_POINTS = 401
 DIAMETER_STEP = 0.05 * MM
 #: force of the second locked row from which A = df/dF is taken [N] (affine: any force works)
 _LOCK_PROBE_FORCE = 10.0
-#: the probe's force as a multiple of the lock's when the sweep to _LOCK_PROBE_FORCE fails beyond a
-#: lift-off [-] (the lift-off comes at 4-8x the lock force on 92-96.5 mm)
-_LOCK_PROBE_RETRY = 1.5
 #: rows of the compliant full-contact sweep (:func:`compliant_grasp`); 5 um steps over its first 0.8 mm
 COMPLIANT_POINTS = 161
 #: slider travel of the compliant sweep before the rigid lock [m] (the compliant distal touch comes
@@ -413,18 +410,9 @@ def contact_force_table(gripper: GripperModel, diameter: float) -> ContactForceT
 def _table(gripper: GripperModel, diameter: float) -> ContactForceTable:
     """:func:`contact_force_table` after validation (a GripperModel hashes by identity; the table is frozen)."""
     stroke = gripper.design.slider.stroke
-    grid = np.linspace(0.0, stroke, TABLE_POINTS)
-    try:
-        result = gripper.sweep(grid, Disk(diameter), f_max=_LOCK_PROBE_FORCE)
-    except SolverError:
-        # beyond a lift-off in the locked grasp (near 8 N on 96 mm) the pose that is left may not be
-        # followed (a distal-only grasp of a large disk); the table needs the locked rows only, so
-        # the probe stops short of it: a little above the lock's force (affine: any force works)
-        plain = gripper.sweep(grid, Disk(diameter))  # ends at the lock
-        lock_force = next((float(e.force) for e in plain.events if e.kind == "lock"), None)
-        if lock_force is None:
-            raise
-        result = gripper.sweep(grid, Disk(diameter), f_max=_LOCK_PROBE_RETRY * lock_force)
+    # beyond a lift-off in the locked grasp (near 8 N on 96 mm) the sweep ends where the pose that is left
+    # cannot be followed (sensgrip.mechanics.sweep.simulate_sweep, f_max); the table reads the rows before it
+    result = gripper.sweep(np.linspace(0.0, stroke, TABLE_POINTS), Disk(diameter), f_max=_LOCK_PROBE_FORCE)
     touches = [e for e in result.events if e.finger == "r" and e.contact == "proximal" and e.kind == "touch"]
     if not touches:
         raise ObjectSizeError(f"contact_force_table: a {diameter / MM:.4g} mm disk is never touched by design "

@@ -31,7 +31,7 @@ from sensgrip.mechanics.contact import (
 from sensgrip.mechanics.linkage import Mechanism, compile_mechanism
 from sensgrip.mechanics.statics import PivotStatics, pivot_contact_forces, pivot_statics_at, theta_p_eq18
 from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, SweepResult
-from sensgrip.mechanics.sweep import GripperModel, graspable_diameters, simulate_sweep
+from sensgrip.mechanics.sweep import GripperModel, free_drive_stiffness, graspable_diameters, simulate_sweep
 
 __all__ = [
     "ContactEvent",
@@ -49,6 +49,7 @@ __all__ = [
     "compile_mechanism",
     "diameter_from_proximal_angle",
     "distal_contact_flexion",
+    "free_drive_stiffness",
     "graspable_diameters",
     "penalty_force",
     "pivot_contact_forces",

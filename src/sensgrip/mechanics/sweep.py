@@ -52,8 +52,8 @@ from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, Mov
 from sensgrip.mechanics.solver import Equilibrium, Solver, contact_state
 from sensgrip.units import MM
 
-__all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepResult", "graspable_diameters",
-           "simulate_sweep"]
+__all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepResult", "free_drive_stiffness",
+           "graspable_diameters", "simulate_sweep"]
 
 #: rows solved together in one Newton batch
 CHUNK = 256
@@ -226,6 +226,17 @@ def graspable_diameters(model: GripperModel) -> tuple[float, float]:
 
     model._graspable = (bisect(free.delta[0], float(free.x[0])), bisect(np.zeros(mech.n_bodies), 0.0))
     return model._graspable
+
+
+#: slider positions of the free sweep :func:`free_drive_stiffness` reads its maximum on [-]
+FREE_STIFFNESS_POINTS = 201
+
+
+def free_drive_stiffness(model: GripperModel) -> float:
+    """The design's largest free drive stiffness over its stroke [N/m]: the model swept without an object
+    on :data:`FREE_STIFFNESS_POINTS` positions (the free motion of that grid is kept by the model).  What a
+    contact level must stand above, and what a log's contact-free path is checked against."""
+    return float(np.max(model.sweep(np.linspace(0.0, model.design.slider.stroke, FREE_STIFFNESS_POINTS)).stiffness))
 
 
 def _graspable_note(model: GripperModel) -> str:

@@ -37,7 +37,7 @@ import numpy as np
 from sensgrip.design import load_design
 from sensgrip.errors import InputError, LinkageClosureError, SolverError
 from sensgrip.estimation.pose import CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD
-from sensgrip.mechanics import GripperModel, graspable_diameters
+from sensgrip.mechanics import GripperModel, free_drive_stiffness, graspable_diameters
 from sensgrip.mechanics.contact import Disk
 from sensgrip.validation import require_positive
 
@@ -57,8 +57,6 @@ FREE_MARGIN = 1.5
 TOUCH_MARGIN = 1.1
 #: spacing of the model disks on which the touch stiffness is read [m]
 DISK_STEP = 2.0e-3
-#: slider positions of the free sweep over the stroke [-]
-_FREE_POINTS = 201
 #: slider travel after the touch over which the touch stiffness is averaged [m]: the thesis's
 #: 0.2 mm interval of eq 21, the window the detector sees
 _TOUCH_TRAVEL = 0.2e-3
@@ -111,11 +109,6 @@ class ContactLevels:
                 f"gripper {self.free_stiffness:.0f} N/m, first touch >= {self.touch_stiffness:.0f} N/m")
 
 
-def _free_stiffness(model: GripperModel) -> float:
-    x = np.linspace(0.0, model.design.slider.stroke, _FREE_POINTS)
-    return float(np.max(model.sweep(x).stiffness))
-
-
 def _touch_stiffness(model: GripperModel) -> float:
     """Smallest mean drive stiffness over the first interval after the touch, on rigid centred disks."""
     d_min, d_max = graspable_diameters(model)
@@ -144,7 +137,7 @@ def _touch_stiffness(model: GripperModel) -> float:
 
 @functools.lru_cache(maxsize=1)
 def _reference_free_stiffness() -> float:
-    return _free_stiffness(GripperModel(load_design(REFERENCE_DESIGN)))
+    return free_drive_stiffness(GripperModel(load_design(REFERENCE_DESIGN)))
 
 
 def design_contact_levels(model: GripperModel) -> ContactLevels:
@@ -168,7 +161,7 @@ def design_contact_levels(model: GripperModel) -> ContactLevels:
     if not isinstance(model, GripperModel):
         raise InputError(f"design_contact_levels: model must be a GripperModel, got {type(model).__name__}")
     try:
-        k_free = _free_stiffness(model)
+        k_free = free_drive_stiffness(model)
         k_touch = _touch_stiffness(model)
     except LinkageClosureError as exc:
         # the free gripper cannot follow the whole stroke: no free stiffness to place a level above

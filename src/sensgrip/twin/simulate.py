@@ -135,6 +135,7 @@ from sensgrip.devices.stage import STAGE_EIGENFREQUENCY, BucklingWarning, StageP
 from sensgrip.devices.vcm import VcmParams, thermal_decay
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.io.log import Log
+from sensgrip.mechanics import GripperModel, graspable_diameters
 from sensgrip.mechanics.contact import Disk
 from sensgrip.twin.gripper_load import (
     DEFAULT_TABLE_STEP,
@@ -375,8 +376,6 @@ def twin_load(fingers: Fingers, disk: Disk | None, nominal_diameter: float | Non
     except ObjectSizeError:
         if nominal_diameter is None:
             raise
-    from sensgrip.mechanics import GripperModel, graspable_diameters
-
     lo, hi = graspable_diameters(GripperModel(config.design))
     large = nominal_diameter > 0.5 * (lo + hi)
     raise ObjectSizeError(f"the {nominal_diameter / MM:.4g} mm disk is {'too large' if large else 'too small'} for "
