@@ -228,6 +228,32 @@ def test_half_contact_forces_take_the_free_paths_hinge_factor(calibration, twin_
     assert any("hinge factor from the free path" in n for n in res.notes)
 
 
+def test_the_free_paths_hinge_factor_is_the_pairs_within_the_lagging_share_sigma():
+    """The free path reads both fingers at once: its hinge factor is the pair's, g_lead (1 + lag) / 2, not
+    the leading finger's own.  The twin's lagging finger (rotated about H1 to touch 0.78 mm later) closes
+    ~4 % stiffer than the nominal one, so the pair's factor lies ~2 % above the leading finger's 1.2: on
+    the stress twin, where the factor's own sigma is ~1 %, the 88 mm proximal forces read 2.2-2.5 % low at
+    2.2-2.4 sigma.  The contact forces of a grasp that does not lock now carry LAGGING_SHARE_REL_SIGMA on
+    the lagging share through the free path's factor; this checks that the twin's own cause lies within its
+    2 sigma (lag = 2 g_pair / g_lead - 1)."""
+    from sensgrip.design.loader import load_design
+    from sensgrip.estimation.contact_forces import LAGGING_SHARE_REL_SIGMA
+    from sensgrip.mechanics import GripperModel
+    from sensgrip.twin.imperfections import Imperfections
+    from sensgrip.twin.simulate import prepare_fingers
+
+    design, imp = load_design("nylon"), Imperfections()
+    fingers = prepare_fingers(design, imp)
+    x = np.linspace(0.5e-3, 6.0e-3, 23)  # the closing free path the fit reads (positive force)
+    nominal, lead, lag = (GripperModel(d).sweep(x, None).force for d in (design, fingers.right, fingers.left))
+    g_lead = float(np.dot(lead, nominal) / np.dot(nominal, nominal))
+    g_pair = float(np.dot(0.5 * (lead + lag), nominal) / np.dot(nominal, nominal))
+    assert g_lead == pytest.approx(imp.hinge_stiffness_scale, rel=1e-9)  # the right finger: a pure factor
+    share = 2.0 * g_pair / g_lead - 1.0
+    assert share > 1.0  # the rotated finger closes stiffer: the free path's factor is the pair's, above the lead's
+    assert abs(share - 1.0) <= 2.0 * LAGGING_SHARE_REL_SIGMA
+
+
 def test_a_log_whose_hinges_do_not_creep_keeps_a_usable_diameter():
     """On the ideal twin (no creep) the relaxation fit cannot resolve beta and tau: tau sat at its lower
     bound, where beta X trades against the hinge factor, and the offset at the onset came out +- 12 mm, the

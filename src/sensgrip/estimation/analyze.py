@@ -673,6 +673,9 @@ class _Lock:
     shift: np.ndarray | None = None
     shift_sigma: np.ndarray | float = 0.0
     shift_lock: float | None = None
+    #: the hinge factor is the free path's (a grasp that does not lock): the pair's mean, not the
+    #: leading finger's own (_forces_at_lock)
+    free_scale: bool = False
 
 
 def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: np.ndarray,
@@ -686,7 +689,9 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
     Without a lock to read the hinge factor at, ``free_scale`` (the free path's common hinge factor
     and its 1-sigma, :attr:`FreeRelaxationFit.hinge_scale`) serves, else the model's (1, unmeasured,
     noted): a print whose hinges are 1.2x the model's gave a leading proximal force 17 % high on
-    half-contact grasps with the factor 1 (0.949 +- 0.006 N against the twin's 0.823 N, 89 mm)."""
+    half-contact grasps with the factor 1 (0.949 +- 0.006 N against the twin's 0.823 N, 89 mm).  It is
+    the pair's factor, not the leading finger's: :func:`_forces_at_lock` carries the lagging finger's
+    modelled share through it."""
     notes.extend(inputs.notes)
     x, onset_x, encoder, f = inputs.position, inputs.onset_x, inputs.encoder, force
     scale, scale_sigma, disk_k, disk_k_sigma, x_lock = 1.0, 0.0, None, 0.0, None
@@ -729,15 +734,16 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
                 disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
                 readings = _LockReadings(encoder)
                 notes.append(f"disk stiffness not measured ({exc}); the rigid lock is used")
+    from_free = False
     if not measured_scale:
         if free_scale is not None:
-            scale, scale_sigma = free_scale
+            (scale, scale_sigma), from_free = free_scale, True
             notes.append(f"hinge factor from the free path: {scale:.3f} +- {scale_sigma:.3f}")
         elif full_index is None:
             notes.append("hinge factor not measured (no lock, no relaxation fit): the model's hinge stiffness is "
                          "used, and a print's deviation from it is not in the contact forces' sigma")
     return _Lock(readings, x, onset_x, measured_scale, scale, scale_sigma, disk_k, disk_k_sigma, x_lock, f_lock,
-                 f_lock_sigma, shift, shift_sigma, shift_lock)
+                 f_lock_sigma, shift, shift_sigma, shift_lock, from_free)
 
 
 def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
@@ -758,16 +764,24 @@ def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pos
 
     try:
         est = estimate(lock.scale, lock.scale_sigma)
-        if lock.measured_scale and finger_delay > 0 and method == "kinetostatic":
+        if (lock.measured_scale or lock.free_scale) and finger_delay > 0 and method == "kinetostatic":
             # the lagging finger's modelled share (LAGGING_SHARE_REL_SIGMA) moves the hinge factor read at
             # the lock and the leading finger's share alike: both recomputed at +-1 sigma of it
             h = LAGGING_SHARE_REL_SIGMA
             ends = []
             for lag in (1.0 + h, 1.0 - h):
-                sc, _ = hinge_scale_from_lock(lock.f_lock, lock.f_lock_sigma, diameter, gripper,
-                                              finger_delay=finger_delay, position_at_lock=x_lock - (shift_lock or 0.0),
-                                              onset_x=onset_x, contact_stiffness=lock.disk_k,
-                                              lagging_share_factor=lag)
+                if lock.measured_scale:
+                    sc, _ = hinge_scale_from_lock(lock.f_lock, lock.f_lock_sigma, diameter, gripper,
+                                                  finger_delay=finger_delay,
+                                                  position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x,
+                                                  contact_stiffness=lock.disk_k, lagging_share_factor=lag)
+                else:
+                    # the free path reads the pair's factor, g_lead (1 + lag) / 2: the leading
+                    # finger's own is 2 g / (1 + lag).  Without this term the stress twin's half-contact
+                    # readings were 83 % within 2 sigma (88 mm: 2.2-2.5 % low at a 1 % sigma, the twin's
+                    # rotated finger closing ~4 % stiffer than the nominal one); with it 87 %, the default
+                    # twin's 96 % unchanged (20 seeds; benchmarks/estimation_figures.py)
+                    sc = 2.0 * lock.scale / (1.0 + lag)
                 ends.append(estimate(sc, 0.0, lag))
             est = ContactForceEstimate(
                 proximal=est.proximal, distal=est.distal,
