@@ -314,13 +314,22 @@ def test_millimetres_detected() -> None:
         ("load_mass_kg", 200.0, "grams"),
         ("temp_coil_c", 300.0, "kelvin"),
         ("theta_rad", 45.0, "degrees"),
-        ("true_pose", 3.0, "not a pose code"),
+        ("true_pose", 4.0, "not a pose code"),
     ],
 )
 def test_range_rules(name: str, value: float, mistake: str) -> None:
     log = Log(np.arange(2.0) * 1e-3, {name: np.array([0.0, value])})
     (problem,) = unit_problems(log)
     assert problem.startswith(f"{name} reaches {value!r}") and mistake in problem
+
+
+def test_every_pose_code_of_the_mechanics_passes() -> None:
+    """The twin writes Pose.DISTAL_ONLY (3) where the fingertips reach a large disk first: a 96 mm grasp
+    log was refused as "not a pose code" (user walkthrough)."""
+    from sensgrip.mechanics import Pose
+
+    log = Log(np.arange(4.0) * 1e-3, {"true_pose": np.array([float(p) for p in Pose])})
+    assert unit_problems(log) == []
 
 
 def test_plausible_values_pass() -> None:

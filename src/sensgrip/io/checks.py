@@ -99,8 +99,10 @@ RANGE_RULES: tuple[RangeRule, ...] = (
         "crush any gripper sensgrip models",
     ),
     RangeRule(
-        r"(true_)?pose", "1", 0.0, 2.0, "not a pose code", "0 (no contact), 1 (half) or 2 (full contact)",
-        "use the Pose enum values",
+        r"(true_)?pose", "1", 0.0, 3.0, "not a pose code",
+        "0 (no contact), 1 (half), 2 (full contact) or 3 (distal phalanx only)", "use the Pose enum values",
+        # the mechanics' Pose has four codes: the twin writes 3 on disks the fingertips reach first
+        # (a 96 mm grasp was refused by analyze, although analyze never reads true_pose)
         "pose is stored as its float code",
     ),
 )
