@@ -311,3 +311,35 @@ def test_a_design_other_than_the_logs_is_warned_of(calibration, grasp_log_92):
     assert other.notes[0].startswith("WARNING: the log records design 'nylon', the analysis reads design 'steel'")
     same = analyze(grasp_log_92, calibration, GripperModel(load_design("nylon")))
     assert not any(n.startswith("WARNING") for n in same.notes)
+
+
+def test_no_contact_without_the_stage_dynamics_says_how_to_find_it(calibration, twin_backend):
+    """An 85 mm disk is touched 1.9 mm before the closed end of the stroke, where the quasi-static F^
+    (a calibration without --frf) carries the stage's inertia and damping force as it turns: the contact
+    was reported as "never touched" with nothing else said (user walkthrough, 85-87 mm).  The note now
+    names the missing dynamics and the fix; with them the touch is found."""
+    import dataclasses
+
+    from sensgrip.estimation.calibration_file import dynamics_from_chirp
+    from sensgrip.estimation.pose import Path as PosePath
+    from sensgrip.experiments import Chirp, Grasp, run
+    from sensgrip.units import MM
+
+    log = run(Grasp(diameter=85.0 * MM, periods=1.5), twin_backend, seed=3)
+    assert calibration.dynamics is None
+    plain = analyze(log, calibration)
+    # the walkthrough's case (seed 3: no onset without the dynamics); should the detector one day find
+    # this contact without them, the first assertion goes and the note's contract stays
+    assert not plain.pose.onsets
+    assert any("no contact detected" in n and "--frf" in n for n in plain.notes)
+    with_dynamics = dataclasses.replace(
+        calibration, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3), calibration.params.k))
+    res = analyze(log, with_dynamics)
+    onset = res.pose.onset(Pose.HALF_CONTACT, PosePath.CLAMPING)
+    touched = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+    clamping = res.pose.path > 0
+    true_x = float(log.channel("x_act_m")[touched & clamping].min())
+    # within 0.1 mm: the benchmark's onset figure is 0.02 mm on 88-94 mm; here the first touch's kink
+    # is small (~200 -> 400 N/m) and ripple-laden, and the first clamping pass may touch elsewhere
+    assert onset is not None and abs(onset.x - true_x) < 0.1 * MM
+    assert not any("--frf" in n for n in res.notes)

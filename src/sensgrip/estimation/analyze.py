@@ -244,6 +244,14 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
+#: added to "no contact detected" when the calibration holds no stage dynamics: F^ is then eq 19's
+#: quasi-static force and carries m x'' + c x', which changes fastest near the turning point at
+#: the closed end of the stroke, where the touches of small disks lie.  On the nylon twin (seeds
+#: 1-3, 85-87 mm, 1.5-period grasps) 8 of 9 grasps gave no onset without the dynamics and 9 of 9
+#: the true one with them (``--frf``; the encoder's periods alone changed nothing)
+NO_DYNAMICS_CLAUSE = ("; the calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG), so F^ carries "
+                      "the stage's inertia and damping force, which can hide a contact near the closed end of the "
+                      "stroke (small disks): recalibrate with --frf before taking this as no contact")
 #: a contact-free path stiffer than this many times the design's free gripper is no free path [-]: the
 #: thesis's 400 N/m contact level is 2.04x the nylon gripper's free stiffness (sensgrip.estimation.levels);
 #: a print's hinge factor moves it ~1.2x (the twin's), a log that starts in half contact reads 2.8x (550 N/m)
@@ -395,7 +403,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     onset_x = None if clamp is None else clamp.x
     onset_s = None if clamp is None else clamp.uncertainty
     if not pose.onsets:
-        notes.append("no contact detected: the gripper never touched, or the log does not reach the contact")
+        notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
+                     + ("" if calibration.dynamics is not None else NO_DYNAMICS_CLAUSE))
     elif clamp is None:
         notes.append("no clamping half-contact onset detected (a clamping pass from the open gripper past the "
                      "contact is needed; a one-period Experiment-2 log starts and ends at the bias current): no "
