@@ -65,7 +65,7 @@ Figures (targets from issue 7; thesis figures beside them)
 * diameter: by the model inverse (nylon design: the full-contact onset where the grasp locks, else
   the proximal onset, :func:`sensgrip.estimation.analyze.analyze`; the proximal onset alone beside
   it, the former method) and by a regression fitted on 90-94 mm disks of
-  the first seeds, on those disks (calibration) and on 88 / 95 mm and other seeds (not used),
+  the first seeds, on those disks (calibration) and on 85 / 88 / 95 mm and other seeds (not used),
   against ``effective_diameter_m``, as the thesis's line and on the model's curve
   (``basis="model"``, :mod:`sensgrip.estimation.size`); what each error is made of:
   ``benchmarks/diameter_errors.py``; contact forces at the end of clamping against the truth of
@@ -134,7 +134,11 @@ from sensgrip.units import MM, UM
 INTERVAL = 0.2 * MM  # [m] III.D / 5.5.6
 ONSET_DISKS_MM = (88.0, 90.0, 92.0, 94.0)
 SIZE_CAL_DISKS_MM = (90.0, 91.0, 92.0, 93.0, 94.0)  # thesis Fig. 15
-SIZE_NEW_DISKS_MM = (88.0, 95.0)
+#: disks never used for calibration [mm]; 85 mm since stop 22 (its touch lies 1.9 mm before the closed end of the
+#: stroke, where the first touch's kink is small and the stage's turning point near: a user's grasps there read
+#: 'never touched' with a calibration that lacked the stage dynamics)
+SIZE_NEW_DISKS_MM = (85.0, 88.0, 95.0)
+NEW_DISKS_LABEL = " / ".join(f"{d:g}" for d in SIZE_NEW_DISKS_MM) + " mm"
 PERIODS = 1.5  # a clamping pass from the open gripper past every contact (see sensgrip.estimation.pose)
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])  # the devices' defaults (eq 12 fit, guide); see truth_of
 #: relative uncertainty of the current reading per twin: commanded current (App. B) / shunt (Table 2)
@@ -774,10 +778,10 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
         "elsewhere)", "0.13 mm (III.E, regression)",
         _mw(err_model_cal, ".3f", 1 / MM) + " mm",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_cal) and max(err_model_cal) <= t["diameter"])
-    row("diameter by the model, 88 / 95 mm", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
+    row(f"diameter by the model, {NEW_DISKS_LABEL}", "-", _mw(err_model_new, ".3f", 1 / MM) + f" mm; {missing} not detected",
         f"<= {t['diameter'] / MM:.2f} mm", bool(err_model_new) and max(err_model_new) <= t["diameter"])
     # diagnostic: the former method, the proximal onset alone, on the same logs (benchmarks/diameter_full_contact.py)
-    for name, disks in (("90-94 mm", SIZE_CAL_DISKS_MM), ("88 / 95 mm", SIZE_NEW_DISKS_MM)):
+    for name, disks in (("90-94 mm", SIZE_CAL_DISKS_MM), (NEW_DISKS_LABEL, SIZE_NEW_DISKS_MM)):
         prox = [abs(e["model_proximal"] - e["effective"]) for s in per_seed for d, e in s["diameter"].items()
                 if d in disks and e.get("model_proximal") is not None]
         row(f"  the same by the proximal onset alone (the former method), {name}", "-",
