@@ -174,8 +174,10 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
             else result.relaxation_at_onset[1]},
         "pose_method": result.pose.method,
         # a stuck encoder found in the log (its stale X filled; sensgrip.estimation.encoder_faults)
-        "frozen_readings": [{"t_start_s": f.t_start, "t_stop_s": f.t_stop, "x_act_m": f.position, "jump_m": f.jump,
-                             "stale_samples": f.frozen_samples, "current_change_a": f.current_change}
+        # and readings that jumped away and back (kind "glitch", their mean offset)
+        "frozen_readings": [{"kind": f.kind, "t_start_s": f.t_start, "t_stop_s": f.t_stop, "x_act_m": f.position,
+                             "jump_m": f.jump, "offset_m": f.offset, "stale_samples": f.frozen_samples,
+                             "current_change_a": f.current_change}
                             for f in result.frozen_readings],
         "interval_m": result.interval,
         "n_samples": int(result.t.size),

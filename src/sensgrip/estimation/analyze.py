@@ -72,6 +72,7 @@ from sensgrip.estimation.encoder_faults import (
     FrozenSpan,
     fill_frozen,
     find_frozen_readings,
+    find_glitched_readings,
     good_samples,
     widen_hidden_onsets,
 )
@@ -92,6 +93,7 @@ from sensgrip.estimation.local_stiffness import (
 )
 from sensgrip.estimation.periodic_error import confirmed_lines, pool_periods
 from sensgrip.estimation.pose import (
+    BIN_STEP,
     CONTACT_THRESHOLD,
     ESTIMATED_POSES,
     FULL_CONTACT_THRESHOLD,
@@ -338,15 +340,25 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     interval = require_positive(owner, "interval", interval, "m")
     notes: list[str] = []
     frozen = find_frozen_readings(tt, i, x)
+    glitched = find_glitched_readings(tt, x, frozen)
+    if frozen:
+        stale = sum(s.frozen_samples for s in frozen)
+        notes.append(f"the encoder reading froze {len(frozen)} time(s) ({stale} samples, their X replaced by "
+                     f"the line in time between the true readings around them): "
+                     + "; ".join(s.describe() for s in frozen))
+    if glitched:
+        # a reading that jumps away and back: a false kink in F^(X) and a false turning point of the
+        # paths (a 60 um one-sample glitch before the touch had lost a grasp's clamping onsets)
+        notes.append(f"the encoder reading jumped away and back {len(glitched)} time(s) "
+                     f"({sum(s.frozen_samples for s in glitched)} samples, their X replaced by the line in time "
+                     f"between the true readings around them): " + "; ".join(s.describe() for s in glitched[:5])
+                     + ("; ..." if len(glitched) > 5 else ""))
+    frozen = tuple(sorted(frozen + glitched, key=lambda s: s.start))
     if frozen:
         # a stale X paired with a moving current is a false kink in F^(X) (a false onset on the free
         # path, an onset moved by the distance travelled unseen): replaced by the line in time between
         # the true readings around it (the clock stays uniform for the dynamics and the relaxation)
         x_read, x = x, fill_frozen(tt, x, frozen)
-        stale = sum(s.frozen_samples for s in frozen)
-        notes.append(f"the encoder reading froze {len(frozen)} time(s) ({stale} samples, their X replaced by "
-                     f"the line in time between the true readings around them): "
-                     + "; ".join(s.describe() for s in frozen))
     if size_model is not None and not isinstance(size_model, SizeModel):
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     if gripper is not None and not isinstance(gripper, GripperModel):
@@ -396,7 +408,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     # branch: an onset a freeze may have hidden leaves both unknown (the diameter carries the
     # widened sigma instead)
     hidden_keys = {(o.pose, o.path) for o in hidden}
-    forces_hidden = any(p == Path.CLAMPING for p, _, _ in ranges)
+    # a range narrower than the detector's bin (a one-sample glitch) moves no onset the forces read
+    forces_hidden = any(p == Path.CLAMPING and hi - lo > BIN_STEP for p, lo, hi in ranges)
     clamp = chain.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     if clamp is not None and gripper is not None and _starts_in_contact(median, gripper, notes):
         clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)

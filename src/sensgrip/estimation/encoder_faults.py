@@ -1,4 +1,16 @@
-"""Frozen encoder readings in a recorded log (offline).
+"""Frozen and glitched encoder readings in a recorded log (offline).
+
+**Glitches** (:func:`find_glitched_readings`): a reading that jumps away and back, by more than
+:data:`GLITCH_STEP_FLOOR` and :data:`GLITCH_STEP_RATIO` times the slider's step around it, within
+:data:`GLITCH_MAX_DURATION` (a loose connector, electrical noise on the encoder's lines).  The
+slider cannot step so and back, so the readings between are false; they are filled like a
+freeze's (below), and their span flows through the same checks.  A one-sample glitch of 60 um
+before a 92 mm touch had split the clamping pass there (a false turning point) and lost the
+grasp's clamping onsets; a 40 ms, 50 um bump made a false onset once the paths stopped splitting
+(user walkthrough).  A reversal the slider truly makes is kept (a vibration of the arm moves it
+smoothly; :func:`sensgrip.estimation.pose.label_paths` joins short reversals to their pass).
+
+**Freezes**:
 
 A stuck encoder (a loose cable, a reader that stops updating its register) repeats its last
 reading while the slider goes on moving; when it recovers, the reading jumps to where the slider
@@ -68,6 +80,23 @@ FROZEN_JUMP_FLOOR = 5.0e-6
 FROZEN_JUMP_RATIO = 3.0
 #: Steps per sample on each side of a run whose median is the slider's step there [-].
 _NEIGHBOUR_STEPS = 10
+#: the kinds of false reading a span stands for: a freeze (stale X, then a recovery jump) or a
+#: glitch (X jumps away and back)
+READING_FAULTS = ("frozen", "glitch")
+#: Smallest jump of a glitch, away and back [m]: 10 counts of the 1 um encoder (II.F), 25x the twin's
+#: 0.4 um read noise on the stress twin (sensgrip.devices.encoder: 0.2 um, doubled), so noise never makes
+#: one; the user walkthrough's glitch was 60 um for one sample, its bump 50 um for 40 ms.
+GLITCH_STEP_FLOOR = 10.0e-6
+#: Jump of a glitch over the slider's step per sample around it [-]: a slider that truly moves that
+#: fast moves so on both sides (a fast closing at 20 mm/s steps 20 um per sample at 1 kHz)
+GLITCH_STEP_RATIO = 5.0
+#: Longest glitch [s]: the jump back must come within it.  The stage cannot step by GLITCH_STEP_FLOOR
+#: in one sample and back (50 m/s^2 at 1 kHz against ~10 m/s^2 from a few N on its moving mass), so a
+#: pair of such steps is the reading's, whatever lies between them, up to a time where a true
+#: excursion and return of the slider would also show its travel in between.
+GLITCH_MAX_DURATION = 0.1
+#: jump back within this fraction of the jump away [-] (the slider moves on meanwhile)
+GLITCH_RETURN_TOLERANCE = 0.5
 #: F^(X) slope above a freeze's X range over the slope below it that may hide a contact's kink [-]:
 #: a touch at least doubles the slope on the twin (free ~200 N/m, half contact ~580 N/m on 92 mm,
 #: ``sensgrip analyze``'s medians), while the free gripper's slope varies by < 10 % over 0.4 mm
@@ -105,10 +134,14 @@ class FrozenSpan:
     position: float
     jump: float
     current_change: float
+    kind: str = "frozen"
+    offset: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 <= self.start < self.stop:
             raise InputError(f"FrozenSpan: need 0 <= start < stop, got start={self.start}, stop={self.stop}")
+        if self.kind not in READING_FAULTS:
+            raise InputError(f"FrozenSpan: kind must be one of {READING_FAULTS}, got {self.kind!r}")
 
     @property
     def frozen_samples(self) -> int:
@@ -117,6 +150,9 @@ class FrozenSpan:
 
     def describe(self) -> str:
         """One line for a report."""
+        if self.kind == "glitch":
+            return (f"X read {self.offset / MM:+.3f} mm off for {self.frozen_samples} sample(s) from t = "
+                    f"{self.t_start:.3f} s to {self.t_stop:.3f} s, jumping there and back")
         return (f"X frozen at {self.position / MM:.4f} mm from t = {self.t_start:.3f} s to {self.t_stop:.3f} s "
                 f"({self.frozen_samples} samples) while the current moved {self.current_change:.3g} A, then "
                 f"jumped {self.jump / MM:+.3f} mm")
@@ -177,6 +213,58 @@ def find_frozen_readings(t: np.ndarray, current: np.ndarray, position: np.ndarra
         if abs(jump) > max(FROZEN_JUMP_FLOOR, FROZEN_JUMP_RATIO * neighbour):
             spans.append(FrozenSpan(start=start, stop=stop, t_start=float(t[start]), t_stop=float(t[stop]),
                                     position=float(x[start]), jump=jump, current_change=moved))
+    return tuple(spans)
+
+
+def find_glitched_readings(t: np.ndarray, position: np.ndarray,
+                           exclude: tuple[FrozenSpan, ...] = ()) -> tuple[FrozenSpan, ...]:
+    """Glitches of the position reading: a jump away and a jump back (module notes' constants).
+
+    A jump is a step of the reading larger than :data:`GLITCH_STEP_FLOOR` and than
+    :data:`GLITCH_STEP_RATIO` times the median step in the :data:`_NEIGHBOUR_STEPS` samples on each
+    side; a glitch is a jump followed, within :data:`GLITCH_MAX_DURATION` and with no other jump
+    between, by one of the opposite sign back to within :data:`GLITCH_RETURN_TOLERANCE` of it.
+    The readings after the first jump up to the jump back are false.  Jumps inside or at the end of
+    a freeze (``exclude``) are the freeze's.
+
+    Returns
+    -------
+    tuple of FrozenSpan
+        ``kind="glitch"`` spans in time order: ``start`` the last true reading before, ``stop`` the
+        first after; ``offset`` the mean of the false readings less the line between them [m].
+    """
+    require_same_length("find_glitched_readings", t=t, position=position)
+    x, n = position, position.size
+    if n < 3:
+        return ()
+    step = np.diff(x)
+    big = np.flatnonzero(np.abs(step) > GLITCH_STEP_FLOOR)
+    if big.size < 2:
+        return ()
+    taken = np.zeros(n, dtype=bool)
+    for f in exclude:
+        taken[f.start:f.stop + 1] = True
+    spans: list[FrozenSpan] = []
+    k = 0
+    while k < big.size - 1:
+        a, b = int(big[k]), int(big[k + 1])  # steps a -> a+1 and b -> b+1
+        up, back = float(step[a]), float(step[b])
+        ok = (up * back < 0.0 and abs(up + back) <= GLITCH_RETURN_TOLERANCE * abs(up)
+              and t[b] - t[a] <= GLITCH_MAX_DURATION and not taken[a:b + 2].any())
+        if ok:
+            around = np.abs(np.concatenate((step[max(0, a - _NEIGHBOUR_STEPS):a], step[b + 1:b + 1 + _NEIGHBOUR_STEPS])))
+            neighbour = float(np.median(around)) if around.size else 0.0
+            ok = min(abs(up), abs(back)) > GLITCH_STEP_RATIO * neighbour
+        if not ok:
+            k += 1
+            continue
+        start, stop = a, b + 1
+        inner = np.arange(start + 1, stop)
+        line = np.interp(t[inner], (t[start], t[stop]), (x[start], x[stop]))
+        spans.append(FrozenSpan(start=start, stop=stop, t_start=float(t[start]), t_stop=float(t[stop]),
+                                position=float(x[start]), jump=float(x[stop] - x[start]), current_change=0.0,
+                                kind="glitch", offset=float(np.mean(x[inner] - line))))
+        k += 2
     return tuple(spans)
 
 

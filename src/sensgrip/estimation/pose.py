@@ -125,6 +125,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.ndimage import median_filter
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
@@ -184,6 +185,16 @@ BIN_STEP = 5.0e-6
 #: reversal of X that confirms a turning point when paths are split on the position [m]: above the
 #: encoder's periodic error at full current (13 um, sensgrip.devices.encoder) and its 1 um count
 BRANCH_HYSTERESIS = 50.0e-6
+#: samples of the running median of X that splits the paths (label_paths): a reading off for one
+#: or two samples is no turning point.  One encoder sample 60 um high, before the touch, had split
+#: the clamping pass there; the pass after it did not start from the open gripper, was never
+#: searched, and the grasp's clamping onsets were lost (user walkthrough, 92 mm)
+GLITCH_MEDIAN = 5
+#: least travel of a pass between two passes of the other direction [m]: a shorter reversal (a bump
+#: of the reading, a vibration of the slider) is part of the pass it interrupts.  One contact window
+#: (0.2 mm, the default ``interval``): a shorter pass cannot show a contact by itself; a 40 ms, 50 um
+#: bump had split a clamping pass like the glitch above
+MIN_PASS_TRAVEL = 0.2e-3
 #: most breakpoints per path: 4 contacts (2 fingers x 2 phalanges) plus 2 for shape
 MAX_BREAKPOINTS = 6
 #: fewest bins on each side of a breakpoint [-]: 0.05 mm at BIN_STEP
@@ -337,16 +348,74 @@ def label_paths(position: ArrayLike, *, signal: ArrayLike | None = None, hystere
     -------
     numpy.ndarray
         :data:`CODE_DTYPE` codes; a turning sample belongs to the branch that ends there.
+
+    Notes
+    -----
+    On the position (no ``signal``), the turns are found on its running median over
+    :data:`GLITCH_MEDIAN` samples and then set on the reading's own extremum (a clean reading
+    keeps its unfiltered turns exactly), and a reversal that travels less than
+    :data:`MIN_PASS_TRAVEL` between two passes of the other direction is joined to the pass it
+    interrupts.
     """
     x = as_signal("label_paths", "position", position, "m", min_samples=2)
     sig = x if signal is None else as_signal("label_paths", "signal", signal, "-", min_samples=2)
     require_same_length("label_paths", position=x, signal=sig)
     h = (BRANCH_HYSTERESIS if signal is None else 0.0) if hysteresis is None else hysteresis
+    if signal is None and x.size >= GLITCH_MEDIAN:
+        # a reading that jumps for a sample or two and comes back is no turning point of the slider
+        sig = median_filter(x, size=GLITCH_MEDIAN, mode="nearest")
     codes = np.zeros(x.size, dtype=CODE_DTYPE)
-    for br in split_branches(sig, h):
+    branches = split_branches(sig, h)
+    ends = [br.stop for br in branches]
+    if signal is None and sig is not x:
+        # each turn on the reading's own extremum over its branch and the next (the filter's plateau
+        # may hold it elsewhere, and a lock where the slider stands needs its samples), the glitches
+        # the median removed left out: on a clean reading the turns are the unfiltered ones
+        start = 0
+        for k, br in enumerate(branches[:-1]):
+            a, b = _turn_reach(sig, br.stop - 1, h, int(br.direction), start, branches[k + 1].stop)
+            u = x[a:b] if br.direction > 0 else -x[a:b]
+            seg = np.where(np.abs(x[a:b] - sig[a:b]) <= 0.5 * h, u, -np.inf)
+            ends[k] = a + int(np.argmax(seg)) + 1
+            start = ends[k] - 1
+    start = 0
+    for br, end in zip(branches, ends):
         # the direction of X on the branch (the signal may be a current, whose sign convention is +x)
-        codes[br.start:br.stop] = int(br.direction)
+        codes[start:end] = int(br.direction)
+        start = end - 1  # the turning sample belongs to the branch that ends there
+    if signal is None:
+        # a reversal that travels less than MIN_PASS_TRAVEL between two passes of the other direction
+        # interrupts one pass (a bump of the reading, the arm shaking the slider), it is not a pass
+        runs = path_runs(codes)
+        for a, e, _ in runs[1:-1]:
+            if float(np.ptp(sig[a:e])) < MIN_PASS_TRAVEL:
+                codes[a:e] = codes[a - 1]  # the pass before it, as merged so far (a vibration's many reversals)
     return codes
+
+
+def _turn_reach(sig: np.ndarray, turn: int, h: float, direction: int, lo: int, hi: int) -> tuple[int, int]:
+    """The samples about a turning point of ``sig`` within ``h`` of its extremum, inside ``[lo, hi)``:
+    where the unfiltered extremum can lie (label_paths).  Searched outwards in blocks, so that a
+    slider standing for seconds at a lock costs its own length and a clean turn a few samples."""
+    level = sig[turn]
+    far = (lambda v: v < level - h) if direction > 0 else (lambda v: v > level + h)
+    a, step = turn, 256
+    while a > lo:
+        a0 = max(a - step, lo)
+        hit = np.flatnonzero(far(sig[a0:a]))
+        if hit.size:
+            a = a0 + int(hit[-1]) + 1
+            break
+        a, step = a0, step * 2
+    b, step = turn + 1, 256
+    while b < hi:
+        b1 = min(b + step, hi)
+        hit = np.flatnonzero(far(sig[b:b1]))
+        if hit.size:
+            b = b + int(hit[0])
+            break
+        b, step = b1, step * 2
+    return a, b
 
 
 # -- threshold method ----------------------------------------------------------------------------

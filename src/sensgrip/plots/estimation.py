@@ -41,10 +41,13 @@ def mark_frozen(ax: Any, result: AnalysisResult) -> list[Any]:
     """Each freeze of the encoder (``result.frozen_readings``) as a hatched span over the X it hid [mm]:
     the analysis read the straight line in time there (sensgrip.estimation.encoder_faults)."""
     marks = []
-    for k, f in enumerate(result.frozen_readings):
+    labelled: set[str] = set()
+    for f in result.frozen_readings:
         lo, hi = sorted((f.position, f.position + f.jump))
-        marks.append(ax.axvspan(lo * 1e3, hi * 1e3, facecolor="none", edgecolor="0.4", hatch="//", lw=0.0,
-                                label="encoder frozen (X filled)" if k == 0 else None))
+        label = "encoder frozen (X filled)" if f.kind == "frozen" else "encoder glitch (X filled)"
+        marks.append(ax.axvspan(lo * 1e3, hi * 1e3, facecolor="none", edgecolor="0.4", hatch="//" if f.kind == "frozen"
+                                else "\\\\", lw=0.0, label=None if label in labelled else label))
+        labelled.add(label)
     return marks
 
 
