@@ -343,3 +343,35 @@ def test_no_contact_without_the_stage_dynamics_says_how_to_find_it(calibration, 
     # is small (~200 -> 400 N/m) and ripple-laden, and the first clamping pass may touch elsewhere
     assert onset is not None and abs(onset.x - true_x) < 0.1 * MM
     assert not any("--frf" in n for n in res.notes)
+
+
+def test_a_fast_closing_without_the_stage_dynamics_is_noted(calibration, grasp_log_92):
+    """A robot's grasp closing at 5 mm/s with a calibration without --frf read the second finger's touch
+    as the first, 0.8 mm late, with nothing said (user walkthrough).  The same log played 4x faster
+    (6 mm/s at the onset) gets the note; at Experiment 2's own 1.5 mm/s it does not."""
+    from sensgrip.estimation.analyze import SPEED_WITHOUT_DYNAMICS
+
+    assert calibration.dynamics is None
+    slow = analyze(grasp_log_92, calibration)
+    assert not any("closed at" in n for n in slow.notes)
+    fast_log = Log(grasp_log_92.time / 4.0, {n: grasp_log_92.channel(n) for n in ("i_vcm_a", "x_act_m")})
+    fast = analyze(fast_log, calibration)
+    note = next(n for n in fast.notes if "closed at" in n)
+    speed_mm_s = float(note.split("closed at ")[1].split(" mm/s")[0])
+    assert speed_mm_s * 1e-3 > SPEED_WITHOUT_DYNAMICS and "--frf" in note
+
+
+def test_several_clamping_passes_are_said_to_be_combined(calibration, twin_backend):
+    """A log of several grasps is read as repeated grasps of one object (their onsets combined): said in
+    a note, with a WARNING when the passes' onsets spread beyond what one object's creep moves them."""
+    from sensgrip.estimation.analyze import PASS_SPREAD_WARNING
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.units import MM
+
+    log = run(Grasp(diameter=92.0 * MM, periods=2.5), twin_backend, seed=3)  # two clamping passes from the open end
+    res = analyze(log, calibration)
+    onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert onset.passes == 2
+    note = next(n for n in res.notes if "passes from the open gripper" in n)
+    assert note.startswith("WARNING") == (onset.spread > PASS_SPREAD_WARNING)
+    assert not note.startswith("WARNING")  # one disk, two passes: within its creep

@@ -149,8 +149,9 @@ def _encoder_lines_line(g: GainErrorFit) -> str:
 
 def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     """JSON-ready summary of an analysis (the keys of ``sensgrip analyze --json``)."""
+    # passes / spread_m: how many passes of the path the onset combines, and their onsets' range
     onsets = [{"pose": o.pose.label, "path": o.path.value, "x_act_m": o.x, "t_s": o.t, "uncertainty_m": o.uncertainty,
-               "method": o.method} for o in result.onsets]
+               "method": o.method, "passes": o.passes, "spread_m": o.spread} for o in result.onsets]
     regions = [{"pose": r.pose.label, "path": r.path.value, "x_start_m": r.x_start, "x_end_m": r.x_end,
                 "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width} for r in result.pose.transition_regions]
     d = result.diameter

@@ -246,6 +246,15 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
+#: closing speed at the clamping onset above which a calibration without stage dynamics is noted
+#: [m/s]: Experiment 2's 1.5 mm/s at a 92 mm onset (1 kHz, thesis II.E), where the estimation figures
+#: hold, with a margin; a serve grasp closing at 5 mm/s read the second finger's touch as the first
+#: without the dynamics and the first within 0.07 mm with them (user walkthrough)
+SPEED_WITHOUT_DYNAMICS = 2.0e-3
+#: spread of the clamping passes' half-contact onsets above which a log's passes are unlikely to be
+#: grasps of one object [m]: repeated grasps of one disk in a robot session moved the true touch by
+#: up to 0.33 mm through the hinges' creep (user walkthrough, serve, six grasps of 92 mm)
+PASS_SPREAD_WARNING = 0.4e-3
 #: added to "no contact detected" when the calibration holds no stage dynamics: F^ is then eq 19's
 #: quasi-static force and carries m x'' + c x', which changes fastest near the turning point at
 #: the closed end of the stroke, where the touches of small disks lie.  On the nylon twin (seeds
@@ -321,6 +330,19 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
         values = np.concatenate(parts) if parts else np.zeros(0)
         median[p] = float(np.median(values)) if values.size else None
     return tuple(results), median
+
+
+def _closing_speed(t: np.ndarray, x: np.ndarray, codes: np.ndarray, onset: ContactOnset, interval: float) -> float:
+    """Median slider speed over the clamping samples of the approach, the ``5 interval`` of X before
+    ``onset`` [m/s] (0 if none): how fast the gripper closed onto the object."""
+    near = np.flatnonzero((codes > 0) & (x <= onset.x) & (x >= onset.x - 5.0 * interval))
+    if near.size < 2:
+        return 0.0
+    k = near[(near > 0) & (near < x.size - 1)]
+    if k.size == 0:
+        return 0.0
+    v = (x[k + 1] - x[k - 1]) / (t[k + 1] - t[k - 1])
+    return float(np.median(v))
 
 
 def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, calibration: ForceCalibration, *,
@@ -415,6 +437,18 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)
     onset_x = None if clamp is None else clamp.x
     onset_s = None if clamp is None else clamp.uncertainty
+    if clamp is not None and calibration.dynamics is None:
+        speed = _closing_speed(tt, x, codes, clamp, interval)
+        if speed > SPEED_WITHOUT_DYNAMICS:
+            notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset, and the "
+                         "calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG): F^ carries the "
+                         "stage's damping and inertia force there, which can move the onset or hide the first "
+                         "touch (a robot's 5 mm/s closing read the second finger's touch as the first, 0.8 mm late)")
+    if clamp is not None and clamp.passes > 1:
+        notes.append(("WARNING: " if clamp.spread > PASS_SPREAD_WARNING else "")
+                     + f"the clamping half-contact onset is the mean of {clamp.passes} passes from the open gripper, "
+                     f"whose onsets span {clamp.spread / MM:.3f} mm: the log is read as repeated grasps of one object; "
+                     "grasps of different objects (a robot's session log) need each grasp analysed on its own")
     if not pose.onsets:
         notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
                      + ("" if calibration.dynamics is not None else NO_DYNAMICS_CLAUSE))

@@ -238,6 +238,10 @@ class ContactOnset:
         The sample at that time.
     method : str
         ``"threshold"`` or ``"breakpoint"``.
+    passes : int
+        Passes of the path whose onsets ``x`` combines [-] (:func:`detect_contact_onsets`).
+    spread : float
+        Largest minus smallest of those passes' onsets [m] (0 for one pass).
     """
 
     pose: Pose
@@ -247,6 +251,8 @@ class ContactOnset:
     uncertainty: float
     index: int
     method: str
+    passes: int = 1
+    spread: float = 0.0
 
     def __post_init__(self) -> None:
         if self.pose not in (Pose.HALF_CONTACT, Pose.FULL_CONTACT):
@@ -1038,8 +1044,9 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             xo, sig = _combine(values)
             levels[code].append((int(pz), xo))
             k = crossing[(code, pz)]
+            xv = [v for v, _, _ in values]
             onsets.append(ContactOnset(pose=pz, path=p, x=xo, t=float(tt[k]), uncertainty=sig, index=k,
-                                       method=method))
+                                       method=method, passes=len(values), spread=float(max(xv) - min(xv))))
             if (code, pz) in ends:
                 # the end: the passes' plain mean; its sigma combined as an onset's (_combine)
                 x_end = float(np.mean([v for v, _, _ in ends[(code, pz)]]))
