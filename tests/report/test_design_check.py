@@ -260,3 +260,17 @@ def test_material_strength_drives_the_verdict(nylon, stage):
     strong = Material("strong Nylon", nylon.material.youngs_modulus, 2 * nylon.material.yield_strength)
     base = check_hinge(nylon.hinges[0], nylon.material)
     assert check_hinge(nylon.hinges[0], strong).utilisation == pytest.approx(base.utilisation / 2, rel=1e-12)
+
+
+def test_a_design_whose_hinges_are_all_direct_stiffnesses_is_not_called_ok():
+    """"=> all hinges OK" was printed over rows that all read n/a (every hinge a direct stiffness, no
+    stress to check; user walkthrough): the verdict now says the stress was not checked."""
+    from pathlib import Path
+
+    from sensgrip.report.design_check import run_design_check
+    from sensgrip.report.design_render import format_check
+
+    uneven = Path(__file__).resolve().parents[1] / "data" / "nylon_uneven_hinges.toml"
+    text = format_check(run_design_check(str(uneven), "stage"))
+    assert "all hinges OK" not in text and "stress not checked" in text
+    assert "all hinges OK" in format_check(run_design_check("nylon", "stage"))

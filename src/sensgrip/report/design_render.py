@@ -221,6 +221,24 @@ def _guide_lines(g: GuideCheck) -> list[str]:
             *_table(["quantity", "value", "reference", "check"], body, left=1)]
 
 
+def _hinge_verdict(result: DesignCheck) -> str:
+    """The hinges' line of verdict: failed ones, else how many were checked (a hinge given by a
+    direct stiffness has no leaf geometry, so no stress to check: "all hinges OK" over rows of
+    n/a had read as a pass; user walkthrough)."""
+    failed = result.failed_hinges
+    if failed:
+        return "FAIL: " + ", ".join(failed) + " exceed the yield strength"
+    unchecked = [h.name for h in result.hinges if h.ok is None]
+    if not unchecked:
+        return "all hinges OK"
+    if len(unchecked) == len(result.hinges):
+        return ("stress not checked: every hinge is given by a direct stiffness (no leaf geometry); give a "
+                "hinge its length_mm, height_mm and thickness_mm (and no stiffness_nm_per_rad) to check it")
+    checked = len(result.hinges) - len(unchecked)
+    return (f"{checked} hinge(s) OK; not checked (a direct stiffness, no leaf geometry): "
+            + ", ".join(unchecked))
+
+
 def format_check(result: DesignCheck) -> str:
     """The check as aligned text tables followed by the notes."""
     m = result.material
@@ -230,7 +248,7 @@ def format_check(result: DesignCheck) -> str:
         f"yield {m.yield_strength / MPA:g} MPa), stage {result.stage!r}",
         "",
         *_hinge_lines(result),
-        f"  => {'FAIL: ' + ', '.join(failed) + ' exceed the yield strength' if failed else 'all hinges OK'}",
+        f"  => {_hinge_verdict(result)}",
         "",
         *_table9_lines(result.table9),
         "",
