@@ -188,7 +188,7 @@ def test_watchdog_is_off_by_default(rig):
 def test_an_internal_error_stops_safe_once_and_ramps_the_current_off(rig, caplog, monkeypatch):
     _grip(rig)
 
-    def broken(*args):
+    def broken(*args, **kwargs):
         raise ValueError("a bug in the monitor (test)")
 
     monkeypatch.setattr(Monitor, "update", broken)  # the class: a Monitor has slots
@@ -327,8 +327,8 @@ def test_an_onset_refined_later_replaces_the_published_one(rig, monkeypatch):
     original = Monitor.update
     injected: dict[str, object] = {}
 
-    def update(self, t, current, position):
-        events = original(self, t, current, position)
+    def update(self, t, current, position, force_target=None):
+        events = original(self, t, current, position, force_target)
         for e in events:
             if e.kind == EventKind.HALF_CONTACT:
                 injected["at"] = self.samples + 50

@@ -149,6 +149,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     if report.onset_t is not None:
         lines.append(f"contact onset   : t = {report.onset_t:.3f} s at X = {_mm(report.onset_x)}, "
                      f"confirmed at t = {report.confirm_t:.3f} s")
+    lines += [f"slip            : t = {e.t:.3f} s at X = {_mm(e.x)}: {e.detail}" for e in report.slips]
     if report.lift_off_t is not None:
         lines.append(f"lift-off        : t = {report.lift_off_t:.3f} s")
     if report.contact_level is not None:

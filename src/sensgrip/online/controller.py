@@ -222,6 +222,10 @@ class GraspReport:
         The latest good slider reading at the end of the run [m].
     contact_level : float or None
         The monitor's half-contact stiffness level [N/m] (``MonitorConfig.levels``: the design's).
+    slips : tuple of MonitorEvent
+        The monitor's SLIP events of the run (the object slid or gave way while the command held:
+        :mod:`sensgrip.online.monitor` module notes, "Slip").  A slip does not end the grasp: the
+        controller holds its target and releases as planned, so ``stop_reason`` does not change.
     """
 
     detected: bool
@@ -251,6 +255,7 @@ class GraspReport:
     last_force_sigma: float | None = None
     last_position: float | None = None
     contact_level: float | None = None
+    slips: tuple[MonitorEvent, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if self.stop_reason not in STOP_REASONS:
@@ -286,6 +291,8 @@ class GraspReport:
             "last_force_sigma_n": self.last_force_sigma,
             "last_position_m": self.last_position,
             "contact_level_n_per_m": self.contact_level,
+            "slip": bool(self.slips),
+            "slips": [{"t_s": e.t, "x_m": e.x, "travel_m": e.value, "detail": e.detail} for e in self.slips],
         }
 
 
@@ -342,6 +349,15 @@ class GraspController:
             raise InputError(f"GraspController.resume_contact: onset must be a half-contact MonitorEvent, got {onset!r}")
         self.onset = onset
         self.phase, self._f_ref = Phase.REGULATE, self.monitor.force
+
+    @property
+    def force_target(self) -> float | None:
+        """The force reference the command regulates F^ to over the coming sample [N]; None while
+        the current is not regulated (settle, close, release).  The monitor's slip test reads it
+        (``Monitor.update(..., force_target=)``, :mod:`sensgrip.online.monitor` module notes, "Slip")."""
+        if self.phase in (Phase.REGULATE, Phase.HOLD) and math.isfinite(self._f_ref):
+            return self._f_ref
+        return None
 
     def _model(self, x: float) -> tuple[float, float]:
         """F^(0, X) and dF^/dI at X, from the force model itself [N], [N/A]."""
@@ -490,15 +506,19 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
     command = ctl.command
     k = 0
     faults: list[MonitorEvent] = []
+    slips: list[MonitorEvent] = []
     diameter = None
     confirm_t = None
     notes: list[str] = []
     for k in range(1, n_max + 1):
         sample = plant.step(command)
-        events = monitor.update(sample.t, sample.current, sample.position)
+        # the reference the command was computed for: a regulated hold's slip test reads it
+        events = monitor.update(sample.t, sample.current, sample.position, force_target=ctl.force_target)
         for e in events:
             if e.is_fault:
                 faults.append(e)
+            elif e.kind == EventKind.SLIP:
+                slips.append(e)
         had_onset = ctl.onset is not None
         command = ctl.next_command(sample.t, events)
         # the onset located again later in the grasp (an ONSET_REFINED event): its diameter replaces the first
@@ -551,6 +571,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
         last_force_sigma=last_s,
         last_position=last_x,
         contact_level=monitor.config.levels[0],
+        slips=tuple(slips),
     )
 
 

@@ -350,7 +350,10 @@ class RobotiqEmulator:
         self._sample = sample
         self.samples += 1
         self.t, self._i = sample.t, sample.current
-        events = self.monitor.update(sample.t, sample.current, sample.position) if self._session else ()
+        # the force reference of the controller driving the command (None unless it regulates): the slip test reads it
+        target = self._ctl.force_target if self._ctl is not None and self.mode in ("closing", "gripping") else None
+        events = (self.monitor.update(sample.t, sample.current, sample.position, force_target=target)
+                  if self._session else ())
         if not self._session:
             if self.monitor.samples:  # the ended session's monitor: a fresh one, fed from the next session
                 self.monitor = Monitor(self.monitor.config)

@@ -77,10 +77,29 @@ feeds them one sample or one window at a time:
   (:meth:`Monitor.diameter`, :meth:`Monitor.contact_forces`), cached per grasp, never inside
   :meth:`Monitor.update`.
 * **Lift-off**: after a contact, a releasing branch that opens past the half-contact onset by
-  :data:`BRANCH_HYSTERESIS`.  **Slip**: in contact, with the current steady (within
-  ``steady_current``) for ``settle_samples``, a move of X by more than ``slip_travel`` within
-  ``slip_window`` samples: at constant current F^ changes only through X, so this is both "a drop
-  of the holding force" and "an unexpected motion".
+  :data:`BRANCH_HYSTERESIS`.
+* **Slip**: the object slides or gives way in the fingers, and the slider moves while the hold's
+  *command* is unchanged.  The command is the current in an open-loop hold, and the force target
+  in a force-regulated one (:class:`~sensgrip.online.controller.GraspController` moves the current
+  to hold F^ at its target, so the current is never steady there; the controller passes its
+  reference as ``update(..., force_target=)``: the robot's command, not a measurement).  In
+  contact, once that command has stayed within ``steady_current`` / ``steady_force`` for
+  ``settle_samples``, a slip is a travel of X within ``slip_window`` samples of more than
+  ``slip_travel`` *beyond the hold's own drift*, the travel over the ``drift_samples`` before the
+  window carried over it; one slip is one event (a new one needs the hold quiet again: below
+:data:`SLIP_QUIET` of the threshold for ``settle_samples``).  Why this and not the two other candidates: (i) plain travel at a steady
+  command (the earlier test) is fooled by the creep of the printed hinges in a regulated hold: at a
+  constant force the slider follows the creeping rest pose, up to 0.33 mm over a 4 s hold on a
+  10 kN/m disk and 11 um in 50 ms (twin, benchmarks/slip_detection.py), against ~27 um in 50 ms for
+  a 0.1 mm give-way; the creep is smooth (a 5 s time constant), so 0.1 s of it extrapolates over
+  the window to ~5 um.  (ii) Travel beyond what the drive stiffness explains from the change of F^
+  adds nothing in a regulated hold, where F^ is held at the target both while the hinges creep
+  and while the object slips, and it needs the drive stiffness in the present pose, which the
+  monitor measures only on a clamping branch's advance (a hold does not advance it).  At a held
+  current the same test holds (F^ changes there only through X: a slip is both "a drop of the
+  holding force" and "an unexpected motion"), and the stage's ringing without the controller's
+  damping stays below ~8 um.  A slip slower than ``slip_travel`` per window over the drift (15 um in 50 ms,
+  0.3 mm/s) is taken for creep; the benchmark gives the detection rate per size of the give-way.
 
 Faults are events and the faulty samples are kept out of every estimate, so they cannot become
 a contact: a **time gap** (more than ``gap_factor`` sample periods of ``rate_hz``), an **encoder glitch** (a
@@ -190,6 +209,28 @@ RATE_CHECK_STEPS = 8
 RATE_RTOL = SAMPLING_JITTER_RTOL
 #: search states
 _HALF, _FULL, _DONE = 1, 2, 3
+#: slip test defaults (module notes, "Slip"; the figures are benchmarks/slip_detection.py's on clean twin
+#: holds of both designs, disks 88-95 mm at 10 and 30 kN/m, regulated to 2 N and at a held current).
+#: Samples from a steady command to the first window [-]: a regulated hold's slider still closes by
+#: ~0.1 mm over the first ~0.15 s after the reference reaches the target, a held current rings the stage
+SLIP_SETTLE = 300
+#: samples of the drift measured before the window [-]: the creep's drift changes over seconds
+#: (5 s time constant, twin.imperfections (c)), so 0.1 s of it extrapolates over the 50-sample window
+SLIP_DRIFT = 100
+#: travel beyond the drift within the window that is a slip [m]: the clean holds' largest is ~5 um
+#: regulated and ~8 um at a held current (its ringing, ~14 Hz, undamped by the controller); a 0.1 mm
+#: give-way of the disk's diameter moves a regulated slider ~27 um in the first 50 ms
+SLIP_TRAVEL = 15.0e-6
+#: fraction of slip_travel under which the hold counts as quiet again after a slip [-]: the ringing
+#: of a held current after a give-way (the stage's 3 % damping, ~0.4 s decay) crossed the threshold
+#: again with either sign for ~1 s, one event per re-arm (benchmarks/slip_detection.py)
+SLIP_QUIET = 0.5
+#: _loud_g when no slip is ringing out
+_NEVER = -(1 << 40)
+#: band of an unchanged force target [N]: 25 mN, the force of the 5 mA current band (steady_current)
+#: at ~5 N/A of dF^/dI (eq 19 of the twin stage's calibration, 4.8-5.1 N/A over the stroke); the
+#: controller's reference ramp (10 N/s, 10 mN a sample) leaves it within 3 samples
+STEADY_FORCE = 0.025
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -262,13 +303,20 @@ class MonitorConfig:
     stuck_min_samples : int
         Fewest identical readings before a stuck encoder is declared [-].
     steady_current : float
-        Current band in which the current counts as steady for the slip test [A].
+        Current band in which the current counts as steady for the slip test of an open-loop hold [A].
+    steady_force : float
+        Band of the force target in which it counts as unchanged for the slip test of a regulated hold
+        [N] (module notes, "Slip").
     settle_samples : int
-        Samples after the current became steady before slip is watched (stage ringing) [-].
+        Samples after the hold's command (the current, or the force target) became steady before slip
+        is watched [-]: the stage's ringing and the regulator's approach to the target.
     slip_window : int
         Samples over which a slip's travel is measured [-].
+    drift_samples : int
+        Samples before the window over which the hold's own drift (the hinges' creep) is measured and
+        extrapolated over the window [-]; at most ``settle_samples``.
     slip_travel : float
-        Travel at steady current within ``slip_window`` that is a slip [m].
+        Travel within ``slip_window``, beyond the extrapolated drift, that is a slip [m].
     """
 
     calibration: ForceCalibration
@@ -292,9 +340,11 @@ class MonitorConfig:
     stuck_current: float = 0.05
     stuck_min_samples: int = 5
     steady_current: float = 0.005
-    settle_samples: int = 200
+    steady_force: float = STEADY_FORCE
+    settle_samples: int = SLIP_SETTLE
     slip_window: int = 50
-    slip_travel: float = 30.0e-6
+    drift_samples: int = SLIP_DRIFT
+    slip_travel: float = SLIP_TRAVEL
 
     def __post_init__(self) -> None:
         owner = "MonitorConfig"
@@ -316,7 +366,7 @@ class MonitorConfig:
         object.__setattr__(self, "levels", levels)
         for name, unit in (("interval", "m"), ("rate_hz", "Hz"), ("gap_factor", "-"), ("glitch_step", "m"),
                            ("saturation_current", "A"), ("stuck_current", "A"), ("steady_current", "A"),
-                           ("slip_travel", "m")):
+                           ("steady_force", "N"), ("slip_travel", "m")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         size = require_integer(owner, "buffer_size", self.buffer_size, low=64)
         if size & (size - 1):
@@ -326,10 +376,15 @@ class MonitorConfig:
         require_bool(owner, "refine", self.refine)
         object.__setattr__(self, "relaxation_sigma",
                            require_number(owner, "relaxation_sigma", self.relaxation_sigma, "m", low=0.0))
-        for name in ("history", "sigma_grid", "jump_confirm", "stuck_min_samples", "settle_samples", "slip_window"):
+        for name in ("history", "sigma_grid", "jump_confirm", "stuck_min_samples", "settle_samples", "slip_window",
+                     "drift_samples"):
             object.__setattr__(self, name, require_integer(owner, name, getattr(self, name), low=1))
-        if self.slip_window >= size:
-            raise InputError(f"{owner}: slip_window ({self.slip_window}) must be shorter than buffer_size ({size})")
+        if self.drift_samples > self.settle_samples:
+            raise InputError(f"{owner}: drift_samples ({self.drift_samples}) must be at most settle_samples "
+                             f"({self.settle_samples}): the drift is measured on the settled hold")
+        if self.slip_window + self.drift_samples >= size:
+            raise InputError(f"{owner}: slip_window + drift_samples ({self.slip_window + self.drift_samples}) must be "
+                             f"shorter than buffer_size ({size})")
 
 
 @dataclass(frozen=True, slots=True)
@@ -392,7 +447,8 @@ _SCALARS = (
     "_stuck_n", "_stuck_lo", "_stuck_hi", "_stuck", "_restart", "_force", "_sigma",
     "_k_trail", "_k_sigma", "_k_x", "_dir", "_hi", "_lo", "_ext", "_ext_g", "_branch_g", "_from_open",
     "_x_open", "_env", "_n_pass", "_search", "_trigger", "_next_confirm", "_attempts", "_half", "_full",
-    "_in_contact", "_i_ref", "_steady_g", "_good_last", "_grasp_id", "_overflow", "_first_steps", "_gap_run",
+    "_in_contact", "_hold_ref", "_hold_regulated", "_steady_g", "_hold_travel", "_loud_g", "_good_last",
+    "_grasp_id", "_overflow", "_first_steps", "_gap_run",
     "_due_g", "_ref_due", "_ref_next", "_ref_branch", "_ref_env",
 )
 
@@ -462,7 +518,10 @@ class Monitor:
         self._half: ContactOnset | None = None
         self._full: ContactOnset | None = None
         self._in_contact = False
-        self._i_ref = math.nan
+        self._hold_ref = math.nan  # the hold's command the slip test compares with: current [A] or force target [N]
+        self._hold_regulated = False
+        self._hold_travel = math.nan  # the slip test's latest travel beyond the drift [m], NaN while not watched
+        self._loud_g = _NEVER  # after a slip: the latest sample whose travel passed SLIP_QUIET of the threshold
         self._steady_g = 0
         self._good_last = False
 
@@ -535,7 +594,8 @@ class Monitor:
 
     # -- the per-sample step ----------------------------------------------------------------------
 
-    def update(self, t: float, current: float, position: float) -> tuple[MonitorEvent, ...]:
+    def update(self, t: float, current: float, position: float,
+               force_target: float | None = None) -> tuple[MonitorEvent, ...]:
         """Feed one sample; return the events it raised (usually none).
 
         Parameters
@@ -546,6 +606,10 @@ class Monitor:
             Coil current reading [A].
         position : float
             Slider reading [m].
+        force_target : float or None
+            The force reference F^ is regulated to over this sample [N], when a controller
+            regulates it (the robot's command, not a measurement: module notes, "Slip"); None when
+            the current is the command (an open-loop hold, a ramp, a replayed log).
 
         Raises
         ------
@@ -555,6 +619,8 @@ class Monitor:
         if not (math.isfinite(t) and math.isfinite(current) and math.isfinite(position)):
             raise InputError(f"Monitor.update: t, current and position must be finite, got {t!r} s, {current!r} A, "
                              f"{position!r} m")
+        if force_target is not None and not (isinstance(force_target, (int, float)) and math.isfinite(force_target)):
+            raise InputError(f"Monitor.update: force_target must be a finite force [N] or None, got {force_target!r}")
         k = self._k
         out: list[MonitorEvent] | None = None
         cfg = self.config
@@ -627,7 +693,7 @@ class Monitor:
         self._good_last = good
         if good:
             self._t_last = t
-            more = self._good_sample(t, current, position)
+            more = self._good_sample(t, current, position, force_target)
             if more:
                 out = (out or []) + more
         if out is None:
@@ -672,7 +738,8 @@ class Monitor:
         """The calibration's gain correction m(I) [-] (F^ = F_eq19 + K_f(X) I m(I)); 0 without one."""
         return self._gain_of(current)
 
-    def _good_sample(self, t: float, current: float, position: float) -> list[MonitorEvent] | None:
+    def _good_sample(self, t: float, current: float, position: float,
+                     force_target: float | None) -> list[MonitorEvent] | None:
         """Store one good sample and update force, path, stiffness, pose (module notes)."""
         out: list[MonitorEvent] | None = None
         f = estimate_actuator_force(self._params, current, position)
@@ -729,7 +796,7 @@ class Monitor:
             more = self._refine_later(t, g, advanced)
             if more:
                 out = (out or []) + more
-        more = self._watch_contact(t, current, position, f, g)
+        more = self._watch_contact(t, current, position, f, g, force_target)
         if more:
             out = (out or []) + more
         return out
@@ -901,7 +968,7 @@ class Monitor:
                 self._half = onset
                 self._in_contact = True
                 self._search = _FULL
-                self._i_ref = math.nan
+                self._hold_ref = math.nan
                 self._cache.clear()
                 if pending:
                     self._ref_due = -1  # armed: the first attempt once the branch passed the onset by an interval
@@ -989,15 +1056,18 @@ class Monitor:
                              uncertainty=half.uncertainty if half else 0.0, value=float(self._k - 1),
                              detail=f"the half_contact onset stays the threshold's: {why}")]
 
-    def _watch_contact(self, t: float, current: float, position: float, f: float, g: int) -> list[MonitorEvent] | None:
-        """Lift-off and slip while in contact (module notes)."""
+    def _watch_contact(self, t: float, current: float, position: float, f: float, g: int,
+                       force_target: float | None) -> list[MonitorEvent] | None:
+        """Lift-off and slip while in contact (module notes, "Lift-off" and "Slip")."""
         if not self._in_contact:
+            self._hold_travel = math.nan
             return None
         half = self._half
         if self._dir < 0 and position < half.x - BRANCH_HYSTERESIS:
             self._in_contact = False
             self._search = _HALF
             self._half = self._full = None
+            self._loud_g = _NEVER
             self._grasp_id += 1
             # a new grasp cycle: its open end is the lowest X from here on, not the lowest ever (a
             # later grasp that opens less, or creep that leaves the gripper a little more closed,
@@ -1006,22 +1076,45 @@ class Monitor:
             return [MonitorEvent(EventKind.LIFT_OFF, self._k - 1, t, position,
                                  detail=f"opened past the half-contact onset {half.x:.6g} m")]
         cfg = self.config
-        if not abs(current - self._i_ref) <= cfg.steady_current:  # also true for the NaN start
-            self._i_ref = current
+        self._hold_travel = math.nan
+        # the hold's command: the force target under regulation, else the current itself
+        regulated = force_target is not None
+        ref, band = (force_target, cfg.steady_force) if regulated else (current, cfg.steady_current)
+        if regulated != self._hold_regulated or not abs(ref - self._hold_ref) <= band:  # also for the NaN start
+            self._hold_ref = ref
+            self._hold_regulated = regulated
             self._steady_g = g
             return None
         w = cfg.slip_window
         if g - self._steady_g < cfg.settle_samples + w:
             return None
-        j = (g - w) & self._mask
-        travel = position - float(self._rx[j])
-        if abs(travel) > cfg.slip_travel:
-            drop = float(self._rf[j]) - f
-            self._steady_g = g - cfg.settle_samples  # re-arm after one window
-            return [MonitorEvent(EventKind.SLIP, self._k - 1, t, position, value=travel,
-                                 detail=f"slider moved {travel:.3g} m in {w} samples at a steady {current:.4g} A "
-                                        f"(holding force changed by {-drop:.3g} N)")]
-        return None
+        mask = self._mask
+        x_w = float(self._rx[(g - w) & mask])
+        n_d = cfg.drift_samples
+        # the hold's own drift (creep) over the drift_samples before the window, carried over the window
+        drift = (x_w - float(self._rx[(g - w - n_d) & mask])) * (w / n_d)
+        travel = position - x_w - drift
+        self._hold_travel = travel
+        if self._loud_g != _NEVER:
+            # one slip, one event: its ringing (a held current) or its tail (regulated) passes the threshold
+            # again; a new event needs the hold quiet (below SLIP_QUIET of it) for settle_samples first
+            if abs(travel) > SLIP_QUIET * cfg.slip_travel:
+                self._loud_g = g
+            elif g - self._loud_g > cfg.settle_samples:
+                self._loud_g = _NEVER
+            return None
+        if not abs(travel) > cfg.slip_travel:
+            return None
+        self._loud_g = g
+        if regulated:
+            how = (f"at an unchanged force target of {force_target:.4g} N (F^ {f:.4g} N, "
+                   f"{f - float(self._rf[(g - w) & mask]):+.3g} N over the window)")
+        else:
+            how = (f"at a steady {current:.4g} A (holding force changed by "
+                   f"{f - float(self._rf[(g - w) & mask]):+.3g} N)")
+        return [MonitorEvent(EventKind.SLIP, self._k - 1, t, position, value=travel,
+                             detail=f"slider moved {travel:.3g} m in {w} samples beyond the hold's drift "
+                                    f"({drift:+.3g} m) {how}")]
 
     # -- what the monitor knows -------------------------------------------------------------------
 
@@ -1039,6 +1132,12 @@ class Monitor:
     def onsets(self) -> tuple[ContactOnset, ...]:
         """Onsets of the current grasp (half, then full)."""
         return tuple(o for o in (self._half, self._full) if o is not None)
+
+    @property
+    def hold_travel(self) -> float:
+        """The slip test's latest travel of X over the window beyond the hold's drift [m] (module notes,
+        "Slip"); NaN while no settled hold is watched.  A slip is ``abs(hold_travel) > slip_travel``."""
+        return self._hold_travel
 
     @property
     def in_contact(self) -> bool:

@@ -61,6 +61,7 @@ __all__ = [
     "STATE_NAMES",
     "integrate",
     "sample_stepper",
+    "slider_on_table",
     "static_equilibrium",
     "step_across_segments",
     "substeps_per_sample",
@@ -137,6 +138,45 @@ def _bisect(func: Any, lo: float, hi: float) -> float:
     return 0.5 * (lo + hi)
 
 
+def _table_position(x: float, load: GripperLoad, kw: float, shift: Callable[[float], float]) -> float:
+    """Position u on the load table of the slider behind the wire with the stage at ``x``:
+    ``u + shift(u) + F(u) / k_w = x`` (``shift``: the creep offset the loop applies at u) [m].
+
+    Raises
+    ------
+    StrokeError
+        If the slider would lie outside the table.
+    """
+    # u + w(u) s - x + F(u) / k_w is increasing in u (k_w >> |dF/dX|, |s dw/du| << 1): bracket in the table
+    lo, hi = load.x_min, load.x_max
+    g = lambda u: u + shift(u) - x + load.locate(u)[0] / kw
+    if g(lo) > 0 or g(hi) < 0:
+        raise StrokeError(
+            f"the stage position X = {x / MM:.4g} mm puts the gripper slider outside its tabulated stroke "
+            f"[{lo / MM:.4g}, {hi / MM:.4g}] mm"
+        )
+    return _bisect(g, lo, hi)
+
+
+def slider_on_table(x: float, load: GripperLoad, wire_stiffness: float, creep: float,
+                    imperfections: Imperfections) -> float:
+    """The gripper slider position x_g with the stage at ``x`` on ``load`` and the creep offset ``creep``
+    (the loop's wire and creep law, as :func:`static_equilibrium` solves it) [m].
+
+    For a plant that continues a running state on another load table
+    (:meth:`sensgrip.twin.stepper.StepTwin.give_way`): the stage keeps its position, the slider
+    behind the wire takes the new table's.
+    """
+    blocked = imperfections.creep_blocked_fraction
+    on_p, on_d = load.onset_proximal, load.onset_distal
+
+    def shift(u: float) -> float:
+        return 0.0 if creep == 0.0 else creep * creep_weight(u, on_p, on_d, blocked)
+
+    u = _table_position(x, load, wire_stiffness, shift)
+    return u + shift(u)
+
+
 def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
                        load: GripperLoad | None, creep: float = 0.0,
                        imperfections: Imperfections | None = None) -> tuple[float, float]:
@@ -176,15 +216,7 @@ def static_equilibrium(i0: float, stage: StageParams, vcm: VcmParams,
     def table_position(x: float) -> float:
         if load is None:
             return x
-        # u + w(u) s - x + F(u) / k_w is increasing in u (k_w >> |dF/dX|, |s dw/du| << 1): bracket in the table
-        lo, hi = load.x_min, load.x_max
-        g = lambda u: u + shift(u) - x + load.locate(u)[0] / kw
-        if g(lo) > 0 or g(hi) < 0:
-            raise StrokeError(
-                f"the stage position X = {x / MM:.4g} mm puts the gripper slider outside its tabulated stroke "
-                f"[{lo / MM:.4g}, {hi / MM:.4g}] mm"
-            )
-        return _bisect(g, lo, hi)
+        return _table_position(x, load, kw, shift)
 
     def residual(x: float) -> float:
         f_vcm = force_constant_unchecked(x, vcm.kf_a, vcm.kf_b, vcm.kf_c) * i0
@@ -296,7 +328,8 @@ def step_across_segments(y0: float, d_trial: float, f0: float, p: float, q: floa
 
 def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: GripperLoad | None,
                    imperfections: Imperfections, n_sub: int, h: float, x: float, xg: float, i: float,
-                   u_coil: float, temp: float = 0.0, creep_offset: float = 0.0) -> Generator[tuple[float, ...], float, None]:
+                   u_coil: float, temp: float = 0.0, creep_offset: float = 0.0,
+                   v: float = 0.0) -> Generator[tuple[float, ...], float, None]:
     """The loop's one sample step, as a generator: the batch run and a closed loop share it.
 
     The generator first yields the state at ``t_0`` (the given rest state); each ``send(command)``
@@ -310,6 +343,10 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
     ----------
     drive, vcm, stage, load, imperfections, n_sub, h, x, xg, i, u_coil, temp, creep_offset
         As for :func:`integrate` (``creep_offset`` is its ``creep``).
+    v : float
+        Stage velocity at ``t_0`` [m/s]: 0 for a run from rest (:func:`integrate`); a plant that
+        continues a running state on another load table (:meth:`sensgrip.twin.stepper.StepTwin.give_way`)
+        passes its velocity.
 
     Yields
     ------
@@ -350,7 +387,7 @@ def sample_stepper(drive: DriveStep, vcm: VcmParams, stage: StageParams, load: G
     blocked = imperfections.creep_blocked_fraction
     creep = coupled and beta > 0.0
 
-    v = 0.0
+    v = float(v)
     s = creep_offset if coupled else 0.0
     w = 1.0
     ue = xg

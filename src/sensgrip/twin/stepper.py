@@ -23,6 +23,16 @@ itself as the current reading - and then integrates over ``[t_k, t_k+1)``.  A co
 computes ``u_k`` from the samples up to k-1 therefore has the one-sample delay of a real
 read-compute-write loop.
 
+**An object that gives way** (:meth:`StepTwin.give_way`): the twin's disk is fixed to the ground,
+so a held object never moves by itself.  A slip - the object sliding in the fingers, or yielding
+under them - is, for the gripper, a change of the object it closes on: a disk a little smaller or
+softer, or placed further from the palm.  ``give_way(t, disk)`` tabulates that disk's load at once
+and, from the first sample at or after ``t``, integrates on it, continuing the running state
+(stage position and velocity, coil current and temperature, the hinges' creep; the slider behind
+the wire takes the new table's position at the stage's).  It is a step: the object gives way
+within a sample and the stage follows at its own dynamics.  Nothing else changes; a controller
+and a monitor see only the readings.
+
 The ground truth is recorded per sample (position on the load table, coil state) and turned into
 the ``true_*`` channels of a batch log by :meth:`StepTwin.log`; it is for benchmarks and tests,
 never for the controller.  The history grows with the run: a closed-loop grasp is seconds long.
@@ -41,9 +51,11 @@ from sensgrip.devices.amplifier import Amplifier, command_for_current
 from sensgrip.devices.encoder import draw_encoder_run_state, measure_position
 from sensgrip.errors import InputError
 from sensgrip.io.log import Log
+from sensgrip.mechanics.contact import Disk
 from sensgrip.metadata import TRUTH_KEY
-from sensgrip.twin.gripper_load import GripperLoad
-from sensgrip.twin.integrate import STATE_NAMES, sample_stepper, static_equilibrium, substeps_per_sample
+from sensgrip.twin.gripper_load import GripperLoad, tabulate_gripper_load
+from sensgrip.twin.integrate import (STATE_NAMES, sample_stepper, slider_on_table, static_equilibrium,
+                                     substeps_per_sample)
 from sensgrip.twin.simulate import (Fingers, TwinConfig, prepare_fingers, run_key, seed_entropy, stream, twin_disk,
                                     twin_load)
 from sensgrip.validation import require_number, require_positive
@@ -137,6 +149,10 @@ class StepTwin:
         self._plant = sample_stepper(self.amplifier.drive_step(MODE, vcm, h), vcm, stage, load, imp, self.n_sub, h,
                                      x0, xg0, i_start, vcm.resistance * i_start)
         self._state = next(self._plant)
+        #: (first sample, load table) of each object the run closed on (give_way appends)
+        self._loads: list[tuple[int, GripperLoad]] = [(0, load)]
+        self._give_way: tuple[float, Disk, GripperLoad] | None = None
+        self._disks: list[dict[str, float]] = []
         run = run_key(profile)
         self._encoder_state = draw_encoder_run_state(config.encoder, stream(entropy, "encoder_run", 0, run))
         self._encoder_noise = stream(entropy, "encoder_noise", 0, run)
@@ -145,6 +161,57 @@ class StepTwin:
         self._commands: list[float] = []
         self._readings: list[tuple[float, float]] = []
         self._states: list[tuple[float, ...]] = []
+
+    def give_way(self, t: float, disk: Disk) -> None:
+        """From the first sample at or after ``t`` [s], close on ``disk`` instead (module notes).
+
+        Parameters
+        ----------
+        t : float
+            Time the object gives way [s], not before the next sample.
+        disk : Disk
+            The object as it is after giving way (e.g. ``dataclasses.replace(twin.disk, diameter=...)``:
+            crushed or slid out of the fingers), compliant like every twin disk.
+
+        Raises
+        ------
+        InputError
+            A run with no object, a time already past, a change already scheduled, a rigid disk.
+        ObjectSizeError, LinkageClosureError
+            From the load's tabulation (a disk the gripper cannot close on).
+        """
+        owner = "StepTwin.give_way"
+        if self.disk is None:
+            raise InputError(f"{owner}: this run has no object that could give way (diameter None)")
+        t = require_number(owner, "t", t, "s", low=self.time)
+        if not isinstance(disk, Disk):
+            raise InputError(f"{owner}: disk must be a Disk, got {type(disk).__name__}")
+        if self._give_way is not None:
+            raise InputError(f"{owner}: a change of the object is already scheduled at t = {self._give_way[0]:.6g} s")
+        load = tabulate_gripper_load(self.fingers.right, disk, left=self.fingers.left, step=self.config.table_step)
+        self._give_way = (t, disk, load)
+
+    def _switch_load(self) -> None:
+        """Continue the running state on the scheduled object's load table (give_way)."""
+        _, disk, load = self._give_way
+        self._give_way = None
+        config, stage, vcm, imp = self.config, self.config.stage, self.config.vcm, self.config.imperfections
+        amp = self.amplifier.params
+        h_sample = 1.0 / self.rate_hz
+        # a finer substep if the new table is stiffer (the old one stays stable on a softer table)
+        n_sub = max(self.n_sub, substeps_per_sample(h_sample, stage, vcm, load, amp.current_limit, False,
+                                                    config.max_omega_h))
+        self.n_sub = n_sub
+        h = h_sample / n_sub
+        x, v, i, temp, _, _, s, u_coil = self._state
+        xg = slider_on_table(x, load, stage.wire_stiffness, s, imp)
+        self._plant = sample_stepper(self.amplifier.drive_step(MODE, vcm, h), vcm, stage, load, imp, n_sub, h,
+                                     x, xg, i, u_coil, temp, s, v=v)
+        self._state = next(self._plant)
+        self._loads.append((self._k, load))
+        self.disk, self.load = disk, load
+        self._disks.append({"t_s": self._k / self.rate_hz, "effective_diameter_m": disk.diameter,
+                            "stiffness_n_per_m": disk.stiffness})
 
     def _drive_input(self, command: float) -> float:
         """Current set-point of the drive for a desired current, as the target writes it [A]."""
@@ -184,6 +251,8 @@ class StepTwin:
             raise InputError(f"StepTwin.step: command must be a finite current [A], got {command!r}")
         command = float(command)
         drive_input = self._drive_input(command)
+        if self._give_way is not None and self._k / self.rate_hz >= self._give_way[0]:
+            self._switch_load()  # sample k is read on the new table: the object gave way over the last sample
         state = self._state
         x_true, i_true = state[0], state[2]
         x_read = float(measure_position(x_true, i_true, self.config.encoder, self._encoder_noise, self._encoder_state))
@@ -208,7 +277,10 @@ class StepTwin:
         st = {name: states[:, j] for j, name in enumerate(STATE_NAMES)}
         readings = np.array(self._readings, dtype=float)
         i_cmd = np.array(self._commands, dtype=float)
-        truth = self.load.evaluate(st["u"])
+        # each sample's truth on the table it was integrated on (give_way)
+        ends = [k for k, _ in self._loads[1:]] + [n]
+        parts = [load.evaluate(st["u"][k0:k1]) for (k0, load), k1 in zip(self._loads, ends, strict=True) if k1 > k0]
+        truth = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
         cf = truth["contact_force"]
         channels: dict[str, Any] = {
             "i_cmd_a": i_cmd,
@@ -234,7 +306,10 @@ class StepTwin:
                                              "n_sub": self.n_sub},
                                     "disk": "none" if self.nominal_diameter is None
                                     else {"diameter_m": self.nominal_diameter}}
-        if self.disk is not None:
-            metadata[TRUTH_KEY] = {"disk": {"effective_diameter_m": self.disk.diameter,
-                                            "stiffness_n_per_m": self.disk.stiffness}}
+        first = self._loads[0][1].disk
+        if first is not None:
+            metadata[TRUTH_KEY] = {"disk": {"effective_diameter_m": first.diameter,
+                                            "stiffness_n_per_m": first.stiffness}}
+            if self._disks:  # the object gave way (give_way): what it became, and when
+                metadata[TRUTH_KEY]["disk_changes"] = [dict(d) for d in self._disks if d["t_s"] < n / self.rate_hz]
         return Log(np.arange(n) / self.rate_hz, channels, {}, metadata)
