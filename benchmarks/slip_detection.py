@@ -27,6 +27,22 @@ slider drifts by up to ~0.3 mm over a regulated hold).  A disk the twin cannot t
 3 kN/m: the linkage folds) is skipped and counted.  The figures use the twin's truth only for the
 give-way times, which the benchmark sets itself, and to leave out a give-way of an object that
 carries no contact force (:data:`HELD_FORCE`: the free gripper reached the target as it touched).
+
+Figures (this machine, shared while measured, 797 s; defaults: 20 seeds x 12 cases)::
+
+    clean holds: 240 rigs x (regulated 4.5 s + held current 4.5 s): false slips 0 (target 0)
+      largest |hold_travel| regulated: median 2.5 um, worst 6.5 um (threshold 15 um: margin 2.3x)
+      largest |hold_travel| held     : median 2.0 um, worst 6.0 um (threshold 15 um: margin 2.5x)
+    slipping runs: false slips 0 (target 0); give-ways of an object holding nothing left out: 200
+      (steel 88 mm: the free gripper reaches 2 N as it touches)
+      give-way 0.05 mm regulated   : 116/200 (58 %), latency median 18 ms, worst 52 ms
+      give-way 0.10 mm regulated   : 200/200,         latency median 14 ms, worst 44 ms
+      give-way 0.20 mm regulated   : 200/200,         latency median  9 ms, worst 24 ms
+      give-way 0.05 mm held current: 190/200 (95 %), latency median 21 ms, worst 88 ms
+      give-way 0.10 mm held current: 194/200 (97 %), latency median 12 ms, worst 35 ms
+
+A 0.05 mm give-way moves a regulated slider ~14 um in 50 ms, at the threshold; the misses at a held
+current are give-ways within the ringing of the one before (the same slip episode to the monitor).
 """
 
 from __future__ import annotations

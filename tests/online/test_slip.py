@@ -26,7 +26,7 @@ from .conftest import X
 #: the give-way of the tests: the disk's diameter shrinks by 0.1 mm (crushed, still against the palm)
 GIVE_WAY = 0.1 * MM
 #: a 0.1 mm give-way is flagged within this [s]: benchmarks/slip_detection.py's worst latency is
-#: 36 ms over 20 seeds, both designs, 88-95 mm disks at 3 and 30 kN/m (regulated hold)
+#: 44 ms over 20 seeds, both designs, 88-95 mm disks at 3 and 30 kN/m (regulated hold; median 14 ms)
 LATENCY = 0.06
 
 
@@ -78,7 +78,7 @@ def _slips(run):
 def test_a_clean_regulated_hold_raises_no_slip(clean_hold):
     """2.5 s at 2 N regulated: the current moves (the controller follows the creeping hinges) and the
     slider creeps, yet no SLIP; the slip test's statistic stays under half the threshold (the benchmark's
-    worst clean hold: 6 um of the 15 um)."""
+    worst clean hold: 6.5 um of the 15 um)."""
     assert clean_hold["t_hold"] is not None
     assert not _slips(clean_hold)
     cfg = clean_hold["monitor"].config
@@ -151,7 +151,7 @@ def test_a_changing_force_target_is_no_hold(closed_loop_92, calibration):
 
 
 def test_slip_settings_and_targets_are_validated(calibration):
-    with pytest.raises(InputError, match=r"drift_samples \(400\) must be at most settle_samples \(300\)"):
+    with pytest.raises(InputError, match=r"drift_samples \(400\) must be at most settle_samples \(200\)"):
         MonitorConfig(calibration, drift_samples=400)
     with pytest.raises(InputError, match="steady_force"):
         MonitorConfig(calibration, steady_force=0.0)

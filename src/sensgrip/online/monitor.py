@@ -86,20 +86,24 @@ feeds them one sample or one window at a time:
   contact, once that command has stayed within ``steady_current`` / ``steady_force`` for
   ``settle_samples``, a slip is a travel of X within ``slip_window`` samples of more than
   ``slip_travel`` *beyond the hold's own drift*, the travel over the ``drift_samples`` before the
-  window carried over it; one slip is one event (a new one needs the hold quiet again: below
-:data:`SLIP_QUIET` of the threshold for ``settle_samples``).  Why this and not the two other candidates: (i) plain travel at a steady
+  window carried over it.  The test is armed once the hold is quiet - that statistic below
+:data:`SLIP_QUIET` of the threshold for ``settle_samples`` -, at a hold's start (a held current
+rings the stage on for a second) and after each slip (one slip, one event).  Why this and not the two other candidates: (i) plain travel at a steady
   command (the earlier test) is fooled by the creep of the printed hinges in a regulated hold: at a
   constant force the slider follows the creeping rest pose, up to 0.33 mm over a 4 s hold on a
   10 kN/m disk and 11 um in 50 ms (twin, benchmarks/slip_detection.py), against ~27 um in 50 ms for
   a 0.1 mm give-way; the creep is smooth (a 5 s time constant), so 0.1 s of it extrapolates over
-  the window to ~5 um.  (ii) Travel beyond what the drive stiffness explains from the change of F^
+  the window to within 6.5 um (the worst clean hold, regulated; 6 um at a held current).  (ii) Travel beyond what the drive stiffness explains from the change of F^
   adds nothing in a regulated hold, where F^ is held at the target both while the hinges creep
   and while the object slips, and it needs the drive stiffness in the present pose, which the
   monitor measures only on a clamping branch's advance (a hold does not advance it).  At a held
   current the same test holds (F^ changes there only through X: a slip is both "a drop of the
-  holding force" and "an unexpected motion"), and the stage's ringing without the controller's
-  damping stays below ~8 um.  A slip slower than ``slip_travel`` per window over the drift (15 um in 50 ms,
-  0.3 mm/s) is taken for creep; the benchmark gives the detection rate per size of the give-way.
+  holding force" and "an unexpected motion").  A slip slower than ``slip_travel`` per window over the drift (15 um in 50 ms,
+  0.3 mm/s) is taken for creep.  On the twin (``python benchmarks/slip_detection.py``: 240 rigs,
+  nylon and steel, 88 / 92 / 95 mm at 3 and 30 kN/m, 2 N): no false slip on 240 clean holds of
+  4.5 s regulated + 4.5 s at the held current; a give-way of the disk's diameter by 0.1 / 0.2 mm
+  under regulation flagged on 200 / 200, latency median 14 / 9 ms (worst 44 / 24 ms), by 0.05 mm
+  on 58 %; at a held current 0.05 / 0.1 mm on 95 / 97 %.
 
 Faults are events and the faulty samples are kept out of every estimate, so they cannot become
 a contact: a **time gap** (more than ``gap_factor`` sample periods of ``rate_hz``), an **encoder glitch** (a
@@ -210,22 +214,25 @@ RATE_RTOL = SAMPLING_JITTER_RTOL
 #: search states
 _HALF, _FULL, _DONE = 1, 2, 3
 #: slip test defaults (module notes, "Slip"; the figures are benchmarks/slip_detection.py's on clean twin
-#: holds of both designs, disks 88-95 mm at 10 and 30 kN/m, regulated to 2 N and at a held current).
-#: Samples from a steady command to the first window [-]: a regulated hold's slider still closes by
-#: ~0.1 mm over the first ~0.15 s after the reference reaches the target, a held current rings the stage
-SLIP_SETTLE = 300
+#: holds of both designs, disks 88-95 mm at 3 and 30 kN/m, regulated to 2 N and at a held current).
+#: Samples from a steady command to the first window, and of quiet before the test is armed [-]
+#: (the earlier default): a regulated hold's slider still closes by ~0.1 mm over the first ~0.15 s
+#: after the reference reaches the target, and a held current rings the stage for ~1 s
+SLIP_SETTLE = 200
 #: samples of the drift measured before the window [-]: the creep's drift changes over seconds
 #: (5 s time constant, twin.imperfections (c)), so 0.1 s of it extrapolates over the 50-sample window
 SLIP_DRIFT = 100
-#: travel beyond the drift within the window that is a slip [m]: the clean holds' largest is ~5 um
-#: regulated and ~8 um at a held current (its ringing, ~14 Hz, undamped by the controller); a 0.1 mm
-#: give-way of the disk's diameter moves a regulated slider ~27 um in the first 50 ms
+#: travel beyond the drift within the window that is a slip [m]: the clean holds' largest while the
+#: test is armed is ~6.5 um regulated and ~5.5 um at a held current; a 0.1 mm give-way of the disk's
+#: diameter moves a regulated slider ~27 um in the first 50 ms
 SLIP_TRAVEL = 15.0e-6
-#: fraction of slip_travel under which the hold counts as quiet again after a slip [-]: the ringing
-#: of a held current after a give-way (the stage's 3 % damping, ~0.4 s decay) crossed the threshold
-#: again with either sign for ~1 s, one event per re-arm (benchmarks/slip_detection.py)
+#: fraction of slip_travel under which a hold counts as quiet [-]: the test is armed after
+#: settle_samples below it, at a hold's start and after a slip.  Without it the ringing of a held
+#: current - the command frozen, the controller's damping gone, the stage's own 3 % left - read
+#: 13 um at the first window (steel, 88 mm, seed 17), and after a give-way it crossed the threshold
+#: again with either sign for ~1 s, one event per re-arm
 SLIP_QUIET = 0.5
-#: _loud_g when no slip is ringing out
+#: _loud_g when the hold is quiet (the test armed)
 _NEVER = -(1 << 40)
 #: band of an unchanged force target [N]: 25 mN, the force of the 5 mA current band (steady_current)
 #: at ~5 N/A of dF^/dI (eq 19 of the twin stage's calibration, 4.8-5.1 N/A over the stroke); the
@@ -1084,6 +1091,8 @@ class Monitor:
             self._hold_ref = ref
             self._hold_regulated = regulated
             self._steady_g = g
+            # a new hold is watched once it is quiet: its first settle_samples of the statistic count as loud
+            self._loud_g = g + cfg.settle_samples + cfg.slip_window
             return None
         w = cfg.slip_window
         if g - self._steady_g < cfg.settle_samples + w:
@@ -1096,13 +1105,16 @@ class Monitor:
         travel = position - x_w - drift
         self._hold_travel = travel
         if self._loud_g != _NEVER:
-            # one slip, one event: its ringing (a held current) or its tail (regulated) passes the threshold
-            # again; a new event needs the hold quiet (below SLIP_QUIET of it) for settle_samples first
+            # the hold is watched once quiet (below SLIP_QUIET of the threshold) for settle_samples: after
+            # a slip, whose ringing (a held current) or tail (regulated) passes the threshold again - one
+            # slip, one event -, and at a hold's start, where a held current can ring on for a second
             if abs(travel) > SLIP_QUIET * cfg.slip_travel:
                 self._loud_g = g
             elif g - self._loud_g > cfg.settle_samples:
                 self._loud_g = _NEVER
-            return None
+            if self._loud_g != _NEVER:
+                self._hold_travel = math.nan  # not watched yet
+                return None
         if not abs(travel) > cfg.slip_travel:
             return None
         self._loud_g = g
