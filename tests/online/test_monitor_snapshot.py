@@ -82,3 +82,15 @@ def test_fingerprint_is_by_content(calibration, gripper):
     assert a == b
     assert set(a) == {f.name for f in dataclasses.fields(MonitorConfig)}
     assert config_fingerprint(MonitorConfig(calibration, gripper=gripper, slip_travel=31e-6))["slip_travel"] != a["slip_travel"]
+
+
+def test_restore_refuses_a_snapshot_of_the_old_state_layout(snap_92, calibration, gripper):
+    """A snapshot from before the onset search moved to sensgrip.online.confirmation held its fields as the
+    monitor's own scalars (_trigger, _due_g, _ref_due, ...): refused, and the message names what is missing
+    and what is unknown, not a wrong buffer size."""
+    scalars = {k: v for k, v in snap_92.scalars.items() if k != "_onset_search"}
+    scalars.update(_trigger=float("nan"), _due_g=-1, _ref_due=-2)
+    old = MonitorSnapshot(scalars, snap_92.buffers, snap_92.events, snap_92.config)
+    with pytest.raises(InputError, match=r"another version of the monitor \(its state lacks \['_onset_search'\] "
+                                         r"and holds \['_due_g', '_ref_due', '_trigger'\]"):
+        Monitor.restore(MonitorConfig(calibration, gripper=gripper, starts_open=False), old)

@@ -4,7 +4,8 @@
   drive stiffness, pose and onsets, diameter and contact forces on request, sensor faults;
 * :mod:`~sensgrip.online.events` - the events it reports; :mod:`~sensgrip.online.snapshot` - its
   frozen, picklable state and the fingerprint of its config; :mod:`~sensgrip.online.tables` - its
-  per-sample lookup tables (gain correction, F^'s sigma);
+  per-sample lookup tables (gain correction, F^'s sigma); :mod:`~sensgrip.online.confirmation` - its
+  onset search (trigger, confirmation by the offline detector, refinement, on one schedule);
 * :mod:`~sensgrip.online.controller` - :class:`GraspController`: close at a set speed until
   contact, regulate the estimated force to a target, release, report the object.
 

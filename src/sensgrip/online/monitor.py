@@ -26,50 +26,10 @@ feeds them one sample or one window at a time:
   s (the systematic part of F^'s band cancels in the difference).
 * **Paths** (clamping / releasing): the zig-zag of :func:`sensgrip.estimation.stiffness.split_branches`
   with :data:`sensgrip.estimation.pose.BRANCH_HYSTERESIS`, sample by sample (same turning points).
-* **Onsets**: the offline detector itself, :func:`sensgrip.estimation.pose.detect_contact_onsets`,
-  called on the window of the current clamping branch once the trailing stiffness has risen
-  through the method's level and the slider has gone far enough past it for the detector's hold
-  to be decidable.  A clamping branch that starts from the open end (as offline: its smallest X
-  within an interval of the smallest X seen - since the last lift-off, so that a long-lived
-  monitor also searches a later grasp that opens less than an earlier one) is searched; the
-  onset is the detector's, so it
-  matches the offline :func:`~sensgrip.estimation.analyze.analyze` with the same ``method`` on
-  the same samples (``open_skip`` = 0, the default; a controller starting at rest leaves out the
-  first millimetre, see :class:`MonitorConfig`).  Only the ``"threshold"`` method (thesis III.E) is streamed: its answer on
-  a window does not depend on samples beyond the hold, while the breakpoint method's BIC and
-  noise level are global to the path.  The event reports the onset sample and, in ``value``,
-  the sample that confirmed it (the detection latency).  A confirmation call costs the detector's
-  time on the window, which starts :data:`CONFIRM_REACH` before the trigger, or before the
-  half-contact onset for the full contact (the detector names a full contact only after the half
-  contact's held rise, which the window must then hold, as the whole branch does offline;
-  benchmarks/monitor_speed.py prints the largest call).  The detectors read the offline force:
-  with a calibration that holds the stage dynamics that is
-  :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty` with the samples' times on
-  the window (from a half derivative window and the current's delay before it), so a confirmation
-  attempt waits a half-window (25 samples at 1 kHz) for the samples its last estimates need.  The
-  quasi-static force had put the threshold's half-contact onset 5.5 samples off offline's on the
-  twin's 92 mm disk (median, worst 23, on 20 seeds; 90 / 94 mm: 2 / 6.5, worst 33 / 13:
-  benchmarks/monitor_vs_offline.py), the offline force keeps it within one sample (0 on 60 of 60).  A window over a time gap has no uniform clock for the derivative
-  filter: it is read quasi-static, and the event's detail says so.  The threshold fires on the drive stiffness, and a
-  lagging second finger can keep one finger's contact below the level: on the controller's
-  2 mm/s approach on the twin (``sensgrip grasp``) the threshold's onset was the *second*
-  finger's, 0.65 mm late, on the 88 mm disk on 3 of 4 rigs (each calibrated on its own
-  Experiment 1), a diameter 1.4 mm too small.  So a confirmed
-  half-contact onset is located again (``refine``, default on) by the breakpoint detector on the
-  branch from its start to the latest sample it can read - the window holds the whole free
-  approach the breakpoint fit needs - and the breakpoint's onset replaces the threshold's when it
-  lies at or before it (the first touch cannot come after the level's).  The fit also needs an
-  interval of contact past the kink, which an Experiment-2 approach, where the threshold fires at
-  the first touch, does not yet hold at the confirmation (0.15 mm on the twin's 92 mm disk): the
-  event then carries the threshold's onset and says the refinement is pending, and the monitor
-  tries again on the samples it has seen, every :data:`_REFINE_STEP` of the branch from an
-  interval past the onset; the breakpoint's onset then replaces the threshold's with an
-  ``ONSET_REFINED`` event (the onset's ``method`` says which detector located it, and the
-  diameter is read from it).  Where it cannot - the branch turns or restarts first, the grasp lifts
-  off, or :data:`CONFIRM_REACH` past the onset the fit has still found no kink before the
-  threshold's - a ``REFINE_SKIPPED`` event says why and the onset stays the threshold's.  A
-  refinement costs one detector call on the branch (~1-4 ms on a 3500-5000-sample approach here,
-  with the force estimate), once per grasp, or a few when it is retried.
+* **Onsets**: the offline detector itself, called on the clamping branch's window once the
+  trailing stiffness has risen through the level, and the breakpoint detector's refinement of a
+  confirmed half-contact onset: :mod:`sensgrip.online.confirmation` (its module notes are the
+  specification), which the per-sample step calls.
 * **Diameter** and **contact forces**: :func:`~sensgrip.estimation.size.diameter_from_model` (or
   ``diameter_from_regression``) of the half-contact onset, and
   :func:`~sensgrip.estimation.contact_forces.estimate_contact_forces` at the current sample.  Both
@@ -150,24 +110,20 @@ from typing import Any
 import numpy as np
 
 from sensgrip.devices.amplifier import AmplifierParams
-from sensgrip.errors import InputError, ObjectSizeError, SolverError
+from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.contact_forces import estimate_contact_forces
 from sensgrip.estimation.force import (
     DYNAMICS_WINDOW,
     SAMPLING_JITTER_RTOL,
     ForceCalibration,
     estimate_actuator_force,
-    estimate_force_with_uncertainty,
 )
 from sensgrip.estimation.pose import (
     BRANCH_HYSTERESIS,
-    CONTACT_HOLD,
     CONTACT_THRESHOLD,
     FULL_CONTACT_THRESHOLD,
     ContactOnset,
-    Path,
     Pose,
-    detect_contact_onsets,
 )
 from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
 from sensgrip.estimation.size import (
@@ -179,6 +135,7 @@ from sensgrip.estimation.size import (
 )
 from sensgrip.estimation.stiffness import LEVEL_RTOL
 from sensgrip.mechanics import GripperModel
+from sensgrip.online.confirmation import _HALF, OnsetConfirmation
 from sensgrip.online.events import EventKind, MonitorEvent
 from sensgrip.online.snapshot import MonitorSnapshot, fields_fingerprint
 from sensgrip.online.tables import GainCorrectionTable, SigmaTable
@@ -192,18 +149,6 @@ STREAM_METHODS = ("threshold",)
 SATURATION_CURRENT = AmplifierParams().current_limit
 #: default 1-sigma of the unmodelled relaxation offset at the onset [m] (the estimation's, with its source)
 RELAXATION_SIGMA = UNFITTED_RELAXATION_SIGMA
-#: envelope steps between two confirmation attempts after a trigger [m]: two encoder counts of 1 um
-_CONFIRM_STEP = 2.0e-6
-#: travel before a trigger from which the detector's window starts [m]: five intervals of 0.2 mm,
-#: so the window holds free-gripper samples below the level; it bounds a confirmation's cost
-CONFIRM_REACH = 1.0e-3
-#: attempts per trigger before it waits for the stiffness to fall below the level again [-]
-_CONFIRM_ATTEMPTS = 25
-#: envelope steps between two attempts of a pending refinement [m]: 50 um, so that the attempts
-#: between an interval past the onset and CONFIRM_REACH past it are at most 16 detector calls
-_REFINE_STEP = 50.0e-6
-#: _ref_due when no refinement is pending
-_REFINE_IDLE = -2
 _NO_EVENTS: tuple[MonitorEvent, ...] = ()
 #: time steps at the start of a stream whose median is checked against ``rate_hz`` [-]: the median
 #: of 8 steps is the rate's even when 3 of them are dropouts
@@ -211,8 +156,6 @@ RATE_CHECK_STEPS = 8
 #: accepted deviation of that median step from ``1 / rate_hz`` [-]: the offline dynamics filter's
 #: accepted deviation of a time step (sensgrip.estimation.force.SAMPLING_JITTER_RTOL)
 RATE_RTOL = SAMPLING_JITTER_RTOL
-#: search states
-_HALF, _FULL, _DONE = 1, 2, 3
 #: slip test defaults (module notes, "Slip"; the figures are benchmarks/slip_detection.py's on clean twin
 #: holds of both designs, disks 88-95 mm at 3 and 30 kN/m, regulated to 2 N and at a held current).
 #: Samples from a steady command to the first window, and of quiet before the test is armed [-]
@@ -269,7 +212,7 @@ class MonitorConfig:
         crossed from below.
     refine : bool
         Locate a confirmed half-contact onset again with the offline breakpoint detector on the
-        clamping branch up to the confirming sample (module notes, "Onsets").  The event still
+        clamping branch up to the confirming sample (:mod:`sensgrip.online.confirmation`).  The event still
         comes at the threshold's latency; its X, t and index are the breakpoint's.
     relaxation_sigma : float
         1-sigma of the hinges' relaxation offset at the onset, in slider travel [m], added to the
@@ -453,11 +396,12 @@ _SCALARS = (
     "_k", "_g", "_t_prev", "_t_last", "_x_good", "_has_good", "_x_raw", "_saturated", "_jump_n", "_jump_x",
     "_stuck_n", "_stuck_lo", "_stuck_hi", "_stuck", "_restart", "_force", "_sigma",
     "_k_trail", "_k_sigma", "_k_x", "_dir", "_hi", "_lo", "_ext", "_ext_g", "_branch_g", "_from_open",
-    "_x_open", "_env", "_n_pass", "_search", "_trigger", "_next_confirm", "_attempts", "_half", "_full",
+    "_x_open", "_env", "_n_pass", "_search", "_half", "_full",
     "_in_contact", "_hold_ref", "_hold_regulated", "_steady_g", "_hold_travel", "_loud_g", "_good_last",
     "_grasp_id", "_overflow", "_first_steps", "_gap_run",
-    "_due_g", "_ref_due", "_ref_next", "_ref_branch", "_ref_env",
 )
+#: the onset search (OnsetConfirmation), held in a snapshot as its state() tuple
+_SEARCH = "_onset_search"
 
 
 class Monitor:
@@ -469,7 +413,8 @@ class Monitor:
     """
 
     __slots__ = ("config", "events", "_params", "_mask", "_interval", "_half_int", "_tol", "_gap",
-                 "_cache", "_sigma_of", "_gain_of", "_fingerprint", "_lag", "_margin", *_RINGS, *_PASSAGES, *_SCALARS)
+                 "_cache", "_sigma_of", "_gain_of", "_fingerprint", "_lag", "_margin", _SEARCH, *_RINGS, *_PASSAGES,
+                 *_SCALARS)
 
     def __init__(self, config: MonitorConfig) -> None:
         if not isinstance(config, MonitorConfig):
@@ -502,10 +447,7 @@ class Monitor:
         self._t_prev = self._t_last = math.nan
         self._first_steps: tuple[float, ...] | None = ()  # the first time steps until the rate is checked, then None
         self._gap_run = 0  # time gaps merged into the latest history entry (module notes, "Faults")
-        self._ref_due = _REFINE_IDLE  # a pending refinement of the half-contact onset (module notes, "Onsets")
-        self._ref_next = math.inf
-        self._ref_branch = -1
-        self._ref_env = -math.inf
+        self._onset_search = OnsetConfirmation()  # trigger, confirmation and refinement (online.confirmation)
         self._x_good = self._x_raw = math.nan
         self._has_good = False
         self._saturated = False
@@ -544,10 +486,7 @@ class Monitor:
         self._ext_g = start_g
         self._env = -math.inf
         self._n_pass = 0
-        self._trigger = math.nan
-        self._next_confirm = math.inf
-        self._due_g = -1  # the sample at which a confirmation attempt is due, -1 none
-        self._attempts = 0
+        self._onset_search.new_branch()
         self._overflow = False
         self._from_open = False
         self._k_trail = self._k_sigma = self._k_x = math.nan
@@ -557,6 +496,7 @@ class Monitor:
         if self._fingerprint is None:
             self._fingerprint = config_fingerprint(self.config)
         scalars = {name: getattr(self, name) for name in _SCALARS}
+        scalars[_SEARCH] = self._onset_search.state()
         buffers = {name: getattr(self, name) for name in _RINGS}
         buffers.update({name: np.frombuffer(getattr(self, name), dtype=float) for name in _PASSAGES})
         return MonitorSnapshot(scalars=scalars, buffers=buffers, events=tuple(self.events), config=self._fingerprint)
@@ -586,12 +526,22 @@ class Monitor:
                              f"differ: {what}); restore with the config its monitor ran with")
         m = cls(config)
         m._fingerprint = mine
-        if set(snapshot.scalars) != set(_SCALARS) or any(
-                snapshot.buffers[name].shape != (config.buffer_size,) for name in (*_RINGS, *_PASSAGES)):
-            raise InputError("Monitor.restore: the snapshot was taken with another monitor layout or buffer_size "
+        expected = {*_SCALARS, _SEARCH}
+        if set(snapshot.scalars) != expected:
+            # e.g. a snapshot from before the onset search moved to online.confirmation (its _trigger,
+            # _due_g, _ref_due, ... are now one _onset_search entry) or before the slip test's state
+            missing, extra = sorted(expected - set(snapshot.scalars)), sorted(set(snapshot.scalars) - expected)
+            raise InputError(f"Monitor.restore: the snapshot was taken by another version of the monitor (its state "
+                             f"lacks {missing or 'nothing'} and holds {extra or 'nothing'} that this one does not "
+                             "know); restore it with the sensgrip it was taken with, or start a fresh monitor")
+        if any(snapshot.buffers[name].shape != (config.buffer_size,) for name in (*_RINGS, *_PASSAGES)):
+            raise InputError("Monitor.restore: the snapshot was taken with another buffer_size "
                              f"(expected {config.buffer_size} samples)")
         for name, value in snapshot.scalars.items():
-            setattr(m, name, value)
+            if name == _SEARCH:
+                m._onset_search = OnsetConfirmation.from_state(value)
+            else:
+                setattr(m, name, value)
         for name in _RINGS:
             setattr(m, name, np.array(snapshot.buffers[name], dtype=float))
         for name in _PASSAGES:
@@ -795,12 +745,13 @@ class Monitor:
                 out = [self._turn(1, t, g)]
         d = self._dir
         advanced = d != 0 and self._passage(g, d * position, position, f)
-        if advanced or self._due_g >= 0:
-            more = self._search_onsets(t, g, advanced)
+        search = self._onset_search
+        if advanced or search.confirm_at.due >= 0:
+            more = search.search(self, t, g, advanced)
             if more:
                 out = (out or []) + more
-        if self._ref_due != _REFINE_IDLE:
-            more = self._refine_later(t, g, advanced)
+        if search.refining:
+            more = search.refine_later(self, t, g, advanced)
             if more:
                 out = (out or []) + more
         more = self._watch_contact(t, current, position, f, g, force_target)
@@ -869,199 +820,6 @@ class Monitor:
         return True
 
     # -- onsets -----------------------------------------------------------------------------------
-
-    def _search_onsets(self, t: float, g: int, advanced: bool) -> list[MonitorEvent] | None:
-        """Trigger on the trailing stiffness, confirm with the offline detector on the window.
-
-        ``advanced``: sample ``g`` raised the branch's envelope (a new trailing stiffness).  An
-        attempt is due ``_lag`` samples after the envelope reached the attempt's level (module notes,
-        "Onsets": the force with the stage dynamics needs the derivative filter's half-window after a
-        sample); it reads the samples up to ``g - _lag``."""
-        if self._dir <= 0 or not self._from_open or self._search == _DONE or self._overflow:
-            self._due_g = -1
-            return None
-        level = self.config.levels[0] if self._search == _HALF else self.config.levels[1]
-        if advanced:
-            if self._trigger != self._trigger:  # NaN: not triggered
-                if self._k_trail > level and self._k_x >= self._x_at(self._branch_g) + self.config.open_skip:
-                    self._trigger = self._k_x
-                    # the detector's hold needs estimates up to the crossing + hold, i.e. data to + hold + interval/2
-                    self._next_confirm = self._k_x + CONTACT_HOLD + self._half_int + _CONFIRM_STEP
-                    self._attempts = 0
-                return None
-            if self._due_g < 0 and self._env >= self._next_confirm:
-                self._next_confirm = self._env + _CONFIRM_STEP
-                self._due_g = g + self._lag
-        if self._due_g < 0 or g < self._due_g:
-            return None
-        self._due_g = -1
-        self._attempts += 1
-        found = self._confirm(g)
-        if found is None:
-            if self._attempts >= _CONFIRM_ATTEMPTS or self._k_trail <= level:
-                self._trigger = math.nan  # re-arm on the next rise through the level
-            return None
-        return found
-
-    def _forces(self, a: int, b: int) -> tuple[np.ndarray, str]:
-        """F^ at the good samples ``a..b-1`` for the detectors, and "" or why it is eq 19's quasi-static one.
-
-        With the calibration's stage dynamics it is :func:`estimate_force_with_uncertainty` with the
-        samples' times, the offline analysis's force (inertia, damping and the current's delay),
-        computed on the ring's samples from a half-window and the delay's reach before ``a`` to a
-        half-window after ``b`` (the caller waited ``_lag`` samples for them), so that each sample's
-        derivative filter reads the samples the offline filter reads."""
-        idx = np.arange(a, b) & self._mask
-        if self.config.calibration.dynamics is None:
-            return self._rf[idx], ""
-        lo = max(a - self._margin, self._g - self.config.buffer_size, 0)
-        hi = min(b + self._lag, self._g)
-        j = np.arange(lo, hi) & self._mask
-        try:
-            fe = estimate_force_with_uncertainty(self.config.calibration, self._ri[j], self._rx[j], self._rt[j])
-        except InputError as exc:  # a time gap or a fault's dropped samples in the window: no uniform clock
-            return self._rf[idx], f"the quasi-static force (eq 19 without the stage dynamics: {exc})"
-        return np.array(fe.force[a - lo:b - lo]), ""
-
-    def _confirm(self, g: int) -> list[MonitorEvent] | None:
-        a, b = self._branch_g, g - self._lag + 1
-        if b - a < 3:
-            return None
-        idx = np.arange(a, b) & self._mask
-        xs = self._rx[idx]
-        # the window starts where the branch first passed its start + open_skip, or CONFIRM_REACH
-        # before the trigger: an earlier rise through the level that held would have triggered and
-        # been confirmed already, so the detector's first held rise is the same on the shorter window
-        reach_from = self._trigger
-        if self._half is not None:
-            # the full contact: the detector names it only after a held rise through the half-contact
-            # level, so the window holds the half contact's rise too (offline, the whole branch does)
-            reach_from = min(reach_from, self._half.x)
-        lo = max(float(xs[0]) + self.config.open_skip, reach_from - CONFIRM_REACH)
-        start = int(np.argmax(xs >= lo)) if lo > xs[0] else 0
-        if b - (a + start) < 3:
-            return None
-        idx = idx[start:]
-        ff, why_static = self._forces(a + start, b)
-        tt, xx = self._rt[idx], self._rx[idx]
-        res = detect_contact_onsets(tt, ff, xx, method=self.config.method, interval=self._interval,
-                                    path=np.ones(idx.size, dtype=np.int64), levels=self.config.levels)
-        out: list[MonitorEvent] = []
-        for pose, kind in ((Pose.HALF_CONTACT, EventKind.HALF_CONTACT), (Pose.FULL_CONTACT, EventKind.FULL_CONTACT)):
-            o = res.onset(pose, Path.CLAMPING)
-            if o is None or (pose == Pose.HALF_CONTACT and self._half is not None) or \
-                    (pose == Pose.FULL_CONTACT and self._full is not None):
-                continue
-            if pose == Pose.FULL_CONTACT and self._half is None:  # a full contact is only named after the half contact
-                continue
-            window = idx
-            how = f"located by the {o.method} detector"
-            pending = False
-            if pose == Pose.HALF_CONTACT and self.config.refine:
-                refined, why = self._refined(o, a, b)
-                if refined is not None:
-                    o, window = refined
-                    how = "located by the breakpoint detector on the branch (refine)"
-                else:
-                    pending = True
-                    how += f"; the breakpoint refinement is pending ({why})"
-            if why_static:
-                how += f"; read on {why_static}"
-            j = int(window[o.index])
-            sample = int(self._rk[j])
-            onset = ContactOnset(pose=o.pose, path=o.path, x=o.x, t=o.t, uncertainty=o.uncertainty, index=sample,
-                                 method=o.method)
-            if pose == Pose.HALF_CONTACT:
-                self._half = onset
-                self._in_contact = True
-                self._search = _FULL
-                self._hold_ref = math.nan
-                self._cache.clear()
-                if pending:
-                    self._ref_due = -1  # armed: the first attempt once the branch passed the onset by an interval
-                    self._ref_next = onset.x + self._interval + _REFINE_STEP
-                    self._ref_branch = self._branch_g
-            else:
-                self._full = onset
-                self._search = _DONE
-            out.append(MonitorEvent(kind, sample, o.t, o.x, uncertainty=o.uncertainty,
-                                    value=float(self._k - 1),
-                                    detail=f"{pose.name.lower()} onset at X = {o.x:.6g} m, confirmed at sample "
-                                           f"{self._k - 1}, {how}"))
-        if out:
-            self._trigger = math.nan
-        return out or None
-
-    def _refined(self, onset: ContactOnset, a: int, b: int) -> tuple[tuple[ContactOnset, np.ndarray] | None, str]:
-        """The breakpoint detector's half-contact onset on the branch's good samples ``a..b`` and the
-        window's ring indices, when it lies at or before the threshold's ``onset`` (module notes,
-        "Onsets"); else None and why."""
-        idx = np.arange(a, b) & self._mask
-        xs = self._rx[idx]
-        start = int(np.argmax(xs >= float(xs[0]) + self.config.open_skip)) if self.config.open_skip > 0.0 else 0
-        idx = idx[start:]
-        reach = float(np.max(self._rx[idx])) - onset.x if idx.size else 0.0
-        if idx.size < 3:
-            return None, "the branch holds fewer than 3 samples"
-        ff, _ = self._forces(a + start, b)
-        try:
-            res = detect_contact_onsets(self._rt[idx], ff, self._rx[idx], method="breakpoint",
-                                        interval=self._interval, path=np.ones(idx.size, dtype=np.int64))
-        except (InputError, SolverError) as exc:  # a window the breakpoint fit cannot use: keep the threshold's
-            return None, f"the breakpoint fit failed on the branch: {exc}"
-        o = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
-        if o is None:
-            return None, (f"the breakpoint detector found no contact on the branch, which reaches {reach:.3g} m past "
-                          f"the threshold's onset (its fit wants {self._interval:.3g} m of contact past the kink)")
-        if o.x > onset.x:
-            return None, (f"the breakpoint detector's onset {o.x:.6g} m lies after the threshold's (the first touch "
-                          "cannot come after the level's)")
-        return (o, idx), ""
-
-    def _refine_later(self, t: float, g: int, advanced: bool) -> list[MonitorEvent] | None:
-        """A pending refinement of the half-contact onset (module notes, "Onsets"): an attempt each
-        :data:`_REFINE_STEP` of the envelope from an interval past the threshold's onset, on the branch's
-        samples seen so far; given up, with an event saying why, when the branch ends or has gone
-        :data:`CONFIRM_REACH` past the onset."""
-        half = self._half
-        why = ""
-        if self._branch_g == self._ref_branch and self._dir > 0:
-            self._ref_env = self._env
-        if half is None or not self._in_contact:
-            why = "the grasp ended (lift-off) before the branch reached an interval past the onset"
-        elif self._branch_g != self._ref_branch or self._dir <= 0:
-            why = (f"the clamping branch ended {self._ref_env - half.x:.3g} m past the threshold's onset, short of "
-                   f"the {self._interval:.3g} m of contact the breakpoint fit needs past the kink")
-        elif self._overflow:
-            why = f"the branch outgrew the {self.config.buffer_size}-sample ring buffer"
-        if not why:
-            if advanced and self._ref_due < 0 and self._env >= self._ref_next:
-                self._ref_next = self._env + _REFINE_STEP
-                self._ref_due = g + self._lag
-            if self._ref_due < 0 or g < self._ref_due:
-                return None
-            self._ref_due = -1
-            found, why = self._refined(half, self._branch_g, g - self._lag + 1)
-            if found is not None:
-                o, window = found
-                sample = int(self._rk[int(window[o.index])])
-                self._half = ContactOnset(pose=o.pose, path=o.path, x=o.x, t=o.t, uncertainty=o.uncertainty,
-                                          index=sample, method=o.method)
-                self._cache.clear()
-                self._ref_due = _REFINE_IDLE
-                return [MonitorEvent(EventKind.ONSET_REFINED, sample, o.t, o.x, uncertainty=o.uncertainty,
-                                     value=float(self._k - 1),
-                                     detail=f"half_contact onset located again by the breakpoint detector at X = "
-                                            f"{o.x:.6g} m (the threshold's: {half.x:.6g} m) on the branch up to sample "
-                                            f"{self._k - 1}")]
-            if self._env < half.x + CONFIRM_REACH:
-                return None
-            why += f"; given up {CONFIRM_REACH:.3g} m past the onset"
-        self._ref_due = _REFINE_IDLE
-        return [MonitorEvent(EventKind.REFINE_SKIPPED, half.index if half else self._k - 1,
-                             half.t if half else t, half.x if half else self._x_good,
-                             uncertainty=half.uncertainty if half else 0.0, value=float(self._k - 1),
-                             detail=f"the half_contact onset stays the threshold's: {why}")]
 
     def _watch_contact(self, t: float, current: float, position: float, f: float, g: int,
                        force_target: float | None) -> list[MonitorEvent] | None:
