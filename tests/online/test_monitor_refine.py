@@ -152,3 +152,32 @@ def test_a_time_gap_in_the_window_reads_the_quasi_static_force_and_says_so(grasp
     (gapped,) = _kinds(events, EventKind.HALF_CONTACT)
     assert "quasi-static force" in gapped.detail and "uniformly sampled" in gapped.detail
     assert "quasi-static" not in half.detail
+
+
+def test_an_onset_no_kink_confirms_is_widened_over_the_window_searched(gripper):
+    """The twin's 85 mm disk on a 2 N grasp (rig 1, seed 2): the first finger's kink is weak and the level's
+    crossing came with the second finger's touch, ~1 mm after the first; the breakpoint detector found no
+    kink and the report read the diameter 2.4 mm small at 16 sigma (user walkthrough: 82.90 +- 0.15 mm).
+    Once an attempt that reads an interval of contact past the crossing finds no kink, the touch may lie
+    anywhere in the CONFIRM_REACH searched before it: the onset's 1-sigma becomes half that window (the
+    crossing kept), and the report's diameter is solved again with it."""
+    from sensgrip.backends.twin import TwinBackend
+    from sensgrip.design import load_design
+    from sensgrip.estimation.calibration_file import calibrate_log
+    from sensgrip.experiments import Calibration
+    from sensgrip.online.confirmation import CONFIRM_REACH
+    from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
+    from sensgrip.twin.simulate import TwinConfig
+    from sensgrip.twin.stepper import StepTwin
+
+    cal = calibrate_log(run(Calibration(), TwinBackend(), seed=1))
+    twin = StepTwin(TwinConfig(load_design("nylon")), 85.0 * MM, seed=2, initial_current=-0.5)
+    monitor = Monitor(grasp_monitor_config(cal, gripper))
+    report = run_grasp(twin, monitor, GraspSettings(force=2.0))
+    (skipped,) = _kinds(monitor.events, EventKind.REFINE_SKIPPED)
+    assert "widened" in skipped.detail and skipped.uncertainty == pytest.approx(0.5 * CONFIRM_REACH)
+    eff = twin.log().ground_truth_metadata()["disk"]["effective_diameter_m"]
+    assert report.diameter_sigma > 0.5e-3  # the diameter carries it (~0.95 mm at 85 mm)
+    # within 3 sigma (2.5 here), where it was 16: the crossing lagged the touch by a little more than the
+    # window, so 2 sigma does not hold on every rig (86 mm, seed 2: 3.2; python benchmarks/grasp_small_disks.py)
+    assert abs(report.diameter - eff) <= 3.0 * report.diameter_sigma

@@ -124,10 +124,13 @@ class OnsetConfirmation:
     stiffness centre [m] that triggered the present search (NaN: not triggered); ``attempts``,
     confirmation attempts since; ``confirm_at``, their schedule; ``refining``, whether a
     refinement of the half-contact onset is pending, ``refine_at`` its schedule, ``ref_branch``
-    the branch (its first good sample) it belongs to and ``ref_env`` that branch's envelope [m].
+    the branch (its first good sample) it belongs to and ``ref_env`` that branch's envelope [m];
+    ``ref_unfound``, whether an attempt that could read an interval of contact past the onset found
+    no kink (the onset is then widened if the refinement is given up).
     """
 
-    __slots__ = ("trigger", "attempts", "confirm_at", "refining", "refine_at", "ref_branch", "ref_env")
+    __slots__ = ("trigger", "attempts", "confirm_at", "refining", "refine_at", "ref_branch", "ref_env",
+                 "ref_unfound")
 
     def __init__(self) -> None:
         self.confirm_at = EnvelopeSchedule(CONFIRM_STEP)
@@ -135,6 +138,7 @@ class OnsetConfirmation:
         self.refining = False
         self.ref_branch = -1
         self.ref_env = -math.inf
+        self.ref_unfound = False
         self.new_branch()
 
     def new_branch(self) -> None:
@@ -147,14 +151,16 @@ class OnsetConfirmation:
     def state(self) -> tuple[float | int | bool, ...]:
         """Every field as a tuple of plain numbers (for :meth:`Monitor.snapshot`)."""
         return (self.trigger, self.attempts, self.confirm_at.level, self.confirm_at.due, self.refining,
-                self.refine_at.level, self.refine_at.due, self.ref_branch, self.ref_env)
+                self.refine_at.level, self.refine_at.due, self.ref_branch, self.ref_env, self.ref_unfound)
 
     @classmethod
     def from_state(cls, state: tuple[float | int | bool, ...]) -> OnsetConfirmation:
         """The search in the state of :meth:`state`."""
         c = cls()
+        # a state of nine fields is a snapshot from before ref_unfound: no attempt had found "no kink"
         (c.trigger, c.attempts, c.confirm_at.level, c.confirm_at.due, c.refining,
-         c.refine_at.level, c.refine_at.due, c.ref_branch, c.ref_env) = state
+         c.refine_at.level, c.refine_at.due, c.ref_branch, c.ref_env, c.ref_unfound) = (
+            (*state, False) if len(state) == 9 else state)
         return c
 
     def search(self, m: Monitor, t: float, g: int, advanced: bool) -> list[MonitorEvent] | None:
@@ -267,6 +273,7 @@ class OnsetConfirmation:
                     self.refine_at.level = onset.x + m._interval + REFINE_STEP
                     self.refine_at.due = -1
                     self.ref_branch = m._branch_g
+                    self.ref_unfound = False
             else:
                 m._full = onset
                 m._search = _DONE
@@ -327,6 +334,8 @@ class OnsetConfirmation:
             if not self.refine_at.take(g):
                 return None
             found, why = self._refined(m, half, m._branch_g, g - m._lag + 1)
+            if found is None and why.startswith("the breakpoint detector found no contact"):
+                self.ref_unfound = True
             if found is not None:
                 o, window = found
                 sample = int(m._rk[int(window[o.index])])
@@ -342,6 +351,19 @@ class OnsetConfirmation:
             if m._env < half.x + CONFIRM_REACH:
                 return None
             why += f"; given up {CONFIRM_REACH:.3g} m past the onset"
+        if half is not None and self.ref_unfound:
+            # the level's crossing can lag a weak first touch by most of the window the detector
+            # searched (a small disk near the stroke's end: the second finger's touch 0.93 mm after
+            # the first crossed it, 85 mm, and the diameter read 82.90 +- 0.15 mm; user walkthrough):
+            # the touch lies somewhere in that window, and the onset's sigma says so (the crossing is
+            # kept: where the first touch is strong enough, on 88-94 mm, it is the touch itself)
+            half = ContactOnset(pose=half.pose, path=half.path, x=half.x, t=half.t,
+                                uncertainty=max(0.5 * CONFIRM_REACH, half.uncertainty), index=half.index,
+                                method=half.method)
+            m._half = half
+            m._cache.clear()
+            why += (f"; the touch may lie anywhere in the {CONFIRM_REACH:.3g} m searched before the crossing: "
+                    f"its 1-sigma is widened to {half.uncertainty:.3g} m")
         self.refining = False
         return [MonitorEvent(EventKind.REFINE_SKIPPED, half.index if half else m._k - 1,
                              half.t if half else t, half.x if half else m._x_good,

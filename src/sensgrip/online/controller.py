@@ -343,9 +343,11 @@ class GraspController:
     def resume_contact(self, onset: MonitorEvent) -> None:
         """Start in contact: regulate from the monitor's present F^ (a new force target while holding).
 
-        ``onset`` is the half-contact event of the grasp the monitor is in.
+        ``onset`` is the half-contact event of the grasp the monitor is in, or the event that located
+        it again (``ONSET_REFINED``) or widened it (``REFINE_SKIPPED``): the emulator keeps the latest.
         """
-        if not isinstance(onset, MonitorEvent) or onset.kind != EventKind.HALF_CONTACT:
+        if not isinstance(onset, MonitorEvent) or onset.kind not in (
+                EventKind.HALF_CONTACT, EventKind.ONSET_REFINED, EventKind.REFINE_SKIPPED):
             raise InputError(f"GraspController.resume_contact: onset must be a half-contact MonitorEvent, got {onset!r}")
         self.onset = onset
         self.phase, self._f_ref = Phase.REGULATE, self.monitor.force
@@ -521,8 +523,9 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
                 slips.append(e)
         had_onset = ctl.onset is not None
         command = ctl.next_command(sample.t, events)
-        # the onset located again later in the grasp (an ONSET_REFINED event): its diameter replaces the first
-        refined = had_onset and any(e.kind == EventKind.ONSET_REFINED for e in events)
+        # the onset located again later in the grasp (ONSET_REFINED), or widened where it could not be
+        # (REFINE_SKIPPED, no kink found): its diameter replaces the first
+        refined = had_onset and any(e.kind in (EventKind.ONSET_REFINED, EventKind.REFINE_SKIPPED) for e in events)
         if (not had_onset or refined) and ctl.onset is not None:
             try:
                 diameter = monitor.diameter()  # the grasp's onset: solved once, while in contact

@@ -367,9 +367,11 @@ class RobotiqEmulator:
                 LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
-            elif e.kind == EventKind.ONSET_REFINED and self._half is not None:
-                # the same grasp's onset located again by the breakpoint detector: its onset and
-                # diameter replace the threshold's (the controller's report does the same)
+            elif (e.kind == EventKind.ONSET_REFINED or (e.kind == EventKind.REFINE_SKIPPED and self._half is not None
+                                                           and self._half.kind == EventKind.HALF_CONTACT)) \
+                    and self._half is not None:
+                # the same grasp's onset located again by the breakpoint detector, or widened where it
+                # found no kink: its onset and diameter replace the threshold's (as in the controller's report)
                 self._half = e
                 if self._diameter is not None or self.mode == "gripping":
                     self._need = "diameter"
