@@ -74,10 +74,14 @@ def test_stop_and_resume_gives_the_same_table(tmp_path, client, setup):
     assert not stopped.finished and not out.exists() and len(list(parts_dir(out).glob("part-*.parquet"))) == 2
     with pytest.raises(InputError, match="pass --resume to continue"):
         run_study(setup, out, client=client, batch_size=4, progress=False)
-    with pytest.raises(InputError, match="parts belong to a different study"):
-        run_study(setup, out, client=client, batch_size=3, progress=False, resume=True)
-    resumed = run_study(setup, out, client=client, batch_size=4, progress=False, resume=True)
-    assert resumed.finished and resumed.batches_skipped == 2 and resumed.batches_run == 2  # 2 x ceil(7 / 4) = 4
+    other_seed = tolerance_setup("nylon", samples=7, diameters=(94 * MM,), seed=5, position_sigma=0.15 * MM,
+                                 grid=("stiffness-cv", (0.0, 0.1)))
+    with pytest.raises(InputError, match=r"parts belong to a different study: seed 4 \(there\) vs 5 \(now\)"):
+        run_study(other_seed, out, client=client, batch_size=4, progress=False, resume=True)
+    # another batch size continues the same sample stream (draws depend on (seed, index) only): the gaps are cut anew
+    resumed = run_study(setup, out, client=client, batch_size=3, progress=False, resume=True)
+    # parts [0, 4) and [4, 7) of grid 0 were written; grid 1's 7 samples in batches of 3: 3 new batches
+    assert resumed.finished and resumed.batches_skipped == 2 and resumed.batches_run == 3
     fresh = tmp_path / "fresh.parquet"
     run_study(setup, fresh, scheduler=None, batch_size=7, progress=False)
     _equal_tables(read_columns(out), read_columns(fresh))
@@ -100,17 +104,18 @@ def test_cli_bad_scheduler_exits_2_with_one_line(tmp_path, capsys):
 
 def test_cli_exits_non_zero_when_every_sample_fails(tmp_path, capsys):
     """sigma 3 mm on a 96.4 mm disk (the nominal grasps up to 96.5 mm): every perturbed gripper overlaps the disk
-    when open. Exit 2 with one error line naming the failure, the failure reasons printed, no 'nan' statistics;
-    the table (each sample's reason) is kept."""
+    when open. The disk fails alone (the free stiffness is kept), but a study whose every disk failed has no
+    sensing result: exit 2 with one error line, the failure reasons printed; the table (each reason) is kept."""
     out = tmp_path / "t.parquet"
     code = main(["tolerance", "--samples", "4", "--scheduler", "serial", "--sigma-mm", "3", "--diameters-mm", "96.4",
                  "--out", str(out), "--quiet"])
     captured = capsys.readouterr()
     assert code == 2
-    assert "error: every sample failed at sigma 3 mm, cv 0.1" in captured.err and "no statistics" in captured.err
-    assert "4 samples, 4 failed" in captured.out and "ObjectSizeError" in captured.out
-    assert "nan" not in captured.out.lower() and "median" not in captured.out
-    assert set(read_columns(out)["status"]) != {"ok"}
+    assert "error: every sample failed (or failed on every disk) at sigma 3 mm, cv 0.1" in captured.err
+    assert "no statistics" in captured.err
+    assert "d96p4: 4 failed on this disk alone, ObjectSizeError" in captured.out
+    assert "nan" not in captured.out.lower() and "transition_i_d96p4_m" in captured.out  # named, with no statistics
+    assert set(read_columns(out)["status_d96p4"]) == {"failed"}
 
 
 def test_cli_writes_table_csv_and_plot(tmp_path, capsys):
@@ -125,7 +130,7 @@ def test_cli_writes_table_csv_and_plot(tmp_path, capsys):
     assert "4 samples (0 failed)" in text and "transition_i_d94_m" in text
     # 4 samples cannot fit the regression on every perturbation: the header's promised variance shares are
     # missing, and the summary says why instead of leaving them out without a word
-    assert "no variance shares where n < " in text and "run more --samples" in text
+    assert "variance shares withheld where n < " in text and "run more --samples" in text
 
 
 def test_dask_map_keeps_the_order(client):

@@ -38,6 +38,12 @@ def _diameters(text: str) -> tuple[float, ...]:
     return values
 
 
+def parts_dir_exists(out: Path) -> bool:
+    from sensgrip.studies.engine import parts_dir
+
+    return parts_dir(out).exists()
+
+
 def _check_graspable(setup: Any) -> None:
     """Refuse disks the nominal design cannot grasp: every sample would fail on them (exit 0 before)."""
     from sensgrip.errors import ObjectSizeError
@@ -69,7 +75,8 @@ def _check_graspable(setup: Any) -> None:
               help="Parameter sweep: run the study at each value of sigma-mm or stiffness-cv (same samples).")
 @click.option("--scheduler", default="local", show_default=True,
               help="'local' (a LocalCluster on this machine), 'serial' (in process), or a scheduler address.")
-@click.option("--workers", type=int, default=None, help="LocalCluster worker processes (default: every core).")
+@click.option("--workers", type=int, default=None,
+              help="LocalCluster worker processes (default: the CPUs this process may run on); --scheduler local only.")
 @click.option("--batch-size", type=int, default=None, help="Samples per Dask task (default 20).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Root seed: the same seed, the same table.")
 @click.option("--out", type=OUTPUT_PATH, default=Path("study.parquet"),
@@ -92,7 +99,7 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     if scheduler != "serial":
         require_dask()
     from sensgrip.studies.engine import run_study
-    from sensgrip.studies.study import mean_over_disks, parse_grid, summarize_study, tolerance_setup
+    from sensgrip.studies.study import parse_grid, summarize_study, tolerance_setup
 
     csv_out = out.with_suffix(".csv") if write_csv and str(out).strip() else None
     check_outputs({"--out": (out, None), "--csv": (csv_out, None), "--plot": (plot, {".png"})})
@@ -104,6 +111,16 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
         raise InputError(f"--batch-size must be at least 1, got {batch_size}")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
+    if workers is not None and scheduler != "local":
+        # refused, not ignored (F17): serial runs in this process, a scheduler has the workers started for it
+        raise InputError(f"--workers {workers} applies to --scheduler local only; with --scheduler {scheduler} it would "
+                         "be ignored: drop it")
+    if grid:
+        grid_name = grid.partition("=")[0].strip()
+        for name, value in (("sigma-mm", sigma_mm), ("stiffness-cv", stiffness_cv)):
+            if grid_name == name and value is not None:
+                raise InputError(f"--{name} {value:g} and --grid {grid} both set the {name}; the grid's values would "
+                                 f"win: give one of them")
     for name, value, rule in (("--sigma-mm", sigma_mm, "tolerances.position_sigma_mm"),
                               ("--stiffness-cv", stiffness_cv, "tolerances.stiffness_cv")):
         if value is not None and not (np.isfinite(value) and value >= 0):
@@ -117,8 +134,23 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                      unit="samples (--samples x --grid points)", quiet=True)
     _check_graspable(setup)
     csv = out.with_suffix(".csv") if write_csv else None
+    if scheduler == "local" and workers is None:
+        from sensgrip.studies.engine import usable_cpus
+
+        workers, how = usable_cpus()
+        if not quiet:
+            click.echo(f"LocalCluster: {workers} worker processes (the CPUs this process may run on: {how})", err=True)
+    finished_before = resume and out.exists() and not parts_dir_exists(out)
     run = run_study(setup, out, scheduler=None if scheduler == "serial" else scheduler, workers=workers,
                     batch_size=DEFAULT_BATCH_SIZE if batch_size is None else batch_size, resume=resume, csv=csv, progress=not quiet)
+    if not run.finished:
+        # a run that did not write its table never prints success (F6)
+        from sensgrip.studies.engine import parts_dir
+
+        raise SolverError(f"the study did not finish: batches are missing from {parts_dir(out)} (removed by another "
+                          f"process?) and {out} was not written; --resume continues it")
+    if finished_before:
+        click.echo(f"{out} is this study, finished: nothing to resume", err=True)
     click.echo(f"{setup.design.name}: {run.rows} samples ({run.failed} failed) -> {out}"
                + (f", {csv}" if csv else "")
                + f"; {run.evaluated} evaluated in {run.elapsed:.1f} s ({run.samples_per_second:.1f}/s)"
@@ -133,11 +165,13 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                    "|SRC| for an output that exists on part of the samples)")
         for line in summary.lines():
             click.echo("  " + line)
-        if summary.n_samples and summary.n_failed == summary.n_samples:
+        evaluated = summary.n_samples - summary.n_failed
+        every_disk = bool(summary.disks) and all(sum(f.values()) == evaluated for _, f, _ in summary.disks.values())
+        if summary.n_samples and (evaluated == 0 or every_disk):
             all_failed.append(f"sigma {spec.position_sigma / MM:g} mm, cv {spec.stiffness_cv:g}")
     if all_failed:
         # a study without one evaluated sample has no result: a non-zero exit, not statistics of nothing
-        raise SolverError(f"every sample failed at {'; '.join(all_failed)} (reasons above; each sample's in the "
+        raise SolverError(f"every sample failed (or failed on every disk) at {'; '.join(all_failed)} (reasons above; each sample's in the "
                           f"'reason' column of {out}): no statistics; loosen the tolerances (--sigma-mm, "
                           "--stiffness-cv) or choose disks the perturbed grippers grasp (--diameters-mm)")
     if plot is not None:
@@ -159,9 +193,10 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
         from sensgrip.studies.evaluate import disk_label
 
         lab = disk_label(d_mid)
+        censored = int(np.count_nonzero(np.isfinite(cols[f"transition_i_censored_{lab}_m"])))
         hist = [("free stiffness", series(cols["k_free_n_per_m"]), "k_free_n_per_m"),
-                ("transition region I, mean of disks",
-                 series(mean_over_disks(cols, "transition_i_", "_m", setup.diameters)), "_m"),
+                (f"transition region I, {d_mid / MM:g} mm" + (f" ({censored} censored not shown)" if censored else ""),
+                 series(cols[f"transition_i_{lab}_m"]), "_m"),
                 (f"diameter error, {d_mid / MM:g} mm disk", series(cols[f"diameter_error_{lab}_m"]), "_m"),
                 (f"half-contact stiffness, {d_mid / MM:g} mm", series(cols[f"k_half_{lab}_n_per_m"]), "_n_per_m")]
         last = summaries[-1]
@@ -170,7 +205,7 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
                                   ("transition I (signed)", f"transition_i_{lab}_m"),
                                   ("diameter error", f"diameter_error_{lab}_m"),
                                   ("half-contact stiffness", f"k_half_{lab}_n_per_m"))
-                if last.output(col).sensitivity is not None]
+                if last.output(col).sensitivity is not None and last.output(col).sensitivity.reliable]
         fig = plot_study(hist, torn).figure
         commit_outputs({plot: figure_png(fig, dpi=FIGURE_DPI)})
         plt.close(fig)

@@ -106,8 +106,11 @@ def plot_tornado(sensitivity: Sensitivity, ax: Any = None, top: int = 10, title:
         bars = ax.barh(np.arange(len(groups)), [100.0 * s for s in shares], color="tab:blue")
         ax.set_xlabel("share of variance [%] (SRC$^2$)")
     # two lines: a long output name and its fit statistics did not fit one column's width
-    ax.set_title(f"{title or sensitivity.output}\n(R$^2$ = {sensitivity.r2:.2f}, n = {sensitivity.n})",
-                 fontsize="small")
+    ax.set_title(f"{title or sensitivity.output}\n(R$^2$ = {sensitivity.r2:.2f}, adjusted {sensitivity.adjusted_r2:.2f}, "
+                 f"n = {sensitivity.n})", fontsize="small")
+    if not sensitivity.selected and sensitivity.shares_disagree:
+        ax.text(0.98, 0.02, f"shares sum to {sensitivity.share_sum:.0%}, not R$^2$: rough", transform=ax.transAxes,
+                ha="right", va="bottom", fontsize="x-small", color="tab:red")
     return TornadoHandle(ax, bars, groups, shares)
 
 
@@ -130,7 +133,7 @@ def plot_study(histograms: Sequence[tuple[str, Mapping[str, np.ndarray], str]],
         note = axes[1, 0]
         note.set_visible(True)
         note.axis("off")
-        note.text(0.0, 0.5, "no variance shares: too few samples for the regression on the perturbations\n"
+        note.text(0.0, 0.5, "no variance shares: too few samples (10 per varying input) or no scatter\n"
                   "(see the summary; run more --samples)", fontsize="small", va="center", transform=note.transAxes)
     fig.tight_layout()
     return StudyFigure(fig, hs, ts)

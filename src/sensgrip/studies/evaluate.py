@@ -12,20 +12,28 @@ For a gripper (right and left finger designs) and centred rigid disks of the stu
     first finger's full contact, :mod:`sensgrip.mechanics.sweep`), or when it is not reached
     within the stroke;
   - ``transition_i_D_m``: the width of transition region I (thesis Table 5), the slider travel
-    between the first and the second finger's proximal touch [m];
-  - ``k_half_D_n_per_m``: the half-contact drive stiffness [N/m]: the drive stiffness of the
-    sweep's half-contact rows (both proximal phalanges on the disk, no distal), linearly
-    interpolated at the middle of the half-contact stretch (second proximal touch to first
-    distal touch, or to the last row); empty (null) when no sweep row is in half contact (the
-    first finger reaches full contact before the second one touches, or the stretch is shorter
-    than the grid spacing);
+    between the first and the second finger's proximal touch [m]; empty when censored;
+  - ``transition_i_censored_D_m``: for a *censored* disk (one finger touched, the other not within
+    the slider travel left: the stroke's end or the first finger's lock) the travel left after
+    the first touch [m], a lower bound of transition I; empty otherwise;
+  - ``k_half_D_n_per_m``: the half-contact drive stiffness [N/m] at the middle of the
+    half-contact stretch (second proximal touch to first distal touch, or to the last
+    half-contact row), evaluated there by a sweep that ends at that point (not interpolated
+    between the rows of the slider grid, which made it depend on the grid, F7 of the field
+    test); empty (null) when the stretch has no half-contact row (the first finger reaches full
+    contact before the second one touches);
   - ``diameter_error_D_m``: what a model-based estimate on the NOMINAL design makes of this
     gripper: the nominal model's onset-vs-diameter curve (:class:`NominalOnsetCurve`) inverted
-    at this gripper's first proximal touch, minus the true diameter [m].
+    at this gripper's first proximal touch, minus the true diameter [m] (exists for a censored
+    disk too: the first touch does);
+  - ``status_D`` (``ok``, ``censored``, ``failed``) and ``reason_D`` (why a value of the disk is
+    missing or bounded; "" when none is).
 
-A failing sample (a perturbed linkage that cannot close, a disk the perturbed gripper overlaps,
-a solver that does not converge: any :class:`~sensgrip.errors.SensgripError`) is not an error of
-the study: :func:`evaluate_sample` records its reason and leaves the outputs empty.
+A disk fails alone (no touch, an overlap of the open gripper with the disk, a solver that does
+not converge): its outputs are empty, the sample's free stiffness and other disks are kept.  A
+failing *gripper* (a perturbed linkage that cannot close, a free stiffness that does not solve:
+any :class:`~sensgrip.errors.SensgripError`) is not an error of the study either:
+:func:`evaluate_sample` records its reason (``status`` ``failed``) and leaves every output empty.
 
 Reproducibility.  Sample ``i`` draws from ``np.random.default_rng(SeedSequence(seed,
 spawn_key=(i,)))``: the i-th child of ``SeedSequence(seed).spawn(n)``, for every n.  A sample's
@@ -47,13 +55,14 @@ from sensgrip.studies.tolerances import FINGER_LABELS, ToleranceSpec, draw_pertu
 from sensgrip.units import MM
 from sensgrip.validation import readonly, require_integer
 
-__all__ = ["NOMINAL_TABLE_POINTS", "SLIDER_GRID_POINTS", "STATUS_FAILED", "STATUS_OK", "NominalOnsetCurve",
-           "StudySetup", "disk_label", "evaluate_batch", "evaluate_gripper", "evaluate_sample",
+__all__ = ["DISK_CENSORED", "DISK_FAILED", "DISK_OK", "DISK_STATUSES", "NOMINAL_TABLE_POINTS", "SLIDER_GRID_POINTS",
+           "STATUS_FAILED", "STATUS_OK", "NominalOnsetCurve", "StudySetup", "disk_label", "disk_status_columns",
+           "evaluate_batch", "evaluate_disk", "evaluate_gripper", "evaluate_sample",
            "nominal_onset_curve", "output_columns", "perturbation_columns", "sample_rng"]
 
 #: slider positions of each disk sweep, 0 to the stroke: 0.5 mm apart on the 10 mm nylon stroke.
-#: Onsets are exact (located by Newton between grid points, mechanics.events); the grid sets only
-#: the rows the half-contact stiffness is interpolated on (>= 4 half-contact rows on 90-94 mm).
+#: Onsets are exact (located by Newton between grid points, mechanics.events) and the half-contact
+#: stiffness is solved at its own point (evaluate_disk): no output depends on this grid (tested).
 SLIDER_GRID_POINTS = 21
 #: diameters of the nominal onset table across the graspable range (as in estimation.size: a
 #: monotone cubic through 33 exact onsets is within ~1 um of the exact inverse)
@@ -64,6 +73,13 @@ _RANGE_INSET = 1e-6
 #: status of a sample whose outputs were all evaluated / of one that failed (reason recorded)
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
+#: status of one disk of an evaluated sample (column ``status_D``): every output exists; censored (one finger
+#: touched, the other not within the slider travel left: transition I is a lower bound, in
+#: ``transition_i_censored_D_m``); failed (no touch at all, or the sweep failed: the disk's outputs are empty)
+DISK_OK = "ok"
+DISK_CENSORED = "censored"
+DISK_FAILED = "failed"
+DISK_STATUSES = (DISK_OK, DISK_CENSORED, DISK_FAILED)
 
 
 def disk_label(diameter: float) -> str:
@@ -152,52 +168,125 @@ def _slider_grid(design: GripperDesign) -> np.ndarray:
 # -- one gripper --------------------------------------------------------------------------------
 
 def output_columns(diameters: tuple[float, ...]) -> list[str]:
-    """Names of the output columns, in table order (module notes)."""
+    """Names of the numeric output columns, in table order (module notes)."""
     cols = ["k_free_n_per_m"]
     for d in diameters:
         lab = disk_label(d)
         cols += [f"x_prox_r_{lab}_m", f"x_prox_l_{lab}_m", f"x_dist_r_{lab}_m", f"x_dist_l_{lab}_m",
-                 f"transition_i_{lab}_m", f"k_half_{lab}_n_per_m", f"diameter_error_{lab}_m"]
+                 f"transition_i_{lab}_m", f"transition_i_censored_{lab}_m", f"k_half_{lab}_n_per_m",
+                 f"diameter_error_{lab}_m"]
     return cols
 
 
-def evaluate_gripper(right: GripperDesign, left: GripperDesign, diameters: tuple[float, ...],
-                     nominal: NominalOnsetCurve) -> dict[str, float]:
-    """The outputs of one gripper (module notes); NaN marks a value that does not exist (a distal
-    touch that does not happen, no half-contact row).
+def disk_status_columns(diameters: tuple[float, ...]) -> list[str]:
+    """Names of the per-disk text columns: ``status_D`` (:data:`DISK_STATUSES`) and ``reason_D``."""
+    return [c for d in diameters for c in (f"status_{disk_label(d)}", f"reason_{disk_label(d)}")]
+
+
+def _empty_disk(lab: str) -> dict[str, float]:
+    return {c: np.nan for c in (f"x_prox_r_{lab}_m", f"x_prox_l_{lab}_m", f"x_dist_r_{lab}_m", f"x_dist_l_{lab}_m",
+                                f"transition_i_{lab}_m", f"transition_i_censored_{lab}_m", f"k_half_{lab}_n_per_m",
+                                f"diameter_error_{lab}_m")}
+
+
+def evaluate_disk(model: GripperModel, diameter: float, nominal: NominalOnsetCurve,
+                  n_grid: int = SLIDER_GRID_POINTS) -> tuple[dict[str, object], str, str]:
+    """The outputs of one gripper on one disk, its status and the reason of what is missing.
+
+    Returns
+    -------
+    values : dict
+        The disk's output columns (module notes); NaN where a value does not exist.
+    status : str
+        :data:`DISK_OK`, :data:`DISK_CENSORED` (one finger touched, the other not within the
+        slider travel left: the transition is only known to exceed that travel) or
+        :data:`DISK_FAILED` (no finger touched, or the sweep failed: every value NaN).
+    reason : str
+        Why a value is missing or bounded ("" when none is).
 
     Raises
     ------
     SensgripError
-        The gripper cannot be evaluated (the message says why).
+        The disk cannot be evaluated (the caller records it as the disk's failure).
     """
-    model = GripperModel(right, left=left)
-    out: dict[str, float] = {"k_free_n_per_m": float(model.sweep(np.array([0.0])).stiffness[0])}
-    grid = _slider_grid(right)
-    for d in diameters:
-        lab = disk_label(d)
-        res = model.sweep(grid, Disk(d))
-        prox = {f: first_proximal_touch(res.events, f) for f in FINGER_LABELS}
-        for f in FINGER_LABELS:
-            if prox[f] is None:
-                raise ObjectSizeError(f"the {d / MM:.4g} mm disk is not touched by the {f} finger's proximal "
-                                      "phalanx within the stroke")
-        dist = {f: [e.x for e in res.events if e.kind is EventKind.TOUCH and e.contact == PhalanxRole.DISTAL
-                    and e.finger == f] for f in FINGER_LABELS}
-        x_first, x_second = sorted(prox.values())
+    design = model.design
+    lab = disk_label(diameter)
+    out: dict[str, object] = _empty_disk(lab)
+    disk = Disk(diameter)
+    res = model.sweep(np.linspace(0.0, design.slider.stroke, n_grid), disk)
+    prox = {f: first_proximal_touch(res.events, f) for f in FINGER_LABELS}
+    touched = {f: x for f, x in prox.items() if x is not None}
+    if not touched:
+        raise ObjectSizeError(f"the {diameter / MM:.4g} mm disk is touched by neither finger's proximal phalanx "
+                              "within the stroke")
+    dist = {f: [e.x for e in res.events if e.kind is EventKind.TOUCH and e.contact == PhalanxRole.DISTAL
+                and e.finger == f] for f in FINGER_LABELS}
+    out[f"x_prox_r_{lab}_m"] = np.nan if prox["r"] is None else prox["r"]
+    out[f"x_prox_l_{lab}_m"] = np.nan if prox["l"] is None else prox["l"]
+    out[f"x_dist_r_{lab}_m"] = min(dist["r"]) if dist["r"] else np.nan
+    out[f"x_dist_l_{lab}_m"] = min(dist["l"]) if dist["l"] else np.nan
+    x_first = min(touched.values())
+    status, reasons = DISK_OK, []
+    moving = res.x[~res.force_controlled]
+    if len(touched) == 1:
+        # censored: the second finger does not touch within the travel the slider has left (the stroke's end, or
+        # the lock of the first finger's full contact); its transition region I exceeds that travel
+        x_reach = float(moving[-1]) if moving.size else x_first
+        late = next(f for f in FINGER_LABELS if prox[f] is None)
+        out[f"transition_i_censored_{lab}_m"] = x_reach - x_first
+        status = DISK_CENSORED
+        reasons.append(f"censored: the {late} finger does not touch the {diameter / MM:.4g} mm disk by X = "
+                       f"{x_reach / MM:.4g} mm ({'lock' if res.force_controlled.any() else 'stroke end'}); "
+                       f"transition I > {(x_reach - x_first) / MM:.4g} mm")
+    else:
+        x_second = max(touched.values())
+        out[f"transition_i_{lab}_m"] = x_second - x_first
         x_dist = min((min(v) for v in dist.values() if v), default=None)
         half = (res.pose == Pose.HALF_CONTACT) & ~res.force_controlled
-        out[f"x_prox_r_{lab}_m"] = prox["r"]
-        out[f"x_prox_l_{lab}_m"] = prox["l"]
-        out[f"x_dist_r_{lab}_m"] = min(dist["r"]) if dist["r"] else np.nan
-        out[f"x_dist_l_{lab}_m"] = min(dist["l"]) if dist["l"] else np.nan
-        out[f"transition_i_{lab}_m"] = x_second - x_first
         if np.any(half):
             x_end = float(res.x[half][-1]) if x_dist is None else x_dist
-            out[f"k_half_{lab}_n_per_m"] = float(np.interp(0.5 * (x_second + x_end), res.x[half], res.stiffness[half]))
-        else:  # the first finger reaches full contact before the second touches: no half contact
-            out[f"k_half_{lab}_n_per_m"] = np.nan
-        out[f"diameter_error_{lab}_m"] = nominal.diameter(x_first) - d
+            x_mid = 0.5 * (x_second + x_end)
+            # the stiffness at the stretch's midpoint itself, from a sweep that ends there (events are exact whatever
+            # the grid, mechanics.sweep), not interpolated between grid rows: on a stretch shorter than a grid step
+            # np.interp clamped to one row (-3.3 % at 78 mm, F7), elsewhere the chord biased it by +0.2 %
+            mid = model.sweep(np.array([0.0, x_mid]), disk)
+            if mid.pose[-1] == Pose.HALF_CONTACT and not mid.force_controlled[-1]:
+                out[f"k_half_{lab}_n_per_m"] = float(mid.stiffness[-1])
+            else:
+                reasons.append(f"no half contact at the stretch's midpoint X = {x_mid / MM:.4g} mm")
+        else:
+            reasons.append("no half contact: the first finger reaches full contact before the second one touches")
+    try:
+        out[f"diameter_error_{lab}_m"] = nominal.diameter(x_first) - diameter
+    except ObjectSizeError as exc:
+        reasons.append(f"no diameter error: {exc}")
+    return out, status, "; ".join(reasons)
+
+
+def evaluate_gripper(right: GripperDesign, left: GripperDesign, diameters: tuple[float, ...],
+                     nominal: NominalOnsetCurve, n_grid: int = SLIDER_GRID_POINTS) -> dict[str, object]:
+    """The outputs of one gripper (module notes) with each disk's ``status_D`` and ``reason_D``.
+
+    A disk that cannot be evaluated fails alone: its outputs are NaN, its status
+    :data:`DISK_FAILED` and its reason the error; the free stiffness and the other disks keep
+    their values (one disk failing the whole sample censored the worst grippers from every
+    output, F1 of the field test).
+
+    Raises
+    ------
+    SensgripError
+        The gripper itself cannot be evaluated (the free stiffness): the sample fails.
+    """
+    model = GripperModel(right, left=left)
+    out: dict[str, object] = {"k_free_n_per_m": float(model.sweep(np.array([0.0])).stiffness[0])}
+    for d in diameters:
+        lab = disk_label(d)
+        try:
+            values, status, reason = evaluate_disk(model, d, nominal, n_grid)
+        except (SensgripError, np.linalg.LinAlgError, FloatingPointError) as exc:
+            values, status, reason = _empty_disk(lab), DISK_FAILED, f"{type(exc).__name__}: {exc}"
+        out.update(values)
+        out[f"status_{lab}"], out[f"reason_{lab}"] = status, reason
     return out
 
 
@@ -252,7 +341,7 @@ class StudySetup:
     def columns(self) -> list[str]:
         """Every column of the study table, in order."""
         return ["grid_index", "sample", "position_sigma_m", "stiffness_cv", "status", "reason",
-                *perturbation_columns(self.design, self.points), *output_columns(self.diameters)]
+                *disk_status_columns(self.diameters), *perturbation_columns(self.design, self.points), *output_columns(self.diameters)]
 
 
 def perturbation_columns(design: GripperDesign, points: tuple[str, ...]) -> list[str]:
@@ -283,7 +372,10 @@ def evaluate_sample(setup: StudySetup, grid_index: int, index: int) -> dict[str,
         row.update(status=STATUS_OK, reason="", **values)
     except (SensgripError, np.linalg.LinAlgError, FloatingPointError) as exc:
         # a perturbed gripper that cannot be evaluated is a result of the study, not its end
-        row.update(status=STATUS_FAILED, reason=f"{type(exc).__name__}: {exc}", **{c: np.nan for c in outputs})
+        reason = f"{type(exc).__name__}: {exc}"
+        row.update(status=STATUS_FAILED, reason=reason, **{c: np.nan for c in outputs})
+        for d in setup.diameters:  # the gripper itself failed: so did every disk, for the sample's reason
+            row[f"status_{disk_label(d)}"], row[f"reason_{disk_label(d)}"] = DISK_FAILED, "the sample failed"
     return row
 
 

@@ -1,8 +1,11 @@
-"""A progress bar for long studies: tqdm or rich when installed, plain lines otherwise.
+"""A progress bar for long studies: tqdm or rich on a terminal, plain lines otherwise.
 
-:class:`Progress` is called with ``(done, total)`` after each finished batch.  Plain lines go to
-stderr at most every :data:`PLAIN_INTERVAL` seconds (and at the end), so a log of a long run
-stays short.
+:class:`Progress` is called with ``(done, total)`` after each finished batch.  A bar (tqdm or
+rich, when installed) is drawn only when stderr is a terminal; otherwise (a cluster job's log
+file, a pipe) plain lines go to stderr at most every :data:`PLAIN_INTERVAL` seconds (and at the
+end), so a log of a long run stays short: tqdm wrote ~13 carriage-return updates per second into
+a log file, whatever the policy said (F16 of the field test).  The rate counts the rows done by
+this run only, not those a resumed study found on disk.
 """
 
 from __future__ import annotations
@@ -17,6 +20,13 @@ __all__ = ["PLAIN_INTERVAL", "Progress"]
 PLAIN_INTERVAL = 10.0
 
 
+def _is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # a replaced or closed stream
+        return False
+
+
 class Progress:
     """Progress of ``total`` samples, ``initial`` of them already done (a resumed study)."""
 
@@ -26,7 +36,9 @@ class Progress:
         self._t0 = time.perf_counter()
         self._last = -float("inf")
         self._bar: Any = None
-        if not enabled:
+        self._initial = initial
+        self._kind = "plain"
+        if not enabled or not _is_terminal(sys.stderr):
             return
         try:
             from tqdm import tqdm
@@ -57,7 +69,7 @@ class Progress:
             now = time.perf_counter()
             if now - self._last >= PLAIN_INTERVAL or done >= total:
                 self._last = now
-                rate = done / max(now - self._t0, 1e-9)
+                rate = (done - self._initial) / max(now - self._t0, 1e-9)
                 print(f"{done}/{total} {self.label} ({100.0 * done / total:.0f} %, {rate:.1f}/s)", file=sys.stderr,
                       flush=True)
 

@@ -20,7 +20,8 @@ import numpy as np
 from sensgrip.design.loader import load_design, load_tolerances_table
 from sensgrip.design.plausibility import check_plausible
 from sensgrip.errors import InputError
-from sensgrip.studies.evaluate import StudySetup, disk_label, nominal_onset_curve, output_columns, perturbation_columns
+from sensgrip.studies.evaluate import (StudySetup, disk_label, disk_status_columns, nominal_onset_curve, output_columns,
+                                      perturbation_columns)
 from sensgrip.studies.summary import StudySummary, summarize
 from sensgrip.studies.table import read_columns
 from sensgrip.studies.tolerances import ToleranceSpec, tolerance_spec_from_table
@@ -124,7 +125,7 @@ def summarize_study(path: Path, setup: StudySetup) -> list[StudySummary]:
     params = perturbation_columns(setup.design, setup.points)
     outputs = output_columns(setup.diameters)
     grid = read_columns(path, ["grid_index"])["grid_index"]
-    names = ["status", "reason", *params, *outputs]
+    names = ["status", "reason", *disk_status_columns(setup.diameters), *params, *outputs]
     return [summarize(_Columns(path, names, grid == g), params, outputs, setup.diameters)
             for g in range(len(setup.grid))]
 

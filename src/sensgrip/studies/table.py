@@ -16,6 +16,7 @@ functions here, never at module import.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -26,16 +27,25 @@ import numpy as np
 from sensgrip.errors import InputError
 from sensgrip.io._atomic import atomic_output
 
-__all__ = ["PART_PATTERN", "combine_parts", "part_name", "read_columns", "to_arrow", "write_csv", "write_part"]
+__all__ = ["METADATA_KEY", "PART_PATTERN", "combine_parts", "part_name", "read_columns", "read_study_metadata",
+           "to_arrow", "write_csv", "write_part"]
+
+#: key of the study's fingerprint in the Parquet schema metadata of every part and of the table (JSON:
+#: fingerprint, settings, n_samples; sensgrip.studies.engine.study_settings)
+METADATA_KEY = b"sensgrip.study"
 
 #: integer and text columns; every other column is float64
 _INT_COLUMNS = {"grid_index": "int32", "sample": "int64"}
-_TEXT_COLUMNS = ("status", "reason")
+_TEXT_PREFIXES = ("status", "reason")  # status, reason and the disks' status_D, reason_D
 #: rows per row group of the combined table: a fixed bound on what the combine holds (about 50
 #: parts of 20 rows and their pyarrow overhead, ~20 MB), reached at N = 1000 already
 ROW_GROUP_ROWS = 1000
 #: part file name: grid point, first and one-past-last sample
 PART_PATTERN = re.compile(r"^part-g(\d{4})-(\d{9})-(\d{9})\.parquet$")
+
+
+def _is_text(name: str) -> bool:
+    return name.split("_", 1)[0] in _TEXT_PREFIXES
 
 
 def _pa() -> Any:
@@ -49,10 +59,11 @@ def part_name(grid_index: int, start: int, stop: int) -> str:
     return f"part-g{grid_index:04d}-{start:09d}-{stop:09d}.parquet"
 
 
-def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str]) -> Any:
+def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str], metadata: dict[str, Any] | None = None) -> Any:
     """A pyarrow Table of ``columns`` in the order ``names``, with the study's column types.
 
     NaN in a float column becomes a null (a value that does not exist, module notes).
+    ``metadata`` (JSON-able) goes into the schema metadata under :data:`METADATA_KEY`.
     """
     pa = _pa()
     missing = [n for n in names if n not in columns]
@@ -64,7 +75,7 @@ def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str]) -> Any:
         if name in _INT_COLUMNS:
             typ = getattr(pa, _INT_COLUMNS[name])()
             arr = pa.array(np.asarray(values, dtype=_INT_COLUMNS[name]), type=typ)
-        elif name in _TEXT_COLUMNS:
+        elif _is_text(name):
             typ = pa.string()
             arr = pa.array([str(v) for v in values], type=typ)
         else:
@@ -73,7 +84,33 @@ def to_arrow(columns: dict[str, Sequence[Any]], names: Sequence[str]) -> Any:
             arr = pa.array(v, type=typ, mask=~np.isfinite(v))
         arrays.append(arr)
         fields.append(pa.field(name, typ))
-    return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+    schema = pa.schema(fields, metadata=None if metadata is None else {METADATA_KEY: json.dumps(metadata).encode()})
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def read_study_metadata(path: Path) -> tuple[dict[str, Any] | None, int]:
+    """The study metadata of a part or table (None when it has none) and its row count.
+
+    Reads the footer only.
+
+    Raises
+    ------
+    InputError
+        The file is no readable Parquet file (truncated: its footer is at the end).
+    """
+    import pyarrow.parquet as pq
+
+    pa = _pa()
+    try:
+        meta = pq.read_metadata(path)
+        raw = (pq.read_schema(path).metadata or {}).get(METADATA_KEY)
+    except (OSError, pa.ArrowException) as exc:
+        raise InputError(f"not a readable Parquet file, truncated? ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else 'no detail'})") from None
+    try:
+        return (None if raw is None else json.loads(raw)), int(meta.num_rows)
+    except ValueError:
+        return None, int(meta.num_rows)
 
 
 def _parent(path: Path) -> Path:
@@ -89,8 +126,11 @@ def write_part(path: Path, table: Any) -> None:
         pq.write_table(table, tmp)
 
 
-def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GROUP_ROWS) -> int:
+def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GROUP_ROWS,
+                  metadata: dict[str, Any] | None = None) -> int:
     """Stream ``parts`` (in the given order) into one Parquet file ``out``; return the row count.
+
+    ``metadata`` replaces the parts' schema metadata in ``out`` (the study's fingerprint).
 
     Parts are gathered into row groups of about ``row_group_rows`` rows: memory holds one row
     group (a fixed size, whatever the number of samples), and the file's metadata grows with
@@ -115,6 +155,8 @@ def combine_parts(parts: Iterable[Path], out: Path, row_group_rows: int = ROW_GR
         try:
             for part in parts:
                 table = pq.read_table(part, use_threads=False)
+                if metadata is not None:
+                    table = table.replace_schema_metadata({METADATA_KEY: json.dumps(metadata).encode()})
                 if writer is None:
                     writer = pq.ParquetWriter(tmp, table.schema)
                 pending.append(table)
@@ -152,7 +194,7 @@ def read_columns(path: Path, names: Sequence[str] | None = None) -> dict[str, np
     out: dict[str, np.ndarray] = {}
     for name in table.column_names:
         col = table.column(name)
-        if name in _TEXT_COLUMNS:
+        if _is_text(name):
             out[name] = np.array(col.to_pylist(), dtype=object)
         elif name in _INT_COLUMNS:
             out[name] = col.to_numpy()
