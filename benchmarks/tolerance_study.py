@@ -13,16 +13,19 @@ What it measures (issue 11):
    (goal: within 20 %).
 4. The answers, from a sigma scan (``--grid sigma-mm=...``, the same samples scaled):
    the sigma on hinge positions at which transition region I reaches the thesis's 0.78 mm in
-   the median (Table 5; per sample the mean over the 90/92/94 mm disks, as Table 5 averages
-   them), and the largest sigma at which the model-based diameter error stays below 0.13 mm
-   (III.E) for 95 % of grippers (the 95th percentile of |error|, pooled over the disks).  Both
-   by linear interpolation between scan points.  Stiffness CV 0.1 (the default), and a second
-   scan with CV 0 (positions alone).
+   the median (Table 5 averages the 90/92/94 mm disks; here pooled over every grasp of them,
+   censored grasps at their lower bound, :func:`scan`), and the largest sigma at which the
+   model-based diameter error stays below 0.13 mm (III.E) for 95 % of grasps (the 95th
+   percentile of |error|, pooled over the disks).  Both by linear interpolation between scan
+   points, beside the same figures on the survivors (the selection the study made before a
+   disk could fail alone).  Stiffness CV 0.1 (the default), and a second scan with CV 0
+   (positions alone).
 
 Usage::
 
     python benchmarks/tolerance_study.py            # everything (about 10 min on 2 cores)
     python benchmarks/tolerance_study.py --quick    # small sizes, a smoke run
+    python benchmarks/tolerance_study.py --only-scan   # the two sigma scans only (the answers)
 """
 
 from __future__ import annotations
@@ -39,8 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from sensgrip.studies.engine import dask_client, plan_batches, run_batches, run_study
-from sensgrip.studies.evaluate import STATUS_OK, disk_label, evaluate_batch
-from sensgrip.studies.study import mean_over_disks, tolerance_setup
+from sensgrip.studies.evaluate import DISK_CENSORED, DISK_FAILED, DISK_OK, STATUS_OK, disk_label, evaluate_batch
+from sensgrip.studies.study import tolerance_setup
+from sensgrip.studies.summary import bounded_quantiles
 from sensgrip.studies.table import part_name, read_columns, to_arrow, write_part
 from sensgrip.units import MM
 
@@ -115,6 +119,18 @@ def crossing(xs: np.ndarray, ys: np.ndarray, target: float) -> float | None:
 
 
 def scan(n: int, workers: int, sigmas_mm: tuple[float, ...], stiffness_cv: float) -> dict[str, object]:
+    """The sigma scan's answers over ALL grasps, and over the survivors the study used to keep.
+
+    Transition I and the diameter error are pooled over every (sample, disk) grasp that gives
+    them: a censored disk (one finger touched, the other not within the travel left) enters
+    transition I at its lower bound, the travel left, so the median is a lower bound where the
+    censored grasps reach it (``summary.bounded_quantiles``), and gives its diameter error (its
+    first touch exists); a disk that failed outright (the open perturbed gripper overlaps it,
+    no finger touches) is no grasp, gives neither, and is counted.  "survivors" repeats the
+    figures the old way: per sample the mean of transition I over the disks and the pooled
+    diameter errors, on the samples whose every disk is ``ok`` (the selection the study made
+    before a disk could fail alone, F1 of the field test).
+    """
     setup = tolerance_setup("nylon", samples=n, diameters=DIAMETERS, seed=5, grid=("sigma-mm", sigmas_mm),
                             stiffness_cv=stiffness_cv)
     with tempfile.TemporaryDirectory() as tmp:
@@ -123,22 +139,49 @@ def scan(n: int, workers: int, sigmas_mm: tuple[float, ...], stiffness_cv: float
         run_study(setup, out, scheduler="local", workers=workers, progress=False)
         wall = time.perf_counter() - t0
         cols = read_columns(out)
-    med, p95, failed = [], [], []
+    labs = [disk_label(d) for d in DIAMETERS]
+    exact = np.column_stack([cols[f"transition_i_{lb}_m"] for lb in labs])
+    bound = np.column_stack([cols[f"transition_i_censored_{lb}_m"] for lb in labs])
+    st = np.column_stack([cols[f"status_{lb}"] for lb in labs])
+    err_all = np.column_stack([cols[f"diameter_error_{lb}_m"] for lb in labs])
+    rows_out: dict[str, list] = {k: [] for k in ("med", "med_bound", "p95", "censored", "disk_failed", "failed",
+                                                  "med_surv", "p95_surv", "n_surv")}
     for g in range(len(sigmas_mm)):
         rows = cols["grid_index"] == g
         ok = rows & (cols["status"] == STATUS_OK)
-        trans = mean_over_disks(cols, "transition_i_", "_m", DIAMETERS)[ok]
-        err = np.concatenate([cols[f"diameter_error_{disk_label(d)}_m"][ok] for d in DIAMETERS])
-        med.append(float(np.median(trans)))
-        p95.append(float(np.percentile(np.abs(err), 95)))
-        failed.append(int(rows.sum() - ok.sum()))
+        grasps = ok[:, None] & (st != DISK_FAILED)
+        cens = ok[:, None] & (st == DISK_CENSORED)
+        trans = np.where(cens, bound, exact)
+        (_, med, _), flags = bounded_quantiles(trans[grasps], cens[grasps])
+        err = err_all[ok][np.isfinite(err_all[ok])]
+        surv = ok & np.all(st == DISK_OK, axis=1)
+        rows_out["med"].append(float(med))
+        rows_out["med_bound"].append(bool(flags[1]))
+        rows_out["p95"].append(float(np.percentile(np.abs(err), 95)))
+        rows_out["censored"].append(int(cens.sum()))
+        rows_out["disk_failed"].append(int((ok[:, None] & (st == DISK_FAILED)).sum()))
+        rows_out["failed"].append(int(rows.sum() - ok.sum()))
+        rows_out["med_surv"].append(float(np.median(np.mean(exact[surv], axis=1))))
+        rows_out["p95_surv"].append(float(np.percentile(np.abs(err_all[surv]), 95)))
+        rows_out["n_surv"].append(int(surv.sum()))
     s = np.array(sigmas_mm)
-    sigma_transition = crossing(s, np.array(med) / MM, TRANSITION_TARGET / MM)
-    sigma_diameter = crossing(s, np.array(p95) / MM, DIAMETER_TARGET / MM)
-    return {"stiffness_cv": stiffness_cv, "sigmas_mm": list(sigmas_mm), "median_transition_mm": [m / MM for m in med],
-            "p95_abs_diameter_error_mm": [p / MM for p in p95], "failed": failed, "n_per_sigma": n,
-            "sigma_for_transition_0.78mm": sigma_transition, "sigma_for_diameter_error_0.13mm_p95": sigma_diameter,
-            "wall_s": wall}
+
+    def answers(med: list, p95: list) -> tuple[float | None, float | None]:
+        return (crossing(s, np.array(med) / MM, TRANSITION_TARGET / MM),
+                crossing(s, np.array(p95) / MM, DIAMETER_TARGET / MM))
+
+    st_all, sd_all = answers(rows_out["med"], rows_out["p95"])
+    st_surv, sd_surv = answers(rows_out["med_surv"], rows_out["p95_surv"])
+    return {"stiffness_cv": stiffness_cv, "sigmas_mm": list(sigmas_mm), "n_per_sigma": n,
+            "median_transition_mm": [m / MM for m in rows_out["med"]],
+            "median_transition_is_lower_bound": rows_out["med_bound"],
+            "p95_abs_diameter_error_mm": [p / MM for p in rows_out["p95"]],
+            "censored_grasps": rows_out["censored"], "failed_disks": rows_out["disk_failed"],
+            "failed": rows_out["failed"],
+            "survivors": {"n": rows_out["n_surv"], "median_transition_mm": [m / MM for m in rows_out["med_surv"]],
+                          "p95_abs_diameter_error_mm": [p / MM for p in rows_out["p95_surv"]],
+                          "sigma_for_transition_0.78mm": st_surv, "sigma_for_diameter_error_0.13mm_p95": sd_surv},
+            "sigma_for_transition_0.78mm": st_all, "sigma_for_diameter_error_0.13mm_p95": sd_all, "wall_s": wall}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -148,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-full", action="store_true", help="skip the N = 10 000 run")
     ap.add_argument("--only-throughput", action="store_true", help="only the 1- and 2-worker throughput")
     ap.add_argument("--only-memory", action="store_true", help="only the N = 1000 and 10 000 runs (time, RSS)")
+    ap.add_argument("--only-scan", action="store_true", help="only the two sigma scans (the answers)")
     args = ap.parse_args(argv)
     n_rate = 40 if args.quick else 300
     n_small, n_big = (100, 400) if args.quick else (1000, 10000)
@@ -156,6 +200,8 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.only_memory:
         args.only_throughput = False
+    if args.only_scan:
+        return _scans(n_scan, args.workers, report)
     t1 = throughput(n_rate, 1, batch_size=10) if not args.only_memory else None
     t2 = throughput(n_rate, args.workers, batch_size=10) if not args.only_memory else None
     r1, r2 = (t1["samples_per_s"], t2["samples_per_s"]) if t1 else (float("nan"), float("nan"))
@@ -184,22 +230,32 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report, indent=1, default=float))
         return 0
 
+    return _scans(n_scan, args.workers, report)
+
+
+def _scans(n_scan: int, workers: int, report: dict[str, object]) -> int:
     for key, sigmas, cv in (("scan", SIGMAS_MM, 0.1), ("scan_cv0", SIGMAS_MM_CV0, 0.0)):
-        answers = scan(n_scan, args.workers, sigmas, cv)
+        answers = scan(n_scan, workers, sigmas, cv)
         report[key] = answers
-        print(f"sigma scan ({n_scan} samples per sigma, stiffness cv {cv:g}, {answers['wall_s']:.0f} s):")
-        for s, m, p, f in zip(answers["sigmas_mm"], answers["median_transition_mm"],
-                              answers["p95_abs_diameter_error_mm"], answers["failed"]):
-            print(f"  sigma {s:5.3f} mm: median transition I {m:.3f} mm, 95 % of |diameter error| below {p:.3f} mm, "
-                  f"{f} failed")
-        st, sd = answers["sigma_for_transition_0.78mm"], answers["sigma_for_diameter_error_0.13mm_p95"]
-        print(f"  transition region I reaches 0.78 mm in the median at sigma = "
-              f"{'beyond the scan' if st is None else f'{st:.3f} mm'}")
-        p0 = answers["p95_abs_diameter_error_mm"][0]
-        print("  diameter error below 0.13 mm for 95 % of grippers up to sigma = "
-              + (f"{sd:.3f} mm" if sd is not None else
-                 f"none: at sigma 0 the stiffness scatter alone gives {p0:.3f} mm" if p0 >= 0.13 else "beyond the scan"),
-              flush=True)
+        surv = answers["survivors"]
+        print(f"sigma scan ({n_scan} samples x {len(DIAMETERS)} disks per sigma, stiffness cv {cv:g}, "
+              f"{answers['wall_s']:.0f} s), pooled over all grasps [survivors, the old selection: per-sample mean of "
+              "the disks, samples whose every disk both fingers touch]:")
+        for i, s in enumerate(answers["sigmas_mm"]):
+            ge = ">= " if answers["median_transition_is_lower_bound"][i] else ""
+            print(f"  sigma {s:5.3f} mm: median transition I {ge}{answers['median_transition_mm'][i]:.3f} mm "
+                  f"[{surv['median_transition_mm'][i]:.3f}], 95 % of |diameter error| below "
+                  f"{answers['p95_abs_diameter_error_mm'][i]:.3f} mm [{surv['p95_abs_diameter_error_mm'][i]:.3f}]; "
+                  f"{answers['censored_grasps'][i]} censored grasps, {answers['failed_disks'][i]} failed disks, "
+                  f"{answers['failed'][i]} failed samples [{surv['n'][i]} survivors]")
+        for label, res in (("all grasps", answers), ("survivors", surv)):
+            st, sd = res["sigma_for_transition_0.78mm"], res["sigma_for_diameter_error_0.13mm_p95"]
+            p0 = res["p95_abs_diameter_error_mm"][0]
+            print(f"  {label}: transition region I reaches 0.78 mm in the median at sigma = "
+                  f"{'beyond the scan' if st is None else f'{st:.3f} mm'}; diameter error below 0.13 mm for 95 % up "
+                  "to sigma = " + (f"{sd:.3f} mm" if sd is not None else
+                                   f"none (sigma 0 gives {p0:.3f} mm)" if p0 >= 0.13 else "beyond the scan"),
+                  flush=True)
     print(json.dumps(report, indent=1, default=float))
     return 0
 

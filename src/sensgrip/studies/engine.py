@@ -2,10 +2,14 @@
 
 Where it runs
     :func:`dask_client` opens a ``dask.distributed`` client: ``"local"`` starts a LocalCluster on
-    this machine (worker *processes*, one thread each, as many as cores unless ``workers`` says
-    otherwise), any other string is the address of a running scheduler (``tcp://host:8786``).
-    An address that does not answer within ``connect_timeout`` seconds raises
-    :class:`SchedulerUnreachableError` (an :class:`~sensgrip.errors.InputError`: exit code 2).
+    this machine (worker *processes*, one thread each, one per CPU this process may run on,
+    :func:`usable_cpus`, unless ``workers`` says otherwise), any other string is the address of a
+    running scheduler (``tcp://host:8786``).  The address is checked first (a malformed one says
+    so), then asked who it is within ``connect_timeout`` seconds in all (a port that accepts TCP
+    but is no dask scheduler hung ``Client`` before), then given ``worker_timeout`` seconds to
+    show a worker; each failure raises :class:`SchedulerUnreachableError` (an
+    :class:`~sensgrip.errors.InputError`: exit code 2).  A cluster that loses the task of a
+    batch (its workers killed or gone) raises :class:`StudyInterruptedError`.
     ``scheduler=None`` runs the same batches serially in this process (the reference path of
     the tests).
 

@@ -59,7 +59,8 @@ from sensgrip.errors import InputError
 from sensgrip.studies.evaluate import DISK_CENSORED, DISK_FAILED, STATUS_OK, disk_label
 from sensgrip.studies.tolerances import FINGER_LABELS
 
-__all__ = ["MIN_SAMPLES_PER_INPUT", "SHARE_SUM_TOLERANCE", "OutputSummary", "Sensitivity", "StudySummary", "group_of", "sensitivities", "summarize"]
+__all__ = ["MIN_SAMPLES_PER_INPUT", "SHARE_SUM_TOLERANCE", "OutputSummary", "Sensitivity", "StudySummary",
+           "bounded_quantiles", "group_of", "sensitivities", "summarize"]
 
 #: samples per varying input before variance shares are printed (module notes: Harrell 2015, sec. 4.4, p < n / 10)
 MIN_SAMPLES_PER_INPUT = 10
@@ -339,8 +340,9 @@ def _count_kinds(reasons: np.ndarray) -> tuple[dict[str, int], dict[str, str]]:
     return dict(sorted(counts.items(), key=lambda kv: -kv[1])), examples
 
 
-def _bounded_quantiles(values: np.ndarray, censored: np.ndarray) -> tuple[np.ndarray, tuple[bool, bool, bool]]:
-    """5/50/95 % quantiles with censored values at their lower bound, and which are only bounds.
+def bounded_quantiles(values: np.ndarray, censored: np.ndarray) -> tuple[np.ndarray, tuple[bool, bool, bool]]:
+    """5/50/95 % quantiles of ``values`` with the ``censored`` ones at their lower bound, and which
+    of the three are only lower bounds.
 
     A quantile (numpy's linear rule, order statistics ``floor`` and ``ceil`` of (n-1) q) is exact
     when every censored bound lies strictly above the higher of its order statistics: raising a
@@ -414,7 +416,7 @@ def summarize(columns: Mapping[str, np.ndarray], parameters: Sequence[str], outp
             summaries.append(OutputSummary(name, 0, *([float("nan")] * 5), None, int(ok.sum())))
             continue
         v = values[use]
-        (p05, med, p95), bounded = _bounded_quantiles(v, censored[use])
+        (p05, med, p95), bounded = bounded_quantiles(v, censored[use])
         sens = None
         target, target_name = y, name
         if name in signed and all(c in columns for c in signed[name]):
