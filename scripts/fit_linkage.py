@@ -369,7 +369,7 @@ def main(argv: list[str] | None = None) -> int:
         from sensgrip.studies.engine import DaskMap
 
         try:
-            engine = DaskMap(args.scheduler, args.workers)
+            engine = DaskMap(args.scheduler, args.workers if args.scheduler == "local" else None)  # an address has its own workers
         except SensgripError as exc:  # no dask, or a scheduler that does not answer: one line, exit 2
             print(f"error: {exc}", file=sys.stderr)
             return 2

@@ -50,3 +50,17 @@ def test_study_figure_has_a_row_of_histograms_and_a_row_of_tornados(sens):
     assert len(h.histograms) == 1 and len(h.tornados) == 2
     assert not h.figure.axes[1].get_visible()  # the unused histogram slot is hidden
     plt.close(h.figure)
+
+
+def test_tornado_warns_when_the_shares_do_not_add_up_to_r2():
+    """Correlated inputs (x2 follows x1): SRC^2 sum past R^2 by more than 0.1; the chart says the shares are rough
+    and its title carries the adjusted R^2."""
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((2000, 2))
+    x[:, 1] = x[:, 0] + 0.3 * x[:, 1]
+    s = sensitivities(x, ["dx_H2_r_m", "kf_H3_l"], x[:, 0] - 0.5 * x[:, 1] + 0.1 * rng.standard_normal(2000), "y")
+    assert s.shares_disagree
+    fig, ax = plt.subplots()
+    plot_tornado(s, ax=ax)
+    assert any("rough" in t.get_text() for t in ax.texts) and "adjusted" in ax.get_title()
+    plt.close(fig)
