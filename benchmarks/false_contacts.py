@@ -13,15 +13,12 @@ Prints the count of grasps with any onset (target 0) and each false onset found.
 
 from __future__ import annotations
 
-import argparse
-import multiprocessing as mp
-import os
 import sys
 from pathlib import Path as FilePath
-from typing import Any
 
 sys.path.insert(0, str(FilePath(__file__).resolve().parent))
 import estimation_figures as ef  # noqa: E402  (the benchmark's rigs and calibration)
+from _seeds import rows_over_seeds  # noqa: E402
 
 from sensgrip.estimation.analyze import analyze  # noqa: E402
 from sensgrip.experiments import Grasp, run  # noqa: E402
@@ -43,12 +40,7 @@ def seed_onsets(seed: int) -> list[tuple[int, float, list[tuple[str, str, float,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=20, help="rigs (default 20)")
-    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    args = ap.parse_args(argv)
-    with mp.get_context("fork").Pool(args.workers) as pool:
-        rows: list[Any] = [r for rs in pool.map(seed_onsets, range(args.seeds)) for r in rs]
+    args, rows = rows_over_seeds(__doc__, seed_onsets, argv)
     false = [r for r in rows if r[2]]
     print(f"false contacts: {len(false)} of {len(rows)} grasps of {', '.join(f'{d:g}' for d in UNTOUCHED_DISKS_MM)} mm "
           f"disks ({args.seeds} seeds) report an onset (target 0)")

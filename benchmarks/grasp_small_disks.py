@@ -15,23 +15,24 @@ widened.
 
 from __future__ import annotations
 
-import argparse
-import multiprocessing as mp
-import os
 import statistics
-from typing import Any
+import sys
+from pathlib import Path as FilePath
 
-from sensgrip.backends.twin import TwinBackend
-from sensgrip.design import load_design
-from sensgrip.estimation.calibration_file import calibrate_log
-from sensgrip.experiments import Calibration, run
-from sensgrip.mechanics import GripperModel
-from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
-from sensgrip.online.events import EventKind
-from sensgrip.online.monitor import Monitor
-from sensgrip.twin.simulate import TwinConfig
-from sensgrip.twin.stepper import StepTwin
-from sensgrip.units import MM
+sys.path.insert(0, str(FilePath(__file__).resolve().parent))
+from _seeds import rows_over_seeds  # noqa: E402
+
+from sensgrip.backends.twin import TwinBackend  # noqa: E402
+from sensgrip.design import load_design  # noqa: E402
+from sensgrip.estimation.calibration_file import calibrate_log  # noqa: E402
+from sensgrip.experiments import Calibration, run  # noqa: E402
+from sensgrip.mechanics import GripperModel  # noqa: E402
+from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp  # noqa: E402
+from sensgrip.online.events import EventKind  # noqa: E402
+from sensgrip.online.monitor import Monitor  # noqa: E402
+from sensgrip.twin.simulate import TwinConfig  # noqa: E402
+from sensgrip.twin.stepper import StepTwin  # noqa: E402
+from sensgrip.units import MM  # noqa: E402
 
 DISKS_MM = (85.0, 86.0, 88.0, 92.0)
 
@@ -54,12 +55,7 @@ def seed_rows(seed: int) -> list[tuple[float, float | None, float | None, bool]]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=20, help="rigs (default 20)")
-    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    args = ap.parse_args(argv)
-    with mp.get_context("fork").Pool(args.workers) as pool:
-        rows: list[Any] = [r for rs in pool.map(seed_rows, range(args.seeds)) for r in rs]
+    args, rows = rows_over_seeds(__doc__, seed_rows, argv)
     print(f"grasp controller, nylon, 2 N at 2 mm/s, {args.seeds} rigs (calibration without stage dynamics)")
     print("| disk | n | \\|error\\| median (worst) [mm] | within 2 sigma | within 3 sigma | onsets widened |")
     print("|---|---|---|---|---|---|")
