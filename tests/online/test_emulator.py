@@ -318,7 +318,8 @@ def test_an_onset_refined_later_replaces_the_published_one(rig, monkeypatch):
     (ONSET_REFINED, sensgrip.online.monitor): the extras then publish that onset, and its diameter is
     solved again, as the grasp controller's report does; the emulator kept the first onset.  In the
     emulator's own grasps the force regulation stops the slider before a later refinement can be
-    made, so the event is injected here, 50 samples after the confirmation, 30 um further on."""
+    made, so the event is injected here, 1.5 s after the confirmation (after the controller's contact
+    check has let gOBJ = 2 publish the first onset), 30 um further on."""
     import dataclasses
 
     from sensgrip.online.events import EventKind
@@ -331,7 +332,7 @@ def test_an_onset_refined_later_replaces_the_published_one(rig, monkeypatch):
         events = original(self, t, current, position)
         for e in events:
             if e.kind == EventKind.HALF_CONTACT:
-                injected["at"] = self.samples + 50
+                injected["at"] = self.samples + 1500
                 injected["event"] = dataclasses.replace(e, kind=EventKind.ONSET_REFINED, x=e.x + 30e-6)
         if injected.get("at") == self.samples:
             return (*events, injected["event"])

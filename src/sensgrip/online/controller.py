@@ -25,6 +25,36 @@ command from what the monitor knows (never from a plant's truth):
 4. **hold** the target for ``hold_time``, then **release**: ramp the current down to
    ``open_current`` at ``release_rate`` until the monitor reports lift-off and the ramp ends.
 
+**Contact check.**  The monitor confirms a half contact when its trailing drive stiffness (the
+quasi-static F^ over 0.2 mm of travel) holds above the contact level for 50 um
+(:data:`sensgrip.estimation.pose.CONTACT_HOLD`).  Closing fast, that F^ also holds the stage's
+inertial force ``m x''`` and the current reading's gain pattern: at 4-10 mm/s the 0.2 mm interval
+lasts 20-50 ms, half a period of the stage's ringing, and on the twin's empty nylon gripper
+(70-80 mm disks, never touched) the stiffness read swung between ~0 and ~680 N/m about the true
+~205 N/m (``m x''`` up to +-0.04 N with the 0.17 kg moving mass; an F^ error of +-0.06 N that
+varies over 1-2 mm of travel), so nearly every grasp at >= 4 mm/s "found" an 84 mm object mid-air
+(user report F1; ``benchmarks/false_contact.py``).  So a confirmed onset is checked by the
+controller before it is believed: the regulation moves the slider slowly (``contact_speed``), and
+a contact's drive stiffness stays at or above the touch stiffness (at least 1.21 x the level on
+the nylon design's graspable disks, ``sensgrip.estimation.levels``) while the free gripper's is
+~0.5 x the level.  After ``verify_skip`` of travel past the confirming sample, the secant
+``(F^_b - F^_a) / (X_b - X_a)`` over each of the :data:`VERIFY_WINDOWS` windows of the next
+``verify_travel`` must reach :data:`VERIFY_FRACTION` of the monitor's half-contact level; below it the onset is **retracted**
+(``GraspReport.retracted``, a note) and the grasp approaches again: the gripper opens to its
+rest (**reopen**: the current ramps to ``open_current`` at the closing law's rate reversed; the
+monitor sees the retracted contact's lift-off), settles, and closes again at no more than
+:data:`RECLOSE_SPEED`, where the monitor's interval spans a whole period of the stage's ringing.
+From the open rest the new clamping branch is searched as the first was, with the whole free
+approach the breakpoint refinement needs (a reopening of only ``open_skip`` plus an interval
+before the retracted onset left the refinement no free approach to fit: the threshold's onset of
+the lagging finger stayed, 0.7 mm late, 84.2 mm read on an 85.9 mm disk).  An object the false onset
+came before is then found as any other (on the twin: 86 mm at 10 mm/s, seeds 17-19); an empty
+gripper ends at the current limit.  A regulation that reaches its target first (a contact
+stiff enough to hold the force within that travel) is believed; so is one that has the slider
+opening by ``verify_skip + verify_travel`` from the confirmation, which is a lift-off, not an
+object held, and is retracted too.  The monitor itself still counts the retracted onset as its
+grasp's (it ends at the lift-off of the release).
+
 The command is clipped to ``+-max_current`` (below the amplifier's 1.45 A limit, where the force
 model stops holding); a target the clipped current cannot reach is reported, not hidden.
 
@@ -49,7 +79,7 @@ from sensgrip.online.monitor import Monitor, MonitorConfig
 from sensgrip.units import MM
 from sensgrip.validation import require_number, require_positive
 
-__all__ = ["END_OF_TRAVEL", "OPEN_SKIP", "STOP_REASONS", "GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "grasp_monitor_config",
+__all__ = ["END_OF_TRAVEL", "OPEN_SKIP", "RECLOSE_SPEED", "STOP_REASONS", "VERIFY_FRACTION", "VERIFY_LIMIT_TIME", "VERIFY_WINDOWS", "Retraction", "GraspController", "GraspReport", "GraspSettings", "Phase", "Plant", "grasp_monitor_config",
            "run_grasp"]
 
 #: travel from the open rest left out of the onset search [m] (MonitorConfig.open_skip: the free
@@ -58,6 +88,24 @@ OPEN_SKIP = 1.0e-3
 #: drive stiffness assumed for the free gripper before the monitor has one [N/m]: the twin's free
 #: nylon gripper (~0.2 kN/m, sensgrip.estimation.pose module notes)
 FREE_STIFFNESS_GUESS = 200.0
+#: fraction of the monitor's half-contact level the secant stiffness after a confirmed onset must
+#: reach (module notes, "Contact check") [-]: 300 N/m on the nylon design, between its free gripper
+#: (169-196 N/m, ratio 1.5) and its smallest touch stiffness (484 N/m, ratio 1.6); the design
+#: levels scale with the free stiffness, so the steel preset's (985 N/m) keeps the same margins
+VERIFY_FRACTION = 0.75
+#: windows the check's travel is split into, each of which must show the stiffness [-]: a false
+#: onset 0.5-0.6 mm before a real touch (86 mm disk at 10 mm/s on the twin, seeds 0 and 8) passed a
+#: single 0.4 mm secant that ended in the real contact (+1 mm of diameter, 6 sigma); two 0.2 mm
+#: windows (the monitor's interval) catch the free first one
+VERIFY_WINDOWS = 2
+#: time the command may stand at the current limit while the contact check is pending before the
+#: check decides on the travel made [s]: the emulator's end of travel (EmulatorSettings.end_time),
+#: long enough for the stage to stop against the limit
+VERIFY_LIMIT_TIME = 0.3
+#: largest closing speed after a retraction [m/s]: 2 mm/s, the default closing speed, at which the
+#: monitor's 0.2 mm interval lasts 0.1 s, a whole period of the stage's 9.5 Hz mode (no false
+#: contact on 20 twin seeds of the empty nylon gripper, benchmarks/false_contact.py)
+RECLOSE_SPEED = 2.0e-3
 #: how a grasp run ends (GraspReport.stop_reason)
 STOP_REASONS = ("done", "current_limit", "end_of_travel", "timeout")
 #: a slider within this of the design's stroke is at the end of travel [m]: 50 um, the branch
@@ -79,9 +127,35 @@ class Phase(enum.StrEnum):
     SETTLE = "settle"
     CLOSE = "close"
     REGULATE = "regulate"
+    REOPEN = "reopen"
     HOLD = "hold"
     RELEASE = "release"
     DONE = "done"
+
+
+@dataclass(frozen=True, slots=True)
+class Retraction:
+    """A confirmed onset the contact check did not believe (module notes, "Contact check").
+
+    Parameters
+    ----------
+    onset : MonitorEvent
+        The monitor's half-contact (or refined) event that was retracted.
+    t : float
+        Time of the retraction [s].
+    stiffness : float
+        The secant drive stiffness over the check's travel [N/m] (NaN when the slider opened).
+    level : float
+        What it had to reach [N/m].
+    why : str
+        In words.
+    """
+
+    onset: MonitorEvent
+    t: float
+    stiffness: float
+    level: float
+    why: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,6 +209,13 @@ class GraspSettings:
         stopped where the limit holds it (the stage settles in well under 1 s, its 9.5 Hz mode
         3 % damped, plus the ``damping`` term), and more time at the limit changes nothing but
         the coil's heat.  Before it, a stalled grasp waited for the 20 s timeout.
+    verify_skip, verify_travel : float
+        The contact check after a confirmed onset (module notes, "Contact check") [m]: the slider's
+        travel from the confirmation that is left out (the deceleration from the closing speed, whose
+        inertial force ``m x''`` the quasi-static F^ holds), and the travel after it over which the
+        secant stiffness ``dF^ / dX`` must reach :data:`VERIFY_FRACTION` of the contact level.
+        0.2 mm is the monitor's interval; 0.4 mm is two of them, over which the free gripper's
+        F^ rises by only ~0.08 N (nylon, ~200 N/m) against >= 0.19 N in a contact (>= 484 N/m).
     rate_hz : float
         Loop rate [Hz].
     """
@@ -154,6 +235,8 @@ class GraspSettings:
     max_current: float = 1.4
     timeout: float = 20.0
     stall_time: float = 2.0
+    verify_skip: float = 0.2e-3
+    verify_travel: float = 0.4e-3
     rate_hz: float = 1000.0
 
     def __post_init__(self) -> None:
@@ -162,7 +245,8 @@ class GraspSettings:
                            ("hold_time", "s"),
                            ("release_rate", "A/s"), ("position_time", "s"), ("damping", "N s/m"),
                            ("velocity_time", "s"), ("max_current", "A"),
-                           ("timeout", "s"), ("stall_time", "s"), ("rate_hz", "Hz")):
+                           ("timeout", "s"), ("stall_time", "s"), ("verify_skip", "m"), ("verify_travel", "m"),
+                           ("rate_hz", "Hz")):
             object.__setattr__(self, name, require_positive(owner, name, getattr(self, name), unit))
         for name in ("settle_time", "accel_time"):
             object.__setattr__(self, name, require_number(owner, name, getattr(self, name), "s", low=0.0))
@@ -222,6 +306,8 @@ class GraspReport:
         The latest good slider reading at the end of the run [m].
     contact_level : float or None
         The monitor's half-contact stiffness level [N/m] (``MonitorConfig.levels``: the design's).
+    retracted : tuple of Retraction
+        Onsets the monitor confirmed and the contact check did not believe (module notes).
     """
 
     detected: bool
@@ -251,6 +337,7 @@ class GraspReport:
     last_force_sigma: float | None = None
     last_position: float | None = None
     contact_level: float | None = None
+    retracted: tuple[Retraction, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if self.stop_reason not in STOP_REASONS:
@@ -286,6 +373,9 @@ class GraspReport:
             "last_force_sigma_n": self.last_force_sigma,
             "last_position_m": self.last_position,
             "contact_level_n_per_m": self.contact_level,
+            "retracted": [{"onset_t_s": r.onset.t, "onset_x_m": r.onset.x, "t_s": r.t,
+                           "stiffness_n_per_m": None if math.isnan(r.stiffness) else r.stiffness,
+                           "level_n_per_m": r.level, "why": r.why} for r in self.retracted],
         }
 
 
@@ -332,6 +422,14 @@ class GraspController:
         #: (t, X) where the command reached the limit of a grasp released for it (stall_time)
         self.stalled: tuple[float, float] | None = None
         self.stall_force = math.nan
+        #: whether the onset passed the contact check (module notes); None while it is pending
+        self.verified: bool | None = None
+        self.retracted: list[Retraction] = []
+        self._conf_x = math.nan  # X at the confirmation the check starts from [m]
+        self._anchor: tuple[float, float] | None = None  # (X, F^) where the check's secant starts
+        self._why: tuple[str, float, float] = ("", math.nan, math.nan)  # the retraction's reason, stiffness, level
+        self._windows = 0  # check windows passed
+        self.speed = settings.speed  # the closing speed: lower after a retraction [m/s]
 
     def resume_contact(self, onset: MonitorEvent) -> None:
         """Start in contact: regulate from the monitor's present F^ (a new force target while holding).
@@ -341,6 +439,7 @@ class GraspController:
         if not isinstance(onset, MonitorEvent) or onset.kind != EventKind.HALF_CONTACT:
             raise InputError(f"GraspController.resume_contact: onset must be a half-contact MonitorEvent, got {onset!r}")
         self.onset = onset
+        self.verified = True  # the grasp's contact was checked when it was first made
         self.phase, self._f_ref = Phase.REGULATE, self.monitor.force
 
     def _model(self, x: float) -> tuple[float, float]:
@@ -379,7 +478,7 @@ class GraspController:
                 self.onset = e
             elif e.kind == EventKind.ONSET_REFINED and self.onset is not None:
                 self.onset = e  # the same grasp's onset, located again by the breakpoint detector
-            elif e.kind == EventKind.FULL_CONTACT and self.full is None:
+            elif e.kind == EventKind.FULL_CONTACT and self.full is None and self.onset is not None:
                 self.full = e
             elif e.kind == EventKind.LIFT_OFF and self.lift_off is None and self.phase == Phase.RELEASE:
                 self.lift_off = e
@@ -397,30 +496,120 @@ class GraspController:
         if self.phase == Phase.CLOSE:
             if self.onset is not None:
                 self.phase, self._t_phase, self._f_ref = Phase.REGULATE, t, m.force
+                self.verified, self._conf_x, self._anchor, self._windows = None, x, None, 0
                 return self._regulate(t, x)
             _, gain = self._model(x)
             k_total = self.params.k + FREE_STIFFNESS_GUESS
             # the speed rises over accel_time: a step of the ramp rate would ring the stage mode,
             # and the rung F^(X) loop at the open end would read as a stiffness above the contact level
             ramp = min(1.0, (t - self._t_phase) / s.accel_time) if s.accel_time > 0 else 1.0
-            self._x_start += s.speed * ramp * self.dt
+            self._x_start += self.speed * ramp * self.dt
             x_ref = self._x_start
-            rate_ff = s.speed * ramp * k_total / gain
+            rate_ff = self.speed * ramp * k_total / gain
             # the correction is slow and bounded: integral action near the lightly damped 9.5 Hz
             # stage mode would make the loop ring (phase -180 deg at the resonance)
             correction = (x_ref - x) * k_total / gain / s.position_time
             rate = rate_ff + min(max(correction, -rate_ff), rate_ff)
             self._i_ramp += rate * self.dt
-            self._v_ref = s.speed * ramp
+            self._v_ref = self.speed * ramp
             self.command = self._clip(self._i_ramp - s.damping * (self._v - self._v_ref) / gain)
             return self.command
         if self.phase in (Phase.REGULATE, Phase.HOLD):
+            if self.verified is None and self._check_contact(t, x):
+                return self._retract(t, x)
             return self._regulate(t, x)
+        if self.phase == Phase.REOPEN:
+            return self._reopen(t, x)
         if self.phase == Phase.RELEASE:
             self.command = max(self.command - s.release_rate * self.dt, s.open_current)
             if self.command == s.open_current and (self.lift_off is not None or not m.in_contact):
                 self.phase = Phase.DONE
             return self.command
+        return self.command
+
+    def _check_contact(self, t: float, x: float) -> bool:
+        """The contact check of a confirmed onset (module notes); True when it retracts the onset."""
+        s = self.settings
+        if not (math.isfinite(x) and math.isfinite(self._conf_x)):
+            return False
+        level = VERIFY_FRACTION * self.monitor.config.levels[0]
+        if self.phase == Phase.HOLD and self._anchor is None and self.limit_since is None:
+            self.verified = True  # the target was held within verify_skip: a contact that stiff is no free gripper
+            return False
+        if x <= self._conf_x - s.verify_skip - s.verify_travel:
+            self._why = ("the slider opened by {:.3f} mm from the confirmation (a lift-off, not an object held)"
+                         .format((self._conf_x - x) / MM), math.nan, level)
+            return True
+        if self._anchor is None and x >= self._conf_x + s.verify_skip:
+            self._anchor = (x, self.monitor.force)
+        if self.limit_since is not None and t - self.limit_since[0] >= VERIFY_LIMIT_TIME:
+            # the current limit holds the slider before the check's travel was made: judge what travel
+            # there was, or, with less than half of it, the grasp cannot be told from the free gripper
+            # that the limit stops (the design's end stop at this current)
+            if self._anchor is not None and x - self._anchor[0] >= 0.5 * s.verify_travel / VERIFY_WINDOWS:
+                k = (self.monitor.force - self._anchor[1]) / (x - self._anchor[0])
+                if k >= level:
+                    self.verified = True
+                    return False
+                self._why = (f"the drive stiffness over the {(x - self._anchor[0]) / MM:.3f} mm to the current "
+                             f"limit was {k:.0f} N/m", k, level)
+                return True
+            self._why = (f"the {s.max_current:g} A current limit stopped the slider {(x - self._conf_x) / MM:.3f} mm "
+                         f"past the confirmation, before the check's {(s.verify_skip + s.verify_travel) / MM:.1f} mm "
+                         f"of travel (the free gripper held by the limit: no stiffness to tell a contact by)",
+                         math.nan, level)
+            return True
+        if self._anchor is None:
+            return False
+        xa, fa = self._anchor
+        window = s.verify_travel / VERIFY_WINDOWS
+        if x - xa < window:
+            if self.phase == Phase.HOLD and x - xa > 0.0 and self.limit_since is None:
+                # the target was reached within the check's travel: judge the travel made
+                k = (self.monitor.force - fa) / (x - xa)
+                if k >= level or x - xa < 0.5 * window:
+                    self.verified = True
+                    return False
+                self._why = (f"the drive stiffness over the {(x - xa) / MM:.3f} mm to the hold was {k:.0f} N/m",
+                             k, level)
+                return True
+            return False
+        k = (self.monitor.force - fa) / (x - xa)
+        if k >= level:
+            self._windows += 1
+            self._anchor = (x, self.monitor.force)
+            if self._windows >= VERIFY_WINDOWS:
+                self.verified = True
+            return False
+        self._why = (f"the drive stiffness over {(x - xa) / MM:.3f} mm of travel from {(xa - self._conf_x) / MM:.3f} mm "
+                     f"after it was {k:.0f} N/m", k, level)
+        return True
+
+    def _retract(self, t: float, x: float) -> float:
+        """Take back the onset the contact check did not believe and go on closing from here."""
+        text, k, level = self._why
+        onset = self.onset
+        self.retracted.append(Retraction(onset=onset, t=t, stiffness=k, level=level,
+                                         why=f"{text}, below {level:.0f} N/m ({VERIFY_FRACTION:g} x the contact "
+                                             f"level): the free gripper's, not a contact"))
+        self.onset = self.full = None
+        self.verified, self._anchor, self._conf_x = None, None, math.nan
+        self.target_t = None
+        self.force_reached = True
+        self.phase, self._t_phase = Phase.REOPEN, t
+        self.speed = min(self.speed, RECLOSE_SPEED)
+        return self._reopen(t, x)
+
+    def _reopen(self, t: float, x: float) -> float:
+        """Open to the rest at the closing law's rate reversed, then settle and approach again (module notes)."""
+        s = self.settings
+        if self.command <= s.open_current:
+            self.phase, self._t_phase = Phase.SETTLE, t
+            self._i_ramp, self._v_ref = self.command, 0.0
+            return self.command
+        _, gain = self._model(x if math.isfinite(x) else 0.0)
+        rate = s.speed * (self.params.k + FREE_STIFFNESS_GUESS) / gain
+        self.command = max(self.command - rate * self.dt, s.open_current)
         return self.command
 
     def _regulate(self, t: float, x: float) -> float:
@@ -500,7 +689,14 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
             if e.is_fault:
                 faults.append(e)
         had_onset = ctl.onset is not None
+        n_retracted = len(ctl.retracted)
         command = ctl.next_command(sample.t, events)
+        if len(ctl.retracted) > n_retracted:  # the contact check took the onset back: its diameter goes too
+            r = ctl.retracted[-1]
+            diameter = confirm_t = None
+            notes.append(f"the contact onset at X = {r.onset.x / MM:.3f} mm (t = {r.onset.t:.3f} s) was retracted "
+                         f"at t = {r.t:.3f} s: {r.why}")
+            had_onset = False
         # the onset located again later in the grasp (an ONSET_REFINED event): its diameter replaces the first
         refined = had_onset and any(e.kind == EventKind.ONSET_REFINED for e in events)
         if (not had_onset or refined) and ctl.onset is not None:
@@ -551,6 +747,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
         last_force_sigma=last_s,
         last_position=last_x,
         contact_level=monitor.config.levels[0],
+        retracted=tuple(ctl.retracted),
     )
 
 

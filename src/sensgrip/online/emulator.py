@@ -20,7 +20,12 @@ States (``mode``) and what the status says:
   stroke: an object may already sit in the twin;
 * **closing** (go-to with rPR beyond the present position): the controller's closing law at the
   speed of rSP.  The monitor's confirmed half-contact onset switches to **gripping**: the
-  controller regulates F^ to the target of rFR and holds it until the next request (gOBJ = 2).
+  controller regulates F^ to the target of rFR and holds it until the next request; gOBJ = 2 once
+  the controller's contact check has passed (:mod:`sensgrip.online.controller`, "Contact check":
+  the slider's secant stiffness over 0.4 mm of the regulation, or the target held before it), so
+  gOBJ = 2 comes ~0.1-0.5 s after the touch, when the fingers hold, not at the monitor's
+  confirmation 45-75 ms after it.  A confirmed onset the check retracts (a false contact closing
+  fast) leaves gOBJ = 0: the controller reopens and closes again at 2 mm/s at most.
   Reaching rPR first, or the command resting at the controller's ``max_current`` for
   ``end_time`` (end of travel), is gOBJ = 3, holding the current there (**at_position**);
 * **opening** (rPR below the present position): the current ramps down at the rate that moves
@@ -243,6 +248,7 @@ class RobotiqEmulator:
         self._slip = False
         self._ctl: GraspController | None = None
         self._half: MonitorEvent | None = None
+        self._checked = False  # the controller's contact check passed on the monitor's present contact
         self._session = False  # the monitor is fed (module notes, "The monitor's sessions")
         self._off_reading: MonitorReading | None = None  # the reading while off, cached per sample
         self._target_x = math.nan
@@ -364,6 +370,7 @@ class RobotiqEmulator:
                 LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
+                self._checked = False  # a new onset: not a contact until the controller's check passes
             elif e.kind == EventKind.ONSET_REFINED and self._half is not None:
                 # the same grasp's onset located again by the breakpoint detector: its onset and
                 # diameter replace the threshold's (the controller's report does the same)
@@ -407,7 +414,7 @@ class RobotiqEmulator:
 
     def _enter_off(self, flt: int = Fault.NONE) -> None:
         self.mode, self._ctl = "off", None
-        self._session, self._half = False, None  # no grasp: the monitor's session ends (module notes)
+        self._session, self._half, self._checked = False, None, False  # no grasp: the monitor's session ends
         st = self._status
         self._status = RobotiqStatus(flt=flt, position_request=st.position_request, position=st.position,
                                      current=st.current)
@@ -463,11 +470,12 @@ class RobotiqEmulator:
         if target > x + tol:
             if not self.monitor.in_contact:
                 self._slip = False  # a new grasp
+                self._diameter = self._cf = None  # the last grasp's, not this one's
             settings = GraspSettings(force=s.scale.force_of(req.force), speed=s.scale.speed_of(req.speed),
                                      open_current=min(max(self.command, -s.max_current), s.max_current),
                                      settle_time=0.0, max_current=s.max_current, rate_hz=s.rate_hz)
             self._ctl = GraspController(m, settings, hold=True)
-            if m.in_contact and self._half is not None:
+            if m.in_contact and self._half is not None and self._checked:
                 self._ctl.resume_contact(self._half)
                 self.mode = "gripping"
                 self._status = _replace(self._status, obj=Obj.CONTACT_CLOSING)
@@ -492,7 +500,7 @@ class RobotiqEmulator:
             self.monitor = Monitor(self.monitor.config)
         smp = self._sample
         self.monitor.update(smp.t, smp.current, smp.position)  # its first sample: this one
-        self._half = None
+        self._half, self._checked = None, False
         self._session = True
 
     def _at_rest(self) -> bool:
@@ -543,11 +551,16 @@ class RobotiqEmulator:
             ctl = self._ctl
             self.command = ctl.next_command(t, events)
             if mode == "closing":
-                if ctl.onset is not None:
+                if ctl.onset is not None and ctl.verified:
+                    self._checked = True
                     self.mode = "gripping"
                     self._status = _replace(st, obj=Obj.CONTACT_CLOSING)
                     self._need = "diameter"
                     self._cf, self._t_cf, self._f_cf = None, -math.inf, math.nan
+                elif ctl.onset is not None:
+                    # the controller's contact check is pending (controller module notes): gOBJ stays 0
+                    # until it passes; a retracted onset goes on closing (a false contact at speed)
+                    self._t_end = math.nan
                 elif self._x >= self._target_x:
                     self.mode = "at_position"
                     self._status = _replace(st, obj=Obj.AT_POSITION)
@@ -630,12 +643,14 @@ class RobotiqEmulator:
     def _extras_values(self) -> dict[str, Any]:
         m = self.monitor
         r = self._reading()
-        contact = self._session and m.in_contact
+        ctl = self._ctl
+        # a contact the controller has not checked yet (or retracted) is not reported as one (controller
+        # module notes, "Contact check"): no contact bit, pose, onset, diameter or forces
+        contact = self._session and m.in_contact and self._checked
         d = self._diameter if contact else None
         cf = self._cf if contact else None
         half = self._half if contact else None
-        pose = 0 if r is None else int(r.pose)
-        ctl = self._ctl
+        pose = 0 if r is None or not contact else int(r.pose)
         flags = (int(contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
                  | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5
                  | int(self._slip) << 6)
