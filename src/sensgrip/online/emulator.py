@@ -167,7 +167,9 @@ class EmulatorSettings:
     force_resolve : float
         Change of F^ since the last solve that calls for a new one [N]: the solve costs 50 ms
         of CPU here (250 ms measured with a Modbus client polling on a loaded machine), so it
-        runs when the hold starts and again only when the force moved by the thesis's 2 % FS.
+        runs when the hold starts, at once on every change of the monitor's pose or of the onset
+        it reads (a confirmed full contact, a refined onset), and otherwise only when the force
+        moved by the thesis's 2 % FS (at most every ``extras_period``).
     rate_hz : float
         Loop rate [Hz].
     max_current : float
@@ -258,6 +260,8 @@ class RobotiqEmulator:
         self._cf: dict[str, float] | None = None
         self._t_cf = -math.inf
         self._f_cf = math.nan  # F^ at the last contact-force solve [N]
+        self._pose_cf: Pose | None = None  # the monitor's pose at the last contact-force solve
+        self._onset_cf: MonitorEvent | None = None  # the onset the last solve read
         self._diameter: Any = None
         self._need = ""
         self._sample: Any = None
@@ -557,6 +561,7 @@ class RobotiqEmulator:
                     self._status = _replace(st, obj=Obj.CONTACT_CLOSING)
                     self._need = "diameter"
                     self._cf, self._t_cf, self._f_cf = None, -math.inf, math.nan
+                    self._pose_cf = self._onset_cf = None
                 elif ctl.onset is not None:
                     # the controller's contact check is pending (controller module notes): gOBJ stays 0
                     # until it passes; a retracted onset goes on closing (a false contact at speed)
@@ -575,9 +580,15 @@ class RobotiqEmulator:
                                   t, self._x)
                 else:
                     self._t_end = math.nan
-            elif (ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period
-                  and not abs(self.monitor.force - self._f_cf) <= s.force_resolve):
+            elif not self._need and ctl.phase == Phase.HOLD and (self.monitor.pose != self._pose_cf or self._onset_cf is not self._half
+                                              or (t - self._t_cf >= s.extras_period
+                                                  and not abs(self.monitor.force - self._f_cf) <= s.force_resolve)):
+                # solved again on every change of the pose (the full contact is confirmed up to ~2 s
+                # after the hold began: a solve kept from before it held the half-contact law, distal
+                # 0 +- 0 under full-contact flags, user F3) and of the onset the forces read, at once;
+                # else when F^ moved by force_resolve
                 self._t_cf, self._f_cf = t, self.monitor.force
+                self._pose_cf, self._onset_cf = self.monitor.pose, self._half
                 self._need = "contact_forces"
         elif mode == "opening":
             gain = estimate_actuator_force(self.params, 1.0, self._x) - estimate_actuator_force(self.params, 0.0, self._x)
