@@ -53,7 +53,8 @@ STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 @click.option("--watchdog-s", "watchdog_s", default=0.0, show_default=True, type=float,
               help="No request for this long during a motion or a grip stops safe [s]; 0 is off.")
 @click.option("--max-request-rate", "max_request_rate", default=5000.0, show_default=True, type=float,
-              help="Requests/s one connection may send; the excess is answered 'busy' (exception 06); 0 no limit.")
+              help="Requests/s one connection is answered at; faster clients get their answers delayed to it "
+                   "(exception 06 'busy' only beyond 1 s of waiting requests); 0 no limit.")
 @click.option("--duration-s", "duration_s", default=None, type=float, help="Stop after this many wall-clock seconds.")
 @click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
               help="At the end, write the run to this log file (.csv, .mat, .npz).")

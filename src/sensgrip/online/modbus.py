@@ -53,6 +53,16 @@ dashboard) may come and go.  Flooding clients are served in turn by the event lo
 control loop keeps its rate because the interpreter switches threads every 5 ms at most
 (``sys.getswitchinterval``); ``benchmarks/modbus_load.py`` measures the loop's lag under 10
 clients.
+
+**Request rate** (``max_request_rate``).  Each connection has a token bucket of that rate (bursts of
+a tenth of a second).  A request beyond it is *delayed*, not refused: its answer waits for the
+connection's next slot, so a client that waits for each answer, as every Modbus master does, is
+slowed to the rate and sees no error.  Exception 06 (server device busy) had answered the excess at
+once: ``pyrobotiqgripper`` (RTU over TCP, the docs' example) polls in a tight loop at more than the
+5000 requests/s default on localhost, raised ``GripperCommunicationError`` on the 06 answer in
+``activate()`` / ``close()`` / ``open()``, disconnected, and the server then stopped the grasp safe
+(user report F8).  Only a connection that keeps more than :data:`THROTTLE_BACKLOG` of requests
+waiting (a pipelining flood, which no request-response master makes) is answered 06 for the excess.
 """
 
 from __future__ import annotations
@@ -80,8 +90,14 @@ from sensgrip.online.robotiq import (
 )
 from sensgrip.validation import require_integer, require_positive
 
-__all__ = ["KINDS", "Endpoint", "GripperServer", "RealTimeLoop", "parse_endpoint", "require_pymodbus"]
+__all__ = ["DEFAULT_MAX_REQUEST_RATE", "KINDS", "THROTTLE_BACKLOG", "Endpoint", "GripperServer", "RealTimeLoop", "parse_endpoint", "require_pymodbus"]
 
+#: the default request rate of one connection (``sensgrip serve --max-request-rate``) [1/s]: 5 requests
+#: per control-loop sample at 1 kHz, far above what a Robotiq master needs (a 2F-85 on RS-485 at
+#: 115200 baud answers ~500 a second), so a fast client is only slowed, never refused
+DEFAULT_MAX_REQUEST_RATE = 5000.0
+#: requests a connection may keep waiting, in seconds of its rate, before the excess is answered busy [s]
+THROTTLE_BACKLOG = 1.0
 LOG = logging.getLogger("sensgrip.online.modbus")
 
 #: endpoint kinds (module notes)
@@ -288,8 +304,10 @@ class GripperServer:
     on_batch : callable or None
         Called by the loop after each batch of samples.
     max_request_rate : float or None
-        Requests per second one connection may send [1/s]; beyond it the answer is exception 06
-        (server device busy), logged.  None: no limit.
+        Requests per second one connection is answered at [1/s]; beyond it the answers are
+        delayed to that rate (module notes, "Request rate"), and exception 06 (server device
+        busy) answers only a connection that keeps more than :data:`THROTTLE_BACKLOG` of requests
+        waiting.  None: no limit.
     stats_period : float
         Wall-clock period of the INFO line with request and loop figures [s].
     """
@@ -315,6 +333,7 @@ class GripperServer:
         self._errlog = [0.0, 0]  # start of the present second of exception logs, and their count there
         self._stats = [time.monotonic(), 0, 0]  # time, requests, samples at the last stats line
         self.busy = 0
+        self.throttled = 0
         self.requests = 0
         self.errors = 0
         self._commander: int | None = None  # the connection that wrote last
@@ -349,9 +368,14 @@ class GripperServer:
 
         self.requests += 1
         emu = self.emulator
-        if self.max_request_rate is not None and not self._admit(_CONNECTION.get()):
-            self.busy += 1
-            return ExcCodes.DEVICE_BUSY
+        if self.max_request_rate is not None:
+            wait = self._admit(_CONNECTION.get())
+            if wait is None:
+                self.busy += 1
+                return ExcCodes.DEVICE_BUSY
+            if wait > 0.0:  # throttled: the answer waits for the connection's slot (module notes)
+                self.throttled += 1
+                await asyncio.sleep(wait)
         last = address + count - 1
         if values is not None:
             end = COMMAND_BASE + COMMAND_COUNT - 1
@@ -400,8 +424,9 @@ class GripperServer:
                                      transaction=pdu.transaction_id)  # counted as refused by _trace_pdu
         handler.server_send(response, handler.last_addr)
 
-    def _admit(self, connection: int | None) -> bool:
-        """Token bucket of one connection: ``max_request_rate`` per second, bursts of a tenth of a second."""
+    def _admit(self, connection: int | None) -> float | None:
+        """Token bucket of one connection (module notes, "Request rate"): the wait before the answer [s],
+        or None when the connection's backlog exceeds :data:`THROTTLE_BACKLOG` (answer busy)."""
         rate = self.max_request_rate
         now = time.monotonic()
         b = self._buckets.get(connection)
@@ -411,12 +436,21 @@ class GripperServer:
         b[1] = now
         if b[0] >= 1.0:
             b[0] -= 1.0
-            return True
-        if now - b[2] >= 1.0:  # one line a second per flooding connection
+            return 0.0
+        flood = b[0] - 1.0 < -rate * THROTTLE_BACKLOG
+        if now - b[2] >= 1.0:  # one line a second per fast connection
             b[2] = now
-            LOG.error("modbus: a client of %s sends more than %g requests/s: answering 'server device busy' "
-                      "(exception 06) to the excess", self.endpoint, rate)
-        return False
+            if flood:
+                LOG.error("modbus: a client of %s keeps more than %g s of requests waiting at %g requests/s: "
+                          "answering 'server device busy' (exception 06) to the excess", self.endpoint,
+                          THROTTLE_BACKLOG, rate)
+            else:
+                LOG.warning("modbus: a client of %s sends more than %g requests/s: its answers are delayed to "
+                            "that rate", self.endpoint, rate)
+        if flood:
+            return None
+        b[0] -= 1.0  # the request takes a slot in the future: its answer waits for it
+        return -b[0] / rate
 
     # -- tracing --------------------------------------------------------------------------------------
 
