@@ -113,7 +113,8 @@ def test_report_refuses_an_unknown_stop_reason(steel_run):
 def test_cli_report_never_prints_nan_and_names_the_stop(tmp_path, capsys):
     """82 mm on nylon (a 0.17 N touch at the end of the stroke, the current at its limit): no NaN, a reason."""
     out = tmp_path / "g82.npz"
-    assert main(["grasp", "--twin", "--diameter-mm", "82", "--force-n", "2", "--log", str(out)]) == 0
+    # exit 3: no object confirmed (sensgrip.cli.online_cmd.EXIT_NO_OBJECT; it exited 0 before, user F12)
+    assert main(["grasp", "--twin", "--diameter-mm", "82", "--force-n", "2", "--log", str(out)]) == 3
     text = capsys.readouterr().out
     assert "nan" not in text.lower()
     assert "not regulated: no contact confirmed (last estimate" in text

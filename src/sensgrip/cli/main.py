@@ -92,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str] | None) -> int:
     try:
-        cli.main(args=argv, prog_name="sensgrip", standalone_mode=False)
+        # a command that raises click's Exit(code) (``sensgrip grasp``: no object, timed out) has that
+        # code returned here in non-standalone mode; every other command returns None
+        code = cli.main(args=argv, prog_name="sensgrip", standalone_mode=False)
     except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("aborted", err=True)
         return 130
@@ -109,7 +111,7 @@ def _run(argv: list[str] | None) -> int:
         return 2
     except click.exceptions.Exit as exc:
         return exc.exit_code
-    return 0
+    return code if isinstance(code, int) and not isinstance(code, bool) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,13 @@ The monitor's contact level is the design's (:func:`sensgrip.estimation.levels.d
 run that times out says why (``stop_reason``: the current at its limit since when and where, the
 end of travel, or the timeout), and a run that never held its target prints what F^ was last
 estimated instead of a force.
+
+Exit codes (:data:`EXIT_CODES`): 0 an object was detected (its report printed; a target force the
+current limit could not reach says "NOT reached" in it), :data:`EXIT_NO_OBJECT` = 3 no object was
+confirmed (the grasp closed to the current limit or its end and released, or every onset was
+retracted by the controller's contact check), :data:`EXIT_TIMED_OUT` = 4 the run timed out
+(``stop_reason`` says where); 2 bad input, as every command.  The report is printed in every case,
+so a robot script reads the code and the JSON.  Before, every run exited 0 (user report F12).
 """
 
 from __future__ import annotations
@@ -33,7 +40,23 @@ from sensgrip.errors import InputError
 from sensgrip.io.formats import WRITERS
 from sensgrip.units import MM
 
-__all__ = ["grasp"]
+__all__ = ["EXIT_CODES", "EXIT_NO_OBJECT", "EXIT_TIMED_OUT", "grasp"]
+
+#: exit code of a run that confirmed no object (module notes)
+EXIT_NO_OBJECT = 3
+#: exit code of a run that timed out (module notes)
+EXIT_TIMED_OUT = 4
+#: what each exit code of ``sensgrip grasp`` means
+EXIT_CODES = {0: "object detected", 2: "bad input", EXIT_NO_OBJECT: "no object confirmed",
+              EXIT_TIMED_OUT: "timed out"}
+
+
+def _exit_code(report: Any) -> int:
+    """The run's exit code (module notes)."""
+    if report.timed_out:
+        return EXIT_TIMED_OUT
+    return 0 if report.detected else EXIT_NO_OBJECT
+
 def _mm(value: float | None) -> str:
     return "-" if value is None else f"{value / MM:.3f} mm"
 
@@ -135,7 +158,7 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
         write_log(plant.log(), log_path)
     if as_json:
         click.echo(json.dumps(report.to_dict(), indent=2))
-        return
+        raise click.exceptions.Exit(_exit_code(report))
     lines = [
         f"object detected : {'yes' if report.detected else 'no'}",
         f"diameter        : {_mm(report.diameter)} +- {_mm(report.diameter_sigma)} (1 sigma)",
@@ -145,7 +168,9 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     cf = report.contact_forces
     if cf:
         lines.append(f"contact forces  : proximal {cf['proximal']:.3f} +- {cf['proximal_sigma']:.3f} N, "
-                     f"distal {cf['distal']:.3f} +- {cf['distal_sigma']:.3f} N (one finger)")
+                     f"distal {cf['distal']:.3f} +- {cf['distal_sigma']:.3f} N (one finger of the symmetric "
+                     f"model: each finger F^ / 2, a rigid disk; the sigma holds F^ and the diameter only, not "
+                     f"a finger asymmetry or the object's compliance)")
     if report.onset_t is not None:
         lines.append(f"contact onset   : t = {report.onset_t:.3f} s at X = {_mm(report.onset_x)}, "
                      f"confirmed at t = {report.confirm_t:.3f} s")
@@ -159,3 +184,4 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     lines += [f"fault           : {e.kind.value} at t = {e.t:.3f} s: {e.detail}" for e in report.faults]
     lines += [f"note            : {n}" for n in report.notes]
     click.echo("\n".join(lines))
+    raise click.exceptions.Exit(_exit_code(report))

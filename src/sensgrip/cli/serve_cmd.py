@@ -2,7 +2,8 @@
 
 ::
 
-    sensgrip serve --twin [--design nylon] [--diameter-mm 92] [--seed N] [--calibration FILE]
+    sensgrip serve --twin [--design nylon] [--diameter-mm 92] [--seed N] [--disk-stiffness-n-per-m K]
+        [--calibration FILE]
         --modbus tcp://127.0.0.1:5020 | rtu+tcp://HOST:PORT | rtu:///dev/ttyX?baud=115200
         [--device-id 9] [--speedup 1] [--watchdog-s 0] [--max-request-rate 5000] [--duration-s S]
         [--log OUT] [--mcap OUT.mcap]
@@ -23,7 +24,9 @@ no file rather than a partial one (exit 143 / 130, :mod:`sensgrip.cli.main`).  N
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import logging
+import math
 import signal
 from pathlib import Path
 
@@ -45,6 +48,8 @@ STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 @click.option("--diameter-mm", "diameter_mm", default=92.0, show_default=True, type=float,
               help="Disk diameter [mm] (the object in the twin).")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Seed of the twin.")
+@click.option("--disk-stiffness-n-per-m", "disk_stiffness", default=None, type=float,
+              help="Contact stiffness of the disk [N/m] (a compliant object; default the twin's 3e4 N/m), as grasp has.")
 @click.option("--calibration", "calibration_path", default=None, type=click.Path(exists=True, dir_okay=False,
               path_type=Path), help="Force calibration file (default: calibrate on the twin first).")
 @click.option("--device-id", default=9, show_default=True, type=click.IntRange(0, 247),
@@ -61,7 +66,8 @@ STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 @click.option("--mcap", "mcap_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
               help="Stream a live log to this MCAP file (Foxglove); needs sensgrip[mcap].")
 @click.option("--quiet", is_flag=True, help="Log warnings and errors only.")
-def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, calibration_path: Path | None,
+def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, disk_stiffness: float | None,
+          calibration_path: Path | None,
           device_id: int, speedup: float, watchdog_s: float, max_request_rate: float, duration_s: float | None,
           log_path: Path | None,
           mcap_path: Path | None, quiet: bool) -> None:
@@ -79,6 +85,7 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, cali
     from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator
     from sensgrip.online.modbus import GripperServer, parse_endpoint, require_pymodbus
     from sensgrip.online.robotiq import RobotiqScale
+    from sensgrip.twin.imperfections import Imperfections
     from sensgrip.twin.stepper import StepTwin
 
     endpoint = parse_endpoint(url)
@@ -90,7 +97,12 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, cali
     logging.basicConfig(level=logging.WARNING if quiet else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     log = logging.getLogger("sensgrip.cli.serve")
-    backend = TwinBackend(design=design)
+    imperfections = Imperfections()
+    if disk_stiffness is not None:
+        if not (math.isfinite(disk_stiffness) and disk_stiffness > 0):
+            raise InputError(f"--disk-stiffness-n-per-m must be a positive number, got {disk_stiffness!r}")
+        imperfections = dataclasses.replace(imperfections, disk_stiffness=disk_stiffness)
+    backend = TwinBackend(design=design, imperfections=imperfections)
     if calibration_path is None:
         log.info("calibrating the stage on the twin (Experiment 1, seed %d)", seed)
         calibration = calibrate_log(run(Calibration(), backend, seed=seed))

@@ -483,9 +483,10 @@ class GripperServer:
         t0, r0, s0 = self._stats
         if now - t0 >= self.stats_period:
             self._stats[:] = [now, self.requests, self.loop.samples]
-            LOG.info("modbus: %.0f requests/s (%d refused, %d busy so far), loop %.3f x real time, worst lag %.0f ms, "
-                     "gripper %s", (self.requests - r0) / (now - t0), self.errors, self.busy,
-                     (self.loop.samples - s0) / ((now - t0) * self.loop.rate_hz * self.loop.speedup),
+            pace = (self.loop.samples - s0) / ((now - t0) * self.loop.rate_hz)  # twin seconds per wall second
+            LOG.info("modbus: %.0f requests/s (%d refused, %d busy, %d delayed so far), loop %.3f x real time "
+                     "(%.3f of the requested %g x), worst lag %.0f ms, gripper %s", (self.requests - r0) / (now - t0),
+                     self.errors, self.busy, self.throttled, pace, pace / self.loop.speedup, self.loop.speedup,
                      self.loop.worst_lag * 1e3, self.emulator.mode)
 
     def _starved(self, lag: float) -> None:
@@ -553,11 +554,12 @@ class GripperServer:
         self._server = self._build()
         self.emulator.warm_up()
         self.loop.start()
-        LOG.info("serving the Robotiq 2F-85 register map at %s (device id %d, %g x real time)", self.endpoint,
-                 self.device_id, self.loop.speedup)
         try:
             if not await self._server.listen():
                 raise InputError(f"GripperServer: cannot listen at {self.endpoint} (address in use, or no such device?)")
+            # said once listening: on a busy port the first line had been "serving ... at" (user F11)
+            LOG.info("serving the Robotiq 2F-85 register map at %s (device id %d, %g x real time)", self.endpoint,
+                     self.device_id, self.loop.speedup)
             self._ready.set()
             if not self._stop_requested:
                 await self._server.serving
