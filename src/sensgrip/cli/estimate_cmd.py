@@ -149,8 +149,9 @@ def _encoder_lines_line(g: GainErrorFit) -> str:
 
 def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     """JSON-ready summary of an analysis (the keys of ``sensgrip analyze --json``)."""
+    # passes / spread_m: how many passes of the path the onset combines, and their onsets' range
     onsets = [{"pose": o.pose.label, "path": o.path.value, "x_act_m": o.x, "t_s": o.t, "uncertainty_m": o.uncertainty,
-               "method": o.method} for o in result.onsets]
+               "method": o.method, "passes": o.passes, "spread_m": o.spread} for o in result.onsets]
     regions = [{"pose": r.pose.label, "path": r.path.value, "x_start_m": r.x_start, "x_end_m": r.x_end,
                 "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width} for r in result.pose.transition_regions]
     d = result.diameter
@@ -174,8 +175,10 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
             else result.relaxation_at_onset[1]},
         "pose_method": result.pose.method,
         # a stuck encoder found in the log (its stale X filled; sensgrip.estimation.encoder_faults)
-        "frozen_readings": [{"t_start_s": f.t_start, "t_stop_s": f.t_stop, "x_act_m": f.position, "jump_m": f.jump,
-                             "stale_samples": f.frozen_samples, "current_change_a": f.current_change}
+        # and readings that jumped away and back (kind "glitch", their mean offset)
+        "frozen_readings": [{"kind": f.kind, "t_start_s": f.t_start, "t_stop_s": f.t_stop, "x_act_m": f.position,
+                             "jump_m": f.jump, "offset_m": f.offset, "stale_samples": f.frozen_samples,
+                             "current_change_a": f.current_change}
                             for f in result.frozen_readings],
         "interval_m": result.interval,
         "n_samples": int(result.t.size),

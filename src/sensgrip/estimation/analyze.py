@@ -72,6 +72,7 @@ from sensgrip.estimation.encoder_faults import (
     FrozenSpan,
     fill_frozen,
     find_frozen_readings,
+    find_glitched_readings,
     good_samples,
     widen_hidden_onsets,
 )
@@ -92,6 +93,7 @@ from sensgrip.estimation.local_stiffness import (
 )
 from sensgrip.estimation.periodic_error import confirmed_lines, pool_periods
 from sensgrip.estimation.pose import (
+    BIN_STEP,
     CONTACT_THRESHOLD,
     ESTIMATED_POSES,
     FULL_CONTACT_THRESHOLD,
@@ -244,6 +246,23 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
+#: closing speed at the clamping onset above which a calibration without stage dynamics is noted
+#: [m/s]: Experiment 2's 1.5 mm/s at a 92 mm onset (1 kHz, thesis II.E), where the estimation figures
+#: hold, with a margin; a serve grasp closing at 5 mm/s read the second finger's touch as the first
+#: without the dynamics and the first within 0.07 mm with them (user walkthrough)
+SPEED_WITHOUT_DYNAMICS = 2.0e-3
+#: spread of the clamping passes' half-contact onsets above which a log's passes are unlikely to be
+#: grasps of one object [m]: repeated grasps of one disk in a robot session moved the true touch by
+#: up to 0.33 mm through the hinges' creep (user walkthrough, serve, six grasps of 92 mm)
+PASS_SPREAD_WARNING = 0.4e-3
+#: added to "no contact detected" when the calibration holds no stage dynamics: F^ is then eq 19's
+#: quasi-static force and carries m x'' + c x', which changes fastest near the turning point at
+#: the closed end of the stroke, where the touches of small disks lie.  On the nylon twin (seeds
+#: 1-3, 85-87 mm, 1.5-period grasps) 8 of 9 grasps gave no onset without the dynamics and 9 of 9
+#: the true one with them (``--frf``; the encoder's periods alone changed nothing)
+NO_DYNAMICS_CLAUSE = ("; the calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG), so F^ carries "
+                      "the stage's inertia and damping force, which can hide a contact near the closed end of the "
+                      "stroke (small disks): recalibrate with --frf before taking this as no contact")
 #: a contact-free path stiffer than this many times the design's free gripper is no free path [-]: the
 #: thesis's 400 N/m contact level is 2.04x the nylon gripper's free stiffness (sensgrip.estimation.levels);
 #: a print's hinge factor moves it ~1.2x (the twin's), a log that starts in half contact reads 2.8x (550 N/m)
@@ -313,6 +332,19 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
     return tuple(results), median
 
 
+def _closing_speed(t: np.ndarray, x: np.ndarray, codes: np.ndarray, onset: ContactOnset, interval: float) -> float:
+    """Median slider speed over the clamping samples of the approach, the ``5 interval`` of X before
+    ``onset`` [m/s] (0 if none): how fast the gripper closed onto the object."""
+    near = np.flatnonzero((codes > 0) & (x <= onset.x) & (x >= onset.x - 5.0 * interval))
+    if near.size < 2:
+        return 0.0
+    k = near[(near > 0) & (near < x.size - 1)]
+    if k.size == 0:
+        return 0.0
+    v = (x[k + 1] - x[k - 1]) / (t[k + 1] - t[k - 1])
+    return float(np.median(v))
+
+
 def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, calibration: ForceCalibration, *,
                    gripper: GripperModel | None = None, size_model: SizeModel | None = None,
                    interval: float = 0.2e-3, method: str = "breakpoint") -> AnalysisResult:
@@ -330,15 +362,25 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     interval = require_positive(owner, "interval", interval, "m")
     notes: list[str] = []
     frozen = find_frozen_readings(tt, i, x)
+    glitched = find_glitched_readings(tt, x, frozen)
+    if frozen:
+        stale = sum(s.frozen_samples for s in frozen)
+        notes.append(f"the encoder reading froze {len(frozen)} time(s) ({stale} samples, their X replaced by "
+                     f"the line in time between the true readings around them): "
+                     + "; ".join(s.describe() for s in frozen))
+    if glitched:
+        # a reading that jumps away and back: a false kink in F^(X) and a false turning point of the
+        # paths (a 60 um one-sample glitch before the touch had lost a grasp's clamping onsets)
+        notes.append(f"the encoder reading jumped away and back {len(glitched)} time(s) "
+                     f"({sum(s.frozen_samples for s in glitched)} samples, their X replaced by the line in time "
+                     f"between the true readings around them): " + "; ".join(s.describe() for s in glitched[:5])
+                     + ("; ..." if len(glitched) > 5 else ""))
+    frozen = tuple(sorted(frozen + glitched, key=lambda s: s.start))
     if frozen:
         # a stale X paired with a moving current is a false kink in F^(X) (a false onset on the free
         # path, an onset moved by the distance travelled unseen): replaced by the line in time between
         # the true readings around it (the clock stays uniform for the dynamics and the relaxation)
         x_read, x = x, fill_frozen(tt, x, frozen)
-        stale = sum(s.frozen_samples for s in frozen)
-        notes.append(f"the encoder reading froze {len(frozen)} time(s) ({stale} samples, their X replaced by "
-                     f"the line in time between the true readings around them): "
-                     + "; ".join(s.describe() for s in frozen))
     if size_model is not None and not isinstance(size_model, SizeModel):
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     if gripper is not None and not isinstance(gripper, GripperModel):
@@ -388,14 +430,28 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     # branch: an onset a freeze may have hidden leaves both unknown (the diameter carries the
     # widened sigma instead)
     hidden_keys = {(o.pose, o.path) for o in hidden}
-    forces_hidden = any(p == Path.CLAMPING for p, _, _ in ranges)
+    # a range narrower than the detector's bin (a one-sample glitch) moves no onset the forces read
+    forces_hidden = any(p == Path.CLAMPING and hi - lo > BIN_STEP for p, lo, hi in ranges)
     clamp = chain.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     if clamp is not None and gripper is not None and _starts_in_contact(median, gripper, notes):
         clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)
     onset_x = None if clamp is None else clamp.x
     onset_s = None if clamp is None else clamp.uncertainty
+    if clamp is not None and calibration.dynamics is None:
+        speed = _closing_speed(tt, x, codes, clamp, interval)
+        if speed > SPEED_WITHOUT_DYNAMICS:
+            notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset, and the "
+                         "calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG): F^ carries the "
+                         "stage's damping and inertia force there, which can move the onset or hide the first "
+                         "touch (a robot's 5 mm/s closing read the second finger's touch as the first, 0.8 mm late)")
+    if clamp is not None and clamp.passes > 1:
+        notes.append(("WARNING: " if clamp.spread > PASS_SPREAD_WARNING else "")
+                     + f"the clamping half-contact onset is the mean of {clamp.passes} passes from the open gripper, "
+                     f"whose onsets span {clamp.spread / MM:.3f} mm: the log is read as repeated grasps of one object; "
+                     "grasps of different objects (a robot's session log) need each grasp analysed on its own")
     if not pose.onsets:
-        notes.append("no contact detected: the gripper never touched, or the log does not reach the contact")
+        notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
+                     + ("" if calibration.dynamics is not None else NO_DYNAMICS_CLAUSE))
     elif clamp is None:
         notes.append("no clamping half-contact onset detected (a clamping pass from the open gripper past the "
                      "contact is needed; a one-period Experiment-2 log starts and ends at the bias current): no "

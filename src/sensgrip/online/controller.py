@@ -308,6 +308,10 @@ class GraspReport:
         The monitor's half-contact stiffness level [N/m] (``MonitorConfig.levels``: the design's).
     retracted : tuple of Retraction
         Onsets the monitor confirmed and the contact check did not believe (module notes).
+    slips : tuple of MonitorEvent
+        The monitor's SLIP events of the run (the object slid or gave way while the command held:
+        :mod:`sensgrip.online.monitor` module notes, "Slip").  A slip does not end the grasp: the
+        controller holds its target and releases as planned, so ``stop_reason`` does not change.
     """
 
     detected: bool
@@ -338,6 +342,7 @@ class GraspReport:
     last_position: float | None = None
     contact_level: float | None = None
     retracted: tuple[Retraction, ...] = field(default=())
+    slips: tuple[MonitorEvent, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if self.stop_reason not in STOP_REASONS:
@@ -376,6 +381,8 @@ class GraspReport:
             "retracted": [{"onset_t_s": r.onset.t, "onset_x_m": r.onset.x, "t_s": r.t,
                            "stiffness_n_per_m": None if math.isnan(r.stiffness) else r.stiffness,
                            "level_n_per_m": r.level, "why": r.why} for r in self.retracted],
+            "slip": bool(self.slips),
+            "slips": [{"t_s": e.t, "x_m": e.x, "travel_m": e.value, "detail": e.detail} for e in self.slips],
         }
 
 
@@ -434,13 +441,24 @@ class GraspController:
     def resume_contact(self, onset: MonitorEvent) -> None:
         """Start in contact: regulate from the monitor's present F^ (a new force target while holding).
 
-        ``onset`` is the half-contact event of the grasp the monitor is in.
+        ``onset`` is the half-contact event of the grasp the monitor is in, or the event that located
+        it again (``ONSET_REFINED``) or widened it (``REFINE_SKIPPED``): the emulator keeps the latest.
         """
-        if not isinstance(onset, MonitorEvent) or onset.kind != EventKind.HALF_CONTACT:
+        if not isinstance(onset, MonitorEvent) or onset.kind not in (
+                EventKind.HALF_CONTACT, EventKind.ONSET_REFINED, EventKind.REFINE_SKIPPED):
             raise InputError(f"GraspController.resume_contact: onset must be a half-contact MonitorEvent, got {onset!r}")
         self.onset = onset
         self.verified = True  # the grasp's contact was checked when it was first made
         self.phase, self._f_ref = Phase.REGULATE, self.monitor.force
+
+    @property
+    def force_target(self) -> float | None:
+        """The force reference the command regulates F^ to over the coming sample [N]; None while
+        the current is not regulated (settle, close, release).  The monitor's slip test reads it
+        (``Monitor.update(..., force_target=)``, :mod:`sensgrip.online.monitor` module notes, "Slip")."""
+        if self.phase in (Phase.REGULATE, Phase.HOLD) and math.isfinite(self._f_ref):
+            return self._f_ref
+        return None
 
     def _model(self, x: float) -> tuple[float, float]:
         """F^(0, X) and dF^/dI at X, from the force model itself [N], [N/A]."""
@@ -679,15 +697,19 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
     command = ctl.command
     k = 0
     faults: list[MonitorEvent] = []
+    slips: list[MonitorEvent] = []
     diameter = None
     confirm_t = None
     notes: list[str] = []
     for k in range(1, n_max + 1):
         sample = plant.step(command)
-        events = monitor.update(sample.t, sample.current, sample.position)
+        # the reference the command was computed for: a regulated hold's slip test reads it
+        events = monitor.update(sample.t, sample.current, sample.position, force_target=ctl.force_target)
         for e in events:
             if e.is_fault:
                 faults.append(e)
+            elif e.kind == EventKind.SLIP:
+                slips.append(e)
         had_onset = ctl.onset is not None
         n_retracted = len(ctl.retracted)
         command = ctl.next_command(sample.t, events)
@@ -697,8 +719,9 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
             notes.append(f"the contact onset at X = {r.onset.x / MM:.3f} mm (t = {r.onset.t:.3f} s) was retracted "
                          f"at t = {r.t:.3f} s: {r.why}")
             had_onset = False
-        # the onset located again later in the grasp (an ONSET_REFINED event): its diameter replaces the first
-        refined = had_onset and any(e.kind == EventKind.ONSET_REFINED for e in events)
+        # the onset located again later in the grasp (ONSET_REFINED), or widened where it could not be
+        # (REFINE_SKIPPED, no kink found): its diameter replaces the first
+        refined = had_onset and any(e.kind in (EventKind.ONSET_REFINED, EventKind.REFINE_SKIPPED) for e in events)
         if (not had_onset or refined) and ctl.onset is not None:
             try:
                 diameter = monitor.diameter()  # the grasp's onset: solved once, while in contact
@@ -748,6 +771,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
         last_position=last_x,
         contact_level=monitor.config.levels[0],
         retracted=tuple(ctl.retracted),
+        slips=tuple(slips),
     )
 
 

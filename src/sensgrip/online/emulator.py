@@ -360,7 +360,10 @@ class RobotiqEmulator:
         self._sample = sample
         self.samples += 1
         self.t, self._i = sample.t, sample.current
-        events = self.monitor.update(sample.t, sample.current, sample.position) if self._session else ()
+        # the force reference of the controller driving the command (None unless it regulates): the slip test reads it
+        target = self._ctl.force_target if self._ctl is not None and self.mode in ("closing", "gripping") else None
+        events = (self.monitor.update(sample.t, sample.current, sample.position, force_target=target)
+                  if self._session else ())
         if not self._session:
             if self.monitor.samples:  # the ended session's monitor: a fresh one, fed from the next session
                 self.monitor = Monitor(self.monitor.config)
@@ -375,9 +378,11 @@ class RobotiqEmulator:
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
                 self._checked = False  # a new onset: not a contact until the controller's check passes
-            elif e.kind == EventKind.ONSET_REFINED and self._half is not None:
-                # the same grasp's onset located again by the breakpoint detector: its onset and
-                # diameter replace the threshold's (the controller's report does the same)
+            elif (e.kind == EventKind.ONSET_REFINED or (e.kind == EventKind.REFINE_SKIPPED and self._half is not None
+                                                           and self._half.kind == EventKind.HALF_CONTACT)) \
+                    and self._half is not None:
+                # the same grasp's onset located again by the breakpoint detector, or widened where it
+                # found no kink: its onset and diameter replace the threshold's (as in the controller's report)
                 self._half = e
                 if self._diameter is not None or self.mode == "gripping":
                     self._need = "diameter"
