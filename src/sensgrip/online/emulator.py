@@ -20,7 +20,12 @@ States (``mode``) and what the status says:
   stroke: an object may already sit in the twin;
 * **closing** (go-to with rPR beyond the present position): the controller's closing law at the
   speed of rSP.  The monitor's confirmed half-contact onset switches to **gripping**: the
-  controller regulates F^ to the target of rFR and holds it until the next request (gOBJ = 2).
+  controller regulates F^ to the target of rFR and holds it until the next request; gOBJ = 2 once
+  the controller's contact check has passed (:mod:`sensgrip.online.controller`, "Contact check":
+  the slider's secant stiffness over 0.4 mm of the regulation, or the target held before it), so
+  gOBJ = 2 comes ~0.1-0.5 s after the touch, when the fingers hold, not at the monitor's
+  confirmation 45-75 ms after it.  A confirmed onset the check retracts (a false contact closing
+  fast) leaves gOBJ = 0: the controller reopens and closes again at 2 mm/s at most.
   Reaching rPR first, or the command resting at the controller's ``max_current`` for
   ``end_time`` (end of travel), is gOBJ = 3, holding the current there (**at_position**);
 * **opening** (rPR below the present position): the current ramps down at the rate that moves
@@ -162,7 +167,9 @@ class EmulatorSettings:
     force_resolve : float
         Change of F^ since the last solve that calls for a new one [N]: the solve costs 50 ms
         of CPU here (250 ms measured with a Modbus client polling on a loaded machine), so it
-        runs when the hold starts and again only when the force moved by the thesis's 2 % FS.
+        runs when the hold starts, at once on every change of the monitor's pose or of the onset
+        it reads (a confirmed full contact, a refined onset), and otherwise only when the force
+        moved by the thesis's 2 % FS (at most every ``extras_period``).
     rate_hz : float
         Loop rate [Hz].
     max_current : float
@@ -243,6 +250,7 @@ class RobotiqEmulator:
         self._slip = False
         self._ctl: GraspController | None = None
         self._half: MonitorEvent | None = None
+        self._checked = False  # the controller's contact check passed on the monitor's present contact
         self._session = False  # the monitor is fed (module notes, "The monitor's sessions")
         self._off_reading: MonitorReading | None = None  # the reading while off, cached per sample
         self._target_x = math.nan
@@ -252,6 +260,8 @@ class RobotiqEmulator:
         self._cf: dict[str, float] | None = None
         self._t_cf = -math.inf
         self._f_cf = math.nan  # F^ at the last contact-force solve [N]
+        self._pose_cf: Pose | None = None  # the monitor's pose at the last contact-force solve
+        self._onset_cf: MonitorEvent | None = None  # the onset the last solve read
         self._diameter: Any = None
         self._need = ""
         self._sample: Any = None
@@ -367,6 +377,7 @@ class RobotiqEmulator:
                 LOG.warning("monitor: %s at t = %.3f s: %s", e.kind.value, e.t, e.detail)
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
+                self._checked = False  # a new onset: not a contact until the controller's check passes
             elif (e.kind == EventKind.ONSET_REFINED or (e.kind == EventKind.REFINE_SKIPPED and self._half is not None
                                                            and self._half.kind == EventKind.HALF_CONTACT)) \
                     and self._half is not None:
@@ -412,7 +423,7 @@ class RobotiqEmulator:
 
     def _enter_off(self, flt: int = Fault.NONE) -> None:
         self.mode, self._ctl = "off", None
-        self._session, self._half = False, None  # no grasp: the monitor's session ends (module notes)
+        self._session, self._half, self._checked = False, None, False  # no grasp: the monitor's session ends
         st = self._status
         self._status = RobotiqStatus(flt=flt, position_request=st.position_request, position=st.position,
                                      current=st.current)
@@ -468,11 +479,12 @@ class RobotiqEmulator:
         if target > x + tol:
             if not self.monitor.in_contact:
                 self._slip = False  # a new grasp
+                self._diameter = self._cf = None  # the last grasp's, not this one's
             settings = GraspSettings(force=s.scale.force_of(req.force), speed=s.scale.speed_of(req.speed),
                                      open_current=min(max(self.command, -s.max_current), s.max_current),
                                      settle_time=0.0, max_current=s.max_current, rate_hz=s.rate_hz)
             self._ctl = GraspController(m, settings, hold=True)
-            if m.in_contact and self._half is not None:
+            if m.in_contact and self._half is not None and self._checked:
                 self._ctl.resume_contact(self._half)
                 self.mode = "gripping"
                 self._status = _replace(self._status, obj=Obj.CONTACT_CLOSING)
@@ -497,7 +509,7 @@ class RobotiqEmulator:
             self.monitor = Monitor(self.monitor.config)
         smp = self._sample
         self.monitor.update(smp.t, smp.current, smp.position)  # its first sample: this one
-        self._half = None
+        self._half, self._checked = None, False
         self._session = True
 
     def _at_rest(self) -> bool:
@@ -548,11 +560,17 @@ class RobotiqEmulator:
             ctl = self._ctl
             self.command = ctl.next_command(t, events)
             if mode == "closing":
-                if ctl.onset is not None:
+                if ctl.onset is not None and ctl.verified:
+                    self._checked = True
                     self.mode = "gripping"
                     self._status = _replace(st, obj=Obj.CONTACT_CLOSING)
                     self._need = "diameter"
                     self._cf, self._t_cf, self._f_cf = None, -math.inf, math.nan
+                    self._pose_cf = self._onset_cf = None
+                elif ctl.onset is not None:
+                    # the controller's contact check is pending (controller module notes): gOBJ stays 0
+                    # until it passes; a retracted onset goes on closing (a false contact at speed)
+                    self._t_end = math.nan
                 elif self._x >= self._target_x:
                     self.mode = "at_position"
                     self._status = _replace(st, obj=Obj.AT_POSITION)
@@ -567,9 +585,15 @@ class RobotiqEmulator:
                                   t, self._x)
                 else:
                     self._t_end = math.nan
-            elif (ctl.phase == Phase.HOLD and t - self._t_cf >= s.extras_period
-                  and not abs(self.monitor.force - self._f_cf) <= s.force_resolve):
+            elif not self._need and ctl.phase == Phase.HOLD and (self.monitor.pose != self._pose_cf or self._onset_cf is not self._half
+                                              or (t - self._t_cf >= s.extras_period
+                                                  and not abs(self.monitor.force - self._f_cf) <= s.force_resolve)):
+                # solved again on every change of the pose (the full contact is confirmed up to ~2 s
+                # after the hold began: a solve kept from before it held the half-contact law, distal
+                # 0 +- 0 under full-contact flags, user F3) and of the onset the forces read, at once;
+                # else when F^ moved by force_resolve
                 self._t_cf, self._f_cf = t, self.monitor.force
+                self._pose_cf, self._onset_cf = self.monitor.pose, self._half
                 self._need = "contact_forces"
         elif mode == "opening":
             gain = estimate_actuator_force(self.params, 1.0, self._x) - estimate_actuator_force(self.params, 0.0, self._x)
@@ -635,12 +659,14 @@ class RobotiqEmulator:
     def _extras_values(self) -> dict[str, Any]:
         m = self.monitor
         r = self._reading()
-        contact = self._session and m.in_contact
+        ctl = self._ctl
+        # a contact the controller has not checked yet (or retracted) is not reported as one (controller
+        # module notes, "Contact check"): no contact bit, pose, onset, diameter or forces
+        contact = self._session and m.in_contact and self._checked
         d = self._diameter if contact else None
         cf = self._cf if contact else None
         half = self._half if contact else None
-        pose = 0 if r is None else int(r.pose)
-        ctl = self._ctl
+        pose = 0 if r is None or not contact else int(r.pose)
         flags = (int(contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
                  | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5
                  | int(self._slip) << 6)
