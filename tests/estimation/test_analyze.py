@@ -375,3 +375,29 @@ def test_several_clamping_passes_are_said_to_be_combined(calibration, twin_backe
     note = next(n for n in res.notes if "passes from the open gripper" in n)
     assert note.startswith("WARNING") == (onset.spread > PASS_SPREAD_WARNING)
     assert not note.startswith("WARNING")  # one disk, two passes: within its creep
+
+
+def test_a_second_touch_not_seen_leaves_the_lag_unknown(calibration, twin_backend):
+    """85 mm, a calibration with the stage dynamics: the grasp does not lock and the second finger's touch
+    (0.8 mm after the first) is not detected.  The fingers were read as one, and the leading proximal force
+    came out 3-6 % high at a ~1 % sigma on every seed (benchmarks/estimation_figures.py).  The lag is now
+    unknown between 0 and the travel since the first touch, said in a note, and the sigma holds the truth."""
+    import dataclasses
+
+    from sensgrip.design.loader import load_design
+    from sensgrip.estimation.calibration_file import dynamics_from_chirp
+    from sensgrip.experiments import Chirp, Grasp, run
+    from sensgrip.mechanics import GripperModel
+    from sensgrip.units import MM
+
+    cal = dataclasses.replace(calibration, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3),
+                                                                         calibration.params.k))
+    log = run(Grasp(diameter=85.0 * MM, periods=1.5), twin_backend, seed=3)
+    res = analyze(log, cal, GripperModel(load_design("nylon")))
+    assert not any(r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING for r in res.pose.transition_regions)
+    k = res.end_of_clamping
+    assert res.pose.pose[k] == Pose.HALF_CONTACT
+    assert any("no second finger's touch seen" in n for n in res.notes)
+    got = res.contact_forces_at_end_of_clamping()
+    truth = float(log.ground_truth("true_f_proximal_n")[k])  # the right finger leads on the twin
+    assert abs(got["proximal"] - truth) <= 2.0 * got["proximal_sigma"]

@@ -511,11 +511,26 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             notes.append("no contact forces: the frozen encoder may have hidden a finger's touch or lock on the "
                          "clamping path (the fingers' lag that splits F^, the lock's branch)")
 
+        # a grasp that does not lock and shows no second touch: whether the other finger touched, and
+        # when, is not seen (85 mm: its touch 0.8 mm after the first went undetected, the fingers were
+        # read as one and the leading proximal force came out 3-6 % high at a 1 % sigma); its lag is
+        # taken as unknown between 0 and the travel since the first touch (uniform: centre, width/sqrt 12)
+        unseen_lag = None
+        if region is None and full is None and end_of_clamping is not None and onset_x is not None:
+            travel = float(x[end_of_clamping]) - onset_x
+            if travel > 0.0 and chain.pose[end_of_clamping] == Pose.HALF_CONTACT:
+                unseen_lag = (0.5 * travel, travel / math.sqrt(12.0))
+
         def forces(d: DiameterEstimate, lock: _Lock, into: list[str]) -> ContactForceEstimate | None:
             if forces_hidden:
                 return None
+            if unseen_lag is not None:
+                into.append(f"no second finger's touch seen before the end of clamping: its lag is taken as unknown, "
+                            f"0 to {2.0 * unseen_lag[0] / MM:.3f} mm (the travel since the first touch)")
             return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,
-                                   finger_delay=delay, method="kinetostatic", notes=into)
+                                   finger_delay=delay if unseen_lag is None else unseen_lag[0],
+                                   finger_delay_sigma=0.0 if unseen_lag is None else unseen_lag[1],
+                                   method="kinetostatic", notes=into)
 
         if proximal is None:
             contact_forces = forces(diameter, lock_at(diameter, notes), notes)
@@ -804,16 +819,18 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
 
 def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
                     gripper: GripperModel, diameter: float, diameter_sigma: float, *, finger_delay: float,
-                    method: str, notes: list[str]) -> ContactForceEstimate | None:
+                    method: str, notes: list[str], finger_delay_sigma: float = 0.0) -> ContactForceEstimate | None:
     """The second part of :func:`_contact_forces`: the contact forces from what :func:`_read_lock`
-    read at the same diameter, or None and a note why not."""
+    read at the same diameter, or None and a note why not (``finger_delay_sigma``: the lag's 1-sigma
+    [m] when it was not seen)."""
     x, onset_x, x_lock, shift_lock = lock.position, lock.onset_x, lock.x_lock, lock.shift_lock
 
     def estimate(sc: float, sc_sigma: float, lag: float = 1.0) -> ContactForceEstimate:
         return estimate_contact_forces(x, force, force_sigma, diameter, gripper, method=method,
                                        diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
                                        stiffness_scale=sc, stiffness_scale_sigma=sc_sigma,
-                                       finger_delay=finger_delay, contact_stiffness=lock.disk_k,
+                                       finger_delay=finger_delay, finger_delay_sigma=finger_delay_sigma,
+                                       contact_stiffness=lock.disk_k,
                                        contact_stiffness_sigma=lock.disk_k_sigma, lock_x=x_lock,
                                        frame_shift=lock.shift, frame_shift_sigma=lock.shift_sigma,
                                        frame_shift_at_lock=shift_lock, lagging_share_factor=lag)
