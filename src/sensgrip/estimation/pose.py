@@ -405,23 +405,20 @@ def _turn_reach(sig: np.ndarray, turn: int, h: float, direction: int, lo: int, h
     slider standing for seconds at a lock costs its own length and a clean turn a few samples."""
     level = sig[turn]
     far = (lambda v: v < level - h) if direction > 0 else (lambda v: v > level + h)
-    a, step = turn, 256
-    while a > lo:
-        a0 = max(a - step, lo)
-        hit = np.flatnonzero(far(sig[a0:a]))
-        if hit.size:
-            a = a0 + int(hit[-1]) + 1
-            break
-        a, step = a0, step * 2
-    b, step = turn + 1, 256
-    while b < hi:
-        b1 = min(b + step, hi)
-        hit = np.flatnonzero(far(sig[b:b1]))
-        if hit.size:
-            b = b + int(hit[0])
-            break
-        b, step = b1, step * 2
-    return a, b
+
+    def edge(end: int, limit: int, back: bool) -> int:
+        # from ``end`` towards ``limit`` in doubling blocks: the first sample beyond h of the level
+        step = 256
+        while end != limit:
+            other = max(end - step, limit) if back else min(end + step, limit)
+            a, b = (other, end) if back else (end, other)
+            hit = np.flatnonzero(far(sig[a:b]))
+            if hit.size:
+                return a + int(hit[-1]) + 1 if back else a + int(hit[0])
+            end, step = other, step * 2
+        return end
+
+    return edge(turn, lo, True), edge(turn + 1, hi, False)
 
 
 # -- threshold method ----------------------------------------------------------------------------
