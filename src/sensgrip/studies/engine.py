@@ -136,13 +136,7 @@ def _check_address(scheduler: str) -> str:
 async def _identity(address: str, timeout: float) -> Any:
     from distributed.comm import connect
 
-    try:
-        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
-    except (asyncio.TimeoutError, TimeoutError):
-        # no connection at all (a port nothing listens on: distributed retries until the same timeout,
-        # and which of the two fired first decided the message; a flaky test caught it): "did not
-        # answer", not "accepts connections but speaks another protocol"
-        raise OSError(f"no connection within {timeout:g} s") from None
+    comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
     try:
         await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
         return await asyncio.wait_for(comm.read(), timeout)
