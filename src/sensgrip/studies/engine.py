@@ -147,6 +147,18 @@ async def _identity(address: str, timeout: float) -> Any:
 def _probe_scheduler(address: str, timeout: float) -> None:
     """Ask ``address`` who it is, within ``timeout`` seconds in all: a port that accepts TCP but
     speaks another protocol (a dashboard's HTTP port) made ``distributed.Client`` hang (F10)."""
+    m = _ADDRESS.match(address)
+    if m is not None and (m.group("scheme") or "tcp") == "tcp":
+        # a plain TCP connect first: nothing listening is "did not answer"; only a port that accepts
+        # and then stays silent is "another protocol" (distributed's connect retries a refused port
+        # until the same timeout as the probe's, and which fired first had decided the message)
+        try:
+            socket.create_connection((m.group("host").strip("[]"), int(m.group("port"))), timeout=timeout).close()
+        except OSError as exc:
+            raise SchedulerUnreachableError(
+                f"scheduler {address!r} did not answer within {timeout:g} s ({type(exc).__name__}: "
+                f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}); give --scheduler local or the address "
+                "of a running dask scheduler (tcp://host:8786)") from None
     pool = concurrent.futures.ThreadPoolExecutor(1)
     try:
         reply = pool.submit(asyncio.run, _identity(address, timeout)).result(timeout=timeout + 1.0)
