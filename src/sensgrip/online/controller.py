@@ -73,7 +73,7 @@ from typing import Any, Protocol
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force
 from sensgrip.mechanics import GripperModel
-from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.online.events import EventKind, MonitorEvent, replaces_onset
 from sensgrip.estimation.levels import design_contact_levels
 from sensgrip.online.monitor import Monitor, MonitorConfig
 from sensgrip.units import MM
@@ -494,8 +494,8 @@ class GraspController:
         for e in events:
             if e.kind == EventKind.HALF_CONTACT and self.onset is None:
                 self.onset = e
-            elif e.kind == EventKind.ONSET_REFINED and self.onset is not None:
-                self.onset = e  # the same grasp's onset, located again by the breakpoint detector
+            elif replaces_onset(e, self.onset):
+                self.onset = e  # the same grasp's onset, located again or widened (events.replaces_onset)
             elif e.kind == EventKind.FULL_CONTACT and self.full is None and self.onset is not None:
                 self.full = e
             elif e.kind == EventKind.LIFT_OFF and self.lift_off is None and self.phase == Phase.RELEASE:
@@ -710,7 +710,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
                 faults.append(e)
             elif e.kind == EventKind.SLIP:
                 slips.append(e)
-        had_onset = ctl.onset is not None
+        kept, had_onset = ctl.onset, ctl.onset is not None
         n_retracted = len(ctl.retracted)
         command = ctl.next_command(sample.t, events)
         if len(ctl.retracted) > n_retracted:  # the contact check took the onset back: its diameter goes too
@@ -719,9 +719,9 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
             notes.append(f"the contact onset at X = {r.onset.x / MM:.3f} mm (t = {r.onset.t:.3f} s) was retracted "
                          f"at t = {r.t:.3f} s: {r.why}")
             had_onset = False
-        # the onset located again later in the grasp (ONSET_REFINED), or widened where it could not be
-        # (REFINE_SKIPPED, no kink found): its diameter replaces the first
-        refined = had_onset and any(e.kind in (EventKind.ONSET_REFINED, EventKind.REFINE_SKIPPED) for e in events)
+        # the onset located again later in the grasp, or widened where it could not be (the controller took
+        # it, events.replaces_onset): its diameter replaces the first
+        refined = had_onset and ctl.onset is not kept
         if (not had_onset or refined) and ctl.onset is not None:
             try:
                 diameter = monitor.diameter()  # the grasp's onset: solved once, while in contact

@@ -77,7 +77,7 @@ from sensgrip.estimation.force import estimate_actuator_force, estimate_force_wi
 from sensgrip.estimation.pose import Pose
 from sensgrip.estimation.size import diameter_from_model
 from sensgrip.online.controller import FREE_STIFFNESS_GUESS, GraspController, GraspSettings, Phase, Plant
-from sensgrip.online.events import EventKind, MonitorEvent
+from sensgrip.online.events import EventKind, MonitorEvent, replaces_onset
 from sensgrip.online.monitor import Monitor, MonitorReading
 from sensgrip.online.robotiq import (
     COMMAND_COUNT,
@@ -378,9 +378,7 @@ class RobotiqEmulator:
             elif e.kind == EventKind.HALF_CONTACT:
                 self._half = e
                 self._checked = False  # a new onset: not a contact until the controller's check passes
-            elif (e.kind == EventKind.ONSET_REFINED or (e.kind == EventKind.REFINE_SKIPPED and self._half is not None
-                                                           and self._half.kind == EventKind.HALF_CONTACT)) \
-                    and self._half is not None:
+            elif replaces_onset(e, self._half):
                 # the same grasp's onset located again by the breakpoint detector, or widened where it
                 # found no kink: its onset and diameter replace the threshold's (as in the controller's report)
                 self._half = e

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from sensgrip.errors import InputError
 
-__all__ = ["FAULTS", "EventKind", "MonitorEvent"]
+__all__ = ["FAULTS", "EventKind", "MonitorEvent", "replaces_onset"]
 
 
 class EventKind(enum.StrEnum):
@@ -92,3 +92,14 @@ class MonitorEvent:
     def is_fault(self) -> bool:
         """Whether the event is a sensor fault."""
         return self.kind in FAULTS
+
+
+def replaces_onset(event: MonitorEvent, kept: MonitorEvent | None) -> bool:
+    """Whether ``event`` takes the place of the half-contact onset event ``kept`` of the same grasp:
+    ``ONSET_REFINED`` (the onset located again) always, ``REFINE_SKIPPED`` (the onset kept or widened,
+    sensgrip.online.confirmation) only over the threshold's ``HALF_CONTACT`` itself (the monitor never
+    skips after a refinement).  The grasp controller and the emulator both keep the latest."""
+    if kept is None:
+        return False
+    return event.kind == EventKind.ONSET_REFINED or (
+        event.kind == EventKind.REFINE_SKIPPED and kept.kind == EventKind.HALF_CONTACT)
