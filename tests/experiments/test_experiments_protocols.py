@@ -23,7 +23,7 @@ from sensgrip.units import GRAM, MM
 
 
 def test_registry_names_match_the_cli() -> None:
-    assert set(PROTOCOLS) == {"calibration", "grasp", "repeatability", "chirp", "step"}
+    assert set(PROTOCOLS) == {"calibration", "grasp", "repeatability", "chirp", "step", "session"}
 
 
 def test_grasp_is_the_experiment_2_sine() -> None:

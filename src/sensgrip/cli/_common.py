@@ -25,6 +25,7 @@ from typing import Any
 import click
 
 from sensgrip.errors import InputError
+from sensgrip.units import MM
 from sensgrip.io._atomic import check_output_path, write_outputs_atomic
 
 __all__ = [
@@ -106,6 +107,31 @@ def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]
         if key in seen:
             raise InputError(f"{option} {path}: is also the file of {seen[key]}; give two different files")
         seen[key] = option
+
+
+#: what a gripper's disk in millimetres may be [mm]: a unit check only (metres or micrometres given), far
+#: wider than any design's graspable range (76.8-96.5 mm on the nylon preset)
+DIAMETER_MM_RANGE = (1.0, 1000.0)
+
+
+def diameters_mm(option: str, text: str) -> tuple[float, ...]:
+    """A comma-separated list of disk diameters in millimetres, in metres [m].
+
+    Refused in one line naming ``option``: not numbers, none, or one outside
+    :data:`DIAMETER_MM_RANGE` (0.09 "mm" is a 90 mm disk given in metres: a fit would run and
+    analyze print 0.092 mm)."""
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"{option} must be numbers separated by commas (e.g. 90,92,94), got {text!r}") from None
+    if not values:
+        raise InputError(f"{option} must name at least one diameter [mm], got {text!r}")
+    lo, hi = DIAMETER_MM_RANGE
+    odd = [d for d in values if not (math.isfinite(d) and lo <= d <= hi)]
+    if odd:
+        raise InputError(f"{option} {odd[0]:g}: a disk of {odd[0]:g} mm is outside {lo:g}-{hi:g} mm; give the "
+                         "diameters in millimetres (metres or micrometres?)")
+    return tuple(d * MM for d in values)
 
 
 def figure_png(fig: Any, dpi: int) -> bytes:

@@ -16,6 +16,7 @@ from typing import Any
 import click
 
 from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
+from sensgrip.cli._common import diameters_mm as parse_diameters_mm
 from sensgrip.errors import InputError, LogFormatError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
 from sensgrip.estimation.calibration import OFFSET_CHOICES
@@ -32,11 +33,12 @@ from sensgrip.estimation.calibration_file import (
 from sensgrip.estimation.force import GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCalibration
 from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
+from sensgrip.estimation.session import OPEN_MARGIN, GraspAnalysis
 from sensgrip.io.formats import read_log
 from sensgrip.io.log import Log
 from sensgrip.units import MM
 
-__all__ = ["analyze_cmd", "calibrate", "fit_size", "analysis_summary", "calibration_summary"]
+__all__ = ["analyze_cmd", "calibrate", "fit_size", "analysis_summary", "calibration_summary", "session_summary"]
 
 _UNITS = {"a": "N/(A m^2)", "b": "N/(A m)", "c": "N/A", "k": "N/m", "x0": "m"}
 
@@ -276,9 +278,6 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"  thesis eq 20 on the same rows: band +-{cal.residual_band_eq20:.4f} N (in-sample)")
 
 
-#: what a gripper's disk in millimetres may be [mm]: a unit check only (metres or micrometres given), far
-#: wider than any design's graspable range (76.8-96.5 mm on the nylon preset)
-_DIAMETER_MM_RANGE = (1.0, 1000.0)
 #: analyze's text line for each DiameterEstimate.label (the JSON's object_diameter_method keeps the label)
 _DIAMETER_READS = {
     "regression": "regression on the calibration disks, at the half-contact onset",
@@ -326,20 +325,40 @@ def _load_design(name: str | None) -> Any:
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: F^(X) with the estimated poses, the drive stiffness (eq 21 and local regression) "
-                   "with the onsets, and the contact forces when estimated.")
+                   "with the onsets, and the contact forces when estimated; with --per-grasp, the session: X and "
+                   "F^ over time with each grasp and its diameter.")
+@click.option("--per-grasp", "per_grasp", is_flag=True,
+              help="Cut the log into grasps (a clamping pass from the open gripper to the next) and analyse each on "
+                   "its own: a robot's session log of different objects.  Without it, the passes are read as "
+                   "repeated grasps of one object.")
+@click.option("--open-margin-mm", "open_margin_mm", type=float, default=None,
+              help=f"With --per-grasp: a grasp starts where the slider turns to close within this of the log's "
+                   f"most open X [mm] (default {OPEN_MARGIN / MM:g}); a smaller reversal (a re-grasp in contact) "
+                   "stays inside its grasp.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
-                interval_mm: float, method: str, as_json: bool, plot: Path | None) -> None:
+                interval_mm: float, method: str, as_json: bool, plot: Path | None, per_grasp: bool,
+                open_margin_mm: float | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
     check_outputs({"--plot": (plot, {".png"})},
                   inputs={"LOG": log_path, "--calibration": cal_path, "--size-model": size_path, "--design": design_name})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
         raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
+    if open_margin_mm is None:
+        open_margin_mm = OPEN_MARGIN / MM
+    elif not per_grasp:
+        raise InputError("--open-margin-mm is used only with --per-grasp (where a session log is cut into grasps)")
+    if not (math.isfinite(open_margin_mm) and open_margin_mm > 0):
+        raise InputError(f"--open-margin-mm must be a positive number of millimetres, got {open_margin_mm}")
     cal = read_calibration(cal_path, stage=stage)
     size_model = None
     if size_path is not None:
         from sensgrip.estimation.size import read_size_model
 
         size_model = read_size_model(size_path)
+    if per_grasp:
+        _analyze_grasps(read_log(log_path), log_path.name, cal, _load_design(design_name), size_model,
+                        interval_mm * MM, method, open_margin_mm * MM, as_json, plot)
+        return
     result = analyze(read_log(log_path), cal, design=_load_design(design_name), size_model=size_model,
                      interval=interval_mm * MM, method=method)
     if plot is not None:
@@ -350,39 +369,109 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
+    _echo_analysis(result, summary)
+
+
+def _echo_analysis(result: AnalysisResult, summary: dict[str, Any], indent: str = "") -> None:
+    """``analyze``'s text output of one analysis, each line after ``indent``."""
+    def echo(line: str) -> None:
+        click.echo(indent + line)
+
     if not result.onsets:
-        click.echo("no contact detected")
+        echo("no contact detected")
     for o in result.onsets:
-        click.echo(f"{o.path.value:9s} {o.pose.label:12s} X = {o.x / MM:.4f} +- {o.uncertainty / MM:.4f} mm "
-                   f"at t = {o.t:.3f} s")
+        echo(f"{o.path.value:9s} {o.pose.label:12s} X = {o.x / MM:.4f} +- {o.uncertainty / MM:.4f} mm "
+             f"at t = {o.t:.3f} s")
     for r in result.pose.transition_regions:
         region = "I" if r.pose == Pose.HALF_CONTACT else "II"
-        click.echo(f"transition region {region} ({r.path.value}): {r.x_start / MM:.3f} to {r.x_end / MM:.3f} mm "
-                   f"({r.width / MM:.3f} mm)")
+        echo(f"transition region {region} ({r.path.value}): {r.x_start / MM:.3f} to {r.x_end / MM:.3f} mm "
+             f"({r.width / MM:.3f} mm)")
     stiff = ", ".join(f"{p.label} {v:.0f}" for p, v in result.stiffness_median.items() if v is not None)
-    click.echo(f"drive stiffness (median): {stiff} N/m" if stiff else
-               "drive stiffness: not estimated (no monotonic pass spans two intervals)")
+    echo(f"drive stiffness (median): {stiff} N/m" if stiff else
+         "drive stiffness: not estimated (no monotonic pass spans two intervals)")
     d = result.diameter
     if d is not None and d.diameter is not None:
         read = _DIAMETER_READS.get(d.label, d.label)
-        click.echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({read})")
+        echo(f"object diameter: {d.diameter / MM:.3f} +- {(d.uncertainty or 0.0) / MM:.3f} mm ({read})")
         if result.relaxation is not None and result.relaxation_at_onset is not None:
             s, s_sigma = result.relaxation_at_onset
             # the full-contact onset carries only the locked frame's share of this offset (analyze's notes)
             removed = ("removed first" if d.label == "model:proximal" else
                        "(the full-contact onset is corrected by the share of it the locked grasp follows)"
                        if d.label == "model:distal" else "(not removed: the size model's disks carried it)")
-            click.echo(f"  hinge relaxation at the half-contact onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm "
-                       f"{removed}; beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} "
-                       "s, fitted to the free path")
+            echo(f"  hinge relaxation at the half-contact onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm "
+                 f"{removed}; beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} "
+                 "s, fitted to the free path")
     forces = summary["contact_forces_n"]
     if forces is not None:
         # one finger's: the leading one (first to touch; the other lags by transition region I), or the two
         # fingers' mean once both are locked (sensgrip.estimation.contact_forces module notes)
-        click.echo(f"contact forces at the end of clamping, leading finger: proximal {forces['proximal']:.3f} +- "
-                   f"{forces['proximal_sigma']:.3f} N, distal {forces['distal']:.3f} +- {forces['distal_sigma']:.3f} N")
+        echo(f"contact forces at the end of clamping, leading finger: proximal {forces['proximal']:.3f} +- "
+             f"{forces['proximal_sigma']:.3f} N, distal {forces['distal']:.3f} +- {forces['distal_sigma']:.3f} N")
     for note in result.notes:
+        echo(f"note: {note}")
+
+
+def session_summary(grasps: tuple[GraspAnalysis, ...], notes: tuple[str, ...], open_margin: float) -> dict[str, Any]:
+    """JSON-ready summary of a session's grasps (``sensgrip analyze --per-grasp --json``): each grasp's span
+    and either ``analyze --json``'s keys or its ``error``."""
+    out = []
+    for g in grasps:
+        span = g.span
+        entry: dict[str, Any] = {"grasp": span.index, "t_start_s": span.t_start, "t_stop_s": span.t_stop,
+                                 "first_sample": span.start, "opens_from_m": span.opens_from, "error": g.error}
+        if g.result is not None:
+            entry.update(analysis_summary(g.result))
+        else:
+            entry["n_samples"] = span.n_samples
+        out.append(entry)
+    return {"per_grasp": True, "n_grasps": len(out), "open_margin_m": open_margin, "session_notes": list(notes),
+            "grasps": out}
+
+
+def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, size_model: Any, interval: float,
+                    method: str, open_margin: float, as_json: bool, plot: Path | None) -> None:
+    """``analyze --per-grasp``: each grasp of a session log on its own (sensgrip.estimation.session)."""
+    import sys
+
+    from sensgrip.cli._common import stderr_is_terminal
+    from sensgrip.estimation.session import analyze_grasps
+
+    bar: Any = None
+
+    def progress(done: int, total: int) -> None:
+        # a long session (a robot's day) takes seconds per grasp: a bar counting grasps, once their number is known
+        nonlocal bar
+        if bar is None:
+            bar = click.progressbar(length=total, label="analyze grasps", file=sys.stderr)
+            bar.__enter__()
+        bar.update(done - bar.pos)
+
+    try:
+        grasps, notes = analyze_grasps(log, cal, design=design, size_model=size_model, interval=interval,
+                                       method=method, open_margin=open_margin,
+                                       progress=progress if stderr_is_terminal() else None)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    if plot is not None:
+        from sensgrip.plots.estimation import plot_session
+
+        commit_outputs({plot: figure_png(plot_session(grasps, title=name)["figure"], dpi=110)})
+    summary = session_summary(grasps, notes, open_margin)
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+        return
+    click.echo(f"{len(grasps)} grasp(s) in {name}")
+    for note in notes:
         click.echo(f"note: {note}")
+    for g, entry in zip(grasps, summary["grasps"]):
+        span = g.span
+        click.echo(f"grasp {span.index}: t = {span.t_start:.3f} to {span.t_stop:.3f} s ({span.n_samples} samples)")
+        if g.result is None:
+            click.echo(f"  not analysed: {g.error}")
+        else:
+            _echo_analysis(g.result, entry, indent="  ")
 
 
 @click.command("fit-size")
@@ -410,18 +499,9 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
 
     check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
                                                   "--design": design_name})
-    try:
-        diameters = [float(v) * MM for v in diameters_mm.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"--diameters-mm must be comma-separated numbers, got {diameters_mm!r}") from None
+    diameters = list(parse_diameters_mm("--diameters-mm", diameters_mm))
     if len(diameters) != len(log_paths):
         raise InputError(f"--diameters-mm gives {len(diameters)} diameter(s) for {len(log_paths)} log(s); give one per log")
-    odd = [d for d in diameters if not (_DIAMETER_MM_RANGE[0] * MM <= d <= _DIAMETER_MM_RANGE[1] * MM)]
-    if odd:
-        # 0.09 "mm" is a 90 mm disk given in metres: the fit would run and analyze print 0.092 mm
-        raise InputError(f"--diameters-mm {odd[0] / MM:g}: a disk of {odd[0] / MM:g} mm is outside "
-                         f"{_DIAMETER_MM_RANGE[0]:g}-{_DIAMETER_MM_RANGE[1]:g} mm; give the diameters in millimetres "
-                         "(metres or micrometres?)")
     cal = read_calibration(cal_path)
     finger = predictor == "finger-mean"
     firsts, seconds = [], []

@@ -2,7 +2,7 @@
 
 ::
 
-    sensgrip twin calibration|grasp|repeatability|chirp|step [--diameter-mm 92] [--seed N]
+    sensgrip twin calibration|grasp|repeatability|session|chirp|step [--diameter-mm 92] [--seed N]
         [--rate-hz HZ] [--design nylon|steel|FILE] [--current-sensor perfect|shunt] [--ideal]
         --out LOG [--plot PNG] [--quiet]
     sensgrip frf LOG [--json]
@@ -31,6 +31,7 @@ from sensgrip.cli._common import (
     OUTPUT_PATH,
     check_outputs,
     commit_outputs,
+    diameters_mm as parse_diameters_mm,
     figure_png,
     require_run_size,
     stderr_is_terminal,
@@ -85,7 +86,7 @@ def planned_samples(protocol: Any) -> float:
     A float, so an absurd request (``--periods 1e6 --rate-hz 1e7``) is a big number here
     rather than a MemoryError in the protocol's command arrays.
     """
-    from sensgrip.experiments.protocols import Calibration, Chirp, Grasp, Repeatability, VoltageStep
+    from sensgrip.experiments.protocols import Calibration, Chirp, Grasp, Repeatability, Session, VoltageStep
 
     if isinstance(protocol, Calibration):
         return float(len(protocol.masses) * len(protocol.currents)) * max(protocol.dwell * protocol.rate_hz, 2.0)
@@ -93,6 +94,8 @@ def planned_samples(protocol: Any) -> float:
         return protocol.duration * protocol.rate_hz + 1.0
     if isinstance(protocol, Repeatability):
         return protocol.repetitions * planned_samples(protocol.grasp)
+    if isinstance(protocol, Session):
+        return len(protocol.diameters) * (protocol.grasp_duration * protocol.rate_hz)
     if isinstance(protocol, Chirp | VoltageStep):
         return protocol.duration * protocol.rate_hz + 1.0
     raise TypeError(f"planned_samples: unknown protocol {protocol!r}")  # pragma: no cover
@@ -171,6 +174,27 @@ def repeatability(diameter_mm: float, repetitions: int, rate_hz: float | None, *
 
     grasp_ = Grasp(**_rate({"diameter": _diameter(diameter_mm)}, rate_hz))
     _execute(Repeatability(grasp=grasp_, repetitions=repetitions), **common)
+
+
+@twin.command()
+@click.option("--diameters-mm", "diameters_mm", default="88,92,94", show_default=True,
+              help="Comma-separated disk diameters [mm], one grasp each, in order.")
+@click.option("--closing-s", "closing_s", default=None, type=float,
+              help="Time of each closing and each opening [s] (default pi / 0.3 = 10.47 s, Experiment 2's half period).")
+@click.option("--dwell-s", "dwell_s", default=2.0, show_default=True, type=float,
+              help="Time open before each grasp [s].")
+@click.option("--hold-s", "hold_s", default=2.0, show_default=True, type=float, help="Time closed in each grasp [s].")
+@_common
+def session(diameters_mm: str, closing_s: float | None, dwell_s: float, hold_s: float, rate_hz: float | None,
+            **common: Any) -> None:
+    """A robot's session: one grasp of each disk in turn, the gripper opened between them (one log)."""
+    from sensgrip.experiments.protocols import Session
+
+    kwargs: dict[str, Any] = {"diameters": parse_diameters_mm("--diameters-mm", diameters_mm),
+                              "dwell": _positive("--dwell-s", dwell_s), "hold": _positive("--hold-s", hold_s)}
+    if closing_s is not None:
+        kwargs["closing"] = _positive("--closing-s", closing_s)
+    _execute(Session(**_rate(kwargs, rate_hz)), **common)
 
 
 @twin.command()

@@ -19,7 +19,8 @@ sample or one window at a time, a 1 kHz loop:
   :mod:`~sensgrip.estimation.levels` - the threshold method's contact levels for a design (from
   its kinetostatic model); :mod:`~sensgrip.estimation.encoder_faults` - a stuck encoder in a log;
 * :mod:`~sensgrip.estimation.analyze` - the whole chain on one log (import it from there: it pulls
-  in the kinetostatic model).
+  in the kinetostatic model); :mod:`~sensgrip.estimation.session` - a log of several grasps cut
+  into grasps, each analysed on its own.
 
 Only the calibration, stiffness and FRF names are re-exported here; import the others from their
 modules.

@@ -448,7 +448,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         notes.append(("WARNING: " if clamp.spread > PASS_SPREAD_WARNING else "")
                      + f"the clamping half-contact onset is the mean of {clamp.passes} passes from the open gripper, "
                      f"whose onsets span {clamp.spread / MM:.3f} mm: the log is read as repeated grasps of one object; "
-                     "grasps of different objects (a robot's session log) need each grasp analysed on its own")
+                     "grasps of different objects (a robot's session log) need each grasp analysed on its own (sensgrip analyze "
+                     "--per-grasp, sensgrip.estimation.session.analyze_grasps)")
     if not pose.onsets:
         notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
                      + ("" if calibration.dynamics is not None else NO_DYNAMICS_CLAUSE))
@@ -1002,22 +1003,31 @@ def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | Gri
         A bad calibration, interval or a log that hardly moves.
     """
     t, current, position, _ = measured_inputs(log)
-    if design is None or isinstance(design, GripperModel):
-        gripper = design
-    elif isinstance(design, GripperDesign):
-        gripper = GripperModel(design)
-    else:
-        raise InputError(f"analyze: design must be a GripperDesign or GripperModel, got {type(design).__name__}")
+    gripper = gripper_of(design)
     result = analyze_arrays(t, current, position, calibration, gripper=gripper, size_model=size_model,
                             interval=interval, method=method)
+    return note_recorded_design(result, log, gripper)
+
+
+def gripper_of(design: GripperDesign | GripperModel | None) -> GripperModel | None:
+    """The model of ``design`` (a design is wrapped, a model kept, None kept)."""
+    if design is None or isinstance(design, GripperModel):
+        return design
+    if isinstance(design, GripperDesign):
+        return GripperModel(design)
+    raise InputError(f"analyze: design must be a GripperDesign or GripperModel, got {type(design).__name__}")
+
+
+def note_recorded_design(result: AnalysisResult, log: Log, gripper: GripperModel | None) -> AnalysisResult:
+    """``result`` with a WARNING first among its notes when ``log`` records another design than ``gripper``."""
     recorded = _recorded_design(log)
-    if gripper is not None and recorded is not None and recorded != gripper.design.name:
-        # the rig's own record of its gripper (not truth: a rig log can say which gripper it drove);
-        # a model that is not the rig's moves every onset's diameter (a 100 mm disk read as 89.97 mm)
-        note = (f"WARNING: the log records design {recorded!r}, the analysis reads design {gripper.design.name!r}: "
-                f"the diameter and the contact forces are the model's of {gripper.design.name!r}")
-        result = dataclasses.replace(result, notes=(note, *result.notes))
-    return result
+    if gripper is None or recorded is None or recorded == gripper.design.name:
+        return result
+    # the rig's own record of its gripper (not truth: a rig log can say which gripper it drove);
+    # a model that is not the rig's moves every onset's diameter (a 100 mm disk read as 89.97 mm)
+    note = (f"WARNING: the log records design {recorded!r}, the analysis reads design {gripper.design.name!r}: "
+            f"the diameter and the contact forces are the model's of {gripper.design.name!r}")
+    return dataclasses.replace(result, notes=(note, *result.notes))
 
 
 def _recorded_design(log: Log) -> str | None:

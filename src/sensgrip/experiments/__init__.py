@@ -15,6 +15,7 @@ from sensgrip.experiments.protocols import (
     Grasp,
     Protocol,
     Repeatability,
+    Session,
     VoltageStep,
 )
 from sensgrip.experiments.runner import (
@@ -34,6 +35,7 @@ __all__ = [
     "Grasp",
     "Protocol",
     "Repeatability",
+    "Session",
     "VoltageStep",
     "run",
     "settled_rows",

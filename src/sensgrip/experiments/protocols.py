@@ -13,6 +13,8 @@ thesis.
 * :class:`Repeatability` - Experiment 2 on the 94 mm disk repeated 14 times (II.G, III.A).
 * :class:`Chirp` - frequency response of the bare stage (5.5.5, Fig. 22): a small linear chirp
   about an operating point, gripper decoupled.
+* :class:`Session` - not the thesis's: a robot's session, one grasp of each disk in turn with the
+  gripper opened between them (the log ``sensgrip analyze --per-grasp`` reads).
 * :class:`VoltageStep` - the unloaded VCM under a 10.7 V step in voltage mode (5.5.2, Figs. 7-8),
   long enough to see the coil's thermal settling (R_T C_T = 444 s).
 """
@@ -39,6 +41,7 @@ __all__ = [
     "Grasp",
     "Protocol",
     "Repeatability",
+    "Session",
     "VoltageStep",
 ]
 
@@ -369,8 +372,89 @@ class VoltageStep:
         return _as_dict(self)
 
 
+@dataclass(frozen=True, slots=True)
+class Session:
+    """A robot's session: one grasp of each disk in turn, the gripper opened between them.
+
+    Not one of the thesis's experiments: the log a gripper on a robot writes while it picks
+    object after object (``sensgrip analyze --per-grasp``).  Each grasp starts at the open
+    current, holds ``dwell`` there (the arm moving to the object), closes on a half-cosine to
+    the closing current in ``closing`` (Experiment 2's half period by default, so the closing
+    speed is the thesis's), holds ``hold`` (the object lifted) and opens the same way.  The
+    grasps follow each other on one uniform clock with no gap (the rig logs while the arm
+    moves).  Each grasp is a run of its own on the twin: it starts from rest with a cold coil and
+    rested hinges, the disk placed anew, and with the encoder's offset the twin draws per run (a
+    ~20 um step of X in the open wait, which a rig's encoder would not make).
+
+    Parameters
+    ----------
+    diameters : tuple of float
+        Disk of each grasp, in order [m].
+    open_current, close_current : float
+        Currents of the open and the closed gripper [A] (Experiment 2's extremes, 0.5 -+ 0.9 A).
+    closing : float
+        Time of each closing and each opening [s] (pi / 0.3 rad/s, II.G2).
+    dwell, hold : float
+        Time open before each grasp and closed within it [s].
+    rate_hz : float
+        Command and sampling rate [Hz].
+    """
+
+    name: ClassVar[str] = "session"
+    diameters: tuple[float, ...] = field(default=(88.0 * MM, 92.0 * MM, 94.0 * MM), metadata=_unit("diameters_m"))
+    open_current: float = field(default=-0.4, metadata=_unit("open_current_a"))
+    close_current: float = field(default=1.4, metadata=_unit("close_current_a"))
+    closing: float = field(default=math.pi / 0.3, metadata=_unit("closing_s"))
+    dwell: float = field(default=2.0, metadata=_unit("dwell_s"))
+    hold: float = field(default=2.0, metadata=_unit("hold_s"))
+    rate_hz: float = 1000.0
+
+    def __post_init__(self) -> None:
+        owner = "Session"
+        if not isinstance(self.diameters, tuple) or not self.diameters:
+            raise InputError(f"{owner}: diameters must be a non-empty tuple, got {self.diameters!r}")
+        for k, d in enumerate(self.diameters):
+            require_number(owner, f"diameters[{k}]", d, "m", low=0.0, high=0.5, low_inclusive=False)
+        require_number(owner, "open_current", self.open_current, "A", low=-1.45, high=1.45)
+        require_number(owner, "close_current", self.close_current, "A", low=-1.45, high=1.45)
+        if not self.close_current > self.open_current:
+            raise InputError(f"{owner}: close_current ({self.close_current!r} A) must exceed open_current "
+                             f"({self.open_current!r} A): +X closes the gripper")
+        for name in ("closing", "dwell", "hold", "rate_hz"):
+            require_number(owner, name, getattr(self, name), "Hz" if name == "rate_hz" else "s", low=0.0,
+                           low_inclusive=False)
+
+    @property
+    def grasp_duration(self) -> float:
+        """Time from one grasp's start to the next [s]."""
+        return _samples(self.dwell + 2.0 * self.closing + self.hold, self.rate_hz) / self.rate_hz
+
+    def command(self) -> np.ndarray:
+        """Desired current per sample of one grasp [A] (every grasp is commanded alike)."""
+        n = _samples(self.dwell + 2.0 * self.closing + self.hold, self.rate_hz)
+        t = np.arange(n) / self.rate_hz
+        # phase through the grasp: 0 open, 1 closed; half-cosines between (no step in the current)
+        u = np.clip((t - self.dwell) / self.closing, 0.0, 1.0) - np.clip(
+            (t - self.dwell - self.closing - self.hold) / self.closing, 0.0, 1.0)
+        return self.open_current + (self.close_current - self.open_current) * 0.5 * (1.0 - np.cos(math.pi * u))
+
+    def profiles(self) -> tuple[CommandProfile, ...]:
+        """One profile per grasp, each starting where the one before ended."""
+        desc = self.to_dict()
+        command = self.command()
+        span = self.grasp_duration
+        return tuple(CommandProfile(self.name, "current", self.rate_hz, command, gripper_coupled=True,
+                                    disk_diameter=d, t0=k * span, repetition=k, description=desc)
+                     for k, d in enumerate(self.diameters))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON description (unit-suffixed keys)."""
+        return _as_dict(self)
+
+
 #: any protocol
-Protocol = Calibration | Grasp | Repeatability | Chirp | VoltageStep
+Protocol = Calibration | Grasp | Repeatability | Chirp | VoltageStep | Session
 
 #: protocol name (as on the command line) -> class
-PROTOCOLS: dict[str, type] = {cls.name: cls for cls in (Calibration, Grasp, Repeatability, Chirp, VoltageStep)}
+PROTOCOLS: dict[str, type] = {cls.name: cls for cls in (Calibration, Grasp, Repeatability, Chirp, VoltageStep,
+                                                         Session)}

@@ -5,7 +5,7 @@ the backend and assembles one Log; how the pieces are assembled is looked up per
 in :data:`ASSEMBLERS` (no string dispatch):
 
 * Calibration: one settled row per (weight, current) step (:func:`settled_rows`);
-* Repeatability: the runs concatenated on one time axis, ``metadata["runs"]`` holding each
+* Repeatability, Session: the runs concatenated on one time axis, ``metadata["runs"]`` holding each
   run's start (:func:`split_runs` undoes it);
 * the others: the single run's Log.
 """
@@ -26,6 +26,7 @@ from sensgrip.experiments.protocols import (
     Grasp,
     Protocol,
     Repeatability,
+    Session,
     VoltageStep,
 )
 from sensgrip.io.log import Log
@@ -151,6 +152,7 @@ ASSEMBLERS: dict[type, Callable[..., Log]] = {
     Calibration: settled_rows,
     Grasp: _single,
     Repeatability: _runs,
+    Session: _runs,
     Chirp: _single,
     VoltageStep: _single,
 }

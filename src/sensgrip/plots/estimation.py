@@ -14,7 +14,7 @@ from sensgrip.estimation.analyze import AnalysisResult
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness
 
-__all__ = ["mark_onsets", "plot_analysis", "plot_drive_stiffness", "plot_force_position"]
+__all__ = ["mark_onsets", "plot_analysis", "plot_drive_stiffness", "plot_force_position", "plot_session"]
 
 #: most points drawn per path in F^(X): a 1e7-sample log would take minutes to render and a
 #: screen shows ~1e3 distinct x positions; every k-th sample keeps the shape (k from the path's length)
@@ -198,3 +198,69 @@ def plot_analysis(result: AnalysisResult, *, title: str = "") -> dict[str, Any]:
     if words:
         fig.suptitle("; ".join(words), fontsize=10)
     return {"figure": fig, "axes": axes, "force": force, "stiffness": stiffness, "contact": contact}
+
+
+def plot_session(grasps: Any, *, title: str = "") -> dict[str, Any]:
+    """A session log's grasps on one page (``sensgrip analyze --per-grasp --plot``).
+
+    Top: X over time [mm], each grasp shaded and labelled with its diameter; middle: F^ over time
+    [N] with its onsets; bottom: each grasp's diameter with its 2-sigma bar [mm].
+
+    Parameters
+    ----------
+    grasps : sequence of GraspAnalysis
+        From :func:`sensgrip.estimation.session.analyze_grasps`.
+    title : str
+        Page title (e.g. the log's name).
+
+    Returns
+    -------
+    dict
+        ``figure`` and ``axes`` (tuple of 3).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 9.0), layout="constrained")
+    ax_x, ax_f, ax_d = fig.subplots(3, 1)
+    ax_f.sharex(ax_x)
+    found: list[tuple[int, float, float]] = []
+    for g in grasps:
+        span, res = g.span, g.result
+        ax_x.axvspan(span.t_start, span.t_stop, color="#eef3fb" if span.index % 2 else "#fbf7ee", lw=0)
+        if res is None:
+            label = "not analysed"
+        else:
+            step = max(1, res.t.size // MAX_PLOTTED_POINTS)
+            ax_x.plot(res.t[::step], res.position[::step] * 1e3, color="C0", lw=0.8)
+            ax_f.plot(res.t[::step], res.force.force[::step], color="C1", lw=0.8)
+            for o in res.onsets:
+                ax_f.axvline(o.t, color="k" if o.pose == Pose.HALF_CONTACT else "C3", lw=0.6, ls=":")
+            d = res.diameter
+            if d is not None and d.diameter is not None:
+                label = f"{d.diameter * 1e3:.2f} mm"
+                found.append((span.index, d.diameter, d.uncertainty or 0.0))
+            else:
+                label = "no contact" if not res.onsets else "no diameter"
+        ax_x.text(0.5 * (span.t_start + span.t_stop), 0.97, f"{span.index}: {label}", ha="center", va="top",
+                  fontsize=8, transform=ax_x.get_xaxis_transform())
+    ax_x.set_ylabel("slider position X [mm]")
+    # the onsets' line styles, once (the lines above carry no labels: one per onset)
+    ax_f.plot([], [], color="k", lw=0.6, ls=":", label="half-contact onset")
+    ax_f.plot([], [], color="C3", lw=0.6, ls=":", label="full-contact onset")
+    ax_f.legend(loc="upper right", fontsize="small")
+    ax_f.set_ylabel("actuator force F^ [N]")
+    ax_f.set_xlabel("time [s]")
+    if found:
+        k, dm, sd = (np.array(v, dtype=float) for v in zip(*found))
+        ax_d.errorbar(k, dm * 1e3, yerr=2.0 * sd * 1e3, fmt="o", capsize=3, label="diameter +- 2 sigma")
+        ax_d.legend(loc="best", fontsize="small")
+    else:
+        ax_d.text(0.5, 0.5, "no grasp gave a diameter", ha="center", va="center", transform=ax_d.transAxes)
+    ax_d.set_xlabel("grasp")
+    ax_d.set_ylabel("object diameter [mm]")
+    ax_d.set_xticks([g.span.index for g in grasps])
+    for ax in (ax_x, ax_f, ax_d):
+        ax.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return {"figure": fig, "axes": (ax_x, ax_f, ax_d)}
