@@ -60,15 +60,20 @@ PERIODS = 1.5
 STRIDE = 29
 
 # Tolerance (round-off, not physics): the work this pins is bit-identical on one machine (the same
-# operations in the same order), so any difference is a change of result.  1e-12 relative (with an
-# absolute floor of 1e-15 in the quantity's unit for values that are exactly 0) leaves room only
-# for another BLAS's summation order.  The contact-force chain holds golden-section searches
-# (the disk stiffness, the branch fits): a round-off change of F^ can flip one comparison and move
-# the stiffness within the search's 1 % tolerance, so a looser tolerance would not mean "the
-# same" either; a change of F^ at round-off (force.py) then needs this file regenerated, after
-# showing that the design path is otherwise unchanged (benchmarks/analyze_design_speed.py
-# --against prints the largest difference of every output between two trees).
-RTOL = 1e-12
+# operations in the same order), so any difference is a change of result, or of the numerical
+# libraries under it.  Between environments (the file was written under an earlier numpy / scipy;
+# numpy 2.4.6 / scipy 1.17.1 here, stop 23) the twin's logs stay bit-identical (inputs_sha256) and
+# the results move by up to 4.7e-8 relative: F^'s sigma, through the kriging's linear algebra; the
+# onsets, diameters and forces by <= 1.4e-9.  2e-7 relative (with an absolute floor of 1e-15 in the
+# quantity's unit for values that are exactly 0) leaves 4x that and still catches the smallest
+# intended change pinned so far (sigmas and a relaxation offset moved by 4e-7).  The contact-force
+# chain holds golden-section searches (the disk stiffness, the branch fits): a round-off change of
+# F^ can flip one comparison and move the stiffness within the search's 1 % tolerance, so a much
+# looser tolerance would not mean "the same" either; a change of F^ at round-off (force.py) then
+# needs this file regenerated, after showing that the design path is otherwise unchanged
+# (benchmarks/analyze_design_speed.py --against prints the largest difference of every output
+# between two trees).
+RTOL = 2e-7
 ATOL = 1e-15
 
 

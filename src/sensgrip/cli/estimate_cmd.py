@@ -245,7 +245,8 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
                    f"of at least {PERIOD_MIN_STROKE / MM:g} mm, e.g. a grasp log of this rig); the rows' errors are "
                    "taken as independent", err=True)
     if frf_path is not None:
-        dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path))
+        # the chirp read on the current the calibration was fitted on: the delay is that reading's (1 ms commanded)
+        dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path), input_channel=cal.current_channel)
         cal = dataclasses.replace(cal, dynamics=dyn)
     if repeat is not None:
         cal = dataclasses.replace(cal, run_repeatability_std=repeat,  # validated by ForceCalibration

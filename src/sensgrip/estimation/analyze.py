@@ -223,17 +223,28 @@ class AnalysisResult:
                 "proximal_sigma": float(cf.proximal_sigma[k]), "distal_sigma": float(cf.distal_sigma[k])}
 
 
-def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+def measured_inputs(log: Log, current_channel: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     """``(t, current, position, current_channel)`` from the channels an estimator may read.
+
+    Parameters
+    ----------
+    log : Log
+        The log.
+    current_channel : str, optional
+        The current reading the calibration was fitted on (``ForceCalibration.current_channel``):
+        read it, and refuse a log that holds only the other.  Default: ``i_vcm_a`` when present,
+        else ``i_cmd_a``.
 
     Raises
     ------
     LogFormatError
         One line naming what is missing; a log holding the quantities only as ground truth
-        (``true_*``) is told so.
+        (``true_*``) is told so; a log without the calibration's current reading names it.
     """
     if not isinstance(log, Log):
         raise InputError(f"analyze: log must be a sensgrip Log, got {type(log).__name__}")
+    if current_channel is not None and current_channel not in CURRENT_CHANNELS:
+        raise InputError(f"analyze: current_channel must be one of {CURRENT_CHANNELS}, got {current_channel!r}")
     names = set(log.measured_names)
     current = next((c for c in CURRENT_CHANNELS if c in names), None)
     missing = ([] if current is not None else ["i_vcm_a (or i_cmd_a)"]) + ([] if "x_act_m" in names else ["x_act_m"])
@@ -243,6 +254,15 @@ def measured_inputs(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
                 if truth else "")
         held = ", ".join(log.measured_names) or "no measured channel"
         raise LogFormatError(f"the log lacks {' and '.join(missing)} (it holds {held}){hint}")
+    if current_channel is not None:
+        if current_channel not in names:
+            # a commanded current carries the amplifier's gain error (App. B, ~1.3 %), which the calibration
+            # learnt on the reading it was fitted on; read through the other, F^ is off by it (a calibration
+            # of i_cmd_a read on i_vcm_a put a 92 mm grasp's distal force at 0.48 N for 1.04 N, 67 sigma)
+            raise LogFormatError(f"the calibration was fitted on {current_channel} and the log holds {current}, not "
+                                 f"{current_channel}: F^ from another current reading is not the calibration's; "
+                                 f"calibrate on a log of the same current reading ({current})")
+        current = current_channel
     return log.time, log.channel(current), log.channel("x_act_m"), current
 
 
@@ -1002,7 +1022,10 @@ def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | Gri
     InputError
         A bad calibration, interval or a log that hardly moves.
     """
-    t, current, position, _ = measured_inputs(log)
+    if not isinstance(calibration, ForceCalibration):
+        raise InputError(f"analyze: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    # the current the calibration was fitted on: a log holding both readings is read on that one
+    t, current, position, _ = measured_inputs(log, calibration.current_channel)
     gripper = gripper_of(design)
     result = analyze_arrays(t, current, position, calibration, gripper=gripper, size_model=size_model,
                             interval=interval, method=method)

@@ -227,6 +227,9 @@ DIAMETER_STEP = 0.05 * MM
 #: how far before the model's lock a half-contact sample is weighed as possibly locked [m]: five
 #: of the lock X's least 1-sigma (the detector's systematic 6 um), where the weight is 3e-7
 UNSEEN_LOCK_REACH = 30e-6
+#: slider grid points from a lock to the end of the stroke when the uniform grid left fewer than three
+#: locked rows (_table): 16+ locked rows on 87.94 mm, whose lock is 55 um before the stroke's end
+LOCK_TAIL_POINTS = 64
 #: force of the second locked row from which A = df/dF is taken [N] (affine: any force works)
 _LOCK_PROBE_FORCE = 10.0
 #: rows of the compliant full-contact sweep (:func:`compliant_grasp`); 5 um steps over its first 0.8 mm
@@ -435,7 +438,16 @@ def _table(gripper: GripperModel, diameter: float) -> ContactForceTable:
     stroke = gripper.design.slider.stroke
     # beyond a lift-off in the locked grasp (near 8 N on 96 mm) the sweep ends where the pose that is left
     # cannot be followed (sensgrip.mechanics.sweep.simulate_sweep, f_max); the table reads the rows before it
-    result = gripper.sweep(np.linspace(0.0, stroke, TABLE_POINTS), Disk(diameter), f_max=_LOCK_PROBE_FORCE)
+    grid = np.linspace(0.0, stroke, TABLE_POINTS)
+    result = gripper.sweep(grid, Disk(diameter), f_max=_LOCK_PROBE_FORCE)
+    first_lock = next((e for e in result.events if e.finger == "r" and e.kind == "lock"), None)
+    if first_lock is not None and np.count_nonzero(result.force_controlled) < 3:
+        # the locked rows continue the X grid past the lock: a lock in the stroke's last grid steps
+        # (88 mm on nylon locks at 9.87-9.95 mm of a 10 mm stroke) leaves one or two, too few for the
+        # locked statics (one analysis in four of an 88 mm grasp lost its contact forces); the grid
+        # made dense from the lock to the stroke's end gives them
+        grid = np.unique(np.r_[grid, np.linspace(float(first_lock.x), stroke, LOCK_TAIL_POINTS + 1)[1:]])
+        result = gripper.sweep(grid, Disk(diameter), f_max=_LOCK_PROBE_FORCE)
     touches = [e for e in result.events if e.finger == "r" and e.contact == "proximal" and e.kind == "touch"]
     if not touches:
         raise ObjectSizeError(f"contact_force_table: a {diameter / MM:.4g} mm disk is never touched by design "
@@ -468,7 +480,8 @@ def _table(gripper: GripperModel, diameter: float) -> ContactForceTable:
         df = f_last - float(result.force[first])
         if rows.size < 2 or df <= 0:
             raise ObjectSizeError(f"contact_force_table: the locked grasp of a {diameter / MM:.4g} mm disk lifts off "
-                                  "at once; no full-contact statics to tabulate")
+                                  f"at once (lock at X = {lk.x / MM:.4g} mm of the {stroke / MM:.4g} mm stroke); no "
+                                  "full-contact statics to tabulate")
         gain = (cf - result.contact_force[first, 0]) / df
         f_lock = float(lk.force)
         at_lock = cf - gain * (f_last - f_lock)

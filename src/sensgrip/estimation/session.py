@@ -208,11 +208,11 @@ def analyze_grasps(log: Log, calibration: ForceCalibration, design: object = Non
         A bad calibration, design, interval or margin (the grasps' own faults are returned).
     """
     owner = "analyze_grasps"
-    t, current, position, _ = measured_inputs(log)
-    gripper = gripper_of(design)
     # what every grasp shares is checked once, so that an InputError below is the grasp's own
     if not isinstance(calibration, ForceCalibration):
         raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    t, current, position, _ = measured_inputs(log, calibration.current_channel)
+    gripper = gripper_of(design)
     if size_model is not None and not isinstance(size_model, SizeModel):
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     require_choice(owner, "method", method, METHODS)

@@ -244,16 +244,21 @@ def plot_session(grasps: Any, *, title: str = "") -> dict[str, Any]:
         ax_x.text(0.5 * (span.t_start + span.t_stop), 0.97, f"{span.index}: {label}", ha="center", va="top",
                   fontsize=8, transform=ax_x.get_xaxis_transform())
     ax_x.set_ylabel("slider position X [mm]")
+    ax_x.set_xlabel("time [s]")
     # the onsets' line styles, once (the lines above carry no labels: one per onset)
     ax_f.plot([], [], color="k", lw=0.6, ls=":", label="half-contact onset")
     ax_f.plot([], [], color="C3", lw=0.6, ls=":", label="full-contact onset")
     ax_f.legend(loc="upper right", fontsize="small")
-    ax_f.set_ylabel("actuator force F^ [N]")
+    ax_f.set_ylabel("actuator force F\u0302 [N]")
     ax_f.set_xlabel("time [s]")
     if found:
         k, dm, sd = (np.array(v, dtype=float) for v in zip(*found))
-        ax_d.errorbar(k, dm * 1e3, yerr=2.0 * sd * 1e3, fmt="o", capsize=3, label="diameter +- 2 sigma")
+        ax_d.errorbar(k, dm * 1e3, yerr=2.0 * sd * 1e3, fmt="o", capsize=3, label="diameter \u00b1 2\u03c3")
         ax_d.legend(loc="best", fontsize="small")
+        # every bar whole inside the axes (matplotlib's margins follow the points, not their bars)
+        lo, hi = float(np.min(dm - 2.0 * sd)) * 1e3, float(np.max(dm + 2.0 * sd)) * 1e3
+        pad = 0.08 * max(hi - lo, 0.1)
+        ax_d.set_ylim(lo - pad, hi + pad)
     else:
         ax_d.text(0.5, 0.5, "no grasp gave a diameter", ha="center", va="center", transform=ax_d.transAxes)
     ax_d.set_xlabel("grasp")

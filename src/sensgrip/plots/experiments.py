@@ -323,7 +323,8 @@ def plot_contact_forces(result: AnalysisResult, ax: Any = None, *, truth: Mappin
     colours = {"proximal": "tab:orange", "distal": "tab:green"}
     if cf is not None:
         for name, val, sig in (("proximal", cf.proximal, cf.proximal_sigma), ("distal", cf.distal, cf.distal_sigma)):
-            lines[name] = ax.plot(t, val[clamp], color=colours[name], lw=1.5, label=f"{name} (estimated)")[0]
+            lines[name] = ax.plot(t, val[clamp], color=colours[name], lw=1.5,
+                                  label=f"{name} (estimated, \u00b11\u03c3 shaded)")[0]
             ax.fill_between(t, (val - sig)[clamp], (val + sig)[clamp], color=colours[name], alpha=0.2, lw=0)
     if truth:
         for name, val in truth.items():
