@@ -346,3 +346,41 @@ def test_an_onset_refined_later_replaces_the_published_one(rig, monkeypatch):
     rig.run(3.0)
     # the published onset moved to the refined one, to the register's 1 um count
     assert rig.extra("onset_um", 1e-6) == pytest.approx(first + 30e-6, abs=1.5e-6)
+
+
+def test_reset_and_activation_show_in_the_status_before_the_next_sample(rig):
+    """The status a client reads right after a write, the loop not having run a sample since.
+
+    The manual (2F-85, 4.4 "Robot input registers"): gACT is the echo of rACT and gGTO of rGTO;
+    gSTA = 0 is the reset state, 1 "activation in progress" (its Modbus example, 4.7 step 2, reads
+    0x11 - gACT = 1, gSTA = 1 - right after the activation request).  The emulator had applied a
+    write only at the next sample, so a read just after the reset still showed the last session's
+    gSTA = 3: pyrobotiqgripper's activate() took the gripper as active, skipped its wait for the
+    activation, and its close() then read gSTA = 0 or 1 and raised "not activated" (1 run in 12
+    of test_modbus_rate at the default request rate)."""
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] == Obj.CONTACT_CLOSING)
+    rig.write()  # reset, no sample run after it
+    st = rig.status()
+    assert (st["act"], st["gto"], st["sta"], st["obj"], st["flt"]) == (0, 0, 0, Obj.MOVING, Fault.NONE), st
+    rig.write(act=1, gto=1)  # activate, no sample run after it either
+    st = rig.status()
+    assert (st["act"], st["gto"], st["sta"], st["flt"]) == (1, 1, 1, Fault.NONE), st
+    rig.run(0.001)  # one sample: the loop applies both, in order, and agrees with what was shown
+    st = rig.status()
+    assert (rig.emu.mode, st["act"], st["gto"], st["sta"]) == ("activating", 1, 1, 1), st
+    assert rig.run(5.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
+    assert rig.status()["act"] == 1
+
+
+def test_a_reset_with_go_to_shows_the_missing_activation_at_once(rig):
+    """rACT = 0 with rGTO = 1 reads gFLT 0x07 ("the activation bit must be set prior to the action")
+    right after the write, as after the next sample."""
+    rig.activate()
+    rig.write(gto=1)
+    st = rig.status()
+    assert (st["act"], st["sta"], st["flt"]) == (0, 0, Fault.NOT_ACTIVATED), st
+    rig.run(0.01)
+    st = rig.status()
+    assert (st["act"], st["sta"], st["flt"]) == (0, 0, Fault.NOT_ACTIVATED), st

@@ -11,6 +11,8 @@ never stop safe.
 
 from __future__ import annotations
 
+import threading
+
 import pytest
 
 pytest.importorskip("pymodbus", reason="the Modbus server needs the robot extra (pymodbus)")
@@ -23,6 +25,20 @@ from sensgrip.online.robotiq import Obj  # noqa: E402
 from .test_modbus_server import PATIENCE, X, make_server  # noqa: E402
 
 
+def _two_sessions(host: str, port: int) -> None:
+    """Two sessions of pyrobotiqgripper: activate, close(255, 128) on the 92 mm disk (gOBJ = 2), open."""
+    for _ in range(2):
+        g = rq.RobotiqGripper(connection_type=rq.GRIPPER_MODE_RTU_VIA_TCP, tcp_host=host, tcp_port=port)
+        g.timeOut = PATIENCE
+        g.activate()
+        g.close(speed=255, force=128)
+        g.readStatus()
+        assert g.status()["gOBJ"] == Obj.CONTACT_CLOSING
+        g.open()
+        assert g.position() <= 2  # back at the open rest within 2 counts (the printed hinges' creep)
+        g.disconnect()
+
+
 @pytest.mark.parametrize("rate", [DEFAULT_MAX_REQUEST_RATE, 300.0])
 def test_pyrobotiqgripper_sessions_survive_the_request_rate_limit(calibration, gripper, rate):
     """Two sessions of activate, close(255, 128) on the 92 mm disk, open; at the default rate and at
@@ -31,19 +47,60 @@ def test_pyrobotiqgripper_sessions_survive_the_request_rate_limit(calibration, g
     srv.max_request_rate = rate
     host, port = srv.address
     try:
-        for _ in range(2):
-            g = rq.RobotiqGripper(connection_type=rq.GRIPPER_MODE_RTU_VIA_TCP, tcp_host=host, tcp_port=port)
-            g.timeOut = PATIENCE
-            g.activate()
-            g.close(speed=255, force=128)
-            g.readStatus()
-            assert g.status()["gOBJ"] == Obj.CONTACT_CLOSING
-            g.open()
-            assert g.position() <= 2
-            g.disconnect()
+        _two_sessions(host, port)
         assert srv.emulator.extras[X["sensgrip_fault"]] == SafeStop.NONE
         assert srv.busy == 0
         if rate < DEFAULT_MAX_REQUEST_RATE:
             assert srv.throttled > 0  # the client did exceed the limit: the delays were exercised
+    finally:
+        srv.stop()
+
+
+def test_pyrobotiqgripper_reactivates_while_the_loop_is_held_after_its_reset(calibration, gripper, monkeypatch):
+    """The flaky second session made deterministic: the control loop runs no sample from the client's
+    reset until the client has written the activation and read once more (then one sample runs
+    before that read is answered).  The status must show each write at once (emulator module notes,
+    "Writes"): it had shown the first session's gSTA = 3 after the reset, activate() skipped its
+    wait for the activation, and close() then read gSTA = 1 and raised GripperNotActivatedError."""
+    srv = make_server(calibration, gripper, parse_endpoint("rtu+tcp://127.0.0.1:0"))
+    emu = srv.emulator
+    gate = {"hold": False, "release": False, "held_reads": 0}
+    ticked = threading.Event()
+    sampling = threading.Lock()  # held while a sample runs: the hold starts between two samples
+    tick, write, touch = emu.tick, emu.write, emu.touch
+
+    def held_tick() -> None:
+        with sampling:
+            if not gate["hold"]:
+                tick()
+                ticked.set()
+
+    def gated_write(address: int, values: list[int]) -> None:
+        act = address == 1000 and bool(values[0] >> 8 & 1)
+        if address == 1000 and not act:
+            with sampling:  # a sample under way would apply the write: the hold starts after it
+                gate["hold"] = True
+        elif act and gate["hold"]:
+            gate["release"] = True
+        write(address, values)
+
+    def gated_touch() -> None:
+        touch()
+        if gate["hold"]:
+            gate["held_reads"] += 1
+        if gate["release"]:
+            gate.update(hold=False, release=False)
+            ticked.clear()
+            assert ticked.wait(PATIENCE)  # the loop has applied the reset and the activation
+
+    monkeypatch.setattr(emu, "write", gated_write)
+    monkeypatch.setattr(emu, "touch", gated_touch)
+    monkeypatch.setattr(srv.loop, "tick", held_tick)
+    srv.start()
+    host, port = srv.address
+    try:
+        _two_sessions(host, port)
+        assert gate["held_reads"] >= 4  # two per session at least: the reads the hold was for did happen
+        assert srv.emulator.extras[X["sensgrip_fault"]] == SafeStop.NONE
     finally:
         srv.stop()

@@ -15,7 +15,7 @@ States (``mode``) and what the status says:
 * **activating** (rising edge of rACT): the current ramps to ``open_current`` at
   ``release_rate`` and rests at least ``settle_time``, until the slider is at rest; its rest
   there is position 0 (``x_open``), so the map's 0..255 are ``x_open .. x_open + stroke``
-  (gSTA = 1, then 3), and the monitor starts afresh from it (a new session: the open end it
+  (gACT = 1; gSTA = 1, then 3), and the monitor starts afresh from it (a new session: the open end it
   judges a grasp's branch by is this rest).  Unlike a real 2F-85 it does not close to find its
   stroke: an object may already sit in the twin;
 * **closing** (go-to with rPR beyond the present position): the controller's closing law at the
@@ -42,8 +42,16 @@ request for ``watchdog`` seconds during a motion, a serial device gone, a plant 
 error naming the cause, sets gFLT (0x0C for a rejected write or a plant error, 0x09 for a
 communication loss) and the extras' ``sensgrip_fault``, and goes to **off**: current to 0 A,
 gACT = 0.  A rising edge of rACT (reset, then activate, as every Robotiq client does) clears it.
-A new motion acknowledges at once: the write that starts it sets gOBJ = 0 and echoes gPR in
-the same transaction (clients wait while gOBJ = 0).
+**Writes.**  A write is applied by the loop at its next sample (the plant, the monitor and the
+controller are the loop's), but the status it acknowledges is shown at once, in the same
+transaction, so that a read just after it never shows the state before it: a reset reads off
+(gACT, gGTO, gSTA, gOBJ 0, the faults cleared); a rising edge of rACT reads gACT = 1, gSTA = 1
+(activation in progress) and gGTO the echo of rGTO (the manual, 4.4: gACT and gGTO are the echoes
+of rACT and rGTO; its Modbus example, 4.7, reads 0x11 right after the activation request); a new
+motion reads gOBJ = 0 with gPR echoed (clients wait while gOBJ = 0).  The status had followed a
+reset only at the next sample: pyrobotiqgripper's activate(), reading at once, still saw the last
+session's gSTA = 3, took the gripper as active and skipped its wait, and its close() then raised
+"not activated" (1 run in 12 of two sessions at the default request rate).
 
 **The monitor's sessions.**  The monitor watches a grasp: its onsets, lift-off and slip assume the
 slow, quasi-static current laws of the activation, the controller and the opening.  A session
@@ -302,12 +310,15 @@ class RobotiqEmulator:
             self._request = req
             self._pending.append(req)  # in order: a reset followed at once by an activation is an edge
             st = self._status
-            motion = (req.act and req.gto and not req.atr and st.sta == 3
-                      and self.mode not in ("off", "activating", "releasing")
-                      and (not old.gto or (req.position, req.speed, req.force) != (old.position, old.speed, old.force)))
-            if motion:  # acknowledge at once: clients wait while gOBJ = 0
-                self._status = _replace(st, obj=Obj.MOVING, gto=1, position_request=req.position)
-                self.registers = encode_status(self._status)
+            shown = _edge_status(st, old, req)
+            if shown is None and (req.act and req.gto and not req.atr and st.sta == 3
+                                  and self.mode not in ("off", "activating", "releasing")
+                                  and (not old.gto or (req.position, req.speed, req.force)
+                                       != (old.position, old.speed, old.force))):
+                shown = _replace(st, obj=Obj.MOVING, gto=1, position_request=req.position)  # clients wait while gOBJ = 0
+            if shown is not None:  # acknowledged at once (module notes, "Writes"); the mode follows at the next sample
+                self._status = shown
+                self.registers = encode_status(shown)
 
     def touch(self) -> None:
         """A client read the registers (keeps the watchdog quiet)."""
@@ -422,24 +433,23 @@ class RobotiqEmulator:
     def _enter_off(self, flt: int = Fault.NONE) -> None:
         self.mode, self._ctl = "off", None
         self._session, self._half, self._checked = False, None, False  # no grasp: the monitor's session ends
-        st = self._status
-        self._status = RobotiqStatus(flt=flt, position_request=st.position_request, position=st.position,
-                                     current=st.current)
+        self._status = _off_status(self._status, flt)
 
     def _apply(self, req: RobotiqRequest) -> None:
         """Turn a new request into a mode change (under the lock)."""
         old, st = self._applied, self._status
         self._applied = req
-        if not req.act:  # reset: clears every fault (manual 4.8), the current goes off
-            self._enter_off(Fault.NOT_ACTIVATED if req.gto else Fault.NONE)
+        edge = _edge_status(st, old, req)  # the status write() showed at once for this request
+        if edge is not None and not req.act:  # reset: clears every fault (manual 4.8), the current goes off
+            self._enter_off(edge.flt)
             return
-        if not old.act:  # rising edge of rACT: (re)activate
+        if edge is not None:  # rising edge of rACT: (re)activate
             self._sensgrip_fault = SafeStop.NONE
             self._sensor_fault = self._slip = False
             self.mode, self._ctl, self._t_mode, self._t_end = "activating", None, self.t, math.nan
             self._recent.clear()
             self._renew_monitor()  # a session from here, this sample its first
-            self._status = RobotiqStatus(sta=1, gto=req.gto, position_request=st.position_request)
+            self._status = edge
             return
         if self.mode == "off":  # a fault or a safe stop with rACT still 1: it waits for the reset
             if req.gto and not st.flt:
@@ -709,6 +719,26 @@ class RobotiqEmulator:
                 "k_drive_sigma_n_per_m": nan if r is None else r.stiffness_sigma,
                 "pose": 0 if r is None else int(r.pose), "mode": self.mode,
                 "gobj": self._status.obj, "gflt": self._status.flt}
+
+
+def _off_status(st: RobotiqStatus, flt: int) -> RobotiqStatus:
+    """The status of the off state from ``st``: gACT, gGTO, gSTA, gOBJ 0, the fault ``flt``; gPR, gPO, gCU kept."""
+    return RobotiqStatus(flt=flt, position_request=st.position_request, position=st.position, current=st.current)
+
+
+def _edge_status(st: RobotiqStatus, old: RobotiqRequest, req: RobotiqRequest) -> RobotiqStatus | None:
+    """The status an edge of rACT shows, ``req`` written over ``old`` (module notes, "Writes"); None: no edge.
+
+    A reset (rACT = 0) is the off state with its faults cleared, 0x07 if it asks for a go-to
+    (manual 4.8); a rising edge of rACT is "activation in progress" (gACT = 1, gSTA = 1, gGTO the
+    echo of rGTO: the manual's Modbus example, 4.7 step 2, reads 0x11 right after the request).
+    """
+    if not req.act:
+        return _off_status(st, Fault.NOT_ACTIVATED if req.gto else Fault.NONE)
+    if not old.act:
+        return RobotiqStatus(act=1, gto=req.gto, sta=1, position_request=st.position_request, position=st.position,
+                             current=st.current)
+    return None
 
 
 def _replace(st: RobotiqStatus, **changes: int) -> RobotiqStatus:
