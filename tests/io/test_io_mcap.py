@@ -43,9 +43,10 @@ def test_messages_foxglove_reads_and_nulls_that_are_not_channels(tmp_path):
         assert json.loads(message.data) == {"t_s": 0.0, "x_act_m": 1e-3, "k_drive_n_per_m": None,
                                             "annotations": {"mode": "closing"}}
         assert message.log_time == 0
-    log = read_log(p)
+    with pytest.warns(UserWarning, match=r"live.mcap: 2 field\(s\) .*: k_drive_n_per_m, annotations.mode"):
+        log = read_log(p)
     assert list(log.channels) == ["x_act_m"]
-    assert log.metadata["mcap"]["dropped"] == ["k_drive_n_per_m"]
+    assert list(log.metadata["mcap"]["skipped"]) == ["k_drive_n_per_m", "annotations.mode"]
 
 
 def test_an_error_while_streaming_leaves_no_final_file(tmp_path):
@@ -71,3 +72,81 @@ def test_bad_files_are_refused_naming_the_file(tmp_path):
         w.write(0.0, {"x_act_m": 1e-3})
     with pytest.raises(LogFormatError, match=r"bad_t.mcap: .*increasing"):
         read_log(bad_t)
+
+
+def _live(path, fields, rows) -> None:
+    """A live log as sensgrip serve --mcap streams it: (t, values, annotations) per message."""
+    with McapStreamWriter(path, fields) as w:
+        for t, values, annotations in rows:
+            w.write(t, values, annotations=annotations)
+
+
+def test_every_field_of_a_live_log_is_read_or_named(tmp_path):
+    """The drive stiffness has no value before its first interval and again at a new session (null);
+    gOBJ, gFLT and the mode are annotations.  The reader had left the stiffness out (named only in
+    the metadata) and the annotations without a word: each must be a channel, or be named with its
+    reason and readable where it has values."""
+    from sensgrip.io.mcap import read_mcap_field  # noqa: PLC0415 - the old reader had none (this test fails there)
+
+    p = tmp_path / "live.mcap"
+    t = [k / 100.0 for k in range(10)]
+    k_drive = [None, None, None, 410.5, 402.25, 398.0, None, 395.0, 1e3 / 3.0, 388.0]
+    modes = ["activating"] * 3 + ["closing"] * 3 + ["activating"] + ["gripping"] * 3
+    gobj = [3, 3, 3, 0, 0, 0, 3, 0, 2, 2]
+    rows = [(t[k], {"i_vcm_a": 0.1 * k, "x_act_m": 1e-4 * k, "k_drive_n_per_m": k_drive[k], "pose": float(k > 7)},
+             {"mode": modes[k], "gobj": gobj[k], "gflt": 0}) for k in range(10)]
+    _live(p, ["i_vcm_a", "x_act_m", "k_drive_n_per_m", "pose"], rows)
+    with pytest.warns(UserWarning, match=r"4 field\(s\).*k_drive_n_per_m.*read_mcap_field"):
+        log = read_log(p)
+    assert list(log.channels) == ["i_vcm_a", "x_act_m", "pose"]
+    assert np.array_equal(log.channel("i_vcm_a"), [0.1 * k for k in range(10)])  # JSON keeps float64 exactly
+    skipped = log.metadata["mcap"]["skipped"]
+    written = {"i_vcm_a", "x_act_m", "k_drive_n_per_m", "pose", "annotations.mode", "annotations.gobj",
+               "annotations.gflt"}
+    assert set(log.channels) | set(skipped) == written and not set(log.channels) & set(skipped)
+    assert skipped["k_drive_n_per_m"].startswith("null (no value) in 4 of 10 messages (first at t_s = 0.0)")
+    tk, kv = read_mcap_field(p, "k_drive_n_per_m")
+    have = [k for k in range(10) if k_drive[k] is not None]
+    assert np.array_equal(tk, [t[k] for k in have]) and np.array_equal(kv, [k_drive[k] for k in have])
+    assert kv.dtype == np.float64
+    tg, g = read_mcap_field(p, "annotations.gobj")
+    assert np.array_equal(tg, t) and np.array_equal(g, gobj)
+    _, m = read_mcap_field(p, "annotations.mode")
+    assert m.dtype == object and list(m) == modes
+    with pytest.raises(LogFormatError, match=r"live.mcap: no message holds a value for field 'f_hat_n'; fields: "):
+        read_mcap_field(p, "f_hat_n")
+
+
+def test_a_foreign_mcap_without_the_header_loses_no_field_unsaid(tmp_path):
+    """No sensgrip header: the fields come from the messages.  One that first appears in the second
+    message had been ignored (the first message's keys were the channels), a bool ignored, and a
+    number with no unit suffix had made the whole file unreadable."""
+    p = tmp_path / "foreign.mcap"
+    with open(p, "wb") as f:
+        w = mcap.writer.Writer(f)
+        w.start(profile="", library="another")
+        ch = w.register_channel(TOPIC, "json", w.register_schema("x", "jsonschema", b"{}"))
+        for k, msg in enumerate([{"t_s": 0.0, "x_act_m": 1e-3, "ok": True, "temperature": 21.5},
+                                 {"t_s": 0.5, "x_act_m": 2e-3, "i_vcm_a": 0.25, "ok": False, "temperature": 21.6},
+                                 {"t_s": 1.0, "x_act_m": 3e-3, "i_vcm_a": 0.5, "ok": True, "temperature": 21.7}]):
+            w.add_message(ch, log_time=k, publish_time=k, data=json.dumps(msg).encode(), sequence=k)
+        w.finish()
+    with pytest.warns(UserWarning, match=r"foreign.mcap: 3 field\(s\)"):
+        log = read_log(p)
+    assert list(log.channels) == ["x_act_m"]
+    skipped = log.metadata["mcap"]["skipped"]
+    assert skipped["i_vcm_a"].startswith("absent in 1 of 3 messages (first at t_s = 0.0)")
+    assert skipped["ok"].startswith("not a number (bool True) in 3 of 3 messages")
+    assert skipped["temperature"].startswith("not a channel name: channel 'temperature' has no unit suffix")
+
+
+def test_a_log_without_gaps_reads_back_without_a_warning(tmp_path):
+    """Nothing skipped, nothing said: write_mcap's log round-trips with no 'mcap' metadata entry."""
+    import warnings  # noqa: PLC0415
+
+    p = tmp_path / "run.mcap"
+    write_log(_log(), p)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        log = read_log(p)
+    assert "mcap" not in log.metadata and log == _log()

@@ -77,7 +77,8 @@ def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     assert "run log written to" in err
     log = read_log(out)
     assert log.n_samples > 1000  # seconds of a 1 kHz loop
-    streamed = read_log(live)
+    with pytest.warns(UserWarning, match="not read as channels"):  # the stiffness until its first interval, the annotations
+        streamed = read_log(live)
     assert {"i_vcm_a", "x_act_m", "f_hat_n", "pose"} <= set(streamed.channels)
     assert streamed.n_samples > log.n_samples // 20  # 100 Hz of a 1 kHz run
 

@@ -14,9 +14,15 @@ Layout (written by :class:`McapStreamWriter` and :func:`write_mcap`, read by :fu
 
 :func:`read_mcap` turns the messages of :data:`TOPIC` back into a :class:`~sensgrip.io.Log`:
 ``t_s`` is the time axis, and every top-level field that is a finite number in every message is
-a channel (a :class:`Log` channel is finite at every sample); a field that is ``null`` or missing
-in some message is left out and named in ``metadata["mcap"]["dropped"]``.  A log written by
-:func:`write_mcap` reads back equal (JSON keeps every float64 exactly).
+a channel (a :class:`Log` channel is finite at every sample).  No field is left out without a
+word: every other one - ``null`` or absent in some message (a live log's drive stiffness before
+its first interval, at each new session), not a number, not a channel name, an annotation (a
+field of a nested object, ``annotations.gobj``), a header channel no message holds - is named
+with its reason in ``metadata["mcap"]["skipped"]`` and in one :class:`UserWarning`, and
+:func:`read_mcap_field` reads it at the messages that hold a value.  The reader had taken its
+fields from the header (or the first message) and named only the channels with a ``null``: a
+live log's gOBJ, gFLT and mode, and any field a foreign writer added later, vanished unsaid.
+A log written by :func:`write_mcap` reads back equal (JSON keeps every float64 exactly).
 
 Files are written whole or not at all: the stream goes to ``NAME.partial`` in the same folder,
 renamed to ``NAME`` by :meth:`McapStreamWriter.close`.  The ``mcap`` package is an optional
@@ -28,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -36,9 +43,9 @@ import numpy as np
 
 from sensgrip.errors import LogFormatError, MissingDependencyError
 from sensgrip.io._common import FORMAT_VERSION, MAGIC, PathArg, build_log, dumps_json, loads_json_object, source_name
-from sensgrip.io.log import TIME, Log
+from sensgrip.io.log import TIME, Log, first_non_increasing, unit_from_name
 
-__all__ = ["HEADER_NAME", "TOPIC", "McapStreamWriter", "read_mcap", "write_mcap"]
+__all__ = ["HEADER_NAME", "TOPIC", "McapStreamWriter", "read_mcap", "read_mcap_field", "write_mcap"]
 
 #: topic of the samples
 TOPIC = "/sensgrip/log"
@@ -143,17 +150,8 @@ def write_mcap(log: Log, path: PathArg) -> None:
             w.write(float(t), {n: float(c[k]) for n, c in zip(names, columns, strict=True)})
 
 
-def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
-    """Read an MCAP log written by :func:`write_mcap` or a live log (module notes).
-
-    Raises
-    ------
-    LogFormatError
-        Not an MCAP file, no message on :data:`TOPIC`, a message that is not a JSON object with a
-        finite ``t_s``, time not increasing; the message names the file.
-    MissingDependencyError
-        The ``mcap`` package is not installed.
-    """
+def _read_messages(path: PathArg) -> tuple[str, dict[str, object], list[float], list[dict[str, Any]]]:
+    """The file's name for messages, its header and the times and JSON objects of its :data:`TOPIC` messages."""
     mcap = _require_mcap()
     source = source_name(path)
     header: dict[str, object] = {}
@@ -190,23 +188,147 @@ def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
         raise LogFormatError(f"{source}: not a readable MCAP file: {type(exc).__name__}: {exc}") from None
     if not rows:
         raise LogFormatError(f"{source}: no message on topic {TOPIC}")
+    return source, header, times, rows
+
+
+#: a field a message does not hold (None is JSON null: the writer had no value)
+_ABSENT = object()
+
+
+def _fields(value: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
+    """The leaves of one message as (dotted name, value): ``{"annotations": {"gobj": 2}}`` is ``annotations.gobj``."""
+    for key, v in value.items():
+        name = f"{prefix}{key}"
+        if isinstance(v, dict) and v:
+            yield from _fields(v, name + ".")
+        else:
+            yield name, v
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _why_not_a_channel(name: str, values: list[Any], times: list[float]) -> str | None:
+    """Why the field ``name`` (one value per message, ``_ABSENT`` where a message lacks it) is no
+    :class:`Log` channel, or None when it is one."""
+    n = len(values)
+
+    def count(what: str, hits: list[int]) -> str:
+        return f"{what} in {len(hits)} of {n} messages (first at {TIME} = {times[hits[0]]!r})"
+
+    if "." in name:
+        return "an annotation (a field of a nested object): not a channel"
+    absent = [k for k, v in enumerate(values) if v is _ABSENT]
+    if len(absent) == n:
+        return "listed in the header's channels but in no message"
+    other = [k for k, v in enumerate(values) if v is not _ABSENT and v is not None and not _is_number(v)]
+    if other:
+        return count(f"not a number ({type(values[other[0]]).__name__} {values[other[0]]!r})", other)
+    reasons = []
+    for what, hits in (("null (no value)", [k for k, v in enumerate(values) if v is None]), ("absent", absent),
+                       ("not finite", [k for k, v in enumerate(values) if _is_number(v) and not math.isfinite(v)])):
+        if hits:
+            reasons.append(count(what, hits))
+    if reasons:
+        return "; ".join(reasons) + ": a channel needs a finite number in every message"
+    try:
+        unit_from_name(name)
+    except LogFormatError as exc:
+        return f"not a channel name: {exc}"
+    return None
+
+
+def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
+    """Read an MCAP log written by :func:`write_mcap` or a live log (module notes).
+
+    Every field of the messages that is not read as a channel is named, with the reason, in
+    ``metadata["mcap"]["skipped"]`` and in one :class:`UserWarning`; :func:`read_mcap_field`
+    reads any of them.
+
+    Raises
+    ------
+    LogFormatError
+        Not an MCAP file, no message on :data:`TOPIC`, a message that is not a JSON object with a
+        finite ``t_s``, time not increasing; the message names the file.
+    MissingDependencyError
+        The ``mcap`` package is not installed.
+    """
+    source, header, times, rows = _read_messages(path)
     order = header.get("channels")
-    candidates = list(order) if isinstance(order, list) else [k for k in rows[0] if k != TIME]
+    # every field of every message, the header's channels first: a field missing from the first
+    # message, or one the header does not list, had been left out without a word
+    flat = [dict(_fields(row)) for row in rows]
+    names = dict.fromkeys(n for n in (order if isinstance(order, list) else []) if isinstance(n, str) and n != TIME)
+    for row in flat:
+        names.update(dict.fromkeys(n for n in row if n != TIME))
     channels: dict[str, np.ndarray] = {}
-    dropped: list[str] = []
-    for name in candidates:
-        if not isinstance(name, str) or name == TIME:
-            continue
-        values = [row.get(name) for row in rows]
-        if all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+    skipped: dict[str, str] = {}
+    for name in names:
+        values = [row.get(name, _ABSENT) for row in flat]
+        why = _why_not_a_channel(name, values, times)
+        if why is None:
             channels[name] = np.array(values, dtype=float)
-        elif all(isinstance(v, (int, float, type(None))) and not isinstance(v, bool) for v in values):
-            dropped.append(name)
+        else:
+            skipped[name] = why
     units = header.get("units")
     units = {k: v for k, v in units.items() if k in channels} if isinstance(units, dict) else {}
     metadata = header.get("metadata")
     metadata = dict(metadata) if isinstance(metadata, dict) else {}
-    if dropped:
-        metadata["mcap"] = {"dropped": dropped, "why": "not a finite number in every message"}
+    if skipped:
+        metadata["mcap"] = {"skipped": skipped, "read_with": "sensgrip.io.mcap.read_mcap_field(path, name)"}
+        warnings.warn(f"{source}: {len(skipped)} field(s) of the messages not read as channels: "
+                      f"{', '.join(skipped)} (why: the log's metadata['mcap']['skipped']; "
+                      f"sensgrip.io.mcap.read_mcap_field(path, name) reads each)", UserWarning, stacklevel=2)
     return build_log(np.array(times, dtype=float), channels, units, metadata, source=source,
                      check_units=check_units)
+
+
+def read_mcap_field(path: PathArg, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """One field of the messages of an MCAP log, at the messages that hold a value for it.
+
+    For what :func:`read_mcap` cannot make a channel: a channel with no value in some messages
+    (a live log's drive stiffness before its first interval), an annotation (``annotations.gobj``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.mcap`` file.
+    name : str
+        The field; a field of a nested object by its dotted path (``annotations.mode``).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        ``t_s`` of the messages holding a value (not null, not absent) [s].
+    values : numpy.ndarray
+        The values there: float64 when all are numbers [unit of the name's suffix], else an
+        object array of the JSON values (e.g. strings).
+
+    Raises
+    ------
+    LogFormatError
+        As :func:`read_mcap`; also no message holding a value for ``name``.
+    """
+    source, _, times, rows = _read_messages(path)
+    t: list[float] = []
+    values: list[Any] = []
+    for time, row in zip(times, rows, strict=True):
+        v = dict(_fields(row)).get(name)
+        if v is not None:
+            t.append(time)
+            values.append(v)
+    if not values:
+        known = sorted({n for row in rows for n, _ in _fields(row)} - {TIME})
+        raise LogFormatError(f"{source}: no message holds a value for field {name!r}; fields: {', '.join(known)}")
+    stamps = np.array(t, dtype=float)
+    k = first_non_increasing(stamps)
+    if k is not None:
+        raise LogFormatError(f"{source}: {TIME} must be strictly increasing: message {k} of those holding {name!r} "
+                             f"(t = {t[k]!r} s) does not exceed the one before it (t = {t[k - 1]!r} s)")
+    if all(_is_number(v) for v in values):
+        return stamps, np.array(values, dtype=float)
+    out = np.empty(len(values), dtype=object)
+    for k, v in enumerate(values):  # one by one: a slice assignment would unpack equal-length lists
+        out[k] = v
+    return stamps, out

@@ -7,7 +7,10 @@ every sensgrip log; a value the monitor does not have yet is ``null``) and, as a
 emulator's mode and the Robotiq gOBJ / gFLT.  The real-time loop calls :meth:`LiveRecorder.flush`
 after each batch of samples (``GripperServer(on_batch=...)``), so it runs on the loop's thread;
 :meth:`LiveRecorder.close` after the loop stopped puts the file in place.
-``sensgrip.io.read_log`` reads it back (the channels finite in every message).
+``sensgrip.io.read_log`` reads it back: the channels finite in every message; the others (the
+drive stiffness and its sigma, null until the monitor's first interval and again at each new
+session) and the annotations are named in the log's ``metadata["mcap"]["skipped"]`` and read by
+:func:`sensgrip.io.mcap.read_mcap_field`.
 """
 
 from __future__ import annotations
