@@ -384,3 +384,20 @@ def test_a_reset_with_go_to_shows_the_missing_activation_at_once(rig):
     rig.run(0.01)
     st = rig.status()
     assert (st["act"], st["sta"], st["flt"]) == (0, 0, Fault.NOT_ACTIVATED), st
+
+
+def test_a_stop_shows_ggto_0_before_the_next_sample(rig):
+    """rGTO = 0 while gripping: gGTO, the echo of rGTO (manual 4.4), reads 0 in the same transaction
+    (pyrobotiqgripper's stop() reads the status back with the write, function 23, and its isStarted()
+    trusts gGTO then), gOBJ and the grip unchanged; the next sample holds the current (stopped)."""
+    _grip(rig)
+    before = rig.status()
+    rig.write(act=1, gto=0, position=255, speed=255, force=128)
+    st = rig.status()
+    assert (st["act"], st["gto"], st["sta"], st["obj"]) == (1, 0, 3, Obj.CONTACT_CLOSING), st
+    command = rig.emu.command
+    rig.run(0.001)
+    st = rig.status()
+    assert (rig.emu.mode, st["gto"], st["obj"]) == ("stopped", 0, before["obj"]), st
+    rig.run(0.1)
+    assert rig.emu.command == command  # stopped: the command is held

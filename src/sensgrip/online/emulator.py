@@ -47,8 +47,9 @@ controller are the loop's), but the status it acknowledges is shown at once, in 
 transaction, so that a read just after it never shows the state before it: a reset reads off
 (gACT, gGTO, gSTA, gOBJ 0, the faults cleared); a rising edge of rACT reads gACT = 1, gSTA = 1
 (activation in progress) and gGTO the echo of rGTO (the manual, 4.4: gACT and gGTO are the echoes
-of rACT and rGTO; its Modbus example, 4.7, reads 0x11 right after the activation request); a new
-motion reads gOBJ = 0 with gPR echoed (clients wait while gOBJ = 0).  The status had followed a
+of rACT and rGTO; its Modbus example, 4.7, reads 0x11 right after the activation request); a stop
+(rGTO = 0) reads gGTO = 0; a new motion reads gOBJ = 0 with gPR echoed (clients wait while
+gOBJ = 0).  The status had followed a
 reset only at the next sample: pyrobotiqgripper's activate(), reading at once, still saw the last
 session's gSTA = 3, took the gripper as active and skipped its wait, and its close() then raised
 "not activated" (1 run in 12 of two sessions at the default request rate).
@@ -311,10 +312,12 @@ class RobotiqEmulator:
             self._pending.append(req)  # in order: a reset followed at once by an activation is an edge
             st = self._status
             shown = _edge_status(st, old, req)
-            if shown is None and (req.act and req.gto and not req.atr and st.sta == 3
-                                  and self.mode not in ("off", "activating", "releasing")
-                                  and (not old.gto or (req.position, req.speed, req.force)
-                                       != (old.position, old.speed, old.force))):
+            # past an edge, as _apply decides at the next sample: gSTA = 3 means no edge is pending
+            settled = st.sta == 3 and not req.atr and self.mode not in ("off", "activating", "releasing")
+            if shown is None and settled and not req.gto:  # a stop: gGTO, the echo of rGTO, reads 0
+                shown = _replace(st, gto=0)
+            elif shown is None and settled and (not old.gto or (req.position, req.speed, req.force)
+                                                != (old.position, old.speed, old.force)):
                 shown = _replace(st, obj=Obj.MOVING, gto=1, position_request=req.position)  # clients wait while gOBJ = 0
             if shown is not None:  # acknowledged at once (module notes, "Writes"); the mode follows at the next sample
                 self._status = shown
