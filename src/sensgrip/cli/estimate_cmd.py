@@ -328,6 +328,9 @@ def _load_design(name: str | None) -> Any:
               help="PNG: F^(X) with the estimated poses, the drive stiffness (eq 21 and local regression) "
                    "with the onsets, and the contact forces when estimated; with --per-grasp, the session: X and "
                    "F^ over time with each grasp and its diameter.")
+@click.option("--report", "report", type=OUTPUT_PATH, default=None,
+              help="HTML: one self-contained page of the results with their 1-sigma, the onsets, the notes, the "
+                   "figure and where every input came from (SHA-256 of the log and the calibration).")
 @click.option("--per-grasp", "per_grasp", is_flag=True,
               help="Cut the log into grasps (a clamping pass from the open gripper to the next) and analyse each on "
                    "its own: a robot's session log of different objects.  Without it, the passes are read as "
@@ -337,10 +340,10 @@ def _load_design(name: str | None) -> Any:
                    f"most open X [mm] (default {OPEN_MARGIN / MM:g}); a smaller reversal (a re-grasp in contact) "
                    "stays inside its grasp.")
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
-                interval_mm: float, method: str, as_json: bool, plot: Path | None, per_grasp: bool,
-                open_margin_mm: float | None) -> None:
+                interval_mm: float, method: str, as_json: bool, plot: Path | None, report: Path | None,
+                per_grasp: bool, open_margin_mm: float | None) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
-    check_outputs({"--plot": (plot, {".png"})},
+    check_outputs({"--plot": (plot, {".png"}), "--report": (report, {".html"})},
                   inputs={"LOG": log_path, "--calibration": cal_path, "--size-model": size_path, "--design": design_name})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
         raise InputError(f"--interval-mm must be a positive number of millimetres, got {interval_mm}")
@@ -356,21 +359,60 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         from sensgrip.estimation.size import read_size_model
 
         size_model = read_size_model(size_path)
+    provenance = _provenance(log_path, cal_path, cal, design_name, size_path, interval_mm, method,
+                             open_margin_mm if per_grasp else None)
     if per_grasp:
         _analyze_grasps(read_log(log_path), log_path.name, cal, _load_design(design_name), size_model,
-                        interval_mm * MM, method, open_margin_mm * MM, as_json, plot)
+                        interval_mm * MM, method, open_margin_mm * MM, as_json, plot, report, provenance)
         return
     result = analyze(read_log(log_path), cal, design=_load_design(design_name), size_model=size_model,
                      interval=interval_mm * MM, method=method)
-    if plot is not None:
+    summary = analysis_summary(result)
+    outputs: dict[Path, bytes] = {}
+    page = None
+    if plot is not None or report is not None:
         from sensgrip.plots.estimation import plot_analysis
 
-        commit_outputs({plot: figure_png(plot_analysis(result, title=log_path.name)["figure"], dpi=110)})
-    summary = analysis_summary(result)
+        page = figure_png(plot_analysis(result, title=log_path.name)["figure"], dpi=110)
+    if plot is not None:
+        outputs[plot] = page
+    if report is not None:
+        from sensgrip.report.analysis import analysis_report
+        from sensgrip.report.html import EmbeddedFigure
+
+        fig = EmbeddedFigure("analysis", page, f"{log_path.name}: F\u0302(X) with the poses, the drive stiffness "
+                             "and, when estimated, the contact forces", "analysis figure")
+        outputs[report] = analysis_report(summary, title=f"sensgrip analyze: {log_path.name}", figure=fig,
+                                          provenance=provenance).encode()
+    if outputs:
+        commit_outputs(outputs)  # every output written only now, whole, together
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
     _echo_analysis(result, summary)
+
+
+def _provenance(log_path: Path, cal_path: Path, cal: ForceCalibration, design_name: str | None,
+                size_path: Path | None, interval_mm: float, method: str, open_margin_mm: float | None) -> dict[str, Any]:
+    """Where a report's numbers came from: the inputs with their SHA-256 and the options."""
+    import datetime
+
+    from sensgrip import __version__
+
+    out: dict[str, Any] = {
+        "log": f"{log_path} (SHA-256 {file_sha256(log_path)})",
+        "calibration": f"{cal_path} (SHA-256 {file_sha256(cal_path)}): stage {cal.stage!r}, fitted on "
+                       f"{cal.current_channel}, {'with' if cal.dynamics is not None else 'without'} stage dynamics",
+        "design": design_name or "none (no model-based diameter or contact forces)",
+        "size model": "none" if size_path is None else f"{size_path} (SHA-256 {file_sha256(size_path)})",
+        "stiffness interval": f"{interval_mm:g} mm",
+        "pose method": method,
+    }
+    if open_margin_mm is not None:
+        out["grasps cut at"] = f"turns within {open_margin_mm:g} mm of the open end (--per-grasp)"
+    out["sensgrip"] = __version__
+    out["written"] = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return out
 
 
 def _echo_analysis(result: AnalysisResult, summary: dict[str, Any], indent: str = "") -> None:
@@ -431,7 +473,8 @@ def session_summary(grasps: tuple[GraspAnalysis, ...], notes: tuple[str, ...], o
 
 
 def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, size_model: Any, interval: float,
-                    method: str, open_margin: float, as_json: bool, plot: Path | None) -> None:
+                    method: str, open_margin: float, as_json: bool, plot: Path | None, report: Path | None,
+                    provenance: dict[str, Any]) -> None:
     """``analyze --per-grasp``: each grasp of a session log on its own (sensgrip.estimation.session)."""
     import sys
 
@@ -455,11 +498,32 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)
-    if plot is not None:
+    summary = session_summary(grasps, notes, open_margin)
+    outputs: dict[Path, bytes] = {}
+    overview = None
+    if plot is not None or report is not None:
         from sensgrip.plots.estimation import plot_session
 
-        commit_outputs({plot: figure_png(plot_session(grasps, title=name)["figure"], dpi=110)})
-    summary = session_summary(grasps, notes, open_margin)
+        overview = figure_png(plot_session(grasps, title=name)["figure"], dpi=110)
+    if plot is not None:
+        outputs[plot] = overview
+    if report is not None:
+        from sensgrip.plots.estimation import plot_analysis
+        from sensgrip.report.analysis import MAX_GRASP_FIGURES, session_report
+        from sensgrip.report.html import EmbeddedFigure
+
+        pages = {g.span.index: EmbeddedFigure(f"grasp-{g.span.index}",
+                                              figure_png(plot_analysis(g.result, title=f"{name}, grasp {g.span.index}")
+                                                         ["figure"], dpi=90),
+                                              f"grasp {g.span.index}: F\u0302(X) with the poses, the drive stiffness and, "
+                                              "when estimated, the contact forces", f"grasp {g.span.index} figure")
+                 for g in grasps[:MAX_GRASP_FIGURES] if g.result is not None}
+        outputs[report] = session_report(summary, title=f"sensgrip analyze --per-grasp: {name}",
+                                         overview=EmbeddedFigure("session", overview, f"{name}: X and F\u0302 over time, "
+                                                                 "each grasp and its diameter", "session figure"),
+                                         grasp_figures=pages, provenance=provenance).encode()
+    if outputs:
+        commit_outputs(outputs)
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return

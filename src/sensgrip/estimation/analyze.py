@@ -1024,6 +1024,11 @@ def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | Gri
     """
     if not isinstance(calibration, ForceCalibration):
         raise InputError(f"analyze: calibration must be a ForceCalibration, got {type(calibration).__name__}")
+    if isinstance(log, Log) and log.metadata.get("rows") is not None:
+        # an Experiment 1 log: one settled row per (weight, current) step, the gripper decoupled; read
+        # as a grasp it gave "no contact detected" from two dozen rows, with exit 0
+        raise LogFormatError("the log holds step averages (metadata 'rows': an Experiment 1 calibration log), not a "
+                             "grasp's samples; give it to sensgrip calibrate, and a grasp log to analyze")
     # the current the calibration was fitted on: a log holding both readings is read on that one
     t, current, position, _ = measured_inputs(log, calibration.current_channel)
     gripper = gripper_of(design)
