@@ -239,10 +239,16 @@ def measured_inputs(log: Log, current_channel: str | None = None) -> tuple[np.nd
     ------
     LogFormatError
         One line naming what is missing; a log holding the quantities only as ground truth
-        (``true_*``) is told so; a log without the calibration's current reading names it.
+        (``true_*``) is told so; a log without the calibration's current reading names it; an
+        Experiment 1 log of step averages (metadata ``rows``) is no grasp.
     """
     if not isinstance(log, Log):
         raise InputError(f"analyze: log must be a sensgrip Log, got {type(log).__name__}")
+    if log.metadata.get("rows") is not None:
+        # an Experiment 1 log: one settled row per (weight, current) step, the gripper decoupled; read
+        # as a grasp it gave "no contact detected" from two dozen rows, with exit 0
+        raise LogFormatError("the log holds step averages (metadata 'rows': an Experiment 1 calibration log), not a "
+                             "grasp's samples; give it to sensgrip calibrate, and a grasp log to analyze")
     if current_channel is not None and current_channel not in CURRENT_CHANNELS:
         raise InputError(f"analyze: current_channel must be one of {CURRENT_CHANNELS}, got {current_channel!r}")
     names = set(log.measured_names)
@@ -1024,11 +1030,6 @@ def analyze(log: Log, calibration: ForceCalibration, design: GripperDesign | Gri
     """
     if not isinstance(calibration, ForceCalibration):
         raise InputError(f"analyze: calibration must be a ForceCalibration, got {type(calibration).__name__}")
-    if isinstance(log, Log) and log.metadata.get("rows") is not None:
-        # an Experiment 1 log: one settled row per (weight, current) step, the gripper decoupled; read
-        # as a grasp it gave "no contact detected" from two dozen rows, with exit 0
-        raise LogFormatError("the log holds step averages (metadata 'rows': an Experiment 1 calibration log), not a "
-                             "grasp's samples; give it to sensgrip calibrate, and a grasp log to analyze")
     # the current the calibration was fitted on: a log holding both readings is read on that one
     t, current, position, _ = measured_inputs(log, calibration.current_channel)
     gripper = gripper_of(design)

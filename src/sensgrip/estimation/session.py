@@ -30,7 +30,9 @@ from sensgrip.estimation.analyze import AnalysisResult, analyze_arrays, gripper_
 from sensgrip.estimation.force import ForceCalibration
 from sensgrip.estimation.pose import BRANCH_HYSTERESIS, METHODS, label_paths, path_runs
 from sensgrip.estimation.size import SizeModel
+from sensgrip.design.model import GripperDesign
 from sensgrip.io.log import Log
+from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import require_choice, require_positive
 
@@ -176,7 +178,8 @@ def split_grasps(t: np.ndarray, position: np.ndarray, *, open_margin: float = OP
     return spans, tuple(notes)
 
 
-def analyze_grasps(log: Log, calibration: ForceCalibration, design: object = None, size_model: SizeModel | None = None,
+def analyze_grasps(log: Log, calibration: ForceCalibration, design: GripperDesign | GripperModel | None = None,
+                   size_model: SizeModel | None = None,
                    interval: float = 0.2e-3, *, method: str = "breakpoint", open_margin: float = OPEN_MARGIN,
                    progress: Callable[[int, int], None] | None = None) -> tuple[tuple[GraspAnalysis, ...], tuple[str, ...]]:
     """Each grasp of a session log analysed on its own (module notes).
