@@ -23,6 +23,7 @@ from sensgrip.estimation.calibration import OFFSET_CHOICES
 from sensgrip.estimation.calibration_file import (
     GAIN_MODELS,
     PERIOD_MIN_STROKE,
+    RAW_SAMPLE_CHOICES,
     calibrate_log,
     current_noise_from_log,
     dynamics_from_chirp,
@@ -117,15 +118,18 @@ def _measured_run_term(path: Path, cal: ForceCalibration) -> ForceCalibration:
     """The calibration with its run-repeatability term measured from the repeatability log at ``path``."""
     from sensgrip.experiments import split_runs  # the CLI may reach the experiments layer
     from sensgrip.errors import LogFormatError
-    from sensgrip.estimation.run_repeatability import run_repeatability_from_runs
+    from sensgrip.estimation.run_repeatability import run_repeatability_from_runs, runs_from_pauses
 
     log = read_log(path)
     try:
         runs = split_runs(log)
     except LogFormatError:
-        raise InputError(f"--repeatability-from {path}: not a repeatability log (no metadata 'runs' listing each "
-                         "run's start; record one with `sensgrip twin repeatability` or an Experiment 2 repeated, III.A)"
-                         ) from None
+        # a lab log has no metadata 'runs': its runs are the stretches between the pauses
+        try:
+            runs = runs_from_pauses(log)
+        except InputError as exc:
+            raise InputError(f"--repeatability-from {path}: not a repeatability log (no metadata 'runs' listing each "
+                             f"run's start, as `sensgrip twin repeatability` writes): {exc}") from None
     try:
         measured = run_repeatability_from_runs(runs, cal)
     except InputError as exc:
@@ -192,7 +196,10 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--out", type=OUTPUT_PATH, required=True,
               help="Calibration file to write (TOML, SI).")
-@click.option("--stage", default="stage", show_default=True, help="Name of the stage the calibration belongs to.")
+@click.option("--stage", default="stage", show_default=True,
+              help="Name of the stage the calibration belongs to.  A stage preset's name (the thesis's 'stage') "
+                   "holds the fitted K within a factor 2 of the preset's; another name is compared with the "
+                   "thesis's stage in a note only.")
 @click.option("--current-uncertainty", "rho", type=float, default=None, metavar="REL",
               help="Relative uncertainty of the current reading [-] (default 2/150, the amplifier's gain "
                    "scatter, thesis App. B, for a commanded current; a shunt: 0.005, Table 2).")
@@ -223,10 +230,15 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
               help="Eq 19's constant offset d (a current sensor's zero offset, an X reference other than the "
                    "unloaded rest): auto fits it when the rows reject d = 0 at the 1 % level (the test's z and p "
                    "are recorded); yes always; no never (the thesis's model).")
+@click.option("--raw-samples", "raw_samples", type=click.Choice(RAW_SAMPLE_CHOICES), default="auto", show_default=True,
+              help="A log of raw samples (every sample of every dwell, as a logger records it): auto reduces it to "
+                   "one settled row per (load, current) step when its steps hold many samples (each the mean of the "
+                   "step's settled end; a step too short to settle is refused); reduce always; fit fits every "
+                   "sample as a row.")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
               periods_path: Path | None, noise_path: Path | None, repeat: float | None, repeat_path: Path | None,
-              fit_offset: str, as_json: bool) -> None:
+              fit_offset: str, raw_samples: str, as_json: bool) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     if repeat is not None and repeat_path is not None:
         raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
@@ -238,7 +250,7 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     kwargs = {} if rho is None else {"current_rel_uncertainty": rho}
     cal = calibrate_log(log, stage=stage, source_path=str(log_path), source_sha256=file_sha256(log_path),
                         gain_model=gain_model, periods_from=None if periods_path is None else read_log(periods_path),
-                        fit_offset=fit_offset, noise_from=noise_log, **kwargs)
+                        fit_offset=fit_offset, noise_from=noise_log, raw_samples=raw_samples, **kwargs)
     if periods_path is not None and not cal.gain_error.encoder_periods:
         # not an error (a rig whose encoder shows no periodic error), but never silent: a wrong log gives this too
         click.echo(f"note: --encoder-periods-from {periods_path}: no periodic reading error found (it needs a stroke "
@@ -254,11 +266,17 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         cal = _measured_run_term(repeat_path, cal)  # after --frf: F^ is the band's, dynamics removed
     write_calibration(out, cal)
     summary = calibration_summary(cal)
+    # how the rows came from the log (a raw log's reduction) and the fit's remarks
+    summary.update(n_raw_samples=cal.n_raw_samples, rows_origin=cal.rows_origin or None, notes=list(cal.notes))
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
     p = summary["params"]
     click.echo(f"wrote {out}: stage {stage!r}, {cal.n_samples} rows of {log_path}")
+    if cal.rows_origin:
+        click.echo(f"  rows: {cal.rows_origin}")
+    for note in cal.notes:
+        click.echo(f"note: {note}", err=True)
     for name in ("a", "b", "c", "K") + (("offset",) if cal.fit_offset else ()):
         click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
     if cal.offset_choice is not None:

@@ -26,6 +26,9 @@ Conventions
   III.B, Fig. 12).
 * **Quasi-static.**  Eq 19 has no inertia term (paper Fig. 7): pass only settled samples (the
   thesis logs X once per current step); ``fit_calibration_from_log(samples=...)`` selects them.
+  :func:`settled_means` is the one step average (the twin's settled rows,
+  :func:`sensgrip.experiments.runner.settled_rows`, and a raw lab log's,
+  :func:`sensgrip.estimation.calibration_file.settled_calibration_rows`).
 
 Moving mass (why the stage's own weight is not in the prescribed force)
 -----------------------------------------------------------------------
@@ -106,6 +109,7 @@ Thesis notes
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,6 +156,7 @@ __all__ = [
     "fit_calibration_from_log",
     "hung_weight_force",
     "offset_test",
+    "settled_means",
 ]
 
 FloatOrArray = float | np.ndarray
@@ -636,3 +641,41 @@ def fit_calibration_from_log(
         f = np.asarray(hung_weight_force(log.channel(load_mass_channel), gravity=gravity, tilt=tilt))
     sel = _select(owner, samples, log.n_samples)
     return fit_calibration(current[sel], position[sel], f[sel], x0=x0, fit_offset=fit_offset)
+
+
+def settled_means(time: np.ndarray, channels: dict[str, np.ndarray], windows: Sequence[tuple[int, int]]
+                  ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """One settled row per window: each channel's mean over the window's samples.
+
+    The one step average of Experiment 1 (module notes, "Quasi-static"): the twin's settled rows
+    (:func:`sensgrip.experiments.runner.settled_rows`) and the rows a raw lab log is reduced to
+    (:func:`sensgrip.estimation.calibration_file.settled_calibration_rows`) both come from here.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times, shape (n,) [s].
+    channels : dict of str to numpy.ndarray
+        Channels of shape (n,) [their units].
+    windows : sequence of (int, int)
+        ``(start, stop)`` sample indices of each averaging window, ``0 <= start < stop <= n``.
+
+    Returns
+    -------
+    (numpy.ndarray, dict of str to numpy.ndarray)
+        Each row's time, that of its window's last sample [s], and each channel's row values; a channel
+        constant over a window (a weight, a commanded current) keeps its exact value, not a rounded mean.
+    """
+    n = len(time)
+    bad = [w for w in windows if not (0 <= int(w[0]) < int(w[1]) <= n)]
+    if bad:
+        raise InputError(f"settled_means: every window must satisfy 0 <= start < stop <= {n}, got {bad[0]!r}")
+    times = np.array([float(time[stop - 1]) for _, stop in windows])
+    rows: dict[str, np.ndarray] = {}
+    for name, values in channels.items():
+        column = np.empty(len(windows))
+        for r, (start, stop) in enumerate(windows):
+            part = values[start:stop]
+            column[r] = float(part[0]) if part.min() == part.max() else float(np.mean(part))
+        rows[name] = column
+    return times, rows

@@ -20,6 +20,9 @@ File layout (every number SI; the unit is in the key or the comment)::
     current_rel_uncertainty = 0.0133
     current_noise_std_a = 0.0005  # white noise of the current reading per log sample (optional: 0 when absent)
     current_noise_origin = "measured on ..."  # where current_noise_std_a came from
+    n_raw_samples = 72000   # optional: a raw log's samples the rows were averaged from
+    rows_origin = "72000 raw samples reduced to 24 settled rows, ..."   # optional
+    notes = ["..."]         # optional: remarks on the fit (e.g. a stage compared with the thesis's)
 
     [source]
     path = "cal.npz"
@@ -89,6 +92,33 @@ File layout (every number SI; the unit is in the key or the comment)::
     force_n = [...]
     located_position_m = [...]   # format 4, with encoder periods: the rows' located true positions
 
+A log of raw samples
+--------------------
+An Experiment 1 log as a logger records it (every sample of every dwell) is reduced to one settled row
+per (load, current) step by :func:`settled_calibration_rows` (``calibrate_log(raw_samples="auto")``, the
+default, when :func:`holds_raw_samples`): eq 19 is static, and fitted sample by sample the ringing after
+each step (9.5 Hz, 1/(zeta w) 0.56 s bare, 0.9 s with 100 g) put K 12 % low, 93 sigma, on a twin log.
+Each row is the mean of its step's last :data:`SETTLED_AVERAGE` s after :data:`SETTLE_TIME_CONSTANTS`
+ringing time constants at the step's load, by the average the twin's own settled rows use
+(:func:`sensgrip.estimation.calibration.settled_means`); a step too short for that is refused by name.  The
+current reading's per-sample noise is measured on the raw samples before they are averaged.  The
+reduction is recorded (``n_raw_samples``, ``rows_origin``; optional keys, so a format-7 reader ignores
+them; they do not enter the numbers).
+
+Physical checks (the decision)
+------------------------------
+A fitted K <= 0 is refused (a guide spring restores: the cause is an encoder that counts the other way,
++X must be the direction a positive current pushes, the one that closes the gripper), as is c <= 0 (a
+current of the other sign).  K is compared with the stage preset the calibration names (``stage``, a
+name of :func:`sensgrip.design.stage.list_stage_presets`, the thesis's ``"stage"`` by default): outside
+:data:`PRESET_STIFFNESS_FACTOR` (2) of the preset's measured stiffness it is **refused**, since the file
+then claims a stage its own data contradict; K goes with the leaves' thickness cubed (eqs 2-3), so a rig
+built to the preset differs by far less, while a units slip is a factor of 9.81 or 1000.  When K and c are
+both about g times the preset's and the thesis VCM's, the message names the newtons-for-kilograms
+mix-up.  A stage named as no preset (a rig of another design) is not held to a preset: the same
+comparison with the thesis's stage is only a note (``notes``), and a force constant off the thesis VCM's
+by more than the factor is always a note only (the stage preset holds the stage, not its motor).
+
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
 "Encoder"), and which of its lines the rows' likelihood supports is tested (:func:`encoder_lines_from_log`).
@@ -147,12 +177,21 @@ from sensgrip.validation import require_choice, require_number
 
 __all__ = [
     "CALIBRATION_KIND",
+    "CHANGE_SIGMAS",
+    "CHANGE_TOL_MAX",
     "MIN_CALIBRATION_ROWS",
     "MIN_STEPS_PER_LOAD",
     "PERIOD_MIN_STROKE",
     "CalibrationFileError",
     "GAIN_MODELS",
+    "PRESET_STIFFNESS_FACTOR",
+    "RAW_SAMPLE_CHOICES",
+    "SETTLED_AVERAGE",
+    "SETTLE_TIME_CONSTANTS",
     "calibrate_log",
+    "calibration_steps",
+    "holds_raw_samples",
+    "settled_calibration_rows",
     "dynamics_from_chirp",
     "encoder_lines_from_log",
     "encoder_periods_from_log",
@@ -288,8 +327,13 @@ def current_noise_from_log(log: Log, channel: str) -> tuple[float, int]:
     if i.size < MIN_NOISE_SAMPLES + 2:
         raise InputError(f"{owner}: the log has {i.size} samples of {channel}, fewer than the {MIN_NOISE_SAMPLES + 2} "
                          "the noise measurement needs")
+    return _reading_noise(i), int(i.size - 2)
+
+
+def _reading_noise(i: np.ndarray) -> float:
+    """White noise per sample of a reading [A]: the MAD of its second differences (current_noise_from_log)."""
     d2 = np.abs(i[2:] - 2.0 * i[1:-1] + i[:-2])
-    return float(MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0)), int(d2.size)
+    return float(MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0))
 
 
 def _current_noise(log: Log, channel: str, noise_from: Log | None, periods_from: Log | None) -> tuple[float, str]:
@@ -309,23 +353,271 @@ def _current_noise(log: Log, channel: str, noise_from: Log | None, periods_from:
     return 0.0, "not measured (the calibration log holds step averages; give noise_from a log of raw samples)"
 
 
+# -- a raw Experiment 1 log: one settled row per step ---------------------------------------------
+
+#: how :func:`calibrate_log` treats the log's samples: ``"auto"`` reduces a log of raw samples (its steps hold
+#: a median of 2 samples or more, and it is not marked as settled rows) to one settled row per step
+#: (:func:`settled_calibration_rows`), ``"reduce"`` always does, ``"fit"`` fits every sample as a row
+RAW_SAMPLE_CHOICES = ("auto", "reduce", "fit")
+#: ringing time constants 1/(zeta w) waited after a step before its samples count as settled [-]: e^-5 leaves
+#: 0.7 % of the step's ringing (a 0.2 A step rings with 1.6 mm: 11 um left, whose mean over the 5 periods
+#: averaged at least is below 0.7 um, under the encoder's 1 um count).  Experiment 1's 6 s dwell averaged over
+#: its last 1 s waits 5 s, 5.6 time constants with 100 g hung (protocols.Calibration)
+SETTLE_TIME_CONSTANTS = 5.0
+#: settled end of a dwell averaged into its row [s]: Experiment 1's (sensgrip.experiments.protocols.Calibration
+#: average, 1 s; the twin's settled rows are the same means, sensgrip.experiments.runner.settled_rows)
+SETTLED_AVERAGE = 1.0
+#: ringing periods an averaging window spans at least [-]: what is left of the ringing then averages to less
+#: than 1 / (5 pi) = 6 % of its amplitude
+MIN_AVERAGE_PERIODS = 5.0
+#: a measured current's step starts where two samples differ by more than this many sigma of their
+#: difference (sqrt(2) sigma_I) [-]: Gaussian noise crosses 8 sigma once in ~1e15 samples, and the shunt's
+#: 0.5 mA per sample (twin) puts the threshold at 6 mA, far below Table 8's 0.1 A steps
+CHANGE_SIGMAS = 8.0
+#: largest change threshold of a measured current [A]: a fifth of Table 8's smallest step (0.1 A).  On settled
+#: rows the second differences are whole steps, not noise; capped, consecutive rows stay separate steps and
+#: such a log is never read as raw samples
+CHANGE_TOL_MAX = 0.02
+# a segment of a measured current shorter than this is the current loop's edge (it settles within
+# milliseconds, 5.4), not a dwell: it joins the step it leads into [s]
+_EDGE_SEGMENT = 0.01
+
+
+def _ringing(hung_mass: float) -> tuple[float, float]:
+    """The vertical stage's ringing with ``hung_mass`` [kg]: time constant 1/(zeta w) [s] and frequency [Hz].
+
+    From the twin's stage (:class:`sensgrip.devices.stage.StageParams`: 9.5 Hz bare, zeta = 0.03, the
+    damping c fixed by the bare stage): ``1/(zeta w) = 2 (m_s + m) / c``, 0.56 s bare and 0.9 s with 100 g
+    hung (thesis 5.5.5; protocols.Calibration).
+    """
+    from sensgrip.devices.stage import StageParams, stage_eigenfrequency
+
+    params = StageParams(hung_mass=max(float(hung_mass), 0.0))
+    return 2.0 * params.total_mass / params.damping, stage_eigenfrequency(params)
+
+
+def calibration_steps(log: Log, channel: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """The (load, current) steps of an Experiment 1 log of raw samples.
+
+    A step is a run of constant commanded current (``i_cmd_a``, within 0.1 mA; used whenever the log has it,
+    whichever current ``channel`` the fit reads) and constant ``load_mass_kg`` (within 0.1 g).  A measured
+    current (``i_vcm_a`` only) is noisy: a step starts where two
+    samples differ by more than :data:`CHANGE_SIGMAS` sigma of their difference (the reading's noise measured
+    on the log itself, :func:`current_noise_from_log`'s estimate; at most :data:`CHANGE_TOL_MAX`) or the load
+    changes; a segment shorter than
+    10 ms (the current loop's edge) joins the step it leads into, and neighbouring segments at the same
+    current and load (split by a spike) are one step.
+
+    Parameters
+    ----------
+    log : Log
+        The raw Experiment 1 log.
+    channel : str
+        The current channel the fit reads (``i_cmd_a`` or ``i_vcm_a``).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, str)
+        Each step's first sample, its stop (one past its last sample), and how the steps were found.
+    """
+    if "i_cmd_a" in log.measured_names:
+        channel = "i_cmd_a"  # the command steps exactly, whichever current the fit reads
+    i, m = log.channel(channel), log.channel("load_mass_kg")
+    n = i.size
+    load_edge = np.abs(np.diff(m)) > _LOAD_TOL
+    if channel == "i_cmd_a":
+        edges = np.flatnonzero((np.abs(np.diff(i)) > _STEP_TOL) | load_edge) + 1
+        bounds = np.r_[0, edges, n]
+        how = f"runs of constant {channel} and load_mass_kg"
+        return bounds[:-1], bounds[1:], how
+    sigma = _reading_noise(i) if n >= 3 else 0.0
+    tol = max(_STEP_TOL, min(CHANGE_SIGMAS * math.sqrt(2.0) * sigma, CHANGE_TOL_MAX))
+    edges = np.flatnonzero((np.abs(np.diff(i)) > tol) | load_edge) + 1
+    bounds = np.r_[0, edges, n]
+    dt = float(np.median(np.diff(log.time))) if n > 1 else 0.0
+    segments: list[list[int]] = []
+    pending: int | None = None
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        if (stop - start) * dt < _EDGE_SEGMENT and stop < n:
+            pending = start if pending is None else pending  # the edge joins the step it leads into
+            continue
+        segments.append([int(start if pending is None else pending), int(stop)])
+        pending = None
+    merged: list[list[int]] = []
+    for seg in segments:
+        if merged:
+            prev = merged[-1]
+            same_load = abs(float(m[seg[0]]) - float(m[prev[0]])) <= _LOAD_TOL
+            if same_load and abs(float(np.median(i[seg[0]:seg[1]])) - float(np.median(i[prev[0]:prev[1]]))) <= tol:
+                prev[1] = seg[1]
+                continue
+        merged.append(seg)
+    how = (f"change detection on {channel}: a jump above {tol * 1e3:.3g} mA ({CHANGE_SIGMAS:g} sigma of a two-sample "
+           f"difference, at most {CHANGE_TOL_MAX * 1e3:g} mA; {sigma * 1e3:.3g} mA per sample measured on the log) or "
+           "a change of load_mass_kg")
+    starts = np.array([s_ for s_, _ in merged], dtype=int)
+    stops = np.array([e for _, e in merged], dtype=int)
+    return starts, stops, how
+
+
+def holds_raw_samples(log: Log, channel: str) -> bool:
+    """Whether an Experiment 1 log holds raw samples (many per step) rather than one settled row per step.
+
+    Not when it says it holds rows (``metadata["rows"]``, the twin's settled rows); else when its steps
+    (:func:`calibration_steps`) hold a median of two samples or more: a settled-row log has one row per step
+    (Table 8), a logger's record thousands.
+    """
+    if log.metadata.get("rows") is not None:
+        return False
+    starts, stops, _ = calibration_steps(log, channel)
+    return bool(np.median(stops - starts) >= 2)
+
+
+def settled_calibration_rows(log: Log, channel: str) -> tuple[Log, str]:
+    """Reduce a raw Experiment 1 log to one settled row per (load, current) step.
+
+    Eq 19 is static (:mod:`sensgrip.estimation.calibration`, "Quasi-static"): the ringing after each step
+    (9.5 Hz bare, 1/(zeta w) = 0.56 s bare, 0.9 s with 100 g hung; :func:`_ringing`) would be fitted as
+    if the stage stood still and the scatter of X in it biases K low (12 % on a raw twin log).  Each step
+    (:func:`calibration_steps`) becomes the mean of its settled end, by the twin's own average
+    (:func:`sensgrip.estimation.calibration.settled_means`): its last :data:`SETTLED_AVERAGE` s, but none
+    of the first :data:`SETTLE_TIME_CONSTANTS` ringing time constants after the step began (at the step's
+    hung load).  A step whose settled end spans fewer than :data:`MIN_AVERAGE_PERIODS` ringing periods is
+    refused.
+
+    Parameters
+    ----------
+    log : Log
+        Raw samples of Experiment 1 (``x_act_m``, ``load_mass_kg`` and ``channel``).
+    channel : str
+        The current channel.
+
+    Returns
+    -------
+    (Log, str)
+        The rows (``metadata["rows"]`` says how they were made) and the same as one line.
+
+    Raises
+    ------
+    InputError
+        If a step dwells too short to settle (the message names the first such step and counts the others).
+    """
+    from sensgrip.estimation.calibration import settled_means
+
+    owner = "calibrate_log"
+    starts, stops, how = calibration_steps(log, channel)
+    t, m, i = log.time, log.channel("load_mass_kg"), log.channel(channel)
+    dt = float(np.median(np.diff(t)))
+    n_avg = max(round(SETTLED_AVERAGE / dt), 1)
+    windows: list[tuple[int, int]] = []
+    short: list[str] = []
+    waits = []
+    for k, (start, stop) in enumerate(zip(starts, stops)):
+        tau, freq = _ringing(float(m[start]))
+        wait = SETTLE_TIME_CONSTANTS * tau
+        need = MIN_AVERAGE_PERIODS / freq
+        first = max(int(stop) - n_avg, int(np.searchsorted(t, t[start] + wait, side="left")))
+        span = (int(stop) - first) * dt
+        if int(stop) - first < 2 or span < need - 0.5 * dt:
+            if not short:
+                dwell = (int(stop) - int(start)) * dt
+                short.append(
+                    f"step {k + 1} of {starts.size} ({float(m[start]) * 1e3:.4g} g, {channel} = "
+                    f"{float(np.median(i[start:stop])):.4g} A, t = {t[start]:.3f} to {t[stop - 1]:.3f} s) dwells "
+                    f"{dwell:.3g} s, too short to settle: eq 19 is static, and with that load the stage rings at "
+                    f"{freq:.2g} Hz decaying with 1/(zeta w) = {tau:.2g} s (thesis 5.5.5), so a step needs "
+                    f"{SETTLE_TIME_CONSTANTS:g} time constants ({wait:.3g} s) to settle and {MIN_AVERAGE_PERIODS:g} "
+                    f"ringing periods ({need:.2g} s) to average: a dwell of {wait + need:.3g} s")
+            else:
+                short.append("")
+            continue
+        windows.append((first, int(stop)))
+        waits.append(wait)
+    if short:
+        others = f" ({len(short) - 1} other step(s) too)" if len(short) > 1 else ""
+        raise InputError(f"{owner}: the log holds raw samples, reduced to one settled row per (load, current) step "
+                         f"({how}); {short[0]}{others}. Hold each step longer (Experiment 1: 6 s) or give one "
+                         "settled row per step")
+    times, rows = settled_means(t, dict(log.channels), windows)
+    summary = (f"{log.n_samples} raw samples reduced to {len(windows)} settled rows, one per (load, current) step "
+               f"({how}): each the mean of its step's last {SETTLED_AVERAGE:g} s after {SETTLE_TIME_CONSTANTS:g} "
+               f"ringing time constants ({min(waits):.2g} to {max(waits):.2g} s by the hung load)")
+    meta = log.metadata.with_truth() if hasattr(log.metadata, "with_truth") else dict(log.metadata)
+    meta["rows"] = summary
+    return Log(times, rows, dict(log.units), meta), summary
+
+
+#: a fitted guide stiffness within this factor of the stage preset's counts as that stage [-]: K goes with the
+#: leaves' thickness cubed and length to the -3 (eq 2-3), so a 10 % thicker leaf alone gives x1.33 and a
+#: clamp 3 mm shorter x1.16: a rig built to the preset differs by well under 2, a units slip (g, 1000) by more
+PRESET_STIFFNESS_FACTOR = 2.0
+# both K and c within this factor of g times the reference's: the prescribed forces are g times too large
+_G_PATTERN_FACTOR = 1.3
+
+
+def _physical_checks(owner: str, params: ActuatorForceParams, stage: str) -> tuple[str, ...]:
+    """Refuse a non-physical calibration; compare K with the stage preset ``stage`` names (module notes)."""
+    from sensgrip.design.stage import list_stage_presets, load_stage
+    from sensgrip.estimation.force import THESIS_ACTUATOR_FORCE
+    from sensgrip.units import G0
+
+    k, c = params.k, params.c
+    if k <= 0.0:
+        both = (" and the force constant c = {c:.4g} N/A is not positive either: both X and the current count the "
+                "other way; negate both" if c <= 0.0 else "; negate x_act_m (X -> -X) and calibrate again")
+        raise InputError(
+            f"{owner}: the fitted guide stiffness K = {k:.4g} N/m is not positive, and a guide spring pulls the stage "
+            f"back to its rest (K > 0): the likely cause is an encoder that counts the other way: +X must be the "
+            f"direction a positive current pushes, the one that closes the gripper{both.format(c=c)}")
+    if c <= 0.0:
+        raise InputError(
+            f"{owner}: the fitted force constant at X = 0, c = {c:.4g} N/A, is not positive, and a positive current "
+            "pushes the stage towards +X (K_f > 0, eq 19): the likely cause is a current logged with the other sign; "
+            "negate the current channel and calibrate again")
+    named = stage in list_stage_presets()
+    preset = stage if named else "stage"
+    ref = load_stage(preset).guide.measured_stiffness
+    r_k, r_c = k / ref, c / THESIS_ACTUATOR_FORCE.c
+    band = PRESET_STIFFNESS_FACTOR
+    g_like = all(abs(math.log(r / G0)) <= math.log(_G_PATTERN_FACTOR) for r in (r_k, r_c))
+    notes = []
+    if not 1.0 / band <= r_c <= band and not g_like:
+        # the preset is the stage, not its motor: a force constant off the thesis's VCM is only noted
+        notes.append(f"the force constant c = {c:.4g} N/A is {r_c:.3g} x the thesis VCM's {THESIS_ACTUATOR_FORCE.c:.4g} "
+                     f"N/A (sensgrip.devices.vcm), outside a factor {band:g}")
+    if 1.0 / band <= r_k <= band:
+        return tuple(notes)
+    cause = (f"K and c are both about g = 9.81 times the preset's and the thesis VCM's (x{r_k:.3g}, x{r_c:.3g}): the "
+             "prescribed forces are g times too large, i.e. load_mass_kg holds the weights' force in newtons, not their "
+             "mass in kg; divide it by 9.81" if g_like else
+             "check the units of x_act_m (metres) and load_mass_kg (kilograms)")
+    text = (f"the fitted guide stiffness K = {k:.4g} N/m is {r_k:.3g} x the {ref:.4g} N/m of the stage preset "
+            f"{preset!r} (sensgrip.design.stage), outside the factor {band:g} a rig of that design differs by; {cause}")
+    if named:
+        raise InputError(f"{owner}: {text}. A stage of another design: calibrate it under its own name (--stage NAME, "
+                         "no preset), which is then not held to a preset")
+    return (*notes, f"stage {stage!r} is no preset, so it was compared with the thesis's: {text}")
+
+
 def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", source_sha256: str = "",
                   current_rel_uncertainty: float = COMMANDED_CURRENT_REL_UNCERTAINTY,
                   fit_offset: bool | str = "auto", gain_model: str = "kriging",
                   dynamics: StageDynamics | None = None,
                   encoder_periods: tuple[float, ...] = (), periods_from: Log | None = None,
-                  noise_from: Log | None = None) -> ForceCalibration:
-    """Calibrate eq 19 from an Experiment 1 log (settled rows: ``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
+                  noise_from: Log | None = None, raw_samples: str = "auto") -> ForceCalibration:
+    """Calibrate eq 19 from an Experiment 1 log (``i_vcm_a`` or ``i_cmd_a``, ``x_act_m``, ``load_mass_kg``).
 
     Parameters
     ----------
     log : Log
-        Experiment 1 log, one row per settled (load, current) step as ``sensgrip twin calibration``
-        writes it (raw samples are accepted, but every sample then counts as a row and the
-        standard errors shrink with the number of samples per step; see
-        :mod:`sensgrip.estimation.calibration`).
+        Experiment 1 log: one row per settled (load, current) step as ``sensgrip twin calibration``
+        writes it (and Table 8 logged), or every sample of every dwell as a logger records it, which is
+        reduced to one settled row per step first (``raw_samples``).
     stage : str
-        Name of the stage the calibration belongs to.
+        Name of the stage the calibration belongs to.  When it names a stage preset
+        (:func:`sensgrip.design.stage.list_stage_presets`, the thesis's ``"stage"`` by default) the fitted K
+        must lie within :data:`PRESET_STIFFNESS_FACTOR` of the preset's measured stiffness; another name is
+        compared with the thesis's stage only as a note (``notes``).
     source_path, source_sha256 : str
         Where the log came from and the hash of its bytes, recorded in the file.
     current_rel_uncertainty : float
@@ -364,6 +656,12 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         measured (:func:`current_noise_from_log`; stored as ``current_noise_std``).  Default: the
         calibration log itself when it holds raw samples, else ``periods_from``; a commanded current
         (``i_cmd_a``) has none.  Not measured (0, said so in ``current_noise_source``) when neither is there.
+        Measured on the raw samples, before they are averaged into rows.
+    raw_samples : {"auto", "reduce", "fit"}
+        ``"auto"`` (default): a log of raw samples (:func:`holds_raw_samples`) is reduced to one settled row
+        per step (:func:`settled_calibration_rows`; recorded as ``n_raw_samples`` and ``rows_origin``);
+        ``"reduce"`` always reduces; ``"fit"`` fits every sample as a row (the transients then bias K, and
+        the standard errors shrink with the samples per step: :mod:`sensgrip.estimation.calibration`).
 
     Raises
     ------
@@ -372,25 +670,35 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
     InputError
         On degenerate data: one load only (thesis Table 8), fewer than
         :data:`MIN_STEPS_PER_LOAD` current steps on a load, fewer than
-        :data:`MIN_CALIBRATION_ROWS` rows, a current that never changes.
+        :data:`MIN_CALIBRATION_ROWS` rows, a current that never changes; a raw step too short to
+        settle; a fit that is not physical (K <= 0: X counts the other way; c <= 0: the current does)
+        or whose K lies outside :data:`PRESET_STIFFNESS_FACTOR` of the preset ``stage`` names.
     """
     owner = "calibrate_log"
     if not isinstance(log, Log):
         raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
     current_name = _current_channel(log)
     log.require("x_act_m", "load_mass_kg")
-    rho = require_number(owner, "current_rel_uncertainty", current_rel_uncertainty, "-", low=0.0, high=1.0)
-    require_choice(owner, "gain_model", gain_model, GAIN_MODELS)
-    if gain_model == "kriging" and rho == 0.0:
-        raise InputError(f"{owner}: gain_model='kriging' needs current_rel_uncertainty > 0 (the RMS gain error of "
-                         "the current reading, the prior's size); got 0. Use gain_model='constant' for an exact reading")
-    current = log.channel(current_name)
-    mass = log.channel("load_mass_kg")
-    if log.n_samples < MIN_CALIBRATION_ROWS:
-        raise InputError(
-            f"{owner}: too few steps: {log.n_samples} row(s); eq 19 needs at least {MIN_CALIBRATION_ROWS} settled "
-            "(load, current) steps (Experiment 1: 8 currents x 3 loads)"
-        )
+    require_choice(owner, "raw_samples", raw_samples, RAW_SAMPLE_CHOICES)
+    if noise_from is not None and not isinstance(noise_from, Log):
+        raise InputError(f"{owner}: noise_from must be a sensgrip Log, got {type(noise_from).__name__}")
+    # the reading's per-sample noise is measured on the raw samples, which the rows' means no longer show
+    noise = _current_noise(log, current_name, noise_from, periods_from)
+    rows, n_raw, origin = log, None, ""
+    _check_span(owner, log.channel(current_name), log.channel("load_mass_kg"))  # before steps are looked for
+    if raw_samples == "reduce" or (raw_samples == "auto" and holds_raw_samples(log, current_name)):
+        rows, origin = settled_calibration_rows(log, current_name)
+        n_raw = log.n_samples
+    cal = _calibrate_rows(rows, current_name, noise, stage=stage, source_path=source_path,
+                          source_sha256=source_sha256, current_rel_uncertainty=current_rel_uncertainty,
+                          fit_offset=fit_offset, gain_model=gain_model, dynamics=dynamics,
+                          encoder_periods=encoder_periods, periods_from=periods_from)
+    notes = _physical_checks(owner, cal.params, stage)
+    return dataclasses.replace(cal, n_raw_samples=n_raw, rows_origin=origin, notes=notes)
+
+
+def _check_span(owner: str, current: np.ndarray, mass: np.ndarray) -> np.ndarray:
+    """Refuse a log whose current never changes or that hangs one load only; return the loads [kg]."""
     steps = _levels(current, _STEP_TOL)
     if steps.size == 1:
         raise InputError(
@@ -403,6 +711,28 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
             f"{owner}: one load only ({float(loads[0]) * 1e3:.6g} g in every row, like thesis Table 8): a single "
             "prescribed force does not calibrate eq 19; hang at least two weights (Experiment 1: 0, 50, 100 g)"
         )
+    return loads
+
+
+def _calibrate_rows(log: Log, current_name: str, noise: tuple[float, str], *, stage: str, source_path: str,
+                    source_sha256: str, current_rel_uncertainty: float, fit_offset: bool | str, gain_model: str,
+                    dynamics: StageDynamics | None, encoder_periods: tuple[float, ...],
+                    periods_from: Log | None) -> ForceCalibration:
+    """:func:`calibrate_log` on its rows (``log``: one row per step), with the current noise already measured."""
+    owner = "calibrate_log"
+    rho = require_number(owner, "current_rel_uncertainty", current_rel_uncertainty, "-", low=0.0, high=1.0)
+    require_choice(owner, "gain_model", gain_model, GAIN_MODELS)
+    if gain_model == "kriging" and rho == 0.0:
+        raise InputError(f"{owner}: gain_model='kriging' needs current_rel_uncertainty > 0 (the RMS gain error of "
+                         "the current reading, the prior's size); got 0. Use gain_model='constant' for an exact reading")
+    current = log.channel(current_name)
+    mass = log.channel("load_mass_kg")
+    if log.n_samples < MIN_CALIBRATION_ROWS:
+        raise InputError(
+            f"{owner}: too few steps: {log.n_samples} row(s); eq 19 needs at least {MIN_CALIBRATION_ROWS} settled "
+            "(load, current) steps (Experiment 1: 8 currents x 3 loads)"
+        )
+    loads = _check_span(owner, current, mass)
     for m in loads:
         n_steps = _levels(current[np.abs(mass - m) <= _LOAD_TOL], _STEP_TOL).size
         if n_steps < MIN_STEPS_PER_LOAD:
@@ -415,9 +745,7 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                          "has no such term: use gain_model='kriging' or leave periods_from out")
     mode = _offset_mode(owner, fit_offset)
     with_offset = mode != "no"  # "auto" fits with d first and tests it (OffsetChoice)
-    if noise_from is not None and not isinstance(noise_from, Log):
-        raise InputError(f"{owner}: noise_from must be a sensgrip Log, got {type(noise_from).__name__}")
-    noise, noise_source = _current_noise(log, current_name, noise_from, periods_from)
+    noise, noise_source = noise
     fit = fit_calibration_from_log(log, current_channel=current_name, fit_offset=with_offset)
     common = dict(current_rel_uncertainty=rho, n_samples=fit.n_samples, stage=stage, source_path=source_path,
                   source_sha256=source_sha256, current_channel=current_name, dynamics=dynamics,
@@ -442,7 +770,9 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
         # test the candidate lines, in the mean model the offset choice makes of them: tested without eq 19's
         # offset, the shunt's 1 mA zero offset hid the 0.25 mm line on 8 of 20 stress-twin rigs (the rows took
         # it on 17 of 20 with it; benchmarks/calibration_convergence.py, encoder_line_selection.py)
-        first = calibrate_log(log, stage=stage, current_rel_uncertainty=rho, fit_offset=mode, dynamics=dynamics)
+        first = _calibrate_rows(log, current_name, (noise, noise_source), stage=stage, source_path="", source_sha256="",
+                                current_rel_uncertainty=rho, fit_offset=mode, gain_model="kriging", dynamics=dynamics,
+                                encoder_periods=(), periods_from=None)
         selection = _selected_lines("calibrate_log", periods_from, first, LINE_TEST_LEVEL)
         encoder_periods = selection.periods
         # how the periods were chosen, kept with the fit (format 6: [encoder_lines])
@@ -716,6 +1046,10 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs ([run_repeatability])",
         f"current_noise_std_a = {_toml_float(cal.current_noise_std)}  # white noise per log sample, 1 sigma",
         f"current_noise_origin = {_toml_str(cal.current_noise_source)}",
+        # a raw log's reduction to one settled row per step, and remarks (optional keys: not used by the numbers)
+        *([] if cal.n_raw_samples is None else [f"n_raw_samples = {cal.n_raw_samples}  # the rows' raw samples"]),
+        *([] if not cal.rows_origin else [f"rows_origin = {_toml_str(cal.rows_origin)}"]),
+        *([] if not cal.notes else [f"notes = [{', '.join(_toml_str(n) for n in cal.notes)}]"]),
         "",
         "[source]",
         f"path = {_toml_str(cal.source_path)}",
@@ -897,8 +1231,15 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
                                    f"got {noise!r}")
     noise_source = (_get(raw, "current_noise_origin", str, source) if "current_noise_origin" in raw
                     else "not measured (file without current_noise_std_a)")
+    raw_n = _get(raw, "n_raw_samples", int, source) if "n_raw_samples" in raw else None
+    notes = _get(raw, "notes", list, source) if "notes" in raw else []
+    if not all(isinstance(n, str) for n in notes):
+        raise CalibrationFileError(f"calibration file {source}: notes must be a list of strings, got {notes!r}")
     try:
         common = dict(
+            n_raw_samples=raw_n,
+            rows_origin=_get(raw, "rows_origin", str, source) if "rows_origin" in raw else "",
+            notes=tuple(notes),
             current_rel_uncertainty=float(raw["current_rel_uncertainty"]),
             n_samples=_get(raw, "n_samples", int, source),
             stage=file_stage,

@@ -636,6 +636,14 @@ class ForceCalibration:
         How the offset d was chosen and the test's statistic
         (:class:`sensgrip.estimation.calibration.OffsetChoice`); None when not recorded (files before
         format 5, or a calibration built by hand).
+    n_raw_samples : int or None
+        Raw samples of the log the calibration rows were averaged from, when the log held raw samples
+        (:func:`sensgrip.estimation.calibration_file.settled_calibration_rows`); None when the log's rows
+        were fitted as they are (settled rows, one per step).
+    rows_origin : str
+        How the rows came from the log (one line; "" when fitted as they are).
+    notes : tuple of str
+        Remarks on the fit a user must see (e.g. a stiffness far from the stage preset's), "" none.
 
     Raises
     ------
@@ -662,6 +670,9 @@ class ForceCalibration:
     run_repeatability_source: RunTermSource | None = None
     current_noise_std: float = 0.0
     current_noise_source: str = ""
+    n_raw_samples: int | None = None
+    rows_origin: str = ""
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -725,6 +736,17 @@ class ForceCalibration:
                            require_non_negative(owner, "current_noise_std", self.current_noise_std, "A"))
         if not isinstance(self.current_noise_source, str):
             raise InputError(f"{owner}: current_noise_source must be a string, got {self.current_noise_source!r}")
+        raw = self.n_raw_samples
+        if raw is not None and (isinstance(raw, bool) or not isinstance(raw, (int, np.integer)) or raw < self.n_samples):
+            raise InputError(f"{owner}: n_raw_samples must be None or an integer >= n_samples ({self.n_samples}), "
+                             f"got {raw!r}")
+        object.__setattr__(self, "n_raw_samples", None if raw is None else int(raw))
+        if not isinstance(self.rows_origin, str):
+            raise InputError(f"{owner}: rows_origin must be a string, got {self.rows_origin!r}")
+        notes = tuple(self.notes)
+        if not all(isinstance(n, str) for n in notes):
+            raise InputError(f"{owner}: notes must be strings, got {notes!r}")
+        object.__setattr__(self, "notes", notes)
         if self.residual_band_eq20 is not None:
             object.__setattr__(self, "residual_band_eq20",
                                require_non_negative(owner, "residual_band_eq20", self.residual_band_eq20, "N"))

@@ -78,6 +78,18 @@ twin's run-to-run difference of F^ - F on the free path of ~0.01-0.03 mN per run
 been standing in for errors no other term of the band states (a commanded current's one-sample hold,
 ~1 N s/m of F^ - F per slider velocity; a shunt's per-sample noise), which a run-to-run term should
 not hold.
+
+Runs of a lab log (:func:`runs_from_pauses`)
+---------------------------------------------
+The twin's repeatability log lists each run's start in ``metadata["runs"]``
+(:func:`sensgrip.experiments.split_runs`); a lab log (.mat, .csv) has no such metadata.  Its runs are found
+from the pauses between them, which the protocol has anyway (each run starts from rest: the rig pauses
+between runs, III.A): a gap in the time axis (the logger stopped: an interval longer than
+:data:`RUN_GAP_FACTOR` times the median one) or a stretch of at least :data:`MIN_PAUSE` over which the
+commanded current ``i_cmd_a`` stays constant (the drive held; a grasp's sine is never constant for a
+single sample interval).  A measured current alone is noisy: its pauses are not searched, only the gaps.
+The runs found are then held to the same checks as any (equal sampling, the same drive), so a wrong cut
+is refused, not used.
 """
 
 from __future__ import annotations
@@ -106,7 +118,10 @@ __all__ = [
     "DEFAULT_WINDOW",
     "DRIVE_RTOL",
     "RunRepeatability",
+    "MIN_PAUSE",
+    "RUN_GAP_FACTOR",
     "run_repeatability_from_runs",
+    "runs_from_pauses",
 ]
 
 #: averaging block of the runs' deviations [s] (module notes, 3): 10x the 51 ms derivative window
@@ -390,3 +405,70 @@ def run_repeatability_from_runs(runs: Sequence[Log], calibration: ForceCalibrati
         run_offsets=tuple(float(np.mean(dev[j, idx])) for j in range(r_count)),
         warmup_offsets=tuple(warm_offsets), n_runs=r_count, n_warmup=warm, n_samples=int(idx.size),
         n_blocks=len(blocks), window=float(nw * dt), region_x=(float(x_mean.min()), float(x_mean.max())), region=region)
+
+
+#: a sample interval longer than this many times the log's median interval is a pause between runs [-]
+#: (the logger stopped; the twin's repeatability log skips its 1 s pauses: 1000 intervals at 1 kHz)
+RUN_GAP_FACTOR = 10.0
+#: a stretch of constant commanded current at least this long is a pause between runs [s]: 5 periods of
+#: the stage's 9.5 Hz ringing, far longer than any constant stretch of a grasp's sine (none), far shorter than
+#: the twin's 1 s pause (protocols.Repeatability.pause)
+MIN_PAUSE = 0.5
+
+
+def runs_from_pauses(log: Log) -> list[Log]:
+    """Cut a repeatability series logged on one time axis into its runs at the pauses between them.
+
+    A pause is a gap in the time axis (an interval above :data:`RUN_GAP_FACTOR` times the median) or, when
+    the log has the commanded current ``i_cmd_a``, a stretch of at least :data:`MIN_PAUSE` over which it
+    stays constant (module notes, "Runs of a lab log"); the pause's samples belong to no run.
+
+    Parameters
+    ----------
+    log : Log
+        The series, e.g. Experiment 2 repeated (III.A) as a logger records it.
+
+    Returns
+    -------
+    list of Log
+        The runs in time order, each with ``metadata["repetition"]`` its index (at least two).
+
+    Raises
+    ------
+    InputError
+        If the log shows fewer than two runs: the message says how a lab log marks its runs.
+    """
+    owner = "runs_from_pauses"
+    if not isinstance(log, Log):
+        raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
+    t = log.time
+    n = t.size
+    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    # boundaries between runs: [stop of a run, start of the next) in samples
+    cuts = [(int(k) + 1, int(k) + 1) for k in np.flatnonzero(np.diff(t) > RUN_GAP_FACTOR * dt)]
+    if "i_cmd_a" in log.measured_names and n > 1:
+        i = log.channel("i_cmd_a")
+        moving = np.r_[True, i[1:] != i[:-1]]  # a sample whose command differs from the one before
+        starts = np.flatnonzero(moving)
+        stops = np.r_[starts[1:], n]  # runs of one value: [start, stop)
+        for a, b in zip(starts, stops):
+            if (t[b - 1] - t[a]) >= MIN_PAUSE and 0 < a and b < n:  # a pause lies between two runs
+                cuts.append((int(a) + 1, int(b)))  # the first sample of the hold still ends the run
+    cuts.sort()
+    runs: list[Log] = []
+    begin = 0
+    meta = dict(log.metadata)
+    meta.pop("runs", None)
+    for stop, nxt in [*cuts, (n, n)]:
+        if stop - begin >= 2:
+            part = slice(begin, stop)
+            runs.append(Log(t[part], {k: v[part] for k, v in log.channels.items()}, dict(log.units),
+                            {**meta, "repetition": len(runs)}))
+        begin = max(begin, nxt)
+    if len(runs) < 2:
+        raise InputError(
+            f"{owner}: the log shows {len(runs)} run(s): a lab log marks its runs by pausing between them, either "
+            f"stopping the logger (a gap in t_s above {RUN_GAP_FACTOR:g} sample intervals) or holding the commanded "
+            f"current i_cmd_a constant for at least {MIN_PAUSE:g} s between runs (or split it with "
+            "sensgrip.experiments.split_runs on a log whose metadata 'runs' lists each run's start)")
+    return runs

@@ -104,26 +104,24 @@ def settled_rows(protocol: Calibration, profiles: Sequence[CommandProfile], logs
     """One row per current step: channel means over the last ``protocol.average`` of each dwell.
 
     The row's time is the time of the dwell's last sample; ``true_pose`` is averaged like the
-    other channels (it is 0 throughout: the gripper is decoupled).
+    other channels (it is 0 throughout: the gripper is decoupled).  The average is
+    :func:`sensgrip.estimation.calibration.settled_means`, the one a raw lab log is reduced with.
     """
+    from sensgrip.estimation.calibration import settled_means  # the experiments layer stays light to import
+
     n_step, n_avg = protocol.samples_per_step, protocol.samples_averaged
-    times: list[float] = []
-    columns: dict[str, list[float]] = {}
+    times: list[np.ndarray] = []
+    columns: dict[str, list[np.ndarray]] = {}
     for log in logs:
-        n_steps = log.n_samples // n_step
-        for k in range(n_steps):
-            stop = (k + 1) * n_step
-            window = slice(stop - n_avg, stop)
-            times.append(float(log.time[stop - 1]))
-            for name, values in log.channels.items():
-                part = values[window]
-                # a constant channel (weight, command) keeps its exact value, not a rounded mean
-                value = float(part[0]) if part.min() == part.max() else float(np.mean(part))
-                columns.setdefault(name, []).append(value)
+        windows = [((k + 1) * n_step - n_avg, (k + 1) * n_step) for k in range(log.n_samples // n_step)]
+        t, rows = settled_means(log.time, dict(log.channels), windows)
+        times.append(t)
+        for name, values in rows.items():
+            columns.setdefault(name, []).append(values)
     meta = _combined_metadata(logs)
     meta.get("protocol", {}).pop("profile", None)
     meta["rows"] = "one settled row per (weight, current) step: mean over the last average_s of each dwell"
-    return Log(np.array(times), {n: np.array(v) for n, v in columns.items()}, {}, meta)
+    return Log(np.concatenate(times), {n: np.concatenate(v) for n, v in columns.items()}, {}, meta)
 
 
 def split_runs(log: Log) -> list[Log]:
