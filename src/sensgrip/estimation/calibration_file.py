@@ -542,7 +542,7 @@ def settled_calibration_rows(log: Log, channel: str) -> tuple[Log, str]:
     summary = (f"{log.n_samples} raw samples reduced to {len(windows)} settled rows, one per (load, current) step "
                f"({how}): each the mean of its step's last {SETTLED_AVERAGE:g} s after {SETTLE_TIME_CONSTANTS:g} "
                f"ringing time constants ({min(waits):.2g} to {max(waits):.2g} s by the hung load)")
-    meta = log.metadata.with_truth() if hasattr(log.metadata, "with_truth") else dict(log.metadata)
+    meta = log.metadata.with_truth()  # a deep copy, as the twin's settled rows keep their runs' truth
     meta["rows"] = summary
     return Log(times, rows, dict(log.units), meta), summary
 
