@@ -144,7 +144,9 @@ def test_check_units_opt_out() -> None:
         ("  \n\n", r"f.csv: file is empty"),
         ("# sensgrip-log v1\n", r"no header row of column names"),
         ("t_s,x_act_m\n", r"header row \['t_s', 'x_act_m'\] but no data rows"),
-        ("time,x_act_m\n0,0\n1,0\n", r"line 1: the first column must be the time 't_s' in seconds, got 'time'"),
+        # 'time', 'tout' and 't' are the time too (as in a .mat file): tests/io/test_io_channel_names.py
+        ("Zeit,x_act_m\n0,0\n1,0\n",
+         r"line 1: the first column must be the time in seconds, named 't_s' or 'tout' or 'time' or 't', got 'Zeit'"),
         ("t_s,x_act_m,x_act_m\n0,0,0\n1,0,0\n", r"duplicated column name\(s\) \['x_act_m'\]"),
         ("t_s,x_act_m;i_vcm_a\n", r"mixes the delimiters ',' and ';'"),
         ("t_s,,x_act_m\n0,0,0\n", r"header column 2 has no name"),

@@ -6,6 +6,10 @@
 * :func:`commit_outputs` writes a command's files whole or not at all and renames them into
   place together (:func:`sensgrip.io._atomic.write_outputs_atomic`); :func:`figure_png` renders
   a matplotlib figure to PNG bytes for it.
+* :data:`CHANNELS` (``--channels Icmd=i_cmd_a,Pos*1e-6=x_act_m``), :func:`use_channels` and
+  :func:`read_log`: the commands that read logs name a lab's channels as sensgrip's on reading
+  (:mod:`sensgrip.io.channel_map`), and refuse a LOG without the channels they read in a message
+  that names them and the option.
 * :func:`require_run_size` bounds the size of a run: more than :data:`MAX_TWIN_SAMPLES` twin
   samples or :data:`MAX_SWEEP_STEPS` sweep steps is refused unless ``--force-large`` is given
   (``--periods 1e6`` or ``--rate-hz 1e7`` used to run for minutes without a word, or die with a
@@ -18,17 +22,22 @@ import io
 import math
 import os
 import sys
-from collections.abc import Callable, Collection, Mapping
+import dataclasses
+from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import click
 
-from sensgrip.errors import InputError
+from sensgrip.errors import InputError, LogFormatError
 from sensgrip.units import MM
 from sensgrip.io._atomic import check_output_path, write_outputs_atomic
+from sensgrip.io.channel_map import READ_CHANNELS, ChannelMap
+from sensgrip.io.formats import read_log as read_log_file
+from sensgrip.io.log import TIME, Log
 
 __all__ = [
+    "CHANNELS",
     "FORCE_LARGE",
     "LARGE_RUN_NOTE_SAMPLES",
     "MAX_SWEEP_STEPS",
@@ -37,7 +46,9 @@ __all__ = [
     "check_outputs",
     "commit_outputs",
     "figure_png",
+    "read_log",
     "require_run_size",
+    "use_channels",
 ]
 
 #: twin samples a run may produce without --force-large: 2e6 samples x 17 channels x 8 bytes is
@@ -188,3 +199,98 @@ def require_run_size(what: str, count: float, limit: int, force_large: bool, *, 
 def stderr_is_terminal() -> bool:
     """Whether progress bars make sense (stderr is a terminal)."""
     return sys.stderr.isatty()
+
+
+def _channel_map(ctx: click.Context, param: click.Parameter, value: str | None) -> ChannelMap | None:
+    if value is None:
+        return None
+    try:
+        return ChannelMap.parse(value)
+    except LogFormatError as exc:
+        raise InputError(f"--channels {value!r}: {exc}") from None
+
+
+#: the option of the commands that read logs: the lab's channel names as sensgrip's, on reading
+CHANNELS = click.option(
+    "--channels", "channel_map", default=None, metavar="SRC=NAME,...", callback=_channel_map,
+    help="Read the logs' channels under sensgrip's names: SRC=NAME renames, SRC*FACTOR=NAME also scales "
+         "(Pos_mm*1e-3=x_act_m; encoder counts times the resolution, EncCounts*1e-6=x_act_m for 1 um), "
+         "SRC=- drops a channel; e.g. --channels Icmd=i_cmd_a,Pos=x_act_m.  Every SRC must be a channel of "
+         "LOG; the command's other logs (--frf, ...) are mapped by the names they hold.")
+
+#: the channels besides a current (sensgrip.estimation.analyze.CURRENT_CHANNELS) a command's LOG must hold
+_NEEDS = {"estimate": ("x_act_m",), "calibrate": ("x_act_m", "load_mass_kg")}
+#: where a command's reading rules are kept for the run (click's meta: one dict per invocation)
+_READING = "sensgrip.reading"
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class _Reading:
+    channel_map: ChannelMap | None
+    logs: frozenset[str]  # real paths of the command's LOG arguments
+    needs: str | None
+
+
+def use_channels(channel_map: ChannelMap | None, logs: Path | Sequence[Path], needs: str | None = "estimate") -> None:
+    """How this command's :func:`read_log` reads: ``--channels`` and what its LOG must hold.
+
+    One line at the top of a command's body; every log the command reads after it, in the body or
+    a helper, goes through :func:`read_log`.
+
+    Parameters
+    ----------
+    channel_map : ChannelMap or None
+        ``--channels``.
+    logs : Path or sequence of Path
+        The command's LOG argument(s): every source of the map must be a channel of each, and each
+        must hold ``needs``.  Any other log the command reads (``--frf``, ``--encoder-periods-from``)
+        is mapped by the sources it holds (a chirp has no load mass) and checked by its reader.
+    needs : {"estimate", "calibrate"} or None
+        The channels LOG must hold (a current, x_act_m; and load_mass_kg to calibrate); ``None``:
+        the command checks them itself.
+    """
+    paths = [logs] if isinstance(logs, (str, os.PathLike)) else list(logs)
+    click.get_current_context().meta[_READING] = _Reading(
+        channel_map, frozenset(os.path.realpath(p) for p in paths), needs)
+
+
+def read_log(path: Path) -> Log:
+    """Read a log as the running command reads (:func:`use_channels`); plain :func:`sensgrip.io.read_log` outside one.
+
+    Raises
+    ------
+    LogFormatError
+        The reader's refusals, or a LOG without the channels the command reads (naming them, what
+        the log holds, and ``--channels``).
+    """
+    ctx = click.get_current_context(silent=True)
+    reading = None if ctx is None else ctx.meta.get(_READING)
+    if reading is None:
+        return read_log_file(path)
+    is_log = os.path.realpath(path) in reading.logs
+    mapping = reading.channel_map
+    if mapping is not None and not is_log:
+        mapping = dataclasses.replace(mapping, required=False)
+    log = read_log_file(path, channels=mapping)
+    if is_log and reading.needs is not None:
+        from sensgrip.estimation.analyze import CURRENT_CHANNELS  # the estimators' rule, not a copy of it
+
+        require_channels(log, path, (CURRENT_CHANNELS, *((n,) for n in _NEEDS[reading.needs])))
+    return log
+
+
+def require_channels(log: Log, path: Path, needs: Sequence[Sequence[str]]) -> None:
+    """Refuse ``log`` unless it holds one channel of each entry of ``needs`` (a measured channel, not ``true_*``).
+
+    Raises
+    ------
+    LogFormatError
+        Naming what is missing, what sensgrip reads, what the log holds, and ``--channels``.
+    """
+    held = log.measured_names
+    missing = [" or ".join(names) for names in needs if not any(n in held for n in names)]
+    if missing:
+        raise LogFormatError(
+            f"{path}: the log lacks {', '.join(missing)}; sensgrip reads {READ_CHANNELS} and the log holds "
+            f"{', '.join((TIME, *held))}: name its channels on reading with --channels SRC=NAME,... (e.g. "
+            "--channels Icmd=i_cmd_a,Pos=x_act_m; SRC*1e-3=NAME also scales)")

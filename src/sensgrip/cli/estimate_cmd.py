@@ -16,6 +16,7 @@ from typing import Any
 import click
 
 from sensgrip.cli._common import OUTPUT_PATH, check_outputs, commit_outputs, figure_png
+from sensgrip.cli._common import CHANNELS, read_log, use_channels  # read_log applies --channels
 from sensgrip.cli._common import diameters_mm as parse_diameters_mm
 from sensgrip.errors import InputError, LogFormatError
 from sensgrip.estimation.analyze import AnalysisResult, analyze
@@ -34,7 +35,6 @@ from sensgrip.estimation.force import GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCali
 from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.estimation.session import OPEN_MARGIN, GraspAnalysis
-from sensgrip.io.formats import read_log
 from sensgrip.io.log import Log
 from sensgrip.units import MM
 
@@ -224,10 +224,12 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
                    "unloaded rest): auto fits it when the rows reject d = 0 at the 1 % level (the test's z and p "
                    "are recorded); yes always; no never (the thesis's model).")
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
+@CHANNELS
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
               periods_path: Path | None, noise_path: Path | None, repeat: float | None, repeat_path: Path | None,
-              fit_offset: str, as_json: bool) -> None:
+              fit_offset: str, as_json: bool, channel_map: Any) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
+    use_channels(channel_map, log_path, needs="calibrate")  # --channels: every log read below
     if repeat is not None and repeat_path is not None:
         raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
                          "run-repeatability term; give one")
@@ -339,10 +341,12 @@ def _load_design(name: str | None) -> Any:
               help=f"With --per-grasp: a grasp starts where the slider turns to close within this of the log's "
                    f"most open X [mm] (default {OPEN_MARGIN / MM:g}); a smaller reversal (a re-grasp in contact) "
                    "stays inside its grasp.")
+@CHANNELS
 def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: str | None, size_path: Path | None,
                 interval_mm: float, method: str, as_json: bool, plot: Path | None, report: Path | None,
-                per_grasp: bool, open_margin_mm: float | None) -> None:
+                per_grasp: bool, open_margin_mm: float | None, channel_map: Any) -> None:
     """Force, drive stiffness, pose, contact onsets, diameter and contact forces of a log."""
+    use_channels(channel_map, log_path)  # --channels: every log read below
     check_outputs({"--plot": (plot, {".png"}), "--report": (report, {".html"})},
                   inputs={"LOG": log_path, "--calibration": cal_path, "--size-model": size_path, "--design": design_name})
     if not (math.isfinite(interval_mm) and interval_mm > 0):
@@ -557,9 +561,11 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
                    "touches (transition region I's start and end), which cancels the disk's lateral placement "
                    "(every LOG must then show both touches).")
 @click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
+@CHANNELS
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
-             basis: str, predictor: str, as_json: bool) -> None:
+             basis: str, predictor: str, as_json: bool, channel_map: Any) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
+    use_channels(channel_map, log_paths)  # --channels: every log read below
     from sensgrip.estimation.size import fit_size_model, regression_touches, write_size_model
 
     check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,

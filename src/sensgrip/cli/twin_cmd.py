@@ -5,7 +5,7 @@
     sensgrip twin calibration|grasp|repeatability|session|chirp|step [--diameter-mm 92] [--seed N]
         [--rate-hz HZ] [--design nylon|steel|FILE] [--current-sensor perfect|shunt] [--ideal]
         --out LOG [--plot PNG] [--quiet]
-    sensgrip frf LOG [--json]
+    sensgrip frf LOG [--json] [--input CHANNEL] [--channels SRC=NAME,...]
 
 The extension of LOG chooses the format (.csv, .mat, .npz).  Long runs show a progress bar on
 stderr when it is a terminal (``--quiet`` turns it off).  ``--plot`` draws the main channels
@@ -26,6 +26,7 @@ from typing import Any
 import click
 
 from sensgrip.cli._common import (
+    CHANNELS,
     FORCE_LARGE,
     MAX_TWIN_SAMPLES,
     OUTPUT_PATH,
@@ -33,8 +34,11 @@ from sensgrip.cli._common import (
     commit_outputs,
     diameters_mm as parse_diameters_mm,
     figure_png,
+    read_log,
+    require_channels,
     require_run_size,
     stderr_is_terminal,
+    use_channels,
 )
 from sensgrip.devices.current_sensor import CURRENT_SENSORS
 from sensgrip.errors import InputError
@@ -226,14 +230,30 @@ def step(voltage_v: float, duration_s: float, rate_hz: float | None, **common: A
 @click.command()
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-@click.option("--input", "input_channel", default="i_vcm_a", show_default=True, help="Input channel.")
+@click.option("--input", "input_channel", default=None,
+              help="Input channel (default: i_vcm_a, the measured current, else i_cmd_a, the commanded one, as "
+                   "calibrate --frf reads it).")
 @click.option("--output", "output_channel", default="x_act_m", show_default=True, help="Output channel.")
-def frf(log_path: Path, as_json: bool, input_channel: str, output_channel: str) -> None:
+@CHANNELS
+def frf(log_path: Path, as_json: bool, input_channel: str | None, output_channel: str, channel_map: Any) -> None:
     """Eigenfrequency and damping ratio of the stage from a chirp log (H1 FRF + second-order fit)."""
+    from sensgrip.estimation.analyze import CURRENT_CHANNELS
     from sensgrip.estimation.frf import identify_stage
-    from sensgrip.io.formats import read_log
 
+    use_channels(channel_map, log_path, needs=None)
     log = read_log(log_path)
+    chosen = ""
+    if input_channel is None:
+        # the current calibrate --frf takes (calibration_file.dynamics_from_chirp): measured, else commanded
+        require_channels(log, log_path, (CURRENT_CHANNELS,))
+        input_channel = next(c for c in CURRENT_CHANNELS if c in log.measured_names)
+        if input_channel != CURRENT_CHANNELS[0]:
+            chosen = f" (the log has no {CURRENT_CHANNELS[0]}: its {input_channel} is the input)"
+    elif input_channel not in log.channels and input_channel != "t_s":
+        held = [c for c in CURRENT_CHANNELS if c in log.measured_names]
+        other = f"; its current is {held[0]} (--input {held[0]})" if held else ""
+        raise InputError(f"frf: --input {input_channel}: the log holds no such channel (it holds "
+                         f"{', '.join(log.measured_names)}){other}")
     if log.metadata.get("rows") is not None:
         # an Experiment 1 log: one settled row per step, no time series to transform
         raise InputError(f"frf: {log_path} holds step averages (metadata 'rows'), not a chirp's samples; give a chirp "
@@ -246,9 +266,11 @@ def frf(log_path: Path, as_json: bool, input_channel: str, output_channel: str) 
         raise InputError(f"{exc} (frf needs a chirp log sweeping through the stage's resonance, e.g. "
                          "`sensgrip twin chirp`)") from None
     if as_json:
-        click.echo(json.dumps(fit.to_dict(), indent=2))
+        click.echo(json.dumps({**fit.to_dict(), "input_channel": input_channel, "output_channel": output_channel},
+                              indent=2))
     else:
-        click.echo(f"eigenfrequency  {fit.eigenfrequency_hz:.4f} Hz\n"
+        click.echo(f"input           {input_channel} -> {output_channel}{chosen}\n"
+                   f"eigenfrequency  {fit.eigenfrequency_hz:.4f} Hz\n"
                    f"damping ratio   {fit.damping_ratio:.5f}\n"
                    f"static gain     {fit.static_gain / MM:.5f} mm/A\n"
                    f"delay           {fit.delay * 1e3:.3f} +- {fit.delay_std * 1e3:.3f} ms (command to position)\n"

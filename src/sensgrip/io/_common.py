@@ -11,6 +11,7 @@ from typing import TypeAlias
 import numpy as np
 
 from sensgrip.errors import LogFormatError
+from sensgrip.io.channel_map import ChannelMap, check_channel_names, rename_channels
 from sensgrip.io.checks import check_unit_plausibility
 from sensgrip.io.log import Log
 
@@ -62,6 +63,7 @@ def build_log(
     *,
     source: str,
     check_units: bool,
+    channel_map: ChannelMap | None = None,
 ) -> Log:
     """Construct a :class:`Log` from file contents, prefixing any error with the file name.
 
@@ -70,12 +72,17 @@ def build_log(
     time : numpy.ndarray
         Sample times [s].
     channels, units, metadata
-        As for :class:`Log`.
+        As for :class:`Log`, by the file's names.
     source : str
         File name for messages.
     check_units : bool
         Run :func:`sensgrip.io.checks.check_unit_plausibility` (files come from users).
+    channel_map : ChannelMap, optional
+        Renames applied first (:func:`sensgrip.io.channel_map.rename_channels`).
     """
+    if channel_map is not None:
+        channels, units = rename_channels(channels, units, channel_map, source=source)
+    check_channel_names(channels, source)
     try:
         log = Log(time, channels, units, metadata)
     except LogFormatError as exc:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.errors import LogFormatError
-from sensgrip.io.log import TIME, Log
+from sensgrip.io.log import TIME, Log, is_ground_truth, mapping_hint
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +43,12 @@ class RangeRule:
         How to convert, e.g. ``"divide by 1000"``.
     reason : str
         Why the range is plausible (the physical bound it is derived from).
+    factor : str or None, optional
+        The fix as a channel map's factor (``"1e-3"``), so the message can show it applied on
+        reading (``--channels x_act_m*1e-3=x_act_m``); ``None`` for a fix that is no factor.
+    counts : bool, optional
+        Values beyond the range that are all whole numbers reaching :data:`COUNTS_MIN` are read as
+        a position encoder's raw counts rather than :attr:`mistake` (lengths only).
     """
 
     pattern: str | None
@@ -53,6 +59,8 @@ class RangeRule:
     expected: str
     fix: str
     reason: str
+    factor: str | None = None
+    counts: bool = False
 
     def applies_to(self, name: str, unit: str) -> bool:
         """Return whether this rule covers channel ``name`` with unit ``unit``."""
@@ -68,22 +76,23 @@ RANGE_RULES: tuple[RangeRule, ...] = (
     RangeRule(
         r"(true_)?x_(act|cmd)\w*_m", "m", -0.05, 0.05, "millimetres", "metres", "divide by 1000",
         "actuator (slider) stroke is +-15 mm (project issue; presets use 10 mm): |x| > 0.05 m is 3x beyond it",
+        "1e-3", True,
     ),
     RangeRule(
         None, "m", -1.0, 1.0, "millimetres", "metres", "divide by 1000",
-        "the whole gripper spans about 0.2 m (design presets): no length reaches 1 m",
+        "the whole gripper spans about 0.2 m (design presets): no length reaches 1 m", "1e-3", True,
     ),
     RangeRule(
         None, "A", -20.0, 20.0, "milliamperes", "amperes", "divide by 1000",
-        "the VCM drive runs at a few A; 20 A is far beyond any coil or amplifier sensgrip models",
+        "the VCM drive runs at a few A; 20 A is far beyond any coil or amplifier sensgrip models", "1e-3",
     ),
     RangeRule(
         None, "V", -100.0, 100.0, "millivolts", "volts", "divide by 1000",
-        "the VCM amplifier supply is tens of volts at most",
+        "the VCM amplifier supply is tens of volts at most", "1e-3",
     ),
     RangeRule(
         None, "kg", -10.0, 10.0, "grams", "kilograms", "divide by 1000",
-        "calibration loads and held objects weigh well under 10 kg",
+        "calibration loads and held objects weigh well under 10 kg", "1e-3",
     ),
     RangeRule(
         None, "degC", -50.0, 200.0, "kelvin", "degrees Celsius", "subtract 273.15",
@@ -158,16 +167,37 @@ def _time_axis_problem(time: np.ndarray, ends_only: bool = False) -> str | None:
     return None
 
 
+#: a length channel beyond its range whose values are all whole numbers reaching this magnitude [counts]
+#: is read as raw encoder counts: a slider's 10-15 mm stroke is 1e3-1.5e4 counts at 1-10 um per count
+#: (1e4 on the rig's 1 um encoder), while whole millimetres stop at 15 (the stroke) and whole metres at 1
+COUNTS_MIN = 100.0
+
+
+def _looks_like_counts(values: np.ndarray) -> bool:
+    finite = values[np.isfinite(values)]
+    return bool(finite.size) and float(np.max(np.abs(finite))) >= COUNTS_MIN and bool(
+        np.all(finite == np.round(finite)))
+
+
 def _check_range(name: str, values: np.ndarray, rule: RangeRule) -> str | None:
     outside = np.flatnonzero((values < rule.low) | (values > rule.high))
     if outside.size == 0:
         return None
     # report the most extreme value: it is the one a user will recognise in the file
     k = int(outside[np.argmax(np.abs(values[outside]))])
+    # a channel map renames measured channels only (ground truth is the twin's, never a rig's)
+    mappable = not is_ground_truth(name)
+    if rule.counts and _looks_like_counts(values):
+        on_reading = f" {mapping_hint(f'{name}*1e-6={name}')}" if mappable else ""
+        return (f"{name} looks like encoder counts (integers up to {float(np.max(np.abs(values))):.0f}, at sample "
+                f"{k}); sensgrip expects {rule.expected}: multiply by the encoder's resolution (1 um per count:"
+                f"{on_reading or ' 1e-6'})")
     # the reason stays in RANGE_RULES: the message must fit on one line of a terminal
+    on_reading = (f"; on reading: {mapping_hint(f'{name}*{rule.factor}={name}')}"
+                  if rule.factor is not None and mappable else "")
     return (
         f"{name} reaches {float(values[k])!r} at sample {k} (plausible range [{rule.low:g}, {rule.high:g}]) — "
-        f"that looks like {rule.mistake}; sensgrip expects {rule.expected} ({rule.fix})"
+        f"that looks like {rule.mistake}; sensgrip expects {rule.expected} ({rule.fix}){on_reading}"
     )
 
 

@@ -23,7 +23,8 @@ Layout written by :func:`write_csv` (``\\n`` line endings, UTF-8/ASCII)::
 :func:`parse_csv` also reads what a user exports by hand: no comment lines at all (units then
 come from the name suffixes, metadata is empty), comma, semicolon or tab delimiter (detected from
 the header row), an optional UTF-8 byte-order mark, CRLF line endings, blank lines and trailing
-whitespace.  The first column must be the time ``t_s`` in seconds.  ``#`` comment lines that are
+whitespace.  The first column must be the time in seconds, named ``t_s`` or, as in a ``.mat`` file,
+``tout``, ``time`` or ``t`` (:data:`sensgrip.io.log.TIME_ALIASES`).  ``#`` comment lines that are
 not ``metadata:`` / ``units:`` are ignored, so a note at the top of a file is harmless.
 """
 
@@ -45,7 +46,8 @@ from sensgrip.io._common import (
     read_file_bytes,
     source_name,
 )
-from sensgrip.io.log import TIME, Log, first_non_finite, first_non_increasing
+from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
+from sensgrip.io.log import TIME, TIME_ALIASES, Log, first_non_increasing, non_finite_report
 
 #: delimiters a header row may use, in the order they are tried
 DELIMITERS = (",", ";", "\t")
@@ -126,10 +128,10 @@ def _split_header(line: str, lineno: int, source: str) -> tuple[str, list[str]]:
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated:
         raise LogFormatError(f"{source}: line {lineno}: duplicated column name(s) {duplicated}")
-    if names[0] != TIME:
+    if names[0] not in TIME_ALIASES:
         raise LogFormatError(
-            f"{source}: line {lineno}: the first column must be the time {TIME!r} in seconds, "
-            f"got {names[0]!r}"
+            f"{source}: line {lineno}: the first column must be the time in seconds, named "
+            f"{' or '.join(map(repr, TIME_ALIASES))}, got {names[0]!r}"
         )
     return delimiter, names
 
@@ -159,7 +161,8 @@ def _decode(data: str | bytes, source: str) -> str:
         raise LogFormatError(f"{source}: not UTF-8 text (byte {exc.start}): {exc.reason}") from exc
 
 
-def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: bool = True) -> Log:
+def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: bool = True,
+              channels: ChannelMapArg | None = None) -> Log:
     """Parse a CSV log from a text or bytes buffer.
 
     Parameters
@@ -170,6 +173,9 @@ def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: b
         Name used in error messages (the file name when called by :func:`read_csv`).
     check_units : bool, optional
         Check that magnitudes fit the units the names state (:mod:`sensgrip.io.checks`).
+    channels : ChannelMap, str or dict, optional
+        Rename (and scale) columns on reading: ``"Icmd=i_cmd_a,Pos*1e-3=x_act_m"``
+        (:mod:`sensgrip.io.channel_map`).
 
     Returns
     -------
@@ -243,13 +249,14 @@ def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: b
 
     table = np.array(rows, dtype=np.float64)
     # check here rather than leaving it to Log: a CSV user wants the line number, not a sample
-    for j, name in enumerate(names):
-        k = first_non_finite(table[:, j])
-        if k is not None:
-            raise LogFormatError(
-                f"{source}: line {row_lines[k]} (sample {k}), column {j + 1} ({name!r}) holds "
-                f"{float(table[k, j])!r}; values must be finite"
-            )
+    report = non_finite_report(table[:, 0], {name: table[:, j] for j, name in enumerate(names)})
+    if report is not None:
+        name, k, text = report
+        j = names.index(name)
+        raise LogFormatError(
+            f"{source}: line {row_lines[k]} (sample {k}), column {j + 1} ({name!r}) holds "
+            f"{float(table[k, j])!r}; values must be finite; {text}"
+        )
     k = first_non_increasing(table[:, 0])
     if k is not None:
         t_prev, t_k = float(table[k - 1, 0]), float(table[k, 0])
@@ -262,12 +269,15 @@ def parse_csv(data: str | bytes, *, source: str = "<csv buffer>", check_units: b
     unknown = [n for n in units if n not in names]
     if unknown:
         raise LogFormatError(f"{source}: '# units:' names column(s) {unknown} that the header row lacks")
-    channels = {name: table[:, j] for j, name in enumerate(names) if j > 0}
+    if names[0] in units:
+        units = {TIME if n == names[0] else n: u for n, u in units.items()}  # the time column by its alias
+    columns = {name: table[:, j] for j, name in enumerate(names) if j > 0}
     metadata = header.metadata if header.metadata is not None else {}
-    return build_log(table[:, 0], channels, units, metadata, source=source, check_units=check_units)
+    return build_log(table[:, 0], columns, units, metadata, source=source, check_units=check_units,
+                     channel_map=as_channel_map(channels))
 
 
-def read_csv(path: PathArg, *, check_units: bool = True) -> Log:
+def read_csv(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read a CSV log file (see the module docstring for the layout).
 
     Parameters
@@ -276,6 +286,8 @@ def read_csv(path: PathArg, *, check_units: bool = True) -> Log:
         File to read.
     check_units : bool, optional
         Check that magnitudes fit the units the names state.
+    channels : ChannelMap, str or dict, optional
+        Rename (and scale) columns on reading (:mod:`sensgrip.io.channel_map`).
 
     Returns
     -------
@@ -288,7 +300,7 @@ def read_csv(path: PathArg, *, check_units: bool = True) -> Log:
     FileNotFoundError
         If the file does not exist.
     """
-    return parse_csv(read_file_bytes(path), source=source_name(path), check_units=check_units)
+    return parse_csv(read_file_bytes(path), source=source_name(path), check_units=check_units, channels=channels)
 
 
 def format_csv(log: Log) -> str:

@@ -9,6 +9,7 @@ from types import MappingProxyType
 from sensgrip.errors import LogFormatError
 from sensgrip.io import csv as csv_format, mat as mat_format, npz as npz_format  # their encoders
 from sensgrip.io._common import PathArg, source_name
+from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
 from sensgrip.io.csv import read_csv, write_csv
 from sensgrip.io.log import Log
 from sensgrip.io.mat import read_mat, write_mat
@@ -42,7 +43,11 @@ ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
 )
 
 
-def read_log(path: PathArg, *, check_units: bool = True) -> Log:
+#: the extensions whose readers take ``channels=`` (the MCAP reader does not yet)
+MAPPED_READERS = frozenset({".csv", ".mat", ".npz"})
+
+
+def read_log(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read a log, choosing the format by extension (``.csv``, ``.mat``, ``.npz``).
 
     Parameters
@@ -51,14 +56,26 @@ def read_log(path: PathArg, *, check_units: bool = True) -> Log:
         File to read.
     check_units : bool, optional
         Check that magnitudes fit the units the names state (:mod:`sensgrip.io.checks`).
+    channels : ChannelMap, str or dict, optional
+        Rename (and scale) the file's channels to sensgrip's on reading, e.g.
+        ``"Icmd=i_cmd_a,Pos*1e-6=x_act_m"`` (:mod:`sensgrip.io.channel_map`); every source name
+        must be a channel of the file.
 
     Raises
     ------
     LogFormatError
-        For an unsupported extension or any problem the format's reader finds.
+        For an unsupported extension, a channel map the file does not fit, or any problem the
+        format's reader finds.
     """
     reader = _lookup(READERS, path, "read")
-    return reader(path, check_units=check_units)  # type: ignore[no-any-return]
+    if channels is None:
+        return reader(path, check_units=check_units)  # type: ignore[no-any-return]
+    mapping = as_channel_map(channels)  # a malformed map is refused before the file is read
+    suffix = Path(path).suffix.lower()
+    if suffix not in MAPPED_READERS:
+        raise LogFormatError(f"{source_name(path)}: renaming channels on reading (--channels, channels=) is not "
+                             f"supported for {suffix} logs; supported: {', '.join(sorted(MAPPED_READERS))}")
+    return reader(path, check_units=check_units, channels=mapping)  # type: ignore[no-any-return]
 
 
 def write_log(log: Log, path: PathArg) -> None:

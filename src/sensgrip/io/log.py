@@ -35,6 +35,9 @@ from sensgrip.validation import as_real_array, is_real, readonly, require_finite
 
 #: name of the time axis; its unit is always seconds
 TIME = "t_s"
+#: names a file's time axis may have, in order of preference: sensgrip's, then Simulink's (``tout``,
+#: a Structure-with-time's ``time``) and the bare ``t``; every reader takes this one list
+TIME_ALIASES = (TIME, "tout", "time", "t")
 
 #: prefix of ground-truth channels, which estimators may not read
 TRUE_PREFIX = "true_"
@@ -66,24 +69,42 @@ UNIT_SUFFIXES: Mapping[str, str] = MappingProxyType(
 DIMENSIONLESS_NAMES: Mapping[str, str] = MappingProxyType({"pose": "1"})
 
 # Suffixes that hold a non-SI unit: only used to make the "no unit suffix" error helpful.
-_NON_SI_HINTS: Mapping[str, str] = MappingProxyType(
+# suffix -> (the conversion, the factor to SI as a channel map writes it, the SI suffix); encoder counts
+# take the encoder's resolution: 1e-6 m for 1 um per count (the rig's encoder, the finder's lab logs)
+_NON_SI_HINTS: Mapping[str, tuple[str, str, str]] = MappingProxyType(
     {
-        "_mm": "millimetres: divide by 1000 and rename to ..._m",
-        "_um": "micrometres: divide by 1e6 and rename to ..._m",
-        "_ma": "milliamperes: divide by 1000 and rename to ..._a",
-        "_ms": "milliseconds: divide by 1000 and rename to ..._s",
-        "_mv": "millivolts: divide by 1000 and rename to ..._v",
-        "_g": "grams: divide by 1000 and rename to ..._kg",
-        "_deg": "degrees: multiply by pi/180 and rename to ..._rad",
-        "_mn": "millinewtons: divide by 1000 and rename to ..._n",
+        "_mm": ("millimetres: divide by 1000 and rename to ..._m", "1e-3", "_m"),
+        "_um": ("micrometres: divide by 1e6 and rename to ..._m", "1e-6", "_m"),
+        "_counts": ("encoder counts: multiply by the resolution (1 um per count: 1e-6) and rename to ..._m",
+                    "1e-6", "_m"),
+        "_cnt": ("encoder counts: multiply by the resolution (1 um per count: 1e-6) and rename to ..._m",
+                 "1e-6", "_m"),
+        "_ma": ("milliamperes: divide by 1000 and rename to ..._a", "1e-3", "_a"),
+        "_ms": ("milliseconds: divide by 1000 and rename to ..._s", "1e-3", "_s"),
+        "_mv": ("millivolts: divide by 1000 and rename to ..._v", "1e-3", "_v"),
+        "_g": ("grams: divide by 1000 and rename to ..._kg", "1e-3", "_kg"),
+        "_deg": ("degrees: multiply by pi/180 and rename to ..._rad", "0.017453292519943295", "_rad"),
+        "_mn": ("millinewtons: divide by 1000 and rename to ..._n", "1e-3", "_n"),
     }
 )
+
+
+def mapping_hint(example: str) -> str:
+    """How to apply the channel map ``example`` on reading (:mod:`sensgrip.io.channel_map`), for messages."""
+    return f"--channels {example} (read_log's channels= in Python)"
+
 
 _SUFFIXES_LONGEST_FIRST = tuple(sorted(UNIT_SUFFIXES, key=len, reverse=True))
 
 # Channel names go verbatim into CSV headers and MATLAB variable names, so keep them to
 # identifiers: a letter first, then lower/upper letters, digits and underscores.
 _NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+
+
+class UnnamedChannelError(LogFormatError):
+    """A channel name that is no identifier or has no unit suffix at all (``Icmd``): a file's own name,
+    which a channel map (:mod:`sensgrip.io.channel_map`) can turn into a sensgrip name."""
+
 
 def unit_from_name(name: str) -> str:
     """Return the unit a channel name implies by its suffix.
@@ -106,7 +127,7 @@ def unit_from_name(name: str) -> str:
         suffixes sensgrip knows (and the conversion, for common non-SI suffixes such as ``_mm``).
     """
     if not isinstance(name, str) or _NAME_RE.fullmatch(name) is None:
-        raise LogFormatError(
+        raise UnnamedChannelError(
             f"channel name {name!r} is not valid: use a letter followed by letters, digits and "
             "underscores, ending in a unit suffix such as _m or _a"
         )
@@ -118,14 +139,15 @@ def unit_from_name(name: str) -> str:
         if base.endswith(suffix) and len(base) > len(suffix):
             return UNIT_SUFFIXES[suffix]
     lowered = base.lower()
-    for suffix, hint in _NON_SI_HINTS.items():
+    for suffix, (hint, factor, si) in _NON_SI_HINTS.items():
         if lowered.endswith(suffix):
+            example = f"{name}*{factor}={name[: len(name) - len(suffix)]}{si}"
             raise LogFormatError(
-                f"channel {name!r} has a non-SI unit suffix {suffix!r} ({hint}); "
-                "sensgrip logs are SI"
+                f"channel {name!r} has a non-SI unit suffix {suffix!r} ({hint}); sensgrip logs are SI: "
+                f"convert it on reading with {mapping_hint(example)}"
             )
     known = ", ".join(sorted(UNIT_SUFFIXES))
-    raise LogFormatError(
+    raise UnnamedChannelError(
         f"channel {name!r} has no unit suffix; sensgrip channel names end in one of {known} "
         f"(or are one of {', '.join(sorted(DIMENSIONLESS_NAMES))})"
     )
@@ -140,6 +162,46 @@ def first_non_finite(values: np.ndarray) -> int | None:
     """Return the index of the first NaN or infinity in ``values``, or ``None``."""
     bad = np.flatnonzero(~np.isfinite(values))
     return int(bad[0]) if bad.size else None
+
+
+def non_finite_report(time: np.ndarray, columns: Mapping[str, np.ndarray]) -> tuple[str, int, str] | None:
+    """The first non-finite value of ``columns`` and where the rest are, or ``None`` when all are finite.
+
+    A logger's dropout (a buffer underrun, a sensor's timeout) writes NaN into every channel of the
+    same rows; the report says how many rows, where the bad rows start and end, which other channels
+    are hit, and the remedy: sensgrip fills no gap (an interpolated position would be data nobody
+    measured), so the rows go or the log is cut.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times, same length as each column [s].
+    columns : Mapping[str, numpy.ndarray]
+        Channel name -> values (1-D, float).
+
+    Returns
+    -------
+    (name, k, text) or None
+        The first channel holding a non-finite value, the sample of its first one, and the text
+        that follows a message's "<name> holds <value> at sample <k>".
+    """
+    bad = {name: ~np.isfinite(values) for name, values in columns.items()}
+    bad = {name: mask for name, mask in bad.items() if mask.any()}
+    if not bad:
+        return None
+    first = next(iter(bad))
+    k = int(np.flatnonzero(bad[first])[0])
+    where = np.flatnonzero(np.logical_or.reduce(list(bad.values())))
+    k0, k1 = int(where[0]), int(where[-1])
+    stretches = 1 + int(np.count_nonzero(np.diff(where) > 1))
+    others = [name for name in bad if name != first]
+    also = f", also in {', '.join(map(repr, others))}" if others else ""
+    span = (f"sample {k0} (t = {float(time[k0])!r} s)" if k0 == k1 else
+            f"samples {k0} to {k1} (t = {float(time[k0])!r} to {float(time[k1])!r} s"
+            f"{'' if stretches == 1 else f', in {stretches} stretches'})")
+    return first, k, (f"{where.size} non-finite sample(s) in all, {span}{also}: a logger dropout? sensgrip fills "
+                      "no gap: delete those rows (the time axis then has a gap) or keep only the samples before "
+                      "or after them")
 
 
 def first_non_increasing(time: np.ndarray) -> int | None:
@@ -223,14 +285,13 @@ class Log:
                 raise LogFormatError(
                     f"channel {name!r} has {arr.size} samples but time {TIME!r} has {time.size}"
                 )
-            k = first_non_finite(arr)
-            if k is not None:
-                count = int(np.count_nonzero(~np.isfinite(arr)))
-                raise LogFormatError(
-                    f"channel {name!r} holds {float(arr[k])!r} at sample {k} (t = {float(time[k])!r} s); "
-                    f"{count} non-finite sample(s) in all; channels must be finite"
-                )
             channels[name] = arr
+        # after every channel is read: a dropout hits all of them, and the message says where in each
+        report = non_finite_report(time, channels)
+        if report is not None:
+            name, k, text = report
+            raise LogFormatError(f"channel {name!r} holds {float(channels[name][k])!r} at sample {k} "
+                                 f"(t = {float(time[k])!r} s); {text}; channels must be finite")
         units = self._complete_units(channels)
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "channels", MappingProxyType(channels))

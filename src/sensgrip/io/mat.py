@@ -53,10 +53,11 @@ from sensgrip.io._common import (
     source_name,
 )
 from sensgrip.io._matv73 import Opaque, load_v73
-from sensgrip.io.log import TIME, Log, unit_from_name
+from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
+from sensgrip.io.log import TIME, TIME_ALIASES, Log, unit_from_name
 
-#: names a time vector may have, in order of preference
-TIME_NAMES = (TIME, "tout", "time", "t")
+#: names a time vector may have, in order of preference (the one list every reader takes)
+TIME_NAMES = TIME_ALIASES
 #: variables holding the JSON metadata and units
 METADATA_VARIABLE = "sensgrip_metadata"
 UNITS_VARIABLE = "sensgrip_units"
@@ -344,7 +345,7 @@ def _has_channel_vectors(variables: Mapping[str, object]) -> bool:
     )
 
 
-def read_mat(path: PathArg, *, check_units: bool = True) -> Log:
+def read_mat(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read a MATLAB ``.mat`` log (v5/v7, or v7.3 with h5py); see the module docstring.
 
     Parameters
@@ -353,6 +354,9 @@ def read_mat(path: PathArg, *, check_units: bool = True) -> Log:
         File to read.
     check_units : bool, optional
         Check that magnitudes fit the units the names state (:mod:`sensgrip.io.checks`).
+    channels : ChannelMap, str or dict, optional
+        Rename (and scale) channels on reading: ``"Icmd=i_cmd_a,Pos*1e-3=x_act_m"``
+        (:mod:`sensgrip.io.channel_map`); a Simulink signal's name is its label.
 
     Returns
     -------
@@ -371,12 +375,13 @@ def read_mat(path: PathArg, *, check_units: bool = True) -> Log:
     source = source_name(path)
     data = read_file_bytes(path)
     variables = load_v73(data, source) if is_hdf5(data) else _load_v5(data, source)
-    time, channels, units, metadata = interpret_variables(variables, source)
-    missing = [n for n in units if n != TIME and n not in channels]
+    time, found, units, metadata = interpret_variables(variables, source)
+    missing = [n for n in units if n != TIME and n not in found]
     if missing:
         raise LogFormatError(f"{source}: {UNITS_VARIABLE} lists channel(s) {missing} that the file does not hold "
                              "(truncated, or variables deleted?)")
-    return build_log(time, channels, units, metadata, source=source, check_units=check_units)
+    return build_log(time, found, units, metadata, source=source, check_units=check_units,
+                     channel_map=as_channel_map(channels))
 
 
 def encode_mat(log: Log) -> bytes:

@@ -36,6 +36,7 @@ from sensgrip.io._common import (
     read_file_bytes,
     source_name,
 )
+from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
 from sensgrip.io.log import TIME, Log
 
 #: name of the member holding the JSON header (channel order, units, metadata)
@@ -111,7 +112,7 @@ def _read_header(text: str, source: str) -> tuple[list[str], dict[str, str], dic
     return channels, units, metadata
 
 
-def read_npz(path: PathArg, *, check_units: bool = True) -> Log:
+def read_npz(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read a ``.npz`` log.
 
     Parameters
@@ -120,6 +121,8 @@ def read_npz(path: PathArg, *, check_units: bool = True) -> Log:
         File to read.
     check_units : bool, optional
         Check that magnitudes fit the units the names state (:mod:`sensgrip.io.checks`).
+    channels : ChannelMap, str or dict, optional
+        Rename (and scale) members on reading (:mod:`sensgrip.io.channel_map`).
 
     Returns
     -------
@@ -163,5 +166,6 @@ def read_npz(path: PathArg, *, check_units: bool = True) -> Log:
             raise LogFormatError(
                 f"{source}: member {name!r} must be a 1-D number array, got dtype {array.dtype} shape {array.shape}"
             )
-    channels = {name: members[name] for name in order}
-    return build_log(members[TIME], channels, units, metadata, source=source, check_units=check_units)
+    found = {name: members[name] for name in order}
+    return build_log(members[TIME], found, units, metadata, source=source, check_units=check_units,
+                     channel_map=as_channel_map(channels))
