@@ -10,7 +10,10 @@ resolution, ``*1e-6`` for 1 um per count; a negative factor turns a reversed enc
 
 Validated twice: the map on its own (each target a sensgrip channel name: a unit suffix, not
 ``t_s`` and not ground truth; no source or target twice; a finite non-zero factor) and against each
-log it is applied to (every source must be a channel of the log; the message lists the log's).
+log it is applied to (every source must be a channel of the log, the message listing the log's; a
+map with ``required=False``, for a command's other logs of the same rig, skips the sources a log
+lacks).  :func:`check_channel_names` refuses what no map named yet, all names in one message that
+says what sensgrip reads and how to name them.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from typing import TypeAlias
 import numpy as np
 
 from sensgrip.errors import LogFormatError
-from sensgrip.io.log import TIME, TIME_ALIASES, UnnamedChannelError, is_ground_truth, mapping_hint, unit_from_name
+from sensgrip.io.log import TIME, TIME_ALIASES, UnnamedChannelError, is_ground_truth, unit_from_name
 
 __all__ = ["DROP", "READ_CHANNELS", "ChannelMap", "ChannelMapArg", "ChannelMapEntry", "as_channel_map",
            "check_channel_names", "rename_channels"]
@@ -246,9 +249,9 @@ def check_channel_names(channels: Mapping[str, object], source: str) -> None:
         holds = f" (its other channels: {', '.join(known)})" if known else ""
         raise LogFormatError(
             f"{source}: {_channels_have(unnamed)} no unit suffix (sensgrip channel names end in one such as _a or "
-            f"_m, the unit){holds}; sensgrip reads {READ_CHANNELS}: name yours on reading, e.g. "
-            f"{mapping_hint(_example(unnamed))} (SOURCE*1e-3=NAME also scales, e.g. millimetres to metres; "
-            f"SOURCE={DROP} drops a channel)"
+            f"_m, the unit){holds}; sensgrip reads {READ_CHANNELS}: name yours on reading with --channels "
+            f"{_example(unnamed)} (SOURCE*1e-3=NAME also scales, e.g. millimetres to metres; SOURCE={DROP} drops "
+            "a channel; read_log's channels= in Python)"
         )
 
 
