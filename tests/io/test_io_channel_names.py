@@ -6,6 +6,8 @@ Simulink signal names, encoder counts, a NaN dropout, a CSV time column named li
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import scipy.io
@@ -124,10 +126,28 @@ def test_drop_removes_a_channel_sensgrip_has_no_name_for(tmp_path) -> None:
     assert list(log.channels) == ["i_cmd_a", "x_act_m"]
 
 
-def test_mcap_refuses_a_channel_map_in_one_line(tmp_path) -> None:
-    """The MCAP reader takes no map yet: refused before the file is read, never ignored."""
-    with pytest.raises(LogFormatError, match=r"x.mcap: renaming channels on reading .* is not supported for .mcap"):
-        read_log(tmp_path / "x.mcap", channels="Icmd=i_cmd_a")
+def test_mcap_takes_a_channel_map_like_the_other_readers(tmp_path) -> None:
+    """A foreign MCAP log with fields named otherwise (no unit suffix: skipped without a map) reads with
+    ``--channels`` as a .mat or .csv one does."""
+    pytest.importorskip("mcap")
+    from mcap.writer import Writer
+
+    t, i, x = _signals()
+    path = tmp_path / "x.mcap"
+    with path.open("wb") as fh:
+        w = Writer(fh)
+        w.start()
+        schema = w.register_schema(name="row", encoding="jsonschema", data=b"{}")
+        chan = w.register_channel(topic="/sensgrip/log", message_encoding="json", schema_id=schema)
+        for k in range(t.size):
+            msg = json.dumps({"t_s": float(t[k]), "Icmd": float(i[k]), "Pos": float(x[k])}).encode()
+            w.add_message(channel_id=chan, log_time=int(t[k] * 1e9), data=msg, publish_time=int(t[k] * 1e9))
+        w.finish()
+    with pytest.warns(UserWarning, match="Icmd, Pos"):
+        plain = read_log(path)  # no map: the two fields are named and skipped, never dropped silently
+    assert not plain.channels
+    log = read_log(path, channels="Icmd=i_cmd_a,Pos=x_act_m")
+    assert np.array_equal(log.channel("i_cmd_a"), i) and np.array_equal(log.channel("x_act_m"), x)
 
 
 def test_entry_text_round_trips() -> None:

@@ -43,8 +43,8 @@ ENCODERS: Mapping[str, Callable[[Log], bytes]] = MappingProxyType(
 )
 
 
-#: the extensions whose readers take ``channels=`` (the MCAP reader does not yet)
-MAPPED_READERS = frozenset({".csv", ".mat", ".npz"})
+#: the extensions whose readers take ``channels=``
+MAPPED_READERS = frozenset({".csv", ".mat", ".npz", ".mcap"})
 
 
 def read_log(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:

@@ -43,6 +43,7 @@ import numpy as np
 
 from sensgrip.errors import LogFormatError, MissingDependencyError
 from sensgrip.io._common import FORMAT_VERSION, MAGIC, PathArg, build_log, dumps_json, loads_json_object, source_name
+from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
 from sensgrip.io.log import TIME, Log, first_non_increasing, unit_from_name
 
 __all__ = ["HEADER_NAME", "TOPIC", "McapStreamWriter", "read_mcap", "read_mcap_field", "write_mcap"]
@@ -209,9 +210,10 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _why_not_a_channel(name: str, values: list[Any], times: list[float]) -> str | None:
+def _why_not_a_channel(name: str, values: list[Any], times: list[float], *, named: bool = False) -> str | None:
     """Why the field ``name`` (one value per message, ``_ABSENT`` where a message lacks it) is no
-    :class:`Log` channel, or None when it is one."""
+    :class:`Log` channel, or None when it is one; ``named``: a channel map renames it, so its own
+    name needs no unit suffix."""
     n = len(values)
 
     def count(what: str, hits: list[int]) -> str:
@@ -232,6 +234,8 @@ def _why_not_a_channel(name: str, values: list[Any], times: list[float]) -> str 
             reasons.append(count(what, hits))
     if reasons:
         return "; ".join(reasons) + ": a channel needs a finite number in every message"
+    if named:
+        return None
     try:
         unit_from_name(name)
     except LogFormatError as exc:
@@ -239,10 +243,11 @@ def _why_not_a_channel(name: str, values: list[Any], times: list[float]) -> str 
     return None
 
 
-def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
+def read_mcap(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read an MCAP log written by :func:`write_mcap` or a live log (module notes).
 
-    Every field of the messages that is not read as a channel is named, with the reason, in
+    ``channels`` renames (and scales) fields to sensgrip's channels as the other readers do
+    (:mod:`sensgrip.io.channel_map`).  Every field of the messages that is not read as a channel is named, with the reason, in
     ``metadata["mcap"]["skipped"]`` and in one :class:`UserWarning`; :func:`read_mcap_field`
     reads any of them.
 
@@ -262,17 +267,20 @@ def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
     names = dict.fromkeys(n for n in (order if isinstance(order, list) else []) if isinstance(n, str) and n != TIME)
     for row in flat:
         names.update(dict.fromkeys(n for n in row if n != TIME))
-    channels: dict[str, np.ndarray] = {}
+    found: dict[str, np.ndarray] = {}
     skipped: dict[str, str] = {}
+    mapping = as_channel_map(channels)
+    # a field the map renames needs no sensgrip name of its own (a foreign writer's "Pos")
+    renamed = set() if mapping is None else {e.source for e in mapping.entries}
     for name in names:
         values = [row.get(name, _ABSENT) for row in flat]
-        why = _why_not_a_channel(name, values, times)
+        why = _why_not_a_channel(name, values, times, named=name in renamed)
         if why is None:
-            channels[name] = np.array(values, dtype=float)
+            found[name] = np.array(values, dtype=float)
         else:
             skipped[name] = why
     units = header.get("units")
-    units = {k: v for k, v in units.items() if k in channels} if isinstance(units, dict) else {}
+    units = {k: v for k, v in units.items() if k in found} if isinstance(units, dict) else {}
     metadata = header.get("metadata")
     metadata = dict(metadata) if isinstance(metadata, dict) else {}
     if skipped:
@@ -280,8 +288,8 @@ def read_mcap(path: PathArg, *, check_units: bool = True) -> Log:
         warnings.warn(f"{source}: {len(skipped)} field(s) of the messages not read as channels: "
                       f"{', '.join(skipped)} (why: the log's metadata['mcap']['skipped']; "
                       f"sensgrip.io.mcap.read_mcap_field(path, name) reads each)", UserWarning, stacklevel=2)
-    return build_log(np.array(times, dtype=float), channels, units, metadata, source=source,
-                     check_units=check_units)
+    return build_log(np.array(times, dtype=float), found, units, metadata, source=source,
+                     check_units=check_units, channel_map=mapping)
 
 
 def read_mcap_field(path: PathArg, name: str) -> tuple[np.ndarray, np.ndarray]:
