@@ -7,10 +7,15 @@ tests/report/test_demo.py.
 
 from __future__ import annotations
 
+import json
+import os
+import stat
+
 import pytest
 
 import sensgrip.demo.run as demo_run
 from sensgrip.cli.main import main
+from sensgrip.demo.run import RESULTS_KIND, RESULTS_VERSION
 
 
 def _one_line(capsys) -> str:
@@ -28,11 +33,28 @@ def test_demo_refuses_a_non_empty_out_without_force(tmp_path, capsys):
     assert (out / "keep.txt").read_text() == "mine"
 
 
-def test_demo_refuses_an_out_that_is_a_file(tmp_path, capsys):
+@pytest.mark.parametrize("force", [[], ["--force"]])
+def test_demo_refuses_an_out_that_is_a_file_even_with_force(tmp_path, capsys, force):
+    """A file, a FIFO or a device is never deleted to make room for the folder (with --force a FIFO had
+    been unlinked; /dev/full as root would have been)."""
     out = tmp_path / "out.html"
     out.write_text("a file")
-    assert main(["demo", "--quick", "--out", str(out)]) == 2
-    assert "is not a folder; give --force" in _one_line(capsys)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target in (out, fifo):
+        assert main(["demo", "--quick", "--out", str(target), *force]) == 2
+        assert "exists and is not a folder" in _one_line(capsys)
+    assert out.read_text() == "a file" and stat.S_ISFIFO(fifo.stat().st_mode)
+
+
+def test_force_replaces_only_a_previous_demos_folder(tmp_path, capsys):
+    """--force on a non-empty folder that no demo wrote (no results.json of a demo): refused, kept."""
+    out = tmp_path / "home"
+    out.mkdir()
+    (out / "thesis.tex").write_text("mine")
+    assert main(["demo", "--quick", "--out", str(out), "--force"]) == 2
+    assert "is not a sensgrip demo folder" in _one_line(capsys)
+    assert (out / "thesis.tex").read_text() == "mine"
 
 
 def test_demo_refuses_an_unwritable_out(tmp_path, capsys, monkeypatch):
@@ -54,6 +76,7 @@ def test_an_interrupted_run_leaves_nothing_and_keeps_the_old_folder(tmp_path, mo
     out = tmp_path / "out"
     out.mkdir()
     (out / "report.html").write_text("old report")
+    (out / "results.json").write_text(json.dumps({"kind": RESULTS_KIND, "version": RESULTS_VERSION}))
 
     def half_run(settings, *, jobs=None, on_done=None, log_dir=None):
         (log_dir / "calibration.csv").write_text("t_s\n0.0\n")  # a log is already half there
@@ -66,7 +89,7 @@ def test_an_interrupted_run_leaves_nothing_and_keeps_the_old_folder(tmp_path, mo
     else:
         assert main(["demo", "--quick", "--out", str(out), "--force"]) == code
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
-    assert sorted(p.name for p in out.iterdir()) == ["report.html"]
+    assert sorted(p.name for p in out.iterdir()) == ["report.html", "results.json"]
     assert (out / "report.html").read_text() == "old report"
 
 

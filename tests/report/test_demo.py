@@ -13,7 +13,10 @@ test here:
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import stat
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -22,6 +25,7 @@ import pytest
 from sensgrip.cli.main import main
 from sensgrip.demo import DemoSettings, read_results
 from sensgrip.demo.results import FORCE_DISK_MM, analysed_part, demo_protocols, grasp_log_name
+from sensgrip.demo.run import RESULTS_KIND, RESULTS_VERSION
 from sensgrip.design.loader import load_design
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.calibration_file import calibrate_log, read_calibration
@@ -39,6 +43,8 @@ DISPLAY_RTOL = 5.0e-4 * (1 + 1e-9)
 def demo_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("demo") / "out"
     out.mkdir()
+    # a previous demo's folder (--force replaces only one: its results.json says so) with a stale file
+    (out / "results.json").write_text(json.dumps({"kind": RESULTS_KIND, "version": RESULTS_VERSION}))
     (out / "stale.txt").write_text("from an earlier run\n")
     assert main(["demo", "--quick", "--out", str(out), "--force", "--seed", "0"]) == 0
     return out
@@ -58,6 +64,10 @@ def test_folder_holds_report_json_files_and_logs_and_force_replaced_the_old_cont
         assert (demo_dir / "logs" / f"{name}.csv").is_file(), name
     # nothing of the temporary folder stays next to it
     assert [p.name for p in demo_dir.parent.iterdir()] == ["out"]
+    # the folder as a plain mkdir makes it under the umask (the temporary folder it was renamed from is 0700)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(demo_dir.stat().st_mode) == 0o777 & ~mask
 
 
 class _Cells(HTMLParser):

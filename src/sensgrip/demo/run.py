@@ -194,11 +194,20 @@ def read_demo_logs(directory: str | os.PathLike[str], settings: DemoSettings) ->
 
 
 def _check_out(out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        # a demo writes a folder and never deletes a file, a link or a device to make room for it
+        # (with --force a FIFO had been unlinked; /dev/full as root would have been)
+        raise InputError(f"--out {out}: exists and is not a folder (a file, a link or a device); sensgrip demo writes "
+                         "a folder and replaces only a previous demo's: give another --out")
+    if out.is_dir() and any(out.iterdir()):
         if not force:
-            raise InputError(f"--out {out}: exists and is not a folder; give --force to replace it")
-    elif out.is_dir() and any(out.iterdir()) and not force:
-        raise InputError(f"--out {out}: is not empty; give --force to replace its contents")
+            raise InputError(f"--out {out}: is not empty; give --force to replace a previous demo's folder")
+        try:
+            read_results(out / RESULTS_FILE)
+        except InputError as exc:
+            # --force replaces a previous demo's output, never an arbitrary folder (--out ~ --force)
+            raise InputError(f"--out {out}: is not empty and is not a sensgrip demo folder ({exc}); --force replaces "
+                             "only a previous demo's folder: give an empty or new --out") from None
     parent = out.resolve().parent
     if not parent.is_dir():
         raise InputError(f"--out {out}: its parent folder {parent} does not exist")
@@ -207,7 +216,8 @@ def _check_out(out: Path, force: bool) -> None:
 
 
 def _move_into_place(tmp: Path, out: Path) -> None:
-    """Replace ``out`` by the finished ``tmp`` folder (same parent, so a rename)."""
+    """Replace ``out`` (absent, an empty folder or a previous demo's, :func:`_check_out`) by the finished
+    ``tmp`` folder (same parent, so a rename)."""
     if out.is_dir() and any(out.iterdir()):
         trash = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
         os.rename(out, trash / "old")
@@ -216,9 +226,14 @@ def _move_into_place(tmp: Path, out: Path) -> None:
     else:
         if out.is_dir():
             out.rmdir()
-        elif out.exists():
-            out.unlink()
         os.rename(tmp, out)
+
+
+def _umask_mode() -> int:
+    """The permission bits a plain mkdir would give a folder under the process's umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o777 & ~mask
 
 
 def write_folder(folder: Path, logs: Mapping[str, Log], analysis: DemoAnalysis, timings: dict[str, float],
@@ -253,7 +268,8 @@ def run_demo(out: str | os.PathLike[str], settings: DemoSettings | None = None, 
     settings : DemoSettings, optional
         Quick or full, and the seed.
     force : bool
-        Replace a non-empty ``out``.
+        Replace a previous demo's folder (one holding its ``results.json``); never a file, a link,
+        a device or another folder.
     jobs : int, optional
         Worker processes for the experiments (default: the cores).
     progress : callable, optional
@@ -280,6 +296,8 @@ def run_demo(out: str | os.PathLike[str], settings: DemoSettings | None = None, 
     t0 = time.perf_counter()
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.resolve().parent))
+        # mkdtemp makes it 0700: the finished folder gets what a plain mkdir would (the report is for others too)
+        tmp.chmod(_umask_mode())
     except OSError as exc:
         raise InputError(f"--out {out}: cannot create a folder next to it ({exc.strerror})") from None
     try:
