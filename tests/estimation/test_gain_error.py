@@ -262,8 +262,11 @@ def test_stage_dynamics_remove_inertia_and_damping():
     np.testing.assert_allclose(load.force[inner], expected[inner], rtol=0, atol=5e-3 * 0.17 * w * w * 2e-3)
     # the band holds the mass's 10 % uncertainty times the (0.5 % attenuated, see above) acceleration
     assert np.all(load.sigma[inner] >= 0.99 * 0.1 * 0.17 * np.abs(w * w * x[inner]))
-    with pytest.raises(InputError, match=r"uniformly sampled"):
-        slider_motion(np.r_[t[:10], t[10:] + 0.5], x)
+    # a stamp 0.4 step off the grid is no uniform sampling (a gap is: tests/estimation/test_log_clock.py)
+    t_bad = t.copy()
+    t_bad[10] += 4e-4
+    with pytest.raises(InputError, match=r"t_s is no uniform sampling: .* needs uniformly spaced samples"):
+        slider_motion(t_bad, x)
     with pytest.raises(InputError, match=r"moving_mass must be a positive finite number \[kg\], got 0.0"):
         StageDynamics(moving_mass=0.0, damping=0.1)
 
@@ -276,7 +279,8 @@ def test_slider_motion_takes_a_jittered_clock():
     filter's uniform-step error is v eps filtered by the x'' taps, ~v sigma_eps |taps| = 6e-3 m/s
     x 1.2e-5 s x ~1.5e3 /s^2 ~ 1e-4 m/s^2 rms (measured 7e-5), below what the 1 um quantisation leaves
     (DYNAMICS_WINDOW notes); bound 5e-4 m/s^2 (1e-4 N through the 0.17 kg moving mass, far below
-    F^'s sigma).  A step of twice the mean (a dropped sample) is refused.
+    F^'s sigma).  Steps that do not fit a uniform grid within a quarter step are refused (a dropped
+    sample is a gap: tests/estimation/test_log_clock.py).
     """
     rng = np.random.default_rng(4)
     n = 20_000
@@ -288,8 +292,10 @@ def test_slider_motion_takes_a_jittered_clock():
     assert float(np.sqrt(np.mean((acc[inner] + w * w * x[inner]) ** 2))) < 5e-4
     assert float(np.max(np.abs(v[inner] - 2e-3 * w * np.cos(w * t[inner])))) < 1e-5  # 0.2 % of the 6 mm/s peak
     assert SAMPLING_JITTER_RTOL < 1.0  # a dropped sample doubles a step
-    with pytest.raises(InputError, match=r"uniformly sampled t_s, every step within 5% of the mean step"):
-        slider_motion(np.delete(np.arange(n) * 1e-3, 500), np.delete(x, 500))
+    t_bad = np.arange(n) * 1e-3
+    t_bad[500] += 0.3e-3
+    with pytest.raises(InputError, match=r"stamp 500 \(t = 0.500300 s\) lies 0.3 ms off the best uniform 1 ms grid"):
+        slider_motion(t_bad, x)
 
 
 def _two_line_rows(seed: int):

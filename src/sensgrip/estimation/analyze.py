@@ -68,12 +68,15 @@ from sensgrip.estimation.contact_forces import (
     hinge_scale_from_lock,
     lock_from_branch,
 )
+from sensgrip.estimation.clock import fit_log_clock
 from sensgrip.estimation.encoder_faults import (
     FrozenSpan,
     fill_frozen,
     find_frozen_readings,
     find_glitched_readings,
+    gap_spans,
     good_samples,
+    hidden_cause,
     widen_hidden_onsets,
 )
 from sensgrip.estimation.force import (
@@ -387,6 +390,18 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                          f"i_vcm_a, x_act_m): {'; '.join(problems)}")
     interval = require_positive(owner, "interval", interval, "m")
     notes: list[str] = []
+    # the time axis, checked once: jittered or float32 stamps are read on their fitted uniform clock; a
+    # gap (missing samples) is a span of X not seen, read like a freeze's (sensgrip.estimation.clock)
+    clock = fit_log_clock(tt)
+    tt = clock.time
+    stamps = clock.describe()
+    notes += [stamps] if stamps else []
+    gaps = gap_spans(clock, x) if not clock.problem else ()
+    if gaps:
+        notes.append(f"the log misses samples at {len(gaps)} place(s) ({sum(g.missing for g in gaps)} samples, nothing "
+                     "interpolated across them: the stage dynamics and the relaxation are read on the uniform blocks "
+                     "between, the samples next to a gap left out of the relaxation fit): "
+                     + "; ".join(g.describe() for g in gaps[:5]) + ("; ..." if len(gaps) > 5 else ""))
     frozen = find_frozen_readings(tt, i, x)
     glitched = find_glitched_readings(tt, x, frozen)
     if frozen:
@@ -401,7 +416,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      f"({sum(s.frozen_samples for s in glitched)} samples, their X replaced by the line in time "
                      f"between the true readings around them): " + "; ".join(s.describe() for s in glitched[:5])
                      + ("; ..." if len(glitched) > 5 else ""))
-    frozen = tuple(sorted(frozen + glitched, key=lambda s: s.start))
+    frozen = tuple(sorted(frozen + glitched + gaps, key=lambda s: s.start))
+    cause, cause_short = hidden_cause(frozen)
     if frozen:
         # a stale X paired with a moving current is a false kink in F^(X) (a false onset on the free
         # path, an onset moved by the distance travelled unseen): replaced by the line in time between
@@ -435,11 +451,11 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     if frozen:
         pose, hidden, ranges = widen_hidden_onsets(pose, frozen, x_read, fe.force, interval)
         for p, lo, hi in ranges:
-            notes.append(f"F^(X) is stiffer above the X the frozen encoder hid on the {p.value} path ({lo / MM:.3f} "
+            notes.append(f"F^(X) is stiffer above the X {cause} hid on the {p.value} path ({lo / MM:.3f} "
                          f"to {hi / MM:.3f} mm) than below it: a contact may lie there")
         for o in hidden:
             notes.append(f"the {o.pose.name.lower().replace('_', '-')} onset on the {o.path.value} path may stand for "
-                         f"a touch the freeze hid: its uncertainty widened to {o.uncertainty / MM:.3f} mm")
+                         f"a touch {cause_short} hid: its uncertainty widened to {o.uncertainty / MM:.3f} mm")
     stiffness, median = _stiffness(fe.force, x, pose, interval)
     # the model's chain (diameter, contact forces) reads the breakpoint detector's onsets and poses whatever
     # method the onsets are reported by: the threshold's full-contact onset lies ~80 um ahead of the lock, and
@@ -535,7 +551,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                               free_scale=free_scale)
 
         if forces_hidden:
-            notes.append("no contact forces: the frozen encoder may have hidden a finger's touch or lock on the "
+            notes.append(f"no contact forces: {cause} may have hidden a finger's touch or lock on the "
                          "clamping path (the fingers' lag that splits F^, the lock's branch)")
 
         # a grasp that does not lock and shows no second touch: whether the other finger touched, and

@@ -60,6 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.errors import InputError
+from sensgrip.estimation.clock import LogClock
 from sensgrip.estimation.pose import FULL_CONTACT_RATIO, ContactOnset, Path, Pose, PoseResult
 from sensgrip.units import MM
 from sensgrip.validation import require_same_length
@@ -83,6 +84,8 @@ _NEIGHBOUR_STEPS = 10
 #: the kinds of false reading a span stands for: a freeze (stale X, then a recovery jump) or a
 #: glitch (X jumps away and back)
 READING_FAULTS = ("frozen", "glitch")
+#: the kinds of span: a false reading, or a gap of the log (samples missing, :func:`gap_spans`)
+SPAN_KINDS = READING_FAULTS + ("gap",)
 #: Smallest jump of a glitch, away and back [m]: 10 counts of the 1 um encoder (II.F), 25x the twin's
 #: 0.4 um read noise on the stress twin (sensgrip.devices.encoder: 0.2 um, doubled), so noise never makes
 #: one; the user walkthrough's glitch was 60 um for one sample, its bump 50 um for 40 ms.
@@ -125,6 +128,13 @@ class FrozenSpan:
         Recovered reading minus the frozen one [m]: how far the slider moved unseen.
     current_change : float
         Peak-to-peak current over the run [A].
+    kind : str
+        :data:`SPAN_KINDS`: a freeze, a glitch, or a gap of the log (``start`` the last sample before
+        it, ``stop`` the first after; no sample between is stale, none was logged).
+    offset : float
+        A glitch's mean false offset [m] (0 otherwise).
+    missing : int
+        A gap's missing samples [-] (0 otherwise).
     """
 
     start: int
@@ -136,12 +146,13 @@ class FrozenSpan:
     current_change: float
     kind: str = "frozen"
     offset: float = 0.0
+    missing: int = 0
 
     def __post_init__(self) -> None:
         if not 0 <= self.start < self.stop:
             raise InputError(f"FrozenSpan: need 0 <= start < stop, got start={self.start}, stop={self.stop}")
-        if self.kind not in READING_FAULTS:
-            raise InputError(f"FrozenSpan: kind must be one of {READING_FAULTS}, got {self.kind!r}")
+        if self.kind not in SPAN_KINDS:
+            raise InputError(f"FrozenSpan: kind must be one of {SPAN_KINDS}, got {self.kind!r}")
 
     @property
     def frozen_samples(self) -> int:
@@ -150,6 +161,9 @@ class FrozenSpan:
 
     def describe(self) -> str:
         """One line for a report."""
+        if self.kind == "gap":
+            return (f"no samples from t = {self.t_start:.3f} s to {self.t_stop:.3f} s ({self.missing} missing), "
+                    f"over which X went from {self.position / MM:.4f} to {(self.position + self.jump) / MM:.4f} mm")
         if self.kind == "glitch":
             return (f"X read {self.offset / MM:+.3f} mm off for {self.frozen_samples} sample(s) from t = "
                     f"{self.t_start:.3f} s to {self.t_stop:.3f} s, jumping there and back")
@@ -266,6 +280,45 @@ def find_glitched_readings(t: np.ndarray, position: np.ndarray,
                                 kind="glitch", offset=float(np.mean(x[inner] - line))))
         k += 2
     return tuple(spans)
+
+
+def gap_spans(clock: LogClock, position: np.ndarray) -> tuple[FrozenSpan, ...]:
+    """The log's gaps (:attr:`sensgrip.estimation.clock.LogClock.gaps`) as spans of X the analysis did not see.
+
+    A gap hides the X the slider crossed while no sample was logged, as a freeze does (module
+    notes): the contact detector's bins and breakpoints hold no sample there, so a touch inside it
+    comes out at the first sample after it.  As a span (``kind="gap"``, no stale sample) it flows
+    through the freeze's checks: :func:`widen_hidden_onsets` widens an onset it may hide to cover the
+    skipped range, and :func:`good_samples` with a margin leaves the samples the derivative filter
+    reads next to it out of the relaxation fit.
+
+    Parameters
+    ----------
+    clock : LogClock
+        The log's clock (:func:`sensgrip.estimation.clock.fit_log_clock`).
+    position : ndarray
+        Slider position [m], one per sample of the clock.
+
+    Returns
+    -------
+    tuple of FrozenSpan
+        One per gap, in time order; empty without gaps.
+    """
+    require_same_length("gap_spans", time=clock.time, position=position)
+    return tuple(FrozenSpan(start=g.before, stop=g.before + 1, t_start=g.t_before, t_stop=g.t_after,
+                            position=float(position[g.before]), jump=float(position[g.before + 1] - position[g.before]),
+                            current_change=0.0, kind="gap", missing=g.missing) for g in clock.gaps)
+
+
+def hidden_cause(spans: tuple[FrozenSpan, ...]) -> tuple[str, str]:
+    """What hid X, for a report's notes: ``("the frozen encoder", "the freeze")`` for false readings,
+    ``("the log's gap", "the gap")`` for gaps, and both named when ``spans`` mix them."""
+    kinds = {s.kind == "gap" for s in spans}
+    if kinds == {True}:
+        return "the log's gap", "the gap"
+    if kinds == {True, False}:
+        return "the frozen encoder or the log's gap", "the freeze or gap"
+    return "the frozen encoder", "the freeze"
 
 
 def good_samples(size: int, spans: tuple[FrozenSpan, ...], t: np.ndarray | None = None,

@@ -66,6 +66,8 @@ from numpy.typing import ArrayLike
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
+from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL as _CLOCK_RTOL
+from sensgrip.estimation.clock import LogClock, fit_log_clock
 from sensgrip.reference import THESIS
 from sensgrip.validation import (
     as_finite_array,
@@ -317,15 +319,11 @@ _RUN_TERM_LABELS = {"thesis": "thesis III.A default", "given": "given", "measure
 #: (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz), while the 1 um encoder
 #: quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through the moving mass
 DYNAMICS_WINDOW = 0.051
-#: accepted deviation of a time step from the log's mean step [-], by the derivative filter and
-#: the relaxation fit (``relaxation.JITTER_RTOL``): a logging PC's time stamps jitter.  The filter
-#: assumes one step; a sample taken 5 % of a 1 ms step early or late, at the grasp's few mm/s,
-#: is ~0.1-0.3 um off the uniform grid, the size of the encoder's own read noise (0.2 um rms),
-#: which the filter already carries (x'' ~2e-4 m/s^2 rms, 3e-5 N through the moving mass; the
-#: test in tests/estimation/test_gain_error.py measures the jitter's share).  A dropped sample
-#: (a step of 200 %) is refused: resample that log
-SAMPLING_JITTER_RTOL = 0.05
-#: samples per block of the sampling-uniformity check and of the dynamics correction [-]: 512 kB
+#: accepted deviation of a time step from the log's mean step for the stamps to be the clock as they
+#: are [-] (defined with the clock check, :data:`sensgrip.estimation.clock.SAMPLING_JITTER_RTOL`;
+#: beyond it the stamps are fitted to a uniform clock and gaps are found)
+SAMPLING_JITTER_RTOL = _CLOCK_RTOL
+#: samples per block of the dynamics correction [-]: 512 kB
 #: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
 #: benchmarks/analyze_profile.py)
 _STEP_BLOCK = 1 << 16
@@ -427,9 +425,11 @@ class StageDynamics:
 
 
 class _MotionFilter(NamedTuple):
-    """The Savitzky-Golay derivative filter of one log (:func:`slider_motion`): the half-window
-    [samples], the reversed taps of x' and x'', and the derivatives over the first and last
-    half-windows from the quadratics fitted to the end windows."""
+    """The Savitzky-Golay derivative filter of one uniform block of a log (:func:`slider_motion`):
+    the half-window [samples], the reversed taps of x' and x'', and the derivatives over the first
+    and last half-windows from the quadratics fitted to the end windows.  A block shorter than the
+    window has a half-window of its whole length, and its end derivatives (both the same) are the
+    quadratic's fitted to the whole block."""
 
     half: int
     taps_v: np.ndarray
@@ -440,23 +440,28 @@ class _MotionFilter(NamedTuple):
     a_last: float
 
 
-def _motion_filter(time: np.ndarray, position: np.ndarray, window: float) -> _MotionFilter:
-    """Check the sampling and set up the derivative filter (:func:`slider_motion`'s checks)."""
+class _Motion(NamedTuple):
+    """The derivative filter of a whole log: ``(start, stop, filter)`` per uniform block between its
+    gaps (:class:`sensgrip.estimation.clock.LogClock`); one block for a log without gaps."""
+
+    blocks: tuple[tuple[int, int, _MotionFilter], ...]
+
+
+#: what the sampling check names when the log's time is no uniform sampling
+_DYNAMICS_NEED = "the stage-dynamics correction (a calibration made with --frf) differentiates X and"
+
+
+def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock: LogClock | None = None) -> _Motion:
+    """Check the sampling and set up the derivative filter per uniform block (:func:`slider_motion`'s checks).
+
+    A gap (missing samples) ends a block: nothing is interpolated across it.  The samples within a
+    half-window of a gap take the derivatives of the quadratic fitted to the block's end window,
+    the rule that holds at the log's own ends (``savgol_filter``'s mode="interp").
+    """
     owner = "slider_motion"
-    n_steps = time.size - 1
-    # the mean step (no sort of a long log); uniform sampling is then every step within the tolerance.
-    # max |step - dt| is max(largest step - dt, dt - smallest step) (the rounding of s - dt is
-    # monotonic in s), taken block by block: no log-length temporaries
-    dt = float(time[-1] - time[0]) / n_steps if n_steps > 0 else 0.0
-    worst = 0.0
-    for a in range(0, n_steps, _STEP_BLOCK):
-        e = min(a + _STEP_BLOCK, n_steps)
-        steps = np.subtract(time[a + 1:e + 1], time[a:e])  # np.diff of the block
-        worst = max(worst, float(steps.max()) - dt, dt - float(steps.min()))
-    if not dt > 0.0 or worst > SAMPLING_JITTER_RTOL * dt:
-        raise InputError(f"{owner}: the stage-dynamics correction needs uniformly sampled t_s, every step within "
-                         f"{SAMPLING_JITTER_RTOL:.0%} of the mean step {dt!r} s (largest deviation {worst!r} s); "
-                         "resample the log or calibrate without --frf")
+    clock = fit_log_clock(time) if clock is None else clock
+    clock.require_uniform(_DYNAMICS_NEED)
+    dt = clock.step
     n = int(round(window / dt)) | 1
     n = max(n, 5)
     if position.size < n:
@@ -471,18 +476,34 @@ def _motion_filter(time: np.ndarray, position: np.ndarray, window: float) -> _Mo
     k = np.arange(-(n // 2), n // 2 + 1, dtype=float)
     q = k * k - float(np.mean(k * k))
     half = n // 2
+    taps_v, taps_a = (k / (dt * float(k @ k)))[::-1], (2.0 * q / (dt * dt * float(q @ q)))[::-1]
     tau = (np.arange(n) - half) * dt
-    ends = []
-    for window_samples, where in ((slice(0, n), tau[:half]), (slice(position.size - n, position.size), tau[half + 1:])):
-        c2, c1, _ = np.polyfit(tau, position[window_samples], 2)
-        ends += [c1 + 2.0 * c2 * where, 2.0 * c2]
-    return _MotionFilter(half, (k / (dt * float(k @ k)))[::-1], (2.0 * q / (dt * dt * float(q @ q)))[::-1], *ends)
+    blocks = []
+    for a, b in clock.blocks():
+        seg = position[a:b]
+        if seg.size >= n:
+            ends = []
+            for window_samples, where in ((slice(0, n), tau[:half]), (slice(seg.size - n, seg.size), tau[half + 1:])):
+                c2, c1, _ = np.polyfit(tau, seg[window_samples], 2)
+                ends += [c1 + 2.0 * c2 * where, 2.0 * c2]
+            blocks.append((a, b, _MotionFilter(half, taps_v, taps_a, *ends)))
+            continue
+        # a block between two close gaps, shorter than the window: its own quadratic (a line for
+        # two samples, no motion for one), every sample read as an end sample
+        tb = np.arange(seg.size) * dt
+        deg = min(2, seg.size - 1)
+        c = np.polyfit(tb, seg, deg) if deg > 0 else np.zeros(1)
+        c2, c1 = (c[0], c[1]) if deg == 2 else (0.0, c[0] if deg == 1 else 0.0)
+        v = c1 + 2.0 * c2 * tb
+        blocks.append((a, b, _MotionFilter(seg.size, taps_v, taps_a, v, 2.0 * c2, v, 2.0 * c2)))
+    return _Motion(tuple(blocks))
 
 
-def _motion_block(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-    """x' [m/s] and x'' [m/s^2] at samples a..b-1: the filter on the block and its half-windows
-    either side ('valid' convolution: every value the same dot product of the same samples as on
-    the whole log), the end quadratics within a half-window of the log's ends."""
+def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """x' [m/s] and x'' [m/s^2] at samples a..b-1 of one uniform block (``position`` that block's
+    samples): the filter on the samples and its half-windows either side ('valid' convolution:
+    every value the same dot product of the same samples as on the whole block), the end
+    quadratics within a half-window of the block's ends."""
     size, h = position.size, flt.half
     v, acc = np.empty(b - a), np.empty(b - a)
     lo, hi = max(a, h), min(b, size - h)  # samples with a whole window
@@ -500,14 +521,30 @@ def _motion_block(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> t
     return v, acc
 
 
+def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """x' [m/s] and x'' [m/s^2] at samples a..b-1 of the log, each uniform block's filter on its own samples."""
+    if len(motion.blocks) == 1:  # no gap: the block is the log
+        return _block_motion(position, motion.blocks[0][2], a, b)
+    v, acc = np.empty(b - a), np.empty(b - a)
+    for s, e, flt in motion.blocks:
+        lo, hi = max(a, s), min(b, e)
+        if hi > lo:
+            v[lo - a:hi - a], acc[lo - a:hi - a] = _block_motion(position[s:e], flt, lo - s, hi - s)
+    return v, acc
+
+
 def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Velocity [m/s] and acceleration [m/s^2] of the slider from its sampled position (Savitzky-Golay).
 
+    ``time`` may have jittered or float32 stamps (the fitted uniform clock's step is used) and gaps
+    (each uniform block between them is filtered on its own: :func:`_motion_filter`).
+
     Raises
     ------
     InputError
-        If the sampling is not uniform (the filter assumes one step) or the log is shorter than the window.
+        If the time is no uniform sampling (with or without missing samples:
+        :func:`sensgrip.estimation.clock.fit_log_clock`) or the log is shorter than the window.
     """
     return _motion_block(position, _motion_filter(time, position, window), 0, position.size)
 
@@ -837,7 +874,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     position : array
         Slider position X per sample [m].
     time : array, optional
-        Sample times [s], uniformly sampled.  With a calibration that holds the stage's
+        Sample times [s] of a uniform sampling: jittered or single-precision stamps are read on
+        their fitted uniform clock, and missing samples (gaps) cut the log into uniform blocks that
+        are filtered one by one, nothing interpolated across a gap (:mod:`sensgrip.estimation.clock`).
+        With a calibration that holds the stage's
         :class:`StageDynamics`, the estimate becomes the force on the load (inertia and damping
         removed, their uncertainty added); without it (or without dynamics) eq 19 is quasi-static.
         With a dynamics ``delay`` tau > 0 each position is paired with the current tau earlier
@@ -858,7 +898,8 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     Raises
     ------
     InputError
-        On a wrong calibration type, unequal lengths or non-finite samples.
+        On a wrong calibration type, unequal lengths or non-finite samples; with stage dynamics, on a
+        time that is no uniform sampling (the message names the log's problem).
     """
     owner = "estimate_force_with_uncertainty"
     if not isinstance(calibration, ForceCalibration):
@@ -870,19 +911,29 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     if previous_current is not None and (dyn is None or dyn.delay == 0.0):
         raise InputError(f"{owner}: previous_current is used only with time and a calibration whose stage dynamics "
                          "hold a delay > 0; leave it out")
-    held = 0
+    held: list[tuple[int, int]] = []  # samples with no current tau earlier in their block
     if dyn is not None:
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
-        motion = _motion_filter(t, x, DYNAMICS_WINDOW)  # the sampling checked before the long estimate
+        clock = fit_log_clock(t)  # once for both filters and the delay
+        motion = _motion_filter(t, x, DYNAMICS_WINDOW, clock)  # the sampling checked before the long estimate
         delayed = dyn.delay > 0.0 or dyn.delay_std > 0.0
         if delayed:
             # dI/dt for the delay's uncertainty, of the current as logged (the same in a window
             # whether or not its predecessors are given)
             current_logged = i
-            current_motion = _motion_filter(t, i, DYNAMICS_WINDOW)
+            current_motion = _motion_filter(t, i, DYNAMICS_WINDOW, clock)
         if dyn.delay > 0.0:  # one log-length copy of the current, paired with the positions
-            i, held = _delayed_current(owner, i, previous_current, dyn.delay, float(t[-1] - t[0]) / (t.size - 1))
+            # block by block: after a gap the current tau earlier was not logged, and the samples
+            # before the gap are not it (the block's start is held, as at the log's start)
+            parts = []
+            for a, b in clock.blocks():
+                part, n_held = _delayed_current(owner, i[a:b], previous_current if a == 0 else None, dyn.delay,
+                                                clock.step)
+                parts.append(part)
+                if n_held:
+                    held.append((a, a + n_held))
+            i = parts[0] if len(parts) == 1 else np.concatenate(parts)
     if calibration.gain_error is not None:
         force, var = calibration.gain_error.predict_variance(i, x)
     else:
@@ -920,8 +971,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 slope *= kf
                 slope *= slope
                 var_blk += slope * dyn.delay_std ** 2
-                if a < held:
-                    var_blk[:held - a] += slope[:held - a] * dyn.delay ** 2
+                for h0, h1 in held:
+                    lo, hi = max(a, h0), min(b, h1)
+                    if hi > lo:
+                        var_blk[lo - a:hi - a] += slope[lo - a:hi - a] * dyn.delay ** 2
     sigma = np.sqrt(var, out=var)
     force.setflags(write=False)
     sigma.setflags(write=False)

@@ -122,7 +122,7 @@ from scipy.optimize import minimize_scalar
 from scipy.signal import lfilter
 
 from sensgrip.errors import ConvergenceError, InputError, SolverError
-from sensgrip.estimation.force import SAMPLING_JITTER_RTOL
+from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL, fit_log_clock
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -151,10 +151,9 @@ __all__ = [
     "uniform_log",
 ]
 
-#: accepted spread of the time steps about their median [-], the derivative filter's
-#: (:data:`sensgrip.estimation.force.SAMPLING_JITTER_RTOL`): 5 % of a 1 ms step is 50 us, a
-#: thousandth of the shortest relaxation time searched (DEFAULT_TAU_BOUNDS); a dropped sample
-#: (100 %) is refused
+#: accepted spread of the time steps about their mean for the stamps to be the clock as they are [-]
+#: (:data:`sensgrip.estimation.clock.SAMPLING_JITTER_RTOL`); beyond it :func:`uniform_log` fits the
+#: stamps to a uniform clock (jitter, float32 time) and finds the gaps
 JITTER_RTOL = SAMPLING_JITTER_RTOL
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 21 um, benchmarks/estimation_figures.py)
@@ -214,35 +213,52 @@ def lowpass_zero_state(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
     Parameters
     ----------
     t : numpy.ndarray
-        Uniform sample times [s].
+        Sample times of a uniform sampling [s], possibly with gaps (missing samples) and jittered
+        or single-precision stamps (:func:`sensgrip.estimation.clock.fit_log_clock`).
     x : numpy.ndarray
         Signal [any unit].
     tau : float
         Time constant [s].
+
+    Notes
+    -----
+    The step is the fitted clock's: a jitter that does not accumulate moves each sample by a
+    fraction of a step, which a low-pass of tau >= 0.2 s does not see.  Across a gap of ``m`` steps
+    the state decays by ``a^m`` towards the last sample before it, the same hold the filter applies
+    to every step (no sample is made up: the hold is the low-pass's own rule between samples; over
+    the finder's 0.3 s gap at a few mm/s its error is below ``0.3 s / tau`` of the travel there).
     """
-    # the mean step: a rig's time stamps jitter (uniform_log accepts JITTER_RTOL of it), and a
-    # jitter that does not accumulate moves each sample by a fraction of a step, which a low-pass
-    # of tau >= 0.2 s does not see
-    a = math.exp(-(t[-1] - t[0]) / (t.size - 1) / tau)
-    return lfilter([0.0, 1.0 - a], [1.0, -a], x)
+    clock = fit_log_clock(t)
+    clock.require_uniform("the hinges' relaxation low-pass", owner="lowpass_zero_state")
+    a = math.exp(-clock.step / tau)
+    if not clock.gaps:
+        return lfilter([0.0, 1.0 - a], [1.0, -a], x)
+    out = np.empty(x.size)
+    state = 0.0
+    for (s, e), gap in zip(clock.blocks(), clock.gaps + (None,)):
+        # the block's zero-state response plus its initial state's decay
+        out[s:e] = lfilter([0.0, 1.0 - a], [1.0, -a], x[s:e])
+        out[s:e] += state * np.power(a, np.arange(e - s))
+        if gap is not None:  # y_(e-1+m) = a^m y_(e-1) + (1 - a^m) x_(e-1), m = missing + 1 steps
+            am = a ** (gap.missing + 1)
+            state = am * out[e - 1] + (1.0 - am) * x[e - 1]
+    return out
 
 
 def uniform_log(owner: str, t: Any, position: Any) -> tuple[np.ndarray, np.ndarray]:
     """Validated ``(t, position)`` of a uniformly sampled log (the low-pass steps by one sample).
 
-    Steps may differ from their median by :data:`JITTER_RTOL` (time stamps of a real rig, or
-    float32 times); a gap or a reversed axis is refused.
+    The stamps may stray from the uniform clock by up to a quarter step (the time stamps of a real
+    rig, or float32 times) and samples may be missing (gaps): :func:`sensgrip.estimation.clock.fit_log_clock`;
+    the times returned are that clock's (the stamps when they are uniform).  A reversed or
+    irregular axis is refused, the message naming where.
     """
     tt = as_signal(owner, "t", t, "s", min_samples=2)
     x = as_signal(owner, "position", position, "m", min_samples=2)
     require_same_length(owner, t=tt, position=x)
-    dt = np.diff(tt)
-    step = float(np.median(dt))
-    if not (step > 0 and np.all(np.abs(dt - step) <= JITTER_RTOL * step)):
-        raise InputError(f"{owner}: t must be uniformly spaced and increasing [s], each step within "
-                         f"{JITTER_RTOL:.0%} of the median {step:.6g} s (the low-pass steps by one sample); "
-                         f"steps range {float(np.min(dt)):.6g}..{float(np.max(dt)):.6g} s")
-    return tt, x
+    clock = fit_log_clock(tt)
+    clock.require_uniform("the hinges' relaxation low-pass (it steps by one sample)", owner=owner)
+    return clock.time, x
 
 
 @dataclass(frozen=True, slots=True)
