@@ -137,10 +137,11 @@ def test_the_grasp_report_takes_a_refinement_made_after_the_confirmation(calibra
     assert report.diameter == pytest.approx(want.diameter, abs=1e-9)  # the solver's tolerance
 
 
-def test_a_time_gap_in_the_window_reads_the_quasi_static_force_and_says_so(grasp_log_92, calibration_dyn):
+def test_a_time_gap_in_the_window_keeps_the_stage_dynamics(grasp_log_92, calibration_dyn):
     """Ten samples dropped on the approach 0.3 mm before the onset: the derivative filter of the stage dynamics
-    has no uniform clock over the window, so the detector reads eq 19's quasi-static force there, and the
-    onset event says so (no silent change of the force the onset was read on)."""
+    reads each uniform block between gaps on its own, as offline (sensgrip.estimation.clock), so the detector
+    keeps the force on the load and finds the clean log's onset; the dropped samples are still reported.
+    (Before the log clock, a gap fell back to eq 19's quasi-static force over the window.)"""
     t, i, x = (np.asarray(v) for v in _inputs(grasp_log_92))
     (half,) = _kinds(feed(Monitor(MonitorConfig(calibration_dyn, starts_open=False, refine=False)), t, i, x),
                      EventKind.HALF_CONTACT)
@@ -150,8 +151,9 @@ def test_a_time_gap_in_the_window_reads_the_quasi_static_force_and_says_so(grasp
     events = feed(Monitor(MonitorConfig(calibration_dyn, starts_open=False, refine=False)), t[keep], i[keep], x[keep])
     assert _kinds(events, EventKind.DROPPED_SAMPLES)
     (gapped,) = _kinds(events, EventKind.HALF_CONTACT)
-    assert "quasi-static force" in gapped.detail and "uniformly sampled" in gapped.detail
-    assert "quasi-static" not in half.detail
+    assert "quasi-static" not in gapped.detail and "quasi-static" not in half.detail
+    # the same onset: the gap lies 0.3 mm before it, outside the detector's window of its kink
+    assert gapped.x == pytest.approx(half.x, abs=1e-6)
 
 
 def test_an_onset_no_kink_confirms_is_widened_over_the_window_searched(gripper):

@@ -183,7 +183,8 @@ class AnalysisResult:
         The model's inverse at the clamping full-contact onset, None without one (module notes, step 5).
     frozen_readings : tuple of FrozenSpan
         Freezes of the encoder reading found in the log, whose stale samples every estimate reads
-        filled (:func:`~sensgrip.estimation.encoder_faults.fill_frozen`).
+        filled (:func:`~sensgrip.estimation.encoder_faults.fill_frozen`), and the log's gaps (``kind="gap"``,
+        :func:`~sensgrip.estimation.encoder_faults.gap_spans`: samples missing, nothing filled).
     """
 
     t: np.ndarray

@@ -47,6 +47,13 @@ sigma and withholds the contact forces (which split F^ by the fingers' lag from 
 is kept; so is a freeze during which the slider barely moved (its readings are then within a few
 counts of the truth, which is harmless).
 
+**Gaps** (:func:`gap_spans`): samples missing from the log (a logger dropout, found by
+:func:`sensgrip.estimation.clock.fit_log_clock`) hide the X the slider crossed meanwhile as a
+freeze hides it, but no reading is false, so nothing is filled: the span (``kind="gap"``) flows
+through :func:`widen_hidden_onsets` and :func:`good_samples` like a freeze's.  A 300 ms gap over a
+92 mm disk's first touch had put the onset at the first sample after it, 0.165 mm late at +-35 um
+(4.7 sigma), with no note.
+
 The streaming monitor (:mod:`sensgrip.online.monitor`) cannot wait for the recovery; it declares
 a stuck encoder on the current criterion alone, once the current has moved by its own
 ``stuck_current``, and restarts its branch there.

@@ -66,8 +66,8 @@ from numpy.typing import ArrayLike
 from sensgrip.devices.stage import STAGE_STIFFNESS
 from sensgrip.devices.vcm import KF_A, KF_B, KF_C, force_constant
 from sensgrip.errors import InputError
-from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL as _CLOCK_RTOL
-from sensgrip.estimation.clock import LogClock, fit_log_clock
+# SAMPLING_JITTER_RTOL is re-exported: the monitor and the repeatability runs read it from here
+from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL, LogClock, fit_log_clock  # noqa: F401
 from sensgrip.reference import THESIS
 from sensgrip.validation import (
     as_finite_array,
@@ -319,10 +319,6 @@ _RUN_TERM_LABELS = {"thesis": "thesis III.A default", "given": "given", "measure
 #: (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz), while the 1 um encoder
 #: quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through the moving mass
 DYNAMICS_WINDOW = 0.051
-#: accepted deviation of a time step from the log's mean step for the stamps to be the clock as they
-#: are [-] (defined with the clock check, :data:`sensgrip.estimation.clock.SAMPLING_JITTER_RTOL`;
-#: beyond it the stamps are fitted to a uniform clock and gaps are found)
-SAMPLING_JITTER_RTOL = _CLOCK_RTOL
 #: samples per block of the dynamics correction [-]: 512 kB
 #: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
 #: benchmarks/analyze_profile.py)

@@ -37,6 +37,12 @@ def mark_onsets(ax: Any, result: AnalysisResult, path: Path | None = None) -> li
     return marks
 
 
+#: legend and hatch of a span of X the analysis did not read as logged, per kind (encoder_faults.SPAN_KINDS)
+_SPAN_LABELS = {"frozen": "encoder frozen (X filled)", "glitch": "encoder glitch (X filled)",
+                "gap": "samples missing (log gap)"}
+_SPAN_HATCHES = {"frozen": "//", "glitch": "\\\\", "gap": ".."}
+
+
 def mark_frozen(ax: Any, result: AnalysisResult) -> list[Any]:
     """Each freeze of the encoder (``result.frozen_readings``) as a hatched span over the X it hid [mm]:
     the analysis read the straight line in time there (sensgrip.estimation.encoder_faults)."""
@@ -44,9 +50,9 @@ def mark_frozen(ax: Any, result: AnalysisResult) -> list[Any]:
     labelled: set[str] = set()
     for f in result.frozen_readings:
         lo, hi = sorted((f.position, f.position + f.jump))
-        label = "encoder frozen (X filled)" if f.kind == "frozen" else "encoder glitch (X filled)"
-        marks.append(ax.axvspan(lo * 1e3, hi * 1e3, facecolor="none", edgecolor="0.4", hatch="//" if f.kind == "frozen"
-                                else "\\\\", lw=0.0, label=None if label in labelled else label))
+        label = _SPAN_LABELS[f.kind]
+        marks.append(ax.axvspan(lo * 1e3, hi * 1e3, facecolor="none", edgecolor="0.4", hatch=_SPAN_HATCHES[f.kind],
+                                lw=0.0, label=None if label in labelled else label))
         labelled.add(label)
     return marks
 
