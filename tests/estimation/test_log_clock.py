@@ -48,7 +48,7 @@ def test_the_clock_tells_stray_stamps_from_missing_samples():
     (gap,) = gapped.gaps
     assert (gap.before, gap.missing) == (20200, 299)
     assert gapped.blocks() == ((0, 20201), (20201, t.size - 299))
-    assert "20.2" in gap.describe() or "3745.2" in gap.describe()
+    assert gap.t_before == pytest.approx(3745.2, abs=1e-3)  # the stamps either side, as logged (float32)
 
 
 def test_what_no_clock_fits_is_named():

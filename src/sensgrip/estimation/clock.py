@@ -79,11 +79,6 @@ class ClockGap:
             raise InputError(f"ClockGap: need before >= 0, missing >= 1 and t_after > t_before, got {self.before}, "
                              f"{self.missing}, {self.t_before!r} s, {self.t_after!r} s")
 
-    def describe(self) -> str:
-        """One line for a report."""
-        return (f"no samples from t = {self.t_before:.4f} s to {self.t_after:.4f} s "
-                f"({1e3 * (self.t_after - self.t_before):.4g} ms, {self.missing} missing)")
-
 
 @dataclass(frozen=True, slots=True, eq=False)
 class LogClock:
