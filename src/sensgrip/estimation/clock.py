@@ -23,8 +23,17 @@ sum and ``t0, dt`` the least-squares line through ``(k, t)``.  The samples are u
 when every stamp lies within :data:`STAMP_TOLERANCE` of a step of that grid: then each step is
 within half a step of a whole number of them, no step is near 0 or near a half-integer number of
 them, and ``k`` is unambiguous.  A log whose steps all lie within
-:data:`~sensgrip.estimation.force.SAMPLING_JITTER_RTOL` of their mean (every clean log) is taken
-as it is without the fit (no log-length temporaries: ``benchmarks/analyze_profile.py``).
+:data:`SAMPLING_JITTER_RTOL` of their mean (every clean log) is taken as it is without the fit
+(no log-length temporaries: ``benchmarks/analyze_profile.py``).
+
+Next to a gap the derivative filter reads the quadratic fitted to its block's end window, the rule
+that holds at the log's own ends; those samples keep their F^ and its stated sigma (the end
+window's error on a grasp's motion is ~5e-3 m/s^2 at worst, 1 mN through the moving mass, a tenth of
+F^'s ~10 mN sigma: tests/estimation/test_log_clock.py) and are left out of the relaxation fit with
+everything within the filter's 51 ms window of the gap
+(:func:`sensgrip.estimation.encoder_faults.good_samples`).  A block between two gaps shorter than
+the window is read on its own quadratic, whose x'' is noisier (few samples), which F^'s sigma does
+not carry; such blocks are left out of the relaxation fit too.
 """
 
 from __future__ import annotations
