@@ -637,23 +637,44 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     order = np.argsort(-delta)[:int(np.count_nonzero(delta > level))].tolist()
     taken = np.zeros(delta.size, dtype=bool)
     span = LOCAL_SPAN_WINDOWS * half_bins
-    for j in order:
-        if taken[j]:
-            continue
+
+    def stands_alone(j: int) -> bool:
         # the neighbourhood's own spread, the candidate's window (its kink's scan response) left out,
-        # and so are the windows of the kinks already taken (larger ones: a contact is not ripple; an
-        # 88 mm grasp's second finger touches 0.76 mm after the first, whose response had raised
-        # this level above the second touch's own slope increase)
+        # and so are the windows of the kinks already taken (a contact is not ripple; an 88 mm grasp's
+        # second finger touches 0.76 mm after the first, whose response had raised this level above
+        # the second touch's own slope increase)
         lo_n, hi_n = max(j - span, 0), j + span + 1
         keep = (delta[lo_n:hi_n] != 0.0) & ~taken[lo_n:hi_n]
         keep[max(j - half_bins, 0) - lo_n:j + half_bins + 1 - lo_n] = False
         near = delta[lo_n:hi_n][keep]
-        if near.size >= 3 and delta[j] <= SIGNIFICANCE_Z * robust_sigma(near):
+        return near.size < 3 or delta[j] > SIGNIFICANCE_Z * robust_sigma(near)
+
+    # taken largest first; once a kink is taken, the larger ones it had outshouted are asked again,
+    # with its window left out of their neighbourhood: the other way round from the 88 mm case, a
+    # robot's 92 mm grasp lost its first touch (slope increase 2.54 against a local level of 2.58)
+    # to the second finger's, smaller, 0.75 mm later, and its diameter came out 1.6 mm small at
+    # 5 sigma.  A ripple's neighbourhood stays loud whatever contacts are taken, so none is let in
+    rejected: list[int] = []
+    for j in order:
+        if len(out) >= MAX_BREAKPOINTS:
+            break
+        if taken[j]:
+            continue
+        if not stands_alone(j):
+            rejected.append(j)
             continue
         out.append(int(j))
         taken[max(j - half_bins, 0):j + half_bins + 1] = True
-        if len(out) >= MAX_BREAKPOINTS:
-            break
+        again = True
+        while again and rejected and len(out) < MAX_BREAKPOINTS:
+            again = False
+            for r in rejected:
+                if not taken[r] and stands_alone(r):
+                    out.append(int(r))
+                    taken[max(r - half_bins, 0):r + half_bins + 1] = True
+                    rejected.remove(r)
+                    again = True
+                    break
     return sorted(out)
 
 
