@@ -174,7 +174,8 @@ def split_grasps(t: np.ndarray, position: np.ndarray, *, open_margin: float = OP
         where = ", ".join(f"{tt[k]:.3f} s (X = {x[k] / MM:.3f} mm)" for k in kept[:5]) + (", ..." if len(kept) > 5 else "")
         notes.append(f"the slider reversed towards opening {len(kept)} time(s) without reopening within "
                      f"{open_margin / MM:.3g} mm of the log's open end ({float(np.min(x)) / MM:.3f} mm): each is read as "
-                     f"part of its grasp (a re-grasp or a back-off in contact), not as a new grasp: {where}")
+                     f"part of its grasp (a re-grasp, a back-off in contact, the stage ringing after a current step), not as "
+                     f"a new grasp: {where}")
     return spans, tuple(notes)
 
 
