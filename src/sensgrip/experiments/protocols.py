@@ -383,8 +383,9 @@ class Session:
     speed is the thesis's), holds ``hold`` (the object lifted) and opens the same way.  The
     grasps follow each other on one uniform clock with no gap (the rig logs while the arm
     moves).  Each grasp is a run of its own on the twin: it starts from rest with a cold coil and
-    rested hinges, the disk placed anew, and with the encoder's offset the twin draws per run (a
-    ~20 um step of X in the open wait, which a rig's encoder would not make).
+    rested hinges, the disk placed anew; the hinges' creep of the grasp before is not carried
+    over, so the true X steps by ~24 um in the open wait where one run meets the next (a rig's
+    hinges would recover over seconds instead).
 
     Parameters
     ----------
