@@ -150,7 +150,7 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
                  str(mean_out), "--predictor", "finger-mean", "--json"]) == 0
     fit = json.loads(capsys.readouterr().out)
     assert fit["predictor"] == "finger-mean" and len(fit["finger_lag"]) == 2
-    assert all(r["second_touch_x_m"] > r["onset_x_m"] and r["second_touch_uncertainty_m"] > 0 for r in fit["disks"])
+    assert all(r["second_touch_x_m"] > r["first_touch_x_m"] and r["second_touch_uncertainty_m"] > 0 for r in fit["disks"])
     assert 'predictor = "finger_mean"' in mean_out.read_text()
     assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(mean_out),
                  "--json"]) == 0

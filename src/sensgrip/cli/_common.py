@@ -86,14 +86,16 @@ class OutputPath(click.Path):
 OUTPUT_PATH = OutputPath()
 
 
-def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]],
+def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str]]],
                   inputs: Mapping[str, Any] | None = None) -> None:
     """Check every output path before anything runs (:func:`sensgrip.io._atomic.check_output_path`).
 
     Parameters
     ----------
     paths : mapping
-        Option name (``"--out"``) -> (path or None when not given, allowed extensions or None).
+        Option name (``"--out"``) -> (path or None when not given, the lower-case extensions the option
+        writes, ``{".toml"}``).  Every option names its extensions: one that took any (``None``) let
+        ``simulate --out s.txt`` write CSV and ``tolerance --out t.csv`` write Parquet into a .csv file.
     inputs : mapping, optional
         Option name -> input path(s) the command reads (a preset name that is no file is
         ignored); an output may not be one of them (``calibrate cal.npz --out cal.npz`` would
@@ -105,19 +107,29 @@ def check_outputs(paths: Mapping[str, tuple[Path | None, Collection[str] | None]
         For the first unusable path, naming the option; InputError when two options name one
         file or an output is an input.
     """
-    seen: dict[str, str] = {}
+    read: dict[str, str] = {}  # real path of an input -> what names it
     for option, value in (inputs or {}).items():
         for path in value if isinstance(value, (list, tuple)) else (value,):
             if path is not None and os.path.isfile(path):
-                seen.setdefault(os.path.realpath(path), f"{option} {path} (an input)")
+                read.setdefault(os.path.realpath(path), f"{option} {path} (an input)")
+    written: dict[str, str] = {}  # real path of an output checked -> its option
     for option, (path, suffixes) in paths.items():
+        if suffixes is None or isinstance(suffixes, str) or not suffixes:
+            # a programming error of the command, not the user's: raised whether or not the option was given
+            raise TypeError(f"check_outputs: {option} must name the extensions it writes (a set like "
+                            f"{{'.csv'}}), got {suffixes!r}")
         if path is None:
             continue
-        target = check_output_path(path, suffixes=suffixes, option=option)
-        key = os.path.realpath(target)
-        if key in seen:
-            raise InputError(f"{option} {path}: is also the file of {seen[key]}; give two different files")
-        seen[key] = option
+        key = os.path.realpath(path)
+        # an input named as an output is refused before the output's extension: that the input would be
+        # replaced is the message to give (calibrate cal.npz --out cal.npz: not ".npz unsupported")
+        clash = read.get(key)
+        if clash is None:
+            check_output_path(path, suffixes=suffixes, option=option)
+            clash = written.get(key)
+        if clash is not None:
+            raise InputError(f"{option} {path}: is also the file of {clash}; give two different files")
+        written[key] = option
 
 
 #: what a gripper's disk in millimetres may be [mm]: a unit check only (metres or micrometres given), far

@@ -195,7 +195,7 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.command()
 @click.argument("log_path", metavar="LOG", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--out", type=OUTPUT_PATH, required=True,
-              help="Calibration file to write (TOML, SI).")
+              help="Calibration file to write (TOML, SI; .toml).")
 @click.option("--stage", default="stage", show_default=True,
               help="Name of the stage the calibration belongs to.  A stage preset's name (the thesis's 'stage') "
                    "holds the fitted K within a factor 2 of the preset's; another name is compared with the "
@@ -245,7 +245,7 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     if repeat is not None and repeat_path is not None:
         raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
                          "run-repeatability term; give one")
-    check_outputs({"--out": (out, None)}, inputs={"LOG": log_path, "--frf": frf_path, "--encoder-periods-from": periods_path,
+    check_outputs({"--out": (out, {".toml"})}, inputs={"LOG": log_path, "--frf": frf_path, "--encoder-periods-from": periods_path,
                                                    "--repeatability-from": repeat_path, "--noise-from": noise_path})
     log = read_log(log_path)
     noise_log = None if noise_path is None else _noise_log(noise_path, log)
@@ -567,7 +567,7 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
 @click.option("--diameters-mm", required=True, help="Comma-separated disk diameters [mm], one per LOG.")
 @click.option("--calibration", "cal_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               required=True, help="Calibration file from `sensgrip calibrate`.")
-@click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML).")
+@click.option("--out", type=OUTPUT_PATH, required=True, help="Size file (TOML, SI; .toml).")
 @click.option("--design", "design_name", default="nylon", show_default=True, help="Design the disks were gripped by.")
 @click.option("--basis", type=click.Choice(["polynomial", "model"]), default="polynomial", show_default=True,
               help="polynomial: the thesis's straight line in the onset; model: the design's inverse at an "
@@ -578,15 +578,18 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
               help="first-onset: the first finger's touch (the thesis's); finger-mean: the mean of both fingers' "
                    "touches (transition region I's start and end), which cancels the disk's lateral placement "
                    "(every LOG must then show both touches).")
-@click.option("--json", "as_json", is_flag=True, help="Print the fit as JSON.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the fit as JSON: what the size file holds (coefficients with their units, covariance, "
+                   "residual and intrinsic std; per disk diameter_m and the predictor value fitted, predictor_x_m "
+                   "and predictor_sigma_m) and per disk the touches read (first_touch_x_m, second_touch_x_m).")
 @CHANNELS
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
              basis: str, predictor: str, as_json: bool, channel_map: Any) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     use_channels(channel_map, log_paths)  # --channels: every log read below
-    from sensgrip.estimation.size import fit_size_model, regression_touches, write_size_model
+    from sensgrip.estimation.size import fit_size_model, regression_touches, size_model_summary, write_size_model
 
-    check_outputs({"--out": (out, None)}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
+    check_outputs({"--out": (out, {".toml"})}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
                                                   "--design": design_name})
     diameters = list(parse_diameters_mm("--diameters-mm", diameters_mm))
     if len(diameters) != len(log_paths):
@@ -612,17 +615,19 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
                            second_x=[x for x, _ in seconds] if finger else None,
                            second_sigma=[s for _, s in seconds] if finger else None)
     write_size_model(out, model)
-    rows = [{"log": str(p), "diameter_m": d, "onset_x_m": x, "onset_uncertainty_m": s,
+    # the JSON holds what the size file holds (size_model_summary: the fit, and per disk the predictor value
+    # it was fitted on), and per disk the touches it came from, each under its own name: with finger-mean
+    # the fitted predictor is the mean of the two touches, not the first touch ("onset_x_m" named both)
+    summary = size_model_summary(model)
+    rows = [{"log": str(p), **fitted, "first_touch_x_m": x, "first_touch_uncertainty_m": s,
              **({"second_touch_x_m": sec[0], "second_touch_uncertainty_m": sec[1]} if finger else {})}
-            for p, d, x, s, sec in zip(log_paths, diameters, xs, sigmas, seconds, strict=True)]
+            for p, fitted, x, s, sec in zip(log_paths, summary.pop("disks"), xs, sigmas, seconds, strict=True)]
     if as_json:
-        click.echo(json.dumps({"out": str(out), "basis": basis, "predictor": predictor, "disks": rows,
-                               **({"finger_lag": list(model.finger_lag), "finger_lag_std_m": model.finger_lag_std}
-                                  if finger else {})}, indent=2))
+        click.echo(json.dumps({"out": str(out), **summary, "predictor": predictor, "disks": rows}, indent=2))
         return
     click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis, {predictor} predictor)")
     for r in rows:
         second_text = (f", second finger {r['second_touch_x_m'] / MM:.4f} +- {r['second_touch_uncertainty_m'] / MM:.4f}"
-                       " mm" if finger else "")
-        click.echo(f"  {r['diameter_m'] / MM:.3f} mm: onset {r['onset_x_m'] / MM:.4f} +- "
-                   f"{r['onset_uncertainty_m'] / MM:.4f} mm{second_text}")
+                       f" mm, fitted on their mean {r['predictor_x_m'] / MM:.4f} mm" if finger else "")
+        click.echo(f"  {r['diameter_m'] / MM:.3f} mm: first touch {r['first_touch_x_m'] / MM:.4f} +- "
+                   f"{r['first_touch_uncertainty_m'] / MM:.4f} mm{second_text}")

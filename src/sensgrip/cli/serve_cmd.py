@@ -32,6 +32,7 @@ from pathlib import Path
 
 import click
 
+from sensgrip.cli._common import OUTPUT_PATH, check_outputs
 from sensgrip.units import MM
 
 __all__ = ["STOP_SIGNALS", "serve"]
@@ -61,10 +62,10 @@ STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
               help="Requests/s one connection is answered at; faster clients get their answers delayed to it "
                    "(exception 06 'busy' only beyond 1 s of waiting requests); 0 no limit.")
 @click.option("--duration-s", "duration_s", default=None, type=float, help="Stop after this many wall-clock seconds.")
-@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
-              help="At the end, write the run to this log file (.csv, .mat, .npz).")
-@click.option("--mcap", "mcap_path", default=None, type=click.Path(dir_okay=False, path_type=Path),
-              help="Stream a live log to this MCAP file (Foxglove); needs sensgrip[mcap].")
+@click.option("--log", "log_path", default=None, type=OUTPUT_PATH,
+              help="At the end, write the run to this log file (.csv, .mat, .npz, .mcap).")
+@click.option("--mcap", "mcap_path", default=None, type=OUTPUT_PATH,
+              help="Stream a live log to this MCAP file (.mcap, Foxglove); needs sensgrip[mcap].")
 @click.option("--quiet", is_flag=True, help="Log warnings and errors only.")
 def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, disk_stiffness: float | None,
           calibration_path: Path | None,
@@ -79,6 +80,7 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, disk
     from sensgrip.estimation.calibration_file import calibrate_log, read_calibration
     from sensgrip.experiments import Calibration, run
     from sensgrip.io import write_log
+    from sensgrip.io.formats import WRITERS
     from sensgrip.mechanics import GripperModel
     from sensgrip.online import Monitor
     from sensgrip.online.controller import grasp_monitor_config
@@ -88,6 +90,9 @@ def serve(twin: bool, url: str, design: str, diameter_mm: float, seed: int, disk
     from sensgrip.twin.imperfections import Imperfections
     from sensgrip.twin.stepper import StepTwin
 
+    # outputs first, as every command: the log writer refused --log run.txt only at the end, after the session
+    check_outputs({"--log": (log_path, WRITERS), "--mcap": (mcap_path, {".mcap"})},
+                  inputs={"--calibration": calibration_path, "--design": design})
     endpoint = parse_endpoint(url)
     require_pymodbus()
     if not diameter_mm > 0:

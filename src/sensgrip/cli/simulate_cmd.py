@@ -56,7 +56,7 @@ FIGURE_DPI = 120
 @click.option("--center-offset-mm", type=float, default=0.0, show_default=True,
               help="Lateral offset of the disk centre from the centre line [mm] (thesis assumes 0).")
 @click.option("--out", "out", type=OUTPUT_PATH, required=True,
-              help="CSV file, one row per slider position, SI columns.")
+              help="CSV file (.csv), one row per slider position, SI columns.")
 @click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: force and drive stiffness against X, poses shaded.")
 @click.option("--draw", type=OUTPUT_PATH, default=None,
@@ -68,7 +68,7 @@ def simulate(diameter_mm: float | None, design_name: str, x_max_mm: float, steps
              plot: Path | None, draw: Path | None, as_json: bool, force_large: bool) -> None:
     """Solve the gripper's quasi-static equilibrium along the slider stroke."""
     # outputs first: a bad --plot must fail before anything runs or any file is touched
-    check_outputs({"--out": (out, None), "--plot": (plot, {".png"}), "--draw": (draw, {".png"})},
+    check_outputs({"--out": (out, {".csv"}), "--plot": (plot, {".png"}), "--draw": (draw, {".png"})},
                   inputs={"--design": design_name})
     if steps < 2:
         raise InputError(f"--steps must be at least 2, got {steps}")

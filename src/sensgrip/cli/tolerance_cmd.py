@@ -80,8 +80,9 @@ def _check_graspable(setup: Any) -> None:
 @click.option("--batch-size", type=int, default=None, help="Samples per Dask task (default 20).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Root seed: the same seed, the same table.")
 @click.option("--out", type=OUTPUT_PATH, default=Path("study.parquet"),
-              show_default=True, help="Parquet table, one row per sample.")
-@click.option("--csv", "write_csv", is_flag=True, help="Also write the table as CSV (<out> with .csv).")
+              show_default=True, help="Parquet table (.parquet), one row per sample.")
+@click.option("--csv", "write_csv", is_flag=True,
+              help="Also write the table as CSV, beside --out with .csv for .parquet (study.csv).")
 @click.option("--plot", type=OUTPUT_PATH, default=None,
               help="PNG: histograms and tornado charts.")
 @click.option("--resume", is_flag=True, help="Continue an unfinished study from its part files.")
@@ -102,7 +103,9 @@ def tolerance(design_name: str, samples: int, sigma_mm: float | None, stiffness_
     from sensgrip.studies.study import parse_grid, summarize_study, tolerance_setup
 
     csv_out = out.with_suffix(".csv") if write_csv and str(out).strip() else None
-    check_outputs({"--out": (out, None), "--csv": (csv_out, None), "--plot": (plot, {".png"})})
+    # --out is the Parquet table, so it names .parquet: --out t.csv wrote Parquet into a .csv file; the
+    # CSV has its own flag and its name follows from --out's (never the same file)
+    check_outputs({"--out": (out, {".parquet"}), "--csv": (csv_out, {".csv"}), "--plot": (plot, {".png"})})
     if samples < 1:
         raise InputError(f"--samples must be at least 1, got {samples}")
     require_run_size("tolerance", float(samples), MAX_STUDY_SAMPLES, force_large, unit="samples (--samples)",

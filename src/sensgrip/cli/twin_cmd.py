@@ -51,7 +51,7 @@ def _common(func: Callable[..., Any]) -> Callable[..., Any]:
     """Options every ``twin`` sub-command shares."""
     options = [
         click.option("--out", "out", required=True, type=OUTPUT_PATH,
-                     help="Log file to write; the extension chooses the format (.csv, .mat, .npz)."),
+                     help="Log file to write; the extension chooses the format (.csv, .mat, .npz, .mcap)."),
         click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                      help="Seed of every random draw (same seed, same log)."),
         click.option("--rate-hz", "rate_hz", default=None, type=float,

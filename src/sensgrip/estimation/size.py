@@ -204,6 +204,7 @@ __all__ = [
     "onset_range",
     "read_size_model",
     "regression_touches",
+    "size_model_summary",
     "write_size_model",
 ]
 
@@ -745,6 +746,59 @@ def _toml_value(value: Any) -> str:
     return repr(v)
 
 
+def _file_version(model: SizeModel) -> int:
+    """The size-file format version ``model`` is written in (the oldest that holds it)."""
+    if model.predictor == "finger_mean":
+        return SIZE_FILE_VERSION_PREDICTOR
+    return SIZE_FILE_VERSION if model.basis == "polynomial" else SIZE_FILE_VERSION_BASIS
+
+
+def size_model_summary(model: SizeModel) -> dict[str, Any]:
+    """What the size file of ``model`` holds (:func:`write_size_model`), as JSON-ready data (SI).
+
+    The file's top-level entries under its own names (``coefficients``, ``covariance``,
+    ``residual_std_m``, ``intrinsic_std_m``; ``finger_lag`` and ``finger_lag_std_m`` for the
+    ``finger_mean`` predictor), with the units of the coefficients spelt out
+    (``coefficient_units``: [m, 1] for the line or the model basis, [m, 1, 1/m] for degree 2; the
+    covariance's entry (i, j) is in units i times j) and of the lag line (``finger_lag_units``).
+    The file's ``[data]`` is ``disks``, one entry per calibration disk: ``diameter_m`` and the
+    predictor value the fit was made on, ``predictor_x_m`` with its 1-sigma ``predictor_sigma_m``
+    (the file's ``onset_x_m`` and ``onset_sigma_m``: the first touch, or the mean of both
+    fingers' touches with ``finger_mean``).
+
+    Parameters
+    ----------
+    model : SizeModel
+
+    Returns
+    -------
+    dict
+    """
+    if not isinstance(model, SizeModel):
+        raise InputError(f"size_model_summary: model must be a SizeModel, got {model!r}")
+    units = ["m", "1", "1/m"][: model.coefficients.size]  # d [m] = sum c_k X^k, X [m]; the model basis: a0 [m], a1 [-]
+    summary: dict[str, Any] = {
+        "kind": SIZE_FILE_KIND,
+        "version": _file_version(model),
+        "basis": model.basis,
+        "predictor": model.predictor,
+        "design": model.design,
+        "source": model.source,
+        "degree": model.degree,
+        "coefficients": [float(v) for v in model.coefficients],
+        "coefficient_units": units,
+        "covariance": [[float(v) for v in row] for row in model.covariance],
+        "residual_std_m": float(model.residual_std),
+        "intrinsic_std_m": float(model.intrinsic_std),
+    }
+    if model.predictor == "finger_mean":
+        summary.update(finger_lag=list(model.finger_lag), finger_lag_units=["m", "1"],
+                       finger_lag_std_m=float(model.finger_lag_std))
+    summary["disks"] = [{"diameter_m": float(d), "predictor_x_m": float(x), "predictor_sigma_m": float(s)}
+                        for d, x, s in zip(model.diameters, model.onset_x, model.onset_sigma, strict=True)]
+    return summary
+
+
 def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
     """Write ``model`` as a TOML size file (SI units), whole or not at all.
 
@@ -754,8 +808,7 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
     if not isinstance(model, SizeModel):
         raise InputError(f"write_size_model: model must be a SizeModel, got {model!r}")
     finger = model.predictor == "finger_mean"
-    version = (SIZE_FILE_VERSION_PREDICTOR if finger
-               else SIZE_FILE_VERSION if model.basis == "polynomial" else SIZE_FILE_VERSION_BASIS)
+    version = _file_version(model)
     lines = [
         "# sensgrip size model: object diameter d [m] as a function of the proximal onset X [m]"
         + (" (X: the mean of both fingers' touches)" if finger else ""),
