@@ -19,8 +19,10 @@ estimated instead of a force.
 Exit codes (:data:`EXIT_CODES`): 0 an object was detected (its report printed; a target force the
 current limit could not reach says "NOT reached" in it), :data:`EXIT_NO_OBJECT` = 3 no object was
 confirmed (the grasp closed to the current limit or its end and released, or every onset was
-retracted by the controller's contact check), :data:`EXIT_TIMED_OUT` = 4 the run timed out
-(``stop_reason`` says where); 2 bad input, as every command.  The report is printed in every case,
+retracted by the controller's contact check; also a grasp that closed to the current limit with
+nothing confirmed and then timed out, ``stop_reason`` ``current_limit``: that no object was found
+is what the run found), :data:`EXIT_TIMED_OUT` = 4 the run timed out otherwise (``stop_reason``
+says where); 2 bad input, as every command.  The report is printed in every case,
 so a robot script reads the code and the JSON.  Before, every run exited 0 (user report F12).
 """
 
@@ -53,6 +55,10 @@ EXIT_CODES = {0: "object detected", 2: "bad input", EXIT_NO_OBJECT: "no object c
 
 def _exit_code(report: Any) -> int:
     """The run's exit code (module notes)."""
+    if not report.detected and report.stop_reason == "current_limit":
+        # closed to the current limit with nothing confirmed: no object, whether the release finished in time or
+        # not (a robot script acts on "no object"; timed_out and the notes say the rest)
+        return EXIT_NO_OBJECT
     if report.timed_out:
         return EXIT_TIMED_OUT
     return 0 if report.detected else EXIT_NO_OBJECT
@@ -102,6 +108,38 @@ def _check_reachable(settings: Any, calibration: Any, stroke: float) -> None:
                          f"gives at its {settings.max_current:g} A current limit over the stroke")
 
 
+def _calibration_rig_note(calibration: Any, calibration_path: Path, seed: int) -> str | None:
+    """A note when ``--calibration`` was made on another twin rig than the one this grasp runs on.
+
+    The calibration file names its source log and that log's SHA-256; when that very file is found
+    (its path as recorded, then beside the calibration file) and is a twin log, its metadata's seed is
+    the rig the calibration belongs to.  Another seed's rig has other stage gains and guide stiffness,
+    and its F^ on this rig can read a contact mid-air (user7 report 3).  Nothing is said when the
+    source cannot be found or verified: a lab calibration has no twin seed.
+    """
+    from sensgrip.errors import SensgripError
+    from sensgrip.estimation.calibration_file import file_sha256
+    from sensgrip.io import read_log
+
+    recorded, digest = calibration.source_path, calibration.source_sha256
+    if not recorded or not digest:
+        return None
+    source = Path(recorded)
+    for path in ([source] if source.is_absolute() else [source, calibration_path.parent / source]):
+        try:
+            if path.is_file() and file_sha256(path) == digest:
+                made = read_log(path).metadata.get("seed")
+                break
+        except (OSError, SensgripError):
+            return None
+    else:
+        return None
+    if isinstance(made, bool) or not isinstance(made, int) or made == seed:
+        return None
+    return (f"--calibration {calibration_path} was made on {path}, a log of twin seed {made}, and this grasp runs "
+            f"twin seed {seed}: another rig's calibration (give --seed {made}, or calibrate on this twin)")
+
+
 @click.command("grasp")
 @click.option("--twin", is_flag=True, help="Run on the digital twin (the only plant available here).")
 @click.option("--diameter-mm", "diameter_mm", default=92.0, show_default=True, type=float,
@@ -116,7 +154,7 @@ def _check_reachable(settings: Any, calibration: Any, stroke: float) -> None:
 @click.option("--calibration", "calibration_path", default=None, type=click.Path(exists=True, dir_okay=False,
               path_type=Path), help="Force calibration file (default: calibrate on the twin first).")
 @click.option("--log", "log_path", default=None, type=OUTPUT_PATH,
-              help="Write the closed-loop run to this log file (.csv, .mat, .npz).")
+              help="Write the closed-loop run to this log file (.csv, .mat, .npz, .mcap).")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, seed: int, design: str,
           disk_stiffness: float | None, calibration_path: Path | None, log_path: Path | None, as_json: bool) -> None:
@@ -154,6 +192,9 @@ def grasp(twin: bool, diameter_mm: float, force_n: float, speed_mm_s: float, see
     plant = StepTwin(config, diameter_mm * MM, seed=seed, initial_current=settings.open_current)
     monitor = Monitor(grasp_monitor_config(calibration, GripperModel(config.design)))
     report = run_grasp(plant, monitor, settings)
+    note = None if calibration_path is None else _calibration_rig_note(calibration, calibration_path, seed)
+    if note is not None:
+        report = dataclasses.replace(report, notes=(note, *report.notes))
     if log_path is not None:
         write_log(plant.log(), log_path)
     if as_json:

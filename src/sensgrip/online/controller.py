@@ -49,10 +49,15 @@ approach the breakpoint refinement needs (a reopening of only ``open_skip`` plus
 before the retracted onset left the refinement no free approach to fit: the threshold's onset of
 the lagging finger stayed, 0.7 mm late, 84.2 mm read on an 85.9 mm disk).  An object the false onset
 came before is then found as any other (on the twin: 86 mm at 10 mm/s, seeds 17-19); an empty
-gripper ends at the current limit.  A regulation that reaches its target first (a contact
-stiff enough to hold the force within that travel) is believed; so is one that has the slider
-opening by ``verify_skip + verify_travel`` from the confirmation, which is a lift-off, not an
-object held, and is retracted too.  The monitor itself still counts the retracted onset as its
+gripper ends at the current limit.  An onset retracted *at* the current limit (the check judged
+there, :data:`VERIFY_LIMIT_TIME`) is not approached again: the limit's X is set by the current and
+the guide, so a new close ends at the same limit; the grasp goes on closing against it without an
+onset and the stall release ends it (``current_limit``, no object).  Reopening there restarted the
+close on every false onset at the limit and the stall release never ran: a 70 mm disk with another
+rig's calibration timed out in "reopen" after two such retractions.  A regulation that reaches
+its target first (a contact stiff enough to hold the force within that travel) is believed; so is
+one that has the slider opening by ``verify_skip + verify_travel`` from the confirmation, which is
+a lift-off, not an object held, and is retracted too.  The monitor itself still counts the retracted onset as its
 grasp's (it ends at the lift-off of the release).
 
 The command is clipped to ``+-max_current`` (below the amplifier's 1.45 A limit, where the force
@@ -294,11 +299,13 @@ class GraspReport:
         Why a figure is missing, and why a run that timed out stopped where it did, in words.
     stop_reason : str
         How the run ended (:data:`STOP_REASONS`): ``done`` (released), ``current_limit`` (released
-        after ``stall_time`` at ``max_current``, or timed out there), ``end_of_travel`` (timed out with the
+        after ``stall_time`` at ``max_current``, or timed out there, or timed out later in a grasp that had
+        stood at the limit with no object confirmed), ``end_of_travel`` (timed out with the
         slider at the end of the design's stroke), ``timeout`` (timed out otherwise).
     current_limit_t, current_limit_x : float or None
         Start of the last stretch of the run with the command at ``+max_current`` that lasted to
-        the end: time [s] and slider position [m]; None when the run did not end at the limit.
+        the end (or, ending ``current_limit`` off the limit, where the grasp stood at the limit with no
+        object confirmed): time [s] and slider position [m]; None when the run did not end at the limit.
     last_force, last_force_sigma : float or None
         The monitor's F^ at the end of the run and its 1-sigma [N] (None before a good sample):
         what was estimated last when the grasp never reached its hold.
@@ -436,6 +443,10 @@ class GraspController:
         self._anchor: tuple[float, float] | None = None  # (X, F^) where the check's secant starts
         self._why: tuple[str, float, float] = ("", math.nan, math.nan)  # the retraction's reason, stiffness, level
         self._windows = 0  # check windows passed
+        self._limit_check = False  # the pending check is judging at the current limit
+        #: (t, X) where the command stood at the current limit when the contact check retracted an onset
+        #: there (no object at the limit, whatever the run does after it); None otherwise
+        self.limit_no_object: tuple[float, float] | None = None
         self.speed = settings.speed  # the closing speed: lower after a retraction [m/s]
 
     def resume_contact(self, onset: MonitorEvent) -> None:
@@ -515,6 +526,7 @@ class GraspController:
             if self.onset is not None:
                 self.phase, self._t_phase, self._f_ref = Phase.REGULATE, t, m.force
                 self.verified, self._conf_x, self._anchor, self._windows = None, x, None, 0
+                self._limit_check = False
                 return self._regulate(t, x)
             _, gain = self._model(x)
             k_total = self.params.k + FREE_STIFFNESS_GUESS
@@ -564,6 +576,7 @@ class GraspController:
             # the current limit holds the slider before the check's travel was made: judge what travel
             # there was, or, with less than half of it, the grasp cannot be told from the free gripper
             # that the limit stops (the design's end stop at this current)
+            self._limit_check = True  # a retraction from here is at the limit (_retract)
             if self._anchor is not None and x - self._anchor[0] >= 0.5 * s.verify_travel / VERIFY_WINDOWS:
                 k = (self.monitor.force - self._anchor[1]) / (x - self._anchor[0])
                 if k >= level:
@@ -614,6 +627,18 @@ class GraspController:
         self.verified, self._anchor, self._conf_x = None, None, math.nan
         self.target_t = None
         self.force_reached = True
+        if self._limit_check:
+            # retracted at the current limit: the limit holds the slider where the check found no contact,
+            # and closing again would end at the same limit (the limit's X is the guide's and the current's,
+            # not the speed's).  Reopening restarted the close each time, so the stall release never ran
+            # and a grasp with nothing in it timed out in "reopen" (exit 4, not 3).  Go on closing against
+            # the limit as a grasp without an onset: the stall release ends it (stop_reason current_limit)
+            # stall_time after the command reached the limit, as on an empty gripper with no false onset.
+            self._limit_check = False
+            self.limit_no_object = self.limit_no_object or self.limit_since
+            self.phase, self._t_phase = Phase.CLOSE, t
+            self._i_ramp, self._x_start = self.command, x  # the closing law resumes at the limit
+            return self.command
         self.phase, self._t_phase = Phase.REOPEN, t
         self.speed = min(self.speed, RECLOSE_SPEED)
         return self._reopen(t, x)
@@ -783,6 +808,10 @@ def _stop_reason(ctl: GraspController, monitor: Monitor, x: float | None) -> tup
         return "done", None
     if ctl.limit_since is not None:
         return "current_limit", ctl.limit_since
+    if ctl.onset is None and ctl.limit_no_object is not None:
+        # the grasp had closed to the limit with nothing confirmed, and the timeout came later (a phase
+        # after it): that no object was found at the limit is what the run found, not the timeout's phase
+        return "current_limit", ctl.limit_no_object
     gripper = monitor.config.gripper
     if gripper is not None and x is not None and x >= gripper.design.slider.stroke - END_OF_TRAVEL:
         return "end_of_travel", None
@@ -804,6 +833,9 @@ def _stop_note(ctl: GraspController, reason: str, limit: tuple[float, float] | N
         if ctl.stalled is not None:
             return (f"released after {settings.stall_time:g} s at the {settings.max_current:g} A limit (stall_time): "
                     f"the command stood there since t = {t0:.3f} s ({at}){short}; {contact}")
+        if ctl.limit_since is None:
+            return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}{where}, after the command had "
+                    f"stood at its {settings.max_current:g} A limit from t = {t0:.3f} s ({at}); {contact}")
         return (f"timed out after {settings.timeout:g} s in phase {ctl.phase.value}: the command stood at its "
                 f"{settings.max_current:g} A limit since t = {t0:.3f} s ({at}){where}{short}; {contact}")
     if reason == "end_of_travel":
