@@ -44,6 +44,7 @@ from sensgrip.estimation.calibration import (
     fit_calibration_from_log,
     hung_weight_force,
     offset_test,
+    settled_means,
 )
 from sensgrip.estimation.frf import (
     FrequencyResponse,
@@ -82,6 +83,7 @@ __all__ = [
     "fit_calibration_from_log",
     "hung_weight_force",
     "offset_test",
+    "settled_means",
     # frf
     "FrequencyResponse",
     "SecondOrderFit",
