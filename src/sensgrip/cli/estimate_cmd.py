@@ -381,8 +381,9 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
         from sensgrip.estimation.size import read_size_model
 
         size_model = read_size_model(size_path)
-    provenance = _provenance(log_path, cal_path, cal, design_name, size_path, interval_mm, method,
-                             open_margin_mm if per_grasp else None)
+    # the inputs' SHA-256 only for a report: hashing a long log costs seconds that a plain analysis need not pay
+    provenance = None if report is None else _provenance(log_path, cal_path, cal, design_name, size_path, interval_mm,
+                                                         method, open_margin_mm if per_grasp else None)
     if per_grasp:
         _analyze_grasps(read_log(log_path), log_path.name, cal, _load_design(design_name), size_model,
                         interval_mm * MM, method, open_margin_mm * MM, as_json, plot, report, provenance)
@@ -399,11 +400,10 @@ def analyze_cmd(log_path: Path, cal_path: Path, stage: str | None, design_name: 
     if plot is not None:
         outputs[plot] = page
     if report is not None:
-        from sensgrip.report.analysis import analysis_report
+        from sensgrip.report.analysis import ANALYSIS_FIGURE_CAPTION, analysis_report
         from sensgrip.report.html import EmbeddedFigure
 
-        fig = EmbeddedFigure("analysis", page, f"{log_path.name}: F\u0302(X) with the poses, the drive stiffness "
-                             "and, when estimated, the contact forces", "analysis figure")
+        fig = EmbeddedFigure("analysis", page, f"{log_path.name}: {ANALYSIS_FIGURE_CAPTION}", "analysis figure")
         outputs[report] = analysis_report(summary, title=f"sensgrip analyze: {log_path.name}", figure=fig,
                                           provenance=provenance).encode()
     if outputs:
@@ -496,7 +496,7 @@ def session_summary(grasps: tuple[GraspAnalysis, ...], notes: tuple[str, ...], o
 
 def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, size_model: Any, interval: float,
                     method: str, open_margin: float, as_json: bool, plot: Path | None, report: Path | None,
-                    provenance: dict[str, Any]) -> None:
+                    provenance: dict[str, Any] | None) -> None:
     """``analyze --per-grasp``: each grasp of a session log on its own (sensgrip.estimation.session)."""
     import sys
 
@@ -531,14 +531,13 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
         outputs[plot] = overview
     if report is not None:
         from sensgrip.plots.estimation import plot_analysis
-        from sensgrip.report.analysis import MAX_GRASP_FIGURES, session_report
+        from sensgrip.report.analysis import ANALYSIS_FIGURE_CAPTION, MAX_GRASP_FIGURES, session_report
         from sensgrip.report.html import EmbeddedFigure
 
         pages = {g.span.index: EmbeddedFigure(f"grasp-{g.span.index}",
                                               figure_png(plot_analysis(g.result, title=f"{name}, grasp {g.span.index}")
                                                          ["figure"], dpi=90),
-                                              f"grasp {g.span.index}: F\u0302(X) with the poses, the drive stiffness and, "
-                                              "when estimated, the contact forces", f"grasp {g.span.index} figure")
+                                              f"grasp {g.span.index}: {ANALYSIS_FIGURE_CAPTION}", f"grasp {g.span.index} figure")
                  for g in grasps[:MAX_GRASP_FIGURES] if g.result is not None}
         outputs[report] = session_report(summary, title=f"sensgrip analyze --per-grasp: {name}",
                                          overview=EmbeddedFigure("session", overview, f"{name}: X and F\u0302 over time, "

@@ -19,7 +19,10 @@ from typing import Any
 from sensgrip.report.html import EmbeddedFigure, Section, Table, cell, render_page
 from sensgrip.units import MM
 
-__all__ = ["analysis_report", "session_report"]
+__all__ = ["ANALYSIS_FIGURE_CAPTION", "analysis_report", "session_report"]
+
+#: what the analysis page (:func:`sensgrip.plots.estimation.plot_analysis`) shows, for its caption
+ANALYSIS_FIGURE_CAPTION = "F\u0302(X) with the poses, the drive stiffness and, when estimated, the contact forces"
 
 #: a session report draws each grasp's own page of figures up to this many grasps (each ~100 kB
 #: of PNG); beyond it the session's overview figure stands for them
