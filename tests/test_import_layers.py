@@ -133,6 +133,15 @@ def _targets(node: ast.Import | ast.ImportFrom, module: str, package_file: bool)
     return [source]
 
 
+def _statement(lines: list[str], node: ast.Import | ast.ImportFrom) -> str:
+    """The import statement's source on one line.  (Not ast.get_source_segment: it splits the whole
+    file at every call, which over the package's imports took most of this checker's time.)"""
+    rows = [line.encode() for line in lines[node.lineno - 1:node.end_lineno]]  # offsets are UTF-8 bytes
+    rows[-1] = rows[-1][:node.end_col_offset]
+    rows[0] = rows[0][node.col_offset:]
+    return " ".join(b" ".join(rows).decode().split())
+
+
 def _faults_in(path: Path, src: Path = SRC) -> list[Fault]:
     """Faults of one file of the package rooted at ``src`` (the directory ``sensgrip/``)."""
     module = _module_name(path, src)
@@ -146,13 +155,16 @@ def _faults_in(path: Path, src: Path = SRC) -> list[Fault]:
         return [Fault(rel, 1, module, f"{unit!r} has no layer in LAYERS (add it to the table and docs)")]
     source = path.read_text(encoding="utf-8")
     tree = ast.parse(source, filename=rel)
+    lines = source.splitlines()
     faults: list[Fault] = []
     for node in ast.walk(tree):
         if not isinstance(node, (ast.Import, ast.ImportFrom)):
             continue
-        statement = ast.get_source_segment(source, node) or ast.dump(node)
-        statement = " ".join(statement.split())
-        for target in _targets(node, module, _is_package(path)):
+        targets = _targets(node, module, _is_package(path))
+        if not targets:
+            continue
+        statement = _statement(lines, node)
+        for target in targets:
             if target.startswith("<"):
                 faults.append(Fault(rel, node.lineno, statement, target))
                 continue

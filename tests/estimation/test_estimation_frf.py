@@ -46,10 +46,35 @@ def test_constant_input_is_refused() -> None:
         estimate_frf(Log(t, {"i_vcm_a": np.full(t.size, 0.2), "x_act_m": np.zeros(t.size)}))
 
 
-def test_non_uniform_log_is_refused() -> None:
+def test_a_log_with_missing_samples_is_refused_naming_the_gap() -> None:
+    """A 40 ms dropout: Welch's segments would join samples 41 ms apart as if 1 ms."""
+    log = _synthetic_log(seconds=5.0)
+    keep = (log.time < 2.0) | (log.time >= 2.04)
+    with pytest.raises(InputError, match=r"^estimate_frf: the log misses samples from t = 1\.999 s to 2\.04 s "
+                                         r"\(40 missing, 1 gap\(s\) in all\): an FRF needs one unbroken record"):
+        estimate_frf(Log(log.time[keep], {"i_vcm_a": log.channel("i_vcm_a")[keep],
+                                          "x_act_m": log.channel("x_act_m")[keep]}))
+
+
+def test_steps_of_two_sizes_are_refused_as_no_sampling() -> None:
     t = np.cumsum(np.r_[0.0, np.full(99, 1e-3), np.full(100, 2e-3)])
-    with pytest.raises(InputError, match=r"uniformly sampled"):
+    with pytest.raises(InputError, match=r"^estimate_frf: the log's time t_s is no uniform sampling: .* an FRF needs "
+                                         r"one unbroken record"):
         estimate_frf(Log(t, {"i_vcm_a": np.sin(t), "x_act_m": np.zeros(t.size)}))
+
+
+def test_jittered_stamps_are_read_on_their_fitted_clock() -> None:
+    """+-0.2 ms arrival jitter on a 1 kHz log (a rig stamping on arrival; lab walkthrough, stop 23): the
+    same samples give the clean log's FRF.  Before, the chirp was refused as not uniformly sampled.
+    The fitted step differs from 1 ms by the mean of the jitter over 60 s, ~1e-9 relative, so the
+    frequencies, and the fit, agree to 1e-6 relative."""
+    clean = _synthetic_log()
+    jitter = np.random.default_rng(1).uniform(-0.2e-3, 0.2e-3, clean.time.size)
+    stamped = Log(clean.time + jitter, {"i_vcm_a": clean.channel("i_vcm_a"), "x_act_m": clean.channel("x_act_m")})
+    a, b = identify_stage(clean), identify_stage(stamped)
+    assert b.eigenfrequency_hz == pytest.approx(a.eigenfrequency_hz, rel=1e-6)
+    assert b.damping_ratio == pytest.approx(a.damping_ratio, rel=1e-6)
+    assert b.static_gain == pytest.approx(a.static_gain, rel=1e-6)
 
 
 def test_twin_chirp_gives_the_thesis_eigenfrequency() -> None:

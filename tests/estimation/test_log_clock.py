@@ -135,6 +135,13 @@ def truth(grasp_log_92):
     return touched, float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
 
 
+@pytest.fixture(scope="module")
+def clean_analysis(calibration, calibration_frf, grasp_log_92, nylon):
+    """The untouched log's analysis with either calibration (``frf`` -> AnalysisResult), shared by
+    the tests below: each compares a damaged copy of the log against it."""
+    return {frf: analyze(grasp_log_92, calibration_frf if frf else calibration, nylon) for frf in (False, True)}
+
+
 def _arrays(log, cut=None, time=None):
     t = log.time if time is None else time
     i, x = log.channel("i_vcm_a"), log.channel("x_act_m")
@@ -145,9 +152,9 @@ def _arrays(log, cut=None, time=None):
 
 @pytest.mark.parametrize("frf", [False, True])
 def test_a_gap_over_the_first_touch_widens_the_onset_and_names_the_gap(frf, calibration, calibration_frf,
-                                                                       grasp_log_92, nylon, truth):
+                                                                       grasp_log_92, nylon, truth, clean_analysis):
     cal = calibration_frf if frf else calibration
-    clean = analyze(grasp_log_92, cal, nylon)
+    clean = clean_analysis[frf]
     on = clean.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     t = grasp_log_92.time
     cut = (t > on.t - 0.15) & (t < on.t + 0.15)  # the finder's 300 ms over the touch
@@ -168,10 +175,10 @@ def test_a_gap_over_the_first_touch_widens_the_onset_and_names_the_gap(frf, cali
 
 
 def test_a_short_gap_on_the_free_path_is_analysed_with_the_frf_calibration(calibration_frf, grasp_log_92, nylon,
-                                                                           truth):
+                                                                           truth, clean_analysis):
     t = grasp_log_92.time
     cut = (t > 10.4) & (t < 10.44)  # the finder's 40 ms dropout
-    clean = analyze(grasp_log_92, calibration_frf, nylon)
+    clean = clean_analysis[True]
     res = analyze_arrays(*_arrays(grasp_log_92, cut), calibration_frf, gripper=nylon)
     assert (res.diameter.method, res.diameter.contact) == (clean.diameter.method, clean.diameter.contact)
     assert any("no samples from t = 10.400 s to 10.440 s (39 missing)" in n for n in res.notes)
@@ -185,7 +192,8 @@ def test_a_short_gap_on_the_free_path_is_analysed_with_the_frf_calibration(calib
 
 @pytest.mark.parametrize("frf", [False, True])
 @pytest.mark.parametrize("stamps", ["jittered", "single precision"])
-def test_stray_stamps_give_the_clean_diameter(stamps, frf, calibration, calibration_frf, grasp_log_92, nylon):
+def test_stray_stamps_give_the_clean_diameter(stamps, frf, calibration, calibration_frf, grasp_log_92, nylon,
+                                              clean_analysis):
     """+-0.2 ms arrival jitter, or float32 time from 3725 s: the same method and a sigma within 10 % of the
     clean log's (the samples are the clean log's; only the stamps differ)."""
     cal = calibration_frf if frf else calibration
@@ -194,7 +202,7 @@ def test_stray_stamps_give_the_clean_diameter(stamps, frf, calibration, calibrat
         bad = t + np.random.default_rng(0).uniform(-0.2e-3, 0.2e-3, t.size)
     else:
         bad = (t + 3725.0).astype(np.float32).astype(float)
-    clean = analyze(grasp_log_92, cal, nylon)
+    clean = clean_analysis[frf]
     res = analyze_arrays(*_arrays(grasp_log_92, time=bad), cal, gripper=nylon)
     assert (res.diameter.method, res.diameter.contact) == (clean.diameter.method, clean.diameter.contact)
     assert res.diameter.uncertainty == pytest.approx(clean.diameter.uncertainty, rel=0.10)

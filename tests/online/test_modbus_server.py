@@ -417,19 +417,22 @@ def test_endpoints_parse():
 
 def test_a_request_rate_limit_delays_answers_logs_once_a_second_and_the_grasp_goes_on(calibration, gripper, caplog):
     """A client beyond max_request_rate is slowed to it, not refused (modbus module notes, "Request
-    rate"): 150 reads at 100/s take about 1.4 s (the burst of 10 answered at once), every one answered."""
+    rate"): 40 reads at 25/s take about 1.5 s (the burst of a tenth of a second answered at once), every
+    one answered."""
     srv = make_server(calibration, gripper, parse_endpoint("tcp://127.0.0.1:0"), ).start()
-    srv.max_request_rate = 100.0  # per connection [1/s]: far below what a client on localhost sends
+    # per connection [1/s]: far below what a client on localhost sends, even on a machine loaded ~5x
+    # over its cores (at 100/s such a load once kept the client itself below the rate: nothing throttled)
+    srv.max_request_rate = 25.0
     flooder = tcp_client(srv)
     try:
         with caplog.at_level(logging.WARNING):
             t0 = time.monotonic()
-            answers = [flooder.read_input_registers(2000, count=3, device_id=DEVICE) for _ in range(150)]
+            answers = [flooder.read_input_registers(2000, count=3, device_id=DEVICE) for _ in range(40)]
             took = time.monotonic() - t0
         assert not any(r.isError() for r in answers)  # no busy answer: a waiting client is only delayed
-        assert took >= 1.3  # (150 - 10) / 100 s, less 0.1 s for the clock's and the loop's granularity
+        assert took >= 1.4  # (40 - 2.5) / 25 s, less 0.1 s for the clock's and the loop's granularity
         assert srv.throttled > 0 and srv.busy == 0
-        assert caplog.text.count("sends more than 100 requests/s") <= 2  # once a second, not per request
+        assert caplog.text.count("sends more than 25 requests/s") <= 2  # once a second, not per request
         c = tcp_client(srv)
         srv.max_request_rate = None
         try:

@@ -39,7 +39,9 @@ class StderrProgress:
 @click.command("demo")
 @click.option("--out", "out", type=click.Path(file_okay=True, dir_okay=True), default="sensgrip-demo",
               show_default=True, help="Folder to write (must be absent or empty unless --force).")
-@click.option("--quick", is_flag=True, help="Three disks, four repetitions, a shorter chirp: about half the time.")
+@click.option("--quick", is_flag=True,
+              help="Three disks, four repetitions, a shorter chirp: about 60 % of the full run's time "
+                   "(benchmarks/demo_speed.py).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the twin.")
 @click.option("--force", is_flag=True, help="Replace the contents of a non-empty --out.")
 @click.option("--jobs", type=click.IntRange(min=1), default=None,

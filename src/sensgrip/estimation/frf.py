@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensgrip.errors import ConvergenceError, InputError
+from sensgrip.estimation.clock import fit_log_clock
 from sensgrip.io.log import Log
 from sensgrip.validation import require_integer
 
@@ -139,11 +140,22 @@ def _model(f: np.ndarray, gain: float, fn: float, zeta: float, delay: float) -> 
 
 
 def _sample_rate(log: Log) -> float:
-    dt = np.diff(log.time)
-    step = float(np.median(dt))
-    if not np.allclose(dt, step, rtol=1e-6, atol=1e-12):
-        raise InputError("estimate_frf: the log must be uniformly sampled (an FRF needs a fixed rate)")
-    return 1.0 / step
+    """The log's sampling rate [Hz] on its fitted clock (:mod:`sensgrip.estimation.clock`).
+
+    Jittered or single-precision stamps are read on the uniform clock they stray from, as the rest
+    of the analysis reads them (the samples themselves were taken on the rig's clock); missing
+    samples are refused, since Welch's segments would join samples that are not one step apart.
+    """
+    clock = fit_log_clock(np.asarray(log.time, dtype=float))
+    if clock.problem:  # (not LogClock.require_uniform: its "missing samples are fine" is not true here)
+        raise InputError(f"estimate_frf: the log's time t_s {clock.problem}: an FRF needs one unbroken record of "
+                         "uniformly spaced samples; fix the log's time channel")
+    if clock.gaps:
+        g = clock.gaps[0]
+        raise InputError(f"estimate_frf: the log misses samples from t = {g.t_before:.6g} s to {g.t_after:.6g} s "
+                         f"({g.missing} missing, {len(clock.gaps)} gap(s) in all): an FRF needs one unbroken "
+                         "record; cut the log at the gap or record the chirp again")
+    return 1.0 / clock.step
 
 
 def _declared(log: Log, key: str) -> float | None:
