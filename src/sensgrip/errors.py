@@ -48,7 +48,21 @@ class ConvergenceError(SolverError):
 
 
 class LinkageClosureError(SolverError):
-    """A kinematic loop of the linkage cannot close at the requested slider position."""
+    """A kinematic loop of the linkage cannot close at the requested slider position.
+
+    Parameters
+    ----------
+    message : str
+        What failed, naming the slider position.
+    x_reached : float or None
+        The last slider position [m] up to which the branch was followed before it failed, when
+        known: a caller that keeps what was solved (``sweep(..., keep_partial=True)``) solves up to
+        there instead of searching for it.
+    """
+
+    def __init__(self, message: str, x_reached: float | None = None) -> None:
+        super().__init__(message)
+        self.x_reached = x_reached
 
 
 class StrokeError(InputError):

@@ -80,11 +80,13 @@ def test_a_compliant_sweep_past_a_toggle_keeps_its_rows_with_keep_partial():
     model = GripperModel(load_design("nylon"))
     disk = Disk(94 * MM, stiffness=3e4)
     x = np.linspace(0, 10 * MM, 101)
-    with pytest.raises(LinkageClosureError, match=r"cannot follow the slider beyond X = 4\.67588 mm"):
+    with pytest.raises(LinkageClosureError, match=r"cannot follow the slider beyond X = 4\.67588 mm") as err:
         model.sweep(x, disk)
+    # the error says how far the branch went (the message's X, to its 6 digits), which keep_partial solves up to
+    assert err.value.x_reached == pytest.approx(4.67588 * MM, abs=0.5e-5 * MM)
     part = model.sweep(x, disk, keep_partial=True)
     assert 4.676 * MM - 0.1 * MM < part.x[-1] < 4.676 * MM  # the last grid row before the toggle
-    assert "cannot follow the slider beyond X = 4.67588 mm" in part.stopped
+    assert part.stopped == str(err.value)  # the failure itself, not a later attempt's
     short = model.sweep(x[:part.n], disk)
     assert short.stopped == ""
     # the same equilibria (both solved from the same start on the same rows): round-off of Newton

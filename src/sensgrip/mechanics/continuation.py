@@ -254,11 +254,11 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
                     f"design {solver.mech.design.name!r}: the rigid object blocks the slider at X = "
                     f"{cur.x[0] / MM:.6g} mm: with the {names} on it the linkage has no position beyond (the "
                     f"drive stiffness reaches {cur.stiffness[0]:.4g} N/m there); "
-                    "sweep to below that position, or use a compliant object")
+                    "sweep to below that position, or use a compliant object", x_reached=float(cur.x[0]))
             raise LinkageClosureError(
                 f"design {solver.mech.design.name!r}: the linkage cannot follow the slider beyond "
                 f"X = {cur.x[0] / MM:.6g} mm (no equilibrium on the branch: a loop reaches a toggle or singular "
-                "position there)")
+                "position there)", x_reached=float(cur.x[0]))
     return cur
 
 

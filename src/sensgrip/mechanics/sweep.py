@@ -372,16 +372,32 @@ def _solve_batch(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nd
 
 
 def _solvable_prefix(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray,
-                     stop) -> tuple[Equilibrium | None, int]:
-    """The longest prefix of ``xs`` (halving its length) that solves from ``cur``, and its length;
-    (None, 0) when not even its first row (beyond ``cur``) does."""
+                     stop, failure: SolverError) -> tuple[Equilibrium | None, int, bool]:
+    """The longest prefix of ``xs`` that solves from ``cur``, its length, and whether the row after
+    it is known to fail; (None, 0, True) when not even its first row (beyond ``cur``) does.
+
+    Where ``failure`` says how far the branch was followed (:attr:`LinkageClosureError.x_reached`),
+    the prefix is the rows up to there, solved once; otherwise (or should that solve fail) it is
+    found by halving the batch.  (Each failed attempt follows the branch into the toggle with
+    every step halving: on the nylon design's 94 mm, 3e4 N/m disk a second apiece, and halving
+    took ten of them.)
+    """
+    reached = getattr(failure, "x_reached", None)
+    if reached is not None:
+        m = int(np.searchsorted(xs, reached, side="right"))
+        if m == 0 or (m == 1 and xs[0] == cur.x[0]):
+            return None, 0, True
+        try:
+            return _solve_batch(solver, cur, xs[:m], active, stop), m, True
+        except SolverError:
+            pass  # not the same path after all: search by halving
     m = xs.size // 2
     while m >= 1 and not (m == 1 and xs[0] == cur.x[0]):
         try:
-            return _solve_batch(solver, cur, xs[:m], active, stop), m
+            return _solve_batch(solver, cur, xs[:m], active, stop), m, False
         except SolverError:
             m //= 2
-    return None, 0
+    return None, 0, True
 
 
 def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
@@ -514,14 +530,19 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             batch = _solve_batch(solver, cur, xs, active, stop)
         except SolverError as exc:
             if partial:
-                # keep what can be solved: the longest prefix of the batch found by halving; the next
-                # pass starts from its end and fails on its first row, where the rows then end
-                batch, m = _solvable_prefix(solver, cur, xs, active, stop)
+                # keep what can be solved: the longest prefix of the batch; where the row after it is
+                # known to fail, the rows end there (below), else the next pass starts from its end
+                # and fails on its first row, where the rows then end
+                batch, m, ends = _solvable_prefix(solver, cur, xs, active, stop, exc)
                 if batch is None:
                     stopped = str(exc)
                     break
                 j = i + m
                 xs = xs[:m]
+                if ends and first_violation(solver, batch, active) is None:
+                    segments.append(MovingRows(batch, active))
+                    stopped = str(exc)
+                    break
             elif not after_lift_off:
                 raise
             else:
