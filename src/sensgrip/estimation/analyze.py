@@ -92,9 +92,8 @@ from sensgrip.estimation.local_stiffness import (
     LocalStiffnessResult,
     branch_periods,
     kernel_support,
-    local_drive_stiffness,
+    pooled_drive_stiffness,
 )
-from sensgrip.estimation.periodic_error import confirmed_lines, pool_periods
 from sensgrip.estimation.pose import (
     BIN_STEP,
     CONTACT_THRESHOLD,
@@ -124,7 +123,6 @@ from sensgrip.estimation.size import (
     model_onset,
     regression_touches,
 )
-from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.io.checks import array_unit_problems
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel, free_drive_stiffness
@@ -341,11 +339,7 @@ def _stiffness(force: np.ndarray, x: np.ndarray, pose: PoseResult, interval: flo
     runs = [(a, b, code) for a, b, code in path_runs(pose.path)
             if b - a >= 3 and float(np.ptp(x[a:b])) >= 2.0 * interval]
     # one scale under every pass: a line two branches show is fitted on the rest (pool_periods)
-    found = [branch_periods(force[a:b], x[a:b], interval) for a, b, _ in runs]
-    lines = confirmed_lines(found)
-    for (a, b, code), own in zip(runs, found, strict=True):
-        res = local_drive_stiffness(force[a:b], x[a:b], interval, direction=BranchDirection(code),
-                                    periods=pool_periods(own, lines))
+    for (_, _, code), res in zip(runs, pooled_drive_stiffness(force, x, runs, interval), strict=True):
         results.append(res)
         path = Path.CLAMPING if code > 0 else Path.RELEASING
         onsets = [o for o in pose.onsets if o.path == path]

@@ -85,13 +85,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.periodic_error import bin_on_grid, find_periods, periodic_part, remove_periodic_error
+from sensgrip.estimation.periodic_error import (bin_on_grid, confirmed_lines, find_periods, periodic_part,
+                                                 pool_periods, remove_periodic_error)
 from sensgrip.estimation.stiffness import BranchDirection
 from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
 
 __all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "KERNEL_SUPPORT_PER_INTERVAL", "PERIODIC_MODES",
            "LocalStiffnessResult", "branch_periods", "kernel_support", "local_drive_stiffness",
-           "without_periodic_error"]
+           "pooled_drive_stiffness", "without_periodic_error"]
 
 #: default grid steps per interval [-]: 40 steps of 5 um at 0.2 mm, finer than the 1 um encoder
 #: needs to resolve a transition yet coarse enough for a few samples per bin at 1 kHz
@@ -187,12 +188,55 @@ def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: floa
                                  step=interval / GRID_STEPS_PER_INTERVAL)
 
 
-def _find_branch_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, mean_x: np.ndarray,
-                         step: float, interval: float) -> np.ndarray:
+@dataclass(frozen=True, slots=True, eq=False)
+class _BranchGrid:
+    """One branch binned on its displacement-uniform grid (step 1), as both the period search and
+    the regression read it (a log's analysis used to bin each branch twice, once per step)."""
+
+    w: np.ndarray  # samples per bin [-]
+    sf: np.ndarray  # sum of F^ per bin [N]
+    origin: float  # X of the grid's first edge [m]
+    step: float  # [m]
+    centres: np.ndarray  # bin centres relative to the origin [m]
+    mean_x: np.ndarray  # mean X - origin per bin, 0 in an empty bin [m]
+    mean_f: np.ndarray  # mean F^ per bin, 0 in an empty bin [N]
+
+
+def _branch_grid(f: np.ndarray, x: np.ndarray, step: float) -> _BranchGrid:
+    w, sx, sf, origin = bin_on_grid(x, f, step)
+    centres = (np.arange(w.size) + 0.5) * step
+    mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
+    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
+    return _BranchGrid(w, sf, origin, step, centres, mean_x, mean_f)
+
+
+def _find_branch_periods(grid: _BranchGrid, interval: float) -> np.ndarray:
     """Step 3's identification on a branch's grid, in the band and window set by ``interval``."""
-    return find_periods(centres, mean_f, occupied, step, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
+    return find_periods(grid.centres, grid.mean_f, grid.w > 0, grid.step,
+                        min_period=PERIODIC_MIN_PER_INTERVAL * interval,
                         max_period=PERIODIC_MAX_PER_INTERVAL * interval,
-                        window=PERIODIC_WINDOW_PER_INTERVAL * interval, mean_x=mean_x)
+                        window=PERIODIC_WINDOW_PER_INTERVAL * interval, mean_x=grid.mean_x)
+
+
+def _checked_branch(owner: str, force: ArrayLike, position: ArrayLike, interval: float,
+                    grid_step: float | None) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(F^ [N], X [m], interval [m], grid step [m]) of one branch, validated."""
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    interval = require_positive(owner, "interval", interval, "m")
+    step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
+                                                                                          grid_step, "m")
+    return f, x, interval, step
+
+
+def _require_span(owner: str, x: np.ndarray, interval: float, kernel: str, what: str = "the branch") -> None:
+    span = float(np.max(x) - np.min(x))
+    support = 2.0 * kernel_support(interval, kernel)
+    if span < support:
+        raise InputError(f"{owner}: {what} spans only {span!r} m, less than the window's support "
+                         f"{support!r} m ({support / interval:.3g} x interval = {interval!r} m); use a smaller "
+                         "interval or a longer stroke")
 
 
 def branch_periods(force: ArrayLike, position: ArrayLike, interval: float, *,
@@ -203,18 +247,54 @@ def branch_periods(force: ArrayLike, position: ArrayLike, interval: float, *,
     for pooling the lines of a log's branches (:func:`~sensgrip.estimation.periodic_error.pool_periods`)
     before passing them back as ``periods``.  Empty when the branch shows none.
     """
-    owner = "branch_periods"
-    f = as_signal(owner, "force", force, "N", min_samples=2)
-    x = as_signal(owner, "position", position, "m", min_samples=2)
-    require_same_length(owner, force=f, position=x)
-    interval = require_positive(owner, "interval", interval, "m")
-    step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
-                                                                                          grid_step, "m")
-    w, sx, sf, _ = bin_on_grid(x, f, step)
-    centres = (np.arange(w.size) + 0.5) * step
-    mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
-    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
-    return _find_branch_periods(centres, mean_f, w > 0, mean_x, step, interval)
+    f, x, interval, step = _checked_branch("branch_periods", force, position, interval, grid_step)
+    return _find_branch_periods(_branch_grid(f, x, step), interval)
+
+
+def pooled_drive_stiffness(force: ArrayLike, position: ArrayLike, runs: list[tuple[int, int, int]],
+                           interval: float) -> tuple[LocalStiffnessResult, ...]:
+    """:func:`local_drive_stiffness` of every branch of one log, its periodic lines pooled (module notes, step 3).
+
+    Every pass runs over the same scale, so a line that two branches show
+    (:func:`~sensgrip.estimation.periodic_error.confirmed_lines`) is fitted on every branch
+    (:func:`~sensgrip.estimation.periodic_error.pool_periods`).  The same results as
+    ``local_drive_stiffness(force[a:b], position[a:b], interval, periods=pool_periods(own, lines))``
+    with ``own = branch_periods(force[a:b], position[a:b], interval)`` per branch, but each branch
+    is binned once for both steps.
+
+    Parameters
+    ----------
+    force, position : array
+        F^ [N] and X [m] per sample of the log.
+    runs : list of (int, int, int)
+        ``(start, stop, code)`` per branch: samples ``start .. stop - 1``, clamping for code > 0,
+        releasing otherwise (:func:`sensgrip.estimation.pose.path_runs`).
+    interval : float
+        As :func:`local_drive_stiffness` [m].
+
+    Returns
+    -------
+    tuple of LocalStiffnessResult
+        One per run, in order.
+
+    Raises
+    ------
+    InputError
+        As :func:`local_drive_stiffness`, for the log's arrays and for each branch.
+    """
+    owner = "pooled_drive_stiffness"
+    f, x, interval, step = _checked_branch(owner, force, position, interval, None)
+    grids = []
+    for a, b, _ in runs:
+        if b - a < 2:
+            raise InputError(f"{owner}: the branch of samples {a}..{b - 1} holds fewer than 2 samples")
+        _require_span(owner, x[a:b], interval, "epanechnikov", f"the branch of samples {a}..{b - 1}")
+        grids.append(_branch_grid(f[a:b], x[a:b], step))
+    found = [_find_branch_periods(g, interval) for g in grids]
+    lines = confirmed_lines(found)
+    return tuple(_regression(g, interval, "epanechnikov", pool_periods(own, lines),
+                             BranchDirection.CLAMPING if code > 0 else BranchDirection.RELEASING)
+                 for g, own, (_, _, code) in zip(grids, found, runs, strict=True))
 
 
 def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float, *,
@@ -259,14 +339,9 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         interval / 4, or a branch shorter than the kernel's support (2 a).
     """
     owner = "local_drive_stiffness"
-    f = as_signal(owner, "force", force, "N", min_samples=2)
-    x = as_signal(owner, "position", position, "m", min_samples=2)
-    require_same_length(owner, force=f, position=x)
-    interval = require_positive(owner, "interval", interval, "m")
+    f, x, interval, step = _checked_branch(owner, force, position, interval, grid_step)
     kernel = require_choice(owner, "kernel", kernel, KERNELS)
     periodic = require_choice(owner, "periodic", periodic, PERIODIC_MODES)
-    step = interval / GRID_STEPS_PER_INTERVAL if grid_step is None else require_positive(owner, "grid_step",
-                                                                                          grid_step, "m")
     if step > interval / 4.0:
         raise InputError(f"{owner}: grid_step = {step!r} m must be at most interval / 4 = {interval / 4.0!r} m "
                          "(the window needs several bins on each side)")
@@ -280,27 +355,25 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
         direction = BranchDirection.CLAMPING if x[-1] >= x[0] else BranchDirection.RELEASING
     elif not isinstance(direction, BranchDirection):
         raise InputError(f"{owner}: direction must be a BranchDirection, got {direction!r}")
-    span = float(np.max(x) - np.min(x))
-    support = 2.0 * kernel_support(interval, kernel)
-    if span < support:
-        raise InputError(f"{owner}: the branch spans only {span!r} m, less than the window's support "
-                         f"{support!r} m ({support / interval:.3g} x interval = {interval!r} m); use a smaller "
-                         "interval or a longer stroke")
-    w, sx, sf, origin = bin_on_grid(x, f, step)
+    _require_span(owner, x, interval, kernel)
+    grid = _branch_grid(f, x, step)
+    if periodic == "auto" and periods is None:
+        periods = _find_branch_periods(grid, interval)
+    return _regression(grid, interval, kernel, periods if periodic == "auto" else None, direction)
+
+
+def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.ndarray | None,
+                direction: BranchDirection) -> LocalStiffnessResult:
+    """Steps 3 (the sinusoids of ``periods`` removed; nothing when None or empty), 2 and 4 on a branch's grid."""
+    w, sf, step, centres, mean_x = grid.w, grid.sf, grid.step, grid.centres, grid.mean_x
     # bins -half..half; the kernel reaches zero half a bin beyond the outermost, at a = (half + 0.5) step
     half = max(1, int(round(kernel_support(interval, kernel) / step - 0.5)))
     offsets = np.arange(-half, half + 1, dtype=float)
     # Epanechnikov on the bin offsets (> 0 across the support), or uniform
     kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
+    if periods is not None and periods.size:
+        sf = sf - w * periodic_part(centres, mean_x, w, grid.mean_f, periods, PERIODIC_WINDOW_PER_INTERVAL * interval)
     # local coordinate: x relative to the grid point, so the sums stay well conditioned
-    centres = (np.arange(w.size) + 0.5) * step
-    mean_x = np.divide(sx, w, out=np.zeros_like(sx), where=w > 0)
-    if periodic == "auto":
-        mean_f0 = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
-        if periods is None:
-            periods = _find_branch_periods(centres, mean_f0, w > 0, mean_x, step, interval)
-        if periods.size:
-            sf = sf - w * periodic_part(centres, mean_x, w, mean_f0, periods, PERIODIC_WINDOW_PER_INTERVAL * interval)
 
     def conv(v: np.ndarray) -> np.ndarray:
         return np.convolve(v, kern[::-1], mode="same")
@@ -322,11 +395,13 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     sxx = s2 - s1 * s1 / np.where(s0 > 0, s0, 1.0)
     sxf = t1 - s1 * t0 / np.where(s0 > 0, s0, 1.0)
     occupied = (w > 0).astype(float)
-    left = np.convolve(occupied, np.r_[np.zeros(half), np.ones(half + 1)][::-1], mode="same")
-    right = np.convolve(occupied, np.r_[np.ones(half + 1), np.zeros(half)][::-1], mode="same")
-    need = _MIN_HALF_COVERAGE * (half + 1)
+    # occupied bins among m .. m + half and m - half .. m: counts, exact from a prefix sum
+    count = np.concatenate(([0.0], np.cumsum(occupied)))
     idx = np.arange(w.size)
-    valid = (idx >= half) & (idx < w.size - half) & (left >= need) & (right >= need) & (sxx > 0)
+    ahead = count[np.minimum(idx + half + 1, w.size)] - count[idx]
+    behind = count[idx + 1] - count[np.maximum(idx - half, 0)]
+    need = _MIN_HALF_COVERAGE * (half + 1)
+    valid = (idx >= half) & (idx < w.size - half) & (ahead >= need) & (behind >= need) & (sxx > 0)
     k = np.where(valid, sxf / np.where(valid, sxx, 1.0), 0.0)
     # slope standard error under independent samples of one variance s^2 (the bin mean of n
     # samples has s^2 / n).  The kernel weights K n are not the inverse variances, so the slope's
@@ -345,5 +420,5 @@ def local_drive_stiffness(force: ArrayLike, position: ArrayLike, interval: float
     s2 = rss / np.maximum(conv_k(occupied, kern) - 2.0, 1.0)
     sigma = np.sqrt(np.where(valid, s2 * spread / np.where(valid, sxx * sxx, 1.0), 0.0))
     keep = np.flatnonzero(valid)
-    return LocalStiffnessResult(x=origin + centres[keep], k=k[keep], sigma=sigma[keep], interval=interval,
+    return LocalStiffnessResult(x=grid.origin + centres[keep], k=k[keep], sigma=sigma[keep], interval=interval,
                                 direction=direction)
