@@ -66,6 +66,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
@@ -220,7 +221,11 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     # a kink (a contact) leaves a local bump in r far above the ripple; its broad spectrum would
     # pull the lines: bins whose local rms exceeds _BUMP times the branch's median are shrunk
     box = np.ones(2 * half + 1)
-    env = np.sqrt(np.convolve(r * r, box, mode="same") / np.convolve(np.ones(n), box, mode="same"))
+    # the bins each box sum holds (the box clipped at the ends): whole numbers, the same as the box
+    # convolved with ones, without that second convolution
+    idx = np.arange(n)
+    held = (np.minimum(idx, half) + np.minimum(n - 1 - idx, half) + 1).astype(float)
+    env = np.sqrt(np.convolve(r * r, box, mode="same") / held)
     level = _BUMP * median(env)
     r = r * np.minimum(1.0, (level / np.maximum(env, 1e-300)) ** 2) * np.hanning(n)
     n_fft = _PAD * (1 << int(np.ceil(np.log2(n))))
@@ -271,13 +276,23 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
     searchable = np.ones(kb1 - kb0, dtype=bool)
     searchable[[k - kb0 for k in (0, freq.size - 1) if kb0 <= k < kb1]] = False  # the spectrum's ends
-    # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level)
+    # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level).  Each
+    # try takes the strongest frequency still searchable (the first of equals) and rules out those
+    # within two lobes of it: the band is sorted by power once and walked, and the ruled-out bins
+    # are marked within reach of the try only (|f - f_j| > 2 lobes everywhere beyond it); the same
+    # tries as an argmax over the whole band each time, at a fraction of the cost per branch
+    by_power = np.argsort(-p_band, kind="stable").tolist()
+    beyond = int(math.ceil(2.0 * lobe / df)) + 2  # bins from a try past which nothing is ruled out
+    walked = 0
     for _ in range(_TRIES_PER_COMPONENT * max_components):
         if len(lines) == max_components or not searchable.any():
             break
-        # power >= 0: -1 marks the frequencies already taken (argmax keeps the first maximum)
-        j = kb0 + int(np.where(searchable, p_band, -1.0).argmax())
-        searchable &= np.abs(f_band - freq[j]) > 2.0 * lobe
+        while not searchable[by_power[walked]]:
+            walked += 1
+        jb = by_power[walked]
+        j = kb0 + jb
+        near = slice(max(jb - beyond, 0), jb + beyond + 1)
+        searchable[near] &= np.abs(f_band[near] - freq[j]) > 2.0 * lobe
         if ratio(j) >= PEAK_POWER_RATIO and shoulder(j) <= LINE_SHOULDER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
@@ -331,31 +346,35 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
         mids = np.r_[mids, n - 1]
     offs = np.arange(-half, half + 1)
     # per-bin arrays padded by `half` empty bins (weight 0) at each end, so every window is a
-    # plain gather (an empty bin's weight makes its other entries irrelevant)
-    jp = mids[:, None] + (offs + half)[None, :]  # (n_c, L) padded bin indices of each window
+    # plain slice of the padded array (an empty bin's weight makes its other entries irrelevant)
 
     def padded(v: np.ndarray) -> np.ndarray:
         out = np.zeros(v.shape[:-1] + (n + 2 * half,))
         out[..., half:half + n] = v
         return out
 
-    w_win = padded(weight)[jp]
+    def windows(v_padded: np.ndarray, at: np.ndarray) -> np.ndarray:
+        # (..., n_c, L): row c holds the padded bins at[c] .. at[c] + 2 half, the window about bin
+        # at[c]; whole rows copied from a strided view (an index array per element gathered each
+        # value on its own, at several times the cost)
+        return sliding_window_view(v_padded, offs.size, axis=-1)[..., at, :]
+
+    w_win = windows(padded(weight), mids)
     # a window holding too little data (a branch end, a gap) gets no estimate of its own, and
     # its system is not formed
     cover = np.count_nonzero(w_win > 0, axis=1) >= 0.5 * offs.size
     if not cover.any():
         return np.zeros(n)
-    mids, jp = mids[cover], jp[cover]
+    mids = mids[cover]
     # tricube x counts, as its square root on the rows of the design: gram = D D^T, rhs = D (sqrt(K) f)
     root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * w_win[cover])
     omega = 2.0 * np.pi / periods
     xb = np.where(weight > 0, mean_x, centres)
     # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
-    u = (padded(xb)[jp] - centres[mids][:, None]) / ((half + 1.0) * step)
+    u = (windows(padded(xb), mids) - centres[mids][:, None]) / ((half + 1.0) * step)
     n_h = 2 * omega.size
     phase = omega[:, None] * xb[None, :]
     harm = np.concatenate([np.cos(phase), np.sin(phase)])  # (n_h, n)
-    harm_p = padded(harm)
     # the weighted, transposed design (n_c, 4 + n_h, L), written row by row with the window axis
     # contiguous (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a
     # copy, and a fraction of the memory traffic of an (n_c, L, p) form with a separate weighting
@@ -363,10 +382,10 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     design[:, 0, :] = root_k
     for k in (1, 2, 3):
         np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
-    for q in range(n_h):  # (a gather into a temporary, then one multiply into the row: 2x np.take(out=))
-        np.multiply(harm_p[q][jp], root_k, out=design[:, 4 + q, :])
+    np.multiply(np.swapaxes(windows(padded(harm), mids), 0, 1), root_k[:, None, :], out=design[:, 4:, :])
     gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
-    rhs = (design @ (root_k * padded(mean_f)[jp])[..., None])[..., 0]
+    f_win = root_k * windows(padded(mean_f), mids)  # sqrt(K) f per window, for the fit and its residual
+    rhs = (design @ f_win[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
     sol = np.linalg.solve(gram, rhs[..., None])[..., 0]
@@ -376,7 +395,7 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     # that feature to the sinusoids: its coefficients are replaced by those of the nearest windows
     # that fit (interpolated).  Residual per window formed directly (y'y - b'D y would cancel ~1 N
     # trends against ~0.1 mN residuals)
-    y = root_k * padded(mean_f)[jp]
+    y = f_win
     y -= (sol[:, None, :] @ design)[:, 0, :]
     rms = np.sqrt(np.einsum("ij,ij->i", y, y) / np.maximum(np.einsum("ij,ij->i", root_k, root_k), 1e-300))
     good = rms <= MISFIT_RATIO * median(rms)
