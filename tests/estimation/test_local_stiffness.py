@@ -11,8 +11,10 @@ from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import (
     KERNEL_SUPPORT_PER_INTERVAL,
     KERNELS,
+    branch_periods,
     kernel_support,
     local_drive_stiffness,
+    pooled_drive_stiffness,
     without_periodic_error,
 )
 from sensgrip.estimation.periodic_error import confirmed_lines, find_periods, pool_periods
@@ -340,3 +342,33 @@ def _write_harmonic_edge_bin() -> None:
 
 if __name__ == "__main__":
     _write_harmonic_edge_bin()
+
+
+def test_pooled_drive_stiffness_is_the_per_branch_chain():
+    """Three branches with a 0.25 mm ripple (two long enough to show it, one shorter that is given the
+    pooled line): pooled_drive_stiffness bins each branch once, and must return exactly what
+    local_drive_stiffness gives with the pooled periods (the same operations on the same bins)."""
+    rng = np.random.default_rng(3)
+    parts, runs, start = [], [], 0
+    for lo, hi, n, code in ((0.0, 6e-3, 30_000, 1), (6e-3, 0.0, 30_000, -1), (0.0, 2.5e-3, 9_000, 1)):
+        x = np.linspace(lo, hi, n)
+        f = 250.0 * x + 2e-3 * np.sin(2 * np.pi * x / 0.25e-3) + rng.normal(0.0, 1e-3, n)
+        parts.append((f, x))
+        runs.append((start, start + n, code))
+        start += n
+    force = np.concatenate([p[0] for p in parts])
+    position = np.concatenate([p[1] for p in parts])
+    pooled = pooled_drive_stiffness(force, position, runs, INTERVAL)
+    found = [branch_periods(force[a:b], position[a:b], INTERVAL) for a, b, _ in runs]
+    lines = confirmed_lines(found)
+    assert lines.size  # the fixture exercises the pooling
+    for (a, b, code), own, res in zip(runs, found, pooled, strict=True):
+        ref = local_drive_stiffness(force[a:b], position[a:b], INTERVAL, periods=pool_periods(own, lines),
+                                    direction=BranchDirection.CLAMPING if code > 0 else BranchDirection.RELEASING)
+        # bit for bit: one computation reached by two routes
+        np.testing.assert_array_equal(res.x, ref.x)
+        np.testing.assert_array_equal(res.k, ref.k)
+        np.testing.assert_array_equal(res.sigma, ref.sigma)
+        assert res.direction == ref.direction
+    with pytest.raises(InputError, match="spans only"):
+        pooled_drive_stiffness(force, position, [(0, 100, 1)], INTERVAL)

@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.ndimage import median_filter
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.pose import (
+    _SCAN_BLOCK,
     CONTACT_THRESHOLD,
     ContactOnset,
     Path,
     Pose,
     detect_contact,
     detect_contact_onsets,
+    _running_median,
     label_paths,
 )
 
@@ -256,3 +259,15 @@ def test_a_lock_whose_approach_does_not_rise_stays_on_f_of_x():
     bp = (5.5e-3, 1.4e-6, 10.0, 2e4)
     assert 10.0 * 0.2e-3 < LOCK_APPROACH_RISE * 5e-3  # the case the rule is for
     assert lock_on_force(f, x, bp) == (5.5e-3, UNREFINED_LOCK_SIGMA, 10.0, 2e4)
+
+
+def test_running_median_is_scipys_median_filter():
+    """The glitch filter of label_paths (min/max network, block by block) against
+    scipy.ndimage.median_filter(size=5, mode="nearest"): a median selects one of the samples, so the
+    two must agree exactly, at the log's ends, across block boundaries and with ties (quantised X)."""
+    rng = np.random.default_rng(5)
+    for n in (1, 4, 5, 6, 1000, _SCAN_BLOCK - 1, _SCAN_BLOCK + 2, 2 * _SCAN_BLOCK + 7):
+        x = np.round(rng.normal(0.0, 1e-3, n), 5)  # ties, as the 1 um encoder's counts give
+        np.testing.assert_array_equal(_running_median(x, 5), median_filter(x, size=5, mode="nearest"))
+    x = rng.normal(size=50)
+    np.testing.assert_array_equal(_running_median(x, 3), median_filter(x, size=3, mode="nearest"))

@@ -369,7 +369,7 @@ def label_paths(position: ArrayLike, *, signal: ArrayLike | None = None, hystere
     h = (BRANCH_HYSTERESIS if signal is None else 0.0) if hysteresis is None else hysteresis
     if signal is None and x.size >= GLITCH_MEDIAN:
         # a reading that jumps for a sample or two and comes back is no turning point of the slider
-        sig = median_filter(x, size=GLITCH_MEDIAN, mode="nearest")
+        sig = _running_median(x, GLITCH_MEDIAN)
     codes = np.zeros(x.size, dtype=CODE_DTYPE)
     branches = split_branches(sig, h)
     ends = [br.stop for br in branches]
@@ -397,6 +397,28 @@ def label_paths(position: ArrayLike, *, signal: ArrayLike | None = None, hystere
             if float(np.ptp(sig[a:e])) < MIN_PASS_TRAVEL:
                 codes[a:e] = codes[a - 1]  # the pass before it, as merged so far (a vibration's many reversals)
     return codes
+
+
+def _running_median(x: np.ndarray, size: int) -> np.ndarray:
+    """``scipy.ndimage.median_filter(x, size=size, mode="nearest")``, the same values.
+
+    For the 5 samples of :data:`GLITCH_MEDIAN`, by the min/max selection network
+    ``med3(e, max(min(a, b), min(c, d)), min(max(a, b), max(c, d)))`` over the five shifted
+    copies, block by block (a median selects one of the samples, so no arithmetic can differ):
+    the rank filter keeps a sorted window per sample, several times the cost on a long log.
+    """
+    if size != 5:
+        return median_filter(x, size=size, mode="nearest")
+    n = x.size
+    out = np.empty(n)
+    for a in range(0, n, _SCAN_BLOCK):
+        b = min(a + _SCAN_BLOCK, n)
+        seg = x[np.clip(np.arange(a - 2, b + 2), 0, n - 1)]  # the log's end samples repeated ("nearest")
+        s0, s1, s2, s3, s4 = (seg[k:k + b - a] for k in range(5))
+        low = np.maximum(np.minimum(s0, s1), np.minimum(s2, s3))
+        high = np.minimum(np.maximum(s0, s1), np.maximum(s2, s3))
+        np.maximum(np.minimum(s4, low), np.minimum(np.maximum(s4, low), high), out=out[a:b])
+    return out
 
 
 def _turn_reach(sig: np.ndarray, turn: int, h: float, direction: int, lo: int, hi: int) -> tuple[int, int]:
