@@ -43,7 +43,7 @@ STAGES = (
     (analyze_module, "label_paths", "paths (label_paths)", 0),
     (analyze_module, "detect_contact_onsets", "pose and onsets (detect_contact_onsets)", 0),
     (pose_module, "_breakpoint_path", "breakpoint search per branch", 1),
-    (analyze_module, "_stiffness", "drive stiffness per branch (local_drive_stiffness)", 0),
+    (analyze_module, "_stiffness", "drive stiffness per branch (pooled_drive_stiffness)", 0),
     (local_stiffness_module, "find_periods", "periodic error: find_periods", 1),
     (local_stiffness_module, "periodic_part", "periodic error: periodic_part", 1),
     (analyze_module, "AnalysisResult", "result (copies writeable t, X, I)", 0),
