@@ -88,8 +88,11 @@ def finger_pose(proximal: np.ndarray, distal: np.ndarray) -> np.ndarray:
     """Pose codes (int64, the shape of the inputs) of fingers whose proximal / distal phalanx is
     in contact (bool arrays)."""
     proximal, distal = np.asarray(proximal, bool), np.asarray(distal, bool)
-    return np.where(proximal, np.where(distal, Pose.FULL_CONTACT, Pose.HALF_CONTACT),
-                    np.where(distal, Pose.DISTAL_ONLY, Pose.NO_CONTACT)).astype(np.int64)
+    return _POSE_OF_CONTACTS[2 * proximal + distal]
+
+
+#: pose code of (proximal in contact, distal in contact), indexed by 2 * proximal + distal
+_POSE_OF_CONTACTS = np.array([Pose.NO_CONTACT, Pose.DISTAL_ONLY, Pose.HALF_CONTACT, Pose.FULL_CONTACT], np.int64)
 
 
 def gripper_pose(finger_poses: np.ndarray) -> np.ndarray:

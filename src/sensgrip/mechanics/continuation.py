@@ -126,8 +126,8 @@ def _linear_guess(cur: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.ndar
     """Tangent predictor from ``cur``; multipliers held."""
     dx = xs - cur.x[0]
     delta0 = cur.delta + dx[:, None] * cur.d_delta
-    lam0 = np.broadcast_to(cur.lam, (xs.size, cur.lam.shape[1]))
-    nu0 = np.broadcast_to(cur.nu, (xs.size, cur.nu.shape[1]))
+    lam0 = cur.lam.repeat(xs.size, axis=0)  # (the solver copies its start anyway; repeat is cheaper than a view)
+    nu0 = cur.nu.repeat(xs.size, axis=0)
     return delta0, lam0, nu0
 
 

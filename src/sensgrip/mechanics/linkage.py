@@ -126,7 +126,7 @@ class Mechanism:
     contact_e0: np.ndarray  # (nc, 2)
     contact_side: np.ndarray  # (nc,)
     contact_length: np.ndarray  # (nc,)
-    #: masks of the contact derivatives over all bodies: own body (1, nc, nb), diagonal
+    #: 0/1 masks of the contact derivatives over all bodies: own body (1, nc, nb), diagonal
     #: (1, 1, nb, nb), own-body pair (1, nc, nb, nb)
     contact_masks: tuple[np.ndarray, np.ndarray, np.ndarray]
     #: (nc, nb) float one-hot of each contact's own body (the first mask as numbers)
@@ -276,7 +276,7 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_side=side,
         contact_length=np.array([c.length for c in contacts]),
         contact_masks=masks,
-        contact_onehot=masks[0][0].astype(float),
+        contact_onehot=masks[0][0].copy(),
         contact_e0z=e0[:, 0] + 1j * e0[:, 1],
         contact_nz=-1j * side,
         point_names=tuple(p_names),
@@ -471,11 +471,13 @@ def finger_angles(mech: Mechanism, delta: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def _contact_masks(nb: int, body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Boolean masks used by the contact derivatives: each contact's own body (1, nc, nb), the
+    """Masks used by the contact derivatives, as 0/1 floats (they only multiply float arrays:
+    as booleans every product would first cast them): each contact's own body (1, nc, nb), the
     diagonal (1, 1, nb, nb), and the own-body pair (1, nc, nb, nb)."""
     at_body = (np.arange(nb)[None, :] == body[:, None])[None]
     diag = np.eye(nb, dtype=bool)[None, None]
-    return at_body, diag, at_body[..., :, None] & at_body[..., None, :]
+    both = at_body[..., :, None] & at_body[..., None, :]
+    return at_body.astype(float), diag.astype(float), both.astype(float)
 
 
 def rotated_terms(exprs: VectorExprs, cos: np.ndarray, sin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -319,7 +319,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
                 parts_gap.append(eq.gap)
                 parts_cp.append(eq.contact_point)
                 # unilateral law: the active set of the branch; force law: pressing segments
-                parts_act.append(np.broadcast_to(seg.active, (eq.x.size, nc)) if disk.law.unilateral
+                parts_act.append(seg.active[None].repeat(eq.x.size, axis=0) if disk.law.unilateral
                                  else eq.nu > 0)
             continue
         e0 = seg.eq
@@ -332,7 +332,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         parts_nu.append(seg.nu)
         parts_gap.append(np.repeat(e0.gap, nf, axis=0))
         parts_cp.append(np.repeat(e0.contact_point, nf, axis=0))
-        parts_act.append(np.broadcast_to(seg.active, (nf, nc)))
+        parts_act.append(seg.active[None].repeat(nf, axis=0))
     x = np.concatenate(parts_x)
     n = x.size
     delta = np.concatenate(parts_delta)

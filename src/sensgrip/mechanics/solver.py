@@ -50,6 +50,12 @@ TOL_EVENT_X = 1e-9
 TINY_STEP = 1e-300
 #: largest angle update per Newton iteration [rad]; bigger steps are scaled down (damping).
 MAX_STEP = 0.2
+#: largest last Newton step [rad] (over a batch) after which :meth:`Solver._finish` and
+#: :meth:`Solver.solve_event` keep the contact state of their last assembly, moved to first order
+#: (:func:`_moved_contacts`), instead of evaluating the contacts again: the gradients, d gap / dX and
+#: closest points then lag by a relative ~1e-12 at most (a converged batch's final correction is
+#: ~1e-15 rad, an event solve's last step 1e-16-1e-13; a coarse pass's nodes, ~1e-7, are evaluated again)
+CONTACT_REUSE_STEP = 1e-12
 #: Newton iterations before a row counts as failed (then the sweep falls back to continuation);
 #: rows converge in a few iterations (even a cold start from the as-built pose at X = 4 mm
 #: takes 4), so 40 leaves ample room for steps damped by MAX_STEP
@@ -140,7 +146,7 @@ def _contact_state(mech: Mechanism, disk: Disk, z: np.ndarray, pz: np.ndarray, r
     at_body, diag, both = mech.contact_masks  # (1, nc, nb), (1, 1, nb, nb), (1, nc, nb, nb)
     all_interior = bool(interior.all())
     if need_point:
-        point = as_xy(pz + np.clip(t, 0.0, length) * ez)
+        point = as_xy(pz + np.minimum(np.maximum(t, 0.0), length) * ez)  # (np.clip's wrapper costs more)
     else:
         point = np.empty((n_rows, nc, 0))
 
@@ -206,7 +212,8 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
     A gap's Hessian (line case) is ``-diag(cross) + cross a^T + a cross^T - sdist a a^T`` with
     ``a`` the one-hot of its own body; at an end point it is ``perp perp^T / dist +
     diag(end_diag) + tau (e . u) a a^T``.  Weighted and summed over the contacts, the own-body
-    terms are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum.
+    terms are products with the one-hot matrix A (nc, nb), the diagonal a weighted sum (``a a^T``
+    is the single diagonal entry of the own body: its weighted sum is a product with A too).
     """
     a = mech.contact_onehot  # (nc, nb)
     w_line = w if all_interior else np.where(interior, w, 0.0)
@@ -220,9 +227,7 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
         d = d + (w_end[:, None, :] @ end_diag)[:, 0]
         own = own + w_end * tau_eu
     out = m + np.swapaxes(m, 1, 2)
-    out += (a.T * own[:, None, :]) @ a
-    idx = np.arange(out.shape[1])
-    out[:, idx, idx] += d
+    _diagonal(out, out.shape[1])[...] += d + own @ a
     if end is not None:
         wp = (w_end / dist_safe)[..., None] * perp
         out += np.swapaxes(wp, 1, 2) @ perp
@@ -310,8 +315,8 @@ class Solver:
         cx = mech.constraints.xcoef[:, None] * mech.slider_direction[None, :]
         self.c_x = cx.reshape(-1)  # (m,)  d c / d X
         self._at_rest: Equilibrium | None = None  # cache of at_rest()
-        self._body_index = np.arange(self.nb)  # diagonal of the rotation block
-        self._multiplier_index = self.nb + self.m + np.arange(self.nc)  # diagonal of the contact block
+        #: no contact segment moves with X at fixed rotations (no start point rides the slider)
+        self._contacts_fixed_in_x = not np.any(mech.contact_starts.xcoef)
         #: the disk clears the open gripper (checked once by the sweep, then kept)
         self.object_checked = False
         #: the disk's centre as a complex number [m]
@@ -339,12 +344,14 @@ class Solver:
 
     # -- assembly -------------------------------------------------------------------------
     def assemble(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray,
-                 active: np.ndarray, need_contacts: bool = False) -> tuple[np.ndarray, np.ndarray, dict]:
+                 active: np.ndarray, need_contacts: bool = False,
+                 need_point: bool = False) -> tuple[np.ndarray, np.ndarray, dict]:
         """Residual (N, n) and Jacobian (N, n, n) of the KKT system, plus evaluated extras.
 
         ``nu`` and ``active`` hold the multiplier columns only (see :meth:`multipliers`).  With
         a unilateral law and no closed contact, the contacts do not enter the equations (their
-        rows say nu = 0) and are not evaluated unless ``need_contacts``.
+        rows say nu = 0) and are not evaluated unless ``need_contacts``.  ``need_point``: the
+        contact state in the extras holds the closest points too.
         """
         mech, nb, m = self.mech, self.nb, self.m
         n_rows = delta.shape[0]
@@ -381,7 +388,7 @@ class Solver:
         lr = (np.conj(np.ascontiguousarray(lam).view(complex))[:, None, :] @ cr)[:, 0]  # (N, nb)
         grad = delta @ mech.spring_matrix.T - lr.imag
         hess = jac[:, :nb, :nb]  # the spring matrix, from the template
-        hess[:, self._body_index, self._body_index] -= lr.real
+        _diagonal(jac, nb)[...] -= lr.real  # the rotation block's diagonal
         extras: dict = {}
         if self.disk is not None:
             if not with_contacts:
@@ -390,12 +397,12 @@ class Solver:
                 pz, pr = val[:, e:], r[:, e:]
                 if self.n_multipliers:
                     # only the force-weighted sum of the gap Hessians enters the equations
-                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=False,
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=closed, need_point=need_point,
                                         hess_weights=nu, centre=self._centre)
                     extras["contact"] = cs
                     self._constraint_rows(cs, nu, active, res, jac, grad, hess, rows)
                 else:
-                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=False,
+                    cs = _contact_state(mech, self.disk, z, pz, pr, need_hess=None, need_point=need_point,
                                         centre=self._centre)
                     extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
@@ -422,8 +429,7 @@ class Solver:
     def _open_constraint_rows(self, res: np.ndarray, jac: np.ndarray, nu: np.ndarray) -> None:
         """Unilateral law, every contact open: the multiplier rows say nu = 0."""
         k0 = self.nb + self.m
-        idx = self._multiplier_index
-        jac[:, idx, idx] = 1.0
+        _diagonal(jac, self.nc, k0)[...] = 1.0
         res[:, k0:k0 + self.nc] = nu
 
     def _constraint_rows(self, cs: ContactState, nu: np.ndarray, active: np.ndarray, res: np.ndarray,
@@ -444,8 +450,7 @@ class Solver:
             res[:, open_rows] = nu[:, open_]
             return
         jac[:, k0:k0 + self.nc, :nb] = np.where(active[:, :, None], cs.grad, 0.0)
-        idx = self._multiplier_index
-        jac[:, idx, idx] = np.where(active, 0.0, 1.0)
+        _diagonal(jac, self.nc, k0)[...] = np.where(active, 0.0, 1.0)
         res[:, k0:k0 + self.nc] = np.where(active, cs.gap, nu)
 
     def _force_law_terms(self, cs: ContactState, grad: np.ndarray, hess: np.ndarray) -> np.ndarray:
@@ -550,7 +555,7 @@ class Solver:
         its torque k (delta - d0) in the residual, k on the Jacobian's rotation diagonal."""
         k, d0 = anchor
         res[:, :self.nb] += k * (delta - d0)
-        jac[:, self._body_index, self._body_index] += k
+        _diagonal(jac, self.nb)[...] += k
 
     def _apply(self, step: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray) -> None:
         delta += step[:, :self.nb]
@@ -586,7 +591,7 @@ class Solver:
         Returns the equilibria and the (N,) size of that correction's angle part [rad] (inf
         where it is not finite), the residual measure of :meth:`solve`.
         """
-        res, jac, _ = self.assemble(x, delta, lam, nu, act)
+        res, jac, extras = self.assemble(x, delta, lam, nu, act, need_point=True)
         if anchor is not None:
             self._add_anchor(res, jac, delta, anchor)
         rhs = np.zeros((x.shape[0], self.n, 2))
@@ -602,11 +607,17 @@ class Solver:
             size = np.where(finite, size, np.inf)
             self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
-        return self.package(x, delta, lam, nu, act, tang, iterations), size
+        cs = extras.get("contact")
+        # the contacts of this assembly, if the correction moved them by round-off only
+        cs = _moved_contacts(cs, corr[:, :self.nb]) if cs is not None and size.max(initial=0.0) < CONTACT_REUSE_STEP \
+            else None
+        return self.package(x, delta, lam, nu, act, tang, iterations, contacts=cs), size
 
     def package(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
-                tang: np.ndarray, iterations: int = 0) -> Equilibrium:
-        """Build an :class:`Equilibrium` from a solution and its tangent dy/dX."""
+                tang: np.ndarray, iterations: int = 0, contacts: ContactState | None = None) -> Equilibrium:
+        """Build an :class:`Equilibrium` from a solution and its tangent dy/dX (with the gaps,
+        gradients and closest points ``contacts`` of the solution if the caller has them, else
+        they are evaluated here)."""
         d_delta = tang[:, :self.nb]
         d_lam = tang[:, self.nb:self.nb + self.m]
         mult = self.mech.multiplicity
@@ -617,7 +628,10 @@ class Solver:
             zeros = np.zeros((n_rows, 0))
             return Equilibrium(x, delta, lam, zeros, force, stiffness, d_delta, zeros, zeros, zeros,
                                np.zeros((n_rows, 0, 2)), iterations)
-        cs, d_gap = self._contacts_of(x, delta, d_delta)
+        if contacts is None:
+            cs, d_gap = self._contacts_of(x, delta, d_delta)
+        else:
+            cs, d_gap = contacts, (contacts.grad @ d_delta[:, :, None])[..., 0]
         if self.n_multipliers:
             nu_out = nu.copy()
             d_nu = tang[:, self.nb + self.m:]
@@ -640,21 +654,19 @@ class Solver:
         carry no force and do not enter them), plus the gaps to this object.
 
         With ``until_gap`` [m], the rows end at the first one where some gap is below it (that
-        row included; every row if none is): the gaps of all rows are evaluated first, the
-        derivatives and closest points only for the rows returned.
+        row included; every row if none is).
         """
         if not self.n_multipliers or free.nu.shape[1]:
             raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
-        if until_gap is not None:
-            mech = self.mech
-            z = phasors(free.delta)
-            pz, _ = evaluate_complex(mech.contact_starts, z, free.x, mech.slider_direction, terms=False)
-            gap = _contact_state(mech, self.disk, z, pz, None, need_point=False, need_grad=False,
-                                 centre=self._centre).gap
-            hit = np.flatnonzero((gap < until_gap).any(axis=1))
-            if hit.size:
-                free = free.take(slice(0, int(hit[0]) + 1))
+        # the contacts of every row in one evaluation (cheaper than the gaps first, then the rest
+        # for the rows kept: the call count, not the row count, sets the cost of a few hundred rows)
         cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
+        if until_gap is not None:
+            hit = np.flatnonzero((cs.gap < until_gap).any(axis=1))
+            if hit.size:
+                k = int(hit[0]) + 1
+                free = free.take(slice(0, k))
+                cs, d_gap = ContactState(cs.gap[:k], cs.grad[:k], cs.hess[:k], cs.point[:k]), d_gap[:k]
         zeros = np.zeros((free.x.size, self.nc))
         return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),
                            cs.gap, d_gap, cs.point, free.iterations)
@@ -690,7 +702,7 @@ class Solver:
         act = active[None]
         ok = False
         for _ in range(MAX_ITER):
-            res, jac, extras = self.assemble(x, delta, lam, nu, act, need_contacts=True)
+            res, jac, extras = self.assemble(x, delta, lam, nu, act, need_contacts=True, need_point=True)
             big = np.zeros((1, n + 1, n + 1))
             big[:, :n, :n] = jac
             big[:, nb:nb + m, n] = self.c_x
@@ -715,8 +727,30 @@ class Solver:
                     and abs(step[0, nb:nb + m] @ self.c_x) < TOL_FORCE):
                 ok = True
                 break
+        # the contacts of the last assembly, if the last step moved them by round-off only (and X
+        # moves no contact segment at fixed rotations, else the step in X would move them too)
+        contacts = (_moved_contacts(extras["contact"], step[:, :nb])
+                    if ok and self._contacts_fixed_in_x and big_angle < CONTACT_REUSE_STEP else None)
         # no tangent here: the caller re-evaluates with the active set of the new branch
-        return self.package(x, delta, lam, nu, act, np.zeros((1, n)), 0), ok
+        return self.package(x, delta, lam, nu, act, np.zeros((1, n)), 0, contacts=contacts), ok
+
+
+def _moved_contacts(cs: ContactState, step: np.ndarray) -> ContactState:
+    """The contact state ``cs`` (with points) after a rotation step (N, nb) [rad] of at most
+    :data:`CONTACT_REUSE_STEP`, instead of evaluating the contacts again there: the gaps move by
+    grad . step (exact to the square of the step, far below round-off), the gradients and closest
+    points are kept (they lag by a relative ~1e-12 at most)."""
+    return ContactState(cs.gap + (cs.grad @ step[:, :, None])[..., 0], cs.grad, cs.hess, cs.point)
+
+
+def _diagonal(a: np.ndarray, k: int, start: int = 0) -> np.ndarray:
+    """View (N, k) of the diagonal entries ``start .. start + k - 1`` of a C-contiguous batch of
+    square matrices ``a`` (N, n, n): a strided view, where indexing with index arrays would
+    gather the entries and scatter them back."""
+    if not a.flags.c_contiguous:  # a reshape would copy, and writes to the view be lost
+        raise ValueError("_diagonal: the batch of matrices must be C-contiguous")
+    n = a.shape[1]
+    return a.reshape(a.shape[0], n * n)[:, start * (n + 1):(start + k) * (n + 1):n + 1]
 
 
 def _solve(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
