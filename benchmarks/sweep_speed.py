@@ -150,9 +150,11 @@ def main(argv: list[str] | None = None) -> int:
         serve()
         return 0
     if args.against is not None:
+        load0 = os.getloadavg()[0]
         for name, (wall, cpu) in against(args.against, args.blocks).items():
             print(f"{name}: wall min {min(wall) * 1e3:.3f} ms, median {statistics.median(wall) * 1e3:.3f} ms; "
                   f"CPU min {min(cpu) * 1e3:.3f} ms, median {statistics.median(cpu) * 1e3:.3f} ms ({len(wall)} sweeps)")
+        print(_load_note(load0))
         return 0
     model = GripperModel(load_design(DESIGN))
     disk = Disk(DIAMETER)
@@ -167,10 +169,17 @@ def main(argv: list[str] | None = None) -> int:
         for name, t in sorted(stages.items(), key=lambda kv: -kv[1]):
             print(f"{name:24s} {t * 1e3:7.3f} ms")
         return 0
+    load0 = os.getloadavg()[0]
     times = warm_times(model, disk, args.repeats, time.process_time if args.cpu else time.perf_counter)
     print(f"warm 401-step sweep ({'CPU' if args.cpu else 'wall'} time): min {min(times) * 1e3:.3f} ms, "
-          f"median {statistics.median(times) * 1e3:.3f} ms ({args.repeats} runs)")
+          f"median {statistics.median(times) * 1e3:.3f} ms ({args.repeats} runs); {_load_note(load0)}")
     return 0
+
+
+def _load_note(load_before: float) -> str:
+    """The machine's 1-minute load average before and after a measurement: the figures of a shared
+    machine mean little without it (a load above the core count stretches every sweep)."""
+    return f"load average {load_before:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"
 
 
 if __name__ == "__main__":

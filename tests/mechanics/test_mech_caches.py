@@ -95,3 +95,54 @@ def test_a_long_grid_solves_only_its_first_branch(design, monkeypatch):
     long = model.sweep(GRID, disk, f_max=4.0)
     assert model._free_motion == {}
     _close(long.force, short.force, np.abs(short.force).max())
+
+
+# -- the contact state a batch keeps from its last assembly ------------------------------------
+#: gaps after a step of rotations s: first order in s, so the moved gaps miss the fresh ones by
+#: ~0.5 |d2 gap| s^2 (|d2 gap| ~ 0.1 m/rad^2 on a 5 cm finger): below 1e-16 m at s = 1e-8 rad,
+#: where a missing or wrongly signed first-order term would be off by |grad| s ~ 1e-10 m
+MOVED_GAP_ATOL = 1e-15
+#: a row's gaps and closest points against a fresh evaluation from its rotations: the kept state
+#: lags by at most solver.CONTACT_REUSE_STEP (1e-12 rad) times a lever of < 0.1 m (the closest
+#: point) and its square (the gap); the gaps of a compliant disk also carry the solve's round-off
+ROW_POINT_ATOL = 1e-13
+ROW_GAP_ATOL = 1e-15
+
+
+def _fresh_contacts(mech, disk, delta, x):
+    from sensgrip.mechanics.linkage import evaluate
+    from sensgrip.mechanics.solver import contact_state
+    cos, sin = np.cos(delta), np.sin(delta)
+    pts, prx, pry = evaluate(mech.contact_starts, cos, sin, x, mech.slider_direction)
+    return contact_state(mech, disk, cos, sin, pts, prx, pry, need_hess=False)
+
+
+def test_moved_contacts_are_the_contacts_after_the_step(design):
+    """solver._moved_contacts: the kept gaps moved by grad . step equal the gaps evaluated at the
+    stepped rotations (to second order in the step)."""
+    from sensgrip.mechanics import solver as solver_module
+    model = GripperModel(design)
+    disk = Disk(92 * MM)
+    rows = model.sweep(GRID, disk, f_max=4.0)
+    solver = model.solver(disk)
+    moving = ~rows.force_controlled
+    delta, x = rows.body_rotation[moving], rows.x[moving]
+    step = 1e-8 * np.random.default_rng(0).standard_normal(delta.shape)
+    kept = _fresh_contacts(solver.mech, disk, delta, x)
+    moved = solver_module._moved_contacts(kept, step)
+    fresh = _fresh_contacts(solver.mech, disk, delta + step, x)
+    assert np.abs(moved.gap - fresh.gap).max() < MOVED_GAP_ATOL
+    assert np.abs(kept.gap - fresh.gap).max() > 100 * MOVED_GAP_ATOL  # the step does move the gaps
+
+
+@pytest.mark.parametrize("disk", [Disk(92 * MM), Disk(94 * MM), Disk(94 * MM, stiffness=3e3)],
+                         ids=["rigid-92", "rigid-94", "compliant-94"])
+def test_every_row_has_the_contacts_of_its_pose(design, disk):
+    """Rows whose contacts come from the last assembly of their batch (or of an event solve) hold
+    the gaps and closest points of their own rotations, locked rows those of the lock's pose."""
+    model = GripperModel(design)
+    rows = model.sweep(GRID, disk, f_max=4.0 if disk.rigid else None)
+    mech = model.solver(disk).mech
+    fresh = _fresh_contacts(mech, disk, rows.body_rotation, rows.x)
+    assert np.abs(rows.segment_gap[:, 0] - fresh.gap).max() < ROW_GAP_ATOL
+    assert np.abs(rows.segment_point[:, 0] - fresh.point).max() < ROW_POINT_ATOL

@@ -138,15 +138,18 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
     k = np.clip(np.searchsorted(xn, xs, side="right") - 1, 0, xn.size - 2)
     h = (xn[k + 1] - xn[k])[:, None]
     t = (xs[:, None] - xn[k][:, None]) / h
-    h00 = 2 * t**3 - 3 * t**2 + 1
-    h10 = t**3 - 2 * t**2 + t
-    h01 = -2 * t**3 + 3 * t**2
-    h11 = t**3 - t**2
+    t2, t3 = t**2, t**3
+    h00 = 2 * t3 - 3 * t2 + 1
+    h10 = t3 - 2 * t2 + t
+    h01 = -2 * t3 + 3 * t2
+    h11 = t3 - t2
     d = nodes.delta
     dd = nodes.d_delta
-    delta0 = h00 * d[k] + h10 * h * dd[k] + h01 * d[k + 1] + h11 * h * dd[k + 1]
-    lam0 = (1 - t) * nodes.lam[k] + t * nodes.lam[k + 1]
-    nu0 = (1 - t) * nodes.nu[k] + t * nodes.nu[k + 1]
+    k1 = k + 1
+    delta0 = h00 * d[k] + h10 * h * dd[k] + h01 * d[k1] + h11 * h * dd[k1]
+    s = 1 - t
+    lam0 = s * nodes.lam[k] + t * nodes.lam[k1]
+    nu0 = s * nodes.nu[k] + t * nodes.nu[k1]
     return delta0, lam0, nu0
 
 
