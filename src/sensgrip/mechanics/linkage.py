@@ -533,6 +533,13 @@ def phasors(delta: np.ndarray) -> np.ndarray:
     return z
 
 
+#: largest (rows x bodies x vectors) of the complex product in :func:`evaluate_complex` done as one
+#: 2-D product: measured on the 2-core machine (numpy 2.4, OpenBLAS 0.3.31), 24,060 (401 x 5 x 12)
+#: ran on one thread and 96,240 (401 x 10 x 24) woke OpenBLAS's others (~1 ms of their time a call
+#: under load, against ~10 us); a per-row product costs ~3x a 2-D one at 175 x 5 x 6 (the solver's batches)
+SINGLE_PRODUCT_MAX = 16384
+
+
 def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.ndarray,
                      terms: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """:func:`evaluate` in complex numbers (a 2-vector (a, b) is a + ib), for the solver.
@@ -561,9 +568,14 @@ def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.nda
         Rotated chain terms ``R(delta_k) S[k, e]``, vector axis first (the layout of the solver's
         Jacobians): ``d v / d delta_k = i r[..., k]``, ``d2 v / d delta_k^2 = -r[..., k]``.
     """
-    # the sum over the bodies as one small product per row: a single 2-D product over a few
-    # hundred rows can start OpenBLAS's threads, which on a busy machine costs milliseconds
-    value = exprs.base_z + (x[:, None] * exprs.xcoef) * complex(u[0], u[1]) + (z[:, None, :] @ exprs.sz)[:, 0]
+    # the sum over the bodies: one 2-D product where it is small (one BLAS call), else one small
+    # product per row, since a single 2-D product over a few hundred rows of many points can start
+    # OpenBLAS's threads, which on a busy machine costs milliseconds
+    if z.shape[0] * exprs.sz.size <= SINGLE_PRODUCT_MAX:
+        prod = z @ exprs.sz
+    else:
+        prod = (z[:, None, :] @ exprs.sz)[:, 0]
+    value = exprs.base_z + (x[:, None] * exprs.xcoef) * complex(u[0], u[1]) + prod
     return value, (z[:, None, :] * exprs.sz_t if terms else None)
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from sensgrip.errors import ConvergenceError, SolverError
 from sensgrip.mechanics.contact import ContactLaw, Disk
-from sensgrip.mechanics.linkage import Mechanism, as_xy, evaluate_complex, phasors
+from sensgrip.mechanics.linkage import SINGLE_PRODUCT_MAX, Mechanism, as_xy, evaluate_complex, phasors
 from sensgrip.units import MM
 
 #: Newton stops iterating when every angle update is below this [rad] and the force update is
@@ -218,7 +218,13 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
     a = mech.contact_onehot  # (nc, nb)
     w_line = w if all_interior else np.where(interior, w, 0.0)
     wc = w_line[..., None] * cross  # (N, nc, nb)
-    m = np.swapaxes(wc, 1, 2) @ a  # (N, nb, nb): sum_j w_j cross_j a_j^T
+    n_rows, nc, nb = wc.shape
+    # (N, nb, nb): sum_j w_j cross_j a_j^T; as one 2-D product where it is small (a stacked product
+    # makes a BLAS call per row; a large 2-D one can wake OpenBLAS's threads, see SINGLE_PRODUCT_MAX)
+    if n_rows * nb * nc * nb <= SINGLE_PRODUCT_MAX:
+        m = (np.swapaxes(wc, 1, 2).reshape(n_rows * nb, nc) @ a).reshape(n_rows, nb, nb)
+    else:
+        m = np.swapaxes(wc, 1, 2) @ a
     d = -wc.sum(axis=1)  # (N, nb) diagonal
     own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
     if end is not None:
