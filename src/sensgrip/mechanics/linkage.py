@@ -534,10 +534,11 @@ def phasors(delta: np.ndarray) -> np.ndarray:
 
 
 #: largest (rows x bodies x vectors) of the complex product in :func:`evaluate_complex` done as one
-#: 2-D product: measured on the 2-core machine (numpy 2.4, OpenBLAS 0.3.31), 24,060 (401 x 5 x 12)
-#: ran on one thread and 96,240 (401 x 10 x 24) woke OpenBLAS's others (~1 ms of their time a call
-#: under load, against ~10 us); a per-row product costs ~3x a 2-D one at 175 x 5 x 6 (the solver's batches)
-SINGLE_PRODUCT_MAX = 16384
+#: 2-D product: measured on the 2-core machine (numpy 2.4, OpenBLAS 0.3.31), products up to 48,120
+#: (401 x 10 x 12) ran on one thread, from 64,160 (401 x 10 x 16) on they woke OpenBLAS's others
+#: (96,240: ~3 ms a call under load, against ~30 us); half the smallest that woke them.  A per-row
+#: product costs ~3x a 2-D one at 175 x 5 x 6 (the solver's batches)
+SINGLE_PRODUCT_MAX = 32768
 
 
 def evaluate_complex(exprs: VectorExprs, z: np.ndarray, x: np.ndarray, u: np.ndarray,
