@@ -6,13 +6,16 @@ four grasps of disks drawn from 85-95 mm, the gripper opened between them.  Scor
 truth of each run (``Log.ground_truth_metadata()["runs"][k]["disk"]["effective_diameter_m"]``):
 
 * the cut: grasps found against grasps run, and each cut where the slider rests open before its grasp
-  (within 0.1 mm of the run's most open true X, no disk touched);
+  (within 0.1 mm of the run's most open true X, no disk touched); the sessions whose grasps' hinge
+  factors disagree beyond chance (``analyze_grasps``' session note);
 * the per-grasp diameter (nylon design, model inverse): |error| median and worst, the share within
   2 stated sigma;
 * the same grasp's samples analysed as a log of their own (the run's samples, cut at the run
   boundary): how far the per-grasp reading lies from it, in its stated sigma;
 * the whole log analysed as one (``sensgrip analyze`` without ``--per-grasp``): its one diameter against
   each grasp's disk, what a user read before.
+
+A robot's short controller grasps are ``benchmarks/session_robot_grasps.py``'s.
 
 Run::
 
@@ -47,19 +50,27 @@ DISKS_MM = (85.0, 87.0, 89.0, 91.0, 93.0, 95.0)
 GRASPS = 4
 
 
-def seed_rows(seed: int) -> list[dict]:
-    """One row per grasp of the seed's session."""
+def seed_rig(seed: int) -> tuple[TwinBackend, GripperModel, object, tuple[float, ...]]:
+    """The seed's rig: the twin, the nylon model, its calibration with --frf dynamics and the session's
+    disks [m] (also benchmarks/session_robot_grasps.py's)."""
     backend = TwinBackend()
     gripper = GripperModel(load_design("nylon"))
     cal = calibrate_log(run(Calibration(), backend, seed=seed))
     cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
     rng = np.random.default_rng(seed)
     disks = tuple(float(d) * MM for d in rng.choice(DISKS_MM, size=GRASPS, replace=False))
+    return backend, gripper, cal, disks
+
+
+def seed_rows(seed: int) -> list[dict]:
+    """One row per grasp of the seed's session."""
+    backend, gripper, cal, disks = seed_rig(seed)
     protocol = Session(diameters=disks)
     log = run(protocol, backend, seed=seed)
     truth = log.ground_truth_metadata()["runs"]
     runs = log.metadata["runs"]
-    grasps, _ = analyze_grasps(log, cal, design=gripper)
+    grasps, notes = analyze_grasps(log, cal, design=gripper)
+    disagree = any("hinge factors disagree" in n for n in notes)
     whole = analyze(log, cal, design=gripper).diameter
     t, i, x, _ = measured_inputs(log)
     rows = []
@@ -68,7 +79,7 @@ def seed_rows(seed: int) -> list[dict]:
         a = int(round(runs[k]["t_start_s"] * protocol.rate_hz))
         s = slice(a, a + int(runs[k]["n_samples"]))
         alone = analyze_arrays(t[s], i[s], x[s], cal, gripper=gripper).diameter
-        row = {"seed": seed, "disk_mm": d / MM, "eff": eff, "found": len(grasps),
+        row = {"seed": seed, "disk_mm": d / MM, "eff": eff, "found": len(grasps), "disagree": disagree,
                "whole": None if whole is None else whole.diameter,
                "alone": None if alone is None else alone.diameter}
         if len(grasps) == len(disks):
@@ -95,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"session logs, nylon, {GRASPS} grasps of {', '.join(f'{d:.0f}' for d in DISKS_MM)} mm disks drawn per seed, "
           f"{len(seeds)} rigs (calibration with --frf dynamics)")
     print(f"grasps found = grasps run: {found_ok} of {len(seeds)} sessions; cuts at the open rest: "
-          f"{sum(cut_ok)} of {len(cut_ok)}")
+          f"{sum(cut_ok)} of {len(cut_ok)}; sessions whose grasps' hinge factors disagree (session note): "
+          f"{sum(any(r['disagree'] for r in rows if r['seed'] == s) for s in seeds)}")
     scored = [r for r in rows if r.get("d") is not None and r["d"] is not None]
     missing = len(rows) - len(scored)
     print("| reading | n | \\|error\\| median (worst) [mm] | within 2 sigma |")

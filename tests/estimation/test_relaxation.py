@@ -12,7 +12,13 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.pose import Path, label_paths
-from sensgrip.estimation.relaxation import fit_free_relaxation, lowpass_zero_state, offset_from_onset_shift
+from sensgrip.estimation.relaxation import (
+    DEFAULT_GUARD,
+    _without_missed_release,
+    fit_free_relaxation,
+    lowpass_zero_state,
+    offset_from_onset_shift,
+)
 from sensgrip.experiments import Grasp, run
 from sensgrip.mechanics import GripperModel, Pose
 from sensgrip.units import MM
@@ -296,3 +302,41 @@ def test_force_error_modes_reproduce_the_kriging_prediction_covariance(calibrati
     np.testing.assert_allclose(cov, ref, atol=1e-5 * float(np.max(np.abs(ref))))
     # the off-diagonal covariance is not small: two samples at neighbouring currents share most of it
     assert abs(cov[10, 11]) > 0.5 * math.sqrt(cov[10, 10] * cov[11, 11])
+
+
+def _controller_grasp(model: GripperModel, touch: float):
+    """A controller's grasp made by the model at 1 kHz: 0.5 s open at -2 mm, a half-cosine closing to
+    4 mm in 3 s, 1 s held, a 1 s opening (a fast release), 1 s open; the hinges creep as the twin's
+    (beta 0.12, tau 5 s, 1.2x the model's hinges), and above ``touch`` [m] the disk pushes back
+    with 1000 N/m on both paths.  2 mN of white noise.  Returns t, X, F and the creep offset s."""
+    def ramp(a: float, b: float, n: int) -> np.ndarray:
+        return a + (b - a) * 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, n)))
+
+    lo, hi = -2.0 * MM, 4.0 * MM
+    x = np.concatenate([np.full(500, lo), ramp(lo, hi, 3000), np.full(1000, hi), ramp(hi, lo, 1000), np.full(1000, lo)])
+    t = np.arange(x.size) * 1e-3
+    s = 0.12 * lowpass_zero_state(t, x, 5.0)
+    grid = np.linspace(-2.5 * MM, 4.5 * MM, 141)  # X - s stays within -2.3..4.3 mm
+    force = np.interp(x - s, grid, 1.2 * model.sweep(grid).force) + 1000.0 * np.maximum(x - touch, 0.0)
+    return t, x, force + np.random.default_rng(4).normal(0.0, 2e-3, t.size), s
+
+
+def test_a_missed_release_is_not_read_as_free_travel(nylon):
+    """The detector saw the touch on the closing but no end of contact on the fast release (the whole
+    releasing pass marked free, as on a robot's grasps): the fit reads the release only below the touch,
+    and finds the hinge factor and the creep it was made with.  With the release's contact in it (the
+    old fit) g came out 2.04 +- 0.68 and the offset at the touch 0 +- 0.25 mm against the made -37 um."""
+    touch = 1.5 * MM
+    t, x, force, s_true = _controller_grasp(nylon, touch)
+    paths = label_paths(x)
+    free = (paths < 0) | (x < touch)
+    fit = fit_free_relaxation(t, x, force, free, nylon, paths)
+    # 1 %: the made log's table is linear between 50 um steps, the fit's a spline (as the clean log's test)
+    assert fit.hinge_scale == pytest.approx(1.2, rel=0.01)
+    k = int(np.argmax(x > touch))
+    offset, sigma = fit.offset_at(t, x, k)
+    # 5 um: the table's interpolation and the noise (the clean log's test: 2 um); the offset is -37 um
+    assert abs(offset - s_true[k]) < 5e-6 and sigma < 20e-6
+    # a release the detector saw (here its contact ends at the touch) is read as it is: the same mask
+    seen = x < touch
+    assert _without_missed_release(seen, x, paths, DEFAULT_GUARD) is seen

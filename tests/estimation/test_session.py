@@ -12,7 +12,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze, analyze_arrays, measured_inputs
 from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.pose import BRANCH_HYSTERESIS
-from sensgrip.estimation.session import OPEN_MARGIN, analyze_grasps, split_grasps
+from sensgrip.estimation.session import HINGE_CHECK_TAIL, OPEN_MARGIN, analyze_grasps, hinge_factor_check, split_grasps
 from sensgrip.experiments import Session, run
 from sensgrip.io.log import Log
 from sensgrip.mechanics import GripperModel
@@ -177,3 +177,77 @@ def test_cli_per_grasp_json_and_plot(tmp_path, session_log, calibration_log, cap
     assert "--open-margin-mm" in capsys.readouterr().err
     assert main(["analyze", str(log_path), "--calibration", str(tmp_path / "stage.toml"), "--open-margin-mm", "2"]) == 2
     assert "only with --per-grasp" in capsys.readouterr().err
+
+
+def _robot_session(backend, calibration, gripper, diameters, seed):
+    """A grasp controller's grasps on one StepTwin (the hinges' creep carried from grasp to grasp), the
+    disk changed while open as the twin makes a run's disk; the log and each grasp's disk as made [m]."""
+    from sensgrip.commands import CommandProfile
+    from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
+    from sensgrip.online.monitor import Monitor
+    from sensgrip.twin.simulate import twin_disk
+    from sensgrip.twin.stepper import StepTwin
+
+    settings = GraspSettings(force=2.0)
+    twin = StepTwin(backend.config, diameters[0], seed=seed, initial_current=settings.open_current)
+    eff = []
+    for k, d in enumerate(diameters):
+        if k:
+            profile = CommandProfile("closed-loop", "current", settings.rate_hz, np.zeros(2), gripper_coupled=True,
+                                     disk_diameter=d, repetition=k)
+            twin.give_way(twin.time, twin_disk(profile, backend.config, twin.entropy))
+        assert run_grasp(twin, Monitor(grasp_monitor_config(calibration, gripper)), settings).detected
+        eff.append(float(twin.disk.diameter))
+    return twin.log(), eff
+
+
+def test_a_robots_short_grasps_state_their_diameter_to_what_they_know(twin_backend, calibration, nylon):
+    """Two controller grasps (2 mm/s closing, 1 A/s release: the detector sees no end of contact on the
+    fast release): each grasp's diameter within 2 stated sigma of its disk, and that sigma below
+    0.25 mm.  The old fit read the missed release's contact as free travel (g 1.4-1.6 against the
+    twin's 1.2) and stated such grasps at +-0.375 mm median with errors of 0.064 mm.  0.25 mm: twice
+    the median stated sigma over 20 robot sessions with the fix (0.115 mm; errors 0.054 mm median),
+    above 70 of their 79 grasps' (benchmarks/session_robot_grasps.py; the old fit stated 47 of 79
+    looser).  Not every grasp: a session's first grasp can leave beta and tau loose (seed 1 here: beta
+    at its 0.9 bound, the second grasp +-0.37 mm, its error within 2 sigma; session.py's module notes);
+    seed 2's fits fix them (beta 0.09-0.11, tau 1.5-2 s)."""
+    log, eff = _robot_session(twin_backend, calibration, nylon, (92.0 * MM, 89.0 * MM), seed=2)
+    grasps, _ = analyze_grasps(log, calibration, design=nylon)
+    assert len(grasps) == 2
+    for g, e in zip(grasps, eff):
+        d = g.result.diameter
+        assert d.uncertainty < 0.25 * MM, (g.span.index, d.uncertainty / MM)
+        assert abs(d.diameter - e) <= 2.0 * d.uncertainty, (g.span.index, (d.diameter - e) / MM, d.uncertainty / MM)
+        # the gripper's hinge factor, read on the grasp's free travel: the twin's 1.2 within 3 stated sigma
+        fit = g.result.relaxation
+        assert abs(fit.hinge_scale - 1.2) < 3.0 * np.sqrt(fit.covariance[0][0])
+
+
+def _with_hinge_factor(index: int, g: float, sigma: float):
+    """A grasp whose result holds only a relaxation fit of hinge factor ``g`` +- ``sigma`` (what the check reads)."""
+    from types import SimpleNamespace
+
+    from sensgrip.estimation.relaxation import FreeRelaxationFit
+    from sensgrip.estimation.session import GraspAnalysis, GraspSpan
+
+    cov = np.diag([sigma ** 2, 1e-4, 1e-8, 0.1])
+    fit = FreeRelaxationFit(fraction=0.12, time_constant=5.0, initial_position=0.0, hinge_scale=g,
+                            covariance=tuple(map(tuple, cov)), residual_rms=0.01, correlation_time=10.0,
+                            samples=1000, t0=0.0)
+    span = GraspSpan(index=index, start=index * 10, stop=index * 10 + 10, t_start=float(index), t_stop=index + 0.5,
+                     opens_from=-2e-3)
+    return GraspAnalysis(span, SimpleNamespace(relaxation=fit))
+
+
+def test_grasps_whose_hinge_factors_disagree_are_said_in_the_session_notes():
+    """One gripper, one hinge factor: 1.25 and 1.26 +- 0.05 agree (no note); 1.25 and 1.60 +- 0.05 lie
+    7 sigma apart (chi-square 24.5 on 1 degree of freedom, tail 7e-7 < 1 %), and the note names both."""
+    assert hinge_factor_check([_with_hinge_factor(1, 1.25, 0.05), _with_hinge_factor(2, 1.26, 0.05)]) is None
+    assert hinge_factor_check([_with_hinge_factor(1, 1.25, 0.05)]) is None  # nothing to compare with
+    note = hinge_factor_check([_with_hinge_factor(1, 1.25, 0.05), _with_hinge_factor(2, 1.60, 0.05)])
+    assert note.startswith("WARNING") and "chi-square 24.5 on 1" in note
+    assert "grasp 1 1.250 +- 0.050" in note and "grasp 2 1.600 +- 0.050" in note
+    # the boundary: a chi-square whose tail is just above 1 % (6.6 on 1 degree of freedom) stays quiet
+    gap = 0.05 * np.sqrt(2.0 * 6.6)
+    assert hinge_factor_check([_with_hinge_factor(1, 1.25, 0.05), _with_hinge_factor(2, 1.25 + gap, 0.05)]) is None
+    assert HINGE_CHECK_TAIL == 0.01

@@ -88,7 +88,18 @@ frequency or a step-and-hold - brings the offset to a few micrometres through th
 Samples used: the detected no-contact samples (``mask``), with a guard of travel
 (``guard``) left out next to every contact boundary so that a detector's few-micrometre lag does
 not put contact samples into the free path; at most :data:`MAX_FIT_SAMPLES`, evenly spaced in
-time (the low-pass itself runs over every sample of the log).
+time (the low-pass itself runs over every sample of the log).  A release the detector missed is
+not taken for free travel: a grasp controller opens fast (1 A/s, ~5 mm/s), and on such a release the
+detector can see no end of contact, or one far above the touch, and call the pass free from the
+object down (on a twin's robot session a fifth to a third of the releasing pass, its F̂ up to 0.9 N
+above the free path's).  In the fit those samples made the free path look stiff and the lag small:
+g 1.45 median (1.23-1.72) against the twin's 1.2, beta at 0 and tau at its lower bound, the offset
+at the onset 0 +- 0.27 mm, and the diameter stated at +-0.375 mm median (worst +-0.98 mm) where it
+was off by 0.064 mm (``benchmarks/session_robot_grasps.py``, 20 rigs x 4 grasps).  So when a releasing pass that
+follows a clamping pass ended in contact shows no contact, or its last contact more than
+:data:`MAX_RELEASE_SHIFT` above that pass's touch, only its samples below the touch (less
+``guard``) are fitted (:func:`_without_missed_release`); a release the detector saw is read as it
+is.
 
 Uncertainty: the Gauss-Newton covariance of the four unknowns, scaled by the residual variance
 times the residual's integrated autocorrelation time (the residual of a force model is not white:
@@ -123,6 +134,7 @@ from scipy.signal import lfilter
 
 from sensgrip.errors import ConvergenceError, InputError, SolverError
 from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL, fit_log_clock
+from sensgrip.estimation.pose import path_runs
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -158,6 +170,13 @@ JITTER_RTOL = SAMPLING_JITTER_RTOL
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 21 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
+#: largest rise of the release's last contact above the clamping touch before it that is read as the
+#: hinges' creep [m]: twice the thesis's 0.5 mm between the clamping and the releasing contact in
+#: transition region I (III.H, Fig. 18); the twin's Session grasps (Experiment 2's speed, 2 s held)
+#: rise 0.38-0.60 mm as detected, 0.25-0.50 mm true (seeds 1-2, 89-95 mm, scratch probe).  A release
+#: that ends higher, or shows no contact, was missed by the detector (:func:`_without_missed_release`);
+#: calling a seen release missed only leaves out the free samples between the touch and its end
+MAX_RELEASE_SHIFT = 1.0 * MM
 #: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit at ~0.1-0.2 s and
 #: leave the estimate's noise far below the residual's correlated part
 MAX_FIT_SAMPLES = 20_000
@@ -554,6 +573,30 @@ def _modes(owner: str, error_modes: Callable[[np.ndarray], tuple[np.ndarray, np.
     return d_modes, s_modes
 
 
+def _without_missed_release(mask: np.ndarray, x: np.ndarray, codes: np.ndarray, guard: float) -> np.ndarray:
+    """``mask`` less the releasing samples a missed release left in it (module notes, "Samples used").
+
+    A clamping run that ends in contact turns at the object, and the release that follows leaves it
+    near where the clamping run first touched it: above that touch by the hold's creep (the hinges
+    relax towards the closed pose), the thesis's 0.5 mm at most (III.H, Fig. 18).  When the
+    releasing run's contact ends more than :data:`MAX_RELEASE_SHIFT` above the touch, or shows no
+    contact at all, the detector missed the release (a robot's fast opening), and of that run only
+    the samples below the touch, less ``guard``, are kept: free whatever the release's own end was."""
+    keep = mask
+    runs = path_runs(codes)
+    for (a, b, code), (c, e, nxt) in zip(runs[:-1], runs[1:]):
+        if not (code > 0 > nxt and not mask[b - 1]):
+            continue
+        touch = float(np.min(x[a:b][~mask[a:b]]))
+        held = x[c:e][~mask[c:e]]
+        if held.size and float(np.min(held)) <= touch + MAX_RELEASE_SHIFT:
+            continue
+        if keep is mask:
+            keep = mask.copy()
+        keep[c:e] &= x[c:e] < touch - guard
+    return keep
+
+
 def _free_samples(owner: str, t: Any, position: Any, force: Any, mask: Any, gripper: GripperModel, path: Any,
                   guard: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Validated ``(t, X, F̂, use)`` of a free-path fit: ``use`` the fitted samples (no contact,
@@ -572,7 +615,7 @@ def _free_samples(owner: str, t: Any, position: Any, force: Any, mask: Any, grip
     if not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a sensgrip.mechanics.GripperModel, got {type(gripper).__name__}")
     guard = require_non_negative(owner, "guard", guard, "m")
-    use = np.flatnonzero(_guarded(m, x, guard))
+    use = np.flatnonzero(_guarded(_without_missed_release(m, x, codes, guard), x, guard))
     if use.size < MIN_FIT_SAMPLES:
         raise InputError(f"{owner}: {use.size} free samples away from the contact boundaries, at least "
                          f"{MIN_FIT_SAMPLES} needed (a log that never moves freely says nothing of the relaxation)")

@@ -16,14 +16,39 @@ start in contact and its first kink would be taken for a touch.
 
 The pieces are views of the log's arrays; every estimate reads only the grasp's own samples (the
 free path before its touch, its own passes), as if the grasp had been logged alone.
+
+What belongs to the gripper and what to the grasp.  The gripper's: the hinges' stiffness factor
+``g`` (the print), their relaxation law (relaxed fraction ``beta`` and time ``tau``: the material),
+the stage's calibration.  The grasp's: the object, its placement, and the creep state the grasp
+starts with (the hold and the opening of the grasps before it).  ``g``, ``beta`` and ``tau`` are still
+fitted per grasp (:func:`~sensgrip.estimation.relaxation.fit_free_relaxation`), as measured on a
+robot's short grasps (a controller closing at 2 mm/s to 2 N, opening at 1 A/s; 20 twin rigs x 4
+grasps, ``benchmarks/session_robot_grasps.py``).  Their diameter stated at +-0.375 mm median
+(worst +-0.98 mm) where it was off by 0.064 mm was not a loose ``g``: the detector missed the fast
+release and the fit read its contact as free travel (g 1.45 against the twin's 1.2; in a scratch
+probe, ``g`` held at the true 1.2 still left the offset at the onset +-0.21 mm).  With the fit
+on free travel only (:mod:`sensgrip.estimation.relaxation`, "Samples used") each grasp's own fit
+gives g 1.25 median (1.13-1.40, +-0.07) and the diameter +-0.115 mm median, off by 0.054 mm,
+99 % within 2 sigma.  What pooling would still buy: 9 of the 79 grasps are stated looser than
+0.25 mm (worst +-0.70 mm, honestly: their errors lie within 2 sigma), e.g. a session's first grasp,
+from rested hinges, whose fit took tau 0.47 s where the same rig's other grasps gave 6-7 s; a
+``tau`` and ``g`` fitted over the session's grasps would fix it, and is not done here.  A pooled
+``g`` is also less certain than the grasps' count suggests: F̂'s errors shared by every sample (the
+calibration's, part of each grasp's ``g`` sigma) are common to all grasps and do not average out.
+
+What the session adds is a check: the gripper's ``g`` is one, so grasps whose fitted ``g`` disagree
+beyond chance (:func:`hinge_factor_check`) are said in the session's notes: a grasp that stands out
+read contact as free travel, or the gripper changed between grasps.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import chi2
 
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import AnalysisResult, analyze_arrays, gripper_of, measured_inputs, note_recorded_design
@@ -36,7 +61,8 @@ from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import require_choice, require_positive
 
-__all__ = ["OPEN_MARGIN", "GraspSpan", "GraspAnalysis", "split_grasps", "analyze_grasps"]
+__all__ = ["HINGE_CHECK_TAIL", "OPEN_MARGIN", "GraspSpan", "GraspAnalysis", "analyze_grasps", "hinge_factor_check",
+           "split_grasps"]
 
 #: how close to the log's open end (its smallest X) a turning point must lie to start a new grasp
 #: [m]: 1 mm.  Less than the free travel before the first touch on every disk the nylon gripper
@@ -44,6 +70,10 @@ __all__ = ["OPEN_MARGIN", "GraspSpan", "GraspAnalysis", "split_grasps", "analyze
 #: gripper that opens between grasps always starts one; more than a re-grasp or a force
 #: controller's back-off in contact (tenths of a mm), which stay inside their grasp
 OPEN_MARGIN = 1.0e-3
+#: chi-square tail below which the grasps' hinge factors are said to disagree [-]: 1 %, so that a
+#: session of agreeing grasps is flagged once in a hundred; the per-grasp sigmas hold F̂'s errors that
+#: all grasps share and their differences cancel, so the test is conservative (it flags less often)
+HINGE_CHECK_TAIL = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,7 +232,8 @@ def analyze_grasps(log: Log, calibration: ForceCalibration, design: GripperDesig
         One per grasp, in time order; a grasp that cannot be analysed (too little travel, ...)
         carries the one-line reason instead of a result.
     notes : tuple of str
-        The session's own notes (reversals left inside a grasp).
+        The session's own notes (reversals left inside a grasp; grasps whose hinge factors disagree,
+        :func:`hinge_factor_check`).
 
     Raises
     ------
@@ -238,4 +269,38 @@ def analyze_grasps(log: Log, calibration: ForceCalibration, design: GripperDesig
             out.append(GraspAnalysis(span, note_recorded_design(res, log, gripper)))
         if progress is not None:
             progress(len(out), len(spans))
-    return tuple(out), notes
+    check = hinge_factor_check(out)
+    return tuple(out), notes if check is None else (*notes, check)
+
+
+def hinge_factor_check(grasps: Sequence[GraspAnalysis]) -> str | None:
+    """A note when the grasps' hinge factors disagree beyond chance, else None (module notes).
+
+    Parameters
+    ----------
+    grasps : sequence of GraspAnalysis
+        A session's grasps; those whose free path gave a relaxation fit
+        (:attr:`~sensgrip.estimation.analyze.AnalysisResult.relaxation`) are compared.
+
+    Returns
+    -------
+    str or None
+        The note: each grasp's ``g`` and 1-sigma, their inverse-variance mean, the chi-square and its
+        tail; None with fewer than two fits or a tail above :data:`HINGE_CHECK_TAIL`.
+    """
+    fits = [(g.span.index, g.result.relaxation) for g in grasps if g.result is not None and g.result.relaxation is not None]
+    fits = [(k, f.hinge_scale, math.sqrt(f.covariance[0][0])) for k, f in fits if f.covariance[0][0] > 0.0]
+    if len(fits) < 2:
+        return None
+    value = np.array([v for _, v, _ in fits])
+    weight = 1.0 / np.array([s for _, _, s in fits]) ** 2
+    mean = float(np.sum(weight * value) / np.sum(weight))
+    stat = float(np.sum(weight * (value - mean) ** 2))
+    tail = float(chi2.sf(stat, len(fits) - 1))
+    if tail >= HINGE_CHECK_TAIL:
+        return None
+    each = ", ".join(f"grasp {k} {v:.3f} +- {s:.3f}" for k, v, s in fits)
+    return (f"WARNING: the grasps' hinge factors disagree beyond chance (chi-square {stat:.1f} on {len(fits) - 1} "
+            f"degrees of freedom, tail {tail:.2g}; mean {mean:.3f}): {each}.  The hinges are the gripper's: a grasp "
+            "that stands out read contact as free travel, or the gripper changed between grasps; its diameter and "
+            "contact forces may be off by more than their sigma")
