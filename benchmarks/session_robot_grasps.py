@@ -97,9 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     args, rows = rows_over_seeds(__doc__, seed_rows, argv)
     seeds = sorted({r["seed"] for r in rows})
     found_ok = sum(all(r["found"] == GRASPS for r in rows if r["seed"] == s) for s in seeds)
+    disks = ", ".join(f"{d:.0f}" for d in DISKS_MM)
     print(f"robot sessions, nylon, {GRASPS} controller grasps ({SETTINGS.force:g} N, {SETTINGS.speed / MM:g} mm/s) of "
-          f"{', '.join(f'{d:.0f}' for d in DISKS_MM)} mm disks drawn per seed, {len(seeds)} rigs (calibration with --frf "
-          f"dynamics); controller outcomes: {sum(r['outcome'] == 'detected' for r in rows)} of {len(rows)} detected")
+          f"{disks} mm disks drawn per seed, {len(seeds)} rigs (calibration with --frf dynamics); controller "
+          f"outcomes: {sum(r['outcome'] == 'detected' for r in rows)} of {len(rows)} detected")
     print(f"grasps found = grasps run: {found_ok} of {len(seeds)} sessions; sessions whose grasps' hinge factors "
           f"disagree (session note): {sum(any(r['disagree'] for r in rows if r['seed'] == s) for s in seeds)}")
     scored = [r for r in rows if r.get("d") is not None]
@@ -125,9 +126,9 @@ def main(argv: list[str] | None = None) -> int:
         print("no diameter: " + "; ".join(f"seed {r['seed']} {r['disk_mm']:.0f} mm ({r['outcome']})" for r in none))
     gs = [r for r in rows if "g" in r]
     if gs:
-        print(f"relaxation fit's hinge factor g ({len(gs)} grasps; the twin's 1.2): median {statistics.median(r['g'] for r in gs):.3f}, "
-              f"range {min(r['g'] for r in gs):.3f}..{max(r['g'] for r in gs):.3f}, stated sigma median "
-              f"{statistics.median(r['g_sigma'] for r in gs):.3f}")
+        g = [r["g"] for r in gs]
+        print(f"relaxation fit's hinge factor g ({len(gs)} grasps; the twin's 1.2): median {statistics.median(g):.3f}, "
+              f"range {min(g):.3f}..{max(g):.3f}, stated sigma median {statistics.median(r['g_sigma'] for r in gs):.3f}")
     return 0
 
 

@@ -95,8 +95,9 @@ object down (on a twin's robot session a fifth to a third of the releasing pass,
 above the free path's).  In the fit those samples made the free path look stiff and the lag small:
 g 1.45 median (1.23-1.72) against the twin's 1.2, beta at 0 and tau at its lower bound, the offset
 at the onset 0 +- 0.27 mm, and the diameter stated at +-0.375 mm median (worst +-0.98 mm) where it
-was off by 0.064 mm (``benchmarks/session_robot_grasps.py``, 20 rigs x 4 grasps).  So when a releasing pass that
-follows a clamping pass ended in contact shows no contact, or its last contact more than
+was off by 0.064 mm (``benchmarks/session_robot_grasps.py``, 20 rigs x 4 grasps; with the rule
+below +-0.115 mm, off by 0.054 mm, 99 % within 2 sigma).  So when a releasing pass that follows a
+clamping pass ended in contact shows no contact, or its last contact more than
 :data:`MAX_RELEASE_SHIFT` above that pass's touch, only its samples below the touch (less
 ``guard``) are fitted (:func:`_without_missed_release`); a release the detector saw is read as it
 is.

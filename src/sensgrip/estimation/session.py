@@ -288,7 +288,8 @@ def hinge_factor_check(grasps: Sequence[GraspAnalysis]) -> str | None:
         The note: each grasp's ``g`` and 1-sigma, their inverse-variance mean, the chi-square and its
         tail; None with fewer than two fits or a tail above :data:`HINGE_CHECK_TAIL`.
     """
-    fits = [(g.span.index, g.result.relaxation) for g in grasps if g.result is not None and g.result.relaxation is not None]
+    fits = [(g.span.index, g.result.relaxation) for g in grasps
+            if g.result is not None and g.result.relaxation is not None]
     fits = [(k, f.hinge_scale, math.sqrt(f.covariance[0][0])) for k, f in fits if f.covariance[0][0] > 0.0]
     if len(fits) < 2:
         return None
