@@ -26,7 +26,7 @@ robot's short grasps (a controller closing at 2 mm/s to 2 N, opening at 1 A/s; 2
 grasps, ``benchmarks/session_robot_grasps.py``).  Their diameter stated at +-0.375 mm median
 (worst +-0.98 mm) where it was off by 0.064 mm was not a loose ``g``: the detector missed the fast
 release and the fit read its contact as free travel (g 1.45 against the twin's 1.2; in a scratch
-probe, ``g`` held at the true 1.2 still left the offset at the onset +-0.21 mm).  With the fit
+probe, ``g`` held at the true 1.2 still left the offset at the onset +-0.13-0.23 mm).  With the fit
 on free travel only (:mod:`sensgrip.estimation.relaxation`, "Samples used") each grasp's own fit
 gives g 1.25 median (1.13-1.40, +-0.07) and the diameter +-0.115 mm median, off by 0.054 mm,
 99 % within 2 sigma.  What pooling would still buy: 9 of the 79 grasps are stated looser than
