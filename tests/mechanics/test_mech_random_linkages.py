@@ -20,7 +20,8 @@ Default run: 15 examples (about 5-10 s; the suite stays fast); ``pytest -m slow`
 (one to two minutes).  Checked per example: the same events (kinds, fingers, roles; X within
 1e-8 m) and the same forces on the rows both grids share (1e-8 N) on 81 and 161 rows; rotations
 within 2e-6 rad of the minimiser and forces within 2e-4 relative of its energy difference at
-three moving rows.
+three moving rows (where the differences over h, h/2 and h/4 converge: a corner of the path
+within h is no place to difference the energy).
 """
 
 from __future__ import annotations
@@ -194,8 +195,10 @@ def _disk(model: GripperModel, fraction: float, away_mm: float) -> Disk:
 def check(points, k, fraction: float, away_mm: float) -> None:
     try:
         model = _model(points, k)
-    except DesignError as err:  # free pins that leave an unsprung motion: refused, not a case
-        assume("free pins" not in str(err))
+    except DesignError as err:
+        # free pins that leave an unsprung motion, or points moved so far that the slider opens the
+        # finger (found by the slow run: H5 at (39, 28) with three free pins): refused, not a case
+        assume("free pins" not in str(err) and "opens this gripper" not in str(err))
         raise
     disk = _disk(model, fraction, away_mm)
     try:
@@ -239,8 +242,27 @@ def check(points, k, fraction: float, away_mm: float) -> None:
 
         # Richardson: the h^2 error of the central difference cancels (rows just past a touch
         # stiffen to ~3e4 N/m, where h = 2 um alone is off by 0.1 %)
-        force = (4 * central(h / 2) - central(h)) / 3
+        c1, c2, c4 = central(h), central(h / 2), central(h / 4)
+        if not _smooth_differences(c1, c2, c4):
+            # a corner of the path within h that no event marks (a chain of free pins reaching full
+            # stretch: the force rises from 0 there; found by the slow run 1 um past the last row,
+            # X = 8.0009 mm): the difference straddles it and measures neither side
+            continue
+        force = (4 * c2 - c1) / 3
         assert force == pytest.approx(a.force[i], rel=FORCE_RTOL, abs=1e-6)
+
+
+def _smooth_differences(c1: float, c2: float, c4: float) -> bool:
+    """Do central differences over h, h/2 and h/4 [N] converge as a smooth energy's do?  Their error
+    goes as h^2, so successive changes shrink 4x (accepted 2-8x: the next order's share); across a
+    corner of the path (a kink in dU/dX) they do not.  Changes within a tenth of the comparison's
+    tolerance (FORCE_RTOL relative, 1e-6 N absolute) cannot change its verdict: they pass (there
+    the minimised energies' round-off, ~1e-7 relative, sets the ratio, not the h^2 law)."""
+    d1, d2 = c1 - c2, c2 - c4
+    negligible = 0.1 * (FORCE_RTOL * abs(c2) + 1e-6)
+    if abs(d1) <= negligible and abs(d2) <= negligible:
+        return True
+    return d2 != 0.0 and 2.0 <= d1 / d2 <= 8.0
 
 
 def test_rigid_jam_is_reported():
@@ -272,7 +294,10 @@ def test_body_order_is_proximal_distal_link():
 # derandomize: the default run checks a fixed set of examples (CI must not depend on the draw);
 # the slow run below explores fresh ones.  With the reference following its own path from X = 0
 # 300 fresh draws passed, and the next ~150 found test_three_free_pins_stretch_found_by_the_random_test
-# (since fixed).
+# (since fixed).  Stop 24's run found two faults of this test, none of the sweep's: a drawn design whose
+# slider opens the finger (refused by the design check, as it must be) and a corner of the free-pin path
+# 1 um past the last row, which the energy's central difference straddled (the sweep's rows agree with
+# the minimiser on both sides of it).
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(linkages(), st.floats(0.05, 0.95), st.floats(0.0, 6.0))
 def test_random_linkages_agree_with_energy_minimisation_and_across_grids(linkage, fraction, away_mm):
