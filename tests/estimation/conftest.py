@@ -24,3 +24,12 @@ def calibration_log(twin_backend):
 def grasp_log_92(twin_backend):
     """Experiment 2 on 92 mm, 1.5 periods (a clamping pass from the open gripper past the contact), seed 3."""
     return run(Grasp(diameter=92.0 * MM, periods=1.5), twin_backend, seed=3)
+
+
+@pytest.fixture(scope="session")
+def stage_calibration(calibration_log):
+    """The kriging calibration of :func:`calibration_log` (``calibrate_log`` with its defaults): one
+    fit per session for every test that reads it (a ForceCalibration is frozen: nothing can change it)."""
+    from sensgrip.estimation.calibration_file import calibrate_log
+
+    return calibrate_log(calibration_log)

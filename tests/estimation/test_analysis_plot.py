@@ -15,14 +15,13 @@ import pytest  # noqa: E402
 
 from sensgrip.design.loader import load_design  # noqa: E402
 from sensgrip.estimation.analyze import analyze  # noqa: E402
-from sensgrip.estimation.calibration_file import calibrate_log  # noqa: E402
 from sensgrip.estimation.pose import Path  # noqa: E402
 from sensgrip.plots.estimation import MAX_PLOTTED_POINTS, plot_analysis  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def results(calibration_log, grasp_log_92):
-    cal = calibrate_log(calibration_log)
+def results(stage_calibration, grasp_log_92):
+    cal = stage_calibration
     return analyze(grasp_log_92, cal, load_design("nylon")), analyze(grasp_log_92, cal)
 
 

@@ -15,8 +15,8 @@ from sensgrip.io.log import Log
 
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 def test_twin_log_and_plain_csv_give_identical_results(tmp_path, calibration, grasp_log_92):

@@ -63,12 +63,11 @@ def test_turning_points_match_the_sample_loop_at_any_block(monkeypatch, block) -
     assert find_turning_points(y, 0.5).tolist() == [1, 3]
 
 
-def test_force_estimate_with_dynamics_does_not_depend_on_the_block(monkeypatch, calibration_log) -> None:
+def test_force_estimate_with_dynamics_does_not_depend_on_the_block(monkeypatch, stage_calibration) -> None:
     """F^ and sigma with the stage dynamics: blocks of 1, 333 samples and the default, bit for bit;
     slider_motion is the same filter."""
-    from sensgrip.estimation.calibration_file import calibrate_log
 
-    cal = dataclasses.replace(calibrate_log(calibration_log),
+    cal = dataclasses.replace(stage_calibration,
                               dynamics=StageDynamics(moving_mass=0.05, damping=3.0, rel_uncertainty=0.1))
     rng = np.random.default_rng(4)
     n = 5000

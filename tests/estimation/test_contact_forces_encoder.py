@@ -15,7 +15,6 @@ from sensgrip.estimation.contact_forces import (
     compliant_grasp,
     contact_force_table,
     encoder_error_from_pass,
-    estimate_contact_forces,
     fit_full_contact_branch,
 )
 from sensgrip.estimation.force import (

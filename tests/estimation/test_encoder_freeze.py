@@ -14,7 +14,6 @@ import pytest
 
 from sensgrip.design.loader import load_design
 from sensgrip.estimation.analyze import analyze, analyze_arrays
-from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.encoder_faults import (
     FROZEN_JUMP_FLOOR,
     FROZEN_MIN_SAMPLES,
@@ -80,8 +79,8 @@ def test_a_slip_at_constant_current_and_a_freeze_at_the_end_are_not_freezes():
 
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 @pytest.fixture(scope="module")

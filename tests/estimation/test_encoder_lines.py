@@ -131,11 +131,11 @@ def test_result_types_validate_their_fields():
         LineSelection(periods=(2e-4,), base=(1e-4,), tests=(), fit=None)
 
 
-def test_grasp_lines_by_rule(calibration_log, grasp_log_92):
+def test_grasp_lines_by_rule(calibration_log, stage_calibration, grasp_log_92):
     """On a twin grasp the default rule keeps every line two strokes confirm (the "confirmed" rule's result,
     in its order, first) and adds only candidates whose test it recorded as accepted; a constant-gain
     calibration has no rows' likelihood and gets the confirmed lines; an unknown rule is refused."""
-    first = calibrate_log(calibration_log)
+    first = stage_calibration
     confirmed = encoder_periods_from_log(grasp_log_92, first, rule="confirmed")
     sel = encoder_lines_from_log(grasp_log_92, first)
     assert sel.periods[:len(confirmed)] == confirmed == sel.base
@@ -151,14 +151,14 @@ def test_grasp_lines_by_rule(calibration_log, grasp_log_92):
         encoder_lines_from_log(np.zeros(3), first)
 
 
-def test_calibration_from_a_grasp_records_the_line_tests_in_the_file(calibration_log, grasp_log_92):
+def test_calibration_from_a_grasp_records_the_line_tests_in_the_file(calibration_log, stage_calibration, grasp_log_92):
     """calibrate_log(periods_from=) chooses the periods by the likelihood rule and keeps how (format 6,
     [encoder_lines]): read back, the record and the parameters are the same (rtol 1e-12: the rebuild repeats
     the arithmetic on 17-digit reprs); the same text as format 5 without the table reads the same
     parameters with no record; a record whose columns disagree in length is refused, naming the field."""
     from sensgrip.estimation.calibration_file import CalibrationFileError, format_calibration, parse_calibration
 
-    first = calibrate_log(calibration_log)
+    first = stage_calibration
     sel = encoder_lines_from_log(grasp_log_92, first)
     cal = calibrate_log(calibration_log, periods_from=grasp_log_92)
     g = cal.gain_error

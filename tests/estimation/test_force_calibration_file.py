@@ -166,7 +166,7 @@ def test_force_calibration_validates_its_fields():
     assert dataclasses.is_dataclass(ForceCalibration)
 
 
-def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92, twin_backend):
+def test_twin_force_band_covers_most_true_samples(stage_calibration, grasp_log_92, twin_backend):
     """On a grasp log not used for the fit, the 95 % band covers at least 80 % of the true force samples.
 
     The calibration is the default (kriging gain error) with the stage dynamics of a chirp of the same rig
@@ -176,7 +176,7 @@ def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92,
     (parameter-only bands cover ~50-70 %, the quasi-static band on this log 75 %)."""
     from sensgrip.experiments import Chirp, run
 
-    cal = calibrate_log(calibration_log)
+    cal = stage_calibration
     cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3), cal.params.k))
     est = estimate_force_with_uncertainty(cal, grasp_log_92.channel("i_vcm_a"), grasp_log_92.channel("x_act_m"),
                                           grasp_log_92.time)
@@ -185,7 +185,8 @@ def test_twin_force_band_covers_most_true_samples(calibration_log, grasp_log_92,
     assert np.mean((truth >= lo) & (truth <= hi)) >= 0.80
 
 
-def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_log_92, tmp_path, capsys):
+def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, stage_calibration, grasp_log_92, tmp_path,
+                                                          capsys):
     """`sensgrip calibrate LOG --encoder-periods-from GRASP` writes the period found in the grasp (the twin's
     0.125 mm line, to 0.5 %) and the parameters of calibrate_log with that period, to the file's 17 digits."""
     from sensgrip.cli.main import main
@@ -199,7 +200,7 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, grasp_
                  "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 0
     assert "encoder lines: 0.125" in capsys.readouterr().out  # the printed record names the line it took
     cal = read_calibration(out)
-    periods = encoder_periods_from_log(grasp_log_92, calibrate_log(calibration_log))
+    periods = encoder_periods_from_log(grasp_log_92, stage_calibration)
     # the JSON says how the periods were chosen: the base lines, then the accepted candidates, in order
     assert main(["calibrate", str(tmp_path / "cal.npz"), "--out", str(tmp_path / "j.toml"), "--json",
                  "--encoder-periods-from", str(tmp_path / "g92.npz")]) == 0

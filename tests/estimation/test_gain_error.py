@@ -175,8 +175,8 @@ def test_long_log_tables_agree_with_direct_evaluation():
     np.testing.assert_allclose(f_tab, f_dir, rtol=0, atol=1e-5)
 
 
-def test_kriging_file_round_trip_and_tampering(calibration_log):
-    cal = calibrate_log(calibration_log)
+def test_kriging_file_round_trip_and_tampering(stage_calibration):
+    cal = stage_calibration
     assert cal.gain_model == "kriging"
     back = parse_calibration(format_calibration(cal))
     i = np.linspace(-0.5, 1.4, 50)
@@ -188,12 +188,12 @@ def test_kriging_file_round_trip_and_tampering(calibration_log):
         parse_calibration(text)
 
 
-def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, grasp_log_92):
+def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, stage_calibration, grasp_log_92):
     """The twin's encoder error has its strongest line at 0.125 mm (4th harmonic of 0.5 mm,
     sensgrip.devices.encoder) and a weaker one at 0.25 mm (2nd harmonic); a grasp's strokes find both to 0.5 %
     (the periodogram's interpolated peak; a line needs two strokes), the strongest first, and a calibration
     fitted with them writes them (format 4) and rebuilds the same parameters from the file."""
-    first = calibrate_log(calibration_log)
+    first = stage_calibration
     periods = encoder_periods_from_log(grasp_log_92, first)
     assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
     assert any(p == pytest.approx(0.25e-3, rel=5e-3) for p in periods), periods

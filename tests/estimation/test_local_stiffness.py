@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.force import estimate_force_with_uncertainty
 from sensgrip.estimation.local_stiffness import (
     KERNEL_SUPPORT_PER_INTERVAL,
@@ -230,12 +229,12 @@ def test_without_periodic_error_keeps_a_smooth_force_and_removes_a_ripple():
 
 # -- a twin log: the issue's figure on one rig ------------------------------------------------------
 
-def test_on_a_twin_log_the_noise_is_three_times_lower_than_eq21(calibration_log, grasp_log_92):
+def test_on_a_twin_log_the_noise_is_three_times_lower_than_eq21(stage_calibration, grasp_log_92):
     """Issue 7's figure on one seed (benchmarks/estimation_figures.py scores 20): each method on the log
     against itself on the noise-free reference log (true X, the same noise-free commanded current), so
     the true stiffness's shape and F^'s own slope error cancel and what is left is the measurement
     noise's effect.  Window: the no-contact clamping pass, X from 0 to the first touch - 0.3 mm."""
-    cal = calibrate_log(calibration_log)
+    cal = stage_calibration
     log = grasp_log_92
     x, xt = log.channel("x_act_m"), log.ground_truth("true_x_act_m")
     i = log.channel(cal.current_channel)

@@ -18,14 +18,13 @@ import pytest
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze, analyze_arrays
-from sensgrip.estimation.calibration_file import calibrate_log, dynamics_from_chirp
+from sensgrip.estimation.calibration_file import dynamics_from_chirp
 from sensgrip.estimation.clock import STAMP_TOLERANCE, fit_log_clock
 from sensgrip.estimation.force import slider_motion
 from sensgrip.estimation.pose import Path, Pose
 from sensgrip.estimation.relaxation import lowpass_zero_state
 from sensgrip.experiments import Chirp, run
 from sensgrip.mechanics.sweep import GripperModel
-from sensgrip.units import MM
 
 DT = 1e-3  # [s] the rig's 1 kHz
 
@@ -116,8 +115,8 @@ def nylon():
 
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 @pytest.fixture(scope="module")

@@ -11,14 +11,13 @@ import numpy as np
 import pytest
 
 from sensgrip.estimation.analyze import analyze
-from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.pose import MIN_PASS_TRAVEL, Path, Pose, label_paths, path_runs
 from sensgrip.estimation.stiffness import split_branches
 
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 def _with_x(log, x):

@@ -161,9 +161,9 @@ def test_the_onset_shift_refuses_what_it_cannot_read():
         offset_from_onset_shift(t, np.zeros(t.size), up, down, shift, 0.0, 5.0)
 
 
-def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin_backend, calibration_log):
+def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin_backend, stage_calibration):
     """The default twin's hinges creep (imperfection (c)); the fit reads only F̂, X, t and the pose."""
-    cal = calibrate_log(calibration_log)
+    cal = stage_calibration
     log = run(Grasp(diameter=88.0 * MM, periods=1.5), twin_backend, seed=3)
     res = analyze(log, cal, design=nylon)
     onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
@@ -179,7 +179,7 @@ def test_offset_at_the_onset_of_a_twin_grasp_matches_the_twins_creep(nylon, twin
     assert math.isfinite(res.relaxation.time_constant)
 
 
-def test_a_log_the_fit_refuses_keeps_the_onset_and_says_so(monkeypatch, nylon, twin_backend, calibration_log):
+def test_a_log_the_fit_refuses_keeps_the_onset_and_says_so(monkeypatch, nylon, twin_backend, stage_calibration):
     """No fit (here forced): the model inverts the onset as it is, its sigma carries the unfitted relaxation."""
     import sensgrip.estimation.analyze as analyze_module
     from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
@@ -189,7 +189,7 @@ def test_a_log_the_fit_refuses_keeps_the_onset_and_says_so(monkeypatch, nylon, t
         raise InputError("fit_free_relaxation: the free samples span 0.100 mm of travel on the releasing path")
 
     monkeypatch.setattr(analyze_module, "fit_free_relaxation", refuse)
-    cal = calibrate_log(calibration_log)
+    cal = stage_calibration
     log = run(Grasp(diameter=88.0 * MM, periods=1.5), twin_backend, seed=3)
     res = analyze(log, cal, design=nylon)
     onset = res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
@@ -260,7 +260,7 @@ def test_force_error_modes_contract(calibration_log):
                                rtol=1e-6)  # the filter's slope of a ramp is exact to rounding of a sum of 1e3 terms
 
 
-def test_force_error_modes_reproduce_the_kriging_prediction_covariance(calibration_log):
+def test_force_error_modes_reproduce_the_kriging_prediction_covariance(stage_calibration):
     """With a kriging calibration the modes hold its gain error's shared part: D S D^T is the universal-kriging
     prediction covariance between two samples (brute force from the rows' Sigma), and on the diagonal the fit's
     own predict_variance less its per-sample terms (sigma^2 + (sigma_I I)^2), plus the run term."""
@@ -268,7 +268,7 @@ def test_force_error_modes_reproduce_the_kriging_prediction_covariance(calibrati
     from sensgrip.estimation.force import calibration_design_matrix, force_error_modes
     from sensgrip.estimation.gain_error import _kernel
 
-    cal = calibrate_log(calibration_log)
+    cal = stage_calibration
     g = cal.gain_error
     # both sign classes (no row below 0 A: the prior there), the calibrated range and beyond it
     i = np.linspace(-0.3, 1.6, 24)

@@ -10,7 +10,6 @@ import pytest
 from sensgrip.design import load_design
 from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze, analyze_arrays, measured_inputs
-from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.pose import BRANCH_HYSTERESIS
 from sensgrip.estimation.session import HINGE_CHECK_TAIL, OPEN_MARGIN, analyze_grasps, hinge_factor_check, split_grasps
 from sensgrip.experiments import Session, run
@@ -24,8 +23,8 @@ SESSION = Session(diameters=(89.0 * MM, 92.0 * MM, 94.0 * MM), closing=7.0, dwel
 
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ import pytest
 from sensgrip.design.loader import load_design
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.analyze import analyze
-from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.estimation.size import (
     DiameterEstimate,
     combined_diameter,
@@ -145,8 +144,8 @@ def test_combination_is_the_inverse_variance_mean_with_the_correlation() -> None
 # -- analyze ------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def calibration(calibration_log):
-    return calibrate_log(calibration_log)
+def calibration(stage_calibration):
+    return stage_calibration
 
 
 def test_analyze_reads_the_full_contact_onset_when_the_grasp_locks(calibration, twin_backend, gripper) -> None:
