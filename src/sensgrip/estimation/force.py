@@ -11,6 +11,9 @@ Per sample, three independent parts add in variance::
 
     sigma_F^2 = g^T C g  +  s^2  +  (rho K_f(X) I)^2  =  g^T (C + rho^2 v v^T) g  +  s^2
 
+(plus, below, the run-to-run term, the current's noise and, with stage dynamics, the terms of the
+moving mass, damping, delay and the motion the derivative filters do not resolve).
+
 * ``g^T C g``: the parameter covariance C of the eq 20 fit propagated through the row
   ``g = [X^2 I, X I, I, X0 - X (, 1)]`` (eq 19 is linear in the parameters, so this is exact);
   it grows where the log leaves the (I, X) region the calibration covered.
@@ -46,6 +49,56 @@ rows are averages over each settled step, so their scatter (``s^2``, the kriging
 samples averaged, and the run-to-run term is measured on run means of many samples.  On the stress
 twin's shunt (0.5 mA, ``sensgrip.devices.current_sensor``) it is ~2.5 mN, more than the rest of a
 free-path sample's band.  A commanded current has none (0, the default).
+
+Motion the filters do not resolve
+~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
+With stage dynamics, F^ removes ``m x'' + c x'`` (:class:`StageDynamics`), and x' and x'' come from
+Savitzky-Golay filters of the encoder's X.  No single window serves a grasp at a robot's speed
+(the twin's Experiment 2 current at 1 and 3 rad/s, benchmarks/force_at_speed.py):
+
+* In the lock the stage rings at its contact mode (40-70 Hz, 15 um, ~0.2 N of ``m x''`` at 1 rad/s,
+  0.8 N at 3 rad/s, decaying over ~1 s).  The 51 ms window (:data:`DYNAMICS_WINDOW`) does not pass
+  it at all: F^ carried the whole inertia force as error (rms 32 mN at 1 rad/s, 20 rigs).
+* In motion the encoder's position-periodic error (thesis 5.5.4/5.5.6, ~10 um at 0.125 mm) reads as
+  a vibration at ``v / p``: 25-40 Hz at 3-5 mm/s, with a fake ``x''`` of ``e (2 pi v / p)^2``, up to
+  0.4 m/s^2 (70 mN).  The long window rejects it; a short one reads it as motion (a 15 ms window
+  everywhere: 19 mN rms at 1 rad/s, against 12 with the true derivatives).
+
+So the derivatives are the short window's (:data:`DYNAMICS_SHORT_WINDOW`, a quartic over 25 ms,
+chosen for its gain at the ringing per unit of noise) where the slider is at rest *and* the motion
+the long window does not follow stands out, the long window's elsewhere (:func:`resolved_motion`).
+That motion is ``u = |x''_short - x''_long|`` less a noise floor, :data:`UNRESOLVED_NOISE_FLOOR`
+times the 1 um count's quantisation noise through the short taps (0.044 m/s^2, 7.6 mN through
+0.17 kg); the blend is linear in the long window's speed ``|x'_long|`` between the two
+:data:`RESOLVED_SPEEDS` (1 and 3 mm/s, where the periodic error's vibration moves from below both
+windows' cut-offs to above the long one's) and in ``m u / sigma`` from 1 to 2, sigma the sample's
+quasi-static one.  The floor and the level keep the short window's noise (1.8 mN rms per sample,
+20x the long one's) out of F^ and out of its band where nothing needs resolving: with the speed
+alone, the thesis's 0.3 rad/s grasp moves below 1 mm/s nearly everywhere, eq 21's stiffness noise
+at 0.2 mm rose from 2.6 to 8.9 N/m, the local regression's from 0.28 to 0.35 N/m and the held-out
+band coverage from 0.947 to 0.973 (benchmarks/estimation_figures.py, 4 seeds); with them the
+stiffness figures are unchanged and only the ringing samples move (2-3 % of that grasp).  Both
+filters reach a half long window either side of a sample, as before, so a sample's F^ needs no
+more samples.
+
+What neither resolves is banded per sample by ``(kappa m u)^2``, u as above (less its floor).
+Derivation, at rest (where the short window is used): a ringing of x'' amplitude A at f passes the
+long window at ~0 (-0.03 at 40-50 Hz) and the short one at g(f); the encoder reads the small
+displacement with its own gain ``1 + e'``, e' the periodic error's slope.  So ``u = g (1 + e') A``
+and the error of the short window is ``A - g (1 + e') A ~ -(e' + (1 - g)) u`` to first order, in phase with u (a symmetric filter has a
+real gain, the reading's gain is in phase), hence per sample and with no envelope.  Over the
+error's phase, e' has the rms ``2 pi e / p / sqrt(2)`` = 0.36 (:data:`READING_SLOPE_RMS`, e = 10 um
+and p = 0.125 mm: the thesis's accuracy and period); ``1 - g`` is 0.20 at 50 Hz
+(:data:`SHORT_WINDOW_ATTENUATION`); in variance ``kappa = sqrt(0.36^2 + 0.20^2) = 0.41``
+(:data:`UNRESOLVED_MOTION_FACTOR`).  In motion (the long window used) u holds the periodic error's
+fake vibration and the real motion the long window misses; the same kappa of it bands the latter
+(on the twin it needs <= 0.35 at 3 rad/s).  Measured over 20 rigs, within the 95 % band:
+1 rad/s 0.902 (worst 0.830), 3 rad/s 0.854 (0.759; the lock's impact, an x'' step no smooth filter
+follows, is most of the rest), 0.3 rad/s 0.982 (0.710; the old 0.970 / 0.702); rms of F^ - F
+10.5 / 15.2 / 47.0 mN against 11.2 / 31.9 / 137 with the 51 ms window alone
+(benchmarks/force_at_speed.py).  Without the noise floor the term gave 0.945 at 1 rad/s, but it
+counted the short window's noise as motion on every sample and pushed the held-out band coverage
+at the thesis's speed to 0.976: the floor is the price of an unchanged band at 0.3 rad/s.
 
 A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
 the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
@@ -314,11 +367,49 @@ RUN_TERM_SOURCES = ("thesis", "given", "measured", "unknown")
 _RUN_TERM_LABELS = {"thesis": "thesis III.A default", "given": "given", "measured": "measured", "unknown": "unknown"}
 
 
-#: Savitzky-Golay window for the slider's velocity and acceleration [s]: 51 samples at the rig's
-#: 1 kHz.  The grasp's motion has its content below ~2 Hz, which the window passes unattenuated
-#: (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz), while the 1 um encoder
-#: quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through the moving mass
+#: Savitzky-Golay window for the slider's velocity and acceleration while it moves [s]: 51 samples
+#: at the rig's 1 kHz, a quadratic fit.  The grasp's motion has its content below ~2 Hz, which the
+#: window passes unattenuated (its -3 dB point for a quadratic fit is near 1.1 / window = 22 Hz),
+#: while the 1 um encoder quantisation reaches the acceleration as ~2e-4 m/s^2 rms, 3e-5 N through
+#: the moving mass.  It also rejects the fake acceleration a position-periodic reading error makes
+#: at speed (module notes, "Motion the filters do not resolve"); it cannot follow the lock's ringing
 DYNAMICS_WINDOW = 0.051
+#: Savitzky-Golay window [s] and polynomial order [-] for the slider's derivatives while it is at rest
+#: (in the lock, where the stage rings at its contact mode, 40-70 Hz: benchmarks/twin_lock_ringdown.py,
+#: benchmarks/force_at_speed.py).  Chosen for the gain of x'' at the ringing at a given white-noise
+#: gain (root-sum-square of the x'' taps at 1 kHz): the quartic over 25 samples passes 48 Hz at 0.83
+#: and 60 Hz at 0.66 with a noise gain of 3.05e4 s^-2 (0.35 um of encoder noise and quantisation ->
+#: 1.8 mN through 0.17 kg), the quadratic over 15 samples passes 0.69 / 0.55 with the same noise
+#: (3.1e4 s^-2), the quadratic over 11 samples 0.82 / 0.74 with 2.2x the noise (6.8e4 s^-2).  Shorter
+#: windows drown the twin's 1 rad/s grasp in noise (7 samples: 13 mN rms from the encoder alone)
+DYNAMICS_SHORT_WINDOW = 0.025
+DYNAMICS_SHORT_ORDER = 4
+#: slider speeds [m/s] between which the derivatives pass from the short window (below the first) to
+#: the long one (above the second), linearly in |x'| of the long window.  A reading error that repeats
+#: with position (the encoder's, period p = 0.125 mm: thesis Fig. 13, sensgrip.devices.encoder's notes)
+#: reads at speed v as a vibration at v / p: 8 Hz at 1 mm/s, which both windows pass (gain of x'' 1.0
+#: and 0.89), 24 Hz at 3 mm/s, which the short window passes at 0.99 and the long one at 0.29.  Below
+#: 1 mm/s the short window costs nothing there; above 3 mm/s it would read the error as motion
+RESOLVED_SPEEDS = (1.0e-3, 3.0e-3)
+#: slope of the reading's position-periodic error, amplitude e over period p, rms over its phase [-]:
+#: ``2 pi e / p / sqrt(2)`` with the thesis's 5.6 accuracy e = 10 um and p = 0.125 mm (Fig. 13).  A
+#: small displacement dx (the lock's ringing) reads as ``(1 + de/dx) dx``
+READING_SLOPE_RMS = 2.0 * math.pi * 10.0e-6 / 0.125e-3 / math.sqrt(2.0)
+#: 1 - gain of the short window's x'' at the ringing it must follow, 50 Hz [-] (0.80 for the quartic
+#: over 25 samples; tests/estimation/test_force_speed.py computes it from the taps)
+SHORT_WINDOW_ATTENUATION = 0.20
+#: the encoder's count [m] (thesis II.D: the LM13's 1 um resolution) and the multiple of its
+#: quantisation noise through the short window's x'' taps (``count / sqrt(12) * rss(taps)`` = 8.8e-3
+#: m/s^2, 1.5 mN through 0.17 kg) below which |x''_short - x''_long| counts as noise, not as motion [-]:
+#: 5 sigma of a Gaussian is passed by 6e-7 of the samples, the twin's doubled encoder noise (0.4 um
+#: white on the count's 0.29 um) by 2e-3.  Without it the band counted the short window's noise as
+#: unresolved motion on every sample (benchmarks/estimation_figures.py's held-out coverage 0.947 ->
+#: 0.976, 4 seeds)
+ENCODER_COUNT = 1.0e-6
+UNRESOLVED_NOISE_FLOOR = 5.0
+#: 1-sigma error of x'' per unit of the motion the long window does not resolve, |x''_short - x''_long|
+#: [-]: the short window's attenuation and the reading's slope add in variance (module notes)
+UNRESOLVED_MOTION_FACTOR = math.hypot(READING_SLOPE_RMS, SHORT_WINDOW_ATTENUATION)
 #: samples per block of the dynamics correction [-]: 512 kB
 #: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
 #: benchmarks/analyze_profile.py)
@@ -423,17 +514,17 @@ class StageDynamics:
 class _MotionFilter(NamedTuple):
     """The Savitzky-Golay derivative filter of one uniform block of a log (:func:`slider_motion`):
     the half-window [samples], the reversed taps of x' and x'', and the derivatives over the first
-    and last half-windows from the quadratics fitted to the end windows.  A block shorter than the
+    and last half-windows from the polynomials fitted to the end windows.  A block shorter than the
     window has a half-window of its whole length, and its end derivatives (both the same) are the
-    quadratic's fitted to the whole block."""
+    polynomial's fitted to the whole block."""
 
     half: int
     taps_v: np.ndarray
     taps_a: np.ndarray
     v_first: np.ndarray
-    a_first: float
+    a_first: np.ndarray
     v_last: np.ndarray
-    a_last: float
+    a_last: np.ndarray
 
 
 class _Motion(NamedTuple):
@@ -447,11 +538,21 @@ class _Motion(NamedTuple):
 _DYNAMICS_NEED = "the stage-dynamics correction (a calibration made with --frf) differentiates X and"
 
 
-def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock: LogClock | None = None) -> _Motion:
+def _fit_derivatives(tau: np.ndarray, samples: np.ndarray, order: int,
+                     where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x' and x'' at times ``where`` of the polynomial of ``order`` fitted to ``samples`` at times ``tau``."""
+    c = np.polyfit(tau, samples, order) if order > 0 else np.zeros(1)
+    d1 = np.polyder(c) if order > 0 else np.zeros(1)
+    d2 = np.polyder(d1) if order > 1 else np.zeros(1)
+    return np.polyval(d1, where), np.polyval(d2, where)  # polyval broadcasts a constant over `where`
+
+
+def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock: LogClock | None = None,
+                   order: int = 2) -> _Motion:
     """Check the sampling and set up the derivative filter per uniform block (:func:`slider_motion`'s checks).
 
     A gap (missing samples) ends a block: nothing is interpolated across it.  The samples within a
-    half-window of a gap take the derivatives of the quadratic fitted to the block's end window,
+    half-window of a gap take the derivatives of the polynomial fitted to the block's end window,
     the rule that holds at the log's own ends (``savgol_filter``'s mode="interp").
     """
     owner = "slider_motion"
@@ -459,39 +560,34 @@ def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock:
     clock.require_uniform(_DYNAMICS_NEED)
     dt = clock.step
     n = int(round(window / dt)) | 1
-    n = max(n, 5)
+    n = max(n, order + 3)
     if position.size < n:
         raise InputError(f"{owner}: the log has {position.size} samples, fewer than the {n}-sample derivative window")
     # Savitzky-Golay as two direct convolutions (np.convolve: ~7x faster than savgol_filter's
     # ndimage path on a 1e7-sample log) and, for the half-window at each end, the derivatives of
-    # the quadratic fitted to the end window (savgol_filter's mode="interp", the same numbers)
-    # the centre derivatives of a least-squares quadratic over k = -h..h are correlations with the
-    # orthogonal polynomials k and k^2 - mean(k^2): x' = sum k x_k / (dt sum k^2), x'' = 2 sum q_k
-    # x_k / (dt^2 sum q_k^2) (scipy.signal.savgol_coeffs gives the same taps; importing scipy.signal
-    # costs ~1.5 s, more than the filter); reversed for np.convolve
-    k = np.arange(-(n // 2), n // 2 + 1, dtype=float)
-    q = k * k - float(np.mean(k * k))
+    # the polynomial fitted to the end window (savgol_filter's mode="interp", the same numbers).
+    # The centre derivatives of a least-squares polynomial over k = -h..h are rows of the fit's
+    # pseudo-inverse: x' = p_1 x / dt, x'' = 2 p_2 x / dt^2 (scipy.signal.savgol_coeffs gives the
+    # same taps; importing scipy.signal costs ~1.5 s, more than the filter); reversed for np.convolve
     half = n // 2
-    taps_v, taps_a = (k / (dt * float(k @ k)))[::-1], (2.0 * q / (dt * dt * float(q @ q)))[::-1]
-    tau = (np.arange(n) - half) * dt
+    k = np.arange(-half, half + 1, dtype=float)
+    rows = np.linalg.pinv(np.vander(k, order + 1, increasing=True))
+    taps_v, taps_a = (rows[1] / dt)[::-1], (2.0 * rows[2] / (dt * dt))[::-1]
+    tau = k * dt
     blocks = []
     for a, b in clock.blocks():
         seg = position[a:b]
         if seg.size >= n:
             ends = []
             for window_samples, where in ((slice(0, n), tau[:half]), (slice(seg.size - n, seg.size), tau[half + 1:])):
-                c2, c1, _ = np.polyfit(tau, seg[window_samples], 2)
-                ends += [c1 + 2.0 * c2 * where, 2.0 * c2]
+                ends += _fit_derivatives(tau, seg[window_samples], order, where)
             blocks.append((a, b, _MotionFilter(half, taps_v, taps_a, *ends)))
             continue
-        # a block between two close gaps, shorter than the window: its own quadratic (a line for
+        # a block between two close gaps, shorter than the window: its own polynomial (a line for
         # two samples, no motion for one), every sample read as an end sample
         tb = np.arange(seg.size) * dt
-        deg = min(2, seg.size - 1)
-        c = np.polyfit(tb, seg, deg) if deg > 0 else np.zeros(1)
-        c2, c1 = (c[0], c[1]) if deg == 2 else (0.0, c[0] if deg == 1 else 0.0)
-        v = c1 + 2.0 * c2 * tb
-        blocks.append((a, b, _MotionFilter(seg.size, taps_v, taps_a, v, 2.0 * c2, v, 2.0 * c2)))
+        v, acc = _fit_derivatives(tb, seg, min(order, seg.size - 1), tb)
+        blocks.append((a, b, _MotionFilter(seg.size, taps_v, taps_a, v, acc, v, acc)))
     return _Motion(tuple(blocks))
 
 
@@ -499,7 +595,7 @@ def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> t
     """x' [m/s] and x'' [m/s^2] at samples a..b-1 of one uniform block (``position`` that block's
     samples): the filter on the samples and its half-windows either side ('valid' convolution:
     every value the same dot product of the same samples as on the whole block), the end
-    quadratics within a half-window of the block's ends."""
+    polynomials within a half-window of the block's ends."""
     size, h = position.size, flt.half
     v, acc = np.empty(b - a), np.empty(b - a)
     lo, hi = max(a, h), min(b, size - h)  # samples with a whole window
@@ -509,11 +605,11 @@ def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> t
         acc[lo - a:hi - a] = np.convolve(seg, flt.taps_a, mode="valid")
     if a < h:
         v[:min(b, h) - a] = flt.v_first[a:min(b, h)]
-        acc[:min(b, h) - a] = flt.a_first
+        acc[:min(b, h) - a] = flt.a_first[a:min(b, h)]
     if b > size - h:
         start = max(a, size - h)
         v[start - a:] = flt.v_last[start - (size - h):b - (size - h)]
-        acc[start - a:] = flt.a_last
+        acc[start - a:] = flt.a_last[start - (size - h):b - (size - h)]
     return v, acc
 
 
@@ -529,9 +625,101 @@ def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int) -> tupl
     return v, acc
 
 
+class _DynamicsFilters(NamedTuple):
+    """The long and the short derivative filters of one log and the noise floor of their x''
+    difference [m/s^2] (:func:`resolved_motion`)."""
+
+    long: _Motion
+    short: _Motion
+    floor: float
+
+
+def _dynamics_filters(time: np.ndarray, position: np.ndarray, clock: LogClock | None = None) -> _DynamicsFilters:
+    """Both derivative filters of the stage-dynamics correction, the sampling checked once."""
+    clock = fit_log_clock(time) if clock is None else clock
+    short = _motion_filter(time, position, DYNAMICS_SHORT_WINDOW, clock, DYNAMICS_SHORT_ORDER)
+    taps = short.blocks[0][2].taps_a
+    floor = UNRESOLVED_NOISE_FLOOR * ENCODER_COUNT / math.sqrt(12.0) * float(np.sqrt(taps @ taps))
+    return _DynamicsFilters(_motion_filter(time, position, DYNAMICS_WINDOW, clock), short, floor)
+
+
+def _resolved_block(position: np.ndarray, filters: _DynamicsFilters, a: int, b: int,
+                    level: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x' [m/s], x'' [m/s^2] and the unresolved |x''_short - x''_long| less its noise floor [m/s^2] at samples a..b-1
+    (module notes, "Motion the filters do not resolve"): the short window's derivatives at rest
+    where the unresolved motion stands above ``level`` [m/s^2] (per sample or one value; None: any),
+    the long window's in motion or below the level, blended linearly in the long window's speed over
+    :data:`RESOLVED_SPEEDS` and in ``u / level`` from 1 to 2.  The buffers are the long filter's,
+    overwritten in place."""
+    v, acc = _motion_block(position, filters.long, a, b)
+    v_s, acc_s = _motion_block(position, filters.short, a, b)
+    lo, hi = RESOLVED_SPEEDS
+    weight = np.abs(v)  # of the short window: 1 at rest, 0 in motion
+    weight -= hi
+    weight *= -1.0 / (hi - lo)
+    np.clip(weight, 0.0, 1.0, out=weight)
+    acc_s -= acc
+    unresolved = np.abs(acc_s)  # above the quantisation's noise floor: the motion, not the count's noise
+    unresolved -= filters.floor
+    np.maximum(unresolved, 0.0, out=unresolved)
+    if level is not None:  # (u - level) / level in [0, 1]; a zero level takes any unresolved motion
+        floor = np.maximum(level, np.finfo(float).tiny)
+        weight *= np.clip((unresolved - level) / floor, 0.0, 1.0)
+    v_s -= v
+    v_s *= weight
+    v += v_s
+    acc_s *= weight
+    acc += acc_s
+    return v, acc, unresolved
+
+
+def resolved_motion(time: ArrayLike, position: ArrayLike,
+                    level: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The slider's velocity [m/s], acceleration [m/s^2] and unresolved acceleration [m/s^2] that
+    :func:`estimate_force_with_uncertainty` removes and bands (module notes, "Motion the filters do
+    not resolve").
+
+    The derivatives are the short window's (:data:`DYNAMICS_SHORT_WINDOW`, which follows the lock's
+    ringing) where the slider is at rest and the motion the long window does not resolve,
+    ``u = |x''_short - x''_long|`` less its noise floor (the third array; :data:`UNRESOLVED_NOISE_FLOOR`),
+    stands above ``level``; elsewhere the long
+    window's (:data:`DYNAMICS_WINDOW`, which rejects the reading's position-periodic error in motion
+    and adds no noise).  Blended linearly over :data:`RESOLVED_SPEEDS` of the long window's speed and
+    over ``u`` from ``level`` to twice it.
+
+    Parameters
+    ----------
+    time, position : array
+        Sample times [s] (a uniform sampling, as :func:`slider_motion`) and slider position X [m].
+    level : float or array, optional
+        Unresolved acceleration below which the long window is kept [m/s^2], one value or one per
+        sample (the force estimate passes its quasi-static sigma over the moving mass); None (default):
+        the short window at rest whatever u.
+
+    Raises
+    ------
+    InputError
+        As :func:`slider_motion`, or on a negative or non-finite level.
+    """
+    owner = "resolved_motion"
+    t = as_signal(owner, "time", time, "s")
+    x = as_signal(owner, "position", position, "m")
+    require_same_length(owner, time=t, position=x)
+    if level is not None:
+        level = as_finite_array(owner, "level", level, "m/s^2")
+        if level.ndim > 1 or (level.ndim == 1 and level.size != x.size) or np.any(level < 0.0):
+            raise InputError(f"{owner}: level must be one value or one per sample, >= 0 [m/s^2], got shape "
+                             f"{level.shape} with minimum {float(np.min(level)) if level.size else float('nan')!r}")
+    return _resolved_block(x, _dynamics_filters(t, x), 0, x.size, level)
+
+
 def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Velocity [m/s] and acceleration [m/s^2] of the slider from its sampled position (Savitzky-Golay).
+
+    One window (default :data:`DYNAMICS_WINDOW`, a quadratic fit); the stage-dynamics correction of
+    :func:`estimate_force_with_uncertainty` uses :func:`resolved_motion`, which blends it with the
+    short window at rest.
 
     ``time`` may have jittered or float32 stamps (the fitted uniform clock's step is used) and gaps
     (each uniform block between them is filtered on its own: :func:`_motion_filter`).
@@ -875,11 +1063,13 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         are filtered one by one, nothing interpolated across a gap (:mod:`sensgrip.estimation.clock`).
         With a calibration that holds the stage's
         :class:`StageDynamics`, the estimate becomes the force on the load (inertia and damping
-        removed, their uncertainty added); without it (or without dynamics) eq 19 is quasi-static.
+        removed with the derivatives of :func:`resolved_motion`, their uncertainty and that of the
+        motion the filters do not resolve added: module notes); without it (or without dynamics)
+        eq 19 is quasi-static.
         With a dynamics ``delay`` tau > 0 each position is paired with the current tau earlier
         (linear interpolation between the samples of the uniform clock), and the delay's
-        uncertainty adds ``(K_f(X) dI/dt delay_std)^2`` (``dI/dt`` by the Savitzky-Golay filter of
-        the slider's derivatives).
+        uncertainty adds ``(K_f(X) dI/dt delay_std)^2`` (``dI/dt`` by the long Savitzky-Golay window of
+        the slider's derivatives, :data:`DYNAMICS_WINDOW`).
     previous_current : array, optional
         Only with ``time`` and a delay: the current samples [A] that precede ``current`` on the same
         clock (the last ones are used), for a caller that estimates one window at a time.  Without
@@ -912,7 +1102,7 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
         clock = fit_log_clock(t)  # once for both filters and the delay
-        motion = _motion_filter(t, x, DYNAMICS_WINDOW, clock)  # the sampling checked before the long estimate
+        filters = _dynamics_filters(t, x, clock)  # the sampling checked before the long estimate
         delayed = dyn.delay > 0.0 or dyn.delay_std > 0.0
         if delayed:
             # dI/dt for the delay's uncertainty, of the current as logged (the same in a window
@@ -952,7 +1142,11 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 var_blk += term
             if dyn is None:
                 continue
-            v, acc = _motion_block(x, motion, a, b)
+            # the short window only where the motion it resolves exceeds the sample's quasi-static
+            # sigma (module notes): elsewhere it would add its noise to F^ for nothing
+            level = np.sqrt(var_blk)
+            level /= dyn.moving_mass
+            v, acc, unresolved = _resolved_block(x, filters, a, b, level)
             np.multiply(acc, dyn.moving_mass, out=acc)  # m x''
             np.multiply(v, dyn.damping, out=v)  # c x'
             f_blk = force[a:b]
@@ -962,6 +1156,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 term *= dyn.rel_uncertainty
                 term *= term
                 var_blk += term
+            # (kappa m |x''_short - x''_long|)^2: the motion the filters do not resolve (module notes)
+            unresolved *= UNRESOLVED_MOTION_FACTOR * dyn.moving_mass
+            unresolved *= unresolved
+            var_blk += unresolved
             if delayed:  # (K_f(X) dI/dt sigma_tau)^2, and (K_f dI/dt tau)^2 where the delay was not applied
                 slope = _motion_block(current_logged, current_motion, a, b)[0]
                 slope *= kf
