@@ -526,6 +526,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
         def stop(eq: Equilibrium, active: np.ndarray = active) -> np.ndarray:
             return violations(solver, eq, active)
 
+        fails_after = ""  # why the row after this batch is known to fail (keep_partial), else ""
         try:
             batch = _solve_batch(solver, cur, xs, active, stop)
         except SolverError as exc:
@@ -539,10 +540,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
                     break
                 j = i + m
                 xs = xs[:m]
-                if ends and first_violation(solver, batch, active) is None:
-                    segments.append(MovingRows(batch, active))
-                    stopped = str(exc)
-                    break
+                fails_after = str(exc) if ends else ""
             elif not after_lift_off:
                 raise
             else:
@@ -557,6 +555,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             segments.append(MovingRows(batch, active))
             cur = batch.take(-1)
             i = j
+            if fails_after:  # no event within the kept rows: they end where the branch did
+                stopped = fails_after
+                break
             continue
         if k > 0:
             segments.append(MovingRows(batch.take(slice(0, k)), active))
