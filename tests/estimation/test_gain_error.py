@@ -23,6 +23,7 @@ from sensgrip.estimation.force import (
     estimate_force_with_uncertainty,
     slider_motion,
 )
+from sensgrip.estimation import gain_error
 from sensgrip.estimation.gain_error import N_HYPERPARAMETERS, GainErrorFit, fit_gain_error
 
 TRUTH = np.array([KF_A, KF_B, KF_C, STAGE_STIFFNESS])
@@ -393,3 +394,47 @@ def test_row_covariance_is_the_sigma_the_fit_used():
     with pytest.raises(InputError, match=r"row_covariance: force_scale must have one value per row, shape \(24,\), "
                                          r"got \(3,\)"):
         fit.row_covariance(s[:3])
+
+
+def _likelihood_case(rng: np.random.Generator, periods: tuple[float, ...]):
+    """Rows (with a few negative currents, so the kernel's sign classes matter), the design matrix,
+    S from the OLS theta and the encoder correlation: what fit_gain_error hands its likelihood."""
+    from sensgrip.estimation.force import calibration_design_matrix  # noqa: PLC0415
+
+    i, x, f = _rows(rng, _gp_gain(rng, 0.0133, 0.3), noise=2e-4)
+    i = np.where(np.arange(i.size) % 5 == 0, -i, i)
+    a_mat = calibration_design_matrix(i, x, 0.0, False)
+    theta = np.linalg.lstsq(a_mat, f, rcond=None)[0]
+    s = force_constant(x, theta[0], theta[1], theta[2]) * i
+    return a_mat, f, i, s, gain_error._encoder_correlation(x, periods)
+
+
+@pytest.mark.parametrize("periods", [(), (0.125e-3, 0.25e-3)])
+def test_likelihood_gradient_and_batch_are_the_likelihoods(periods):
+    """The search's analytic gradient is the likelihood's slope (central differences over h = 1e-4 and
+    h/2 in the log-parameters, Richardson-extrapolated: truncation ~h^4 times the fifth derivative, where
+    a nearly singular Sigma makes the slope ~1e9, still ~1e-7 relative; round-off ~1e-14 f / h, ~1e-8
+    relative; asserted to 1e-5 of the largest component), and the start grid's batch gives the point-by-point values (LU
+    instead of Cholesky solves: round-off of matrices with condition numbers to ~1e8, measured
+    <= 7e-10 relative; asserted to 1e-7)."""
+    rng = np.random.default_rng(12)
+    a_mat, f, i, s, enc = _likelihood_case(rng, periods)
+    log_rho0 = np.log(0.0133)
+    points = np.column_stack([log_rho0 + rng.normal(0.0, 0.7, 12), rng.uniform(-3.0, 1.5, 12),
+                              np.log(2e-4) + rng.normal(0.0, 1.5, 12), np.log(1e-4) + rng.normal(0.0, 2.0, 12)])
+    def central(q: np.ndarray, step: float) -> np.ndarray:
+        return np.array([(gain_error._neg_reml(q + step * e, a_mat, f, i, s, log_rho0, enc)
+                          - gain_error._neg_reml(q - step * e, a_mat, f, i, s, log_rho0, enc)) / (2 * step)
+                         for e in np.eye(4)])
+
+    h = 1e-4
+    for q in points:
+        value, grad = gain_error._neg_reml_gradient(q, a_mat, f, i, s, log_rho0, enc)
+        assert value == gain_error._neg_reml(q, a_mat, f, i, s, log_rho0, enc)
+        numeric = (4.0 * central(q, h / 2) - central(q, h)) / 3.0  # Richardson: the h^2 term cancels
+        # relative to the largest component: where white noise far below the rows' makes the value
+        # ~1e9, the differences' round-off in the small components scales with the value, not with them
+        assert np.max(np.abs(grad - numeric)) <= 1e-5 * (np.max(np.abs(grad)) + 1.0), (q, grad, numeric)
+    batch = gain_error._neg_reml_many(points, a_mat, f, i, s, log_rho0, enc)
+    single = [gain_error._neg_reml(q, a_mat, f, i, s, log_rho0, enc) for q in points]
+    np.testing.assert_allclose(batch, single, rtol=1e-7, atol=0)

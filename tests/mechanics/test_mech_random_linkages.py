@@ -27,6 +27,7 @@ within h is no place to difference the energy).
 from __future__ import annotations
 
 import importlib.util
+import math
 import tomllib
 from pathlib import Path
 
@@ -72,10 +73,19 @@ def _rot(t: float, v: np.ndarray) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0)
-    return float(np.hypot(*(p - (a + t * ab))))
+# The gaps are evaluated ~1e5 times per run (SLSQP differences their Jacobian): on plain floats,
+# not 2-element arrays, whose numpy call overhead was two thirds of this module's time.
+def _rot_xy(t: float, vx: float, vy: float) -> tuple[float, float]:
+    c, s = math.cos(t), math.sin(t)
+    return c * vx - s * vy, s * vx + c * vy
+
+
+def _segment_point(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> tuple[float, float]:
+    """Distance [m] from the point p to the segment a-b, and the fraction t [-] of a-b at which
+    the segment's nearest point lies."""
+    abx, aby = bx - ax, by - ay
+    t = min(max(((px - ax) * abx + (py - ay) * aby) / (abx * abx + aby * aby), 0.0), 1.0)
+    return math.hypot(px - (ax + t * abx), py - (ay + t * aby)), t
 
 
 class Reference:
@@ -89,6 +99,9 @@ class Reference:
         self.s0, self.rsd = p["S"], p["D"] - p["S"]
         self.k = k
         self.centre, self.radius = disk.centre_xy, disk.radius
+        # the same vectors as plain floats for closure() and gaps()
+        self._h1, self._r15, self._r5t, self._r5d, self._s0, self._rsd, self._centre = (
+            tuple(map(float, v)) for v in (self.h1, self.r15, self.r5t, self.r5d, self.s0, self.rsd, self.centre))
 
     def energy(self, q: np.ndarray) -> float:
         a, b, c = q
@@ -108,17 +121,45 @@ class Reference:
                         axis=1)
 
     def closure(self, q: np.ndarray, x: float) -> np.ndarray:
-        a, b, c = q
-        d_distal = self.h1 + _rot(a, self.r15) + _rot(b, self.r5d)
-        d_link = self.s0 + np.array([x, 0.0]) + _rot(c, self.rsd)
-        return d_distal - d_link
+        a, b, c = (float(v) for v in q)
+        (h1x, h1y), (s0x, s0y) = self._h1, self._s0
+        ux, uy = _rot_xy(a, *self._r15)
+        vx, vy = _rot_xy(b, *self._r5d)
+        wx, wy = _rot_xy(c, *self._rsd)
+        # D reached through the distal phalanx minus D reached through the link
+        return np.array([h1x + ux + vx - (s0x + x + wx), h1y + uy + vy - (s0y + wy)])
+
+    def _points(self, q: np.ndarray) -> tuple[tuple[float, float], ...]:
+        """H1, H5, tip [m] and the rotations' velocities dH5/da, dtip/db [m/rad] (dtip/da = dH5/da)."""
+        a, b, _ = (float(v) for v in q)
+        h1x, h1y = self._h1
+        ux, uy = _rot_xy(a, *self._r15)
+        wx, wy = _rot_xy(b, *self._r5t)
+        return (h1x, h1y), (h1x + ux, h1y + uy), (h1x + ux + wx, h1y + uy + wy), (-uy, ux), (-wy, wx)
 
     def gaps(self, q: np.ndarray) -> np.ndarray:
-        a, b, _ = q
-        h5 = self.h1 + _rot(a, self.r15)
-        tip = h5 + _rot(b, self.r5t)
-        return np.array([_segment_distance(self.centre, self.h1, h5), _segment_distance(self.centre, h5, tip)]) \
-            - self.radius
+        h1, h5, tip, _, _ = self._points(q)
+        c = self._centre
+        return np.array([_segment_point(*c, *h1, *h5)[0], _segment_point(*c, *h5, *tip)[0]]) - self.radius
+
+    def gaps_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """d gaps / d(a, b, c) [m/rad]: the distance to a moving segment changes as its nearest
+        point moves, held at its fraction t (envelope theorem: t minimises the distance, and a
+        clamped t is constant), along the unit vector from the disk centre to that point."""
+        h1, h5, tip, v5, vtip = self._points(q)
+        cx, cy = self._centre
+        out = np.zeros((2, 3))
+        # the proximal segment: H1 fixed, H5 turns with a; the distal one: H5 and the tip turn
+        # with a, the tip alone with b
+        for row, (start, end, moves) in enumerate(((h1, h5, ((0, 0.0, 1.0, v5),)),
+                                                   (h5, tip, ((0, 1.0, 1.0, v5), (1, 0.0, 1.0, vtip))))):
+            d, t = _segment_point(cx, cy, *start, *end)
+            nx = (start[0] + t * (end[0] - start[0]) - cx) / d
+            ny = (start[1] + t * (end[1] - start[1]) - cy) / d
+            for col, w_start, w_end, (vx, vy) in moves:  # the point at t moves (1-t) v_start + t v_end
+                w = (1.0 - t) * w_start + t * w_end
+                out[row, col] += w * (nx * vx + ny * vy)
+        return out
 
     def follow(self, xs: np.ndarray, exact: np.ndarray) -> np.ndarray:
         """Minimisers (len(xs), 3) along increasing slider positions, each SLSQP started from the
@@ -140,7 +181,7 @@ class Reference:
         # above ftol near an optimum of zero energy, e.g. with free pins); the gaps' by SLSQP
         cons = [{"type": "eq", "fun": lambda q: self.closure(q, x) / MM,
                  "jac": lambda q: self.closure_jacobian(q) / MM},
-                {"type": "ineq", "fun": lambda q: self.gaps(q) / MM}]
+                {"type": "ineq", "fun": lambda q: self.gaps(q) / MM, "jac": lambda q: self.gaps_jacobian(q) / MM}]
         res = None
         for shift in (0.0, 0.02, -0.03):
             res = minimize(lambda q: scale * self.energy(q), q0 + shift, method="SLSQP", constraints=cons,

@@ -700,15 +700,21 @@ def _encoder_correlation(x: np.ndarray, periods: tuple[float, ...]) -> np.ndarra
     return sum(np.cos((2.0 * math.pi / p) * d) for p in periods) / len(periods)
 
 
-def _sigma(i: np.ndarray, s: np.ndarray, rho: float, length: float, white: float, per_amp: float,
-           encoder: np.ndarray | None) -> np.ndarray:
+def _sigma(i: np.ndarray, s: np.ndarray, rho: float | np.ndarray, length: float | np.ndarray,
+           white: float | np.ndarray, per_amp: float | np.ndarray, encoder: np.ndarray | None) -> np.ndarray:
+    """The rows' covariance Sigma (n, n) [N^2] (module notes, "Fit"); hyperparameters given as arrays of
+    shape (m, 1, 1) give a batch (m, n, n) of them, one per set (the start grid of :func:`fit_gain_error`)."""
+    n = i.size
     out = rho * rho * (s[:, None] * _kernel(i, i, length) * s[None, :])
     if encoder is None:
-        out[np.diag_indices(i.size)] += white * white + (per_amp * i) ** 2
+        nugget = white * white + (per_amp * i) ** 2
     else:
-        a = per_amp * np.abs(i)
-        out += a[:, None] * encoder * a[None, :]
-        out[np.diag_indices(i.size)] += white * white
+        a = np.abs(i)
+        out += (per_amp * a[:, None]) * encoder * (per_amp * a[None, :])
+        nugget = white * white + np.zeros(n)
+    # the diagonal of each matrix: the nugget (n,) or, batched, (m, 1, n) as (m, n)
+    diagonal = np.arange(n)
+    out[..., diagonal, diagonal] += np.broadcast_to(nugget, out.shape[:-2] + (1, n)).reshape(out.shape[:-1])
     return out
 
 
@@ -810,29 +816,95 @@ def _locate_rows(a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, x: np.ndarray,
     return RowLocation(readonly(xt), ENCODER_ITERATIONS, change, False, worst)
 
 
+def _rho_penalty(log_rho: float | np.ndarray, log_rho0: float) -> float | np.ndarray:
+    """Minus the log of rho's log-normal prior (centre rho0, spread :data:`RHO_PRIOR_SPREAD`), up to a constant."""
+    return 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2
+
+
 def _neg_reml(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
               log_rho0: float, encoder: np.ndarray | None = None, *, prior: bool = True) -> float:
     """Minus the restricted log-likelihood of the rows, plus (``prior``) the log-normal prior on rho.
 
     Up to the constant ``(n - p) / 2 log(2 pi)``, the same for every fit of the same rows."""
-    log_rho, log_len, log_white, log_amp = log_params
-    sig = _sigma(i, s, math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp), encoder)
+    return _neg_reml_gradient(log_params, a_mat, f, i, s, log_rho0, encoder, prior=prior, gradient=False)[0]
+
+
+def _neg_reml_gradient(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
+                       log_rho0: float, encoder: np.ndarray | None = None, *, prior: bool = True,
+                       gradient: bool = True) -> tuple[float, np.ndarray]:
+    """:func:`_neg_reml` and its gradient in the four log-hyperparameters (``gradient=False``: zeros).
+
+    With ``alpha = Sigma^-1 r`` (``= P F``) and ``P = Sigma^-1 - Sigma^-1 A (A^T Sigma^-1 A)^-1 A^T Sigma^-1``,
+    ``d(-l_R)/d phi = (tr(P dSigma) - alpha^T dSigma alpha) / 2`` (Harville 1977); the covariance's parts
+    (:func:`_sigma`) give ``dSigma/d log rho = 2 G`` with ``G = rho^2 S K S``, ``dSigma/d log l = G o D^2 / l^2``
+    (``D_jk = I_j - I_k``; the opposite-sign zeros stay zero), ``dSigma/d log sigma = 2 sigma^2 1`` and
+    ``dSigma/d log sigma_I = 2 diag((sigma_I I)^2)`` or, with encoder lines, ``2 (a a^T) o C_enc``.  The
+    analytic gradient lets L-BFGS-B take one evaluation per step instead of five finite-difference ones.
+    """
+    zero = np.zeros(4)
+    log_rho, log_len, log_white, log_amp = (float(v) for v in log_params)
+    rho, length, white, amp = math.exp(log_rho), math.exp(log_len), math.exp(log_white), math.exp(log_amp)
+    sig = _sigma(i, s, rho, length, white, amp, encoder)
     try:
         chol = cho_factor(sig, lower=True)
     except np.linalg.LinAlgError:
-        return 1e300
+        return 1e300, zero
     sia = cho_solve(chol, a_mat)
     info = a_mat.T @ sia
     try:
         cinfo = cho_factor(info, lower=True)
     except np.linalg.LinAlgError:
-        return 1e300
+        return 1e300, zero
     theta = cho_solve(cinfo, sia.T @ f)
     r = f - a_mat @ theta
-    quad = float(r @ cho_solve(chol, r))
+    alpha = cho_solve(chol, r)
+    quad = float(r @ alpha)
     logdet = 2.0 * float(np.sum(np.log(np.diag(chol[0])))) + 2.0 * float(np.sum(np.log(np.diag(cinfo[0]))))
-    penalty = 0.5 * ((log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD)) ** 2 if prior else 0.0
-    return 0.5 * (logdet + quad) + penalty
+    value = 0.5 * (logdet + quad) + (_rho_penalty(log_rho, log_rho0) if prior else 0.0)
+    if not gradient:
+        return value, zero
+    p_mat = cho_solve(chol, np.eye(i.size)) - sia @ cho_solve(cinfo, sia.T)
+    d = i[:, None] - i[None, :]
+    g_mat = _sigma(i, s, rho, length, 0.0, 0.0, None)  # rho^2 S K S
+    amp_part = _sigma(i, s, 0.0, length, 0.0, amp, encoder)  # the current-noise (or encoder) part
+    parts = (2.0 * g_mat, g_mat * (d * d) / (length * length), None, 2.0 * amp_part)
+    grad = np.empty(4)
+    for k, part in enumerate(parts):
+        if part is None:  # 2 sigma^2 times the identity
+            grad[k] = white * white * (float(np.trace(p_mat)) - float(alpha @ alpha))
+        else:
+            grad[k] = 0.5 * (float(np.sum(p_mat * part)) - float(alpha @ part @ alpha))
+    if prior:
+        grad[0] += (log_rho - log_rho0) / math.log(RHO_PRIOR_SPREAD) ** 2  # the penalty's slope
+    return value, grad
+
+
+def _neg_reml_many(log_params: np.ndarray, a_mat: np.ndarray, f: np.ndarray, i: np.ndarray, s: np.ndarray,
+                   log_rho0: float, encoder: np.ndarray | None = None) -> np.ndarray:
+    """:func:`_neg_reml` (with the prior) at each row of ``log_params`` (m, 4), as one batch of matrices.
+
+    The coarse start grid of :func:`fit_gain_error` is 180 points a round: one call per point spent
+    more time in Python and LAPACK call overhead than in the 24x24 factorisations.  The same
+    likelihood, solved by LU instead of Cholesky (numpy has no batched triangular solve), so equal to
+    the scalar one to round-off; a batch whose factorisation fails anywhere (a point where Sigma is
+    not positive definite) is evaluated point by point, where such a point gets 1e300."""
+    hyper = np.exp(log_params)
+    n = i.size
+    sig = _sigma(i, s, *(hyper[:, k, None, None] for k in range(4)), encoder)
+    try:
+        chol = np.linalg.cholesky(sig)
+        solved = np.linalg.solve(sig, np.broadcast_to(np.column_stack([a_mat, f]), (len(sig), n, a_mat.shape[1] + 1)))
+        sia, sif = solved[..., :-1], solved[..., -1]
+        info = np.einsum("nk,gnl->gkl", a_mat, sia)
+        cinfo = np.linalg.cholesky(info)
+    except np.linalg.LinAlgError:
+        return np.array([_neg_reml(q, a_mat, f, i, s, log_rho0, encoder) for q in log_params])
+    theta = np.linalg.solve(info, (a_mat.T @ sif[..., None]))[..., 0]
+    r = f - theta @ a_mat.T
+    quad = np.einsum("gn,gn->g", r, sif - np.einsum("gnk,gk->gn", sia, theta))
+    logdet = 2.0 * (np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+                    + np.log(np.diagonal(cinfo, axis1=1, axis2=2)).sum(axis=1))
+    return 0.5 * (logdet + quad) + _rho_penalty(log_params[:, 0], log_rho0)
 
 
 def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *, rho: float, x0: float = 0.0,
@@ -927,13 +999,13 @@ def fit_gain_error(current: ArrayLike, position: ArrayLike, force: ArrayLike, *,
                 dropped.append(f"round {round_ + 1} of {n_rounds}: the rows' located positions did not settle in "
                                f"{where.passes} passes (last change {where.change:.3g} m at row {where.worst_row}, "
                                f"tolerance {ENCODER_POSITION_TOL:g} m); left out of the likelihood comparison")
-        best, start = math.inf, None
-        for trial in grid + ([found] if found is not None else []):
-            v = _neg_reml(trial, a_mat, f, i, s, math.log(rho0), enc)
-            if v < best:
-                best, start = v, trial
-        res = minimize(_neg_reml, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B",
-                       bounds=bounds, options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
+        trials = grid + ([found] if found is not None else [])
+        values = _neg_reml_many(np.array(trials), a_mat, f, i, s, math.log(rho0), enc)
+        start = trials[int(np.argmin(values))]  # the first of equal values, as the loop it replaced
+        # the start's value as the search computes it (the batch solves by LU, which rounds differently)
+        best = _neg_reml(start, a_mat, f, i, s, math.log(rho0), enc)
+        res = minimize(_neg_reml_gradient, start, args=(a_mat, f, i, s, math.log(rho0), enc), method="L-BFGS-B",
+                       jac=True, bounds=bounds, options={"maxiter": 500, "ftol": 1e-12, "gtol": 1e-8})
         # a search that ends where it started (a later round starts at the previous optimum) may stop
         # "abnormally" a rounding above its start: the start, whose likelihood is known, is then kept;
         # the first round starts on the coarse grid, where a failed search that ends above its start is
