@@ -177,8 +177,8 @@ class Reference:
     def minimise(self, x: float, q0: np.ndarray, ftol: float | None = None) -> tuple[np.ndarray, float]:
         """SLSQP from ``q0`` (then from two shifted starts if it ends infeasible)."""
         scale = 1e4  # energies are ~1e-4 J: scale to order 1 for SLSQP's tolerances
-        # analytic gradients of the energy and the loops (finite differences would leave noise
-        # above ftol near an optimum of zero energy, e.g. with free pins); the gaps' by SLSQP
+        # analytic gradients of the energy, the loops and the gaps (finite differences would leave noise
+        # above ftol near an optimum of zero energy, e.g. with free pins, and cost most of the time)
         cons = [{"type": "eq", "fun": lambda q: self.closure(q, x) / MM,
                  "jac": lambda q: self.closure_jacobian(q) / MM},
                 {"type": "ineq", "fun": lambda q: self.gaps(q) / MM, "jac": lambda q: self.gaps_jacobian(q) / MM}]
@@ -394,3 +394,18 @@ def test_three_free_pins_stretch_found_by_the_random_test():
     assert free.n == 161 and free.force[-1] > 1e-3
     assert np.all(np.abs(free.force[free.x < 7.94 * MM]) < 1e-12)
     check(points, k, 0.25, 0.0)
+
+
+def test_reference_gap_jacobian_is_the_gaps_slope():
+    """The reference's analytic gap Jacobian (envelope theorem) against central differences of its
+    gaps, with the nearest point inside each segment and at its ends (disks on and off the palm):
+    h = 1e-7 rad on distances ~1e-2 m gives truncation ~h^2 ~1e-14 and round-off ~1e-16 / 1e-7 ~1e-9
+    m/rad; asserted to 1e-8 m/rad (the gaps' slopes are ~1e-2 m/rad)."""
+    rng = np.random.default_rng(5)
+    for away_mm, d_mm in ((0.0, 30.0), (3.0, 40.0), (8.0, 50.0)):
+        ref = Reference(dict(BASE), {n: 0.03 for n, _, _ in HINGES},
+                        Disk(d_mm * MM, center=((d_mm / 2 + away_mm) * MM, 0.0)))
+        for q in rng.uniform(-0.6, 0.6, (5, 3)):
+            h = 1e-7
+            numeric = np.stack([(ref.gaps(q + h * e) - ref.gaps(q - h * e)) / (2 * h) for e in np.eye(3)], axis=1)
+            np.testing.assert_allclose(ref.gaps_jacobian(q), numeric, rtol=0, atol=1e-8)
