@@ -9,7 +9,7 @@ import pytest
 
 mcap = pytest.importorskip("mcap", reason="MCAP logs need the mcap extra")
 
-from sensgrip.errors import LogFormatError  # noqa: E402
+from sensgrip.errors import InputError, LogFormatError  # noqa: E402
 from sensgrip.io import Log, read_log, write_log  # noqa: E402
 from sensgrip.io.mcap import TOPIC, McapStreamWriter  # noqa: E402
 
@@ -43,10 +43,13 @@ def test_messages_foxglove_reads_and_nulls_that_are_not_channels(tmp_path):
         assert json.loads(message.data) == {"t_s": 0.0, "x_act_m": 1e-3, "k_drive_n_per_m": None,
                                             "annotations": {"mode": "closing"}}
         assert message.log_time == 0
-    with pytest.warns(UserWarning, match=r"live.mcap: 2 field\(s\) .*: k_drive_n_per_m, annotations.mode"):
+    # the annotation is the writer's own (declared in the header); the null is not declared sparse
+    with pytest.warns(UserWarning, match=r"live.mcap: 1 field\(s\) of the messages not read as channels: "
+                                         r"k_drive_n_per_m \(why"):
         log = read_log(p)
     assert list(log.channels) == ["x_act_m"]
     assert list(log.metadata["mcap"]["skipped"]) == ["k_drive_n_per_m", "annotations.mode"]
+    assert log.metadata["mcap"]["declared"] == ["annotations.mode"]
 
 
 def test_an_error_while_streaming_leaves_no_final_file(tmp_path):
@@ -96,7 +99,7 @@ def test_every_field_of_a_live_log_is_read_or_named(tmp_path):
     rows = [(t[k], {"i_vcm_a": 0.1 * k, "x_act_m": 1e-4 * k, "k_drive_n_per_m": k_drive[k], "pose": float(k > 7)},
              {"mode": modes[k], "gobj": gobj[k], "gflt": 0}) for k in range(10)]
     _live(p, ["i_vcm_a", "x_act_m", "k_drive_n_per_m", "pose"], rows)
-    with pytest.warns(UserWarning, match=r"4 field\(s\).*k_drive_n_per_m.*read_mcap_field"):
+    with pytest.warns(UserWarning, match=r"1 field\(s\).*k_drive_n_per_m.*read_mcap_field"):
         log = read_log(p)
     assert list(log.channels) == ["i_vcm_a", "x_act_m", "pose"]
     assert np.array_equal(log.channel("i_vcm_a"), [0.1 * k for k in range(10)])  # JSON keeps float64 exactly
@@ -150,3 +153,31 @@ def test_a_log_without_gaps_reads_back_without_a_warning(tmp_path):
         warnings.simplefilter("error")
         log = read_log(p)
     assert "mcap" not in log.metadata and log == _log()
+
+
+def test_what_the_writer_declared_is_named_without_a_warning(tmp_path, recwarn):
+    """A live log warned on every read about its own drive stiffness (null until the monitor's first
+    interval) and its annotations, which the format says it has.  Declared sparse, a field that is
+    only null where it has no value is named (skipped, declared) but not warned of; the same field
+    holding a string, or another null field, still warns; a foreign file's header cannot declare."""
+    p = tmp_path / "live.mcap"
+    with McapStreamWriter(p, ["x_act_m", "k_drive_n_per_m"], sparse=["k_drive_n_per_m"]) as w:
+        w.write(0.0, {"x_act_m": 1e-3, "k_drive_n_per_m": None}, annotations={"mode": "closing"})
+        w.write(0.01, {"x_act_m": 1.1e-3, "k_drive_n_per_m": 400.0}, annotations={"mode": "gripping"})
+    log = read_log(p)
+    assert not [w for w in recwarn if issubclass(w.category, UserWarning)]
+    assert set(log.metadata["mcap"]["skipped"]) == set(log.metadata["mcap"]["declared"]) == {
+        "k_drive_n_per_m", "annotations.mode"}
+    # declared sparse but holding a string, and an undeclared null: warned of, by name
+    bad = tmp_path / "bad.mcap"
+    with McapStreamWriter(bad, ["x_act_m", "k_drive_n_per_m", "f_hat_n"], sparse=["k_drive_n_per_m"]) as w:
+        w.write(0.0, {"x_act_m": 1e-3, "k_drive_n_per_m": 1.0, "f_hat_n": None})
+        w._writer.add_message(w._channel, log_time=10**7, publish_time=10**7, sequence=1, data=json.dumps(
+            {"t_s": 0.01, "x_act_m": 1e-3, "k_drive_n_per_m": "n/a", "f_hat_n": 1.0}).encode())
+    with pytest.warns(UserWarning, match=r"bad.mcap: 2 field\(s\) of the messages not read as channels: "
+                                         r"k_drive_n_per_m, f_hat_n"):
+        read_log(bad)
+    with pytest.raises(InputError, match=r"McapStreamWriter: sparse fields must be among fields \['x_act_m'\], "
+                                         r"got \['k_drive_n_per_m'\]"):
+        McapStreamWriter(tmp_path / "x.mcap", ["x_act_m"], sparse=["k_drive_n_per_m"])
+    assert not (tmp_path / "x.mcap.partial").exists()

@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import time
+import warnings
 
 import pytest
 
@@ -77,8 +78,10 @@ def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     assert "run log written to" in err
     log = read_log(out)
     assert log.n_samples > 1000  # seconds of a 1 kHz loop
-    with pytest.warns(UserWarning, match="not read as channels"):  # the stiffness until its first interval, the annotations
+    with warnings.catch_warnings():  # the stiffness until its first interval, the annotations: declared
+        warnings.simplefilter("error")
         streamed = read_log(live)
+    assert "k_drive_n_per_m" in streamed.metadata["mcap"]["declared"]
     assert {"i_vcm_a", "x_act_m", "f_hat_n", "pose"} <= set(streamed.channels)
     assert streamed.n_samples > log.n_samples // 20  # 100 Hz of a 1 kHz run
 

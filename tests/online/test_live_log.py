@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -23,7 +25,8 @@ def test_live_log_of_a_grasp_reads_back(tmp_path, make_rig):
     rig.run(1.0)
     n = rig.emu.samples
     rec.close()
-    with pytest.warns(UserWarning, match="not read as channels"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # what the live log leaves out, its header declares: no warning
         log = read_log(path)
     # samples 1, 11, 21, ...: one record every 10 samples from the first
     assert log.n_samples == (n - 1) // 10 + 1
@@ -36,6 +39,7 @@ def test_live_log_of_a_grasp_reads_back(tmp_path, make_rig):
     assert set(log.channels) | set(skipped) == set(FIELDS) | {"annotations.mode", "annotations.gobj",
                                                                "annotations.gflt"}
     assert {"k_drive_n_per_m", "k_drive_sigma_n_per_m"} <= set(skipped)
+    assert set(log.metadata["mcap"]["declared"]) == set(skipped)
     assert log.channel("pose")[-1] >= 1.0  # in contact at the end
 
 

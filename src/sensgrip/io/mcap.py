@@ -10,7 +10,8 @@ Layout (written by :class:`McapStreamWriter` and :func:`write_mcap`, read by :fu
   annotations (e.g. the Robotiq status of a live log), not channels; the message's log time is
   ``t_s`` in nanoseconds;
 * one metadata record :data:`HEADER_NAME` holding ``{"format": "sensgrip-log", "version": 1,
-  "channels": [...], "units": {...}, "metadata": {...}}`` as JSON under the key ``header``.
+  "channels": [...], "units": {...}, "metadata": {...}, "sparse": [...], "annotations": "annotations"}``
+  as JSON under the key ``header`` (``sparse``: the channels the writer may leave null).
 
 :func:`read_mcap` turns the messages of :data:`TOPIC` back into a :class:`~sensgrip.io.Log`:
 ``t_s`` is the time axis, and every top-level field that is a finite number in every message is
@@ -19,7 +20,12 @@ word: every other one - ``null`` or absent in some message (a live log's drive s
 its first interval, at each new session), not a number, not a channel name, an annotation (a
 field of a nested object, ``annotations.gobj``), a header channel no message holds - is named
 with its reason in ``metadata["mcap"]["skipped"]`` and in one :class:`UserWarning`, and
-:func:`read_mcap_field` reads it at the messages that hold a value.  The reader had taken its
+:func:`read_mcap_field` reads it at the messages that hold a value.  What the writer declared is
+not warned of: a field it named ``sparse`` (the header's ``"sparse"`` list: a live log's drive
+stiffness, null until the monitor's first interval) that is only null or absent, and the
+annotations of a sensgrip writer (its header's ``"annotations"`` key, the nested object's name).
+They stay named in ``metadata["mcap"]["skipped"]`` and are listed in ``metadata["mcap"]["declared"]``:
+a user reading sensgrip's own live logs had a warning on every read, about what the format says.  The reader had taken its
 fields from the header (or the first message) and named only the channels with a ``null``: a
 live log's gOBJ, gFLT and mode, and any field a foreign writer added later, vanished unsaid.
 A log written by :func:`write_mcap` reads back equal (JSON keeps every float64 exactly).
@@ -41,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from sensgrip.errors import LogFormatError, MissingDependencyError
+from sensgrip.errors import InputError, LogFormatError, MissingDependencyError
 from sensgrip.io._common import FORMAT_VERSION, MAGIC, PathArg, build_log, dumps_json, loads_json_object, source_name
 from sensgrip.io.channel_map import ChannelMapArg, as_channel_map
 from sensgrip.io.log import TIME, Log, first_non_increasing, unit_from_name
@@ -54,6 +60,8 @@ TOPIC = "/sensgrip/log"
 HEADER_NAME = "sensgrip"
 #: schema name of the sample messages
 SCHEMA_NAME = "sensgrip.Sample"
+#: key of a message's nested annotations object
+ANNOTATIONS = "annotations"
 
 
 def _require_mcap() -> Any:
@@ -90,19 +98,28 @@ class McapStreamWriter:
         Channel -> unit for the header (None: from the name suffixes when read).
     metadata : mapping or None
         Plain-JSON metadata for the header.
+    sparse : iterable of str
+        Fields of ``fields`` that may have no value in some messages (null): declared in the header,
+        so that reading the file names them without a warning (module notes).
     """
 
     def __init__(self, path: PathArg, fields: Iterable[str], units: Mapping[str, str] | None = None,
-                 metadata: Mapping[str, object] | None = None) -> None:
+                 metadata: Mapping[str, object] | None = None, sparse: Iterable[str] = ()) -> None:
+        self.fields = tuple(fields)
+        self.sparse = tuple(sparse)
+        unknown = [n for n in self.sparse if n not in self.fields]
+        if unknown:
+            raise InputError(f"McapStreamWriter: sparse fields must be among fields {list(self.fields)}, "
+                             f"got {unknown}")
         mcap = _require_mcap()
         self.path = Path(path)
         self.partial = self.path.with_name(self.path.name + ".partial")
-        self.fields = tuple(fields)
         self._file = open(self.partial, "wb")  # noqa: SIM115 - closed by close()
         self._writer = mcap.writer.Writer(self._file)
         self._writer.start(profile="", library="sensgrip")
         header = {"format": MAGIC, "version": FORMAT_VERSION, "channels": list(self.fields),
-                  "units": dict(units or {}), "metadata": dict(metadata or {})}
+                  "units": dict(units or {}), "metadata": dict(metadata or {}), "sparse": list(self.sparse),
+                  "annotations": ANNOTATIONS}
         self._writer.add_metadata(HEADER_NAME, {"header": dumps_json(header)})
         schema = self._writer.register_schema(SCHEMA_NAME, "jsonschema", _schema(self.fields))
         self._channel = self._writer.register_channel(TOPIC, "json", schema)
@@ -116,7 +133,7 @@ class McapStreamWriter:
         for name in self.fields:
             msg[name] = _number(values[name]) if name in values and values[name] is not None else None
         if annotations:
-            msg["annotations"] = dict(annotations)
+            msg[ANNOTATIONS] = dict(annotations)
         stamp = round(t * 1e9) if math.isfinite(t) and t >= 0 else 0
         self._writer.add_message(self._channel, log_time=stamp, publish_time=stamp,
                                  data=json.dumps(msg, allow_nan=False).encode(), sequence=self.messages)
@@ -243,6 +260,17 @@ def _why_not_a_channel(name: str, values: list[Any], times: list[float], *, name
     return None
 
 
+def _declared_by(header: Mapping[str, object]) -> tuple[set[str], str | None]:
+    """The header's sparse fields and the prefix of its annotations' fields (module notes); none
+    from a file that is not sensgrip's."""
+    if header.get("format") != MAGIC:
+        return set(), None
+    sparse = header.get("sparse")
+    nested = header.get("annotations")
+    return ({n for n in sparse if isinstance(n, str)} if isinstance(sparse, list) else set(),
+            f"{nested}." if isinstance(nested, str) and nested else None)
+
+
 def read_mcap(path: PathArg, *, check_units: bool = True, channels: ChannelMapArg | None = None) -> Log:
     """Read an MCAP log written by :func:`write_mcap` or a live log (module notes).
 
@@ -269,6 +297,8 @@ def read_mcap(path: PathArg, *, check_units: bool = True, channels: ChannelMapAr
         names.update(dict.fromkeys(n for n in row if n != TIME))
     found: dict[str, np.ndarray] = {}
     skipped: dict[str, str] = {}
+    declared: list[str] = []
+    sparse, nested = _declared_by(header)
     mapping = as_channel_map(channels)
     # a field the map renames needs no sensgrip name of its own (a foreign writer's "Pos")
     renamed = set() if mapping is None else {e.source for e in mapping.entries}
@@ -277,17 +307,24 @@ def read_mcap(path: PathArg, *, check_units: bool = True, channels: ChannelMapAr
         why = _why_not_a_channel(name, values, times, named=name in renamed)
         if why is None:
             found[name] = np.array(values, dtype=float)
-        else:
-            skipped[name] = why
+            continue
+        skipped[name] = why
+        # declared by the writer: an annotation, or a sparse field whose values are finite where it has any
+        if (nested is not None and name.startswith(nested)) or (name in sparse and all(
+                v is None or v is _ABSENT or (_is_number(v) and math.isfinite(v)) for v in values)):
+            declared.append(name)
     units = header.get("units")
     units = {k: v for k, v in units.items() if k in found} if isinstance(units, dict) else {}
     metadata = header.get("metadata")
     metadata = dict(metadata) if isinstance(metadata, dict) else {}
     if skipped:
-        metadata["mcap"] = {"skipped": skipped, "read_with": "sensgrip.io.mcap.read_mcap_field(path, name)"}
-        warnings.warn(f"{source}: {len(skipped)} field(s) of the messages not read as channels: "
-                      f"{', '.join(skipped)} (why: the log's metadata['mcap']['skipped']; "
-                      f"sensgrip.io.mcap.read_mcap_field(path, name) reads each)", UserWarning, stacklevel=2)
+        metadata["mcap"] = {"skipped": skipped, "declared": declared,
+                            "read_with": "sensgrip.io.mcap.read_mcap_field(path, name)"}
+        unsaid = [n for n in skipped if n not in declared]
+        if unsaid:
+            warnings.warn(f"{source}: {len(unsaid)} field(s) of the messages not read as channels: "
+                          f"{', '.join(unsaid)} (why: the log's metadata['mcap']['skipped']; "
+                          f"sensgrip.io.mcap.read_mcap_field(path, name) reads each)", UserWarning, stacklevel=2)
     return build_log(np.array(times, dtype=float), found, units, metadata, source=source,
                      check_units=check_units, channel_map=mapping)
 

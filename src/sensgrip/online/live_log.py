@@ -10,7 +10,8 @@ after each batch of samples (``GripperServer(on_batch=...)``), so it runs on the
 ``sensgrip.io.read_log`` reads it back: the channels finite in every message; the others (the
 drive stiffness and its sigma, null until the monitor's first interval and again at each new
 session) and the annotations are named in the log's ``metadata["mcap"]["skipped"]`` and read by
-:func:`sensgrip.io.mcap.read_mcap_field`.
+:func:`sensgrip.io.mcap.read_mcap_field`.  Both are declared in the file's header (:data:`SPARSE`,
+the annotations), so that reading a live log warns only of what the format does not say.
 """
 
 from __future__ import annotations
@@ -22,11 +23,14 @@ from sensgrip.errors import InputError
 from sensgrip.io.mcap import McapStreamWriter
 from sensgrip.validation import require_integer
 
-__all__ = ["FIELDS", "LiveRecorder"]
+__all__ = ["FIELDS", "SPARSE", "LiveRecorder"]
 
 #: channels of a live log (SI; names as in the lab's logs where they exist)
 FIELDS = ("i_cmd_a", "i_vcm_a", "x_act_m", "f_hat_n", "f_hat_sigma_n", "k_drive_n_per_m", "k_drive_sigma_n_per_m",
           "pose")
+#: the channels with no value until the monitor's first stiffness interval (and at each new session):
+#: declared in the file's header, so reading it back names them without a warning
+SPARSE = ("k_drive_n_per_m", "k_drive_sigma_n_per_m")
 
 
 class LiveRecorder:
@@ -49,7 +53,8 @@ class LiveRecorder:
             raise InputError(f"LiveRecorder: source must have a snapshot() method, got {type(source).__name__}")
         self.source = source
         self.every = require_integer("LiveRecorder", "every", every, low=1)
-        self.writer = McapStreamWriter(path, FIELDS, metadata=metadata or {"source": "sensgrip serve (live log)"})
+        self.writer = McapStreamWriter(path, FIELDS, metadata=metadata or {"source": "sensgrip serve (live log)"},
+                                       sparse=SPARSE)
         self._last = -self.every
 
     def flush(self) -> None:
