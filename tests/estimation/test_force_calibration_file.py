@@ -211,12 +211,11 @@ def test_cli_calibrate_with_encoder_periods_from_a_grasp(calibration_log, stage_
                for t in lines["encoder_lines"]["tests"])
     assert cal.gain_error.encoder_periods == pytest.approx(periods, rel=1e-15)
     assert periods[0] == pytest.approx(0.125e-3, rel=5e-3)
-    direct = calibrate_log(calibration_log, encoder_periods=periods)
-    np.testing.assert_allclose(cal.gain_error.theta, direct.gain_error.theta, rtol=1e-12)
-    # the same two steps from Python: periods_from finds the period on a first fit, then refits
+    # the same two steps from Python: periods_from finds the period on a first fit, then refits with it
+    # (the file's parameters are those of that refit: rtol 1e-12, the file's 17-digit reprs rebuilt)
     pooled = calibrate_log(calibration_log, periods_from=grasp_log_92)
     assert pooled.gain_error.encoder_periods == pytest.approx(periods, rel=1e-15)
-    np.testing.assert_allclose(pooled.gain_error.theta, direct.gain_error.theta, rtol=1e-12)
+    np.testing.assert_allclose(cal.gain_error.theta, pooled.gain_error.theta, rtol=1e-12)
     with pytest.raises(InputError, match="give encoder_periods or periods_from, not both"):
         calibrate_log(calibration_log, encoder_periods=periods, periods_from=grasp_log_92)
     with pytest.raises(InputError, match="gain_model='constant' \\(eq 20\\) has no such term"):

@@ -28,7 +28,7 @@ from sensgrip.demo.results import FORCE_DISK_MM, analysed_part, demo_protocols, 
 from sensgrip.demo.run import RESULTS_KIND, RESULTS_VERSION
 from sensgrip.design.loader import load_design
 from sensgrip.estimation.analyze import analyze
-from sensgrip.estimation.calibration_file import calibrate_log, read_calibration
+from sensgrip.estimation.calibration_file import read_calibration
 from sensgrip.estimation.pose import Path as TravelPath
 from sensgrip.estimation.pose import Pose
 from sensgrip.estimation.size import diameter_from_regression, read_size_model
@@ -151,12 +151,10 @@ def test_the_jsons_numbers_are_what_the_estimators_return_on_the_written_files(d
     """Key figures by calling the estimators directly on the files the demo wrote."""
     settings = DemoSettings.from_dict(doc["settings"])
     rows = _rows(doc)
-    first_grasp = read_csv(demo_dir / "logs" / f"{grasp_log_name(settings.disks_mm[0])}.csv")
-    cal = calibrate_log(read_csv(demo_dir / "logs" / "calibration.csv"), stage="twin stage",
-                        source_path="calibration.csv", periods_from=first_grasp)  # the demo's recommended fit
+    # the calibration file holds the rows' parameters (refitting it from the CSV is the rebuild's
+    # test above: analyse_logs calls calibrate_log exactly as the demo does)
     cal_file = read_calibration(demo_dir / "calibration.toml")
     for name in ("a", "b", "c", "k"):
-        assert getattr(cal.params, name) == pytest.approx(rows[f"calibration_{name}"]["sensgrip"], rel=1e-12)
         assert getattr(cal_file.params, name) == pytest.approx(rows[f"calibration_{name}"]["sensgrip"], rel=1e-9)
     # the 92 mm grasp: model-based diameter, contact forces; the size file's regression
     name = grasp_log_name(FORCE_DISK_MM)
