@@ -345,36 +345,37 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     if mids[-1] != n - 1:
         mids = np.r_[mids, n - 1]
     offs = np.arange(-half, half + 1)
-    # per-bin arrays padded by `half` empty bins (weight 0) at each end, so every window is a
-    # plain slice of the padded array (an empty bin's weight makes its other entries irrelevant)
-
-    def padded(v: np.ndarray) -> np.ndarray:
-        out = np.zeros(v.shape[:-1] + (n + 2 * half,))
-        out[..., half:half + n] = v
-        return out
-
-    def windows(v_padded: np.ndarray, at: np.ndarray) -> np.ndarray:
-        # (..., n_c, L): row c holds the padded bins at[c] .. at[c] + 2 half, the window about bin
-        # at[c]; whole rows copied from a strided view (an index array per element gathered each
-        # value on its own, at several times the cost)
-        return sliding_window_view(v_padded, offs.size, axis=-1)[..., at, :]
-
-    w_win = windows(padded(weight), mids)
+    omega = 2.0 * np.pi / periods
+    n_h = 2 * omega.size
+    # the per-bin rows (count, mean X, mean F, the harmonics) in one array padded by `half` empty
+    # bins (count 0) at each end, so every window is a plain slice of it (an empty bin's count
+    # makes its other entries irrelevant); the harmonics are written into it in place
+    rows = np.zeros((3 + n_h, n + 2 * half))
+    inner = rows[:, half:half + n]
+    inner[0] = weight
+    xb = inner[1]  # a bin's mean X, its centre where it is empty
+    np.copyto(xb, centres)
+    np.copyto(xb, mean_x, where=weight > 0)
+    inner[2] = mean_f
+    phase = omega[:, None] * xb[None, :]
+    harm = inner[3:]  # (n_h, n): cos, then sin, per period
+    np.cos(phase, out=harm[:omega.size])
+    np.sin(phase, out=harm[omega.size:])
+    view = sliding_window_view(rows, offs.size, axis=-1)  # (3 + n_h, n, L): row c the window about bin c
     # a window holding too little data (a branch end, a gap) gets no estimate of its own, and
     # its system is not formed
-    cover = np.count_nonzero(w_win > 0, axis=1) >= 0.5 * offs.size
+    cover = np.count_nonzero(view[0, mids] > 0, axis=1) >= 0.5 * offs.size
     if not cover.any():
         return np.zeros(n)
     mids = mids[cover]
+    # (3 + n_h, n_c, L): the windows about the centres, whole rows copied from the strided view
+    # once for every per-bin row (an index array per element gathered each value on its own, at
+    # several times the cost)
+    win = view[:, mids, :]
     # tricube x counts, as its square root on the rows of the design: gram = D D^T, rhs = D (sqrt(K) f)
-    root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * w_win[cover])
-    omega = 2.0 * np.pi / periods
-    xb = np.where(weight > 0, mean_x, centres)
+    root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * win[0])
     # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
-    u = (windows(padded(xb), mids) - centres[mids][:, None]) / ((half + 1.0) * step)
-    n_h = 2 * omega.size
-    phase = omega[:, None] * xb[None, :]
-    harm = np.concatenate([np.cos(phase), np.sin(phase)])  # (n_h, n)
+    u = (win[1] - centres[mids][:, None]) / ((half + 1.0) * step)
     # the weighted, transposed design (n_c, 4 + n_h, L), written row by row with the window axis
     # contiguous (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a
     # copy, and a fraction of the memory traffic of an (n_c, L, p) form with a separate weighting
@@ -382,9 +383,9 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     design[:, 0, :] = root_k
     for k in (1, 2, 3):
         np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
-    np.multiply(np.swapaxes(windows(padded(harm), mids), 0, 1), root_k[:, None, :], out=design[:, 4:, :])
+    np.multiply(np.swapaxes(win[3:], 0, 1), root_k[:, None, :], out=design[:, 4:, :])
     gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
-    f_win = root_k * windows(padded(mean_f), mids)  # sqrt(K) f per window, for the fit and its residual
+    f_win = np.multiply(root_k, win[2], out=win[2])  # sqrt(K) f per window, for the fit and its residual
     rhs = (design @ f_win[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
