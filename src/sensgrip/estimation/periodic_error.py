@@ -120,14 +120,7 @@ def median(values: np.ndarray) -> float:
     """``numpy.median`` of a 1-D float array without NaNs, the same number (the middle order
     statistic, or the mean of the two middle ones) at a fifth of its call overhead: the pose and
     periodic searches take thousands of medians of short arrays per long log."""
-    n = values.size
-    h = n // 2
-    part = values.copy()  # the caller's array is left as it was
-    if n % 2:
-        part.partition(h)
-        return float(part[h])
-    part.partition((h - 1, h))
-    return float((part[h - 1] + part[h]) / 2.0)
+    return _median_of_fresh(values.copy())  # the caller's array is left as it was
 
 
 #: a normal's standard deviation per median absolute deviation, 1 / Phi^-1(3/4) [-] (the robust
@@ -138,6 +131,17 @@ MAD_TO_SIGMA = 1.482602218505602
 def robust_sigma(values: np.ndarray) -> float:
     """``MAD_TO_SIGMA`` times the median absolute deviation of ``values`` about their median."""
     return MAD_TO_SIGMA * median(np.abs(values - median(values)))
+
+
+def _median_of_fresh(values: np.ndarray) -> float:
+    """:func:`median` of an array the caller no longer needs (it is partitioned in place)."""
+    n = values.size
+    h = n // 2
+    if n % 2:
+        values.partition(h)
+        return float(values[h])
+    values.partition((h - 1, h))
+    return float((values[h - 1] + values[h]) / 2.0)
 
 
 def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -162,8 +166,26 @@ def _moving_trend(f: np.ndarray, half: int) -> np.ndarray:
     box = np.ones(half + 1) / (half + 1)
     tri = np.convolve(box, box)
     pad = tri.size // 2
-    ext = np.pad(f, pad, mode="reflect", reflect_type="odd")
+    # numpy.pad(f, pad, mode="reflect", reflect_type="odd") written out (pad < f.size here: the
+    # same numbers, 2 f_edge - f mirrored, without pad's general-case machinery)
+    ext = np.concatenate((2.0 * f[0] - f[pad:0:-1], f, 2.0 * f[-1] - f[-2:-pad - 2:-1]))
     return np.convolve(ext, tri, mode="valid")
+
+
+def _gradient(f: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``numpy.gradient(f, x)`` of 1-D arrays (at least 2 samples): the same formulas (second order
+    inside on the uneven spacing, first order at the ends), without its general-case overhead."""
+    dx = np.diff(x)
+    out = np.empty_like(f)
+    if f.size > 2:
+        dx1, dx2 = dx[:-1], dx[1:]
+        a = -(dx2) / (dx1 * (dx1 + dx2))
+        b = (dx2 - dx1) / (dx1 * dx2)
+        c = dx1 / (dx2 * (dx1 + dx2))
+        out[1:-1] = a * f[:-2] + b * f[1:-1] + c * f[2:]
+    out[0] = (f[1] - f[0]) / dx[0]
+    out[-1] = (f[-1] - f[-2]) / dx[-1]
+    return out
 
 
 def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, step: float, *,
@@ -211,7 +233,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         # a bin's mean lies off its centre by the sampling pattern: move F to the centre along
         # the local slope, or that pattern (periodic when the sampling beats with the grid) is a "peak"
         xf = np.where(occupied, mean_x, centres)
-        f = f - np.gradient(f, xf) * (xf - centres)
+        f = f - _gradient(f, xf) * (xf - centres)
     half = max(1, int(round(0.25 * window / step)))  # two boxes of window / 2: triangular window of `window`
     # a branch shorter than the box: np.convolve(mode="same") would return the box's length
     half = min(half, (n - 1) // 2)
@@ -254,7 +276,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         c2 = int(d.searchsorted(3.0 * lobe, side="right"))
         if c1 + (b - a - c2) < 8:
             return 0.0
-        return float(power[j] / max(median(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
+        return float(power[j] / max(_median_of_fresh(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
 
     def refined(j: int) -> float:
         # the vertex of the parabola through the log powers, only at a local maximum (then within
@@ -269,30 +291,30 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     def shoulder(j: int) -> float:
         # power 1.5 main-lobe half-widths either side of the peak, relative to the peak [-]
         fj = freq[j]
-        side = np.interp([fj - 1.5 * lobe, fj + 1.5 * lobe], freq, power)
-        return float(np.max(side) / max(power[j], 1e-300))
+        below, above = np.interp((fj - 1.5 * lobe, fj + 1.5 * lobe), freq, power).tolist()
+        return max(below, above) / max(float(power[j]), 1e-300)
 
     lines: list[float] = []
     f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
     searchable = np.ones(kb1 - kb0, dtype=bool)
     searchable[[k - kb0 for k in (0, freq.size - 1) if kb0 <= k < kb1]] = False  # the spectrum's ends
     # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level).  Each
-    # try takes the strongest frequency still searchable (the first of equals) and rules out those
-    # within two lobes of it: the band is sorted by power once and walked, and the ruled-out bins
-    # are marked within reach of the try only (|f - f_j| > 2 lobes everywhere beyond it); the same
-    # tries as an argmax over the whole band each time, at a fraction of the cost per branch
-    by_power = np.argsort(-p_band, kind="stable").tolist()
+    # try takes the strongest frequency still searchable (the first of equals: argmax) and rules
+    # out those within two lobes of it, marked within reach of the try only (|f - f_j| > 2 lobes
+    # everywhere beyond it): a copy of the band's powers with the ruled-out bins at -inf (every
+    # power is >= 0), so an argmax finds the next try (a walk of the band sorted by power, the
+    # former way, visited ~900 ruled-out bins per branch one by one in Python)
+    open_power = np.where(searchable, p_band, -np.inf)
     beyond = int(math.ceil(2.0 * lobe / df)) + 2  # bins from a try past which nothing is ruled out
-    walked = 0
     for _ in range(_TRIES_PER_COMPONENT * max_components):
-        if len(lines) == max_components or not searchable.any():
+        if len(lines) == max_components:
             break
-        while not searchable[by_power[walked]]:
-            walked += 1
-        jb = by_power[walked]
+        jb = int(open_power.argmax())
+        if open_power[jb] == -np.inf:
+            break  # nothing searchable is left
         j = kb0 + jb
         near = slice(max(jb - beyond, 0), jb + beyond + 1)
-        searchable[near] &= np.abs(f_band[near] - freq[j]) > 2.0 * lobe
+        open_power[near][np.abs(f_band[near] - freq[j]) <= 2.0 * lobe] = -np.inf
         if ratio(j) >= PEAK_POWER_RATIO and shoulder(j) <= LINE_SHOULDER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
