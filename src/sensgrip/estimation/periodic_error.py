@@ -390,24 +390,27 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     if not cover.any():
         return np.zeros(n)
     mids = mids[cover]
-    # (3 + n_h, n_c, L): the windows about the centres, whole rows copied from the strided view
-    # once for every per-bin row (an index array per element gathered each value on its own, at
-    # several times the cost)
-    win = view[:, mids, :]
     # tricube x counts, as its square root on the rows of the design: gram = D D^T, rhs = D (sqrt(K) f)
-    root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * win[0])
-    # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
-    u = (win[1] - centres[mids][:, None]) / ((half + 1.0) * step)
+    taper = (1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3
     # the weighted, transposed design (n_c, 4 + n_h, L), written row by row with the window axis
     # contiguous (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a
     # copy, and a fraction of the memory traffic of an (n_c, L, p) form with a separate weighting
     design = np.empty((mids.size, 4 + n_h, offs.size))
-    design[:, 0, :] = root_k
-    for k in (1, 2, 3):
-        np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
-    np.multiply(np.swapaxes(win[3:], 0, 1), root_k[:, None, :], out=design[:, 4:, :])
+    root_k = np.empty((mids.size, offs.size))
+    f_win = np.empty((mids.size, offs.size))  # sqrt(K) f per window, for the fit and its residual
+    for part, win in _windows_at(view, mids):  # win: (3 + n_h, rows of the part, L)
+        rk = root_k[part]
+        np.multiply(taper, win[0], out=rk)
+        np.sqrt(rk, out=rk)
+        d = design[part]
+        d[:, 0, :] = rk
+        # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
+        u = (win[1] - centres[mids[part]][:, None]) / ((half + 1.0) * step)
+        for k in (1, 2, 3):
+            np.multiply(d[:, k - 1, :], u, out=d[:, k, :])
+        np.multiply(np.swapaxes(win[3:], 0, 1), rk[:, None, :], out=d[:, 4:, :])
+        np.multiply(rk, win[2], out=f_win[part])
     gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
-    f_win = np.multiply(root_k, win[2], out=win[2])  # sqrt(K) f per window, for the fit and its residual
     rhs = (design @ f_win[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
@@ -429,6 +432,25 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     for q in range(n_h):
         out += np.interp(grid, at, coef[:, q]) * harm[q]
     return out
+
+
+def _windows_at(view: np.ndarray, mids: np.ndarray) -> list[tuple[slice, np.ndarray]]:
+    """The windows of ``view`` (rows, bins, L) about the bins ``mids``, as (rows of mids, windows) parts.
+
+    Centres a stride apart (the rule; the last one at the branch's end off that stride) are strided
+    views of ``view``, no copy: the ~1 MB gathered per branch, freed and gathered again, came back
+    as fresh pages from the system on every branch (~700 page faults each).  Other centres (a gap
+    left a window uncovered) are gathered.
+    """
+    steps = np.diff(mids)
+    if mids.size >= 3 and np.all(steps[:-1] == steps[0]):
+        head = mids.size if steps[-1] == steps[0] else mids.size - 1
+        step = int(steps[0])
+        parts = [(slice(0, head), view[:, mids[0]:mids[head - 1] + 1:step, :])]
+        if head < mids.size:
+            parts.append((slice(head, mids.size), view[:, mids[-1]:mids[-1] + 1, :]))
+        return parts
+    return [(slice(0, mids.size), view[:, mids, :])]
 
 
 def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: float, *,
