@@ -371,3 +371,42 @@ def test_pooled_drive_stiffness_is_the_per_branch_chain():
         assert res.direction == ref.direction
     with pytest.raises(InputError, match="spans only"):
         pooled_drive_stiffness(force, position, [(0, 100, 1)], INTERVAL)
+
+
+def test_window_sums_equal_the_direct_weighted_line_fits():
+    """The regression's window sums (one FFT of the branch's bin rows, on F^ less the branch's straight
+    line, local_stiffness._window_sums) give each grid point's weighted straight line through its bins:
+    k and sigma as the module notes define them (step 2, the sandwich sigma), here summed window by
+    window in long double.  A 20 N offset and an 800 N/m kink on 1 mN of noise: the residual sum of
+    squares is ~1e-8 of the raw sums of F^2 there, the case the subtracted line is for."""
+    rng = np.random.default_rng(7)
+    xs = np.sort(rng.uniform(0.0, 6e-3, 30_000))
+    f = 20.0 + 300.0 * xs + 800.0 * np.maximum(xs - 3e-3, 0.0) + rng.normal(0.0, 1e-3, xs.size)
+    res = local_drive_stiffness(f, xs, INTERVAL, periodic="none")
+    step = INTERVAL / 40
+    half = round(kernel_support(INTERVAL) / step - 0.5)
+    origin = xs.min()
+    idx = np.floor((xs - origin) / step).astype(int)
+    w = np.bincount(idx).astype(np.longdouble)
+    mx = np.bincount(idx, weights=xs - origin) / np.maximum(w, 1)
+    mf = np.bincount(idx, weights=f) / np.maximum(w, 1)
+    offsets = np.arange(-half, half + 1)
+    kern = (1.0 - (offsets / (half + 0.5)) ** 2).astype(np.longdouble)
+    m = np.rint((res.x - origin) / step - 0.5).astype(int)  # the reported grid points' bins
+    j = m[:, None] + offsets[None, :]
+    kw = kern * w[j]
+    xj, fj = mx[j].astype(np.longdouble), mf[j].astype(np.longdouble)
+    xbar = np.sum(kw * xj, axis=1) / np.sum(kw, axis=1)
+    fbar = np.sum(kw * fj, axis=1) / np.sum(kw, axis=1)
+    dx = xj - xbar[:, None]
+    sxx = np.sum(kw * dx * dx, axis=1)
+    k = np.sum(kw * dx * (fj - fbar[:, None]), axis=1) / sxx
+    rss = np.sum(kw * (fj - fbar[:, None] - k[:, None] * dx) ** 2, axis=1)
+    s2 = rss / np.maximum(np.sum(kern * (w[j] > 0), axis=1) - 2.0, 1.0)
+    sigma = np.sqrt(s2 * np.sum(kern * kern * w[j] * dx * dx, axis=1) / (sxx * sxx))
+    # round-off only: the FFT's ~1e-16 of the branch's largest terms, 7e-12 N/m measured on k; sigma
+    # (~0.34 N/m here) is a root of a residual sum ~1e-8 of the raw sums: 4e-9 relative measured (the
+    # former direct sums on F^ itself, without the line taken out: 1e-5); a wrong term, a wrap-around
+    # of the FFT or a missed bin would be off by far more
+    np.testing.assert_allclose(res.k, k.astype(float), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res.sigma, sigma.astype(float), rtol=1e-7, atol=0)

@@ -25,8 +25,10 @@ never mixed, since the two paths differ by hysteresis, III.H):
    travel as eq 21 spreads it while the window reads 1.58 L of travel (the former ``a = L / 2``
    gave a rise of 0.51 L: 0.06 mm narrower than eq 21 at 0.2 mm, and twice the white-noise std).  The
    issue allows 0.05 mm more; it is left unused, for transitions that are not ideal kinks (the
-   benchmark's 94 mm contact: +0.005 mm at worst).  All sums are convolutions along the grid,
-   so the cost is O(n + n_grid * a / grid_step).
+   benchmark's 94 mm contact: +0.005 mm at worst).  All sums are correlations along the grid,
+   formed through one FFT of the branch's bin rows, on F^ less the branch's weighted straight line
+   in X (which the local lines absorb exactly; it keeps the residual sum of squares' digits), so
+   the cost is O(n + n_grid log n_grid).
 3. **Periodic reading error** (``periodic="auto"``, default).  Before step 2, a disturbance of
    the (X, F^) pairs that is periodic in X is identified from the branch itself and subtracted
    from the bin means (:mod:`sensgrip.estimation.periodic_error`).  The magnetic encoder is
@@ -373,52 +375,86 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
     kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
     if periods is not None and periods.size:
         sf = sf - w * periodic_part(centres, mean_x, w, grid.mean_f, periods, PERIODIC_WINDOW_PER_INTERVAL * interval)
-    # local coordinate: x relative to the grid point, so the sums stay well conditioned
-
-    def conv(v: np.ndarray) -> np.ndarray:
-        return np.convolve(v, kern[::-1], mode="same")
-
-    # sums over the window of m: sum K w (x - c_m)^p and sum K w (x - c_m) f, with x - c_m = (x - c_j) + (c_j - c_m)
+    # local coordinate: x relative to the grid point, so the sums stay well conditioned.  The sums
+    # over the window of m: sum K w (x - c_m)^p and sum K w (x - c_m) f, with
+    # x - c_m = (x - c_j) + (c_j - c_m), so each is a correlation of a per-bin row with K(j - m)
+    # (c_j - c_m)^r; and the same with K^2 for the sandwich variance below
     d = np.where(w > 0, mean_x - centres, 0.0)  # bin mean relative to its own centre
-    koff = kern * offsets * step  # K(j - m) (c_j - c_m)
-    koff2 = kern * (offsets * step) ** 2
-
-    def conv_k(v: np.ndarray, k: np.ndarray) -> np.ndarray:
-        return np.convolve(v, k[::-1], mode="same")
-
-    s0 = conv(w)
-    s1 = conv(w * d) + conv_k(w, koff)
-    s2 = conv(w * d * d) + 2.0 * conv_k(w * d, koff) + conv_k(w, koff2)
-    t0 = conv(sf)
-    # sum K w (x - c_m) f: per bin, sum over samples of (x_i - c_m) f_i ~ (mean_x - c_m) sum f (bin means)
-    t1 = conv(sf * d) + conv_k(sf, koff)
+    # the sums below are formed on F^ less the branch's weighted straight line in X: the local line
+    # fits absorb a line exactly (its slope is added back to k; the residuals do not move), while
+    # the residual sum of squares, a difference of ~1e4 N^2 sums down to ~1e-4 N^2, keeps far more
+    # of its digits (the FFT's round-off is relative to the largest terms of the branch)
+    occupied = w > 0
+    total = float(np.sum(w))
+    x_mean = float(np.sum(w * mean_x)) / total
+    f_mean = float(np.sum(sf)) / total
+    dx = np.where(occupied, mean_x - x_mean, 0.0)
+    sxx_all = float(np.sum(w * dx * dx))
+    slope = float(np.sum(sf * dx)) / sxx_all if sxx_all > 0.0 else 0.0
+    sf = sf - w * (f_mean + slope * (mean_x - x_mean))
+    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=occupied)
+    lag = offsets * step  # c_j - c_m
+    kern2 = kern * kern
+    s0, s1, s2, t0, t1, syy_raw, q0, q1, q2, held = _window_sums(
+        (w, w * d, w * d * d, sf, sf * d, w * mean_f * mean_f, (w > 0).astype(float)),
+        (kern, kern * lag, kern * lag**2, kern2, kern2 * lag, kern2 * lag**2),
+        # (output, ((row, kernel, factor), ...)): the binomial expansion of (x - c_m)^p
+        (((0, 0, 1.0),),
+         ((1, 0, 1.0), (0, 1, 1.0)),
+         ((2, 0, 1.0), (1, 1, 2.0), (0, 2, 1.0)),
+         ((3, 0, 1.0),),
+         # sum K w (x - c_m) f: per bin, sum over samples of (x_i - c_m) f_i ~ (mean_x - c_m) sum f (bin means)
+         ((4, 0, 1.0), (3, 1, 1.0)),
+         ((5, 0, 1.0),),
+         ((0, 3, 1.0),),
+         ((1, 3, 1.0), (0, 4, 1.0)),
+         ((2, 3, 1.0), (1, 4, 2.0), (0, 5, 1.0)),
+         ((6, 0, 1.0),)))
     sxx = s2 - s1 * s1 / np.where(s0 > 0, s0, 1.0)
     sxf = t1 - s1 * t0 / np.where(s0 > 0, s0, 1.0)
-    occupied = (w > 0).astype(float)
     # occupied bins among m .. m + half and m - half .. m: counts, exact from a prefix sum
-    count = np.concatenate(([0.0], np.cumsum(occupied)))
+    count = np.concatenate(([0.0], np.cumsum(w > 0)))
     idx = np.arange(w.size)
     ahead = count[np.minimum(idx + half + 1, w.size)] - count[idx]
     behind = count[idx + 1] - count[np.maximum(idx - half, 0)]
     need = _MIN_HALF_COVERAGE * (half + 1)
     valid = (idx >= half) & (idx < w.size - half) & (ahead >= need) & (behind >= need) & (sxx > 0)
-    k = np.where(valid, sxf / np.where(valid, sxx, 1.0), 0.0)
+    k_rest = np.where(valid, sxf / np.where(valid, sxx, 1.0), 0.0)
     # slope standard error under independent samples of one variance s^2 (the bin mean of n
     # samples has s^2 / n).  The kernel weights K n are not the inverse variances, so the slope's
     # variance is the sandwich s^2 sum K^2 n (x - xbar)^2 / sxx^2; s^2 from the kernel-weighted
     # residuals of the bin means, sum K n r^2 = s^2 (sum K - 2 K-weighted leverages ~ sum K - 2)
-    mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=w > 0)
-    syy = conv(w * mean_f * mean_f) - t0 * t0 / np.where(s0 > 0, s0, 1.0)
-    rss = np.maximum(syy - k * sxf, 0.0)
-    kern2 = kern * kern
-    k2off = kern2 * offsets * step
-    q0 = conv_k(w, kern2)
-    q1 = conv_k(w * d, kern2) + conv_k(w, k2off)
-    q2 = conv_k(w * d * d, kern2) + 2.0 * conv_k(w * d, k2off) + conv_k(w, k2off * offsets * step)
+    syy = syy_raw - t0 * t0 / np.where(s0 > 0, s0, 1.0)
+    rss = np.maximum(syy - k_rest * sxf, 0.0)
+    k = np.where(valid, slope + k_rest, 0.0)
     xbar = s1 / np.where(s0 > 0, s0, 1.0)  # kernel-weighted mean of x - c
     spread = np.maximum(q2 - 2.0 * xbar * q1 + xbar * xbar * q0, 0.0)
-    s2 = rss / np.maximum(conv_k(occupied, kern) - 2.0, 1.0)
+    s2 = rss / np.maximum(held - 2.0, 1.0)
     sigma = np.sqrt(np.where(valid, s2 * spread / np.where(valid, sxx * sxx, 1.0), 0.0))
     keep = np.flatnonzero(valid)
     return LocalStiffnessResult(x=grid.origin + centres[keep], k=k[keep], sigma=sigma[keep], interval=interval,
                                 direction=direction)
+
+
+def _window_sums(rows: tuple[np.ndarray, ...], kernels: tuple[np.ndarray, ...],
+                 outputs: tuple[tuple[tuple[int, int, float], ...], ...]) -> tuple[np.ndarray, ...]:
+    """Sums over the window about every bin m: per output, ``sum factor sum_o kernel[o] row[m + o]``
+    over its (row, kernel, factor) terms, offsets o = -half..half, rows zero beyond the ends.
+
+    The correlations ``numpy.convolve(row, kernel[::-1], mode="same")`` through one FFT of all
+    rows and kernels, each output's terms summed before one inverse FFT (17 direct correlations
+    of a branch's ~1600 bins with 63 taps cost 2-3 times as much).  The numbers differ from the
+    direct sums by round-off only: a few 1e-16 of the rows' and kernels' norms (the module's
+    tests and the analysis reference, tests/estimation/test_analyze_reference.py).
+    """
+    n, taps = rows[0].size, kernels[0].size
+    half = taps // 2
+    size = 1 << (n + taps - 2).bit_length()  # a power of two >= n + taps - 1: no wrap-around
+    row_spectra = np.fft.rfft(np.stack(rows), size)
+    kernel_spectra = np.fft.rfft(np.stack([k[::-1] for k in kernels]), size)
+    combined = np.zeros((len(outputs), row_spectra.shape[1]), dtype=complex)
+    for out, terms in zip(combined, outputs, strict=True):
+        for row, kernel, factor in terms:
+            product = row_spectra[row] * kernel_spectra[kernel]
+            out += product if factor == 1.0 else factor * product
+    return tuple(np.fft.irfft(combined, size)[:, half:half + n])
