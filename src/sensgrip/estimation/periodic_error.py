@@ -66,7 +66,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
@@ -386,7 +386,10 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     harm = inner[3:]  # (n_h, n): cos, then sin, per period
     np.cos(phase, out=harm[:omega.size])
     np.sin(phase, out=harm[omega.size:])
-    view = sliding_window_view(rows, offs.size, axis=-1)  # (3 + n_h, n, L): row c the window about bin c
+    # (3 + n_h, n, L): row c the window about bin c (sliding_window_view's view, built directly:
+    # that function's checks cost as much as this whole step on a branch)
+    view = as_strided(rows, shape=(rows.shape[0], n, offs.size), strides=(rows.strides[0],) + 2 * rows.strides[1:],
+                      writeable=False)
     # a window holding too little data (a branch end, a gap) gets no estimate of its own, and
     # its system is not formed
     cover = np.count_nonzero(view[0, mids] > 0, axis=1) >= 0.5 * offs.size
