@@ -410,8 +410,9 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
          ((1, 3, 1.0), (0, 4, 1.0)),
          ((2, 3, 1.0), (1, 4, 2.0), (0, 5, 1.0)),
          ((6, 0, 1.0),)))
-    sxx = s2 - s1 * s1 / np.where(s0 > 0, s0, 1.0)
-    sxf = t1 - s1 * t0 / np.where(s0 > 0, s0, 1.0)
+    s0_safe = np.where(s0 > 0, s0, 1.0)
+    sxx = s2 - s1 * s1 / s0_safe
+    sxf = t1 - s1 * t0 / s0_safe
     # occupied bins among m .. m + half and m - half .. m: counts, exact from a prefix sum
     count = np.concatenate(([0.0], np.cumsum(w > 0)))
     idx = np.arange(w.size)
@@ -424,10 +425,10 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
     # samples has s^2 / n).  The kernel weights K n are not the inverse variances, so the slope's
     # variance is the sandwich s^2 sum K^2 n (x - xbar)^2 / sxx^2; s^2 from the kernel-weighted
     # residuals of the bin means, sum K n r^2 = s^2 (sum K - 2 K-weighted leverages ~ sum K - 2)
-    syy = syy_raw - t0 * t0 / np.where(s0 > 0, s0, 1.0)
+    syy = syy_raw - t0 * t0 / s0_safe
     rss = np.maximum(syy - k_rest * sxf, 0.0)
     k = np.where(valid, slope + k_rest, 0.0)
-    xbar = s1 / np.where(s0 > 0, s0, 1.0)  # kernel-weighted mean of x - c
+    xbar = s1 / s0_safe  # kernel-weighted mean of x - c
     spread = np.maximum(q2 - 2.0 * xbar * q1 + xbar * xbar * q0, 0.0)
     s2 = rss / np.maximum(held - 2.0, 1.0)
     sigma = np.sqrt(np.where(valid, s2 * spread / np.where(valid, sxx * sxx, 1.0), 0.0))
