@@ -81,6 +81,7 @@ benchmark): that is a force-calibration figure, not this estimator's noise.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -370,9 +371,6 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
     w, sf, step, centres, mean_x = grid.w, grid.sf, grid.step, grid.centres, grid.mean_x
     # bins -half..half; the kernel reaches zero half a bin beyond the outermost, at a = (half + 0.5) step
     half = max(1, int(round(kernel_support(interval, kernel) / step - 0.5)))
-    offsets = np.arange(-half, half + 1, dtype=float)
-    # Epanechnikov on the bin offsets (> 0 across the support), or uniform
-    kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
     if periods is not None and periods.size:
         sf = sf - w * periodic_part(centres, mean_x, w, grid.mean_f, periods, PERIODIC_WINDOW_PER_INTERVAL * interval)
     # local coordinate: x relative to the grid point, so the sums stay well conditioned.  The sums
@@ -393,11 +391,10 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
     slope = float(np.sum(sf * dx)) / sxx_all if sxx_all > 0.0 else 0.0
     sf = sf - w * (f_mean + slope * (mean_x - x_mean))
     mean_f = np.divide(sf, w, out=np.zeros_like(sf), where=occupied)
-    lag = offsets * step  # c_j - c_m
-    kern2 = kern * kern
+    size = 1 << (w.size + 2 * half - 1).bit_length()  # a power of two >= bins + taps - 1: no wrap-around
     s0, s1, s2, t0, t1, syy_raw, q0, q1, q2, held = _window_sums(
         (w, w * d, w * d * d, sf, sf * d, w * mean_f * mean_f, (w > 0).astype(float)),
-        (kern, kern * lag, kern * lag**2, kern2, kern2 * lag, kern2 * lag**2),
+        _kernel_spectra(kernel, half, step, size), half, size,
         # (output, ((row, kernel, factor), ...)): the binomial expansion of (x - c_m)^p
         (((0, 0, 1.0),),
          ((1, 0, 1.0), (0, 1, 1.0)),
@@ -437,22 +434,36 @@ def _regression(grid: _BranchGrid, interval: float, kernel: str, periods: np.nda
                                 direction=direction)
 
 
-def _window_sums(rows: tuple[np.ndarray, ...], kernels: tuple[np.ndarray, ...],
+@functools.lru_cache(maxsize=16)
+def _kernel_spectra(kernel: str, half: int, step: float, size: int) -> np.ndarray:
+    """Spectra (length-``size`` real FFT) of the window's weights K(o) (c_j - c_m)^r, r = 0, 1, 2,
+    then K(o)^2 (c_j - c_m)^r, over offsets o = -half..half reversed (numpy.convolve's order): the
+    same for every branch of a grid (a log's branches share ``size``), so formed once; read-only."""
+    offsets = np.arange(-half, half + 1, dtype=float)
+    # Epanechnikov on the bin offsets (> 0 across the support), or uniform
+    kern = np.ones_like(offsets) if kernel == "uniform" else 1.0 - (offsets / (half + 0.5)) ** 2
+    lag = offsets * step  # c_j - c_m
+    kern2 = kern * kern
+    rows = np.stack([k[::-1] for k in (kern, kern * lag, kern * lag**2, kern2, kern2 * lag, kern2 * lag**2)])
+    spectra = np.fft.rfft(rows, size)
+    spectra.setflags(write=False)  # shared by every call that hits the cache
+    return spectra
+
+
+def _window_sums(rows: tuple[np.ndarray, ...], kernel_spectra: np.ndarray, half: int, size: int,
                  outputs: tuple[tuple[tuple[int, int, float], ...], ...]) -> tuple[np.ndarray, ...]:
     """Sums over the window about every bin m: per output, ``sum factor sum_o kernel[o] row[m + o]``
-    over its (row, kernel, factor) terms, offsets o = -half..half, rows zero beyond the ends.
+    over its (row, kernel, factor) terms, offsets o = -half..half, rows zero beyond the ends; the
+    kernels given by their spectra (:func:`_kernel_spectra`, FFT length ``size`` >= bins + 2 half).
 
     The correlations ``numpy.convolve(row, kernel[::-1], mode="same")`` through one FFT of all
-    rows and kernels, each output's terms summed before one inverse FFT (17 direct correlations
-    of a branch's ~1600 bins with 63 taps cost 2-3 times as much).  The numbers differ from the
-    direct sums by round-off only: a few 1e-16 of the rows' and kernels' norms (the module's
-    tests and the analysis reference, tests/estimation/test_analyze_reference.py).
+    rows, each output's terms summed before one inverse FFT (17 direct correlations of a branch's
+    ~1600 bins with 63 taps cost 2-3 times as much).  The numbers differ from the direct sums by
+    round-off only: a few 1e-16 of the rows' and kernels' norms (the module's tests and the analysis
+    reference, tests/estimation/test_analyze_reference.py).
     """
-    n, taps = rows[0].size, kernels[0].size
-    half = taps // 2
-    size = 1 << (n + taps - 2).bit_length()  # a power of two >= n + taps - 1: no wrap-around
+    n = rows[0].size
     row_spectra = np.fft.rfft(np.stack(rows), size)
-    kernel_spectra = np.fft.rfft(np.stack([k[::-1] for k in kernels]), size)
     combined = np.zeros((len(outputs), row_spectra.shape[1]), dtype=complex)
     for out, terms in zip(combined, outputs, strict=True):
         for row, kernel, factor in terms:
