@@ -66,7 +66,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 
 from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
@@ -120,14 +120,7 @@ def median(values: np.ndarray) -> float:
     """``numpy.median`` of a 1-D float array without NaNs, the same number (the middle order
     statistic, or the mean of the two middle ones) at a fifth of its call overhead: the pose and
     periodic searches take thousands of medians of short arrays per long log."""
-    n = values.size
-    h = n // 2
-    part = values.copy()  # the caller's array is left as it was
-    if n % 2:
-        part.partition(h)
-        return float(part[h])
-    part.partition((h - 1, h))
-    return float((part[h - 1] + part[h]) / 2.0)
+    return _median_of_fresh(values.copy())  # the caller's array is left as it was
 
 
 #: a normal's standard deviation per median absolute deviation, 1 / Phi^-1(3/4) [-] (the robust
@@ -138,6 +131,17 @@ MAD_TO_SIGMA = 1.482602218505602
 def robust_sigma(values: np.ndarray) -> float:
     """``MAD_TO_SIGMA`` times the median absolute deviation of ``values`` about their median."""
     return MAD_TO_SIGMA * median(np.abs(values - median(values)))
+
+
+def _median_of_fresh(values: np.ndarray) -> float:
+    """:func:`median` of an array the caller no longer needs (it is partitioned in place)."""
+    n = values.size
+    h = n // 2
+    if n % 2:
+        values.partition(h)
+        return float(values[h])
+    values.partition((h - 1, h))
+    return float((values[h - 1] + values[h]) / 2.0)
 
 
 def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -153,6 +157,8 @@ def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, 
 
 def _fill(values: np.ndarray, occupied: np.ndarray) -> np.ndarray:
     """Values of the empty bins interpolated from the occupied ones."""
+    if occupied.all():
+        return values  # what the interpolation at its own nodes returns (a branch without gaps)
     idx = np.arange(values.size)
     return np.interp(idx, idx[occupied], values[occupied])
 
@@ -162,8 +168,26 @@ def _moving_trend(f: np.ndarray, half: int) -> np.ndarray:
     box = np.ones(half + 1) / (half + 1)
     tri = np.convolve(box, box)
     pad = tri.size // 2
-    ext = np.pad(f, pad, mode="reflect", reflect_type="odd")
+    # numpy.pad(f, pad, mode="reflect", reflect_type="odd") written out (pad < f.size here: the
+    # same numbers, 2 f_edge - f mirrored, without pad's general-case machinery)
+    ext = np.concatenate((2.0 * f[0] - f[pad:0:-1], f, 2.0 * f[-1] - f[-2:-pad - 2:-1]))
     return np.convolve(ext, tri, mode="valid")
+
+
+def _gradient(f: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``numpy.gradient(f, x)`` of 1-D arrays (at least 2 samples): the same formulas (second order
+    inside on the uneven spacing, first order at the ends), without its general-case overhead."""
+    dx = np.diff(x)
+    out = np.empty_like(f)
+    if f.size > 2:
+        dx1, dx2 = dx[:-1], dx[1:]
+        a = -(dx2) / (dx1 * (dx1 + dx2))
+        b = (dx2 - dx1) / (dx1 * dx2)
+        c = dx1 / (dx2 * (dx1 + dx2))
+        out[1:-1] = a * f[:-2] + b * f[1:-1] + c * f[2:]
+    out[0] = (f[1] - f[0]) / dx[0]
+    out[-1] = (f[-1] - f[-2]) / dx[-1]
+    return out
 
 
 def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, step: float, *,
@@ -211,7 +235,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         # a bin's mean lies off its centre by the sampling pattern: move F to the centre along
         # the local slope, or that pattern (periodic when the sampling beats with the grid) is a "peak"
         xf = np.where(occupied, mean_x, centres)
-        f = f - np.gradient(f, xf) * (xf - centres)
+        f = f - _gradient(f, xf) * (xf - centres)
     half = max(1, int(round(0.25 * window / step)))  # two boxes of window / 2: triangular window of `window`
     # a branch shorter than the box: np.convolve(mode="same") would return the box's length
     half = min(half, (n - 1) // 2)
@@ -254,7 +278,7 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         c2 = int(d.searchsorted(3.0 * lobe, side="right"))
         if c1 + (b - a - c2) < 8:
             return 0.0
-        return float(power[j] / max(median(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
+        return float(power[j] / max(_median_of_fresh(np.concatenate((power[a:a + c1], power[a + c2:b]))), 1e-300))
 
     def refined(j: int) -> float:
         # the vertex of the parabola through the log powers, only at a local maximum (then within
@@ -269,31 +293,32 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     def shoulder(j: int) -> float:
         # power 1.5 main-lobe half-widths either side of the peak, relative to the peak [-]
         fj = freq[j]
-        side = np.interp([fj - 1.5 * lobe, fj + 1.5 * lobe], freq, power)
-        return float(np.max(side) / max(power[j], 1e-300))
+        below, above = np.interp((fj - 1.5 * lobe, fj + 1.5 * lobe), freq, power).tolist()
+        return max(below, above) / max(float(power[j]), 1e-300)
 
     lines: list[float] = []
     f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
     searchable = np.ones(kb1 - kb0, dtype=bool)
     searchable[[k - kb0 for k in (0, freq.size - 1) if kb0 <= k < kb1]] = False  # the spectrum's ends
     # 1. lines that stand out anywhere in the band (many frequencies tried: a strict level).  Each
-    # try takes the strongest frequency still searchable (the first of equals) and rules out those
-    # within two lobes of it: the band is sorted by power once and walked, and the ruled-out bins
-    # are marked within reach of the try only (|f - f_j| > 2 lobes everywhere beyond it); the same
-    # tries as an argmax over the whole band each time, at a fraction of the cost per branch
-    by_power = np.argsort(-p_band, kind="stable").tolist()
+    # try takes the strongest frequency still searchable (the first of equals: argmax) and rules
+    # out those within two lobes of it, marked within reach of the try only (|f - f_j| > 2 lobes
+    # everywhere beyond it): a copy of the band's powers with the ruled-out bins at -inf (every
+    # power is >= 0), so an argmax finds the next try (a walk of the band sorted by power, the
+    # former way, visited ~900 ruled-out bins per branch one by one in Python)
+    open_power = np.where(searchable, p_band, -np.inf)
     beyond = int(math.ceil(2.0 * lobe / df)) + 2  # bins from a try past which nothing is ruled out
-    walked = 0
     for _ in range(_TRIES_PER_COMPONENT * max_components):
-        if len(lines) == max_components or not searchable.any():
+        if len(lines) == max_components:
             break
-        while not searchable[by_power[walked]]:
-            walked += 1
-        jb = by_power[walked]
+        jb = int(open_power.argmax())
+        if open_power[jb] == -np.inf:
+            break  # nothing searchable is left
         j = kb0 + jb
         near = slice(max(jb - beyond, 0), jb + beyond + 1)
-        searchable[near] &= np.abs(f_band[near] - freq[j]) > 2.0 * lobe
-        if ratio(j) >= PEAK_POWER_RATIO and shoulder(j) <= LINE_SHOULDER_RATIO:
+        open_power[near][np.abs(f_band[near] - freq[j]) <= 2.0 * lobe] = -np.inf
+        # (the narrow-line test first: it is the cheaper, and it rejects ~3 in 4 tries)
+        if shoulder(j) <= LINE_SHOULDER_RATIO and ratio(j) >= PEAK_POWER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
     # with it): a handful of frequencies tried, so a weaker line suffices
@@ -308,8 +333,8 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
             k0 = max(int(round(ft / df)) - reach, 0)
             near_t = k0 + np.flatnonzero(np.abs(freq[k0:int(round(ft / df)) + reach + 1] - ft) <= 0.5 * lobe)
             j = int(near_t[np.argmax(power[near_t])])
-            if (0 < j < power.size - 1 and ratio(j) >= HARMONIC_POWER_RATIO
-                    and shoulder(j) <= LINE_SHOULDER_RATIO):
+            if (0 < j < power.size - 1 and shoulder(j) <= LINE_SHOULDER_RATIO  # rejects ~19 in 20
+                    and ratio(j) >= HARMONIC_POWER_RATIO):
                 lines.append(refined(j))
     periods = [1.0 / fl for fl in lines]
     return np.asarray(periods, dtype=float)
@@ -345,46 +370,53 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     if mids[-1] != n - 1:
         mids = np.r_[mids, n - 1]
     offs = np.arange(-half, half + 1)
-    # per-bin arrays padded by `half` empty bins (weight 0) at each end, so every window is a
-    # plain slice of the padded array (an empty bin's weight makes its other entries irrelevant)
-
-    def padded(v: np.ndarray) -> np.ndarray:
-        out = np.zeros(v.shape[:-1] + (n + 2 * half,))
-        out[..., half:half + n] = v
-        return out
-
-    def windows(v_padded: np.ndarray, at: np.ndarray) -> np.ndarray:
-        # (..., n_c, L): row c holds the padded bins at[c] .. at[c] + 2 half, the window about bin
-        # at[c]; whole rows copied from a strided view (an index array per element gathered each
-        # value on its own, at several times the cost)
-        return sliding_window_view(v_padded, offs.size, axis=-1)[..., at, :]
-
-    w_win = windows(padded(weight), mids)
+    omega = 2.0 * np.pi / periods
+    n_h = 2 * omega.size
+    # the per-bin rows (count, mean X, mean F, the harmonics) in one array padded by `half` empty
+    # bins (count 0) at each end, so every window is a plain slice of it (an empty bin's count
+    # makes its other entries irrelevant); the harmonics are written into it in place
+    rows = np.zeros((3 + n_h, n + 2 * half))
+    inner = rows[:, half:half + n]
+    inner[0] = weight
+    xb = inner[1]  # a bin's mean X, its centre where it is empty
+    np.copyto(xb, centres)
+    np.copyto(xb, mean_x, where=weight > 0)
+    inner[2] = mean_f
+    phase = omega[:, None] * xb[None, :]
+    harm = inner[3:]  # (n_h, n): cos, then sin, per period
+    np.cos(phase, out=harm[:omega.size])
+    np.sin(phase, out=harm[omega.size:])
+    # (3 + n_h, n, L): row c the window about bin c (sliding_window_view's view, built directly:
+    # that function's checks cost as much as this whole step on a branch)
+    view = as_strided(rows, shape=(rows.shape[0], n, offs.size), strides=(rows.strides[0],) + 2 * rows.strides[1:],
+                      writeable=False)
     # a window holding too little data (a branch end, a gap) gets no estimate of its own, and
     # its system is not formed
-    cover = np.count_nonzero(w_win > 0, axis=1) >= 0.5 * offs.size
+    cover = np.count_nonzero(view[0, mids] > 0, axis=1) >= 0.5 * offs.size
     if not cover.any():
         return np.zeros(n)
     mids = mids[cover]
     # tricube x counts, as its square root on the rows of the design: gram = D D^T, rhs = D (sqrt(K) f)
-    root_k = np.sqrt((1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3 * w_win[cover])
-    omega = 2.0 * np.pi / periods
-    xb = np.where(weight > 0, mean_x, centres)
-    # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
-    u = (windows(padded(xb), mids) - centres[mids][:, None]) / ((half + 1.0) * step)
-    n_h = 2 * omega.size
-    phase = omega[:, None] * xb[None, :]
-    harm = np.concatenate([np.cos(phase), np.sin(phase)])  # (n_h, n)
+    taper = (1.0 - np.abs(offs / (half + 1.0)) ** 3) ** 3
     # the weighted, transposed design (n_c, 4 + n_h, L), written row by row with the window axis
     # contiguous (a cubic trend in u, then the harmonics): the layout BLAS multiplies without a
     # copy, and a fraction of the memory traffic of an (n_c, L, p) form with a separate weighting
     design = np.empty((mids.size, 4 + n_h, offs.size))
-    design[:, 0, :] = root_k
-    for k in (1, 2, 3):
-        np.multiply(design[:, k - 1, :], u, out=design[:, k, :])
-    np.multiply(np.swapaxes(windows(padded(harm), mids), 0, 1), root_k[:, None, :], out=design[:, 4:, :])
+    root_k = np.empty((mids.size, offs.size))
+    f_win = np.empty((mids.size, offs.size))  # sqrt(K) f per window, for the fit and its residual
+    for part, win in _windows_at(view, mids):  # win: (3 + n_h, rows of the part, L)
+        rk = root_k[part]
+        np.multiply(taper, win[0], out=rk)
+        np.sqrt(rk, out=rk)
+        d = design[part]
+        d[:, 0, :] = rk
+        # the trend in the bins' mean positions (not their centres), so a smooth force leaves no residual
+        u = (win[1] - centres[mids[part]][:, None]) / ((half + 1.0) * step)
+        for k in (1, 2, 3):
+            np.multiply(d[:, k - 1, :], u, out=d[:, k, :])
+        np.multiply(np.swapaxes(win[3:], 0, 1), rk[:, None, :], out=d[:, 4:, :])
+        np.multiply(rk, win[2], out=f_win[part])
     gram = design @ np.swapaxes(design, 1, 2)  # batched matmul: BLAS, several times faster than einsum here
-    f_win = root_k * windows(padded(mean_f), mids)  # sqrt(K) f per window, for the fit and its residual
     rhs = (design @ f_win[..., None])[..., 0]
     scale = np.maximum(np.trace(gram, axis1=1, axis2=2), 1e-300)
     gram += (1e-10 * scale)[:, None, None] * np.eye(gram.shape[-1])  # guards an ill-posed window
@@ -406,6 +438,25 @@ def periodic_part(centres: np.ndarray, mean_x: np.ndarray, weight: np.ndarray, m
     for q in range(n_h):
         out += np.interp(grid, at, coef[:, q]) * harm[q]
     return out
+
+
+def _windows_at(view: np.ndarray, mids: np.ndarray) -> list[tuple[slice, np.ndarray]]:
+    """The windows of ``view`` (rows, bins, L) about the bins ``mids``, as (rows of mids, windows) parts.
+
+    Centres a stride apart (the rule; the last one at the branch's end off that stride) are strided
+    views of ``view``, no copy: the ~1 MB gathered per branch, freed and gathered again, came back
+    as fresh pages from the system on every branch (~700 page faults each).  Other centres (a gap
+    left a window uncovered) are gathered.
+    """
+    steps = np.diff(mids)
+    if mids.size >= 3 and np.all(steps[:-1] == steps[0]):
+        head = mids.size if steps[-1] == steps[0] else mids.size - 1
+        step = int(steps[0])
+        parts = [(slice(0, head), view[:, mids[0]:mids[head - 1] + 1:step, :])]
+        if head < mids.size:
+            parts.append((slice(head, mids.size), view[:, mids[-1]:mids[-1] + 1, :]))
+        return parts
+    return [(slice(0, mids.size), view[:, mids, :])]
 
 
 def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: float, *,
