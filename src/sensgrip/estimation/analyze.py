@@ -86,6 +86,7 @@ from sensgrip.estimation.force import (
     estimate_force_with_uncertainty,
     force_error_modes,
     slider_motion,
+    stage_motion,
 )
 from sensgrip.estimation.levels import design_contact_levels
 from sensgrip.estimation.local_stiffness import (
@@ -972,11 +973,13 @@ def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarra
 
     def modes(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # F̂'s shared errors at the fitted samples: the calibration's parameters, the dynamics and the
-        # command-to-position delay's error (one for the log: the band's per-sample term as a mode)
+        # command-to-position delay's error (one for the log: the band's per-sample term as a mode);
+        # the mass and damping errors act on the motion F̂ removed (stage_motion: its resolved
+        # derivatives, not the long window's alone)
         dyn = calibration.dynamics
         if dyn is None:
             return force_error_modes(calibration, i[k], x[k])
-        v, acc = slider_motion(t, x)
+        v, acc = stage_motion(calibration, i, x, t)
         rate = slider_motion(t, i)[0][k] if dyn.delay_std > 0.0 else None  # dI/dt, the band's filter
         return force_error_modes(calibration, i[k], x[k], v[k], acc[k], current_rate=rate)
 

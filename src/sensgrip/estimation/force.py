@@ -65,8 +65,9 @@ Savitzky-Golay filters of the encoder's X.  No single window serves a grasp at a
   everywhere: 19 mN rms at 1 rad/s, against 12 with the true derivatives).
 
 So the derivatives are the short window's (:data:`DYNAMICS_SHORT_WINDOW`, a quartic over 25 ms,
-chosen for its gain at the ringing per unit of noise) where the slider is at rest *and* the motion
-the long window does not follow stands out, the long window's elsewhere (:func:`resolved_motion`).
+chosen for its gain at the ringing per unit of noise; its x'' corrected for the ringing's mean
+reading gain, below) where the slider is at rest *and* the motion the long window does not follow
+stands out, the long window's elsewhere (:func:`resolved_motion`).
 That motion is ``u = |x''_short - x''_long|`` less a noise floor, :data:`UNRESOLVED_NOISE_FLOOR`
 times the 1 um count's quantisation noise through the short taps (0.044 m/s^2, 7.6 mN through
 0.17 kg); the blend is linear in the long window's speed ``|x'_long|`` between the two
@@ -81,24 +82,63 @@ stiffness figures are unchanged and only the ringing samples move (2-3 % of that
 filters reach a half long window either side of a sample, as before, so a sample's F^ needs no
 more samples.
 
-What neither resolves is banded per sample by ``(kappa m u)^2``, u as above (less its floor).
-Derivation, at rest (where the short window is used): a ringing of x'' amplitude A at f passes the
-long window at ~0 (-0.03 at 40-50 Hz) and the short one at g(f); the encoder reads the small
-displacement with its own gain ``1 + e'``, e' the periodic error's slope.  So ``u = g (1 + e') A``
-and the error of the short window is ``A - g (1 + e') A ~ -(e' + (1 - g)) u`` to first order, in phase with u (a symmetric filter has a
-real gain, the reading's gain is in phase), hence per sample and with no envelope.  Over the
-error's phase, e' has the rms ``2 pi e / p / sqrt(2)`` = 0.36 (:data:`READING_SLOPE_RMS`, e = 10 um
-and p = 0.125 mm: the thesis's accuracy and period); ``1 - g`` is 0.20 at 50 Hz
-(:data:`SHORT_WINDOW_ATTENUATION`); in variance ``kappa = sqrt(0.36^2 + 0.20^2) = 0.41``
-(:data:`UNRESOLVED_MOTION_FACTOR`).  In motion (the long window used) u holds the periodic error's
-fake vibration and the real motion the long window misses; the same kappa of it bands the latter
-(on the twin it needs <= 0.35 at 3 rad/s).  Measured over 20 rigs, within the 95 % band:
-1 rad/s 0.902 (worst 0.830), 3 rad/s 0.854 (0.759; the lock's impact, an x'' step no smooth filter
-follows, is most of the rest), 0.3 rad/s 0.982 (0.710; the old 0.970 / 0.702); rms of F^ - F
-10.5 / 15.2 / 47.0 mN against 11.2 / 31.9 / 137 with the 51 ms window alone
-(benchmarks/force_at_speed.py).  Without the noise floor the term gave 0.945 at 1 rad/s, but it
-counted the short window's noise as motion on every sample and pushed the held-out band coverage
-at the thesis's speed to 0.976: the floor is the price of an unchanged band at 0.3 rad/s.
+What neither resolves is banded per sample by ``(m u)^2 E[(rho - G w)^2]``
+(:func:`unresolved_variance_factor`), u = |d| with ``d = x''_short - x''_long`` where |d| exceeds
+the noise floor (0 below it), w the short window's weight in the blend and rho the true unresolved
+x'' per unit of d.  Derivation, at rest: a ringing of x'' amplitude A at f passes the long window
+at ~0 (-0.03 at 40-50 Hz) and the short one at g(f) (0.80 at 50 Hz: ``1 -``
+:data:`SHORT_WINDOW_ATTENUATION`); the encoder reads the small displacement (2-5 um against the
+error's 125 um period) with its own gain ``1 + e'``, e' the slope of its position-periodic error,
+``e' = s sin(phi)`` with ``s = 2 pi e / p`` = 0.50 (:data:`READING_SLOPE_PEAK`, e = 10 um and
+p = 0.125 mm: the thesis's accuracy and period) and phi the error's phase at the lock, unknown and
+uniform from rig to rig, disk to disk and along a lock (X creeps by tens of um while the current
+rises).  So ``d = g (1 + e') A`` and ``A = rho d`` with
+
+    rho = 1 / (g (1 + s sin(phi)))
+
+in phase with d (a symmetric filter has a real gain, the reading's gain is in phase), hence per
+sample and with no envelope.  rho is skewed: 0.83 at ``e' = s`` but 2.5 at ``e' = -s`` (the reading
+halves the ringing there).  The last stop's first-order ``rho - 1 ~ -(e' + 1 - g)``, rms 0.41,
+missed that tail: where ``e' < -0.3`` the error reached 1-1.4 u against a 95 % band of 0.8 u.  On
+the twin, rho fitted per 40 ms of ring-down (20 rigs, 1 rad/s) follows ``1 / (0.84 (1 + e'(X)))``
+of its encoder model with correlation 0.997 and spans 0.79-2.3.  Over a uniform phase (a scale-free
+prior on A leaves phi uniform given d) the exact moments are ``E[rho] = 1 / (g sqrt(1 - s^2))`` =
+1.45 and ``E[rho^2] = 1 / (g^2 (1 - s^2)^(3/2))`` = 2.42 (:data:`RING_GAIN_MEAN`,
+:data:`RING_GAIN_MEAN_SQUARE`).  F^ removes ``G w d`` more than the long window's x'', with
+``G = E[1 + e'] / (g E[(1 + e')^2]) = 1 / (g (1 + s^2 / 2))`` = 1.11 (:data:`RING_GAIN_CORRECTION`):
+the least-squares gain of A on d (the read amplitude grows with ``1 + e'``, so the rms of F^ - F
+over the samples is least there, not at E[rho]: 14.5 mN at 1 rad/s, against 15.2 with G = 1 and
+17.1 with G = E[rho]).  Its error ``m d (rho - G w)`` has the variance ``(m u)^2 (E[rho^2] -
+2 G w E[rho] + (G w)^2)``, 0.66^2 (m u)^2 at rest.  In motion (above the RESOLVED_SPEEDS, w = 0)
+the motion the long window misses is in the short window's pass band (on the twin at 3 rad/s the
+stage's 13 Hz mode, which the 51 ms window passes at ~0.73) and read over many of the error's
+periods, whose slope then averages out: rho = 1 there, and between the speeds the mixture of the
+two readings in the speed's share (``at_rest`` of :func:`resolved_motion`).  In motion d also holds
+the periodic error's own vibration at v / p, no error of F^ at all, which the band counts as motion:
+it cannot be told from the real one by its size (the thesis's 10 um bounds it at 0.6 m/s^2 at
+5 mm/s, 0.8 at 10 mm/s, more than the 3 rad/s grasp's real 13 Hz remainder; taking the bound as
+noise left 0.79 of that grasp's samples within the band).
+Above the floor all of |d| is motion (the count's noise moves it by ~floor / 5): the last stop
+subtracted the floor, 0.044 m/s^2, from |d| in the band, which halved the band of a ringing at
+twice the floor and left the 1 rad/s ring-down at 0.857 of its samples within the band (median
+over 20 rigs) even with the exact moments; the blend's weight keeps ``|d| - floor`` (continuous).
+Measured over 20 rigs (benchmarks/force_at_speed.py), within the 95 % band, median (worst):
+1 rad/s 0.984 (0.890; before 0.902 / 0.830), of it the ring-down (the lock at rest) 0.969 (before
+0.754) and the lock's impacts (-5..+30 ms of each distal touch) 0.916 (0.855); 3 rad/s 0.960
+(0.935; before 0.854 / 0.759), in motion 0.956 (0.874), impacts 0.914; 0.3 rad/s 0.995 (0.726;
+before 0.982 / 0.710).  The 1 rad/s excess is outside the ring-down: in motion 0.994 (the periodic
+error's vibration counted as motion: the median sigma 6.4 -> 14.6 mN there) and at rest out of the
+lock 0.988 (the quasi-static band, ~50 mN at the negative currents of the turn; as before).  The
+impacts' misses are where d crosses zero while the true x'' does not (a step is no sinusoid in
+phase with d); an envelope of u (its maximum over +-2 samples) covers them but widens every
+ringing's band at its zero crossings, where the in-phase error is nil (0.99 at 1 and 3 rad/s).  The
+rigs below 0.9 in the ring-down carry a steady 10-25 mN offset of eq 19 in the lock against a
+quasi-static sigma of ~7 mN (the calibration's, as at 0.3 rad/s).  rms of F^ - F 10.5 / 14.5 /
+43.8 mN (before 10.5 / 15.2 / 47.0; 11.2 / 31.9 / 137 with the 51 ms window alone).  The held-out
+band coverage at the thesis's speed (benchmarks/estimation_figures.py's row, 20 seeds) moved from
+0.960 (seeds 0.932-0.983) to 0.969 (0.946-0.988): the ringing samples of those grasps now banded.
+The noise floor stays: without it the term counted the short window's noise as motion on every
+sample and pushed that coverage to 0.976.
 
 A calibration fitted with a current-dependent gain error (:mod:`sensgrip.estimation.gain_error`,
 the default of :func:`sensgrip.estimation.calibrate_log`) replaces the last two terms by the
@@ -391,13 +431,28 @@ DYNAMICS_SHORT_ORDER = 4
 #: and 0.89), 24 Hz at 3 mm/s, which the short window passes at 0.99 and the long one at 0.29.  Below
 #: 1 mm/s the short window costs nothing there; above 3 mm/s it would read the error as motion
 RESOLVED_SPEEDS = (1.0e-3, 3.0e-3)
-#: slope of the reading's position-periodic error, amplitude e over period p, rms over its phase [-]:
-#: ``2 pi e / p / sqrt(2)`` with the thesis's 5.6 accuracy e = 10 um and p = 0.125 mm (Fig. 13).  A
-#: small displacement dx (the lock's ringing) reads as ``(1 + de/dx) dx``
-READING_SLOPE_RMS = 2.0 * math.pi * 10.0e-6 / 0.125e-3 / math.sqrt(2.0)
+#: amplitude e [m] and period p [m] of the reading's position-periodic error: the thesis's 5.6
+#: accuracy (10 um) and the period of its finest line (0.125 mm, Fig. 13; sensgrip.devices.encoder's notes)
+READING_ERROR_AMPLITUDE = 10.0e-6
+READING_ERROR_PERIOD = 0.125e-3
+#: peak slope of that error, ``s = 2 pi e / p`` [-].  A small displacement dx (the lock's ringing)
+#: reads as ``(1 + e') dx`` with ``e' = s sin(phi)``, phi the error's phase at the lock (module
+#: notes, "Motion the filters do not resolve")
+READING_SLOPE_PEAK = 2.0 * math.pi * READING_ERROR_AMPLITUDE / READING_ERROR_PERIOD
 #: 1 - gain of the short window's x'' at the ringing it must follow, 50 Hz [-] (0.80 for the quartic
 #: over 25 samples; tests/estimation/test_force_speed.py computes it from the taps)
 SHORT_WINDOW_ATTENUATION = 0.20
+#: moments over the reading error's phase of ``rho = 1 / (g (1 + s sin phi))``, the true x'' of the
+#: ringing per unit read by the short window (g = 1 - SHORT_WINDOW_ATTENUATION, s = READING_SLOPE_PEAK):
+#: ``E[rho] = 1 / (g sqrt(1 - s^2))`` and ``E[rho^2] = 1 / (g^2 (1 - s^2)^(3/2))`` [-] (the mean of
+#: ``1 / (1 + s sin phi)`` and of its square over a uniform phase; module notes)
+RING_GAIN_MEAN = 1.0 / ((1.0 - SHORT_WINDOW_ATTENUATION) * math.sqrt(1.0 - READING_SLOPE_PEAK ** 2))
+RING_GAIN_MEAN_SQUARE = 1.0 / ((1.0 - SHORT_WINDOW_ATTENUATION) ** 2 * (1.0 - READING_SLOPE_PEAK ** 2) ** 1.5)
+#: the multiple of the short window's unresolved x'' that F^ removes at rest [-]: the least-squares
+#: gain of the true ringing on the read one over the phase, ``E[(1 + e')] / (g E[(1 + e')^2])
+#: = 1 / (g (1 + s^2 / 2))`` (the read amplitude grows with 1 + e', so the rms error of F^ is least at
+#: this gain, not at E[rho]; module notes)
+RING_GAIN_CORRECTION = 1.0 / ((1.0 - SHORT_WINDOW_ATTENUATION) * (1.0 + 0.5 * READING_SLOPE_PEAK ** 2))
 #: the encoder's count [m] (thesis II.D: the LM13's 1 um resolution) and the multiple of its
 #: quantisation noise through the short window's x'' taps (``count / sqrt(12) * rss(taps)`` = 8.8e-3
 #: m/s^2, 1.5 mN through 0.17 kg) below which |x''_short - x''_long| counts as noise, not as motion [-]:
@@ -407,9 +462,6 @@ SHORT_WINDOW_ATTENUATION = 0.20
 #: 0.976, 4 seeds)
 ENCODER_COUNT = 1.0e-6
 UNRESOLVED_NOISE_FLOOR = 5.0
-#: 1-sigma error of x'' per unit of the motion the long window does not resolve, |x''_short - x''_long|
-#: [-]: the short window's attenuation and the reading's slope add in variance (module notes)
-UNRESOLVED_MOTION_FACTOR = math.hypot(READING_SLOPE_RMS, SHORT_WINDOW_ATTENUATION)
 #: samples per block of the dynamics correction [-]: 512 kB
 #: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
 #: benchmarks/analyze_profile.py)
@@ -643,13 +695,39 @@ def _dynamics_filters(time: np.ndarray, position: np.ndarray, clock: LogClock | 
     return _DynamicsFilters(_motion_filter(time, position, DYNAMICS_WINDOW, clock), short, floor)
 
 
+class ResolvedMotion(NamedTuple):
+    """The slider's motion as the stage-dynamics correction reads it (:func:`resolved_motion`).
+
+    Attributes
+    ----------
+    velocity : numpy.ndarray
+        x' that F^ removes through the damping [m/s].
+    acceleration : numpy.ndarray
+        x'' that F^ removes through the moving mass [m/s^2].
+    unresolved : numpy.ndarray
+        ``u = |x''_short - x''_long|`` where it exceeds its noise floor, 0 elsewhere [m/s^2].
+    weight : numpy.ndarray
+        The short window's share w in [0, 1] (1 at rest where u stands above the level, 0 in motion).
+    at_rest : numpy.ndarray
+        The speed's part of ``weight`` in [0, 1]: 1 below the first of :data:`RESOLVED_SPEEDS`, 0 above
+        the second (what :func:`unresolved_variance_factor` mixes the ringing's reading by).
+    """
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    unresolved: np.ndarray
+    weight: np.ndarray
+    at_rest: np.ndarray
+
+
 def _resolved_block(position: np.ndarray, filters: _DynamicsFilters, a: int, b: int,
-                    level: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """x' [m/s], x'' [m/s^2] and the unresolved |x''_short - x''_long| less its noise floor [m/s^2] at samples a..b-1
-    (module notes, "Motion the filters do not resolve"): the short window's derivatives at rest
-    where the unresolved motion stands above ``level`` [m/s^2] (per sample or one value; None: any),
-    the long window's in motion or below the level, blended linearly in the long window's speed over
-    :data:`RESOLVED_SPEEDS` and in ``u / level`` from 1 to 2.  The buffers are the long filter's,
+                    level: np.ndarray | float | None = None) -> ResolvedMotion:
+    """:class:`ResolvedMotion` at samples a..b-1 (module notes, "Motion the filters do not resolve"):
+    at rest, where the unresolved motion less its noise floor stands above ``level`` [m/s^2] (per
+    sample or one value; None: any), x' is the short window's and x'' the long one's plus
+    :data:`RING_GAIN_CORRECTION` times the difference; the long window's in motion or below the
+    level, blended linearly in the long window's speed over :data:`RESOLVED_SPEEDS` and in
+    ``(u - floor) / level`` from 1 to 2 (continuous in u).  The buffers are the long filter's,
     overwritten in place."""
     v, acc = _motion_block(position, filters.long, a, b)
     v_s, acc_s = _motion_block(position, filters.short, a, b)
@@ -658,31 +736,65 @@ def _resolved_block(position: np.ndarray, filters: _DynamicsFilters, a: int, b: 
     weight -= hi
     weight *= -1.0 / (hi - lo)
     np.clip(weight, 0.0, 1.0, out=weight)
+    at_rest = weight.copy()
     acc_s -= acc
-    unresolved = np.abs(acc_s)  # above the quantisation's noise floor: the motion, not the count's noise
-    unresolved -= filters.floor
-    np.maximum(unresolved, 0.0, out=unresolved)
-    if level is not None:  # (u - level) / level in [0, 1]; a zero level takes any unresolved motion
-        floor = np.maximum(level, np.finfo(float).tiny)
-        weight *= np.clip((unresolved - level) / floor, 0.0, 1.0)
+    unresolved = np.abs(acc_s)
+    if level is not None:  # (|d| - floor - level) / level in [0, 1]: continuous in d; a zero level takes
+        # any unresolved motion above the floor
+        scale = np.maximum(level, np.finfo(float).tiny)
+        excess = unresolved - filters.floor
+        excess -= level
+        excess /= scale
+        weight *= np.clip(excess, 0.0, 1.0, out=excess)
+    # above the quantisation's noise floor the difference is motion, all of it (the noise shifts it by
+    # ~floor / 5); below it, the count's noise
+    np.copyto(unresolved, 0.0, where=unresolved <= filters.floor)
     v_s -= v
     v_s *= weight
     v += v_s
+    # the ringing read through the short window's gain and the reading's slope, corrected on average
     acc_s *= weight
+    acc_s *= RING_GAIN_CORRECTION
     acc += acc_s
-    return v, acc, unresolved
+    return ResolvedMotion(v, acc, unresolved, weight, at_rest)
 
 
-def resolved_motion(time: ArrayLike, position: ArrayLike,
-                    level: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The slider's velocity [m/s], acceleration [m/s^2] and unresolved acceleration [m/s^2] that
+def unresolved_variance_factor(weight: np.ndarray, at_rest: np.ndarray) -> np.ndarray:
+    """``E[(rho - G w)^2]`` [-]: the variance of x''s error per unit of the unresolved motion squared,
+    at the short window's weight w and the speed's share ``at_rest`` (:func:`resolved_motion`); in
+    place on ``weight``.
+
+    ``rho`` is the true unresolved x'' per unit read: at rest the ringing's, through the short
+    window's gain and the reading's slope (moments :data:`RING_GAIN_MEAN`, :data:`RING_GAIN_MEAN_SQUARE`
+    over the reading error's phase), in motion 1 (the motion the long window misses is in the short
+    window's pass band, and the reading's slope averages out over its periods); between them the
+    mixture of the two in the speed's share.  ``G w`` is the share F^ removes
+    (:data:`RING_GAIN_CORRECTION`): ``E[rho^2] - 2 G w E[rho] + (G w)^2`` (module notes).
+    """
+    weight *= RING_GAIN_CORRECTION
+    out = weight * weight  # (G w)^2
+    mean = at_rest * (RING_GAIN_MEAN - 1.0)
+    mean += 1.0
+    mean *= weight
+    mean *= -2.0
+    out += mean  # - 2 G w E[rho]
+    mean = at_rest * (RING_GAIN_MEAN_SQUARE - 1.0)
+    out += mean
+    out += 1.0  # E[rho^2]
+    return out
+
+
+def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | None = None) -> ResolvedMotion:
+    """The slider's velocity [m/s], acceleration [m/s^2], unresolved acceleration [m/s^2] (u where it
+    exceeds the noise floor, 0 elsewhere) and the short window's weights [-] that
     :func:`estimate_force_with_uncertainty` removes and bands (module notes, "Motion the filters do
     not resolve").
 
-    The derivatives are the short window's (:data:`DYNAMICS_SHORT_WINDOW`, which follows the lock's
+    The derivatives take the short window (:data:`DYNAMICS_SHORT_WINDOW`, which follows the lock's
     ringing) where the slider is at rest and the motion the long window does not resolve,
-    ``u = |x''_short - x''_long|`` less its noise floor (the third array; :data:`UNRESOLVED_NOISE_FLOOR`),
-    stands above ``level``; elsewhere the long
+    ``u = |x''_short - x''_long|`` less its noise floor (:data:`UNRESOLVED_NOISE_FLOOR`), stands above
+    ``level``: x' the short window's, x'' the long window's plus :data:`RING_GAIN_CORRECTION` times
+    the difference (the ringing as read is on average smaller than the true one); elsewhere the long
     window's (:data:`DYNAMICS_WINDOW`, which rejects the reading's position-periodic error in motion
     and adds no noise).  Blended linearly over :data:`RESOLVED_SPEEDS` of the long window's speed and
     over ``u`` from ``level`` to twice it.
@@ -695,6 +807,10 @@ def resolved_motion(time: ArrayLike, position: ArrayLike,
         Unresolved acceleration below which the long window is kept [m/s^2], one value or one per
         sample (the force estimate passes its quasi-static sigma over the moving mass); None (default):
         the short window at rest whatever u.
+
+    Returns
+    -------
+    ResolvedMotion
 
     Raises
     ------
@@ -1087,7 +1203,48 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
         On a wrong calibration type, unequal lengths or non-finite samples; with stage dynamics, on a
         time that is no uniform sampling (the message names the log's problem).
     """
-    owner = "estimate_force_with_uncertainty"
+    return _estimate("estimate_force_with_uncertainty", calibration, current, position, time, previous_current)[0]
+
+
+def stage_motion(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
+                 time: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """The slider's velocity [m/s] and acceleration [m/s^2] that
+    :func:`estimate_force_with_uncertainty` removes through the stage's damping and moving mass.
+
+    The derivatives of :func:`resolved_motion` at the estimate's own level (its quasi-static sigma
+    over the moving mass), computed by the estimate itself: a caller that models F^'s errors in
+    ``m`` and ``c`` (:func:`force_error_modes`) takes the motion F^ removed, not another filter's.
+
+    Parameters
+    ----------
+    calibration : ForceCalibration
+        The stage's calibration, with :class:`StageDynamics`.
+    current, position, time : array
+        As :func:`estimate_force_with_uncertainty` [A], [m], [s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        x' [m/s] and x'' [m/s^2] per sample.
+
+    Raises
+    ------
+    InputError
+        As :func:`estimate_force_with_uncertainty`, or on a calibration without stage dynamics.
+    """
+    owner = "stage_motion"
+    if isinstance(calibration, ForceCalibration) and calibration.dynamics is None:
+        raise InputError(f"{owner}: the calibration holds no stage dynamics (calibrate with --frf): F^ removes no motion")
+    motion = _estimate(owner, calibration, current, position, time, None, keep_motion=True)[1]
+    assert motion is not None  # dynamics and time given
+    return motion
+
+
+def _estimate(owner: str, calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
+              time: ArrayLike | None, previous_current: ArrayLike | None,
+              keep_motion: bool = False) -> tuple[ForceEstimate, tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`estimate_force_with_uncertainty` and, with ``keep_motion`` and stage dynamics, the x' [m/s]
+    and x'' [m/s^2] it removed (:func:`stage_motion`)."""
     if not isinstance(calibration, ForceCalibration):
         raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
     i = as_signal(owner, "current", current, "A")
@@ -1127,6 +1284,7 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     var += calibration.run_repeatability_std ** 2
     p = calibration.params
     noisy = calibration.current_noise_std > 0.0
+    motion = (np.empty(x.size), np.empty(x.size)) if keep_motion and dyn is not None else None
     # block by block, in place on the derivative buffers: no log-length x', x'' or temporaries
     # (on a 1e7-sample log they were 160 MB of fresh memory, the costliest part of the estimate);
     # K_f(X) is evaluated once per block for both current terms
@@ -1146,7 +1304,10 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
             # sigma (module notes): elsewhere it would add its noise to F^ for nothing
             level = np.sqrt(var_blk)
             level /= dyn.moving_mass
-            v, acc, unresolved = _resolved_block(x, filters, a, b, level)
+            v, acc, unresolved, weight, at_rest = _resolved_block(x, filters, a, b, level)
+            if motion is not None:
+                motion[0][a:b] = v
+                motion[1][a:b] = acc
             np.multiply(acc, dyn.moving_mass, out=acc)  # m x''
             np.multiply(v, dyn.damping, out=v)  # c x'
             f_blk = force[a:b]
@@ -1156,10 +1317,15 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
                 term *= dyn.rel_uncertainty
                 term *= term
                 var_blk += term
-            # (kappa m |x''_short - x''_long|)^2: the motion the filters do not resolve (module notes)
-            unresolved *= UNRESOLVED_MOTION_FACTOR * dyn.moving_mass
-            unresolved *= unresolved
-            var_blk += unresolved
+            # (m u)^2 E[(rho - G w)^2]: the motion the filters do not resolve (module notes); on the
+            # samples where u exceeds its floor (a few % of a grasp at the thesis's speed), not all
+            moving = np.flatnonzero(unresolved)
+            if moving.size:
+                term = unresolved[moving]
+                term *= dyn.moving_mass
+                term *= term
+                term *= unresolved_variance_factor(weight[moving], at_rest[moving])
+                var_blk[moving] += term
             if delayed:  # (K_f(X) dI/dt sigma_tau)^2, and (K_f dI/dt tau)^2 where the delay was not applied
                 slope = _motion_block(current_logged, current_motion, a, b)[0]
                 slope *= kf
@@ -1172,7 +1338,7 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     sigma = np.sqrt(var, out=var)
     force.setflags(write=False)
     sigma.setflags(write=False)
-    return ForceEstimate(force=force, sigma=sigma)
+    return ForceEstimate(force=force, sigma=sigma), motion
 
 
 def _delayed_current(owner: str, current: np.ndarray, previous: ArrayLike | None, delay: float,
