@@ -5,8 +5,8 @@ The same rig per seed as there (:func:`estimation_figures.calibrate_rig`: Experi
 periods and the current's noise from a 92 mm grasp, the chirp's stage dynamics, the run term measured
 from six 92 mm runs) and the same score (the share of the true actuator force's samples of the
 1.5-period 90 and 94 mm grasps within F^'s 95 % band, pooled over both), without the other figures:
-~3.5 min for 20 seeds on two cores instead of the whole report's.  For a change of the force estimate
-that must keep this row within its 0.93-0.97 target.  Run::
+~3 min of CPU for 20 seeds (6 min wall on the shared two cores) instead of the whole report's.  For a
+change of the force estimate that must keep this row within its 0.93-0.97 target.  Run::
 
     python benchmarks/thesis_band_coverage.py              # 20 seeds
     python benchmarks/thesis_band_coverage.py --seeds 4

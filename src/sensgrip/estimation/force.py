@@ -99,7 +99,7 @@ rises).  So ``d = g (1 + e') A`` and ``A = rho d`` with
 in phase with d (a symmetric filter has a real gain, the reading's gain is in phase), hence per
 sample and with no envelope.  rho is skewed: 0.83 at ``e' = s`` but 2.5 at ``e' = -s`` (the reading
 halves the ringing there).  The last stop's first-order ``rho - 1 ~ -(e' + 1 - g)``, rms 0.41,
-missed that tail: where ``e' < -0.3`` the error reached 1-1.4 u against a 95 % band of 0.8 u.  On
+missed that tail: where ``e' < -0.3`` the error is 0.8-1.5 u against a 95 % band of 0.8 u.  On
 the twin, rho fitted per 40 ms of ring-down (20 rigs, 1 rad/s) follows ``1 / (0.84 (1 + e'(X)))``
 of its encoder model with correlation 0.997 and spans 0.79-2.3.  Over a uniform phase (a scale-free
 prior on A leaves phi uniform given d) the exact moments are ``E[rho] = 1 / (g sqrt(1 - s^2))`` =
@@ -124,11 +124,11 @@ twice the floor and left the 1 rad/s ring-down at 0.857 of its samples within th
 over 20 rigs) even with the exact moments; the blend's weight keeps ``|d| - floor`` (continuous).
 Measured over 20 rigs (benchmarks/force_at_speed.py), within the 95 % band, median (worst):
 1 rad/s 0.984 (0.890; before 0.902 / 0.830), of it the ring-down (the lock at rest) 0.969 (before
-0.754) and the lock's impacts (-5..+30 ms of each distal touch) 0.916 (0.855); 3 rad/s 0.960
-(0.935; before 0.854 / 0.759), in motion 0.956 (0.874), impacts 0.914; 0.3 rad/s 0.995 (0.726;
+0.754) and the lock's impacts (-5..+30 ms of each distal touch) 0.916 (0.820); 3 rad/s 0.960
+(0.935; before 0.854 / 0.759), in motion 0.956 (before 0.874), impacts 0.914 (0.752); 0.3 rad/s 0.995 (0.726;
 before 0.982 / 0.710).  The 1 rad/s excess is outside the ring-down: in motion 0.994 (the periodic
 error's vibration counted as motion: the median sigma 6.4 -> 14.6 mN there) and at rest out of the
-lock 0.988 (the quasi-static band, ~50 mN at the negative currents of the turn; as before).  The
+lock 0.988 (the quasi-static band, ~50 mN where the current turns at -0.4 A; 0.973 before).  The
 impacts' misses are where d crosses zero while the true x'' does not (a step is no sinusoid in
 phase with d); an envelope of u (its maximum over +-2 samples) covers them but widens every
 ringing's band at its zero crossings, where the in-phase error is nil (0.99 at 1 and 3 rad/s).  The
