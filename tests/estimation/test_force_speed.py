@@ -163,7 +163,7 @@ def test_band_covers_a_ringing_read_at_every_phase():
 def test_stage_motion_is_what_the_estimate_removes():
     """Contract: F^ with stage dynamics is the quasi-static F^ less m x'' + c x' of stage_motion (the
     derivatives of resolved_motion at the estimate's level), rtol 1e-9: the same numbers in another
-    order; a calibration without dynamics is refused in one line."""
+    order; a calibration without dynamics, or no time, is refused in one line."""
     t, x, _ = _ringing()
     current = np.full(t.size, 0.4)
     base = _plain_calibration()
@@ -174,6 +174,8 @@ def test_stage_motion_is_what_the_estimate_removes():
     np.testing.assert_allclose(fe.force, static.force - dyn.moving_mass * acc - dyn.damping * v, rtol=1e-9, atol=1e-12)
     with pytest.raises(InputError, match=r"stage_motion: the calibration holds no stage dynamics"):
         stage_motion(base, current, x, t)
+    with pytest.raises(InputError, match=r"stage_motion: time is None"):
+        stage_motion(dataclasses.replace(base, dynamics=dyn), current, x, None)
 
 
 def test_analyze_models_the_mass_error_on_the_motion_the_estimate_removed(fast_grasp, monkeypatch):

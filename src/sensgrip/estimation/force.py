@@ -1235,8 +1235,11 @@ def stage_motion(calibration: ForceCalibration, current: ArrayLike, position: Ar
     owner = "stage_motion"
     if isinstance(calibration, ForceCalibration) and calibration.dynamics is None:
         raise InputError(f"{owner}: the calibration holds no stage dynamics (calibrate with --frf): F^ removes no motion")
+    if time is None:
+        raise InputError(f"{owner}: time is None; the motion is differentiated on the log's sample times [s]")
     motion = _estimate(owner, calibration, current, position, time, None, keep_motion=True)[1]
-    assert motion is not None  # dynamics and time given
+    if motion is None:  # unreachable: dynamics and time given (the check above names the cause)
+        raise InputError(f"{owner}: no motion was removed")
     return motion
 
 
