@@ -164,12 +164,7 @@ def test_stage_motion_is_what_the_estimate_removes():
     """Contract: F^ with stage dynamics is the quasi-static F^ less m x'' + c x' of stage_motion (the
     derivatives of resolved_motion at the estimate's level), rtol 1e-9: the same numbers in another
     order; a calibration without dynamics, or no time, is refused in one line."""
-    t, x, _ = _ringing()
-    current = np.full(t.size, 0.4)
-    base = _plain_calibration()
-    dyn = StageDynamics(moving_mass=0.17, damping=0.6)
-    static = estimate_force_with_uncertainty(base, current, x, t)
-    fe = estimate_force_with_uncertainty(dataclasses.replace(base, dynamics=dyn), current, x, t)
+    t, x, current, base, dyn, static, fe = _static_and_dynamic()
     v, acc = stage_motion(dataclasses.replace(base, dynamics=dyn), current, x, t)
     np.testing.assert_allclose(fe.force, static.force - dyn.moving_mass * acc - dyn.damping * v, rtol=1e-9, atol=1e-12)
     with pytest.raises(InputError, match=r"stage_motion: the calibration holds no stage dynamics"):
@@ -299,12 +294,7 @@ def test_band_holds_the_unresolved_motion_term():
     (rel m x'')^2, (rel c x')^2 and (m u)^2 E[(rho - G w)^2], with the derivatives of resolved_motion
     at the level of the quasi-static sigma over m (module notes); rtol 1e-9: the same numbers summed
     in another order."""
-    t, x, _ = _ringing()
-    current = np.full(t.size, 0.4)
-    base = _plain_calibration()
-    dyn = StageDynamics(moving_mass=0.17, damping=0.6)
-    static = estimate_force_with_uncertainty(base, current, x, t)
-    fe = estimate_force_with_uncertainty(dataclasses.replace(base, dynamics=dyn), current, x, t)
+    t, x, _, _, dyn, static, fe = _static_and_dynamic()
     # the short window where the unresolved motion exceeds the quasi-static sigma (over m)
     v, acc, unresolved, weight, at_rest = resolved_motion(t, x, static.sigma / dyn.moving_mass)
     assert 0.0 < np.mean(weight) < 1.0  # the level's blend is exercised
@@ -315,6 +305,18 @@ def test_band_holds_the_unresolved_motion_term():
            + (dyn.rel_uncertainty * dyn.damping * v) ** 2
            + (dyn.moving_mass * unresolved) ** 2 * (r2 - 2.0 * g * r + g * g))
     np.testing.assert_allclose(fe.sigma ** 2, var, rtol=1e-9)
+
+
+def _static_and_dynamic():
+    """The 1 s ringing at rest at 0.4 A: t, X, I, the plain calibration, stage dynamics (0.17 kg,
+    0.6 N s/m) and F^ without and with them."""
+    t, x, _ = _ringing()
+    current = np.full(t.size, 0.4)
+    base = _plain_calibration()
+    dyn = StageDynamics(moving_mass=0.17, damping=0.6)
+    static = estimate_force_with_uncertainty(base, current, x, t)
+    fe = estimate_force_with_uncertainty(dataclasses.replace(base, dynamics=dyn), current, x, t)
+    return t, x, current, base, dyn, static, fe
 
 
 def _plain_calibration() -> ForceCalibration:
