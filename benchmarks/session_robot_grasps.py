@@ -16,7 +16,11 @@ as made (its effective diameter, the twin's truth):
 * the per-grasp diameter: |error| median and worst, the stated sigma median and worst, the share
   within 2 stated sigma;
 * the relaxation fit's hinge factor g per grasp (the twin's hinges are 1.2x the model's), and the
-  sessions whose grasps' g disagree beyond chance (``analyze_grasps``' session note).
+  sessions whose grasps' g disagree beyond chance (``analyze_grasps``' session note);
+* the releasing onsets (the lift-offs, :mod:`sensgrip.estimation.pose`, "Fast releases"), half and
+  full contact, against the twin's true X where the last proximal (distal) phalanx loses contact on the
+  releasing pass from the grasp to the open gripper: |error| median and worst, the stated sigma, the
+  share within 2 stated sigma, the releases missed and how many of those a note of the grasp's says.
 
 Run::
 
@@ -38,6 +42,7 @@ from _seeds import rows_over_seeds  # noqa: E402
 from session_grasps import DISKS_MM, GRASPS, seed_rig  # noqa: E402
 
 from sensgrip.commands import CommandProfile  # noqa: E402
+from sensgrip.estimation.pose import Path, Pose  # noqa: E402
 from sensgrip.estimation.session import analyze_grasps  # noqa: E402
 from sensgrip.mechanics import GripperModel  # noqa: E402
 from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp  # noqa: E402
@@ -51,6 +56,31 @@ SETTINGS = GraspSettings(force=2.0)
 #: a stated sigma above this is listed grasp by grasp [m]: twice the robot sessions' median after the
 #: missed-release fix (0.115 mm), well below the old +-0.4-0.7 mm
 LOOSE_SIGMA = 0.25 * MM
+#: a releasing branch is the one the detector searches when it reaches this close to the grasp's open
+#: end [m] (the detector's default interval, sensgrip.estimation.pose.detect_contact_onsets)
+SEARCHED_REACH = 0.2 * MM
+#: the channels that say a phalanx of either finger touches, per pose entered
+TOUCH_CHANNELS = {Pose.HALF_CONTACT: ("true_f_proximal_n", "true_f_proximal_l_n"),
+                  Pose.FULL_CONTACT: ("true_f_distal_n", "true_f_distal_l_n")}
+
+
+def true_lift_offs(log, span: slice, codes: np.ndarray) -> dict[Pose, float | None]:
+    """The twin's true X [m] where the grasp's releasing pass from the object to the open gripper (the
+    branch the detector searches) last touches with a proximal / a distal phalanx; None: no such touch."""
+    x = log.channel("x_act_m")[span]
+    xt = log.ground_truth("true_x_act_m")[span]
+    searched = np.zeros(codes.size, dtype=bool)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
+        searched[a:e] = codes[a] < 0 and float(x[a:e].min()) <= float(x.min()) + SEARCHED_REACH
+    out = {}
+    for pose, channels in TOUCH_CHANNELS.items():
+        touch = np.zeros(codes.size, dtype=bool)
+        for ch in channels:
+            touch |= log.ground_truth(ch)[span] > 0.0
+        m = searched & touch
+        out[pose] = float(np.min(xt[m])) if m.any() else None
+    return out
 
 
 def robot_session(config: TwinConfig, calibration, gripper: GripperModel, diameters: tuple[float, ...],
@@ -89,6 +119,12 @@ def seed_rows(seed: int) -> list[dict]:
             if res.relaxation is not None:
                 row["g"] = res.relaxation.hinge_scale
                 row["g_sigma"] = math.sqrt(max(res.relaxation.covariance[0][0], 0.0))
+            truth = true_lift_offs(log, grasps[k].span.samples, res.pose.path)
+            for pose, word in ((Pose.HALF_CONTACT, "half"), (Pose.FULL_CONTACT, "full")):
+                o = res.pose.onset(pose, Path.RELEASING)
+                row[f"rel_{word}"] = (truth[pose], None if o is None else o.x, None if o is None else o.uncertainty,
+                                      any(n.startswith(f"no releasing {word}-contact onset") for n in res.notes),
+                                      res.pose.onset(pose, Path.CLAMPING) is not None)
         rows.append(row)
     return rows
 
@@ -129,7 +165,41 @@ def main(argv: list[str] | None = None) -> int:
         g = [r["g"] for r in gs]
         print(f"relaxation fit's hinge factor g ({len(gs)} grasps; the twin's 1.2): median {statistics.median(g):.3f}, "
               f"range {min(g):.3f}..{max(g):.3f}, stated sigma median {statistics.median(r['g_sigma'] for r in gs):.3f}")
+    release_figures(rows)
     return 0
+
+
+def release_figures(rows: list[dict]) -> None:
+    """The releasing onsets' table (module notes)."""
+    print("releasing onsets against the twin's true lift-off (the grasps with a diameter's analysis):")
+    print("| pose | lift-offs | found | \\|error\\| median (worst) [mm] | stated sigma median (worst) [mm] | "
+          "within 2 sigma | missed (noted) | onsets without a lift-off |")
+    print("|---|---|---|---|---|---|---|---|")
+    for word in ("half", "full"):
+        cells = [r[f"rel_{word}"] for r in rows if f"rel_{word}" in r]
+        real = [c for c in cells if c[0] is not None]
+        found = [c for c in real if c[1] is not None]
+        missed = [c for c in real if c[1] is None]
+        false = [c for c in cells if c[0] is None and c[1] is not None]
+        if found:
+            err = [abs(c[1] - c[0]) for c in found]
+            sig = [c[2] for c in found]
+            cover = statistics.mean(abs(c[1] - c[0]) <= 2 * c[2] for c in found)
+            fig = (f"{statistics.median(err) / MM:.3f} ({max(err) / MM:.3f}) | {statistics.median(sig) / MM:.3f} "
+                   f"({max(sig) / MM:.3f}) | {cover:.0%}")
+        else:
+            fig = "- | - | -"
+        print(f"| {word} contact | {len(real)} | {len(found)} | {fig} | {len(missed)} ({sum(c[3] for c in missed)}) | "
+              f"{len(false)} |")
+        unseen = sum(not c[4] for c in missed)
+        if unseen:
+            print(f"  ({unseen} of the {len(missed)} missed {word}-contact lift-offs follow a clamping pass whose "
+                  f"{word}-contact onset was not detected either: the detector has no sign of that contact to note)")
+    wrong = [(r["seed"], r["disk_mm"], w, r[f"rel_{w}"]) for r in rows for w in ("half", "full")
+             if f"rel_{w}" in r and None not in r[f"rel_{w}"][:3] and abs(r[f"rel_{w}"][1] - r[f"rel_{w}"][0]) > 2 * r[f"rel_{w}"][2]]
+    if wrong:
+        print("outside 2 sigma: " + "; ".join(f"seed {s} {d:.0f} mm {w}: {(c[1] - c[0]) / MM:+.3f} +- {c[2] / MM:.3f} mm"
+                                              for s, d, w, c in wrong[:10]))
 
 
 if __name__ == "__main__":

@@ -441,6 +441,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             if found.scale != 1.0:
                 notes.append(f"the threshold method's {found.describe()}")
     pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes, levels=levels)
+    notes.extend(pose.notes)  # what the detector could not resolve (a fast release's lift-off)
     hidden: tuple[ContactOnset, ...] = ()
     ranges: tuple[tuple[Path, float, float], ...] = ()
     if frozen:
@@ -458,6 +459,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     chain = pose
     if gripper is not None and size_model is None and method != "breakpoint":
         chain = detect_contact_onsets(tt, fe.force, x, method="breakpoint", interval=interval, path=codes)
+        notes.extend(chain.notes)
         notes.append(f"the model's diameter and the contact forces read the breakpoint detector's onsets (the "
                      f"{method} method's onsets, reported above, lie ahead of the contacts)")
     if frozen and chain is not pose:

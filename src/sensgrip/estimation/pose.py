@@ -131,6 +131,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
 from sensgrip.estimation.periodic_error import bin_on_grid, median, robust_sigma
 from sensgrip.mechanics.contact import Pose
+from sensgrip.units import MM
 from sensgrip.validation import (
     as_signal,
     readonly_owned,
@@ -150,6 +151,12 @@ __all__ = [
     "UNREFINED_LOCK_SIGMA",
     "ONSET_SYSTEMATIC_SIGMA",
     "LOCK_APPROACH_RISE",
+    "MAX_RELEASE_SHIFT",
+    "RELEASE_GUIDED_Z",
+    "RELEASE_MAX_WINDOW",
+    "RELEASE_SEARCH_ABOVE",
+    "RELEASE_SEARCH_BELOW",
+    "RELEASE_WINDOW_TIME",
     "FULL_CONTACT_THRESHOLD",
     "CODE_DTYPE",
     "METHODS",
@@ -199,6 +206,39 @@ MIN_PASS_TRAVEL = 0.2e-3
 MAX_BREAKPOINTS = 6
 #: fewest bins on each side of a breakpoint [-]: 0.05 mm at BIN_STEP
 MIN_SEGMENT_BINS = 10
+#: least time the slope windows of a releasing branch span [s] (module notes, "Fast releases"): the
+#: window is ``max(interval, RELEASE_WINDOW_TIME v)`` at the branch's travel-weighted median speed v.
+#: F^'s error on a robot's release rings with the stage (~18 Hz, +-10 mN, a 55 ms period; the 51 ms
+#: derivative window of the dynamics correction does not resolve it), a slope ripple of +-0.2 kN/m
+#: at 4-7 mm/s, as large as the first finger's lift-off kink; 0.1 s holds two periods.  0.15 s
+#: reached the second finger's lift-off (0.7 mm above the first) and lost half of the onsets
+#: (8 twin rigs x 4 controller grasps, scratch probe); a slow pass (v <= 2 mm/s) keeps ``interval``
+RELEASE_WINDOW_TIME = 0.1
+#: longest slope window of a releasing branch [m]: the first finger's half contact on the release
+#: spans its lift-off to the second finger's, 0.7-0.8 mm (the clamping's transition region I on 86-94
+#: mm disks), and a longer window reads the second lift-off into the first's slopes.  A release whose
+#: RELEASE_WINDOW_TIME covers more (faster than 7 mm/s) is too fast to resolve: its lift-off is not
+#: reported, and a note says so
+RELEASE_MAX_WINDOW = 0.7 * MM
+#: largest rise of a release's lift-off above the clamping onset before it that is read as the hinges'
+#: creep [m]: twice the thesis's 0.5 mm between the clamping and the releasing contact in
+#: transition region I (III.H, Fig. 18); the twin's Session grasps (Experiment 2's speed, 2 s held)
+#: rise 0.38-0.60 mm as detected, 0.25-0.50 mm true (seeds 1-2, 89-95 mm, scratch probe), a robot's
+#: controller grasps 0.07-0.27 mm.  A releasing half-contact onset that lies higher is not the first
+#: finger's lift-off (the lock's or the second finger's); the relaxation fit reads a release whose
+#: contact ends higher, or shows none, as missed (sensgrip.estimation.relaxation, "Samples used")
+MAX_RELEASE_SHIFT = 1.0 * MM
+#: where a lift-off the branch's own scan did not show is sought, above the clamping onset [m]: the
+#: Session grasps' largest detected rise (0.60 mm, above), short of the second finger's lift-off
+#: (0.7-0.8 mm above the first finger's, the clamping's transition region I)
+RELEASE_SEARCH_ABOVE = 0.6 * MM
+#: ... and below it [m]: the hinges' creep only moves the lift-off up; one default interval of margin
+#: for the clamping onset's own error and the reading's drift over the hold
+RELEASE_SEARCH_BELOW = 0.2 * MM
+#: significance of a lift-off sought in that range [-], against SIGNIFICANCE_Z (6) for a kink sought
+#: along the whole path: the range holds one to four windows instead of tens, and a lift-off is
+#: known to be there (the grasp was in contact at the turn); only where it lies is asked
+RELEASE_GUIDED_Z = 3.0
 #: pose-detection methods
 METHODS = ("breakpoint", "threshold")
 #: dtype of the per-sample pose and path codes (0..2 and +-1): one byte, so the two code arrays of
@@ -303,6 +343,9 @@ class PoseResult:
         Path per sample: +1 clamping, -1 releasing, :data:`CODE_DTYPE`.
     transition_regions : tuple of TransitionRegion
     method : str
+    notes : tuple of str
+        What the detector could not see, in words (a release too fast to resolve: module notes,
+        "Fast releases"); empty when nothing is missing.
     """
 
     onsets: tuple[ContactOnset, ...]
@@ -310,6 +353,7 @@ class PoseResult:
     path: np.ndarray
     transition_regions: tuple[TransitionRegion, ...]
     method: str
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # arrays detect_contact_onsets made and froze are kept (no 80 MB copies on a 1e7-sample log)
@@ -320,6 +364,10 @@ class PoseResult:
         object.__setattr__(self, "path", path)
         object.__setattr__(self, "onsets", tuple(self.onsets))
         object.__setattr__(self, "transition_regions", tuple(self.transition_regions))
+        notes = tuple(self.notes)
+        if not all(isinstance(n, str) for n in notes):
+            raise InputError(f"PoseResult: notes must be strings, got {notes!r}")
+        object.__setattr__(self, "notes", notes)
 
     def onset(self, pose: Pose, path: Path) -> ContactOnset | None:
         """The onset of ``pose`` on ``path``, or None when it was not detected."""
@@ -888,6 +936,13 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     first = contacts[0]
     if not math.isfinite(k_free) or k_free <= 0.0:
         k_free = max(first[2], 1e-9)
+    if path == Path.RELEASING and first[3] > FULL_CONTACT_RATIO * k_free:
+        # the first kink a releasing branch shows is a lock: the proximal lift-off below it was not seen
+        # (a fast release leaves the half contact in a few hundred samples; a robot's 95 mm grasp named
+        # its lock's lift-off the half-contact onset, 2 mm above the proximal one): the lock alone, and
+        # detect_contact_onsets seeks the lift-off near the clamping onset.  (A clamping branch whose
+        # first kink is a lock started in contact: analyze's free-path check says so, and reads no diameter)
+        return [lock(first)], [], k_free
     found: list[_Found] = [(Pose.HALF_CONTACT, first[0], first[1], ONSET_SYSTEMATIC_SIGMA)]
     regions: list[TransitionRegion] = []
     j_full = next((j for j, bp in enumerate(contacts) if j > 0 and bp[3] > FULL_CONTACT_RATIO * k_free), None)
@@ -902,6 +957,149 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
         if after:
             regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[1], after[0][0], after[0][1]))
     return found, regions, k_free
+
+
+def _pass_speed(t: np.ndarray, x: np.ndarray) -> float:
+    """Travel-weighted median speed of a branch [m/s]: the speed at which half its travel is made
+    faster (a release's turn and its standing lock, which travel little, do not weigh).  On lags of
+    :data:`_SPEED_LAG` samples, so that the encoder's count does not read as speed."""
+    if x.size <= _SPEED_LAG:
+        return 0.0
+    dx = np.abs(x[_SPEED_LAG:] - x[:-_SPEED_LAG])
+    dt = t[_SPEED_LAG:] - t[:-_SPEED_LAG]
+    v = dx / np.where(dt > 0.0, dt, np.inf)
+    order = np.argsort(v, kind="stable")
+    travel = np.cumsum(dx[order])
+    if not travel[-1] > 0.0:
+        return 0.0
+    return float(v[order][np.searchsorted(travel, 0.5 * travel[-1])])
+
+
+#: samples over which a branch's speed is read [-]: 10 ms at 1 kHz, 10 counts of the 1 um encoder at 1 mm/s
+_SPEED_LAG = 10
+
+
+def release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[float, bool]:
+    """Slope window of a releasing branch [m] and whether the branch is too fast to resolve its lift-off
+    (module notes, "Fast releases"): ``interval``, or the travel of :data:`RELEASE_WINDOW_TIME` at the
+    branch's speed when that is longer, at most :data:`RELEASE_MAX_WINDOW` (too fast beyond it)."""
+    window = max(interval, RELEASE_WINDOW_TIME * _pass_speed(t, x))
+    return min(window, RELEASE_MAX_WINDOW), window > RELEASE_MAX_WINDOW
+
+
+def _sought_lift_off(f: np.ndarray, x: np.ndarray, window: float, x_clamp: float) -> tuple[_Found | None, float]:
+    """The first finger's lift-off on a releasing branch whose own scan did not show it, sought between
+    :data:`RELEASE_SEARCH_BELOW` below and :data:`RELEASE_SEARCH_ABOVE` above the clamping onset
+    ``x_clamp`` [m] (module notes, "Fast releases").
+
+    The candidate is the largest local maximum of the slope-increase scan in that range (a maximum of
+    the scan over half a window either side: the flank of a kink outside, the second finger's
+    lift-off, is none) standing :data:`RELEASE_GUIDED_Z` robust sigmas of the branch's scan above
+    zero; it is located and given its uncertainty by the profile as any breakpoint, and kept when
+    the location stays in the range, the slope increases and a whole window of open side remains.
+    Returns the onset (or None) and the best candidate's significance [robust sigmas]."""
+    b = _bin_path(f, x, BIN_STEP)
+    if b.u.size < 4 * MIN_SEGMENT_BINS:
+        return None, 0.0
+    half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    delta, _, _ = _kink_scan(b, half_bins)
+    nz = delta[delta != 0.0]
+    if nz.size < 3:
+        return None, 0.0
+    noise = robust_sigma(nz)
+    if not noise > 0.0:
+        return None, 0.0
+    xb = b.x0 + b.u * b.scale
+    lo_x, hi_x = x_clamp - RELEASE_SEARCH_BELOW, x_clamp + RELEASE_SEARCH_ABOVE
+    reach = max(half_bins // 2, 1)
+    best, z_best = None, 0.0
+    for j in np.flatnonzero((xb >= lo_x) & (xb <= hi_x) & (delta > 0.0)):
+        if delta[j] < float(np.max(delta[max(j - reach, 0):j + reach + 1])):
+            continue
+        if delta[j] / noise > z_best:
+            best, z_best = int(j), float(delta[j] / noise)
+    if best is None or z_best < RELEASE_GUIDED_Z:
+        return None, z_best
+    lo, hi = max(best - half_bins, 0), min(best + half_bins, b.u.size)
+    if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+        return None, z_best
+    u, su, _, k0, k1 = _refine(b, lo, hi)
+    x_on = b.x0 + u * b.scale
+    if not (lo_x <= x_on <= hi_x and k1 > k0 and (u - b.u[0]) * b.scale >= window):
+        return None, z_best
+    return (Pose.HALF_CONTACT, float(x_on), float(su * b.scale), ONSET_SYSTEMATIC_SIGMA), z_best
+
+
+class _Grasp(NamedTuple):
+    """What a releasing branch knows of the grasp it leaves: the clamping half-contact onset [m], where
+    the clamping branch before it turned [m] (above that onset: in contact) and the clamping
+    full-contact onset [m] (None: no lock detected)."""
+
+    x_clamp: float
+    turn_x: float
+    lock_clamp: float | None
+
+
+def _grasp_left(x: np.ndarray, runs: list[tuple[int, int, int]], n_run: int,
+                clamping: dict[Pose, list[tuple[float, float, float]]], interval: float) -> _Grasp | None:
+    """The grasp the releasing run ``runs[n_run]`` leaves: the run before it is a clamping one that
+    turned more than ``interval`` [m] past the clamping half-contact onset found so far (in contact,
+    so a lift-off must follow); None otherwise."""
+    half = clamping.get(Pose.HALF_CONTACT)
+    if not half or n_run == 0 or runs[n_run - 1][2] < 0:
+        return None
+    a, b, _ = runs[n_run - 1]
+    x_clamp, turn_x = _combine(half)[0], float(np.max(x[a:b]))
+    if turn_x <= x_clamp + interval:
+        return None
+    lock = clamping.get(Pose.FULL_CONTACT)
+    return _Grasp(x_clamp, turn_x, None if not lock else _combine(lock)[0])
+
+
+def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.ndarray, x: np.ndarray,
+                     t: np.ndarray, window: float, too_fast: bool, grasp: _Grasp | None,
+                     notes: list[str]) -> tuple[list[_Found], list[TransitionRegion]]:
+    """A releasing branch's onsets, checked (module notes, "Fast releases").
+
+    A half-contact onset on a branch ``too_fast`` to resolve one is dropped, with a note.  With the
+    ``grasp`` the branch leaves (a clamping branch that turned in contact), the branch must show the
+    lift-off: a half-contact onset more than :data:`MAX_RELEASE_SHIFT` above the clamping onset is not
+    the first finger's and is dropped, a missing one is sought near the clamping onset
+    (:func:`_sought_lift_off`), and what stays unseen is said in ``notes``.  The branch's samples are
+    classified from the onsets that are kept."""
+    half = next((o for o in found if o[0] == Pose.HALF_CONTACT), None)
+    full = next((o for o in found if o[0] == Pose.FULL_CONTACT), None)
+    if grasp is None and not too_fast:
+        return found, regs
+    how = f"the releasing pass at {t[0]:.3f}-{t[-1]:.3f} s ran at {_pass_speed(t, x) / MM:.3g} mm/s"
+    if grasp is not None:
+        reach = 0.1 * MM  # the note counts the samples of a 0.2 mm span (the thesis's interval) about the onset
+        near = int(np.count_nonzero(np.abs(x - grasp.x_clamp) <= reach))
+        how += f" ({near} samples within {reach / MM:.2g} mm of the clamping onset, {grasp.x_clamp / MM:.3f} mm)"
+    seen = half is not None  # the branch's own scan showed a half-contact kink
+    if seen and (too_fast or (grasp is not None and half[1] > grasp.x_clamp + MAX_RELEASE_SHIFT)):
+        found = [o for o in found if o is not half]
+        regs = [r for r in regs if r.pose != Pose.HALF_CONTACT]
+        half = None
+    unseen = ", and that pass's contact samples are read as no contact"
+    if too_fast and (grasp is not None or seen):  # (an untouched gripper that opens fast has nothing to say)
+        notes.append(f"no releasing half-contact onset: {how}; F^'s slopes need {RELEASE_WINDOW_TIME:g} s of travel "
+                     f"either side of a lift-off, more than the {RELEASE_MAX_WINDOW / MM:g} mm the first finger's "
+                     f"half contact spans: the release is too fast to resolve{unseen}")
+    elif half is None and grasp is not None:
+        sought, z = _sought_lift_off(f, x, window, grasp.x_clamp)
+        if sought is not None:
+            found = [sought, *found]
+        else:
+            notes.append(f"no releasing half-contact onset: {how}, and no slope increase of F^(X) over "
+                         f"{window / MM:.2g} mm windows stood {RELEASE_GUIDED_Z:g} robust sigmas above the pass's "
+                         f"scatter within {-RELEASE_SEARCH_BELOW / MM:+.1f}..{RELEASE_SEARCH_ABOVE / MM:+.1f} mm of the "
+                         f"clamping onset (best {z:.1f}): the lift-off is not resolved{unseen}")
+    if grasp is not None and full is None and grasp.lock_clamp is not None and grasp.turn_x > grasp.lock_clamp:
+        notes.append(f"no releasing full-contact onset: the grasp locked (clamping full-contact onset "
+                     f"{grasp.lock_clamp / MM:.3f} mm), but {how} and its F^(X) shows no lock: the lock's lift-off is "
+                     "not resolved, and that pass's locked samples are read as half contact or no contact")
+    return found, regs
 
 
 def _onset_sample(sel: np.ndarray, xs: np.ndarray, xo: float, code: int) -> int:
@@ -1040,8 +1238,9 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
     k_free: dict[int, list[float]] = {1: [], -1: []}
     partial: list[tuple[int, int, int]] = []
+    notes: list[str] = []
     runs = path_runs(codes)
-    for a, b, code in runs:
+    for n_run, (a, b, code) in enumerate(runs):
         xs, fs = x[a:b], f[a:b]
         if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
             continue
@@ -1053,9 +1252,14 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, levels=levels)
         else:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
-            found, regs, kf = _breakpoint_path(fs, xs, p, interval, cut)
+            # a fast release's slopes over the time F^'s error needs to average (module notes, "Fast releases")
+            window, too_fast = (interval, False) if code > 0 else release_window(tt[a:b], xs, interval)
+            found, regs, kf = _breakpoint_path(fs, xs, p, window, cut)
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)
+            if code < 0:
+                found, regs = _checked_release(found, regs, fs, xs, tt[a:b], window, too_fast,
+                                               _grasp_left(x, runs, n_run, per_path[1], interval), notes)
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     # branches that start part-way: past the path's half-contact onset they can still show the
     # full contact (e.g. the first clamping pass of a log that starts at the bias current)
@@ -1103,4 +1307,4 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
             pose[a:b][travel >= xo] = pz_code
     pose.setflags(write=False)  # made here and frozen: PoseResult keeps it without a copy
     return PoseResult(onsets=tuple(onsets), pose=pose, path=codes, transition_regions=tuple(regions),
-                      method=method)
+                      method=method, notes=tuple(notes))

@@ -135,7 +135,7 @@ from scipy.signal import lfilter
 
 from sensgrip.errors import ConvergenceError, InputError, SolverError
 from sensgrip.estimation.clock import SAMPLING_JITTER_RTOL, fit_log_clock
-from sensgrip.estimation.pose import path_runs
+from sensgrip.estimation.pose import MAX_RELEASE_SHIFT, path_runs
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -171,13 +171,6 @@ JITTER_RTOL = SAMPLING_JITTER_RTOL
 #: travel left out of the fit next to each contact boundary [m]: several times the breakpoint
 #: detector's onset error on the twin (median 5 um, worst 21 um, benchmarks/estimation_figures.py)
 DEFAULT_GUARD = 0.05 * MM
-#: largest rise of the release's last contact above the clamping touch before it that is read as the
-#: hinges' creep [m]: twice the thesis's 0.5 mm between the clamping and the releasing contact in
-#: transition region I (III.H, Fig. 18); the twin's Session grasps (Experiment 2's speed, 2 s held)
-#: rise 0.38-0.60 mm as detected, 0.25-0.50 mm true (seeds 1-2, 89-95 mm, scratch probe).  A release
-#: that ends higher, or shows no contact, was missed by the detector (:func:`_without_missed_release`);
-#: calling a seen release missed only leaves out the free samples between the touch and its end
-MAX_RELEASE_SHIFT = 1.0 * MM
 #: most samples the fit evaluates (evenly spaced in time); 20 000 keep a fit at ~0.1-0.2 s and
 #: leave the estimate's noise far below the residual's correlated part
 MAX_FIT_SAMPLES = 20_000
