@@ -123,7 +123,8 @@ def seed_rows(seed: int) -> list[dict]:
             for pose, word in ((Pose.HALF_CONTACT, "half"), (Pose.FULL_CONTACT, "full")):
                 o = res.pose.onset(pose, Path.RELEASING)
                 row[f"rel_{word}"] = (truth[pose], None if o is None else o.x, None if o is None else o.uncertainty,
-                                      any(n.startswith(f"no releasing {word}-contact onset") for n in res.notes),
+                                      next((n for n in res.notes if n.startswith(f"no releasing {word}-contact onset")),
+                                           None),
                                       res.pose.onset(pose, Path.CLAMPING) is not None)
         rows.append(row)
     return rows
@@ -172,9 +173,9 @@ def main(argv: list[str] | None = None) -> int:
 def release_figures(rows: list[dict]) -> None:
     """The releasing onsets' table (module notes)."""
     print("releasing onsets against the twin's true lift-off (the grasps with a diameter's analysis):")
-    print("| pose | lift-offs | found | \\|error\\| median (worst) [mm] | stated sigma median (worst) [mm] | "
-          "within 2 sigma | missed (noted) | onsets without a lift-off |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| pose | lift-offs | found | \\|error\\| median (worst) [mm] | within 0.02 mm | stated sigma median (worst) "
+          "[mm] | within 2 sigma | missed (noted) | onsets without a lift-off |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for word in ("half", "full"):
         cells = [r[f"rel_{word}"] for r in rows if f"rel_{word}" in r]
         real = [c for c in cells if c[0] is not None]
@@ -185,16 +186,21 @@ def release_figures(rows: list[dict]) -> None:
             err = [abs(c[1] - c[0]) for c in found]
             sig = [c[2] for c in found]
             cover = statistics.mean(abs(c[1] - c[0]) <= 2 * c[2] for c in found)
-            fig = (f"{statistics.median(err) / MM:.3f} ({max(err) / MM:.3f}) | {statistics.median(sig) / MM:.3f} "
+            fig = (f"{statistics.median(err) / MM:.3f} ({max(err) / MM:.3f}) | "
+                   f"{statistics.mean(e <= 0.02 * MM for e in err):.0%} | {statistics.median(sig) / MM:.3f} "
                    f"({max(sig) / MM:.3f}) | {cover:.0%}")
         else:
-            fig = "- | - | -"
-        print(f"| {word} contact | {len(real)} | {len(found)} | {fig} | {len(missed)} ({sum(c[3] for c in missed)}) | "
+            fig = "- | - | - | -"
+        print(f"| {word} contact | {len(real)} | {len(found)} | {fig} | {len(missed)} ({sum(c[3] is not None for c in missed)}) | "
               f"{len(false)} |")
         unseen = sum(not c[4] for c in missed)
         if unseen:
             print(f"  ({unseen} of the {len(missed)} missed {word}-contact lift-offs follow a clamping pass whose "
                   f"{word}-contact onset was not detected either: the detector has no sign of that contact to note)")
+    said = [(r["seed"], r["disk_mm"], r[f"rel_{w}"][3]) for r in rows for w in ("half", "full")
+            if f"rel_{w}" in r and r[f"rel_{w}"][3] is not None]
+    for seed, disk, note in said[:6]:
+        print(f"noted, seed {seed} {disk:.0f} mm: {note}")
     wrong = [(r["seed"], r["disk_mm"], w, r[f"rel_{w}"]) for r in rows for w in ("half", "full")
              if f"rel_{w}" in r and None not in r[f"rel_{w}"][:3] and abs(r[f"rel_{w}"][1] - r[f"rel_{w}"][0]) > 2 * r[f"rel_{w}"][2]]
     if wrong:

@@ -112,6 +112,42 @@ leaves it unchanged; the cause is not identified); it is in :data:`ONSET_SYSTEMA
 not corrected (a constant taken from the twin).  The regression absorbs a common bias; the
 model's inverse reads it as 10-20 um of diameter.
 
+Fast releases.  A robot's grasp controller (:func:`sensgrip.online.controller.run_grasp`) closes at
+2 mm/s but opens at 1 A/s, and the slider leaves the contact at 4-7 mm/s, ringing with the stage:
+F^'s error there swings +-10 mN at ~18 Hz (a 55 ms period that the dynamics correction's 51 ms
+derivative window does not resolve), which on F^(X) is a slope ripple of +-0.2 kN/m, as large as the
+first finger's lift-off kink (~0.2 kN/m on ~0.2 kN/m free).  On 0.2 mm windows (40-60 samples, against
+100-200 on the clamping pass) that kink stood 3-5 robust sigmas above the scan's scatter, below
+:data:`SIGNIFICANCE_Z`; a locked grasp's lift-off from the lock stood out instead and, being the
+branch's first kink, was named the half-contact onset, ~2 mm above the true one (20 twin rigs x 4
+controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing half-contact onsets found,
+10 of them on the lock; no full-contact one; nothing said).  Three rules, for the releasing path only
+(the clamping path, and every slow pass, are read as before):
+
+* the slope windows of a releasing branch span :data:`RELEASE_WINDOW_TIME` (0.1 s, two periods of the
+  ringing) of its travel-weighted median speed, at least ``interval`` (a pass at <= 2 mm/s keeps
+  it) and at most :data:`RELEASE_MAX_WINDOW` (0.7 mm, the first finger's half contact before the
+  second finger's lift-off).  A branch whose 0.1 s covers more (faster than 7 mm/s) is too fast to
+  resolve: its half-contact onset is dropped, and a note says so;
+* a releasing branch's first kink that is lock-stiff (:data:`FULL_CONTACT_RATIO`) is the lock, not the
+  half contact;
+* a releasing branch that leaves a grasp (the clamping branch before it turned past the clamping
+  half-contact onset: a lift-off must follow) and shows no half-contact onset, or one more than
+  :data:`MAX_RELEASE_SHIFT` above the clamping onset (the lock's or the second finger's), has its
+  lift-off sought where the hinges' creep can have moved it, :data:`RELEASE_SEARCH_BELOW` below to
+  :data:`RELEASE_SEARCH_ABOVE` above the clamping onset, at :data:`RELEASE_GUIDED_Z` robust sigmas
+  (only where it lies is asked, not whether it is there).  Found, it is located and given its
+  uncertainty as any breakpoint; not found, a note says so, and so does one for a locked grasp
+  whose releasing branch shows no lock.  The notes are :attr:`PoseResult.notes` (``analyze`` carries them).
+
+Figures (same benchmark, 20 rigs): 79 of 80 releasing half-contact onsets found, |error| 0.015 mm
+median, 0.208 mm worst, stated 1-sigma 0.025 mm median (0.136 worst), all within 2 sigma, the one
+missing noted; 15 of 31 full-contact ones, 0.007 mm median, 0.015 mm worst, all within 2 sigma (the 16
+missing follow a clamping pass whose lock was not detected either: the 2 N grasps of 93 mm disks
+barely lock).  The errors follow the stated sigma, which the ringing sets: most lift-offs are found to
+0.02-0.03 mm, a few at +-0.1 mm.  Experiment 2's slow logs are unchanged (tests/estimation's
+reference analyses).
+
 Streaming: every function takes the samples of one path as arrays and keeps no state, so a
 monitor can call it on the window gathered so far.
 """
@@ -979,7 +1015,7 @@ def _pass_speed(t: np.ndarray, x: np.ndarray) -> float:
 _SPEED_LAG = 10
 
 
-def release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[float, bool]:
+def _release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[float, bool]:
     """Slope window of a releasing branch [m] and whether the branch is too fast to resolve its lift-off
     (module notes, "Fast releases"): ``interval``, or the travel of :data:`RELEASE_WINDOW_TIME` at the
     branch's speed when that is longer, at most :data:`RELEASE_MAX_WINDOW` (too fast beyond it)."""
@@ -1253,7 +1289,7 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         else:
             cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
             # a fast release's slopes over the time F^'s error needs to average (module notes, "Fast releases")
-            window, too_fast = (interval, False) if code > 0 else release_window(tt[a:b], xs, interval)
+            window, too_fast = (interval, False) if code > 0 else _release_window(tt[a:b], xs, interval)
             found, regs, kf = _breakpoint_path(fs, xs, p, window, cut)
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)

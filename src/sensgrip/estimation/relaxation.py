@@ -100,7 +100,10 @@ below +-0.115 mm, off by 0.054 mm, 99 % within 2 sigma).  So when a releasing pa
 clamping pass ended in contact shows no contact, or its last contact more than
 :data:`MAX_RELEASE_SHIFT` above that pass's touch, only its samples below the touch (less
 ``guard``) are fitted (:func:`_without_missed_release`); a release the detector saw is read as it
-is.
+is.  The detector now finds a fast release's lift-off (:mod:`sensgrip.estimation.pose`, "Fast
+releases", with :data:`~sensgrip.estimation.pose.MAX_RELEASE_SHIFT`, the same bound, defined there) or
+says in a note that it could not; the rule stays for a release it could not resolve, which would
+otherwise read its contact as free travel.
 
 Uncertainty: the Gauss-Newton covariance of the four unknowns, scaled by the residual variance
 times the residual's integrated autocorrelation time (the residual of a force model is not white:

@@ -29,7 +29,9 @@ release and the fit read its contact as free travel (g 1.45 against the twin's 1
 probe, ``g`` held at the true 1.2 still left the offset at the onset +-0.13-0.23 mm).  With the fit
 on free travel only (:mod:`sensgrip.estimation.relaxation`, "Samples used") each grasp's own fit
 gives g 1.25 median (1.13-1.40, +-0.07) and the diameter +-0.115 mm median, off by 0.054 mm,
-99 % within 2 sigma.  What pooling would still buy: 9 of the 79 grasps are stated looser than
+99 % within 2 sigma.  The detector has since found those releases too (:mod:`sensgrip.estimation.pose`,
+"Fast releases": 79 of 80 releasing half-contact onsets, 0.015 mm median error, the one missing said in
+the grasp's notes), which left these figures as they were.  What pooling would still buy: 9 of the 79 grasps are stated looser than
 0.25 mm (worst +-0.70 mm, honestly: their errors lie within 2 sigma), e.g. a session's first grasp,
 from rested hinges, whose fit took tau 0.47 s where the same rig's other grasps gave 6-7 s; a
 ``tau`` and ``g`` fitted over the session's grasps would fix it, and is not done here.  A pooled
