@@ -59,6 +59,9 @@ LOOSE_SIGMA = 0.25 * MM
 #: a releasing branch is the one the detector searches when it reaches this close to the grasp's open
 #: end [m] (the detector's default interval, sensgrip.estimation.pose.detect_contact_onsets)
 SEARCHED_REACH = 0.2 * MM
+#: the onset target the releasing onsets are counted against [m] (sensgrip.estimation.pose.BIN_STEP's
+#: "0.02 mm onset target")
+ONSET_TARGET = 0.02 * MM
 #: the channels that say a phalanx of either finger touches, per pose entered
 TOUCH_CHANNELS = {Pose.HALF_CONTACT: ("true_f_proximal_n", "true_f_proximal_l_n"),
                   Pose.FULL_CONTACT: ("true_f_distal_n", "true_f_distal_l_n")}
@@ -187,7 +190,7 @@ def release_figures(rows: list[dict]) -> None:
             sig = [c[2] for c in found]
             cover = statistics.mean(abs(c[1] - c[0]) <= 2 * c[2] for c in found)
             fig = (f"{statistics.median(err) / MM:.3f} ({max(err) / MM:.3f}) | "
-                   f"{statistics.mean(e <= 0.02 * MM for e in err):.0%} | {statistics.median(sig) / MM:.3f} "
+                   f"{statistics.mean(e <= ONSET_TARGET for e in err):.0%} | {statistics.median(sig) / MM:.3f} "
                    f"({max(sig) / MM:.3f}) | {cover:.0%}")
         else:
             fig = "- | - | - | -"
