@@ -121,7 +121,7 @@ first finger's lift-off kink (~0.2 kN/m on ~0.2 kN/m free).  On 0.2 mm windows (
 :data:`SIGNIFICANCE_Z`; a locked grasp's lift-off from the lock stood out instead and, being the
 branch's first kink, was named the half-contact onset, ~2 mm above the true one (20 twin rigs x 4
 controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing half-contact onsets found,
-10 of them on the lock; no full-contact one; nothing said).  Three rules, for the releasing path only
+15 of them on the lock, 1.9-2.0 mm off at +-6 um; no full-contact one; nothing said).  Three rules, for the releasing path only
 (the clamping path, and every slow pass, are read as before):
 
 * the slope windows of a releasing branch span :data:`RELEASE_WINDOW_TIME` (0.1 s, two periods of the
@@ -141,8 +141,8 @@ controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing ha
   whose releasing branch shows no lock.  The notes are :attr:`PoseResult.notes` (``analyze`` carries them).
 
 Figures (same benchmark, 20 rigs): 79 of 80 releasing half-contact onsets found, |error| 0.015 mm
-median, 0.208 mm worst, stated 1-sigma 0.025 mm median (0.136 worst), all within 2 sigma, the one
-missing noted; 15 of 31 full-contact ones, 0.007 mm median, 0.015 mm worst, all within 2 sigma (the 16
+median, 0.208 mm worst, 63 % within 0.02 mm, stated 1-sigma 0.025 mm median (0.136 worst), all within
+2 sigma, the one missing noted (its best kink stood at 2.9 robust sigmas); 15 of 31 full-contact ones, 0.007 mm median, 0.015 mm worst, all within 2 sigma (the 16
 missing follow a clamping pass whose lock was not detected either: the 2 N grasps of 93 mm disks
 barely lock).  The errors follow the stated sigma, which the ringing sets: most lift-offs are found to
 0.02-0.03 mm, a few at +-0.1 mm.  Experiment 2's slow logs are unchanged (tests/estimation's
