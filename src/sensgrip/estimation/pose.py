@@ -142,11 +142,12 @@ controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing ha
 
 Figures (same benchmark, 20 rigs): 79 of 80 releasing half-contact onsets found, |error| 0.015 mm
 median, 0.208 mm worst, 63 % within 0.02 mm, stated 1-sigma 0.025 mm median (0.136 worst), all within
-2 sigma, the one missing noted (its best kink stood at 2.9 robust sigmas); 15 of 31 full-contact ones, 0.007 mm median, 0.015 mm worst, all within 2 sigma (the 16
-missing follow a clamping pass whose lock was not detected either: the 2 N grasps of 93 mm disks
-barely lock).  The errors follow the stated sigma, which the ringing sets: most lift-offs are found to
-0.02-0.03 mm, a few at +-0.1 mm.  Experiment 2's slow logs are unchanged (tests/estimation's
-reference analyses).
+2 sigma, the one missing noted (its best kink stood at 2.9 robust sigmas); 15 of 31 full-contact ones,
+0.007 mm median, 0.015 mm worst, all within 2 sigma (the 16 missing follow a clamping pass whose lock
+was not detected either: the 2 N grasps of 93 mm disks barely lock).  The errors follow the stated
+sigma, which the ringing sets: most lift-offs are found to 0.02-0.03 mm, a few at +-0.1 mm.
+Experiment 2's slow logs are unchanged: the same onsets, notes and diameters to the last digit on
+88-94 mm, seeds 3-4, and tests/estimation's reference analyses pass as they were.
 
 Streaming: every function takes the samples of one path as arrays and keeps no state, so a
 monitor can call it on the window gathered so far.
