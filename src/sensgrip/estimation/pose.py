@@ -641,10 +641,11 @@ LOCAL_SPAN_WINDOWS = 5
 
 
 def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
-    Returns (candidate bin indices, RSS per candidate, delta per candidate).  All normal-equation
+    Returns (candidate bin indices, RSS per candidate, delta per candidate, the coefficients
+    (polynomial..., delta) per candidate, zeros where there is no fit).  All normal-equation
     entries come from suffix sums, so the cost is O(n) plus one batched solve of (d + 2) x (d + 2)
     systems.
     """
@@ -660,7 +661,7 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
     cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
     if cand.size == 0:
-        return cand + lo, np.full(0, np.inf), np.zeros(0)
+        return cand + lo, np.full(0, np.inf), np.zeros(0), np.zeros((0, q + 1))
     suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
     suffix = suffixes[:q + 1]  # of w u^k, k = 0..q
     tsuf = suffixes[2 * d + 1:2 * d + 3]  # of w y, w y u
@@ -675,23 +676,35 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     rhs[:, q] = tsuf[1] - c * tsuf[0]
     rss = np.full(cand.size, np.inf)
     delta = np.zeros(cand.size)
+    coef = np.zeros((cand.size, q + 1))
     ok = suffix[0] > 0
     try:
         beta = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
     except np.linalg.LinAlgError:
-        return cand + lo, rss, delta
+        return cand + lo, rss, delta, coef
     rss[ok] = yy - np.einsum("ij,ij->i", beta, rhs[ok])
     delta[ok] = beta[:, q]
-    return cand + lo, rss, delta
+    coef[ok] = beta
+    return cand + lo, rss, delta, coef
+
+
+def _hinge_design(b: _Bins, lo: int, hi: int, c: float) -> np.ndarray:
+    """The hinge's columns u^0..u^d, (u - c)+ on bins lo..hi-1."""
+    us = b.u[lo:hi]
+    return np.column_stack([us**k for k in range(POLY_DEGREE + 1)] + [np.maximum(us - c, 0.0)])
 
 
 def _hinge_fit(b: _Bins, lo: int, hi: int, c: float) -> tuple[np.ndarray, np.ndarray]:
     """Coefficients (polynomial..., delta) and weighted residuals of the hinge at c on bins lo..hi-1."""
-    us, ys, ws = b.u[lo:hi], b.y[lo:hi], b.w[lo:hi]
-    a = np.column_stack([us**k for k in range(POLY_DEGREE + 1)] + [np.maximum(us - c, 0.0)])
-    sw = np.sqrt(ws)
-    beta, *_ = np.linalg.lstsq(a * sw[:, None], ys * sw, rcond=None)
-    return beta, (ys - a @ beta) * sw
+    a = _hinge_design(b, lo, hi, c)
+    sw = np.sqrt(b.w[lo:hi])
+    beta, *_ = np.linalg.lstsq(a * sw[:, None], b.y[lo:hi] * sw, rcond=None)
+    return beta, (b.y[lo:hi] - a @ beta) * sw
+
+
+def _hinge_residuals(b: _Bins, lo: int, hi: int, c: float, beta: np.ndarray) -> np.ndarray:
+    """Weighted residuals of the hinge at c with coefficients ``beta`` on bins lo..hi-1."""
+    return (b.y[lo:hi] - _hinge_design(b, lo, hi, c) @ beta) * np.sqrt(b.w[lo:hi])
 
 
 def _prefix(v: np.ndarray) -> np.ndarray:
@@ -793,16 +806,23 @@ def _lag1(r: np.ndarray) -> float:
     return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
 
 
-def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float]:
-    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope after)."""
-    cand, prof, delta = _hinge_profile(b.u, b.y, b.w, lo, hi)
+def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float, np.ndarray]:
+    """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope
+    after, the best hinge's coefficients (polynomial..., delta))."""
+    cand, prof, delta, coefs = _hinge_profile(b.u, b.y, b.w, lo, hi)
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
     dof = max(n_bins - (POLY_DEGREE + 3), 1)
-    # residuals of the best hinge, for the correlation correction of the variance
+    # residuals of the best hinge, for the correlation correction of the variance: its coefficients
+    # are the profile's own solution at that candidate (the same least-squares fit; a separate
+    # lstsq of the hinge there cost ~40 % of the refinement), unless the profile formed none
     c = b.u[cand[j]]
-    beta, r = _hinge_fit(b, lo, hi, float(c))
+    if math.isfinite(rss_min):
+        beta = coefs[j]
+        r = _hinge_residuals(b, lo, hi, float(c), beta)
+    else:
+        beta, r = _hinge_fit(b, lo, hi, float(c))
     rho = _lag1(r)
     # (noise-free data leave a residual at rounding level, possibly below zero: the minimum itself stays inside)
     var = max(rss_min / dof * (1.0 + rho) / (1.0 - rho), 0.0)
@@ -812,7 +832,7 @@ def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, flo
     sigma_u = max(0.5 * (u_hi - u_lo), BIN_STEP / b.scale / math.sqrt(12.0))
     slope_before = sum(k * beta[k] * c ** (k - 1) for k in range(1, POLY_DEGREE + 1))
     slope_after = slope_before + beta[-1]
-    return float(c), float(sigma_u), float(beta[-1]), float(slope_before), float(slope_after)
+    return float(c), float(sigma_u), float(beta[-1]), float(slope_before), float(slope_after), beta
 
 
 def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0.2e-3, step: float = BIN_STEP,
@@ -843,7 +863,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
         lo, hi = max(c - half_bins, 0), min(c + half_bins, b.u.size)
         if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
             continue
-        u, su, _, k0, k1 = _refine(b, lo, hi)
+        u, su, _, k0, k1, _ = _refine(b, lo, hi)
         # the least-squares location may move within the window; the open side must still hold a
         # whole window after it (module notes: the turning point at the open end is no contact;
         # on one twin log, seed 1, 88 mm, the refinement pulled a candidate 0.12 mm towards the open
@@ -942,8 +962,7 @@ def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, k_befor
     lo, hi = 0, min(j_b + half_bins, b.u.size)
     if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
         return x_b, s_b, False
-    c, su, delta, dxdu, _ = _refine(b, lo, hi)
-    beta, _ = _hinge_fit(b, lo, hi, c)
+    c, su, delta, dxdu, _, beta = _refine(b, lo, hi)
     x_lock = float(beta[0] + beta[1] * c)
     if not (delta < 0.0 and dxdu > 0.0 and abs(x_lock - x_b) <= window):
         return x_b, s_b, False
@@ -1060,7 +1079,7 @@ def _sought_lift_off(f: np.ndarray, x: np.ndarray, window: float, x_clamp: float
     lo, hi = max(best - half_bins, 0), min(best + half_bins, b.u.size)
     if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
         return None, z_best
-    u, su, _, k0, k1 = _refine(b, lo, hi)
+    u, su, _, k0, k1, _ = _refine(b, lo, hi)
     x_on = b.x0 + u * b.scale
     if not (lo_x <= x_on <= hi_x and k1 > k0 and (u - b.u[0]) * b.scale >= window):
         return None, z_best
