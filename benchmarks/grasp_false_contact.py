@@ -28,7 +28,7 @@ Measured 2026-12-17, stop 25 (20 seeds, 2 N, loaded machine, 1147 s; the command
 objects 0 / 40 at each of 2, 4, 5, 7, 10 mm/s (0, 22, 34, 40, 40 of the 40 retracted); touched
 disks detected 60 / 60 at each speed, median |z| 1.12 / 0.38 / 0.17 / 0.14 / 0.37, worst z -2.50 /
 -2.83 / -2.73 / -2.15 / -2.61, 0 / 15 / 13 / 8 / 20 of them with an onset retracted first.  The
-7 mm/s grasp stop 24 found 10.6 sigma off is gone (the relaxation and force fixes of stop 24: not
+7 mm/s grasp an earlier run of this script found 10.6 sigma off is gone (fixed by a later change: not
 traced to one).  Before the contact check (user report F1, 8 seeds at 4-10 mm/s on 70 mm): a false
 object on nearly every grasp.
 """
