@@ -37,14 +37,27 @@ from sensgrip.units import MM
 
 #: stride of the coarse pass of a long batch (see solve_from)
 COARSE = 8
-#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N]: those
-#: rows are only nodes of the fine pass's starting guess (and brackets of the event location),
-#: never rows of the result.  With quadratic convergence the final correction after steps below
-#: these is ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the
-#: fine pass starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and
-#: converges to solver.TOL_ANGLE / FORCE_STEP_LIMIT as before.  Saves one Newton assembly of
-#: the coarse pass (3 -> 2 iterations on the 401-step benchmark sweep).
-NODE_STOP = (1e-3, 0.1)
+#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N], and
+#: the largest final correction [rad] a node may have: those rows are only nodes of the fine
+#: pass's starting guess (and brackets of the event location), never rows of the result.  With a
+#: force law (a compliant object), after steps below (1e-3 rad, 0.1 N) the final correction is
+#: ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the fine pass
+#: starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and converges to
+#: solver.TOL_ANGLE / FORCE_STEP_LIMIT as before (3 -> 2 iterations).  A stiff penalty law keeps
+#: these: its Newton contraction grows with the object stiffness, and its rows' last digits (the
+#: pinned drive stiffness of a 1e6 N/m disk to 1e-9) depend on the fine pass's start.
+NODE_STOP = (1e-3, 0.1, 1e-5)
+#: ... and without an object or with a rigid one (no force law): one Newton step, then the final
+#: correction.  On the benchmark sweeps the first step is <= 0.04 rad and the final correction
+#: <= 6e-4 rad, so a node is ~3e-7 rad from its equilibrium (the error after a Newton step is
+#: ~0.8 x the step squared there) and its tangent off by a relative ~1e-3; the fine pass then
+#: starts <= 2.3e-7 rad off (<< solver.TOL_ANGLE: it still converges in one iteration) and ends
+#: 1e-14 rad off before its final correction, as before.  A node whose final correction exceeds
+#: 1e-3 rad counts as failed (continuation reaches it), so a fine pass never starts further off
+#: than ~1e-5 rad.  The force step is no criterion: the multipliers enter linearly, the final
+#: correction sets them.  Saves one Newton assembly of the coarse pass (2 -> 1 iterations on the
+#: 401-step benchmark sweep, and on the free motion it starts from).
+NODE_STOP_RIGID = (0.05, np.inf, 1e-3)
 #: Newton iterations of the coarse pass before its nodes not yet converged count as failed (and
 #: are reached by continuation from the last good node, as every failed row is).  Nodes start
 #: from the tangent prediction: in the mechanics and twin tests every coarse pass that converges
@@ -94,8 +107,9 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
+        rigid = solver.law is None or solver.law.unilateral
         coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop,
-                             node_stop=NODE_STOP)
+                             node_stop=NODE_STOP_RIGID if rigid else NODE_STOP)
         flagged = _flagged(stop, coarse)
         if flagged is None:
             nodes = Equilibrium.concat([cur, coarse])
@@ -155,13 +169,13 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
                 lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
-                stop: StopRule | None = None, node_stop: tuple[float, float] | None = None) -> Equilibrium:
-    """Newton on ``xs`` from the given guess (with Newton's stopping steps ``node_stop`` if the
-    rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
+                stop: StopRule | None = None, node_stop: tuple[float, float, float] | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess (with Newton's stopping steps and largest final
+    correction ``node_stop`` if the rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
     by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
     kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1],
-                                       "max_iter": NODE_MAX_ITER}
+                                       "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER}
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq).all():

@@ -472,7 +472,7 @@ class Solver:
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
               raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
               stop_angle: float = TOL_ANGLE, stop_force: float = FORCE_STEP_LIMIT,
-              max_iter: int = MAX_ITER) -> tuple[Equilibrium, np.ndarray]:
+              max_iter: int = MAX_ITER, max_correction: float = TOL_ANGLE) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
         Newton's method on the KKT system, damped only by a cap on the angle update
@@ -499,12 +499,15 @@ class Solver:
             The angle update [rad] and actuator-force update [N] below which Newton stops and
             the final correction follows: :data:`TOL_ANGLE` and :data:`FORCE_STEP_LIMIT` unless
             the rows are only starting points (a coarse pass's nodes,
-            :data:`~sensgrip.mechanics.continuation.NODE_STOP`).  The residual check on the
-            final correction stays :data:`TOL_ANGLE`.
+            :data:`~sensgrip.mechanics.continuation.NODE_STOP`).
         max_iter : int
             Newton iterations before the rows not yet converged count as failed:
             :data:`MAX_ITER`, or fewer for a coarse pass's nodes
             (:data:`~sensgrip.mechanics.continuation.NODE_MAX_ITER`).
+        max_correction : float
+            The final correction [rad] below which a row counts as an equilibrium:
+            :data:`TOL_ANGLE`, or looser for a coarse pass's nodes
+            (:data:`~sensgrip.mechanics.continuation.NODE_STOP_RIGID`).
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -546,7 +549,7 @@ class Solver:
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
         ok = (converged & np.isfinite(eq.delta).all(axis=1) & np.isfinite(eq.stiffness)
-              & (correction < TOL_ANGLE))
+              & (correction < max_correction))
         if raise_on_failure and not ok.all():
             bad_x = x[~ok]
             raise ConvergenceError(
