@@ -97,7 +97,7 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
         t = float(frac[idx])
         xe = a.x[0] + t * h
         guess = _hermite_state(a, b, t, xe)
-        eq, ok = solver.solve_event(guess, active, j)
+        eq, ok, jac = solver.solve_event(guess, active, j)
         if ok and a.x[0] - EVENT_X_SLACK <= eq.x[0] <= b.x[0] + EVENT_X_SLACK:
             break
         ok = False
@@ -125,6 +125,8 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
     # Same point, new branch: a touching contact closes with zero force and a lifting one
     # opens at zero force, so only the tangent changes.
     eq0 = dataclasses.replace(eq, nu=np.where(new_active, eq.nu[0], 0.0)[None])
+    if jac is not None:  # the event solve's own Jacobian, rows switched: no assembly (as refresh to round-off)
+        return solver.switched_branch(eq0, jac, active, new_active), new_active, events
     return solver.refresh(eq0, new_active), new_active, events
 
 

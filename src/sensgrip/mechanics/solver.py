@@ -680,7 +680,8 @@ class Solver:
         return Equilibrium(free.x, free.delta, free.lam, zeros, free.force, free.stiffness, free.d_delta, zeros.copy(),
                            cs.gap, d_gap, cs.point, free.iterations)
 
-    def solve_event(self, guess: Equilibrium, active: np.ndarray, j: int) -> tuple[Equilibrium, bool]:
+    def solve_event(self, guess: Equilibrium, active: np.ndarray,
+                    j: int) -> tuple[Equilibrium, bool, np.ndarray | None]:
         """Locate a contact event: the equilibrium where contact ``j`` switches, X unknown.
 
         Unilateral law only.  For an open contact the extra equation is ``g_j = 0`` (it just
@@ -699,8 +700,11 @@ class Solver:
 
         Returns
         -------
-        Equilibrium, bool
-            The event state (without tangent: see :meth:`refresh`) and whether Newton converged.
+        Equilibrium, bool, ndarray or None
+            The event state (without tangent: see :meth:`refresh` and :meth:`switched_branch`),
+            whether Newton converged, and the KKT Jacobian (1, n, n) of ``active`` at the event
+            for :meth:`switched_branch` (that of the last assembly, where the last step moved the
+            state by round-off only, see :data:`CONTACT_REUSE_STEP`; else None).
         """
         if not self.n_multipliers:
             raise SolverError("contact events exist only for a unilateral contact law (a rigid object)")
@@ -741,7 +745,42 @@ class Solver:
         contacts = (_moved_contacts(extras["contact"], step[:, :nb])
                     if ok and self._contacts_fixed_in_x and big_angle < CONTACT_REUSE_STEP else None)
         # no tangent here: the caller re-evaluates with the active set of the new branch
-        return self.package(x, delta, lam, nu, act, np.zeros((1, n)), 0, contacts=contacts), ok
+        return (self.package(x, delta, lam, nu, act, np.zeros((1, n)), 0, contacts=contacts), ok,
+                None if contacts is None else jac)
+
+    def switched_branch(self, eq: Equilibrium, jac: np.ndarray, active: np.ndarray,
+                        new_active: np.ndarray) -> Equilibrium:
+        """The event state ``eq`` (from :meth:`solve_event`, the switching contacts' forces zero)
+        on the branch of ``new_active``, with its tangent: :meth:`refresh` without assembling again.
+
+        ``jac`` is the event's KKT Jacobian (1, n, n) of ``active``, from :meth:`solve_event`.  The
+        switching contacts carry zero force, so they weigh nothing in the rotation block and the
+        branches' Jacobians differ only in those contacts' rows: a closing contact's row becomes
+        its gap gradient (g_j = 0), an opening one's the identity row (nu_j = 0).  The state is an
+        equilibrium of both branches (the event solve converged), so no correction is due.
+        """
+        nb, k0 = self.nb, self.nb + self.m
+        grad = _last_gradients(jac, nb, k0, self.nc)
+        jac = jac.copy()
+        for jj in np.flatnonzero(new_active != active):
+            row = jac[0, k0 + jj]
+            row[:] = 0.0
+            if new_active[jj]:
+                row[:nb] = grad[0, jj]
+            else:
+                row[k0 + jj] = 1.0
+        rhs = np.zeros((1, self.n))
+        rhs[:, nb:k0] = -self.c_x
+        tang = _solve(jac, rhs)
+        cs = ContactState(eq.gap, grad, np.empty((1, self.nc, 0, 0)), eq.contact_point)
+        act = np.asarray(new_active, bool)[None]
+        return self.package(eq.x, eq.delta, eq.lam, self.multipliers(eq.nu), act, tang, eq.iterations, contacts=cs)
+
+
+def _last_gradients(jac: np.ndarray, nb: int, k0: int, nc: int) -> np.ndarray:
+    """The contacts' gap gradients (N, nc, nb) [m/rad] held in a unilateral KKT Jacobian: its
+    contact columns of the rotation rows are -G^T for every contact, closed or open."""
+    return -np.swapaxes(jac[:, :nb, k0:k0 + nc], 1, 2)
 
 
 def _moved_contacts(cs: ContactState, step: np.ndarray) -> ContactState:
