@@ -87,7 +87,7 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
         rhs = np.zeros((forces.size, bodies.size + 1))
         rhs[:, :bodies.size] = -spring_torque[bodies]
         rhs[:, bodies.size] = share
-        sol, *_ = np.linalg.lstsq(a, rhs.T, rcond=None)
+        sol = _solve_statics(a, rhs.T)
         lam_out[:, crow] = sol[:crow.size].T
         nu_out[:, ccol] = sol[crow.size:].T
     # The statics are affine in the force: if a closed contact's force falls to zero, the rigid
@@ -119,6 +119,22 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
                                    segment=c.name))
     return LockedRows(eq=eq, forces=forces, nu=nu_out, lam=lam_out, events=events, active=active.copy(),
                       lifted=lifted)
+
+
+def _solve_statics(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The solution of ``a @ sol = b`` of one finger's frozen statics: a plain solve where ``a`` is
+    square and regular (as many loop and contact forces as torque balances plus the force share,
+    the common case), else the least-squares one (statically indeterminate or overdetermined; a
+    plain solve is ~3x cheaper than ``lstsq`` on these 6 x 6 systems)."""
+    if a.shape[0] == a.shape[1]:
+        try:
+            sol = np.linalg.solve(a, b)
+        except np.linalg.LinAlgError:
+            pass
+        else:
+            if np.isfinite(sol).all():
+                return sol
+    return np.linalg.lstsq(a, b, rcond=None)[0]
 
 
 def resume_after_lift_off(solver: Solver, rows: LockedRows) -> tuple[Equilibrium, np.ndarray]:
