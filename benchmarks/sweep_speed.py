@@ -7,6 +7,7 @@ Run::
     python benchmarks/sweep_speed.py --stages         # where a warm sweep spends its time
     python benchmarks/sweep_speed.py --profile        # cProfile of 100 warm sweeps
     python benchmarks/sweep_speed.py --cpu            # CPU time of this process instead of wall time
+    python benchmarks/sweep_speed.py --count          # Newton assemblies and linear solves of a warm sweep
     git archive de3957a src | tar -x -C /tmp/base     # another version's source tree, then:
     python benchmarks/sweep_speed.py --against /tmp/base/src [--blocks 50]
 
@@ -55,6 +56,30 @@ def warm_times(model: GripperModel, disk: Disk, repeats: int,
         model.sweep(GRID, disk, f_max=F_MAX)
         out.append(clock() - t0)
     return out
+
+
+def work_counts(model: GripperModel, disk: Disk) -> dict[str, list[int]]:
+    """The rows of each Newton assembly (``Solver.assemble``) and batched linear solve of one warm
+    sweep: the sweep's work, independent of the machine's load (this machine has no hardware
+    instruction counters for ``perf stat``)."""
+    from sensgrip.mechanics import solver as solver_module
+    counts: dict[str, list[int]] = {"assemble": [], "solve": []}
+    assemble, solve = solver_module.Solver.assemble, solver_module._solve
+
+    def counted_assemble(self, x, *args, **kwargs):
+        counts["assemble"].append(len(x))
+        return assemble(self, x, *args, **kwargs)
+
+    def counted_solve(jac, rhs):
+        counts["solve"].append(jac.shape[0])
+        return solve(jac, rhs)
+
+    solver_module.Solver.assemble, solver_module._solve = counted_assemble, counted_solve
+    try:
+        model.sweep(GRID, disk, f_max=F_MAX)
+    finally:
+        solver_module.Solver.assemble, solver_module._solve = assemble, solve
+    return counts
 
 
 def stage_times(model: GripperModel, disk: Disk, repeats: int) -> dict[str, float]:
@@ -139,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=300)
     ap.add_argument("--stages", action="store_true", help="time the steps of the sweep loop")
     ap.add_argument("--profile", action="store_true", help="cProfile of 100 warm sweeps (cumulative time)")
+    ap.add_argument("--count", action="store_true", help="Newton assemblies and linear solves of one warm sweep")
     ap.add_argument("--cpu", action="store_true",
                     help="this process's CPU time instead of wall time (steadier on a machine shared with other jobs)")
     ap.add_argument("--against", type=Path, default=None, metavar="SRC",
@@ -163,6 +189,10 @@ def main(argv: list[str] | None = None) -> int:
         prof = cProfile.Profile()
         prof.runcall(warm_times, model, disk, 100)
         pstats.Stats(prof).sort_stats("cumulative").print_stats(30)
+        return 0
+    if args.count:
+        for name, rows in work_counts(model, disk).items():
+            print(f"{name}: {len(rows)} calls, rows {rows} ({sum(rows)} in all)")
         return 0
     if args.stages:
         stages = stage_times(model, disk, args.repeats)
