@@ -43,9 +43,10 @@ COARSE = 8
 #: force law (a compliant object), after steps below (1e-3 rad, 0.1 N) the final correction is
 #: ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the fine pass
 #: starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and converges to
-#: solver.TOL_ANGLE / FORCE_STEP_LIMIT as before (3 -> 2 iterations).  A stiff penalty law keeps
-#: these: its Newton contraction grows with the object stiffness, and its rows' last digits (the
-#: pinned drive stiffness of a 1e6 N/m disk to 1e-9) depend on the fine pass's start.
+#: solver.TOL_ANGLE / FORCE_STEP_LIMIT (this saved a coarse iteration, 3 -> 2).  A force law keeps
+#: these, not NODE_STOP_RIGID's: its Newton contraction grows with the object stiffness, and its
+#: rows' last digits depend on the fine pass's start (NODE_STOP_RIGID moved the drive stiffness of
+#: tests/mechanics' pinned 1e6 N/m, 92.5 mm sweep by a relative 7e-6 on two rows, beyond its 1e-9).
 NODE_STOP = (1e-3, 0.1, 1e-5)
 #: ... and without an object or with a rigid one (no force law): one Newton step, then the final
 #: correction.  On the benchmark sweeps the first step is <= 0.04 rad and the final correction
@@ -171,8 +172,8 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
                 lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
                 stop: StopRule | None = None, node_stop: tuple[float, float, float] | None = None) -> Equilibrium:
     """Newton on ``xs`` from the given guess (with Newton's stopping steps and largest final
-    correction ``node_stop`` if the rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
-    by continuation (up to the first row ``stop`` flags)."""
+    correction ``node_stop`` if the rows are only nodes, see :data:`NODE_STOP`); rows that fail
+    or leave the branch are followed by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
     kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1],
                                        "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER}
