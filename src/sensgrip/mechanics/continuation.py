@@ -98,9 +98,10 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
 
     Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
-    ``cur`` (Newton stopped at :data:`NODE_STOP`: these rows are only nodes), then all rows from
-    the cubic Hermite interpolation of those solutions and their tangents, which is accurate
-    enough for Newton to converge in about one iteration.
+    ``cur`` (Newton stopped at :data:`NODE_STOP_RIGID` or, with a force law, :data:`NODE_STOP`:
+    these rows are only nodes), then all rows from the cubic Hermite interpolation of those
+    solutions and their tangents, which is accurate enough for Newton to converge in about one
+    iteration.
 
     Returns the rows of ``xs`` in order, all on the branch of ``cur``.  With ``stop``, the rows
     may end early, at the first row that ``stop`` flags (possibly off the grid, see the module
