@@ -53,9 +53,9 @@ NODE_STOP = (1e-3, 0.1, 1e-5)
 #: <= 6e-4 rad, so a node is ~3e-7 rad from its equilibrium (the error after a Newton step is
 #: ~0.8 x the step squared there) and its tangent off by a relative ~1e-3; the fine pass then
 #: starts <= 2.3e-7 rad off (<< solver.TOL_ANGLE: it still converges in one iteration) and ends
-#: 1e-14 rad off before its final correction, as before.  A node whose final correction exceeds
-#: 1e-3 rad counts as failed (continuation reaches it), so a fine pass never starts further off
-#: than ~1e-5 rad.  The force step is no criterion: the multipliers enter linearly, the final
+#: 1e-14 rad off before its final correction, as before.  Where a node's final correction exceeds
+#: 1e-3 rad the batch is solved again under NODE_STOP (:func:`_solve_nodes`), so a fine pass never
+#: starts further off than ~1e-5 rad.  The force step is no criterion: the multipliers enter linearly, the final
 #: correction sets them.  Saves one Newton assembly of the coarse pass (2 -> 1 iterations on the
 #: 401-step benchmark sweep, and on the free motion it starts from).
 NODE_STOP_RIGID = (0.05, np.inf, 1e-3)
@@ -109,9 +109,7 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
-        rigid = solver.law is None or solver.law.unilateral
-        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop,
-                             node_stop=NODE_STOP_RIGID if rigid else NODE_STOP)
+        coarse = _solve_nodes(solver, cur, xs[idx], active, stop)
         flagged = _flagged(stop, coarse)
         if flagged is None:
             nodes = Equilibrium.concat([cur, coarse])
@@ -128,6 +126,24 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
             return fine
         return Equilibrium.concat([fine, coarse.take(c)])
     return _solve_rows(solver, cur, xs, active, *_linear_guess(cur, xs), stop=stop)
+
+
+def _solve_nodes(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray,
+                 stop: StopRule | None) -> Equilibrium:
+    """The coarse pass's nodes at ``xs`` from the tangent predictor of ``cur``: without an object
+    or with a rigid one, first by :data:`NODE_STOP_RIGID` alone; where a node fails it or leaves
+    the branch (a design the benchmark does not cover), the batch is solved again under
+    :data:`NODE_STOP`, with continuation for the nodes that still fail, as a force law's always is
+    (continuation right away, single rows with step halving, took ~2x the assemblies of the
+    random-linkage family of tests/mechanics)."""
+    guess = _linear_guess(cur, xs)
+    if solver.law is None or solver.law.unilateral:
+        angle, force, correction = NODE_STOP_RIGID
+        eq, ok = solver.solve(xs, *guess, np.broadcast_to(active, (xs.size, active.size)), raise_on_failure=False,
+                              stop_angle=angle, stop_force=force, max_correction=correction, max_iter=NODE_MAX_ITER)
+        if ok.all() and _continuous(cur.take(0), eq).all():
+            return eq
+    return _solve_rows(solver, cur, xs, active, *guess, stop=stop, node_stop=NODE_STOP)
 
 
 def _flagged(stop: StopRule | None, eq: Equilibrium) -> int | None:
