@@ -55,9 +55,9 @@ NODE_STOP = (1e-3, 0.1, 1e-5)
 #: starts <= 2.3e-7 rad off (<< solver.TOL_ANGLE: it still converges in one iteration) and ends
 #: 1e-14 rad off before its final correction, as before.  Where a node's final correction exceeds
 #: 1e-3 rad the batch is solved again under NODE_STOP (:func:`_solve_nodes`), so a fine pass never
-#: starts further off than ~1e-5 rad.  The force step is no criterion: the multipliers enter linearly, the final
-#: correction sets them.  Saves one Newton assembly of the coarse pass (2 -> 1 iterations on the
-#: 401-step benchmark sweep, and on the free motion it starts from).
+#: starts further off than ~1e-5 rad.  The force step is no criterion: the multipliers enter
+#: linearly, the final correction sets them.  Saves one Newton assembly of the coarse pass (2 -> 1
+#: iterations on the 401-step benchmark sweep, and on the free motion it starts from).
 NODE_STOP_RIGID = (0.05, np.inf, 1e-3)
 #: Newton iterations of the coarse pass before its nodes not yet converged count as failed (and
 #: are reached by continuation from the last good node, as every failed row is).  Nodes start
