@@ -37,14 +37,28 @@ from sensgrip.units import MM
 
 #: stride of the coarse pass of a long batch (see solve_from)
 COARSE = 8
-#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N]: those
-#: rows are only nodes of the fine pass's starting guess (and brackets of the event location),
-#: never rows of the result.  With quadratic convergence the final correction after steps below
-#: these is ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the
-#: fine pass starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and
-#: converges to solver.TOL_ANGLE / FORCE_STEP_LIMIT as before.  Saves one Newton assembly of
-#: the coarse pass (3 -> 2 iterations on the 401-step benchmark sweep).
-NODE_STOP = (1e-3, 0.1)
+#: Newton's stopping steps for the coarse pass's rows, angle [rad] and actuator force [N], and
+#: the largest final correction [rad] a node may have: those rows are only nodes of the fine
+#: pass's starting guess (and brackets of the event location), never rows of the result.  With a
+#: force law (a compliant object), after steps below (1e-3 rad, 0.1 N) the final correction is
+#: ~1e-7 rad and ~1e-4 N and leaves a node ~1e-13 rad from the equilibrium, while the fine pass
+#: starts ~1e-9 rad from it (the cubic interpolation between nodes 8 rows apart) and converges to
+#: solver.TOL_ANGLE / FORCE_STEP_LIMIT (this saved a coarse iteration, 3 -> 2).  A force law keeps
+#: these, not NODE_STOP_RIGID's: its Newton contraction grows with the object stiffness, and its
+#: rows' last digits depend on the fine pass's start (NODE_STOP_RIGID moved the drive stiffness of
+#: tests/mechanics' pinned 1e6 N/m, 92.5 mm sweep by a relative 7e-6 on two rows, beyond its 1e-9).
+NODE_STOP = (1e-3, 0.1, 1e-5)
+#: ... and without an object or with a rigid one (no force law): one Newton step, then the final
+#: correction.  On the benchmark sweeps the first step is <= 0.04 rad and the final correction
+#: <= 6e-4 rad, so a node is ~3e-7 rad from its equilibrium (the error after a Newton step is
+#: ~0.8 x the step squared there) and its tangent off by a relative ~1e-3; the fine pass then
+#: starts <= 2.3e-7 rad off (<< solver.TOL_ANGLE: it still converges in one iteration) and ends
+#: 1e-14 rad off before its final correction, as before.  Where a node's final correction exceeds
+#: 1e-3 rad the batch is solved again under NODE_STOP (:func:`_solve_nodes`), so a fine pass never
+#: starts further off than ~1e-5 rad.  The force step is no criterion: the multipliers enter
+#: linearly, the final correction sets them.  Saves one Newton assembly of the coarse pass (2 -> 1
+#: iterations on the 401-step benchmark sweep, and on the free motion it starts from).
+NODE_STOP_RIGID = (0.05, np.inf, 1e-3)
 #: Newton iterations of the coarse pass before its nodes not yet converged count as failed (and
 #: are reached by continuation from the last good node, as every failed row is).  Nodes start
 #: from the tangent prediction: in the mechanics and twin tests every coarse pass that converges
@@ -84,9 +98,10 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """Batch-solve ``xs`` warm-started from ``cur``; fall back to continuation where needed.
 
     Long batches are solved in two passes: every ``COARSE``-th row from the tangent predictor of
-    ``cur`` (Newton stopped at :data:`NODE_STOP`: these rows are only nodes), then all rows from
-    the cubic Hermite interpolation of those solutions and their tangents, which is accurate
-    enough for Newton to converge in about one iteration.
+    ``cur`` (Newton stopped at :data:`NODE_STOP_RIGID` or, with a force law, :data:`NODE_STOP`:
+    these rows are only nodes), then all rows from the cubic Hermite interpolation of those
+    solutions and their tangents, which is accurate enough for Newton to converge in about one
+    iteration.
 
     Returns the rows of ``xs`` in order, all on the branch of ``cur``.  With ``stop``, the rows
     may end early, at the first row that ``stop`` flags (possibly off the grid, see the module
@@ -94,8 +109,7 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     """
     if xs.size > 2 * COARSE:
         idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
-        coarse = _solve_rows(solver, cur, xs[idx], active, *_linear_guess(cur, xs[idx]), stop=stop,
-                             node_stop=NODE_STOP)
+        coarse = _solve_nodes(solver, cur, xs[idx], active, stop)
         flagged = _flagged(stop, coarse)
         if flagged is None:
             nodes = Equilibrium.concat([cur, coarse])
@@ -112,6 +126,24 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
             return fine
         return Equilibrium.concat([fine, coarse.take(c)])
     return _solve_rows(solver, cur, xs, active, *_linear_guess(cur, xs), stop=stop)
+
+
+def _solve_nodes(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray,
+                 stop: StopRule | None) -> Equilibrium:
+    """The coarse pass's nodes at ``xs`` from the tangent predictor of ``cur``: without an object
+    or with a rigid one, first by :data:`NODE_STOP_RIGID` alone; where a node fails it or leaves
+    the branch (a design the benchmark does not cover), the batch is solved again under
+    :data:`NODE_STOP`, with continuation for the nodes that still fail, as a force law's always is
+    (continuation right away, single rows with step halving, took ~2x the assemblies of the
+    random-linkage family of tests/mechanics)."""
+    guess = _linear_guess(cur, xs)
+    if solver.law is None or solver.law.unilateral:
+        angle, force, correction = NODE_STOP_RIGID
+        eq, ok = solver.solve(xs, *guess, np.broadcast_to(active, (xs.size, active.size)), raise_on_failure=False,
+                              stop_angle=angle, stop_force=force, max_correction=correction, max_iter=NODE_MAX_ITER)
+        if ok.all() and _continuous(cur.take(0), eq).all():
+            return eq
+    return _solve_rows(solver, cur, xs, active, *guess, stop=stop, node_stop=NODE_STOP)
 
 
 def _flagged(stop: StopRule | None, eq: Equilibrium) -> int | None:
@@ -155,13 +187,13 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
                 lam0: np.ndarray, nu0: np.ndarray, fallback_from: Equilibrium | None = None,
-                stop: StopRule | None = None, node_stop: tuple[float, float] | None = None) -> Equilibrium:
-    """Newton on ``xs`` from the given guess (with Newton's stopping steps ``node_stop`` if the
-    rows are only nodes, see :data:`NODE_STOP`); rows that fail or leave the branch are followed
-    by continuation (up to the first row ``stop`` flags)."""
+                stop: StopRule | None = None, node_stop: tuple[float, float, float] | None = None) -> Equilibrium:
+    """Newton on ``xs`` from the given guess (with Newton's stopping steps and largest final
+    correction ``node_stop`` if the rows are only nodes, see :data:`NODE_STOP`); rows that fail
+    or leave the branch are followed by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
     kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1],
-                                       "max_iter": NODE_MAX_ITER}
+                                       "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER}
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq).all():
