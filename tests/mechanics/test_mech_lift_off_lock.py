@@ -16,18 +16,13 @@ def model() -> GripperModel:
     return GripperModel(load_design("nylon"))
 
 
-# 95.5 mm on six more grids (found by the sweep helper of stop 25; known, not fixed): the rows after the
-# lift-off run on to the end of the stroke, on another solution.  Near the block the force rises as
-# 1/(X_block - X) (27 N at 2.518 mm, 47 N at 2.532 mm: the block near 2.55 mm): a grid row there lands
-# on a solution 0.07 rad away whose force then falls (66 N, then 4 N at 10 mm, negative stiffness),
-# which the branch tolerance (0.05 rad about the tangent prediction) and the tangent's direction do
-# not tell from the branch.  strict: the day they pass, the marker must go
-GRID_JUMPS = pytest.mark.xfail(strict=True, reason="rows past the block at 95.5 mm land on another solution "
-                                                   "on these grids (grid dependence, issue 8 section 3)")
-
-
+# 95.5 mm on six more grids (found by the sweep helper of stop 25): the rows after the lift-off ran on to the
+# end of the stroke, on another solution.  Near the block the force rises as 1/(X_block - X) (27 N at
+# 2.518 mm, 47 N at 2.532 mm: the block near 2.55 mm), and a grid row there landed on a solution 0.07 rad
+# away whose force then falls (66 N, then 4 N at 10 mm), within the branch tolerance of a tangent
+# prediction that reached towards it (continuation.CORRECTOR_SLACK)
 @pytest.mark.parametrize(("diameter_mm", "steps"), [(d, n) for d in (95.5, 96.0, 96.2, 96.4) for n in (401, 402, 801)]
-                         + [pytest.param(95.5, n, marks=GRID_JUMPS) for n in (399, 400, 403, 450, 700, 1001)])
+                         + [(95.5, n) for n in (399, 400, 403, 450, 700, 1001)])
 def test_a_pose_that_cannot_be_followed_after_the_lift_off_ends_the_rows(model: GripperModel, diameter_mm: float,
                                                                          steps: int) -> None:
     """On 95.5-96.5 mm the proximal phalanx lifts off the locked grasp at 7-8 N, and the distal phalanx alone

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import math
+
 import numpy as np
 
 from sensgrip.errors import LinkageClosureError
@@ -79,6 +81,14 @@ BRANCH_TOL = 0.05
 #: the same test in continuation, widened in proportion to the step [rad/m]: a long first
 #: step (the whole interval) may curve away from its tangent by more than BRANCH_TOL
 BRANCH_TOL_PER_M = 10.0
+#: the corrector's distance from the tangent prediction may exceed the prediction's own reach only up
+#: to this [rad]: on a branch the tangent's error over a step is second order, well below its reach
+#: (~1e-4 rad over a 25 um grid step, BRANCH_TOL's comment), while a row on another solution lies
+#: as far from the prediction as the other solution is.  Near a fold in X (95.5 mm, nylon: the distal
+#: phalanx alone blocking the slider, the force rising as 1/(X_block - X)) such a solution 0.07 rad
+#: away fell within BRANCH_TOL of a prediction that reached 0.03 rad towards it, and the rows ran on
+#: to the end of the stroke on 6 of 32 grids; with this bound the steps shorten into the fold instead
+CORRECTOR_SLACK = 1e-3
 #: step halvings of the continuation before it declares the branch lost
 MAX_HALVINGS = 30
 #: stiffness of the anchor of a corner step (see _corner_step), relative to the stiffest hinge:
@@ -141,7 +151,7 @@ def _solve_nodes(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nd
         angle, force, correction = NODE_STOP_RIGID
         eq, ok = solver.solve(xs, *guess, np.broadcast_to(active, (xs.size, active.size)), raise_on_failure=False,
                               stop_angle=angle, stop_force=force, max_correction=correction, max_iter=NODE_MAX_ITER)
-        if ok.all() and _continuous(cur.take(0), eq).all():
+        if ok.all() and _continuous(cur.take(0), eq, _rigid(solver)).all():
             return eq
     return _solve_rows(solver, cur, xs, active, *guess, stop=stop, node_stop=NODE_STOP)
 
@@ -196,13 +206,13 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
                                        "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER}
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
-    if ok.all() and _continuous(first, eq).all():
+    if ok.all() and _continuous(first, eq, _rigid(solver)).all():
         return eq
     # Continuation: walk row by row from the last good point with halving steps.
     good = []
     prev = first
     for r in range(xs.size):
-        if ok[r] and on_branch(prev, eq.take(r)):
+        if ok[r] and on_branch(prev, eq.take(r), _rigid(solver)):
             prev = eq.take(r)
         else:
             prev = follow_branch(solver, prev.x[0], xs[r], prev.delta[0], prev.lam[0], prev.nu[0], active,
@@ -213,7 +223,14 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
     return Equilibrium.concat(good)
 
 
-def _continuous(first: Equilibrium, eq: Equilibrium) -> np.ndarray:
+def _rigid(solver: Solver) -> bool:
+    """Does the corrector bound (:data:`CORRECTOR_SLACK`) apply: no object, or a rigid one?  A penalty
+    law's contact stiffens the path within a step, where the corrector may legitimately travel
+    further than the tangent's reach."""
+    return solver.law is None or solver.law.unilateral
+
+
+def _continuous(first: Equilibrium, eq: Equilibrium, rigid: bool = True) -> np.ndarray:
     """(N,) bool: each row of ``eq`` within the branch tolerance of the tangent prediction from
     the row before it (from ``first`` for row 0)."""
     prev_x = np.concatenate([first.x, eq.x[:-1]])
@@ -221,7 +238,10 @@ def _continuous(first: Equilibrium, eq: Equilibrium) -> np.ndarray:
     prev_t = np.concatenate([first.d_delta, eq.d_delta[:-1]])
     dx = eq.x - prev_x
     err = np.abs(prev_d + dx[:, None] * prev_t - eq.delta).max(axis=1)
-    return err < branch_tolerance(dx)
+    if not rigid:
+        return err < branch_tolerance(dx)
+    reach = np.abs(dx[:, None] * prev_t).max(axis=1)
+    return (err < branch_tolerance(dx)) & (err <= reach + CORRECTOR_SLACK)
 
 
 def branch_tolerance(dx: np.ndarray | float) -> np.ndarray | float:
@@ -230,9 +250,9 @@ def branch_tolerance(dx: np.ndarray | float) -> np.ndarray | float:
     return BRANCH_TOL + BRANCH_TOL_PER_M * np.abs(dx)
 
 
-def on_branch(a: Equilibrium, b: Equilibrium) -> bool:
+def on_branch(a: Equilibrium, b: Equilibrium, rigid: bool = True) -> bool:
     """Did the batch row ``b`` land on the branch of ``a`` (not on another solution)?"""
-    return bool(_continuous(a, b)[0])
+    return bool(_continuous(a, b, rigid)[0])
 
 
 def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray, lam: np.ndarray,
@@ -250,6 +270,7 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         position): the message names the slider position.
     """
     act = active[None]
+    rigid = _rigid(solver)
     if start_eq is None:
         start_eq, ok = solver.solve(np.array([x_from]), delta[None], lam[None], nu[None], act,
                                     raise_on_failure=False)
@@ -264,7 +285,9 @@ def follow_branch(solver: Solver, x_from: float, x_to: float, delta: np.ndarray,
         target = x_to if abs(x_to - cur.x[0]) <= abs(step) else cur.x[0] + step
         pred = cur.delta + (target - cur.x[0]) * cur.d_delta
         eq, ok = solver.solve(np.array([target]), pred, cur.lam, cur.nu, act, raise_on_failure=False)
-        if ok[0] and np.max(np.abs(eq.delta - pred)) < branch_tolerance(target - cur.x[0]):
+        err = np.max(np.abs(eq.delta - pred)) if ok[0] else math.inf
+        if err < branch_tolerance(target - cur.x[0]) and (
+                not rigid or err <= np.max(np.abs(pred - cur.delta)) + CORRECTOR_SLACK):
             cur = eq
             if stop is not None and stop(cur)[0]:
                 return cur
