@@ -27,9 +27,8 @@ bodies weakly anchored to the current pose (:func:`_corner_step`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -232,7 +231,8 @@ def _rigid(solver: Solver) -> bool:
 
 def _continuous(first: Equilibrium, eq: Equilibrium, rigid: bool = True) -> np.ndarray:
     """(N,) bool: each row of ``eq`` within the branch tolerance of the tangent prediction from
-    the row before it (from ``first`` for row 0)."""
+    the row before it (from ``first`` for row 0) and, ``rigid``, no further from it than the
+    prediction's own reach plus :data:`CORRECTOR_SLACK`."""
     prev_x = np.concatenate([first.x, eq.x[:-1]])
     prev_d = np.concatenate([first.delta, eq.delta[:-1]])
     prev_t = np.concatenate([first.d_delta, eq.d_delta[:-1]])
