@@ -83,10 +83,10 @@ from sensgrip.estimation.force import (
     DYNAMICS_WINDOW,
     ForceCalibration,
     ForceEstimate,
+    estimate_force_and_motion,
     estimate_force_with_uncertainty,
     force_error_modes,
     slider_motion,
-    stage_motion,
 )
 from sensgrip.estimation.levels import design_contact_levels
 from sensgrip.estimation.local_stiffness import (
@@ -423,7 +423,10 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     if gripper is not None and not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a GripperModel, got {type(gripper).__name__}")
-    fe = estimate_force_with_uncertainty(calibration, i, x, tt)
+    # with a design the relaxation fit models F^'s mass and damping errors on the motion F^ removed:
+    # kept from this one estimate (stage_motion would estimate F^ over the whole log again)
+    fe, motion = (estimate_force_and_motion(calibration, i, x, tt) if gripper is not None
+                  else (estimate_force_with_uncertainty(calibration, i, x, tt), None))
     if float(np.ptp(x)) < 2.0 * interval:
         raise InputError(f"{owner}: the slider moved only {float(np.ptp(x)):.3g} m over the log, less than two "
                          f"intervals ({2 * interval:.3g} m): no drive stiffness, no pose can be estimated")
@@ -510,7 +513,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             # the filled samples (and those the dynamics filter reads them into) are not the free path's
             fit_mask = None if not frozen else good_samples(tt.size, frozen, tt, DYNAMICS_WINDOW)
             relaxation, at_onset, free_scale = _relaxation_at(tt, i, x, fe.force, calibration, chain, gripper,
-                                                              clamp, notes, fit_mask=fit_mask)
+                                                              clamp, notes, motion, fit_mask=fit_mask)
         if at_onset is None:
             # no fit: the onset as it is, with the relaxation it may carry in its sigma
             diameter = diameter_from_model(onset_x, onset_s, gripper,
@@ -968,20 +971,23 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
 
 def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarray, calibration: ForceCalibration,
                    pose: PoseResult, gripper: GripperModel, onset: ContactOnset,
-                   notes: list[str], fit_mask: np.ndarray | None = None
+                   notes: list[str], motion: tuple[np.ndarray, np.ndarray] | None,
+                   fit_mask: np.ndarray | None = None
                    ) -> tuple[FreeRelaxationFit | None, tuple[float, float] | None, tuple[float, float] | None]:
     """The free path's relaxation fit, its offset (1-sigma) at ``onset`` [m] and the free path's hinge
-    factor (1-sigma) [-], or a note why not; ``fit_mask`` (per sample) limits the samples fitted."""
+    factor (1-sigma) [-], or a note why not; ``motion`` the x' [m/s] and x'' [m/s^2] F^ removed
+    (:func:`estimate_force_and_motion`; None without stage dynamics); ``fit_mask`` (per sample) limits
+    the samples fitted."""
 
     def modes(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # F̂'s shared errors at the fitted samples: the calibration's parameters, the dynamics and the
         # command-to-position delay's error (one for the log: the band's per-sample term as a mode);
-        # the mass and damping errors act on the motion F̂ removed (stage_motion: its resolved
-        # derivatives, not the long window's alone)
+        # the mass and damping errors act on the motion F̂ removed (its resolved derivatives, not the
+        # long window's alone: estimate_force_and_motion)
         dyn = calibration.dynamics
         if dyn is None:
             return force_error_modes(calibration, i[k], x[k])
-        v, acc = stage_motion(calibration, i, x, t)
+        v, acc = motion
         rate = slider_motion(t, i)[0][k] if dyn.delay_std > 0.0 else None  # dI/dt, the band's filter
         return force_error_modes(calibration, i[k], x[k], v[k], acc[k], current_rate=rate)
 

@@ -1206,6 +1206,23 @@ def estimate_force_with_uncertainty(calibration: ForceCalibration, current: Arra
     return _estimate("estimate_force_with_uncertainty", calibration, current, position, time, previous_current)[0]
 
 
+def estimate_force_and_motion(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
+                              time: ArrayLike | None = None, *, previous_current: ArrayLike | None = None
+                              ) -> tuple[ForceEstimate, tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`estimate_force_with_uncertainty` and, from the same pass, the motion it removed.
+
+    For a caller that needs both F^ and :func:`stage_motion` (``analyze``'s relaxation fit models
+    F^'s mass and damping errors on that motion): one estimate instead of two over the whole log.
+
+    Returns
+    -------
+    (ForceEstimate, (numpy.ndarray, numpy.ndarray) or None)
+        The estimate, and x' [m/s] and x'' [m/s^2] per sample (None without stage dynamics or time).
+    """
+    return _estimate("estimate_force_and_motion", calibration, current, position, time, previous_current,
+                     keep_motion=True)
+
+
 def stage_motion(calibration: ForceCalibration, current: ArrayLike, position: ArrayLike,
                  time: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """The slider's velocity [m/s] and acceleration [m/s^2] that
