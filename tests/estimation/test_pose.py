@@ -61,6 +61,42 @@ def test_onsets_on_both_paths_of_a_two_finger_grasp(method):
         assert (region.x_start, region.x_end) == pytest.approx((2.0e-3, 2.8e-3), abs=0.03e-3)  # Table 5 region I
 
 
+
+def _two_legs(x_start: float, x_top: float, x_end: float, n: int = 8_000) -> tuple[np.ndarray, np.ndarray]:
+    """A closing pass from x_start to x_top and an opening one to x_end, t at 1 kHz."""
+    x = np.r_[np.linspace(x_start, x_top, n), np.linspace(x_top, x_end, n)[1:]]
+    return np.arange(x.size) / RATE, x
+
+
+def test_a_release_that_ends_below_the_grasps_start_keeps_the_clamping_onset():
+    """A robot opens wider than it started (0 -> 6 -> -2 mm): the clamping pass does not start at the log's
+    open end, but the release shows it started free of contact (its lift-off at 2.0 mm lies above 0 mm), so it
+    is searched; before, the clamping onset (the diameter's) was lost without a word."""
+    t, x = _two_legs(0.0, 6e-3, -2e-3)
+    f = _force(x) + np.random.default_rng(4).normal(0.0, 2e-3, x.size)
+    res = detect_contact_onsets(t, f, x)
+    for path in (Path.CLAMPING, Path.RELEASING):
+        onset = res.onset(Pose.HALF_CONTACT, path)
+        assert onset is not None and onset.x == pytest.approx(2.0e-3, abs=0.02e-3)  # as on a whole sweep
+    assert res.notes == ()
+
+
+def test_a_log_that_ends_during_the_release():
+    """Logging stops while the gripper opens (-2 -> 6 -> x_end mm): past the lift-off by more than a window the
+    releasing pass is searched; short of it, a note says the releasing path was not searched."""
+    rng = np.random.default_rng(4)
+    t, x = _two_legs(-2e-3, 6e-3, 1.5e-3)
+    res = detect_contact_onsets(t, _force(x) + rng.normal(0.0, 2e-3, x.size), x)
+    onset = res.onset(Pose.HALF_CONTACT, Path.RELEASING)
+    assert onset is not None and onset.x == pytest.approx(2.0e-3, abs=0.02e-3)
+    assert res.notes == ()
+    t, x = _two_legs(-2e-3, 6e-3, 2.5e-3)
+    res = detect_contact_onsets(t, _force(x) + rng.normal(0.0, 2e-3, x.size), x)
+    assert res.onset(Pose.HALF_CONTACT, Path.RELEASING) is None
+    assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING).x == pytest.approx(2.0e-3, abs=0.02e-3)
+    assert len(res.notes) == 1 and res.notes[0].startswith("no releasing onset searched: the releasing pass")
+    assert "the log ends before it reaches the open end: 2.500 mm against -2.000 mm" in res.notes[0]
+
 def test_full_contact_at_the_closed_end():
     """A blocked slider (2e4 N/m beyond 5.5 mm) is full contact; the pose latches in order."""
     t, x = _sweep()
@@ -159,6 +195,28 @@ def test_a_kink_just_before_a_turning_point_is_no_contact_but_a_lock_is():
     lock, _ = path_breakpoints(force(8000.0), x)
     assert len(lock) == 1 and lock[0][0] == pytest.approx(2.85e-3, abs=10e-6)  # 2 bins of the 5 um grid
 
+
+
+def test_a_rounded_lock_just_before_a_turning_point_is_still_a_lock():
+    """A lock that rounds over 0.12 mm (the stiffness rising linearly from the half contact's 530 N/m to
+    20 kN/m, as two fingers locking ~50 um apart on a compliant disk make it) with the turn 0.155 mm past
+    its start: the refined kink sits inside the rounding, where the slope before it is already ~1.8 kN/m,
+    so the short-closed-side rule must compare the lock with the open side's slope, not with that one
+    (the default twin's seed 35, 94 mm, lost its clamping lock so)."""
+    from sensgrip.estimation.pose import FULL_CONTACT_RATIO, path_breakpoints
+
+    x_lock, ramp, end = 3.70e-3, 0.12e-3, 3.855e-3
+    xg = np.linspace(0.0, end, 200_001)
+    k = np.where(xg < 1.1e-3, 220.0, 530.0) + (20_000.0 - 530.0) * np.clip((xg - x_lock) / ramp, 0.0, 1.0)
+    fg = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(xg))])
+    f = np.linspace(0.0, fg[-1], 20_000)  # force-driven: F^ uniform in time, X dense where it is stiff
+    rng = np.random.default_rng(4)
+    x = np.round((np.interp(f, fg, xg) + rng.normal(0.0, 0.3e-6, f.size)) / 1e-6) * 1e-6  # the 1 um count
+    found, k_free = path_breakpoints(f + rng.normal(0.0, 1e-3, f.size), x)
+    locks = [bp for bp in found if bp[3] > FULL_CONTACT_RATIO * k_free]
+    assert len(locks) == 1
+    # within the rounding: the hinge model has one kink for a 0.12 mm rise (lock_on_force refines it)
+    assert x_lock <= locks[0][0] <= x_lock + ramp
 
 def _force_driven_grasp(*, x_lock=5.5e-3, k_lock=2.0e4, f_over=0.3, noise=0.2e-6, seed=7):
     """A current-driven grasp: F^ rises and falls linearly in time (a triangle), X answers.

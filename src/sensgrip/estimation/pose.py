@@ -149,6 +149,21 @@ sigma, which the ringing sets: most lift-offs are found to 0.02-0.03 mm, a few a
 Experiment 2's slow logs are unchanged: the same onsets, notes and diameters to the last digit on
 88-94 mm, seeds 3-4, and tests/estimation's reference analyses pass as they were.
 
+Part-way branches.  A branch whose lowest X lies more than ``interval`` above the log's open end
+starts part-way, possibly in contact, and cannot show the first contact: it is searched only for
+the full contact, past the path's half-contact onset.  A robot's log breaks the premise that each
+path has a branch from the open end in two ways, and each lost a path's onsets without a word: a
+release that opens wider than the grasp started (the clamping branch then is part-way against the
+release's lower end: the clamping onset, the diameter's, was lost), and a log that stops during the
+release (the releasing branch never reaches the open end).  So for a path with no branch from the
+open end, a part-way branch is searched when the other path shows it free where it must be: a
+clamping branch when the releasing lift-off lies more than ``interval`` above its lowest X (or the
+releasing path, searched and never too fast, shows no contact at all), a releasing one when it
+reaches more than ``interval`` below the clamping half-contact onset (the window below the lift-off
+is then free travel).  Otherwise a note says that path was not searched, when the other path
+touched.  Logs whose paths both have a branch from the open end (every Experiment 2 log of 1.5
+periods or more) are read exactly as before.
+
 Streaming: every function takes the samples of one path as arrays and keeps no state, so a
 monitor can call it on the window gathered so far.
 """
@@ -873,9 +888,14 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
         # a closed side shorter than a window is a slider stopped by contact, or a turning point of
         # the command: only the first makes the force climb at a near-standing slider, so a short
         # closed side needs a lock's stiffness, FULL_CONTACT_RATIO times the free gripper's (an
-        # untouched 84 mm grasp showed a 154 -> 281 N/m kink 0.15 mm before its turning point)
+        # untouched 84 mm grasp showed a 154 -> 281 N/m kink 0.15 mm before its turning point).
+        # The open side's median slope is that reference, not the hinge's own slope before its kink:
+        # a lock that rounds over ~0.1 mm (the two fingers lock 20-50 um apart on a compliant disk)
+        # drags the refined kink into the rounding, where the slope before it is already 3-8x the
+        # half contact's, and a 17 kN/m lock 0.15 mm before the turn was refused as a turning point
+        # (default twin seed 35, 94 mm: k 1828 -> 17649 N/m refined, the half contact's 530)
         k_open = median(left[half_bins:c]) if c > half_bins else k0
-        if (b.u[-1] - u) * b.scale < window and k1 <= FULL_CONTACT_RATIO * max(k_open, k0):
+        if (b.u[-1] - u) * b.scale < window and k1 <= FULL_CONTACT_RATIO * k_open:
             continue
         if k1 > k0:
             out.append((b.x0 + u * b.scale, su * b.scale, k0 / b.scale, k1 / b.scale))
@@ -1229,6 +1249,123 @@ def _combine(values: list[tuple[float, float, float]]) -> tuple[float, float]:
     return mean, math.hypot(sigma, float(np.sum(w * sys_sig) / np.sum(w)))
 
 
+class _Search(NamedTuple):
+    """What :func:`_search_runs` found on a log's branches."""
+
+    per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]]
+    crossing: dict[tuple[int, Pose], int]
+    ends: dict[tuple[int, Pose], list[tuple[float, float, float]]]
+    notes: list[str]
+    too_fast: set[int]  # releasing branches (run numbers) too fast to resolve a lift-off
+
+
+def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, int]], searched: set[int],
+                 partial: list[int], method: str, interval: float, levels: tuple[float, float]) -> _Search:
+    """Onsets of the ``searched`` branches (run numbers), then the full contact of the ``partial`` ones."""
+    per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]] = {1: {}, -1: {}}
+    ends: dict[tuple[int, Pose], list[tuple[float, float, float]]] = {}
+    crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
+    k_free: dict[int, list[float]] = {1: [], -1: []}
+    notes: list[str] = []
+    too_fast_runs: set[int] = set()
+    for n_run, (a, b, code) in enumerate(runs):
+        if n_run not in searched:
+            continue
+        xs, fs = x[a:b], f[a:b]
+        p = Path.CLAMPING if code > 0 else Path.RELEASING
+        if method == "threshold":
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, levels=levels)
+        else:
+            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
+            # a fast release's slopes over the time F^'s error needs to average (module notes, "Fast releases")
+            window, too_fast = (interval, False) if code > 0 else _release_window(tt[a:b], xs, interval)
+            if too_fast:
+                too_fast_runs.add(n_run)
+            found, regs, kf = _breakpoint_path(fs, xs, p, window, cut)
+            if math.isfinite(kf) and kf > 0.0:
+                k_free[code].append(kf)
+            if code < 0:
+                found, regs = _checked_release(found, regs, fs, xs, tt[a:b], window, too_fast,
+                                               _grasp_left(x, runs, n_run, per_path[1], interval), notes)
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
+    # branches that start part-way: past the path's half-contact onset they can still show the
+    # full contact (e.g. the first clamping pass of a log that starts at the bias current)
+    for n_run in partial:
+        a, b, code = runs[n_run]
+        half = per_path[code].get(Pose.HALF_CONTACT)
+        xs, fs = x[a:b], f[a:b]
+        if not half or float(np.min(xs)) <= _combine(half)[0] or Pose.FULL_CONTACT in per_path[code]:
+            continue
+        p = Path.CLAMPING if code > 0 else Path.RELEASING
+        if method == "threshold":
+            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True, levels=levels)
+        elif k_free[code]:
+            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
+            found, regs, _ = _breakpoint_path(fs, xs, p, interval, cut, k_free_known=float(np.median(k_free[code])))
+        else:
+            continue
+        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
+    return _Search(per_path, crossing, ends, notes, too_fast_runs)
+
+
+def _promoted_runs(x: np.ndarray, runs: list[tuple[int, int, int]], travel: list[tuple[int, int, int, int]],
+                   searched: set[int], found: _Search, interval: float) -> set[int]:
+    """Part-way branches of a path with no branch from the open end that the other path shows to
+    start free of contact (module notes, "Part-way branches"): searched as the others.
+
+    * a clamping branch, when the releasing path's half-contact onset (its lift-off) lies more than
+      ``interval`` above the branch's lowest X, or the releasing path, searched and never too fast,
+      shows no contact at all (a release that ended below the grasp's start);
+    * a releasing branch, when it reaches more than ``interval`` below the clamping half-contact onset
+      (a log that ends during the release, past the lift-off: the window below it is free travel).
+    """
+    promoted: set[int] = set()
+    for code in (1, -1):
+        if any(runs[n][2] == code for n in searched):
+            continue
+        other_searched = [n for n in searched if runs[n][2] == -code]
+        if not other_searched:
+            continue
+        half = found.per_path[-code].get(Pose.HALF_CONTACT)
+        other_contact = bool(found.per_path[-code])
+        for n, a, b, c in travel:
+            if c != code or n in searched:
+                continue
+            low = float(np.min(x[a:b]))
+            if code > 0:
+                ok = (half is not None and _combine(half)[0] > low + interval) or (
+                    not other_contact and not (found.too_fast & set(other_searched)))
+            else:
+                ok = half is not None and low < _combine(half)[0] - interval
+            if ok:
+                promoted.add(n)
+    return promoted
+
+
+def _part_way_notes(tt: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, int]],
+                    travel: list[tuple[int, int, int, int]], searched: set[int],
+                    per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]], x_open: float,
+                    interval: float) -> list[str]:
+    """What a path none of whose branches was searched leaves unseen, in words, when the other path
+    touched (module notes, "Part-way branches")."""
+    notes = []
+    for code, name, other in ((1, "clamping", "releasing"), (-1, "releasing", "clamping")):
+        if any(runs[n][2] == code for n in searched) or not per_path[-code]:
+            continue
+        part = [(a, b) for n, a, b, c in travel if c == code]
+        if not part:
+            continue
+        a, b = part[0]
+        low = float(np.min(x[a:b]))
+        why = ("the log ends before it reaches the open end" if b == x.size and code < 0
+               else "its lowest X lies above the log's open end")
+        notes.append(f"no {name} onset searched: the {name} pass at {tt[a]:.3f}-{tt[b - 1]:.3f} s starts part-way "
+                     f"({why}: {low / MM:.3f} mm against {x_open / MM:.3f} mm), and the {other} path does not show "
+                     f"it {'free of contact' if code > 0 else 'past the lift-off'} by {interval / MM:.2g} mm: "
+                     f"its contacts are read only from the {other} path")
+    return notes
+
+
 def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
                           interval: float = 0.2e-3, path: ArrayLike | None = None,
                           levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD)) -> PoseResult:
@@ -1236,9 +1373,11 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
 
     Each monotonic branch (a contiguous run of one path) that starts from the open end of the
     log (its smallest X within ``interval`` of the log's) is searched on its own; branches that
-    start part-way cannot show the first contact and are only classified.  (A log of one period
-    of Experiment 2 starts and ends at the bias current 0.5 A: its clamping passes are both
-    partial, and a clamping contact beyond X(0.5 A) is then not detected; record 1.5 periods.
+    start part-way cannot show the first contact and are only classified, unless their path has no
+    branch from the open end and the other path shows them free (module notes, "Part-way branches").
+    (A log of one period of Experiment 2 starts and ends at the bias current 0.5 A: its clamping
+    passes are both partial, and a clamping contact beyond X(0.5 A) is then not detected; record
+    1.5 periods.
     Joining the two partial passes was tried and rejected: the hinge creep drifts over the
     first seconds of a log, and the joined pass showed false kinks at the join.)  The onsets of a
     path are the inverse-variance means over its searched branches, with the statistical 1-sigma
@@ -1288,51 +1427,22 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     if codes.shape != x.shape or not _is_path_code(codes):
         raise InputError(f"{owner}: path must hold +1 (clamping) or -1 (releasing) per sample, shape {x.shape}")
     codes = codes.astype(CODE_DTYPE, copy=False)  # PoseResult copies it (it may be the caller's)
-    x_open = float(np.min(x))
-    per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]] = {1: {}, -1: {}}
-    ends: dict[tuple[int, Pose], list[tuple[float, float, float]]] = {}
-    crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
-    k_free: dict[int, list[float]] = {1: [], -1: []}
-    partial: list[tuple[int, int, int]] = []
-    notes: list[str] = []
     runs = path_runs(codes)
-    for n_run, (a, b, code) in enumerate(runs):
-        xs, fs = x[a:b], f[a:b]
-        if b - a < 2 or float(np.ptp(xs)) < 2.0 * interval:
-            continue
-        if float(np.min(xs)) > x_open + interval:
-            partial.append((a, b, code))
-            continue
-        p = Path.CLAMPING if code > 0 else Path.RELEASING
-        if method == "threshold":
-            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, levels=levels)
-        else:
-            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
-            # a fast release's slopes over the time F^'s error needs to average (module notes, "Fast releases")
-            window, too_fast = (interval, False) if code > 0 else _release_window(tt[a:b], xs, interval)
-            found, regs, kf = _breakpoint_path(fs, xs, p, window, cut)
-            if math.isfinite(kf) and kf > 0.0:
-                k_free[code].append(kf)
-            if code < 0:
-                found, regs = _checked_release(found, regs, fs, xs, tt[a:b], window, too_fast,
-                                               _grasp_left(x, runs, n_run, per_path[1], interval), notes)
-        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
-    # branches that start part-way: past the path's half-contact onset they can still show the
-    # full contact (e.g. the first clamping pass of a log that starts at the bias current)
-    for a, b, code in partial:
-        half = per_path[code].get(Pose.HALF_CONTACT)
-        xs, fs = x[a:b], f[a:b]
-        if not half or float(np.min(xs)) <= _combine(half)[0] or Pose.FULL_CONTACT in per_path[code]:
-            continue
-        p = Path.CLAMPING if code > 0 else Path.RELEASING
-        if method == "threshold":
-            found, regs = _threshold_path(fs, xs, BranchDirection(code), interval, full_only=True, levels=levels)
-        elif k_free[code]:
-            cut = (code > 0 and b == x.size) or (code < 0 and a == 0)
-            found, regs, _ = _breakpoint_path(fs, xs, p, interval, cut, k_free_known=float(np.median(k_free[code])))
-        else:
-            continue
-        _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
+    x_open = float(np.min(x))
+    # the branches that start from the open end of the log are searched; the others start part-way
+    travel = [(n, a, b, code) for n, (a, b, code) in enumerate(runs)
+              if b - a >= 2 and float(np.ptp(x[a:b])) >= 2.0 * interval]
+    searched = {n for n, a, b, _ in travel if float(np.min(x[a:b])) <= x_open + interval}
+    found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
+                         interval, levels)
+    # a path none of whose branches reaches the log's open end (module notes, "Part-way branches")
+    promoted = _promoted_runs(x, runs, travel, searched, found, interval)
+    if promoted:
+        searched |= promoted
+        found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
+                             interval, levels)
+    per_path, crossing, ends, notes = found.per_path, found.crossing, found.ends, found.notes
+    notes.extend(_part_way_notes(tt, x, runs, travel, searched, per_path, x_open, interval))
     onsets: list[ContactOnset] = []
     regions: list[TransitionRegion] = []
     levels: dict[int, list[tuple[int, float]]] = {1: [], -1: []}  # (pose code, onset X) per path
