@@ -17,10 +17,12 @@ as made (its effective diameter, the twin's truth):
   within 2 stated sigma;
 * the relaxation fit's hinge factor g per grasp (the twin's hinges are 1.2x the model's), and the
   sessions whose grasps' g disagree beyond chance (``analyze_grasps``' session note);
-* the releasing onsets (the lift-offs, :mod:`sensgrip.estimation.pose`, "Fast releases"), half and
-  full contact, against the twin's true X where the last proximal (distal) phalanx loses contact on the
-  releasing pass from the grasp to the open gripper: |error| median and worst, the stated sigma, the
-  share within 2 stated sigma, the releases missed and how many of those a note of the grasp's says.
+* the clamping onsets, half and full contact, against the twin's true X where the first proximal
+  (distal) phalanx touches on the clamping pass from the open gripper, and the releasing onsets (the
+  lift-offs, :mod:`sensgrip.estimation.pose`, "Fast releases") against the true X where the last one
+  loses contact on the releasing pass from the grasp to the open gripper: |error| median and worst, the
+  stated sigma, the share within 2 stated sigma, the onsets missed and how many of those a note of the
+  grasp's says.
 
 Run::
 
@@ -67,15 +69,18 @@ TOUCH_CHANNELS = {Pose.HALF_CONTACT: ("true_f_proximal_n", "true_f_proximal_l_n"
                   Pose.FULL_CONTACT: ("true_f_distal_n", "true_f_distal_l_n")}
 
 
-def true_lift_offs(log, span: slice, codes: np.ndarray) -> dict[Pose, float | None]:
-    """The twin's true X [m] where the grasp's releasing pass from the object to the open gripper (the
-    branch the detector searches) last touches with a proximal / a distal phalanx; None: no such touch."""
+def true_touches(log, span: slice, codes: np.ndarray, path: Path) -> dict[Pose, float | None]:
+    """The twin's true X [m] where the grasp's clamping pass from the open gripper first touches (its
+    releasing pass to the open gripper last touches: the lift-off) with a proximal / a distal phalanx, on the
+    branch the detector searches; None: no such touch.  Either is the least true X of the branch's touching
+    samples."""
+    code = 1 if path == Path.CLAMPING else -1
     x = log.channel("x_act_m")[span]
     xt = log.ground_truth("true_x_act_m")[span]
     searched = np.zeros(codes.size, dtype=bool)
     cut = np.flatnonzero(np.diff(codes)) + 1
     for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
-        searched[a:e] = codes[a] < 0 and float(x[a:e].min()) <= float(x.min()) + SEARCHED_REACH
+        searched[a:e] = codes[a] == code and float(x[a:e].min()) <= float(x.min()) + SEARCHED_REACH
     out = {}
     for pose, channels in TOUCH_CHANNELS.items():
         touch = np.zeros(codes.size, dtype=bool)
@@ -122,13 +127,15 @@ def seed_rows(seed: int) -> list[dict]:
             if res.relaxation is not None:
                 row["g"] = res.relaxation.hinge_scale
                 row["g_sigma"] = math.sqrt(max(res.relaxation.covariance[0][0], 0.0))
-            truth = true_lift_offs(log, grasps[k].span.samples, res.pose.path)
-            for pose, word in ((Pose.HALF_CONTACT, "half"), (Pose.FULL_CONTACT, "full")):
-                o = res.pose.onset(pose, Path.RELEASING)
-                row[f"rel_{word}"] = (truth[pose], None if o is None else o.x, None if o is None else o.uncertainty,
-                                      next((n for n in res.notes if n.startswith(f"no releasing {word}-contact onset")),
-                                           None),
-                                      res.pose.onset(pose, Path.CLAMPING) is not None)
+            for path in Path:
+                truth = true_touches(log, grasps[k].span.samples, res.pose.path, path)
+                for pose, word in ((Pose.HALF_CONTACT, "half"), (Pose.FULL_CONTACT, "full")):
+                    o = res.pose.onset(pose, path)
+                    said = (f"no {path.value} {word}-contact onset", f"no {path.value} onset searched")
+                    row[f"{path.value}_{word}"] = (truth[pose], None if o is None else o.x,
+                                                   None if o is None else o.uncertainty,
+                                                   next((n for n in res.notes if n.startswith(said)), None),
+                                                   res.pose.onset(pose, Path.CLAMPING) is not None)
         rows.append(row)
     return rows
 
@@ -169,18 +176,20 @@ def main(argv: list[str] | None = None) -> int:
         g = [r["g"] for r in gs]
         print(f"relaxation fit's hinge factor g ({len(gs)} grasps; the twin's 1.2): median {statistics.median(g):.3f}, "
               f"range {min(g):.3f}..{max(g):.3f}, stated sigma median {statistics.median(r['g_sigma'] for r in gs):.3f}")
-    release_figures(rows)
+    for path in Path:
+        onset_figures(rows, path)
     return 0
 
 
-def release_figures(rows: list[dict]) -> None:
-    """The releasing onsets' table (module notes)."""
-    print("releasing onsets against the twin's true lift-off (the grasps with a diameter's analysis):")
-    print("| pose | lift-offs | found | \\|error\\| median (worst) [mm] | within 0.02 mm | stated sigma median (worst) "
-          "[mm] | within 2 sigma | missed (noted) | onsets without a lift-off |")
+def onset_figures(rows: list[dict], path: Path) -> None:
+    """One path's onsets' table (module notes)."""
+    against = "first touch" if path == Path.CLAMPING else "lift-off"
+    print(f"{path.value} onsets against the twin's true {against} (the grasps with a diameter's analysis):")
+    print("| pose | true onsets | found | \\|error\\| median (worst) [mm] | within 0.02 mm | stated sigma median (worst) "
+          "[mm] | within 2 sigma | missed (noted) | onsets without a touch |")
     print("|---|---|---|---|---|---|---|---|---|")
     for word in ("half", "full"):
-        cells = [r[f"rel_{word}"] for r in rows if f"rel_{word}" in r]
+        cells = [r[f"{path.value}_{word}"] for r in rows if f"{path.value}_{word}" in r]
         real = [c for c in cells if c[0] is not None]
         found = [c for c in real if c[1] is not None]
         missed = [c for c in real if c[1] is None]
@@ -197,15 +206,16 @@ def release_figures(rows: list[dict]) -> None:
         print(f"| {word} contact | {len(real)} | {len(found)} | {fig} | {len(missed)} ({sum(c[3] is not None for c in missed)}) | "
               f"{len(false)} |")
         unseen = sum(not c[4] for c in missed)
-        if unseen:
-            print(f"  ({unseen} of the {len(missed)} missed {word}-contact lift-offs follow a clamping pass whose "
+        if unseen and path == Path.RELEASING:
+            print(f"  ({unseen} of the {len(missed)} missed {word}-contact onsets follow a clamping pass whose "
                   f"{word}-contact onset was not detected either: the detector has no sign of that contact to note)")
-    said = [(r["seed"], r["disk_mm"], r[f"rel_{w}"][3]) for r in rows for w in ("half", "full")
-            if f"rel_{w}" in r and r[f"rel_{w}"][3] is not None]
+    key = {w: f"{path.value}_{w}" for w in ("half", "full")}
+    said = [(r["seed"], r["disk_mm"], r[key[w]][3]) for r in rows for w in ("half", "full")
+            if key[w] in r and r[key[w]][3] is not None]
     for seed, disk, note in said[:6]:
         print(f"noted, seed {seed} {disk:.0f} mm: {note}")
-    wrong = [(r["seed"], r["disk_mm"], w, r[f"rel_{w}"]) for r in rows for w in ("half", "full")
-             if f"rel_{w}" in r and None not in r[f"rel_{w}"][:3] and abs(r[f"rel_{w}"][1] - r[f"rel_{w}"][0]) > 2 * r[f"rel_{w}"][2]]
+    wrong = [(r["seed"], r["disk_mm"], w, r[key[w]]) for r in rows for w in ("half", "full")
+             if key[w] in r and None not in r[key[w]][:3] and abs(r[key[w]][1] - r[key[w]][0]) > 2 * r[key[w]][2]]
     if wrong:
         print("outside 2 sigma: " + "; ".join(f"seed {s} {d:.0f} mm {w}: {(c[1] - c[0]) / MM:+.3f} +- {c[2] / MM:.3f} mm"
                                               for s, d, w, c in wrong[:10]))
