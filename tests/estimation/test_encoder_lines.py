@@ -164,14 +164,14 @@ def test_calibration_from_a_grasp_records_the_line_tests_in_the_file(calibration
     g = cal.gain_error
     assert g.encoder_periods == sel.periods and g.line_base == sel.base and g.line_tests == sel.tests
     text = format_calibration(cal)
-    assert "format_version = 7" in text and "[encoder_lines]" in text
+    assert "format_version = 8" in text and "[encoder_lines]" in text
     back = parse_calibration(text).gain_error
     assert back.line_base == g.line_base and back.line_tests == g.line_tests
     np.testing.assert_allclose(back.theta, g.theta, rtol=1e-12)
     lines = text.splitlines()
     a = lines.index("[encoder_lines]")
     b = lines.index("", a)
-    v5 = "\n".join(lines[:a - 2] + lines[b + 1:]).replace("format_version = 7", "format_version = 5")
+    v5 = "\n".join(lines[:a - 2] + lines[b + 1:]).replace("format_version = 8", "format_version = 5")
     old = parse_calibration(v5).gain_error
     assert old.line_tests == () and old.line_base == ()
     np.testing.assert_allclose(old.theta, g.theta, rtol=1e-12)

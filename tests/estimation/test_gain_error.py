@@ -201,7 +201,7 @@ def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, s
     cal = calibrate_log(calibration_log, encoder_periods=periods)
     assert cal.gain_error.encoder_periods == periods and cal.gain_error.row_positions is not None
     text = format_calibration(cal)
-    assert "format_version = 7" in text and "located_position_m = " in text
+    assert "format_version = 8" in text and "located_position_m = " in text
     back = parse_calibration(text)
     assert back.gain_error.encoder_periods == periods
     np.testing.assert_array_equal(back.gain_error.row_positions, cal.gain_error.row_positions)
@@ -213,16 +213,16 @@ def test_encoder_period_found_in_a_grasp_and_kept_by_the_file(calibration_log, s
                        rho=g.rho, length_scale=g.length_scale, white_std=g.white_std, current_noise=g.current_noise,
                        encoder_periods=g.encoder_periods)
     v3 = format_calibration(_kriging_calibration(old, **_common(cal)))
-    v3 = v3.replace("format_version = 7", "format_version = 3")
+    v3 = v3.replace("format_version = 8", "format_version = 3")
     np.testing.assert_allclose(parse_calibration(v3).gain_error.theta, old.theta, rtol=1e-12)
     with pytest.raises(CalibrationFileError, match=r"do not follow from \[rows\]"):
-        parse_calibration(text.replace("format_version = 7", "format_version = 3"))
+        parse_calibration(text.replace("format_version = 8", "format_version = 3"))
     # a version-3 file without the field is refused, naming it; a version-2 file (fitted with independent
     # rows) is read with no period, i.e. as it was fitted
     lines = [ln for ln in format_calibration(first).splitlines() if not ln.startswith("encoder_periods_m")]
     with pytest.raises(CalibrationFileError, match=r"missing field 'gain_error.encoder_periods_m'"):
         parse_calibration("\n".join(lines))
-    v2 = parse_calibration("\n".join(lines).replace("format_version = 7", "format_version = 2"))
+    v2 = parse_calibration("\n".join(lines).replace("format_version = 8", "format_version = 2"))
     assert v2.gain_error.encoder_periods == ()
     np.testing.assert_allclose(v2.gain_error.theta, first.gain_error.theta, rtol=1e-12)
     with pytest.raises(InputError, match=r"log must be a sensgrip Log"):

@@ -93,10 +93,10 @@ def test_offset_choice_modes_and_record_in_file_and_json(tmp_path, capsys):
         calibrate_log(log, fit_offset="on")
     cal = calibrate_log(log, current_rel_uncertainty=SHUNT_CURRENT_REL_UNCERTAINTY)
     text = format_calibration(cal)
-    assert "format_version = 7" in text and "[offset_choice]" in text
+    assert "format_version = 8" in text and "[offset_choice]" in text
     back = parse_calibration(text)
     assert back.offset_choice == cal.offset_choice
-    old = "\n".join(ln for ln in text.replace("format_version = 7", "format_version = 4").splitlines()
+    old = "\n".join(ln for ln in text.replace("format_version = 8", "format_version = 4").splitlines()
                     if not ln.startswith(("mode =", "fitted =", "z =", "p_value =", "level =", "reference =",
                                           "[offset_choice]")))
     assert parse_calibration(old).offset_choice is None

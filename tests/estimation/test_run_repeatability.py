@@ -128,7 +128,7 @@ def test_format_6_files_still_read(value, kind):
     """A file before format 7 has no [run_repeatability]: the thesis's default when its value is the
     thesis's, else 'unknown'."""
     text = format_calibration(dataclasses.replace(_calibration(), run_repeatability_std=value))
-    old = re.sub(r"\n\[run_repeatability\]\n(.+\n)*", "\n", text).replace("format_version = 7", "format_version = 6")
+    old = re.sub(r"\n\[run_repeatability\]\n(.+\n)*", "\n", text).replace("format_version = 8", "format_version = 6")
     assert "source = " not in old
     back = parse_calibration(old)
     assert back.run_repeatability_origin.kind == kind and back.run_repeatability_std == value

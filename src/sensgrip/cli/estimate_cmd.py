@@ -37,7 +37,7 @@ from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.estimation.session import OPEN_MARGIN, GraspAnalysis
 from sensgrip.io.log import Log
-from sensgrip.units import MM
+from sensgrip.units import MM, UM
 
 __all__ = ["analyze_cmd", "calibrate", "fit_size", "analysis_summary", "calibration_summary", "session_summary"]
 
@@ -75,6 +75,9 @@ def calibration_summary(cal: ForceCalibration) -> dict[str, Any]:
         # the current reading's per-sample noise in the band (0 for a commanded current or not measured)
         "current_noise_std_a": cal.current_noise_std,
         "current_noise_source": cal.current_noise_source,
+        # the position reading's count: its quantisation noise sets the unresolved motion's noise floor
+        "encoder_count_m": cal.encoder_count,
+        "encoder_count_source": cal.encoder_count_source,
         "gain_model": cal.gain_model,
         "gain_error": None if cal.gain_error is None else {
             "rho": cal.gain_error.rho, "length_scale_a": cal.gain_error.length_scale,
@@ -212,12 +215,14 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--encoder-periods-from", "periods_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               default=None, metavar="GRASP_LOG",
               help="A grasp log of the same rig: the encoder's periodic error is found in it and the kriging "
-                   "fit correlates the rows' reading errors by their positions (recommended).")
+                   "fit correlates the rows' reading errors by their positions (recommended); its raw samples also "
+                   "give the encoder's count when LOG holds step averages.")
 @click.option("--noise-from", "noise_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               default=None, metavar="RAW_LOG",
               help="A log of raw samples of the same rig's measured current (e.g. a grasp log): the current "
                    "reading's per-sample noise is measured on it and added to the band.  Default: the "
-                   "calibration log when it holds raw samples, else --encoder-periods-from's log.")
+                   "calibration log when it holds raw samples, else --encoder-periods-from's log.  The encoder's "
+                   "count is measured on the same raw samples (LOG's, else --encoder-periods-from's, else this one's).")
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
@@ -291,6 +296,7 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
     kind = summary["residual_band_kind"]
     click.echo(f"  residual: std {cal.residual_std:.4f} N, band +-{cal.residual_band:.4f} N ({kind})")
     click.echo(f"  current noise: {cal.current_noise_std * 1e3:.3g} mA per sample ({cal.current_noise_source})")
+    click.echo(f"  encoder count: {cal.encoder_count / UM:.4g} um ({cal.encoder_count_source})")
     origin = cal.run_repeatability_origin
     click.echo(f"  run repeatability: {cal.run_repeatability_std * 1e3:.3g} mN ({origin.label})")
     if origin.kind == "measured":

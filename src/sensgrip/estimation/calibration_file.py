@@ -11,7 +11,7 @@ missing or malformed field or one that belongs to another stage.
 File layout (every number SI; the unit is in the key or the comment)::
 
     kind = "sensgrip actuator-force calibration"
-    format_version = 7
+    format_version = 8
     stage = "stage"
     current_channel = "i_vcm_a"
     n_samples = 24
@@ -20,6 +20,8 @@ File layout (every number SI; the unit is in the key or the comment)::
     current_rel_uncertainty = 0.0133
     current_noise_std_a = 0.0005  # white noise of the current reading per log sample (optional: 0 when absent)
     current_noise_origin = "measured on ..."  # where current_noise_std_a came from
+    encoder_count_m = 1e-06  # format 8: the position reading's count (the unresolved motion's noise floor)
+    encoder_count_origin = "measured: the quantum of x_act_m ..."  # where encoder_count_m came from
     n_raw_samples = 72000   # optional: a raw log's samples the rows were averaged from
     rows_origin = "72000 raw samples reduced to 24 settled rows, ..."   # optional
     notes = ["..."]         # optional: remarks on the fit (e.g. a stage compared with the thesis's)
@@ -119,10 +121,26 @@ mix-up.  A stage named as no preset (a rig of another design) is not held to a p
 comparison with the thesis's stage is only a note (``notes``), and a force constant off the thesis VCM's
 by more than the factor is always a note only (the stage preset holds the stage, not its motor).
 
+The encoder's count
+-------------------
+The noise floor of the motion the derivative filters do not resolve is five times the position
+reading's quantisation noise (:mod:`sensgrip.estimation.force`, "Motion the filters do not resolve"),
+so the count belongs to the rig, not to the code: :func:`calibrate_log` measures it on the first log of
+raw samples it has (the calibration log's own, else ``periods_from``, else ``noise_from``) with
+:func:`encoder_count_from_log`, and the file keeps it with its source (``encoder_count_m``,
+``encoder_count_origin``).  A quantised reading gives its quantum (:func:`position_quantum`: the greatest
+step of which 99 % of the nonzero sample-to-sample differences are integer multiples, within 2 % of it;
+the twin's reading: 1 um); one that is not quantised, or whose noise exceeds 2/3 of its count, gives the
+count of the same noise, ``sqrt(12)`` times its white noise (MAD of fourth differences); a log of step
+averages (the twin's settled rows: means, not counts) cannot show it and keeps the thesis's 1 um, its
+source saying so, as does a reading with neither steps nor measurable noise.  Read back, the count must lie in :data:`sensgrip.estimation.force.ENCODER_COUNT_RANGE`
+(1 nm to 0.1 mm): a 1 m count is a units slip, refused by name.
+
 The encoder's period comes from another log of the same rig (:func:`encoder_periods_from_log` on
 a grasp): the rows' own positions cannot tell it (:mod:`sensgrip.estimation.gain_error`,
 "Encoder"), and which of its lines the rows' likelihood supports is tested (:func:`encoder_lines_from_log`).
-Files of format 1 to 6 are still read (1 to 6 without [run_repeatability]: the term's source is the
+Files of format 1 to 7 are still read (1 to 7 without ``encoder_count_m``: the thesis's 1 um count, the
+source saying it is the default; 1 to 6 without [run_repeatability]: the term's source is the
 thesis's III.A default when the value is the thesis's, else "unknown"; format 5 also without
 [encoder_lines]; 1 to 4 also without [offset_choice] and the location record: ``offset_choice`` None); a
 format-2 kriging file was fitted with independent rows and is rebuilt with no period.  A [dynamics]
@@ -160,6 +178,9 @@ from sensgrip.estimation.gain_error import (
 )
 from sensgrip.estimation.force import (
     COMMANDED_CURRENT_REL_UNCERTAINTY,
+    DEFAULT_ENCODER_COUNT_SOURCE,
+    ENCODER_COUNT,
+    ENCODER_COUNT_RANGE,
     OFFSET_NAME,
     PARAMETER_NAMES,
     ActuatorForceParams,
@@ -169,6 +190,7 @@ from sensgrip.estimation.force import (
     RunTermSource,
     DELAY_SOURCES,
     StageDynamics,
+    require_encoder_count,
 )
 from sensgrip.estimation.periodic_error import MAD_TO_SIGMA
 from sensgrip.io._atomic import write_text_atomic
@@ -190,6 +212,8 @@ __all__ = [
     "SETTLE_TIME_CONSTANTS",
     "calibrate_log",
     "calibration_steps",
+    "encoder_count_from_log",
+    "position_quantum",
     "holds_raw_samples",
     "settled_calibration_rows",
     "dynamics_from_chirp",
@@ -221,8 +245,12 @@ CALIBRATION_KIND = "sensgrip actuator-force calibration"
 #: version 7 adds [run_repeatability], the source of run_repeatability_std_n (force.RunTermSource: the thesis's
 #: default, given, or measured from a repeatability log with its SHA-256 and what was counted); a file
 #: before 7 has none: its source is the thesis's default when the value is the thesis's, else "unknown"
-FORMAT_VERSION = 7
-_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7)
+#: version 8 adds encoder_count_m and encoder_count_origin, the position reading's count (measured on the rig's
+#: raw samples, encoder_count_from_log) that sets the unresolved motion's noise floor; required from 8 on
+#: (a format-7 reader would ignore it and floor a 5 um rig's motion at 1 um's noise); a file before 8 has
+#: none and reads the thesis's 1 um (force.ENCODER_COUNT), its source saying so
+FORMAT_VERSION = 8
+_READABLE_VERSIONS = (1, 2, 3, 4, 5, 6, 7, 8)
 #: gain-error models of :func:`calibrate_log`
 GAIN_MODELS = ("kriging", "constant")
 #: a chirp's fitted delay below 0 by more than this many of its 1-sigma is refused as acausal [-]
@@ -317,17 +345,24 @@ def current_noise_from_log(log: Log, channel: str) -> tuple[float, int]:
     InputError
         If the log holds step averages or fewer than :data:`MIN_NOISE_SAMPLES` + 2 samples.
     """
-    owner = "current_noise_from_log"
+    i = _raw_channel("current_noise_from_log", log, channel, "scatter is the noise divided by the samples averaged",
+                     "the noise measurement")
+    return _reading_noise(i), int(i.size - 2)
+
+
+def _raw_channel(owner: str, log: Log, channel: str, rows_hide: str, measurement: str) -> np.ndarray:
+    """``channel`` of a log of raw samples, refused by name when the log holds step averages (whose
+    ``rows_hide`` what ``measurement`` needs) or fewer than :data:`MIN_NOISE_SAMPLES` + 2 samples."""
     if not isinstance(log, Log):
         raise InputError(f"{owner}: log must be a sensgrip Log, got {type(log).__name__}")
     if log.metadata.get("rows") is not None:
         raise InputError(f"{owner}: the log holds step averages (metadata 'rows': {log.metadata.get('rows')!r}), whose "
-                         "scatter is the noise divided by the samples averaged; give a log of raw samples (a grasp)")
-    i = log.channel(channel)
-    if i.size < MIN_NOISE_SAMPLES + 2:
-        raise InputError(f"{owner}: the log has {i.size} samples of {channel}, fewer than the {MIN_NOISE_SAMPLES + 2} "
-                         "the noise measurement needs")
-    return _reading_noise(i), int(i.size - 2)
+                         f"{rows_hide}; give a log of raw samples (a grasp)")
+    values = log.channel(channel)
+    if values.size < MIN_NOISE_SAMPLES + 2:
+        raise InputError(f"{owner}: the log has {values.size} samples of {channel}, fewer than the "
+                         f"{MIN_NOISE_SAMPLES + 2} {measurement} needs")
+    return values
 
 
 def _reading_noise(i: np.ndarray) -> float:
@@ -336,21 +371,213 @@ def _reading_noise(i: np.ndarray) -> float:
     return float(MAD_TO_SIGMA * np.median(d2) / math.sqrt(6.0))
 
 
+def _measurable(log: Log) -> bool:
+    """Whether a log holds raw samples a reading's noise (or count) can be measured on: the twin's and the
+    CLI's calibration log holds one settled row per step (metadata "rows"), and a few dozen unmarked rows
+    are rows too."""
+    return log.metadata.get("rows") is None and log.n_samples >= MIN_NOISE_SAMPLES + 2
+
+
 def _current_noise(log: Log, channel: str, noise_from: Log | None, periods_from: Log | None) -> tuple[float, str]:
     """calibrate_log's current noise and its source (:func:`calibrate_log`, ``noise_from``)."""
     if channel == "i_cmd_a":
         return 0.0, COMMANDED_NOISE_SOURCE
     for candidate, label in ((noise_from, "the noise_from log"), (log, "the calibration log"),
                              (periods_from, "the periods_from log")):
-        # the calibration log and periods_from only when they hold raw samples (the twin's and the CLI's
-        # calibration log holds one settled row per step, "rows"; a few dozen unmarked rows are rows too);
-        # a noise_from that cannot be measured on is refused
-        if candidate is None or (candidate is not noise_from and (candidate.metadata.get("rows") is not None
-                                                                  or candidate.n_samples < MIN_NOISE_SAMPLES + 2)):
+        # the calibration log and periods_from only when they hold raw samples; a noise_from that cannot be
+        # measured on is refused
+        if candidate is None or (candidate is not noise_from and not _measurable(candidate)):
             continue
         sigma, n = current_noise_from_log(candidate, channel)
         return sigma, f"measured on {label} ({n} second differences of {channel})"
     return 0.0, "not measured (the calibration log holds step averages; give noise_from a log of raw samples)"
+
+
+# -- the position reading's count ------------------------------------------------------------------
+
+#: a sample-to-sample difference of X below this share of the reading's largest |X| is round-off, not a
+#: step [-] (float64 keeps a 10 mm position to 2e-18 m, a CSV of ten significant digits to 1e-12 m)
+QUANTUM_ROUNDOFF_RTOL = 1.0e-9
+#: a difference is an integer multiple of a candidate quantum q when it lies within this share of q of
+#: one [-]: a float32 log keeps positions below 16 mm to half of 1e-9 m, so a difference errs by up to
+#: 1e-9 m (1e-3 of a 1 um count, 1e-2 of a 0.1 um one), while a continuous reading's difference lands
+#: that close to a multiple by chance with probability 0.04
+QUANTUM_RTOL = 2.0e-2
+#: share of the nonzero differences that must be integer multiples of the quantum [-]: odd samples (a
+#: glitch spoils the two differences about it) may make up to 1 % of them; a continuous reading's 0.04
+#: chance matches (QUANTUM_RTOL) never reach it
+QUANTUM_MATCH_FRACTION = 0.99
+#: order of the differences the position reading's white noise is measured on [-]: the slider's own
+#: motion reaches the k-th difference as ``(2 pi f dt)^k`` of its amplitude, and the calibration log's
+#: 9.5 Hz ringing after each step put 0.040 um into the MAD of the twin's true position's second
+#: differences at 500 Hz, 1.3e-10 m into its fourth's (a 0.02 um white noise read 0.057 um on the second,
+#: 0.0205 on the fourth); the current's steps are flat and keep the second (current_noise_from_log)
+POSITION_NOISE_ORDER = 4
+#: the most noise per count [-] at which a quantised reading's count, not its noise, sets the floor
+#: (:func:`encoder_count_from_log`): the MAD of a quantised reading's fourth differences takes the values
+#: 0.177 m counts (m their median, in counts); the twin's 1 um reading with 0.2 um of white noise reads
+#: 0.35-0.53 on its grasps, with the stress twin's doubled noise 0.53 (0.3-0.5 count of white noise on the
+#: 92 mm grasp's true position: 0.53), and 0.71 from ~0.6 count of white noise on, where the count's
+#: 0.29 is no longer the larger part of the reading's noise
+COUNT_NOISE_LIMIT = 2.0 / 3.0
+#: fewest nonzero differences a quantum is measured on [-] (with fewer a 1 % share is not one sample)
+MIN_QUANTUM_STEPS = 100
+#: the quantum divides the reading's smallest regular step (the 2 % quantile of the nonzero differences,
+#: above the 1 % that may be odd): the candidates are that step over 1 to this [-]
+_QUANTUM_MAX_DIVISOR = 20
+#: significant digits the measured quantum is kept to [-]: the least-squares quantum carries the
+#: differences' round-off in its last digits (1.0000000000000002e-06 for a 1 um count); six keep the
+#: datasheet's number, far finer than the floor it sets (five sigma, one digit)
+QUANTUM_DIGITS = 6
+
+
+def position_quantum(position: np.ndarray) -> tuple[float | None, int, int]:
+    """The quantum of a position reading [m]: the greatest step of which its nonzero sample-to-sample
+    differences are integer multiples, or None when the reading is not quantised.
+
+    Rule: differences below :data:`QUANTUM_ROUNDOFF_RTOL` of the largest |X| are zero (round-off).  The
+    candidates are the 2 % quantile of the nonzero differences (a regular step, above the odd 1 %) over
+    n = 1 to 20; the largest candidate of which at least :data:`QUANTUM_MATCH_FRACTION` of the nonzero
+    differences are integer multiples within :data:`QUANTUM_RTOL` of it (each candidate refined first by
+    least squares over the differences it matches, twice) is refined by least squares over those
+    differences (``q = sum(m d) / sum(m^2)``, m their multiples) and kept to
+    :data:`QUANTUM_DIGITS` significant digits.  None when the reading has fewer than
+    :data:`MIN_QUANTUM_STEPS` nonzero differences, when no candidate passes, or when the passing one lies
+    below the finest count (:data:`~sensgrip.estimation.force.ENCODER_COUNT_RANGE`) or where its match
+    tolerance would not exceed the round-off.  A reading quantised only by its file's digits (a continuous
+    reading written with fewer digits than its noise) has a quantum here; :func:`encoder_count_from_log`
+    tells it by its noise.
+
+    Parameters
+    ----------
+    position : numpy.ndarray
+        The reading X per sample [m], raw samples in time order.
+
+    Returns
+    -------
+    (float or None, int, int)
+        The quantum [m] (None: not quantised), the nonzero differences that are its integer multiples,
+        and the nonzero differences.
+    """
+    x = np.asarray(position, dtype=float)
+    d = np.abs(np.diff(x))
+    roundoff = QUANTUM_ROUNDOFF_RTOL * float(np.max(np.abs(x))) if x.size else 0.0
+    steps = d[d > roundoff]
+    if steps.size < MIN_QUANTUM_STEPS:
+        return None, 0, int(steps.size)
+    base = float(np.quantile(steps, 2.0 * (1.0 - QUANTUM_MATCH_FRACTION), method="lower"))
+    finest = max(ENCODER_COUNT_RANGE[0], roundoff / QUANTUM_RTOL)  # its match tolerance above the round-off
+    for n in range(1, _QUANTUM_MAX_DIVISOR + 1):
+        q = base / n
+        if q < finest:
+            break
+        # the step's own round-off grows with the multiple (a float32 log's 1 um step reads 0.99977 um, 100
+        # counts 2e-8 m off): the differences it matches refine it by least squares before it is judged
+        for _ in range(2):
+            m, on = _multiples(steps, q)
+            if not on.any():
+                break
+            q = float(m[on] @ steps[on]) / float(m[on] @ m[on])
+        m, on = _multiples(steps, q)
+        hits = int(np.count_nonzero(on))
+        if hits >= QUANTUM_MATCH_FRACTION * steps.size:
+            q = float(m[on] @ steps[on]) / float(m[on] @ m[on])
+            return float(f"{q:.{QUANTUM_DIGITS}g}"), hits, int(steps.size)
+    return None, 0, int(steps.size)
+
+
+def _multiples(steps: np.ndarray, q: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each step's nearest multiple of ``q`` and whether the step is that multiple (>= 1) within
+    :data:`QUANTUM_RTOL` of q (a nonzero step far below q is no multiple of it)."""
+    m = np.round(steps / q)
+    return m, (m >= 1.0) & (np.abs(steps - m * q) <= QUANTUM_RTOL * q)
+
+
+def encoder_count_from_log(log: Log) -> tuple[float, str]:
+    """The position reading's count [m] and where it came from, measured on a log of raw samples.
+
+    What the count is for: the noise floor of the motion the derivative filters do not resolve,
+    five times the quantisation noise ``count / sqrt(12)`` (:mod:`sensgrip.estimation.force`, "Motion
+    the filters do not resolve").  So:
+
+    * a quantised reading (:func:`position_quantum`) whose measured noise is at most
+      :data:`COUNT_NOISE_LIMIT` of a count: its quantum (the thesis rig's LM13: 1 um; the twin's
+      reading, 1 um with 0.2 um of white noise before the rounding, reads 1 um);
+    * a reading that is not quantised (an interpolated one), or whose noise exceeds that share of its
+      count (a count finer than the noise: the noise, not the count, is what the short window passes;
+      and a reading written with fewer digits than its noise shows the file's digit as its "quantum"):
+      the count of the same noise, ``sqrt(12) sigma_x``, sigma_x the white noise measured like the
+      current's (:func:`current_noise_from_log`) but on fourth differences
+      (:data:`POSITION_NOISE_ORDER`: the slider's ringing after each step reaches the second ones), so
+      the floor stays five of the reading's own sigma;
+    * a reading with neither (no steps, and a white noise whose count would lie below the finest,
+      :data:`~sensgrip.estimation.force.ENCODER_COUNT_RANGE`: a noiseless simulation, a reading held
+      between updates): the thesis's 1 um (:data:`~sensgrip.estimation.force.ENCODER_COUNT`), the floor
+      every calibration had before the count was measured, said so in the source.
+
+    The floor of a quantised reading is its count's alone, ``count / sqrt(12)``, as the thesis's 1 um was
+    (the twin's noise reads 0.35-0.53 count on its grasps, its total noise 0.35: the floor was tuned with
+    it so); up to the limit the count's noise is the larger part, beyond it the floor takes the measured
+    noise, a step of ~2.5x at the limit.
+
+    Parameters
+    ----------
+    log : Log
+        Raw samples of the rig with ``x_act_m`` (an Experiment 1 log before the step averaging, or a
+        grasp), not settled rows (their means are not quantised).
+
+    Returns
+    -------
+    (float, str)
+        The count [m] and its source (one line, for the calibration file).
+
+    Raises
+    ------
+    InputError
+        If the log holds step averages, has fewer than :data:`MIN_NOISE_SAMPLES` + 2 samples, or its
+        reading's count (or noise) lies above :data:`~sensgrip.estimation.force.ENCODER_COUNT_RANGE`
+        (X in other units than metres, most likely).
+    """
+    owner = "encoder_count_from_log"
+    x = _raw_channel(owner, log, "x_act_m", "means are not quantised", "the count's measurement")
+    q, hits, n_steps = position_quantum(x)
+    sigma = _position_noise(x)
+    noise = f"white noise {sigma:.3g} m (MAD of {x.size - POSITION_NOISE_ORDER} fourth differences)"
+    if q is not None and sigma <= COUNT_NOISE_LIMIT * q:
+        count, source = q, (f"measured: the quantum of x_act_m ({hits} of its {n_steps} nonzero sample-to-sample "
+                            f"differences are integer multiples of {q:.6g} m)")
+    else:
+        reading = ("not quantised" if q is None else
+                   f"quantised at {q:.3g} m, finer than its noise (above {COUNT_NOISE_LIMIT:.2g} of a count)")
+        count = math.sqrt(12.0) * sigma
+        source = f"measured: x_act_m {reading}; sqrt(12) x its {noise}, the count of equal quantisation noise"
+    low, high = ENCODER_COUNT_RANGE
+    if count > high:
+        raise InputError(f"{owner}: x_act_m's count {count:.3g} m (from: {source}) exceeds the coarsest encoder "
+                         f"count, {high:g} m; is X in metres?")
+    if count < low:
+        return ENCODER_COUNT, (f"{DEFAULT_ENCODER_COUNT_SOURCE}: x_act_m is not quantised and its {noise} is below "
+                               f"the finest count's ({low:g} m / sqrt(12))")
+    return count, source
+
+
+def _position_noise(x: np.ndarray) -> float:
+    """White noise per sample of a position reading [m]: the MAD of its :data:`POSITION_NOISE_ORDER`-th
+    differences, whose white-noise variance is ``C(2k, k) sigma^2`` (70 sigma^2 for k = 4)."""
+    k = POSITION_NOISE_ORDER
+    return float(MAD_TO_SIGMA * np.median(np.abs(np.diff(x, k))) / math.sqrt(math.comb(2 * k, k)))
+
+
+def _encoder_count(log: Log, periods_from: Log | None, noise_from: Log | None) -> tuple[float, str]:
+    """calibrate_log's encoder count and its source: measured on the first raw log of the rig given."""
+    for candidate, label in ((log, "the calibration log"), (periods_from, "the periods_from log"),
+                             (noise_from, "the noise_from log")):
+        if candidate is None or not _measurable(candidate):
+            continue
+        count, source = encoder_count_from_log(candidate)
+        return count, f"{source} (on {label})"
+    return ENCODER_COUNT, (f"{DEFAULT_ENCODER_COUNT_SOURCE}: not measured (the calibration log holds step averages, "
+                           "whose means are not quantised; give a raw log of the rig)")
 
 
 # -- a raw Experiment 1 log: one settled row per step ---------------------------------------------
@@ -694,7 +921,11 @@ def calibrate_log(log: Log, *, stage: str = "stage", source_path: str = "", sour
                           fit_offset=fit_offset, gain_model=gain_model, dynamics=dynamics,
                           encoder_periods=encoder_periods, periods_from=periods_from)
     notes = _physical_checks(owner, cal.params, stage)
-    return dataclasses.replace(cal, n_raw_samples=n_raw, rows_origin=origin, notes=notes)
+    # the position reading's count, for the unresolved motion's noise floor (force, "Motion the filters do
+    # not resolve"): on raw samples, which the rows' means no longer show
+    count, count_source = _encoder_count(log, periods_from, noise_from)
+    return dataclasses.replace(cal, n_raw_samples=n_raw, rows_origin=origin, notes=notes, encoder_count=count,
+                               encoder_count_source=count_source)
 
 
 def _check_span(owner: str, current: np.ndarray, mass: np.ndarray) -> np.ndarray:
@@ -1046,6 +1277,8 @@ def format_calibration(cal: ForceCalibration) -> str:
         f"run_repeatability_std_n = {_toml_float(cal.run_repeatability_std)}  # 1 sigma between runs ([run_repeatability])",
         f"current_noise_std_a = {_toml_float(cal.current_noise_std)}  # white noise per log sample, 1 sigma",
         f"current_noise_origin = {_toml_str(cal.current_noise_source)}",
+        f"encoder_count_m = {_toml_float(cal.encoder_count)}  # the position reading's count (the motion noise floor)",
+        f"encoder_count_origin = {_toml_str(cal.encoder_count_source)}",
         # a raw log's reduction to one settled row per step, and remarks (optional keys: not used by the numbers)
         *([] if cal.n_raw_samples is None else [f"n_raw_samples = {cal.n_raw_samples}  # the rows' raw samples"]),
         *([] if not cal.rows_origin else [f"rows_origin = {_toml_str(cal.rows_origin)}"]),
@@ -1231,6 +1464,16 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
                                    f"got {noise!r}")
     noise_source = (_get(raw, "current_noise_origin", str, source) if "current_noise_origin" in raw
                     else "not measured (file without current_noise_std_a)")
+    if version >= 8:
+        count = require_encoder_count(f"calibration file {source}", _get(raw, "encoder_count_m", num, source),
+                                      "encoder_count_m", CalibrationFileError)
+        count_source = _get(raw, "encoder_count_origin", str, source)
+        if not count_source:
+            raise CalibrationFileError(f"calibration file {source}: encoder_count_origin must say where encoder_count_m "
+                                       "came from, got ''")
+    else:  # the field came with format 8: the thesis's count, as every estimate before it used
+        count = ENCODER_COUNT
+        count_source = f"{DEFAULT_ENCODER_COUNT_SOURCE}: a format-{version} file records no count"
     raw_n = _get(raw, "n_raw_samples", int, source) if "n_raw_samples" in raw else None
     notes = _get(raw, "notes", list, source) if "notes" in raw else []
     if not all(isinstance(n, str) for n in notes):
@@ -1251,6 +1494,8 @@ def parse_calibration(text: str, *, source: str = "<calibration>", stage: str | 
             run_repeatability_source=run_source,
             current_noise_std=noise,
             current_noise_source=noise_source,
+            encoder_count=count,
+            encoder_count_source=count_source,
             dynamics=None if "dynamics" not in raw else _parse_dynamics(raw, source),
         )
         if version >= 5 and "offset_choice" in raw:

@@ -69,11 +69,17 @@ chosen for its gain at the ringing per unit of noise; its x'' corrected for the 
 reading gain, below) where the slider is at rest *and* the motion the long window does not follow
 stands out, the long window's elsewhere (:func:`resolved_motion`).
 That motion is ``u = |x''_short - x''_long|`` less a noise floor, :data:`UNRESOLVED_NOISE_FLOOR`
-times the 1 um count's quantisation noise through the short taps (0.044 m/s^2, 7.6 mN through
-0.17 kg); the blend is linear in the long window's speed ``|x'_long|`` between the two
-:data:`RESOLVED_SPEEDS` (1 and 3 mm/s, where the periodic error's vibration moves from below both
-windows' cut-offs to above the long one's) and in ``m u / sigma`` from 1 to 2, sigma the sample's
-quasi-static one.  The floor and the level keep the short window's noise (1.8 mN rms per sample,
+times the reading's count's quantisation noise ``count / sqrt(12)`` through the short taps (0.044
+m/s^2, 7.6 mN through 0.17 kg for the thesis's 1 um count).  The count is the calibration's
+(:attr:`ForceCalibration.encoder_count`), measured on the rig's own reading by ``sensgrip calibrate``
+(:func:`sensgrip.estimation.calibration_file.encoder_count_from_log`): a 0.1 um or 5 um encoder moves
+the floor with its noise, and a reading that is not quantised (an interpolated one) takes the count
+of the same noise, ``sqrt(12)`` times its measured white noise, so the floor stays five of the
+reading's own sigma; the thesis's 1 um (:data:`ENCODER_COUNT`) only where the calibration could not
+measure it (a log of step averages, a file of format <= 7).  The blend is linear in the long
+window's speed ``|x'_long|`` between the two :data:`RESOLVED_SPEEDS` (1 and 3 mm/s, where the
+periodic error's vibration moves from below both windows' cut-offs to above the long one's) and in
+``m u / sigma`` from 1 to 2, sigma the sample's quasi-static one.  The floor and the level keep the short window's noise (1.8 mN rms per sample,
 20x the long one's) out of F^ and out of its band where nothing needs resolving: with the speed
 alone, the thesis's 0.3 rad/s grasp moves below 1 mm/s nearly everywhere, eq 21's stiffness noise
 at 0.2 mm rose from 2.6 to 8.9 N/m, the local regression's from 0.28 to 0.35 N/m and the held-out
@@ -172,6 +178,7 @@ from sensgrip.validation import (
     require_finite,
     require_integer,
     require_non_negative,
+    require_number,
     require_positive,
     require_same_length,
 )
@@ -453,14 +460,24 @@ RING_GAIN_MEAN_SQUARE = 1.0 / ((1.0 - SHORT_WINDOW_ATTENUATION) ** 2 * (1.0 - RE
 #: = 1 / (g (1 + s^2 / 2))`` (the read amplitude grows with 1 + e', so the rms error of F^ is least at
 #: this gain, not at E[rho]; module notes)
 RING_GAIN_CORRECTION = 1.0 / ((1.0 - SHORT_WINDOW_ATTENUATION) * (1.0 + 0.5 * READING_SLOPE_PEAK ** 2))
-#: the encoder's count [m] (thesis II.D: the LM13's 1 um resolution) and the multiple of its
-#: quantisation noise through the short window's x'' taps (``count / sqrt(12) * rss(taps)`` = 8.8e-3
-#: m/s^2, 1.5 mN through 0.17 kg) below which |x''_short - x''_long| counts as noise, not as motion [-]:
+#: the encoder's count [m] (thesis II.D: the LM13's 1 um resolution): the default of
+#: :attr:`ForceCalibration.encoder_count`, which a calibration measures on its rig's reading
+#: (:func:`sensgrip.estimation.calibration_file.encoder_count_from_log`; files of format <= 7 read it)
+ENCODER_COUNT = 1.0e-6
+#: where :data:`ENCODER_COUNT` came from, as a calibration records it when it did not measure the count
+DEFAULT_ENCODER_COUNT_SOURCE = "thesis II.D default (the LM13's 1 um count)"
+#: counts a calibration accepts [m]: from 1 nm (the finest interpolated linear encoders' datasheet
+#: resolution, e.g. Renishaw RESOLUTE's) to 0.1 mm (half eq 21's 0.2 mm interval: a coarser count leaves
+#: the stiffness interval fewer than two counts); outside it a number is a units slip (a 1 um count
+#: written as 1, i.e. 1 m), not an encoder
+ENCODER_COUNT_RANGE = (1.0e-9, 1.0e-4)
+#: the multiple of the count's quantisation noise through the short window's x'' taps
+#: (``count / sqrt(12) * rss(taps)`` = 8.8e-3 m/s^2 for 1 um, 1.5 mN through 0.17 kg) below which
+#: |x''_short - x''_long| counts as noise, not as motion [-]:
 #: 5 sigma of a Gaussian is passed by 6e-7 of the samples, the twin's doubled encoder noise (0.4 um
 #: white on the count's 0.29 um) by 2e-3.  Without it the band counted the short window's noise as
 #: unresolved motion on every sample (benchmarks/estimation_figures.py's held-out coverage 0.947 ->
 #: 0.976, 4 seeds)
-ENCODER_COUNT = 1.0e-6
 UNRESOLVED_NOISE_FLOOR = 5.0
 #: samples per block of the dynamics correction [-]: 512 kB
 #: per temporary, reused from block to block (2 MB blocks faulted fresh pages in for each one;
@@ -469,6 +486,15 @@ _STEP_BLOCK = 1 << 16
 #: default relative uncertainty of the identified moving mass and damping [-] (assumed: the FRF's
 #: second-order fit on the twin's chirp recovers f_n to ~0.1 % and zeta to ~5-10 %)
 DYNAMICS_REL_UNCERTAINTY = 0.10
+
+
+def require_encoder_count(owner: str, value: object, name: str = "encoder_count",
+                          error: type[InputError] = InputError) -> float:
+    """``value`` as a position reading's count [m], or ``error`` unless it lies in :data:`ENCODER_COUNT_RANGE`
+    (the one check of :class:`ForceCalibration`, :func:`resolved_motion` and the calibration file)."""
+    low, high = ENCODER_COUNT_RANGE
+    return require_number(owner, name, value, "m", low=low, high=high, error=error,
+                          why="a position reading's count, 1 nm to 0.1 mm")
 
 
 #: where a :class:`StageDynamics`'s delay came from: fitted to the chirp's FRF with m and c
@@ -686,12 +712,14 @@ class _DynamicsFilters(NamedTuple):
     floor: float
 
 
-def _dynamics_filters(time: np.ndarray, position: np.ndarray, clock: LogClock | None = None) -> _DynamicsFilters:
-    """Both derivative filters of the stage-dynamics correction, the sampling checked once."""
+def _dynamics_filters(time: np.ndarray, position: np.ndarray, clock: LogClock | None = None,
+                      encoder_count: float = ENCODER_COUNT) -> _DynamicsFilters:
+    """Both derivative filters of the stage-dynamics correction, the sampling checked once; the noise
+    floor from the reading's ``encoder_count`` [m] (:attr:`ForceCalibration.encoder_count`)."""
     clock = fit_log_clock(time) if clock is None else clock
     short = _motion_filter(time, position, DYNAMICS_SHORT_WINDOW, clock, DYNAMICS_SHORT_ORDER)
     taps = short.blocks[0][2].taps_a
-    floor = UNRESOLVED_NOISE_FLOOR * ENCODER_COUNT / math.sqrt(12.0) * float(np.sqrt(taps @ taps))
+    floor = UNRESOLVED_NOISE_FLOOR * encoder_count / math.sqrt(12.0) * float(np.sqrt(taps @ taps))
     return _DynamicsFilters(_motion_filter(time, position, DYNAMICS_WINDOW, clock), short, floor)
 
 
@@ -784,7 +812,8 @@ def unresolved_variance_factor(weight: np.ndarray, at_rest: np.ndarray) -> np.nd
     return out
 
 
-def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | None = None) -> ResolvedMotion:
+def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | None = None, *,
+                    encoder_count: float = ENCODER_COUNT) -> ResolvedMotion:
     """The slider's velocity [m/s], acceleration [m/s^2], unresolved acceleration [m/s^2] (u where it
     exceeds the noise floor, 0 elsewhere) and the short window's weights [-] that
     :func:`estimate_force_with_uncertainty` removes and bands (module notes, "Motion the filters do
@@ -807,6 +836,9 @@ def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | Non
         Unresolved acceleration below which the long window is kept [m/s^2], one value or one per
         sample (the force estimate passes its quasi-static sigma over the moving mass); None (default):
         the short window at rest whatever u.
+    encoder_count : float, optional
+        The position reading's count [m], whose quantisation noise sets the noise floor
+        (:attr:`ForceCalibration.encoder_count`; default :data:`ENCODER_COUNT`, the thesis's 1 um).
 
     Returns
     -------
@@ -815,9 +847,11 @@ def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | Non
     Raises
     ------
     InputError
-        As :func:`slider_motion`, or on a negative or non-finite level.
+        As :func:`slider_motion`, on a negative or non-finite level, or on a count outside
+        :data:`ENCODER_COUNT_RANGE`.
     """
     owner = "resolved_motion"
+    encoder_count = require_encoder_count(owner, encoder_count)
     t = as_signal(owner, "time", time, "s")
     x = as_signal(owner, "position", position, "m")
     require_same_length(owner, time=t, position=x)
@@ -826,7 +860,7 @@ def resolved_motion(time: ArrayLike, position: ArrayLike, level: ArrayLike | Non
         if level.ndim > 1 or (level.ndim == 1 and level.size != x.size) or np.any(level < 0.0):
             raise InputError(f"{owner}: level must be one value or one per sample, >= 0 [m/s^2], got shape "
                              f"{level.shape} with minimum {float(np.min(level)) if level.size else float('nan')!r}")
-    return _resolved_block(x, _dynamics_filters(t, x), 0, x.size, level)
+    return _resolved_block(x, _dynamics_filters(t, x, encoder_count=encoder_count), 0, x.size, level)
 
 
 def slider_motion(time: np.ndarray, position: np.ndarray, window: float = DYNAMICS_WINDOW
@@ -981,6 +1015,14 @@ class ForceCalibration:
         How the rows came from the log (one line; "" when fitted as they are).
     notes : tuple of str
         Remarks on the fit a user must see (e.g. a stiffness far from the stage preset's), "" none.
+    encoder_count : float
+        The position reading's count [m], in :data:`ENCODER_COUNT_RANGE`: its quantisation noise sets the
+        noise floor of the motion the derivative filters do not resolve (module notes).  Measured on the
+        rig's reading (:func:`sensgrip.estimation.calibration_file.encoder_count_from_log`: the quantum
+        of X, or for a reading that is not quantised the count of equal noise, ``sqrt(12)`` times its white
+        noise); default :data:`ENCODER_COUNT`, the thesis's 1 um.
+    encoder_count_source : str
+        Where ``encoder_count`` came from (default :data:`DEFAULT_ENCODER_COUNT_SOURCE`), not empty.
 
     Raises
     ------
@@ -1010,6 +1052,8 @@ class ForceCalibration:
     n_raw_samples: int | None = None
     rows_origin: str = ""
     notes: tuple[str, ...] = ()
+    encoder_count: float = ENCODER_COUNT
+    encoder_count_source: str = DEFAULT_ENCODER_COUNT_SOURCE
 
     def __post_init__(self) -> None:
         owner = "ForceCalibration"
@@ -1087,6 +1131,10 @@ class ForceCalibration:
         if self.residual_band_eq20 is not None:
             object.__setattr__(self, "residual_band_eq20",
                                require_non_negative(owner, "residual_band_eq20", self.residual_band_eq20, "N"))
+        object.__setattr__(self, "encoder_count", require_encoder_count(owner, self.encoder_count))
+        if not isinstance(self.encoder_count_source, str) or not self.encoder_count_source:
+            raise InputError(f"{owner}: encoder_count_source must say where the count came from (a non-empty "
+                             f"string), got {self.encoder_count_source!r}")
 
     @property
     def run_repeatability_origin(self) -> RunTermSource:
@@ -1279,7 +1327,8 @@ def _estimate(owner: str, calibration: ForceCalibration, current: ArrayLike, pos
         t = as_signal(owner, "time", time, "s")
         require_same_length(owner, current=i, time=t)
         clock = fit_log_clock(t)  # once for both filters and the delay
-        filters = _dynamics_filters(t, x, clock)  # the sampling checked before the long estimate
+        # the sampling checked before the long estimate; the floor from the rig's own count
+        filters = _dynamics_filters(t, x, clock, calibration.encoder_count)
         delayed = dyn.delay > 0.0 or dyn.delay_std > 0.0
         if delayed:
             # dI/dt for the delay's uncertainty, of the current as logged (the same in a window
