@@ -113,8 +113,9 @@ def test_a_reading_that_is_not_quantised_takes_the_count_of_its_noise(raw_experi
     """An interpolated reading, not quantised: the true position with 0.05 um of white noise.  No quantum
     (a continuous difference lands within 2 % of a multiple by chance 4 % of the time, not 99 %); the count
     is sqrt(12) sigma_x, the count whose quantisation noise equals the reading's, sigma_x measured within
-    5 % of the 0.05 um (the MAD of 72,000 fourth differences scatters by ~0.5 %; the stage's ringing after
-    each step adds ~0.4 % at 500 Hz: 5 % leaves room for neither to matter)."""
+    5 % of the 0.05 um (this draw: +0.16 %; the MAD of 72,000 fourth differences of white noise scatters by
+    0.4 % over 20 seeds, and the stage's ringing after each step reads 1.3e-10 m, 0.3 % of the noise, on
+    the fourth differences: 5 % is ten of that scatter)."""
     raw, x_true = raw_experiment_1
     x = x_true + np.random.default_rng(11).normal(0.0, 0.05 * UM, x_true.size)
     assert position_quantum(x)[0] is None
@@ -126,7 +127,7 @@ def test_a_reading_that_is_not_quantised_takes_the_count_of_its_noise(raw_experi
 def test_a_count_below_the_noise_or_the_files_digits_takes_the_noise(raw_experiment_1):
     """A continuous reading with 0.3 um of noise written with 8 decimals (10 nm: its file's digits, a
     "quantum" far below its noise) takes the count of its noise, not 10 nm: a 10 nm floor would count its
-    noise as motion on every sample.  sqrt(12) sigma within 5 % (as above)."""
+    noise as motion on every sample.  sqrt(12) sigma within 5 % (as above; this draw -0.17 %)."""
     raw, x_true = raw_experiment_1
     x = np.round(x_true + np.random.default_rng(5).normal(0.0, 0.3 * UM, x_true.size), 8)
     assert position_quantum(x)[0] == pytest.approx(1e-8, rel=1e-6)
