@@ -13,7 +13,8 @@ Run::
 
 ``--against SRC`` runs this tree's sweep and the one of the ``sensgrip`` package under SRC in two
 warmed processes, in alternating blocks of 20 sweeps, so both see the same load (the issue 8 §2
-before/after figures were measured so).
+before/after figures were measured so), and prints the paired ratio: the median over the blocks of
+the ratio of the two versions' block medians.
 
 Same sweep as run.py's first row (nylon, rigid centred 92 mm disk, 401 steps 0-8 mm,
 ``f_max = 4 N``, the model compiled and its free motion cached).  ``--stages`` wraps the sweep
@@ -159,6 +160,14 @@ def against(other_src: Path, blocks: int) -> dict[str, tuple[list[float], list[f
     return times
 
 
+def paired_ratio(a: list[float], b: list[float]) -> float:
+    """Median over the blocks of --against of the ratio of the two versions' median times in a
+    block: each block pair ran back to back under about the same load, so the ratio is steadier
+    than the ratio of the overall medians on a machine shared with other jobs."""
+    ratios = [statistics.median(a[i:i + BLOCK]) / statistics.median(b[i:i + BLOCK]) for i in range(0, len(a), BLOCK)]
+    return statistics.median(ratios)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=300)
@@ -177,9 +186,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.against is not None:
         load0 = os.getloadavg()[0]
-        for name, (wall, cpu) in against(args.against, args.blocks).items():
+        times = against(args.against, args.blocks)
+        for name, (wall, cpu) in times.items():
             print(f"{name}: wall min {min(wall) * 1e3:.3f} ms, median {statistics.median(wall) * 1e3:.3f} ms; "
                   f"CPU min {min(cpu) * 1e3:.3f} ms, median {statistics.median(cpu) * 1e3:.3f} ms ({len(wall)} sweeps)")
+        (wall_a, cpu_a), (wall_b, cpu_b) = times.values()
+        print(f"paired ratio this tree / {args.against}: wall {paired_ratio(wall_a, wall_b):.3f}, "
+              f"CPU {paired_ratio(cpu_a, cpu_b):.3f} (median over blocks of the blocks' median ratio)")
         print(_load_note(load0))
         return 0
     model = GripperModel(load_design(DESIGN))

@@ -117,7 +117,9 @@ def solve_from(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndar
     docstring); without it (or with no flagged row) every row of ``xs`` is returned.
     """
     if xs.size > 2 * COARSE:
-        idx = np.unique(np.concatenate([np.arange(COARSE - 1, xs.size, COARSE), [xs.size - 1]]))
+        idx = np.arange(COARSE - 1, xs.size, COARSE)  # every COARSE-th row and the last
+        if idx[-1] != xs.size - 1:
+            idx = np.append(idx, xs.size - 1)
         coarse = _solve_nodes(solver, cur, xs[idx], active, stop)
         flagged = _flagged(stop, coarse)
         if flagged is None:
@@ -176,21 +178,28 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
     """Cubic Hermite interpolation of the rotations (values and tangents at the nodes),
     linear interpolation of the multipliers, at ``xs``."""
     xn = nodes.x
-    k = np.clip(np.searchsorted(xn, xs, side="right") - 1, 0, xn.size - 2)
-    h = (xn[k + 1] - xn[k])[:, None]
-    t = (xs[:, None] - xn[k][:, None]) / h
+    nb, m = nodes.delta.shape[1], nodes.lam.shape[1]
+    k = np.searchsorted(xn, xs, side="right") - 1
+    k = np.minimum(np.maximum(k, 0), xn.size - 2)  # (np.clip's wrapper costs more)
+    # every node quantity in one table, so that the two ends of each row's interval are two
+    # gathers, not ten (the arithmetic below is the same, element by element)
+    table = np.concatenate([xn[:, None], nodes.delta, nodes.d_delta, nodes.lam, nodes.nu], axis=1)
+    cols = [slice(a, b) for a, b in zip((0, 1, 1 + nb, 1 + 2 * nb, 1 + 2 * nb + m),
+                                        (1, 1 + nb, 1 + 2 * nb, 1 + 2 * nb + m, table.shape[1]))]
+    lo, hi = table[k], table[k + 1]
+    x_lo, d_lo, dd_lo, lam_lo, nu_lo = (lo[:, c] for c in cols)
+    x_hi, d_hi, dd_hi, lam_hi, nu_hi = (hi[:, c] for c in cols)
+    h = x_hi - x_lo
+    t = (xs[:, None] - x_lo) / h
     t2, t3 = t**2, t**3
     h00 = 2 * t3 - 3 * t2 + 1
     h10 = t3 - 2 * t2 + t
     h01 = -2 * t3 + 3 * t2
     h11 = t3 - t2
-    d = nodes.delta
-    dd = nodes.d_delta
-    k1 = k + 1
-    delta0 = h00 * d[k] + h10 * h * dd[k] + h01 * d[k1] + h11 * h * dd[k1]
+    delta0 = h00 * d_lo + h10 * h * dd_lo + h01 * d_hi + h11 * h * dd_hi
     s = 1 - t
-    lam0 = s * nodes.lam[k] + t * nodes.lam[k1]
-    nu0 = s * nodes.nu[k] + t * nodes.nu[k1]
+    lam0 = s * lam_lo + t * lam_hi
+    nu0 = s * nu_lo + t * nu_hi
     return delta0, lam0, nu0
 
 
@@ -237,10 +246,11 @@ def _continuous(first: Equilibrium, eq: Equilibrium, rigid: bool = True) -> np.n
     prev_d = np.concatenate([first.delta, eq.delta[:-1]])
     prev_t = np.concatenate([first.d_delta, eq.d_delta[:-1]])
     dx = eq.x - prev_x
-    err = np.abs(prev_d + dx[:, None] * prev_t - eq.delta).max(axis=1)
+    move = dx[:, None] * prev_t  # the tangent prediction's step
+    err = np.abs(prev_d + move - eq.delta).max(axis=1)
     if not rigid:
         return err < branch_tolerance(dx)
-    reach = np.abs(dx[:, None] * prev_t).max(axis=1)
+    reach = np.abs(move).max(axis=1)
     return (err < branch_tolerance(dx)) & (err <= reach + CORRECTOR_SLACK)
 
 

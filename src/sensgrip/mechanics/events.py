@@ -11,6 +11,7 @@ events (its forces follow from the gaps), so every function here is a no-op for 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -59,12 +60,13 @@ def predicted_event(solver: Solver, cur: Equilibrium, active: np.ndarray) -> flo
     """
     if not solver.n_multipliers:
         return None
-    val = np.where(active, cur.nu[0], cur.gap[0])
-    dval = np.where(active, cur.d_nu[0], cur.d_gap[0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dx = np.where(dval < 0, -val / dval, np.inf)
-    dx = dx[dx > 0]
-    return float(cur.x[0] + dx.min()) if dx.size and np.isfinite(dx.min()) else None
+    act = active.tolist()
+    val = _switching(act, cur.nu[0], cur.gap[0])
+    dval = _switching(act, cur.d_nu[0], cur.d_gap[0])
+    # (a NaN slope or value gives a NaN step, which neither "> 0" nor a finite minimum admits)
+    dx = [-v / d for v, d in zip(val, dval) if d < 0]
+    dx = [d for d in dx if d > 0]
+    return float(cur.x[0] + min(dx)) if dx and math.isfinite(min(dx)) else None
 
 
 def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
@@ -77,28 +79,31 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
         No candidate's event solve converges inside the interval (the message names it).
     """
     mech = solver.mech
-    tol = np.where(active, FORCE_TOL, GAP_TOL)
-    va = np.where(active, a.nu[0], a.gap[0])
-    vb = np.where(active, b.nu[0], b.gap[0])
-    cand = np.flatnonzero(vb < -tol)
+    # the switching quantity of each contact (force if closed, gap if open) at both rows, and its
+    # X-slope, as Python floats: a sweep has a few contacts, and scalar arithmetic on them costs a
+    # fraction of numpy's on arrays of two
+    act = active.tolist()
+    va = _switching(act, a.nu[0], a.gap[0])
+    vb = _switching(act, b.nu[0], b.gap[0])
+    cand = [j for j, v in enumerate(vb) if v < -(FORCE_TOL if act[j] else GAP_TOL)]
     h = float(b.x[0] - a.x[0])
     # earliest crossing: the root of the cubic Hermite interpolant of the switching quantity
     # (values and X-slopes at both rows, both on this branch), from the linear interpolation
-    frac = np.clip(va[cand] / np.where(va[cand] - vb[cand] > 0, va[cand] - vb[cand], 1.0), 0.0, 1.0)
+    frac = [min(max(va[c] / (va[c] - vb[c] if va[c] - vb[c] > 0 else 1.0), 0.0), 1.0) for c in cand]
     if h > 0:
-        da = h * np.where(active, a.d_nu[0], a.d_gap[0])[cand]
-        db = h * np.where(active, b.d_nu[0], b.d_gap[0])[cand]
-        frac = np.array([_hermite_root(float(va[c]), float(vb[c]), float(da[k]), float(db[k]), float(frac[k]))
-                         for k, c in enumerate(cand)])
-    order = np.argsort(frac)
+        da = _switching(act, a.d_nu[0], a.d_gap[0])
+        db = _switching(act, b.d_nu[0], b.d_gap[0])
+        frac = [_hermite_root(va[c], vb[c], h * da[c], h * db[c], frac[k]) for k, c in enumerate(cand)]
+    order = np.argsort(frac).tolist() if len(frac) > 1 else list(range(len(frac)))
     eq, ok, j = None, False, -1
+    xa, xb = float(a.x[0]), float(b.x[0])
     for idx in order:  # the earliest candidate whose event solve converges inside the interval
-        j = int(cand[idx])
-        t = float(frac[idx])
-        xe = a.x[0] + t * h
+        j = cand[idx]
+        t = frac[idx]
+        xe = xa + t * h
         guess = _hermite_state(a, b, t, xe)
         eq, ok, jac = solver.solve_event(guess, active, j)
-        if ok and a.x[0] - EVENT_X_SLACK <= eq.x[0] <= b.x[0] + EVENT_X_SLACK:
+        if ok and xa - EVENT_X_SLACK <= eq.x[0] <= xb + EVENT_X_SLACK:
             break
         ok = False
     if not ok or eq is None:
@@ -108,7 +113,7 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
             f"({c.role.value} phalanx, contact {c.name!r}, finger {c.finger})")
     # all contacts at their event here switch together (the two fingers of a symmetric gripper)
     v = np.where(active, eq.nu[0], eq.gap[0])
-    switch = (np.abs(v) <= np.where(active, SWITCH_FORCE_TOL, SWITCH_GAP_TOL)) & (vb < 0)
+    switch = (np.abs(v) <= np.where(active, SWITCH_FORCE_TOL, SWITCH_GAP_TOL)) & (np.array(vb) < 0)
     switch[j] = True
     new_active = active.copy()
     new_active[switch] = ~active[switch]
@@ -163,15 +168,25 @@ def _hermite_state(a: Equilibrium, b: Equilibrium, t: float, x: float) -> Equili
         return dataclasses.replace(a, x=np.array([x]), iterations=0)
     h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
     delta = h00 * a.delta + h10 * h * a.d_delta + h01 * b.delta + h11 * h * b.d_delta
-    return dataclasses.replace(a, x=np.array([x]), delta=delta, lam=(1 - t) * a.lam + t * b.lam,
-                               nu=(1 - t) * a.nu + t * b.nu, iterations=0)
+    # (built field by field: dataclasses.replace costs several times the arithmetic here)
+    return Equilibrium(np.array([x]), delta, (1 - t) * a.lam + t * b.lam, (1 - t) * a.nu + t * b.nu, a.force,
+                       a.stiffness, a.d_delta, a.d_nu, a.gap, a.d_gap, a.contact_point, 0)
+
+
+def _switching(active: list[bool], nu: np.ndarray, gap: np.ndarray) -> list[float]:
+    """Per contact, ``nu`` where it is closed (``active``), else ``gap`` (both (nc,)), as floats."""
+    return [f if closed else g for closed, f, g in zip(active, nu.tolist(), gap.tolist())]
 
 
 def is_locked(mech: Mechanism, active: np.ndarray) -> bool:
     """A finger with more closed contacts than degrees of freedom at fixed X locks the slider."""
     if active.size == 0:
         return False
-    return bool(locked_fingers(mech, active).any())
+    # counted in Python: nc flags, a few; locked_fingers' bincount costs more than the count
+    closed = [0] * len(mech.fingers)
+    for f, a in zip(mech.contact_finger.tolist(), active.tolist()):
+        closed[f] += a
+    return max(closed) > mech.dof_per_finger
 
 
 def locked_fingers(mech: Mechanism, active: np.ndarray) -> np.ndarray:

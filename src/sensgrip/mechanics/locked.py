@@ -70,7 +70,7 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
     # a symmetric one-finger model stands for `multiplicity` fingers sharing the force
     n_sharing = len(locked_f) * mech.multiplicity
     nu_out = np.zeros((forces.size, len(mech.contacts)))
-    lam_out = np.tile(lam0, (forces.size, 1))
+    lam_out = lam0[None].repeat(forces.size, axis=0)  # (np.tile's wrapper costs several times the copy)
     for f in range(nf):
         bodies = np.flatnonzero(mech.finger_of_body == f)
         crow = np.flatnonzero(cfinger == f)
@@ -95,9 +95,9 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
     # The segment ends exactly there with a lift-off event instead of a clamped force.
     events: list[ContactEvent] = []
     lifted: int | None = None
-    negative = np.any(nu_out[:, active] < -FORCE_TOL, axis=1)
-    if np.any(negative):
-        k = int(np.argmax(negative))
+    pulling = nu_out[:, active] < -FORCE_TOL
+    if pulling.any():
+        k = int(np.argmax(pulling.any(axis=1)))
         prev_f, prev_nu, prev_lam = ((eq.force[0], eq.nu[0], lam0) if k == 0
                                      else (forces[k - 1], nu_out[k - 1], lam_out[k - 1]))
         d_nu = (nu_out[k] - prev_nu) / (forces[k] - prev_f)

@@ -209,7 +209,7 @@ class SweepResult:
         }
         for name, (shape, dtype) in spec.items():
             object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
-        if n > 1 and np.any(np.diff(self.x) < 0):
+        if n > 1 and (self.x[1:] < self.x[:-1]).any():
             raise InputError("SweepResult: x must not decrease along the rows")
         if self.finger_pose.min() < _POSE_MIN or self.finger_pose.max() > _POSE_MAX:  # codes are 0..3
             bad_pose = sorted(set(np.unique(self.finger_pose).tolist()) - {int(p) for p in Pose})

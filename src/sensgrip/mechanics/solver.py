@@ -225,7 +225,7 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
         m = (np.swapaxes(wc, 1, 2).reshape(n_rows * nb, nc) @ a).reshape(n_rows, nb, nb)
     else:
         m = np.swapaxes(wc, 1, 2) @ a
-    d = -wc.sum(axis=1)  # (N, nb) diagonal
+    d = -np.einsum("njk->nk", wc)  # (N, nb) diagonal (einsum: a sum over a short middle axis is ~5x cheaper)
     own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
     if end is not None:
         perp, dist_safe, end_diag, tau_eu = end
@@ -446,7 +446,7 @@ class Solver:
         their rows in the KKT system (from :meth:`_template`, which also holds the open rows'
         diagonal); None: the active set is read row by row."""
         nb, k0 = self.nb, self.nb + self.m
-        grad -= (nu[:, None, :] @ cs.grad)[:, 0]
+        grad -= _contract_rows(nu, cs.grad)
         hess -= cs.weighted_hess
         np.negative(np.swapaxes(cs.grad, 1, 2), out=jac[:, :nb, k0:k0 + self.nc])
         if rows is not None:
@@ -523,9 +523,10 @@ class Solver:
             if anchor is not None:
                 self._add_anchor(res, jac, delta, anchor)
             step = _solve(jac, -res)
-            finite = np.isfinite(step).all(axis=1)
-            all_finite = finite.all()
+            # (the whole batch checked first: one reduction, not one per row, in the common case)
+            all_finite = bool(np.isfinite(step).all())
             if not all_finite:
+                finite = np.isfinite(step).all(axis=1)
                 step[~finite] = 0.0
             big = np.abs(step[:, :self.nb]).max(axis=1)
             damped = big.max() > MAX_STEP  # (NaN-free here: the bad rows' steps are zeroed)
@@ -548,8 +549,9 @@ class Solver:
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
-        ok = (converged & np.isfinite(eq.delta).all(axis=1) & np.isfinite(eq.stiffness)
-              & (correction < max_correction))
+        ok = converged & (correction < max_correction)
+        if not (np.isfinite(eq.delta).all() and np.isfinite(eq.stiffness).all()):
+            ok &= np.isfinite(eq.delta).all(axis=1) & np.isfinite(eq.stiffness)
         if raise_on_failure and not ok.all():
             bad_x = x[~ok]
             raise ConvergenceError(
@@ -609,11 +611,10 @@ class Solver:
         sol = _solve(jac, rhs)
         corr = sol[:, :, 0]
         size = np.abs(corr[:, :self.nb]).max(axis=1, initial=0.0)
-        finite = np.isfinite(corr).all(axis=1)
-        if finite.all():
+        if np.isfinite(corr).all():
             self._apply(corr, delta, lam, nu)
         else:
-            size = np.where(finite, size, np.inf)
+            size = np.where(np.isfinite(corr).all(axis=1), size, np.inf)
             self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
         cs = extras.get("contact")
@@ -640,7 +641,7 @@ class Solver:
         if contacts is None:
             cs, d_gap = self._contacts_of(x, delta, d_delta)
         else:
-            cs, d_gap = contacts, (contacts.grad @ d_delta[:, :, None])[..., 0]
+            cs, d_gap = contacts, _apply_rows(contacts.grad, d_delta)
         if self.n_multipliers:
             nu_out = nu.copy()
             d_nu = tang[:, self.nb + self.m:]
@@ -655,7 +656,7 @@ class Solver:
         z = phasors(delta)
         pz, pr = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction)
         cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False, centre=self._centre)
-        return cs, (cs.grad @ d_delta[:, :, None])[..., 0]
+        return cs, _apply_rows(cs.grad, d_delta)
 
     def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
         """Rows of the free motion (solved without an object, same mechanism) as rows of this
@@ -788,7 +789,19 @@ def _moved_contacts(cs: ContactState, step: np.ndarray) -> ContactState:
     :data:`CONTACT_REUSE_STEP`, instead of evaluating the contacts again there: the gaps move by
     grad . step (exact to the square of the step, far below round-off), the gradients and closest
     points are kept (they lag by a relative ~1e-12 at most)."""
-    return ContactState(cs.gap + (cs.grad @ step[:, :, None])[..., 0], cs.grad, cs.hess, cs.point)
+    return ContactState(cs.gap + _apply_rows(cs.grad, step), cs.grad, cs.hess, cs.point)
+
+
+def _apply_rows(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row by row matrix-vector products ``a[i] @ v[i]``, (N, p, q) and (N, q) -> (N, p): einsum, ~3x
+    cheaper than a stacked matmul (one BLAS call per row) on the solver's batches of 2 x 5 matrices."""
+    return np.einsum("npq,nq->np", a, v)
+
+
+def _contract_rows(v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Row by row vector-matrix products ``v[i] @ a[i]``, (N, p) and (N, p, q) -> (N, q) (as
+    :func:`_apply_rows`)."""
+    return np.einsum("np,npq->nq", v, a)
 
 
 def _diagonal(a: np.ndarray, k: int, start: int = 0) -> np.ndarray:

@@ -298,13 +298,15 @@ def _check_grid(design: GripperDesign, x: np.ndarray) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 1:
         raise InputError(f"x must be a non-empty 1-D array of slider positions [m], got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         raise InputError("x holds NaN or inf; slider positions must be finite [m]")
-    if x.size > 1 and not np.all(np.diff(x) > 0):
-        i = int(np.argmax(~(np.diff(x) > 0)))
+    # (comparisons of neighbours and the extremes: the same tests as np.diff and np.abs on finite x, in
+    # fewer array operations)
+    if x.size > 1 and not (x[1:] > x[:-1]).all():
+        i = int(np.argmax(~(x[1:] > x[:-1])))
         raise InputError(f"x must increase strictly: x[{i}] = {x[i]:.6g} m, x[{i + 1}] = {x[i + 1]:.6g} m")
     stroke = design.slider.stroke
-    if np.any(np.abs(x) > stroke * (1 + STROKE_RTOL)):
+    if max(x.max(), -x.min()) > stroke * (1 + STROKE_RTOL):
         worst = float(x[np.argmax(np.abs(x))])
         raise StrokeError(
             f"slider position X = {worst / MM:.4g} mm is beyond the stroke of design {design.name!r} "
