@@ -100,6 +100,8 @@ def gripper_pose(finger_poses: np.ndarray) -> np.ndarray:
     :attr:`Pose.stage` over the finger axis (axis 1) [codes, int64]."""
     codes = np.asarray(finger_poses, dtype=np.int64)
     stage = _STAGE_OF_CODE[codes]
+    if codes.ndim == 2 and codes.shape[1] == 2:  # two fingers (every result): argmin's pick, in one where
+        return np.where(stage[:, 0] <= stage[:, 1], codes[:, 0], codes[:, 1])
     pick = np.argmin(stage, axis=1)
     return np.take_along_axis(codes, pick[:, None], axis=1)[:, 0]
 

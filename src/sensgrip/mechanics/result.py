@@ -364,7 +364,10 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     points = _tracked_points(mech, x, delta)  # (the locked rows hold the lock's pose)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
-        points = np.concatenate([points, points * np.array([1.0, -1.0])], axis=1)
+        both = np.empty((n, 2 * points.shape[1], 2))
+        both[:, :points.shape[1]] = points
+        np.multiply(points, _MIRROR, out=both[:, points.shape[1]:])
+        points = both
         names = names + tuple(nm[:-2] + ".l" for nm in names)
         events = events + [e.mirrored("l") for e in events if e.finger == "r"]
     labels = tuple(ContactLabel(k, c.name, c.role) for k, c in enumerate(mech.contacts[:n_contacts]))
@@ -375,6 +378,10 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,
         events=tuple(events), stopped=stopped)
+
+
+#: the mirror of a point in the centre line (y -> -y)
+_MIRROR = np.array([1.0, -1.0])
 
 
 def _tracked_points(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> np.ndarray:
@@ -393,13 +400,16 @@ def _per_phalanx(mech: Mechanism, seg_force: np.ndarray, seg_point: np.ndarray, 
     n = seg_force.shape[0]
     n_contacts = seg_force.shape[2]
     roles = mech.contact_role[:n_contacts]
+    per_role = [np.flatnonzero(roles == k) for k in range(len(PHALANX_AXIS))]
+    if all(cols.size == 1 for cols in per_role):  # the common case: one segment per phalanx, gathered as is
+        j = np.concatenate(per_role)
+        return seg_force[:, :, j], seg_point[:, :, j], seg_gap[:, :, j], seg_in[:, :, j]
     force = np.zeros((n, 2, len(PHALANX_AXIS)))
     point = np.zeros((n, 2, len(PHALANX_AXIS), 2))
     gap = np.full((n, 2, len(PHALANX_AXIS)), np.inf)
     in_contact = np.zeros((n, 2, len(PHALANX_AXIS)), bool)
-    for k in range(len(PHALANX_AXIS)):
-        cols = np.flatnonzero(roles == k)
-        if cols.size == 1:  # the common case: one segment per phalanx, copied as is
+    for k, cols in enumerate(per_role):
+        if cols.size == 1:  # copied as is
             j = int(cols[0])
             force[:, :, k], point[:, :, k], gap[:, :, k] = seg_force[:, :, j], seg_point[:, :, j], seg_gap[:, :, j]
             in_contact[:, :, k] = seg_in[:, :, j]

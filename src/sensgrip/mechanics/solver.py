@@ -225,15 +225,18 @@ def _weighted_hessian(mech: Mechanism, w: np.ndarray, interior: np.ndarray, all_
         m = (np.swapaxes(wc, 1, 2).reshape(n_rows * nb, nc) @ a).reshape(n_rows, nb, nb)
     else:
         m = np.swapaxes(wc, 1, 2) @ a
-    d = -np.einsum("njk->nk", wc)  # (N, nb) diagonal (einsum: a sum over a short middle axis is ~5x cheaper)
-    own = -w_line * sdist  # (N, nc) weights of a_j a_j^T
+    # the diagonal's terms negated, so that no array is negated: the diagonal is -d_neg (N, nb), the
+    # weights of a_j a_j^T are -own_neg (N, nc) (negation is exact, so the sums are those of the
+    # terms themselves); einsum: a sum over a short middle axis is ~5x cheaper than .sum
+    d_neg = np.einsum("njk->nk", wc)
+    own_neg = w_line * sdist
     if end is not None:
         perp, dist_safe, end_diag, tau_eu = end
         w_end = np.where(interior, 0.0, w)
-        d = d + (w_end[:, None, :] @ end_diag)[:, 0]
-        own = own + w_end * tau_eu
+        d_neg = d_neg - (w_end[:, None, :] @ end_diag)[:, 0]
+        own_neg = own_neg - w_end * tau_eu
     out = m + np.swapaxes(m, 1, 2)
-    _diagonal(out, out.shape[1])[...] += d + own @ a
+    _diagonal(out, out.shape[1])[...] -= d_neg + own_neg @ a
     if end is not None:
         wp = (w_end / dist_safe)[..., None] * perp
         out += np.swapaxes(wp, 1, 2) @ perp
@@ -329,11 +332,13 @@ class Solver:
         self._centre = None if disk is None else complex(*disk.centre_xy)
         #: constant part of the Jacobian per active set (the same on every row): the spring
         #: matrix in the rotation block, 1 on the diagonal of the open contacts' rows
-        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._templates: dict[bytes, tuple] = {}
 
-    def _template(self, active_row: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(template Jacobian (n, n), closed contacts, open contacts, and the rows of both in the
-        KKT system) of one active set."""
+    def _template(self, active_row: np.ndarray) -> tuple:
+        """(template Jacobian (n, n), whether any contact is closed, then the closed contacts, the
+        open contacts and the rows of both in the KKT system) of one active set.  The last four
+        are slices where the contacts are consecutive (every set of one or two contacts), index
+        arrays otherwise: a slice's view costs a fraction of a gather or scatter."""
         key = active_row.tobytes()
         if key not in self._templates:
             t = np.zeros((self.n, self.n))
@@ -341,7 +346,8 @@ class Solver:
             closed, open_ = np.flatnonzero(active_row), np.flatnonzero(~active_row)
             k0 = self.nb + self.m
             t[k0 + open_, k0 + open_] = 1.0
-            self._templates[key] = (t, closed, open_, k0 + closed, k0 + open_)
+            self._templates[key] = (t, closed.size > 0, _as_slice(closed), _as_slice(open_), _as_slice(k0 + closed),
+                                    _as_slice(k0 + open_))
         return self._templates[key]
 
     def multipliers(self, nu: np.ndarray) -> np.ndarray:
@@ -367,8 +373,7 @@ class Solver:
         # row has the same (a sweep's batch), else that of all contacts open (rows then set below)
         uniform = self.n_multipliers and (n_rows == 1 or active.strides[0] == 0)
         if uniform:
-            tmpl, *rows = self._template(np.asarray(active[0], bool))
-            closed = rows[0].size > 0
+            tmpl, closed, *rows = self._template(np.asarray(active[0], bool))
         else:
             tmpl, rows = self._template(np.zeros(self.n_multipliers, bool))[0], None
             closed = bool(active.any()) if self.n_multipliers else False
@@ -387,12 +392,13 @@ class Solver:
         np.negative(cr.imag, out=jmat[:, 0::2, :])
         jmat[:, 1::2, :] = cr.real
         jac[:, :nb, nb:nb + m] = np.swapaxes(jmat, 1, 2)
-        res[:, nb + m:] = 0.0
+        # (the contact rows of res, if any, are all written below: by _open_constraint_rows or _constraint_rows)
         # springs and constraint curvature, written straight into the Jacobian's first block:
         # with lam_e = lam_x + i lam_y, sum_e conj(lam_e) r_ek holds -(J^T lam)_k in its imaginary
         # part and -(d2c/d delta_k^2 . lam) in its real part
         lr = (np.conj(np.ascontiguousarray(lam).view(complex))[:, None, :] @ cr)[:, 0]  # (N, nb)
-        grad = delta @ mech.spring_matrix.T - lr.imag
+        grad = res[:, :nb]  # the energy gradient, in place: the contact terms below subtract from it
+        np.subtract(delta @ mech.spring_matrix.T, lr.imag, out=grad)
         hess = jac[:, :nb, :nb]  # the spring matrix, from the template
         _diagonal(jac, nb)[...] -= lr.real  # the rotation block's diagonal
         extras: dict = {}
@@ -412,7 +418,6 @@ class Solver:
                                         centre=self._centre)
                     extras["contact"] = cs
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
-        res[:, :nb] = grad
         return res, jac, extras
 
     def jacobians(self, x: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -790,6 +795,13 @@ def _moved_contacts(cs: ContactState, step: np.ndarray) -> ContactState:
     grad . step (exact to the square of the step, far below round-off), the gradients and closest
     points are kept (they lag by a relative ~1e-12 at most)."""
     return ContactState(cs.gap + _apply_rows(cs.grad, step), cs.grad, cs.hess, cs.point)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """The sorted indices ``idx`` as a slice where they are consecutive, else themselves."""
+    if idx.size and idx[-1] - idx[0] == idx.size - 1:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
 
 
 def _apply_rows(a: np.ndarray, v: np.ndarray) -> np.ndarray:
