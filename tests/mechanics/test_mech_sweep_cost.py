@@ -80,3 +80,26 @@ def test_the_tangent_after_a_touch_equals_a_fresh_assembly(model, d_mm):
     for name in ("d_delta", "d_nu", "d_gap", "stiffness", "gap", "force"):
         a, b = getattr(switched, name), getattr(fresh, name)
         assert np.allclose(a, b, rtol=SWITCH_RTOL, atol=SWITCH_RTOL * np.abs(b).max()), name
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_a_batch_of_one_active_set_assembles_as_row_by_row(model, symmetric):
+    """Solver.assemble's shortcut for a batch whose rows share one active set (a zero-stride view,
+    as every sweep batch): the set's Jacobian template, its contacts as slices where consecutive
+    (one or two contacts) or index arrays (the two-finger model's proximal contacts, 0 and 2).
+    Residual and Jacobian must equal those of the same set given row by row, exactly: both write
+    the same numbers, the shortcut only where the other selects them."""
+    disk = Disk(92 * MM)
+    solver = model.solver(disk, symmetric)
+    rows = model.sweep(GRID[:200], disk, symmetric=symmetric)
+    eq = rows.body_rotation[120:140]  # past the proximal touch: one contact per finger closed
+    x = rows.x[120:140]
+    lam = np.zeros((x.size, solver.m))
+    nu = np.full((x.size, solver.nc), 0.3)
+    for closed in ([0], [0, 1], [1], []) if symmetric else ([0, 2], [0, 1], [1, 3], [0, 1, 2, 3]):
+        active = np.zeros(solver.nc, bool)
+        active[closed] = True
+        uniform = np.broadcast_to(active, (x.size, solver.nc))
+        res_a, jac_a, _ = solver.assemble(x, eq, lam, nu, uniform)
+        res_b, jac_b, _ = solver.assemble(x, eq, lam, nu, uniform.copy())  # (strides: read row by row)
+        assert np.array_equal(res_a, res_b) and np.array_equal(jac_a, jac_b), closed
