@@ -63,7 +63,7 @@ def predicted_event(solver: Solver, cur: Equilibrium, active: np.ndarray) -> flo
     act = active.tolist()
     val = _switching(act, cur.nu[0], cur.gap[0])
     dval = _switching(act, cur.d_nu[0], cur.d_gap[0])
-    # (a NaN slope or value gives a NaN step, which neither "> 0" nor a finite minimum admits)
+    # (as numpy's where did: a NaN slope fails "d < 0" and a NaN step "> 0", so neither counts)
     dx = [-v / d for v, d in zip(val, dval) if d < 0]
     dx = [d for d in dx if d > 0]
     return float(cur.x[0] + min(dx)) if dx and math.isfinite(min(dx)) else None
