@@ -10,11 +10,17 @@ Run::
     python benchmarks/sweep_speed.py --count          # Newton assemblies and linear solves of a warm sweep
     git archive de3957a src | tar -x -C /tmp/base     # another version's source tree, then:
     python benchmarks/sweep_speed.py --against /tmp/base/src [--blocks 50]
+    python benchmarks/sweep_speed.py --rows-against /tmp/base/src   # are the rows the same?
 
 ``--against SRC`` runs this tree's sweep and the one of the ``sensgrip`` package under SRC in two
 warmed processes, in alternating blocks of 20 sweeps, so both see the same load (the issue 8 §2
 before/after figures were measured so), and prints the paired ratio: the median over the blocks of
 the ratio of the two versions' block medians.
+
+``--rows-against SRC`` runs a set of sweeps (:data:`ROW_CASES`: both presets, rigid disks from
+85 to 96 mm with and without force control, compliant and off-centre disks, the free motion; each
+cold and warm) in both trees and prints, per result field, the largest difference of their rows
+(and of the events): the check that a speed-up changed no result beyond round-off.
 
 Same sweep as run.py's first row (nylon, rigid centred 92 mm disk, 401 steps 0-8 mm,
 ``f_max = 4 N``, the model compiled and its free motion cached).  ``--stages`` wraps the sweep
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import pickle
 import collections
 import functools
 import os
@@ -32,16 +39,19 @@ import pstats
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 from run import DESIGN, DIAMETER, F_MAX, GRID
 
 from sensgrip.design.loader import load_design
 from sensgrip.mechanics import sweep as sweep_module
 from sensgrip.mechanics.contact import Disk
 from sensgrip.mechanics.sweep import GripperModel
+from sensgrip.units import MM
 
 #: the steps of simulate_sweep timed by --stages (names in sensgrip.mechanics.sweep)
 STAGES = ("_check_grid", "free_motion", "first_violation", "locate_event", "lock_events", "predicted_event",
@@ -168,6 +178,83 @@ def paired_ratio(a: list[float], b: list[float]) -> float:
     return statistics.median(ratios)
 
 
+#: the sweeps of --rows-against: (design, diameter [mm] or None for the free motion, f_max [N] or
+#: None, object stiffness [N/m] or None for a rigid disk, offset from the centre line [mm])
+ROW_CASES = ([(design, d, f, None, 0.0) for design, disks in (("nylon", (85, 88, 90, 92, 94, 95, 95.5, 96)),
+                                                              ("steel", (88, 92, 95)))
+              for d in disks for f in (4.0, None, 8.0)]
+             + [(design, None, None, None, 0.0) for design in ("nylon", "steel")]
+             + [(design, d, None, k, 0.0) for design in ("nylon", "steel") for d, k in ((92, 3e4), (94, 1e6))]
+             + [(design, 90, 4.0, None, 0.5) for design in ("nylon", "steel")])
+#: the array fields of a SweepResult that --rows-against compares
+ROW_FIELDS = ("x", "force", "stiffness", "theta_p", "theta_d", "finger_pose", "pose", "contact_force",
+              "contact_point", "gap", "body_rotation", "points", "force_controlled", "segment_force", "segment_gap",
+              "segment_point", "segment_in_contact")
+
+
+def dump_rows(path: str) -> None:
+    """Worker of --rows-against: every sweep of ROW_CASES, cold and warm, pickled to ``path``:
+    {(case, run): {field: array, "events": [...], "stopped": str} or {"error": repr}}."""
+    out: dict = {}
+    models: dict[str, GripperModel] = {}
+    for case in ROW_CASES:
+        design, d_mm, f_max, k, off_mm = case
+        model = models.setdefault(design, GripperModel(load_design(design)))
+        disk = None if d_mm is None else Disk(d_mm * MM, center=(d_mm * MM / 2, off_mm * MM) if off_mm else None,
+                                              stiffness=k)
+        for run in ("cold", "warm"):
+            try:
+                r = model.sweep(GRID, disk, f_max=f_max)
+            except Exception as exc:  # (a failure is a result too: both trees must fail alike)
+                out[case, run] = {"error": repr(exc)}
+                continue
+            rows = {f: np.asarray(getattr(r, f)) for f in ROW_FIELDS}
+            rows["events"] = [(e.kind.value, str(e.contact), e.finger, e.segment, e.x, e.force, e.theta_p, e.theta_d)
+                              for e in r.events]
+            rows["stopped"] = r.stopped
+            out[case, run] = rows
+    with open(path, "wb") as fh:
+        pickle.dump(out, fh)
+
+
+def rows_against(other_src: Path) -> dict[str, float]:
+    """The largest absolute difference per field (and "events") between the ROW_CASES sweeps of this
+    tree and of the package under ``other_src``; raises if the two differ in anything but numbers
+    (shapes, event kinds, errors, stop messages)."""
+    here = Path(__file__).resolve()
+    dumps = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, src in enumerate((here.parents[1] / "src", other_src.resolve())):
+            path = os.path.join(tmp, f"rows{i}.pkl")
+            subprocess.run([sys.executable, str(here), "--dump-rows", path], check=True, cwd=here.parent,
+                           env=dict(os.environ, PYTHONPATH=str(src)))
+            with open(path, "rb") as fh:
+                dumps.append(pickle.load(fh))
+    a, b = dumps
+    worst: dict[str, float] = collections.defaultdict(float)
+    for key, ra in a.items():
+        rb = b[key]
+        if "error" in ra or "error" in rb:
+            if ra.get("error") != rb.get("error"):
+                raise RuntimeError(f"{key}: {ra.get('error', 'rows')} against {rb.get('error', 'rows')}")
+            continue
+        if ra["stopped"] != rb["stopped"] or [e[:4] for e in ra["events"]] != [e[:4] for e in rb["events"]]:
+            raise RuntimeError(f"{key}: the events or the stop differ")
+        for ea, eb in zip(ra["events"], rb["events"]):
+            worst["events"] = max(worst["events"], max(abs(u - v) for u, v in zip(ea[4:], eb[4:])))
+        for f in ROW_FIELDS:
+            if ra[f].shape != rb[f].shape:
+                raise RuntimeError(f"{key}: {f} has shape {ra[f].shape} against {rb[f].shape}")
+            if ra[f].dtype.kind == "f":
+                same = np.isinf(ra[f]) == np.isinf(rb[f])
+                fa, fb = np.where(np.isfinite(ra[f]), ra[f], 0.0), np.where(np.isfinite(rb[f]), rb[f], 0.0)
+                diff = float(np.abs(fa - fb).max(initial=0.0)) if same.all() else np.inf
+            else:
+                diff = 0.0 if np.array_equal(ra[f], rb[f]) else np.inf
+            worst[f] = max(worst[f], diff)
+    return dict(worst)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=300)
@@ -179,10 +266,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--against", type=Path, default=None, metavar="SRC",
                     help="interleave with the sweep of the sensgrip package under SRC (another version's src/)")
     ap.add_argument("--blocks", type=int, default=50, help="blocks of 20 sweeps per version with --against")
+    ap.add_argument("--rows-against", type=Path, default=None, metavar="SRC",
+                    help="compare the rows of a set of sweeps (ROW_CASES) with those of the package under SRC")
     ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--dump-rows", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.serve:
         serve()
+        return 0
+    if args.dump_rows is not None:
+        dump_rows(args.dump_rows)
+        return 0
+    if args.rows_against is not None:
+        worst = rows_against(args.rows_against)
+        print(f"{len(ROW_CASES)} sweeps, cold and warm, against {args.rows_against}: largest absolute difference")
+        for name, diff in worst.items():
+            print(f"  {name:20s} {diff:.3g}" + ("  (bit-identical)" if diff == 0 else ""))
         return 0
     if args.against is not None:
         load0 = os.getloadavg()[0]
