@@ -18,7 +18,7 @@ before/after figures were measured so), and prints the paired ratio: the median 
 the ratio of the two versions' block medians.
 
 ``--rows-against SRC`` runs a set of sweeps (:data:`ROW_CASES`: both presets, rigid disks from
-85 to 96 mm with and without force control, compliant and off-centre disks, the free motion; each
+85 to 96 mm with and without force control (up to 10 N: past the lift-off of 95.5-96 mm), compliant and off-centre disks, the free motion; each
 cold and warm) in both trees and prints, per result field, the largest difference of their rows
 (and of the events): the check that a speed-up changed no result beyond round-off.
 
@@ -182,7 +182,7 @@ def paired_ratio(a: list[float], b: list[float]) -> float:
 #: None, object stiffness [N/m] or None for a rigid disk, offset from the centre line [mm])
 ROW_CASES = ([(design, d, f, None, 0.0) for design, disks in (("nylon", (85, 88, 90, 92, 94, 95, 95.5, 96)),
                                                               ("steel", (88, 92, 95)))
-              for d in disks for f in (4.0, None, 8.0)]
+              for d in disks for f in (4.0, None, 8.0, 10.0)]
              + [(design, None, None, None, 0.0) for design in ("nylon", "steel")]
              + [(design, d, None, k, 0.0) for design in ("nylon", "steel") for d, k in ((92, 3e4), (94, 1e6))]
              + [(design, 90, 4.0, None, 0.5) for design in ("nylon", "steel")])
