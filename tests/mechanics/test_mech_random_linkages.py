@@ -60,6 +60,9 @@ FORCE_RTOL = 2e-4  # relative: Richardson-extrapolated central differences (h = 
 #: there it only has to land in the basin of the next row's minimiser (rows 0.1 mm apart)
 FTOL = 1e-15
 PATH_FTOL = 1e-9
+#: least central-difference step of the reference force [m]: 2 um halved five times; the minimised
+#: energies' round-off (~1e-16 J here) reaches the force as 1e-16 / 6e-8 ~ 2e-9 N, far below 1e-6 N
+REFERENCE_MIN_STEP = 2e-6 / 32
 
 
 def design_text(points: dict[str, tuple[float, float]], k: dict[str, float]) -> str:
@@ -282,28 +285,38 @@ def check(points, k, fraction: float, away_mm: float) -> None:
             return 2 * (u_plus - u_minus) / (2 * step)
 
         # Richardson: the h^2 error of the central difference cancels (rows just past a touch
-        # stiffen to ~3e4 N/m, where h = 2 um alone is off by 0.1 %)
-        c1, c2, c4 = central(h), central(h / 2), central(h / 4)
-        if not _smooth_differences(c1, c2, c4):
-            # a corner of the path within h that no event marks (a chain of free pins reaching full
-            # stretch: the force rises from 0 there; found by the slow run 1 um past the last row,
-            # X = 8.0009 mm): the difference straddles it and measures neither side
+        # stiffen to ~3e4 N/m, where h = 2 um alone is off by 0.1 %).  Where the differences do not
+        # converge as a smooth energy's, a corner of the path lies within the step, which no event
+        # marks: a chain of free pins reaching full stretch (the force rises from 0 there; found by
+        # the slow run 1 um past the last row, X = 8.0009 mm), or the contact rolling off a phalanx's
+        # end onto its face (the stiffness jumps; test_contact_leaving_the_fingertip_at_a_row): a
+        # difference that straddles it measures neither side, so the step is halved until it does
+        # not (down to REFERENCE_MIN_STEP); a corner at the row itself is skipped
+        c = [central(h), central(h / 2)]
+        force = None
+        while h / 2 ** (len(c) - 1) > REFERENCE_MIN_STEP:
+            c.append(central(h / 2 ** len(c)))
+            if _smooth_differences(*c[-3:]):
+                force = (4 * c[-2] - c[-3]) / 3
+                break
+        if force is None:
             continue
-        force = (4 * c2 - c1) / 3
         assert force == pytest.approx(a.force[i], rel=FORCE_RTOL, abs=1e-6)
 
 
 def _smooth_differences(c1: float, c2: float, c4: float) -> bool:
     """Do central differences over h, h/2 and h/4 [N] converge as a smooth energy's do?  Their error
-    goes as h^2, so successive changes shrink 4x (accepted 2-8x: the next order's share); across a
-    corner of the path (a kink in dU/dX) they do not.  Changes within a tenth of the comparison's
+    goes as h^2 (1 + O(h^2)), so successive changes shrink 4x (accepted 3-6x: the next order's
+    share); across a corner of the path they do not: a kink in dU/dX gives 0.5x, a jump of the
+    stiffness d2U/dX2 (a first-order error) 2x, which the former 2-8x let through (2.2x on the
+    fingertip case, 0.04 % off).  Changes within a tenth of the comparison's
     tolerance (FORCE_RTOL relative, 1e-6 N absolute) cannot change its verdict: they pass (there
     the minimised energies' round-off, ~1e-7 relative, sets the ratio, not the h^2 law)."""
     d1, d2 = c1 - c2, c2 - c4
     negligible = 0.1 * (FORCE_RTOL * abs(c2) + 1e-6)
     if abs(d1) <= negligible and abs(d2) <= negligible:
         return True
-    return d2 != 0.0 and 2.0 <= d1 / d2 <= 8.0
+    return d2 != 0.0 and 3.0 <= d1 / d2 <= 6.0
 
 
 def test_rigid_jam_is_reported():
@@ -395,6 +408,20 @@ def test_three_free_pins_stretch_found_by_the_random_test():
     assert np.all(np.abs(free.force[free.x < 7.94 * MM]) < 1e-12)
     check(points, k, 0.25, 0.0)
 
+
+
+def test_contact_leaving_the_fingertip_at_a_row():
+    """Found by the slow random run (2026-12-17): H1 alone sprung, the disk 3.5 mm off the palm.  Past the
+    distal touch (6.532 mm) the disk rests on the fingertip's corner (the distal segment's end, t = 1) and at
+    X = 6.6000 mm, a grid row, rolls onto the phalanx's face (t = 0.99998 at +0.25 um): the stiffness jumps
+    from 5.9 to 8.3 kN/m per finger there, in the sweep and in the reference alike.  The sweep's 0.8488952 N
+    is the reference's central difference at h = 0.1 um; the reference's Richardson over 2 and 1 um, which
+    straddle the jump, read 0.849209 N (0.04 % off) and failed the check.  The check now halves its step
+    until the differences converge as a smooth energy's."""
+    points = {"H1": (0.0, 20.0), "H5": (41.589844, 30.483484), "tip": (59.710938, 20.185547),
+              "D": (38.0, 40.625), "S": (-10.0, 38.0)}
+    k = {"H1": 0.0625, "H5": 0.0, "D": 0.0, "S": 0.0}
+    check(points, k, 0.75, 3.5)
 
 def test_reference_gap_jacobian_is_the_gaps_slope():
     """The reference's analytic gap Jacobian (envelope theorem) against central differences of its
