@@ -79,6 +79,13 @@ def test_a_release_that_ends_below_the_grasps_start_keeps_the_clamping_onset():
         onset = res.onset(Pose.HALF_CONTACT, path)
         assert onset is not None and onset.x == pytest.approx(2.0e-3, abs=0.02e-3)  # as on a whole sweep
     assert res.notes == ()
+    # a log that starts in contact (2.3 mm, past the 2.0 mm touch) is not shown free by the release: its
+    # first kink, the second finger's at 2.8 mm, is not read as the first touch, and a note says so
+    t, x = _two_legs(2.3e-3, 6e-3, -2e-3)
+    res = detect_contact_onsets(t, _force(x) + np.random.default_rng(4).normal(0.0, 2e-3, x.size), x)
+    assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING) is None
+    assert res.onset(Pose.HALF_CONTACT, Path.RELEASING).x == pytest.approx(2.0e-3, abs=0.02e-3)
+    assert len(res.notes) == 1 and res.notes[0].startswith("no clamping onset searched: the clamping pass")
 
 
 def test_a_log_that_ends_during_the_release():

@@ -157,10 +157,11 @@ release that opens wider than the grasp started (the clamping branch then is par
 release's lower end: the clamping onset, the diameter's, was lost), and a log that stops during the
 release (the releasing branch never reaches the open end).  So for a path with no branch from the
 open end, a part-way branch is searched when the other path shows it free where it must be: a
-clamping branch when the releasing lift-off lies more than ``interval`` above its lowest X (or the
+clamping branch when the releasing lift-off lies more than ``interval`` above its lowest X plus
+the most the lift-off rises above the clamping touch (:data:`RELEASE_SEARCH_ABOVE`; or the
 releasing path, searched and never too fast, shows no contact at all), a releasing one when it
-reaches more than ``interval`` below the clamping half-contact onset (the window below the lift-off
-is then free travel).  Otherwise a note says that path was not searched, when the other path
+reaches more than ``interval`` below the clamping half-contact onset less the most a lift-off lies
+below it (:data:`RELEASE_SEARCH_BELOW`): the window below the onset is then free travel.  Otherwise a note says that path was not searched, when the other path
 touched.  Logs whose paths both have a branch from the open end (every Experiment 2 log of 1.5
 periods or more) are read exactly as before.
 
@@ -1314,10 +1315,12 @@ def _promoted_runs(x: np.ndarray, runs: list[tuple[int, int, int]], travel: list
     start free of contact (module notes, "Part-way branches"): searched as the others.
 
     * a clamping branch, when the releasing path's half-contact onset (its lift-off) lies more than
-      ``interval`` above the branch's lowest X, or the releasing path, searched and never too fast,
-      shows no contact at all (a release that ended below the grasp's start);
-    * a releasing branch, when it reaches more than ``interval`` below the clamping half-contact onset
-      (a log that ends during the release, past the lift-off: the window below it is free travel).
+      ``interval`` + :data:`RELEASE_SEARCH_ABOVE` above the branch's lowest X (the clamping touch lies at
+      most that much below the lift-off), or the releasing path, searched and never too fast, shows no
+      contact at all (a release that ended below the grasp's start);
+    * a releasing branch, when it reaches more than ``interval`` + :data:`RELEASE_SEARCH_BELOW` below the
+      clamping half-contact onset (a log that ends during the release, past the lift-off: the window
+      below it is free travel).
     """
     promoted: set[int] = set()
     for code in (1, -1):
@@ -1332,11 +1335,14 @@ def _promoted_runs(x: np.ndarray, runs: list[tuple[int, int, int]], travel: list
             if c != code or n in searched:
                 continue
             low = float(np.min(x[a:b]))
+            # margins: the clamping touch lies at most RELEASE_SEARCH_ABOVE below the lift-off and at
+            # most RELEASE_SEARCH_BELOW above it (the hinges' creep between them), and a whole window of
+            # free travel must lie below the onset
             if code > 0:
-                ok = (half is not None and _combine(half)[0] > low + interval) or (
+                ok = (half is not None and _combine(half)[0] > low + interval + RELEASE_SEARCH_ABOVE) or (
                     not other_contact and not (found.too_fast & set(other_searched)))
             else:
-                ok = half is not None and low < _combine(half)[0] - interval
+                ok = half is not None and low < _combine(half)[0] - interval - RELEASE_SEARCH_BELOW
             if ok:
                 promoted.add(n)
     return promoted
@@ -1361,7 +1367,7 @@ def _part_way_notes(tt: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, in
                else "its lowest X lies above the log's open end")
         notes.append(f"no {name} onset searched: the {name} pass at {tt[a]:.3f}-{tt[b - 1]:.3f} s starts part-way "
                      f"({why}: {low / MM:.3f} mm against {x_open / MM:.3f} mm), and the {other} path does not show "
-                     f"it {'free of contact' if code > 0 else 'past the lift-off'} by {interval / MM:.2g} mm: "
+                     f"it {'starting free of contact' if code > 0 else 'reaching a window past the lift-off'}: "
                      f"its contacts are read only from the {other} path")
     return notes
 
