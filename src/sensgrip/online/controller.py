@@ -278,7 +278,9 @@ class GraspReport:
     force_reached : bool
         Whether the command could reach the target within ``max_current``.
     contact_forces : dict or None
-        One finger's proximal / distal contact forces at the end of the hold, with 1-sigma [N].
+        The leading finger's proximal / distal contact forces at the end of the hold, with 1-sigma [N],
+        what they assume (``model``) and whether to use them (``valid``, ``why``), the finger lag and
+        hinge factor used (:meth:`~sensgrip.online.monitor.Monitor.contact_forces`).
     onset_t, confirm_t : float or None
         Time of the half-contact onset, and of its confirmation (the detection latency is the
         difference) [s].
@@ -329,7 +331,7 @@ class GraspReport:
     force: float | None
     force_sigma: float | None
     force_reached: bool
-    contact_forces: dict[str, float] | None
+    contact_forces: dict[str, Any] | None
     onset_t: float | None
     confirm_t: float | None
     onset_x: float | None

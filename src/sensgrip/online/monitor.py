@@ -36,6 +36,33 @@ feeds them one sample or one window at a time:
   solve the gripper model (40 ms and 50-150 ms here), so they are computed on request
   (:meth:`Monitor.diameter`, :meth:`Monitor.contact_forces`), cached per grasp, never inside
   :meth:`Monitor.update`.
+* **Contact forces** (:meth:`Monitor.contact_forces`) are the leading finger's (the one that touched
+  first), on the kinetostatic model at the diameter, with what the offline analysis measures and a
+  stream can measure too: the **second finger's lag** is the width of transition region I, the
+  breakpoint detector's on the clamping branch held in the ring (measured channels only; when it
+  shows no second touch, the lag is the offline rule's unseen one: uniform over the travel since the
+  first touch), and the **hinge factor** s is read from F^ - at the confirmed lock
+  (:func:`~sensgrip.estimation.contact_forces.hinge_scale_from_lock`), else at the present X (F^ over
+  the model's two-finger force there).  Not modelled: the compliant disk, the hinges' creep frame
+  (its unfitted 1-sigma, ``relaxation_sigma``, enters by a central difference), the encoder's reading
+  error; for the rigid disk a locked grasp carries :data:`RIGID_DISK_REL_SIGMA` of its proximal force on
+  both phalanges.  In half contact without a lock the factor read at X takes the hinges' relaxation since the
+  touch (~0.2 mm of X over a 2 N grasp and its 1 s hold on the twin) for softer hinges and reads the
+  leading proximal force 2-5 % high, the symmetric model (no factor, no lag) 2-3 % low: the estimate
+  is their mean and half their difference a 1-sigma term (an empirical bracket on the twin, not a
+  bound).  The 1-sigma adds F^'s, the lag's, the frame's and the lagging share's
+  (:data:`~sensgrip.estimation.contact_forces.LAGGING_SHARE_REL_SIGMA`) by central differences of
+  the whole estimate, s read again at each.  The dict says what it assumes (``model``) and whether
+  to use it (``valid``; ``why``): not where the model puts the leading finger past its lock while no
+  full-contact onset was confirmed (the lock the detector did not see: the split between the
+  phalanges is unknown).  Before this the estimate was the symmetric model's with F^'s and the
+  diameter's sigma only: 2.3 % low (worst 3.4 %) in half contact at a 0.6 % sigma (32 % within 2
+  sigma), the locked leading finger's distal force ~48 % low.  Now (``python
+  benchmarks/monitor_contact_forces.py [--force-n 3.5]``, 20 rigs x 87-95 mm, against the leading
+  finger): at 2 N, half contact, the proximal force 0.5 % off median (worst 2.4 %), 100 % within 2
+  sigma, the 40 grasps on 93 / 95 mm whose unseen lock the model shows marked not valid; at 3.5 N,
+  the 40 confirmed locks: distal 1.0 % (2.5 %), 98 %, proximal (0.3 N) 5.3 % (9.2 %), 100 %; half
+  contact 2.8 % (6.2 %), 100 %.
 * **Lift-off**: after a contact, a releasing branch that opens past the half-contact onset by
   :data:`BRANCH_HYSTERESIS`.
 * **Slip**: the object slides or gives way in the fingers, and the slider moves while the hold's
@@ -110,8 +137,14 @@ from typing import Any
 import numpy as np
 
 from sensgrip.devices.amplifier import AmplifierParams
-from sensgrip.errors import InputError, ObjectSizeError
-from sensgrip.estimation.contact_forces import estimate_contact_forces
+from sensgrip.errors import InputError, ObjectSizeError, SolverError
+from sensgrip.estimation.contact_forces import (
+    LAGGING_SHARE_REL_SIGMA,
+    _aligned,
+    contact_force_table,
+    estimate_contact_forces,
+    hinge_scale_from_lock,
+)
 from sensgrip.estimation.force import (
     DYNAMICS_WINDOW,
     SAMPLING_JITTER_RTOL,
@@ -123,7 +156,9 @@ from sensgrip.estimation.pose import (
     CONTACT_THRESHOLD,
     FULL_CONTACT_THRESHOLD,
     ContactOnset,
+    Path,
     Pose,
+    detect_contact_onsets,
 )
 from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
 from sensgrip.estimation.size import (
@@ -177,6 +212,16 @@ SLIP_TRAVEL = 15.0e-6
 SLIP_QUIET = 0.5
 #: _loud_g when the hold is quiet (the test armed)
 _NEVER = -(1 << 40)
+#: what :meth:`Monitor.contact_forces` assumes (its ``model``; module notes, "Contact forces")
+CONTACT_FORCE_MODEL = ("kinetostatic model at the diameter of the first touch; the leading finger; the second finger "
+                       "lagging by the width of transition region I (breakpoint detector on the clamping branch; "
+                       "unseen: uniform over the travel since the first touch); hinge factor from F^ at this X, or at "
+                       "the confirmed lock; rigid disk; no hinge-creep frame shift; no encoder reading-error removal")
+#: 1-sigma of the locked proximal force for the rigid disk the monitor assumes, relative [-], applied to both
+#: phalanges: on a printed disk (the twin's 3e4 N/m) the proximal force is 5-10 % below the rigid lock's on
+#: 94-95 mm (sensgrip.estimation.contact_forces module notes, "a compliant disk"), which the monitor does not
+#: measure (the branch fit needs the encoder-error removal of the offline analysis)
+RIGID_DISK_REL_SIGMA = 0.05
 #: band of an unchanged force target [N]: 25 mN, the force of the 5 mA current band (steady_current)
 #: at ~5 N/A of dF^/dI (eq 19 of the twin stage's calibration, 4.8-5.1 N/A over the stroke); the
 #: controller's reference ramp (10 N/s, 10 mN a sample) leaves it within 3 samples
@@ -955,11 +1000,21 @@ class Monitor:
                                                                                 cfg.relaxation_sigma))
         return self._cache[key]
 
-    def contact_forces(self) -> dict[str, float] | None:
-        """Proximal and distal contact force of one finger at the latest good sample, with 1-sigma [N].
+    def contact_forces(self) -> dict[str, Any] | None:
+        """Proximal and distal contact force of the leading finger at the latest good sample, with 1-sigma [N].
 
         None without a design, a diameter or a contact.  Solves the gripper model at the diameter
-        (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`): on request only.
+        (:func:`~sensgrip.estimation.contact_forces.estimate_contact_forces`, ten times) and runs the
+        breakpoint detector on the clamping branch: on request only (module notes, "Contact forces").
+
+        Returns
+        -------
+        dict or None
+            ``proximal``, ``distal`` and their ``_sigma`` [N]; ``model`` (what the estimate assumes, in
+            words), ``valid`` (False: the estimate is not to be used, ``why`` says why; "" when valid),
+            ``finger_delay_m`` / ``finger_delay_sigma_m`` (the second finger's lag used [m]) and
+            ``finger_delay_source`` (``transition_region_i`` or ``unseen``), ``hinge_scale`` and
+            ``hinge_scale_sigma`` (the hinges' factor against the model read from F^ [-]).
         """
         cfg = self.config
         try:
@@ -968,12 +1023,117 @@ class Monitor:
             return None
         if cfg.gripper is None or est is None or est.diameter is None or not self._in_contact:
             return None
-        pose = np.array([int(self.pose)], dtype=np.int64)
         try:
-            cf = estimate_contact_forces(np.array([self._x_good]), np.array([self._force]), self._sigma,
-                                         est.diameter, cfg.gripper, diameter_sigma=est.uncertainty or 0.0,
-                                         pose=pose, onset_x=self._half.x)
+            return self._contact_forces(est.diameter, est.uncertainty or 0.0)
         except ObjectSizeError:
             return None
-        return {"proximal": float(cf.proximal[0]), "distal": float(cf.distal[0]),
-                "proximal_sigma": float(cf.proximal_sigma[0]), "distal_sigma": float(cf.distal_sigma[0])}
+
+    def _finger_delay(self) -> tuple[float, float, str]:
+        """The second finger's lag behind the first [m], its 1-sigma [m] and where it comes from (module
+        notes, "Contact forces"): the width of transition region I by the breakpoint detector on the
+        clamping branch, else unseen (uniform over the travel since the first touch)."""
+        half = self._half
+        a, b = self._branch_g, self._g - self._lag
+        in_ring = a >= self._g - self.config.buffer_size
+        if self._dir > 0 and self._from_open and not self._overflow and b - a >= 3 and in_ring:
+            idx = np.arange(a, b) & self._mask
+            xs = self._rx[idx]
+            skip = self.config.open_skip
+            start = int(np.argmax(xs >= float(xs[0]) + skip)) if skip > 0.0 else 0
+            ff, _ = self._onset_search._forces(self, a + start, b)
+            idx = idx[start:]
+            try:
+                res = detect_contact_onsets(self._rt[idx], ff, self._rx[idx], method="breakpoint",
+                                            interval=self._interval, path=np.ones(idx.size, dtype=np.int64))
+            except (InputError, SolverError):  # a branch the fit cannot use: the lag is unseen
+                res = None
+            region = None if res is None else next(
+                (r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
+            if region is not None and region.width > 0.0:
+                return region.width, region.end_uncertainty, "transition_region_i"
+        # offline's rule for a second touch not seen (sensgrip.estimation.analyze): anywhere from the first
+        # touch to the travel since it, uniform (centre, width / sqrt 12)
+        travel = max(self._x_good - half.x, 0.0)
+        return 0.5 * travel, travel / math.sqrt(12.0), "unseen"
+
+    def _lock_force(self) -> tuple[float, float] | None:
+        """F^ and its 1-sigma at the confirmed full-contact onset's sample [N], None if it left the ring."""
+        full = self._full
+        lo = max(self._branch_g, self._g - self.config.buffer_size)
+        idx = np.arange(lo, self._g) & self._mask
+        k = int(np.searchsorted(self._rk[idx], full.index))
+        if k >= idx.size or int(self._rk[idx[k]]) != full.index:
+            return None
+        j = idx[k]
+        return float(self._rf[j]), self._sigma_of(float(self._ri[j]), float(self._rx[j]))
+
+    def _contact_forces(self, diameter: float, diameter_sigma: float) -> dict[str, Any]:
+        """:meth:`contact_forces` at a diameter [m] and its 1-sigma [m] (module notes, "Contact forces")."""
+        cfg = self.config
+        gripper, half = cfg.gripper, self._half
+        table = contact_force_table(gripper, diameter)
+        pose = self.pose
+        lock = self._lock_force() if pose == Pose.FULL_CONTACT and self._full is not None else None
+        x0 = self._x_good
+
+        def scale(force: float, delay: float, factor: float, shift: float = 0.0) -> float:
+            # the hinges' factor s that makes the model's two fingers carry F^ (module notes): at the lock
+            # when one was seen (hinge_scale_from_lock), else at this X in half contact
+            if lock is not None:
+                return hinge_scale_from_lock(lock[0] + (force - self._force), lock[1], diameter, gripper,
+                                             finger_delay=delay, position_at_lock=self._full.x, onset_x=half.x,
+                                             lagging_share_factor=factor)[0]
+            x_al = _aligned(table, np.array([x0 - shift]), half.x)
+            unit = table.finger_force(x_al)[0] + (factor * table.lagging_finger_force(x_al, delay)[0] if delay > 0
+                                                  else table.finger_force(x_al)[0])
+            return force / unit if unit > 0.0 else 1.0
+
+        def at(force: float, delay: float, factor: float, shift: float = 0.0, sigma_d: float = 0.0):
+            return estimate_contact_forces(np.array([x0 - shift]), np.array([force]), 0.0, diameter, gripper,
+                                           diameter_sigma=sigma_d, pose=np.array([int(pose)], dtype=np.int64),
+                                           onset_x=half.x, stiffness_scale=scale(force, delay, factor, shift),
+                                           finger_delay=delay, lagging_share_factor=factor)
+
+        delay, delay_sigma, source = self._finger_delay()
+        f, sf = self._force, self._sigma
+        cf = at(f, delay, 1.0, 0.0, diameter_sigma)
+        var = np.array([cf.proximal_sigma[0], cf.distal_sigma[0]]) ** 2
+        # F^, the lag and the lagging finger's modelled share each move s and the split together: central
+        # differences of the whole estimate (the estimate's own propagation holds s fixed)
+        d_hi, d_lo = delay + delay_sigma, max(delay - delay_sigma, 0.0)  # a lag is >= 0
+        frame = cfg.relaxation_sigma  # the hinges' creep moves X's frame against the onset's: unfitted in a stream
+        for hi, lo, step in (((f + sf, delay, 1.0), (f - sf, delay, 1.0), 1.0),
+                             ((f, delay, 1.0, frame), (f, delay, 1.0, -frame), 1.0),
+                             ((f, d_hi, 1.0), (f, d_lo, 1.0), 2.0 * delay_sigma / max(d_hi - d_lo, 1e-300)),
+                             ((f, delay, 1.0 + LAGGING_SHARE_REL_SIGMA), (f, delay, 1.0 - LAGGING_SHARE_REL_SIGMA), 1.0)):
+            if hi == lo:
+                continue
+            a, b = at(*hi), at(*lo)
+            var += (0.5 * step * np.array([a.proximal[0] - b.proximal[0], a.distal[0] - b.distal[0]])) ** 2
+        value = np.array([cf.proximal[0], cf.distal[0]])
+        if lock is None and delay > 0.0:
+            # no lock to read the hinge factor at: the factor read at this X takes the hinges' relaxation since
+            # the touch for softer hinges, and the symmetric reading needs no factor but ignores the lag; the
+            # estimate is their mean, half their difference a 1-sigma (module notes, "Contact forces")
+            sym = at(f, 0.0, 1.0)
+            other = np.array([sym.proximal[0], sym.distal[0]])
+            var += (0.5 * (value - other)) ** 2
+            value = 0.5 * (value + other)
+        if pose == Pose.FULL_CONTACT:
+            # the rigid disk the monitor assumes: a compliant one lets the locked finger roll on, its proximal
+            # force 5-10 % below the rigid lock's and the distal one up by about as much [N]
+            var += (RIGID_DISK_REL_SIGMA * value[0]) ** 2
+        s = scale(f, delay, 1.0)
+        s_sigma = abs(scale(f + sf, delay, 1.0) - scale(f - sf, delay, 1.0)) / 2.0
+        unseen = cf.unseen_lock is not None and bool(cf.unseen_lock[0])
+        why = ""
+        if unseen:
+            why = ("the model puts the leading finger past its lock (its distal phalanx touching) where no full-contact "
+                   "onset was confirmed: how F^ splits between the phalanges is not known")
+        elif pose == Pose.FULL_CONTACT and lock is None:
+            why = "the full-contact onset's sample left the ring buffer: no hinge factor at the lock"
+        return {"proximal": float(value[0]), "distal": float(value[1]),
+                "proximal_sigma": float(math.sqrt(var[0])), "distal_sigma": float(math.sqrt(var[1])),
+                "model": CONTACT_FORCE_MODEL, "valid": not why, "why": why,
+                "finger_delay_m": delay, "finger_delay_sigma_m": delay_sigma, "finger_delay_source": source,
+                "hinge_scale": s, "hinge_scale_sigma": s_sigma}
