@@ -401,3 +401,26 @@ def test_a_stop_shows_ggto_0_before_the_next_sample(rig):
     assert (rig.emu.mode, st["gto"], st["obj"]) == ("stopped", 0, before["obj"]), st
     rig.run(0.1)
     assert rig.emu.command == command  # stopped: the command is held
+
+
+def test_contact_forces_marked_not_valid_are_not_published(rig, monkeypatch):
+    """Monitor.contact_forces marks an estimate not valid (valid False: the model puts the leading finger past a
+    lock no onset confirmed); the extras must then say "not available", not publish its numbers as the grip."""
+    from sensgrip.online.monitor import Monitor
+
+    original = Monitor.contact_forces
+
+    def not_valid(self):
+        cf = original(self)
+        return None if cf is None else {**cf, "valid": False, "why": "injected"}
+
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] != Obj.MOVING)
+    rig.run(3.0)
+    assert rig.extra("f_proximal_mn", 1e-3) > 0.0  # a valid estimate is published (the 92 mm grasp's)
+    monkeypatch.setattr(Monitor, "contact_forces", not_valid)
+    rig.write(act=1, gto=1, position=255, speed=255, force=160)  # a new force: the forces are solved again
+    rig.run(3.0)
+    assert rig.extra("f_proximal_mn", 1e-3) is None and rig.extra("f_distal_mn", 1e-3) is None
+    assert int(rig.emu.extras[X["flags"]]) & 1  # still in contact: only the forces are withheld

@@ -65,7 +65,9 @@ safe stop or a reset rings the 9.5 Hz stage, which a monitor fed through it read
 the extras then take X from the encoder and F^ with its 1-sigma from
 :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty` (the monitor's F^); drive
 stiffness, pose, onset, diameter and contact forces are "not available", flags 0 but the sensor
-fault and slip bits of the grasp that ended (cleared by the next activation).
+fault and slip bits of the grasp that ended (cleared by the next activation).  Contact forces the
+monitor marks not valid (:meth:`~sensgrip.online.monitor.Monitor.contact_forces`: a lock it did not
+see, whose split between the phalanges is unknown) are "not available" too, in contact.
 """
 
 from __future__ import annotations
@@ -266,7 +268,7 @@ class RobotiqEmulator:
         self._t_mode = 0.0
         self._t_end = math.nan
         self._last_request = clock()
-        self._cf: dict[str, float] | None = None
+        self._cf: dict[str, Any] | None = None
         self._t_cf = -math.inf
         self._f_cf = math.nan  # F^ at the last contact-force solve [N]
         self._pose_cf: Pose | None = None  # the monitor's pose at the last contact-force solve
@@ -675,7 +677,9 @@ class RobotiqEmulator:
         # module notes, "Contact check"): no contact bit, pose, onset, diameter or forces
         contact = self._session and m.in_contact and self._checked
         d = self._diameter if contact else None
-        cf = self._cf if contact else None
+        # contact forces the monitor marks not valid (a lock it did not see: Monitor.contact_forces) are not
+        # available, never a number a robot would read as the grip
+        cf = self._cf if contact and self._cf is not None and self._cf.get("valid", True) else None
         half = self._half if contact else None
         pose = 0 if r is None or not contact else int(r.pose)
         flags = (int(contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
