@@ -251,10 +251,6 @@ def seed_budget(seed: int) -> list[dict[str, Any]]:
     return rows
 
 
-def _mw(values: list[float]) -> str:
-    return f"{statistics.median(values):5.1%} / {max(values):5.1%}" if values else "-"
-
-
 def report(rows: list[dict[str, Any]]) -> list[str]:
     out: list[str] = []
     ok = [r for r in rows if "sub" in r]
@@ -277,11 +273,11 @@ def report(rows: list[dict[str, Any]]) -> list[str]:
         return out
     worst = ok[:max(1, len(ok) // 4)]
     for label, group in (("all readings", ok), (f"the worst quarter ({len(worst)})", worst)):
-        out.append(f"\n## {label}: |error| median / worst")
+        out.append(f"\n## {label}: |error| median (worst)")
         base = [abs(r["est"] - r["ref"]) / r["ref"] for r in group]
-        out.append(f"  {'estimate as it is':<22} {_mw(base)}")
+        out.append(f"  {'estimate as it is':<22} {ef._mw(base, '.1%')}")
         for n in names:
-            out.append(f"  {n + ' true':<22} {_mw([abs(r['sub'][n]) for r in group])}   share removed: median "
+            out.append(f"  {n + ' true':<22} {ef._mw([abs(r['sub'][n]) for r in group], '.1%')}   share removed: median "
                        f"{statistics.median(abs((r['est'] - r['ref']) / r['ref']) - abs(r['sub'][n]) for r in group):+.2%}")
         top = {n: 0 for n in SUBSTITUTIONS}
         for r in group:

@@ -157,7 +157,17 @@ goes with the lagging finger: 1.215-1.219 with the creep off, 1.191-1.206 with s
 and forcing 1.2 as well leaves -3.4 % to +0.9 %: the hinge factor absorbs part of the lagging
 finger's approximation (the nominal finger delayed, against the twin's rotated one), and a
 reading that is the small rest of two large terms (``s (f_lock - A F_lock)`` and ``A F̂``) keeps a
-~3 % floor from it.  Its stated sigma (3-5 % of the reading) covers it.  A symmetric gripper
+~3 % floor from it.  Its stated sigma (3-5 % of the reading) covers it.  The committed
+decomposition (``python benchmarks/contact_force_budget.py --first-seed 20``: the 40 proximal
+full-contact readings of 92 / 93 mm, one input true at a time) says the same over 20 seeds: the
+hinge factor read at the lock is +0.3 to +1.2 % off the twin's (median +0.54 % on 92 mm, +0.69 % on
+93 mm), and +0.4 to +1.2 % still with every other input true, so it is the model's, not an input's;
+the twin's factor alone takes the worst quarter from 4.0 % (worst 7.7 %) to 0.8 % (2.7 %), any
+other single input true leaves it at 3.3-4.7 %.  On 93 mm the error goes with the disk's lateral
+placement (r = -0.74; with every input true -0.88, what is left then being 1.3 % (4.3 %)): the
+placement and the lagging finger's form, neither seen by the drive, are what the hinge factor
+absorbs, so it is not corrected; the stated sigma covers the readings (98 % within 2 sigma, 93 mm
+95 %, 60 % within 1 sigma there: the 93 mm readings are all high, median +2.5 %).  A symmetric gripper
 (``finger_onset_spread`` 0; the benchmark's symmetric rows) read the 93 mm proximal force
 1.5-2.5 % low and the distal 1-2 % high before the encoder's error was removed, more than the
 stated ~0.8 %; the branch fit returned a disk of 4.0e4 N/m against the twin's 3e4 with the creep
