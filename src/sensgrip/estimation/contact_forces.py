@@ -167,7 +167,10 @@ other single input true leaves it at 3.3-4.7 %.  On 93 mm the error goes with th
 placement (r = -0.74; with every input true -0.88, what is left then being 1.3 % (4.3 %)): the
 placement and the lagging finger's form, neither seen by the drive, are what the hinge factor
 absorbs, so it is not corrected; the stated sigma covers the readings (98 % within 2 sigma, 93 mm
-95 %, 60 % within 1 sigma there: the 93 mm readings are all high, median +2.5 %).  A symmetric gripper
+95 %, 60 % within 1 sigma there: the 93 mm readings are all high, median +2.5 %).  Seeds 0-19 (the
+same run without ``--first-seed``) alike: the factor +0.4 to +1.4 % off (+0.4 to +1.4 % with every other
+input true), the worst quarter 3.9 % (5.7 %) and 0.7 % (2.9 %) with the twin's factor, 100 % within
+2 sigma.  A symmetric gripper
 (``finger_onset_spread`` 0; the benchmark's symmetric rows) read the 93 mm proximal force
 1.5-2.5 % low and the distal 1-2 % high before the encoder's error was removed, more than the
 stated ~0.8 %; the branch fit returned a disk of 4.0e4 N/m against the twin's 3e4 with the creep
