@@ -416,6 +416,11 @@ class ContactForceTable:
         contact = np.interp(lag, self.x_curve, self.force_curve) - np.interp(lag, self.x_free, self.force_free)
         return 0.5 * scale * (free + contact)
 
+    def aligned(self, x: np.ndarray, onset_x: float | None) -> np.ndarray:
+        """Slider positions ``x`` [m] shifted so that the model's touch falls on the detected onset
+        ``onset_x`` [m] (module notes); unshifted when ``onset_x`` is None."""
+        return x if onset_x is None else x - (onset_x - self.x_touch)
+
     def model_pose(self, x: np.ndarray) -> np.ndarray:
         """Pose code of the rigid model at slider positions ``x``."""
         return np.where(x < self.x_touch, Pose.NO_CONTACT, np.where(x < self.x_lock, Pose.HALF_CONTACT,
@@ -940,7 +945,7 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     table = contact_force_table(gripper, diameter)
     if not table.locks:
         return None
-    x_al = _aligned(table, x[rows], onset_x)
+    x_al = table.aligned(x[rows], onset_x)
     s_rows = np.zeros(rows.size) if drift is None else drift[rows]
     s_on = 0.0 if drift is None else drift_at_onset
 
@@ -1102,7 +1107,7 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
     else:
         if position_at_lock is None:
             raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
-        x = float(_aligned(table, np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
+        x = float(table.aligned(np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
                            None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
         lag = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-") * float(
             table.lagging_finger_force(np.array([x]), delay)[0])
@@ -1113,11 +1118,6 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         touch = float(compliant_grasp(gripper, diameter, k / s0, table.x_lock, table.force_lock).force[0])
         unit = touch if delay == 0 else 0.5 * touch + lag
     return f / unit, sf / unit
-
-
-def _aligned(table: ContactForceTable, x: np.ndarray, onset_x: float | None) -> np.ndarray:
-    """X shifted so that the model's touch falls on the detected onset (module notes)."""
-    return x if onset_x is None else x - (onset_x - table.x_touch)
 
 
 def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray, delay: float,
@@ -1143,7 +1143,7 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger
     (``shift``: the locked grasp's frame against the onset's, subtracted from X in full contact)."""
-    x = _aligned(table, x, onset_x)
+    x = table.aligned(x, onset_x)
     n = x.size
     fp, fd, gp, gd = (np.zeros(n) for _ in range(4))
     full = pose == Pose.FULL_CONTACT
@@ -1278,7 +1278,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         lock_x = require_finite(owner, "lock_x", lock_x, "m")
     table = contact_force_table(gripper, diameter)
     if pose is None:
-        codes = table.model_pose(_aligned(table, x, onset_x))
+        codes = table.model_pose(table.aligned(x, onset_x))
     else:
         codes = np.asarray(pose)
         if codes.shape != x.shape or codes.dtype.kind not in "iu" or not np.all(np.isin(codes, [int(p) for p in Pose])):
@@ -1349,7 +1349,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         # the lagging finger's share in the two frames (onset, lock); d(two)/d(share) = 2
         # the measured kink is the distal touch: the compliant one on a compliant disk
         g0 = grasp(table, k_c, scale)
-        x_on = _aligned(table, x, onset_x)
+        x_on = table.aligned(x, onset_x)
         x_lk = x - (lock_x - (table.x_lock if g0 is None else float(g0.x[0])))
         if shift is not None:
             # both frames drift alike after the lock; the onset's by all of the shift
@@ -1370,7 +1370,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         # locked one, weighted by the probability that the finger is past its lock (the lock's X
         # uncertain by the diameter's sigma and the detector's systematic offset), its sigma
         # widened by the mixture's spread
-        x_al = _aligned(table, x, onset_x)
+        x_al = table.aligned(x, onset_x)
         unseen = (codes == Pose.HALF_CONTACT) & (x_al > table.x_lock - UNSEEN_LOCK_REACH)
         if np.any(unseen):
             # X aligned on a detected onset carries the detector's systematic offset; the model's own X none

@@ -140,7 +140,6 @@ from sensgrip.devices.amplifier import AmplifierParams
 from sensgrip.errors import InputError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import (
     LAGGING_SHARE_REL_SIGMA,
-    _aligned,
     contact_force_table,
     estimate_contact_forces,
     hinge_scale_from_lock,
@@ -1083,7 +1082,7 @@ class Monitor:
                 return hinge_scale_from_lock(lock[0] + (force - self._force), lock[1], diameter, gripper,
                                              finger_delay=delay, position_at_lock=self._full.x, onset_x=half.x,
                                              lagging_share_factor=factor)[0]
-            x_al = _aligned(table, np.array([x0 - shift]), half.x)
+            x_al = table.aligned(np.array([x0 - shift]), half.x)
             unit = table.finger_force(x_al)[0] + (factor * table.lagging_finger_force(x_al, delay)[0] if delay > 0
                                                   else table.finger_force(x_al)[0])
             return force / unit if unit > 0.0 else 1.0
