@@ -4,7 +4,7 @@ Run::
 
     python benchmarks/contact_force_budget.py                  # 20 seeds x 92-95 mm, default twin (~15 min, 2 cores)
     python benchmarks/contact_force_budget.py --first-seed 20  # seeds 20-39
-    python benchmarks/contact_force_budget.py --quick          # 3 seeds
+    python benchmarks/contact_force_budget.py --seeds 3        # 3 seeds
 
 Each (seed, disk) is the 1.5-period grasp of ``benchmarks/estimation_figures.py`` (the same rig
 calibration, :func:`estimation_figures.calibrate_rig`) analysed by :func:`sensgrip.estimation.analyze`
@@ -42,11 +42,8 @@ placement (metadata ``placement_lateral_m``, which the drive cannot observe).
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
-import multiprocessing as mp
-import os
 import statistics
 import sys
 from collections.abc import Iterator
@@ -58,6 +55,7 @@ import numpy as np
 
 sys.path.insert(0, str(FilePath(__file__).resolve().parent))
 import estimation_figures as ef  # noqa: E402 - the same rig calibration, disks and scoring
+from _seeds import rows_over_seeds  # noqa: E402
 
 import sensgrip.estimation.analyze as an  # noqa: E402 - its chain, run again with one input true
 from sensgrip.design.loader import load_design  # noqa: E402
@@ -311,23 +309,12 @@ def report(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="3 seeds")
-    ap.add_argument("--seeds", type=int, default=None, help="seeds (default 20, --quick 3)")
-    ap.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
-    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    args = ap.parse_args(argv)
-    if args.first_seed < 0:
-        ap.error(f"--first-seed must be >= 0, got {args.first_seed}")
-    n = args.seeds or (3 if args.quick else 20)
-    seeds = range(args.first_seed, args.first_seed + n)
-    with mp.get_context("fork").Pool(args.workers) as pool:
-        rows = [r for rs in pool.map(seed_budget, seeds, chunksize=1) for r in rs]
+    args, rows = rows_over_seeds(__doc__, seed_budget, argv)
+    seeds = args.seed_range
     print(f"# contact-force error budget, default twin, seeds {seeds.start}-{seeds.stop - 1}, disks "
           f"{' / '.join(f'{d:g}' for d in DISKS_MM)} mm")
     print("\n".join(report(rows)))
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
