@@ -242,3 +242,30 @@ def test_calibrate_measures_the_current_noise_from_a_raw_log(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "--noise-from" in captured.err and "not used" in captured.err
     assert json.loads(captured.out)["current_noise_std_a"] == 0.0
+
+
+def test_calibrate_stores_an_encoder_count_given_by_hand(logs, tmp_path, capsys):
+    """A rig whose Experiment 1 log holds step averages cannot show its encoder's count (the means are not
+    quantised): --encoder-count-um stores the datasheet's, with its source; a measured one that disagrees is
+    noted; a value outside 1 nm to 0.1 mm is refused in one line (exit 2), and no file is written."""
+    out = tmp_path / "stage.toml"
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out), "--encoder-count-um", "5", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["encoder_count_m"] == pytest.approx(5e-6, rel=1e-12)  # SI metres
+    assert data["encoder_count_source"].startswith("given: --encoder-count-um 5")
+    from sensgrip.estimation.calibration_file import read_calibration
+
+    back = read_calibration(out)  # the file holds it as F^ will read it
+    assert back.encoder_count == pytest.approx(5e-6, rel=1e-12) and back.encoder_count_source.startswith("given")
+    # the 92 mm grasp's raw samples show the twin's 1 um count: the given 0.5 um is stored, and the gap said
+    out2 = tmp_path / "stage2.toml"
+    assert main(["calibrate", str(logs / "cal.npz"), "--out", str(out2), "--encoder-count-um", "0.5",
+                 "--encoder-periods-from", str(logs / "g92.npz")]) == 0
+    err = capsys.readouterr().err
+    assert "note: --encoder-count-um 0.5: the reading's count measured on the raw samples is 1 um" in err
+    for bad in ("0", "-1", "1000", "nan"):
+        bad_out = tmp_path / f"bad{bad}.toml"
+        assert main(["calibrate", str(logs / "cal.npz"), "--out", str(bad_out), "--encoder-count-um", bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err[-1].startswith("error: --encoder-count-um must be a position reading's count of 0.001 to 100 um")
+        assert not bad_out.exists()

@@ -32,7 +32,7 @@ from sensgrip.estimation.calibration_file import (
     read_calibration,
     write_calibration,
 )
-from sensgrip.estimation.force import GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCalibration
+from sensgrip.estimation.force import ENCODER_COUNT_RANGE, GIVEN_RUN_TERM, PARAMETER_NAMES, ForceCalibration
 from sensgrip.estimation.gain_error import GainErrorFit
 from sensgrip.estimation.pose import Pose
 from sensgrip.estimation.session import OPEN_MARGIN, GraspAnalysis
@@ -223,6 +223,10 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
                    "reading's per-sample noise is measured on it and added to the band.  Default: the "
                    "calibration log when it holds raw samples, else --encoder-periods-from's log.  The encoder's "
                    "count is measured on the same raw samples (LOG's, else --encoder-periods-from's, else this one's).")
+@click.option("--encoder-count-um", "count_um", type=float, default=None, metavar="UM",
+              help="The position reading's count [um] (the encoder's resolution, from its datasheet), stored instead "
+                   "of the one measured on raw samples: for a rig whose logs hold step averages only (which keep "
+                   "the thesis's 1 um otherwise).  A measured count that differs by more than 10 % is noted.")
 @click.option("--run-repeatability-n", "repeat", type=float, default=None, metavar="N",
               help="Run-to-run repeatability of the force at a fixed current, 1 sigma [N], added to every "
                    "estimate's band (default 0.0046 N from the thesis's III.A: +-0.0079 N over 14 runs).")
@@ -243,10 +247,14 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
 @click.option("--json", "as_json", is_flag=True, help="Print the calibration as JSON.")
 @CHANNELS
 def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_model: str, frf_path: Path | None,
-              periods_path: Path | None, noise_path: Path | None, repeat: float | None, repeat_path: Path | None,
-              fit_offset: str, raw_samples: str, as_json: bool, channel_map: Any) -> None:
+              periods_path: Path | None, noise_path: Path | None, count_um: float | None, repeat: float | None,
+              repeat_path: Path | None, fit_offset: str, raw_samples: str, as_json: bool, channel_map: Any) -> None:
     """Fit the actuator-force model (eq 19/20) to an Experiment 1 log and write the calibration."""
     use_channels(channel_map, log_path, needs="calibrate")  # --channels: every log read below
+    low, high = ENCODER_COUNT_RANGE
+    if count_um is not None and not (math.isfinite(count_um) and low <= count_um * UM <= high):
+        raise InputError(f"--encoder-count-um must be a position reading's count of {low / UM:g} to {high / UM:g} um, "
+                         f"got {count_um!r}")
     if repeat is not None and repeat_path is not None:
         raise InputError(f"--run-repeatability-n {repeat!r} and --repeatability-from {repeat_path} both set the "
                          "run-repeatability term; give one")
@@ -267,6 +275,14 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         # the chirp read on the current the calibration was fitted on: the delay is that reading's (1 ms commanded)
         dyn = dynamics_from_chirp(read_log(frf_path), cal.params.k, source=str(frf_path), input_channel=cal.current_channel)
         cal = dataclasses.replace(cal, dynamics=dyn)
+    if count_um is not None:
+        given = count_um * UM
+        if cal.encoder_count_source.startswith("measured") and abs(cal.encoder_count / given - 1.0) > 0.1:
+            # not refused (a datasheet may know better than a short log), but never silent
+            click.echo(f"note: --encoder-count-um {count_um:g}: the reading's count measured on the raw samples is "
+                       f"{cal.encoder_count / UM:.4g} um ({cal.encoder_count_source}); the given one is stored", err=True)
+        cal = dataclasses.replace(cal, encoder_count=given,
+                                  encoder_count_source=f"given: --encoder-count-um {count_um:g} (the encoder's datasheet)")
     if repeat is not None:
         cal = dataclasses.replace(cal, run_repeatability_std=repeat,  # validated by ForceCalibration
                                   run_repeatability_source=GIVEN_RUN_TERM)
