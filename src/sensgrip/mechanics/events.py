@@ -182,17 +182,21 @@ def is_locked(mech: Mechanism, active: np.ndarray) -> bool:
     """A finger with more closed contacts than degrees of freedom at fixed X locks the slider."""
     if active.size == 0:
         return False
-    # counted in Python: nc flags, a few; locked_fingers' bincount costs more than the count
-    closed = [0] * len(mech.fingers)
-    for f, a in zip(mech.contact_finger.tolist(), active.tolist()):
-        closed[f] += a
-    return max(closed) > mech.dof_per_finger
+    return max(_closed_per_finger(mech, active)) > mech.dof_per_finger
 
 
 def locked_fingers(mech: Mechanism, active: np.ndarray) -> np.ndarray:
     """(nf,) bool: the modelled fingers whose closed contacts outnumber their freedoms."""
-    per_finger = np.bincount(mech.contact_finger[active], minlength=len(mech.fingers))
-    return per_finger > mech.dof_per_finger
+    return np.array(_closed_per_finger(mech, active)) > mech.dof_per_finger
+
+
+def _closed_per_finger(mech: Mechanism, active: np.ndarray) -> list[int]:
+    """Closed contacts per modelled finger, the lock rule's count (:func:`is_locked`, :func:`locked_fingers`):
+    counted in Python, as a sweep has a few contacts and numpy's bincount costs more than the count."""
+    closed = [0] * len(mech.fingers)
+    for f, a in zip(mech.contact_finger.tolist(), active.tolist()):
+        closed[f] += a
+    return closed
 
 
 def lock_events(mech: Mechanism, eq: Equilibrium, active: np.ndarray) -> list[ContactEvent]:
