@@ -316,8 +316,10 @@ def test_a_design_other_than_the_logs_is_warned_of(calibration, grasp_log_92):
 def test_no_contact_without_the_stage_dynamics_says_how_to_find_it(calibration, twin_backend):
     """An 85 mm disk is touched 1.9 mm before the closed end of the stroke, where the quasi-static F^
     (a calibration without --frf) carries the stage's inertia and damping force as it turns: the contact
-    was reported as "never touched" with nothing else said (user walkthrough, 85-87 mm).  The note now
-    names the missing dynamics and the fix; with them the touch is found."""
+    was reported as "never touched" with nothing else said (user walkthrough, 85-87 mm).  A log with no
+    contact detected and no stage dynamics now names the missing dynamics and the fix.  The walkthrough's
+    own log (seed 3) is found without the dynamics too since its two fingers' touches no longer shout each
+    other down in the breakpoint scan (tests/estimation/test_pose_second_touch.py); with them as well."""
     import dataclasses
 
     from sensgrip.estimation.calibration_file import dynamics_from_chirp
@@ -325,24 +327,24 @@ def test_no_contact_without_the_stage_dynamics_says_how_to_find_it(calibration, 
     from sensgrip.experiments import Chirp, Grasp, run
     from sensgrip.units import MM
 
-    log = run(Grasp(diameter=85.0 * MM, periods=1.5), twin_backend, seed=3)
     assert calibration.dynamics is None
-    plain = analyze(log, calibration)
-    # the walkthrough's case (seed 3: no onset without the dynamics); should the detector one day find
-    # this contact without them, the first assertion goes and the note's contract stays
-    assert not plain.pose.onsets
-    assert any("no contact detected" in n and "--frf" in n for n in plain.notes)
+    # the note's contract, on a grasp that touches nothing (a 74 mm disk lies inside the closed fingers)
+    untouched = analyze(run(Grasp(diameter=74.0 * MM, periods=1.5), twin_backend, seed=3), calibration)
+    assert not untouched.pose.onsets
+    assert any("no contact detected" in n and "--frf" in n for n in untouched.notes)
+    log = run(Grasp(diameter=85.0 * MM, periods=1.5), twin_backend, seed=3)
+    touched = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
     with_dynamics = dataclasses.replace(
         calibration, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3), calibration.params.k))
-    res = analyze(log, with_dynamics)
-    onset = res.pose.onset(Pose.HALF_CONTACT, PosePath.CLAMPING)
-    touched = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
-    clamping = res.pose.path > 0
-    true_x = float(log.channel("x_act_m")[touched & clamping].min())
-    # within 0.1 mm: the benchmark's onset figure is 0.02 mm on 88-94 mm; here the first touch's kink
-    # is small (~200 -> 400 N/m) and ripple-laden, and the first clamping pass may touch elsewhere
-    assert onset is not None and abs(onset.x - true_x) < 0.1 * MM
-    assert not any("--frf" in n for n in res.notes)
+    for cal in (calibration, with_dynamics):
+        res = analyze(log, cal)
+        onset = res.pose.onset(Pose.HALF_CONTACT, PosePath.CLAMPING)
+        clamping = res.pose.path > 0
+        true_x = float(log.channel("x_act_m")[touched & clamping].min())
+        # within 0.1 mm: the benchmark's onset figure is 0.02 mm on 88-94 mm; here the first touch's kink
+        # is small (~200 -> 400 N/m) and ripple-laden, and the first clamping pass may touch elsewhere
+        assert onset is not None and abs(onset.x - true_x) < 0.1 * MM
+        assert not any("no contact detected" in n for n in res.notes)
 
 
 def test_a_fast_closing_without_the_stage_dynamics_is_noted(calibration, grasp_log_92):

@@ -14,6 +14,13 @@ The pass (``tests/data/second_touch_88mm_seed0.npz``: F^ and X of the clamping p
 twin's true X at each finger's first touch on it) is written by this file run as a script::
 
     python tests/estimation/test_pose_second_touch.py
+
+The other way round, two touches can shout each other down.  On an 85 mm grasp (twin seed 8) the
+first touch's slope increase (1.74 in the scan's units) stood below its neighbourhood's level (1.85),
+raised by the second finger's response 0.76 mm on; the second one's neighbourhood also held the
+loud turning point at the pass's closed end, so neither was taken first to quiet the other, and the
+grasp had no clamping onset and no diameter (``tests/data/mutual_touches_85mm_seed8.npz``, written
+by the same script).
 """
 
 from __future__ import annotations
@@ -26,8 +33,11 @@ import numpy as np
 
 from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets
 
-SEGMENT = FilePath(__file__).resolve().parents[1] / "data" / "second_touch_88mm_seed0.npz"
+DATA = FilePath(__file__).resolve().parents[1] / "data"
+SEGMENT = DATA / "second_touch_88mm_seed0.npz"
 SEED, DIAMETER_MM = 0, 88.0
+#: the pass whose two touches masked each other: (file, twin seed, disk [mm])
+MUTUAL = (DATA / "mutual_touches_85mm_seed8.npz", 8, 85.0)
 
 
 def test_the_second_touch_next_to_a_larger_first_one_is_found():
@@ -43,7 +53,20 @@ def test_the_second_touch_next_to_a_larger_first_one_is_found():
     assert abs(region.x_end - second_true) <= 3 * region.end_uncertainty
 
 
-def make_segment() -> None:
+def test_a_first_touch_whose_neighbourhood_holds_the_second_touchs_response_is_found():
+    data = np.load(MUTUAL[0])
+    f, x = data["force_n"], data["x_act_m"]
+    first_true = float(data["true_first_touch_x_m"])
+    res = detect_contact_onsets(np.arange(x.size) * 1e-3, f, x, path=np.ones(x.size, dtype=np.int64))
+    onset = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert onset is not None, "the clamping half-contact onset was not found"
+    # 3 sigma: the stated sigma is the profile's (~50 um on this broad kink, 209 -> 366 -> 415 N/m
+    # over 0.1 mm), in the reading's coordinate, which the twin's true X differs from by the run's
+    # encoder offset and periodic error (~10 um)
+    assert abs(onset.x - first_true) <= 3 * onset.uncertainty
+
+
+def make_segment(path: FilePath = SEGMENT, seed: int = SEED, diameter_mm: float = DIAMETER_MM) -> None:
     """Run the twin (the rig and calibration of ``benchmarks/estimation_figures.py``) and write the pass."""
     sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
     import estimation_figures as ef
@@ -54,21 +77,22 @@ def make_segment() -> None:
     from sensgrip.units import MM
 
     backend = ef.backend_for("default")
-    cal = ef.calibrate_rig("default", backend, SEED)
-    log = run(Grasp(diameter=DIAMETER_MM * MM, periods=ef.PERIODS), backend, seed=SEED)
+    cal = ef.calibrate_rig("default", backend, seed)
+    log = run(Grasp(diameter=diameter_mm * MM, periods=ef.PERIODS), backend, seed=seed)
     x = log.channel("x_act_m")
     f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
     a, b, _ = next(r for r in path_runs(label_paths(x)) if r[2] > 0 and float(x[r[0]:r[1]].min()) <= float(x.min())
                    + 0.2e-3)
     xt = log.ground_truth("true_x_act_m")[a:b]
     touches = sorted(float(xt[log.ground_truth(n)[a:b] > 0].min()) for n in ("true_f_proximal_n", "true_f_proximal_l_n"))
-    tmp = SEGMENT.with_suffix(".tmp.npz")
+    tmp = path.with_suffix(".tmp.npz")
     np.savez_compressed(tmp, force_n=f[a:b], x_act_m=x[a:b], true_first_touch_x_m=touches[0],
                         true_second_touch_x_m=touches[1])
-    os.replace(tmp, SEGMENT)
-    print(f"wrote {SEGMENT} ({b - a} samples, touches at {touches[0] * 1e3:.4f} and {touches[1] * 1e3:.4f} mm)")
+    os.replace(tmp, path)
+    print(f"wrote {path} ({b - a} samples, touches at {touches[0] * 1e3:.4f} and {touches[1] * 1e3:.4f} mm)")
 
 
 if __name__ == "__main__":
     make_segment()
+    make_segment(*MUTUAL)
     sys.exit(0)

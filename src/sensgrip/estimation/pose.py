@@ -783,6 +783,32 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
         keep = (delta[lo_n:hi_n] != 0.0) & ~taken[lo_n:hi_n]
         keep[max(j - half_bins, 0) - lo_n:j + half_bins + 1 - lo_n] = False
         near = delta[lo_n:hi_n][keep]
+        if near.size < 3 or delta[j] > SIGNIFICANCE_Z * robust_sigma(near):
+            return True
+        # two contacts that shout each other down: the neighbourhood's loudest bin outside the
+        # candidate's window, when it lies further into contact and is itself above the path's level,
+        # is a later kink's response (the other finger's touch, the path's closed end), whose window
+        # is left out too (one, the strongest: a ripple's neighbourhood holds many such peaks and
+        # stays loud).  Seed 8's 85 mm clamping touch (slope increase 1.74 against a local level of
+        # 1.85) had the second finger's, 0.76 mm later, in its neighbourhood, and that one the loud
+        # turning point at the path's closed end in its own, so neither was taken first and the grasp
+        # had no clamping onset, no diameter (tests/estimation/test_pose_second_touch.py).  Never an
+        # earlier one, and not at all with a bump above the path's level before the candidate: that
+        # bump may be the first touch the local level could not confirm, and the candidate then the
+        # second finger's (a monitor's 85 mm branch read that way reported the diameter 2 mm small at
+        # 16 sigma; tests/online/test_monitor_refine.py)
+        before = keep[:max(j - half_bins, lo_n) - lo_n]
+        if np.any(delta[lo_n:lo_n + before.size][before] > level):
+            return False
+        masked = keep.copy()
+        masked[:j + half_bins + 1 - lo_n] = False
+        if not masked.any():
+            return False
+        r = int(np.argmax(np.where(masked, delta[lo_n:hi_n], -np.inf))) + lo_n
+        if delta[r] <= level:
+            return False
+        keep[max(r - half_bins, lo_n) - lo_n:min(r + half_bins + 1, hi_n) - lo_n] = False
+        near = delta[lo_n:hi_n][keep]
         return near.size < 3 or delta[j] > SIGNIFICANCE_Z * robust_sigma(near)
 
     # taken largest first; once a kink is taken, the larger ones it had outshouted are asked again,
