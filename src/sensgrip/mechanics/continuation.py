@@ -151,7 +151,8 @@ def _solve_nodes(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nd
     if solver.law is None or solver.law.unilateral:
         angle, force, correction = NODE_STOP_RIGID
         eq, ok = solver.solve(xs, *guess, np.broadcast_to(active, (xs.size, active.size)), raise_on_failure=False,
-                              stop_angle=angle, stop_force=force, max_correction=correction, max_iter=NODE_MAX_ITER)
+                              stop_angle=angle, stop_force=force, max_correction=correction, max_iter=NODE_MAX_ITER,
+                              nodes=True)
         if ok.all() and _continuous(cur.take(0), eq, _rigid(solver)).all():
             return eq
     return _solve_rows(solver, cur, xs, active, *guess, stop=stop, node_stop=NODE_STOP)
@@ -178,29 +179,33 @@ def _hermite_guess(nodes: Equilibrium, xs: np.ndarray) -> tuple[np.ndarray, np.n
     """Cubic Hermite interpolation of the rotations (values and tangents at the nodes),
     linear interpolation of the multipliers, at ``xs``."""
     xn = nodes.x
-    nb, m = nodes.delta.shape[1], nodes.lam.shape[1]
     k = np.searchsorted(xn, xs, side="right") - 1
     k = np.minimum(np.maximum(k, 0), xn.size - 2)  # (np.clip's wrapper costs more)
-    # every node quantity in one table, so that the two ends of each row's interval are two
-    # gathers, not ten (the arithmetic below is the same, element by element)
-    table = np.concatenate([xn[:, None], nodes.delta, nodes.d_delta, nodes.lam, nodes.nu], axis=1)
-    cols = [slice(a, b) for a, b in zip((0, 1, 1 + nb, 1 + 2 * nb, 1 + 2 * nb + m),
-                                        (1, 1 + nb, 1 + 2 * nb, 1 + 2 * nb + m, table.shape[1]))]
-    lo, hi = table[k], table[k + 1]
-    x_lo, d_lo, dd_lo, lam_lo, nu_lo = (lo[:, c] for c in cols)
-    x_hi, d_hi, dd_hi, lam_hi, nu_hi = (hi[:, c] for c in cols)
-    h = x_hi - x_lo
-    t = (xs[:, None] - x_lo) / h
-    t2, t3 = t**2, t**3
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + t
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
-    delta0 = h00 * d_lo + h10 * h * dd_lo + h01 * d_hi + h11 * h * dd_hi
-    s = 1 - t
-    lam0 = s * lam_lo + t * lam_hi
-    nu0 = s * nu_lo + t * nu_hi
-    return delta0, lam0, nu0
+    # Each node interval's cubic in t = (x - x_lo) / h, d_lo + t (h d'_lo + t (c2 + t c3)), and its
+    # multipliers' line, as coefficients computed on the intervals and gathered for the rows in one
+    # take each; then every row operation is on contiguous (rows, nb) arrays: an operand broadcast
+    # along the short last axis (t as (rows, 1)) or a column slice of a wider table makes numpy loop
+    # over the rows in inner loops of nb elements, which cost ~2x this whole evaluation (the same
+    # polynomial as the Hermite basis h00..h11, to round-off of the guess)
+    x_lo, h = xn[:-1], np.diff(xn)
+    d_lo, d_hi = nodes.delta[:-1], nodes.delta[1:]
+    s_lo, s_hi = h[:, None] * nodes.d_delta[:-1], h[:, None] * nodes.d_delta[1:]
+    rise = d_hi - d_lo
+    coef = np.stack([d_lo, s_lo, 3 * rise - 2 * s_lo - s_hi, s_lo + s_hi - 2 * rise]).take(k, axis=1)
+    mult = np.concatenate([nodes.lam, nodes.nu], axis=1)
+    line = np.stack([mult[:-1], np.diff(mult, axis=0)]).take(k, axis=1)
+    t = (xs - x_lo[k]) / h[k]
+    tb = t[:, None].repeat(coef.shape[2], axis=1)
+    delta0 = coef[3] * tb  # Horner, in place
+    delta0 += coef[2]
+    delta0 *= tb
+    delta0 += coef[1]
+    delta0 *= tb
+    delta0 += coef[0]
+    mult0 = line[1] * t[:, None].repeat(mult.shape[1], axis=1)
+    mult0 += line[0]
+    m = nodes.lam.shape[1]
+    return delta0, mult0[:, :m], mult0[:, m:]
 
 
 def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.ndarray, delta0: np.ndarray,
@@ -211,7 +216,7 @@ def _solve_rows(solver: Solver, cur: Equilibrium, xs: np.ndarray, active: np.nda
     or leave the branch are followed by continuation (up to the first row ``stop`` flags)."""
     act = np.broadcast_to(active, (xs.size, active.size))
     kw = {} if node_stop is None else {"stop_angle": node_stop[0], "stop_force": node_stop[1],
-                                       "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER}
+                                       "max_correction": node_stop[2], "max_iter": NODE_MAX_ITER, "nodes": True}
     eq, ok = solver.solve(xs, delta0, lam0, nu0, act, raise_on_failure=False, **kw)
     first = fallback_from if fallback_from is not None else cur.take(0)
     if ok.all() and _continuous(first, eq, _rigid(solver)).all():

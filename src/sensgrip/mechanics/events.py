@@ -40,8 +40,10 @@ def violations(solver: Solver, eq: Equilibrium, active: np.ndarray) -> np.ndarra
     has happened by that row); all False for a force law."""
     if not solver.n_multipliers:
         return np.zeros(eq.x.size, bool)
-    bad = (~active[None] & (eq.gap < -GAP_TOL)) | (active[None] & (eq.nu < -FORCE_TOL))
-    return bad.any(axis=1)
+    # each contact's switching quantity against its own bound, in one comparison (the same test as
+    # gap < -GAP_TOL where open and nu < -FORCE_TOL where closed, in half the array operations)
+    bound = np.where(active, -FORCE_TOL, -GAP_TOL)
+    return (np.where(active, eq.nu, eq.gap) < bound).any(axis=1)
 
 
 def first_violation(solver: Solver, eq: Equilibrium, active: np.ndarray) -> int | None:
@@ -70,8 +72,18 @@ def predicted_event(solver: Solver, cur: Equilibrium, active: np.ndarray) -> flo
 
 
 def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
-                 active: np.ndarray) -> tuple[Equilibrium, np.ndarray, list[ContactEvent]]:
+                 active: np.ndarray) -> tuple[Equilibrium, np.ndarray, list[ContactEvent], np.ndarray | None]:
     """Find the first contact event in (a.x, b.x] and return the state there with the new set.
+
+    Returns
+    -------
+    Equilibrium, ndarray, list of ContactEvent, ndarray or None
+        The state at the event (with the tangent of the new branch, unless the grasp locks
+        there), the new active set, the events, and, where the grasp locks at the event, the
+        event solve's KKT Jacobian (1, n, n) if it kept one (see
+        :meth:`~sensgrip.mechanics.solver.Solver.solve_event`): its blocks are the frozen pose's
+        loop and gap Jacobians that :func:`~sensgrip.mechanics.locked.locked_statics` needs, so
+        the pose need not be evaluated again; None otherwise.
 
     Raises
     ------
@@ -126,13 +138,13 @@ def locate_event(solver: Solver, a: Equilibrium, b: Equilibrium,
                                    kind=EventKind.TOUCH if not active[jj] else EventKind.LIFT_OFF,
                                    theta_p=float(tp[0, f]), theta_d=float(td[0, f]), segment=c.name))
     if is_locked(mech, new_active):
-        return eq, new_active, events
+        return eq, new_active, events, jac
     # Same point, new branch: a touching contact closes with zero force and a lifting one
     # opens at zero force, so only the tangent changes.
     eq0 = dataclasses.replace(eq, nu=np.where(new_active, eq.nu[0], 0.0)[None])
     if jac is not None:  # the event solve's own Jacobian, rows switched: no assembly (as refresh to round-off)
-        return solver.switched_branch(eq0, jac, active, new_active), new_active, events
-    return solver.refresh(eq0, new_active), new_active, events
+        return solver.switched_branch(eq0, jac, active, new_active), new_active, events, None
+    return solver.refresh(eq0, new_active), new_active, events, None
 
 
 #: scalar Newton iterations on the cubic of an event's position (it converges in 2-3 from the

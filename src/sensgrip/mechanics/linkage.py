@@ -146,6 +146,12 @@ class Mechanism:
     contact_role: np.ndarray  # (nc,) index into PHALANX_ROLES of each contact (proximal 0, distal 1)
     theta_p0: float  # as-built absolute angle of the proximal axis [rad]
     theta_d0: float  # as-built relative flexion theta_p - distal axis angle [rad]
+    #: (2, nf) the proximal and the distal body of each finger, and (nf,) +1 for the right finger,
+    #: -1 for the left (its angles are read in its mirrored frame): ``proximal_body``,
+    #: ``distal_body`` and ``fingers`` as the arrays :func:`finger_angles` gathers with (once, at
+    #: compile time, not at every event and result)
+    angle_bodies: np.ndarray
+    finger_sign: np.ndarray
 
     @property
     def multiplicity(self) -> int:
@@ -290,6 +296,9 @@ def compile_mechanism(design: GripperDesign, fingers: tuple[str, ...] = FINGERS,
         contact_role=np.array([PHALANX_ROLES.index(c.role) for c in contacts], int),
         theta_p0=theta_p0,
         theta_d0=theta_d0,
+        angle_bodies=np.array([[index[f"{b.body}.{f}"] for f in fingers] for b in (design.proximal, design.distal)],
+                              int),
+        finger_sign=np.array([1.0 if f == "r" else -1.0 for f in fingers]),
     )
 
 
@@ -462,9 +471,8 @@ def _phalanx_angles(design: GripperDesign) -> tuple[float, float]:
 def finger_angles(mech: Mechanism, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """theta_p and theta_d per modelled finger (N, nf) [rad]; the left finger's in its mirrored
     frame, so a symmetric grasp gives equal angles (``docs/linkage-topology.md``, "Angles")."""
-    sign = np.array([1.0 if f == "r" else -1.0 for f in mech.fingers])
-    dp = delta[:, list(mech.proximal_body)] * sign
-    dd = delta[:, list(mech.distal_body)] * sign
+    signed = delta[:, mech.angle_bodies] * mech.finger_sign  # (N, 2, nf): proximal, distal
+    dp, dd = signed[:, 0], signed[:, 1]
     theta_p = mech.theta_p0 + dp
     theta_d = mech.theta_d0 + dp - dd
     return theta_p, theta_d

@@ -48,7 +48,8 @@ class LockedRows:
     lifted: int | None = None
 
 
-def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: np.ndarray) -> LockedRows:
+def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: np.ndarray,
+                   kkt: np.ndarray | None = None) -> LockedRows:
     """Contact forces in a locked rigid grasp for actuator forces ``forces`` [N].
 
     The pose is frozen, so each finger's statics is linear: its bodies' torque balance plus
@@ -56,9 +57,14 @@ def locked_statics(solver: Solver, eq: Equilibrium, active: np.ndarray, forces: 
     beyond the lock is shared equally by the locked fingers (statically indeterminate for
     rigid fingers on one rigid slider; exact for a symmetric gripper), the other fingers keep
     the force they carried at the lock.
+
+    ``kkt`` (1, n, n): the KKT Jacobian that the lock's event solve assembled at this pose, if it
+    kept one (:func:`~sensgrip.mechanics.events.locate_event`); its loop and gap blocks are the
+    statics' (to a relative ~1e-12, :meth:`~sensgrip.mechanics.solver.Solver.jacobians`), so the
+    pose is not evaluated again.  None: evaluated here.
     """
     mech = solver.mech
-    jmat, grad = solver.jacobians(eq.x, eq.delta)
+    jmat, grad = solver.jacobians(eq.x, eq.delta, kkt)
     jmat, grad = jmat[0], grad[0]  # (m, nb), (nc, nb)
     spring_torque = eq.delta[0] @ mech.spring_matrix.T  # (nb,)
     cfinger = np.repeat(mech.constraint_finger, 2)

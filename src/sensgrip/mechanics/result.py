@@ -366,7 +366,11 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         both = np.empty((n, 2 * points.shape[1], 2))
         both[:, :points.shape[1]] = points
-        np.multiply(points, _MIRROR, out=both[:, points.shape[1]:])
+        # the mirror y -> -y as a copy and a negation: a product with (1, -1) broadcast over an output
+        # whose last axis is 2 runs numpy's strided loop, ~6x the time of these two
+        left = both[:, points.shape[1]:]
+        left[..., 0] = points[..., 0]
+        np.negative(points[..., 1], out=left[..., 1])
         points = both
         names = names + tuple(nm[:-2] + ".l" for nm in names)
         events = events + [e.mirrored("l") for e in events if e.finger == "r"]
@@ -378,10 +382,6 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,
         events=tuple(events), stopped=stopped)
-
-
-#: the mirror of a point in the centre line (y -> -y)
-_MIRROR = np.array([1.0, -1.0])
 
 
 def _tracked_points(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> np.ndarray:

@@ -420,10 +420,18 @@ class Solver:
                     extras["penalty_force"] = self._force_law_terms(cs, grad, hess)
         return res, jac, extras
 
-    def jacobians(self, x: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def jacobians(self, x: np.ndarray, delta: np.ndarray,
+                  kkt: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The loop-closure Jacobian (N, m, nb) and the contact gaps' gradients (N, nc, nb) [m/rad]
         at the configurations: the first-order blocks of :meth:`assemble`'s Jacobian, without
-        the rest of the KKT system (the statics of a frozen pose need only these)."""
+        the rest of the KKT system (the statics of a frozen pose need only these).
+
+        ``kkt``: a unilateral law's KKT Jacobian (N, n, n) already assembled there with the
+        contacts evaluated, as :meth:`solve_event` returns it (within
+        :data:`CONTACT_REUSE_STEP` of the configurations): its blocks are returned (views),
+        instead of evaluating the linkage again; they lag by a relative ~1e-12 at most."""
+        if kkt is not None:
+            return kkt[:, self.nb:self.nb + self.m, :self.nb], _last_gradients(kkt, self.nb, self.nb + self.m, self.nc)
         mech, e = self.mech, self.mech.constraints.n
         z = phasors(delta)
         val, r = evaluate_complex(mech.kkt_exprs if self.disk is not None else mech.constraints, z, x,
@@ -477,7 +485,8 @@ class Solver:
               nu0: np.ndarray | None = None, active: np.ndarray | None = None,
               raise_on_failure: bool = True, anchor: tuple[float, np.ndarray] | None = None,
               stop_angle: float = TOL_ANGLE, stop_force: float = FORCE_STEP_LIMIT,
-              max_iter: int = MAX_ITER, max_correction: float = TOL_ANGLE) -> tuple[Equilibrium, np.ndarray]:
+              max_iter: int = MAX_ITER, max_correction: float = TOL_ANGLE,
+              nodes: bool = False) -> tuple[Equilibrium, np.ndarray]:
         """Solve the batch from the initial guess; return the equilibria and a converged mask.
 
         Newton's method on the KKT system, damped only by a cap on the angle update
@@ -513,6 +522,11 @@ class Solver:
             The final correction [rad] below which a row counts as an equilibrium:
             :data:`TOL_ANGLE`, or looser for a coarse pass's nodes
             (:data:`~sensgrip.mechanics.continuation.NODE_STOP_RIGID`).
+        nodes : bool
+            The rows are only a coarse pass's nodes (starting points and event brackets, never
+            rows of a result): after the final correction their gaps are evaluated again, while
+            the gap gradients and closest points are those of the last assembly (see
+            :meth:`_finish`).
         """
         x = np.asarray(x, dtype=float)
         n_rows = x.shape[0]
@@ -550,7 +564,7 @@ class Solver:
                 converged &= scale == 1.0
             if converged.all():
                 break
-        eq, correction = self._finish(x, delta, lam, nu, act, it, anchor)
+        eq, correction = self._finish(x, delta, lam, nu, act, it, anchor, nodes)
         # Residual check on every row: the final Newton correction of a converged row is of the
         # order of the square of the last step, far below TOL_ANGLE; a larger one means the row
         # stopped on a step criterion without being an equilibrium.
@@ -601,11 +615,22 @@ class Solver:
         return self._finish(eq.x.copy(), eq.delta.copy(), eq.lam.copy(), nu, act, eq.iterations)[0]
 
     def _finish(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
-                iterations: int, anchor: tuple[float, np.ndarray] | None = None) -> tuple[Equilibrium, np.ndarray]:
+                iterations: int, anchor: tuple[float, np.ndarray] | None = None,
+                nodes: bool = False) -> tuple[Equilibrium, np.ndarray]:
         """Final assembly: one more Newton correction, the tangent dy/dX, force, stiffness.
 
         Returns the equilibria and the (N,) size of that correction's angle part [rad] (inf
         where it is not finite), the residual measure of :meth:`solve`.
+
+        The contacts of the result: where the correction is round-off (below
+        :data:`CONTACT_REUSE_STEP`), those of the assembly moved to first order; for ``nodes``
+        (a coarse pass's, see :meth:`solve`), the gaps evaluated at the corrected rotations and the
+        gradients and closest points of the assembly: a node's correction is up to ~1e-3 rad, so
+        its d gap / dX lags by a relative ~1e-3, which only moves the starting guess of an event
+        solve bracketed by the node (:func:`~sensgrip.mechanics.events.locate_event`), never its
+        converged result; its gap, which decides whether the node is past an event, is exact, as
+        before (the full evaluation cost ~3x the gaps' on the benchmark's coarse pass); else they
+        are evaluated again.
         """
         res, jac, extras = self.assemble(x, delta, lam, nu, act, need_point=True)
         if anchor is not None:
@@ -623,9 +648,13 @@ class Solver:
             self._apply(np.nan_to_num(corr), delta, lam, nu)
         tang = sol[:, :, 1]
         cs = extras.get("contact")
-        # the contacts of this assembly, if the correction moved them by round-off only
-        cs = _moved_contacts(cs, corr[:, :self.nb]) if cs is not None and size.max(initial=0.0) < CONTACT_REUSE_STEP \
-            else None
+        if cs is not None:
+            if size.max(initial=0.0) < CONTACT_REUSE_STEP:  # the correction moved them by round-off only
+                cs = _moved_contacts(cs, corr[:, :self.nb])
+            elif nodes:
+                cs = ContactState(self._gaps_of(x, delta), cs.grad, cs.hess, cs.point)
+            else:
+                cs = None
         return self.package(x, delta, lam, nu, act, tang, iterations, contacts=cs), size
 
     def package(self, x: np.ndarray, delta: np.ndarray, lam: np.ndarray, nu: np.ndarray, act: np.ndarray,
@@ -656,26 +685,37 @@ class Solver:
         return Equilibrium(x, delta, lam, nu_out, force, stiffness, d_delta, d_nu, cs.gap, d_gap, cs.point,
                            iterations)
 
-    def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray) -> tuple[ContactState, np.ndarray]:
-        """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX."""
-        z = phasors(delta)
-        pz, pr = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction)
+    def _contacts_of(self, x: np.ndarray, delta: np.ndarray, d_delta: np.ndarray,
+                     starts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> tuple[ContactState, np.ndarray]:
+        """Contact state (gaps, gradients, closest points) of a solved batch and d gap / dX;
+        ``starts``: the batch's :func:`contact_starts`, if the caller keeps them."""
+        z, pz, pr = contact_starts(self.mech, x, delta) if starts is None else starts
         cs = _contact_state(self.mech, self.disk, z, pz, pr, need_hess=False, centre=self._centre)
         return cs, _apply_rows(cs.grad, d_delta)
 
-    def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None) -> Equilibrium:
+    def _gaps_of(self, x: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """Contact gaps (N, nc) [m] of configurations, without their derivatives or points."""
+        z = phasors(delta)
+        pz = evaluate_complex(self.mech.contact_starts, z, x, self.mech.slider_direction, terms=False)[0]
+        return _contact_state(self.mech, self.disk, z, pz, None, need_point=False, need_grad=False,
+                              centre=self._centre).gap
+
+    def with_open_contacts(self, free: Equilibrium, until_gap: float | None = None,
+                           starts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> Equilibrium:
         """Rows of the free motion (solved without an object, same mechanism) as rows of this
         solver's branch with every unilateral contact open: the same equations (open contacts
         carry no force and do not enter them), plus the gaps to this object.
 
         With ``until_gap`` [m], the rows end at the first one where some gap is below it (that
-        row included; every row if none is).
+        row included; every row if none is).  ``starts``: the :func:`contact_starts` of the rows,
+        if the caller keeps them (they do not depend on the object: a model keeps them with its
+        free motion, see :func:`~sensgrip.mechanics.sweep.free_motion`).
         """
         if not self.n_multipliers or free.nu.shape[1]:
             raise SolverError("with_open_contacts: needs a unilateral contact law and rows solved without an object")
         # the contacts of every row in one evaluation (cheaper than the gaps first, then the rest
         # for the rows kept: the call count, not the row count, sets the cost of a few hundred rows)
-        cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta)
+        cs, d_gap = self._contacts_of(free.x, free.delta, free.d_delta, starts)
         if until_gap is not None:
             hit = np.flatnonzero((cs.gap < until_gap).any(axis=1))
             if hit.size:
@@ -781,6 +821,15 @@ class Solver:
         cs = ContactState(eq.gap, grad, np.empty((1, self.nc, 0, 0)), eq.contact_point)
         act = np.asarray(new_active, bool)[None]
         return self.package(eq.x, eq.delta, eq.lam, self.multipliers(eq.nu), act, tang, eq.iterations, contacts=cs)
+
+
+def contact_starts(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The body phasors (N, nb) of configurations and their contact segments' start points (N, nc)
+    with the rotated terms (N, nc, nb), complex (:func:`~sensgrip.mechanics.linkage.evaluate_complex`):
+    what the contact state of any object is evaluated from."""
+    z = phasors(delta)
+    pz, pr = evaluate_complex(mech.contact_starts, z, x, mech.slider_direction)
+    return z, pz, pr
 
 
 def _last_gradients(jac: np.ndarray, nb: int, k0: int, nc: int) -> np.ndarray:

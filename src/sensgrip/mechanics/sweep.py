@@ -38,6 +38,8 @@ module is the loop that strings them together.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from sensgrip.design.model import GROUND, GripperDesign
@@ -49,7 +51,7 @@ from sensgrip.mechanics.events import (EVENT_X_SLACK, GAP_TOL, first_violation, 
 from sensgrip.mechanics.linkage import Mechanism, compile_mechanism, evaluate
 from sensgrip.mechanics.locked import LockedRows, locked_statics, resume_after_lift_off
 from sensgrip.mechanics.result import ContactEvent, ContactLabel, EventKind, MovingRows, SweepResult, build_result
-from sensgrip.mechanics.solver import Equilibrium, Solver, contact_state
+from sensgrip.mechanics.solver import Equilibrium, Solver, contact_starts, contact_state
 from sensgrip.units import MM
 
 __all__ = ["ContactEvent", "ContactLabel", "EventKind", "GripperModel", "SweepResult", "free_drive_stiffness",
@@ -66,6 +68,10 @@ SOLVERS_KEPT = 64
 #: disks on one grid; a longer grid follows its first branch only up to the first touch
 FREE_MOTION_GRIDS = 4
 FREE_MOTION_MAX_ROWS = 20_000
+#: largest grid [rows] whose free motion keeps its contact starts too (FreeMotion.starts: 4.5 MB at
+#: 4096 rows of two fingers, 3x the rows' own size; the rotated terms are most of it): a longer grid's
+#: sweeps evaluate them for every disk, as every grid's did before
+FREE_STARTS_MAX_ROWS = 4096
 #: rows per Newton batch of the free motion: no contacts enter it, so its batches are small
 #: (N x (nb + m)^2 doubles: 10 MB at 4096 rows of two fingers) and few batches cost fewer
 #: assemblies than CHUNK's
@@ -116,9 +122,9 @@ class GripperModel:
         #: cache of free_stroke_end(): the free pose at the end of the stroke, or the error
         #: raised where the free motion cannot reach it
         self._free_end: Equilibrium | LinkageClosureError | None = None
-        #: cache of free_motion(): (mechanism is the half one, grid bytes) -> rows, or None where
+        #: cache of free_motion(): (mechanism is the half one, grid bytes) -> its rows, or None where
         #: the free motion cannot follow the whole grid (most recent last)
-        self._free_motion: dict[tuple[bool, bytes], Equilibrium | None] = {}
+        self._free_motion: dict[tuple[bool, bytes], FreeMotion | None] = {}
         _check_closes(self)
 
     def solver(self, disk: Disk | None, symmetric: bool | None = None) -> Solver:
@@ -205,14 +211,34 @@ def free_stroke_end(model: GripperModel) -> Equilibrium:
     return model._free_end
 
 
-def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibrium | None:
+@dataclass(frozen=True, slots=True)
+class FreeMotion:
+    """The free closing motion on one grid, as a model keeps it (:func:`free_motion`).
+
+    Attributes
+    ----------
+    rows : Equilibrium
+        The equilibria without an object, one per grid row.
+    starts : tuple of ndarray, or None
+        Their body phasors and contact segments' start points with the rotated terms
+        (:func:`~sensgrip.mechanics.solver.contact_starts`): the part of every object's gaps that
+        does not depend on the object, evaluated once with the rows, not for every disk swept
+        (~80 us of a warm 401-step sweep's ~5 ms); None beyond :data:`FREE_STARTS_MAX_ROWS` rows.
+    """
+
+    rows: Equilibrium
+    starts: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+
+
+def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> FreeMotion | None:
     """The free (no object) closing motion on the grid ``x`` (``x[0] = 0``), on the mechanism of
     ``solver``; None where it cannot follow the whole grid (a loop toggles within it).
 
     It does not depend on the object, so a model solves it once per grid and keeps it (the
     last :data:`FREE_MOTION_GRIDS` grids): a sweep on a rigid object of up to
     :data:`FREE_MOTION_MAX_ROWS` rows takes its rows up to the first touch from here, and only
-    evaluates its gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`).
+    evaluates its gaps along them (:meth:`~sensgrip.mechanics.solver.Solver.with_open_contacts`,
+    from the contact starts kept with the rows).
     """
     half = solver.mech is model.half_mechanism
     key = (half, x.tobytes())
@@ -230,11 +256,14 @@ def free_motion(model: GripperModel, solver: Solver, x: np.ndarray) -> Equilibri
             cur = rows.take(-1)
         rows = Equilibrium.concat(parts)
     except SolverError:  # a toggle or singular position on the grid: the sweep follows its branches itself
-        rows = None
-    cache[key] = rows
+        motion = None
+    else:
+        motion = FreeMotion(rows, contact_starts(free_solver.mech, rows.x, rows.delta)
+                            if x.size <= FREE_STARTS_MAX_ROWS else None)
+    cache[key] = motion
     while len(cache) > FREE_MOTION_GRIDS:
         cache.pop(next(iter(cache)))
-    return rows
+    return motion
 
 
 def graspable_diameters(model: GripperModel) -> tuple[float, float]:
@@ -475,6 +504,9 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     # a compliant object with keep_partial: a failure to follow the slider ends the rows too (below)
     partial = keep_partial and disk is not None and not solver.n_multipliers
     stopped = ""
+    # where the grasp locks at an event: the event solve's KKT Jacobian there, if kept (the locked
+    # statics take the frozen pose's blocks from it)
+    lock_kkt = None
     # Up to the first touch of a rigid object (or all along without one) the gripper closes
     # freely: those rows come from the model's free motion on this grid, only the gaps are new.
     # (Not for grids beyond FREE_MOTION_MAX_ROWS: the whole grid's free motion would be solved and
@@ -483,7 +515,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
     free = free_motion(model, solver, x) if use_free else None
     if free is not None:
         # (on a rigid object only the rows up to the first penetrating one are needed)
-        batch = free if disk is None else solver.with_open_contacts(free, until_gap=-GAP_TOL)
+        batch = free.rows if disk is None else solver.with_open_contacts(free.rows, until_gap=-GAP_TOL,
+                                                                          starts=free.starts)
         k = first_violation(solver, batch, active)
         if k is None:
             segments.append(MovingRows(batch, active))
@@ -493,7 +526,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
                 segments.append(MovingRows(batch.take(slice(0, k)), active))
                 cur = batch.take(k - 1)
                 i = k
-            cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+            cur, active, new_events, lock_kkt = locate_event(solver, cur, batch.take(k), active)
             events.extend(new_events)
             if is_locked(mech, active):
                 events.extend(lock_events(mech, cur, active))
@@ -507,7 +540,8 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             if f_max is None or f_max <= cur.force[0]:
                 break
             # force control: the remaining grid rows' worth of forces up to f_max
-            forced = locked_statics(solver, cur, active, np.linspace(cur.force[0], f_max, x.size - i + 1)[1:])
+            forced = locked_statics(solver, cur, active, np.linspace(cur.force[0], f_max, x.size - i + 1)[1:],
+                                    kkt=lock_kkt)
             segments.append(forced)
             events.extend(forced.events)
             if not forced.events:
@@ -515,6 +549,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             # A contact lifted off: the finger is free to move again, so position control
             # resumes at the lift-off state and carries on over the remaining grid rows.
             cur, active = resume_after_lift_off(solver, forced)
+            lock_kkt = None
             after_lift_off = True
             continue
         j = min(i + CHUNK, x.size)
@@ -567,7 +602,7 @@ def simulate_sweep(model: GripperModel, x: np.ndarray, disk: Disk | None = None,
             i += k
         # locate the event between cur.x and batch.x[k]
         try:
-            cur, active, new_events = locate_event(solver, cur, batch.take(k), active)
+            cur, active, new_events, lock_kkt = locate_event(solver, cur, batch.take(k), active)
         except SolverError:
             if not after_lift_off:
                 raise
