@@ -17,7 +17,7 @@ of a symmetric model fills both finger slots).
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -115,10 +115,11 @@ class ContactEvent:
                             self.segment)
 
 
-def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...], dtype: type) -> np.ndarray:
-    """A read-only copy of ``value`` as ``dtype`` (never aliasing the caller's array); raise
-    unless it has ``shape``."""
-    arr = np.array(value, dtype=dtype, copy=True)
+def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...], dtype: type, copy: bool = True) -> np.ndarray:
+    """A read-only copy of ``value`` as ``dtype`` (never aliasing the caller's array; without
+    ``copy``, ``value`` itself where it has that dtype, made read-only: an array the caller gives
+    away); raise unless it has ``shape``."""
+    arr = np.array(value, dtype=dtype, copy=True) if copy else np.asarray(value, dtype=dtype)
     if arr.shape != shape:
         raise InputError(f"SweepResult: {name} must have shape {shape}, got {arr.shape}")
     arr.setflags(write=False)
@@ -188,8 +189,11 @@ class SweepResult:
     segment_in_contact: np.ndarray
     events: tuple[ContactEvent, ...] = field(default=())
     stopped: str = ""
+    #: the arrays passed are new and the caller's to give away (build_result's): they become the
+    #: result's, read-only, instead of being copied (17 copies, ~1 % of a warm benchmark sweep)
+    arrays_given: InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, arrays_given: bool) -> None:
         x = np.asarray(self.x, dtype=float)
         if x.ndim != 1 or x.size < 1:
             raise InputError(f"SweepResult: x must be a non-empty 1-D array [m], got shape {x.shape}")
@@ -208,7 +212,7 @@ class SweepResult:
             "segment_point": ((n, nf, nc, 2), float), "segment_in_contact": ((n, nf, nc), bool),
         }
         for name, (shape, dtype) in spec.items():
-            object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype))
+            object.__setattr__(self, name, _frozen(name, getattr(self, name), shape, dtype, copy=not arrays_given))
         if n > 1 and (self.x[1:] < self.x[:-1]).any():
             raise InputError("SweepResult: x must not decrease along the rows")
         if self.finger_pose.min() < _POSE_MIN or self.finger_pose.max() > _POSE_MAX:  # codes are 0..3
@@ -306,9 +310,15 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
     nc = len(mech.contacts)
     parts_x, parts_f, parts_k, parts_delta, parts_forced = [], [], [], [], []
     parts_nu, parts_gap, parts_cp, parts_act = [], [], [], []
+    # the poses whose points are evaluated (a locked segment's once: its rows hold the lock's
+    # pose) and how many rows each pose fills
+    pose_x, pose_delta, pose_rows = [], [], []
     for seg in segments:
         if isinstance(seg, MovingRows):
             eq = seg.eq
+            pose_x.append(eq.x)
+            pose_delta.append(eq.delta)
+            pose_rows.append(np.ones(eq.x.size, int))
             parts_x.append(eq.x)
             parts_f.append(eq.force)
             parts_k.append(eq.stiffness)
@@ -324,6 +334,9 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
             continue
         e0 = seg.eq
         nf = seg.forces.size
+        pose_x.append(e0.x)
+        pose_delta.append(e0.delta)
+        pose_rows.append(np.array([nf]))
         parts_x.append(np.full(nf, e0.x[0]))
         parts_f.append(seg.forces)
         parts_k.append(np.full(nf, np.inf))
@@ -361,7 +374,9 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
                 seg_point[:, slot] = cp[:, cols] * np.array([1.0, -1.0]) if (slot == 1 and f == "r") else cp[:, cols]
     contact_force, contact_point, gap, in_phalanx = _per_phalanx(mech, seg_force, seg_point, seg_gap, seg_in)
     poses = finger_pose(in_phalanx[:, :, 0], in_phalanx[:, :, 1])
-    points = _tracked_points(mech, x, delta)  # (the locked rows hold the lock's pose)
+    # (evaluated per pose: on the benchmark sweep 279 poses for 401 rows, the 123 locked ones being one)
+    points = np.repeat(_tracked_points(mech, np.concatenate(pose_x), np.concatenate(pose_delta)),
+                       np.concatenate(pose_rows), axis=0)
     names = mech.point_names
     if mech.fingers == ("r",):  # mirror the right finger's points into the left finger's
         both = np.empty((n, 2 * points.shape[1], 2))
@@ -381,7 +396,7 @@ def build_result(mech: Mechanism, design: GripperDesign, disk: Disk | None,
         contact_force=contact_force, contact_point=contact_point, gap=gap, body_rotation=delta,
         points=points, point_names=names, force_controlled=np.concatenate(parts_forced), contacts=labels,
         segment_force=seg_force, segment_gap=seg_gap, segment_point=seg_point, segment_in_contact=seg_in,
-        events=tuple(events), stopped=stopped)
+        events=tuple(events), stopped=stopped, arrays_given=True)
 
 
 def _tracked_points(mech: Mechanism, x: np.ndarray, delta: np.ndarray) -> np.ndarray:
