@@ -51,6 +51,21 @@ def test_result_arrays_are_read_only(result):
         result.force = np.zeros(3)  # type: ignore[misc]
 
 
+def test_a_result_copies_the_arrays_it_is_given_unless_they_are_given_away(result):
+    """SweepResult copies its arrays (a caller's array never becomes the result's, nor read-only);
+    with ``arrays_given`` (build_result's new arrays) it keeps them, made read-only, and validates
+    them alike."""
+    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(result)}
+    mine = {k: (np.array(v) if isinstance(v, np.ndarray) else v) for k, v in fields.items()}
+    copied = SweepResult(**mine)
+    assert copied.force is not mine["force"] and mine["force"].flags.writeable
+    given = SweepResult(**mine, arrays_given=True)
+    assert given.force is mine["force"] and not mine["force"].flags.writeable
+    assert np.array_equal(given.points, copied.points)
+    with pytest.raises(InputError, match="force must have shape"):
+        SweepResult(**{**mine, "force": np.zeros(3)}, arrays_given=True)
+
+
 @pytest.mark.parametrize("field, bad, match", [
     ("force", np.zeros(3), r"force must have shape \(81,\), got \(3,\)"),
     ("contact_force", np.zeros((81, 2, 3)), r"contact_force must have shape \(81, 2, 2\)"),
