@@ -629,7 +629,7 @@ class Solver:
         its d gap / dX lags by a relative ~1e-3, which only moves the starting guess of an event
         solve bracketed by the node (:func:`~sensgrip.mechanics.events.locate_event`), never its
         converged result; its gap, which decides whether the node is past an event, is exact, as
-        before (the full evaluation cost ~3x the gaps' on the benchmark's coarse pass); else they
+        before (the full evaluation costs ~2.5x the gaps' on the benchmark's 31 nodes); else they
         are evaluated again.
         """
         res, jac, extras = self.assemble(x, delta, lam, nu, act, need_point=True)

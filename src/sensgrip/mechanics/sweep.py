@@ -68,9 +68,9 @@ SOLVERS_KEPT = 64
 #: disks on one grid; a longer grid follows its first branch only up to the first touch
 FREE_MOTION_GRIDS = 4
 FREE_MOTION_MAX_ROWS = 20_000
-#: largest grid [rows] whose free motion keeps its contact starts too (FreeMotion.starts: 4.5 MB at
-#: 4096 rows of two fingers, 3x the rows' own size; the rotated terms are most of it): a longer grid's
-#: sweeps evaluate them for every disk, as every grid's did before
+#: largest grid [rows] whose free motion keeps its contact starts too (FreeMotion.starts: 3.5 MB at
+#: 4096 rows of two fingers, ~3.5x the rows' own size; the rotated terms are most of it): a longer
+#: grid's sweeps evaluate them for every disk, as every grid's did before
 FREE_STARTS_MAX_ROWS = 4096
 #: rows per Newton batch of the free motion: no contacts enter it, so its batches are small
 #: (N x (nb + m)^2 doubles: 10 MB at 4096 rows of two fingers) and few batches cost fewer
