@@ -41,7 +41,12 @@ a ripple swings both ways, so its neighbourhood is as loud as its peak, while a 
 stands alone.  Candidates are taken largest first, and the windows of those already taken are
 left out of a later one's neighbourhood: a contact is not ripple (the second finger's touch of
 an 88 mm grasp, 0.8 mm after a slightly larger first one, had been rejected by the first's
-response; ``tests/estimation/test_pose_second_touch.py``).  The open side of a candidate must
+response; ``tests/estimation/test_pose_second_touch.py``).  Two touches may also shout each other
+down before either is taken (an 85 mm grasp's first touch had the second's response in its
+neighbourhood, the second the path's loud closed end in its own): a candidate's neighbourhood then
+also leaves out the window of its loudest later competitor above the path's level, never an
+earlier one, and not at all when a bump above that level lies before it (which may be a first
+touch the local level could not confirm, the candidate then the second finger's).  The open side of a candidate must
 hold a whole interval (a contact is seen coming from the open gripper; the turning point at the
 open end is slow, dynamic travel); the closed side may be shorter (a full contact stops the
 slider) unless the path was cut by the end of the log.  Only slope increases (``delta > 0``)
