@@ -669,37 +669,48 @@ def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock:
     return _Motion(tuple(blocks))
 
 
-def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int, acceleration: bool = True
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
     """x' [m/s] and x'' [m/s^2] at samples a..b-1 of one uniform block (``position`` that block's
     samples): the filter on the samples and its half-windows either side ('valid' convolution:
     every value the same dot product of the same samples as on the whole block), the end
-    polynomials within a half-window of the block's ends."""
+    polynomials within a half-window of the block's ends.  Without ``acceleration`` x'' is None
+    (the current's rate: its convolution is a fifth of the force estimate's)."""
     size, h = position.size, flt.half
-    v, acc = np.empty(b - a), np.empty(b - a)
+    v = np.empty(b - a)
+    acc = np.empty(b - a) if acceleration else None
     lo, hi = max(a, h), min(b, size - h)  # samples with a whole window
     if hi > lo:
         seg = position[lo - h:hi + h]
         v[lo - a:hi - a] = np.convolve(seg, flt.taps_v, mode="valid")
-        acc[lo - a:hi - a] = np.convolve(seg, flt.taps_a, mode="valid")
+        if acc is not None:
+            acc[lo - a:hi - a] = np.convolve(seg, flt.taps_a, mode="valid")
     if a < h:
         v[:min(b, h) - a] = flt.v_first[a:min(b, h)]
-        acc[:min(b, h) - a] = flt.a_first[a:min(b, h)]
+        if acc is not None:
+            acc[:min(b, h) - a] = flt.a_first[a:min(b, h)]
     if b > size - h:
         start = max(a, size - h)
         v[start - a:] = flt.v_last[start - (size - h):b - (size - h)]
-        acc[start - a:] = flt.a_last[start - (size - h):b - (size - h)]
+        if acc is not None:
+            acc[start - a:] = flt.a_last[start - (size - h):b - (size - h)]
     return v, acc
 
 
-def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-    """x' [m/s] and x'' [m/s^2] at samples a..b-1 of the log, each uniform block's filter on its own samples."""
+def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int, acceleration: bool = True
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
+    """x' [m/s] and x'' [m/s^2] (None without ``acceleration``) at samples a..b-1 of the log, each
+    uniform block's filter on its own samples."""
     if len(motion.blocks) == 1:  # no gap: the block is the log
-        return _block_motion(position, motion.blocks[0][2], a, b)
-    v, acc = np.empty(b - a), np.empty(b - a)
+        return _block_motion(position, motion.blocks[0][2], a, b, acceleration)
+    v = np.empty(b - a)
+    acc = np.empty(b - a) if acceleration else None
     for s, e, flt in motion.blocks:
         lo, hi = max(a, s), min(b, e)
         if hi > lo:
-            v[lo - a:hi - a], acc[lo - a:hi - a] = _block_motion(position[s:e], flt, lo - s, hi - s)
+            v[lo - a:hi - a], part = _block_motion(position[s:e], flt, lo - s, hi - s, acceleration)
+            if acc is not None:
+                acc[lo - a:hi - a] = part
     return v, acc
 
 
@@ -1396,7 +1407,7 @@ def _estimate(owner: str, calibration: ForceCalibration, current: ArrayLike, pos
                 term *= unresolved_variance_factor(weight[moving], at_rest[moving])
                 var_blk[moving] += term
             if delayed:  # (K_f(X) dI/dt sigma_tau)^2, and (K_f dI/dt tau)^2 where the delay was not applied
-                slope = _motion_block(current_logged, current_motion, a, b)[0]
+                slope = _motion_block(current_logged, current_motion, a, b, acceleration=False)[0]
                 slope *= kf
                 slope *= slope
                 var_blk += slope * dyn.delay_std ** 2

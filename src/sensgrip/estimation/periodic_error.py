@@ -290,11 +290,12 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
         shift = 0.5 * (a - c) / denom if denom < 0 and b >= a and b >= c else 0.0
         return float(freq[j] + shift * df)
 
-    def shoulder(j: int) -> float:
-        # power 1.5 main-lobe half-widths either side of the peak, relative to the peak [-]
-        fj = freq[j]
-        below, above = np.interp((fj - 1.5 * lobe, fj + 1.5 * lobe), freq, power).tolist()
-        return max(below, above) / max(float(power[j]), 1e-300)
+    def shoulders(js: np.ndarray) -> np.ndarray:
+        # power 1.5 main-lobe half-widths either side of each peak in js, relative to the peak [-]:
+        # all in one interpolation (one per try had been a fifth of the search's time)
+        fj = freq[js]
+        sides = np.interp(np.concatenate((fj - 1.5 * lobe, fj + 1.5 * lobe)), freq, power)
+        return np.maximum(sides[:js.size], sides[js.size:]) / np.maximum(power[js], 1e-300)
 
     lines: list[float] = []
     f_band, p_band = freq[kb0:kb1], power[kb0:kb1]
@@ -305,37 +306,48 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
     # out those within two lobes of it, marked within reach of the try only (|f - f_j| > 2 lobes
     # everywhere beyond it): a copy of the band's powers with the ruled-out bins at -inf (every
     # power is >= 0), so an argmax finds the next try (a walk of the band sorted by power, the
-    # former way, visited ~900 ruled-out bins per branch one by one in Python)
+    # former way, visited ~900 ruled-out bins per branch one by one in Python).  The tries do not
+    # depend on which of them are lines, so they are found first and their narrow-line test
+    # formed at once; then tested in turn until max_components lines are found
     open_power = np.where(searchable, p_band, -np.inf)
     beyond = int(math.ceil(2.0 * lobe / df)) + 2  # bins from a try past which nothing is ruled out
+    tries = []
     for _ in range(_TRIES_PER_COMPONENT * max_components):
-        if len(lines) == max_components:
-            break
         jb = int(open_power.argmax())
         if open_power[jb] == -np.inf:
             break  # nothing searchable is left
-        j = kb0 + jb
+        tries.append(kb0 + jb)
         near = slice(max(jb - beyond, 0), jb + beyond + 1)
-        open_power[near][np.abs(f_band[near] - freq[j]) <= 2.0 * lobe] = -np.inf
+        open_power[near][np.abs(f_band[near] - freq[kb0 + jb]) <= 2.0 * lobe] = -np.inf
+    narrow = shoulders(np.array(tries, dtype=np.intp)).tolist()
+    for j, shoulder in zip(tries, narrow, strict=True):
+        if len(lines) == max_components:
+            break
         # (the narrow-line test first: it is the cheaper, and it rejects ~3 in 4 tries)
-        if shoulder(j) <= LINE_SHOULDER_RATIO and ratio(j) >= PEAK_POWER_RATIO:
+        if shoulder <= LINE_SHOULDER_RATIO and ratio(j) >= PEAK_POWER_RATIO:
             lines.append(refined(j))
     # 2. the harmonics and sub-harmonics of those lines (an error tied to a scale pitch repeats
-    # with it): a handful of frequencies tried, so a weaker line suffices
+    # with it): a handful of frequencies tried, so a weaker line suffices.  Each target's bin (the
+    # strongest within half a lobe) and its narrow-line test depend on the target alone: formed for
+    # all at once, the targets then taken in turn (whether one is tried depends on the lines before)
     reach = int(math.ceil(0.5 * lobe / df)) + 2  # bins within half a lobe of a frequency, and a margin
-    for f0 in list(lines):
-        for m, q in _RELATED:
-            ft = f0 * m / q
-            if len(lines) == max_components or not (freq[1] <= ft <= freq[-2]) or not band[int(round(ft / df))]:
-                continue
-            if min(abs(ft - fl) for fl in lines) <= 2.0 * lobe:
-                continue
-            k0 = max(int(round(ft / df)) - reach, 0)
-            near_t = k0 + np.flatnonzero(np.abs(freq[k0:int(round(ft / df)) + reach + 1] - ft) <= 0.5 * lobe)
-            j = int(near_t[np.argmax(power[near_t])])
-            if (0 < j < power.size - 1 and shoulder(j) <= LINE_SHOULDER_RATIO  # rejects ~19 in 20
-                    and ratio(j) >= HARMONIC_POWER_RATIO):
-                lines.append(refined(j))
+    targets = np.array([f0 * m / q for f0 in lines for m, q in _RELATED], dtype=float)
+    seen = (freq[1] <= targets) & (targets <= freq[-2])  # the target's own bin lies inside the spectrum
+    centre = np.where(seen, np.rint(targets / df), 0).astype(np.intp)
+    bins = centre[:, None] + np.arange(-reach, reach + 1)[None, :]
+    held = (bins >= 0) & (bins < freq.size)
+    bins = np.clip(bins, 0, freq.size - 1)
+    within = held & (np.abs(freq[bins] - targets[:, None]) <= 0.5 * lobe)
+    best = bins[np.arange(targets.size), np.argmax(np.where(within, power[bins], -np.inf), axis=1)]
+    narrow = (shoulders(best) <= LINE_SHOULDER_RATIO).tolist()
+    for ft, ok, k, j, is_narrow in zip(targets.tolist(), seen.tolist(), centre.tolist(), best.tolist(), narrow,
+                                       strict=True):
+        if len(lines) == max_components or not ok or not band[k]:
+            continue
+        if min(abs(ft - fl) for fl in lines) <= 2.0 * lobe:
+            continue
+        if 0 < j < power.size - 1 and is_narrow and ratio(j) >= HARMONIC_POWER_RATIO:  # rejects ~19 in 20
+            lines.append(refined(j))
     periods = [1.0 / fl for fl in lines]
     return np.asarray(periods, dtype=float)
 

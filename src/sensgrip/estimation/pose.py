@@ -661,47 +661,99 @@ def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
     """RSS of ``polynomial + delta (u - c)+`` on bins lo..hi-1 for every candidate c = u[b] in the segment.
 
     Returns (candidate bin indices, RSS per candidate, delta per candidate, the coefficients
-    (polynomial..., delta) per candidate, zeros where there is no fit).  All normal-equation
-    entries come from suffix sums, so the cost is O(n) plus one batched solve of (d + 2) x (d + 2)
-    systems.
+    (polynomial..., delta) per candidate, zeros where there is no fit): :func:`_hinge_profiles`
+    of the one segment.
+    """
+    return _hinge_profiles(u, y, w, [(lo, hi)])[0]
+
+
+def _hinge_profiles(u: np.ndarray, y: np.ndarray, w: np.ndarray, segments: list[tuple[int, int]]
+                    ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`_hinge_profile` of several segments ``(lo, hi)`` of one path, all in one pass.
+
+    All normal-equation entries come from suffix sums, so the cost is O(n).  The segments are the
+    rows of zero-weight-padded arrays (a path's candidates are searched in a few segments of about
+    two windows each: one pass over them instead of one per segment, whose ~30 small numpy calls
+    each were most of the breakpoint search's time).  The polynomial's block ``A`` of the normal
+    equations is shared by a segment's candidates, so each (d + 2) x (d + 2) system is solved by its
+    Schur complement: one solve of ``A`` for the polynomial's right-hand side ``t`` and every
+    candidate's hinge column ``b``, then ``s = m_hh - b^T A^-1 b``, ``delta = (r_h - b^T A^-1 t) / s``
+    and ``RSS = y^T W y - t^T A^-1 t - delta (r_h - b^T A^-1 t)``: the least-squares solution of
+    the whole system, to round-off.
     """
     d = POLY_DEGREE
     q = d + 1
-    us, ys, ws = u[lo:hi], y[lo:hi], w[lo:hi]
+    los = np.array([lo for lo, _ in segments], dtype=np.intp)
+    sizes = np.array([hi - lo for lo, hi in segments], dtype=np.intp)
+    width = max(int(sizes.max()), 1)
+    pos = np.arange(width)
+    inside = pos < sizes[:, None]  # (segments, width): the padding has zero weight
+    at = np.where(inside, los[:, None] + pos, 0)
+    ws, us, ys = np.where(inside, w[at], 0.0), u[at], y[at]
     # the weighted moments as the rows of one array: w u^k (k = 0..2d), then w y u^k (k < q), so
-    # that their sums and suffix sums are one reduction each (row by row, the same sums)
-    rows = np.stack([ws * us**k for k in range(2 * d + 1)] + [ws * ys * us**k for k in range(q)])
-    totals = rows.sum(axis=1)
-    tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:]
-    yy = float(np.sum(ws * ys * ys))
-    base = np.array([[tot[i + j] for j in range(q)] for i in range(q)])
-    cand = np.arange(MIN_SEGMENT_BINS, us.size - MIN_SEGMENT_BINS)
-    if cand.size == 0:
-        return cand + lo, np.full(0, np.inf), np.zeros(0), np.zeros((0, q + 1))
-    suffixes = np.cumsum(rows[:, ::-1], axis=1)[:, ::-1][:, cand]
+    # that their sums and suffix sums are one reduction each (the padding at a row's end adds zeros
+    # first: the same suffix sums as on the segment alone)
+    rows = np.empty((2 * d + 1 + q, len(segments), width))
+    for k in range(2 * d + 1):
+        np.multiply(ws, us**k, out=rows[k])
+    np.multiply(ws, ys, out=rows[2 * d + 1])
+    for k in range(1, q):
+        np.multiply(rows[2 * d + 1], us**k, out=rows[2 * d + 1 + k])
+    totals = rows.sum(axis=2)
+    tot, ttot = totals[:2 * d + 1], totals[2 * d + 1:].T  # (moments, segments), (segments, q)
+    yy = np.sum(rows[2 * d + 1] * ys, axis=1)
+    suffixes = np.cumsum(rows[:, :, ::-1], axis=2)[:, :, ::-1]
     suffix = suffixes[:q + 1]  # of w u^k, k = 0..q
     tsuf = suffixes[2 * d + 1:2 * d + 3]  # of w y, w y u
-    c = us[cand]
-    m = np.empty((cand.size, q + 1, q + 1))
-    m[:, :q, :q] = base
-    for k in range(q):  # sum w (u - c)+ u^k over the bins beyond c
-        m[:, q, k] = m[:, k, q] = suffix[k + 1] - c * suffix[k]
-    m[:, q, q] = suffix[2] - 2.0 * c * suffix[1] + c * c * suffix[0]
-    rhs = np.empty((cand.size, q + 1))
-    rhs[:, :q] = ttot
-    rhs[:, q] = tsuf[1] - c * tsuf[0]
-    rss = np.full(cand.size, np.inf)
-    delta = np.zeros(cand.size)
-    coef = np.zeros((cand.size, q + 1))
-    ok = suffix[0] > 0
-    try:
-        beta = np.linalg.solve(m[ok], rhs[ok][..., None])[..., 0]
-    except np.linalg.LinAlgError:
-        return cand + lo, rss, delta, coef
-    rss[ok] = yy - np.einsum("ij,ij->i", beta, rhs[ok])
-    delta[ok] = beta[:, q]
-    coef[ok] = beta
-    return cand + lo, rss, delta, coef
+    c = us
+    # per candidate: the hinge column's cross terms sum w (u - c)+ u^k over the bins beyond c (k < q),
+    # its own sum w (u - c)+^2, and its right-hand side sum w y (u - c)+
+    solve_rhs = np.empty((len(segments), q, 1 + width))
+    solve_rhs[:, :, 0] = ttot
+    cross = solve_rhs[:, :, 1:]  # (segments, q, width)
+    for k in range(q):
+        np.subtract(suffix[k + 1], c * suffix[k], out=cross[:, k])
+    own = suffix[2] - 2.0 * c * suffix[1] + c * c * suffix[0]
+    hinge_rhs = tsuf[1] - c * tsuf[0]
+    ok = (pos >= MIN_SEGMENT_BINS) & (pos < sizes[:, None] - MIN_SEGMENT_BINS) & (suffix[0] > 0)
+    if q == 2:
+        # the straight line's 2 x 2 block by its adjugate (numpy.linalg.solve's call costs more than
+        # the whole profile of a segment); a singular block leaves its segment without a fit
+        det = tot[0] * tot[2] - tot[1] * tot[1]
+        regular = det != 0.0
+        ok &= regular[:, None]
+        inv_det = np.divide(1.0, det, out=np.zeros_like(det), where=regular)[:, None]
+        solved = np.empty_like(solve_rhs)
+        solved[:, 0] = (tot[2][:, None] * solve_rhs[:, 0] - tot[1][:, None] * solve_rhs[:, 1]) * inv_det
+        solved[:, 1] = (tot[0][:, None] * solve_rhs[:, 1] - tot[1][:, None] * solve_rhs[:, 0]) * inv_det
+    else:
+        base = np.empty((len(segments), q, q))
+        for i in range(q):
+            for j in range(q):
+                base[:, i, j] = tot[i + j]
+        try:
+            solved = np.linalg.solve(base, solve_rhs)  # A^-1 [t, b...]
+        except np.linalg.LinAlgError:
+            if len(segments) > 1:  # the segment whose A is singular alone gets no fit, as on its own
+                return [_hinge_profiles(u, y, w, [seg])[0] for seg in segments]
+            ok[:] = False
+            solved = np.zeros_like(solve_rhs)
+    free, gain = solved[:, :, 0], solved[:, :, 1:]  # A^-1 t (segments, q); A^-1 b (segments, q, width)
+    schur = own - np.einsum("skj,skj->sj", cross, gain)
+    # a singular system (s = 0) leaves its segment without a fit, as the batched solve of the whole
+    # systems refused one
+    ok &= ~np.any(ok & (schur == 0.0), axis=1)[:, None]
+    excess = hinge_rhs - np.einsum("sk,skj->sj", free, cross)  # r_h - b^T A^-1 t
+    step = np.divide(excess, schur, out=np.zeros_like(schur), where=ok)
+    rss = np.where(ok, yy[:, None] - np.einsum("sk,sk->s", free, ttot)[:, None] - step * excess, np.inf)
+    coef = np.empty((len(segments), width, q + 1))
+    coef[:, :, :q] = np.where(ok[:, None, :], free[:, :, None] - gain * step[:, None, :], 0.0).transpose(0, 2, 1)
+    coef[:, :, q] = step
+    out = []
+    for n_seg, (lo, hi) in enumerate(segments):
+        a, b = MIN_SEGMENT_BINS, max(hi - lo - MIN_SEGMENT_BINS, MIN_SEGMENT_BINS)  # the candidates
+        out.append((np.arange(lo + a, lo + b), rss[n_seg, a:b], step[n_seg, a:b], coef[n_seg, a:b]))
+    return out
 
 
 def _hinge_design(b: _Bins, lo: int, hi: int, c: float) -> np.ndarray:
@@ -822,10 +874,13 @@ def _lag1(r: np.ndarray) -> float:
     return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
 
 
-def _refine(b: _Bins, lo: int, hi: int) -> tuple[float, float, float, float, float, np.ndarray]:
+def _refine(b: _Bins, lo: int, hi: int,
+            profile: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+            ) -> tuple[float, float, float, float, float, np.ndarray]:
     """Profile the hinge between neighbours lo..hi: (u at min, 1-sigma in u, delta, slope before, slope
-    after, the best hinge's coefficients (polynomial..., delta))."""
-    cand, prof, delta, coefs = _hinge_profile(b.u, b.y, b.w, lo, hi)
+    after, the best hinge's coefficients (polynomial..., delta)); ``profile`` the segment's
+    :func:`_hinge_profile` when already formed (:func:`_hinge_profiles` of a path's segments)."""
+    cand, prof, delta, coefs = _hinge_profile(b.u, b.y, b.w, lo, hi) if profile is None else profile
     j = int(np.argmin(prof))
     rss_min = float(prof[j])
     n_bins = hi - lo
@@ -875,11 +930,12 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     cands = _candidates(delta, half_bins)
     out = []
     kept: list[int] = []
-    for c in cands:
-        lo, hi = max(c - half_bins, 0), min(c + half_bins, b.u.size)
-        if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
-            continue
-        u, su, _, k0, k1, _ = _refine(b, lo, hi)
+    # the candidates' segments (those long enough for the hinge), profiled all in one pass
+    segments = [(c, max(c - half_bins, 0), min(c + half_bins, b.u.size)) for c in cands]
+    segments = [(c, lo, hi) for c, lo, hi in segments if hi - lo >= 2 * MIN_SEGMENT_BINS + 1]
+    profiles = _hinge_profiles(b.u, b.y, b.w, [(lo, hi) for _, lo, hi in segments]) if segments else []
+    for (c, lo, hi), profile in zip(segments, profiles, strict=True):
+        u, su, _, k0, k1, _ = _refine(b, lo, hi, profile)
         # the least-squares location may move within the window; the open side must still hold a
         # whole window after it (module notes: the turning point at the open end is no contact;
         # on one twin log, seed 1, 88 mm, the refinement pulled a candidate 0.12 mm towards the open
@@ -1040,11 +1096,22 @@ def _pass_speed(t: np.ndarray, x: np.ndarray) -> float:
     """Travel-weighted median speed of a branch [m/s]: the speed at which half its travel is made
     faster (a release's turn and its standing lock, which travel little, do not weigh).  On lags of
     :data:`_SPEED_LAG` samples, so that the encoder's count does not read as speed."""
+    return _median_speed(*_lag_speeds(t, x))
+
+
+def _lag_speeds(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Speeds [m/s] and travels [m] over lags of :data:`_SPEED_LAG` samples (empty for a shorter branch)."""
     if x.size <= _SPEED_LAG:
-        return 0.0
+        return np.zeros(0), np.zeros(0)
     dx = np.abs(x[_SPEED_LAG:] - x[:-_SPEED_LAG])
     dt = t[_SPEED_LAG:] - t[:-_SPEED_LAG]
-    v = dx / np.where(dt > 0.0, dt, np.inf)
+    return dx / np.where(dt > 0.0, dt, np.inf), dx
+
+
+def _median_speed(v: np.ndarray, dx: np.ndarray) -> float:
+    """:func:`_pass_speed` from the lags' speeds and travels (:func:`_lag_speeds`) [m/s]."""
+    if v.size == 0:
+        return 0.0
     order = np.argsort(v, kind="stable")
     travel = np.cumsum(dx[order])
     if not travel[-1] > 0.0:
@@ -1060,7 +1127,12 @@ def _release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[floa
     """Slope window of a releasing branch [m] and whether the branch is too fast to resolve its lift-off
     (module notes, "Fast releases"): ``interval``, or the travel of :data:`RELEASE_WINDOW_TIME` at the
     branch's speed when that is longer, at most :data:`RELEASE_MAX_WINDOW` (too fast beyond it)."""
-    window = max(interval, RELEASE_WINDOW_TIME * _pass_speed(t, x))
+    v, dx = _lag_speeds(t, x)
+    # the median speed is one of the lags' speeds: when even the fastest travels no more than the
+    # interval in RELEASE_WINDOW_TIME, the window is the interval whatever the median, and the sort
+    # is not needed (a release at the thesis's 1.5 mm/s travels 0.15 mm)
+    fast = bool(v.size) and RELEASE_WINDOW_TIME * float(np.max(v)) > interval
+    window = max(interval, RELEASE_WINDOW_TIME * _median_speed(v, dx)) if fast else interval
     return min(window, RELEASE_MAX_WINDOW), window > RELEASE_MAX_WINDOW
 
 
@@ -1148,11 +1220,17 @@ def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.nd
     full = next((o for o in found if o[0] == Pose.FULL_CONTACT), None)
     if grasp is None and not too_fast:
         return found, regs
-    how = f"the releasing pass at {t[0]:.3f}-{t[-1]:.3f} s ran at {_pass_speed(t, x) / MM:.3g} mm/s"
-    if grasp is not None:
-        reach = 0.1 * MM  # the note counts the samples of a 0.2 mm span (the thesis's interval) about the onset
-        near = int(np.count_nonzero(np.abs(x - grasp.x_clamp) <= reach))
-        how += f" ({near} samples within {reach / MM:.2g} mm of the clamping onset, {grasp.x_clamp / MM:.3f} mm)"
+
+    def how() -> str:
+        # the pass described, for a note only: formed when one is written (the speed's sort cost
+        # ~0.3 ms per releasing branch of the throughput log, where no note is written)
+        text = f"the releasing pass at {t[0]:.3f}-{t[-1]:.3f} s ran at {_pass_speed(t, x) / MM:.3g} mm/s"
+        if grasp is not None:
+            reach = 0.1 * MM  # the note counts the samples of a 0.2 mm span (the thesis's interval) about the onset
+            near = int(np.count_nonzero(np.abs(x - grasp.x_clamp) <= reach))
+            text += f" ({near} samples within {reach / MM:.2g} mm of the clamping onset, {grasp.x_clamp / MM:.3f} mm)"
+        return text
+
     seen = half is not None  # the branch's own scan showed a half-contact kink
     if seen and (too_fast or (grasp is not None and half[1] > grasp.x_clamp + MAX_RELEASE_SHIFT)):
         found = [o for o in found if o is not half]
@@ -1160,7 +1238,7 @@ def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.nd
         half = None
     unseen = ", and that pass's contact samples are read as no contact"
     if too_fast and (grasp is not None or seen):  # (an untouched gripper that opens fast has nothing to say)
-        notes.append(f"no releasing half-contact onset: {how}; F^'s slopes need {RELEASE_WINDOW_TIME:g} s of travel "
+        notes.append(f"no releasing half-contact onset: {how()}; F^'s slopes need {RELEASE_WINDOW_TIME:g} s of travel "
                      f"either side of a lift-off, more than the {RELEASE_MAX_WINDOW / MM:g} mm the first finger's "
                      f"half contact spans: the release is too fast to resolve{unseen}")
     elif half is None and grasp is not None:
@@ -1168,13 +1246,13 @@ def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.nd
         if sought is not None:
             found = [sought, *found]
         else:
-            notes.append(f"no releasing half-contact onset: {how}, and no slope increase of F^(X) over "
+            notes.append(f"no releasing half-contact onset: {how()}, and no slope increase of F^(X) over "
                          f"{window / MM:.2g} mm windows stood {RELEASE_GUIDED_Z:g} robust sigmas above the pass's "
                          f"scatter within {-RELEASE_SEARCH_BELOW / MM:+.1f}..{RELEASE_SEARCH_ABOVE / MM:+.1f} mm of the "
                          f"clamping onset (best {z:.1f}): the lift-off is not resolved{unseen}")
     if grasp is not None and full is None and grasp.lock_clamp is not None and grasp.turn_x > grasp.lock_clamp:
         notes.append(f"no releasing full-contact onset: the grasp locked (clamping full-contact onset "
-                     f"{grasp.lock_clamp / MM:.3f} mm), but {how} and its F^(X) shows no lock: the lock's lift-off is "
+                     f"{grasp.lock_clamp / MM:.3f} mm), but {how()} and its F^(X) shows no lock: the lock's lift-off is "
                      "not resolved, and that pass's locked samples are read as half contact or no contact")
     return found, regs
 
