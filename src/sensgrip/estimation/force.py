@@ -669,49 +669,79 @@ def _motion_filter(time: np.ndarray, position: np.ndarray, window: float, clock:
     return _Motion(tuple(blocks))
 
 
-def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int, acceleration: bool = True
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
+def _block_motion(position: np.ndarray, flt: _MotionFilter, a: int, b: int, velocity: bool = True,
+                  acceleration: bool = True) -> tuple[np.ndarray | None, np.ndarray | None]:
     """x' [m/s] and x'' [m/s^2] at samples a..b-1 of one uniform block (``position`` that block's
     samples): the filter on the samples and its half-windows either side ('valid' convolution:
     every value the same dot product of the same samples as on the whole block), the end
-    polynomials within a half-window of the block's ends.  Without ``acceleration`` x'' is None
-    (the current's rate: its convolution is a fifth of the force estimate's)."""
+    polynomials within a half-window of the block's ends.  Without ``velocity`` (``acceleration``)
+    x' (x'') is None: each convolution costs about the same whatever its taps (a call per sample),
+    and a fifth of the force estimate's time went to one that was not needed."""
     size, h = position.size, flt.half
-    v = np.empty(b - a)
-    acc = np.empty(b - a) if acceleration else None
+    out = [np.empty(b - a) if want else None for want in (velocity, acceleration)]
+    parts = [(d, taps, first, last) for d, taps, first, last in
+             zip(out, (flt.taps_v, flt.taps_a), (flt.v_first, flt.a_first), (flt.v_last, flt.a_last), strict=True)
+             if d is not None]
     lo, hi = max(a, h), min(b, size - h)  # samples with a whole window
-    if hi > lo:
-        seg = position[lo - h:hi + h]
-        v[lo - a:hi - a] = np.convolve(seg, flt.taps_v, mode="valid")
-        if acc is not None:
-            acc[lo - a:hi - a] = np.convolve(seg, flt.taps_a, mode="valid")
-    if a < h:
-        v[:min(b, h) - a] = flt.v_first[a:min(b, h)]
-        if acc is not None:
-            acc[:min(b, h) - a] = flt.a_first[a:min(b, h)]
-    if b > size - h:
-        start = max(a, size - h)
-        v[start - a:] = flt.v_last[start - (size - h):b - (size - h)]
-        if acc is not None:
-            acc[start - a:] = flt.a_last[start - (size - h):b - (size - h)]
-    return v, acc
+    for d, taps, first, last in parts:
+        if hi > lo:
+            d[lo - a:hi - a] = np.convolve(position[lo - h:hi + h], taps, mode="valid")
+        if a < h:
+            d[:min(b, h) - a] = first[a:min(b, h)]
+        if b > size - h:
+            start = max(a, size - h)
+            d[start - a:] = last[start - (size - h):b - (size - h)]
+    return out[0], out[1]
 
 
-def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int, acceleration: bool = True
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
-    """x' [m/s] and x'' [m/s^2] (None without ``acceleration``) at samples a..b-1 of the log, each
+def _motion_block(position: np.ndarray, motion: _Motion, a: int, b: int, velocity: bool = True,
+                  acceleration: bool = True) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """x' [m/s] and x'' [m/s^2] (each None when not asked for) at samples a..b-1 of the log, each
     uniform block's filter on its own samples."""
     if len(motion.blocks) == 1:  # no gap: the block is the log
-        return _block_motion(position, motion.blocks[0][2], a, b, acceleration)
-    v = np.empty(b - a)
-    acc = np.empty(b - a) if acceleration else None
+        return _block_motion(position, motion.blocks[0][2], a, b, velocity, acceleration)
+    out = [np.empty(b - a) if want else None for want in (velocity, acceleration)]
     for s, e, flt in motion.blocks:
         lo, hi = max(a, s), min(b, e)
         if hi > lo:
-            v[lo - a:hi - a], part = _block_motion(position[s:e], flt, lo - s, hi - s, acceleration)
-            if acc is not None:
-                acc[lo - a:hi - a] = part
-    return v, acc
+            for d, part in zip(out, _block_motion(position[s:e], flt, lo - s, hi - s, velocity, acceleration),
+                               strict=True):
+                if d is not None:
+                    d[lo - a:hi - a] = part
+    return out[0], out[1]
+
+
+#: share of a block's samples above which :func:`_resolved_block` forms the short window's x' by its
+#: convolution over the whole block rather than window by window [-]: a window's dot product costs
+#: ~4x a convolution's output (~70 against ~17 ns per sample on this project's machines)
+_DENSE_BLEND = 0.2
+#: windows per chunk of :func:`_velocity_at` [-]: 512 of the short filter's 25 samples are 100 kB, below
+#: the allocator's fresh-pages threshold (1.6 MB chunks cost 5x more, nearly all of it page faults)
+_WINDOW_CHUNK = 1 << 9
+
+
+def _velocity_at(position: np.ndarray, motion: _Motion, samples: np.ndarray) -> np.ndarray:
+    """x' [m/s] at the log's ``samples`` (increasing indices) as :func:`_motion_block` gives it: each
+    sample's window dotted with the taps, the end polynomials within a half-window of a block's ends
+    (the same dot products to round-off, for the few samples that need them)."""
+    v = np.empty(samples.size)
+    for s, e, flt in motion.blocks:
+        j0, j1 = np.searchsorted(samples, (s, e))
+        if j1 == j0:
+            continue
+        k = samples[j0:j1] - s  # within the block
+        size, h = e - s, flt.half
+        vb = v[j0:j1]
+        first, last = k < h, k >= size - h
+        vb[first] = flt.v_first[k[first]]
+        vb[last] = flt.v_last[k[last] - (size - h)]
+        inner = np.flatnonzero(~(first | last))
+        offsets = np.arange(-h, h + 1)
+        taps = flt.taps_v[::-1]  # the filter's own order (the taps are reversed for np.convolve)
+        for c in range(0, inner.size, _WINDOW_CHUNK):
+            rows = inner[c:c + _WINDOW_CHUNK]
+            vb[rows] = position[s + k[rows][:, None] + offsets] @ taps
+    return v
 
 
 class _DynamicsFilters(NamedTuple):
@@ -769,7 +799,7 @@ def _resolved_block(position: np.ndarray, filters: _DynamicsFilters, a: int, b: 
     ``(u - floor) / level`` from 1 to 2 (continuous in u).  The buffers are the long filter's,
     overwritten in place."""
     v, acc = _motion_block(position, filters.long, a, b)
-    v_s, acc_s = _motion_block(position, filters.short, a, b)
+    acc_s = _motion_block(position, filters.short, a, b, velocity=False)[1]
     lo, hi = RESOLVED_SPEEDS
     weight = np.abs(v)  # of the short window: 1 at rest, 0 in motion
     weight -= hi
@@ -788,9 +818,21 @@ def _resolved_block(position: np.ndarray, filters: _DynamicsFilters, a: int, b: 
     # above the quantisation's noise floor the difference is motion, all of it (the noise shifts it by
     # ~floor / 5); below it, the count's noise
     np.copyto(unresolved, 0.0, where=unresolved <= filters.floor)
-    v_s -= v
-    v_s *= weight
-    v += v_s
+    # x' blended to the short window's by the weight: where the weight is 0 (in motion, or the
+    # unresolved motion below the level: ~98 % of a grasp at the thesis's speed) x' stays the long
+    # window's, so the short window's x' is formed only where it is blended in (by its
+    # convolution when that is most of the block)
+    blend = np.flatnonzero(weight)
+    if blend.size > _DENSE_BLEND * weight.size:
+        v_s = _motion_block(position, filters.short, a, b, acceleration=False)[0]
+        v_s -= v
+        v_s *= weight
+        v += v_s
+    elif blend.size:
+        v_s = _velocity_at(position, filters.short, a + blend)
+        v_s -= v[blend]
+        v_s *= weight[blend]
+        v[blend] += v_s
     # the ringing read through the short window's gain and the reading's slope, corrected on average
     acc_s *= weight
     acc_s *= RING_GAIN_CORRECTION
