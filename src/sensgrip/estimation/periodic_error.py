@@ -147,10 +147,11 @@ def _median_of_fresh(values: np.ndarray) -> float:
 def bin_on_grid(x: np.ndarray, f: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Counts, sum (X - origin) and sum F per grid bin of width ``step`` [m], and the grid origin [m]."""
     origin = float(np.min(x))
-    idx = np.floor((x - origin) / step).astype(np.int64)
+    rel = x - origin  # once for the bins and their sums
+    idx = np.floor(rel / step).astype(np.int64)
     n_bins = int(idx.max()) + 1
     w = np.bincount(idx, minlength=n_bins).astype(float)
-    sx = np.bincount(idx, weights=x - origin, minlength=n_bins)
+    sx = np.bincount(idx, weights=rel, minlength=n_bins)
     sf = np.bincount(idx, weights=f, minlength=n_bins)
     return w, sx, sf, origin
 
