@@ -685,11 +685,15 @@ def _hinge_profiles(u: np.ndarray, y: np.ndarray, w: np.ndarray, segments: list[
     q = d + 1
     los = np.array([lo for lo, _ in segments], dtype=np.intp)
     sizes = np.array([hi - lo for lo, hi in segments], dtype=np.intp)
-    width = max(int(sizes.max()), 1)
+    width = int(sizes.max())
     pos = np.arange(width)
-    inside = pos < sizes[:, None]  # (segments, width): the padding has zero weight
-    at = np.where(inside, los[:, None] + pos, 0)
-    ws, us, ys = np.where(inside, w[at], 0.0), u[at], y[at]
+    if len(segments) == 1:  # (one segment, the lock's and the lift-off's: its slices, no padding)
+        lo, hi = segments[0]
+        ws, us, ys = w[None, lo:hi], u[None, lo:hi], y[None, lo:hi]
+    else:
+        inside = pos < sizes[:, None]  # (segments, width): the padding has zero weight
+        at = np.where(inside, los[:, None] + pos, 0)
+        ws, us, ys = np.where(inside, w[at], 0.0), u[at], y[at]
     # the weighted moments as the rows of one array: w u^k (k = 0..2d), then w y u^k (k < q), so
     # that their sums and suffix sums are one reduction each (the padding at a row's end adds zeros
     # first: the same suffix sums as on the segment alone)
