@@ -319,7 +319,9 @@ def find_periods(centres: np.ndarray, mean_f: np.ndarray, occupied: np.ndarray, 
             break  # nothing searchable is left
         tries.append(kb0 + jb)
         near = slice(max(jb - beyond, 0), jb + beyond + 1)
-        open_power[near][np.abs(f_band[near] - freq[kb0 + jb]) <= 2.0 * lobe] = -np.inf
+        # |f - f_j| <= 2 lobes: a run of the increasing offsets, found by bisection (the same bins)
+        d = f_band[near] - f_band[jb]
+        open_power[near][d.searchsorted(-2.0 * lobe, side="left"):d.searchsorted(2.0 * lobe, side="right")] = -np.inf
     narrow = shoulders(np.array(tries, dtype=np.intp)).tolist()
     for j, shoulder in zip(tries, narrow, strict=True):
         if len(lines) == max_components:
