@@ -796,16 +796,20 @@ def _kink_scan(b: _Bins, half_bins: int, short_closed_side: bool = True) -> tupl
     n = b.u.size
     sums = [_prefix(b.w), _prefix(b.w * b.u), _prefix(b.w * b.u**2), _prefix(b.w * b.y), _prefix(b.w * b.u * b.y)]
     idx = np.arange(n)
+    at = [q[:n] for q in sums]  # the prefix sums at each bin: views, not gathers
 
-    def slope(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s0, s1, s2, t0, t1 = (q[hi] - q[lo] for q in sums)
+    def slope(lo: list[np.ndarray], hi: list[np.ndarray], bins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # the line over the bins between the prefix sums lo and hi, ``bins`` of them
+        s0, s1, s2, t0, t1 = (q_hi - q_lo for q_lo, q_hi in zip(lo, hi, strict=True))
         sxx = s2 - s1 * s1 / np.where(s0 > 0, s0, 1.0)
         sxy = t1 - s1 * t0 / np.where(s0 > 0, s0, 1.0)
-        ok = (hi - lo >= MIN_SEGMENT_BINS) & (sxx > 0)
+        ok = (bins >= MIN_SEGMENT_BINS) & (sxx > 0)
         return np.where(ok, sxy / np.where(ok, sxx, 1.0), 0.0), ok
 
-    left, ok_l = slope(np.maximum(idx - half_bins, 0), idx)
-    right, ok_r = slope(idx, np.minimum(idx + half_bins, n))
+    # the windows idx - half_bins .. idx (left) and idx .. idx + half_bins (right), clipped at the ends
+    back, ahead = np.maximum(idx - half_bins, 0), np.minimum(idx + half_bins, n)
+    left, ok_l = slope([q[back] for q in sums], at, idx - back)
+    right, ok_r = slope(at, [q[ahead] for q in sums], ahead - idx)
     # the open side must hold a whole window: a contact is seen coming from the open gripper, and
     # the turning point at the open end of a path (slow travel, stage dynamics) is no contact; the
     # closed side may be short, because in full contact the slider hardly moves any more
