@@ -10,6 +10,14 @@ process's CPU time, and two source trees are compared by interleaving runs of ea
 Measured 2026-12-17 (stop 25, 2-core machine, load ~1): this stop's tree 9.25 / 10.99 / 10.02 s CPU
 (median 10.0 s, ~1.0e6 samples/s), stop 24's (07f334b) 13.53 / 13.37 / 12.13 s, interleaved.
 
+Measured 2026-12-17 19:20 UTC (branch thru2 against 768a9fa, interleaved as above, both cores busy
+with two other jobs, load average 3.1): thru2 7.30 / 7.08 / 8.49 s CPU (median 7.30 s, 1.37e6
+samples/s), 768a9fa 8.97 / 9.27 / 8.52 s (median 8.97 s, 1.11e6 samples/s); at load 3.2-4.4 thru2
+9.58 / 9.48 / 8.38 s against 10.21 / 11.54 / 10.69 s.  Results against 768a9fa (``--compare-against``):
+pose, paths, onset samples, regions, the branches' grid points and the notes identical; F^ within
+4.4e-16 N (1 ulp of 3.3 N), its sigma 3.5e-18 N, onsets 1.3e-17 m, stiffness 1e-11 N/m (sigma
+3.6e-9 N/m of 344): round-off.
+
 ``--compare-against TREE`` checks that a speed-up left the results as they were: the other
 source tree (``TREE/src``) analyses the same log in a child process and writes its result's
 fields to a scratch file, this tree analyses it here, and the largest difference per field is
