@@ -1355,9 +1355,11 @@ def _combine(values: list[tuple[float, float, float]]) -> tuple[float, float]:
     grasp is locked - is shared by every pass), so it enters as the same weighted mean of the
     passes' systematic 1-sigmas, in quadrature.
     """
-    x = np.array([v for v, _, _ in values])
-    s = np.array([max(e, 1e-12) for _, e, _ in values])
-    sys_sig = np.array([e for _, _, e in values])
+    # one conversion of the list (the releasing branches of a long log ask for the mean of all the
+    # clamping passes so far, each: three comprehensions per call had cost ~0.3 s at 1e7 samples)
+    table = np.array(values, dtype=float).reshape(-1, 3)
+    x, sys_sig = table[:, 0], table[:, 2]
+    s = np.maximum(table[:, 1], 1e-12)
     w = 1.0 / s**2
     # about the first pass's value: passes that agree (a tiled log) give it back exactly, whatever the weights
     mean = float(x[0] + np.sum(w * (x - x[0])) / np.sum(w))
