@@ -18,6 +18,12 @@ pose, paths, onset samples, regions, the branches' grid points and the notes ide
 4.4e-16 N (1 ulp of 3.3 N), its sigma 3.5e-18 N, onsets 1.3e-17 m, stiffness 1e-11 N/m (sigma
 3.6e-9 N/m of 344): round-off.
 
+Measured 2026-12-17 20:14 UTC (stop 27: main a464962+, thru2 merged with the pose fix and
+``_combine``'s one conversion, against 768a9fa, interleaved, load average 1.3-2.2, nothing else
+running but the machine's own speed drifting by up to 1.6x from minute to minute): main 11.11 / 9.42
+/ 7.45 s CPU (median 9.42 s, 1.06e6 samples/s), 768a9fa 12.43 / 12.19 / 9.71 s (median 12.19 s);
+the results identical to thru2's at 1e7 samples (``--compare-against``).
+
 ``--compare-against TREE`` checks that a speed-up left the results as they were: the other
 source tree (``TREE/src``) analyses the same log in a child process and writes its result's
 fields to a scratch file, this tree analyses it here, and the largest difference per field is
