@@ -280,3 +280,27 @@ def test_drift_and_frame_shift_inputs_are_checked(gripper, table) -> None:
     with pytest.raises(InputError, match="drift needs drift_at_onset"):
         contact_forces_along(x, f, np.full(20, 0.01), pose, path, gripper, D, 0.0, onset_x=None, full_index=0,
                              finger_delay=0.0, interval=0.2 * MM, drift=np.zeros(20))
+
+
+@pytest.mark.parametrize("stiffness", [2.5e4, 3.14e4, 3.75e4])
+def test_the_compliant_touch_does_not_depend_on_the_sweeps_grid(monkeypatch, gripper, stiffness):
+    """The distal touch's X, force and proximal force were read off the chord between the rows either
+    side of it, across the kink the distal contact's stiffness makes: the hinge factor read at a
+    symmetric 93 mm lock moved by 0.5 % with the disk's stiffness and the row count (1.1935 at
+    3.14e4 N/m on 161 rows, 1.1994 on 1281), the proximal contact force by ~1.5 %.  Read from the
+    half-contact side, the touch is the same on 161 and 1281 rows."""
+    import sensgrip.estimation.contact_forces as cf
+
+    d = 93.0 * MM
+    table93 = contact_force_table(gripper, d)
+    rows = {}
+    for n in (cf.COMPLIANT_POINTS, 8 * (cf.COMPLIANT_POINTS - 1) + 1):
+        monkeypatch.setattr(cf, "COMPLIANT_POINTS", n)
+        g = compliant_grasp(gripper, d, stiffness, table93.x_lock, table93.force_lock)
+        rows[n] = (g.x[0], g.force[0], g.proximal[0])
+    coarse, fine = rows.values()
+    # the extrapolation's error is the curvature of the half-contact branch over one 5 um row, squared:
+    # ~1e-8 m in X and ~1e-5 of the force (the chord's error was up to 3e-3 of the force)
+    assert coarse[0] == pytest.approx(fine[0], abs=0.05e-6)
+    assert coarse[1] == pytest.approx(fine[1], rel=5e-5)
+    assert coarse[2] == pytest.approx(fine[2], rel=2e-4)

@@ -538,7 +538,7 @@ class CompliantGrasp:
     diameter, stiffness : float
         Disk diameter [m] and contact stiffness in the nominal model [N/m].
     x, force, proximal, distal : arrays
-        From the distal touch (first row, interpolated on the distal gap) on: slider position
+        From the distal touch (first row, extrapolated from the half-contact rows before it) on: slider position
         [m], actuator force (both fingers) [N], one finger's proximal and distal contact force [N].
     """
 
@@ -607,14 +607,31 @@ def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_
                               f"not touch between X = {lo / MM:.4g} and {float(result.x[-1]) / MM:.4g} mm")
     j = int(touching[0])
     gap = result.gap[:, 0, 1]
-    t = float(gap[j - 1] / (gap[j - 1] - gap[j])) if gap[j - 1] != gap[j] else 1.0
-
-    def touch_row(a: np.ndarray) -> float:
-        return float(a[j - 1] + t * (a[j] - a[j - 1]))
-
-    x = np.concatenate([[touch_row(result.x)], result.x[j:]])
-    force = np.concatenate([[touch_row(result.force)], result.force[j:]])
-    prox = np.concatenate([[touch_row(result.contact_force[:, 0, 0])], result.contact_force[j:, 0, 0]])
+    prox_rows = result.contact_force[:, 0, 0]
+    # the touch from the half-contact side: the distal gap, the force and the proximal force are
+    # smooth before it, and all three kink at it (the distal contact's penalty stiffness joins), so
+    # interpolating across rows j-1 and j read the touch's force off the chord of a kink, by up to
+    # half a grid step of the slope's jump: the hinge factor read at the lock moved by 0.5 % with
+    # the disk's stiffness and the grid (93 mm, 2.05 N: 1.1935 at 3.14e4 N/m on 161 rows, 1.1994 on
+    # 1281; tests/estimation/test_contact_forces_encoder.py).  The gap's line through the last two
+    # rows before the touch gives its X; the force there is the last row's plus its exact slope (the
+    # sweep's drive stiffness), the proximal force the line through those two rows
+    if j >= 2 and gap[j - 1] != gap[j - 2]:
+        a, b = j - 2, j - 1
+        dx = float(result.x[b] - result.x[a])
+        x_touch = float(result.x[b]) + float(gap[b]) * dx / float(gap[a] - gap[b])
+    else:  # the touch within the first step: the chord (nothing before it to extrapolate from)
+        a, b = j - 1, j
+        t = float(gap[a] / (gap[a] - gap[b])) if gap[a] != gap[b] else 1.0
+        x_touch = float(result.x[a] + t * (result.x[b] - result.x[a]))
+    step = x_touch - float(result.x[j - 1])
+    f_touch = float(result.force[j - 1]) + float(result.stiffness[j - 1]) * step
+    slope_p = (float(prox_rows[b] - prox_rows[a]) / float(result.x[b] - result.x[a])
+               if result.x[b] != result.x[a] else 0.0)
+    p_touch = float(prox_rows[j - 1]) + slope_p * step
+    x = np.concatenate([[x_touch], result.x[j:]])
+    force = np.concatenate([[f_touch], result.force[j:]])
+    prox = np.concatenate([[p_touch], prox_rows[j:]])
     distal = np.concatenate([[0.0], dist[j:]])
     if not np.all(np.diff(force) > 0):
         raise SolverError(f"{owner}: the actuator force of the {diameter / MM:.4g} mm grasp does not rise along "
