@@ -127,7 +127,7 @@ fingers locking apart by the disk's ~10 um lateral placement read as a softer di
 drive cannot see, the both-locked bullet), and the encoder's error left after the removal costs
 another ~10 % there (2.4-2.6e4 from the measured X with the disk placed exactly); the worst
 symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with that low stiffness and lie
-within their stated 2 sigma (3.6-5.0 %).  Earlier stops: the frame
+within their stated 2 sigma (3.6-5.0 %).  With the compliant touch read from the half-contact side (:func:`compliant_grasp`; stop 27, seeds 20-39): full contact 0.5 % (worst 8.9 %), 98 % within 2 sigma (0.4 % / 7.7 % before: the chord's grid error had partly offset another), symmetric fingers 0.3 % (2.3 %), 98 % (0.5 % / 1.9 %, 89 % before).  Earlier stops: the frame
 shift and the lagging share's sigma took the default twin from 0.9 % (6.0 %), 95 % to 0.7 %
 (6.0 %), 100 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
