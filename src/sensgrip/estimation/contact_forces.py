@@ -127,7 +127,10 @@ fingers locking apart by the disk's ~10 um lateral placement read as a softer di
 drive cannot see, the both-locked bullet), and the encoder's error left after the removal costs
 another ~10 % there (2.4-2.6e4 from the measured X with the disk placed exactly); the worst
 symmetric readings, distal -2.0 % on 92 mm (seeds 5, 7), go with that low stiffness and lie
-within their stated 2 sigma (3.6-5.0 %).  With the compliant touch read from the half-contact side (:func:`compliant_grasp`; stop 27, seeds 20-39): full contact 0.5 % (worst 8.9 %), 98 % within 2 sigma (0.4 % / 7.7 % before: the chord's grid error had partly offset another), symmetric fingers 0.3 % (2.3 %), 98 % (0.5 % / 1.9 %, 89 % before).  Earlier stops: the frame
+within their stated 2 sigma (3.6-5.0 %).  With the compliant touch read from the half-contact side
+(:func:`compliant_grasp`; stop 27, seeds 20-39): full contact 0.5 % (worst 8.9 %), 98 % within 2
+sigma (0.4 % / 7.7 % before: the chord's grid error had partly offset another), symmetric fingers
+0.3 % (2.3 %), 98 % (0.5 % / 1.9 %, 89 % before).  Earlier stops: the frame
 shift and the lagging share's sigma took the default twin from 0.9 % (6.0 %), 95 % to 0.7 %
 (6.0 %), 100 %.  The worst are the proximal readings on 93 mm (0.25-0.36 N:
 what is left on a phalanx the distal one unloads): there the stated 1-sigma is itself ~3-4 % of
@@ -613,7 +616,7 @@ def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_
     # interpolating across rows j-1 and j read the touch's force off the chord of a kink, by up to
     # half a grid step of the slope's jump: the hinge factor read at the lock moved by 0.5 % with
     # the disk's stiffness and the grid (93 mm, 2.05 N: 1.1935 at 3.14e4 N/m on 161 rows, 1.1994 on
-    # 1281; tests/estimation/test_contact_forces_encoder.py).  The gap's line through the last two
+    # 1281; tests/estimation/test_contact_forces_compliant.py).  The gap's line through the last two
     # rows before the touch gives its X; the force there is the last row's plus its exact slope (the
     # sweep's drive stiffness), the proximal force the line through those two rows
     if j >= 2 and gap[j - 1] != gap[j - 2]:
