@@ -165,7 +165,8 @@ class AnalysisResult:
     contact_forces : ContactForceEstimate or None
         Contact forces per sample of one finger, None without a diameter and a design.
     end_of_clamping : int or None
-        Sample of largest X on the clamping path, where the contact forces are reported.
+        Sample of largest X on the clamping pass the contact forces were read on (the lock's,
+        else the first touch's), where they are reported.
     interval : float
         Stiffness interval [m].
     notes : tuple of str
@@ -314,15 +315,29 @@ def _starts_in_contact(median: dict[Pose, float | None], gripper: GripperModel, 
     return True
 
 
-def _end_of_clamping(x: np.ndarray, codes: np.ndarray) -> int | None:
-    """The first sample of largest X on the clamping path, or None without one (branch by
-    branch: no log-length index array)."""
+def _end_of_clamping(x: np.ndarray, codes: np.ndarray, within: int | None = None) -> int | None:
+    """The sample of largest X on the clamping pass that holds sample ``within`` (the lock or the
+    touch the contact forces were read on), or None without a clamping path.
+
+    Without ``within``, or when it lies on no clamping pass, the first sample of largest X over
+    every clamping pass (branch by branch: no log-length index array).  The pass matters: a log's
+    first pass starts part-way, from the bias current, with hinges that rested before it, and it
+    reaches the same end of the stroke as the full passes, so "largest X" alone fell on it, and the
+    forces there were split by the lock and the hinge factor of another pass (default twin, seed 23,
+    93 mm, 1.5 periods: proximal 0.295 N against 0.281 N true, 4.9 %; at the lock's pass 0.294
+    against 0.285 N; tests/estimation/test_analyze_end_of_clamping.py).
+    """
+    runs = [(a, b) for a, b, code in path_runs(codes) if code > 0]
+    if within is not None:
+        held = [(a, b) for a, b in runs if a <= within < b]
+        if held:
+            a, b = held[0]
+            return a + int(np.argmax(x[a:b]))
     best, where = -np.inf, None
-    for a, b, code in path_runs(codes):
-        if code > 0:
-            k = a + int(np.argmax(x[a:b]))
-            if x[k] > best:  # strictly: an equal X later keeps the first sample
-                best, where = float(x[k]), k
+    for a, b in runs:
+        k = a + int(np.argmax(x[a:b]))
+        if x[k] > best:  # strictly: an equal X later keeps the first sample
+            best, where = float(x[k]), k
     return where
 
 
@@ -529,7 +544,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      "graspable range, within the reading's 3 sigma): the diameter extends the model's inverse "
                      "linearly from its end")
     contact_forces = None
-    end_of_clamping = _end_of_clamping(x, pose.path)
+    # the clamping pass the contact forces are read on: the lock's, else the first touch's
+    read_on = next((o.index for o in (chain.onset(Pose.FULL_CONTACT, Path.CLAMPING), clamp) if o is not None), None)
+    end_of_clamping = _end_of_clamping(x, pose.path, read_on)
     proximal, distal = (diameter, None) if size_model is None and gripper is not None else (None, None)
     if diameter is not None and diameter.diameter is not None and gripper is not None:
         full = chain.onset(Pose.FULL_CONTACT, Path.CLAMPING)
