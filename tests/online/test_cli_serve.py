@@ -6,6 +6,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import warnings
 
@@ -25,16 +26,71 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+class _Server:
+    """``sensgrip serve ... --modbus tcp://127.0.0.1:PORT`` in a subprocess, its stderr read as it comes.
 
-def _connect(client_mod, port: int, proc: subprocess.Popen):
-    """A Modbus TCP client connected to the served port, once the server listens (PATIENCE [s])."""
-    c = client_mod.ModbusTcpClient("127.0.0.1", port=port, timeout=5)
+    :func:`free_port` only names a port that *was* free: until the server listens on it (seconds, the
+    imports and the twin's warm-up), another process on the machine may take it (a parallel worker's
+    in-process server, another checkout's test run).  A client connected in that window talked to that
+    other server: the heartbeat read fine, and the SIGTERM then reached this server still starting
+    (exit 143, its stderr only the "terminated" line).  So the client connects only after this
+    server's own "serving ... at" line, which it logs once listening (online.modbus); and if the
+    port was taken first, the server exits "cannot listen" and the start is repeated on a fresh port.
+    """
+
+    ATTEMPTS = 3
+
+    def __init__(self, argv) -> None:
+        for _ in range(self.ATTEMPTS):
+            self.port = free_port()
+            self.proc = subprocess.Popen([sys.executable, "-m", "sensgrip.cli.main", *argv(self.port)],
+                                         stderr=subprocess.PIPE, text=True)
+            self._lines: list[str] = []
+            self._reader = threading.Thread(target=self._read, daemon=True)
+            self._reader.start()
+            t_end = time.monotonic() + PATIENCE
+            while f"register map at tcp://127.0.0.1:{self.port} " not in self.err:
+                if self.proc.poll() is not None:
+                    break
+                if time.monotonic() > t_end:
+                    self.proc.kill()
+                    self.proc.wait()
+                    raise AssertionError(f"the server did not start: {self.err}")
+                time.sleep(0.05)
+            if self.proc.poll() is None:
+                return
+            self._reader.join(PATIENCE)
+            if "cannot listen" not in self.err:
+                break  # not the port: the assert below says why
+        raise AssertionError(f"the server exited {self.proc.returncode}: {self.err}")
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self._lines.append(line)
+
+    @property
+    def err(self) -> str:
+        """The stderr so far (all of it after :meth:`stop`)."""
+        return "".join(self._lines)
+
+    def stop(self, signum: int) -> str:
+        """Send ``signum``, wait for the exit; the whole stderr."""
+        self.proc.send_signal(signum)
+        self.proc.wait(timeout=PATIENCE)
+        self._reader.join(PATIENCE)
+        return self.err
+
+
+def _connect(client_mod, server: _Server):
+    """A Modbus TCP client connected to the server (listening: :class:`_Server`), within PATIENCE [s]."""
+    c = client_mod.ModbusTcpClient("127.0.0.1", port=server.port, timeout=5)
     t_end = time.monotonic() + PATIENCE
     while not c.connect():
-        assert proc.poll() is None, proc.stderr.read()
-        assert time.monotonic() < t_end, "the server did not start"
+        assert server.proc.poll() is None, server.err
+        assert time.monotonic() < t_end, "the server did not accept a connection"
         time.sleep(0.2)
     return c
+
 
 def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     client_mod = pytest.importorskip("pymodbus.client", reason="the Modbus server needs the robot extra (pymodbus)")
@@ -43,12 +99,10 @@ def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
     write_calibration(cal, calibration)
     out = tmp_path / "run.npz"
     live = tmp_path / "live.mcap"
-    port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "sensgrip.cli.main", "serve", "--twin", "--modbus",
-                             f"tcp://127.0.0.1:{port}", "--calibration", str(cal), "--seed", "3", "--speedup", "3",
-                             "--log", str(out), "--mcap", str(live)], stderr=subprocess.PIPE, text=True)
+    server = _Server(lambda port: ["serve", "--twin", "--modbus", f"tcp://127.0.0.1:{port}", "--calibration", str(cal),
+                                   "--seed", "3", "--speedup", "3", "--log", str(out), "--mcap", str(live)])
     try:
-        c = _connect(client_mod, port, proc)
+        c = _connect(client_mod, server)
 
         def status() -> tuple[int, int]:
             r = c.read_input_registers(2000, count=3, device_id=9).registers
@@ -71,9 +125,8 @@ def test_serve_grasps_over_tcp_and_writes_its_log(tmp_path, calibration):
         assert status()[1] == 3
         c.close()
     finally:
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=PATIENCE)
-    assert proc.returncode == 0, err
+        err = server.stop(signal.SIGINT)
+    assert server.proc.returncode == 0, err
     assert "serving the Robotiq 2F-85 register map at tcp://127.0.0.1:" in err
     assert "run log written to" in err
     log = read_log(out)
@@ -94,12 +147,10 @@ def test_a_stop_signal_stops_cleanly_and_writes_the_log_whole(tmp_path, calibrat
     cal = tmp_path / "stage.toml"
     write_calibration(cal, calibration)
     out = tmp_path / "run.npz"
-    port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "sensgrip.cli.main", "serve", "--twin", "--modbus",
-                             f"tcp://127.0.0.1:{port}", "--calibration", str(cal), "--seed", "3", "--log", str(out)],
-                            stderr=subprocess.PIPE, text=True)
+    server = _Server(lambda port: ["serve", "--twin", "--modbus", f"tcp://127.0.0.1:{port}", "--calibration", str(cal),
+                                   "--seed", "3", "--log", str(out)])
     try:
-        c = _connect(client_mod, port, proc)
+        c = _connect(client_mod, server)
         t_end = time.monotonic() + PATIENCE
         beat = []  # the heartbeat (samples run) until the loop has run a second of twin time
         while not beat or beat[-1] < 1000:
@@ -108,9 +159,8 @@ def test_a_stop_signal_stops_cleanly_and_writes_the_log_whole(tmp_path, calibrat
             time.sleep(0.05)
         c.close()
     finally:
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=PATIENCE)
-    assert proc.returncode == 0, err
+        err = server.stop(signum)
+    assert server.proc.returncode == 0, err
     assert f"stopping on {signal.Signals(signum).name}" in err
     assert "run log written to" in err
     assert "Traceback" not in err
