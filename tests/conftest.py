@@ -23,12 +23,13 @@ for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 #
 # ``--dist loadscope`` sends whole modules to the workers, one at a time as each finishes; xdist's
 # default queue puts the modules with the most tests first, so a module of few but long tests (the
-# demo's six, ~15 % of one worker's time) came near the end and ran on one worker while the other
-# had finished: the suite's wall time was that module's tail.  Longest first (LPT) lets the short
-# modules fill in at the end instead.  The list is these modules' measured share at stop 28
-# (``pytest -n 2 --dist loadscope --durations=0``, summed per module), heaviest first; a module not
-# in it keeps xdist's order after them (most tests first).  A renamed or new module is merely not
-# moved forward: the list only orders, it never selects or skips a test.
+# demo's six, ~15 % of one worker's time) comes near the end, where it can still be running on one
+# worker after the other has finished (the wall time is then that module's tail; not measured
+# here, the machine's load was too noisy for it).  Longest first (LPT) lets the short
+# modules fill in at the end instead.  The list is the modules above ~12 s (2026-12-17, one BLAS
+# thread, ``pytest -n 2 --dist loadscope --durations=0`` summed per module), heaviest first; a
+# module not in it keeps xdist's order after them (most tests first).  A renamed or new module is
+# merely not moved forward: the list only orders, it never selects or skips a test.
 HEAVY_MODULES_FIRST = (
     "tests/report/test_demo.py",
     "tests/estimation/test_analyze.py",
