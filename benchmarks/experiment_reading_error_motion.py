@@ -36,8 +36,8 @@ eq 19, the detector, the derivatives).  ``--motion-window MS,ORDER`` blends the 
 the long one; ``--oracle`` takes the twin's own e (benchmarks may read truth) for the bound.
 
 Measured on main at a31c9e4, 20 seeds (0-19), 80 grasps: half-contact onsets found, |error| median
-(worst) [mm], within 2 stated sigma.  The rows "estimated derivatives, 25,4" and "estimated reading,
-25,4 / 35,4" are this script's; the rest came from a scratch harness of the same hooks (its "estimated reading,
+(worst) [mm], within 2 stated sigma.  The rows "oracle reading, 25,4", "estimated derivatives, 25,4"
+and "estimated reading, 25,4 / 35,4" are this script's; the rest came from a scratch harness of the same hooks (its "estimated reading,
 25,4" row agreed with this script's to every digit)::
 
     variant                         clamping half                  releasing half
