@@ -50,6 +50,10 @@ and "estimated reading, 25,4 / 35,4" are this script's; the rest came from a scr
     estimated reading, long         78, 0.0062 (0.029), 89.7 %      79, 0.0160 (0.161), 100 %
     estimated reading, 25,4         78, 0.0047 (0.025), 94.9 %      78, 0.0066 (0.149), 100 %
     estimated reading, 35,4         77, 0.0048 (0.025), 93.5 %      78, 0.0062 (0.132), 100 %
+    --periods-from grasp (stop 28, main 68768c0, this script):
+    estimated reading, long         80, 0.0070 (0.066), 88.8 %      79, 0.0161 (0.151), 100 %
+    estimated reading, 25,4         80, 0.0055 (0.032), 91.2 %      78, 0.0056 (0.076), 100 %
+    estimated reading, 35,4         80, 0.0055 (0.025), 92.5 %      79, 0.0055 (0.133), 100 %
 
 (oracle derivatives with RESOLVED_SPEEDS raised to 100/300 mm/s instead of the window: 80, 0.0084
 (0.048), 88.8 %.)  So the derivatives alone do not carry it: eq 19 and the detector must read X less
@@ -58,6 +62,14 @@ estimated variant reaches the coverage but misses two clamping onsets (85 mm dis
 and one releasing onset more than the base (seed 18, 95 mm): not GO as it stands.  The misses come
 with X - e^ in eq 19 and the detector, not with the short window: the estimated ``reading`` variant
 with the long window also finds 78, the ``derivatives`` one 80; the oracle's ``reading`` finds 80.
+With the lines from a slow 92 mm grasp of the same rig instead (``--periods-from grasp``, what
+``sensgrip calibrate --encoder-periods-from`` stores) no onset is missed that the base finds, and
+one more is found: the 35 ms quartic in motion gives clamping 80 of 80, 0.0055 (0.025) mm, 92.5 %
+within 2 sigma, releasing 79 of 80, 0.0055 (0.133) mm, 100 %, diameters 80 of 80, 0.050 (0.463) mm,
+98 % within 2 sigma (the base: 79, 0.054 (0.487) mm, 99 %): the criteria of the experiment (no
+more onsets missed, the error no worse, the coverage up) are met there; what it would do to the
+slow Experiment-2 figures (benchmarks/estimation_figures.py) is not measured, so it is not in the
+library yet.
 e^'s residual (0.4-1.7 um) is largest on the rigs with the misses and the late onsets (seeds 2,
 3, 15: 1.3-1.5 um), where the lines found are off the twin's by up to 1 % (a 0.2522 mm line for
 0.25: over a 10 mm stroke its phase drifts); refining each period by a scan of
@@ -90,6 +102,7 @@ from sensgrip.estimation.calibration_file import encoder_periods_from_log  # noq
 from sensgrip.estimation.clock import fit_log_clock  # noqa: E402
 from sensgrip.estimation.pose import Path, Pose  # noqa: E402
 from sensgrip.estimation.session import analyze_grasps  # noqa: E402
+from sensgrip.experiments import Grasp, run  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
 
 #: samples per identification window [-]: 0.25 s at 1 kHz, 0.5 mm at 2 mm/s (4 periods of 0.125 mm)
@@ -105,7 +118,13 @@ AMPLITUDES = ("1", "I", "|I|")
 #: the analysis's variants
 VARIANTS = ("base", "derivatives", "reading")
 
-_STATE: dict = {"variant": "base", "motion": None, "oracle": False, "e": None, "t0": 0.0, "dt": 1e-3}
+#: where the estimated variant's encoder lines come from: the session log itself, or a slow
+#: Experiment-2 grasp of the same rig (92 mm, 1.5 periods), as ``sensgrip calibrate
+#: --encoder-periods-from`` reads them into a calibration
+PERIOD_SOURCES = ("session", "grasp")
+
+_STATE: dict = {"variant": "base", "motion": None, "oracle": False, "e": None, "t0": 0.0, "dt": 1e-3,
+                "periods_from": "session"}
 
 
 def reading_error(time: np.ndarray, current: np.ndarray, position: np.ndarray, calibration,
@@ -237,8 +256,10 @@ def seed_rows(seed: int) -> list[dict]:
             e = periodic_error(log.ground_truth("true_x_act_m"), log.ground_truth("true_i_vcm_a"),
                                backend.config.encoder)
         else:
+            source = log if _STATE["periods_from"] == "session" else run(Grasp(diameter=92.0 * MM, periods=1.5),
+                                                                             backend, seed=seed)
             e = reading_error(t, log.channel(cal.current_channel), x, cal,
-                              encoder_periods_from_log(log, cal, rule="confirmed"))
+                              encoder_periods_from_log(source, cal, rule="confirmed"))
         _STATE.update(e=e, t0=float(t[0]), dt=float(np.median(np.diff(t))))
         if _STATE["variant"] == "reading":
             log = log.with_channels(x_act_m=x - e)
@@ -264,11 +285,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variant", choices=VARIANTS, default="base")
     ap.add_argument("--motion-window", default=None, help="MS,ORDER: the derivative window in motion")
     ap.add_argument("--oracle", action="store_true", help="the twin's own e (the bound)")
+    ap.add_argument("--periods-from", choices=PERIOD_SOURCES, default="session",
+                    help="the estimated e's encoder lines: from the session log, or from a slow 92 mm grasp of the rig")
     mine, rest = ap.parse_known_args(argv)
     if mine.motion_window:
         ms, order = mine.motion_window.split(",")
         _STATE["motion"] = (float(ms) * 1e-3, int(order))
-    _STATE.update(variant=mine.variant, oracle=mine.oracle)
+    _STATE.update(variant=mine.variant, oracle=mine.oracle, periods_from=mine.periods_from)
     _install()
     _, rows = rows_over_seeds(__doc__, seed_rows, rest)
     print(f"variant {mine.variant}, motion window {mine.motion_window or 'long'}, "
