@@ -67,9 +67,12 @@ With the lines from a slow 92 mm grasp of the same rig instead (``--periods-from
 one more is found: the 35 ms quartic in motion gives clamping 80 of 80, 0.0055 (0.025) mm, 92.5 %
 within 2 sigma, releasing 79 of 80, 0.0055 (0.133) mm, 100 %, diameters 80 of 80, 0.050 (0.463) mm,
 98 % within 2 sigma (the base: 79, 0.054 (0.487) mm, 99 %): the criteria of the experiment (no
-more onsets missed, the error no worse, the coverage up) are met there; what it would do to the
-slow Experiment-2 figures (benchmarks/estimation_figures.py) is not measured, so it is not in the
-library yet.
+more onsets missed, the error no worse, the coverage up) are met there.  On the slow Experiment-2
+grasps of benchmarks/estimation_figures.py (``--experiment2``: seeds 0-19, 88-94 mm, 1.5 periods,
+the rig's calibration, the lines from its 92 mm grasp, the library's windows) X - e^ does harm:
+onsets 0.0053 (0.0185) mm, 100 % within 2 sigma on X against 0.0052 (3.61) mm, 96.7 % on X - e^
+(one onset 3.6 mm off); model diameters 0.012 (0.111) mm, 98.8 % against 0.015 (0.098) mm, 97.5 %.
+So it is not in the library.
 e^'s residual (0.4-1.7 um) is largest on the rigs with the misses and the late onsets (seeds 2,
 3, 15: 1.3-1.5 um), where the lines found are off the twin's by up to 1 % (a 0.2522 mm line for
 0.25: over a 10 mm stroke its phase drifts); refining each period by a scan of
@@ -80,6 +83,8 @@ Run::
 
     python benchmarks/experiment_reading_error_motion.py --variant reading --motion-window 25,4
     python benchmarks/experiment_reading_error_motion.py --variant reading --motion-window 25,4 --oracle
+    python benchmarks/experiment_reading_error_motion.py --variant reading --motion-window 35,4 --periods-from grasp
+    python benchmarks/experiment_reading_error_motion.py --experiment2   # the slow grasps on X and on X - e^
 """
 
 from __future__ import annotations
@@ -280,6 +285,52 @@ def seed_rows(seed: int) -> list[dict]:
     return rows
 
 
+def experiment2_rows(seed: int) -> list[dict]:
+    """The slow Experiment-2 grasps of estimation_figures.py (88-94 mm) analysed on X and on X - e^:
+    per log and variant the onsets' (error, sigma) against the true touches and the model diameter's."""
+    import estimation_figures as ef  # the same rig calibration, disks and truth
+
+    from sensgrip.design.loader import load_design
+    from sensgrip.estimation.analyze import analyze
+    from sensgrip.estimation.pose import label_paths
+    from sensgrip.mechanics import GripperModel
+
+    model = GripperModel(load_design("nylon"))
+    backend = ef.backend_for("default")
+    cal = ef.calibrate_rig("default", backend, seed, run_term="thesis")
+    periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=ef.PERIODS), backend, seed=seed), cal,
+                                       rule="confirmed")
+    rows = []
+    for d in ef.ONSET_DISKS_MM:
+        log = run(Grasp(diameter=d * MM, periods=ef.PERIODS), backend, seed=seed)
+        x = log.channel("x_act_m")
+        e = reading_error(log.time, log.channel(cal.current_channel), x, cal, periods)
+        eff = float(log.ground_truth_metadata()["disk"]["effective_diameter_m"])
+        truth = ef._true_onsets(log, label_paths(x))
+        for variant, read in (("X", log), ("X - e^", log.with_channels(x_act_m=x - e))):
+            res = analyze(read, cal, design=model)
+            onsets = [(o.x - tv, o.uncertainty) for key, tv in truth.items() if tv is not None
+                      for o in [res.pose.onset(*key)] if o is not None]
+            dia = res.diameter
+            rows.append({"seed": seed, "variant": variant, "onsets": onsets,
+                         "diameter": None if dia is None or dia.diameter is None
+                         else (dia.diameter - eff, dia.uncertainty)})
+    return rows
+
+
+def _experiment2(rest: list[str]) -> int:
+    _, rows = rows_over_seeds(__doc__, experiment2_rows, rest)
+    for variant in ("X", "X - e^"):
+        mine = [r for r in rows if r["variant"] == variant]
+        on = [c for r in mine for c in r["onsets"]]
+        dia = [r["diameter"] for r in mine if r["diameter"] is not None]
+        print(f"Experiment 2 on {variant}: onsets {len(on)}, |error| {statistics.median(abs(e) for e, _ in on) / MM:.4f} "
+              f"({max(abs(e) for e, _ in on) / MM:.4f}) mm, within 2 sigma {statistics.mean(abs(e) <= 2 * s for e, s in on):.1%}; "
+              f"model diameters {len(dia)}, |error| {statistics.median(abs(e) for e, _ in dia) / MM:.4f} "
+              f"({max(abs(e) for e, _ in dia) / MM:.4f}) mm, within 2 sigma {statistics.mean(abs(e) <= 2 * s for e, s in dia):.1%}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(add_help=False)
     ap.add_argument("--variant", choices=VARIANTS, default="base")
@@ -287,7 +338,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--oracle", action="store_true", help="the twin's own e (the bound)")
     ap.add_argument("--periods-from", choices=PERIOD_SOURCES, default="session",
                     help="the estimated e's encoder lines: from the session log, or from a slow 92 mm grasp of the rig")
+    ap.add_argument("--experiment2", action="store_true",
+                    help="instead: the slow Experiment-2 grasps of estimation_figures.py on X and on X - e^")
     mine, rest = ap.parse_known_args(argv)
+    if mine.experiment2:
+        return _experiment2(rest)
     if mine.motion_window:
         ms, order = mine.motion_window.split(",")
         _STATE["motion"] = (float(ms) * 1e-3, int(order))
