@@ -37,8 +37,8 @@ the long one; ``--oracle`` takes the twin's own e (benchmarks may read truth) fo
 
 Measured on main at a31c9e4, 20 seeds (0-19), 80 grasps: half-contact onsets found, |error| median
 (worst) [mm], within 2 stated sigma.  The rows "oracle reading, 25,4", "estimated derivatives, 25,4"
-and "estimated reading, 25,4 / 35,4" are this script's; the rest came from a scratch harness of the same hooks (its "estimated reading,
-25,4" row agreed with this script's to every digit)::
+and "estimated reading, 25,4 / 35,4" are this script's; the rest came from a scratch harness of the
+same hooks (its "estimated reading, 25,4" row agreed with this script's to every digit)::
 
     variant                         clamping half                  releasing half
     base                            79, 0.0084 (0.031), 87.3 %      79, 0.0151 (0.209), 100 %
@@ -97,17 +97,21 @@ from pathlib import Path as FilePath
 import numpy as np
 
 sys.path.insert(0, str(FilePath(__file__).resolve().parent))
+import estimation_figures as ef  # noqa: E402 - --experiment2: the same rig calibration, disks and truth
 from _seeds import rows_over_seeds  # noqa: E402
 from session_grasps import seed_rig  # noqa: E402
 from session_robot_grasps import robot_session, true_touches  # noqa: E402
 
 import sensgrip.estimation.force as force_module  # noqa: E402
+from sensgrip.design.loader import load_design  # noqa: E402
 from sensgrip.devices.encoder import periodic_error  # noqa: E402
+from sensgrip.estimation.analyze import analyze  # noqa: E402
 from sensgrip.estimation.calibration_file import encoder_periods_from_log  # noqa: E402
 from sensgrip.estimation.clock import fit_log_clock  # noqa: E402
-from sensgrip.estimation.pose import Path, Pose  # noqa: E402
+from sensgrip.estimation.pose import Path, Pose, label_paths  # noqa: E402
 from sensgrip.estimation.session import analyze_grasps  # noqa: E402
 from sensgrip.experiments import Grasp, run  # noqa: E402
+from sensgrip.mechanics import GripperModel  # noqa: E402
 from sensgrip.units import MM  # noqa: E402
 
 #: samples per identification window [-]: 0.25 s at 1 kHz, 0.5 mm at 2 mm/s (4 periods of 0.125 mm)
@@ -250,6 +254,13 @@ def _install() -> None:
     force_module._dynamics_filters, force_module._resolved_block = filters_hook, block_hook
 
 
+def slow_grasp_lines(backend, calibration, seed: int) -> tuple[float, ...]:
+    """The encoder's lines [m] from a slow Experiment-2 grasp of the rig (92 mm, estimation_figures'
+    periods), as ``sensgrip calibrate --encoder-periods-from`` finds them (rule "confirmed")."""
+    grasp = run(Grasp(diameter=92.0 * MM, periods=ef.PERIODS), backend, seed=seed)
+    return encoder_periods_from_log(grasp, calibration, rule="confirmed")
+
+
 def seed_rows(seed: int) -> list[dict]:
     """One row per grasp: the clamping and releasing onsets against the twin's touches, the diameter."""
     _STATE["e"] = None  # the session's monitor runs on the library as it is
@@ -261,10 +272,9 @@ def seed_rows(seed: int) -> list[dict]:
             e = periodic_error(log.ground_truth("true_x_act_m"), log.ground_truth("true_i_vcm_a"),
                                backend.config.encoder)
         else:
-            source = log if _STATE["periods_from"] == "session" else run(Grasp(diameter=92.0 * MM, periods=1.5),
-                                                                             backend, seed=seed)
-            e = reading_error(t, log.channel(cal.current_channel), x, cal,
-                              encoder_periods_from_log(source, cal, rule="confirmed"))
+            periods = (encoder_periods_from_log(log, cal, rule="confirmed") if _STATE["periods_from"] == "session"
+                       else slow_grasp_lines(backend, cal, seed))
+            e = reading_error(t, log.channel(cal.current_channel), x, cal, periods)
         _STATE.update(e=e, t0=float(t[0]), dt=float(np.median(np.diff(t))))
         if _STATE["variant"] == "reading":
             log = log.with_channels(x_act_m=x - e)
@@ -288,18 +298,10 @@ def seed_rows(seed: int) -> list[dict]:
 def experiment2_rows(seed: int) -> list[dict]:
     """The slow Experiment-2 grasps of estimation_figures.py (88-94 mm) analysed on X and on X - e^:
     per log and variant the onsets' (error, sigma) against the true touches and the model diameter's."""
-    import estimation_figures as ef  # the same rig calibration, disks and truth
-
-    from sensgrip.design.loader import load_design
-    from sensgrip.estimation.analyze import analyze
-    from sensgrip.estimation.pose import label_paths
-    from sensgrip.mechanics import GripperModel
-
     model = GripperModel(load_design("nylon"))
     backend = ef.backend_for("default")
     cal = ef.calibrate_rig("default", backend, seed, run_term="thesis")
-    periods = encoder_periods_from_log(run(Grasp(diameter=92.0 * MM, periods=ef.PERIODS), backend, seed=seed), cal,
-                                       rule="confirmed")
+    periods = slow_grasp_lines(backend, cal, seed)
     rows = []
     for d in ef.ONSET_DISKS_MM:
         log = run(Grasp(diameter=d * MM, periods=ef.PERIODS), backend, seed=seed)
@@ -324,10 +326,12 @@ def _experiment2(rest: list[str]) -> int:
         mine = [r for r in rows if r["variant"] == variant]
         on = [c for r in mine for c in r["onsets"]]
         dia = [r["diameter"] for r in mine if r["diameter"] is not None]
-        print(f"Experiment 2 on {variant}: onsets {len(on)}, |error| {statistics.median(abs(e) for e, _ in on) / MM:.4f} "
-              f"({max(abs(e) for e, _ in on) / MM:.4f}) mm, within 2 sigma {statistics.mean(abs(e) <= 2 * s for e, s in on):.1%}; "
-              f"model diameters {len(dia)}, |error| {statistics.median(abs(e) for e, _ in dia) / MM:.4f} "
-              f"({max(abs(e) for e, _ in dia) / MM:.4f}) mm, within 2 sigma {statistics.mean(abs(e) <= 2 * s for e, s in dia):.1%}")
+        on_err, dia_err = [abs(e) for e, _ in on], [abs(e) for e, _ in dia]
+        on_in = statistics.mean(abs(e) <= 2 * s for e, s in on)
+        dia_in = statistics.mean(abs(e) <= 2 * s for e, s in dia)
+        print(f"Experiment 2 on {variant}: onsets {len(on)}, |error| {statistics.median(on_err) / MM:.4f} "
+              f"({max(on_err) / MM:.4f}) mm, within 2 sigma {on_in:.1%}; model diameters {len(dia)}, |error| "
+              f"{statistics.median(dia_err) / MM:.4f} ({max(dia_err) / MM:.4f}) mm, within 2 sigma {dia_in:.1%}")
     return 0
 
 
