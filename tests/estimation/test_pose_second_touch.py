@@ -66,6 +66,64 @@ def test_a_first_touch_whose_neighbourhood_holds_the_second_touchs_response_is_f
     assert abs(onset.x - first_true) <= 3 * onset.uncertainty
 
 
+#: the synthetic pass of the rippled half contact: free stiffness, the stiffness each touch adds [N/m],
+#: the touches [m], and the ripple's periods [m] (the twin encoder's 0.25 and 0.125 mm lines)
+RIPPLE_PASS = {"k_free": 200.0, "k_touch": 200.0, "first": 5.0e-3, "second": 5.8e-3, "periods": (0.25e-3, 0.125e-3)}
+
+
+def _rippled_pass(seed: int, second: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A clamping pass at 1 mm/s, 1 kHz, whose F^ ripple grows from 1 to 5 mN over the first touch.
+
+    The encoder's periodic error reads into F^ as -(k + K) e, and e follows the current: on the twin it
+    is small on the free path and grows with the force once a finger presses the disk, which is where
+    the second finger's touch must be told from it.  5 mN against 0.4 mN of noise gives a slope scan
+    whose swings in half contact are a third of the second touch's increase (the twin's 85-86 mm grasps).
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 8.0, 1e-3)
+    x = 1e-3 * t
+    c = RIPPLE_PASS
+    f = c["k_free"] * x + c["k_touch"] * np.clip(x - c["first"], 0.0, None)
+    if second:
+        f = f + c["k_touch"] * np.clip(x - c["second"], 0.0, None)
+    amp = 0.001 + 0.004 * np.clip((x - c["first"]) / 0.3e-3, 0.0, 1.0)
+    p1, p2 = c["periods"]
+    f = f + amp * (np.sin(2 * np.pi * x / p1) + 0.5 * np.sin(2 * np.pi * x / p2 + 1.0))
+    return t, f + rng.normal(0.0, 0.4e-3, x.size), x
+
+
+def _half_region(res):
+    return next((r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
+
+
+def test_a_second_touch_inside_the_encoders_ripple_is_found():
+    """In half contact the ripple's slope swings hide the second touch from the local level; it is sought
+    again on F^ less its periodic error (:func:`sensgrip.estimation.pose._second_touch`).  Before, none of
+    the three seeds had a region I end (the 85-86 mm twin grasps: 9 of 10 clamping passes)."""
+    for seed in range(3):
+        t, f, x = _rippled_pass(seed, second=True)
+        res = detect_contact_onsets(t, f, x)
+        onset = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+        # the first touch is found on the quiet free path as before: within 20 um (the issue's onset
+        # target; the ripple's rise over the touch pulls it ~15 um early on these seeds)
+        assert onset is not None and abs(onset.x - RIPPLE_PASS["first"]) <= 0.02e-3
+        region = _half_region(res)
+        assert region is not None, f"seed {seed}: the second finger's touch was not found"
+        # within the stated 2 sigma and the issue's 20 um
+        err = abs(region.x_end - RIPPLE_PASS["second"])
+        assert err <= 2.0 * region.end_uncertainty and err <= 0.02e-3, (seed, region)
+
+
+def test_a_rippled_half_contact_without_a_second_touch_reports_none():
+    """The same ripple with one finger only: the search on F^ less its periodic error finds no second touch
+    (the ripple it removed is not a kink, and what is left adds nothing like a finger's stiffness)."""
+    for seed in range(3):
+        t, f, x = _rippled_pass(seed, second=False)
+        res = detect_contact_onsets(t, f, x)
+        assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING) is not None
+        assert _half_region(res) is None, f"seed {seed}: a second touch where there is none"
+
+
 def make_segment(path: FilePath = SEGMENT, seed: int = SEED, diameter_mm: float = DIAMETER_MM) -> None:
     """Run the twin (the rig and calibration of ``benchmarks/estimation_figures.py``) and write the pass."""
     sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))

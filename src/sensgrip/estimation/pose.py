@@ -71,7 +71,15 @@ past a lock the slider stands while F^ keeps rising, so F^(X) holds too few disp
 the closed side for the hinge fit (on the twin it sat 15-35 um off), while X(F^) holds plenty.
 Transition region I runs from the first to the next contact
 breakpoint below that ratio (the second finger's proximal contact, Table 5), region II from the
-first distal breakpoint to the next one, when the data reach it.
+first distal breakpoint to the next one, when the data reach it.  In half contact the encoder's
+periodic error swings the scan more than on the free path (its amplitude follows the current), and
+the local level refused the second finger's touch on most small-disk grasps; a branch that shows no
+second touch before its lock is searched again for it on F^ less its periodic error
+(:func:`_second_touch`, the removal the local stiffness uses), and the touch found there is stated
+with the larger of the two profiles' sigmas.  Default twin, 20 seeds, 85-95 mm
+(``python benchmarks/second_touch.py``): clamping second touches found on 161 of 180 passes, was
+142 (86 mm 18 of 20, was 2; 85 mm 3 of 20, was 0; 88-95 mm unchanged), 99 % within the stated 2 sigma;
+releasing 179 of 180, was 172.
 
 Uncertainty: the stated 1-sigma of a breakpoint onset is the profile's statistical one and a
 systematic one in quadrature, :data:`ONSET_SYSTEMATIC_SIGMA` (6 um: the detector's own offset
@@ -186,6 +194,7 @@ from numpy.typing import ArrayLike
 from scipy.ndimage import median_filter
 
 from sensgrip.errors import InputError
+from sensgrip.estimation.local_stiffness import without_periodic_error
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
 from sensgrip.estimation.periodic_error import bin_on_grid, median, robust_sigma
 from sensgrip.mechanics.contact import Pose
@@ -659,6 +668,17 @@ LOCK_APPROACH_RISE = 2.0
 #: slowest line (0.25 mm) yet stay inside a pose (the second finger's contact, 0.7-0.8 mm away,
 #: fills under a fifth of it, which the median absolute deviation ignores)
 LOCAL_SPAN_WINDOWS = 5
+#: the second finger's touch sought on F^ less its periodic error (:func:`_second_touch`) must add at
+#: least this share of the first touch's slope increase [-]: the fingers are mirror images, so each
+#: proximal contact stiffens the drive about alike (the twin: 0.8-1.0 of the first's, seeds 0-5,
+#: 85-94 mm, both paths); half leaves room for a rig's print asymmetry and the disk's placement,
+#: and keeps out the few-N/m kinks of the free gripper's own stiffening
+SECOND_TOUCH_RISE_SHARE = 0.5
+#: ... and be located within this share of the window [-]: a kink whose profile's 1-sigma spans half
+#: the window or more has no place (on the twin such profiles sit at ~0.74 of the window: a bump the
+#: periodic removal left, 0.1-0.25 mm from any touch), while the second touches found this way carry
+#: 2-75 um at a 0.2 mm window
+SECOND_TOUCH_MAX_SIGMA = 0.5
 
 
 def _hinge_profile(u: np.ndarray, y: np.ndarray, w: np.ndarray, lo: int, hi: int
@@ -1121,6 +1141,10 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     # the lock located on X(F^) (lock_on_force); the other breakpoints are named by their order
     full = None if j_full is None else lock(contacts[j_full])
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
+    if not half_rest:
+        second = _second_touch(f, x, window, first, None if j_full is None else contacts[j_full][0], k_free,
+                               cut_by_log_end)
+        half_rest = [] if second is None else [second]
     if half_rest:
         regions.append(TransitionRegion(Pose.HALF_CONTACT, path, first[0], half_rest[0][0], half_rest[0][1]))
     if full is not None:
@@ -1129,6 +1153,59 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
         if after:
             regions.append(TransitionRegion(Pose.FULL_CONTACT, path, full[1], after[0][0], after[0][1]))
     return found, regions, k_free
+
+
+def _second_touch(f: np.ndarray, x: np.ndarray, window: float, first: tuple[float, float, float, float],
+                  x_lock: float | None, k_free: float, cut_by_log_end: bool) -> tuple[float, float, float, float] | None:
+    """The second finger's touch (the end of transition region I) sought on F^ less its position-periodic
+    error, for a branch whose F^ itself showed none between the first touch and the lock; or None.
+
+    Why: in half contact the encoder's periodic error (its amplitude follows the current, its weight
+    the stiffness; sensgrip.estimation.periodic_error) swings the slope scan by a third to a half of
+    the second touch's own increase, so the local level of :func:`_candidates` refuses it (85-86 mm
+    grasps: 38 of 40 twin clamping passes showed no second touch, though the other finger touched 0.8 mm
+    on and 1-1.4 mm before the turn; ``python benchmarks/second_touch.py``).  The first touch stands on the quiet free path and is kept as found;
+    only the second is sought again, on the branch with that error removed as the local stiffness
+    removes it (:func:`~sensgrip.estimation.local_stiffness.without_periodic_error`).  A kink found
+    there is taken when it lies more than a window past the first touch (the first's own response)
+    and before the lock, stays below the lock's stiffness, adds at least
+    :data:`SECOND_TOUCH_RISE_SHARE` of the first touch's slope increase and is located to better than
+    :data:`SECOND_TOUCH_MAX_SIGMA` of the window.  (The removal was not made the detector's input
+    for every kink: with the ripple gone, the free gripper's few-N/m stiffening as it opens stood
+    above the path's level and became a first touch 4-6 mm early on 6 of 134 twin passes probed, seeds
+    0-5, 85-94 mm.)
+    """
+    g = without_periodic_error(f, x, window)
+    if np.array_equal(g, f):  # no periodic line found: the scan above was already on this force
+        return None
+    found, _ = path_breakpoints(g, x, window=window, short_closed_side=not cut_by_log_end)
+    rise = first[3] - first[2]
+    for bp in found:
+        if bp[0] <= first[0] + window or (x_lock is not None and bp[0] >= x_lock):
+            continue
+        if bp[3] > FULL_CONTACT_RATIO * k_free or bp[1] >= SECOND_TOUCH_MAX_SIGMA * window:
+            continue
+        if bp[3] - bp[2] >= SECOND_TOUCH_RISE_SHARE * rise:
+            return bp[0], max(bp[1], _profile_sigma(f, x, bp[0], window)), bp[2], bp[3]
+    return None
+
+
+def _profile_sigma(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> float:
+    """The statistical 1-sigma the hinge profile of F^ itself gives a kink at ``x_b`` [m] (0 when the
+    window there is too short to profile).
+
+    :func:`_second_touch` finds and places the touch on F^ less its periodic error, whose residual is
+    small; that profile does not see how well the removal did over the kink (on the twin's 85 mm seed 8
+    a touch so placed was 95 um late at a stated 23 um).  The profile of the force as measured holds the
+    ripple as correlated noise, as every other onset's sigma does, so the larger of the two is stated.
+    """
+    b = _bin_path(f, x, BIN_STEP)
+    half = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    c = int(np.searchsorted(b.u, (x_b - b.x0) / b.scale))
+    lo, hi = max(c - half, 0), min(c + half, b.u.size)
+    if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+        return 0.0
+    return _refine(b, lo, hi)[1] * b.scale
 
 
 def _pass_speed(t: np.ndarray, x: np.ndarray) -> float:
