@@ -22,7 +22,8 @@ the inputs.
 
 Regenerate (only when a result is meant to change)::
 
-    python tests/estimation/test_analyze_design_reference.py
+    python tests/estimation/test_analyze_design_reference.py                     # calibration fitted again
+    python tests/estimation/test_analyze_design_reference.py --keep-calibration --why "..."   # the committed one
 """
 
 from __future__ import annotations
@@ -124,14 +125,20 @@ def grasp_log(diameter_mm: float):
     return run(Grasp(diameter=diameter_mm * MM, periods=PERIODS), TwinBackend(), seed=SEED)
 
 
-def make_reference() -> None:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import estimation_figures as ef  # the benchmark's calibration of the rig (module notes)
+def make_reference(keep_calibration: bool = False, why: str = "") -> None:
+    """Write the reference; ``keep_calibration`` reads the committed calibration file instead of fitting
+    it again (a result meant to change downstream of the calibration only), ``why`` is added to the note."""
+    if keep_calibration:
+        note = json.loads(REFERENCE.read_text())["commit_note"]
+    else:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import estimation_figures as ef  # the benchmark's calibration of the rig (module notes)
 
-    write_calibration(CALIBRATION, ef.calibrate_rig("default", TwinBackend(), SEED, run_term="thesis"))
+        write_calibration(CALIBRATION, ef.calibrate_rig("default", TwinBackend(), SEED, run_term="thesis"))
+        note = "written at 1ae675d (before the design path's speed work)"
     cal = read_calibration(CALIBRATION)
     gripper = GripperModel(load_design("nylon"))
-    out = {"commit_note": "written at 1ae675d (before the design path's speed work)", "cases": {}}
+    out = {"commit_note": note + (f"; {why}" if why else ""), "cases": {}}
     for d in DIAMETERS_MM:
         log = grasp_log(d)
         res = analyze(log, cal, design=gripper)
@@ -211,10 +218,18 @@ def test_without_the_full_contact_diameter_the_forces_are_those_at_the_proximal_
         res.position, res.force.force, res.force.sigma, res.pose.pose, res.pose.path, gripper,
         res.diameter.diameter, res.diameter.uncertainty, onset_x=clamp.x, full_index=full.index,
         finger_delay=region.width, interval=res.interval, drift=res.relaxation.offset(res.t, res.position)[0],
-        drift_at_onset=res.relaxation_at_onset, time=res.t, current=res.current, calibration=cal)
+        drift_at_onset=res.relaxation_at_onset, time=res.t, current=res.current, calibration=cal,
+        finger_delay_sigma=float(np.hypot(region.end_uncertainty, clamp.uncertainty)))
     for name in ("proximal", "distal", "proximal_sigma", "distal_sigma", "pose", "defined"):
         assert np.array_equal(getattr(res.contact_forces, name), getattr(want, name)), name
 
 
 if __name__ == "__main__":
-    sys.exit(make_reference())
+    import argparse
+
+    ap = argparse.ArgumentParser(description="write the pinned reference of this test")
+    ap.add_argument("--keep-calibration", action="store_true",
+                    help="read the committed calibration file instead of fitting it again")
+    ap.add_argument("--why", default="", help="what changed, appended to the reference's note")
+    a = ap.parse_args()
+    sys.exit(make_reference(a.keep_calibration, a.why))

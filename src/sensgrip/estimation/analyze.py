@@ -558,6 +558,11 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         drift = None if at_onset is None else relaxation.offset(tt, x)
         full_index = None if full is None else full.index
         delay = 0.0 if region is None else region.width
+        # its 1-sigma: the region's two ends, each a located kink (before, a seen lag counted as exact; a
+        # second touch found only through the encoder's ripple carries up to 0.15 mm, pose._second_touch)
+        first_touch = chain.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+        delay_sigma = 0.0 if region is None or first_touch is None else math.hypot(region.end_uncertainty,
+                                                                                     first_touch.uncertainty)
         offset = None if drift is None else drift[0]
         # what does not read the diameter (the encoder's error removed from X, the lock's kink): once
         inputs = _lock_inputs(x, fe.force, fe.sigma, chain.pose, chain.path, onset_x=onset_x, full_index=full_index,
@@ -590,7 +595,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                             f"0 to {2.0 * unseen_lag[0] / MM:.3f} mm (the travel since the first touch)")
             return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,
                                    finger_delay=delay if unseen_lag is None else unseen_lag[0],
-                                   finger_delay_sigma=0.0 if unseen_lag is None else unseen_lag[1],
+                                   finger_delay_sigma=delay_sigma if unseen_lag is None else unseen_lag[1],
                                    method="kinetostatic", notes=into)
 
         if proximal is None:
@@ -682,7 +687,8 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                          drift: np.ndarray | None = None,
                          drift_at_onset: tuple[float, float] | None = None, time: np.ndarray | None = None,
                          current: np.ndarray | None = None,
-                         calibration: ForceCalibration | None = None) -> ContactForceEstimate | None:
+                         calibration: ForceCalibration | None = None,
+                         finger_delay_sigma: float = 0.0) -> ContactForceEstimate | None:
     """Contact forces over a log from F̂ and the detected pose: step 6 of the module notes.
 
     With a clamping distal onset (``full_index``) the hinge factor is read at the lock, the kink
@@ -725,6 +731,9 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
         clamping distal onset, the encoder's periodic reading error is identified on the clamping
         half-contact pass before the lock and removed from X
         (:func:`~sensgrip.estimation.contact_forces.encoder_error_from_pass`; module notes there).
+    finger_delay_sigma : float
+        1-sigma of ``finger_delay`` [m]; :func:`analyze` gives the region's two ends in quadrature
+        (``TransitionRegion.end_uncertainty`` and the onset's ``uncertainty``).
 
     Returns
     -------
@@ -734,7 +743,7 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     return _contact_forces(position, force, force_sigma, pose, path, gripper, diameter, diameter_sigma,
                            onset_x=onset_x, full_index=full_index, finger_delay=finger_delay, interval=interval,
                            method=method, notes=notes, drift=drift, drift_at_onset=drift_at_onset, time=time,
-                           current=current, calibration=calibration)[0]
+                           current=current, calibration=calibration, finger_delay_sigma=finger_delay_sigma)[0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -935,7 +944,7 @@ def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.nda
                     method: str = "kinetostatic", notes: list[str] | None = None,
                     drift: np.ndarray | None = None, drift_at_onset: tuple[float, float] | None = None,
                     time: np.ndarray | None = None, current: np.ndarray | None = None,
-                    calibration: ForceCalibration | None = None
+                    calibration: ForceCalibration | None = None, finger_delay_sigma: float = 0.0
                     ) -> tuple[ContactForceEstimate | None, _LockReadings]:
     """:func:`contact_forces_along` and the lock's readings (:class:`_LockReadings`): :func:`_lock_inputs`,
     :func:`_read_lock` and :func:`_forces_at_lock` in turn."""
@@ -946,7 +955,7 @@ def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.nda
     lock = _read_lock(inputs, force, pose, path, gripper, diameter, full_index=full_index, finger_delay=finger_delay,
                       notes=notes, drift=drift, drift_at_onset=drift_at_onset, current=current)
     est = _forces_at_lock(lock, force, force_sigma, pose, gripper, diameter, diameter_sigma,
-                          finger_delay=finger_delay, method=method, notes=notes)
+                          finger_delay=finger_delay, method=method, notes=notes, finger_delay_sigma=finger_delay_sigma)
     return est, lock.readings
 
 
