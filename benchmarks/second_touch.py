@@ -3,7 +3,7 @@ the search on F^ less its periodic error (issue 7 §3, Table 5).
 
 Run::
 
-    python benchmarks/second_touch.py                  # seeds 0-19 x 85-95 mm, default twin (~1 min, 2 cores, quiet machine)
+    python benchmarks/second_touch.py                  # seeds 0-19 x 85-95 mm, default twin (~1 min, 2 cores)
     python benchmarks/second_touch.py --first-seed 20  # seeds 20-39
 
 Each (seed, disk) is the 1.5-period grasp of ``benchmarks/estimation_figures.py`` with the same rig
@@ -95,8 +95,9 @@ def summary(rows: list[dict[str, Any]], key: str) -> str:
     err = [abs(r[key][0] - r["truth"]) for r in found]
     within = sum(1 for r, e in zip(found, err, strict=True) if e <= 2.0 * r[key][1])
     near = sum(1 for e in err if e <= TARGET)
-    return (f"found {len(found)} of {len(touched)}; |error| {statistics.median(err) / MM:.4f} (worst {max(err) / MM:.4f}) mm; "
-            f"within 2 sigma {100.0 * within / len(found):.0f} %; within {TARGET / MM:.2f} mm {100.0 * near / len(found):.0f} %; "
+    return (f"found {len(found)} of {len(touched)}; |error| {statistics.median(err) / MM:.4f} "
+            f"(worst {max(err) / MM:.4f}) mm; within 2 sigma {100.0 * within / len(found):.0f} %; "
+            f"within {TARGET / MM:.2f} mm {100.0 * near / len(found):.0f} %; "
             f"{false} where the second finger never touched")
 
 

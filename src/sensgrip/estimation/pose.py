@@ -78,8 +78,8 @@ second touch before its lock is searched again for it on F^ less its periodic er
 (:func:`_second_touch`, the removal the local stiffness uses), and the touch found there is stated
 with the larger of the two profiles' sigmas.  Default twin, 20 seeds, 85-95 mm
 (``python benchmarks/second_touch.py``): clamping second touches found on 161 of 180 passes, was
-142 (86 mm 18 of 20, was 2; 85 mm 3 of 20, was 0; 88-95 mm unchanged), 99 % within the stated 2 sigma;
-releasing 179 of 180, was 172.
+142 (86 mm 18 of 20, was 2; 85 mm 3 of 20, was 0; 88-95 mm unchanged), 99 % within the stated 2
+sigma; releasing 179 of 180, was 172.  Seeds 20-39: 161 (was 142) and 180 (was 174), 99 %.
 
 Uncertainty: the stated 1-sigma of a breakpoint onset is the profile's statistical one and a
 systematic one in quadrature, :data:`ONSET_SYSTEMATIC_SIGMA` (6 um: the detector's own offset
@@ -1156,17 +1156,19 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
 
 
 def _second_touch(f: np.ndarray, x: np.ndarray, window: float, first: tuple[float, float, float, float],
-                  x_lock: float | None, k_free: float, cut_by_log_end: bool) -> tuple[float, float, float, float] | None:
+                  x_lock: float | None, k_free: float,
+                  cut_by_log_end: bool) -> tuple[float, float, float, float] | None:
     """The second finger's touch (the end of transition region I) sought on F^ less its position-periodic
     error, for a branch whose F^ itself showed none between the first touch and the lock; or None.
 
     Why: in half contact the encoder's periodic error (its amplitude follows the current, its weight
     the stiffness; sensgrip.estimation.periodic_error) swings the slope scan by a third to a half of
     the second touch's own increase, so the local level of :func:`_candidates` refuses it (85-86 mm
-    grasps: 38 of 40 twin clamping passes showed no second touch, though the other finger touched 0.8 mm
-    on and 1-1.4 mm before the turn; ``python benchmarks/second_touch.py``).  The first touch stands on the quiet free path and is kept as found;
-    only the second is sought again, on the branch with that error removed as the local stiffness
-    removes it (:func:`~sensgrip.estimation.local_stiffness.without_periodic_error`).  A kink found
+    grasps: 38 of 40 twin clamping passes showed no second touch, though the other finger touched
+    0.8 mm on and 1-1.4 mm before the turn; ``python benchmarks/second_touch.py``).  The first touch
+    stands on the quiet free path and is kept as found; only the second is sought again, on the
+    branch with that error removed as the local stiffness removes it
+    (:func:`~sensgrip.estimation.local_stiffness.without_periodic_error`).  A kink found
     there is taken when it lies more than a window past the first touch (the first's own response)
     and before the lock, stays below the lock's stiffness, adds at least
     :data:`SECOND_TOUCH_RISE_SHARE` of the first touch's slope increase and is located to better than
