@@ -124,6 +124,17 @@ def test_a_rippled_half_contact_without_a_second_touch_reports_none():
         assert _half_region(res) is None, f"seed {seed}: a second touch where there is none"
 
 
+def test_the_second_touch_search_can_be_left_out_and_never_moves_an_onset():
+    """``seek_second_touch=False`` (the monitor's confirmations inside its 1 kHz update read onsets only)
+    skips the search: no region on the rippled pass, and the onsets are the same with and without it."""
+    t, f, x = _rippled_pass(0, second=True)
+    with_search = detect_contact_onsets(t, f, x)
+    without = detect_contact_onsets(t, f, x, seek_second_touch=False)
+    assert _half_region(with_search) is not None and _half_region(without) is None
+    assert with_search.onsets == without.onsets
+    assert np.array_equal(with_search.pose, without.pose)
+
+
 def make_segment(path: FilePath = SEGMENT, seed: int = SEED, diameter_mm: float = DIAMETER_MM) -> None:
     """Run the twin (the rig and calibration of ``benchmarks/estimation_figures.py``) and write the pass."""
     sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))

@@ -1106,7 +1106,7 @@ def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, k_befor
 
 
 def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cut_by_log_end: bool,
-                     k_free_known: float | None = None
+                     k_free_known: float | None = None, seek_second_touch: bool = True
                      ) -> tuple[list[_Found], list[TransitionRegion], float]:
     """Onsets and regions of one branch; with ``k_free_known`` the branch started part-way in
     contact (after the path's half-contact onset), and only its full-contact onset is sought.
@@ -1141,7 +1141,7 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     # the lock located on X(F^) (lock_on_force); the other breakpoints are named by their order
     full = None if j_full is None else lock(contacts[j_full])
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
-    if not half_rest:
+    if not half_rest and seek_second_touch:
         second = _second_touch(f, x, window, first, None if j_full is None else contacts[j_full][0], k_free,
                                cut_by_log_end)
         half_rest = [] if second is None else [second]
@@ -1459,7 +1459,8 @@ class _Search(NamedTuple):
 
 
 def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, int]], searched: set[int],
-                 partial: list[int], method: str, interval: float, levels: tuple[float, float]) -> _Search:
+                 partial: list[int], method: str, interval: float, levels: tuple[float, float],
+                 seek_second_touch: bool = True) -> _Search:
     """Onsets of the ``searched`` branches (run numbers), then the full contact of the ``partial`` ones."""
     per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[tuple[float, float, float]]] = {}
@@ -1480,7 +1481,7 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             window, too_fast = (interval, False) if code > 0 else _release_window(tt[a:b], xs, interval)
             if too_fast:
                 too_fast_runs.add(n_run)
-            found, regs, kf = _breakpoint_path(fs, xs, p, window, cut)
+            found, regs, kf = _breakpoint_path(fs, xs, p, window, cut, seek_second_touch=seek_second_touch)
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)
             if code < 0:
@@ -1572,7 +1573,8 @@ def _part_way_notes(tt: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, in
 
 def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
                           interval: float = 0.2e-3, path: ArrayLike | None = None,
-                          levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD)) -> PoseResult:
+                          levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD),
+                          seek_second_touch: bool = True) -> PoseResult:
     """Pose per sample, contact onsets and transition regions of a log (module notes).
 
     Each monotonic branch (a contiguous run of one path) that starts from the open end of the
@@ -1609,6 +1611,10 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         thesis's :data:`CONTACT_THRESHOLD` and :data:`FULL_CONTACT_THRESHOLD` (nylon gripper).
         A design of another stiffness needs its own (``sensgrip.estimation.levels``); unused by the
         breakpoint method.
+    seek_second_touch : bool
+        Seek a second finger's touch that a branch did not show on F^ less its periodic error
+        (:func:`_second_touch`; default).  False skips that search, ~4 ms a branch: for a caller that
+        reads the onsets only (the streaming monitor's confirmations inside its 1 kHz update).
 
     Returns
     -------
@@ -1638,13 +1644,13 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
               if b - a >= 2 and float(np.ptp(x[a:b])) >= 2.0 * interval]
     searched = {n for n, a, b, _ in travel if float(np.min(x[a:b])) <= x_open + interval}
     found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
-                         interval, levels)
+                         interval, levels, seek_second_touch)
     # a path none of whose branches reaches the log's open end (module notes, "Part-way branches")
     promoted = _promoted_runs(x, runs, travel, searched, found, interval)
     if promoted:
         searched |= promoted
         found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
-                             interval, levels)
+                             interval, levels, seek_second_touch)
     per_path, crossing, ends, notes = found.per_path, found.crossing, found.ends, found.notes
     notes.extend(_part_way_notes(tt, x, runs, travel, searched, per_path, x_open, interval))
     onsets: list[ContactOnset] = []

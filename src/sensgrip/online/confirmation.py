@@ -234,8 +234,10 @@ class OnsetConfirmation:
         idx = idx[start:]
         ff, why_static = self._forces(m, a + start, b)
         tt, xx = m._rt[idx], m._rx[idx]
+        # onsets only, inside update(): the second touch's search (pose._second_touch) is not needed here
         res = detect_contact_onsets(tt, ff, xx, method=m.config.method, interval=m._interval,
-                                    path=np.ones(idx.size, dtype=np.int64), levels=m.config.levels)
+                                    path=np.ones(idx.size, dtype=np.int64), levels=m.config.levels,
+                                    seek_second_touch=False)
         out: list[MonitorEvent] = []
         for pose, kind in ((Pose.HALF_CONTACT, EventKind.HALF_CONTACT), (Pose.FULL_CONTACT, EventKind.FULL_CONTACT)):
             o = res.onset(pose, Path.CLAMPING)
@@ -300,7 +302,8 @@ class OnsetConfirmation:
         ff, _ = self._forces(m, a + start, b)
         try:
             res = detect_contact_onsets(m._rt[idx], ff, m._rx[idx], method="breakpoint",
-                                        interval=m._interval, path=np.ones(idx.size, dtype=np.int64))
+                                        interval=m._interval, path=np.ones(idx.size, dtype=np.int64),
+                                        seek_second_touch=False)
         except (InputError, SolverError) as exc:  # a window the breakpoint fit cannot use: keep the threshold's
             return None, f"the breakpoint fit failed on the branch: {exc}"
         o = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
