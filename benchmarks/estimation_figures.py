@@ -206,6 +206,16 @@ the force figures are scored on 90 and 94 mm) and,
     return dataclasses.replace(cal, run_repeatability_std=measured.term, run_repeatability_source=measured.source())
 
 
+def searched_passes(x: np.ndarray, codes: np.ndarray) -> np.ndarray:
+    """Per sample, whether its pass comes from the open gripper (its smallest X within :data:`INTERVAL` of
+    the log's): the passes the detector searches (:func:`sensgrip.estimation.pose.detect_contact_onsets`)."""
+    searched = np.zeros(codes.size, dtype=bool)
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
+        searched[a:e] = float(x[a:e].min()) <= float(x.min()) + INTERVAL
+    return searched
+
+
 def _true_onsets(log: Log, codes: np.ndarray, reading: bool = False) -> dict[tuple[Pose, Path], float | None]:
     """First true touch per (pose, path) on the passes that come from the open gripper.
 
@@ -221,10 +231,7 @@ def _true_onsets(log: Log, codes: np.ndarray, reading: bool = False) -> dict[tup
     x = log.channel("x_act_m")
     prox = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
     dist = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
-    searched = np.zeros(codes.size, dtype=bool)
-    cut = np.flatnonzero(np.diff(codes)) + 1
-    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size]):
-        searched[a:e] = float(x[a:e].min()) <= float(x.min()) + INTERVAL
+    searched = searched_passes(x, codes)
     out = {}
     for code, path in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         for pose, touch in ((Pose.HALF_CONTACT, prox), (Pose.FULL_CONTACT, dist)):

@@ -12,8 +12,9 @@ calibration (:func:`estimation_figures.calibrate_rig`), analysed by :func:`sensg
 ``TransitionRegion.x_end``: the second finger's proximal touch on the clamping path, its lift-off on
 the releasing path.  The truth (read here only) is the encoder's reading at the smallest true X with
 both fingers' proximal phalanges in contact on that path's passes from the open gripper, the passes
-the detector searches (as ``estimation_figures._true_onsets`` reads the first touch): against the
-reading, so the reading's run-to-run zero cancels and what is left is the detector's error.
+the detector searches (``estimation_figures.searched_passes``, as its ``_true_onsets`` reads the first
+touch): against the reading, so the reading's run-to-run zero cancels and what is left is the detector's
+error.
 
 Each log is analysed twice, the second time with :func:`sensgrip.estimation.pose._second_touch`
 switched off (what the detector did before it): found (of the paths where the second finger touched),
@@ -52,10 +53,7 @@ def true_second_touches(log: Any) -> dict[Path, float | None]:
     xt, x = log.ground_truth("true_x_act_m"), log.channel("x_act_m")
     both = (log.ground_truth("true_f_proximal_n") > 0) & (log.ground_truth("true_f_proximal_l_n") > 0)
     codes = label_paths(x)
-    searched = np.zeros(codes.size, dtype=bool)
-    cut = np.flatnonzero(np.diff(codes)) + 1
-    for a, e in zip(np.r_[0, cut], np.r_[cut, codes.size], strict=True):
-        searched[a:e] = float(x[a:e].min()) <= float(x.min()) + ef.INTERVAL
+    searched = ef.searched_passes(x, codes)
     out: dict[Path, float | None] = {}
     for code, path in ((1, Path.CLAMPING), (-1, Path.RELEASING)):
         m = (codes == code) & both & searched

@@ -560,9 +560,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         delay = 0.0 if region is None else region.width
         # its 1-sigma: the region's two ends, each a located kink (before, a seen lag counted as exact; a
         # second touch found only through the encoder's ripple carries up to 0.15 mm, pose._second_touch)
-        first_touch = chain.onset(Pose.HALF_CONTACT, Path.CLAMPING)
-        delay_sigma = 0.0 if region is None or first_touch is None else math.hypot(region.end_uncertainty,
-                                                                                     first_touch.uncertainty)
+        delay_sigma = 0.0 if region is None or onset_s is None else math.hypot(region.end_uncertainty, onset_s)
         offset = None if drift is None else drift[0]
         # what does not read the diameter (the encoder's error removed from X, the lock's kink): once
         inputs = _lock_inputs(x, fe.force, fe.sigma, chain.pose, chain.path, onset_x=onset_x, full_index=full_index,

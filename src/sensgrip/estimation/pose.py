@@ -639,6 +639,12 @@ def _bin_path(f: np.ndarray, x: np.ndarray, step: float) -> _Bins:
     return _Bins(u=sx[keep] / w[keep] / scale, y=sf[keep] / w[keep], w=w[keep], x0=x0, scale=scale)
 
 
+def _half_bins(window: float, step: float = BIN_STEP) -> int:
+    """Bins on each side of a kink that the slope scan and the hinge profile compare over [-]: ``window``
+    on a grid of ``step``, and never fewer than twice :data:`MIN_SEGMENT_BINS`."""
+    return max(int(round(window / step)), 2 * MIN_SEGMENT_BINS)
+
+
 #: polynomial degree of the smooth part of the local hinge model [-]: within +-window a straight
 #: line plus the hinge describes F^ (the pose's stiffness changes little over 0.2 mm)
 POLY_DEGREE = 1
@@ -984,7 +990,7 @@ def path_breakpoints(force: ArrayLike, position: ArrayLike, *, window: float = 0
     b = _bin_path(f, x, require_positive(owner, "step", step, "m"))
     if b.u.size < 4 * MIN_SEGMENT_BINS:
         return [], math.nan
-    half_bins = max(int(round(window / step)), 2 * MIN_SEGMENT_BINS)
+    half_bins = _half_bins(window, step)
     delta, left, _ = _kink_scan(b, half_bins, short_closed_side)
     cands = _candidates(delta, half_bins)
     out = []
@@ -1090,7 +1096,7 @@ def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, k_befor
         return x_b, s_b, False
     step_f = BIN_STEP * k_before  # [N] one bin of the approach's displacement grid
     b = _bin_path(x[sel], f[sel], step_f)  # coordinate F^ (u), value X (y)
-    half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    half_bins = _half_bins(window)
     # from a window of approach before the first location (its X; the first bins) to half_bins
     # beyond the F bin where X first reaches it: a first location late by dX lies dX k_after /
     # step_f bins beyond the lock on this grid, and the profile needs the lock inside its range
@@ -1202,7 +1208,7 @@ def _profile_sigma(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> f
     ripple as correlated noise, as every other onset's sigma does, so the larger of the two is stated.
     """
     b = _bin_path(f, x, BIN_STEP)
-    half = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    half = _half_bins(window)
     c = int(np.searchsorted(b.u, (x_b - b.x0) / b.scale))
     lo, hi = max(c - half, 0), min(c + half, b.u.size)
     if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
@@ -1268,7 +1274,7 @@ def _sought_lift_off(f: np.ndarray, x: np.ndarray, window: float, x_clamp: float
     b = _bin_path(f, x, BIN_STEP)
     if b.u.size < 4 * MIN_SEGMENT_BINS:
         return None, 0.0
-    half_bins = max(int(round(window / BIN_STEP)), 2 * MIN_SEGMENT_BINS)
+    half_bins = _half_bins(window)
     delta, _, _ = _kink_scan(b, half_bins)
     nz = delta[delta != 0.0]
     if nz.size < 3:
