@@ -606,6 +606,19 @@ def _finger_mean_rows(per_seed: list[dict[str, Any]], n_fit: int, target: float,
             f"{statistics.mean(cover):.0%}", f"<= {target / MM:.2f} mm", bool(new) and max(new) <= target)
 
 
+def force_reference(tp: Any, td: Any, tpl: Any, tdl: Any) -> tuple[np.ndarray, np.ndarray]:
+    """What a contact-force estimate stands for (sensgrip.estimation.contact_forces), from the twin's
+    true proximal / distal forces of the right (``tp``, ``td``) and left finger [N], per sample: the
+    finger in full contact while the other is not, the two fingers' mean when both are locked or
+    neither is.  Returns the reference proximal and distal forces [N]."""
+    tp, td, tpl, tdl = (np.asarray(v, dtype=float) for v in (tp, td, tpl, tdl))
+    mean = (td > 0) == (tdl > 0)
+    right = td > 0
+    rp = np.where(mean, 0.5 * (tp + tpl), np.where(right, tp, tpl))
+    rd = np.where(mean, 0.5 * (td + tdl), np.where(right, td, tdl))
+    return rp, rd
+
+
 def _score_forces(forces: tuple[float, ...], err: list[float], cover: list[bool],
                   by_phalanx: dict[str, list[tuple[float, bool, float]]], err_right: list[float]) -> int:
     """Score one end-of-clamping reading (``_force_entry``'s ``forces``) against the estimate's own
@@ -613,10 +626,7 @@ def _score_forces(forces: tuple[float, ...], err: list[float], cover: list[bool]
     not, the two fingers' mean once both are locked; readings > 0.2 N.  Appends to the lists;
     returns 1 when both fingers were locked."""
     p, dd, tp, td, tpl, tdl, sp, sd = forces
-    if (td > 0) == (tdl > 0):
-        rp, rd = 0.5 * (tp + tpl), 0.5 * (td + tdl)
-    else:
-        rp, rd = (tp, td) if td > 0 else (tpl, tdl)
+    rp, rd = (float(v) for v in force_reference(tp, td, tpl, tdl))
     for name, est, ref, right, sig in (("proximal", p, rp, tp, sp), ("distal", dd, rd, td, sd)):
         if ref > 0.2:
             err.append(abs(est - ref) / ref)

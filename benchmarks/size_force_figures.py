@@ -18,19 +18,22 @@ Pipeline per seed (one seed = one twin: its amplifier, its disks' shape errors):
    (:func:`sensgrip.estimation.force.estimate_force_with_uncertainty`).
 2. Experiment 2 (two periods) on each disk.  The proximal onset used is the first clamping onset
    after the first proximal release (the first period starts from the 0.5 A bias, possibly in
-   contact, and the hinges' creep has not reached its periodic state yet).  Onsets and poses come from est's
-   ``detect_contact_onsets`` when it is on this branch; otherwise from the twin's truth (the
-   first sample with a true proximal contact force, at the *measured* X), and the table says so.
+   contact, and the hinges' creep has not reached its periodic state yet).  Onsets and poses come from
+   ``detect_contact_onsets``; the fingers' lag it finds is compared with the twin's truth (the first
+   sample with each finger's true proximal contact force, at the *measured* X).
 3. Diameter by (a) the III.E regression fitted on the calibration disks 90/92/94 mm (repetitions
    0 and 2 of the seed: two runs per disk), evaluated on repetition 1 of the calibration disks and
    on the other disks: a straight line on the nominal diameters (the thesis's way), a straight
    line and a parabola on the calibration disks' measured (effective) diameters; and by (b) the
    model's inverse, no calibration.  Error against the
    twin's effective diameter.
-4. Contact forces of the right finger (the first to touch) by the kinetostatic model, with the
-   hinge factor from the force at the distal onset, and by the pivot statics, against
-   ``true_f_proximal_n`` / ``true_f_distal_n`` in the right finger's full contact, on readings of
-   at least 0.5 N (the relative error of a reading near zero says nothing).
+4. Contact forces by the kinetostatic model, with the hinge factor from the force at the distal
+   onset, and by the pivot statics, along the whole log wherever the detector and a finger are in
+   full contact, against the estimate's reference (``estimation_figures.force_reference``: the
+   locked finger while the other is not, the two fingers' mean once both are), on readings of at
+   least 0.5 N (the relative error of a reading near zero says nothing).  ``estimation_figures.py``
+   scores the same estimate at the end of clamping only; this one also scores the releasing path
+   and the hold, where the hinges' creep moves the split.
 5. III.H shifts from :func:`sensgrip.estimation.hysteresis.onset_shifts`; III.A from
    :func:`sensgrip.estimation.hysteresis.repeatability` on the 14 repetitions of 94 mm.
 
@@ -49,10 +52,13 @@ import statistics
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
 
+sys.path.insert(0, str(FilePath(__file__).resolve().parent))
+from estimation_figures import force_reference  # noqa: E402 - what a contact-force estimate stands for
 from sensgrip.backends.twin import TwinBackend
 from sensgrip.design.loader import load_design
 from sensgrip.devices.encoder import EncoderParams
@@ -61,6 +67,7 @@ from sensgrip.estimation.calibration_file import calibrate_log
 from sensgrip.errors import ConvergenceError, InputError, SolverError
 from sensgrip.estimation.force import estimate_force_with_uncertainty, force_error_modes
 from sensgrip.estimation.hysteresis import fit_relaxation, onset_shifts, pose_stiffness, repeatability
+from sensgrip.estimation.pose import Path, detect_contact_onsets
 from sensgrip.estimation.relaxation import fit_free_relaxation
 from sensgrip.estimation.size import diameter_from_model, diameter_from_regression, fit_size_model
 from sensgrip.experiments import Calibration, Grasp, Repeatability, run, split_runs
@@ -72,11 +79,6 @@ from sensgrip.units import MM
 
 #: drive-stiffness interval [m] (thesis 0.2 mm; detect_contact_onsets' default), the lock's fit window
 INTERVAL = 0.2 * MM
-
-try:  # est's detector (issue 7, section 3); absent until wip-est is merged
-    from sensgrip.estimation.pose import detect_contact_onsets
-except ImportError:  # pragma: no cover - depends on the branch
-    detect_contact_onsets = None
 
 CALIBRATION_DISKS_MM = (90.0, 92.0, 94.0)
 OTHER_DISKS_MM = (85.0, 88.0, 95.0)
@@ -116,41 +118,34 @@ class Onsets:
     delay: float  # width of transition region I on the clamping path (second finger's lag) [m]
     all: tuple  # every onset (for III.H)
     source: str
+    delay_sigma: float = 0.0  # its 1-sigma, both ends' in quadrature (PoseResult.transition_width) [m]
 
 
-def _truth_onsets(log: Log) -> Onsets:
-    """Stand-in for est's detector: the twin's true right-finger contacts at the measured X."""
+def _true_lag(log: Log) -> float:
+    """The twin's true lag of the left finger's clamping touch behind the right one's, at the *measured*
+    X [m], on the pass :func:`_choose` reads (the first right-finger touch after its first release: the
+    first period may start in contact, where both fingers' "first touch" is sample 0); 0 when a finger
+    does not touch on it."""
     x = log.channel("x_act_m")
-    fp, fd = log.ground_truth("true_f_proximal_n") > 0, log.ground_truth("true_f_distal_n") > 0
-    pose = np.where(fp & fd, Pose.FULL_CONTACT, np.where(fp, Pose.HALF_CONTACT, Pose.NO_CONTACT)).astype(np.int64)
-    t = log.time
-    found = []
-    for code, on in ((Pose.HALF_CONTACT, fp), (Pose.FULL_CONTACT, fd)):
-        for k in np.flatnonzero(np.diff(on.astype(np.int8)) != 0) + 1:
-            found.append(_TruthOnset(code, "clamping" if on[k] else "releasing", float(x[k]), float(t[k]), 1e-6, int(k)))
-    found.sort(key=lambda o: o.t)
-    path = np.where(np.gradient(log.ground_truth("true_x_act_m")) >= 0, 1, -1)
-    fl = log.ground_truth("true_f_proximal_l_n") > 0
-    k_r, k_l = np.argmax(fp & (path > 0)), np.argmax(fl & (path > 0))
-    delay = float(x[k_l] - x[k_r]) if fl.any() and fp.any() else 0.0
-    return _choose(found, pose, path, delay, "twin truth (est's detector not on this branch)")
+    fp, fl = log.ground_truth("true_f_proximal_n") > 0, log.ground_truth("true_f_proximal_l_n") > 0
+    falls = np.flatnonzero(fp[:-1] & ~fp[1:])
+    after = int(falls[0]) + 1 if falls.size else 0
 
+    def touch(on: np.ndarray) -> int | None:
+        rises = np.flatnonzero(~on[:-1] & on[1:]) + 1
+        rises = rises[rises >= after]
+        return int(rises[0]) if rises.size else None
 
-@dataclass(frozen=True)
-class _TruthOnset:
-    pose: Pose
-    path: str
-    x: float
-    t: float
-    uncertainty: float
-    index: int
+    k_r, k_l = touch(fp), touch(fl)
+    return 0.0 if k_r is None or k_l is None else float(x[k_l] - x[k_r])
 
 
 def _path(o: Any) -> str:
     return str(getattr(o.path, "value", o.path))
 
 
-def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, source: str) -> Onsets:
+def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, source: str,
+            delay_sigma: float = 0.0) -> Onsets:
     """The first clamping proximal onset after the first proximal release (the second period's
     clamp: the hinges' creep has reached its periodic state), and the distal onset after it."""
     release = next((o for o in onsets if int(o.pose) == Pose.HALF_CONTACT and _path(o) == "releasing"), None)
@@ -162,20 +157,15 @@ def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, sour
                      and o.t > prox.t), None)
     return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), prox, None,
                   None if dist is None else dist.index,
-                  pose, path, delay, tuple(onsets), source)
+                  pose, path, delay, tuple(onsets), source, delay_sigma)
 
 
 def detect(log: Log, force: np.ndarray) -> Onsets:
-    if detect_contact_onsets is None:
-        on = _truth_onsets(log)
-    else:
-        res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
-        region = next((r for r in res.transition_regions if int(r.pose) == Pose.HALF_CONTACT
-                       and str(getattr(r.path, "value", r.path)) == "clamping"), None)
-        delay = 0.0 if region is None else float(region.x_end - region.x_start)
-        on = _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), np.asarray(res.path), delay,
-                     "est's detect_contact_onsets")
-    return on
+    res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
+    lag = res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
+    delay, delay_sigma = (0.0, 0.0) if lag is None else lag
+    return _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), np.asarray(res.path), delay,
+                   "est's detect_contact_onsets", delay_sigma)
 
 
 def _backend(variant: str) -> TwinBackend:
@@ -271,16 +261,19 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                 ests[name] = diameter_from_regression(x, sx, fit)
         for name, est in ests.items():
             out["diam"].setdefault((name, kind), []).append((est.diameter - truth, est.uncertainty))
-        out.setdefault("delay", []).append((on.delay, _truth_onsets(log).delay))
+        out.setdefault("delay", []).append((on.delay, _true_lag(log)))
         if variant == "default":
             out["shift"].extend((int(s.pose), s.shift) for s in onset_shifts(on.all))
             for ps in pose_stiffness(log.channel("x_act_m"), fe.force, on.pose, on.path > 0):
                 out["stiffness"].append((int(ps.pose), ps.path, d, ps.stiffness))
-        # contact forces (right finger), where the model has a full contact and one was detected
+        # contact forces, where the model has a full contact and one was detected
         if on.distal_index is None:
             continue
         est_d = ests.get("model, relaxation-corrected", ests["model"])
-        tp, td = log.ground_truth("true_f_proximal_n"), log.ground_truth("true_f_distal_n")
+        # the estimate's reference per sample: the locked finger while the other is not, the two fingers'
+        # mean once both are (the "symmetric" twin's fingers still differ by ~20 % through the disk's place)
+        tp, td = force_reference(*(log.ground_truth(f"true_f_{p}_n") for p in ("proximal", "distal",
+                                                                               "proximal_l", "distal_l")))
         f_true = log.ground_truth("true_f_act_n")
         xs = log.channel("x_act_m")
         drift, drift_at_onset = _free_path_drift(log, cal, fe.force, on, model)
@@ -289,11 +282,12 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
             # analyze's own step 6: the hinge factor at the lock's kink, the disk's stiffness measured
             cf = contact_forces_along(xs, force, fe.sigma, on.pose, on.path, model, est_d.diameter,
                                       est_d.uncertainty, onset_x=x, full_index=on.distal_index,
-                                      finger_delay=on.delay, interval=INTERVAL, method=method,
+                                      finger_delay=on.delay, finger_delay_sigma=on.delay_sigma,
+                                      interval=INTERVAL, method=method,
                                       drift=drift, drift_at_onset=drift_at_onset)
             if cf is None:
                 continue
-            full = (on.pose == Pose.FULL_CONTACT) & (tp > 0) & (td > 0)
+            full = (on.pose == Pose.FULL_CONTACT) & (td > 0)
             for phal, est, tru, sig in (("proximal", cf.proximal, tp, cf.proximal_sigma),
                                         ("distal", cf.distal, td, cf.distal_sigma)):
                 sel = full & (tru >= MIN_READING)
@@ -358,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
                 worst = [f[4] for f in rows]
                 cover = statistics.median(f[5] for f in rows)
                 ok = max(worst) <= TARGET_FORCE_REL
-                print(f"| [{variant}] contact force {phal}, {method}, right finger in full contact (>= {MIN_READING} N; "
+                print(f"| [{variant}] contact force {phal}, {method}, full contact, against the estimate's reference "
+                      f"(>= {MIN_READING} N; "
                       f"2-sigma coverage {cover:.0%}) | 2 % (claimed) | {statistics.median(med):.1%} / {max(worst):.1%} "
                       f"| <= 2 % | {'yes' if ok else 'no'} |")
         dl = [abs(a - b) for r in per_seed for a, b in r.get("delay", [])]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -158,6 +159,10 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
     region = next(r for r in data["transition_regions"] if r["pose"] == "half_contact" and r["path"] == "clamping")
     assert region["x_end_uncertainty_m"] > 0
+    # the width's sigma: both ends' in quadrature, the first touch's sigma being the onset's (rounding 1e-12)
+    first = next(o for o in data["contact_onsets"] if o["pose"] == "half_contact" and o["path"] == "clamping")
+    assert region["width_uncertainty_m"] == pytest.approx(math.hypot(region["x_end_uncertainty_m"],
+                                                                     first["uncertainty_m"]), abs=1e-12)
 
 
 def test_calibrate_measures_the_run_term_from_a_repeatability_log(logs, tmp_path, capsys):

@@ -336,3 +336,22 @@ def test_running_median_is_scipys_median_filter():
         np.testing.assert_array_equal(_running_median(x, 5), median_filter(x, size=5, mode="nearest"))
     x = rng.normal(size=50)
     np.testing.assert_array_equal(_running_median(x, 3), median_filter(x, size=3, mode="nearest"))
+
+
+def test_a_transition_width_carries_both_ends_sigma():
+    """Region I's width (the fingers' lag, Table 5) has two located ends: its sigma is the first touch's
+    and the region end's in quadrature (exact arithmetic: 1e-15 m of rounding), for the pose and path asked
+    and no other; no region, no width."""
+    from sensgrip.estimation.pose import PoseResult, TransitionRegion
+
+    codes = np.zeros(4, dtype=np.int64)
+    onsets = (ContactOnset(Pose.HALF_CONTACT, Path.CLAMPING, 2.0e-3, 1.0, 3e-6, 1, "breakpoint"),
+              ContactOnset(Pose.HALF_CONTACT, Path.RELEASING, 2.5e-3, 9.0, 8e-6, 3, "breakpoint"))
+    regions = (TransitionRegion(Pose.HALF_CONTACT, Path.CLAMPING, 2.0e-3, 2.8e-3, 4e-6),
+               TransitionRegion(Pose.HALF_CONTACT, Path.RELEASING, 2.5e-3, 3.1e-3, 6e-6))
+    result = PoseResult(onsets, codes, codes, regions, "breakpoint")
+    width, sigma = result.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert width == pytest.approx(0.8e-3, abs=1e-15) and sigma == pytest.approx(5e-6, abs=1e-15)
+    width, sigma = result.transition_width(Pose.HALF_CONTACT, Path.RELEASING)
+    assert width == pytest.approx(0.6e-3, abs=1e-15) and sigma == pytest.approx(10e-6, abs=1e-15)
+    assert result.transition_width(Pose.FULL_CONTACT, Path.CLAMPING) is None

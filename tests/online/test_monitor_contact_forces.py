@@ -12,6 +12,7 @@ import math
 import pytest
 
 from sensgrip.design.loader import load_design
+from sensgrip.estimation.pose import ONSET_SYSTEMATIC_SIGMA
 from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_grasp
 from sensgrip.online.monitor import Monitor
 from sensgrip.twin.simulate import TwinConfig
@@ -83,6 +84,16 @@ def test_full_contact_forces_follow_the_leading_finger(full_95):
     assert abs(cf["distal"] - d_true) <= 2.0 * cf["distal_sigma"], (cf, d_true)
     assert abs(cf["proximal"] - p_true) <= 2.0 * cf["proximal_sigma"], (cf, p_true)
     assert cf["valid"] is True and cf["finger_delay_source"] == "transition_region_i"
+
+
+def test_the_lag_sigma_counts_both_ends_of_region_i(full_95):
+    """The lag is region I's width, and both its ends are located kinks each carrying at least the
+    detector's systematic sigma: its sigma is their quadrature sum (PoseResult.transition_width, the one
+    the offline analysis reads), so at least sqrt(2) of that floor.  The monitor once took the end's
+    sigma alone (6.4 um on this grasp)."""
+    cf, _ = full_95
+    assert cf["finger_delay_source"] == "transition_region_i"
+    assert cf["finger_delay_sigma_m"] >= math.sqrt(2.0) * ONSET_SYSTEMATIC_SIGMA
 
 
 def test_an_unseen_lock_is_marked_not_valid(calibration, gripper):

@@ -161,8 +161,11 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
     # passes / spread_m: how many passes of the path the onset combines, and their onsets' range
     onsets = [{"pose": o.pose.label, "path": o.path.value, "x_act_m": o.x, "t_s": o.t, "uncertainty_m": o.uncertainty,
                "method": o.method, "passes": o.passes, "spread_m": o.spread} for o in result.onsets]
+    # width_uncertainty_m: both ends' sigma in quadrature (PoseResult.transition_width), what the forces use
     regions = [{"pose": r.pose.label, "path": r.path.value, "x_start_m": r.x_start, "x_end_m": r.x_end,
-                "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width} for r in result.pose.transition_regions]
+                "x_end_uncertainty_m": r.end_uncertainty, "width_m": r.width,
+                "width_uncertainty_m": result.pose.transition_width(r.pose, r.path)[1]}
+               for r in result.pose.transition_regions]
     d = result.diameter
     forces = result.contact_forces_at_end_of_clamping()
     if forces is not None:

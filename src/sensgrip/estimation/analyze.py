@@ -552,15 +552,13 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         full = chain.onset(Pose.FULL_CONTACT, Path.CLAMPING)
         if full is not None and (full.pose, full.path) in hidden_keys:
             full = None  # the lock's branch was not seen: the proximal onset's diameter stands
-        # the second finger's lag: the width of transition region I on the clamping path (Table 5)
-        region = next((r for r in chain.transition_regions
-                       if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
+        # the second finger's lag: the width of transition region I on the clamping path (Table 5), with
+        # its two ends' sigma (a second touch found only through the encoder's ripple carries up to
+        # 0.15 mm, pose._second_touch)
+        lag = chain.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
         drift = None if at_onset is None else relaxation.offset(tt, x)
         full_index = None if full is None else full.index
-        delay = 0.0 if region is None else region.width
-        # its 1-sigma: the region's two ends, each a located kink (before, a seen lag counted as exact; a
-        # second touch found only through the encoder's ripple carries up to 0.15 mm, pose._second_touch)
-        delay_sigma = 0.0 if region is None or onset_s is None else math.hypot(region.end_uncertainty, onset_s)
+        delay, delay_sigma = (0.0, 0.0) if lag is None else lag
         offset = None if drift is None else drift[0]
         # what does not read the diameter (the encoder's error removed from X, the lock's kink): once
         inputs = _lock_inputs(x, fe.force, fe.sigma, chain.pose, chain.path, onset_x=onset_x, full_index=full_index,
@@ -580,7 +578,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         # read as one and the leading proximal force came out 3-6 % high at a 1 % sigma); its lag is
         # taken as unknown between 0 and the travel since the first touch (uniform: centre, width/sqrt 12)
         unseen_lag = None
-        if region is None and full is None and end_of_clamping is not None and onset_x is not None:
+        if lag is None and full is None and end_of_clamping is not None and onset_x is not None:
             travel = float(x[end_of_clamping]) - onset_x
             if travel > 0.0 and chain.pose[end_of_clamping] == Pose.HALF_CONTACT:
                 unseen_lag = (0.5 * travel, travel / math.sqrt(12.0))

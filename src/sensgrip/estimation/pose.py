@@ -448,6 +448,23 @@ class PoseResult:
         """Whether any onset was detected."""
         return bool(self.onsets)
 
+    def transition_width(self, pose: Pose, path: Path) -> tuple[float, float] | None:
+        """The width of the transition region entering ``pose`` on ``path`` and its 1-sigma [m], or None.
+
+        Region I (``pose`` HALF_CONTACT) is the second finger's lag behind the first, region II
+        (FULL_CONTACT) the second lock's behind the first (Table 5).  The region's two ends are each a
+        located kink, so the width's sigma is theirs in quadrature: the region's ``end_uncertainty``
+        and the onset's ``uncertainty`` at its start.  The offline analysis, the monitor and the CLI
+        all read the lag here (a seen lag once counted as exact in one and not in the other).  None
+        when no such region was found.
+        """
+        region = next((r for r in self.transition_regions if r.pose == pose and r.path == path), None)
+        if region is None:
+            return None
+        first = self.onset(pose, path)
+        start_sigma = 0.0 if first is None else first.uncertainty
+        return region.width, math.hypot(region.end_uncertainty, start_sigma)
+
 
 # -- paths ---------------------------------------------------------------------------------------
 

@@ -1046,10 +1046,9 @@ class Monitor:
                                             interval=self._interval, path=np.ones(idx.size, dtype=np.int64))
             except (InputError, SolverError):  # a branch the fit cannot use: the lag is unseen
                 res = None
-            region = None if res is None else next(
-                (r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.CLAMPING), None)
-            if region is not None and region.width > 0.0:
-                return region.width, region.end_uncertainty, "transition_region_i"
+            lag = None if res is None else res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
+            if lag is not None and lag[0] > 0.0:
+                return lag[0], lag[1], "transition_region_i"
         # offline's rule for a second touch not seen (sensgrip.estimation.analyze): anywhere from the first
         # touch to the travel since it, uniform (centre, width / sqrt 12)
         travel = max(self._x_good - half.x, 0.0)

@@ -66,9 +66,14 @@ def _onset_rows(s: Mapping[str, Any]) -> tuple[tuple[str, ...], ...]:
                  for o in s["contact_onsets"])
 
 
+def _mm_or_none(value: float | None) -> float | None:
+    # summaries written before a field existed lack it: the cell then shows the value alone
+    return None if value is None else value / MM
+
+
 def _region_rows(s: Mapping[str, Any]) -> tuple[tuple[str, ...], ...]:
     return tuple((cell("I" if r["pose"] == "half_contact" else "II"), cell(r["path"]), cell(value=r["x_start_m"] / MM),
-                  cell(value=r["x_end_m"] / MM, sigma=r["x_end_uncertainty_m"] / MM), cell(value=r["width_m"] / MM))
+                  cell(value=r["x_end_m"] / MM, sigma=r["x_end_uncertainty_m"] / MM), cell(value=r["width_m"] / MM, sigma=_mm_or_none(r.get("width_uncertainty_m"))))
                  for r in s["transition_regions"])
 
 
