@@ -254,29 +254,36 @@ def test_the_free_paths_hinge_factor_is_the_pairs_within_the_lagging_share_sigma
     assert abs(share - 1.0) <= 2.0 * LAGGING_SHARE_REL_SIGMA
 
 
-def test_a_log_whose_hinges_do_not_creep_keeps_a_usable_diameter():
-    """On the ideal twin (no creep) the relaxation fit cannot resolve beta and tau: tau sat at its lower
-    bound, where beta X trades against the hinge factor, and the offset at the onset came out +- 12 mm, the
-    diameter 90.034 +- 25.3 mm and the hinge factor 0.989 +- 4.0 (user walkthrough).  Such a fit is now
-    set aside: the onset keeps the unfitted relaxation's sigma, and the hinge factor comes from the free
-    path alone."""
+@pytest.mark.parametrize("seed, diameter_mm, resolved", [(2, 88.0, False), (1, 88.0, False), (6, 92.0, True)])
+def test_a_log_whose_hinges_do_not_creep_keeps_a_usable_diameter(seed, diameter_mm, resolved):
+    """On the ideal twin (no creep) the relaxation fit may not resolve beta and tau: tau at its lower
+    bound, where beta X trades against the hinge factor (the offset at the onset once came out +- 12 mm,
+    the diameter 90.034 +- 25.3 mm, user walkthrough; seed 2, 88 mm: +- 1.2 mm), or beta ~ 0 at
+    +- 0.41 mm (seed 1, 88 mm, with F̂'s shared errors fitted: the diameter +- 0.82 mm).  Such a fit is
+    set aside (relaxation.UNRESOLVED_OFFSET_SIGMA): the onset keeps the unfitted relaxation's sigma, and
+    the hinge factor comes from the free path alone.  A fit that does resolve "no creep" (seed 6, 92 mm:
+    +- 39 um) is kept and states an offset within 2 sigma of nil."""
     from sensgrip.backends.twin import TwinBackend
     from sensgrip.design.loader import load_design
-    from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
+    from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA, UNRESOLVED_OFFSET_SIGMA
     from sensgrip.experiments import Calibration, Grasp, run
     from sensgrip.mechanics import GripperModel
     from sensgrip.twin.imperfections import Imperfections
     from sensgrip.units import MM
 
     ideal = TwinBackend(imperfections=Imperfections.none())
-    cal = calibrate_log(run(Calibration(), ideal, seed=6))
-    log = run(Grasp(diameter=92.0 * MM, periods=1.5), ideal, seed=6)  # tau at its bound: +-5.8 mm
+    cal = calibrate_log(run(Calibration(), ideal, seed=seed))
+    log = run(Grasp(diameter=diameter_mm * MM, periods=1.5), ideal, seed=seed)
     res = analyze(log, cal, GripperModel(load_design("nylon")))
-    assert res.relaxation is None and any("relaxation is not resolved" in n for n in res.notes)
+    if resolved:
+        offset, sigma = res.relaxation_at_onset
+        assert sigma <= UNRESOLVED_OFFSET_SIGMA and abs(offset) <= 2.0 * sigma
+    else:
+        assert res.relaxation is None and any("relaxation is not resolved" in n for n in res.notes)
     d = res.diameter
-    # the sigma holds the unfitted relaxation (50 um of onset, ~0.1 mm of diameter), not millimetres
+    # the sigma holds at most the unfitted relaxation (50 um of onset, ~0.1 mm of diameter), not millimetres
     assert d.uncertainty < 3.0 * UNFITTED_RELAXATION_SIGMA / abs(d.sensitivity) + 0.05e-3
-    assert abs(d.diameter - 0.092) <= 2.0 * d.uncertainty  # the ideal twin's disk is the nominal one
+    assert abs(d.diameter - diameter_mm * MM) <= 2.0 * d.uncertainty  # the ideal twin's disk is the nominal one
 
 
 def test_the_free_paths_hinge_factor_alone_reads_the_prints(calibration, grasp_log_92):

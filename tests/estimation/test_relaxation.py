@@ -340,3 +340,46 @@ def test_a_missed_release_is_not_read_as_free_travel(nylon):
     # a release the detector saw (here its contact ends at the touch) is read as it is: the same mask
     seen = x < touch
     assert _without_missed_release(seen, x, paths, DEFAULT_GUARD) is seen
+
+
+def test_shared_force_errors_are_fitted_with_their_prior(nylon):
+    """F̂'s shared errors as nuisance unknowns (module notes, "Shared errors and uncertainty").  A smooth
+    error of F̂ along X (two modes, sine and cosine of 6 mm of X, 20 mN each: over the 3 mm of travel a
+    curvature and an offset, what an amplifier's gain pattern leaves) trades with g and beta, and can
+    move the plain fit's tau into another valley (1.3 mm off on one draw).  Six draws from the prior
+    the modes state: the fit with the modes has under 0.3 of the plain fit's rms offset error (measured
+    0.09) and every draw within 3 stated sigma (measured 0.43 at most); the hinge factor of a gripper
+    without creep, which such an error moves in the plain fit, comes closer too (under half the plain
+    fit's rms error; measured 0.3)."""
+    from sensgrip.estimation.relaxation import fit_free_hinge_scale
+
+    t, x, force, s_true = _free_log(nylon, g=1.2, beta=0.12, tau=5.0, u0=0.5 * MM, noise=2e-3, seed=1)
+    prior = np.eye(2) * 0.02 ** 2  # [N^2]
+
+    def modes(k):
+        phase = 2.0 * np.pi * x[k] / (6.0 * MM)
+        return np.column_stack([np.sin(phase), np.cos(phase)]), prior
+
+    shape = modes(np.arange(t.size))[0]
+    rigid_force = _free_log(nylon, g=1.2, beta=0.0, tau=5.0, u0=0.0, noise=2e-3, seed=1)[2]
+    free, paths, k = np.ones(t.size, dtype=bool), label_paths(x), 30_000
+    err_plain, err_modes, z, g_plain, g_modes = [], [], [], [], []
+    for delta in np.random.default_rng(0).normal(0.0, 0.02, (6, 2)):  # [N]
+        f = force + shape @ delta
+        plain = fit_free_relaxation(t, x, f, free, nylon, paths)
+        fitted = fit_free_relaxation(t, x, f, free, nylon, paths, error_modes=modes)
+        err_plain.append(plain.offset_at(t, x, k)[0] - s_true[k])
+        s, sigma = fitted.offset_at(t, x, k)
+        err_modes.append(s - s_true[k])
+        z.append(abs(s - s_true[k]) / sigma)
+        # the hinge factor alone, on the same gripper without creep (what fit_free_hinge_scale is for)
+        rigid = rigid_force + shape @ delta
+        g_plain.append(fit_free_hinge_scale(t, x, rigid, free, nylon, paths)[0] - 1.2)
+        g_modes.append(fit_free_hinge_scale(t, x, rigid, free, nylon, paths, error_modes=modes)[0] - 1.2)
+
+    def rms(v):
+        return float(np.sqrt(np.mean(np.square(v))))
+
+    assert rms(err_modes) < 0.3 * rms(err_plain), (err_modes, err_plain)
+    assert max(z) <= 3.0, z
+    assert rms(g_modes) < 0.5 * rms(g_plain), (g_modes, g_plain)

@@ -37,8 +37,10 @@ in ``(g, g beta, g beta u_0)`` after a first-order expansion of ``F_free`` about
 offset, so Gauss-Newton on the exact model converges in a few linear solves; tau is found by a
 log-spaced search refined by a bounded scalar minimisation.  What limits it on the twin is F̂'s
 own error shared by the log's samples (with the true force the offset comes out within 2 um): on
-the default twin the offset at the onset is within 11 um of the twin's creep (median; worst
-65 um; 95 % within the stated 2 sigma) over 140 logs (``python benchmarks/estimation_figures.py``).
+the default twin the offset at the onset is within 2.6 um of the twin's creep (median; worst
+20 um; 100 % within the stated 2 sigma) over 140 logs with those errors fitted under their prior
+(12.3 um, worst 58 um, without; "Shared errors and uncertainty" below;
+``python benchmarks/estimation_figures.py``, seeds 0-19).
 
 What is not observable in one log, and why the worst cases stay: F̂'s shared error on the free
 path is mostly a slope in X (the calibration's K and force-constant errors and the amplifier's
@@ -65,8 +67,10 @@ this fit; offset at the clamping onset against the twin's creep, this fit 13.3 u
 * a free force offset and slope let beta trade with them (0.2 mm median); a velocity term for
   the stage damping's error (on seed 18 F̂ - F has +1.9 N s/m, -20 mN and +10 N/m on the free
   path) takes the hysteresis with it (28 um, worst 0.13 mm); F̂'s error modes fitted as nuisance
-  parameters with their stated prior (generalised least squares, seeds 0 and 18 only) help
-  where the modes hold the error (seed 0: 5 um at most) and not on seed 18 (+30 to +79 um);
+  parameters with their stated prior (generalised least squares) were tried then on seeds 0 and
+  18 only and read seed 18 worse (+30 to +79 um); with today's modes (the kriging gain posterior,
+  the run's offset, the stage dynamics) they are the fit (stop 30: seed 18 15-18 um; "Shared
+  errors and uncertainty" below);
 * the clamp/release shift of the half-contact onsets ``X_r - X_c`` *is* F̂-free and is read to
   2.5 um (worst 8 um) of the creep's change between the two onsets: the same touch in the model's
   frame, so with tau known it gives the offset at the clamping onset without beta and without F̂
@@ -105,17 +109,34 @@ releases", with :data:`~sensgrip.estimation.pose.MAX_RELEASE_SHIFT`, the same bo
 says in a note that it could not; the rule stays for a release it could not resolve, which would
 otherwise read its contact as free travel.
 
-Uncertainty: the Gauss-Newton covariance of the four unknowns, scaled by the residual variance
-times the residual's integrated autocorrelation time (the residual of a force model is not white:
-the encoder's periodic error and the calibration's slowly varying error are correlated over many
-samples, and a covariance from white noise would state far too small an error), plus the share
-of F̂'s errors that every sample has in common (``error_modes``: the calibration's parameter
-covariance and, with a kriging calibration, its gain error's posterior, the run's own offset and the stage dynamics' uncertainty,
-:func:`sensgrip.estimation.force.force_error_modes`),
-propagated through the fit's linear response: on the twin that share dominates, because with one
-drive frequency the hinge factor and the in-phase part of the relaxation are nearly confounded
-and a calibration slope error moves them both.  The 1-sigma of the offset at a sample follows by
-the delta method.
+Shared errors and uncertainty: F̂'s errors that every sample has in common (``error_modes``: the
+calibration's parameter covariance and, with a kriging calibration, its gain error's posterior,
+the run's own offset and the stage dynamics' uncertainty,
+:func:`sensgrip.estimation.force.force_error_modes`) are fitted with the four unknowns as nuisance
+unknowns with their stated prior, ``F̂ = g F_free(X - s) + D delta``, ``delta ~ N(0, S)``
+(generalised least squares: tau searched on that cost, :func:`_shared_error_weight`, then
+Gauss-Newton on all four, :func:`_shared_error_step`).  Why: with one drive frequency and a nearly
+straight free force (nylon: 168 N/m within 0.3 % over 0-3 mm, F_free(0) = 0) a slope error of F̂
+in X *is* a change of ``g``, ``beta`` trades with ``g`` at fixed ``g beta`` (the hysteresis), and
+a constant or curved error moves tau too: the offset then depends on what those errors may be.
+The plain fit takes them as nil and only widened its sigma by the modes.  The amplifier's gain
+pattern (App. B) is such an error on the twin: the plain fit's offset at the onset came out
+13.3 um (median; worst 58 um) from the twin's creep, 97 % within its stated 2 sigma (median
+sigma 35 um); with the modes fitted 2.6 um (worst 16 um), 100 % within 2 sigma (median sigma
+15 um) (scratch probe of stop 30: default twin, seeds 0-19 x 88/90/92/94 mm, the estimation
+benchmark's calibration; seed 18, where the first try on two seeds had read it worse: 58 ->
+13-14 um).  On a synthetic free path with a curved error drawn from the modes' prior the offset's
+rms error falls tenfold, one draw's from 1.3 mm to 0.11 mm (tests/estimation/test_relaxation.py).
+A pure slope error is different: there the modes' prior alone sets how far ``g`` may move, and
+with none present the noise moves the estimate along that valley within its stated sigma (on
+the synthetic path with no error and a 30 mN/mm prior: 18 um at a 16 um sigma, where the plain
+fit is right) - the price of not assuming the calibration exact.  The scale of the noise is
+the plain fit's residual variance times the residual's integrated autocorrelation time (the
+residual of a force model is not white: the encoder's periodic error and the calibration's
+slowly varying error are correlated over many samples, and a covariance from white noise would
+state far too small an error); the covariance is the joint posterior's, ``delta`` marginalised.
+Without ``error_modes`` it is the plain Gauss-Newton covariance at that scale.  The 1-sigma of
+the offset at a sample follows by the delta method.
 
 What the fit assumes and a user should know: one relaxation time (a material with a spectrum
 of times leaves a residual, which the scale above then carries), a common hinge factor (unevenly
@@ -202,12 +223,15 @@ DEFAULT_TAU_BOUNDS = (0.2, 200.0)
 #: offset ``sensgrip analyze --design`` fits on an Experiment-2 log
 UNFITTED_RELAXATION_SIGMA = 50.0e-6
 #: a fit whose offset at the onset is less certain than this does not resolve the relaxation [m]:
-#: a log whose hinges hardly creep leaves tau at its lower bound, where beta X trades against g,
-#: and the offset's 1-sigma then runs to millimetres (the ideal twin: 5.8 and 12 mm), while every
-#: log that creeps states <= 62 um (default twin, 88-95 mm, 10 seeds; 95 mm's short free path
-#: leaves beta and tau loose, +-1.3 and +-27, but their offset at the onset tight) and the ideal
-#: twin's other fits <= 0.17 mm (scratch probe of stop 21): ten times the unfitted bound
-UNRESOLVED_OFFSET_SIGMA = 0.5e-3
+#: it then says less than the unfitted bound, and the onset keeps that bound instead.  Twice
+#: :data:`UNFITTED_RELAXATION_SIGMA`: every creeping log of the default and the stress twin
+#: states <= 52 um with F̂'s shared errors fitted (stop 30: 80 + 60 default-twin logs, 85-95 mm,
+#: and 80 stress-twin logs), while a log whose hinges hardly creep (the ideal twin) either leaves tau
+#: at its lower bound, where beta X trades against g and the sigma runs to millimetres, or resolves
+#: beta ~ 0 at 16-80 um, or at 0.1-0.4 mm, which made the diameter's sigma 0.2-0.8 mm against the
+#: ~0.11 mm of the unfitted bound (ideal twin, seeds 0-7 x 88-94 mm).  It was 0.5 mm, ten times
+#: the unfitted bound, when the plain fit stated creeping logs to 62 um
+UNRESOLVED_OFFSET_SIGMA = 2.0 * UNFITTED_RELAXATION_SIGMA
 #: Gauss-Newton steps per tau and the offset change that ends them [m] (the model is nearly
 #: linear in the offset: 3-5 steps reach 1 nm)
 _GN_ITER = 50
@@ -570,6 +594,56 @@ def _modes(owner: str, error_modes: Callable[[np.ndarray], tuple[np.ndarray, np.
     return d_modes, s_modes
 
 
+def _mode_factor(d_modes: np.ndarray, s_modes: np.ndarray) -> np.ndarray:
+    """``D L`` with ``S = L L^T`` [N per unit of z]: the shared errors as ``D L z``, ``z ~ N(0, I)``;
+    a mode with no variance (or a round-off negative one) adds no column."""
+    ev, vec = np.linalg.eigh(0.5 * (s_modes + s_modes.T))
+    keep = ev > max(float(ev.max(initial=0.0)), 0.0) * 1e-12
+    return d_modes @ (vec[:, keep] * np.sqrt(ev[keep]))
+
+
+def _shared_error_weight(d_modes: np.ndarray, s_modes: np.ndarray, noise_var: float
+                         ) -> Callable[[np.ndarray], np.ndarray]:
+    """``v -> W v`` with ``W = I - B (B^T B + noise_var I)^-1 B^T``, ``B = D L``: for a residual r,
+    ``r^T W r = min_z |r - B z|^2 + noise_var |z|^2``, the cost of a least-squares fit in which F̂'s
+    shared errors are fitted too with their prior (``noise_var`` [N^2], the per-sample noise)."""
+    b = _mode_factor(d_modes, s_modes)
+    z_of = np.linalg.inv(b.T @ b + noise_var * np.eye(b.shape[1]))  # z = z_of B^T v, the best z for v
+
+    def weigh(v: np.ndarray) -> np.ndarray:
+        return v - b @ (z_of @ (b.T @ v))
+
+    return weigh
+
+
+def _shared_error_step(jac: np.ndarray, r: np.ndarray, noise_var: float, d_modes: np.ndarray, s_modes: np.ndarray,
+                       free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One Gauss-Newton step of a least-squares fit with F̂'s shared errors as nuisance unknowns.
+
+    The data are ``F̂ = model(theta) + D delta + noise`` with ``delta ~ N(0, S)`` (``error_modes``)
+    and a noise of variance ``noise_var`` per sample [N^2] (scaled by the residual's correlation
+    time); linearised at the present parameters (residual ``r = F̂ - model`` [N], Jacobian
+    ``jac = dr/dtheta``) the step ``Delta`` and ``delta = L z`` (``S = L L^T``) minimise
+    ``|r + J Delta - D L z|^2 / noise_var + |z|^2`` (module notes, "Shared errors and
+    uncertainty").  Parameters not ``free`` (at a bound) keep their value.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The step of the parameters and their posterior covariance (``delta`` marginalised).
+    """
+    dl = _mode_factor(d_modes, s_modes)
+    p, m = jac.shape[1], dl.shape[1]
+    a = np.hstack([jac, -dl])
+    normal = a.T @ a / noise_var
+    normal[p:, p:] += np.eye(m)
+    rhs = -(a.T @ r) / noise_var
+    use = np.concatenate([np.asarray(free, dtype=bool), np.ones(m, dtype=bool)])
+    step = np.zeros(p + m)
+    step[use] = np.linalg.lstsq(normal[np.ix_(use, use)], rhs[use], rcond=None)[0]
+    return step[:p], np.linalg.pinv(normal)[:p, :p]
+
+
 def _without_missed_release(mask: np.ndarray, x: np.ndarray, codes: np.ndarray, guard: float) -> np.ndarray:
     """``mask`` less the releasing samples a missed release left in it (module notes, "Samples used").
 
@@ -658,8 +732,9 @@ def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: G
     error_modes : callable, optional
         ``error_modes(indices) -> (D, S)``: F̂'s errors shared by the samples at ``indices`` as
         modes, ``F̂ - F ~ D delta`` with ``delta ~ N(0, S)`` (e.g. from
-        :func:`sensgrip.estimation.force.force_error_modes`).  Their effect on the fit is added to
-        the covariance (module notes); without them only the residual's scatter is.
+        :func:`sensgrip.estimation.force.force_error_modes`).  They are fitted as nuisance
+        unknowns with that prior (module notes, "Shared errors and uncertainty"); without them the
+        fit takes F̂ as free of shared errors and its covariance holds only the residual's scatter.
 
     Returns
     -------
@@ -687,25 +762,37 @@ def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: G
     f0, k0 = spline(xu), dspline(xu)
     log_tau_bounds = (math.log(tau_lo), math.log(tau_hi))
 
+    columns: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
     def offset_columns(log_tau: float) -> tuple[np.ndarray, np.ndarray]:
-        tau = math.exp(log_tau)
-        # the low-pass runs over every sample of the log (its state carries the whole history)
-        return lowpass_zero_state(tt, x, tau)[use], np.exp(-(tu - tt[0]) / tau)
+        # the low-pass runs over every sample of the log (its state carries the whole history); kept
+        # per tau on the fitted samples, as the search with F̂'s shared errors runs the same grid again
+        if log_tau not in columns:
+            tau = math.exp(log_tau)
+            columns[log_tau] = lowpass_zero_state(tt, x, tau)[use], np.exp(-(tu - tt[0]) / tau)
+        return columns[log_tau]
 
     stroke = gripper.design.slider.stroke
     u_bounds = (x_lo - stroke, x_hi + stroke)
 
-    def inner(log_tau: float) -> _Inner:
+    def inner(log_tau: float, weigh: Callable[[np.ndarray], np.ndarray] | None = None) -> _Inner:
         """(g, beta, u_0) for one tau (tau outside: with beta -> 0 neither u_0 nor tau moves the
         model, and a joint search wanders along that valley).  Gauss-Newton on the exact model:
         at the current offset s_k, ``F_free(X - s) ~ F(u_k) - k(u_k) (s - s_k)`` with
         ``u_k = X - s_k`` is linear in ``(g, g beta, g beta u_0)``; the bounds are kept by
-        solving again with the bound parameter fixed."""
+        solving again with the bound parameter fixed.  ``weigh`` applies the shared errors'
+        weight W (:func:`_shared_error_weight`): the least squares then also fit them, with their
+        prior, and the cost is ``r^T W r``."""
         low, decay = offset_columns(log_tau)
         g, beta, u0 = 1.0, 0.0, 0.0
 
         def solve(*cols: np.ndarray) -> np.ndarray:
-            sol, *_ = np.linalg.lstsq(np.column_stack(cols), fu, rcond=None)
+            a = np.column_stack(cols)
+            if weigh is None:
+                sol, *_ = np.linalg.lstsq(a, fu, rcond=None)
+            else:
+                wa = weigh(a)
+                sol, *_ = np.linalg.lstsq(a.T @ wa, wa.T @ fu, rcond=None)
             return sol
 
         for _ in range(_GN_ITER):
@@ -743,40 +830,92 @@ def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: G
         r = fu - g * spline(u)
         gk = g * dspline(u)
         jac = np.column_stack([-spline(u), gk * lag, gk * beta * decay])
-        return _Inner(float(r @ r), (g, beta, u0), r, jac)
+        return _Inner(float(r @ (r if weigh is None else weigh(r))), (g, beta, u0), r, jac)
 
     grid = np.linspace(*log_tau_bounds, _TAU_GRID)
-    cost = np.array([inner(float(v)).sse for v in grid])
-    j = int(np.argmin(cost))
-    best = minimize_scalar(lambda v: inner(float(v)).sse, bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
-                           method="bounded", options={"xatol": 1e-4})
-    log_tau = float(best.x) if best.success and best.fun <= cost[j] else float(grid[j])
-    sol = inner(log_tau)
-    # the fourth Jacobian column, d r / d ln tau, by a central difference at the solution
-    h = 1e-4
 
-    def residual_at(v: float) -> np.ndarray:
-        low, decay = offset_columns(v)
-        g_, b_, u_ = sol.x
-        return fu - g_ * spline(xu - b_ * (u_ * decay + low))
+    def search(weigh: Callable[[np.ndarray], np.ndarray] | None) -> tuple[float, _Inner]:
+        """The tau of least cost: the log-spaced grid, then a bounded refinement about its best.
+        With the shared errors fitted a tau whose solve leaves the bounds of g scores as no fit (the
+        modes can take up most of g's column there, the search moves on); with none left it raises."""
+        no_fit = math.inf
 
-    d_tau = (residual_at(log_tau + h) - residual_at(log_tau - h)) / (2 * h)
-    jac = np.column_stack([sol.jac, d_tau])
-    r = sol.r
+        def sse(v: float) -> float:
+            if weigh is None:
+                return inner(v).sse
+            try:
+                return inner(v, weigh).sse
+            except ConvergenceError:
+                return no_fit
+
+        cost = np.array([sse(float(v)) for v in grid])
+        j = int(np.argmin(cost))
+        if not math.isfinite(cost[j]):
+            inner(float(grid[j]), weigh)  # raises, saying why
+        no_fit = 10.0 * float(np.max(cost[np.isfinite(cost)]))  # finite for the refinement's parabolas
+        best = minimize_scalar(lambda v: sse(float(v)), bounds=(grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]),
+                               method="bounded", options={"xatol": 1e-4})
+        v = float(best.x) if best.success and best.fun <= cost[j] else float(grid[j])
+        return v, inner(v, weigh)
+
+    log_tau, sol = search(None)
+    h = 1e-4  # step of ln tau for d r / d ln tau, by a central difference
+
+    def residual_jac(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Residual [N], Jacobian and offset s [m] on the fitted samples at (g, beta, u_0, ln tau)."""
+        g_, b_, u_, v_ = (float(c) for c in theta)
+
+        def residual_at(v: float) -> np.ndarray:
+            low, decay = offset_columns(v)
+            return fu - g_ * spline(xu - b_ * (u_ * decay + low))
+
+        low, decay = offset_columns(v_)
+        lag = u_ * decay + low
+        u = xu - b_ * lag
+        gk = g_ * dspline(u)
+        d_tau = (residual_at(v_ + h) - residual_at(v_ - h)) / (2 * h)
+        return fu - g_ * spline(u), np.column_stack([-spline(u), gk * lag, gk * b_ * decay, d_tau]), b_ * lag
+
+    theta = np.array([*sol.x, log_tau])
+    r, jac, offset = residual_jac(theta)
     n, p = r.size, jac.shape[1]
     tau_int = _correlation_time(r)
+    # the noise's scale is the plain fit's residual (it also holds the shared errors' part: the data
+    # then weigh a little less against the modes' prior than they could, the cautious side)
     var = float(r @ r) / (n - p) * tau_int
-    try:
-        inv = np.linalg.pinv(jac.T @ jac)
-    except np.linalg.LinAlgError as exc:  # pragma: no cover - pinv of a finite 4 x 4 matrix
-        raise ConvergenceError(f"{owner}: the covariance of the fit cannot be formed ({exc})") from exc
-    cov = var * inv
-    if error_modes is not None:
+    if error_modes is None:
+        cov = var * np.linalg.pinv(jac.T @ jac)
+    else:
+        # F̂'s shared errors (the calibration's, the amplifier's gain pattern, the run's offset) as
+        # nuisance unknowns with their stated prior, fitted with the four (module notes, "Shared errors
+        # and uncertainty"): tau searched again on that cost (a constant or curved error can move the
+        # plain fit's tau into another valley), then Gauss-Newton on all four for the posterior
         d_modes, s_modes = _modes(owner, error_modes, use)
-        # a shared force error D delta moves the least-squares solution by (J^T J)^-1 J^T D delta
-        move = inv @ (jac.T @ d_modes)
-        cov = cov + move @ s_modes @ move.T
-    g, beta, u0 = sol.x
+        log_tau, sol = search(_shared_error_weight(d_modes, s_modes, var))
+        theta = np.array([*sol.x, log_tau])
+        r, jac, offset = residual_jac(theta)
+        for _ in range(_GN_ITER):
+            g, beta, u0, log_tau = (float(c) for c in theta)
+            free = np.array([True, 0.0 < beta < _BETA_MAX, u_bounds[0] < u0 < u_bounds[1],
+                             log_tau_bounds[0] < log_tau < log_tau_bounds[1]])
+            step, cov = _shared_error_step(jac, r, var, d_modes, s_modes, free)
+            new = theta + step
+            new[1] = min(max(new[1], 0.0), _BETA_MAX)
+            new[2] = min(max(new[2], u_bounds[0]), u_bounds[1])
+            new[3] = min(max(new[3], log_tau_bounds[0]), log_tau_bounds[1])
+            if not _G_BOUNDS[0] <= new[0] <= _G_BOUNDS[1]:
+                raise ConvergenceError(f"{owner}: with F̂'s shared errors fitted the hinge factor came out "
+                                       f"{new[0]:.3g}, outside {_G_BOUNDS[0]}..{_G_BOUNDS[1]}")
+            theta = new
+            r, jac, new_offset = residual_jac(theta)
+            moved = float(np.max(np.abs(new_offset - offset)))
+            offset = new_offset
+            if moved < _GN_TOL:
+                break
+        else:
+            raise ConvergenceError(f"{owner}: with F̂'s shared errors fitted the offset did not settle within "
+                                   f"{_GN_ITER} Gauss-Newton steps (last step {moved:.3g} m)")
+    g, beta, u0, log_tau = (float(c) for c in theta)
     return FreeRelaxationFit(fraction=beta, time_constant=math.exp(log_tau), initial_position=u0, hinge_scale=g,
                              covariance=tuple(tuple(float(v) for v in row) for row in cov),
                              residual_rms=float(np.sqrt(np.mean(r * r))), correlation_time=tau_int,
@@ -818,9 +957,14 @@ def fit_free_hinge_scale(t: Any, position: Any, force: Any, mask: Any, gripper: 
         raise ConvergenceError(f"{owner}: the hinge factor came out {g:.3g}, outside {_G_BOUNDS[0]}..{_G_BOUNDS[1]}: "
                                "the force does not look like the design's free motion")
     r = f[use] - g * col
-    var = float(r @ r) / (r.size - 1) * _correlation_time(r) / norm
-    if error_modes is not None:
-        d_modes, s_modes = _modes(owner, error_modes, use)
-        move = (col @ d_modes) / norm  # d g / d delta
-        var += float(move @ s_modes @ move)
-    return g, math.sqrt(var)
+    noise_var = float(r @ r) / (r.size - 1) * _correlation_time(r)
+    if error_modes is None:
+        return g, math.sqrt(noise_var / norm)
+    # with F̂'s shared errors as nuisance unknowns, as fit_free_relaxation (g is linear: one step)
+    d_modes, s_modes = _modes(owner, error_modes, use)
+    step, cov = _shared_error_step(-col[:, None], r, noise_var, d_modes, s_modes, np.ones(1, dtype=bool))
+    g += float(step[0])
+    if not _G_BOUNDS[0] <= g <= _G_BOUNDS[1]:
+        raise ConvergenceError(f"{owner}: with F̂'s shared errors fitted the hinge factor came out {g:.3g}, outside "
+                               f"{_G_BOUNDS[0]}..{_G_BOUNDS[1]}")
+    return g, math.sqrt(float(cov[0, 0]))
