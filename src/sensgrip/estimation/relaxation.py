@@ -42,9 +42,12 @@ the default twin the offset at the onset is within 2.6 um of the twin's creep (m
 (12.3 um, worst 58 um, without; "Shared errors and uncertainty" below;
 ``python benchmarks/estimation_figures.py``, seeds 0-19).
 
-What is not observable in one log, and why the worst cases stay: F̂'s shared error on the free
-path is mostly a slope in X (the calibration's K and force-constant errors and the amplifier's
-gain pattern: on the worst seed, 18, F̂ - F has 35 N/m of slope against the free gripper's
+What is not observable in one log, and why the worst cases stay (this paragraph and the list
+below were measured with the plain fit, before F̂'s shared errors were fitted at stop 30; what they
+say about tau and the clamp/release shift holds, the offsets the fit now reaches are in "Shared
+errors and uncertainty"): F̂'s shared error on the free path is mostly a slope in X (the
+calibration's K and force-constant errors and the amplifier's gain pattern: on the worst seed,
+18, F̂ - F has 35 N/m of slope against the free gripper's
 ~200 N/m), and with one drive frequency the *in-phase* part of the low-pass, ``beta`` times the
 share of ``L_tau[X]`` that follows X, is the same softening of the free path: the hysteresis
 fixes ``beta omega tau / (1 + omega^2 tau^2)`` (seed 18: 0.056 against the twin's 0.055), not
