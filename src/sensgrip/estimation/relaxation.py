@@ -936,7 +936,8 @@ def fit_free_hinge_scale(t: Any, position: Any, force: Any, mask: Any, gripper: 
     constant are not identified (with tau at its lower bound the offset ``beta X`` trades against
     ``g``), and :func:`fit_free_relaxation`'s covariance then states g to +-400 % although the free
     path fixes it to a few %.  Its uncertainty is the residual's scatter (scaled by its
-    correlation time) and, with ``error_modes``, F̂'s shared errors, as in that fit.
+    correlation time); with ``error_modes`` F̂'s shared errors are fitted with g under their prior, as
+    in that fit, and its uncertainty is their joint posterior's.
 
     Parameters
     ----------

@@ -31,10 +31,15 @@ on free travel only (:mod:`sensgrip.estimation.relaxation`, "Samples used") each
 gives g 1.25 median (1.13-1.40, +-0.07) and the diameter +-0.115 mm median, off by 0.054 mm,
 99 % within 2 sigma.  The detector has since found those releases too (:mod:`sensgrip.estimation.pose`,
 "Fast releases": 79 of 80 releasing half-contact onsets, 0.015 mm median error, the one missing said in
-the grasp's notes), which left these figures as they were.  What pooling would still buy: 9 of the 79 grasps are stated looser than
-0.25 mm (worst +-0.70 mm, honestly: their errors lie within 2 sigma), e.g. a session's first grasp,
-from rested hinges, whose fit took tau 0.47 s where the same rig's other grasps gave 6-7 s; a
-``tau`` and ``g`` fitted over the session's grasps would fix it, and is not done here.  A pooled
+the grasp's notes), which left these figures as they were.  What pooling was to buy: 9 of the 79
+grasps were stated looser than 0.25 mm (worst +-0.70 mm, honestly: their errors lay within 2
+sigma), e.g. a session's first grasp, from rested hinges, whose fit took tau 0.47 s where the same
+rig's other grasps gave 6-7 s; a ``tau`` and ``g`` fitted over the session's grasps would have fixed
+it.  Each grasp's fit now fits F̂'s shared errors under their prior
+(:mod:`sensgrip.estimation.relaxation`, "Shared errors and uncertainty"), and that bought it per
+grasp: g 1.227 median (1.215-1.302, +-0.025), the diameter +-0.063 mm median (worst +-0.198 mm),
+off by 0.021 mm (worst 0.227 mm), 100 % within 2 sigma, none looser than 0.25 mm (stop 30), so the
+session's grasps are still not pooled.  A pooled
 ``g`` is also less certain than the grasps' count suggests: F̂'s errors shared by every sample (the
 calibration's, part of each grasp's ``g`` sigma) are common to all grasps and do not average out.
 
