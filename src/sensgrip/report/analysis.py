@@ -73,7 +73,8 @@ def _mm_or_none(value: float | None) -> float | None:
 
 def _region_rows(s: Mapping[str, Any]) -> tuple[tuple[str, ...], ...]:
     return tuple((cell("I" if r["pose"] == "half_contact" else "II"), cell(r["path"]), cell(value=r["x_start_m"] / MM),
-                  cell(value=r["x_end_m"] / MM, sigma=r["x_end_uncertainty_m"] / MM), cell(value=r["width_m"] / MM, sigma=_mm_or_none(r.get("width_uncertainty_m"))))
+                  cell(value=r["x_end_m"] / MM, sigma=r["x_end_uncertainty_m"] / MM),
+                  cell(value=r["width_m"] / MM, sigma=_mm_or_none(r.get("width_uncertainty_m"))))
                  for r in s["transition_regions"])
 
 
