@@ -605,12 +605,11 @@ def _mode_factor(d_modes: np.ndarray, s_modes: np.ndarray) -> np.ndarray:
     return d_modes @ (vec[:, keep] * np.sqrt(ev[keep]))
 
 
-def _shared_error_weight(d_modes: np.ndarray, s_modes: np.ndarray, noise_var: float
-                         ) -> Callable[[np.ndarray], np.ndarray]:
-    """``v -> W v`` with ``W = I - B (B^T B + noise_var I)^-1 B^T``, ``B = D L``: for a residual r,
-    ``r^T W r = min_z |r - B z|^2 + noise_var |z|^2``, the cost of a least-squares fit in which F̂'s
-    shared errors are fitted too with their prior (``noise_var`` [N^2], the per-sample noise)."""
-    b = _mode_factor(d_modes, s_modes)
+def _shared_error_weight(b: np.ndarray, noise_var: float) -> Callable[[np.ndarray], np.ndarray]:
+    """``v -> W v`` with ``W = I - B (B^T B + noise_var I)^-1 B^T``, ``B = D L`` (:func:`_mode_factor`):
+    for a residual r, ``r^T W r = min_z |r - B z|^2 + noise_var |z|^2``, the cost of a least-squares fit
+    in which F̂'s shared errors are fitted too with their prior (``noise_var`` [N^2], the per-sample
+    noise)."""
     z_of = np.linalg.inv(b.T @ b + noise_var * np.eye(b.shape[1]))  # z = z_of B^T v, the best z for v
 
     def weigh(v: np.ndarray) -> np.ndarray:
@@ -619,23 +618,22 @@ def _shared_error_weight(d_modes: np.ndarray, s_modes: np.ndarray, noise_var: fl
     return weigh
 
 
-def _shared_error_step(jac: np.ndarray, r: np.ndarray, noise_var: float, d_modes: np.ndarray, s_modes: np.ndarray,
+def _shared_error_step(jac: np.ndarray, r: np.ndarray, noise_var: float, dl: np.ndarray,
                        free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One Gauss-Newton step of a least-squares fit with F̂'s shared errors as nuisance unknowns.
 
     The data are ``F̂ = model(theta) + D delta + noise`` with ``delta ~ N(0, S)`` (``error_modes``)
     and a noise of variance ``noise_var`` per sample [N^2] (scaled by the residual's correlation
     time); linearised at the present parameters (residual ``r = F̂ - model`` [N], Jacobian
-    ``jac = dr/dtheta``) the step ``Delta`` and ``delta = L z`` (``S = L L^T``) minimise
-    ``|r + J Delta - D L z|^2 / noise_var + |z|^2`` (module notes, "Shared errors and
-    uncertainty").  Parameters not ``free`` (at a bound) keep their value.
+    ``jac = dr/dtheta``; ``dl = D L`` with ``S = L L^T``, :func:`_mode_factor`) the step ``Delta``
+    and ``delta = L z`` minimise ``|r + J Delta - D L z|^2 / noise_var + |z|^2`` (module notes,
+    "Shared errors and uncertainty").  Parameters not ``free`` (at a bound) keep their value.
 
     Returns
     -------
     (numpy.ndarray, numpy.ndarray)
         The step of the parameters and their posterior covariance (``delta`` marginalised).
     """
-    dl = _mode_factor(d_modes, s_modes)
     p, m = jac.shape[1], dl.shape[1]
     a = np.hstack([jac, -dl])
     normal = a.T @ a / noise_var
@@ -893,15 +891,15 @@ def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: G
         # nuisance unknowns with their stated prior, fitted with the four (module notes, "Shared errors
         # and uncertainty"): tau searched again on that cost (a constant or curved error can move the
         # plain fit's tau into another valley), then Gauss-Newton on all four for the posterior
-        d_modes, s_modes = _modes(owner, error_modes, use)
-        log_tau, sol = search(_shared_error_weight(d_modes, s_modes, var))
+        dl = _mode_factor(*_modes(owner, error_modes, use))
+        log_tau, sol = search(_shared_error_weight(dl, var))
         theta = np.array([*sol.x, log_tau])
         r, jac, offset = residual_jac(theta)
         for _ in range(_GN_ITER):
             g, beta, u0, log_tau = (float(c) for c in theta)
             free = np.array([True, 0.0 < beta < _BETA_MAX, u_bounds[0] < u0 < u_bounds[1],
                              log_tau_bounds[0] < log_tau < log_tau_bounds[1]])
-            step, cov = _shared_error_step(jac, r, var, d_modes, s_modes, free)
+            step, cov = _shared_error_step(jac, r, var, dl, free)
             new = theta + step
             new[1] = min(max(new[1], 0.0), _BETA_MAX)
             new[2] = min(max(new[2], u_bounds[0]), u_bounds[1])
@@ -965,8 +963,8 @@ def fit_free_hinge_scale(t: Any, position: Any, force: Any, mask: Any, gripper: 
     if error_modes is None:
         return g, math.sqrt(noise_var / norm)
     # with F̂'s shared errors as nuisance unknowns, as fit_free_relaxation (g is linear: one step)
-    d_modes, s_modes = _modes(owner, error_modes, use)
-    step, cov = _shared_error_step(-col[:, None], r, noise_var, d_modes, s_modes, np.ones(1, dtype=bool))
+    dl = _mode_factor(*_modes(owner, error_modes, use))
+    step, cov = _shared_error_step(-col[:, None], r, noise_var, dl, np.ones(1, dtype=bool))
     g += float(step[0])
     if not _G_BOUNDS[0] <= g <= _G_BOUNDS[1]:
         raise ConvergenceError(f"{owner}: with F̂'s shared errors fitted the hinge factor came out {g:.3g}, outside "
