@@ -1,8 +1,13 @@
 """Issue 7 figures owned by "size": object diameter, contact forces, III.H shifts, III.A spread.
 
+A study of the pieces one at a time, on a pipeline of its own (the relaxation from the onsets of
+several logs, the contact forces along the whole log): it is not ``sensgrip analyze``'s chain,
+whose diameter and contact forces ``benchmarks/estimation_figures.py`` scores for the issue (on the
+same twin that chain reads the model diameter to 0.009 mm median where this study's reads 0.065).
+
 Run::
 
-    python benchmarks/size_force_figures.py            # 20 seeds (~10 min on 2 cores)
+    python benchmarks/size_force_figures.py            # 20 seeds (~17 min on 2 cores)
     python benchmarks/size_force_figures.py --quick    # 3 seeds
     python benchmarks/size_force_figures.py --seeds 40 --jobs 2
 
@@ -329,7 +334,8 @@ def main(argv: list[str] | None = None) -> int:
             results[variant] = list(pool.map(seed_figures, [(variant, s) for s in seeds]))
         spreads = list(pool.map(repeatability_figures, seeds))
     source = results[args.variants[0]][0]["source"]
-    print(f"# size / contact-force figures, {len(seeds)} seeds (onsets and poses: {source})\n")
+    print(f"# size / contact-force figures, {len(seeds)} seeds (onsets and poses: {source}); a study of the "
+          "pieces on a pipeline of its own, not analyze's chain (estimation_figures.py scores that)\n")
     print("| figure | thesis | twin: median / worst | target | reached |")
     print("|---|---|---|---|---|")
     for variant, per_seed in results.items():
