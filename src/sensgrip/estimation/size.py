@@ -115,11 +115,12 @@ What neither method removes (measured, ``benchmarks/diameter_errors.py``, defaul
     mm.  What is left of the distal onset's error (seeds 0-19, um of diameter, median (worst)):
     the placement and the model 7.3 (26), the onset 2.9 (14), the relaxation term 2.6 (8), the
     reading 1.0 (7), the disk stiffness 0.2 (1.5).  In ``python benchmarks/estimation_figures.py``
-    (20 seeds; the full-contact onset where the grasp locks, the proximal one elsewhere): 0.011
-    (worst 0.105) mm on 90-94 mm and 0.015 (0.104) mm on 88 / 95 mm, against 0.033 (0.105) and
-    0.045 (0.124) mm by the proximal onset alone; 0.008 (0.026) mm on the 80 of 140 logs that
-    lock; 99 % within the stated 2 sigma.  The worst cases left are the disks that do not lock
-    (88-91 mm), read on the proximal onset.
+    (20 seeds; the full-contact onset where the grasp locks, the proximal one elsewhere; stop 30,
+    seeds 0-19, with the relaxation fit fitting F̂'s shared errors): 0.009 (worst 0.074) mm on
+    90-94 mm and 0.015 (0.137) mm on 85 / 88 / 95 mm, against 0.018 (0.074) and 0.029 (0.137) mm by
+    the proximal onset alone; 0.007 (0.023) mm on the 79 of 160 logs that lock; 99 % within the
+    stated 2 sigma.  The worst cases left are the disks that do not lock (85-91 mm), read on the
+    proximal onset (their placement, and at 85 mm a first touch located 12-40 um late).
 
 Which onset, which finger
     Both methods take the *first* proximal touch on the clamping path: the first finger to touch
