@@ -39,7 +39,8 @@ feeds them one sample or one window at a time:
 * **Contact forces** (:meth:`Monitor.contact_forces`) are the leading finger's (the one that touched
   first), on the kinetostatic model at the diameter, with what the offline analysis measures and a
   stream can measure too: the **second finger's lag** is the width of transition region I, the
-  breakpoint detector's on the clamping branch held in the ring (measured channels only; when it
+  breakpoint detector's on the clamping branch held in the ring, its 1-sigma both ends' in quadrature
+  (:meth:`~sensgrip.estimation.pose.PoseResult.transition_width`, as offline; measured channels only; when it
   shows no second touch, the lag is the offline rule's unseen one: uniform over the travel since the
   first touch), and the **hinge factor** s is read from F^ - at the confirmed lock
   (:func:`~sensgrip.estimation.contact_forces.hinge_scale_from_lock`), else at the present X (F^ over
