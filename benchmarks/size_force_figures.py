@@ -122,7 +122,6 @@ class Onsets:
     path: np.ndarray  # per-sample path, +1 clamping / -1 releasing
     delay: float  # width of transition region I on the clamping path (second finger's lag) [m]
     all: tuple  # every onset (for III.H)
-    source: str
     delay_sigma: float = 0.0  # its 1-sigma, both ends' in quadrature (PoseResult.transition_width) [m]
 
 
@@ -149,8 +148,7 @@ def _path(o: Any) -> str:
     return str(getattr(o.path, "value", o.path))
 
 
-def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, source: str,
-            delay_sigma: float = 0.0) -> Onsets:
+def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, delay_sigma: float = 0.0) -> Onsets:
     """The first clamping proximal onset after the first proximal release (the second period's
     clamp: the hinges' creep has reached its periodic state), and the distal onset after it."""
     release = next((o for o in onsets if int(o.pose) == Pose.HALF_CONTACT and _path(o) == "releasing"), None)
@@ -162,15 +160,14 @@ def _choose(onsets: list, pose: np.ndarray, path: np.ndarray, delay: float, sour
                      and o.t > prox.t), None)
     return Onsets(None if prox is None else (prox.x, prox.uncertainty, prox.t), prox, None,
                   None if dist is None else dist.index,
-                  pose, path, delay, tuple(onsets), source, delay_sigma)
+                  pose, path, delay, tuple(onsets), delay_sigma)
 
 
 def detect(log: Log, force: np.ndarray) -> Onsets:
     res = detect_contact_onsets(log.time, force, log.channel("x_act_m"))
     lag = res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
     delay, delay_sigma = (0.0, 0.0) if lag is None else lag
-    return _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), np.asarray(res.path), delay,
-                   "est's detect_contact_onsets", delay_sigma)
+    return _choose(list(res.onsets), np.asarray(res.pose, dtype=np.int64), np.asarray(res.path), delay, delay_sigma)
 
 
 def _backend(variant: str) -> TwinBackend:
@@ -208,7 +205,7 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     backend = _backend(variant)
     model = GripperModel(load_design("nylon"))
     cal = calibrate_log(run(Calibration(), backend, seed=seed))
-    out: dict[str, Any] = {"diam": {}, "force": [], "shift": [], "stiffness": [], "source": ""}
+    out: dict[str, Any] = {"diam": {}, "force": [], "shift": [], "stiffness": []}
     # every log of the seed: calibration runs (repetitions 0 and 2) and test runs (1 on the
     # calibration disks: a new run; 0 on the others)
     runs = [(d, rep, "fit") for d in CALIBRATION_DISKS_MM for rep in CALIBRATION_REPETITIONS]
@@ -218,7 +215,6 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
         log = _grasp(backend, d, seed, rep)
         fe = estimate_force_with_uncertainty(cal, log.channel("i_vcm_a"), log.channel("x_act_m"))
         analysed.append((d, role, log, fe, detect(log, fe.force)))
-    out["source"] = analysed[0][4].source
     # relaxation of the hinges: one joint fit over every log of this gripper (no diameters used)
     relax = None
     try:
@@ -333,9 +329,8 @@ def main(argv: list[str] | None = None) -> int:
         for variant in args.variants:
             results[variant] = list(pool.map(seed_figures, [(variant, s) for s in seeds]))
         spreads = list(pool.map(repeatability_figures, seeds))
-    source = results[args.variants[0]][0]["source"]
-    print(f"# size / contact-force figures, {len(seeds)} seeds (onsets and poses: {source}); a study of the "
-          "pieces on a pipeline of its own, not analyze's chain (estimation_figures.py scores that)\n")
+    print(f"# size / contact-force figures, {len(seeds)} seeds (onsets and poses: detect_contact_onsets); a study "
+          "of the pieces on a pipeline of its own, not analyze's chain (estimation_figures.py scores that)\n")
     print("| figure | thesis | twin: median / worst | target | reached |")
     print("|---|---|---|---|---|")
     for variant, per_seed in results.items():
