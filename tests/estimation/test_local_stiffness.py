@@ -227,6 +227,27 @@ def test_without_periodic_error_keeps_a_smooth_force_and_removes_a_ripple():
     assert np.std(left[inner]) <= 0.1 * np.std(ripple[inner])
 
 
+def test_without_periodic_error_over_a_span_removes_it_there_only():
+    """``span``: the periods found on the whole branch, the ripple removed from the stretch alone."""
+    smooth = 250.0 * X6 + 2.0e4 * X6**2
+    ripple = 2e-3 * (0.5 + X6 / 4e-3) * np.sin(2 * np.pi * X6 / 0.27e-3)
+    noise = np.random.default_rng(5).normal(0.0, 0.2e-3, X6.size)
+    f = smooth + ripple + noise
+    lo, hi = 2.0e-3, 4.0e-3
+    cleaned = without_periodic_error(f, X6, INTERVAL, span=(lo, hi))
+    outside = (X6 < lo) | (X6 > hi)
+    np.testing.assert_array_equal(cleaned[outside], f[outside])  # untouched, exactly
+    # a whole 1 mm fit window of the span about each sample: the same >= 10x as the whole branch's removal
+    inner = (X6 > lo + 0.5e-3) & (X6 < hi - 0.5e-3)
+    assert np.std((cleaned - smooth - noise)[inner]) <= 0.1 * np.std(ripple[inner])
+
+
+@pytest.mark.parametrize("span", [(4e-3, 2e-3), (float("nan"), 1e-3), (1e-3,), "ab"])
+def test_without_periodic_error_refuses_a_bad_span(span):
+    with pytest.raises(InputError, match="span"):
+        without_periodic_error(250.0 * X6, X6, INTERVAL, span=span)
+
+
 # -- a twin log: the issue's figure on one rig ------------------------------------------------------
 
 def test_on_a_twin_log_the_noise_is_three_times_lower_than_eq21(stage_calibration, grasp_log_92):

@@ -82,6 +82,7 @@ benchmark): that is a force-calibration figure, not this estimator's noise.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -171,24 +172,35 @@ def kernel_support(interval: float, kernel: str = "epanechnikov") -> float:
     return KERNEL_SUPPORT_PER_INTERVAL[kernel] * interval
 
 
-def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: float) -> np.ndarray:
+def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: float, *,
+                           span: tuple[float, float] | None = None) -> np.ndarray:
     """F^ of one monotonic branch with the periodic reading error removed as ``periodic="auto"`` does [N].
 
     For a consumer of F^(X) other than the stiffness (the pose's breakpoint fit); same
     assumptions (module notes, step 3), same grid.  A branch shorter than two intervals, or
-    without a periodic line, is returned unchanged (as a copy).
+    without a periodic line, is returned unchanged (as a copy).  ``span`` (lo, hi) [m]: the error
+    is removed from the samples within it only, the periods still found on the whole branch
+    (:func:`~sensgrip.estimation.periodic_error.remove_periodic_error`).
     """
     owner = "without_periodic_error"
     f = as_signal(owner, "force", force, "N", min_samples=2)
     x = as_signal(owner, "position", position, "m", min_samples=2)
     require_same_length(owner, force=f, position=x)
     interval = require_positive(owner, "interval", interval, "m")
+    if span is not None:
+        try:
+            lo, hi = (float(v) for v in span)
+        except (TypeError, ValueError):
+            lo = hi = math.nan
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"{owner}: span must be (lo, hi) in m with lo < hi, got {span!r}")
+        span = (lo, hi)
     if float(np.ptp(x)) < 2.0 * interval:
         return np.array(f, dtype=float)
     return remove_periodic_error(f, x, interval, min_period=PERIODIC_MIN_PER_INTERVAL * interval,
                                  max_period=PERIODIC_MAX_PER_INTERVAL * interval,
                                  window=PERIODIC_WINDOW_PER_INTERVAL * interval,
-                                 step=interval / GRID_STEPS_PER_INTERVAL)
+                                 step=interval / GRID_STEPS_PER_INTERVAL, span=span)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -475,12 +475,17 @@ def _windows_at(view: np.ndarray, mids: np.ndarray) -> list[tuple[slice, np.ndar
 
 
 def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: float, *,
-                          min_period: float, max_period: float, window: float, step: float) -> np.ndarray:
+                          min_period: float, max_period: float, window: float, step: float,
+                          span: tuple[float, float] | None = None) -> np.ndarray:
     """F^ of one monotonic branch with its position-periodic disturbance removed, per sample [N].
 
     The same identification as the local stiffness uses (:func:`find_periods`,
     :func:`periodic_part` on a grid of ``step``), the fitted part interpolated at each sample's
-    X.  Returns ``force`` itself (a copy) when no period is found.
+    X.  Returns ``force`` itself (a copy) when no period is found.  With ``span`` (lo, hi) [m] the
+    periods are still found on the whole branch (a line needs its many periods to stand out), but
+    the sinusoids are fitted on the grid within the span only and removed from the samples there;
+    the others are returned unchanged.  For a caller that reads one stretch (the pose's first
+    touch): the fit costs the span's share of the branch's.
     """
     w, sx, sf, origin = bin_on_grid(position, force, step)
     centres = (np.arange(w.size) + 0.5) * step
@@ -490,8 +495,17 @@ def remove_periodic_error(force: np.ndarray, position: np.ndarray, interval: flo
                            window=window, mean_x=mean_x)
     if periods.size == 0:
         return np.array(force, dtype=float)
-    part = periodic_part(centres, mean_x, w, mean_f, periods, window)
-    return force - np.interp(position - origin, centres, part)
+    if span is None:
+        part = periodic_part(centres, mean_x, w, mean_f, periods, window)
+        return force - np.interp(position - origin, centres, part)
+    sel = (centres >= span[0] - origin) & (centres <= span[1] - origin)
+    out = np.array(force, dtype=float)
+    if np.count_nonzero(sel) < 4:
+        return out
+    part = periodic_part(centres[sel], mean_x[sel], w[sel], mean_f[sel], periods, window)
+    inside = (position >= span[0]) & (position <= span[1])
+    out[inside] -= np.interp(position[inside] - origin, centres[sel], part)
+    return out
 
 
 def confirmed_lines(per_branch: list[np.ndarray], *, rtol: float = POOL_RTOL) -> np.ndarray:

@@ -103,6 +103,28 @@ within 2 sigma (63 % before): its misses are half contacts on 88-90 mm, 15-39 um
 paths of the same seeds, the encoder's other periodic-error phases bending F^(X) over the kink,
 which the profile cannot tell from the kink.
 
+The encoder's ripple.  That bend is the encoder's position-periodic error (its 0.125 mm line's +-15 %
+slope ripple on the stress twin's phases pulls the kink: scratch probes, one stress factor at a
+time, showed the phases alone give it; the doubled noise or the shunt sensor alone do not).  The
+profile reads the ripple as correlated noise and cannot say how far it moved the kink.  So the
+first touch is located once more on F^ less its periodic error (:func:`ripple_shift`: the removal
+the local stiffness uses, its periods found on the whole branch and its sinusoids fitted within
+:data:`RIPPLE_REACH_FIT_WINDOWS` of the touch), and how far it moves (its *ripple shift*) enters the
+onset's systematic 1-sigma in quadrature.  It is systematic: the error repeats with X, so it is
+read on each path's first pass that shows a touch and held for the path's other passes.  The
+location itself is kept: taking the de-rippled one instead (tried, seeds 0-5 of the default twin)
+moved 92 mm clamping onsets +5 um and the worst 12 -> 16 um, the removal lending part of the kink
+to its sinusoids.  The second finger's touch already states the larger of its two profiles'
+sigmas (:func:`_second_touch`); locks are located on X(F^), where the ripple does not bend a kink.
+``python benchmarks/estimation_figures.py [--first-seed 20]`` (88-94 mm, both paths, half and full
+contact, 120 onsets per path): the stress twin's onsets within the stated 2 sigma went 89 % / 91 %
+-> 98 % / 100 % (clamping / releasing, seeds 0-19) and 80 % / 84 % -> 96 % / 98 % (seeds 20-39),
+its model diameters 93 % -> 97 % and 89 % -> 98 %; the default twin's onsets 100 % / 100 % and
+98 % / 100 % -> 100 % / 100 %, its diameters 99 % / 98 % -> 100 % / 100 %; no onset, diameter or
+error moved.  On the half-contact onsets alone (scratch probe, seeds 20-29) the stated 1-sigma rose
+6.6 -> 8.1 um median on the stress twin, 9.5 -> 10.3 um on the default one.  Cost: ~2.5 ms per
+path of a log (the periods' search on the branch, the local fit), once per path however long the log.
+
 The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
 then stays flat or dips over the last 0.1 mm before the distal lift-off.  Where it still rises
 by a few mN (below its scatter) X(F^) has nothing to stand on: three such locks (92 mm, seeds
@@ -194,7 +216,7 @@ from numpy.typing import ArrayLike
 from scipy.ndimage import median_filter
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.local_stiffness import without_periodic_error
+from sensgrip.estimation.local_stiffness import PERIODIC_WINDOW_PER_INTERVAL, without_periodic_error
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
 from sensgrip.estimation.periodic_error import bin_on_grid, median, robust_sigma
 from sensgrip.mechanics.contact import Pose
@@ -203,6 +225,7 @@ from sensgrip.validation import (
     as_signal,
     readonly_owned,
     require_choice,
+    require_finite,
     require_positive,
     require_same_length,
 )
@@ -224,6 +247,7 @@ __all__ = [
     "RELEASE_SEARCH_ABOVE",
     "RELEASE_SEARCH_BELOW",
     "RELEASE_WINDOW_TIME",
+    "RIPPLE_REACH_FIT_WINDOWS",
     "FULL_CONTACT_THRESHOLD",
     "CODE_DTYPE",
     "METHODS",
@@ -238,6 +262,7 @@ __all__ = [
     "lock_on_force",
     "path_breakpoints",
     "path_runs",
+    "ripple_shift",
 ]
 
 #: the poses a grasp is segmented into (II.A, Fig. 1).  The strategy assumes the proximal
@@ -697,6 +722,12 @@ LOCAL_SPAN_WINDOWS = 5
 #: 85-94 mm, both paths); half leaves room for a rig's print asymmetry and the disk's placement,
 #: and keeps out the few-N/m kinks of the free gripper's own stiffening
 SECOND_TOUCH_RISE_SHARE = 0.5
+#: reach of the periodic fit about a first touch whose ripple shift is read (:func:`ripple_shift`), in the
+#: periodic fit's sliding windows [-]: the kink's own windows misfit and borrow their sinusoids from the
+#: fitted windows beside them (sensgrip.estimation.periodic_error), which must lie inside the reach
+#: (2 windows: 2 mm at 0.2 mm; a whole-branch fit gave the same coverage on 80 stress-twin onsets, at
+#: twice the cost: scratch probe, seeds 20-29)
+RIPPLE_REACH_FIT_WINDOWS = 2.0
 #: ... and be located within this share of the window [-]: a kink whose profile's 1-sigma spans half
 #: the window or more has no place (on the twin such profiles sit at ~0.74 of the window: a bump the
 #: periodic removal left, 0.1-0.25 mm from any touch), while the second touches found this way carry
@@ -1215,6 +1246,19 @@ def _second_touch(f: np.ndarray, x: np.ndarray, window: float, first: tuple[floa
     return None
 
 
+def _local_kink(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> tuple[float, float] | None:
+    """The hinge profile of ``f`` over ``window`` either side of ``x_b``: (X at its minimum [m], its
+    statistical 1-sigma [m]), or None when the stretch there is too short to profile."""
+    b = _bin_path(f, x, BIN_STEP)
+    half = _half_bins(window)
+    c = int(np.searchsorted(b.u, (x_b - b.x0) / b.scale))
+    lo, hi = max(c - half, 0), min(c + half, b.u.size)
+    if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+        return None
+    u, su = _refine(b, lo, hi)[:2]
+    return b.x0 + u * b.scale, su * b.scale
+
+
 def _profile_sigma(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> float:
     """The statistical 1-sigma the hinge profile of F^ itself gives a kink at ``x_b`` [m] (0 when the
     window there is too short to profile).
@@ -1224,13 +1268,44 @@ def _profile_sigma(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> f
     a touch so placed was 95 um late at a stated 23 um).  The profile of the force as measured holds the
     ripple as correlated noise, as every other onset's sigma does, so the larger of the two is stated.
     """
-    b = _bin_path(f, x, BIN_STEP)
-    half = _half_bins(window)
-    c = int(np.searchsorted(b.u, (x_b - b.x0) / b.scale))
-    lo, hi = max(c - half, 0), min(c + half, b.u.size)
-    if hi - lo < 2 * MIN_SEGMENT_BINS + 1:
+    found = _local_kink(f, x, x_b, window)
+    return 0.0 if found is None else found[1]
+
+
+def ripple_shift(force: ArrayLike, position: ArrayLike, x_onset: float, *, window: float = 0.2e-3) -> float:
+    """How far a first touch found on F^(X) at ``x_onset`` moves when F^ less its position-periodic
+    error is profiled there instead [m] (module notes, "The encoder's ripple"); 0 when the branch
+    shows no periodic line or the stretch is too short to profile.
+
+    Parameters
+    ----------
+    force, position : array_like
+        F^ [N] and X [m] of one monotonic branch.
+    x_onset : float
+        The touch as :func:`path_breakpoints` located it [m].
+    window : float
+        The travel either side that the hinge profile reads [m] (the detector's ``interval``).
+    """
+    owner = "ripple_shift"
+    f = as_signal(owner, "force", force, "N", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, force=f, position=x)
+    window = require_positive(owner, "window", window, "m")
+    x_onset = require_finite(owner, "x_onset", x_onset, "m")
+    return _ripple_shift(f, x, x_onset, window)
+
+
+def _ripple_shift(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> float:
+    fit_window = PERIODIC_WINDOW_PER_INTERVAL * window  # the sliding window of the periodic fit
+    reach = RIPPLE_REACH_FIT_WINDOWS * fit_window
+    g = without_periodic_error(f, x, window, span=(x_b - reach, x_b + reach))
+    # the samples the profile reads (a window either side, and a bin of slack for the grid's edge), each
+    # with a whole fit window of the span about it
+    near = np.abs(x - x_b) <= min(window + BIN_STEP, reach - 0.5 * fit_window)
+    if np.array_equal(g[near], f[near]):
         return 0.0
-    return _refine(b, lo, hi)[1] * b.scale
+    found = _local_kink(g[near], x[near], x_b, window)
+    return 0.0 if found is None else abs(found[0] - x_b)
 
 
 def _pass_speed(t: np.ndarray, x: np.ndarray) -> float:
@@ -1491,6 +1566,9 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
     k_free: dict[int, list[float]] = {1: [], -1: []}
     notes: list[str] = []
     too_fast_runs: set[int] = set()
+    # the first touch's ripple shift (module notes, "The encoder's ripple"), read on each path's first pass
+    # that shows one: the encoder's error repeats with X, so every pass of the path shares it
+    ripple: dict[int, float] = {}
     for n_run, (a, b, code) in enumerate(runs):
         if n_run not in searched:
             continue
@@ -1510,6 +1588,7 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             if code < 0:
                 found, regs = _checked_release(found, regs, fs, xs, tt[a:b], window, too_fast,
                                                _grasp_left(x, runs, n_run, per_path[1], interval), notes)
+            found = [_with_ripple(o, fs, xs, window, code, ripple) for o in found]
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     # branches that start part-way: past the path's half-contact onset they can still show the
     # full contact (e.g. the first clamping pass of a log that starts at the bias current)
@@ -1529,6 +1608,18 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             continue
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     return _Search(per_path, crossing, ends, notes, too_fast_runs)
+
+
+def _with_ripple(onset: _Found, f: np.ndarray, x: np.ndarray, window: float, code: int,
+                 ripple: dict[int, float]) -> _Found:
+    """A half-contact onset with its path's ripple shift (read here on the path's first, then kept in
+    ``ripple``) added to its systematic 1-sigma in quadrature; any other onset unchanged."""
+    pz, xo, sig, sys_sig = onset
+    if pz != Pose.HALF_CONTACT:
+        return onset
+    if code not in ripple:
+        ripple[code] = _ripple_shift(f, x, xo, window)
+    return pz, xo, sig, math.hypot(sys_sig, ripple[code])
 
 
 def _promoted_runs(x: np.ndarray, runs: list[tuple[int, int, int]], travel: list[tuple[int, int, int, int]],
