@@ -79,3 +79,24 @@ def test_ripple_shift_refuses_bad_arguments(kwargs, match):
     x = np.linspace(0.0, 5.0 * MM, 1001)
     with pytest.raises(InputError, match=match):
         ripple_shift(200.0 * x, x, **kwargs)
+
+
+def test_the_shift_is_read_on_passes_at_the_detectors_interval_only(monkeypatch):
+    """A fast release is profiled over a widened window (0.1 s of its travel; module notes, "Fast
+    releases"), over which the encoder's lines average out; the shift is not added there."""
+    import sensgrip.estimation.pose as pose
+
+    rng = np.random.default_rng(1)
+    x = np.linspace(0.0, 5.0 * MM, 15001)
+    f = K_FREE * x + (K_HALF - K_FREE) * np.clip(x - X_TOUCH, 0.0, None)
+    back = x[::-1][::3]  # the release at 1 mm/s on a 1 kHz clock: 0.1 s is 0.1 mm, the interval holds
+    fast = x[::-1][::15]  # at 5 mm/s: 0.1 s is 0.5 mm, the window widens
+    for release, widened in ((back, False), (fast, True)):
+        xx = np.r_[x, release]
+        ff = np.r_[f, K_FREE * release + (K_HALF - K_FREE) * np.clip(release - X_TOUCH, 0.0, None)]
+        ff = ff + rng.normal(0.0, 0.1e-3, ff.size)
+        t = np.r_[np.arange(x.size) * 3e-3, x.size * 3e-3 + np.arange(release.size) * 1e-3]  # clamping at 1/9 mm/s
+        monkeypatch.setattr(pose, "_ripple_shift", lambda *a: 1.0)  # a shift no profile states: where it is added
+        res = detect_contact_onsets(t, ff, xx, method="breakpoint", interval=INTERVAL)
+        assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING).uncertainty >= 1.0
+        assert (res.onset(Pose.HALF_CONTACT, Path.RELEASING).uncertainty < 1.0) is widened

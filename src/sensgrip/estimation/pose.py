@@ -111,7 +111,12 @@ first touch is located once more on F^ less its periodic error (:func:`ripple_sh
 the local stiffness uses, its periods found on the whole branch and its sinusoids fitted within
 :data:`RIPPLE_REACH_FIT_WINDOWS` of the touch), and how far it moves (its *ripple shift*) enters the
 onset's systematic 1-sigma in quadrature.  It is systematic: the error repeats with X, so it is
-read on each path's first pass that shows a touch and held for the path's other passes.  The
+read on each path's first pass that shows a touch and held for the path's other passes.  A fast
+release, read over a widened window ("Fast releases" below), takes no shift: over 0.3-0.7 mm the
+0.125 mm line averages out, and the shift read there doubled the stated 1-sigma of 4 of the robot
+sessions' 79 lift-offs (0.09-0.14 -> 0.16-0.27 mm), all within 2 sigma before (not examined
+further: the stage's ringing, nearly periodic in X at a steady release speed, lies in the removal's
+band, and the profile's sigma there already holds it).  The
 location itself is kept: taking the de-rippled one instead (tried, seeds 0-5 of the default twin)
 moved 92 mm clamping onsets +5 um and the worst 12 -> 16 um, the removal lending part of the kink
 to its sinusoids.  The second finger's touch already states the larger of its two profiles'
@@ -122,7 +127,9 @@ contact, 120 onsets per path): the stress twin's onsets within the stated 2 sigm
 its model diameters 93 % -> 97 % and 89 % -> 98 %; the default twin's onsets 100 % / 100 % and
 98 % / 100 % -> 100 % / 100 %, its diameters 99 % / 98 % -> 100 % / 100 %; no onset, diameter or
 error moved.  On the half-contact onsets alone (scratch probe, seeds 20-29) the stated 1-sigma rose
-6.6 -> 8.1 um median on the stress twin, 9.5 -> 10.3 um on the default one.  Cost: ~2.5 ms per
+6.6 -> 8.1 um median on the stress twin, 9.5 -> 10.3 um on the default one.  The robot sessions'
+clamping half-contact onsets (``python benchmarks/session_robot_grasps.py``, 20 rigs, 79 onsets):
+87 % -> 96 % within 2 sigma, stated 7 -> 8 um median.  Cost: ~2.5 ms per
 path of a log (the periods' search on the branch, the local fit), once per path however long the log.
 
 The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
@@ -1588,7 +1595,10 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             if code < 0:
                 found, regs = _checked_release(found, regs, fs, xs, tt[a:b], window, too_fast,
                                                _grasp_left(x, runs, n_run, per_path[1], interval), notes)
-            found = [_with_ripple(o, fs, xs, window, code, ripple) for o in found]
+            # (not on a fast release's widened window: the encoder's lines average out over it, and the shift
+            # read there had doubled the stated sigma of lift-offs the ringing's profile already held)
+            if window <= interval:
+                found = [_with_ripple(o, fs, xs, window, code, ripple) for o in found]
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     # branches that start part-way: past the path's half-contact onset they can still show the
     # full contact (e.g. the first clamping pass of a log that starts at the bias current)
