@@ -84,7 +84,8 @@ sigma; releasing 179 of 180, was 172.  Seeds 20-39: 161 (was 142) and 180 (was 1
 Uncertainty: the stated 1-sigma of a breakpoint onset is the profile's statistical one and a
 systematic one in quadrature, :data:`ONSET_SYSTEMATIC_SIGMA` (6 um: the detector's own offset
 from the first touch on the twin's noise-free F and X, where the profile has no noise left to
-see) or, for a lock that :func:`lock_on_force` could not refine, :data:`UNREFINED_LOCK_SIGMA`.
+see) or, for a lock that :func:`lock_on_force` could not refine, :data:`UNREFINED_LOCK_SIGMA`; a
+first touch adds the encoder ripple's pull on it ("The encoder's ripple", below).
 Over a log's passes only the statistical part averages down: the systematic part repeats pass
 to pass (the detector's offset; the hinges' creep while the grasp is locked, which the twin
 repeats on every period), so 14 passes of one grasp state no less than one pass's systematic
@@ -1622,8 +1623,8 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
 
 def _with_ripple(onset: _Found, f: np.ndarray, x: np.ndarray, window: float, code: int,
                  ripple: dict[int, float]) -> _Found:
-    """A half-contact onset with its path's ripple shift (read here on the path's first, then kept in
-    ``ripple``) added to its systematic 1-sigma in quadrature; any other onset unchanged."""
+    """A half-contact onset with its path's ripple shift (read on the path's first pass that shows one,
+    then kept in ``ripple``) added to its systematic 1-sigma in quadrature; any other onset unchanged."""
     pz, xo, sig, sys_sig = onset
     if pz != Pose.HALF_CONTACT:
         return onset
