@@ -82,7 +82,6 @@ benchmark): that is a force-calibration figure, not this estimator's noise.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,7 +91,8 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.periodic_error import (bin_on_grid, confirmed_lines, find_periods, periodic_part,
                                                  pool_periods, remove_periodic_error)
 from sensgrip.estimation.stiffness import BranchDirection
-from sensgrip.validation import as_signal, readonly, require_choice, require_positive, require_same_length
+from sensgrip.validation import (as_signal, readonly, require_choice, require_point, require_positive,
+                                 require_same_length)
 
 __all__ = ["GRID_STEPS_PER_INTERVAL", "KERNELS", "KERNEL_SUPPORT_PER_INTERVAL", "PERIODIC_MODES",
            "LocalStiffnessResult", "branch_periods", "kernel_support", "local_drive_stiffness",
@@ -188,11 +188,8 @@ def without_periodic_error(force: ArrayLike, position: ArrayLike, interval: floa
     require_same_length(owner, force=f, position=x)
     interval = require_positive(owner, "interval", interval, "m")
     if span is not None:
-        try:
-            lo, hi = (float(v) for v in span)
-        except (TypeError, ValueError):
-            lo = hi = math.nan
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        lo, hi = require_point(owner, "span", span, "m")
+        if not lo < hi:
             raise InputError(f"{owner}: span must be (lo, hi) in m with lo < hi, got {span!r}")
         span = (lo, hi)
     if float(np.ptp(x)) < 2.0 * interval:

@@ -1307,9 +1307,9 @@ def _ripple_shift(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> fl
     fit_window = PERIODIC_WINDOW_PER_INTERVAL * window  # the sliding window of the periodic fit
     reach = RIPPLE_REACH_FIT_WINDOWS * fit_window
     g = without_periodic_error(f, x, window, span=(x_b - reach, x_b + reach))
-    # the samples the profile reads (a window either side, and a bin of slack for the grid's edge), each
-    # with a whole fit window of the span about it
-    near = np.abs(x - x_b) <= min(window + BIN_STEP, reach - 0.5 * fit_window)
+    # the samples the profile reads: a window either side and a bin of slack for the grid's edge, well inside
+    # the span (each has a whole fit window of it about it: reach - fit_window / 2 = 7.5 windows)
+    near = np.abs(x - x_b) <= window + BIN_STEP
     if np.array_equal(g[near], f[near]):
         return 0.0
     found = _local_kink(g[near], x[near], x_b, window)
