@@ -105,7 +105,7 @@ paths of the same seeds, the encoder's other periodic-error phases bending F^(X)
 which the profile cannot tell from the kink.
 
 The encoder's ripple.  That bend is the encoder's position-periodic error (its 0.125 mm line's +-15 %
-slope ripple on the stress twin's phases pulls the kink: scratch probes, one stress factor at a
+slope ripple on the stress twin's phases pulls the kink: stop 30's scratch probes, one stress factor at a
 time, showed the phases alone give it; the doubled noise or the shunt sensor alone do not).  The
 profile reads the ripple as correlated noise and cannot say how far it moved the kink.  So the
 first touch is located once more on F^ less its periodic error (:func:`ripple_shift`: the removal
@@ -127,8 +127,10 @@ contact, 120 onsets per path): the stress twin's onsets within the stated 2 sigm
 -> 98 % / 100 % (clamping / releasing, seeds 0-19) and 80 % / 84 % -> 96 % / 98 % (seeds 20-39),
 its model diameters 93 % -> 97 % and 89 % -> 98 %; the default twin's onsets 100 % / 100 % and
 98 % / 100 % -> 100 % / 100 %, its diameters 99 % / 98 % -> 100 % / 100 %; no onset, diameter or
-error moved.  On the half-contact onsets alone (scratch probe, seeds 20-29) the stated 1-sigma rose
-6.6 -> 8.1 um median on the stress twin, 9.5 -> 10.3 um on the default one.  The robot sessions'
+error moved.  On the half-contact onsets alone (``python benchmarks/onset_ripple.py --first-seed 20
+--seeds 10``, 40 per path and twin) the stress twin's went 78 % / 80 % -> 98 % / 100 % within 2 sigma
+(88 mm 50 % -> 100 %), its stated 1-sigma 6.6 / 6.5 -> 8.0 / 8.5 um median; the default twin's stayed
+at 100 %, 9.5 / 9.7 -> 9.9 / 11.3 um.  The robot sessions'
 clamping half-contact onsets (``python benchmarks/session_robot_grasps.py``, 20 rigs, 79 onsets):
 87 % -> 96 % within 2 sigma, stated 7 -> 8 um median.  Cost: ~2.5 ms per
 path of a log (the periods' search on the branch, the local fit), once per path however long the log.
@@ -733,8 +735,9 @@ SECOND_TOUCH_RISE_SHARE = 0.5
 #: reach of the periodic fit about a first touch whose ripple shift is read (:func:`ripple_shift`), in the
 #: periodic fit's sliding windows [-]: the kink's own windows misfit and borrow their sinusoids from the
 #: fitted windows beside them (sensgrip.estimation.periodic_error), which must lie inside the reach
-#: (2 windows: 2 mm at 0.2 mm; a whole-branch fit gave the same coverage on 80 stress-twin onsets, at
-#: twice the cost: scratch probe, seeds 20-29)
+#: (2 windows: 2 mm at 0.2 mm.  A whole-branch fit, ``--reach 100``, put 98 % / 95 % of the stress twin's
+#: 80 half-contact onsets within 2 sigma against this reach's 98 % / 100 %, and cost +8 ms per 1.5-period
+#: log against +5 ms; ``python benchmarks/onset_ripple.py --first-seed 20 --seeds 10``)
 RIPPLE_REACH_FIT_WINDOWS = 2.0
 #: ... and be located within this share of the window [-]: a kink whose profile's 1-sigma spans half
 #: the window or more has no place (on the twin such profiles sit at ~0.74 of the window: a bump the
