@@ -93,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.seed_range.stop - 1}, 88-94 mm, 1.5 periods; reach {pose_module.RIPPLE_REACH_FIT_WINDOWS:g} fit "
           "windows; without the ripple shift -> with it")
     for kind in KINDS:
-        print(f"\n{kind} twin\n| rows | n | \\|error\\| median (worst) [um] | stated sigma median [um] | within 2 sigma |")
+        print(f"\n{kind} twin")
+        print("| rows | n | \\|error\\| median (worst) [um] | stated sigma median [um] | within 2 sigma |")
         print("|---|---|---|---|---|")
         for path in ("clamping", "releasing"):
             sel = [r for r in rows if r["kind"] == kind and r["path"] == path]
