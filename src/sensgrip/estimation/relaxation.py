@@ -895,15 +895,13 @@ def fit_free_relaxation(t: Any, position: Any, force: Any, mask: Any, gripper: G
         log_tau, sol = search(_shared_error_weight(dl, var))
         theta = np.array([*sol.x, log_tau])
         r, jac, offset = residual_jac(theta)
+        # bounds of (g, beta, u_0, ln tau): a parameter at one is held, a step past one stops there (g is
+        # not bounded here but checked: leaving _G_BOUNDS means no fit)
+        lower = np.array([-math.inf, 0.0, u_bounds[0], log_tau_bounds[0]])
+        upper = np.array([math.inf, _BETA_MAX, u_bounds[1], log_tau_bounds[1]])
         for _ in range(_GN_ITER):
-            g, beta, u0, log_tau = (float(c) for c in theta)
-            free = np.array([True, 0.0 < beta < _BETA_MAX, u_bounds[0] < u0 < u_bounds[1],
-                             log_tau_bounds[0] < log_tau < log_tau_bounds[1]])
-            step, cov = _shared_error_step(jac, r, var, dl, free)
-            new = theta + step
-            new[1] = min(max(new[1], 0.0), _BETA_MAX)
-            new[2] = min(max(new[2], u_bounds[0]), u_bounds[1])
-            new[3] = min(max(new[3], log_tau_bounds[0]), log_tau_bounds[1])
+            step, cov = _shared_error_step(jac, r, var, dl, (lower < theta) & (theta < upper))
+            new = np.clip(theta + step, lower, upper)
             if not _G_BOUNDS[0] <= new[0] <= _G_BOUNDS[1]:
                 raise ConvergenceError(f"{owner}: with F̂'s shared errors fitted the hinge factor came out "
                                        f"{new[0]:.3g}, outside {_G_BOUNDS[0]}..{_G_BOUNDS[1]}")
