@@ -88,6 +88,66 @@ def test_half_contact_up_to_the_lock_on_the_preset_whose_grasp_lifts_off(diamete
     assert late.unseen_lock.all() and late.distal[1] > 0.0
 
 
+def test_an_unseen_lock_reads_the_rise_since_the_lock_from_the_samples() -> None:
+    """A lock the detector did not see (every sample labelled half contact), on the preset's 91 mm disk: the
+    finger locks at the model's X and presses on for 24 um of slider travel (a 1e4 N/m rise, as past the twin's
+    compliant locks), and the hinge factor is given 2.5 % high (1.23 against the data's 1.2, what the free
+    path reads with the twin's rotated second finger).  The locked split is taken from the force where the
+    slider passed each possible lock X (module notes): every reading 4-24 um past the lock lies within 2
+    stated sigma, and a misread hinge factor changes nothing.  The old mixture took the model's lock force
+    times the hinge factor as the state at the lock, 55 mN high here: the distal read -0.01 to 0.11 N where the
+    truth was 0.03-0.17 N, 1.5-10.5 sigma off."""
+    from sensgrip.design import load_design
+
+    preset = GripperModel(load_design("nylon"))
+    d, scale = 91.0 * MM, 1.2
+    table = contact_force_table(preset, d)
+    before = table.x > table.x_lock - 0.3 * MM
+    pressed = np.linspace(0.0, 0.2, 31)[1:]  # the finger's rise past its lock [N]
+    force = scale * np.r_[table.force[before], table.force_lock + pressed]
+    x = np.r_[table.x[before], table.x_lock + scale * pressed / 1.0e4]
+    true_p, true_d = table.locked(force[before.sum():], scale)
+    n = int(before.sum())
+    reads = {}
+    for given in (scale, 1.23):
+        est = estimate_contact_forces(x, force, 0.0, d, preset, diameter_sigma=0.02 * MM,
+                                      pose=np.full(x.size, int(Pose.HALF_CONTACT)), onset_x=table.x_touch,
+                                      stiffness_scale=given)
+        past = slice(n + 4, None)  # >= 4 um past the lock
+        assert np.all(np.abs(est.proximal[past] - true_p[4:]) <= 2.0 * est.proximal_sigma[past])
+        assert np.all(np.abs(est.distal[past] - true_d[4:]) <= 2.0 * est.distal_sigma[past])
+        assert est.unseen_lock[-1]
+        reads[given] = (est.proximal, est.distal)
+    # no lagging finger: the split is the model's ratio and gains on the measured force, the factor cancels
+    # (rtol 1e-9: rounding only)
+    np.testing.assert_allclose(reads[1.23][0], reads[scale][0], rtol=1e-9)
+    np.testing.assert_allclose(reads[1.23][1], reads[scale][1], rtol=1e-9, atol=1e-12)
+
+
+def test_an_unseen_lock_never_pulls_on_the_distal_phalanx() -> None:
+    """Past the model's lock the force falls again at the same X (the turn to releasing, where the stage's
+    hysteresis holds X while F^ drops): below its state at any lock the locked law would pull on the distal
+    phalanx.  The distal phalanx has lifted there, so the reading is >= 0 and, below the lock's force, the
+    half-contact split; the old mixture read down to -0.05 N on the design reference's 93 mm grasp."""
+    from sensgrip.design import load_design
+
+    preset = GripperModel(load_design("nylon"))
+    d = 91.0 * MM
+    table = contact_force_table(preset, d)
+    before = table.x > table.x_lock - 0.3 * MM
+    x_past = table.x_lock + 10e-6
+    force = np.r_[table.force[before], table.force_lock + np.linspace(0.0, 0.1, 11)[1:],
+                  table.force_lock + np.linspace(0.1, -0.2, 16)[1:]]
+    x = np.r_[table.x[before], np.linspace(table.x_lock, x_past, 11)[1:], np.full(15, x_past)]
+    est = estimate_contact_forces(x, force, 0.0, d, preset, diameter_sigma=0.02 * MM,
+                                  pose=np.full(x.size, int(Pose.HALF_CONTACT)), onset_x=table.x_touch)
+    assert np.all(est.distal >= 0.0)
+    below = force < table.force_lock - 0.05  # below every state at a lock the samples passed
+    assert np.any(below & (x >= table.x_lock)) and np.all(est.distal[below] == 0.0)
+    half = table.ratio(x[below]) * force[below]  # the half-contact split: the model's ratio at X times the share
+    np.testing.assert_allclose(est.proximal[below], half, rtol=1e-12)
+
+
 def test_full_contact_equals_the_model_at_its_own_force(gripper: GripperModel, sweep) -> None:
     """Locked rows: the contact forces are affine in F, so the table reproduces them exactly
     (1e-9 relative: only rounding in the two-row slope)."""

@@ -68,9 +68,11 @@ def test_contact_forces_say_what_they_assume(half_92):
 
 def test_half_contact_force_is_within_its_stated_sigma(half_92):
     """The leading finger's proximal force within 2 stated sigma of the truth (the symmetric model stated
-    0.6 % and was 2-3 % low: 3-4 sigma off on this grasp); its distal phalanx is free."""
+    0.6 % and was 2-3 % low: 3-4 sigma off on this grasp); its distal phalanx is free: the distal reading is
+    the weight of a lock the detector did not see (the model's lies ~4 of its sigma ahead: a weight of ~5e-5)
+    times the split it would carry, below 1 uN against a proximal force near 1 N."""
     cf, (p_true, d_true) = half_92
-    assert d_true == 0.0 and cf["distal"] == 0.0
+    assert d_true == 0.0 and 0.0 <= cf["distal"] < 1e-6
     assert abs(cf["proximal"] - p_true) <= 2.0 * cf["proximal_sigma"], (cf, p_true)
 
 
@@ -103,3 +105,24 @@ def test_an_unseen_lock_is_marked_not_valid(calibration, gripper):
     cf, (_, d_true) = _grasp(calibration, gripper, 95.0 * MM, 2.0)
     assert d_true > 0.0  # the twin's leading finger is locked
     assert cf["valid"] is False and "lock" in cf["why"]
+
+
+def test_fingers_that_touch_together_read_their_lag_from_the_slope(calibration, gripper):
+    """Both fingers printed alike (no region I: no second touch to locate), 88 mm at 2 N: the lag is offline's
+    unseen rule, narrowed by F^'s slope either side of the touch (contact_forces.unseen_lag) to [0, 2 m + 0.15 mm],
+    m two of the onset's sigma.  Uniform over the travel (the rule before) it read 1.0-1.3 +- 0.6-0.7 mm and the
+    leading proximal force +6.7 to +7.1 % at a 7-9 % sigma (86 / 88 / 90 mm, this seed); now 0.09-0.19 +-
+    0.05-0.11 mm and +2.4 to +3.4 % at 2.0-2.2 %.  Bounds: a lag below 0.25 mm (a quarter of the old one), the
+    proximal force within 2 stated sigma."""
+    import dataclasses
+
+    cfg = TwinConfig(load_design("nylon"))
+    cfg = dataclasses.replace(cfg, imperfections=dataclasses.replace(cfg.imperfections, finger_onset_spread=0.0))
+    twin = StepTwin(cfg, 88.0 * MM, seed=3, initial_current=-0.5)
+    monitor = _ReadingMonitor(grasp_monitor_config(calibration, gripper))
+    report = run_grasp(twin, monitor, GraspSettings(force=2.0))
+    cf, log, j = report.contact_forces, twin.log(), monitor.read_at
+    right, left = log.ground_truth("true_f_proximal_n"), log.ground_truth("true_f_proximal_l_n")
+    truth = float((right if (right > 0).argmax() <= (left > 0).argmax() else left)[j])  # the leading finger
+    assert cf["finger_delay_source"] == "unseen" and 0.0 < cf["finger_delay_m"] < 0.25 * MM
+    assert abs(cf["proximal"] - truth) <= 2.0 * cf["proximal_sigma"], (cf, truth)

@@ -68,6 +68,7 @@ from sensgrip.estimation.contact_forces import (
     hinge_scale_from_lock,
     lock_from_branch,
 )
+from sensgrip.estimation.contact_forces import unseen_lag as unseen_lag_of  # the local name holds the result
 from sensgrip.estimation.clock import fit_log_clock
 from sensgrip.estimation.encoder_faults import (
     FrozenSpan,
@@ -575,23 +576,31 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
 
         # a grasp that does not lock and shows no second touch: whether the other finger touched, and
         # when, is not seen (85 mm: its touch 0.8 mm after the first went undetected, the fingers were
-        # read as one and the leading proximal force came out 3-6 % high at a 1 % sigma); its lag is
-        # taken as unknown between 0 and the travel since the first touch (uniform: centre, width/sqrt 12)
+        # read as one and the leading proximal force came out 3-6 % high at a 1 % sigma).  Its lag is
+        # uniform between 0 and the travel since the first touch, narrowed by F^'s slope either side of
+        # the touch (contact_forces.unseen_lag): a gripper whose fingers touch together read the lag as
+        # half the travel, its leading proximal force 15-17 % high at a 12 % sigma (symmetric twin,
+        # 85-91 mm; benchmarks/half_contact_forces.py)
         unseen_lag = None
         if lag is None and full is None and end_of_clamping is not None and onset_x is not None:
-            travel = float(x[end_of_clamping]) - onset_x
-            if travel > 0.0 and chain.pose[end_of_clamping] == Pose.HALF_CONTACT:
-                unseen_lag = (0.5 * travel, travel / math.sqrt(12.0))
+            k = end_of_clamping
+            if float(x[k]) > onset_x and chain.pose[k] == Pose.HALF_CONTACT:
+                a = next((a for a, b, code in path_runs(pose.path) if code > 0 and a <= k < b), k)
+                unseen_lag = unseen_lag_of(x[a:k + 1], fe.force[a:k + 1], onset_x, float(x[k]), diameter.diameter,
+                                           gripper, onset_sigma=onset_s)
 
         def forces(d: DiameterEstimate, lock: _Lock, into: list[str]) -> ContactForceEstimate | None:
             if forces_hidden:
                 return None
             if unseen_lag is not None:
+                why = {"unknown": "the travel since the first touch",
+                       "with_first_touch": "F^'s slope after the touch is both fingers'",
+                       "after_span": "F^'s slope after the touch is one finger's"}[unseen_lag.verdict]
                 into.append(f"no second finger's touch seen before the end of clamping: its lag is taken as unknown, "
-                            f"0 to {2.0 * unseen_lag[0] / MM:.3f} mm (the travel since the first touch)")
+                            f"{unseen_lag.low / MM:.3f} to {unseen_lag.high / MM:.3f} mm ({why})")
             return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,
-                                   finger_delay=delay if unseen_lag is None else unseen_lag[0],
-                                   finger_delay_sigma=delay_sigma if unseen_lag is None else unseen_lag[1],
+                                   finger_delay=delay if unseen_lag is None else unseen_lag.delay,
+                                   finger_delay_sigma=delay_sigma if unseen_lag is None else unseen_lag.sigma,
                                    method="kinetostatic", notes=into)
 
         if proximal is None:

@@ -37,7 +37,9 @@ symmetric: each finger carries half the actuator force, eq 6):
       on the disk (:meth:`ContactForceTable.lagging_finger_force`; against the two-finger model
       with the twin's rotated left finger its share is within ~0.01 N, where the nominal finger
       shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).
-      The contact forces above then use twice the leading finger's share in place of F̂.
+      The contact forces above then use twice the leading finger's share in place of F̂.  Where no
+      second touch was located (a touch too soft for the detector, as on 85 mm, or fingers that touch
+      together), :func:`unseen_lag` bounds the lag from F̂'s slope either side of the first touch.
     * the relaxing hinges move that frame while the grasp is locked: X is aligned on the proximal
       onset, but the creep offset s(t) (the free path's relaxation fit) keeps growing, and a
       locked finger follows a fraction ``w`` of it (its pose is held by the contact).  ``w`` is
@@ -93,10 +95,25 @@ the detector did not see (a soft lock, or one too close to the end of clamping f
 window): the modelled finger's distal phalanx touches there.  Their split is the mixture of the
 half-contact one (the ratio held at the lock, the last X the rigid model reaches) and the locked
 one, weighted by the probability that the sample is past the lock (the lock's X known to the
-detector's systematic 1-sigma and the diameter's, :data:`UNSEEN_LOCK_REACH` before it at most),
-and their sigma takes the mixture's spread; :attr:`ContactForceEstimate.unseen_lock` marks them.
-With the ratio alone, the stress twin's 93 mm grasps whose lock was not detected read the leading
-proximal force at 2.35-2.51 +- 0.02 N where the truth was 0.27-0.33 N.
+detector's systematic 1-sigma and the diameter's, :data:`UNSEEN_LOCK_SIGMAS` of it before the
+model's lock and :data:`UNSEEN_LOCK_REACH` at least), and their sigma takes the mixture's spread;
+:attr:`ContactForceEstimate.unseen_lock` marks them.  With the ratio alone, the stress twin's 93 mm
+grasps whose lock was not detected read the leading proximal force at 2.35-2.51 +- 0.02 N where
+the truth was 0.27-0.33 N.  The locked split is integrated over the lock's X, ``x_L ~ N(x_lock,
+sigma_lock)``: a finger locked at ``x_L`` froze its pose there, so it carries the half-contact split
+at ``x_L`` and the locked law's gain on what its share rose since, read on the samples themselves
+(the share where the slider last passed ``x_L``; the model's curve only where no sample did, as
+for the monitor's one-sample calls), and a lock whose law would pull on the distal phalanx (the
+share fell below its state there: the turn to releasing) is none, the distal phalanx lifted (the
+old mixture read distal forces down to -0.05 N beside the 93 mm lock of
+``tests/data/analyze_reference_design.json``).  Past a lock the share climbs at the disk's stiffness
+(~1e4 N/m of X on the twin), so a lock a few um before the end of clamping already puts 0.06-0.12
+N on the distal phalanx.  The mixture this replaced took the model's lock force times the hinge
+factor as the state at every lock; the free path's factor (the two fingers' mean, ~2 % above the
+leading finger's with the twin's rotated second finger) put that state tens of mN high, more than
+the rise it was measuring: the 91 mm grasps whose lock came 6-15 um before the end of clamping
+read the leading proximal force 6.4-9.3 % high at 2.5-5 stated sigma (default and stress twin,
+seeds 20, 24, 28); integrated, 0.2-4.6 % (within 0.7 sigma; the benchmark's half-contact rows).
 
 Uncertainty (1-sigma, per sample): ``sqrt((df/dF̂ sigma_F)^2 + (df/dd sigma_d)^2 + ...)``, the
 diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central difference), and
@@ -217,10 +234,12 @@ __all__ = [
     "DIAMETER_STEP",
     "EncoderErrorFit",
     "LAGGING_SHARE_REL_SIGMA",
+    "SECOND_TOUCH_SPAN",
     "TABLE_POINTS",
     "CompliantGrasp",
     "ContactForceEstimate",
     "ContactForceTable",
+    "UnseenLag",
     "compliant_grasp",
     "contact_force_table",
     "contact_stiffness_from_branch",
@@ -229,6 +248,7 @@ __all__ = [
     "fit_full_contact_branch",
     "hinge_scale_from_lock",
     "lock_from_branch",
+    "unseen_lag",
 ]
 
 #: the two models
@@ -243,6 +263,23 @@ DIAMETER_STEP = 0.05 * MM
 #: how far before the model's lock a half-contact sample is weighed as possibly locked [m]: five
 #: of the lock X's least 1-sigma (the detector's systematic 6 um), where the weight is 3e-7
 UNSEEN_LOCK_REACH = 30e-6
+#: reach of the lock's X distribution on either side of the model's lock, in its 1-sigma [-]
+#: (_unseen_lock_mixture: the weight beyond is 6e-7)
+UNSEEN_LOCK_SIGMAS = 5.0
+#: nodes of the lock's X over +-UNSEEN_LOCK_SIGMAS (_unseen_lock_mixture): a quarter sigma apart, where the
+#: locked split changes with the lock's X by the half-contact stiffness (~1e3 N/m, 10 mN per quarter sigma of
+#: 40 um), far below the mixture's spread
+UNSEEN_LOCK_NODES = 41
+#: least probability of an unseen lock that mixes the locked split in [-]
+UNSEEN_LOCK_MIN_WEIGHT = 1.0e-6
+#: slider travel either side of the first touch over which unseen_lag reads F^'s slopes [m]: 2.4 periods
+#: of the rig's 0.125 mm encoder line (its slope ripple then averages to a few per cent), and less than
+#: Table 5's region I (0.78 mm), so that a finger lagging as the thesis's does reads as one finger
+SECOND_TOUCH_SPAN = 0.3 * MM
+#: onset 1-sigmas kept clear of the touch by unseen_lag's two spans [-]
+SECOND_TOUCH_ONSET_SIGMAS = 2.0
+#: least samples on either side of the touch for unseen_lag's slopes [-]
+SECOND_TOUCH_MIN_SAMPLES = 10
 #: slider grid points from a lock to the end of the stroke when the uniform grid left fewer than three
 #: locked rows (_table): 16+ locked rows on 87.94 mm, whose lock is 55 um before the stroke's end
 LOCK_TAIL_POINTS = 64
@@ -1063,6 +1100,118 @@ def _correlation_time(r: np.ndarray) -> float:
     return max(1.0, 1.0 + 2.0 * float(np.sum(acf[1:m])))
 
 
+@dataclass(frozen=True, slots=True)
+class UnseenLag:
+    """The second finger's lag behind the first when no second touch was located (:func:`unseen_lag`).
+
+    Attributes
+    ----------
+    delay, sigma : float
+        Centre and 1-sigma of the lag, taken as uniform over ``[low, high]`` [m].
+    low, high : float
+        The interval [m].
+    slope_fraction : float or None
+        ``q`` of the touch's slope test: 0 where F̂'s slope after the touch is the one finger's of the
+        model, 1 where it is both fingers' (None: the test could not be made).
+    """
+
+    delay: float
+    sigma: float
+    low: float
+    high: float
+    slope_fraction: float | None
+
+    @classmethod
+    def over(cls, low: float, high: float, slope_fraction: float | None = None) -> UnseenLag:
+        """The lag uniform over ``[low, high]`` [m]: centre and width / sqrt(12)."""
+        return cls(0.5 * (low + high), (high - low) / math.sqrt(12.0), low, high, slope_fraction)
+
+    @property
+    def verdict(self) -> str:
+        """``with_first_touch`` (q >= 1/2), ``after_span`` (q < 1/2) or ``unknown`` (no test)."""
+        if self.slope_fraction is None:
+            return "unknown"
+        return "with_first_touch" if self.slope_fraction >= 0.5 else "after_span"
+
+
+def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: float, diameter: float,
+               gripper: GripperModel, *, onset_sigma: float = 0.0, span: float = SECOND_TOUCH_SPAN) -> UnseenLag:
+    """The second finger's lag when no second touch was located on a clamping pass (module notes).
+
+    Without the test the lag is anywhere from 0 to the travel since the first touch, uniform.  The test:
+    F̂'s slope over ``span`` after the first touch against its slope over ``span`` before it, the same
+    ratio of the model (the leading finger's table at ``diameter``, X aligned on ``onset_x``) for one
+    finger touching and for both; the hinge factor cancels from either ratio.  ``q`` is where the
+    measured ratio lies between the two (0: one finger, 1: both).  A second touch ``delta`` into the
+    span takes ``q`` from 1 (no lag) through 1/2 (half the span: the least-squares line through the
+    kinked curve) to 0 (the whole span; tests/estimation/test_unseen_lag.py), so ``q >= 1/2`` puts
+    the lag within ``[0, span / 2]`` and ``q < 1/2`` within ``[span / 2, travel]``.  Both spans stay
+    ``m`` clear of the onset (:data:`SECOND_TOUCH_ONSET_SIGMAS` of its 1-sigma), so that a late onset
+    does not put contact into the free slope (85 / 86 mm onsets read 66-92 um late on the symmetric
+    twin's seeds 24 and 26, and the test without the margin read one finger where both touched); the
+    first interval then widens to ``[0, 2 m + span / 2]`` (the first touch anywhere within ``m`` of
+    the onset).  On the twin the rigid model's slopes are ~8 % above F̂'s (its compliant disk and
+    creeping hinges), which lowers ``q`` by ~0.2 either way: symmetric fingers read 0.63-0.87, a
+    finger lagging 0.7-0.8 mm -0.24 to -0.08 (seeds 20-22, 85-91 mm, default and stress twin,
+    without the margin).
+
+    Parameters
+    ----------
+    position, force : (n,) arrays
+        X [m] and F̂ [N] of the clamping pass up to its end, in time order (the samples outside
+        ``onset_x +- span`` are not read).
+    onset_x : float
+        The first touch [m].
+    end_x : float
+        X at the end of clamping [m]; the travel is ``end_x - onset_x``.
+    diameter : float
+        Estimated diameter [m].
+    gripper : GripperModel
+        Nominal symmetric model.
+    onset_sigma : float
+        1-sigma of ``onset_x`` [m].
+    span : float
+        Slider travel either side of the touch over which the slopes are read [m].
+
+    Returns
+    -------
+    UnseenLag
+    """
+    owner = "unseen_lag"
+    x = as_signal(owner, "position", position, "m")
+    f = as_signal(owner, "force", force, "N")
+    require_same_length(owner, position=x, force=f)
+    onset_x = require_finite(owner, "onset_x", onset_x, "m")
+    travel = max(require_finite(owner, "end_x", end_x, "m") - onset_x, 0.0)
+    span = require_positive(owner, "span", span, "m")
+    margin = SECOND_TOUCH_ONSET_SIGMAS * require_non_negative(owner, "onset_sigma", onset_sigma, "m")
+    uniform = UnseenLag.over(0.0, travel)
+    before = (x >= onset_x - margin - span) & (x < onset_x - margin)
+    after = (x >= onset_x + margin) & (x <= onset_x + margin + span)
+    if travel <= margin + span or min(int(before.sum()), int(after.sum())) < SECOND_TOUCH_MIN_SAMPLES:
+        return uniform
+    if min(np.ptp(x[before]), np.ptp(x[after])) < 0.5 * span:
+        return uniform  # a pass that does not sweep the span: no slope to read
+    table = contact_force_table(gripper, diameter)
+    x_al = table.aligned(x, onset_x)
+    free = np.interp(x_al, table.x_free, table.force_free)
+    lead = table.finger_force(x_al)
+
+    def slope(sel: np.ndarray, y: np.ndarray) -> float:
+        return float(np.polyfit(x[sel], y[sel], 1)[0])
+
+    measured_free, model_free = slope(before, f), slope(before, free)
+    if not (measured_free > 0.0 and model_free > 0.0):
+        return uniform  # a free path that does not close against the hinges: no reference slope
+    ratio = slope(after, f) / measured_free
+    one = slope(after, lead + 0.5 * free) / model_free
+    both = slope(after, 2.0 * lead) / model_free
+    if not both > one:
+        return uniform
+    q = (ratio - one) / (both - one)
+    return UnseenLag.over(*((0.0, 2.0 * margin + 0.5 * span) if q >= 0.5 else (0.5 * span, travel)), float(q))
+
+
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
                           gripper: GripperModel, *, finger_delay: float = 0.0,
                           position_at_lock: float | None = None, onset_x: float | None = None,
@@ -1191,6 +1340,76 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
         fp[full], fd[full] = table.pivot_proximal * force[full], table.pivot_distal * force[full]
         gp[full], gd[full] = table.pivot_proximal, table.pivot_distal
     return fp, fd, gp, gd
+
+
+def _unseen_lock_mixture(table: ContactForceTable, x: np.ndarray, two_of: Any, unseen: np.ndarray,
+                         sigma_lock: float, scale: float, half: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The locked split of the ``unseen`` samples, integrated over the lock's X (module notes).
+
+    The lock's X is ``x_L ~ N(x_lock, sigma_lock)`` (aligned X ``x``).  A sample at ``x_j >= x_L``
+    is locked since ``x_L``: its pose froze there, so its split is the half-contact one at the lock
+    plus the locked law's gain on what the finger's share ``two`` (``two_of(sample numbers)``) rose since,
+    ``f = two_L r(x_L) + A (two_j - two_L)``, with ``two_L`` the share where the slider last passed
+    ``x_L`` before the sample (the samples' own force there: the model's curve would put its
+    hinge-factor error, ~2 % of the share, into a rise of tens of mN), or ``s F(x_L)`` of the model
+    when no earlier sample reaches below ``x_L`` (one sample at a time, as the monitor asks).  A lock
+    whose law would pull on the distal phalanx (the share fell below its state at the lock: the turn
+    to releasing, a dip of F̂) is no lock: the distal phalanx has lifted, and the sample keeps the
+    half-contact split ``half`` (the unseen samples' proximal force) for it.
+
+    Returns
+    -------
+    past : (m,) array
+        Probability that each unseen sample is past the lock, P(x_L <= x_j).
+    proximal, distal : (m,) arrays
+        Mean locked split given that [N].
+    var_proximal, var_distal : (m,) arrays
+        Its variance over the lock's X given that [N^2].
+    """
+    idx = np.flatnonzero(unseen)
+    xj = x[idx]
+    if sigma_lock <= 0.0:
+        # the model's own X: the lock is the model's, the sample past it for certain when beyond it
+        lp, ld = table.locked(two_of(idx), scale)
+        zero = np.zeros(idx.size)
+        pulls = ld < 0.0
+        return ((xj >= table.x_lock) & ~pulls).astype(float), lp, np.where(pulls, 0.0, ld), zero, zero
+    z = np.linspace(-UNSEEN_LOCK_SIGMAS, UNSEEN_LOCK_SIGMAS, UNSEEN_LOCK_NODES)
+    nodes = table.x_lock + sigma_lock * z
+    weight = np.exp(-0.5 * z * z)
+    # the model's share at each node: its half-contact curve, continued past its lock by the last rows' slope
+    slope = (table.force[-1] - table.force[-2]) / (table.x[-1] - table.x[-2]) if table.x.size > 1 else 0.0
+    model = scale * np.where(nodes <= table.x[-1], np.interp(nodes, table.x, table.force),
+                             table.force[-1] + slope * (nodes - table.x[-1]))
+    ratio = table.ratio(nodes)
+    # where the slider last passed each node before an unseen sample: within the runs of samples above
+    # the lowest node, each run led by the sample before it (at or below every node, so a running
+    # maximum of the sample numbers at or below a node never reaches back into an earlier run)
+    near = np.flatnonzero(x >= min(float(nodes[0]), float(xj.min())))
+    starts = near[np.r_[True, np.diff(near) > 1]] - 1
+    runs = np.union1d(near, starts[starts >= 0])
+    at = np.searchsorted(runs, idx)
+    two = two_of(runs)  # the share on the runs' samples only (a long log's other samples are not read)
+    two_j = two[at]
+    sums = np.zeros((5, idx.size))  # weight, and the first and second moments of both splits
+    for k in range(nodes.size):
+        # positions within the runs of the last sample at or below the node (-1: none)
+        crossed = np.maximum.accumulate(np.where(x[runs] <= nodes[k], np.arange(runs.size), -1))[at]
+        two_l = np.where(crossed >= 0, two[np.maximum(crossed, 0)], model[k])
+        rise = two_j - two_l
+        dist = table.gain_distal * rise
+        pulls = dist < 0.0
+        prox = np.where(pulls, half, two_l * ratio[k] + table.gain_proximal * rise)
+        dist = np.where(pulls, 0.0, dist)
+        # no node at or below the sample: the lowest node's split (the CDF's weight there is below 6e-7)
+        w = np.where(nodes[k] <= xj, weight[k], 1e-300 if k == 0 else 0.0)
+        sums += w * np.array([np.ones(idx.size), prox, prox * prox, dist, dist * dist])
+    mp, md = sums[1] / sums[0], sums[3] / sums[0]
+    vp = np.maximum(sums[2] / sums[0] - mp * mp, 0.0)
+    vd = np.maximum(sums[4] / sums[0] - md * md, 0.0)
+    past = 0.5 * (1.0 + _erf((xj - table.x_lock) / (math.sqrt(2.0) * sigma_lock)))
+    return past, mp, md, vp, vd
 
 
 def _per_sample_sigma(owner: str, name: str, value: Any, unit: str, like: np.ndarray) -> np.ndarray:
@@ -1391,23 +1610,25 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         # uncertain by the diameter's sigma and the detector's systematic offset), its sigma
         # widened by the mixture's spread
         x_al = table.aligned(x, onset_x)
-        unseen = (codes == Pose.HALF_CONTACT) & (x_al > table.x_lock - UNSEEN_LOCK_REACH)
+        # X aligned on a detected onset carries the detector's systematic offset; the model's own X none
+        sigma_lock = 0.0 if onset_x is None else ONSET_SYSTEMATIC_SIGMA
+        if sd > 0:
+            lo, hi = (contact_force_table(gripper, diameter + dd).x_lock for dd in (-DIAMETER_STEP, DIAMETER_STEP))
+            if math.isfinite(lo) and math.isfinite(hi):
+                sigma_lock = math.hypot(sigma_lock, (hi - lo) / (2 * DIAMETER_STEP) * sd)
+        reach = max(UNSEEN_LOCK_REACH, UNSEEN_LOCK_SIGMAS * sigma_lock)
+        unseen = (codes == Pose.HALF_CONTACT) & (x_al > table.x_lock - reach)
         if np.any(unseen):
-            # X aligned on a detected onset carries the detector's systematic offset; the model's own X none
-            sigma_lock = 0.0 if onset_x is None else ONSET_SYSTEMATIC_SIGMA
-            if sd > 0:
-                lo, hi = (contact_force_table(gripper, diameter + dd).x_lock for dd in (-DIAMETER_STEP, DIAMETER_STEP))
-                if math.isfinite(lo) and math.isfinite(hi):
-                    sigma_lock = math.hypot(sigma_lock, (hi - lo) / (2 * DIAMETER_STEP) * sd)
-            gap = x_al[unseen] - table.x_lock
-            past = (0.5 * (1.0 + _erf(gap / (math.sqrt(2.0) * sigma_lock))) if sigma_lock > 0
-                    else (gap > 0).astype(float))
-            two, _ = _two_finger_force(table, x_al[unseen], f[unseen], delay, scale, lag_factor)
-            lp, ld = table.locked(two, scale)
+            def two_of(ix: np.ndarray) -> np.ndarray:
+                return _two_finger_force(table, x_al[ix], f[ix], delay, scale, lag_factor)[0]
+
+            past, mp, md, vp, vd = _unseen_lock_mixture(table, x_al, two_of, unseen, sigma_lock, scale, fp[unseen])
+            # below a weight of 1e-6 the half-contact split as it is: a free distal phalanx reads 0, not 1e-7 N
+            past = np.where(past < UNSEEN_LOCK_MIN_WEIGHT, 0.0, past)
             hp, hd = fp[unseen], fd[unseen]
-            fp[unseen], fd[unseen] = hp + past * (lp - hp), hd + past * (ld - hd)
-            var_p[unseen] += past * (1.0 - past) * (lp - hp) ** 2
-            var_d[unseen] += past * (1.0 - past) * (ld - hd) ** 2
+            fp[unseen], fd[unseen] = hp + past * (mp - hp), hd + past * (md - hd)
+            var_p[unseen] += past * vp + past * (1.0 - past) * (mp - hp) ** 2
+            var_d[unseen] += past * vd + past * (1.0 - past) * (md - hd) ** 2
             unseen[unseen] = past > 0.5
     defined = np.ones(x.size, bool) if method == "kinetostatic" else codes != Pose.HALF_CONTACT
     return ContactForceEstimate(proximal=fp, distal=fd, proximal_sigma=np.sqrt(var_p), distal_sigma=np.sqrt(var_d),

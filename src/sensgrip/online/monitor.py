@@ -42,9 +42,10 @@ feeds them one sample or one window at a time:
   breakpoint detector's on the clamping branch held in the ring, its 1-sigma both ends' in quadrature
   (:meth:`~sensgrip.estimation.pose.PoseResult.transition_width`, as offline; measured channels only; when it
   shows no second touch, the lag is the offline rule's unseen one: uniform over the travel since the
-  first touch), and the **hinge factor** s is read from F^ - at the confirmed lock
-  (:func:`~sensgrip.estimation.contact_forces.hinge_scale_from_lock`), else at the present X (F^ over
-  the model's two-finger force there).  Not modelled: the compliant disk, the hinges' creep frame
+  first touch, narrowed by F^'s slope either side of it on the branch,
+  :func:`~sensgrip.estimation.contact_forces.unseen_lag`), and the **hinge factor** s is read from F^ - at
+  the confirmed lock (:func:`~sensgrip.estimation.contact_forces.hinge_scale_from_lock`), else at the
+  present X (F^ over the model's two-finger force there).  Not modelled: the compliant disk, the hinges' creep frame
   (its unfitted 1-sigma, ``relaxation_sigma``, enters by a central difference), the encoder's reading
   error; for the rigid disk a locked grasp carries :data:`RIGID_DISK_REL_SIGMA` of its proximal force on
   both phalanges.  In half contact without a lock the factor read at X takes the hinges' relaxation since the
@@ -141,9 +142,11 @@ from sensgrip.devices.amplifier import AmplifierParams
 from sensgrip.errors import InputError, ObjectSizeError, SolverError
 from sensgrip.estimation.contact_forces import (
     LAGGING_SHARE_REL_SIGMA,
+    UnseenLag,
     contact_force_table,
     estimate_contact_forces,
     hinge_scale_from_lock,
+    unseen_lag,
 )
 from sensgrip.estimation.force import (
     DYNAMICS_WINDOW,
@@ -215,8 +218,9 @@ _NEVER = -(1 << 40)
 #: what :meth:`Monitor.contact_forces` assumes (its ``model``; module notes, "Contact forces")
 CONTACT_FORCE_MODEL = ("kinetostatic model at the diameter of the first touch; the leading finger; the second finger "
                        "lagging by the width of transition region I (breakpoint detector on the clamping branch; "
-                       "unseen: uniform over the travel since the first touch); hinge factor from F^ at this X, or at "
-                       "the confirmed lock; rigid disk; no hinge-creep frame shift; no encoder reading-error removal")
+                       "unseen: uniform over the travel since the first touch, narrowed by F^'s slope either side "
+                       "of it); hinge factor from F^ at this X, or at the confirmed lock; rigid disk; no hinge-creep "
+                       "frame shift; no encoder reading-error removal")
 #: 1-sigma of the locked proximal force for the rigid disk the monitor assumes, relative [-], applied to both
 #: phalanges: on a printed disk (the twin's 3e4 N/m) the proximal force is 5-10 % below the rigid lock's on
 #: 94-95 mm (sensgrip.estimation.contact_forces module notes, "a compliant disk"), which the monitor does not
@@ -1028,13 +1032,15 @@ class Monitor:
         except ObjectSizeError:
             return None
 
-    def _finger_delay(self) -> tuple[float, float, str]:
+    def _finger_delay(self, diameter: float) -> tuple[float, float, str]:
         """The second finger's lag behind the first [m], its 1-sigma [m] and where it comes from (module
         notes, "Contact forces"): the width of transition region I by the breakpoint detector on the
-        clamping branch, else unseen (uniform over the travel since the first touch)."""
+        clamping branch, else unseen (uniform over the travel since the first touch, narrowed by F^'s
+        slope either side of the touch on the branch: offline's rule, contact_forces.unseen_lag)."""
         half = self._half
         a, b = self._branch_g, self._g - self._lag
         in_ring = a >= self._g - self.config.buffer_size
+        branch = None
         if self._dir > 0 and self._from_open and not self._overflow and b - a >= 3 and in_ring:
             idx = np.arange(a, b) & self._mask
             xs = self._rx[idx]
@@ -1050,10 +1056,14 @@ class Monitor:
             lag = None if res is None else res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
             if lag is not None and lag[0] > 0.0:
                 return lag[0], lag[1], "transition_region_i"
+            branch = (self._rx[idx], ff)
         # offline's rule for a second touch not seen (sensgrip.estimation.analyze): anywhere from the first
-        # touch to the travel since it, uniform (centre, width / sqrt 12)
+        # touch to the travel since it, uniform, narrowed by the slope test where the branch is in the ring
         travel = max(self._x_good - half.x, 0.0)
-        return 0.5 * travel, travel / math.sqrt(12.0), "unseen"
+        found = (UnseenLag.over(0.0, travel) if branch is None
+                 else unseen_lag(*branch, half.x, half.x + travel, diameter, self.config.gripper,
+                                 onset_sigma=half.uncertainty))
+        return found.delay, found.sigma, "unseen"
 
     def _lock_force(self) -> tuple[float, float] | None:
         """F^ and its 1-sigma at the confirmed full-contact onset's sample [N], None if it left the ring."""
@@ -1093,7 +1103,7 @@ class Monitor:
                                            onset_x=half.x, stiffness_scale=scale(force, delay, factor, shift),
                                            finger_delay=delay, lagging_share_factor=factor)
 
-        delay, delay_sigma, source = self._finger_delay()
+        delay, delay_sigma, source = self._finger_delay(diameter)
         f, sf = self._force, self._sigma
         cf = at(f, delay, 1.0, 0.0, diameter_sigma)
         var = np.array([cf.proximal_sigma[0], cf.distal_sigma[0]]) ** 2
