@@ -113,7 +113,10 @@ factor as the state at every lock; the free path's factor (the two fingers' mean
 leading finger's with the twin's rotated second finger) put that state tens of mN high, more than
 the rise it was measuring: the 91 mm grasps whose lock came 6-15 um before the end of clamping
 read the leading proximal force 6.4-9.3 % high at 2.5-5 stated sigma (default and stress twin,
-seeds 20, 24, 28); integrated, 0.2-4.6 % (within 0.7 sigma; the benchmark's half-contact rows).
+seeds 20, 24, 28).  Over seeds 20-29 (``python benchmarks/half_contact_forces.py --first-seed 20
+--seeds 10``) the 91 mm readings went from +2.4 % median (worst 9.3 %), 67 % within 2 sigma to
+-0.1 % (4.6 %), 100 % on the default twin, and from +3.4 % (8.2 %), 67 % to -0.3 % (2.2 %), 100 % on
+the stress twin.
 
 Uncertainty (1-sigma, per sample): ``sqrt((df/dF̂ sigma_F)^2 + (df/dd sigma_d)^2 + ...)``, the
 diameter sensitivity from two more tables at ``d +- DIAMETER_STEP`` (central difference), and
