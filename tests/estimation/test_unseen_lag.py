@@ -10,11 +10,18 @@ import pytest
 
 from sensgrip.design import load_design
 from sensgrip.errors import InputError
-from sensgrip.estimation.contact_forces import SECOND_TOUCH_SPAN, contact_force_table, unseen_lag
+from sensgrip.estimation.contact_forces import (
+    SECOND_TOUCH_SCAN_STEP,
+    SECOND_TOUCH_SPAN,
+    contact_force_table,
+    unseen_lag,
+)
 from sensgrip.mechanics import GripperModel
 from sensgrip.units import MM
 
 D = 88.0 * MM
+#: the scan's step [m]: a bracket's ends keep half of it as tolerance (module notes of unseen_lag)
+STEP = SECOND_TOUCH_SCAN_STEP * SECOND_TOUCH_SPAN
 
 
 @pytest.fixture(scope="module")
@@ -36,23 +43,43 @@ def _pass(gripper: GripperModel, delay: float, scale: float, seed: int = 0, end:
 @pytest.mark.parametrize("scale", [1.0, 1.2])
 def test_fingers_that_touch_together_read_a_lag_within_half_the_span(gripper, scale):
     """No lag: the slope after the touch is both fingers' (q near 1), and the lag is put within [0, span / 2]
-    (the old rule: uniform over the 2.5 mm of travel, 1.25 +- 0.72 mm); a hinge factor cancels from q."""
+    and half a step (the old rule: uniform over the 2.5 mm of travel, 1.25 +- 0.72 mm); a hinge factor cancels
+    from q."""
     x, f, on, end = _pass(gripper, 0.0, scale)
     found = unseen_lag(x, f, on, end, D, gripper)
     # q within 0.1 of 1: the model's own curves, 3 mN noise over 300 samples a side
     assert found.verdict == "with_first_touch" and abs(found.slope_fraction - 1.0) < 0.1
-    assert (found.low, found.high) == (0.0, 0.5 * SECOND_TOUCH_SPAN)
-    assert found.sigma == pytest.approx(0.5 * SECOND_TOUCH_SPAN / np.sqrt(12.0), rel=1e-12)
+    assert (found.low, found.high) == (0.0, 0.5 * SECOND_TOUCH_SPAN + 0.5 * STEP)
+    assert found.sigma == pytest.approx(found.high / np.sqrt(12.0), rel=1e-12)
 
 
 @pytest.mark.parametrize("scale", [1.0, 1.2])
 def test_a_finger_lagging_as_table_5s_reads_as_one_finger(gripper, scale):
-    """A lag of 0.78 mm (Table 5's region I), beyond the span: q near 0, the lag within [span / 2, travel]."""
+    """A lag of 0.78 mm (Table 5's region I), beyond the span: q near 0; the sliding span brackets the second
+    touch to two steps (0.15 mm: a 1-sigma of 43 um, where [span / 2, travel] before the scan stated 0.68 mm)."""
     x, f, on, end = _pass(gripper, 0.78 * MM, scale)
     found = unseen_lag(x, f, on, end, D, gripper)
     assert found.verdict == "after_span" and abs(found.slope_fraction) < 0.1
-    assert found.low == pytest.approx(0.5 * SECOND_TOUCH_SPAN) and found.high == pytest.approx(end - on)
-    assert found.low <= 0.78 * MM <= found.high
+    assert found.low <= 0.78 * MM <= found.high and found.high - found.low == pytest.approx(2.0 * STEP)
+
+
+@pytest.mark.parametrize("lag_mm", [0.2, 0.3, 0.5, 1.2, 2.0])
+def test_the_sliding_span_brackets_the_second_touch(gripper, lag_mm):
+    """Every lag from two thirds of the span to 2 mm of a 2.5 mm travel within its two-step bracket, on two
+    noise seeds (the brackets' half-step tolerance holds q = 1/2 at half the span: 0.49-0.54 there)."""
+    for seed in (0, 1):
+        x, f, on, end = _pass(gripper, lag_mm * MM, 1.2, seed)
+        found = unseen_lag(x, f, on, end, D, gripper)
+        assert found.low <= lag_mm * MM <= found.high, (seed, found)
+        assert found.high - found.low == pytest.approx(2.0 * STEP)
+
+
+def test_a_finger_that_never_touches_reads_a_lag_at_the_travels_end(gripper):
+    """A lag of 3 mm on 2.5 mm of travel: no span reads both fingers, and the lag lies from the last span read
+    to the travel (a lag past the travel splits F^ as one at it does)."""
+    x, f, on, end = _pass(gripper, 3.0 * MM, 1.2)
+    found = unseen_lag(x, f, on, end, D, gripper)
+    assert found.high == pytest.approx(end - on) and end - on - found.low < SECOND_TOUCH_SPAN
 
 
 @pytest.mark.parametrize(("share", "low", "high"), [(1.0 / 3.0, 0.6, 0.9), (2.0 / 3.0, 0.1, 0.4)])
@@ -70,13 +97,13 @@ def test_a_late_onset_keeps_its_sigmas_clear_of_the_free_slope(gripper):
     """An onset read 80 um late (the 85 / 86 mm first touch on the twin reads up to 92 um late at a stated
     20-80 um): without its sigma the span before it holds 80 um of contact, the free slope reads high and q
     0.13, one finger where both touched; with its 40 um sigma both spans stay 2 sigma clear, q is 0.99, and the
-    interval widens by the margin to [0, 2 m + span / 2] = [0, 0.31 mm] (q bands +-0.1 as above)."""
+    interval widens by the margin to [0, 2 m + span / 2 + step / 2] = [0, 0.35 mm] (q bands +-0.1 as above)."""
     x, f, on, end = _pass(gripper, 0.0, 1.2)
     blind = unseen_lag(x, f, on + 80e-6, end, D, gripper)
     assert blind.verdict == "after_span" and blind.slope_fraction < 0.25
     found = unseen_lag(x, f, on + 80e-6, end, D, gripper, onset_sigma=40e-6)
     assert found.verdict == "with_first_touch" and abs(found.slope_fraction - 1.0) < 0.1
-    assert found.high == pytest.approx(4 * 40e-6 + 0.5 * SECOND_TOUCH_SPAN, rel=1e-12)
+    assert found.high == pytest.approx(4 * 40e-6 + 0.5 * SECOND_TOUCH_SPAN + 0.5 * STEP, rel=1e-12)
 
 
 def test_without_the_samples_the_lag_is_uniform_over_the_travel(gripper):

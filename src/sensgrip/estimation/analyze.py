@@ -578,9 +578,10 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         # when, is not seen (85 mm: its touch 0.8 mm after the first went undetected, the fingers were
         # read as one and the leading proximal force came out 3-6 % high at a 1 % sigma).  Its lag is
         # uniform between 0 and the travel since the first touch, narrowed by F^'s slope either side of
-        # the touch (contact_forces.unseen_lag): a gripper whose fingers touch together read the lag as
-        # half the travel, its leading proximal force 15-17 % high at a 12 % sigma (symmetric twin,
-        # 85-91 mm; benchmarks/half_contact_forces.py)
+        # the touch and along the pass (contact_forces.unseen_lag): a gripper whose fingers touch together
+        # read the lag as half the travel, its leading proximal force 15-17 % high at a 12 % sigma
+        # (symmetric twin, 85-91 mm), and the 85 mm lag of 0.74 mm read +4 % at 10 % (default twin;
+        # benchmarks/half_contact_forces.py)
         unseen_lag = None
         if lag is None and full is None and end_of_clamping is not None and onset_x is not None:
             k = end_of_clamping
@@ -593,9 +594,12 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             if forces_hidden:
                 return None
             if unseen_lag is not None:
+                travel = float(x[end_of_clamping]) - onset_x
                 why = {"unknown": "the travel since the first touch",
                        "with_first_touch": "F^'s slope after the touch is both fingers'",
-                       "after_span": "F^'s slope after the touch is one finger's"}[unseen_lag.verdict]
+                       "after_span": "F^'s slope after the touch is one finger's, "
+                                     + ("both fingers' from there on" if unseen_lag.high < travel
+                                        else "to the end of clamping")}[unseen_lag.verdict]
                 into.append(f"no second finger's touch seen before the end of clamping: its lag is taken as unknown, "
                             f"{unseen_lag.low / MM:.3f} to {unseen_lag.high / MM:.3f} mm ({why})")
             return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,

@@ -279,6 +279,9 @@ UNSEEN_LOCK_MIN_WEIGHT = 1.0e-6
 #: of the rig's 0.125 mm encoder line (its slope ripple then averages to a few per cent), and less than
 #: Table 5's region I (0.78 mm), so that a finger lagging as the thesis's does reads as one finger
 SECOND_TOUCH_SPAN = 0.3 * MM
+#: step of unseen_lag's sliding span after a first span that reads one finger, in spans [-]: the second
+#: touch is then bracketed to a quarter span (75 um, a 1-sigma of 22 um) and the margin
+SECOND_TOUCH_SCAN_STEP = 0.25
 #: onset 1-sigmas kept clear of the touch by unseen_lag's two spans [-]
 SECOND_TOUCH_ONSET_SIGMAS = 2.0
 #: least samples on either side of the touch for unseen_lag's slopes [-]
@@ -1148,7 +1151,13 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     measured ratio lies between the two (0: one finger, 1: both).  A second touch ``delta`` into the
     span takes ``q`` from 1 (no lag) through 1/2 (half the span: the least-squares line through the
     kinked curve) to 0 (the whole span; tests/estimation/test_unseen_lag.py), so ``q >= 1/2`` puts
-    the lag within ``[0, span / 2]`` and ``q < 1/2`` within ``[span / 2, travel]``.  Both spans stay
+    the lag within ``[0, span / 2]``.  With ``q < 1/2`` the span after the touch slides on by
+    :data:`SECOND_TOUCH_SCAN_STEP` of itself until it reads both fingers (``q >= 1/2``): the second
+    touch then lies between the last two positions' half spans ahead, a bracket of a quarter span
+    with half a step of tolerance at either end, two quarter spans wide (a finger that lags 0.74 mm
+    behind on 85 mm, where the breakpoint detector finds no second kink, took ``[span / 2, travel]``
+    before the scan, 0.15-1.9 mm, and its leading proximal force read +5.4 % at a 9.5 % sigma); never
+    reading both, the lag lies beyond the last span read.  Both spans stay
     ``m`` clear of the onset (:data:`SECOND_TOUCH_ONSET_SIGMAS` of its 1-sigma), so that a late onset
     does not put contact into the free slope (85 / 86 mm onsets read 66-92 um late on the symmetric
     twin's seeds 24 and 26, and the test without the margin read one finger where both touched); the
@@ -1206,13 +1215,35 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     measured_free, model_free = slope(before, f), slope(before, free)
     if not (measured_free > 0.0 and model_free > 0.0):
         return uniform  # a free path that does not close against the hinges: no reference slope
-    ratio = slope(after, f) / measured_free
-    one = slope(after, lead + 0.5 * free) / model_free
-    both = slope(after, 2.0 * lead) / model_free
-    if not both > one:
+
+    def fraction(sel: np.ndarray) -> float | None:
+        one = slope(sel, lead + 0.5 * free) / model_free
+        both = slope(sel, 2.0 * lead) / model_free
+        return None if not both > one else (slope(sel, f) / measured_free - one) / (both - one)
+
+    q = fraction(after)
+    if q is None:
         return uniform
-    q = (ratio - one) / (both - one)
-    return UnseenLag.over(*((0.0, 2.0 * margin + 0.5 * span) if q >= 0.5 else (0.5 * span, travel)), float(q))
+    # q = 1/2 at a lag of half the span holds to a few hundredths of q (0.49-0.54 on the model's own
+    # curves): each bracket's ends keep half a step of tolerance
+    step, shift = SECOND_TOUCH_SCAN_STEP * span, 0.0
+    if q >= 0.5:
+        return UnseenLag.over(0.0, 2.0 * margin + 0.5 * span + 0.5 * step, float(q))
+    # one finger over the first span: the span slides on by a quarter of itself until it reads both
+    # fingers; the second touch then lies within the last step's half span ahead of it
+    while onset_x + margin + shift + step + span <= end_x:
+        shift += step
+        sel = (x >= onset_x + margin + shift) & (x <= onset_x + margin + shift + span)
+        later = fraction(sel) if np.count_nonzero(sel) >= SECOND_TOUCH_MIN_SAMPLES else None
+        if later is None:
+            shift -= step
+            break
+        if later >= 0.5:
+            return UnseenLag.over(shift - 1.5 * step + 0.5 * span, shift + 2.0 * margin + 0.5 * span + 0.5 * step,
+                                  float(q))
+    # never both: the lag lies beyond the last span read as one finger (a lag past the travel splits F^
+    # as one at the travel does)
+    return UnseenLag.over(min(shift + 0.5 * span - 0.5 * step, travel), travel, float(q))
 
 
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
