@@ -1208,6 +1208,7 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     x_al = table.aligned(x, onset_x)
     free = np.interp(x_al, table.x_free, table.force_free)
     lead = table.finger_force(x_al)
+    one_curve, both_curve = lead + 0.5 * free, 2.0 * lead  # the model's F: the other finger free, or touching
 
     def slope(sel: np.ndarray, y: np.ndarray) -> float:
         return float(np.polyfit(x[sel], y[sel], 1)[0])
@@ -1217,8 +1218,7 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
         return uniform  # a free path that does not close against the hinges: no reference slope
 
     def fraction(sel: np.ndarray) -> float | None:
-        one = slope(sel, lead + 0.5 * free) / model_free
-        both = slope(sel, 2.0 * lead) / model_free
+        one, both = slope(sel, one_curve) / model_free, slope(sel, both_curve) / model_free
         return None if not both > one else (slope(sel, f) / measured_free - one) / (both - one)
 
     q = fraction(after)

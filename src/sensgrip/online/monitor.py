@@ -1036,7 +1036,8 @@ class Monitor:
         """The second finger's lag behind the first [m], its 1-sigma [m] and where it comes from (module
         notes, "Contact forces"): the width of transition region I by the breakpoint detector on the
         clamping branch, else unseen (uniform over the travel since the first touch, narrowed by F^'s
-        slope either side of the touch on the branch: offline's rule, contact_forces.unseen_lag)."""
+        slope either side of the touch on the branch, the model's at ``diameter`` [m]: offline's rule,
+        contact_forces.unseen_lag)."""
         half = self._half
         a, b = self._branch_g, self._g - self._lag
         in_ring = a >= self._g - self.config.buffer_size
