@@ -74,12 +74,13 @@ def test_the_sliding_span_brackets_the_second_touch(gripper, lag_mm):
         assert found.high - found.low == pytest.approx(2.0 * STEP)
 
 
-def test_a_finger_that_never_touches_reads_a_lag_at_the_travels_end(gripper):
-    """A lag of 3 mm on 2.5 mm of travel: no span reads both fingers, and the lag lies from the last span read
-    to the travel (a lag past the travel splits F^ as one at it does)."""
+def test_a_finger_that_never_touches_keeps_the_first_spans_verdict(gripper):
+    """A lag of 3 mm on 2.5 mm of travel: no span reads both fingers, and the lag stays within [span / 2,
+    travel], the first span's verdict alone (the second touch may lie within the last span, where the
+    modelled lagging share is least sure: module notes; a lag past the travel splits F^ as one at it)."""
     x, f, on, end = _pass(gripper, 3.0 * MM, 1.2)
     found = unseen_lag(x, f, on, end, D, gripper)
-    assert found.high == pytest.approx(end - on) and end - on - found.low < SECOND_TOUCH_SPAN
+    assert (found.low, found.high) == (pytest.approx(0.5 * SECOND_TOUCH_SPAN), pytest.approx(end - on))
 
 
 @pytest.mark.parametrize(("share", "low", "high"), [(1.0 / 3.0, 0.6, 0.9), (2.0 / 3.0, 0.1, 0.4)])

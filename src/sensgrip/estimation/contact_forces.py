@@ -1156,8 +1156,8 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     touch then lies between the last two positions' half spans ahead, a bracket of a quarter span
     with half a step of tolerance at either end, two quarter spans wide (a finger that lags 0.74 mm
     behind on 85 mm, where the breakpoint detector finds no second kink, took ``[span / 2, travel]``
-    before the scan, 0.15-1.9 mm, and its leading proximal force read +5.4 % at a 9.5 % sigma); never
-    reading both, the lag lies beyond the last span read.  Both spans stay
+    before the scan, 0.15-1.9 mm, and its leading proximal force read +5.4 % at a 9.5 % sigma); no
+    span reading both, the lag stays within ``[span / 2, travel]``.  Both spans stay
     ``m`` clear of the onset (:data:`SECOND_TOUCH_ONSET_SIGMAS` of its 1-sigma), so that a late onset
     does not put contact into the free slope (85 / 86 mm onsets read 66-92 um late on the symmetric
     twin's seeds 24 and 26, and the test without the margin read one finger where both touched); the
@@ -1241,9 +1241,13 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
         if later >= 0.5:
             return UnseenLag.over(shift - 1.5 * step + 0.5 * span, shift + 2.0 * margin + 0.5 * span + 0.5 * step,
                                   float(q))
-    # never both: the lag lies beyond the last span read as one finger (a lag past the travel splits F^
-    # as one at the travel does)
-    return UnseenLag.over(min(shift + 0.5 * span - 0.5 * step, travel), travel, float(q))
+    # no span read both fingers: the first span's verdict alone.  The second touch may lie within the
+    # last span, where the modelled lagging share is least sure: 85 mm at a 1.2 A peak (tests/estimation/
+    # test_analyze.py), the second finger touching 0.82 mm after the first and 64 um before the end of
+    # clamping, read the leading proximal force +12.6 % at 4.4 % (2.6 sigma) with the lag narrowed to
+    # the unscanned end, 0.49-0.88 mm, and +17 % with the true lag: the nominal finger delayed is not
+    # the twin's rotated one there
+    return UnseenLag.over(0.5 * span, travel, float(q))
 
 
 def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: float,
