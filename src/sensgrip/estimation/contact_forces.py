@@ -1151,7 +1151,7 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     measured ratio lies between the two (0: one finger, 1: both).  A second touch ``delta`` into the
     span takes ``q`` from 1 (no lag) through 1/2 (half the span: the least-squares line through the
     kinked curve) to 0 (the whole span; tests/estimation/test_unseen_lag.py), so ``q >= 1/2`` puts
-    the lag within ``[0, span / 2]``.  With ``q < 1/2`` the span after the touch slides on by
+    the lag within ``[0, span / 2]`` and half a step of tolerance.  With ``q < 1/2`` the span after the touch slides on by
     :data:`SECOND_TOUCH_SCAN_STEP` of itself until it reads both fingers (``q >= 1/2``): the second
     touch then lies between the last two positions' half spans ahead, a bracket of a quarter span
     with half a step of tolerance at either end, two quarter spans wide (a finger that lags 0.74 mm
@@ -1161,8 +1161,8 @@ def unseen_lag(position: np.ndarray, force: np.ndarray, onset_x: float, end_x: f
     ``m`` clear of the onset (:data:`SECOND_TOUCH_ONSET_SIGMAS` of its 1-sigma), so that a late onset
     does not put contact into the free slope (85 / 86 mm onsets read 66-92 um late on the symmetric
     twin's seeds 24 and 26, and the test without the margin read one finger where both touched); the
-    first interval then widens to ``[0, 2 m + span / 2]`` (the first touch anywhere within ``m`` of
-    the onset).  On the twin the rigid model's slopes are ~8 % above F̂'s (its compliant disk and
+    first interval widens by ``2 m`` and a bracket's upper end likewise (the first touch anywhere
+    within ``m`` of the onset).  On the twin the rigid model's slopes are ~8 % above F̂'s (its compliant disk and
     creeping hinges), which lowers ``q`` by ~0.2 either way: symmetric fingers read 0.63-0.87, a
     finger lagging 0.7-0.8 mm -0.24 to -0.08 (seeds 20-22, 85-91 mm, default and stress twin,
     without the margin).
