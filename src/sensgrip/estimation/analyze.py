@@ -67,8 +67,8 @@ from sensgrip.estimation.contact_forces import (
     fit_full_contact_branch,
     hinge_scale_from_lock,
     lock_from_branch,
+    unseen_lag,
 )
-from sensgrip.estimation.contact_forces import unseen_lag as unseen_lag_of  # the local name holds the result
 from sensgrip.estimation.clock import fit_log_clock
 from sensgrip.estimation.encoder_faults import (
     FrozenSpan,
@@ -582,29 +582,29 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         # read the lag as half the travel, its leading proximal force 15-17 % high at a 12 % sigma
         # (symmetric twin, 85-91 mm), and the 85 mm lag of 0.74 mm read +4 % at 10 % (default twin;
         # benchmarks/half_contact_forces.py)
-        unseen_lag = None
+        lag_unseen = None
         if lag is None and full is None and end_of_clamping is not None and onset_x is not None:
             k = end_of_clamping
             if float(x[k]) > onset_x and chain.pose[k] == Pose.HALF_CONTACT:
                 a = next((a for a, b, code in path_runs(pose.path) if code > 0 and a <= k < b), k)
-                unseen_lag = unseen_lag_of(x[a:k + 1], fe.force[a:k + 1], onset_x, float(x[k]), diameter.diameter,
-                                           gripper, onset_sigma=onset_s)
+                lag_unseen = unseen_lag(x[a:k + 1], fe.force[a:k + 1], onset_x, float(x[k]), diameter.diameter,
+                                        gripper, onset_sigma=onset_s)
 
         def forces(d: DiameterEstimate, lock: _Lock, into: list[str]) -> ContactForceEstimate | None:
             if forces_hidden:
                 return None
-            if unseen_lag is not None:
+            if lag_unseen is not None:
                 travel = float(x[end_of_clamping]) - onset_x
                 why = {"unknown": "the travel since the first touch",
                        "with_first_touch": "F^'s slope after the touch is both fingers'",
                        "after_span": "F^'s slope after the touch is one finger's, "
-                                     + ("both fingers' from there on" if unseen_lag.high < travel
-                                        else "to the end of clamping")}[unseen_lag.verdict]
+                                     + ("both fingers' from there on" if lag_unseen.high < travel
+                                        else "to the end of clamping")}[lag_unseen.verdict]
                 into.append(f"no second finger's touch seen before the end of clamping: its lag is taken as unknown, "
-                            f"{unseen_lag.low / MM:.3f} to {unseen_lag.high / MM:.3f} mm ({why})")
+                            f"{lag_unseen.low / MM:.3f} to {lag_unseen.high / MM:.3f} mm ({why})")
             return _forces_at_lock(lock, fe.force, fe.sigma, chain.pose, gripper, d.diameter, d.uncertainty or 0.0,
-                                   finger_delay=delay if unseen_lag is None else unseen_lag.delay,
-                                   finger_delay_sigma=delay_sigma if unseen_lag is None else unseen_lag.sigma,
+                                   finger_delay=delay if lag_unseen is None else lag_unseen.delay,
+                                   finger_delay_sigma=delay_sigma if lag_unseen is None else lag_unseen.sigma,
                                    method="kinetostatic", notes=into)
 
         if proximal is None:
