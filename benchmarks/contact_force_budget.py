@@ -33,6 +33,10 @@ only; the estimator never sees it):
 * ``all``: every one of those at once (what is left is the model's own error: the lagging finger's
   approximation, the disk's lateral placement), and ``all but X``.
 
+The chain takes the free path's hinge factor of both fingers from analyze's relaxation fit, as analyze
+does (the lagging finger's free part, :func:`sensgrip.estimation.contact_forces.lagging_free_scale`);
+no substitution replaces it.
+
 For each reading the signed error with each substitution is printed; the "share" of an input is
 how much of the baseline error it removes (|e| - |e_sub|).  The summary gives, over all readings
 and over the worst quarter, the median and worst |error| with each substitution, how often each
@@ -44,6 +48,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import math
 import statistics
 import sys
 from collections.abc import Iterator
@@ -197,8 +202,10 @@ def chain_reading(res: Any, cal: Any, model: GripperModel, truth: _Truth, use: f
     notes: list[str] = []
     with _patched(truth.hinge if "hinge" in use else None, truth.disk_k if "disk k" in use else None,
                   truth.weight if "weight" in use else None):
+        rel = res.relaxation  # the free path's factor of both fingers, as analyze passes it
         lock = an._read_lock(inputs, f, pose.pose, pose.path, model, diameter, full_index=full.index,
-                             finger_delay=delay, notes=notes, drift=drift_values, drift_at_onset=at_onset, current=i)
+                             finger_delay=delay, notes=notes, drift=drift_values, drift_at_onset=at_onset, current=i,
+                             free_scale=(rel.hinge_scale, math.sqrt(max(rel.covariance[0][0], 0.0))))
         est = an._forces_at_lock(lock, f, sf, pose.pose, model, diameter, d.uncertainty or 0.0,
                                  finger_delay=delay, method="kinetostatic", notes=notes)
     return float(est.proximal[k_end]), lock.scale
@@ -251,8 +258,9 @@ def seed_budget(seed: int) -> list[dict[str, Any]]:
 
 def report(rows: list[dict[str, Any]]) -> list[str]:
     out: list[str] = []
-    ok = [r for r in rows if "sub" in r]
+    # a reading whose decomposition failed part way keeps the substitutions it got; it is not scored
     failed = [r for r in rows if "failure" in r]
+    ok = [r for r in rows if "sub" in r and "failure" not in r]
     names = SUBSTITUTIONS + COMBINED
     out.append(f"# proximal full-contact readings (> {MIN_READING} N, end of clamping): {len(ok)} scored, "
                f"{len(failed)} not decomposed")

@@ -219,7 +219,8 @@ def test_without_the_full_contact_diameter_the_forces_are_those_at_the_proximal_
         res.diameter.diameter, res.diameter.uncertainty, onset_x=clamp.x, full_index=full.index,
         finger_delay=region.width, interval=res.interval, drift=res.relaxation.offset(res.t, res.position)[0],
         drift_at_onset=res.relaxation_at_onset, time=res.t, current=res.current, calibration=cal,
-        finger_delay_sigma=float(np.hypot(region.end_uncertainty, clamp.uncertainty)))
+        finger_delay_sigma=float(np.hypot(region.end_uncertainty, clamp.uncertainty)),
+        free_scale=(res.relaxation.hinge_scale, float(np.sqrt(res.relaxation.covariance[0][0]))))
     for name in ("proximal", "distal", "proximal_sigma", "distal_sigma", "pose", "defined"):
         assert np.array_equal(getattr(res.contact_forces, name), getattr(want, name)), name
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -301,3 +303,66 @@ def test_lagging_finger_against_the_two_finger_model(gripper: GripperModel) -> N
     assert scale == pytest.approx(1.0, rel=0.005)
     with pytest.raises(InputError, match="needs position_at_lock"):
         hinge_scale_from_lock(lock.force, 0.0, D, gripper, finger_delay=delay)
+
+
+@pytest.mark.parametrize("diameter_mm", [92.0, 93.0, 94.0])
+def test_the_lagging_finger_s_free_part_from_the_free_path(diameter_mm: float) -> None:
+    """The refitted preset (the twin's geometry) with the twin's rotated left finger: that finger closes
+    ~2.2 % stiffer on the free path (pair / nominal g = 1.022) than the nominal one the model delays,
+    and at the right finger's lock the nominal share reads it ~17 mN low, so the hinge factor comes
+    back 0.9 % high (measured +0.88 to +0.93 %).  With the free path's g the lagging finger's free part
+    is what the free path measured beyond the leading finger's, and the factor comes back within
+    0.6 % (measured -0.47 % on 92 mm to -0.12 % on 94 mm: what is left is the rotated finger's contact
+    part, taken as the nominal one's).  A g equal to the factor itself (fingers alike) changes nothing."""
+    from sensgrip.design.loader import load_design
+    from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
+
+    nominal = load_design("nylon")
+    model = GripperModel(nominal)
+    d = diameter_mm * MM
+    both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, D, 0.78 * MM)))
+    ref = both.sweep(np.linspace(0.0, 10.0 * MM, 401), Disk(d), f_max=6.0, symmetric=False)
+    touch = {e.finger: e.x for e in ref.events if e.contact == "proximal" and e.kind == "touch"}
+    lock = next(e for e in ref.events if e.kind == "lock")
+    delay = touch["l"] - touch["r"]
+    free = both.sweep(np.linspace(0.0, 10.0 * MM, 401))
+    table = contact_force_table(model, d)
+    xs = np.linspace(0.2 * MM, 1.5 * MM, 30)  # the free path before the touch of every disk here
+    g = float(np.mean(np.interp(xs, free.x, free.force) / np.interp(xs, table.x_free, table.force_free)))
+    assert g == pytest.approx(1.022, abs=0.002)
+    nominal_scale, _ = hinge_scale_from_lock(lock.force, 0.0, d, model, finger_delay=delay, position_at_lock=lock.x)
+    assert nominal_scale - 1.0 > 0.008  # the fault this corrects: the test can fail
+    scale, sigma = hinge_scale_from_lock(lock.force, 0.01, d, model, finger_delay=delay, position_at_lock=lock.x,
+                                         lagging_free_scale=g)
+    assert scale == pytest.approx(1.0, abs=0.006)
+    assert sigma > 0.01 / lock.force  # F^ at the lock carries a smaller share of s: its sigma weighs more
+    alike, _ = hinge_scale_from_lock(lock.force, 0.0, d, model, finger_delay=delay, position_at_lock=lock.x,
+                                     lagging_free_scale=nominal_scale)
+    assert alike == pytest.approx(nominal_scale, rel=1e-12)
+    x = ref.x[ref.force_controlled][:3]
+    f = ref.force[ref.force_controlled][:3]
+    pose = np.full(x.size, Pose.FULL_CONTACT)
+    same = [estimate_contact_forces(x, f, 0.0, d, model, pose=pose, finger_delay=delay, stiffness_scale=1.1,
+                                    **kw).proximal for kw in ({}, {"lagging_free_scale": 1.1})]
+    np.testing.assert_allclose(same[0], same[1], rtol=1e-12)
+    with pytest.raises(InputError, match="lagging_free_scale"):
+        estimate_contact_forces(x, f, 0.0, d, model, pose=pose, finger_delay=delay, lagging_free_scale=0.0)
+    with pytest.raises(InputError, match="lagging_free_scale"):
+        hinge_scale_from_lock(lock.force, 0.0, d, model, finger_delay=delay, position_at_lock=lock.x,
+                              lagging_free_scale=-1.0)
+
+
+def test_the_free_path_s_factor_is_shrunk_towards_alike_fingers() -> None:
+    """``g`` measured exactly is taken as it is; a g as uncertain as the prior (2 % of s) goes half way;
+    a free path that tells nothing (sigma 100x the prior) leaves the fingers alike (exact algebra)."""
+    from sensgrip.estimation.contact_forces import FINGER_FREE_MISMATCH_REL_SIGMA, lagging_free_scale
+
+    s, g = 1.2, 1.23
+    prior = FINGER_FREE_MISMATCH_REL_SIGMA * s
+    assert lagging_free_scale(s, g, 0.0) == pytest.approx(g, rel=1e-15)
+    assert lagging_free_scale(s, g, prior) == pytest.approx(0.5 * (s + g), rel=1e-15)
+    assert lagging_free_scale(s, g, 100 * prior) == pytest.approx(s + (g - s) / (1 + 1e4), rel=1e-15)
+    for bad in ({"scale": 0.0}, {"free_scale": -1.0}, {"free_scale_sigma": -0.1}, {"free_scale_sigma": math.nan}):
+        args = {"scale": s, "free_scale": g, "free_scale_sigma": 0.01} | bad
+        with pytest.raises(InputError, match=next(iter(bad))):
+            lagging_free_scale(**args)

@@ -304,3 +304,55 @@ def test_the_compliant_touch_does_not_depend_on_the_sweeps_grid(monkeypatch, gri
     assert coarse[0] == pytest.approx(fine[0], abs=0.05e-6)
     assert coarse[1] == pytest.approx(fine[1], rel=5e-5)
     assert coarse[2] == pytest.approx(fine[2], rel=2e-4)
+
+
+def test_the_free_path_s_factor_corrects_the_lagging_share_on_a_compliant_disk(nominal, gripper) -> None:
+    """The setting of the test above with the lagging finger's free part from the pair's free path
+    (``lagging_free_scale`` = the pair's free closing force over the nominal one's, 1.022): the share at
+    the right finger's distal touch is then within 1 % (measured 0.8 % high: in contact the rotated
+    finger keeps less than all of its free excess), where the nominal share is 1.4 % low, and the hinge
+    factor read there within 1 % of the model's own (measured -0.75 %, the nominal share's +0.68 %: on
+    the compliant disk the measured free part over-corrects the factor about as much as the nominal
+    share under-corrected it; on the rigid disk +0.9 % becomes -0.3 %, test_contact_forces.py)."""
+    from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
+
+    d, k = 93.0 * MM, 2.5e4
+    both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, 92 * MM, 0.78 * MM)))
+    tab = contact_force_table(gripper, d)
+    early = both.sweep(np.linspace(tab.x_touch - 0.05 * MM, tab.x_touch + 1.0 * MM, 211), Disk(d, stiffness=k),
+                       symmetric=False)
+    cf = early.contact_force
+    delay = float(early.x[np.flatnonzero(cf[:, 1, 0] > 0)[0]] - early.x[np.flatnonzero(cf[:, 0, 0] > 0)[0]])
+    near = both.sweep(np.linspace(tab.x_lock - 0.05 * MM, tab.x_lock + 0.01 * MM, 61), Disk(d, stiffness=k),
+                      symmetric=False)
+    j = int(np.flatnonzero(near.contact_force[:, 0, 1] > 0)[0])
+    gap = near.gap[:, 0, 1]
+    t = float(gap[j - 1] / (gap[j - 1] - gap[j]))
+    x_touch = float(near.x[j - 1] + t * (near.x[j] - near.x[j - 1]))
+    f_touch = float(near.force[j - 1] + t * (near.force[j] - near.force[j - 1]))
+    half = 0.5 * float(compliant_grasp(gripper, d, k, tab.x_lock, 3.0).force[0])
+    free = both.sweep(np.linspace(0.0, 10.0 * MM, 401))
+    xs = np.linspace(0.2 * MM, 1.5 * MM, 30)  # before the touch
+    g = float(np.mean(np.interp(xs, free.x, free.force) / np.interp(xs, tab.x_free, tab.force_free)))
+    true_share = f_touch - half
+    model_share = float(tab.lagging_finger_force(np.array([x_touch]), delay, 1.0, g)[0])
+    assert abs(model_share - true_share) / true_share < 0.01
+    nominal_share = float(tab.lagging_finger_force(np.array([x_touch]), delay)[0])
+    assert abs(model_share - true_share) < abs(nominal_share - true_share)
+    kw = dict(finger_delay=delay, position_at_lock=x_touch, contact_stiffness=k)
+    nominal_scale, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, **kw)
+    scale, _ = hinge_scale_from_lock(f_touch, 0.0, d, gripper, lagging_free_scale=g, **kw)
+    assert nominal_scale > 1.006  # the bias this corrects: the test can fail
+    assert scale == pytest.approx(1.0, abs=0.01)
+
+
+def test_a_compliant_touch_on_a_sweep_row_starts_the_table_there(gripper) -> None:
+    """The stress twin's 93 mm grasp of seed 2 (the analysis's own arguments): the distal gap of one row
+    of the sweep is -5e-11 m, the touch found from the rows before it falls on that row, and the table
+    used to start with two equal forces and be refused, so the rigid lock served and the proximal force
+    read 12 % low.  Now the row is the touch: the table starts at zero distal force and rises."""
+    grasp = compliant_grasp(gripper, 0.09298413000626872, 25042.929014263522, 0.004601131681974636,
+                            5.468658647442195)
+    assert grasp.distal[0] == 0.0 and grasp.distal[1] > 0.0
+    assert np.all(np.diff(grasp.force) > 0) and np.all(np.diff(grasp.x) > 0)
+    assert grasp.force[-1] >= 5.468658647442195

@@ -66,6 +66,7 @@ from sensgrip.estimation.contact_forces import (
     estimate_contact_forces,
     fit_full_contact_branch,
     hinge_scale_from_lock,
+    lagging_free_scale,
     lock_from_branch,
     unseen_lag,
 )
@@ -697,7 +698,8 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
                          drift_at_onset: tuple[float, float] | None = None, time: np.ndarray | None = None,
                          current: np.ndarray | None = None,
                          calibration: ForceCalibration | None = None,
-                         finger_delay_sigma: float = 0.0) -> ContactForceEstimate | None:
+                         finger_delay_sigma: float = 0.0,
+                         free_scale: tuple[float, float] | None = None) -> ContactForceEstimate | None:
     """Contact forces over a log from F̂ and the detected pose: step 6 of the module notes.
 
     With a clamping distal onset (``full_index``) the hinge factor is read at the lock, the kink
@@ -743,6 +745,12 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     finger_delay_sigma : float
         1-sigma of ``finger_delay`` [m]; :func:`analyze` gives the region's two ends in quadrature
         (``TransitionRegion.end_uncertainty`` and the onset's ``uncertainty``).
+    free_scale : (float, float), optional
+        The free path's hinge factor of both fingers and its 1-sigma [-]
+        (:attr:`~sensgrip.estimation.relaxation.FreeRelaxationFit.hinge_scale`, as :func:`analyze`
+        passes it): with a lock and a lagging finger, that finger's free part
+        (:func:`~sensgrip.estimation.contact_forces.lagging_free_scale`); without a lock, the hinge
+        factor itself.
 
     Returns
     -------
@@ -752,7 +760,8 @@ def contact_forces_along(position: np.ndarray, force: np.ndarray, force_sigma: n
     return _contact_forces(position, force, force_sigma, pose, path, gripper, diameter, diameter_sigma,
                            onset_x=onset_x, full_index=full_index, finger_delay=finger_delay, interval=interval,
                            method=method, notes=notes, drift=drift, drift_at_onset=drift_at_onset, time=time,
-                           current=current, calibration=calibration, finger_delay_sigma=finger_delay_sigma)[0]
+                           current=current, calibration=calibration, finger_delay_sigma=finger_delay_sigma,
+                           free_scale=free_scale)[0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -826,6 +835,10 @@ class _Lock:
     #: the hinge factor is the free path's (a grasp that does not lock): the pair's mean, not the
     #: leading finger's own (_forces_at_lock)
     free_scale: bool = False
+    #: with a measured lock and a lagging finger, the free path's factor of both fingers shrunk towards
+    #: alike fingers [-] (contact_forces.lagging_free_scale): the lagging finger's free part is what the
+    #: free path measured beyond the leading finger's; None: the nominal finger's
+    lagging_free_scale: float | None = None
 
 
 def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: np.ndarray,
@@ -848,6 +861,28 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
     f_lock = f_lock_sigma = None
     shift, shift_sigma, shift_lock, measured_scale = None, 0.0, None, False
     readings = _LockReadings(encoder)
+    # the lagging finger's free closing force as the free path measured it, shrunk towards alike fingers
+    # by how well the free path measured it: the twin's rotated finger closes ~4 % stiffer than the
+    # nominal one, so the nominal finger delayed put its share at the lock 15-20 mN low (92-94 mm), the
+    # leading finger's hinge factor 0.9 % high and its small proximal force on 93 mm 3-9 % high
+    # (benchmarks/contact_force_budget.py --first-seed 20)
+    g_free = None
+
+    def read_scale(position_at_lock: float, contact_stiffness: float | None = None
+                   ) -> tuple[float, float, float | None]:
+        # the factor with the nominal share, then with the free path's g shrunk towards it (alike fingers)
+        def at(g: float | None) -> tuple[float, float]:
+            return hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
+                                         position_at_lock=position_at_lock, onset_x=onset_x,
+                                         contact_stiffness=contact_stiffness, lagging_free_scale=g)
+
+        nominal = at(None)
+        if free_scale is None or finger_delay == 0:
+            return (*nominal, None)
+        g = lagging_free_scale(nominal[0], *free_scale)
+        # the sigma stays the nominal share's (module notes of contact_forces, lagging_free_scale)
+        return at(g)[0], nominal[1], g
+
     if drift is not None and drift_at_onset is None:
         raise InputError("contact_forces_along: drift needs drift_at_onset, the offset and its 1-sigma at the onset [m]")
     if full_index is not None:
@@ -855,9 +890,7 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
             if inputs.lock_error is not None:
                 raise inputs.lock_error
             x_lock, f_lock, f_lock_sigma = inputs.lock
-            scale, scale_sigma = hinge_scale_from_lock(f_lock, f_lock_sigma, diameter, gripper,
-                                                       finger_delay=finger_delay, position_at_lock=x_lock,
-                                                       onset_x=onset_x)
+            scale, scale_sigma, g_free = read_scale(x_lock)
             measured_scale = True
         except (ObjectSizeError, InputError, SolverError) as exc:
             notes.append(f"hinge factor not measured ({exc}); the model's hinge stiffness is used")
@@ -866,7 +899,8 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
                 measured = fit_full_contact_branch(x, f, path, full_index, diameter, gripper, stiffness_scale=scale,
                                                    finger_delay=finger_delay, onset_x=onset_x, pose=pose, drift=drift,
                                                    drift_at_onset=0.0 if drift_at_onset is None else drift_at_onset[0],
-                                                   encoder=encoder, current=None if encoder is None else current)
+                                                   encoder=encoder, current=None if encoder is None else current,
+                                                   lagging_free_scale=g_free)
                 if measured is not None:
                     readings = _LockReadings(encoder, measured, scale)
                     disk_k, disk_k_sigma = measured.stiffness, measured.stiffness_sigma
@@ -877,9 +911,7 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
                         shift_sigma = np.hypot(measured.drift_weight_sigma * drift, drift_at_onset[1])
                         shift_lock = float(shift[full_index])
                     # the compliant touch, not the rigid lock, is where the measured kink lies
-                    scale, scale_sigma = hinge_scale_from_lock(
-                        f_lock, f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
-                        position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x, contact_stiffness=disk_k)
+                    scale, scale_sigma, g_free = read_scale(x_lock - (shift_lock or 0.0), disk_k)
             except (ObjectSizeError, InputError, SolverError) as exc:
                 disk_k, disk_k_sigma, shift, shift_sigma, shift_lock = None, 0.0, None, 0.0, None
                 readings = _LockReadings(encoder)
@@ -893,7 +925,7 @@ def _read_lock(inputs: _LockInputs, force: np.ndarray, pose: np.ndarray, path: n
             notes.append("hinge factor not measured (no lock, no relaxation fit): the model's hinge stiffness is "
                          "used, and a print's deviation from it is not in the contact forces' sigma")
     return _Lock(readings, x, onset_x, measured_scale, scale, scale_sigma, disk_k, disk_k_sigma, x_lock, f_lock,
-                 f_lock_sigma, shift, shift_sigma, shift_lock, from_free)
+                 f_lock_sigma, shift, shift_sigma, shift_lock, from_free, g_free if measured_scale else None)
 
 
 def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pose: np.ndarray,
@@ -904,7 +936,9 @@ def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pos
     [m] when it was not seen)."""
     x, onset_x, x_lock, shift_lock = lock.position, lock.onset_x, lock.x_lock, lock.shift_lock
 
-    def estimate(sc: float, sc_sigma: float, lag: float = 1.0) -> ContactForceEstimate:
+    g0 = lock.lagging_free_scale
+
+    def estimate(sc: float, sc_sigma: float, lag: float = 1.0, g: float | None = g0) -> ContactForceEstimate:
         return estimate_contact_forces(x, force, force_sigma, diameter, gripper, method=method,
                                        diameter_sigma=diameter_sigma, pose=pose, onset_x=onset_x,
                                        stiffness_scale=sc, stiffness_scale_sigma=sc_sigma,
@@ -912,29 +946,32 @@ def _forces_at_lock(lock: _Lock, force: np.ndarray, force_sigma: np.ndarray, pos
                                        contact_stiffness=lock.disk_k,
                                        contact_stiffness_sigma=lock.disk_k_sigma, lock_x=x_lock,
                                        frame_shift=lock.shift, frame_shift_sigma=lock.shift_sigma,
-                                       frame_shift_at_lock=shift_lock, lagging_share_factor=lag)
+                                       frame_shift_at_lock=shift_lock, lagging_share_factor=lag,
+                                       lagging_free_scale=g)
+
+    def end_estimate(lag: float) -> ContactForceEstimate:
+        # the hinge factor read again with the nominal lagging share so changed, and the estimate with it
+        if lock.measured_scale:
+            sc, _ = hinge_scale_from_lock(lock.f_lock, lock.f_lock_sigma, diameter, gripper, finger_delay=finger_delay,
+                                          position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x,
+                                          contact_stiffness=lock.disk_k, lagging_share_factor=lag)
+        else:
+            # the free path reads the pair's factor, g_lead (1 + lag) / 2: the leading
+            # finger's own is 2 g / (1 + lag).  Without this term the stress twin's half-contact
+            # readings were 83 % within 2 sigma (88 mm: 2.2-2.5 % low at a 1 % sigma, the twin's
+            # rotated finger closing ~4 % stiffer than the nominal one); with it 87 %, the default
+            # twin's 96 % unchanged (20 seeds; benchmarks/estimation_figures.py)
+            sc = 2.0 * lock.scale / (1.0 + lag)
+        return estimate(sc, 0.0, lag, None)
 
     try:
         est = estimate(lock.scale, lock.scale_sigma)
         if (lock.measured_scale or lock.free_scale) and finger_delay > 0 and method == "kinetostatic":
             # the lagging finger's modelled share (LAGGING_SHARE_REL_SIGMA) moves the hinge factor read at
-            # the lock and the leading finger's share alike: both recomputed at +-1 sigma of it
+            # the lock and the leading finger's share alike: both recomputed at +-1 sigma of it, with the
+            # nominal share (g None: the sigma stays the nominal share's, contact_forces.lagging_free_scale)
             h = LAGGING_SHARE_REL_SIGMA
-            ends = []
-            for lag in (1.0 + h, 1.0 - h):
-                if lock.measured_scale:
-                    sc, _ = hinge_scale_from_lock(lock.f_lock, lock.f_lock_sigma, diameter, gripper,
-                                                  finger_delay=finger_delay,
-                                                  position_at_lock=x_lock - (shift_lock or 0.0), onset_x=onset_x,
-                                                  contact_stiffness=lock.disk_k, lagging_share_factor=lag)
-                else:
-                    # the free path reads the pair's factor, g_lead (1 + lag) / 2: the leading
-                    # finger's own is 2 g / (1 + lag).  Without this term the stress twin's half-contact
-                    # readings were 83 % within 2 sigma (88 mm: 2.2-2.5 % low at a 1 % sigma, the twin's
-                    # rotated finger closing ~4 % stiffer than the nominal one); with it 87 %, the default
-                    # twin's 96 % unchanged (20 seeds; benchmarks/estimation_figures.py)
-                    sc = 2.0 * lock.scale / (1.0 + lag)
-                ends.append(estimate(sc, 0.0, lag))
+            ends = [end_estimate(lag) for lag in (1.0 + h, 1.0 - h)]
             est = ContactForceEstimate(
                 proximal=est.proximal, distal=est.distal,
                 proximal_sigma=np.hypot(est.proximal_sigma, 0.5 * (ends[0].proximal - ends[1].proximal)),
@@ -953,7 +990,8 @@ def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.nda
                     method: str = "kinetostatic", notes: list[str] | None = None,
                     drift: np.ndarray | None = None, drift_at_onset: tuple[float, float] | None = None,
                     time: np.ndarray | None = None, current: np.ndarray | None = None,
-                    calibration: ForceCalibration | None = None, finger_delay_sigma: float = 0.0
+                    calibration: ForceCalibration | None = None, finger_delay_sigma: float = 0.0,
+                    free_scale: tuple[float, float] | None = None
                     ) -> tuple[ContactForceEstimate | None, _LockReadings]:
     """:func:`contact_forces_along` and the lock's readings (:class:`_LockReadings`): :func:`_lock_inputs`,
     :func:`_read_lock` and :func:`_forces_at_lock` in turn."""
@@ -962,7 +1000,7 @@ def _contact_forces(position: np.ndarray, force: np.ndarray, force_sigma: np.nda
                           finger_delay=finger_delay, interval=interval, time=time, current=current,
                           calibration=calibration)
     lock = _read_lock(inputs, force, pose, path, gripper, diameter, full_index=full_index, finger_delay=finger_delay,
-                      notes=notes, drift=drift, drift_at_onset=drift_at_onset, current=current)
+                      notes=notes, drift=drift, drift_at_onset=drift_at_onset, current=current, free_scale=free_scale)
     est = _forces_at_lock(lock, force, force_sigma, pose, gripper, diameter, diameter_sigma,
                           finger_delay=finger_delay, method=method, notes=notes, finger_delay_sigma=finger_delay_sigma)
     return est, lock.readings

@@ -37,7 +37,24 @@ symmetric: each finger carries half the actuator force, eq 6):
       on the disk (:meth:`ContactForceTable.lagging_finger_force`; against the two-finger model
       with the twin's rotated left finger its share is within ~0.01 N, where the nominal finger
       shifted by the delay misjudged it by ~0.08 N; tests/estimation/test_contact_forces.py).
-      The contact forces above then use twice the leading finger's share in place of F̂.  Where no
+      The contact forces above then use twice the leading finger's share in place of F̂.  With a
+      measured lock, the lagging finger's *free* part is not the nominal one's but what the free path
+      measured beyond the leading finger's: F̂ with no contact is the two fingers' free closing force,
+      ``g F_free(X)`` (``g`` the free path's hinge factor, the relaxation fit's), so the lagging finger
+      closes with ``(g - s/2) F_free(X)`` and its share is ``(g - s/2) F_free(X) + s/2 (F(X - delay) -
+      F_free(X - delay))`` (``lagging_free_scale``); fingers alike give ``g = s`` and the nominal
+      share.  The twin's rotated finger closes ~4 % stiffer than the nominal one (its free path reads
+      ``g`` 2.2 % above the leading finger's factor), and the nominal share put it 15-20 mN low at the
+      lock on 92-94 mm, the hinge factor read there 0.9 % high and the 93 mm proximal force, the small
+      rest of two large terms, 3-9 % high; with ``g`` the rigid two-finger model gives the factor
+      within -0.12 to -0.47 % (the rotated finger's contact part, still the nominal one's, is what is
+      left; tests/estimation/test_contact_forces.py).  A short free path measures ``g`` poorly (93-95 mm
+      grasps touch 0.7-1.6 mm from the open end: ``g`` to +-0.03-0.15, and on rigs whose calibration
+      tilts F̂ in X 3-5 % high), so ``g - s`` is shrunk towards alike fingers by its prior
+      (:func:`lagging_free_scale`, :data:`FINGER_FREE_MISMATCH_REL_SIGMA`): taken as measured, seeds 10
+      and 18 read the 93 mm proximal force 12 and 9 % low.  The sigma stays the nominal share's
+      (:data:`LAGGING_SHARE_REL_SIGMA`; :func:`lagging_free_scale` says why).  The monitor keeps the
+      nominal share: a stream has no free-path fit.  Where no
       second touch was located (a touch too soft for the detector, as on 85 mm, or fingers that touch
       together), :func:`unseen_lag` bounds the lag from F̂'s slope either side of the first touch.
     * the relaxing hinges move that frame while the grasp is locked: X is aligned on the proximal
@@ -236,6 +253,7 @@ __all__ = [
     "BranchFit",
     "DIAMETER_STEP",
     "EncoderErrorFit",
+    "FINGER_FREE_MISMATCH_REL_SIGMA",
     "LAGGING_SHARE_REL_SIGMA",
     "SECOND_TOUCH_SPAN",
     "TABLE_POINTS",
@@ -250,6 +268,7 @@ __all__ = [
     "estimate_contact_forces",
     "fit_full_contact_branch",
     "hinge_scale_from_lock",
+    "lagging_free_scale",
     "lock_from_branch",
     "unseen_lag",
 ]
@@ -304,11 +323,19 @@ CONTACT_STIFFNESS_RANGE = (1.0e3, 1.0e6)
 #: twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m, the share at the right finger's distal
 #: touch is 1.4 % low (the rotated finger's own free closing force is ~4 % above the nominal one's;
 #: tests/estimation/test_contact_forces_compliant.py); on twin logs, where the lag's width is read
-#: from region I, it read 0.2-3.5 % low at the lock (mean 2.0 %; 12 grasps, 92-94 mm, seeds 0-3).  Not
-#: corrected: its size and sign belong to how the finger lags (a rotation here), which the drive
-#: does not see; it enters the sigma through the hinge factor and the estimate alike
+#: from region I, it read 0.2-3.5 % low at the lock (mean 2.0 %; 12 grasps, 92-94 mm, seeds 0-3).  The
+#: free part of that error is corrected where the free path measured the fingers' free closing force
+#: (``lagging_free_scale``, module notes); the sigma stays, on the whole share, and then also covers the
+#: free path's factor's own error.  It enters the sigma through the hinge factor and the estimate alike
 #: (:func:`sensgrip.estimation.analyze.contact_forces_along`)
 LAGGING_SHARE_REL_SIGMA = 0.02
+#: prior 1-sigma of the fingers' free closing mismatch, ``(g - s) / s`` [-] (g the free path's factor of
+#: both fingers, s the leading finger's): the fingers are taken alike unless the free path shows
+#: otherwise, to within this.  Its size is what a lag like Table 5's 0.78 mm gives when it comes from
+#: a finger rotated about its base (the twin's cause: g 2.2 % above s on the nylon preset,
+#: tests/estimation/test_contact_forces.py), and zero when it comes from a set-back contact face
+#: (benchmarks/repeatability_shape.py: what region II prefers); :func:`lagging_free_scale`
+FINGER_FREE_MISMATCH_REL_SIGMA = 0.02
 #: least rise of the leading finger's share along the full-contact branch for a stiffness fit [N]
 #: (below it the encoder's noise, ~1 um, is not small against the indentation)
 _MIN_FIT_RISE = 0.3
@@ -450,17 +477,22 @@ class ContactForceTable:
         """One finger's share of the model's actuator force at X, held at the lock beyond it [N]."""
         return 0.5 * scale * np.interp(x, self.x_curve, self.force_curve)
 
-    def lagging_finger_force(self, x: np.ndarray, delay: float, scale: float = 1.0) -> np.ndarray:
+    def lagging_finger_force(self, x: np.ndarray, delay: float, scale: float = 1.0,
+                             free_scale: float | None = None) -> np.ndarray:
         """Share of F^ of a finger that touches ``delay`` of slider travel later [N] (module notes).
 
         Its hinges are the nominal ones, deformed by the slider as the nominal finger's at the same
         X (free closing force ``F_free(X)``); only its contact starts later, so it adds the contact's
         part the nominal finger has at ``X - delay``: ``s/2 (F_free(X) + F(X - delay) - F_free(X - delay))``.
+        With ``free_scale`` (the free path's factor ``g`` of both fingers together [-]) its free part is
+        what the free path measured beyond the leading finger's ``s/2 F_free(X)``, ``(g - s/2) F_free(X)``;
+        the contact part stays the nominal finger's times ``s``.
         """
         free = np.interp(x, self.x_free, self.force_free)
         lag = x - delay
         contact = np.interp(lag, self.x_curve, self.force_curve) - np.interp(lag, self.x_free, self.force_free)
-        return 0.5 * scale * (free + contact)
+        share = 0.5 * scale * (free + contact)
+        return share if free_scale is None else share + (free_scale - scale) * free
 
     def aligned(self, x: np.ndarray, onset_x: float | None) -> np.ndarray:
         """Slider positions ``x`` [m] shifted so that the model's touch falls on the detected onset
@@ -675,10 +707,16 @@ def compliant_grasp(gripper: GripperModel, diameter: float, stiffness: float, x_
     slope_p = (float(prox_rows[b] - prox_rows[a]) / float(result.x[b] - result.x[a])
                if result.x[b] != result.x[a] else 0.0)
     p_touch = float(prox_rows[j - 1]) + slope_p * step
-    x = np.concatenate([[x_touch], result.x[j:]])
-    force = np.concatenate([[f_touch], result.force[j:]])
-    prox = np.concatenate([[p_touch], prox_rows[j:]])
-    distal = np.concatenate([[0.0], dist[j:]])
+    k = j
+    if f_touch >= float(result.force[j]):
+        # the touch falls on row j itself (its gap -5e-11 m: the stress twin's 93 mm grasp of seed 2): the row
+        # is the touch, or the table would start with two equal forces and be refused (the rigid lock then
+        # served and the proximal force read 12 % low)
+        x_touch, f_touch, p_touch, k = float(result.x[j]), float(result.force[j]), float(prox_rows[j]), j + 1
+    x = np.concatenate([[x_touch], result.x[k:]])
+    force = np.concatenate([[f_touch], result.force[k:]])
+    prox = np.concatenate([[p_touch], prox_rows[k:]])
+    distal = np.concatenate([[0.0], dist[k:]])
     if not np.all(np.diff(force) > 0):
         raise SolverError(f"{owner}: the actuator force of the {diameter / MM:.4g} mm grasp does not rise along "
                           "the sweep; no force-to-contact-force table")
@@ -937,7 +975,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
                             finger_delay: float = 0.0, onset_x: float | None = None,
                             pose: np.ndarray | None = None, drift: np.ndarray | None = None,
                             drift_at_onset: float = 0.0, encoder: EncoderErrorFit | None = None,
-                            current: np.ndarray | None = None) -> BranchFit | None:
+                            current: np.ndarray | None = None,
+                            lagging_free_scale: float | None = None) -> BranchFit | None:
     """Contact stiffness of the disk (and the locked grasp's drift) from the full-contact branch (module notes).
 
     A rigid grasp would hold X still once locked; the measured X keeps rising with F^ by the
@@ -956,7 +995,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     of the free path's offset (a blocked finger's pose is fixed by the contact, so ``w`` is below 1;
     it is measured here, linear least squares beside the pass offsets at each k).  The same drift
     moves the lagging finger's share: its X frame against the onset's is ``w s(t) - s(t_onset)``
-    (``drift_at_onset``), iterated twice with ``w``.
+    (``drift_at_onset``), iterated twice with ``w``.  ``lagging_free_scale``: the lagging finger's
+    free part from the free path (as in :func:`estimate_contact_forces`).
 
     Returns
     -------
@@ -980,6 +1020,8 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     require_same_length(owner, position=x, force=f)
     scale = require_positive(owner, "stiffness_scale", stiffness_scale, "-")
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    g_free = None if lagging_free_scale is None else require_positive(owner, "lagging_free_scale",
+                                                                       lagging_free_scale, "-")
     if drift is not None:
         drift = as_signal(owner, "drift", drift, "m")
         require_same_length(owner, position=x, drift=drift)
@@ -1013,7 +1055,7 @@ def fit_full_contact_branch(position: np.ndarray, force: np.ndarray, path: np.nd
     s_on = 0.0 if drift is None else drift_at_onset
 
     def share(w: float) -> np.ndarray:
-        return _two_finger_force(table, x_al - (w * s_rows - s_on), f[rows], delay, scale)[0]
+        return _two_finger_force(table, x_al - (w * s_rows - s_on), f[rows], delay, scale, free_scale=g_free)[0]
 
     two = share(0.0)
     if rows.size < 10 or float(np.ptp(two)) < _MIN_FIT_RISE:
@@ -1254,7 +1296,8 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
                           gripper: GripperModel, *, finger_delay: float = 0.0,
                           position_at_lock: float | None = None, onset_x: float | None = None,
                           contact_stiffness: float | None = None,
-                          lagging_share_factor: float = 1.0) -> tuple[float, float]:
+                          lagging_share_factor: float = 1.0,
+                          lagging_free_scale: float | None = None) -> tuple[float, float]:
     """Hinge-stiffness factor of the built gripper from the actuator force at the distal onset.
 
     At the lock (the distal touch) of a rigid grasp every force is the hinge springs': the model
@@ -1290,6 +1333,11 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
     lagging_share_factor : float
         Factor on the lagging finger's modelled share [-] (1; other values propagate
         :data:`LAGGING_SHARE_REL_SIGMA`).
+    lagging_free_scale : float or None
+        The free path's hinge factor of both fingers together, ``g`` [-]: the lagging finger's free part
+        is then ``(g - s/2) F_free(X)`` (:meth:`ContactForceTable.lagging_finger_force`), and
+        ``F̂_onset = s (F_lock / 2 + L(X) - F_free(X)) + g F_free(X)`` with ``L`` its nominal share at
+        ``s = 1`` is solved for ``s``.
 
     Returns
     -------
@@ -1309,26 +1357,82 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         raise ObjectSizeError(f"{owner}: on a {diameter / MM:.4g} mm disk the model's distal phalanx never touches "
                               "within the stroke; there is no lock force to compare with")
     delay = require_non_negative(owner, "finger_delay", finger_delay, "m")
+    g = None if lagging_free_scale is None else require_positive(owner, "lagging_free_scale", lagging_free_scale, "-")
+    # F^ at the lock = s unit + fixed: the lagging finger's share is s L(X) (nominal), or, with the free
+    # path's g, s (L(X) - F_free(X)) + g F_free(X) (its free part measured, lagging_finger_force)
+    fixed = 0.0
     if delay == 0:
         lag = 0.5 * table.force_lock  # the other finger locks with the modelled one
     else:
         if position_at_lock is None:
             raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
-        x = float(table.aligned(np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
-                           None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))[0])
-        lag = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-") * float(
-            table.lagging_finger_force(np.array([x]), delay)[0])
+        x = np.array([float(table.aligned(np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
+                                          None if onset_x is None else require_finite(owner, "onset_x", onset_x,
+                                                                                      "m"))[0])])
+        factor = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-")
+        lag = factor * float(table.lagging_finger_force(x, delay)[0])
+        if g is not None:
+            free = float(np.interp(x, table.x_free, table.force_free)[0])
+            lag, fixed = lag - factor * free, factor * g * free
     unit = 0.5 * table.force_lock + lag
     if contact_stiffness is not None:
         k = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
-        s0 = f / unit
+        s0 = (f - fixed) / unit
+        if not s0 > 0:
+            raise ObjectSizeError(f"{owner}: F^ at the lock ({f:.4g} N) is below the lagging finger's free share "
+                                  f"the free path gives ({fixed:.4g} N): no hinge factor")
         touch = float(compliant_grasp(gripper, diameter, k / s0, table.x_lock, table.force_lock).force[0])
         unit = touch if delay == 0 else 0.5 * touch + lag
-    return f / unit, sf / unit
+    scale = (f - fixed) / unit
+    if not scale > 0:
+        raise ObjectSizeError(f"{owner}: F^ at the lock ({f:.4g} N) is below the lagging finger's free share "
+                              f"the free path gives ({fixed:.4g} N): no hinge factor")
+    return scale, sf / unit
+
+
+def lagging_free_scale(scale: float, free_scale: float, free_scale_sigma: float) -> float:
+    """The free path's factor of both fingers for the lagging finger's free part [-] (module notes).
+
+    The free path measures ``g`` to within ``free_scale_sigma``, F̂'s own error on a short free path
+    included (a 93-95 mm grasp's ends 0.7-1.6 mm from the open end: 1-sigma 0.03-0.15 against 0.01 on
+    88 mm, and seeds whose calibration tilts F̂ in X read 3-5 % high there).  The mismatch
+    ``g - scale`` is shrunk towards alike fingers by its prior
+    (:data:`FINGER_FREE_MISMATCH_REL_SIGMA` of ``scale``): ``scale + lambda (g - scale)``,
+    ``lambda = sigma_p^2 / (sigma_p^2 + sigma_g^2)``.  Taken unshrunk, the free paths of seeds 10 / 18
+    (g 1.265 / 1.257 at +-0.08 / 0.05 against the pair's 1.227) read the 93 mm proximal force 12 / 9 %
+    low; shrunk, a short free path leaves the share near the nominal one.
+
+    The contact forces keep the nominal share's sigma (:data:`LAGGING_SHARE_REL_SIGMA` of the share,
+    the hinge factor's from F̂ at the lock over the nominal unit): the shrunk mismatch moves the share
+    by ``lambda (g - s) F_free(X)``, less than the whole mismatch that sigma was set from.  Propagated as
+    an independent input, g's posterior sigma (its stated 0.03-0.08 on 93 mm is mostly F̂'s errors,
+    which F̂ at the lock shares) put the 93 mm proximal sigma at 5.2 % of the reading (median) where
+    the errors were 1.3 % (98 % within 1 sigma; seeds 0-19, scratch probe); with the nominal share's
+    sigma, 3.4 %, 88 % within 1 sigma and 100 % within 2 (40 readings on 92 / 93 mm).
+
+    Parameters
+    ----------
+    scale : float
+        The leading finger's hinge factor read at the lock with the nominal share [-].
+    free_scale, free_scale_sigma : float
+        The free path's factor and its 1-sigma [-] (:attr:`FreeRelaxationFit.hinge_scale`).
+
+    Returns
+    -------
+    float
+        The factor for :meth:`ContactForceTable.lagging_finger_force` [-].
+    """
+    owner = "lagging_free_scale"
+    s = require_positive(owner, "scale", scale, "-")
+    g = require_positive(owner, "free_scale", free_scale, "-")
+    sg = require_non_negative(owner, "free_scale_sigma", free_scale_sigma, "-")
+    prior = (FINGER_FREE_MISMATCH_REL_SIGMA * s) ** 2
+    return s + prior / (prior + sg ** 2) * (g - s)
 
 
 def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray, delay: float,
-                      scale: float, lag_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+                      scale: float, lag_factor: float = 1.0,
+                      free_scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Twice the modelled finger's share of F^ at aligned X, and its derivative in F^ (module notes).
 
     Symmetric (``delay`` 0), or both fingers past the lock: the per-finger mean, F^ itself (d/dF^
@@ -1340,13 +1444,14 @@ def _two_finger_force(table: ContactForceTable, x: np.ndarray, force: np.ndarray
         return force.copy(), np.ones(force.size)
     lag = x - delay
     both = lag >= table.x_lock
-    return (np.where(both, force, 2.0 * (force - lag_factor * table.lagging_finger_force(x, delay, scale))),
+    return (np.where(both, force, 2.0 * (force - lag_factor * table.lagging_finger_force(x, delay, scale,
+                                                                                          free_scale))),
             np.where(both, 1.0, 2.0))
 
 
 def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndarray, pose: np.ndarray,
             scale: float, onset_x: float | None, delay: float, grasp: CompliantGrasp | None = None,
-            shift: np.ndarray | None = None, lag_factor: float = 1.0
+            shift: np.ndarray | None = None, lag_factor: float = 1.0, free_scale: float | None = None
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Proximal, distal, d/dF̂ of each (per sample) for one table, for the modelled finger
     (``shift``: the locked grasp's frame against the onset's, subtracted from X in full contact)."""
@@ -1362,7 +1467,7 @@ def _forces(table: ContactForceTable, method: str, x: np.ndarray, force: np.ndar
             f"estimate_contact_forces: {int(full.sum())} sample(s) are in full contact, but on a "
             f"{table.diameter / MM:.4g} mm disk the model's distal phalanx never touches within the stroke")
     if method == "kinetostatic":
-        two, g = _two_finger_force(table, x, force, delay, scale, lag_factor)
+        two, g = _two_finger_force(table, x, force, delay, scale, lag_factor, free_scale)
         r = table.ratio(x[half])  # f_p per unit of F (both fingers alike)
         fp[half], gp[half] = two[half] * r, g[half] * r
         if grasp is None:
@@ -1471,7 +1576,8 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
                             frame_shift: np.ndarray | None = None,
                             frame_shift_sigma: np.ndarray | float = 0.0,
                             frame_shift_at_lock: float | None = None,
-                            lagging_share_factor: float = 1.0) -> ContactForceEstimate:
+                            lagging_share_factor: float = 1.0,
+                            lagging_free_scale: float | None = None) -> ContactForceEstimate:
     """Contact forces of one finger over time from F̂ and X (module notes).
 
     Parameters
@@ -1530,6 +1636,10 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     lagging_share_factor : float
         Factor on the lagging finger's modelled share [-] (1; other values propagate
         :data:`LAGGING_SHARE_REL_SIGMA` together with the hinge factor, which the caller does).
+    lagging_free_scale : float or None
+        The free path's hinge factor of both fingers together [-]: the lagging finger's free part is
+        then what it measured beyond the leading finger's (:meth:`ContactForceTable.lagging_finger_force`,
+        module notes); None: the nominal finger's times ``stiffness_scale``.
 
     Returns
     -------
@@ -1568,6 +1678,8 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
     k_c = None if contact_stiffness is None else require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
     s_k = require_non_negative(owner, "contact_stiffness_sigma", contact_stiffness_sigma, "N/m")
     lag_factor = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-")
+    g_free = None if lagging_free_scale is None else require_positive(owner, "lagging_free_scale",
+                                                                       lagging_free_scale, "-")
     shift, s_shift = None, np.zeros(x.size)
     if frame_shift is not None:
         shift = as_signal(owner, "frame_shift", frame_shift, "m")
@@ -1593,7 +1705,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
 
     def forces(tab: ContactForceTable, sc: float = scale, dl: float = delay, k: float | None = k_c,
                sh: np.ndarray | None = shift):
-        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc), sh, lag_factor)
+        return _forces(tab, method, x, f, codes, sc, onset_x, dl, grasp(tab, k, sc), sh, lag_factor, g_free)
 
     fp, fd, gp, gd = forces(table)
     var_p, var_d = (gp * sf) ** 2, (gd * sf) ** 2
@@ -1633,8 +1745,8 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
             x_on = x_on - shift
             x_lk = x_lk - (shift - (0.0 if frame_shift_at_lock is None else frame_shift_at_lock))
         lagging = full_rows & (x_on - delay < table.x_lock)
-        s_two = np.where(lagging, 2.0 * np.abs(table.lagging_finger_force(x_on, delay, scale)
-                                               - table.lagging_finger_force(x_lk, delay, scale)), 0.0)
+        s_two = np.where(lagging, 2.0 * np.abs(table.lagging_finger_force(x_on, delay, scale, g_free)
+                                               - table.lagging_finger_force(x_lk, delay, scale, g_free)), 0.0)
         # df/d(two) = (df/dF^) / (d(two)/dF^), the latter 2 while the lagging finger is in half contact
         var_p = var_p + (0.5 * gp * s_two) ** 2
         var_d = var_d + (0.5 * gd * s_two) ** 2
@@ -1658,7 +1770,7 @@ def estimate_contact_forces(position: np.ndarray, force: np.ndarray, force_sigma
         unseen = (codes == Pose.HALF_CONTACT) & (x_al > table.x_lock - reach)
         if np.any(unseen):
             def two_of(ix: np.ndarray) -> np.ndarray:
-                return _two_finger_force(table, x_al[ix], f[ix], delay, scale, lag_factor)[0]
+                return _two_finger_force(table, x_al[ix], f[ix], delay, scale, lag_factor, g_free)[0]
 
             past, mp, md, vp, vd = _unseen_lock_mixture(table, x_al, two_of, unseen, sigma_lock, scale, fp[unseen])
             # below a weight of 1e-6 the half-contact split as it is: a free distal phalanx reads 0, not 1e-7 N
