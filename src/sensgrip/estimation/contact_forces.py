@@ -48,9 +48,9 @@ symmetric: each finger carries half the actuator force, eq 6):
       lock on 92-94 mm, the hinge factor read there 0.9 % high and the 93 mm proximal force, the small
       rest of two large terms, 3-9 % high; with ``g`` the rigid two-finger model gives the factor
       within -0.12 to -0.47 % (the rotated finger's contact part, still the nominal one's, is what is
-      left; tests/estimation/test_contact_forces.py).  A short free path measures ``g`` poorly (93-95 mm
-      grasps touch 0.7-1.6 mm from the open end: ``g`` to +-0.03-0.15, and on rigs whose calibration
-      tilts F̂ in X 3-5 % high), so ``g - s`` is shrunk towards alike fingers by its prior
+      left; tests/estimation/test_contact_forces.py).  A short free path measures ``g`` poorly (93 / 94 mm
+      grasps touch 1.6 / 1.1 mm from the open end: ``g`` to +-0.02-0.15 on 93-95 mm against ~0.01 on 88
+      mm, and on rigs whose calibration tilts F̂ in X 3-6 % high), so ``g - s`` is shrunk towards alike fingers by its prior
       (:func:`lagging_free_scale`, :data:`FINGER_FREE_MISMATCH_REL_SIGMA`): taken as measured, seeds 10
       and 18 read the 93 mm proximal force 12 and 9 % low.  The sigma stays the nominal share's
       (:data:`LAGGING_SHARE_REL_SIGMA`; :func:`lagging_free_scale` says why).  The monitor keeps the
@@ -1394,8 +1394,9 @@ def lagging_free_scale(scale: float, free_scale: float, free_scale_sigma: float)
     """The free path's factor of both fingers for the lagging finger's free part [-] (module notes).
 
     The free path measures ``g`` to within ``free_scale_sigma``, F̂'s own error on a short free path
-    included (a 93-95 mm grasp's ends 0.7-1.6 mm from the open end: 1-sigma 0.03-0.15 against 0.01 on
-    88 mm, and seeds whose calibration tilts F̂ in X read 3-5 % high there).  The mismatch
+    included (a 93 / 94 mm grasp's ends 1.6 / 1.1 mm from the open end: 1-sigma 0.02-0.15 on 93-95 mm
+    against ~0.01 on 88 mm, and seeds whose calibration tilts F̂ in X read 3-6 % high there; default twin,
+    seeds 0-27).  The mismatch
     ``g - scale`` is shrunk towards alike fingers by its prior
     (:data:`FINGER_FREE_MISMATCH_REL_SIGMA` of ``scale``): ``scale + lambda (g - scale)``,
     ``lambda = sigma_p^2 / (sigma_p^2 + sigma_g^2)``.  Taken unshrunk, the free paths of seeds 10 / 18
