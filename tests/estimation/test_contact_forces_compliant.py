@@ -223,17 +223,13 @@ def test_the_frame_shift_moves_the_lagging_finger_in_full_contact_only(gripper, 
     assert wide.proximal_sigma[0] == moved.proximal_sigma[0]
 
 
-def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger(nominal, gripper) -> None:
-    """LAGGING_SHARE_REL_SIGMA against its source: the two-finger model with the left finger rotated to
-    touch 0.78 mm later (the twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m.  At the right
-    finger's distal touch the modelled share of the lagging finger is low by 0.5-1 sigma (measured
-    1.4 %: the rotated finger's own free closing force is above the nominal one's); a factor on the
-    share moves the hinge factor read there the other way (a larger share leaves less to the leading
-    finger's hinges)."""
-    from sensgrip.estimation.contact_forces import LAGGING_SHARE_REL_SIGMA
+
+def _rotated_finger_at_the_touch(nominal, gripper, d: float, k: float):
+    """The two-finger model with the left finger rotated to touch 0.78 mm later (the twin's cause of the
+    lag) on a disk of diameter ``d`` [m] and stiffness ``k`` [N/m]: the model, the nominal table, the lag
+    [m], and X [m] and F [N] at the right finger's distal touch (the gap's zero between rows)."""
     from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
 
-    d, k = 93.0 * MM, 2.5e4
     both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, 92 * MM, 0.78 * MM)))
     tab = contact_force_table(gripper, d)
     early = both.sweep(np.linspace(tab.x_touch - 0.05 * MM, tab.x_touch + 1.0 * MM, 211), Disk(d, stiffness=k),
@@ -247,6 +243,20 @@ def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger
     t = float(gap[j - 1] / (gap[j - 1] - gap[j]))
     x_touch = float(near.x[j - 1] + t * (near.x[j] - near.x[j - 1]))
     f_touch = float(near.force[j - 1] + t * (near.force[j] - near.force[j - 1]))
+    return both, tab, delay, x_touch, f_touch
+
+
+def test_the_lagging_share_sigma_is_the_approximations_error_on_a_rotated_finger(nominal, gripper) -> None:
+    """LAGGING_SHARE_REL_SIGMA against its source: the two-finger model with the left finger rotated to
+    touch 0.78 mm later (the twin's cause of the lag) on a 93 mm disk of 2.5e4 N/m.  At the right
+    finger's distal touch the modelled share of the lagging finger is low by 0.5-1 sigma (measured
+    1.4 %: the rotated finger's own free closing force is above the nominal one's); a factor on the
+    share moves the hinge factor read there the other way (a larger share leaves less to the leading
+    finger's hinges)."""
+    from sensgrip.estimation.contact_forces import LAGGING_SHARE_REL_SIGMA
+
+    d, k = 93.0 * MM, 2.5e4
+    _, tab, delay, x_touch, f_touch = _rotated_finger_at_the_touch(nominal, gripper, d, k)
     half = 0.5 * float(compliant_grasp(gripper, d, k, tab.x_lock, 3.0).force[0])  # the leading finger's share
     true_share = f_touch - half
     model_share = float(tab.lagging_finger_force(np.array([x_touch]), delay)[0])
@@ -317,19 +327,7 @@ def test_the_free_path_s_factor_corrects_the_lagging_share_on_a_compliant_disk(n
     from sensgrip.twin import finger_rotation_for_onset_delay, rotate_finger
 
     d, k = 93.0 * MM, 2.5e4
-    both = GripperModel(nominal, left=rotate_finger(nominal, finger_rotation_for_onset_delay(nominal, 92 * MM, 0.78 * MM)))
-    tab = contact_force_table(gripper, d)
-    early = both.sweep(np.linspace(tab.x_touch - 0.05 * MM, tab.x_touch + 1.0 * MM, 211), Disk(d, stiffness=k),
-                       symmetric=False)
-    cf = early.contact_force
-    delay = float(early.x[np.flatnonzero(cf[:, 1, 0] > 0)[0]] - early.x[np.flatnonzero(cf[:, 0, 0] > 0)[0]])
-    near = both.sweep(np.linspace(tab.x_lock - 0.05 * MM, tab.x_lock + 0.01 * MM, 61), Disk(d, stiffness=k),
-                      symmetric=False)
-    j = int(np.flatnonzero(near.contact_force[:, 0, 1] > 0)[0])
-    gap = near.gap[:, 0, 1]
-    t = float(gap[j - 1] / (gap[j - 1] - gap[j]))
-    x_touch = float(near.x[j - 1] + t * (near.x[j] - near.x[j - 1]))
-    f_touch = float(near.force[j - 1] + t * (near.force[j] - near.force[j - 1]))
+    both, tab, delay, x_touch, f_touch = _rotated_finger_at_the_touch(nominal, gripper, d, k)
     half = 0.5 * float(compliant_grasp(gripper, d, k, tab.x_lock, 3.0).force[0])
     free = both.sweep(np.linspace(0.0, 10.0 * MM, 401))
     xs = np.linspace(0.2 * MM, 1.5 * MM, 30)  # before the touch

@@ -50,11 +50,11 @@ symmetric: each finger carries half the actuator force, eq 6):
       within -0.12 to -0.47 % (the rotated finger's contact part, still the nominal one's, is what is
       left; tests/estimation/test_contact_forces.py).  A short free path measures ``g`` poorly (93 / 94 mm
       grasps touch 1.6 / 1.1 mm from the open end: ``g`` to +-0.02-0.15 on 93-95 mm against ~0.01 on 88
-      mm, and on rigs whose calibration tilts F̂ in X 3-6 % high), so ``g - s`` is shrunk towards alike fingers by its prior
-      (:func:`lagging_free_scale`, :data:`FINGER_FREE_MISMATCH_REL_SIGMA`): taken as measured, seeds 10
-      and 18 read the 93 mm proximal force 12 and 9 % low.  The sigma stays the nominal share's
-      (:data:`LAGGING_SHARE_REL_SIGMA`; :func:`lagging_free_scale` says why).  The monitor keeps the
-      nominal share: a stream has no free-path fit.  Where no
+      mm, and on rigs whose calibration tilts F̂ in X 3-6 % high), so ``g - s`` is shrunk towards
+      alike fingers by its prior (:func:`lagging_free_scale`, :data:`FINGER_FREE_MISMATCH_REL_SIGMA`):
+      taken as measured, seeds 10 and 18 read the 93 mm proximal force 12 and 9 % low.  The sigma stays
+      the nominal share's (:data:`LAGGING_SHARE_REL_SIGMA`; :func:`lagging_free_scale` says why).  The
+      monitor keeps the nominal share: a stream has no free-path fit.  Where no
       second touch was located (a touch too soft for the detector, as on 85 mm, or fingers that touch
       together), :func:`unseen_lag` bounds the lag from F̂'s slope either side of the first touch.
     * the relaxing hinges move that frame while the grasp is locked: X is aligned on the proximal
@@ -150,7 +150,12 @@ diameter error beyond its stated sigma.  The lagging finger's modelled share car
 :func:`sensgrip.estimation.analyze.contact_forces_along`.
 
 Figures (``python benchmarks/estimation_figures.py``, the contact-force rows; 20 seeds, 88-95 mm
-disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger; the run
+disks, readings > 0.2 N at the end of clamping in full contact, against the locked finger).  Since the
+lagging finger's free part comes from the free path (stop 33): default twin 0.4 % median (worst 6.7 %,
+a 91 mm distal reading within its 2 sigma), 100 % within the stated 2 sigma, proximal 0.9 % (4.0 %),
+distal 0.3 % (6.7 %); seeds 20-39 0.3 % (8.7 %), 98 %, proximal 0.9 % (8.7 %: seed 31's 93 mm disk placed
+24 um off the centre line); stress twin 0.4 % (3.4 %) / 0.4 % (5.8 %).
+Earlier stops (the run
 of the stop that removed the encoder's reading error, under load, beside the same run without it):
 default twin 0.5 % median, worst 6.6 %, 98 % within the stated 2 sigma (0.7 % / 6.9 %, 100 %
 without); distal 0.3 % / 1.9 %, 98 % (0.5 % / 1.6 %, 100 %); proximal 1.9 % / 6.6 %, 100 %
@@ -1408,7 +1413,7 @@ def lagging_free_scale(scale: float, free_scale: float, free_scale_sigma: float)
     by ``lambda (g - s) F_free(X)``, less than the whole mismatch that sigma was set from.  Propagated as
     an independent input, g's posterior sigma (its stated 0.03-0.08 on 93 mm is mostly F̂'s errors,
     which F̂ at the lock shares) put the 93 mm proximal sigma at 5.2 % of the reading (median) where
-    the errors were 1.3 % (98 % within 1 sigma; seeds 0-19, scratch probe); with the nominal share's
+    the errors were 1.3 % (98 % within 1 sigma; seeds 0-19, tried at stop 33); with the nominal share's
     sigma, 3.4 %, 88 % within 1 sigma and 100 % within 2 (40 readings on 92 / 93 mm).
 
     Parameters
