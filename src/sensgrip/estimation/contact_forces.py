@@ -1379,20 +1379,19 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
         if g is not None:
             free = float(np.interp(x, table.x_free, table.force_free)[0])
             lag, fixed = lag - factor * free, factor * g * free
+    def solved(unit: float) -> float:
+        scale = (f - fixed) / unit
+        if not scale > 0:
+            raise ObjectSizeError(f"{owner}: F^ at the lock ({f:.4g} N) is below the lagging finger's free share "
+                                  f"the free path gives ({fixed:.4g} N): no hinge factor")
+        return scale
+
     unit = 0.5 * table.force_lock + lag
     if contact_stiffness is not None:
         k = require_positive(owner, "contact_stiffness", contact_stiffness, "N/m")
-        s0 = (f - fixed) / unit
-        if not s0 > 0:
-            raise ObjectSizeError(f"{owner}: F^ at the lock ({f:.4g} N) is below the lagging finger's free share "
-                                  f"the free path gives ({fixed:.4g} N): no hinge factor")
-        touch = float(compliant_grasp(gripper, diameter, k / s0, table.x_lock, table.force_lock).force[0])
+        touch = float(compliant_grasp(gripper, diameter, k / solved(unit), table.x_lock, table.force_lock).force[0])
         unit = touch if delay == 0 else 0.5 * touch + lag
-    scale = (f - fixed) / unit
-    if not scale > 0:
-        raise ObjectSizeError(f"{owner}: F^ at the lock ({f:.4g} N) is below the lagging finger's free share "
-                              f"the free path gives ({fixed:.4g} N): no hinge factor")
-    return scale, sf / unit
+    return solved(unit), sf / unit
 
 
 def lagging_free_scale(scale: float, free_scale: float, free_scale_sigma: float) -> float:
