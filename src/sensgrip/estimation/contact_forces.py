@@ -1371,14 +1371,14 @@ def hinge_scale_from_lock(force_at_lock: float, force_sigma: float, diameter: fl
     else:
         if position_at_lock is None:
             raise InputError(f"{owner}: a finger delay needs position_at_lock, the X of the distal onset [m]")
-        x = np.array([float(table.aligned(np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
-                                          None if onset_x is None else require_finite(owner, "onset_x", onset_x,
-                                                                                      "m"))[0])])
+        x = table.aligned(np.array([require_finite(owner, "position_at_lock", position_at_lock, "m")]),
+                          None if onset_x is None else require_finite(owner, "onset_x", onset_x, "m"))
         factor = require_positive(owner, "lagging_share_factor", lagging_share_factor, "-")
         lag = factor * float(table.lagging_finger_force(x, delay)[0])
         if g is not None:
             free = float(np.interp(x, table.x_free, table.force_free)[0])
             lag, fixed = lag - factor * free, factor * g * free
+
     def solved(unit: float) -> float:
         scale = (f - fixed) / unit
         if not scale > 0:
