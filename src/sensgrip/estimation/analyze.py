@@ -8,7 +8,11 @@ one window at a time:
 
 1. F^ and its 1-sigma: :func:`~sensgrip.estimation.force.estimate_force_with_uncertainty`;
 2. paths: :func:`~sensgrip.estimation.pose.label_paths` on the position;
-3. pose, onsets, transition regions: :func:`~sensgrip.estimation.pose.detect_contact_onsets`;
+3. pose, onsets, transition regions: :func:`~sensgrip.estimation.pose.detect_contact_onsets`, each
+   path's first touch moved to where it lies on the reading less the encoder's periodic error, fitted
+   on the free path before it through F^'s own response
+   (:func:`~sensgrip.estimation.reading_error.corrected_stretch`, when the calibration holds the
+   scale's lines);
 4. drive stiffness per branch: :func:`~sensgrip.estimation.local_stiffness.local_drive_stiffness`
    (and its median per pose, samples within half an interval of an onset left out);
 5. object diameter from the first clamping half-contact onset (the thesis's choice, III.E): the
@@ -110,6 +114,7 @@ from sensgrip.estimation.pose import (
     label_paths,
     path_runs,
 )
+from sensgrip.estimation.reading_error import CorrectedStretch, corrected_stretch
 from sensgrip.estimation.relaxation import (
     UNFITTED_RELAXATION_SIGMA,
     UNRESOLVED_OFFSET_SIGMA,
@@ -461,7 +466,13 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             levels = found.pair
             if found.scale != 1.0:
                 notes.append(f"the threshold method's {found.describe()}")
-    pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes, levels=levels)
+    # each path's first touch is moved to where it lies on the reading less the encoder's periodic error,
+    # fitted on the free path before it through F^'s own response (sensgrip.estimation.reading_error)
+    def reading(a: int, b: int, x_onset: float, window: float) -> CorrectedStretch | None:
+        return corrected_stretch(calibration, tt[a:b], i[a:b], x[a:b], fe.force[a:b], x_onset, window)
+
+    pose = detect_contact_onsets(tt, fe.force, x, method=method, interval=interval, path=codes, levels=levels,
+                                 reading=reading)
     notes.extend(pose.notes)  # what the detector could not resolve (a fast release's lift-off)
     hidden: tuple[ContactOnset, ...] = ()
     ranges: tuple[tuple[Path, float, float], ...] = ()
@@ -479,7 +490,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     # the lock's fits then read half-contact samples (92 mm: distal 0.63 N against 1.27 N)
     chain = pose
     if gripper is not None and size_model is None and method != "breakpoint":
-        chain = detect_contact_onsets(tt, fe.force, x, method="breakpoint", interval=interval, path=codes)
+        chain = detect_contact_onsets(tt, fe.force, x, method="breakpoint", interval=interval, path=codes,
+                                      reading=reading)
         notes.extend(chain.notes)
         notes.append(f"the model's diameter and the contact forces read the breakpoint detector's onsets (the "
                      f"{method} method's onsets, reported above, lie ahead of the contacts)")

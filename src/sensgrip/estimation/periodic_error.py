@@ -72,8 +72,8 @@ from sensgrip.errors import InputError
 from sensgrip.validation import require_integer, require_positive
 
 __all__ = ["HARMONIC_POWER_RATIO", "LINE_SHOULDER_RATIO", "MAX_COMPONENTS", "MISFIT_RATIO", "PEAK_POWER_RATIO",
-           "POOL_RTOL", "bin_on_grid", "confirmed_lines", "find_periods", "median", "periodic_part", "pool_periods",
-           "remove_periodic_error"]
+           "POOL_RTOL", "bin_on_grid", "confirmed_lines", "find_periods", "lag1_autocorrelation", "median",
+           "periodic_part", "pool_periods", "remove_periodic_error"]
 
 #: most sinusoids identified per branch [-]: the twin and the thesis show two (0.125, 0.25 mm);
 #: four leaves room for other harmonics without fitting the noise
@@ -126,6 +126,17 @@ def median(values: np.ndarray) -> float:
 #: a normal's standard deviation per median absolute deviation, 1 / Phi^-1(3/4) [-] (the robust
 #: spreads of the pose search and of the current reading's noise, calibration_file)
 MAD_TO_SIGMA = 1.482602218505602
+
+
+def lag1_autocorrelation(r: np.ndarray) -> float:
+    """Lag-1 autocorrelation of residuals ``r``, within [0, 0.95] [-]: the variance inflation
+    ``(1 + r) / (1 - r)`` of neighbouring bins' shared slow errors (encoder ripple, amplifier gain
+    pattern); a negative one inflates nothing, 0.95 caps the inflation at 39x; 0 for fewer than 3."""
+    if r.size < 3:
+        return 0.0
+    d = r - r.mean()
+    den = float(d @ d)
+    return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
 
 
 def robust_sigma(values: np.ndarray) -> float:

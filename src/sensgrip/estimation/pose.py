@@ -135,6 +135,34 @@ clamping half-contact onsets (``python benchmarks/session_robot_grasps.py``, 20 
 87 % -> 96 % within 2 sigma, stated 7 -> 8 um median.  Cost: ~2.5 ms per
 path of a log (the periods' search on the branch, the local fit), once per path however long the log.
 
+The reading's own error.  The ripple shift says how far the encoder's error may have moved a first
+touch; it does not move it back, and the error repeats with X, so it bends the touch of a disk the same
+way on every pass: on the default twin, whose encoder holds the same phases on every rig, the 85 mm
+clamping touches read 22 um late (median of 20 rigs, worst 55 um).  With ``reading``
+(:data:`ReadingCorrection`; :func:`~sensgrip.estimation.analyze.analyze` passes it when the calibration
+holds the scale's lines) each path's first branch that shows a touch has the error per ampere of coil
+current fitted on its free path below the touch, through F^'s own response to it
+(:mod:`sensgrip.estimation.reading_error`: the kink is bent by ``B[e] - k e``, F^'s response less the
+mapping, whose amplitude jumps with the stiffness ``k`` at the touch), its X and F^ corrected about the
+touch, and the touch located again there (:func:`_local_kink`; kept where it was when the kink leaves
+half a window).  The move and the error's 1-sigma at the touch (in the systematic part, in quadrature)
+are held for the path's other branches, as the ripple shift is, which stays read on the reading as
+measured.  ``python benchmarks/onset_encoder_phase.py [--first-seed 20] [--angular-frequency 0.1]`` (20
+rigs per twin, 85-94 mm, both paths, against the twin's true X at the first touch; median |error|
+(worst) before -> after, clamping / releasing): the default twin 6.9 (54.9) -> 6.6 (30.7) / 5.2 (81.0)
+-> 3.8 (24.0) um (seeds 20-39: 6.8 (50.8) -> 5.4 (46.5) / 5.3 (66.9) -> 3.3 (12.8)); with the encoder's
+phases drawn per rig 7.6 (68.1) -> 7.0 (17.5) / 7.1 (56.3) -> 3.4 (44.3) (seeds 20-39: 7.9 (51.7) -> 6.1
+(24.7) / 7.6 (79.8) -> 4.0 (30.5)); the stress twin 7.1 (35.7) -> 7.5 (23.3) / 5.8 (43.9) -> 4.7 (29.2);
+on 88-94 mm alone the worst of both paths 13.9 / 39.1 / 36.7 -> 14.6 / 29.2 / 16.8 um (default / stress
+/ drawn phases; seeds 20-39: 20.3 / 37.7 / 26.0 -> 14.7 / 26.4 / 24.7); at 0.1 rad/s, where F^'s
+response no longer cancels eq 19's ``-K e`` (a model of the mapping alone put an 85 mm lift-off 83 um
+off there, stop 34's scratch probe), the default twin 7.2 (104.6) -> 6.0 (38.8) / 9.3 (71.8) -> 5.7
+(11.7), its 88-94 mm worst 74.4 / 41.5 / 76.7 -> 26.0 / 24.3 / 26.8 um.  Within the stated 2 sigma
+96-100 % throughout (95-100 % before).  What is left is the detector's own offset (the clamping touches'
+median +5-7 um, :data:`ONSET_SYSTEMATIC_SIGMA`), which the phases had partly cancelled on the default
+twin's 88-92 mm disks (their clamping medians rose by 0.3-4.2 um).  Cost: ~26 ms per path (nine F^
+evaluations over ~2 mm of the branch), once per path however long the log.
+
 The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
 then stays flat or dips over the last 0.1 mm before the distal lift-off.  Where it still rises
 by a few mN (below its scatter) X(F^) has nothing to stand on: three such locks (92 mm, seeds
@@ -218,8 +246,9 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -228,7 +257,7 @@ from scipy.ndimage import median_filter
 from sensgrip.errors import InputError
 from sensgrip.estimation.local_stiffness import PERIODIC_WINDOW_PER_INTERVAL, without_periodic_error
 from sensgrip.estimation.stiffness import BranchDirection, drive_stiffness, split_branches
-from sensgrip.estimation.periodic_error import bin_on_grid, median, robust_sigma
+from sensgrip.estimation.periodic_error import bin_on_grid, lag1_autocorrelation, median, robust_sigma
 from sensgrip.mechanics.contact import Pose
 from sensgrip.units import MM
 from sensgrip.validation import (
@@ -240,6 +269,9 @@ from sensgrip.validation import (
     require_same_length,
 )
 
+if TYPE_CHECKING:
+    from sensgrip.estimation.reading_error import CorrectedStretch
+
 __all__ = [
     "ESTIMATED_POSES",
     "BIN_STEP",
@@ -248,6 +280,7 @@ __all__ = [
     "CONTACT_THRESHOLD",
     "FULL_CONTACT_RATIO",
     "LOCAL_SPAN_WINDOWS",
+    "ReadingCorrection",
     "UNREFINED_LOCK_SIGMA",
     "ONSET_SYSTEMATIC_SIGMA",
     "LOCK_APPROACH_RISE",
@@ -990,14 +1023,6 @@ def _candidates(delta: np.ndarray, half_bins: int) -> list[int]:
     return sorted(out)
 
 
-def _lag1(r: np.ndarray) -> float:
-    if r.size < 3:
-        return 0.0
-    d = r - r.mean()
-    den = float(d @ d)
-    return 0.0 if den == 0.0 else float(np.clip((d[1:] @ d[:-1]) / den, 0.0, 0.95))
-
-
 def _refine(b: _Bins, lo: int, hi: int,
             profile: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
             ) -> tuple[float, float, float, float, float, np.ndarray]:
@@ -1018,7 +1043,7 @@ def _refine(b: _Bins, lo: int, hi: int,
         r = _hinge_residuals(b, lo, hi, float(c), beta)
     else:
         beta, r = _hinge_fit(b, lo, hi, float(c))
-    rho = _lag1(r)
+    rho = lag1_autocorrelation(r)
     # (noise-free data leave a residual at rounding level, possibly below zero: the minimum itself stays inside)
     var = max(rss_min / dof * (1.0 + rho) / (1.0 - rho), 0.0)
     inside = np.flatnonzero(prof - rss_min <= var)
@@ -1569,8 +1594,9 @@ class _Search(NamedTuple):
 
 def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, int]], searched: set[int],
                  partial: list[int], method: str, interval: float, levels: tuple[float, float],
-                 seek_second_touch: bool = True) -> _Search:
-    """Onsets of the ``searched`` branches (run numbers), then the full contact of the ``partial`` ones."""
+                 seek_second_touch: bool = True, reading: ReadingCorrection | None = None) -> _Search:
+    """Onsets of the ``searched`` branches (run numbers), then the full contact of the ``partial`` ones;
+    with ``reading``, each branch's first touch moved to where it lies on the reading less its error."""
     per_path: dict[int, dict[Pose, list[tuple[float, float, float]]]] = {1: {}, -1: {}}
     ends: dict[tuple[int, Pose], list[tuple[float, float, float]]] = {}
     crossing: dict[tuple[int, Pose], int] = {}  # sample of the first searched branch's crossing
@@ -1580,6 +1606,9 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
     # the first touch's ripple shift (module notes, "The encoder's ripple"), read on each path's first pass
     # that shows one: the encoder's error repeats with X, so every pass of the path shares it
     ripple: dict[int, float] = {}
+    # the first touch's move onto the corrected reading and its sigma, read likewise (module notes,
+    # "The reading's own error")
+    moved: dict[int, tuple[float, float]] = {}
     for n_run, (a, b, code) in enumerate(runs):
         if n_run not in searched:
             continue
@@ -1602,6 +1631,10 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             # (not on a fast release's widened window: the encoder's lines average out over it, and the shift
             # read there had doubled the stated sigma of lift-offs the ringing's profile already held)
             if window <= interval:
+                if reading is not None:
+                    found = _on_corrected_reading(found, fs, xs, window, reading, a, b, moved, code)
+                # the shift is read on the reading as measured: how far the ripple can move the kink stays
+                # in the sigma of a touch located on the corrected reading (module notes)
                 found = [_with_ripple(o, fs, xs, window, code, ripple) for o in found]
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     # branches that start part-way: past the path's half-contact onset they can still show the
@@ -1622,6 +1655,47 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             continue
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     return _Search(per_path, crossing, ends, notes, too_fast_runs)
+
+
+#: a first touch's reading correction (module notes, "The reading's own error"): called with a branch's
+#: first and end sample, the touch as located on the reading [m] and the detector's window [m]; returns
+#: the branch's corrected stretch about the touch, or None (analyze builds it from the calibration,
+#: :func:`sensgrip.estimation.reading_error.corrected_stretch`)
+ReadingCorrection = Callable[[int, int, float, float], "CorrectedStretch | None"]
+
+
+def _on_corrected_reading(found: list[_Found], f: np.ndarray, x: np.ndarray, window: float,
+                          reading: ReadingCorrection, a: int, b: int, moved: dict[int, tuple[float, float]],
+                          code: int) -> list[_Found]:
+    """The branch's first touch moved to where it lies on the corrected reading (module notes, "The
+    reading's own error"): located again there on the path's first branch that shows a touch, the move
+    and its sigma held for the path's other branches (the scale's error repeats with X); unchanged when
+    the correction does not apply (no lines, too short a free path) or the kink leaves the window."""
+    first = next((j for j, o in enumerate(found) if o[0] == Pose.HALF_CONTACT), None)
+    if first is None:
+        return found
+    pz, xo, sig, sys_sig = found[first]
+    if code not in moved:
+        moved[code] = (0.0, 0.0)
+        stretch = reading(a, b, xo, window)
+        if stretch is not None:
+            s = slice(stretch.start, stretch.start + stretch.position.size)
+            k = int(np.argmin(np.abs(x[s] - xo)))
+            guess = float(stretch.position[k] + (xo - x[s][k]))
+            near = np.abs(stretch.position - guess) <= window + BIN_STEP
+            got = _local_kink(stretch.force[near], stretch.position[near], guess, window)
+            if got is not None and abs(got[0] - guess) <= 0.5 * window:
+                moved[code] = (got[0] - xo, stretch.error_sigma)
+                out = list(found)
+                out[first] = (pz, got[0], got[1], math.hypot(sys_sig, stretch.error_sigma))
+                return out
+        return found
+    shift, sigma = moved[code]
+    if shift == 0.0 and sigma == 0.0:
+        return found
+    out = list(found)
+    out[first] = (pz, xo + shift, sig, math.hypot(sys_sig, sigma))
+    return out
 
 
 def _with_ripple(onset: _Found, f: np.ndarray, x: np.ndarray, window: float, code: int,
@@ -1702,7 +1776,7 @@ def _part_way_notes(tt: np.ndarray, x: np.ndarray, runs: list[tuple[int, int, in
 def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *, method: str = "breakpoint",
                           interval: float = 0.2e-3, path: ArrayLike | None = None,
                           levels: tuple[float, float] = (CONTACT_THRESHOLD, FULL_CONTACT_THRESHOLD),
-                          seek_second_touch: bool = True) -> PoseResult:
+                          seek_second_touch: bool = True, reading: ReadingCorrection | None = None) -> PoseResult:
     """Pose per sample, contact onsets and transition regions of a log (module notes).
 
     Each monotonic branch (a contiguous run of one path) that starts from the open end of the
@@ -1743,6 +1817,10 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
         Seek a second finger's touch that a branch did not show on F^ less its periodic error
         (:func:`_second_touch`; default).  False skips that search, ~4 ms a branch: for a caller that
         reads the onsets only (the streaming monitor's confirmations inside its 1 kHz update).
+    reading : callable, optional
+        The first touch's reading correction (:data:`ReadingCorrection`; module notes, "The reading's
+        own error"; the breakpoint method only, and not on a fast release's widened window).  None:
+        the touches as located on the reading.
 
     Returns
     -------
@@ -1771,14 +1849,17 @@ def detect_contact_onsets(t: ArrayLike, force: ArrayLike, position: ArrayLike, *
     travel = [(n, a, b, code) for n, (a, b, code) in enumerate(runs)
               if b - a >= 2 and float(np.ptp(x[a:b])) >= 2.0 * interval]
     searched = {n for n, a, b, _ in travel if float(np.min(x[a:b])) <= x_open + interval}
+    if reading is not None and not callable(reading):
+        raise InputError(f"{owner}: reading must be a callable (a ReadingCorrection) or None, got "
+                         f"{type(reading).__name__}")
     found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
-                         interval, levels, seek_second_touch)
+                         interval, levels, seek_second_touch, reading)
     # a path none of whose branches reaches the log's open end (module notes, "Part-way branches")
     promoted = _promoted_runs(x, runs, travel, searched, found, interval)
     if promoted:
         searched |= promoted
         found = _search_runs(tt, f, x, runs, searched, [n for n, *_ in travel if n not in searched], method,
-                             interval, levels, seek_second_touch)
+                             interval, levels, seek_second_touch, reading)
     per_path, crossing, ends, notes = found.per_path, found.crossing, found.ends, found.notes
     notes.extend(_part_way_notes(tt, x, runs, travel, searched, per_path, x_open, interval))
     onsets: list[ContactOnset] = []
