@@ -88,6 +88,7 @@ def test_the_fit_does_not_depend_on_the_sampling_rate():
     (lambda f, x, i, r: (f, x, i, r[:, :0], ()), "periods must be"),
     (lambda f, x, i, r: (f, x, 0.0 * i, r, PERIODS), "current is zero"),
     (lambda f, x, i, r: (f[:300], x[:300], i[:300], r[:300], PERIODS), "less than 4 periods"),
+    (lambda f, x, i, r: (np.where(np.arange(f.size) == 7, np.nan, f), x, i, r, PERIODS), "force must be finite"),
 ])
 def test_a_fit_it_cannot_make_is_refused_with_the_reason(edit, match):
     force, x, i, response, _ = _free_path(COEF, 0.0)

@@ -66,7 +66,7 @@ from sensgrip.estimation.periodic_error import lag1_autocorrelation
 from sensgrip.validation import as_signal, require_finite, require_positive, require_same_length
 
 __all__ = ["BIN_STEP", "FREE_MARGIN", "FREE_REACH", "MIN_CYCLES", "PROBE", "TREND_DEGREE", "CorrectedStretch",
-           "ReadingError", "corrected_stretch", "fit_reading_error"]
+           "ReadingError", "columns", "corrected_stretch", "fit_reading_error"]
 
 #: grid step of the fit [m]: 2 um, so that a bin averages a sinusoid of the finest line the
 #: calibration finds (62.5 um) to 0.998 of its amplitude
@@ -170,7 +170,8 @@ def fit_reading_error(force: np.ndarray, position: np.ndarray, current: np.ndarr
     ------
     InputError
         A path shorter than :data:`MIN_CYCLES` of the longest line, too few bins for the
-        coefficients, a current that is zero throughout, or shapes that do not match.
+        coefficients, a current that is zero throughout, shapes that do not match, or values that
+        are not finite.
     """
     owner = "fit_reading_error"
     lam = np.asarray(periods, dtype=float)
@@ -181,6 +182,10 @@ def fit_reading_error(force: np.ndarray, position: np.ndarray, current: np.ndarr
         raise InputError(f"{owner}: force, position and current must be 1-D of one length and response "
                          f"(samples, {2 * lam.size}); got {force.shape}, {position.shape}, {current.shape}, "
                          f"{response.shape}")
+    for name, values in (("force", force), ("position", position), ("current", current), ("response", response)):
+        if not np.all(np.isfinite(values)):
+            raise InputError(f"{owner}: {name} must be finite, got {int(np.count_nonzero(~np.isfinite(values)))} "
+                             "NaN or infinite value(s)")
     span = float(np.ptp(position)) if n else 0.0
     if span < MIN_CYCLES * float(lam.max()):
         raise InputError(f"{owner}: the free path spans {span:.3e} m, less than {MIN_CYCLES:g} periods of the "
