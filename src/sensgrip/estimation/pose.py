@@ -1607,8 +1607,8 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
     # that shows one: the encoder's error repeats with X, so every pass of the path shares it
     ripple: dict[int, float] = {}
     # the first touch's move onto the corrected reading and its sigma, read likewise (module notes,
-    # "The reading's own error")
-    moved: dict[int, tuple[float, float]] = {}
+    # "The reading's own error"); None where the correction did not apply
+    moved: dict[int, tuple[float, float] | None] = {}
     for n_run, (a, b, code) in enumerate(runs):
         if n_run not in searched:
             continue
@@ -1665,8 +1665,8 @@ ReadingCorrection = Callable[[int, int, float, float], "CorrectedStretch | None"
 
 
 def _on_corrected_reading(found: list[_Found], f: np.ndarray, x: np.ndarray, window: float,
-                          reading: ReadingCorrection, a: int, b: int, moved: dict[int, tuple[float, float]],
-                          code: int) -> list[_Found]:
+                          reading: ReadingCorrection, a: int, b: int,
+                          moved: dict[int, tuple[float, float] | None], code: int) -> list[_Found]:
     """The branch's first touch moved to where it lies on the corrected reading (module notes, "The
     reading's own error"): located again there on the path's first branch that shows a touch, the move
     and its sigma held for the path's other branches (the scale's error repeats with X); unchanged when
@@ -1676,7 +1676,7 @@ def _on_corrected_reading(found: list[_Found], f: np.ndarray, x: np.ndarray, win
         return found
     pz, xo, sig, sys_sig = found[first]
     if code not in moved:
-        moved[code] = (0.0, 0.0)
+        moved[code] = None
         stretch = reading(a, b, xo, window)
         if stretch is not None:
             s = slice(stretch.start, stretch.start + stretch.position.size)
@@ -1690,9 +1690,10 @@ def _on_corrected_reading(found: list[_Found], f: np.ndarray, x: np.ndarray, win
                 out[first] = (pz, got[0], got[1], math.hypot(sys_sig, stretch.error_sigma))
                 return out
         return found
-    shift, sigma = moved[code]
-    if shift == 0.0 and sigma == 0.0:
+    held = moved[code]
+    if held is None:
         return found
+    shift, sigma = held
     out = list(found)
     out[first] = (pz, xo + shift, sig, math.hypot(sys_sig, sigma))
     return out
