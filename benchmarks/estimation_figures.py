@@ -52,8 +52,12 @@ Figures (targets from issue 7; thesis figures beside them)
 * contact onsets: |detected - true| for the half-contact onset (first proximal touch of either
   finger, ``true_f_proximal*_n > 0``) and the full-contact onset (first distal touch) on both
   paths, on the passes from the open gripper (the ones the detector searches), 88 / 90 / 92 /
-  94 mm, 1.5 periods, both pose methods; beside it half and full contact apart (the full contact
-  is located on X(F^), :func:`sensgrip.estimation.pose.lock_on_force`).
+  94 mm, 1.5 periods, both pose methods, as :func:`analyze` reports them (the breakpoint method's first
+  touch of each path on the reading less the encoder's periodic error,
+  :mod:`sensgrip.estimation.reading_error`); beside it half and full contact apart (the full contact
+  is located on X(F^), :func:`sensgrip.estimation.pose.lock_on_force`), and the full contact on every
+  disk of the run (85-95 mm), the disks where a true lock went unseen or a lock was false named (91 mm:
+  a lock at the end of the stroke, the slider ~15 um past it, 0.05-0.07 N on the distal phalanx).
 * pose: over the 14 repetitions on 94 mm (III.A), detected pose segments whose majority true
   pose differs from their label (true pose: half when a proximal force is > 0, full when a
   distal one is).
@@ -117,7 +121,7 @@ from sensgrip.estimation.force import (
 )
 from sensgrip.estimation.local_stiffness import local_drive_stiffness
 from sensgrip.estimation.run_repeatability import run_repeatability_from_runs
-from sensgrip.estimation.pose import Path, Pose, detect_contact_onsets, label_paths
+from sensgrip.estimation.pose import Path, Pose, label_paths
 from sensgrip.estimation.size import (
     diameter_from_model,
     diameter_from_regression,
@@ -375,14 +379,14 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     covered: dict[str, dict[str, list[bool]]] = {m: {p.value: [] for p in Path} for m in errs}
     for d in ONSET_DISKS_MM:
         log = logs[d]
-        x = log.channel("x_act_m")
-        f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
-        codes = label_paths(x)
+        codes = label_paths(log.channel("x_act_m"))
         truth = _true_onsets(log, codes)
         truth_reading = _true_onsets(log, codes, reading=True)
         for method in errs:
             try:
-                res = detect_contact_onsets(log.time, f, x, method=method, interval=INTERVAL, path=codes)
+                # the onsets as analyze reports them (no design: the pose reads none): the breakpoint
+                # method's first touches on the reading less the encoder's periodic error
+                res = analyze(log, cal, method=method, interval=INTERVAL).pose
             except Exception as exc:  # noqa: BLE001 - a benchmark counts failures, it does not hide them
                 out["failures"].append(f"{method} {d} mm: {exc}")
                 continue
@@ -399,6 +403,22 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
                 errs_pose[method]["half" if key[0] == Pose.HALF_CONTACT else "full"].append(
                     abs(o.x - truth_reading[key]))
     out["onset_err"], out["onset_err_reading"], out["onset_missed"] = errs, errs_reading, missed
+    # the full-contact onsets (the locks, located on X(F^)) on every disk, breakpoint method, against the
+    # reading: (disk, |error| or None where one of detected and true is missing, within 2 sigma)
+    locks: list[tuple[float, float | None, bool]] = []
+    for d, log in logs.items():
+        try:
+            res = analyze(log, cal, interval=INTERVAL).pose
+        except Exception as exc:  # noqa: BLE001
+            out["failures"].append(f"locks {d} mm: {exc}")
+            continue
+        truth_reading = _true_onsets(log, res.path, reading=True)
+        for path in Path:
+            o, tv = res.onset(Pose.FULL_CONTACT, path), truth_reading[(Pose.FULL_CONTACT, path)]
+            if o is not None or tv is not None:
+                err = None if o is None or tv is None else abs(o.x - tv)
+                locks.append((d, err, err is not None and err <= 2.0 * o.uncertainty))
+    out["locks"] = locks
     out["onset_err_pose"] = errs_pose
     out["onset_covered"] = covered
     # diameter (model) and contact forces, on every disk
@@ -750,6 +770,16 @@ def report(kind: str, per_seed: list[dict[str, Any]], reps: dict[str, Any], fact
             ep = [v for s in per_seed for v in s["onset_err_pose"][method][pz]]
             row(f"    {name} alone, against the reading", "-", _mw(ep, ".4f", 1 / MM) + " mm" if ep else "-",
                 f"<= {t['onset'] / MM:.2f} mm", bool(ep) and max(ep) <= t["onset"])
+        if method != "breakpoint":
+            continue
+        locks = [v for s in per_seed for v in s["locks"]]
+        found = [e for _, e, _ in locks if e is not None]
+        unseen = sorted({d for d, e, _ in locks if e is None})
+        row("    full contact (located on X(F^)) on every disk (85-95 mm), against the reading; within 2 sigma; "
+            "locks detected / true", "-",
+            (_mw(found, ".4f", 1 / MM) + f" mm; {np.mean([c for _, e, c in locks if e is not None]):.0%}; "
+             f"{len(found)} of {len(locks)} (missed or false on {', '.join(f'{d:g}' for d in unseen) or 'none'} mm)")
+            if found else "-", f"<= {t['onset'] / MM:.2f} mm", bool(found) and max(found) <= t["onset"])
     if reps:
         row(f"pose: misclassified segments over {reps['reps']} repetitions (94 mm)", "-",
             f"{reps['bad']} of {reps['segments']}", "0", reps["bad"] == 0)

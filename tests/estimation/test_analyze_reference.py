@@ -14,7 +14,8 @@ not move the reference).
 
 Regenerate (only when a result is meant to change)::
 
-    python tests/estimation/test_analyze_reference.py
+    python tests/estimation/test_analyze_reference.py                      # calibration fitted again
+    python tests/estimation/test_analyze_reference.py --keep-calibration   # the committed one
 """
 
 from __future__ import annotations
@@ -97,18 +98,20 @@ def summary(res: AnalysisResult, arrays: bool = True) -> dict:
     return out
 
 
-def make_reference() -> None:
-    b = TwinBackend()
-    cal = calibrate_log(run(Calibration(), b, seed=0))
-    cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=0), cal.params.k))
-    write_calibration(CALIBRATION, cal)
+def make_reference(keep_calibration: bool = False) -> None:
+    """Write the reference; with ``keep_calibration`` against the committed calibration file (JSON only)."""
+    if not keep_calibration:
+        b = TwinBackend()
+        cal = calibrate_log(run(Calibration(), b, seed=0))
+        cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), b, seed=0), cal.params.k))
+        write_calibration(CALIBRATION, cal)
     cal = read_calibration(CALIBRATION)
     t, i, x = reference_inputs()
     out = {"inputs_sha256": fingerprint(t, i, x), "n": int(t.size)}
     for method in ("breakpoint", "threshold"):
         out[method] = summary(analyze_arrays(t, i, x, cal, method=method), arrays=method == "breakpoint")
     REFERENCE.write_text(json.dumps(out) + "\n")
-    print(f"wrote {REFERENCE} and {CALIBRATION}")
+    print(f"wrote {REFERENCE}" + ("" if keep_calibration else f" and {CALIBRATION}"))
 
 
 @pytest.fixture(scope="module")
@@ -160,4 +163,4 @@ def test_analyze_matches_its_pinned_output(pinned, method) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(make_reference())
+    sys.exit(make_reference(keep_calibration="--keep-calibration" in sys.argv[1:]))

@@ -279,16 +279,17 @@ def test_a_lock_is_located_on_x_of_f_where_the_slider_stands():
     assert releasing is not None and abs(releasing.x - 5.5e-3) <= BIN_STEP
 
 
-def test_lock_on_force_keeps_what_is_no_lock_and_checks_its_input():
-    from sensgrip.estimation.pose import UNREFINED_LOCK_SIGMA, lock_on_force
+def test_lock_on_force_grids_f_hat_on_the_approach_it_reads():
+    from sensgrip.estimation.pose import BIN_STEP, lock_on_force
 
     t, f, x = _force_driven_grasp()
     up = slice(0, int(np.argmax(x)) + 1)
-    bp = (5.5e-3, 2e-6, -50.0, 2e4)  # no positive approach stiffness: nothing to grid F^ on
-    # kept where it is, with the 1-sigma of a lock located on F^(X) (the profile's 2 um understates it)
-    assert lock_on_force(f[up], x[up], bp) == (5.5e-3, UNREFINED_LOCK_SIGMA, -50.0, 2e4)
-    wide = (5.5e-3, 30e-6, -50.0, 2e4)
-    assert lock_on_force(f[up], x[up], wide) == wide  # a wider profile stands
+    # a first location 20 um short of the true 5.5 mm lock, as F^(X)'s few closed-side bins leave it, whose
+    # stiffness before the kink (the hinge fit's local slope, which an encoder ripple can swing negative)
+    # is -50 N/m: the grid is the approach's own line (600 N/m here), so the lock is refined all the same,
+    # within one 5 um bin, and the stated stiffnesses pass through
+    x_lock, sigma, k0, k1 = lock_on_force(f[up], x[up], (5.48e-3, 2e-6, -50.0, 2e4))
+    assert abs(x_lock - 5.5e-3) <= BIN_STEP and abs(x_lock - 5.5e-3) <= 2.0 * sigma and (k0, k1) == (-50.0, 2e4)
     with pytest.raises(InputError, match=r"lock_on_force: breakpoint must be 4 finite numbers"):
         lock_on_force(f[up], x[up], (5.5e-3, float("nan"), 600.0, 2e4))
 
@@ -324,6 +325,8 @@ def test_a_lock_whose_approach_does_not_rise_stays_on_f_of_x():
     bp = (5.5e-3, 1.4e-6, 10.0, 2e4)
     assert 10.0 * 0.2e-3 < LOCK_APPROACH_RISE * 5e-3  # the case the rule is for
     assert lock_on_force(f, x, bp) == (5.5e-3, UNREFINED_LOCK_SIGMA, 10.0, 2e4)
+    wide = (5.5e-3, 30e-6, 10.0, 2e4)
+    assert lock_on_force(f, x, wide) == wide  # a wider profile stands
 
 
 def test_running_median_is_scipys_median_filter():

@@ -187,3 +187,18 @@ def test_corrected_stretch_refuses_bad_arguments(edit, match):
             "x_onset": 0.5 * MM, "window": 0.2 * MM}
     with pytest.raises(InputError, match=match):
         corrected_stretch(**{**args, **edit})
+
+
+def test_analyze_says_when_the_calibration_holds_no_scale_lines(grasp_log_92, stage_calibration):
+    # the first touches stay on the raw reading without the scale's lines; the user is told how to get them.
+    # The premise: calibrate_log's defaults hold no lines, the committed design-reference calibration does
+    from sensgrip.estimation.analyze import NO_SCALE_LINES_NOTE
+
+    with_lines = read_calibration(DATA / "analyze_reference_design.toml")
+    assert not stage_calibration.gain_error.encoder_periods and with_lines.gain_error.encoder_periods
+    assert NO_SCALE_LINES_NOTE in analyze(grasp_log_92, stage_calibration).notes
+    assert NO_SCALE_LINES_NOTE not in analyze(grasp_log_92, with_lines).notes
+    # the threshold method never reads the correction, and a grasp with no touch has no first touch to move
+    assert NO_SCALE_LINES_NOTE not in analyze(grasp_log_92, stage_calibration, method="threshold").notes
+    free = analyze(run(Grasp(diameter=60.0 * MM, periods=1.5), TwinBackend(), seed=3), stage_calibration)
+    assert not free.pose.onsets and NO_SCALE_LINES_NOTE not in free.notes

@@ -300,6 +300,12 @@ PASS_SPREAD_WARNING = 0.4e-3
 NO_DYNAMICS_CLAUSE = ("; the calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG), so F^ carries "
                       "the stage's inertia and damping force, which can hide a contact near the closed end of the "
                       "stroke (small disks): recalibrate with --frf before taking this as no contact")
+#: said when the breakpoint detector found touches with a calibration that holds no scale lines: the first
+#: touches then stay on the raw reading (python benchmarks/onset_encoder_phase.py on the detector without the
+#: correction, 20 rigs with the encoder's phases drawn: worst 37 um on 88-94 mm disks, 68 um over 85-94 mm)
+NO_SCALE_LINES_NOTE = ("the calibration holds no encoder scale lines (gain_error.encoder_periods_m), so the first "
+                       "touches are located on the raw reading, whose periodic error can move them by tens of um: "
+                       "recalibrate with sensgrip calibrate --encoder-periods-from GRASP_LOG")
 #: a contact-free path stiffer than this many times the design's free gripper is no free path [-]: the
 #: thesis's 400 N/m contact level is 2.04x the nylon gripper's free stiffness (sensgrip.estimation.levels);
 #: a print's hinge factor moves it ~1.2x (the twin's), a log that starts in half contact reads 2.8x (550 N/m)
@@ -522,6 +528,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      f"whose onsets span {clamp.spread / MM:.3f} mm: the log is read as repeated grasps of one object; "
                      "grasps of different objects (a robot's session log) need each grasp analysed on its own (sensgrip analyze "
                      "--per-grasp, sensgrip.estimation.session.analyze_grasps)")
+    if (chain.onsets and (method == "breakpoint" or chain is not pose)
+            and not (calibration.gain_error is not None and calibration.gain_error.encoder_periods)):
+        notes.append(NO_SCALE_LINES_NOTE)
     if not pose.onsets:
         notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
                      + ("" if calibration.dynamics is not None else NO_DYNAMICS_CLAUSE))

@@ -163,21 +163,34 @@ median +5-7 um, :data:`ONSET_SYSTEMATIC_SIGMA`), which the phases had partly can
 twin's 88-92 mm disks (their clamping medians rose by 0.3-4.2 um).  Cost: ~26 ms per path (nine F^
 evaluations over ~2 mm of the branch), once per path however long the log.
 
-The releasing locks: once the grasp is locked the hinges creep, and on the releasing path F^
-then stays flat or dips over the last 0.1 mm before the distal lift-off.  Where it still rises
-by a few mN (below its scatter) X(F^) has nothing to stand on: three such locks (92 mm, seeds
-4, 7, 13) came out -43.5, +11, +0.5 um with a stated 20-69 um; they now keep the F^(X)
-location (+0.5, +10.5, +2.3 um; :data:`LOCK_APPROACH_RISE`).  What is left is the F^(X) hinge
-of a releasing lock, whose closed side holds only 48-67 um of travel on 92 mm: the hinge may
-not sit closer than :data:`MIN_SEGMENT_BINS` bins (50 um) to the closed end, and the lift-off
-lies 39-61 um from it (errors -19 to +11 um, within the stated ~20 um).  Two model-free
-corrections were measured on all 40 releasing locks and rejected: a shorter closed side (3 bins)
+The locks (full-contact onsets, :func:`lock_on_force`): the closed side of a lock holds only
+48-67 um of travel on 92 mm, so the F^(X) hinge may not sit closer than :data:`MIN_SEGMENT_BINS`
+bins (50 um) to the closed end, and each lock is located again on X(F^), binned on a grid of F^
+that is one displacement bin of the approach.  That grid is the approach's own stiffness, the
+slope of F^'s straight line over the window before the first location (:func:`_approach_slope`).
+It was the breakpoint's stiffness before the kink, the hinge fit's local slope, which the
+encoder's 0.125 mm line swings and, on the releasing path, the hinges' creep while the grasp was
+locked flattens over the last ~0.1 mm before the lift-off.  The twin's releasing 92 mm locks
+(tests/estimation/test_pose_twin_lock.py) showed local slopes of 14, 150 and -2960 N/m on
+approaches of 440-500 N/m: a slope <= 0 left the lock unrefined on F^(X) (-20 to -26 um), a
+small one made a grid too fine to reach past the lock (the profile sat on the ripple, -50 um),
+and the rule that refused to refine a flat local slope (:data:`LOCK_APPROACH_RISE`, then read on
+that slope) had been set on seeds whose line over the window rises ~90 mN.  ``python
+benchmarks/estimation_figures.py [--first-seed 20]`` (88-94 mm, both paths, against the reading
+at the true lock; seeds 0-19 / 20-39): median (worst) 3.0 (21.3) -> 2.6 (13.5) um / 2.0 (47.5) ->
+1.5 (12.4) um, the stress twin 3.3 (20.0) -> 3.0 (15.1) / 2.4 (24.5) -> 2.0 (13.2) um; on every
+disk of the run (85-95 mm) worst 15.0 / 13.8 um (stress 15.1 / 13.2), within the stated 2 sigma
+100 %.  A scratch probe of stop 35 over the same 40 rigs found a stress-twin 91 mm clamping lock
+136 um off with a stated 19 um before, 1.5 um after; over its locks the errors' rms was ~4 um
+against a median 1-sigma of 9-11 um: the stated 1-sigma is wide, not tightened.  Not seen: a
+lock at the end of the stroke whose slider travels only ~15 um past it (91 mm: 13 of 180 and 21
+of 186 true locks, 0.05-0.07 N on the distal phalanx): the X(F^) location needs a kink of F^(X) to
+start from, and three displacement bins hold none.  Two model-free corrections of the F^(X) hinge
+were measured on the 40 releasing locks and rejected: a shorter closed side (3 bins)
 put the 92 mm locks 10-28 um late (the bins at the closed end mix the turning point's samples);
-shifting the clamping lock by the creep the locked segment shows (the releasing lock line X(F^)
-at the clamping lock's force) fixed seeds 5 and 6 (-11, -19 -> +14, +4 um) but moved others
-as much the other way (rms 8.6 um against 7.4 um; worst 19.2 um).  With the twin's creep
-switched off (``Imperfections(creep_fraction=0)``) the worst releasing locks were -7, -2, -1 um
-(the previous stop).  The half-contact onsets lie ~4 um after the first sample of contact
+shifting the clamping lock by the creep the locked segment shows moved as many the other way.
+
+The half-contact onsets lie ~4 um after the first sample of contact
 force, a bias of the twin's own force: on its noise-free true F and true X (seeds 0-5, 88-94 mm)
 the drive force keeps the free slope for the first 5-9 um after the touch and the detector
 finds the kink there (not the disk law's rounding: a 100 times shorter ``disk_transition``
@@ -748,11 +761,11 @@ UNREFINED_LOCK_SIGMA = 20e-6
 #: 5.5 um mean late on half contacts: the drive force keeps the free slope for the first
 #: micrometres after the touch; ``python benchmarks/onset_systematic.py``)
 ONSET_SYSTEMATIC_SIGMA = 6e-6
-#: a lock is refined on X(F^) only when F^ rises over the ``window`` of approach by more than this
-#: many times its residual scatter about the approach line [-]: below, F^ does not order the
-#: approach's samples in X and the X(F^) grid is noise (three releasing 92 mm locks, seeds 4, 7,
-#: 13, whose F^ rose 2-4 mN against a 5-6 mN scatter, the hinges having crept while the grasp was
-#: locked, came out -44 to +11 um with a stated 20-69 um; every other lock rose >= 43 mN)
+#: a lock is refined on X(F^) only when F^'s straight line over the ``window`` of approach rises by more
+#: than this many times F^'s residual scatter about it [-]: below, F^ does not order the approach's
+#: samples in X and the X(F^) grid is noise (the synthetic flat approach of tests/estimation/test_pose.py).
+#: The rise is the line's own (its slope times the window), not the breakpoint's local stiffness before
+#: the kink: that one the encoder's ripple swings (module notes, "The releasing locks")
 LOCK_APPROACH_RISE = 2.0
 #: half-width of the neighbourhood whose spread of delta a candidate must also stand above, in
 #: windows (``interval``) [-]: 5 windows (1 mm at 0.2 mm) hold four periods of the encoder's
@@ -1126,19 +1139,21 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
     the lock came out 15-35 um early or late; the encoder's coil-field error, which moves the
     reading by micrometres while the current rises at a standing slider, adds to the scatter).
     On X(F^) both sides hold as many bins as the fit wants: F^ is binned on a grid of
-    ``BIN_STEP`` times the stiffness before the lock (one bin is then one displacement bin of
-    the approach), the hinge ``X = a + b F + delta (F - F_k)+`` is profiled from ``window`` of approach
-    before the first location to ``window / BIN_STEP`` bins beyond it, and the onset is the line's X at ``F_k``, with
-    the profile's 1-sigma in F times the approach's dX/dF (never below ``BIN_STEP / sqrt(12)``).
+    ``BIN_STEP`` times the approach's own stiffness, the slope of F^'s straight line over the
+    window before the first location (one bin is then one displacement bin of the approach; the
+    breakpoint's stiffness before the kink is the hinge fit's local slope, which the encoder's
+    ripple swings, and is only passed through), the hinge ``X = a + b F + delta (F - F_k)+`` is
+    profiled from ``window`` of approach before the first location to ``window / BIN_STEP`` bins
+    beyond it, and the onset is the line's X at ``F_k``, with the profile's 1-sigma in F times the
+    approach's dX/dF (never below ``BIN_STEP / sqrt(12)``).
 
-    The first location is kept when F^ does not rise over the approach by more than
-    :data:`LOCK_APPROACH_RISE` times its scatter about the approach line (no grid for F^: on the
-    twin a releasing path's F^ stays flat or dips before the lift-off, the hinges having crept
-    while the grasp was locked), when the refined one is not a lock (X(F^) must flatten,
-    ``delta < 0``) or when it lies farther than ``window`` from the first; its 1-sigma is then at
-    least :data:`UNREFINED_LOCK_SIGMA`, the known error of a lock located on F^(X) (it kept the
-    profile's 1.4 um grid floor where it was 21 um off).  Neither 1-sigma holds the detector's
-    systematic offset (:data:`ONSET_SYSTEMATIC_SIGMA`), which :func:`detect_contact_onsets` adds.
+    The first location is kept when F^'s line over the approach does not rise by more than
+    :data:`LOCK_APPROACH_RISE` times F^'s scatter about it (no grid for F^), when the refined one
+    is not a lock (X(F^) must flatten, ``delta < 0``) or when it lies farther than ``window`` from
+    the first; its 1-sigma is then at least :data:`UNREFINED_LOCK_SIGMA`, the known error of a
+    lock located on F^(X) (it kept the profile's 1.4 um grid floor where it was 21 um off).  Neither
+    1-sigma holds the detector's systematic offset (:data:`ONSET_SYSTEMATIC_SIGMA`), which
+    :func:`detect_contact_onsets` adds.
     """
     owner = "lock_on_force"
     f = as_signal(owner, "force", force, "N", min_samples=2)
@@ -1149,36 +1164,42 @@ def lock_on_force(force: ArrayLike, position: ArrayLike, breakpoint: tuple[float
         raise InputError(f"{owner}: breakpoint must be 4 finite numbers (x [m], sigma [m], stiffness before, "
                          f"after [N/m]) as path_breakpoints gives them, got {breakpoint!r}")
     x_b, s_b, k_before, k_after = (float(v) for v in breakpoint)
-    x_lock, sigma, refined = _lock_on_force(f, x, x_b, s_b, k_before, window)
+    x_lock, sigma, refined = _lock_on_force(f, x, x_b, s_b, window)
     return x_lock, (sigma if refined else max(sigma, UNREFINED_LOCK_SIGMA)), k_before, k_after
 
 
-def _approach_rises(f: np.ndarray, x: np.ndarray, x_b: float, k_before: float, window: float) -> bool:
-    """Whether F^ rises over the approach to a lock at ``x_b`` by more than LOCK_APPROACH_RISE times
-    its scatter about the approach's straight line (the samples from ``window`` before the lock to
-    MIN_SEGMENT_BINS bins short of it, clear of a location a few bins off)."""
-    if not k_before > 0.0:
-        return False
+def _approach_slope(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> float | None:
+    """The approach's own stiffness before a lock at ``x_b`` [N/m]: the slope of F^'s straight line over
+    the samples from ``window`` before the lock to MIN_SEGMENT_BINS bins short of it (clear of a location
+    a few bins off); None when F^ does not rise over that window by more than LOCK_APPROACH_RISE times
+    its scatter about the line, or too few samples hold it.
+
+    The line over the whole window, not the breakpoint's stiffness before the kink: that one is the
+    hinge fit's local slope, which the encoder's periodic error swings over a 0.125 mm line (twin
+    releasing 92 mm locks, tests/estimation/test_pose_twin_lock.py: -2960 N/m on a ~500 N/m approach,
+    whose refusal left the lock 20 um early; +150 N/m, whose grid of F^ too fine to reach past the
+    lock put it on the ripple, 50 um early; module notes, "The releasing locks")."""
     m = (x >= x_b - window) & (x <= x_b - MIN_SEGMENT_BINS * BIN_STEP)
     if np.count_nonzero(m) < 3:
-        return False
+        return None
     xm, fm = x[m], f[m]
     xc = xm - xm.mean()
     sxx = float(xc @ xc)
     if sxx <= 0.0:
-        return False
-    resid = fm - fm.mean() - (float(xc @ fm) / sxx) * xc
-    return k_before * window > LOCK_APPROACH_RISE * float(np.std(resid))
+        return None
+    slope = float(xc @ fm) / sxx
+    resid = fm - fm.mean() - slope * xc
+    return slope if slope * window > LOCK_APPROACH_RISE * float(np.std(resid)) else None
 
 
-def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, k_before: float,
-                   window: float) -> tuple[float, float, bool]:
+def _lock_on_force(f: np.ndarray, x: np.ndarray, x_b: float, s_b: float, window: float) -> tuple[float, float, bool]:
     """:func:`lock_on_force` on validated arrays: (x [m], statistical 1-sigma [m], refined)."""
     sel = x >= x_b - window
-    # F^ too flat over the approach to grid it (module notes), or too few samples
-    if np.count_nonzero(sel) < 4 * MIN_SEGMENT_BINS or not _approach_rises(f, x, x_b, k_before, window):
+    # too few samples, or F^ too flat over the approach to grid it (module notes)
+    k_approach = _approach_slope(f, x, x_b, window) if np.count_nonzero(sel) >= 4 * MIN_SEGMENT_BINS else None
+    if k_approach is None:
         return x_b, s_b, False
-    step_f = BIN_STEP * k_before  # [N] one bin of the approach's displacement grid
+    step_f = BIN_STEP * k_approach  # [N] one bin of the approach's displacement grid
     b = _bin_path(x[sel], f[sel], step_f)  # coordinate F^ (u), value X (y)
     half_bins = _half_bins(window)
     # from a window of approach before the first location (its X; the first bins) to half_bins
@@ -1207,7 +1228,7 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     contacts, k_free = path_breakpoints(f, x, window=window, short_closed_side=not cut_by_log_end)
 
     def lock(bp: tuple[float, float, float, float]) -> _Found:
-        x_lock, sigma, refined = _lock_on_force(f, x, bp[0], bp[1], bp[2], window)
+        x_lock, sigma, refined = _lock_on_force(f, x, bp[0], bp[1], window)
         return Pose.FULL_CONTACT, x_lock, sigma, ONSET_SYSTEMATIC_SIGMA if refined else UNREFINED_LOCK_SIGMA
 
     if k_free_known is not None:
