@@ -370,6 +370,30 @@ def test_a_fast_closing_without_the_stage_dynamics_is_noted(calibration, grasp_l
     assert speed_mm_s * 1e-3 > SPEED_WITHOUT_DYNAMICS and "--frf" in note
 
 
+def test_a_fast_closing_with_the_stage_dynamics_is_noted(calibration, twin_backend):
+    """With the stage dynamics, F^ reads more and more of the slider's motion through the long derivative window
+    above 1 mm/s, which smears the touch's change of speed: at 1 rad/s (~5 mm/s) the twin's clamping touches
+    read ~50 um late, beyond their stated sigma (benchmarks/onset_encoder_phase.py --angular-frequency 1).
+    The grasp says so; Experiment 2's own speed (~1.5 mm/s) does not."""
+    import dataclasses
+
+    from sensgrip.estimation.analyze import SPEED_SMEARED
+    from sensgrip.estimation.calibration_file import dynamics_from_chirp
+    from sensgrip.experiments import Chirp, Grasp, run
+    from sensgrip.units import MM
+
+    with_dynamics = dataclasses.replace(
+        calibration, dynamics=dynamics_from_chirp(run(Chirp(), twin_backend, seed=3), calibration.params.k))
+    for w, noted in ((0.3, False), (1.0, True)):
+        res = analyze(run(Grasp(diameter=92.0 * MM, periods=1.5, angular_frequency=w), twin_backend, seed=3),
+                      with_dynamics)
+        note = [n for n in res.notes if "smears the touch's change of speed" in n]
+        assert bool(note) == noted
+        if noted:
+            assert float(note[0].split("closed at ")[1].split(" mm/s")[0]) * 1e-3 > SPEED_SMEARED
+            assert not any("holds no stage dynamics" in n for n in res.notes)
+
+
 def test_several_clamping_passes_are_said_to_be_combined(calibration, twin_backend):
     """A log of several grasps is read as repeated grasps of one object (their onsets combined): said in
     a note, with a WARNING when the passes' onsets spread beyond what one object's creep moves them."""

@@ -288,6 +288,19 @@ def measured_inputs(log: Log, current_channel: str | None = None) -> tuple[np.nd
 #: hold, with a margin; a serve grasp closing at 5 mm/s read the second finger's touch as the first
 #: without the dynamics and the first within 0.07 mm with them (user walkthrough)
 SPEED_WITHOUT_DYNAMICS = 2.0e-3
+#: closing speed at the clamping half-contact onset above which, with the stage dynamics, the onset's stated
+#: sigma does not hold the derivative window's smearing of the touch's change of speed [m/s] (the note).
+#: Between RESOLVED_SPEEDS F^ takes more and more of the slider's motion from the long window, above them
+#: all.  On the twin, 20 rigs per twin, 85-94 mm (python benchmarks/onset_encoder_phase.py
+#: --angular-frequency W), the clamping touches' median error and share within 2 sigma over the three
+#: twins: 0.3 rad/s (~1.5 mm/s at the touch) +5-7 um, 96-100 %; 0.6 rad/s (~3 mm/s) +13-14 um, 61-87 %;
+#: 1 rad/s (~5 mm/s) +48-49 um, 17-23 %.  With the true slider's derivatives the 1 rad/s touch is exact (a
+#: scratch probe of stop 35: +0.8 um against +37.8 um through the 51 ms window).  Set above a robot
+#: controller's 2 mm/s closing, whose touches hold their sigma (96 % within 2 sigma, python
+#: benchmarks/session_robot_grasps.py), and below 0.6 rad/s: the closing speeds this function reads on the
+#: twin (seed 3, 85-94 mm) are 1.5 mm/s at 0.3 rad/s, 2.0 for the controller (scratch, stop 35), 2.0-2.5 at
+#: 0.45 rad/s, 2.5-3.0 at 0.6 rad/s and 4-5 at 1 rad/s
+SPEED_SMEARED = 2.2e-3
 #: spread of the clamping passes' half-contact onsets above which a log's passes are unlikely to be
 #: grasps of one object [m]: repeated grasps of one disk in a robot session moved the true touch by
 #: up to 0.33 mm through the hinges' creep (user walkthrough, serve, six grasps of 92 mm)
@@ -515,13 +528,18 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         clamp = None  # no onset from the open gripper: no diameter, no contact forces (the note says why)
     onset_x = None if clamp is None else clamp.x
     onset_s = None if clamp is None else clamp.uncertainty
-    if clamp is not None and calibration.dynamics is None:
-        speed = _closing_speed(tt, x, codes, clamp, interval)
-        if speed > SPEED_WITHOUT_DYNAMICS:
-            notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset, and the "
-                         "calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG): F^ carries the "
-                         "stage's damping and inertia force there, which can move the onset or hide the first "
-                         "touch (a robot's 5 mm/s closing read the second finger's touch as the first, 0.8 mm late)")
+    speed = 0.0 if clamp is None else _closing_speed(tt, x, codes, clamp, interval)
+    if clamp is not None and calibration.dynamics is None and speed > SPEED_WITHOUT_DYNAMICS:
+        notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset, and the "
+                     "calibration holds no stage dynamics (sensgrip calibrate --frf CHIRP_LOG): F^ carries the "
+                     "stage's damping and inertia force there, which can move the onset or hide the first "
+                     "touch (a robot's 5 mm/s closing read the second finger's touch as the first, 0.8 mm late)")
+    elif clamp is not None and calibration.dynamics is not None and speed > SPEED_SMEARED:
+        notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset: there F^'s "
+                     f"stage-dynamics term reads the slider's motion through the {DYNAMICS_WINDOW * 1e3:.0f} ms "
+                     "window, which smears the touch's change of speed over the kink, and the onset can read late "
+                     "by more than its stated sigma (the twin: +13 um at ~3 mm/s, +49 um at ~5 mm/s); close slower "
+                     "where the diameter matters")
     if clamp is not None and clamp.passes > 1:
         notes.append(("WARNING: " if clamp.spread > PASS_SPREAD_WARNING else "")
                      + f"the clamping half-contact onset is the mean of {clamp.passes} passes from the open gripper, "

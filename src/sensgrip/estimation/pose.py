@@ -219,7 +219,8 @@ controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing ha
   half contact;
 * a releasing branch that leaves a grasp (the clamping branch before it turned past the clamping
   half-contact onset: a lift-off must follow) and shows no half-contact onset, or one more than
-  :data:`MAX_RELEASE_SHIFT` above the clamping onset (the lock's or the second finger's), has its
+  :data:`MAX_RELEASE_SHIFT` above the clamping onset (the lock's or the second finger's) or as far
+  below it (a kink of the free path, which stiffens as the gripper opens), has its
   lift-off sought where the hinges' creep can have moved it, :data:`RELEASE_SEARCH_BELOW` below to
   :data:`RELEASE_SEARCH_ABOVE` above the clamping onset, at :data:`RELEASE_GUIDED_Z` robust sigmas
   (only where it lies is asked, not whether it is there).  Found, it is located and given its
@@ -373,7 +374,9 @@ RELEASE_MAX_WINDOW = 0.7 * MM
 #: transition region I (III.H, Fig. 18); the twin's Session grasps (Experiment 2's speed, 2 s held)
 #: rise 0.38-0.60 mm as detected, 0.25-0.50 mm true (seeds 1-2, 89-95 mm, scratch probe), a robot's
 #: controller grasps 0.07-0.27 mm.  A releasing half-contact onset that lies higher is not the first
-#: finger's lift-off (the lock's or the second finger's); the relaxation fit reads a release whose
+#: finger's lift-off (the lock's or the second finger's), and one that lies as far below the clamping onset
+#: is a kink of the free path (the twin's 1 rad/s 85 mm grasp, random encoder phases, seed 13: -0.07 mm for a
+#: lift-off at 5.85 mm, tests/estimation/test_pose_release_below.py); the relaxation fit reads a release whose
 #: contact ends higher, or shows none, as missed (sensgrip.estimation.relaxation, "Samples used")
 MAX_RELEASE_SHIFT = 1.0 * MM
 #: where a lift-off the branch's own scan did not show is sought, above the clamping onset [m]: the
@@ -765,7 +768,7 @@ ONSET_SYSTEMATIC_SIGMA = 6e-6
 #: than this many times F^'s residual scatter about it [-]: below, F^ does not order the approach's
 #: samples in X and the X(F^) grid is noise (the synthetic flat approach of tests/estimation/test_pose.py).
 #: The rise is the line's own (its slope times the window), not the breakpoint's local stiffness before
-#: the kink: that one the encoder's ripple swings (module notes, "The releasing locks")
+#: the kink: that one the encoder's ripple swings (module notes, "The locks")
 LOCK_APPROACH_RISE = 2.0
 #: half-width of the neighbourhood whose spread of delta a candidate must also stand above, in
 #: windows (``interval``) [-]: 5 windows (1 mm at 0.2 mm) hold four periods of the encoder's
@@ -1178,7 +1181,7 @@ def _approach_slope(f: np.ndarray, x: np.ndarray, x_b: float, window: float) -> 
     hinge fit's local slope, which the encoder's periodic error swings over a 0.125 mm line (twin
     releasing 92 mm locks, tests/estimation/test_pose_twin_lock.py: -2960 N/m on a ~500 N/m approach,
     whose refusal left the lock 20 um early; +150 N/m, whose grid of F^ too fine to reach past the
-    lock put it on the ripple, 50 um early; module notes, "The releasing locks")."""
+    lock put it on the ripple, 50 um early; module notes, "The locks")."""
     m = (x >= x_b - window) & (x <= x_b - MIN_SEGMENT_BINS * BIN_STEP)
     if np.count_nonzero(m) < 3:
         return None
@@ -1465,8 +1468,9 @@ class _Grasp(NamedTuple):
 def _grasp_left(x: np.ndarray, runs: list[tuple[int, int, int]], n_run: int,
                 clamping: dict[Pose, list[tuple[float, float, float]]], interval: float) -> _Grasp | None:
     """The grasp the releasing run ``runs[n_run]`` leaves: the run before it is a clamping one that
-    turned more than ``interval`` [m] past the clamping half-contact onset found so far (in contact,
-    so a lift-off must follow); None otherwise."""
+    turned more than ``interval`` [m] past the clamping half-contact onset of the path's searched
+    clamping branches (:func:`_search_runs` reads those first; in contact, so a lift-off must follow);
+    None otherwise."""
     half = clamping.get(Pose.HALF_CONTACT)
     if not half or n_run == 0 or runs[n_run - 1][2] < 0:
         return None
@@ -1486,7 +1490,8 @@ def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.nd
     A half-contact onset on a branch ``too_fast`` to resolve one is dropped, with a note.  With the
     ``grasp`` the branch leaves (a clamping branch that turned in contact), the branch must show the
     lift-off: a half-contact onset more than :data:`MAX_RELEASE_SHIFT` above the clamping onset is not
-    the first finger's and is dropped, a missing one is sought near the clamping onset
+    the first finger's (the lock's or the second finger's), one as far below it is a kink of the free
+    path, and either is dropped, a missing one is sought near the clamping onset
     (:func:`_sought_lift_off`), and what stays unseen is said in ``notes``.  The branch's samples are
     classified from the onsets that are kept."""
     half = next((o for o in found if o[0] == Pose.HALF_CONTACT), None)
@@ -1505,7 +1510,9 @@ def _checked_release(found: list[_Found], regs: list[TransitionRegion], f: np.nd
         return text
 
     seen = half is not None  # the branch's own scan showed a half-contact kink
-    if seen and (too_fast or (grasp is not None and half[1] > grasp.x_clamp + MAX_RELEASE_SHIFT)):
+    # a kink far below the clamping onset is no lift-off either: one of the free path's own (the free gripper
+    # stiffens as it opens; a fast release's wide windows read one at X = -0.07 mm for a lift-off at 5.85 mm)
+    if seen and (too_fast or (grasp is not None and abs(half[1] - grasp.x_clamp) > MAX_RELEASE_SHIFT)):
         found = [o for o in found if o is not half]
         regs = [r for r in regs if r.pose != Pose.HALF_CONTACT]
         half = None
@@ -1630,9 +1637,12 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
     # the first touch's move onto the corrected reading and its sigma, read likewise (module notes,
     # "The reading's own error"); None where the correction did not apply
     moved: dict[int, tuple[float, float] | None] = {}
-    for n_run, (a, b, code) in enumerate(runs):
-        if n_run not in searched:
-            continue
+    # the clamping branches first: a releasing branch is checked against the grasp it leaves, whose clamping
+    # onset a later pass from the open gripper may be the first to show (an Experiment-2 log starts part-way,
+    # at the bias current, and its first release comes before its first clamping pass from the open end)
+    order = sorted(searched, key=lambda n: (runs[n][2] < 0, n))
+    for n_run in order:
+        a, b, code = runs[n_run]
         xs, fs = x[a:b], f[a:b]
         p = Path.CLAMPING if code > 0 else Path.RELEASING
         if method == "threshold":
