@@ -377,18 +377,28 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     missed: dict[str, int] = {"breakpoint": 0, "threshold": 0}
     # |detected - true| <= 2 stated sigma, per path (the stated sigma's honesty)
     covered: dict[str, dict[str, list[bool]]] = {m: {p.value: [] for p in Path} for m in errs}
+    poses: dict[tuple[str, float], Any] = {}
+
+    def pose_of(method: str, d: float) -> Any:
+        """The onsets as analyze reports them (no design: the pose reads none; the breakpoint method's first
+        touches on the reading less the encoder's periodic error), once per method and disk; None on a failure,
+        which is counted."""
+        if (method, d) not in poses:
+            try:
+                poses[(method, d)] = analyze(logs[d], cal, method=method, interval=INTERVAL).pose
+            except Exception as exc:  # noqa: BLE001 - a benchmark counts failures, it does not hide them
+                out["failures"].append(f"{method} {d} mm: {exc}")
+                poses[(method, d)] = None
+        return poses[(method, d)]
+
     for d in ONSET_DISKS_MM:
         log = logs[d]
         codes = label_paths(log.channel("x_act_m"))
         truth = _true_onsets(log, codes)
         truth_reading = _true_onsets(log, codes, reading=True)
         for method in errs:
-            try:
-                # the onsets as analyze reports them (no design: the pose reads none): the breakpoint
-                # method's first touches on the reading less the encoder's periodic error
-                res = analyze(log, cal, method=method, interval=INTERVAL).pose
-            except Exception as exc:  # noqa: BLE001 - a benchmark counts failures, it does not hide them
-                out["failures"].append(f"{method} {d} mm: {exc}")
+            res = pose_of(method, d)
+            if res is None:
                 continue
             for key, tv in truth.items():
                 o = res.onset(*key)
@@ -407,10 +417,8 @@ def seed_figures(args: tuple[str, int]) -> dict[str, Any]:
     # reading: (disk, |error| or None where one of detected and true is missing, within 2 sigma)
     locks: list[tuple[float, float | None, bool]] = []
     for d, log in logs.items():
-        try:
-            res = analyze(log, cal, interval=INTERVAL).pose
-        except Exception as exc:  # noqa: BLE001
-            out["failures"].append(f"locks {d} mm: {exc}")
+        res = pose_of("breakpoint", d)
+        if res is None:
             continue
         truth_reading = _true_onsets(log, res.path, reading=True)
         for path in Path:
