@@ -308,7 +308,7 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
         click.echo(f"  {name} = {p[name]['value']:.6g} +- {p[name]['std']:.2g} {p[name]['unit']}")
     if cal.offset_choice is not None:
         click.echo(f"  {cal.offset_choice.summary}")
-    if cal.gain_error is not None and cal.gain_error.encoder_periods:
+    if cal.encoder_periods:
         click.echo(f"  {_encoder_lines_line(cal.gain_error)}")
     for note in () if cal.gain_error is None else cal.gain_error.dropped_rounds:
         click.echo(f"note: {note}", err=True)

@@ -546,8 +546,7 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      f"whose onsets span {clamp.spread / MM:.3f} mm: the log is read as repeated grasps of one object; "
                      "grasps of different objects (a robot's session log) need each grasp analysed on its own (sensgrip analyze "
                      "--per-grasp, sensgrip.estimation.session.analyze_grasps)")
-    if (chain.onsets and (method == "breakpoint" or chain is not pose)
-            and not (calibration.gain_error is not None and calibration.gain_error.encoder_periods)):
+    if chain.onsets and (method == "breakpoint" or chain is not pose) and not calibration.encoder_periods:
         notes.append(NO_SCALE_LINES_NOTE)
     if not pose.onsets:
         notes.append("no contact detected: the gripper never touched, or the log does not reach the contact"
@@ -1063,7 +1062,7 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
         notes.append("no half-contact pass before the lock: X keeps the encoder's periodic error")
         return x, onset_x, None
     rows = np.arange(int(half[0]), int(half[-1]) + 1)
-    periods = calibration.gain_error.encoder_periods if calibration.gain_error is not None else ()
+    periods = calibration.encoder_periods
     if not periods:  # a calibration without the rig's periods: the lines this pass shows
         periods = tuple(float(p) for p in branch_periods(f[rows], x[rows], interval))
     try:

@@ -1202,6 +1202,12 @@ class ForceCalibration:
         return "constant" if self.gain_error is None else "kriging"
 
     @property
+    def encoder_periods(self) -> tuple[float, ...]:
+        """The encoder scale's lines the calibration holds [m] (``gain_error.encoder_periods``); () without
+        a gain error or when none were found."""
+        return () if self.gain_error is None else self.gain_error.encoder_periods
+
+    @property
     def total_covariance(self) -> np.ndarray:
         """Fit covariance plus the current reading's gain uncertainty: ``C + rho^2 v v^T``, ``v = (a, b, c, 0 (, 0))``.
 

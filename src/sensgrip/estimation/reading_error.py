@@ -49,7 +49,8 @@ Known limits: a free path shorter than :data:`MIN_CYCLES` periods of the longest
 (the touch stays as located on the reading); an error that does not follow the current (a scale or
 head error) is held only where the current is near the free path's; at 1 rad/s the clamping touches
 read ~45 um late on the default twin with or without this correction (6 rigs, 85-90 mm, stop 34's
-scratch probe: a bias of the stage-dynamics term at speed, not of the reading).
+scratch probe): the stage-dynamics term's 51 ms window smears the touch's change of speed, not an error of
+the reading (:data:`sensgrip.estimation.analyze.SPEED_SMEARED`, whose note says so).
 """
 
 from __future__ import annotations
@@ -258,7 +259,7 @@ def corrected_stretch(calibration: ForceCalibration, t: np.ndarray, current: np.
     Parameters
     ----------
     calibration : ForceCalibration
-        F^'s calibration (its estimator gives ``B``; its ``gain_error.encoder_periods`` the lines).
+        F^'s calibration (its estimator gives ``B``; its ``encoder_periods`` the lines).
     t, current, position, force : array_like
         Time [s], coil current [A], reading X [m] and F^ [N] of one monotonic branch.
     x_onset : float
@@ -282,7 +283,7 @@ def corrected_stretch(calibration: ForceCalibration, t: np.ndarray, current: np.
     require_same_length(owner, t=t, current=current, position=position, force=force)
     x_onset = require_finite(owner, "x_onset", x_onset, "m")
     window = require_positive(owner, "window", window, "m")
-    periods = calibration.gain_error.encoder_periods if calibration.gain_error is not None else ()
+    periods = calibration.encoder_periods
     if not periods:
         return None
     inside = np.flatnonzero((position >= x_onset - FREE_REACH) & (position <= x_onset + window + BIN_STEP))
