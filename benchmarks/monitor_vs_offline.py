@@ -4,6 +4,7 @@ Run::
 
     nice -n 10 python benchmarks/monitor_vs_offline.py              # 20 seeds, 92 mm, about a minute
     nice -n 10 python benchmarks/monitor_vs_offline.py --seeds 5 --diameters-mm 90 94
+    nice -n 10 python benchmarks/monitor_vs_offline.py --angular-frequency 1   # a fast closing (~5 mm/s)
 
 Per seed, a rig of its own: the twin's Experiment 1 (``calibrate_log``) and chirp
 (``dynamics_from_chirp``: moving mass, damping and the current's ~1 ms delay) on that seed, as
@@ -106,7 +107,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--diameters-mm", type=float, nargs="+", default=[92.0])
+    ap.add_argument("--angular-frequency", type=float, default=0.3,
+                    help="the grasp's current frequency [rad/s] (default 0.3, II.G2)")
     args = ap.parse_args(argv)
+    if not args.angular_frequency > 0.0:
+        ap.error(f"--angular-frequency must be > 0, got {args.angular_frequency}")
     backend = TwinBackend()
     for d_mm in args.diameters_mm:
         rows: dict[str, list] = {k: [] for k in ("thr_half", "thr_full", "qs_half", "qs_full", "ref_samples",
@@ -116,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         for seed in range(args.seeds):
             cal = calibrate_log(run(Calibration(), backend, seed=seed))
             cal = dataclasses.replace(cal, dynamics=dynamics_from_chirp(run(Chirp(), backend, seed=seed), cal.params.k))
-            log = run(Grasp(diameter=d_mm * MM, periods=1.5), backend, seed=seed)
+            log = run(Grasp(diameter=d_mm * MM, periods=1.5, angular_frequency=args.angular_frequency), backend,
+                      seed=seed)
             thr = analyze(log, cal, method="threshold").pose
             bp = analyze(log, cal, method="breakpoint").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
             _, ev = _feed(MonitorConfig(cal, starts_open=False, refine=False), log)
@@ -131,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             plain = dataclasses.replace(cal, dynamics=None)
             bp_plain = analyze(log, plain, method="breakpoint").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
             _refined_row(MonitorConfig(plain, starts_open=False), log, bp_plain, rows, where_nd, "nd_")
-        print(f"Experiment 2, {d_mm:g} mm, 1.5 periods, {args.seeds} seeds (a rig per seed, calibrated with its chirp's "
+        print(f"Experiment 2, {d_mm:g} mm, 1.5 periods at {args.angular_frequency:g} rad/s, {args.seeds} seeds (a rig per seed, calibrated with its chirp's "
               "stage dynamics):")
         print("  threshold, refine=False, monitor - analyze(method='threshold') [samples]:")
         print(f"    half contact: {_summary(rows['thr_half'])}")

@@ -183,3 +183,24 @@ def test_an_onset_no_kink_confirms_is_widened_over_the_window_searched(gripper):
     # within 3 sigma (2.5 here), where it was 16: the crossing lagged the touch by a little more than the
     # window, so 2 sigma does not hold on every rig (86 mm, seed 2: 3.2; python benchmarks/grasp_small_disks.py)
     assert abs(report.diameter - eff) <= 3.0 * report.diameter_sigma
+
+
+def test_a_fast_closing_s_onset_is_located_as_offline(calibration_dyn, twin_backend):
+    """Experiment 2 at 1 rad/s (~5 mm/s at the touch), 92 mm, seed 3: the detector locates a fast closing's
+    touch over 0.1 s of travel either side (pose module notes, "Fast closings"), so the monitor refines it
+    only once the branch holds that much past the touch and two attempts agree, and never onto a kink more
+    than CONFIRM_REACH before the threshold's onset.  Before (f1d31f7) the monitor's onset was a kink of the
+    free path its partial branch showed at the threshold's confirmation, -0.075 mm, for offline's 2.178 mm
+    (2.25 mm off: a diameter far too large); now it is offline's (2.143 mm), within one 1 um count."""
+    from sensgrip.online.confirmation import CONFIRM_REACH
+
+    log = run(Grasp(diameter=92.0 * MM, periods=1.5, angular_frequency=1.0), twin_backend, seed=3)
+    offline = analyze(log, calibration_dyn, method="breakpoint").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    monitor = Monitor(MonitorConfig(calibration_dyn, starts_open=False))
+    events = feed(monitor, *_inputs(log))
+    (half,) = _kinds(events, EventKind.HALF_CONTACT)
+    (refined,) = _kinds(events, EventKind.ONSET_REFINED)
+    assert half.x - CONFIRM_REACH <= refined.x <= half.x
+    (onset,) = [o for o in monitor.onsets if o.pose == Pose.HALF_CONTACT]
+    assert onset.method == "breakpoint"
+    assert abs(onset.x - offline.x) <= 1e-6  # one count of the 1 um encoder: the windows' grids may differ by it

@@ -290,17 +290,15 @@ def measured_inputs(log: Log, current_channel: str | None = None) -> tuple[np.nd
 SPEED_WITHOUT_DYNAMICS = 2.0e-3
 #: closing speed at the clamping half-contact onset above which, with the stage dynamics, the onset's stated
 #: sigma does not hold the derivative window's smearing of the touch's change of speed [m/s] (the note).
-#: Between RESOLVED_SPEEDS F^ takes more and more of the slider's motion from the long window, above them
-#: all.  On the twin, 20 rigs per twin, 85-94 mm (python benchmarks/onset_encoder_phase.py
-#: --angular-frequency W), the clamping touches' median error and share within 2 sigma over the three
-#: twins: 0.3 rad/s (~1.5 mm/s at the touch) +5-7 um, 96-100 %; 0.6 rad/s (~3 mm/s) +13-14 um, 61-87 %;
-#: 1 rad/s (~5 mm/s) +48-49 um, 17-23 %.  With the true slider's derivatives the 1 rad/s touch is exact (a
-#: scratch probe of stop 35: +0.8 um against +37.8 um through the 51 ms window).  Set above a robot
-#: controller's 2 mm/s closing, whose touches hold their sigma (96 % within 2 sigma, python
-#: benchmarks/session_robot_grasps.py), and below 0.6 rad/s: the closing speeds this function reads on the
-#: twin (seed 3, 85-94 mm) are 1.5 mm/s at 0.3 rad/s, 2.0 for the controller (scratch, stop 35), 2.0-2.5 at
-#: 0.45 rad/s, 2.5-3.0 at 0.6 rad/s and 4-5 at 1 rad/s
-SPEED_SMEARED = 2.2e-3
+#: The detector locates a fast closing's first touch over 0.1 s of travel (sensgrip.estimation.pose,
+#: "Fast closings"), which keeps the 51 ms window's bend a small part of the profile up to ~5 mm/s.  On
+#: the twin, 20 rigs per twin, 85-94 mm (python benchmarks/onset_encoder_phase.py --angular-frequency W),
+#: the clamping touches' median error and share within 2 sigma over the three twins, 0.2 mm windows ->
+#: widened: 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 91-98 %; 1 rad/s (4-5 mm/s)
+#: +48-49 um, 17-23 % -> +3-4 um, 99-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % -> +6-8 um median but
+#: 88-90 mm +16 to +35 um, 80-95 % (60 % on the stress twin's 90 mm); 0.3 rad/s (1.5 mm/s) unchanged.  Set
+#: between 1 rad/s's 4-5 mm/s and 1.5 rad/s's 6-8 mm/s, as this function reads them (scratch, 3 rigs)
+SPEED_SMEARED = 5.5e-3
 #: spread of the clamping passes' half-contact onsets above which a log's passes are unlikely to be
 #: grasps of one object [m]: repeated grasps of one disk in a robot session moved the true touch by
 #: up to 0.33 mm through the hinges' creep (user walkthrough, serve, six grasps of 92 mm)
@@ -537,9 +535,10 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
     elif clamp is not None and calibration.dynamics is not None and speed > SPEED_SMEARED:
         notes.append(f"the slider closed at {speed / MM:.3g} mm/s at the clamping half-contact onset: there F^'s "
                      f"stage-dynamics term reads the slider's motion through the {DYNAMICS_WINDOW * 1e3:.0f} ms "
-                     "window, which smears the touch's change of speed over the kink, and the onset can read late "
-                     "by more than its stated sigma (the twin: +13 um at ~3 mm/s, +49 um at ~5 mm/s); close slower "
-                     "where the diameter matters")
+                     f"window, which smears the touch's change of speed over ~{speed * DYNAMICS_WINDOW / MM:.2f} mm "
+                     "of travel about the kink, too much of the widened profile that locates a fast closing's touch, "
+                     "and the onset can read late by more than its stated sigma (the twin at 6-8 mm/s: 88-90 mm "
+                     "touches +16 to +35 um median, 60-100 % within 2 sigma); close slower where the diameter matters")
     if clamp is not None and clamp.passes > 1:
         notes.append(("WARNING: " if clamp.spread > PASS_SPREAD_WARNING else "")
                      + f"the clamping half-contact onset is the mean of {clamp.passes} passes from the open gripper, "

@@ -236,6 +236,23 @@ sigma, which the ringing sets: most lift-offs are found to 0.02-0.03 mm, a few a
 Experiment 2's slow logs are unchanged: the same onsets, notes and diameters to the last digit on
 88-94 mm, seeds 3-4, and tests/estimation's reference analyses pass as they were.
 
+Fast closings.  With the stage dynamics (:class:`~sensgrip.estimation.force.StageDynamics`), F^
+removes ``m x'' + c x'`` read through the 51 ms derivative window, which spreads the slider's change of
+speed at the touch (the drive stiffens, the slider slows) over ~v x 51 ms of travel about the kink: F^(X)
+bends there instead of kinking, and a 0.2 mm profile at 4-5 mm/s (0.25 mm of bend) reads the bend as
+the kink, late (the twin's 1 rad/s Experiment-2 grasp: clamping touches +49 um median, 17-23 % within
+2 sigma; with the twin's true derivatives the touch is exact, stop 35's scratch probe).  So a clamping
+branch's first touch is located again over :data:`CLOSING_WINDOW_TIME` (0.1 s) of the slider's travel
+at the touch, either side (:func:`_fast_closing_touch`), when that is longer than ``interval``: beyond
+2 mm/s at the default 0.2 mm.  The bend is then a small part of what the profile reads, and the lines
+on either side place the kink.  The window stops short of the branch's next kink
+(:data:`CLOSING_NEXT_SHARE` of the way to the second finger's touch or the lock), and the reading's
+correction and the ripple shift read the same window.  Only the first touch moves: the second
+finger's touch at speed showed no like bias (twin 1 rad/s, stress twin, 10 rigs: -30 to +19 um median
+on the 0.2 mm window; relocated, one 94 mm touch went 0.63 mm off, scratch probe), and a lock is
+located on X(F^), where the slider nearly stands (-6 to -2 um median at 1 rad/s).  A slower closing
+(every Experiment-2 log at the thesis's 0.3 rad/s, a robot's 2 mm/s) is read as before.
+
 Part-way branches.  A branch whose lowest X lies more than ``interval`` above the log's open end
 starts part-way, possibly in contact, and cannot show the first contact: it is searched only for
 the full contact, past the path's half-contact onset.  A robot's log breaks the premise that each
@@ -290,11 +307,14 @@ __all__ = [
     "ESTIMATED_POSES",
     "BIN_STEP",
     "BRANCH_HYSTERESIS",
+    "CLOSING_NEXT_SHARE",
+    "CLOSING_WINDOW_TIME",
     "CONTACT_HOLD",
     "CONTACT_THRESHOLD",
     "FULL_CONTACT_RATIO",
     "LOCAL_SPAN_WINDOWS",
     "ReadingCorrection",
+    "closing_window",
     "UNREFINED_LOCK_SIGMA",
     "ONSET_SYSTEMATIC_SIGMA",
     "LOCK_APPROACH_RISE",
@@ -363,6 +383,21 @@ MIN_SEGMENT_BINS = 10
 #: reached the second finger's lift-off (0.7 mm above the first) and lost half of the onsets
 #: (8 twin rigs x 4 controller grasps, scratch probe); a slow pass (v <= 2 mm/s) keeps ``interval``
 RELEASE_WINDOW_TIME = 0.1
+#: least time the hinge profile about a clamping branch's first touch spans [s] (module notes, "Fast
+#: closings"): the touch is located again over ``CLOSING_WINDOW_TIME v`` either side, v the slider's
+#: speed within ``interval`` of the touch, when that is longer than ``interval``.  The stage-dynamics
+#: term reads the slider's speed change at the touch through the 51 ms derivative window
+#: (sensgrip.estimation.force.DYNAMICS_WINDOW), which bends F^(X) over ~v x 51 ms about the kink; a
+#: profile whose window is not several times that reads the bend as the kink.  Twin, 10 rigs x 85-94 mm,
+#: first touch on the reading (scratch probe; benchmarks/onset_encoder_phase.py measures analyze's):
+#: at 4-5 mm/s (1 rad/s) +33 to +52 um median on the 0.2 mm window, +4 to +12 um at 0.1 s, +4 to +17 at
+#: 0.08 s, +26 to +35 at 0.06 s; at 2.4-2.9 mm/s (0.6 rad/s) +7 to +17 -> -1 to +8 um (85 mm: +27 on
+#: both, its slow-grasp offset +17); the stress twin likewise
+CLOSING_WINDOW_TIME = 0.1
+#: share of the travel from the first touch to the branch's next kink (the second finger's touch, the
+#: lock) that the widened window may span [-]: a window that reaches the next kink reads its slope
+#: increase into the first touch's
+CLOSING_NEXT_SHARE = 0.9
 #: longest slope window of a releasing branch [m]: the first finger's half contact on the release
 #: spans its lift-off to the second finger's, 0.7-0.8 mm (the clamping's transition region I on 86-94
 #: mm disks), and a longer window reads the second lift-off into the first's slopes.  A release whose
@@ -1412,6 +1447,64 @@ def _release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[floa
     return min(window, RELEASE_MAX_WINDOW), window > RELEASE_MAX_WINDOW
 
 
+def _fast_closing_touch(found: list[_Found], regs: list[TransitionRegion], f: np.ndarray, x: np.ndarray,
+                        t: np.ndarray, window: float) -> tuple[list[_Found], float]:
+    """A clamping branch's first touch located again over :data:`CLOSING_WINDOW_TIME` of the slider's travel
+    at the touch, when that is longer than ``window`` (module notes, "Fast closings"); with the window it is
+    then located over [m] (``window`` when unchanged).
+
+    The window stops short of the branch's next kink (:data:`CLOSING_NEXT_SHARE`); a location that leaves
+    half the widened window, or a stretch too short to profile, keeps the touch as the detector found it."""
+    first = next((j for j, o in enumerate(found) if o[0] == Pose.HALF_CONTACT), None)
+    if first is None:
+        return found, window
+    pz, xo, _, sys_sig = found[first]
+    wide = _closing_window(t, x, xo, window)
+    after = [r.x_end for r in regs if r.pose == Pose.HALF_CONTACT and r.x_end > xo]
+    after += [o[1] for o in found if o[0] == Pose.FULL_CONTACT and o[1] > xo]
+    if after:
+        wide = min(wide, CLOSING_NEXT_SHARE * (min(after) - xo))
+    if not wide > window:
+        return found, window
+    got = _local_kink(f, x, xo, wide)
+    if got is None or abs(got[0] - xo) > 0.5 * wide:
+        return found, window
+    out = list(found)
+    out[first] = (pz, got[0], got[1], sys_sig)
+    return out, wide
+
+
+def closing_window(t: ArrayLike, position: ArrayLike, x_onset: float, *, interval: float = 0.2e-3) -> float:
+    """The travel either side of a clamping branch's first touch over which :func:`detect_contact_onsets`
+    locates it [m] (module notes, "Fast closings"): ``interval``, or :data:`CLOSING_WINDOW_TIME` of the
+    slider's travel at the touch when that is longer, before the detector stops it short of the
+    branch's next kink.  A stream that locates the touch on the branch seen so far (the monitor's
+    refinement, :mod:`sensgrip.online.confirmation`) needs this much of the branch past the touch to
+    locate it as the whole branch does.
+
+    Parameters
+    ----------
+    t, position : array_like
+        Time [s] and slider position X [m] of the clamping branch.
+    x_onset : float
+        The touch [m].
+    interval : float
+        The detector's ``interval`` [m] (thesis 0.2 mm).
+    """
+    owner = "closing_window"
+    tt = as_signal(owner, "t", t, "s", min_samples=2)
+    x = as_signal(owner, "position", position, "m", min_samples=2)
+    require_same_length(owner, t=tt, position=x)
+    return _closing_window(tt, x, require_finite(owner, "x_onset", x_onset, "m"),
+                           require_positive(owner, "interval", interval, "m"))
+
+
+def _closing_window(t: np.ndarray, x: np.ndarray, x_onset: float, window: float) -> float:
+    """:func:`closing_window` on checked arrays: the slider's speed over the samples within ``window`` of the touch."""
+    near = np.abs(x - x_onset) <= window
+    return max(window, CLOSING_WINDOW_TIME * _pass_speed(t[near], x[near]))
+
+
 def _sought_lift_off(f: np.ndarray, x: np.ndarray, window: float, x_clamp: float) -> tuple[_Found | None, float]:
     """The first finger's lift-off on a releasing branch whose own scan did not show it, sought between
     :data:`RELEASE_SEARCH_BELOW` below and :data:`RELEASE_SEARCH_ABOVE` above the clamping onset
@@ -1654,6 +1747,10 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             if too_fast:
                 too_fast_runs.add(n_run)
             found, regs, kf = _breakpoint_path(fs, xs, p, window, cut, seek_second_touch=seek_second_touch)
+            # the window the first touch was located over: wider on a fast closing (module notes, "Fast closings")
+            locate = window
+            if code > 0:
+                found, locate = _fast_closing_touch(found, regs, fs, xs, tt[a:b], window)
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)
             if code < 0:
@@ -1663,10 +1760,10 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             # read there had doubled the stated sigma of lift-offs the ringing's profile already held)
             if window <= interval:
                 if reading is not None:
-                    found = _on_corrected_reading(found, fs, xs, window, reading, a, b, moved, code)
+                    found = _on_corrected_reading(found, fs, xs, locate, reading, a, b, moved, code)
                 # the shift is read on the reading as measured: how far the ripple can move the kink stays
                 # in the sigma of a touch located on the corrected reading (module notes)
-                found = [_with_ripple(o, fs, xs, window, code, ripple) for o in found]
+                found = [_with_ripple(o, fs, xs, locate, code, ripple) for o in found]
         _collect(found, regs, a, b, xs, code, per_path, crossing, ends)
     # branches that start part-way: past the path's half-contact onset they can still show the
     # full contact (e.g. the first clamping pass of a log that starts at the bias current)

@@ -47,10 +47,12 @@ as what it is, a periodic function of the scale with the current the log holds t
 
 Known limits: a free path shorter than :data:`MIN_CYCLES` periods of the longest line is not fitted
 (the touch stays as located on the reading); an error that does not follow the current (a scale or
-head error) is held only where the current is near the free path's; at 1 rad/s the clamping touches
+head error) is held only where the current is near the free path's.  At 1 rad/s the clamping touches
 read ~45 um late on the default twin with or without this correction (6 rigs, 85-90 mm, stop 34's
 scratch probe): the stage-dynamics term's 51 ms window smears the touch's change of speed, not an error of
-the reading (:data:`sensgrip.estimation.analyze.SPEED_SMEARED`, whose note says so).
+the reading.  The detector now locates such a touch over 0.1 s of travel (sensgrip.estimation.pose, "Fast
+closings"), and this correction reads the same widened window; above
+:data:`sensgrip.estimation.analyze.SPEED_SMEARED` the analysis notes what is left.
 """
 
 from __future__ import annotations

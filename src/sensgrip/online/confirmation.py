@@ -63,7 +63,15 @@ import numpy as np
 
 from sensgrip.errors import InputError, SolverError
 from sensgrip.estimation.force import estimate_force_with_uncertainty
-from sensgrip.estimation.pose import CONTACT_HOLD, ContactOnset, Path, Pose, detect_contact_onsets
+from sensgrip.estimation.pose import (
+    BIN_STEP,
+    CONTACT_HOLD,
+    ContactOnset,
+    Path,
+    Pose,
+    closing_window,
+    detect_contact_onsets,
+)
 from sensgrip.online.events import EventKind, MonitorEvent
 
 if TYPE_CHECKING:  # the monitor calls in with itself; no import at run time (it imports this module)
@@ -126,11 +134,12 @@ class OnsetConfirmation:
     refinement of the half-contact onset is pending, ``refine_at`` its schedule, ``ref_branch``
     the branch (its first good sample) it belongs to and ``ref_env`` that branch's envelope [m];
     ``ref_unfound``, whether an attempt that could read an interval of contact past the onset found
-    no kink (the onset is then widened if the refinement is given up).
+    no kink (the onset is then widened if the refinement is given up); ``ref_last``, a fast closing's
+    onset as the last attempt located it [m] (NaN: none; :meth:`_refined`).
     """
 
     __slots__ = ("trigger", "attempts", "confirm_at", "refining", "refine_at", "ref_branch", "ref_env",
-                 "ref_unfound")
+                 "ref_unfound", "ref_last")
 
     def __init__(self) -> None:
         self.confirm_at = EnvelopeSchedule(CONFIRM_STEP)
@@ -139,6 +148,7 @@ class OnsetConfirmation:
         self.ref_branch = -1
         self.ref_env = -math.inf
         self.ref_unfound = False
+        self.ref_last = math.nan
         self.new_branch()
 
     def new_branch(self) -> None:
@@ -151,16 +161,18 @@ class OnsetConfirmation:
     def state(self) -> tuple[float | int | bool, ...]:
         """Every field as a tuple of plain numbers (for :meth:`Monitor.snapshot`)."""
         return (self.trigger, self.attempts, self.confirm_at.level, self.confirm_at.due, self.refining,
-                self.refine_at.level, self.refine_at.due, self.ref_branch, self.ref_env, self.ref_unfound)
+                self.refine_at.level, self.refine_at.due, self.ref_branch, self.ref_env, self.ref_unfound,
+                self.ref_last)
 
     @classmethod
     def from_state(cls, state: tuple[float | int | bool, ...]) -> OnsetConfirmation:
         """The search in the state of :meth:`state`."""
         c = cls()
-        # a state of nine fields is a snapshot from before ref_unfound: no attempt had found "no kink"
+        # a state of nine fields is a snapshot from before ref_unfound: no attempt had found "no kink"; of ten,
+        # from before ref_last: no fast closing's attempt had located the onset
         (c.trigger, c.attempts, c.confirm_at.level, c.confirm_at.due, c.refining,
-         c.refine_at.level, c.refine_at.due, c.ref_branch, c.ref_env, c.ref_unfound) = (
-            (*state, False) if len(state) == 9 else state)
+         c.refine_at.level, c.refine_at.due, c.ref_branch, c.ref_env, c.ref_unfound, c.ref_last) = (
+            (*state, False, math.nan) if len(state) == 9 else (*state, math.nan) if len(state) == 10 else state)
         return c
 
     def search(self, m: Monitor, t: float, g: int, advanced: bool) -> list[MonitorEvent] | None:
@@ -276,6 +288,7 @@ class OnsetConfirmation:
                     self.refine_at.due = -1
                     self.ref_branch = m._branch_g
                     self.ref_unfound = False
+                    self.ref_last = math.nan
             else:
                 m._full = onset
                 m._search = _DONE
@@ -313,6 +326,29 @@ class OnsetConfirmation:
         if o.x > onset.x:
             return None, (f"the breakpoint detector's onset {o.x:.6g} m lies after the threshold's (the first touch "
                           "cannot come after the level's)")
+        if o.x < onset.x - CONFIRM_REACH:
+            # the level's crossing lags a weak first touch by up to ~0.9 mm (refine_later's widening); a kink
+            # farther back is the free path's, which a partial branch can show and the whole one does not (the
+            # twin's 1 rad/s 92 mm grasp, seed 3: -0.14 mm for a touch at 2.14 mm, benchmarks/monitor_vs_offline.py
+            # --angular-frequency 1)
+            return None, (f"the breakpoint detector's onset {o.x:.6g} m lies more than {CONFIRM_REACH:.3g} m before "
+                          "the threshold's, farther than the level's crossing lags a touch")
+        # a fast closing's touch is located over more of the branch past it than an interval (pose module notes,
+        # "Fast closings"): located on less, it is not the touch offline finds on the whole branch.  And it is
+        # taken once two attempts (a REFINE_STEP apart) agree: the window stops short of the branch's next kink,
+        # and a partial branch can show one near its end that the whole branch does not (the twin's 1 rad/s
+        # 92 mm grasp: a kink ~0.37 mm past the touch on the branch seen 0.6 mm past it, benchmarks/
+        # monitor_vs_offline.py --angular-frequency 1)
+        need = closing_window(m._rt[idx], m._rx[idx], o.x, interval=m._interval)
+        if need > m._interval:
+            past = float(np.max(m._rx[idx])) - o.x
+            last, self.ref_last = self.ref_last, o.x
+            if past < need:
+                return None, (f"the branch reaches {past:.3g} m past the breakpoint's onset, short of the {need:.3g} m "
+                              "past it over which a closing this fast is located")
+            if not abs(o.x - last) <= 0.5 * BIN_STEP:
+                return None, (f"the breakpoint's onset {o.x:.6g} m of a closing this fast is taken once two attempts "
+                              "agree")
         return (o, idx), ""
 
     def refine_later(self, m: Monitor, t: float, g: int, advanced: bool) -> list[MonitorEvent] | None:

@@ -1,0 +1,105 @@
+"""A fast closing's first touch, located over the slider's travel in 0.1 s (pose module notes, "Fast closings").
+
+With the stage dynamics, F^ removes ``m x'' + c x'`` read through the 51 ms derivative window, which
+spreads the slider's slowing at the touch over ~v x 51 ms of travel: at 4-5 mm/s F^(X) bends over
+~0.25 mm about the kink, and the detector's 0.2 mm hinge profile read the bend as the kink, 40-60 um
+late, beyond its stated 2 sigma.  The segments are the clamping pass from the open gripper of the
+default twin's 1.5-period Experiment-2 grasp at 1 rad/s (the estimation benchmark's calibration, with
+its stage dynamics; ``tests/data/fast_closing_{88,92,94}mm_seed0.npz``), scored against the encoder's
+reading at the twin's first true touch (the detector reads the reading: its run-to-run zero cancels).
+Before the change (f1d31f7) the first touches were +55, +39 and +61 um off (scratch run of this file's
+assertions on that tree); now +17, +6 and +9 um at a stated 37, 21 and 21 um.  Each must be within
+20 um (the issue's onset target) and 2 stated sigma.
+
+The segment of a disk is written by this file run as a script::
+
+    python tests/estimation/test_pose_fast_closing.py DIAMETER_MM
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path as FilePath
+
+import numpy as np
+import pytest
+
+from sensgrip.estimation.pose import (
+    CLOSING_WINDOW_TIME,
+    ONSET_SYSTEMATIC_SIGMA,
+    Path,
+    Pose,
+    detect_contact_onsets,
+)
+
+DATA = FilePath(__file__).resolve().parents[1] / "data"
+SEED, PERIODS, ANGULAR_FREQUENCY = 0, 1.5, 1.0  # rad/s: ~4-5 mm/s at the touch
+DISKS_MM = (88, 92, 94)
+
+
+def segment_path(diameter_mm: int) -> FilePath:
+    return DATA / f"fast_closing_{diameter_mm}mm_seed{SEED}.npz"
+
+
+@pytest.mark.parametrize("diameter_mm", DISKS_MM)
+def test_a_fast_closing_s_first_touch_is_not_read_late(diameter_mm):
+    data = np.load(segment_path(diameter_mm))
+    t, f, x = data["t_s"], data["force_n"], data["x_act_m"]
+    x_touch = float(data["reading_at_first_touch_m"])
+    res = detect_contact_onsets(t, f, x, path=np.ones(x.size, dtype=np.int64))
+    got = res.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert got is not None
+    err = got.x - x_touch
+    # 20 um: the issue's onset target; 2 sigma: the stated uncertainty must hold the error
+    assert abs(err) <= 20e-6 and abs(err) <= 2.0 * got.uncertainty, (err, got.uncertainty)
+    assert got.uncertainty >= ONSET_SYSTEMATIC_SIGMA
+
+
+def test_the_same_pass_read_slowly_keeps_the_detector_s_window():
+    # the same samples on a clock 5x slower (~1 mm/s): CLOSING_WINDOW_TIME v is below the 0.2 mm interval,
+    # so the touch is the detector's own, located over the interval as every slow pass (identical to a
+    # read at any slower clock: the location does not depend on the time axis below the widening speed)
+    data = np.load(segment_path(92))
+    f, x = data["force_n"], data["x_act_m"]
+    slow = detect_contact_onsets(data["t_s"] * 5.0, f, x, path=np.ones(x.size, dtype=np.int64))
+    slower = detect_contact_onsets(data["t_s"] * 10.0, f, x, path=np.ones(x.size, dtype=np.int64))
+    a, b = slow.onset(Pose.HALF_CONTACT, Path.CLAMPING), slower.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    assert a is not None and b is not None
+    assert a.x == b.x and a.uncertainty == b.uncertainty
+    speed = float(np.ptp(x)) / float(np.ptp(data["t_s"] * 5.0))
+    assert CLOSING_WINDOW_TIME * speed < 0.2e-3
+
+
+def make_segment(diameter_mm: int) -> None:
+    """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
+    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
+    from estimation_figures import backend_for, calibrate_rig
+
+    from sensgrip.estimation.force import estimate_force_with_uncertainty
+    from sensgrip.estimation.pose import label_paths, path_runs
+    from sensgrip.experiments import Grasp, run
+    from sensgrip.units import MM
+
+    backend = backend_for("default")
+    cal = calibrate_rig("default", backend, SEED)
+    log = run(Grasp(diameter=diameter_mm * MM, periods=PERIODS, angular_frequency=ANGULAR_FREQUENCY), backend,
+              seed=SEED)
+    x = log.channel("x_act_m")
+    f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
+    codes = label_paths(x)
+    a, b, _ = next(r for r in path_runs(codes) if r[2] > 0 and float(x[r[0]:r[1]].min()) <= float(x.min()) + 0.2e-3)
+    touch = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+    xt = log.ground_truth("true_x_act_m")
+    on = np.flatnonzero(touch[a:b]) + a
+    k = int(on[int(np.argmin(xt[on]))])  # the first proximal contact of the pass (its smallest true X)
+    out = segment_path(diameter_mm)
+    tmp = out.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]))
+    os.replace(tmp, out)
+    print(f"wrote {out} ({b - a} samples, first touch read at {x[k] * 1e3:.4f} mm)")
+
+
+if __name__ == "__main__":
+    make_segment(int(sys.argv[1]))
+    sys.exit(0)
