@@ -5,6 +5,7 @@ Run::
 
     python benchmarks/second_touch.py                  # seeds 0-19 x 85-95 mm, default twin (~1 min, 2 cores)
     python benchmarks/second_touch.py --first-seed 20  # seeds 20-39
+    python benchmarks/second_touch.py --angular-frequency 1   # a fast closing (~4-5 mm/s at the touches)
 
 Each (seed, disk) is the 1.5-period grasp of ``benchmarks/estimation_figures.py`` with the same rig
 calibration (:func:`estimation_figures.calibrate_rig`), analysed by :func:`sensgrip.estimation.analyze`
@@ -65,12 +66,13 @@ def _regions(res: Any) -> dict[Path, tuple[float, float]]:
     return {r.path: (r.x_end, r.end_uncertainty) for r in res.pose.transition_regions if r.pose == Pose.HALF_CONTACT}
 
 
-def one_seed(seed: int) -> list[dict[str, Any]]:
+def one_seed(seed: int, args: Any) -> list[dict[str, Any]]:
     backend = TwinBackend()
     cal = ef.calibrate_rig("default", backend, seed)
     rows = []
     for d in DISKS_MM:
-        log = run(Grasp(diameter=d * MM, periods=ef.PERIODS), backend, seed=seed)
+        log = run(Grasp(diameter=d * MM, periods=ef.PERIODS, angular_frequency=args.angular_frequency), backend,
+                  seed=seed)
         truth = true_second_touches(log)
         now = _regions(analyze(log, cal))
         pose_module._second_touch = lambda *args, **kwargs: None
@@ -99,11 +101,16 @@ def summary(rows: list[dict[str, Any]], key: str) -> str:
             f"{false} where the second finger never touched")
 
 
+def _options(ap: Any) -> None:
+    ap.add_argument("--angular-frequency", type=float, default=0.3,
+                    help="the grasp's current frequency [rad/s] (default 0.3, II.G2)")
+
+
 def main(argv: list[str] | None = None) -> int:
-    args, rows = rows_over_seeds(__doc__, one_seed, argv)
+    args, rows = rows_over_seeds(__doc__, one_seed, argv, extra=_options)
     seeds = args.seed_range
     print(f"# second finger's touch (end of transition region I), default twin, seeds {seeds.start}-{seeds.stop - 1}, "
-          f"{', '.join(f'{d:.0f}' for d in DISKS_MM)} mm, 1.5 periods\n")
+          f"{', '.join(f'{d:.0f}' for d in DISKS_MM)} mm, 1.5 periods at {args.angular_frequency:g} rad/s\n")
     for path in (Path.CLAMPING, Path.RELEASING):
         sub = [r for r in rows if r["path"] == path]
         print(f"## {path.value}")

@@ -6,7 +6,8 @@ spreads the slider's slowing at the touch over ~v x 51 ms of travel: at 4-5 mm/s
 late, beyond its stated 2 sigma.  The segments are the clamping pass from the open gripper of the
 default twin's 1.5-period Experiment-2 grasp at 1 rad/s (the estimation benchmark's calibration, with
 its stage dynamics; ``tests/data/fast_closing_{88,92,94}mm_seed0.npz``), scored against the encoder's
-reading at the twin's first true touch (the detector reads the reading: its run-to-run zero cancels).
+reading at the twin's first true touch and at its second finger's (the detector reads the reading: its
+run-to-run zero cancels).
 Before the change (f1d31f7) the first touches were +55, +39 and +61 um off (scratch run of this file's
 assertions on that tree); now +17, +6 and +9 um at a stated 37, 21 and 21 um.  Each must be within
 20 um (the issue's onset target) and 2 stated sigma.
@@ -25,11 +26,13 @@ from pathlib import Path as FilePath
 import numpy as np
 import pytest
 
+from sensgrip.errors import InputError
 from sensgrip.estimation.pose import (
     CLOSING_WINDOW_TIME,
     ONSET_SYSTEMATIC_SIGMA,
     Path,
     Pose,
+    closing_window,
     detect_contact_onsets,
 )
 
@@ -56,6 +59,19 @@ def test_a_fast_closing_s_first_touch_is_not_read_late(diameter_mm):
     assert got.uncertainty >= ONSET_SYSTEMATIC_SIGMA
 
 
+@pytest.mark.parametrize("diameter_mm", DISKS_MM)
+def test_a_fast_closing_s_second_touch_is_located_as_the_first(diameter_mm):
+    # the second finger's touch (transition region I's end) is a change of speed too: at bfbb9b9 (the first
+    # touch alone widened) +5, -37.5 and +48 um at a stated 39, 16 and 38 um (88 / 92 / 94 mm); now +5, -12
+    # and -16 um at 24, 18 and 33 um.  20 um and 2 sigma as the first touch's
+    data = np.load(segment_path(diameter_mm))
+    t, f, x = data["t_s"], data["force_n"], data["x_act_m"]
+    res = detect_contact_onsets(t, f, x, path=np.ones(x.size, dtype=np.int64))
+    (region,) = [r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT]
+    err = region.x_end - float(data["reading_at_second_touch_m"])
+    assert abs(err) <= 20e-6 and abs(err) <= 2.0 * region.end_uncertainty, (err, region.end_uncertainty)
+
+
 def test_the_same_pass_read_slowly_keeps_the_detector_s_window():
     # the same samples on a clock 5x slower (~1 mm/s): CLOSING_WINDOW_TIME v is below the 0.2 mm interval,
     # so the touch is the detector's own, located over the interval as every slow pass (identical to a
@@ -69,6 +85,17 @@ def test_the_same_pass_read_slowly_keeps_the_detector_s_window():
     assert a.x == b.x and a.uncertainty == b.uncertainty
     speed = float(np.ptp(x)) / float(np.ptp(data["t_s"] * 5.0))
     assert CLOSING_WINDOW_TIME * speed < 0.2e-3
+
+
+def test_closing_window_is_the_travel_of_0_1_s_beyond_2_mm_s():
+    # a ramp at 5 mm/s: 0.1 s of it is 0.5 mm; at 1 mm/s 0.1 mm, below the interval, which then stands
+    t = np.arange(2000) * 1e-3
+    assert closing_window(t, 5e-3 * t, 5e-3, interval=0.2e-3) == pytest.approx(0.5e-3, rel=1e-9)
+    assert closing_window(t, 1e-3 * t, 1e-3, interval=0.2e-3) == 0.2e-3
+    with pytest.raises(InputError, match="x_onset"):
+        closing_window(t, 5e-3 * t, float("nan"))
+    with pytest.raises(InputError, match="position"):
+        closing_window(t, t[:-1], 1e-3)
 
 
 def make_segment(diameter_mm: int) -> None:
@@ -93,9 +120,13 @@ def make_segment(diameter_mm: int) -> None:
     xt = log.ground_truth("true_x_act_m")
     on = np.flatnonzero(touch[a:b]) + a
     k = int(on[int(np.argmin(xt[on]))])  # the first proximal contact of the pass (its smallest true X)
+    both = (log.ground_truth("true_f_proximal_n") > 0) & (log.ground_truth("true_f_proximal_l_n") > 0)
+    on2 = np.flatnonzero(both[a:b]) + a
+    k2 = int(on2[int(np.argmin(xt[on2]))])  # both proximal phalanges in contact: the second finger's touch
     out = segment_path(diameter_mm)
     tmp = out.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]))
+    np.savez_compressed(tmp, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]),
+                        reading_at_second_touch_m=float(x[k2]))
     os.replace(tmp, out)
     print(f"wrote {out} ({b - a} samples, first touch read at {x[k] * 1e3:.4f} mm)")
 

@@ -247,11 +247,15 @@ at the touch, either side (:func:`_fast_closing_touch`), when that is longer tha
 2 mm/s at the default 0.2 mm.  The bend is then a small part of what the profile reads, and the lines
 on either side place the kink.  The window stops short of the branch's next kink
 (:data:`CLOSING_NEXT_SHARE` of the way to the second finger's touch or the lock), and the reading's
-correction and the ripple shift read the same window.  Only the first touch moves: the second
-finger's touch at speed showed no like bias (twin 1 rad/s, stress twin, 10 rigs: -30 to +19 um median
-on the 0.2 mm window; relocated, one 94 mm touch went 0.63 mm off, scratch probe), and a lock is
-located on X(F^), where the slider nearly stands (-6 to -2 um median at 1 rad/s).  A slower closing
-(every Experiment-2 log at the thesis's 0.3 rad/s, a robot's 2 mm/s) is read as before.
+correction and the ripple shift read the same window.  The second finger's touch (transition region
+I's end) is located again the same way, between the first touch and the lock: its kink is a change of
+speed too (``python benchmarks/second_touch.py --angular-frequency 1``, 20 rigs x 85-95 mm, clamping:
+|error| 0.020 -> 0.007 mm median, within 2 sigma 78 -> 97 %, within 0.02 mm 49 -> 91 %; the worst, a
+94 mm second touch found 0.43 mm off, is the search's and stays; at 0.6 rad/s 0.010 -> 0.009 mm,
+91 -> 90 %).  A lock is located on X(F^), where the slider nearly stands (-6 to -2 um median at
+1 rad/s, scratch probe), and is not moved.  A slower closing (every Experiment-2 log at the
+thesis's 0.3 rad/s, a robot's 2 mm/s) is read as before: the onset, second-touch and estimation
+benchmarks print the same figures to the digit at 0.3 rad/s.
 
 Part-way branches.  A branch whose lowest X lies more than ``interval`` above the log's open end
 starts part-way, possibly in contact, and cannot show the first contact: it is searched only for
@@ -1448,30 +1452,50 @@ def _release_window(t: np.ndarray, x: np.ndarray, interval: float) -> tuple[floa
 
 
 def _fast_closing_touch(found: list[_Found], regs: list[TransitionRegion], f: np.ndarray, x: np.ndarray,
-                        t: np.ndarray, window: float) -> tuple[list[_Found], float]:
-    """A clamping branch's first touch located again over :data:`CLOSING_WINDOW_TIME` of the slider's travel
-    at the touch, when that is longer than ``window`` (module notes, "Fast closings"); with the window it is
-    then located over [m] (``window`` when unchanged).
+                        t: np.ndarray, window: float) -> tuple[list[_Found], list[TransitionRegion], float]:
+    """A clamping branch's first touch, and the second finger's (the end of transition region I), located
+    again over :data:`CLOSING_WINDOW_TIME` of the slider's travel at each, when that is longer than
+    ``window`` (module notes, "Fast closings"); with the window the first touch is then located over [m]
+    (``window`` when unchanged).
 
-    The window stops short of the branch's next kink (:data:`CLOSING_NEXT_SHARE`); a location that leaves
-    half the widened window, or a stretch too short to profile, keeps the touch as the detector found it."""
+    Each window stops short of its neighbouring kinks (:data:`CLOSING_NEXT_SHARE` of the way to them);
+    a location that leaves half its widened window, or a stretch too short to profile, keeps the touch
+    as the detector found it."""
     first = next((j for j, o in enumerate(found) if o[0] == Pose.HALF_CONTACT), None)
     if first is None:
-        return found, window
+        return found, regs, window
     pz, xo, _, sys_sig = found[first]
-    wide = _closing_window(t, x, xo, window)
-    after = [r.x_end for r in regs if r.pose == Pose.HALF_CONTACT and r.x_end > xo]
-    after += [o[1] for o in found if o[0] == Pose.FULL_CONTACT and o[1] > xo]
-    if after:
-        wide = min(wide, CLOSING_NEXT_SHARE * (min(after) - xo))
-    if not wide > window:
-        return found, window
-    got = _local_kink(f, x, xo, wide)
-    if got is None or abs(got[0] - xo) > 0.5 * wide:
-        return found, window
+    ends = [j for j, r in enumerate(regs) if r.pose == Pose.HALF_CONTACT and r.x_end > xo]
+    locks = [o[1] for o in found if o[0] == Pose.FULL_CONTACT and o[1] > xo]
+    x_lock = min(locks) if locks else math.inf
+    x_second = regs[ends[0]].x_end if ends else math.inf
+    got, wide = _relocated(f, x, t, xo, window, -math.inf, min(x_second, x_lock))
     out = list(found)
-    out[first] = (pz, got[0], got[1], sys_sig)
-    return out, wide
+    if got is not None:
+        out[first] = (pz, got[0], got[1], sys_sig)
+        xo = got[0]
+    regs_out = list(regs)
+    if ends:
+        r = regs[ends[0]]
+        second, _ = _relocated(f, x, t, r.x_end, window, xo, x_lock)
+        if second is not None:
+            regs_out[ends[0]] = r._replace(x_end=second[0], end_uncertainty=second[1])
+    return out, regs_out, (wide if got is not None else window)
+
+
+def _relocated(f: np.ndarray, x: np.ndarray, t: np.ndarray, x_b: float, window: float, before: float,
+               after: float) -> tuple[tuple[float, float] | None, float]:
+    """The kink at ``x_b`` profiled again over the widened window of :func:`_fast_closing_touch` (its
+    location [m] and statistical 1-sigma [m], or None where it stands as found) and that window [m];
+    ``before`` / ``after`` the neighbouring kinks [m] (+-inf: none)."""
+    wide = _closing_window(t, x, x_b, window)
+    wide = min(wide, CLOSING_NEXT_SHARE * (after - x_b), CLOSING_NEXT_SHARE * (x_b - before))
+    if not wide > window:
+        return None, window
+    got = _local_kink(f, x, x_b, wide)
+    if got is None or abs(got[0] - x_b) > 0.5 * wide:
+        return None, window
+    return got, wide
 
 
 def closing_window(t: ArrayLike, position: ArrayLike, x_onset: float, *, interval: float = 0.2e-3) -> float:
@@ -1750,7 +1774,7 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             # the window the first touch was located over: wider on a fast closing (module notes, "Fast closings")
             locate = window
             if code > 0:
-                found, locate = _fast_closing_touch(found, regs, fs, xs, tt[a:b], window)
+                found, regs, locate = _fast_closing_touch(found, regs, fs, xs, tt[a:b], window)
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)
             if code < 0:
