@@ -137,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             plain = dataclasses.replace(cal, dynamics=None)
             bp_plain = analyze(log, plain, method="breakpoint").pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
             _refined_row(MonitorConfig(plain, starts_open=False), log, bp_plain, rows, where_nd, "nd_")
-        print(f"Experiment 2, {d_mm:g} mm, 1.5 periods at {args.angular_frequency:g} rad/s, {args.seeds} seeds (a rig per seed, calibrated with its chirp's "
+        print(f"Experiment 2, {d_mm:g} mm, 1.5 periods at {args.angular_frequency:g} rad/s, {args.seeds} seeds "
+              "(a rig per seed, calibrated with its chirp's "
               "stage dynamics):")
         print("  threshold, refine=False, monitor - analyze(method='threshold') [samples]:")
         print(f"    half contact: {_summary(rows['thr_half'])}")

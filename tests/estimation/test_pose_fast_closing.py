@@ -19,7 +19,6 @@ The segment of a disk is written by this file run as a script::
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path as FilePath
 
@@ -100,34 +99,21 @@ def test_closing_window_is_the_travel_of_0_1_s_beyond_2_mm_s():
 
 def make_segment(diameter_mm: int) -> None:
     """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
-    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
-    from estimation_figures import backend_for, calibrate_rig
+    from _segments import benchmark_grasp, open_pass, write_npz
 
-    from sensgrip.estimation.force import estimate_force_with_uncertainty
-    from sensgrip.estimation.pose import label_paths, path_runs
-    from sensgrip.experiments import Grasp, run
-    from sensgrip.units import MM
-
-    backend = backend_for("default")
-    cal = calibrate_rig("default", backend, SEED)
-    log = run(Grasp(diameter=diameter_mm * MM, periods=PERIODS, angular_frequency=ANGULAR_FREQUENCY), backend,
-              seed=SEED)
-    x = log.channel("x_act_m")
-    f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
-    codes = label_paths(x)
-    a, b, _ = next(r for r in path_runs(codes) if r[2] > 0 and float(x[r[0]:r[1]].min()) <= float(x.min()) + 0.2e-3)
-    touch = (log.ground_truth("true_f_proximal_n") > 0) | (log.ground_truth("true_f_proximal_l_n") > 0)
+    log, f, x = benchmark_grasp(SEED, diameter_mm, periods=PERIODS, angular_frequency=ANGULAR_FREQUENCY)
+    a, b = open_pass(x, 1)
     xt = log.ground_truth("true_x_act_m")
-    on = np.flatnonzero(touch[a:b]) + a
-    k = int(on[int(np.argmin(xt[on]))])  # the first proximal contact of the pass (its smallest true X)
-    both = (log.ground_truth("true_f_proximal_n") > 0) & (log.ground_truth("true_f_proximal_l_n") > 0)
-    on2 = np.flatnonzero(both[a:b]) + a
-    k2 = int(on2[int(np.argmin(xt[on2]))])  # both proximal phalanges in contact: the second finger's touch
+
+    def first(touching: np.ndarray) -> int:  # the pass's sample of smallest true X among those touching
+        on = np.flatnonzero(touching[a:b]) + a
+        return int(on[int(np.argmin(xt[on]))])
+
+    right, left = log.ground_truth("true_f_proximal_n") > 0, log.ground_truth("true_f_proximal_l_n") > 0
+    k, k2 = first(right | left), first(right & left)  # the first finger's touch, the second's
     out = segment_path(diameter_mm)
-    tmp = out.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]),
-                        reading_at_second_touch_m=float(x[k2]))
-    os.replace(tmp, out)
+    write_npz(out, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]),
+              reading_at_second_touch_m=float(x[k2]))
     print(f"wrote {out} ({b - a} samples, first touch read at {x[k] * 1e3:.4f} mm)")
 
 

@@ -18,7 +18,6 @@ a script::
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path as FilePath
 
@@ -44,24 +43,18 @@ def test_a_releasing_kink_far_below_the_clamping_onset_is_not_the_lift_off():
 
 def make_log() -> None:
     """Run the twin, calibrate its rig as the benchmark does, and write the log."""
-    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
-    from onset_encoder_phase import backend
-    from estimation_figures import _true_onsets, calibrate_rig
+    from _segments import BENCHMARKS, benchmark_grasp, write_npz
 
-    from sensgrip.estimation.force import estimate_force_with_uncertainty
+    sys.path.insert(0, str(BENCHMARKS))
+    from estimation_figures import _true_onsets
+    from onset_encoder_phase import backend
+
     from sensgrip.estimation.pose import label_paths
-    from sensgrip.experiments import Grasp, run
     from sensgrip.units import MM
 
-    b = backend("random phases", SEED)
-    cal = calibrate_rig("default", b, SEED)
-    log = run(Grasp(diameter=DIAMETER_MM * MM, periods=1.5, angular_frequency=RATE), b, seed=SEED)
-    x = log.channel("x_act_m")
-    f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
+    log, f, x = benchmark_grasp(SEED, DIAMETER_MM, angular_frequency=RATE, backend=backend("random phases", SEED))
     x_true = _true_onsets(log, label_paths(x))[(Pose.HALF_CONTACT, Path.RELEASING)]
-    tmp = DATA.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, t_s=log.time, force_n=f, x_act_m=x, true_lift_off_x_m=x_true)
-    os.replace(tmp, DATA)
+    write_npz(DATA, t_s=log.time, force_n=f, x_act_m=x, true_lift_off_x_m=x_true)
     print(f"wrote {DATA} ({x.size} samples, lift-off at {x_true / MM:.4f} mm)")
 
 

@@ -25,7 +25,6 @@ The segment of a seed is written by this file run as a script::
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path as FilePath
 
@@ -70,31 +69,18 @@ def test_a_releasing_lock_is_located_on_the_approach_s_own_grid(seed):
 
 def make_segment(seed: int) -> None:
     """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
-    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
-    from estimation_figures import backend_for, calibrate_rig
+    from _segments import benchmark_grasp, open_pass, write_npz
 
-    from sensgrip.estimation.force import estimate_force_with_uncertainty
-    from sensgrip.estimation.pose import label_paths, path_runs
-    from sensgrip.experiments import Grasp, run
-    from sensgrip.units import MM
-
-    backend = backend_for("default")
-    cal = calibrate_rig("default", backend, seed)
-    log = run(Grasp(diameter=DIAMETER_MM * MM, periods=PERIODS), backend, seed=seed)
-    x = log.channel("x_act_m")
-    f = estimate_force_with_uncertainty(cal, log.channel(cal.current_channel), x, log.time).force
-    codes = label_paths(x)
-    a, b, _ = next(r for r in path_runs(codes) if r[2] < 0 and float(x[r[0]:r[1]].min()) <= float(x.min()) + 0.2e-3)
+    log, f, x = benchmark_grasp(seed, DIAMETER_MM, periods=PERIODS)
+    a, b = open_pass(x, -1)
     distal = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
     xt = log.ground_truth("true_x_act_m")
     on = np.flatnonzero(distal[a:b]) + a
     x_true = float(xt[on[int(np.argmin(xt[on]))]])  # the last distal contact of the pass (its smallest X)
-    keep = np.arange(a, b)  # the whole pass: the bins' grid starts at its smallest X
     out = segment_path(seed)
-    tmp = out.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, force_n=f[keep], x_act_m=x[keep], true_lift_off_x_m=x_true)
-    os.replace(tmp, out)
-    print(f"wrote {out} ({keep.size} samples, lift-off at {x_true * 1e3:.4f} mm)")
+    # the whole pass: the bins' grid starts at its smallest X
+    write_npz(out, force_n=f[a:b], x_act_m=x[a:b], true_lift_off_x_m=x_true)
+    print(f"wrote {out} ({b - a} samples, lift-off at {x_true * 1e3:.4f} mm)")
 
 
 if __name__ == "__main__":
