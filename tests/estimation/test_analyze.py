@@ -373,7 +373,7 @@ def test_a_fast_closing_without_the_stage_dynamics_is_noted(calibration, grasp_l
 def test_a_fast_closing_with_the_stage_dynamics_is_noted(calibration, twin_backend):
     """With the stage dynamics, F^ reads more and more of the slider's motion through the long derivative window
     above 1 mm/s, which smears the touch's change of speed.  The detector's profile over 0.1 s of travel holds
-    that up to ~5 mm/s (1 rad/s: the twin's clamping touches +3-4 um median, 99-100 % within 2 sigma); at
+    that up to ~5 mm/s (1 rad/s: the twin's clamping touches +3-5 um median, 98-100 % within 2 sigma); at
     1.5 rad/s (6-8 mm/s) 88-90 mm touches read +16 to +35 um late, 60-100 % within 2 sigma
     (benchmarks/onset_encoder_phase.py --angular-frequency W).  That grasp says so; Experiment 2's own speed
     (~1.5 mm/s) and 1 rad/s do not."""

@@ -294,8 +294,8 @@ SPEED_WITHOUT_DYNAMICS = 2.0e-3
 #: "Fast closings"), which keeps the 51 ms window's bend a small part of the profile up to ~5 mm/s.  On
 #: the twin, 20 rigs per twin, 85-94 mm (python benchmarks/onset_encoder_phase.py --angular-frequency W),
 #: the clamping touches' median error and share within 2 sigma over the three twins, 0.2 mm windows ->
-#: widened: 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 91-98 %; 1 rad/s (4-5 mm/s)
-#: +48-49 um, 17-23 % -> +3-4 um, 99-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % -> +6-8 um median but
+#: widened: 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 94-99 %; 1 rad/s (4-5 mm/s)
+#: +48-49 um, 17-23 % -> +3-5 um, 98-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % -> +8 um median but
 #: 88-90 mm +16 to +35 um, 80-95 % (60 % on the stress twin's 90 mm); 0.3 rad/s (1.5 mm/s) unchanged.  Set
 #: between 1 rad/s's 4-5 mm/s and 1.5 rad/s's 6-8 mm/s, as this function reads them (scratch, 3 rigs)
 SPEED_SMEARED = 5.5e-3

@@ -240,22 +240,33 @@ Fast closings.  With the stage dynamics (:class:`~sensgrip.estimation.force.Stag
 removes ``m x'' + c x'`` read through the 51 ms derivative window, which spreads the slider's change of
 speed at the touch (the drive stiffens, the slider slows) over ~v x 51 ms of travel about the kink: F^(X)
 bends there instead of kinking, and a 0.2 mm profile at 4-5 mm/s (0.25 mm of bend) reads the bend as
-the kink, late (the twin's 1 rad/s Experiment-2 grasp: clamping touches +49 um median, 17-23 % within
-2 sigma; with the twin's true derivatives the touch is exact, stop 35's scratch probe).  So a clamping
-branch's first touch is located again over :data:`CLOSING_WINDOW_TIME` (0.1 s) of the slider's travel
-at the touch, either side (:func:`_fast_closing_touch`), when that is longer than ``interval``: beyond
+the kink, late (with the twin's true derivatives the touch is exact, stop 35's scratch probe).  So a
+clamping branch's first touch is located again over :data:`CLOSING_WINDOW_TIME` (0.1 s) of the slider's
+travel either side, at its mean speed over the ``interval`` of approach before the touch
+(:func:`closing_window`, :func:`_fast_closing_touch`), when that is longer than ``interval``: beyond
 2 mm/s at the default 0.2 mm.  The bend is then a small part of what the profile reads, and the lines
-on either side place the kink.  The window stops short of the branch's next kink
-(:data:`CLOSING_NEXT_SHARE` of the way to the second finger's touch or the lock), and the reading's
-correction and the ripple shift read the same window.  The second finger's touch (transition region
-I's end) is located again the same way, between the first touch and the lock: its kink is a change of
-speed too (``python benchmarks/second_touch.py --angular-frequency 1``, 20 rigs x 85-95 mm, clamping:
-|error| 0.020 -> 0.007 mm median, within 2 sigma 78 -> 97 %, within 0.02 mm 49 -> 91 %; the worst, a
-94 mm second touch found 0.43 mm off, is the search's and stays; at 0.6 rad/s 0.010 -> 0.009 mm,
-91 -> 90 %).  A lock is located on X(F^), where the slider nearly stands (-6 to -2 um median at
-1 rad/s, scratch probe), and is not moved.  A slower closing (every Experiment-2 log at the
-thesis's 0.3 rad/s, a robot's 2 mm/s) is read as before: the onset, second-touch and estimation
-benchmarks print the same figures to the digit at 0.3 rad/s.
+on either side place the kink.  The widened profile's location is taken in a share rising linearly
+from 0 at ``interval`` to 1 at :data:`CLOSING_BLEND` (1.5) times it, the rest the detector's, so that
+a touch moves continuously with the speed (a robot's 2 mm/s closing sits where the widening starts).  The window stops short of the branch's next kink
+(:data:`CLOSING_NEXT_SHARE` of the way to the second finger's touch or the lock, once the branch reaches
+a widened window past that kink), and the reading's correction and the ripple shift read the same
+window.  ``python benchmarks/onset_encoder_phase.py --angular-frequency W`` (20 rigs per twin, 85-94 mm;
+the clamping touches' median error and share within 2 sigma over the default, stress and drawn-phase
+twins, before -> after): 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 94-99 %;
+1 rad/s (4-5 mm/s) +48-49 um, 17-23 % -> +3-5 um, 98-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % ->
++8 um, 80-95 %, its 88-90 mm touches still +16 to +35 um, where the window stops short of the second
+finger's touch (``analyze`` notes a closing that fast, its SPEED_SMEARED).
+
+The second finger's touch (transition region I's end) is located again the same way, between the
+first touch and the lock: its kink is a change of speed too, and it keeps the detector's 1-sigma as a
+floor (``python benchmarks/second_touch.py --angular-frequency W``, 20 rigs x 85-95 mm, clamping:
+1 rad/s |error| 0.020 -> 0.007 mm median, within 2 sigma 78 -> 97 %, within 0.02 mm 49 -> 92 %, the
+worst, a 94 mm second touch found 0.43 mm off, is the search's and stays; 0.6 rad/s 0.010 -> 0.009 mm,
+91 % either way).  A lock is located on X(F^), where the slider nearly stands (-6 to -2 um median at
+1 rad/s, scratch probe), and is not moved.  Experiment 2 at the thesis's 0.3 rad/s is read as before:
+the onset, second-touch and estimation benchmarks print the same figures to the digit.  A robot's
+2 mm/s closing sits where the widening starts: its touches (``python benchmarks/session_robot_grasps.py``)
+keep their errors to the digit, and the largest stated 1-sigma falls from 65 to 57 um.
 
 Part-way branches.  A branch whose lowest X lies more than ``interval`` above the log's open end
 starts part-way, possibly in contact, and cannot show the first contact: it is searched only for
@@ -311,6 +322,7 @@ __all__ = [
     "ESTIMATED_POSES",
     "BIN_STEP",
     "BRANCH_HYSTERESIS",
+    "CLOSING_BLEND",
     "CLOSING_NEXT_SHARE",
     "CLOSING_WINDOW_TIME",
     "CONTACT_HOLD",
@@ -389,15 +401,22 @@ MIN_SEGMENT_BINS = 10
 RELEASE_WINDOW_TIME = 0.1
 #: least time the hinge profile about a clamping branch's first touch spans [s] (module notes, "Fast
 #: closings"): the touch is located again over ``CLOSING_WINDOW_TIME v`` either side, v the slider's
-#: speed within ``interval`` of the touch, when that is longer than ``interval``.  The stage-dynamics
+#: mean speed over the ``interval`` of approach before the touch, when that is longer than ``interval``
+#: (:func:`closing_window`).  The stage-dynamics
 #: term reads the slider's speed change at the touch through the 51 ms derivative window
 #: (sensgrip.estimation.force.DYNAMICS_WINDOW), which bends F^(X) over ~v x 51 ms about the kink; a
 #: profile whose window is not several times that reads the bend as the kink.  Twin, 10 rigs x 85-94 mm,
-#: first touch on the reading (scratch probe; benchmarks/onset_encoder_phase.py measures analyze's):
+#: first touch on the reading (scratch probe, on the speed's travel-weighted median, as the release's
+#: window reads it; benchmarks/onset_encoder_phase.py measures analyze's with the mean speed):
 #: at 4-5 mm/s (1 rad/s) +33 to +52 um median on the 0.2 mm window, +4 to +12 um at 0.1 s, +4 to +17 at
 #: 0.08 s, +26 to +35 at 0.06 s; at 2.4-2.9 mm/s (0.6 rad/s) +7 to +17 -> -1 to +8 um (85 mm: +27 on
 #: both, its slow-grasp offset +17); the stress twin likewise
 CLOSING_WINDOW_TIME = 0.1
+#: widened window [-], in units of ``interval``, from which its profile alone places a fast closing's touch;
+#: from ``interval`` to it the touch moves linearly from the detector's location to the widened profile's
+#: (:func:`_closing_weight`), so that it moves continuously with the speed: 1.5, i.e. 2-3 mm/s at the
+#: default 0.2 mm (the robot controller's 2 mm/s sits at the start, Experiment 2 at 0.6 rad/s within)
+CLOSING_BLEND = 1.5
 #: share of the travel from the first touch to the branch's next kink (the second finger's touch, the
 #: lock) that the widened window may span [-]: a window that reaches the next kink reads its slope
 #: increase into the first touch's
@@ -1469,7 +1488,7 @@ def _fast_closing_touch(found: list[_Found], regs: list[TransitionRegion], f: np
     locks = [o[1] for o in found if o[0] == Pose.FULL_CONTACT and o[1] > xo]
     x_lock = min(locks) if locks else math.inf
     x_second = regs[ends[0]].x_end if ends else math.inf
-    got, wide = _relocated(f, x, t, xo, window, -math.inf, min(x_second, x_lock))
+    got, wide = _relocated(f, x, t, xo, found[first][2], window, -math.inf, min(x_second, x_lock))
     out = list(found)
     if got is not None:
         out[first] = (pz, got[0], got[1], sys_sig)
@@ -1477,34 +1496,57 @@ def _fast_closing_touch(found: list[_Found], regs: list[TransitionRegion], f: np
     regs_out = list(regs)
     if ends:
         r = regs[ends[0]]
-        second, _ = _relocated(f, x, t, r.x_end, window, xo, x_lock)
+        second, _ = _relocated(f, x, t, r.x_end, r.end_uncertainty, window, xo, x_lock)
         if second is not None:
-            regs_out[ends[0]] = r._replace(x_end=second[0], end_uncertainty=second[1])
+            # the detector's 1-sigma stays a floor: the second touch's kink is weak, and the widened profile,
+            # which averages the encoder's ripple out, states less than the location's error (0.6 rad/s, 94 mm,
+            # taken whole and on its own sigma: 75 % within 2 sigma, python benchmarks/second_touch.py
+            # --angular-frequency 0.6)
+            regs_out[ends[0]] = r._replace(x_end=second[0], end_uncertainty=max(second[1], r.end_uncertainty))
     return out, regs_out, (wide if got is not None else window)
 
 
-def _relocated(f: np.ndarray, x: np.ndarray, t: np.ndarray, x_b: float, window: float, before: float,
-               after: float) -> tuple[tuple[float, float] | None, float]:
-    """The kink at ``x_b`` profiled again over the widened window of :func:`_fast_closing_touch` (its
-    location [m] and statistical 1-sigma [m], or None where it stands as found) and that window [m];
-    ``before`` / ``after`` the neighbouring kinks [m] (+-inf: none)."""
+def _relocated(f: np.ndarray, x: np.ndarray, t: np.ndarray, x_b: float, sigma_b: float, window: float,
+               before: float, after: float) -> tuple[tuple[float, float] | None, float]:
+    """The kink at ``x_b`` (statistical 1-sigma ``sigma_b`` [m]) profiled again over the widened window of
+    :func:`_fast_closing_touch`: its location [m] and statistical 1-sigma [m], or None where it stands as
+    found, and that window [m]; ``before`` / ``after`` the neighbouring kinks [m] (+-inf: none).
+
+    The widened profile's answer is taken in the share :func:`_closing_weight` of the window, the rest
+    the detector's, so that the location moves continuously with the closing's speed: a robot closing
+    at 2 mm/s sits at the widening's start, and an abrupt switch there moved its touches by up to 5 um
+    and their stated sigma by half (benchmarks/session_robot_grasps.py, 20 rigs).
+
+    The kink after bounds the window once the branch reaches a widened window past it: one nearer the
+    branch's end is not yet a kink of the whole branch (a stream's partial branch showed one 0.26-0.38 mm
+    from its end that the whole branch does not, and the monitor's refinement then differed from
+    offline's by 11 um; benchmarks/monitor_vs_offline.py --angular-frequency 1, seed 8)."""
     wide = _closing_window(t, x, x_b, window)
-    wide = min(wide, CLOSING_NEXT_SHARE * (after - x_b), CLOSING_NEXT_SHARE * (x_b - before))
+    if float(np.max(x)) - after >= wide:
+        wide = min(wide, CLOSING_NEXT_SHARE * (after - x_b))
+    wide = min(wide, CLOSING_NEXT_SHARE * (x_b - before))
     if not wide > window:
         return None, window
     got = _local_kink(f, x, x_b, wide)
     if got is None or abs(got[0] - x_b) > 0.5 * wide:
         return None, window
-    return got, wide
+    w = _closing_weight(wide, window)
+    return (x_b + w * (got[0] - x_b), sigma_b + w * (got[1] - sigma_b)), wide
+
+
+def _closing_weight(wide: float, window: float) -> float:
+    """The share [-] of a widened profile's location in a fast closing's touch: rising linearly from 0 at
+    ``wide = window`` to 1 at :data:`CLOSING_BLEND` times ``window`` (module notes, "Fast closings")."""
+    return min(max((wide / window - 1.0) / (CLOSING_BLEND - 1.0), 0.0), 1.0)
 
 
 def closing_window(t: ArrayLike, position: ArrayLike, x_onset: float, *, interval: float = 0.2e-3) -> float:
     """The travel either side of a clamping branch's first touch over which :func:`detect_contact_onsets`
     locates it [m] (module notes, "Fast closings"): ``interval``, or :data:`CLOSING_WINDOW_TIME` of the
-    slider's travel at the touch when that is longer, before the detector stops it short of the
-    branch's next kink.  A stream that locates the touch on the branch seen so far (the monitor's
-    refinement, :mod:`sensgrip.online.confirmation`) needs this much of the branch past the touch to
-    locate it as the whole branch does.
+    slider's travel at its mean speed over the ``interval`` of approach before the touch when that is
+    longer, before the detector stops it short of the branch's next kink.  A stream that locates the
+    touch on the branch seen so far (the monitor's refinement, :mod:`sensgrip.online.confirmation`)
+    needs this much of the branch past the touch to locate it as the whole branch does.
 
     Parameters
     ----------
@@ -1524,9 +1566,15 @@ def closing_window(t: ArrayLike, position: ArrayLike, x_onset: float, *, interva
 
 
 def _closing_window(t: np.ndarray, x: np.ndarray, x_onset: float, window: float) -> float:
-    """:func:`closing_window` on checked arrays: the slider's speed over the samples within ``window`` of the touch."""
-    near = np.abs(x - x_onset) <= window
-    return max(window, CLOSING_WINDOW_TIME * _pass_speed(t[near], x[near]))
+    """:func:`closing_window` on checked arrays: the slider's mean speed over the ``window`` of approach before
+    the touch, that travel over its time (the speed the touch's change of speed starts from; not a per-sample
+    speed, which the encoder's count would make depend on the sampling rate)."""
+    near = np.flatnonzero((x >= x_onset - window) & (x <= x_onset))
+    if near.size < 2:
+        return window
+    span = float(t[near[-1]] - t[near[0]])
+    speed = float(np.ptp(x[near])) / span if span > 0.0 else 0.0
+    return max(window, CLOSING_WINDOW_TIME * speed)
 
 
 def _sought_lift_off(f: np.ndarray, x: np.ndarray, window: float, x_clamp: float) -> tuple[_Found | None, float]:

@@ -326,13 +326,6 @@ class OnsetConfirmation:
         if o.x > onset.x:
             return None, (f"the breakpoint detector's onset {o.x:.6g} m lies after the threshold's (the first touch "
                           "cannot come after the level's)")
-        if o.x < onset.x - CONFIRM_REACH:
-            # the level's crossing lags a weak first touch by up to ~0.9 mm (refine_later's widening); a kink
-            # farther back is the free path's, which a partial branch can show and the whole one does not (the
-            # twin's 1 rad/s 92 mm grasp, seed 3: -0.14 mm for a touch at 2.14 mm, benchmarks/monitor_vs_offline.py
-            # --angular-frequency 1)
-            return None, (f"the breakpoint detector's onset {o.x:.6g} m lies more than {CONFIRM_REACH:.3g} m before "
-                          "the threshold's, farther than the level's crossing lags a touch")
         # a fast closing's touch is located over more of the branch past it than an interval (pose module notes,
         # "Fast closings"): located on less, it is not the touch offline finds on the whole branch.  And it is
         # taken once two attempts (a REFINE_STEP apart) agree: the window stops short of the branch's next kink,
@@ -341,6 +334,13 @@ class OnsetConfirmation:
         # monitor_vs_offline.py --angular-frequency 1)
         need = closing_window(m._rt[idx], m._rx[idx], o.x, interval=m._interval)
         if need > m._interval:
+            if o.x < onset.x - CONFIRM_REACH:
+                # the level's crossing lags a weak first touch by up to ~0.9 mm (refine_later's widening); a kink
+                # farther back is the free path's, which a fast closing's partial branch can show and the whole one
+                # does not (the same grasp, seed 3: -0.14 mm for a touch at 2.14 mm; slow closings matched offline
+                # on 60 of 60 grasps without this rule, so it is left to the fast ones)
+                return None, (f"the breakpoint detector's onset {o.x:.6g} m lies more than {CONFIRM_REACH:.3g} m "
+                              "before the threshold's, farther than the level's crossing lags a touch")
             past = float(np.max(m._rx[idx])) - o.x
             last, self.ref_last = self.ref_last, o.x
             if past < need:
