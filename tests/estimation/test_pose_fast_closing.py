@@ -86,6 +86,26 @@ def test_the_same_pass_read_slowly_keeps_the_detector_s_window():
     assert CLOSING_WINDOW_TIME * speed < 0.2e-3
 
 
+def test_the_touch_moves_continuously_where_the_widening_starts():
+    # the 92 mm pass replayed on clocks that put its approach at 1.9-2.4 mm/s (a robot's 2 mm/s closing sits
+    # there): at or below 2 mm/s the detector's own touch, above it a touch that moves by steps of at most 2 um
+    # per 0.02 mm/s (the widened profile is blended in from 2 to 3 mm/s; at 98d02c1 a switch moved it by 6.5 um at
+    # once, and its stated sigma by half).  2 um: a third of the detector's own 6 um offset
+    data = np.load(segment_path(92))
+    t, f, x = data["t_s"], data["force_n"], data["x_act_m"]
+    path = np.ones(x.size, dtype=np.int64)
+    base = detect_contact_onsets(t, f, x, path=path).onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    v_fast = closing_window(t, x, base.x) / CLOSING_WINDOW_TIME  # the approach's speed on the log's own clock
+    onsets = []
+    for v in np.arange(1.90e-3, 2.41e-3, 0.02e-3):
+        got = detect_contact_onsets(t * (v_fast / v), f, x, path=path).onset(Pose.HALF_CONTACT, Path.CLAMPING)
+        onsets.append((v, got.x))
+    slow = [xo for v, xo in onsets if v <= 2.0e-3 - 1e-9]
+    assert len(set(slow)) == 1
+    steps = np.abs(np.diff([xo for _, xo in onsets]))
+    assert steps.max() <= 2e-6 and onsets[-1][1] < onsets[0][1]  # it moves, earlier, in small steps
+
+
 def test_closing_window_is_the_travel_of_0_1_s_beyond_2_mm_s():
     # a ramp at 5 mm/s: 0.1 s of it is 0.5 mm; at 1 mm/s 0.1 mm, below the interval, which then stands
     t = np.arange(2000) * 1e-3
