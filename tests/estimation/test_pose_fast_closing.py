@@ -89,8 +89,8 @@ def test_the_same_pass_read_slowly_keeps_the_detector_s_window():
 def test_the_touch_moves_continuously_where_the_widening_starts():
     # the 92 mm pass replayed on clocks that put its approach at 1.9-2.4 mm/s (a robot's 2 mm/s closing sits
     # there): at or below 2 mm/s the detector's own touch, above it a touch that moves by steps of at most 2 um
-    # per 0.02 mm/s (the widened profile is blended in from 2 to 3 mm/s; at 98d02c1 a switch moved it by 6.5 um at
-    # once, and its stated sigma by half).  2 um: a third of the detector's own 6 um offset
+    # per 0.02 mm/s (the widened profile is blended in from 2 to 3 mm/s; at 98d02c1 a switch moved it by 6.5 um
+    # at once).  2 um: a third of the detector's own 6 um offset
     data = np.load(segment_path(92))
     t, f, x = data["t_s"], data["force_n"], data["x_act_m"]
     path = np.ones(x.size, dtype=np.int64)

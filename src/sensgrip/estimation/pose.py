@@ -247,10 +247,11 @@ travel either side, at its mean speed over the ``interval`` of approach before t
 2 mm/s at the default 0.2 mm.  The bend is then a small part of what the profile reads, and the lines
 on either side place the kink.  The widened profile's location is taken in a share rising linearly
 from 0 at ``interval`` to 1 at :data:`CLOSING_BLEND` (1.5) times it, the rest the detector's, so that
-a touch moves continuously with the speed (a robot's 2 mm/s closing sits where the widening starts).  The window stops short of the branch's next kink
-(:data:`CLOSING_NEXT_SHARE` of the way to the second finger's touch or the lock, once the branch reaches
-a widened window past that kink), and the reading's correction and the ripple shift read the same
-window.  ``python benchmarks/onset_encoder_phase.py --angular-frequency W`` (20 rigs per twin, 85-94 mm;
+a touch moves continuously with the speed (a robot's 2 mm/s closing sits where the widening starts).
+The window stops short of the branch's next kink (:data:`CLOSING_NEXT_SHARE` of the way to the second
+finger's touch or the lock, once the branch reaches a widened window past that kink), and the reading's
+correction and the ripple shift read the same window.  ``python benchmarks/onset_encoder_phase.py
+--angular-frequency W`` (20 rigs per twin, 85-94 mm;
 the clamping touches' median error and share within 2 sigma over the default, stress and drawn-phase
 twins, before -> after): 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 94-99 %;
 1 rad/s (4-5 mm/s) +48-49 um, 17-23 % -> +3-5 um, 98-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % ->
@@ -1514,8 +1515,8 @@ def _relocated(f: np.ndarray, x: np.ndarray, t: np.ndarray, x_b: float, sigma_b:
 
     The widened profile's answer is taken in the share :func:`_closing_weight` of the window, the rest
     the detector's, so that the location moves continuously with the closing's speed: a robot closing
-    at 2 mm/s sits at the widening's start, and an abrupt switch there moved its touches by up to 5 um
-    and their stated sigma by half (benchmarks/session_robot_grasps.py, 20 rigs).
+    at 2 mm/s sits at the widening's start, where an abrupt switch moved the worst of its touches by
+    5 um and their largest stated sigma by half (benchmarks/session_robot_grasps.py, 20 rigs).
 
     The kink after bounds the window once the branch reaches a widened window past it: one nearer the
     branch's end is not yet a kink of the whole branch (a stream's partial branch showed one 0.26-0.38 mm
