@@ -134,9 +134,11 @@ def test_the_array_api_refuses_millimetres_and_milliseconds(calibration, grasp_l
 
 def test_a_log_that_starts_in_contact_gets_no_diameter(calibration, grasp_log_92):
     """A log cut after the first touch never reaches the open gripper: the detector's first kink on its
-    clamping pass is the full-contact onset, which the model read as a 85 mm disk (92 mm, 69 sigma off).  Its
-    "contact-free" path reads ~3x the design's free stiffness (FREE_PATH_RATIO_LIMIT 2): no diameter, no
-    contact forces, and a note that says why; the whole log still gets its diameter (the check does not fire)."""
+    clamping pass is the full-contact onset, which the model read as a 85 mm disk (92 mm, 69 sigma off).  The
+    detector names a lock-stiff first kink the lock and says the pass shows no first touch before it (since
+    stop 36; before, analyze's free-path check said its "contact-free" path reads ~3x the design's free
+    stiffness, FREE_PATH_RATIO_LIMIT 2): no diameter, no contact forces, and a note that says why; the whole
+    log still gets its diameter (neither note fires)."""
     from sensgrip.design.loader import load_design
     from sensgrip.mechanics import GripperModel
 
@@ -151,9 +153,12 @@ def test_a_log_that_starts_in_contact_gets_no_diameter(calibration, grasp_log_92
     res = analyze(part, calibration, model)
     assert res.diameter is None or res.diameter.diameter is None
     assert res.contact_forces is None
-    assert any("does not start from the open gripper" in n for n in res.notes)
+    why = ("does not start from the open gripper", "no first touch before it")
+    assert any(w in n for n in res.notes for w in why)
+    assert res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING) is None
+    assert res.pose.onset(Pose.FULL_CONTACT, Path.CLAMPING) is not None  # the lock, named as one
     assert first.diameter.diameter == pytest.approx(0.092, abs=0.5e-3)
-    assert not any("does not start from the open gripper" in n for n in first.notes)
+    assert not any(w in n for n in first.notes for w in why)
 
 
 def test_the_model_chain_reads_the_breakpoint_onsets_whatever_the_reported_method(calibration, twin_backend):

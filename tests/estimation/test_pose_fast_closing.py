@@ -15,6 +15,7 @@ assertions on that tree); now +17, +6 and +9 um at a stated 37, 21 and 21 um.  E
 The segment of a disk is written by this file run as a script::
 
     python tests/estimation/test_pose_fast_closing.py DIAMETER_MM
+    python tests/estimation/test_pose_fast_closing.py lock   # the 1.5 rad/s pass whose first kink is the lock
 """
 
 from __future__ import annotations
@@ -117,6 +118,40 @@ def test_closing_window_is_the_travel_of_0_1_s_beyond_2_mm_s():
         closing_window(t, t[:-1], 1e-3)
 
 
+LOCK_FIRST = DATA / "fast_closing_lock_first_94mm_seed9.npz"  # 1.5 rad/s
+
+
+def test_a_pass_whose_first_kink_is_a_lock_reads_no_first_touch():
+    # the default twin's 94 mm grasp at 1.5 rad/s (~7 mm/s at the touch), seed 9: the first touch (1.17 mm
+    # on the reading) does not stand out of the scan, and the first kink is the lock at 3.6 mm.  Before (and
+    # at f1d31f7) the detector named it the half-contact onset, 2.4 mm late, and the model read an 88.8 mm
+    # disk with no word; now it is the lock, no half-contact onset is read, and a note says why
+    # (the whole log: the scan's level is the path's, over all its passes; the clamping pass alone shows its
+    # touch, at a stated 52 um)
+    data = np.load(LOCK_FIRST)
+    t, f, x = data["t_s"], data["force_n"], data["x_act_m"]
+    res = detect_contact_onsets(t, f, x)
+    assert res.onset(Pose.HALF_CONTACT, Path.CLAMPING) is None
+    lock = res.onset(Pose.FULL_CONTACT, Path.CLAMPING)
+    # 20 um: the issue's onset target, on the lock the twin reaches
+    assert lock is not None and abs(lock.x - float(data["reading_at_lock_m"])) <= 20e-6
+    assert any("no first touch before it" in n for n in res.notes)
+
+
+def make_lock_first_segment() -> None:
+    """The 1.5 rad/s 94 mm segment of the test above (run as ``... test_pose_fast_closing.py lock``)."""
+    from _segments import benchmark_grasp, open_pass, write_npz
+
+    log, f, x = benchmark_grasp(9, 94.0, periods=PERIODS, angular_frequency=1.5)
+    a, b = open_pass(x, 1)
+    xt = log.ground_truth("true_x_act_m")
+    distal = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
+    on = np.flatnonzero(distal[a:b]) + a
+    k = int(on[int(np.argmin(xt[on]))])  # the open pass's first distal contact (its smallest true X)
+    write_npz(LOCK_FIRST, t_s=log.time, force_n=f, x_act_m=x, reading_at_lock_m=float(x[k]))
+    print(f"wrote {LOCK_FIRST} ({x.size} samples, lock read at {x[k] * 1e3:.4f} mm)")
+
+
 def make_segment(diameter_mm: int) -> None:
     """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
     from _segments import benchmark_grasp, open_pass, write_npz
@@ -138,5 +173,8 @@ def make_segment(diameter_mm: int) -> None:
 
 
 if __name__ == "__main__":
-    make_segment(int(sys.argv[1]))
+    if sys.argv[1] == "lock":
+        make_lock_first_segment()
+    else:
+        make_segment(int(sys.argv[1]))
     sys.exit(0)

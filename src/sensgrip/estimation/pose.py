@@ -216,7 +216,7 @@ controller grasps, ``benchmarks/session_robot_grasps.py``: 22 of 80 releasing ha
   second finger's lift-off).  A branch whose 0.1 s covers more (faster than 7 mm/s) is too fast to
   resolve: its half-contact onset is dropped, and a note says so;
 * a releasing branch's first kink that is lock-stiff (:data:`FULL_CONTACT_RATIO`) is the lock, not the
-  half contact;
+  half contact (a clamping branch's too, since stop 36: "Fast closings");
 * a releasing branch that leaves a grasp (the clamping branch before it turned past the clamping
   half-contact onset: a lift-off must follow) and shows no half-contact onset, or one more than
   :data:`MAX_RELEASE_SHIFT` above the clamping onset (the lock's or the second finger's) or as far
@@ -256,7 +256,12 @@ the clamping touches' median error and share within 2 sigma over the default, st
 twins, before -> after): 0.6 rad/s (2.5-3 mm/s at the touch) +13-14 um, 61-87 % -> +6-7 um, 94-99 %;
 1 rad/s (4-5 mm/s) +48-49 um, 17-23 % -> +3-5 um, 98-100 %; 1.5 rad/s (6-8 mm/s) +93-99 um, 4-10 % ->
 +8 um, 80-95 %, its 88-90 mm touches still +16 to +35 um, where the window stops short of the second
-finger's touch (``analyze`` notes a closing that fast, its SPEED_SMEARED).
+finger's touch (``analyze`` notes a closing that fast, its SPEED_SMEARED).  Faster still the first touch
+need not stand out of the scan at all: on the 94 mm disk at 1.5 rad/s (seeds 9 and 10 of the default
+twin) the first kink was the lock, 2.4 mm past the touch, named the half-contact onset, and the model
+read an 88.8 mm disk.  A clamping branch's lock-stiff first kink (:data:`FULL_CONTACT_RATIO`) is now
+the lock, as a releasing one's was ("Fast releases"): no half-contact onset is read from that pass, and
+a note says why (tests/estimation/test_pose_fast_closing.py).
 
 The second finger's touch (transition region I's end) is located again the same way, between the
 first touch and the lock: its kink is a change of speed too, and it keeps the detector's 1-sigma as a
@@ -1301,12 +1306,14 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     first = contacts[0]
     if not math.isfinite(k_free) or k_free <= 0.0:
         k_free = max(first[2], 1e-9)
-    if path == Path.RELEASING and first[3] > FULL_CONTACT_RATIO * k_free:
-        # the first kink a releasing branch shows is a lock: the proximal lift-off below it was not seen
-        # (a fast release leaves the half contact in a few hundred samples; a robot's 95 mm grasp named
-        # its lock's lift-off the half-contact onset, 2 mm above the proximal one): the lock alone, and
-        # detect_contact_onsets seeks the lift-off near the clamping onset.  (A clamping branch whose
-        # first kink is a lock started in contact: analyze's free-path check says so, and reads no diameter)
+    if first[3] > FULL_CONTACT_RATIO * k_free:
+        # the first kink a branch shows is a lock: the half contact before it was not seen.  Releasing: a fast
+        # release leaves the half contact in a few hundred samples (a robot's 95 mm grasp named its lock's
+        # lift-off the half-contact onset, 2 mm above the proximal one), and detect_contact_onsets seeks the
+        # lift-off near the clamping onset.  Clamping: a closing too fast for the first touch to stand out of
+        # the scan (the twin's 94 mm grasp at 1.5 rad/s, ~7 mm/s, seeds 9 and 10: the lock at 3.6 mm named the
+        # first touch, 2.4 mm late, and the model read an 88.8 mm disk), or a pass that started in contact; a
+        # note says so (detect_contact_onsets).  The lock alone, either way
         return [lock(first)], [], k_free
     found: list[_Found] = [(Pose.HALF_CONTACT, first[0], first[1], ONSET_SYSTEMATIC_SIGMA)]
     regions: list[TransitionRegion] = []
@@ -1824,6 +1831,11 @@ def _search_runs(tt: np.ndarray, f: np.ndarray, x: np.ndarray, runs: list[tuple[
             locate = window
             if code > 0:
                 found, regs, locate = _fast_closing_touch(found, regs, fs, xs, tt[a:b], window)
+                if found and all(o[0] == Pose.FULL_CONTACT for o in found):
+                    notes.append(f"the clamping pass at {tt[a]:.3f}-{tt[b - 1]:.3f} s shows a lock (X = {found[0][1]:.6g} m) "
+                                 "and no first touch before it: the touch did not stand out of the scan (a closing too "
+                                 "fast for it, or a pass that started in contact), so no half-contact onset is read "
+                                 "from this pass")
             if math.isfinite(kf) and kf > 0.0:
                 k_free[code].append(kf)
             if code < 0:
