@@ -41,6 +41,13 @@ def open_pass(x: np.ndarray, code: int) -> tuple[int, int]:
     return next((a, b) for a, b, c in path_runs(label_paths(x)) if c == code and float(x[a:b].min()) <= x_open)
 
 
+def smallest_true_x(xt: np.ndarray, touching: np.ndarray, a: int, b: int) -> int:
+    """The sample of samples ``a..b`` with the smallest true X ``xt`` among those ``touching``: a pass's first
+    contact on clamping, its last on releasing."""
+    on = np.flatnonzero(touching[a:b]) + a
+    return int(on[int(np.argmin(xt[on]))])
+
+
 def write_npz(out: FilePath, **arrays: Any) -> None:
     """The arrays into ``out``, whole or not at all (a temporary file, then renamed)."""
     tmp = out.with_suffix(".tmp.npz")

@@ -140,32 +140,26 @@ def test_a_pass_whose_first_kink_is_a_lock_reads_no_first_touch():
 
 def make_lock_first_segment() -> None:
     """The 1.5 rad/s 94 mm segment of the test above (run as ``... test_pose_fast_closing.py lock``)."""
-    from _segments import benchmark_grasp, open_pass, write_npz
+    from _segments import benchmark_grasp, open_pass, smallest_true_x, write_npz
 
     log, f, x = benchmark_grasp(9, 94.0, periods=PERIODS, angular_frequency=1.5)
     a, b = open_pass(x, 1)
-    xt = log.ground_truth("true_x_act_m")
     distal = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
-    on = np.flatnonzero(distal[a:b]) + a
-    k = int(on[int(np.argmin(xt[on]))])  # the open pass's first distal contact (its smallest true X)
+    k = smallest_true_x(log.ground_truth("true_x_act_m"), distal, a, b)  # the open pass's first distal contact
     write_npz(LOCK_FIRST, t_s=log.time, force_n=f, x_act_m=x, reading_at_lock_m=float(x[k]))
     print(f"wrote {LOCK_FIRST} ({x.size} samples, lock read at {x[k] * 1e3:.4f} mm)")
 
 
 def make_segment(diameter_mm: int) -> None:
     """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
-    from _segments import benchmark_grasp, open_pass, write_npz
+    from _segments import benchmark_grasp, open_pass, smallest_true_x, write_npz
 
     log, f, x = benchmark_grasp(SEED, diameter_mm, periods=PERIODS, angular_frequency=ANGULAR_FREQUENCY)
     a, b = open_pass(x, 1)
     xt = log.ground_truth("true_x_act_m")
-
-    def first(touching: np.ndarray) -> int:  # the pass's sample of smallest true X among those touching
-        on = np.flatnonzero(touching[a:b]) + a
-        return int(on[int(np.argmin(xt[on]))])
-
     right, left = log.ground_truth("true_f_proximal_n") > 0, log.ground_truth("true_f_proximal_l_n") > 0
-    k, k2 = first(right | left), first(right & left)  # the first finger's touch, the second's
+    # the first finger's touch, the second's
+    k, k2 = smallest_true_x(xt, right | left, a, b), smallest_true_x(xt, right & left, a, b)
     out = segment_path(diameter_mm)
     write_npz(out, t_s=log.time[a:b], force_n=f[a:b], x_act_m=x[a:b], reading_at_first_touch_m=float(x[k]),
               reading_at_second_touch_m=float(x[k2]))

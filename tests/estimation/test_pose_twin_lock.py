@@ -69,14 +69,13 @@ def test_a_releasing_lock_is_located_on_the_approach_s_own_grid(seed):
 
 def make_segment(seed: int) -> None:
     """Run the twin, calibrate its rig as the estimation benchmark does, and write the segment."""
-    from _segments import benchmark_grasp, open_pass, write_npz
+    from _segments import benchmark_grasp, open_pass, smallest_true_x, write_npz
 
     log, f, x = benchmark_grasp(seed, DIAMETER_MM, periods=PERIODS)
     a, b = open_pass(x, -1)
     distal = (log.ground_truth("true_f_distal_n") > 0) | (log.ground_truth("true_f_distal_l_n") > 0)
     xt = log.ground_truth("true_x_act_m")
-    on = np.flatnonzero(distal[a:b]) + a
-    x_true = float(xt[on[int(np.argmin(xt[on]))]])  # the last distal contact of the pass (its smallest X)
+    x_true = float(xt[smallest_true_x(xt, distal, a, b)])  # the last distal contact of the pass (its smallest X)
     out = segment_path(seed)
     # the whole pass: the bins' grid starts at its smallest X
     write_npz(out, force_n=f[a:b], x_act_m=x[a:b], true_lift_off_x_m=x_true)
