@@ -52,6 +52,7 @@ def test_analyze_json_contract(logs, capsys):
     # the model's inverse and the onset it read: the full-contact one when the grasp locks, else the proximal
     # one (estimation.analyze, step 5)
     assert data["object_diameter_method"] in {"model:proximal", "model:distal"}
+    assert data["object_diameter_beyond_calibration_m"] is None  # a regression's figure: the model has none
     assert set(data["contact_forces_n"]) >= {"proximal", "distal"}
     assert set(data["drive_stiffness_n_per_m"]) == {"no_contact", "half_contact", "full_contact"}
     # the model's diameter removed the hinges' relaxation fitted to the free path: stated in SI with its sigma
@@ -144,6 +145,7 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["object_diameter_method"] == "regression"
     assert data["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
+    assert data["object_diameter_beyond_calibration_m"] == 0.0  # 92 mm lies among the 90-94 mm calibration disks
     # both fingers' touches as the predictor: the file names it, analyze reads the mean back (the
     # same 0.5 mm reach as above), and the JSON gives the second touch with its sigma
     mean_out = tmp_path / "size_mean.toml"

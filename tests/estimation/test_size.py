@@ -17,6 +17,7 @@ from sensgrip.estimation.size import (
     diameter_from_model,
     diameter_from_regression,
     fit_size_model,
+    extrapolation_note,
     model_onset,
     read_size_model,
     write_size_model,
@@ -131,6 +132,26 @@ def test_beyond_calibration_is_the_distance_outside_the_calibration_readings() -
     assert model.beyond_calibration(5.9 * MM) == pytest.approx(2.4 * MM, abs=1e-15)
     with pytest.raises(InputError, match="reading"):
         model.beyond_calibration(float("nan"))
+
+
+def test_a_regression_estimate_says_how_far_it_extrapolates() -> None:
+    """The estimate carries the reading's distance beyond the calibration onsets (2.0-3.5 mm), counted
+    only past the reading's own 1-sigma (a reading at the edge is no extrapolation); the note words it
+    in mm; a model estimate cannot carry it."""
+    model = _line_model()
+    inside = diameter_from_regression(2.7 * MM, 5e-6, model)
+    at_edge = diameter_from_regression(3.504 * MM, 5e-6, model)  # 4 um beyond, within its 5 um sigma
+    beyond = diameter_from_regression(1.5 * MM, 5e-6, model)
+    assert inside.beyond_calibration == 0.0 and at_edge.beyond_calibration == 0.0
+    assert beyond.beyond_calibration == pytest.approx(0.5 * MM, abs=1e-15)  # a difference of floats
+    note = extrapolation_note(model, beyond)
+    assert "the onset at 1.500 mm, 0.500 mm beyond its calibration disks' 2.000 to 3.500 mm" in note
+    with pytest.raises(InputError, match="does not extrapolate"):
+        extrapolation_note(model, inside)
+    with pytest.raises(InputError, match="beyond_calibration is the regression's"):
+        DiameterEstimate(0.09, 1e-5, "model", beyond_calibration=1e-3)
+    with pytest.raises(InputError, match="beyond_calibration"):
+        DiameterEstimate(0.09, 1e-5, "regression", beyond_calibration=-1e-3)
 
 
 def test_regression_covariance_is_honest() -> None:

@@ -120,12 +120,13 @@ class Rig:
         assert self.run(5.0, until=lambda s: s["sta"] == 3 and s["obj"] == Obj.AT_POSITION)
 
 
-def _make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
+def _make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None, monitor_options=None,
+              **settings) -> Rig:
     config = TwinConfig(load_design("nylon"))
     if plant is None:
         plant = StepTwin(config, None if diameter_mm is None else diameter_mm * MM, seed=3, initial_current=0.0)
     clock = Clock()
-    monitor = Monitor(grasp_monitor_config(calibration, gripper))
+    monitor = Monitor(grasp_monitor_config(calibration, gripper, **(monitor_options or {})))
     emu = RobotiqEmulator(plant, monitor, EmulatorSettings(RobotiqScale(stroke=config.design.slider.stroke),
                                                            **settings), clock=clock)
     return Rig(emu, plant, clock)
@@ -133,7 +134,8 @@ def _make_rig(calibration, gripper, diameter_mm: float | None = 92.0, plant=None
 
 @pytest.fixture
 def make_rig(calibration, gripper):
-    """``make_rig(diameter_mm=92, plant=None, **EmulatorSettings fields) -> Rig`` on seed 3."""
-    def make(diameter_mm: float | None = 92.0, plant=None, **settings) -> Rig:
-        return _make_rig(calibration, gripper, diameter_mm, plant, **settings)
+    """``make_rig(diameter_mm=92, plant=None, monitor_options=None, **EmulatorSettings fields) -> Rig`` on
+    seed 3; ``monitor_options`` go to grasp_monitor_config."""
+    def make(diameter_mm: float | None = 92.0, plant=None, monitor_options=None, **settings) -> Rig:
+        return _make_rig(calibration, gripper, diameter_mm, plant, monitor_options, **settings)
     return make

@@ -44,6 +44,7 @@ def test_grasp_92mm_through_the_registers(rig):
     assert abs(rig.extra("force_mn", 1e-3) - target) < FORCE_ACCURACY
     flags = int(rig.emu.extras[X["flags"]])
     assert flags & 1 and flags & 8  # in contact, diameter valid
+    assert not flags & 128  # the design's model, no size model: never read beyond a calibration
     assert rig.extra("f_proximal_mn", 1e-3) > 0.0
     rig.write(act=1, gto=1, position=0, speed=255, force=128)
     assert rig.status()["obj"] == Obj.MOVING
@@ -424,3 +425,26 @@ def test_contact_forces_marked_not_valid_are_not_published(rig, monkeypatch):
     rig.run(3.0)
     assert rig.extra("f_proximal_mn", 1e-3) is None and rig.extra("f_distal_mn", 1e-3) is None
     assert int(rig.emu.extras[X["flags"]]) & 1  # still in contact: only the forces are withheld
+
+
+def test_a_size_model_read_beyond_its_calibration_sets_bit_7_and_warns(make_rig, caplog):
+    """A size model whose calibration onsets (-3 to -2 mm) all lie far below the 92 mm touch (~2 mm): the
+    diameter is valid (bit 3) and read beyond its calibration (bit 7), and the log says by how much; the
+    default rig (the design's model) never sets bit 7 (test_grasp_92mm_through_the_registers)."""
+    import numpy as np
+
+    from sensgrip.estimation.size import fit_size_model
+
+    x1 = np.array([-3.0, -2.75, -2.5, -2.25, -2.0]) * 1e-3
+    model = fit_size_model(x1, 0.0955 - 2.0 * x1 + np.array([1, -1, 0, 1, -1]) * 1e-6)
+    rig = make_rig(monitor_options={"size_model": model})
+    rig.activate()
+    with caplog.at_level(logging.WARNING, logger="sensgrip.online.emulator"):
+        rig.write(act=1, gto=1, position=255, speed=255, force=128)
+        assert rig.run(5.0, until=lambda s: s["obj"] != Obj.MOVING)
+        rig.run(1.0)
+    assert rig.status()["obj"] == Obj.CONTACT_CLOSING
+    flags = int(rig.emu.extras[X["flags"]])
+    assert flags & 8 and flags & 128, flags
+    # one warning per diameter solved (the threshold's onset, then the breakpoint detector's, each extrapolates)
+    assert caplog.text.count("beyond its calibration disks") >= 1, caplog.text

@@ -87,6 +87,26 @@ def test_a_finger_mean_size_model_reads_the_first_touch_through_its_lag_line(gra
     assert abs(est.diameter - float(model.predict(half.x))) > 0.5e-3  # not read as the mean: 2 x 0.4 mm off
 
 
+def test_the_monitors_size_model_diameter_says_when_it_extrapolates(grasp_log_92, calibration):
+    """A size model calibrated on onsets all 1 mm below the grasp's touch: the monitor's diameter carries
+    the distance beyond the calibration (DiameterEstimate.beyond_calibration), as analyze's note does
+    offline; one calibrated around the touch carries none."""
+    from sensgrip.estimation.size import fit_size_model
+
+    distances = []
+    for offsets in (np.array([-0.4, -0.2, 0.0, 0.2, 0.4]), np.array([-1.8, -1.6, -1.4, -1.2, -1.0])):
+        monitor = Monitor(MonitorConfig(calibration, starts_open=False, refine=False))
+        feed(monitor, *_inputs(grasp_log_92))
+        half = next(o for o in monitor.onsets if o.pose == Pose.HALF_CONTACT)
+        x1 = half.x + offsets * 1e-3
+        model = fit_size_model(x1, 0.0955 - 2.0 * x1 + np.array([1, -1, 0, 1, -1]) * 1e-6)
+        monitor = Monitor(MonitorConfig(calibration, size_model=model, starts_open=False, refine=False))
+        feed(monitor, *_inputs(grasp_log_92))
+        distances.append(monitor.diameter().beyond_calibration)
+    assert distances[0] == 0.0
+    assert distances[1] == pytest.approx(1.0e-3, abs=1e-12)  # the largest calibration onset is 1 mm below
+
+
 def test_closed_loop_onset_is_located_by_the_breakpoint_detector(closed_loop_92, calibration, gripper):
     """Inside the controller the threshold triggers and the breakpoint detector locates (``refine``): the
     onset agrees with the offline breakpoint analysis of the run's log and lies at or before the offline
@@ -363,3 +383,20 @@ def test_a_long_lived_monitor_searches_a_grasp_that_opens_less_than_an_earlier_o
     offline = analyze(second, calibration, gripper).pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     assert offline is not None
     assert abs(halves[1].x - offline.x) <= 2.0 * offline.uncertainty + 1e-6
+
+
+def test_a_closed_loop_grasp_notes_a_size_model_read_beyond_its_calibration(closed_loop_92, calibration, gripper):
+    """The same twin grasp as closed_loop_92, with a size model whose calibration onsets all lie 1-1.8 mm
+    below its touch: the report's notes say the regression extrapolates (the words of
+    sensgrip.estimation.size.extrapolation_note), and the gripper-model run says nothing of the kind."""
+    from sensgrip.estimation.size import fit_size_model
+
+    x1 = closed_loop_92.report.onset_x + np.array([-1.8, -1.6, -1.4, -1.2, -1.0]) * 1e-3
+    model = fit_size_model(x1, 0.0955 - 2.0 * x1 + np.array([1, -1, 0, 1, -1]) * 1e-6)
+    twin = StepTwin(TwinConfig(load_design("nylon")), 92.0 * MM, seed=3, initial_current=-0.5)
+    report = run_grasp(twin, Monitor(grasp_monitor_config(calibration, gripper, size_model=model)),
+                       GraspSettings(force=2.0))
+    assert report.detected and report.onset_x == closed_loop_92.report.onset_x  # the same run, step for step
+    noted = [n for n in report.notes if "beyond its calibration disks" in n]
+    assert len(noted) == 1 and "1.000 mm beyond" in noted[0], report.notes
+    assert not any("beyond its calibration" in n for n in closed_loop_92.report.notes)

@@ -178,6 +178,9 @@ def analysis_summary(result: AnalysisResult) -> dict[str, Any]:
         "object_diameter_m": None if d is None else _num(d.diameter),
         "object_diameter_uncertainty_m": None if d is None or d.diameter is None else _num(d.uncertainty),
         "object_diameter_method": None if d is None or d.diameter is None else d.label,
+        # the regression's reading beyond its calibration disks (0 inside them; the notes word it); null for the model
+        "object_diameter_beyond_calibration_m": None if d is None or d.diameter is None or d.method != "regression"
+        else d.beyond_calibration,
         "drive_stiffness_n_per_m": {p.label: _num(v) for p, v in result.stiffness_median.items()},
         "contact_forces_n": forces,
         "relaxation": None if result.relaxation is None else {

@@ -128,6 +128,7 @@ from sensgrip.estimation.size import (
     SizeModel,
     diameter_from_model,
     diameter_from_regression,
+    extrapolation_note,
     model_onset,
     regression_touches,
 )
@@ -338,15 +339,6 @@ def _starts_in_contact(median: dict[Pose, float | None], gripper: GripperModel, 
                  f"(at most {model:.0f} N/m): the log does not start from the open gripper (it starts in contact?), "
                  "so its first onset is no first touch: no diameter and no contact forces")
     return True
-
-
-def _extrapolation_note(size_model: SizeModel, reading: float, beyond: float) -> str:
-    """The note of a regression read outside its calibration disks (:meth:`SizeModel.beyond_calibration`)."""
-    what = "the touches' mean" if size_model.predictor == "finger_mean" else "the onset"
-    return (f"the size model read {what} at {reading / MM:.3f} mm, {beyond / MM:.3f} mm beyond its calibration "
-            f"disks' {size_model.onset_x.min() / MM:.3f} to {size_model.onset_x.max() / MM:.3f} mm: the regression "
-            "extrapolates, and its sigma holds the fit's covariance, not how the curve bends where no disk was "
-            "measured (fit-size with disks that span the objects, or --design for the model's inverse)")
 
 
 def _end_of_clamping(x: np.ndarray, codes: np.ndarray, within: int | None = None) -> int | None:
@@ -572,12 +564,8 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
             notes.append("the second finger's touch was not detected: the size model (both fingers' touches) reads the "
                          "first touch plus half the calibration disks' finger lag, whose scatter is in the sigma")
         diameter = diameter_from_regression(onset_x, onset_s, size_model, second=second)
-        if clamp is not None:
-            reading, reading_sigma, _ = size_model.reading((onset_x, onset_s), second)
-            beyond = size_model.beyond_calibration(reading)
-            # beyond the reading's own 1-sigma: a reading at the calibration's edge is not an extrapolation
-            if beyond > reading_sigma:
-                notes.append(_extrapolation_note(size_model, reading, beyond))
+        if diameter.beyond_calibration > 0.0:
+            notes.append(extrapolation_note(size_model, diameter))
     elif gripper is not None:
         if clamp is not None:
             # the filled samples (and those the dynamics filter reads them into) are not the free path's

@@ -206,6 +206,7 @@ __all__ = [
     "combined_diameter",
     "diameter_from_model",
     "diameter_from_regression",
+    "extrapolation_note",
     "fit_size_model",
     "model_onset",
     "onset_range",
@@ -288,6 +289,12 @@ class DiameterEstimate:
     beyond_range : float
         The model's inverse: how far the onset lay beyond the model's onsets [m] (0 inside them);
         the diameter is then the inverse extended linearly from its end (:data:`EXTRAPOLATION_SIGMAS`).
+    beyond_calibration : float
+        The regression: how far its reading lay outside the calibration disks' readings [m]
+        (:meth:`SizeModel.beyond_calibration`), counted only when that is more than the reading's own
+        1-sigma (a reading at the calibration's edge is no extrapolation); 0 otherwise and for the
+        model.  Above 0 the regression extrapolates, and ``uncertainty`` does not hold how the curve
+        bends there.
     """
 
     diameter: float | None
@@ -297,6 +304,7 @@ class DiameterEstimate:
     onset_x: float | None = None
     contact: str | None = None
     beyond_range: float = 0.0
+    beyond_calibration: float = 0.0
 
     def __post_init__(self) -> None:
         owner = "DiameterEstimate"
@@ -313,7 +321,11 @@ class DiameterEstimate:
         if self.contact is not None and self.method != "model":
             raise InputError(f"{owner}: contact names the onset of the model's inverse; a {self.method} estimate has "
                              f"none, got contact={self.contact!r}")
-        object.__setattr__(self, "beyond_range", require_non_negative(owner, "beyond_range", self.beyond_range, "m"))
+        for name in ("beyond_range", "beyond_calibration"):
+            object.__setattr__(self, name, require_non_negative(owner, name, getattr(self, name), "m"))
+        if self.beyond_calibration > 0.0 and self.method != "regression":
+            raise InputError(f"{owner}: beyond_calibration is the regression's distance beyond its calibration disks; "
+                             f"a {self.method} estimate has none, got {self.beyond_calibration!r}")
         for name in ("sensitivity", "onset_x"):
             value = getattr(self, name)
             if value is not None:
@@ -730,7 +742,9 @@ def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, m
     Returns
     -------
     DiameterEstimate
-        Its ``onset_x`` is what the regression read (the touches' mean for ``finger_mean``).
+        Its ``onset_x`` is what the regression read (the touches' mean for ``finger_mean``), and its
+        ``beyond_calibration`` how far that lay outside the calibration disks' readings, beyond its
+        1-sigma.
     """
     owner = "diameter_from_regression"
     if not isinstance(model, SizeModel):
@@ -748,8 +762,33 @@ def diameter_from_regression(onset_x: float | None, onset_sigma: float | None, m
     g = model.gradient(x)
     slope = float(model.slope(x))
     var = float(g @ model.covariance @ g) + (slope * sx) ** 2 + model.intrinsic_std ** 2
+    beyond = model.beyond_calibration(x)
     return DiameterEstimate(float(model.predict(x)), math.sqrt(max(var, 0.0)), "regression",
-                            sensitivity=slope, onset_x=x)
+                            sensitivity=slope, onset_x=x, beyond_calibration=beyond if beyond > sx else 0.0)
+
+
+def extrapolation_note(model: SizeModel, estimate: DiameterEstimate) -> str:
+    """The note of a regression read outside its calibration disks, in words (one line, mm).
+
+    Parameters
+    ----------
+    model : SizeModel
+        The model that gave ``estimate``.
+    estimate : DiameterEstimate
+        From :func:`diameter_from_regression`, with ``beyond_calibration`` above 0.
+
+    Returns
+    -------
+    str
+    """
+    if estimate.beyond_calibration <= 0.0 or estimate.onset_x is None:
+        raise InputError(f"extrapolation_note: the estimate does not extrapolate (beyond_calibration = "
+                         f"{estimate.beyond_calibration!r} m); there is nothing to note")
+    what = "the touches' mean" if model.predictor == "finger_mean" else "the onset"
+    return (f"the size model read {what} at {estimate.onset_x / MM:.3f} mm, {estimate.beyond_calibration / MM:.3f} "
+            f"mm beyond its calibration disks' {model.onset_x.min() / MM:.3f} to {model.onset_x.max() / MM:.3f} mm: "
+            "the regression extrapolates, and its sigma holds the fit's covariance, not how the curve bends where no "
+            "disk was measured (fit-size with disks that span the objects, or --design for the model's inverse)")
 
 
 # -- size file --------------------------------------------------------------------------------------

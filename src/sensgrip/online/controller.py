@@ -77,6 +77,7 @@ from typing import Any, Protocol
 
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force
+from sensgrip.estimation.size import extrapolation_note
 from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent, replaces_onset
 from sensgrip.estimation.levels import design_contact_levels
@@ -767,6 +768,8 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
     reason, limit = _stop_reason(ctl, monitor, last_x)
     if reason != "done":
         notes.append(_stop_note(ctl, reason, limit, last_x, settings))
+    if diameter is not None and diameter.beyond_calibration > 0.0 and monitor.config.size_model is not None:
+        notes.append(extrapolation_note(monitor.config.size_model, diameter))  # the last diameter: one note
     d_val = None if diameter is None else diameter.diameter
     d_sig = None if diameter is None else diameter.uncertainty
     return GraspReport(

@@ -86,7 +86,7 @@ from typing import Any
 from sensgrip.errors import InputError, ObjectSizeError, SensgripError
 from sensgrip.estimation.force import estimate_actuator_force, estimate_force_with_uncertainty
 from sensgrip.estimation.pose import Pose
-from sensgrip.estimation.size import diameter_from_model
+from sensgrip.estimation.size import diameter_from_model, extrapolation_note
 from sensgrip.online.controller import FREE_STIFFNESS_GUESS, GraspController, GraspSettings, Phase, Plant
 from sensgrip.online.events import EventKind, MonitorEvent, replaces_onset
 from sensgrip.online.monitor import Monitor, MonitorReading
@@ -428,7 +428,11 @@ class RobotiqEmulator:
         m = self.monitor
         if what == "diameter":
             try:
-                self._diameter = m.diameter()
+                old, self._diameter = self._diameter, m.diameter()
+                d, model = self._diameter, m.config.size_model
+                # the monitor caches a grasp's diameter: an answer already warned of is not warned again
+                if d is not None and d is not old and d.beyond_calibration > 0.0 and model is not None:
+                    LOG.warning("the diameter at t = %.3f s: %s", self.t, extrapolation_note(model, d))
             except ObjectSizeError as exc:
                 self._diameter = None
                 LOG.warning("no diameter for the contact at t = %.3f s: %s", self.t, exc)
@@ -684,7 +688,8 @@ class RobotiqEmulator:
         pose = 0 if r is None or not contact else int(r.pose)
         flags = (int(contact) | (pose & 3) << 1 | int(d is not None and d.diameter is not None) << 3
                  | int(ctl is not None and not ctl.force_reached) << 4 | int(self._sensor_fault) << 5
-                 | int(self._slip) << 6)
+                 | int(self._slip) << 6
+                 | int(d is not None and d.diameter is not None and d.beyond_calibration > 0.0) << 7)
         return {
             "flags": flags,
             "position": None if r is None else r.position,

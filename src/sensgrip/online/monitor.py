@@ -986,6 +986,8 @@ class Monitor:
         """Object diameter from the grasp's half-contact onset (cached per grasp); None without a model.
 
         Solves the gripper model (tens of ms): call it when the answer is needed, not every sample.
+        A size model read beyond its calibration disks says so in the estimate's
+        ``beyond_calibration`` (:func:`~sensgrip.estimation.size.extrapolation_note` words it).
         """
         cfg = self.config
         if cfg.size_model is None and cfg.gripper is None:

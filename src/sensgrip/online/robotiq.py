@@ -278,7 +278,8 @@ def to_int16(value: float | None, scale: float) -> int:
 EXTRAS: tuple[tuple[int, str, str, str], ...] = (
     (0, "flags", "-", "bit 0 in contact, bits 1-2 pose (0 none, 1 half, 2 full contact), bit 3 diameter valid, "
                       "bit 4 force target out of reach, bit 5 a sensor fault since activation, "
-                      "bit 6 a slip during the present grasp"),
+                      "bit 6 a slip during the present grasp, bit 7 the diameter read by a size model beyond its "
+                      "calibration disks"),
     (1, "position_um", "1 um", "slider position X (encoder)"),
     (2, "force_mn", "1 mN", "actuator force F^ on the gripper (eq 19)"),
     (3, "force_sigma_mn", "1 mN", "1-sigma of F^"),
