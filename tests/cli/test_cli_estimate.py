@@ -165,6 +165,19 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     first = next(o for o in data["contact_onsets"] if o["pose"] == "half_contact" and o["path"] == "clamping")
     assert region["width_uncertainty_m"] == pytest.approx(math.hypot(region["x_end_uncertainty_m"],
                                                                      first["uncertainty_m"]), abs=1e-12)
+    # the relaxed frame (--frame relaxed): the touches less the hinges' relaxation on the design; the file
+    # names it, analyze reads it with --design (the same 0.5 mm reach) and refuses it without, one line
+    relaxed_out = tmp_path / "size_relaxed.toml"
+    assert main(["fit-size", *paths, "--diameters-mm", "90,94,92", "--calibration", str(cal), "--out",
+                 str(relaxed_out), "--predictor", "finger-mean", "--frame", "relaxed", "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["frame"] == "relaxed" and 'frame = "relaxed"' in relaxed_out.read_text()
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(relaxed_out),
+                 "--design", "nylon", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(relaxed_out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "frame 'relaxed'" in err[0] and "--design" in err[0]
 
 
 def test_calibrate_measures_the_run_term_from_a_repeatability_log(logs, tmp_path, capsys):

@@ -498,3 +498,40 @@ def test_a_second_touch_in_the_encoders_ripple_gives_the_lag(dynamics_calibratio
     got = res.contact_forces_at_end_of_clamping()
     truth = float(log.ground_truth("true_f_proximal_n")[k])  # the right finger leads on the twin
     assert abs(got["proximal"] - truth) <= 2.0 * got["proximal_sigma"]
+
+
+def test_a_relaxed_size_model_reads_the_touches_less_the_hinges_relaxation(calibration, grasp_log_92):
+    """A size model in the relaxed frame (fit-size --frame relaxed) reads each touch less the relaxation offset
+    the free path's fit on the design gives there (analyze.relaxed_touches); each touch carries sqrt(2) times
+    the offset's sigma so that their mean carries it once (the two offsets are one fit's).  Without a design
+    analyze refuses it by name."""
+    from sensgrip.design import load_design
+    from sensgrip.errors import InputError
+    from sensgrip.estimation.analyze import relaxed_touches
+    from sensgrip.estimation.size import diameter_from_regression, fit_size_model, regression_touches
+    from sensgrip.mechanics import GripperModel
+
+    gripper = GripperModel(load_design("nylon"))
+    plain = analyze(grasp_log_92, calibration, design=gripper)
+    assert plain.relaxation is not None  # the premise: the log's relaxation is resolved
+    (x1, s1), (x2, s2) = regression_touches(plain.pose)
+    (r1, q1), (r2, q2) = relaxed_touches(plain)
+    onset = plain.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    off, sigma = plain.relaxation.offset_at(plain.t, plain.position, onset.index)
+    assert (r1, q1) == (x1 - off, float(np.hypot(s1, np.sqrt(2.0) * sigma)))
+    # the second finger is free until its own touch: its offset is the free path's fit where the pass reaches
+    # its touch, 0.8 mm later (the offset follows X's history: tens of um apart here), not the first's
+    k = onset.index + int(np.argmax(plain.position[onset.index:] >= x2))
+    assert plain.pose.path[k] == plain.pose.path[onset.index]  # the same clamping pass
+    assert x2 - r2 == pytest.approx(plain.relaxation.offset_at(plain.t, plain.position, k)[0], abs=1e-15)
+    assert abs((x2 - r2) - off) > 10e-6 and q2 >= s2
+    x = np.array([1.6, 1.8, 2.0, 2.2, 2.4]) * 1e-3  # a synthetic line in the relaxed frame (SI)
+    lag = 0.8e-3 + np.array([20, -20, 10, -10, 0]) * 1e-6
+    model = fit_size_model(x, 0.0955 - 2.0 * (x + 0.5 * lag), np.full(5, 2e-6), predictor="finger_mean",
+                           second_x=x + lag, frame="relaxed")
+    with pytest.raises(InputError, match=r"frame 'relaxed'.*give the design"):
+        analyze(grasp_log_92, calibration, size_model=model)
+    read = analyze(grasp_log_92, calibration, design=gripper, size_model=model).diameter
+    want = diameter_from_regression(r1, q1, model, second=(r2, q2))
+    assert (read.diameter, read.uncertainty) == (want.diameter, want.uncertainty)  # the same arithmetic
+    assert read.onset_x == pytest.approx(0.5 * (r1 + r2), abs=1e-15)

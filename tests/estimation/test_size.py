@@ -217,7 +217,7 @@ def test_size_file_round_trip(tmp_path) -> None:
     ("this is = = not toml", "not a valid TOML size file"),
     ('kind = "other"\n', "not a sensgrip size file"),
     ('kind = "sensgrip-size-model"\nversion = 1\n', "lacks the entry data"),
-    ('kind = "sensgrip-size-model"\nversion = 9\n', "version must be one of 1, 2, 3, got 9"),
+    ('kind = "sensgrip-size-model"\nversion = 9\n', "version must be one of 1, 2, 3, 4, got 9"),
 ])
 def test_bad_size_files(tmp_path, text: str, match: str) -> None:
     path = tmp_path / "bad.toml"
@@ -393,6 +393,29 @@ def test_finger_mean_size_file_round_trip(tmp_path) -> None:
         SizeModel(coefficients=model.coefficients, covariance=model.covariance, residual_std=1e-6,
                   intrinsic_std=0.0, onset_x=x1, diameters=model.diameters, onset_sigma=np.zeros(5),
                   finger_lag=(1e-3, 0.0))
+
+
+@pytest.mark.parametrize("predictor", ["first_onset", "finger_mean"])
+def test_relaxed_frame_size_file_round_trip(tmp_path, predictor: str) -> None:
+    """A model fitted on relaxed touches names its frame (format version 4, with its basis and predictor); the
+    frame reads back, every older version reads as the reading frame, a version-4 file without it is refused
+    and an unknown frame is refused by name."""
+    rng = np.random.default_rng(9)
+    xc, x1, x2 = _placed_touches(rng, 5, lag=0.8 * MM, shift=10e-6)
+    extra = {"second_x": x2} if predictor == "finger_mean" else {}
+    model = fit_size_model(x1, 0.0955 - 2.0 * xc, np.full(5, 2e-6), predictor=predictor, frame="relaxed",
+                           design="nylon", **extra)
+    path = tmp_path / "size.toml"
+    write_size_model(path, model)
+    text = path.read_text()
+    assert "version = 4" in text and 'frame = "relaxed"' in text and f'predictor = "{predictor}"' in text
+    back = read_size_model(path)
+    assert (back.frame, back.predictor, back.finger_lag) == ("relaxed", predictor, model.finger_lag)
+    np.testing.assert_array_equal(back.onset_x, model.onset_x)
+    _refused(tmp_path / "broken.toml", text, 'frame = "relaxed"\n', "", "lacks the entry frame")
+    _refused(tmp_path / "broken.toml", text, 'frame = "relaxed"', 'frame = "warm"', "frame must be one of")
+    write_size_model(path, fit_size_model(x1, 0.0955 - 2.0 * xc, np.full(5, 2e-6), predictor=predictor, **extra))
+    assert "frame" not in path.read_text() and read_size_model(path).frame == "reading"  # versions 1-3 unchanged
 
 
 def test_diameter_from_regression_reads_the_touches_as_the_model_says() -> None:

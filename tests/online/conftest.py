@@ -69,6 +69,24 @@ def feed(monitor: Monitor, t: np.ndarray, current: np.ndarray, position: np.ndar
     return events
 
 
+def wrong_lag_size_model(lag: float):
+    """A size line on both fingers' touches (SI: d = 0.0955 - 2 * mean) whose calibration disks lagged ``lag``
+    [m] with 10 um of scatter: read on the first touch through that lag line it is wrong by the lag's
+    error; read on both touches it is right."""
+    from sensgrip.estimation.size import fit_size_model
+
+    x1 = np.array([1.0, 1.5, 2.0, 2.5, 3.0]) * 1e-3
+    lags = lag + np.array([10, -10, 5, -5, 0]) * 1e-6
+    return fit_size_model(x1, 0.0955 - 2.0 * (x1 + 0.5 * lags), np.full(5, 2e-6), predictor="finger_mean",
+                          second_x=x1 + lags)
+
+
+def true_touch_mean(log) -> float:
+    """The mean of the two fingers' first true proximal touches on the closing [m] (the twin's truth)."""
+    xt = log.ground_truth("true_x_act_m")
+    return 0.5 * sum(float(xt[log.ground_truth(ch) > 0].min()) for ch in ("true_f_proximal_n", "true_f_proximal_l_n"))
+
+
 # -- the Robotiq emulator on the twin, ticked by a test (test_emulator.py, test_live_log.py) -------
 
 #: register offsets of the extras by name

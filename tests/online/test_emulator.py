@@ -12,6 +12,8 @@ from sensgrip.online import Monitor
 from sensgrip.online.emulator import EmulatorSettings, RobotiqEmulator, SafeStop
 from sensgrip.online.robotiq import EXTRAS, Fault, Obj, RobotiqRequest, RobotiqScale
 
+from .conftest import true_touch_mean, wrong_lag_size_model
+
 X = {name: off for off, name, _, _ in EXTRAS}
 #: the thesis's force accuracy, 2 % of its 4 N full scale (III.B) [N]
 FORCE_ACCURACY = 0.08
@@ -448,3 +450,22 @@ def test_a_size_model_read_beyond_its_calibration_sets_bit_7_and_warns(make_rig,
     assert flags & 8 and flags & 128, flags
     # one warning per diameter solved (the threshold's onset, then the breakpoint detector's, each extrapolates)
     assert caplog.text.count("beyond its calibration disks") >= 1, caplog.text
+
+
+def test_a_finger_mean_size_models_diameter_register_reads_both_touches_in_the_hold(make_rig):
+    """A size line on both fingers' touches whose calibration lagged 0.5 mm (the twin's fingers lag ~0.8 mm at
+    92 mm): at the touch the register holds the lag line's diameter, ~0.3 mm large; during the hold, solved
+    again with the contact forces, the second touch is read and the register moves to the both-touch
+    reading, the line at the mean of the two true touches within 0.06 mm (twice the 0.03 mm the monitor's
+    mean is held to in test_monitor.py, through the line's slope 2) and one 10 um count."""
+    model = wrong_lag_size_model(0.5e-3)
+    rig = make_rig(monitor_options={"size_model": model})
+    rig.activate()
+    rig.write(act=1, gto=1, position=255, speed=255, force=128)
+    assert rig.run(5.0, until=lambda s: s["obj"] != Obj.MOVING)
+    at_touch = rig.extra("diameter_10um", 1e-5)
+    rig.run(3.0)  # regulate to the target and hold: the contact forces, and with them the diameter, solved again
+    held = rig.extra("diameter_10um", 1e-5)
+    want = float(model.predict(true_touch_mean(rig.plant.log())))
+    assert abs(held - want) <= 0.06e-3 + 1e-5, (held, want)
+    assert at_touch - want > 0.15e-3, (at_touch, want)  # the lag line's reading: the 0.5 mm lag, too short

@@ -12,7 +12,7 @@ from sensgrip.errors import InputError
 from sensgrip.estimation.analyze import analyze
 from sensgrip.estimation.force import estimate_actuator_force, estimate_force_with_uncertainty
 from sensgrip.estimation.pose import Path, Pose
-from sensgrip.estimation.size import diameter_from_model
+from sensgrip.estimation.size import diameter_from_model, fit_size_model
 from sensgrip.twin.simulate import TwinConfig
 from sensgrip.twin.stepper import StepTwin
 from sensgrip.units import MM
@@ -23,7 +23,7 @@ from sensgrip.online.controller import GraspSettings, grasp_monitor_config, run_
 from sensgrip.online.monitor import SATURATION_CURRENT
 from sensgrip.online.tables import SIGMA_GRID_REACH, SigmaTable
 
-from .conftest import feed
+from .conftest import feed, true_touch_mean, wrong_lag_size_model
 
 
 def _inputs(log):
@@ -400,3 +400,39 @@ def test_a_closed_loop_grasp_notes_a_size_model_read_beyond_its_calibration(clos
     noted = [n for n in report.notes if "beyond its calibration disks" in n]
     assert len(noted) == 1 and "1.000 mm beyond" in noted[0], report.notes
     assert not any("beyond its calibration" in n for n in closed_loop_92.report.notes)
+
+
+def test_a_closed_loop_grasp_reads_both_fingers_touches_for_a_finger_mean_size_model(calibration, gripper):
+    """92 mm, 2 N: the monitor confirms the first touch ~0.8 mm before the second finger's, so it first reads
+    the lag line (here a calibration that lagged 0.5 mm: 0.16 mm of mean, 0.3 mm of diameter, wrong); at the
+    hold's end the controller asks again and the monitor reads the second touch on its clamping branch
+    (breakpoint detector, as offline).  The mean it reads agrees with offline analyze's on the same log
+    within their stated 2 sigma, and lies near the twin's true touches' mean; the lag line's ~0.16 mm off."""
+    model = wrong_lag_size_model(0.5e-3)
+    twin = StepTwin(TwinConfig(load_design("nylon")), 92.0 * MM, seed=3, initial_current=-0.5)
+    report = run_grasp(twin, Monitor(grasp_monitor_config(calibration, gripper, size_model=model)),
+                       GraspSettings(force=2.0))
+    assert report.detected and report.diameter is not None
+    c0, c1 = model.coefficients
+    mean = (report.diameter - c0) / c1  # the line read back: the mean of the touches the monitor read [m]
+    offline = analyze(twin.log(), calibration, size_model=model).diameter
+    assert offline.onset_x is not None
+    # the diameters' sigmas in X (each at least its mean's own): two readings of one log's touches, on the
+    # monitor's branch and on the whole log
+    sigma = max(report.diameter_sigma, offline.uncertainty) / abs(c1)
+    assert abs(mean - offline.onset_x) <= 2.0 * sigma, (mean, offline.onset_x, sigma)
+    truth = true_touch_mean(twin.log())
+    # 0.03 mm: the issue's 0.02 mm onset target, plus the second touch's lateness at a 2 mm/s closing (10-35 um
+    # on this rig's 90-94 mm grasps, benchmarks/monitor_size_model.py; the size model's fit absorbs its mean)
+    assert abs(mean - truth) <= 0.03e-3, (mean, truth)
+    line = model.reading((report.onset_x, report.onset_sigma), None)[0]  # first + half the 0.5 mm lag line
+    assert abs(line - truth) > 0.1e-3  # what the monitor said before: 0.16 mm of travel off
+
+
+def test_the_monitor_refuses_a_size_model_in_the_relaxed_frame(calibration):
+    """A relaxed-frame size model reads touches less the hinges' relaxation, which a stream cannot fit: the
+    configuration says so by name, rather than reading raw touches through it."""
+    x1 = np.array([1.0, 1.5, 2.0, 2.5, 3.0]) * 1e-3
+    model = fit_size_model(x1, 0.0955 - 2.0 * x1 + np.array([1, -1, 0, 1, -1]) * 1e-6, frame="relaxed")
+    with pytest.raises(InputError, match=r"size_model reads the touches less the hinges' relaxation"):
+        MonitorConfig(calibration, size_model=model)

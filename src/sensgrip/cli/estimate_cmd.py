@@ -605,15 +605,21 @@ def _analyze_grasps(log: Log, name: str, cal: ForceCalibration, design: Any, siz
               help="first-onset: the first finger's touch (the thesis's); finger-mean: the mean of both fingers' "
                    "touches (transition region I's start and end), which cancels the disk's lateral placement "
                    "(every LOG must then show both touches).")
+@click.option("--frame", type=click.Choice(["reading", "relaxed"]), default="reading", show_default=True,
+              help="reading: the touches as the encoder read them (the thesis's); relaxed: each touch less the "
+                   "hinges' relaxation offset the free path's fit on --design gives there, so that grasps made "
+                   "otherwise than the calibration disks' (another speed, rest or history) read the same disk "
+                   "alike; analyze then needs --design, and the streaming monitor cannot read it.")
 @click.option("--json", "as_json", is_flag=True,
               help="Print the fit as JSON: what the size file holds (coefficients with their units, covariance, "
                    "residual and intrinsic std; per disk diameter_m and the predictor value fitted, predictor_x_m "
                    "and predictor_sigma_m) and per disk the touches read (first_touch_x_m, second_touch_x_m).")
 @CHANNELS
 def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out: Path, design_name: str,
-             basis: str, predictor: str, as_json: bool, channel_map: Any) -> None:
+             basis: str, predictor: str, frame: str, as_json: bool, channel_map: Any) -> None:
     """Regression of disk diameter on the clamping proximal onset over calibration disks (III.E, Fig. 15)."""
     use_channels(channel_map, log_paths)  # --channels: every log read below
+    from sensgrip.estimation.analyze import relaxed_touches
     from sensgrip.estimation.size import fit_size_model, regression_touches, size_model_summary, write_size_model
 
     check_outputs({"--out": (out, {".toml"})}, inputs={"LOG": list(log_paths), "--calibration": cal_path,
@@ -623,9 +629,14 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
         raise InputError(f"--diameters-mm gives {len(diameters)} diameter(s) for {len(log_paths)} log(s); give one per log")
     cal = read_calibration(cal_path)
     finger = predictor == "finger-mean"
+    relaxed = frame == "relaxed"
+    gripper = _load_design(design_name) if basis == "model" or relaxed else None
     firsts, seconds = [], []
     for path in log_paths:
-        first, second = regression_touches(analyze(read_log(path), cal).pose)
+        if relaxed:  # the design's free-path relaxation fit, as analyze reads a relaxed model's touches
+            first, second = relaxed_touches(analyze(read_log(path), cal, design=gripper))
+        else:
+            first, second = regression_touches(analyze(read_log(path), cal).pose)
         if first is None:
             raise InputError(f"{path}: no clamping half-contact onset detected; the regression needs one per disk "
                              "(record a clamping pass from the open gripper past the contact, e.g. 1.5 periods)")
@@ -637,10 +648,10 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
         seconds.append(second)
     xs, sigmas = [x for x, _ in firsts], [s for _, s in firsts]
     model = fit_size_model(xs, diameters, sigmas, design=design_name, source=", ".join(str(p) for p in log_paths),
-                           basis=basis, gripper=_load_design(design_name) if basis == "model" else None,
+                           basis=basis, gripper=gripper if basis == "model" else None,
                            predictor=predictor.replace("-", "_"),
                            second_x=[x for x, _ in seconds] if finger else None,
-                           second_sigma=[s for _, s in seconds] if finger else None)
+                           second_sigma=[s for _, s in seconds] if finger else None, frame=frame)
     write_size_model(out, model)
     # the JSON holds what the size file holds (size_model_summary: the fit, and per disk the predictor value
     # it was fitted on), and per disk the touches it came from, each under its own name: with finger-mean
@@ -652,7 +663,7 @@ def fit_size(log_paths: tuple[Path, ...], diameters_mm: str, cal_path: Path, out
     if as_json:
         click.echo(json.dumps({"out": str(out), **summary, "predictor": predictor, "disks": rows}, indent=2))
         return
-    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis, {predictor} predictor)")
+    click.echo(f"wrote {out}: {len(rows)} disks ({basis} basis, {predictor} predictor, {frame} frame)")
     for r in rows:
         second_text = (f", second finger {r['second_touch_x_m'] / MM:.4f} +- {r['second_touch_uncertainty_m'] / MM:.4f}"
                        f" mm, fitted on their mean {r['predictor_x_m'] / MM:.4f} mm" if finger else "")

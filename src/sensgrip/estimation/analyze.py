@@ -138,7 +138,7 @@ from sensgrip.mechanics import GripperModel, free_drive_stiffness
 from sensgrip.units import MM
 from sensgrip.validation import as_signal, readonly_owned, require_positive, require_same_length
 
-__all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along", "measured_inputs"]
+__all__ = ["AnalysisResult", "analyze", "analyze_arrays", "contact_forces_along", "measured_inputs", "relaxed_touches"]
 
 #: X before the clamping distal onset where the encoder-error pass ends [m]: the kink of the lock
 #: (half-contact stiffness to ~2e4 N/m) must stay out of its smooth trend; the onset is located to
@@ -180,10 +180,11 @@ class AnalysisResult:
     notes : tuple of str
         Why a figure is missing, in words.
     relaxation : FreeRelaxationFit or None
-        The hinges' relaxation fitted to the free path (with a design and no size model).
+        The hinges' relaxation fitted to the free path (with a design and no size model, or a size
+        model in the ``relaxed`` frame).
     relaxation_at_onset : tuple of float or None
         The relaxation offset and its 1-sigma at the clamping proximal onset [m], removed from the
-        onset before the model's inverse.
+        onset before the model's inverse (or the relaxed size model's regression).
     diameter_proximal : DiameterEstimate or None
         The model's inverse at the proximal onset alone (with a design and no size model); ``diameter``
         is it when the grasp gave no full-contact diameter.
@@ -464,6 +465,10 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     if gripper is not None and not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a GripperModel, got {type(gripper).__name__}")
+    if size_model is not None and size_model.frame == "relaxed" and gripper is None:
+        raise InputError(f"{owner}: the size model reads the touches less the hinges' relaxation (frame 'relaxed', "
+                         "fit-size --frame relaxed), which the free path's fit on the design gives: give the design "
+                         "(--design)")
     # with a design the relaxation fit models F^'s mass and damping errors on the motion F^ removed:
     # kept from this one estimate (stage_motion would estimate F^ over the whole log again)
     fe, motion = (estimate_force_and_motion(calibration, i, x, tt) if gripper is not None
@@ -557,19 +562,24 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
                      "contact is needed; a one-period Experiment-2 log starts and ends at the bias current): no "
                      "diameter")
     relaxation, at_onset, free_scale = None, None, None
+    # the filled samples (and those the dynamics filter reads them into) are not the free path's
+    fit_mask = None if not frozen else good_samples(tt.size, frozen, tt, DYNAMICS_WINDOW)
     if size_model is not None:
         # the first touch is the clamping onset above; a finger-mean model also reads the second
-        second = regression_touches(pose)[1]
+        first, second = (None if clamp is None else (onset_x, onset_s)), regression_touches(pose)[1]
         if clamp is not None and second is None and size_model.predictor == "finger_mean":
             notes.append("the second finger's touch was not detected: the size model (both fingers' touches) reads the "
                          "first touch plus half the calibration disks' finger lag, whose scatter is in the sigma")
-        diameter = diameter_from_regression(onset_x, onset_s, size_model, second=second)
+        if clamp is not None and size_model.frame == "relaxed":
+            # the touches less the hinges' relaxation offset, as the model was fitted on them (size module notes)
+            relaxation, at_onset, free_scale = _relaxation_at(tt, i, x, fe.force, calibration, chain, gripper,
+                                                              clamp, notes, motion, fit_mask=fit_mask)
+            first, second = _relaxed_touches(tt, x, codes, relaxation, clamp.index, first, second)
+        diameter = diameter_from_regression(*(first or (None, None)), size_model, second=second)
         if diameter.beyond_calibration > 0.0:
             notes.append(extrapolation_note(size_model, diameter))
     elif gripper is not None:
         if clamp is not None:
-            # the filled samples (and those the dynamics filter reads them into) are not the free path's
-            fit_mask = None if not frozen else good_samples(tt.size, frozen, tt, DYNAMICS_WINDOW)
             relaxation, at_onset, free_scale = _relaxation_at(tt, i, x, fe.force, calibration, chain, gripper,
                                                               clamp, notes, motion, fit_mask=fit_mask)
         if at_onset is None:
@@ -1081,6 +1091,53 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
     first = run[0] + int(np.argmax(pose[run[0]:full_index] == Pose.HALF_CONTACT))
     at_onset = None if onset_x is None else onset_x - float(fit.error(np.array([onset_x]), i[first:first + 1])[0])
     return corrected, at_onset, fit
+
+
+def _relaxed_touches(t: np.ndarray, x: np.ndarray, codes: np.ndarray, fit: FreeRelaxationFit | None, index: int,
+                     first: tuple[float, float] | None, second: tuple[float, float] | None
+                     ) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
+    """The clamping touches (X, 1-sigma) [m] less the hinges' relaxation offset at each (size module notes
+    (a''')): the first at its sample ``index``, the second where its clamping pass first reaches it.
+
+    Without a fit (``fit`` None: not resolved on the log) the touches stay as read and carry the unfitted
+    relaxation's sigma.  The offsets of one log's touches share the fit's error: each touch carries sqrt(2)
+    times it, so that their mean (the finger-mean predictor, whose sigma adds the two in quadrature and halves)
+    carries it once; a first touch read alone carries it once."""
+    if first is None:
+        return None, second
+
+    def offset(k: int) -> tuple[float, float]:
+        return (0.0, UNFITTED_RELAXATION_SIGMA) if fit is None else fit.offset_at(t, x, k)
+
+    r1, shared = offset(index)
+    if second is None:
+        return (first[0] - r1, float(np.hypot(first[1], shared))), None
+    run = next((a, b) for a, b, code in path_runs(codes) if a <= index < b)
+    later = np.flatnonzero(x[index:run[1]] >= second[0])
+    r2 = offset(index + int(later[0]))[0] if later.size else r1  # a touch past the pass's end: the last offset
+    both = math.sqrt(2.0) * shared
+    return (first[0] - r1, float(np.hypot(first[1], both))), (second[0] - r2, float(np.hypot(second[1], both)))
+
+
+def relaxed_touches(result: AnalysisResult) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
+    """The clamping touches a size model reads in the ``relaxed`` frame (size module notes (a''')): the
+    first and second finger's proximal touch (:func:`~sensgrip.estimation.size.regression_touches` of the
+    result's pose), each less the hinges' relaxation offset the result's free-path fit gives there, with
+    1-sigma [m]; what ``sensgrip fit-size --frame relaxed`` fits on.
+
+    Parameters
+    ----------
+    result : AnalysisResult
+        Of :func:`analyze` with the design and no size model (its relaxation fit; a log on which the
+        relaxation is not resolved keeps its touches, with the unfitted relaxation's sigma).
+    """
+    if not isinstance(result, AnalysisResult):
+        raise InputError(f"relaxed_touches: result must be an AnalysisResult, got {type(result).__name__}")
+    first, second = regression_touches(result.pose)
+    onset = result.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
+    if first is None or onset is None:
+        return None, None
+    return _relaxed_touches(result.t, result.position, result.pose.path, result.relaxation, onset.index, first, second)
 
 
 def _relaxation_at(t: np.ndarray, i: np.ndarray, x: np.ndarray, force: np.ndarray, calibration: ForceCalibration,

@@ -68,6 +68,31 @@ onset X_p into d, each with a 1-sigma uncertainty.
     found on every 85 mm grasp); :meth:`SizeModel.beyond_calibration` says how far a reading lies
     outside, and ``analyze`` notes it.
 
+(a''') The frame of the touches, ``frame="relaxed"``
+    Where the fingers are at a given X depends on the printed hinges' creep at that moment, and the creep
+    on how the gripper got there: the same disk is touched 0.02-0.07 mm of X later on Experiment 2's
+    second closing (0.3 rad/s) than by a grasp controller closing from rest at 2 mm/s, and the free
+    path's relaxation fit (``analyze`` with the design, :mod:`sensgrip.estimation.relaxation`) accounts
+    for nearly all of it.  The model's inverse (b) removes that offset; a regression on the readings
+    (``frame="reading"``, the thesis's) carries its calibration protocol's creep into every log it reads.
+    ``frame="relaxed"`` fits and reads each touch less the relaxation offset there
+    (:func:`sensgrip.estimation.analyze.relaxed_touches`: the first at its sample, the second finger's
+    where the pass reaches it, each with sqrt(2) times the offset's sigma so that their mean carries the
+    shared fit's error once); ``analyze`` then needs the design, and the streaming monitor, which has no
+    relaxation fit, refuses it.  The size file names the frame (format version 4).
+    Figures (``python benchmarks/size_protocol.py [--first-seed 20]``, model's curve, fitted on 90-94 mm
+    of 5 rigs with one protocol, read on 20 rigs x 88-95 mm with the other; median (worst), within 2
+    sigma; seeds 0-19 / 20-39): both fingers' touches fitted on Experiment 2, read on controller grasps,
+    in the reading frame +0.085 / +0.087 mm biased, 0.085 (0.134) / 0.087 (0.136) mm, 11 / 14 %; relaxed
+    +0.004 / -0.022 mm, 0.035 (0.220) / 0.034 (0.165) mm, 99 / 98 %.  Fitted on grasps, read on
+    Experiment 2: 0.080 (0.178) / 0.085 (0.179) mm, 2 / 0 %, against 0.016 (0.059) / 0.020 (0.088) mm,
+    100 / 99 %.  The price is the relaxation fit's sigma and error: a controller grasp's log has one free
+    closing to fit it on, and its stated sigma is ~0.1 mm of diameter (the model's inverse on those
+    logs: 0.028 (0.218) / 0.025 (0.171) mm at ~0.095 mm).  Calibrated with the protocol it reads, the
+    reading frame is the sharper: 0.006 (0.048) / 0.005 (0.038) mm on Experiment 2, 0.016 (0.094) /
+    0.013 (0.051) mm on grasps.  So: calibrate on grasps made as the objects will be; where that cannot
+    be, the relaxed frame.
+
 What neither method removes (measured, ``benchmarks/diameter_errors.py``, default twin)
     Each run's first touch moves with the disk's lateral placement (the twin: 10 um standard
     deviation, about 3 um of diameter per um of placement, ~30 um rms of diameter): a placed disk
@@ -196,6 +221,7 @@ __all__ = [
     "DIAMETER_METHODS",
     "SIZE_BASES",
     "SIZE_PREDICTORS",
+    "SIZE_FRAMES",
     "ONSET_CONTACTS",
     "ONSET_MATCH_TOL",
     "ONSET_TABLE_POINTS",
@@ -253,6 +279,12 @@ SIZE_PREDICTORS = ("first_onset", "finger_mean")
 EXTRAPOLATION_SIGMAS = 3.0
 #: size file version that names the predictor and the finger-lag line (finger_mean)
 SIZE_FILE_VERSION_PREDICTOR = 3
+#: size file version that names the frame the touches are read in (``frame = "relaxed"``)
+SIZE_FILE_VERSION_FRAME = 4
+#: the frame of the touches a size model reads (module notes (a''')): the encoder's reading at each touch
+#: (the thesis's), or that reading less the hinges' relaxation offset the free path's fit gives there
+#: (``analyze`` with the design; the model inverse's own correction)
+SIZE_FRAMES = ("reading", "relaxed")
 #: the contacts whose first onset the model's inverse reads (module notes (b), (c))
 ONSET_CONTACTS = (PhalanxRole.PROXIMAL, PhalanxRole.DISTAL)
 #: bisections for the smallest disk the distal phalanx reaches within the stroke (2^-40 of the
@@ -382,6 +414,10 @@ class SizeModel:
         the calibration disks (l0 [m], l1 [-]); what a log without a second touch is read with.
     finger_lag_std : float
         ``finger_mean`` only: the residual standard deviation of that line [m].
+    frame : str
+        ``"reading"`` (the touches as the encoder read them, the thesis's) or ``"relaxed"`` (each
+        touch less the hinges' relaxation offset there, :func:`sensgrip.estimation.analyze.analyze`
+        with the design; module notes (a''')).  ``onset_x`` and the finger-lag line are in that frame.
     """
 
     coefficients: np.ndarray
@@ -398,10 +434,12 @@ class SizeModel:
     predictor: str = "first_onset"
     finger_lag: tuple[float, float] | None = None
     finger_lag_std: float = 0.0
+    frame: str = "reading"
 
     def __post_init__(self) -> None:
         owner = "SizeModel"
         require_choice(owner, "predictor", self.predictor, SIZE_PREDICTORS)
+        require_choice(owner, "frame", self.frame, SIZE_FRAMES)
         if self.predictor == "finger_mean":
             lag = self.finger_lag
             if (not isinstance(lag, (tuple, list)) or len(lag) != 2
@@ -547,7 +585,7 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
                    design: str = "", source: str = "", basis: str = "polynomial",
                    gripper: GripperModel | None = None, predictor: str = "first_onset",
                    second_x: Sequence[float] | np.ndarray | None = None,
-                   second_sigma: Sequence[float] | np.ndarray | None = None) -> SizeModel:
+                   second_sigma: Sequence[float] | np.ndarray | None = None, frame: str = "reading") -> SizeModel:
     """Fit the diameter as a polynomial of the proximal onset (thesis III.E, Fig. 15).
 
     Parameters
@@ -576,6 +614,10 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
     second_x, second_sigma : array, shape (n,), optional
         ``finger_mean`` only: the second finger's touch on each disk (the end of transition
         region I, :func:`regression_touches`) and its 1-sigma [m].
+    frame : str
+        The frame the touches are given in and the model reads (module notes (a''')):
+        ``"reading"`` (default, the encoder's reading) or ``"relaxed"`` (the touches less the
+        hinges' relaxation offset, :func:`sensgrip.estimation.analyze.relaxed_touches`).
 
     Returns
     -------
@@ -678,7 +720,7 @@ def fit_size_model(onset_x: Sequence[float] | np.ndarray, diameters: Sequence[fl
     return SizeModel(coefficients=coef, covariance=cov, residual_std=math.sqrt(s2), intrinsic_std=intrinsic,
                      onset_x=x, diameters=d, onset_sigma=s, design=design, source=source, basis=basis,
                      gripper=gripper if basis == "model" else None, predictor=predictor,
-                     finger_lag=lag_line, finger_lag_std=lag_std)
+                     finger_lag=lag_line, finger_lag_std=lag_std, frame=frame)
 
 
 #: Gauss-Newton steps of the model-basis fit and the coefficient change that ends them [m of a0]
@@ -806,6 +848,8 @@ def _toml_value(value: Any) -> str:
 
 def _file_version(model: SizeModel) -> int:
     """The size-file format version ``model`` is written in (the oldest that holds it)."""
+    if model.frame != "reading":
+        return SIZE_FILE_VERSION_FRAME
     if model.predictor == "finger_mean":
         return SIZE_FILE_VERSION_PREDICTOR
     return SIZE_FILE_VERSION if model.basis == "polynomial" else SIZE_FILE_VERSION_BASIS
@@ -840,6 +884,7 @@ def size_model_summary(model: SizeModel) -> dict[str, Any]:
         "version": _file_version(model),
         "basis": model.basis,
         "predictor": model.predictor,
+        "frame": model.frame,
         "design": model.design,
         "source": model.source,
         "degree": model.degree,
@@ -875,8 +920,11 @@ def write_size_model(path: str | os.PathLike[str], model: SizeModel) -> None:
         f"kind = {_toml_value(SIZE_FILE_KIND)}",
         f"version = {version}",
         *([] if version == SIZE_FILE_VERSION else [f"basis = {_toml_value(model.basis)}"]),
+        *([] if version != SIZE_FILE_VERSION_FRAME else [
+            "# the touches less the hinges' relaxation offset at each (analyze with the design reads them so)",
+            f"frame = {_toml_value(model.frame)}"]),
+        *([] if version < SIZE_FILE_VERSION_PREDICTOR else [f"predictor = {_toml_value(model.predictor)}"]),
         *([] if not finger else [
-            f"predictor = {_toml_value(model.predictor)}",
             "# the second finger's lag behind the first: l0 [m] + l1 [-] * X_first, and its scatter",
             f"finger_lag = {_toml_value(model.finger_lag)}",
             f"finger_lag_std_m = {_toml_value(model.finger_lag_std)}"]),
@@ -927,15 +975,17 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
     if raw.get("kind") != SIZE_FILE_KIND:
         raise InputError(f"{name}: not a sensgrip size file (kind must be {SIZE_FILE_KIND!r}, got {raw.get('kind')!r})")
     version = raw.get("version")
-    versions = (SIZE_FILE_VERSION, SIZE_FILE_VERSION_BASIS, SIZE_FILE_VERSION_PREDICTOR)
+    versions = (SIZE_FILE_VERSION, SIZE_FILE_VERSION_BASIS, SIZE_FILE_VERSION_PREDICTOR, SIZE_FILE_VERSION_FRAME)
     if isinstance(version, bool) or version not in versions:
         raise InputError(f"{name}: size file version must be one of {', '.join(map(str, versions))}, got {version!r}")
     basis = raw.get("basis", "polynomial") if version != SIZE_FILE_VERSION else "polynomial"
     if version != SIZE_FILE_VERSION and "basis" not in raw:
         raise InputError(f"{name}: size file lacks the entry basis (version {version} names it)")
-    predictor = raw.get("predictor", "first_onset") if version == SIZE_FILE_VERSION_PREDICTOR else "first_onset"
-    if version == SIZE_FILE_VERSION_PREDICTOR and "predictor" not in raw:
-        raise InputError(f"{name}: size file lacks the entry predictor (version {version} names it)")
+    predictor = raw.get("predictor", "first_onset") if version >= SIZE_FILE_VERSION_PREDICTOR else "first_onset"
+    for entry, since in (("predictor", SIZE_FILE_VERSION_PREDICTOR), ("frame", SIZE_FILE_VERSION_FRAME)):
+        if version >= since and entry not in raw:
+            raise InputError(f"{name}: size file lacks the entry {entry} (version {version} names it)")
+    frame = raw.get("frame", "reading") if version >= SIZE_FILE_VERSION_FRAME else "reading"
     if basis == "model" and gripper is None:
         design_name = raw.get("design", "")
         try:
@@ -977,6 +1027,7 @@ def read_size_model(path: str | os.PathLike[str], gripper: GripperModel | None =
             predictor=predictor,
             finger_lag=None if lag is None else (tuple(lag.tolist()) if lag.ndim == 1 else lag.tolist()),
             finger_lag_std=get(raw, "finger_lag_std_m", "") if lag is not None else 0.0,
+            frame=frame,
         )
     except (TypeError, ValueError) as exc:  # InputError is a ValueError: prefix the file name
         raise InputError(f"{name}: bad size file: {exc}") from exc

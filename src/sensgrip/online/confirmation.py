@@ -380,7 +380,7 @@ class OnsetConfirmation:
                 sample = int(m._rk[int(window[o.index])])
                 m._half = ContactOnset(pose=o.pose, path=o.path, x=o.x, t=o.t, uncertainty=o.uncertainty,
                                        index=sample, method=o.method)
-                m._cache.clear()
+                m._forget_diameters()
                 self.refining = False
                 return [MonitorEvent(EventKind.ONSET_REFINED, sample, o.t, o.x, uncertainty=o.uncertainty,
                                      value=float(m._k - 1),
@@ -400,7 +400,7 @@ class OnsetConfirmation:
                                 uncertainty=max(0.5 * CONFIRM_REACH, half.uncertainty), index=half.index,
                                 method=half.method)
             m._half = half
-            m._cache.clear()
+            m._forget_diameters()
             why += (f"; the touch may lie anywhere in the {CONFIRM_REACH:.3g} m searched before the crossing: "
                     f"its 1-sigma is widened to {half.uncertainty:.3g} m")
         self.refining = False

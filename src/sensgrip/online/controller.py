@@ -77,7 +77,7 @@ from typing import Any, Protocol
 
 from sensgrip.errors import InputError, ObjectSizeError
 from sensgrip.estimation.force import ForceCalibration, estimate_actuator_force
-from sensgrip.estimation.size import extrapolation_note
+from sensgrip.estimation.size import DiameterEstimate, extrapolation_note
 from sensgrip.mechanics import GripperModel
 from sensgrip.online.events import EventKind, MonitorEvent, replaces_onset
 from sensgrip.estimation.levels import design_contact_levels
@@ -682,10 +682,20 @@ class GraspController:
         if self.phase == Phase.HOLD and not self.hold and t - self._t_phase >= s.hold_time:
             m = self.monitor
             r = m.reading()
+            # the diameter asked again at the hold's end: a size model on both fingers' touches reads the
+            # second touch there, which the closing had not reached when the onset was confirmed
             self.hold_end = {"force": r.force, "force_sigma": r.force_sigma, "pose": r.pose,
-                             "contact_forces": m.contact_forces()}
+                             "contact_forces": m.contact_forces(), "diameter": _diameter_or_none(m)}
             self.phase = Phase.RELEASE
         return self.command
+
+
+def _diameter_or_none(monitor: Monitor) -> DiameterEstimate | None:
+    """The monitor's diameter, None when its onset lies outside the model's range (ObjectSizeError)."""
+    try:
+        return monitor.diameter()
+    except ObjectSizeError:
+        return None
 
 
 def grasp_monitor_config(calibration: ForceCalibration, gripper: GripperModel | None = None,
@@ -727,6 +737,7 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
     faults: list[MonitorEvent] = []
     slips: list[MonitorEvent] = []
     diameter = None
+    held = False
     confirm_t = None
     notes: list[str] = []
     for k in range(1, n_max + 1):
@@ -758,6 +769,13 @@ def run_grasp(plant: Plant, monitor: Monitor, settings: GraspSettings) -> GraspR
                 notes.append(f"no diameter: {exc}")
             if not had_onset:
                 confirm_t = sample.t
+        if not held and ctl.hold_end is not None:
+            held = True
+            at_hold = ctl.hold_end["diameter"]
+            if at_hold is not None and at_hold.diameter is not None:
+                # the hold's end: both fingers' touches where a size model reads them (an onset located
+                # again later still replaces it, above)
+                diameter = at_hold
         if ctl.phase == Phase.DONE:
             break
     onset, hold = ctl.onset, ctl.hold_end

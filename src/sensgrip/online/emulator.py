@@ -438,6 +438,8 @@ class RobotiqEmulator:
                 LOG.warning("no diameter for the contact at t = %.3f s: %s", self.t, exc)
         else:
             self._cf = m.contact_forces()
+            if m.config.size_model is not None and m.config.size_model.predictor == "finger_mean":
+                self._solve("diameter")  # the second finger's touch, seen since the onset, read with the first
 
     def _enter_off(self, flt: int = Fault.NONE) -> None:
         self.mode, self._ctl = "off", None

@@ -36,6 +36,19 @@ feeds them one sample or one window at a time:
   solve the gripper model (40 ms and 50-150 ms here), so they are computed on request
   (:meth:`Monitor.diameter`, :meth:`Monitor.contact_forces`), cached per grasp, never inside
   :meth:`Monitor.update`.
+* **Diameter** by a size model on both fingers' touches (``predictor="finger_mean"``, the one
+  ``sensgrip fit-size`` recommends): the monitor confirms the first finger's touch ~0.8 mm of travel
+  before the second finger touches, so a diameter asked for then reads the first touch through the
+  model's finger-lag line, the lag's scatter (the disk's placement) in its sigma.  Each later request
+  looks for the second touch on the clamping branch held in the ring (the breakpoint detector's end of
+  transition region I, as the contact forces' lag and offline's
+  :func:`~sensgrip.estimation.size.regression_touches`), and once it is seen reads both touches, as
+  ``analyze`` does; the grasp controller asks again at the hold's end and the Robotiq emulator with
+  each solve of the contact forces.  ``python benchmarks/monitor_size_model.py`` (20 rigs x 88-95 mm,
+  closed-loop grasps at 2 N and 2 mm/s, the model fitted on 90-94 mm grasps of 5 rigs, seeds 0-19 /
+  20-39): on 90-94 mm the lag line's 0.020 (worst 0.084 / 0.074) mm becomes 0.010 / 0.009 (worst
+  0.031 / 0.034) mm, 95 % within 2 sigma, as offline reads the same logs (0.011 / 0.009, worst 0.033 /
+  0.030 mm).
 * **Contact forces** (:meth:`Monitor.contact_forces`) are the leading finger's (the one that touched
   first), on the kinetostatic model at the diameter, with what the offline analysis measures and a
   stream can measure too: the **second finger's lag** is the width of transition region I, the
@@ -161,6 +174,7 @@ from sensgrip.estimation.pose import (
     ContactOnset,
     Path,
     Pose,
+    PoseResult,
     detect_contact_onsets,
 )
 from sensgrip.estimation.relaxation import UNFITTED_RELAXATION_SIGMA
@@ -170,6 +184,7 @@ from sensgrip.estimation.size import (
     SizeModel,
     diameter_from_model,
     diameter_from_regression,
+    regression_touches,
 )
 from sensgrip.estimation.stiffness import LEVEL_RTOL
 from sensgrip.mechanics import GripperModel
@@ -243,7 +258,8 @@ class MonitorConfig:
     gripper : GripperModel or None
         The gripper, for the model-based diameter and the contact forces.
     size_model : SizeModel or None
-        A diameter regression, preferred over the model when given.
+        A diameter regression, preferred over the model when given; in the reading frame (``frame
+        "reading"``: a stream has no relaxation fit).
     interval : float
         Drive-stiffness interval [m] (thesis 0.2 mm).
     rate_hz : float
@@ -353,6 +369,11 @@ class MonitorConfig:
             raise InputError(f"{owner}: gripper must be a GripperModel, got {type(self.gripper).__name__}")
         if self.size_model is not None and not isinstance(self.size_model, SizeModel):
             raise InputError(f"{owner}: size_model must be a SizeModel, got {type(self.size_model).__name__}")
+        if self.size_model is not None and self.size_model.frame != "reading":
+            # a stream has no free path both ways to fit the hinges' relaxation on (relaxation_sigma below)
+            raise InputError(f"{owner}: size_model reads the touches less the hinges' relaxation (frame "
+                             f"{self.size_model.frame!r}), which a stream cannot fit; give a size model fitted on the "
+                             "readings (fit-size without --frame relaxed), on grasps made as the monitor's are")
         if self.method not in STREAM_METHODS:
             raise InputError(f"{owner}: method must be one of {STREAM_METHODS} (the streamed pose methods), "
                              f"got {self.method!r}")
@@ -986,19 +1007,32 @@ class Monitor:
         """Object diameter from the grasp's half-contact onset (cached per grasp); None without a model.
 
         Solves the gripper model (tens of ms): call it when the answer is needed, not every sample.
-        A size model read beyond its calibration disks says so in the estimate's
-        ``beyond_calibration`` (:func:`~sensgrip.estimation.size.extrapolation_note` words it).
+        A size model on both fingers' touches (``finger_mean``) reads the first touch through its
+        finger-lag line until the second finger's touch is seen: each call looks for it on the
+        clamping branch held in the ring (the breakpoint detector's end of transition region I, as
+        offline: :func:`~sensgrip.estimation.size.regression_touches`), and once it is seen reads
+        both touches, as ``analyze`` does (module notes, "Diameter"; ``python
+        benchmarks/monitor_size_model.py``).  A size model read beyond its calibration disks says so
+        in the estimate's ``beyond_calibration`` (:func:`~sensgrip.estimation.size.extrapolation_note`
+        words it).
         """
         cfg = self.config
         if cfg.size_model is None and cfg.gripper is None:
             return None
-        key = f"diameter-{self._grasp_id}-{self._half is not None}"
+        o = self._half
+        if cfg.size_model is not None and cfg.size_model.predictor == "finger_mean" and o is not None:
+            second = self._second_touch()
+            if second is not None and second[0] > o.x:
+                both = f"diameter-{self._grasp_id}-{second}"
+                if both not in self._cache:
+                    self._cache[both] = diameter_from_regression(o.x, o.uncertainty, cfg.size_model, second=second)
+                return self._cache[both]
+        key = f"diameter-{self._grasp_id}-{o is not None}"
         if key not in self._cache:
-            o = self._half
             x, s = (None, None) if o is None else (o.x, o.uncertainty)
             if cfg.size_model is not None:
-                # the first finger's touch only: a size model on both fingers' touches reads it
-                # through its finger-lag line (diameter_from_regression without `second`)
+                # the first finger's touch only (no second touch seen yet): a size model on both fingers'
+                # touches reads it through its finger-lag line (diameter_from_regression without `second`)
                 self._cache[key] = diameter_from_regression(x, s, cfg.size_model)
             else:
                 self._cache[key] = diameter_from_model(x, s, cfg.gripper,
@@ -1034,16 +1068,36 @@ class Monitor:
         except ObjectSizeError:
             return None
 
-    def _finger_delay(self, diameter: float) -> tuple[float, float, str]:
-        """The second finger's lag behind the first [m], its 1-sigma [m] and where it comes from (module
-        notes, "Contact forces"): the width of transition region I by the breakpoint detector on the
-        clamping branch, else unseen (uniform over the travel since the first touch, narrowed by F^'s
-        slope either side of the touch on the branch, the model's at ``diameter`` [m]: offline's rule,
-        contact_forces.unseen_lag)."""
-        half = self._half
+    def _forget_diameters(self) -> None:
+        """Drop the cached diameters: the grasp's onset was located again or widened (the branch's fit and
+        the second finger's touch, which do not depend on it, stay)."""
+        for key in [k for k in self._cache if k.startswith("diameter-")]:
+            del self._cache[key]
+
+    def _second_touch(self) -> tuple[float, float] | None:
+        """The second finger's proximal touch on the grasp's clamping branch and its 1-sigma [m]
+        (:func:`~sensgrip.estimation.size.regression_touches` of the branch's fit), or None while none
+        was seen.  Sought again on each request while the branch is held (it grows, and the fit with
+        it); the last one seen is kept for the grasp once the branch has turned or left the ring."""
+        key = f"second-touch-{self._grasp_id}"
+        res, _ = self._clamping_branch()
+        second = None if res is None else regression_touches(res)[1]
+        if second is not None:
+            self._cache[key] = second
+        return self._cache.get(key)
+
+    def _clamping_branch(self) -> tuple[PoseResult | None, tuple[np.ndarray, np.ndarray] | None]:
+        """The breakpoint detector's pose on the clamping branch held in the ring, from the open end past
+        ``open_skip`` to the latest sample it may read, and that branch's X and F^ [m, N]; (None, None)
+        when no such branch is in the ring, (None, branch) when the fit cannot use it.  Kept for the
+        latest sample: the diameter and the contact forces of one request read the same fit."""
+        key = ("clamping-branch", self._grasp_id, self._g)
+        kept = self._cache.get("clamping-branch")
+        if kept is not None and kept[0] == key:
+            return kept[1]
         a, b = self._branch_g, self._g - self._lag
         in_ring = a >= self._g - self.config.buffer_size
-        branch = None
+        found: tuple[PoseResult | None, tuple[np.ndarray, np.ndarray] | None] = (None, None)
         if self._dir > 0 and self._from_open and not self._overflow and b - a >= 3 and in_ring:
             idx = np.arange(a, b) & self._mask
             xs = self._rx[idx]
@@ -1054,12 +1108,23 @@ class Monitor:
             try:
                 res = detect_contact_onsets(self._rt[idx], ff, self._rx[idx], method="breakpoint",
                                             interval=self._interval, path=np.ones(idx.size, dtype=np.int64))
-            except (InputError, SolverError):  # a branch the fit cannot use: the lag is unseen
+            except (InputError, SolverError):  # a branch the fit cannot use: no second touch seen
                 res = None
-            lag = None if res is None else res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
-            if lag is not None and lag[0] > 0.0:
-                return lag[0], lag[1], "transition_region_i"
-            branch = (self._rx[idx], ff)
+            found = (res, (self._rx[idx], ff))
+        self._cache["clamping-branch"] = (key, found)
+        return found
+
+    def _finger_delay(self, diameter: float) -> tuple[float, float, str]:
+        """The second finger's lag behind the first [m], its 1-sigma [m] and where it comes from (module
+        notes, "Contact forces"): the width of transition region I by the breakpoint detector on the
+        clamping branch, else unseen (uniform over the travel since the first touch, narrowed by F^'s
+        slope either side of the touch on the branch, the model's at ``diameter`` [m]: offline's rule,
+        contact_forces.unseen_lag)."""
+        half = self._half
+        res, branch = self._clamping_branch()
+        lag = None if res is None else res.transition_width(Pose.HALF_CONTACT, Path.CLAMPING)
+        if lag is not None and lag[0] > 0.0:
+            return lag[0], lag[1], "transition_region_i"
         # offline's rule for a second touch not seen (sensgrip.estimation.analyze): anywhere from the first
         # touch to the travel since it, uniform, narrowed by the slope test where the branch is in the ring
         travel = max(self._x_good - half.x, 0.0)
