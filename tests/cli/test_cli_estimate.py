@@ -175,6 +175,10 @@ def test_fit_size_writes_a_size_file(logs, tmp_path, capsys):
     assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(relaxed_out),
                  "--design", "nylon", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["object_diameter_m"] == pytest.approx(0.092, abs=0.5e-3)
+    assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(relaxed_out),
+                 "--design", "nylon"]) == 0
+    text = capsys.readouterr().out
+    assert "regression on the calibration disks' touches" in text and "removed first" in text
     assert main(["analyze", str(logs / "g92.npz"), "--calibration", str(cal), "--size-model", str(relaxed_out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "frame 'relaxed'" in err[0] and "--design" in err[0]

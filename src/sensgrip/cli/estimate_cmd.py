@@ -329,7 +329,7 @@ def calibrate(log_path: Path, out: Path, stage: str, rho: float | None, gain_mod
 
 #: analyze's text line for each DiameterEstimate.label (the JSON's object_diameter_method keeps the label)
 _DIAMETER_READS = {
-    "regression": "regression on the calibration disks, at the half-contact onset",
+    "regression": "regression on the calibration disks' touches (the size model's predictor and frame)",
     "model:proximal": "kinetostatic model, at the half-contact onset",
     "model:distal": "kinetostatic model, at the full-contact onset",
 }
@@ -489,9 +489,9 @@ def _echo_analysis(result: AnalysisResult, summary: dict[str, Any], indent: str 
         if result.relaxation is not None and result.relaxation_at_onset is not None:
             s, s_sigma = result.relaxation_at_onset
             # the full-contact onset carries only the locked frame's share of this offset (analyze's notes)
-            removed = ("removed first" if d.label == "model:proximal" else
-                       "(the full-contact onset is corrected by the share of it the locked grasp follows)"
-                       if d.label == "model:distal" else "(not removed: the size model's disks carried it)")
+            # a regression reads it only in the relaxed frame (analyze computes it for no other size model)
+            removed = ("removed first" if d.label in ("model:proximal", "regression") else
+                       "(the full-contact onset is corrected by the share of it the locked grasp follows)")
             echo(f"  hinge relaxation at the half-contact onset: {s / MM:+.3f} +- {s_sigma / MM:.3f} mm "
                  f"{removed}; beta {result.relaxation.fraction:.3f}, tau {result.relaxation.time_constant:.2g} "
                  "s, fitted to the free path")

@@ -29,7 +29,7 @@ ANALYSIS_FIGURE_CAPTION = "F\u0302(X) with the poses, the drive stiffness and, w
 MAX_GRASP_FIGURES = 12
 
 _METHOD_WORDS = {
-    "regression": "regression on calibration disks (sensgrip fit-size), at the half-contact onset",
+    "regression": "regression on calibration disks (sensgrip fit-size), at their touches (its predictor and frame)",
     "model:proximal": "kinetostatic model's inverse at the half-contact onset",
     "model:distal": "kinetostatic model's inverse at the full-contact onset",
 }
