@@ -693,7 +693,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
         "--interval-mm": [*_NUM_BAD, "0"],
         "--method": ["nosuch"],
         "--calibration": ["{work}/chirp.npz", "{work}/design.toml", "{work}/nodir/x.toml", "{work}/corrupt.toml"],
-        "--size-model": ["{work}/stage.toml", "{work}/design.toml", "{work}/corrupt.toml"],
+        # a relaxed-frame size model without --design: refused, it reads touches through the design's relaxation
+        "--size-model": ["{work}/stage.toml", "{work}/design.toml", "{work}/corrupt.toml", "{work}/relaxed_size.toml"],
         # (an Experiment 1 log is no fault here: "no contact detected" is the explicit answer of issue 7)
         "LOG": _LOGS_BAD,
         "--stage": ["another-stage"],
@@ -705,6 +706,7 @@ COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
                   "--out", "{work}/out.toml"], {
         "--diameters-mm": ["abc", "92,93", "", "nan,92,94", "-1,92,94", "0,92,94", "inf,92,94", "90,92,94,96"],
         "--calibration": ["{work}/corrupt.toml", "{work}/design.toml"],
+        "--frame": ["nosuch", ""],
         "--out": [*_OUT_BAD, "{work}/stage.toml", "{work}/grasp94.npz"],  # inputs
         "LOG": _LOGS_BAD,
     }),
@@ -770,7 +772,7 @@ def cli_case(draw: Callable[[Any], Any], st: Any) -> Case:
 
 #: the files prepare_work makes (kept between cases)
 SHARED = frozenset({"chirp.npz", "cal.npz", "stage.toml", "design.toml", "grasp90.npz", "grasp92.npz",
-                    "grasp94.npz", "frf.npz", "corrupt.toml", "corrupt.npz", "corrupt.csv"})
+                    "grasp94.npz", "frf.npz", "corrupt.toml", "corrupt.npz", "corrupt.csv", "relaxed_size.toml"})
 
 
 def prepare_work(work: Path, base: LogBase) -> None:
@@ -785,6 +787,11 @@ def prepare_work(work: Path, base: LogBase) -> None:
     (work / "corrupt.npz").write_bytes(b"PK\x03\x04" + rng.bytes(3000))
     (work / "corrupt.csv").write_bytes(b"t_s,x_act_m\n0.0,\xff\xfe\n")
     (work / "design.toml").write_text(nylon_text(), encoding="utf-8")
+    from sensgrip.estimation.size import fit_size_model, write_size_model
+
+    x1 = np.array([1.0, 1.5, 2.0, 2.5, 3.0]) * 1e-3  # a valid size line in the relaxed frame (SI)
+    relaxed = fit_size_model(x1, 0.0955 - 2.0 * x1 + np.array([1, -1, 0, 1, -1]) * 1e-6, frame="relaxed")
+    write_size_model(work / "relaxed_size.toml", relaxed)
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         assert main(["twin", "calibration", "--rate-hz", "100", "--dwell-s", "1", "--seed", "2", "--out",
                      str(work / "cal.npz"), "--quiet"]) == 0

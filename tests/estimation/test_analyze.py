@@ -525,12 +525,18 @@ def test_a_relaxed_size_model_reads_the_touches_less_the_hinges_relaxation(calib
     assert plain.pose.path[k] == plain.pose.path[onset.index]  # the same clamping pass
     assert x2 - r2 == pytest.approx(plain.relaxation.offset_at(plain.t, plain.position, k)[0], abs=1e-15)
     assert abs((x2 - r2) - off) > 10e-6 and q2 >= s2
+    with pytest.raises(InputError, match="relaxed_touches: result must be analyze's with the design"):
+        relaxed_touches(analyze(grasp_log_92, calibration))  # no design: no relaxation fit, never read as 0
     x = np.array([1.6, 1.8, 2.0, 2.2, 2.4]) * 1e-3  # a synthetic line in the relaxed frame (SI)
     lag = 0.8e-3 + np.array([20, -20, 10, -10, 0]) * 1e-6
     model = fit_size_model(x, 0.0955 - 2.0 * (x + 0.5 * lag), np.full(5, 2e-6), predictor="finger_mean",
                            second_x=x + lag, frame="relaxed")
     with pytest.raises(InputError, match=r"frame 'relaxed'.*give the design"):
         analyze(grasp_log_92, calibration, size_model=model)
+    from sensgrip.estimation.session import analyze_grasps
+
+    with pytest.raises(InputError, match=r"analyze_grasps: .*frame 'relaxed'.*give the design"):
+        analyze_grasps(grasp_log_92, calibration, size_model=model)  # refused once, not per grasp
     read = analyze(grasp_log_92, calibration, design=gripper, size_model=model).diameter
     want = diameter_from_regression(r1, q1, model, second=(r2, q2))
     assert (read.diameter, read.uncertainty) == (want.diameter, want.uncertainty)  # the same arithmetic

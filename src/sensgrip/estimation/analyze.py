@@ -461,14 +461,9 @@ def analyze_arrays(t: np.ndarray, current: np.ndarray, position: np.ndarray, cal
         # path, an onset moved by the distance travelled unseen): replaced by the line in time between
         # the true readings around it (the clock stays uniform for the dynamics and the relaxation)
         x_read, x = x, fill_frozen(tt, x, frozen)
-    if size_model is not None and not isinstance(size_model, SizeModel):
-        raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
     if gripper is not None and not isinstance(gripper, GripperModel):
         raise InputError(f"{owner}: gripper must be a GripperModel, got {type(gripper).__name__}")
-    if size_model is not None and size_model.frame == "relaxed" and gripper is None:
-        raise InputError(f"{owner}: the size model reads the touches less the hinges' relaxation (frame 'relaxed', "
-                         "fit-size --frame relaxed), which the free path's fit on the design gives: give the design "
-                         "(--design)")
+    check_size_model(owner, size_model, gripper)
     # with a design the relaxation fit models F^'s mass and damping errors on the motion F^ removed:
     # kept from this one estimate (stage_motion would estimate F^ over the whole log again)
     fe, motion = (estimate_force_and_motion(calibration, i, x, tt) if gripper is not None
@@ -1093,6 +1088,17 @@ def _without_encoder_error(t: np.ndarray, i: np.ndarray, x: np.ndarray, f: np.nd
     return corrected, at_onset, fit
 
 
+def check_size_model(owner: str, size_model: SizeModel | None, gripper: GripperModel | None) -> None:
+    """Refuse a size model that is no :class:`SizeModel`, or one in the ``relaxed`` frame without the design
+    whose free-path relaxation fit it reads the touches through (one line naming ``owner``)."""
+    if size_model is not None and not isinstance(size_model, SizeModel):
+        raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
+    if size_model is not None and size_model.frame == "relaxed" and gripper is None:
+        raise InputError(f"{owner}: the size model reads the touches less the hinges' relaxation (frame 'relaxed', "
+                         "fit-size --frame relaxed), which the free path's fit on the design gives: give the design "
+                         "(--design)")
+
+
 def _relaxed_touches(t: np.ndarray, x: np.ndarray, codes: np.ndarray, fit: FreeRelaxationFit | None, index: int,
                      first: tuple[float, float] | None, second: tuple[float, float] | None
                      ) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
@@ -1133,6 +1139,14 @@ def relaxed_touches(result: AnalysisResult) -> tuple[tuple[float, float] | None,
     """
     if not isinstance(result, AnalysisResult):
         raise InputError(f"relaxed_touches: result must be an AnalysisResult, got {type(result).__name__}")
+    if result.diameter is not None and result.diameter.method != "model":
+        # a size model's analysis fits no relaxation unless that model is itself relaxed: never read it as 0
+        raise InputError("relaxed_touches: result must be analyze's with the design and no size model (its "
+                         f"diameter is the {result.diameter.method}'s)")
+    if result.diameter is None and result.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING) is not None:
+        raise InputError("relaxed_touches: result must be analyze's with the design; it has a clamping onset and "
+                         "no model diameter (no design, or a log that does not start open: its notes say), so no "
+                         "relaxation fit to read the touches through")
     first, second = regression_touches(result.pose)
     onset = result.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING)
     if first is None or onset is None:

@@ -58,7 +58,14 @@ import numpy as np
 from scipy.stats import chi2
 
 from sensgrip.errors import InputError
-from sensgrip.estimation.analyze import AnalysisResult, analyze_arrays, gripper_of, measured_inputs, note_recorded_design
+from sensgrip.estimation.analyze import (
+    AnalysisResult,
+    analyze_arrays,
+    check_size_model,
+    gripper_of,
+    measured_inputs,
+    note_recorded_design,
+)
 from sensgrip.estimation.force import ForceCalibration
 from sensgrip.estimation.pose import BRANCH_HYSTERESIS, METHODS, label_paths, path_runs
 from sensgrip.estimation.size import SizeModel
@@ -255,8 +262,7 @@ def analyze_grasps(log: Log, calibration: ForceCalibration, design: GripperDesig
         raise InputError(f"{owner}: calibration must be a ForceCalibration, got {type(calibration).__name__}")
     t, current, position, _ = measured_inputs(log, calibration.current_channel)
     gripper = gripper_of(design)
-    if size_model is not None and not isinstance(size_model, SizeModel):
-        raise InputError(f"{owner}: size_model must be a SizeModel, got {type(size_model).__name__}")
+    check_size_model(owner, size_model, gripper)
     require_choice(owner, "method", method, METHODS)
     interval = require_positive(owner, "interval", interval, "m")
     spans, notes = split_grasps(t, position, open_margin=open_margin)
