@@ -13,6 +13,7 @@ grasp started (as if logging stopped once the gripper was open again).
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -126,3 +127,69 @@ def test_a_release_too_fast_to_resolve_has_no_onset_and_a_note(twin_backend, rob
     assert res.pose.onset(Pose.HALF_CONTACT, Path.CLAMPING) is not None
     assert res.pose.onset(Pose.HALF_CONTACT, Path.RELEASING) is None
     assert any(n.startswith("no releasing half-contact onset") and "too fast to resolve" in n for n in res.notes)
+
+
+def true_second_lift_off(log: Log) -> float:
+    """True X [m] where the release leaves only one proximal phalanx touching: the smallest true X after the
+    turn with both fingers' proximal phalanges in contact."""
+    turn = int(np.argmax(log.channel("x_act_m")))
+    both = (log.ground_truth("true_f_proximal_n") > 0.0) & (log.ground_truth("true_f_proximal_l_n") > 0.0)
+    both[:turn] = False
+    assert both.any()
+    return float(np.min(log.ground_truth("true_x_act_m")[both]))
+
+
+#: benchmarks/second_touch.py --controller-speed-mm-s 2's worst: rig 0's 85 mm controller grasp (its own
+#: calibration, estimation_figures.calibrate_rig), F^ as analyze estimates it, X, t and the true second lift-off
+FAST_RELEASE_85 = FilePath(__file__).resolve().parents[1] / "data" / "fast_release_85mm_seed0.npz"
+
+
+def test_a_fast_releases_second_lift_off_is_no_kink_inside_the_first_ones_window():
+    """85 mm, released at 1 A/s: the releasing window widens with the speed (0.1 s of travel, 0.5-0.7 mm
+    here), and the scan read a second kink 0.04 mm above the first finger's lift-off as the second finger's,
+    at a 0.2 mm sigma, 0.62 mm short of the truth (16 of 20 rigs at 85 mm, benchmarks/second_touch.py
+    --controller-speed-mm-s 2).  A kink within one window of the first lies in the first's own response:
+    the region's end, where one is reported, lies more than a window above the lift-off and within 2 stated
+    sigma of the truth.  (Regenerate the data: ``python tests/estimation/test_pose_fast_release.py``.)"""
+    data = np.load(FAST_RELEASE_85)
+    res = detect_contact_onsets(data["t_s"], data["force_n"], data["x_act_m"])
+    onset = res.onset(Pose.HALF_CONTACT, Path.RELEASING)
+    assert onset is not None and abs(onset.x - float(data["true_first_lift_off_x_m"])) <= 2.0 * onset.uncertainty
+    region = next((r for r in res.transition_regions if r.pose == Pose.HALF_CONTACT and r.path == Path.RELEASING),
+                  None)
+    if region is not None:
+        truth = float(data["true_second_lift_off_x_m"])
+        assert abs(region.x_end - truth) <= 2.0 * region.end_uncertainty, (region.x_end - truth,
+                                                                              region.end_uncertainty)
+
+
+def _write_fast_release_85() -> None:
+    """The data of the test above, from the twin (the benchmark's rig 0 and its calibration)."""
+    import sys
+
+    sys.path.insert(0, str(FilePath(__file__).resolve().parents[2] / "benchmarks"))
+    import estimation_figures as ef
+
+    from sensgrip.twin.simulate import TwinConfig
+
+    gripper = GripperModel(load_design("nylon"))
+    cal = ef.calibrate_rig("default", ef.backend_for("default"), 0)
+    twin = StepTwin(TwinConfig(load_design("nylon")), 85.0 * MM, seed=0, initial_current=-0.5)
+    run_grasp(twin, Monitor(grasp_monitor_config(cal, gripper)), GraspSettings(force=2.0))
+    log = twin.log()
+    res = analyze(log, cal)
+    turn = int(np.argmax(log.channel("x_act_m")))
+    xt, x = log.ground_truth("true_x_act_m"), log.channel("x_act_m")
+    right = log.ground_truth("true_f_proximal_n") > 0.0
+    both = right & (log.ground_truth("true_f_proximal_l_n") > 0.0)
+    one = (right | (log.ground_truth("true_f_proximal_l_n") > 0.0))
+    one[:turn] = both[:turn] = False
+    # the truths as the benchmark reads them: the encoder's reading at the smallest true X in contact
+    np.savez_compressed(FAST_RELEASE_85, t_s=log.time, force_n=res.force.force, x_act_m=x,
+                        true_first_lift_off_x_m=float(x[np.flatnonzero(one)[np.argmin(xt[one])]]),
+                        true_second_lift_off_x_m=float(x[np.flatnonzero(both)[np.argmin(xt[both])]]))
+    print(f"wrote {FAST_RELEASE_85}")
+
+
+if __name__ == "__main__":
+    _write_fast_release_85()

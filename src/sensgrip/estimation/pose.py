@@ -241,6 +241,15 @@ sigma, which the ringing sets: most lift-offs are found to 0.02-0.03 mm, a few a
 Experiment 2's slow logs are unchanged: the same onsets, notes and diameters to the last digit on
 88-94 mm, seeds 3-4, and tests/estimation's reference analyses pass as they were.
 
+The widened window also let the scan take a second kink right above the first finger's lift-off as
+the second finger's: a kink within one window of a branch's first lies in the first's own response
+(its profile spans the window either side) and is no transition region's end, on either path, as
+:func:`_second_touch` already held its finds (``python benchmarks/second_touch.py
+--controller-speed-mm-s 2``, 20 rigs x 85-95 mm: releasing second lift-offs 100 found, 85 % within 2
+sigma, worst 0.617 mm short at 0.21 mm, 17 of them on 85 mm 0.51 mm short -> 77 found, 100 %, worst
+0.073 mm; every clamping figure, Experiment 2's second touches on seeds 0-39 and the robot sessions
+unchanged; tests/estimation/test_pose_fast_release.py).
+
 Fast closings.  With the stage dynamics (:class:`~sensgrip.estimation.force.StageDynamics`), F^
 removes ``m x'' + c x'`` read through the 51 ms derivative window, which spreads the slider's change of
 speed at the touch (the drive stiffens, the slider slows) over ~v x 51 ms of travel about the kink: F^(X)
@@ -1337,6 +1346,11 @@ def _breakpoint_path(f: np.ndarray, x: np.ndarray, path: Path, window: float, cu
     # the lock located on X(F^) (lock_on_force); the other breakpoints are named by their order
     full = None if j_full is None else lock(contacts[j_full])
     half_rest = contacts[1:] if j_full is None else contacts[1:j_full]
+    # a kink within one window past the first lies in the first's own response (its profile spans the window
+    # either side), as _second_touch holds its finds: no second touch (a robot's fast release, its window
+    # widened to 0.5-0.7 mm, read the second finger's lift-off 0.04 mm above the first's at a 0.2 mm sigma,
+    # 0.62 mm short; 85 mm, benchmarks/second_touch.py --controller-speed-mm-s 2)
+    half_rest = [bp for bp in half_rest if bp[0] > first[0] + window]
     if not half_rest and seek_second_touch:
         second = _second_touch(f, x, window, first, None if j_full is None else contacts[j_full][0], k_free,
                                cut_by_log_end)
